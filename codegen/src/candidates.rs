@@ -318,6 +318,7 @@ pub(crate) fn inverse_dynamics_physical(
     let tau: Vec<NodeId> = torques.tau.iter().map(|&(_, t)| t).collect();
     let dag = lowerer.dag;
     let plan = FunctionPlan {
+        lanes: None,
         name: "inverse_dynamics_physical".into(),
         doc: vec![
             " Inverse dynamics τ(q, q̇, q̈) from the geometry, the masses and the inertia tensors about the".into(),
@@ -411,6 +412,7 @@ pub(crate) fn mass_matrix_physical(
         }
     }
     let plan = FunctionPlan {
+        lanes: None,
         name: "mass_matrix_physical".into(),
         doc: vec![
             " The upper triangle of M(q) from the geometry, the masses and the inertia tensors about the".into(),
@@ -473,6 +475,7 @@ pub(crate) fn forward_dynamics_physical(
     } = model_dynamics(spec, model)?;
     let (f, qdd) = ldlt::forward_dynamics(&mut dag, &m, &bias)?;
     let plan = FunctionPlan {
+        lanes: None,
         name: "forward_dynamics_physical".into(),
         doc: vec![
             " Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − G(q)) from the geometry, the masses and the".into(),
@@ -690,6 +693,7 @@ mod tests {
 
     fn plan(node: NodeId) -> FunctionPlan {
         FunctionPlan {
+            lanes: None,
             name: "f".into(),
             doc: Vec::new(),
             params: vec![Param::Q],

@@ -160,6 +160,7 @@ fn generate_torques(spec: &Spec, mut md: MassDerivatives, which: Torques) -> Gen
         ),
     };
     let plan = FunctionPlan {
+        lanes: None,
         name: name.into(),
         doc: vec![
             format!(" {summary}."),
@@ -271,6 +272,7 @@ fn generate_torque_derivatives(spec: &Spec, mut md: MassDerivatives) -> Generate
     let summary = "The derivatives ∂τ/∂q and ∂τ/∂q̇ of inverse dynamics (∂τ/∂q̈ is M)";
     let plan = |outputs| {
         FunctionPlan {
+            lanes: None,
         name: name.into(),
         doc: vec![
             format!(" {summary}."),
@@ -375,6 +377,7 @@ fn generate_regressor(spec: &Spec, mut md: MassDerivatives) -> Generated {
     };
     let summary = "The identification regressor Y(q, q̇, q̈, g0) with τ = Y π, π = (p1…p51, pg1…)";
     let plan = FunctionPlan {
+        lanes: None,
         name: "regressor".into(),
         doc: vec![
             format!(" {summary}."),
@@ -554,6 +557,7 @@ fn generate_coriolis(md: MassDerivatives) -> Generated {
     let summary =
         "The Coriolis matrix C(q, q̇), derived from the mass matrix by Christoffel symbols";
     let plan = FunctionPlan {
+        lanes: None,
         name: "coriolis_matrix".into(),
         doc: vec![
             format!(" {summary}."),
@@ -602,6 +606,7 @@ fn generate_mass_matrix_dot(md: MassDerivatives) -> Generated {
     }
     let summary = "The time derivative Ṁ(q, q̇) of the mass matrix, upper triangle";
     let plan = FunctionPlan {
+        lanes: None,
         name: "mass_matrix_dot".into(),
         doc: vec![
             format!(" {summary}."),
@@ -649,6 +654,7 @@ fn generate_mass_matrix_inverse(spec: &Spec) -> Generated {
     let (dag, m, (first, last, file)) = lowered_mass_matrix(spec)?;
     let upper: Vec<(usize, usize)> = (0..6).flat_map(|a| (a..6).map(move |b| (a, b))).collect();
     let m_plan = FunctionPlan {
+        lanes: None,
         name: "mass_matrix_upper".into(),
         doc: Vec::new(),
         params: vec![Param::Q, Param::BaseParams],
@@ -699,6 +705,7 @@ fn generate_mass_matrix_inverse(spec: &Spec) -> Generated {
     let summary =
         "The inverse M⁻¹(q) of the mass matrix, upper triangle, by an unrolled LDLᵀ factorisation";
     let plan = FunctionPlan {
+        lanes: None,
         name: "mass_matrix_inverse".into(),
         doc: vec![
             format!(" {summary}."),
@@ -756,6 +763,7 @@ fn generate_forward_dynamics(spec: &Spec, mut md: MassDerivatives) -> Generated 
     };
     let summary = "Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − G(q)), by an unrolled LDLᵀ factorisation of M";
     let plan = FunctionPlan {
+        lanes: None,
         name: "forward_dynamics".into(),
         doc: vec![
             format!(" {summary}."),

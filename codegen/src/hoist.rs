@@ -391,6 +391,7 @@ pub(crate) fn module(canonical: &[(&'static str, &Canonical)]) -> Result<Option<
 
     // The set itself: one function of the parameters, in f64.
     let plan = FunctionPlan {
+        lanes: None,
         name: "prepare_physical".into(),
         doc: vec![
             " The physical parameters prepared for the `*_prepared` functions: the parameters they".into(),

@@ -276,6 +276,7 @@ fn generate_group(spec: &Spec, info: &GroupInfo) -> Result<Option<GeneratedFunct
         })
         .collect();
     let plan = FunctionPlan {
+        lanes: None,
         name: info.function.to_string(),
         doc: vec![
             format!(" {}.", info.summary),
@@ -637,7 +638,8 @@ pub(crate) fn finish_emitted(
     // The optimiser rewrites forms, never values: the fingerprints of the canonical DAG
     // must be those of the emitted one. A difference is a bug of an optimisation pass,
     // reported by `generate` rather than emitted as a wrong result.
-    let canonical = hash::fingerprints(dag, &roots);
+    let canonical =
+        hash::plan_fingerprints(dag, &roots, &hash::Leaves::default(), plan.lanes.as_ref());
     let value_changed: Vec<String> = emitted
         .values
         .iter()
@@ -1101,6 +1103,7 @@ mod tests {
             comments: vec![comment.into()],
         };
         let plan = FunctionPlan {
+            lanes: None,
             name: "f".into(),
             doc: Vec::new(),
             params: vec![Param::Q, Param::BaseParams],

@@ -7,23 +7,33 @@
 //!   then ∂τ at that q̈, ∂q̈/∂q = −M⁻¹ ∂τ/∂q and ∂q̈/∂q̇ = −M⁻¹ ∂τ/∂q̇ by the same
 //!   factorisation's solves, and ∂q̈/∂τ = M⁻¹ from it, in one function.
 //!
-//! Each has two forms, costed and chosen by [`crate::candidates::cheapest`] like the other
+//! ∂τ has two forms, costed and chosen by [`crate::candidates::cheapest`] like the other
 //! derived functions: ∂ of the Newton–Euler τ node by node (`Dag::diff`), and the tangents
 //! of the recursion itself ([`crate::derive::derivatives`]: forward mode along each q_j and
 //! q̇_j, the joint rotations differentiated as cross products with their axes, which cost
-//! no multiplication). A third form, ∂(M q̈)/∂q from the composite-body M plus ∂ of the
-//! bias, was always the most expensive (6261 and 7394 operations against 4924 and 6717
-//! for ∂ of τ) and is no longer built. q̈ is an input of both forms; forward dynamics then
-//! substitutes its own q̈ nodes for that input, so that ∂τ/∂q holds q̈ fixed.
+//! no multiplication). The forward-dynamics derivatives are solved from the tangents only:
+//! from ∂ of τ they cost 6717 operations against 6182, and were never chosen. A third
+//! form, ∂(M q̈)/∂q from the composite-body M plus ∂ of the bias, was always the most
+//! expensive (6261 and 7394 operations against 4924 and 6717 for ∂ of τ) and is no longer
+//! built. q̈ is an input of the forms; forward dynamics then substitutes its own q̈ nodes
+//! for that input, so that ∂τ/∂q holds q̈ fixed.
+//!
+//! Both also come vectorised (`…_vectorised`): the tangents along three groups of four
+//! directions ([`LANE_GROUPS`]), one group per `F64x4` register, with the recursion
+//! computed once in every lane. The lanes' seeds are lane constants
+//! ([`dynamics_spec::InputKind::Lane`]); the emitter writes the body in `F64x4` and reads
+//! each output entry from its lane, and the value fingerprints value each lane constant in
+//! the entry's lane, so an entry has the fingerprint of the same derivative taken one
+//! direction at a time. The facades call them where the target has AVX.
 
 use crate::candidates::{self, Form};
 use crate::dag::{Dag, NodeId};
 use crate::emit::{FunctionPlan, OutputValue, Param};
 use crate::stats::OpCount;
 use crate::{FunctionStats, GeneratedFunction, derived, finish_emitted, ldlt};
-use dynamics_spec::{InputKind, Spec};
+use dynamics_spec::{InputId, InputKind, Spec};
 
-/// The model's bias and M in one DAG, with both forms of ∂τ.
+/// The model's bias and M in one DAG, with both forms of ∂τ and its vectorised tangents.
 #[derive(Clone)]
 struct Physical {
     dag: Dag,
@@ -33,6 +43,66 @@ struct Physical {
     m: [[NodeId; 6]; 6],
     /// The two forms of (∂τ/∂q, ∂τ/∂q̇), row-major, with their names.
     forms: Vec<(&'static str, [Vec<NodeId>; 2])>,
+    /// The tangents of τ along each group of [`LANE_GROUPS`], one direction per lane.
+    vectorised: Vec<[NodeId; 6]>,
+    /// The lane constants those tangents use.
+    lane_constants: Vec<[i8; 4]>,
+}
+
+/// The twelve directions of ∂τ in three groups of four, one group per `F64x4` register: a
+/// q_j and q̇_j pair of joints in each, so that a group's tangents start at its first joint
+/// (the last group's forward pass has bodies 5 and 6 only). Of the groupings tried this
+/// one emits the fewest operations (2489; four q_j in a group and the q̇_j in another,
+/// 2509; the outer joints first, 2636).
+pub(crate) const LANE_GROUPS: [[(bool, u8); 4]; 3] = [
+    [(false, 1), (false, 2), (true, 1), (true, 2)],
+    [(false, 3), (false, 4), (true, 3), (true, 4)],
+    [(false, 5), (false, 6), (true, 5), (true, 6)],
+];
+
+/// The six joint forces' tangents of each lane group, and the lane constants they use.
+type Vectorised = (Vec<[NodeId; 6]>, Vec<[i8; 4]>);
+
+/// The tangents of τ along [`LANE_GROUPS`], with their lane constants.
+fn vectorised_tangents(
+    dag: &mut Dag,
+    model: &dynamics_spec::Model,
+    recursion: &crate::derive::dynamics::Recursion,
+) -> Result<Vectorised, String> {
+    let mut constants: Vec<[i8; 4]> = Vec::new();
+    let mut overflow = None;
+    let mut lane = |dag: &mut Dag, ks: &[i64]| {
+        let mut c = [0i8; 4];
+        for (slot, &k) in c.iter_mut().zip(ks) {
+            // Coefficients are whole numbers of at most 16 (checked with the model).
+            *slot = i8::try_from(k).unwrap_or_else(|_| {
+                overflow = Some(format!("a joint-angle coefficient {k} beyond ±127"));
+                0
+            });
+        }
+        let k = constants.iter().position(|x| *x == c).unwrap_or_else(|| {
+            constants.push(c);
+            constants.len() - 1
+        });
+        match u8::try_from(k).ok().and_then(InputId::lane) {
+            Some(id) => dag.input(id),
+            None => {
+                overflow = Some(format!(
+                    "more than {} lane constants",
+                    dynamics_spec::MAX_LANE_CONSTANTS
+                ));
+                dag.constant(0.0)
+            }
+        }
+    };
+    let groups: Vec<Vec<(bool, u8)>> = LANE_GROUPS.iter().map(|g| g.to_vec()).collect();
+    let out =
+        crate::derive::derivatives::torque_tangent_lanes(dag, model, recursion, &groups, &mut lane)
+            .map_err(|e| e.to_string())?;
+    match overflow {
+        Some(e) => Err(format!("the vectorised ∂τ: {e}")),
+        None => Ok((out, constants)),
+    }
 }
 
 /// `None` when the spec has no model.
@@ -49,16 +119,19 @@ fn physical(spec: &Spec) -> Result<Option<Physical>, String> {
     } = candidates::model_dynamics(spec, model)?;
     let tangents = crate::derive::derivatives::torque_derivatives(&mut dag, model, &recursion)
         .map_err(|e| e.to_string())?;
+    let (vectorised, lane_constants) = vectorised_tangents(&mut dag, model, &recursion)?;
     let whole = derived::torque_jacobians(&mut dag, &tau);
     let forms = vec![
         ("∂ of the Newton–Euler τ", whole),
-        ("tangents of the Newton–Euler recursion", tangents),
+        (TANGENTS_FORM, tangents),
     ];
     Ok(Some(Physical {
         dag,
         bias,
         m,
         forms,
+        vectorised,
+        lane_constants,
     }))
 }
 
@@ -67,7 +140,10 @@ fn physical(spec: &Spec) -> Result<Option<Physical>, String> {
 pub(crate) struct Prepared {
     /// ∂τ in its cheapest derived form.
     inverse: Result<Option<candidates::DerivedForm>, String>,
-    forward: Result<Option<GeneratedFunction>, String>,
+    /// The forward-dynamics derivatives, one direction at a time and vectorised.
+    forward: Result<Vec<GeneratedFunction>, String>,
+    /// ∂τ vectorised.
+    vectorised: Result<GeneratedFunction, String>,
 }
 
 /// Both functions' derivation and optimisation, in two threads; `None` when the spec has no
@@ -76,9 +152,12 @@ pub(crate) fn prepare(spec: &Spec) -> Result<Option<Prepared>, String> {
     let Some(p) = physical(spec)? else {
         return Ok(None);
     };
-    let (inverse, forward) = std::thread::scope(|s| {
+    let (inverse, forward, vectorised) = std::thread::scope(|s| {
         let copy = p.clone();
-        let f = crate::spawn(s, move || forward_dynamics_derivatives(copy));
+        let f = crate::spawn(s, move || forward_dynamics_derivatives(copy, false));
+        let copy = p.clone();
+        let fv = crate::spawn(s, move || forward_dynamics_derivatives(copy, true));
+        let v = crate::spawn(s, || vectorised_derivatives(&p));
         let forms = p
             .forms
             .iter()
@@ -95,9 +174,20 @@ pub(crate) fn prepare(spec: &Spec) -> Result<Option<Prepared>, String> {
         let f = f
             .join()
             .unwrap_or_else(|_| Err("a code generation thread panicked".to_string()));
-        (i, f)
+        let v = v
+            .join()
+            .unwrap_or_else(|_| Err("a code generation thread panicked".to_string()));
+        let fv = fv
+            .join()
+            .unwrap_or_else(|_| Err("a code generation thread panicked".to_string()));
+        let f = f.and_then(|f| fv.map(|fv| [f, fv].into_iter().flatten().collect()));
+        (i, f, v)
     });
-    Ok(Some(Prepared { inverse, forward }))
+    Ok(Some(Prepared {
+        inverse,
+        forward,
+        vectorised,
+    }))
 }
 
 /// Both functions: ∂τ (chosen against the composition of the base-parameter
@@ -108,7 +198,12 @@ pub(crate) fn finish(
     others: &[FunctionStats],
 ) -> Result<Vec<GeneratedFunction>, String> {
     let inverse = inverse_dynamics_derivatives(prepared.inverse?, others)?;
-    Ok([inverse, prepared.forward?].into_iter().flatten().collect())
+    let mut out: Vec<GeneratedFunction> = [inverse, Some(prepared.vectorised?)]
+        .into_iter()
+        .flatten()
+        .collect();
+    out.extend(prepared.forward?);
+    Ok(out)
 }
 
 const PHYSICAL_PARAMS: [Param; 3] = [Param::Geometry, Param::Inertials, Param::GravityMagnitude];
@@ -123,6 +218,7 @@ const INVERSE_SUMMARY: &str = "The derivatives ∂τ/∂q and ∂τ/∂q̇ of in
 fn inverse_plan(outputs: Vec<OutputValue>) -> FunctionPlan {
     let name = INVERSE_NAME;
     FunctionPlan {
+        lanes: None,
         name: name.into(),
         doc: vec![
             " ∂τ/∂q and ∂τ/∂q̇ of inverse dynamics τ(q, q̇, q̈) from the geometry, the masses and the".into(),
@@ -179,22 +275,131 @@ fn inverse_dynamics_derivatives(
     candidates::derived_or_composed(form, derived, others)
 }
 
+/// The vector node and the lane of each entry of ∂τ/∂q and ∂τ/∂q̇ (row-major): entry
+/// 6k + i is row k of the group holding q_(i+1) (or q̇_(i+1)), in that direction's lane.
+fn vectorised_entries(groups: &[[NodeId; 6]]) -> ([Vec<NodeId>; 2], [Vec<u8>; 2]) {
+    let mut nodes = [vec![NodeId(0); 36], vec![NodeId(0); 36]];
+    let mut lanes = [vec![0u8; 36], vec![0u8; 36]];
+    for (rows, group) in groups.iter().zip(&LANE_GROUPS) {
+        for (l, &(rate, j)) in (0u8..).zip(group) {
+            let which = usize::from(rate);
+            for (k, &row) in rows.iter().enumerate() {
+                let e = 6 * k + usize::from(j) - 1;
+                nodes[which][e] = row;
+                lanes[which][e] = l;
+            }
+        }
+    }
+    (nodes, lanes)
+}
+
+/// The form of ∂τ by the recursion's tangents, one direction at a time.
+const TANGENTS_FORM: &str = "tangents of the Newton–Euler recursion";
+
+/// The form of the vectorised functions, in their comments.
+const VECTORISED_FORM: &str =
+    "tangents of the Newton–Euler recursion, four directions per SIMD register";
+
+const VECTORISED_NAME: &str = "inverse_dynamics_derivatives_physical_vectorised";
+const VECTORISED_SUMMARY: &str = "The derivatives ∂τ/∂q and ∂τ/∂q̇ of inverse dynamics with the physical parameters (geometry, masses, inertia tensors) at run time, four directions per SIMD register";
+
+/// ∂τ/∂q and ∂τ/∂q̇ with the physical parameters at run time, vectorised: the tangents of
+/// the recursion along the three groups of [`LANE_GROUPS`], each in the four lanes of
+/// `crate::F64x4`, the primal recursion computed once in all lanes.
+fn vectorised_derivatives(p: &Physical) -> Result<GeneratedFunction, String> {
+    let form = VECTORISED_FORM;
+    let (nodes, lanes) = vectorised_entries(&p.vectorised);
+    let [by_q, by_qd] = nodes;
+    let mut plan = inverse_plan(derived::jacobian_outputs([by_q, by_qd], form));
+    plan.name = VECTORISED_NAME.into();
+    plan.doc = vec![
+        " ∂τ/∂q and ∂τ/∂q̇ of inverse dynamics, as".into(),
+        " [`inverse_dynamics_derivatives_physical`](super::inverse_dynamics_derivatives_physical::inverse_dynamics_derivatives_physical)".into(),
+        " gives them, computed four directions at a time in the lanes of [`crate::F64x4`]: the".into(),
+        " tangents of the model's Newton–Euler recursion along q1, q2, q̇1, q̇2, then along q3, q4,".into(),
+        " q̇3, q̇4, then q5, q6, q̇5, q̇6, with the recursion itself computed once (in every lane).".into(),
+        " About a third fewer instructions than one direction at a time where `F64x4` is one".into(),
+        " AVX register; without AVX it is two SSE2 registers, and the one-direction function is".into(),
+        " the faster. Branch-free and allocation-free; NaN or infinite inputs propagate.".into(),
+    ];
+    plan.lanes = Some(crate::emit::Lanes {
+        constants: p.lane_constants.clone(),
+        of_roots: lanes.concat(),
+    });
+    let emitted = crate::optimise(&p.dag, &plan, false, &[]);
+    let optimised = emitted.form.as_ref().map(|b| (**b).clone());
+    let mut f = finish_emitted(
+        VECTORISED_NAME,
+        VECTORISED_SUMMARY,
+        INVERSE_USES,
+        &p.dag,
+        &plan,
+        OpCount::default(),
+        emitted,
+        proc_macro2::TokenStream::new(),
+    )?;
+    f.canonical = Some(
+        crate::specialise::Canonical::boxed(&p.dag, &plan, INVERSE_USES, VECTORISED_SUMMARY, false)
+            .with_optimised(optimised.map(Box::new)),
+    );
+    Ok(f)
+}
+
 /// q̈ and its derivatives, and M⁻¹, with the physical parameters at run time, in one DAG:
 /// the bias and M of [`Physical`], the unrolled LDLᵀ of M and its solve for q̈, the two
 /// forms of ∂τ with that q̈ substituted for the input, each column solved with the same
 /// factorisation, and M⁻¹ = L⁻ᵀ D⁻¹ L⁻¹. The cheaper form is emitted.
-fn forward_dynamics_derivatives(p: Physical) -> Result<Option<GeneratedFunction>, String> {
+///
+/// With `vectorised`, the one form is the vectorised tangents of ∂τ (see
+/// [`vectorised_derivatives`]), each group's six rows solved at once in the four lanes.
+fn forward_dynamics_derivatives(
+    p: Physical,
+    vectorised: bool,
+) -> Result<Option<GeneratedFunction>, String> {
     let Physical {
         mut dag,
         bias,
         m,
         forms,
-        ..
+        vectorised: groups,
+        lane_constants,
     } = p;
     let (f, qdd) = ldlt::forward_dynamics(&mut dag, &m, &bias)?;
     let minv = ldlt::inverse(&mut dag, &f);
     let mut plans = Vec::new();
-    for (form, [by_q, by_qd]) in forms {
+    let mut lanes = None;
+    if vectorised {
+        let roots: Vec<NodeId> = groups.iter().flatten().copied().collect();
+        let src = dag.clone();
+        let at_qdd = crate::specialise::rebuild(&src, &mut dag, &roots, false, &mut |d, i| {
+            Ok(match i.kind() {
+                InputKind::Qdd(k) => qdd[usize::from(k) - 1],
+                _ => d.input(i),
+            })
+        })?;
+        // Each group's six rows −∂τ solved in one go: M x = −(∂τ along the four directions).
+        let solved: Vec<[NodeId; 6]> = at_qdd
+            .chunks(6)
+            .map(|rows| {
+                let b: [NodeId; 6] = std::array::from_fn(|k| dag.neg(rows[k]));
+                ldlt::solve(&mut dag, &f, &b)
+            })
+            .collect();
+        let (nodes, [by_q, by_qd]) = vectorised_entries(&solved);
+        let scalar = |n: usize| vec![0u8; n];
+        lanes = Some(crate::emit::Lanes {
+            constants: lane_constants,
+            of_roots: [scalar(6), by_q, by_qd, scalar(21), scalar(6)].concat(),
+        });
+        plans.push((VECTORISED_FORM, nodes));
+    }
+    // One direction at a time: the recursion's tangents. ∂ of the Newton–Euler τ node by
+    // node, the other form of ∂τ, always cost more here too (6717 operations against 6182)
+    // and is not solved, which keeps regeneration under 3 s.
+    let tangents = forms
+        .into_iter()
+        .filter(|(f, _)| !vectorised && *f == TANGENTS_FORM);
+    for (form, [by_q, by_qd]) in tangents {
         // ∂τ at the computed q̈: the input q̈ replaced by its nodes.
         let roots: Vec<NodeId> = by_q.iter().chain(&by_qd).copied().collect();
         let src = dag.clone();
@@ -218,8 +423,19 @@ fn forward_dynamics_derivatives(p: Physical) -> Result<Option<GeneratedFunction>
         }
         plans.push((form, solved));
     }
-    let name = "forward_dynamics_derivatives_physical";
-    let summary = "Forward dynamics q̈ and its derivatives ∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ = M⁻¹ with the physical parameters (geometry, masses, inertia tensors) at run time, by one unrolled LDLᵀ of M";
+    let (name, summary, uses) = if vectorised {
+        (
+            "forward_dynamics_derivatives_physical_vectorised",
+            "Forward dynamics q̈ and its derivatives ∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ = M⁻¹ with the physical parameters (geometry, masses, inertia tensors) at run time, by one unrolled LDLᵀ of M, four directions per SIMD register",
+            "use crate::{Geometry, InertialParams}; use super::forward_dynamics_derivatives_physical::ForwardDynamicsDerivativesPhysical;",
+        )
+    } else {
+        (
+            "forward_dynamics_derivatives_physical",
+            "Forward dynamics q̈ and its derivatives ∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ = M⁻¹ with the physical parameters (geometry, masses, inertia tensors) at run time, by one unrolled LDLᵀ of M",
+            USES,
+        )
+    };
     let upper: Vec<(usize, usize)> = (0..6).flat_map(|a| (a..6).map(move |b| (a, b))).collect();
     let plan = |form: &str, [by_q, by_qd]: [Vec<NodeId>; 2]| {
         let jac = |field: &str, x: &str, nodes: Vec<NodeId>| OutputValue {
@@ -232,9 +448,7 @@ fn forward_dynamics_derivatives(p: Physical) -> Result<Option<GeneratedFunction>
                 .map(|e| format!("∂q̈{}/∂{x}{}: −M⁻¹ ∂τ/∂{x}, {form}", e / 6 + 1, e % 6 + 1))
                 .collect(),
         };
-        FunctionPlan {
-            name: name.into(),
-            doc: vec![
+        let mut doc = vec![
                 " q̈ = M⁻¹(τ − C q̇ − G) and its derivatives from the geometry, the masses and the inertia".into(),
                 " tensors about the centres of mass, for gravity g0 along base −z.".into(),
                 String::new(),
@@ -243,7 +457,21 @@ fn forward_dynamics_derivatives(p: Physical) -> Result<Option<GeneratedFunction>
                 " differentiated symbolically at that q̈, each column solved with the same factorisation,".into(),
                 " and M⁻¹ = L⁻ᵀ D⁻¹ L⁻¹. The results are valid only if every pivot `d` is positive; the caller".into(),
                 " checks that. Branch-free and allocation-free; NaN or infinite inputs propagate.".into(),
-            ],
+            ];
+        if vectorised {
+            doc.extend([
+                String::new(),
+                " Vectorised: the tangents of ∂τ along q1, q2, q̇1, q̇2, then q3, q4, q̇3, q̇4, then q5, q6, q̇5,".into(),
+                " q̇6 in the four lanes of [`crate::F64x4`], and each group's columns solved at once; the".into(),
+                " rest is computed once, in every lane. The same values as".into(),
+                " [`forward_dynamics_derivatives_physical`](super::forward_dynamics_derivatives_physical::forward_dynamics_derivatives_physical)".into(),
+                " to rounding, in fewer instructions where `F64x4` is one AVX register.".into(),
+            ]);
+        }
+        FunctionPlan {
+            lanes: lanes.clone(),
+            name: name.into(),
+            doc,
             params: [vec![Param::Q, Param::Qd, Param::Tau], PHYSICAL_PARAMS.to_vec()].concat(),
             output_struct: "ForwardDynamicsDerivativesPhysical".into(),
             struct_doc: vec![
@@ -251,7 +479,7 @@ fn forward_dynamics_derivatives(p: Physical) -> Result<Option<GeneratedFunction>
                     .into(),
                 " the upper triangle of M⁻¹ = ∂q̈/∂τ and the pivots of M.".into(),
             ],
-            define_struct: true,
+            define_struct: !vectorised,
             outputs: vec![
                 OutputValue {
                     field: "qdd".into(),
@@ -296,16 +524,18 @@ fn forward_dynamics_derivatives(p: Physical) -> Result<Option<GeneratedFunction>
     let mut f = finish_emitted(
         name,
         summary,
-        USES,
+        uses,
         &dag,
         &plan,
         OpCount::default(),
         emitted,
         proc_macro2::TokenStream::new(),
     )?;
-    f.stats.candidates = listed;
+    if !vectorised {
+        f.stats.candidates = listed;
+    }
     f.canonical = Some(
-        crate::specialise::Canonical::boxed(&dag, &plan, USES, summary, false)
+        crate::specialise::Canonical::boxed(&dag, &plan, uses, summary, false)
             .with_optimised(optimised),
     );
     Ok(Some(f))
@@ -315,6 +545,36 @@ fn forward_dynamics_derivatives(p: Physical) -> Result<Option<GeneratedFunction>
 mod tests {
     use super::*;
     use dynamics_spec::InputId;
+
+    /// Each lane of the vectorised tangents is the tangent along that lane's direction, by
+    /// exact value fingerprints (the integers modulo 2⁶¹ − 1, lane constants valued in the
+    /// lane), entry by entry against the one-direction tangents; a wrong lane constant,
+    /// lane or group fails.
+    #[test]
+    fn the_vectorised_tangents_are_the_one_direction_tangents_exactly() {
+        let spec = dynamics_spec::load_appendix().unwrap_or_else(|d| panic!("{d}"));
+        let p = physical(&spec)
+            .unwrap_or_else(|e| panic!("{e}"))
+            .expect("the appendix has a model");
+        let (name, [by_q, by_qd]) = &p.forms[1];
+        assert_eq!(*name, "tangents of the Newton–Euler recursion");
+        let one: Vec<NodeId> = by_q.iter().chain(by_qd).copied().collect();
+        let (nodes, lanes) = vectorised_entries(&p.vectorised);
+        let lanes = crate::emit::Lanes {
+            constants: p.lane_constants.clone(),
+            of_roots: lanes.concat(),
+        };
+        let roots = nodes.concat();
+        let leaves = crate::emit::hash::Leaves::default();
+        let want = crate::emit::hash::fingerprints(&p.dag, &one);
+        let got = crate::emit::hash::lane_fingerprints(&p.dag, &roots, &leaves, &lanes);
+        assert_eq!(got, want);
+        // A lane read from its neighbour is told apart.
+        let mut shifted = lanes.clone();
+        shifted.of_roots[1] = (shifted.of_roots[1] + 1) % 4;
+        let bad = crate::emit::hash::lane_fingerprints(&p.dag, &roots, &leaves, &shifted);
+        assert_ne!(bad[1], want[1]);
+    }
 
     /// The two forms of ∂τ are one function: at seeded points of the appendix's model they
     /// agree, and the bias is τ at q̈ = 0 (τ − bias = M q̈ with the composite-body M).

@@ -152,6 +152,7 @@ fn derive_function(
         params.push(Param::GravityMagnitude);
     }
     let plan = FunctionPlan {
+        lanes: None,
         name: name.to_string(),
         doc: vec![
             format!(" {summary}, for the {}.", info.title),
@@ -220,6 +221,7 @@ fn derive_mass(
                 })
                 .collect();
             let plan = FunctionPlan {
+                lanes: None,
                 name: "mass_matrix".to_string(),
                 doc: vec![
                     format!(" {summary}, for the {}.", info.title),

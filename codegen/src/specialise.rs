@@ -482,7 +482,10 @@ pub(crate) fn module(
             s.source
         );
         let source = crate::format_module_with(&header, module, tokens, &doc, &emitted.comments)?
-            .replace("T: crate::Real", "T: super::Real");
+            // `Real` through the module's re-export; a vectorised function's lane type
+            // from the crate that defines it.
+            .replace("crate::Real", "super::Real")
+            .replace("crate::F64x4", &format!("{}::F64x4", s.real_crate));
         let source = sibling_links(&source, &specialised, s.real_crate);
         Ok((
             GeneratedFile {
@@ -585,6 +588,7 @@ mod tests {
         let c = Canonical {
             dag: d.clone(),
             plan: FunctionPlan {
+                lanes: None,
                 name: "f".into(),
                 doc: Vec::new(),
                 params: vec![Param::Q, Param::BaseParams],

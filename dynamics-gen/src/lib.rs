@@ -118,6 +118,7 @@ pub mod raw {
     pub use crate::generated::forward_dynamics_derivatives_physical::{
         ForwardDynamicsDerivativesPhysical, forward_dynamics_derivatives_physical,
     };
+    pub use crate::generated::forward_dynamics_derivatives_physical_vectorised::forward_dynamics_derivatives_physical_vectorised;
     pub use crate::generated::forward_dynamics_physical::forward_dynamics_physical;
     pub use crate::generated::forward_dynamics_physical_prepared::forward_dynamics_physical_prepared;
     pub use crate::generated::gravity::{GravityTorques, gravity_torques};
@@ -127,6 +128,7 @@ pub mod raw {
         InverseDynamicsDerivatives, inverse_dynamics_derivatives,
     };
     pub use crate::generated::inverse_dynamics_derivatives_physical::inverse_dynamics_derivatives_physical;
+    pub use crate::generated::inverse_dynamics_derivatives_physical_vectorised::inverse_dynamics_derivatives_physical_vectorised;
     pub use crate::generated::inverse_dynamics_physical::inverse_dynamics_physical;
     pub use crate::generated::inverse_dynamics_physical_prepared::inverse_dynamics_physical_prepared;
     pub use crate::generated::kinematics::{KinematicsValues, link_kinematics};

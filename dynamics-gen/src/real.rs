@@ -100,6 +100,23 @@ impl F64x4 {
         self.0.to_array()
     }
 
+    /// The vector of four lanes.
+    #[must_use]
+    #[inline(always)]
+    pub fn from_array(lanes: [f64; 4]) -> Self {
+        F64x4(wide::f64x4::from(lanes))
+    }
+
+    /// Lane `k` (0…3); the generated vectorised functions read their outputs so.
+    ///
+    /// # Panics
+    /// If `k` is not a lane (the generated code asks for lanes 0…3 only).
+    #[must_use]
+    #[inline(always)]
+    pub fn lane(self, k: usize) -> f64 {
+        self.0.to_array()[k]
+    }
+
     /// Six lane-vectors from four states of six values each.
     #[must_use]
     pub fn from_states(states: &[[f64; 6]; 4]) -> [Self; 6] {

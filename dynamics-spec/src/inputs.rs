@@ -33,6 +33,11 @@ pub enum InputKind {
     /// on every call (codegen's `hoist`). Made by codegen alone, named by no spec: its
     /// name starts with `@`, which no identifier of the language does.
     Hoisted(u16),
+    /// The k-th lane constant of a function that computes several directions of a
+    /// derivative at once, one per SIMD lane (codegen's vectorised derivatives): a whole
+    /// number in each lane, the seed of that lane's direction. Made by codegen alone, named
+    /// by no spec: its name starts with `%`, which no identifier of the language does.
+    Lane(u8),
 }
 
 /// How many parameters a model may declare itself.
@@ -40,6 +45,9 @@ pub const MAX_DECLARED: u8 = 128;
 
 /// How many values a prepared parameter set may hold ([`InputKind::Hoisted`]).
 pub const MAX_HOISTED: u16 = 1024;
+
+/// How many lane constants one vectorised function may use ([`InputKind::Lane`]).
+pub const MAX_LANE_CONSTANTS: u8 = 64;
 
 /// How many gravity parameters `pg1`, `pg2`, … the language knows.
 pub const MAX_GRAVITY_PARAMS: u8 = 16;
@@ -122,6 +130,9 @@ fn build_inputs() -> Vec<InputDef> {
     for k in 0..MAX_HOISTED {
         push(format!("@{k}"), InputKind::Hoisted(k));
     }
+    for k in 0..MAX_LANE_CONSTANTS {
+        push(format!("%{k}"), InputKind::Lane(k));
+    }
     v
 }
 
@@ -152,8 +163,16 @@ impl InputId {
     /// The id of the k-th hoisted value ([`InputKind::Hoisted`]); `None` from
     /// [`MAX_HOISTED`] on.
     pub fn hoisted(k: u16) -> Option<InputId> {
-        // The hoisted values are the table's last entries, in order.
-        (k < MAX_HOISTED).then(|| InputId((INPUTS.len() - usize::from(MAX_HOISTED)) as u16 + k))
+        // The hoisted values come just before the lane constants, in order.
+        let first = INPUTS.len() - usize::from(MAX_LANE_CONSTANTS) - usize::from(MAX_HOISTED);
+        (k < MAX_HOISTED).then(|| InputId(first as u16 + k))
+    }
+    /// The id of the k-th lane constant ([`InputKind::Lane`]); `None` from
+    /// [`MAX_LANE_CONSTANTS`] on.
+    pub fn lane(k: u8) -> Option<InputId> {
+        // The lane constants are the table's last entries, in order.
+        let first = INPUTS.len() - usize::from(MAX_LANE_CONSTANTS);
+        (k < MAX_LANE_CONSTANTS).then(|| InputId((first + usize::from(k)) as u16))
     }
     /// The id of the input of the given kind, if there is one (there is no `p8`).
     pub fn of(kind: InputKind) -> Option<InputId> {

@@ -25,7 +25,7 @@ pub use diagnostic::{Diagnostic, Diagnostics};
 pub use eval::{Evaluator, Number, Printed};
 pub use inputs::{
     GEOMETRY, INPUTS, InputDef, InputId, InputKind, MAX_DECLARED, MAX_GRAVITY_PARAMS, MAX_HOISTED,
-    TENSOR_ENTRIES, input_by_name,
+    MAX_LANE_CONSTANTS, TENSOR_ENTRIES, input_by_name,
 };
 pub use key::Key;
 pub use model::{Axis, Body, Inertia, Joint, JointAngle, Model, Rotation};

@@ -349,6 +349,75 @@ fn physical_torque_derivatives_equal_the_base_parameter_ones() {
     eprintln!("physical ∂τ against the base-parameter ∂τ: worst {worst:.1e}");
 }
 
+/// The vectorised ∂τ (four directions per `F64x4`) and the one that takes one direction at
+/// a time are two emissions of two derivations (the recursion's tangents along groups of
+/// directions with lane constants as seeds, and along each direction alone): raw, so that
+/// both are checked whichever one the facade calls on this target.
+#[test]
+fn vectorised_torque_derivatives_equal_the_one_direction_ones() {
+    use dynamics_gen::raw;
+    let mut rng = Rng::new(914);
+    let mut worst: f64 = 0.0;
+    for k in 0..STATES * 10 {
+        let c = case(&mut rng);
+        let (q, qd, qdd) = (c.q.into(), c.qd.into(), c.x.into());
+        let g0 = c.params.g0;
+        let v =
+            raw::inverse_dynamics_derivatives_physical_vectorised(&q, &qd, &qdd, &c.g, &c.ip, g0);
+        let s = raw::inverse_dynamics_derivatives_physical(&q, &qd, &qdd, &c.g, &c.ip, g0);
+        for (what, got, want) in [
+            ("∂τ/∂q", v.dtau_dq, s.dtau_dq),
+            ("∂τ/∂q̇", v.dtau_dqd, s.dtau_dqd),
+        ] {
+            let scale = want.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(1e-300);
+            for (e, (a, b)) in got.iter().zip(&want).enumerate() {
+                let err = (a - b).abs() / scale;
+                assert!(
+                    err <= 1e-12,
+                    "state {k}: {what} entry {e}: vectorised {a} against {b} ({err:e} of the largest entry)"
+                );
+                worst = worst.max(err);
+            }
+        }
+    }
+    eprintln!("vectorised ∂τ against one direction at a time: worst {worst:.1e}");
+}
+
+/// The vectorised forward-dynamics derivatives against the ones that take one direction
+/// at a time, every output array, raw (as for ∂τ above).
+#[test]
+fn vectorised_forward_dynamics_derivatives_equal_the_one_direction_ones() {
+    use dynamics_gen::raw;
+    let mut rng = Rng::new(915);
+    let mut worst: f64 = 0.0;
+    for k in 0..STATES * 10 {
+        let c = case(&mut rng);
+        let (q, qd, tau) = (c.q.into(), c.qd.into(), c.x.into());
+        let g0 = c.params.g0;
+        let v =
+            raw::forward_dynamics_derivatives_physical_vectorised(&q, &qd, &tau, &c.g, &c.ip, g0);
+        let s = raw::forward_dynamics_derivatives_physical(&q, &qd, &tau, &c.g, &c.ip, g0);
+        for (what, got, want) in [
+            ("q̈", &v.qdd[..], &s.qdd[..]),
+            ("∂q̈/∂q", &v.dqdd_dq[..], &s.dqdd_dq[..]),
+            ("∂q̈/∂q̇", &v.dqdd_dqd[..], &s.dqdd_dqd[..]),
+            ("M⁻¹", &v.minv[..], &s.minv[..]),
+            ("pivots", &v.d[..], &s.d[..]),
+        ] {
+            let scale = want.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(1e-300);
+            for (e, (a, b)) in got.iter().zip(want).enumerate() {
+                let err = (a - b).abs() / scale;
+                assert!(
+                    err <= 1e-11,
+                    "state {k}: {what} entry {e}: vectorised {a} against {b} ({err:e} of the largest entry)"
+                );
+                worst = worst.max(err);
+            }
+        }
+    }
+    eprintln!("vectorised ∂q̈ against one direction at a time: worst {worst:.1e}");
+}
+
 /// The largest of |a − b| over the entries, relative to the largest |b|.
 fn rel(a: &Matrix6<f64>, b: &Matrix6<f64>) -> f64 {
     (a - b).amax() / b.amax().max(1e-300)

@@ -142,7 +142,7 @@ fn specialised_functions_equal_the_run_time_ones_with_the_same_parameters() {
     let (b, g, g0) = (&p.base, &p.gravity, p.g0);
     let (geo, ip) = (Geometry::example(), InertialParams::example());
     let mut rng = Rng::new(0x5eed_0009);
-    let mut worst = [0.0f64; 18];
+    let mut worst = [0.0f64; 24];
     for _ in 0..STATES {
         let q = rng.angles();
         let qd = rng.vec6(-3.0, 3.0);
@@ -195,6 +195,12 @@ fn specialised_functions_equal_the_run_time_ones_with_the_same_parameters() {
             ),
             raw::inverse_dynamics_derivatives_physical(&q, &qd, &qdd, &geo, &ip, g0),
         );
+        let (dvec_ex, dvec_rt) = (
+            ex::inverse_dynamics_derivatives_physical_vectorised::inverse_dynamics_derivatives_physical_vectorised(
+                &q, &qd, &qdd,
+            ),
+            raw::inverse_dynamics_derivatives_physical_vectorised(&q, &qd, &qdd, &geo, &ip, g0),
+        );
         // The state's q̈ as torques, as for forward_dynamics_physical.
         let (fdd_ex, fdd_rt) = (
             ex::forward_dynamics_derivatives_physical::forward_dynamics_derivatives_physical(
@@ -202,16 +208,28 @@ fn specialised_functions_equal_the_run_time_ones_with_the_same_parameters() {
             ),
             raw::forward_dynamics_derivatives_physical(&q, &qd, &qdd, &geo, &ip, g0),
         );
+        let (fvec_ex, fvec_rt) = (
+            ex::forward_dynamics_derivatives_physical_vectorised::forward_dynamics_derivatives_physical_vectorised(
+                &q, &qd, &qdd,
+            ),
+            raw::forward_dynamics_derivatives_physical_vectorised(&q, &qd, &qdd, &geo, &ip, g0),
+        );
         let errs = errs.into_iter().chain([
             rel(&minv!(&minv_ex), &minv!(&minv_rt)),
             rel(&minv_ex.d, &minv_rt.d),
             rel(&dtau_ex.dtau_dq, &dtau_rt.dtau_dq),
             rel(&dtau_ex.dtau_dqd, &dtau_rt.dtau_dqd),
+            rel(&dvec_ex.dtau_dq, &dvec_rt.dtau_dq),
+            rel(&dvec_ex.dtau_dqd, &dvec_rt.dtau_dqd),
             rel(&fdd_ex.qdd, &fdd_rt.qdd),
             rel(&fdd_ex.dqdd_dq, &fdd_rt.dqdd_dq),
             rel(&fdd_ex.dqdd_dqd, &fdd_rt.dqdd_dqd),
             rel(&fdd_ex.minv, &fdd_rt.minv),
             rel(&fdd_ex.d, &fdd_rt.d),
+            rel(&fvec_ex.qdd, &fvec_rt.qdd),
+            rel(&fvec_ex.dqdd_dq, &fvec_rt.dqdd_dq),
+            rel(&fvec_ex.dqdd_dqd, &fvec_rt.dqdd_dqd),
+            rel(&fvec_ex.minv, &fvec_rt.minv),
         ]);
         for (w, e) in worst.iter_mut().zip(errs) {
             *w = w.max(e);
@@ -231,11 +249,17 @@ fn specialised_functions_equal_the_run_time_ones_with_the_same_parameters() {
         "M⁻¹'s pivots",
         "∂τ/∂q physical",
         "∂τ/∂q̇ physical",
+        "∂τ/∂q physical vectorised",
+        "∂τ/∂q̇ physical vectorised",
         "∂q̈ physical: q̈",
         "∂q̈ physical: ∂q̈/∂q",
         "∂q̈ physical: ∂q̈/∂q̇",
         "∂q̈ physical: M⁻¹",
         "∂q̈ physical: pivots",
+        "∂q̈ physical vectorised: q̈",
+        "∂q̈ physical vectorised: ∂q̈/∂q",
+        "∂q̈ physical vectorised: ∂q̈/∂q̇",
+        "∂q̈ physical vectorised: M⁻¹",
     ];
     println!(
         "worst relative difference ({}): {worst:?}",
@@ -263,7 +287,9 @@ fn a_changed_parameter_file_makes_the_check_fail() {
         "mass_matrix_physical",
         "mass_matrix_inverse",
         "inverse_dynamics_derivatives_physical",
+        "inverse_dynamics_derivatives_physical_vectorised",
         "forward_dynamics_derivatives_physical",
+        "forward_dynamics_derivatives_physical_vectorised",
     ] {
         assert!(err.contains(&format!("example_robot/{file}.rs")), "{err}");
     }

@@ -49,14 +49,12 @@ fn cross(dag: &mut Dag, a: Vec3, da: Tangent, b: Vec3, db: Tangent) -> Tangent {
     sum(dag, &[left, right])
 }
 
-/// e × u for the unit vector e along `axis`, scaled by the whole number `k`: no
-/// multiplication for k = ±1.
-fn axis_cross(dag: &mut Dag, axis: Axis, u: Vec3, k: i64) -> Vec3 {
+/// e × u for the unit vector e along `axis`, scaled by `kk` (a whole number, no
+/// multiplication for ±1, or a lane seed).
+fn axis_cross(dag: &mut Dag, axis: Axis, u: Vec3, kk: NodeId) -> Vec3 {
     let a = axis_index(axis);
     let (i, j) = ((a + 1) % 3, (a + 2) % 3);
     let zero = dag.constant(0.0);
-    // Coefficients are whole numbers of at most 16 (checked with the model).
-    let kk = dag.constant(k as f64);
     let mut out = [zero; 3];
     let ni = dag.neg(u.0[j]);
     out[i] = dag.mul(&[kk, ni]);
@@ -65,22 +63,37 @@ fn axis_cross(dag: &mut Dag, axis: Axis, u: Vec3, k: i64) -> Vec3 {
 }
 
 /// The tangent of u = `link.to_child(w)` (`u` the recursion's node), with `dtheta` =
-/// ∂θ/∂(direction): to_child(∂w) + u × e ∂θ.
-fn to_child(dag: &mut Dag, link: &FrameLink, u: Vec3, dw: Tangent, dtheta: i64) -> Tangent {
+/// ∂θ/∂(direction) (`None`: zero): to_child(∂w) + u × e ∂θ.
+fn to_child(
+    dag: &mut Dag,
+    link: &FrameLink,
+    u: Vec3,
+    dw: Tangent,
+    dtheta: Option<NodeId>,
+) -> Tangent {
     let carried = dw.map(|dw| link.to_child(dag, dw));
-    let turned = match link.joint {
+    let turned = match (link.joint, dtheta) {
         // u × e = −(e × u).
-        Some((axis, _, _)) if dtheta != 0 => Some(axis_cross(dag, axis, u, -dtheta)),
+        (Some((axis, _, _)), Some(k)) => {
+            let minus = dag.neg(k);
+            Some(axis_cross(dag, axis, u, minus))
+        }
         _ => None,
     };
     sum(dag, &[carried, turned])
 }
 
 /// The tangent of `link.to_parent(v)`.
-fn to_parent(dag: &mut Dag, link: &FrameLink, v: Vec3, dv: Tangent, dtheta: i64) -> Tangent {
+fn to_parent(
+    dag: &mut Dag,
+    link: &FrameLink,
+    v: Vec3,
+    dv: Tangent,
+    dtheta: Option<NodeId>,
+) -> Tangent {
     let carried = dv.map(|dv| link.to_parent(dag, dv));
-    let turned = match link.joint {
-        Some((axis, _, _)) if dtheta != 0 => {
+    let turned = match (link.joint, dtheta) {
+        (Some((axis, _, _)), Some(dtheta)) => {
             let u = link.turned(dag, v);
             let e_u = axis_cross(dag, axis, u, dtheta);
             Some(e_u.rotate(dag, link.rotation))
@@ -150,13 +163,33 @@ fn coefficients(model: &Model, i: usize, d: Direction) -> (i64, i64) {
     }
 }
 
-/// The tangent of every joint force along `d`, joints ascending as in
-/// [`super::dynamics::joint_forces`].
+/// Makes the node of a seed from its whole-number value in each lane: a constant for one
+/// direction, a lane constant of the emitted code for several.
+type SeedNode<'a> = dyn FnMut(&mut Dag, &[i64]) -> NodeId + 'a;
+
+/// ∂θ_i and ∂θ̇_i of body i's joint along `lanes` (one direction per lane), each `None` if
+/// zero in every lane.
+fn seeds(
+    dag: &mut Dag,
+    model: &Model,
+    i: usize,
+    lanes: &[Direction],
+    seed: &mut SeedNode<'_>,
+) -> (Option<NodeId>, Option<NodeId>) {
+    let (by_q, by_qd): (Vec<i64>, Vec<i64>) =
+        lanes.iter().map(|&d| coefficients(model, i, d)).unzip();
+    let mut node = |ks: &[i64]| ks.iter().any(|&k| k != 0).then(|| seed(dag, ks));
+    (node(&by_q), node(&by_qd))
+}
+
+/// The tangent of every joint force along `lanes` (one direction, or one per SIMD lane),
+/// joints ascending as in [`super::dynamics::joint_forces`].
 fn joint_force_tangents(
     dag: &mut Dag,
     model: &Model,
     r: &Recursion,
-    d: Direction,
+    lanes: &[Direction],
+    seed: &mut SeedNode<'_>,
 ) -> Result<Vec<(u8, NodeId)>, DeriveError> {
     let n = model.bodies.len();
     let k = &r.kinematics;
@@ -166,7 +199,7 @@ fn joint_force_tangents(
     let mut d_a_origin: Vec<Tangent> = vec![None; n];
     let mut d_a_com: Vec<Tangent> = vec![None; n];
     for (i, body) in model.bodies.iter().enumerate() {
-        let (dtheta, dtheta_rate) = coefficients(model, i, d);
+        let (dtheta, dtheta_rate) = seeds(dag, model, i, lanes, seed);
         let link = k.frames[i];
         let origin = link.origin;
         let com = r.coms[i];
@@ -200,11 +233,7 @@ fn joint_force_tangents(
             Joint::Revolute { axis, angle } => {
                 let rate = combination(dag, angle, InputKind::Qd)?;
                 let spin = Vec3::along(dag, *axis, rate);
-                let dspin = (dtheta_rate != 0).then(|| {
-                    // Coefficients are whole numbers of at most 16 (checked with the model).
-                    let kk = dag.constant(dtheta_rate as f64);
-                    Vec3::along(dag, *axis, kk)
-                });
+                let dspin = dtheta_rate.map(|kk| Vec3::along(dag, *axis, kk));
                 (spin, dspin)
             }
         };
@@ -241,7 +270,7 @@ fn joint_force_tangents(
         d_force[i] = sum(dag, &[d_force[i], df_in]);
         d_moment[i] = sum(dag, &[d_moment[i], die, dgyro, dlever]);
         if let Some(p) = model.bodies[i].parent {
-            let (dtheta, _) = coefficients(model, i, d);
+            let (dtheta, _) = seeds(dag, model, i, lanes, seed);
             let link = k.frames[i];
             let df = to_parent(dag, &link, r.force[i], d_force[i], dtheta);
             let dm = to_parent(dag, &link, r.moment[i], d_moment[i], dtheta);
@@ -271,7 +300,9 @@ pub fn torque_derivatives(
     .enumerate()
     {
         for i in 0..6u8 {
-            let column = joint_force_tangents(dag, model, r, make(i + 1))?;
+            // Coefficients are whole numbers of at most 16 (checked with the model).
+            let mut constant = |dag: &mut Dag, ks: &[i64]| dag.constant(ks[0] as f64);
+            let column = joint_force_tangents(dag, model, r, &[make(i + 1)], &mut constant)?;
             if column.iter().map(|&(j, _)| j).ne(1..=6) {
                 return Err(DeriveError(
                     "the model's joint forces are not those of q1…q6".into(),
@@ -283,4 +314,45 @@ pub fn torque_derivatives(
         }
     }
     Ok(out)
+}
+
+/// A group of directions whose tangents are computed together, one per SIMD lane.
+pub type LaneGroup = Vec<LaneDirection>;
+
+/// A direction of a lane group: `(false, j)` is q_j, `(true, j)` is q̇_j.
+pub type LaneDirection = (bool, u8);
+
+/// The tangents of the joint forces along each group of directions at once: entry k of a
+/// group's result is the tangent of τ_(k+1), whose lane ℓ is its derivative along the
+/// group's ℓ-th direction. `lane` makes the node of a lane constant from its value in each
+/// lane (whole numbers: the joint angles' coefficients).
+pub fn torque_tangent_lanes(
+    dag: &mut Dag,
+    model: &Model,
+    r: &Recursion,
+    groups: &[LaneGroup],
+    lane: &mut SeedNode<'_>,
+) -> Result<Vec<[NodeId; 6]>, DeriveError> {
+    groups
+        .iter()
+        .map(|g| {
+            let dirs: Vec<Direction> = g
+                .iter()
+                .map(|&(rate, j)| {
+                    if rate {
+                        Direction::Velocity(j)
+                    } else {
+                        Direction::Position(j)
+                    }
+                })
+                .collect();
+            let column = joint_force_tangents(dag, model, r, &dirs, lane)?;
+            if column.iter().map(|&(j, _)| j).ne(1..=6) {
+                return Err(DeriveError(
+                    "the model's joint forces are not those of q1…q6".into(),
+                ));
+            }
+            Ok(std::array::from_fn(|k| column[k].1))
+        })
+        .collect()
 }

@@ -232,9 +232,56 @@ pub fn fingerprints_with(dag: &Dag, roots: &[NodeId], leaves: &Leaves) -> Vec<St
         .collect()
 }
 
+/// The fingerprints of a vectorised function's output entries: root r valued in lane
+/// `lanes.of_roots[r]`, each lane constant ([`dynamics_spec::InputKind::Lane`]) being its
+/// whole number in that lane. An entry so gets the fingerprint of the same derivative
+/// computed one direction at a time.
+pub fn lane_fingerprints(
+    dag: &Dag,
+    roots: &[NodeId],
+    leaves: &Leaves,
+    lanes: &crate::emit::Lanes,
+) -> Vec<String> {
+    let per_lane: Vec<Vec<Vec<u64>>> = (0..4)
+        .map(|l| residues_in_lane(dag, roots, leaves, Some((&lanes.constants, l))))
+        .collect();
+    (0..roots.len())
+        .map(|r| {
+            let lane = usize::from(lanes.of_roots.get(r).copied().unwrap_or(0)).min(3);
+            let f = per_lane[lane]
+                .iter()
+                .fold(Fnv::new(), |f, point| f.word(point[r]));
+            format!("{:08x}", f.finish() >> 32)
+        })
+        .collect()
+}
+
+/// [`fingerprints_with`], or [`lane_fingerprints`] for a vectorised function.
+pub fn plan_fingerprints(
+    dag: &Dag,
+    roots: &[NodeId],
+    leaves: &Leaves,
+    lanes: Option<&crate::emit::Lanes>,
+) -> Vec<String> {
+    match lanes {
+        Some(l) => lane_fingerprints(dag, roots, leaves, l),
+        None => fingerprints_with(dag, roots, leaves),
+    }
+}
+
 /// The residue of each root at each of the [`POINTS`] points of [`fingerprints`]
 /// (`[point][root]`), hoisted inputs valued by `leaves`.
 pub fn residues_with(dag: &Dag, roots: &[NodeId], leaves: &Leaves) -> Vec<Vec<u64>> {
+    residues_in_lane(dag, roots, leaves, None)
+}
+
+/// [`residues_with`], with the lane constants valued in one lane (`None`: as inputs).
+fn residues_in_lane(
+    dag: &Dag,
+    roots: &[NodeId],
+    leaves: &Leaves,
+    lane: Option<(&[[i8; 4]], usize)>,
+) -> Vec<Vec<u64>> {
     let reachable = dag.reachable(roots);
     let mut val = vec![0u64; dag.len()];
     let mut out = Vec::with_capacity(POINTS as usize);
@@ -243,9 +290,17 @@ pub fn residues_with(dag: &Dag, roots: &[NodeId], leaves: &Leaves) -> Vec<Vec<u6
         for &id in &reachable {
             let v = match dag.node(id) {
                 Node::Const(b) => residue_of_f64(f64::from_bits(*b)),
-                Node::Input(i) => match leaves.get(*i) {
-                    Some((_, r)) => r[point as usize],
-                    None => random_residue(point, i.name().as_bytes()),
+                Node::Input(i) => match (leaves.get(*i), i.kind(), lane) {
+                    (Some((_, r)), _, _) => r[point as usize],
+                    (None, dynamics_spec::InputKind::Lane(k), Some((constants, l))) => {
+                        // A lane constant that the table lacks is a bug; it then gets
+                        // the residue of an input, so that the fingerprint check fails.
+                        match constants.get(usize::from(k)) {
+                            Some(c) => residue_of_f64(f64::from(c[l])),
+                            None => random_residue(point, i.name().as_bytes()),
+                        }
+                    }
+                    (None, ..) => random_residue(point, i.name().as_bytes()),
                 },
                 Node::SinQ(q) => circle(*q).0,
                 Node::CosQ(q) => circle(*q).1,

@@ -82,6 +82,18 @@ pub struct FunctionPlan {
     pub define_struct: bool,
     /// The outputs, in order.
     pub outputs: Vec<OutputValue>,
+    /// `Some` for a vectorised function: several directions of a derivative at once, one
+    /// per lane of `crate::F64x4`, each output entry one lane of a vector value.
+    pub lanes: Option<Lanes>,
+}
+
+/// The lanes of a vectorised function ([`FunctionPlan::lanes`]).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Lanes {
+    /// The value of lane constant k ([`InputKind::Lane`]) in each of the four lanes.
+    pub constants: Vec<[i8; 4]>,
+    /// The lane of each output entry, in the order of [`FunctionPlan::roots`].
+    pub of_roots: Vec<u8>,
 }
 
 impl FunctionPlan {
@@ -236,6 +248,8 @@ fn input_tokens(id: InputId, names: &InputNames<'_>) -> TokenStream {
             quote!(pg.#f)
         }
         InputKind::GravityMagnitude => quote!(g0),
+        // Defined at the top of a vectorised function from its constants.
+        InputKind::Lane(k) => format_ident!("lane{}", k).into_token_stream(),
     }
 }
 
@@ -271,6 +285,7 @@ pub(crate) fn splat_name(id: InputId, names: &InputNames<'_>) -> Ident {
         InputKind::Qd(i) => format_ident!("qd{}", i),
         InputKind::Qdd(i) => format_ident!("qdd{}", i),
         InputKind::Tau(i) => format_ident!("tau{}", i),
+        InputKind::Lane(k) => format_ident!("lane{}", k),
     }
 }
 
@@ -669,7 +684,11 @@ pub fn emit_named(dag: &Dag, plan: &FunctionPlan, names: &InputNames<'_>) -> Emi
     let default_leaves = hash::Leaves::default();
     let leaves = names.leaves.unwrap_or(&default_leaves);
     let uses = count_uses(dag, &roots);
-    let generic = plan.params.contains(&Param::Q);
+    // A vectorised function computes in `crate::F64x4` throughout (its body written as a
+    // generic one's, with `T` that type) behind a signature of `f64`s.
+    let lanes = plan.lanes.as_ref();
+    let vectorised = lanes.is_some();
+    let generic = plan.params.contains(&Param::Q) || vectorised;
     let mut e = Emitter {
         generic,
         splats: BTreeSet::new(),
@@ -730,7 +749,11 @@ pub fn emit_named(dag: &Dag, plan: &FunctionPlan, names: &InputNames<'_>) -> Emi
             .collect();
         let arr = ident(prefix);
         if (1..=6u8).any(|i| used_inputs.contains(&kind_of(i))) {
-            head.extend(quote!(let [#(#names),*] = *#arr;));
+            if vectorised {
+                head.extend(quote!(let [#(#names),*] = #arr.map(T::splat);));
+            } else {
+                head.extend(quote!(let [#(#names),*] = *#arr;));
+            }
         }
     }
     // All sines and cosines in one call: `crate::sin_cos6` reduces and evaluates the six
@@ -746,12 +769,21 @@ pub fn emit_named(dag: &Dag, plan: &FunctionPlan, names: &InputNames<'_>) -> Emi
         };
         let s: Vec<Ident> = (1..=6u8).map(|i| name(&sines, "s", i)).collect();
         let c: Vec<Ident> = (1..=6u8).map(|i| name(&cosines, "c", i)).collect();
-        let call = if generic {
-            quote!(T::sin_cos6(q))
+        if vectorised {
+            // One evaluation of the six angles, then each value in every lane.
+            head.extend(quote!(
+                let (s, c) = <f64 as crate::Real>::sin_cos6(q);
+                let [#(#s),*] = s.map(T::splat);
+                let [#(#c),*] = c.map(T::splat);
+            ));
         } else {
-            quote!(crate::sin_cos6(q))
-        };
-        head.extend(quote!(let ([#(#s),*], [#(#c),*]) = #call;));
+            let call = if generic {
+                quote!(T::sin_cos6(q))
+            } else {
+                quote!(crate::sin_cos6(q))
+            };
+            head.extend(quote!(let ([#(#s),*], [#(#c),*]) = #call;));
+        }
     }
 
     // Shared nodes become temporaries named after what they compute, each written just
@@ -775,7 +807,8 @@ pub fn emit_named(dag: &Dag, plan: &FunctionPlan, names: &InputNames<'_>) -> Emi
             }
         }
     };
-    let fingerprints = hash::fingerprints_with(dag, &roots, leaves);
+    let fingerprints = hash::plan_fingerprints(dag, &roots, leaves, lanes);
+    let mut root_index = 0usize;
     let mut fingerprint = fingerprints.iter();
 
     let mut comments = Vec::new();
@@ -795,7 +828,19 @@ pub fn emit_named(dag: &Dag, plan: &FunctionPlan, names: &InputNames<'_>) -> Emi
             e.current.clone_from(&var);
             temps_before(&mut e, node, &mut body);
             let value = e.operand(node, Ctx::Top);
-            body.extend(quote!(let #var_ident = #value;));
+            match lanes {
+                // One lane of the vector value.
+                Some(l) => {
+                    let lane = Literal::usize_unsuffixed(usize::from(
+                        l.of_roots.get(root_index).copied().unwrap_or(0),
+                    ));
+                    let single = value.clone().into_iter().count() == 1;
+                    let value = if single { value } else { quote!((#value)) };
+                    body.extend(quote!(let #var_ident = #value.lane(#lane);));
+                }
+                None => body.extend(quote!(let #var_ident = #value;)),
+            }
+            root_index += 1;
             let fp = fingerprint.next().cloned().unwrap_or_default();
             let comment = match out.comments.get(k).filter(|c| !c.is_empty()) {
                 Some(c) => format!("{c}{VALUE_MARK}{fp}"),
@@ -813,12 +858,20 @@ pub fn emit_named(dag: &Dag, plan: &FunctionPlan, names: &InputNames<'_>) -> Emi
             } else {
                 fields.push(quote!(#field: #v))
             }
-            let ty = if generic { quote!(T) } else { quote!(f64) };
+            let ty = if generic && !vectorised {
+                quote!(T)
+            } else {
+                quote!(f64)
+            };
             struct_fields.push(quote!(#[doc = #doc] pub #field: #ty));
         } else {
             let n = Literal::usize_unsuffixed(vars.len());
             fields.push(quote!(#field: [#(#vars),*]));
-            let ty = if generic { quote!(T) } else { quote!(f64) };
+            let ty = if generic && !vectorised {
+                quote!(T)
+            } else {
+                quote!(f64)
+            };
             struct_fields.push(quote!(#[doc = #doc] pub #field: [#ty; #n]));
         }
     }
@@ -827,6 +880,15 @@ pub fn emit_named(dag: &Dag, plan: &FunctionPlan, names: &InputNames<'_>) -> Emi
     if generic {
         for &id in &e.splats {
             let name = splat_name(id, names);
+            if let InputKind::Lane(k) = id.kind() {
+                // Not reached without a table entry: the fingerprint check names the bug.
+                let values = lanes
+                    .and_then(|l| l.constants.get(usize::from(k)))
+                    .map_or([0.0; 4], |c| c.map(f64::from))
+                    .map(Literal::f64_unsuffixed);
+                head.extend(quote!(let #name = T::from_array([#(#values),*]);));
+                continue;
+            }
             let value = input_tokens(id, names);
             head.extend(quote!(let #name = T::splat(#value);));
         }
@@ -836,7 +898,11 @@ pub fn emit_named(dag: &Dag, plan: &FunctionPlan, names: &InputNames<'_>) -> Emi
         }
     }
 
-    let scalar = if generic { quote!(T) } else { quote!(f64) };
+    let scalar = if generic && !vectorised {
+        quote!(T)
+    } else {
+        quote!(f64)
+    };
     let params = plan.params.iter().map(|p| match p {
         Param::Q => quote!(q: &[#scalar; 6]),
         Param::Qd => quote!(qd: &[#scalar; 6]),
@@ -860,12 +926,12 @@ pub fn emit_named(dag: &Dag, plan: &FunctionPlan, names: &InputNames<'_>) -> Emi
     } else {
         TokenStream::new()
     };
-    let struct_generics = if generic {
+    let struct_generics = if generic && !vectorised {
         quote!(<T = f64>)
     } else {
         TokenStream::new()
     };
-    let (fn_generics, ret) = if generic {
+    let (fn_generics, ret) = if generic && !vectorised {
         (quote!(<T: crate::Real>), quote!(#sname<T>))
     } else {
         (TokenStream::new(), quote!(#sname))
@@ -886,12 +952,21 @@ pub fn emit_named(dag: &Dag, plan: &FunctionPlan, names: &InputNames<'_>) -> Emi
     } else {
         TokenStream::new()
     };
+    let lane_type = if vectorised {
+        quote!(
+            use crate::Real;
+            type T = crate::F64x4;
+        )
+    } else {
+        TokenStream::new()
+    };
     let tokens = quote! {
         #struct_def
         #(#fdoc)*
         #[must_use]
         pub fn #fname #fn_generics(#(#params),*) -> #ret {
             #fma_import
+            #lane_type
             #head
             #body
             #sname { #(#fields),* }

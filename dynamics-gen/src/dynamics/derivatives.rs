@@ -100,9 +100,12 @@ pub fn forward_dynamics_derivatives(
 /// function: the model's Newton–Euler recursion differentiated symbolically.
 ///
 /// The same derivatives as [`inverse_dynamics_derivatives`] with
-/// `DynamicParams::from_physical(g, ip)` (and `g0`), in fewer operations. Like the other
-/// dynamics functions it never panics: a NaN or infinite input gives NaN in the entries
-/// that depend on it.
+/// `DynamicParams::from_physical(g, ip)` (and `g0`), in fewer operations. Where the target
+/// has AVX, it is the vectorised function (four directions per register,
+/// [`raw::inverse_dynamics_derivatives_physical_vectorised`]); elsewhere the one that
+/// takes one direction at a time, which is then the faster. The two agree to rounding.
+/// Like the other dynamics functions it never panics: a NaN or infinite input gives NaN in
+/// the entries that depend on it.
 #[must_use]
 pub fn inverse_dynamics_derivatives_physical(
     q: &Vector6<f64>,
@@ -112,14 +115,11 @@ pub fn inverse_dynamics_derivatives_physical(
     ip: &InertialParams,
     g0: f64,
 ) -> TorqueDerivatives {
-    let d = raw::inverse_dynamics_derivatives_physical(
-        &(*q).into(),
-        &(*qd).into(),
-        &(*qdd).into(),
-        g,
-        ip,
-        g0,
-    );
+    let (q, qd, qdd) = (&(*q).into(), &(*qd).into(), &(*qdd).into());
+    #[cfg(target_feature = "avx")]
+    let d = raw::inverse_dynamics_derivatives_physical_vectorised(q, qd, qdd, g, ip, g0);
+    #[cfg(not(target_feature = "avx"))]
+    let d = raw::inverse_dynamics_derivatives_physical(q, qd, qdd, g, ip, g0);
     torque_derivatives(&d)
 }
 
@@ -136,7 +136,10 @@ pub(crate) fn torque_derivatives(d: &raw::InverseDynamicsDerivatives) -> TorqueD
 /// function (the Newton–Euler bias, the composite-body M and one unrolled LDLᵀ of it).
 ///
 /// The same values as [`forward_dynamics_derivatives`] with
-/// `DynamicParams::from_physical(g, ip)` (and `g0`).
+/// `DynamicParams::from_physical(g, ip)` (and `g0`). Where the target has AVX, the
+/// vectorised function computes them (four directions per register,
+/// [`raw::forward_dynamics_derivatives_physical_vectorised`]), elsewhere the one that takes
+/// one direction at a time; the two agree to rounding.
 ///
 /// # Errors
 /// In this order: [`DynamicsError::NonFiniteInput`] naming the first NaN or infinite
@@ -155,14 +158,11 @@ pub fn forward_dynamics_derivatives_physical(
 ) -> Result<ForwardDynamicsDerivatives, DynamicsError> {
     super::check_forward_state(q, qd, tau)?;
     super::check_physical_finite(g, ip, g0)?;
-    let f = raw::forward_dynamics_derivatives_physical(
-        &(*q).into(),
-        &(*qd).into(),
-        &(*tau).into(),
-        g,
-        ip,
-        g0,
-    );
+    let (q, qd, tau) = (&(*q).into(), &(*qd).into(), &(*tau).into());
+    #[cfg(target_feature = "avx")]
+    let f = raw::forward_dynamics_derivatives_physical_vectorised(q, qd, tau, g, ip, g0);
+    #[cfg(not(target_feature = "avx"))]
+    let f = raw::forward_dynamics_derivatives_physical(q, qd, tau, g, ip, g0);
     physical_derivatives(&f)
 }
 

@@ -1182,7 +1182,10 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let qdd_6 = t_3ef43;
     // ∂q̈1/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_1 = k0;
-    let t_c1380 = t_d494d + t_d4595;
+    let t_86055 = qd1 * T::fma(-k2, t_1f617, t_29f05);
+    let t_18dae = -k5_4 * qd2;
+    let t_c7a1f = k0_008 * qd2;
+    let t_c9851 = k0_093 * t_01dce;
     let t_8adc8 = qd1 * s2 * qd2;
     let t_8ebb1 = c2 * t_253c7;
     let t_59d79 = -t_8adc8 + t_8ebb1;
@@ -1195,7 +1198,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let t_c2095 = s4 * t_be66c;
     let t_7faa7 = c4 * t_d4448;
     let t_9b8ad = t_f66c4 + t_33f37 + t_1ea39 + t_c2095 + t_7faa7;
-    let t_f02a2 = s6 * t_9b8ad;
+    let t_ee6e6 = c6 * t_9b8ad;
     let t_8513d = c4 * t_be66c;
     let t_e6e55 = s4 * t_d4448;
     let t_d0768 = t_55942 + t_8513d - t_e6e55;
@@ -1205,16 +1208,15 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let t_ae66f = -t_d9802 + t_a6e75 + t_b2cdc + t_dd9e7 + t_c263d - t_13a1d;
     let t_83fae = s5 * t_ae66f;
     let t_ef0e5 = t_8da62 - t_9b308 - t_83fae;
-    let t_fa447 = c6 * t_ef0e5;
-    let t_c09b9 = t_431ea - t_8ec2a - t_f02a2 - t_fa447;
-    let t_f0d1e = k0_158 * t_c09b9;
+    let t_e1461 = s6 * t_ef0e5;
+    let t_d9b31 = -t_26b8e + t_098bc + t_ee6e6 - t_e1461;
     let t_5662f = k0_26 * t_e78cf;
     let t_d7dbc = k0_68
         * T::fma(-s2, t_e78cf, t_355b9 + t_462ad + t_141d2 + t_42697 + t_1a125);
     let t_270fc = t_b371f - t_5662f + t_d7dbc;
     let t_46c37 = t_2aa3b * t_270fc;
     let t_48e77 = T::fma(-k0_67, t_d4448, t_6dccc + t_1f367 + t_34558 + t_46c37);
-    let t_85b08 = s4 * t_48e77;
+    let t_93955 = c4 * t_48e77;
     let t_71c43 = T::fma(-k2, t_29d67, -t_be194);
     let t_77888 = -t_d9802 - t_04b3b + t_c263d - t_13a1d;
     let t_78960 = -t_3f305 - t_22637 - t_96e83 - t_4c5ca;
@@ -1224,10 +1226,6 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
         t_78960,
         T::fma(k0_035, t_77888, T::fma(k0_68, t_71c43, -t_5ba8e)),
     );
-    let t_3ebdc = c4 * t_b7be2;
-    let t_07561 = t_85b08 - t_3ebdc;
-    let t_17eea = c6 * t_07561;
-    let t_93955 = c4 * t_48e77;
     let t_9632e = s4 * t_b7be2;
     let t_110c9 = t_93955 + t_9632e;
     let t_520db = c5 * t_110c9;
@@ -1236,21 +1234,46 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let t_d5aef = t_535b3 + t_84af8 + t_88273 + t_4d737 + t_dbab8;
     let t_6d6b5 = s5 * t_d5aef;
     let t_70a15 = -t_520db - t_6d6b5;
-    let t_c8dd5 = -s6 * t_70a15;
+    let t_a7a50 = c6 * t_70a15;
+    let t_85b08 = s4 * t_48e77;
+    let t_3ebdc = c4 * t_b7be2;
+    let t_07561 = t_85b08 - t_3ebdc;
+    let t_ea688 = s6 * t_07561;
+    let t_0ff8e = -t_26b8e + t_ee6e6 - t_e1461;
+    let t_77da9 = k0_08 * t_0ff8e;
     let t_f7f79 = s5 * t_d0768;
     let t_e676d = c5 * t_ae66f;
     let t_6755a = t_06206 + t_3ef43 - t_f7f79 + t_e676d;
+    let t_be929 = T::fma(
+        k0_02,
+        t_6755a,
+        T::fma(k0_158, t_d9b31, t_442a6 + t_a726b + t_a7a50 + t_ea688 + t_77da9),
+    );
+    let t_f02a2 = s6 * t_9b8ad;
+    let t_fa447 = c6 * t_ef0e5;
+    let t_c09b9 = t_431ea - t_8ec2a - t_f02a2 - t_fa447;
+    let t_f0d1e = k0_158 * t_c09b9;
+    let t_17eea = c6 * t_07561;
+    let t_c8dd5 = -s6 * t_70a15;
     let t_646a9 = t_8ec2a + t_fa447 + t_f02a2;
     let t_d55bc = T::fma(
         -k0_08,
         t_646a9,
         T::fma(k0_01, t_6755a, t_60c29 + t_9d613 + t_f0d1e + t_17eea + t_c8dd5),
     );
+    let t_88f1e = k5 * T::fma(-k0_01, t_d55bc, (-k0_02) * t_be929);
+    let t_83aed = -k0_000495 * t_0ff8e;
+    let t_45aeb = -k0_033 * t_6755a;
+    let t_9af12 = k0_0010400000000000001 * t_646a9;
+    let t_1d521 = k0_0003 * t_ef0e5;
+    let t_b4f97 = -t_06206 + t_f7f79 - t_e676d;
+    let t_2dbf6 = k0_03 * t_b4f97;
+    let t_39305 = k0_0003 * t_9b8ad;
+    let t_8653c = t_f5f81 + t_6136a + t_65e5c - t_7cb96 + t_88f1e + t_83aed + t_45aeb
+        + t_9af12 + t_1d521 + t_2dbf6 + t_39305;
+    let t_c239b = c5 * t_8653c;
     let t_8a57b = s5 * t_110c9;
     let t_9abfe = c5 * t_d5aef;
-    let t_ee6e6 = c6 * t_9b8ad;
-    let t_e1461 = s6 * t_ef0e5;
-    let t_0ff8e = -t_26b8e + t_ee6e6 - t_e1461;
     let t_b6078 = T::fma(
         -k0_01,
         t_0ff8e,
@@ -1267,15 +1290,6 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
         t_b12ec + t_e2a64 + t_3380b + t_14573 + t_60cbe + t_12d29,
     );
     let t_263a4 = c6 * t_52089;
-    let t_d9b31 = -t_26b8e + t_098bc + t_ee6e6 - t_e1461;
-    let t_a7a50 = c6 * t_70a15;
-    let t_ea688 = s6 * t_07561;
-    let t_77da9 = k0_08 * t_0ff8e;
-    let t_be929 = T::fma(
-        k0_02,
-        t_6755a,
-        T::fma(k0_158, t_d9b31, t_442a6 + t_a726b + t_a7a50 + t_ea688 + t_77da9),
-    );
     let t_7b280 = k5 * T::fma(-k0_01, t_b6078, k0_238 * t_be929);
     let t_e17fd = k0_052000000000000005 * t_0ff8e;
     let t_4e612 = k0_000495 * t_6755a;
@@ -1285,52 +1299,14 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let t_eabbd = t_f75cc + t_a34c0 + t_7b280 + t_e17fd + t_4e612 + t_d3512 + t_7aad8;
     let t_310b5 = s6 * t_eabbd;
     let t_3e8aa = k0_03 * t_ef0e5;
-    let t_b4f97 = -t_06206 + t_f7f79 - t_e676d;
     let t_d5120 = k0_0003 * t_b4f97;
     let t_2c17f = -k0_0006 * t_9b8ad;
     let t_6ac53 = t_d7d84 - t_b5833 + t_263a4 - t_310b5 + t_3e8aa + t_d5120 + t_2c17f;
-    let t_6383c = c5 * t_6ac53;
-    let t_88f1e = k5 * T::fma(-k0_01, t_d55bc, (-k0_02) * t_be929);
-    let t_83aed = -k0_000495 * t_0ff8e;
-    let t_45aeb = -k0_033 * t_6755a;
-    let t_9af12 = k0_0010400000000000001 * t_646a9;
-    let t_1d521 = k0_0003 * t_ef0e5;
-    let t_2dbf6 = k0_03 * t_b4f97;
-    let t_39305 = k0_0003 * t_9b8ad;
-    let t_8653c = t_f5f81 + t_6136a + t_65e5c - t_7cb96 + t_88f1e + t_83aed + t_45aeb
-        + t_9af12 + t_1d521 + t_2dbf6 + t_39305;
-    let t_4cc74 = s5 * t_8653c;
-    let t_cd0ef = k0_5 * t_d0768;
+    let t_a7dfd = s5 * t_6ac53;
+    let t_0f9b2 = -k0_009000000000000001 * t_d0768;
     let t_f9aaf = -t_f66c4 - t_7faa7 - t_c2095;
-    let t_f6e5e = k0_005 * t_f9aaf;
-    let t_a9886 = -k0_009000000000000001 * t_ae66f;
-    let t_61fa8 = T::fma(
-        -k0_25,
-        t_5f01f - t_55942 + t_e6e55 - t_8513d,
-        t_3ebdc - t_85b08,
-    );
-    let t_02a6b = c4
-        * T::fma(
-            k3,
-            t_61fa8,
-            t_cdb3d - t_04f8a - t_6383c + t_4cc74 + t_cd0ef + t_f6e5e + t_a9886,
-        );
-    let t_9b0a5 = s6 * t_52089;
-    let t_ba657 = k0_02 * t_9b8ad;
-    let t_6cf41 = -k0_0006 * t_ef0e5;
-    let t_6a6f3 = c6 * t_eabbd;
-    let t_1ac7f = k0_005 * t_d0768;
-    let t_2e062 = k0_45 * t_f9aaf;
-    let t_5db5b = k0_003 * t_ae66f;
-    let t_cd3e2 = T::fma(
-        -k0_25,
-        -t_f66c4 + t_3e51c - t_7faa7 - t_c2095,
-        t_93955 + t_9632e,
-    );
-    let t_11e43 = -k3 * t_cd3e2;
-    let t_00592 = s4
-        * (t_9b4fd - t_2288c + t_0738b - t_4e28d - t_9b0a5 - t_ba657 - t_d5120 - t_6cf41
-            - t_6a6f3 + t_1ac7f + t_2e062 + t_5db5b + t_11e43);
+    let t_4748b = k0_003 * t_f9aaf;
+    let t_339da = k0_2 * t_ae66f;
     let t_5b26e = k5 * t_be929;
     let t_bef79 = t_5b26e + t_f72d3;
     let t_aff00 = c6 * t_bef79;
@@ -1344,20 +1320,29 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let t_647b0 = t_8a57b - t_9abfe;
     let t_445d2 = T::fma(k4, t_647b0, -(t_1c617 - t_8a57b + t_9abfe) + t_b87ae);
     let t_3bc02 = s5 * t_445d2;
+    let t_cd3e2 = T::fma(
+        -k0_25,
+        -t_f66c4 + t_3e51c - t_7faa7 - t_c2095,
+        t_93955 + t_9632e,
+    );
     let t_a9e42 = k12 * t_cd3e2;
     let t_6f0c9 = -t_005ea + t_3bc02 + t_a9e42;
     let t_fa534 = -s4 * t_6f0c9;
     let t_0d2e0 = s6 * t_bef79;
     let t_5f05c = k4 * t_07561;
     let t_b2466 = c6 * t_628fe;
+    let t_61fa8 = T::fma(
+        -k0_25,
+        t_5f01f - t_55942 + t_e6e55 - t_8513d,
+        t_3ebdc - t_85b08,
+    );
     let t_063b5 = T::fma(k12, t_61fa8, -t_0d2e0 - t_5f05c - t_b2466);
     let t_1a5aa = -c4 * t_063b5;
     let t_442f3 = t_fa534 + t_1a5aa;
-    let t_8bb5e = k0_67 * t_442f3;
-    let t_68456 = k1_2 * t_be66c;
+    let t_e5840 = k0_035 * t_442f3;
+    let t_773a9 = k0_012 * t_be66c;
     let t_ec24e = -t_d9802 + t_c263d - t_13a1d;
-    let t_93121 = k0_012 * t_ec24e;
-    let t_62889 = -k0_02 * t_d4448;
+    let t_8f02e = k0_0225 * t_d4448;
     let t_321ac = T::fma(k2, t_29d67, t_be194);
     let t_b7b43 = t_d9802 + t_04b3b + t_13a1d - t_c263d;
     let t_6b2cf = t_22637 + t_3f305 + t_4c5ca + t_96e83;
@@ -1366,26 +1351,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
         t_6b2cf,
         T::fma(k0_03, t_b7b43, T::fma(k0_68, t_321ac, t_5ba8e)),
     );
-    let t_8b5e1 = -k3 * t_724f5;
-    let t_7de0d = t_5fb73 - t_a1a54 + t_02a6b - t_00592 + t_8bb5e + t_68456 + t_93121
-        + t_62889 + t_8b5e1;
-    let t_c239b = c5 * t_8653c;
-    let t_a7dfd = s5 * t_6ac53;
-    let t_0f9b2 = -k0_009000000000000001 * t_d0768;
-    let t_4748b = k0_003 * t_f9aaf;
-    let t_339da = k0_2 * t_ae66f;
-    let t_e5840 = k0_035 * t_442f3;
-    let t_773a9 = k0_012 * t_be66c;
-    let t_8f02e = k0_0225 * t_d4448;
     let t_ac6ff = k0_75 * t_724f5;
-    let t_bd224 = t_16da7 - t_83ac0 + t_5d7ca - t_defe8 - t_c239b - t_a7dfd + t_0f9b2
-        + t_4748b + t_339da - t_e5840 + t_773a9 + t_ec24e + t_8f02e - t_ac6ff;
-    let t_d0f36 = T::fma(-k2, t_8adc8, t_8ebb1);
-    let t_0fb37 = T::fma(k0_02, t_d0f36, T::fma(-k0_35, t_321ac, t_5ba8e));
-    let t_86055 = qd1 * T::fma(-k2, t_1f617, t_29f05);
-    let t_18dae = -k5_4 * qd2;
-    let t_c7a1f = k0_008 * qd2;
-    let t_c9851 = k0_093 * t_01dce;
     let t_56988 = T::fma(k0_68 * t_b7ded, t_6d34d - t_1e6ca, t_5444b);
     let t_79a94 = -k2 * t_43952;
     let t_19a9f = (t_79a94 - k0_26) * t_e78cf;
@@ -1428,6 +1394,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     );
     let t_3128b = -c4 * t_34f35;
     let t_e9e2c = t_6c1e7 + t_3128b;
+    let t_d0f36 = T::fma(-k2, t_8adc8, t_8ebb1);
     let t_280b1 = k0_68 * t_d0f36;
     let t_771c6 = T::fma(
         -k3,
@@ -1452,13 +1419,46 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let t_8b2e1 = s5 * t_3f43d;
     let t_78b1a = k0_035 * t_e9e2c;
     let t_635e4 = k0_75 * t_280b1;
+    let t_9b0a5 = s6 * t_52089;
+    let t_ba657 = k0_02 * t_9b8ad;
+    let t_6cf41 = -k0_0006 * t_ef0e5;
+    let t_6a6f3 = c6 * t_eabbd;
+    let t_1ac7f = k0_005 * t_d0768;
+    let t_2e062 = k0_45 * t_f9aaf;
+    let t_5db5b = k0_003 * t_ae66f;
+    let t_11e43 = -k3 * t_cd3e2;
+    let t_00592 = s4
+        * (t_9b4fd - t_2288c + t_0738b - t_4e28d - t_9b0a5 - t_ba657 - t_d5120 - t_6cf41
+            - t_6a6f3 + t_1ac7f + t_2e062 + t_5db5b + t_11e43);
+    let t_8b5e1 = -k3 * t_724f5;
+    let t_62889 = -k0_02 * t_d4448;
+    let t_93121 = k0_012 * t_ec24e;
+    let t_68456 = k1_2 * t_be66c;
+    let t_8bb5e = k0_67 * t_442f3;
+    let t_6383c = c5 * t_6ac53;
+    let t_4cc74 = s5 * t_8653c;
+    let t_cd0ef = k0_5 * t_d0768;
+    let t_f6e5e = k0_005 * t_f9aaf;
+    let t_a9886 = -k0_009000000000000001 * t_ae66f;
+    let t_02a6b = c4
+        * T::fma(
+            k3,
+            t_61fa8,
+            t_cdb3d - t_04f8a - t_6383c + t_4cc74 + t_cd0ef + t_f6e5e + t_a9886,
+        );
+    let t_80082 = k25 * t_280b1;
     let t_262db = t_8adc8 - t_8ebb1;
     let t_ddca0 = T::fma(k0_02, t_71c43, (-k0_35) * t_d0f36);
-    let t_80082 = k25 * t_280b1;
+    let t_c1380 = t_d494d + t_d4595;
+    let t_7de0d = t_5fb73 - t_a1a54 + t_02a6b - t_00592 + t_8bb5e + t_68456 + t_93121
+        + t_62889 + t_8b5e1;
+    let t_bd224 = t_16da7 - t_83ac0 + t_5d7ca - t_defe8 - t_c239b - t_a7dfd + t_0f9b2
+        + t_4748b + t_339da - t_e5840 + t_773a9 + t_ec24e + t_8f02e - t_ac6ff;
+    let t_0fb37 = T::fma(k0_02, t_d0f36, T::fma(-k0_35, t_321ac, t_5ba8e));
     let t_13729 = k0_12 * t_81827;
     let t_c9079 = qd1 * T::fma(-k2, t_29f05, t_1f617);
     let t_cc6ae = k0_20000000000000018 * qd2;
-    let t_a3321 = T::fma(
+    let t_0ab33 = T::fma(
         -k0_26,
         T::fma(k40, t_ddca0, t_6c1e7 + t_3128b + t_80082),
         T::fma(
@@ -1468,8 +1468,8 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                 T::fma(-c2, t_c9079 + t_cc6ae, (-s2) * (t_13729 - t_c7a1f)),
                 T::fma(
                     -t_2aa3b,
-                    t_5fb73 - t_a1a54 + t_02a6b - t_00592 + t_8bb5e + t_68456 + t_93121
-                        + t_62889 + t_8b5e1 + t_da4da + t_8b2e1 + t_78b1a + t_635e4,
+                    t_5fb73 - t_a1a54 + t_da4da + t_8b2e1 + t_78b1a + t_635e4 + t_02a6b
+                        - t_00592 + t_8bb5e + t_68456 + t_93121 + t_62889 + t_8b5e1,
                     T::fma(
                         -t_e003f,
                         t_771c6,
@@ -1518,38 +1518,46 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                     k0_016,
                     t_3cddf,
                     T::fma(
-                        -k0_68,
-                        t_6c1e7 + t_3128b + t_80082,
+                        k0_8,
+                        t_0fb37,
                         T::fma(
-                            k14,
-                            t_ddca0,
+                            -k0_12,
+                            t_577ba,
                             T::fma(
-                                k6,
-                                t_262db,
+                                k0_8,
+                                t_59d79,
                                 T::fma(
-                                    t_e003f,
-                                    t_a1a54 + t_00592 - t_da4da - t_8b2e1 - t_78b1a - t_635e4
-                                        - t_8b5e1 - t_62889 - t_93121 - t_68456 - t_8bb5e - t_02a6b
-                                        - t_5fb73,
+                                    -t_2aa3b,
+                                    t_bd224,
                                     T::fma(
-                                        t_2aa3b,
-                                        t_771c6,
+                                        t_e003f,
+                                        t_7de0d,
                                         T::fma(
-                                            qd1,
-                                            T::fma(-c2, t_c7a1f - t_c9851, (-s2) * (t_86055 + t_18dae)),
+                                            -t_c1380,
+                                            t_81827,
                                             T::fma(
-                                                k0_8,
-                                                t_0fb37,
+                                                k14,
+                                                t_ddca0,
                                                 T::fma(
-                                                    -k0_12,
-                                                    t_577ba,
+                                                    k6,
+                                                    t_262db,
                                                     T::fma(
-                                                        k0_8,
-                                                        t_59d79,
+                                                        -k0_68,
+                                                        t_6c1e7 + t_3128b + t_80082,
                                                         T::fma(
-                                                            -t_2aa3b,
-                                                            t_bd224,
-                                                            T::fma(t_e003f, t_7de0d, T::fma(-t_c1380, t_81827, t_292dd)),
+                                                            t_e003f,
+                                                            t_a1a54 - t_da4da - t_8b2e1 - t_78b1a - t_635e4 + t_00592
+                                                                - t_8b5e1 - t_62889 - t_93121 - t_68456 - t_8bb5e - t_02a6b
+                                                                - t_5fb73,
+                                                            T::fma(
+                                                                t_2aa3b,
+                                                                t_771c6,
+                                                                T::fma(
+                                                                    qd1,
+                                                                    T::fma(-c2, t_c7a1f - t_c9851, (-s2) * (t_86055 + t_18dae)),
+                                                                    t_292dd,
+                                                                ),
+                                                            ),
                                                         ),
                                                     ),
                                                 ),
@@ -1578,7 +1586,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let t_69da9 = s4 * t_063b5;
     let t_4b3ce = k25 * T::fma(k0_12, t_d4448, t_b42a6 + t_1f367 + t_9480a + t_46c37);
     let t_fa7a3 = c4 * t_6f0c9;
-    let t_4d3a9 = T::fma(
+    let t_8752d = T::fma(
         -k0_68,
         T::fma(
             t_e003f,
@@ -1591,14 +1599,14 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                 ),
         ),
         T::fma(
-            -t_a3321,
-            t_74da0,
+            k0_12,
+            t_3cddf,
             T::fma(
-                k0_12,
-                t_3cddf,
+                -k0_093,
+                t_262db,
                 T::fma(
-                    -k0_093,
-                    t_262db,
+                    -t_0ab33,
+                    t_74da0,
                     T::fma(
                         qd1,
                         T::fma(
@@ -1634,14 +1642,14 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_06fa2 = T::fma(
+    let t_4f038 = T::fma(
         -k0_035,
         T::fma(k12, t_510fe, t_4d582 + t_7406d),
         T::fma(
-            -t_4d3a9,
+            -t_8752d,
             t_229a0,
             T::fma(
-                -t_a3321,
+                -t_0ab33,
                 t_1bb44,
                 T::fma(
                     k0_67,
@@ -1659,64 +1667,64 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_f581d = T::fma(
-        -t_06fa2,
+    let t_079a7 = T::fma(
+        -t_4f038,
         t_edda4,
-        T::fma(-t_4d3a9, t_8e10d, T::fma(-t_a3321, t_bdeee, t_da4da + t_8b2e1)),
+        T::fma(-t_8752d, t_8e10d, T::fma(-t_0ab33, t_bdeee, t_da4da + t_8b2e1)),
     );
-    let t_11f2f = T::fma(
-        -t_f581d,
+    let t_6885c = T::fma(
+        -t_079a7,
         t_f75a8,
         T::fma(
-            -t_06fa2,
+            -t_4f038,
             t_bbeb2,
-            T::fma(-t_4d3a9, t_9122d, T::fma(-t_a3321, t_65fc8, t_cd34c + t_d783a)),
+            T::fma(-t_8752d, t_9122d, T::fma(-t_0ab33, t_65fc8, t_cd34c + t_d783a)),
         ),
     );
-    let t_7048e = T::fma(
-        -t_11f2f,
+    let t_08629 = T::fma(
+        -t_6885c,
         t_5eb4d,
         T::fma(
-            -t_f581d,
+            -t_079a7,
             t_3a30b,
             T::fma(
-                -t_06fa2,
+                -t_4f038,
                 t_fe69d,
-                T::fma(-t_4d3a9, t_94e9c, T::fma(-t_a3321, t_d00c2, k5 * t_e9c9e)),
+                T::fma(-t_8752d, t_94e9c, T::fma(-t_0ab33, t_d00c2, k5 * t_e9c9e)),
             ),
         ),
     );
-    let t_b6874 = T::fma(-t_7048e, t_7e9eb, t_616d8 * t_11f2f);
-    let t_9b276 = T::fma(
-        -t_7048e,
+    let t_72d16 = T::fma(-t_08629, t_7e9eb, t_616d8 * t_6885c);
+    let t_76a2f = T::fma(
+        -t_08629,
         t_57b9f,
-        T::fma(-t_b6874, t_f75a8, t_6a021 * t_f581d),
+        T::fma(-t_72d16, t_f75a8, t_6a021 * t_079a7),
     );
-    let t_d398b = T::fma(
-        -t_7048e,
+    let t_a6827 = T::fma(
+        -t_08629,
         t_a418c,
-        T::fma(-t_b6874, t_bbeb2, T::fma(-t_9b276, t_edda4, t_23f9d * t_06fa2)),
+        T::fma(-t_72d16, t_bbeb2, T::fma(-t_76a2f, t_edda4, t_23f9d * t_4f038)),
     );
-    let t_5cb78 = T::fma(
-        -t_7048e,
+    let t_d8529 = T::fma(
+        -t_08629,
         t_16e4d,
         T::fma(
-            -t_b6874,
+            -t_72d16,
             t_9122d,
-            T::fma(-t_9b276, t_8e10d, T::fma(-t_d398b, t_229a0, t_2e1cd * t_4d3a9)),
+            T::fma(-t_76a2f, t_8e10d, T::fma(-t_a6827, t_229a0, t_2e1cd * t_8752d)),
         ),
     );
     // ∂q̈1/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #74c83994
     let dqdd_dq_2 = T::fma(
-        -t_7048e,
+        -t_08629,
         t_189bd,
         T::fma(
-            -t_b6874,
+            -t_72d16,
             t_65fc8,
             T::fma(
-                -t_9b276,
+                -t_76a2f,
                 t_bdeee,
-                T::fma(-t_d398b, t_1bb44, T::fma(-t_5cb78, t_74da0, t_9e25f * t_a3321)),
+                T::fma(-t_a6827, t_1bb44, T::fma(-t_d8529, t_74da0, t_9e25f * t_0ab33)),
             ),
         ),
     );
@@ -2395,8 +2403,6 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     );
     let t_7944e = t_a078e * t_5c7c0;
     let t_3d09c = t_25616 * t_43ec6;
-    let t_e8de2 = -t_55942 + t_e6e55 - t_8513d;
-    let t_8fc43 = k0_003 * t_e8de2;
     let t_a021c = c5 * t_a078e;
     let t_9120d = T::fma(s6, t_25616, (-c6) * t_a021c);
     let t_9a969 = -qd6 * t_9120d;
@@ -2435,20 +2441,20 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_a5899 = c6 * t_a8781;
     let t_32a69 = s6 * t_d0768;
+    let t_a5899 = c6 * t_a8781;
     let t_5e144 = qd6 * t_192e5;
-    let t_e02a6 = T::fma(
+    let t_a84e0 = T::fma(
         t_c8649,
         t_192e5,
-        T::fma(-t_bbe9a, t_86aea, -t_a5899 - t_32a69 - t_5e144),
+        T::fma(-t_bbe9a, t_86aea, -t_32a69 - t_a5899 - t_5e144),
     );
     let t_92747 = c6 * t_110c9;
     let t_f1832 = s6 * t_0503e;
-    let t_22f12 = t_5e144 + t_32a69 + t_a5899;
-    let t_af9a8 = T::fma(
+    let t_92599 = t_5e144 + t_a5899 + t_32a69;
+    let t_14423 = T::fma(
         -k0_08,
-        t_22f12,
+        t_92599,
         T::fma(
             k0_01,
             t_fd43a,
@@ -2458,28 +2464,28 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                 T::fma(
                     -t_f646d,
                     t_192e5,
-                    T::fma(-t_5e23b, t_9120d, T::fma(k0_158, t_e02a6, t_92747 + t_f1832)),
+                    T::fma(-t_5e23b, t_9120d, T::fma(k0_158, t_a84e0, t_92747 + t_f1832)),
                 ),
             ),
         ),
     );
-    let t_15b91 = k5 * T::fma(-k0_01, t_af9a8, (-k0_02) * t_80831);
+    let t_8e819 = k5 * T::fma(-k0_01, t_14423, (-k0_02) * t_80831);
     let t_5d247 = c5 * t_1e82d;
     let t_fc87b = t_a706f * t_192e5;
     let t_a43a0 = t_8900e * t_9120d;
     let t_7589f = -k0_000495 * t_25410;
     let t_5ed63 = -k0_033 * t_fd43a;
-    let t_4c315 = k0_0010400000000000001 * t_22f12;
+    let t_0b8e0 = k0_0010400000000000001 * t_92599;
     let t_17c41 = t_9dc1e + t_01ed5;
-    let t_fa755 = T::fma(
-        k0_03,
-        t_17c41,
+    let t_37c6f = T::fma(
+        k0_0003,
+        t_d0768,
         T::fma(
-            k0_0003,
-            t_a8781,
+            k0_03,
+            t_17c41,
             T::fma(
                 k0_0003,
-                t_d0768,
+                t_a8781,
                 T::fma(
                     t_25616,
                     t_34d90,
@@ -2490,22 +2496,22 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                             t_294b5 - t_4b2a8 + t_a9c66 - t_a5449 + t_37f3a - t_722f6,
                             -t_5d247,
                         ),
-                        t_15b91 + t_fc87b + t_a43a0 + t_7589f + t_5ed63 + t_4c315,
+                        t_8e819 + t_fc87b + t_a43a0 + t_7589f + t_5ed63 + t_0b8e0,
                     ),
                 ),
             ),
         ),
     );
-    let t_c65f9 = c5 * t_fa755;
+    let t_3207d = c5 * t_37c6f;
     let t_eb010 = c5 * t_37af5;
     let t_1ae81 = s5 * t_22c60;
     let t_c7839 = T::fma(-k2 * t_0bf09, t_9120d, (-k2 * t_bbe9a) * t_192e5);
-    let t_de827 = T::fma(
+    let t_fedf6 = T::fma(
         -k0_01,
         t_25410,
         T::fma(
             -k0_02,
-            t_22f12,
+            t_92599,
             T::fma(
                 -t_b8924,
                 t_192e5,
@@ -2521,13 +2527,13 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_d2793 = T::fma(k0_02, t_e02a6, t_92747 + t_f1832);
-    let t_ea35a = T::fma(
+    let t_ecebd = T::fma(k0_02, t_a84e0, t_92747 + t_f1832);
+    let t_a8f49 = T::fma(
         -k0_02,
-        t_d2793,
+        t_ecebd,
         T::fma(
             k0_042,
-            t_22f12,
+            t_92599,
             T::fma(
                 -k0_0010400000000000001,
                 t_fd43a,
@@ -2547,7 +2553,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                                     T::fma(k2, t_f8a18, t_10729 + t_02999 - t_82fac - t_8e559),
                                 ),
                                 t_86aea,
-                                k5 * T::fma(-k0_02, t_de827, (-k0_238) * t_af9a8),
+                                k5 * T::fma(-k0_02, t_fedf6, (-k0_238) * t_14423),
                             ),
                         ),
                     ),
@@ -2556,12 +2562,12 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
         ),
     );
     let t_2d16b = T::fma(k0_02, t_cc11d, t_407c8 + t_614b2);
-    let t_52e6a = T::fma(
+    let t_c03a3 = T::fma(
         k0_02,
         t_2d16b,
         T::fma(
             k0_00042,
-            t_22f12,
+            t_92599,
             T::fma(
                 k0_000495,
                 t_fd43a,
@@ -2581,7 +2587,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                                     T::fma(-k2, t_bed27, -t_e8c27 - t_7a2c9 - t_2db19 - t_aa2fc),
                                 ),
                                 t_86aea,
-                                k5 * T::fma(-k0_01, t_de827, k0_238 * t_80831),
+                                k5 * T::fma(-k0_01, t_fedf6, k0_238 * t_80831),
                             ),
                         ),
                     ),
@@ -2590,18 +2596,18 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
         ),
     );
     let t_630ad = k0_0003 * t_17c41;
-    let t_194a5 = T::fma(
-        k0_03,
-        t_a8781,
+    let t_e4900 = T::fma(
+        -k0_0006,
+        t_d0768,
         T::fma(
-            -s6,
-            t_52e6a,
+            k0_03,
+            t_a8781,
             T::fma(
-                c6,
-                t_ea35a,
+                -s6,
+                t_c03a3,
                 T::fma(
-                    -k0_0006,
-                    t_d0768,
+                    c6,
+                    t_a8f49,
                     T::fma(
                         t_25616,
                         t_492af,
@@ -2611,67 +2617,69 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_5a897 = s5 * t_194a5;
+    let t_f3058 = s5 * t_e4900;
     let t_66f63 = -k0_009000000000000001 * t_f9aaf;
+    let t_e8de2 = -t_55942 + t_e6e55 - t_8513d;
+    let t_8fc43 = k0_003 * t_e8de2;
     let t_2f68f = T::fma(k5, t_80831, t_2d16b);
-    let t_78020 = T::fma(k5, t_af9a8, t_d2793);
-    let t_ccf78 = T::fma(-s6, t_78020, T::fma(c6, t_2f68f, (-k4) * t_0503e));
-    let t_ce8a3 = c5 * t_ccf78;
+    let t_9404b = T::fma(k5, t_14423, t_ecebd);
+    let t_429f2 = T::fma(-k4, t_0503e, T::fma(-s6, t_9404b, c6 * t_2f68f));
+    let t_8d2b5 = c5 * t_429f2;
     let t_4bf95 = s5 * t_23676;
-    let t_b3452 = T::fma(
-        -k5,
-        t_de827,
-        T::fma(k4, t_4bf95, -T::fma(k0_02, t_c7839, -t_4bf95)),
+    let t_20aad = T::fma(
+        k4,
+        t_4bf95,
+        T::fma(-k5, t_fedf6, -T::fma(k0_02, t_c7839, -t_4bf95)),
     );
-    let t_8035b = s5 * t_b3452;
+    let t_3dd26 = s5 * t_20aad;
     let t_fcdd1 = T::fma(
         -k0_25,
         t_f66c4 + t_c2095 + t_7faa7 - t_3e51c,
         -t_9632e - t_93955,
     );
-    let t_9cefb = T::fma(
+    let t_e3830 = T::fma(
         -k12,
         t_fcdd1,
         T::fma(
             c6,
-            t_78020,
-            T::fma(s6, t_2f68f, T::fma(k4, t_110c9, t_005ea - t_a9e42 - t_3bc02)),
+            t_9404b,
+            T::fma(k4, t_110c9, T::fma(s6, t_2f68f, t_005ea - t_a9e42 - t_3bc02)),
         ),
     );
-    let t_5e29a = T::fma(
+    let t_89c20 = T::fma(
         c4,
-        t_9cefb,
-        s4 * (-t_0d2e0 - t_5f05c - t_b2466 + t_ce8a3 - t_8035b),
+        t_e3830,
+        s4 * (-t_0d2e0 - t_5f05c - t_b2466 + t_8d2b5 - t_3dd26),
     );
-    let t_647cd = T::fma(
+    let t_98ae1 = T::fma(
         -k0_035,
-        t_5e29a,
-        t_7944e - t_3d09c + t_8fc43 - t_c65f9 - t_5a897 + t_66f63,
+        t_89c20,
+        t_7944e - t_3d09c - t_3207d - t_f3058 + t_66f63 + t_8fc43,
     );
+    let t_e819d = s6 * t_a8f49;
     let t_163ad = k0_02 * t_d0768;
-    let t_b3cb3 = s6 * t_ea35a;
     let t_00355 = -k0_0006 * t_a8781;
-    let t_65660 = c6 * t_52e6a;
+    let t_f794e = c6 * t_c03a3;
     let t_eccbb = k0_45 * t_e8de2;
     let t_d5a39 = t_25616 * t_ee1df;
     let t_abc05 = c5 * t_347e0;
     let t_fa83b = s5 * t_95744;
     let t_8f43b = t_a078e * (t_c6f81 - t_32eae + t_7ef6a + t_abc05 - t_fa83b);
-    let t_90145 = T::fma(
+    let t_5cf9c = T::fma(
         k3,
         t_fcdd1,
         T::fma(
-            k0_5,
-            t_f9aaf,
+            k0_005,
+            t_e8de2,
             T::fma(
-                s5,
-                t_fa755,
+                k0_5,
+                t_f9aaf,
                 T::fma(
-                    -c5,
-                    t_194a5,
+                    s5,
+                    t_37c6f,
                     T::fma(
-                        k0_005,
-                        t_e8de2,
+                        -c5,
+                        t_e4900,
                         T::fma(
                             -t_25616,
                             t_80f86,
@@ -2688,93 +2696,93 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_0d9d7 = T::fma(
+    let t_109bd = T::fma(
         k0_67,
-        t_5e29a,
+        t_89c20,
         T::fma(
             c4,
-            t_90145,
+            t_5cf9c,
             s4
                 * T::fma(
                     -k2,
                     t_f6e5e,
-                    t_04f8a + t_6383c + t_163ad + t_b3cb3 + t_630ad + t_00355 + t_65660
+                    t_04f8a + t_6383c + t_e819d + t_163ad + t_630ad + t_00355 + t_f794e
                         - t_a9886 - t_cd0ef - t_4cc74 - t_cdb3d - t_eccbb - t_d5a39
                         - t_8f43b,
                 ),
         ),
     );
-    let t_079f4 = T::fma(
+    let t_32b50 = T::fma(
         -c2,
-        T::fma(-t_2aa3b, t_647cd, t_e003f * t_0d9d7),
+        T::fma(-t_2aa3b, t_98ae1, t_e003f * t_109bd),
         T::fma(
             -k0_26,
-            t_5e29a,
-            s2 * T::fma(-k0_68, t_5e29a, T::fma(t_2aa3b, t_0d9d7, t_e003f * t_647cd)),
+            t_89c20,
+            s2 * T::fma(-k0_68, t_89c20, T::fma(t_2aa3b, t_109bd, t_e003f * t_98ae1)),
         ),
     );
-    let t_68e01 = T::fma(-s5, t_ccf78, (-c5) * t_b3452);
-    let t_71460 = T::fma(
+    let t_e6728 = T::fma(-s5, t_429f2, (-c5) * t_20aad);
+    let t_67666 = T::fma(
         c4,
-        t_0d2e0 + t_5f05c + t_b2466 - t_ce8a3 + t_8035b,
-        s4 * t_9cefb,
+        t_0d2e0 + t_5f05c + t_b2466 - t_8d2b5 + t_3dd26,
+        s4 * t_e3830,
     );
-    let t_4e686 = T::fma(
-        -t_079f4,
+    let t_95476 = T::fma(
+        -t_32b50,
         t_74da0,
-        (-k0_68) * T::fma(t_2aa3b, t_71460, t_e003f * t_68e01),
+        (-k0_68) * T::fma(t_2aa3b, t_67666, t_e003f * t_e6728),
     );
-    let t_73cdb = T::fma(
+    let t_f4bda = T::fma(
         -k0_035,
-        t_68e01,
+        t_e6728,
         T::fma(
-            -t_4e686,
+            -t_95476,
             t_229a0,
             T::fma(
-                -t_079f4,
+                -t_32b50,
                 t_1bb44,
                 T::fma(
                     k0_67,
-                    t_71460,
+                    t_67666,
                     T::fma(
                         c4,
                         T::fma(
                             k2,
                             t_f6e5e,
                             t_cdb3d - t_04f8a - t_6383c + t_4cc74 + t_cd0ef + t_a9886
-                                + t_8f43b + t_d5a39 - t_163ad + t_eccbb - t_b3cb3 - t_630ad
-                                - t_00355 - t_65660,
+                                + t_8f43b + t_d5a39 - t_e819d - t_163ad - t_630ad - t_00355
+                                - t_f794e + t_eccbb,
                         ),
-                        s4 * t_90145,
+                        s4 * t_5cf9c,
                     ),
                 ),
             ),
         ),
     );
-    let t_4ba12 = T::fma(
-        -t_73cdb,
+    let t_852bc = T::fma(
+        -t_f4bda,
         t_edda4,
         T::fma(
-            -t_4e686,
+            -t_95476,
             t_8e10d,
             T::fma(
-                -t_079f4,
+                -t_32b50,
                 t_bdeee,
-                t_3d09c + t_c65f9 + t_5a897 - t_8fc43 - t_66f63 - t_7944e,
+                t_3d09c + t_3207d + t_f3058 - t_8fc43 - t_66f63 - t_7944e,
             ),
         ),
     );
-    let t_65a43 = T::fma(
-        -t_4ba12,
+    let t_66996 = T::fma(
+        -t_852bc,
         t_f75a8,
         T::fma(
-            -t_73cdb,
+            -t_f4bda,
             t_bbeb2,
             T::fma(
-                -t_4e686,
+                -t_95476,
                 t_9122d,
                 T::fma(
-                    -t_079f4,
+                    -t_32b50,
                     t_65fc8,
                     T::fma(
                         -t_25616,
@@ -2782,69 +2790,69 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                         T::fma(
                             t_a078e,
                             t_abc05 - t_fa83b,
-                            -t_163ad - t_b3cb3 - t_630ad - t_00355 - t_65660,
+                            -t_e819d - t_163ad - t_630ad - t_00355 - t_f794e,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_8436e = T::fma(
-        -t_65a43,
+    let t_f7b88 = T::fma(
+        -t_66996,
         t_5eb4d,
         T::fma(
-            -t_4ba12,
+            -t_852bc,
             t_3a30b,
             T::fma(
-                -t_73cdb,
+                -t_f4bda,
                 t_fe69d,
                 T::fma(
-                    -t_4e686,
+                    -t_95476,
                     t_94e9c,
                     T::fma(
-                        -t_079f4,
+                        -t_32b50,
                         t_d00c2,
                         T::fma(
                             t_294b5 - t_4b2a8 + t_a9c66 - t_a5449,
                             t_86aea,
-                            t_15b91 + t_fc87b + t_a43a0 + t_7589f + t_5ed63 + t_4c315,
+                            t_8e819 + t_fc87b + t_a43a0 + t_7589f + t_5ed63 + t_0b8e0,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_c5d16 = T::fma(-t_8436e, t_7e9eb, t_616d8 * t_65a43);
-    let t_7d970 = T::fma(
-        -t_8436e,
+    let t_cb9af = T::fma(-t_f7b88, t_7e9eb, t_616d8 * t_66996);
+    let t_307f0 = T::fma(
+        -t_f7b88,
         t_57b9f,
-        T::fma(-t_c5d16, t_f75a8, t_6a021 * t_4ba12),
+        T::fma(-t_cb9af, t_f75a8, t_6a021 * t_852bc),
     );
-    let t_1f7ef = T::fma(
-        -t_8436e,
+    let t_928fc = T::fma(
+        -t_f7b88,
         t_a418c,
-        T::fma(-t_c5d16, t_bbeb2, T::fma(-t_7d970, t_edda4, t_23f9d * t_73cdb)),
+        T::fma(-t_cb9af, t_bbeb2, T::fma(-t_307f0, t_edda4, t_23f9d * t_f4bda)),
     );
-    let t_9ff2f = T::fma(
-        -t_8436e,
+    let t_5a5db = T::fma(
+        -t_f7b88,
         t_16e4d,
         T::fma(
-            -t_c5d16,
+            -t_cb9af,
             t_9122d,
-            T::fma(-t_7d970, t_8e10d, T::fma(-t_1f7ef, t_229a0, t_2e1cd * t_4e686)),
+            T::fma(-t_307f0, t_8e10d, T::fma(-t_928fc, t_229a0, t_2e1cd * t_95476)),
         ),
     );
     // ∂q̈1/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #fcb44d36
     let dqdd_dq_4 = T::fma(
-        -t_8436e,
+        -t_f7b88,
         t_189bd,
         T::fma(
-            -t_c5d16,
+            -t_cb9af,
             t_65fc8,
             T::fma(
-                -t_7d970,
+                -t_307f0,
                 t_bdeee,
-                T::fma(-t_1f7ef, t_1bb44, T::fma(-t_9ff2f, t_74da0, t_9e25f * t_079f4)),
+                T::fma(-t_928fc, t_1bb44, T::fma(-t_5a5db, t_74da0, t_9e25f * t_32b50)),
             ),
         ),
     );
@@ -2856,12 +2864,12 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let t_8371c = T::fma(t_20fb2, t_1d1f1, T::fma(t_3def5, t_0bf09, t_15167 + t_9777b));
     let t_57ef5 = s6 * t_b5631;
     let t_b7349 = t_15167 + t_9777b;
-    let t_ceed1 = T::fma(
-        k0_08,
-        t_b7349,
+    let t_676b3 = T::fma(
+        k0_02,
+        t_ef0e5,
         T::fma(
-            k0_02,
-            t_ef0e5,
+            k0_08,
+            t_b7349,
             T::fma(
                 -t_3def5,
                 t_76635,
@@ -2903,7 +2911,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
         ),
     );
     let t_bbfd6 = T::fma(c6, t_647b0, k0_02 * t_8371c);
-    let t_988b9 = T::fma(
+    let t_ac3aa = T::fma(
         k0_02,
         t_bbfd6,
         T::fma(
@@ -2925,14 +2933,16 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                                 t_527a3,
                                 s6 * (t_294b5 + t_a9c66 - t_93ba7 - t_ac68a),
                             ),
-                            k5 * T::fma(-k0_01, t_1c458, k0_238 * t_ceed1),
+                            k5 * T::fma(-k0_01, t_1c458, k0_238 * t_676b3),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_c2460 = s6 * t_988b9;
+    let t_ab3c1 = s6 * t_ac3aa;
+    let t_16f9c = t_9b308 + t_83fae - t_8da62;
+    let t_a64e3 = k0_0003 * t_16f9c;
     let t_b69f4 = s6 * t_c8649;
     let t_12502 = T::fma(-t_20fb2, t_b69f4, T::fma(t_3def5, t_bbe9a, t_c7bcf - t_e95da));
     let t_35f44 = c6 * t_5e23b;
@@ -2993,12 +3003,10 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
         ),
     );
     let t_7ce79 = c6 * t_f33df;
-    let t_16f9c = t_9b308 + t_83fae - t_8da62;
-    let t_a64e3 = k0_0003 * t_16f9c;
     let t_d1785 = t_20fb2 * t_37af5;
-    let t_d37bf = t_f5f81 + t_6136a + t_65e5c - t_7cb96 + t_88f1e + t_83aed + t_45aeb
-        + t_9af12 + t_1d521 + t_2dbf6 + t_39305 + t_83578 + t_c2460 - t_2dbf6 - t_7ce79
-        - t_a64e3 - t_d1785;
+    let t_2ffe4 = t_f5f81 + t_6136a + t_65e5c - t_7cb96 + t_88f1e + t_83aed + t_45aeb
+        + t_9af12 + t_1d521 + t_2dbf6 + t_39305 + t_83578 + t_ab3c1 - t_a64e3 - t_2dbf6
+        - t_7ce79 - t_d1785;
     let t_63139 = k0_03 * t_16f9c;
     let t_a72db = k0_0010400000000000001 * t_1ace6;
     let t_c66f9 = -k0_000495 * t_b7349;
@@ -3010,137 +3018,137 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let t_4f6c6 = s6 * (-t_4d176 + t_ceeef + t_e8c27 - t_bed27 + t_39843);
     let t_fd713 = c6 * t_8900e;
     let t_2ad60 = t_20fb2 * (t_55e2a - t_5fe64 + t_e2e65 + t_4f6c6 + t_fd713);
-    let t_93d34 = k5 * T::fma(-k0_01, t_4bc42, (-k0_02) * t_ceed1);
+    let t_b2961 = k5 * T::fma(-k0_01, t_4bc42, (-k0_02) * t_676b3);
     let t_8a7d7 = T::fma(k0_02, t_437e5, -t_520db - t_6d6b5);
-    let t_6e8f3 = k4 * (t_520db + t_6d6b5);
     let t_2b2be = k5 * t_1c458;
+    let t_6e8f3 = k4 * (t_520db + t_6d6b5);
     let t_5facb = T::fma(k5, t_4bc42, t_8246c);
-    let t_42a66 = T::fma(k5, t_ceed1, t_bbfd6);
-    let t_8d6ab = T::fma(
+    let t_82ca8 = T::fma(k5, t_676b3, t_bbfd6);
+    let t_0fdef = T::fma(
         -c6,
-        t_42a66,
+        t_82ca8,
         T::fma(s6, t_5facb, -(t_1c617 - t_8a57b + t_9abfe) + t_b87ae),
     );
-    let t_43e02 = T::fma(
+    let t_7cee2 = T::fma(
         c5,
-        t_8d6ab,
-        s5 * (t_aff00 - t_5026a + t_66e7a - t_8a7d7 + t_6e8f3 - t_2b2be),
+        t_0fdef,
+        s5 * (t_aff00 - t_5026a + t_66e7a - t_8a7d7 - t_2b2be + t_6e8f3),
     );
-    let t_1d3ad = T::fma(-c6, t_5facb, (-s6) * t_42a66);
-    let t_7caa0 = T::fma(-c4, t_1d3ad, (-s4) * t_43e02);
-    let t_30415 = T::fma(
+    let t_84e3d = T::fma(-c6, t_5facb, (-s6) * t_82ca8);
+    let t_27ba1 = T::fma(-c4, t_84e3d, (-s4) * t_7cee2);
+    let t_4f576 = T::fma(
         -k0_035,
-        t_7caa0,
+        t_27ba1,
         T::fma(
             c5,
             T::fma(
                 -k2,
                 t_d5120,
                 t_b5833 + t_310b5 - t_2c17f - t_3e8aa - t_263a4 - t_d7d84 - t_63139
-                    - t_a72db - t_c66f9 - t_8be7e - t_d96d6 - t_2ad60 - t_93d34,
+                    - t_a72db - t_c66f9 - t_8be7e - t_d96d6 - t_2ad60 - t_b2961,
             ),
-            s5 * t_d37bf,
+            s5 * t_2ffe4,
         ),
     );
-    let t_bcc8c = T::fma(
+    let t_a404d = T::fma(
         k2,
         t_d5120,
-        t_d7d84 - t_b5833 + t_263a4 - t_310b5 + t_3e8aa + t_2c17f + t_93d34 + t_2ad60
+        t_d7d84 - t_b5833 + t_263a4 - t_310b5 + t_3e8aa + t_2c17f + t_b2961 + t_2ad60
             + t_d96d6 + t_8be7e + t_c66f9 + t_a72db + t_63139,
     );
-    let t_f4248 = T::fma(c5, t_d37bf, s5 * t_bcc8c);
+    let t_854f2 = T::fma(c5, t_2ffe4, s5 * t_a404d);
     let t_30637 = t_3def5 * t_95744;
     let t_d1b10 = -t_20fb2 * t_347e0;
-    let t_5bb5f = -k0_0003 * t_16f9c;
     let t_255e2 = -s6 * t_f33df;
+    let t_5bb5f = -k0_0003 * t_16f9c;
     let t_be6f2 = k0_0006 * t_b4f97;
-    let t_25224 = -c6 * t_988b9;
-    let t_b6d99 = t_30637 + t_d1b10 + t_5bb5f + t_255e2 + t_be6f2 + t_25224;
-    let t_14a51 = T::fma(k0_67, t_7caa0, T::fma(-s4, t_b6d99, c4 * t_f4248));
-    let t_178d0 = T::fma(
+    let t_c135d = -c6 * t_ac3aa;
+    let t_7975c = t_30637 + t_d1b10 + t_255e2 + t_5bb5f + t_be6f2 + t_c135d;
+    let t_2d9c5 = T::fma(k0_67, t_27ba1, T::fma(-s4, t_7975c, c4 * t_854f2));
+    let t_93113 = T::fma(
         -c2,
-        T::fma(-t_2aa3b, t_30415, t_e003f * t_14a51),
+        T::fma(-t_2aa3b, t_4f576, t_e003f * t_2d9c5),
         T::fma(
             -k0_26,
-            t_7caa0,
-            s2 * T::fma(-k0_68, t_7caa0, T::fma(t_2aa3b, t_14a51, t_e003f * t_30415)),
+            t_27ba1,
+            s2 * T::fma(-k0_68, t_27ba1, T::fma(t_2aa3b, t_2d9c5, t_e003f * t_4f576)),
         ),
     );
-    let t_3ea87 = T::fma(
+    let t_2fd12 = T::fma(
         c5,
         t_5026a + t_8a7d7 + t_2b2be - t_66e7a - t_aff00 - t_6e8f3,
-        s5 * t_8d6ab,
+        s5 * t_0fdef,
     );
-    let t_dd6ce = T::fma(-s4, t_1d3ad, c4 * t_43e02);
-    let t_eb042 = T::fma(
-        -t_178d0,
+    let t_74f39 = T::fma(-s4, t_84e3d, c4 * t_7cee2);
+    let t_2e69b = T::fma(
+        -t_93113,
         t_74da0,
-        (-k0_68) * T::fma(t_2aa3b, t_dd6ce, t_e003f * t_3ea87),
+        (-k0_68) * T::fma(t_2aa3b, t_74f39, t_e003f * t_2fd12),
     );
-    let t_a803d = T::fma(
+    let t_fcae8 = T::fma(
         -k0_035,
-        t_3ea87,
+        t_2fd12,
         T::fma(
-            -t_eb042,
+            -t_2e69b,
             t_229a0,
             T::fma(
-                -t_178d0,
+                -t_93113,
                 t_1bb44,
-                T::fma(k0_67, t_dd6ce, T::fma(c4, t_b6d99, s4 * t_f4248)),
+                T::fma(k0_67, t_74f39, T::fma(c4, t_7975c, s4 * t_854f2)),
             ),
         ),
     );
-    let t_8e71b = T::fma(
-        -t_a803d,
+    let t_7240b = T::fma(
+        -t_fcae8,
         t_edda4,
         T::fma(
-            -t_eb042,
+            -t_2e69b,
             t_8e10d,
             T::fma(
-                -t_178d0,
+                -t_93113,
                 t_bdeee,
                 T::fma(
                     c5,
-                    t_bcc8c,
+                    t_a404d,
                     s5
-                        * (t_7cb96 + t_d1785 - t_83578 + t_a64e3 + t_7ce79 - t_c2460
-                            + t_2dbf6 - t_39305 - t_2dbf6 - t_1d521 - t_9af12 - t_45aeb
+                        * (t_7cb96 + t_d1785 - t_83578 + t_7ce79 - t_ab3c1 + t_2dbf6
+                            + t_a64e3 - t_39305 - t_2dbf6 - t_1d521 - t_9af12 - t_45aeb
                             - t_83aed - t_88f1e - t_65e5c - t_6136a - t_f5f81),
                 ),
             ),
         ),
     );
-    let t_cc6df = T::fma(
-        -t_8e71b,
+    let t_42c53 = T::fma(
+        -t_7240b,
         t_f75a8,
         T::fma(
-            -t_a803d,
+            -t_fcae8,
             t_bbeb2,
             T::fma(
-                -t_eb042,
+                -t_2e69b,
                 t_9122d,
                 T::fma(
-                    -t_178d0,
+                    -t_93113,
                     t_65fc8,
-                    t_30637 + t_d1b10 + t_5bb5f + t_255e2 + t_be6f2 + t_25224,
+                    t_30637 + t_d1b10 + t_255e2 + t_5bb5f + t_be6f2 + t_c135d,
                 ),
             ),
         ),
     );
-    let t_71c4f = T::fma(
-        -t_cc6df,
+    let t_5e69a = T::fma(
+        -t_42c53,
         t_5eb4d,
         T::fma(
-            -t_8e71b,
+            -t_7240b,
             t_3a30b,
             T::fma(
-                -t_a803d,
+                -t_fcae8,
                 t_fe69d,
                 T::fma(
-                    -t_eb042,
+                    -t_2e69b,
                     t_94e9c,
                     T::fma(
-                        -t_178d0,
+                        -t_93113,
                         t_d00c2,
                         T::fma(
                             t_3def5,
@@ -3148,7 +3156,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                             T::fma(
                                 t_20fb2,
                                 t_4f6c6 + t_fd713,
-                                t_93d34 + t_8be7e + t_c66f9 + t_a72db,
+                                t_b2961 + t_8be7e + t_c66f9 + t_a72db,
                             ),
                         ),
                     ),
@@ -3156,37 +3164,37 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_429df = T::fma(-t_71c4f, t_7e9eb, t_616d8 * t_cc6df);
-    let t_a652d = T::fma(
-        -t_71c4f,
+    let t_d824f = T::fma(-t_5e69a, t_7e9eb, t_616d8 * t_42c53);
+    let t_82841 = T::fma(
+        -t_5e69a,
         t_57b9f,
-        T::fma(-t_429df, t_f75a8, t_6a021 * t_8e71b),
+        T::fma(-t_d824f, t_f75a8, t_6a021 * t_7240b),
     );
-    let t_19fa0 = T::fma(
-        -t_71c4f,
+    let t_3c0da = T::fma(
+        -t_5e69a,
         t_a418c,
-        T::fma(-t_429df, t_bbeb2, T::fma(-t_a652d, t_edda4, t_23f9d * t_a803d)),
+        T::fma(-t_d824f, t_bbeb2, T::fma(-t_82841, t_edda4, t_23f9d * t_fcae8)),
     );
-    let t_29323 = T::fma(
-        -t_71c4f,
+    let t_01eb1 = T::fma(
+        -t_5e69a,
         t_16e4d,
         T::fma(
-            -t_429df,
+            -t_d824f,
             t_9122d,
-            T::fma(-t_a652d, t_8e10d, T::fma(-t_19fa0, t_229a0, t_2e1cd * t_eb042)),
+            T::fma(-t_82841, t_8e10d, T::fma(-t_3c0da, t_229a0, t_2e1cd * t_2e69b)),
         ),
     );
     // ∂q̈1/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #d106341d
     let dqdd_dq_5 = T::fma(
-        -t_71c4f,
+        -t_5e69a,
         t_189bd,
         T::fma(
-            -t_429df,
+            -t_d824f,
             t_65fc8,
             T::fma(
-                -t_a652d,
+                -t_82841,
                 t_bdeee,
-                T::fma(-t_19fa0, t_1bb44, T::fma(-t_29323, t_74da0, t_9e25f * t_178d0)),
+                T::fma(-t_3c0da, t_1bb44, T::fma(-t_01eb1, t_74da0, t_9e25f * t_93113)),
             ),
         ),
     );
@@ -3211,17 +3219,17 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let t_dd103 = -(t_e8c27 - t_bed27 + t_39843) * t_c8a3c;
     let t_661bf = t_3a650 + t_4c085 + t_13251 + t_e15d0 + t_5be27 + t_dd103;
     let t_5921d = c5 * t_661bf;
-    let t_dc674 = T::fma(
-        -k0_02,
-        t_0ff8e,
-        T::fma(-k0_01, t_7bab3, T::fma(-t_b8924, t_c8a3c, (-t_bbe9a) * t_f3084)),
+    let t_c98b2 = T::fma(
+        -k0_01,
+        t_7bab3,
+        T::fma(-k0_02, t_0ff8e, T::fma(-t_b8924, t_c8a3c, (-t_bbe9a) * t_f3084)),
     );
-    let t_f05aa = T::fma(
+    let t_9256f = T::fma(
         -k2,
         t_14573,
         T::fma(
             -k5,
-            T::fma(-k0_01, t_dc674, k0_238 * t_09677),
+            T::fma(-k0_01, t_c98b2, k0_238 * t_09677),
             T::fma(
                 -t_bbe9a,
                 t_527a3,
@@ -3241,7 +3249,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_fc2a9 = k5 * T::fma(-k0_02, t_dc674, (-k0_238) * t_88b82);
+    let t_72b22 = k5 * T::fma(-k0_02, t_c98b2, (-k0_238) * t_88b82);
     let t_58b1b = t_bbe9a * t_4cbad;
     let t_a1f26 = k0_042 * t_0ff8e;
     let t_f1033 = k0_00042 * t_7bab3;
@@ -3249,84 +3257,84 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let t_5dfc9 = t_0bf09 * (t_9d5db + t_f7738 + t_84e9c);
     let t_31b2a = T::fma(k0_02, t_28084, -t_ea688 - t_a7a50);
     let t_5c2f0 = k0_02 * t_31b2a;
-    let t_79f20 = T::fma(
+    let t_98588 = T::fma(
         c6,
-        t_fc2a9 + t_58b1b + t_a1f26 + t_f1033 + t_7d20c - t_5dfc9 - t_5c2f0 - t_7aad8
+        t_72b22 + t_58b1b + t_a1f26 + t_f1033 + t_7d20c - t_5dfc9 - t_5c2f0 - t_7aad8
             - t_d3512 - t_4e612 - t_e17fd - t_7b280 - t_a34c0 - t_f75cc,
-        s6 * t_f05aa,
+        s6 * t_9256f,
     );
-    let t_a4827 = s5 * t_79f20;
+    let t_54155 = s5 * t_98588;
     let t_7ba13 = T::fma(-k5, t_88b82, -t_f72d3 - t_5b26e - t_31b2a);
     let t_3427b = k5 * t_09677;
     let t_94e8c = T::fma(c6, t_3427b - t_169f3, s6 * t_7ba13);
-    let t_2fc96 = T::fma(-t_dc674, t_79ed3f, (-c5) * t_94e8c);
+    let t_f00a8 = T::fma(-t_c98b2, t_79ed3f, (-c5) * t_94e8c);
     let t_9ebee = T::fma(c6, t_7ba13, s6 * (t_169f3 - t_3427b));
-    let t_4389f = T::fma(-c4, t_9ebee, (-s4) * t_2fc96);
-    let t_649d5 = T::fma(-k0_035, t_4389f, -t_5921d - t_a4827);
-    let t_a0478 = T::fma(s5, t_661bf, (-c5) * t_79f20);
-    let t_94c0c = s6
+    let t_e4615 = T::fma(-c4, t_9ebee, (-s4) * t_f00a8);
+    let t_ec558 = T::fma(-k0_035, t_e4615, -t_5921d - t_54155);
+    let t_8dc4e = T::fma(s5, t_661bf, (-c5) * t_98588);
+    let t_4ad04 = s6
         * (t_f75cc + t_a34c0 + t_7b280 + t_e17fd + t_4e612 + t_d3512 + t_7aad8 + t_5dfc9
-            + t_5c2f0 - t_7d20c - t_f1033 - t_a1f26 - t_58b1b - t_fc2a9);
-    let t_9d31d = c6 * t_f05aa;
-    let t_c4fb1 = t_94c0c + t_9d31d;
-    let t_80eaa = T::fma(k0_67, t_4389f, T::fma(-s4, t_c4fb1, c4 * t_a0478));
-    let t_4fe8c = T::fma(
+            + t_5c2f0 - t_7d20c - t_f1033 - t_a1f26 - t_58b1b - t_72b22);
+    let t_cf9bc = c6 * t_9256f;
+    let t_5642d = t_4ad04 + t_cf9bc;
+    let t_c25d1 = T::fma(k0_67, t_e4615, T::fma(-s4, t_5642d, c4 * t_8dc4e));
+    let t_f5669 = T::fma(
         -c2,
-        T::fma(-t_2aa3b, t_649d5, t_e003f * t_80eaa),
+        T::fma(-t_2aa3b, t_ec558, t_e003f * t_c25d1),
         T::fma(
             -k0_26,
-            t_4389f,
-            s2 * T::fma(-k0_68, t_4389f, T::fma(t_2aa3b, t_80eaa, t_e003f * t_649d5)),
+            t_e4615,
+            s2 * T::fma(-k0_68, t_e4615, T::fma(t_2aa3b, t_c25d1, t_e003f * t_ec558)),
         ),
     );
-    let t_b2598 = T::fma(-s5, t_94e8c, t_dc674 * t_18270);
-    let t_6b026 = T::fma(-s4, t_9ebee, c4 * t_2fc96);
-    let t_00c47 = T::fma(
-        -t_4fe8c,
+    let t_e0ed0 = T::fma(-s5, t_94e8c, t_c98b2 * t_18270);
+    let t_a8f50 = T::fma(-s4, t_9ebee, c4 * t_f00a8);
+    let t_dd50a = T::fma(
+        -t_f5669,
         t_74da0,
-        (-k0_68) * T::fma(t_2aa3b, t_6b026, t_e003f * t_b2598),
+        (-k0_68) * T::fma(t_2aa3b, t_a8f50, t_e003f * t_e0ed0),
     );
-    let t_c5313 = T::fma(
+    let t_82ce5 = T::fma(
         -k0_035,
-        t_b2598,
+        t_e0ed0,
         T::fma(
-            -t_00c47,
+            -t_dd50a,
             t_229a0,
             T::fma(
-                -t_4fe8c,
+                -t_f5669,
                 t_1bb44,
-                T::fma(k0_67, t_6b026, T::fma(c4, t_c4fb1, s4 * t_a0478)),
+                T::fma(k0_67, t_a8f50, T::fma(c4, t_5642d, s4 * t_8dc4e)),
             ),
         ),
     );
-    let t_bba18 = T::fma(
-        -t_c5313,
+    let t_695af = T::fma(
+        -t_82ce5,
         t_edda4,
-        T::fma(-t_00c47, t_8e10d, T::fma(-t_4fe8c, t_bdeee, t_5921d + t_a4827)),
+        T::fma(-t_dd50a, t_8e10d, T::fma(-t_f5669, t_bdeee, t_5921d + t_54155)),
     );
-    let t_ed0aa = T::fma(
-        -t_bba18,
+    let t_29f27 = T::fma(
+        -t_695af,
         t_f75a8,
         T::fma(
-            -t_c5313,
+            -t_82ce5,
             t_bbeb2,
-            T::fma(-t_00c47, t_9122d, T::fma(-t_4fe8c, t_65fc8, t_94c0c + t_9d31d)),
+            T::fma(-t_dd50a, t_9122d, T::fma(-t_f5669, t_65fc8, t_4ad04 + t_cf9bc)),
         ),
     );
-    let t_9f76f = T::fma(
-        -t_ed0aa,
+    let t_6f12f = T::fma(
+        -t_29f27,
         t_5eb4d,
         T::fma(
-            -t_bba18,
+            -t_695af,
             t_3a30b,
             T::fma(
-                -t_c5313,
+                -t_82ce5,
                 t_fe69d,
                 T::fma(
-                    -t_00c47,
+                    -t_dd50a,
                     t_94e9c,
                     T::fma(
-                        -t_4fe8c,
+                        -t_f5669,
                         t_d00c2,
                         t_3a650 + t_4c085 + t_13251 + t_e15d0 + t_5be27 + t_dd103,
                     ),
@@ -3334,100 +3342,100 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_b2dc9 = T::fma(-t_9f76f, t_7e9eb, t_616d8 * t_ed0aa);
-    let t_eb9d8 = T::fma(
-        -t_9f76f,
+    let t_fa0d9 = T::fma(-t_6f12f, t_7e9eb, t_616d8 * t_29f27);
+    let t_d80e6 = T::fma(
+        -t_6f12f,
         t_57b9f,
-        T::fma(-t_b2dc9, t_f75a8, t_6a021 * t_bba18),
+        T::fma(-t_fa0d9, t_f75a8, t_6a021 * t_695af),
     );
-    let t_09f3a = T::fma(
-        -t_9f76f,
+    let t_d0fba = T::fma(
+        -t_6f12f,
         t_a418c,
-        T::fma(-t_b2dc9, t_bbeb2, T::fma(-t_eb9d8, t_edda4, t_23f9d * t_c5313)),
+        T::fma(-t_fa0d9, t_bbeb2, T::fma(-t_d80e6, t_edda4, t_23f9d * t_82ce5)),
     );
-    let t_6bdd6 = T::fma(
-        -t_9f76f,
+    let t_2c299 = T::fma(
+        -t_6f12f,
         t_16e4d,
         T::fma(
-            -t_b2dc9,
+            -t_fa0d9,
             t_9122d,
-            T::fma(-t_eb9d8, t_8e10d, T::fma(-t_09f3a, t_229a0, t_2e1cd * t_00c47)),
+            T::fma(-t_d80e6, t_8e10d, T::fma(-t_d0fba, t_229a0, t_2e1cd * t_dd50a)),
         ),
     );
     // ∂q̈1/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #b350ae6f
     let dqdd_dq_6 = T::fma(
-        -t_9f76f,
+        -t_6f12f,
         t_189bd,
         T::fma(
-            -t_b2dc9,
+            -t_fa0d9,
             t_65fc8,
             T::fma(
-                -t_eb9d8,
+                -t_d80e6,
                 t_bdeee,
-                T::fma(-t_09f3a, t_1bb44, T::fma(-t_6bdd6, t_74da0, t_9e25f * t_4fe8c)),
+                T::fma(-t_d0fba, t_1bb44, T::fma(-t_2c299, t_74da0, t_9e25f * t_f5669)),
             ),
         ),
     );
     // ∂q̈2/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_7 = k0;
     // ∂q̈2/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #c68ba089
-    let dqdd_dq_8 = t_5cb78;
+    let dqdd_dq_8 = t_d8529;
     // ∂q̈2/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #6a18261a
     let dqdd_dq_9 = t_b8172;
     // ∂q̈2/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #03155eb4
-    let dqdd_dq_10 = t_9ff2f;
+    let dqdd_dq_10 = t_5a5db;
     // ∂q̈2/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #70362d00
-    let dqdd_dq_11 = t_29323;
+    let dqdd_dq_11 = t_01eb1;
     // ∂q̈2/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #72212b81
-    let dqdd_dq_12 = t_6bdd6;
+    let dqdd_dq_12 = t_2c299;
     // ∂q̈3/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_13 = k0;
     // ∂q̈3/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #50b7354a
-    let dqdd_dq_14 = t_d398b;
+    let dqdd_dq_14 = t_a6827;
     // ∂q̈3/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #171994e5
     let dqdd_dq_15 = t_3a965;
     // ∂q̈3/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #92c82e04
-    let dqdd_dq_16 = t_1f7ef;
+    let dqdd_dq_16 = t_928fc;
     // ∂q̈3/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #1b1fc97b
-    let dqdd_dq_17 = t_19fa0;
+    let dqdd_dq_17 = t_3c0da;
     // ∂q̈3/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #31c55630
-    let dqdd_dq_18 = t_09f3a;
+    let dqdd_dq_18 = t_d0fba;
     // ∂q̈4/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_19 = k0;
     // ∂q̈4/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #6847927f
-    let dqdd_dq_20 = t_9b276;
+    let dqdd_dq_20 = t_76a2f;
     // ∂q̈4/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #e5f1e33e
     let dqdd_dq_21 = t_13fbe;
     // ∂q̈4/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #ae7c0ff6
-    let dqdd_dq_22 = t_7d970;
+    let dqdd_dq_22 = t_307f0;
     // ∂q̈4/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #fb95af65
-    let dqdd_dq_23 = t_a652d;
+    let dqdd_dq_23 = t_82841;
     // ∂q̈4/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #c791fad5
-    let dqdd_dq_24 = t_eb9d8;
+    let dqdd_dq_24 = t_d80e6;
     // ∂q̈5/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_25 = k0;
     // ∂q̈5/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #3a1ba116
-    let dqdd_dq_26 = t_b6874;
+    let dqdd_dq_26 = t_72d16;
     // ∂q̈5/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #c407310f
     let dqdd_dq_27 = t_13a9a;
     // ∂q̈5/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #72da363d
-    let dqdd_dq_28 = t_c5d16;
+    let dqdd_dq_28 = t_cb9af;
     // ∂q̈5/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #7a7d9c20
-    let dqdd_dq_29 = t_429df;
+    let dqdd_dq_29 = t_d824f;
     // ∂q̈5/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #6b5778fc
-    let dqdd_dq_30 = t_b2dc9;
+    let dqdd_dq_30 = t_fa0d9;
     // ∂q̈6/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_31 = k0;
     // ∂q̈6/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #ee0b6312
-    let dqdd_dq_32 = t_4794d * t_7048e;
+    let dqdd_dq_32 = t_4794d * t_08629;
     // ∂q̈6/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #e815a37f
     let dqdd_dq_33 = t_4794d * t_46af5;
     // ∂q̈6/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #a8725d8a
-    let dqdd_dq_34 = t_4794d * t_8436e;
+    let dqdd_dq_34 = t_4794d * t_f7b88;
     // ∂q̈6/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #a6de9a48
-    let dqdd_dq_35 = t_4794d * t_71c4f;
+    let dqdd_dq_35 = t_4794d * t_5e69a;
     // ∂q̈6/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #5c6f332b
-    let dqdd_dq_36 = t_4794d * t_9f76f;
+    let dqdd_dq_36 = t_4794d * t_6f12f;
     let t_8d8cd = -k2 * t_c7a1f;
     let t_08834 = t_df17e * t_5c386;
     let t_0d7da = qd2 * t_72743;
@@ -3919,29 +3927,29 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_09580 = T::fma(
-        -t_0128c,
-        t_a07b3,
+    let t_7e7be = T::fma(
+        -k0_2,
+        t_6e495,
         T::fma(
-            -t_cce60,
-            t_edda4,
+            -t_0128c,
+            t_a07b3,
             T::fma(
-                -t_5a9b2,
-                t_8e10d,
+                -t_cce60,
+                t_edda4,
                 T::fma(
-                    -t_8e77f,
-                    t_bdeee,
+                    -t_5a9b2,
+                    t_8e10d,
                     T::fma(
-                        -k0_2,
-                        t_6e495,
+                        -t_8e77f,
+                        t_bdeee,
                         T::fma(t_5c386, t_9c478, t_5dda2 + t_92e21 - t_47e29 - t_509d3),
                     ),
                 ),
             ),
         ),
     );
-    let t_0de7a = T::fma(
-        -t_09580,
+    let t_fe448 = T::fma(
+        -t_7e7be,
         t_f75a8,
         T::fma(
             -t_cce60,
@@ -3962,11 +3970,11 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_fe360 = T::fma(
-        -t_0de7a,
+    let t_dbf25 = T::fma(
+        -t_fe448,
         t_5eb4d,
         T::fma(
-            -t_09580,
+            -t_7e7be,
             t_3a30b,
             T::fma(
                 -t_cce60,
@@ -3984,37 +3992,37 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_d1c68 = T::fma(-t_fe360, t_7e9eb, t_616d8 * t_0de7a);
-    let t_af23f = T::fma(
-        -t_fe360,
+    let t_cf3d9 = T::fma(-t_dbf25, t_7e9eb, t_616d8 * t_fe448);
+    let t_9d9ac = T::fma(
+        -t_dbf25,
         t_57b9f,
-        T::fma(-t_d1c68, t_f75a8, t_6a021 * t_09580),
+        T::fma(-t_cf3d9, t_f75a8, t_6a021 * t_7e7be),
     );
-    let t_1579e = T::fma(
-        -t_fe360,
+    let t_d8d06 = T::fma(
+        -t_dbf25,
         t_a418c,
-        T::fma(-t_d1c68, t_bbeb2, T::fma(-t_af23f, t_edda4, t_23f9d * t_cce60)),
+        T::fma(-t_cf3d9, t_bbeb2, T::fma(-t_9d9ac, t_edda4, t_23f9d * t_cce60)),
     );
-    let t_296fa = T::fma(
-        -t_fe360,
+    let t_14218 = T::fma(
+        -t_dbf25,
         t_16e4d,
         T::fma(
-            -t_d1c68,
+            -t_cf3d9,
             t_9122d,
-            T::fma(-t_af23f, t_8e10d, T::fma(-t_1579e, t_229a0, t_2e1cd * t_5a9b2)),
+            T::fma(-t_9d9ac, t_8e10d, T::fma(-t_d8d06, t_229a0, t_2e1cd * t_5a9b2)),
         ),
     );
     // ∂q̈1/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #b5935790
     let dqdd_dqd_1 = T::fma(
-        -t_fe360,
+        -t_dbf25,
         t_189bd,
         T::fma(
-            -t_d1c68,
+            -t_cf3d9,
             t_65fc8,
             T::fma(
-                -t_af23f,
+                -t_9d9ac,
                 t_bdeee,
-                T::fma(-t_1579e, t_1bb44, T::fma(-t_296fa, t_74da0, t_9e25f * t_8e77f)),
+                T::fma(-t_d8d06, t_1bb44, T::fma(-t_14218, t_74da0, t_9e25f * t_8e77f)),
             ),
         ),
     );
@@ -4598,25 +4606,25 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_ebe37 = T::fma(
-        -t_e6e0b,
-        t_edda4,
+    let t_d4180 = T::fma(
+        -k0_2,
+        t_af9f3,
         T::fma(
-            -t_988ab,
-            t_8e10d,
+            -t_e6e0b,
+            t_edda4,
             T::fma(
-                -t_17692,
-                t_bdeee,
+                -t_988ab,
+                t_8e10d,
                 T::fma(
-                    -k0_2,
-                    t_af9f3,
+                    -t_17692,
+                    t_bdeee,
                     t_5076f + t_c325c + t_e173b + t_10f7a - t_9cf56 - t_d571d,
                 ),
             ),
         ),
     );
-    let t_ab95a = T::fma(
-        -t_ebe37,
+    let t_eb299 = T::fma(
+        -t_d4180,
         t_f75a8,
         T::fma(
             -t_e6e0b,
@@ -4640,11 +4648,11 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_6721b = T::fma(
-        -t_ab95a,
+    let t_64359 = T::fma(
+        -t_eb299,
         t_5eb4d,
         T::fma(
-            -t_ebe37,
+            -t_d4180,
             t_3a30b,
             T::fma(
                 -t_e6e0b,
@@ -4665,37 +4673,37 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_944fa = T::fma(-t_6721b, t_7e9eb, t_616d8 * t_ab95a);
-    let t_bab8d = T::fma(
-        -t_6721b,
+    let t_7630c = T::fma(-t_64359, t_7e9eb, t_616d8 * t_eb299);
+    let t_f9400 = T::fma(
+        -t_64359,
         t_57b9f,
-        T::fma(-t_944fa, t_f75a8, t_6a021 * t_ebe37),
+        T::fma(-t_7630c, t_f75a8, t_6a021 * t_d4180),
     );
-    let t_87290 = T::fma(
-        -t_6721b,
+    let t_f40a9 = T::fma(
+        -t_64359,
         t_a418c,
-        T::fma(-t_944fa, t_bbeb2, T::fma(-t_bab8d, t_edda4, t_23f9d * t_e6e0b)),
+        T::fma(-t_7630c, t_bbeb2, T::fma(-t_f9400, t_edda4, t_23f9d * t_e6e0b)),
     );
-    let t_54e3f = T::fma(
-        -t_6721b,
+    let t_05334 = T::fma(
+        -t_64359,
         t_16e4d,
         T::fma(
-            -t_944fa,
+            -t_7630c,
             t_9122d,
-            T::fma(-t_bab8d, t_8e10d, T::fma(-t_87290, t_229a0, t_2e1cd * t_988ab)),
+            T::fma(-t_f9400, t_8e10d, T::fma(-t_f40a9, t_229a0, t_2e1cd * t_988ab)),
         ),
     );
     // ∂q̈1/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #ee5702d1
     let dqdd_dqd_3 = T::fma(
-        -t_6721b,
+        -t_64359,
         t_189bd,
         T::fma(
-            -t_944fa,
+            -t_7630c,
             t_65fc8,
             T::fma(
-                -t_bab8d,
+                -t_f9400,
                 t_bdeee,
-                T::fma(-t_87290, t_1bb44, T::fma(-t_54e3f, t_74da0, t_9e25f * t_17692)),
+                T::fma(-t_f40a9, t_1bb44, T::fma(-t_05334, t_74da0, t_9e25f * t_17692)),
             ),
         ),
     );
@@ -5379,11 +5387,11 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
         ),
     );
     // ∂q̈2/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #9f0fdf09
-    let dqdd_dqd_7 = t_296fa;
+    let dqdd_dqd_7 = t_14218;
     // ∂q̈2/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #1c2cd64c
     let dqdd_dqd_8 = t_ba9a6;
     // ∂q̈2/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #56a28ee0
-    let dqdd_dqd_9 = t_54e3f;
+    let dqdd_dqd_9 = t_05334;
     // ∂q̈2/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #f2872497
     let dqdd_dqd_10 = t_34e8f;
     // ∂q̈2/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #256b45ea
@@ -5391,11 +5399,11 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     // ∂q̈2/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #c33ada08
     let dqdd_dqd_12 = t_7aa9d;
     // ∂q̈3/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #9b1c878c
-    let dqdd_dqd_13 = t_1579e;
+    let dqdd_dqd_13 = t_d8d06;
     // ∂q̈3/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #7d223687
     let dqdd_dqd_14 = t_4dc12;
     // ∂q̈3/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #215dcfb3
-    let dqdd_dqd_15 = t_87290;
+    let dqdd_dqd_15 = t_f40a9;
     // ∂q̈3/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #ff0d3fd2
     let dqdd_dqd_16 = t_aca23;
     // ∂q̈3/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #764275ba
@@ -5403,11 +5411,11 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     // ∂q̈3/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #c4d5f971
     let dqdd_dqd_18 = t_1b165;
     // ∂q̈4/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #d8a03617
-    let dqdd_dqd_19 = t_af23f;
+    let dqdd_dqd_19 = t_9d9ac;
     // ∂q̈4/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #58b5e5d6
     let dqdd_dqd_20 = t_884ee;
     // ∂q̈4/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #3dfcf13a
-    let dqdd_dqd_21 = t_bab8d;
+    let dqdd_dqd_21 = t_f9400;
     // ∂q̈4/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #2e8376fa
     let dqdd_dqd_22 = t_f434b;
     // ∂q̈4/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #92907d4b
@@ -5415,11 +5423,11 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     // ∂q̈4/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #f3e608ad
     let dqdd_dqd_24 = t_0a5e0;
     // ∂q̈5/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #b06e080d
-    let dqdd_dqd_25 = t_d1c68;
+    let dqdd_dqd_25 = t_cf3d9;
     // ∂q̈5/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #776cf7d4
     let dqdd_dqd_26 = t_93f9b;
     // ∂q̈5/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #ea5ba3ae
-    let dqdd_dqd_27 = t_944fa;
+    let dqdd_dqd_27 = t_7630c;
     // ∂q̈5/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #37afad1a
     let dqdd_dqd_28 = t_8b847;
     // ∂q̈5/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #9ba004cc
@@ -5427,11 +5435,11 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     // ∂q̈5/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #8b478f6f
     let dqdd_dqd_30 = t_15f04;
     // ∂q̈6/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #bb10009b
-    let dqdd_dqd_31 = t_4794d * t_fe360;
+    let dqdd_dqd_31 = t_4794d * t_dbf25;
     // ∂q̈6/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #3b5a849e
     let dqdd_dqd_32 = t_4794d * t_5f994;
     // ∂q̈6/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #947cedf5
-    let dqdd_dqd_33 = t_4794d * t_6721b;
+    let dqdd_dqd_33 = t_4794d * t_64359;
     // ∂q̈6/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #3b86b370
     let dqdd_dqd_34 = t_4794d * t_e54a5;
     // ∂q̈6/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #98fe685c

@@ -13,6 +13,8 @@ pub mod coriolis;
 #[rustfmt::skip]
 pub mod forward_dynamics_derivatives_physical;
 #[rustfmt::skip]
+pub mod forward_dynamics_derivatives_physical_vectorised;
+#[rustfmt::skip]
 pub mod forward_dynamics_physical;
 #[rustfmt::skip]
 pub mod gravity;
@@ -20,6 +22,8 @@ pub mod gravity;
 pub mod inverse_dynamics;
 #[rustfmt::skip]
 pub mod inverse_dynamics_derivatives_physical;
+#[rustfmt::skip]
+pub mod inverse_dynamics_derivatives_physical_vectorised;
 #[rustfmt::skip]
 pub mod inverse_dynamics_physical;
 #[rustfmt::skip]

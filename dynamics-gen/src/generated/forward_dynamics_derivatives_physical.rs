@@ -1198,7 +1198,10 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let qdd_6 = t_f33c9;
     // ∂q̈1/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_1 = k0;
-    let t_f1ff2 = t_15400 + t_ada35;
+    let t_20289 = qd1 * T::fma(-k2, t_72dc1, t_73274);
+    let t_7dc64 = qd2 * (i2_xx - i2_zz);
+    let t_cb6e7 = qd2 * i2_xy;
+    let t_37f27 = t_01dce * i2_yz;
     let t_8adc8 = qd1 * s2 * qd2;
     let t_74123 = c2 * t_29d6d;
     let t_6693b = -t_8adc8 + t_74123;
@@ -1211,7 +1214,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_031b2 = s4 * t_4c3b2;
     let t_e2888 = c4 * t_fb7e7;
     let t_0d52b = t_f66c4 + t_68cdc + t_16c63 + t_031b2 + t_e2888;
-    let t_124a8 = s6 * t_0d52b;
+    let t_18483 = c6 * t_0d52b;
     let t_c0894 = c4 * t_4c3b2;
     let t_b6ff6 = s4 * t_fb7e7;
     let t_c0925 = t_55942 + t_c0894 - t_b6ff6;
@@ -1221,16 +1224,15 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_5c33e = -t_d9802 + t_1ca2c + t_649f1 + t_6228b + t_2630f - t_78e63;
     let t_51ee8 = s5 * t_5c33e;
     let t_d435e = t_8da62 - t_186ee - t_51ee8;
-    let t_f856f = c6 * t_d435e;
-    let t_b3c2f = t_431ea - t_8ec2a - t_124a8 - t_f856f;
-    let t_e36e1 = d7 * t_b3c2f;
+    let t_5f670 = s6 * t_d435e;
+    let t_650ac = -t_26b8e + t_098bc + t_18483 - t_5f670;
     let t_69348 = a1 * t_e78cf;
     let t_193d4 = a2
         * T::fma(-s2, t_e78cf, t_a8cfd + t_40ec0 + t_b7370 + t_740fb + t_5b76f);
     let t_4ae0c = t_2d9bf - t_69348 + t_193d4;
     let t_e4290 = t_2aa3b * t_4ae0c;
     let t_3b36e = T::fma(-d4, t_fb7e7, t_f941f + t_0604f + t_d099c + t_e4290);
-    let t_8b303 = s4 * t_3b36e;
+    let t_a0569 = c4 * t_3b36e;
     let t_f7193 = T::fma(-k2, t_29d67, -t_d1eda);
     let t_f81db = -t_d9802 - t_04b3b + t_2630f - t_78e63;
     let t_b0d04 = -t_3f305 - t_22637 - t_bbe64 - t_0f62c;
@@ -1240,10 +1242,6 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
         t_b0d04,
         T::fma(a3, t_f81db, T::fma(a2, t_f7193, -t_56510)),
     );
-    let t_511f8 = c4 * t_e54a0;
-    let t_e9b07 = t_8b303 - t_511f8;
-    let t_a3275 = c6 * t_e9b07;
-    let t_a0569 = c4 * t_3b36e;
     let t_4af39 = s4 * t_e54a0;
     let t_b78ea = t_a0569 + t_4af39;
     let t_96844 = c5 * t_b78ea;
@@ -1252,21 +1250,46 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_fd2d6 = t_d9355 + t_a8d3e + t_55677 + t_cf8ce + t_fe5dd;
     let t_e739a = s5 * t_fd2d6;
     let t_1a954 = -t_96844 - t_e739a;
-    let t_3c884 = -s6 * t_1a954;
+    let t_5d709 = c6 * t_1a954;
+    let t_8b303 = s4 * t_3b36e;
+    let t_511f8 = c4 * t_e54a0;
+    let t_e9b07 = t_8b303 - t_511f8;
+    let t_13066 = s6 * t_e9b07;
+    let t_39299 = -t_26b8e + t_18483 - t_5f670;
+    let t_6d334 = z_ct * t_39299;
     let t_a8d26 = s5 * t_c0925;
     let t_19470 = c5 * t_5c33e;
     let t_7f32b = t_06206 + t_f33c9 - t_a8d26 + t_19470;
+    let t_73709 = T::fma(
+        -y_ct,
+        t_7f32b,
+        T::fma(d7, t_650ac, t_5cbf25 + t_41030 + t_5d709 + t_13066 + t_6d334),
+    );
+    let t_124a8 = s6 * t_0d52b;
+    let t_f856f = c6 * t_d435e;
+    let t_b3c2f = t_431ea - t_8ec2a - t_124a8 - t_f856f;
+    let t_e36e1 = d7 * t_b3c2f;
+    let t_a3275 = c6 * t_e9b07;
+    let t_3c884 = -s6 * t_1a954;
     let t_59292 = t_8ec2a + t_f856f + t_124a8;
     let t_7e241 = T::fma(
         -z_ct,
         t_59292,
         T::fma(x_ct, t_7f32b, t_6a3c0 + t_a36be + t_e36e1 + t_a3275 + t_3c884),
     );
+    let t_0e2f6 = m_t * T::fma(-x_ct, t_7e241, y_ct * t_73709);
+    let t_6de65 = t_da661 * t_39299;
+    let t_b0c12 = t_6b412 * t_7f32b;
+    let t_e1707 = t_3d01b * t_59292;
+    let t_1d326 = i5_xy * t_d435e;
+    let t_3a3a0 = -t_06206 + t_a8d26 - t_19470;
+    let t_89520 = i5_yy * t_3a3a0;
+    let t_0b102 = i5_yz * t_0d52b;
+    let t_689cf = t_91aa5 + t_2442b + t_bdf61 - t_aea44 + t_0e2f6 + t_6de65 + t_b0c12
+        + t_e1707 + t_1d326 + t_89520 + t_0b102;
+    let t_44ddd = c5 * t_689cf;
     let t_9413e = s5 * t_b78ea;
     let t_26be0 = c5 * t_fd2d6;
-    let t_18483 = c6 * t_0d52b;
-    let t_5f670 = s6 * t_d435e;
-    let t_39299 = -t_26b8e + t_18483 - t_5f670;
     let t_5fe9e = T::fma(
         -x_ct,
         t_39299,
@@ -1283,15 +1306,6 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
         t_05c0a + t_ca928 + t_30f15 + t_76e6c + t_2c0ac + t_f3fc3,
     );
     let t_eb313 = c6 * t_369d3;
-    let t_650ac = -t_26b8e + t_098bc + t_18483 - t_5f670;
-    let t_5d709 = c6 * t_1a954;
-    let t_13066 = s6 * t_e9b07;
-    let t_6d334 = z_ct * t_39299;
-    let t_73709 = T::fma(
-        -y_ct,
-        t_7f32b,
-        T::fma(d7, t_650ac, t_5cbf25 + t_41030 + t_5d709 + t_13066 + t_6d334),
-    );
     let t_41c32 = m_t * T::fma(-x_ct, t_5fe9e, t_c95d4 * t_73709);
     let t_96294 = t_e32c6 * t_39299;
     let t_32d9c = t_f3d40 * t_7f32b;
@@ -1301,49 +1315,14 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_a466b = t_302e7 + t_6c40f + t_41c32 + t_96294 + t_32d9c + t_afc8f + t_04a8e;
     let t_8650d = s6 * t_a466b;
     let t_ec34b = i5_xx * t_d435e;
-    let t_3a3a0 = -t_06206 + t_a8d26 - t_19470;
     let t_e2792 = i5_xy * t_3a3a0;
     let t_cf153 = i5_xz * t_0d52b;
     let t_a047b = t_3a331 - t_bb3b0 + t_eb313 - t_8650d + t_ec34b + t_e2792 + t_cf153;
-    let t_6a22a = c5 * t_a047b;
-    let t_0e2f6 = m_t * T::fma(-x_ct, t_7e241, y_ct * t_73709);
-    let t_6de65 = t_da661 * t_39299;
-    let t_b0c12 = t_6b412 * t_7f32b;
-    let t_e1707 = t_3d01b * t_59292;
-    let t_1d326 = i5_xy * t_d435e;
-    let t_89520 = i5_yy * t_3a3a0;
-    let t_0b102 = i5_yz * t_0d52b;
-    let t_689cf = t_91aa5 + t_2442b + t_bdf61 - t_aea44 + t_0e2f6 + t_6de65 + t_b0c12
-        + t_e1707 + t_1d326 + t_89520 + t_0b102;
-    let t_5779c = s5 * t_689cf;
-    let t_3e616 = i4_xx * t_c0925;
+    let t_004cd = s5 * t_a047b;
+    let t_d3438 = i4_xz * t_c0925;
     let t_d5eb7 = -t_f66c4 - t_e2888 - t_031b2;
-    let t_0b41f = i4_xy * t_d5eb7;
-    let t_23326 = i4_xz * t_5c33e;
-    let t_7e7cf = T::fma(z_s4, t_5f01f - t_55942 + t_b6ff6 - t_c0894, t_511f8 - t_8b303);
-    let t_45748 = c4
-        * T::fma(
-            -t_7e7cf,
-            t_379a8,
-            t_c2548 - t_a4d93 - t_6a22a + t_5779c + t_3e616 + t_0b41f + t_23326,
-        );
-    let t_c80dd = s6 * t_369d3;
-    let t_b32fe = i5_zz * t_0d52b;
-    let t_8367b = i5_yz * t_3a3a0;
-    let t_c83ea = i5_xz * t_d435e;
-    let t_e4b59 = c6 * t_a466b;
-    let t_d7724 = i4_xy * t_c0925;
-    let t_658c9 = i4_yy * t_d5eb7;
-    let t_9292e = i4_yz * t_5c33e;
-    let t_c8114 = T::fma(
-        z_s4,
-        -t_f66c4 + t_3e51c - t_e2888 - t_031b2,
-        t_a0569 + t_4af39,
-    );
-    let t_6bf7d = t_379a8 * t_c8114;
-    let t_5f8fc = s4
-        * (t_bb3f1 - t_31398 + t_d7b65 - t_fd4ac - t_c80dd - t_b32fe - t_8367b - t_c83ea
-            - t_e4b59 + t_d7724 + t_658c9 + t_9292e + t_6bf7d);
+    let t_6bb39 = i4_yz * t_d5eb7;
+    let t_8670b = i4_zz * t_5c33e;
     let t_1666b = m_t * t_73709;
     let t_38196 = m6 * t_a2555;
     let t_c5c75 = t_1666b + t_38196;
@@ -1359,20 +1338,26 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_ae99c = t_9413e - t_26be0;
     let t_218b7 = T::fma(m5, t_ae99c, t_f8155 + t_5506f);
     let t_4baa0 = s5 * t_218b7;
+    let t_c8114 = T::fma(
+        z_s4,
+        -t_f66c4 + t_3e51c - t_e2888 - t_031b2,
+        t_a0569 + t_4af39,
+    );
     let t_ced09 = m4 * t_c8114;
     let t_453c7 = -t_26fed + t_4baa0 + t_ced09;
     let t_8c254 = -s4 * t_453c7;
     let t_4422d = s6 * t_c5c75;
     let t_9aa81 = m5 * t_e9b07;
     let t_ffabf = c6 * t_2ee5b;
+    let t_7e7cf = T::fma(z_s4, t_5f01f - t_55942 + t_b6ff6 - t_c0894, t_511f8 - t_8b303);
     let t_9df24 = T::fma(m4, t_7e7cf, -t_4422d - t_9aa81 - t_ffabf);
     let t_2f761 = -c4 * t_9df24;
     let t_f7791 = t_8c254 + t_2f761;
-    let t_ad712 = d4 * t_f7791;
-    let t_b55db = i3_xx * t_4c3b2;
+    let t_019b7 = a3 * t_f7791;
+    let t_a7a1a = i3_xy * t_4c3b2;
     let t_b7b52 = -t_d9802 + t_2630f - t_78e63;
-    let t_e8904 = i3_xy * t_b7b52;
-    let t_3f6ca = i3_xz * t_fb7e7;
+    let t_85d72 = i3_yy * t_b7b52;
+    let t_58bee = i3_yz * t_fb7e7;
     let t_ee045 = T::fma(k2, t_29d67, t_d1eda);
     let t_03fe0 = t_d9802 + t_04b3b + t_78e63 - t_2630f;
     let t_f7d87 = t_22637 + t_3f305 + t_0f62c + t_bbe64;
@@ -1381,27 +1366,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
         t_f7d87,
         T::fma(x_s3, t_03fe0, T::fma(a2, t_ee045, t_56510)),
     );
-    let t_288a2 = t_ced8d * t_fba7e;
-    let t_87b8b = t_fe615 - t_7d986 + t_45748 - t_5f8fc + t_ad712 + t_b55db + t_e8904
-        + t_3f6ca + t_288a2;
-    let t_44ddd = c5 * t_689cf;
-    let t_004cd = s5 * t_a047b;
-    let t_d3438 = i4_xz * t_c0925;
-    let t_6bb39 = i4_yz * t_d5eb7;
-    let t_8670b = i4_zz * t_5c33e;
-    let t_019b7 = a3 * t_f7791;
-    let t_a7a1a = i3_xy * t_4c3b2;
-    let t_85d72 = i3_yy * t_b7b52;
-    let t_58bee = i3_yz * t_fb7e7;
     let t_450b2 = t_fc24e * t_fba7e;
-    let t_33e7a = t_a9079 - t_23642 + t_95421 - t_7b82f - t_44ddd - t_004cd + t_d3438
-        + t_6bb39 + t_8670b - t_019b7 + t_a7a1a + t_85d72 + t_58bee - t_450b2;
-    let t_03ca5 = T::fma(-k2, t_8adc8, t_74123);
-    let t_d1122 = T::fma(y_s2, t_03ca5, T::fma(x_s2, t_ee045, t_56510));
-    let t_20289 = qd1 * T::fma(-k2, t_72dc1, t_73274);
-    let t_7dc64 = qd2 * (i2_xx - i2_zz);
-    let t_cb6e7 = qd2 * i2_xy;
-    let t_37f27 = t_01dce * i2_yz;
     let t_ba2b6 = T::fma(a2 * t_b7ded, t_6d34d - t_1e6ca, t_2d88a);
     let t_1e8b1 = -k2 * t_73393;
     let t_9e87c = (-a1 + t_1e8b1) * t_e78cf;
@@ -1450,6 +1415,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     );
     let t_51f49 = -c4 * t_d1b59;
     let t_82760 = t_1fecd + t_51f49;
+    let t_03ca5 = T::fma(-k2, t_8adc8, t_74123);
     let t_d9d50 = a2 * t_03ca5;
     let t_8a988 = T::fma(
         t_ced8d,
@@ -1474,13 +1440,47 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_4a39b = s5 * t_a2e2a;
     let t_0a935 = a3 * t_82760;
     let t_b50fa = t_fc24e * t_d9d50;
+    let t_c80dd = s6 * t_369d3;
+    let t_b32fe = i5_zz * t_0d52b;
+    let t_8367b = i5_yz * t_3a3a0;
+    let t_c83ea = i5_xz * t_d435e;
+    let t_e4b59 = c6 * t_a466b;
+    let t_d7724 = i4_xy * t_c0925;
+    let t_658c9 = i4_yy * t_d5eb7;
+    let t_9292e = i4_yz * t_5c33e;
+    let t_6bf7d = t_379a8 * t_c8114;
+    let t_5f8fc = s4
+        * (t_bb3f1 - t_31398 + t_d7b65 - t_fd4ac - t_c80dd - t_b32fe - t_8367b - t_c83ea
+            - t_e4b59 + t_d7724 + t_658c9 + t_9292e + t_6bf7d);
+    let t_288a2 = t_ced8d * t_fba7e;
+    let t_3f6ca = i3_xz * t_fb7e7;
+    let t_e8904 = i3_xy * t_b7b52;
+    let t_b55db = i3_xx * t_4c3b2;
+    let t_ad712 = d4 * t_f7791;
+    let t_6a22a = c5 * t_a047b;
+    let t_5779c = s5 * t_689cf;
+    let t_3e616 = i4_xx * t_c0925;
+    let t_0b41f = i4_xy * t_d5eb7;
+    let t_23326 = i4_xz * t_5c33e;
+    let t_45748 = c4
+        * T::fma(
+            -t_7e7cf,
+            t_379a8,
+            t_c2548 - t_a4d93 - t_6a22a + t_5779c + t_3e616 + t_0b41f + t_23326,
+        );
+    let t_1d24e = m3 * t_d9d50;
     let t_50671 = t_8adc8 - t_74123;
     let t_d7733 = T::fma(y_s2, t_f7193, x_s2 * t_03ca5);
-    let t_1d24e = m3 * t_d9d50;
+    let t_f1ff2 = t_15400 + t_ada35;
+    let t_87b8b = t_fe615 - t_7d986 + t_45748 - t_5f8fc + t_ad712 + t_b55db + t_e8904
+        + t_3f6ca + t_288a2;
+    let t_33e7a = t_a9079 - t_23642 + t_95421 - t_7b82f - t_44ddd - t_004cd + t_d3438
+        + t_6bb39 + t_8670b - t_019b7 + t_a7a1a + t_85d72 + t_58bee - t_450b2;
+    let t_d1122 = T::fma(y_s2, t_03ca5, T::fma(x_s2, t_ee045, t_56510));
     let t_8af90 = -i2_xz * t_81827;
     let t_4d3c1 = qd1 * T::fma(-k2, t_73274, t_72dc1);
     let t_278b0 = qd2 * (i2_zz - i2_yy);
-    let t_dfbbb = T::fma(
+    let t_c421c = T::fma(
         -a1,
         T::fma(m2, t_d7733, t_1fecd + t_51f49 + t_1d24e),
         T::fma(
@@ -1490,8 +1490,8 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                 T::fma(-c2, t_4d3c1 + t_278b0, (-s2) * (t_8af90 - t_cb6e7)),
                 T::fma(
                     -t_2aa3b,
-                    t_fe615 - t_7d986 + t_45748 - t_5f8fc + t_ad712 + t_b55db + t_e8904
-                        + t_3f6ca + t_288a2 + t_81142 + t_4a39b + t_0a935 + t_b50fa,
+                    t_fe615 - t_7d986 + t_81142 + t_4a39b + t_0a935 + t_b50fa + t_45748
+                        - t_5f8fc + t_ad712 + t_b55db + t_e8904 + t_3f6ca + t_288a2,
                     T::fma(
                         -t_e003f,
                         t_8a988,
@@ -1540,38 +1540,46 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                     k2 * i2_xy,
                     t_4ebc9,
                     T::fma(
-                        -a2,
-                        t_1fecd + t_51f49 + t_1d24e,
+                        t_d1122,
+                        t_1b491,
                         T::fma(
-                            -t_d7733,
-                            t_eb2c8,
+                            i2_xz,
+                            t_58194,
                             T::fma(
-                                i2_yy,
-                                t_50671,
+                                i2_xx,
+                                t_6693b,
                                 T::fma(
-                                    t_e003f,
-                                    t_7d986 + t_5f8fc - t_81142 - t_4a39b - t_0a935 - t_b50fa
-                                        - t_288a2 - t_3f6ca - t_e8904 - t_b55db - t_ad712 - t_45748
-                                        - t_fe615,
+                                    -t_2aa3b,
+                                    t_33e7a,
                                     T::fma(
-                                        t_2aa3b,
-                                        t_8a988,
+                                        t_e003f,
+                                        t_87b8b,
                                         T::fma(
-                                            qd1,
-                                            T::fma(-c2, t_cb6e7 - t_37f27, (-s2) * (t_20289 + t_7dc64)),
+                                            -t_f1ff2,
+                                            t_81827,
                                             T::fma(
-                                                t_d1122,
-                                                t_1b491,
+                                                -t_d7733,
+                                                t_eb2c8,
                                                 T::fma(
-                                                    i2_xz,
-                                                    t_58194,
+                                                    i2_yy,
+                                                    t_50671,
                                                     T::fma(
-                                                        i2_xx,
-                                                        t_6693b,
+                                                        -a2,
+                                                        t_1fecd + t_51f49 + t_1d24e,
                                                         T::fma(
-                                                            -t_2aa3b,
-                                                            t_33e7a,
-                                                            T::fma(t_e003f, t_87b8b, T::fma(-t_f1ff2, t_81827, t_61b0c)),
+                                                            t_e003f,
+                                                            t_7d986 - t_81142 - t_4a39b - t_0a935 - t_b50fa + t_5f8fc
+                                                                - t_288a2 - t_3f6ca - t_e8904 - t_b55db - t_ad712 - t_45748
+                                                                - t_fe615,
+                                                            T::fma(
+                                                                t_2aa3b,
+                                                                t_8a988,
+                                                                T::fma(
+                                                                    qd1,
+                                                                    T::fma(-c2, t_cb6e7 - t_37f27, (-s2) * (t_20289 + t_7dc64)),
+                                                                    t_61b0c,
+                                                                ),
+                                                            ),
                                                         ),
                                                     ),
                                                 ),
@@ -1600,7 +1608,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_6569b = s4 * t_9df24;
     let t_cf7c1 = m3 * T::fma(-y_s3, t_fb7e7, t_fac46 + t_0604f + t_6648a + t_e4290);
     let t_4bf07 = c4 * t_453c7;
-    let t_e2f25 = T::fma(
+    let t_5f829 = T::fma(
         -a2,
         T::fma(
             t_e003f,
@@ -1613,14 +1621,14 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                 ),
         ),
         T::fma(
-            -t_dfbbb,
-            t_464d1,
+            -i2_xz,
+            t_4ebc9,
             T::fma(
-                -i2_xz,
-                t_4ebc9,
+                -i2_yz,
+                t_50671,
                 T::fma(
-                    -i2_yz,
-                    t_50671,
+                    -t_c421c,
+                    t_464d1,
                     T::fma(
                         qd1,
                         T::fma(
@@ -1656,14 +1664,14 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_505ad = T::fma(
+    let t_87efd = T::fma(
         -a3,
         T::fma(m4, t_55717, t_04c5a + t_290f6),
         T::fma(
-            -t_e2f25,
+            -t_5f829,
             t_01ba8,
             T::fma(
-                -t_dfbbb,
+                -t_c421c,
                 t_a25f8,
                 T::fma(
                     d4,
@@ -1677,64 +1685,64 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_37855 = T::fma(
-        -t_505ad,
+    let t_66ff8 = T::fma(
+        -t_87efd,
         t_55859,
-        T::fma(-t_e2f25, t_ef03e, T::fma(-t_dfbbb, t_f0b49, t_81142 + t_4a39b)),
+        T::fma(-t_5f829, t_ef03e, T::fma(-t_c421c, t_f0b49, t_81142 + t_4a39b)),
     );
-    let t_aab37 = T::fma(
-        -t_37855,
+    let t_0cdb7 = T::fma(
+        -t_66ff8,
         t_ae525,
         T::fma(
-            -t_505ad,
+            -t_87efd,
             t_abd9e,
-            T::fma(-t_e2f25, t_804be, T::fma(-t_dfbbb, t_5d914, t_f53c0 + t_892ac)),
+            T::fma(-t_5f829, t_804be, T::fma(-t_c421c, t_5d914, t_f53c0 + t_892ac)),
         ),
     );
-    let t_35b34 = T::fma(
-        -t_aab37,
+    let t_c24ea = T::fma(
+        -t_0cdb7,
         t_7008e,
         T::fma(
-            -t_37855,
+            -t_66ff8,
             t_f3a90,
             T::fma(
-                -t_505ad,
+                -t_87efd,
                 t_d487c,
-                T::fma(-t_e2f25, t_3c1f8, T::fma(-t_dfbbb, t_65872, m_t * t_176d9)),
+                T::fma(-t_5f829, t_3c1f8, T::fma(-t_c421c, t_65872, m_t * t_176d9)),
             ),
         ),
     );
-    let t_fde9f = T::fma(-t_35b34, t_1a4cb, t_2189b * t_aab37);
-    let t_5a5c4 = T::fma(
-        -t_35b34,
+    let t_66829 = T::fma(-t_c24ea, t_1a4cb, t_2189b * t_0cdb7);
+    let t_0a34c = T::fma(
+        -t_c24ea,
         t_defd1,
-        T::fma(-t_fde9f, t_ae525, t_d361e * t_37855),
+        T::fma(-t_66829, t_ae525, t_d361e * t_66ff8),
     );
-    let t_3532b = T::fma(
-        -t_35b34,
+    let t_fcfe6 = T::fma(
+        -t_c24ea,
         t_05a5f,
-        T::fma(-t_fde9f, t_abd9e, T::fma(-t_5a5c4, t_55859, t_af91d * t_505ad)),
+        T::fma(-t_66829, t_abd9e, T::fma(-t_0a34c, t_55859, t_af91d * t_87efd)),
     );
-    let t_4f44e = T::fma(
-        -t_35b34,
+    let t_d9fe6 = T::fma(
+        -t_c24ea,
         t_87609,
         T::fma(
-            -t_fde9f,
+            -t_66829,
             t_804be,
-            T::fma(-t_5a5c4, t_ef03e, T::fma(-t_3532b, t_01ba8, t_16691 * t_e2f25)),
+            T::fma(-t_0a34c, t_ef03e, T::fma(-t_fcfe6, t_01ba8, t_16691 * t_5f829)),
         ),
     );
     // ∂q̈1/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #9ea970cd
     let dqdd_dq_2 = T::fma(
-        -t_35b34,
+        -t_c24ea,
         t_9b429,
         T::fma(
-            -t_fde9f,
+            -t_66829,
             t_5d914,
             T::fma(
-                -t_5a5c4,
+                -t_0a34c,
                 t_f0b49,
-                T::fma(-t_3532b, t_a25f8, T::fma(-t_4f44e, t_464d1, t_aeb7c * t_dfbbb)),
+                T::fma(-t_fcfe6, t_a25f8, T::fma(-t_d9fe6, t_464d1, t_aeb7c * t_c421c)),
             ),
         ),
     );
@@ -2433,8 +2441,6 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     );
     let t_f9be4 = t_a078e * t_5cf5a;
     let t_78ff0 = t_25616 * t_27652;
-    let t_44137 = -t_55942 + t_b6ff6 - t_c0894;
-    let t_1b0f5 = i4_yz * t_44137;
     let t_a021c = c5 * t_a078e;
     let t_9120d = T::fma(s6, t_25616, (-c6) * t_a021c);
     let t_9a969 = -qd6 * t_9120d;
@@ -2473,20 +2479,20 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_88ded = c6 * t_d242a;
     let t_8677c = s6 * t_c0925;
+    let t_88ded = c6 * t_d242a;
     let t_5e144 = qd6 * t_192e5;
-    let t_6eef3 = T::fma(
+    let t_fcbb6 = T::fma(
         t_c8649,
         t_192e5,
-        T::fma(-t_bbe9a, t_86aea, -t_88ded - t_8677c - t_5e144),
+        T::fma(-t_bbe9a, t_86aea, -t_8677c - t_88ded - t_5e144),
     );
     let t_2204f = c6 * t_b78ea;
     let t_0148b = s6 * t_d7570;
-    let t_05137 = t_5e144 + t_8677c + t_88ded;
-    let t_8e0f2 = T::fma(
+    let t_12c53 = t_5e144 + t_88ded + t_8677c;
+    let t_f8e0c = T::fma(
         -z_ct,
-        t_05137,
+        t_12c53,
         T::fma(
             x_ct,
             t_635bb,
@@ -2496,28 +2502,28 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                 T::fma(
                     -t_5d382,
                     t_192e5,
-                    T::fma(-t_69774, t_9120d, T::fma(d7, t_6eef3, t_2204f + t_0148b)),
+                    T::fma(-t_69774, t_9120d, T::fma(d7, t_fcbb6, t_2204f + t_0148b)),
                 ),
             ),
         ),
     );
-    let t_9f1d2 = m_t * T::fma(-x_ct, t_8e0f2, y_ct * t_eb468);
+    let t_2b8b1 = m_t * T::fma(-x_ct, t_f8e0c, y_ct * t_eb468);
     let t_bca78 = c5 * t_21e71;
     let t_54fa4 = t_f10a9 * t_192e5;
     let t_48233 = t_8e84c * t_9120d;
     let t_4ab06 = t_da661 * t_affce;
     let t_dd6da = t_6b412 * t_635bb;
-    let t_9e12c = t_3d01b * t_05137;
+    let t_73880 = t_3d01b * t_12c53;
     let t_26483 = t_9dc1e + t_1a16c;
-    let t_ee30c = T::fma(
-        i5_yy,
-        t_26483,
+    let t_24662 = T::fma(
+        i5_yz,
+        t_c0925,
         T::fma(
-            i5_xy,
-            t_d242a,
+            i5_yy,
+            t_26483,
             T::fma(
-                i5_yz,
-                t_c0925,
+                i5_xy,
+                t_d242a,
                 T::fma(
                     t_25616,
                     t_a89c5,
@@ -2528,22 +2534,22 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                             t_3edeb - t_4e288 + t_8d8e3 - t_dc596 + t_12f84 - t_5f7d7,
                             -t_bca78,
                         ),
-                        t_9f1d2 + t_54fa4 + t_48233 + t_4ab06 + t_dd6da + t_9e12c,
+                        t_2b8b1 + t_54fa4 + t_48233 + t_4ab06 + t_dd6da + t_73880,
                     ),
                 ),
             ),
         ),
     );
-    let t_01a4d = c5 * t_ee30c;
+    let t_fc201 = c5 * t_24662;
     let t_4f06b = c5 * t_f9c58;
     let t_a2bc7 = s5 * t_1c177;
     let t_c7839 = T::fma(-k2 * t_0bf09, t_9120d, (-k2 * t_bbe9a) * t_192e5);
-    let t_02a9b = T::fma(
+    let t_3e1aa = T::fma(
         -x_ct,
         t_affce,
         T::fma(
             y_ct,
-            t_05137,
+            t_12c53,
             T::fma(
                 -t_6b5dc,
                 t_192e5,
@@ -2555,13 +2561,13 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_1cb98 = T::fma(z_s6, t_6eef3, t_2204f + t_0148b);
-    let t_7e98a = T::fma(
-        -t_1cb98,
+    let t_e1c9e = T::fma(z_s6, t_fcbb6, t_2204f + t_0148b);
+    let t_d4801 = T::fma(
+        -t_e1c9e,
         t_335d7,
         T::fma(
             t_d902c,
-            t_05137,
+            t_12c53,
             T::fma(
                 t_adf24,
                 t_635bb,
@@ -2581,7 +2587,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                                     T::fma(k2, t_cacaa, t_17ba5 + t_e59ed - t_7880b - t_78278),
                                 ),
                                 t_86aea,
-                                m_t * T::fma(y_ct, t_02a9b, t_c6546 * t_8e0f2),
+                                m_t * T::fma(y_ct, t_3e1aa, t_c6546 * t_f8e0c),
                             ),
                         ),
                     ),
@@ -2590,12 +2596,12 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
         ),
     );
     let t_021a1 = T::fma(z_s6, t_5c952, t_05920 + t_ff972);
-    let t_94383 = T::fma(
+    let t_74935 = T::fma(
         t_021a1,
         t_335d7,
         T::fma(
             t_51ddb,
-            t_05137,
+            t_12c53,
             T::fma(
                 t_f3d40,
                 t_635bb,
@@ -2615,7 +2621,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                                     T::fma(-k2, t_0ca32, -t_d4e3b - t_1bcf1 - t_7dd5a - t_5934e),
                                 ),
                                 t_86aea,
-                                m_t * T::fma(-x_ct, t_02a9b, t_c95d4 * t_eb468),
+                                m_t * T::fma(-x_ct, t_3e1aa, t_c95d4 * t_eb468),
                             ),
                         ),
                     ),
@@ -2623,89 +2629,91 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_50fe5 = T::fma(
-        i5_xy,
-        t_26483,
+    let t_5b29b = T::fma(
+        i5_xz,
+        t_c0925,
         T::fma(
-            i5_xx,
-            t_d242a,
+            i5_xy,
+            t_26483,
             T::fma(
-                -s6,
-                t_94383,
+                i5_xx,
+                t_d242a,
                 T::fma(
-                    c6,
-                    t_7e98a,
+                    -s6,
+                    t_74935,
                     T::fma(
-                        i5_xz,
-                        t_c0925,
+                        c6,
+                        t_d4801,
                         T::fma(t_25616, t_69a78, t_a078e * (-t_4f06b + t_a2bc7)),
                     ),
                 ),
             ),
         ),
     );
-    let t_0a37c = s5 * t_50fe5;
+    let t_ed589 = s5 * t_5b29b;
     let t_2cca1 = i4_xz * t_d5eb7;
+    let t_44137 = -t_55942 + t_b6ff6 - t_c0894;
+    let t_1b0f5 = i4_yz * t_44137;
     let t_93b9c = T::fma(m6, t_021a1, m_t * t_eb468);
-    let t_9f812 = T::fma(m6, t_1cb98, m_t * t_8e0f2);
-    let t_6e794 = T::fma(-s6, t_9f812, T::fma(c6, t_93b9c, (-m5) * t_d7570));
-    let t_82118 = c5 * t_6e794;
+    let t_8ba3a = T::fma(m6, t_e1c9e, m_t * t_f8e0c);
+    let t_b1fe1 = T::fma(-m5, t_d7570, T::fma(-s6, t_8ba3a, c6 * t_93b9c));
+    let t_154aa = c5 * t_b1fe1;
     let t_2676a = s5 * t_23ba7;
-    let t_5c82b = T::fma(
-        -m_t,
-        t_02a9b,
-        T::fma(m5, t_2676a, (-m6) * T::fma(z_s6, t_c7839, -t_2676a)),
+    let t_280b4 = T::fma(
+        m5,
+        t_2676a,
+        T::fma(-m_t, t_3e1aa, (-m6) * T::fma(z_s6, t_c7839, -t_2676a)),
     );
-    let t_c89cb = s5 * t_5c82b;
+    let t_1b682 = s5 * t_280b4;
     let t_8521d = T::fma(
         z_s4,
         t_f66c4 + t_031b2 + t_e2888 - t_3e51c,
         -t_4af39 - t_a0569,
     );
-    let t_6a2e7 = T::fma(
+    let t_b81c1 = T::fma(
         -m4,
         t_8521d,
         T::fma(
             c6,
-            t_9f812,
-            T::fma(s6, t_93b9c, T::fma(m5, t_b78ea, t_26fed - t_ced09 - t_4baa0)),
+            t_8ba3a,
+            T::fma(m5, t_b78ea, T::fma(s6, t_93b9c, t_26fed - t_ced09 - t_4baa0)),
         ),
     );
-    let t_9298e = T::fma(
+    let t_b18c1 = T::fma(
         c4,
-        t_6a2e7,
-        s4 * (-t_4422d - t_9aa81 - t_ffabf + t_82118 - t_c89cb),
+        t_b81c1,
+        s4 * (-t_4422d - t_9aa81 - t_ffabf + t_154aa - t_1b682),
     );
-    let t_029fc = T::fma(
+    let t_76b5f = T::fma(
         -a3,
-        t_9298e,
-        t_f9be4 - t_78ff0 + t_1b0f5 - t_01a4d - t_0a37c + t_2cca1,
+        t_b18c1,
+        t_f9be4 - t_78ff0 - t_fc201 - t_ed589 + t_2cca1 + t_1b0f5,
     );
+    let t_90686 = s6 * t_d4801;
     let t_d5db0 = i5_zz * t_c0925;
-    let t_603a3 = s6 * t_7e98a;
     let t_7153b = i5_yz * t_26483;
     let t_64f3e = i5_xz * t_d242a;
-    let t_11ea9 = c6 * t_94383;
+    let t_e937b = c6 * t_74935;
     let t_464b8 = i4_yy * t_44137;
     let t_e307b = t_25616 * t_a1fec;
     let t_9796c = c5 * t_88742;
     let t_381d4 = s5 * t_cb8b2;
     let t_f0963 = t_a078e * (t_6a2a5 - t_675ba + t_7da61 + t_9796c - t_381d4);
-    let t_12366 = T::fma(
+    let t_0a432 = T::fma(
         -t_8521d,
         t_379a8,
         T::fma(
-            i4_xx,
-            t_d5eb7,
+            i4_xy,
+            t_44137,
             T::fma(
-                s5,
-                t_ee30c,
+                i4_xx,
+                t_d5eb7,
                 T::fma(
-                    -c5,
-                    t_50fe5,
+                    s5,
+                    t_24662,
                     T::fma(
-                        i4_xy,
-                        t_44137,
+                        -c5,
+                        t_5b29b,
                         T::fma(
                             -t_25616,
                             t_ecca0,
@@ -2722,93 +2730,93 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_9c357 = T::fma(
+    let t_ead43 = T::fma(
         d4,
-        t_9298e,
+        t_b18c1,
         T::fma(
             c4,
-            t_12366,
+            t_0a432,
             s4
                 * T::fma(
                     -k2,
                     t_0b41f,
-                    t_a4d93 + t_6a22a + t_d5db0 + t_603a3 + t_7153b + t_64f3e + t_11ea9
+                    t_a4d93 + t_6a22a + t_90686 + t_d5db0 + t_7153b + t_64f3e + t_e937b
                         - t_23326 - t_3e616 - t_5779c - t_c2548 - t_464b8 - t_e307b
                         - t_f0963,
                 ),
         ),
     );
-    let t_8044e = T::fma(
+    let t_00909 = T::fma(
         -c2,
-        T::fma(-t_2aa3b, t_029fc, t_e003f * t_9c357),
+        T::fma(-t_2aa3b, t_76b5f, t_e003f * t_ead43),
         T::fma(
             -a1,
-            t_9298e,
-            s2 * T::fma(-a2, t_9298e, T::fma(t_2aa3b, t_9c357, t_e003f * t_029fc)),
+            t_b18c1,
+            s2 * T::fma(-a2, t_b18c1, T::fma(t_2aa3b, t_ead43, t_e003f * t_76b5f)),
         ),
     );
-    let t_34bd7 = T::fma(-s5, t_6e794, (-c5) * t_5c82b);
-    let t_d8372 = T::fma(
+    let t_e43cf = T::fma(-s5, t_b1fe1, (-c5) * t_280b4);
+    let t_ee950 = T::fma(
         c4,
-        t_4422d + t_9aa81 + t_ffabf - t_82118 + t_c89cb,
-        s4 * t_6a2e7,
+        t_4422d + t_9aa81 + t_ffabf - t_154aa + t_1b682,
+        s4 * t_b81c1,
     );
-    let t_c8795 = T::fma(
-        -t_8044e,
+    let t_61264 = T::fma(
+        -t_00909,
         t_464d1,
-        (-a2) * T::fma(t_2aa3b, t_d8372, t_e003f * t_34bd7),
+        (-a2) * T::fma(t_2aa3b, t_ee950, t_e003f * t_e43cf),
     );
-    let t_7b195 = T::fma(
+    let t_af8fe = T::fma(
         -a3,
-        t_34bd7,
+        t_e43cf,
         T::fma(
-            -t_c8795,
+            -t_61264,
             t_01ba8,
             T::fma(
-                -t_8044e,
+                -t_00909,
                 t_a25f8,
                 T::fma(
                     d4,
-                    t_d8372,
+                    t_ee950,
                     T::fma(
                         c4,
                         T::fma(
                             k2,
                             t_0b41f,
                             t_c2548 - t_a4d93 - t_6a22a + t_5779c + t_3e616 + t_23326
-                                + t_f0963 + t_e307b - t_d5db0 + t_464b8 - t_603a3 - t_7153b
-                                - t_64f3e - t_11ea9,
+                                + t_f0963 + t_e307b - t_90686 - t_d5db0 - t_7153b - t_64f3e
+                                - t_e937b + t_464b8,
                         ),
-                        s4 * t_12366,
+                        s4 * t_0a432,
                     ),
                 ),
             ),
         ),
     );
-    let t_dbb01 = T::fma(
-        -t_7b195,
+    let t_3d218 = T::fma(
+        -t_af8fe,
         t_55859,
         T::fma(
-            -t_c8795,
+            -t_61264,
             t_ef03e,
             T::fma(
-                -t_8044e,
+                -t_00909,
                 t_f0b49,
-                t_78ff0 + t_01a4d + t_0a37c - t_1b0f5 - t_2cca1 - t_f9be4,
+                t_78ff0 + t_fc201 + t_ed589 - t_1b0f5 - t_2cca1 - t_f9be4,
             ),
         ),
     );
-    let t_1a758 = T::fma(
-        -t_dbb01,
+    let t_71f2c = T::fma(
+        -t_3d218,
         t_ae525,
         T::fma(
-            -t_7b195,
+            -t_af8fe,
             t_abd9e,
             T::fma(
-                -t_c8795,
+                -t_61264,
                 t_804be,
                 T::fma(
-                    -t_8044e,
+                    -t_00909,
                     t_5d914,
                     T::fma(
                         -t_25616,
@@ -2816,69 +2824,69 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                         T::fma(
                             t_a078e,
                             t_9796c - t_381d4,
-                            -t_d5db0 - t_603a3 - t_7153b - t_64f3e - t_11ea9,
+                            -t_90686 - t_d5db0 - t_7153b - t_64f3e - t_e937b,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_d730b = T::fma(
-        -t_1a758,
+    let t_6f8db = T::fma(
+        -t_71f2c,
         t_7008e,
         T::fma(
-            -t_dbb01,
+            -t_3d218,
             t_f3a90,
             T::fma(
-                -t_7b195,
+                -t_af8fe,
                 t_d487c,
                 T::fma(
-                    -t_c8795,
+                    -t_61264,
                     t_3c1f8,
                     T::fma(
-                        -t_8044e,
+                        -t_00909,
                         t_65872,
                         T::fma(
                             t_3edeb - t_4e288 + t_8d8e3 - t_dc596,
                             t_86aea,
-                            t_9f1d2 + t_54fa4 + t_48233 + t_4ab06 + t_dd6da + t_9e12c,
+                            t_2b8b1 + t_54fa4 + t_48233 + t_4ab06 + t_dd6da + t_73880,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_46d9c = T::fma(-t_d730b, t_1a4cb, t_2189b * t_1a758);
-    let t_29f05 = T::fma(
-        -t_d730b,
+    let t_6a7ef = T::fma(-t_6f8db, t_1a4cb, t_2189b * t_71f2c);
+    let t_77e10 = T::fma(
+        -t_6f8db,
         t_defd1,
-        T::fma(-t_46d9c, t_ae525, t_d361e * t_dbb01),
+        T::fma(-t_6a7ef, t_ae525, t_d361e * t_3d218),
     );
-    let t_50989 = T::fma(
-        -t_d730b,
+    let t_c45a9 = T::fma(
+        -t_6f8db,
         t_05a5f,
-        T::fma(-t_46d9c, t_abd9e, T::fma(-t_29f05, t_55859, t_af91d * t_7b195)),
+        T::fma(-t_6a7ef, t_abd9e, T::fma(-t_77e10, t_55859, t_af91d * t_af8fe)),
     );
-    let t_57cf7 = T::fma(
-        -t_d730b,
+    let t_c6491 = T::fma(
+        -t_6f8db,
         t_87609,
         T::fma(
-            -t_46d9c,
+            -t_6a7ef,
             t_804be,
-            T::fma(-t_29f05, t_ef03e, T::fma(-t_50989, t_01ba8, t_16691 * t_c8795)),
+            T::fma(-t_77e10, t_ef03e, T::fma(-t_c45a9, t_01ba8, t_16691 * t_61264)),
         ),
     );
     // ∂q̈1/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #14de9945
     let dqdd_dq_4 = T::fma(
-        -t_d730b,
+        -t_6f8db,
         t_9b429,
         T::fma(
-            -t_46d9c,
+            -t_6a7ef,
             t_5d914,
             T::fma(
-                -t_29f05,
+                -t_77e10,
                 t_f0b49,
-                T::fma(-t_50989, t_a25f8, T::fma(-t_57cf7, t_464d1, t_aeb7c * t_8044e)),
+                T::fma(-t_c45a9, t_a25f8, T::fma(-t_c6491, t_464d1, t_aeb7c * t_00909)),
             ),
         ),
     );
@@ -2890,12 +2898,12 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_9b43d = T::fma(t_20fb2, t_1d1f1, T::fma(t_3def5, t_0bf09, t_15167 + t_2c467));
     let t_3defb = s6 * t_5ed85;
     let t_75550 = t_15167 + t_2c467;
-    let t_5b850 = T::fma(
-        z_ct,
-        t_75550,
+    let t_c9b02 = T::fma(
+        -y_ct,
+        t_d435e,
         T::fma(
-            -y_ct,
-            t_d435e,
+            z_ct,
+            t_75550,
             T::fma(
                 -t_3def5,
                 t_72223,
@@ -2937,7 +2945,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
         ),
     );
     let t_48b8f = T::fma(c6, t_ae99c, z_s6 * t_9b43d);
-    let t_1eea6 = T::fma(
+    let t_9fe3a = T::fma(
         t_48b8f,
         t_335d7,
         T::fma(
@@ -2959,14 +2967,16 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                                 t_58f6f,
                                 s6 * (t_3edeb + t_8d8e3 - t_456fe - t_39de7),
                             ),
-                            m_t * T::fma(-x_ct, t_43dcd, t_c95d4 * t_5b850),
+                            m_t * T::fma(-x_ct, t_43dcd, t_c95d4 * t_c9b02),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_ebfb2 = s6 * t_1eea6;
+    let t_3d28a = s6 * t_9fe3a;
+    let t_1aab6 = t_186ee + t_51ee8 - t_8da62;
+    let t_eb691 = i5_xy * t_1aab6;
     let t_ad131 = i5_xx * t_3a3a0;
     let t_b69f4 = s6 * t_c8649;
     let t_11274 = T::fma(-t_20fb2, t_b69f4, T::fma(t_3def5, t_bbe9a, t_c7bcf - t_05d54));
@@ -3028,12 +3038,10 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
         ),
     );
     let t_2fe47 = c6 * t_8f4d9;
-    let t_1aab6 = t_186ee + t_51ee8 - t_8da62;
-    let t_eb691 = i5_xy * t_1aab6;
     let t_9fb99 = t_20fb2 * t_f9c58;
-    let t_9847c = t_91aa5 + t_2442b + t_bdf61 - t_aea44 + t_0e2f6 + t_6de65 + t_b0c12
-        + t_e1707 + t_1d326 + t_89520 + t_0b102 + t_5b244 + t_ebfb2 - t_ad131 - t_2fe47
-        - t_eb691 - t_9fb99;
+    let t_5ffb1 = t_91aa5 + t_2442b + t_bdf61 - t_aea44 + t_0e2f6 + t_6de65 + t_b0c12
+        + t_e1707 + t_1d326 + t_89520 + t_0b102 + t_5b244 + t_3d28a - t_eb691 - t_ad131
+        - t_2fe47 - t_9fb99;
     let t_46080 = i5_yy * t_1aab6;
     let t_e3016 = t_3d01b * t_82d63;
     let t_92650 = t_da661 * t_75550;
@@ -3045,133 +3053,133 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_3a15a = s6 * (t_2543f - t_6bc41 + t_f0ca3 + t_2dd99 - t_0ca32 + t_4f043);
     let t_b75f0 = c6 * t_8e84c;
     let t_0c870 = t_20fb2 * (t_8a96b - t_a1aa6 + t_dbbfe + t_3a15a + t_b75f0);
-    let t_cdc0d = m_t * T::fma(-x_ct, t_b5084, y_ct * t_5b850);
+    let t_7b553 = m_t * T::fma(-x_ct, t_b5084, y_ct * t_c9b02);
     let t_54b74 = m6 * T::fma(z_s6, t_437e5, -t_96844 - t_e739a);
-    let t_aa662 = m5 * (t_96844 + t_e739a);
     let t_ad230 = m_t * t_43dcd;
+    let t_aa662 = m5 * (t_96844 + t_e739a);
     let t_f7feb = T::fma(m6, t_ad306, m_t * t_b5084);
-    let t_b3647 = T::fma(m6, t_48b8f, m_t * t_5b850);
-    let t_1f00a = T::fma(-c6, t_b3647, T::fma(s6, t_f7feb, t_f8155 + t_5506f));
-    let t_5ddb8 = T::fma(
+    let t_3ccb0 = T::fma(m6, t_48b8f, m_t * t_c9b02);
+    let t_0e9b2 = T::fma(-c6, t_3ccb0, T::fma(s6, t_f7feb, t_f8155 + t_5506f));
+    let t_b1526 = T::fma(
         c5,
-        t_1f00a,
-        s5 * (t_bd9e0 - t_47844 + t_22e0b - t_54b74 + t_aa662 - t_ad230),
+        t_0e9b2,
+        s5 * (t_bd9e0 - t_47844 + t_22e0b - t_54b74 - t_ad230 + t_aa662),
     );
-    let t_906ef = T::fma(-c6, t_f7feb, (-s6) * t_b3647);
-    let t_27199 = T::fma(-c4, t_906ef, (-s4) * t_5ddb8);
-    let t_5bb9c = T::fma(
+    let t_e3263 = T::fma(-c6, t_f7feb, (-s6) * t_3ccb0);
+    let t_293e3 = T::fma(-c4, t_e3263, (-s4) * t_b1526);
+    let t_6f508 = T::fma(
         -a3,
-        t_27199,
+        t_293e3,
         T::fma(
             c5,
             T::fma(
                 -k2,
                 t_e2792,
                 t_bb3b0 + t_8650d - t_cf153 - t_ec34b - t_eb313 - t_3a331 - t_46080
-                    - t_e3016 - t_92650 - t_1aa79 - t_00bf1 - t_0c870 - t_cdc0d,
+                    - t_e3016 - t_92650 - t_1aa79 - t_00bf1 - t_0c870 - t_7b553,
             ),
-            s5 * t_9847c,
+            s5 * t_5ffb1,
         ),
     );
-    let t_beb7f = T::fma(
+    let t_9908c = T::fma(
         k2,
         t_e2792,
-        t_3a331 - t_bb3b0 + t_eb313 - t_8650d + t_ec34b + t_cf153 + t_cdc0d + t_0c870
+        t_3a331 - t_bb3b0 + t_eb313 - t_8650d + t_ec34b + t_cf153 + t_7b553 + t_0c870
             + t_00bf1 + t_1aa79 + t_92650 + t_e3016 + t_46080,
     );
-    let t_52eaa = T::fma(c5, t_9847c, s5 * t_beb7f);
+    let t_2523d = T::fma(c5, t_5ffb1, s5 * t_9908c);
     let t_4780b = t_3def5 * t_cb8b2;
     let t_b70f4 = -t_20fb2 * t_88742;
-    let t_5a698 = -i5_yz * t_1aab6;
     let t_87279 = -s6 * t_8f4d9;
+    let t_5a698 = -i5_yz * t_1aab6;
     let t_cb065 = -i5_xz * t_3a3a0;
-    let t_1a64a = -c6 * t_1eea6;
-    let t_eb091 = t_4780b + t_b70f4 + t_5a698 + t_87279 + t_cb065 + t_1a64a;
-    let t_d60d3 = T::fma(d4, t_27199, T::fma(-s4, t_eb091, c4 * t_52eaa));
-    let t_854fd = T::fma(
+    let t_6204e = -c6 * t_9fe3a;
+    let t_5c199 = t_4780b + t_b70f4 + t_87279 + t_5a698 + t_cb065 + t_6204e;
+    let t_c705f = T::fma(d4, t_293e3, T::fma(-s4, t_5c199, c4 * t_2523d));
+    let t_d6fc7 = T::fma(
         -c2,
-        T::fma(-t_2aa3b, t_5bb9c, t_e003f * t_d60d3),
+        T::fma(-t_2aa3b, t_6f508, t_e003f * t_c705f),
         T::fma(
             -a1,
-            t_27199,
-            s2 * T::fma(-a2, t_27199, T::fma(t_2aa3b, t_d60d3, t_e003f * t_5bb9c)),
+            t_293e3,
+            s2 * T::fma(-a2, t_293e3, T::fma(t_2aa3b, t_c705f, t_e003f * t_6f508)),
         ),
     );
-    let t_6b6d0 = T::fma(
+    let t_67447 = T::fma(
         c5,
         t_47844 + t_54b74 + t_ad230 - t_22e0b - t_bd9e0 - t_aa662,
-        s5 * t_1f00a,
+        s5 * t_0e9b2,
     );
-    let t_a121b = T::fma(-s4, t_906ef, c4 * t_5ddb8);
-    let t_ef35a = T::fma(
-        -t_854fd,
+    let t_69af4 = T::fma(-s4, t_e3263, c4 * t_b1526);
+    let t_53602 = T::fma(
+        -t_d6fc7,
         t_464d1,
-        (-a2) * T::fma(t_2aa3b, t_a121b, t_e003f * t_6b6d0),
+        (-a2) * T::fma(t_2aa3b, t_69af4, t_e003f * t_67447),
     );
-    let t_3bf85 = T::fma(
+    let t_6dd68 = T::fma(
         -a3,
-        t_6b6d0,
+        t_67447,
         T::fma(
-            -t_ef35a,
+            -t_53602,
             t_01ba8,
             T::fma(
-                -t_854fd,
+                -t_d6fc7,
                 t_a25f8,
-                T::fma(d4, t_a121b, T::fma(c4, t_eb091, s4 * t_52eaa)),
+                T::fma(d4, t_69af4, T::fma(c4, t_5c199, s4 * t_2523d)),
             ),
         ),
     );
-    let t_7d834 = T::fma(
-        -t_3bf85,
+    let t_f9d2d = T::fma(
+        -t_6dd68,
         t_55859,
         T::fma(
-            -t_ef35a,
+            -t_53602,
             t_ef03e,
             T::fma(
-                -t_854fd,
+                -t_d6fc7,
                 t_f0b49,
                 T::fma(
                     c5,
-                    t_beb7f,
+                    t_9908c,
                     s5
-                        * (t_aea44 + t_9fb99 - t_5b244 + t_eb691 + t_2fe47 - t_ebfb2
-                            + t_ad131 - t_0b102 - t_89520 - t_1d326 - t_e1707 - t_b0c12
+                        * (t_aea44 + t_9fb99 - t_5b244 + t_2fe47 - t_3d28a + t_ad131
+                            + t_eb691 - t_0b102 - t_89520 - t_1d326 - t_e1707 - t_b0c12
                             - t_6de65 - t_0e2f6 - t_bdf61 - t_2442b - t_91aa5),
                 ),
             ),
         ),
     );
-    let t_09463 = T::fma(
-        -t_7d834,
+    let t_1d66d = T::fma(
+        -t_f9d2d,
         t_ae525,
         T::fma(
-            -t_3bf85,
+            -t_6dd68,
             t_abd9e,
             T::fma(
-                -t_ef35a,
+                -t_53602,
                 t_804be,
                 T::fma(
-                    -t_854fd,
+                    -t_d6fc7,
                     t_5d914,
-                    t_4780b + t_b70f4 + t_5a698 + t_87279 + t_cb065 + t_1a64a,
+                    t_4780b + t_b70f4 + t_87279 + t_5a698 + t_cb065 + t_6204e,
                 ),
             ),
         ),
     );
-    let t_7f0a8 = T::fma(
-        -t_09463,
+    let t_06c92 = T::fma(
+        -t_1d66d,
         t_7008e,
         T::fma(
-            -t_7d834,
+            -t_f9d2d,
             t_f3a90,
             T::fma(
-                -t_3bf85,
+                -t_6dd68,
                 t_d487c,
                 T::fma(
-                    -t_ef35a,
+                    -t_53602,
                     t_3c1f8,
                     T::fma(
-                        -t_854fd,
+                        -t_d6fc7,
                         t_65872,
                         T::fma(
                             t_3def5,
@@ -3179,7 +3187,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                             T::fma(
                                 t_20fb2,
                                 t_3a15a + t_b75f0,
-                                t_cdc0d + t_1aa79 + t_92650 + t_e3016,
+                                t_7b553 + t_1aa79 + t_92650 + t_e3016,
                             ),
                         ),
                     ),
@@ -3187,37 +3195,37 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_5f370 = T::fma(-t_7f0a8, t_1a4cb, t_2189b * t_09463);
-    let t_b97b0 = T::fma(
-        -t_7f0a8,
+    let t_03787 = T::fma(-t_06c92, t_1a4cb, t_2189b * t_1d66d);
+    let t_05b3d = T::fma(
+        -t_06c92,
         t_defd1,
-        T::fma(-t_5f370, t_ae525, t_d361e * t_7d834),
+        T::fma(-t_03787, t_ae525, t_d361e * t_f9d2d),
     );
-    let t_de6a4 = T::fma(
-        -t_7f0a8,
+    let t_65e1a = T::fma(
+        -t_06c92,
         t_05a5f,
-        T::fma(-t_5f370, t_abd9e, T::fma(-t_b97b0, t_55859, t_af91d * t_3bf85)),
+        T::fma(-t_03787, t_abd9e, T::fma(-t_05b3d, t_55859, t_af91d * t_6dd68)),
     );
-    let t_da80b = T::fma(
-        -t_7f0a8,
+    let t_2ab05 = T::fma(
+        -t_06c92,
         t_87609,
         T::fma(
-            -t_5f370,
+            -t_03787,
             t_804be,
-            T::fma(-t_b97b0, t_ef03e, T::fma(-t_de6a4, t_01ba8, t_16691 * t_ef35a)),
+            T::fma(-t_05b3d, t_ef03e, T::fma(-t_65e1a, t_01ba8, t_16691 * t_53602)),
         ),
     );
     // ∂q̈1/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #439b80ef
     let dqdd_dq_5 = T::fma(
-        -t_7f0a8,
+        -t_06c92,
         t_9b429,
         T::fma(
-            -t_5f370,
+            -t_03787,
             t_5d914,
             T::fma(
-                -t_b97b0,
+                -t_05b3d,
                 t_f0b49,
-                T::fma(-t_de6a4, t_a25f8, T::fma(-t_da80b, t_464d1, t_aeb7c * t_854fd)),
+                T::fma(-t_65e1a, t_a25f8, T::fma(-t_2ab05, t_464d1, t_aeb7c * t_d6fc7)),
             ),
         ),
     );
@@ -3242,17 +3250,17 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_1fd3d = -(t_2dd99 - t_0ca32 + t_4f043) * t_c8a3c;
     let t_81085 = t_670f0 + t_e143a + t_e7a7f + t_1831d + t_92a9e + t_1fd3d;
     let t_a7639 = c5 * t_81085;
-    let t_06742 = T::fma(
-        y_ct,
-        t_39299,
-        T::fma(-x_ct, t_3fab6, T::fma(-t_6b5dc, t_c8a3c, (-t_bbe9a) * t_96052)),
+    let t_67d1d = T::fma(
+        -x_ct,
+        t_3fab6,
+        T::fma(y_ct, t_39299, T::fma(-t_6b5dc, t_c8a3c, (-t_bbe9a) * t_96052)),
     );
-    let t_aca3e = T::fma(
+    let t_251f8 = T::fma(
         -k2,
         t_76e6c,
         T::fma(
             -m_t,
-            T::fma(-x_ct, t_06742, t_c95d4 * t_4cf7b),
+            T::fma(-x_ct, t_67d1d, t_c95d4 * t_4cf7b),
             T::fma(
                 -t_bbe9a,
                 t_58f6f,
@@ -3272,7 +3280,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_9ce98 = m_t * T::fma(y_ct, t_06742, t_c6546 * t_8f151);
+    let t_99bc4 = m_t * T::fma(y_ct, t_67d1d, t_c6546 * t_8f151);
     let t_156d1 = t_bbe9a * t_60724;
     let t_8fdc2 = t_d902c * t_39299;
     let t_83527 = t_51ddb * t_3fab6;
@@ -3280,84 +3288,84 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_f4c0e = t_0bf09 * (t_73e93 + t_e1457 + t_e1fb0);
     let t_67ee2 = T::fma(z_s6, t_6e234, -t_13066 - t_5d709);
     let t_5bce9 = t_335d7 * t_67ee2;
-    let t_4430c = T::fma(
+    let t_95426 = T::fma(
         c6,
-        t_9ce98 + t_156d1 + t_8fdc2 + t_83527 + t_84b90 - t_f4c0e - t_5bce9 - t_04a8e
+        t_99bc4 + t_156d1 + t_8fdc2 + t_83527 + t_84b90 - t_f4c0e - t_5bce9 - t_04a8e
             - t_afc8f - t_32d9c - t_96294 - t_41c32 - t_6c40f - t_302e7,
-        s6 * t_aca3e,
+        s6 * t_251f8,
     );
-    let t_27e90 = s5 * t_4430c;
+    let t_37767 = s5 * t_95426;
     let t_1de14 = T::fma(-m_t, t_8f151, T::fma(-m6, t_67ee2, -t_38196 - t_1666b));
     let t_6c7f3 = m_t * t_4cf7b;
     let t_a0735 = T::fma(c6, t_6c7f3 - t_4a171, s6 * t_1de14);
-    let t_ed454 = T::fma(-t_06742, t_dfa74, (-c5) * t_a0735);
+    let t_a310e = T::fma(-t_67d1d, t_dfa74, (-c5) * t_a0735);
     let t_0e63f = T::fma(c6, t_1de14, s6 * (t_4a171 - t_6c7f3));
-    let t_2ce66 = T::fma(-c4, t_0e63f, (-s4) * t_ed454);
-    let t_56fa4 = T::fma(-a3, t_2ce66, -t_a7639 - t_27e90);
-    let t_21507 = T::fma(s5, t_81085, (-c5) * t_4430c);
-    let t_34cf2 = s6
+    let t_1fe96 = T::fma(-c4, t_0e63f, (-s4) * t_a310e);
+    let t_90b19 = T::fma(-a3, t_1fe96, -t_a7639 - t_37767);
+    let t_c6ef9 = T::fma(s5, t_81085, (-c5) * t_95426);
+    let t_ae735 = s6
         * (t_302e7 + t_6c40f + t_41c32 + t_96294 + t_32d9c + t_afc8f + t_04a8e + t_f4c0e
-            + t_5bce9 - t_84b90 - t_83527 - t_8fdc2 - t_156d1 - t_9ce98);
-    let t_1db99 = c6 * t_aca3e;
-    let t_aed15 = t_34cf2 + t_1db99;
-    let t_837d0 = T::fma(d4, t_2ce66, T::fma(-s4, t_aed15, c4 * t_21507));
-    let t_3c0c4 = T::fma(
+            + t_5bce9 - t_84b90 - t_83527 - t_8fdc2 - t_156d1 - t_99bc4);
+    let t_e1acf = c6 * t_251f8;
+    let t_8b008 = t_ae735 + t_e1acf;
+    let t_1feaa = T::fma(d4, t_1fe96, T::fma(-s4, t_8b008, c4 * t_c6ef9));
+    let t_cfe4a = T::fma(
         -c2,
-        T::fma(-t_2aa3b, t_56fa4, t_e003f * t_837d0),
+        T::fma(-t_2aa3b, t_90b19, t_e003f * t_1feaa),
         T::fma(
             -a1,
-            t_2ce66,
-            s2 * T::fma(-a2, t_2ce66, T::fma(t_2aa3b, t_837d0, t_e003f * t_56fa4)),
+            t_1fe96,
+            s2 * T::fma(-a2, t_1fe96, T::fma(t_2aa3b, t_1feaa, t_e003f * t_90b19)),
         ),
     );
-    let t_16fab = T::fma(-s5, t_a0735, t_06742 * t_dbf09);
-    let t_06267 = T::fma(-s4, t_0e63f, c4 * t_ed454);
-    let t_b57ee = T::fma(
-        -t_3c0c4,
+    let t_36e4c = T::fma(-s5, t_a0735, t_67d1d * t_dbf09);
+    let t_7a2ff = T::fma(-s4, t_0e63f, c4 * t_a310e);
+    let t_aedd8 = T::fma(
+        -t_cfe4a,
         t_464d1,
-        (-a2) * T::fma(t_2aa3b, t_06267, t_e003f * t_16fab),
+        (-a2) * T::fma(t_2aa3b, t_7a2ff, t_e003f * t_36e4c),
     );
-    let t_0c8aa = T::fma(
+    let t_cf0bb = T::fma(
         -a3,
-        t_16fab,
+        t_36e4c,
         T::fma(
-            -t_b57ee,
+            -t_aedd8,
             t_01ba8,
             T::fma(
-                -t_3c0c4,
+                -t_cfe4a,
                 t_a25f8,
-                T::fma(d4, t_06267, T::fma(c4, t_aed15, s4 * t_21507)),
+                T::fma(d4, t_7a2ff, T::fma(c4, t_8b008, s4 * t_c6ef9)),
             ),
         ),
     );
-    let t_27ee4 = T::fma(
-        -t_0c8aa,
+    let t_73828 = T::fma(
+        -t_cf0bb,
         t_55859,
-        T::fma(-t_b57ee, t_ef03e, T::fma(-t_3c0c4, t_f0b49, t_a7639 + t_27e90)),
+        T::fma(-t_aedd8, t_ef03e, T::fma(-t_cfe4a, t_f0b49, t_a7639 + t_37767)),
     );
-    let t_06e88 = T::fma(
-        -t_27ee4,
+    let t_73540 = T::fma(
+        -t_73828,
         t_ae525,
         T::fma(
-            -t_0c8aa,
+            -t_cf0bb,
             t_abd9e,
-            T::fma(-t_b57ee, t_804be, T::fma(-t_3c0c4, t_5d914, t_34cf2 + t_1db99)),
+            T::fma(-t_aedd8, t_804be, T::fma(-t_cfe4a, t_5d914, t_ae735 + t_e1acf)),
         ),
     );
-    let t_7678b = T::fma(
-        -t_06e88,
+    let t_34ae9 = T::fma(
+        -t_73540,
         t_7008e,
         T::fma(
-            -t_27ee4,
+            -t_73828,
             t_f3a90,
             T::fma(
-                -t_0c8aa,
+                -t_cf0bb,
                 t_d487c,
                 T::fma(
-                    -t_b57ee,
+                    -t_aedd8,
                     t_3c1f8,
                     T::fma(
-                        -t_3c0c4,
+                        -t_cfe4a,
                         t_65872,
                         t_670f0 + t_e143a + t_e7a7f + t_1831d + t_92a9e + t_1fd3d,
                     ),
@@ -3365,100 +3373,100 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_725c3 = T::fma(-t_7678b, t_1a4cb, t_2189b * t_06e88);
-    let t_4f602 = T::fma(
-        -t_7678b,
+    let t_c6431 = T::fma(-t_34ae9, t_1a4cb, t_2189b * t_73540);
+    let t_94a90 = T::fma(
+        -t_34ae9,
         t_defd1,
-        T::fma(-t_725c3, t_ae525, t_d361e * t_27ee4),
+        T::fma(-t_c6431, t_ae525, t_d361e * t_73828),
     );
-    let t_71c7f = T::fma(
-        -t_7678b,
+    let t_f024c = T::fma(
+        -t_34ae9,
         t_05a5f,
-        T::fma(-t_725c3, t_abd9e, T::fma(-t_4f602, t_55859, t_af91d * t_0c8aa)),
+        T::fma(-t_c6431, t_abd9e, T::fma(-t_94a90, t_55859, t_af91d * t_cf0bb)),
     );
-    let t_fd9c9 = T::fma(
-        -t_7678b,
+    let t_7fde0 = T::fma(
+        -t_34ae9,
         t_87609,
         T::fma(
-            -t_725c3,
+            -t_c6431,
             t_804be,
-            T::fma(-t_4f602, t_ef03e, T::fma(-t_71c7f, t_01ba8, t_16691 * t_b57ee)),
+            T::fma(-t_94a90, t_ef03e, T::fma(-t_f024c, t_01ba8, t_16691 * t_aedd8)),
         ),
     );
     // ∂q̈1/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #ad46b4db
     let dqdd_dq_6 = T::fma(
-        -t_7678b,
+        -t_34ae9,
         t_9b429,
         T::fma(
-            -t_725c3,
+            -t_c6431,
             t_5d914,
             T::fma(
-                -t_4f602,
+                -t_94a90,
                 t_f0b49,
-                T::fma(-t_71c7f, t_a25f8, T::fma(-t_fd9c9, t_464d1, t_aeb7c * t_3c0c4)),
+                T::fma(-t_f024c, t_a25f8, T::fma(-t_7fde0, t_464d1, t_aeb7c * t_cfe4a)),
             ),
         ),
     );
     // ∂q̈2/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_7 = k0;
     // ∂q̈2/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #52145452
-    let dqdd_dq_8 = t_4f44e;
+    let dqdd_dq_8 = t_d9fe6;
     // ∂q̈2/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #e05e9fb0
     let dqdd_dq_9 = t_b1a6e;
     // ∂q̈2/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #3ec4b524
-    let dqdd_dq_10 = t_57cf7;
+    let dqdd_dq_10 = t_c6491;
     // ∂q̈2/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #d5dd3670
-    let dqdd_dq_11 = t_da80b;
+    let dqdd_dq_11 = t_2ab05;
     // ∂q̈2/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #df3a4cad
-    let dqdd_dq_12 = t_fd9c9;
+    let dqdd_dq_12 = t_7fde0;
     // ∂q̈3/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_13 = k0;
     // ∂q̈3/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #17662853
-    let dqdd_dq_14 = t_3532b;
+    let dqdd_dq_14 = t_fcfe6;
     // ∂q̈3/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #4aa19009
     let dqdd_dq_15 = t_17ebc;
     // ∂q̈3/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #2dd2b8c5
-    let dqdd_dq_16 = t_50989;
+    let dqdd_dq_16 = t_c45a9;
     // ∂q̈3/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #0b7dd258
-    let dqdd_dq_17 = t_de6a4;
+    let dqdd_dq_17 = t_65e1a;
     // ∂q̈3/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #8e08c78e
-    let dqdd_dq_18 = t_71c7f;
+    let dqdd_dq_18 = t_f024c;
     // ∂q̈4/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_19 = k0;
     // ∂q̈4/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #d452ef06
-    let dqdd_dq_20 = t_5a5c4;
+    let dqdd_dq_20 = t_0a34c;
     // ∂q̈4/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #fd313e02
     let dqdd_dq_21 = t_f135c;
     // ∂q̈4/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #8b43980f
-    let dqdd_dq_22 = t_29f05;
+    let dqdd_dq_22 = t_77e10;
     // ∂q̈4/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #93faf36e
-    let dqdd_dq_23 = t_b97b0;
+    let dqdd_dq_23 = t_05b3d;
     // ∂q̈4/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #9c523fd4
-    let dqdd_dq_24 = t_4f602;
+    let dqdd_dq_24 = t_94a90;
     // ∂q̈5/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_25 = k0;
     // ∂q̈5/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #c9db2ac8
-    let dqdd_dq_26 = t_fde9f;
+    let dqdd_dq_26 = t_66829;
     // ∂q̈5/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #730ca731
     let dqdd_dq_27 = t_28b99;
     // ∂q̈5/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #e5a15346
-    let dqdd_dq_28 = t_46d9c;
+    let dqdd_dq_28 = t_6a7ef;
     // ∂q̈5/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #d392e474
-    let dqdd_dq_29 = t_5f370;
+    let dqdd_dq_29 = t_03787;
     // ∂q̈5/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #d8495609
-    let dqdd_dq_30 = t_725c3;
+    let dqdd_dq_30 = t_c6431;
     // ∂q̈6/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_31 = k0;
     // ∂q̈6/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #f57b8f7b
-    let dqdd_dq_32 = t_2b802 * t_35b34;
+    let dqdd_dq_32 = t_2b802 * t_c24ea;
     // ∂q̈6/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #b59ea1ef
     let dqdd_dq_33 = t_2b802 * t_76ba4;
     // ∂q̈6/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #12654773
-    let dqdd_dq_34 = t_2b802 * t_d730b;
+    let dqdd_dq_34 = t_2b802 * t_6f8db;
     // ∂q̈6/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #077fd8d6
-    let dqdd_dq_35 = t_2b802 * t_7f0a8;
+    let dqdd_dq_35 = t_2b802 * t_06c92;
     // ∂q̈6/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #e4f09e2b
-    let dqdd_dq_36 = t_2b802 * t_7678b;
+    let dqdd_dq_36 = t_2b802 * t_34ae9;
     let t_546a4 = -k2 * t_cb6e7;
     let t_08834 = t_df17e * t_5c386;
     let t_0d7da = qd2 * t_72743;
@@ -3951,29 +3959,29 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_dc774 = T::fma(
-        -t_0128c,
-        t_a7ef3,
+    let t_cc116 = T::fma(
+        -i4_zz,
+        t_6e495,
         T::fma(
-            -t_a566b,
-            t_55859,
+            -t_0128c,
+            t_a7ef3,
             T::fma(
-                -t_96722,
-                t_ef03e,
+                -t_a566b,
+                t_55859,
                 T::fma(
-                    -t_aea7e,
-                    t_f0b49,
+                    -t_96722,
+                    t_ef03e,
                     T::fma(
-                        -i4_zz,
-                        t_6e495,
+                        -t_aea7e,
+                        t_f0b49,
                         T::fma(t_5c386, t_3c852, t_8e209 + t_cca8e - t_add02 - t_e86f3),
                     ),
                 ),
             ),
         ),
     );
-    let t_f993c = T::fma(
-        -t_dc774,
+    let t_de2b7 = T::fma(
+        -t_cc116,
         t_ae525,
         T::fma(
             -t_a566b,
@@ -3994,11 +4002,11 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_fe61e = T::fma(
-        -t_f993c,
+    let t_03ecb = T::fma(
+        -t_de2b7,
         t_7008e,
         T::fma(
-            -t_dc774,
+            -t_cc116,
             t_f3a90,
             T::fma(
                 -t_a566b,
@@ -4016,37 +4024,37 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_79631 = T::fma(-t_fe61e, t_1a4cb, t_2189b * t_f993c);
-    let t_57425 = T::fma(
-        -t_fe61e,
+    let t_87e81 = T::fma(-t_03ecb, t_1a4cb, t_2189b * t_de2b7);
+    let t_280a0 = T::fma(
+        -t_03ecb,
         t_defd1,
-        T::fma(-t_79631, t_ae525, t_d361e * t_dc774),
+        T::fma(-t_87e81, t_ae525, t_d361e * t_cc116),
     );
-    let t_3e183 = T::fma(
-        -t_fe61e,
+    let t_a4d30 = T::fma(
+        -t_03ecb,
         t_05a5f,
-        T::fma(-t_79631, t_abd9e, T::fma(-t_57425, t_55859, t_af91d * t_a566b)),
+        T::fma(-t_87e81, t_abd9e, T::fma(-t_280a0, t_55859, t_af91d * t_a566b)),
     );
-    let t_0930a = T::fma(
-        -t_fe61e,
+    let t_6854f = T::fma(
+        -t_03ecb,
         t_87609,
         T::fma(
-            -t_79631,
+            -t_87e81,
             t_804be,
-            T::fma(-t_57425, t_ef03e, T::fma(-t_3e183, t_01ba8, t_16691 * t_96722)),
+            T::fma(-t_280a0, t_ef03e, T::fma(-t_a4d30, t_01ba8, t_16691 * t_96722)),
         ),
     );
     // ∂q̈1/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #35582623
     let dqdd_dqd_1 = T::fma(
-        -t_fe61e,
+        -t_03ecb,
         t_9b429,
         T::fma(
-            -t_79631,
+            -t_87e81,
             t_5d914,
             T::fma(
-                -t_57425,
+                -t_280a0,
                 t_f0b49,
-                T::fma(-t_3e183, t_a25f8, T::fma(-t_0930a, t_464d1, t_aeb7c * t_aea7e)),
+                T::fma(-t_a4d30, t_a25f8, T::fma(-t_6854f, t_464d1, t_aeb7c * t_aea7e)),
             ),
         ),
     );
@@ -4638,25 +4646,25 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_11ab5 = T::fma(
-        -t_badd9,
-        t_55859,
+    let t_97846 = T::fma(
+        -i4_zz,
+        t_af9f3,
         T::fma(
-            -t_9188a,
-            t_ef03e,
+            -t_badd9,
+            t_55859,
             T::fma(
-                -t_fe0f7,
-                t_f0b49,
+                -t_9188a,
+                t_ef03e,
                 T::fma(
-                    -i4_zz,
-                    t_af9f3,
+                    -t_fe0f7,
+                    t_f0b49,
                     t_445b6 + t_f7b85 + t_0e885 + t_48d6f - t_f7c1f - t_ccb22,
                 ),
             ),
         ),
     );
-    let t_c6565 = T::fma(
-        -t_11ab5,
+    let t_30382 = T::fma(
+        -t_97846,
         t_ae525,
         T::fma(
             -t_badd9,
@@ -4680,11 +4688,11 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_6af88 = T::fma(
-        -t_c6565,
+    let t_0a8bd = T::fma(
+        -t_30382,
         t_7008e,
         T::fma(
-            -t_11ab5,
+            -t_97846,
             t_f3a90,
             T::fma(
                 -t_badd9,
@@ -4705,37 +4713,37 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_f0f98 = T::fma(-t_6af88, t_1a4cb, t_2189b * t_c6565);
-    let t_6c7fc = T::fma(
-        -t_6af88,
+    let t_3413e = T::fma(-t_0a8bd, t_1a4cb, t_2189b * t_30382);
+    let t_48d06 = T::fma(
+        -t_0a8bd,
         t_defd1,
-        T::fma(-t_f0f98, t_ae525, t_d361e * t_11ab5),
+        T::fma(-t_3413e, t_ae525, t_d361e * t_97846),
     );
-    let t_131e8 = T::fma(
-        -t_6af88,
+    let t_28256 = T::fma(
+        -t_0a8bd,
         t_05a5f,
-        T::fma(-t_f0f98, t_abd9e, T::fma(-t_6c7fc, t_55859, t_af91d * t_badd9)),
+        T::fma(-t_3413e, t_abd9e, T::fma(-t_48d06, t_55859, t_af91d * t_badd9)),
     );
-    let t_9656b = T::fma(
-        -t_6af88,
+    let t_71b26 = T::fma(
+        -t_0a8bd,
         t_87609,
         T::fma(
-            -t_f0f98,
+            -t_3413e,
             t_804be,
-            T::fma(-t_6c7fc, t_ef03e, T::fma(-t_131e8, t_01ba8, t_16691 * t_9188a)),
+            T::fma(-t_48d06, t_ef03e, T::fma(-t_28256, t_01ba8, t_16691 * t_9188a)),
         ),
     );
     // ∂q̈1/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #23b85f96
     let dqdd_dqd_3 = T::fma(
-        -t_6af88,
+        -t_0a8bd,
         t_9b429,
         T::fma(
-            -t_f0f98,
+            -t_3413e,
             t_5d914,
             T::fma(
-                -t_6c7fc,
+                -t_48d06,
                 t_f0b49,
-                T::fma(-t_131e8, t_a25f8, T::fma(-t_9656b, t_464d1, t_aeb7c * t_fe0f7)),
+                T::fma(-t_28256, t_a25f8, T::fma(-t_71b26, t_464d1, t_aeb7c * t_fe0f7)),
             ),
         ),
     );
@@ -5407,11 +5415,11 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
         ),
     );
     // ∂q̈2/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #c5ebb9e1
-    let dqdd_dqd_7 = t_0930a;
+    let dqdd_dqd_7 = t_6854f;
     // ∂q̈2/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #62fef29c
     let dqdd_dqd_8 = t_cf540;
     // ∂q̈2/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #aaa35b60
-    let dqdd_dqd_9 = t_9656b;
+    let dqdd_dqd_9 = t_71b26;
     // ∂q̈2/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #e8f78e54
     let dqdd_dqd_10 = t_545f2;
     // ∂q̈2/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #54a3650d
@@ -5419,11 +5427,11 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     // ∂q̈2/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #6ec3d94e
     let dqdd_dqd_12 = t_47d0f;
     // ∂q̈3/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #bd499a00
-    let dqdd_dqd_13 = t_3e183;
+    let dqdd_dqd_13 = t_a4d30;
     // ∂q̈3/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #cc0f0d90
     let dqdd_dqd_14 = t_bc837;
     // ∂q̈3/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #d96b9f08
-    let dqdd_dqd_15 = t_131e8;
+    let dqdd_dqd_15 = t_28256;
     // ∂q̈3/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #ee99a597
     let dqdd_dqd_16 = t_69b83;
     // ∂q̈3/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #65cebf95
@@ -5431,11 +5439,11 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     // ∂q̈3/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #4528b487
     let dqdd_dqd_18 = t_ef383;
     // ∂q̈4/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #007624b5
-    let dqdd_dqd_19 = t_57425;
+    let dqdd_dqd_19 = t_280a0;
     // ∂q̈4/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #9bd5b239
     let dqdd_dqd_20 = t_7f5fd;
     // ∂q̈4/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #bb740e95
-    let dqdd_dqd_21 = t_6c7fc;
+    let dqdd_dqd_21 = t_48d06;
     // ∂q̈4/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #84dd6803
     let dqdd_dqd_22 = t_edaf2;
     // ∂q̈4/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #d01fc7f9
@@ -5443,11 +5451,11 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     // ∂q̈4/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #50eb74fb
     let dqdd_dqd_24 = t_e2b95;
     // ∂q̈5/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #af788bcb
-    let dqdd_dqd_25 = t_79631;
+    let dqdd_dqd_25 = t_87e81;
     // ∂q̈5/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #1de56dc9
     let dqdd_dqd_26 = t_17363;
     // ∂q̈5/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #abe711b6
-    let dqdd_dqd_27 = t_f0f98;
+    let dqdd_dqd_27 = t_3413e;
     // ∂q̈5/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #1b8b0f07
     let dqdd_dqd_28 = t_baf45;
     // ∂q̈5/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #0bfd39a8
@@ -5455,11 +5463,11 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     // ∂q̈5/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #f3fd673f
     let dqdd_dqd_30 = t_e21a7;
     // ∂q̈6/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #e11b6938
-    let dqdd_dqd_31 = t_2b802 * t_fe61e;
+    let dqdd_dqd_31 = t_2b802 * t_03ecb;
     // ∂q̈6/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #a58d0e3f
     let dqdd_dqd_32 = t_2b802 * t_131d8;
     // ∂q̈6/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #876811ab
-    let dqdd_dqd_33 = t_2b802 * t_6af88;
+    let dqdd_dqd_33 = t_2b802 * t_0a8bd;
     // ∂q̈6/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #6f8943b7
     let dqdd_dqd_34 = t_2b802 * t_007c9;
     // ∂q̈6/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #fa32ed22

@@ -14,6 +14,8 @@ pub mod forward_dynamics;
 #[rustfmt::skip]
 pub mod forward_dynamics_derivatives_physical;
 #[rustfmt::skip]
+pub mod forward_dynamics_derivatives_physical_vectorised;
+#[rustfmt::skip]
 pub mod forward_dynamics_physical;
 #[rustfmt::skip]
 pub mod forward_dynamics_physical_prepared;
@@ -27,6 +29,8 @@ pub mod inverse_dynamics;
 pub mod inverse_dynamics_derivatives;
 #[rustfmt::skip]
 pub mod inverse_dynamics_derivatives_physical;
+#[rustfmt::skip]
+pub mod inverse_dynamics_derivatives_physical_vectorised;
 #[rustfmt::skip]
 pub mod inverse_dynamics_physical;
 #[rustfmt::skip]

@@ -305,6 +305,11 @@ fn main() {
         &states,
         calls / 4,
     );
+    let gen_dtau_vec = time(
+        |s| raw::inverse_dynamics_derivatives_physical_vectorised(&s.q, &s.qd, &s.qdd, &g, &ip, g0),
+        &states,
+        calls / 4,
+    );
     // The same through the facade of the physical parameters: one generated function.
     let gen_fwd_d_ne = time(
         |s| {
@@ -526,6 +531,11 @@ fn main() {
             Some("rnea_derivatives"),
         ),
         row(
+            "  vectorised (4 directions per register)",
+            gen_dtau_vec,
+            Some("rnea_derivatives"),
+        ),
+        row(
             "∂q̈ physical (one LDLᵀ, aba der.)",
             gen_fwd_d_ne,
             Some("aba_derivatives"),
@@ -675,7 +685,7 @@ fn specialised_rows(states: &[State], calls: usize, agreed: &[(String, Checked)]
     let (p, gv, g0) = (&params.base, &params.gravity, params.g0);
     let (geo, ip) = (Geometry::example(), InertialParams::example());
     // (name, run time, constants, the peers' `time KEY` of the counterpart)
-    let rows: [(&str, f64, f64, Option<&str>); 9] = [
+    let rows: [(&str, f64, f64, Option<&str>); 10] = [
         (
             "mass_matrix",
             time(|s| raw::mass_matrix_upper(&s.q, p), states, calls),
@@ -780,6 +790,28 @@ fn specialised_rows(states: &[State], calls: usize, agreed: &[(String, Checked)]
             time(
                 |s| {
                     example_robot::inverse_dynamics_derivatives_physical::inverse_dynamics_derivatives_physical(
+                        &s.q, &s.qd, &s.qdd,
+                    )
+                },
+                states,
+                calls / 4,
+            ),
+            Some("rnea_derivatives"),
+        ),
+        (
+            "inverse_dynamics_derivatives_physical_vectorised",
+            time(
+                |s| {
+                    raw::inverse_dynamics_derivatives_physical_vectorised(
+                        &s.q, &s.qd, &s.qdd, &geo, &ip, g0,
+                    )
+                },
+                states,
+                calls / 4,
+            ),
+            time(
+                |s| {
+                    example_robot::inverse_dynamics_derivatives_physical_vectorised::inverse_dynamics_derivatives_physical_vectorised(
                         &s.q, &s.qd, &s.qdd,
                     )
                 },
