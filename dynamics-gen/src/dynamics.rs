@@ -503,11 +503,20 @@ pub(crate) fn upper_inverse(n: &raw::MassMatrixInverse) -> Matrix6<f64> {
 
 /// The symmetric matrix of an upper triangle stored row by row (11, 12, …, 16, 22, …, 66).
 pub(crate) fn symmetric_from_upper(upper: &[f64; 21]) -> Matrix6<f64> {
-    // Row a of the upper triangle starts after the 6 + 5 + … entries of the rows above it.
-    Matrix6::from_fn(|i, j| {
-        let (a, b) = (i.min(j), i.max(j));
-        upper[6 * a - a * a.saturating_sub(1) / 2 + (b - a)]
-    })
+    /// The index into the upper triangle of entry (i, j), column-major as nalgebra
+    /// stores it: row a = min(i, j) starts after the 6 + 5 + … entries of the rows above.
+    const INDEX: [usize; 36] = {
+        let mut index = [0; 36];
+        let mut k = 0;
+        while k < 36 {
+            let (j, i) = (k / 6, k % 6);
+            let (a, b) = if i < j { (i, j) } else { (j, i) };
+            index[k] = 6 * a - a * (a.saturating_sub(1)) / 2 + (b - a);
+            k += 1;
+        }
+        index
+    };
+    Matrix6::from_column_slice(&INDEX.map(|k| upper[k]))
 }
 
 /// The first non-finite physical parameter by name (the geometry's fields, the masses and

@@ -172,20 +172,18 @@ fn physical_derivatives(
     f: &raw::ForwardDynamicsDerivativesPhysical,
 ) -> Result<ForwardDynamicsDerivatives, DynamicsError> {
     check_pivots(&f.d)?;
-    let m_inv = super::symmetric_from_upper(&f.minv);
-    let out = ForwardDynamicsDerivatives {
+    // Every result finite, checked on the generated arrays before they become matrices.
+    let finite = all_finite(&f.qdd)
+        & all_finite(&f.dqdd_dq)
+        & all_finite(&f.dqdd_dqd)
+        & all_finite(&f.minv);
+    if !finite {
+        return Err(DynamicsError::Overflow);
+    }
+    Ok(ForwardDynamicsDerivatives {
         qdd: Vector6::from(f.qdd),
         dqdd_dq: Matrix6::from_row_slice(&f.dqdd_dq),
         dqdd_dqd: Matrix6::from_row_slice(&f.dqdd_dqd),
-        dqdd_dtau: m_inv,
-    };
-    let finite = all_finite(out.qdd.as_slice())
-        && [out.dqdd_dq, out.dqdd_dqd, out.dqdd_dtau]
-            .iter()
-            .all(|m| all_finite(m.as_slice()));
-    if finite {
-        Ok(out)
-    } else {
-        Err(DynamicsError::Overflow)
-    }
+        dqdd_dtau: super::symmetric_from_upper(&f.minv),
+    })
 }
