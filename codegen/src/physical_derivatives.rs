@@ -345,6 +345,22 @@ fn vectorised_derivatives(p: &Physical) -> Result<GeneratedFunction, String> {
     Ok(f)
 }
 
+/// `roots` with the input q̈ replaced by the nodes `qdd` (forward dynamics' own q̈), so that
+/// a derivative of τ holds q̈ fixed as the chain rule needs.
+fn at_computed_qdd(
+    dag: &mut Dag,
+    roots: &[NodeId],
+    qdd: &[NodeId; 6],
+) -> Result<Vec<NodeId>, String> {
+    let src = dag.clone();
+    crate::specialise::rebuild(&src, dag, roots, false, &mut |d, i| {
+        Ok(match i.kind() {
+            InputKind::Qdd(k) => qdd[usize::from(k) - 1],
+            _ => d.input(i),
+        })
+    })
+}
+
 /// q̈ and its derivatives, and M⁻¹, with the physical parameters at run time, in one DAG:
 /// the bias and M of [`Physical`], the unrolled LDLᵀ of M and its solve for q̈, the two
 /// forms of ∂τ with that q̈ substituted for the input, each column solved with the same
@@ -370,13 +386,7 @@ fn forward_dynamics_derivatives(
     let mut lanes = None;
     if vectorised {
         let roots: Vec<NodeId> = groups.iter().flatten().copied().collect();
-        let src = dag.clone();
-        let at_qdd = crate::specialise::rebuild(&src, &mut dag, &roots, false, &mut |d, i| {
-            Ok(match i.kind() {
-                InputKind::Qdd(k) => qdd[usize::from(k) - 1],
-                _ => d.input(i),
-            })
-        })?;
+        let at_qdd = at_computed_qdd(&mut dag, &roots, &qdd)?;
         // Each group's six rows −∂τ solved in one go: M x = −(∂τ along the four directions).
         let solved: Vec<[NodeId; 6]> = at_qdd
             .chunks(6)
@@ -402,13 +412,7 @@ fn forward_dynamics_derivatives(
     for (form, [by_q, by_qd]) in tangents {
         // ∂τ at the computed q̈: the input q̈ replaced by its nodes.
         let roots: Vec<NodeId> = by_q.iter().chain(&by_qd).copied().collect();
-        let src = dag.clone();
-        let at_qdd = crate::specialise::rebuild(&src, &mut dag, &roots, false, &mut |d, i| {
-            Ok(match i.kind() {
-                InputKind::Qdd(k) => qdd[usize::from(k) - 1],
-                _ => d.input(i),
-            })
-        })?;
+        let at_qdd = at_computed_qdd(&mut dag, &roots, &qdd)?;
         // Column i of −M⁻¹ ∂τ/∂x solves M x = −(∂τ/∂x_i).
         let mut solved = [vec![NodeId(0); 36], vec![NodeId(0); 36]];
         for (which, out) in solved.iter_mut().enumerate() {

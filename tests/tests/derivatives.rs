@@ -349,6 +349,24 @@ fn physical_torque_derivatives_equal_the_base_parameter_ones() {
     eprintln!("physical ∂τ against the base-parameter ∂τ: worst {worst:.1e}");
 }
 
+/// The largest |got − want| over the entries relative to the largest |want|, asserted to be
+/// at most `tol` entry by entry (state `k`, array `what`: the vectorised function against
+/// the one-direction one).
+fn entrywise(k: usize, what: &str, got: &[f64], want: &[f64], tol: f64) -> f64 {
+    assert_eq!(got.len(), want.len(), "{what}: entry counts");
+    let scale = want.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(1e-300);
+    let mut worst: f64 = 0.0;
+    for (e, (a, b)) in got.iter().zip(want).enumerate() {
+        let err = (a - b).abs() / scale;
+        assert!(
+            err <= tol,
+            "state {k}: {what} entry {e}: vectorised {a} against {b} ({err:e} of the largest entry)"
+        );
+        worst = worst.max(err);
+    }
+    worst
+}
+
 /// The vectorised ∂τ (four directions per `F64x4`) and the one that takes one direction at
 /// a time are two emissions of two derivations (the recursion's tangents along groups of
 /// directions with lane constants as seeds, and along each direction alone): raw, so that
@@ -366,18 +384,10 @@ fn vectorised_torque_derivatives_equal_the_one_direction_ones() {
             raw::inverse_dynamics_derivatives_physical_vectorised(&q, &qd, &qdd, &c.g, &c.ip, g0);
         let s = raw::inverse_dynamics_derivatives_physical(&q, &qd, &qdd, &c.g, &c.ip, g0);
         for (what, got, want) in [
-            ("∂τ/∂q", v.dtau_dq, s.dtau_dq),
-            ("∂τ/∂q̇", v.dtau_dqd, s.dtau_dqd),
+            ("∂τ/∂q", &v.dtau_dq, &s.dtau_dq),
+            ("∂τ/∂q̇", &v.dtau_dqd, &s.dtau_dqd),
         ] {
-            let scale = want.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(1e-300);
-            for (e, (a, b)) in got.iter().zip(&want).enumerate() {
-                let err = (a - b).abs() / scale;
-                assert!(
-                    err <= 1e-12,
-                    "state {k}: {what} entry {e}: vectorised {a} against {b} ({err:e} of the largest entry)"
-                );
-                worst = worst.max(err);
-            }
+            worst = worst.max(entrywise(k, what, got, want, 1e-12));
         }
     }
     eprintln!("vectorised ∂τ against one direction at a time: worst {worst:.1e}");
@@ -404,15 +414,7 @@ fn vectorised_forward_dynamics_derivatives_equal_the_one_direction_ones() {
             ("M⁻¹", &v.minv[..], &s.minv[..]),
             ("pivots", &v.d[..], &s.d[..]),
         ] {
-            let scale = want.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(1e-300);
-            for (e, (a, b)) in got.iter().zip(want).enumerate() {
-                let err = (a - b).abs() / scale;
-                assert!(
-                    err <= 1e-11,
-                    "state {k}: {what} entry {e}: vectorised {a} against {b} ({err:e} of the largest entry)"
-                );
-                worst = worst.max(err);
-            }
+            worst = worst.max(entrywise(k, what, got, want, 1e-11));
         }
     }
     eprintln!("vectorised ∂q̈ against one direction at a time: worst {worst:.1e}");

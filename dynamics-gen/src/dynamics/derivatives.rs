@@ -173,10 +173,8 @@ fn physical_derivatives(
 ) -> Result<ForwardDynamicsDerivatives, DynamicsError> {
     check_pivots(&f.d)?;
     // Every result finite, checked on the generated arrays before they become matrices.
-    let finite = all_finite(&f.qdd)
-        & all_finite(&f.dqdd_dq)
-        & all_finite(&f.dqdd_dqd)
-        & all_finite(&f.minv);
+    let finite =
+        all_finite(&f.qdd) & all_finite(&f.dqdd_dq) & all_finite(&f.dqdd_dqd) & all_finite(&f.minv);
     if !finite {
         return Err(DynamicsError::Overflow);
     }

@@ -685,7 +685,7 @@ fn specialised_rows(states: &[State], calls: usize, agreed: &[(String, Checked)]
     let (p, gv, g0) = (&params.base, &params.gravity, params.g0);
     let (geo, ip) = (Geometry::example(), InertialParams::example());
     // (name, run time, constants, the peers' `time KEY` of the counterpart)
-    let rows: [(&str, f64, f64, Option<&str>); 10] = [
+    let rows: [(&str, f64, f64, Option<&str>); 11] = [
         (
             "mass_matrix",
             time(|s| raw::mass_matrix_upper(&s.q, p), states, calls),
@@ -838,6 +838,28 @@ fn specialised_rows(states: &[State], calls: usize, agreed: &[(String, Checked)]
             ),
             Some("aba_derivatives"),
         ),
+        (
+            "forward_dynamics_derivatives_physical_vectorised",
+            time(
+                |s| {
+                    raw::forward_dynamics_derivatives_physical_vectorised(
+                        &s.q, &s.qd, &s.tau, &geo, &ip, g0,
+                    )
+                },
+                states,
+                calls / 4,
+            ),
+            time(
+                |s| {
+                    example_robot::forward_dynamics_derivatives_physical_vectorised::forward_dynamics_derivatives_physical_vectorised(
+                        &s.q, &s.qd, &s.tau,
+                    )
+                },
+                states,
+                calls / 4,
+            ),
+            Some("aba_derivatives"),
+        ),
     ];
     // The peers with their parameters folded in, as ours with constants.
     let baked: Vec<&(String, Checked)> = agreed
@@ -849,7 +871,7 @@ fn specialised_rows(states: &[State], calls: usize, agreed: &[(String, Checked)]
         "peers with their parameters folded in (the bench's robot): ns (peer / ours with constants)\n"
     );
     let mut header = format!(
-        "{:<38} {:>10} {:>12} {:>16}",
+        "{:<48} {:>10} {:>12} {:>16}",
         "function", "run time", "constants", "run time/const."
     );
     for (label, _) in &baked {
@@ -858,7 +880,7 @@ fn specialised_rows(states: &[State], calls: usize, agreed: &[(String, Checked)]
     println!("{header}");
     for (name, run_time, constants, key) in rows {
         let mut line = format!(
-            "{name:<38} {run_time:>10.1} {constants:>12.1} {:>15.2}×",
+            "{name:<48} {run_time:>10.1} {constants:>12.1} {:>15.2}×",
             run_time / constants
         );
         for (_, c) in &baked {
