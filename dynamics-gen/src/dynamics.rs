@@ -503,20 +503,19 @@ pub(crate) fn upper_inverse(n: &raw::MassMatrixInverse) -> Matrix6<f64> {
 
 /// The symmetric matrix of an upper triangle stored row by row (11, 12, …, 16, 22, …, 66).
 pub(crate) fn symmetric_from_upper(upper: &[f64; 21]) -> Matrix6<f64> {
-    /// The index into the upper triangle of entry (i, j), column-major as nalgebra
-    /// stores it: row a = min(i, j) starts after the 6 + 5 + … entries of the rows above.
-    const INDEX: [usize; 36] = {
-        let mut index = [0; 36];
-        let mut k = 0;
-        while k < 36 {
-            let (j, i) = (k / 6, k % 6);
-            let (a, b) = if i < j { (i, j) } else { (j, i) };
-            index[k] = 6 * a - a * (a.saturating_sub(1)) / 2 + (b - a);
-            k += 1;
-        }
-        index
-    };
-    Matrix6::from_column_slice(&INDEX.map(|k| upper[k]))
+    // Row a of the upper triangle starts after the 6 + 5 + … entries of the rows above it;
+    // written out, so that every index is a constant (no bounds check, no loop).
+    let u = upper;
+    #[rustfmt::skip]
+    let m = Matrix6::new(
+        u[0], u[1],  u[2],  u[3],  u[4],  u[5],
+        u[1], u[6],  u[7],  u[8],  u[9],  u[10],
+        u[2], u[7],  u[11], u[12], u[13], u[14],
+        u[3], u[8],  u[12], u[15], u[16], u[17],
+        u[4], u[9],  u[13], u[16], u[18], u[19],
+        u[5], u[10], u[14], u[17], u[19], u[20],
+    );
+    m
 }
 
 /// The first non-finite physical parameter by name (the geometry's fields, the masses and
@@ -569,7 +568,20 @@ impl AsRef<BaseParams> for BaseParams {
 
 #[cfg(test)]
 mod tests {
-    use super::all_finite;
+    use super::{all_finite, symmetric_from_upper};
+
+    #[test]
+    fn the_upper_triangle_fills_both_triangles_row_by_row() {
+        let upper: [f64; 21] = core::array::from_fn(|k| k as f64);
+        let m = symmetric_from_upper(&upper);
+        let mut k = 0;
+        for a in 0..6 {
+            for b in a..6 {
+                assert_eq!((m[(a, b)], m[(b, a)]), (k as f64, k as f64), "({a}, {b})");
+                k += 1;
+            }
+        }
+    }
 
     #[test]
     fn all_finite_is_false_exactly_for_nan_and_infinities() {
