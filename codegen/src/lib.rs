@@ -634,6 +634,9 @@ pub(crate) fn finish_emitted(
         ));
     }
     let roots = plan.roots();
+    if let Some(lanes) = &plan.lanes {
+        check_lanes(module, dag, &roots, lanes)?;
+    }
     let tree = stats::tree(dag, &roots);
     // The optimiser rewrites forms, never values: the fingerprints of the canonical DAG
     // must be those of the emitted one. A difference is a bug of an optimisation pass,
@@ -674,6 +677,40 @@ pub(crate) fn finish_emitted(
         canonical: None,
         miscounted: (emitted.ops != emitted.dag_ops).then_some((emitted.ops, emitted.dag_ops)),
     })
+}
+
+/// A vectorised function's lanes are whole: one lane (0…3) per output entry, and a value
+/// for every lane constant its outputs reach. Anything else is a bug of codegen, reported
+/// rather than emitted (the emitter and the fingerprints would otherwise default it alike,
+/// and the fingerprint check could not tell).
+fn check_lanes(
+    module: &str,
+    dag: &dag::Dag,
+    roots: &[dag::NodeId],
+    lanes: &emit::Lanes,
+) -> Result<(), String> {
+    if lanes.of_roots.len() != roots.len() {
+        return Err(format!(
+            "{module}: codegen bug: {} output entries but {} lanes",
+            roots.len(),
+            lanes.of_roots.len()
+        ));
+    }
+    if let Some(l) = lanes.of_roots.iter().find(|&&l| l > 3) {
+        return Err(format!("{module}: codegen bug: lane {l} of four"));
+    }
+    for id in dag.reachable(roots) {
+        if let dag::Node::Input(i) = dag.node(id)
+            && let dynamics_spec::InputKind::Lane(k) = i.kind()
+            && usize::from(k) >= lanes.constants.len()
+        {
+            return Err(format!(
+                "{module}: codegen bug: lane constant {k} has no values ({} known)",
+                lanes.constants.len()
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// The `use` items of a module, written as text by the generator's tables.
@@ -1031,6 +1068,43 @@ pub fn stats_table(stats: &[FunctionStats]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A vectorised plan whose lanes are not whole is an error naming the function, not a
+    /// default that the fingerprints would share.
+    #[test]
+    fn incomplete_lanes_are_codegen_errors() {
+        let mut d = dag::Dag::default();
+        let lane = dynamics_spec::InputId::lane(1).expect("a lane constant");
+        let qd1 = dynamics_spec::InputId::of(dynamics_spec::InputKind::Qd(1)).expect("q̇1");
+        let (l, v) = (d.input(lane), d.input(qd1));
+        let root = d.mul(&[l, v]);
+        let whole = emit::Lanes {
+            constants: vec![[1, 0, 0, 0], [0, 1, 0, 0]],
+            of_roots: vec![1],
+        };
+        assert_eq!(check_lanes("f", &d, &[root], &whole), Ok(()));
+        let short = emit::Lanes {
+            of_roots: vec![],
+            ..whole.clone()
+        };
+        assert!(
+            check_lanes("f", &d, &[root], &short)
+                .is_err_and(|e| e.contains("1 output entries but 0 lanes"))
+        );
+        let fifth = emit::Lanes {
+            of_roots: vec![4],
+            ..whole.clone()
+        };
+        assert!(check_lanes("f", &d, &[root], &fifth).is_err_and(|e| e.contains("lane 4")));
+        let missing = emit::Lanes {
+            constants: vec![[1, 0, 0, 0]],
+            ..whole
+        };
+        assert!(
+            check_lanes("f", &d, &[root], &missing)
+                .is_err_and(|e| e.starts_with("f: ") && e.contains("lane constant 1"))
+        );
+    }
     use dynamics_spec::{InputId, InputKind};
 
     /// (s2 + c3)(p1 + p3) as a product of sums and as four products expand to the same

@@ -203,6 +203,7 @@ pub(crate) fn finish(
         .flatten()
         .collect();
     out.extend(prepared.forward?);
+    check_siblings(&out)?;
     Ok(out)
 }
 
@@ -293,12 +294,71 @@ fn vectorised_entries(groups: &[[NodeId; 6]]) -> ([Vec<NodeId>; 2], [Vec<u8>; 2]
     (nodes, lanes)
 }
 
+// Each of the twelve directions in exactly one lane of one group (checked when compiled).
+const _: () = {
+    let mut seen = [[false; 6]; 2];
+    let mut g = 0;
+    while g < LANE_GROUPS.len() {
+        let mut l = 0;
+        while l < 4 {
+            let (rate, j) = LANE_GROUPS[g][l];
+            let (which, i) = (rate as usize, j as usize - 1);
+            assert!(!seen[which][i], "a direction in two lanes");
+            seen[which][i] = true;
+            l += 1;
+        }
+        g += 1;
+    }
+    let mut i = 0;
+    while i < 6 {
+        assert!(seen[0][i] && seen[1][i], "a direction in no lane");
+        i += 1;
+    }
+};
+
+/// Each vectorised function has, entry by entry, the value fingerprints of its
+/// one-direction sibling: the same derivatives (the fingerprints value each lane constant
+/// in the entry's lane), checked after emission so that the lanes the emitter wrote are
+/// the ones checked.
+fn check_siblings(functions: &[GeneratedFunction]) -> Result<(), String> {
+    for (one, vectorised) in [
+        (INVERSE_NAME, VECTORISED_NAME),
+        (FORWARD_NAME, FORWARD_VECTORISED_NAME),
+    ] {
+        let find = |m: &str| functions.iter().find(|f| f.module == m);
+        let (Some(a), Some(b)) = (find(one), find(vectorised)) else {
+            continue;
+        };
+        if let Some(((var, x), (_, y))) = a
+            .values
+            .iter()
+            .zip(&b.values)
+            .find(|((v, x), (w, y))| v != w || x != y)
+        {
+            return Err(format!(
+                "{vectorised}: codegen bug: `{var}` has fingerprint #{y}, against #{x} in {one}"
+            ));
+        }
+        if a.values.len() != b.values.len() {
+            return Err(format!(
+                "{vectorised}: codegen bug: {} outputs against {} in {one}",
+                b.values.len(),
+                a.values.len()
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// The form of ∂τ by the recursion's tangents, one direction at a time.
 const TANGENTS_FORM: &str = "tangents of the Newton–Euler recursion";
 
 /// The form of the vectorised functions, in their comments.
 const VECTORISED_FORM: &str =
     "tangents of the Newton–Euler recursion, four directions per SIMD register";
+
+const FORWARD_NAME: &str = "forward_dynamics_derivatives_physical";
+const FORWARD_VECTORISED_NAME: &str = "forward_dynamics_derivatives_physical_vectorised";
 
 const VECTORISED_NAME: &str = "inverse_dynamics_derivatives_physical_vectorised";
 const VECTORISED_SUMMARY: &str = "The derivatives ∂τ/∂q and ∂τ/∂q̇ of inverse dynamics with the physical parameters (geometry, masses, inertia tensors) at run time, four directions per SIMD register";
@@ -318,7 +378,7 @@ fn vectorised_derivatives(p: &Physical) -> Result<GeneratedFunction, String> {
         " gives them, computed four directions at a time in the lanes of [`crate::F64x4`]: the".into(),
         " tangents of the model's Newton–Euler recursion along q1, q2, q̇1, q̇2, then along q3, q4,".into(),
         " q̇3, q̇4, then q5, q6, q̇5, q̇6, with the recursion itself computed once (in every lane).".into(),
-        " About a third fewer instructions than one direction at a time where `F64x4` is one".into(),
+        " About 40 % fewer instructions than one direction at a time where `F64x4` is one".into(),
         " AVX register; without AVX it is two SSE2 registers, and the one-direction function is".into(),
         " the faster. Branch-free and allocation-free; NaN or infinite inputs propagate.".into(),
     ];
@@ -362,9 +422,9 @@ fn at_computed_qdd(
 }
 
 /// q̈ and its derivatives, and M⁻¹, with the physical parameters at run time, in one DAG:
-/// the bias and M of [`Physical`], the unrolled LDLᵀ of M and its solve for q̈, the two
-/// forms of ∂τ with that q̈ substituted for the input, each column solved with the same
-/// factorisation, and M⁻¹ = L⁻ᵀ D⁻¹ L⁻¹. The cheaper form is emitted.
+/// the bias and M of [`Physical`], the unrolled LDLᵀ of M and its solve for q̈, the
+/// tangents of ∂τ with that q̈ substituted for the input, each column solved with the same
+/// factorisation, and M⁻¹ = L⁻ᵀ D⁻¹ L⁻¹.
 ///
 /// With `vectorised`, the one form is the vectorised tangents of ∂τ (see
 /// [`vectorised_derivatives`]), each group's six rows solved at once in the four lanes.
@@ -429,13 +489,13 @@ fn forward_dynamics_derivatives(
     }
     let (name, summary, uses) = if vectorised {
         (
-            "forward_dynamics_derivatives_physical_vectorised",
+            FORWARD_VECTORISED_NAME,
             "Forward dynamics q̈ and its derivatives ∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ = M⁻¹ with the physical parameters (geometry, masses, inertia tensors) at run time, by one unrolled LDLᵀ of M, four directions per SIMD register",
             "use crate::{Geometry, InertialParams}; use super::forward_dynamics_derivatives_physical::ForwardDynamicsDerivativesPhysical;",
         )
     } else {
         (
-            "forward_dynamics_derivatives_physical",
+            FORWARD_NAME,
             "Forward dynamics q̈ and its derivatives ∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ = M⁻¹ with the physical parameters (geometry, masses, inertia tensors) at run time, by one unrolled LDLᵀ of M",
             USES,
         )

@@ -182,3 +182,26 @@ impl InputId {
             .map(|p| InputId(p as u16))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The index helpers find the slots by position in the table; they must name the slot
+    /// of the kind they promise, first to last, and nothing beyond.
+    #[test]
+    fn hoisted_and_lane_ids_are_their_kinds() {
+        for k in [0, 1, MAX_HOISTED - 1] {
+            let id = InputId::hoisted(k).expect("a hoisted slot");
+            assert_eq!(id.kind(), InputKind::Hoisted(k));
+            assert_eq!(id.name(), format!("@{k}"));
+        }
+        assert_eq!(InputId::hoisted(MAX_HOISTED), None);
+        for k in [0, 1, MAX_LANE_CONSTANTS - 1] {
+            let id = InputId::lane(k).expect("a lane constant");
+            assert_eq!(id.kind(), InputKind::Lane(k));
+            assert_eq!(id.name(), format!("%{k}"));
+        }
+        assert_eq!(InputId::lane(MAX_LANE_CONSTANTS), None);
+    }
+}

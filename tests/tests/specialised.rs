@@ -142,7 +142,7 @@ fn specialised_functions_equal_the_run_time_ones_with_the_same_parameters() {
     let (b, g, g0) = (&p.base, &p.gravity, p.g0);
     let (geo, ip) = (Geometry::example(), InertialParams::example());
     let mut rng = Rng::new(0x5eed_0009);
-    let mut worst = [0.0f64; 24];
+    let mut worst = [0.0f64; 25];
     for _ in 0..STATES {
         let q = rng.angles();
         let qd = rng.vec6(-3.0, 3.0);
@@ -230,6 +230,7 @@ fn specialised_functions_equal_the_run_time_ones_with_the_same_parameters() {
             rel(&fvec_ex.dqdd_dq, &fvec_rt.dqdd_dq),
             rel(&fvec_ex.dqdd_dqd, &fvec_rt.dqdd_dqd),
             rel(&fvec_ex.minv, &fvec_rt.minv),
+            rel(&fvec_ex.d, &fvec_rt.d),
         ]);
         for (w, e) in worst.iter_mut().zip(errs) {
             *w = w.max(e);
@@ -260,6 +261,7 @@ fn specialised_functions_equal_the_run_time_ones_with_the_same_parameters() {
         "∂q̈ physical vectorised: ∂q̈/∂q",
         "∂q̈ physical vectorised: ∂q̈/∂q̇",
         "∂q̈ physical vectorised: M⁻¹",
+        "∂q̈ physical vectorised: pivots",
     ];
     println!(
         "worst relative difference ({}): {worst:?}",

@@ -172,8 +172,8 @@ impl Corpus {
             .flat_map(|s| s.pieces.iter())
             .filter(|(k, _)| *k == Kind::Ident)
             .map(|(_, t)| t.clone())
-            // The language's own input names; not the slots of declared parameters (`$k`)
-            // or hoisted values (`@k`), which no spec can write.
+            // The language's own input names; not the slots of declared parameters (`$k`),
+            // hoisted values (`@k`) or lane constants (`%k`), which no spec can write.
             .chain(
                 dynamics_spec::INPUTS
                     .iter()
@@ -182,6 +182,7 @@ impl Corpus {
                             d.kind,
                             dynamics_spec::InputKind::Declared(_)
                                 | dynamics_spec::InputKind::Hoisted(_)
+                                | dynamics_spec::InputKind::Lane(_)
                         )
                     })
                     .map(|d| d.name.clone()),

@@ -293,8 +293,8 @@ fn residues_in_lane(
                 Node::Input(i) => match (leaves.get(*i), i.kind(), lane) {
                     (Some((_, r)), _, _) => r[point as usize],
                     (None, dynamics_spec::InputKind::Lane(k), Some((constants, l))) => {
-                        // A lane constant that the table lacks is a bug; it then gets
-                        // the residue of an input, so that the fingerprint check fails.
+                        // Every lane constant has values (`finish_emitted` checks it
+                        // first); a missing one would be valued as an input.
                         match constants.get(usize::from(k)) {
                             Some(c) => residue_of_f64(f64::from(c[l])),
                             None => random_residue(point, i.name().as_bytes()),

@@ -881,7 +881,7 @@ pub fn emit_named(dag: &Dag, plan: &FunctionPlan, names: &InputNames<'_>) -> Emi
         for &id in &e.splats {
             let name = splat_name(id, names);
             if let InputKind::Lane(k) = id.kind() {
-                // Not reached without a table entry: the fingerprint check names the bug.
+                // Every lane constant has values (`finish_emitted` checks it first).
                 let values = lanes
                     .and_then(|l| l.constants.get(usize::from(k)))
                     .map_or([0.0; 4], |c| c.map(f64::from))

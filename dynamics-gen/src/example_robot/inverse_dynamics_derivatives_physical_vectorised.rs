@@ -8,7 +8,7 @@ use crate::raw::InverseDynamicsDerivatives;
 /// gives them, computed four directions at a time in the lanes of [`crate::F64x4`]: the
 /// tangents of the model's Newton–Euler recursion along q1, q2, q̇1, q̇2, then along q3, q4,
 /// q̇3, q̇4, then q5, q6, q̇5, q̇6, with the recursion itself computed once (in every lane).
-/// About a third fewer instructions than one direction at a time where `F64x4` is one
+/// About 40 % fewer instructions than one direction at a time where `F64x4` is one
 /// AVX register; without AVX it is two SSE2 registers, and the one-direction function is
 /// the faster. Branch-free and allocation-free; NaN or infinite inputs propagate.
 #[must_use]
