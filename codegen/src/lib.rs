@@ -43,6 +43,15 @@ pub(crate) fn spawn<'scope, 'env, T: Send + 'scope>(
         .unwrap_or_else(|e| panic!("cannot create a code generation thread: {e}"))
 }
 
+/// The result of a generator thread ([`spawn`]). A thread only panics on a bug in codegen;
+/// that is surfaced as an error.
+pub(crate) fn joined<T>(
+    h: std::thread::ScopedJoinHandle<'_, Result<T, String>>,
+) -> Result<T, String> {
+    h.join()
+        .unwrap_or_else(|_| Err("a code generation thread panicked".to_string()))
+}
+
 /// `f` of every item, each on a generator thread of its own ([`spawn`]), the results in
 /// the items' order (so nothing depends on the threads). A thread only panics on a bug in
 /// codegen; that is surfaced as an error.
@@ -56,13 +65,7 @@ pub(crate) fn on_threads<I: Sync, T: Send>(
             .iter()
             .map(|item| spawn(scope, move || f(item)))
             .collect();
-        handles
-            .into_iter()
-            .map(|h| {
-                h.join()
-                    .unwrap_or_else(|_| Err("a code generation thread panicked".to_string()))
-            })
-            .collect()
+        handles.into_iter().map(joined).collect()
     })
 }
 
@@ -835,13 +838,7 @@ pub fn generate_with(
             .iter()
             .filter_map(|info| generate_group(spec, info).transpose())
             .collect();
-        // A generator thread only panics on a bug in codegen; surface it as an error.
-        let panicked = || "a code generation thread panicked".to_string();
-        (
-            groups,
-            derived.join().unwrap_or_else(|_| Err(panicked())),
-            prepared.join().unwrap_or_else(|_| Err(panicked())),
-        )
+        (groups, joined(derived), joined(prepared))
     });
     let mut functions = groups?;
     functions.extend(derived?);
@@ -1007,62 +1004,40 @@ pub fn stats_table(stats: &[FunctionStats]) -> String {
             } else {
                 ("", String::new())
             };
-            out.push_str(&format!(
-                "{:<26} {:>7}  {:<8} {:>7} {:>7} {:>5} {:>5} {:>8}\n",
-                name,
-                outputs,
-                stage,
-                c.add,
-                c.mul,
-                c.div,
-                c.trig,
-                c.total()
-            ));
+            out.push_str(&stats_row(name, &outputs, stage, &c, ""));
         }
         if let Some(c) = s.prepared {
-            out.push_str(&format!(
-                "{:<26} {:>7}  {:<8} {:>7} {:>7} {:>5} {:>5} {:>8}  {}\n",
-                "",
-                "",
-                "prepared",
-                c.add,
-                c.mul,
-                c.div,
-                c.trig,
-                c.total(),
-                crate::hoist::prepared_name(&s.name)
-            ));
+            let name = crate::hoist::prepared_name(&s.name);
+            out.push_str(&stats_row("", "", "prepared", &c, &name));
         }
         for (source, c) in &s.specialised {
-            out.push_str(&format!(
-                "{:<26} {:>7}  {:<8} {:>7} {:>7} {:>5} {:>5} {:>8}  {source}\n",
-                "",
-                "",
-                "constant",
-                c.add,
-                c.mul,
-                c.div,
-                c.trig,
-                c.total(),
-            ));
+            out.push_str(&stats_row("", "", "constant", c, source));
         }
         for c in &s.candidates {
             let mark = if c.emitted { " (emitted)" } else { "" };
-            out.push_str(&format!(
-                "{:<26} {:>7}  {:<8} {:>7} {:>7} {:>5} {:>5} {:>8}  {}{mark}\n",
-                "",
-                "",
-                "form",
-                c.ops.add,
-                c.ops.mul,
-                c.ops.div,
-                c.ops.trig,
-                c.ops.total(),
-                c.form
-            ));
+            let note = format!("{}{mark}", c.form);
+            out.push_str(&stats_row("", "", "form", &c.ops, &note));
         }
     }
     out
+}
+
+/// One line of [`stats_table`]: the function and its outputs (on its first line only),
+/// the stage, the counts, and a note after them if there is one.
+fn stats_row(name: &str, outputs: &str, stage: &str, c: &OpCount, note: &str) -> String {
+    let counts = format!(
+        "{name:<26} {outputs:>7}  {stage:<8} {:>7} {:>7} {:>5} {:>5} {:>8}",
+        c.add,
+        c.mul,
+        c.div,
+        c.trig,
+        c.total()
+    );
+    if note.is_empty() {
+        format!("{counts}\n")
+    } else {
+        format!("{counts}  {note}\n")
+    }
 }
 
 #[cfg(test)]

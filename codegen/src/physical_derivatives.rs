@@ -28,6 +28,7 @@
 
 use crate::candidates::{self, Form};
 use crate::dag::{Dag, NodeId};
+use crate::derive::derivatives::Direction::{self, Position, Velocity};
 use crate::emit::{FunctionPlan, OutputValue, Param};
 use crate::stats::OpCount;
 use crate::{FunctionStats, GeneratedFunction, derived, finish_emitted, ldlt};
@@ -54,11 +55,19 @@ struct Physical {
 /// (the last group's forward pass has bodies 5 and 6 only). Of the groupings tried this
 /// one emits the fewest operations (2489; four q_j in a group and the q̇_j in another,
 /// 2509; the outer joints first, 2636).
-pub(crate) const LANE_GROUPS: [[(bool, u8); 4]; 3] = [
-    [(false, 1), (false, 2), (true, 1), (true, 2)],
-    [(false, 3), (false, 4), (true, 3), (true, 4)],
-    [(false, 5), (false, 6), (true, 5), (true, 6)],
+pub(crate) const LANE_GROUPS: [[Direction; 4]; 3] = [
+    [Position(1), Position(2), Velocity(1), Velocity(2)],
+    [Position(3), Position(4), Velocity(3), Velocity(4)],
+    [Position(5), Position(6), Velocity(5), Velocity(6)],
 ];
+
+/// Which of ∂τ/∂q (0) and ∂τ/∂q̇ (1) a direction's column is in, and its column (0…5).
+const fn column(d: Direction) -> (usize, usize) {
+    match d {
+        Position(j) => (0, j as usize - 1),
+        Velocity(j) => (1, j as usize - 1),
+    }
+}
 
 /// The six joint forces' tangents of each lane group, and the lane constants they use.
 type Vectorised = (Vec<[NodeId; 6]>, Vec<[i8; 4]>);
@@ -95,10 +104,14 @@ fn vectorised_tangents(
             }
         }
     };
-    let groups: Vec<Vec<(bool, u8)>> = LANE_GROUPS.iter().map(|g| g.to_vec()).collect();
-    let out =
-        crate::derive::derivatives::torque_tangent_lanes(dag, model, recursion, &groups, &mut lane)
-            .map_err(|e| e.to_string())?;
+    let out = crate::derive::derivatives::torque_tangent_lanes(
+        dag,
+        model,
+        recursion,
+        &LANE_GROUPS,
+        &mut lane,
+    )
+    .map_err(|e| e.to_string())?;
     match overflow {
         Some(e) => Err(format!("the vectorised ∂τ: {e}")),
         None => Ok((out, constants)),
@@ -170,18 +183,9 @@ pub(crate) fn prepare(spec: &Spec) -> Result<Option<Prepared>, String> {
         let best = candidates::cheapest(&p.dag, forms, &[]);
         let i =
             candidates::finish_derived(INVERSE_NAME, INVERSE_SUMMARY, INVERSE_USES, &p.dag, best);
-        // A generator thread only panics on a bug in codegen; surface it as an error.
-        let f = f
-            .join()
-            .unwrap_or_else(|_| Err("a code generation thread panicked".to_string()));
-        let v = v
-            .join()
-            .unwrap_or_else(|_| Err("a code generation thread panicked".to_string()));
-        let fv = fv
-            .join()
-            .unwrap_or_else(|_| Err("a code generation thread panicked".to_string()));
+        let (f, fv) = (crate::joined(f), crate::joined(fv));
         let f = f.and_then(|f| fv.map(|fv| [f, fv].into_iter().flatten().collect()));
-        (i, f, v)
+        (i, f, crate::joined(v))
     });
     Ok(Some(Prepared {
         inverse,
@@ -282,12 +286,11 @@ fn vectorised_entries(groups: &[[NodeId; 6]]) -> ([Vec<NodeId>; 2], [Vec<u8>; 2]
     let mut nodes = [vec![NodeId(0); 36], vec![NodeId(0); 36]];
     let mut lanes = [vec![0u8; 36], vec![0u8; 36]];
     for (rows, group) in groups.iter().zip(&LANE_GROUPS) {
-        for (l, &(rate, j)) in (0u8..).zip(group) {
-            let which = usize::from(rate);
+        for (l, &d) in (0u8..).zip(group) {
+            let (which, i) = column(d);
             for (k, &row) in rows.iter().enumerate() {
-                let e = 6 * k + usize::from(j) - 1;
-                nodes[which][e] = row;
-                lanes[which][e] = l;
+                nodes[which][6 * k + i] = row;
+                lanes[which][6 * k + i] = l;
             }
         }
     }
@@ -301,8 +304,7 @@ const _: () = {
     while g < LANE_GROUPS.len() {
         let mut l = 0;
         while l < 4 {
-            let (rate, j) = LANE_GROUPS[g][l];
-            let (which, i) = (rate as usize, j as usize - 1);
+            let (which, i) = column(LANE_GROUPS[g][l]);
             assert!(!seen[which][i], "a direction in two lanes");
             seen[which][i] = true;
             l += 1;

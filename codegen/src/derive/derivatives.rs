@@ -26,7 +26,7 @@ type Tangent = Option<Vec3>;
 
 /// The variable a tangent is taken along.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Direction {
+pub enum Direction {
     /// q_j.
     Position(u8),
     /// q̇_j.
@@ -316,37 +316,21 @@ pub fn torque_derivatives(
     Ok(out)
 }
 
-/// A group of directions whose tangents are computed together, one per SIMD lane.
-pub type LaneGroup = Vec<LaneDirection>;
-
-/// A direction of a lane group: `(false, j)` is q_j, `(true, j)` is q̇_j.
-pub type LaneDirection = (bool, u8);
-
-/// The tangents of the joint forces along each group of directions at once: entry k of a
-/// group's result is the tangent of τ_(k+1), whose lane ℓ is its derivative along the
-/// group's ℓ-th direction. `lane` makes the node of a lane constant from its value in each
-/// lane (whole numbers: the joint angles' coefficients).
+/// The tangents of the joint forces along each group of directions at once, one direction
+/// per SIMD lane: entry k of a group's result is the tangent of τ_(k+1), whose lane ℓ is
+/// its derivative along the group's ℓ-th direction. `lane` makes the node of a lane
+/// constant from its value in each lane (whole numbers: the joint angles' coefficients).
 pub fn torque_tangent_lanes(
     dag: &mut Dag,
     model: &Model,
     r: &Recursion,
-    groups: &[LaneGroup],
+    groups: &[[Direction; 4]],
     lane: &mut SeedNode<'_>,
 ) -> Result<Vec<[NodeId; 6]>, DeriveError> {
     groups
         .iter()
         .map(|g| {
-            let dirs: Vec<Direction> = g
-                .iter()
-                .map(|&(rate, j)| {
-                    if rate {
-                        Direction::Velocity(j)
-                    } else {
-                        Direction::Position(j)
-                    }
-                })
-                .collect();
-            let column = joint_force_tangents(dag, model, r, &dirs, lane)?;
+            let column = joint_force_tangents(dag, model, r, g, lane)?;
             if column.iter().map(|&(j, _)| j).ne(1..=6) {
                 return Err(DeriveError(
                     "the model's joint forces are not those of q1…q6".into(),

@@ -689,6 +689,8 @@ pub fn emit_named(dag: &Dag, plan: &FunctionPlan, names: &InputNames<'_>) -> Emi
     let lanes = plan.lanes.as_ref();
     let vectorised = lanes.is_some();
     let generic = plan.params.contains(&Param::Q) || vectorised;
+    // Whether the signature and the output struct are generic over `T` too.
+    let generic_signature = generic && !vectorised;
     let mut e = Emitter {
         generic,
         splats: BTreeSet::new(),
@@ -858,7 +860,7 @@ pub fn emit_named(dag: &Dag, plan: &FunctionPlan, names: &InputNames<'_>) -> Emi
             } else {
                 fields.push(quote!(#field: #v))
             }
-            let ty = if generic && !vectorised {
+            let ty = if generic_signature {
                 quote!(T)
             } else {
                 quote!(f64)
@@ -867,7 +869,7 @@ pub fn emit_named(dag: &Dag, plan: &FunctionPlan, names: &InputNames<'_>) -> Emi
         } else {
             let n = Literal::usize_unsuffixed(vars.len());
             fields.push(quote!(#field: [#(#vars),*]));
-            let ty = if generic && !vectorised {
+            let ty = if generic_signature {
                 quote!(T)
             } else {
                 quote!(f64)
@@ -898,7 +900,7 @@ pub fn emit_named(dag: &Dag, plan: &FunctionPlan, names: &InputNames<'_>) -> Emi
         }
     }
 
-    let scalar = if generic && !vectorised {
+    let scalar = if generic_signature {
         quote!(T)
     } else {
         quote!(f64)
@@ -926,12 +928,12 @@ pub fn emit_named(dag: &Dag, plan: &FunctionPlan, names: &InputNames<'_>) -> Emi
     } else {
         TokenStream::new()
     };
-    let struct_generics = if generic && !vectorised {
+    let struct_generics = if generic_signature {
         quote!(<T = f64>)
     } else {
         TokenStream::new()
     };
-    let (fn_generics, ret) = if generic && !vectorised {
+    let (fn_generics, ret) = if generic_signature {
         (quote!(<T: crate::Real>), quote!(#sname<T>))
     } else {
         (TokenStream::new(), quote!(#sname))
