@@ -196,15 +196,12 @@ pub fn mass_matrix_dot(
     ))
 }
 
+/// The symmetric M of a generated upper triangle.
 pub(crate) fn symmetric(u: &raw::MassMatrixUpper) -> Matrix6<f64> {
-    Matrix6::new(
-        u.m11, u.m12, u.m13, u.m14, u.m15, u.m16, //
-        u.m12, u.m22, u.m23, u.m24, u.m25, u.m26, //
-        u.m13, u.m23, u.m33, u.m34, u.m35, u.m36, //
-        u.m14, u.m24, u.m34, u.m44, u.m45, u.m46, //
-        u.m15, u.m25, u.m35, u.m45, u.m55, u.m56, //
-        u.m16, u.m26, u.m36, u.m46, u.m56, u.m66,
-    )
+    dynamics::symmetric_from_upper(&[
+        u.m11, u.m12, u.m13, u.m14, u.m15, u.m16, u.m22, u.m23, u.m24, u.m25, u.m26, u.m33,
+        u.m34, u.m35, u.m36, u.m44, u.m45, u.m46, u.m55, u.m56, u.m66,
+    ])
 }
 
 /// Velocities and accelerations of the links (appendix Part A, A.1–A.26).
