@@ -51,6 +51,19 @@ impl Node {
         };
         first.into_iter().chain(second).chain(rest.iter().copied())
     }
+
+    /// The node with its operands mapped by `m`, nothing else changed (not canonicalised).
+    pub fn remapped(&self, m: impl Fn(&NodeId) -> NodeId) -> Node {
+        match self {
+            Node::Sin(a) => Node::Sin(m(a)),
+            Node::Cos(a) => Node::Cos(m(a)),
+            Node::Add(ts) => Node::Add(ts.iter().map(&m).collect()),
+            Node::Mul(c, fs) => Node::Mul(*c, fs.iter().map(&m).collect()),
+            Node::Pow(b, n) => Node::Pow(m(b), *n),
+            Node::Div(a, b) => Node::Div(m(a), m(b)),
+            leaf => leaf.clone(),
+        }
+    }
 }
 
 /// The hasher of codegen's own maps keyed by nodes and ids: FxHash (rustc's: per word, a

@@ -78,19 +78,6 @@ enum Key {
     Value(u64),
 }
 
-/// `node` with its children mapped by `m`.
-fn remapped(node: &Node, m: impl Fn(&NodeId) -> NodeId) -> Node {
-    match node {
-        Node::Sin(a) => Node::Sin(m(a)),
-        Node::Cos(a) => Node::Cos(m(a)),
-        Node::Add(ts) => Node::Add(ts.iter().map(&m).collect()),
-        Node::Mul(c, fs) => Node::Mul(*c, fs.iter().map(&m).collect()),
-        Node::Pow(b, n) => Node::Pow(m(b), *n),
-        Node::Div(a, b) => Node::Div(m(a), m(b)),
-        leaf => leaf.clone(),
-    }
-}
-
 /// Whether an input is a prepared parameter (the geometry, a mass, an inertia entry).
 fn is_prepared_input(kind: InputKind) -> bool {
     matches!(
@@ -163,7 +150,7 @@ fn split_mixed(src: &Dag, roots: &[NodeId]) -> (Dag, Vec<NodeId>) {
                     Node::Mul(*c, fs)
                 }
             }
-            other => remapped(other, m),
+            other => other.remapped(m),
         };
         let new = d.intern_raw(node);
         new_only.entry(new).or_insert(only[id.0 as usize]);
@@ -222,7 +209,7 @@ fn with_inputs(
         let new = match replace.get(&id) {
             Some(&input) => d.input(input),
             None => {
-                let node = remapped(src.node(id), |n| map[n.0 as usize]);
+                let node = src.node(id).remapped(|n| map[n.0 as usize]);
                 d.intern_raw(node)
             }
         };
@@ -527,14 +514,7 @@ fn prepared_function(
             f.module
         ));
     }
-    let mut at = roots.iter();
-    for o in &mut plan.outputs {
-        for n in &mut o.nodes {
-            if let Some(&r) = at.next() {
-                *n = r;
-            }
-        }
-    }
+    plan.set_roots(&roots);
     let emitted = crate::emit::emit_named(
         &dag,
         &plan,

@@ -448,12 +448,7 @@ pub(crate) fn emit_at(
     declared: &[String],
 ) -> emit::Emitted {
     let mut plan = plan.clone();
-    let mut it = roots.iter();
-    for o in &mut plan.outputs {
-        for n in &mut o.nodes {
-            *n = it.next().copied().unwrap_or(*n);
-        }
-    }
+    plan.set_roots(roots);
     emit::emit_with(dag, &plan, declared)
 }
 

@@ -199,8 +199,8 @@ pub fn mass_matrix_dot(
 /// The symmetric M of a generated upper triangle.
 pub(crate) fn symmetric(u: &raw::MassMatrixUpper) -> Matrix6<f64> {
     dynamics::symmetric_from_upper(&[
-        u.m11, u.m12, u.m13, u.m14, u.m15, u.m16, u.m22, u.m23, u.m24, u.m25, u.m26, u.m33,
-        u.m34, u.m35, u.m36, u.m44, u.m45, u.m46, u.m55, u.m56, u.m66,
+        u.m11, u.m12, u.m13, u.m14, u.m15, u.m16, u.m22, u.m23, u.m24, u.m25, u.m26, u.m33, u.m34,
+        u.m35, u.m36, u.m44, u.m45, u.m46, u.m55, u.m56, u.m66,
     ])
 }
 

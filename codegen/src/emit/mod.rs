@@ -97,6 +97,17 @@ pub struct Lanes {
 }
 
 impl FunctionPlan {
+    /// The outputs' nodes replaced, in order, by `roots` (those of another DAG of the same
+    /// function); nodes beyond `roots` stay.
+    pub fn set_roots(&mut self, roots: &[NodeId]) {
+        let mut it = roots.iter();
+        for n in self.outputs.iter_mut().flat_map(|o| o.nodes.iter_mut()) {
+            if let Some(&r) = it.next() {
+                *n = r;
+            }
+        }
+    }
+
     /// The outputs' nodes, in order: the roots of the function's DAG.
     #[must_use]
     pub fn roots(&self) -> Vec<NodeId> {
