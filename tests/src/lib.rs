@@ -2,6 +2,7 @@
 //! interpreter, and a small seeded random generator. The tests themselves are in `tests/`.
 
 pub mod base_fit;
+pub mod compare;
 pub mod dh_reference;
 pub mod double_double;
 pub mod high_precision;

@@ -14,6 +14,7 @@ use dynamics_gen::{
     inverse_dynamics, inverse_dynamics_derivatives, inverse_dynamics_derivatives_physical,
     inverse_dynamics_physical, mass_matrix,
 };
+use dynamics_tests::compare::relative_difference;
 use dynamics_tests::reference::{self, random_geometry, random_inertials};
 use dynamics_tests::rng::Rng;
 
@@ -349,22 +350,17 @@ fn physical_torque_derivatives_equal_the_base_parameter_ones() {
     eprintln!("physical ∂τ against the base-parameter ∂τ: worst {worst:.1e}");
 }
 
-/// The largest |got − want| over the entries relative to the largest |want|, asserted to be
-/// at most `tol` entry by entry (state `k`, array `what`: the vectorised function against
-/// the one-direction one).
+/// [`relative_difference`] of the vectorised function's array from the one-direction
+/// one's, asserted to be at most `tol` (state `k`, array `what`).
 fn entrywise(k: usize, what: &str, got: &[f64], want: &[f64], tol: f64) -> f64 {
-    assert_eq!(got.len(), want.len(), "{what}: entry counts");
-    let scale = want.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(1e-300);
-    let mut worst: f64 = 0.0;
-    for (e, (a, b)) in got.iter().zip(want).enumerate() {
-        let err = (a - b).abs() / scale;
-        assert!(
-            err <= tol,
-            "state {k}: {what} entry {e}: vectorised {a} against {b} ({err:e} of the largest entry)"
-        );
-        worst = worst.max(err);
-    }
-    worst
+    let (err, e) = relative_difference(got, want);
+    assert!(
+        err <= tol,
+        "state {k}: {what} entry {e}: vectorised {} against {} ({err:e} of the largest entry)",
+        got[e],
+        want[e]
+    );
+    err
 }
 
 /// The vectorised ∂τ (four directions per `F64x4`) and the one that takes one direction at
@@ -422,7 +418,7 @@ fn vectorised_forward_dynamics_derivatives_equal_the_one_direction_ones() {
 
 /// The largest of |a − b| over the entries, relative to the largest |b|.
 fn rel(a: &Matrix6<f64>, b: &Matrix6<f64>) -> f64 {
-    (a - b).amax() / b.amax().max(1e-300)
+    relative_difference(a.as_slice(), b.as_slice()).0
 }
 
 #[test]

@@ -21,15 +21,10 @@ const TOL: f64 = 1e-13;
 /// The largest difference of an entry of `a` from the same entry of `b`, in units of the
 /// largest entry of that array of `b`.
 fn worst(a: &[&[f64]], b: &[&[f64]]) -> f64 {
-    let mut w: f64 = 0.0;
-    for (x, y) in a.iter().zip(b) {
-        assert_eq!(x.len(), y.len(), "array lengths");
-        let scale = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        for (u, v) in x.iter().zip(y.iter()) {
-            w = w.max((u - v).abs() / scale);
-        }
-    }
-    w
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| dynamics_tests::compare::relative_difference(x, y).0)
+        .fold(0.0, |w, d| if d > w || d.is_nan() { d } else { w })
 }
 
 /// Each array of `a` within [`TOL`] of its largest entry of the same array of `b`.

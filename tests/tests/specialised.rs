@@ -78,11 +78,7 @@ fn the_parameter_file_is_the_example_robot() {
 /// The largest |specialised − run-time| over the entries, relative to the largest
 /// |run-time| entry.
 fn rel(got: &[f64], want: &[f64]) -> f64 {
-    let scale = want.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-    got.iter()
-        .zip(want)
-        .fold(0.0f64, |m, (g, w)| m.max((g - w).abs()))
-        / scale
+    dynamics_tests::compare::relative_difference(got, want).0
 }
 
 fn upper(m: &raw::MassMatrixUpper) -> Vec<f64> {
