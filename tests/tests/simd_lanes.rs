@@ -338,26 +338,13 @@ fn every_output_of_four_lanes_is_bit_identical_to_four_scalar_calls() {
             }
         }
     }
-    // The prepared M, τ, q̈ (21 + 6 + 12), then 21 + 21 + 36 + 6 + 6 + 6
-    // + 72 + 72 + 105 + 57 + 12 + 12 + 27 + 342 outputs per state, four states per batch.
-    let prepared = 21 + 6 + 12;
-    assert_eq!(
-        compared,
-        300 * 4
-            * (prepared
-                + (21
-                    + 21
-                    + 36
-                    + 6
-                    + 6
-                    + 6
-                    + 72
-                    + 72
-                    + (6 + 72 + 21 + 6)
-                    + 57
-                    + 12
-                    + 12
-                    + 27
-                    + 6 * 57))
-    );
+    // Outputs per state, in the order above: the prepared M, τ, q̈ (with its pivots), then
+    // M, Ṁ, C, G, bias, τ, ∂τ, ∂τ physical, ∂q̈ physical (q̈, ∂q̈/∂q, ∂q̈/∂q̇, M⁻¹, pivots),
+    // link kinematics, forward dynamics and q̈ physical (q̈ and pivots each), M⁻¹ with its
+    // pivots, and the regressor's six rows; four states per batch.
+    #[rustfmt::skip]
+    let outputs: [usize; 17] = [
+        21, 6, 12, 21, 21, 36, 6, 6, 6, 72, 72, 6 + 72 + 21 + 6, 57, 12, 12, 27, 6 * 57,
+    ];
+    assert_eq!(compared, 300 * 4 * outputs.iter().sum::<usize>());
 }

@@ -11,8 +11,7 @@ const STATES: usize = 10_000;
 const TOL: f64 = 1e-12;
 
 fn params_text() -> String {
-    let path = xtask::workspace_root().join(xtask::EXAMPLE_PARAMS);
-    std::fs::read_to_string(path).expect("the example parameter file")
+    xtask::example_params().unwrap_or_else(|e| panic!("{e}"))
 }
 
 #[test]

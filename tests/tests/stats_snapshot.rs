@@ -5,8 +5,7 @@
 #[test]
 fn operation_counts() {
     let spec = dynamics_spec::load_appendix().unwrap_or_else(|d| panic!("{d}"));
-    let path = xtask::workspace_root().join(xtask::EXAMPLE_PARAMS);
-    let text = std::fs::read_to_string(path).expect("the example parameter file");
+    let text = xtask::example_params().unwrap_or_else(|e| panic!("{e}"));
     let (_, stats) = xtask::appendix_with_example(&spec, &text).unwrap_or_else(|e| panic!("{e}"));
     insta::assert_snapshot!(codegen::stats_table(&stats));
 }

@@ -28,7 +28,10 @@ pub fn generate(check: bool) -> Result<(), String> {
 }
 
 /// The text of [`EXAMPLE_PARAMS`].
-fn example_params() -> Result<String, String> {
+///
+/// # Errors
+/// The file cannot be read (named).
+pub fn example_params() -> Result<String, String> {
     let path = workspace_root().join(EXAMPLE_PARAMS);
     std::fs::read_to_string(&path).map_err(|e| format!("cannot read {EXAMPLE_PARAMS}: {e}"))
 }
