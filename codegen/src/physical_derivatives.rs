@@ -50,16 +50,35 @@ struct Physical {
     lane_constants: Vec<[i8; 4]>,
 }
 
-/// The twelve directions of ∂τ in three groups of four, one group per `F64x4` register: a
-/// q_j and q̇_j pair of joints in each, so that a group's tangents start at its first joint
-/// (the last group's forward pass has bodies 5 and 6 only). Of the groupings tried this
-/// one emits the fewest operations (2489; four q_j in a group and the q̇_j in another,
-/// 2509; the outer joints first, 2636).
+/// The twelve directions of ∂τ in three groups of four, one group per `F64x4` register. A
+/// group costs about what its most expensive direction costs (a vector operation is
+/// needed wherever one lane is not zero), and a direction's tangents start at its joint:
+/// so each group holds two q_j of neighbouring joints with the q̇_j of the joints before
+/// them. ∂τ/∂q1 is structurally zero here (joint 1 turns about the base's vertical, the
+/// direction of gravity, and the recursion is written in the links' own frames), so q1
+/// takes the last group's spare lane at no cost; for a model where it is not zero the
+/// grouping stays correct, only dearer. Of the groupings tried this one emits the fewest
+/// operations: 2354 (q1, q2, q̇1, q̇2; q3, q4, q̇3, q̇4; q5, q6, q̇5, q̇6: 2489; four q_j
+/// in a group and the q̇_j in another, 2509; q2, q3, q4, q̇1; q5, q6, q̇2, q̇3; the rest:
+/// 2415; the outer joints first, 2636).
 pub(crate) const LANE_GROUPS: [[Direction; 4]; 3] = [
-    [Position(1), Position(2), Velocity(1), Velocity(2)],
-    [Position(3), Position(4), Velocity(3), Velocity(4)],
-    [Position(5), Position(6), Velocity(5), Velocity(6)],
+    [Position(2), Position(3), Velocity(1), Velocity(2)],
+    [Position(4), Position(5), Velocity(3), Velocity(4)],
+    [Position(6), Velocity(5), Velocity(6), Position(1)],
 ];
+
+/// [`LANE_GROUPS`] as the generated docs name it: "q2, q3, q̇1, q̇2; q4, …".
+fn lane_groups_text() -> String {
+    let name = |d: &Direction| match d {
+        Position(j) => format!("q{j}"),
+        Velocity(j) => format!("q̇{j}"),
+    };
+    let groups: Vec<String> = LANE_GROUPS
+        .iter()
+        .map(|g| g.iter().map(name).collect::<Vec<_>>().join(", "))
+        .collect();
+    groups.join("; ")
+}
 
 /// Which of ∂τ/∂q (0) and ∂τ/∂q̇ (1) a direction's column is in, and its column (0…5).
 const fn column(d: Direction) -> (usize, usize) {
@@ -378,11 +397,12 @@ fn vectorised_derivatives(p: &Physical) -> Result<GeneratedFunction, String> {
         " ∂τ/∂q and ∂τ/∂q̇ of inverse dynamics, as".into(),
         " [`inverse_dynamics_derivatives_physical`](super::inverse_dynamics_derivatives_physical::inverse_dynamics_derivatives_physical)".into(),
         " gives them, computed four directions at a time in the lanes of [`crate::F64x4`]: the".into(),
-        " tangents of the model's Newton–Euler recursion along q1, q2, q̇1, q̇2, then along q3, q4,".into(),
-        " q̇3, q̇4, then q5, q6, q̇5, q̇6, with the recursion itself computed once (in every lane).".into(),
-        " About 40 % fewer instructions than one direction at a time where `F64x4` is one".into(),
-        " AVX register; without AVX it is two SSE2 registers, and the one-direction function is".into(),
-        " the faster. Branch-free and allocation-free; NaN or infinite inputs propagate.".into(),
+        " tangents of the model's Newton–Euler recursion along the groups".into(),
+        format!(" {} (one register each),", lane_groups_text()),
+        " with the recursion itself computed once (in every lane). Fewer instructions than one".into(),
+        " direction at a time where `F64x4` is one AVX register; without AVX it is two SSE2".into(),
+        " registers, and the one-direction function is the faster. Branch-free and".into(),
+        " allocation-free; NaN or infinite inputs propagate.".into(),
     ];
     plan.lanes = Some(crate::emit::Lanes {
         constants: p.lane_constants.clone(),
@@ -527,8 +547,9 @@ fn forward_dynamics_derivatives(
         if vectorised {
             doc.extend([
                 String::new(),
-                " Vectorised: the tangents of ∂τ along q1, q2, q̇1, q̇2, then q3, q4, q̇3, q̇4, then q5, q6, q̇5,".into(),
-                " q̇6 in the four lanes of [`crate::F64x4`], and each group's columns solved at once; the".into(),
+                " Vectorised: the tangents of ∂τ along the groups".into(),
+                format!(" {} in the four lanes of [`crate::F64x4`],", lane_groups_text()),
+                " and each group's columns solved at once; the".into(),
                 " rest is computed once, in every lane. The same values as".into(),
                 " [`forward_dynamics_derivatives_physical`](super::forward_dynamics_derivatives_physical::forward_dynamics_derivatives_physical)".into(),
                 " to rounding, in fewer instructions where `F64x4` is one AVX register.".into(),

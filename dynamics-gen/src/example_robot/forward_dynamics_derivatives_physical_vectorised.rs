@@ -12,8 +12,9 @@ use super::forward_dynamics_derivatives_physical::ForwardDynamicsDerivativesPhys
 /// and M⁻¹ = L⁻ᵀ D⁻¹ L⁻¹. The results are valid only if every pivot `d` is positive; the caller
 /// checks that. Branch-free and allocation-free; NaN or infinite inputs propagate.
 ///
-/// Vectorised: the tangents of ∂τ along q1, q2, q̇1, q̇2, then q3, q4, q̇3, q̇4, then q5, q6, q̇5,
-/// q̇6 in the four lanes of [`crate::F64x4`], and each group's columns solved at once; the
+/// Vectorised: the tangents of ∂τ along the groups
+/// q2, q3, q̇1, q̇2; q4, q5, q̇3, q̇4; q6, q̇5, q̇6, q1 in the four lanes of [`crate::F64x4`],
+/// and each group's columns solved at once; the
 /// rest is computed once, in every lane. The same values as
 /// [`forward_dynamics_derivatives_physical`](super::forward_dynamics_derivatives_physical::forward_dynamics_derivatives_physical)
 /// to rounding, in fewer instructions where `F64x4` is one AVX register.
@@ -30,12 +31,12 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let (s, c) = <f64 as super::Real>::sin_cos6(q);
     let [_s1, s2, s3, s4, s5, s6] = s.map(T::splat);
     let [_c1, c2, c3, c4, c5, c6] = c.map(T::splat);
-    let lane0 = T::from_array([1.0, 0.0, 0.0, 0.0]);
-    let lane1 = T::from_array([0.0, 0.0, 1.0, 0.0]);
-    let lane2 = T::from_array([0.0, 1.0, 0.0, 0.0]);
-    let lane3 = T::from_array([0.0, 0.0, 0.0, 1.0]);
-    let lane4 = T::from_array([0.0, -1.0, 0.0, 0.0]);
-    let lane5 = T::from_array([0.0, 0.0, 0.0, -1.0]);
+    let lane0 = T::from_array([0.0, 0.0, 1.0, 0.0]);
+    let lane1 = T::from_array([1.0, 0.0, 0.0, 0.0]);
+    let lane2 = T::from_array([0.0, 0.0, 0.0, 1.0]);
+    let lane3 = T::from_array([-1.0, 1.0, 0.0, 0.0]);
+    let lane4 = T::from_array([0.0, 0.0, 0.0, -1.0]);
+    let lane5 = T::from_array([0.0, 1.0, 0.0, 0.0]);
     let k0_00002 = T::splat(0.00002);
     let k0_00004 = T::splat(0.00004);
     let k0_000044999999999999996 = T::splat(0.000044999999999999996);
@@ -76,6 +77,7 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let k0_05 = T::splat(0.05);
     let k0_052000000000000005 = T::splat(0.052000000000000005);
     let k0_06 = T::splat(0.06);
+    let k0_063 = T::splat(0.063);
     let k0_0655 = T::splat(0.0655);
     let k0_07 = T::splat(0.07);
     let k0_08 = T::splat(0.08);
@@ -153,8 +155,7 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_f27a0 = c2 * t_e003f;
     let t_7acd3 = qd1 * qd2;
     let t_df17e = -qd2 + qd3;
-    let t_5c386 = t_f27a0 - t_bea54;
-    let t_85bd6 = qd1 * t_5c386;
+    let t_85bd6 = qd1 * (t_f27a0 - t_bea54);
     let t_4c785 = -t_df17e * t_85bd6;
     let t_3044e = T::fma(t_bea54 - t_f27a0, t_7acd3, t_4c785);
     let t_1585f = T::fma(c4, t_85bd6, (-qd3) * s4);
@@ -173,9 +174,9 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_198e9 = T::fma(k0_5, t_1585f, t_d8e56 + t_2ee7c);
     let t_e2d35 = t_539a7 * t_198e9;
     let t_8cd00 = -k0_02 * qd3;
-    let t_e8554 = k0_012 * t_6765f;
-    let t_ce8b1 = T::fma(k1_2, t_85bd6, t_8cd00 + t_e8554);
-    let t_5d7ca = qd3 * t_ce8b1;
+    let t_30a44 = qd1 * k0_012 * t_0128c;
+    let t_aaac0 = T::fma(k1_2, t_85bd6, t_8cd00 + t_30a44);
+    let t_2418d = qd3 * t_aaac0;
     let t_6750d = -k0_02 * t_85bd6;
     let t_183fa = k0_0225 * t_6765f;
     let t_0b3b6 = T::fma(k1_5, qd3, t_6750d + t_183fa);
@@ -221,13 +222,13 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_49f78 = T::fma(s2, t_194c9, T::fma(-k0_68, t_e579a, t_c26cb));
     let t_322d2 = t_e003f * t_49f78;
     let t_e3aa1 = T::fma(-k0_035, t_6765f, k0_67 * t_85bd6);
-    let t_34558 = t_6765f * t_e3aa1;
+    let t_885c2 = t_e3aa1 * t_6765f;
     let t_b371f = -k9_80665 * s2;
     let t_20163 = c2 * t_194c9;
     let t_6d778 = t_b371f + t_20163;
     let t_15a2e = t_2aa3b * t_6d778;
-    let t_4cdc8 = t_6dccc + t_322d2 + t_34558 + t_15a2e;
-    let t_2807e = c4 * t_4cdc8;
+    let t_66e5a = t_6dccc + t_322d2 + t_885c2 + t_15a2e;
+    let t_d2921 = c4 * t_66e5a;
     let t_7a959 = c2 * qd2;
     let t_51834 = qd1 * k0_68 * t_7a959;
     let t_33daf = k0_67 * t_6765f;
@@ -239,30 +240,30 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
         T::fma(k0_035, t_3044e, T::fma(-k2, t_51834, t_b0bb0)),
     );
     let t_fe28f = s4 * t_63afc;
-    let t_f6e28 = t_2807e + t_fe28f;
+    let t_6a61d = t_d2921 + t_fe28f;
     let t_535b3 = -k0_67 * t_1fea2;
     let t_3f8f7 = -t_2aa3b * t_49f78;
     let t_88273 = -t_e3aa1 * t_85bd6;
     let t_d4225 = t_e003f * t_6d778;
     let t_624da = t_535b3 + t_3f8f7 + t_88273 + t_d4225;
-    let t_6ff0f = T::fma(-s5, t_624da, (-c5) * t_f6e28);
-    let t_46d81 = c6 * t_6ff0f;
-    let t_66ac7 = s4 * t_4cdc8;
+    let t_43169 = T::fma(-s5, t_624da, (-c5) * t_6a61d);
+    let t_bf922 = c6 * t_43169;
+    let t_6f081 = s4 * t_66e5a;
     let t_75ec4 = c4 * t_63afc;
-    let t_cd554 = t_66ac7 - t_75ec4;
-    let t_dd8e8 = s6 * t_cd554;
+    let t_f890a = t_6f081 - t_75ec4;
+    let t_66f18 = s6 * t_f890a;
     let t_2c98b = t_b16da + t_90e34 + t_c76e9;
     let t_9cce7 = qd5 * t_600f7;
     let t_b88a6 = s5 * t_196b3;
     let t_29072 = c5 * t_3044e;
     let t_d623d = t_9cce7 - t_b88a6 + t_29072;
-    let t_a96c8 = T::fma(
+    let t_e5b81 = T::fma(
         k0_02,
         t_d623d,
         T::fma(
             k0_08,
             t_2c98b,
-            T::fma(k0_158, t_bfd96, t_abf34 + t_2939a + t_46d81 + t_dd8e8),
+            T::fma(k0_158, t_bfd96, t_abf34 + t_2939a + t_bf922 + t_66f18),
         ),
     );
     let t_c2969 = t_11a32 * t_c4edd;
@@ -275,19 +276,19 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_3ac4a = t_acf17 - t_f1cc3;
     let t_2854a = t_c4edd * t_3ac4a;
     let t_e7c4a = -t_d0682 * t_71b5e;
-    let t_2557d = c6 * t_cd554;
-    let t_bd90d = -s6 * t_6ff0f;
+    let t_4bf49 = c6 * t_f890a;
+    let t_de30e = -s6 * t_43169;
     let t_1b96a = t_b7ee6 + t_ce90b + t_e1240;
-    let t_ced92 = T::fma(
+    let t_8ba50 = T::fma(
         -k0_08,
         t_1b96a,
         T::fma(
             k0_01,
             t_d623d,
-            T::fma(k0_158, t_1f3a7, t_2854a + t_e7c4a + t_2557d + t_bd90d),
+            T::fma(k0_158, t_1f3a7, t_2854a + t_e7c4a + t_4bf49 + t_de30e),
         ),
     );
-    let t_c608c = k5 * T::fma(-k0_01, t_ced92, (-k0_02) * t_a96c8);
+    let t_48253 = k5 * T::fma(-k0_01, t_8ba50, (-k0_02) * t_e5b81);
     let t_e3cd9 = k0_0004 * t_11a32;
     let t_5fa1b = -k0_001 * t_c4edd;
     let t_9d90d = k0_00002 * t_11a32;
@@ -319,7 +320,7 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_20344 = T::fma(k0_02, t_bdbb2, t_2a86f + t_97913);
     let t_53e98 = -t_600f7 * t_20344;
     let t_d1b1b = t_b88a6 - t_9cce7 - t_29072;
-    let t_8b3a1 = T::fma(
+    let t_6abd2 = T::fma(
         k0_0003,
         t_a37ab,
         T::fma(
@@ -328,27 +329,28 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             T::fma(
                 k0_0003,
                 t_2803a,
-                t_c608c + t_2d105 + t_1d1ea + t_1ed71 + t_a3f21 + t_dca8f + t_e4cc9
+                t_48253 + t_2d105 + t_1d1ea + t_1ed71 + t_a3f21 + t_dca8f + t_e4cc9
                     + t_53e98,
             ),
         ),
     );
-    let t_90d85 = c5 * t_8b3a1;
+    let t_44473 = c5 * t_6abd2;
     let t_0b030 = t_65c97 * t_20344;
     let t_7c3b6 = k0_0003 * t_600f7;
+    let t_ba9f1 = k0_03 * t_65c97;
     let t_28268 = k0_0003 * t_bdbb2;
-    let t_04ea0 = T::fma(k0_03, t_65c97, t_7c3b6 + t_28268);
+    let t_04ea0 = t_7c3b6 + t_ba9f1 + t_28268;
     let t_11e95 = -t_bdbb2 * t_04ea0;
     let t_3933d = -t_d0682 * t_d0682 - t_11a32 * t_11a32;
     let t_c1eb0 = k0_158 * t_3933d;
     let t_fb15d = t_d0682 * t_06621;
     let t_e1040 = -t_11a32 * t_3ac4a;
-    let t_72571 = s5 * t_f6e28;
+    let t_28dcc = s5 * t_6a61d;
     let t_125fb = c5 * t_624da;
-    let t_4a804 = T::fma(
+    let t_47ef0 = T::fma(
         -k0_01,
         t_2c98b,
-        T::fma(-k0_02, t_1b96a, t_c1eb0 + t_fb15d + t_e1040 - t_72571 + t_125fb),
+        T::fma(-k0_02, t_1b96a, t_c1eb0 + t_fb15d + t_e1040 - t_28dcc + t_125fb),
     );
     let t_c0128 = -k0_001 * t_d0682;
     let t_ad711 = k0_00045 * t_11a32;
@@ -358,10 +360,10 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_867b7 = k0_003 * t_c4edd;
     let t_3bfb4 = t_11a32 * (t_c0128 + t_ad711 + t_4610d + t_6b471 + t_e91d0 + t_867b7);
     let t_285a9 = t_c4edd * t_d2f24;
-    let t_533c7 = T::fma(k0_02, t_1f3a7, t_2557d + t_bd90d);
-    let t_9756b = T::fma(
+    let t_0e97c = T::fma(k0_02, t_1f3a7, t_4bf49 + t_de30e);
+    let t_ddfd6 = T::fma(
         -k0_02,
-        t_533c7,
+        t_0e97c,
         T::fma(
             k0_042,
             t_1b96a,
@@ -373,7 +375,7 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
                     t_2c98b,
                     T::fma(
                         k5,
-                        T::fma(-k0_02, t_4a804, (-k0_238) * t_ced92),
+                        T::fma(-k0_02, t_47ef0, (-k0_238) * t_8ba50),
                         t_3bfb4 + t_285a9,
                     ),
                 ),
@@ -382,10 +384,10 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     );
     let t_50bc0 = t_d0682 * (-t_4610d - t_ad711 - t_c0128 - t_867b7 - t_e91d0 - t_6b471);
     let t_dd8bb = t_c4edd * t_03546;
-    let t_d6570 = T::fma(k0_02, t_bfd96, t_46d81 + t_dd8e8);
-    let t_5a13d = T::fma(
+    let t_344c5 = T::fma(k0_02, t_bfd96, t_bf922 + t_66f18);
+    let t_9d2bc = T::fma(
         k0_02,
-        t_d6570,
+        t_344c5,
         T::fma(
             k0_00042,
             t_1b96a,
@@ -397,14 +399,14 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
                     t_2c98b,
                     T::fma(
                         k5,
-                        T::fma(-k0_01, t_4a804, k0_238 * t_a96c8),
+                        T::fma(-k0_01, t_47ef0, k0_238 * t_e5b81),
                         t_50bc0 + t_dd8bb,
                     ),
                 ),
             ),
         ),
     );
-    let t_88e18 = T::fma(
+    let t_0e4d7 = T::fma(
         -k0_0006,
         t_a37ab,
         T::fma(
@@ -413,57 +415,57 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             T::fma(
                 k0_03,
                 t_2803a,
-                T::fma(-s6, t_5a13d, T::fma(c6, t_9756b, t_0b030 + t_11e95)),
+                T::fma(-s6, t_9d2bc, T::fma(c6, t_ddfd6, t_0b030 + t_11e95)),
             ),
         ),
     );
-    let t_e0c64 = s5 * t_88e18;
+    let t_7c05a = s5 * t_0e4d7;
     let t_08c67 = -k0_009000000000000001 * t_196b3;
     let t_63bce = -t_9e0cc - t_b8d06;
     let t_61289 = k0_003 * t_63bce;
-    let t_2996e = T::fma(k5, t_a96c8, t_d6570);
-    let t_2651a = T::fma(k5, t_ced92, t_533c7);
-    let t_7ab1f = T::fma(k4, t_6ff0f, T::fma(-s6, t_2651a, c6 * t_2996e));
+    let t_bc56a = T::fma(k5, t_e5b81, t_344c5);
+    let t_31fb5 = T::fma(k5, t_8ba50, t_0e97c);
+    let t_efad3 = T::fma(k4, t_43169, T::fma(-s6, t_31fb5, c6 * t_bc56a));
     let t_45b0d = k0_02 * t_3933d;
-    let t_01be2 = T::fma(
+    let t_4e11b = T::fma(
         k4,
-        t_72571 - t_125fb,
-        T::fma(-k5, t_4a804, -(-t_72571 + t_125fb + t_45b0d)),
+        t_28dcc - t_125fb,
+        T::fma(-k5, t_47ef0, -(-t_28dcc + t_125fb + t_45b0d)),
     );
     let t_5b951 = t_1585f * t_5ac7d;
-    let t_d02d1 = T::fma(-k0_25, -t_9e0cc - t_b8d06 + t_5b951, t_2807e + t_fe28f);
-    let t_438bf = T::fma(k12, t_d02d1, T::fma(s5, t_01be2, (-c5) * t_7ab1f));
-    let t_1cc20 = -s4 * t_438bf;
+    let t_a2666 = T::fma(-k0_25, -t_9e0cc - t_b8d06 + t_5b951, t_d2921 + t_fe28f);
+    let t_96935 = T::fma(k12, t_a2666, T::fma(s5, t_4e11b, (-c5) * t_efad3));
+    let t_a68a9 = -s4 * t_96935;
     let t_e17d2 = t_539a7 * t_5ac7d;
-    let t_d14a9 = T::fma(-k0_25, t_e17d2 - t_e4256 - t_b5776, t_75ec4 - t_66ac7);
-    let t_c0129 = T::fma(
+    let t_92358 = T::fma(-k0_25, t_e17d2 - t_e4256 - t_b5776, t_75ec4 - t_6f081);
+    let t_f7ef5 = T::fma(
         k12,
-        t_d14a9,
-        T::fma(-c6, t_2651a, T::fma(-k4, t_cd554, (-s6) * t_2996e)),
+        t_92358,
+        T::fma(-c6, t_31fb5, T::fma(-k4, t_f890a, (-s6) * t_bc56a)),
     );
-    let t_9f054 = -c4 * t_c0129;
-    let t_b2e75 = t_1cc20 + t_9f054;
-    let t_14230 = qd1 * k0_03 * t_5c386;
+    let t_08d06 = -c4 * t_f7ef5;
+    let t_1b0e6 = t_a68a9 + t_08d06;
+    let t_3be40 = k0_03 * t_85bd6;
     let t_713ae = -k0_12 * t_6765f;
-    let t_49420 = qd3 * (t_14230 + t_713ae);
-    let t_51b89 = T::fma(
+    let t_9a5e1 = qd3 * (t_3be40 + t_713ae);
+    let t_8ee72 = T::fma(
         -k0_03,
         t_3044e,
-        T::fma(-k0_12, t_65c37, T::fma(k2, t_51834, t_49420)),
+        T::fma(-k0_12, t_65c37, T::fma(k2, t_51834, t_9a5e1)),
     );
-    let t_dd421 = T::fma(
+    let t_7d78a = T::fma(
         -k0_75,
-        t_51b89,
+        t_8ee72,
         T::fma(
             k0_012,
             t_65c37,
             T::fma(
                 -k0_035,
-                t_b2e75,
+                t_1b0e6,
                 T::fma(
                     k1_2,
                     t_3044e,
-                    t_03628 - t_e2d35 + t_5d7ca + t_d3adc - t_90d85 - t_e0c64 + t_08c67
+                    t_03628 - t_e2d35 + t_2418d + t_d3adc - t_44473 - t_7c05a + t_08c67
                         + t_61289,
                 ),
             ),
@@ -479,9 +481,9 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_c1ffd = T::fma(k0_2, t_5ac7d, t_5f106 + t_f5cec);
     let t_de5a7 = t_539a7 * t_c1ffd;
     let t_93f6b = -t_5ac7d * t_64601;
-    let t_36613 = T::fma(
+    let t_c43c8 = T::fma(
         k3,
-        t_d14a9,
+        t_92358,
         T::fma(
             -k0_009000000000000001,
             t_3044e,
@@ -491,7 +493,7 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
                 T::fma(
                     k0_5,
                     t_196b3,
-                    T::fma(s5, t_8b3a1, T::fma(-c5, t_88e18, t_de5a7 + t_93f6b)),
+                    T::fma(s5, t_6abd2, T::fma(-c5, t_0e4d7, t_de5a7 + t_93f6b)),
                 ),
             ),
         ),
@@ -500,14 +502,14 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_5c807 = -t_600f7 * t_04ea0;
     let t_babba = t_5ac7d * t_198e9;
     let t_6547f = -t_1585f * t_c1ffd;
-    let t_0a744 = -s6 * t_9756b;
+    let t_3e03a = -s6 * t_ddfd6;
     let t_92d14 = -k0_02 * t_a37ab;
     let t_f83b6 = -k0_0003 * t_d1b1b;
     let t_10280 = k0_0006 * t_2803a;
-    let t_25ce1 = -c6 * t_5a13d;
-    let t_2ad21 = T::fma(
+    let t_2b0fd = -c6 * t_9d2bc;
+    let t_092de = T::fma(
         -k3,
-        t_d02d1,
+        t_a2666,
         T::fma(
             k0_003,
             t_3044e,
@@ -517,15 +519,15 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
                 T::fma(
                     k0_005,
                     t_196b3,
-                    t_82d43 + t_5c807 + t_babba + t_6547f + t_0a744 + t_92d14 + t_f83b6
-                        + t_10280 + t_25ce1,
+                    t_82d43 + t_5c807 + t_babba + t_6547f + t_3e03a + t_92d14 + t_f83b6
+                        + t_10280 + t_2b0fd,
                 ),
             ),
         ),
     );
-    let t_2c6e9 = T::fma(
+    let t_3092b = T::fma(
         -k3,
-        t_51b89,
+        t_8ee72,
         T::fma(
             k0_012,
             t_3044e,
@@ -534,13 +536,13 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
                 t_65c37,
                 T::fma(
                     k0_67,
-                    t_b2e75,
-                    T::fma(-s4, t_2ad21, T::fma(c4, t_36613, t_92616 + t_769b5)),
+                    t_1b0e6,
+                    T::fma(-s4, t_092de, T::fma(c4, t_c43c8, t_92616 + t_769b5)),
                 ),
             ),
         ),
     );
-    let t_16b5a = k25 * t_51b89;
+    let t_d81c1 = k25 * t_8ee72;
     let t_bc5ab = -k0_35 * c2;
     let t_e7509 = k0_02 * s2;
     let t_9223c = qd1 * qd2 * T::fma(-k2, t_e7509, k2 * t_bc5ab);
@@ -548,17 +550,17 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_9143c = k0_093 * qd2;
     let t_a1c47 = T::fma(qd1, T::fma(-k6, s2, t_6682a), t_9143c);
     let t_292dd = -qd2 * t_a1c47;
-    let t_af173 = T::fma(
+    let t_4cadb = T::fma(
         -c2,
         T::fma(
             k0_8,
             t_9223c,
             T::fma(
                 -t_2aa3b,
-                t_dd421,
+                t_7d78a,
                 T::fma(
                     t_e003f,
-                    t_2c6e9,
+                    t_3092b,
                     T::fma(
                         qd1,
                         T::fma(-s2, t_c1380, qd2 * T::fma(-k0_8, s2, -t_6682a)),
@@ -569,7 +571,7 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
         ),
         T::fma(
             -k0_26,
-            T::fma(k40, t_9223c, t_1cc20 + t_9f054 + t_16b5a),
+            T::fma(k40, t_9223c, t_a68a9 + t_08d06 + t_d81c1),
             T::fma(
                 s2,
                 T::fma(
@@ -577,13 +579,13 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
                     t_9223c,
                     T::fma(
                         -k0_68,
-                        t_1cc20 + t_9f054 + t_16b5a,
+                        t_a68a9 + t_08d06 + t_d81c1,
                         T::fma(
                             t_2aa3b,
-                            t_2c6e9,
+                            t_3092b,
                             T::fma(
                                 t_e003f,
-                                t_dd421,
+                                t_7d78a,
                                 T::fma(
                                     qd1,
                                     T::fma(-c2, t_c1380, qd2 * T::fma(-k6, c2, -t_c8115)),
@@ -754,8 +756,8 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_61993 = T::fma(-qd1, t_139cf + t_dfedd, (-k0_26) * qd1);
     let t_81827 = qd1 * s2;
     let t_01dce = qd1 * c2;
-    let t_4b3a8 = -c5 * t_01be2;
-    let t_396d4 = -s5 * t_7ab1f;
+    let t_2ef83 = -c5 * t_4e11b;
+    let t_1a475 = -s5 * t_efad3;
     let t_39665 = -k0_25 * (-t_1585f * t_1585f - t_539a7 * t_539a7);
     let t_0b0d5 = k12 * (t_535b3 + t_3f8f7 + t_88273 + t_d4225 + t_39665);
     let t_5104c = k0_12 * t_1fea2;
@@ -764,21 +766,21 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_7df29 = t_2cfdc - t_2f5bc;
     let t_d316a = -t_7df29 * t_85bd6;
     let t_325e8 = t_5104c + t_3f8f7 + t_d4225 + t_d316a;
-    let t_bb6ef = c4 * t_438bf;
-    let t_c2b4a = -s4 * t_c0129;
+    let t_bd17c = c4 * t_96935;
+    let t_f78e7 = -s4 * t_f7ef5;
     let t_b42a6 = -k0_03 * t_1fea2;
     let t_9480a = t_7df29 * t_6765f;
     let t_36075 = t_b42a6 + t_322d2 + t_15a2e + t_9480a;
     let t_0cfa8 = t_013cf * t_c9fdd;
-    let t_50c7f = T::fma(
-        -t_af173,
+    let t_17170 = T::fma(
+        -t_4cadb,
         t_0cfa8,
         T::fma(
             -k0_68,
             T::fma(
                 t_2aa3b,
-                T::fma(k25, t_36075, t_bb6ef + t_c2b4a),
-                t_e003f * T::fma(k25, t_325e8, t_4b3a8 + t_396d4 + t_0b0d5),
+                T::fma(k25, t_36075, t_bd17c + t_f78e7),
+                t_e003f * T::fma(k25, t_325e8, t_2ef83 + t_1a475 + t_0b0d5),
             ),
             T::fma(
                 k40,
@@ -833,17 +835,17 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
         ),
     );
     let t_a5a7b = k1 / t_5e3f4;
-    let t_a562f = t_c9fdd * t_6e074;
+    let t_63c0b = t_6e074 * t_c9fdd;
     let t_58f66 = t_802d0 * t_67570;
-    let t_3ff1b = T::fma(
-        -t_50c7f,
+    let t_1bd03 = T::fma(
+        -t_17170,
         t_58f66,
         T::fma(
-            -t_af173,
-            t_a562f,
+            -t_4cadb,
+            t_63c0b,
             T::fma(
                 -k0_035,
-                t_4b3a8 + t_396d4 + t_0b0d5,
+                t_2ef83 + t_1a475 + t_0b0d5,
                 T::fma(
                     k0_02,
                     t_65c37,
@@ -852,18 +854,18 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
                         t_3044e,
                         T::fma(
                             k0_67,
-                            t_bb6ef + t_c2b4a,
+                            t_bd17c + t_f78e7,
                             T::fma(
                                 c4,
-                                t_2ad21,
+                                t_092de,
                                 T::fma(
                                     s4,
-                                    t_36613,
+                                    t_c43c8,
                                     T::fma(
                                         -t_a9c79,
                                         t_85bd6,
                                         T::fma(
-                                            t_ce8b1,
+                                            t_aaac0,
                                             t_6765f,
                                             T::fma(
                                                 k25,
@@ -897,115 +899,116 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_e148c = k5 * c4;
     let t_65a18 = T::fma(t_be642, t_e148c, t_4c6bb);
     let t_5d819 = T::fma(-t_5023a, t_0cfa8, k0_68 * t_2aa3b * t_65a18);
-    let t_45cde = T::fma(
+    let t_4b379 = T::fma(
         -t_5d819,
         t_58f66,
-        T::fma(-t_5023a, t_a562f, T::fma(-k0_67, t_65a18, t_2c898 + t_44ff3)),
+        T::fma(-t_5023a, t_63c0b, T::fma(-k0_67, t_65a18, t_2c898 + t_44ff3)),
     );
-    let t_91373 = t_45cde * t_45cde;
-    let t_ef12a = T::fma(
+    let t_53eab = t_4b379 * t_4b379;
+    let t_e7fc7 = T::fma(
         -t_a5a7b,
-        t_91373,
+        t_53eab,
         T::fma(
             -t_802d0,
             t_5d819 * t_5d819,
             T::fma(-t_c9fdd, t_5023a * t_5023a, t_fdf9e + t_44ea9 + k0_2),
         ),
     );
-    let t_19b4c = k1 / t_ef12a;
-    let t_8503a = t_c9fdd * t_5023a;
+    let t_4e65f = k1 / t_e7fc7;
+    let t_6c618 = t_5023a * t_c9fdd;
     let t_713ec = t_802d0 * t_5d819;
-    let t_da49f = t_a5a7b * t_45cde;
-    let t_d68ec = T::fma(
-        -t_3ff1b,
-        t_da49f,
+    let t_5b3ce = t_a5a7b * t_4b379;
+    let t_3719e = T::fma(
+        -t_1bd03,
+        t_5b3ce,
         T::fma(
-            -t_50c7f,
+            -t_17170,
             t_713ec,
             T::fma(
-                -t_af173,
-                t_8503a,
+                -t_4cadb,
+                t_6c618,
                 T::fma(
                     -k0_2,
                     t_3044e,
-                    tau4 + t_e2d35 + t_90d85 + t_e0c64 - t_61289 - t_08c67 - t_03628,
+                    tau4 + t_e2d35 + t_44473 + t_7c05a - t_61289 - t_08c67 - t_03628,
                 ),
             ),
         ),
     );
-    let t_11dbf = t_19b4c * t_d68ec;
+    let t_dea30 = t_4e65f * t_3719e;
     let t_16193 = t_bf0b0 + t_71c92;
     let t_3d81d = T::fma(-k0_67, t_16193, t_c5011 - t_eaade + k0_02);
     let t_a7352 = t_2372c - t_0f658;
     let t_b2d94 = T::fma(c4, t_a7352, s4 * t_3d81d);
+    let t_be175 = k0_035 * s4;
+    let t_4119f = T::fma(t_16193, t_be175, -t_3a3e2 - t_1d353);
     let t_f3f87 = s4 * t_16193;
-    let t_e5692 = T::fma(k0_035, t_f3f87, -t_3a3e2 - t_1d353);
-    let t_72d96 = T::fma(
+    let t_70d12 = T::fma(
         -k0_26,
         t_f3f87,
         T::fma(
             -s2,
-            T::fma(k0_68, t_f3f87, T::fma(t_2aa3b, t_b2d94, t_e003f * t_e5692)),
-            c2 * T::fma(-t_2aa3b, t_e5692, t_e003f * t_b2d94),
+            T::fma(k0_68, t_f3f87, T::fma(t_2aa3b, t_b2d94, t_e003f * t_4119f)),
+            c2 * T::fma(-t_2aa3b, t_4119f, t_e003f * t_b2d94),
         ),
     );
-    let t_aff14 = T::fma(
-        -t_72d96,
+    let t_fbdf1 = T::fma(
+        -t_70d12,
         t_0cfa8,
         k0_68 * T::fma(c4 * t_2aa3b, t_16193, t_e003f * t_d88f3),
     );
-    let t_de939 = T::fma(
-        -t_aff14,
+    let t_786a6 = t_70d12 * t_c9fdd;
+    let t_1491f = T::fma(
+        -t_fbdf1,
         t_58f66,
         T::fma(
-            -t_72d96,
-            t_a562f,
+            -t_6e074,
+            t_786a6,
             T::fma(k0_035, t_d88f3, T::fma(-s4, t_a7352, c4 * t_3d81d)),
         ),
     );
-    let t_a74fb = T::fma(
-        -t_de939,
-        t_da49f,
-        T::fma(-t_aff14, t_713ec, T::fma(-t_72d96, t_8503a, -t_3a3e2 - t_1d353)),
+    let t_37a16 = T::fma(
+        -t_1491f,
+        t_5b3ce,
+        T::fma(-t_fbdf1, t_713ec, T::fma(-t_5023a, t_786a6, -t_3a3e2 - t_1d353)),
     );
-    let t_178d3 = t_a74fb * t_a74fb;
-    let t_e908d = T::fma(
-        -t_19b4c,
-        t_178d3,
+    let t_2a880 = t_37a16 * t_37a16;
+    let t_4534c = T::fma(
+        -t_4e65f,
+        t_2a880,
         T::fma(
             -t_a5a7b,
-            t_de939 * t_de939,
+            t_1491f * t_1491f,
             T::fma(
                 -t_802d0,
-                t_aff14 * t_aff14,
-                T::fma(-t_c9fdd, t_72d96 * t_72d96, t_75bed + t_c5011 + k0_02),
+                t_fbdf1 * t_fbdf1,
+                T::fma(-t_c9fdd, t_70d12 * t_70d12, t_75bed + t_c5011 + k0_02),
             ),
         ),
     );
-    let t_6aa48 = k1 / t_e908d;
-    let t_a73ee = t_c9fdd * t_72d96;
-    let t_d8c29 = t_802d0 * t_aff14;
-    let t_5bfa5 = t_a5a7b * t_de939;
-    let t_2ca19 = t_19b4c * t_a74fb;
-    let t_10114 = T::fma(
-        -t_d68ec,
-        t_2ca19,
+    let t_01531 = k1 / t_4534c;
+    let t_a3378 = t_802d0 * t_fbdf1;
+    let t_3f89a = t_a5a7b * t_1491f;
+    let t_3af4d = t_4e65f * t_37a16;
+    let t_3699f = T::fma(
+        -t_3719e,
+        t_3af4d,
         T::fma(
-            -t_3ff1b,
-            t_5bfa5,
+            -t_1bd03,
+            t_3f89a,
             T::fma(
-                -t_50c7f,
-                t_d8c29,
+                -t_17170,
+                t_a3378,
                 T::fma(
-                    -t_af173,
-                    t_a73ee,
-                    tau5 + t_82d43 + t_5c807 + t_0a744 + t_92d14 + t_f83b6 + t_10280
-                        + t_25ce1,
+                    -t_4cadb,
+                    t_786a6,
+                    tau5 + t_82d43 + t_5c807 + t_3e03a + t_92d14 + t_f83b6 + t_10280
+                        + t_2b0fd,
                 ),
             ),
         ),
     );
-    let t_a65da = t_6aa48 * t_10114;
+    let t_4ca9b = t_01531 * t_3699f;
     let t_7dce7 = t_ced38 - t_ab557;
     let t_1f971 = T::fma(-k0_03550000000000004, s5, (-c5) * t_7dce7);
     let t_474f7 = -t_11bd2 - t_0e7fd;
@@ -1047,50 +1050,50 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
         ),
     );
     let t_a4ae0 = t_a5a7b * t_f8d25;
-    let t_90d82 = T::fma(
+    let t_05f29 = T::fma(
         -t_f8d25,
-        t_da49f,
+        t_5b3ce,
         T::fma(-t_50ff9, t_713ec, T::fma(-t_5023a, t_b68f2, t_4ad37 + t_49bb0)),
     );
-    let t_8093c = t_19b4c * t_90d82;
-    let t_dcdd1 = T::fma(
-        -t_90d82,
-        t_2ca19,
+    let t_adaea = t_4e65f * t_05f29;
+    let t_bdb55 = T::fma(
+        -t_05f29,
+        t_3af4d,
         T::fma(
-            -t_de939,
+            -t_1491f,
             t_a4ae0,
-            T::fma(-t_50ff9, t_d8c29, T::fma(-t_72d96, t_b68f2, t_11bd2 + t_0e7fd)),
+            T::fma(-t_50ff9, t_a3378, T::fma(-t_70d12, t_b68f2, t_11bd2 + t_0e7fd)),
         ),
     );
-    let t_74761 = t_6aa48 * t_dcdd1;
-    let t_fbab3 = T::fma(
-        -t_10114,
-        t_74761,
+    let t_542db = t_01531 * t_bdb55;
+    let t_0f455 = T::fma(
+        -t_3699f,
+        t_542db,
         T::fma(
-            -t_d68ec,
-            t_8093c,
+            -t_3719e,
+            t_adaea,
             T::fma(
-                -t_3ff1b,
+                -t_1bd03,
                 t_a4ae0,
                 T::fma(
-                    -t_50c7f,
+                    -t_17170,
                     t_2206d,
                     T::fma(
-                        -t_af173,
+                        -t_4cadb,
                         t_b68f2,
-                        tau6 + t_c608c + t_2d105 + t_1d1ea + t_1ed71 + t_a3f21 + t_dca8f,
+                        tau6 + t_48253 + t_2d105 + t_1d1ea + t_1ed71 + t_a3f21 + t_dca8f,
                     ),
                 ),
             ),
         ),
     );
-    let t_a40e5 = t_dcdd1 * t_dcdd1;
-    let t_35631 = T::fma(
-        -t_6aa48,
-        t_a40e5,
+    let t_84f56 = t_bdb55 * t_bdb55;
+    let t_761a7 = T::fma(
+        -t_01531,
+        t_84f56,
         T::fma(
-            -t_19b4c,
-            t_90d82 * t_90d82,
+            -t_4e65f,
+            t_05f29 * t_05f29,
             T::fma(
                 -t_a5a7b,
                 t_f8d25 * t_f8d25,
@@ -1102,326 +1105,209 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_05f89 = k1 / t_35631;
-    let t_322fb = t_05f89 * t_74761;
-    let t_48ae6 = -t_fbab3 * t_322fb;
-    let t_5ab35 = t_a65da + t_48ae6;
-    let t_1104d = -t_5ab35 * t_2ca19;
-    let t_07efe = t_05f89 * t_fbab3;
-    let t_a7981 = -t_8093c * t_07efe;
-    let t_e4d0b = t_11dbf + t_1104d + t_a7981;
-    let t_35ee9 = T::fma(
+    let t_48fc9 = k1 / t_761a7;
+    let t_29d33 = t_48fc9 * t_542db;
+    let t_f3d1b = -t_0f455 * t_29d33;
+    let t_b5a7b = t_4ca9b + t_f3d1b;
+    let t_abc47 = -t_b5a7b * t_3af4d;
+    let t_99114 = t_48fc9 * t_0f455;
+    let t_00253 = -t_adaea * t_99114;
+    let t_82628 = t_dea30 + t_abc47 + t_00253;
+    let t_e0a1f = T::fma(
         -t_a4ae0,
-        t_07efe,
-        T::fma(-t_5ab35, t_5bfa5, T::fma(-t_e4d0b, t_da49f, t_a5a7b * t_3ff1b)),
+        t_99114,
+        T::fma(-t_b5a7b, t_3f89a, T::fma(-t_82628, t_5b3ce, t_a5a7b * t_1bd03)),
     );
-    let t_d39c4 = T::fma(
+    let t_4ef54 = T::fma(
         -t_2206d,
-        t_07efe,
+        t_99114,
         T::fma(
-            -t_5ab35,
-            t_d8c29,
-            T::fma(-t_e4d0b, t_713ec, T::fma(-t_35ee9, t_58f66, t_802d0 * t_50c7f)),
+            -t_b5a7b,
+            t_a3378,
+            T::fma(-t_82628, t_713ec, T::fma(-t_e0a1f, t_58f66, t_802d0 * t_17170)),
         ),
     );
-    let t_16e5c = T::fma(
+    let t_bd086 = T::fma(
         -t_b68f2,
-        t_07efe,
+        t_99114,
         T::fma(
-            -t_5ab35,
-            t_a73ee,
+            -t_b5a7b,
+            t_786a6,
             T::fma(
-                -t_e4d0b,
-                t_8503a,
-                T::fma(-t_35ee9, t_a562f, T::fma(-t_d39c4, t_0cfa8, t_af173 * t_c9fdd)),
+                -t_82628,
+                t_6c618,
+                T::fma(-t_e0a1f, t_63c0b, T::fma(-t_4ef54, t_0cfa8, t_4cadb * t_c9fdd)),
             ),
         ),
     );
     // q̈, joint 1 · value #d97036ef
-    let qdd_1 = t_16e5c.lane(0);
+    let qdd_1 = t_bd086.lane(0);
     // q̈, joint 2 · value #27244418
-    let qdd_2 = t_d39c4.lane(0);
+    let qdd_2 = t_4ef54.lane(0);
     // q̈, joint 3 · value #8e45965b
-    let qdd_3 = t_35ee9.lane(0);
+    let qdd_3 = t_e0a1f.lane(0);
     // q̈, joint 4 · value #b86babcd
-    let qdd_4 = t_e4d0b.lane(0);
+    let qdd_4 = t_82628.lane(0);
     // q̈, joint 5 · value #5d175e4b
-    let qdd_5 = t_5ab35.lane(0);
+    let qdd_5 = t_b5a7b.lane(0);
     // q̈, joint 6 · value #bf645763
-    let qdd_6 = t_07efe.lane(0);
-    let t_c7a1f = k0_008 * qd2;
-    let t_d0fc2 = T::fma(-lane2, t_01dce, (-lane1) * s2);
-    let t_e8ab2 = T::fma(-lane2, t_81827, lane1 * c2);
-    let t_44b0e = T::fma(-lane4, t_85bd6, T::fma(-t_2aa3b, t_e8ab2, t_e003f * t_d0fc2));
-    let t_e4da5 = k0_012 * qd3;
-    let t_8a0a5 = k0_003 * t_1585f;
-    let t_72c04 = -k0_009000000000000001 * t_539a7;
-    let t_42e13 = k0_0225 * t_85bd6;
-    let t_b1b1e = T::fma(lane4, t_6765f, T::fma(t_2aa3b, t_d0fc2, t_e003f * t_e8ab2));
-    let t_305b8 = -t_df17e * t_b1b1e;
-    let t_3fb05 = -lane5 * t_85bd6;
-    let t_8eccc = qd2 * t_e8ab2;
-    let t_ad5d4 = qd1 * lane3;
-    let t_d8332 = T::fma(-lane2, t_16e5c, -t_ad5d4);
-    let t_5e592 = c2 * t_d8332;
-    let t_8ea35 = -t_8eccc + t_5e592;
-    let t_0bd8a = t_e003f * t_8ea35;
-    let t_461f8 = T::fma(s2, t_d8332, qd2 * t_d0fc2);
-    let t_f8cc7 = -t_2aa3b * t_461f8;
-    let t_5ee25 = T::fma(c2, t_16e5c, (-qd2) * t_81827);
-    let t_b2035 = t_e003f * t_5ee25;
+    let qdd_6 = t_99114.lane(0);
+    let t_5683e = k0_009999999999999998 * t_600f7;
+    let t_2ed95 = k2 * t_36439;
+    let t_1c333 = k2 * t_97913;
+    let t_1f79f = lane5 * t_65c97;
+    let t_ad2a1 = -s6 * t_1f79f;
+    let t_85eb7 = T::fma(lane1, t_11a32, lane5 * s6);
+    let t_f419e = -qd6 * t_85eb7;
+    let t_12e62 = T::fma(c2, t_bd086, (-qd2) * t_81827);
+    let t_1cc1a = t_e003f * t_12e62;
     let t_261eb = qd1 * t_7a959;
-    let t_9bafa = s2 * t_16e5c;
-    let t_046fb = -t_261eb - t_9bafa;
-    let t_05b92 = t_2aa3b * t_046fb;
-    let t_a5147 = -lane4 * (t_b2035 + t_05b92);
-    let t_1ab56 = t_305b8 + t_3fb05 + t_0bd8a + t_f8cc7 + t_a5147;
-    let t_695d5 = T::fma(k2, t_a938e, T::fma(-k0_04999999999999999, t_539a7, t_790d1));
-    let t_e1bb4 = -lane5 - lane3;
-    let t_47485 = T::fma(c4, t_b1b1e, s4 * t_e1bb4);
-    let t_770f4 = t_695d5 * t_47485;
-    let t_44612 = c4 * t_e1bb4;
-    let t_b57cc = s4 * t_b1b1e;
-    let t_2a38f = t_44612 - t_b57cc;
-    let t_37faf = T::fma(-k2, t_d8e56, T::fma(-k0_04999999999999999, t_1585f, -t_2ee7c));
-    let t_e123f = t_2a38f * t_37faf;
-    let t_5a74f = T::fma(-k2, t_6750d, T::fma(-k0_30000000000000004, qd3, -t_183fa));
-    let t_127b5 = lane3 + lane5;
-    let t_0a781 = T::fma(-k0_30000000000000004, t_85bd6, T::fma(k2, t_8cd00, t_e8554));
-    let t_5c706 = T::fma(-s5, t_44b0e, (-c5) * t_47485);
-    let t_4fa6f = -t_44612 + t_b57cc;
-    let t_bb643 = T::fma(s6, t_4fa6f, c6 * t_5c706);
-    let t_8f557 = -qd6 * t_bb643;
-    let t_509e2 = qd4 * t_47485;
-    let t_6c556 = t_df17e * t_44b0e;
-    let t_92e06 = lane5 * t_6765f;
-    let t_d0fff = t_e003f * t_461f8;
-    let t_20dac = t_2aa3b * t_8ea35;
-    let t_ffee1 = t_e003f * t_046fb;
-    let t_82043 = -t_2aa3b * t_5ee25;
-    let t_39a8e = lane4 * (t_ffee1 + t_82043);
-    let t_4a2dc = t_6c556 + t_92e06 + t_d0fff + t_20dac + t_39a8e;
-    let t_d6f6e = s4 * t_4a2dc;
-    let t_1f684 = t_509e2 + t_d6f6e;
-    let t_8fc12 = c6 * t_1f684;
-    let t_0f10a = s5 * t_47485;
-    let t_2d38b = c5 * t_44b0e;
-    let t_d0e20 = t_0f10a - t_2d38b;
-    let t_92da2 = qd4 * t_2a38f;
-    let t_738ff = c4 * t_4a2dc;
-    let t_5a3f9 = t_92da2 + t_738ff;
-    let t_b7f9e = T::fma(-s5, t_1ab56, T::fma(-c5, t_5a3f9, qd5 * t_d0e20));
-    let t_74008 = -s6 * t_b7f9e;
-    let t_03879 = -t_0f10a + t_2d38b;
-    let t_e2f77 = T::fma(
-        t_c4edd,
-        t_bb643,
-        T::fma(t_d0682, t_03879, t_8f557 + t_8fc12 + t_74008),
-    );
+    let t_45193 = s2 * t_bd086;
+    let t_1144b = -t_261eb - t_45193;
+    let t_a5ba5 = t_2aa3b * t_1144b;
+    let t_4edbf = t_22637 + t_1cc1a + t_a5ba5;
+    let t_a7abf = c4 * t_4edbf;
+    let t_39f3c = s4 * t_e0a1f;
+    let t_ebfb9 = t_b5776 + t_a7abf - t_39f3c;
+    let t_f962c = -c5 * t_ebfb9;
+    let t_c6475 = t_e003f * t_1144b;
+    let t_9a61a = -t_2aa3b * t_12e62;
+    let t_ae33f = t_4c785 + t_dea30 + t_abc47 + t_00253 + t_c6475 + t_9a61a;
+    let t_8beca = -s5 * t_ae33f;
+    let t_fe7f5 = t_e0b9f + t_f962c + t_8beca;
+    let t_92deb = c6 * t_fe7f5;
+    let t_12b3c = s4 * t_4edbf;
+    let t_94d69 = c4 * t_e0a1f;
+    let t_572b9 = t_9e0cc + t_4ca9b + t_f3d1b + t_12b3c + t_94d69;
+    let t_bb9b7 = s6 * t_572b9;
+    let t_6d179 = -lane1 * (t_92deb + t_bb9b7);
+    let t_e53b9 = T::fma(t_c4edd, t_85eb7, t_ad2a1 + t_f419e + t_6d179);
+    let t_44c64 = lane5 * t_600f7;
     let t_29e0c = k0_02 * t_11a32;
     let t_6193b = -k0_08 * t_c4edd;
     let t_e2ab7 = t_29e0c + t_6193b;
-    let t_7fc85 = T::fma(-s6, t_5c706, c6 * t_4fa6f);
+    let t_451fe = T::fma(-lane1, t_d0682, lane5 * c6);
     let t_709c0 = T::fma(k2, t_d0388, -t_e5750);
     let t_15878 = T::fma(k2, t_6bc75, -t_be13f);
-    let t_12350 = qd3 * t_127b5;
-    let t_ae2c2 = k0_26 * t_b7ded;
-    let t_dd67b = lane2 * T::fma(-c2, t_ae2c2, t_b371f);
-    let t_1d15e = qd2 * lane3;
-    let t_f0577 = -k0_52 * lane1;
-    let t_bc426 = k0_68 * t_d0fc2;
-    let t_fb1a9 = T::fma(
-        T::fma(k2, t_bc426, t_f0577),
-        t_81827,
-        T::fma(-k1_36, t_1d15e, t_dd67b),
-    );
-    let t_a4d10 = t_e003f * t_fb1a9;
-    let t_06785 = -lane2 * T::fma(-s2, t_ae2c2, t_c26cb);
-    let t_36edb = T::fma(
-        qd1,
-        T::fma(-t_e8ab2, t_43952, c2 * (t_bc426 + t_f0577)),
-        t_06785,
-    );
-    let t_b1384 = t_2aa3b * t_36edb;
-    let t_3d809 = T::fma(-k0_035, t_44b0e, k0_67 * t_b1b1e);
-    let t_a8faf = T::fma(k0_68, t_d39c4, t_b371f + t_20163);
-    let t_69d32 = t_e003f * t_a8faf;
-    let t_29af3 = lane4 * (t_3f8f7 + t_69d32);
-    let t_4ca47 = T::fma(
-        t_3d809,
-        t_6765f,
-        T::fma(t_e3aa1, t_44b0e, T::fma(-k0_07, t_12350, t_a4d10 + t_b1384 + t_29af3)),
-    );
-    let t_1f2b9 = c4 * t_4ca47;
-    let t_f59f7 = t_01dce * lane3;
-    let t_254a2 = T::fma(
-        k0_67,
-        T::fma(-t_127b5, t_6765f, -t_39a8e - t_20dac - t_d0fff - t_92e06 - t_6c556),
+    let t_eb806 = T::fma(k0_68, t_4ef54, t_b371f + t_20163);
+    let t_e5550 = t_2aa3b * t_eb806;
+    let t_aff73 = T::fma(-k0_67, t_e0a1f, t_6dccc + t_322d2 + t_885c2 + t_e5550);
+    let t_c6d92 = s4 * t_aff73;
+    let t_ee967 = t_4c785 + t_c6475 + t_9a61a;
+    let t_6d3b8 = k0_26 * t_bd086;
+    let t_4a07f = T::fma(
+        -k0_67,
+        t_4edbf,
         T::fma(
             k0_035,
-            T::fma(-t_127b5, t_85bd6, t_305b8 + t_3fb05 + t_0bd8a + t_f8cc7 + t_a5147),
-            T::fma(
-                k0_68,
-                T::fma(-k2, t_8eccc, -t_f59f7 + t_5e592),
-                qd3 * T::fma(-k0_035, t_b1b1e, (-k0_67) * t_44b0e),
-            ),
+            t_ee967,
+            T::fma(k0_68, T::fma(-k2, t_261eb, -t_45193), t_b0bb0 - t_6d3b8),
         ),
     );
-    let t_3463f = s4 * t_254a2;
-    let t_feadc = t_1f2b9 + t_3463f;
-    let t_3c73e = -k1_34 * t_12350;
-    let t_ebba9 = t_e003f * t_36edb;
-    let t_3fa9a = -t_2aa3b * t_fb1a9;
-    let t_0d328 = -t_e3aa1 * t_b1b1e;
-    let t_c90a1 = -t_3d809 * t_85bd6;
-    let t_9fc2c = t_2aa3b * t_a8faf;
-    let t_335f8 = -lane4 * (t_322d2 + t_9fc2c);
-    let t_9f469 = t_3c73e + t_ebba9 + t_3fa9a + t_0d328 + t_c90a1 + t_335f8;
-    let t_e6fdd = T::fma(-s5, t_9f469, (-c5) * t_feadc);
-    let t_fa9ce = c6 * t_e6fdd;
-    let t_1fbea = s4 * t_4ca47;
-    let t_b5197 = c4 * t_254a2;
-    let t_d5559 = t_1fbea - t_b5197;
-    let t_bdc65 = s6 * t_d5559;
-    let t_d1839 = t_8f557 + t_8fc12 + t_74008;
-    let t_db084 = qd5 * t_5c706;
-    let t_f4f36 = s5 * t_5a3f9;
-    let t_4b1e6 = c5 * t_1ab56;
-    let t_5ebab = t_db084 - t_f4f36 + t_4b1e6;
-    let t_a7900 = T::fma(
-        k0_02,
-        t_5ebab,
+    let t_0a86d = c4 * t_4a07f;
+    let t_25773 = t_c6d92 - t_0a86d;
+    let t_2908a = c6 * t_25773;
+    let t_5aba9 = c4 * t_aff73;
+    let t_ef73d = s4 * t_4a07f;
+    let t_1f7da = t_5aba9 + t_ef73d;
+    let t_2b339 = t_e003f * t_eb806;
+    let t_d838d = k0_035 * t_e0a1f;
+    let t_c578e = t_535b3 + t_3f8f7 + t_88273 + t_2b339 + t_d838d;
+    let t_62e9c = T::fma(-s5, t_c578e, (-c5) * t_1f7da);
+    let t_c216e = -s6 * t_62e9c;
+    let t_b32c6 = lane1 * (t_2908a + t_c216e);
+    let t_1b85f = T::fma(-lane0, t_d0682, t_ad2a1 + t_f419e + t_6d179);
+    let t_73051 = T::fma(
+        k0_08,
+        t_1b85f,
         T::fma(
-            k0_08,
-            t_d1839,
+            -lane0,
+            t_15878,
             T::fma(
-                -t_03879,
-                t_15878,
+                -t_451fe,
+                t_709c0,
                 T::fma(
-                    -t_7fc85,
-                    t_709c0,
-                    T::fma(-t_bb643, t_e2ab7, T::fma(k0_158, t_e2f77, t_fa9ce + t_bdc65)),
+                    -t_85eb7,
+                    t_e2ab7,
+                    T::fma(k0_02, t_44c64, T::fma(k0_158, t_e53b9, t_b32c6)),
                 ),
             ),
         ),
     );
-    let t_73be2 = s6 * t_1f684;
-    let t_7b5e3 = c6 * t_b7f9e;
-    let t_89656 = qd6 * t_7fc85;
-    let t_09de4 = T::fma(
-        t_c4edd,
-        t_7fc85,
-        T::fma(t_11a32, t_03879, -t_73be2 - t_7b5e3 - t_89656),
-    );
+    let t_8cb71 = c6 * t_572b9;
+    let t_e7c30 = -s6 * t_fe7f5;
+    let t_0b614 = lane1 * (t_8cb71 + t_e7c30);
+    let t_14793 = qd6 * t_451fe;
+    let t_355c7 = c6 * t_1f79f;
+    let t_859b9 = T::fma(t_c4edd, t_451fe, -t_0b614 - t_14793 - t_355c7);
     let t_ae6cd = T::fma(k2, t_e5750, -t_d0388);
     let t_14de7 = -k0_01 * t_d0682;
     let t_389b7 = t_6193b + t_14de7;
     let t_001b6 = T::fma(k2, t_f1cc3, -t_acf17);
-    let t_b5f30 = c6 * t_d5559;
-    let t_efb5a = -s6 * t_e6fdd;
-    let t_e80ce = t_89656 + t_7b5e3 + t_73be2;
-    let t_88c58 = T::fma(
+    let t_35505 = c6 * t_62e9c;
+    let t_a39e6 = s6 * t_25773;
+    let t_c75b3 = -lane1 * (t_35505 + t_a39e6);
+    let t_1be76 = T::fma(lane0, t_11a32, t_355c7 + t_14793 + t_0b614);
+    let t_c987a = T::fma(
         -k0_08,
-        t_e80ce,
+        t_1be76,
         T::fma(
-            k0_01,
-            t_5ebab,
+            -lane0,
+            t_001b6,
             T::fma(
-                -t_03879,
-                t_001b6,
+                -t_451fe,
+                t_389b7,
                 T::fma(
-                    -t_7fc85,
-                    t_389b7,
-                    T::fma(-t_bb643, t_ae6cd, T::fma(k0_158, t_09de4, t_b5f30 + t_efb5a)),
+                    -t_85eb7,
+                    t_ae6cd,
+                    T::fma(k0_01, t_44c64, T::fma(k0_158, t_859b9, t_c75b3)),
                 ),
             ),
         ),
     );
-    let t_55ac8 = k5 * T::fma(-k0_01, t_88c58, (-k0_02) * t_a7900);
+    let t_df037 = k5 * T::fma(-k0_01, t_c987a, (-k0_02) * t_73051);
     let t_45224 = -k0_00004 * t_11a32;
     let t_0ee59 = -k0_001 * t_11a32;
     let t_4a442 = -k0_000044999999999999996 * t_d0682;
     let t_5d38f = -k0_00045 * t_d0682;
     let t_339fc = t_45224 + t_0ee59 + t_4a442 + t_5d38f;
-    let t_e6c64 = t_03879 * t_339fc;
+    let t_29e25 = lane0 * t_339fc;
     let t_2a6e9 = T::fma(
         -k0_010000000000000002,
         t_d0682,
         T::fma(k2, t_e3cd9, T::fma(k2, t_9d90d, t_5fa1b + t_2f8f3)),
     );
-    let t_4c3af = t_7fc85 * t_2a6e9;
+    let t_6a23e = t_451fe * t_2a6e9;
     let t_1aec1 = T::fma(
         -k0_010000000000000002,
         t_11a32,
         T::fma(-k2, t_94fa8, T::fma(-k2, t_33777, -t_a00a2 - t_9b2a1)),
     );
-    let t_6100e = t_bb643 * t_1aec1;
-    let t_e0c7e = -k0_000495 * t_d1839;
-    let t_afd10 = -k0_033 * t_5ebab;
-    let t_6a53f = k0_0010400000000000001 * t_e80ce;
-    let t_141d6 = T::fma(-k2, t_2a86f, T::fma(k0_009999999999999998, t_bdbb2, -t_97913));
-    let t_fc414 = t_28268 - t_7c3b6;
-    let t_0ecd8 = T::fma(k2, t_36439, T::fma(k0_009999999999999998, t_600f7, t_97913));
-    let t_ad389 = t_f4f36 - t_db084 - t_4b1e6;
-    let t_a4ed4 = T::fma(
-        k0_0003,
-        t_1f684,
-        T::fma(
-            k0_03,
-            t_ad389,
-            T::fma(
-                k0_0003,
-                t_b7f9e,
-                T::fma(
-                    t_4fa6f,
-                    t_0ecd8,
-                    T::fma(
-                        t_fc414,
-                        t_d0e20,
-                        T::fma(
-                            t_5c706,
-                            t_141d6,
-                            t_55ac8 + t_e6c64 + t_4c3af + t_6100e + t_e0c7e + t_afd10
-                                + t_6a53f,
-                        ),
-                    ),
-                ),
-            ),
-        ),
+    let t_7ecac = t_85eb7 * t_1aec1;
+    let t_5ffb4 = -k0_000495 * t_1b85f;
+    let t_8aca5 = k0_0010400000000000001 * t_1be76;
+    let t_a63f9 = T::fma(
+        lane5,
+        T::fma(-k0_063, t_600f7, t_5683e + t_2ed95 + t_1c333),
+        t_df037 + t_29e25 + t_6a23e + t_7ecac + t_5ffb4 + t_8aca5,
     );
-    let t_efa1f = c5 * t_a4ed4;
-    let t_31432 = -k0_0006 * t_65c97;
-    let t_92413 = t_31432 - t_28268;
-    let t_88e7c = T::fma(k2, t_97913, T::fma(-k0_009999999999999998, t_bdbb2, t_2a86f));
-    let t_65fa1 = T::fma(
-        -k2,
-        t_28268,
-        T::fma(-k0_009999999999999998, t_65c97, -t_7c3b6),
-    );
-    let t_4e154 = T::fma(-k2 * t_d0682, t_bb643, (-k2 * t_11a32) * t_7fc85);
+    let t_e55ca = c5 * t_a63f9;
+    let t_ce3ff = -k0_009999999999999998 * t_65c97;
+    let t_1104b = -k2 * t_28268;
+    let t_ca77b = T::fma(-k2 * t_d0682, t_85eb7, (-k2 * t_11a32) * t_451fe);
     let t_38fd8 = T::fma(k2, t_be13f, -t_6bc75);
     let t_4899d = T::fma(k2, t_acf17, -t_f1cc3);
     let t_47b3f = t_29e0c + t_14de7;
-    let t_88e0a = s5 * t_feadc;
-    let t_ed690 = c5 * t_9f469;
-    let t_7331b = T::fma(
+    let t_349f4 = T::fma(
         -k0_01,
-        t_d1839,
+        t_1b85f,
         T::fma(
             -k0_02,
-            t_e80ce,
+            t_1be76,
             T::fma(
-                -t_03879,
+                -lane0,
                 t_47b3f,
-                T::fma(
-                    -t_7fc85,
-                    t_4899d,
-                    T::fma(
-                        -t_bb643,
-                        t_38fd8,
-                        T::fma(k0_158, t_4e154, -t_88e0a + t_ed690),
-                    ),
-                ),
+                T::fma(-t_451fe, t_4899d, T::fma(-t_85eb7, t_38fd8, k0_158 * t_ca77b)),
             ),
         ),
     );
@@ -1454,29 +1340,29 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_3489b = k0_0004 * t_c4edd;
     let t_7a517 = k0_00002 * t_c4edd;
     let t_71aec = t_45224 + t_0ee59 - t_3489b - t_7a517;
-    let t_a1847 = T::fma(k0_02, t_09de4, t_b5f30 + t_efb5a);
-    let t_cd615 = T::fma(
+    let t_5b97c = T::fma(k0_02, t_859b9, t_c75b3);
+    let t_002b8 = T::fma(
         -k0_02,
-        t_a1847,
+        t_5b97c,
         T::fma(
             k0_042,
-            t_e80ce,
+            t_1be76,
             T::fma(
-                -k0_0010400000000000001,
-                t_5ebab,
+                k0_00042,
+                t_1b85f,
                 T::fma(
-                    k0_00042,
-                    t_d1839,
+                    t_85eb7,
+                    t_71aec,
                     T::fma(
-                        t_bb643,
-                        t_71aec,
+                        t_451fe,
+                        t_be623,
                         T::fma(
-                            t_7fc85,
-                            t_be623,
+                            -k0_0010400000000000001,
+                            t_44c64,
                             T::fma(
-                                t_03879,
+                                lane0,
                                 t_5a202,
-                                k5 * T::fma(-k0_02, t_7331b, (-k0_238) * t_88c58),
+                                k5 * T::fma(-k0_02, t_349f4, (-k0_238) * t_c987a),
                             ),
                         ),
                     ),
@@ -1503,29 +1389,29 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             T::fma(k0_010000000000000002, t_c4edd, -t_ad711 - t_e91d0 + t_5fa1b),
         ),
     );
-    let t_1e006 = T::fma(k0_02, t_e2f77, t_fa9ce + t_bdc65);
-    let t_10ce1 = T::fma(
+    let t_79a2b = T::fma(k0_02, t_e53b9, t_b32c6);
+    let t_c78e3 = T::fma(
         k0_02,
-        t_1e006,
+        t_79a2b,
         T::fma(
             k0_00042,
-            t_e80ce,
+            t_1be76,
             T::fma(
-                k0_000495,
-                t_5ebab,
+                k0_052000000000000005,
+                t_1b85f,
                 T::fma(
-                    k0_052000000000000005,
-                    t_d1839,
+                    t_85eb7,
+                    t_a13cb,
                     T::fma(
-                        t_bb643,
-                        t_a13cb,
+                        t_451fe,
+                        t_843e0,
                         T::fma(
-                            t_7fc85,
-                            t_843e0,
+                            k0_000495,
+                            t_44c64,
                             T::fma(
-                                t_03879,
+                                lane0,
                                 t_cae96,
-                                k5 * T::fma(-k0_01, t_7331b, k0_238 * t_a7900),
+                                k5 * T::fma(-k0_01, t_349f4, k0_238 * t_73051),
                             ),
                         ),
                     ),
@@ -1533,102 +1419,625 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_8c3c3 = T::fma(
-        -k0_0006,
-        t_1f684,
+    let t_7c38d = t_b16da + t_7dd9f + t_8cb71 + t_e7c30;
+    let t_14972 = t_b16da + t_8cb71 + t_e7c30;
+    let t_673ad = s5 * t_ebfb9;
+    let t_2ed62 = c5 * t_ae33f;
+    let t_06a94 = t_9cce7 + t_99114 - t_673ad + t_2ed62;
+    let t_bc26f = T::fma(
+        k0_02,
+        t_06a94,
         T::fma(
-            k0_0003,
-            t_ad389,
+            k0_08,
+            t_14972,
+            T::fma(k0_158, t_7c38d, t_abf34 + t_2939a + t_35505 + t_a39e6),
+        ),
+    );
+    let t_c8e95 = s5 * t_1f7da;
+    let t_3d70f = c5 * t_c578e;
+    let t_48bfc = t_b7ee6 + t_92deb + t_bb9b7;
+    let t_ee1c8 = T::fma(
+        -k0_01,
+        t_14972,
+        T::fma(-k0_02, t_48bfc, t_c1eb0 + t_fb15d + t_e1040 - t_c8e95 + t_3d70f),
+    );
+    let t_ca45a = T::fma(k0_02, t_7c38d, t_35505 + t_a39e6);
+    let t_c733b = T::fma(
+        k0_02,
+        t_ca45a,
+        T::fma(
+            k0_000495,
+            t_06a94,
             T::fma(
-                k0_03,
-                t_b7f9e,
+                k0_052000000000000005,
+                t_14972,
                 T::fma(
-                    -s6,
-                    t_10ce1,
+                    k0_00042,
+                    t_48bfc,
                     T::fma(
-                        c6,
-                        t_cd615,
+                        k5,
+                        T::fma(-k0_01, t_ee1c8, k0_238 * t_bc26f),
+                        t_50bc0 + t_dd8bb,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_86c0a = c6 * t_c733b;
+    let t_fa4e5 = t_c2969 - t_b7ee6 - t_bb9b7 - t_92deb;
+    let t_e039d = T::fma(
+        -k0_08,
+        t_48bfc,
+        T::fma(
+            k0_01,
+            t_06a94,
+            T::fma(k0_158, t_fa4e5, t_2854a + t_e7c4a + t_2908a + t_c216e),
+        ),
+    );
+    let t_43168 = T::fma(k0_02, t_fa4e5, t_2908a + t_c216e);
+    let t_0e357 = T::fma(
+        -k0_02,
+        t_43168,
+        T::fma(
+            -k0_0010400000000000001,
+            t_06a94,
+            T::fma(
+                k0_00042,
+                t_14972,
+                T::fma(
+                    k0_042,
+                    t_48bfc,
+                    T::fma(
+                        k5,
+                        T::fma(-k0_02, t_ee1c8, (-k0_238) * t_e039d),
+                        t_3bfb4 + t_285a9,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_7b333 = s6 * t_0e357;
+    let t_16d8d = T::fma(
+        -lane1,
+        t_86c0a + t_7b333,
+        T::fma(
+            -s6,
+            t_c78e3,
+            T::fma(
+                c6,
+                t_002b8,
+                lane5 * T::fma(-k2, t_7c3b6, t_ce3ff + t_1104b + t_ba9f1),
+            ),
+        ),
+    );
+    let t_9b90a = s5 * t_16d8d;
+    let t_d7050 = T::fma(k5, t_73051, t_79a2b);
+    let t_e2ff0 = T::fma(k5, t_c987a, t_5b97c);
+    let t_08401 = T::fma(k5, t_e039d, t_43168);
+    let t_484c6 = c6 * t_08401;
+    let t_a3abe = T::fma(k5, t_bc26f, t_ca45a);
+    let t_5bae7 = s6 * t_a3abe;
+    let t_211fa = T::fma(-lane1, t_484c6 + t_5bae7, T::fma(-s6, t_e2ff0, c6 * t_d7050));
+    let t_3e8f8 = T::fma(-k5, t_349f4, (-k0_02) * t_ca77b);
+    let t_ec8bc = T::fma(s5, t_3e8f8, (-c5) * t_211fa);
+    let t_5984e = c6 * t_a3abe;
+    let t_6b41f = -s6 * t_08401;
+    let t_564a7 = T::fma(
+        -c6,
+        t_e2ff0,
+        T::fma(-lane1, t_5984e + t_6b41f, (-s6) * t_d7050),
+    );
+    let t_693fd = T::fma(-c4, t_564a7, (-s4) * t_ec8bc);
+    let t_aeec8 = T::fma(-k0_035, t_693fd, -t_e55ca - t_9b90a);
+    let t_d762e = T::fma(s5, t_a63f9, (-c5) * t_16d8d);
+    let t_a3bbc = -s6 * t_002b8;
+    let t_192e1 = c6 * t_0e357;
+    let t_73ba3 = -s6 * t_c733b;
+    let t_7c6e0 = -lane1 * (t_192e1 + t_73ba3);
+    let t_72c18 = -c6 * t_c78e3;
+    let t_44fb6 = t_a3bbc + t_7c6e0 + t_72c18;
+    let t_3c4e3 = T::fma(k0_67, t_693fd, T::fma(-s4, t_44fb6, c4 * t_d762e));
+    let t_53ff3 = T::fma(
+        -c2,
+        T::fma(-t_2aa3b, t_aeec8, t_e003f * t_3c4e3),
+        T::fma(
+            -k0_26,
+            t_693fd,
+            s2 * T::fma(-k0_68, t_693fd, T::fma(t_2aa3b, t_3c4e3, t_e003f * t_aeec8)),
+        ),
+    );
+    let t_35b48 = T::fma(-s5, t_211fa, (-c5) * t_3e8f8);
+    let t_d9dcf = T::fma(-s4, t_564a7, c4 * t_ec8bc);
+    let t_ae03a = T::fma(
+        -t_53ff3,
+        t_0cfa8,
+        (-k0_68) * T::fma(t_2aa3b, t_d9dcf, t_e003f * t_35b48),
+    );
+    let t_8629d = T::fma(
+        -k0_035,
+        t_35b48,
+        T::fma(
+            -t_ae03a,
+            t_58f66,
+            T::fma(
+                -t_53ff3,
+                t_63c0b,
+                T::fma(k0_67, t_d9dcf, T::fma(c4, t_44fb6, s4 * t_d762e)),
+            ),
+        ),
+    );
+    let t_206ff = T::fma(
+        -t_8629d,
+        t_5b3ce,
+        T::fma(-t_ae03a, t_713ec, T::fma(-t_53ff3, t_6c618, t_e55ca + t_9b90a)),
+    );
+    let t_ff1ca = T::fma(
+        -t_206ff,
+        t_3af4d,
+        T::fma(
+            -t_8629d,
+            t_3f89a,
+            T::fma(
+                -t_ae03a,
+                t_a3378,
+                T::fma(-t_53ff3, t_786a6, t_a3bbc + t_7c6e0 + t_72c18),
+            ),
+        ),
+    );
+    let t_d0d4e = T::fma(
+        -t_ff1ca,
+        t_542db,
+        T::fma(
+            -t_206ff,
+            t_adaea,
+            T::fma(
+                -t_8629d,
+                t_a4ae0,
+                T::fma(
+                    -t_ae03a,
+                    t_2206d,
+                    T::fma(
+                        -t_53ff3,
+                        t_b68f2,
                         T::fma(
-                            t_4fa6f,
-                            t_65fa1,
-                            T::fma(t_d0e20, t_88e7c, t_5c706 * t_92413),
+                            -k0_033,
+                            t_44c64,
+                            t_df037 + t_29e25 + t_6a23e + t_7ecac + t_5ffb4 + t_8aca5,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_909eb = s5 * t_8c3c3;
-    let t_53336 = -k0_009000000000000001 * t_5a3f9;
-    let t_4766d = -t_509e2 - t_d6f6e;
-    let t_58959 = k0_003 * t_4766d;
-    let t_a74cc = T::fma(k5, t_a7900, t_1e006);
-    let t_955cd = T::fma(k5, t_88c58, t_a1847);
-    let t_f0588 = T::fma(k4, t_e6fdd, T::fma(-s6, t_955cd, c6 * t_a74cc));
-    let t_a96d6 = T::fma(
-        k4,
-        t_88e0a - t_ed690,
-        T::fma(-k5, t_7331b, -T::fma(k0_02, t_4e154, -t_88e0a + t_ed690)),
+    let t_ad477 = T::fma(-t_d0d4e, t_29d33, t_01531 * t_ff1ca);
+    let t_6cd8c = t_48fc9 * t_d0d4e;
+    let t_30dc7 = T::fma(
+        -t_adaea,
+        t_6cd8c,
+        T::fma(-t_ad477, t_3af4d, t_4e65f * t_206ff),
     );
-    let t_9c775 = T::fma(
-        -k0_25,
-        T::fma(t_1585f, t_44b0e, T::fma(t_5ac7d, t_47485, -t_509e2 - t_d6f6e)),
-        t_1f2b9 + t_3463f,
+    let t_617d9 = T::fma(
+        -t_a4ae0,
+        t_6cd8c,
+        T::fma(-t_ad477, t_3f89a, T::fma(-t_30dc7, t_5b3ce, t_a5a7b * t_8629d)),
     );
-    let t_95830 = T::fma(k12, t_9c775, T::fma(s5, t_a96d6, (-c5) * t_f0588));
-    let t_eaf9e = -s4 * t_95830;
-    let t_dc85a = T::fma(
-        -k0_25,
-        T::fma(t_539a7, t_44b0e, T::fma(t_5ac7d, t_2a38f, -t_738ff - t_92da2)),
-        t_b5197 - t_1fbea,
-    );
-    let t_769d4 = T::fma(
-        k12,
-        t_dc85a,
-        T::fma(-c6, t_955cd, T::fma(-k4, t_d5559, (-s6) * t_a74cc)),
-    );
-    let t_07573 = -c4 * t_769d4;
-    let t_9ce16 = t_eaf9e + t_07573;
-    let t_829c2 = -t_713ae - t_14230;
-    let t_c40eb = T::fma(
-        -k0_03,
-        t_1ab56,
+    let t_c7161 = T::fma(
+        -t_2206d,
+        t_6cd8c,
         T::fma(
-            -k0_12,
-            t_4a2dc,
+            -t_ad477,
+            t_a3378,
+            T::fma(-t_30dc7, t_713ec, T::fma(-t_617d9, t_58f66, t_802d0 * t_ae03a)),
+        ),
+    );
+    let t_0575e = T::fma(
+        -t_b68f2,
+        t_6cd8c,
+        T::fma(
+            -t_ad477,
+            t_786a6,
             T::fma(
-                -t_127b5,
-                t_829c2,
+                -t_30dc7,
+                t_6c618,
+                T::fma(-t_617d9, t_63c0b, T::fma(-t_c7161, t_0cfa8, t_c9fdd * t_53ff3)),
+            ),
+        ),
+    );
+    // ∂q̈1/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #88201fb9
+    let dqdd_dq_1 = t_0575e.lane(3);
+    let t_c7a1f = k0_008 * qd2;
+    let t_33a37 = T::fma(-lane1, t_01dce, (-lane0) * s2);
+    let t_32e8a = T::fma(-lane1, t_81827, lane0 * c2);
+    let t_99b20 = T::fma(-lane3, t_85bd6, T::fma(-t_2aa3b, t_32e8a, t_e003f * t_33a37));
+    let t_e4da5 = k0_012 * qd3;
+    let t_8a0a5 = k0_003 * t_1585f;
+    let t_72c04 = -k0_009000000000000001 * t_539a7;
+    let t_42e13 = k0_0225 * t_85bd6;
+    let t_8b1a6 = T::fma(lane3, t_6765f, T::fma(t_2aa3b, t_33a37, t_e003f * t_32e8a));
+    let t_6a832 = -t_df17e * t_8b1a6;
+    let t_8861d = -lane4 * t_85bd6;
+    let t_1d98d = qd2 * t_32e8a;
+    let t_2a9b4 = qd1 * lane2;
+    let t_7b787 = T::fma(-lane1, t_bd086, -t_2a9b4);
+    let t_206e6 = c2 * t_7b787;
+    let t_effa1 = -t_1d98d + t_206e6;
+    let t_3decf = t_e003f * t_effa1;
+    let t_882f3 = T::fma(s2, t_7b787, qd2 * t_33a37);
+    let t_ea071 = -t_2aa3b * t_882f3;
+    let t_4f745 = -lane3 * (t_1cc1a + t_a5ba5);
+    let t_d41d7 = t_6a832 + t_8861d + t_3decf + t_ea071 + t_4f745;
+    let t_695d5 = T::fma(k2, t_a938e, T::fma(-k0_04999999999999999, t_539a7, t_790d1));
+    let t_74da6 = -lane4 - lane2;
+    let t_11ff8 = T::fma(c4, t_8b1a6, s4 * t_74da6);
+    let t_16187 = t_695d5 * t_11ff8;
+    let t_37faf = T::fma(-k2, t_d8e56, T::fma(-k0_04999999999999999, t_1585f, -t_2ee7c));
+    let t_2a86a = c4 * t_74da6;
+    let t_58e5d = s4 * t_8b1a6;
+    let t_bf986 = t_2a86a - t_58e5d;
+    let t_f8fb7 = t_37faf * t_bf986;
+    let t_09742 = lane2 + lane4;
+    let t_69c77 = k2 * t_8cd00;
+    let t_b241e = -k0_30000000000000004 * t_85bd6;
+    let t_c91b4 = T::fma(-s5, t_99b20, (-c5) * t_11ff8);
+    let t_7a83c = -t_2a86a + t_58e5d;
+    let t_d5783 = T::fma(s6, t_7a83c, c6 * t_c91b4);
+    let t_ae174 = -qd6 * t_d5783;
+    let t_6e21b = qd4 * t_11ff8;
+    let t_d3cd7 = t_df17e * t_99b20;
+    let t_9c6c0 = lane4 * t_6765f;
+    let t_747f9 = t_e003f * t_882f3;
+    let t_79ab8 = t_2aa3b * t_effa1;
+    let t_6f46e = lane3 * (t_c6475 + t_9a61a);
+    let t_f54b3 = t_d3cd7 + t_9c6c0 + t_747f9 + t_79ab8 + t_6f46e;
+    let t_468d6 = s4 * t_f54b3;
+    let t_9a1dd = t_6e21b + t_468d6;
+    let t_c4e3a = c6 * t_9a1dd;
+    let t_f0a1c = s5 * t_11ff8;
+    let t_48f05 = c5 * t_99b20;
+    let t_aef00 = t_f0a1c - t_48f05;
+    let t_0c3ae = qd4 * t_bf986;
+    let t_56147 = c4 * t_f54b3;
+    let t_b69b8 = t_0c3ae + t_56147;
+    let t_cf009 = T::fma(-s5, t_d41d7, T::fma(-c5, t_b69b8, qd5 * t_aef00));
+    let t_a3e08 = -s6 * t_cf009;
+    let t_7d5e9 = -t_f0a1c + t_48f05;
+    let t_b3d82 = T::fma(
+        t_c4edd,
+        t_d5783,
+        T::fma(t_d0682, t_7d5e9, t_ae174 + t_c4e3a + t_a3e08),
+    );
+    let t_37d6c = T::fma(-s6, t_c91b4, c6 * t_7a83c);
+    let t_c6c92 = qd3 * t_09742;
+    let t_ae2c2 = k0_26 * t_b7ded;
+    let t_36c0a = lane1 * T::fma(-c2, t_ae2c2, t_b371f);
+    let t_bc169 = qd2 * lane2;
+    let t_d6e6e = -k0_52 * lane0;
+    let t_771ee = k0_68 * t_33a37;
+    let t_0f635 = T::fma(
+        T::fma(k2, t_771ee, t_d6e6e),
+        t_81827,
+        T::fma(-k1_36, t_bc169, t_36c0a),
+    );
+    let t_c3830 = t_e003f * t_0f635;
+    let t_4453d = -lane1 * T::fma(-s2, t_ae2c2, t_c26cb);
+    let t_465aa = T::fma(
+        qd1,
+        T::fma(-t_32e8a, t_43952, c2 * (t_771ee + t_d6e6e)),
+        t_4453d,
+    );
+    let t_25695 = t_2aa3b * t_465aa;
+    let t_1e6c6 = T::fma(-k0_035, t_99b20, k0_67 * t_8b1a6);
+    let t_93f0b = lane3 * (t_3f8f7 + t_2b339);
+    let t_33708 = T::fma(
+        t_1e6c6,
+        t_6765f,
+        T::fma(t_e3aa1, t_99b20, T::fma(-k0_07, t_c6c92, t_c3830 + t_25695 + t_93f0b)),
+    );
+    let t_ba214 = c4 * t_33708;
+    let t_f4435 = t_01dce * lane2;
+    let t_3ff86 = T::fma(
+        k0_67,
+        T::fma(-t_09742, t_6765f, -t_6f46e - t_79ab8 - t_747f9 - t_9c6c0 - t_d3cd7),
+        T::fma(
+            k0_035,
+            T::fma(-t_09742, t_85bd6, t_6a832 + t_8861d + t_3decf + t_ea071 + t_4f745),
+            T::fma(
+                k0_68,
+                T::fma(-k2, t_1d98d, -t_f4435 + t_206e6),
+                qd3 * T::fma(-k0_035, t_8b1a6, (-k0_67) * t_99b20),
+            ),
+        ),
+    );
+    let t_6982e = s4 * t_3ff86;
+    let t_d782e = t_ba214 + t_6982e;
+    let t_f413c = -k1_34 * t_c6c92;
+    let t_c75f1 = t_e003f * t_465aa;
+    let t_5da79 = -t_2aa3b * t_0f635;
+    let t_ca217 = -t_e3aa1 * t_8b1a6;
+    let t_0b589 = -t_1e6c6 * t_85bd6;
+    let t_e61ed = -lane3 * (t_322d2 + t_e5550);
+    let t_20040 = t_f413c + t_c75f1 + t_5da79 + t_ca217 + t_0b589 + t_e61ed;
+    let t_7dc87 = T::fma(-s5, t_20040, (-c5) * t_d782e);
+    let t_485c4 = c6 * t_7dc87;
+    let t_25db9 = s4 * t_33708;
+    let t_f1889 = c4 * t_3ff86;
+    let t_26777 = t_25db9 - t_f1889;
+    let t_d6dd2 = s6 * t_26777;
+    let t_54798 = t_ae174 + t_c4e3a + t_a3e08;
+    let t_abf02 = qd5 * t_c91b4;
+    let t_7faf0 = s5 * t_b69b8;
+    let t_9fe59 = c5 * t_d41d7;
+    let t_2dceb = t_abf02 - t_7faf0 + t_9fe59;
+    let t_db078 = T::fma(
+        k0_02,
+        t_2dceb,
+        T::fma(
+            k0_08,
+            t_54798,
+            T::fma(
+                -t_15878,
+                t_7d5e9,
                 T::fma(
-                    k0_68,
-                    T::fma(k2, t_8eccc, t_f59f7 - t_5e592),
-                    qd3 * T::fma(-k0_12, t_44b0e, k0_03 * t_b1b1e),
+                    -t_709c0,
+                    t_37d6c,
+                    T::fma(-t_e2ab7, t_d5783, T::fma(k0_158, t_b3d82, t_485c4 + t_d6dd2)),
                 ),
             ),
         ),
     );
-    let t_1003f = T::fma(
+    let t_1ba2c = s6 * t_9a1dd;
+    let t_75b71 = c6 * t_cf009;
+    let t_56faf = qd6 * t_37d6c;
+    let t_5b395 = T::fma(
+        t_c4edd,
+        t_37d6c,
+        T::fma(t_11a32, t_7d5e9, -t_1ba2c - t_75b71 - t_56faf),
+    );
+    let t_2cd1a = c6 * t_26777;
+    let t_2a4fc = -s6 * t_7dc87;
+    let t_84421 = t_56faf + t_75b71 + t_1ba2c;
+    let t_6c030 = T::fma(
+        -k0_08,
+        t_84421,
+        T::fma(
+            k0_01,
+            t_2dceb,
+            T::fma(
+                -t_001b6,
+                t_7d5e9,
+                T::fma(
+                    -t_389b7,
+                    t_37d6c,
+                    T::fma(-t_ae6cd, t_d5783, T::fma(k0_158, t_5b395, t_2cd1a + t_2a4fc)),
+                ),
+            ),
+        ),
+    );
+    let t_89382 = k5 * T::fma(-k0_01, t_6c030, (-k0_02) * t_db078);
+    let t_0d185 = t_339fc * t_7d5e9;
+    let t_d7973 = t_2a6e9 * t_37d6c;
+    let t_47129 = t_1aec1 * t_d5783;
+    let t_90c86 = -k0_000495 * t_54798;
+    let t_ff33f = -k0_033 * t_2dceb;
+    let t_34d46 = k0_0010400000000000001 * t_84421;
+    let t_141d6 = T::fma(-k2, t_2a86f, T::fma(k0_009999999999999998, t_bdbb2, -t_97913));
+    let t_19872 = -t_7c3b6 + t_28268;
+    let t_0ecd8 = t_97913 + t_5683e + t_2ed95;
+    let t_fe1b6 = t_7faf0 - t_abf02 - t_9fe59;
+    let t_8c48a = T::fma(
+        k0_0003,
+        t_9a1dd,
+        T::fma(
+            k0_03,
+            t_fe1b6,
+            T::fma(
+                k0_0003,
+                t_cf009,
+                T::fma(
+                    t_0ecd8,
+                    t_7a83c,
+                    T::fma(
+                        t_19872,
+                        t_aef00,
+                        T::fma(
+                            t_c91b4,
+                            t_141d6,
+                            t_89382 + t_0d185 + t_d7973 + t_47129 + t_90c86 + t_ff33f
+                                + t_34d46,
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_1e18c = c5 * t_8c48a;
+    let t_31432 = -k0_0006 * t_65c97;
+    let t_92413 = t_31432 - t_28268;
+    let t_88e7c = T::fma(-k0_009999999999999998, t_bdbb2, t_2a86f + t_1c333);
+    let t_65fa1 = t_ce3ff - t_7c3b6 + t_1104b;
+    let t_3e722 = T::fma(-k2 * t_d0682, t_d5783, (-k2 * t_11a32) * t_37d6c);
+    let t_dc7d6 = s5 * t_d782e;
+    let t_17a6a = c5 * t_20040;
+    let t_7b84c = T::fma(
+        -k0_01,
+        t_54798,
+        T::fma(
+            -k0_02,
+            t_84421,
+            T::fma(
+                -t_47b3f,
+                t_7d5e9,
+                T::fma(
+                    -t_4899d,
+                    t_37d6c,
+                    T::fma(
+                        -t_38fd8,
+                        t_d5783,
+                        T::fma(k0_158, t_3e722, -t_dc7d6 + t_17a6a),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_56068 = T::fma(k0_02, t_5b395, t_2cd1a + t_2a4fc);
+    let t_20fbd = T::fma(
+        -k0_02,
+        t_56068,
+        T::fma(
+            k0_042,
+            t_84421,
+            T::fma(
+                -k0_0010400000000000001,
+                t_2dceb,
+                T::fma(
+                    k0_00042,
+                    t_54798,
+                    T::fma(
+                        t_71aec,
+                        t_d5783,
+                        T::fma(
+                            t_be623,
+                            t_37d6c,
+                            T::fma(
+                                t_5a202,
+                                t_7d5e9,
+                                k5 * T::fma(-k0_02, t_7b84c, (-k0_238) * t_6c030),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_3c95c = T::fma(k0_02, t_b3d82, t_485c4 + t_d6dd2);
+    let t_68b9f = T::fma(
+        k0_02,
+        t_3c95c,
+        T::fma(
+            k0_00042,
+            t_84421,
+            T::fma(
+                k0_000495,
+                t_2dceb,
+                T::fma(
+                    k0_052000000000000005,
+                    t_54798,
+                    T::fma(
+                        t_a13cb,
+                        t_d5783,
+                        T::fma(
+                            t_843e0,
+                            t_37d6c,
+                            T::fma(
+                                t_cae96,
+                                t_7d5e9,
+                                k5 * T::fma(-k0_01, t_7b84c, k0_238 * t_db078),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_c5238 = T::fma(
+        -k0_0006,
+        t_9a1dd,
+        T::fma(
+            k0_0003,
+            t_fe1b6,
+            T::fma(
+                k0_03,
+                t_cf009,
+                T::fma(
+                    -s6,
+                    t_68b9f,
+                    T::fma(
+                        c6,
+                        t_20fbd,
+                        T::fma(
+                            t_65fa1,
+                            t_7a83c,
+                            T::fma(t_aef00, t_88e7c, t_c91b4 * t_92413),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_e5a72 = s5 * t_c5238;
+    let t_b1aaf = -k0_009000000000000001 * t_b69b8;
+    let t_70f8a = -t_6e21b - t_468d6;
+    let t_e0a47 = k0_003 * t_70f8a;
+    let t_1f237 = T::fma(k5, t_db078, t_3c95c);
+    let t_b1275 = T::fma(k5, t_6c030, t_56068);
+    let t_badb3 = T::fma(k4, t_7dc87, T::fma(-s6, t_b1275, c6 * t_1f237));
+    let t_ea1fd = T::fma(
+        k4,
+        t_dc7d6 - t_17a6a,
+        T::fma(-k5, t_7b84c, -T::fma(k0_02, t_3e722, -t_dc7d6 + t_17a6a)),
+    );
+    let t_ab93a = T::fma(
+        -k0_25,
+        T::fma(t_1585f, t_99b20, T::fma(t_5ac7d, t_11ff8, -t_6e21b - t_468d6)),
+        t_ba214 + t_6982e,
+    );
+    let t_6d23d = T::fma(k12, t_ab93a, T::fma(s5, t_ea1fd, (-c5) * t_badb3));
+    let t_541af = -s4 * t_6d23d;
+    let t_0d061 = T::fma(
+        -k0_25,
+        T::fma(t_539a7, t_99b20, T::fma(t_5ac7d, t_bf986, -t_56147 - t_0c3ae)),
+        t_f1889 - t_25db9,
+    );
+    let t_be5e7 = T::fma(
+        k12,
+        t_0d061,
+        T::fma(-c6, t_b1275, T::fma(-k4, t_26777, (-s6) * t_1f237)),
+    );
+    let t_e090c = -c4 * t_be5e7;
+    let t_ea8d7 = t_541af + t_e090c;
+    let t_3fa80 = T::fma(
+        -k0_03,
+        t_d41d7,
+        T::fma(
+            -k0_12,
+            t_f54b3,
+            T::fma(
+                -t_09742,
+                -t_713ae - t_3be40,
+                T::fma(
+                    k0_68,
+                    T::fma(k2, t_1d98d, t_f4435 - t_206e6),
+                    qd3 * T::fma(-k0_12, t_99b20, k0_03 * t_8b1a6),
+                ),
+            ),
+        ),
+    );
+    let t_f8688 = T::fma(
         -k0_75,
-        t_c40eb,
+        t_3fa80,
         T::fma(
             k0_012,
-            t_4a2dc,
+            t_f54b3,
             T::fma(
                 -k0_035,
-                t_9ce16,
+                t_ea8d7,
                 T::fma(
-                    t_127b5,
-                    t_0a781,
+                    t_09742,
+                    t_69c77 + t_30a44 + t_b241e,
                     T::fma(
-                        t_b1b1e,
-                        t_5a74f,
+                        t_8b1a6,
+                        T::fma(
+                            -k2,
+                            t_6750d,
+                            T::fma(-k0_30000000000000004, qd3, -t_183fa),
+                        ),
                         T::fma(
                             k1_2,
-                            t_1ab56,
+                            t_d41d7,
                             T::fma(
-                                t_44b0e,
+                                t_99b20,
                                 t_e4da5 + t_8a0a5 - t_72c04 - t_42e13,
-                                t_770f4 + t_e123f - t_efa1f - t_909eb + t_53336 + t_58959,
+                                t_16187 + t_f8fb7 - t_1e18c - t_e5a72 + t_b1aaf + t_e0a47,
                             ),
                         ),
                     ),
@@ -1637,35 +2046,34 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
         ),
     );
     let t_ed915 = -k0_02 * t_6765f;
-    let t_cea90 = -t_e4da5 + t_ed915;
-    let t_31478 = T::fma(k2, t_183fa, T::fma(k0_5, qd3, t_6750d));
-    let t_6a844 = T::fma(k0_5, t_6765f, T::fma(-k2, t_c87e5, -t_14fb0));
+    let t_aebf3 = -k2 * t_c87e5;
+    let t_bd997 = k0_5 * t_6765f;
     let t_58823 = k0_005 * t_5ac7d;
     let t_59bb4 = t_72c04 - t_58823;
     let t_19b55 = T::fma(k2, t_f5cec, T::fma(-k0_25, t_5ac7d, t_5f106));
     let t_2fd8c = T::fma(-k2, t_790d1, T::fma(-k0_25, t_539a7, -t_a938e));
-    let t_dc10b = T::fma(
+    let t_4b373 = T::fma(
         k3,
-        t_dc85a,
+        t_0d061,
         T::fma(
             -k0_009000000000000001,
-            t_1ab56,
+            t_d41d7,
             T::fma(
                 k0_005,
-                t_4766d,
+                t_70f8a,
                 T::fma(
                     k0_5,
-                    t_5a3f9,
+                    t_b69b8,
                     T::fma(
                         s5,
-                        t_a4ed4,
+                        t_8c48a,
                         T::fma(
                             -c5,
-                            t_8c3c3,
+                            t_c5238,
                             T::fma(
-                                t_44b0e,
+                                t_99b20,
                                 t_2fd8c,
-                                T::fma(t_2a38f, t_19b55, t_47485 * t_59bb4),
+                                T::fma(t_bf986, t_19b55, t_11ff8 * t_59bb4),
                             ),
                         ),
                     ),
@@ -1674,42 +2082,42 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
         ),
     );
     let t_5b9ac = t_7c3b6 - t_31432;
-    let t_01451 = -t_4fa6f * t_5b9ac;
+    let t_50f04 = -t_5b9ac * t_7a83c;
     let t_5f9ca = T::fma(-k2, t_97913, -t_36439);
-    let t_667fe = -t_d0e20 * t_5f9ca;
+    let t_30c9b = -t_aef00 * t_5f9ca;
     let t_d8a79 = T::fma(k2, t_7c3b6, t_28268);
-    let t_131a8 = -t_5c706 * t_d8a79;
+    let t_9538b = -t_c91b4 * t_d8a79;
     let t_1b060 = T::fma(-k2, t_5f106, T::fma(k0_3, t_5ac7d, -t_f5cec));
     let t_187ff = t_58823 - t_8a0a5;
     let t_63b72 = T::fma(k2, t_2ee7c, T::fma(k0_3, t_1585f, t_d8e56));
-    let t_5db59 = -s6 * t_cd615;
-    let t_61cb7 = -k0_02 * t_1f684;
-    let t_60b72 = -k0_0003 * t_ad389;
-    let t_18463 = k0_0006 * t_b7f9e;
-    let t_a5692 = -c6 * t_10ce1;
-    let t_8c22d = T::fma(
+    let t_f3516 = -s6 * t_20fbd;
+    let t_3ae00 = -k0_02 * t_9a1dd;
+    let t_6a7cc = -k0_0003 * t_fe1b6;
+    let t_a0de2 = k0_0006 * t_cf009;
+    let t_bd190 = -c6 * t_68b9f;
+    let t_08003 = T::fma(
         -k3,
-        t_9c775,
+        t_ab93a,
         T::fma(
             k0_003,
-            t_1ab56,
+            t_d41d7,
             T::fma(
                 k0_45,
-                t_4766d,
+                t_70f8a,
                 T::fma(
                     k0_005,
-                    t_5a3f9,
+                    t_b69b8,
                     T::fma(
-                        t_44b0e,
+                        t_99b20,
                         t_63b72,
                         T::fma(
-                            t_2a38f,
+                            t_bf986,
                             t_187ff,
                             T::fma(
-                                t_47485,
+                                t_11ff8,
                                 t_1b060,
-                                t_01451 + t_667fe + t_131a8 + t_5db59 + t_61cb7 + t_60b72
-                                    + t_18463 + t_a5692,
+                                t_50f04 + t_30c9b + t_9538b + t_f3516 + t_3ae00 + t_6a7cc
+                                    + t_a0de2 + t_bd190,
                             ),
                         ),
                     ),
@@ -1717,28 +2125,32 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_dcc9a = T::fma(
+    let t_58b2f = T::fma(
         -k3,
-        t_c40eb,
+        t_3fa80,
         T::fma(
             k0_012,
-            t_1ab56,
+            t_d41d7,
             T::fma(
                 k1_2,
-                t_4a2dc,
+                t_f54b3,
                 T::fma(
                     k0_67,
-                    t_9ce16,
+                    t_ea8d7,
                     T::fma(
                         -s4,
-                        t_8c22d,
+                        t_08003,
                         T::fma(
                             c4,
-                            t_dc10b,
+                            t_4b373,
                             T::fma(
-                                t_127b5,
-                                t_6a844,
-                                T::fma(t_44b0e, t_31478, t_b1b1e * t_cea90),
+                                t_09742,
+                                t_aebf3 + t_bd997 - t_14fb0,
+                                T::fma(
+                                    t_99b20,
+                                    T::fma(k2, t_183fa, T::fma(k0_5, qd3, t_6750d)),
+                                    t_8b1a6 * (-t_e4da5 + t_ed915),
+                                ),
                             ),
                         ),
                     ),
@@ -1746,156 +2158,38 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_3d26f = t_22637 + t_b2035 + t_05b92;
-    let t_0f0d7 = s4 * t_3d26f;
-    let t_93ee9 = c4 * t_35ee9;
-    let t_2369b = t_9e0cc + t_a65da + t_48ae6 + t_0f0d7 + t_93ee9;
-    let t_8cb2b = s6 * t_2369b;
-    let t_5f65e = c4 * t_3d26f;
-    let t_cf4df = s4 * t_35ee9;
-    let t_83c8f = t_b5776 + t_5f65e - t_cf4df;
-    let t_feee0 = c5 * t_83c8f;
-    let t_dd66a = t_4c785 + t_11dbf + t_1104d + t_a7981 + t_ffee1 + t_82043;
-    let t_406a3 = s5 * t_dd66a;
-    let t_6f9cd = t_e0b9f - t_feee0 - t_406a3;
-    let t_e3d03 = c6 * t_6f9cd;
-    let t_ed525 = t_c2969 - t_b7ee6 - t_8cb2b - t_e3d03;
-    let t_13eb3 = T::fma(-k0_67, t_35ee9, t_6dccc + t_322d2 + t_34558 + t_9fc2c);
-    let t_9f0f3 = s4 * t_13eb3;
-    let t_274d9 = t_4c785 + t_ffee1 + t_82043;
-    let t_dc58d = k0_26 * t_16e5c;
-    let t_3df69 = T::fma(
-        -k0_67,
-        t_3d26f,
-        T::fma(
-            k0_035,
-            t_274d9,
-            T::fma(k0_68, T::fma(-k2, t_261eb, -t_9bafa), t_b0bb0 - t_dc58d),
-        ),
-    );
-    let t_f48b0 = c4 * t_3df69;
-    let t_2bb1c = t_9f0f3 - t_f48b0;
-    let t_eeac7 = c6 * t_2bb1c;
-    let t_c39aa = c4 * t_13eb3;
-    let t_3a795 = s4 * t_3df69;
-    let t_381a8 = t_c39aa + t_3a795;
-    let t_ecd33 = k0_035 * t_35ee9;
-    let t_b7561 = t_535b3 + t_3f8f7 + t_88273 + t_69d32 + t_ecd33;
-    let t_d1359 = T::fma(-s5, t_b7561, (-c5) * t_381a8);
-    let t_7741a = -s6 * t_d1359;
-    let t_6625b = s5 * t_83c8f;
-    let t_8e914 = c5 * t_dd66a;
-    let t_03f0d = t_9cce7 + t_07efe - t_6625b + t_8e914;
-    let t_f5f98 = t_b7ee6 + t_e3d03 + t_8cb2b;
-    let t_71064 = T::fma(
-        -k0_08,
-        t_f5f98,
-        T::fma(
-            k0_01,
-            t_03f0d,
-            T::fma(k0_158, t_ed525, t_2854a + t_e7c4a + t_eeac7 + t_7741a),
-        ),
-    );
-    let t_bdbd2 = s5 * t_381a8;
-    let t_19bde = c5 * t_b7561;
-    let t_dcf28 = c6 * t_2369b;
-    let t_9b3d1 = -s6 * t_6f9cd;
-    let t_21c22 = t_b16da + t_dcf28 + t_9b3d1;
-    let t_4f5f1 = T::fma(
-        -k0_01,
-        t_21c22,
-        T::fma(-k0_02, t_f5f98, t_c1eb0 + t_fb15d + t_e1040 - t_bdbd2 + t_19bde),
-    );
-    let t_dd910 = T::fma(k0_02, t_ed525, t_eeac7 + t_7741a);
-    let t_24765 = T::fma(
-        -k0_02,
-        t_dd910,
-        T::fma(
-            -k0_0010400000000000001,
-            t_03f0d,
-            T::fma(
-                k0_00042,
-                t_21c22,
-                T::fma(
-                    k0_042,
-                    t_f5f98,
-                    T::fma(
-                        k5,
-                        T::fma(-k0_02, t_4f5f1, (-k0_238) * t_71064),
-                        t_3bfb4 + t_285a9,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_e68a1 = c6 * t_24765;
-    let t_10a0d = t_b16da + t_7dd9f + t_dcf28 + t_9b3d1;
-    let t_db53d = c6 * t_d1359;
-    let t_ecf1e = s6 * t_2bb1c;
-    let t_f818e = T::fma(
-        k0_02,
-        t_03f0d,
-        T::fma(
-            k0_08,
-            t_21c22,
-            T::fma(k0_158, t_10a0d, t_abf34 + t_2939a + t_db53d + t_ecf1e),
-        ),
-    );
-    let t_a7cd4 = T::fma(k0_02, t_10a0d, t_db53d + t_ecf1e);
-    let t_f87e0 = T::fma(
-        k0_02,
-        t_a7cd4,
-        T::fma(
-            k0_000495,
-            t_03f0d,
-            T::fma(
-                k0_052000000000000005,
-                t_21c22,
-                T::fma(
-                    k0_00042,
-                    t_f5f98,
-                    T::fma(
-                        k5,
-                        T::fma(-k0_01, t_4f5f1, k0_238 * t_f818e),
-                        t_50bc0 + t_dd8bb,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_370c1 = -s6 * t_f87e0;
-    let t_3ef2c = -t_9cce7 + t_6625b - t_8e914;
-    let t_abe18 = T::fma(
+    let t_46ee3 = -t_9cce7 + t_673ad - t_2ed62;
+    let t_d2ce6 = T::fma(
         -k0_0006,
-        t_2369b,
+        t_572b9,
         T::fma(
             k0_0003,
-            t_3ef2c,
-            T::fma(k0_03, t_6f9cd, t_0b030 + t_11e95 + t_e68a1 + t_370c1),
+            t_46ee3,
+            T::fma(k0_03, t_fe7f5, t_0b030 + t_11e95 + t_192e1 + t_73ba3),
         ),
     );
-    let t_b7920 = -c5 * t_abe18;
-    let t_0921a = T::fma(
+    let t_6787f = -c5 * t_d2ce6;
+    let t_22ff0 = T::fma(
         k0_0003,
-        t_2369b,
+        t_572b9,
         T::fma(
             k0_03,
-            t_3ef2c,
+            t_46ee3,
             T::fma(
                 k0_0003,
-                t_6f9cd,
+                t_fe7f5,
                 T::fma(
                     -k0_033,
-                    t_03f0d,
+                    t_06a94,
                     T::fma(
                         -k0_000495,
-                        t_21c22,
+                        t_14972,
                         T::fma(
                             k0_0010400000000000001,
-                            t_f5f98,
+                            t_48bfc,
                             T::fma(
                                 k5,
-                                T::fma(-k0_01, t_71064, (-k0_02) * t_f818e),
+                                T::fma(-k0_01, t_e039d, (-k0_02) * t_bc26f),
                                 t_2d105 + t_1d1ea + t_e4cc9 + t_53e98,
                             ),
                         ),
@@ -1904,56 +2198,54 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_4255e = s5 * t_0921a;
-    let t_bb457 = -t_9e0cc - t_93ee9 - t_0f0d7;
-    let t_29bf2 = T::fma(
+    let t_e36fe = s5 * t_22ff0;
+    let t_42649 = -t_9e0cc - t_94d69 - t_12b3c;
+    let t_d2c69 = T::fma(
         -k0_25,
-        t_e17d2 - t_b5776 + t_cf4df - t_5f65e,
-        t_f48b0 - t_9f0f3,
+        t_e17d2 - t_b5776 + t_39f3c - t_a7abf,
+        t_0a86d - t_c6d92,
     );
-    let t_6beca = T::fma(
+    let t_c3a02 = T::fma(
         k3,
-        t_29bf2,
+        t_d2c69,
         T::fma(
             -k0_009000000000000001,
-            t_dd66a,
+            t_ae33f,
             T::fma(
                 k0_005,
-                t_bb457,
-                T::fma(k0_5, t_83c8f, t_de5a7 + t_93f6b + t_b7920 + t_4255e),
+                t_42649,
+                T::fma(k0_5, t_ebfb9, t_de5a7 + t_93f6b + t_6787f + t_e36fe),
             ),
         ),
     );
-    let t_ca05b = c4 * t_6beca;
-    let t_5f0f9 = s6 * t_24765;
-    let t_bd6ac = c6 * t_f87e0;
-    let t_70bc9 = T::fma(
+    let t_f15e7 = c4 * t_c3a02;
+    let t_c43c0 = T::fma(
         -k0_25,
-        -t_9e0cc + t_5b951 - t_93ee9 - t_0f0d7,
-        t_c39aa + t_3a795,
+        -t_9e0cc + t_5b951 - t_94d69 - t_12b3c,
+        t_5aba9 + t_ef73d,
     );
-    let t_0f158 = T::fma(
+    let t_da952 = T::fma(
         -k3,
-        t_70bc9,
+        t_c43c0,
         T::fma(
             k0_003,
-            t_dd66a,
+            t_ae33f,
             T::fma(
                 k0_45,
-                t_bb457,
+                t_42649,
                 T::fma(
                     k0_005,
-                    t_83c8f,
+                    t_ebfb9,
                     T::fma(
                         k0_0006,
-                        t_6f9cd,
+                        t_fe7f5,
                         T::fma(
                             -k0_0003,
-                            t_3ef2c,
+                            t_46ee3,
                             T::fma(
                                 -k0_02,
-                                t_2369b,
-                                t_82d43 + t_5c807 + t_babba + t_6547f - t_5f0f9 - t_bd6ac,
+                                t_572b9,
+                                t_82d43 + t_5c807 + t_babba + t_6547f - t_7b333 - t_86c0a,
                             ),
                         ),
                     ),
@@ -1961,80 +2253,73 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_a5c49 = -s4 * t_0f158;
-    let t_96611 = T::fma(k5, t_f818e, t_a7cd4);
-    let t_5cc92 = c6 * t_96611;
-    let t_01e81 = T::fma(k5, t_71064, t_dd910);
-    let t_d5aef = -s6 * t_01e81;
-    let t_73f07 = k4 * t_d1359;
-    let t_bc602 = t_5cc92 + t_d5aef + t_73f07;
-    let t_266e1 = -c5 * t_bc602;
-    let t_10bb1 = t_bdbd2 - t_19bde;
-    let t_f010d = T::fma(
+    let t_9ef44 = -s4 * t_da952;
+    let t_8dde8 = T::fma(k4, t_62e9c, t_5984e + t_6b41f);
+    let t_66980 = -c5 * t_8dde8;
+    let t_f72e0 = t_c8e95 - t_3d70f;
+    let t_020e2 = T::fma(
         k4,
-        t_10bb1,
-        T::fma(-k5, t_4f5f1, -(t_45b0d - t_bdbd2 + t_19bde)),
+        t_f72e0,
+        T::fma(-k5, t_ee1c8, -(t_45b0d - t_c8e95 + t_3d70f)),
     );
-    let t_84608 = s5 * t_f010d;
-    let t_41a43 = T::fma(k12, t_70bc9, t_266e1 + t_84608);
-    let t_efda7 = s4 * t_41a43;
-    let t_a038a = s6 * t_96611;
-    let t_48303 = c6 * t_01e81;
-    let t_df5cb = T::fma(k12, t_29bf2, T::fma(-k4, t_2bb1c, -t_a038a - t_48303));
-    let t_b7db3 = c4 * t_df5cb;
-    let t_f8831 = -t_efda7 - t_b7db3;
-    let t_dfd07 = T::fma(
+    let t_ef4d2 = s5 * t_020e2;
+    let t_38fe5 = T::fma(k12, t_c43c0, t_66980 + t_ef4d2);
+    let t_599d3 = s4 * t_38fe5;
+    let t_4b6d2 = T::fma(k12, t_d2c69, T::fma(-k4, t_25773, -t_5bae7 - t_484c6));
+    let t_ce39a = c4 * t_4b6d2;
+    let t_684f3 = -t_599d3 - t_ce39a;
+    let t_3a09b = T::fma(
         -k0_03,
-        t_274d9,
+        t_ee967,
         T::fma(
             -k0_12,
-            t_3d26f,
-            T::fma(k0_68, T::fma(k2, t_261eb, t_9bafa), t_49420 + t_dc58d),
+            t_4edbf,
+            T::fma(k0_68, T::fma(k2, t_261eb, t_45193), t_9a5e1 + t_6d3b8),
         ),
     );
-    let t_85409 = T::fma(
+    let t_0a44f = T::fma(
         -k3,
-        t_dfd07,
+        t_3a09b,
         T::fma(
             -k0_02,
-            t_35ee9,
+            t_e0a1f,
             T::fma(
                 k0_012,
-                t_274d9,
+                t_ee967,
                 T::fma(
                     k1_2,
-                    t_3d26f,
-                    T::fma(k0_67, t_f8831, t_92616 + t_769b5 + t_ca05b + t_a5c49),
+                    t_4edbf,
+                    T::fma(k0_67, t_684f3, t_92616 + t_769b5 + t_f15e7 + t_9ef44),
                 ),
             ),
         ),
     );
-    let t_2a5b0 = t_e003f * t_85409;
-    let t_a0ecd = -c5 * t_0921a;
-    let t_2401a = -s5 * t_abe18;
-    let t_8195d = T::fma(
+    let t_8f043 = t_e003f * t_0a44f;
+    let t_fbb89 = -c5 * t_22ff0;
+    let t_53e68 = -s5 * t_d2ce6;
+    let t_47c14 = T::fma(
         -k0_75,
-        t_dfd07,
+        t_3a09b,
         T::fma(
             k0_0225,
-            t_35ee9,
+            t_e0a1f,
             T::fma(
                 k0_012,
-                t_3d26f,
+                t_4edbf,
                 T::fma(
                     -k0_035,
-                    t_f8831,
+                    t_684f3,
                     T::fma(
                         k0_2,
-                        t_dd66a,
+                        t_ae33f,
                         T::fma(
                             k0_003,
-                            t_bb457,
+                            t_42649,
                             T::fma(
                                 -k0_009000000000000001,
-                                t_83c8f,
-                                t_03628 - t_e2d35 + t_5d7ca + t_d3adc + t_a0ecd + t_2401a
-                                    + t_274d9,
+                                t_ebfb9,
+                                t_03628 - t_e2d35 + t_2418d + t_d3adc + t_fbb89 + t_53e68
+                                    + t_ee967,
                             ),
                         ),
                     ),
@@ -2042,65 +2327,63 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_07d51 = -t_2aa3b * t_8195d;
-    let t_bc22a = t_2a5b0 + t_07d51;
-    let t_7abb6 = k25 * t_c40eb;
-    let t_76075 = T::fma(
+    let t_b1578 = -t_2aa3b * t_47c14;
+    let t_9704a = k25 * t_3fa80;
+    let t_83206 = T::fma(
         k0_35,
-        t_8ea35,
+        t_effa1,
         T::fma(
             k0_02,
-            t_461f8,
+            t_882f3,
             T::fma(
                 -(t_e7509 - t_bc5ab),
-                t_ad5d4,
-                qd2 * T::fma(k0_02, t_d0fc2, (-k0_35) * t_e8ab2),
+                t_2a9b4,
+                qd2 * T::fma(k0_02, t_33a37, (-k0_35) * t_32e8a),
             ),
         ),
     );
-    let t_7b4f1 = T::fma(
+    let t_05fa9 = T::fma(
         k0_35,
-        t_046fb,
-        T::fma(k0_02, t_5ee25, T::fma(t_bc5ab - t_e7509, t_7acd3, t_dc58d)),
+        t_1144b,
+        T::fma(k0_02, t_12e62, T::fma(t_bc5ab - t_e7509, t_7acd3, t_6d3b8)),
     );
-    let t_9d788 = t_e003f * t_8195d;
-    let t_83c2d = t_2aa3b * t_85409;
-    let t_4e19e = t_9d788 + t_83c2d;
-    let t_b0876 = T::fma(
+    let t_387c2 = t_e003f * t_47c14;
+    let t_20663 = t_2aa3b * t_0a44f;
+    let t_ca015 = T::fma(
         -c2,
         T::fma(
             k0_8,
-            t_76075,
+            t_83206,
             T::fma(
                 k0_008,
-                t_8ea35,
+                t_effa1,
                 T::fma(
                     k0_8,
-                    t_461f8,
+                    t_882f3,
                     T::fma(
-                        -lane4,
-                        t_4e19e,
+                        -lane3,
+                        t_387c2 + t_20663,
                         T::fma(
                             -t_2aa3b,
-                            t_1003f,
+                            t_f8688,
                             T::fma(
                                 t_e003f,
-                                t_dcc9a,
+                                t_58b2f,
                                 T::fma(
-                                    lane3,
+                                    lane2,
                                     T::fma(
                                         qd1,
                                         T::fma(-k0_20000000000000018, s2, -t_6682a),
                                         (-k2) * t_9143c,
                                     ),
                                     T::fma(
-                                        t_d0fc2,
+                                        t_33a37,
                                         T::fma(
                                             k0_20000000000000018,
                                             qd2,
                                             qd1 * T::fma(-k2, t_29f05, t_1f617),
                                         ),
-                                        T::fma(k0_12, t_81827, -t_c7a1f) * t_e8ab2,
+                                        T::fma(k0_12, t_81827, -t_c7a1f) * t_32e8a,
                                     ),
                                 ),
                             ),
@@ -2111,27 +2394,27 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
         ),
         T::fma(
             -k0_26,
-            T::fma(k40, t_76075, t_eaf9e + t_07573 + t_7abb6),
+            T::fma(k40, t_83206, t_541af + t_e090c + t_9704a),
             T::fma(
-                lane2,
+                lane1,
                 T::fma(
                     c2,
                     T::fma(
                         k14,
-                        t_7b4f1,
+                        t_05fa9,
                         T::fma(
                             k0_093,
-                            t_d39c4,
+                            t_4ef54,
                             T::fma(
                                 k6,
-                                t_046fb,
+                                t_1144b,
                                 T::fma(
                                     k0_008,
-                                    t_5ee25,
+                                    t_12e62,
                                     T::fma(
                                         -k0_68,
-                                        T::fma(k25, t_dfd07, -t_efda7 - t_b7db3),
-                                        T::fma(-t_c1380, t_01dce, t_5f5c5 + t_9d788 + t_83c2d),
+                                        T::fma(k25, t_3a09b, -t_599d3 - t_ce39a),
+                                        T::fma(-t_c1380, t_01dce, t_5f5c5 + t_387c2 + t_20663),
                                     ),
                                 ),
                             ),
@@ -2140,17 +2423,17 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
                     s2
                         * T::fma(
                             k0_8,
-                            t_7b4f1,
+                            t_05fa9,
                             T::fma(
                                 -k0_12,
-                                t_d39c4,
+                                t_4ef54,
                                 T::fma(
                                     k0_008,
-                                    t_046fb,
+                                    t_1144b,
                                     T::fma(
                                         k0_8,
-                                        t_5ee25,
-                                        T::fma(-t_c1380, t_81827, t_292dd + t_2a5b0 + t_07d51),
+                                        t_12e62,
+                                        T::fma(-t_c1380, t_81827, t_292dd + t_8f043 + t_b1578),
                                     ),
                                 ),
                             ),
@@ -2159,32 +2442,32 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
                 s2
                     * T::fma(
                         k14,
-                        t_76075,
+                        t_83206,
                         T::fma(
                             k6,
-                            t_8ea35,
+                            t_effa1,
                             T::fma(
                                 k0_008,
-                                t_461f8,
+                                t_882f3,
                                 T::fma(
                                     -k0_68,
-                                    t_eaf9e + t_07573 + t_7abb6,
+                                    t_541af + t_e090c + t_9704a,
                                     T::fma(
-                                        lane4,
-                                        t_bc22a,
+                                        lane3,
+                                        t_8f043 + t_b1578,
                                         T::fma(
                                             t_2aa3b,
-                                            t_dcc9a,
+                                            t_58b2f,
                                             T::fma(
                                                 t_e003f,
-                                                t_1003f,
+                                                t_f8688,
                                                 T::fma(
-                                                    lane3,
+                                                    lane2,
                                                     T::fma(qd1, T::fma(-k5_4, c2, -t_c8115), k2 * t_ad567),
                                                     T::fma(
-                                                        t_e8ab2,
+                                                        t_32e8a,
                                                         T::fma(-k5_4, qd2, qd1 * T::fma(-k2, t_1f617, t_29f05)),
-                                                        T::fma(-k0_093, t_01dce, t_c7a1f) * t_d0fc2,
+                                                        T::fma(-k0_093, t_01dce, t_c7a1f) * t_33a37,
                                                     ),
                                                 ),
                                             ),
@@ -2197,99 +2480,108 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_4ebf3 = -c5 * t_a96d6;
-    let t_dff37 = -s5 * t_f0588;
-    let t_f8324 = k12
+    let t_4a552 = -c5 * t_ea1fd;
+    let t_9ed32 = -s5 * t_badb3;
+    let t_63ab8 = k12
         * T::fma(
             -k0_25,
-            T::fma(-k2 * t_539a7, t_2a38f, (-k2 * t_1585f) * t_47485),
-            t_3c73e + t_ebba9 + t_3fa9a + t_0d328 + t_c90a1 + t_335f8,
+            T::fma(-k2 * t_539a7, t_bf986, (-k2 * t_1585f) * t_11ff8),
+            t_f413c + t_c75f1 + t_5da79 + t_ca217 + t_0b589 + t_e61ed,
         );
-    let t_82fc4 = T::fma(k2, t_2cfdc, -t_2f5bc);
-    let t_1ac1e = T::fma(
-        t_44b0e,
-        t_14230,
-        T::fma(-t_b1b1e, t_82fc4, T::fma(k0_24, t_12350, t_ebba9 + t_3fa9a + t_335f8)),
-    );
-    let t_aa95c = c4 * t_95830;
-    let t_162b0 = -s4 * t_769d4;
-    let t_02870 = T::fma(k2, t_2f5bc, -t_2cfdc);
-    let t_a08e4 = T::fma(
-        -t_44b0e,
-        t_02870,
-        T::fma(t_b1b1e, t_713ae, T::fma(-k0_06, t_12350, t_a4d10 + t_b1384 + t_29af3)),
-    );
-    let t_4cd95 = c4 * t_41a43;
-    let t_d8cc4 = -s4 * t_df5cb;
-    let t_7b95e = -c5 * t_f010d;
-    let t_8d42a = -s5 * t_bc602;
-    let t_ca669 = T::fma(
-        -t_2aa3b,
+    let t_6e900 = T::fma(
+        t_99b20,
+        t_3be40,
         T::fma(
-            k25,
-            T::fma(k0_03, t_35ee9, t_5104c + t_3f8f7 + t_d316a + t_69d32),
-            T::fma(
-                k12,
-                t_535b3 + t_3f8f7 + t_88273 + t_39665 + t_69d32 + t_ecd33,
-                t_7b95e + t_8d42a,
-            ),
+            -t_8b1a6,
+            T::fma(k2, t_2cfdc, -t_2f5bc),
+            T::fma(k0_24, t_c6c92, t_c75f1 + t_5da79 + t_e61ed),
         ),
-        t_e003f
-            * T::fma(
-                k25,
-                T::fma(k0_12, t_35ee9, t_b42a6 + t_322d2 + t_9480a + t_9fc2c),
-                t_4cd95 + t_d8cc4,
-            ),
     );
-    let t_b5141 = T::fma(
-        -t_e8ab2,
+    let t_fca76 = c4 * t_6d23d;
+    let t_6503d = -s4 * t_be5e7;
+    let t_5b177 = T::fma(
+        -t_99b20,
+        T::fma(k2, t_2f5bc, -t_2cfdc),
+        T::fma(t_8b1a6, t_713ae, T::fma(-k0_06, t_c6c92, t_c3830 + t_25695 + t_93f0b)),
+    );
+    let t_5c685 = c4 * t_38fe5;
+    let t_1469c = -s4 * t_4b6d2;
+    let t_d483f = -c5 * t_020e2;
+    let t_6ad16 = -s5 * t_8dde8;
+    let t_a3372 = T::fma(
+        -t_32e8a,
         T::fma(qd1, T::fma(k2, t_6682a, (-k5_2) * s2), t_9143c),
         T::fma(
-            -t_d0fc2,
+            -t_33a37,
             T::fma(qd1, T::fma(k2, t_c8115, k5_2 * c2), -t_ad567),
             T::fma(
                 -t_74afa,
-                t_ad5d4,
+                t_2a9b4,
                 T::fma(
                     -k0_68,
                     T::fma(
-                        lane4,
-                        t_ca669,
+                        lane3,
+                        T::fma(
+                            -t_2aa3b,
+                            T::fma(
+                                k25,
+                                T::fma(
+                                    k0_03,
+                                    t_e0a1f,
+                                    t_5104c + t_3f8f7 + t_d316a + t_2b339,
+                                ),
+                                T::fma(
+                                    k12,
+                                    t_535b3 + t_3f8f7 + t_88273 + t_39665 + t_2b339 + t_d838d,
+                                    t_d483f + t_6ad16,
+                                ),
+                            ),
+                            t_e003f
+                                * T::fma(
+                                    k25,
+                                    T::fma(
+                                        k0_12,
+                                        t_e0a1f,
+                                        t_b42a6 + t_322d2 + t_9480a + t_e5550,
+                                    ),
+                                    t_5c685 + t_1469c,
+                                ),
+                        ),
                         T::fma(
                             t_2aa3b,
-                            T::fma(k25, t_a08e4, t_aa95c + t_162b0),
-                            t_e003f * T::fma(k25, t_1ac1e, t_4ebf3 + t_dff37 + t_f8324),
+                            T::fma(k25, t_5b177, t_fca76 + t_6503d),
+                            t_e003f * T::fma(k25, t_6e900, t_4a552 + t_9ed32 + t_63ab8),
                         ),
                     ),
                     T::fma(
                         k0_12,
-                        t_461f8,
+                        t_882f3,
                         T::fma(
                             -k0_093,
-                            t_8ea35,
+                            t_effa1,
                             T::fma(
-                                -t_b0876,
+                                -t_ca015,
                                 t_0cfa8,
                                 k40
                                     * T::fma(
                                         k0_35,
                                         T::fma(
-                                            -qd1 * t_e8ab2,
+                                            -qd1 * t_32e8a,
                                             T::fma(k2, t_139cf, t_dfedd),
                                             T::fma(
-                                                T::fma(-k0_35, t_d0fc2, t_f0577),
+                                                T::fma(-k0_35, t_33a37, t_d6e6e),
                                                 t_01dce,
-                                                T::fma(-k0_04, t_1d15e, t_06785),
+                                                T::fma(-k0_04, t_bc169, t_4453d),
                                             ),
                                         ),
                                         k0_02
                                             * T::fma(
-                                                -qd1 * t_d0fc2,
+                                                -qd1 * t_33a37,
                                                 T::fma(-k2, t_dfedd, -t_139cf),
                                                 T::fma(
-                                                    T::fma(-k0_02, t_e8ab2, t_f0577),
+                                                    T::fma(-k0_02, t_32e8a, t_d6e6e),
                                                     t_81827,
-                                                    T::fma(k0_7, t_1d15e, t_dd67b),
+                                                    T::fma(k0_7, t_bc169, t_36c0a),
                                                 ),
                                             ),
                                     ),
@@ -2300,43 +2592,48 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_f5744 = t_42e13 - t_ed915;
-    let t_e9f26 = T::fma(-k2, t_e8554, T::fma(-k0_19999999999999996, t_85bd6, -t_8cd00));
-    let t_739cd = T::fma(k2, t_14fb0, T::fma(-k0_19999999999999996, t_6765f, t_c87e5));
-    let t_a4787 = T::fma(
+    let t_901ed = T::fma(
         -k0_035,
-        t_4ebf3 + t_dff37 + t_f8324,
+        t_4a552 + t_9ed32 + t_63ab8,
         T::fma(
             k0_02,
-            t_4a2dc,
+            t_f54b3,
             T::fma(
                 -k0_0225,
-                t_1ab56,
+                t_d41d7,
                 T::fma(
-                    -t_b5141,
+                    -t_a3372,
                     t_58f66,
                     T::fma(
-                        -t_b0876,
-                        t_a562f,
+                        -t_ca015,
+                        t_63c0b,
                         T::fma(
                             k0_67,
-                            t_aa95c + t_162b0,
+                            t_fca76 + t_6503d,
                             T::fma(
                                 c4,
-                                t_8c22d,
+                                t_08003,
                                 T::fma(
                                     s4,
-                                    t_dc10b,
+                                    t_4b373,
                                     T::fma(
-                                        -t_b1b1e,
-                                        t_739cd,
+                                        -t_8b1a6,
                                         T::fma(
-                                            -t_44b0e,
-                                            t_e9f26,
+                                            k2,
+                                            t_14fb0,
+                                            T::fma(-k0_19999999999999996, t_6765f, t_c87e5),
+                                        ),
+                                        T::fma(
+                                            -t_99b20,
                                             T::fma(
-                                                -t_127b5,
-                                                t_f5744,
-                                                k25 * T::fma(-k0_03, t_1ac1e, (-k0_12) * t_a08e4),
+                                                -k2,
+                                                t_30a44,
+                                                T::fma(-k0_19999999999999996, t_85bd6, -t_8cd00),
+                                            ),
+                                            T::fma(
+                                                -t_09742,
+                                                t_42e13 - t_ed915,
+                                                k25 * T::fma(-k0_03, t_6e900, (-k0_12) * t_5b177),
                                             ),
                                         ),
                                     ),
@@ -2349,309 +2646,294 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
         ),
     );
     let t_777f5 = t_8a0a5 - t_72c04;
-    let t_a151f = T::fma(
+    let t_84bd6 = T::fma(
         -t_777f5,
-        t_44b0e,
+        t_99b20,
         T::fma(
             -k0_2,
-            t_1ab56,
+            t_d41d7,
             T::fma(
-                -t_a4787,
-                t_da49f,
+                -t_901ed,
+                t_5b3ce,
                 T::fma(
-                    -t_b5141,
+                    -t_a3372,
                     t_713ec,
                     T::fma(
-                        -t_b0876,
-                        t_8503a,
-                        t_efa1f + t_909eb - t_58959 - t_53336 - t_e123f - t_770f4,
+                        -t_ca015,
+                        t_6c618,
+                        t_1e18c + t_e5a72 - t_e0a47 - t_b1aaf - t_f8fb7 - t_16187,
                     ),
                 ),
             ),
         ),
     );
-    let t_7dded = T::fma(
-        -t_a151f,
-        t_2ca19,
+    let t_20815 = T::fma(
+        -t_84bd6,
+        t_3af4d,
         T::fma(
-            -t_a4787,
-            t_5bfa5,
+            -t_901ed,
+            t_3f89a,
             T::fma(
-                -t_b5141,
-                t_d8c29,
+                -t_a3372,
+                t_a3378,
                 T::fma(
-                    -t_b0876,
-                    t_a73ee,
-                    t_01451 + t_667fe + t_131a8 + t_5db59 + t_61cb7 + t_60b72 + t_18463
-                        + t_a5692,
+                    -t_ca015,
+                    t_786a6,
+                    t_50f04 + t_30c9b + t_9538b + t_f3516 + t_3ae00 + t_6a7cc + t_a0de2
+                        + t_bd190,
                 ),
             ),
         ),
     );
-    let t_1a7ce = T::fma(
-        -t_7dded,
-        t_74761,
+    let t_293c5 = T::fma(
+        -t_20815,
+        t_542db,
         T::fma(
-            -t_a151f,
-            t_8093c,
+            -t_84bd6,
+            t_adaea,
             T::fma(
-                -t_a4787,
+                -t_901ed,
                 t_a4ae0,
                 T::fma(
-                    -t_b5141,
+                    -t_a3372,
                     t_2206d,
                     T::fma(
-                        -t_b0876,
+                        -t_ca015,
                         t_b68f2,
-                        t_55ac8 + t_e6c64 + t_4c3af + t_6100e + t_e0c7e + t_afd10
-                            + t_6a53f,
+                        t_89382 + t_0d185 + t_d7973 + t_47129 + t_90c86 + t_ff33f
+                            + t_34d46,
                     ),
                 ),
             ),
         ),
     );
-    let t_ea019 = T::fma(-t_1a7ce, t_322fb, t_6aa48 * t_7dded);
-    let t_c4846 = t_05f89 * t_1a7ce;
-    let t_354e5 = T::fma(
-        -t_8093c,
-        t_c4846,
-        T::fma(-t_ea019, t_2ca19, t_19b4c * t_a151f),
+    let t_96a04 = T::fma(-t_293c5, t_29d33, t_01531 * t_20815);
+    let t_3e548 = t_48fc9 * t_293c5;
+    let t_a6d2d = T::fma(
+        -t_adaea,
+        t_3e548,
+        T::fma(-t_96a04, t_3af4d, t_4e65f * t_84bd6),
     );
-    let t_0d239 = T::fma(
+    let t_3e55f = T::fma(
         -t_a4ae0,
-        t_c4846,
-        T::fma(-t_ea019, t_5bfa5, T::fma(-t_354e5, t_da49f, t_a5a7b * t_a4787)),
+        t_3e548,
+        T::fma(-t_96a04, t_3f89a, T::fma(-t_a6d2d, t_5b3ce, t_a5a7b * t_901ed)),
     );
-    let t_f08b8 = T::fma(
+    let t_55e03 = T::fma(
         -t_2206d,
-        t_c4846,
+        t_3e548,
         T::fma(
-            -t_ea019,
-            t_d8c29,
-            T::fma(-t_354e5, t_713ec, T::fma(-t_0d239, t_58f66, t_802d0 * t_b5141)),
+            -t_96a04,
+            t_a3378,
+            T::fma(-t_a6d2d, t_713ec, T::fma(-t_3e55f, t_58f66, t_802d0 * t_a3372)),
         ),
     );
-    let t_5333a = T::fma(
+    let t_5a481 = T::fma(
         -t_b68f2,
-        t_c4846,
+        t_3e548,
         T::fma(
-            -t_ea019,
-            t_a73ee,
+            -t_96a04,
+            t_786a6,
             T::fma(
-                -t_354e5,
-                t_8503a,
-                T::fma(-t_0d239, t_a562f, T::fma(-t_f08b8, t_0cfa8, t_c9fdd * t_b0876)),
+                -t_a6d2d,
+                t_6c618,
+                T::fma(-t_3e55f, t_63c0b, T::fma(-t_55e03, t_0cfa8, t_c9fdd * t_ca015)),
             ),
         ),
     );
-    // ∂q̈1/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #88201fb9
-    let dqdd_dq_1 = t_5333a.lane(0);
     // ∂q̈1/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #a0f3bf8c
-    let dqdd_dq_2 = t_5333a.lane(1);
-    let t_7f562 = lane0 * (-t_22637 - t_05b92 - t_b2035);
-    let t_9f3ec = lane1 * t_85bd6;
-    let t_3c42b = t_7f562 - t_9f3ec;
-    let t_02483 = lane0 * t_6765f;
-    let t_8e6f8 = T::fma(lane2, t_539a7, T::fma(c4, t_02483, (-lane1) * s4));
-    let t_b06c4 = t_695d5 * t_8e6f8;
-    let t_72bbd = c4 * lane1;
-    let t_524d8 = s4 * t_02483;
+    let dqdd_dq_2 = t_5a481.lane(0);
+    // ∂q̈1/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #6adc0e9d
+    let dqdd_dq_3 = t_5a481.lane(1);
+    let t_54467 = s4 * lane0;
+    let t_926c3 = T::fma(lane1, t_539a7, -t_54467);
+    let t_e1890 = t_926c3 * t_695d5;
+    let t_48665 = c4 * lane0;
+    let t_b5070 = lane1 * t_1585f;
+    let t_81a23 = -t_48665 - t_b5070;
+    let t_5bc58 = t_81a23 * t_37faf;
+    let t_db50e = lane2 * t_777f5;
+    let t_0cd9c = lane0 * T::fma(k2, t_713ae, k2 * t_3be40);
+    let t_41d65 = T::fma(-c5, t_926c3, T::fma(-lane2, s5, t_1f79f));
+    let t_fa676 = t_48665 + t_b5070;
+    let t_e48a7 = T::fma(s6, t_fa676, c6 * t_41d65);
+    let t_75a32 = -qd6 * t_e48a7;
+    let t_8ad97 = t_6765f * t_54467;
+    let t_c7aa9 = qd4 * t_926c3;
     let t_54a2b = lane2 * t_1585f;
-    let t_97505 = -t_72bbd - t_524d8 - t_54a2b;
-    let t_ca7bf = t_97505 * t_37faf;
+    let t_6936f = lane1 * (t_a7abf - t_39f3c);
+    let t_0c85d = t_8ad97 + t_c7aa9 + t_54a2b + t_6936f;
+    let t_8915f = c6 * t_0c85d;
     let t_aab3a = lane0 * t_85bd6;
-    let t_5905f = lane3 - t_aab3a;
-    let t_dbd7b = t_777f5 * t_5905f;
-    let t_9d809 = T::fma(-s5, t_5905f, (-c5) * t_8e6f8);
-    let t_c7080 = t_72bbd + t_524d8 + t_54a2b;
-    let t_bde6a = T::fma(s6, t_c7080, c6 * t_9d809);
-    let t_8b5a3 = -qd6 * t_bde6a;
-    let t_07bb1 = qd4 * t_8e6f8;
-    let t_39604 = lane3 * t_1585f;
-    let t_853ad = lane0 * t_274d9;
-    let t_85a5e = lane1 * t_6765f;
-    let t_37255 = t_853ad + t_85a5e;
-    let t_73cdf = s4 * t_37255;
-    let t_b5fd3 = lane2 * (t_5f65e - t_cf4df);
-    let t_3bc3a = t_07bb1 + t_39604 + t_73cdf + t_b5fd3;
-    let t_6be08 = c6 * t_3bc3a;
-    let t_c0797 = s5 * t_8e6f8;
-    let t_6fe56 = c5 * t_5905f;
-    let t_d2de5 = t_c0797 - t_6fe56;
-    let t_b043d = qd4 * t_97505;
-    let t_234f5 = lane3 * t_539a7;
-    let t_c7154 = c4 * t_37255;
-    let t_2c8b1 = lane2 * (-t_93ee9 - t_0f0d7);
-    let t_a670f = t_b043d + t_234f5 + t_c7154 + t_2c8b1;
-    let t_6b643 = T::fma(-s5, t_3c42b, T::fma(-c5, t_a670f, qd5 * t_d2de5));
-    let t_89a53 = -s6 * t_6b643;
-    let t_ea0fa = -t_c0797 + t_6fe56;
-    let t_e9997 = T::fma(
+    let t_cc688 = c5 * lane2;
+    let t_05c85 = s5 * t_926c3;
+    let t_73e39 = -t_cc688 + t_05c85 - t_44c64;
+    let t_76181 = t_6765f * t_48665;
+    let t_02c8b = qd4 * t_81a23;
+    let t_bed7c = lane1 * (-t_94d69 - t_12b3c);
+    let t_08a1b = T::fma(lane2, t_539a7, t_76181 + t_02c8b + t_bed7c);
+    let t_706db = T::fma(
+        lane5,
+        t_673ad - t_2ed62,
+        T::fma(-c5, t_08a1b, T::fma(qd5, t_73e39, s5 * t_aab3a)),
+    );
+    let t_12606 = -s6 * t_706db;
+    let t_091a3 = t_cc688 - t_05c85 + t_44c64;
+    let t_c747e = T::fma(
         t_c4edd,
-        t_bde6a,
-        T::fma(t_d0682, t_ea0fa, t_8b5a3 + t_6be08 + t_89a53),
+        t_e48a7,
+        T::fma(t_d0682, t_091a3, t_75a32 + t_8915f + t_12606),
     );
-    let t_0acae = T::fma(-s6, t_9d809, c6 * t_c7080);
-    let t_974ad = qd3 * lane1;
-    let t_117a6 = t_33daf + t_58add;
-    let t_2540c = T::fma(
-        t_117a6,
-        t_02483,
-        T::fma(lane0, t_3f8f7 + t_88273 + t_69d32, (-k0_07) * t_974ad),
-    );
-    let t_58bde = c4 * t_2540c;
+    let t_afe6c = T::fma(-s6, t_41d65, c6 * t_fa676);
     let t_7ddc4 = qd3 * lane0;
-    let t_d00b7 = T::fma(
-        k0_67,
-        T::fma(-k2, t_85a5e, -t_853ad),
-        T::fma(k0_035, T::fma(-k2, t_9f3ec, t_7f562), t_e3aa1 * t_7ddc4),
-    );
-    let t_7d392 = s4 * t_d00b7;
-    let t_0ef1d = lane2 * (t_f48b0 - t_9f0f3);
-    let t_048b4 = t_58bde + t_7d392 + t_0ef1d;
-    let t_c460c = -k1_34 * t_974ad;
-    let t_39bae = lane0 * (-t_34558 - t_9fc2c - t_322d2);
-    let t_7bb9e = -t_117a6 * t_aab3a;
-    let t_00de2 = t_c460c + t_39bae + t_7bb9e;
-    let t_df5ba = T::fma(-s5, t_00de2, (-c5) * t_048b4);
-    let t_8f66c = c6 * t_df5ba;
-    let t_de9db = s4 * t_2540c;
-    let t_58553 = lane2 * t_381a8;
-    let t_acffc = c4 * t_d00b7;
-    let t_03beb = t_de9db + t_58553 - t_acffc;
-    let t_383db = s6 * t_03beb;
-    let t_ab9b8 = t_8b5a3 + t_6be08 + t_89a53;
-    let t_8087e = qd5 * t_9d809;
-    let t_98bda = s5 * t_a670f;
-    let t_040dd = c5 * t_3c42b;
-    let t_0ae67 = t_8087e - t_98bda + t_040dd;
-    let t_d10d6 = T::fma(
+    let t_7631e = k0_67 * t_7ddc4;
+    let t_f9dce = -k0_07 * c4 * t_7ddc4;
+    let t_5fd92 = T::fma(-k2, t_33daf, (-k2) * t_58add);
+    let t_e962a = t_5fd92 * t_54467;
+    let t_06aec = lane1 * (t_0a86d - t_c6d92);
+    let t_4e704 = t_f9dce + t_e962a + t_06aec;
+    let t_bd9aa = T::fma(lane5, t_f72e0, T::fma(-c5, t_4e704, k2 * s5 * t_7631e));
+    let t_fc6e8 = c6 * t_bd9aa;
+    let t_74c1c = t_7ddc4 * t_be175;
+    let t_22db9 = t_48665 * t_5fd92;
+    let t_ba8cc = lane1 * t_1f7da;
+    let t_a9aaa = T::fma(-k2, t_74c1c, -t_22db9 + t_ba8cc);
+    let t_ac562 = s6 * t_a9aaa;
+    let t_fe812 = t_75a32 + t_8915f + t_12606;
+    let t_6ddae = qd5 * t_41d65;
+    let t_df956 = c5 * t_aab3a;
+    let t_dca04 = s5 * t_08a1b;
+    let t_8fc46 = lane5 * (t_f962c + t_8beca);
+    let t_b66a1 = t_6ddae - t_df956 - t_dca04 + t_8fc46;
+    let t_d1cd7 = T::fma(
         k0_02,
-        t_0ae67,
+        t_b66a1,
         T::fma(
             k0_08,
-            t_ab9b8,
+            t_fe812,
             T::fma(
                 -t_15878,
-                t_ea0fa,
+                t_091a3,
                 T::fma(
                     -t_709c0,
-                    t_0acae,
-                    T::fma(-t_e2ab7, t_bde6a, T::fma(k0_158, t_e9997, t_8f66c + t_383db)),
+                    t_afe6c,
+                    T::fma(-t_e2ab7, t_e48a7, T::fma(k0_158, t_c747e, t_fc6e8 + t_ac562)),
                 ),
             ),
         ),
     );
-    let t_1f4b3 = s6 * t_3bc3a;
-    let t_b5d31 = c6 * t_6b643;
-    let t_00063 = qd6 * t_0acae;
-    let t_eef18 = T::fma(
+    let t_05fac = s6 * t_0c85d;
+    let t_bf2c3 = c6 * t_706db;
+    let t_0278f = qd6 * t_afe6c;
+    let t_a677e = T::fma(
         t_c4edd,
-        t_0acae,
-        T::fma(t_11a32, t_ea0fa, -t_1f4b3 - t_b5d31 - t_00063),
+        t_afe6c,
+        T::fma(t_11a32, t_091a3, -t_05fac - t_bf2c3 - t_0278f),
     );
-    let t_baa64 = c6 * t_03beb;
-    let t_72c8a = -s6 * t_df5ba;
-    let t_f4831 = t_00063 + t_b5d31 + t_1f4b3;
-    let t_78756 = T::fma(
+    let t_ad054 = c6 * t_a9aaa;
+    let t_716d1 = -s6 * t_bd9aa;
+    let t_e32c4 = t_0278f + t_bf2c3 + t_05fac;
+    let t_8ef50 = T::fma(
         -k0_08,
-        t_f4831,
+        t_e32c4,
         T::fma(
             k0_01,
-            t_0ae67,
+            t_b66a1,
             T::fma(
                 -t_001b6,
-                t_ea0fa,
+                t_091a3,
                 T::fma(
                     -t_389b7,
-                    t_0acae,
-                    T::fma(-t_ae6cd, t_bde6a, T::fma(k0_158, t_eef18, t_baa64 + t_72c8a)),
+                    t_afe6c,
+                    T::fma(-t_ae6cd, t_e48a7, T::fma(k0_158, t_a677e, t_ad054 + t_716d1)),
                 ),
             ),
         ),
     );
-    let t_1f013 = k5 * T::fma(-k0_01, t_78756, (-k0_02) * t_d10d6);
-    let t_d87b7 = t_339fc * t_ea0fa;
-    let t_b3d2a = t_2a6e9 * t_0acae;
-    let t_97e77 = t_1aec1 * t_bde6a;
-    let t_433e5 = -k0_000495 * t_ab9b8;
-    let t_e8d65 = -k0_033 * t_0ae67;
-    let t_394ab = k0_0010400000000000001 * t_f4831;
-    let t_f3e81 = t_98bda - t_8087e - t_040dd;
-    let t_eef8d = T::fma(
+    let t_79ab0 = k5 * T::fma(-k0_01, t_8ef50, (-k0_02) * t_d1cd7);
+    let t_fd436 = t_339fc * t_091a3;
+    let t_f5d9f = t_2a6e9 * t_afe6c;
+    let t_716a9 = t_1aec1 * t_e48a7;
+    let t_018d3 = -k0_000495 * t_fe812;
+    let t_c9021 = -k0_033 * t_b66a1;
+    let t_8975c = k0_0010400000000000001 * t_e32c4;
+    let t_00eb1 = t_df956 + t_dca04 - t_6ddae - t_8fc46;
+    let t_dbf8d = T::fma(
         k0_0003,
-        t_3bc3a,
+        t_0c85d,
         T::fma(
             k0_03,
-            t_f3e81,
+            t_00eb1,
             T::fma(
                 k0_0003,
-                t_6b643,
+                t_706db,
                 T::fma(
                     t_0ecd8,
-                    t_c7080,
+                    t_fa676,
                     T::fma(
-                        t_fc414,
-                        t_d2de5,
+                        t_19872,
+                        t_73e39,
                         T::fma(
                             t_141d6,
-                            t_9d809,
-                            t_1f013 + t_d87b7 + t_b3d2a + t_97e77 + t_433e5 + t_e8d65
-                                + t_394ab,
+                            t_41d65,
+                            t_79ab0 + t_fd436 + t_f5d9f + t_716a9 + t_018d3 + t_c9021
+                                + t_8975c,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_9835a = c5 * t_eef8d;
-    let t_df26e = T::fma(-k2 * t_d0682, t_bde6a, (-k2 * t_11a32) * t_0acae);
-    let t_e7d7e = s5 * t_048b4;
-    let t_df667 = c5 * t_00de2;
-    let t_9f3b3 = T::fma(
+    let t_ef3fe = c5 * t_dbf8d;
+    let t_71537 = c5 * t_7631e;
+    let t_3d59b = -k2 * t_71537;
+    let t_a2024 = T::fma(-k2 * t_d0682, t_e48a7, (-k2 * t_11a32) * t_afe6c);
+    let t_d1e39 = s5 * t_4e704;
+    let t_a3c13 = lane5 * t_62e9c;
+    let t_85155 = T::fma(
         -k0_01,
-        t_ab9b8,
+        t_fe812,
         T::fma(
             -k0_02,
-            t_f4831,
+            t_e32c4,
             T::fma(
                 -t_47b3f,
-                t_ea0fa,
+                t_091a3,
                 T::fma(
                     -t_4899d,
-                    t_0acae,
+                    t_afe6c,
                     T::fma(
                         -t_38fd8,
-                        t_bde6a,
-                        T::fma(k0_158, t_df26e, -t_e7d7e + t_df667),
+                        t_e48a7,
+                        T::fma(k0_158, t_a2024, t_3d59b - t_d1e39 + t_a3c13),
                     ),
                 ),
             ),
         ),
     );
-    let t_92066 = T::fma(k0_02, t_eef18, t_baa64 + t_72c8a);
-    let t_fae7b = T::fma(
+    let t_83abd = T::fma(k0_02, t_a677e, t_ad054 + t_716d1);
+    let t_f1c6b = T::fma(
         -k0_02,
-        t_92066,
+        t_83abd,
         T::fma(
             k0_042,
-            t_f4831,
+            t_e32c4,
             T::fma(
                 -k0_0010400000000000001,
-                t_0ae67,
+                t_b66a1,
                 T::fma(
                     k0_00042,
-                    t_ab9b8,
+                    t_fe812,
                     T::fma(
                         t_71aec,
-                        t_bde6a,
+                        t_e48a7,
                         T::fma(
                             t_be623,
-                            t_0acae,
+                            t_afe6c,
                             T::fma(
                                 t_5a202,
-                                t_ea0fa,
-                                k5 * T::fma(-k0_02, t_9f3b3, (-k0_238) * t_78756),
+                                t_091a3,
+                                k5 * T::fma(-k0_02, t_85155, (-k0_238) * t_8ef50),
                             ),
                         ),
                     ),
@@ -2659,29 +2941,29 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_917ff = T::fma(k0_02, t_e9997, t_8f66c + t_383db);
-    let t_57ff9 = T::fma(
+    let t_25379 = T::fma(k0_02, t_c747e, t_fc6e8 + t_ac562);
+    let t_973bd = T::fma(
         k0_02,
-        t_917ff,
+        t_25379,
         T::fma(
             k0_00042,
-            t_f4831,
+            t_e32c4,
             T::fma(
                 k0_000495,
-                t_0ae67,
+                t_b66a1,
                 T::fma(
                     k0_052000000000000005,
-                    t_ab9b8,
+                    t_fe812,
                     T::fma(
                         t_a13cb,
-                        t_bde6a,
+                        t_e48a7,
                         T::fma(
                             t_843e0,
-                            t_0acae,
+                            t_afe6c,
                             T::fma(
                                 t_cae96,
-                                t_ea0fa,
-                                k5 * T::fma(-k0_01, t_9f3b3, k0_238 * t_d10d6),
+                                t_091a3,
+                                k5 * T::fma(-k0_01, t_85155, k0_238 * t_d1cd7),
                             ),
                         ),
                     ),
@@ -2689,194 +2971,107 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_15d27 = T::fma(
+    let t_cdd96 = T::fma(
         -k0_0006,
-        t_3bc3a,
+        t_0c85d,
         T::fma(
             k0_0003,
-            t_f3e81,
+            t_00eb1,
             T::fma(
                 k0_03,
-                t_6b643,
+                t_706db,
                 T::fma(
                     -s6,
-                    t_57ff9,
+                    t_973bd,
                     T::fma(
                         c6,
-                        t_fae7b,
+                        t_f1c6b,
                         T::fma(
                             t_65fa1,
-                            t_c7080,
-                            T::fma(t_88e7c, t_d2de5, t_92413 * t_9d809),
+                            t_fa676,
+                            T::fma(t_88e7c, t_73e39, t_92413 * t_41d65),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_4ffe2 = s5 * t_15d27;
-    let t_b01ab = -k0_009000000000000001 * t_a670f;
-    let t_4a0a1 = -t_07bb1 - t_39604 - t_73cdf - t_b5fd3;
-    let t_45c29 = k0_003 * t_4a0a1;
-    let t_ad3e8 = T::fma(k5, t_d10d6, t_917ff);
-    let t_771d8 = T::fma(k5, t_78756, t_92066);
-    let t_44e79 = T::fma(k4, t_df5ba, T::fma(-s6, t_771d8, c6 * t_ad3e8));
-    let t_c0617 = T::fma(
+    let t_d8cae = s5 * t_cdd96;
+    let t_c2ba5 = lane5 * (t_6787f + t_e36fe);
+    let t_28199 = -k0_009000000000000001 * t_08a1b;
+    let t_4a38e = -t_8ad97 - t_c7aa9 - t_54a2b - t_6936f;
+    let t_d80a0 = k0_003 * t_4a38e;
+    let t_75c3a = T::fma(k5, t_d1cd7, t_25379);
+    let t_86f9b = T::fma(k5, t_8ef50, t_83abd);
+    let t_63f74 = T::fma(k4, t_bd9aa, T::fma(-s6, t_86f9b, c6 * t_75c3a));
+    let t_cb5df = T::fma(
         k4,
-        t_e7d7e - t_df667,
-        T::fma(-k5, t_9f3b3, -T::fma(k0_02, t_df26e, -t_e7d7e + t_df667)),
+        T::fma(k2, t_71537, t_d1e39 - t_a3c13),
+        T::fma(-k5, t_85155, -T::fma(k0_02, t_a2024, t_3d59b - t_d1e39 + t_a3c13)),
     );
-    let t_56c80 = T::fma(
+    let t_42a63 = T::fma(
         -k0_25,
-        T::fma(
-            t_1585f,
-            t_5905f,
-            T::fma(t_5ac7d, t_8e6f8, -t_07bb1 - t_39604 - t_73cdf - t_b5fd3),
-        ),
-        t_58bde + t_7d392 + t_0ef1d,
+        T::fma(t_5ac7d, t_926c3, -t_8ad97 - t_c7aa9 - t_6936f),
+        t_f9dce + t_e962a + t_06aec,
     );
-    let t_2dfa3 = T::fma(k12, t_56c80, T::fma(s5, t_c0617, (-c5) * t_44e79));
-    let t_13739 = -s4 * t_2dfa3;
-    let t_51558 = T::fma(
-        -k0_25,
-        T::fma(
-            t_539a7,
-            t_5905f,
-            T::fma(t_5ac7d, t_97505, -t_2c8b1 - t_c7154 - t_234f5 - t_b043d),
-        ),
-        t_acffc - t_de9db - t_58553,
-    );
-    let t_44026 = T::fma(
+    let t_4e9e9 = T::fma(
         k12,
-        t_51558,
-        T::fma(-c6, t_771d8, T::fma(-k4, t_03beb, (-s6) * t_ad3e8)),
+        t_42a63,
+        T::fma(-lane5, t_d483f + t_6ad16, T::fma(s5, t_cb5df, (-c5) * t_63f74)),
     );
-    let t_dfee6 = -c4 * t_44026;
-    let t_9cb02 = -lane2 * (t_4cd95 + t_d8cc4);
-    let t_d6d4a = t_13739 + t_dfee6 + t_9cb02;
-    let t_fd37a = T::fma(
-        -k0_03,
-        t_3c42b,
-        T::fma(-k0_12, t_37255, T::fma(-lane1, t_829c2, (t_2f5bc - t_2cfdc) * t_7ddc4)),
+    let t_731de = -s4 * t_4e9e9;
+    let t_7f041 = T::fma(
+        -k0_25,
+        T::fma(t_5ac7d, t_81a23, -t_bed7c - t_02c8b - t_76181),
+        T::fma(k2, t_74c1c, t_22db9 - t_ba8cc),
     );
-    let t_f8c98 = T::fma(
-        -k0_75,
-        t_fd37a,
+    let t_98426 = T::fma(
+        k12,
+        t_7f041,
+        T::fma(-c6, t_86f9b, T::fma(-k4, t_a9aaa, (-s6) * t_75c3a)),
+    );
+    let t_9cd85 = -c4 * t_98426;
+    let t_5a462 = -lane1 * (t_5c685 + t_1469c);
+    let t_c2934 = t_731de + t_9cd85 + t_5a462;
+    let t_018a9 = T::fma(
+        -k0_035,
+        t_c2934,
         T::fma(
-            k0_012,
-            t_37255,
+            -k0_75,
+            t_0cd9c,
             T::fma(
-                -k0_035,
-                t_d6d4a,
-                T::fma(
-                    lane1,
-                    t_0a781,
-                    T::fma(
-                        k1_2,
-                        t_3c42b,
-                        T::fma(
-                            lane0,
-                            T::fma(-(t_e4da5 - t_42e13), t_85bd6, t_5a74f * t_6765f),
-                            t_b06c4 + t_ca7bf + t_dbd7b - t_9835a - t_4ffe2 + t_b01ab
-                                + t_45c29,
-                        ),
-                    ),
-                ),
+                lane0,
+                T::fma(k2, t_30a44, T::fma(-k1_2, t_85bd6, t_69c77 + t_b241e)),
+                t_e1890 + t_5bc58 + t_db50e - t_ef3fe - t_d8cae + t_c2ba5 + t_28199
+                    + t_d80a0,
             ),
         ),
     );
-    let t_9da22 = T::fma(
+    let t_bc0dc = T::fma(
         k3,
-        t_51558,
+        t_7f041,
         T::fma(
-            -k0_009000000000000001,
-            t_3c42b,
+            k0_005,
+            t_4a38e,
             T::fma(
-                k0_005,
-                t_4a0a1,
+                k0_5,
+                t_08a1b,
                 T::fma(
-                    k0_5,
-                    t_a670f,
+                    -lane5,
+                    t_fbb89 + t_53e68,
                     T::fma(
                         s5,
-                        t_eef8d,
+                        t_dbf8d,
                         T::fma(
                             -c5,
-                            t_15d27,
+                            t_cdd96,
                             T::fma(
+                                lane2,
                                 t_2fd8c,
-                                t_5905f,
-                                T::fma(t_19b55, t_97505, t_59bb4 * t_8e6f8),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_0b478 = -t_5b9ac * t_c7080;
-    let t_0072d = -t_5f9ca * t_d2de5;
-    let t_74681 = -t_d8a79 * t_9d809;
-    let t_b36b1 = -s6 * t_fae7b;
-    let t_b2776 = -k0_02 * t_3bc3a;
-    let t_9a9da = -k0_0003 * t_f3e81;
-    let t_56bb5 = k0_0006 * t_6b643;
-    let t_39035 = -c6 * t_57ff9;
-    let t_d77b3 = T::fma(
-        -k3,
-        t_56c80,
-        T::fma(
-            k0_003,
-            t_3c42b,
-            T::fma(
-                k0_45,
-                t_4a0a1,
-                T::fma(
-                    k0_005,
-                    t_a670f,
-                    T::fma(
-                        t_63b72,
-                        t_5905f,
-                        T::fma(
-                            t_187ff,
-                            t_97505,
-                            T::fma(
-                                t_1b060,
-                                t_8e6f8,
-                                t_0b478 + t_0072d + t_74681 + t_b36b1 + t_b2776 + t_9a9da
-                                    + t_56bb5 + t_39035,
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_d4f89 = T::fma(
-        -k3,
-        t_fd37a,
-        T::fma(
-            k0_012,
-            t_3c42b,
-            T::fma(
-                k1_2,
-                t_37255,
-                T::fma(
-                    k0_67,
-                    t_d6d4a,
-                    T::fma(
-                        -lane2,
-                        T::fma(s4, t_6beca, c4 * t_0f158),
-                        T::fma(
-                            -s4,
-                            t_d77b3,
-                            T::fma(
-                                c4,
-                                t_9da22,
                                 T::fma(
-                                    lane1,
-                                    t_6a844,
-                                    lane0 * T::fma(-t_31478, t_85bd6, t_cea90 * t_6765f),
+                                    t_19b55,
+                                    t_81a23,
+                                    T::fma(t_59bb4, t_926c3, k0_009000000000000001 * t_aab3a),
                                 ),
                             ),
                         ),
@@ -2885,716 +3080,378 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_59336 = T::fma(k25, t_fd37a, t_13739 + t_dfee6 + t_9cb02);
-    let t_645f9 = T::fma(
+    let t_5780b = -t_5b9ac * t_fa676;
+    let t_cdae6 = -t_5f9ca * t_73e39;
+    let t_405a5 = -t_d8a79 * t_41d65;
+    let t_b9971 = -s6 * t_f1c6b;
+    let t_6bbea = -k0_02 * t_0c85d;
+    let t_d50e4 = -k0_0003 * t_00eb1;
+    let t_36b09 = k0_0006 * t_706db;
+    let t_2950f = -c6 * t_973bd;
+    let t_0c3fa = T::fma(
+        -k3,
+        t_42a63,
+        T::fma(
+            k0_45,
+            t_4a38e,
+            T::fma(
+                k0_005,
+                t_08a1b,
+                T::fma(
+                    lane2,
+                    t_63b72,
+                    T::fma(
+                        t_187ff,
+                        t_81a23,
+                        T::fma(
+                            t_1b060,
+                            t_926c3,
+                            T::fma(
+                                -k0_003,
+                                t_aab3a,
+                                t_5780b + t_cdae6 + t_405a5 + t_b9971 + t_6bbea + t_d50e4
+                                    + t_36b09 + t_2950f,
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_37101 = T::fma(
+        k0_67,
+        t_c2934,
+        T::fma(
+            -lane1,
+            T::fma(s4, t_c3a02, c4 * t_da952),
+            T::fma(
+                -s4,
+                t_0c3fa,
+                T::fma(
+                    c4,
+                    t_bc0dc,
+                    T::fma(
+                        -k3,
+                        t_0cd9c,
+                        lane0
+                            * T::fma(
+                                -k2,
+                                t_14fb0,
+                                T::fma(k1_2, t_6765f, t_aebf3 + t_bd997),
+                            ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_5b47e = T::fma(k25, t_0cd9c, t_731de + t_9cd85 + t_5a462);
+    let t_84e1f = T::fma(
         -c2,
-        T::fma(-lane0, t_4e19e, T::fma(-t_2aa3b, t_f8c98, t_e003f * t_d4f89)),
+        T::fma(-t_2aa3b, t_018a9, t_e003f * t_37101),
         T::fma(
             -k0_26,
-            t_59336,
-            s2
-                * T::fma(
-                    -k0_68,
-                    t_59336,
-                    T::fma(lane0, t_bc22a, T::fma(t_2aa3b, t_d4f89, t_e003f * t_f8c98)),
-                ),
+            t_5b47e,
+            s2 * T::fma(-k0_68, t_5b47e, T::fma(t_2aa3b, t_37101, t_e003f * t_018a9)),
         ),
     );
-    let t_65a2b = -c5 * t_c0617;
-    let t_5a252 = -s5 * t_44e79;
-    let t_9a769 = k12
+    let t_16019 = k12
         * T::fma(
             -k0_25,
-            T::fma(-k2 * t_539a7, t_97505, (-k2 * t_1585f) * t_8e6f8),
-            t_c460c + t_39bae + t_7bb9e,
+            T::fma(-k2 * t_539a7, t_81a23, (-k2 * t_1585f) * t_926c3),
+            (-k2) * t_7631e,
         );
-    let t_6deb1 = T::fma(
-        lane0,
-        T::fma(
-            -k0_03 * t_b7ded,
-            t_5c386 * t_5c386,
-            T::fma(-t_82fc4, t_6765f, -t_9fc2c - t_322d2),
-        ),
-        k0_24 * t_974ad,
-    );
-    let t_edddb = c4 * t_2dfa3;
-    let t_4abc1 = -s4 * t_44026;
-    let t_6e193 = -lane2 * (t_efda7 + t_b7db3);
-    let t_1af62 = T::fma(
-        lane0,
-        T::fma(
-            t_02870,
-            t_85bd6,
-            T::fma(-k0_12 * t_b7ded, t_0128c * t_0128c, t_3f8f7 + t_69d32),
-        ),
-        (-k0_06) * t_974ad,
-    );
-    let t_91878 = T::fma(
-        -t_645f9,
+    let t_2c977 = -c5 * t_cb5df;
+    let t_eac89 = -s5 * t_63f74;
+    let t_117bd = lane5 * (t_66980 + t_ef4d2);
+    let t_41059 = c4 * t_4e9e9;
+    let t_a4997 = -s4 * t_98426;
+    let t_a2dce = -lane1 * (t_599d3 + t_ce39a);
+    let t_deb71 = T::fma(
+        -t_84e1f,
         t_0cfa8,
         (-k0_68)
             * T::fma(
-                lane0,
-                t_ca669,
-                T::fma(
-                    t_2aa3b,
-                    T::fma(k25, t_1af62, t_edddb + t_4abc1 + t_6e193),
-                    t_e003f * T::fma(k25, t_6deb1, t_65a2b + t_5a252 + t_9a769),
-                ),
+                t_2aa3b,
+                T::fma(-k1_5, t_7ddc4, t_41059 + t_a4997 + t_a2dce),
+                t_e003f * T::fma(k6, t_7ddc4, t_16019 + t_2c977 + t_eac89 + t_117bd),
             ),
     );
-    let t_3d44e = T::fma(
+    let t_4002e = T::fma(
         -k0_035,
-        t_65a2b + t_5a252 + t_9a769,
+        t_16019 + t_2c977 + t_eac89 + t_117bd,
         T::fma(
-            k0_02,
-            t_37255,
-            T::fma(
-                -k0_0225,
-                t_3c42b,
-                T::fma(
-                    -t_91878,
-                    t_58f66,
-                    T::fma(
-                        -t_645f9,
-                        t_a562f,
-                        T::fma(
-                            k0_67,
-                            t_edddb + t_4abc1 + t_6e193,
-                            T::fma(
-                                lane2,
-                                t_ca05b + t_a5c49,
-                                T::fma(
-                                    c4,
-                                    t_d77b3,
-                                    T::fma(
-                                        s4,
-                                        t_9da22,
-                                        T::fma(
-                                            -lane1,
-                                            t_f5744,
-                                            T::fma(
-                                                lane0,
-                                                T::fma(-t_739cd, t_6765f, t_e9f26 * t_85bd6),
-                                                k25 * T::fma(-k0_03, t_6deb1, (-k0_12) * t_1af62),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_31aaa = T::fma(
-        -k0_2,
-        t_3c42b,
-        T::fma(
-            -t_3d44e,
-            t_da49f,
-            T::fma(
-                -t_91878,
-                t_713ec,
-                T::fma(
-                    -t_645f9,
-                    t_8503a,
-                    t_9835a + t_4ffe2 - t_45c29 - t_b01ab - t_dbd7b - t_ca7bf - t_b06c4,
-                ),
-            ),
-        ),
-    );
-    let t_346e0 = T::fma(
-        -t_31aaa,
-        t_2ca19,
-        T::fma(
-            -t_3d44e,
-            t_5bfa5,
-            T::fma(
-                -t_91878,
-                t_d8c29,
-                T::fma(
-                    -t_645f9,
-                    t_a73ee,
-                    t_0b478 + t_0072d + t_74681 + t_b36b1 + t_b2776 + t_9a9da + t_56bb5
-                        + t_39035,
-                ),
-            ),
-        ),
-    );
-    let t_297cf = T::fma(
-        -t_346e0,
-        t_74761,
-        T::fma(
-            -t_31aaa,
-            t_8093c,
-            T::fma(
-                -t_3d44e,
-                t_a4ae0,
-                T::fma(
-                    -t_91878,
-                    t_2206d,
-                    T::fma(
-                        -t_645f9,
-                        t_b68f2,
-                        t_1f013 + t_d87b7 + t_b3d2a + t_97e77 + t_433e5 + t_e8d65
-                            + t_394ab,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_0b22c = T::fma(-t_297cf, t_322fb, t_6aa48 * t_346e0);
-    let t_a56dd = t_05f89 * t_297cf;
-    let t_02fc1 = T::fma(
-        -t_8093c,
-        t_a56dd,
-        T::fma(-t_0b22c, t_2ca19, t_19b4c * t_31aaa),
-    );
-    let t_757f9 = T::fma(
-        -t_a4ae0,
-        t_a56dd,
-        T::fma(-t_0b22c, t_5bfa5, T::fma(-t_02fc1, t_da49f, t_a5a7b * t_3d44e)),
-    );
-    let t_f3a9b = T::fma(
-        -t_2206d,
-        t_a56dd,
-        T::fma(
-            -t_0b22c,
-            t_d8c29,
-            T::fma(-t_02fc1, t_713ec, T::fma(-t_757f9, t_58f66, t_802d0 * t_91878)),
-        ),
-    );
-    let t_155da = T::fma(
-        -t_b68f2,
-        t_a56dd,
-        T::fma(
-            -t_0b22c,
-            t_a73ee,
-            T::fma(
-                -t_02fc1,
-                t_8503a,
-                T::fma(-t_757f9, t_a562f, T::fma(-t_f3a9b, t_0cfa8, t_c9fdd * t_645f9)),
-            ),
-        ),
-    );
-    // ∂q̈1/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #6adc0e9d
-    let dqdd_dq_3 = t_155da.lane(0);
-    // ∂q̈1/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #e663abd5
-    let dqdd_dq_4 = t_155da.lane(1);
-    let t_56763 = lane0 * t_65c97;
-    let t_cade5 = T::fma(lane2, t_11a32, T::fma(c6, t_56763, lane1 * s6));
-    let t_923b7 = -qd6 * t_cade5;
-    let t_2b3f5 = -lane3 * t_d0682;
-    let t_338d1 = T::fma(lane1, t_65c97, lane0 * t_3ef2c);
-    let t_4b613 = -s6 * t_338d1;
-    let t_dea76 = -lane2 * (t_e3d03 + t_8cb2b);
-    let t_b0cc9 = T::fma(lane0, t_600f7, lane3);
-    let t_de8bf = T::fma(
-        t_c4edd,
-        t_cade5,
-        T::fma(t_d0682, t_b0cc9, t_923b7 + t_2b3f5 + t_4b613 + t_dea76),
-    );
-    let t_36a30 = T::fma(-lane2, t_d0682, T::fma(-s6, t_56763, lane1 * c6));
-    let t_15697 = lane0 * t_10bb1;
-    let t_fd32b = c6 * t_15697;
-    let t_18f33 = lane2 * (t_eeac7 + t_7741a);
-    let t_b2579 = t_923b7 + t_2b3f5 + t_4b613 + t_dea76;
-    let t_982e0 = lane1 * t_600f7;
-    let t_b558e = T::fma(lane0, t_6f9cd, t_982e0);
-    let t_57e4b = T::fma(
-        k0_02,
-        t_b558e,
-        T::fma(
-            k0_08,
-            t_b2579,
-            T::fma(
-                -t_15878,
-                t_b0cc9,
-                T::fma(
-                    -t_709c0,
-                    t_36a30,
-                    T::fma(-t_e2ab7, t_cade5, T::fma(k0_158, t_de8bf, t_fd32b + t_18f33)),
-                ),
-            ),
-        ),
-    );
-    let t_d8ff6 = lane2 * (t_dcf28 + t_9b3d1);
-    let t_2862a = c6 * t_338d1;
-    let t_65202 = lane3 * t_11a32;
-    let t_993c7 = qd6 * t_36a30;
-    let t_1e246 = T::fma(
-        t_c4edd,
-        t_36a30,
-        T::fma(t_11a32, t_b0cc9, -t_d8ff6 - t_2862a - t_65202 - t_993c7),
-    );
-    let t_a7b93 = -s6 * t_15697;
-    let t_6b043 = -lane2 * (t_db53d + t_ecf1e);
-    let t_267a2 = t_993c7 + t_65202 + t_2862a + t_d8ff6;
-    let t_49f2d = T::fma(
-        -k0_08,
-        t_267a2,
-        T::fma(
-            k0_01,
-            t_b558e,
-            T::fma(
-                -t_001b6,
-                t_b0cc9,
-                T::fma(
-                    -t_389b7,
-                    t_36a30,
-                    T::fma(-t_ae6cd, t_cade5, T::fma(k0_158, t_1e246, t_a7b93 + t_6b043)),
-                ),
-            ),
-        ),
-    );
-    let t_c2a11 = k5 * T::fma(-k0_01, t_49f2d, (-k0_02) * t_57e4b);
-    let t_24bc3 = t_339fc * t_b0cc9;
-    let t_6d97b = t_2a6e9 * t_36a30;
-    let t_03678 = t_1aec1 * t_cade5;
-    let t_788a4 = -k0_000495 * t_b2579;
-    let t_1a6ec = -k0_033 * t_b558e;
-    let t_cf483 = k0_0010400000000000001 * t_267a2;
-    let t_09b21 = T::fma(lane0, t_feee0 + t_406a3 - t_e0b9f, -t_982e0);
-    let t_20973 = T::fma(
-        k0_03,
-        t_09b21,
-        T::fma(
-            k0_0003,
-            t_338d1,
-            T::fma(
-                lane1,
-                t_0ecd8,
-                T::fma(
-                    lane0,
-                    T::fma(-t_600f7, t_fc414, t_65c97 * t_141d6),
-                    t_c2a11 + t_24bc3 + t_6d97b + t_03678 + t_788a4 + t_1a6ec + t_cf483,
-                ),
-            ),
-        ),
-    );
-    let t_27538 = c5 * t_20973;
-    let t_9752c = T::fma(-k2 * t_d0682, t_cade5, (-k2 * t_11a32) * t_36a30);
-    let t_0ac3c = lane0 * t_d1359;
-    let t_0406b = T::fma(
-        -k0_01,
-        t_b2579,
-        T::fma(
-            -k0_02,
-            t_267a2,
-            T::fma(
-                -t_47b3f,
-                t_b0cc9,
-                T::fma(
-                    -t_4899d,
-                    t_36a30,
-                    T::fma(-t_38fd8, t_cade5, T::fma(k0_158, t_9752c, t_0ac3c)),
-                ),
-            ),
-        ),
-    );
-    let t_ca4e8 = T::fma(k0_02, t_1e246, t_a7b93 + t_6b043);
-    let t_16c45 = T::fma(
-        -k0_02,
-        t_ca4e8,
-        T::fma(
-            k0_042,
-            t_267a2,
-            T::fma(
-                -k0_0010400000000000001,
-                t_b558e,
-                T::fma(
-                    k0_00042,
-                    t_b2579,
-                    T::fma(
-                        t_71aec,
-                        t_cade5,
-                        T::fma(
-                            t_be623,
-                            t_36a30,
-                            T::fma(
-                                t_5a202,
-                                t_b0cc9,
-                                k5 * T::fma(-k0_02, t_0406b, (-k0_238) * t_49f2d),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_2ef05 = T::fma(k0_02, t_de8bf, t_fd32b + t_18f33);
-    let t_d2fd2 = T::fma(
-        k0_02,
-        t_2ef05,
-        T::fma(
-            k0_00042,
-            t_267a2,
-            T::fma(
-                k0_000495,
-                t_b558e,
-                T::fma(
-                    k0_052000000000000005,
-                    t_b2579,
-                    T::fma(
-                        t_a13cb,
-                        t_cade5,
-                        T::fma(
-                            t_843e0,
-                            t_36a30,
-                            T::fma(
-                                t_cae96,
-                                t_b0cc9,
-                                k5 * T::fma(-k0_01, t_0406b, k0_238 * t_57e4b),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_75fbd = T::fma(
-        k0_0003,
-        t_09b21,
-        T::fma(
-            k0_03,
-            t_338d1,
-            T::fma(
-                -lane2,
-                t_5f0f9 + t_bd6ac,
-                T::fma(
-                    -s6,
-                    t_d2fd2,
-                    T::fma(
-                        c6,
-                        t_16c45,
-                        T::fma(
-                            lane1,
-                            t_65fa1,
-                            lane0 * T::fma(-t_600f7, t_88e7c, t_65c97 * t_92413),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_e1203 = s5 * t_75fbd;
-    let t_394fd = lane0 * (t_b7920 + t_4255e);
-    let t_59244 = T::fma(k5, t_57e4b, t_2ef05);
-    let t_2b414 = T::fma(k5, t_49f2d, t_ca4e8);
-    let t_583e1 = T::fma(
-        k4,
-        t_15697,
-        T::fma(-lane2, t_a038a + t_48303, T::fma(-s6, t_2b414, c6 * t_59244)),
-    );
-    let t_c5d80 = T::fma(
-        -lane0,
-        t_73f07,
-        T::fma(-k5, t_0406b, -T::fma(k0_02, t_9752c, t_0ac3c)),
-    );
-    let t_745e8 = T::fma(
-        -lane0,
-        t_7b95e + t_8d42a,
-        T::fma(s5, t_c5d80, (-c5) * t_583e1),
-    );
-    let t_e0e34 = T::fma(
-        -c6,
-        t_2b414,
-        T::fma(-lane2, t_5cc92 + t_d5aef, (-s6) * t_59244),
-    );
-    let t_84f73 = T::fma(-c4, t_e0e34, (-s4) * t_745e8);
-    let t_e252c = T::fma(-k0_035, t_84f73, -t_27538 - t_e1203 + t_394fd);
-    let t_ee7a2 = T::fma(
-        -lane0,
-        t_a0ecd + t_2401a,
-        T::fma(s5, t_20973, (-c5) * t_75fbd),
-    );
-    let t_2499f = lane0 * T::fma(-t_65c97, t_d8a79, t_600f7 * t_5f9ca);
-    let t_bb611 = -lane1 * t_5b9ac;
-    let t_038cb = -s6 * t_16c45;
-    let t_2ead1 = -k0_0003 * t_09b21;
-    let t_c2511 = k0_0006 * t_338d1;
-    let t_e16bf = -lane2 * (t_e68a1 + t_370c1);
-    let t_e7909 = -c6 * t_d2fd2;
-    let t_a1678 = t_2499f + t_bb611 + t_038cb + t_2ead1 + t_c2511 + t_e16bf + t_e7909;
-    let t_66b1e = T::fma(k0_67, t_84f73, T::fma(-s4, t_a1678, c4 * t_ee7a2));
-    let t_c73cd = T::fma(
-        -c2,
-        T::fma(-t_2aa3b, t_e252c, t_e003f * t_66b1e),
-        T::fma(
-            -k0_26,
-            t_84f73,
-            s2 * T::fma(-k0_68, t_84f73, T::fma(t_2aa3b, t_66b1e, t_e003f * t_e252c)),
-        ),
-    );
-    let t_f73bf = T::fma(
-        lane0,
-        t_266e1 + t_84608,
-        T::fma(-s5, t_583e1, (-c5) * t_c5d80),
-    );
-    let t_0fac3 = T::fma(-s4, t_e0e34, c4 * t_745e8);
-    let t_4b6e2 = T::fma(
-        -t_c73cd,
-        t_0cfa8,
-        (-k0_68) * T::fma(t_2aa3b, t_0fac3, t_e003f * t_f73bf),
-    );
-    let t_9bb88 = T::fma(
-        -k0_035,
-        t_f73bf,
-        T::fma(
-            -t_4b6e2,
+            -t_deb71,
             t_58f66,
             T::fma(
-                -t_c73cd,
-                t_a562f,
-                T::fma(k0_67, t_0fac3, T::fma(c4, t_a1678, s4 * t_ee7a2)),
-            ),
-        ),
-    );
-    let t_33d10 = T::fma(
-        -t_9bb88,
-        t_da49f,
-        T::fma(-t_4b6e2, t_713ec, T::fma(-t_c73cd, t_8503a, t_27538 + t_e1203 - t_394fd)),
-    );
-    let t_a9e08 = T::fma(
-        -t_33d10,
-        t_2ca19,
-        T::fma(
-            -t_9bb88,
-            t_5bfa5,
-            T::fma(
-                -t_4b6e2,
-                t_d8c29,
+                -t_84e1f,
+                t_63c0b,
                 T::fma(
-                    -t_c73cd,
-                    t_a73ee,
-                    t_2499f + t_bb611 + t_038cb + t_2ead1 + t_c2511 + t_e16bf + t_e7909,
+                    k0_67,
+                    t_41059 + t_a4997 + t_a2dce,
+                    T::fma(lane1, t_f15e7 + t_9ef44, T::fma(c4, t_0c3fa, s4 * t_bc0dc)),
                 ),
             ),
         ),
     );
-    let t_0c482 = T::fma(
-        -t_a9e08,
-        t_74761,
+    let t_84a4e = T::fma(
+        -t_4002e,
+        t_5b3ce,
         T::fma(
-            -t_33d10,
-            t_8093c,
+            -t_deb71,
+            t_713ec,
             T::fma(
-                -t_9bb88,
+                -t_84e1f,
+                t_6c618,
+                T::fma(
+                    k0_2,
+                    t_aab3a,
+                    t_ef3fe + t_d8cae - t_d80a0 - t_28199 - t_c2ba5 - t_db50e - t_5bc58
+                        - t_e1890,
+                ),
+            ),
+        ),
+    );
+    let t_c46d9 = T::fma(
+        -t_84a4e,
+        t_3af4d,
+        T::fma(
+            -t_4002e,
+            t_3f89a,
+            T::fma(
+                -t_deb71,
+                t_a3378,
+                T::fma(
+                    -t_84e1f,
+                    t_786a6,
+                    t_5780b + t_cdae6 + t_405a5 + t_b9971 + t_6bbea + t_d50e4 + t_36b09
+                        + t_2950f,
+                ),
+            ),
+        ),
+    );
+    let t_8a22d = T::fma(
+        -t_c46d9,
+        t_542db,
+        T::fma(
+            -t_84a4e,
+            t_adaea,
+            T::fma(
+                -t_4002e,
                 t_a4ae0,
                 T::fma(
-                    -t_4b6e2,
+                    -t_deb71,
                     t_2206d,
                     T::fma(
-                        -t_c73cd,
+                        -t_84e1f,
                         t_b68f2,
-                        t_c2a11 + t_24bc3 + t_6d97b + t_03678 + t_788a4 + t_1a6ec
-                            + t_cf483,
+                        t_79ab0 + t_fd436 + t_f5d9f + t_716a9 + t_018d3 + t_c9021
+                            + t_8975c,
                     ),
                 ),
             ),
         ),
     );
-    let t_f5229 = T::fma(-t_0c482, t_322fb, t_6aa48 * t_a9e08);
-    let t_41446 = t_05f89 * t_0c482;
-    let t_e9443 = T::fma(
-        -t_8093c,
-        t_41446,
-        T::fma(-t_f5229, t_2ca19, t_19b4c * t_33d10),
+    let t_88a18 = T::fma(-t_8a22d, t_29d33, t_01531 * t_c46d9);
+    let t_44d37 = t_48fc9 * t_8a22d;
+    let t_6122e = T::fma(
+        -t_adaea,
+        t_44d37,
+        T::fma(-t_88a18, t_3af4d, t_4e65f * t_84a4e),
     );
-    let t_cb3b1 = T::fma(
+    let t_bdb6c = T::fma(
         -t_a4ae0,
-        t_41446,
-        T::fma(-t_f5229, t_5bfa5, T::fma(-t_e9443, t_da49f, t_a5a7b * t_9bb88)),
+        t_44d37,
+        T::fma(-t_88a18, t_3f89a, T::fma(-t_6122e, t_5b3ce, t_a5a7b * t_4002e)),
     );
-    let t_6428f = T::fma(
+    let t_f52e0 = T::fma(
         -t_2206d,
-        t_41446,
+        t_44d37,
         T::fma(
-            -t_f5229,
-            t_d8c29,
-            T::fma(-t_e9443, t_713ec, T::fma(-t_cb3b1, t_58f66, t_802d0 * t_4b6e2)),
+            -t_88a18,
+            t_a3378,
+            T::fma(-t_6122e, t_713ec, T::fma(-t_bdb6c, t_58f66, t_802d0 * t_deb71)),
         ),
     );
-    let t_d230d = T::fma(
+    let t_ada1f = T::fma(
         -t_b68f2,
-        t_41446,
+        t_44d37,
         T::fma(
-            -t_f5229,
-            t_a73ee,
+            -t_88a18,
+            t_786a6,
             T::fma(
-                -t_e9443,
-                t_8503a,
-                T::fma(-t_cb3b1, t_a562f, T::fma(-t_6428f, t_0cfa8, t_c9fdd * t_c73cd)),
+                -t_6122e,
+                t_6c618,
+                T::fma(-t_bdb6c, t_63c0b, T::fma(-t_f52e0, t_0cfa8, t_c9fdd * t_84e1f)),
             ),
         ),
     );
+    // ∂q̈1/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #e663abd5
+    let dqdd_dq_4 = t_ada1f.lane(0);
     // ∂q̈1/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #e1a828bc
-    let dqdd_dq_5 = t_d230d.lane(0);
+    let dqdd_dq_5 = t_ada1f.lane(1);
     // ∂q̈1/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #caf1ebdc
-    let dqdd_dq_6 = t_d230d.lane(1);
+    let dqdd_dq_6 = t_0575e.lane(0);
     // ∂q̈2/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #88201fb9
-    let dqdd_dq_7 = t_f08b8.lane(0);
+    let dqdd_dq_7 = t_c7161.lane(3);
     // ∂q̈2/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #11d2f2fe
-    let dqdd_dq_8 = t_f08b8.lane(1);
+    let dqdd_dq_8 = t_55e03.lane(0);
     // ∂q̈2/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #daf967a2
-    let dqdd_dq_9 = t_f3a9b.lane(0);
+    let dqdd_dq_9 = t_55e03.lane(1);
     // ∂q̈2/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #30876bfd
-    let dqdd_dq_10 = t_f3a9b.lane(1);
+    let dqdd_dq_10 = t_f52e0.lane(0);
     // ∂q̈2/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #8c981991
-    let dqdd_dq_11 = t_6428f.lane(0);
+    let dqdd_dq_11 = t_f52e0.lane(1);
     // ∂q̈2/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #32e5c8ab
-    let dqdd_dq_12 = t_6428f.lane(1);
+    let dqdd_dq_12 = t_c7161.lane(0);
     // ∂q̈3/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #88201fb9
-    let dqdd_dq_13 = t_0d239.lane(0);
+    let dqdd_dq_13 = t_617d9.lane(3);
     // ∂q̈3/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #4b30887a
-    let dqdd_dq_14 = t_0d239.lane(1);
+    let dqdd_dq_14 = t_3e55f.lane(0);
     // ∂q̈3/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #da1a8942
-    let dqdd_dq_15 = t_757f9.lane(0);
+    let dqdd_dq_15 = t_3e55f.lane(1);
     // ∂q̈3/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #1433205a
-    let dqdd_dq_16 = t_757f9.lane(1);
+    let dqdd_dq_16 = t_bdb6c.lane(0);
     // ∂q̈3/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #de33a5b6
-    let dqdd_dq_17 = t_cb3b1.lane(0);
+    let dqdd_dq_17 = t_bdb6c.lane(1);
     // ∂q̈3/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #c976bbfc
-    let dqdd_dq_18 = t_cb3b1.lane(1);
+    let dqdd_dq_18 = t_617d9.lane(0);
     // ∂q̈4/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #88201fb9
-    let dqdd_dq_19 = t_354e5.lane(0);
+    let dqdd_dq_19 = t_30dc7.lane(3);
     // ∂q̈4/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #303e0e7b
-    let dqdd_dq_20 = t_354e5.lane(1);
+    let dqdd_dq_20 = t_a6d2d.lane(0);
     // ∂q̈4/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #af7f921b
-    let dqdd_dq_21 = t_02fc1.lane(0);
+    let dqdd_dq_21 = t_a6d2d.lane(1);
     // ∂q̈4/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #e76e3a8e
-    let dqdd_dq_22 = t_02fc1.lane(1);
+    let dqdd_dq_22 = t_6122e.lane(0);
     // ∂q̈4/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #d9723bd1
-    let dqdd_dq_23 = t_e9443.lane(0);
+    let dqdd_dq_23 = t_6122e.lane(1);
     // ∂q̈4/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #4af106f4
-    let dqdd_dq_24 = t_e9443.lane(1);
+    let dqdd_dq_24 = t_30dc7.lane(0);
     // ∂q̈5/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #88201fb9
-    let dqdd_dq_25 = t_ea019.lane(0);
+    let dqdd_dq_25 = t_ad477.lane(3);
     // ∂q̈5/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #bd0e524b
-    let dqdd_dq_26 = t_ea019.lane(1);
+    let dqdd_dq_26 = t_96a04.lane(0);
     // ∂q̈5/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #3ef7f2e7
-    let dqdd_dq_27 = t_0b22c.lane(0);
+    let dqdd_dq_27 = t_96a04.lane(1);
     // ∂q̈5/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #91b9ec67
-    let dqdd_dq_28 = t_0b22c.lane(1);
+    let dqdd_dq_28 = t_88a18.lane(0);
     // ∂q̈5/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #d9d96fa6
-    let dqdd_dq_29 = t_f5229.lane(0);
+    let dqdd_dq_29 = t_88a18.lane(1);
     // ∂q̈5/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #63e7441d
-    let dqdd_dq_30 = t_f5229.lane(1);
+    let dqdd_dq_30 = t_ad477.lane(0);
     // ∂q̈6/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #88201fb9
-    let dqdd_dq_31 = t_c4846.lane(0);
+    let dqdd_dq_31 = t_6cd8c.lane(3);
     // ∂q̈6/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #3e72242b
-    let dqdd_dq_32 = t_c4846.lane(1);
+    let dqdd_dq_32 = t_3e548.lane(0);
     // ∂q̈6/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #6b3bdb44
-    let dqdd_dq_33 = t_a56dd.lane(0);
+    let dqdd_dq_33 = t_3e548.lane(1);
     // ∂q̈6/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #995f2a6c
-    let dqdd_dq_34 = t_a56dd.lane(1);
+    let dqdd_dq_34 = t_44d37.lane(0);
     // ∂q̈6/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #9dbf4325
-    let dqdd_dq_35 = t_41446.lane(0);
+    let dqdd_dq_35 = t_44d37.lane(1);
     // ∂q̈6/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #7530d292
-    let dqdd_dq_36 = t_41446.lane(1);
+    let dqdd_dq_36 = t_6cd8c.lane(0);
     // ∂q̈1/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #5d9cceb5
-    let dqdd_dqd_1 = t_5333a.lane(2);
+    let dqdd_dqd_1 = t_5a481.lane(2);
     // ∂q̈1/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #f5bf3a99
-    let dqdd_dqd_2 = t_5333a.lane(3);
-    // ∂q̈1/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #48949be1
-    let dqdd_dqd_3 = t_155da.lane(2);
+    let dqdd_dqd_2 = t_5a481.lane(3);
+    // ∂q̈1/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #d3126bb4
+    let dqdd_dqd_3 = t_ada1f.lane(2);
     // ∂q̈1/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #d372eceb
-    let dqdd_dqd_4 = t_155da.lane(3);
+    let dqdd_dqd_4 = t_ada1f.lane(3);
     // ∂q̈1/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #dfc9ec51
-    let dqdd_dqd_5 = t_d230d.lane(2);
+    let dqdd_dqd_5 = t_0575e.lane(1);
     // ∂q̈1/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #b317f69d
-    let dqdd_dqd_6 = t_d230d.lane(3);
+    let dqdd_dqd_6 = t_0575e.lane(2);
     // ∂q̈2/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #195508da
-    let dqdd_dqd_7 = t_f08b8.lane(2);
+    let dqdd_dqd_7 = t_55e03.lane(2);
     // ∂q̈2/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #9661a744
-    let dqdd_dqd_8 = t_f08b8.lane(3);
-    // ∂q̈2/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #ad73c28a
-    let dqdd_dqd_9 = t_f3a9b.lane(2);
+    let dqdd_dqd_8 = t_55e03.lane(3);
+    // ∂q̈2/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #7b6397b0
+    let dqdd_dqd_9 = t_f52e0.lane(2);
     // ∂q̈2/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #11b93c5d
-    let dqdd_dqd_10 = t_f3a9b.lane(3);
+    let dqdd_dqd_10 = t_f52e0.lane(3);
     // ∂q̈2/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #4db2e565
-    let dqdd_dqd_11 = t_6428f.lane(2);
+    let dqdd_dqd_11 = t_c7161.lane(1);
     // ∂q̈2/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #1e8dfd82
-    let dqdd_dqd_12 = t_6428f.lane(3);
+    let dqdd_dqd_12 = t_c7161.lane(2);
     // ∂q̈3/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #cf571f9e
-    let dqdd_dqd_13 = t_0d239.lane(2);
+    let dqdd_dqd_13 = t_3e55f.lane(2);
     // ∂q̈3/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #fe01ffa0
-    let dqdd_dqd_14 = t_0d239.lane(3);
-    // ∂q̈3/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #586f1e48
-    let dqdd_dqd_15 = t_757f9.lane(2);
+    let dqdd_dqd_14 = t_3e55f.lane(3);
+    // ∂q̈3/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #db8d3d9c
+    let dqdd_dqd_15 = t_bdb6c.lane(2);
     // ∂q̈3/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #3264deb1
-    let dqdd_dqd_16 = t_757f9.lane(3);
+    let dqdd_dqd_16 = t_bdb6c.lane(3);
     // ∂q̈3/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #57270290
-    let dqdd_dqd_17 = t_cb3b1.lane(2);
+    let dqdd_dqd_17 = t_617d9.lane(1);
     // ∂q̈3/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #b95e62cd
-    let dqdd_dqd_18 = t_cb3b1.lane(3);
+    let dqdd_dqd_18 = t_617d9.lane(2);
     // ∂q̈4/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #452a8359
-    let dqdd_dqd_19 = t_354e5.lane(2);
+    let dqdd_dqd_19 = t_a6d2d.lane(2);
     // ∂q̈4/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #0e39a59d
-    let dqdd_dqd_20 = t_354e5.lane(3);
-    // ∂q̈4/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #e7d2943d
-    let dqdd_dqd_21 = t_02fc1.lane(2);
+    let dqdd_dqd_20 = t_a6d2d.lane(3);
+    // ∂q̈4/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #a1094e19
+    let dqdd_dqd_21 = t_6122e.lane(2);
     // ∂q̈4/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #0db0ccd9
-    let dqdd_dqd_22 = t_02fc1.lane(3);
+    let dqdd_dqd_22 = t_6122e.lane(3);
     // ∂q̈4/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #e80e9b1e
-    let dqdd_dqd_23 = t_e9443.lane(2);
+    let dqdd_dqd_23 = t_30dc7.lane(1);
     // ∂q̈4/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #166d9965
-    let dqdd_dqd_24 = t_e9443.lane(3);
+    let dqdd_dqd_24 = t_30dc7.lane(2);
     // ∂q̈5/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #0add7c34
-    let dqdd_dqd_25 = t_ea019.lane(2);
+    let dqdd_dqd_25 = t_96a04.lane(2);
     // ∂q̈5/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #514aa0c9
-    let dqdd_dqd_26 = t_ea019.lane(3);
-    // ∂q̈5/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #81e126f7
-    let dqdd_dqd_27 = t_0b22c.lane(2);
+    let dqdd_dqd_26 = t_96a04.lane(3);
+    // ∂q̈5/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #277c72a3
+    let dqdd_dqd_27 = t_88a18.lane(2);
     // ∂q̈5/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #7717e453
-    let dqdd_dqd_28 = t_0b22c.lane(3);
+    let dqdd_dqd_28 = t_88a18.lane(3);
     // ∂q̈5/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #ac63638d
-    let dqdd_dqd_29 = t_f5229.lane(2);
+    let dqdd_dqd_29 = t_ad477.lane(1);
     // ∂q̈5/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #4d872a1c
-    let dqdd_dqd_30 = t_f5229.lane(3);
+    let dqdd_dqd_30 = t_ad477.lane(2);
     // ∂q̈6/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #2e7af30e
-    let dqdd_dqd_31 = t_c4846.lane(2);
+    let dqdd_dqd_31 = t_3e548.lane(2);
     // ∂q̈6/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #699a10b2
-    let dqdd_dqd_32 = t_c4846.lane(3);
-    // ∂q̈6/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #b6f97929
-    let dqdd_dqd_33 = t_a56dd.lane(2);
+    let dqdd_dqd_32 = t_3e548.lane(3);
+    // ∂q̈6/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #de8652ff
+    let dqdd_dqd_33 = t_44d37.lane(2);
     // ∂q̈6/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #666ea51b
-    let dqdd_dqd_34 = t_a56dd.lane(3);
+    let dqdd_dqd_34 = t_44d37.lane(3);
     // ∂q̈6/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #1d072cac
-    let dqdd_dqd_35 = t_41446.lane(2);
+    let dqdd_dqd_35 = t_6cd8c.lane(1);
     // ∂q̈6/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #fed03438
-    let dqdd_dqd_36 = t_41446.lane(3);
-    let t_4cc36 = T::fma(t_0cfa8, t_58f66, -t_a562f);
-    let t_eb199 = T::fma(-t_4cc36, t_da49f, T::fma(t_0cfa8, t_713ec, -t_8503a));
-    let t_67e80 = T::fma(
-        -t_eb199,
-        t_2ca19,
-        T::fma(-t_4cc36, t_5bfa5, T::fma(t_0cfa8, t_d8c29, -t_a73ee)),
+    let dqdd_dqd_36 = t_6cd8c.lane(2);
+    let t_ab0d3 = T::fma(t_0cfa8, t_58f66, -t_63c0b);
+    let t_88935 = T::fma(-t_ab0d3, t_5b3ce, T::fma(t_0cfa8, t_713ec, -t_6c618));
+    let t_6a8ed = T::fma(
+        -t_88935,
+        t_3af4d,
+        T::fma(-t_ab0d3, t_3f89a, T::fma(t_0cfa8, t_a3378, -t_786a6)),
     );
-    let t_9cde7 = T::fma(
-        -t_67e80,
-        t_74761,
+    let t_513f0 = T::fma(
+        -t_6a8ed,
+        t_542db,
         T::fma(
-            -t_eb199,
-            t_8093c,
-            T::fma(-t_4cc36, t_a4ae0, T::fma(t_0cfa8, t_2206d, -t_b68f2)),
+            -t_88935,
+            t_adaea,
+            T::fma(-t_ab0d3, t_a4ae0, T::fma(t_0cfa8, t_2206d, -t_b68f2)),
         ),
     );
     // (M⁻¹)11: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #ca344a17
     let minv_1 = (T::fma(
-        t_05f89,
-        t_9cde7 * t_9cde7,
+        t_48fc9,
+        t_513f0 * t_513f0,
         T::fma(
-            t_6aa48,
-            t_67e80 * t_67e80,
+            t_01531,
+            t_6a8ed * t_6a8ed,
             T::fma(
-                t_19b4c,
-                t_eb199 * t_eb199,
+                t_4e65f,
+                t_88935 * t_88935,
                 T::fma(
                     t_a5a7b,
-                    t_4cc36 * t_4cc36,
+                    t_ab0d3 * t_ab0d3,
                     T::fma(t_94590 * t_802d0, t_c9fdd * t_c9fdd, t_c9fdd),
                 ),
             ),
@@ -3602,112 +3459,112 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     ))
         .lane(0);
     let t_35026 = t_a5a7b * t_58f66;
-    let t_8d345 = T::fma(t_58f66, t_da49f, -t_713ec);
-    let t_12167 = t_19b4c * t_eb199;
-    let t_be9d0 = T::fma(-t_8d345, t_2ca19, T::fma(t_58f66, t_5bfa5, -t_d8c29));
-    let t_0a226 = t_6aa48 * t_67e80;
-    let t_e581d = T::fma(
-        -t_be9d0,
-        t_74761,
-        T::fma(-t_8d345, t_8093c, T::fma(t_58f66, t_a4ae0, -t_2206d)),
+    let t_ae417 = T::fma(t_58f66, t_5b3ce, -t_713ec);
+    let t_6d0bd = t_4e65f * t_ae417;
+    let t_d876d = T::fma(-t_ae417, t_3af4d, T::fma(t_58f66, t_3f89a, -t_a3378));
+    let t_d1d7b = t_01531 * t_6a8ed;
+    let t_e887e = T::fma(
+        -t_d876d,
+        t_542db,
+        T::fma(-t_ae417, t_adaea, T::fma(t_58f66, t_a4ae0, -t_2206d)),
     );
-    let t_55693 = t_05f89 * t_9cde7;
+    let t_4de2a = t_48fc9 * t_513f0;
     // (M⁻¹)12: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #256914b1
     let minv_2 = (T::fma(
-        t_e581d,
-        t_55693,
+        t_e887e,
+        t_4de2a,
         T::fma(
-            t_be9d0,
-            t_0a226,
-            T::fma(t_8d345, t_12167, T::fma(-t_4cc36, t_35026, (-t_802d0) * t_0cfa8)),
+            t_d876d,
+            t_d1d7b,
+            T::fma(t_88935, t_6d0bd, T::fma(-t_ab0d3, t_35026, (-t_802d0) * t_0cfa8)),
         ),
     ))
         .lane(0);
-    let t_01a94 = t_19b4c * t_da49f;
-    let t_5236d = T::fma(t_da49f, t_2ca19, -t_5bfa5);
-    let t_d7b34 = T::fma(-t_5236d, t_74761, T::fma(t_da49f, t_8093c, -t_a4ae0));
+    let t_d7930 = t_4e65f * t_5b3ce;
+    let t_9185f = T::fma(t_5b3ce, t_3af4d, -t_3f89a);
+    let t_61ae2 = T::fma(-t_9185f, t_542db, T::fma(t_5b3ce, t_adaea, -t_a4ae0));
     // (M⁻¹)13: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #402107da
     let minv_3 = (T::fma(
-        t_d7b34,
-        t_55693,
-        T::fma(t_5236d, t_0a226, T::fma(-t_eb199, t_01a94, t_a5a7b * t_4cc36)),
+        t_61ae2,
+        t_4de2a,
+        T::fma(t_9185f, t_d1d7b, T::fma(-t_88935, t_d7930, t_a5a7b * t_ab0d3)),
     ))
         .lane(0);
-    let t_7e7b9 = t_6aa48 * t_2ca19;
-    let t_da1a9 = T::fma(t_2ca19, t_74761, -t_8093c);
+    let t_57ad8 = t_01531 * t_3af4d;
+    let t_c5ff3 = T::fma(t_3af4d, t_542db, -t_adaea);
     // (M⁻¹)14: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #1f27dbb3
-    let minv_4 = (T::fma(t_da1a9, t_55693, T::fma(-t_67e80, t_7e7b9, t_12167))).lane(0);
+    let minv_4 = (T::fma(t_c5ff3, t_4de2a, T::fma(-t_6a8ed, t_57ad8, t_4e65f * t_88935)))
+        .lane(0);
     // (M⁻¹)15: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #bebd6137
-    let minv_5 = (T::fma(-t_9cde7, t_322fb, t_0a226)).lane(0);
+    let minv_5 = (T::fma(-t_513f0, t_29d33, t_d1d7b)).lane(0);
     // (M⁻¹)16: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #55f21f5d
-    let minv_6 = t_55693.lane(0);
+    let minv_6 = t_4de2a.lane(0);
     // (M⁻¹)22: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #0095f0d5
     let minv_7 = (T::fma(
-        t_05f89,
-        t_e581d * t_e581d,
+        t_48fc9,
+        t_e887e * t_e887e,
         T::fma(
-            t_6aa48,
-            t_be9d0 * t_be9d0,
+            t_01531,
+            t_d876d * t_d876d,
             T::fma(
-                t_19b4c,
-                t_8d345 * t_8d345,
+                t_4e65f,
+                t_ae417 * t_ae417,
                 T::fma(t_e4e7e * t_a5a7b, t_802d0 * t_802d0, t_802d0),
             ),
         ),
     ))
         .lane(0);
-    let t_31732 = t_6aa48 * t_be9d0;
-    let t_7d714 = t_05f89 * t_e581d;
+    let t_77430 = t_01531 * t_d876d;
+    let t_c897f = t_48fc9 * t_e887e;
     // (M⁻¹)23: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #1ed07518
     let minv_8 = (T::fma(
-        t_d7b34,
-        t_7d714,
-        T::fma(t_5236d, t_31732, T::fma(-t_8d345, t_01a94, -t_35026)),
+        t_61ae2,
+        t_c897f,
+        T::fma(t_9185f, t_77430, T::fma(-t_ae417, t_d7930, -t_35026)),
     ))
         .lane(0);
     // (M⁻¹)24: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #78af3b0d
-    let minv_9 = (T::fma(t_da1a9, t_7d714, T::fma(-t_be9d0, t_7e7b9, t_19b4c * t_8d345)))
-        .lane(0);
+    let minv_9 = (T::fma(t_c5ff3, t_c897f, T::fma(-t_d876d, t_57ad8, t_6d0bd))).lane(0);
     // (M⁻¹)25: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #8ba7e267
-    let minv_10 = (T::fma(-t_e581d, t_322fb, t_31732)).lane(0);
+    let minv_10 = (T::fma(-t_e887e, t_29d33, t_77430)).lane(0);
     // (M⁻¹)26: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #218581e8
-    let minv_11 = t_7d714.lane(0);
+    let minv_11 = t_c897f.lane(0);
     // (M⁻¹)33: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #268f6f57
     let minv_12 = (T::fma(
-        t_05f89,
-        t_d7b34 * t_d7b34,
+        t_48fc9,
+        t_61ae2 * t_61ae2,
         T::fma(
-            t_6aa48,
-            t_5236d * t_5236d,
-            T::fma(t_91373 * t_19b4c, t_a5a7b * t_a5a7b, t_a5a7b),
+            t_01531,
+            t_9185f * t_9185f,
+            T::fma(t_53eab * t_4e65f, t_a5a7b * t_a5a7b, t_a5a7b),
         ),
     ))
         .lane(0);
-    let t_99795 = t_05f89 * t_d7b34;
+    let t_c8672 = t_48fc9 * t_61ae2;
     // (M⁻¹)34: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #0ebd835f
-    let minv_13 = (T::fma(t_da1a9, t_99795, T::fma(-t_5236d, t_7e7b9, -t_01a94)))
+    let minv_13 = (T::fma(t_c5ff3, t_c8672, T::fma(-t_9185f, t_57ad8, -t_d7930)))
         .lane(0);
     // (M⁻¹)35: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #09e8385b
-    let minv_14 = (T::fma(-t_d7b34, t_322fb, t_6aa48 * t_5236d)).lane(0);
+    let minv_14 = (T::fma(-t_61ae2, t_29d33, t_01531 * t_9185f)).lane(0);
     // (M⁻¹)36: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #44c7008c
-    let minv_15 = t_99795.lane(0);
+    let minv_15 = t_c8672.lane(0);
     // (M⁻¹)44: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #107f7049
     let minv_16 = (T::fma(
-        t_05f89,
-        t_da1a9 * t_da1a9,
-        T::fma(t_178d3 * t_6aa48, t_19b4c * t_19b4c, t_19b4c),
+        t_48fc9,
+        t_c5ff3 * t_c5ff3,
+        T::fma(t_2a880 * t_01531, t_4e65f * t_4e65f, t_4e65f),
     ))
         .lane(0);
     // (M⁻¹)45: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #baa900d5
-    let minv_17 = (T::fma(-t_da1a9, t_322fb, -t_7e7b9)).lane(0);
+    let minv_17 = (T::fma(-t_c5ff3, t_29d33, -t_57ad8)).lane(0);
     // (M⁻¹)46: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #f59a9490
-    let minv_18 = (t_05f89 * t_da1a9).lane(0);
+    let minv_18 = (t_48fc9 * t_c5ff3).lane(0);
     // (M⁻¹)55: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #425e9eed
-    let minv_19 = (T::fma(t_a40e5 * t_05f89, t_6aa48 * t_6aa48, t_6aa48)).lane(0);
+    let minv_19 = (T::fma(t_84f56 * t_48fc9, t_01531 * t_01531, t_01531)).lane(0);
     // (M⁻¹)56: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #2ff38e2b
-    let minv_20 = (-t_322fb).lane(0);
+    let minv_20 = (-t_29d33).lane(0);
     // (M⁻¹)66: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #d5749c80
-    let minv_21 = t_05f89.lane(0);
+    let minv_21 = t_48fc9.lane(0);
     // pivot D_1 of the LDLᵀ of the composite-body M · value #e250306d
     let d_1 = t_0242b.lane(0);
     // pivot D_2 of the LDLᵀ of the composite-body M · value #f5c72d01
@@ -3715,11 +3572,11 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     // pivot D_3 of the LDLᵀ of the composite-body M · value #12babd75
     let d_3 = t_5e3f4.lane(0);
     // pivot D_4 of the LDLᵀ of the composite-body M · value #05cff317
-    let d_4 = t_ef12a.lane(0);
+    let d_4 = t_e7fc7.lane(0);
     // pivot D_5 of the LDLᵀ of the composite-body M · value #ba389d36
-    let d_5 = t_e908d.lane(0);
+    let d_5 = t_4534c.lane(0);
     // pivot D_6 of the LDLᵀ of the composite-body M · value #30f4448d
-    let d_6 = t_35631.lane(0);
+    let d_6 = t_761a7.lane(0);
     ForwardDynamicsDerivativesPhysical {
         qdd: [qdd_1, qdd_2, qdd_3, qdd_4, qdd_5, qdd_6],
         dqdd_dq: [

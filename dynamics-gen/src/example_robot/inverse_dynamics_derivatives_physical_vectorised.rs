@@ -6,11 +6,12 @@ use crate::raw::InverseDynamicsDerivatives;
 /// ∂τ/∂q and ∂τ/∂q̇ of inverse dynamics, as
 /// [`inverse_dynamics_derivatives_physical`](super::inverse_dynamics_derivatives_physical::inverse_dynamics_derivatives_physical)
 /// gives them, computed four directions at a time in the lanes of [`crate::F64x4`]: the
-/// tangents of the model's Newton–Euler recursion along q1, q2, q̇1, q̇2, then along q3, q4,
-/// q̇3, q̇4, then q5, q6, q̇5, q̇6, with the recursion itself computed once (in every lane).
-/// About 40 % fewer instructions than one direction at a time where `F64x4` is one
-/// AVX register; without AVX it is two SSE2 registers, and the one-direction function is
-/// the faster. Branch-free and allocation-free; NaN or infinite inputs propagate.
+/// tangents of the model's Newton–Euler recursion along the groups
+/// q2, q3, q̇1, q̇2; q4, q5, q̇3, q̇4; q6, q̇5, q̇6, q1 (one register each),
+/// with the recursion itself computed once (in every lane). Fewer instructions than one
+/// direction at a time where `F64x4` is one AVX register; without AVX it is two SSE2
+/// registers, and the one-direction function is the faster. Branch-free and
+/// allocation-free; NaN or infinite inputs propagate.
 #[must_use]
 pub fn inverse_dynamics_derivatives_physical_vectorised(
     q: &[f64; 6],
@@ -24,12 +25,12 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
     let (s, c) = <f64 as super::Real>::sin_cos6(q);
     let [_s1, s2, s3, s4, s5, s6] = s.map(T::splat);
     let [_c1, c2, c3, c4, c5, c6] = c.map(T::splat);
-    let lane0 = T::from_array([1.0, 0.0, 0.0, 0.0]);
-    let lane1 = T::from_array([0.0, 0.0, 1.0, 0.0]);
-    let lane2 = T::from_array([0.0, 1.0, 0.0, 0.0]);
-    let lane3 = T::from_array([0.0, 0.0, 0.0, 1.0]);
-    let lane4 = T::from_array([0.0, -1.0, 0.0, 0.0]);
-    let lane5 = T::from_array([0.0, 0.0, 0.0, -1.0]);
+    let lane0 = T::from_array([0.0, 0.0, 1.0, 0.0]);
+    let lane1 = T::from_array([1.0, 0.0, 0.0, 0.0]);
+    let lane2 = T::from_array([0.0, 0.0, 0.0, 1.0]);
+    let lane3 = T::from_array([-1.0, 1.0, 0.0, 0.0]);
+    let lane4 = T::from_array([0.0, 0.0, 0.0, -1.0]);
+    let lane5 = T::from_array([0.0, 1.0, 0.0, 0.0]);
     let k0_00002 = T::splat(0.00002);
     let k0_00004 = T::splat(0.00004);
     let k0_000044999999999999996 = T::splat(0.000044999999999999996);
@@ -62,6 +63,7 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
     let k0_05 = T::splat(0.05);
     let k0_052000000000000005 = T::splat(0.052000000000000005);
     let k0_06 = T::splat(0.06);
+    let k0_063 = T::splat(0.063);
     let k0_07 = T::splat(0.07);
     let k0_08 = T::splat(0.08);
     let k0_093 = T::splat(0.093);
@@ -101,212 +103,179 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
     let k12 = T::splat(12.0);
     let k25 = T::splat(25.0);
     let k40 = T::splat(40.0);
-    let t_81827 = qd1 * s2;
-    let t_c7a1f = k0_008 * qd2;
-    let t_e8ab2 = T::fma(-lane2, t_81827, lane1 * c2);
     let t_e003f = T::fma(s2, s3, c2 * c3);
-    let t_e8c41 = qd3 * c4;
     let t_2aa3b = T::fma(c2, s3, (-s2) * c3);
-    let t_64465 = T::fma(-s2, t_2aa3b, c2 * t_e003f);
-    let t_4cfe0 = qd1 * t_64465;
-    let t_5087f = s4 * t_4cfe0;
-    let t_1c454 = t_e8c41 + qd5 + t_5087f;
-    let t_b820a = T::fma(c4, t_4cfe0, (-qd3) * s4);
     let t_0128c = T::fma(-c2, t_2aa3b, (-s2) * t_e003f);
     let t_6765f = qd1 * t_0128c;
     let t_5ac7d = qd4 + t_6765f;
-    let t_220d7 = T::fma(-s5, t_5ac7d, (-c5) * t_b820a);
-    let t_410ee = T::fma(-s6, t_220d7, c6 * t_1c454);
-    let t_01dce = qd1 * c2;
-    let t_d0fc2 = T::fma(-lane2, t_01dce, (-lane1) * s2);
-    let t_2774f = T::fma(-lane4, t_4cfe0, T::fma(-t_2aa3b, t_e8ab2, t_e003f * t_d0fc2));
-    let t_9e60b = c5 * t_2774f;
-    let t_e1bb4 = -lane5 - lane3;
-    let t_b1b1e = T::fma(lane4, t_6765f, T::fma(t_2aa3b, t_d0fc2, t_e003f * t_e8ab2));
-    let t_47485 = T::fma(c4, t_b1b1e, s4 * t_e1bb4);
-    let t_0f10a = s5 * t_47485;
-    let t_e3055 = t_9e60b - t_0f10a;
-    let t_44612 = c4 * t_e1bb4;
-    let t_b57cc = s4 * t_b1b1e;
-    let t_4fa6f = -t_44612 + t_b57cc;
-    let t_480ad = T::fma(-s5, t_2774f, (-c5) * t_47485);
-    let t_e7799 = T::fma(-s6, t_480ad, c6 * t_4fa6f);
-    let t_2023c = s5 * t_b820a;
     let t_fa366 = c5 * t_5ac7d;
-    let t_9941a = qd6 - t_2023c + t_fa366;
-    let t_a6b25 = qd6 * t_e7799;
+    let t_4cfe0 = qd1 * T::fma(-s2, t_2aa3b, c2 * t_e003f);
+    let t_b820a = T::fma(c4, t_4cfe0, (-qd3) * s4);
+    let t_2023c = s5 * t_b820a;
+    let t_1336f = -t_fa366 + t_2023c;
+    let t_96a41 = -k0_009999999999999998 * t_1336f;
+    let t_e8c41 = qd3 * c4;
+    let t_5087f = s4 * t_4cfe0;
+    let t_1c454 = t_e8c41 + qd5 + t_5087f;
+    let t_fe542 = k0_0003 * t_1c454;
+    let t_0b09a = -k2 * t_fe542;
+    let t_e2814 = k0_03 * t_1336f;
+    let t_220d7 = T::fma(-s5, t_5ac7d, (-c5) * t_b820a);
+    let t_f3819 = k0_0003 * t_220d7;
+    let t_aa6de = T::fma(s6, t_1c454, c6 * t_220d7);
+    let t_420c5 = T::fma(-lane1, t_aa6de, lane5 * c6);
+    let t_603b5 = qd6 + t_fa366 - t_2023c;
+    let t_097cb = qd6 * t_420c5;
+    let t_169bd = qdd3 * c4;
+    let t_81827 = qd1 * s2;
+    let t_4ea92 = T::fma(-qd2, t_81827, qdd1 * c2);
+    let t_a3986 = t_4ea92 * t_e003f;
     let t_6916c = qdd1 * s2;
     let t_261eb = qd1 * c2 * qd2;
     let t_aa6c3 = -t_6916c - t_261eb;
-    let t_cc457 = t_aa6c3 * t_e003f;
-    let t_4ea92 = T::fma(-qd2, t_81827, qdd1 * c2);
-    let t_e94b2 = -t_4ea92 * t_2aa3b;
-    let t_9dc6f = lane4 * (t_cc457 + t_e94b2);
-    let t_ad5d4 = qd1 * lane3;
-    let t_07767 = T::fma(-lane2, qdd1, -t_ad5d4);
-    let t_c4e3a = T::fma(s2, t_07767, qd2 * t_d0fc2);
-    let t_fc554 = t_e003f * t_c4e3a;
-    let t_8eccc = qd2 * t_e8ab2;
-    let t_026ca = c2 * t_07767;
-    let t_8f9bd = -t_8eccc + t_026ca;
-    let t_ef15b = t_2aa3b * t_8f9bd;
+    let t_a32e5 = t_aa6c3 * t_2aa3b;
     let t_df17e = -qd2 + qd3;
-    let t_a83d1 = t_df17e * t_2774f;
-    let t_92e06 = lane5 * t_6765f;
-    let t_10d9b = t_9dc6f + t_fc554 + t_ef15b + t_a83d1 + t_92e06;
-    let t_f93ff = s4 * t_10d9b;
-    let t_509e2 = qd4 * t_47485;
-    let t_ce851 = t_f93ff + t_509e2;
-    let t_7dbf8 = s6 * t_ce851;
-    let t_c3bd3 = c4 * t_10d9b;
-    let t_2a38f = t_44612 - t_b57cc;
-    let t_92da2 = qd4 * t_2a38f;
-    let t_5d0ac = t_c3bd3 + t_92da2;
-    let t_a3986 = t_4ea92 * t_e003f;
-    let t_6cb7c = t_2aa3b * t_aa6c3;
-    let t_b2106 = -lane4 * (t_a3986 + t_6cb7c);
-    let t_9d58e = t_e003f * t_8f9bd;
-    let t_bd9fb = -t_2aa3b * t_c4e3a;
-    let t_305b8 = -t_df17e * t_b1b1e;
-    let t_53c35 = -lane5 * t_4cfe0;
-    let t_5220a = t_b2106 + t_9d58e + t_bd9fb + t_305b8 + t_53c35;
-    let t_9bea4 = -t_9e60b + t_0f10a;
-    let t_74dc6 = T::fma(qd5, t_9bea4, T::fma(-s5, t_5220a, (-c5) * t_5d0ac));
-    let t_8497f = c6 * t_74dc6;
-    let t_d2c2d = T::fma(
-        t_e7799,
-        t_9941a,
-        T::fma(t_410ee, t_e3055, -t_a6b25 - t_7dbf8 - t_8497f),
-    );
-    let t_127b5 = lane3 + lane5;
-    let t_12350 = qd3 * t_127b5;
-    let t_b371f = -k9_80665 * s2;
-    let t_b7ded = qd1 * qd1;
-    let t_ae2c2 = k0_26 * t_b7ded;
-    let t_dd67b = lane2 * T::fma(-c2, t_ae2c2, t_b371f);
-    let t_1d15e = qd2 * lane3;
-    let t_f0577 = -k0_52 * lane1;
-    let t_bc426 = k0_68 * t_d0fc2;
-    let t_fb1a9 = T::fma(
-        T::fma(k2, t_bc426, t_f0577),
-        t_81827,
-        T::fma(-k1_36, t_1d15e, t_dd67b),
-    );
-    let t_a4d10 = t_e003f * t_fb1a9;
+    let t_1dfc7 = T::fma(t_df17e, t_6765f, t_a3986 + t_a32e5);
+    let t_8d79e = s4 * t_1dfc7;
+    let t_b1c35 = qd4 * t_b820a;
+    let t_20331 = t_169bd + qdd5 + t_8d79e + t_b1c35;
+    let t_43bf0 = c6 * t_20331;
+    let t_483c3 = qdd3 * s4;
+    let t_40978 = c4 * t_1dfc7;
+    let t_eb9ea = -t_e8c41 - t_5087f;
+    let t_46854 = qd4 * t_eb9ea;
+    let t_2df2a = -t_483c3 + t_40978 + t_46854;
+    let t_30ea3 = -c5 * t_2df2a;
+    let t_cc457 = t_aa6c3 * t_e003f;
+    let t_e94b2 = -t_4ea92 * t_2aa3b;
+    let t_49bfe = -t_df17e * t_4cfe0;
+    let t_c5d09 = t_cc457 + t_e94b2 + qdd4 + t_49bfe;
+    let t_02f17 = -s5 * t_c5d09;
+    let t_8936d = T::fma(qd5, t_1336f, t_30ea3 + t_02f17);
+    let t_5389c = -s6 * t_8936d;
+    let t_a68b1 = lane1 * (t_43bf0 + t_5389c);
+    let t_a0316 = lane5 * t_1336f;
+    let t_32297 = c6 * t_a0316;
+    let t_7ddb5 = T::fma(t_420c5, t_603b5, -t_097cb - t_a68b1 - t_32297);
+    let t_1fea2 = qd3 * qd3;
     let t_c26cb = k9_80665 * c2;
-    let t_06785 = -lane2 * T::fma(-s2, t_ae2c2, t_c26cb);
+    let t_b7ded = qd1 * qd1;
     let t_43952 = k0_68 * s2;
-    let t_36edb = T::fma(
-        qd1,
-        T::fma(-t_e8ab2, t_43952, c2 * (t_bc426 + t_f0577)),
-        t_06785,
-    );
-    let t_b1384 = t_2aa3b * t_36edb;
     let t_194c9 = t_b7ded * (-t_43952 - k0_26);
-    let t_0e557 = T::fma(c2, t_194c9, T::fma(k0_68, qdd2, t_b371f));
-    let t_49e14 = t_e003f * t_0e557;
     let t_49f78 = T::fma(s2, t_194c9, T::fma(-k0_68, qd2 * qd2, t_c26cb));
-    let t_3f8f7 = -t_2aa3b * t_49f78;
-    let t_4da04 = lane4 * (t_49e14 + t_3f8f7);
+    let t_322d2 = t_e003f * t_49f78;
+    let t_b371f = -k9_80665 * s2;
+    let t_0e557 = T::fma(c2, t_194c9, T::fma(k0_68, qdd2, t_b371f));
+    let t_fddd0 = t_2aa3b * t_0e557;
     let t_c42af = T::fma(-k0_035, t_6765f, k0_67 * t_4cfe0);
-    let t_0f401 = T::fma(-k0_035, t_2774f, k0_67 * t_b1b1e);
-    let t_2836c = T::fma(
-        t_0f401,
+    let t_e1b60 = T::fma(
+        t_c42af,
         t_6765f,
-        T::fma(t_2774f, t_c42af, T::fma(-k0_07, t_12350, t_a4d10 + t_b1384 + t_4da04)),
+        T::fma(-k0_035, t_1fea2, T::fma(-k0_67, qdd3, t_322d2 + t_fddd0)),
     );
-    let t_9f8f0 = s4 * t_2836c;
-    let t_f59f7 = t_01dce * lane3;
-    let t_3bdae = T::fma(
-        k0_67,
-        T::fma(-t_127b5, t_6765f, -t_92e06 - t_a83d1 - t_ef15b - t_fc554 - t_9dc6f),
+    let t_f2d33 = c4 * t_e1b60;
+    let t_1790c = k0_26 * qdd1;
+    let t_33daf = k0_67 * t_6765f;
+    let t_10595 = k0_035 * t_4cfe0;
+    let t_de32d = t_cc457 + t_e94b2 + t_49bfe;
+    let t_94714 = T::fma(
+        -k0_67,
+        t_1dfc7,
         T::fma(
             k0_035,
-            T::fma(-t_127b5, t_4cfe0, t_b2106 + t_9d58e + t_bd9fb + t_305b8 + t_53c35),
+            t_de32d,
             T::fma(
                 k0_68,
-                T::fma(-k2, t_8eccc, -t_f59f7 + t_026ca),
-                qd3 * T::fma(-k0_035, t_b1b1e, (-k0_67) * t_2774f),
+                T::fma(-k2, t_261eb, -t_6916c),
+                T::fma(qd3, -t_33daf - t_10595, -t_1790c),
             ),
         ),
     );
-    let t_9a2ef = c4 * t_3bdae;
-    let t_d8d29 = t_9f8f0 - t_9a2ef;
-    let t_b09df = c6 * t_d8d29;
-    let t_000af = c4 * t_2836c;
-    let t_9cce8 = s4 * t_3bdae;
-    let t_0d827 = t_000af + t_9cce8;
-    let t_3c73e = -k1_34 * t_12350;
-    let t_ebba9 = t_e003f * t_36edb;
-    let t_3fa9a = -t_2aa3b * t_fb1a9;
-    let t_322d2 = t_e003f * t_49f78;
-    let t_fddd0 = t_2aa3b * t_0e557;
-    let t_f5666 = -lane4 * (t_322d2 + t_fddd0);
-    let t_6ebbe = -t_b1b1e * t_c42af;
-    let t_eb207 = -t_0f401 * t_4cfe0;
-    let t_17547 = t_3c73e + t_ebba9 + t_3fa9a + t_f5666 + t_6ebbe + t_eb207;
-    let t_753f4 = T::fma(-s5, t_17547, (-c5) * t_0d827);
-    let t_a0fc4 = -s6 * t_753f4;
-    let t_fe608 = s5 * t_5d0ac;
-    let t_141d8 = c5 * t_5220a;
-    let t_ba6a7 = qd5 * t_480ad;
-    let t_8ecc0 = -t_fe608 + t_141d8 + t_ba6a7;
-    let t_9ac26 = t_8497f + t_7dbf8 + t_a6b25;
-    let t_acf75 = T::fma(s6, t_4fa6f, c6 * t_480ad);
+    let t_ac887 = s4 * t_94714;
+    let t_c36dd = t_f2d33 + t_ac887;
+    let t_36b1f = k0_035 * qdd3;
+    let t_535b3 = -k0_67 * t_1fea2;
+    let t_49e14 = t_e003f * t_0e557;
+    let t_3f8f7 = -t_2aa3b * t_49f78;
+    let t_7b142 = -t_c42af * t_4cfe0;
+    let t_bd1b7 = t_36b1f + t_535b3 + t_49e14 + t_3f8f7 + t_7b142;
+    let t_0b4cf = T::fma(-s5, t_bd1b7, (-c5) * t_c36dd);
+    let t_0382b = c6 * t_0b4cf;
+    let t_391ba = s4 * t_e1b60;
+    let t_24776 = c4 * t_94714;
+    let t_6c4b8 = t_391ba - t_24776;
+    let t_1bb6a = s6 * t_6c4b8;
+    let t_586ae = -lane1 * (t_0382b + t_1bb6a);
+    let t_4e279 = lane5 * t_220d7;
+    let t_410ee = T::fma(-s6, t_220d7, c6 * t_1c454);
+    let t_097fc = T::fma(lane0, t_410ee, t_32297 + t_a68b1 + t_097cb);
+    let t_17d75 = T::fma(lane1, t_410ee, lane5 * s6);
     let t_0bc8d = k0_01 * t_410ee;
-    let t_aa6de = T::fma(s6, t_1c454, c6 * t_220d7);
     let t_844fa = -k0_02 * t_aa6de;
     let t_7b5f5 = T::fma(k2, t_844fa, -t_0bc8d);
     let t_7c5fa = -k0_01 * t_aa6de;
-    let t_92e93 = -k0_08 * t_9941a;
-    let t_202f3 = t_7c5fa + t_92e93;
+    let t_75434 = -k0_08 * t_603b5;
+    let t_eaf70 = t_7c5fa + t_75434;
     let t_627c9 = k0_08 * t_410ee;
-    let t_4ba4a = -k0_02 * t_9941a;
-    let t_fe766 = T::fma(k2, t_4ba4a, -t_627c9);
-    let t_b6362 = T::fma(
-        -t_e3055,
-        t_fe766,
+    let t_838dd = -k0_02 * t_603b5;
+    let t_936d1 = T::fma(k2, t_838dd, -t_627c9);
+    let t_8959c = T::fma(
+        -lane0,
+        t_936d1,
         T::fma(
-            -t_e7799,
-            t_202f3,
+            -t_420c5,
+            t_eaf70,
             T::fma(
-                -t_acf75,
+                -t_17d75,
                 t_7b5f5,
                 T::fma(
                     -k0_08,
-                    t_9ac26,
-                    T::fma(k0_01, t_8ecc0, T::fma(k0_158, t_d2c2d, t_b09df + t_a0fc4)),
+                    t_097fc,
+                    T::fma(k0_01, t_4e279, T::fma(k0_158, t_7ddb5, t_586ae)),
                 ),
             ),
         ),
     );
-    let t_25345 = T::fma(-k2 * t_acf75, t_aa6de, (-k2 * t_e7799) * t_410ee);
-    let t_07093 = s5 * t_0d827;
-    let t_184e7 = c5 * t_17547;
-    let t_b7623 = c6 * t_ce851;
-    let t_85879 = -s6 * t_74dc6;
-    let t_3d339 = -qd6 * t_acf75;
-    let t_0fa83 = t_b7623 + t_85879 + t_3d339;
-    let t_9fbba = k0_01 * t_9941a;
+    let t_e17b9 = T::fma(-k2 * t_aa6de, t_17d75, (-k2 * t_420c5) * t_410ee);
+    let t_94e00 = -s6 * t_a0316;
+    let t_5473c = c6 * t_8936d;
+    let t_69b37 = s6 * t_20331;
+    let t_94827 = -lane1 * (t_5473c + t_69b37);
+    let t_31b52 = -qd6 * t_17d75;
+    let t_5520c = T::fma(-lane0, t_aa6de, t_94e00 + t_94827 + t_31b52);
+    let t_4e1af = k0_01 * t_603b5;
     let t_42685 = k0_08 * t_aa6de;
-    let t_722ad = T::fma(k2, t_42685, -t_9fbba);
-    let t_960f1 = T::fma(k2, t_627c9, -t_4ba4a);
+    let t_3904b = T::fma(k2, t_42685, -t_4e1af);
+    let t_7808f = T::fma(k2, t_627c9, -t_838dd);
     let t_2390b = k0_02 * t_410ee;
     let t_96cbd = t_2390b + t_7c5fa;
-    let t_6f2f2 = T::fma(
-        -t_e3055,
+    let t_ebf92 = T::fma(
+        -lane0,
         t_96cbd,
         T::fma(
-            -t_e7799,
-            t_960f1,
+            -t_420c5,
+            t_7808f,
             T::fma(
-                -t_acf75,
-                t_722ad,
-                T::fma(
-                    -k0_01,
-                    t_0fa83,
-                    T::fma(-k0_02, t_9ac26, T::fma(k0_158, t_25345, -t_07093 + t_184e7)),
-                ),
+                -t_17d75,
+                t_3904b,
+                T::fma(-k0_01, t_5520c, T::fma(-k0_02, t_097fc, k0_158 * t_e17b9)),
+            ),
+        ),
+    );
+    let t_c3880 = k0_0004 * t_aa6de;
+    let t_5a551 = k0_00045 * t_603b5;
+    let t_ffd7c = k0_00002 * t_aa6de;
+    let t_2d23b = k0_000044999999999999996 * t_603b5;
+    let t_f7362 = T::fma(
+        -k2,
+        t_2d23b,
+        T::fma(
+            k0_001,
+            t_410ee,
+            T::fma(
+                -k2,
+                t_5a551,
+                T::fma(-k0_020000000000000004, t_410ee, -t_c3880 - t_ffd7c),
             ),
         ),
     );
@@ -314,64 +283,47 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
     let t_d5ba5 = k0_00045 * t_410ee;
     let t_63fca = -k0_00004 * t_aa6de;
     let t_d16e7 = k0_000044999999999999996 * t_410ee;
-    let t_c2b1b = T::fma(
+    let t_39e96 = T::fma(
         k2,
         t_d16e7,
         T::fma(
             k0_001,
-            t_9941a,
+            t_603b5,
             T::fma(
                 k2,
                 t_d5ba5,
-                T::fma(-k0_020000000000000004, t_9941a, t_eea00 + t_63fca),
+                T::fma(-k0_020000000000000004, t_603b5, t_eea00 + t_63fca),
             ),
         ),
     );
     let t_fe3d8 = -k0_001 * t_410ee;
-    let t_3ae6e = k0_0004 * t_9941a;
+    let t_fef4d = k0_0004 * t_603b5;
     let t_d84f3 = -k0_00004 * t_410ee;
-    let t_1cb83 = k0_00002 * t_9941a;
-    let t_3666a = t_fe3d8 - t_3ae6e + t_d84f3 - t_1cb83;
-    let t_c3880 = k0_0004 * t_aa6de;
-    let t_f08c2 = k0_00045 * t_9941a;
-    let t_ffd7c = k0_00002 * t_aa6de;
-    let t_04fa7 = k0_000044999999999999996 * t_9941a;
-    let t_cebdc = T::fma(
-        -k2,
-        t_04fa7,
-        T::fma(
-            k0_001,
-            t_410ee,
-            T::fma(
-                -k2,
-                t_f08c2,
-                T::fma(-k0_020000000000000004, t_410ee, -t_c3880 - t_ffd7c),
-            ),
-        ),
-    );
-    let t_13104 = T::fma(k0_02, t_d2c2d, t_b09df + t_a0fc4);
-    let t_a2b9c = T::fma(
+    let t_48896 = k0_00002 * t_603b5;
+    let t_c74ba = t_fe3d8 - t_fef4d + t_d84f3 - t_48896;
+    let t_1fa93 = T::fma(k0_02, t_7ddb5, t_586ae);
+    let t_43217 = T::fma(
         -k0_02,
-        t_13104,
+        t_1fa93,
         T::fma(
-            t_e3055,
-            t_cebdc,
+            k0_00042,
+            t_5520c,
             T::fma(
-                -k0_0010400000000000001,
-                t_8ecc0,
+                t_17d75,
+                t_c74ba,
                 T::fma(
-                    k0_00042,
-                    t_0fa83,
+                    k0_042,
+                    t_097fc,
                     T::fma(
-                        t_acf75,
-                        t_3666a,
+                        t_420c5,
+                        t_39e96,
                         T::fma(
-                            k0_042,
-                            t_9ac26,
+                            -k0_0010400000000000001,
+                            t_4e279,
                             T::fma(
-                                t_e7799,
-                                t_c2b1b,
-                                k5 * T::fma(-k0_02, t_6f2f2, (-k0_238) * t_b6362),
+                                lane0,
+                                t_f7362,
+                                k5 * T::fma(-k0_02, t_ebf92, (-k0_238) * t_8959c),
                             ),
                         ),
                     ),
@@ -379,78 +331,75 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_029d8 = T::fma(
-        t_acf75,
-        t_9941a,
-        T::fma(t_aa6de, t_e3055, t_b7623 + t_85879 + t_3d339),
-    );
-    let t_a5425 = c6 * t_753f4;
-    let t_2bd91 = s6 * t_d8d29;
-    let t_10872 = t_2390b + t_92e93;
+    let t_aa44f = T::fma(t_17d75, t_603b5, t_94e00 + t_94827 + t_31b52);
+    let t_5e372 = c6 * t_6c4b8;
+    let t_ac028 = -s6 * t_0b4cf;
+    let t_17971 = lane1 * (t_5e372 + t_ac028);
+    let t_eadd4 = t_2390b + t_75434;
     let t_947c3 = T::fma(k2, t_0bc8d, -t_844fa);
-    let t_d9db0 = T::fma(k2, t_9fbba, -t_42685);
-    let t_2954b = T::fma(
-        -t_e3055,
-        t_d9db0,
+    let t_72ded = T::fma(k2, t_4e1af, -t_42685);
+    let t_24264 = T::fma(
+        -lane0,
+        t_72ded,
         T::fma(
-            -t_e7799,
+            -t_420c5,
             t_947c3,
             T::fma(
-                -t_acf75,
-                t_10872,
+                -t_17d75,
+                t_eadd4,
                 T::fma(
                     k0_02,
-                    t_8ecc0,
-                    T::fma(k0_08, t_0fa83, T::fma(k0_158, t_029d8, t_a5425 + t_2bd91)),
+                    t_4e279,
+                    T::fma(k0_08, t_5520c, T::fma(k0_158, t_aa44f, t_17971)),
                 ),
             ),
         ),
     );
+    let t_de0e8 = k0_010000000000000002 * t_aa6de;
+    let t_d3258 = k0_0004 * t_410ee;
+    let t_2a0ce = -k0_001 * t_603b5;
+    let t_e9324 = k0_00002 * t_410ee;
+    let t_7baa6 = -k0_00004 * t_603b5;
+    let t_ab21a = T::fma(
+        k2,
+        t_7baa6,
+        T::fma(k2, t_2a0ce, t_de0e8 + t_d3258 + t_eea00 + t_e9324),
+    );
     let t_f50b1 = k0_00045 * t_aa6de;
     let t_5562b = k0_000044999999999999996 * t_aa6de;
-    let t_51ecc = t_3ae6e + t_1cb83 - t_f50b1 - t_5562b;
-    let t_65fef = -k0_001 * t_9941a;
-    let t_17615 = T::fma(
+    let t_c1be2 = t_fef4d + t_48896 - t_f50b1 - t_5562b;
+    let t_cb115 = T::fma(
         -k2,
         t_63fca,
         T::fma(
             -k2,
             t_eea00,
-            T::fma(k0_010000000000000002, t_9941a, -t_d5ba5 + t_65fef - t_d16e7),
+            T::fma(k0_010000000000000002, t_603b5, -t_d5ba5 + t_2a0ce - t_d16e7),
         ),
     );
-    let t_de0e8 = k0_010000000000000002 * t_aa6de;
-    let t_d3258 = k0_0004 * t_410ee;
-    let t_e9324 = k0_00002 * t_410ee;
-    let t_d1cc5 = -k0_00004 * t_9941a;
-    let t_4b20f = T::fma(
-        k2,
-        t_d1cc5,
-        T::fma(k2, t_65fef, t_de0e8 + t_d3258 + t_eea00 + t_e9324),
-    );
-    let t_35c5e = T::fma(k0_02, t_029d8, t_a5425 + t_2bd91);
-    let t_5fdd6 = T::fma(
+    let t_2f1ad = T::fma(k0_02, t_aa44f, t_17971);
+    let t_037b1 = T::fma(
         k0_02,
-        t_35c5e,
+        t_2f1ad,
         T::fma(
-            t_e3055,
-            t_4b20f,
+            k0_052000000000000005,
+            t_5520c,
             T::fma(
-                k0_000495,
-                t_8ecc0,
+                t_17d75,
+                t_cb115,
                 T::fma(
-                    k0_052000000000000005,
-                    t_0fa83,
+                    k0_00042,
+                    t_097fc,
                     T::fma(
-                        t_acf75,
-                        t_17615,
+                        t_420c5,
+                        t_c1be2,
                         T::fma(
-                            k0_00042,
-                            t_9ac26,
+                            k0_000495,
+                            t_4e279,
                             T::fma(
-                                t_e7799,
-                                t_51ecc,
-                                k5 * T::fma(-k0_01, t_6f2f2, k0_238 * t_2954b),
+                                lane0,
+                                t_ab21a,
+                                k5 * T::fma(-k0_01, t_ebf92, k0_238 * t_24264),
                             ),
                         ),
                     ),
@@ -458,90 +407,525 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_a545b = t_fe608 - t_141d8 - t_ba6a7;
-    let t_70040 = k0_0003 * t_a545b;
-    let t_30ddf = t_2023c - t_fa366;
-    let t_b9745 = -k0_0006 * t_30ddf;
-    let t_fe542 = k0_0003 * t_1c454;
-    let t_b8701 = t_b9745 - t_fe542;
-    let t_5928b = -k0_0006 * t_220d7;
-    let t_4a292 = k0_0003 * t_30ddf;
-    let t_68c44 = T::fma(k2, t_4a292, T::fma(-k0_009999999999999998, t_1c454, t_5928b));
-    let t_f3819 = k0_0003 * t_220d7;
-    let t_e9cd1 = T::fma(
-        -k2,
-        t_fe542,
-        T::fma(-k0_009999999999999998, t_30ddf, -t_f3819),
-    );
-    let t_b7216 = T::fma(
-        t_4fa6f,
-        t_e9cd1,
+    let t_99d79 = -qd6 * t_aa6de;
+    let t_0b982 = T::fma(t_aa6de, t_603b5, t_43bf0 + t_5389c + t_99d79);
+    let t_288a3 = t_43bf0 + t_5389c + t_99d79;
+    let t_e72db = s5 * t_2df2a;
+    let t_cec82 = c5 * t_c5d09;
+    let t_5be0d = qd5 * t_220d7;
+    let t_0ff61 = qdd6 - t_e72db + t_cec82 + t_5be0d;
+    let t_bd7ca = -t_0bc8d + t_844fa;
+    let t_cb55f = t_4e1af - t_42685;
+    let t_c8b28 = T::fma(
+        -t_603b5,
+        t_cb55f,
         T::fma(
-            t_9bea4,
-            t_68c44,
+            t_410ee,
+            t_bd7ca,
             T::fma(
-                t_480ad,
-                t_b8701,
+                k0_02,
+                t_0ff61,
+                T::fma(k0_08, t_288a3, T::fma(k0_158, t_0b982, t_0382b + t_1bb6a)),
+            ),
+        ),
+    );
+    let t_b00f7 = -t_aa6de * t_aa6de - t_410ee * t_410ee;
+    let t_43440 = s5 * t_c36dd;
+    let t_78b5a = c5 * t_bd1b7;
+    let t_45079 = qd6 * t_410ee;
+    let t_6e9e6 = t_5473c + t_69b37 + t_45079;
+    let t_fe736 = -t_838dd + t_627c9;
+    let t_ac4ce = T::fma(
+        -t_410ee,
+        t_fe736,
+        T::fma(
+            t_aa6de,
+            t_cb55f,
+            T::fma(
+                -k0_01,
+                t_288a3,
+                T::fma(-k0_02, t_6e9e6, T::fma(k0_158, t_b00f7, -t_43440 + t_78b5a)),
+            ),
+        ),
+    );
+    let t_ae233 = k0_03 * t_603b5;
+    let t_dbfe9 = k0_003 * t_603b5;
+    let t_aada9 = T::fma(
+        k0_002,
+        t_aa6de,
+        T::fma(k0_04, t_aa6de, t_d3258 + t_2a0ce + t_e9324 + t_7baa6),
+    );
+    let t_5872d = T::fma(k0_02, t_0b982, t_0382b + t_1bb6a);
+    let t_e76e7 = T::fma(
+        k0_02,
+        t_5872d,
+        T::fma(
+            k0_000495,
+            t_0ff61,
+            T::fma(
+                k0_052000000000000005,
+                t_288a3,
                 T::fma(
-                    -k0_0006,
-                    t_ce851,
+                    k0_00042,
+                    t_6e9e6,
                     T::fma(
-                        k0_03,
-                        t_74dc6,
-                        T::fma(-s6, t_5fdd6, T::fma(c6, t_a2b9c, t_70040)),
+                        t_603b5,
+                        t_aada9,
+                        T::fma(
+                            t_aa6de,
+                            -t_d5ba5 - t_d16e7 - t_ae233 - t_eea00 - t_dbfe9 - t_63fca,
+                            k5 * T::fma(-k0_01, t_ac4ce, k0_238 * t_c8b28),
+                        ),
                     ),
                 ),
             ),
         ),
     );
-    let t_f5ba1 = -k0_02 * t_2954b;
-    let t_5db91 = k0_01 * t_b6362;
-    let t_ccff0 = T::fma(k2, t_d3258, T::fma(k2, t_e9324, t_65fef + t_d1cc5 - t_de0e8));
+    let t_41d48 = c6 * t_e76e7;
+    let t_70e81 = T::fma(t_410ee, t_603b5, -t_45079 - t_69b37 - t_5473c);
+    let t_74936 = T::fma(
+        -t_aa6de,
+        t_bd7ca,
+        T::fma(
+            t_603b5,
+            t_fe736,
+            T::fma(
+                -k0_08,
+                t_6e9e6,
+                T::fma(k0_01, t_0ff61, T::fma(k0_158, t_70e81, t_5e372 + t_ac028)),
+            ),
+        ),
+    );
+    let t_b757f = T::fma(
+        -k0_002,
+        t_410ee,
+        T::fma(-k0_05, t_410ee, -t_c3880 - t_ffd7c - t_5a551 - t_2d23b),
+    );
+    let t_edb57 = T::fma(k0_02, t_70e81, t_5e372 + t_ac028);
+    let t_8b197 = T::fma(
+        -k0_02,
+        t_edb57,
+        T::fma(
+            -k0_0010400000000000001,
+            t_0ff61,
+            T::fma(
+                k0_00042,
+                t_288a3,
+                T::fma(
+                    k0_042,
+                    t_6e9e6,
+                    T::fma(
+                        t_603b5,
+                        t_b757f,
+                        T::fma(
+                            t_410ee,
+                            t_eea00 + t_d5ba5 + t_63fca + t_d16e7 + t_ae233 + t_dbfe9,
+                            k5 * T::fma(-k0_02, t_ac4ce, (-k0_238) * t_74936),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_27d4d = s6 * t_8b197;
+    let t_d003b = T::fma(
+        -lane1,
+        t_41d48 + t_27d4d,
+        T::fma(
+            -s6,
+            t_037b1,
+            T::fma(
+                c6,
+                t_43217,
+                lane5 * T::fma(-k2, t_f3819, t_96a41 + t_0b09a + t_e2814),
+            ),
+        ),
+    );
+    let t_1418b = k0_009999999999999998 * t_220d7;
+    let t_1bdb7 = -k0_0006 * t_1c454;
+    let t_35f7d = k2 * t_1bdb7;
+    let t_e6fbb = k0_0003 * t_1336f;
+    let t_3b16a = k2 * t_e6fbb;
+    let t_ba9c1 = -k0_02 * t_24264;
+    let t_142a5 = k0_01 * t_8959c;
+    let t_97703 = t_fe3d8 + t_d84f3 - t_f50b1 - t_5562b;
+    let t_43b26 = T::fma(k2, t_d3258, T::fma(k2, t_e9324, t_2a0ce + t_7baa6 - t_de0e8));
     let t_969b0 = k0_010000000000000002 * t_410ee;
-    let t_4c82f = T::fma(
+    let t_f9581 = T::fma(
         -k2,
         t_c3880,
-        T::fma(-k2, t_ffd7c, -t_04fa7 - t_969b0 - t_f08c2),
+        T::fma(-k2, t_ffd7c, -t_5a551 - t_2d23b - t_969b0),
     );
-    let t_97703 = t_fe3d8 + t_d84f3 - t_f50b1 - t_5562b;
-    let t_69b54 = T::fma(-k2, t_5928b, T::fma(k0_009999999999999998, t_1c454, -t_4a292));
-    let t_f526f = t_fe542 - t_f3819;
-    let t_1bdb7 = -k0_0006 * t_1c454;
-    let t_3819d = T::fma(k2, t_1bdb7, T::fma(k0_009999999999999998, t_220d7, t_4a292));
-    let t_fbfb1 = T::fma(
-        t_4fa6f,
-        t_3819d,
+    let t_22074 = T::fma(
+        -k0_000495,
+        t_5520c,
         T::fma(
-            t_9bea4,
-            t_f526f,
+            t_17d75,
+            t_f9581,
             T::fma(
-                t_480ad,
-                t_69b54,
+                k0_0010400000000000001,
+                t_097fc,
                 T::fma(
-                    k0_0003,
-                    t_ce851,
+                    t_420c5,
+                    t_43b26,
+                    T::fma(
+                        lane0,
+                        t_97703,
+                        T::fma(
+                            k5,
+                            t_ba9c1 - t_142a5,
+                            lane5 * T::fma(-k0_063, t_220d7, t_1418b + t_35f7d + t_3b16a),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_aee70 = T::fma(s5, t_22074, (-c5) * t_d003b);
+    let t_7bef2 = s6 * t_43217;
+    let t_10863 = c6 * t_8b197;
+    let t_6611e = -s6 * t_e76e7;
+    let t_1e1e0 = lane1 * (t_10863 + t_6611e);
+    let t_1526c = c6 * t_037b1;
+    let t_89bd7 = -t_7bef2 - t_1e1e0 - t_1526c;
+    let t_585cb = T::fma(k5, t_24264, t_2f1ad);
+    let t_fd984 = T::fma(k5, t_8959c, t_1fa93);
+    let t_a0ea2 = T::fma(k5, t_74936, t_edb57);
+    let t_0f4cd = c6 * t_a0ea2;
+    let t_1a1b4 = T::fma(k5, t_c8b28, t_5872d);
+    let t_c82aa = s6 * t_1a1b4;
+    let t_ceda2 = T::fma(-lane1, t_0f4cd + t_c82aa, T::fma(-s6, t_fd984, c6 * t_585cb));
+    let t_c2912 = T::fma(-k5, t_ebf92, (-k0_02) * t_e17b9);
+    let t_90ee2 = T::fma(s5, t_c2912, (-c5) * t_ceda2);
+    let t_c5935 = c6 * t_1a1b4;
+    let t_568e2 = -s6 * t_a0ea2;
+    let t_67e20 = T::fma(
+        -c6,
+        t_fd984,
+        T::fma(-lane1, t_c5935 + t_568e2, (-s6) * t_585cb),
+    );
+    let t_07b02 = T::fma(-c4, t_67e20, (-s4) * t_90ee2);
+    let t_f9376 = T::fma(k0_67, t_07b02, T::fma(-s4, t_89bd7, c4 * t_aee70));
+    let t_717ed = -c5 * t_22074;
+    let t_52acb = -s5 * t_d003b;
+    let t_a81db = T::fma(-k0_035, t_07b02, t_717ed + t_52acb);
+    let t_1d58f = T::fma(
+        k0_26,
+        t_07b02,
+        T::fma(
+            -s2,
+            T::fma(-k0_68, t_07b02, T::fma(t_2aa3b, t_f9376, t_e003f * t_a81db)),
+            c2 * T::fma(-t_2aa3b, t_a81db, t_e003f * t_f9376),
+        ),
+    );
+    // ∂τ1/∂q1: tangents of the Newton–Euler recursion, four directions per SIMD register · value #88201fb9
+    let dtau_dq_1 = t_1d58f.lane(3);
+    let t_c7a1f = k0_008 * qd2;
+    let t_32e8a = T::fma(-lane1, t_81827, lane0 * c2);
+    let t_01dce = qd1 * c2;
+    let t_33a37 = T::fma(-lane1, t_01dce, (-lane0) * s2);
+    let t_f26f5 = T::fma(-lane3, t_4cfe0, T::fma(-t_2aa3b, t_32e8a, t_e003f * t_33a37));
+    let t_ced3b = c5 * t_f26f5;
+    let t_74da6 = -lane4 - lane2;
+    let t_8b1a6 = T::fma(lane3, t_6765f, T::fma(t_2aa3b, t_33a37, t_e003f * t_32e8a));
+    let t_11ff8 = T::fma(c4, t_8b1a6, s4 * t_74da6);
+    let t_f0a1c = s5 * t_11ff8;
+    let t_26aa4 = t_ced3b - t_f0a1c;
+    let t_2a86a = c4 * t_74da6;
+    let t_58e5d = s4 * t_8b1a6;
+    let t_7a83c = -t_2a86a + t_58e5d;
+    let t_8f21f = T::fma(-s5, t_f26f5, (-c5) * t_11ff8);
+    let t_bb69b = T::fma(-s6, t_8f21f, c6 * t_7a83c);
+    let t_1b9fc = qd6 * t_bb69b;
+    let t_cac99 = lane3 * (t_cc457 + t_e94b2);
+    let t_2a9b4 = qd1 * lane2;
+    let t_b1fa8 = T::fma(-lane1, qdd1, -t_2a9b4);
+    let t_610a5 = T::fma(s2, t_b1fa8, qd2 * t_33a37);
+    let t_d51cb = t_e003f * t_610a5;
+    let t_1d98d = qd2 * t_32e8a;
+    let t_4d81d = c2 * t_b1fa8;
+    let t_34b46 = -t_1d98d + t_4d81d;
+    let t_1b05a = t_2aa3b * t_34b46;
+    let t_33f58 = t_df17e * t_f26f5;
+    let t_9c6c0 = lane4 * t_6765f;
+    let t_337c4 = t_cac99 + t_d51cb + t_1b05a + t_33f58 + t_9c6c0;
+    let t_83af6 = s4 * t_337c4;
+    let t_6e21b = qd4 * t_11ff8;
+    let t_3b7f1 = t_83af6 + t_6e21b;
+    let t_de754 = s6 * t_3b7f1;
+    let t_8b383 = c4 * t_337c4;
+    let t_bf986 = t_2a86a - t_58e5d;
+    let t_0c3ae = qd4 * t_bf986;
+    let t_e9a72 = t_8b383 + t_0c3ae;
+    let t_da3e6 = -lane3 * (t_a3986 + t_a32e5);
+    let t_bdb1d = t_e003f * t_34b46;
+    let t_b211c = -t_2aa3b * t_610a5;
+    let t_6a832 = -t_df17e * t_8b1a6;
+    let t_32a30 = -lane4 * t_4cfe0;
+    let t_2a2d9 = t_da3e6 + t_bdb1d + t_b211c + t_6a832 + t_32a30;
+    let t_c1c5a = -t_ced3b + t_f0a1c;
+    let t_d2f0c = T::fma(qd5, t_c1c5a, T::fma(-s5, t_2a2d9, (-c5) * t_e9a72));
+    let t_afa08 = c6 * t_d2f0c;
+    let t_be331 = T::fma(
+        t_603b5,
+        t_bb69b,
+        T::fma(t_410ee, t_26aa4, -t_1b9fc - t_de754 - t_afa08),
+    );
+    let t_09742 = lane2 + lane4;
+    let t_c6c92 = qd3 * t_09742;
+    let t_ae2c2 = k0_26 * t_b7ded;
+    let t_36c0a = lane1 * T::fma(-c2, t_ae2c2, t_b371f);
+    let t_bc169 = qd2 * lane2;
+    let t_d6e6e = -k0_52 * lane0;
+    let t_771ee = k0_68 * t_33a37;
+    let t_0f635 = T::fma(
+        T::fma(k2, t_771ee, t_d6e6e),
+        t_81827,
+        T::fma(-k1_36, t_bc169, t_36c0a),
+    );
+    let t_c3830 = t_e003f * t_0f635;
+    let t_4453d = -lane1 * T::fma(-s2, t_ae2c2, t_c26cb);
+    let t_465aa = T::fma(
+        qd1,
+        T::fma(-t_32e8a, t_43952, c2 * (t_771ee + t_d6e6e)),
+        t_4453d,
+    );
+    let t_25695 = t_2aa3b * t_465aa;
+    let t_a4feb = lane3 * (t_49e14 + t_3f8f7);
+    let t_90144 = T::fma(-k0_035, t_f26f5, k0_67 * t_8b1a6);
+    let t_d8722 = T::fma(
+        t_90144,
+        t_6765f,
+        T::fma(t_c42af, t_f26f5, T::fma(-k0_07, t_c6c92, t_c3830 + t_25695 + t_a4feb)),
+    );
+    let t_1231d = s4 * t_d8722;
+    let t_f4435 = t_01dce * lane2;
+    let t_9101e = T::fma(
+        k0_67,
+        T::fma(-t_09742, t_6765f, -t_9c6c0 - t_33f58 - t_1b05a - t_d51cb - t_cac99),
+        T::fma(
+            k0_035,
+            T::fma(-t_09742, t_4cfe0, t_da3e6 + t_bdb1d + t_b211c + t_6a832 + t_32a30),
+            T::fma(
+                k0_68,
+                T::fma(-k2, t_1d98d, -t_f4435 + t_4d81d),
+                qd3 * T::fma(-k0_035, t_8b1a6, (-k0_67) * t_f26f5),
+            ),
+        ),
+    );
+    let t_c607d = c4 * t_9101e;
+    let t_98fd4 = t_1231d - t_c607d;
+    let t_02813 = c6 * t_98fd4;
+    let t_5efc8 = c4 * t_d8722;
+    let t_48066 = s4 * t_9101e;
+    let t_0210b = t_5efc8 + t_48066;
+    let t_f413c = -k1_34 * t_c6c92;
+    let t_c75f1 = t_e003f * t_465aa;
+    let t_5da79 = -t_2aa3b * t_0f635;
+    let t_f012a = -lane3 * (t_322d2 + t_fddd0);
+    let t_f3283 = -t_c42af * t_8b1a6;
+    let t_f93ee = -t_90144 * t_4cfe0;
+    let t_b320d = t_f413c + t_c75f1 + t_5da79 + t_f012a + t_f3283 + t_f93ee;
+    let t_34c81 = T::fma(-s5, t_b320d, (-c5) * t_0210b);
+    let t_547a8 = -s6 * t_34c81;
+    let t_457c2 = s5 * t_e9a72;
+    let t_571c5 = c5 * t_2a2d9;
+    let t_fd249 = qd5 * t_8f21f;
+    let t_a5e96 = -t_457c2 + t_571c5 + t_fd249;
+    let t_55ac0 = t_afa08 + t_de754 + t_1b9fc;
+    let t_7a2dc = T::fma(s6, t_7a83c, c6 * t_8f21f);
+    let t_198d0 = T::fma(
+        -t_936d1,
+        t_26aa4,
+        T::fma(
+            -t_eaf70,
+            t_bb69b,
+            T::fma(
+                -t_7b5f5,
+                t_7a2dc,
+                T::fma(
+                    -k0_08,
+                    t_55ac0,
+                    T::fma(k0_01, t_a5e96, T::fma(k0_158, t_be331, t_02813 + t_547a8)),
+                ),
+            ),
+        ),
+    );
+    let t_3cd1c = T::fma(-k2 * t_aa6de, t_7a2dc, (-k2 * t_410ee) * t_bb69b);
+    let t_ff06c = s5 * t_0210b;
+    let t_7672f = c5 * t_b320d;
+    let t_9c508 = c6 * t_3b7f1;
+    let t_a06d4 = -s6 * t_d2f0c;
+    let t_9e33c = -qd6 * t_7a2dc;
+    let t_670e9 = t_9c508 + t_a06d4 + t_9e33c;
+    let t_13f0c = T::fma(
+        -t_96cbd,
+        t_26aa4,
+        T::fma(
+            -t_7808f,
+            t_bb69b,
+            T::fma(
+                -t_3904b,
+                t_7a2dc,
+                T::fma(
+                    -k0_01,
+                    t_670e9,
+                    T::fma(-k0_02, t_55ac0, T::fma(k0_158, t_3cd1c, -t_ff06c + t_7672f)),
+                ),
+            ),
+        ),
+    );
+    let t_ae46a = T::fma(k0_02, t_be331, t_02813 + t_547a8);
+    let t_f67c1 = T::fma(
+        -k0_02,
+        t_ae46a,
+        T::fma(
+            t_f7362,
+            t_26aa4,
+            T::fma(
+                -k0_0010400000000000001,
+                t_a5e96,
+                T::fma(
+                    k0_00042,
+                    t_670e9,
+                    T::fma(
+                        t_c74ba,
+                        t_7a2dc,
+                        T::fma(
+                            k0_042,
+                            t_55ac0,
+                            T::fma(
+                                t_39e96,
+                                t_bb69b,
+                                k5 * T::fma(-k0_02, t_13f0c, (-k0_238) * t_198d0),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_fcdc8 = T::fma(
+        t_603b5,
+        t_7a2dc,
+        T::fma(t_aa6de, t_26aa4, t_9c508 + t_a06d4 + t_9e33c),
+    );
+    let t_5023b = c6 * t_34c81;
+    let t_57039 = s6 * t_98fd4;
+    let t_d1906 = T::fma(
+        -t_72ded,
+        t_26aa4,
+        T::fma(
+            -t_947c3,
+            t_bb69b,
+            T::fma(
+                -t_eadd4,
+                t_7a2dc,
+                T::fma(
+                    k0_02,
+                    t_a5e96,
+                    T::fma(k0_08, t_670e9, T::fma(k0_158, t_fcdc8, t_5023b + t_57039)),
+                ),
+            ),
+        ),
+    );
+    let t_2e91e = T::fma(k0_02, t_fcdc8, t_5023b + t_57039);
+    let t_a474c = T::fma(
+        k0_02,
+        t_2e91e,
+        T::fma(
+            t_ab21a,
+            t_26aa4,
+            T::fma(
+                k0_000495,
+                t_a5e96,
+                T::fma(
+                    k0_052000000000000005,
+                    t_670e9,
+                    T::fma(
+                        t_cb115,
+                        t_7a2dc,
+                        T::fma(
+                            k0_00042,
+                            t_55ac0,
+                            T::fma(
+                                t_c1be2,
+                                t_bb69b,
+                                k5 * T::fma(-k0_01, t_13f0c, k0_238 * t_d1906),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_c0f2d = t_457c2 - t_571c5 - t_fd249;
+    let t_e27e0 = k0_0003 * t_c0f2d;
+    let t_90d39 = -k0_0006 * t_1336f;
+    let t_6b9e7 = t_90d39 - t_fe542;
+    let t_5928b = -k0_0006 * t_220d7;
+    let t_ac0f0 = T::fma(-k0_009999999999999998, t_1c454, t_5928b + t_3b16a);
+    let t_7d3b6 = t_96a41 - t_f3819 + t_0b09a;
+    let t_4380b = T::fma(
+        t_7d3b6,
+        t_7a83c,
+        T::fma(
+            t_c1c5a,
+            t_ac0f0,
+            T::fma(
+                t_8f21f,
+                t_6b9e7,
+                T::fma(
+                    -k0_0006,
+                    t_3b7f1,
                     T::fma(
                         k0_03,
-                        t_a545b,
+                        t_d2f0c,
+                        T::fma(-s6, t_a474c, T::fma(c6, t_f67c1, t_e27e0)),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_0a256 = -k0_02 * t_d1906;
+    let t_0278c = k0_01 * t_198d0;
+    let t_64e80 = T::fma(-k2, t_5928b, T::fma(k0_009999999999999998, t_1c454, -t_e6fbb));
+    let t_ec81f = -t_f3819 + t_fe542;
+    let t_83f80 = t_1418b + t_e6fbb + t_35f7d;
+    let t_a4fc2 = T::fma(
+        t_83f80,
+        t_7a83c,
+        T::fma(
+            t_c1c5a,
+            t_ec81f,
+            T::fma(
+                t_8f21f,
+                t_64e80,
+                T::fma(
+                    k0_0003,
+                    t_3b7f1,
+                    T::fma(
+                        k0_03,
+                        t_c0f2d,
                         T::fma(
                             k0_0003,
-                            t_74dc6,
+                            t_d2f0c,
                             T::fma(
-                                t_e3055,
                                 t_97703,
+                                t_26aa4,
                                 T::fma(
                                     -k0_033,
-                                    t_8ecc0,
+                                    t_a5e96,
                                     T::fma(
                                         -k0_000495,
-                                        t_0fa83,
+                                        t_670e9,
                                         T::fma(
-                                            t_acf75,
-                                            t_4c82f,
+                                            t_f9581,
+                                            t_7a2dc,
                                             T::fma(
                                                 k0_0010400000000000001,
-                                                t_9ac26,
-                                                T::fma(t_e7799, t_ccff0, k5 * (t_f5ba1 - t_5db91)),
+                                                t_55ac0,
+                                                T::fma(t_43b26, t_bb69b, k5 * (t_0a256 - t_0278c)),
                                             ),
                                         ),
                                     ),
@@ -553,8 +937,7 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_02d90 = -t_f93ff - t_509e2;
-    let t_eb9ea = -t_e8c41 - t_5087f;
+    let t_ed568 = -t_83af6 - t_6e21b;
     let t_b16fd = -k0_009000000000000001 * t_eb9ea;
     let t_58823 = k0_005 * t_5ac7d;
     let t_23053 = t_b16fd - t_58823;
@@ -564,80 +947,80 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
     let t_6cf0f = k0_005 * t_b820a;
     let t_790d1 = k0_003 * t_5ac7d;
     let t_e7f3b = T::fma(-k2, t_790d1, T::fma(-k0_25, t_eb9ea, -t_6cf0f));
-    let t_bcb17 = T::fma(
+    let t_92fe2 = T::fma(
         -k0_25,
-        T::fma(t_2774f, t_eb9ea, T::fma(t_2a38f, t_5ac7d, -t_92da2 - t_c3bd3)),
-        t_9a2ef - t_9f8f0,
+        T::fma(t_eb9ea, t_f26f5, T::fma(t_5ac7d, t_bf986, -t_0c3ae - t_8b383)),
+        t_c607d - t_1231d,
     );
-    let t_0ebd0 = T::fma(
+    let t_fce93 = T::fma(
         k3,
-        t_bcb17,
+        t_92fe2,
         T::fma(
-            t_2774f,
+            t_f26f5,
             t_e7f3b,
             T::fma(
-                t_2a38f,
+                t_bf986,
                 t_1f1aa,
                 T::fma(
-                    t_47485,
+                    t_11ff8,
                     t_23053,
                     T::fma(
                         -k0_009000000000000001,
-                        t_5220a,
+                        t_2a2d9,
                         T::fma(
                             k0_005,
-                            t_02d90,
-                            T::fma(k0_5, t_5d0ac, T::fma(s5, t_fbfb1, (-c5) * t_b7216)),
+                            t_ed568,
+                            T::fma(k0_5, t_e9a72, T::fma(s5, t_a4fc2, (-c5) * t_4380b)),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_bdeb9 = s6 * t_a2b9c;
-    let t_48c86 = t_f3819 - t_b9745;
-    let t_816b3 = t_4fa6f * t_48c86;
-    let t_e8d5e = T::fma(-k2, t_4a292, -t_1bdb7);
-    let t_e9e83 = t_9bea4 * t_e8d5e;
+    let t_dd3d8 = s6 * t_f67c1;
+    let t_b3f1f = t_f3819 - t_90d39;
+    let t_c64ad = t_b3f1f * t_7a83c;
+    let t_a3094 = T::fma(-k2, t_e6fbb, -t_1bdb7);
+    let t_ba025 = t_a3094 * t_c1c5a;
     let t_375d6 = T::fma(k2, t_f3819, t_fe542);
-    let t_50010 = t_375d6 * t_480ad;
-    let t_448d6 = k0_02 * t_ce851;
-    let t_4d5d9 = -k0_0006 * t_74dc6;
-    let t_571f7 = c6 * t_5fdd6;
+    let t_a92ba = t_375d6 * t_8f21f;
+    let t_9e293 = k0_02 * t_3b7f1;
+    let t_49cea = -k0_0006 * t_d2f0c;
+    let t_9e688 = c6 * t_a474c;
     let t_9c23b = T::fma(-k2, t_4156c, T::fma(k0_3, t_5ac7d, -t_0a8cb));
     let t_689b3 = k0_003 * t_b820a;
     let t_48950 = t_58823 - t_689b3;
     let t_d877b = k0_005 * t_eb9ea;
     let t_2ee7c = -k0_009000000000000001 * t_5ac7d;
     let t_e59d9 = T::fma(k2, t_2ee7c, T::fma(k0_3, t_b820a, t_d877b));
-    let t_36f2e = T::fma(
+    let t_75fa0 = T::fma(
         -k0_25,
-        T::fma(t_2774f, t_b820a, T::fma(t_47485, t_5ac7d, -t_f93ff - t_509e2)),
-        t_000af + t_9cce8,
+        T::fma(t_b820a, t_f26f5, T::fma(t_5ac7d, t_11ff8, -t_83af6 - t_6e21b)),
+        t_5efc8 + t_48066,
     );
-    let t_a5938 = T::fma(
+    let t_19572 = T::fma(
         -k3,
-        t_36f2e,
+        t_75fa0,
         T::fma(
-            t_2774f,
+            t_f26f5,
             t_e59d9,
             T::fma(
-                t_2a38f,
+                t_bf986,
                 t_48950,
                 T::fma(
-                    t_47485,
+                    t_11ff8,
                     t_9c23b,
                     T::fma(
                         k0_003,
-                        t_5220a,
+                        t_2a2d9,
                         T::fma(
                             k0_45,
-                            t_02d90,
+                            t_ed568,
                             T::fma(
                                 k0_005,
-                                t_5d0ac,
-                                -t_bdeb9 - t_816b3 - t_e9e83 - t_50010 - t_448d6 - t_70040
-                                    - t_4d5d9 - t_571f7,
+                                t_e9a72,
+                                -t_dd3d8 - t_c64ad - t_ba025 - t_a92ba - t_9e293 - t_e27e0
+                                    - t_49cea - t_9e688,
                             ),
                         ),
                     ),
@@ -645,71 +1028,69 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_ddcc4 = T::fma(k5, t_2954b, t_35c5e);
-    let t_6a11e = T::fma(k5, t_b6362, t_13104);
-    let t_4f56a = T::fma(k4, t_753f4, T::fma(-s6, t_6a11e, c6 * t_ddcc4));
-    let t_2dc75 = T::fma(
+    let t_42511 = T::fma(k5, t_d1906, t_2e91e);
+    let t_b7bc6 = T::fma(k5, t_198d0, t_ae46a);
+    let t_84e85 = T::fma(k4, t_34c81, T::fma(-s6, t_b7bc6, c6 * t_42511));
+    let t_2dfa3 = T::fma(
         k4,
-        t_07093 - t_184e7,
-        T::fma(-k5, t_6f2f2, -T::fma(k0_02, t_25345, -t_07093 + t_184e7)),
+        t_ff06c - t_7672f,
+        T::fma(-k5, t_13f0c, -T::fma(k0_02, t_3cd1c, -t_ff06c + t_7672f)),
     );
-    let t_95c2b = T::fma(k12, t_36f2e, T::fma(s5, t_2dc75, (-c5) * t_4f56a));
-    let t_173a1 = -s4 * t_95c2b;
-    let t_5ead1 = T::fma(
+    let t_6bf66 = T::fma(k12, t_75fa0, T::fma(s5, t_2dfa3, (-c5) * t_84e85));
+    let t_cebdd = -s4 * t_6bf66;
+    let t_6cacf = T::fma(
         k12,
-        t_bcb17,
-        T::fma(-c6, t_6a11e, T::fma(-k4, t_d8d29, (-s6) * t_ddcc4)),
+        t_92fe2,
+        T::fma(-c6, t_b7bc6, T::fma(-k4, t_98fd4, (-s6) * t_42511)),
     );
-    let t_92faf = -c4 * t_5ead1;
-    let t_fb0cb = t_173a1 + t_92faf;
+    let t_7b7ba = -c4 * t_6cacf;
+    let t_22a06 = t_cebdd + t_7b7ba;
     let t_e4da5 = k0_012 * qd3;
     let t_ed915 = -k0_02 * t_6765f;
-    let t_cea90 = -t_e4da5 + t_ed915;
     let t_872a7 = -k0_02 * t_4cfe0;
     let t_183fa = k0_0225 * t_6765f;
-    let t_5411e = T::fma(k2, t_183fa, T::fma(k0_5, qd3, t_872a7));
     let t_c87e5 = k0_0225 * qd3;
+    let t_aebf3 = -k2 * t_c87e5;
+    let t_bd997 = k0_5 * t_6765f;
     let t_7c172 = k0_012 * t_4cfe0;
-    let t_ef7a3 = T::fma(k0_5, t_6765f, T::fma(-k2, t_c87e5, -t_7c172));
-    let t_713ae = -k0_12 * t_6765f;
+    let t_1c79f = qd1 * (-k0_12 * t_0128c);
     let t_d6e4a = k0_03 * t_4cfe0;
-    let t_1bc3b = -t_713ae - t_d6e4a;
-    let t_0991a = T::fma(
-        -t_127b5,
-        t_1bc3b,
+    let t_b44d7 = T::fma(
+        -t_09742,
+        -t_1c79f - t_d6e4a,
         T::fma(
             -k0_03,
-            t_5220a,
+            t_2a2d9,
             T::fma(
                 -k0_12,
-                t_10d9b,
+                t_337c4,
                 T::fma(
                     k0_68,
-                    T::fma(k2, t_8eccc, t_f59f7 - t_026ca),
-                    qd3 * T::fma(-k0_12, t_2774f, k0_03 * t_b1b1e),
+                    T::fma(k2, t_1d98d, t_f4435 - t_4d81d),
+                    qd3 * T::fma(-k0_12, t_f26f5, k0_03 * t_8b1a6),
                 ),
             ),
         ),
     );
-    let t_9944f = T::fma(
+    let t_9315b = T::fma(
         -k3,
-        t_0991a,
+        t_b44d7,
         T::fma(
-            t_127b5,
-            t_ef7a3,
+            t_09742,
+            t_aebf3 + t_bd997 - t_7c172,
             T::fma(
-                t_2774f,
-                t_5411e,
+                t_f26f5,
+                T::fma(k2, t_183fa, T::fma(k0_5, qd3, t_872a7)),
                 T::fma(
-                    t_b1b1e,
-                    t_cea90,
+                    t_8b1a6,
+                    -t_e4da5 + t_ed915,
                     T::fma(
                         k0_012,
-                        t_5220a,
+                        t_2a2d9,
                         T::fma(
                             k1_2,
-                            t_10d9b,
-                            T::fma(k0_67, t_fb0cb, T::fma(-s4, t_a5938, c4 * t_0ebd0)),
+                            t_337c4,
+                            T::fma(k0_67, t_22a06, T::fma(-s4, t_19572, c4 * t_fce93)),
                         ),
                     ),
                 ),
@@ -717,40 +1098,40 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
         ),
     );
     let t_f1a26 = k0_0225 * t_4cfe0;
-    let t_95d6f = -c5 * t_fbfb1;
-    let t_36302 = -s5 * t_b7216;
-    let t_ea64f = -k0_009000000000000001 * t_5d0ac;
-    let t_800c7 = k0_003 * t_02d90;
+    let t_5ef31 = -c5 * t_a4fc2;
+    let t_a318f = -s5 * t_4380b;
+    let t_f32ac = -k0_009000000000000001 * t_e9a72;
+    let t_9f261 = k0_003 * t_ed568;
     let t_7971b = T::fma(k2, t_6cf0f, T::fma(-k0_04999999999999999, t_eb9ea, t_790d1));
-    let t_77739 = t_47485 * t_7971b;
+    let t_db266 = t_11ff8 * t_7971b;
     let t_e9698 = T::fma(-k2, t_d877b, T::fma(-k0_04999999999999999, t_b820a, -t_2ee7c));
-    let t_847eb = t_2a38f * t_e9698;
-    let t_e7a0e = T::fma(-k2, t_872a7, T::fma(-k0_30000000000000004, qd3, -t_183fa));
+    let t_b91d6 = t_bf986 * t_e9698;
     let t_8cd00 = -k0_02 * qd3;
+    let t_69c77 = k2 * t_8cd00;
+    let t_9f6f7 = -k0_30000000000000004 * t_4cfe0;
     let t_e8554 = k0_012 * t_6765f;
-    let t_791f2 = T::fma(-k0_30000000000000004, t_4cfe0, T::fma(k2, t_8cd00, t_e8554));
-    let t_7c9df = T::fma(
+    let t_d5221 = T::fma(
         -k0_75,
-        t_0991a,
+        t_b44d7,
         T::fma(
-            t_127b5,
-            t_791f2,
+            t_09742,
+            t_69c77 + t_9f6f7 + t_e8554,
             T::fma(
-                t_b1b1e,
-                t_e7a0e,
+                t_8b1a6,
+                T::fma(-k2, t_872a7, T::fma(-k0_30000000000000004, qd3, -t_183fa)),
                 T::fma(
                     k0_012,
-                    t_10d9b,
+                    t_337c4,
                     T::fma(
                         -k0_035,
-                        t_fb0cb,
+                        t_22a06,
                         T::fma(
                             k1_2,
-                            t_5220a,
+                            t_2a2d9,
                             T::fma(
-                                t_2774f,
+                                t_f26f5,
                                 t_e4da5 + t_689b3 - t_b16fd - t_f1a26,
-                                t_95d6f + t_36302 + t_ea64f + t_800c7 + t_77739 + t_847eb,
+                                t_5ef31 + t_a318f + t_f32ac + t_9f261 + t_db266 + t_b91d6,
                             ),
                         ),
                     ),
@@ -758,148 +1139,40 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_169bd = qdd3 * c4;
-    let t_22637 = t_df17e * t_6765f;
-    let t_158cd = t_a3986 + t_6cb7c + t_22637;
-    let t_c7069 = s4 * t_158cd;
-    let t_b1c35 = qd4 * t_b820a;
-    let t_e3cb1 = t_169bd + qdd5 + t_c7069 + t_b1c35;
-    let t_4ba31 = c6 * t_e3cb1;
-    let t_483c3 = qdd3 * s4;
-    let t_b9aad = c4 * t_158cd;
-    let t_46854 = qd4 * t_eb9ea;
-    let t_5e147 = -t_483c3 + t_b9aad + t_46854;
-    let t_5c13a = c5 * t_5e147;
-    let t_49bfe = -t_df17e * t_4cfe0;
-    let t_c5d09 = t_cc457 + t_e94b2 + qdd4 + t_49bfe;
-    let t_573cf = s5 * t_c5d09;
-    let t_999f9 = qd5 * t_30ddf;
-    let t_f79bf = -t_5c13a - t_573cf + t_999f9;
-    let t_15da7 = -s6 * t_f79bf;
-    let t_99d79 = -qd6 * t_aa6de;
-    let t_868ef = T::fma(t_9941a, t_aa6de, t_4ba31 + t_15da7 + t_99d79);
-    let t_1fea2 = qd3 * qd3;
-    let t_8ffdc = t_6765f * t_c42af;
-    let t_274d1 = T::fma(
-        -k0_035,
-        t_1fea2,
-        T::fma(-k0_67, qdd3, t_322d2 + t_fddd0 + t_8ffdc),
-    );
-    let t_7bdad = c4 * t_274d1;
-    let t_1790c = k0_26 * qdd1;
-    let t_33daf = k0_67 * t_6765f;
-    let t_10595 = k0_035 * t_4cfe0;
-    let t_de32d = t_cc457 + t_e94b2 + t_49bfe;
-    let t_8d99a = T::fma(
-        -k0_67,
-        t_158cd,
-        T::fma(
-            k0_035,
-            t_de32d,
-            T::fma(
-                k0_68,
-                T::fma(-k2, t_261eb, -t_6916c),
-                T::fma(qd3, -t_33daf - t_10595, -t_1790c),
-            ),
-        ),
-    );
-    let t_5063d = s4 * t_8d99a;
-    let t_db49f = t_7bdad + t_5063d;
-    let t_36b1f = k0_035 * qdd3;
-    let t_535b3 = -k0_67 * t_1fea2;
-    let t_7b142 = -t_c42af * t_4cfe0;
-    let t_bd1b7 = t_36b1f + t_535b3 + t_49e14 + t_3f8f7 + t_7b142;
-    let t_db919 = T::fma(-s5, t_bd1b7, (-c5) * t_db49f);
-    let t_a336e = c6 * t_db919;
-    let t_54549 = s4 * t_274d1;
-    let t_998bc = c4 * t_8d99a;
-    let t_1b084 = t_54549 - t_998bc;
-    let t_62eb1 = s6 * t_1b084;
-    let t_78057 = t_4ba31 + t_15da7 + t_99d79;
-    let t_06a4b = s5 * t_5e147;
-    let t_cec82 = c5 * t_c5d09;
-    let t_5be0d = qd5 * t_220d7;
-    let t_ab5fb = qdd6 - t_06a4b + t_cec82 + t_5be0d;
-    let t_bd7ca = -t_0bc8d + t_844fa;
-    let t_d82db = t_9fbba - t_42685;
-    let t_b92a1 = T::fma(
-        -t_9941a,
-        t_d82db,
-        T::fma(
-            t_410ee,
-            t_bd7ca,
-            T::fma(
-                k0_02,
-                t_ab5fb,
-                T::fma(k0_08, t_78057, T::fma(k0_158, t_868ef, t_a336e + t_62eb1)),
-            ),
-        ),
-    );
-    let t_45079 = qd6 * t_410ee;
-    let t_1ce94 = s6 * t_e3cb1;
-    let t_b9782 = c6 * t_f79bf;
-    let t_9d942 = T::fma(t_410ee, t_9941a, -t_45079 - t_1ce94 - t_b9782);
-    let t_4af67 = c6 * t_1b084;
-    let t_35dcb = -s6 * t_db919;
-    let t_7d8ce = t_b9782 + t_1ce94 + t_45079;
-    let t_92d2c = -t_4ba4a + t_627c9;
-    let t_8856c = T::fma(
-        -t_aa6de,
-        t_bd7ca,
-        T::fma(
-            t_9941a,
-            t_92d2c,
-            T::fma(
-                -k0_08,
-                t_7d8ce,
-                T::fma(k0_01, t_ab5fb, T::fma(k0_158, t_9d942, t_4af67 + t_35dcb)),
-            ),
-        ),
-    );
-    let t_b094e = T::fma(
-        k0_002,
-        t_aa6de,
-        T::fma(k0_04, t_aa6de, t_d3258 + t_65fef + t_e9324 + t_d1cc5),
-    );
-    let t_dd527 = T::fma(
-        -k0_05,
-        t_410ee,
-        T::fma(-k0_002, t_410ee, -t_c3880 - t_ffd7c - t_04fa7 - t_f08c2),
-    );
-    let t_5a45c = t_06a4b - t_cec82 - t_5be0d;
-    let t_b5213 = T::fma(k0_03, t_220d7, t_4a292 + t_1bdb7);
-    let t_d876c = T::fma(k0_02, t_1c454, t_5928b + t_4a292);
-    let t_55f47 = T::fma(
+    let t_6f62a = t_e72db - t_cec82 - t_5be0d;
+    let t_f2a05 = T::fma(k0_03, t_220d7, t_e6fbb + t_1bdb7);
+    let t_7635f = T::fma(k0_02, t_1c454, t_5928b + t_e6fbb);
+    let t_2697c = T::fma(
         -t_220d7,
-        t_d876c,
+        t_7635f,
         T::fma(
             t_1c454,
-            t_b5213,
+            t_f2a05,
             T::fma(
                 k0_0003,
-                t_e3cb1,
+                t_20331,
                 T::fma(
                     k0_03,
-                    t_5a45c,
+                    t_6f62a,
                     T::fma(
                         k0_0003,
-                        t_f79bf,
+                        t_8936d,
                         T::fma(
-                            k0_0010400000000000001,
-                            t_7d8ce,
+                            -k0_033,
+                            t_0ff61,
                             T::fma(
-                                -k0_033,
-                                t_ab5fb,
+                                -k0_000495,
+                                t_288a3,
                                 T::fma(
-                                    -k0_000495,
-                                    t_78057,
+                                    k0_0010400000000000001,
+                                    t_6e9e6,
                                     T::fma(
-                                        t_aa6de,
-                                        t_dd527,
+                                        t_410ee,
+                                        t_aada9,
                                         T::fma(
-                                            t_410ee,
-                                            t_b094e,
-                                            k5 * T::fma(-k0_01, t_8856c, (-k0_02) * t_b92a1),
+                                            t_aa6de,
+                                            t_b757f,
+                                            k5 * T::fma(-k0_01, t_74936, (-k0_02) * t_c8b28),
                                         ),
                                     ),
                                 ),
@@ -910,145 +1183,66 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_99050 = -c5 * t_55f47;
-    let t_b00f7 = -t_aa6de * t_aa6de - t_410ee * t_410ee;
-    let t_29d4b = s5 * t_db49f;
-    let t_78b5a = c5 * t_bd1b7;
-    let t_9d39a = T::fma(
-        -t_410ee,
-        t_92d2c,
-        T::fma(
-            t_aa6de,
-            t_d82db,
-            T::fma(
-                -k0_01,
-                t_78057,
-                T::fma(-k0_02, t_7d8ce, T::fma(k0_158, t_b00f7, -t_29d4b + t_78b5a)),
-            ),
-        ),
-    );
-    let t_fe848 = k0_03 * t_9941a;
-    let t_df990 = k0_003 * t_9941a;
-    let t_92467 = T::fma(k0_02, t_9d942, t_4af67 + t_35dcb);
-    let t_3efcb = T::fma(
-        -k0_02,
-        t_92467,
-        T::fma(
-            k0_042,
-            t_7d8ce,
-            T::fma(
-                -k0_0010400000000000001,
-                t_ab5fb,
-                T::fma(
-                    k0_00042,
-                    t_78057,
-                    T::fma(
-                        t_9941a,
-                        t_dd527,
-                        T::fma(
-                            t_410ee,
-                            t_eea00 + t_d5ba5 + t_63fca + t_d16e7 + t_fe848 + t_df990,
-                            k5 * T::fma(-k0_02, t_9d39a, (-k0_238) * t_8856c),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_d8724 = c6 * t_3efcb;
-    let t_6851a = T::fma(k0_02, t_868ef, t_a336e + t_62eb1);
-    let t_71126 = T::fma(
-        k0_02,
-        t_6851a,
-        T::fma(
-            k0_00042,
-            t_7d8ce,
-            T::fma(
-                k0_000495,
-                t_ab5fb,
-                T::fma(
-                    k0_052000000000000005,
-                    t_78057,
-                    T::fma(
-                        t_aa6de,
-                        -t_d5ba5 - t_d16e7 - t_fe848 - t_eea00 - t_df990 - t_63fca,
-                        T::fma(
-                            t_9941a,
-                            t_b094e,
-                            k5 * T::fma(-k0_01, t_9d39a, k0_238 * t_b92a1),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_081aa = -s6 * t_71126;
-    let t_7666a = T::fma(k0_03, t_30ddf, t_f3819 + t_fe542);
-    let t_b666d = T::fma(
+    let t_96f33 = -c5 * t_2697c;
+    let t_f4ef1 = t_f3819 + t_fe542 + t_e2814;
+    let t_6da07 = T::fma(
         -t_1c454,
-        t_7666a,
+        t_f4ef1,
         T::fma(
-            t_30ddf,
-            t_d876c,
+            t_1336f,
+            t_7635f,
             T::fma(
                 -k0_0006,
-                t_e3cb1,
-                T::fma(k0_0003, t_5a45c, T::fma(k0_03, t_f79bf, t_d8724 + t_081aa)),
+                t_20331,
+                T::fma(k0_0003, t_6f62a, T::fma(k0_03, t_8936d, t_10863 + t_6611e)),
             ),
         ),
     );
-    let t_23e87 = -s5 * t_b666d;
-    let t_7cbe8 = -t_169bd - t_c7069 - t_b1c35;
+    let t_e5835 = -s5 * t_6da07;
+    let t_17edd = -t_169bd - t_8d79e - t_b1c35;
     let t_078ed = T::fma(k0_45, t_eb9ea, t_6cf0f + t_790d1);
     let t_e2a57 = T::fma(k0_5, t_b820a, t_d877b + t_2ee7c);
-    let t_107d0 = T::fma(k5, t_b92a1, t_6851a);
-    let t_c426f = c6 * t_107d0;
-    let t_92758 = T::fma(k5, t_8856c, t_92467);
-    let t_6c34c = -s6 * t_92758;
-    let t_4196e = k4 * t_db919;
-    let t_2ea9c = t_c426f + t_6c34c + t_4196e;
-    let t_32843 = -c5 * t_2ea9c;
-    let t_13732 = t_29d4b - t_78b5a;
-    let t_5b65a = T::fma(
+    let t_9c661 = T::fma(k4, t_0b4cf, t_c5935 + t_568e2);
+    let t_162a6 = -c5 * t_9c661;
+    let t_3d0e9 = t_43440 - t_78b5a;
+    let t_c54a9 = T::fma(
         k4,
-        t_13732,
-        T::fma(-k5, t_9d39a, -T::fma(k0_02, t_b00f7, -t_29d4b + t_78b5a)),
+        t_3d0e9,
+        T::fma(-k5, t_ac4ce, -T::fma(k0_02, t_b00f7, -t_43440 + t_78b5a)),
     );
-    let t_1566e = s5 * t_5b65a;
-    let t_5be70 = T::fma(
+    let t_1771d = s5 * t_c54a9;
+    let t_2f199 = T::fma(
         -k0_25,
-        T::fma(t_b820a, t_5ac7d, -t_169bd - t_c7069 - t_b1c35),
-        t_7bdad + t_5063d,
+        T::fma(t_5ac7d, t_b820a, -t_169bd - t_8d79e - t_b1c35),
+        t_f2d33 + t_ac887,
     );
-    let t_638b3 = T::fma(k12, t_5be70, t_32843 + t_1566e);
-    let t_a95e4 = s4 * t_638b3;
-    let t_6efa2 = s6 * t_107d0;
-    let t_73787 = c6 * t_92758;
-    let t_0a862 = T::fma(
+    let t_235a0 = T::fma(k12, t_2f199, t_162a6 + t_1771d);
+    let t_793c7 = s4 * t_235a0;
+    let t_2a69d = T::fma(
         -k0_25,
-        T::fma(t_5ac7d, t_eb9ea, t_483c3 - t_46854 - t_b9aad),
-        t_998bc - t_54549,
+        T::fma(t_5ac7d, t_eb9ea, t_483c3 - t_46854 - t_40978),
+        t_24776 - t_391ba,
     );
-    let t_a2fd5 = T::fma(k12, t_0a862, T::fma(-k4, t_1b084, -t_6efa2 - t_73787));
-    let t_9c0b2 = c4 * t_a2fd5;
-    let t_62835 = -t_a95e4 - t_9c0b2;
+    let t_b65ff = T::fma(k12, t_2a69d, T::fma(-k4, t_6c4b8, -t_c82aa - t_0f4cd));
+    let t_8bce4 = c4 * t_b65ff;
+    let t_7aafe = -t_793c7 - t_8bce4;
     let t_261e8 = T::fma(k1_5, qd3, t_872a7 + t_183fa);
-    let t_8aadb = T::fma(
+    let t_2756d = T::fma(
         -k0_03,
         t_de32d,
         T::fma(
             -k0_12,
-            t_158cd,
+            t_1dfc7,
             T::fma(
                 k0_68,
                 T::fma(k2, t_261eb, t_6916c),
-                T::fma(qd3, t_713ae + t_d6e4a, t_1790c),
+                T::fma(qd3, t_1c79f + t_d6e4a, t_1790c),
             ),
         ),
     );
-    let t_89cef = T::fma(
+    let t_829a0 = T::fma(
         -k0_75,
-        t_8aadb,
+        t_2756d,
         T::fma(
             -t_261e8,
             t_4cfe0,
@@ -1057,10 +1251,10 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                 T::fma(k1_2, t_4cfe0, t_8cd00 + t_e8554),
                 T::fma(
                     k0_012,
-                    t_158cd,
+                    t_1dfc7,
                     T::fma(
                         -k0_035,
-                        t_62835,
+                        t_7aafe,
                         T::fma(
                             -t_eb9ea,
                             t_e2a57,
@@ -1072,11 +1266,11 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                                     t_c5d09,
                                     T::fma(
                                         k0_003,
-                                        t_7cbe8,
+                                        t_17edd,
                                         T::fma(
                                             -k0_009000000000000001,
-                                            t_5e147,
-                                            T::fma(k0_0225, qdd3, t_99050 + t_23e87 + t_de32d),
+                                            t_2df2a,
+                                            T::fma(k0_0225, qdd3, t_96f33 + t_e5835 + t_de32d),
                                         ),
                                     ),
                                 ),
@@ -1087,13 +1281,13 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_b0307 = t_e003f * t_89cef;
-    let t_5d6b4 = -c5 * t_b666d;
-    let t_7ad4e = s5 * t_55f47;
+    let t_cf9cc = t_e003f * t_829a0;
+    let t_a0805 = -c5 * t_6da07;
+    let t_88d13 = s5 * t_2697c;
     let t_10142 = T::fma(k0_2, t_5ac7d, t_4156c + t_0a8cb);
-    let t_f3747 = T::fma(
+    let t_0eb21 = T::fma(
         k3,
-        t_0a862,
+        t_2a69d,
         T::fma(
             -t_5ac7d,
             t_078ed,
@@ -1103,17 +1297,15 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                 T::fma(
                     -k0_009000000000000001,
                     t_c5d09,
-                    T::fma(k0_005, t_7cbe8, T::fma(k0_5, t_5e147, t_5d6b4 + t_7ad4e)),
+                    T::fma(k0_005, t_17edd, T::fma(k0_5, t_2df2a, t_a0805 + t_88d13)),
                 ),
             ),
         ),
     );
-    let t_b7ffb = c4 * t_f3747;
-    let t_37650 = s6 * t_3efcb;
-    let t_329a2 = c6 * t_71126;
-    let t_abde8 = T::fma(
+    let t_96261 = c4 * t_0eb21;
+    let t_7dc74 = T::fma(
         -k3,
-        t_5be70,
+        t_2f199,
         T::fma(
             -t_b820a,
             t_10142,
@@ -1125,23 +1317,23 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                     t_c5d09,
                     T::fma(
                         k0_45,
-                        t_7cbe8,
+                        t_17edd,
                         T::fma(
                             k0_005,
-                            t_5e147,
+                            t_2df2a,
                             T::fma(
                                 k0_0006,
-                                t_f79bf,
+                                t_8936d,
                                 T::fma(
                                     -k0_0003,
-                                    t_5a45c,
+                                    t_6f62a,
                                     T::fma(
                                         -k0_02,
-                                        t_e3cb1,
+                                        t_20331,
                                         T::fma(
                                             -t_220d7,
-                                            t_7666a,
-                                            T::fma(t_30ddf, t_b5213, -t_37650 - t_329a2),
+                                            t_f4ef1,
+                                            T::fma(t_1336f, t_f2a05, -t_27d4d - t_41d48),
                                         ),
                                     ),
                                 ),
@@ -1152,10 +1344,10 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_62076 = -s4 * t_abde8;
-    let t_584fd = T::fma(
+    let t_f636f = -s4 * t_7dc74;
+    let t_2de6d = T::fma(
         -k3,
-        t_8aadb,
+        t_2756d,
         T::fma(
             -qd3,
             t_c87e5 + t_7c172 + t_6765f,
@@ -1167,35 +1359,33 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                     t_de32d,
                     T::fma(
                         k1_2,
-                        t_158cd,
-                        T::fma(k0_67, t_62835, T::fma(-k0_02, qdd3, t_b7ffb + t_62076)),
+                        t_1dfc7,
+                        T::fma(k0_67, t_7aafe, T::fma(-k0_02, qdd3, t_96261 + t_f636f)),
                     ),
                 ),
             ),
         ),
     );
-    let t_22f86 = t_2aa3b * t_584fd;
-    let t_645e4 = t_b0307 + t_22f86;
+    let t_27200 = t_2aa3b * t_2de6d;
     let t_1f617 = -k0_12 * c2;
     let t_29f05 = k0_093 * s2;
     let t_9143c = k0_093 * qd2;
     let t_6682a = k0_008 * c2;
     let t_e7509 = k0_02 * s2;
     let t_bc5ab = -k0_35 * c2;
-    let t_4c309 = k40
+    let t_3a0b0 = k40
         * T::fma(
             -(t_e7509 - t_bc5ab),
-            t_ad5d4,
+            t_2a9b4,
             T::fma(
                 k0_35,
-                t_8f9bd,
-                T::fma(k0_02, t_c4e3a, qd2 * T::fma(k0_02, t_d0fc2, (-k0_35) * t_e8ab2)),
+                t_34b46,
+                T::fma(k0_02, t_610a5, qd2 * T::fma(k0_02, t_33a37, (-k0_35) * t_32e8a)),
             ),
         );
-    let t_4bef1 = t_e003f * t_584fd;
-    let t_50f2e = -t_2aa3b * t_89cef;
-    let t_e6515 = t_4bef1 + t_50f2e;
-    let t_9df10 = k25 * t_0991a;
+    let t_c5c70 = t_e003f * t_2de6d;
+    let t_792a7 = -t_2aa3b * t_829a0;
+    let t_5f357 = k25 * t_b44d7;
     let t_ad567 = -k0_12 * qd2;
     let t_c8115 = k0_008 * s2;
     let t_c1380 = T::fma(qd1, t_1f617 - t_29f05, k6_2 * qd2);
@@ -1205,11 +1395,11 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             t_bc5ab - t_e7509,
             T::fma(k0_35, t_aa6c3, T::fma(k0_02, t_4ea92, t_1790c)),
         );
-    let t_ba2b6 = T::fma(
+    let t_a67d4 = T::fma(
         k0_26,
-        t_173a1 + t_92faf + t_9df10 + t_4c309,
+        t_cebdd + t_7b7ba + t_5f357 + t_3a0b0,
         T::fma(
-            -lane2,
+            -lane1,
             T::fma(
                 c2,
                 T::fma(
@@ -1223,14 +1413,14 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                             T::fma(qd1, T::fma(k0_8, c2, -t_c8115), t_ad567),
                             T::fma(
                                 -k0_68,
-                                T::fma(k25, t_8aadb, -t_a95e4 - t_9c0b2),
+                                T::fma(k25, t_2756d, -t_793c7 - t_8bce4),
                                 T::fma(
                                     k0_093,
                                     qdd2,
                                     T::fma(
                                         k6,
                                         t_aa6c3,
-                                        T::fma(k0_008, t_4ea92, t_b0307 + t_22f86),
+                                        T::fma(k0_008, t_4ea92, t_cf9cc + t_27200),
                                     ),
                                 ),
                             ),
@@ -1253,7 +1443,7 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                                     T::fma(
                                         k0_008,
                                         t_aa6c3,
-                                        T::fma(k0_8, t_4ea92, t_4bef1 + t_50f2e),
+                                        T::fma(k0_8, t_4ea92, t_c5c70 + t_792a7),
                                     ),
                                 ),
                             ),
@@ -1264,32 +1454,32 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                 -s2,
                 T::fma(
                     k0_35,
-                    t_4c309,
+                    t_3a0b0,
                     T::fma(
-                        lane3,
+                        lane2,
                         T::fma(qd1, T::fma(-k5_4, c2, -t_c8115), k2 * t_ad567),
                         T::fma(
-                            t_e8ab2,
+                            t_32e8a,
                             T::fma(-k5_4, qd2, qd1 * T::fma(-k2, t_1f617, t_29f05)),
                             T::fma(
                                 k6,
-                                t_8f9bd,
+                                t_34b46,
                                 T::fma(
                                     k0_008,
-                                    t_c4e3a,
+                                    t_610a5,
                                     T::fma(
                                         -k0_68,
-                                        t_173a1 + t_92faf + t_9df10,
+                                        t_cebdd + t_7b7ba + t_5f357,
                                         T::fma(
-                                            lane4,
-                                            t_e6515,
+                                            lane3,
+                                            t_c5c70 + t_792a7,
                                             T::fma(
                                                 t_2aa3b,
-                                                t_9944f,
+                                                t_9315b,
                                                 T::fma(
                                                     t_e003f,
-                                                    t_7c9df,
-                                                    T::fma(-k0_093, t_01dce, t_c7a1f) * t_d0fc2,
+                                                    t_d5221,
+                                                    T::fma(-k0_093, t_01dce, t_c7a1f) * t_33a37,
                                                 ),
                                             ),
                                         ),
@@ -1302,16 +1492,16 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                 c2
                     * T::fma(
                         k0_02,
-                        t_4c309,
+                        t_3a0b0,
                         T::fma(
-                            lane3,
+                            lane2,
                             T::fma(
                                 qd1,
                                 T::fma(-k0_20000000000000018, s2, -t_6682a),
                                 (-k2) * t_9143c,
                             ),
                             T::fma(
-                                t_d0fc2,
+                                t_33a37,
                                 T::fma(
                                     k0_20000000000000018,
                                     qd2,
@@ -1319,20 +1509,20 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                                 ),
                                 T::fma(
                                     k0_008,
-                                    t_8f9bd,
+                                    t_34b46,
                                     T::fma(
                                         k0_8,
-                                        t_c4e3a,
+                                        t_610a5,
                                         T::fma(
-                                            -lane4,
-                                            t_645e4,
+                                            -lane3,
+                                            t_cf9cc + t_27200,
                                             T::fma(
                                                 -t_2aa3b,
-                                                t_7c9df,
+                                                t_d5221,
                                                 T::fma(
                                                     t_e003f,
-                                                    t_9944f,
-                                                    T::fma(k0_12, t_81827, -t_c7a1f) * t_e8ab2,
+                                                    t_9315b,
+                                                    T::fma(k0_12, t_81827, -t_c7a1f) * t_32e8a,
                                                 ),
                                             ),
                                         ),
@@ -1344,148 +1534,137 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    // ∂τ1/∂q1: tangents of the Newton–Euler recursion, four directions per SIMD register · value #88201fb9
-    let dtau_dq_1 = t_ba2b6.lane(0);
     // ∂τ1/∂q2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #7ed67d3d
-    let dtau_dq_2 = t_ba2b6.lane(1);
-    let t_0f12e = lane0 * t_4cfe0;
-    let t_4163f = lane3 - t_0f12e;
-    let t_4f6b3 = c5 * t_4163f;
-    let t_02483 = lane0 * t_6765f;
-    let t_07137 = T::fma(lane2, t_eb9ea, T::fma(c4, t_02483, (-lane1) * s4));
-    let t_22b6e = s5 * t_07137;
-    let t_71cc3 = t_4f6b3 - t_22b6e;
-    let t_72bbd = c4 * lane1;
-    let t_524d8 = s4 * t_02483;
+    let dtau_dq_2 = t_a67d4.lane(0);
+    // ∂τ1/∂q3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #21e9538b
+    let dtau_dq_3 = t_a67d4.lane(1);
+    let t_cc688 = c5 * lane2;
+    let t_54467 = s4 * lane0;
+    let t_04af0 = T::fma(lane1, t_eb9ea, -t_54467);
+    let t_9be0f = s5 * t_04af0;
+    let t_f81a7 = t_cc688 + t_4e279 - t_9be0f;
+    let t_48665 = c4 * lane0;
+    let t_f5f2a = lane1 * t_b820a;
+    let t_9ddf3 = t_48665 + t_f5f2a;
+    let t_1f104 = T::fma(-c5, t_04af0, T::fma(-lane2, s5, t_a0316));
+    let t_79f32 = T::fma(-s6, t_1f104, c6 * t_9ddf3);
+    let t_0026c = qd6 * t_79f32;
+    let t_8ad97 = t_6765f * t_54467;
+    let t_083d4 = lane1 * (-t_483c3 + t_40978);
+    let t_42c03 = qd4 * t_04af0;
     let t_ab377 = lane2 * t_b820a;
-    let t_17225 = t_72bbd + t_524d8 + t_ab377;
-    let t_93150 = T::fma(-s5, t_4163f, (-c5) * t_07137);
-    let t_b493f = T::fma(-s6, t_93150, c6 * t_17225);
-    let t_84375 = qd6 * t_b493f;
-    let t_2344c = lane0 * t_de32d;
-    let t_85a5e = lane1 * t_6765f;
-    let t_b8b67 = t_2344c + t_85a5e;
-    let t_79d1c = s4 * t_b8b67;
-    let t_08ffe = lane2 * (-t_483c3 + t_b9aad);
-    let t_2ffc5 = qd4 * t_07137;
-    let t_7f9df = lane3 * t_b820a;
-    let t_ce9c4 = t_79d1c + t_08ffe + t_2ffc5 + t_7f9df;
-    let t_bb08b = s6 * t_ce9c4;
-    let t_33f19 = c4 * t_b8b67;
-    let t_c7935 = lane2 * (-t_169bd - t_c7069);
-    let t_b9bee = -t_72bbd - t_524d8 - t_ab377;
-    let t_b4008 = qd4 * t_b9bee;
-    let t_7d416 = lane3 * t_eb9ea;
-    let t_13226 = t_33f19 + t_c7935 + t_b4008 + t_7d416;
-    let t_8565f = lane0 * (-t_6cb7c - t_a3986 - t_22637);
-    let t_52f16 = lane1 * t_4cfe0;
-    let t_7fe9c = t_8565f - t_52f16;
-    let t_7ad44 = -t_4f6b3 + t_22b6e;
-    let t_5754b = T::fma(qd5, t_7ad44, T::fma(-s5, t_7fe9c, (-c5) * t_13226));
-    let t_a8a57 = c6 * t_5754b;
-    let t_e020d = T::fma(
-        t_9941a,
-        t_b493f,
-        T::fma(t_410ee, t_71cc3, -t_84375 - t_bb08b - t_a8a57),
+    let t_f9011 = t_8ad97 + t_083d4 + t_42c03 + t_ab377;
+    let t_f7aad = s6 * t_f9011;
+    let t_76181 = t_6765f * t_48665;
+    let t_821eb = lane1 * (-t_169bd - t_8d79e);
+    let t_9b31b = -t_48665 - t_f5f2a;
+    let t_81d4d = qd4 * t_9b31b;
+    let t_7bbf7 = T::fma(lane2, t_eb9ea, t_76181 + t_821eb + t_81d4d);
+    let t_0f12e = lane0 * t_4cfe0;
+    let t_8207e = -t_cc688 + t_9be0f - t_4e279;
+    let t_0b29d = T::fma(
+        qd5,
+        t_8207e,
+        T::fma(lane5, t_e72db - t_cec82, T::fma(s5, t_0f12e, (-c5) * t_7bbf7)),
     );
-    let t_974ad = qd3 * lane1;
-    let t_7c631 = t_33daf + t_10595;
-    let t_bd529 = T::fma(
-        t_7c631,
-        t_02483,
-        T::fma(lane0, t_49e14 + t_3f8f7 + t_7b142, (-k0_07) * t_974ad),
+    let t_f0abc = c6 * t_0b29d;
+    let t_08b1f = T::fma(
+        t_603b5,
+        t_79f32,
+        T::fma(t_410ee, t_f81a7, -t_0026c - t_f7aad - t_f0abc),
     );
-    let t_54c81 = s4 * t_bd529;
-    let t_985ea = lane2 * t_db49f;
     let t_7ddc4 = qd3 * lane0;
-    let t_2adec = T::fma(
-        k0_67,
-        T::fma(-k2, t_85a5e, -t_2344c),
-        T::fma(k0_035, T::fma(-k2, t_52f16, t_8565f), t_c42af * t_7ddc4),
-    );
-    let t_80d9e = c4 * t_2adec;
-    let t_8814c = t_54c81 + t_985ea - t_80d9e;
-    let t_1dbc6 = c6 * t_8814c;
-    let t_0746d = c4 * t_bd529;
-    let t_cf9b7 = s4 * t_2adec;
-    let t_0a34d = lane2 * (t_998bc - t_54549);
-    let t_0f2c1 = t_0746d + t_cf9b7 + t_0a34d;
-    let t_c460c = -k1_34 * t_974ad;
-    let t_129c1 = lane0 * (-t_8ffdc - t_fddd0 - t_322d2);
-    let t_e8987 = -t_7c631 * t_0f12e;
-    let t_6c0a7 = t_c460c + t_129c1 + t_e8987;
-    let t_0f88c = T::fma(-s5, t_6c0a7, (-c5) * t_0f2c1);
-    let t_333f1 = -s6 * t_0f88c;
-    let t_2ad1f = s5 * t_13226;
-    let t_e2425 = c5 * t_7fe9c;
-    let t_3f7c9 = qd5 * t_93150;
-    let t_5d7a4 = -t_2ad1f + t_e2425 + t_3f7c9;
-    let t_c3d76 = t_a8a57 + t_bb08b + t_84375;
-    let t_7ba89 = T::fma(s6, t_17225, c6 * t_93150);
-    let t_97d07 = T::fma(
-        -t_fe766,
-        t_71cc3,
+    let t_31609 = k0_035 * t_7ddc4;
+    let t_028d8 = s4 * t_31609;
+    let t_21710 = lane1 * t_c36dd;
+    let t_0440b = T::fma(-k2, t_33daf, (-k2) * t_10595);
+    let t_00201 = t_48665 * t_0440b;
+    let t_a1538 = T::fma(-k2, t_028d8, t_21710 - t_00201);
+    let t_af2c5 = c6 * t_a1538;
+    let t_7631e = k0_67 * t_7ddc4;
+    let t_1606b = -k2 * c4 * t_31609;
+    let t_9f364 = t_0440b * t_54467;
+    let t_0635d = lane1 * (t_24776 - t_391ba);
+    let t_ee061 = t_1606b + t_9f364 + t_0635d;
+    let t_81908 = T::fma(lane5, t_3d0e9, T::fma(-c5, t_ee061, k2 * s5 * t_7631e));
+    let t_bb18b = -s6 * t_81908;
+    let t_06be2 = s5 * t_7bbf7;
+    let t_cd76a = lane5 * (t_30ea3 + t_02f17);
+    let t_e387e = qd5 * t_1f104;
+    let t_cd45e = c5 * t_0f12e;
+    let t_b8c04 = -t_06be2 + t_cd76a + t_e387e - t_cd45e;
+    let t_8ac92 = t_f0abc + t_f7aad + t_0026c;
+    let t_eb7a9 = T::fma(s6, t_9ddf3, c6 * t_1f104);
+    let t_6e6c7 = T::fma(
+        -t_936d1,
+        t_f81a7,
         T::fma(
-            -t_202f3,
-            t_b493f,
+            -t_eaf70,
+            t_79f32,
             T::fma(
                 -t_7b5f5,
-                t_7ba89,
+                t_eb7a9,
                 T::fma(
                     -k0_08,
-                    t_c3d76,
-                    T::fma(k0_01, t_5d7a4, T::fma(k0_158, t_e020d, t_1dbc6 + t_333f1)),
+                    t_8ac92,
+                    T::fma(k0_01, t_b8c04, T::fma(k0_158, t_08b1f, t_af2c5 + t_bb18b)),
                 ),
             ),
         ),
     );
-    let t_ae7b8 = T::fma(-k2 * t_aa6de, t_7ba89, (-k2 * t_410ee) * t_b493f);
-    let t_e5ee2 = s5 * t_0f2c1;
-    let t_27405 = c5 * t_6c0a7;
-    let t_a97f4 = c6 * t_ce9c4;
-    let t_240ce = -s6 * t_5754b;
-    let t_37fe6 = -qd6 * t_7ba89;
-    let t_64266 = t_a97f4 + t_240ce + t_37fe6;
-    let t_4da7a = T::fma(
+    let t_731b9 = t_7ddc4 * k0_67 * c5;
+    let t_f1c61 = -k2 * t_731b9;
+    let t_9f638 = T::fma(-k2 * t_aa6de, t_eb7a9, (-k2 * t_410ee) * t_79f32);
+    let t_2168e = s5 * t_ee061;
+    let t_19185 = lane5 * t_0b4cf;
+    let t_aa9f5 = c6 * t_f9011;
+    let t_54998 = -s6 * t_0b29d;
+    let t_56d3b = -qd6 * t_eb7a9;
+    let t_336c5 = t_aa9f5 + t_54998 + t_56d3b;
+    let t_dc807 = T::fma(
         -t_96cbd,
-        t_71cc3,
+        t_f81a7,
         T::fma(
-            -t_960f1,
-            t_b493f,
+            -t_7808f,
+            t_79f32,
             T::fma(
-                -t_722ad,
-                t_7ba89,
+                -t_3904b,
+                t_eb7a9,
                 T::fma(
                     -k0_01,
-                    t_64266,
-                    T::fma(-k0_02, t_c3d76, T::fma(k0_158, t_ae7b8, -t_e5ee2 + t_27405)),
+                    t_336c5,
+                    T::fma(
+                        -k0_02,
+                        t_8ac92,
+                        T::fma(k0_158, t_9f638, t_f1c61 - t_2168e + t_19185),
+                    ),
                 ),
             ),
         ),
     );
-    let t_066e2 = T::fma(k0_02, t_e020d, t_1dbc6 + t_333f1);
-    let t_0294b = T::fma(
+    let t_e0300 = T::fma(k0_02, t_08b1f, t_af2c5 + t_bb18b);
+    let t_d236f = T::fma(
         -k0_02,
-        t_066e2,
+        t_e0300,
         T::fma(
-            t_cebdc,
-            t_71cc3,
+            t_f7362,
+            t_f81a7,
             T::fma(
                 -k0_0010400000000000001,
-                t_5d7a4,
+                t_b8c04,
                 T::fma(
                     k0_00042,
-                    t_64266,
+                    t_336c5,
                     T::fma(
-                        t_3666a,
-                        t_7ba89,
+                        t_c74ba,
+                        t_eb7a9,
                         T::fma(
                             k0_042,
-                            t_c3d76,
+                            t_8ac92,
                             T::fma(
-                                t_c2b1b,
-                                t_b493f,
-                                k5 * T::fma(-k0_02, t_4da7a, (-k0_238) * t_97d07),
+                                t_39e96,
+                                t_79f32,
+                                k5 * T::fma(-k0_02, t_dc807, (-k0_238) * t_6e6c7),
                             ),
                         ),
                     ),
@@ -1493,53 +1672,53 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_2109e = T::fma(
-        t_9941a,
-        t_7ba89,
-        T::fma(t_aa6de, t_71cc3, t_a97f4 + t_240ce + t_37fe6),
+    let t_b2aa5 = T::fma(
+        t_603b5,
+        t_eb7a9,
+        T::fma(t_aa6de, t_f81a7, t_aa9f5 + t_54998 + t_56d3b),
     );
-    let t_4dcd0 = c6 * t_0f88c;
-    let t_7da26 = s6 * t_8814c;
-    let t_42969 = T::fma(
-        -t_d9db0,
-        t_71cc3,
+    let t_efae5 = c6 * t_81908;
+    let t_afb30 = s6 * t_a1538;
+    let t_2dae3 = T::fma(
+        -t_72ded,
+        t_f81a7,
         T::fma(
             -t_947c3,
-            t_b493f,
+            t_79f32,
             T::fma(
-                -t_10872,
-                t_7ba89,
+                -t_eadd4,
+                t_eb7a9,
                 T::fma(
                     k0_02,
-                    t_5d7a4,
-                    T::fma(k0_08, t_64266, T::fma(k0_158, t_2109e, t_4dcd0 + t_7da26)),
+                    t_b8c04,
+                    T::fma(k0_08, t_336c5, T::fma(k0_158, t_b2aa5, t_efae5 + t_afb30)),
                 ),
             ),
         ),
     );
-    let t_cf7be = T::fma(k0_02, t_2109e, t_4dcd0 + t_7da26);
-    let t_fac91 = T::fma(
+    let t_e595f = T::fma(k0_02, t_b2aa5, t_efae5 + t_afb30);
+    let t_38d45 = T::fma(
         k0_02,
-        t_cf7be,
+        t_e595f,
         T::fma(
-            t_4b20f,
-            t_71cc3,
+            t_ab21a,
+            t_f81a7,
             T::fma(
                 k0_000495,
-                t_5d7a4,
+                t_b8c04,
                 T::fma(
                     k0_052000000000000005,
-                    t_64266,
+                    t_336c5,
                     T::fma(
-                        t_17615,
-                        t_7ba89,
+                        t_cb115,
+                        t_eb7a9,
                         T::fma(
                             k0_00042,
-                            t_c3d76,
+                            t_8ac92,
                             T::fma(
-                                t_51ecc,
-                                t_b493f,
-                                k5 * T::fma(-k0_01, t_4da7a, k0_238 * t_42969),
+                                t_c1be2,
+                                t_79f32,
+                                k5 * T::fma(-k0_01, t_dc807, k0_238 * t_2dae3),
                             ),
                         ),
                     ),
@@ -1547,65 +1726,65 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_f6004 = t_2ad1f - t_e2425 - t_3f7c9;
-    let t_5c84c = k0_0003 * t_f6004;
-    let t_b147d = T::fma(
-        t_e9cd1,
-        t_17225,
+    let t_d53e6 = t_06be2 + t_cd45e - t_cd76a - t_e387e;
+    let t_f8ea4 = k0_0003 * t_d53e6;
+    let t_ae25f = T::fma(
+        t_7d3b6,
+        t_9ddf3,
         T::fma(
-            t_68c44,
-            t_7ad44,
+            t_ac0f0,
+            t_8207e,
             T::fma(
-                t_b8701,
-                t_93150,
+                t_6b9e7,
+                t_1f104,
                 T::fma(
                     -k0_0006,
-                    t_ce9c4,
+                    t_f9011,
                     T::fma(
                         k0_03,
-                        t_5754b,
-                        T::fma(-s6, t_fac91, T::fma(c6, t_0294b, t_5c84c)),
+                        t_0b29d,
+                        T::fma(-s6, t_38d45, T::fma(c6, t_d236f, t_f8ea4)),
                     ),
                 ),
             ),
         ),
     );
-    let t_41c63 = -k0_02 * t_42969;
-    let t_02010 = k0_01 * t_97d07;
-    let t_05044 = T::fma(
-        t_3819d,
-        t_17225,
+    let t_300bb = -k0_02 * t_2dae3;
+    let t_e3ec1 = k0_01 * t_6e6c7;
+    let t_aa7dd = T::fma(
+        t_83f80,
+        t_9ddf3,
         T::fma(
-            t_f526f,
-            t_7ad44,
+            t_ec81f,
+            t_8207e,
             T::fma(
-                t_69b54,
-                t_93150,
+                t_64e80,
+                t_1f104,
                 T::fma(
                     k0_0003,
-                    t_ce9c4,
+                    t_f9011,
                     T::fma(
                         k0_03,
-                        t_f6004,
+                        t_d53e6,
                         T::fma(
                             k0_0003,
-                            t_5754b,
+                            t_0b29d,
                             T::fma(
                                 t_97703,
-                                t_71cc3,
+                                t_f81a7,
                                 T::fma(
                                     -k0_033,
-                                    t_5d7a4,
+                                    t_b8c04,
                                     T::fma(
                                         -k0_000495,
-                                        t_64266,
+                                        t_336c5,
                                         T::fma(
-                                            t_4c82f,
-                                            t_7ba89,
+                                            t_f9581,
+                                            t_eb7a9,
                                             T::fma(
                                                 k0_0010400000000000001,
-                                                t_c3d76,
-                                                T::fma(t_ccff0, t_b493f, k5 * (t_41c63 - t_02010)),
+                                                t_8ac92,
+                                                T::fma(t_43b26, t_79f32, k5 * (t_300bb - t_e3ec1)),
                                             ),
                                         ),
                                     ),
@@ -1617,80 +1796,80 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_680a1 = -t_79d1c - t_08ffe - t_2ffc5 - t_7f9df;
-    let t_6ed06 = T::fma(
+    let t_553ce = -t_8ad97 - t_083d4 - t_42c03 - t_ab377;
+    let t_e899a = T::fma(
         -k0_25,
-        T::fma(
-            t_eb9ea,
-            t_4163f,
-            T::fma(t_5ac7d, t_b9bee, -t_7d416 - t_b4008 - t_c7935 - t_33f19),
-        ),
-        t_80d9e - t_54c81 - t_985ea,
+        T::fma(t_5ac7d, t_9b31b, -t_81d4d - t_821eb - t_76181),
+        T::fma(k2, t_028d8, t_00201 - t_21710),
     );
-    let t_f6616 = T::fma(
+    let t_54538 = T::fma(
         k3,
-        t_6ed06,
+        t_e899a,
         T::fma(
+            lane2,
             t_e7f3b,
-            t_4163f,
             T::fma(
                 t_1f1aa,
-                t_b9bee,
+                t_9b31b,
                 T::fma(
                     t_23053,
-                    t_07137,
+                    t_04af0,
                     T::fma(
-                        -k0_009000000000000001,
-                        t_7fe9c,
+                        k0_009000000000000001,
+                        t_0f12e,
                         T::fma(
                             k0_005,
-                            t_680a1,
-                            T::fma(k0_5, t_13226, T::fma(s5, t_05044, (-c5) * t_b147d)),
+                            t_553ce,
+                            T::fma(
+                                k0_5,
+                                t_7bbf7,
+                                T::fma(
+                                    -lane5,
+                                    t_96f33 + t_e5835,
+                                    T::fma(s5, t_aa7dd, (-c5) * t_ae25f),
+                                ),
+                            ),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_5e4bf = s6 * t_0294b;
-    let t_4d578 = t_48c86 * t_17225;
-    let t_ed14e = t_7ad44 * t_e8d5e;
-    let t_5b746 = t_375d6 * t_93150;
-    let t_6956b = k0_02 * t_ce9c4;
-    let t_ad3cc = -k0_0006 * t_5754b;
-    let t_f1bba = c6 * t_fac91;
-    let t_f9ad9 = T::fma(
+    let t_13803 = s6 * t_d236f;
+    let t_2c9c7 = t_9ddf3 * t_b3f1f;
+    let t_9bd64 = t_a3094 * t_8207e;
+    let t_d403a = t_375d6 * t_1f104;
+    let t_993bb = k0_02 * t_f9011;
+    let t_04298 = -k0_0006 * t_0b29d;
+    let t_add17 = c6 * t_38d45;
+    let t_d3cf7 = T::fma(
         -k0_25,
-        T::fma(
-            t_b820a,
-            t_4163f,
-            T::fma(t_5ac7d, t_07137, -t_79d1c - t_08ffe - t_2ffc5 - t_7f9df),
-        ),
-        t_0746d + t_cf9b7 + t_0a34d,
+        T::fma(t_5ac7d, t_04af0, -t_8ad97 - t_083d4 - t_42c03),
+        t_1606b + t_9f364 + t_0635d,
     );
-    let t_39ea2 = T::fma(
+    let t_9f7c4 = T::fma(
         -k3,
-        t_f9ad9,
+        t_d3cf7,
         T::fma(
+            lane2,
             t_e59d9,
-            t_4163f,
             T::fma(
                 t_48950,
-                t_b9bee,
+                t_9b31b,
                 T::fma(
                     t_9c23b,
-                    t_07137,
+                    t_04af0,
                     T::fma(
-                        k0_003,
-                        t_7fe9c,
+                        -k0_003,
+                        t_0f12e,
                         T::fma(
                             k0_45,
-                            t_680a1,
+                            t_553ce,
                             T::fma(
                                 k0_005,
-                                t_13226,
-                                -t_5e4bf - t_4d578 - t_ed14e - t_5b746 - t_6956b - t_5c84c
-                                    - t_ad3cc - t_f1bba,
+                                t_7bbf7,
+                                -t_13803 - t_2c9c7 - t_9bd64 - t_d403a - t_993bb - t_f8ea4
+                                    - t_04298 - t_add17,
                             ),
                         ),
                     ),
@@ -1698,494 +1877,215 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_e9485 = T::fma(k5, t_42969, t_cf7be);
-    let t_a0959 = T::fma(k5, t_97d07, t_066e2);
-    let t_b8645 = T::fma(k4, t_0f88c, T::fma(-s6, t_a0959, c6 * t_e9485));
-    let t_d8169 = T::fma(
+    let t_de102 = T::fma(k5, t_2dae3, t_e595f);
+    let t_78312 = T::fma(k5, t_6e6c7, t_e0300);
+    let t_ea94f = T::fma(k4, t_81908, T::fma(-s6, t_78312, c6 * t_de102));
+    let t_b8557 = T::fma(
         k4,
-        t_e5ee2 - t_27405,
-        T::fma(-k5, t_4da7a, -T::fma(k0_02, t_ae7b8, -t_e5ee2 + t_27405)),
+        T::fma(k2, t_731b9, t_2168e - t_19185),
+        T::fma(-k5, t_dc807, -T::fma(k0_02, t_9f638, t_f1c61 - t_2168e + t_19185)),
     );
-    let t_ccb79 = T::fma(k12, t_f9ad9, T::fma(s5, t_d8169, (-c5) * t_b8645));
-    let t_05c03 = -s4 * t_ccb79;
-    let t_3b6ff = T::fma(
+    let t_adb96 = -c5 * t_c54a9;
+    let t_05c23 = -s5 * t_9c661;
+    let t_40917 = T::fma(
         k12,
-        t_6ed06,
-        T::fma(-c6, t_a0959, T::fma(-k4, t_8814c, (-s6) * t_e9485)),
+        t_d3cf7,
+        T::fma(-lane5, t_adb96 + t_05c23, T::fma(s5, t_b8557, (-c5) * t_ea94f)),
     );
-    let t_b7e76 = -c4 * t_3b6ff;
-    let t_c9b30 = c4 * t_638b3;
-    let t_291ac = -s4 * t_a2fd5;
-    let t_07b3c = -lane2 * (t_c9b30 + t_291ac);
-    let t_433d4 = t_05c03 + t_b7e76 + t_07b3c;
-    let t_2f5bc = k0_03 * t_6765f;
-    let t_9f529 = qd1 * (-k0_12 * t_64465);
-    let t_e7519 = T::fma(
-        -lane1,
-        t_1bc3b,
-        T::fma(-k0_03, t_7fe9c, T::fma(-k0_12, t_b8b67, (t_2f5bc - t_9f529) * t_7ddc4)),
+    let t_9a9dd = -s4 * t_40917;
+    let t_10453 = T::fma(
+        k12,
+        t_e899a,
+        T::fma(-c6, t_78312, T::fma(-k4, t_a1538, (-s6) * t_de102)),
     );
-    let t_23bf8 = T::fma(
+    let t_f2da4 = -c4 * t_10453;
+    let t_8a051 = c4 * t_235a0;
+    let t_89503 = -s4 * t_b65ff;
+    let t_2a2e8 = -lane1 * (t_8a051 + t_89503);
+    let t_1009d = t_9a9dd + t_f2da4 + t_2a2e8;
+    let t_664b1 = lane0 * T::fma(k2, t_d6e4a, k2 * t_1c79f);
+    let t_fad21 = T::fma(
         -k3,
-        t_e7519,
+        t_664b1,
         T::fma(
-            lane1,
-            t_ef7a3,
+            k0_67,
+            t_1009d,
             T::fma(
-                k0_012,
-                t_7fe9c,
+                -lane1,
+                T::fma(s4, t_0eb21, c4 * t_7dc74),
                 T::fma(
-                    k1_2,
-                    t_b8b67,
+                    -s4,
+                    t_9f7c4,
                     T::fma(
-                        k0_67,
-                        t_433d4,
-                        T::fma(
-                            -lane2,
-                            T::fma(s4, t_f3747, c4 * t_abde8),
-                            T::fma(
-                                -s4,
-                                t_39ea2,
-                                T::fma(
-                                    c4,
-                                    t_f6616,
-                                    lane0 * T::fma(-t_5411e, t_4cfe0, t_cea90 * t_6765f),
-                                ),
+                        c4,
+                        t_54538,
+                        lane0
+                            * T::fma(
+                                -k2,
+                                t_7c172,
+                                T::fma(k1_2, t_6765f, t_aebf3 + t_bd997),
                             ),
-                        ),
                     ),
                 ),
             ),
         ),
     );
-    let t_dba4c = -c5 * t_05044;
-    let t_7683f = -s5 * t_b147d;
-    let t_2d261 = -k0_009000000000000001 * t_13226;
-    let t_35d42 = k0_003 * t_680a1;
-    let t_53d14 = t_7971b * t_07137;
-    let t_5c208 = t_e9698 * t_b9bee;
+    let t_b8a47 = -c5 * t_aa7dd;
+    let t_4eb17 = -s5 * t_ae25f;
+    let t_98f50 = lane5 * (t_a0805 + t_88d13);
+    let t_61bec = -k0_009000000000000001 * t_7bbf7;
+    let t_96a36 = k0_003 * t_553ce;
+    let t_f1302 = t_7971b * t_04af0;
+    let t_156d2 = t_e9698 * t_9b31b;
     let t_0b432 = t_689b3 - t_b16fd;
-    let t_626e5 = t_0b432 * t_4163f;
-    let t_8d090 = T::fma(
+    let t_0bef4 = lane2 * t_0b432;
+    let t_eb04b = T::fma(
         -k0_75,
-        t_e7519,
+        t_664b1,
         T::fma(
-            lane1,
-            t_791f2,
+            -k0_035,
+            t_1009d,
             T::fma(
-                k0_012,
-                t_b8b67,
-                T::fma(
-                    -k0_035,
-                    t_433d4,
-                    T::fma(
-                        k1_2,
-                        t_7fe9c,
-                        T::fma(
-                            lane0,
-                            T::fma(-(t_e4da5 - t_f1a26), t_4cfe0, t_e7a0e * t_6765f),
-                            t_dba4c + t_7683f + t_2d261 + t_35d42 + t_53d14 + t_5c208
-                                + t_626e5,
-                        ),
-                    ),
-                ),
+                lane0,
+                T::fma(k2, t_e8554, T::fma(-k1_2, t_4cfe0, t_69c77 + t_9f6f7)),
+                t_b8a47 + t_4eb17 + t_98f50 + t_61bec + t_96a36 + t_f1302 + t_156d2
+                    + t_0bef4,
             ),
         ),
     );
-    let t_cb56a = T::fma(k25, t_e7519, t_05c03 + t_b7e76 + t_07b3c);
-    let t_f062b = T::fma(
+    let t_08fe5 = T::fma(k25, t_664b1, t_9a9dd + t_f2da4 + t_2a2e8);
+    let t_dce61 = T::fma(
         k0_26,
-        t_cb56a,
+        t_08fe5,
         T::fma(
             -s2,
-            T::fma(
-                -k0_68,
-                t_cb56a,
-                T::fma(lane0, t_e6515, T::fma(t_2aa3b, t_23bf8, t_e003f * t_8d090)),
-            ),
-            c2 * T::fma(-lane0, t_645e4, T::fma(-t_2aa3b, t_8d090, t_e003f * t_23bf8)),
+            T::fma(-k0_68, t_08fe5, T::fma(t_2aa3b, t_fad21, t_e003f * t_eb04b)),
+            c2 * T::fma(-t_2aa3b, t_eb04b, t_e003f * t_fad21),
         ),
     );
-    // ∂τ1/∂q3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #21e9538b
-    let dtau_dq_3 = t_f062b.lane(0);
     // ∂τ1/∂q4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #7dce2cdd
-    let dtau_dq_4 = t_f062b.lane(1);
-    let t_7ce16 = T::fma(lane0, t_220d7, lane3);
-    let t_86f16 = lane0 * t_30ddf;
-    let t_4434c = T::fma(-lane2, t_aa6de, T::fma(-s6, t_86f16, lane1 * c6));
-    let t_bd946 = lane3 * t_410ee;
-    let t_99a21 = qd6 * t_4434c;
-    let t_6c482 = lane2 * (t_4ba31 + t_15da7);
-    let t_c2b1d = T::fma(lane1, t_30ddf, lane0 * t_5a45c);
-    let t_35838 = c6 * t_c2b1d;
-    let t_c1895 = T::fma(
-        t_9941a,
-        t_4434c,
-        T::fma(t_410ee, t_7ce16, -t_bd946 - t_99a21 - t_6c482 - t_35838),
-    );
-    let t_98c58 = lane0 * t_13732;
-    let t_a09ba = -s6 * t_98c58;
-    let t_43790 = -lane2 * (t_a336e + t_62eb1);
-    let t_52d4d = lane1 * t_220d7;
-    let t_a9032 = T::fma(lane0, t_f79bf, t_52d4d);
-    let t_7fbc2 = t_35838 + t_6c482 + t_99a21 + t_bd946;
-    let t_3d002 = T::fma(lane2, t_410ee, T::fma(c6, t_86f16, lane1 * s6));
-    let t_584fa = T::fma(
-        -t_fe766,
-        t_7ce16,
-        T::fma(
-            -t_202f3,
-            t_4434c,
-            T::fma(
-                -t_7b5f5,
-                t_3d002,
-                T::fma(
-                    -k0_08,
-                    t_7fbc2,
-                    T::fma(k0_01, t_a9032, T::fma(k0_158, t_c1895, t_a09ba + t_43790)),
-                ),
-            ),
-        ),
-    );
-    let t_cd152 = T::fma(-k2 * t_aa6de, t_3d002, (-k2 * t_410ee) * t_4434c);
-    let t_21163 = lane0 * t_db919;
-    let t_913c9 = -s6 * t_c2b1d;
-    let t_7ce72 = -lane2 * (t_b9782 + t_1ce94);
-    let t_6eb81 = -qd6 * t_3d002;
-    let t_1dee3 = -lane3 * t_aa6de;
-    let t_92d29 = t_913c9 + t_7ce72 + t_6eb81 + t_1dee3;
-    let t_1b515 = T::fma(
-        -t_96cbd,
-        t_7ce16,
-        T::fma(
-            -t_960f1,
-            t_4434c,
-            T::fma(
-                -t_722ad,
-                t_3d002,
-                T::fma(
-                    -k0_01,
-                    t_92d29,
-                    T::fma(-k0_02, t_7fbc2, T::fma(k0_158, t_cd152, t_21163)),
-                ),
-            ),
-        ),
-    );
-    let t_7da0b = T::fma(k0_02, t_c1895, t_a09ba + t_43790);
-    let t_832f1 = T::fma(
-        -k0_02,
-        t_7da0b,
-        T::fma(
-            t_cebdc,
-            t_7ce16,
-            T::fma(
-                -k0_0010400000000000001,
-                t_a9032,
-                T::fma(
-                    k0_00042,
-                    t_92d29,
-                    T::fma(
-                        t_3666a,
-                        t_3d002,
-                        T::fma(
-                            k0_042,
-                            t_7fbc2,
-                            T::fma(
-                                t_c2b1b,
-                                t_4434c,
-                                k5 * T::fma(-k0_02, t_1b515, (-k0_238) * t_584fa),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_bd517 = T::fma(
-        t_9941a,
-        t_3d002,
-        T::fma(t_aa6de, t_7ce16, t_913c9 + t_7ce72 + t_6eb81 + t_1dee3),
-    );
-    let t_d175f = c6 * t_98c58;
-    let t_ea5c1 = lane2 * (t_4af67 + t_35dcb);
-    let t_84f7d = T::fma(
-        -t_d9db0,
-        t_7ce16,
-        T::fma(
-            -t_947c3,
-            t_4434c,
-            T::fma(
-                -t_10872,
-                t_3d002,
-                T::fma(
-                    k0_02,
-                    t_a9032,
-                    T::fma(k0_08, t_92d29, T::fma(k0_158, t_bd517, t_d175f + t_ea5c1)),
-                ),
-            ),
-        ),
-    );
-    let t_733bd = T::fma(k0_02, t_bd517, t_d175f + t_ea5c1);
-    let t_ace52 = T::fma(
-        k0_02,
-        t_733bd,
-        T::fma(
-            t_4b20f,
-            t_7ce16,
-            T::fma(
-                k0_000495,
-                t_a9032,
-                T::fma(
-                    k0_052000000000000005,
-                    t_92d29,
-                    T::fma(
-                        t_17615,
-                        t_3d002,
-                        T::fma(
-                            k0_00042,
-                            t_7fbc2,
-                            T::fma(
-                                t_51ecc,
-                                t_4434c,
-                                k5 * T::fma(-k0_01, t_1b515, k0_238 * t_84f7d),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_85651 = T::fma(lane0, t_5c13a + t_573cf - t_999f9, -t_52d4d);
-    let t_e5bbd = k0_0003 * t_85651;
-    let t_be240 = T::fma(
-        lane1,
-        t_e9cd1,
-        T::fma(
-            k0_03,
-            t_c2b1d,
-            T::fma(
-                -lane2,
-                t_37650 + t_329a2,
-                T::fma(
-                    -s6,
-                    t_ace52,
-                    T::fma(
-                        c6,
-                        t_832f1,
-                        T::fma(
-                            lane0,
-                            T::fma(-t_220d7, t_68c44, t_30ddf * t_b8701),
-                            t_e5bbd,
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_9c34a = -k0_02 * t_84f7d;
-    let t_b1d68 = k0_01 * t_584fa;
-    let t_b950f = T::fma(
-        lane1,
-        t_3819d,
-        T::fma(
-            k0_03,
-            t_85651,
-            T::fma(
-                k0_0003,
-                t_c2b1d,
-                T::fma(
-                    t_97703,
-                    t_7ce16,
-                    T::fma(
-                        -k0_033,
-                        t_a9032,
-                        T::fma(
-                            -k0_000495,
-                            t_92d29,
-                            T::fma(
-                                t_4c82f,
-                                t_3d002,
-                                T::fma(
-                                    k0_0010400000000000001,
-                                    t_7fbc2,
-                                    T::fma(
-                                        t_ccff0,
-                                        t_4434c,
-                                        T::fma(
-                                            lane0,
-                                            T::fma(-t_220d7, t_f526f, t_30ddf * t_69b54),
-                                            k5 * (t_9c34a - t_b1d68),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_d8ad9 = T::fma(
-        -lane0,
-        t_99050 + t_23e87,
-        T::fma(s5, t_b950f, (-c5) * t_be240),
-    );
-    let t_08c41 = t_220d7 * t_e8d5e;
-    let t_617b8 = t_30ddf * t_375d6;
-    let t_61005 = s6 * t_832f1;
-    let t_f7475 = lane1 * t_48c86;
-    let t_42200 = -k0_0006 * t_c2b1d;
-    let t_0c7f0 = lane2 * (t_d8724 + t_081aa);
-    let t_9fef9 = c6 * t_ace52;
-    let t_a7d4a = T::fma(
-        lane0,
-        t_08c41 - t_617b8,
-        -t_61005 - t_f7475 - t_e5bbd - t_42200 - t_0c7f0 - t_9fef9,
-    );
-    let t_8e9c6 = T::fma(k5, t_84f7d, t_733bd);
-    let t_141a6 = T::fma(k5, t_584fa, t_7da0b);
-    let t_fc315 = T::fma(
-        k4,
-        t_98c58,
-        T::fma(-lane2, t_6efa2 + t_73787, T::fma(-s6, t_141a6, c6 * t_8e9c6)),
-    );
-    let t_cb908 = T::fma(
-        -lane0,
-        t_4196e,
-        T::fma(-k5, t_1b515, -T::fma(k0_02, t_cd152, t_21163)),
-    );
-    let t_46323 = -c5 * t_5b65a;
-    let t_fed3c = -s5 * t_2ea9c;
-    let t_89842 = T::fma(
-        -lane0,
-        t_46323 + t_fed3c,
-        T::fma(s5, t_cb908, (-c5) * t_fc315),
-    );
-    let t_a32bf = T::fma(
-        -c6,
-        t_141a6,
-        T::fma(-lane2, t_c426f + t_6c34c, (-s6) * t_8e9c6),
-    );
-    let t_18737 = T::fma(-c4, t_a32bf, (-s4) * t_89842);
-    let t_330b7 = T::fma(k0_67, t_18737, T::fma(-s4, t_a7d4a, c4 * t_d8ad9));
-    let t_aa6f1 = -c5 * t_b950f;
-    let t_159da = -s5 * t_be240;
-    let t_5daec = lane0 * (t_5d6b4 + t_7ad4e);
-    let t_ce62f = T::fma(-k0_035, t_18737, t_aa6f1 + t_159da + t_5daec);
-    let t_cacab = T::fma(
-        k0_26,
-        t_18737,
-        T::fma(
-            -s2,
-            T::fma(-k0_68, t_18737, T::fma(t_2aa3b, t_330b7, t_e003f * t_ce62f)),
-            c2 * T::fma(-t_2aa3b, t_ce62f, t_e003f * t_330b7),
-        ),
-    );
+    let dtau_dq_4 = t_dce61.lane(0);
     // ∂τ1/∂q5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #def1db37
-    let dtau_dq_5 = t_cacab.lane(0);
+    let dtau_dq_5 = t_dce61.lane(1);
     // ∂τ1/∂q6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #65ad0a3b
-    let dtau_dq_6 = t_cacab.lane(1);
+    let dtau_dq_6 = t_1d58f.lane(0);
+    let t_a74c3 = T::fma(-s5, t_ceda2, (-c5) * t_c2912);
+    let t_55590 = T::fma(-s4, t_67e20, c4 * t_90ee2);
+    let t_cc4f0 = k0_68 * T::fma(t_2aa3b, t_55590, t_e003f * t_a74c3);
+    // ∂τ2/∂q1: tangents of the Newton–Euler recursion, four directions per SIMD register · value #88201fb9
+    let dtau_dq_7 = t_cc4f0.lane(3);
     let t_dfedd = -k0_35 * s2;
     let t_139cf = k0_02 * c2;
-    let t_4db26 = -c5 * t_2dc75;
-    let t_56080 = -s5 * t_4f56a;
-    let t_8b49c = k12
+    let t_18f4d = -c5 * t_2dfa3;
+    let t_b58df = -s5 * t_84e85;
+    let t_e5e54 = k12
         * T::fma(
             -k0_25,
-            T::fma(-k2 * t_2a38f, t_eb9ea, (-k2 * t_47485) * t_b820a),
-            t_3c73e + t_ebba9 + t_3fa9a + t_f5666 + t_6ebbe + t_eb207,
+            T::fma(-k2 * t_eb9ea, t_bf986, (-k2 * t_b820a) * t_11ff8),
+            t_f413c + t_c75f1 + t_5da79 + t_f012a + t_f3283 + t_f93ee,
         );
-    let t_56591 = T::fma(k2, t_9f529, -t_2f5bc);
-    let t_fcdc5 = T::fma(
-        t_2774f,
+    let t_2f5bc = k0_03 * t_6765f;
+    let t_c4a41 = -k0_12 * t_4cfe0;
+    let t_9cefd = T::fma(
+        t_f26f5,
         t_d6e4a,
-        T::fma(-t_b1b1e, t_56591, T::fma(k0_24, t_12350, t_ebba9 + t_3fa9a + t_f5666)),
-    );
-    let t_9d3e9 = c4 * t_95c2b;
-    let t_2544b = -s4 * t_5ead1;
-    let t_5cbcd = T::fma(k2, t_2f5bc, -t_9f529);
-    let t_d0ad6 = T::fma(
-        -t_2774f,
-        t_5cbcd,
-        T::fma(t_b1b1e, t_713ae, T::fma(-k0_06, t_12350, t_a4d10 + t_b1384 + t_4da04)),
-    );
-    let t_45421 = t_9f529 - t_2f5bc;
-    let t_3421c = T::fma(
-        -t_2aa3b,
         T::fma(
-            k25,
-            T::fma(
-                -t_45421,
-                t_4cfe0,
-                T::fma(k0_12, t_1fea2, T::fma(k0_03, qdd3, t_49e14 + t_3f8f7)),
-            ),
-            T::fma(
-                k12,
-                T::fma(
-                    -k0_25,
-                    -t_b820a * t_b820a - t_eb9ea * t_eb9ea,
-                    t_36b1f + t_535b3 + t_49e14 + t_3f8f7 + t_7b142,
-                ),
-                t_46323 + t_fed3c,
-            ),
+            -t_8b1a6,
+            T::fma(k2, t_c4a41, -t_2f5bc),
+            T::fma(k0_24, t_c6c92, t_c75f1 + t_5da79 + t_f012a),
         ),
-        t_e003f
-            * T::fma(
-                k25,
-                T::fma(
-                    t_45421,
-                    t_6765f,
-                    T::fma(-k0_03, t_1fea2, T::fma(k0_12, qdd3, t_322d2 + t_fddd0)),
-                ),
-                t_c9b30 + t_291ac,
-            ),
     );
-    let t_cb39f = T::fma(
+    let t_2cca9 = c4 * t_6bf66;
+    let t_37ad2 = -s4 * t_6cacf;
+    let t_7edde = T::fma(
+        -t_f26f5,
+        T::fma(k2, t_2f5bc, -t_c4a41),
+        T::fma(t_8b1a6, t_1c79f, T::fma(-k0_06, t_c6c92, t_c3830 + t_25695 + t_a4feb)),
+    );
+    let t_fe6d8 = -t_2f5bc + t_c4a41;
+    let t_9baa3 = T::fma(
         T::fma(k0_093, c2, (-k0_12) * s2),
-        t_ad5d4,
+        t_2a9b4,
         T::fma(
-            t_d0fc2,
+            t_33a37,
             T::fma(qd1, T::fma(k2, t_c8115, k5_2 * c2), -t_ad567),
             T::fma(
-                t_e8ab2,
+                t_32e8a,
                 T::fma(qd1, T::fma(k2, t_6682a, (-k5_2) * s2), t_9143c),
                 T::fma(
                     k0_093,
-                    t_8f9bd,
+                    t_34b46,
                     T::fma(
                         -k0_12,
-                        t_c4e3a,
+                        t_610a5,
                         T::fma(
                             k0_68,
                             T::fma(
-                                lane4,
-                                t_3421c,
+                                lane3,
+                                T::fma(
+                                    -t_2aa3b,
+                                    T::fma(
+                                        k25,
+                                        T::fma(
+                                            -t_fe6d8,
+                                            t_4cfe0,
+                                            T::fma(
+                                                k0_12,
+                                                t_1fea2,
+                                                T::fma(k0_03, qdd3, t_49e14 + t_3f8f7),
+                                            ),
+                                        ),
+                                        T::fma(
+                                            k12,
+                                            T::fma(
+                                                -k0_25,
+                                                -t_b820a * t_b820a - t_eb9ea * t_eb9ea,
+                                                t_36b1f + t_535b3 + t_49e14 + t_3f8f7 + t_7b142,
+                                            ),
+                                            t_adb96 + t_05c23,
+                                        ),
+                                    ),
+                                    t_e003f
+                                        * T::fma(
+                                            k25,
+                                            T::fma(
+                                                t_fe6d8,
+                                                t_6765f,
+                                                T::fma(
+                                                    -k0_03,
+                                                    t_1fea2,
+                                                    T::fma(k0_12, qdd3, t_322d2 + t_fddd0),
+                                                ),
+                                            ),
+                                            t_8a051 + t_89503,
+                                        ),
+                                ),
                                 T::fma(
                                     t_2aa3b,
-                                    T::fma(k25, t_d0ad6, t_9d3e9 + t_2544b),
-                                    t_e003f * T::fma(k25, t_fcdc5, t_4db26 + t_56080 + t_8b49c),
+                                    T::fma(k25, t_7edde, t_2cca9 + t_37ad2),
+                                    t_e003f * T::fma(k25, t_9cefd, t_18f4d + t_b58df + t_e5e54),
                                 ),
                             ),
                             k40
                                 * T::fma(
                                     -k0_02,
                                     T::fma(
-                                        -qd1 * t_d0fc2,
+                                        -qd1 * t_33a37,
                                         T::fma(-k2, t_dfedd, -t_139cf),
                                         T::fma(
-                                            T::fma(-k0_02, t_e8ab2, t_f0577),
+                                            T::fma(-k0_02, t_32e8a, t_d6e6e),
                                             t_81827,
-                                            T::fma(k0_7, t_1d15e, t_dd67b),
+                                            T::fma(k0_7, t_bc169, t_36c0a),
                                         ),
                                     ),
                                     (-k0_35)
                                         * T::fma(
-                                            -qd1 * t_e8ab2,
+                                            -qd1 * t_32e8a,
                                             T::fma(k2, t_139cf, t_dfedd),
                                             T::fma(
-                                                T::fma(-k0_35, t_d0fc2, t_f0577),
+                                                T::fma(-k0_35, t_33a37, t_d6e6e),
                                                 t_01dce,
-                                                T::fma(-k0_04, t_1d15e, t_06785),
+                                                T::fma(-k0_04, t_bc169, t_4453d),
                                             ),
                                         ),
                                 ),
@@ -2195,136 +2095,69 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    // ∂τ2/∂q1: tangents of the Newton–Euler recursion, four directions per SIMD register · value #88201fb9
-    let dtau_dq_7 = t_cb39f.lane(0);
     // ∂τ2/∂q2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #24289a32
-    let dtau_dq_8 = t_cb39f.lane(1);
-    let t_3a164 = -c5 * t_d8169;
-    let t_7c2f8 = -s5 * t_b8645;
-    let t_ce646 = k12
+    let dtau_dq_8 = t_9baa3.lane(0);
+    // ∂τ2/∂q3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #06b5e764
+    let dtau_dq_9 = t_9baa3.lane(1);
+    let t_4acd7 = -c5 * t_b8557;
+    let t_2d2c6 = -s5 * t_ea94f;
+    let t_37a9d = lane5 * (t_162a6 + t_1771d);
+    let t_a3a25 = k12
         * T::fma(
             -k0_25,
-            T::fma(-k2 * t_eb9ea, t_b9bee, (-k2 * t_b820a) * t_07137),
-            t_c460c + t_129c1 + t_e8987,
+            T::fma(-k2 * t_eb9ea, t_9b31b, (-k2 * t_b820a) * t_04af0),
+            (-k2) * t_7631e,
         );
-    let t_68597 = T::fma(
-        lane0,
-        T::fma(
-            -k0_03 * t_b7ded,
-            t_64465 * t_64465,
-            T::fma(-t_56591, t_6765f, -t_fddd0 - t_322d2),
-        ),
-        k0_24 * t_974ad,
-    );
-    let t_42718 = c4 * t_ccb79;
-    let t_f2ab6 = -s4 * t_3b6ff;
-    let t_5ec6e = -lane2 * (t_a95e4 + t_9c0b2);
-    let t_d8643 = T::fma(
-        lane0,
-        T::fma(
-            t_5cbcd,
-            t_4cfe0,
-            T::fma(-k0_12 * t_b7ded, t_0128c * t_0128c, t_49e14 + t_3f8f7),
-        ),
-        (-k0_06) * t_974ad,
-    );
-    let t_307de = k0_68
+    let t_4dc25 = c4 * t_40917;
+    let t_2f01e = -s4 * t_10453;
+    let t_022fc = -lane1 * (t_793c7 + t_8bce4);
+    let t_ed3b9 = k0_68
         * T::fma(
-            lane0,
-            t_3421c,
-            T::fma(
-                t_2aa3b,
-                T::fma(k25, t_d8643, t_42718 + t_f2ab6 + t_5ec6e),
-                t_e003f * T::fma(k25, t_68597, t_3a164 + t_7c2f8 + t_ce646),
-            ),
+            t_2aa3b,
+            T::fma(-k1_5, t_7ddc4, t_4dc25 + t_2f01e + t_022fc),
+            t_e003f * T::fma(k6, t_7ddc4, t_4acd7 + t_2d2c6 + t_37a9d + t_a3a25),
         );
-    // ∂τ2/∂q3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #06b5e764
-    let dtau_dq_9 = t_307de.lane(0);
     // ∂τ2/∂q4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #b8a6ecf7
-    let dtau_dq_10 = t_307de.lane(1);
-    let t_55bcb = T::fma(
-        lane0,
-        t_32843 + t_1566e,
-        T::fma(-s5, t_fc315, (-c5) * t_cb908),
-    );
-    let t_b332f = T::fma(-s4, t_a32bf, c4 * t_89842);
-    let t_ea1c6 = k0_68 * T::fma(t_2aa3b, t_b332f, t_e003f * t_55bcb);
+    let dtau_dq_10 = t_ed3b9.lane(0);
     // ∂τ2/∂q5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #f2c11398
-    let dtau_dq_11 = t_ea1c6.lane(0);
+    let dtau_dq_11 = t_ed3b9.lane(1);
     // ∂τ2/∂q6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #899d517f
-    let dtau_dq_12 = t_ea1c6.lane(1);
-    let t_c4683 = T::fma(k2, t_7c172, T::fma(-k0_19999999999999996, t_6765f, t_c87e5));
-    let t_aa3b4 = T::fma(-k2, t_e8554, T::fma(-k0_19999999999999996, t_4cfe0, -t_8cd00));
-    let t_c6acc = t_f1a26 - t_ed915;
-    let t_60a13 = T::fma(
-        t_127b5,
-        t_c6acc,
-        T::fma(
-            t_2774f,
-            t_aa3b4,
-            T::fma(
-                t_b1b1e,
-                t_c4683,
-                T::fma(
-                    k0_0225,
-                    t_5220a,
-                    T::fma(
-                        -k0_02,
-                        t_10d9b,
-                        T::fma(
-                            -k0_67,
-                            t_9d3e9 + t_2544b,
-                            T::fma(
-                                k0_035,
-                                t_4db26 + t_56080 + t_8b49c,
-                                T::fma(
-                                    -c4,
-                                    t_a5938,
-                                    T::fma(
-                                        -s4,
-                                        t_0ebd0,
-                                        k25 * T::fma(k0_12, t_d0ad6, k0_03 * t_fcdc5),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
+    let dtau_dq_12 = t_cc4f0.lane(0);
+    let t_4c885 = T::fma(
+        -k0_67,
+        t_55590,
+        T::fma(k0_035, t_a74c3, T::fma(-c4, t_89bd7, (-s4) * t_aee70)),
     );
     // ∂τ3/∂q1: tangents of the Newton–Euler recursion, four directions per SIMD register · value #88201fb9
-    let dtau_dq_13 = t_60a13.lane(0);
-    // ∂τ3/∂q2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #9e5cf1e8
-    let dtau_dq_14 = t_60a13.lane(1);
-    let t_5831c = T::fma(
-        lane1,
-        t_c6acc,
+    let dtau_dq_13 = t_4c885.lane(3);
+    let t_c74cd = T::fma(
+        t_09742,
+        t_f1a26 - t_ed915,
         T::fma(
-            k0_0225,
-            t_7fe9c,
+            t_f26f5,
+            T::fma(-k2, t_e8554, T::fma(-k0_19999999999999996, t_4cfe0, -t_8cd00)),
             T::fma(
-                -k0_02,
-                t_b8b67,
+                t_8b1a6,
+                T::fma(k2, t_7c172, T::fma(-k0_19999999999999996, t_6765f, t_c87e5)),
                 T::fma(
-                    -k0_67,
-                    t_42718 + t_f2ab6 + t_5ec6e,
+                    k0_0225,
+                    t_2a2d9,
                     T::fma(
-                        k0_035,
-                        t_3a164 + t_7c2f8 + t_ce646,
+                        -k0_02,
+                        t_337c4,
                         T::fma(
-                            -lane2,
-                            t_b7ffb + t_62076,
+                            -k0_67,
+                            t_2cca9 + t_37ad2,
                             T::fma(
-                                -c4,
-                                t_39ea2,
+                                k0_035,
+                                t_18f4d + t_b58df + t_e5e54,
                                 T::fma(
-                                    -s4,
-                                    t_f6616,
+                                    -c4,
+                                    t_19572,
                                     T::fma(
-                                        lane0,
-                                        T::fma(-t_aa3b4, t_4cfe0, t_c4683 * t_6765f),
-                                        k25 * T::fma(k0_12, t_d8643, k0_03 * t_68597),
+                                        -s4,
+                                        t_fce93,
+                                        k25 * T::fma(k0_12, t_7edde, k0_03 * t_9cefd),
                                     ),
                                 ),
                             ),
@@ -2334,217 +2167,219 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
+    // ∂τ3/∂q2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #9e5cf1e8
+    let dtau_dq_14 = t_c74cd.lane(0);
     // ∂τ3/∂q3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #3fe2880c
-    let dtau_dq_15 = t_5831c.lane(0);
-    // ∂τ3/∂q4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #4f787d27
-    let dtau_dq_16 = t_5831c.lane(1);
-    let t_1108c = T::fma(
+    let dtau_dq_15 = t_c74cd.lane(1);
+    let t_70cc4 = T::fma(
         -k0_67,
-        t_b332f,
-        T::fma(k0_035, t_55bcb, T::fma(-c4, t_a7d4a, (-s4) * t_d8ad9)),
+        t_4dc25 + t_2f01e + t_022fc,
+        T::fma(
+            k0_035,
+            t_4acd7 + t_2d2c6 + t_37a9d + t_a3a25,
+            T::fma(-lane1, t_96261 + t_f636f, T::fma(-c4, t_9f7c4, (-s4) * t_54538)),
+        ),
     );
+    // ∂τ3/∂q4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #4f787d27
+    let dtau_dq_16 = t_70cc4.lane(0);
     // ∂τ3/∂q5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #141738c4
-    let dtau_dq_17 = t_1108c.lane(0);
+    let dtau_dq_17 = t_70cc4.lane(1);
     // ∂τ3/∂q6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #2caa21d4
-    let dtau_dq_18 = t_1108c.lane(1);
-    let t_a2a89 = T::fma(
-        t_2774f,
-        t_0b432,
-        T::fma(k0_2, t_5220a, t_95d6f + t_36302 + t_ea64f + t_800c7 + t_77739 + t_847eb),
-    );
+    let dtau_dq_18 = t_4c885.lane(0);
+    let t_1c466 = t_717ed + t_52acb;
     // ∂τ4/∂q1: tangents of the Newton–Euler recursion, four directions per SIMD register · value #88201fb9
-    let dtau_dq_19 = t_a2a89.lane(0);
+    let dtau_dq_19 = t_1c466.lane(3);
+    let t_d9563 = T::fma(
+        t_f26f5,
+        t_0b432,
+        T::fma(k0_2, t_2a2d9, t_5ef31 + t_a318f + t_f32ac + t_9f261 + t_db266 + t_b91d6),
+    );
     // ∂τ4/∂q2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #e760d92e
-    let dtau_dq_20 = t_a2a89.lane(1);
-    let t_8f969 = T::fma(
-        k0_2,
-        t_7fe9c,
-        t_dba4c + t_7683f + t_2d261 + t_35d42 + t_53d14 + t_5c208 + t_626e5,
-    );
+    let dtau_dq_20 = t_d9563.lane(0);
     // ∂τ4/∂q3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #213baaea
-    let dtau_dq_21 = t_8f969.lane(0);
-    // ∂τ4/∂q4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #ec1897e0
-    let dtau_dq_22 = t_8f969.lane(1);
-    let t_fe6a2 = t_aa6f1 + t_159da + t_5daec;
-    // ∂τ4/∂q5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #ca445e36
-    let dtau_dq_23 = t_fe6a2.lane(0);
-    // ∂τ4/∂q6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #36ac391f
-    let dtau_dq_24 = t_fe6a2.lane(1);
-    let t_167e2 = t_bdeb9 + t_816b3 + t_e9e83 + t_50010 + t_448d6 + t_70040 + t_4d5d9
-        + t_571f7;
-    // ∂τ5/∂q1: tangents of the Newton–Euler recursion, four directions per SIMD register · value #88201fb9
-    let dtau_dq_25 = t_167e2.lane(0);
-    // ∂τ5/∂q2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #516039e0
-    let dtau_dq_26 = t_167e2.lane(1);
-    let t_e6e58 = t_5e4bf + t_4d578 + t_ed14e + t_5b746 + t_6956b + t_5c84c + t_ad3cc
-        + t_f1bba;
-    // ∂τ5/∂q3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #ac64db1b
-    let dtau_dq_27 = t_e6e58.lane(0);
-    // ∂τ5/∂q4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #4a252fdd
-    let dtau_dq_28 = t_e6e58.lane(1);
-    let t_cc1f0 = T::fma(
-        lane0,
-        t_617b8 - t_08c41,
-        t_61005 + t_f7475 + t_e5bbd + t_42200 + t_0c7f0 + t_9fef9,
+    let dtau_dq_21 = t_d9563.lane(1);
+    let t_2a239 = T::fma(
+        -k0_2,
+        t_0f12e,
+        t_b8a47 + t_4eb17 + t_98f50 + t_61bec + t_96a36 + t_f1302 + t_156d2 + t_0bef4,
     );
+    // ∂τ4/∂q4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #ec1897e0
+    let dtau_dq_22 = t_2a239.lane(0);
+    // ∂τ4/∂q5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #ca445e36
+    let dtau_dq_23 = t_2a239.lane(1);
+    // ∂τ4/∂q6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #36ac391f
+    let dtau_dq_24 = t_1c466.lane(0);
+    let t_89cf2 = t_7bef2 + t_1e1e0 + t_1526c;
+    // ∂τ5/∂q1: tangents of the Newton–Euler recursion, four directions per SIMD register · value #88201fb9
+    let dtau_dq_25 = t_89cf2.lane(3);
+    let t_437d4 = t_dd3d8 + t_c64ad + t_ba025 + t_a92ba + t_9e293 + t_e27e0 + t_49cea
+        + t_9e688;
+    // ∂τ5/∂q2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #516039e0
+    let dtau_dq_26 = t_437d4.lane(0);
+    // ∂τ5/∂q3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #ac64db1b
+    let dtau_dq_27 = t_437d4.lane(1);
+    let t_dbf52 = t_13803 + t_2c9c7 + t_9bd64 + t_d403a + t_993bb + t_f8ea4 + t_04298
+        + t_add17;
+    // ∂τ5/∂q4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #4a252fdd
+    let dtau_dq_28 = t_dbf52.lane(0);
     // ∂τ5/∂q5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #547fa433
-    let dtau_dq_29 = t_cc1f0.lane(0);
+    let dtau_dq_29 = t_dbf52.lane(1);
     // ∂τ5/∂q6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #02cb6202
-    let dtau_dq_30 = t_cc1f0.lane(1);
-    let t_b930e = T::fma(
+    let dtau_dq_30 = t_89cf2.lane(0);
+    let t_6fa1c = t_f50b1 + t_5562b - t_d84f3 - t_fe3d8;
+    let t_660d4 = T::fma(
         -k2,
         t_d3258,
-        T::fma(-k2, t_e9324, -t_d1cc5 + t_de0e8 - t_65fef),
+        T::fma(-k2, t_e9324, -t_7baa6 + t_de0e8 - t_2a0ce),
     );
-    let t_62904 = T::fma(k2, t_c3880, T::fma(k2, t_ffd7c, t_f08c2 + t_04fa7 + t_969b0));
-    let t_6fa1c = t_f50b1 + t_5562b - t_d84f3 - t_fe3d8;
-    let t_0464e = T::fma(
-        t_e3055,
-        t_6fa1c,
+    let t_c8994 = T::fma(k2, t_c3880, T::fma(k2, t_ffd7c, t_5a551 + t_2d23b + t_969b0));
+    let t_c2eff = T::fma(
+        k0_000495,
+        t_5520c,
         T::fma(
-            k0_033,
-            t_8ecc0,
+            t_17d75,
+            t_c8994,
             T::fma(
-                k0_000495,
-                t_0fa83,
+                -k0_0010400000000000001,
+                t_097fc,
                 T::fma(
-                    t_acf75,
-                    t_62904,
+                    t_420c5,
+                    t_660d4,
                     T::fma(
-                        -k0_0010400000000000001,
-                        t_9ac26,
-                        T::fma(t_e7799, t_b930e, k5 * (t_5db91 - t_f5ba1)),
+                        k0_033,
+                        t_4e279,
+                        T::fma(lane0, t_6fa1c, k5 * (t_142a5 - t_ba9c1)),
                     ),
                 ),
             ),
         ),
     );
     // ∂τ6/∂q1: tangents of the Newton–Euler recursion, four directions per SIMD register · value #88201fb9
-    let dtau_dq_31 = t_0464e.lane(0);
+    let dtau_dq_31 = t_c2eff.lane(3);
+    let t_50713 = T::fma(
+        t_26aa4,
+        t_6fa1c,
+        T::fma(
+            k0_033,
+            t_a5e96,
+            T::fma(
+                k0_000495,
+                t_670e9,
+                T::fma(
+                    t_7a2dc,
+                    t_c8994,
+                    T::fma(
+                        -k0_0010400000000000001,
+                        t_55ac0,
+                        T::fma(t_bb69b, t_660d4, k5 * (t_0278c - t_0a256)),
+                    ),
+                ),
+            ),
+        ),
+    );
     // ∂τ6/∂q2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #eaf56388
-    let dtau_dq_32 = t_0464e.lane(1);
-    let t_570d5 = T::fma(
-        t_71cc3,
-        t_6fa1c,
-        T::fma(
-            k0_033,
-            t_5d7a4,
-            T::fma(
-                k0_000495,
-                t_64266,
-                T::fma(
-                    t_7ba89,
-                    t_62904,
-                    T::fma(
-                        -k0_0010400000000000001,
-                        t_c3d76,
-                        T::fma(t_b493f, t_b930e, k5 * (t_02010 - t_41c63)),
-                    ),
-                ),
-            ),
-        ),
-    );
+    let dtau_dq_32 = t_50713.lane(0);
     // ∂τ6/∂q3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #d3020d36
-    let dtau_dq_33 = t_570d5.lane(0);
-    // ∂τ6/∂q4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #0b2ce311
-    let dtau_dq_34 = t_570d5.lane(1);
-    let t_6fbdd = T::fma(
-        t_7ce16,
+    let dtau_dq_33 = t_50713.lane(1);
+    let t_ece67 = T::fma(
+        t_f81a7,
         t_6fa1c,
         T::fma(
             k0_033,
-            t_a9032,
+            t_b8c04,
             T::fma(
                 k0_000495,
-                t_92d29,
+                t_336c5,
                 T::fma(
-                    t_3d002,
-                    t_62904,
+                    t_eb7a9,
+                    t_c8994,
                     T::fma(
                         -k0_0010400000000000001,
-                        t_7fbc2,
-                        T::fma(t_4434c, t_b930e, k5 * (t_b1d68 - t_9c34a)),
+                        t_8ac92,
+                        T::fma(t_79f32, t_660d4, k5 * (t_e3ec1 - t_300bb)),
                     ),
                 ),
             ),
         ),
     );
+    // ∂τ6/∂q4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #0b2ce311
+    let dtau_dq_34 = t_ece67.lane(0);
     // ∂τ6/∂q5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #f6f101e8
-    let dtau_dq_35 = t_6fbdd.lane(0);
+    let dtau_dq_35 = t_ece67.lane(1);
     // ∂τ6/∂q6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #866f3222
-    let dtau_dq_36 = t_6fbdd.lane(1);
+    let dtau_dq_36 = t_c2eff.lane(0);
     // ∂τ1/∂q̇1: tangents of the Newton–Euler recursion, four directions per SIMD register · value #b385bcb2
-    let dtau_dqd_1 = t_ba2b6.lane(2);
+    let dtau_dqd_1 = t_a67d4.lane(2);
     // ∂τ1/∂q̇2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #64a5df2e
-    let dtau_dqd_2 = t_ba2b6.lane(3);
+    let dtau_dqd_2 = t_a67d4.lane(3);
     // ∂τ1/∂q̇3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #7ac2f222
-    let dtau_dqd_3 = t_f062b.lane(2);
+    let dtau_dqd_3 = t_dce61.lane(2);
     // ∂τ1/∂q̇4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #00e474b1
-    let dtau_dqd_4 = t_f062b.lane(3);
+    let dtau_dqd_4 = t_dce61.lane(3);
     // ∂τ1/∂q̇5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #181c7b49
-    let dtau_dqd_5 = t_cacab.lane(2);
+    let dtau_dqd_5 = t_1d58f.lane(1);
     // ∂τ1/∂q̇6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #1fd18123
-    let dtau_dqd_6 = t_cacab.lane(3);
+    let dtau_dqd_6 = t_1d58f.lane(2);
     // ∂τ2/∂q̇1: tangents of the Newton–Euler recursion, four directions per SIMD register · value #091f7220
-    let dtau_dqd_7 = t_cb39f.lane(2);
+    let dtau_dqd_7 = t_9baa3.lane(2);
     // ∂τ2/∂q̇2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #88201fb9
-    let dtau_dqd_8 = t_cb39f.lane(3);
-    // ∂τ2/∂q̇3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #9845850a
-    let dtau_dqd_9 = t_307de.lane(2);
+    let dtau_dqd_8 = t_9baa3.lane(3);
+    // ∂τ2/∂q̇3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #bdb90eb5
+    let dtau_dqd_9 = t_ed3b9.lane(2);
     // ∂τ2/∂q̇4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #79022fad
-    let dtau_dqd_10 = t_307de.lane(3);
+    let dtau_dqd_10 = t_ed3b9.lane(3);
     // ∂τ2/∂q̇5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #7d3527e7
-    let dtau_dqd_11 = t_ea1c6.lane(2);
+    let dtau_dqd_11 = t_cc4f0.lane(1);
     // ∂τ2/∂q̇6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #c379d483
-    let dtau_dqd_12 = t_ea1c6.lane(3);
+    let dtau_dqd_12 = t_cc4f0.lane(2);
     // ∂τ3/∂q̇1: tangents of the Newton–Euler recursion, four directions per SIMD register · value #95bc892c
-    let dtau_dqd_13 = t_60a13.lane(2);
+    let dtau_dqd_13 = t_c74cd.lane(2);
     // ∂τ3/∂q̇2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #a37df102
-    let dtau_dqd_14 = t_60a13.lane(3);
+    let dtau_dqd_14 = t_c74cd.lane(3);
     // ∂τ3/∂q̇3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #1c5a4833
-    let dtau_dqd_15 = t_5831c.lane(2);
+    let dtau_dqd_15 = t_70cc4.lane(2);
     // ∂τ3/∂q̇4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #d8199662
-    let dtau_dqd_16 = t_5831c.lane(3);
+    let dtau_dqd_16 = t_70cc4.lane(3);
     // ∂τ3/∂q̇5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #a7550744
-    let dtau_dqd_17 = t_1108c.lane(2);
+    let dtau_dqd_17 = t_4c885.lane(1);
     // ∂τ3/∂q̇6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #46bab978
-    let dtau_dqd_18 = t_1108c.lane(3);
+    let dtau_dqd_18 = t_4c885.lane(2);
     // ∂τ4/∂q̇1: tangents of the Newton–Euler recursion, four directions per SIMD register · value #6ad5a22f
-    let dtau_dqd_19 = t_a2a89.lane(2);
+    let dtau_dqd_19 = t_d9563.lane(2);
     // ∂τ4/∂q̇2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #c6bb832a
-    let dtau_dqd_20 = t_a2a89.lane(3);
+    let dtau_dqd_20 = t_d9563.lane(3);
     // ∂τ4/∂q̇3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #34df3625
-    let dtau_dqd_21 = t_8f969.lane(2);
+    let dtau_dqd_21 = t_2a239.lane(2);
     // ∂τ4/∂q̇4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #6accd3d8
-    let dtau_dqd_22 = t_8f969.lane(3);
+    let dtau_dqd_22 = t_2a239.lane(3);
     // ∂τ4/∂q̇5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #e182400e
-    let dtau_dqd_23 = t_fe6a2.lane(2);
+    let dtau_dqd_23 = t_1c466.lane(1);
     // ∂τ4/∂q̇6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #346aec59
-    let dtau_dqd_24 = t_fe6a2.lane(3);
+    let dtau_dqd_24 = t_1c466.lane(2);
     // ∂τ5/∂q̇1: tangents of the Newton–Euler recursion, four directions per SIMD register · value #f2ea543d
-    let dtau_dqd_25 = t_167e2.lane(2);
+    let dtau_dqd_25 = t_437d4.lane(2);
     // ∂τ5/∂q̇2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #96bac145
-    let dtau_dqd_26 = t_167e2.lane(3);
+    let dtau_dqd_26 = t_437d4.lane(3);
     // ∂τ5/∂q̇3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #5e2e92fb
-    let dtau_dqd_27 = t_e6e58.lane(2);
+    let dtau_dqd_27 = t_dbf52.lane(2);
     // ∂τ5/∂q̇4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #7c248310
-    let dtau_dqd_28 = t_e6e58.lane(3);
+    let dtau_dqd_28 = t_dbf52.lane(3);
     // ∂τ5/∂q̇5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #96a5a0bf
-    let dtau_dqd_29 = t_cc1f0.lane(2);
+    let dtau_dqd_29 = t_89cf2.lane(1);
     // ∂τ5/∂q̇6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #f7b4f6d9
-    let dtau_dqd_30 = t_cc1f0.lane(3);
+    let dtau_dqd_30 = t_89cf2.lane(2);
     // ∂τ6/∂q̇1: tangents of the Newton–Euler recursion, four directions per SIMD register · value #6df4105d
-    let dtau_dqd_31 = t_0464e.lane(2);
+    let dtau_dqd_31 = t_50713.lane(2);
     // ∂τ6/∂q̇2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #4a3ce6f6
-    let dtau_dqd_32 = t_0464e.lane(3);
+    let dtau_dqd_32 = t_50713.lane(3);
     // ∂τ6/∂q̇3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #628fcf5d
-    let dtau_dqd_33 = t_570d5.lane(2);
+    let dtau_dqd_33 = t_ece67.lane(2);
     // ∂τ6/∂q̇4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #0480f32b
-    let dtau_dqd_34 = t_570d5.lane(3);
+    let dtau_dqd_34 = t_ece67.lane(3);
     // ∂τ6/∂q̇5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #204e6882
-    let dtau_dqd_35 = t_6fbdd.lane(2);
+    let dtau_dqd_35 = t_c2eff.lane(1);
     // ∂τ6/∂q̇6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #d5325fa5
-    let dtau_dqd_36 = t_6fbdd.lane(3);
+    let dtau_dqd_36 = t_c2eff.lane(2);
     InverseDynamicsDerivatives {
         dtau_dq: [
             dtau_dq_1,

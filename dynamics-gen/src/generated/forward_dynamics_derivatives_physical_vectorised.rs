@@ -13,8 +13,9 @@ use super::forward_dynamics_derivatives_physical::ForwardDynamicsDerivativesPhys
 /// and M⁻¹ = L⁻ᵀ D⁻¹ L⁻¹. The results are valid only if every pivot `d` is positive; the caller
 /// checks that. Branch-free and allocation-free; NaN or infinite inputs propagate.
 ///
-/// Vectorised: the tangents of ∂τ along q1, q2, q̇1, q̇2, then q3, q4, q̇3, q̇4, then q5, q6, q̇5,
-/// q̇6 in the four lanes of [`crate::F64x4`], and each group's columns solved at once; the
+/// Vectorised: the tangents of ∂τ along the groups
+/// q2, q3, q̇1, q̇2; q4, q5, q̇3, q̇4; q6, q̇5, q̇6, q1 in the four lanes of [`crate::F64x4`],
+/// and each group's columns solved at once; the
 /// rest is computed once, in every lane. The same values as
 /// [`forward_dynamics_derivatives_physical`](super::forward_dynamics_derivatives_physical::forward_dynamics_derivatives_physical)
 /// to rounding, in fewer instructions where `F64x4` is one AVX register.
@@ -92,12 +93,12 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let i_t_xz = T::splat(ip.i_t.xz);
     let i_t_yz = T::splat(ip.i_t.yz);
     let g0 = T::splat(g0);
-    let lane0 = T::from_array([1.0, 0.0, 0.0, 0.0]);
-    let lane1 = T::from_array([0.0, 0.0, 1.0, 0.0]);
-    let lane2 = T::from_array([0.0, 1.0, 0.0, 0.0]);
-    let lane3 = T::from_array([0.0, 0.0, 0.0, 1.0]);
-    let lane4 = T::from_array([0.0, -1.0, 0.0, 0.0]);
-    let lane5 = T::from_array([0.0, 0.0, 0.0, -1.0]);
+    let lane0 = T::from_array([0.0, 0.0, 1.0, 0.0]);
+    let lane1 = T::from_array([1.0, 0.0, 0.0, 0.0]);
+    let lane2 = T::from_array([0.0, 0.0, 0.0, 1.0]);
+    let lane3 = T::from_array([-1.0, 1.0, 0.0, 0.0]);
+    let lane4 = T::from_array([0.0, 0.0, 0.0, -1.0]);
+    let lane5 = T::from_array([0.0, 1.0, 0.0, 0.0]);
     let k1 = T::splat(1.0);
     let k2 = T::splat(2.0);
     let t_3cf95 = s2 * i2_xy;
@@ -113,15 +114,14 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_f27a0 = c2 * t_e003f;
     let t_7acd3 = qd1 * qd2;
     let t_df17e = -qd2 + qd3;
-    let t_5c386 = t_f27a0 - t_bea54;
-    let t_85bd6d = qd1 * t_5c386;
-    let t_4c785 = -t_df17e * t_85bd6d;
+    let t_85bd6 = qd1 * (t_f27a0 - t_bea54);
+    let t_4c785 = -t_df17e * t_85bd6;
     let t_3044e = T::fma(t_bea54 - t_f27a0, t_7acd3, t_4c785);
     let t_0bbc3 = i3_yy + i4_zz;
-    let t_1585f = T::fma(c4, t_85bd6d, (-qd3) * s4);
+    let t_1585f = T::fma(c4, t_85bd6, (-qd3) * s4);
     let t_12e3d = i4_xy * t_1585f;
     let t_e8c41 = qd3 * c4;
-    let t_08ef6 = s4 * t_85bd6d;
+    let t_08ef6 = s4 * t_85bd6;
     let t_539a7 = -t_e8c41 - t_08ef6;
     let t_0128c = T::fma(-c2, t_2aa3b, (-s2) * t_e003f);
     let t_6765f = qd1 * t_0128c;
@@ -134,13 +134,13 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_973ee = T::fma(i4_xx, t_1585f, t_9fc91 + t_5cbf2);
     let t_a2b5a = t_539a7 * t_973ee;
     let t_f5b8b = qd3 * i3_xz;
-    let t_056a3 = i3_xy * t_6765f;
-    let t_f938a = T::fma(i3_xx, t_85bd6d, t_f5b8b + t_056a3);
-    let t_95421 = qd3 * t_f938a;
-    let t_b46eb = i3_xz * t_85bd6d;
+    let t_ac2b8 = qd1 * i3_xy * t_0128c;
+    let t_687df = T::fma(i3_xx, t_85bd6, t_f5b8b + t_ac2b8);
+    let t_1ada7 = qd3 * t_687df;
+    let t_b46eb = i3_xz * t_85bd6;
     let t_22949 = i3_yz * t_6765f;
     let t_da234 = T::fma(i3_zz, qd3, t_b46eb + t_22949);
-    let t_1d297 = -t_da234 * t_85bd6d;
+    let t_1d297 = -t_da234 * t_85bd6;
     let t_600f7 = T::fma(-s5, t_5ac7d, (-c5) * t_1585f);
     let t_bdbb2 = t_e8c41 + qd5 + t_08ef6;
     let t_d0682 = T::fma(s6, t_bdbb2, c6 * t_600f7);
@@ -181,18 +181,18 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_d92d8 = t_b7ded * (-t_73393 - a1);
     let t_c0c00 = T::fma(s2, t_d92d8, T::fma(-a2, t_e579a, t_2cb8c));
     let t_ae3f2 = t_e003f * t_c0c00;
-    let t_e1d48 = T::fma(-a3, t_6765f, d4 * t_85bd6d);
-    let t_d099c = t_6765f * t_e1d48;
+    let t_e1d48 = T::fma(-a3, t_6765f, d4 * t_85bd6);
+    let t_76ef9 = t_e1d48 * t_6765f;
     let t_2d9bf = -g0 * s2;
     let t_b7d7c = c2 * t_d92d8;
     let t_e8a70 = t_2d9bf + t_b7d7c;
     let t_9dfd9 = t_2aa3b * t_e8a70;
-    let t_6e2d3 = t_f941f + t_ae3f2 + t_d099c + t_9dfd9;
-    let t_40c31 = c4 * t_6e2d3;
+    let t_f161b = t_f941f + t_ae3f2 + t_76ef9 + t_9dfd9;
+    let t_0cc10 = c4 * t_f161b;
     let t_7a959 = c2 * qd2;
     let t_aa75d = qd1 * a2 * t_7a959;
     let t_2cda1 = d4 * t_6765f;
-    let t_adef4 = a3 * t_85bd6d;
+    let t_adef4 = a3 * t_85bd6;
     let t_586ba = qd3 * (-t_2cda1 - t_adef4);
     let t_b181f = T::fma(
         -d4,
@@ -200,47 +200,47 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
         T::fma(a3, t_3044e, T::fma(-k2, t_aa75d, t_586ba)),
     );
     let t_4bd23 = s4 * t_b181f;
-    let t_dc392 = t_40c31 + t_4bd23;
+    let t_4d137 = t_0cc10 + t_4bd23;
     let t_d9355 = -d4 * t_1fea2;
     let t_b81c9 = -t_2aa3b * t_c0c00;
-    let t_55677 = -t_e1d48 * t_85bd6d;
+    let t_55677 = -t_e1d48 * t_85bd6;
     let t_c6142 = t_e003f * t_e8a70;
     let t_b599b = t_d9355 + t_b81c9 + t_55677 + t_c6142;
-    let t_ee6c9 = T::fma(-s5, t_b599b, (-c5) * t_dc392);
-    let t_a8c81 = c6 * t_ee6c9;
-    let t_86d2e = s4 * t_6e2d3;
+    let t_7388b = T::fma(-s5, t_b599b, (-c5) * t_4d137);
+    let t_f06f6 = c6 * t_7388b;
+    let t_d7e60 = s4 * t_f161b;
     let t_ff417 = c4 * t_b181f;
-    let t_51bd3 = t_86d2e - t_ff417;
-    let t_433db = s6 * t_51bd3;
+    let t_7de30 = t_d7e60 - t_ff417;
+    let t_ce875 = s6 * t_7de30;
     let t_2c98b = t_b16da + t_90e34 + t_c76e9;
     let t_9cce7 = qd5 * t_600f7;
     let t_b88a6 = s5 * t_196b3;
     let t_29072 = c5 * t_3044e;
     let t_d623d = t_9cce7 - t_b88a6 + t_29072;
-    let t_7b409 = T::fma(
+    let t_75498 = T::fma(
         -y_ct,
         t_d623d,
-        T::fma(z_ct, t_2c98b, T::fma(d7, t_bfd96, t_afc1d + t_9dce5 + t_a8c81 + t_433db)),
+        T::fma(z_ct, t_2c98b, T::fma(d7, t_bfd96, t_afc1d + t_9dce5 + t_f06f6 + t_ce875)),
     );
     let t_c2969 = t_11a32 * t_c4edd;
     let t_e1240 = s6 * t_a37ab;
     let t_ce90b = c6 * t_2803a;
-    let t_b7ee68 = qd6 * t_11a32;
-    let t_1f3a7 = t_c2969 - t_e1240 - t_ce90b - t_b7ee68;
+    let t_b7ee6 = qd6 * t_11a32;
+    let t_1f3a7 = t_c2969 - t_e1240 - t_ce90b - t_b7ee6;
     let t_69838 = z_ct * t_11a32;
     let t_fda0b = y_ct * t_c4edd;
     let t_c3aaf = t_69838 - t_fda0b;
     let t_beb58 = t_c4edd * t_c3aaf;
     let t_d26f7 = -t_d0682 * t_73d37;
-    let t_14eda = c6 * t_51bd3;
-    let t_66c35 = -s6 * t_ee6c9;
-    let t_1b96a = t_b7ee68 + t_ce90b + t_e1240;
-    let t_ddf92 = T::fma(
+    let t_b63ec = c6 * t_7de30;
+    let t_eeaf6 = -s6 * t_7388b;
+    let t_1b96a = t_b7ee6 + t_ce90b + t_e1240;
+    let t_f9d0e = T::fma(
         -z_ct,
         t_1b96a,
-        T::fma(x_ct, t_d623d, T::fma(d7, t_1f3a7, t_beb58 + t_d26f7 + t_14eda + t_66c35)),
+        T::fma(x_ct, t_d623d, T::fma(d7, t_1f3a7, t_beb58 + t_d26f7 + t_b63ec + t_eeaf6)),
     );
-    let t_c76c1 = m_t * T::fma(-x_ct, t_ddf92, y_ct * t_7b409);
+    let t_0636c = m_t * T::fma(-x_ct, t_f9d0e, y_ct * t_75498);
     let t_9f987 = i_t_xy * t_11a32;
     let t_167e3 = i_t_xz * t_c4edd;
     let t_3137b = i6_xy * t_11a32;
@@ -276,7 +276,7 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_29409 = T::fma(i5_zz, t_bdbb2, t_24fb9 + t_6bd91);
     let t_0966e = -t_600f7 * t_29409;
     let t_d1b1b = t_b88a6 - t_9cce7 - t_29072;
-    let t_99f8f = T::fma(
+    let t_777f8 = T::fma(
         i5_yz,
         t_a37ab,
         T::fma(
@@ -285,12 +285,12 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             T::fma(
                 i5_xy,
                 t_2803a,
-                t_c76c1 + t_8fd5e + t_b3f47 + t_3fbb6 + t_121f0 + t_e4c15 + t_66f97
+                t_0636c + t_8fd5e + t_b3f47 + t_3fbb6 + t_121f0 + t_e4c15 + t_66f97
                     + t_0966e,
             ),
         ),
     );
-    let t_bd68b = c5 * t_99f8f;
+    let t_63dde = c5 * t_777f8;
     let t_32364 = t_65c97 * t_29409;
     let t_c7e3e = i5_xy * t_600f7;
     let t_8b9c4 = i5_yz * t_bdbb2;
@@ -301,12 +301,12 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_34824 = d7 * t_3933d;
     let t_e0872 = t_d0682 * t_113fd;
     let t_1d8db = -t_11a32 * t_c3aaf;
-    let t_c4de1 = s5 * t_dc392;
+    let t_d2e95 = s5 * t_4d137;
     let t_31155 = c5 * t_b599b;
-    let t_81e28 = T::fma(
+    let t_8e478 = T::fma(
         -x_ct,
         t_2c98b,
-        T::fma(y_ct, t_1b96a, t_34824 + t_e0872 + t_1d8db - t_c4de1 + t_31155),
+        T::fma(y_ct, t_1b96a, t_34824 + t_e0872 + t_1d8db - t_d2e95 + t_31155),
     );
     let t_ee336 = i_t_xz * t_d0682;
     let t_bd0e4 = i_t_yz * t_11a32;
@@ -319,10 +319,10 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_51ddb = i6_xy + i_t_xy;
     let t_adf24 = i6_xz + i_t_xz;
     let t_d902c = i6_xx + i_t_xx;
-    let t_8ae84 = T::fma(z_s6, t_1f3a7, t_14eda + t_66c35);
+    let t_9ecce = T::fma(z_s6, t_1f3a7, t_b63ec + t_eeaf6);
     let t_335d7 = z_s6 * m6;
-    let t_82e8d = T::fma(
-        -t_8ae84,
+    let t_40bef = T::fma(
+        -t_9ecce,
         t_335d7,
         T::fma(
             t_1b96a,
@@ -335,7 +335,7 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
                     t_51ddb,
                     T::fma(
                         m_t,
-                        T::fma(y_ct, t_81e28, t_ddf92 * t_c6546),
+                        T::fma(y_ct, t_8e478, t_f9d0e * t_c6546),
                         t_55a1f + t_2d7d1,
                     ),
                 ),
@@ -347,9 +347,9 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_5a164 = t_c4edd * t_2dadb;
     let t_e32c6 = i6_yy + i_t_yy;
     let t_f3d40 = i6_yz + i_t_yz;
-    let t_421db = T::fma(z_s6, t_bfd96, t_a8c81 + t_433db);
-    let t_48ab0 = T::fma(
-        t_421db,
+    let t_63d79 = T::fma(z_s6, t_bfd96, t_f06f6 + t_ce875);
+    let t_5bcc2 = T::fma(
+        t_63d79,
         t_335d7,
         T::fma(
             t_1b96a,
@@ -362,14 +362,14 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
                     t_e32c6,
                     T::fma(
                         m_t,
-                        T::fma(-x_ct, t_81e28, t_7b409 * t_c95d4),
+                        T::fma(-x_ct, t_8e478, t_75498 * t_c95d4),
                         t_da9ff + t_5a164,
                     ),
                 ),
             ),
         ),
     );
-    let t_470e9 = T::fma(
+    let t_5d638 = T::fma(
         i5_xz,
         t_a37ab,
         T::fma(
@@ -378,58 +378,58 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             T::fma(
                 i5_xx,
                 t_2803a,
-                T::fma(-s6, t_48ab0, T::fma(c6, t_82e8d, t_32364 + t_e1532)),
+                T::fma(-s6, t_5bcc2, T::fma(c6, t_40bef, t_32364 + t_e1532)),
             ),
         ),
     );
-    let t_07923 = s5 * t_470e9;
+    let t_950ea = s5 * t_5d638;
     let t_f77b8 = i4_xz * t_196b3;
     let t_63bce = -t_9e0cc - t_b8d06;
     let t_b2340 = i4_yz * t_63bce;
-    let t_8c79e = T::fma(m6, t_421db, m_t * t_7b409);
-    let t_d5d4f = T::fma(m6, t_8ae84, m_t * t_ddf92);
-    let t_1e9f9 = T::fma(m5, t_ee6c9, T::fma(-s6, t_d5d4f, c6 * t_8c79e));
+    let t_66d4e = T::fma(m6, t_63d79, m_t * t_75498);
+    let t_528a1 = T::fma(m6, t_9ecce, m_t * t_f9d0e);
+    let t_a8a72 = T::fma(m5, t_7388b, T::fma(-s6, t_528a1, c6 * t_66d4e));
     let t_183ee = z_s6 * t_3933d;
-    let t_81d8f = T::fma(
+    let t_ed0e7 = T::fma(
         m5,
-        t_c4de1 - t_31155,
-        T::fma(-m_t, t_81e28, (-m6) * (-t_c4de1 + t_31155 + t_183ee)),
+        t_d2e95 - t_31155,
+        T::fma(-m_t, t_8e478, (-m6) * (-t_d2e95 + t_31155 + t_183ee)),
     );
     let t_5b951 = t_1585f * t_5ac7d;
-    let t_220e9 = T::fma(z_s4, -t_9e0cc - t_b8d06 + t_5b951, t_40c31 + t_4bd23);
-    let t_ae7b6 = T::fma(m4, t_220e9, T::fma(s5, t_81d8f, (-c5) * t_1e9f9));
-    let t_137f0 = -s4 * t_ae7b6;
+    let t_2bee9 = T::fma(z_s4, -t_9e0cc - t_b8d06 + t_5b951, t_0cc10 + t_4bd23);
+    let t_05ded = T::fma(m4, t_2bee9, T::fma(s5, t_ed0e7, (-c5) * t_a8a72));
+    let t_4c78b = -s4 * t_05ded;
     let t_e17d2 = t_539a7 * t_5ac7d;
-    let t_d805a = T::fma(z_s4, t_e17d2 - t_e4256 - t_b5776, t_ff417 - t_86d2e);
-    let t_7a6bd = T::fma(
+    let t_13808 = T::fma(z_s4, t_e17d2 - t_e4256 - t_b5776, t_ff417 - t_d7e60);
+    let t_c7136 = T::fma(
         m4,
-        t_d805a,
-        T::fma(-c6, t_d5d4f, T::fma(-m5, t_51bd3, (-s6) * t_8c79e)),
+        t_13808,
+        T::fma(-c6, t_528a1, T::fma(-m5, t_7de30, (-s6) * t_66d4e)),
     );
-    let t_e1dc1 = -c4 * t_7a6bd;
-    let t_fecab = t_137f0 + t_e1dc1;
-    let t_337ee = qd1 * x_s3 * t_5c386;
+    let t_d087a = -c4 * t_c7136;
+    let t_c29f3 = t_4c78b + t_d087a;
+    let t_ad140 = x_s3 * t_85bd6;
     let t_ca2b1 = y_s3 * t_6765f;
-    let t_95be4 = qd3 * (t_337ee + t_ca2b1);
-    let t_921a4 = T::fma(
+    let t_16c48 = qd3 * (t_ad140 + t_ca2b1);
+    let t_50470 = T::fma(
         -x_s3,
         t_3044e,
-        T::fma(y_s3, t_65c37, T::fma(k2, t_aa75d, t_95be4)),
+        T::fma(y_s3, t_65c37, T::fma(k2, t_aa75d, t_16c48)),
     );
     let t_fc24e = x_s3 * m3;
-    let t_6d2a7 = T::fma(
-        -t_921a4,
+    let t_b7c21 = T::fma(
+        -t_50470,
         t_fc24e,
         T::fma(
             i3_xy,
             t_65c37,
             T::fma(
                 -a3,
-                t_fecab,
+                t_c29f3,
                 T::fma(
                     t_3044e,
                     t_0bbc3,
-                    t_2231f - t_a2b5a + t_95421 + t_1d297 - t_bd68b - t_07923 + t_f77b8
+                    t_2231f - t_a2b5a + t_1ada7 + t_1d297 - t_63dde - t_950ea + t_f77b8
                         + t_b2340,
                 ),
             ),
@@ -437,7 +437,7 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     );
     let t_4e3a4 = t_da234 * t_6765f;
     let t_4f791 = qd3 * i3_yz;
-    let t_1746b = i3_xy * t_85bd6d;
+    let t_1746b = i3_xy * t_85bd6;
     let t_e0af0 = T::fma(i3_yy, t_6765f, t_4f791 + t_1746b);
     let t_550a2 = -qd3 * t_e0af0;
     let t_49c5e = i4_xz * t_1585f;
@@ -446,8 +446,8 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_48532 = t_539a7 * t_4ba18;
     let t_b3d64 = -t_5ac7d * t_091a5;
     let t_379a8 = z_s4 * m4;
-    let t_bbf5d = T::fma(
-        -t_d805a,
+    let t_1fa27 = T::fma(
+        -t_13808,
         t_379a8,
         T::fma(
             i4_xz,
@@ -458,7 +458,7 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
                 T::fma(
                     i4_xx,
                     t_196b3,
-                    T::fma(s5, t_99f8f, T::fma(-c5, t_470e9, t_48532 + t_b3d64)),
+                    T::fma(s5, t_777f8, T::fma(-c5, t_5d638, t_48532 + t_b3d64)),
                 ),
             ),
         ),
@@ -467,13 +467,13 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_03e0a = -t_600f7 * t_afd89;
     let t_c4792 = t_5ac7d * t_973ee;
     let t_e92b8 = -t_1585f * t_4ba18;
-    let t_a8405 = -s6 * t_82e8d;
+    let t_4c391 = -s6 * t_40bef;
     let t_8e771 = -i5_zz * t_a37ab;
     let t_4ca95 = -i5_yz * t_d1b1b;
     let t_60149 = -i5_xz * t_2803a;
-    let t_90a4b = -c6 * t_48ab0;
-    let t_dee1a = T::fma(
-        t_220e9,
+    let t_42547 = -c6 * t_5bcc2;
+    let t_591cb = T::fma(
+        t_2bee9,
         t_379a8,
         T::fma(
             i4_yz,
@@ -484,15 +484,15 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
                 T::fma(
                     i4_xy,
                     t_196b3,
-                    t_118fa + t_03e0a + t_c4792 + t_e92b8 + t_a8405 + t_8e771 + t_4ca95
-                        + t_60149 + t_90a4b,
+                    t_118fa + t_03e0a + t_c4792 + t_e92b8 + t_4c391 + t_8e771 + t_4ca95
+                        + t_60149 + t_42547,
                 ),
             ),
         ),
     );
     let t_ced8d = y_s3 * m3;
-    let t_82be3 = T::fma(
-        t_921a4,
+    let t_cd1bd = T::fma(
+        t_50470,
         t_ced8d,
         T::fma(
             i3_xy,
@@ -502,13 +502,13 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
                 t_65c37,
                 T::fma(
                     d4,
-                    t_fecab,
-                    T::fma(-s4, t_dee1a, T::fma(c4, t_bbf5d, t_4e3a4 + t_550a2)),
+                    t_c29f3,
+                    T::fma(-s4, t_591cb, T::fma(c4, t_1fa27, t_4e3a4 + t_550a2)),
                 ),
             ),
         ),
     );
-    let t_fcef0 = m3 * t_921a4;
+    let t_41c16 = m3 * t_50470;
     let t_eb2c8 = x_s2 * m2;
     let t_5bf99 = x_s2 * c2;
     let t_5c68e = y_s2 * s2;
@@ -518,17 +518,17 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_6122f = T::fma(qd1, T::fma(-i2_yy, s2, t_c0e9a), t_5bd0e);
     let t_61b0c = -qd2 * t_6122f;
     let t_1b491 = y_s2 * m2;
-    let t_855f9 = T::fma(
+    let t_0eeeb = T::fma(
         -c2,
         T::fma(
             t_1b491,
             t_b5afe,
             T::fma(
                 -t_2aa3b,
-                t_6d2a7,
+                t_b7c21,
                 T::fma(
                     t_e003f,
-                    t_82be3,
+                    t_cd1bd,
                     T::fma(
                         qd1,
                         T::fma(-s2, t_acd11, qd2 * T::fma(-i2_xx, s2, -t_c0e9a)),
@@ -539,7 +539,7 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
         ),
         T::fma(
             -a1,
-            T::fma(m2, t_b5afe, t_137f0 + t_e1dc1 + t_fcef0),
+            T::fma(m2, t_b5afe, t_4c78b + t_d087a + t_41c16),
             T::fma(
                 s2,
                 T::fma(
@@ -547,13 +547,13 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
                     t_b5afe,
                     T::fma(
                         -a2,
-                        t_137f0 + t_e1dc1 + t_fcef0,
+                        t_4c78b + t_d087a + t_41c16,
                         T::fma(
                             t_2aa3b,
-                            t_82be3,
+                            t_cd1bd,
                             T::fma(
                                 t_e003f,
-                                t_6d2a7,
+                                t_b7c21,
                                 T::fma(
                                     qd1,
                                     T::fma(-c2, t_acd11, qd2 * T::fma(-i2_yy, c2, -t_3cf95)),
@@ -775,31 +775,31 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_9df58 = T::fma(-qd1, t_081d5 + t_b1cb2, (-a1) * qd1);
     let t_81827 = qd1 * s2;
     let t_01dce = qd1 * c2;
-    let t_8e40d = -c5 * t_81d8f;
-    let t_3af47 = -s5 * t_1e9f9;
+    let t_45a6b = -c5 * t_ed0e7;
+    let t_9d67a = -s5 * t_a8a72;
     let t_cb313 = z_s4 * (-t_1585f * t_1585f - t_539a7 * t_539a7);
     let t_3edde = m4 * (t_d9355 + t_b81c9 + t_55677 + t_c6142 + t_cb313);
     let t_d0350 = -y_s3 * t_1fea2;
-    let t_51388 = y_s3 * t_85bd6d;
+    let t_51388 = y_s3 * t_85bd6;
     let t_884db = x_s3 * t_6765f;
     let t_406fe = t_51388 - t_884db;
-    let t_ba7c0 = -t_406fe * t_85bd6d;
+    let t_ba7c0 = -t_406fe * t_85bd6;
     let t_a4865 = t_d0350 + t_b81c9 + t_c6142 + t_ba7c0;
-    let t_94f29 = c4 * t_ae7b6;
-    let t_e16f6 = -s4 * t_7a6bd;
+    let t_16874 = c4 * t_05ded;
+    let t_775be = -s4 * t_c7136;
     let t_fac46 = -x_s3 * t_1fea2;
     let t_6648a = t_406fe * t_6765f;
     let t_f30f7 = t_fac46 + t_ae3f2 + t_9dfd9 + t_6648a;
     let t_7599f = t_371c8 * t_9566c;
-    let t_f0e1c = T::fma(
-        -t_855f9,
+    let t_cbf92 = T::fma(
+        -t_0eeeb,
         t_7599f,
         T::fma(
             -a2,
             T::fma(
                 t_2aa3b,
-                T::fma(m3, t_f30f7, t_94f29 + t_e16f6),
-                t_e003f * T::fma(m3, t_a4865, t_8e40d + t_3af47 + t_3edde),
+                T::fma(m3, t_f30f7, t_16874 + t_775be),
+                t_e003f * T::fma(m3, t_a4865, t_45a6b + t_9d67a + t_3edde),
             ),
             T::fma(
                 m2,
@@ -854,17 +854,17 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
         ),
     );
     let t_3f7a0 = k1 / t_33459;
-    let t_ca9e1 = t_9566c * t_c67ed;
+    let t_1bf14 = t_c67ed * t_9566c;
     let t_5dfe4 = t_fcdae * t_22cc0;
-    let t_5ad67 = T::fma(
-        -t_f0e1c,
+    let t_ae0f0 = T::fma(
+        -t_cbf92,
         t_5dfe4,
         T::fma(
-            -t_855f9,
-            t_ca9e1,
+            -t_0eeeb,
+            t_1bf14,
             T::fma(
                 -a3,
-                t_8e40d + t_3af47 + t_3edde,
+                t_45a6b + t_9d67a + t_3edde,
                 T::fma(
                     -i3_xz,
                     t_65c37,
@@ -873,18 +873,18 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
                         t_3044e,
                         T::fma(
                             d4,
-                            t_94f29 + t_e16f6,
+                            t_16874 + t_775be,
                             T::fma(
                                 c4,
-                                t_dee1a,
+                                t_591cb,
                                 T::fma(
                                     s4,
-                                    t_bbf5d,
+                                    t_1fa27,
                                     T::fma(
                                         -t_e0af0,
-                                        t_85bd6d,
+                                        t_85bd6,
                                         T::fma(
-                                            t_f938a,
+                                            t_687df,
                                             t_6765f,
                                             T::fma(m3, T::fma(-x_s3, t_a4865, y_s3 * t_f30f7), tau3),
                                         ),
@@ -914,117 +914,118 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_aa37e = c4 * m_t;
     let t_c2e02 = T::fma(t_78466, t_aa37e, t_769c9);
     let t_5b14e = T::fma(-t_203eb, t_7599f, a2 * t_2aa3b * t_c2e02);
-    let t_956c2 = T::fma(
+    let t_3b5ac = T::fma(
         -t_5b14e,
         t_5dfe4,
-        T::fma(-t_203eb, t_ca9e1, T::fma(-d4, t_c2e02, t_325b7 + t_14514)),
+        T::fma(-t_203eb, t_1bf14, T::fma(-d4, t_c2e02, t_325b7 + t_14514)),
     );
-    let t_6fa59 = t_956c2 * t_956c2;
-    let t_b1f4b = T::fma(
+    let t_fb67f = t_3b5ac * t_3b5ac;
+    let t_502e7 = T::fma(
         -t_3f7a0,
-        t_6fa59,
+        t_fb67f,
         T::fma(
             -t_fcdae,
             t_5b14e * t_5b14e,
             T::fma(-t_9566c, t_203eb * t_203eb, i4_zz + t_b6aa0 + t_56845),
         ),
     );
-    let t_be8b9 = k1 / t_b1f4b;
-    let t_d2f3a = t_9566c * t_203eb;
+    let t_abd82 = k1 / t_502e7;
+    let t_01cf1 = t_203eb * t_9566c;
     let t_333c5 = t_fcdae * t_5b14e;
-    let t_b6f8b = t_3f7a0 * t_956c2;
-    let t_7bfc9 = T::fma(
-        -t_5ad67,
-        t_b6f8b,
+    let t_e1768 = t_3f7a0 * t_3b5ac;
+    let t_72582 = T::fma(
+        -t_ae0f0,
+        t_e1768,
         T::fma(
-            -t_f0e1c,
+            -t_cbf92,
             t_333c5,
             T::fma(
-                -t_855f9,
-                t_d2f3a,
+                -t_0eeeb,
+                t_01cf1,
                 T::fma(
                     -i4_zz,
                     t_3044e,
-                    tau4 + t_a2b5a + t_bd68b + t_07923 - t_b2340 - t_f77b8 - t_2231f,
+                    tau4 + t_a2b5a + t_63dde + t_950ea - t_b2340 - t_f77b8 - t_2231f,
                 ),
             ),
         ),
     );
-    let t_3f9d3 = t_be8b9 * t_7bfc9;
+    let t_24ed6 = t_abd82 * t_72582;
     let t_21f74 = t_335d7 + t_d2e32;
     let t_1d507 = T::fma(-c5, t_21f74, t_ccf7c);
     let t_40d6b = T::fma(-d4, t_1d507, i5_zz + t_08fa5 - t_ecd66);
     let t_91b87 = t_13266 - t_0f400;
     let t_389fe = T::fma(c4, t_91b87, s4 * t_40d6b);
+    let t_fc1e1 = a3 * s4;
+    let t_25c4b = T::fma(t_1d507, t_fc1e1, -t_ec4b5 - t_f0247);
     let t_824b3 = s4 * t_1d507;
-    let t_4e065 = T::fma(a3, t_824b3, -t_ec4b5 - t_f0247);
-    let t_9b01a = T::fma(
+    let t_9eb34 = T::fma(
         -a1,
         t_824b3,
         T::fma(
             -s2,
-            T::fma(a2, t_824b3, T::fma(t_2aa3b, t_389fe, t_e003f * t_4e065)),
-            c2 * T::fma(-t_2aa3b, t_4e065, t_e003f * t_389fe),
+            T::fma(a2, t_824b3, T::fma(t_2aa3b, t_389fe, t_e003f * t_25c4b)),
+            c2 * T::fma(-t_2aa3b, t_25c4b, t_e003f * t_389fe),
         ),
     );
     let t_4dcaa = T::fma(-s5, t_21f74, t_274db);
-    let t_bfae7 = T::fma(
-        -t_9b01a,
+    let t_d3e33 = T::fma(
+        -t_9eb34,
         t_7599f,
         a2 * T::fma(c4 * t_2aa3b, t_1d507, t_e003f * t_4dcaa),
     );
-    let t_c833b = T::fma(
-        -t_bfae7,
+    let t_74756 = t_9eb34 * t_9566c;
+    let t_8510a = T::fma(
+        -t_d3e33,
         t_5dfe4,
         T::fma(
-            -t_9b01a,
-            t_ca9e1,
+            -t_c67ed,
+            t_74756,
             T::fma(a3, t_4dcaa, T::fma(-s4, t_91b87, c4 * t_40d6b)),
         ),
     );
-    let t_d706c = T::fma(
-        -t_c833b,
-        t_b6f8b,
-        T::fma(-t_bfae7, t_333c5, T::fma(-t_9b01a, t_d2f3a, -t_ec4b5 - t_f0247)),
+    let t_ba3ac = T::fma(
+        -t_8510a,
+        t_e1768,
+        T::fma(-t_d3e33, t_333c5, T::fma(-t_203eb, t_74756, -t_ec4b5 - t_f0247)),
     );
-    let t_160ee = t_d706c * t_d706c;
-    let t_c6ec5 = T::fma(
-        -t_be8b9,
-        t_160ee,
+    let t_ac84d = t_ba3ac * t_ba3ac;
+    let t_f80f4 = T::fma(
+        -t_abd82,
+        t_ac84d,
         T::fma(
             -t_3f7a0,
-            t_c833b * t_c833b,
+            t_8510a * t_8510a,
             T::fma(
                 -t_fcdae,
-                t_bfae7 * t_bfae7,
-                T::fma(-t_9566c, t_9b01a * t_9b01a, i5_zz + t_bbd6c + t_08fa5),
+                t_d3e33 * t_d3e33,
+                T::fma(-t_9566c, t_9eb34 * t_9eb34, i5_zz + t_bbd6c + t_08fa5),
             ),
         ),
     );
-    let t_eb547 = k1 / t_c6ec5;
-    let t_87661 = t_9566c * t_9b01a;
-    let t_ca58c = t_fcdae * t_bfae7;
-    let t_2ae89 = t_3f7a0 * t_c833b;
-    let t_81cee = t_be8b9 * t_d706c;
-    let t_44a3e = T::fma(
-        -t_7bfc9,
-        t_81cee,
+    let t_dc9fd = k1 / t_f80f4;
+    let t_2eb40 = t_fcdae * t_d3e33;
+    let t_e4a9c = t_3f7a0 * t_8510a;
+    let t_54082 = t_abd82 * t_ba3ac;
+    let t_a2002 = T::fma(
+        -t_72582,
+        t_54082,
         T::fma(
-            -t_5ad67,
-            t_2ae89,
+            -t_ae0f0,
+            t_e4a9c,
             T::fma(
-                -t_f0e1c,
-                t_ca58c,
+                -t_cbf92,
+                t_2eb40,
                 T::fma(
-                    -t_855f9,
-                    t_87661,
-                    tau5 + t_118fa + t_03e0a + t_a8405 + t_8e771 + t_4ca95 + t_60149
-                        + t_90a4b,
+                    -t_0eeeb,
+                    t_74756,
+                    tau5 + t_118fa + t_03e0a + t_4c391 + t_8e771 + t_4ca95 + t_60149
+                        + t_42547,
                 ),
             ),
         ),
     );
-    let t_199fe = t_eb547 * t_44a3e;
+    let t_b61d2 = t_dc9fd * t_a2002;
     let t_bf774 = t_d9025 - t_09f6c;
     let t_a7636 = -t_ee901 - i_t_zz - i6_zz + t_13481;
     let t_727b8 = T::fma(s5, t_a7636, (-c5) * t_bf774);
@@ -1067,50 +1068,50 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
         ),
     );
     let t_87050 = t_3f7a0 * t_bbc93;
-    let t_787aa = T::fma(
+    let t_f6372 = T::fma(
         -t_bbc93,
-        t_b6f8b,
+        t_e1768,
         T::fma(-t_be969, t_333c5, T::fma(-t_203eb, t_98cec, t_82853 + t_a6379)),
     );
-    let t_be3ce = t_be8b9 * t_787aa;
-    let t_1fb7a = T::fma(
-        -t_787aa,
-        t_81cee,
+    let t_5963b = t_abd82 * t_f6372;
+    let t_f52ee = T::fma(
+        -t_f6372,
+        t_54082,
         T::fma(
-            -t_c833b,
+            -t_8510a,
             t_87050,
-            T::fma(-t_be969, t_ca58c, T::fma(-t_9b01a, t_98cec, t_8349a + t_0e7ae)),
+            T::fma(-t_be969, t_2eb40, T::fma(-t_9eb34, t_98cec, t_8349a + t_0e7ae)),
         ),
     );
-    let t_a21dd = t_eb547 * t_1fb7a;
-    let t_7649a = T::fma(
-        -t_44a3e,
-        t_a21dd,
+    let t_7e6c6 = t_dc9fd * t_f52ee;
+    let t_af865 = T::fma(
+        -t_a2002,
+        t_7e6c6,
         T::fma(
-            -t_7bfc9,
-            t_be3ce,
+            -t_72582,
+            t_5963b,
             T::fma(
-                -t_5ad67,
+                -t_ae0f0,
                 t_87050,
                 T::fma(
-                    -t_f0e1c,
+                    -t_cbf92,
                     t_69a65,
                     T::fma(
-                        -t_855f9,
+                        -t_0eeeb,
                         t_98cec,
-                        tau6 + t_c76c1 + t_8fd5e + t_b3f47 + t_3fbb6 + t_121f0 + t_e4c15,
+                        tau6 + t_0636c + t_8fd5e + t_b3f47 + t_3fbb6 + t_121f0 + t_e4c15,
                     ),
                 ),
             ),
         ),
     );
-    let t_f7ad4 = t_1fb7a * t_1fb7a;
-    let t_6dd1c = T::fma(
-        -t_eb547,
-        t_f7ad4,
+    let t_e3ff0 = t_f52ee * t_f52ee;
+    let t_6f68e = T::fma(
+        -t_dc9fd,
+        t_e3ff0,
         T::fma(
-            -t_be8b9,
-            t_787aa * t_787aa,
+            -t_abd82,
+            t_f6372 * t_f6372,
             T::fma(
                 -t_3f7a0,
                 t_bbc93 * t_bbc93,
@@ -1126,251 +1127,173 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_d1c9b = k1 / t_6dd1c;
-    let t_afbdb = t_d1c9b * t_a21dd;
-    let t_795c0 = -t_7649a * t_afbdb;
-    let t_9563b = t_199fe + t_795c0;
-    let t_6f66f = -t_9563b * t_81cee;
-    let t_bb981 = t_d1c9b * t_7649a;
-    let t_ae506 = -t_be3ce * t_bb981;
-    let t_d1ad4 = t_3f9d3 + t_6f66f + t_ae506;
-    let t_b5b3f = T::fma(
+    let t_265c0 = k1 / t_6f68e;
+    let t_238fe = t_265c0 * t_7e6c6;
+    let t_d1720 = -t_af865 * t_238fe;
+    let t_10ccf = t_b61d2 + t_d1720;
+    let t_d5c0b = -t_10ccf * t_54082;
+    let t_af39a = t_265c0 * t_af865;
+    let t_a8073 = -t_5963b * t_af39a;
+    let t_908a9 = t_24ed6 + t_d5c0b + t_a8073;
+    let t_9af68 = T::fma(
         -t_87050,
-        t_bb981,
-        T::fma(-t_9563b, t_2ae89, T::fma(-t_d1ad4, t_b6f8b, t_3f7a0 * t_5ad67)),
+        t_af39a,
+        T::fma(-t_10ccf, t_e4a9c, T::fma(-t_908a9, t_e1768, t_3f7a0 * t_ae0f0)),
     );
-    let t_a746c = T::fma(
+    let t_c4787 = T::fma(
         -t_69a65,
-        t_bb981,
+        t_af39a,
         T::fma(
-            -t_9563b,
-            t_ca58c,
-            T::fma(-t_d1ad4, t_333c5, T::fma(-t_b5b3f, t_5dfe4, t_fcdae * t_f0e1c)),
+            -t_10ccf,
+            t_2eb40,
+            T::fma(-t_908a9, t_333c5, T::fma(-t_9af68, t_5dfe4, t_fcdae * t_cbf92)),
         ),
     );
-    let t_9eb50 = T::fma(
+    let t_5e95e = T::fma(
         -t_98cec,
-        t_bb981,
+        t_af39a,
         T::fma(
-            -t_9563b,
-            t_87661,
+            -t_10ccf,
+            t_74756,
             T::fma(
-                -t_d1ad4,
-                t_d2f3a,
-                T::fma(-t_b5b3f, t_ca9e1, T::fma(-t_a746c, t_7599f, t_855f9 * t_9566c)),
+                -t_908a9,
+                t_01cf1,
+                T::fma(-t_9af68, t_1bf14, T::fma(-t_c4787, t_7599f, t_0eeeb * t_9566c)),
             ),
         ),
     );
     // q̈, joint 1 · value #45761dd3
-    let qdd_1 = t_9eb50.lane(0);
+    let qdd_1 = t_5e95e.lane(0);
     // q̈, joint 2 · value #ad949f33
-    let qdd_2 = t_a746c.lane(0);
+    let qdd_2 = t_c4787.lane(0);
     // q̈, joint 3 · value #1863ba99
-    let qdd_3 = t_b5b3f.lane(0);
+    let qdd_3 = t_9af68.lane(0);
     // q̈, joint 4 · value #173f5914
-    let qdd_4 = t_d1ad4.lane(0);
+    let qdd_4 = t_908a9.lane(0);
     // q̈, joint 5 · value #b8f7eec1
-    let qdd_5 = t_9563b.lane(0);
+    let qdd_5 = t_10ccf.lane(0);
     // q̈, joint 6 · value #6a940dcb
-    let qdd_6 = t_bb981.lane(0);
-    let t_cb6e7 = qd2 * i2_xy;
-    let t_d0fc2 = T::fma(-lane2, t_01dce, (-lane1) * s2);
-    let t_e8ab2 = T::fma(-lane2, t_81827, lane1 * c2);
-    let t_75632 = i2_xx - i2_zz;
-    let t_44b0e = T::fma(-lane4, t_85bd6d, T::fma(-t_2aa3b, t_e8ab2, t_e003f * t_d0fc2));
-    let t_a03e1 = qd3 * i3_xy;
-    let t_f3827 = i4_yz * t_1585f;
-    let t_d6e34 = i4_xz * t_539a7;
-    let t_71789 = i3_yz * t_85bd6d;
-    let t_b1b1e = T::fma(lane4, t_6765f, T::fma(t_2aa3b, t_d0fc2, t_e003f * t_e8ab2));
-    let t_305b8 = -t_df17e * t_b1b1e;
-    let t_3fb05 = -lane5 * t_85bd6d;
-    let t_8eccc = qd2 * t_e8ab2;
-    let t_ad5d4 = qd1 * lane3;
-    let t_15927 = T::fma(-lane2, t_9eb50, -t_ad5d4);
-    let t_d8ddd = c2 * t_15927;
-    let t_e58ca = -t_8eccc + t_d8ddd;
-    let t_a8656 = t_e003f * t_e58ca;
-    let t_1632b = T::fma(s2, t_15927, qd2 * t_d0fc2);
-    let t_7bc24 = -t_2aa3b * t_1632b;
-    let t_fdb90 = T::fma(c2, t_9eb50, (-qd2) * t_81827);
-    let t_e5cac = t_e003f * t_fdb90;
+    let qdd_6 = t_af39a.lane(0);
+    let t_49366 = i5_xx - i5_zz;
+    let t_ef11f = t_600f7 * t_49366;
+    let t_b3f28 = k2 * t_b84d8;
+    let t_1f79f = lane5 * t_65c97;
+    let t_ad2a1 = -s6 * t_1f79f;
+    let t_85eb7 = T::fma(lane1, t_11a32, lane5 * s6);
+    let t_f419e = -qd6 * t_85eb7;
+    let t_e76ee = T::fma(c2, t_5e95e, (-qd2) * t_81827);
+    let t_bf6fb = t_e003f * t_e76ee;
     let t_261eb = qd1 * t_7a959;
-    let t_fd208 = s2 * t_9eb50;
-    let t_71c7a = -t_261eb - t_fd208;
-    let t_e0443 = t_2aa3b * t_71c7a;
-    let t_1cf0d = -lane4 * (t_e5cac + t_e0443);
-    let t_6f95c = t_305b8 + t_3fb05 + t_a8656 + t_7bc24 + t_1cf0d;
-    let t_d381f = i4_yy - i4_xx;
-    let t_e585f = T::fma(k2, t_12e3d, T::fma(t_539a7, t_d381f, t_cb5a4));
-    let t_e1bb4 = -lane5 - lane3;
-    let t_47485 = T::fma(c4, t_b1b1e, s4 * t_e1bb4);
-    let t_6f19e = t_e585f * t_47485;
-    let t_44612 = c4 * t_e1bb4;
-    let t_b57cc = s4 * t_b1b1e;
-    let t_2a38f = t_44612 - t_b57cc;
-    let t_d3feb = T::fma(-k2, t_9fc91, T::fma(t_1585f, t_d381f, -t_5cbf2));
-    let t_4114c = t_2a38f * t_d3feb;
-    let t_aeb58 = i3_xx - i3_zz;
-    let t_c2831 = T::fma(-k2, t_b46eb, T::fma(qd3, t_aeb58, -t_22949));
-    let t_127b5 = lane3 + lane5;
-    let t_25753 = T::fma(t_aeb58, t_85bd6d, T::fma(k2, t_f5b8b, t_056a3));
-    let t_5c706 = T::fma(-s5, t_44b0e, (-c5) * t_47485);
-    let t_4fa6f = -t_44612 + t_b57cc;
-    let t_bb643 = T::fma(s6, t_4fa6f, c6 * t_5c706);
-    let t_8f557 = -qd6 * t_bb643;
-    let t_509e2 = qd4 * t_47485;
-    let t_6c556 = t_df17e * t_44b0e;
-    let t_92e06 = lane5 * t_6765f;
-    let t_0f925 = t_e003f * t_1632b;
-    let t_a5183 = t_2aa3b * t_e58ca;
-    let t_b402d = t_e003f * t_71c7a;
-    let t_a5a09 = -t_2aa3b * t_fdb90;
-    let t_0c99b = lane4 * (t_b402d + t_a5a09);
-    let t_efa5c = t_6c556 + t_92e06 + t_0f925 + t_a5183 + t_0c99b;
-    let t_fa2b9 = s4 * t_efa5c;
-    let t_f7d89 = t_509e2 + t_fa2b9;
-    let t_c033f = c6 * t_f7d89;
-    let t_0f10a = s5 * t_47485;
-    let t_2d38b = c5 * t_44b0e;
-    let t_d0e20 = t_0f10a - t_2d38b;
-    let t_92da2 = qd4 * t_2a38f;
-    let t_9540d = c4 * t_efa5c;
-    let t_43e79 = t_92da2 + t_9540d;
-    let t_2b8b8 = T::fma(-s5, t_6f95c, T::fma(-c5, t_43e79, qd5 * t_d0e20));
-    let t_9f98f = -s6 * t_2b8b8;
-    let t_03879 = -t_0f10a + t_2d38b;
-    let t_5d3bc = T::fma(
-        t_c4edd,
-        t_bb643,
-        T::fma(t_d0682, t_03879, t_8f557 + t_c033f + t_9f98f),
-    );
+    let t_fffe9 = s2 * t_5e95e;
+    let t_fad0c = -t_261eb - t_fffe9;
+    let t_20e06 = t_2aa3b * t_fad0c;
+    let t_7553e = t_22637 + t_bf6fb + t_20e06;
+    let t_548e0 = c4 * t_7553e;
+    let t_edeac = s4 * t_9af68;
+    let t_19cf6 = t_b5776 + t_548e0 - t_edeac;
+    let t_5629b = -c5 * t_19cf6;
+    let t_6e07c = t_e003f * t_fad0c;
+    let t_bf649 = -t_2aa3b * t_e76ee;
+    let t_d95c5 = t_4c785 + t_24ed6 + t_d5c0b + t_a8073 + t_6e07c + t_bf649;
+    let t_e9da7 = -s5 * t_d95c5;
+    let t_4488b = t_e0b9f + t_5629b + t_e9da7;
+    let t_c2671 = c6 * t_4488b;
+    let t_90384 = s4 * t_7553e;
+    let t_05220 = c4 * t_9af68;
+    let t_e4bf4 = t_9e0cc + t_b61d2 + t_d1720 + t_90384 + t_05220;
+    let t_b461c = s6 * t_e4bf4;
+    let t_b9079 = -lane1 * (t_c2671 + t_b461c);
+    let t_e5277 = T::fma(t_c4edd, t_85eb7, t_ad2a1 + t_f419e + t_b9079);
+    let t_44c64 = lane5 * t_600f7;
     let t_9271a = -y_ct * t_11a32;
     let t_cff94 = -z_ct * t_c4edd;
     let t_c8c37 = t_9271a + t_cff94;
-    let t_7fc85 = T::fma(-s6, t_5c706, c6 * t_4fa6f);
+    let t_451fe = T::fma(-lane1, t_d0682, lane5 * c6);
     let t_bf43b = T::fma(k2, t_263ea, -t_987ed);
     let t_5b5c4 = T::fma(k2, t_3669f, -t_d8673);
-    let t_12350 = qd3 * t_127b5;
-    let t_19ca6 = a1 * t_b7ded;
-    let t_17a3f = lane2 * T::fma(-c2, t_19ca6, t_2d9bf);
-    let t_1d15e = qd2 * lane3;
-    let t_f629f = -k2 * a1 * lane1;
-    let t_43c50 = a2 * t_d0fc2;
-    let t_1dcfe = T::fma(
-        T::fma(k2, t_43c50, t_f629f),
-        t_81827,
-        T::fma(-k2 * a2, t_1d15e, t_17a3f),
-    );
-    let t_46c08 = t_e003f * t_1dcfe;
-    let t_f5e3a = -lane2 * T::fma(-s2, t_19ca6, t_2cb8c);
-    let t_ba393 = T::fma(
-        qd1,
-        T::fma(-t_e8ab2, t_73393, c2 * (t_43c50 + t_f629f)),
-        t_f5e3a,
-    );
-    let t_cc448 = t_2aa3b * t_ba393;
-    let t_ec395 = T::fma(-a3, t_44b0e, d4 * t_b1b1e);
-    let t_c5a8d = T::fma(a2, t_a746c, t_2d9bf + t_b7d7c);
-    let t_91fc3 = t_e003f * t_c5a8d;
-    let t_6b301 = lane4 * (t_b81c9 + t_91fc3);
-    let t_1dd75 = T::fma(
-        t_ec395,
-        t_6765f,
-        T::fma(t_e1d48, t_44b0e, T::fma(-k2 * a3, t_12350, t_46c08 + t_cc448 + t_6b301)),
-    );
-    let t_7c3e4 = c4 * t_1dd75;
-    let t_f59f7 = t_01dce * lane3;
-    let t_3120c = T::fma(
-        d4,
-        T::fma(-t_127b5, t_6765f, -t_0c99b - t_a5183 - t_0f925 - t_92e06 - t_6c556),
+    let t_bc179 = T::fma(a2, t_c4787, t_2d9bf + t_b7d7c);
+    let t_81f27 = t_2aa3b * t_bc179;
+    let t_6face = T::fma(-d4, t_9af68, t_f941f + t_ae3f2 + t_76ef9 + t_81f27);
+    let t_e19ab = s4 * t_6face;
+    let t_ea026 = t_4c785 + t_6e07c + t_bf649;
+    let t_ec9d2 = a1 * t_5e95e;
+    let t_fdeb6 = T::fma(
+        -d4,
+        t_7553e,
         T::fma(
             a3,
-            T::fma(-t_127b5, t_85bd6d, t_305b8 + t_3fb05 + t_a8656 + t_7bc24 + t_1cf0d),
-            T::fma(
-                a2,
-                T::fma(-k2, t_8eccc, -t_f59f7 + t_d8ddd),
-                qd3 * T::fma(-a3, t_b1b1e, (-d4) * t_44b0e),
-            ),
+            t_ea026,
+            T::fma(a2, T::fma(-k2, t_261eb, -t_fffe9), t_586ba - t_ec9d2),
         ),
     );
-    let t_d4374 = s4 * t_3120c;
-    let t_78de7 = t_7c3e4 + t_d4374;
-    let t_b7ec8 = -k2 * d4 * t_12350;
-    let t_26a8e = t_e003f * t_ba393;
-    let t_3015b = -t_2aa3b * t_1dcfe;
-    let t_54bfc = -t_e1d48 * t_b1b1e;
-    let t_362c1 = -t_ec395 * t_85bd6d;
-    let t_2cdcf = t_2aa3b * t_c5a8d;
-    let t_a2f8a = -lane4 * (t_ae3f2 + t_2cdcf);
-    let t_3b59f = t_b7ec8 + t_26a8e + t_3015b + t_54bfc + t_362c1 + t_a2f8a;
-    let t_1ea8d = T::fma(-s5, t_3b59f, (-c5) * t_78de7);
-    let t_8a984 = c6 * t_1ea8d;
-    let t_504aa = s4 * t_1dd75;
-    let t_eed2f = c4 * t_3120c;
-    let t_5cedf = t_504aa - t_eed2f;
-    let t_777a4 = s6 * t_5cedf;
-    let t_56e46 = t_8f557 + t_c033f + t_9f98f;
-    let t_db084 = qd5 * t_5c706;
-    let t_4966f = s5 * t_43e79;
-    let t_d5e8f = c5 * t_6f95c;
-    let t_b01f2 = t_db084 - t_4966f + t_d5e8f;
-    let t_a0d35 = T::fma(
-        -y_ct,
-        t_b01f2,
+    let t_d420f = c4 * t_fdeb6;
+    let t_59615 = t_e19ab - t_d420f;
+    let t_c1e66 = c6 * t_59615;
+    let t_4d13c = c4 * t_6face;
+    let t_7cb2c = s4 * t_fdeb6;
+    let t_14064 = t_4d13c + t_7cb2c;
+    let t_43d38 = t_e003f * t_bc179;
+    let t_30c5a = a3 * t_9af68;
+    let t_09ce2 = t_d9355 + t_b81c9 + t_55677 + t_43d38 + t_30c5a;
+    let t_59889 = T::fma(-s5, t_09ce2, (-c5) * t_14064);
+    let t_71693 = -s6 * t_59889;
+    let t_2f8e1 = lane1 * (t_c1e66 + t_71693);
+    let t_c6bf4 = T::fma(-lane0, t_d0682, t_ad2a1 + t_f419e + t_b9079);
+    let t_54ae9 = T::fma(
+        z_ct,
+        t_c6bf4,
         T::fma(
-            z_ct,
-            t_56e46,
+            -lane0,
+            t_5b5c4,
             T::fma(
-                -t_03879,
-                t_5b5c4,
+                -t_451fe,
+                t_bf43b,
                 T::fma(
-                    -t_7fc85,
-                    t_bf43b,
-                    T::fma(-t_bb643, t_c8c37, T::fma(d7, t_5d3bc, t_8a984 + t_777a4)),
+                    -t_85eb7,
+                    t_c8c37,
+                    T::fma(-y_ct, t_44c64, T::fma(d7, t_e5277, t_2f8e1)),
                 ),
             ),
         ),
     );
-    let t_e9fc9 = s6 * t_f7d89;
-    let t_d4acc = c6 * t_2b8b8;
-    let t_89656 = qd6 * t_7fc85;
-    let t_d52f7 = T::fma(
-        t_c4edd,
-        t_7fc85,
-        T::fma(t_11a32, t_03879, -t_e9fc9 - t_d4acc - t_89656),
-    );
+    let t_bd037 = c6 * t_e4bf4;
+    let t_e9f46 = -s6 * t_4488b;
+    let t_8e60b = lane1 * (t_bd037 + t_e9f46);
+    let t_14793 = qd6 * t_451fe;
+    let t_355c7 = c6 * t_1f79f;
+    let t_b3864 = T::fma(t_c4edd, t_451fe, -t_8e60b - t_14793 - t_355c7);
     let t_832ca = T::fma(k2, t_987ed, -t_263ea);
     let t_8cca1 = -x_ct * t_d0682;
     let t_4d099 = t_cff94 + t_8cca1;
     let t_f6897 = T::fma(k2, t_fda0b, -t_69838);
-    let t_8d2ac = c6 * t_5cedf;
-    let t_19fde = -s6 * t_1ea8d;
-    let t_7be6d = t_89656 + t_d4acc + t_e9fc9;
-    let t_ad55f = T::fma(
+    let t_f07f8 = c6 * t_59889;
+    let t_45fb9 = s6 * t_59615;
+    let t_f0d93 = -lane1 * (t_f07f8 + t_45fb9);
+    let t_c066f = T::fma(lane0, t_11a32, t_355c7 + t_14793 + t_8e60b);
+    let t_31a1d = T::fma(
         -z_ct,
-        t_7be6d,
+        t_c066f,
         T::fma(
-            x_ct,
-            t_b01f2,
+            -lane0,
+            t_f6897,
             T::fma(
-                -t_03879,
-                t_f6897,
+                -t_451fe,
+                t_4d099,
                 T::fma(
-                    -t_7fc85,
-                    t_4d099,
-                    T::fma(-t_bb643, t_832ca, T::fma(d7, t_d52f7, t_8d2ac + t_19fde)),
+                    -t_85eb7,
+                    t_832ca,
+                    T::fma(x_ct, t_44c64, T::fma(d7, t_b3864, t_f0d93)),
                 ),
             ),
         ),
     );
-    let t_6749e = m_t * T::fma(-x_ct, t_ad55f, y_ct * t_a0d35);
+    let t_6d61a = m_t * T::fma(-x_ct, t_31a1d, y_ct * t_54ae9);
     let t_2b634 = i6_xz * t_11a32;
     let t_2d43e = i_t_xz * t_11a32;
     let t_f3324 = -i6_yz * t_d0682;
     let t_f5ece = -i_t_yz * t_d0682;
     let t_a8269 = t_2b634 + t_2d43e + t_f3324 + t_f5ece;
-    let t_e57f5 = t_03879 * t_a8269;
+    let t_039b4 = lane0 * t_a8269;
     let t_60be2 = i6_yy - i6_xx;
     let t_21be0 = i_t_yy - i_t_xx;
     let t_d35a8 = T::fma(
@@ -1382,7 +1305,7 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             T::fma(-t_d0682, t_60be2, T::fma(k2, t_3137b, t_167e3 + t_e94ff)),
         ),
     );
-    let t_8cf57 = t_7fc85 * t_d35a8;
+    let t_80411 = t_451fe * t_d35a8;
     let t_d7026 = T::fma(
         -t_11a32,
         t_21be0,
@@ -1392,69 +1315,32 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             T::fma(-t_11a32, t_60be2, T::fma(-k2, t_4d8f7, -t_7825d - t_f0e70)),
         ),
     );
-    let t_d0989 = t_bb643 * t_d7026;
-    let t_de616 = t_da661 * t_56e46;
-    let t_be3bd = t_6b412 * t_b01f2;
-    let t_dc8f1 = t_3d01b * t_7be6d;
-    let t_49366 = i5_xx - i5_zz;
-    let t_c6398 = T::fma(-k2, t_24fb9, T::fma(t_bdbb2, t_49366, -t_6bd91));
-    let t_81db7 = i5_xy * t_bdbb2;
-    let t_22110 = i5_yz * t_600f7;
-    let t_bc953 = t_81db7 - t_22110;
-    let t_c03fa = T::fma(k2, t_b84d8, T::fma(t_600f7, t_49366, t_dd840));
-    let t_01ad4 = t_4966f - t_db084 - t_d5e8f;
-    let t_4fb0f = T::fma(
-        i5_yz,
-        t_f7d89,
-        T::fma(
-            i5_yy,
-            t_01ad4,
-            T::fma(
-                i5_xy,
-                t_2b8b8,
-                T::fma(
-                    t_4fa6f,
-                    t_c03fa,
-                    T::fma(
-                        t_bc953,
-                        t_d0e20,
-                        T::fma(
-                            t_5c706,
-                            t_c6398,
-                            t_6749e + t_e57f5 + t_8cf57 + t_d0989 + t_de616 + t_be3bd
-                                + t_dc8f1,
-                        ),
-                    ),
-                ),
-            ),
-        ),
+    let t_6d1a8 = t_85eb7 * t_d7026;
+    let t_39234 = t_da661 * t_c6bf4;
+    let t_012a2 = t_3d01b * t_c066f;
+    let t_266d8 = T::fma(
+        lane5,
+        T::fma(k2, t_dd840, T::fma(t_600f7, -i_t_zz - i6_zz - i5_yy, t_ef11f + t_b3f28)),
+        t_6d61a + t_039b4 + t_80411 + t_6d1a8 + t_39234 + t_012a2,
     );
-    let t_8c3f2 = c5 * t_4fb0f;
-    let t_5cc37 = i5_xz * t_65c97;
-    let t_f85a8 = t_5cc37 - t_81db7;
+    let t_48521 = c5 * t_266d8;
     let t_01e1f = i5_zz - i5_yy;
-    let t_9a012 = T::fma(k2, t_6bd91, T::fma(t_bdbb2, t_01e1f, t_24fb9));
-    let t_2d029 = T::fma(-k2, t_8b9c4, T::fma(t_65c97, t_01e1f, -t_c7e3e));
-    let t_4e154 = T::fma(-k2 * t_d0682, t_bb643, (-k2 * t_11a32) * t_7fc85);
+    let t_113c5 = t_65c97 * t_01e1f;
+    let t_34f8d = -k2 * t_8b9c4;
+    let t_ca77b = T::fma(-k2 * t_d0682, t_85eb7, (-k2 * t_11a32) * t_451fe);
     let t_2a684 = T::fma(k2, t_d8673, -t_3669f);
     let t_6da08 = T::fma(k2, t_69838, -t_fda0b);
     let t_16b6b = t_9271a + t_8cca1;
-    let t_b7628 = s5 * t_78de7;
-    let t_d76c2 = c5 * t_3b59f;
-    let t_87a31 = T::fma(
+    let t_b3b90 = T::fma(
         -x_ct,
-        t_56e46,
+        t_c6bf4,
         T::fma(
             y_ct,
-            t_7be6d,
+            t_c066f,
             T::fma(
-                -t_03879,
+                -lane0,
                 t_16b6b,
-                T::fma(
-                    -t_7fc85,
-                    t_6da08,
-                    T::fma(-t_bb643, t_2a684, T::fma(d7, t_4e154, -t_b7628 + t_d76c2)),
-                ),
+                T::fma(-t_451fe, t_6da08, T::fma(-t_85eb7, t_2a684, d7 * t_ca77b)),
             ),
         ),
     );
@@ -1481,29 +1367,29 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_2f945 = i_t_xy * t_c4edd;
     let t_29ab5 = i6_xy * t_c4edd;
     let t_4bf85 = t_2b634 + t_2d43e - t_2f945 - t_29ab5;
-    let t_0b507 = T::fma(z_s6, t_d52f7, t_8d2ac + t_19fde);
-    let t_e702e = T::fma(
-        -t_0b507,
+    let t_e4e9a = T::fma(z_s6, t_b3864, t_f0d93);
+    let t_ddc88 = T::fma(
+        -t_e4e9a,
         t_335d7,
         T::fma(
             t_d902c,
-            t_7be6d,
+            t_c066f,
             T::fma(
-                t_adf24,
-                t_b01f2,
+                t_51ddb,
+                t_c6bf4,
                 T::fma(
-                    t_51ddb,
-                    t_56e46,
+                    t_85eb7,
+                    t_4bf85,
                     T::fma(
-                        t_bb643,
-                        t_4bf85,
+                        t_451fe,
+                        t_2d8f1,
                         T::fma(
-                            t_7fc85,
-                            t_2d8f1,
+                            t_adf24,
+                            t_44c64,
                             T::fma(
-                                t_03879,
+                                lane0,
                                 t_a8f33,
-                                m_t * T::fma(y_ct, t_87a31, t_c6546 * t_ad55f),
+                                m_t * T::fma(y_ct, t_b3b90, t_c6546 * t_31a1d),
                             ),
                         ),
                     ),
@@ -1532,29 +1418,29 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             T::fma(-k2, t_ee336, T::fma(t_c4edd, t_b9a0e, -t_bd0e4 - t_ad3e1)),
         ),
     );
-    let t_7dc7a = T::fma(z_s6, t_5d3bc, t_8a984 + t_777a4);
-    let t_cbfdf = T::fma(
-        t_7dc7a,
+    let t_ad5d3 = T::fma(z_s6, t_e5277, t_2f8e1);
+    let t_6a4bf = T::fma(
+        t_ad5d3,
         t_335d7,
         T::fma(
             t_51ddb,
-            t_7be6d,
+            t_c066f,
             T::fma(
-                t_f3d40,
-                t_b01f2,
+                t_e32c6,
+                t_c6bf4,
                 T::fma(
-                    t_e32c6,
-                    t_56e46,
+                    t_85eb7,
+                    t_12d11,
                     T::fma(
-                        t_bb643,
-                        t_12d11,
+                        t_451fe,
+                        t_9119d,
                         T::fma(
-                            t_7fc85,
-                            t_9119d,
+                            t_f3d40,
+                            t_44c64,
                             T::fma(
-                                t_03879,
+                                lane0,
                                 t_3d8cf,
-                                m_t * T::fma(-x_ct, t_87a31, t_c95d4 * t_a0d35),
+                                m_t * T::fma(-x_ct, t_b3b90, t_c95d4 * t_54ae9),
                             ),
                         ),
                     ),
@@ -1562,102 +1448,614 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_87e13 = T::fma(
-        i5_xz,
-        t_f7d89,
+    let t_c3979 = t_b16da + t_7dd9f + t_bd037 + t_e9f46;
+    let t_2806a = t_b16da + t_bd037 + t_e9f46;
+    let t_8a3c7 = s5 * t_19cf6;
+    let t_625e6 = c5 * t_d95c5;
+    let t_04108 = t_9cce7 + t_af39a - t_8a3c7 + t_625e6;
+    let t_e282a = T::fma(
+        -y_ct,
+        t_04108,
+        T::fma(z_ct, t_2806a, T::fma(d7, t_c3979, t_afc1d + t_9dce5 + t_f07f8 + t_45fb9)),
+    );
+    let t_b7a2e = s5 * t_14064;
+    let t_2ec7b = c5 * t_09ce2;
+    let t_8f102 = t_b7ee6 + t_c2671 + t_b461c;
+    let t_848c7 = T::fma(
+        -x_ct,
+        t_2806a,
+        T::fma(y_ct, t_8f102, t_34824 + t_e0872 + t_1d8db - t_b7a2e + t_2ec7b),
+    );
+    let t_142a7 = T::fma(z_s6, t_c3979, t_f07f8 + t_45fb9);
+    let t_e0d46 = T::fma(
+        t_142a7,
+        t_335d7,
         T::fma(
-            i5_xy,
-            t_01ad4,
+            t_f3d40,
+            t_04108,
             T::fma(
-                i5_xx,
-                t_2b8b8,
+                t_e32c6,
+                t_2806a,
                 T::fma(
-                    -s6,
-                    t_cbfdf,
+                    t_51ddb,
+                    t_8f102,
                     T::fma(
-                        c6,
-                        t_e702e,
+                        m_t,
+                        T::fma(-x_ct, t_848c7, t_c95d4 * t_e282a),
+                        t_da9ff + t_5a164,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_cc1fa = c6 * t_e0d46;
+    let t_07fe6 = t_c2969 - t_b7ee6 - t_b461c - t_c2671;
+    let t_8cd16 = T::fma(
+        -z_ct,
+        t_8f102,
+        T::fma(x_ct, t_04108, T::fma(d7, t_07fe6, t_beb58 + t_d26f7 + t_c1e66 + t_71693)),
+    );
+    let t_dfcad = T::fma(z_s6, t_07fe6, t_c1e66 + t_71693);
+    let t_6cbac = T::fma(
+        -t_dfcad,
+        t_335d7,
+        T::fma(
+            t_adf24,
+            t_04108,
+            T::fma(
+                t_51ddb,
+                t_2806a,
+                T::fma(
+                    t_d902c,
+                    t_8f102,
+                    T::fma(
+                        m_t,
+                        T::fma(y_ct, t_848c7, t_c6546 * t_8cd16),
+                        t_55a1f + t_2d7d1,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_6455d = s6 * t_6cbac;
+    let t_86b74 = T::fma(
+        -lane1,
+        t_cc1fa + t_6455d,
+        T::fma(
+            -s6,
+            t_6a4bf,
+            T::fma(
+                c6,
+                t_ddc88,
+                lane5 * T::fma(-k2, t_c7e3e, T::fma(i5_xx, t_65c97, t_113c5 + t_34f8d)),
+            ),
+        ),
+    );
+    let t_976a3 = s5 * t_86b74;
+    let t_59a1a = T::fma(m6, t_ad5d3, m_t * t_54ae9);
+    let t_b2e2d = T::fma(m6, t_e4e9a, m_t * t_31a1d);
+    let t_00bed = T::fma(m6, t_dfcad, m_t * t_8cd16);
+    let t_6d52f = c6 * t_00bed;
+    let t_97ace = T::fma(m6, t_142a7, m_t * t_e282a);
+    let t_c4706 = s6 * t_97ace;
+    let t_8b659 = T::fma(-lane1, t_6d52f + t_c4706, T::fma(-s6, t_b2e2d, c6 * t_59a1a));
+    let t_95d9c = T::fma(-m_t, t_b3b90, (-t_ca77b) * t_335d7);
+    let t_2ff21 = T::fma(s5, t_95d9c, (-c5) * t_8b659);
+    let t_b553e = c6 * t_97ace;
+    let t_4c850 = -s6 * t_00bed;
+    let t_cc13b = T::fma(
+        -c6,
+        t_b2e2d,
+        T::fma(-lane1, t_b553e + t_4c850, (-s6) * t_59a1a),
+    );
+    let t_5806a = T::fma(-c4, t_cc13b, (-s4) * t_2ff21);
+    let t_2092e = T::fma(-a3, t_5806a, -t_48521 - t_976a3);
+    let t_714d5 = T::fma(s5, t_266d8, (-c5) * t_86b74);
+    let t_9001f = -s6 * t_ddc88;
+    let t_9cf16 = c6 * t_6cbac;
+    let t_c9cea = -s6 * t_e0d46;
+    let t_421c4 = -lane1 * (t_9cf16 + t_c9cea);
+    let t_977c3 = -c6 * t_6a4bf;
+    let t_2950e = t_9001f + t_421c4 + t_977c3;
+    let t_42f1f = T::fma(d4, t_5806a, T::fma(-s4, t_2950e, c4 * t_714d5));
+    let t_e0dd4 = T::fma(
+        -c2,
+        T::fma(-t_2aa3b, t_2092e, t_e003f * t_42f1f),
+        T::fma(
+            -a1,
+            t_5806a,
+            s2 * T::fma(-a2, t_5806a, T::fma(t_2aa3b, t_42f1f, t_e003f * t_2092e)),
+        ),
+    );
+    let t_0bd0c = T::fma(-s5, t_8b659, (-c5) * t_95d9c);
+    let t_2faba = T::fma(-s4, t_cc13b, c4 * t_2ff21);
+    let t_d5946 = T::fma(
+        -t_e0dd4,
+        t_7599f,
+        (-a2) * T::fma(t_2aa3b, t_2faba, t_e003f * t_0bd0c),
+    );
+    let t_e662f = T::fma(
+        -a3,
+        t_0bd0c,
+        T::fma(
+            -t_d5946,
+            t_5dfe4,
+            T::fma(
+                -t_e0dd4,
+                t_1bf14,
+                T::fma(d4, t_2faba, T::fma(c4, t_2950e, s4 * t_714d5)),
+            ),
+        ),
+    );
+    let t_039dd = T::fma(
+        -t_e662f,
+        t_e1768,
+        T::fma(-t_d5946, t_333c5, T::fma(-t_e0dd4, t_01cf1, t_48521 + t_976a3)),
+    );
+    let t_572f1 = T::fma(
+        -t_039dd,
+        t_54082,
+        T::fma(
+            -t_e662f,
+            t_e4a9c,
+            T::fma(
+                -t_d5946,
+                t_2eb40,
+                T::fma(-t_e0dd4, t_74756, t_9001f + t_421c4 + t_977c3),
+            ),
+        ),
+    );
+    let t_f7fdf = T::fma(
+        -t_572f1,
+        t_7e6c6,
+        T::fma(
+            -t_039dd,
+            t_5963b,
+            T::fma(
+                -t_e662f,
+                t_87050,
+                T::fma(
+                    -t_d5946,
+                    t_69a65,
+                    T::fma(
+                        -t_e0dd4,
+                        t_98cec,
                         T::fma(
-                            t_4fa6f,
-                            t_2d029,
-                            T::fma(t_d0e20, t_9a012, t_5c706 * t_f85a8),
+                            t_6b412,
+                            t_44c64,
+                            t_6d61a + t_039b4 + t_80411 + t_6d1a8 + t_39234 + t_012a2,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_8c94f = s5 * t_87e13;
-    let t_dbefc = i4_xz * t_43e79;
-    let t_964d3 = -t_509e2 - t_fa2b9;
-    let t_33ef7 = i4_yz * t_964d3;
-    let t_65261 = T::fma(m6, t_7dc7a, m_t * t_a0d35);
-    let t_8bb39 = T::fma(m6, t_0b507, m_t * t_ad55f);
-    let t_3aea2 = T::fma(m5, t_1ea8d, T::fma(-s6, t_8bb39, c6 * t_65261));
-    let t_30473 = T::fma(
-        m5,
-        t_b7628 - t_d76c2,
-        T::fma(-m_t, t_87a31, (-m6) * T::fma(z_s6, t_4e154, -t_b7628 + t_d76c2)),
+    let t_2499a = T::fma(-t_f7fdf, t_238fe, t_dc9fd * t_572f1);
+    let t_bae94 = t_265c0 * t_f7fdf;
+    let t_de365 = T::fma(
+        -t_5963b,
+        t_bae94,
+        T::fma(-t_2499a, t_54082, t_abd82 * t_039dd),
     );
-    let t_ada31 = T::fma(
-        z_s4,
-        T::fma(t_1585f, t_44b0e, T::fma(t_5ac7d, t_47485, -t_509e2 - t_fa2b9)),
-        t_7c3e4 + t_d4374,
+    let t_3b10b = T::fma(
+        -t_87050,
+        t_bae94,
+        T::fma(-t_2499a, t_e4a9c, T::fma(-t_de365, t_e1768, t_3f7a0 * t_e662f)),
     );
-    let t_420b6 = T::fma(m4, t_ada31, T::fma(s5, t_30473, (-c5) * t_3aea2));
-    let t_432af = -s4 * t_420b6;
-    let t_0d61e = T::fma(
-        z_s4,
-        T::fma(t_539a7, t_44b0e, T::fma(t_5ac7d, t_2a38f, -t_9540d - t_92da2)),
-        t_eed2f - t_504aa,
-    );
-    let t_b2b06 = T::fma(
-        m4,
-        t_0d61e,
-        T::fma(-c6, t_8bb39, T::fma(-m5, t_5cedf, (-s6) * t_65261)),
-    );
-    let t_90ec1 = -c4 * t_b2b06;
-    let t_dac5e = t_432af + t_90ec1;
-    let t_1a35c = -t_ca2b1 - t_337ee;
-    let t_a3f5d = T::fma(
-        -x_s3,
-        t_6f95c,
+    let t_ced7b = T::fma(
+        -t_69a65,
+        t_bae94,
         T::fma(
-            y_s3,
-            t_efa5c,
+            -t_2499a,
+            t_2eb40,
+            T::fma(-t_de365, t_333c5, T::fma(-t_3b10b, t_5dfe4, t_fcdae * t_d5946)),
+        ),
+    );
+    let t_46e3c = T::fma(
+        -t_98cec,
+        t_bae94,
+        T::fma(
+            -t_2499a,
+            t_74756,
             T::fma(
-                -t_127b5,
-                t_1a35c,
+                -t_de365,
+                t_01cf1,
+                T::fma(-t_3b10b, t_1bf14, T::fma(-t_ced7b, t_7599f, t_9566c * t_e0dd4)),
+            ),
+        ),
+    );
+    // ∂q̈1/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #88201fb9
+    let dqdd_dq_1 = t_46e3c.lane(3);
+    let t_cb6e7 = qd2 * i2_xy;
+    let t_33a37 = T::fma(-lane1, t_01dce, (-lane0) * s2);
+    let t_32e8a = T::fma(-lane1, t_81827, lane0 * c2);
+    let t_75632 = i2_xx - i2_zz;
+    let t_99b20 = T::fma(-lane3, t_85bd6, T::fma(-t_2aa3b, t_32e8a, t_e003f * t_33a37));
+    let t_a03e1 = qd3 * i3_xy;
+    let t_f3827 = i4_yz * t_1585f;
+    let t_d6e34 = i4_xz * t_539a7;
+    let t_71789 = i3_yz * t_85bd6;
+    let t_8b1a6 = T::fma(lane3, t_6765f, T::fma(t_2aa3b, t_33a37, t_e003f * t_32e8a));
+    let t_6a832 = -t_df17e * t_8b1a6;
+    let t_8861d = -lane4 * t_85bd6;
+    let t_1d98d = qd2 * t_32e8a;
+    let t_2a9b4 = qd1 * lane2;
+    let t_b952d = T::fma(-lane1, t_5e95e, -t_2a9b4);
+    let t_4563c = c2 * t_b952d;
+    let t_5dd86 = -t_1d98d + t_4563c;
+    let t_9b861 = t_e003f * t_5dd86;
+    let t_f3dc8 = T::fma(s2, t_b952d, qd2 * t_33a37);
+    let t_aefcd = -t_2aa3b * t_f3dc8;
+    let t_d908b = -lane3 * (t_bf6fb + t_20e06);
+    let t_e2b18 = t_6a832 + t_8861d + t_9b861 + t_aefcd + t_d908b;
+    let t_d381f = i4_yy - i4_xx;
+    let t_e585f = T::fma(k2, t_12e3d, T::fma(t_539a7, t_d381f, t_cb5a4));
+    let t_74da6 = -lane4 - lane2;
+    let t_11ff8 = T::fma(c4, t_8b1a6, s4 * t_74da6);
+    let t_c5370 = t_e585f * t_11ff8;
+    let t_d3feb = T::fma(-k2, t_9fc91, T::fma(t_1585f, t_d381f, -t_5cbf2));
+    let t_2a86a = c4 * t_74da6;
+    let t_58e5d = s4 * t_8b1a6;
+    let t_bf986 = t_2a86a - t_58e5d;
+    let t_bd7c8 = t_d3feb * t_bf986;
+    let t_aeb58 = i3_xx - i3_zz;
+    let t_09742 = lane2 + lane4;
+    let t_be149 = k2 * t_f5b8b;
+    let t_117e9 = t_aeb58 * t_85bd6;
+    let t_c91b4 = T::fma(-s5, t_99b20, (-c5) * t_11ff8);
+    let t_7a83c = -t_2a86a + t_58e5d;
+    let t_d5783 = T::fma(s6, t_7a83c, c6 * t_c91b4);
+    let t_ae174 = -qd6 * t_d5783;
+    let t_6e21b = qd4 * t_11ff8;
+    let t_d3cd7 = t_df17e * t_99b20;
+    let t_9c6c0 = lane4 * t_6765f;
+    let t_ad318 = t_e003f * t_f3dc8;
+    let t_26c93 = t_2aa3b * t_5dd86;
+    let t_8569b = lane3 * (t_6e07c + t_bf649);
+    let t_fbcb5 = t_d3cd7 + t_9c6c0 + t_ad318 + t_26c93 + t_8569b;
+    let t_dff9c = s4 * t_fbcb5;
+    let t_70c19 = t_6e21b + t_dff9c;
+    let t_c8062 = c6 * t_70c19;
+    let t_f0a1c = s5 * t_11ff8;
+    let t_48f05 = c5 * t_99b20;
+    let t_aef00 = t_f0a1c - t_48f05;
+    let t_0c3ae = qd4 * t_bf986;
+    let t_e993c = c4 * t_fbcb5;
+    let t_e57a7 = t_0c3ae + t_e993c;
+    let t_5795a = T::fma(-s5, t_e2b18, T::fma(-c5, t_e57a7, qd5 * t_aef00));
+    let t_7d6ef = -s6 * t_5795a;
+    let t_7d5e9 = -t_f0a1c + t_48f05;
+    let t_83a8b = T::fma(
+        t_c4edd,
+        t_d5783,
+        T::fma(t_d0682, t_7d5e9, t_ae174 + t_c8062 + t_7d6ef),
+    );
+    let t_37d6c = T::fma(-s6, t_c91b4, c6 * t_7a83c);
+    let t_c6c92 = qd3 * t_09742;
+    let t_19ca6 = a1 * t_b7ded;
+    let t_565c1 = lane1 * T::fma(-c2, t_19ca6, t_2d9bf);
+    let t_bc169 = qd2 * lane2;
+    let t_f2028 = -k2 * a1 * lane0;
+    let t_ab12f = a2 * t_33a37;
+    let t_4d918 = T::fma(
+        T::fma(k2, t_ab12f, t_f2028),
+        t_81827,
+        T::fma(-k2 * a2, t_bc169, t_565c1),
+    );
+    let t_b6726 = t_e003f * t_4d918;
+    let t_aa8bc = -lane1 * T::fma(-s2, t_19ca6, t_2cb8c);
+    let t_f859c = T::fma(
+        qd1,
+        T::fma(-t_32e8a, t_73393, c2 * (t_ab12f + t_f2028)),
+        t_aa8bc,
+    );
+    let t_8c020 = t_2aa3b * t_f859c;
+    let t_41f66 = T::fma(-a3, t_99b20, d4 * t_8b1a6);
+    let t_56e30 = lane3 * (t_b81c9 + t_43d38);
+    let t_39bff = T::fma(
+        t_41f66,
+        t_6765f,
+        T::fma(t_e1d48, t_99b20, T::fma(-k2 * a3, t_c6c92, t_b6726 + t_8c020 + t_56e30)),
+    );
+    let t_d736f = c4 * t_39bff;
+    let t_f4435 = t_01dce * lane2;
+    let t_0e991 = T::fma(
+        d4,
+        T::fma(-t_09742, t_6765f, -t_8569b - t_26c93 - t_ad318 - t_9c6c0 - t_d3cd7),
+        T::fma(
+            a3,
+            T::fma(-t_09742, t_85bd6, t_6a832 + t_8861d + t_9b861 + t_aefcd + t_d908b),
+            T::fma(
+                a2,
+                T::fma(-k2, t_1d98d, -t_f4435 + t_4563c),
+                qd3 * T::fma(-a3, t_8b1a6, (-d4) * t_99b20),
+            ),
+        ),
+    );
+    let t_f92ba = s4 * t_0e991;
+    let t_5a351 = t_d736f + t_f92ba;
+    let t_31a5f = -k2 * d4 * t_c6c92;
+    let t_29fdc = t_e003f * t_f859c;
+    let t_365eb = -t_2aa3b * t_4d918;
+    let t_c5836 = -t_e1d48 * t_8b1a6;
+    let t_98219 = -t_41f66 * t_85bd6;
+    let t_69283 = -lane3 * (t_ae3f2 + t_81f27);
+    let t_4ed51 = t_31a5f + t_29fdc + t_365eb + t_c5836 + t_98219 + t_69283;
+    let t_aacd0 = T::fma(-s5, t_4ed51, (-c5) * t_5a351);
+    let t_9371f = c6 * t_aacd0;
+    let t_6a06c = s4 * t_39bff;
+    let t_7d5e4 = c4 * t_0e991;
+    let t_26b2b = t_6a06c - t_7d5e4;
+    let t_89692 = s6 * t_26b2b;
+    let t_99762 = t_ae174 + t_c8062 + t_7d6ef;
+    let t_abf02 = qd5 * t_c91b4;
+    let t_4d5a8 = s5 * t_e57a7;
+    let t_cab4d = c5 * t_e2b18;
+    let t_595c8 = t_abf02 - t_4d5a8 + t_cab4d;
+    let t_85869 = T::fma(
+        -y_ct,
+        t_595c8,
+        T::fma(
+            z_ct,
+            t_99762,
+            T::fma(
+                -t_5b5c4,
+                t_7d5e9,
                 T::fma(
-                    a2,
-                    T::fma(k2, t_8eccc, t_f59f7 - t_d8ddd),
-                    qd3 * T::fma(y_s3, t_44b0e, x_s3 * t_b1b1e),
+                    -t_bf43b,
+                    t_37d6c,
+                    T::fma(-t_c8c37, t_d5783, T::fma(d7, t_83a8b, t_9371f + t_89692)),
                 ),
             ),
         ),
     );
-    let t_a4f4c = T::fma(
-        -t_a3f5d,
+    let t_57ccb = s6 * t_70c19;
+    let t_862ce = c6 * t_5795a;
+    let t_56faf = qd6 * t_37d6c;
+    let t_a620f = T::fma(
+        t_c4edd,
+        t_37d6c,
+        T::fma(t_11a32, t_7d5e9, -t_57ccb - t_862ce - t_56faf),
+    );
+    let t_823b3 = c6 * t_26b2b;
+    let t_5459e = -s6 * t_aacd0;
+    let t_c8def = t_56faf + t_862ce + t_57ccb;
+    let t_03984 = T::fma(
+        -z_ct,
+        t_c8def,
+        T::fma(
+            x_ct,
+            t_595c8,
+            T::fma(
+                -t_f6897,
+                t_7d5e9,
+                T::fma(
+                    -t_4d099,
+                    t_37d6c,
+                    T::fma(-t_832ca, t_d5783, T::fma(d7, t_a620f, t_823b3 + t_5459e)),
+                ),
+            ),
+        ),
+    );
+    let t_e9ce4 = m_t * T::fma(-x_ct, t_03984, y_ct * t_85869);
+    let t_9c72c = t_a8269 * t_7d5e9;
+    let t_49c53 = t_d35a8 * t_37d6c;
+    let t_42902 = t_d7026 * t_d5783;
+    let t_9e47d = t_da661 * t_99762;
+    let t_7de7c = t_6b412 * t_595c8;
+    let t_4ceb1 = t_3d01b * t_c8def;
+    let t_c6398 = T::fma(-k2, t_24fb9, T::fma(t_bdbb2, t_49366, -t_6bd91));
+    let t_22110 = i5_yz * t_600f7;
+    let t_81db7 = i5_xy * t_bdbb2;
+    let t_ba4b0 = -t_22110 + t_81db7;
+    let t_c03fa = t_dd840 + t_ef11f + t_b3f28;
+    let t_7d9e5 = t_4d5a8 - t_abf02 - t_cab4d;
+    let t_361f7 = T::fma(
+        i5_yz,
+        t_70c19,
+        T::fma(
+            i5_yy,
+            t_7d9e5,
+            T::fma(
+                i5_xy,
+                t_5795a,
+                T::fma(
+                    t_c03fa,
+                    t_7a83c,
+                    T::fma(
+                        t_ba4b0,
+                        t_aef00,
+                        T::fma(
+                            t_c91b4,
+                            t_c6398,
+                            t_e9ce4 + t_9c72c + t_49c53 + t_42902 + t_9e47d + t_7de7c
+                                + t_4ceb1,
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_ab145 = c5 * t_361f7;
+    let t_5cc37 = i5_xz * t_65c97;
+    let t_f85a8 = t_5cc37 - t_81db7;
+    let t_9a012 = T::fma(k2, t_6bd91, T::fma(t_bdbb2, t_01e1f, t_24fb9));
+    let t_2d029 = t_113c5 - t_c7e3e + t_34f8d;
+    let t_3e722 = T::fma(-k2 * t_d0682, t_d5783, (-k2 * t_11a32) * t_37d6c);
+    let t_e73a8 = s5 * t_5a351;
+    let t_f4e37 = c5 * t_4ed51;
+    let t_b272e = T::fma(
+        -x_ct,
+        t_99762,
+        T::fma(
+            y_ct,
+            t_c8def,
+            T::fma(
+                -t_16b6b,
+                t_7d5e9,
+                T::fma(
+                    -t_6da08,
+                    t_37d6c,
+                    T::fma(-t_2a684, t_d5783, T::fma(d7, t_3e722, -t_e73a8 + t_f4e37)),
+                ),
+            ),
+        ),
+    );
+    let t_62efe = T::fma(z_s6, t_a620f, t_823b3 + t_5459e);
+    let t_98563 = T::fma(
+        -t_62efe,
+        t_335d7,
+        T::fma(
+            t_d902c,
+            t_c8def,
+            T::fma(
+                t_adf24,
+                t_595c8,
+                T::fma(
+                    t_51ddb,
+                    t_99762,
+                    T::fma(
+                        t_4bf85,
+                        t_d5783,
+                        T::fma(
+                            t_2d8f1,
+                            t_37d6c,
+                            T::fma(
+                                t_a8f33,
+                                t_7d5e9,
+                                m_t * T::fma(y_ct, t_b272e, t_c6546 * t_03984),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_21042 = T::fma(z_s6, t_83a8b, t_9371f + t_89692);
+    let t_7868c = T::fma(
+        t_21042,
+        t_335d7,
+        T::fma(
+            t_51ddb,
+            t_c8def,
+            T::fma(
+                t_f3d40,
+                t_595c8,
+                T::fma(
+                    t_e32c6,
+                    t_99762,
+                    T::fma(
+                        t_12d11,
+                        t_d5783,
+                        T::fma(
+                            t_9119d,
+                            t_37d6c,
+                            T::fma(
+                                t_3d8cf,
+                                t_7d5e9,
+                                m_t * T::fma(-x_ct, t_b272e, t_c95d4 * t_85869),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_474a4 = T::fma(
+        i5_xz,
+        t_70c19,
+        T::fma(
+            i5_xy,
+            t_7d9e5,
+            T::fma(
+                i5_xx,
+                t_5795a,
+                T::fma(
+                    -s6,
+                    t_7868c,
+                    T::fma(
+                        c6,
+                        t_98563,
+                        T::fma(
+                            t_2d029,
+                            t_7a83c,
+                            T::fma(t_aef00, t_9a012, t_c91b4 * t_f85a8),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_64352 = s5 * t_474a4;
+    let t_b5070a = i4_xz * t_e57a7;
+    let t_d2643 = -t_6e21b - t_dff9c;
+    let t_61edd = i4_yz * t_d2643;
+    let t_19047 = T::fma(m6, t_21042, m_t * t_85869);
+    let t_a24d5 = T::fma(m6, t_62efe, m_t * t_03984);
+    let t_1ef5f = T::fma(m5, t_aacd0, T::fma(-s6, t_a24d5, c6 * t_19047));
+    let t_2b2ec = T::fma(
+        m5,
+        t_e73a8 - t_f4e37,
+        T::fma(-m_t, t_b272e, (-m6) * T::fma(z_s6, t_3e722, -t_e73a8 + t_f4e37)),
+    );
+    let t_d0c89 = T::fma(
+        z_s4,
+        T::fma(t_1585f, t_99b20, T::fma(t_5ac7d, t_11ff8, -t_6e21b - t_dff9c)),
+        t_d736f + t_f92ba,
+    );
+    let t_15775 = T::fma(m4, t_d0c89, T::fma(s5, t_2b2ec, (-c5) * t_1ef5f));
+    let t_41761 = -s4 * t_15775;
+    let t_ee8c2 = T::fma(
+        z_s4,
+        T::fma(t_539a7, t_99b20, T::fma(t_5ac7d, t_bf986, -t_e993c - t_0c3ae)),
+        t_7d5e4 - t_6a06c,
+    );
+    let t_67134 = T::fma(
+        m4,
+        t_ee8c2,
+        T::fma(-c6, t_a24d5, T::fma(-m5, t_26b2b, (-s6) * t_19047)),
+    );
+    let t_3b802 = -c4 * t_67134;
+    let t_3a445 = t_41761 + t_3b802;
+    let t_6f32b = T::fma(
+        -x_s3,
+        t_e2b18,
+        T::fma(
+            y_s3,
+            t_fbcb5,
+            T::fma(
+                -t_09742,
+                -t_ca2b1 - t_ad140,
+                T::fma(
+                    a2,
+                    T::fma(k2, t_1d98d, t_f4435 - t_4563c),
+                    qd3 * T::fma(y_s3, t_99b20, x_s3 * t_8b1a6),
+                ),
+            ),
+        ),
+    );
+    let t_0e2e4 = T::fma(
+        -t_6f32b,
         t_fc24e,
         T::fma(
             i3_xy,
-            t_efa5c,
+            t_fbcb5,
             T::fma(
                 -a3,
-                t_dac5e,
+                t_3a445,
                 T::fma(
-                    t_127b5,
-                    t_25753,
+                    t_09742,
+                    t_be149 + t_ac2b8 + t_117e9,
                     T::fma(
-                        t_b1b1e,
-                        t_c2831,
+                        t_8b1a6,
+                        T::fma(-k2, t_b46eb, T::fma(qd3, t_aeb58, -t_22949)),
                         T::fma(
                             t_0bbc3,
-                            t_6f95c,
+                            t_e2b18,
                             T::fma(
-                                t_44b0e,
+                                t_99b20,
                                 t_a03e1 + t_f3827 - t_d6e34 - t_71789,
-                                t_6f19e + t_4114c - t_8c3f2 - t_8c94f + t_dbefc + t_33ef7,
+                                t_c5370 + t_bd7c8 - t_ab145 - t_64352 + t_b5070a + t_61edd,
                             ),
                         ),
                     ),
@@ -1666,37 +2064,36 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
         ),
     );
     let t_fcca7 = i3_xz * t_6765f;
-    let t_28dcf = -t_a03e1 + t_fcca7;
     let t_425b6 = i3_zz - i3_yy;
-    let t_fbe90 = T::fma(k2, t_22949, T::fma(qd3, t_425b6, t_b46eb));
-    let t_10d4b = T::fma(t_425b6, t_6765f, T::fma(-k2, t_4f791, -t_1746b));
+    let t_1f066 = -k2 * t_4f791;
+    let t_c6d63 = t_425b6 * t_6765f;
     let t_0aa92 = i4_xy * t_5ac7d;
     let t_4c22a = t_d6e34 - t_0aa92;
     let t_a3b72 = i4_zz - i4_yy;
     let t_1b226 = T::fma(k2, t_25ab7, T::fma(t_5ac7d, t_a3b72, t_49c5e));
     let t_8925c = T::fma(-k2, t_cb5a4, T::fma(t_539a7, t_a3b72, -t_12e3d));
-    let t_03eca = T::fma(
-        -t_0d61e,
+    let t_11351 = T::fma(
+        -t_ee8c2,
         t_379a8,
         T::fma(
             i4_xz,
-            t_6f95c,
+            t_e2b18,
             T::fma(
                 i4_xy,
-                t_964d3,
+                t_d2643,
                 T::fma(
                     i4_xx,
-                    t_43e79,
+                    t_e57a7,
                     T::fma(
                         s5,
-                        t_4fb0f,
+                        t_361f7,
                         T::fma(
                             -c5,
-                            t_87e13,
+                            t_474a4,
                             T::fma(
-                                t_44b0e,
+                                t_99b20,
                                 t_8925c,
-                                T::fma(t_2a38f, t_1b226, t_47485 * t_4c22a),
+                                T::fma(t_bf986, t_1b226, t_11ff8 * t_4c22a),
                             ),
                         ),
                     ),
@@ -1705,44 +2102,44 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
         ),
     );
     let t_d4fd0 = t_22110 - t_5cc37;
-    let t_ea493 = -t_4fa6f * t_d4fd0;
+    let t_99962 = -t_d4fd0 * t_7a83c;
     let t_f3ca8 = i5_yy - i5_xx;
     let t_eb2b7 = T::fma(-k2, t_dd840, T::fma(t_600f7, t_f3ca8, -t_b84d8));
-    let t_f8c86 = -t_d0e20 * t_eb2b7;
+    let t_b8396 = -t_aef00 * t_eb2b7;
     let t_af417 = T::fma(k2, t_c7e3e, T::fma(t_65c97, t_f3ca8, t_8b9c4));
-    let t_27259 = -t_5c706 * t_af417;
+    let t_66b96 = -t_c91b4 * t_af417;
     let t_eb9b3 = i4_xx - i4_zz;
     let t_5be3f = T::fma(-k2, t_49c5e, T::fma(t_5ac7d, t_eb9b3, -t_25ab7));
     let t_eadf4 = t_0aa92 - t_f3827;
     let t_e891f = T::fma(k2, t_5cbf2, T::fma(t_1585f, t_eb9b3, t_9fc91));
-    let t_aae7d = -s6 * t_e702e;
-    let t_963ff = -i5_zz * t_f7d89;
-    let t_eb794 = -i5_yz * t_01ad4;
-    let t_a5a9c = -i5_xz * t_2b8b8;
-    let t_5a7d3 = -c6 * t_cbfdf;
-    let t_73743 = T::fma(
-        t_ada31,
+    let t_23dca = -s6 * t_98563;
+    let t_3fd4b = -i5_zz * t_70c19;
+    let t_70c71 = -i5_yz * t_7d9e5;
+    let t_ebab9 = -i5_xz * t_5795a;
+    let t_d452d = -c6 * t_7868c;
+    let t_6dfc9 = T::fma(
+        t_d0c89,
         t_379a8,
         T::fma(
             i4_yz,
-            t_6f95c,
+            t_e2b18,
             T::fma(
                 i4_yy,
-                t_964d3,
+                t_d2643,
                 T::fma(
                     i4_xy,
-                    t_43e79,
+                    t_e57a7,
                     T::fma(
-                        t_44b0e,
+                        t_99b20,
                         t_e891f,
                         T::fma(
-                            t_2a38f,
+                            t_bf986,
                             t_eadf4,
                             T::fma(
-                                t_47485,
+                                t_11ff8,
                                 t_5be3f,
-                                t_ea493 + t_f8c86 + t_27259 + t_aae7d + t_963ff + t_eb794
-                                    + t_a5a9c + t_5a7d3,
+                                t_99962 + t_b8396 + t_66b96 + t_23dca + t_3fd4b + t_70c71
+                                    + t_ebab9 + t_d452d,
                             ),
                         ),
                     ),
@@ -1750,314 +2147,31 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_2bf58 = T::fma(
-        t_a3f5d,
+    let t_0378b = T::fma(
+        t_6f32b,
         t_ced8d,
         T::fma(
             i3_xy,
-            t_6f95c,
+            t_e2b18,
             T::fma(
                 i3_xx,
-                t_efa5c,
+                t_fbcb5,
                 T::fma(
                     d4,
-                    t_dac5e,
+                    t_3a445,
                     T::fma(
                         -s4,
-                        t_73743,
+                        t_6dfc9,
                         T::fma(
                             c4,
-                            t_03eca,
+                            t_11351,
                             T::fma(
-                                t_127b5,
-                                t_10d4b,
-                                T::fma(t_44b0e, t_fbe90, t_b1b1e * t_28dcf),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_2b9f9 = t_22637 + t_e5cac + t_e0443;
-    let t_11bef = s4 * t_2b9f9;
-    let t_80334 = c4 * t_b5b3f;
-    let t_fb551 = t_9e0cc + t_199fe + t_795c0 + t_11bef + t_80334;
-    let t_13b8e = s6 * t_fb551;
-    let t_0b2f0 = c4 * t_2b9f9;
-    let t_f2ee4 = s4 * t_b5b3f;
-    let t_3550e = t_b5776 + t_0b2f0 - t_f2ee4;
-    let t_efb13 = c5 * t_3550e;
-    let t_77c4d = t_4c785 + t_3f9d3 + t_6f66f + t_ae506 + t_b402d + t_a5a09;
-    let t_2fffb = s5 * t_77c4d;
-    let t_cecd7 = t_e0b9f - t_efb13 - t_2fffb;
-    let t_637a2 = c6 * t_cecd7;
-    let t_f84b7 = t_c2969 - t_b7ee68 - t_13b8e - t_637a2;
-    let t_6ed28 = T::fma(-d4, t_b5b3f, t_f941f + t_ae3f2 + t_d099c + t_2cdcf);
-    let t_aeac1 = s4 * t_6ed28;
-    let t_c65a7 = t_4c785 + t_b402d + t_a5a09;
-    let t_e489c = a1 * t_9eb50;
-    let t_6ea54 = T::fma(
-        -d4,
-        t_2b9f9,
-        T::fma(
-            a3,
-            t_c65a7,
-            T::fma(a2, T::fma(-k2, t_261eb, -t_fd208), t_586ba - t_e489c),
-        ),
-    );
-    let t_fda6e = c4 * t_6ea54;
-    let t_ed934 = t_aeac1 - t_fda6e;
-    let t_8ae33 = c6 * t_ed934;
-    let t_05a80 = c4 * t_6ed28;
-    let t_4c1b2 = s4 * t_6ea54;
-    let t_e4d88 = t_05a80 + t_4c1b2;
-    let t_691cc = a3 * t_b5b3f;
-    let t_527f7 = t_d9355 + t_b81c9 + t_55677 + t_91fc3 + t_691cc;
-    let t_b9ba0 = T::fma(-s5, t_527f7, (-c5) * t_e4d88);
-    let t_3299e = -s6 * t_b9ba0;
-    let t_a74ce = s5 * t_3550e;
-    let t_4745a = c5 * t_77c4d;
-    let t_6d8d4 = t_9cce7 + t_bb981 - t_a74ce + t_4745a;
-    let t_ca9ed = t_b7ee68 + t_637a2 + t_13b8e;
-    let t_e5a96 = T::fma(
-        -z_ct,
-        t_ca9ed,
-        T::fma(x_ct, t_6d8d4, T::fma(d7, t_f84b7, t_beb58 + t_d26f7 + t_8ae33 + t_3299e)),
-    );
-    let t_800ff = s5 * t_e4d88;
-    let t_c917c = c5 * t_527f7;
-    let t_f72ad = c6 * t_fb551;
-    let t_dcba4 = -s6 * t_cecd7;
-    let t_79f96 = t_b16da + t_f72ad + t_dcba4;
-    let t_7d0e4 = T::fma(
-        -x_ct,
-        t_79f96,
-        T::fma(y_ct, t_ca9ed, t_34824 + t_e0872 + t_1d8db - t_800ff + t_c917c),
-    );
-    let t_948fc = T::fma(z_s6, t_f84b7, t_8ae33 + t_3299e);
-    let t_acaec = T::fma(
-        -t_948fc,
-        t_335d7,
-        T::fma(
-            t_adf24,
-            t_6d8d4,
-            T::fma(
-                t_51ddb,
-                t_79f96,
-                T::fma(
-                    t_d902c,
-                    t_ca9ed,
-                    T::fma(
-                        m_t,
-                        T::fma(y_ct, t_7d0e4, t_c6546 * t_e5a96),
-                        t_55a1f + t_2d7d1,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_47b5d = c6 * t_acaec;
-    let t_e3e30 = t_b16da + t_7dd9f + t_f72ad + t_dcba4;
-    let t_43c41 = c6 * t_b9ba0;
-    let t_2d557 = s6 * t_ed934;
-    let t_96eb7 = T::fma(
-        -y_ct,
-        t_6d8d4,
-        T::fma(z_ct, t_79f96, T::fma(d7, t_e3e30, t_afc1d + t_9dce5 + t_43c41 + t_2d557)),
-    );
-    let t_bde8b = T::fma(z_s6, t_e3e30, t_43c41 + t_2d557);
-    let t_e6e21 = T::fma(
-        t_bde8b,
-        t_335d7,
-        T::fma(
-            t_f3d40,
-            t_6d8d4,
-            T::fma(
-                t_e32c6,
-                t_79f96,
-                T::fma(
-                    t_51ddb,
-                    t_ca9ed,
-                    T::fma(
-                        m_t,
-                        T::fma(-x_ct, t_7d0e4, t_c95d4 * t_96eb7),
-                        t_da9ff + t_5a164,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_c5e29 = -s6 * t_e6e21;
-    let t_8b543 = -t_9cce7 + t_a74ce - t_4745a;
-    let t_9d6ce = T::fma(
-        i5_xz,
-        t_fb551,
-        T::fma(
-            i5_xy,
-            t_8b543,
-            T::fma(i5_xx, t_cecd7, t_32364 + t_e1532 + t_47b5d + t_c5e29),
-        ),
-    );
-    let t_db858 = -c5 * t_9d6ce;
-    let t_225c9 = T::fma(
-        i5_yz,
-        t_fb551,
-        T::fma(
-            i5_yy,
-            t_8b543,
-            T::fma(
-                i5_xy,
-                t_cecd7,
-                T::fma(
-                    t_6b412,
-                    t_6d8d4,
-                    T::fma(
-                        t_da661,
-                        t_79f96,
-                        T::fma(
-                            t_3d01b,
-                            t_ca9ed,
-                            T::fma(
-                                m_t,
-                                T::fma(-x_ct, t_e5a96, y_ct * t_96eb7),
-                                t_8fd5e + t_b3f47 + t_66f97 + t_0966e,
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_c586d = s5 * t_225c9;
-    let t_e566d = -t_9e0cc - t_80334 - t_11bef;
-    let t_1830d = T::fma(z_s4, t_e17d2 - t_b5776 + t_f2ee4 - t_0b2f0, t_fda6e - t_aeac1);
-    let t_85bd68 = T::fma(
-        -t_1830d,
-        t_379a8,
-        T::fma(
-            i4_xz,
-            t_77c4d,
-            T::fma(
-                i4_xy,
-                t_e566d,
-                T::fma(i4_xx, t_3550e, t_48532 + t_b3d64 + t_db858 + t_c586d),
-            ),
-        ),
-    );
-    let t_64604 = c4 * t_85bd68;
-    let t_5bc36 = s6 * t_acaec;
-    let t_bc772 = c6 * t_e6e21;
-    let t_9b9f5 = T::fma(
-        z_s4,
-        -t_9e0cc + t_5b951 - t_80334 - t_11bef,
-        t_05a80 + t_4c1b2,
-    );
-    let t_b1429 = T::fma(
-        t_9b9f5,
-        t_379a8,
-        T::fma(
-            i4_yz,
-            t_77c4d,
-            T::fma(
-                i4_yy,
-                t_e566d,
-                T::fma(
-                    i4_xy,
-                    t_3550e,
-                    T::fma(
-                        -i5_xz,
-                        t_cecd7,
-                        T::fma(
-                            -i5_yz,
-                            t_8b543,
-                            T::fma(
-                                -i5_zz,
-                                t_fb551,
-                                t_118fa + t_03e0a + t_c4792 + t_e92b8 - t_5bc36 - t_bc772,
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_edd40 = -s4 * t_b1429;
-    let t_84725 = T::fma(m6, t_bde8b, m_t * t_96eb7);
-    let t_7f9b7 = c6 * t_84725;
-    let t_35668 = T::fma(m6, t_948fc, m_t * t_e5a96);
-    let t_453ed = -s6 * t_35668;
-    let t_c9ca1 = m5 * t_b9ba0;
-    let t_575c2 = t_7f9b7 + t_453ed + t_c9ca1;
-    let t_3104a = -c5 * t_575c2;
-    let t_71aa3 = t_800ff - t_c917c;
-    let t_42b1f = T::fma(
-        m5,
-        t_71aa3,
-        T::fma(-m_t, t_7d0e4, (-m6) * (t_183ee - t_800ff + t_c917c)),
-    );
-    let t_75e3d = s5 * t_42b1f;
-    let t_c17de = T::fma(m4, t_9b9f5, t_3104a + t_75e3d);
-    let t_e24e7 = s4 * t_c17de;
-    let t_00337 = s6 * t_84725;
-    let t_27da4 = c6 * t_35668;
-    let t_aa2d4 = T::fma(m4, t_1830d, T::fma(-m5, t_ed934, -t_00337 - t_27da4));
-    let t_68d1e = c4 * t_aa2d4;
-    let t_ce4c6 = -t_e24e7 - t_68d1e;
-    let t_2902b = T::fma(
-        -x_s3,
-        t_c65a7,
-        T::fma(
-            y_s3,
-            t_2b9f9,
-            T::fma(a2, T::fma(k2, t_261eb, t_fd208), t_95be4 + t_e489c),
-        ),
-    );
-    let t_9f358 = T::fma(
-        t_2902b,
-        t_ced8d,
-        T::fma(
-            i3_xz,
-            t_b5b3f,
-            T::fma(
-                i3_xy,
-                t_c65a7,
-                T::fma(
-                    i3_xx,
-                    t_2b9f9,
-                    T::fma(d4, t_ce4c6, t_4e3a4 + t_550a2 + t_64604 + t_edd40),
-                ),
-            ),
-        ),
-    );
-    let t_53296 = t_e003f * t_9f358;
-    let t_45453 = -c5 * t_225c9;
-    let t_a4cbc = -s5 * t_9d6ce;
-    let t_0d870 = T::fma(
-        -t_2902b,
-        t_fc24e,
-        T::fma(
-            i3_yz,
-            t_b5b3f,
-            T::fma(
-                i3_yy,
-                t_c65a7,
-                T::fma(
-                    i3_xy,
-                    t_2b9f9,
-                    T::fma(
-                        -a3,
-                        t_ce4c6,
-                        T::fma(
-                            i4_zz,
-                            t_77c4d,
-                            T::fma(
-                                i4_yz,
-                                t_e566d,
+                                t_09742,
+                                t_1f066 + t_c6d63 - t_1746b,
                                 T::fma(
-                                    i4_xz,
-                                    t_3550e,
-                                    t_2231f - t_a2b5a + t_95421 + t_1d297 + t_45453 + t_a4cbc,
+                                    t_99b20,
+                                    T::fma(k2, t_22949, T::fma(qd3, t_425b6, t_b46eb)),
+                                    t_8b1a6 * (-t_a03e1 + t_fcca7),
                                 ),
                             ),
                         ),
@@ -2066,65 +2180,231 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_3f032 = -t_2aa3b * t_0d870;
-    let t_4a467 = t_53296 + t_3f032;
-    let t_feca3 = m3 * t_a3f5d;
-    let t_40561 = T::fma(
-        -x_s2,
-        t_e58ca,
+    let t_c0112 = -t_9cce7 + t_8a3c7 - t_625e6;
+    let t_8dd5e = T::fma(
+        i5_xz,
+        t_e4bf4,
         T::fma(
-            y_s2,
-            t_1632b,
+            i5_xy,
+            t_c0112,
+            T::fma(i5_xx, t_4488b, t_32364 + t_e1532 + t_9cf16 + t_c9cea),
+        ),
+    );
+    let t_a23ee = -c5 * t_8dd5e;
+    let t_da8c3 = T::fma(
+        i5_yz,
+        t_e4bf4,
+        T::fma(
+            i5_yy,
+            t_c0112,
             T::fma(
-                -(t_5c68e - t_5bf99),
-                t_ad5d4,
-                qd2 * T::fma(y_s2, t_d0fc2, x_s2 * t_e8ab2),
+                i5_xy,
+                t_4488b,
+                T::fma(
+                    t_6b412,
+                    t_04108,
+                    T::fma(
+                        t_da661,
+                        t_2806a,
+                        T::fma(
+                            t_3d01b,
+                            t_8f102,
+                            T::fma(
+                                m_t,
+                                T::fma(-x_ct, t_8cd16, y_ct * t_e282a),
+                                t_8fd5e + t_b3f47 + t_66f97 + t_0966e,
+                            ),
+                        ),
+                    ),
+                ),
             ),
         ),
     );
-    let t_fe800 = T::fma(
-        -x_s2,
-        t_71c7a,
-        T::fma(y_s2, t_fdb90, T::fma(t_5bf99 - t_5c68e, t_7acd3, t_e489c)),
+    let t_cec42 = s5 * t_da8c3;
+    let t_8daa1 = -t_9e0cc - t_05220 - t_90384;
+    let t_b7edd = T::fma(z_s4, t_e17d2 - t_b5776 + t_edeac - t_548e0, t_d420f - t_e19ab);
+    let t_4248b = T::fma(
+        -t_b7edd,
+        t_379a8,
+        T::fma(
+            i4_xz,
+            t_d95c5,
+            T::fma(
+                i4_xy,
+                t_8daa1,
+                T::fma(i4_xx, t_19cf6, t_48532 + t_b3d64 + t_a23ee + t_cec42),
+            ),
+        ),
     );
-    let t_b6668 = t_e003f * t_0d870;
-    let t_d4724 = t_2aa3b * t_9f358;
-    let t_393e9 = t_b6668 + t_d4724;
-    let t_22bd6 = T::fma(
+    let t_67936 = c4 * t_4248b;
+    let t_655f3 = T::fma(
+        z_s4,
+        -t_9e0cc + t_5b951 - t_05220 - t_90384,
+        t_4d13c + t_7cb2c,
+    );
+    let t_a8f17 = T::fma(
+        t_655f3,
+        t_379a8,
+        T::fma(
+            i4_yz,
+            t_d95c5,
+            T::fma(
+                i4_yy,
+                t_8daa1,
+                T::fma(
+                    i4_xy,
+                    t_19cf6,
+                    T::fma(
+                        -i5_xz,
+                        t_4488b,
+                        T::fma(
+                            -i5_yz,
+                            t_c0112,
+                            T::fma(
+                                -i5_zz,
+                                t_e4bf4,
+                                t_118fa + t_03e0a + t_c4792 + t_e92b8 - t_6455d - t_cc1fa,
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_242ce = -s4 * t_a8f17;
+    let t_022e8 = T::fma(m5, t_59889, t_b553e + t_4c850);
+    let t_d09f3 = -c5 * t_022e8;
+    let t_a370b = t_b7a2e - t_2ec7b;
+    let t_c3f68 = T::fma(
+        m5,
+        t_a370b,
+        T::fma(-m_t, t_848c7, (-m6) * (t_183ee - t_b7a2e + t_2ec7b)),
+    );
+    let t_0f5de = s5 * t_c3f68;
+    let t_43604 = T::fma(m4, t_655f3, t_d09f3 + t_0f5de);
+    let t_a4914 = s4 * t_43604;
+    let t_d9224 = T::fma(m4, t_b7edd, T::fma(-m5, t_59615, -t_c4706 - t_6d52f));
+    let t_503aa = c4 * t_d9224;
+    let t_d9730 = -t_a4914 - t_503aa;
+    let t_a79c7 = T::fma(
+        -x_s3,
+        t_ea026,
+        T::fma(
+            y_s3,
+            t_7553e,
+            T::fma(a2, T::fma(k2, t_261eb, t_fffe9), t_16c48 + t_ec9d2),
+        ),
+    );
+    let t_a59bd = T::fma(
+        t_a79c7,
+        t_ced8d,
+        T::fma(
+            i3_xz,
+            t_9af68,
+            T::fma(
+                i3_xy,
+                t_ea026,
+                T::fma(
+                    i3_xx,
+                    t_7553e,
+                    T::fma(d4, t_d9730, t_4e3a4 + t_550a2 + t_67936 + t_242ce),
+                ),
+            ),
+        ),
+    );
+    let t_4d807 = t_e003f * t_a59bd;
+    let t_3720a = -c5 * t_da8c3;
+    let t_20da3 = -s5 * t_8dd5e;
+    let t_43edc = T::fma(
+        -t_a79c7,
+        t_fc24e,
+        T::fma(
+            i3_yz,
+            t_9af68,
+            T::fma(
+                i3_yy,
+                t_ea026,
+                T::fma(
+                    i3_xy,
+                    t_7553e,
+                    T::fma(
+                        -a3,
+                        t_d9730,
+                        T::fma(
+                            i4_zz,
+                            t_d95c5,
+                            T::fma(
+                                i4_yz,
+                                t_8daa1,
+                                T::fma(
+                                    i4_xz,
+                                    t_19cf6,
+                                    t_2231f - t_a2b5a + t_1ada7 + t_1d297 + t_3720a + t_20da3,
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_859cd = -t_2aa3b * t_43edc;
+    let t_80685 = m3 * t_6f32b;
+    let t_f4a2f = T::fma(
+        -x_s2,
+        t_5dd86,
+        T::fma(
+            y_s2,
+            t_f3dc8,
+            T::fma(
+                -(t_5c68e - t_5bf99),
+                t_2a9b4,
+                qd2 * T::fma(y_s2, t_33a37, x_s2 * t_32e8a),
+            ),
+        ),
+    );
+    let t_6ee8f = T::fma(
+        -x_s2,
+        t_fad0c,
+        T::fma(y_s2, t_e76ee, T::fma(t_5bf99 - t_5c68e, t_7acd3, t_ec9d2)),
+    );
+    let t_c0090 = t_e003f * t_43edc;
+    let t_80340 = t_2aa3b * t_a59bd;
+    let t_ede54 = T::fma(
         -c2,
         T::fma(
-            t_40561,
+            t_f4a2f,
             t_1b491,
             T::fma(
                 i2_xy,
-                t_e58ca,
+                t_5dd86,
                 T::fma(
                     i2_xx,
-                    t_1632b,
+                    t_f3dc8,
                     T::fma(
-                        -lane4,
-                        t_393e9,
+                        -lane3,
+                        t_c0090 + t_80340,
                         T::fma(
                             -t_2aa3b,
-                            t_a4f4c,
+                            t_0e2e4,
                             T::fma(
                                 t_e003f,
-                                t_2bf58,
+                                t_0378b,
                                 T::fma(
-                                    lane3,
+                                    lane2,
                                     T::fma(
                                         qd1,
                                         T::fma(s2, i2_yy - i2_zz, -t_c0e9a),
                                         (-k2) * t_5bd0e,
                                     ),
                                     T::fma(
-                                        t_d0fc2,
+                                        t_33a37,
                                         T::fma(
                                             qd2,
                                             i2_zz - i2_yy,
                                             qd1 * T::fma(-k2, t_73274, t_72dc1),
                                         ),
-                                        T::fma(-i2_xz, t_81827, -t_cb6e7) * t_e8ab2,
+                                        T::fma(-i2_xz, t_81827, -t_cb6e7) * t_32e8a,
                                     ),
                                 ),
                             ),
@@ -2135,27 +2415,27 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
         ),
         T::fma(
             -a1,
-            T::fma(m2, t_40561, t_432af + t_90ec1 + t_feca3),
+            T::fma(m2, t_f4a2f, t_41761 + t_3b802 + t_80685),
             T::fma(
-                lane2,
+                lane1,
                 T::fma(
                     c2,
                     T::fma(
-                        -t_fe800,
+                        -t_6ee8f,
                         t_eb2c8,
                         T::fma(
                             i2_yz,
-                            t_a746c,
+                            t_c4787,
                             T::fma(
                                 i2_yy,
-                                t_71c7a,
+                                t_fad0c,
                                 T::fma(
                                     i2_xy,
-                                    t_fdb90,
+                                    t_e76ee,
                                     T::fma(
                                         -a2,
-                                        T::fma(m3, t_2902b, -t_e24e7 - t_68d1e),
-                                        T::fma(-t_acd11, t_01dce, t_71d7d + t_b6668 + t_d4724),
+                                        T::fma(m3, t_a79c7, -t_a4914 - t_503aa),
+                                        T::fma(-t_acd11, t_01dce, t_71d7d + t_c0090 + t_80340),
                                     ),
                                 ),
                             ),
@@ -2163,18 +2443,18 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
                     ),
                     s2
                         * T::fma(
-                            t_fe800,
+                            t_6ee8f,
                             t_1b491,
                             T::fma(
                                 i2_xz,
-                                t_a746c,
+                                t_c4787,
                                 T::fma(
                                     i2_xy,
-                                    t_71c7a,
+                                    t_fad0c,
                                     T::fma(
                                         i2_xx,
-                                        t_fdb90,
-                                        T::fma(-t_acd11, t_81827, t_61b0c + t_53296 + t_3f032),
+                                        t_e76ee,
+                                        T::fma(-t_acd11, t_81827, t_61b0c + t_4d807 + t_859cd),
                                     ),
                                 ),
                             ),
@@ -2182,33 +2462,33 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
                 ),
                 s2
                     * T::fma(
-                        -t_40561,
+                        -t_f4a2f,
                         t_eb2c8,
                         T::fma(
                             i2_yy,
-                            t_e58ca,
+                            t_5dd86,
                             T::fma(
                                 i2_xy,
-                                t_1632b,
+                                t_f3dc8,
                                 T::fma(
                                     -a2,
-                                    t_432af + t_90ec1 + t_feca3,
+                                    t_41761 + t_3b802 + t_80685,
                                     T::fma(
-                                        lane4,
-                                        t_4a467,
+                                        lane3,
+                                        t_4d807 + t_859cd,
                                         T::fma(
                                             t_2aa3b,
-                                            t_2bf58,
+                                            t_0378b,
                                             T::fma(
                                                 t_e003f,
-                                                t_a4f4c,
+                                                t_0e2e4,
                                                 T::fma(
-                                                    lane3,
+                                                    lane2,
                                                     T::fma(qd1, T::fma(c2, t_75632, -t_3cf95), k2 * t_a443e),
                                                     T::fma(
-                                                        t_e8ab2,
+                                                        t_32e8a,
                                                         T::fma(qd2, t_75632, qd1 * T::fma(-k2, t_72dc1, t_73274)),
-                                                        T::fma(-i2_yz, t_01dce, t_cb6e7) * t_d0fc2,
+                                                        T::fma(-i2_yz, t_01dce, t_cb6e7) * t_33a37,
                                                     ),
                                                 ),
                                             ),
@@ -2221,107 +2501,112 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_09b3a = -c5 * t_30473;
-    let t_3d3bd = -s5 * t_3aea2;
-    let t_3eaa4 = m4
+    let t_52290 = -c5 * t_2b2ec;
+    let t_505c3 = -s5 * t_1ef5f;
+    let t_2f626 = m4
         * T::fma(
             z_s4,
-            T::fma(-k2 * t_539a7, t_2a38f, (-k2 * t_1585f) * t_47485),
-            t_b7ec8 + t_26a8e + t_3015b + t_54bfc + t_362c1 + t_a2f8a,
+            T::fma(-k2 * t_539a7, t_bf986, (-k2 * t_1585f) * t_11ff8),
+            t_31a5f + t_29fdc + t_365eb + t_c5836 + t_98219 + t_69283,
         );
-    let t_781ce = T::fma(k2, t_51388, -t_884db);
-    let t_70ec1 = T::fma(
-        t_44b0e,
-        t_337ee,
+    let t_4d4a6 = T::fma(
+        t_99b20,
+        t_ad140,
         T::fma(
-            -t_b1b1e,
-            t_781ce,
-            T::fma(-k2 * y_s3, t_12350, t_26a8e + t_3015b + t_a2f8a),
+            -t_8b1a6,
+            T::fma(k2, t_51388, -t_884db),
+            T::fma(-k2 * y_s3, t_c6c92, t_29fdc + t_365eb + t_69283),
         ),
     );
-    let t_bd8a7 = c4 * t_420b6;
-    let t_21790 = -s4 * t_b2b06;
-    let t_2da89 = T::fma(k2, t_884db, -t_51388);
-    let t_9450f = T::fma(
-        -t_44b0e,
-        t_2da89,
+    let t_62a15 = c4 * t_15775;
+    let t_63fbe = -s4 * t_67134;
+    let t_b0cbf = T::fma(
+        -t_99b20,
+        T::fma(k2, t_884db, -t_51388),
         T::fma(
-            t_b1b1e,
+            t_8b1a6,
             t_ca2b1,
-            T::fma(-k2 * x_s3, t_12350, t_46c08 + t_cc448 + t_6b301),
+            T::fma(-k2 * x_s3, t_c6c92, t_b6726 + t_8c020 + t_56e30),
         ),
     );
-    let t_fa02c = c4 * t_c17de;
-    let t_3530b = -s4 * t_aa2d4;
-    let t_474d7 = -c5 * t_42b1f;
-    let t_9d3b7 = -s5 * t_575c2;
-    let t_bdf16 = T::fma(
-        -t_2aa3b,
-        T::fma(
-            m3,
-            T::fma(x_s3, t_b5b3f, t_d0350 + t_b81c9 + t_ba7c0 + t_91fc3),
-            T::fma(
-                m4,
-                t_d9355 + t_b81c9 + t_55677 + t_cb313 + t_91fc3 + t_691cc,
-                t_474d7 + t_9d3b7,
-            ),
-        ),
-        t_e003f
-            * T::fma(
-                m3,
-                T::fma(-y_s3, t_b5b3f, t_fac46 + t_ae3f2 + t_6648a + t_2cdcf),
-                t_fa02c + t_3530b,
-            ),
-    );
-    let t_b80bf = T::fma(
-        -t_e8ab2,
+    let t_6e972 = c4 * t_43604;
+    let t_820b1 = -s4 * t_d9224;
+    let t_835ae = -c5 * t_c3f68;
+    let t_b17a7 = -s5 * t_022e8;
+    let t_c073e = T::fma(
+        -t_32e8a,
         T::fma(qd1, T::fma(k2, t_c0e9a, s2 * (i2_xx - i2_yy)), t_5bd0e),
         T::fma(
-            -t_d0fc2,
+            -t_33a37,
             T::fma(qd1, T::fma(k2, t_3cf95, c2 * (i2_yy - i2_xx)), -t_a443e),
             T::fma(
                 -t_d4473,
-                t_ad5d4,
+                t_2a9b4,
                 T::fma(
                     -a2,
                     T::fma(
-                        lane4,
-                        t_bdf16,
+                        lane3,
+                        T::fma(
+                            -t_2aa3b,
+                            T::fma(
+                                m3,
+                                T::fma(
+                                    x_s3,
+                                    t_9af68,
+                                    t_d0350 + t_b81c9 + t_ba7c0 + t_43d38,
+                                ),
+                                T::fma(
+                                    m4,
+                                    t_d9355 + t_b81c9 + t_55677 + t_cb313 + t_43d38 + t_30c5a,
+                                    t_835ae + t_b17a7,
+                                ),
+                            ),
+                            t_e003f
+                                * T::fma(
+                                    m3,
+                                    T::fma(
+                                        -y_s3,
+                                        t_9af68,
+                                        t_fac46 + t_ae3f2 + t_6648a + t_81f27,
+                                    ),
+                                    t_6e972 + t_820b1,
+                                ),
+                        ),
                         T::fma(
                             t_2aa3b,
-                            T::fma(m3, t_9450f, t_bd8a7 + t_21790),
-                            t_e003f * T::fma(m3, t_70ec1, t_09b3a + t_3d3bd + t_3eaa4),
+                            T::fma(m3, t_b0cbf, t_62a15 + t_63fbe),
+                            t_e003f * T::fma(m3, t_4d4a6, t_52290 + t_505c3 + t_2f626),
                         ),
                     ),
                     T::fma(
                         -i2_xz,
-                        t_1632b,
+                        t_f3dc8,
                         T::fma(
                             -i2_yz,
-                            t_e58ca,
+                            t_5dd86,
                             T::fma(
-                                -t_22bd6,
+                                -t_ede54,
                                 t_7599f,
                                 m2
                                     * T::fma(
                                         -x_s2,
                                         T::fma(
-                                            -qd1 * t_e8ab2,
+                                            -qd1 * t_32e8a,
                                             T::fma(k2, t_081d5, t_b1cb2),
                                             T::fma(
-                                                T::fma(x_s2, t_d0fc2, t_f629f),
+                                                T::fma(x_s2, t_33a37, t_f2028),
                                                 t_01dce,
-                                                T::fma(-k2 * y_s2, t_1d15e, t_f5e3a),
+                                                T::fma(-k2 * y_s2, t_bc169, t_aa8bc),
                                             ),
                                         ),
                                         y_s2
                                             * T::fma(
-                                                -qd1 * t_d0fc2,
+                                                -qd1 * t_33a37,
                                                 T::fma(-k2, t_b1cb2, -t_081d5),
                                                 T::fma(
-                                                    T::fma(-y_s2, t_e8ab2, t_f629f),
+                                                    T::fma(-y_s2, t_32e8a, t_f2028),
                                                     t_81827,
-                                                    T::fma(-k2 * x_s2, t_1d15e, t_17a3f),
+                                                    T::fma(-k2 * x_s2, t_bc169, t_565c1),
                                                 ),
                                             ),
                                     ),
@@ -2332,44 +2617,41 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_f7070 = t_71789 - t_fcca7;
     let t_8611a = i3_yy - i3_xx;
-    let t_c107e = T::fma(-k2, t_056a3, T::fma(t_8611a, t_85bd6d, -t_f5b8b));
-    let t_54fcd = T::fma(k2, t_1746b, T::fma(t_8611a, t_6765f, t_4f791));
-    let t_7675e = T::fma(
+    let t_13abb = T::fma(
         -a3,
-        t_09b3a + t_3d3bd + t_3eaa4,
+        t_52290 + t_505c3 + t_2f626,
         T::fma(
             -i3_xz,
-            t_efa5c,
+            t_fbcb5,
             T::fma(
                 -i3_yz,
-                t_6f95c,
+                t_e2b18,
                 T::fma(
-                    -t_b80bf,
+                    -t_c073e,
                     t_5dfe4,
                     T::fma(
-                        -t_22bd6,
-                        t_ca9e1,
+                        -t_ede54,
+                        t_1bf14,
                         T::fma(
                             d4,
-                            t_bd8a7 + t_21790,
+                            t_62a15 + t_63fbe,
                             T::fma(
                                 c4,
-                                t_73743,
+                                t_6dfc9,
                                 T::fma(
                                     s4,
-                                    t_03eca,
+                                    t_11351,
                                     T::fma(
-                                        -t_b1b1e,
-                                        t_54fcd,
+                                        -t_8b1a6,
+                                        T::fma(k2, t_1746b, T::fma(t_8611a, t_6765f, t_4f791)),
                                         T::fma(
-                                            -t_44b0e,
-                                            t_c107e,
+                                            -t_99b20,
+                                            T::fma(-k2, t_ac2b8, T::fma(t_8611a, t_85bd6, -t_f5b8b)),
                                             T::fma(
-                                                -t_127b5,
-                                                t_f7070,
-                                                m3 * T::fma(-x_s3, t_70ec1, y_s3 * t_9450f),
+                                                -t_09742,
+                                                t_71789 - t_fcca7,
+                                                m3 * T::fma(-x_s3, t_4d4a6, y_s3 * t_b0cbf),
                                             ),
                                         ),
                                     ),
@@ -2382,305 +2664,294 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
         ),
     );
     let t_d1159 = t_f3827 - t_d6e34;
-    let t_756b1 = T::fma(
+    let t_d33d2 = T::fma(
         -t_d1159,
-        t_44b0e,
+        t_99b20,
         T::fma(
             -i4_zz,
-            t_6f95c,
+            t_e2b18,
             T::fma(
-                -t_7675e,
-                t_b6f8b,
+                -t_13abb,
+                t_e1768,
                 T::fma(
-                    -t_b80bf,
+                    -t_c073e,
                     t_333c5,
                     T::fma(
-                        -t_22bd6,
-                        t_d2f3a,
-                        t_8c3f2 + t_8c94f - t_33ef7 - t_dbefc - t_4114c - t_6f19e,
+                        -t_ede54,
+                        t_01cf1,
+                        t_ab145 + t_64352 - t_61edd - t_b5070a - t_bd7c8 - t_c5370,
                     ),
                 ),
             ),
         ),
     );
-    let t_518c3 = T::fma(
-        -t_756b1,
-        t_81cee,
+    let t_43125 = T::fma(
+        -t_d33d2,
+        t_54082,
         T::fma(
-            -t_7675e,
-            t_2ae89,
+            -t_13abb,
+            t_e4a9c,
             T::fma(
-                -t_b80bf,
-                t_ca58c,
+                -t_c073e,
+                t_2eb40,
                 T::fma(
-                    -t_22bd6,
-                    t_87661,
-                    t_ea493 + t_f8c86 + t_27259 + t_aae7d + t_963ff + t_eb794 + t_a5a9c
-                        + t_5a7d3,
+                    -t_ede54,
+                    t_74756,
+                    t_99962 + t_b8396 + t_66b96 + t_23dca + t_3fd4b + t_70c71 + t_ebab9
+                        + t_d452d,
                 ),
             ),
         ),
     );
-    let t_af505 = T::fma(
-        -t_518c3,
-        t_a21dd,
+    let t_89134 = T::fma(
+        -t_43125,
+        t_7e6c6,
         T::fma(
-            -t_756b1,
-            t_be3ce,
+            -t_d33d2,
+            t_5963b,
             T::fma(
-                -t_7675e,
+                -t_13abb,
                 t_87050,
                 T::fma(
-                    -t_b80bf,
+                    -t_c073e,
                     t_69a65,
                     T::fma(
-                        -t_22bd6,
+                        -t_ede54,
                         t_98cec,
-                        t_6749e + t_e57f5 + t_8cf57 + t_d0989 + t_de616 + t_be3bd
-                            + t_dc8f1,
+                        t_e9ce4 + t_9c72c + t_49c53 + t_42902 + t_9e47d + t_7de7c
+                            + t_4ceb1,
                     ),
                 ),
             ),
         ),
     );
-    let t_b8380 = T::fma(-t_af505, t_afbdb, t_eb547 * t_518c3);
-    let t_38cdd = t_d1c9b * t_af505;
-    let t_467de = T::fma(
-        -t_be3ce,
-        t_38cdd,
-        T::fma(-t_b8380, t_81cee, t_be8b9 * t_756b1),
+    let t_bf73c = T::fma(-t_89134, t_238fe, t_dc9fd * t_43125);
+    let t_9ed1f = t_265c0 * t_89134;
+    let t_12018 = T::fma(
+        -t_5963b,
+        t_9ed1f,
+        T::fma(-t_bf73c, t_54082, t_abd82 * t_d33d2),
     );
-    let t_21384 = T::fma(
+    let t_fee6e = T::fma(
         -t_87050,
-        t_38cdd,
-        T::fma(-t_b8380, t_2ae89, T::fma(-t_467de, t_b6f8b, t_3f7a0 * t_7675e)),
+        t_9ed1f,
+        T::fma(-t_bf73c, t_e4a9c, T::fma(-t_12018, t_e1768, t_3f7a0 * t_13abb)),
     );
-    let t_37739 = T::fma(
+    let t_10fc0 = T::fma(
         -t_69a65,
-        t_38cdd,
+        t_9ed1f,
         T::fma(
-            -t_b8380,
-            t_ca58c,
-            T::fma(-t_467de, t_333c5, T::fma(-t_21384, t_5dfe4, t_fcdae * t_b80bf)),
+            -t_bf73c,
+            t_2eb40,
+            T::fma(-t_12018, t_333c5, T::fma(-t_fee6e, t_5dfe4, t_fcdae * t_c073e)),
         ),
     );
-    let t_050ce = T::fma(
+    let t_16aea = T::fma(
         -t_98cec,
-        t_38cdd,
+        t_9ed1f,
         T::fma(
-            -t_b8380,
-            t_87661,
+            -t_bf73c,
+            t_74756,
             T::fma(
-                -t_467de,
-                t_d2f3a,
-                T::fma(-t_21384, t_ca9e1, T::fma(-t_37739, t_7599f, t_9566c * t_22bd6)),
+                -t_12018,
+                t_01cf1,
+                T::fma(-t_fee6e, t_1bf14, T::fma(-t_10fc0, t_7599f, t_9566c * t_ede54)),
             ),
         ),
     );
-    // ∂q̈1/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #88201fb9
-    let dqdd_dq_1 = t_050ce.lane(0);
     // ∂q̈1/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #9ea970cd
-    let dqdd_dq_2 = t_050ce.lane(1);
-    let t_9692d = lane0 * (-t_22637 - t_e0443 - t_e5cac);
-    let t_9f3ec = lane1 * t_85bd6d;
-    let t_330e4 = t_9692d - t_9f3ec;
-    let t_02483 = lane0 * t_6765f;
-    let t_8e6f8 = T::fma(lane2, t_539a7, T::fma(c4, t_02483, (-lane1) * s4));
-    let t_aab8d = t_e585f * t_8e6f8;
-    let t_72bbd = c4 * lane1;
-    let t_524d8 = s4 * t_02483;
+    let dqdd_dq_2 = t_16aea.lane(0);
+    // ∂q̈1/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #e9e0a7b6
+    let dqdd_dq_3 = t_16aea.lane(1);
+    let t_54467 = s4 * lane0;
+    let t_926c3 = T::fma(lane1, t_539a7, -t_54467);
+    let t_c63c0 = t_926c3 * t_e585f;
+    let t_48665 = c4 * lane0;
+    let t_b50706 = lane1 * t_1585f;
+    let t_81a23 = -t_48665 - t_b50706;
+    let t_8a658 = t_81a23 * t_d3feb;
+    let t_7b842 = lane2 * t_d1159;
+    let t_2a180 = lane0 * T::fma(k2, t_ca2b1, k2 * t_ad140);
+    let t_41d65 = T::fma(-c5, t_926c3, T::fma(-lane2, s5, t_1f79f));
+    let t_fa676 = t_48665 + t_b50706;
+    let t_e48a7 = T::fma(s6, t_fa676, c6 * t_41d65);
+    let t_75a32 = -qd6 * t_e48a7;
+    let t_8ad97 = t_6765f * t_54467;
+    let t_c7aa9 = qd4 * t_926c3;
     let t_54a2b = lane2 * t_1585f;
-    let t_97505 = -t_72bbd - t_524d8 - t_54a2b;
-    let t_6cd9f = t_97505 * t_d3feb;
-    let t_aab3a = lane0 * t_85bd6d;
-    let t_5905f = lane3 - t_aab3a;
-    let t_035b8 = t_d1159 * t_5905f;
-    let t_9d809 = T::fma(-s5, t_5905f, (-c5) * t_8e6f8);
-    let t_c7080 = t_72bbd + t_524d8 + t_54a2b;
-    let t_bde6a = T::fma(s6, t_c7080, c6 * t_9d809);
-    let t_8b5a3 = -qd6 * t_bde6a;
-    let t_07bb1 = qd4 * t_8e6f8;
-    let t_39604 = lane3 * t_1585f;
-    let t_6d718 = lane0 * t_c65a7;
-    let t_85a5e = lane1 * t_6765f;
-    let t_3b783 = t_6d718 + t_85a5e;
-    let t_286e9 = s4 * t_3b783;
-    let t_26fa9 = lane2 * (t_0b2f0 - t_f2ee4);
-    let t_2df3c = t_07bb1 + t_39604 + t_286e9 + t_26fa9;
-    let t_0e939 = c6 * t_2df3c;
-    let t_c0797 = s5 * t_8e6f8;
-    let t_6fe56 = c5 * t_5905f;
-    let t_d2de5 = t_c0797 - t_6fe56;
-    let t_b043d = qd4 * t_97505;
-    let t_234f5 = lane3 * t_539a7;
-    let t_c8185 = c4 * t_3b783;
-    let t_103f2 = lane2 * (-t_80334 - t_11bef);
-    let t_b8e39 = t_b043d + t_234f5 + t_c8185 + t_103f2;
-    let t_fb83e = T::fma(-s5, t_330e4, T::fma(-c5, t_b8e39, qd5 * t_d2de5));
-    let t_c2d09 = -s6 * t_fb83e;
-    let t_ea0fa = -t_c0797 + t_6fe56;
-    let t_87e02 = T::fma(
+    let t_e3ef9 = lane1 * (t_548e0 - t_edeac);
+    let t_5286d = t_8ad97 + t_c7aa9 + t_54a2b + t_e3ef9;
+    let t_89016 = c6 * t_5286d;
+    let t_aab3a = lane0 * t_85bd6;
+    let t_cc688 = c5 * lane2;
+    let t_05c85 = s5 * t_926c3;
+    let t_73e39 = -t_cc688 + t_05c85 - t_44c64;
+    let t_76181 = t_6765f * t_48665;
+    let t_02c8b = qd4 * t_81a23;
+    let t_a6ce9 = lane1 * (-t_05220 - t_90384);
+    let t_b27b6 = T::fma(lane2, t_539a7, t_76181 + t_02c8b + t_a6ce9);
+    let t_0e19d = T::fma(
+        lane5,
+        t_8a3c7 - t_625e6,
+        T::fma(-c5, t_b27b6, T::fma(qd5, t_73e39, s5 * t_aab3a)),
+    );
+    let t_70ba5 = -s6 * t_0e19d;
+    let t_091a3 = t_cc688 - t_05c85 + t_44c64;
+    let t_cd40a = T::fma(
         t_c4edd,
-        t_bde6a,
-        T::fma(t_d0682, t_ea0fa, t_8b5a3 + t_0e939 + t_c2d09),
+        t_e48a7,
+        T::fma(t_d0682, t_091a3, t_75a32 + t_89016 + t_70ba5),
     );
-    let t_0acae = T::fma(-s6, t_9d809, c6 * t_c7080);
-    let t_974ad = qd3 * lane1;
-    let t_3996b = t_2cda1 + t_adef4;
-    let t_0f7f9 = T::fma(
-        t_3996b,
-        t_02483,
-        T::fma(lane0, t_b81c9 + t_55677 + t_91fc3, (-k2 * a3) * t_974ad),
-    );
-    let t_47bec = c4 * t_0f7f9;
+    let t_afe6c = T::fma(-s6, t_41d65, c6 * t_fa676);
     let t_7ddc4 = qd3 * lane0;
-    let t_22c15 = T::fma(
-        d4,
-        T::fma(-k2, t_85a5e, -t_6d718),
-        T::fma(a3, T::fma(-k2, t_9f3ec, t_9692d), t_e1d48 * t_7ddc4),
-    );
-    let t_d03a6 = s4 * t_22c15;
-    let t_72c21 = lane2 * (t_fda6e - t_aeac1);
-    let t_f4355 = t_47bec + t_d03a6 + t_72c21;
-    let t_a1e65 = -k2 * d4 * t_974ad;
-    let t_c49f3 = lane0 * (-t_d099c - t_2cdcf - t_ae3f2);
-    let t_4401d = -t_3996b * t_aab3a;
-    let t_895dd = t_a1e65 + t_c49f3 + t_4401d;
-    let t_ecc4e = T::fma(-s5, t_895dd, (-c5) * t_f4355);
-    let t_e8622 = c6 * t_ecc4e;
-    let t_e1cf5 = s4 * t_0f7f9;
-    let t_7bc82 = lane2 * t_e4d88;
-    let t_b7ee6b = c4 * t_22c15;
-    let t_e7dfa = t_e1cf5 + t_7bc82 - t_b7ee6b;
-    let t_8e642 = s6 * t_e7dfa;
-    let t_56b9b = t_8b5a3 + t_0e939 + t_c2d09;
-    let t_8087e = qd5 * t_9d809;
-    let t_8b86c = s5 * t_b8e39;
-    let t_18636 = c5 * t_330e4;
-    let t_f8d5b = t_8087e - t_8b86c + t_18636;
-    let t_1fcbd = T::fma(
+    let t_ae296 = d4 * t_7ddc4;
+    let t_4a2ca = -k2 * a3 * c4 * t_7ddc4;
+    let t_2f55e = T::fma(-k2, t_2cda1, (-k2) * t_adef4);
+    let t_4449c = t_2f55e * t_54467;
+    let t_71723 = lane1 * (t_d420f - t_e19ab);
+    let t_f0eb5 = t_4a2ca + t_4449c + t_71723;
+    let t_ffdb3 = T::fma(lane5, t_a370b, T::fma(-c5, t_f0eb5, k2 * s5 * t_ae296));
+    let t_4f6bd = c6 * t_ffdb3;
+    let t_41b0b = t_7ddc4 * t_fc1e1;
+    let t_6453e = t_48665 * t_2f55e;
+    let t_363dc = lane1 * t_14064;
+    let t_12b29 = T::fma(-k2, t_41b0b, -t_6453e + t_363dc);
+    let t_21995 = s6 * t_12b29;
+    let t_91ae3 = t_75a32 + t_89016 + t_70ba5;
+    let t_6ddae = qd5 * t_41d65;
+    let t_df956 = c5 * t_aab3a;
+    let t_69f20 = s5 * t_b27b6;
+    let t_59e9a = lane5 * (t_5629b + t_e9da7);
+    let t_35e20 = t_6ddae - t_df956 - t_69f20 + t_59e9a;
+    let t_566a1 = T::fma(
         -y_ct,
-        t_f8d5b,
+        t_35e20,
         T::fma(
             z_ct,
-            t_56b9b,
+            t_91ae3,
             T::fma(
                 -t_5b5c4,
-                t_ea0fa,
+                t_091a3,
                 T::fma(
                     -t_bf43b,
-                    t_0acae,
-                    T::fma(-t_c8c37, t_bde6a, T::fma(d7, t_87e02, t_e8622 + t_8e642)),
+                    t_afe6c,
+                    T::fma(-t_c8c37, t_e48a7, T::fma(d7, t_cd40a, t_4f6bd + t_21995)),
                 ),
             ),
         ),
     );
-    let t_21320 = s6 * t_2df3c;
-    let t_972d8 = c6 * t_fb83e;
-    let t_00063 = qd6 * t_0acae;
-    let t_ddd54 = T::fma(
+    let t_828cb = s6 * t_5286d;
+    let t_c32ee = c6 * t_0e19d;
+    let t_0278f = qd6 * t_afe6c;
+    let t_d24ef = T::fma(
         t_c4edd,
-        t_0acae,
-        T::fma(t_11a32, t_ea0fa, -t_21320 - t_972d8 - t_00063),
+        t_afe6c,
+        T::fma(t_11a32, t_091a3, -t_828cb - t_c32ee - t_0278f),
     );
-    let t_9f8ff = c6 * t_e7dfa;
-    let t_2f150 = -s6 * t_ecc4e;
-    let t_98b62 = t_00063 + t_972d8 + t_21320;
-    let t_01f5e = T::fma(
+    let t_1cc77 = c6 * t_12b29;
+    let t_b55f7 = -s6 * t_ffdb3;
+    let t_b063f = t_0278f + t_c32ee + t_828cb;
+    let t_b9cf0 = T::fma(
         -z_ct,
-        t_98b62,
+        t_b063f,
         T::fma(
             x_ct,
-            t_f8d5b,
+            t_35e20,
             T::fma(
                 -t_f6897,
-                t_ea0fa,
+                t_091a3,
                 T::fma(
                     -t_4d099,
-                    t_0acae,
-                    T::fma(-t_832ca, t_bde6a, T::fma(d7, t_ddd54, t_9f8ff + t_2f150)),
+                    t_afe6c,
+                    T::fma(-t_832ca, t_e48a7, T::fma(d7, t_d24ef, t_1cc77 + t_b55f7)),
                 ),
             ),
         ),
     );
-    let t_72434 = m_t * T::fma(-x_ct, t_01f5e, y_ct * t_1fcbd);
-    let t_6a526 = t_a8269 * t_ea0fa;
-    let t_64ef7 = t_d35a8 * t_0acae;
-    let t_69d62 = t_d7026 * t_bde6a;
-    let t_c71e3 = t_da661 * t_56b9b;
-    let t_e9e79 = t_6b412 * t_f8d5b;
-    let t_72b27 = t_3d01b * t_98b62;
-    let t_bfb0e = t_8b86c - t_8087e - t_18636;
-    let t_b3f5e = T::fma(
+    let t_64955 = m_t * T::fma(-x_ct, t_b9cf0, y_ct * t_566a1);
+    let t_9d69e = t_a8269 * t_091a3;
+    let t_41d8a = t_d35a8 * t_afe6c;
+    let t_4543f = t_d7026 * t_e48a7;
+    let t_5d8b2 = t_da661 * t_91ae3;
+    let t_66f41 = t_6b412 * t_35e20;
+    let t_1ebb8 = t_3d01b * t_b063f;
+    let t_ec10a = t_df956 + t_69f20 - t_6ddae - t_59e9a;
+    let t_ccaec = T::fma(
         i5_yz,
-        t_2df3c,
+        t_5286d,
         T::fma(
             i5_yy,
-            t_bfb0e,
+            t_ec10a,
             T::fma(
                 i5_xy,
-                t_fb83e,
+                t_0e19d,
                 T::fma(
                     t_c03fa,
-                    t_c7080,
+                    t_fa676,
                     T::fma(
-                        t_bc953,
-                        t_d2de5,
+                        t_ba4b0,
+                        t_73e39,
                         T::fma(
                             t_c6398,
-                            t_9d809,
-                            t_72434 + t_6a526 + t_64ef7 + t_69d62 + t_c71e3 + t_e9e79
-                                + t_72b27,
+                            t_41d65,
+                            t_64955 + t_9d69e + t_41d8a + t_4543f + t_5d8b2 + t_66f41
+                                + t_1ebb8,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_2db16 = c5 * t_b3f5e;
-    let t_df26e = T::fma(-k2 * t_d0682, t_bde6a, (-k2 * t_11a32) * t_0acae);
-    let t_7de88 = s5 * t_f4355;
-    let t_4bc22 = c5 * t_895dd;
-    let t_94255 = T::fma(
+    let t_3fe00 = c5 * t_ccaec;
+    let t_c1442 = c5 * t_ae296;
+    let t_19558 = -k2 * t_c1442;
+    let t_a2024 = T::fma(-k2 * t_d0682, t_e48a7, (-k2 * t_11a32) * t_afe6c);
+    let t_7be0c = s5 * t_f0eb5;
+    let t_740a7 = lane5 * t_59889;
+    let t_99ccc = T::fma(
         -x_ct,
-        t_56b9b,
+        t_91ae3,
         T::fma(
             y_ct,
-            t_98b62,
+            t_b063f,
             T::fma(
                 -t_16b6b,
-                t_ea0fa,
+                t_091a3,
                 T::fma(
                     -t_6da08,
-                    t_0acae,
-                    T::fma(-t_2a684, t_bde6a, T::fma(d7, t_df26e, -t_7de88 + t_4bc22)),
+                    t_afe6c,
+                    T::fma(
+                        -t_2a684,
+                        t_e48a7,
+                        T::fma(d7, t_a2024, t_19558 - t_7be0c + t_740a7),
+                    ),
                 ),
             ),
         ),
     );
-    let t_4c012 = T::fma(z_s6, t_ddd54, t_9f8ff + t_2f150);
-    let t_2c808 = T::fma(
-        -t_4c012,
+    let t_26f05 = T::fma(z_s6, t_d24ef, t_1cc77 + t_b55f7);
+    let t_e955c = T::fma(
+        -t_26f05,
         t_335d7,
         T::fma(
             t_d902c,
-            t_98b62,
+            t_b063f,
             T::fma(
                 t_adf24,
-                t_f8d5b,
+                t_35e20,
                 T::fma(
                     t_51ddb,
-                    t_56b9b,
+                    t_91ae3,
                     T::fma(
                         t_4bf85,
-                        t_bde6a,
+                        t_e48a7,
                         T::fma(
                             t_2d8f1,
-                            t_0acae,
+                            t_afe6c,
                             T::fma(
                                 t_a8f33,
-                                t_ea0fa,
-                                m_t * T::fma(y_ct, t_94255, t_c6546 * t_01f5e),
+                                t_091a3,
+                                m_t * T::fma(y_ct, t_99ccc, t_c6546 * t_b9cf0),
                             ),
                         ),
                     ),
@@ -2688,29 +2959,29 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_5acec = T::fma(z_s6, t_87e02, t_e8622 + t_8e642);
-    let t_2941c = T::fma(
-        t_5acec,
+    let t_906e6 = T::fma(z_s6, t_cd40a, t_4f6bd + t_21995);
+    let t_a4bda = T::fma(
+        t_906e6,
         t_335d7,
         T::fma(
             t_51ddb,
-            t_98b62,
+            t_b063f,
             T::fma(
                 t_f3d40,
-                t_f8d5b,
+                t_35e20,
                 T::fma(
                     t_e32c6,
-                    t_56b9b,
+                    t_91ae3,
                     T::fma(
                         t_12d11,
-                        t_bde6a,
+                        t_e48a7,
                         T::fma(
                             t_9119d,
-                            t_0acae,
+                            t_afe6c,
                             T::fma(
                                 t_3d8cf,
-                                t_ea0fa,
-                                m_t * T::fma(-x_ct, t_94255, t_c95d4 * t_1fcbd),
+                                t_091a3,
+                                m_t * T::fma(-x_ct, t_99ccc, t_c95d4 * t_566a1),
                             ),
                         ),
                     ),
@@ -2718,194 +2989,107 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_07089 = T::fma(
+    let t_c95ff = T::fma(
         i5_xz,
-        t_2df3c,
+        t_5286d,
         T::fma(
             i5_xy,
-            t_bfb0e,
+            t_ec10a,
             T::fma(
                 i5_xx,
-                t_fb83e,
+                t_0e19d,
                 T::fma(
                     -s6,
-                    t_2941c,
+                    t_a4bda,
                     T::fma(
                         c6,
-                        t_2c808,
+                        t_e955c,
                         T::fma(
                             t_2d029,
-                            t_c7080,
-                            T::fma(t_9a012, t_d2de5, t_f85a8 * t_9d809),
+                            t_fa676,
+                            T::fma(t_9a012, t_73e39, t_f85a8 * t_41d65),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_eb3cd = s5 * t_07089;
-    let t_26500 = i4_xz * t_b8e39;
-    let t_32464 = -t_07bb1 - t_39604 - t_286e9 - t_26fa9;
-    let t_e430e = i4_yz * t_32464;
-    let t_ef65a = T::fma(m6, t_5acec, m_t * t_1fcbd);
-    let t_e21e5 = T::fma(m6, t_4c012, m_t * t_01f5e);
-    let t_c7285 = T::fma(m5, t_ecc4e, T::fma(-s6, t_e21e5, c6 * t_ef65a));
-    let t_3c435 = T::fma(
+    let t_25701 = s5 * t_c95ff;
+    let t_2847a = lane5 * (t_a23ee + t_cec42);
+    let t_79ed9 = i4_xz * t_b27b6;
+    let t_5f6bc = -t_8ad97 - t_c7aa9 - t_54a2b - t_e3ef9;
+    let t_152f6 = i4_yz * t_5f6bc;
+    let t_80cbb = T::fma(m6, t_906e6, m_t * t_566a1);
+    let t_af622 = T::fma(m6, t_26f05, m_t * t_b9cf0);
+    let t_8f0b1 = T::fma(m5, t_ffdb3, T::fma(-s6, t_af622, c6 * t_80cbb));
+    let t_916a1 = T::fma(
         m5,
-        t_7de88 - t_4bc22,
-        T::fma(-m_t, t_94255, (-m6) * T::fma(z_s6, t_df26e, -t_7de88 + t_4bc22)),
+        T::fma(k2, t_c1442, t_7be0c - t_740a7),
+        T::fma(-m_t, t_99ccc, (-m6) * T::fma(z_s6, t_a2024, t_19558 - t_7be0c + t_740a7)),
     );
-    let t_2c7b9 = T::fma(
+    let t_e20c1 = T::fma(
         z_s4,
-        T::fma(
-            t_1585f,
-            t_5905f,
-            T::fma(t_5ac7d, t_8e6f8, -t_07bb1 - t_39604 - t_286e9 - t_26fa9),
-        ),
-        t_47bec + t_d03a6 + t_72c21,
+        T::fma(t_5ac7d, t_926c3, -t_8ad97 - t_c7aa9 - t_e3ef9),
+        t_4a2ca + t_4449c + t_71723,
     );
-    let t_5d5a7 = T::fma(m4, t_2c7b9, T::fma(s5, t_3c435, (-c5) * t_c7285));
-    let t_7253f = -s4 * t_5d5a7;
-    let t_b0c33 = T::fma(
-        z_s4,
-        T::fma(
-            t_539a7,
-            t_5905f,
-            T::fma(t_5ac7d, t_97505, -t_103f2 - t_c8185 - t_234f5 - t_b043d),
-        ),
-        t_b7ee6b - t_e1cf5 - t_7bc82,
-    );
-    let t_64cef = T::fma(
+    let t_fa16d = T::fma(
         m4,
-        t_b0c33,
-        T::fma(-c6, t_e21e5, T::fma(-m5, t_e7dfa, (-s6) * t_ef65a)),
+        t_e20c1,
+        T::fma(-lane5, t_835ae + t_b17a7, T::fma(s5, t_916a1, (-c5) * t_8f0b1)),
     );
-    let t_d9c60 = -c4 * t_64cef;
-    let t_bcad0 = -lane2 * (t_fa02c + t_3530b);
-    let t_8eff7 = t_7253f + t_d9c60 + t_bcad0;
-    let t_17988 = T::fma(
-        -x_s3,
-        t_330e4,
-        T::fma(y_s3, t_3b783, T::fma(-lane1, t_1a35c, (t_884db - t_51388) * t_7ddc4)),
+    let t_96c8c = -s4 * t_fa16d;
+    let t_dc0a4 = T::fma(
+        z_s4,
+        T::fma(t_5ac7d, t_81a23, -t_a6ce9 - t_02c8b - t_76181),
+        T::fma(k2, t_41b0b, t_6453e - t_363dc),
     );
-    let t_a1ffa = T::fma(
-        -t_17988,
-        t_fc24e,
+    let t_39d3d = T::fma(
+        m4,
+        t_dc0a4,
+        T::fma(-c6, t_af622, T::fma(-m5, t_12b29, (-s6) * t_80cbb)),
+    );
+    let t_288b4 = -c4 * t_39d3d;
+    let t_87caf = -lane1 * (t_6e972 + t_820b1);
+    let t_e8f52 = t_96c8c + t_288b4 + t_87caf;
+    let t_28b6e = T::fma(
+        -a3,
+        t_e8f52,
         T::fma(
-            i3_xy,
-            t_3b783,
+            -t_fc24e,
+            t_2a180,
             T::fma(
-                -a3,
-                t_8eff7,
-                T::fma(
-                    lane1,
-                    t_25753,
-                    T::fma(
-                        t_0bbc3,
-                        t_330e4,
-                        T::fma(
-                            lane0,
-                            T::fma(-(t_a03e1 - t_71789), t_85bd6d, t_c2831 * t_6765f),
-                            t_aab8d + t_6cd9f + t_035b8 - t_2db16 - t_eb3cd + t_26500
-                                + t_e430e,
-                        ),
-                    ),
-                ),
+                lane0,
+                T::fma(k2, t_ac2b8, T::fma(-i4_zz - i3_yy, t_85bd6, t_be149 + t_117e9)),
+                t_c63c0 + t_8a658 + t_7b842 - t_3fe00 - t_25701 + t_2847a + t_79ed9
+                    + t_152f6,
             ),
         ),
     );
-    let t_d41ec = T::fma(
-        -t_b0c33,
+    let t_98679 = T::fma(
+        -t_dc0a4,
         t_379a8,
         T::fma(
-            i4_xz,
-            t_330e4,
+            i4_xy,
+            t_5f6bc,
             T::fma(
-                i4_xy,
-                t_32464,
+                i4_xx,
+                t_b27b6,
                 T::fma(
-                    i4_xx,
-                    t_b8e39,
+                    -lane5,
+                    t_3720a + t_20da3,
                     T::fma(
                         s5,
-                        t_b3f5e,
+                        t_ccaec,
                         T::fma(
                             -c5,
-                            t_07089,
+                            t_c95ff,
                             T::fma(
+                                lane2,
                                 t_8925c,
-                                t_5905f,
-                                T::fma(t_1b226, t_97505, t_4c22a * t_8e6f8),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_a1398 = -t_d4fd0 * t_c7080;
-    let t_10eb8 = -t_eb2b7 * t_d2de5;
-    let t_336cb = -t_af417 * t_9d809;
-    let t_cb3d6 = -s6 * t_2c808;
-    let t_cef69 = -i5_zz * t_2df3c;
-    let t_0a6fd = -i5_yz * t_bfb0e;
-    let t_e151e = -i5_xz * t_fb83e;
-    let t_b6b70 = -c6 * t_2941c;
-    let t_7ca70 = T::fma(
-        t_2c7b9,
-        t_379a8,
-        T::fma(
-            i4_yz,
-            t_330e4,
-            T::fma(
-                i4_yy,
-                t_32464,
-                T::fma(
-                    i4_xy,
-                    t_b8e39,
-                    T::fma(
-                        t_e891f,
-                        t_5905f,
-                        T::fma(
-                            t_eadf4,
-                            t_97505,
-                            T::fma(
-                                t_5be3f,
-                                t_8e6f8,
-                                t_a1398 + t_10eb8 + t_336cb + t_cb3d6 + t_cef69 + t_0a6fd
-                                    + t_e151e + t_b6b70,
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_5a45a = T::fma(
-        t_17988,
-        t_ced8d,
-        T::fma(
-            i3_xy,
-            t_330e4,
-            T::fma(
-                i3_xx,
-                t_3b783,
-                T::fma(
-                    d4,
-                    t_8eff7,
-                    T::fma(
-                        -lane2,
-                        T::fma(s4, t_85bd68, c4 * t_b1429),
-                        T::fma(
-                            -s4,
-                            t_7ca70,
-                            T::fma(
-                                c4,
-                                t_d41ec,
                                 T::fma(
-                                    lane1,
-                                    t_10d4b,
-                                    lane0 * T::fma(-t_fbe90, t_85bd6d, t_28dcf * t_6765f),
+                                    t_1b226,
+                                    t_81a23,
+                                    T::fma(t_4c22a, t_926c3, (-i4_xz) * t_aab3a),
                                 ),
                             ),
                         ),
@@ -2914,716 +3098,383 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_6b16f = T::fma(m3, t_17988, t_7253f + t_d9c60 + t_bcad0);
-    let t_9bfe5 = T::fma(
+    let t_1c02e = -t_d4fd0 * t_fa676;
+    let t_3d081 = -t_eb2b7 * t_73e39;
+    let t_2b97c = -t_af417 * t_41d65;
+    let t_3a157 = -s6 * t_e955c;
+    let t_7a0b6 = -i5_zz * t_5286d;
+    let t_239f1 = -i5_yz * t_ec10a;
+    let t_49493 = -i5_xz * t_0e19d;
+    let t_c93b5 = -c6 * t_a4bda;
+    let t_85539 = T::fma(
+        t_e20c1,
+        t_379a8,
+        T::fma(
+            i4_yy,
+            t_5f6bc,
+            T::fma(
+                i4_xy,
+                t_b27b6,
+                T::fma(
+                    lane2,
+                    t_e891f,
+                    T::fma(
+                        t_eadf4,
+                        t_81a23,
+                        T::fma(
+                            t_5be3f,
+                            t_926c3,
+                            T::fma(
+                                -i4_yz,
+                                t_aab3a,
+                                t_1c02e + t_3d081 + t_2b97c + t_3a157 + t_7a0b6 + t_239f1
+                                    + t_49493 + t_c93b5,
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_dc4d9 = T::fma(
+        d4,
+        t_e8f52,
+        T::fma(
+            -lane1,
+            T::fma(s4, t_4248b, c4 * t_a8f17),
+            T::fma(
+                -s4,
+                t_85539,
+                T::fma(
+                    c4,
+                    t_98679,
+                    T::fma(
+                        t_ced8d,
+                        t_2a180,
+                        lane0
+                            * T::fma(
+                                -k2,
+                                t_1746b,
+                                T::fma(i3_xx, t_6765f, t_1f066 + t_c6d63),
+                            ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_385de = T::fma(m3, t_2a180, t_96c8c + t_288b4 + t_87caf);
+    let t_4a4bc = T::fma(
         -c2,
-        T::fma(-lane0, t_393e9, T::fma(-t_2aa3b, t_a1ffa, t_e003f * t_5a45a)),
+        T::fma(-t_2aa3b, t_28b6e, t_e003f * t_dc4d9),
         T::fma(
             -a1,
-            t_6b16f,
-            s2
-                * T::fma(
-                    -a2,
-                    t_6b16f,
-                    T::fma(lane0, t_4a467, T::fma(t_2aa3b, t_5a45a, t_e003f * t_a1ffa)),
-                ),
+            t_385de,
+            s2 * T::fma(-a2, t_385de, T::fma(t_2aa3b, t_dc4d9, t_e003f * t_28b6e)),
         ),
     );
-    let t_de9de = -c5 * t_3c435;
-    let t_92aae = -s5 * t_c7285;
-    let t_99712 = m4
+    let t_17453 = m4
         * T::fma(
             z_s4,
-            T::fma(-k2 * t_539a7, t_97505, (-k2 * t_1585f) * t_8e6f8),
-            t_a1e65 + t_c49f3 + t_4401d,
+            T::fma(-k2 * t_539a7, t_81a23, (-k2 * t_1585f) * t_926c3),
+            (-k2) * t_ae296,
         );
-    let t_698f0 = T::fma(
-        lane0,
-        T::fma(
-            -x_s3 * t_b7ded,
-            t_5c386 * t_5c386,
-            T::fma(-t_781ce, t_6765f, -t_2cdcf - t_ae3f2),
-        ),
-        (-k2 * y_s3) * t_974ad,
-    );
-    let t_61236 = c4 * t_5d5a7;
-    let t_a3919 = -s4 * t_64cef;
-    let t_c3c6a = -lane2 * (t_e24e7 + t_68d1e);
-    let t_52241 = T::fma(
-        lane0,
-        T::fma(
-            t_2da89,
-            t_85bd6d,
-            T::fma(y_s3 * t_b7ded, t_0128c * t_0128c, t_b81c9 + t_91fc3),
-        ),
-        (-k2 * x_s3) * t_974ad,
-    );
-    let t_7b3eb = T::fma(
-        -t_9bfe5,
+    let t_ed1ac = -c5 * t_916a1;
+    let t_5f32a = -s5 * t_8f0b1;
+    let t_14ec1 = lane5 * (t_d09f3 + t_0f5de);
+    let t_94ef6 = c4 * t_fa16d;
+    let t_7cb09 = -s4 * t_39d3d;
+    let t_65628 = -lane1 * (t_a4914 + t_503aa);
+    let t_a0b3c = T::fma(
+        -t_4a4bc,
         t_7599f,
         (-a2)
             * T::fma(
-                lane0,
-                t_bdf16,
-                T::fma(
-                    t_2aa3b,
-                    T::fma(m3, t_52241, t_61236 + t_a3919 + t_c3c6a),
-                    t_e003f * T::fma(m3, t_698f0, t_de9de + t_92aae + t_99712),
-                ),
+                t_2aa3b,
+                T::fma(-k2 * t_7ddc4, t_fc24e, t_94ef6 + t_7cb09 + t_65628),
+                t_e003f
+                    * T::fma(
+                        -k2 * t_7ddc4,
+                        t_ced8d,
+                        t_17453 + t_ed1ac + t_5f32a + t_14ec1,
+                    ),
             ),
     );
-    let t_ab22c = T::fma(
+    let t_a6c3b = T::fma(
         -a3,
-        t_de9de + t_92aae + t_99712,
+        t_17453 + t_ed1ac + t_5f32a + t_14ec1,
         T::fma(
-            -i3_xz,
-            t_3b783,
-            T::fma(
-                -i3_yz,
-                t_330e4,
-                T::fma(
-                    -t_7b3eb,
-                    t_5dfe4,
-                    T::fma(
-                        -t_9bfe5,
-                        t_ca9e1,
-                        T::fma(
-                            d4,
-                            t_61236 + t_a3919 + t_c3c6a,
-                            T::fma(
-                                lane2,
-                                t_64604 + t_edd40,
-                                T::fma(
-                                    c4,
-                                    t_7ca70,
-                                    T::fma(
-                                        s4,
-                                        t_d41ec,
-                                        T::fma(
-                                            -lane1,
-                                            t_f7070,
-                                            T::fma(
-                                                lane0,
-                                                T::fma(-t_54fcd, t_6765f, t_c107e * t_85bd6d),
-                                                m3 * T::fma(-x_s3, t_698f0, y_s3 * t_52241),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_dc1d6 = T::fma(
-        -i4_zz,
-        t_330e4,
-        T::fma(
-            -t_ab22c,
-            t_b6f8b,
-            T::fma(
-                -t_7b3eb,
-                t_333c5,
-                T::fma(
-                    -t_9bfe5,
-                    t_d2f3a,
-                    t_2db16 + t_eb3cd - t_e430e - t_26500 - t_035b8 - t_6cd9f - t_aab8d,
-                ),
-            ),
-        ),
-    );
-    let t_4f341 = T::fma(
-        -t_dc1d6,
-        t_81cee,
-        T::fma(
-            -t_ab22c,
-            t_2ae89,
-            T::fma(
-                -t_7b3eb,
-                t_ca58c,
-                T::fma(
-                    -t_9bfe5,
-                    t_87661,
-                    t_a1398 + t_10eb8 + t_336cb + t_cb3d6 + t_cef69 + t_0a6fd + t_e151e
-                        + t_b6b70,
-                ),
-            ),
-        ),
-    );
-    let t_51419 = T::fma(
-        -t_4f341,
-        t_a21dd,
-        T::fma(
-            -t_dc1d6,
-            t_be3ce,
-            T::fma(
-                -t_ab22c,
-                t_87050,
-                T::fma(
-                    -t_7b3eb,
-                    t_69a65,
-                    T::fma(
-                        -t_9bfe5,
-                        t_98cec,
-                        t_72434 + t_6a526 + t_64ef7 + t_69d62 + t_c71e3 + t_e9e79
-                            + t_72b27,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_3b14d = T::fma(-t_51419, t_afbdb, t_eb547 * t_4f341);
-    let t_d2d8b = t_d1c9b * t_51419;
-    let t_aae5b = T::fma(
-        -t_be3ce,
-        t_d2d8b,
-        T::fma(-t_3b14d, t_81cee, t_be8b9 * t_dc1d6),
-    );
-    let t_55dd5 = T::fma(
-        -t_87050,
-        t_d2d8b,
-        T::fma(-t_3b14d, t_2ae89, T::fma(-t_aae5b, t_b6f8b, t_3f7a0 * t_ab22c)),
-    );
-    let t_d8ce2 = T::fma(
-        -t_69a65,
-        t_d2d8b,
-        T::fma(
-            -t_3b14d,
-            t_ca58c,
-            T::fma(-t_aae5b, t_333c5, T::fma(-t_55dd5, t_5dfe4, t_fcdae * t_7b3eb)),
-        ),
-    );
-    let t_b8289 = T::fma(
-        -t_98cec,
-        t_d2d8b,
-        T::fma(
-            -t_3b14d,
-            t_87661,
-            T::fma(
-                -t_aae5b,
-                t_d2f3a,
-                T::fma(-t_55dd5, t_ca9e1, T::fma(-t_d8ce2, t_7599f, t_9566c * t_9bfe5)),
-            ),
-        ),
-    );
-    // ∂q̈1/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #e9e0a7b6
-    let dqdd_dq_3 = t_b8289.lane(0);
-    // ∂q̈1/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #14de9945
-    let dqdd_dq_4 = t_b8289.lane(1);
-    let t_56763 = lane0 * t_65c97;
-    let t_cade5 = T::fma(lane2, t_11a32, T::fma(c6, t_56763, lane1 * s6));
-    let t_923b7 = -qd6 * t_cade5;
-    let t_2b3f5 = -lane3 * t_d0682;
-    let t_ff883 = T::fma(lane1, t_65c97, lane0 * t_8b543);
-    let t_523fc = -s6 * t_ff883;
-    let t_be271 = -lane2 * (t_637a2 + t_13b8e);
-    let t_b0cc9 = T::fma(lane0, t_600f7, lane3);
-    let t_de9f1 = T::fma(
-        t_c4edd,
-        t_cade5,
-        T::fma(t_d0682, t_b0cc9, t_923b7 + t_2b3f5 + t_523fc + t_be271),
-    );
-    let t_36a30 = T::fma(-lane2, t_d0682, T::fma(-s6, t_56763, lane1 * c6));
-    let t_088d4 = lane0 * t_71aa3;
-    let t_6d0f1 = c6 * t_088d4;
-    let t_dfb9b = lane2 * (t_8ae33 + t_3299e);
-    let t_1ed35 = t_923b7 + t_2b3f5 + t_523fc + t_be271;
-    let t_982e0 = lane1 * t_600f7;
-    let t_11993 = T::fma(lane0, t_cecd7, t_982e0);
-    let t_b7446 = T::fma(
-        -y_ct,
-        t_11993,
-        T::fma(
-            z_ct,
-            t_1ed35,
-            T::fma(
-                -t_5b5c4,
-                t_b0cc9,
-                T::fma(
-                    -t_bf43b,
-                    t_36a30,
-                    T::fma(-t_c8c37, t_cade5, T::fma(d7, t_de9f1, t_6d0f1 + t_dfb9b)),
-                ),
-            ),
-        ),
-    );
-    let t_ce506 = lane2 * (t_f72ad + t_dcba4);
-    let t_82799 = c6 * t_ff883;
-    let t_65202 = lane3 * t_11a32;
-    let t_993c7 = qd6 * t_36a30;
-    let t_02629 = T::fma(
-        t_c4edd,
-        t_36a30,
-        T::fma(t_11a32, t_b0cc9, -t_ce506 - t_82799 - t_65202 - t_993c7),
-    );
-    let t_b9f2d = -s6 * t_088d4;
-    let t_6466c = -lane2 * (t_43c41 + t_2d557);
-    let t_c1be7 = t_993c7 + t_65202 + t_82799 + t_ce506;
-    let t_721f9 = T::fma(
-        -z_ct,
-        t_c1be7,
-        T::fma(
-            x_ct,
-            t_11993,
-            T::fma(
-                -t_f6897,
-                t_b0cc9,
-                T::fma(
-                    -t_4d099,
-                    t_36a30,
-                    T::fma(-t_832ca, t_cade5, T::fma(d7, t_02629, t_b9f2d + t_6466c)),
-                ),
-            ),
-        ),
-    );
-    let t_19ca7 = m_t * T::fma(-x_ct, t_721f9, y_ct * t_b7446);
-    let t_472dc = t_a8269 * t_b0cc9;
-    let t_42e8c = t_d35a8 * t_36a30;
-    let t_506de = t_d7026 * t_cade5;
-    let t_dedd4 = t_da661 * t_1ed35;
-    let t_86429 = t_6b412 * t_11993;
-    let t_72c60 = t_3d01b * t_c1be7;
-    let t_816fe = T::fma(lane0, t_efb13 + t_2fffb - t_e0b9f, -t_982e0);
-    let t_a8e70 = T::fma(
-        i5_yy,
-        t_816fe,
-        T::fma(
-            i5_xy,
-            t_ff883,
-            T::fma(
-                lane1,
-                t_c03fa,
-                T::fma(
-                    lane0,
-                    T::fma(-t_600f7, t_bc953, t_65c97 * t_c6398),
-                    t_19ca7 + t_472dc + t_42e8c + t_506de + t_dedd4 + t_86429 + t_72c60,
-                ),
-            ),
-        ),
-    );
-    let t_0a954 = c5 * t_a8e70;
-    let t_9752c = T::fma(-k2 * t_d0682, t_cade5, (-k2 * t_11a32) * t_36a30);
-    let t_df289 = lane0 * t_b9ba0;
-    let t_e2978 = T::fma(
-        -x_ct,
-        t_1ed35,
-        T::fma(
-            y_ct,
-            t_c1be7,
-            T::fma(
-                -t_16b6b,
-                t_b0cc9,
-                T::fma(
-                    -t_6da08,
-                    t_36a30,
-                    T::fma(-t_2a684, t_cade5, T::fma(d7, t_9752c, t_df289)),
-                ),
-            ),
-        ),
-    );
-    let t_fa2b5 = T::fma(z_s6, t_02629, t_b9f2d + t_6466c);
-    let t_5feeb = T::fma(
-        -t_fa2b5,
-        t_335d7,
-        T::fma(
-            t_d902c,
-            t_c1be7,
-            T::fma(
-                t_adf24,
-                t_11993,
-                T::fma(
-                    t_51ddb,
-                    t_1ed35,
-                    T::fma(
-                        t_4bf85,
-                        t_cade5,
-                        T::fma(
-                            t_2d8f1,
-                            t_36a30,
-                            T::fma(
-                                t_a8f33,
-                                t_b0cc9,
-                                m_t * T::fma(y_ct, t_e2978, t_c6546 * t_721f9),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_3b421 = T::fma(z_s6, t_de9f1, t_6d0f1 + t_dfb9b);
-    let t_57a12 = T::fma(
-        t_3b421,
-        t_335d7,
-        T::fma(
-            t_51ddb,
-            t_c1be7,
-            T::fma(
-                t_f3d40,
-                t_11993,
-                T::fma(
-                    t_e32c6,
-                    t_1ed35,
-                    T::fma(
-                        t_12d11,
-                        t_cade5,
-                        T::fma(
-                            t_9119d,
-                            t_36a30,
-                            T::fma(
-                                t_3d8cf,
-                                t_b0cc9,
-                                m_t * T::fma(-x_ct, t_e2978, t_c95d4 * t_b7446),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_9ee09 = T::fma(
-        i5_xy,
-        t_816fe,
-        T::fma(
-            i5_xx,
-            t_ff883,
-            T::fma(
-                -lane2,
-                t_5bc36 + t_bc772,
-                T::fma(
-                    -s6,
-                    t_57a12,
-                    T::fma(
-                        c6,
-                        t_5feeb,
-                        T::fma(
-                            lane1,
-                            t_2d029,
-                            lane0 * T::fma(-t_600f7, t_9a012, t_65c97 * t_f85a8),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_87365 = s5 * t_9ee09;
-    let t_465fe = lane0 * (t_db858 + t_c586d);
-    let t_d6e17 = T::fma(m6, t_3b421, m_t * t_b7446);
-    let t_93ae8 = T::fma(m6, t_fa2b5, m_t * t_721f9);
-    let t_f237e = T::fma(
-        m5,
-        t_088d4,
-        T::fma(-lane2, t_00337 + t_27da4, T::fma(-s6, t_93ae8, c6 * t_d6e17)),
-    );
-    let t_55716 = T::fma(
-        -lane0,
-        t_c9ca1,
-        T::fma(-m_t, t_e2978, (-m6) * T::fma(z_s6, t_9752c, t_df289)),
-    );
-    let t_b66e2 = T::fma(
-        -lane0,
-        t_474d7 + t_9d3b7,
-        T::fma(s5, t_55716, (-c5) * t_f237e),
-    );
-    let t_196a2 = T::fma(
-        -c6,
-        t_93ae8,
-        T::fma(-lane2, t_7f9b7 + t_453ed, (-s6) * t_d6e17),
-    );
-    let t_6f20e = T::fma(-c4, t_196a2, (-s4) * t_b66e2);
-    let t_a2b03 = T::fma(-a3, t_6f20e, -t_0a954 - t_87365 + t_465fe);
-    let t_eae0c = T::fma(
-        -lane0,
-        t_45453 + t_a4cbc,
-        T::fma(s5, t_a8e70, (-c5) * t_9ee09),
-    );
-    let t_6843b = lane0 * T::fma(-t_65c97, t_af417, t_600f7 * t_eb2b7);
-    let t_ab613 = -lane1 * t_d4fd0;
-    let t_06c8b = -s6 * t_5feeb;
-    let t_dfdbb = -i5_yz * t_816fe;
-    let t_6693b = -i5_xz * t_ff883;
-    let t_9b9fc = -lane2 * (t_47b5d + t_c5e29);
-    let t_c2579 = -c6 * t_57a12;
-    let t_39c00 = t_6843b + t_ab613 + t_06c8b + t_dfdbb + t_6693b + t_9b9fc + t_c2579;
-    let t_32562 = T::fma(d4, t_6f20e, T::fma(-s4, t_39c00, c4 * t_eae0c));
-    let t_44367 = T::fma(
-        -c2,
-        T::fma(-t_2aa3b, t_a2b03, t_e003f * t_32562),
-        T::fma(
-            -a1,
-            t_6f20e,
-            s2 * T::fma(-a2, t_6f20e, T::fma(t_2aa3b, t_32562, t_e003f * t_a2b03)),
-        ),
-    );
-    let t_f72f5 = T::fma(
-        lane0,
-        t_3104a + t_75e3d,
-        T::fma(-s5, t_f237e, (-c5) * t_55716),
-    );
-    let t_45831 = T::fma(-s4, t_196a2, c4 * t_b66e2);
-    let t_8e93d = T::fma(
-        -t_44367,
-        t_7599f,
-        (-a2) * T::fma(t_2aa3b, t_45831, t_e003f * t_f72f5),
-    );
-    let t_43ec2 = T::fma(
-        -a3,
-        t_f72f5,
-        T::fma(
-            -t_8e93d,
+            -t_a0b3c,
             t_5dfe4,
             T::fma(
-                -t_44367,
-                t_ca9e1,
-                T::fma(d4, t_45831, T::fma(c4, t_39c00, s4 * t_eae0c)),
-            ),
-        ),
-    );
-    let t_ad01b = T::fma(
-        -t_43ec2,
-        t_b6f8b,
-        T::fma(-t_8e93d, t_333c5, T::fma(-t_44367, t_d2f3a, t_0a954 + t_87365 - t_465fe)),
-    );
-    let t_37b24 = T::fma(
-        -t_ad01b,
-        t_81cee,
-        T::fma(
-            -t_43ec2,
-            t_2ae89,
-            T::fma(
-                -t_8e93d,
-                t_ca58c,
+                -t_4a4bc,
+                t_1bf14,
                 T::fma(
-                    -t_44367,
-                    t_87661,
-                    t_6843b + t_ab613 + t_06c8b + t_dfdbb + t_6693b + t_9b9fc + t_c2579,
+                    d4,
+                    t_94ef6 + t_7cb09 + t_65628,
+                    T::fma(lane1, t_67936 + t_242ce, T::fma(c4, t_85539, s4 * t_98679)),
                 ),
             ),
         ),
     );
-    let t_19ede = T::fma(
-        -t_37b24,
-        t_a21dd,
+    let t_4357f = T::fma(
+        -t_a6c3b,
+        t_e1768,
         T::fma(
-            -t_ad01b,
-            t_be3ce,
+            -t_a0b3c,
+            t_333c5,
             T::fma(
-                -t_43ec2,
+                -t_4a4bc,
+                t_01cf1,
+                T::fma(
+                    i4_zz,
+                    t_aab3a,
+                    t_3fe00 + t_25701 - t_152f6 - t_79ed9 - t_2847a - t_7b842 - t_8a658
+                        - t_c63c0,
+                ),
+            ),
+        ),
+    );
+    let t_5440e = T::fma(
+        -t_4357f,
+        t_54082,
+        T::fma(
+            -t_a6c3b,
+            t_e4a9c,
+            T::fma(
+                -t_a0b3c,
+                t_2eb40,
+                T::fma(
+                    -t_4a4bc,
+                    t_74756,
+                    t_1c02e + t_3d081 + t_2b97c + t_3a157 + t_7a0b6 + t_239f1 + t_49493
+                        + t_c93b5,
+                ),
+            ),
+        ),
+    );
+    let t_2b1ea = T::fma(
+        -t_5440e,
+        t_7e6c6,
+        T::fma(
+            -t_4357f,
+            t_5963b,
+            T::fma(
+                -t_a6c3b,
                 t_87050,
                 T::fma(
-                    -t_8e93d,
+                    -t_a0b3c,
                     t_69a65,
                     T::fma(
-                        -t_44367,
+                        -t_4a4bc,
                         t_98cec,
-                        t_19ca7 + t_472dc + t_42e8c + t_506de + t_dedd4 + t_86429
-                            + t_72c60,
+                        t_64955 + t_9d69e + t_41d8a + t_4543f + t_5d8b2 + t_66f41
+                            + t_1ebb8,
                     ),
                 ),
             ),
         ),
     );
-    let t_df0af = T::fma(-t_19ede, t_afbdb, t_eb547 * t_37b24);
-    let t_2802f = t_d1c9b * t_19ede;
-    let t_1c8af = T::fma(
-        -t_be3ce,
-        t_2802f,
-        T::fma(-t_df0af, t_81cee, t_be8b9 * t_ad01b),
+    let t_02477 = T::fma(-t_2b1ea, t_238fe, t_dc9fd * t_5440e);
+    let t_fed50 = t_265c0 * t_2b1ea;
+    let t_45952 = T::fma(
+        -t_5963b,
+        t_fed50,
+        T::fma(-t_02477, t_54082, t_abd82 * t_4357f),
     );
-    let t_3998c = T::fma(
+    let t_ab922 = T::fma(
         -t_87050,
-        t_2802f,
-        T::fma(-t_df0af, t_2ae89, T::fma(-t_1c8af, t_b6f8b, t_3f7a0 * t_43ec2)),
+        t_fed50,
+        T::fma(-t_02477, t_e4a9c, T::fma(-t_45952, t_e1768, t_3f7a0 * t_a6c3b)),
     );
-    let t_c85fb = T::fma(
+    let t_6df10 = T::fma(
         -t_69a65,
-        t_2802f,
+        t_fed50,
         T::fma(
-            -t_df0af,
-            t_ca58c,
-            T::fma(-t_1c8af, t_333c5, T::fma(-t_3998c, t_5dfe4, t_fcdae * t_8e93d)),
+            -t_02477,
+            t_2eb40,
+            T::fma(-t_45952, t_333c5, T::fma(-t_ab922, t_5dfe4, t_fcdae * t_a0b3c)),
         ),
     );
-    let t_38e62 = T::fma(
+    let t_8f307 = T::fma(
         -t_98cec,
-        t_2802f,
+        t_fed50,
         T::fma(
-            -t_df0af,
-            t_87661,
+            -t_02477,
+            t_74756,
             T::fma(
-                -t_1c8af,
-                t_d2f3a,
-                T::fma(-t_3998c, t_ca9e1, T::fma(-t_c85fb, t_7599f, t_9566c * t_44367)),
+                -t_45952,
+                t_01cf1,
+                T::fma(-t_ab922, t_1bf14, T::fma(-t_6df10, t_7599f, t_9566c * t_4a4bc)),
             ),
         ),
     );
+    // ∂q̈1/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #14de9945
+    let dqdd_dq_4 = t_8f307.lane(0);
     // ∂q̈1/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #439b80ef
-    let dqdd_dq_5 = t_38e62.lane(0);
+    let dqdd_dq_5 = t_8f307.lane(1);
     // ∂q̈1/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #ad46b4db
-    let dqdd_dq_6 = t_38e62.lane(1);
+    let dqdd_dq_6 = t_46e3c.lane(0);
     // ∂q̈2/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #88201fb9
-    let dqdd_dq_7 = t_37739.lane(0);
+    let dqdd_dq_7 = t_ced7b.lane(3);
     // ∂q̈2/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #52145452
-    let dqdd_dq_8 = t_37739.lane(1);
+    let dqdd_dq_8 = t_10fc0.lane(0);
     // ∂q̈2/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #e05e9fb0
-    let dqdd_dq_9 = t_d8ce2.lane(0);
+    let dqdd_dq_9 = t_10fc0.lane(1);
     // ∂q̈2/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #3ec4b524
-    let dqdd_dq_10 = t_d8ce2.lane(1);
+    let dqdd_dq_10 = t_6df10.lane(0);
     // ∂q̈2/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #d5dd3670
-    let dqdd_dq_11 = t_c85fb.lane(0);
+    let dqdd_dq_11 = t_6df10.lane(1);
     // ∂q̈2/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #df3a4cad
-    let dqdd_dq_12 = t_c85fb.lane(1);
+    let dqdd_dq_12 = t_ced7b.lane(0);
     // ∂q̈3/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #88201fb9
-    let dqdd_dq_13 = t_21384.lane(0);
+    let dqdd_dq_13 = t_3b10b.lane(3);
     // ∂q̈3/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #17662853
-    let dqdd_dq_14 = t_21384.lane(1);
+    let dqdd_dq_14 = t_fee6e.lane(0);
     // ∂q̈3/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #4aa19009
-    let dqdd_dq_15 = t_55dd5.lane(0);
+    let dqdd_dq_15 = t_fee6e.lane(1);
     // ∂q̈3/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #2dd2b8c5
-    let dqdd_dq_16 = t_55dd5.lane(1);
+    let dqdd_dq_16 = t_ab922.lane(0);
     // ∂q̈3/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #0b7dd258
-    let dqdd_dq_17 = t_3998c.lane(0);
+    let dqdd_dq_17 = t_ab922.lane(1);
     // ∂q̈3/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #8e08c78e
-    let dqdd_dq_18 = t_3998c.lane(1);
+    let dqdd_dq_18 = t_3b10b.lane(0);
     // ∂q̈4/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #88201fb9
-    let dqdd_dq_19 = t_467de.lane(0);
+    let dqdd_dq_19 = t_de365.lane(3);
     // ∂q̈4/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #d452ef06
-    let dqdd_dq_20 = t_467de.lane(1);
+    let dqdd_dq_20 = t_12018.lane(0);
     // ∂q̈4/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #fd313e02
-    let dqdd_dq_21 = t_aae5b.lane(0);
+    let dqdd_dq_21 = t_12018.lane(1);
     // ∂q̈4/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #8b43980f
-    let dqdd_dq_22 = t_aae5b.lane(1);
+    let dqdd_dq_22 = t_45952.lane(0);
     // ∂q̈4/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #93faf36e
-    let dqdd_dq_23 = t_1c8af.lane(0);
+    let dqdd_dq_23 = t_45952.lane(1);
     // ∂q̈4/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #9c523fd4
-    let dqdd_dq_24 = t_1c8af.lane(1);
+    let dqdd_dq_24 = t_de365.lane(0);
     // ∂q̈5/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #88201fb9
-    let dqdd_dq_25 = t_b8380.lane(0);
+    let dqdd_dq_25 = t_2499a.lane(3);
     // ∂q̈5/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #c9db2ac8
-    let dqdd_dq_26 = t_b8380.lane(1);
+    let dqdd_dq_26 = t_bf73c.lane(0);
     // ∂q̈5/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #730ca731
-    let dqdd_dq_27 = t_3b14d.lane(0);
+    let dqdd_dq_27 = t_bf73c.lane(1);
     // ∂q̈5/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #e5a15346
-    let dqdd_dq_28 = t_3b14d.lane(1);
+    let dqdd_dq_28 = t_02477.lane(0);
     // ∂q̈5/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #d392e474
-    let dqdd_dq_29 = t_df0af.lane(0);
+    let dqdd_dq_29 = t_02477.lane(1);
     // ∂q̈5/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #d8495609
-    let dqdd_dq_30 = t_df0af.lane(1);
+    let dqdd_dq_30 = t_2499a.lane(0);
     // ∂q̈6/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #88201fb9
-    let dqdd_dq_31 = t_38cdd.lane(0);
+    let dqdd_dq_31 = t_bae94.lane(3);
     // ∂q̈6/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #f57b8f7b
-    let dqdd_dq_32 = t_38cdd.lane(1);
+    let dqdd_dq_32 = t_9ed1f.lane(0);
     // ∂q̈6/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #b59ea1ef
-    let dqdd_dq_33 = t_d2d8b.lane(0);
+    let dqdd_dq_33 = t_9ed1f.lane(1);
     // ∂q̈6/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #12654773
-    let dqdd_dq_34 = t_d2d8b.lane(1);
+    let dqdd_dq_34 = t_fed50.lane(0);
     // ∂q̈6/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #077fd8d6
-    let dqdd_dq_35 = t_2802f.lane(0);
+    let dqdd_dq_35 = t_fed50.lane(1);
     // ∂q̈6/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #e4f09e2b
-    let dqdd_dq_36 = t_2802f.lane(1);
+    let dqdd_dq_36 = t_bae94.lane(0);
     // ∂q̈1/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #35582623
-    let dqdd_dqd_1 = t_050ce.lane(2);
+    let dqdd_dqd_1 = t_16aea.lane(2);
     // ∂q̈1/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #b8062f35
-    let dqdd_dqd_2 = t_050ce.lane(3);
+    let dqdd_dqd_2 = t_16aea.lane(3);
     // ∂q̈1/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #23b85f96
-    let dqdd_dqd_3 = t_b8289.lane(2);
+    let dqdd_dqd_3 = t_8f307.lane(2);
     // ∂q̈1/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #b43d69bf
-    let dqdd_dqd_4 = t_b8289.lane(3);
+    let dqdd_dqd_4 = t_8f307.lane(3);
     // ∂q̈1/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #df8431c7
-    let dqdd_dqd_5 = t_38e62.lane(2);
+    let dqdd_dqd_5 = t_46e3c.lane(1);
     // ∂q̈1/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #0d7f8de5
-    let dqdd_dqd_6 = t_38e62.lane(3);
+    let dqdd_dqd_6 = t_46e3c.lane(2);
     // ∂q̈2/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #c5ebb9e1
-    let dqdd_dqd_7 = t_37739.lane(2);
+    let dqdd_dqd_7 = t_10fc0.lane(2);
     // ∂q̈2/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #62fef29c
-    let dqdd_dqd_8 = t_37739.lane(3);
+    let dqdd_dqd_8 = t_10fc0.lane(3);
     // ∂q̈2/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #aaa35b60
-    let dqdd_dqd_9 = t_d8ce2.lane(2);
+    let dqdd_dqd_9 = t_6df10.lane(2);
     // ∂q̈2/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #e8f78e54
-    let dqdd_dqd_10 = t_d8ce2.lane(3);
+    let dqdd_dqd_10 = t_6df10.lane(3);
     // ∂q̈2/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #54a3650d
-    let dqdd_dqd_11 = t_c85fb.lane(2);
+    let dqdd_dqd_11 = t_ced7b.lane(1);
     // ∂q̈2/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #6ec3d94e
-    let dqdd_dqd_12 = t_c85fb.lane(3);
+    let dqdd_dqd_12 = t_ced7b.lane(2);
     // ∂q̈3/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #bd499a00
-    let dqdd_dqd_13 = t_21384.lane(2);
+    let dqdd_dqd_13 = t_fee6e.lane(2);
     // ∂q̈3/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #cc0f0d90
-    let dqdd_dqd_14 = t_21384.lane(3);
+    let dqdd_dqd_14 = t_fee6e.lane(3);
     // ∂q̈3/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #d96b9f08
-    let dqdd_dqd_15 = t_55dd5.lane(2);
+    let dqdd_dqd_15 = t_ab922.lane(2);
     // ∂q̈3/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #ee99a597
-    let dqdd_dqd_16 = t_55dd5.lane(3);
+    let dqdd_dqd_16 = t_ab922.lane(3);
     // ∂q̈3/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #65cebf95
-    let dqdd_dqd_17 = t_3998c.lane(2);
+    let dqdd_dqd_17 = t_3b10b.lane(1);
     // ∂q̈3/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #4528b487
-    let dqdd_dqd_18 = t_3998c.lane(3);
+    let dqdd_dqd_18 = t_3b10b.lane(2);
     // ∂q̈4/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #007624b5
-    let dqdd_dqd_19 = t_467de.lane(2);
+    let dqdd_dqd_19 = t_12018.lane(2);
     // ∂q̈4/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #9bd5b239
-    let dqdd_dqd_20 = t_467de.lane(3);
+    let dqdd_dqd_20 = t_12018.lane(3);
     // ∂q̈4/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #bb740e95
-    let dqdd_dqd_21 = t_aae5b.lane(2);
+    let dqdd_dqd_21 = t_45952.lane(2);
     // ∂q̈4/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #84dd6803
-    let dqdd_dqd_22 = t_aae5b.lane(3);
+    let dqdd_dqd_22 = t_45952.lane(3);
     // ∂q̈4/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #d01fc7f9
-    let dqdd_dqd_23 = t_1c8af.lane(2);
+    let dqdd_dqd_23 = t_de365.lane(1);
     // ∂q̈4/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #50eb74fb
-    let dqdd_dqd_24 = t_1c8af.lane(3);
+    let dqdd_dqd_24 = t_de365.lane(2);
     // ∂q̈5/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #af788bcb
-    let dqdd_dqd_25 = t_b8380.lane(2);
+    let dqdd_dqd_25 = t_bf73c.lane(2);
     // ∂q̈5/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #1de56dc9
-    let dqdd_dqd_26 = t_b8380.lane(3);
+    let dqdd_dqd_26 = t_bf73c.lane(3);
     // ∂q̈5/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #abe711b6
-    let dqdd_dqd_27 = t_3b14d.lane(2);
+    let dqdd_dqd_27 = t_02477.lane(2);
     // ∂q̈5/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #1b8b0f07
-    let dqdd_dqd_28 = t_3b14d.lane(3);
+    let dqdd_dqd_28 = t_02477.lane(3);
     // ∂q̈5/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #0bfd39a8
-    let dqdd_dqd_29 = t_df0af.lane(2);
+    let dqdd_dqd_29 = t_2499a.lane(1);
     // ∂q̈5/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #f3fd673f
-    let dqdd_dqd_30 = t_df0af.lane(3);
+    let dqdd_dqd_30 = t_2499a.lane(2);
     // ∂q̈6/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #e11b6938
-    let dqdd_dqd_31 = t_38cdd.lane(2);
+    let dqdd_dqd_31 = t_9ed1f.lane(2);
     // ∂q̈6/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #a58d0e3f
-    let dqdd_dqd_32 = t_38cdd.lane(3);
+    let dqdd_dqd_32 = t_9ed1f.lane(3);
     // ∂q̈6/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #876811ab
-    let dqdd_dqd_33 = t_d2d8b.lane(2);
+    let dqdd_dqd_33 = t_fed50.lane(2);
     // ∂q̈6/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #6f8943b7
-    let dqdd_dqd_34 = t_d2d8b.lane(3);
+    let dqdd_dqd_34 = t_fed50.lane(3);
     // ∂q̈6/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #fa32ed22
-    let dqdd_dqd_35 = t_2802f.lane(2);
+    let dqdd_dqd_35 = t_bae94.lane(1);
     // ∂q̈6/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #8aed986b
-    let dqdd_dqd_36 = t_2802f.lane(3);
-    let t_45db6 = T::fma(t_7599f, t_5dfe4, -t_ca9e1);
-    let t_5ac2a = T::fma(-t_45db6, t_b6f8b, T::fma(t_7599f, t_333c5, -t_d2f3a));
-    let t_ab3d4 = T::fma(
-        -t_5ac2a,
-        t_81cee,
-        T::fma(-t_45db6, t_2ae89, T::fma(t_7599f, t_ca58c, -t_87661)),
+    let dqdd_dqd_36 = t_bae94.lane(2);
+    let t_32432 = T::fma(t_7599f, t_5dfe4, -t_1bf14);
+    let t_e545b = T::fma(-t_32432, t_e1768, T::fma(t_7599f, t_333c5, -t_01cf1));
+    let t_630c7 = T::fma(
+        -t_e545b,
+        t_54082,
+        T::fma(-t_32432, t_e4a9c, T::fma(t_7599f, t_2eb40, -t_74756)),
     );
-    let t_88a65 = T::fma(
-        -t_ab3d4,
-        t_a21dd,
+    let t_d98ce = T::fma(
+        -t_630c7,
+        t_7e6c6,
         T::fma(
-            -t_5ac2a,
-            t_be3ce,
-            T::fma(-t_45db6, t_87050, T::fma(t_7599f, t_69a65, -t_98cec)),
+            -t_e545b,
+            t_5963b,
+            T::fma(-t_32432, t_87050, T::fma(t_7599f, t_69a65, -t_98cec)),
         ),
     );
     // (M⁻¹)11: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #2f32792b
     let minv_1 = (T::fma(
-        t_d1c9b,
-        t_88a65 * t_88a65,
+        t_265c0,
+        t_d98ce * t_d98ce,
         T::fma(
-            t_eb547,
-            t_ab3d4 * t_ab3d4,
+            t_dc9fd,
+            t_630c7 * t_630c7,
             T::fma(
-                t_be8b9,
-                t_5ac2a * t_5ac2a,
+                t_abd82,
+                t_e545b * t_e545b,
                 T::fma(
                     t_3f7a0,
-                    t_45db6 * t_45db6,
+                    t_32432 * t_32432,
                     T::fma(t_9f6ad * t_fcdae, t_9566c * t_9566c, t_9566c),
                 ),
             ),
@@ -3631,112 +3482,112 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     ))
         .lane(0);
     let t_1882e = t_3f7a0 * t_5dfe4;
-    let t_ff958 = T::fma(t_5dfe4, t_b6f8b, -t_333c5);
-    let t_b775b = t_be8b9 * t_5ac2a;
-    let t_5164f = T::fma(-t_ff958, t_81cee, T::fma(t_5dfe4, t_2ae89, -t_ca58c));
-    let t_edd05 = t_eb547 * t_ab3d4;
-    let t_ceba3 = T::fma(
-        -t_5164f,
-        t_a21dd,
-        T::fma(-t_ff958, t_be3ce, T::fma(t_5dfe4, t_87050, -t_69a65)),
+    let t_8abd5 = T::fma(t_5dfe4, t_e1768, -t_333c5);
+    let t_f72b9 = t_abd82 * t_8abd5;
+    let t_53f38 = T::fma(-t_8abd5, t_54082, T::fma(t_5dfe4, t_e4a9c, -t_2eb40));
+    let t_fe379 = t_dc9fd * t_630c7;
+    let t_d9067 = T::fma(
+        -t_53f38,
+        t_7e6c6,
+        T::fma(-t_8abd5, t_5963b, T::fma(t_5dfe4, t_87050, -t_69a65)),
     );
-    let t_046b1 = t_d1c9b * t_88a65;
+    let t_135d5 = t_265c0 * t_d98ce;
     // (M⁻¹)12: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #526f7d43
     let minv_2 = (T::fma(
-        t_ceba3,
-        t_046b1,
+        t_d9067,
+        t_135d5,
         T::fma(
-            t_5164f,
-            t_edd05,
-            T::fma(t_ff958, t_b775b, T::fma(-t_45db6, t_1882e, (-t_fcdae) * t_7599f)),
+            t_53f38,
+            t_fe379,
+            T::fma(t_e545b, t_f72b9, T::fma(-t_32432, t_1882e, (-t_fcdae) * t_7599f)),
         ),
     ))
         .lane(0);
-    let t_ecfb5 = t_be8b9 * t_b6f8b;
-    let t_abddf = T::fma(t_b6f8b, t_81cee, -t_2ae89);
-    let t_c47f4 = T::fma(-t_abddf, t_a21dd, T::fma(t_b6f8b, t_be3ce, -t_87050));
+    let t_b475e = t_abd82 * t_e1768;
+    let t_c5d3f = T::fma(t_e1768, t_54082, -t_e4a9c);
+    let t_093f5 = T::fma(-t_c5d3f, t_7e6c6, T::fma(t_e1768, t_5963b, -t_87050));
     // (M⁻¹)13: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #4308cf1d
     let minv_3 = (T::fma(
-        t_c47f4,
-        t_046b1,
-        T::fma(t_abddf, t_edd05, T::fma(-t_5ac2a, t_ecfb5, t_3f7a0 * t_45db6)),
+        t_093f5,
+        t_135d5,
+        T::fma(t_c5d3f, t_fe379, T::fma(-t_e545b, t_b475e, t_3f7a0 * t_32432)),
     ))
         .lane(0);
-    let t_7d8f2 = t_eb547 * t_81cee;
-    let t_c59a0 = T::fma(t_81cee, t_a21dd, -t_be3ce);
+    let t_f0dcb = t_dc9fd * t_54082;
+    let t_75afc = T::fma(t_54082, t_7e6c6, -t_5963b);
     // (M⁻¹)14: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #9bdaefe6
-    let minv_4 = (T::fma(t_c59a0, t_046b1, T::fma(-t_ab3d4, t_7d8f2, t_b775b))).lane(0);
+    let minv_4 = (T::fma(t_75afc, t_135d5, T::fma(-t_630c7, t_f0dcb, t_abd82 * t_e545b)))
+        .lane(0);
     // (M⁻¹)15: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #fc9d44b6
-    let minv_5 = (T::fma(-t_88a65, t_afbdb, t_edd05)).lane(0);
+    let minv_5 = (T::fma(-t_d98ce, t_238fe, t_fe379)).lane(0);
     // (M⁻¹)16: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #86efa2a0
-    let minv_6 = t_046b1.lane(0);
+    let minv_6 = t_135d5.lane(0);
     // (M⁻¹)22: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #8c989b89
     let minv_7 = (T::fma(
-        t_d1c9b,
-        t_ceba3 * t_ceba3,
+        t_265c0,
+        t_d9067 * t_d9067,
         T::fma(
-            t_eb547,
-            t_5164f * t_5164f,
+            t_dc9fd,
+            t_53f38 * t_53f38,
             T::fma(
-                t_be8b9,
-                t_ff958 * t_ff958,
+                t_abd82,
+                t_8abd5 * t_8abd5,
                 T::fma(t_121e0 * t_3f7a0, t_fcdae * t_fcdae, t_fcdae),
             ),
         ),
     ))
         .lane(0);
-    let t_3df55 = t_eb547 * t_5164f;
-    let t_04aa4 = t_d1c9b * t_ceba3;
+    let t_6784e = t_dc9fd * t_53f38;
+    let t_5abe3 = t_265c0 * t_d9067;
     // (M⁻¹)23: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #f39f26af
     let minv_8 = (T::fma(
-        t_c47f4,
-        t_04aa4,
-        T::fma(t_abddf, t_3df55, T::fma(-t_ff958, t_ecfb5, -t_1882e)),
+        t_093f5,
+        t_5abe3,
+        T::fma(t_c5d3f, t_6784e, T::fma(-t_8abd5, t_b475e, -t_1882e)),
     ))
         .lane(0);
     // (M⁻¹)24: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #d96709b7
-    let minv_9 = (T::fma(t_c59a0, t_04aa4, T::fma(-t_5164f, t_7d8f2, t_be8b9 * t_ff958)))
-        .lane(0);
+    let minv_9 = (T::fma(t_75afc, t_5abe3, T::fma(-t_53f38, t_f0dcb, t_f72b9))).lane(0);
     // (M⁻¹)25: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #262e312d
-    let minv_10 = (T::fma(-t_ceba3, t_afbdb, t_3df55)).lane(0);
+    let minv_10 = (T::fma(-t_d9067, t_238fe, t_6784e)).lane(0);
     // (M⁻¹)26: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #3700bc20
-    let minv_11 = t_04aa4.lane(0);
+    let minv_11 = t_5abe3.lane(0);
     // (M⁻¹)33: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #3cc7bf07
     let minv_12 = (T::fma(
-        t_d1c9b,
-        t_c47f4 * t_c47f4,
+        t_265c0,
+        t_093f5 * t_093f5,
         T::fma(
-            t_eb547,
-            t_abddf * t_abddf,
-            T::fma(t_6fa59 * t_be8b9, t_3f7a0 * t_3f7a0, t_3f7a0),
+            t_dc9fd,
+            t_c5d3f * t_c5d3f,
+            T::fma(t_fb67f * t_abd82, t_3f7a0 * t_3f7a0, t_3f7a0),
         ),
     ))
         .lane(0);
-    let t_db4b1 = t_d1c9b * t_c47f4;
+    let t_f374d = t_265c0 * t_093f5;
     // (M⁻¹)34: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #8e4d0f99
-    let minv_13 = (T::fma(t_c59a0, t_db4b1, T::fma(-t_abddf, t_7d8f2, -t_ecfb5)))
+    let minv_13 = (T::fma(t_75afc, t_f374d, T::fma(-t_c5d3f, t_f0dcb, -t_b475e)))
         .lane(0);
     // (M⁻¹)35: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #df0cb8bf
-    let minv_14 = (T::fma(-t_c47f4, t_afbdb, t_eb547 * t_abddf)).lane(0);
+    let minv_14 = (T::fma(-t_093f5, t_238fe, t_dc9fd * t_c5d3f)).lane(0);
     // (M⁻¹)36: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #4c2997d9
-    let minv_15 = t_db4b1.lane(0);
+    let minv_15 = t_f374d.lane(0);
     // (M⁻¹)44: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #3ca871e1
     let minv_16 = (T::fma(
-        t_d1c9b,
-        t_c59a0 * t_c59a0,
-        T::fma(t_160ee * t_eb547, t_be8b9 * t_be8b9, t_be8b9),
+        t_265c0,
+        t_75afc * t_75afc,
+        T::fma(t_ac84d * t_dc9fd, t_abd82 * t_abd82, t_abd82),
     ))
         .lane(0);
     // (M⁻¹)45: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #fbabfa15
-    let minv_17 = (T::fma(-t_c59a0, t_afbdb, -t_7d8f2)).lane(0);
+    let minv_17 = (T::fma(-t_75afc, t_238fe, -t_f0dcb)).lane(0);
     // (M⁻¹)46: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #facfa06e
-    let minv_18 = (t_d1c9b * t_c59a0).lane(0);
+    let minv_18 = (t_265c0 * t_75afc).lane(0);
     // (M⁻¹)55: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #5e6813e2
-    let minv_19 = (T::fma(t_f7ad4 * t_d1c9b, t_eb547 * t_eb547, t_eb547)).lane(0);
+    let minv_19 = (T::fma(t_e3ff0 * t_265c0, t_dc9fd * t_dc9fd, t_dc9fd)).lane(0);
     // (M⁻¹)56: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #29f42815
-    let minv_20 = (-t_afbdb).lane(0);
+    let minv_20 = (-t_238fe).lane(0);
     // (M⁻¹)66: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #7ec43987
-    let minv_21 = t_d1c9b.lane(0);
+    let minv_21 = t_265c0.lane(0);
     // pivot D_1 of the LDLᵀ of the composite-body M · value #cbf7187f
     let d_1 = t_bb791.lane(0);
     // pivot D_2 of the LDLᵀ of the composite-body M · value #e6af2fd3
@@ -3744,11 +3595,11 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     // pivot D_3 of the LDLᵀ of the composite-body M · value #58f04f2e
     let d_3 = t_33459.lane(0);
     // pivot D_4 of the LDLᵀ of the composite-body M · value #0d8cb6ef
-    let d_4 = t_b1f4b.lane(0);
+    let d_4 = t_502e7.lane(0);
     // pivot D_5 of the LDLᵀ of the composite-body M · value #2b5ed9c7
-    let d_5 = t_c6ec5.lane(0);
+    let d_5 = t_f80f4.lane(0);
     // pivot D_6 of the LDLᵀ of the composite-body M · value #85952488
-    let d_6 = t_6dd1c.lane(0);
+    let d_6 = t_6f68e.lane(0);
     ForwardDynamicsDerivativesPhysical {
         qdd: [qdd_1, qdd_2, qdd_3, qdd_4, qdd_5, qdd_6],
         dqdd_dq: [

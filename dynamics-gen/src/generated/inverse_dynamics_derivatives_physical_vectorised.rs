@@ -7,11 +7,12 @@ use super::inverse_dynamics_derivatives::InverseDynamicsDerivatives;
 /// ∂τ/∂q and ∂τ/∂q̇ of inverse dynamics, as
 /// [`inverse_dynamics_derivatives_physical`](super::inverse_dynamics_derivatives_physical::inverse_dynamics_derivatives_physical)
 /// gives them, computed four directions at a time in the lanes of [`crate::F64x4`]: the
-/// tangents of the model's Newton–Euler recursion along q1, q2, q̇1, q̇2, then along q3, q4,
-/// q̇3, q̇4, then q5, q6, q̇5, q̇6, with the recursion itself computed once (in every lane).
-/// About 40 % fewer instructions than one direction at a time where `F64x4` is one
-/// AVX register; without AVX it is two SSE2 registers, and the one-direction function is
-/// the faster. Branch-free and allocation-free; NaN or infinite inputs propagate.
+/// tangents of the model's Newton–Euler recursion along the groups
+/// q2, q3, q̇1, q̇2; q4, q5, q̇3, q̇4; q6, q̇5, q̇6, q1 (one register each),
+/// with the recursion itself computed once (in every lane). Fewer instructions than one
+/// direction at a time where `F64x4` is one AVX register; without AVX it is two SSE2
+/// registers, and the one-direction function is the faster. Branch-free and
+/// allocation-free; NaN or infinite inputs propagate.
 #[must_use]
 pub fn inverse_dynamics_derivatives_physical_vectorised(
     q: &[f64; 6],
@@ -85,283 +86,233 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
     let i_t_xz = T::splat(ip.i_t.xz);
     let i_t_yz = T::splat(ip.i_t.yz);
     let g0 = T::splat(g0);
-    let lane0 = T::from_array([1.0, 0.0, 0.0, 0.0]);
-    let lane1 = T::from_array([0.0, 0.0, 1.0, 0.0]);
-    let lane2 = T::from_array([0.0, 1.0, 0.0, 0.0]);
-    let lane3 = T::from_array([0.0, 0.0, 0.0, 1.0]);
-    let lane4 = T::from_array([0.0, -1.0, 0.0, 0.0]);
-    let lane5 = T::from_array([0.0, 0.0, 0.0, -1.0]);
+    let lane0 = T::from_array([0.0, 0.0, 1.0, 0.0]);
+    let lane1 = T::from_array([1.0, 0.0, 0.0, 0.0]);
+    let lane2 = T::from_array([0.0, 0.0, 0.0, 1.0]);
+    let lane3 = T::from_array([-1.0, 1.0, 0.0, 0.0]);
+    let lane4 = T::from_array([0.0, 0.0, 0.0, -1.0]);
+    let lane5 = T::from_array([0.0, 1.0, 0.0, 0.0]);
     let k2 = T::splat(2.0);
-    let t_81827 = qd1 * s2;
-    let t_cb6e7 = qd2 * i2_xy;
-    let t_e8ab2 = T::fma(-lane2, t_81827, lane1 * c2);
     let t_e003f = T::fma(s2, s3, c2 * c3);
-    let t_e8c41 = qd3 * c4;
     let t_2aa3b = T::fma(c2, s3, (-s2) * c3);
-    let t_64465 = T::fma(-s2, t_2aa3b, c2 * t_e003f);
-    let t_4cfe0 = qd1 * t_64465;
-    let t_5087f = s4 * t_4cfe0;
-    let t_1c454 = t_e8c41 + qd5 + t_5087f;
-    let t_b820a = T::fma(c4, t_4cfe0, (-qd3) * s4);
     let t_0128c = T::fma(-c2, t_2aa3b, (-s2) * t_e003f);
     let t_6765f = qd1 * t_0128c;
     let t_5ac7d = qd4 + t_6765f;
-    let t_220d7 = T::fma(-s5, t_5ac7d, (-c5) * t_b820a);
-    let t_410ee = T::fma(-s6, t_220d7, c6 * t_1c454);
-    let t_01dce = qd1 * c2;
-    let t_d0fc2 = T::fma(-lane2, t_01dce, (-lane1) * s2);
-    let t_2774f = T::fma(-lane4, t_4cfe0, T::fma(-t_2aa3b, t_e8ab2, t_e003f * t_d0fc2));
-    let t_9e60b = c5 * t_2774f;
-    let t_e1bb4 = -lane5 - lane3;
-    let t_b1b1e = T::fma(lane4, t_6765f, T::fma(t_2aa3b, t_d0fc2, t_e003f * t_e8ab2));
-    let t_47485 = T::fma(c4, t_b1b1e, s4 * t_e1bb4);
-    let t_0f10a = s5 * t_47485;
-    let t_e3055 = t_9e60b - t_0f10a;
-    let t_44612 = c4 * t_e1bb4;
-    let t_b57cc = s4 * t_b1b1e;
-    let t_4fa6f = -t_44612 + t_b57cc;
-    let t_480ad = T::fma(-s5, t_2774f, (-c5) * t_47485);
-    let t_e7799 = T::fma(-s6, t_480ad, c6 * t_4fa6f);
-    let t_2023c = s5 * t_b820a;
     let t_fa366 = c5 * t_5ac7d;
-    let t_9941a = qd6 - t_2023c + t_fa366;
-    let t_a6b25 = qd6 * t_e7799;
+    let t_4cfe0 = qd1 * T::fma(-s2, t_2aa3b, c2 * t_e003f);
+    let t_b820a = T::fma(c4, t_4cfe0, (-qd3) * s4);
+    let t_2023c = s5 * t_b820a;
+    let t_1336f = -t_fa366 + t_2023c;
+    let t_01e1f = i5_zz - i5_yy;
+    let t_0d0c1 = t_1336f * t_01e1f;
+    let t_e8c41 = qd3 * c4;
+    let t_5087f = s4 * t_4cfe0;
+    let t_1c454 = t_e8c41 + qd5 + t_5087f;
+    let t_e1abe = i5_yz * t_1c454;
+    let t_12219 = -k2 * t_e1abe;
+    let t_220d7 = T::fma(-s5, t_5ac7d, (-c5) * t_b820a);
+    let t_eed68 = i5_xy * t_220d7;
+    let t_aa6de = T::fma(s6, t_1c454, c6 * t_220d7);
+    let t_420c5 = T::fma(-lane1, t_aa6de, lane5 * c6);
+    let t_603b5 = qd6 + t_fa366 - t_2023c;
+    let t_097cb = qd6 * t_420c5;
+    let t_169bd = qdd3 * c4;
+    let t_81827 = qd1 * s2;
+    let t_4ea92 = T::fma(-qd2, t_81827, qdd1 * c2);
+    let t_a3986 = t_4ea92 * t_e003f;
     let t_6916c = qdd1 * s2;
     let t_261eb = qd1 * c2 * qd2;
     let t_aa6c3 = -t_6916c - t_261eb;
-    let t_cc457 = t_aa6c3 * t_e003f;
-    let t_4ea92 = T::fma(-qd2, t_81827, qdd1 * c2);
-    let t_e94b2 = -t_4ea92 * t_2aa3b;
-    let t_9dc6f = lane4 * (t_cc457 + t_e94b2);
-    let t_ad5d4 = qd1 * lane3;
-    let t_07767 = T::fma(-lane2, qdd1, -t_ad5d4);
-    let t_c4e3a = T::fma(s2, t_07767, qd2 * t_d0fc2);
-    let t_fc554 = t_e003f * t_c4e3a;
-    let t_8eccc = qd2 * t_e8ab2;
-    let t_026ca = c2 * t_07767;
-    let t_8f9bd = -t_8eccc + t_026ca;
-    let t_ef15b = t_2aa3b * t_8f9bd;
+    let t_a32e5 = t_aa6c3 * t_2aa3b;
     let t_df17e = -qd2 + qd3;
-    let t_a83d1 = t_df17e * t_2774f;
-    let t_92e06 = lane5 * t_6765f;
-    let t_10d9b = t_9dc6f + t_fc554 + t_ef15b + t_a83d1 + t_92e06;
-    let t_f93ff = s4 * t_10d9b;
-    let t_509e2 = qd4 * t_47485;
-    let t_ce851 = t_f93ff + t_509e2;
-    let t_7dbf8 = s6 * t_ce851;
-    let t_c3bd3 = c4 * t_10d9b;
-    let t_2a38f = t_44612 - t_b57cc;
-    let t_92da2 = qd4 * t_2a38f;
-    let t_5d0ac = t_c3bd3 + t_92da2;
-    let t_a3986 = t_4ea92 * t_e003f;
-    let t_6cb7c = t_2aa3b * t_aa6c3;
-    let t_b2106 = -lane4 * (t_a3986 + t_6cb7c);
-    let t_9d58e = t_e003f * t_8f9bd;
-    let t_bd9fb = -t_2aa3b * t_c4e3a;
-    let t_305b8 = -t_df17e * t_b1b1e;
-    let t_53c35 = -lane5 * t_4cfe0;
-    let t_5220a = t_b2106 + t_9d58e + t_bd9fb + t_305b8 + t_53c35;
-    let t_9bea4 = -t_9e60b + t_0f10a;
-    let t_74dc6 = T::fma(qd5, t_9bea4, T::fma(-s5, t_5220a, (-c5) * t_5d0ac));
-    let t_8497f = c6 * t_74dc6;
-    let t_d2c2d = T::fma(
-        t_e7799,
-        t_9941a,
-        T::fma(t_410ee, t_e3055, -t_a6b25 - t_7dbf8 - t_8497f),
-    );
-    let t_127b5 = lane3 + lane5;
-    let t_12350 = qd3 * t_127b5;
-    let t_2d9bf = -g0 * s2;
-    let t_b7ded = qd1 * qd1;
-    let t_19ca6 = a1 * t_b7ded;
-    let t_17a3f = lane2 * T::fma(-c2, t_19ca6, t_2d9bf);
-    let t_1d15e = qd2 * lane3;
-    let t_f629f = -k2 * a1 * lane1;
-    let t_43c50 = a2 * t_d0fc2;
-    let t_1dcfe = T::fma(
-        T::fma(k2, t_43c50, t_f629f),
-        t_81827,
-        T::fma(-k2 * a2, t_1d15e, t_17a3f),
-    );
-    let t_46c08 = t_e003f * t_1dcfe;
+    let t_1dfc7 = T::fma(t_df17e, t_6765f, t_a3986 + t_a32e5);
+    let t_8d79e = s4 * t_1dfc7;
+    let t_b1c35 = qd4 * t_b820a;
+    let t_20331 = t_169bd + qdd5 + t_8d79e + t_b1c35;
+    let t_43bf0 = c6 * t_20331;
+    let t_483c3 = qdd3 * s4;
+    let t_40978 = c4 * t_1dfc7;
+    let t_eb9ea = -t_e8c41 - t_5087f;
+    let t_46854 = qd4 * t_eb9ea;
+    let t_2df2a = -t_483c3 + t_40978 + t_46854;
+    let t_30ea3 = -c5 * t_2df2a;
+    let t_cc457 = t_aa6c3 * t_e003f;
+    let t_e94b2 = -t_4ea92 * t_2aa3b;
+    let t_49bfe = -t_df17e * t_4cfe0;
+    let t_c5d09 = t_cc457 + t_e94b2 + qdd4 + t_49bfe;
+    let t_02f17 = -s5 * t_c5d09;
+    let t_8936d = T::fma(qd5, t_1336f, t_30ea3 + t_02f17);
+    let t_5389c = -s6 * t_8936d;
+    let t_a68b1 = lane1 * (t_43bf0 + t_5389c);
+    let t_a0316 = lane5 * t_1336f;
+    let t_32297 = c6 * t_a0316;
+    let t_7ddb5 = T::fma(t_420c5, t_603b5, -t_097cb - t_a68b1 - t_32297);
+    let t_1fea2 = qd3 * qd3;
     let t_2cb8c = g0 * c2;
-    let t_f5e3a = -lane2 * T::fma(-s2, t_19ca6, t_2cb8c);
+    let t_b7ded = qd1 * qd1;
     let t_73393 = s2 * a2;
-    let t_ba393 = T::fma(
-        qd1,
-        T::fma(-t_e8ab2, t_73393, c2 * (t_43c50 + t_f629f)),
-        t_f5e3a,
-    );
-    let t_cc448 = t_2aa3b * t_ba393;
     let t_d92d8 = t_b7ded * (-t_73393 - a1);
-    let t_ba22c = T::fma(c2, t_d92d8, T::fma(a2, qdd2, t_2d9bf));
-    let t_d0ed4 = t_e003f * t_ba22c;
     let t_c0c00 = T::fma(s2, t_d92d8, T::fma(-a2, qd2 * qd2, t_2cb8c));
-    let t_b81c9 = -t_2aa3b * t_c0c00;
-    let t_4ee78 = lane4 * (t_d0ed4 + t_b81c9);
+    let t_ae3f2 = t_e003f * t_c0c00;
+    let t_2d9bf = -g0 * s2;
+    let t_ba22c = T::fma(c2, t_d92d8, T::fma(a2, qdd2, t_2d9bf));
+    let t_0b7f9 = t_2aa3b * t_ba22c;
     let t_0a3f3 = T::fma(-a3, t_6765f, d4 * t_4cfe0);
-    let t_c2dbb = T::fma(-a3, t_2774f, d4 * t_b1b1e);
-    let t_d70e6 = T::fma(
-        t_c2dbb,
+    let t_183de = T::fma(
+        t_0a3f3,
         t_6765f,
-        T::fma(t_2774f, t_0a3f3, T::fma(-k2 * a3, t_12350, t_46c08 + t_cc448 + t_4ee78)),
+        T::fma(-a3, t_1fea2, T::fma(-d4, qdd3, t_ae3f2 + t_0b7f9)),
     );
-    let t_c0657 = s4 * t_d70e6;
-    let t_f59f7 = t_01dce * lane3;
-    let t_325a6 = T::fma(
-        d4,
-        T::fma(-t_127b5, t_6765f, -t_92e06 - t_a83d1 - t_ef15b - t_fc554 - t_9dc6f),
+    let t_4f2dd = c4 * t_183de;
+    let t_5079c = qdd1 * a1;
+    let t_2cda1 = d4 * t_6765f;
+    let t_a5013 = a3 * t_4cfe0;
+    let t_de32d = t_cc457 + t_e94b2 + t_49bfe;
+    let t_27590 = T::fma(
+        -d4,
+        t_1dfc7,
         T::fma(
             a3,
-            T::fma(-t_127b5, t_4cfe0, t_b2106 + t_9d58e + t_bd9fb + t_305b8 + t_53c35),
+            t_de32d,
             T::fma(
                 a2,
-                T::fma(-k2, t_8eccc, -t_f59f7 + t_026ca),
-                qd3 * T::fma(-a3, t_b1b1e, (-d4) * t_2774f),
+                T::fma(-k2, t_261eb, -t_6916c),
+                T::fma(qd3, -t_2cda1 - t_a5013, -t_5079c),
             ),
         ),
     );
-    let t_6af5f = c4 * t_325a6;
-    let t_12877 = t_c0657 - t_6af5f;
-    let t_f1ee1 = c6 * t_12877;
-    let t_3492b = c4 * t_d70e6;
-    let t_3e397 = s4 * t_325a6;
-    let t_abd8b = t_3492b + t_3e397;
-    let t_b7ec8 = -k2 * d4 * t_12350;
-    let t_26a8e = t_e003f * t_ba393;
-    let t_3015b = -t_2aa3b * t_1dcfe;
-    let t_ae3f2 = t_e003f * t_c0c00;
-    let t_0b7f9 = t_2aa3b * t_ba22c;
-    let t_cfb57 = -lane4 * (t_ae3f2 + t_0b7f9);
-    let t_62f0c = -t_b1b1e * t_0a3f3;
-    let t_449e9 = -t_c2dbb * t_4cfe0;
-    let t_53574 = t_b7ec8 + t_26a8e + t_3015b + t_cfb57 + t_62f0c + t_449e9;
-    let t_fddd5 = T::fma(-s5, t_53574, (-c5) * t_abd8b);
-    let t_6c4b5 = -s6 * t_fddd5;
-    let t_fe608 = s5 * t_5d0ac;
-    let t_141d8 = c5 * t_5220a;
-    let t_ba6a7 = qd5 * t_480ad;
-    let t_8ecc0 = -t_fe608 + t_141d8 + t_ba6a7;
-    let t_9ac26 = t_8497f + t_7dbf8 + t_a6b25;
-    let t_acf75 = T::fma(s6, t_4fa6f, c6 * t_480ad);
+    let t_332b3 = s4 * t_27590;
+    let t_d3c72 = t_4f2dd + t_332b3;
+    let t_cc863 = a3 * qdd3;
+    let t_d9355 = -d4 * t_1fea2;
+    let t_d0ed4 = t_e003f * t_ba22c;
+    let t_b81c9 = -t_2aa3b * t_c0c00;
+    let t_8662a = -t_0a3f3 * t_4cfe0;
+    let t_98a33 = t_cc863 + t_d9355 + t_d0ed4 + t_b81c9 + t_8662a;
+    let t_e370a = T::fma(-s5, t_98a33, (-c5) * t_d3c72);
+    let t_62bac = c6 * t_e370a;
+    let t_38f52 = s4 * t_183de;
+    let t_9663c = c4 * t_27590;
+    let t_a7ed5 = t_38f52 - t_9663c;
+    let t_28165 = s6 * t_a7ed5;
+    let t_79cc8 = -lane1 * (t_62bac + t_28165);
+    let t_4e279 = lane5 * t_220d7;
+    let t_410ee = T::fma(-s6, t_220d7, c6 * t_1c454);
+    let t_097fc = T::fma(lane0, t_410ee, t_32297 + t_a68b1 + t_097cb);
+    let t_17d75 = T::fma(lane1, t_410ee, lane5 * s6);
     let t_be492 = x_ct * t_410ee;
-    let t_aa6de = T::fma(s6, t_1c454, c6 * t_220d7);
     let t_f081f = y_ct * t_aa6de;
     let t_97864 = T::fma(k2, t_f081f, -t_be492);
     let t_957d8 = -x_ct * t_aa6de;
-    let t_0e222 = -z_ct * t_9941a;
-    let t_1d881 = t_957d8 + t_0e222;
+    let t_5ef64 = -z_ct * t_603b5;
+    let t_aab9d = t_957d8 + t_5ef64;
     let t_482bf = z_ct * t_410ee;
-    let t_8b2f3 = y_ct * t_9941a;
-    let t_7e7e5 = T::fma(k2, t_8b2f3, -t_482bf);
-    let t_4f4de = T::fma(
-        -t_e3055,
-        t_7e7e5,
+    let t_912b1 = y_ct * t_603b5;
+    let t_bde65 = T::fma(k2, t_912b1, -t_482bf);
+    let t_67ebb = T::fma(
+        -lane0,
+        t_bde65,
         T::fma(
-            -t_e7799,
-            t_1d881,
+            -t_420c5,
+            t_aab9d,
             T::fma(
-                -t_acf75,
+                -t_17d75,
                 t_97864,
                 T::fma(
                     -z_ct,
-                    t_9ac26,
-                    T::fma(x_ct, t_8ecc0, T::fma(d7, t_d2c2d, t_f1ee1 + t_6c4b5)),
+                    t_097fc,
+                    T::fma(x_ct, t_4e279, T::fma(d7, t_7ddb5, t_79cc8)),
                 ),
             ),
         ),
     );
     let t_c6546 = -z_ct - d7;
-    let t_25345 = T::fma(-k2 * t_acf75, t_aa6de, (-k2 * t_e7799) * t_410ee);
-    let t_950b7 = s5 * t_abd8b;
-    let t_7f6f4 = c5 * t_53574;
-    let t_b7623 = c6 * t_ce851;
-    let t_85879 = -s6 * t_74dc6;
-    let t_3d339 = -qd6 * t_acf75;
-    let t_0fa83 = t_b7623 + t_85879 + t_3d339;
-    let t_37643 = x_ct * t_9941a;
+    let t_e17b9 = T::fma(-k2 * t_aa6de, t_17d75, (-k2 * t_420c5) * t_410ee);
+    let t_94e00 = -s6 * t_a0316;
+    let t_5473c = c6 * t_8936d;
+    let t_69b37 = s6 * t_20331;
+    let t_94827 = -lane1 * (t_5473c + t_69b37);
+    let t_31b52 = -qd6 * t_17d75;
+    let t_5520c = T::fma(-lane0, t_aa6de, t_94e00 + t_94827 + t_31b52);
+    let t_9b3f0 = x_ct * t_603b5;
     let t_e85c3 = z_ct * t_aa6de;
-    let t_e0261 = T::fma(k2, t_e85c3, -t_37643);
-    let t_cd474 = T::fma(k2, t_482bf, -t_8b2f3);
+    let t_6fec8 = T::fma(k2, t_e85c3, -t_9b3f0);
+    let t_10287 = T::fma(k2, t_482bf, -t_912b1);
     let t_7b479 = -y_ct * t_410ee;
     let t_433b1 = t_7b479 + t_957d8;
-    let t_3e8e5 = T::fma(
-        -t_e3055,
+    let t_75f71 = T::fma(
+        -lane0,
         t_433b1,
         T::fma(
-            -t_e7799,
-            t_cd474,
+            -t_420c5,
+            t_10287,
             T::fma(
-                -t_acf75,
-                t_e0261,
-                T::fma(
-                    -x_ct,
-                    t_0fa83,
-                    T::fma(y_ct, t_9ac26, T::fma(d7, t_25345, -t_950b7 + t_7f6f4)),
-                ),
+                -t_17d75,
+                t_6fec8,
+                T::fma(-x_ct, t_5520c, T::fma(y_ct, t_097fc, d7 * t_e17b9)),
             ),
         ),
     );
     let t_19852 = i_t_zz - i_t_yy;
+    let t_dc16f = i_t_xy * t_aa6de;
+    let t_a20a0 = i_t_yz * t_603b5;
+    let t_75553 = i6_zz - i6_yy;
+    let t_1e48e = i6_xy * t_aa6de;
+    let t_a8836 = i6_yz * t_603b5;
+    let t_a492a = T::fma(
+        -k2,
+        t_a8836,
+        T::fma(
+            t_410ee,
+            t_75553,
+            T::fma(-k2, t_a20a0, T::fma(t_410ee, t_19852, -t_dc16f - t_1e48e)),
+        ),
+    );
+    let t_adf24 = i6_xz + i_t_xz;
     let t_3fe27 = i_t_xz * t_aa6de;
     let t_57452 = i_t_yz * t_410ee;
-    let t_75553 = i6_zz - i6_yy;
     let t_290fe = i6_xz * t_aa6de;
     let t_ade38 = i6_yz * t_410ee;
-    let t_e3c49 = T::fma(
+    let t_8dee5 = T::fma(
         k2,
         t_ade38,
         T::fma(
-            t_9941a,
+            t_603b5,
             t_75553,
-            T::fma(k2, t_57452, T::fma(t_9941a, t_19852, t_3fe27 + t_290fe)),
+            T::fma(k2, t_57452, T::fma(t_603b5, t_19852, t_3fe27 + t_290fe)),
         ),
     );
     let t_d902c = i6_xx + i_t_xx;
     let t_f7f58 = i_t_xz * t_410ee;
-    let t_8f051 = i_t_xy * t_9941a;
+    let t_275ca = i_t_xy * t_603b5;
     let t_b52e9 = i6_xz * t_410ee;
-    let t_76f99 = i6_xy * t_9941a;
-    let t_d1f42 = t_f7f58 - t_8f051 + t_b52e9 - t_76f99;
+    let t_600eb = i6_xy * t_603b5;
+    let t_55464 = t_f7f58 - t_275ca + t_b52e9 - t_600eb;
     let t_51ddb = i6_xy + i_t_xy;
-    let t_adf24 = i6_xz + i_t_xz;
-    let t_dc16f = i_t_xy * t_aa6de;
-    let t_ecbef = i_t_yz * t_9941a;
-    let t_1e48e = i6_xy * t_aa6de;
-    let t_19a59 = i6_yz * t_9941a;
-    let t_70add = T::fma(
-        -k2,
-        t_19a59,
-        T::fma(
-            t_410ee,
-            t_75553,
-            T::fma(-k2, t_ecbef, T::fma(t_410ee, t_19852, -t_dc16f - t_1e48e)),
-        ),
-    );
-    let t_30c60 = T::fma(z_s6, t_d2c2d, t_f1ee1 + t_6c4b5);
+    let t_8dd85 = T::fma(z_s6, t_7ddb5, t_79cc8);
     let t_335d7 = z_s6 * m6;
-    let t_f0335 = T::fma(
-        -t_30c60,
+    let t_8cb59 = T::fma(
+        -t_8dd85,
         t_335d7,
         T::fma(
-            t_e3055,
-            t_70add,
+            t_5520c,
+            t_51ddb,
             T::fma(
-                t_8ecc0,
-                t_adf24,
+                t_17d75,
+                t_55464,
                 T::fma(
-                    t_0fa83,
-                    t_51ddb,
+                    t_097fc,
+                    t_d902c,
                     T::fma(
-                        t_acf75,
-                        t_d1f42,
+                        t_420c5,
+                        t_8dee5,
                         T::fma(
-                            t_9ac26,
-                            t_d902c,
+                            t_adf24,
+                            t_4e279,
                             T::fma(
-                                t_e7799,
-                                t_e3c49,
-                                m_t * T::fma(y_ct, t_3e8e5, t_4f4de * t_c6546),
+                                lane0,
+                                t_a492a,
+                                m_t * T::fma(y_ct, t_75f71, t_67ebb * t_c6546),
                             ),
                         ),
                     ),
@@ -369,86 +320,83 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_029d8 = T::fma(
-        t_acf75,
-        t_9941a,
-        T::fma(t_aa6de, t_e3055, t_b7623 + t_85879 + t_3d339),
-    );
-    let t_d4e7f = c6 * t_fddd5;
-    let t_18660 = s6 * t_12877;
-    let t_52702 = t_7b479 + t_0e222;
+    let t_aa44f = T::fma(t_17d75, t_603b5, t_94e00 + t_94827 + t_31b52);
+    let t_b15e1 = c6 * t_a7ed5;
+    let t_b9d77 = -s6 * t_e370a;
+    let t_559ca = lane1 * (t_b15e1 + t_b9d77);
+    let t_34f1a = t_7b479 + t_5ef64;
     let t_6e3c1 = T::fma(k2, t_be492, -t_f081f);
-    let t_bdbc3 = T::fma(k2, t_37643, -t_e85c3);
-    let t_30a23 = T::fma(
-        -t_e3055,
-        t_bdbc3,
+    let t_c7e1c = T::fma(k2, t_9b3f0, -t_e85c3);
+    let t_06654 = T::fma(
+        -lane0,
+        t_c7e1c,
         T::fma(
-            -t_e7799,
+            -t_420c5,
             t_6e3c1,
             T::fma(
-                -t_acf75,
-                t_52702,
+                -t_17d75,
+                t_34f1a,
                 T::fma(
                     -y_ct,
-                    t_8ecc0,
-                    T::fma(z_ct, t_0fa83, T::fma(d7, t_029d8, t_d4e7f + t_18660)),
+                    t_4e279,
+                    T::fma(z_ct, t_5520c, T::fma(d7, t_aa44f, t_559ca)),
                 ),
             ),
         ),
     );
     let t_c95d4 = d7 + z_ct;
-    let t_a2f14 = i_t_yz * t_aa6de;
-    let t_dff6d = i6_yz * t_aa6de;
-    let t_34c8b = t_8f051 + t_76f99 - t_a2f14 - t_dff6d;
     let t_b9a0e = i_t_xx - i_t_zz;
-    let t_4baa2 = i6_xx - i6_zz;
-    let t_2f20e = T::fma(
-        -k2,
-        t_290fe,
-        T::fma(
-            t_9941a,
-            t_4baa2,
-            T::fma(-k2, t_3fe27, T::fma(t_9941a, t_b9a0e, -t_57452 - t_ade38)),
-        ),
-    );
-    let t_e32c6 = i6_yy + i_t_yy;
-    let t_f3d40 = i6_yz + i_t_yz;
     let t_9d5b0 = i_t_xy * t_410ee;
-    let t_35c24 = i_t_xz * t_9941a;
+    let t_a1845 = i_t_xz * t_603b5;
+    let t_4baa2 = i6_xx - i6_zz;
     let t_275ae = i6_xy * t_410ee;
-    let t_2778d = i6_xz * t_9941a;
-    let t_cb4c4 = T::fma(
+    let t_784cf = i6_xz * t_603b5;
+    let t_e18d0 = T::fma(
         k2,
-        t_2778d,
+        t_784cf,
         T::fma(
             t_aa6de,
             t_4baa2,
-            T::fma(k2, t_35c24, T::fma(t_aa6de, t_b9a0e, t_9d5b0 + t_275ae)),
+            T::fma(k2, t_a1845, T::fma(t_aa6de, t_b9a0e, t_9d5b0 + t_275ae)),
         ),
     );
-    let t_66409 = T::fma(z_s6, t_029d8, t_d4e7f + t_18660);
-    let t_3d674 = T::fma(
-        t_66409,
+    let t_f3d40 = i6_yz + i_t_yz;
+    let t_a2f14 = i_t_yz * t_aa6de;
+    let t_dff6d = i6_yz * t_aa6de;
+    let t_246ad = t_275ca + t_600eb - t_a2f14 - t_dff6d;
+    let t_dd9d2 = T::fma(
+        -k2,
+        t_290fe,
+        T::fma(
+            t_603b5,
+            t_4baa2,
+            T::fma(-k2, t_3fe27, T::fma(t_603b5, t_b9a0e, -t_57452 - t_ade38)),
+        ),
+    );
+    let t_e32c6 = i6_yy + i_t_yy;
+    let t_31e2c = T::fma(z_s6, t_aa44f, t_559ca);
+    let t_b7c35 = T::fma(
+        t_31e2c,
         t_335d7,
         T::fma(
-            t_e3055,
-            t_cb4c4,
+            t_5520c,
+            t_e32c6,
             T::fma(
-                t_8ecc0,
-                t_f3d40,
+                t_17d75,
+                t_dd9d2,
                 T::fma(
-                    t_0fa83,
-                    t_e32c6,
+                    t_097fc,
+                    t_51ddb,
                     T::fma(
-                        t_acf75,
-                        t_2f20e,
+                        t_420c5,
+                        t_246ad,
                         T::fma(
-                            t_9ac26,
-                            t_51ddb,
+                            t_f3d40,
+                            t_4e279,
                             T::fma(
-                                t_e7799,
-                                t_34c8b,
-                                m_t * T::fma(-x_ct, t_3e8e5, t_30a23 * t_c95d4),
+                                lane0,
+                                t_e18d0,
+                                m_t * T::fma(-x_ct, t_75f71, t_06654 * t_c95d4),
                             ),
                         ),
                     ),
@@ -456,102 +404,544 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_a545b = t_fe608 - t_141d8 - t_ba6a7;
-    let t_30ddf = t_2023c - t_fa366;
-    let t_6fc30 = i5_xz * t_30ddf;
-    let t_dffb1 = i5_xy * t_1c454;
-    let t_6250e = t_6fc30 - t_dffb1;
-    let t_01e1f = i5_zz - i5_yy;
-    let t_77553 = i5_xz * t_220d7;
-    let t_05472 = i5_yz * t_30ddf;
-    let t_9425c = T::fma(k2, t_05472, T::fma(t_1c454, t_01e1f, t_77553));
-    let t_eed68 = i5_xy * t_220d7;
-    let t_e1abe = i5_yz * t_1c454;
-    let t_34b5a = T::fma(-k2, t_e1abe, T::fma(t_30ddf, t_01e1f, -t_eed68));
-    let t_d0628 = T::fma(
-        t_4fa6f,
-        t_34b5a,
+    let t_99d79 = -qd6 * t_aa6de;
+    let t_0b982 = T::fma(t_aa6de, t_603b5, t_43bf0 + t_5389c + t_99d79);
+    let t_288a3 = t_43bf0 + t_5389c + t_99d79;
+    let t_e72db = s5 * t_2df2a;
+    let t_cec82 = c5 * t_c5d09;
+    let t_5be0d = qd5 * t_220d7;
+    let t_0ff61 = qdd6 - t_e72db + t_cec82 + t_5be0d;
+    let t_880a5 = -t_be492 + t_f081f;
+    let t_c2110 = t_9b3f0 - t_e85c3;
+    let t_4bc82 = T::fma(
+        -t_603b5,
+        t_c2110,
         T::fma(
-            t_9bea4,
-            t_9425c,
+            t_410ee,
+            t_880a5,
             T::fma(
-                t_480ad,
-                t_6250e,
+                -y_ct,
+                t_0ff61,
+                T::fma(z_ct, t_288a3, T::fma(d7, t_0b982, t_62bac + t_28165)),
+            ),
+        ),
+    );
+    let t_b00f7 = -t_aa6de * t_aa6de - t_410ee * t_410ee;
+    let t_0435a = s5 * t_d3c72;
+    let t_6d725 = c5 * t_98a33;
+    let t_45079 = qd6 * t_410ee;
+    let t_6e9e6 = t_5473c + t_69b37 + t_45079;
+    let t_4048f = -t_912b1 + t_482bf;
+    let t_f82ef = T::fma(
+        -t_410ee,
+        t_4048f,
+        T::fma(
+            t_aa6de,
+            t_c2110,
+            T::fma(
+                -x_ct,
+                t_288a3,
+                T::fma(y_ct, t_6e9e6, T::fma(d7, t_b00f7, -t_0435a + t_6d725)),
+            ),
+        ),
+    );
+    let t_b8b27 = i_t_zz * t_603b5;
+    let t_fb9c9 = i6_zz * t_603b5;
+    let t_f0c83 = T::fma(
+        i6_xx,
+        t_aa6de,
+        T::fma(i_t_xx, t_aa6de, t_9d5b0 + t_a1845 + t_275ae + t_784cf),
+    );
+    let t_464f1 = T::fma(z_s6, t_0b982, t_62bac + t_28165);
+    let t_25a9f = T::fma(
+        t_464f1,
+        t_335d7,
+        T::fma(
+            t_f3d40,
+            t_0ff61,
+            T::fma(
+                t_e32c6,
+                t_288a3,
                 T::fma(
-                    i5_xz,
-                    t_ce851,
+                    t_51ddb,
+                    t_6e9e6,
                     T::fma(
-                        i5_xy,
-                        t_a545b,
-                        T::fma(i5_xx, t_74dc6, T::fma(-s6, t_3d674, c6 * t_f0335)),
+                        t_603b5,
+                        t_f0c83,
+                        T::fma(
+                            t_aa6de,
+                            -t_57452 - t_ade38 - t_b8b27 - t_3fe27 - t_fb9c9 - t_290fe,
+                            m_t * T::fma(-x_ct, t_f82ef, t_c95d4 * t_4bc82),
+                        ),
                     ),
                 ),
             ),
         ),
     );
-    let t_c7e55 = y_ct * t_30a23;
-    let t_072c8 = x_ct * t_4f4de;
+    let t_d9f32 = c6 * t_25a9f;
+    let t_70e81 = T::fma(t_410ee, t_603b5, -t_45079 - t_69b37 - t_5473c);
+    let t_14153 = T::fma(
+        -t_aa6de,
+        t_880a5,
+        T::fma(
+            t_603b5,
+            t_4048f,
+            T::fma(
+                -z_ct,
+                t_6e9e6,
+                T::fma(x_ct, t_0ff61, T::fma(d7, t_70e81, t_b15e1 + t_b9d77)),
+            ),
+        ),
+    );
+    let t_6a0ed = T::fma(
+        -i6_yy,
+        t_410ee,
+        T::fma(-i_t_yy, t_410ee, -t_dc16f - t_1e48e - t_a20a0 - t_a8836),
+    );
+    let t_63512 = T::fma(z_s6, t_70e81, t_b15e1 + t_b9d77);
+    let t_94f06 = T::fma(
+        -t_63512,
+        t_335d7,
+        T::fma(
+            t_adf24,
+            t_0ff61,
+            T::fma(
+                t_51ddb,
+                t_288a3,
+                T::fma(
+                    t_d902c,
+                    t_6e9e6,
+                    T::fma(
+                        t_603b5,
+                        t_6a0ed,
+                        T::fma(
+                            t_410ee,
+                            t_3fe27 + t_57452 + t_290fe + t_ade38 + t_b8b27 + t_fb9c9,
+                            m_t * T::fma(y_ct, t_f82ef, t_c6546 * t_14153),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_3c4a5 = s6 * t_94f06;
+    let t_ce6ce = T::fma(
+        -lane1,
+        t_d9f32 + t_3c4a5,
+        T::fma(
+            -s6,
+            t_b7c35,
+            T::fma(
+                c6,
+                t_8cb59,
+                lane5 * T::fma(-k2, t_eed68, T::fma(i5_xx, t_1336f, t_0d0c1 + t_12219)),
+            ),
+        ),
+    );
+    let t_49366 = i5_xx - i5_zz;
+    let t_2b228 = t_220d7 * t_49366;
+    let t_76c66 = i5_xz * t_1c454;
+    let t_88558 = k2 * t_76c66;
+    let t_c2b26 = i5_xy * t_1336f;
+    let t_8f311 = y_ct * t_06654;
+    let t_acc75 = x_ct * t_67ebb;
+    let t_b91cb = t_f7f58 + t_b52e9 - t_a2f14 - t_dff6d;
     let t_60be2 = i6_yy - i6_xx;
     let t_4cd3f = t_60be2 * t_aa6de;
     let t_21be0 = i_t_yy - i_t_xx;
     let t_be560 = t_21be0 * t_aa6de;
-    let t_2154c = T::fma(
+    let t_22ed6 = T::fma(
         k2,
         t_9d5b0,
-        T::fma(k2, t_275ae, t_35c24 + t_2778d - t_4cd3f - t_be560),
+        T::fma(k2, t_275ae, t_a1845 + t_784cf - t_4cd3f - t_be560),
     );
     let t_3d01b = -i6_xz - i_t_xz;
     let t_eb5ff = t_60be2 * t_410ee;
     let t_fbba1 = t_21be0 * t_410ee;
-    let t_f07e7 = T::fma(
+    let t_2ee3c = T::fma(
         -k2,
         t_dc16f,
-        T::fma(-k2, t_1e48e, -t_eb5ff - t_19a59 - t_fbba1 - t_ecbef),
+        T::fma(-k2, t_1e48e, -t_a20a0 - t_a8836 - t_eb5ff - t_fbba1),
     );
     let t_da661 = -i6_yz - i_t_yz;
-    let t_6b412 = -i_t_zz - i6_zz;
-    let t_b91cb = t_f7f58 + t_b52e9 - t_a2f14 - t_dff6d;
-    let t_49366 = i5_xx - i5_zz;
-    let t_d2224 = T::fma(-k2, t_77553, T::fma(t_1c454, t_49366, -t_05472));
-    let t_4fce0 = i5_yz * t_220d7;
-    let t_8d534 = t_dffb1 - t_4fce0;
-    let t_648be = i5_xy * t_30ddf;
-    let t_76c66 = i5_xz * t_1c454;
-    let t_58eb5 = T::fma(k2, t_76c66, T::fma(t_220d7, t_49366, t_648be));
-    let t_cae18 = T::fma(
-        t_4fa6f,
-        t_58eb5,
+    let t_cb7d9 = T::fma(
+        t_5520c,
+        t_da661,
         T::fma(
-            t_9bea4,
-            t_8d534,
+            t_17d75,
+            t_2ee3c,
             T::fma(
-                t_480ad,
-                t_d2224,
+                t_097fc,
+                t_3d01b,
+                T::fma(
+                    t_420c5,
+                    t_22ed6,
+                    T::fma(
+                        lane0,
+                        t_b91cb,
+                        T::fma(
+                            m_t,
+                            t_8f311 - t_acc75,
+                            lane5
+                                * T::fma(
+                                    k2,
+                                    t_c2b26,
+                                    T::fma(t_220d7, -i_t_zz - i6_zz - i5_yy, t_2b228 + t_88558),
+                                ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_fd0b5 = T::fma(s5, t_cb7d9, (-c5) * t_ce6ce);
+    let t_f5e39 = s6 * t_8cb59;
+    let t_23889 = c6 * t_94f06;
+    let t_0d33d = -s6 * t_25a9f;
+    let t_b4066 = lane1 * (t_23889 + t_0d33d);
+    let t_6be55 = c6 * t_b7c35;
+    let t_c8123 = -t_f5e39 - t_b4066 - t_6be55;
+    let t_cc833 = T::fma(m6, t_31e2c, m_t * t_06654);
+    let t_700b3 = T::fma(m6, t_8dd85, m_t * t_67ebb);
+    let t_9e73a = T::fma(m6, t_63512, m_t * t_14153);
+    let t_09dec = c6 * t_9e73a;
+    let t_dd77d = T::fma(m6, t_464f1, m_t * t_4bc82);
+    let t_732a3 = s6 * t_dd77d;
+    let t_48d91 = T::fma(-lane1, t_09dec + t_732a3, T::fma(-s6, t_700b3, c6 * t_cc833));
+    let t_d1b0e = T::fma(-m_t, t_75f71, (-t_e17b9) * t_335d7);
+    let t_a4149 = T::fma(s5, t_d1b0e, (-c5) * t_48d91);
+    let t_20e6e = c6 * t_dd77d;
+    let t_a4229 = -s6 * t_9e73a;
+    let t_aff4c = T::fma(
+        -c6,
+        t_700b3,
+        T::fma(-lane1, t_20e6e + t_a4229, (-s6) * t_cc833),
+    );
+    let t_220a3 = T::fma(-c4, t_aff4c, (-s4) * t_a4149);
+    let t_46dba = T::fma(d4, t_220a3, T::fma(-s4, t_c8123, c4 * t_fd0b5));
+    let t_6c654 = -c5 * t_cb7d9;
+    let t_d55e2 = -s5 * t_ce6ce;
+    let t_16db9 = T::fma(-a3, t_220a3, t_6c654 + t_d55e2);
+    let t_b483c = T::fma(
+        a1,
+        t_220a3,
+        T::fma(
+            -s2,
+            T::fma(-a2, t_220a3, T::fma(t_2aa3b, t_46dba, t_e003f * t_16db9)),
+            c2 * T::fma(-t_2aa3b, t_16db9, t_e003f * t_46dba),
+        ),
+    );
+    // ∂τ1/∂q1: tangents of the Newton–Euler recursion, four directions per SIMD register · value #88201fb9
+    let dtau_dq_1 = t_b483c.lane(3);
+    let t_cb6e7 = qd2 * i2_xy;
+    let t_32e8a = T::fma(-lane1, t_81827, lane0 * c2);
+    let t_01dce = qd1 * c2;
+    let t_33a37 = T::fma(-lane1, t_01dce, (-lane0) * s2);
+    let t_f26f5 = T::fma(-lane3, t_4cfe0, T::fma(-t_2aa3b, t_32e8a, t_e003f * t_33a37));
+    let t_ced3b = c5 * t_f26f5;
+    let t_74da6 = -lane4 - lane2;
+    let t_8b1a6 = T::fma(lane3, t_6765f, T::fma(t_2aa3b, t_33a37, t_e003f * t_32e8a));
+    let t_11ff8 = T::fma(c4, t_8b1a6, s4 * t_74da6);
+    let t_f0a1c = s5 * t_11ff8;
+    let t_26aa4 = t_ced3b - t_f0a1c;
+    let t_2a86a = c4 * t_74da6;
+    let t_58e5d = s4 * t_8b1a6;
+    let t_7a83c = -t_2a86a + t_58e5d;
+    let t_8f21f = T::fma(-s5, t_f26f5, (-c5) * t_11ff8);
+    let t_bb69b = T::fma(-s6, t_8f21f, c6 * t_7a83c);
+    let t_1b9fc = qd6 * t_bb69b;
+    let t_cac99 = lane3 * (t_cc457 + t_e94b2);
+    let t_2a9b4 = qd1 * lane2;
+    let t_b1fa8 = T::fma(-lane1, qdd1, -t_2a9b4);
+    let t_610a5 = T::fma(s2, t_b1fa8, qd2 * t_33a37);
+    let t_d51cb = t_e003f * t_610a5;
+    let t_1d98d = qd2 * t_32e8a;
+    let t_4d81d = c2 * t_b1fa8;
+    let t_34b46 = -t_1d98d + t_4d81d;
+    let t_1b05a = t_2aa3b * t_34b46;
+    let t_33f58 = t_df17e * t_f26f5;
+    let t_9c6c0 = lane4 * t_6765f;
+    let t_337c4 = t_cac99 + t_d51cb + t_1b05a + t_33f58 + t_9c6c0;
+    let t_83af6 = s4 * t_337c4;
+    let t_6e21b = qd4 * t_11ff8;
+    let t_3b7f1 = t_83af6 + t_6e21b;
+    let t_de754 = s6 * t_3b7f1;
+    let t_8b383 = c4 * t_337c4;
+    let t_bf986 = t_2a86a - t_58e5d;
+    let t_0c3ae = qd4 * t_bf986;
+    let t_e9a72 = t_8b383 + t_0c3ae;
+    let t_da3e6 = -lane3 * (t_a3986 + t_a32e5);
+    let t_bdb1d = t_e003f * t_34b46;
+    let t_b211c = -t_2aa3b * t_610a5;
+    let t_6a832 = -t_df17e * t_8b1a6;
+    let t_32a30 = -lane4 * t_4cfe0;
+    let t_2a2d9 = t_da3e6 + t_bdb1d + t_b211c + t_6a832 + t_32a30;
+    let t_c1c5a = -t_ced3b + t_f0a1c;
+    let t_d2f0c = T::fma(qd5, t_c1c5a, T::fma(-s5, t_2a2d9, (-c5) * t_e9a72));
+    let t_afa08 = c6 * t_d2f0c;
+    let t_be331 = T::fma(
+        t_603b5,
+        t_bb69b,
+        T::fma(t_410ee, t_26aa4, -t_1b9fc - t_de754 - t_afa08),
+    );
+    let t_09742 = lane2 + lane4;
+    let t_c6c92 = qd3 * t_09742;
+    let t_19ca6 = a1 * t_b7ded;
+    let t_565c1 = lane1 * T::fma(-c2, t_19ca6, t_2d9bf);
+    let t_bc169 = qd2 * lane2;
+    let t_f2028 = -k2 * a1 * lane0;
+    let t_ab12f = a2 * t_33a37;
+    let t_4d918 = T::fma(
+        T::fma(k2, t_ab12f, t_f2028),
+        t_81827,
+        T::fma(-k2 * a2, t_bc169, t_565c1),
+    );
+    let t_b6726 = t_e003f * t_4d918;
+    let t_aa8bc = -lane1 * T::fma(-s2, t_19ca6, t_2cb8c);
+    let t_f859c = T::fma(
+        qd1,
+        T::fma(-t_32e8a, t_73393, c2 * (t_ab12f + t_f2028)),
+        t_aa8bc,
+    );
+    let t_8c020 = t_2aa3b * t_f859c;
+    let t_57344 = lane3 * (t_d0ed4 + t_b81c9);
+    let t_bcca1 = T::fma(-a3, t_f26f5, d4 * t_8b1a6);
+    let t_b9074 = T::fma(
+        t_bcca1,
+        t_6765f,
+        T::fma(t_0a3f3, t_f26f5, T::fma(-k2 * a3, t_c6c92, t_b6726 + t_8c020 + t_57344)),
+    );
+    let t_7bf25 = s4 * t_b9074;
+    let t_f4435 = t_01dce * lane2;
+    let t_59626 = T::fma(
+        d4,
+        T::fma(-t_09742, t_6765f, -t_9c6c0 - t_33f58 - t_1b05a - t_d51cb - t_cac99),
+        T::fma(
+            a3,
+            T::fma(-t_09742, t_4cfe0, t_da3e6 + t_bdb1d + t_b211c + t_6a832 + t_32a30),
+            T::fma(
+                a2,
+                T::fma(-k2, t_1d98d, -t_f4435 + t_4d81d),
+                qd3 * T::fma(-a3, t_8b1a6, (-d4) * t_f26f5),
+            ),
+        ),
+    );
+    let t_a8143 = c4 * t_59626;
+    let t_3dc00 = t_7bf25 - t_a8143;
+    let t_cc13f = c6 * t_3dc00;
+    let t_784a4 = c4 * t_b9074;
+    let t_9938c = s4 * t_59626;
+    let t_5bd14 = t_784a4 + t_9938c;
+    let t_31a5f = -k2 * d4 * t_c6c92;
+    let t_29fdc = t_e003f * t_f859c;
+    let t_365eb = -t_2aa3b * t_4d918;
+    let t_90fe5 = -lane3 * (t_ae3f2 + t_0b7f9);
+    let t_fe958 = -t_0a3f3 * t_8b1a6;
+    let t_19d5a = -t_bcca1 * t_4cfe0;
+    let t_ee8b4 = t_31a5f + t_29fdc + t_365eb + t_90fe5 + t_fe958 + t_19d5a;
+    let t_94cd6 = T::fma(-s5, t_ee8b4, (-c5) * t_5bd14);
+    let t_b20ee = -s6 * t_94cd6;
+    let t_457c2 = s5 * t_e9a72;
+    let t_571c5 = c5 * t_2a2d9;
+    let t_fd249 = qd5 * t_8f21f;
+    let t_a5e96 = -t_457c2 + t_571c5 + t_fd249;
+    let t_55ac0 = t_afa08 + t_de754 + t_1b9fc;
+    let t_7a2dc = T::fma(s6, t_7a83c, c6 * t_8f21f);
+    let t_b6bb9 = T::fma(
+        -t_bde65,
+        t_26aa4,
+        T::fma(
+            -t_aab9d,
+            t_bb69b,
+            T::fma(
+                -t_97864,
+                t_7a2dc,
+                T::fma(
+                    -z_ct,
+                    t_55ac0,
+                    T::fma(x_ct, t_a5e96, T::fma(d7, t_be331, t_cc13f + t_b20ee)),
+                ),
+            ),
+        ),
+    );
+    let t_3cd1c = T::fma(-k2 * t_aa6de, t_7a2dc, (-k2 * t_410ee) * t_bb69b);
+    let t_06efe = s5 * t_5bd14;
+    let t_5c6ce = c5 * t_ee8b4;
+    let t_9c508 = c6 * t_3b7f1;
+    let t_a06d41 = -s6 * t_d2f0c;
+    let t_9e33c = -qd6 * t_7a2dc;
+    let t_670e9 = t_9c508 + t_a06d41 + t_9e33c;
+    let t_d3be9 = T::fma(
+        -t_433b1,
+        t_26aa4,
+        T::fma(
+            -t_10287,
+            t_bb69b,
+            T::fma(
+                -t_6fec8,
+                t_7a2dc,
+                T::fma(
+                    -x_ct,
+                    t_670e9,
+                    T::fma(y_ct, t_55ac0, T::fma(d7, t_3cd1c, -t_06efe + t_5c6ce)),
+                ),
+            ),
+        ),
+    );
+    let t_5b3fc = T::fma(z_s6, t_be331, t_cc13f + t_b20ee);
+    let t_2f7bc = T::fma(
+        -t_5b3fc,
+        t_335d7,
+        T::fma(
+            t_a492a,
+            t_26aa4,
+            T::fma(
+                t_adf24,
+                t_a5e96,
+                T::fma(
+                    t_51ddb,
+                    t_670e9,
+                    T::fma(
+                        t_55464,
+                        t_7a2dc,
+                        T::fma(
+                            t_d902c,
+                            t_55ac0,
+                            T::fma(
+                                t_8dee5,
+                                t_bb69b,
+                                m_t * T::fma(y_ct, t_d3be9, t_c6546 * t_b6bb9),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_fcdc8 = T::fma(
+        t_603b5,
+        t_7a2dc,
+        T::fma(t_aa6de, t_26aa4, t_9c508 + t_a06d41 + t_9e33c),
+    );
+    let t_39290 = c6 * t_94cd6;
+    let t_393c8 = s6 * t_3dc00;
+    let t_f45d2 = T::fma(
+        -t_c7e1c,
+        t_26aa4,
+        T::fma(
+            -t_6e3c1,
+            t_bb69b,
+            T::fma(
+                -t_34f1a,
+                t_7a2dc,
+                T::fma(
+                    -y_ct,
+                    t_a5e96,
+                    T::fma(z_ct, t_670e9, T::fma(d7, t_fcdc8, t_39290 + t_393c8)),
+                ),
+            ),
+        ),
+    );
+    let t_dbf67 = T::fma(z_s6, t_fcdc8, t_39290 + t_393c8);
+    let t_df074 = T::fma(
+        t_dbf67,
+        t_335d7,
+        T::fma(
+            t_e18d0,
+            t_26aa4,
+            T::fma(
+                t_f3d40,
+                t_a5e96,
+                T::fma(
+                    t_e32c6,
+                    t_670e9,
+                    T::fma(
+                        t_dd9d2,
+                        t_7a2dc,
+                        T::fma(
+                            t_51ddb,
+                            t_55ac0,
+                            T::fma(
+                                t_246ad,
+                                t_bb69b,
+                                m_t * T::fma(-x_ct, t_d3be9, t_c95d4 * t_f45d2),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_c0f2d = t_457c2 - t_571c5 - t_fd249;
+    let t_15d2d = i5_xz * t_1336f;
+    let t_dffb1 = i5_xy * t_1c454;
+    let t_a148b = t_15d2d - t_dffb1;
+    let t_77553 = i5_xz * t_220d7;
+    let t_7632a = i5_yz * t_1336f;
+    let t_720b5 = T::fma(k2, t_7632a, T::fma(t_1c454, t_01e1f, t_77553));
+    let t_0c3d8 = t_0d0c1 - t_eed68 + t_12219;
+    let t_93931 = T::fma(
+        t_0c3d8,
+        t_7a83c,
+        T::fma(
+            t_c1c5a,
+            t_720b5,
+            T::fma(
+                t_8f21f,
+                t_a148b,
+                T::fma(
+                    i5_xz,
+                    t_3b7f1,
+                    T::fma(
+                        i5_xy,
+                        t_c0f2d,
+                        T::fma(i5_xx, t_d2f0c, T::fma(-s6, t_df074, c6 * t_2f7bc)),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_5613b = y_ct * t_f45d2;
+    let t_b26ba = x_ct * t_b6bb9;
+    let t_6b412 = -i_t_zz - i6_zz;
+    let t_67e01 = T::fma(-k2, t_77553, T::fma(t_1c454, t_49366, -t_7632a));
+    let t_4fce0 = i5_yz * t_220d7;
+    let t_f89cb = -t_4fce0 + t_dffb1;
+    let t_3fe32 = t_2b228 + t_c2b26 + t_88558;
+    let t_c8100 = T::fma(
+        t_3fe32,
+        t_7a83c,
+        T::fma(
+            t_c1c5a,
+            t_f89cb,
+            T::fma(
+                t_8f21f,
+                t_67e01,
                 T::fma(
                     i5_yz,
-                    t_ce851,
+                    t_3b7f1,
                     T::fma(
                         i5_yy,
-                        t_a545b,
+                        t_c0f2d,
                         T::fma(
                             i5_xy,
-                            t_74dc6,
+                            t_d2f0c,
                             T::fma(
-                                t_e3055,
                                 t_b91cb,
+                                t_26aa4,
                                 T::fma(
-                                    t_8ecc0,
+                                    t_a5e96,
                                     t_6b412,
                                     T::fma(
-                                        t_0fa83,
                                         t_da661,
+                                        t_670e9,
                                         T::fma(
-                                            t_acf75,
-                                            t_f07e7,
+                                            t_2ee3c,
+                                            t_7a2dc,
                                             T::fma(
-                                                t_9ac26,
                                                 t_3d01b,
-                                                T::fma(t_e7799, t_2154c, m_t * (t_c7e55 - t_072c8)),
+                                                t_55ac0,
+                                                T::fma(t_22ed6, t_bb69b, m_t * (t_5613b - t_b26ba)),
                                             ),
                                         ),
                                     ),
@@ -563,8 +953,7 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_02d90 = -t_f93ff - t_509e2;
-    let t_eb9ea = -t_e8c41 - t_5087f;
+    let t_ed568 = -t_83af6 - t_6e21b;
     let t_35ece = i4_xz * t_eb9ea;
     let t_0aa92 = i4_xy * t_5ac7d;
     let t_c8116 = t_35ece - t_0aa92;
@@ -574,50 +963,50 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
     let t_197ef = T::fma(k2, t_07dcc, T::fma(t_5ac7d, t_a3b72, t_3bfa5));
     let t_da928 = i4_xy * t_b820a;
     let t_cb5a4 = i4_yz * t_5ac7d;
-    let t_a06d4 = T::fma(-k2, t_cb5a4, T::fma(t_eb9ea, t_a3b72, -t_da928));
-    let t_5ce55 = T::fma(
+    let t_a06d4e = T::fma(-k2, t_cb5a4, T::fma(t_eb9ea, t_a3b72, -t_da928));
+    let t_28d2d = T::fma(
         z_s4,
-        T::fma(t_2774f, t_eb9ea, T::fma(t_2a38f, t_5ac7d, -t_92da2 - t_c3bd3)),
-        t_6af5f - t_c0657,
+        T::fma(t_eb9ea, t_f26f5, T::fma(t_5ac7d, t_bf986, -t_0c3ae - t_8b383)),
+        t_a8143 - t_7bf25,
     );
     let t_379a8 = z_s4 * m4;
-    let t_d7f52 = T::fma(
-        -t_5ce55,
+    let t_11e9d = T::fma(
+        -t_28d2d,
         t_379a8,
         T::fma(
-            t_2774f,
-            t_a06d4,
+            t_f26f5,
+            t_a06d4e,
             T::fma(
-                t_2a38f,
+                t_bf986,
                 t_197ef,
                 T::fma(
-                    t_47485,
+                    t_11ff8,
                     t_c8116,
                     T::fma(
                         i4_xz,
-                        t_5220a,
+                        t_2a2d9,
                         T::fma(
                             i4_xy,
-                            t_02d90,
-                            T::fma(i4_xx, t_5d0ac, T::fma(s5, t_cae18, (-c5) * t_d0628)),
+                            t_ed568,
+                            T::fma(i4_xx, t_e9a72, T::fma(s5, t_c8100, (-c5) * t_93931)),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_714f7 = s6 * t_f0335;
-    let t_32b98 = t_4fce0 - t_6fc30;
-    let t_de111 = t_4fa6f * t_32b98;
+    let t_8b9ac = s6 * t_2f7bc;
+    let t_993cb = t_4fce0 - t_15d2d;
+    let t_6a531 = t_993cb * t_7a83c;
     let t_f3ca8 = i5_yy - i5_xx;
-    let t_d8c57 = T::fma(-k2, t_648be, T::fma(t_220d7, t_f3ca8, -t_76c66));
-    let t_80eb2 = t_9bea4 * t_d8c57;
-    let t_463b6 = T::fma(k2, t_eed68, T::fma(t_30ddf, t_f3ca8, t_e1abe));
-    let t_30c50 = t_463b6 * t_480ad;
-    let t_dfa97 = i5_zz * t_ce851;
-    let t_89ef9 = i5_yz * t_a545b;
-    let t_26441 = i5_xz * t_74dc6;
-    let t_58f0c = c6 * t_3d674;
+    let t_a1d6a = T::fma(-k2, t_c2b26, T::fma(t_220d7, t_f3ca8, -t_76c66));
+    let t_17596 = t_a1d6a * t_c1c5a;
+    let t_516b9 = T::fma(k2, t_eed68, T::fma(t_1336f, t_f3ca8, t_e1abe));
+    let t_dcbf1 = t_516b9 * t_8f21f;
+    let t_9e614 = i5_zz * t_3b7f1;
+    let t_1e1fc = i5_yz * t_c0f2d;
+    let t_a30b8 = i5_xz * t_d2f0c;
+    let t_81b36 = c6 * t_df074;
     let t_eb9b3 = i4_xx - i4_zz;
     let t_24736 = T::fma(-k2, t_3bfa5, T::fma(t_5ac7d, t_eb9b3, -t_07dcc));
     let t_bcbcd = i4_yz * t_b820a;
@@ -625,34 +1014,34 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
     let t_b3efb = i4_xy * t_eb9ea;
     let t_5cbf2 = i4_xz * t_5ac7d;
     let t_671e3 = T::fma(k2, t_5cbf2, T::fma(t_b820a, t_eb9b3, t_b3efb));
-    let t_20cce = T::fma(
+    let t_42873 = T::fma(
         z_s4,
-        T::fma(t_2774f, t_b820a, T::fma(t_47485, t_5ac7d, -t_f93ff - t_509e2)),
-        t_3492b + t_3e397,
+        T::fma(t_b820a, t_f26f5, T::fma(t_5ac7d, t_11ff8, -t_83af6 - t_6e21b)),
+        t_784a4 + t_9938c,
     );
-    let t_a22fd = T::fma(
-        t_20cce,
+    let t_e4ba9 = T::fma(
+        t_42873,
         t_379a8,
         T::fma(
-            t_2774f,
+            t_f26f5,
             t_671e3,
             T::fma(
-                t_2a38f,
+                t_bf986,
                 t_d88a2,
                 T::fma(
-                    t_47485,
+                    t_11ff8,
                     t_24736,
                     T::fma(
                         i4_yz,
-                        t_5220a,
+                        t_2a2d9,
                         T::fma(
                             i4_yy,
-                            t_02d90,
+                            t_ed568,
                             T::fma(
                                 i4_xy,
-                                t_5d0ac,
-                                -t_714f7 - t_de111 - t_80eb2 - t_30c50 - t_dfa97 - t_89ef9
-                                    - t_26441 - t_58f0c,
+                                t_e9a72,
+                                -t_8b9ac - t_6a531 - t_17596 - t_dcbf1 - t_9e614 - t_1e1fc
+                                    - t_a30b8 - t_81b36,
                             ),
                         ),
                     ),
@@ -660,73 +1049,71 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_76237 = T::fma(m6, t_66409, m_t * t_30a23);
-    let t_487c5 = T::fma(m6, t_30c60, m_t * t_4f4de);
-    let t_3c4c4 = T::fma(m5, t_fddd5, T::fma(-s6, t_487c5, c6 * t_76237));
-    let t_321e6 = T::fma(
+    let t_03f64 = T::fma(m6, t_dbf67, m_t * t_f45d2);
+    let t_62fbf = T::fma(m6, t_5b3fc, m_t * t_b6bb9);
+    let t_03de6 = T::fma(m5, t_94cd6, T::fma(-s6, t_62fbf, c6 * t_03f64));
+    let t_f9e4e = T::fma(
         m5,
-        t_950b7 - t_7f6f4,
-        T::fma(-m_t, t_3e8e5, (-m6) * T::fma(z_s6, t_25345, -t_950b7 + t_7f6f4)),
+        t_06efe - t_5c6ce,
+        T::fma(-m_t, t_d3be9, (-m6) * T::fma(z_s6, t_3cd1c, -t_06efe + t_5c6ce)),
     );
-    let t_6ebaa = T::fma(m4, t_20cce, T::fma(s5, t_321e6, (-c5) * t_3c4c4));
-    let t_a94a1 = -s4 * t_6ebaa;
-    let t_14c0f = T::fma(
+    let t_3dd27 = T::fma(m4, t_42873, T::fma(s5, t_f9e4e, (-c5) * t_03de6));
+    let t_3aa68 = -s4 * t_3dd27;
+    let t_17501 = T::fma(
         m4,
-        t_5ce55,
-        T::fma(-c6, t_487c5, T::fma(-m5, t_12877, (-s6) * t_76237)),
+        t_28d2d,
+        T::fma(-c6, t_62fbf, T::fma(-m5, t_3dc00, (-s6) * t_03f64)),
     );
-    let t_0493f = -c4 * t_14c0f;
-    let t_ecaa3 = t_a94a1 + t_0493f;
+    let t_c78b9 = -c4 * t_17501;
+    let t_02766 = t_3aa68 + t_c78b9;
     let t_a03e1 = qd3 * i3_xy;
     let t_fcca7 = i3_xz * t_6765f;
-    let t_28dcf = -t_a03e1 + t_fcca7;
     let t_425b6 = i3_zz - i3_yy;
     let t_b9c1d = i3_xz * t_4cfe0;
     let t_22949 = i3_yz * t_6765f;
-    let t_fbd60 = T::fma(k2, t_22949, T::fma(qd3, t_425b6, t_b9c1d));
     let t_4f791 = qd3 * i3_yz;
+    let t_1f066 = -k2 * t_4f791;
+    let t_c6d63 = t_425b6 * t_6765f;
     let t_587c0 = i3_xy * t_4cfe0;
-    let t_87368 = T::fma(t_425b6, t_6765f, T::fma(-k2, t_4f791, -t_587c0));
-    let t_ca2b1 = y_s3 * t_6765f;
+    let t_9d816 = qd1 * y_s3 * t_0128c;
     let t_7a59d = x_s3 * t_4cfe0;
-    let t_6e694 = -t_ca2b1 - t_7a59d;
-    let t_d4929 = T::fma(
-        -t_127b5,
-        t_6e694,
+    let t_5fea4 = T::fma(
+        -t_09742,
+        -t_9d816 - t_7a59d,
         T::fma(
             -x_s3,
-            t_5220a,
+            t_2a2d9,
             T::fma(
                 y_s3,
-                t_10d9b,
+                t_337c4,
                 T::fma(
                     a2,
-                    T::fma(k2, t_8eccc, t_f59f7 - t_026ca),
-                    qd3 * T::fma(y_s3, t_2774f, x_s3 * t_b1b1e),
+                    T::fma(k2, t_1d98d, t_f4435 - t_4d81d),
+                    qd3 * T::fma(y_s3, t_f26f5, x_s3 * t_8b1a6),
                 ),
             ),
         ),
     );
     let t_ced8d = y_s3 * m3;
-    let t_8a918 = T::fma(
-        t_d4929,
+    let t_06cb5 = T::fma(
+        t_5fea4,
         t_ced8d,
         T::fma(
-            t_127b5,
-            t_87368,
+            t_09742,
+            t_1f066 + t_c6d63 - t_587c0,
             T::fma(
-                t_2774f,
-                t_fbd60,
+                t_f26f5,
+                T::fma(k2, t_22949, T::fma(qd3, t_425b6, t_b9c1d)),
                 T::fma(
-                    t_b1b1e,
-                    t_28dcf,
+                    t_8b1a6,
+                    -t_a03e1 + t_fcca7,
                     T::fma(
                         i3_xy,
-                        t_5220a,
+                        t_2a2d9,
                         T::fma(
                             i3_xx,
-                            t_10d9b,
-                            T::fma(d4, t_ecaa3, T::fma(-s4, t_a22fd, c4 * t_d7f52)),
+                            t_337c4,
+                            T::fma(d4, t_02766, T::fma(-s4, t_e4ba9, c4 * t_11e9d)),
                         ),
                     ),
                 ),
@@ -734,44 +1121,43 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
         ),
     );
     let t_09d90 = i3_yz * t_4cfe0;
-    let t_0bbc3 = i3_yy + i4_zz;
-    let t_b6265 = -c5 * t_cae18;
-    let t_5aac5 = -s5 * t_d0628;
-    let t_652b0 = i4_xz * t_5d0ac;
-    let t_a3de3 = i4_yz * t_02d90;
+    let t_e4dc4 = -c5 * t_c8100;
+    let t_b8990 = -s5 * t_93931;
+    let t_6998d = i4_xz * t_e9a72;
+    let t_5f7f5 = i4_yz * t_ed568;
     let t_d381f = i4_yy - i4_xx;
     let t_828ed = T::fma(k2, t_da928, T::fma(t_eb9ea, t_d381f, t_cb5a4));
-    let t_777fb = t_47485 * t_828ed;
+    let t_9ffd6 = t_11ff8 * t_828ed;
     let t_1eb13 = T::fma(-k2, t_b3efb, T::fma(t_b820a, t_d381f, -t_5cbf2));
-    let t_ef8ec = t_2a38f * t_1eb13;
+    let t_9cba3 = t_bf986 * t_1eb13;
     let t_aeb58 = i3_xx - i3_zz;
-    let t_68128 = T::fma(-k2, t_b9c1d, T::fma(qd3, t_aeb58, -t_22949));
     let t_f5b8b = qd3 * i3_xz;
+    let t_be149 = k2 * t_f5b8b;
+    let t_f9bdf = t_aeb58 * t_4cfe0;
     let t_056a3 = i3_xy * t_6765f;
-    let t_23596 = T::fma(t_aeb58, t_4cfe0, T::fma(k2, t_f5b8b, t_056a3));
     let t_fc24e = x_s3 * m3;
-    let t_89e1e = T::fma(
-        -t_d4929,
+    let t_d14e6 = T::fma(
+        -t_5fea4,
         t_fc24e,
         T::fma(
-            t_127b5,
-            t_23596,
+            t_09742,
+            t_be149 + t_f9bdf + t_056a3,
             T::fma(
-                t_b1b1e,
-                t_68128,
+                t_8b1a6,
+                T::fma(-k2, t_b9c1d, T::fma(qd3, t_aeb58, -t_22949)),
                 T::fma(
                     i3_xy,
-                    t_10d9b,
+                    t_337c4,
                     T::fma(
                         -a3,
-                        t_ecaa3,
+                        t_02766,
                         T::fma(
-                            t_5220a,
-                            t_0bbc3,
+                            t_2a2d9,
+                            i3_yy + i4_zz,
                             T::fma(
-                                t_2774f,
+                                t_f26f5,
                                 t_a03e1 + t_bcbcd - t_35ece - t_09d90,
-                                t_b6265 + t_5aac5 + t_652b0 + t_a3de3 + t_777fb + t_ef8ec,
+                                t_e4dc4 + t_b8990 + t_6998d + t_5f7f5 + t_9ffd6 + t_9cba3,
                             ),
                         ),
                     ),
@@ -779,144 +1165,40 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_169bd = qdd3 * c4;
-    let t_22637 = t_df17e * t_6765f;
-    let t_158cd = t_a3986 + t_6cb7c + t_22637;
-    let t_c7069 = s4 * t_158cd;
-    let t_b1c35 = qd4 * t_b820a;
-    let t_e3cb1 = t_169bd + qdd5 + t_c7069 + t_b1c35;
-    let t_4ba31 = c6 * t_e3cb1;
-    let t_483c3 = qdd3 * s4;
-    let t_b9aad = c4 * t_158cd;
-    let t_46854 = qd4 * t_eb9ea;
-    let t_5e147 = -t_483c3 + t_b9aad + t_46854;
-    let t_5c13a = c5 * t_5e147;
-    let t_49bfe = -t_df17e * t_4cfe0;
-    let t_c5d09 = t_cc457 + t_e94b2 + qdd4 + t_49bfe;
-    let t_573cf = s5 * t_c5d09;
-    let t_999f9 = qd5 * t_30ddf;
-    let t_f79bf = -t_5c13a - t_573cf + t_999f9;
-    let t_15da7 = -s6 * t_f79bf;
-    let t_99d79 = -qd6 * t_aa6de;
-    let t_868ef = T::fma(t_9941a, t_aa6de, t_4ba31 + t_15da7 + t_99d79);
-    let t_1fea2 = qd3 * qd3;
-    let t_e1cf3 = t_6765f * t_0a3f3;
-    let t_9e814 = T::fma(-a3, t_1fea2, T::fma(-d4, qdd3, t_ae3f2 + t_0b7f9 + t_e1cf3));
-    let t_717e9 = c4 * t_9e814;
-    let t_5079c = qdd1 * a1;
-    let t_2cda1 = d4 * t_6765f;
-    let t_a5013 = a3 * t_4cfe0;
-    let t_de32d = t_cc457 + t_e94b2 + t_49bfe;
-    let t_506bd = T::fma(
-        -d4,
-        t_158cd,
-        T::fma(
-            a3,
-            t_de32d,
-            T::fma(
-                a2,
-                T::fma(-k2, t_261eb, -t_6916c),
-                T::fma(qd3, -t_2cda1 - t_a5013, -t_5079c),
-            ),
-        ),
-    );
-    let t_49fc0 = s4 * t_506bd;
-    let t_89451 = t_717e9 + t_49fc0;
-    let t_cc863 = a3 * qdd3;
-    let t_d9355 = -d4 * t_1fea2;
-    let t_8662a = -t_0a3f3 * t_4cfe0;
-    let t_98a33 = t_cc863 + t_d9355 + t_d0ed4 + t_b81c9 + t_8662a;
-    let t_d22c4 = T::fma(-s5, t_98a33, (-c5) * t_89451);
-    let t_ff265 = c6 * t_d22c4;
-    let t_22f93 = s4 * t_9e814;
-    let t_551e9 = c4 * t_506bd;
-    let t_beba2 = t_22f93 - t_551e9;
-    let t_d4a25 = s6 * t_beba2;
-    let t_78057 = t_4ba31 + t_15da7 + t_99d79;
-    let t_06a4b = s5 * t_5e147;
-    let t_cec82 = c5 * t_c5d09;
-    let t_5be0d = qd5 * t_220d7;
-    let t_ab5fb = qdd6 - t_06a4b + t_cec82 + t_5be0d;
-    let t_880a5 = -t_be492 + t_f081f;
-    let t_4264f = t_37643 - t_e85c3;
-    let t_a512a = T::fma(
-        -t_9941a,
-        t_4264f,
-        T::fma(
-            t_410ee,
-            t_880a5,
-            T::fma(
-                -y_ct,
-                t_ab5fb,
-                T::fma(z_ct, t_78057, T::fma(d7, t_868ef, t_ff265 + t_d4a25)),
-            ),
-        ),
-    );
-    let t_45079 = qd6 * t_410ee;
-    let t_1ce94 = s6 * t_e3cb1;
-    let t_b9782 = c6 * t_f79bf;
-    let t_9d942 = T::fma(t_410ee, t_9941a, -t_45079 - t_1ce94 - t_b9782);
-    let t_a5460 = c6 * t_beba2;
-    let t_7e050 = -s6 * t_d22c4;
-    let t_7d8ce = t_b9782 + t_1ce94 + t_45079;
-    let t_6e637 = -t_8b2f3 + t_482bf;
-    let t_f47ff = T::fma(
-        -t_aa6de,
-        t_880a5,
-        T::fma(
-            t_9941a,
-            t_6e637,
-            T::fma(
-                -z_ct,
-                t_7d8ce,
-                T::fma(x_ct, t_ab5fb, T::fma(d7, t_9d942, t_a5460 + t_7e050)),
-            ),
-        ),
-    );
-    let t_12d00 = T::fma(
-        i6_xx,
-        t_aa6de,
-        T::fma(i_t_xx, t_aa6de, t_9d5b0 + t_35c24 + t_275ae + t_2778d),
-    );
-    let t_08b27 = T::fma(
-        -i_t_yy,
-        t_410ee,
-        T::fma(-i6_yy, t_410ee, -t_dc16f - t_1e48e - t_19a59 - t_ecbef),
-    );
-    let t_5a45c = t_06a4b - t_cec82 - t_5be0d;
-    let t_3cc68 = T::fma(i5_xx, t_220d7, t_648be + t_76c66);
-    let t_e6884 = T::fma(i5_zz, t_1c454, t_77553 + t_05472);
-    let t_c8585 = T::fma(
+    let t_6f62a = t_e72db - t_cec82 - t_5be0d;
+    let t_5a1a0 = T::fma(i5_xx, t_220d7, t_c2b26 + t_76c66);
+    let t_62a38 = T::fma(i5_zz, t_1c454, t_77553 + t_7632a);
+    let t_cc294 = T::fma(
         -t_220d7,
-        t_e6884,
+        t_62a38,
         T::fma(
             t_1c454,
-            t_3cc68,
+            t_5a1a0,
             T::fma(
                 i5_yz,
-                t_e3cb1,
+                t_20331,
                 T::fma(
                     i5_yy,
-                    t_5a45c,
+                    t_6f62a,
                     T::fma(
                         i5_xy,
-                        t_f79bf,
+                        t_8936d,
                         T::fma(
-                            t_3d01b,
-                            t_7d8ce,
+                            t_0ff61,
+                            t_6b412,
                             T::fma(
-                                t_6b412,
-                                t_ab5fb,
+                                t_288a3,
+                                t_da661,
                                 T::fma(
-                                    t_da661,
-                                    t_78057,
+                                    t_6e9e6,
+                                    t_3d01b,
                                     T::fma(
-                                        t_aa6de,
-                                        t_08b27,
+                                        t_410ee,
+                                        t_f0c83,
                                         T::fma(
-                                            t_410ee,
-                                            t_12d00,
-                                            m_t * T::fma(-x_ct, t_f47ff, y_ct * t_a512a),
+                                            t_aa6de,
+                                            t_6a0ed,
+                                            m_t * T::fma(-x_ct, t_14153, y_ct * t_4bc82),
                                         ),
                                     ),
                                 ),
@@ -927,144 +1209,65 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_2fe44 = -c5 * t_c8585;
-    let t_b00f7 = -t_aa6de * t_aa6de - t_410ee * t_410ee;
-    let t_f97b7 = s5 * t_89451;
-    let t_6d725 = c5 * t_98a33;
-    let t_b76ef = T::fma(
-        -t_410ee,
-        t_6e637,
-        T::fma(
-            t_aa6de,
-            t_4264f,
-            T::fma(
-                -x_ct,
-                t_78057,
-                T::fma(y_ct, t_7d8ce, T::fma(d7, t_b00f7, -t_f97b7 + t_6d725)),
-            ),
-        ),
-    );
-    let t_f5fdb = i_t_zz * t_9941a;
-    let t_60aea = i6_zz * t_9941a;
-    let t_413b3 = T::fma(z_s6, t_9d942, t_a5460 + t_7e050);
-    let t_628f9 = T::fma(
-        -t_413b3,
-        t_335d7,
-        T::fma(
-            t_d902c,
-            t_7d8ce,
-            T::fma(
-                t_adf24,
-                t_ab5fb,
-                T::fma(
-                    t_51ddb,
-                    t_78057,
-                    T::fma(
-                        t_9941a,
-                        t_08b27,
-                        T::fma(
-                            t_410ee,
-                            t_3fe27 + t_57452 + t_290fe + t_ade38 + t_f5fdb + t_60aea,
-                            m_t * T::fma(y_ct, t_b76ef, t_c6546 * t_f47ff),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_30093 = c6 * t_628f9;
-    let t_bb8e6 = T::fma(z_s6, t_868ef, t_ff265 + t_d4a25);
-    let t_bc9be = T::fma(
-        t_bb8e6,
-        t_335d7,
-        T::fma(
-            t_51ddb,
-            t_7d8ce,
-            T::fma(
-                t_f3d40,
-                t_ab5fb,
-                T::fma(
-                    t_e32c6,
-                    t_78057,
-                    T::fma(
-                        t_aa6de,
-                        -t_57452 - t_ade38 - t_f5fdb - t_3fe27 - t_60aea - t_290fe,
-                        T::fma(
-                            t_9941a,
-                            t_12d00,
-                            m_t * T::fma(-x_ct, t_b76ef, t_c95d4 * t_a512a),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_f180f = -s6 * t_bc9be;
-    let t_f7344 = T::fma(i5_yy, t_30ddf, t_eed68 + t_e1abe);
-    let t_6a2ae = T::fma(
+    let t_1dd5b = -c5 * t_cc294;
+    let t_86aba = T::fma(i5_yy, t_1336f, t_eed68 + t_e1abe);
+    let t_a5885 = T::fma(
         -t_1c454,
-        t_f7344,
+        t_86aba,
         T::fma(
-            t_30ddf,
-            t_e6884,
+            t_1336f,
+            t_62a38,
             T::fma(
                 i5_xz,
-                t_e3cb1,
-                T::fma(i5_xy, t_5a45c, T::fma(i5_xx, t_f79bf, t_30093 + t_f180f)),
+                t_20331,
+                T::fma(i5_xy, t_6f62a, T::fma(i5_xx, t_8936d, t_23889 + t_0d33d)),
             ),
         ),
     );
-    let t_de891 = -s5 * t_6a2ae;
-    let t_7cbe8 = -t_169bd - t_c7069 - t_b1c35;
+    let t_a3f7e = -s5 * t_a5885;
+    let t_17edd = -t_169bd - t_8d79e - t_b1c35;
     let t_8b192 = T::fma(i4_yy, t_eb9ea, t_da928 + t_cb5a4);
     let t_3ea91 = T::fma(i4_xx, t_b820a, t_b3efb + t_5cbf2);
-    let t_541ff = T::fma(m6, t_bb8e6, m_t * t_a512a);
-    let t_11385 = c6 * t_541ff;
-    let t_b15d5 = T::fma(m6, t_413b3, m_t * t_f47ff);
-    let t_2499e = -s6 * t_b15d5;
-    let t_c6b47 = m5 * t_d22c4;
-    let t_4304b = t_11385 + t_2499e + t_c6b47;
-    let t_6f987 = -c5 * t_4304b;
-    let t_8eca0 = t_f97b7 - t_6d725;
-    let t_7dc15 = T::fma(
+    let t_f80bc = T::fma(m5, t_e370a, t_20e6e + t_a4229);
+    let t_a395e = -c5 * t_f80bc;
+    let t_3511c = t_0435a - t_6d725;
+    let t_bf420 = T::fma(
         m5,
-        t_8eca0,
-        T::fma(-m_t, t_b76ef, (-m6) * T::fma(z_s6, t_b00f7, -t_f97b7 + t_6d725)),
+        t_3511c,
+        T::fma(-m_t, t_f82ef, (-m6) * T::fma(z_s6, t_b00f7, -t_0435a + t_6d725)),
     );
-    let t_cb828 = s5 * t_7dc15;
-    let t_9bf1c = T::fma(
+    let t_faa03 = s5 * t_bf420;
+    let t_f7a48 = T::fma(
         z_s4,
-        T::fma(t_b820a, t_5ac7d, -t_169bd - t_c7069 - t_b1c35),
-        t_717e9 + t_49fc0,
+        T::fma(t_5ac7d, t_b820a, -t_169bd - t_8d79e - t_b1c35),
+        t_4f2dd + t_332b3,
     );
-    let t_94e66 = T::fma(m4, t_9bf1c, t_6f987 + t_cb828);
-    let t_c8e49 = s4 * t_94e66;
-    let t_94186 = s6 * t_541ff;
-    let t_ce128 = c6 * t_b15d5;
-    let t_72f6e = T::fma(
+    let t_ff00f = T::fma(m4, t_f7a48, t_a395e + t_faa03);
+    let t_a4d8b = s4 * t_ff00f;
+    let t_c7629 = T::fma(
         z_s4,
-        T::fma(t_5ac7d, t_eb9ea, t_483c3 - t_46854 - t_b9aad),
-        t_551e9 - t_22f93,
+        T::fma(t_5ac7d, t_eb9ea, t_483c3 - t_46854 - t_40978),
+        t_9663c - t_38f52,
     );
-    let t_a53e3 = T::fma(m4, t_72f6e, T::fma(-m5, t_beba2, -t_94186 - t_ce128));
-    let t_7a81d = c4 * t_a53e3;
-    let t_2f734 = -t_c8e49 - t_7a81d;
+    let t_19b57 = T::fma(m4, t_c7629, T::fma(-m5, t_a7ed5, -t_732a3 - t_09dec));
+    let t_72b38 = c4 * t_19b57;
+    let t_ccafe = -t_a4d8b - t_72b38;
     let t_29233 = T::fma(i3_zz, qd3, t_b9c1d + t_22949);
-    let t_d1c17 = T::fma(
+    let t_1118b = T::fma(
         -x_s3,
         t_de32d,
         T::fma(
             y_s3,
-            t_158cd,
+            t_1dfc7,
             T::fma(
                 a2,
                 T::fma(k2, t_261eb, t_6916c),
-                T::fma(qd3, t_ca2b1 + t_7a59d, t_5079c),
+                T::fma(qd3, t_9d816 + t_7a59d, t_5079c),
             ),
         ),
     );
-    let t_53162 = T::fma(
-        -t_d1c17,
+    let t_5bc73 = T::fma(
+        -t_1118b,
         t_fc24e,
         T::fma(
             -t_29233,
@@ -1077,10 +1280,10 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                     t_de32d,
                     T::fma(
                         i3_xy,
-                        t_158cd,
+                        t_1dfc7,
                         T::fma(
                             -a3,
-                            t_2f734,
+                            t_ccafe,
                             T::fma(
                                 -t_eb9ea,
                                 t_3ea91,
@@ -1092,11 +1295,11 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                                         t_c5d09,
                                         T::fma(
                                             i4_yz,
-                                            t_7cbe8,
+                                            t_17edd,
                                             T::fma(
                                                 i4_xz,
-                                                t_5e147,
-                                                T::fma(i3_yz, qdd3, t_2fe44 + t_de891),
+                                                t_2df2a,
+                                                T::fma(i3_yz, qdd3, t_1dd5b + t_a3f7e),
                                             ),
                                         ),
                                     ),
@@ -1108,12 +1311,12 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_6bf3d = t_e003f * t_53162;
-    let t_0348b = -c5 * t_6a2ae;
-    let t_2b089 = s5 * t_c8585;
+    let t_4e38f = t_e003f * t_5bc73;
+    let t_2bd45 = -c5 * t_a5885;
+    let t_32ee5 = s5 * t_cc294;
     let t_586a0 = T::fma(i4_zz, t_5ac7d, t_3bfa5 + t_07dcc);
-    let t_ae447 = T::fma(
-        -t_72f6e,
+    let t_bb386 = T::fma(
+        -t_c7629,
         t_379a8,
         T::fma(
             -t_5ac7d,
@@ -1124,16 +1327,14 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                 T::fma(
                     i4_xz,
                     t_c5d09,
-                    T::fma(i4_xy, t_7cbe8, T::fma(i4_xx, t_5e147, t_0348b + t_2b089)),
+                    T::fma(i4_xy, t_17edd, T::fma(i4_xx, t_2df2a, t_2bd45 + t_32ee5)),
                 ),
             ),
         ),
     );
-    let t_0771e = c4 * t_ae447;
-    let t_106ff = s6 * t_628f9;
-    let t_fad94 = c6 * t_bc9be;
-    let t_91594 = T::fma(
-        t_9bf1c,
+    let t_a5dd9 = c4 * t_bb386;
+    let t_15ba0 = T::fma(
+        t_f7a48,
         t_379a8,
         T::fma(
             -t_b820a,
@@ -1146,23 +1347,23 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                     t_c5d09,
                     T::fma(
                         i4_yy,
-                        t_7cbe8,
+                        t_17edd,
                         T::fma(
                             i4_xy,
-                            t_5e147,
+                            t_2df2a,
                             T::fma(
                                 -i5_xz,
-                                t_f79bf,
+                                t_8936d,
                                 T::fma(
                                     -i5_yz,
-                                    t_5a45c,
+                                    t_6f62a,
                                     T::fma(
                                         -i5_zz,
-                                        t_e3cb1,
+                                        t_20331,
                                         T::fma(
                                             -t_220d7,
-                                            t_f7344,
-                                            T::fma(t_30ddf, t_3cc68, -t_106ff - t_fad94),
+                                            t_86aba,
+                                            T::fma(t_1336f, t_5a1a0, -t_3c4a5 - t_d9f32),
                                         ),
                                     ),
                                 ),
@@ -1173,9 +1374,9 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_b5c88 = -s4 * t_91594;
-    let t_e9a00 = T::fma(
-        t_d1c17,
+    let t_93359 = -s4 * t_15ba0;
+    let t_b0128 = T::fma(
+        t_1118b,
         t_ced8d,
         T::fma(
             -qd3,
@@ -1188,35 +1389,33 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                     t_de32d,
                     T::fma(
                         i3_xx,
-                        t_158cd,
-                        T::fma(d4, t_2f734, T::fma(i3_xz, qdd3, t_0771e + t_b5c88)),
+                        t_1dfc7,
+                        T::fma(d4, t_ccafe, T::fma(i3_xz, qdd3, t_a5dd9 + t_93359)),
                     ),
                 ),
             ),
         ),
     );
-    let t_9eae2 = t_2aa3b * t_e9a00;
-    let t_b100f = t_6bf3d + t_9eae2;
+    let t_836ca = t_2aa3b * t_b0128;
     let t_72dc1 = c2 * i2_xz;
     let t_73274 = s2 * i2_yz;
     let t_5bd0e = qd2 * i2_yz;
     let t_c0e9a = c2 * i2_xy;
     let t_5c68e = y_s2 * s2;
     let t_5bf99 = x_s2 * c2;
-    let t_bc7bb = m2
+    let t_a408b = m2
         * T::fma(
             -(t_5c68e - t_5bf99),
-            t_ad5d4,
+            t_2a9b4,
             T::fma(
                 -x_s2,
-                t_8f9bd,
-                T::fma(y_s2, t_c4e3a, qd2 * T::fma(y_s2, t_d0fc2, x_s2 * t_e8ab2)),
+                t_34b46,
+                T::fma(y_s2, t_610a5, qd2 * T::fma(y_s2, t_33a37, x_s2 * t_32e8a)),
             ),
         );
-    let t_7bb05 = t_e003f * t_e9a00;
-    let t_62187 = -t_2aa3b * t_53162;
-    let t_7104b = t_7bb05 + t_62187;
-    let t_b83a3 = m3 * t_d4929;
+    let t_93915 = t_e003f * t_b0128;
+    let t_943d7 = -t_2aa3b * t_5bc73;
+    let t_2973e = m3 * t_5fea4;
     let t_75632 = i2_xx - i2_zz;
     let t_a443e = qd2 * i2_xz;
     let t_3cf95 = s2 * i2_xy;
@@ -1227,11 +1426,11 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             t_5bf99 - t_5c68e,
             T::fma(-x_s2, t_aa6c3, T::fma(y_s2, t_4ea92, t_5079c)),
         );
-    let t_1ff60 = T::fma(
+    let t_03b0c = T::fma(
         a1,
-        t_a94a1 + t_0493f + t_b83a3 + t_bc7bb,
+        t_3aa68 + t_c78b9 + t_2973e + t_a408b,
         T::fma(
-            -lane2,
+            -lane1,
             T::fma(
                 c2,
                 T::fma(
@@ -1245,14 +1444,14 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                             T::fma(qd1, T::fma(i2_xx, c2, -t_3cf95), t_a443e),
                             T::fma(
                                 -a2,
-                                T::fma(m3, t_d1c17, -t_c8e49 - t_7a81d),
+                                T::fma(m3, t_1118b, -t_a4d8b - t_72b38),
                                 T::fma(
                                     i2_yz,
                                     qdd2,
                                     T::fma(
                                         i2_yy,
                                         t_aa6c3,
-                                        T::fma(i2_xy, t_4ea92, t_6bf3d + t_9eae2),
+                                        T::fma(i2_xy, t_4ea92, t_4e38f + t_836ca),
                                     ),
                                 ),
                             ),
@@ -1275,7 +1474,7 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                                     T::fma(
                                         i2_xy,
                                         t_aa6c3,
-                                        T::fma(i2_xx, t_4ea92, t_7bb05 + t_62187),
+                                        T::fma(i2_xx, t_4ea92, t_93915 + t_943d7),
                                     ),
                                 ),
                             ),
@@ -1286,32 +1485,32 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                 -s2,
                 T::fma(
                     -x_s2,
-                    t_bc7bb,
+                    t_a408b,
                     T::fma(
-                        lane3,
+                        lane2,
                         T::fma(qd1, T::fma(c2, t_75632, -t_3cf95), k2 * t_a443e),
                         T::fma(
-                            t_e8ab2,
+                            t_32e8a,
                             T::fma(qd2, t_75632, qd1 * T::fma(-k2, t_72dc1, t_73274)),
                             T::fma(
                                 i2_yy,
-                                t_8f9bd,
+                                t_34b46,
                                 T::fma(
                                     i2_xy,
-                                    t_c4e3a,
+                                    t_610a5,
                                     T::fma(
                                         -a2,
-                                        t_a94a1 + t_0493f + t_b83a3,
+                                        t_3aa68 + t_c78b9 + t_2973e,
                                         T::fma(
-                                            lane4,
-                                            t_7104b,
+                                            lane3,
+                                            t_93915 + t_943d7,
                                             T::fma(
                                                 t_2aa3b,
-                                                t_8a918,
+                                                t_06cb5,
                                                 T::fma(
                                                     t_e003f,
-                                                    t_89e1e,
-                                                    T::fma(-i2_yz, t_01dce, t_cb6e7) * t_d0fc2,
+                                                    t_d14e6,
+                                                    T::fma(-i2_yz, t_01dce, t_cb6e7) * t_33a37,
                                                 ),
                                             ),
                                         ),
@@ -1324,16 +1523,16 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                 c2
                     * T::fma(
                         y_s2,
-                        t_bc7bb,
+                        t_a408b,
                         T::fma(
-                            lane3,
+                            lane2,
                             T::fma(
                                 qd1,
                                 T::fma(s2, i2_yy - i2_zz, -t_c0e9a),
                                 (-k2) * t_5bd0e,
                             ),
                             T::fma(
-                                t_d0fc2,
+                                t_33a37,
                                 T::fma(
                                     qd2,
                                     i2_zz - i2_yy,
@@ -1341,20 +1540,20 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                                 ),
                                 T::fma(
                                     i2_xy,
-                                    t_8f9bd,
+                                    t_34b46,
                                     T::fma(
                                         i2_xx,
-                                        t_c4e3a,
+                                        t_610a5,
                                         T::fma(
-                                            -lane4,
-                                            t_b100f,
+                                            -lane3,
+                                            t_4e38f + t_836ca,
                                             T::fma(
                                                 -t_2aa3b,
-                                                t_89e1e,
+                                                t_d14e6,
                                                 T::fma(
                                                     t_e003f,
-                                                    t_8a918,
-                                                    T::fma(-i2_xz, t_81827, -t_cb6e7) * t_e8ab2,
+                                                    t_06cb5,
+                                                    T::fma(-i2_xz, t_81827, -t_cb6e7) * t_32e8a,
                                                 ),
                                             ),
                                         ),
@@ -1366,148 +1565,137 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    // ∂τ1/∂q1: tangents of the Newton–Euler recursion, four directions per SIMD register · value #88201fb9
-    let dtau_dq_1 = t_1ff60.lane(0);
     // ∂τ1/∂q2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #affc6b3d
-    let dtau_dq_2 = t_1ff60.lane(1);
-    let t_0f12e = lane0 * t_4cfe0;
-    let t_4163f = lane3 - t_0f12e;
-    let t_4f6b3 = c5 * t_4163f;
-    let t_02483 = lane0 * t_6765f;
-    let t_07137 = T::fma(lane2, t_eb9ea, T::fma(c4, t_02483, (-lane1) * s4));
-    let t_22b6e = s5 * t_07137;
-    let t_71cc3 = t_4f6b3 - t_22b6e;
-    let t_72bbd = c4 * lane1;
-    let t_524d8 = s4 * t_02483;
+    let dtau_dq_2 = t_03b0c.lane(0);
+    // ∂τ1/∂q3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #c7406fde
+    let dtau_dq_3 = t_03b0c.lane(1);
+    let t_cc688 = c5 * lane2;
+    let t_54467 = s4 * lane0;
+    let t_04af0 = T::fma(lane1, t_eb9ea, -t_54467);
+    let t_9be0f = s5 * t_04af0;
+    let t_f81a7 = t_cc688 + t_4e279 - t_9be0f;
+    let t_48665 = c4 * lane0;
+    let t_f5f2a = lane1 * t_b820a;
+    let t_9ddf3 = t_48665 + t_f5f2a;
+    let t_1f104 = T::fma(-c5, t_04af0, T::fma(-lane2, s5, t_a0316));
+    let t_79f32 = T::fma(-s6, t_1f104, c6 * t_9ddf3);
+    let t_0026c = qd6 * t_79f32;
+    let t_8ad97 = t_6765f * t_54467;
+    let t_083d4 = lane1 * (-t_483c3 + t_40978);
+    let t_42c03 = qd4 * t_04af0;
     let t_ab377 = lane2 * t_b820a;
-    let t_17225 = t_72bbd + t_524d8 + t_ab377;
-    let t_93150 = T::fma(-s5, t_4163f, (-c5) * t_07137);
-    let t_b493f = T::fma(-s6, t_93150, c6 * t_17225);
-    let t_84375 = qd6 * t_b493f;
-    let t_2344c = lane0 * t_de32d;
-    let t_85a5e = lane1 * t_6765f;
-    let t_b8b67 = t_2344c + t_85a5e;
-    let t_79d1c = s4 * t_b8b67;
-    let t_08ffe = lane2 * (-t_483c3 + t_b9aad);
-    let t_2ffc5 = qd4 * t_07137;
-    let t_7f9df = lane3 * t_b820a;
-    let t_ce9c4 = t_79d1c + t_08ffe + t_2ffc5 + t_7f9df;
-    let t_bb08b = s6 * t_ce9c4;
-    let t_33f19 = c4 * t_b8b67;
-    let t_c7935 = lane2 * (-t_169bd - t_c7069);
-    let t_b9bee = -t_72bbd - t_524d8 - t_ab377;
-    let t_b4008 = qd4 * t_b9bee;
-    let t_7d416 = lane3 * t_eb9ea;
-    let t_13226 = t_33f19 + t_c7935 + t_b4008 + t_7d416;
-    let t_8565f = lane0 * (-t_6cb7c - t_a3986 - t_22637);
-    let t_52f16 = lane1 * t_4cfe0;
-    let t_7fe9c = t_8565f - t_52f16;
-    let t_7ad44 = -t_4f6b3 + t_22b6e;
-    let t_5754b = T::fma(qd5, t_7ad44, T::fma(-s5, t_7fe9c, (-c5) * t_13226));
-    let t_a8a57 = c6 * t_5754b;
-    let t_e020d = T::fma(
-        t_9941a,
-        t_b493f,
-        T::fma(t_410ee, t_71cc3, -t_84375 - t_bb08b - t_a8a57),
+    let t_f9011 = t_8ad97 + t_083d4 + t_42c03 + t_ab377;
+    let t_f7aad = s6 * t_f9011;
+    let t_76181 = t_6765f * t_48665;
+    let t_821eb = lane1 * (-t_169bd - t_8d79e);
+    let t_9b31b = -t_48665 - t_f5f2a;
+    let t_81d4d = qd4 * t_9b31b;
+    let t_7bbf7 = T::fma(lane2, t_eb9ea, t_76181 + t_821eb + t_81d4d);
+    let t_0f12e = lane0 * t_4cfe0;
+    let t_8207e = -t_cc688 + t_9be0f - t_4e279;
+    let t_0b29d = T::fma(
+        qd5,
+        t_8207e,
+        T::fma(lane5, t_e72db - t_cec82, T::fma(s5, t_0f12e, (-c5) * t_7bbf7)),
     );
-    let t_974ad = qd3 * lane1;
-    let t_2cdca = t_2cda1 + t_a5013;
-    let t_e52a3 = T::fma(
-        t_2cdca,
-        t_02483,
-        T::fma(lane0, t_d0ed4 + t_b81c9 + t_8662a, (-k2 * a3) * t_974ad),
+    let t_f0abc = c6 * t_0b29d;
+    let t_08b1f = T::fma(
+        t_603b5,
+        t_79f32,
+        T::fma(t_410ee, t_f81a7, -t_0026c - t_f7aad - t_f0abc),
     );
-    let t_1ae1c = s4 * t_e52a3;
-    let t_30160 = lane2 * t_89451;
     let t_7ddc4 = qd3 * lane0;
-    let t_789d8 = T::fma(
-        d4,
-        T::fma(-k2, t_85a5e, -t_2344c),
-        T::fma(a3, T::fma(-k2, t_52f16, t_8565f), t_0a3f3 * t_7ddc4),
-    );
-    let t_c3894 = c4 * t_789d8;
-    let t_19648 = t_1ae1c + t_30160 - t_c3894;
-    let t_cdc6c = c6 * t_19648;
-    let t_04e12 = c4 * t_e52a3;
-    let t_a15e5 = s4 * t_789d8;
-    let t_e6540 = lane2 * (t_551e9 - t_22f93);
-    let t_ebc5b = t_04e12 + t_a15e5 + t_e6540;
-    let t_a1e65 = -k2 * d4 * t_974ad;
-    let t_2a0c3 = lane0 * (-t_e1cf3 - t_0b7f9 - t_ae3f2);
-    let t_24ace = -t_2cdca * t_0f12e;
-    let t_11ff1 = t_a1e65 + t_2a0c3 + t_24ace;
-    let t_39593 = T::fma(-s5, t_11ff1, (-c5) * t_ebc5b);
-    let t_796ed = -s6 * t_39593;
-    let t_2ad1f = s5 * t_13226;
-    let t_e2425 = c5 * t_7fe9c;
-    let t_3f7c9 = qd5 * t_93150;
-    let t_5d7a4 = -t_2ad1f + t_e2425 + t_3f7c9;
-    let t_c3d76 = t_a8a57 + t_bb08b + t_84375;
-    let t_7ba89 = T::fma(s6, t_17225, c6 * t_93150);
-    let t_a6539 = T::fma(
-        -t_7e7e5,
-        t_71cc3,
+    let t_5e400 = a3 * t_7ddc4;
+    let t_ab1e3 = s4 * t_5e400;
+    let t_10776 = lane1 * t_d3c72;
+    let t_013a3 = T::fma(-k2, t_2cda1, (-k2) * t_a5013);
+    let t_8c050 = t_48665 * t_013a3;
+    let t_30f46 = T::fma(-k2, t_ab1e3, t_10776 - t_8c050);
+    let t_82319 = c6 * t_30f46;
+    let t_ae296 = d4 * t_7ddc4;
+    let t_a284b = -k2 * c4 * t_5e400;
+    let t_a58cf = t_013a3 * t_54467;
+    let t_d959a = lane1 * (t_9663c - t_38f52);
+    let t_56e10 = t_a284b + t_a58cf + t_d959a;
+    let t_9e9b9 = T::fma(lane5, t_3511c, T::fma(-c5, t_56e10, k2 * s5 * t_ae296));
+    let t_907f5 = -s6 * t_9e9b9;
+    let t_06be2 = s5 * t_7bbf7;
+    let t_cd76a = lane5 * (t_30ea3 + t_02f17);
+    let t_e387e = qd5 * t_1f104;
+    let t_cd45e = c5 * t_0f12e;
+    let t_b8c04 = -t_06be2 + t_cd76a + t_e387e - t_cd45e;
+    let t_8ac92 = t_f0abc + t_f7aad + t_0026c;
+    let t_eb7a9 = T::fma(s6, t_9ddf3, c6 * t_1f104);
+    let t_fbcd2 = T::fma(
+        -t_bde65,
+        t_f81a7,
         T::fma(
-            -t_1d881,
-            t_b493f,
+            -t_aab9d,
+            t_79f32,
             T::fma(
                 -t_97864,
-                t_7ba89,
+                t_eb7a9,
                 T::fma(
                     -z_ct,
-                    t_c3d76,
-                    T::fma(x_ct, t_5d7a4, T::fma(d7, t_e020d, t_cdc6c + t_796ed)),
+                    t_8ac92,
+                    T::fma(x_ct, t_b8c04, T::fma(d7, t_08b1f, t_82319 + t_907f5)),
                 ),
             ),
         ),
     );
-    let t_ae7b8 = T::fma(-k2 * t_aa6de, t_7ba89, (-k2 * t_410ee) * t_b493f);
-    let t_a4534 = s5 * t_ebc5b;
-    let t_c7727 = c5 * t_11ff1;
-    let t_a97f4 = c6 * t_ce9c4;
-    let t_240ce = -s6 * t_5754b;
-    let t_37fe6 = -qd6 * t_7ba89;
-    let t_64266 = t_a97f4 + t_240ce + t_37fe6;
-    let t_ef988 = T::fma(
+    let t_f086b = t_7ddc4 * d4 * c5;
+    let t_b8123 = -k2 * t_f086b;
+    let t_9f638 = T::fma(-k2 * t_aa6de, t_eb7a9, (-k2 * t_410ee) * t_79f32);
+    let t_56c81 = s5 * t_56e10;
+    let t_8c2a6 = lane5 * t_e370a;
+    let t_aa9f5 = c6 * t_f9011;
+    let t_54998 = -s6 * t_0b29d;
+    let t_56d3b = -qd6 * t_eb7a9;
+    let t_336c5 = t_aa9f5 + t_54998 + t_56d3b;
+    let t_97a97 = T::fma(
         -t_433b1,
-        t_71cc3,
+        t_f81a7,
         T::fma(
-            -t_cd474,
-            t_b493f,
+            -t_10287,
+            t_79f32,
             T::fma(
-                -t_e0261,
-                t_7ba89,
+                -t_6fec8,
+                t_eb7a9,
                 T::fma(
                     -x_ct,
-                    t_64266,
-                    T::fma(y_ct, t_c3d76, T::fma(d7, t_ae7b8, -t_a4534 + t_c7727)),
+                    t_336c5,
+                    T::fma(
+                        y_ct,
+                        t_8ac92,
+                        T::fma(d7, t_9f638, t_b8123 - t_56c81 + t_8c2a6),
+                    ),
                 ),
             ),
         ),
     );
-    let t_5c8da = T::fma(z_s6, t_e020d, t_cdc6c + t_796ed);
-    let t_bb623 = T::fma(
-        -t_5c8da,
+    let t_cd3ca = T::fma(z_s6, t_08b1f, t_82319 + t_907f5);
+    let t_c49dd = T::fma(
+        -t_cd3ca,
         t_335d7,
         T::fma(
-            t_70add,
-            t_71cc3,
+            t_a492a,
+            t_f81a7,
             T::fma(
                 t_adf24,
-                t_5d7a4,
+                t_b8c04,
                 T::fma(
                     t_51ddb,
-                    t_64266,
+                    t_336c5,
                     T::fma(
-                        t_d1f42,
-                        t_7ba89,
+                        t_55464,
+                        t_eb7a9,
                         T::fma(
                             t_d902c,
-                            t_c3d76,
+                            t_8ac92,
                             T::fma(
-                                t_e3c49,
-                                t_b493f,
-                                m_t * T::fma(y_ct, t_ef988, t_c6546 * t_a6539),
+                                t_8dee5,
+                                t_79f32,
+                                m_t * T::fma(y_ct, t_97a97, t_c6546 * t_fbcd2),
                             ),
                         ),
                     ),
@@ -1515,53 +1703,53 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_2109e = T::fma(
-        t_9941a,
-        t_7ba89,
-        T::fma(t_aa6de, t_71cc3, t_a97f4 + t_240ce + t_37fe6),
+    let t_b2aa5 = T::fma(
+        t_603b5,
+        t_eb7a9,
+        T::fma(t_aa6de, t_f81a7, t_aa9f5 + t_54998 + t_56d3b),
     );
-    let t_39b1d = c6 * t_39593;
-    let t_d1a8b = s6 * t_19648;
-    let t_efb8c = T::fma(
-        -t_bdbc3,
-        t_71cc3,
+    let t_48e6b = c6 * t_9e9b9;
+    let t_61291 = s6 * t_30f46;
+    let t_7d3ff = T::fma(
+        -t_c7e1c,
+        t_f81a7,
         T::fma(
             -t_6e3c1,
-            t_b493f,
+            t_79f32,
             T::fma(
-                -t_52702,
-                t_7ba89,
+                -t_34f1a,
+                t_eb7a9,
                 T::fma(
                     -y_ct,
-                    t_5d7a4,
-                    T::fma(z_ct, t_64266, T::fma(d7, t_2109e, t_39b1d + t_d1a8b)),
+                    t_b8c04,
+                    T::fma(z_ct, t_336c5, T::fma(d7, t_b2aa5, t_48e6b + t_61291)),
                 ),
             ),
         ),
     );
-    let t_d6aa4 = T::fma(z_s6, t_2109e, t_39b1d + t_d1a8b);
-    let t_7ed0c = T::fma(
-        t_d6aa4,
+    let t_90001 = T::fma(z_s6, t_b2aa5, t_48e6b + t_61291);
+    let t_44182 = T::fma(
+        t_90001,
         t_335d7,
         T::fma(
-            t_cb4c4,
-            t_71cc3,
+            t_e18d0,
+            t_f81a7,
             T::fma(
                 t_f3d40,
-                t_5d7a4,
+                t_b8c04,
                 T::fma(
                     t_e32c6,
-                    t_64266,
+                    t_336c5,
                     T::fma(
-                        t_2f20e,
-                        t_7ba89,
+                        t_dd9d2,
+                        t_eb7a9,
                         T::fma(
                             t_51ddb,
-                            t_c3d76,
+                            t_8ac92,
                             T::fma(
-                                t_34c8b,
-                                t_b493f,
-                                m_t * T::fma(-x_ct, t_ef988, t_c95d4 * t_efb8c),
+                                t_246ad,
+                                t_79f32,
+                                m_t * T::fma(-x_ct, t_97a97, t_c95d4 * t_7d3ff),
                             ),
                         ),
                     ),
@@ -1569,64 +1757,64 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_f6004 = t_2ad1f - t_e2425 - t_3f7c9;
-    let t_fa76e = T::fma(
-        t_34b5a,
-        t_17225,
+    let t_d53e6 = t_06be2 + t_cd45e - t_cd76a - t_e387e;
+    let t_5ac1e = T::fma(
+        t_0c3d8,
+        t_9ddf3,
         T::fma(
-            t_9425c,
-            t_7ad44,
+            t_720b5,
+            t_8207e,
             T::fma(
-                t_6250e,
-                t_93150,
+                t_a148b,
+                t_1f104,
                 T::fma(
                     i5_xz,
-                    t_ce9c4,
+                    t_f9011,
                     T::fma(
                         i5_xy,
-                        t_f6004,
-                        T::fma(i5_xx, t_5754b, T::fma(-s6, t_7ed0c, c6 * t_bb623)),
+                        t_d53e6,
+                        T::fma(i5_xx, t_0b29d, T::fma(-s6, t_44182, c6 * t_c49dd)),
                     ),
                 ),
             ),
         ),
     );
-    let t_1a7e4 = y_ct * t_efb8c;
-    let t_33baf = x_ct * t_a6539;
-    let t_7309d = T::fma(
-        t_58eb5,
-        t_17225,
+    let t_13837 = y_ct * t_7d3ff;
+    let t_11031 = x_ct * t_fbcd2;
+    let t_4b9fc = T::fma(
+        t_3fe32,
+        t_9ddf3,
         T::fma(
-            t_8d534,
-            t_7ad44,
+            t_f89cb,
+            t_8207e,
             T::fma(
-                t_d2224,
-                t_93150,
+                t_67e01,
+                t_1f104,
                 T::fma(
                     i5_yz,
-                    t_ce9c4,
+                    t_f9011,
                     T::fma(
                         i5_yy,
-                        t_f6004,
+                        t_d53e6,
                         T::fma(
                             i5_xy,
-                            t_5754b,
+                            t_0b29d,
                             T::fma(
                                 t_b91cb,
-                                t_71cc3,
+                                t_f81a7,
                                 T::fma(
                                     t_6b412,
-                                    t_5d7a4,
+                                    t_b8c04,
                                     T::fma(
                                         t_da661,
-                                        t_64266,
+                                        t_336c5,
                                         T::fma(
-                                            t_f07e7,
-                                            t_7ba89,
+                                            t_2ee3c,
+                                            t_eb7a9,
                                             T::fma(
                                                 t_3d01b,
-                                                t_c3d76,
-                                                T::fma(t_2154c, t_b493f, m_t * (t_1a7e4 - t_33baf)),
+                                                t_8ac92,
+                                                T::fma(t_22ed6, t_79f32, m_t * (t_13837 - t_11031)),
                                             ),
                                         ),
                                     ),
@@ -1638,81 +1826,81 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_680a1 = -t_79d1c - t_08ffe - t_2ffc5 - t_7f9df;
-    let t_40603 = T::fma(
+    let t_553ce = -t_8ad97 - t_083d4 - t_42c03 - t_ab377;
+    let t_4ddac = T::fma(
         z_s4,
-        T::fma(
-            t_eb9ea,
-            t_4163f,
-            T::fma(t_5ac7d, t_b9bee, -t_7d416 - t_b4008 - t_c7935 - t_33f19),
-        ),
-        t_c3894 - t_1ae1c - t_30160,
+        T::fma(t_5ac7d, t_9b31b, -t_81d4d - t_821eb - t_76181),
+        T::fma(k2, t_ab1e3, t_8c050 - t_10776),
     );
-    let t_f4eff = T::fma(
-        -t_40603,
+    let t_9395c = T::fma(
+        -t_4ddac,
         t_379a8,
         T::fma(
-            t_a06d4,
-            t_4163f,
+            lane2,
+            t_a06d4e,
             T::fma(
                 t_197ef,
-                t_b9bee,
+                t_9b31b,
                 T::fma(
                     t_c8116,
-                    t_07137,
+                    t_04af0,
                     T::fma(
-                        i4_xz,
-                        t_7fe9c,
+                        -i4_xz,
+                        t_0f12e,
                         T::fma(
                             i4_xy,
-                            t_680a1,
-                            T::fma(i4_xx, t_13226, T::fma(s5, t_7309d, (-c5) * t_fa76e)),
+                            t_553ce,
+                            T::fma(
+                                i4_xx,
+                                t_7bbf7,
+                                T::fma(
+                                    -lane5,
+                                    t_1dd5b + t_a3f7e,
+                                    T::fma(s5, t_4b9fc, (-c5) * t_5ac1e),
+                                ),
+                            ),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_1bc70 = s6 * t_bb623;
-    let t_e67d4 = t_32b98 * t_17225;
-    let t_f5ea8 = t_7ad44 * t_d8c57;
-    let t_79aca = t_463b6 * t_93150;
-    let t_3eff7 = i5_zz * t_ce9c4;
-    let t_28d6d = i5_yz * t_f6004;
-    let t_ee993 = i5_xz * t_5754b;
-    let t_e2e39 = c6 * t_7ed0c;
-    let t_7cff1 = T::fma(
+    let t_cc425 = s6 * t_c49dd;
+    let t_491aa = t_9ddf3 * t_993cb;
+    let t_f5b1c = t_a1d6a * t_8207e;
+    let t_589c0 = t_516b9 * t_1f104;
+    let t_ae99b = i5_zz * t_f9011;
+    let t_28a54 = i5_yz * t_d53e6;
+    let t_22f5e = i5_xz * t_0b29d;
+    let t_73430 = c6 * t_44182;
+    let t_1a523 = T::fma(
         z_s4,
-        T::fma(
-            t_b820a,
-            t_4163f,
-            T::fma(t_5ac7d, t_07137, -t_79d1c - t_08ffe - t_2ffc5 - t_7f9df),
-        ),
-        t_04e12 + t_a15e5 + t_e6540,
+        T::fma(t_5ac7d, t_04af0, -t_8ad97 - t_083d4 - t_42c03),
+        t_a284b + t_a58cf + t_d959a,
     );
-    let t_4611f = T::fma(
-        t_7cff1,
+    let t_1c15a = T::fma(
+        t_1a523,
         t_379a8,
         T::fma(
+            lane2,
             t_671e3,
-            t_4163f,
             T::fma(
                 t_d88a2,
-                t_b9bee,
+                t_9b31b,
                 T::fma(
                     t_24736,
-                    t_07137,
+                    t_04af0,
                     T::fma(
-                        i4_yz,
-                        t_7fe9c,
+                        -i4_yz,
+                        t_0f12e,
                         T::fma(
                             i4_yy,
-                            t_680a1,
+                            t_553ce,
                             T::fma(
                                 i4_xy,
-                                t_13226,
-                                -t_1bc70 - t_e67d4 - t_f5ea8 - t_79aca - t_3eff7 - t_28d6d
-                                    - t_ee993 - t_e2e39,
+                                t_7bbf7,
+                                -t_cc425 - t_491aa - t_f5b1c - t_589c0 - t_ae99b - t_28a54
+                                    - t_22f5e - t_73430,
                             ),
                         ),
                     ),
@@ -1720,502 +1908,219 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_0dc78 = T::fma(m6, t_d6aa4, m_t * t_efb8c);
-    let t_73a76 = T::fma(m6, t_5c8da, m_t * t_a6539);
-    let t_a134a = T::fma(m5, t_39593, T::fma(-s6, t_73a76, c6 * t_0dc78));
-    let t_f524e = T::fma(
+    let t_7e8c5 = T::fma(m6, t_90001, m_t * t_7d3ff);
+    let t_0b463 = T::fma(m6, t_cd3ca, m_t * t_fbcd2);
+    let t_3f6ad = T::fma(m5, t_9e9b9, T::fma(-s6, t_0b463, c6 * t_7e8c5));
+    let t_a2fad = T::fma(
         m5,
-        t_a4534 - t_c7727,
-        T::fma(-m_t, t_ef988, (-m6) * T::fma(z_s6, t_ae7b8, -t_a4534 + t_c7727)),
+        T::fma(k2, t_f086b, t_56c81 - t_8c2a6),
+        T::fma(-m_t, t_97a97, (-m6) * T::fma(z_s6, t_9f638, t_b8123 - t_56c81 + t_8c2a6)),
     );
-    let t_b881c = T::fma(m4, t_7cff1, T::fma(s5, t_f524e, (-c5) * t_a134a));
-    let t_02541 = -s4 * t_b881c;
-    let t_bcd7b = T::fma(
+    let t_f185f = -c5 * t_bf420;
+    let t_d7c4a = -s5 * t_f80bc;
+    let t_14429 = T::fma(
         m4,
-        t_40603,
-        T::fma(-c6, t_73a76, T::fma(-m5, t_19648, (-s6) * t_0dc78)),
+        t_1a523,
+        T::fma(-lane5, t_f185f + t_d7c4a, T::fma(s5, t_a2fad, (-c5) * t_3f6ad)),
     );
-    let t_9bb8f = -c4 * t_bcd7b;
-    let t_6e100 = c4 * t_94e66;
-    let t_738ae = -s4 * t_a53e3;
-    let t_7f868 = -lane2 * (t_6e100 + t_738ae);
-    let t_b3c79 = t_02541 + t_9bb8f + t_7f868;
-    let t_884db = x_s3 * t_6765f;
-    let t_2bc6b = qd1 * y_s3 * t_64465;
-    let t_d7175 = T::fma(
-        -lane1,
-        t_6e694,
-        T::fma(-x_s3, t_7fe9c, T::fma(y_s3, t_b8b67, (t_884db - t_2bc6b) * t_7ddc4)),
+    let t_87638 = -s4 * t_14429;
+    let t_6ef6d = T::fma(
+        m4,
+        t_4ddac,
+        T::fma(-c6, t_0b463, T::fma(-m5, t_30f46, (-s6) * t_7e8c5)),
     );
-    let t_32a50 = T::fma(
-        t_d7175,
+    let t_99d09 = -c4 * t_6ef6d;
+    let t_b1b93 = c4 * t_ff00f;
+    let t_4ce63 = -s4 * t_19b57;
+    let t_a97d1 = -lane1 * (t_b1b93 + t_4ce63);
+    let t_a2610 = t_87638 + t_99d09 + t_a97d1;
+    let t_ff816 = lane0 * T::fma(k2, t_7a59d, k2 * t_9d816);
+    let t_4d183 = T::fma(
         t_ced8d,
+        t_ff816,
         T::fma(
-            lane1,
-            t_87368,
+            d4,
+            t_a2610,
             T::fma(
-                i3_xy,
-                t_7fe9c,
+                -lane1,
+                T::fma(s4, t_bb386, c4 * t_15ba0),
                 T::fma(
-                    i3_xx,
-                    t_b8b67,
+                    -s4,
+                    t_1c15a,
                     T::fma(
-                        d4,
-                        t_b3c79,
-                        T::fma(
-                            -lane2,
-                            T::fma(s4, t_ae447, c4 * t_91594),
-                            T::fma(
-                                -s4,
-                                t_4611f,
-                                T::fma(
-                                    c4,
-                                    t_f4eff,
-                                    lane0 * T::fma(-t_fbd60, t_4cfe0, t_28dcf * t_6765f),
-                                ),
+                        c4,
+                        t_9395c,
+                        lane0
+                            * T::fma(
+                                -k2,
+                                t_587c0,
+                                T::fma(i3_xx, t_6765f, t_1f066 + t_c6d63),
                             ),
-                        ),
                     ),
                 ),
             ),
         ),
     );
-    let t_469c4 = -c5 * t_7309d;
-    let t_f5916 = -s5 * t_fa76e;
-    let t_5daa9 = i4_xz * t_13226;
-    let t_10f6d = i4_yz * t_680a1;
-    let t_20f65 = t_828ed * t_07137;
-    let t_c1de1 = t_1eb13 * t_b9bee;
+    let t_65d4a = -c5 * t_4b9fc;
+    let t_4a4d7 = -s5 * t_5ac1e;
+    let t_267e5 = lane5 * (t_2bd45 + t_32ee5);
+    let t_eba08 = i4_xz * t_7bbf7;
+    let t_c2bfa = i4_yz * t_553ce;
+    let t_f9307 = t_828ed * t_04af0;
+    let t_a0d3f = t_1eb13 * t_9b31b;
     let t_c288f = t_bcbcd - t_35ece;
-    let t_f824c = t_c288f * t_4163f;
-    let t_8d088 = T::fma(
-        -t_d7175,
-        t_fc24e,
+    let t_36d09 = lane2 * t_c288f;
+    let t_735fa = T::fma(
+        -t_fc24e,
+        t_ff816,
         T::fma(
-            lane1,
-            t_23596,
+            -a3,
+            t_a2610,
             T::fma(
-                i3_xy,
-                t_b8b67,
-                T::fma(
-                    -a3,
-                    t_b3c79,
-                    T::fma(
-                        t_0bbc3,
-                        t_7fe9c,
-                        T::fma(
-                            lane0,
-                            T::fma(-(t_a03e1 - t_09d90), t_4cfe0, t_68128 * t_6765f),
-                            t_469c4 + t_f5916 + t_5daa9 + t_10f6d + t_20f65 + t_c1de1
-                                + t_f824c,
-                        ),
-                    ),
-                ),
+                lane0,
+                T::fma(k2, t_056a3, T::fma(-i4_zz - i3_yy, t_4cfe0, t_be149 + t_f9bdf)),
+                t_65d4a + t_4a4d7 + t_267e5 + t_eba08 + t_c2bfa + t_f9307 + t_a0d3f
+                    + t_36d09,
             ),
         ),
     );
-    let t_65de6 = T::fma(m3, t_d7175, t_02541 + t_9bb8f + t_7f868);
-    let t_fb9af = T::fma(
+    let t_c95af = T::fma(m3, t_ff816, t_87638 + t_99d09 + t_a97d1);
+    let t_54107 = T::fma(
         a1,
-        t_65de6,
+        t_c95af,
         T::fma(
             -s2,
-            T::fma(
-                -a2,
-                t_65de6,
-                T::fma(lane0, t_7104b, T::fma(t_2aa3b, t_32a50, t_e003f * t_8d088)),
-            ),
-            c2 * T::fma(-lane0, t_b100f, T::fma(-t_2aa3b, t_8d088, t_e003f * t_32a50)),
+            T::fma(-a2, t_c95af, T::fma(t_2aa3b, t_4d183, t_e003f * t_735fa)),
+            c2 * T::fma(-t_2aa3b, t_735fa, t_e003f * t_4d183),
         ),
     );
-    // ∂τ1/∂q3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #c7406fde
-    let dtau_dq_3 = t_fb9af.lane(0);
     // ∂τ1/∂q4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #0a1a0ed5
-    let dtau_dq_4 = t_fb9af.lane(1);
-    let t_7ce16 = T::fma(lane0, t_220d7, lane3);
-    let t_86f16 = lane0 * t_30ddf;
-    let t_4434c = T::fma(-lane2, t_aa6de, T::fma(-s6, t_86f16, lane1 * c6));
-    let t_bd946 = lane3 * t_410ee;
-    let t_99a21 = qd6 * t_4434c;
-    let t_6c482 = lane2 * (t_4ba31 + t_15da7);
-    let t_c2b1d = T::fma(lane1, t_30ddf, lane0 * t_5a45c);
-    let t_35838 = c6 * t_c2b1d;
-    let t_c1895 = T::fma(
-        t_9941a,
-        t_4434c,
-        T::fma(t_410ee, t_7ce16, -t_bd946 - t_99a21 - t_6c482 - t_35838),
-    );
-    let t_c4d44 = lane0 * t_8eca0;
-    let t_65637 = -s6 * t_c4d44;
-    let t_5e181 = -lane2 * (t_ff265 + t_d4a25);
-    let t_52d4d = lane1 * t_220d7;
-    let t_a9032 = T::fma(lane0, t_f79bf, t_52d4d);
-    let t_7fbc2 = t_35838 + t_6c482 + t_99a21 + t_bd946;
-    let t_3d002 = T::fma(lane2, t_410ee, T::fma(c6, t_86f16, lane1 * s6));
-    let t_62afb = T::fma(
-        -t_7e7e5,
-        t_7ce16,
-        T::fma(
-            -t_1d881,
-            t_4434c,
-            T::fma(
-                -t_97864,
-                t_3d002,
-                T::fma(
-                    -z_ct,
-                    t_7fbc2,
-                    T::fma(x_ct, t_a9032, T::fma(d7, t_c1895, t_65637 + t_5e181)),
-                ),
-            ),
-        ),
-    );
-    let t_cd152 = T::fma(-k2 * t_aa6de, t_3d002, (-k2 * t_410ee) * t_4434c);
-    let t_562db = lane0 * t_d22c4;
-    let t_913c9 = -s6 * t_c2b1d;
-    let t_7ce72 = -lane2 * (t_b9782 + t_1ce94);
-    let t_6eb81 = -qd6 * t_3d002;
-    let t_1dee3 = -lane3 * t_aa6de;
-    let t_92d29 = t_913c9 + t_7ce72 + t_6eb81 + t_1dee3;
-    let t_83c4e = T::fma(
-        -t_433b1,
-        t_7ce16,
-        T::fma(
-            -t_cd474,
-            t_4434c,
-            T::fma(
-                -t_e0261,
-                t_3d002,
-                T::fma(
-                    -x_ct,
-                    t_92d29,
-                    T::fma(y_ct, t_7fbc2, T::fma(d7, t_cd152, t_562db)),
-                ),
-            ),
-        ),
-    );
-    let t_fda8c = T::fma(z_s6, t_c1895, t_65637 + t_5e181);
-    let t_3b4e7 = T::fma(
-        -t_fda8c,
-        t_335d7,
-        T::fma(
-            t_70add,
-            t_7ce16,
-            T::fma(
-                t_adf24,
-                t_a9032,
-                T::fma(
-                    t_51ddb,
-                    t_92d29,
-                    T::fma(
-                        t_d1f42,
-                        t_3d002,
-                        T::fma(
-                            t_d902c,
-                            t_7fbc2,
-                            T::fma(
-                                t_e3c49,
-                                t_4434c,
-                                m_t * T::fma(y_ct, t_83c4e, t_c6546 * t_62afb),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_bd517 = T::fma(
-        t_9941a,
-        t_3d002,
-        T::fma(t_aa6de, t_7ce16, t_913c9 + t_7ce72 + t_6eb81 + t_1dee3),
-    );
-    let t_dd59b = c6 * t_c4d44;
-    let t_29254 = lane2 * (t_a5460 + t_7e050);
-    let t_7f724 = T::fma(
-        -t_bdbc3,
-        t_7ce16,
-        T::fma(
-            -t_6e3c1,
-            t_4434c,
-            T::fma(
-                -t_52702,
-                t_3d002,
-                T::fma(
-                    -y_ct,
-                    t_a9032,
-                    T::fma(z_ct, t_92d29, T::fma(d7, t_bd517, t_dd59b + t_29254)),
-                ),
-            ),
-        ),
-    );
-    let t_b2b8b = T::fma(z_s6, t_bd517, t_dd59b + t_29254);
-    let t_f6e28 = T::fma(
-        t_b2b8b,
-        t_335d7,
-        T::fma(
-            t_cb4c4,
-            t_7ce16,
-            T::fma(
-                t_f3d40,
-                t_a9032,
-                T::fma(
-                    t_e32c6,
-                    t_92d29,
-                    T::fma(
-                        t_2f20e,
-                        t_3d002,
-                        T::fma(
-                            t_51ddb,
-                            t_7fbc2,
-                            T::fma(
-                                t_34c8b,
-                                t_4434c,
-                                m_t * T::fma(-x_ct, t_83c4e, t_c95d4 * t_7f724),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_85651 = T::fma(lane0, t_5c13a + t_573cf - t_999f9, -t_52d4d);
-    let t_f9224 = T::fma(
-        lane1,
-        t_34b5a,
-        T::fma(
-            i5_xy,
-            t_85651,
-            T::fma(
-                i5_xx,
-                t_c2b1d,
-                T::fma(
-                    -lane2,
-                    t_106ff + t_fad94,
-                    T::fma(
-                        -s6,
-                        t_f6e28,
-                        T::fma(
-                            c6,
-                            t_3b4e7,
-                            lane0 * T::fma(-t_220d7, t_9425c, t_30ddf * t_6250e),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_f18f7 = y_ct * t_7f724;
-    let t_82a62 = x_ct * t_62afb;
-    let t_7e08e = T::fma(
-        lane1,
-        t_58eb5,
-        T::fma(
-            i5_yy,
-            t_85651,
-            T::fma(
-                i5_xy,
-                t_c2b1d,
-                T::fma(
-                    t_b91cb,
-                    t_7ce16,
-                    T::fma(
-                        t_6b412,
-                        t_a9032,
-                        T::fma(
-                            t_da661,
-                            t_92d29,
-                            T::fma(
-                                t_f07e7,
-                                t_3d002,
-                                T::fma(
-                                    t_3d01b,
-                                    t_7fbc2,
-                                    T::fma(
-                                        t_2154c,
-                                        t_4434c,
-                                        T::fma(
-                                            lane0,
-                                            T::fma(-t_220d7, t_8d534, t_30ddf * t_d2224),
-                                            m_t * (t_f18f7 - t_82a62),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_d5d72 = T::fma(
-        -lane0,
-        t_2fe44 + t_de891,
-        T::fma(s5, t_7e08e, (-c5) * t_f9224),
-    );
-    let t_3c69d = t_220d7 * t_d8c57;
-    let t_bff4c = t_30ddf * t_463b6;
-    let t_3ea4e = s6 * t_3b4e7;
-    let t_3b15b = lane1 * t_32b98;
-    let t_f0e55 = i5_yz * t_85651;
-    let t_49878 = i5_xz * t_c2b1d;
-    let t_b625a = lane2 * (t_30093 + t_f180f);
-    let t_9192b = c6 * t_f6e28;
-    let t_40d7e = T::fma(
-        lane0,
-        t_3c69d - t_bff4c,
-        -t_3ea4e - t_3b15b - t_f0e55 - t_49878 - t_b625a - t_9192b,
-    );
-    let t_a6459 = T::fma(m6, t_b2b8b, m_t * t_7f724);
-    let t_af340 = T::fma(m6, t_fda8c, m_t * t_62afb);
-    let t_c2f40 = T::fma(
-        m5,
-        t_c4d44,
-        T::fma(-lane2, t_94186 + t_ce128, T::fma(-s6, t_af340, c6 * t_a6459)),
-    );
-    let t_19f51 = T::fma(
-        -lane0,
-        t_c6b47,
-        T::fma(-m_t, t_83c4e, (-m6) * T::fma(z_s6, t_cd152, t_562db)),
-    );
-    let t_22003 = -c5 * t_7dc15;
-    let t_3b2a0 = -s5 * t_4304b;
-    let t_21af2 = T::fma(
-        -lane0,
-        t_22003 + t_3b2a0,
-        T::fma(s5, t_19f51, (-c5) * t_c2f40),
-    );
-    let t_0ad29 = T::fma(
-        -c6,
-        t_af340,
-        T::fma(-lane2, t_11385 + t_2499e, (-s6) * t_a6459),
-    );
-    let t_ab65d = T::fma(-c4, t_0ad29, (-s4) * t_21af2);
-    let t_e8f9f = T::fma(d4, t_ab65d, T::fma(-s4, t_40d7e, c4 * t_d5d72));
-    let t_eefe8 = -c5 * t_7e08e;
-    let t_0bd12 = -s5 * t_f9224;
-    let t_84620 = lane0 * (t_0348b + t_2b089);
-    let t_dcffc = T::fma(-a3, t_ab65d, t_eefe8 + t_0bd12 + t_84620);
-    let t_f35c6 = T::fma(
-        a1,
-        t_ab65d,
-        T::fma(
-            -s2,
-            T::fma(-a2, t_ab65d, T::fma(t_2aa3b, t_e8f9f, t_e003f * t_dcffc)),
-            c2 * T::fma(-t_2aa3b, t_dcffc, t_e003f * t_e8f9f),
-        ),
-    );
+    let dtau_dq_4 = t_54107.lane(0);
     // ∂τ1/∂q5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #9e751516
-    let dtau_dq_5 = t_f35c6.lane(0);
+    let dtau_dq_5 = t_54107.lane(1);
     // ∂τ1/∂q6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #b2bef70d
-    let dtau_dq_6 = t_f35c6.lane(1);
+    let dtau_dq_6 = t_b483c.lane(0);
+    let t_bf84f = T::fma(-s5, t_48d91, (-c5) * t_d1b0e);
+    let t_9cc68 = T::fma(-s4, t_aff4c, c4 * t_a4149);
+    let t_0b93f = a2 * T::fma(t_2aa3b, t_9cc68, t_e003f * t_bf84f);
+    // ∂τ2/∂q1: tangents of the Newton–Euler recursion, four directions per SIMD register · value #88201fb9
+    let dtau_dq_7 = t_0b93f.lane(3);
     let t_b1cb2 = x_s2 * s2;
     let t_081d5 = y_s2 * c2;
-    let t_59cbf = -c5 * t_321e6;
-    let t_36aa3 = -s5 * t_3c4c4;
-    let t_3af59 = m4
+    let t_ff01d = -c5 * t_f9e4e;
+    let t_d86b6 = -s5 * t_03de6;
+    let t_8329e = m4
         * T::fma(
             z_s4,
-            T::fma(-k2 * t_2a38f, t_eb9ea, (-k2 * t_47485) * t_b820a),
-            t_b7ec8 + t_26a8e + t_3015b + t_cfb57 + t_62f0c + t_449e9,
+            T::fma(-k2 * t_eb9ea, t_bf986, (-k2 * t_b820a) * t_11ff8),
+            t_31a5f + t_29fdc + t_365eb + t_90fe5 + t_fe958 + t_19d5a,
         );
-    let t_08464 = T::fma(k2, t_2bc6b, -t_884db);
-    let t_2add7 = T::fma(
-        t_2774f,
+    let t_884db = x_s3 * t_6765f;
+    let t_f687a = y_s3 * t_4cfe0;
+    let t_40a17 = T::fma(
+        t_f26f5,
         t_7a59d,
         T::fma(
-            -t_b1b1e,
-            t_08464,
-            T::fma(-k2 * y_s3, t_12350, t_26a8e + t_3015b + t_cfb57),
+            -t_8b1a6,
+            T::fma(k2, t_f687a, -t_884db),
+            T::fma(-k2 * y_s3, t_c6c92, t_29fdc + t_365eb + t_90fe5),
         ),
     );
-    let t_04a4e = c4 * t_6ebaa;
-    let t_b4208 = -s4 * t_14c0f;
-    let t_27d0d = T::fma(k2, t_884db, -t_2bc6b);
-    let t_6bf34 = T::fma(
-        -t_2774f,
-        t_27d0d,
+    let t_a3cc7 = c4 * t_3dd27;
+    let t_f35cb = -s4 * t_17501;
+    let t_a0e26 = T::fma(
+        -t_f26f5,
+        T::fma(k2, t_884db, -t_f687a),
         T::fma(
-            t_b1b1e,
-            t_ca2b1,
-            T::fma(-k2 * x_s3, t_12350, t_46c08 + t_cc448 + t_4ee78),
+            t_8b1a6,
+            t_9d816,
+            T::fma(-k2 * x_s3, t_c6c92, t_b6726 + t_8c020 + t_57344),
         ),
     );
-    let t_52074 = t_2bc6b - t_884db;
-    let t_7e50e = T::fma(
-        -t_2aa3b,
-        T::fma(
-            m3,
-            T::fma(
-                -t_52074,
-                t_4cfe0,
-                T::fma(-y_s3, t_1fea2, T::fma(x_s3, qdd3, t_d0ed4 + t_b81c9)),
-            ),
-            T::fma(
-                m4,
-                T::fma(
-                    z_s4,
-                    -t_b820a * t_b820a - t_eb9ea * t_eb9ea,
-                    t_cc863 + t_d9355 + t_d0ed4 + t_b81c9 + t_8662a,
-                ),
-                t_22003 + t_3b2a0,
-            ),
-        ),
-        t_e003f
-            * T::fma(
-                m3,
-                T::fma(
-                    t_52074,
-                    t_6765f,
-                    T::fma(-x_s3, t_1fea2, T::fma(-y_s3, qdd3, t_ae3f2 + t_0b7f9)),
-                ),
-                t_6e100 + t_738ae,
-            ),
-    );
-    let t_18c71 = T::fma(
+    let t_83a67 = -t_884db + t_f687a;
+    let t_26236 = T::fma(
         T::fma(i2_yz, c2, i2_xz * s2),
-        t_ad5d4,
+        t_2a9b4,
         T::fma(
-            t_d0fc2,
+            t_33a37,
             T::fma(qd1, T::fma(k2, t_3cf95, c2 * (i2_yy - i2_xx)), -t_a443e),
             T::fma(
-                t_e8ab2,
+                t_32e8a,
                 T::fma(qd1, T::fma(k2, t_c0e9a, s2 * (i2_xx - i2_yy)), t_5bd0e),
                 T::fma(
                     i2_yz,
-                    t_8f9bd,
+                    t_34b46,
                     T::fma(
                         i2_xz,
-                        t_c4e3a,
+                        t_610a5,
                         T::fma(
                             a2,
                             T::fma(
-                                lane4,
-                                t_7e50e,
+                                lane3,
+                                T::fma(
+                                    -t_2aa3b,
+                                    T::fma(
+                                        m3,
+                                        T::fma(
+                                            -t_83a67,
+                                            t_4cfe0,
+                                            T::fma(
+                                                -y_s3,
+                                                t_1fea2,
+                                                T::fma(x_s3, qdd3, t_d0ed4 + t_b81c9),
+                                            ),
+                                        ),
+                                        T::fma(
+                                            m4,
+                                            T::fma(
+                                                z_s4,
+                                                -t_b820a * t_b820a - t_eb9ea * t_eb9ea,
+                                                t_cc863 + t_d9355 + t_d0ed4 + t_b81c9 + t_8662a,
+                                            ),
+                                            t_f185f + t_d7c4a,
+                                        ),
+                                    ),
+                                    t_e003f
+                                        * T::fma(
+                                            m3,
+                                            T::fma(
+                                                t_83a67,
+                                                t_6765f,
+                                                T::fma(
+                                                    -x_s3,
+                                                    t_1fea2,
+                                                    T::fma(-y_s3, qdd3, t_ae3f2 + t_0b7f9),
+                                                ),
+                                            ),
+                                            t_b1b93 + t_4ce63,
+                                        ),
+                                ),
                                 T::fma(
                                     t_2aa3b,
-                                    T::fma(m3, t_6bf34, t_04a4e + t_b4208),
-                                    t_e003f * T::fma(m3, t_2add7, t_59cbf + t_36aa3 + t_3af59),
+                                    T::fma(m3, t_a0e26, t_a3cc7 + t_f35cb),
+                                    t_e003f * T::fma(m3, t_40a17, t_ff01d + t_d86b6 + t_8329e),
                                 ),
                             ),
                             m2
                                 * T::fma(
                                     -y_s2,
                                     T::fma(
-                                        -qd1 * t_d0fc2,
+                                        -qd1 * t_33a37,
                                         T::fma(-k2, t_b1cb2, -t_081d5),
                                         T::fma(
-                                            T::fma(-y_s2, t_e8ab2, t_f629f),
+                                            T::fma(-y_s2, t_32e8a, t_f2028),
                                             t_81827,
-                                            T::fma(-k2 * x_s2, t_1d15e, t_17a3f),
+                                            T::fma(-k2 * x_s2, t_bc169, t_565c1),
                                         ),
                                     ),
                                     x_s2
                                         * T::fma(
-                                            -qd1 * t_e8ab2,
+                                            -qd1 * t_32e8a,
                                             T::fma(k2, t_081d5, t_b1cb2),
                                             T::fma(
-                                                T::fma(x_s2, t_d0fc2, t_f629f),
+                                                T::fma(x_s2, t_33a37, t_f2028),
                                                 t_01dce,
-                                                T::fma(-k2 * y_s2, t_1d15e, t_f5e3a),
+                                                T::fma(-k2 * y_s2, t_bc169, t_aa8bc),
                                             ),
                                         ),
                                 ),
@@ -2225,137 +2130,71 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    // ∂τ2/∂q1: tangents of the Newton–Euler recursion, four directions per SIMD register · value #88201fb9
-    let dtau_dq_7 = t_18c71.lane(0);
     // ∂τ2/∂q2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #f1706dc4
-    let dtau_dq_8 = t_18c71.lane(1);
-    let t_9a228 = -c5 * t_f524e;
-    let t_03dd6 = -s5 * t_a134a;
-    let t_49435 = m4
+    let dtau_dq_8 = t_26236.lane(0);
+    // ∂τ2/∂q3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #82825e7d
+    let dtau_dq_9 = t_26236.lane(1);
+    let t_4be04 = -c5 * t_a2fad;
+    let t_844b8 = -s5 * t_3f6ad;
+    let t_82809 = lane5 * (t_a395e + t_faa03);
+    let t_db397 = m4
         * T::fma(
             z_s4,
-            T::fma(-k2 * t_eb9ea, t_b9bee, (-k2 * t_b820a) * t_07137),
-            t_a1e65 + t_2a0c3 + t_24ace,
+            T::fma(-k2 * t_eb9ea, t_9b31b, (-k2 * t_b820a) * t_04af0),
+            (-k2) * t_ae296,
         );
-    let t_b3856 = T::fma(
-        lane0,
-        T::fma(
-            -x_s3 * t_b7ded,
-            t_64465 * t_64465,
-            T::fma(-t_08464, t_6765f, -t_0b7f9 - t_ae3f2),
-        ),
-        (-k2 * y_s3) * t_974ad,
-    );
-    let t_2ed15 = c4 * t_b881c;
-    let t_6b184 = -s4 * t_bcd7b;
-    let t_e126a = -lane2 * (t_c8e49 + t_7a81d);
-    let t_c7fa9 = T::fma(
-        lane0,
-        T::fma(
-            t_27d0d,
-            t_4cfe0,
-            T::fma(y_s3 * t_b7ded, t_0128c * t_0128c, t_d0ed4 + t_b81c9),
-        ),
-        (-k2 * x_s3) * t_974ad,
-    );
-    let t_5d73c = a2
+    let t_dc096 = c4 * t_14429;
+    let t_b78a7 = -s4 * t_6ef6d;
+    let t_2bacc = -lane1 * (t_a4d8b + t_72b38);
+    let t_fcfb6 = a2
         * T::fma(
-            lane0,
-            t_7e50e,
-            T::fma(
-                t_2aa3b,
-                T::fma(m3, t_c7fa9, t_2ed15 + t_6b184 + t_e126a),
-                t_e003f * T::fma(m3, t_b3856, t_9a228 + t_03dd6 + t_49435),
-            ),
+            t_2aa3b,
+            T::fma(-k2 * t_7ddc4, t_fc24e, t_dc096 + t_b78a7 + t_2bacc),
+            t_e003f
+                * T::fma(-k2 * t_7ddc4, t_ced8d, t_4be04 + t_844b8 + t_82809 + t_db397),
         );
-    // ∂τ2/∂q3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #82825e7d
-    let dtau_dq_9 = t_5d73c.lane(0);
     // ∂τ2/∂q4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #2a557594
-    let dtau_dq_10 = t_5d73c.lane(1);
-    let t_d17d0 = T::fma(
-        lane0,
-        t_6f987 + t_cb828,
-        T::fma(-s5, t_c2f40, (-c5) * t_19f51),
-    );
-    let t_0cedd = T::fma(-s4, t_0ad29, c4 * t_21af2);
-    let t_ce652 = a2 * T::fma(t_2aa3b, t_0cedd, t_e003f * t_d17d0);
+    let dtau_dq_10 = t_fcfb6.lane(0);
     // ∂τ2/∂q5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #ca44417d
-    let dtau_dq_11 = t_ce652.lane(0);
+    let dtau_dq_11 = t_fcfb6.lane(1);
     // ∂τ2/∂q6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #9c01b5a3
-    let dtau_dq_12 = t_ce652.lane(1);
-    let t_8611a = i3_yy - i3_xx;
-    let t_dc158 = T::fma(k2, t_587c0, T::fma(t_8611a, t_6765f, t_4f791));
-    let t_ed777 = T::fma(-k2, t_056a3, T::fma(t_8611a, t_4cfe0, -t_f5b8b));
-    let t_c710b = t_09d90 - t_fcca7;
-    let t_11f15 = T::fma(
-        t_127b5,
-        t_c710b,
-        T::fma(
-            t_2774f,
-            t_ed777,
-            T::fma(
-                t_b1b1e,
-                t_dc158,
-                T::fma(
-                    i3_yz,
-                    t_5220a,
-                    T::fma(
-                        i3_xz,
-                        t_10d9b,
-                        T::fma(
-                            -d4,
-                            t_04a4e + t_b4208,
-                            T::fma(
-                                a3,
-                                t_59cbf + t_36aa3 + t_3af59,
-                                T::fma(
-                                    -c4,
-                                    t_a22fd,
-                                    T::fma(
-                                        -s4,
-                                        t_d7f52,
-                                        m3 * T::fma(-y_s3, t_6bf34, x_s3 * t_2add7),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
+    let dtau_dq_12 = t_0b93f.lane(0);
+    let t_46c04 = T::fma(
+        -d4,
+        t_9cc68,
+        T::fma(a3, t_bf84f, T::fma(-c4, t_c8123, (-s4) * t_fd0b5)),
     );
     // ∂τ3/∂q1: tangents of the Newton–Euler recursion, four directions per SIMD register · value #88201fb9
-    let dtau_dq_13 = t_11f15.lane(0);
-    // ∂τ3/∂q2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #e44f0870
-    let dtau_dq_14 = t_11f15.lane(1);
-    let t_7a9e3 = T::fma(
-        lane1,
-        t_c710b,
+    let dtau_dq_13 = t_46c04.lane(3);
+    let t_8611a = i3_yy - i3_xx;
+    let t_9ef15 = T::fma(
+        t_09742,
+        t_09d90 - t_fcca7,
         T::fma(
-            i3_yz,
-            t_7fe9c,
+            t_f26f5,
+            T::fma(-k2, t_056a3, T::fma(t_8611a, t_4cfe0, -t_f5b8b)),
             T::fma(
-                i3_xz,
-                t_b8b67,
+                t_8b1a6,
+                T::fma(k2, t_587c0, T::fma(t_8611a, t_6765f, t_4f791)),
                 T::fma(
-                    -d4,
-                    t_2ed15 + t_6b184 + t_e126a,
+                    i3_yz,
+                    t_2a2d9,
                     T::fma(
-                        a3,
-                        t_9a228 + t_03dd6 + t_49435,
+                        i3_xz,
+                        t_337c4,
                         T::fma(
-                            -lane2,
-                            t_0771e + t_b5c88,
+                            -d4,
+                            t_a3cc7 + t_f35cb,
                             T::fma(
-                                -c4,
-                                t_4611f,
+                                a3,
+                                t_ff01d + t_d86b6 + t_8329e,
                                 T::fma(
-                                    -s4,
-                                    t_f4eff,
+                                    -c4,
+                                    t_e4ba9,
                                     T::fma(
-                                        lane0,
-                                        T::fma(-t_ed777, t_4cfe0, t_dc158 * t_6765f),
-                                        m3 * T::fma(-y_s3, t_c7fa9, x_s3 * t_b3856),
+                                        -s4,
+                                        t_11e9d,
+                                        m3 * T::fma(-y_s3, t_a0e26, x_s3 * t_40a17),
                                     ),
                                 ),
                             ),
@@ -2365,222 +2204,224 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
+    // ∂τ3/∂q2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #e44f0870
+    let dtau_dq_14 = t_9ef15.lane(0);
     // ∂τ3/∂q3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #61f582d8
-    let dtau_dq_15 = t_7a9e3.lane(0);
-    // ∂τ3/∂q4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #f9d6e5a0
-    let dtau_dq_16 = t_7a9e3.lane(1);
-    let t_16dea = T::fma(
+    let dtau_dq_15 = t_9ef15.lane(1);
+    let t_2e1c0 = T::fma(
         -d4,
-        t_0cedd,
-        T::fma(a3, t_d17d0, T::fma(-c4, t_40d7e, (-s4) * t_d5d72)),
+        t_dc096 + t_b78a7 + t_2bacc,
+        T::fma(
+            a3,
+            t_4be04 + t_844b8 + t_82809 + t_db397,
+            T::fma(-lane1, t_a5dd9 + t_93359, T::fma(-c4, t_1c15a, (-s4) * t_9395c)),
+        ),
     );
+    // ∂τ3/∂q4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #f9d6e5a0
+    let dtau_dq_16 = t_2e1c0.lane(0);
     // ∂τ3/∂q5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #1c3d1f6c
-    let dtau_dq_17 = t_16dea.lane(0);
+    let dtau_dq_17 = t_2e1c0.lane(1);
     // ∂τ3/∂q6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #fc852c27
-    let dtau_dq_18 = t_16dea.lane(1);
-    let t_e34bc = T::fma(
-        t_2774f,
-        t_c288f,
-        T::fma(i4_zz, t_5220a, t_b6265 + t_5aac5 + t_652b0 + t_a3de3 + t_777fb + t_ef8ec),
-    );
+    let dtau_dq_18 = t_46c04.lane(0);
+    let t_fa4aa = t_6c654 + t_d55e2;
     // ∂τ4/∂q1: tangents of the Newton–Euler recursion, four directions per SIMD register · value #88201fb9
-    let dtau_dq_19 = t_e34bc.lane(0);
+    let dtau_dq_19 = t_fa4aa.lane(3);
+    let t_dadf2 = T::fma(
+        t_f26f5,
+        t_c288f,
+        T::fma(i4_zz, t_2a2d9, t_e4dc4 + t_b8990 + t_6998d + t_5f7f5 + t_9ffd6 + t_9cba3),
+    );
     // ∂τ4/∂q2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #a6afd8a3
-    let dtau_dq_20 = t_e34bc.lane(1);
-    let t_49fdb = T::fma(
-        i4_zz,
-        t_7fe9c,
-        t_469c4 + t_f5916 + t_5daa9 + t_10f6d + t_20f65 + t_c1de1 + t_f824c,
-    );
+    let dtau_dq_20 = t_dadf2.lane(0);
     // ∂τ4/∂q3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #69375ec2
-    let dtau_dq_21 = t_49fdb.lane(0);
-    // ∂τ4/∂q4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #1277648d
-    let dtau_dq_22 = t_49fdb.lane(1);
-    let t_b6fda = t_eefe8 + t_0bd12 + t_84620;
-    // ∂τ4/∂q5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #ab901536
-    let dtau_dq_23 = t_b6fda.lane(0);
-    // ∂τ4/∂q6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #cdb8cf53
-    let dtau_dq_24 = t_b6fda.lane(1);
-    let t_5e77e = t_714f7 + t_de111 + t_80eb2 + t_30c50 + t_dfa97 + t_89ef9 + t_26441
-        + t_58f0c;
-    // ∂τ5/∂q1: tangents of the Newton–Euler recursion, four directions per SIMD register · value #88201fb9
-    let dtau_dq_25 = t_5e77e.lane(0);
-    // ∂τ5/∂q2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #cfdae84b
-    let dtau_dq_26 = t_5e77e.lane(1);
-    let t_2d40f = t_1bc70 + t_e67d4 + t_f5ea8 + t_79aca + t_3eff7 + t_28d6d + t_ee993
-        + t_e2e39;
-    // ∂τ5/∂q3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #074d996d
-    let dtau_dq_27 = t_2d40f.lane(0);
-    // ∂τ5/∂q4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #d20f247a
-    let dtau_dq_28 = t_2d40f.lane(1);
-    let t_66b9d = T::fma(
-        lane0,
-        t_bff4c - t_3c69d,
-        t_3ea4e + t_3b15b + t_f0e55 + t_49878 + t_b625a + t_9192b,
+    let dtau_dq_21 = t_dadf2.lane(1);
+    let t_4de7a = T::fma(
+        -i4_zz,
+        t_0f12e,
+        t_65d4a + t_4a4d7 + t_267e5 + t_eba08 + t_c2bfa + t_f9307 + t_a0d3f + t_36d09,
     );
+    // ∂τ4/∂q4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #1277648d
+    let dtau_dq_22 = t_4de7a.lane(0);
+    // ∂τ4/∂q5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #ab901536
+    let dtau_dq_23 = t_4de7a.lane(1);
+    // ∂τ4/∂q6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #cdb8cf53
+    let dtau_dq_24 = t_fa4aa.lane(0);
+    let t_18b20 = t_f5e39 + t_b4066 + t_6be55;
+    // ∂τ5/∂q1: tangents of the Newton–Euler recursion, four directions per SIMD register · value #88201fb9
+    let dtau_dq_25 = t_18b20.lane(3);
+    let t_b23f9 = t_8b9ac + t_6a531 + t_17596 + t_dcbf1 + t_9e614 + t_1e1fc + t_a30b8
+        + t_81b36;
+    // ∂τ5/∂q2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #cfdae84b
+    let dtau_dq_26 = t_b23f9.lane(0);
+    // ∂τ5/∂q3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #074d996d
+    let dtau_dq_27 = t_b23f9.lane(1);
+    let t_89374 = t_cc425 + t_491aa + t_f5b1c + t_589c0 + t_ae99b + t_28a54 + t_22f5e
+        + t_73430;
+    // ∂τ5/∂q4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #d20f247a
+    let dtau_dq_28 = t_89374.lane(0);
     // ∂τ5/∂q5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #2672c473
-    let dtau_dq_29 = t_66b9d.lane(0);
+    let dtau_dq_29 = t_89374.lane(1);
     // ∂τ5/∂q6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #68e2dda5
-    let dtau_dq_30 = t_66b9d.lane(1);
-    let t_78cc6 = T::fma(
+    let dtau_dq_30 = t_18b20.lane(0);
+    let t_d861f = t_a2f14 + t_dff6d - t_b52e9 - t_f7f58;
+    let t_28046 = i6_zz + i_t_zz;
+    let t_6c4d4 = T::fma(
         -k2,
         t_9d5b0,
-        T::fma(-k2, t_275ae, t_4cd3f - t_2778d + t_be560 - t_35c24),
+        T::fma(-k2, t_275ae, t_4cd3f - t_784cf + t_be560 - t_a1845),
     );
-    let t_b2ddb = T::fma(
+    let t_0e837 = T::fma(
         k2,
         t_dc16f,
-        T::fma(k2, t_1e48e, t_ecbef + t_19a59 + t_eb5ff + t_fbba1),
+        T::fma(k2, t_1e48e, t_a20a0 + t_a8836 + t_eb5ff + t_fbba1),
     );
-    let t_28046 = i6_zz + i_t_zz;
-    let t_d861f = t_a2f14 + t_dff6d - t_b52e9 - t_f7f58;
-    let t_9fb13 = T::fma(
-        t_e3055,
-        t_d861f,
+    let t_2d716 = T::fma(
+        t_5520c,
+        t_f3d40,
         T::fma(
-            t_8ecc0,
-            t_28046,
+            t_17d75,
+            t_0e837,
             T::fma(
-                t_0fa83,
-                t_f3d40,
+                t_097fc,
+                t_adf24,
                 T::fma(
-                    t_acf75,
-                    t_b2ddb,
+                    t_420c5,
+                    t_6c4d4,
                     T::fma(
-                        t_9ac26,
-                        t_adf24,
-                        T::fma(t_e7799, t_78cc6, m_t * (t_072c8 - t_c7e55)),
+                        t_28046,
+                        t_4e279,
+                        T::fma(lane0, t_d861f, m_t * (t_acc75 - t_8f311)),
                     ),
                 ),
             ),
         ),
     );
     // ∂τ6/∂q1: tangents of the Newton–Euler recursion, four directions per SIMD register · value #88201fb9
-    let dtau_dq_31 = t_9fb13.lane(0);
+    let dtau_dq_31 = t_2d716.lane(3);
+    let t_ae95d = T::fma(
+        t_26aa4,
+        t_d861f,
+        T::fma(
+            t_a5e96,
+            t_28046,
+            T::fma(
+                t_f3d40,
+                t_670e9,
+                T::fma(
+                    t_7a2dc,
+                    t_0e837,
+                    T::fma(
+                        t_adf24,
+                        t_55ac0,
+                        T::fma(t_bb69b, t_6c4d4, m_t * (t_b26ba - t_5613b)),
+                    ),
+                ),
+            ),
+        ),
+    );
     // ∂τ6/∂q2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #fdb1328c
-    let dtau_dq_32 = t_9fb13.lane(1);
-    let t_a288c = T::fma(
-        t_71cc3,
-        t_d861f,
-        T::fma(
-            t_5d7a4,
-            t_28046,
-            T::fma(
-                t_f3d40,
-                t_64266,
-                T::fma(
-                    t_7ba89,
-                    t_b2ddb,
-                    T::fma(
-                        t_adf24,
-                        t_c3d76,
-                        T::fma(t_b493f, t_78cc6, m_t * (t_33baf - t_1a7e4)),
-                    ),
-                ),
-            ),
-        ),
-    );
+    let dtau_dq_32 = t_ae95d.lane(0);
     // ∂τ6/∂q3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #412f355a
-    let dtau_dq_33 = t_a288c.lane(0);
-    // ∂τ6/∂q4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #39f42779
-    let dtau_dq_34 = t_a288c.lane(1);
-    let t_ee962 = T::fma(
-        t_7ce16,
+    let dtau_dq_33 = t_ae95d.lane(1);
+    let t_1e560 = T::fma(
+        t_f81a7,
         t_d861f,
         T::fma(
-            t_a9032,
+            t_b8c04,
             t_28046,
             T::fma(
                 t_f3d40,
-                t_92d29,
+                t_336c5,
                 T::fma(
-                    t_3d002,
-                    t_b2ddb,
+                    t_eb7a9,
+                    t_0e837,
                     T::fma(
                         t_adf24,
-                        t_7fbc2,
-                        T::fma(t_4434c, t_78cc6, m_t * (t_82a62 - t_f18f7)),
+                        t_8ac92,
+                        T::fma(t_79f32, t_6c4d4, m_t * (t_11031 - t_13837)),
                     ),
                 ),
             ),
         ),
     );
+    // ∂τ6/∂q4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #39f42779
+    let dtau_dq_34 = t_1e560.lane(0);
     // ∂τ6/∂q5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #30b0f347
-    let dtau_dq_35 = t_ee962.lane(0);
+    let dtau_dq_35 = t_1e560.lane(1);
     // ∂τ6/∂q6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #03a719f6
-    let dtau_dq_36 = t_ee962.lane(1);
+    let dtau_dq_36 = t_2d716.lane(0);
     // ∂τ1/∂q̇1: tangents of the Newton–Euler recursion, four directions per SIMD register · value #c706c93e
-    let dtau_dqd_1 = t_1ff60.lane(2);
+    let dtau_dqd_1 = t_03b0c.lane(2);
     // ∂τ1/∂q̇2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #f87e36b8
-    let dtau_dqd_2 = t_1ff60.lane(3);
+    let dtau_dqd_2 = t_03b0c.lane(3);
     // ∂τ1/∂q̇3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #aab77cf5
-    let dtau_dqd_3 = t_fb9af.lane(2);
+    let dtau_dqd_3 = t_54107.lane(2);
     // ∂τ1/∂q̇4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #0c819aa6
-    let dtau_dqd_4 = t_fb9af.lane(3);
+    let dtau_dqd_4 = t_54107.lane(3);
     // ∂τ1/∂q̇5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #bf978ad6
-    let dtau_dqd_5 = t_f35c6.lane(2);
+    let dtau_dqd_5 = t_b483c.lane(1);
     // ∂τ1/∂q̇6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #a90ae53e
-    let dtau_dqd_6 = t_f35c6.lane(3);
+    let dtau_dqd_6 = t_b483c.lane(2);
     // ∂τ2/∂q̇1: tangents of the Newton–Euler recursion, four directions per SIMD register · value #bbfa1cba
-    let dtau_dqd_7 = t_18c71.lane(2);
+    let dtau_dqd_7 = t_26236.lane(2);
     // ∂τ2/∂q̇2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #88201fb9
-    let dtau_dqd_8 = t_18c71.lane(3);
+    let dtau_dqd_8 = t_26236.lane(3);
     // ∂τ2/∂q̇3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #caa5059a
-    let dtau_dqd_9 = t_5d73c.lane(2);
+    let dtau_dqd_9 = t_fcfb6.lane(2);
     // ∂τ2/∂q̇4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #2687fedd
-    let dtau_dqd_10 = t_5d73c.lane(3);
+    let dtau_dqd_10 = t_fcfb6.lane(3);
     // ∂τ2/∂q̇5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #9639bb61
-    let dtau_dqd_11 = t_ce652.lane(2);
+    let dtau_dqd_11 = t_0b93f.lane(1);
     // ∂τ2/∂q̇6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #d4b6c2a9
-    let dtau_dqd_12 = t_ce652.lane(3);
+    let dtau_dqd_12 = t_0b93f.lane(2);
     // ∂τ3/∂q̇1: tangents of the Newton–Euler recursion, four directions per SIMD register · value #9cc1420c
-    let dtau_dqd_13 = t_11f15.lane(2);
+    let dtau_dqd_13 = t_9ef15.lane(2);
     // ∂τ3/∂q̇2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #e4f2d533
-    let dtau_dqd_14 = t_11f15.lane(3);
+    let dtau_dqd_14 = t_9ef15.lane(3);
     // ∂τ3/∂q̇3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #4b8cf58d
-    let dtau_dqd_15 = t_7a9e3.lane(2);
+    let dtau_dqd_15 = t_2e1c0.lane(2);
     // ∂τ3/∂q̇4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #5a01c4fe
-    let dtau_dqd_16 = t_7a9e3.lane(3);
+    let dtau_dqd_16 = t_2e1c0.lane(3);
     // ∂τ3/∂q̇5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #1b3eeb4d
-    let dtau_dqd_17 = t_16dea.lane(2);
+    let dtau_dqd_17 = t_46c04.lane(1);
     // ∂τ3/∂q̇6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #0f2041d2
-    let dtau_dqd_18 = t_16dea.lane(3);
+    let dtau_dqd_18 = t_46c04.lane(2);
     // ∂τ4/∂q̇1: tangents of the Newton–Euler recursion, four directions per SIMD register · value #2e323ad7
-    let dtau_dqd_19 = t_e34bc.lane(2);
+    let dtau_dqd_19 = t_dadf2.lane(2);
     // ∂τ4/∂q̇2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #8c6d3a3a
-    let dtau_dqd_20 = t_e34bc.lane(3);
+    let dtau_dqd_20 = t_dadf2.lane(3);
     // ∂τ4/∂q̇3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #14c79683
-    let dtau_dqd_21 = t_49fdb.lane(2);
+    let dtau_dqd_21 = t_4de7a.lane(2);
     // ∂τ4/∂q̇4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #31299578
-    let dtau_dqd_22 = t_49fdb.lane(3);
+    let dtau_dqd_22 = t_4de7a.lane(3);
     // ∂τ4/∂q̇5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #d0c4ee07
-    let dtau_dqd_23 = t_b6fda.lane(2);
+    let dtau_dqd_23 = t_fa4aa.lane(1);
     // ∂τ4/∂q̇6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #4225946f
-    let dtau_dqd_24 = t_b6fda.lane(3);
+    let dtau_dqd_24 = t_fa4aa.lane(2);
     // ∂τ5/∂q̇1: tangents of the Newton–Euler recursion, four directions per SIMD register · value #910d7ae1
-    let dtau_dqd_25 = t_5e77e.lane(2);
+    let dtau_dqd_25 = t_b23f9.lane(2);
     // ∂τ5/∂q̇2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #c517de81
-    let dtau_dqd_26 = t_5e77e.lane(3);
+    let dtau_dqd_26 = t_b23f9.lane(3);
     // ∂τ5/∂q̇3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #2f7050ff
-    let dtau_dqd_27 = t_2d40f.lane(2);
+    let dtau_dqd_27 = t_89374.lane(2);
     // ∂τ5/∂q̇4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #028b1d91
-    let dtau_dqd_28 = t_2d40f.lane(3);
+    let dtau_dqd_28 = t_89374.lane(3);
     // ∂τ5/∂q̇5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #9995791c
-    let dtau_dqd_29 = t_66b9d.lane(2);
+    let dtau_dqd_29 = t_18b20.lane(1);
     // ∂τ5/∂q̇6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #a34c2d72
-    let dtau_dqd_30 = t_66b9d.lane(3);
+    let dtau_dqd_30 = t_18b20.lane(2);
     // ∂τ6/∂q̇1: tangents of the Newton–Euler recursion, four directions per SIMD register · value #dd50e492
-    let dtau_dqd_31 = t_9fb13.lane(2);
+    let dtau_dqd_31 = t_ae95d.lane(2);
     // ∂τ6/∂q̇2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #7fd1729b
-    let dtau_dqd_32 = t_9fb13.lane(3);
+    let dtau_dqd_32 = t_ae95d.lane(3);
     // ∂τ6/∂q̇3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #b127ea37
-    let dtau_dqd_33 = t_a288c.lane(2);
+    let dtau_dqd_33 = t_1e560.lane(2);
     // ∂τ6/∂q̇4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #8d7b4804
-    let dtau_dqd_34 = t_a288c.lane(3);
+    let dtau_dqd_34 = t_1e560.lane(3);
     // ∂τ6/∂q̇5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #2d2f80b7
-    let dtau_dqd_35 = t_ee962.lane(2);
+    let dtau_dqd_35 = t_2d716.lane(1);
     // ∂τ6/∂q̇6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #88201fb9
-    let dtau_dqd_36 = t_ee962.lane(3);
+    let dtau_dqd_36 = t_2d716.lane(2);
     InverseDynamicsDerivatives {
         dtau_dq: [
             dtau_dq_1,
