@@ -362,6 +362,7 @@ pub(crate) fn module(canonical: &[(&'static str, &Canonical)]) -> Result<Option<
                 (*h, r)
             })
             .collect(),
+        ..Leaves::default()
     };
 
     // The functions are independent: emit and format them on all cores, in order.
@@ -667,6 +668,7 @@ mod tests {
         let hashes = hash::structural(&d);
         let leaf = |k: u64| Leaves {
             hoisted: vec![(hashes[m_x.0 as usize], [r[0][0] + k, r[1][0]])],
+            ..Leaves::default()
         };
         assert_eq!(
             hash::fingerprints_with(&e, &roots, &leaf(0)),

@@ -11,7 +11,10 @@
 //! Folded constants are rounded (0.1·0.3 is not an f64), and the optimiser's forms fold
 //! them in other orders than the canonical DAG, so the exact value fingerprints of the two
 //! forms differ by rounding; the check that optimisation kept every value is therefore
-//! numeric here ([`check_numerically`]), not by fingerprint.
+//! numeric here ([`check_numerically`]), not by fingerprint. The fingerprints the files
+//! carry are those of the run-time function valued exactly at the parameters
+//! ([`exact_fingerprints`]), so that regeneration reports a changed value only where one
+//! changed, not where a new form rounds its folded constants differently.
 
 use crate::GeneratedFile;
 use crate::dag::{Dag, Node, NodeId};
@@ -416,6 +419,36 @@ fn sibling_links(source: &str, specialised: &[&str], real_crate: &str) -> String
     out
 }
 
+/// Gives each output of a specialised function the fingerprint of the exact value of its
+/// run-time sibling at the parameters (each parameter the exact dyadic value of its f64):
+/// the folded constants are rounded, in an order that depends on the form, so the emitted
+/// DAG's own fingerprints would change with any change of form; these change exactly when
+/// a value does (an edit of the spec, or of a parameter the output uses).
+fn exact_fingerprints(
+    emitted: &mut crate::emit::Emitted,
+    c: &Canonical,
+    roots: &[NodeId],
+    values: &BTreeMap<InputId, f64>,
+) {
+    let leaves = crate::hash::Leaves {
+        exact: values.clone(),
+        ..crate::hash::Leaves::default()
+    };
+    let exact = crate::hash::plan_fingerprints(&c.dag, roots, &leaves, c.plan.lanes.as_ref());
+    let mark = crate::emit::VALUE_MARK;
+    for (((_, value), (_, comment)), fp) in emitted
+        .values
+        .iter_mut()
+        .zip(emitted.comments.iter_mut())
+        .zip(exact)
+    {
+        if let Some((text, _)) = comment.rsplit_once(mark) {
+            *comment = format!("{text}{mark}{fp}");
+        }
+        *value = fp;
+    }
+}
+
 /// The header of every file of a specialised module.
 fn header(s: &Specialisation) -> String {
     format!(
@@ -458,7 +491,8 @@ pub(crate) fn module(
                     | Param::Inertials
             )
         });
-        let emitted = crate::emit_at(&best, &plan, &best_roots, &[]);
+        let mut emitted = crate::emit_at(&best, &plan, &best_roots, &[]);
+        exact_fingerprints(&mut emitted, c, &roots, &s.values);
         let arrays: Vec<usize> = c.plan.outputs.iter().map(|o| o.nodes.len()).collect();
         check_numerically(
             module,

@@ -296,3 +296,55 @@ fn a_changed_parameter_file_makes_the_check_fail() {
     let files = xtask::generated_files(&text).expect("the checked-in file");
     xtask::sync(&files, true).unwrap_or_else(|e| panic!("{e}"));
 }
+
+/// The fingerprints of one specialised file, by output.
+fn specialised_values(files: &[codegen::GeneratedFile], module: &str) -> Vec<(String, String)> {
+    let path = format!("example_robot/{module}.rs");
+    files
+        .iter()
+        .find(|f| f.path.ends_with(&path))
+        .unwrap_or_else(|| panic!("{path} generated"))
+        .values
+        .clone()
+}
+
+#[test]
+fn specialised_fingerprints_are_the_exact_values_at_the_parameters() {
+    let text = params_text();
+    let files = xtask::generated_files(&text).expect("the checked-in file");
+    // Two forms of the same derivatives fold their constants in different orders; valued
+    // exactly at the parameters, they carry the same fingerprints entry by entry.
+    for (one, vectorised) in [
+        (
+            "inverse_dynamics_derivatives_physical",
+            "inverse_dynamics_derivatives_physical_vectorised",
+        ),
+        (
+            "forward_dynamics_derivatives_physical",
+            "forward_dynamics_derivatives_physical_vectorised",
+        ),
+    ] {
+        let (a, b) = (
+            specialised_values(&files, one),
+            specialised_values(&files, vectorised),
+        );
+        assert!(!a.is_empty());
+        assert_eq!(a, b, "{one} against {vectorised}");
+    }
+    // A one-parameter edit changes the fingerprints of exactly the outputs that use it:
+    // link 3's mass weighs on joints 2 and 3 only (joints 4–6 carry links 4–6 and the
+    // tool), and gravity never loads joint 1, whose axis is vertical.
+    let at = text.find("\"m3\": ").expect("m3 in the file") + "\"m3\": ".len();
+    let end = at + text[at..].find(',').expect("a comma after m3");
+    let changed = format!("{}25.5{}", &text[..at], &text[end..]);
+    let edited = xtask::generated_files(&changed).expect("a valid parameter file");
+    let before = specialised_values(&files, "gravity");
+    let after = specialised_values(&edited, "gravity");
+    let moved: Vec<&str> = before
+        .iter()
+        .zip(&after)
+        .filter(|(x, y)| x != y)
+        .map(|(x, _)| x.0.as_str())
+        .collect();
+    assert_eq!(moved, ["g2", "g3"]);
+}

@@ -55,10 +55,18 @@ pub fn structural(dag: &Dag) -> Vec<u64> {
 /// the structural hash and the value residues of the node it replaced, indexed by k. A
 /// function whose parameter-only nodes became hoisted inputs so keeps the temporaries'
 /// names and the outputs' fingerprints of the function it came from.
+///
+/// Inputs in `exact` are valued by the exact dyadic value of their f64 at every point: a
+/// function specialised to a parameter file so gets, output by output, the exact value of
+/// the run-time function at those parameters, whatever order its folded (rounded)
+/// constants were combined in.
 #[derive(Clone, Debug, Default)]
 pub struct Leaves {
     /// `(structural hash, residue at each point)` of the k-th hoisted value.
     pub hoisted: Vec<(u64, [u64; POINTS as usize])>,
+    /// Inputs with a known value (a specialisation's parameters), in the value
+    /// fingerprints only; the structural hashes keep their names.
+    pub exact: std::collections::BTreeMap<dynamics_spec::InputId, f64>,
 }
 
 impl Leaves {
@@ -291,6 +299,9 @@ fn residues_in_lane(
             let v = match dag.node(id) {
                 Node::Const(b) => residue_of_f64(f64::from_bits(*b)),
                 Node::Input(i) => match (leaves.get(*i), i.kind(), lane) {
+                    _ if leaves.exact.contains_key(i) => {
+                        residue_of_f64(leaves.exact.get(i).copied().unwrap_or(0.0))
+                    }
                     (Some((_, r)), _, _) => r[point as usize],
                     (None, dynamics_spec::InputKind::Lane(k), Some((constants, l))) => {
                         // Every lane constant has values (`finish_emitted` checks it
@@ -325,6 +336,33 @@ mod tests {
     use super::*;
 
     use dynamics_spec::InputId;
+
+    #[test]
+    fn exact_inputs_are_valued_as_their_f64_and_the_product_is_not_rounded() {
+        let mut d = Dag::default();
+        let (p, q, x) = (
+            d.input(InputId(40)),
+            d.input(InputId(41)),
+            d.input(InputId(42)),
+        );
+        let pqx = d.mul(&[p, q, x]);
+        // 0.1 · 0.3 is not an f64: the folded constant is rounded, the exact product not.
+        let tenth = d.constant(0.1);
+        let three_tenths = d.constant(0.3);
+        let unrounded = d.intern_raw(Node::Mul(1.0f64.to_bits(), vec![tenth, three_tenths, x]));
+        let rounded = d.intern_raw(Node::Mul((0.1f64 * 0.3).to_bits(), vec![x]));
+        let leaves = Leaves {
+            exact: [(InputId(40), 0.1), (InputId(41), 0.3)]
+                .into_iter()
+                .collect(),
+            ..Leaves::default()
+        };
+        let f = fingerprints_with(&d, &[pqx, unrounded, rounded, p], &leaves);
+        assert_eq!(f[0], f[1]);
+        assert_ne!(f[0], f[2]);
+        // Without a value the input keeps its seeded residue.
+        assert_ne!(f[3], fingerprints_with(&d, &[p], &Leaves::default())[0]);
+    }
 
     #[test]
     fn fingerprints_follow_values_not_forms() {

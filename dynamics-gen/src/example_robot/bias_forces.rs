@@ -425,7 +425,7 @@ pub fn bias_forces<T: super::Real>(q: &[T; 6], qd: &[T; 6]) -> BiasForces<T> {
     let t_9a474 = T::fma(k0_034, c6, t_d3a94);
     let t_784bf = c5 * t_9a474;
     let t_8b174 = T::fma(k0_8228, s5, t_784bf);
-    // C q̇ + G, joint 1 · value #9ac28c6b
+    // C q̇ + G, joint 1 · value #bdef0964
     let bias_1 = T::fma(
         t_e579a,
         T::fma(s2, T::fma(s4, t_8b174, T::fma(c4, t_97e49, k0_12)), (-k0_093) * c2),
@@ -819,7 +819,7 @@ pub fn bias_forces<T: super::Real>(q: &[T; 6], qd: &[T; 6]) -> BiasForces<T> {
     let t_09d90 = t_9ca1c + t_13a58;
     let t_eb8ef = s4 * t_5115b;
     let t_21f87 = T::fma(-k0_8228000000000001, s5, t_fffe0);
-    // C q̇ + G, joint 2 · value #aa9b8a18
+    // C q̇ + G, joint 2 · value #87d6ac13
     let bias_2 = T::fma(
         qd4 * qd4,
         T::fma(
@@ -956,7 +956,7 @@ pub fn bias_forces<T: super::Real>(q: &[T; 6], qd: &[T; 6]) -> BiasForces<T> {
     let t_8c99e = T::fma(k0_980665, c6, (-k0_4903325) * s6);
     let t_c7edc = s5 * t_78f3a;
     let t_ed143 = -k11_8660465 * c5;
-    // C q̇ + G, joint 3 · value #1764eaac
+    // C q̇ + G, joint 3 · value #190fefcd
     let bias_3 = T::fma(
         c3,
         -k85_710121 + t_c7edc + t_ed143,
@@ -1190,7 +1190,7 @@ pub fn bias_forces<T: super::Real>(q: &[T; 6], qd: &[T; 6]) -> BiasForces<T> {
     let t_9300f = s5 * t_d12d9;
     let t_15bba = t_7a88b + t_51153 + t_b1c35;
     let t_98792 = T::fma(-k0_980665, c6, k0_4903325 * s6);
-    // C q̇ + G, joint 4 · value #5c422277
+    // C q̇ + G, joint 4 · value #44486f31
     let bias_4 = T::fma(
         c3,
         T::fma(c4, t_98792, s4 * t_492da),
@@ -1355,7 +1355,7 @@ pub fn bias_forces<T: super::Real>(q: &[T; 6], qd: &[T; 6]) -> BiasForces<T> {
     let t_bc199 = t_f07d9 + t_456d2;
     let t_5c5cf = t_f204d + t_14be6;
     let t_4e39c = t_ced38 + t_3588e;
-    // C q̇ + G, joint 5 · value #d844db3e
+    // C q̇ + G, joint 5 · value #7289cb08
     let bias_5 = T::fma(
         t_c7edc + t_ed143,
         t_a1755,
@@ -1485,7 +1485,7 @@ pub fn bias_forces<T: super::Real>(q: &[T; 6], qd: &[T; 6]) -> BiasForces<T> {
     let t_02c3e = -k0_00142 * t_89240;
     let t_e3012 = t_a8890 + t_02c3e;
     let t_597c5 = c5 * T::fma(c5, t_e3012, t_c4e1b);
-    // C q̇ + G, joint 6 · value #52d047b1
+    // C q̇ + G, joint 6 · value #0ee2bab8
     let bias_6 = T::fma(
         t_8c99e,
         t_801f8,

@@ -564,7 +564,7 @@ pub fn coriolis_matrix<T: super::Real>(q: &[T; 6], qd: &[T; 6]) -> CoriolisMatri
         c3 * T::fma(c4, t_14233 + t_ab215, t_b6ce1 + t_2f740),
     );
     let t_21cad = c3 * T::fma(s4, t_15648 + t_4a13c, t_6ae29 - k0_16700000000000004);
-    // C13: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.76) · value #cee981db
+    // C13: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.76) · value #6252d199
     let c13 = T::fma(
         qd4,
         t_21cad,
@@ -657,7 +657,7 @@ pub fn coriolis_matrix<T: super::Real>(q: &[T; 6], qd: &[T; 6]) -> CoriolisMatri
             T::fma(s3, t_48ed9 + t_4078f + t_727db, s2 * c4 * t_4971e),
         ),
     );
-    // C14: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.77) · value #77d2868c
+    // C14: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.77) · value #b4ce15ff
     let c14 = T::fma(
         qd3,
         t_21cad,
@@ -694,7 +694,7 @@ pub fn coriolis_matrix<T: super::Real>(q: &[T; 6], qd: &[T; 6]) -> CoriolisMatri
             T::fma(c3, T::fma(t_be1ea, t_0442c, s4 * t_5d2cc), s2 * t_97e49 * t_36191),
         ),
     );
-    // C15: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.78) · value #78c744a7
+    // C15: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.78) · value #d7aac389
     let c15 = T::fma(
         qd6,
         t_d7f00,
@@ -775,7 +775,7 @@ pub fn coriolis_matrix<T: super::Real>(q: &[T; 6], qd: &[T; 6]) -> CoriolisMatri
     let t_6caec = T::fma(c2, T::fma(s3, t_d313d, c3 * t_d07d8), t_e4b1a);
     let t_4858f = c2 * c3;
     let t_71bb9 = T::fma(t_a6fec, t_4858f, t_5964d);
-    // C23: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.82) · value #ec2c9d00
+    // C23: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.82) · value #e73a9a5e
     let c23 = T::fma(
         qd4,
         t_71bb9,
@@ -793,7 +793,7 @@ pub fn coriolis_matrix<T: super::Real>(q: &[T; 6], qd: &[T; 6]) -> CoriolisMatri
     let t_f53f1 = s4 * t_4971e;
     let t_1b1bb = T::fma(t_beee6, t_f53f1, t_dff3d * t_7412a);
     let t_0fff8 = c2 * qd1;
-    // C24: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.83) · value #2f4157c5
+    // C24: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.83) · value #eba8f09f
     let c24 = T::fma(
         t_5e9f6,
         t_0fff8,
@@ -821,7 +821,7 @@ pub fn coriolis_matrix<T: super::Real>(q: &[T; 6], qd: &[T; 6]) -> CoriolisMatri
         T::fma(t_99e30, t_d313d, c3 * t_36325),
         s2 * T::fma(t_a1755, t_65c1f, s3 * t_36325),
     );
-    // C25: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.84) · value #c5744272
+    // C25: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.84) · value #0b0c0596
     let c25 = T::fma(
         t_0fff8,
         t_7412a,
@@ -910,7 +910,7 @@ pub fn coriolis_matrix<T: super::Real>(q: &[T; 6], qd: &[T; 6]) -> CoriolisMatri
                 T::fma(t_96415, t_0d988, c4 * (t_a1118 + t_26bda + t_14233 + t_ab215)),
             ),
     );
-    // C31: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.86) · value #252310e6
+    // C31: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.86) · value #2a1788ba
     let c31 = T::fma(
         qd6,
         t_4b701,
@@ -1005,7 +1005,7 @@ pub fn coriolis_matrix<T: super::Real>(q: &[T; 6], qd: &[T; 6]) -> CoriolisMatri
     let t_15d2c = s4
         * T::fma(s5, t_139be, T::fma(-k0_8107000000000001, c5, -k0_32411999999999996));
     let t_6fb4a = t_36191 * qd2;
-    // C34: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.89) · value #8af7f807
+    // C34: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.89) · value #88bb8ee6
     let c34 = T::fma(
         t_aa093,
         t_6fb4a,
@@ -1032,7 +1032,7 @@ pub fn coriolis_matrix<T: super::Real>(q: &[T; 6], qd: &[T; 6]) -> CoriolisMatri
         ),
     );
     let t_24637 = T::fma(t_a4845, t_0d988, T::fma(c4, t_5d2cc, t_44ec8));
-    // C35: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.90) · value #2bb35abb
+    // C35: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.90) · value #a674485a
     let c35 = T::fma(
         qd6,
         t_24637,
@@ -1100,7 +1100,7 @@ pub fn coriolis_matrix<T: super::Real>(q: &[T; 6], qd: &[T; 6]) -> CoriolisMatri
     );
     let t_fb263 = t_1822c + t_fa361;
     let t_7a959 = c2 * qd2;
-    // C41: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.92) · value #6e5b56a4
+    // C41: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.92) · value #0427aa31
     let c41 = T::fma(
         t_fb263,
         t_7a959,
@@ -1156,7 +1156,7 @@ pub fn coriolis_matrix<T: super::Real>(q: &[T; 6], qd: &[T; 6]) -> CoriolisMatri
         t_b2f91,
         s4 * T::fma(c5, t_4af30 + t_bef6e, t_e9b2a + t_0e7fd),
     );
-    // C43: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.94) · value #184a09e8
+    // C43: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.94) · value #d684f2e2
     let c43 = T::fma(
         t_fc4f2,
         t_6fb4a,
@@ -1203,7 +1203,7 @@ pub fn coriolis_matrix<T: super::Real>(q: &[T; 6], qd: &[T; 6]) -> CoriolisMatri
     let t_90ea3 = T::fma(c5, t_e75be, t_47b99);
     let t_f287e = t_1d9b7 + t_88629;
     let t_f293c = T::fma(s3, t_f287e, c3 * T::fma(s4, t_1a45c, c4 * t_90ea3));
-    // C51: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.98) · value #800c4e47
+    // C51: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.98) · value #fbb2c32a
     let c51 = T::fma(
         t_f53f1,
         t_7a959,
@@ -1264,7 +1264,7 @@ pub fn coriolis_matrix<T: super::Real>(q: &[T; 6], qd: &[T; 6]) -> CoriolisMatri
     );
     let t_d814d = t_b6ce1 + t_2f740;
     let t_0fc0f = T::fma(c4, t_1a45c, s4 * t_d814d);
-    // C53: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.100) · value #d343370d
+    // C53: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.100) · value #68f711a4
     let c53 = T::fma(
         qd6,
         t_0fc0f,

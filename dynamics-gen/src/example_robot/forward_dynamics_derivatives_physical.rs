@@ -1167,18 +1167,18 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    // q̈, joint 1 · value #7b676bff
+    // q̈, joint 1 · value #7c50f946
     let qdd_1 = t_253c7;
-    // q̈, joint 2 · value #199348c6
+    // q̈, joint 2 · value #5865853b
     let qdd_2 = t_577ba;
-    // q̈, joint 3 · value #1f24aa67
+    // q̈, joint 3 · value #509f21b6
     let qdd_3 = t_d4448;
-    // q̈, joint 4 · value #30716b85
+    // q̈, joint 4 · value #074a32bd
     let qdd_4 = t_d85bc;
-    // q̈, joint 5 · value #d40f8556
+    // q̈, joint 5 · value #f34751fe
     let qdd_5 = t_cc314;
     let t_3ef43 = t_4794d * t_310ab;
-    // q̈, joint 6 · value #1d9f0681
+    // q̈, joint 6 · value #0497dada
     let qdd_6 = t_3ef43;
     // ∂q̈1/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_1 = k0;
@@ -1714,7 +1714,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             T::fma(-t_76a2f, t_8e10d, T::fma(-t_a6827, t_229a0, t_2e1cd * t_8752d)),
         ),
     );
-    // ∂q̈1/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #74c83994
+    // ∂q̈1/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #5cc0fc4a
     let dqdd_dq_2 = T::fma(
         -t_08629,
         t_189bd,
@@ -2387,7 +2387,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             T::fma(-t_13fbe, t_8e10d, T::fma(-t_3a965, t_229a0, t_2e1cd * t_e7a47)),
         ),
     );
-    // ∂q̈1/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #3b47f2bc
+    // ∂q̈1/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #73c6904d
     let dqdd_dq_3 = T::fma(
         -t_46af5,
         t_189bd,
@@ -2842,7 +2842,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             T::fma(-t_307f0, t_8e10d, T::fma(-t_928fc, t_229a0, t_2e1cd * t_95476)),
         ),
     );
-    // ∂q̈1/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #fcb44d36
+    // ∂q̈1/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #f3158755
     let dqdd_dq_4 = T::fma(
         -t_f7b88,
         t_189bd,
@@ -3184,7 +3184,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             T::fma(-t_82841, t_8e10d, T::fma(-t_3c0da, t_229a0, t_2e1cd * t_2e69b)),
         ),
     );
-    // ∂q̈1/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #d106341d
+    // ∂q̈1/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #36f86109
     let dqdd_dq_5 = T::fma(
         -t_5e69a,
         t_189bd,
@@ -3362,7 +3362,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             T::fma(-t_d80e6, t_8e10d, T::fma(-t_d0fba, t_229a0, t_2e1cd * t_dd50a)),
         ),
     );
-    // ∂q̈1/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #b350ae6f
+    // ∂q̈1/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #39ee7210
     let dqdd_dq_6 = T::fma(
         -t_6f12f,
         t_189bd,
@@ -3378,63 +3378,63 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     );
     // ∂q̈2/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_7 = k0;
-    // ∂q̈2/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #c68ba089
+    // ∂q̈2/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #4354bbe9
     let dqdd_dq_8 = t_d8529;
-    // ∂q̈2/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #6a18261a
+    // ∂q̈2/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #e8fb695f
     let dqdd_dq_9 = t_b8172;
-    // ∂q̈2/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #03155eb4
+    // ∂q̈2/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #0e0a177a
     let dqdd_dq_10 = t_5a5db;
-    // ∂q̈2/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #70362d00
+    // ∂q̈2/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #f5b498d6
     let dqdd_dq_11 = t_01eb1;
-    // ∂q̈2/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #72212b81
+    // ∂q̈2/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #58f2a7a3
     let dqdd_dq_12 = t_2c299;
     // ∂q̈3/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_13 = k0;
-    // ∂q̈3/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #50b7354a
+    // ∂q̈3/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #ccd63fc0
     let dqdd_dq_14 = t_a6827;
-    // ∂q̈3/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #171994e5
+    // ∂q̈3/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88df6494
     let dqdd_dq_15 = t_3a965;
-    // ∂q̈3/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #92c82e04
+    // ∂q̈3/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #b80d45ea
     let dqdd_dq_16 = t_928fc;
-    // ∂q̈3/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #1b1fc97b
+    // ∂q̈3/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #885971bb
     let dqdd_dq_17 = t_3c0da;
-    // ∂q̈3/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #31c55630
+    // ∂q̈3/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #bfa3948d
     let dqdd_dq_18 = t_d0fba;
     // ∂q̈4/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_19 = k0;
-    // ∂q̈4/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #6847927f
+    // ∂q̈4/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #96ae10a4
     let dqdd_dq_20 = t_76a2f;
-    // ∂q̈4/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #e5f1e33e
+    // ∂q̈4/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #8bd3a621
     let dqdd_dq_21 = t_13fbe;
-    // ∂q̈4/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #ae7c0ff6
+    // ∂q̈4/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #d6fe4495
     let dqdd_dq_22 = t_307f0;
-    // ∂q̈4/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #fb95af65
+    // ∂q̈4/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #07dc0bf5
     let dqdd_dq_23 = t_82841;
-    // ∂q̈4/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #c791fad5
+    // ∂q̈4/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #725e64b9
     let dqdd_dq_24 = t_d80e6;
     // ∂q̈5/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_25 = k0;
-    // ∂q̈5/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #3a1ba116
+    // ∂q̈5/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #67ea60e6
     let dqdd_dq_26 = t_72d16;
-    // ∂q̈5/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #c407310f
+    // ∂q̈5/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #37bc994b
     let dqdd_dq_27 = t_13a9a;
-    // ∂q̈5/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #72da363d
+    // ∂q̈5/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #9aa1d2ef
     let dqdd_dq_28 = t_cb9af;
-    // ∂q̈5/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #7a7d9c20
+    // ∂q̈5/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #8d498957
     let dqdd_dq_29 = t_d824f;
-    // ∂q̈5/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #6b5778fc
+    // ∂q̈5/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #614af0d2
     let dqdd_dq_30 = t_fa0d9;
     // ∂q̈6/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_31 = k0;
-    // ∂q̈6/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #ee0b6312
+    // ∂q̈6/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #1a3ec5f9
     let dqdd_dq_32 = t_4794d * t_08629;
-    // ∂q̈6/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #e815a37f
+    // ∂q̈6/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #7b1b721e
     let dqdd_dq_33 = t_4794d * t_46af5;
-    // ∂q̈6/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #a8725d8a
+    // ∂q̈6/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #d40d7ae7
     let dqdd_dq_34 = t_4794d * t_f7b88;
-    // ∂q̈6/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #a6de9a48
+    // ∂q̈6/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #a5fee05a
     let dqdd_dq_35 = t_4794d * t_5e69a;
-    // ∂q̈6/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #5c6f332b
+    // ∂q̈6/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #c205c716
     let dqdd_dq_36 = t_4794d * t_6f12f;
     let t_8d8cd = -k2 * t_c7a1f;
     let t_08834 = t_df17e * t_5c386;
@@ -4012,7 +4012,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             T::fma(-t_9d9ac, t_8e10d, T::fma(-t_d8d06, t_229a0, t_2e1cd * t_5a9b2)),
         ),
     );
-    // ∂q̈1/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #b5935790
+    // ∂q̈1/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #b8ef7dad
     let dqdd_dqd_1 = T::fma(
         -t_dbf25,
         t_189bd,
@@ -4206,7 +4206,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             T::fma(-t_884ee, t_8e10d, T::fma(-t_4dc12, t_229a0, t_2e1cd * t_19563)),
         ),
     );
-    // ∂q̈1/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #648f093f
+    // ∂q̈1/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #5f496623
     let dqdd_dqd_2 = T::fma(
         -t_5f994,
         t_189bd,
@@ -4693,7 +4693,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             T::fma(-t_f9400, t_8e10d, T::fma(-t_f40a9, t_229a0, t_2e1cd * t_988ab)),
         ),
     );
-    // ∂q̈1/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #ee5702d1
+    // ∂q̈1/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #e1fa6d72
     let dqdd_dqd_3 = T::fma(
         -t_64359,
         t_189bd,
@@ -5010,7 +5010,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             T::fma(-t_f434b, t_8e10d, T::fma(-t_aca23, t_229a0, t_2e1cd * t_3a91b)),
         ),
     );
-    // ∂q̈1/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #accdbefd
+    // ∂q̈1/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #2e5024fb
     let dqdd_dqd_4 = T::fma(
         -t_e54a5,
         t_189bd,
@@ -5236,7 +5236,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             T::fma(-t_a8ac6, t_8e10d, T::fma(-t_fc995, t_229a0, t_2e1cd * t_5fe49)),
         ),
     );
-    // ∂q̈1/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #2e8efc11
+    // ∂q̈1/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #15688410
     let dqdd_dqd_5 = T::fma(
         -t_a3e5c,
         t_189bd,
@@ -5372,7 +5372,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             T::fma(-t_0a5e0, t_8e10d, T::fma(-t_1b165, t_229a0, t_2e1cd * t_341b0)),
         ),
     );
-    // ∂q̈1/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #686e73b8
+    // ∂q̈1/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #51aee3ac
     let dqdd_dqd_6 = T::fma(
         -t_8f3f3,
         t_189bd,
@@ -5386,65 +5386,65 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    // ∂q̈2/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #9f0fdf09
+    // ∂q̈2/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #fa1de571
     let dqdd_dqd_7 = t_14218;
-    // ∂q̈2/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #1c2cd64c
+    // ∂q̈2/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #dfe6e079
     let dqdd_dqd_8 = t_ba9a6;
-    // ∂q̈2/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #56a28ee0
+    // ∂q̈2/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #6f502b00
     let dqdd_dqd_9 = t_05334;
-    // ∂q̈2/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #f2872497
+    // ∂q̈2/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #d9782d07
     let dqdd_dqd_10 = t_34e8f;
-    // ∂q̈2/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #256b45ea
+    // ∂q̈2/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #fe7ea247
     let dqdd_dqd_11 = t_6be92;
-    // ∂q̈2/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #c33ada08
+    // ∂q̈2/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #8061ed6f
     let dqdd_dqd_12 = t_7aa9d;
-    // ∂q̈3/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #9b1c878c
+    // ∂q̈3/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #77ccdb62
     let dqdd_dqd_13 = t_d8d06;
-    // ∂q̈3/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #7d223687
+    // ∂q̈3/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #7942797a
     let dqdd_dqd_14 = t_4dc12;
-    // ∂q̈3/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #215dcfb3
+    // ∂q̈3/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #2e002833
     let dqdd_dqd_15 = t_f40a9;
-    // ∂q̈3/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #ff0d3fd2
+    // ∂q̈3/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #98199038
     let dqdd_dqd_16 = t_aca23;
-    // ∂q̈3/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #764275ba
+    // ∂q̈3/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #80d92963
     let dqdd_dqd_17 = t_fc995;
-    // ∂q̈3/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #c4d5f971
+    // ∂q̈3/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #5562319d
     let dqdd_dqd_18 = t_1b165;
-    // ∂q̈4/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #d8a03617
+    // ∂q̈4/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #c4a3f8f0
     let dqdd_dqd_19 = t_9d9ac;
-    // ∂q̈4/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #58b5e5d6
+    // ∂q̈4/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #1b4f93af
     let dqdd_dqd_20 = t_884ee;
-    // ∂q̈4/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #3dfcf13a
+    // ∂q̈4/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #1d1986b1
     let dqdd_dqd_21 = t_f9400;
-    // ∂q̈4/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #2e8376fa
+    // ∂q̈4/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #b30cbecb
     let dqdd_dqd_22 = t_f434b;
-    // ∂q̈4/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #92907d4b
+    // ∂q̈4/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #f417fb8c
     let dqdd_dqd_23 = t_a8ac6;
-    // ∂q̈4/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #f3e608ad
+    // ∂q̈4/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #58f1d00d
     let dqdd_dqd_24 = t_0a5e0;
-    // ∂q̈5/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #b06e080d
+    // ∂q̈5/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #ef55d5ec
     let dqdd_dqd_25 = t_cf3d9;
-    // ∂q̈5/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #776cf7d4
+    // ∂q̈5/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #536bdb3d
     let dqdd_dqd_26 = t_93f9b;
-    // ∂q̈5/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #ea5ba3ae
+    // ∂q̈5/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #95696eab
     let dqdd_dqd_27 = t_7630c;
-    // ∂q̈5/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #37afad1a
+    // ∂q̈5/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #6feb16da
     let dqdd_dqd_28 = t_8b847;
-    // ∂q̈5/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #9ba004cc
+    // ∂q̈5/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #7368ff43
     let dqdd_dqd_29 = t_f2b5e;
-    // ∂q̈5/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #8b478f6f
+    // ∂q̈5/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #fb45eb24
     let dqdd_dqd_30 = t_15f04;
-    // ∂q̈6/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #bb10009b
+    // ∂q̈6/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #696f84ce
     let dqdd_dqd_31 = t_4794d * t_dbf25;
-    // ∂q̈6/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #3b5a849e
+    // ∂q̈6/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #fa56189f
     let dqdd_dqd_32 = t_4794d * t_5f994;
-    // ∂q̈6/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #947cedf5
+    // ∂q̈6/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #7e33523b
     let dqdd_dqd_33 = t_4794d * t_64359;
-    // ∂q̈6/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #3b86b370
+    // ∂q̈6/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #258bb36c
     let dqdd_dqd_34 = t_4794d * t_e54a5;
-    // ∂q̈6/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #98fe685c
+    // ∂q̈6/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #9fa4bb07
     let dqdd_dqd_35 = t_4794d * t_a3e5c;
-    // ∂q̈6/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #73d052bc
+    // ∂q̈6/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #cfba0c37
     let dqdd_dqd_36 = t_4794d * t_8f3f3;
     let t_763df = T::fma(t_74da0, t_229a0, -t_1bb44);
     let t_75ed5 = T::fma(-t_763df, t_edda4, T::fma(t_74da0, t_8e10d, -t_bdeee));
@@ -5462,7 +5462,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             T::fma(-t_763df, t_fe69d, T::fma(t_74da0, t_94e9c, -t_d00c2)),
         ),
     );
-    // (M⁻¹)11: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #e12c6a4c
+    // (M⁻¹)11: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #f125c72f
     let minv_1 = T::fma(
         t_4794d,
         t_2943f * t_2943f,
@@ -5491,7 +5491,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
         T::fma(-t_a5262, t_3a30b, T::fma(t_229a0, t_fe69d, -t_94e9c)),
     );
     let t_53c72 = t_4794d * t_2943f;
-    // (M⁻¹)12: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #4c1b1c27
+    // (M⁻¹)12: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #2f826b99
     let minv_2 = T::fma(
         t_8c711,
         t_53c72,
@@ -5504,7 +5504,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let t_63e82 = t_6a021 * t_edda4;
     let t_33b58 = T::fma(t_edda4, t_f75a8, -t_bbeb2);
     let t_f767e = T::fma(-t_33b58, t_5eb4d, T::fma(t_edda4, t_3a30b, -t_fe69d));
-    // (M⁻¹)13: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #6c3ac991
+    // (M⁻¹)13: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #7407f1e0
     let minv_3 = T::fma(
         t_f767e,
         t_53c72,
@@ -5512,13 +5512,13 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     );
     let t_97895 = t_616d8 * t_f75a8;
     let t_164e8 = T::fma(t_f75a8, t_5eb4d, -t_3a30b);
-    // (M⁻¹)14: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #009a1f8c
+    // (M⁻¹)14: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #f8e8abfb
     let minv_4 = T::fma(t_164e8, t_53c72, T::fma(-t_d43b4, t_97895, t_6a021 * t_75ed5));
-    // (M⁻¹)15: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #38ff7281
+    // (M⁻¹)15: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #5e60d8a8
     let minv_5 = T::fma(-t_2943f, t_7e9eb, t_595dc);
-    // (M⁻¹)16: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #bd311b80
+    // (M⁻¹)16: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #18fc28c3
     let minv_6 = t_53c72;
-    // (M⁻¹)22: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #1d08452d
+    // (M⁻¹)22: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #08aac2b9
     let minv_7 = T::fma(
         t_4794d,
         t_8c711 * t_8c711,
@@ -5534,19 +5534,19 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     );
     let t_af608 = t_616d8 * t_37075;
     let t_c0fb1 = t_4794d * t_8c711;
-    // (M⁻¹)23: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #80e857ef
+    // (M⁻¹)23: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #2653073e
     let minv_8 = T::fma(
         t_f767e,
         t_c0fb1,
         T::fma(t_33b58, t_af608, T::fma(-t_a5262, t_63e82, -t_2e4d0)),
     );
-    // (M⁻¹)24: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #b3e837e0
+    // (M⁻¹)24: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #6b3ff0ae
     let minv_9 = T::fma(t_164e8, t_c0fb1, T::fma(-t_37075, t_97895, t_4db02));
-    // (M⁻¹)25: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #4e20f725
+    // (M⁻¹)25: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #d243d19b
     let minv_10 = T::fma(-t_8c711, t_7e9eb, t_af608);
-    // (M⁻¹)26: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #9ee9badf
+    // (M⁻¹)26: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #5467eff8
     let minv_11 = t_c0fb1;
-    // (M⁻¹)33: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #f2567716
+    // (M⁻¹)33: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #eae60d64
     let minv_12 = T::fma(
         t_4794d,
         t_f767e * t_f767e,
@@ -5557,39 +5557,39 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
         ),
     );
     let t_2006e = t_4794d * t_f767e;
-    // (M⁻¹)34: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #a0ffcde1
+    // (M⁻¹)34: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #b653497d
     let minv_13 = T::fma(t_164e8, t_2006e, T::fma(-t_33b58, t_97895, -t_63e82));
-    // (M⁻¹)35: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #fd011df2
+    // (M⁻¹)35: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #c26473e6
     let minv_14 = T::fma(-t_f767e, t_7e9eb, t_616d8 * t_33b58);
-    // (M⁻¹)36: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #458b9085
+    // (M⁻¹)36: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #b3155a97
     let minv_15 = t_2006e;
-    // (M⁻¹)44: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #b557eac4
+    // (M⁻¹)44: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #7680f9d8
     let minv_16 = T::fma(
         t_4794d,
         t_164e8 * t_164e8,
         T::fma(t_754ed * t_616d8, t_6a021 * t_6a021, t_6a021),
     );
-    // (M⁻¹)45: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #907225bc
+    // (M⁻¹)45: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #af4523a3
     let minv_17 = T::fma(-t_164e8, t_7e9eb, -t_97895);
-    // (M⁻¹)46: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #16271afe
+    // (M⁻¹)46: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #cc10629d
     let minv_18 = t_4794d * t_164e8;
-    // (M⁻¹)55: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #27f426b3
+    // (M⁻¹)55: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #96b38370
     let minv_19 = T::fma(t_d0386 * t_4794d, t_616d8 * t_616d8, t_616d8);
-    // (M⁻¹)56: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #154639f9
+    // (M⁻¹)56: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #1d7c54ef
     let minv_20 = -t_7e9eb;
-    // (M⁻¹)66: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #f5ce169f
+    // (M⁻¹)66: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #add0287e
     let minv_21 = t_4794d;
-    // pivot D_1 of the LDLᵀ of the composite-body M · value #8e41da91
+    // pivot D_1 of the LDLᵀ of the composite-body M · value #f2b62f9d
     let d_1 = t_1e575;
-    // pivot D_2 of the LDLᵀ of the composite-body M · value #1d0f0667
+    // pivot D_2 of the LDLᵀ of the composite-body M · value #61868863
     let d_2 = t_1a4a7;
-    // pivot D_3 of the LDLᵀ of the composite-body M · value #04be6c4a
+    // pivot D_3 of the LDLᵀ of the composite-body M · value #34d04588
     let d_3 = t_a2ee2;
-    // pivot D_4 of the LDLᵀ of the composite-body M · value #972867e8
+    // pivot D_4 of the LDLᵀ of the composite-body M · value #d2202dac
     let d_4 = t_04fa0;
-    // pivot D_5 of the LDLᵀ of the composite-body M · value #91387f19
+    // pivot D_5 of the LDLᵀ of the composite-body M · value #c997c807
     let d_5 = t_00213;
-    // pivot D_6 of the LDLᵀ of the composite-body M · value #da7513cc
+    // pivot D_6 of the LDLᵀ of the composite-body M · value #66b6dd34
     let d_6 = t_7cf19;
     ForwardDynamicsDerivativesPhysical {
         qdd: [qdd_1, qdd_2, qdd_3, qdd_4, qdd_5, qdd_6],

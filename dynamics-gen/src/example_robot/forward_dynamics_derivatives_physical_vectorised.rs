@@ -1140,17 +1140,17 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    // q̈, joint 1 · value #d97036ef
+    // q̈, joint 1 · value #7c50f946
     let qdd_1 = t_bd086.lane(0);
-    // q̈, joint 2 · value #27244418
+    // q̈, joint 2 · value #5865853b
     let qdd_2 = t_4ef54.lane(0);
-    // q̈, joint 3 · value #8e45965b
+    // q̈, joint 3 · value #509f21b6
     let qdd_3 = t_e0a1f.lane(0);
-    // q̈, joint 4 · value #b86babcd
+    // q̈, joint 4 · value #074a32bd
     let qdd_4 = t_82628.lane(0);
-    // q̈, joint 5 · value #5d175e4b
+    // q̈, joint 5 · value #f34751fe
     let qdd_5 = t_b5a7b.lane(0);
-    // q̈, joint 6 · value #bf645763
+    // q̈, joint 6 · value #0497dada
     let qdd_6 = t_99114.lane(0);
     let t_5683e = k0_009999999999999998 * t_600f7;
     let t_2ed95 = k2 * t_36439;
@@ -2741,9 +2741,9 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    // ∂q̈1/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #a0f3bf8c
+    // ∂q̈1/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #5cc0fc4a
     let dqdd_dq_2 = t_5a481.lane(0);
-    // ∂q̈1/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #6adc0e9d
+    // ∂q̈1/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #73c6904d
     let dqdd_dq_3 = t_5a481.lane(1);
     let t_54467 = s4 * lane0;
     let t_926c3 = T::fma(lane1, t_539a7, -t_54467);
@@ -3285,143 +3285,143 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    // ∂q̈1/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #e663abd5
+    // ∂q̈1/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #f3158755
     let dqdd_dq_4 = t_ada1f.lane(0);
-    // ∂q̈1/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #e1a828bc
+    // ∂q̈1/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #36f86109
     let dqdd_dq_5 = t_ada1f.lane(1);
-    // ∂q̈1/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #caf1ebdc
+    // ∂q̈1/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #39ee7210
     let dqdd_dq_6 = t_0575e.lane(0);
     // ∂q̈2/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #88201fb9
     let dqdd_dq_7 = t_c7161.lane(3);
-    // ∂q̈2/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #11d2f2fe
+    // ∂q̈2/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #4354bbe9
     let dqdd_dq_8 = t_55e03.lane(0);
-    // ∂q̈2/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #daf967a2
+    // ∂q̈2/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #e8fb695f
     let dqdd_dq_9 = t_55e03.lane(1);
-    // ∂q̈2/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #30876bfd
+    // ∂q̈2/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #0e0a177a
     let dqdd_dq_10 = t_f52e0.lane(0);
-    // ∂q̈2/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #8c981991
+    // ∂q̈2/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #f5b498d6
     let dqdd_dq_11 = t_f52e0.lane(1);
-    // ∂q̈2/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #32e5c8ab
+    // ∂q̈2/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #58f2a7a3
     let dqdd_dq_12 = t_c7161.lane(0);
     // ∂q̈3/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #88201fb9
     let dqdd_dq_13 = t_617d9.lane(3);
-    // ∂q̈3/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #4b30887a
+    // ∂q̈3/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #ccd63fc0
     let dqdd_dq_14 = t_3e55f.lane(0);
-    // ∂q̈3/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #da1a8942
+    // ∂q̈3/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #88df6494
     let dqdd_dq_15 = t_3e55f.lane(1);
-    // ∂q̈3/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #1433205a
+    // ∂q̈3/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #b80d45ea
     let dqdd_dq_16 = t_bdb6c.lane(0);
-    // ∂q̈3/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #de33a5b6
+    // ∂q̈3/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #885971bb
     let dqdd_dq_17 = t_bdb6c.lane(1);
-    // ∂q̈3/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #c976bbfc
+    // ∂q̈3/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #bfa3948d
     let dqdd_dq_18 = t_617d9.lane(0);
     // ∂q̈4/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #88201fb9
     let dqdd_dq_19 = t_30dc7.lane(3);
-    // ∂q̈4/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #303e0e7b
+    // ∂q̈4/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #96ae10a4
     let dqdd_dq_20 = t_a6d2d.lane(0);
-    // ∂q̈4/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #af7f921b
+    // ∂q̈4/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #8bd3a621
     let dqdd_dq_21 = t_a6d2d.lane(1);
-    // ∂q̈4/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #e76e3a8e
+    // ∂q̈4/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #d6fe4495
     let dqdd_dq_22 = t_6122e.lane(0);
-    // ∂q̈4/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #d9723bd1
+    // ∂q̈4/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #07dc0bf5
     let dqdd_dq_23 = t_6122e.lane(1);
-    // ∂q̈4/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #4af106f4
+    // ∂q̈4/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #725e64b9
     let dqdd_dq_24 = t_30dc7.lane(0);
     // ∂q̈5/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #88201fb9
     let dqdd_dq_25 = t_ad477.lane(3);
-    // ∂q̈5/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #bd0e524b
+    // ∂q̈5/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #67ea60e6
     let dqdd_dq_26 = t_96a04.lane(0);
-    // ∂q̈5/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #3ef7f2e7
+    // ∂q̈5/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #37bc994b
     let dqdd_dq_27 = t_96a04.lane(1);
-    // ∂q̈5/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #91b9ec67
+    // ∂q̈5/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #9aa1d2ef
     let dqdd_dq_28 = t_88a18.lane(0);
-    // ∂q̈5/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #d9d96fa6
+    // ∂q̈5/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #8d498957
     let dqdd_dq_29 = t_88a18.lane(1);
-    // ∂q̈5/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #63e7441d
+    // ∂q̈5/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #614af0d2
     let dqdd_dq_30 = t_ad477.lane(0);
     // ∂q̈6/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #88201fb9
     let dqdd_dq_31 = t_6cd8c.lane(3);
-    // ∂q̈6/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #3e72242b
+    // ∂q̈6/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #1a3ec5f9
     let dqdd_dq_32 = t_3e548.lane(0);
-    // ∂q̈6/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #6b3bdb44
+    // ∂q̈6/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #7b1b721e
     let dqdd_dq_33 = t_3e548.lane(1);
-    // ∂q̈6/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #995f2a6c
+    // ∂q̈6/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #d40d7ae7
     let dqdd_dq_34 = t_44d37.lane(0);
-    // ∂q̈6/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #9dbf4325
+    // ∂q̈6/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #a5fee05a
     let dqdd_dq_35 = t_44d37.lane(1);
-    // ∂q̈6/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #7530d292
+    // ∂q̈6/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion, four directions per SIMD register · value #c205c716
     let dqdd_dq_36 = t_6cd8c.lane(0);
-    // ∂q̈1/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #5d9cceb5
+    // ∂q̈1/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #b8ef7dad
     let dqdd_dqd_1 = t_5a481.lane(2);
-    // ∂q̈1/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #f5bf3a99
+    // ∂q̈1/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #5f496623
     let dqdd_dqd_2 = t_5a481.lane(3);
-    // ∂q̈1/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #d3126bb4
+    // ∂q̈1/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #e1fa6d72
     let dqdd_dqd_3 = t_ada1f.lane(2);
-    // ∂q̈1/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #d372eceb
+    // ∂q̈1/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #2e5024fb
     let dqdd_dqd_4 = t_ada1f.lane(3);
-    // ∂q̈1/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #dfc9ec51
+    // ∂q̈1/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #15688410
     let dqdd_dqd_5 = t_0575e.lane(1);
-    // ∂q̈1/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #b317f69d
+    // ∂q̈1/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #51aee3ac
     let dqdd_dqd_6 = t_0575e.lane(2);
-    // ∂q̈2/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #195508da
+    // ∂q̈2/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #fa1de571
     let dqdd_dqd_7 = t_55e03.lane(2);
-    // ∂q̈2/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #9661a744
+    // ∂q̈2/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #dfe6e079
     let dqdd_dqd_8 = t_55e03.lane(3);
-    // ∂q̈2/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #7b6397b0
+    // ∂q̈2/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #6f502b00
     let dqdd_dqd_9 = t_f52e0.lane(2);
-    // ∂q̈2/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #11b93c5d
+    // ∂q̈2/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #d9782d07
     let dqdd_dqd_10 = t_f52e0.lane(3);
-    // ∂q̈2/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #4db2e565
+    // ∂q̈2/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #fe7ea247
     let dqdd_dqd_11 = t_c7161.lane(1);
-    // ∂q̈2/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #1e8dfd82
+    // ∂q̈2/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #8061ed6f
     let dqdd_dqd_12 = t_c7161.lane(2);
-    // ∂q̈3/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #cf571f9e
+    // ∂q̈3/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #77ccdb62
     let dqdd_dqd_13 = t_3e55f.lane(2);
-    // ∂q̈3/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #fe01ffa0
+    // ∂q̈3/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #7942797a
     let dqdd_dqd_14 = t_3e55f.lane(3);
-    // ∂q̈3/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #db8d3d9c
+    // ∂q̈3/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #2e002833
     let dqdd_dqd_15 = t_bdb6c.lane(2);
-    // ∂q̈3/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #3264deb1
+    // ∂q̈3/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #98199038
     let dqdd_dqd_16 = t_bdb6c.lane(3);
-    // ∂q̈3/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #57270290
+    // ∂q̈3/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #80d92963
     let dqdd_dqd_17 = t_617d9.lane(1);
-    // ∂q̈3/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #b95e62cd
+    // ∂q̈3/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #5562319d
     let dqdd_dqd_18 = t_617d9.lane(2);
-    // ∂q̈4/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #452a8359
+    // ∂q̈4/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #c4a3f8f0
     let dqdd_dqd_19 = t_a6d2d.lane(2);
-    // ∂q̈4/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #0e39a59d
+    // ∂q̈4/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #1b4f93af
     let dqdd_dqd_20 = t_a6d2d.lane(3);
-    // ∂q̈4/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #a1094e19
+    // ∂q̈4/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #1d1986b1
     let dqdd_dqd_21 = t_6122e.lane(2);
-    // ∂q̈4/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #0db0ccd9
+    // ∂q̈4/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #b30cbecb
     let dqdd_dqd_22 = t_6122e.lane(3);
-    // ∂q̈4/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #e80e9b1e
+    // ∂q̈4/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #f417fb8c
     let dqdd_dqd_23 = t_30dc7.lane(1);
-    // ∂q̈4/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #166d9965
+    // ∂q̈4/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #58f1d00d
     let dqdd_dqd_24 = t_30dc7.lane(2);
-    // ∂q̈5/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #0add7c34
+    // ∂q̈5/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #ef55d5ec
     let dqdd_dqd_25 = t_96a04.lane(2);
-    // ∂q̈5/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #514aa0c9
+    // ∂q̈5/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #536bdb3d
     let dqdd_dqd_26 = t_96a04.lane(3);
-    // ∂q̈5/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #277c72a3
+    // ∂q̈5/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #95696eab
     let dqdd_dqd_27 = t_88a18.lane(2);
-    // ∂q̈5/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #7717e453
+    // ∂q̈5/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #6feb16da
     let dqdd_dqd_28 = t_88a18.lane(3);
-    // ∂q̈5/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #ac63638d
+    // ∂q̈5/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #7368ff43
     let dqdd_dqd_29 = t_ad477.lane(1);
-    // ∂q̈5/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #4d872a1c
+    // ∂q̈5/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #fb45eb24
     let dqdd_dqd_30 = t_ad477.lane(2);
-    // ∂q̈6/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #2e7af30e
+    // ∂q̈6/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #696f84ce
     let dqdd_dqd_31 = t_3e548.lane(2);
-    // ∂q̈6/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #699a10b2
+    // ∂q̈6/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #fa56189f
     let dqdd_dqd_32 = t_3e548.lane(3);
-    // ∂q̈6/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #de8652ff
+    // ∂q̈6/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #7e33523b
     let dqdd_dqd_33 = t_44d37.lane(2);
-    // ∂q̈6/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #666ea51b
+    // ∂q̈6/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #258bb36c
     let dqdd_dqd_34 = t_44d37.lane(3);
-    // ∂q̈6/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #1d072cac
+    // ∂q̈6/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #9fa4bb07
     let dqdd_dqd_35 = t_6cd8c.lane(1);
-    // ∂q̈6/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #fed03438
+    // ∂q̈6/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion, four directions per SIMD register · value #cfba0c37
     let dqdd_dqd_36 = t_6cd8c.lane(2);
     let t_ab0d3 = T::fma(t_0cfa8, t_58f66, -t_63c0b);
     let t_88935 = T::fma(-t_ab0d3, t_5b3ce, T::fma(t_0cfa8, t_713ec, -t_6c618));
@@ -3439,7 +3439,7 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             T::fma(-t_ab0d3, t_a4ae0, T::fma(t_0cfa8, t_2206d, -t_b68f2)),
         ),
     );
-    // (M⁻¹)11: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #ca344a17
+    // (M⁻¹)11: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #f125c72f
     let minv_1 = (T::fma(
         t_48fc9,
         t_513f0 * t_513f0,
@@ -3469,7 +3469,7 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
         T::fma(-t_ae417, t_adaea, T::fma(t_58f66, t_a4ae0, -t_2206d)),
     );
     let t_4de2a = t_48fc9 * t_513f0;
-    // (M⁻¹)12: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #256914b1
+    // (M⁻¹)12: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #2f826b99
     let minv_2 = (T::fma(
         t_e887e,
         t_4de2a,
@@ -3483,7 +3483,7 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_d7930 = t_4e65f * t_5b3ce;
     let t_9185f = T::fma(t_5b3ce, t_3af4d, -t_3f89a);
     let t_61ae2 = T::fma(-t_9185f, t_542db, T::fma(t_5b3ce, t_adaea, -t_a4ae0));
-    // (M⁻¹)13: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #402107da
+    // (M⁻¹)13: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #7407f1e0
     let minv_3 = (T::fma(
         t_61ae2,
         t_4de2a,
@@ -3492,14 +3492,14 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
         .lane(0);
     let t_57ad8 = t_01531 * t_3af4d;
     let t_c5ff3 = T::fma(t_3af4d, t_542db, -t_adaea);
-    // (M⁻¹)14: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #1f27dbb3
+    // (M⁻¹)14: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #f8e8abfb
     let minv_4 = (T::fma(t_c5ff3, t_4de2a, T::fma(-t_6a8ed, t_57ad8, t_4e65f * t_88935)))
         .lane(0);
-    // (M⁻¹)15: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #bebd6137
+    // (M⁻¹)15: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #5e60d8a8
     let minv_5 = (T::fma(-t_513f0, t_29d33, t_d1d7b)).lane(0);
-    // (M⁻¹)16: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #55f21f5d
+    // (M⁻¹)16: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #18fc28c3
     let minv_6 = t_4de2a.lane(0);
-    // (M⁻¹)22: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #0095f0d5
+    // (M⁻¹)22: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #08aac2b9
     let minv_7 = (T::fma(
         t_48fc9,
         t_e887e * t_e887e,
@@ -3516,20 +3516,20 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
         .lane(0);
     let t_77430 = t_01531 * t_d876d;
     let t_c897f = t_48fc9 * t_e887e;
-    // (M⁻¹)23: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #1ed07518
+    // (M⁻¹)23: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #2653073e
     let minv_8 = (T::fma(
         t_61ae2,
         t_c897f,
         T::fma(t_9185f, t_77430, T::fma(-t_ae417, t_d7930, -t_35026)),
     ))
         .lane(0);
-    // (M⁻¹)24: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #78af3b0d
+    // (M⁻¹)24: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #6b3ff0ae
     let minv_9 = (T::fma(t_c5ff3, t_c897f, T::fma(-t_d876d, t_57ad8, t_6d0bd))).lane(0);
-    // (M⁻¹)25: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #8ba7e267
+    // (M⁻¹)25: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #d243d19b
     let minv_10 = (T::fma(-t_e887e, t_29d33, t_77430)).lane(0);
-    // (M⁻¹)26: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #218581e8
+    // (M⁻¹)26: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #5467eff8
     let minv_11 = t_c897f.lane(0);
-    // (M⁻¹)33: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #268f6f57
+    // (M⁻¹)33: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #eae60d64
     let minv_12 = (T::fma(
         t_48fc9,
         t_61ae2 * t_61ae2,
@@ -3541,41 +3541,41 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     ))
         .lane(0);
     let t_c8672 = t_48fc9 * t_61ae2;
-    // (M⁻¹)34: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #0ebd835f
+    // (M⁻¹)34: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #b653497d
     let minv_13 = (T::fma(t_c5ff3, t_c8672, T::fma(-t_9185f, t_57ad8, -t_d7930)))
         .lane(0);
-    // (M⁻¹)35: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #09e8385b
+    // (M⁻¹)35: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #c26473e6
     let minv_14 = (T::fma(-t_61ae2, t_29d33, t_01531 * t_9185f)).lane(0);
-    // (M⁻¹)36: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #44c7008c
+    // (M⁻¹)36: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #b3155a97
     let minv_15 = t_c8672.lane(0);
-    // (M⁻¹)44: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #107f7049
+    // (M⁻¹)44: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #7680f9d8
     let minv_16 = (T::fma(
         t_48fc9,
         t_c5ff3 * t_c5ff3,
         T::fma(t_2a880 * t_01531, t_4e65f * t_4e65f, t_4e65f),
     ))
         .lane(0);
-    // (M⁻¹)45: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #baa900d5
+    // (M⁻¹)45: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #af4523a3
     let minv_17 = (T::fma(-t_c5ff3, t_29d33, -t_57ad8)).lane(0);
-    // (M⁻¹)46: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #f59a9490
+    // (M⁻¹)46: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #cc10629d
     let minv_18 = (t_48fc9 * t_c5ff3).lane(0);
-    // (M⁻¹)55: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #425e9eed
+    // (M⁻¹)55: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #96b38370
     let minv_19 = (T::fma(t_84f56 * t_48fc9, t_01531 * t_01531, t_01531)).lane(0);
-    // (M⁻¹)56: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #2ff38e2b
+    // (M⁻¹)56: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #1d7c54ef
     let minv_20 = (-t_29d33).lane(0);
-    // (M⁻¹)66: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #d5749c80
+    // (M⁻¹)66: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #add0287e
     let minv_21 = t_48fc9.lane(0);
-    // pivot D_1 of the LDLᵀ of the composite-body M · value #e250306d
+    // pivot D_1 of the LDLᵀ of the composite-body M · value #f2b62f9d
     let d_1 = t_0242b.lane(0);
-    // pivot D_2 of the LDLᵀ of the composite-body M · value #f5c72d01
+    // pivot D_2 of the LDLᵀ of the composite-body M · value #61868863
     let d_2 = t_43f3f.lane(0);
-    // pivot D_3 of the LDLᵀ of the composite-body M · value #12babd75
+    // pivot D_3 of the LDLᵀ of the composite-body M · value #34d04588
     let d_3 = t_5e3f4.lane(0);
-    // pivot D_4 of the LDLᵀ of the composite-body M · value #05cff317
+    // pivot D_4 of the LDLᵀ of the composite-body M · value #d2202dac
     let d_4 = t_e7fc7.lane(0);
-    // pivot D_5 of the LDLᵀ of the composite-body M · value #ba389d36
+    // pivot D_5 of the LDLᵀ of the composite-body M · value #c997c807
     let d_5 = t_4534c.lane(0);
-    // pivot D_6 of the LDLᵀ of the composite-body M · value #30f4448d
+    // pivot D_6 of the LDLᵀ of the composite-body M · value #66b6dd34
     let d_6 = t_761a7.lane(0);
     ForwardDynamicsDerivativesPhysical {
         qdd: [qdd_1, qdd_2, qdd_3, qdd_4, qdd_5, qdd_6],

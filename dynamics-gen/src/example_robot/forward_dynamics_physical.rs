@@ -1111,7 +1111,7 @@ pub fn forward_dynamics_physical<T: super::Real>(
             T::fma(-t_1b185, t_601d3, T::fma(-t_c9b30, t_a6487, t_31f8a * t_7cc83)),
         ),
     );
-    // q̈, joint 1: LDLᵀ solve with the recursions' M and bias · value #d97036ef
+    // q̈, joint 1: LDLᵀ solve with the recursions' M and bias · value #7c50f946
     let qdd_1 = T::fma(
         -t_08e7b,
         t_799af,
@@ -1125,27 +1125,27 @@ pub fn forward_dynamics_physical<T: super::Real>(
             ),
         ),
     );
-    // q̈, joint 2: LDLᵀ solve with the recursions' M and bias · value #27244418
+    // q̈, joint 2: LDLᵀ solve with the recursions' M and bias · value #5865853b
     let qdd_2 = t_1242b;
-    // q̈, joint 3: LDLᵀ solve with the recursions' M and bias · value #8e45965b
+    // q̈, joint 3: LDLᵀ solve with the recursions' M and bias · value #509f21b6
     let qdd_3 = t_c9b30;
-    // q̈, joint 4: LDLᵀ solve with the recursions' M and bias · value #b86babcd
+    // q̈, joint 4: LDLᵀ solve with the recursions' M and bias · value #074a32bd
     let qdd_4 = t_1b185;
-    // q̈, joint 5: LDLᵀ solve with the recursions' M and bias · value #5d175e4b
+    // q̈, joint 5: LDLᵀ solve with the recursions' M and bias · value #f34751fe
     let qdd_5 = t_8bbf7;
-    // q̈, joint 6: LDLᵀ solve with the recursions' M and bias · value #bf645763
+    // q̈, joint 6: LDLᵀ solve with the recursions' M and bias · value #0497dada
     let qdd_6 = t_799af;
-    // pivot D_1 of the LDLᵀ of the composite-body M · value #e250306d
+    // pivot D_1 of the LDLᵀ of the composite-body M · value #f2b62f9d
     let d_1 = t_96631;
-    // pivot D_2 of the LDLᵀ of the composite-body M · value #f5c72d01
+    // pivot D_2 of the LDLᵀ of the composite-body M · value #61868863
     let d_2 = t_1bba0;
-    // pivot D_3 of the LDLᵀ of the composite-body M · value #12babd75
+    // pivot D_3 of the LDLᵀ of the composite-body M · value #34d04588
     let d_3 = t_75889;
-    // pivot D_4 of the LDLᵀ of the composite-body M · value #05cff317
+    // pivot D_4 of the LDLᵀ of the composite-body M · value #d2202dac
     let d_4 = t_e25de;
-    // pivot D_5 of the LDLᵀ of the composite-body M · value #ba389d36
+    // pivot D_5 of the LDLᵀ of the composite-body M · value #c997c807
     let d_5 = t_21633;
-    // pivot D_6 of the LDLᵀ of the composite-body M · value #30f4448d
+    // pivot D_6 of the LDLᵀ of the composite-body M · value #66b6dd34
     let d_6 = t_d7170;
     ForwardDynamics {
         qdd: [qdd_1, qdd_2, qdd_3, qdd_4, qdd_5, qdd_6],

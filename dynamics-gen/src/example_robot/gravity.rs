@@ -35,25 +35,25 @@ pub fn gravity_torques<T: super::Real>(q: &[T; 6]) -> GravityTorques<T> {
     let k176_127434 = T::splat(176.127434);
     // G1: (D.8) dynamics-spec/spec/derived_gravity.eqs:35 · value #88201fb9
     let g1 = k0;
-    // G2: (D.9) dynamics-spec/spec/derived_gravity.eqs:36 · value #03e37ac2
+    // G2: (D.9) dynamics-spec/spec/derived_gravity.eqs:36 · value #25422db9
     let g2 = T::fma(-k7_84532, c2, (-k176_127434) * s2);
     let t_78f3a = T::fma(k0_4903325, c6, k0_980665 * s6);
     let t_492da = T::fma(k11_8660465, s5, c5 * t_78f3a);
     let t_8c99e = T::fma(k0_980665, c6, (-k0_4903325) * s6);
     let t_c7edc = s5 * t_78f3a;
     let t_ed143 = -k11_8660465 * c5;
-    // G3: (D.10) dynamics-spec/spec/derived_gravity.eqs:37 · value #19858fd6
+    // G3: (D.10) dynamics-spec/spec/derived_gravity.eqs:37 · value #f3ed93b2
     let g3 = T::fma(
         c3,
         t_c7edc - k85_710121 + t_ed143,
         s3 * T::fma(s4, t_8c99e, T::fma(c4, t_492da, -k14_906108)),
     );
     let t_61eab = c4 * T::fma(-k0_980665, c6, k0_4903325 * s6);
-    // G4: (D.11) dynamics-spec/spec/derived_gravity.eqs:40 · value #ac09b847
+    // G4: (D.11) dynamics-spec/spec/derived_gravity.eqs:40 · value #44191b33
     let g4 = c3 * T::fma(s4, t_492da, t_61eab);
-    // G5: (D.12) dynamics-spec/spec/derived_gravity.eqs:41 · value #78e24db5
+    // G5: (D.12) dynamics-spec/spec/derived_gravity.eqs:41 · value #5dcf700c
     let g5 = T::fma(c3 * c4, t_c7edc + t_ed143, s3 * t_492da);
-    // G6: (D.13) dynamics-spec/spec/derived_gravity.eqs:42 · value #989e4ec6
+    // G6: (D.13) dynamics-spec/spec/derived_gravity.eqs:42 · value #e33f8fcc
     let g6 = T::fma(s3 * s5, t_8c99e, c3 * T::fma(c5, t_61eab, s4 * t_78f3a));
     GravityTorques {
         g1,

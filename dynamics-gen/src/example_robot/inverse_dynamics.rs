@@ -591,7 +591,7 @@ pub fn inverse_dynamics<T: super::Real>(
     let t_c507d = k0_034 * s6;
     let t_97e49 = t_89ab1 + t_c507d;
     let t_6b8b4 = c4 * t_97e49;
-    // τ, joint 1 · value #22fab2fa
+    // τ, joint 1 · value #d7566776
     let tau_1 = T::fma(
         t_e579a,
         T::fma(s2, T::fma(s4, t_8b174, t_6b8b4 + k0_12), (-k0_093) * c2),
@@ -1003,7 +1003,7 @@ pub fn inverse_dynamics<T: super::Real>(
     let t_f5f71 = T::fma(k0_8228000000000001, s5, t_784bf);
     let t_8a45d = T::fma(s4, t_21f87, t_c1aa4);
     let t_61244 = T::fma(T::fma(s4, t_f5f71, t_6b8b4), t_beee6, t_8a45d * t_dff3d);
-    // τ, joint 2 · value #de494062
+    // τ, joint 2 · value #a194c6b8
     let tau_2 = T::fma(
         qdd4,
         t_61244,
@@ -1163,7 +1163,7 @@ pub fn inverse_dynamics<T: super::Real>(
     let t_8c99e = T::fma(k0_980665, c6, (-k0_4903325) * s6);
     let t_c7edc = s5 * t_78f3a;
     let t_ed143 = -k11_8660465 * c5;
-    // τ, joint 3 · value #b85f13c2
+    // τ, joint 3 · value #8b7ff362
     let tau_3 = T::fma(
         c3,
         -k85_710121 + t_c7edc + t_ed143,
@@ -1359,7 +1359,7 @@ pub fn inverse_dynamics<T: super::Real>(
     let t_9300f = s5 * t_d12d9;
     let t_15bba = t_7a88b + t_51153 + t_b1c35;
     let t_98792 = T::fma(-k0_980665, c6, k0_4903325 * s6);
-    // τ, joint 4 · value #359d6bbd
+    // τ, joint 4 · value #7f852ce7
     let tau_4 = T::fma(
         c3,
         T::fma(c4, t_98792, s4 * t_492da),
@@ -1536,7 +1536,7 @@ pub fn inverse_dynamics<T: super::Real>(
     let t_c3f41 = t_48ed9 + t_4078f;
     let t_bc199 = t_f07d9 + t_456d2;
     let t_5c5cf = t_f204d + t_14be6;
-    // τ, joint 5 · value #9b1a8360
+    // τ, joint 5 · value #679f6e9f
     let tau_5 = T::fma(
         t_c7edc + t_ed143,
         t_a1755,
@@ -1684,7 +1684,7 @@ pub fn inverse_dynamics<T: super::Real>(
     let t_02c3e = -k0_00142 * t_89240;
     let t_e3012 = t_a8890 + t_02c3e;
     let t_597c5 = c5 * T::fma(c5, t_e3012, t_c4e1b);
-    // τ, joint 6 · value #9deb2de3
+    // τ, joint 6 · value #5a01140c
     let tau_6 = T::fma(
         t_8c99e,
         t_801f8,

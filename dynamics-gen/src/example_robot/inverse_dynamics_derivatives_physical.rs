@@ -557,7 +557,7 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
     let t_cc6ae = k0_20000000000000018 * qd2;
     let t_ad567 = -k0_12 * qd2;
     let t_c8115 = k0_008 * s2;
-    // ∂τ1/∂q2: tangents of the Newton–Euler recursion · value #7ed67d3d
+    // ∂τ1/∂q2: tangents of the Newton–Euler recursion · value #ae9cabc0
     let dtau_dq_2 = T::fma(
         k0_26,
         t_487e3 + t_249db + t_236a2 + t_b565e,
@@ -1141,7 +1141,7 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
         ),
     );
     let t_8d2b8 = T::fma(k25, t_0bd97, t_c1463 + t_229e2);
-    // ∂τ1/∂q3: tangents of the Newton–Euler recursion · value #21e9538b
+    // ∂τ1/∂q3: tangents of the Newton–Euler recursion · value #65ce366a
     let dtau_dq_3 = T::fma(
         k0_26,
         t_8d2b8,
@@ -1486,7 +1486,7 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
         t_be3d2,
         t_579d1 + t_a6a58 + t_e79c7 + t_adf29 + t_7944e + t_c85bc,
     );
-    // ∂τ1/∂q4: tangents of the Newton–Euler recursion · value #7dce2cdd
+    // ∂τ1/∂q4: tangents of the Newton–Euler recursion · value #8385068e
     let dtau_dq_4 = T::fma(
         k0_26,
         t_be3d2,
@@ -1725,7 +1725,7 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
                 - t_86478 - t_76527 - t_0a5e0 - t_2ad60 - t_61e0f,
         );
     let t_041df = T::fma(-k0_035, t_34245, t_7f07c + t_e47ff);
-    // ∂τ1/∂q5: tangents of the Newton–Euler recursion · value #def1db37
+    // ∂τ1/∂q5: tangents of the Newton–Euler recursion · value #6e6503b6
     let dtau_dq_5 = T::fma(
         k0_26,
         t_34245,
@@ -1806,7 +1806,7 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
     let t_3b679 = -c5 * t_f191b;
     let t_cdbe1 = -s5 * t_226cf;
     let t_92518 = T::fma(-k0_035, t_a1523, t_3b679 + t_cdbe1);
-    // ∂τ1/∂q6: tangents of the Newton–Euler recursion · value #65ad0a3b
+    // ∂τ1/∂q6: tangents of the Newton–Euler recursion · value #bc0648a9
     let dtau_dq_6 = T::fma(
         k0_26,
         t_a1523,
@@ -1853,7 +1853,7 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
             T::fma(-k0_03, t_1fea2, T::fma(k0_12, qdd3, t_1f367 + t_b4aa3)),
         );
     let t_22bfe = c4 * t_f97b8;
-    // ∂τ2/∂q2: tangents of the Newton–Euler recursion · value #24289a32
+    // ∂τ2/∂q2: tangents of the Newton–Euler recursion · value #f037f3de
     let dtau_dq_8 = T::fma(
         k0_68,
         T::fma(
@@ -1957,7 +1957,7 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
     let dtau_dq_12 = k0_68 * T::fma(t_2aa3b, t_69df4, t_e003f * t_86c3b);
     // ∂τ3/∂q1: tangents of the Newton–Euler recursion · value #88201fb9
     let dtau_dq_13 = k0;
-    // ∂τ3/∂q2: tangents of the Newton–Euler recursion · value #9e5cf1e8
+    // ∂τ3/∂q2: tangents of the Newton–Euler recursion · value #e6956515
     let dtau_dq_14 = T::fma(
         -k0_67,
         t_a6069 + t_b33a9,
@@ -1973,7 +1973,7 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
     );
     let t_739cd = T::fma(k2, t_14fb0, T::fma(-k0_19999999999999996, t_6765f, t_c87e5));
     let t_e9f26 = T::fma(-k2, t_e8554, T::fma(-k0_19999999999999996, t_85bd6, -t_8cd00));
-    // ∂τ3/∂q3: tangents of the Newton–Euler recursion · value #3fe2880c
+    // ∂τ3/∂q3: tangents of the Newton–Euler recursion · value #5e2937b7
     let dtau_dq_15 = T::fma(
         -t_e9f26,
         t_85bd6,
@@ -2007,7 +2007,7 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    // ∂τ3/∂q4: tangents of the Newton–Euler recursion · value #4f787d27
+    // ∂τ3/∂q4: tangents of the Newton–Euler recursion · value #b476f3f1
     let dtau_dq_16 = T::fma(
         -k0_67,
         t_26bf8,
@@ -2025,13 +2025,13 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    // ∂τ3/∂q5: tangents of the Newton–Euler recursion · value #141738c4
+    // ∂τ3/∂q5: tangents of the Newton–Euler recursion · value #144938dd
     let dtau_dq_17 = T::fma(
         -k0_67,
         t_a1bb0,
         T::fma(k0_035, t_a2bc4, T::fma(-c4, t_a8329, (-s4) * t_bd1a0)),
     );
-    // ∂τ3/∂q6: tangents of the Newton–Euler recursion · value #2caa21d4
+    // ∂τ3/∂q6: tangents of the Newton–Euler recursion · value #95303b82
     let dtau_dq_18 = T::fma(
         -k0_67,
         t_69df4,
@@ -2039,33 +2039,33 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
     );
     // ∂τ4/∂q1: tangents of the Newton–Euler recursion · value #88201fb9
     let dtau_dq_19 = k0;
-    // ∂τ4/∂q2: tangents of the Newton–Euler recursion · value #e760d92e
+    // ∂τ4/∂q2: tangents of the Newton–Euler recursion · value #b37c6dd8
     let dtau_dq_20 = -t_d102f - t_a5abd;
     let t_19d65 = t_adce1 + t_e7a85;
-    // ∂τ4/∂q3: tangents of the Newton–Euler recursion · value #213baaea
+    // ∂τ4/∂q3: tangents of the Newton–Euler recursion · value #61efa281
     let dtau_dq_21 = T::fma(
         k0_2,
         t_77541,
         T::fma(t_19d65, t_6765f, -t_66dba - t_23f46 + t_92cf5 + t_bffbb + t_411ad),
     );
-    // ∂τ4/∂q4: tangents of the Newton–Euler recursion · value #ec1897e0
+    // ∂τ4/∂q4: tangents of the Newton–Euler recursion · value #bd262332
     let dtau_dq_22 = t_579d1 + t_a6a58 + t_e79c7 + t_adf29 + t_7944e + t_c85bc;
-    // ∂τ4/∂q5: tangents of the Newton–Euler recursion · value #ca445e36
+    // ∂τ4/∂q5: tangents of the Newton–Euler recursion · value #fd3dff08
     let dtau_dq_23 = t_7f07c + t_e47ff;
-    // ∂τ4/∂q6: tangents of the Newton–Euler recursion · value #36ac391f
+    // ∂τ4/∂q6: tangents of the Newton–Euler recursion · value #94a072e3
     let dtau_dq_24 = t_3b679 + t_cdbe1;
     // ∂τ5/∂q1: tangents of the Newton–Euler recursion · value #88201fb9
     let dtau_dq_25 = k0;
-    // ∂τ5/∂q2: tangents of the Newton–Euler recursion · value #516039e0
+    // ∂τ5/∂q2: tangents of the Newton–Euler recursion · value #b6019572
     let dtau_dq_26 = t_50317 + t_ea062;
     let t_fa85b = t_722f6 - t_95323;
-    // ∂τ5/∂q3: tangents of the Newton–Euler recursion · value #ac64db1b
+    // ∂τ5/∂q3: tangents of the Newton–Euler recursion · value #72369c9d
     let dtau_dq_27 = T::fma(
         t_fa85b,
         t_f1260,
         t_53222 + t_d2f41 + t_93149 + t_f5992 + t_35628 + t_986be + t_8bfbc,
     );
-    // ∂τ5/∂q4: tangents of the Newton–Euler recursion · value #4a252fdd
+    // ∂τ5/∂q4: tangents of the Newton–Euler recursion · value #ad6b8c7b
     let dtau_dq_28 = T::fma(
         t_25616,
         t_fa85b,
@@ -2075,9 +2075,9 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
             t_62cc2 + t_dab2d + t_8a22e + t_0ba43 + t_d2732,
         ),
     );
-    // ∂τ5/∂q5: tangents of the Newton–Euler recursion · value #547fa433
+    // ∂τ5/∂q5: tangents of the Newton–Euler recursion · value #76f6c52e
     let dtau_dq_29 = t_82cc0 + t_89133 + t_eebbd + t_d18b9 + t_a6627 - t_30637;
-    // ∂τ5/∂q6: tangents of the Newton–Euler recursion · value #02cb6202
+    // ∂τ5/∂q6: tangents of the Newton–Euler recursion · value #1d6aa9de
     let dtau_dq_30 = T::fma(
         c6,
         T::fma(
@@ -2094,7 +2094,7 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
     let dtau_dq_32 = k5 * (t_a49a1 - t_62405);
     let t_3d7cd = T::fma(k2, t_02999, T::fma(k2, t_10729, t_b67c2 + t_f8a18 + t_be745));
     let t_f75d5 = t_a9c66 + t_294b5 - t_4b2a8 - t_a5449;
-    // ∂τ6/∂q3: tangents of the Newton–Euler recursion · value #d3020d36
+    // ∂τ6/∂q3: tangents of the Newton–Euler recursion · value #dd73a6ab
     let dtau_dq_33 = T::fma(
         t_0d6ea,
         t_f75d5,
@@ -2116,7 +2116,7 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    // ∂τ6/∂q4: tangents of the Newton–Euler recursion · value #0b2ce311
+    // ∂τ6/∂q4: tangents of the Newton–Euler recursion · value #30ae0f05
     let dtau_dq_34 = T::fma(
         k0_033,
         t_4a81d,
@@ -2140,7 +2140,7 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
     );
     let t_ae932 = s6 * t_a706f;
     let t_3b907 = c6 * t_3d7cd;
-    // ∂τ6/∂q5: tangents of the Newton–Euler recursion · value #f6f101e8
+    // ∂τ6/∂q5: tangents of the Newton–Euler recursion · value #7870001f
     let dtau_dq_35 = T::fma(
         k0_000495,
         t_e6b0b,
@@ -2158,7 +2158,7 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    // ∂τ6/∂q6: tangents of the Newton–Euler recursion · value #866f3222
+    // ∂τ6/∂q6: tangents of the Newton–Euler recursion · value #0ef7b4d9
     let dtau_dq_36 = T::fma(
         k0_000495,
         t_4e286,
@@ -2565,7 +2565,7 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
     let t_5755c = k0_02 * t_f5d27;
     let t_5f9bb = k25 * t_2af58;
     let t_efec5 = -k0_35 * t_f5d27;
-    // ∂τ1/∂q̇1: tangents of the Newton–Euler recursion · value #b385bcb2
+    // ∂τ1/∂q̇1: tangents of the Newton–Euler recursion · value #994ed7c7
     let dtau_dqd_1 = T::fma(
         k0_26,
         T::fma(qd2, t_f5d27, t_fac54 + t_6f51f + t_5f9bb),
@@ -2660,7 +2660,7 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
     let t_c4fe2 = -s5 * t_5b0d8;
     let t_014de = T::fma(-k0_035, t_3fc32, T::fma(-k1_5, t_a9bb0, t_a7587 + t_c4fe2));
     let t_bb927 = k50 * t_a9bb0;
-    // ∂τ1/∂q̇2: tangents of the Newton–Euler recursion · value #64a5df2e
+    // ∂τ1/∂q̇2: tangents of the Newton–Euler recursion · value #f526e682
     let dtau_dqd_2 = T::fma(
         k0_26,
         T::fma(qd1, t_f5d27, t_bb927 + t_8566f + t_a5f7b),
@@ -3063,7 +3063,7 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
         ),
     );
     let t_42744 = T::fma(k25, t_03fbc, t_d96b1 + t_2201b);
-    // ∂τ1/∂q̇3: tangents of the Newton–Euler recursion · value #32787ed2
+    // ∂τ1/∂q̇3: tangents of the Newton–Euler recursion · value #74f7cd13
     let dtau_dqd_3 = T::fma(
         k0_26,
         t_42744,
@@ -3279,7 +3279,7 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
     let t_9dfd2 = -c5 * t_917d2;
     let t_27156 = -s5 * t_e5459;
     let t_750d2 = T::fma(-k0_035, t_3dd19, t_9dfd2 + t_27156);
-    // ∂τ1/∂q̇4: tangents of the Newton–Euler recursion · value #f0a4b31d
+    // ∂τ1/∂q̇4: tangents of the Newton–Euler recursion · value #6529f525
     let dtau_dqd_4 = T::fma(
         k0_26,
         t_3dd19,
@@ -3426,7 +3426,7 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
     let t_fd2a4 = -c5 * t_2bf66;
     let t_d3ba4 = -s5 * t_3c8c1;
     let t_a3f6d = T::fma(-k0_035, t_24368, t_fd2a4 + t_d3ba4);
-    // ∂τ1/∂q̇5: tangents of the Newton–Euler recursion · value #7283c641
+    // ∂τ1/∂q̇5: tangents of the Newton–Euler recursion · value #64f27468
     let dtau_dqd_5 = T::fma(
         k0_26,
         t_24368,
@@ -3486,7 +3486,7 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
     let t_527db = T::fma(k0_67, t_e6849, T::fma(-s4, t_4b954, (-c4 * c5) * t_4917f));
     let t_51a98 = -s5 * t_4917f;
     let t_4dff3 = T::fma(-k0_035, t_e6849, t_51a98);
-    // ∂τ1/∂q̇6: tangents of the Newton–Euler recursion · value #fbbc5200
+    // ∂τ1/∂q̇6: tangents of the Newton–Euler recursion · value #407235e5
     let dtau_dqd_6 = T::fma(
         k0_26,
         t_e6849,
@@ -3503,7 +3503,7 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
     let t_af4dc = c4 * t_68f99;
     let t_1fa55 = -s4 * t_bbc2c;
     let t_c99cf = T::fma(-t_0128c, t_02870, T::fma(t_5c386, t_713ae, t_16056 + t_be237));
-    // ∂τ2/∂q̇1: tangents of the Newton–Euler recursion · value #091f7220
+    // ∂τ2/∂q̇1: tangents of the Newton–Euler recursion · value #d4e111da
     let dtau_dqd_7 = T::fma(
         k0_68,
         T::fma(
@@ -3544,7 +3544,7 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
         * T::fma(-k0_25, T::fma(k2 * c4, t_a078e, k2 * s4 * t_25616), (-k2) * t_f3a88);
     let t_6e3cd = c4 * t_b9729;
     let t_eda2b = -s4 * t_e2b51;
-    // ∂τ2/∂q̇3: tangents of the Newton–Euler recursion · value #bdb90eb5
+    // ∂τ2/∂q̇3: tangents of the Newton–Euler recursion · value #9845850a
     let dtau_dqd_9 = k0_68
         * T::fma(
             t_2aa3b,
@@ -3561,9 +3561,9 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
     let dtau_dqd_11 = k0_68 * T::fma(t_2aa3b, t_d560f, t_e003f * t_1d932);
     let t_e55de = T::fma(-s5, t_19457, t_e8679 * t_18270);
     let t_4c103 = T::fma(-s4, t_ce275, c4 * t_652d7);
-    // ∂τ2/∂q̇6: tangents of the Newton–Euler recursion · value #04a3e2c4
+    // ∂τ2/∂q̇6: tangents of the Newton–Euler recursion · value #c379d483
     let dtau_dqd_12 = k0_68 * T::fma(t_2aa3b, t_4c103, t_e003f * t_e55de);
-    // ∂τ3/∂q̇1: tangents of the Newton–Euler recursion · value #95bc892c
+    // ∂τ3/∂q̇1: tangents of the Newton–Euler recursion · value #bcfc5318
     let dtau_dqd_13 = T::fma(
         t_0128c,
         t_e9f26,
@@ -3597,7 +3597,7 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    // ∂τ3/∂q̇2: tangents of the Newton–Euler recursion · value #a37df102
+    // ∂τ3/∂q̇2: tangents of the Newton–Euler recursion · value #1bf656f7
     let dtau_dqd_14 = T::fma(
         -k0_67,
         t_f2696 + t_f1ff6,
@@ -3611,7 +3611,7 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    // ∂τ3/∂q̇3: tangents of the Newton–Euler recursion · value #1c5a4833
+    // ∂τ3/∂q̇3: tangents of the Newton–Euler recursion · value #46e2a48b
     let dtau_dqd_15 = T::fma(
         -k0_67,
         t_6e3cd + t_eda2b,
@@ -3621,25 +3621,25 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
             T::fma(-c4, t_c702c, T::fma(-s4, t_1b303, k0_0225 * (t_85bd6 + t_af9f3))),
         ),
     );
-    // ∂τ3/∂q̇4: tangents of the Newton–Euler recursion · value #b90c8cbc
+    // ∂τ3/∂q̇4: tangents of the Newton–Euler recursion · value #265c34f1
     let dtau_dqd_16 = T::fma(
         -k0_67,
         t_5dcaa,
         T::fma(k0_035, t_f1eb3, T::fma(-c4, t_ffd31, (-s4) * t_e2867)),
     );
-    // ∂τ3/∂q̇5: tangents of the Newton–Euler recursion · value #4e317aab
+    // ∂τ3/∂q̇5: tangents of the Newton–Euler recursion · value #16bfc7a5
     let dtau_dqd_17 = T::fma(
         -k0_67,
         t_d560f,
         T::fma(k0_035, t_1d932, T::fma(-c4, t_b04f6, (-s4) * t_063a7)),
     );
-    // ∂τ3/∂q̇6: tangents of the Newton–Euler recursion · value #66d11835
+    // ∂τ3/∂q̇6: tangents of the Newton–Euler recursion · value #4bb346fb
     let dtau_dqd_18 = T::fma(
         -k0_67,
         t_4c103,
         T::fma(k0_035, t_e55de, T::fma(-c4, t_4b954, t_4917f * t_0d988)),
     );
-    // ∂τ4/∂q̇1: tangents of the Newton–Euler recursion · value #6ad5a22f
+    // ∂τ4/∂q̇1: tangents of the Newton–Euler recursion · value #0d21bee0
     let dtau_dqd_19 = T::fma(
         t_0128c,
         t_a07b3,
@@ -3649,45 +3649,45 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
             T::fma(t_5c386, t_19d65, t_1db0a + t_dbac0 + t_509d3 + t_5ee27),
         ),
     );
-    // ∂τ4/∂q̇2: tangents of the Newton–Euler recursion · value #c6bb832a
+    // ∂τ4/∂q̇2: tangents of the Newton–Euler recursion · value #637e4c96
     let dtau_dqd_20 = t_a7587 + t_c4fe2;
-    // ∂τ4/∂q̇3: tangents of the Newton–Euler recursion · value #34df3625
+    // ∂τ4/∂q̇3: tangents of the Newton–Euler recursion · value #d78786a4
     let dtau_dqd_21 = T::fma(
         k0_2,
         t_af9f3,
         t_95076 + t_70e73 + t_d571d + t_0ce19 + t_81f49 + t_d215f,
     );
-    // ∂τ4/∂q̇4: tangents of the Newton–Euler recursion · value #eed081da
+    // ∂τ4/∂q̇4: tangents of the Newton–Euler recursion · value #d429803f
     let dtau_dqd_22 = t_9dfd2 + t_27156;
-    // ∂τ4/∂q̇5: tangents of the Newton–Euler recursion · value #b858206b
+    // ∂τ4/∂q̇5: tangents of the Newton–Euler recursion · value #9a52ac61
     let dtau_dqd_23 = t_fd2a4 + t_d3ba4;
-    // ∂τ4/∂q̇6: tangents of the Newton–Euler recursion · value #6a216cf3
+    // ∂τ4/∂q̇6: tangents of the Newton–Euler recursion · value #23a910f4
     let dtau_dqd_24 = t_51a98;
-    // ∂τ5/∂q̇1: tangents of the Newton–Euler recursion · value #f2ea543d
+    // ∂τ5/∂q̇1: tangents of the Newton–Euler recursion · value #6702bd64
     let dtau_dqd_25 = T::fma(
         t_fa85b,
         t_1d27f,
         t_eb70d + t_2d382 + t_d5462 + t_b09e0 + t_f13ea + t_b8623 + t_6f87d,
     );
-    // ∂τ5/∂q̇2: tangents of the Newton–Euler recursion · value #96bac145
+    // ∂τ5/∂q̇2: tangents of the Newton–Euler recursion · value #b08e0be6
     let dtau_dqd_26 = t_184d5 + t_c1c28;
-    // ∂τ5/∂q̇3: tangents of the Newton–Euler recursion · value #5e2e92fb
+    // ∂τ5/∂q̇3: tangents of the Newton–Euler recursion · value #95bd7925
     let dtau_dqd_27 = T::fma(
         c4,
         t_fa85b,
         T::fma(s4, t_abc05 - t_fa83b, t_c9adf + t_e9d7d + t_e5948 + t_6ccaa + t_b5f4c),
     );
-    // ∂τ5/∂q̇4: tangents of the Newton–Euler recursion · value #3dce4a4d
+    // ∂τ5/∂q̇4: tangents of the Newton–Euler recursion · value #1ddf11e6
     let dtau_dqd_28 = T::fma(
         k0_02,
         t_25616,
         t_9aafa + t_37b6a + t_8949d + t_bb456 - t_73afa - t_c59b1,
     );
-    // ∂τ5/∂q̇5: tangents of the Newton–Euler recursion · value #96a5a0bf
+    // ∂τ5/∂q̇5: tangents of the Newton–Euler recursion · value #a6a14783
     let dtau_dqd_29 = t_3a5fa + t_d768d;
-    // ∂τ5/∂q̇6: tangents of the Newton–Euler recursion · value #93e4a3c6
+    // ∂τ5/∂q̇6: tangents of the Newton–Euler recursion · value #1a3982a1
     let dtau_dqd_30 = t_0d245 + t_6df8d;
-    // ∂τ6/∂q̇1: tangents of the Newton–Euler recursion · value #6df4105d
+    // ∂τ6/∂q̇1: tangents of the Newton–Euler recursion · value #fd8ebe11
     let dtau_dqd_31 = T::fma(
         k0_033,
         t_25c34,
@@ -3711,7 +3711,7 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
     );
     // ∂τ6/∂q̇2: tangents of the Newton–Euler recursion · value #4a3ce6f6
     let dtau_dqd_32 = k5 * (t_16540 - t_9e660);
-    // ∂τ6/∂q̇3: tangents of the Newton–Euler recursion · value #628fcf5d
+    // ∂τ6/∂q̇3: tangents of the Newton–Euler recursion · value #1494894c
     let dtau_dqd_33 = T::fma(
         k0_033,
         t_3d09d,
@@ -3733,7 +3733,7 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    // ∂τ6/∂q̇4: tangents of the Newton–Euler recursion · value #0480f32b
+    // ∂τ6/∂q̇4: tangents of the Newton–Euler recursion · value #0035ea8b
     let dtau_dqd_34 = T::fma(
         k0_033,
         t_7f47a,
@@ -3751,7 +3751,7 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    // ∂τ6/∂q̇5: tangents of the Newton–Euler recursion · value #204e6882
+    // ∂τ6/∂q̇5: tangents of the Newton–Euler recursion · value #a2066939
     let dtau_dqd_35 = T::fma(
         k0_000495,
         t_79bea,

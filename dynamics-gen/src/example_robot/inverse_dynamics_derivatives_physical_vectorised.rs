@@ -1534,9 +1534,9 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    // ∂τ1/∂q2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #7ed67d3d
+    // ∂τ1/∂q2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #ae9cabc0
     let dtau_dq_2 = t_a67d4.lane(0);
-    // ∂τ1/∂q3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #21e9538b
+    // ∂τ1/∂q3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #65ce366a
     let dtau_dq_3 = t_a67d4.lane(1);
     let t_cc688 = c5 * lane2;
     let t_54467 = s4 * lane0;
@@ -1963,11 +1963,11 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             c2 * T::fma(-t_2aa3b, t_eb04b, t_e003f * t_fad21),
         ),
     );
-    // ∂τ1/∂q4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #7dce2cdd
+    // ∂τ1/∂q4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #8385068e
     let dtau_dq_4 = t_dce61.lane(0);
-    // ∂τ1/∂q5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #def1db37
+    // ∂τ1/∂q5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #6e6503b6
     let dtau_dq_5 = t_dce61.lane(1);
-    // ∂τ1/∂q6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #65ad0a3b
+    // ∂τ1/∂q6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #bc0648a9
     let dtau_dq_6 = t_1d58f.lane(0);
     let t_a74c3 = T::fma(-s5, t_ceda2, (-c5) * t_c2912);
     let t_55590 = T::fma(-s4, t_67e20, c4 * t_90ee2);
@@ -2095,7 +2095,7 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    // ∂τ2/∂q2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #24289a32
+    // ∂τ2/∂q2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #f037f3de
     let dtau_dq_8 = t_9baa3.lane(0);
     // ∂τ2/∂q3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #06b5e764
     let dtau_dq_9 = t_9baa3.lane(1);
@@ -2167,9 +2167,9 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    // ∂τ3/∂q2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #9e5cf1e8
+    // ∂τ3/∂q2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #e6956515
     let dtau_dq_14 = t_c74cd.lane(0);
-    // ∂τ3/∂q3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #3fe2880c
+    // ∂τ3/∂q3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #5e2937b7
     let dtau_dq_15 = t_c74cd.lane(1);
     let t_70cc4 = T::fma(
         -k0_67,
@@ -2180,11 +2180,11 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             T::fma(-lane1, t_96261 + t_f636f, T::fma(-c4, t_9f7c4, (-s4) * t_54538)),
         ),
     );
-    // ∂τ3/∂q4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #4f787d27
+    // ∂τ3/∂q4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #b476f3f1
     let dtau_dq_16 = t_70cc4.lane(0);
-    // ∂τ3/∂q5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #141738c4
+    // ∂τ3/∂q5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #144938dd
     let dtau_dq_17 = t_70cc4.lane(1);
-    // ∂τ3/∂q6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #2caa21d4
+    // ∂τ3/∂q6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #95303b82
     let dtau_dq_18 = t_4c885.lane(0);
     let t_1c466 = t_717ed + t_52acb;
     // ∂τ4/∂q1: tangents of the Newton–Euler recursion, four directions per SIMD register · value #88201fb9
@@ -2194,37 +2194,37 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
         t_0b432,
         T::fma(k0_2, t_2a2d9, t_5ef31 + t_a318f + t_f32ac + t_9f261 + t_db266 + t_b91d6),
     );
-    // ∂τ4/∂q2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #e760d92e
+    // ∂τ4/∂q2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #b37c6dd8
     let dtau_dq_20 = t_d9563.lane(0);
-    // ∂τ4/∂q3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #213baaea
+    // ∂τ4/∂q3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #61efa281
     let dtau_dq_21 = t_d9563.lane(1);
     let t_2a239 = T::fma(
         -k0_2,
         t_0f12e,
         t_b8a47 + t_4eb17 + t_98f50 + t_61bec + t_96a36 + t_f1302 + t_156d2 + t_0bef4,
     );
-    // ∂τ4/∂q4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #ec1897e0
+    // ∂τ4/∂q4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #bd262332
     let dtau_dq_22 = t_2a239.lane(0);
-    // ∂τ4/∂q5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #ca445e36
+    // ∂τ4/∂q5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #fd3dff08
     let dtau_dq_23 = t_2a239.lane(1);
-    // ∂τ4/∂q6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #36ac391f
+    // ∂τ4/∂q6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #94a072e3
     let dtau_dq_24 = t_1c466.lane(0);
     let t_89cf2 = t_7bef2 + t_1e1e0 + t_1526c;
     // ∂τ5/∂q1: tangents of the Newton–Euler recursion, four directions per SIMD register · value #88201fb9
     let dtau_dq_25 = t_89cf2.lane(3);
     let t_437d4 = t_dd3d8 + t_c64ad + t_ba025 + t_a92ba + t_9e293 + t_e27e0 + t_49cea
         + t_9e688;
-    // ∂τ5/∂q2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #516039e0
+    // ∂τ5/∂q2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #b6019572
     let dtau_dq_26 = t_437d4.lane(0);
-    // ∂τ5/∂q3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #ac64db1b
+    // ∂τ5/∂q3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #72369c9d
     let dtau_dq_27 = t_437d4.lane(1);
     let t_dbf52 = t_13803 + t_2c9c7 + t_9bd64 + t_d403a + t_993bb + t_f8ea4 + t_04298
         + t_add17;
-    // ∂τ5/∂q4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #4a252fdd
+    // ∂τ5/∂q4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #ad6b8c7b
     let dtau_dq_28 = t_dbf52.lane(0);
-    // ∂τ5/∂q5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #547fa433
+    // ∂τ5/∂q5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #76f6c52e
     let dtau_dq_29 = t_dbf52.lane(1);
-    // ∂τ5/∂q6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #02cb6202
+    // ∂τ5/∂q6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #1d6aa9de
     let dtau_dq_30 = t_89cf2.lane(0);
     let t_6fa1c = t_f50b1 + t_5562b - t_d84f3 - t_fe3d8;
     let t_660d4 = T::fma(
@@ -2279,7 +2279,7 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
     );
     // ∂τ6/∂q2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #eaf56388
     let dtau_dq_32 = t_50713.lane(0);
-    // ∂τ6/∂q3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #d3020d36
+    // ∂τ6/∂q3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #dd73a6ab
     let dtau_dq_33 = t_50713.lane(1);
     let t_ece67 = T::fma(
         t_f81a7,
@@ -2302,29 +2302,29 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    // ∂τ6/∂q4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #0b2ce311
+    // ∂τ6/∂q4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #30ae0f05
     let dtau_dq_34 = t_ece67.lane(0);
-    // ∂τ6/∂q5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #f6f101e8
+    // ∂τ6/∂q5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #7870001f
     let dtau_dq_35 = t_ece67.lane(1);
-    // ∂τ6/∂q6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #866f3222
+    // ∂τ6/∂q6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #0ef7b4d9
     let dtau_dq_36 = t_c2eff.lane(0);
-    // ∂τ1/∂q̇1: tangents of the Newton–Euler recursion, four directions per SIMD register · value #b385bcb2
+    // ∂τ1/∂q̇1: tangents of the Newton–Euler recursion, four directions per SIMD register · value #994ed7c7
     let dtau_dqd_1 = t_a67d4.lane(2);
-    // ∂τ1/∂q̇2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #64a5df2e
+    // ∂τ1/∂q̇2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #f526e682
     let dtau_dqd_2 = t_a67d4.lane(3);
-    // ∂τ1/∂q̇3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #7ac2f222
+    // ∂τ1/∂q̇3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #74f7cd13
     let dtau_dqd_3 = t_dce61.lane(2);
-    // ∂τ1/∂q̇4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #00e474b1
+    // ∂τ1/∂q̇4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #6529f525
     let dtau_dqd_4 = t_dce61.lane(3);
-    // ∂τ1/∂q̇5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #181c7b49
+    // ∂τ1/∂q̇5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #64f27468
     let dtau_dqd_5 = t_1d58f.lane(1);
-    // ∂τ1/∂q̇6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #1fd18123
+    // ∂τ1/∂q̇6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #407235e5
     let dtau_dqd_6 = t_1d58f.lane(2);
-    // ∂τ2/∂q̇1: tangents of the Newton–Euler recursion, four directions per SIMD register · value #091f7220
+    // ∂τ2/∂q̇1: tangents of the Newton–Euler recursion, four directions per SIMD register · value #d4e111da
     let dtau_dqd_7 = t_9baa3.lane(2);
     // ∂τ2/∂q̇2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #88201fb9
     let dtau_dqd_8 = t_9baa3.lane(3);
-    // ∂τ2/∂q̇3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #bdb90eb5
+    // ∂τ2/∂q̇3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #9845850a
     let dtau_dqd_9 = t_ed3b9.lane(2);
     // ∂τ2/∂q̇4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #79022fad
     let dtau_dqd_10 = t_ed3b9.lane(3);
@@ -2332,53 +2332,53 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
     let dtau_dqd_11 = t_cc4f0.lane(1);
     // ∂τ2/∂q̇6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #c379d483
     let dtau_dqd_12 = t_cc4f0.lane(2);
-    // ∂τ3/∂q̇1: tangents of the Newton–Euler recursion, four directions per SIMD register · value #95bc892c
+    // ∂τ3/∂q̇1: tangents of the Newton–Euler recursion, four directions per SIMD register · value #bcfc5318
     let dtau_dqd_13 = t_c74cd.lane(2);
-    // ∂τ3/∂q̇2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #a37df102
+    // ∂τ3/∂q̇2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #1bf656f7
     let dtau_dqd_14 = t_c74cd.lane(3);
-    // ∂τ3/∂q̇3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #1c5a4833
+    // ∂τ3/∂q̇3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #46e2a48b
     let dtau_dqd_15 = t_70cc4.lane(2);
-    // ∂τ3/∂q̇4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #d8199662
+    // ∂τ3/∂q̇4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #265c34f1
     let dtau_dqd_16 = t_70cc4.lane(3);
-    // ∂τ3/∂q̇5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #a7550744
+    // ∂τ3/∂q̇5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #16bfc7a5
     let dtau_dqd_17 = t_4c885.lane(1);
-    // ∂τ3/∂q̇6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #46bab978
+    // ∂τ3/∂q̇6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #4bb346fb
     let dtau_dqd_18 = t_4c885.lane(2);
-    // ∂τ4/∂q̇1: tangents of the Newton–Euler recursion, four directions per SIMD register · value #6ad5a22f
+    // ∂τ4/∂q̇1: tangents of the Newton–Euler recursion, four directions per SIMD register · value #0d21bee0
     let dtau_dqd_19 = t_d9563.lane(2);
-    // ∂τ4/∂q̇2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #c6bb832a
+    // ∂τ4/∂q̇2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #637e4c96
     let dtau_dqd_20 = t_d9563.lane(3);
-    // ∂τ4/∂q̇3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #34df3625
+    // ∂τ4/∂q̇3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #d78786a4
     let dtau_dqd_21 = t_2a239.lane(2);
-    // ∂τ4/∂q̇4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #6accd3d8
+    // ∂τ4/∂q̇4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #d429803f
     let dtau_dqd_22 = t_2a239.lane(3);
-    // ∂τ4/∂q̇5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #e182400e
+    // ∂τ4/∂q̇5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #9a52ac61
     let dtau_dqd_23 = t_1c466.lane(1);
-    // ∂τ4/∂q̇6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #346aec59
+    // ∂τ4/∂q̇6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #23a910f4
     let dtau_dqd_24 = t_1c466.lane(2);
-    // ∂τ5/∂q̇1: tangents of the Newton–Euler recursion, four directions per SIMD register · value #f2ea543d
+    // ∂τ5/∂q̇1: tangents of the Newton–Euler recursion, four directions per SIMD register · value #6702bd64
     let dtau_dqd_25 = t_437d4.lane(2);
-    // ∂τ5/∂q̇2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #96bac145
+    // ∂τ5/∂q̇2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #b08e0be6
     let dtau_dqd_26 = t_437d4.lane(3);
-    // ∂τ5/∂q̇3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #5e2e92fb
+    // ∂τ5/∂q̇3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #95bd7925
     let dtau_dqd_27 = t_dbf52.lane(2);
-    // ∂τ5/∂q̇4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #7c248310
+    // ∂τ5/∂q̇4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #1ddf11e6
     let dtau_dqd_28 = t_dbf52.lane(3);
-    // ∂τ5/∂q̇5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #96a5a0bf
+    // ∂τ5/∂q̇5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #a6a14783
     let dtau_dqd_29 = t_89cf2.lane(1);
-    // ∂τ5/∂q̇6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #f7b4f6d9
+    // ∂τ5/∂q̇6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #1a3982a1
     let dtau_dqd_30 = t_89cf2.lane(2);
-    // ∂τ6/∂q̇1: tangents of the Newton–Euler recursion, four directions per SIMD register · value #6df4105d
+    // ∂τ6/∂q̇1: tangents of the Newton–Euler recursion, four directions per SIMD register · value #fd8ebe11
     let dtau_dqd_31 = t_50713.lane(2);
     // ∂τ6/∂q̇2: tangents of the Newton–Euler recursion, four directions per SIMD register · value #4a3ce6f6
     let dtau_dqd_32 = t_50713.lane(3);
-    // ∂τ6/∂q̇3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #628fcf5d
+    // ∂τ6/∂q̇3: tangents of the Newton–Euler recursion, four directions per SIMD register · value #1494894c
     let dtau_dqd_33 = t_ece67.lane(2);
-    // ∂τ6/∂q̇4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #0480f32b
+    // ∂τ6/∂q̇4: tangents of the Newton–Euler recursion, four directions per SIMD register · value #0035ea8b
     let dtau_dqd_34 = t_ece67.lane(3);
-    // ∂τ6/∂q̇5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #204e6882
+    // ∂τ6/∂q̇5: tangents of the Newton–Euler recursion, four directions per SIMD register · value #a2066939
     let dtau_dqd_35 = t_c2eff.lane(1);
-    // ∂τ6/∂q̇6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #d5325fa5
+    // ∂τ6/∂q̇6: tangents of the Newton–Euler recursion, four directions per SIMD register · value #88201fb9
     let dtau_dqd_36 = t_c2eff.lane(2);
     InverseDynamicsDerivatives {
         dtau_dq: [

@@ -527,7 +527,7 @@ pub fn inverse_dynamics_physical<T: super::Real>(
         );
     let t_827d2 = T::fma(qd1, T::fma(-k0_008, s2, k0_8 * c2), (-k0_12) * qd2);
     let t_01dce = qd1 * c2;
-    // τ, joint 1: Newton–Euler recursion of the model · value #307f33eb
+    // τ, joint 1: Newton–Euler recursion of the model · value #cfd85d62
     let tau_1 = T::fma(
         k0_26,
         t_86c86 + t_c7c19 + t_ab0d3 + t_17b27,
@@ -642,7 +642,7 @@ pub fn inverse_dynamics_physical<T: super::Real>(
             ),
         ),
     );
-    // τ, joint 3: Newton–Euler recursion of the model · value #0adb4867
+    // τ, joint 3: Newton–Euler recursion of the model · value #30b34110
     let tau_3 = T::fma(
         -t_d6e6c,
         t_6765f,
@@ -680,11 +680,11 @@ pub fn inverse_dynamics_physical<T: super::Real>(
             ),
         ),
     );
-    // τ, joint 4: Newton–Euler recursion of the model · value #a7c23285
+    // τ, joint 4: Newton–Euler recursion of the model · value #d2c59c95
     let tau_4 = t_11d38 + t_bbcd3 + t_c5efe + t_de1b9 + t_c42fd + t_22269 + t_e62ee;
-    // τ, joint 5: Newton–Euler recursion of the model · value #83aa050f
+    // τ, joint 5: Newton–Euler recursion of the model · value #515259f5
     let tau_5 = t_602dc + t_cc68b + t_2d21f + t_0e171 + t_67f41 + t_01b59 - t_2d75f;
-    // τ, joint 6: Newton–Euler recursion of the model · value #b995c0ee
+    // τ, joint 6: Newton–Euler recursion of the model · value #724719c8
     let tau_6 = T::fma(
         k0_033,
         t_0ff61,

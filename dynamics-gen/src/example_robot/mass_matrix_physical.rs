@@ -142,7 +142,7 @@ pub fn mass_matrix_physical<T: super::Real>(q: &[T; 6]) -> MassMatrixUpper<T> {
     let t_fbba2 = t_e003f * t_f9308;
     let t_d569e = t_2aa3b * t_b9102;
     let t_ed23b = -k2 * t_d569e;
-    // M11: composite-body recursion of the model · value #e250306d
+    // M11: composite-body recursion of the model · value #f2b62f9d
     let m11 = T::fma(
         k0_26,
         T::fma(
@@ -208,7 +208,7 @@ pub fn mass_matrix_physical<T: super::Real>(q: &[T; 6]) -> MassMatrixUpper<T> {
     let t_4c6bb = -s4 * t_d88f3;
     let t_43c50 = c4 * t_9aa68;
     let t_b2ad2 = t_4c6bb - t_43c50;
-    // M12: composite-body recursion of the model · value #0ed3b015
+    // M12: composite-body recursion of the model · value #d60b3d55
     let m12 = T::fma(c2, T::fma(-k0_68, t_b2ad2, -k0_12), (-k0_093) * s2);
     let t_eaade = s6 * (t_157d5 - t_1b188);
     let t_28d66 = T::fma(
@@ -223,7 +223,7 @@ pub fn mass_matrix_physical<T: super::Real>(q: &[T; 6]) -> MassMatrixUpper<T> {
     let t_2c898 = -c4 * t_dd16f;
     let t_44ff3 = -s4 * t_affcd;
     let t_a45dc = T::fma(-k0_67, t_b2ad2, t_2c898 + t_44ff3 + k0_0225);
-    // M13: composite-body recursion of the model · value #17fab3fc
+    // M13: composite-body recursion of the model · value #61763510
     let m13 = T::fma(
         -s2,
         T::fma(t_e003f, t_a45dc, t_2aa3b * t_28d66),
@@ -234,7 +234,7 @@ pub fn mass_matrix_physical<T: super::Real>(q: &[T; 6]) -> MassMatrixUpper<T> {
     let t_486cb = T::fma(-t_be642, t_ab52f, -t_44312);
     let t_73a9e = T::fma(k0_67, t_486cb, t_d3f31 + t_e210b);
     let t_c0684 = T::fma(-k0_035, t_486cb, t_fdf9e + t_44ea9 + k0_2);
-    // M14: composite-body recursion of the model · value #d36102bd
+    // M14: composite-body recursion of the model · value #27bc0a07
     let m14 = T::fma(
         k0_26,
         t_486cb,
@@ -250,7 +250,7 @@ pub fn mass_matrix_physical<T: super::Real>(q: &[T; 6]) -> MassMatrixUpper<T> {
     let t_b2d94 = T::fma(c4, t_a7352, s4 * t_3d81d);
     let t_f3f87 = s4 * t_16193;
     let t_e5692 = T::fma(k0_035, t_f3f87, -t_3a3e2 - t_1d353);
-    // M15: composite-body recursion of the model · value #d3fd3621
+    // M15: composite-body recursion of the model · value #1a6a61f1
     let m15 = T::fma(
         -k0_26,
         t_f3f87,
@@ -270,7 +270,7 @@ pub fn mass_matrix_physical<T: super::Real>(q: &[T; 6]) -> MassMatrixUpper<T> {
     let t_4ad37 = k0_03550000000000004 * c5;
     let t_49bb0 = -s5 * t_7dce7;
     let t_48692 = T::fma(-k0_035, t_b8537, t_4ad37 + t_49bb0);
-    // M16: composite-body recursion of the model · value #7c54867a
+    // M16: composite-body recursion of the model · value #1091decd
     let m16 = T::fma(
         k0_26,
         t_b8537,
@@ -281,46 +281,46 @@ pub fn mass_matrix_physical<T: super::Real>(q: &[T; 6]) -> MassMatrixUpper<T> {
         ),
     );
     let t_f7723 = t_2aa3b * (t_bf0b0 + t_71c92 - k8_74);
-    // M22: composite-body recursion of the model · value #93c270a4
+    // M22: composite-body recursion of the model · value #cac44b3f
     let m22 = T::fma(k0_68, T::fma(-k2, t_f7723, t_ed23b + k31_96), k11_116);
-    // M23: composite-body recursion of the model · value #10006b16
+    // M23: composite-body recursion of the model · value #3c4d340f
     let m23 = k0_68 * (t_fbba2 + t_f7723);
     let t_65a18 = T::fma(t_be642, t_e148c, t_4c6bb);
-    // M24: composite-body recursion of the model · value #701296c2
+    // M24: composite-body recursion of the model · value #044050bd
     let m24 = k0_68 * t_2aa3b * t_65a18;
-    // M25: composite-body recursion of the model · value #35093442
+    // M25: composite-body recursion of the model · value #47d4180d
     let m25 = k0_68 * T::fma(c4 * t_2aa3b, t_16193, t_e003f * t_d88f3);
     let t_fa31f = s5 * t_9aa68;
     let t_88e8d = T::fma(-t_42777, t_ab52f, (-c5) * t_43c50);
     // M26: composite-body recursion of the model · value #f98e751f
     let m26 = k0_68 * T::fma(t_2aa3b, t_88e8d, (-t_e003f) * t_fa31f);
-    // M33: composite-body recursion of the model · value #d33b9c63
+    // M33: composite-body recursion of the model · value #aab6e966
     let m33 = T::fma(
         t_8d216,
         t_17968,
         T::fma(s4, T::fma(k2, t_35979, s4 * t_ae0cd), t_6c061 + t_476cf + k1_8825),
     );
-    // M34: composite-body recursion of the model · value #5b4e52c6
+    // M34: composite-body recursion of the model · value #d0029028
     let m34 = T::fma(-k0_67, t_65a18, t_2c898 + t_44ff3);
-    // M35: composite-body recursion of the model · value #471c8032
+    // M35: composite-body recursion of the model · value #cf610154
     let m35 = T::fma(k0_035, t_d88f3, T::fma(-s4, t_a7352, c4 * t_3d81d));
-    // M36: composite-body recursion of the model · value #cdf20030
+    // M36: composite-body recursion of the model · value #4795da82
     let m36 = T::fma(
         -k0_67,
         t_88e8d,
         T::fma(-k0_035, t_fa31f, T::fma(-c4, t_474f7, (-s4) * t_1f971)),
     );
-    // M44: composite-body recursion of the model · value #1978e20e
+    // M44: composite-body recursion of the model · value #f35a49d8
     let m44 = t_fdf9e + t_44ea9 + k0_2;
-    // M45: composite-body recursion of the model · value #0568b8dd
+    // M45: composite-body recursion of the model · value #c25c3468
     let m45 = -t_3a3e2 - t_1d353;
-    // M46: composite-body recursion of the model · value #7da794d7
+    // M46: composite-body recursion of the model · value #2c08ab4f
     let m46 = t_4ad37 + t_49bb0;
-    // M55: composite-body recursion of the model · value #3cb90c32
+    // M55: composite-body recursion of the model · value #d576bbb7
     let m55 = t_75bed + t_c5011 + k0_02;
-    // M56: composite-body recursion of the model · value #b64030ff
+    // M56: composite-body recursion of the model · value #2575bb77
     let m56 = t_11bd2 + t_0e7fd;
-    // M66: composite-body recursion of the model · value #224d9d1e
+    // M66: composite-body recursion of the model · value #72d6392a
     let m66 = k0_035500000000000004;
     MassMatrixUpper {
         m11,
