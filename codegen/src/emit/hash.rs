@@ -298,12 +298,10 @@ fn residues_in_lane(
         for &id in &reachable {
             let v = match dag.node(id) {
                 Node::Const(b) => residue_of_f64(f64::from_bits(*b)),
-                Node::Input(i) => match (leaves.get(*i), i.kind(), lane) {
-                    _ if leaves.exact.contains_key(i) => {
-                        residue_of_f64(leaves.exact.get(i).copied().unwrap_or(0.0))
-                    }
-                    (Some((_, r)), _, _) => r[point as usize],
-                    (None, dynamics_spec::InputKind::Lane(k), Some((constants, l))) => {
+                Node::Input(i) => match (leaves.exact.get(i), leaves.get(*i), i.kind(), lane) {
+                    (Some(&x), ..) => residue_of_f64(x),
+                    (None, Some((_, r)), _, _) => r[point as usize],
+                    (None, None, dynamics_spec::InputKind::Lane(k), Some((constants, l))) => {
                         // Every lane constant has values (`finish_emitted` checks it
                         // first); a missing one would be valued as an input.
                         match constants.get(usize::from(k)) {
@@ -311,7 +309,7 @@ fn residues_in_lane(
                             None => random_residue(point, i.name().as_bytes()),
                         }
                     }
-                    (None, ..) => random_residue(point, i.name().as_bytes()),
+                    (None, None, ..) => random_residue(point, i.name().as_bytes()),
                 },
                 Node::SinQ(q) => circle(*q).0,
                 Node::CosQ(q) => circle(*q).1,
