@@ -25,9 +25,10 @@
 //! - Kinematics: [`link_kinematics`] (takes the [`Geometry`]).
 //! - [`raw`]: the generated functions on plain arrays, generic over the scalar [`Real`]
 //!   (`f64`, `f32` for embedded controllers, or [`F64x4`] for four states at once);
-//!   [`example_robot`]: those with parameters, specialised to the example robot's.
+//!   `example_robot` (feature `example-robot`): those with parameters, specialised to
+//!   the example robot's.
 //! - Features: `std` (default); without it the crate is `no_std` (sin and cos through
-//!   the `libm` crate).
+//!   the `libm` crate). `example-robot` (off by default) adds the module `example_robot`.
 //! - [`nalgebra`]: the version this crate is built against, re-exported.
 
 mod drives;
@@ -37,7 +38,9 @@ mod dynamics;
 /// the example robot's (`DynamicParams::example()`, from
 /// `dynamics-spec/params/example_robot.json`): the parameters are constants folded into
 /// the code. Same names and signatures as in [`raw`], without the parameter arguments.
-/// `cargo xtask specialise` writes such a module for any parameter file.
+/// `cargo xtask specialise` writes such a module for any parameter file. With the
+/// feature `example-robot` only (about 40 % of the crate's code).
+#[cfg(feature = "example-robot")]
 #[rustfmt::skip]
 pub mod example_robot;
 #[rustfmt::skip]
