@@ -53,8 +53,8 @@ struct Physical {
 /// The twelve directions of ∂τ in three groups of four, one group per `F64x4` register. A
 /// group costs about what its most expensive direction costs (a vector operation is
 /// needed wherever one lane is not zero), and a direction's tangents start at its joint:
-/// so each group holds two q_j of neighbouring joints with the q̇_j of the joints before
-/// them. ∂τ/∂q1 is structurally zero here (joint 1 turns about the base's vertical, the
+/// so the first two groups hold two q_j of neighbouring joints with the q̇_j of the joints
+/// before them, and the last q6 with q̇5, q̇6. ∂τ/∂q1 is structurally zero here (joint 1 turns about the base's vertical, the
 /// direction of gravity, and the recursion is written in the links' own frames), so q1
 /// takes the last group's spare lane at no cost; for a model where it is not zero the
 /// grouping stays correct, only dearer. Of the groupings tried this one emits the fewest
@@ -549,8 +549,8 @@ fn forward_dynamics_derivatives(
                 String::new(),
                 " Vectorised: the tangents of ∂τ along the groups".into(),
                 format!(" {} in the four lanes of [`crate::F64x4`],", lane_groups_text()),
-                " and each group's columns solved at once; the".into(),
-                " rest is computed once, in every lane. The same values as".into(),
+                " and each group's columns solved at once; the rest is computed once, in every".into(),
+                " lane. The same values as".into(),
                 " [`forward_dynamics_derivatives_physical`](super::forward_dynamics_derivatives_physical::forward_dynamics_derivatives_physical)".into(),
                 " to rounding, in fewer instructions where `F64x4` is one AVX register.".into(),
             ]);

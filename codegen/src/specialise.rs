@@ -424,29 +424,47 @@ fn sibling_links(source: &str, specialised: &[&str], real_crate: &str) -> String
 /// the folded constants are rounded, in an order that depends on the form, so the emitted
 /// DAG's own fingerprints would change with any change of form; these change exactly when
 /// a value does (an edit of the spec, or of a parameter the output uses).
+///
+/// # Errors
+/// The emitted outputs and the roots disagree in number, or an output's comment carries no
+/// fingerprint to replace (either would leave a file whose comments and change summary
+/// disagree).
 fn exact_fingerprints(
+    module: &str,
     emitted: &mut crate::emit::Emitted,
     c: &Canonical,
     roots: &[NodeId],
     values: &BTreeMap<InputId, f64>,
-) {
+) -> Result<(), String> {
     let leaves = crate::hash::Leaves {
         exact: values.clone(),
         ..crate::hash::Leaves::default()
     };
     let exact = crate::hash::plan_fingerprints(&c.dag, roots, &leaves, c.plan.lanes.as_ref());
+    if exact.len() != emitted.values.len() || exact.len() != emitted.comments.len() {
+        return Err(format!(
+            "{module}: {} roots against {} emitted outputs and {} comments",
+            exact.len(),
+            emitted.values.len(),
+            emitted.comments.len()
+        ));
+    }
     let mark = crate::emit::VALUE_MARK;
-    for (((_, value), (_, comment)), fp) in emitted
+    for (((var, value), (_, comment)), fp) in emitted
         .values
         .iter_mut()
         .zip(emitted.comments.iter_mut())
         .zip(exact)
     {
-        if let Some((text, _)) = comment.rsplit_once(mark) {
-            *comment = format!("{text}{mark}{fp}");
-        }
+        let Some((text, _)) = comment.rsplit_once(mark) else {
+            return Err(format!(
+                "{module}: the comment of `{var}` has no fingerprint"
+            ));
+        };
+        *comment = format!("{text}{mark}{fp}");
         *value = fp;
     }
+    Ok(())
 }
 
 /// The header of every file of a specialised module.
@@ -492,7 +510,7 @@ pub(crate) fn module(
             )
         });
         let mut emitted = crate::emit_at(&best, &plan, &best_roots, &[]);
-        exact_fingerprints(&mut emitted, c, &roots, &s.values);
+        exact_fingerprints(module, &mut emitted, c, &roots, &s.values)?;
         let arrays: Vec<usize> = c.plan.outputs.iter().map(|o| o.nodes.len()).collect();
         check_numerically(
             module,

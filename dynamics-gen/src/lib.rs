@@ -1,4 +1,5 @@
 #![cfg_attr(not(feature = "std"), no_std)]
+#![cfg_attr(docsrs, feature(doc_cfg))]
 #![doc = include_str!("../README.md")]
 //!
 //! ## Where things are
@@ -41,6 +42,7 @@ mod dynamics;
 /// `cargo xtask specialise` writes such a module for any parameter file. With the
 /// feature `example-robot` only (about 40 % of the crate's code).
 #[cfg(feature = "example-robot")]
+#[cfg_attr(docsrs, doc(cfg(feature = "example-robot")))]
 #[rustfmt::skip]
 pub mod example_robot;
 #[rustfmt::skip]

@@ -2,7 +2,7 @@
 //! generated from `dynamics-spec/params/example_robot.json` by `cargo xtask regen`): the
 //! parameter file is `DynamicParams::example()` exactly, each specialised function equals
 //! the run-time one with those parameters to 1e-12 of its largest output (of each output
-//! array, for the derivatives) over 10,000 seeded states, and a changed parameter file makes `cargo xtask check` fail.
+//! array, for the derivatives) over 10,000 seeded states, a changed parameter file makes `cargo xtask check` fail, and the specialised files carry the exact values of the run-time functions at the parameters as fingerprints.
 
 use dynamics_gen::{DynamicParams, Geometry, InertialParams, example_robot as ex, raw};
 use dynamics_tests::rng::Rng;
@@ -267,6 +267,21 @@ fn specialised_functions_equal_the_run_time_ones_with_the_same_parameters() {
     }
 }
 
+/// The fingerprints of one specialised file, by output.
+fn specialised_values(files: &[codegen::GeneratedFile], module: &str) -> Vec<(String, String)> {
+    let path = format!("example_robot/{module}.rs");
+    files
+        .iter()
+        .find(|f| f.path.ends_with(&path))
+        .unwrap_or_else(|| panic!("{path} generated"))
+        .values
+        .clone()
+}
+
+/// A changed parameter file makes `cargo xtask check` fail on every specialised file, and
+/// moves the value fingerprints of exactly the outputs that use the changed parameter:
+/// the specialised files carry the exact values of the run-time functions at the
+/// parameters, so that two forms of one function carry the same fingerprints.
 #[test]
 fn a_changed_parameter_file_makes_the_check_fail() {
     let text = params_text();
@@ -276,8 +291,8 @@ fn a_changed_parameter_file_makes_the_check_fail() {
     let at = text.find("\"m3\": ").expect("m3 in the file") + "\"m3\": ".len();
     let end = at + text[at..].find(',').expect("a comma after m3");
     let changed = format!("{}25.5{}", &text[..at], &text[end..]);
-    let files = xtask::generated_files(&changed).expect("a valid parameter file");
-    let err = xtask::sync(&files, true).expect_err("stale files after a parameter change");
+    let edited = xtask::generated_files(&changed).expect("a valid parameter file");
+    let err = xtask::sync(&edited, true).expect_err("stale files after a parameter change");
     assert!(err.contains("generated files are stale"), "{err}");
     assert!(err.contains("example_robot/mass_matrix.rs"), "{err}");
     for file in [
@@ -293,25 +308,9 @@ fn a_changed_parameter_file_makes_the_check_fail() {
     // The run-time functions do not depend on the parameter file.
     assert!(!err.contains("src/generated/"), "{err}");
     // The unchanged file is up to date.
-    let files = xtask::generated_files(&text).expect("the checked-in file");
-    xtask::sync(&files, true).unwrap_or_else(|e| panic!("{e}"));
-}
+    let checked_in = xtask::generated_files(&text).expect("the checked-in file");
+    xtask::sync(&checked_in, true).unwrap_or_else(|e| panic!("{e}"));
 
-/// The fingerprints of one specialised file, by output.
-fn specialised_values(files: &[codegen::GeneratedFile], module: &str) -> Vec<(String, String)> {
-    let path = format!("example_robot/{module}.rs");
-    files
-        .iter()
-        .find(|f| f.path.ends_with(&path))
-        .unwrap_or_else(|| panic!("{path} generated"))
-        .values
-        .clone()
-}
-
-#[test]
-fn specialised_fingerprints_are_the_exact_values_at_the_parameters() {
-    let text = params_text();
-    let files = xtask::generated_files(&text).expect("the checked-in file");
     // Two forms of the same derivatives fold their constants in different orders; valued
     // exactly at the parameters, they carry the same fingerprints entry by entry.
     for (one, vectorised) in [
@@ -325,20 +324,16 @@ fn specialised_fingerprints_are_the_exact_values_at_the_parameters() {
         ),
     ] {
         let (a, b) = (
-            specialised_values(&files, one),
-            specialised_values(&files, vectorised),
+            specialised_values(&checked_in, one),
+            specialised_values(&checked_in, vectorised),
         );
         assert!(!a.is_empty());
         assert_eq!(a, b, "{one} against {vectorised}");
     }
-    // A one-parameter edit changes the fingerprints of exactly the outputs that use it:
-    // link 3's mass weighs on joints 2 and 3 only (joints 4–6 carry links 4–6 and the
-    // tool), and gravity never loads joint 1, whose axis is vertical.
-    let at = text.find("\"m3\": ").expect("m3 in the file") + "\"m3\": ".len();
-    let end = at + text[at..].find(',').expect("a comma after m3");
-    let changed = format!("{}25.5{}", &text[..at], &text[end..]);
-    let edited = xtask::generated_files(&changed).expect("a valid parameter file");
-    let before = specialised_values(&files, "gravity");
+    // Link 3's mass weighs on joints 2 and 3 only (joints 4–6 carry links 4–6 and the
+    // tool), and gravity never loads joint 1, whose axis is vertical: of the gravity
+    // torques, only g2 and g3 change fingerprint.
+    let before = specialised_values(&checked_in, "gravity");
     let after = specialised_values(&edited, "gravity");
     let moved: Vec<&str> = before
         .iter()

@@ -15,8 +15,8 @@ use super::forward_dynamics_derivatives_physical::ForwardDynamicsDerivativesPhys
 ///
 /// Vectorised: the tangents of ∂τ along the groups
 /// q2, q3, q̇1, q̇2; q4, q5, q̇3, q̇4; q6, q̇5, q̇6, q1 in the four lanes of [`crate::F64x4`],
-/// and each group's columns solved at once; the
-/// rest is computed once, in every lane. The same values as
+/// and each group's columns solved at once; the rest is computed once, in every
+/// lane. The same values as
 /// [`forward_dynamics_derivatives_physical`](super::forward_dynamics_derivatives_physical::forward_dynamics_derivatives_physical)
 /// to rounding, in fewer instructions where `F64x4` is one AVX register.
 #[must_use]
