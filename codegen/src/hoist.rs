@@ -523,6 +523,7 @@ fn prepared_function(
             declared: &[],
             hoisted: names,
             leaves: Some(leaves),
+            ..InputNames::default()
         },
     );
     let got: Vec<String> = emitted.values.iter().map(|(_, v)| v.clone()).collect();

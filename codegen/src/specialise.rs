@@ -419,52 +419,34 @@ fn sibling_links(source: &str, specialised: &[&str], real_crate: &str) -> String
     out
 }
 
-/// Gives each output of a specialised function the fingerprint of the exact value of its
-/// run-time sibling at the parameters (each parameter the exact dyadic value of its f64):
-/// the folded constants are rounded, in an order that depends on the form, so the emitted
-/// DAG's own fingerprints would change with any change of form; these change exactly when
-/// a value does (an edit of the spec, or of a parameter the output uses).
+/// The fingerprint of each output of a specialised function: that of the exact value of
+/// its run-time sibling at the parameters (each parameter the exact dyadic value of its
+/// f64). The folded constants are rounded, in an order that depends on the form, so the
+/// emitted DAG's own fingerprints would change with any change of form; these change
+/// exactly when a value does (an edit of the spec, or of a parameter the output uses).
 ///
 /// # Errors
-/// The emitted outputs and the roots disagree in number, or an output's comment carries no
-/// fingerprint to replace (either would leave a file whose comments and change summary
-/// disagree).
+/// A number of fingerprints other than of roots (a codegen bug: the emitter would default
+/// the missing ones).
 fn exact_fingerprints(
     module: &str,
-    emitted: &mut crate::emit::Emitted,
     c: &Canonical,
     roots: &[NodeId],
     values: &BTreeMap<InputId, f64>,
-) -> Result<(), String> {
+) -> Result<Vec<String>, String> {
     let leaves = crate::hash::Leaves {
         exact: values.clone(),
         ..crate::hash::Leaves::default()
     };
     let exact = crate::hash::plan_fingerprints(&c.dag, roots, &leaves, c.plan.lanes.as_ref());
-    if exact.len() != emitted.values.len() || exact.len() != emitted.comments.len() {
+    if exact.len() != roots.len() {
         return Err(format!(
-            "{module}: {} roots against {} emitted outputs and {} comments",
+            "{module}: codegen bug: {} fingerprints for {} outputs",
             exact.len(),
-            emitted.values.len(),
-            emitted.comments.len()
+            roots.len()
         ));
     }
-    let mark = crate::emit::VALUE_MARK;
-    for (((var, value), (_, comment)), fp) in emitted
-        .values
-        .iter_mut()
-        .zip(emitted.comments.iter_mut())
-        .zip(exact)
-    {
-        let Some((text, _)) = comment.rsplit_once(mark) else {
-            return Err(format!(
-                "{module}: the comment of `{var}` has no fingerprint"
-            ));
-        };
-        *comment = format!("{text}{mark}{fp}");
-        *value = fp;
-    }
-    Ok(())
+    Ok(exact)
 }
 
 /// The header of every file of a specialised module.
@@ -509,8 +491,13 @@ pub(crate) fn module(
                     | Param::Inertials
             )
         });
-        let mut emitted = crate::emit_at(&best, &plan, &best_roots, &[]);
-        exact_fingerprints(module, &mut emitted, c, &roots, &s.values)?;
+        let fingerprints = exact_fingerprints(module, c, &roots, &s.values)?;
+        plan.set_roots(&best_roots);
+        let names = crate::emit::InputNames {
+            fingerprints: Some(&fingerprints),
+            ..crate::emit::InputNames::default()
+        };
+        let emitted = crate::emit::emit_named(&best, &plan, &names);
         let arrays: Vec<usize> = c.plan.outputs.iter().map(|o| o.nodes.len()).collect();
         check_numerically(
             module,

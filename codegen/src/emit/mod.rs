@@ -39,8 +39,9 @@ pub enum Param {
     Prepared,
 }
 
-/// How generated code names the inputs whose names are not the language's: a model's
-/// declared parameters and the hoisted values of a prepared parameter set.
+/// How generated code names the inputs whose names are not the language's (a model's
+/// declared parameters and the hoisted values of a prepared parameter set), and what its
+/// outputs' value fingerprints are valued from.
 #[derive(Clone, Copy, Default)]
 pub struct InputNames<'a> {
     /// The model's declared parameters ([`InputKind::Declared`]), by index.
@@ -50,6 +51,10 @@ pub struct InputNames<'a> {
     /// The hashes and residues of the hoisted values, so that temporaries and value
     /// fingerprints are those of the function they were hoisted from.
     pub leaves: Option<&'a hash::Leaves>,
+    /// The outputs' value fingerprints, in root order, given instead of computed from the
+    /// emitted DAG: a specialised function carries its run-time sibling's, valued exactly
+    /// at the parameters (see `specialise::exact_fingerprints`).
+    pub fingerprints: Option<&'a [String]>,
 }
 
 /// One field of the output struct.
@@ -820,10 +825,19 @@ pub fn emit_named(dag: &Dag, plan: &FunctionPlan, names: &InputNames<'_>) -> Emi
             }
         }
     };
-    let fingerprints = hash::plan_fingerprints(dag, &roots, leaves, lanes);
+    let fingerprints = match names.fingerprints {
+        Some(given) => given.to_vec(),
+        None => hash::plan_fingerprints(dag, &roots, leaves, lanes),
+    };
     let mut root_index = 0usize;
     let mut fingerprint = fingerprints.iter();
 
+    // The scalar of the signature and of the output struct's fields.
+    let scalar = if generic_signature {
+        quote!(T)
+    } else {
+        quote!(f64)
+    };
     let mut comments = Vec::new();
     let mut values = Vec::new();
     let mut fields = Vec::new();
@@ -871,21 +885,11 @@ pub fn emit_named(dag: &Dag, plan: &FunctionPlan, names: &InputNames<'_>) -> Emi
             } else {
                 fields.push(quote!(#field: #v))
             }
-            let ty = if generic_signature {
-                quote!(T)
-            } else {
-                quote!(f64)
-            };
-            struct_fields.push(quote!(#[doc = #doc] pub #field: #ty));
+            struct_fields.push(quote!(#[doc = #doc] pub #field: #scalar));
         } else {
             let n = Literal::usize_unsuffixed(vars.len());
             fields.push(quote!(#field: [#(#vars),*]));
-            let ty = if generic_signature {
-                quote!(T)
-            } else {
-                quote!(f64)
-            };
-            struct_fields.push(quote!(#[doc = #doc] pub #field: [#ty; #n]));
+            struct_fields.push(quote!(#[doc = #doc] pub #field: [#scalar; #n]));
         }
     }
 
@@ -911,11 +915,6 @@ pub fn emit_named(dag: &Dag, plan: &FunctionPlan, names: &InputNames<'_>) -> Emi
         }
     }
 
-    let scalar = if generic_signature {
-        quote!(T)
-    } else {
-        quote!(f64)
-    };
     let params = plan.params.iter().map(|p| match p {
         Param::Q => quote!(q: &[#scalar; 6]),
         Param::Qd => quote!(qd: &[#scalar; 6]),
