@@ -7,24 +7,27 @@
 //!   then ∂τ at that q̈, ∂q̈/∂q = −M⁻¹ ∂τ/∂q and ∂q̈/∂q̇ = −M⁻¹ ∂τ/∂q̇ by the same
 //!   factorisation's solves, and ∂q̈/∂τ = M⁻¹ from it, in one function.
 //!
-//! ∂τ has two forms, costed and chosen by [`crate::candidates::cheapest`] like the other
-//! derived functions: ∂ of the Newton–Euler τ node by node (`Dag::diff`), and the tangents
-//! of the recursion itself ([`crate::derive::derivatives`]: forward mode along each q_j and
-//! q̇_j, the joint rotations differentiated as cross products with their axes, which cost
-//! no multiplication). The forward-dynamics derivatives are solved from the tangents only:
-//! from ∂ of τ they cost 6717 operations against 6182, and were never chosen. A third
-//! form, ∂(M q̈)/∂q from the composite-body M plus ∂ of the bias, was always the most
-//! expensive (6261 and 7394 operations against 4924 and 6717 for ∂ of τ) and is no longer
-//! built. q̈ is an input of the forms; forward dynamics then substitutes its own q̈ nodes
-//! for that input, so that ∂τ/∂q holds q̈ fixed.
+//! ∂τ has three forms, costed and chosen by [`crate::candidates::cheapest`] like the other
+//! derived functions: ∂ of the Newton–Euler τ node by node (`Dag::diff`, 4924 operations),
+//! the tangents of the recursion itself ([`crate::derive::derivatives`]: forward mode
+//! along each q_j and q̇_j, the joint rotations differentiated as cross products with their
+//! axes, which cost no multiplication; 4283), and its adjoint (reverse mode, one sweep per
+//! joint force, the transposed rules; 3584, the one emitted). The forward-dynamics
+//! derivatives are solved from the tangents or the adjoint (5439 operations by the
+//! adjoint, 6182 by the tangents; from ∂ of τ 6717, never chosen and no longer offered).
+//! A fourth form, ∂(M q̈)/∂q from the composite-body M plus ∂ of the bias, was always the
+//! most expensive and is no longer built. q̈ is an input of the forms; forward dynamics
+//! then substitutes its own q̈ nodes for that input, so that ∂τ/∂q holds q̈ fixed.
 //!
-//! Both also come vectorised (`…_vectorised`): the tangents along three groups of four
-//! directions ([`LANE_GROUPS`]), one group per `F64x4` register, with the recursion
-//! computed once in every lane. The lanes' seeds are lane constants
-//! ([`dynamics_spec::InputKind::Lane`]); the emitter writes the body in `F64x4` and reads
-//! each output entry from its lane, and the value fingerprints value each lane constant in
-//! the entry's lane, so an entry has the fingerprint of the same derivative taken one
-//! direction at a time. The facades call them where the target has AVX.
+//! Both also come vectorised (`…_vectorised`), with the recursion computed once in every
+//! lane of an `F64x4` register: ∂τ by the adjoint for two groups of four joint forces
+//! ([`OUTPUT_GROUPS`]), the forward-dynamics derivatives by the tangents along three groups
+//! of four directions ([`LANE_GROUPS`]), whose lanes are columns, which the solve with M
+//! keeps apart. The lanes' seeds are lane constants ([`dynamics_spec::InputKind::Lane`]);
+//! the emitter writes the body in `F64x4` and reads each output entry from its lane, and
+//! the value fingerprints value each lane constant in the entry's lane, so an entry has the
+//! fingerprint of the same derivative taken one direction or one joint force at a time.
+//! The facades call them where the target has AVX.
 
 use crate::candidates::{self, Form};
 use crate::dag::{Dag, NodeId};
@@ -46,11 +49,16 @@ struct Physical {
     forms: Vec<(&'static str, [Vec<NodeId>; 2])>,
     /// The tangents of τ along each group of [`LANE_GROUPS`], one direction per lane.
     vectorised: Vec<[NodeId; 6]>,
-    /// The lane constants those tangents use.
+    /// Per group of [`OUTPUT_GROUPS`], its rows of ∂τ/∂q and ∂τ/∂q̇ by the adjoint: entry i
+    /// of each is the derivative by q_(i+1) (q̇_(i+1)), lane ℓ that of the ℓ-th joint force.
+    adjoints: Vec<[Vec<NodeId>; 2]>,
+    /// The lane constants the tangents and the adjoints use.
     lane_constants: Vec<[i8; 4]>,
 }
 
-/// The twelve directions of ∂τ in three groups of four, one group per `F64x4` register. A
+/// The twelve directions of the vectorised forward-dynamics derivatives' ∂τ in three groups
+/// of four, one group per `F64x4` register (the vectorised ∂τ itself is by reverse mode,
+/// [`OUTPUT_GROUPS`], which does not suit a solve with M: see `forward_dynamics_derivatives`). A
 /// group costs about what its most expensive direction costs (a vector operation is
 /// needed wherever one lane is not zero), and a direction's tangents start at its joint:
 /// so the first two groups hold two q_j of neighbouring joints with the q̇_j of the joints
@@ -88,10 +96,38 @@ const fn column(d: Direction) -> (usize, usize) {
     }
 }
 
-/// The six joint forces' tangents of each lane group, and the lane constants they use.
-type Vectorised = (Vec<[NodeId; 6]>, Vec<[i8; 4]>);
+/// The six joint forces' tangents of each lane group, the adjoint rows of each output
+/// group, and the lane constants they use.
+type Vectorised = (Vec<[NodeId; 6]>, Vec<[Vec<NodeId>; 2]>, Vec<[i8; 4]>);
 
-/// The tangents of τ along [`LANE_GROUPS`], with their lane constants.
+/// The six joint forces of the vectorised ∂τ in two groups of four lanes (`None`: a lane
+/// left unused), one group per `F64x4` register: the adjoint of the recursion seeded for
+/// the group's τ_j, one per lane, gives the group's rows of ∂τ/∂q and ∂τ/∂q̇ at once. Two
+/// sweeps instead of the three of [`LANE_GROUPS`]; and a group's adjoint starts at its
+/// first joint in the force balance (τ5, τ6 at body 5), then runs inwards through every
+/// body's motion.
+pub(crate) const OUTPUT_GROUPS: [[Option<u8>; 4]; 2] = [
+    [Some(1), Some(2), Some(3), Some(4)],
+    [Some(5), Some(6), None, None],
+];
+
+/// [`OUTPUT_GROUPS`] as the generated docs name it: "τ1, τ2, τ3, τ4; τ5, τ6".
+fn output_groups_text() -> String {
+    let groups: Vec<String> = OUTPUT_GROUPS
+        .iter()
+        .map(|g| {
+            g.iter()
+                .flatten()
+                .map(|j| format!("τ{j}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        })
+        .collect();
+    groups.join("; ")
+}
+
+/// The tangents of τ along [`LANE_GROUPS`] and its adjoints for [`OUTPUT_GROUPS`], with
+/// their lane constants.
 fn vectorised_tangents(
     dag: &mut Dag,
     model: &dynamics_spec::Model,
@@ -131,10 +167,45 @@ fn vectorised_tangents(
         &mut lane,
     )
     .map_err(|e| e.to_string())?;
+    let adj = crate::derive::derivatives::torque_adjoint_lanes(
+        dag,
+        model,
+        recursion,
+        &OUTPUT_GROUPS,
+        &mut lane,
+    )
+    .map_err(|e| e.to_string())?;
     match overflow {
         Some(e) => Err(format!("the vectorised ∂τ: {e}")),
-        None => Ok((out, constants)),
+        None => Ok((out, adj, constants)),
     }
+}
+
+/// ∂τ/∂q and ∂τ/∂q̇ (row-major) by reverse mode one joint force at a time: row k is the
+/// adjoint of the recursion seeded for τ_(k+1) alone.
+fn one_output_adjoints(
+    dag: &mut Dag,
+    model: &dynamics_spec::Model,
+    recursion: &crate::derive::dynamics::Recursion,
+) -> Result<[Vec<NodeId>; 2], String> {
+    // Coefficients are whole numbers of at most 16 (checked with the model).
+    let mut constant = |dag: &mut Dag, ks: &[i64]| dag.constant(ks[0] as f64);
+    let singles: Vec<[Option<u8>; 4]> = (1..=6u8).map(|j| [Some(j), None, None, None]).collect();
+    let rows = crate::derive::derivatives::torque_adjoint_lanes(
+        dag,
+        model,
+        recursion,
+        &singles,
+        &mut constant,
+    )
+    .map_err(|e| e.to_string())?;
+    let mut out = [vec![NodeId(0); 36], vec![NodeId(0); 36]];
+    for (k, row) in rows.iter().enumerate() {
+        for (which, by) in out.iter_mut().enumerate() {
+            by[6 * k..6 * k + 6].copy_from_slice(&row[which]);
+        }
+    }
+    Ok(out)
 }
 
 /// `None` when the spec has no model.
@@ -151,11 +222,13 @@ fn physical(spec: &Spec) -> Result<Option<Physical>, String> {
     } = candidates::model_dynamics(spec, model)?;
     let tangents = crate::derive::derivatives::torque_derivatives(&mut dag, model, &recursion)
         .map_err(|e| e.to_string())?;
-    let (vectorised, lane_constants) = vectorised_tangents(&mut dag, model, &recursion)?;
+    let (vectorised, adjoints, lane_constants) = vectorised_tangents(&mut dag, model, &recursion)?;
     let whole = derived::torque_jacobians(&mut dag, &tau);
+    let adjoint = one_output_adjoints(&mut dag, model, &recursion)?;
     let forms = vec![
         ("∂ of the Newton–Euler τ", whole),
         (TANGENTS_FORM, tangents),
+        (ADJOINT_FORM, adjoint),
     ];
     Ok(Some(Physical {
         dag,
@@ -163,6 +236,7 @@ fn physical(spec: &Spec) -> Result<Option<Physical>, String> {
         m,
         forms,
         vectorised,
+        adjoints,
         lane_constants,
     }))
 }
@@ -316,6 +390,26 @@ fn vectorised_entries(groups: &[[NodeId; 6]]) -> ([Vec<NodeId>; 2], [Vec<u8>; 2]
     (nodes, lanes)
 }
 
+/// The vector node and the lane of each entry of ∂τ/∂q and ∂τ/∂q̇ (row-major) from the
+/// adjoint rows: entry 6k + i is derivative i of the group holding τ_(k+1), in its lane.
+fn adjoint_entries(groups: &[[Vec<NodeId>; 2]]) -> ([Vec<NodeId>; 2], [Vec<u8>; 2]) {
+    let mut nodes = [vec![NodeId(0); 36], vec![NodeId(0); 36]];
+    let mut lanes = [vec![0u8; 36], vec![0u8; 36]];
+    for (adj, group) in groups.iter().zip(&OUTPUT_GROUPS) {
+        for (l, j) in (0u8..).zip(group) {
+            let Some(j) = j else { continue };
+            let k = usize::from(*j) - 1;
+            for which in 0..2 {
+                for i in 0..6 {
+                    nodes[which][6 * k + i] = adj[which][i];
+                    lanes[which][6 * k + i] = l;
+                }
+            }
+        }
+    }
+    (nodes, lanes)
+}
+
 // Each of the twelve directions in exactly one lane of one group (checked when compiled).
 const _: () = {
     let mut seen = [[false; 6]; 2];
@@ -374,34 +468,41 @@ fn check_siblings(functions: &[GeneratedFunction]) -> Result<(), String> {
 /// The form of ∂τ by the recursion's tangents, one direction at a time.
 const TANGENTS_FORM: &str = "tangents of the Newton–Euler recursion";
 
-/// The form of the vectorised functions, in their comments.
+/// The form of ∂τ by the recursion's adjoint, one joint force at a time.
+const ADJOINT_FORM: &str = "adjoint of the Newton–Euler recursion";
+
+/// The form of the vectorised ∂τ, in its comments.
 const VECTORISED_FORM: &str =
+    "adjoint of the Newton–Euler recursion, four joint forces per SIMD register";
+
+/// The form of the vectorised forward-dynamics derivatives, in their comments.
+const FORWARD_VECTORISED_FORM: &str =
     "tangents of the Newton–Euler recursion, four directions per SIMD register";
 
 const FORWARD_NAME: &str = "forward_dynamics_derivatives_physical";
 const FORWARD_VECTORISED_NAME: &str = "forward_dynamics_derivatives_physical_vectorised";
 
 const VECTORISED_NAME: &str = "inverse_dynamics_derivatives_physical_vectorised";
-const VECTORISED_SUMMARY: &str = "The derivatives ∂τ/∂q and ∂τ/∂q̇ of inverse dynamics with the physical parameters (geometry, masses, inertia tensors) at run time, four directions per SIMD register";
+const VECTORISED_SUMMARY: &str = "The derivatives ∂τ/∂q and ∂τ/∂q̇ of inverse dynamics with the physical parameters (geometry, masses, inertia tensors) at run time, four joint forces per SIMD register";
 
-/// ∂τ/∂q and ∂τ/∂q̇ with the physical parameters at run time, vectorised: the tangents of
-/// the recursion along the three groups of [`LANE_GROUPS`], each in the four lanes of
-/// `crate::F64x4`, the primal recursion computed once in all lanes.
+/// ∂τ/∂q and ∂τ/∂q̇ with the physical parameters at run time, vectorised: the adjoint of
+/// the recursion for the two groups of joint forces of [`OUTPUT_GROUPS`], each in the four
+/// lanes of `crate::F64x4`, the primal recursion computed once in all lanes.
 fn vectorised_derivatives(p: &Physical) -> Result<GeneratedFunction, String> {
     let form = VECTORISED_FORM;
-    let (nodes, lanes) = vectorised_entries(&p.vectorised);
+    let (nodes, lanes) = adjoint_entries(&p.adjoints);
     let [by_q, by_qd] = nodes;
     let mut plan = inverse_plan(derived::jacobian_outputs([by_q, by_qd], form));
     plan.name = VECTORISED_NAME.into();
     plan.doc = vec![
         " ∂τ/∂q and ∂τ/∂q̇ of inverse dynamics, as".into(),
         " [`inverse_dynamics_derivatives_physical`](super::inverse_dynamics_derivatives_physical::inverse_dynamics_derivatives_physical)".into(),
-        " gives them, computed four directions at a time in the lanes of [`crate::F64x4`]: the".into(),
-        " tangents of the model's Newton–Euler recursion along the groups".into(),
-        format!(" {} (one register each),", lane_groups_text()),
+        " gives them, computed four rows at a time in the lanes of [`crate::F64x4`]: the adjoint".into(),
+        " (reverse mode) of the model's Newton–Euler recursion for the joint forces".into(),
+        format!(" {} (one register each),", output_groups_text()),
         " with the recursion itself computed once (in every lane). Fewer instructions than one".into(),
-        " direction at a time where `F64x4` is one AVX register; without AVX it is two SSE2".into(),
-        " registers, and the one-direction function is the faster. Branch-free and".into(),
+        " joint force at a time where `F64x4` is one AVX register; without AVX it is two SSE2".into(),
+        " registers, and the one-force function is the faster. Branch-free and".into(),
         " allocation-free; NaN or infinite inputs propagate.".into(),
     ];
     plan.lanes = Some(crate::emit::Lanes {
@@ -448,8 +549,12 @@ fn at_computed_qdd(
 /// tangents of ∂τ with that q̈ substituted for the input, each column solved with the same
 /// factorisation, and M⁻¹ = L⁻ᵀ D⁻¹ L⁻¹.
 ///
-/// With `vectorised`, the one form is the vectorised tangents of ∂τ (see
-/// [`vectorised_derivatives`]), each group's six rows solved at once in the four lanes.
+/// With `vectorised`, the one form is the vectorised tangents of ∂τ along [`LANE_GROUPS`],
+/// each group's six rows solved at once in the four lanes. Not the adjoint of the
+/// vectorised ∂τ: its lanes are rows, and a solve with M mixes rows. Seeding the adjoint
+/// with the rows of −M⁻¹ instead (no solve; every body seeded in every lane) was measured:
+/// 3880 operations against 3739 and slower (1077 against 1024 ns in a probe loop); one
+/// direction at a time it costs 6754 against the 5439 of the solved adjoint.
 fn forward_dynamics_derivatives(
     p: Physical,
     vectorised: bool,
@@ -460,6 +565,7 @@ fn forward_dynamics_derivatives(
         m,
         forms,
         vectorised: groups,
+        adjoints: _,
         lane_constants,
     } = p;
     let (f, qdd) = ldlt::forward_dynamics(&mut dag, &m, &bias)?;
@@ -483,14 +589,14 @@ fn forward_dynamics_derivatives(
             constants: lane_constants,
             of_roots: [scalar(6), by_q, by_qd, scalar(21), scalar(6)].concat(),
         });
-        plans.push((VECTORISED_FORM, nodes));
+        plans.push((FORWARD_VECTORISED_FORM, nodes));
     }
-    // One direction at a time: the recursion's tangents. ∂ of the Newton–Euler τ node by
-    // node, the other form of ∂τ, always cost more here too (6717 operations against 6182)
-    // and is not solved, which keeps regeneration under 3 s.
+    // One direction at a time: the recursion's tangents and its adjoint, each column solved.
+    // ∂ of the Newton–Euler τ node by node always cost more here (6717 operations against
+    // 6182 for the tangents) and is not solved, which keeps regeneration under 3 s.
     let tangents = forms
         .into_iter()
-        .filter(|(f, _)| !vectorised && *f == TANGENTS_FORM);
+        .filter(|(f, _)| !vectorised && (*f == TANGENTS_FORM || *f == ADJOINT_FORM));
     for (form, [by_q, by_qd]) in tangents {
         // ∂τ at the computed q̈: the input q̈ replaced by its nodes.
         let roots: Vec<NodeId> = by_q.iter().chain(&by_qd).copied().collect();
@@ -663,18 +769,57 @@ mod tests {
         assert_ne!(bad[1], want[1]);
     }
 
-    /// The two forms of ∂τ are one function: at seeded points of the appendix's model they
-    /// agree, and the bias is τ at q̈ = 0 (τ − bias = M q̈ with the composite-body M).
+    /// The reverse mode is the forward mode, exactly: the vectorised adjoint rows (each
+    /// entry in its joint force's lane) and the one-force adjoint form have, entry by
+    /// entry, the exact value fingerprints of the one-direction tangents; an entry read from
+    /// the wrong lane is told apart.
     #[test]
-    fn the_two_forms_and_the_bias_agree() {
+    fn the_adjoints_are_the_tangents_exactly() {
         let spec = dynamics_spec::load_appendix().unwrap_or_else(|d| panic!("{d}"));
         let p = physical(&spec)
             .unwrap_or_else(|e| panic!("{e}"))
             .expect("the appendix has a model");
-        assert_eq!(p.forms.len(), 2, "two forms");
+        let (name, [by_q, by_qd]) = &p.forms[1];
+        assert_eq!(*name, TANGENTS_FORM);
+        let one: Vec<NodeId> = by_q.iter().chain(by_qd).copied().collect();
+        let want = crate::emit::hash::fingerprints(&p.dag, &one);
+        let (name, [by_q, by_qd]) = &p.forms[2];
+        assert_eq!(*name, ADJOINT_FORM);
+        let adjoint: Vec<NodeId> = by_q.iter().chain(by_qd).copied().collect();
+        assert_eq!(crate::emit::hash::fingerprints(&p.dag, &adjoint), want);
+        let (nodes, lanes) = adjoint_entries(&p.adjoints);
+        let lanes = crate::emit::Lanes {
+            constants: p.lane_constants.clone(),
+            of_roots: lanes.concat(),
+        };
+        let roots = nodes.concat();
+        let leaves = crate::emit::hash::Leaves::default();
+        let got = crate::emit::hash::lane_fingerprints(&p.dag, &roots, &leaves, &lanes);
+        assert_eq!(got, want);
+        // ∂τ3/∂q̇1 (entry 36 + 12) read from τ4's lane instead of τ3's.
+        let mut shifted = lanes.clone();
+        shifted.of_roots[48] += 1;
+        let bad = crate::emit::hash::lane_fingerprints(&p.dag, &roots, &leaves, &shifted);
+        assert_ne!(bad[48], want[48]);
+    }
+
+    /// The three forms of ∂τ are one function: at seeded points of the appendix's model they
+    /// agree, and the bias is τ at q̈ = 0 (τ − bias = M q̈ with the composite-body M).
+    #[test]
+    fn the_forms_and_the_bias_agree() {
+        let spec = dynamics_spec::load_appendix().unwrap_or_else(|d| panic!("{d}"));
+        let p = physical(&spec)
+            .unwrap_or_else(|e| panic!("{e}"))
+            .expect("the appendix has a model");
+        assert_eq!(p.forms.len(), 3, "three forms");
         let model = spec.model.as_ref().expect("the appendix has a model");
         let md = candidates::model_dynamics(&spec, model).unwrap_or_else(|e| panic!("{e}"));
-        let (a, b) = (&p.forms[0].1, &p.forms[1].1);
+        let roots: Vec<NodeId> = p
+            .forms
+            .iter()
+            .flat_map(|(_, [by_q, by_qd])| by_q.iter().chain(by_qd))
+            .copied()
+            .collect();
         for seed in 0..20u64 {
             let value = |id: InputId| {
                 let h = (u64::from(id.0) + 1)
@@ -683,22 +828,17 @@ mod tests {
                 let h = (h ^ (h >> 29)).wrapping_mul(0x94D0_49BB_1331_11EB);
                 0.2 + 1.3 * ((h >> 11) as f64 / (1u64 << 53) as f64)
             };
-            let roots: Vec<NodeId> = a[0]
-                .iter()
-                .chain(&a[1])
-                .chain(&b[0])
-                .chain(&b[1])
-                .copied()
-                .collect();
             let v = p.dag.eval(&roots, &value);
             let scale = v.iter().fold(0.0f64, |s, x| s.max(x.abs()));
-            for e in 0..72 {
-                assert!(
-                    (v[e] - v[72 + e]).abs() <= 1e-12 * scale,
-                    "entry {e}: {} vs {}",
-                    v[e],
-                    v[72 + e]
-                );
+            for form in 1..p.forms.len() {
+                for e in 0..72 {
+                    let (x, y) = (v[e], v[72 * form + e]);
+                    assert!(
+                        (x - y).abs() <= 1e-12 * scale,
+                        "{}, entry {e}: {y} vs {x}",
+                        p.forms[form].0
+                    );
+                }
             }
             let mut roots: Vec<NodeId> = md.tau.iter().chain(&md.bias).copied().collect();
             roots.extend(md.m.iter().flatten());

@@ -14,6 +14,12 @@
 //!
 //! Tangents that are zero are `None` and cost nothing: a direction q_j moves only the
 //! bodies whose joint angles use q_j and those after them, and its forces reach the base.
+//!
+//! Reverse mode ([`torque_adjoint_lanes`]) runs the transposed steps: the adjoint of one
+//! joint force τ_j (or of four, one per SIMD lane) starts at its joint's axis, goes out
+//! through the force balance of the bodies after it and back in through every body's
+//! motion, and yields its whole row of ∂τ/∂q and ∂τ/∂q̇ at once: six sweeps for the twelve
+//! columns of forward mode, and the first sweeps of the outer joints are short.
 
 use super::dynamics::{Recursion, inertia_times};
 use super::kinematics::{FrameLink, combination};
@@ -338,5 +344,231 @@ pub fn torque_tangent_lanes(
             }
             Ok(std::array::from_fn(|k| column[k].1))
         })
+        .collect()
+}
+
+/// An adjoint: `None` is zero.
+type Adjoint = Option<Vec3>;
+
+/// (a × b) along `axis`: e · (a × b) for the unit vector e, two products.
+fn cross_along(dag: &mut Dag, axis: Axis, a: Vec3, b: Vec3) -> NodeId {
+    let k = axis_index(axis);
+    let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+    let p = dag.mul(&[a.0[i], b.0[j]]);
+    let n = dag.mul(&[a.0[j], b.0[i]]);
+    dag.sub(p, n)
+}
+
+/// Aᵀ v for a 3 × 3 matrix of nodes.
+fn transpose_times(dag: &mut Dag, a: &[[NodeId; 3]; 3], v: Vec3) -> Vec3 {
+    let t: [[NodeId; 3]; 3] = std::array::from_fn(|r| std::array::from_fn(|c| a[c][r]));
+    inertia_times(dag, &t, v)
+}
+
+/// The rows ∂τ_j/∂q and ∂τ_j/∂q̇ of the joint forces in `lanes` (one τ_j per SIMD lane,
+/// `None` for an unused lane), by reverse mode: the adjoint of the recursion seeded with
+/// the axis of every joint whose angle uses q_j, carried out from the base through the
+/// force balance and back in through the motion. Entry l of the result's first (second)
+/// array is ∂τ/∂q_(l+1) (∂τ/∂q̇_(l+1)), lane ℓ that of the ℓ-th joint force.
+///
+/// Each step is the transpose of the recursion's: a vector carried into the child, u =
+/// C(w) with C = to_child, sends its adjoint ū back as P(ū) (P = to_parent = Cᵀ); a cross
+/// product a × b sends b × ū to a; the inertia products send I ū (I symmetric), and the
+/// gyroscopic and centripetal terms the transposes of the tangents' matrices. The rule
+/// for the joint rotations is the transpose of the tangents' too: where u = C(w), θ's
+/// adjoint gains ū · (u × e) = e · (ū × u); where the parent receives P(u) of a child's
+/// force or moment u, it gains C(ū_p) · (e × u) = e · (u × C(ū_p)): one component of a
+/// cross product of vectors the recursion already has, two products.
+fn joint_force_adjoints(
+    dag: &mut Dag,
+    model: &Model,
+    r: &Recursion,
+    lanes: &[Option<u8>],
+    seed: &mut SeedNode<'_>,
+) -> Result<[Vec<NodeId>; 2], DeriveError> {
+    let n = model.bodies.len();
+    let k = &r.kinematics;
+    // The adjoints of each body's joint angle θ and rate θ̇, as terms.
+    let mut theta: Vec<Vec<NodeId>> = vec![Vec::new(); n];
+    let mut rate: Vec<Vec<NodeId>> = vec![Vec::new(); n];
+    // Outwards through the force balance: the adjoints of every body's total force and
+    // moment, and from them those of its own motion.
+    let mut n_bar: Vec<Adjoint> = vec![None; n];
+    let mut f_bar: Vec<Adjoint> = vec![None; n];
+    let mut omega_bar: Vec<Adjoint> = vec![None; n];
+    let mut epsilon_bar: Vec<Adjoint> = vec![None; n];
+    let mut a_com_bar: Vec<Adjoint> = vec![None; n];
+    for (i, body) in model.bodies.iter().enumerate() {
+        let link = k.frames[i];
+        // τ_j = Σ_i k_ij (n_i)_axis: n̄_i's axis component is k_ij in τ_j's lane.
+        let seeded = match &body.joint {
+            Joint::Revolute { axis, angle } => {
+                let ks: Vec<i64> = lanes
+                    .iter()
+                    .map(|l| {
+                        l.and_then(|j| angle.terms.iter().find(|&&(t, _)| t == j))
+                            .map_or(0, |&(_, c)| c)
+                    })
+                    .collect();
+                ks.iter().any(|&c| c != 0).then(|| {
+                    let s = seed(dag, &ks);
+                    Vec3::along(dag, *axis, s)
+                })
+            }
+            Joint::Fixed => None,
+        };
+        // The parent's n_p ∋ P(n_i) + r × P(f_i) and f_p ∋ P(f_i), P = to_parent, so
+        // n̄_i ∋ C(n̄_p) and f̄_i ∋ C(f̄_p + n̄_p × r) with C = Pᵀ = to_child.
+        let (from_n, from_f) = match body.parent {
+            None => (None, None),
+            Some(p) => {
+                let from_n = n_bar[p].map(|nb| link.to_child(dag, nb));
+                let lever = n_bar[p].map(|nb| nb.cross(dag, link.origin));
+                let from_f = sum(dag, &[f_bar[p], lever]).map(|x| link.to_child(dag, x));
+                if let Some((axis, _, _)) = link.joint {
+                    for (adj, primal) in [(from_n, r.moment[i]), (from_f, r.force[i])] {
+                        if let Some(adj) = adj {
+                            theta[i].push(cross_along(dag, axis, primal, adj));
+                        }
+                    }
+                }
+                (from_n, from_f)
+            }
+        };
+        n_bar[i] = sum(dag, &[seeded, from_n]);
+        f_bar[i] = from_f;
+        // n_i ∋ I ε + ω × I ω + c × m a_S, f_i ∋ m a_S.
+        if let Some(nb) = n_bar[i] {
+            epsilon_bar[i] = Some(inertia_times(dag, &r.tensors[i], nb));
+            let g = gyroscopic(dag, k.bodies[i].omega, &r.tensors[i]);
+            omega_bar[i] = Some(transpose_times(dag, &g, nb));
+        }
+        let lever = n_bar[i].map(|nb| nb.cross(dag, r.coms[i]));
+        a_com_bar[i] = sum(dag, &[f_bar[i], lever]).map(|x| x.scale(dag, r.masses[i]));
+    }
+    // Inwards through the motion.
+    let mut a_origin_bar: Vec<Adjoint> = vec![None; n];
+    for i in (0..n).rev() {
+        let body = &model.bodies[i];
+        let link = k.frames[i];
+        let m = k.bodies[i];
+        let com = r.coms[i];
+        // a_S = a_o + ε × c + ω × (ω × c).
+        if let Some(ab) = a_com_bar[i] {
+            let e_c = com.cross(dag, ab);
+            let b = centripetal(dag, m.omega, com);
+            let w_c = transpose_times(dag, &b, ab);
+            a_origin_bar[i] = sum(dag, &[a_origin_bar[i], Some(ab)]);
+            epsilon_bar[i] = sum(dag, &[epsilon_bar[i], Some(e_c)]);
+            omega_bar[i] = sum(dag, &[omega_bar[i], Some(w_c)]);
+        }
+        // ε = C(ε_p) + C(ω_p) × e θ̇ + e θ̈, ω = C(ω_p) + e θ̇ (ω_p = 0 at the base).
+        let w_par = match body.parent {
+            Some(p) => link.to_child(dag, k.bodies[p].omega),
+            None => Vec3::zero(dag),
+        };
+        let mut w_par_bar = omega_bar[i];
+        if let Joint::Revolute { axis, angle } = &body.joint {
+            if let Some(eb) = epsilon_bar[i] {
+                let rate_node = combination(dag, angle, InputKind::Qd)?;
+                let spin = Vec3::along(dag, *axis, rate_node);
+                let s_e = spin.cross(dag, eb);
+                w_par_bar = sum(dag, &[w_par_bar, Some(s_e)]);
+                rate[i].push(cross_along(dag, *axis, eb, w_par));
+            }
+            if let Some(wb) = omega_bar[i] {
+                rate[i].push(wb.0[axis_index(*axis)]);
+            }
+        }
+        let Some(p) = body.parent else { continue };
+        // C(x) carried back: x̄ ∋ P(ū), and θ̄ ∋ e · (ū × u) for u = C(x).
+        let e_par = link.to_child(dag, k.bodies[p].epsilon);
+        let carried = [
+            (epsilon_bar[i], e_par),
+            (w_par_bar, w_par),
+            (a_origin_bar[i], m.a_origin),
+        ];
+        let mut back: [Adjoint; 3] = [None; 3];
+        for (slot, (adj, u)) in back.iter_mut().zip(carried) {
+            if let Some(adj) = adj {
+                if let Some((axis, _, _)) = link.joint {
+                    theta[i].push(cross_along(dag, axis, adj, u));
+                }
+                *slot = Some(link.to_parent(dag, adj));
+            }
+        }
+        let [e_back, w_back, a_back] = back;
+        // The parent's x = a_p + ε_p × r + ω_p × (ω_p × r).
+        let (e_r, w_r) = match a_back {
+            Some(xb) => {
+                let e_r = link.origin.cross(dag, xb);
+                let b = centripetal(dag, k.bodies[p].omega, link.origin);
+                (Some(e_r), Some(transpose_times(dag, &b, xb)))
+            }
+            None => (None, None),
+        };
+        a_origin_bar[p] = sum(dag, &[a_origin_bar[p], a_back]);
+        epsilon_bar[p] = sum(dag, &[epsilon_bar[p], e_back, e_r]);
+        omega_bar[p] = sum(dag, &[omega_bar[p], w_back, w_r]);
+    }
+    // ∂τ/∂q_l = Σ_i k_il θ̄_i, ∂τ/∂q̇_l = Σ_i k_il θ̇̄_i.
+    let mut out = [Vec::new(), Vec::new()];
+    for l in 1..=6u8 {
+        for (which, adj) in [(0, &theta), (1, &rate)] {
+            let mut terms = Vec::new();
+            for (i, body) in model.bodies.iter().enumerate() {
+                let Joint::Revolute { angle, .. } = &body.joint else {
+                    continue;
+                };
+                if let Some(&(_, c)) = angle.terms.iter().find(|&&(t, _)| t == l) {
+                    // Coefficients are whole numbers of at most 16 (checked with the model).
+                    let c = dag.constant(c as f64);
+                    for &t in &adj[i] {
+                        terms.push(dag.mul(&[c, t]));
+                    }
+                }
+            }
+            let node = if terms.is_empty() {
+                dag.constant(0.0)
+            } else {
+                dag.add(&terms)
+            };
+            out[which].push(node);
+        }
+    }
+    Ok(out)
+}
+
+/// ∂τ/∂q and ∂τ/∂q̇ by reverse mode, for a model whose joint forces are those of q1…q6,
+/// the joint forces in groups of SIMD lanes (one lane and constant seeds for one force
+/// at a time): per group, the twelve derivatives (q1…q6, then q̇1…q̇6), lane ℓ that of
+/// joint force `groups[g][ℓ]` (`None`: an unused lane). `lane` makes the node of a seed
+/// from its value in each lane, as for [`torque_tangent_lanes`].
+pub fn torque_adjoint_lanes(
+    dag: &mut Dag,
+    model: &Model,
+    r: &Recursion,
+    groups: &[[Option<u8>; 4]],
+    lane: &mut SeedNode<'_>,
+) -> Result<Vec<[Vec<NodeId>; 2]>, DeriveError> {
+    let mut joints: Vec<u8> = model
+        .bodies
+        .iter()
+        .filter_map(|b| match &b.joint {
+            Joint::Revolute { angle, .. } => Some(angle.terms.iter().map(|&(j, _)| j)),
+            Joint::Fixed => None,
+        })
+        .flatten()
+        .collect();
+    joints.sort_unstable();
+    joints.dedup();
+    if joints.iter().copied().ne(1..=6) {
+        return Err(DeriveError(
+            "the model's joint forces are not those of q1…q6".into(),
+        ));
+    }
+    groups
+        .iter()
+        .map(|g| joint_force_adjoints(dag, model, r, g, lane))
         .collect()
 }

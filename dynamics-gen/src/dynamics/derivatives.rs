@@ -97,13 +97,14 @@ pub fn forward_dynamics_derivatives(
 
 /// ∂τ/∂q and ∂τ/∂q̇ of [`crate::inverse_dynamics_physical`] (τ from the geometry, the
 /// masses and the inertia tensors, for gravity `g0` along base −z), in one generated
-/// function: the model's Newton–Euler recursion differentiated symbolically.
+/// function: the model's Newton–Euler recursion differentiated symbolically, in reverse
+/// mode (one sweep gives a whole row of both matrices).
 ///
 /// The same derivatives as [`inverse_dynamics_derivatives`] with
 /// `DynamicParams::from_physical(g, ip)` (and `g0`), in fewer operations. Where the target
-/// has AVX, it is the vectorised function (four directions per register,
+/// has AVX, it is the vectorised function (four joint forces' rows per register,
 /// [`raw::inverse_dynamics_derivatives_physical_vectorised`]); elsewhere the one that
-/// takes one direction at a time, which is then the faster. The two agree to rounding.
+/// takes one joint force at a time, which is then the faster. The two agree to rounding.
 /// Like the other dynamics functions it never panics: a NaN or infinite input gives NaN in
 /// the entries that depend on it.
 #[must_use]
@@ -138,8 +139,9 @@ pub(crate) fn torque_derivatives(d: &raw::InverseDynamicsDerivatives) -> TorqueD
 /// The same values as [`forward_dynamics_derivatives`] with
 /// `DynamicParams::from_physical(g, ip)` (and `g0`). Where the target has AVX, the
 /// vectorised function computes them (four directions per register,
-/// [`raw::forward_dynamics_derivatives_physical_vectorised`]), elsewhere the one that takes
-/// one direction at a time; the two agree to rounding.
+/// [`raw::forward_dynamics_derivatives_physical_vectorised`]: forward mode, each lane a
+/// column the solve with M keeps apart), elsewhere the one that takes one joint force at a
+/// time (reverse mode, each column then solved); the two agree to rounding.
 ///
 /// # Errors
 /// In this order: [`DynamicsError::NonFiniteInput`] naming the first NaN or infinite

@@ -45,30 +45,26 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let k0_000495 = T::splat(0.000495);
     let k0_0006 = T::splat(0.0006);
     let k0_00084 = T::splat(0.00084);
-    let k0_00099 = T::splat(0.00099);
     let k0_001 = T::splat(0.001);
     let k0_0010400000000000001 = T::splat(0.0010400000000000001);
     let k0_00142 = T::splat(0.00142);
     let k0_002 = T::splat(0.002);
-    let k0_0020800000000000003 = T::splat(0.0020800000000000003);
     let k0_003 = T::splat(0.003);
     let k0_005 = T::splat(0.005);
     let k0_008 = T::splat(0.008);
     let k0_0085 = T::splat(0.0085);
     let k0_009000000000000001 = T::splat(0.009000000000000001);
-    let k0_009000000000000005 = T::splat(0.009000000000000005);
     let k0_009999999999999998 = T::splat(0.009999999999999998);
     let k0_01 = T::splat(0.01);
     let k0_010000000000000002 = T::splat(0.010000000000000002);
+    let k0_011899999999999999 = T::splat(0.011899999999999999);
     let k0_012 = T::splat(0.012);
     let k0_01294 = T::splat(0.01294);
     let k0_016 = T::splat(0.016);
     let k0_02 = T::splat(0.02);
     let k0_020000000000000004 = T::splat(0.020000000000000004);
     let k0_0225 = T::splat(0.0225);
-    let k0_022999999999999993 = T::splat(0.022999999999999993);
-    let k0_023 = T::splat(0.023);
-    let k0_024295 = T::splat(0.024295);
+    let k0_024294999999999997 = T::splat(0.024294999999999997);
     let k0_02999999999999997 = T::splat(0.02999999999999997);
     let k0_03 = T::splat(0.03);
     let k0_033 = T::splat(0.033);
@@ -78,37 +74,40 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let k0_03550000000000004 = T::splat(0.03550000000000004);
     let k0_04 = T::splat(0.04);
     let k0_042 = T::splat(0.042);
+    let k0_0424 = T::splat(0.0424);
     let k0_04999999999999999 = T::splat(0.04999999999999999);
     let k0_05 = T::splat(0.05);
     let k0_052000000000000005 = T::splat(0.052000000000000005);
+    let k0_0524 = T::splat(0.0524);
+    let k0_05664399999999999 = T::splat(0.05664399999999999);
     let k0_06 = T::splat(0.06);
+    let k0_063 = T::splat(0.063);
     let k0_0655 = T::splat(0.0655);
+    let k0_07 = T::splat(0.07);
     let k0_08 = T::splat(0.08);
     let k0_093 = T::splat(0.093);
-    let k0_1 = T::splat(0.1);
     let k0_102 = T::splat(0.102);
     let k0_12 = T::splat(0.12);
     let k0_158 = T::splat(0.158);
-    let k0_19999999999999996 = T::splat(0.19999999999999996);
+    let k0_1775 = T::splat(0.1775);
     let k0_2 = T::splat(0.2);
     let k0_20000000000000018 = T::splat(0.20000000000000018);
     let k0_238 = T::splat(0.238);
     let k0_24 = T::splat(0.24);
-    let k0_24999999999999994 = T::splat(0.24999999999999994);
     let k0_25 = T::splat(0.25);
     let k0_26 = T::splat(0.26);
-    let k0_27999999999999997 = T::splat(0.27999999999999997);
-    let k0_28800000000000003 = T::splat(0.28800000000000003);
+    let k0_288 = T::splat(0.288);
     let k0_3 = T::splat(0.3);
     let k0_30000000000000004 = T::splat(0.30000000000000004);
     let k0_32762 = T::splat(0.32762);
     let k0_33612 = T::splat(0.33612);
     let k0_3375 = T::splat(0.3375);
     let k0_35 = T::splat(0.35);
+    let k0_42000000000000004 = T::splat(0.42000000000000004);
     let k0_45 = T::splat(0.45);
-    let k0_476 = T::splat(0.476);
+    let k0_47000000000000003 = T::splat(0.47000000000000003);
     let k0_5 = T::splat(0.5);
-    let k0_52 = T::splat(0.52);
+    let k0_5599999999999999 = T::splat(0.5599999999999999);
     let k0_67 = T::splat(0.67);
     let k0_68 = T::splat(0.68);
     let k0_75 = T::splat(0.75);
@@ -116,82 +115,79 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let k0_8 = T::splat(0.8);
     let k0_8160000000000001 = T::splat(0.8160000000000001);
     let k1 = T::splat(1.0);
-    let k1_0000000000000002 = T::splat(1.0000000000000002);
+    let k1_17 = T::splat(1.17);
+    let k1_19 = T::splat(1.19);
     let k1_2 = T::splat(1.2);
     let k1_21 = T::splat(1.21);
     let k1_22 = T::splat(1.22);
     let k1_2225 = T::splat(1.2225);
     let k1_25 = T::splat(1.25);
+    let k1_34 = T::splat(1.34);
+    let k1_36 = T::splat(1.36);
     let k1_5 = T::splat(1.5);
     let k1_52 = T::splat(1.52);
     let k1_56 = T::splat(1.56);
-    let k1_7000000000000002 = T::splat(1.7000000000000002);
     let k1_8825 = T::splat(1.8825);
     let k2 = T::splat(2.0);
+    let k2_04 = T::splat(2.04);
+    let k2_68 = T::splat(2.68);
     let k3 = T::splat(3.0);
     let k3_5 = T::splat(3.5);
     let k4 = T::splat(4.0);
     let k5 = T::splat(5.0);
-    let k5_2 = T::splat(5.2);
+    let k5_184 = T::splat(5.184);
     let k5_4 = T::splat(5.4);
     let k6 = T::splat(6.0);
     let k6_2 = T::splat(6.2);
     let k8_74 = T::splat(8.74);
     let k9_80665 = T::splat(9.80665);
+    let k10_099999999999998 = T::splat(10.099999999999998);
     let k10_899999999999999 = T::splat(10.899999999999999);
     let k11_116 = T::splat(11.116);
-    let k11_4 = T::splat(11.4);
     let k11_74 = T::splat(11.74);
     let k12 = T::splat(12.0);
     let k14 = T::splat(14.0);
+    let k16 = T::splat(16.0);
+    let k17 = T::splat(17.0);
     let k17_96 = T::splat(17.96);
     let k22_62 = T::splat(22.62);
-    let k24 = T::splat(24.0);
     let k25 = T::splat(25.0);
     let k31_96 = T::splat(31.96);
     let k37 = T::splat(37.0);
     let k40 = T::splat(40.0);
-    let k50 = T::splat(50.0);
-    let k74 = T::splat(74.0);
-    let t_c8115 = k0_008 * s2;
-    let t_4c7b1 = -k6 * qd2;
-    let t_d494d = k6_2 * qd2;
+    let t_e72bb = -k0_008 * s2;
     let t_1f617 = -k0_12 * c2;
     let t_29f05 = k0_093 * s2;
-    let t_d4595 = qd1 * (t_1f617 - t_29f05);
+    let t_c1380 = T::fma(qd1, t_1f617 - t_29f05, k6_2 * qd2);
     let t_ad567 = -k0_12 * qd2;
-    let t_b4992 = T::fma(k0_8, c2, -t_c8115);
-    let t_5f5c5 = qd2 * T::fma(qd1, t_b4992, t_ad567);
+    let t_ffc2b = k0_8 * c2;
+    let t_827d2 = T::fma(qd1, t_ffc2b + t_e72bb, t_ad567);
+    let t_9c322 = qd2 * t_827d2;
     let t_e003f = T::fma(s2, s3, c2 * c3);
     let t_2aa3b = T::fma(c2, s3, (-s2) * c3);
     let t_bea54 = s2 * t_2aa3b;
     let t_f27a0 = c2 * t_e003f;
-    let t_72743 = t_bea54 - t_f27a0;
-    let t_af9f3 = qd1 * t_72743;
-    let t_3e4c0 = qd2 * t_af9f3;
+    let t_7acd3 = qd1 * qd2;
     let t_df17e = -qd2 + qd3;
     let t_5c386 = t_f27a0 - t_bea54;
     let t_85bd6 = qd1 * t_5c386;
-    let t_d9802 = t_df17e * t_85bd6;
-    let t_8e18d = t_3e4c0 - t_d9802;
-    let t_02eae = qd3 * s4;
-    let t_602b1 = c4 * t_85bd6;
-    let t_25616 = -t_02eae + t_602b1;
-    let t_adbed = k0_005 * t_25616;
+    let t_4c785 = -t_df17e * t_85bd6;
+    let t_3044e = T::fma(t_bea54 - t_f27a0, t_7acd3, t_4c785);
+    let t_1585f = T::fma(c4, t_85bd6, (-qd3) * s4);
+    let t_a938e = k0_005 * t_1585f;
     let t_e8c41 = qd3 * c4;
-    let t_1d27f = s4 * t_5c386;
-    let t_b6534 = qd1 * t_1d27f;
-    let t_a078e = -t_e8c41 - t_b6534;
+    let t_08ef6 = s4 * t_85bd6;
+    let t_539a7 = -t_e8c41 - t_08ef6;
     let t_0128c = T::fma(-c2, t_2aa3b, (-s2) * t_e003f);
     let t_6765f = qd1 * t_0128c;
     let t_5ac7d = qd4 + t_6765f;
     let t_790d1 = k0_003 * t_5ac7d;
-    let t_a5ee5 = T::fma(k0_45, t_a078e, t_adbed + t_790d1);
-    let t_16da7 = t_25616 * t_a5ee5;
-    let t_2a6fb = k0_005 * t_a078e;
+    let t_64601 = T::fma(k0_45, t_539a7, t_a938e + t_790d1);
+    let t_03628 = t_1585f * t_64601;
+    let t_d8e56 = k0_005 * t_539a7;
     let t_2ee7c = -k0_009000000000000001 * t_5ac7d;
-    let t_16600 = T::fma(k0_5, t_25616, t_2a6fb + t_2ee7c);
-    let t_83ac0 = t_a078e * t_16600;
+    let t_198e9 = T::fma(k0_5, t_1585f, t_d8e56 + t_2ee7c);
+    let t_e2d35 = t_539a7 * t_198e9;
     let t_8cd00 = -k0_02 * qd3;
     let t_e8554 = k0_012 * t_6765f;
     let t_ce8b1 = T::fma(k1_2, t_85bd6, t_8cd00 + t_e8554);
@@ -199,423 +195,420 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let t_6750d = -k0_02 * t_85bd6;
     let t_183fa = k0_0225 * t_6765f;
     let t_0b3b6 = T::fma(k1_5, qd3, t_6750d + t_183fa);
-    let t_defe8 = t_85bd6 * t_0b3b6;
-    let t_b1240 = c5 * t_25616;
-    let t_16605 = s5 * t_5ac7d;
-    let t_3def5 = -t_b1240 - t_16605;
-    let t_d6fe1 = c6 * t_3def5;
-    let t_a5b74 = t_e8c41 + qd5 + t_b6534;
-    let t_1c6c1 = s6 * t_a5b74;
-    let t_0bf09 = t_d6fe1 + t_1c6c1;
-    let t_26b8e = qd6 * t_0bf09;
-    let t_f66c4 = qd4 * t_25616;
-    let t_543ca = qd2 * t_6765f;
+    let t_d3adc = -t_0b3b6 * t_85bd6;
+    let t_600f7 = T::fma(-s5, t_5ac7d, (-c5) * t_1585f);
+    let t_bdbb2 = t_e8c41 + qd5 + t_08ef6;
+    let t_d0682 = T::fma(s6, t_bdbb2, c6 * t_600f7);
+    let t_b16da = -qd6 * t_d0682;
+    let t_9e0cc = qd4 * t_1585f;
     let t_22637 = t_df17e * t_6765f;
-    let t_65c37 = t_543ca + t_22637;
+    let t_65c37 = T::fma(qd2, t_6765f, t_22637);
     let t_b8d06 = s4 * t_65c37;
-    let t_d3aae = t_f66c4 + t_b8d06;
-    let t_101ea = c6 * t_d3aae;
-    let t_1b83c = s5 * t_25616;
+    let t_a37ab = t_9e0cc + t_b8d06;
+    let t_90e34 = c6 * t_a37ab;
+    let t_9e0ae = s5 * t_1585f;
     let t_fa366 = c5 * t_5ac7d;
-    let t_20fb2 = t_1b83c - t_fa366;
-    let t_8da62 = qd5 * t_20fb2;
-    let t_55942 = qd4 * t_a078e;
+    let t_65c97 = t_9e0ae - t_fa366;
+    let t_e0b9f = qd5 * t_65c97;
+    let t_b5776 = qd4 * t_539a7;
     let t_e4256 = c4 * t_65c37;
-    let t_81ad4 = t_55942 + t_e4256;
-    let t_8ac8b = T::fma(-s5, t_8e18d, T::fma(-c5, t_81ad4, t_8da62));
-    let t_31977 = -s6 * t_8ac8b;
-    let t_c8649 = qd6 - t_1b83c + t_fa366;
-    let t_098bc = t_0bf09 * t_c8649;
-    let t_ead58 = -t_26b8e + t_101ea + t_31977 + t_098bc;
-    let t_bbe9a = T::fma(-s6, t_3def5, c6 * t_a5b74);
-    let t_32c14 = -k0_02 * t_0bf09;
-    let t_72d9e = k0_01 * t_bbe9a;
-    let t_6e0e8 = t_32c14 - t_72d9e;
-    let t_442a6 = t_bbe9a * t_6e0e8;
-    let t_10992 = k0_01 * t_c8649;
-    let t_f9614 = k0_08 * t_0bf09;
-    let t_89463 = t_10992 - t_f9614;
-    let t_a726b = -t_c8649 * t_89463;
+    let t_196b3 = t_b5776 + t_e4256;
+    let t_2803a = T::fma(-s5, t_3044e, T::fma(-c5, t_196b3, t_e0b9f));
+    let t_c76e9 = -s6 * t_2803a;
+    let t_c4edd = qd6 - t_9e0ae + t_fa366;
+    let t_7dd9f = t_d0682 * t_c4edd;
+    let t_bfd96 = t_b16da + t_90e34 + t_c76e9 + t_7dd9f;
+    let t_11a32 = T::fma(-s6, t_600f7, c6 * t_bdbb2);
+    let t_e5750 = -k0_02 * t_d0682;
+    let t_d0388 = k0_01 * t_11a32;
+    let t_71b5e = t_e5750 - t_d0388;
+    let t_abf34 = t_11a32 * t_71b5e;
+    let t_6bc75 = k0_01 * t_c4edd;
+    let t_be13f = k0_08 * t_d0682;
+    let t_06621 = t_6bc75 - t_be13f;
+    let t_2939a = -t_c4edd * t_06621;
     let t_1fea2 = qd3 * qd3;
     let t_6dccc = -k0_035 * t_1fea2;
-    let t_b7ded = qd1 * qd1;
-    let t_2bdd3 = k0_26 * s2;
     let t_c26cb = k9_80665 * c2;
-    let t_6d34d = s2 * s2;
     let t_e579a = qd2 * qd2;
-    let t_5444b = k0_68 * T::fma(-t_b7ded, t_6d34d, -t_e579a);
-    let t_8d7e6 = T::fma(-t_b7ded, t_2bdd3, t_c26cb + t_5444b);
-    let t_1f367 = t_e003f * t_8d7e6;
-    let t_e3aa1 = T::fma(-k0_035, t_6765f, k0_67 * t_85bd6);
-    let t_34558 = t_6765f * t_e3aa1;
-    let t_b371f = -k9_80665 * s2;
+    let t_b7ded = qd1 * qd1;
     let t_43952 = k0_68 * s2;
-    let t_e78cf = c2 * t_b7ded;
-    let t_892da = T::fma(-t_43952 - k0_26, t_e78cf, t_b371f);
-    let t_1a016 = t_2aa3b * t_892da;
-    let t_6a6a0 = t_6dccc + t_1f367 + t_34558 + t_1a016;
-    let t_3fd14 = c4 * t_6a6a0;
-    let t_01dce = qd1 * c2;
-    let t_129a8 = k0_68 * qd2;
-    let t_001c1 = t_01dce * t_129a8;
-    let t_04b3b = qd3 * t_85bd6;
-    let t_3f305 = qd3 * t_6765f;
-    let t_f3a64 = T::fma(
-        k0_67,
-        -t_3f305 - t_22637 - t_543ca,
-        T::fma(k0_035, t_3e4c0 - t_d9802 - t_04b3b, (-k2) * t_001c1),
+    let t_194c9 = t_b7ded * (-t_43952 - k0_26);
+    let t_49f78 = T::fma(s2, t_194c9, T::fma(-k0_68, t_e579a, t_c26cb));
+    let t_322d2 = t_e003f * t_49f78;
+    let t_5181e = k0_67 * t_85bd6;
+    let t_a51c4 = k0_035 * t_6765f;
+    let t_ed939 = t_5181e - t_a51c4;
+    let t_786aa = t_ed939 * t_6765f;
+    let t_b371f = -k9_80665 * s2;
+    let t_20163 = c2 * t_194c9;
+    let t_6d778 = t_b371f + t_20163;
+    let t_15a2e = t_2aa3b * t_6d778;
+    let t_57467 = t_6dccc + t_322d2 + t_786aa + t_15a2e;
+    let t_da4c5 = c4 * t_57467;
+    let t_7a959 = c2 * qd2;
+    let t_8166f = k0_68 * qd1;
+    let t_9a407 = t_7a959 * t_8166f;
+    let t_9bc6f = qd1 * k0_67 * t_0128c;
+    let t_58add = k0_035 * t_85bd6;
+    let t_78c5b = -t_9bc6f - t_58add;
+    let t_ffb57 = qd3 * t_78c5b;
+    let t_d5b5a = T::fma(
+        -k0_67,
+        t_65c37,
+        T::fma(k0_035, t_3044e, T::fma(-k2, t_9a407, t_ffb57)),
     );
-    let t_fe73a = s4 * t_f3a64;
-    let t_020b9 = t_3fd14 + t_fe73a;
+    let t_19026 = s4 * t_d5b5a;
+    let t_a46c7 = t_da4c5 + t_19026;
     let t_535b3 = -k0_67 * t_1fea2;
-    let t_84af8 = -t_2aa3b * t_8d7e6;
-    let t_88273 = -t_e3aa1 * t_85bd6;
-    let t_cc6c0 = t_e003f * t_892da;
-    let t_df176 = t_535b3 + t_84af8 + t_88273 + t_cc6c0;
-    let t_6d43c = T::fma(-s5, t_df176, (-c5) * t_020b9);
-    let t_01bb1 = c6 * t_6d43c;
-    let t_7f524 = s4 * t_6a6a0;
-    let t_fe6da = c4 * t_f3a64;
-    let t_03b9e = t_7f524 - t_fe6da;
-    let t_7ddf7 = s6 * t_03b9e;
-    let t_de53b = -t_26b8e + t_101ea + t_31977;
-    let t_06206 = qd5 * t_3def5;
-    let t_a9fa1 = s5 * t_81ad4;
-    let t_e09d4 = c5 * t_8e18d;
-    let t_37633 = t_06206 - t_a9fa1 + t_e09d4;
-    let t_d2956 = T::fma(
+    let t_3f8f7 = -t_2aa3b * t_49f78;
+    let t_9937d = -t_ed939 * t_85bd6;
+    let t_d4225 = t_e003f * t_6d778;
+    let t_a2343 = t_535b3 + t_3f8f7 + t_9937d + t_d4225;
+    let t_51451 = T::fma(-s5, t_a2343, (-c5) * t_a46c7);
+    let t_09f35 = c6 * t_51451;
+    let t_f03e9 = s4 * t_57467;
+    let t_09eac = c4 * t_d5b5a;
+    let t_5653f = t_f03e9 - t_09eac;
+    let t_8af01 = s6 * t_5653f;
+    let t_2c98b = t_b16da + t_90e34 + t_c76e9;
+    let t_9cce7 = qd5 * t_600f7;
+    let t_b88a6 = s5 * t_196b3;
+    let t_29072 = c5 * t_3044e;
+    let t_d623d = t_9cce7 - t_b88a6 + t_29072;
+    let t_b011b = T::fma(
         k0_02,
-        t_37633,
+        t_d623d,
         T::fma(
             k0_08,
-            t_de53b,
-            T::fma(k0_158, t_ead58, t_442a6 + t_a726b + t_01bb1 + t_7ddf7),
+            t_2c98b,
+            T::fma(k0_158, t_bfd96, t_abf34 + t_2939a + t_09f35 + t_8af01),
         ),
     );
-    let t_431ea = t_bbe9a * t_c8649;
-    let t_7e8d6 = s6 * t_d3aae;
-    let t_809cc = c6 * t_8ac8b;
-    let t_8ec2a = qd6 * t_bbe9a;
-    let t_5b515 = t_431ea - t_7e8d6 - t_809cc - t_8ec2a;
-    let t_2bb0a = k0_08 * t_bbe9a;
-    let t_fe631 = -k0_02 * t_c8649;
-    let t_87fa0 = t_2bb0a - t_fe631;
-    let t_60c29 = t_c8649 * t_87fa0;
-    let t_9d613 = -t_0bf09 * t_6e0e8;
-    let t_c197c = c6 * t_03b9e;
-    let t_b51b7 = -s6 * t_6d43c;
-    let t_d17d0 = t_8ec2a + t_809cc + t_7e8d6;
-    let t_e1652 = T::fma(
+    let t_c2969 = t_11a32 * t_c4edd;
+    let t_e1240 = s6 * t_a37ab;
+    let t_ce90b = c6 * t_2803a;
+    let t_b7ee6 = qd6 * t_11a32;
+    let t_1f3a7 = t_c2969 - t_e1240 - t_ce90b - t_b7ee6;
+    let t_acf17 = k0_08 * t_11a32;
+    let t_f1cc3 = -k0_02 * t_c4edd;
+    let t_3ac4a = t_acf17 - t_f1cc3;
+    let t_2854a = t_c4edd * t_3ac4a;
+    let t_e7c4a = -t_d0682 * t_71b5e;
+    let t_a1ed2 = c6 * t_5653f;
+    let t_ef686 = -s6 * t_51451;
+    let t_1b96a = t_b7ee6 + t_ce90b + t_e1240;
+    let t_c5149 = T::fma(
         -k0_08,
-        t_d17d0,
+        t_1b96a,
         T::fma(
             k0_01,
-            t_37633,
-            T::fma(k0_158, t_5b515, t_60c29 + t_9d613 + t_c197c + t_b51b7),
+            t_d623d,
+            T::fma(k0_158, t_1f3a7, t_2854a + t_e7c4a + t_a1ed2 + t_ef686),
         ),
     );
-    let t_9b7bc = k5 * T::fma(-k0_01, t_e1652, (-k0_02) * t_d2956);
-    let t_7a2c9 = k0_0004 * t_bbe9a;
-    let t_bed27 = -k0_001 * t_c8649;
-    let t_aa2fc = k0_00002 * t_bbe9a;
-    let t_4d176 = -k0_00004 * t_c8649;
-    let t_057ef = T::fma(
+    let t_b73f9 = k5 * T::fma(-k0_01, t_c5149, (-k0_02) * t_b011b);
+    let t_e3cd9 = k0_0004 * t_11a32;
+    let t_5fa1b = -k0_001 * t_c4edd;
+    let t_9d90d = k0_00002 * t_11a32;
+    let t_2f8f3 = -k0_00004 * t_c4edd;
+    let t_03546 = T::fma(
         k0_002,
-        t_0bf09,
-        T::fma(k0_04, t_0bf09, t_7a2c9 + t_bed27 + t_aa2fc + t_4d176),
+        t_d0682,
+        T::fma(k0_04, t_d0682, t_e3cd9 + t_5fa1b + t_9d90d + t_2f8f3),
     );
-    let t_f5f81 = t_bbe9a * t_057ef;
-    let t_b67c2 = k0_000044999999999999996 * t_c8649;
-    let t_10729 = k0_00002 * t_0bf09;
-    let t_f8a18 = k0_00045 * t_c8649;
-    let t_02999 = k0_0004 * t_0bf09;
-    let t_b91fd = T::fma(
+    let t_2d105 = t_11a32 * t_03546;
+    let t_a00a2 = k0_000044999999999999996 * t_c4edd;
+    let t_33777 = k0_00002 * t_d0682;
+    let t_9b2a1 = k0_00045 * t_c4edd;
+    let t_94fa8 = k0_0004 * t_d0682;
+    let t_d2f24 = T::fma(
         -k0_05,
-        t_bbe9a,
-        T::fma(-k0_002, t_bbe9a, -t_b67c2 - t_10729 - t_f8a18 - t_02999),
+        t_11a32,
+        T::fma(-k0_002, t_11a32, -t_a00a2 - t_33777 - t_9b2a1 - t_94fa8),
     );
-    let t_6136a = t_0bf09 * t_b91fd;
-    let t_c11df = -k0_000495 * t_de53b;
-    let t_d72e1 = -k0_033 * t_37633;
-    let t_1f549 = k0_0010400000000000001 * t_d17d0;
-    let t_5fe64 = k0_0003 * t_20fb2;
-    let t_699a3 = -k0_0006 * t_a5b74;
-    let t_45ce5 = T::fma(k0_03, t_3def5, t_5fe64 + t_699a3);
-    let t_65e5c = t_a5b74 * t_45ce5;
-    let t_838cc = -k0_0006 * t_3def5;
-    let t_84a26 = T::fma(k0_02, t_a5b74, t_838cc + t_5fe64);
-    let t_7cb96 = t_3def5 * t_84a26;
-    let t_e2cd3 = t_a9fa1 - t_06206 - t_e09d4;
-    let t_540c2 = T::fma(
+    let t_1d1ea = t_d0682 * t_d2f24;
+    let t_1ed71 = -k0_000495 * t_2c98b;
+    let t_a3f21 = -k0_033 * t_d623d;
+    let t_dca8f = k0_0010400000000000001 * t_1b96a;
+    let t_97913 = k0_0003 * t_65c97;
+    let t_36439 = -k0_0006 * t_bdbb2;
+    let t_919c5 = T::fma(k0_03, t_600f7, t_97913 + t_36439);
+    let t_e4cc9 = t_bdbb2 * t_919c5;
+    let t_2a86f = -k0_0006 * t_600f7;
+    let t_20344 = T::fma(k0_02, t_bdbb2, t_2a86f + t_97913);
+    let t_53e98 = -t_600f7 * t_20344;
+    let t_d1b1b = t_b88a6 - t_9cce7 - t_29072;
+    let t_fc117 = T::fma(
         k0_0003,
-        t_d3aae,
+        t_a37ab,
         T::fma(
             k0_03,
-            t_e2cd3,
+            t_d1b1b,
             T::fma(
                 k0_0003,
-                t_8ac8b,
-                t_9b7bc + t_f5f81 + t_6136a + t_c11df + t_d72e1 + t_1f549 + t_65e5c
-                    - t_7cb96,
+                t_2803a,
+                t_b73f9 + t_2d105 + t_1d1ea + t_1ed71 + t_a3f21 + t_dca8f + t_e4cc9
+                    + t_53e98,
             ),
         ),
     );
-    let t_f69c0 = c5 * t_540c2;
-    let t_d7d84 = t_20fb2 * t_84a26;
-    let t_722f6 = k0_0003 * t_3def5;
-    let t_37f3a = k0_0003 * t_a5b74;
-    let t_c8379 = T::fma(k0_03, t_20fb2, t_722f6 + t_37f3a);
-    let t_b5833 = t_a5b74 * t_c8379;
-    let t_cb56b = -t_0bf09 * t_0bf09 - t_bbe9a * t_bbe9a;
-    let t_b21ac = k0_158 * t_cb56b;
-    let t_7e469 = t_0bf09 * t_89463;
-    let t_5adc9 = -t_bbe9a * t_87fa0;
-    let t_27a96 = s5 * t_020b9;
-    let t_2e3ec = c5 * t_df176;
-    let t_5c65f = T::fma(
+    let t_eb8d4 = c5 * t_fc117;
+    let t_0b030 = t_65c97 * t_20344;
+    let t_7c3b6 = k0_0003 * t_600f7;
+    let t_28268 = k0_0003 * t_bdbb2;
+    let t_04ea0 = T::fma(k0_03, t_65c97, t_7c3b6 + t_28268);
+    let t_11e95 = -t_bdbb2 * t_04ea0;
+    let t_3933d = -t_d0682 * t_d0682 - t_11a32 * t_11a32;
+    let t_c1eb0 = k0_158 * t_3933d;
+    let t_fb15d = t_d0682 * t_06621;
+    let t_e1040 = -t_11a32 * t_3ac4a;
+    let t_81d32 = s5 * t_a46c7;
+    let t_945b0 = c5 * t_a2343;
+    let t_ff367 = T::fma(
         -k0_01,
-        t_de53b,
-        T::fma(-k0_02, t_d17d0, t_b21ac + t_7e469 + t_5adc9 - t_27a96 + t_2e3ec),
+        t_2c98b,
+        T::fma(-k0_02, t_1b96a, t_c1eb0 + t_fb15d + t_e1040 - t_81d32 + t_945b0),
     );
-    let t_2db19 = -k0_001 * t_0bf09;
-    let t_71203 = k0_00045 * t_bbe9a;
-    let t_a3761 = k0_03 * t_c8649;
-    let t_9d5db = -k0_00004 * t_0bf09;
-    let t_b5231 = k0_000044999999999999996 * t_bbe9a;
-    let t_131d4 = k0_003 * t_c8649;
-    let t_b12ec = t_bbe9a * (t_2db19 + t_71203 + t_a3761 + t_9d5db + t_b5231 + t_131d4);
-    let t_e2a64 = t_c8649 * t_b91fd;
-    let t_6f193 = T::fma(k0_02, t_5b515, t_c197c + t_b51b7);
-    let t_3704b = T::fma(
+    let t_c0128 = -k0_001 * t_d0682;
+    let t_ad711 = k0_00045 * t_11a32;
+    let t_4610d = k0_03 * t_c4edd;
+    let t_6b471 = -k0_00004 * t_d0682;
+    let t_e91d0 = k0_000044999999999999996 * t_11a32;
+    let t_867b7 = k0_003 * t_c4edd;
+    let t_3bfb4 = t_11a32 * (t_c0128 + t_ad711 + t_4610d + t_6b471 + t_e91d0 + t_867b7);
+    let t_285a9 = t_c4edd * t_d2f24;
+    let t_0f6c2 = T::fma(k0_02, t_1f3a7, t_a1ed2 + t_ef686);
+    let t_22718 = T::fma(
         -k0_02,
-        t_6f193,
+        t_0f6c2,
         T::fma(
             k0_042,
-            t_d17d0,
+            t_1b96a,
             T::fma(
                 -k0_0010400000000000001,
-                t_37633,
+                t_d623d,
                 T::fma(
                     k0_00042,
-                    t_de53b,
+                    t_2c98b,
                     T::fma(
                         k5,
-                        T::fma(-k0_02, t_5c65f, (-k0_238) * t_e1652),
-                        t_b12ec + t_e2a64,
+                        T::fma(-k0_02, t_ff367, (-k0_238) * t_c5149),
+                        t_3bfb4 + t_285a9,
                     ),
                 ),
             ),
         ),
     );
-    let t_f75cc = t_0bf09 * (-t_a3761 - t_71203 - t_2db19 - t_131d4 - t_b5231 - t_9d5db);
-    let t_a34c0 = t_c8649 * t_057ef;
-    let t_6f0d1 = T::fma(k0_02, t_ead58, t_01bb1 + t_7ddf7);
-    let t_4e0d5 = T::fma(
+    let t_50bc0 = t_d0682 * (-t_4610d - t_ad711 - t_c0128 - t_867b7 - t_e91d0 - t_6b471);
+    let t_dd8bb = t_c4edd * t_03546;
+    let t_9cd88 = T::fma(k0_02, t_bfd96, t_09f35 + t_8af01);
+    let t_ce19c = T::fma(
         k0_02,
-        t_6f0d1,
+        t_9cd88,
         T::fma(
             k0_00042,
-            t_d17d0,
+            t_1b96a,
             T::fma(
                 k0_000495,
-                t_37633,
+                t_d623d,
                 T::fma(
                     k0_052000000000000005,
-                    t_de53b,
+                    t_2c98b,
                     T::fma(
                         k5,
-                        T::fma(-k0_01, t_5c65f, k0_238 * t_d2956),
-                        t_f75cc + t_a34c0,
+                        T::fma(-k0_01, t_ff367, k0_238 * t_b011b),
+                        t_50bc0 + t_dd8bb,
                     ),
                 ),
             ),
         ),
     );
-    let t_dc279 = T::fma(
+    let t_b7ee3 = T::fma(
         -k0_0006,
-        t_d3aae,
+        t_a37ab,
         T::fma(
             k0_0003,
-            t_e2cd3,
+            t_d1b1b,
             T::fma(
                 k0_03,
-                t_8ac8b,
-                T::fma(-s6, t_4e0d5, T::fma(c6, t_3704b, t_d7d84 - t_b5833)),
+                t_2803a,
+                T::fma(-s6, t_ce19c, T::fma(c6, t_22718, t_0b030 + t_11e95)),
             ),
         ),
     );
-    let t_88eae = s5 * t_dc279;
-    let t_4bc4b = -k0_009000000000000001 * t_81ad4;
-    let t_886b4 = -t_f66c4 - t_b8d06;
-    let t_77708 = k0_003 * t_886b4;
-    let t_e2499 = T::fma(k5, t_d2956, t_6f0d1);
-    let t_f4496 = T::fma(k5, t_e1652, t_6f193);
-    let t_9ac2e = T::fma(k4, t_6d43c, T::fma(-s6, t_f4496, c6 * t_e2499));
-    let t_1c617 = k0_02 * t_cb56b;
-    let t_b4b5c = T::fma(
+    let t_e6264 = s5 * t_b7ee3;
+    let t_08c67 = -k0_009000000000000001 * t_196b3;
+    let t_63bce = -t_9e0cc - t_b8d06;
+    let t_61289 = k0_003 * t_63bce;
+    let t_9e405 = T::fma(k5, t_b011b, t_9cd88);
+    let t_0a037 = T::fma(k5, t_c5149, t_0f6c2);
+    let t_c976b = T::fma(k4, t_51451, T::fma(-s6, t_0a037, c6 * t_9e405));
+    let t_45b0d = k0_02 * t_3933d;
+    let t_c37b4 = T::fma(
         k4,
-        t_27a96 - t_2e3ec,
-        T::fma(-k5, t_5c65f, -(-t_27a96 + t_2e3ec + t_1c617)),
+        t_81d32 - t_945b0,
+        T::fma(-k5, t_ff367, -(-t_81d32 + t_945b0 + t_45b0d)),
     );
-    let t_3e51c = t_5ac7d * t_25616;
-    let t_5bbff = T::fma(-k0_25, -t_f66c4 - t_b8d06 + t_3e51c, t_3fd14 + t_fe73a);
-    let t_dcdd1 = T::fma(k12, t_5bbff, T::fma(s5, t_b4b5c, (-c5) * t_9ac2e));
-    let t_2127c = -s4 * t_dcdd1;
-    let t_5f01f = t_a078e * t_5ac7d;
-    let t_c9721 = T::fma(-k0_25, t_5f01f - t_e4256 - t_55942, t_fe6da - t_7f524);
-    let t_c66c8 = T::fma(
+    let t_5b951 = t_1585f * t_5ac7d;
+    let t_97b35 = T::fma(-k0_25, -t_9e0cc - t_b8d06 + t_5b951, t_da4c5 + t_19026);
+    let t_19f9e = T::fma(k12, t_97b35, T::fma(s5, t_c37b4, (-c5) * t_c976b));
+    let t_a6f1b = -s4 * t_19f9e;
+    let t_e17d2 = t_539a7 * t_5ac7d;
+    let t_935c4 = T::fma(-k0_25, t_e17d2 - t_e4256 - t_b5776, t_09eac - t_f03e9);
+    let t_509c7 = T::fma(
         k12,
-        t_c9721,
-        T::fma(-c6, t_f4496, T::fma(-k4, t_03b9e, (-s6) * t_e2499)),
+        t_935c4,
+        T::fma(-c6, t_0a037, T::fma(-k4, t_5653f, (-s6) * t_9e405)),
     );
-    let t_7eab8 = -c4 * t_c66c8;
-    let t_50391 = t_2127c + t_7eab8;
-    let t_5fc64 = T::fma(
-        -k0_12,
-        t_543ca + t_22637 + t_3f305,
-        T::fma(k0_03, t_d9802 + t_04b3b - t_3e4c0, k2 * t_001c1),
+    let t_b74a2 = -c4 * t_509c7;
+    let t_24d73 = t_a6f1b + t_b74a2;
+    let t_3be40 = k0_03 * t_85bd6;
+    let t_713ae = -k0_12 * t_6765f;
+    let t_9a5e1 = qd3 * (t_3be40 + t_713ae);
+    let t_dda51 = T::fma(
+        -k0_03,
+        t_3044e,
+        T::fma(-k0_12, t_65c37, T::fma(k2, t_9a407, t_9a5e1)),
     );
-    let t_1f732 = T::fma(
+    let t_3d43a = T::fma(
         -k0_75,
-        t_5fc64,
+        t_dda51,
         T::fma(
             k0_012,
             t_65c37,
             T::fma(
                 -k0_035,
-                t_50391,
+                t_24d73,
                 T::fma(
                     k1_2,
-                    t_8e18d,
-                    t_16da7 - t_83ac0 + t_5d7ca - t_defe8 - t_f69c0 - t_88eae + t_4bc4b
-                        + t_77708,
+                    t_3044e,
+                    t_03628 - t_e2d35 + t_5d7ca + t_d3adc - t_eb8d4 - t_e6264 + t_08c67
+                        + t_61289,
                 ),
             ),
         ),
     );
-    let t_5fb73 = t_6765f * t_0b3b6;
+    let t_92616 = t_0b3b6 * t_6765f;
     let t_c87e5 = k0_0225 * qd3;
     let t_14fb0 = k0_012 * t_85bd6;
     let t_a9c79 = t_c87e5 + t_14fb0 + t_6765f;
-    let t_a1a54 = qd3 * t_a9c79;
-    let t_8c21c = -k0_009000000000000001 * t_25616;
-    let t_32eae = k0_003 * t_a078e;
-    let t_3161f = T::fma(k0_2, t_5ac7d, t_8c21c + t_32eae);
-    let t_cdb3d = t_a078e * t_3161f;
-    let t_04f8a = t_5ac7d * t_a5ee5;
-    let t_ada2b = T::fma(
+    let t_769b5 = -qd3 * t_a9c79;
+    let t_5f106 = -k0_009000000000000001 * t_1585f;
+    let t_f5cec = k0_003 * t_539a7;
+    let t_c1ffd = T::fma(k0_2, t_5ac7d, t_5f106 + t_f5cec);
+    let t_de5a7 = t_539a7 * t_c1ffd;
+    let t_93f6b = -t_5ac7d * t_64601;
+    let t_b3643 = T::fma(
         k3,
-        t_c9721,
+        t_935c4,
         T::fma(
             -k0_009000000000000001,
-            t_8e18d,
+            t_3044e,
             T::fma(
                 k0_005,
-                t_886b4,
+                t_63bce,
                 T::fma(
                     k0_5,
-                    t_81ad4,
-                    T::fma(s5, t_540c2, T::fma(-c5, t_dc279, t_cdb3d - t_04f8a)),
+                    t_196b3,
+                    T::fma(s5, t_fc117, T::fma(-c5, t_b7ee3, t_de5a7 + t_93f6b)),
                 ),
             ),
         ),
     );
-    let t_9b4fd = t_20fb2 * t_45ce5;
-    let t_2288c = t_3def5 * t_c8379;
-    let t_0738b = t_5ac7d * t_16600;
-    let t_4e28d = t_25616 * t_3161f;
-    let t_48dc3 = -s6 * t_3704b;
-    let t_e7ea7 = -k0_02 * t_d3aae;
-    let t_267b0 = -k0_0003 * t_e2cd3;
-    let t_2b53f = k0_0006 * t_8ac8b;
-    let t_5b197 = -c6 * t_4e0d5;
-    let t_031d7 = T::fma(
+    let t_82d43 = t_65c97 * t_919c5;
+    let t_5c807 = -t_600f7 * t_04ea0;
+    let t_babba = t_5ac7d * t_198e9;
+    let t_6547f = -t_1585f * t_c1ffd;
+    let t_80076 = -s6 * t_22718;
+    let t_92d14 = -k0_02 * t_a37ab;
+    let t_f83b6 = -k0_0003 * t_d1b1b;
+    let t_10280 = k0_0006 * t_2803a;
+    let t_4db23 = -c6 * t_ce19c;
+    let t_ad9f3 = T::fma(
         -k3,
-        t_5bbff,
+        t_97b35,
         T::fma(
             k0_003,
-            t_8e18d,
+            t_3044e,
             T::fma(
                 k0_45,
-                t_886b4,
+                t_63bce,
                 T::fma(
                     k0_005,
-                    t_81ad4,
-                    t_9b4fd - t_2288c + t_0738b - t_4e28d + t_48dc3 + t_e7ea7 + t_267b0
-                        + t_2b53f + t_5b197,
+                    t_196b3,
+                    t_82d43 + t_5c807 + t_babba + t_6547f + t_80076 + t_92d14 + t_f83b6
+                        + t_10280 + t_4db23,
                 ),
             ),
         ),
     );
-    let t_1af72 = T::fma(
+    let t_ede5c = T::fma(
         -k3,
-        t_5fc64,
+        t_dda51,
         T::fma(
             k0_012,
-            t_8e18d,
+            t_3044e,
             T::fma(
                 k1_2,
                 t_65c37,
                 T::fma(
                     k0_67,
-                    t_50391,
-                    T::fma(-s4, t_031d7, T::fma(c4, t_ada2b, t_5fb73 - t_a1a54)),
+                    t_24d73,
+                    T::fma(-s4, t_ad9f3, T::fma(c4, t_b3643, t_92616 + t_769b5)),
                 ),
             ),
         ),
     );
-    let t_90438 = k25 * t_5fc64;
+    let t_187d4 = k25 * t_dda51;
     let t_bc5ab = -k0_35 * c2;
     let t_e7509 = k0_02 * s2;
-    let t_f5d27 = k40 * T::fma(-k2, t_e7509, k2 * t_bc5ab);
-    let t_eb061 = qd2 * t_f5d27;
-    let t_bd148 = -k0_35 * t_eb061;
+    let t_9223c = qd1 * qd2 * T::fma(-k2, t_e7509, k2 * t_bc5ab);
     let t_6682a = k0_008 * c2;
-    let t_0dc1a = -k0_8 * qd2;
     let t_9143c = k0_093 * qd2;
-    let t_c730f = T::fma(-k6, s2, t_6682a);
-    let t_292dd = -qd2 * T::fma(qd1, t_c730f, t_9143c);
-    let t_cfd3a = k0_02 * t_eb061;
-    let t_203d1 = T::fma(
+    let t_8a794 = k6 * s2;
+    let t_07d6e = T::fma(qd1, t_6682a - t_8a794, t_9143c);
+    let t_d77b1 = -qd2 * t_07d6e;
+    let t_741d8 = T::fma(
         -c2,
         T::fma(
-            qd1,
-            t_cfd3a,
+            k0_8,
+            t_9223c,
             T::fma(
                 -t_2aa3b,
-                t_1f732,
+                t_3d43a,
                 T::fma(
                     t_e003f,
-                    t_1af72,
+                    t_ede5c,
                     T::fma(
                         qd1,
-                        T::fma(s2, -t_d494d - t_d4595 + t_0dc1a, (-qd2) * t_6682a),
-                        t_292dd,
+                        T::fma(-s2, t_c1380, qd2 * T::fma(-k0_8, s2, -t_6682a)),
+                        t_d77b1,
                     ),
                 ),
             ),
         ),
         T::fma(
             -k0_26,
-            T::fma(qd1, t_eb061, t_2127c + t_7eab8 + t_90438),
+            T::fma(k40, t_9223c, t_a6f1b + t_b74a2 + t_187d4),
             T::fma(
                 s2,
                 T::fma(
-                    -qd1,
-                    t_bd148,
+                    k14,
+                    t_9223c,
                     T::fma(
                         -k0_68,
-                        t_2127c + t_7eab8 + t_90438,
+                        t_a6f1b + t_b74a2 + t_187d4,
                         T::fma(
                             t_2aa3b,
-                            t_1af72,
+                            t_ede5c,
                             T::fma(
                                 t_e003f,
-                                t_1f732,
+                                t_3d43a,
                                 T::fma(
                                     qd1,
-                                    T::fma(c2, t_4c7b1 - t_d494d - t_d4595, (-qd2) * t_c8115),
-                                    t_5f5c5,
+                                    T::fma(-c2, t_c1380, qd2 * T::fma(-k6, c2, t_e72bb)),
+                                    t_9c322,
                                 ),
                             ),
                         ),
@@ -625,10 +618,10 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_e9b2a = k0_024295 * c6;
+    let t_11bd2 = k0_024294999999999997 * c6;
     let t_0e7fd = -k0_01294 * s6;
-    let t_52f13 = -t_e9b2a - t_0e7fd + k0_0003;
-    let t_48796 = s5 * t_52f13;
+    let t_2ead2 = -t_11bd2 - t_0e7fd + k0_0003;
+    let t_2372c = s5 * t_2ead2;
     let t_89240 = c6 * c6;
     let t_8f9dd = T::fma(
         -k0_0085 * c6,
@@ -636,39 +629,37 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
         T::fma(k0_00142, t_89240 - s6 * s6, -k0_0006),
     );
     let t_0f658 = c5 * t_8f9dd;
-    let t_49fde = -t_48796 + t_0f658 + k0_005;
-    let t_0e9e1 = c4 * t_49fde;
+    let t_1ccd5 = -t_2372c + t_0f658 + k0_005;
+    let t_35979 = c4 * t_1ccd5;
     let t_1b188 = k0_32762 * s6;
     let t_9be96 = k0_00142 * c6;
     let t_75bed = s6 * T::fma(k2, t_9be96, t_1b188);
     let t_c5011 = k0_33612 * t_89240;
     let t_17968 = t_75bed + t_c5011 + k1_22;
-    let t_ce7a7 = s4 * T::fma(s4, t_17968, (-k2) * t_0e9e1);
+    let t_820f7 = s4 * T::fma(s4, t_17968, (-k2) * t_35979);
     let t_8d216 = c4 * c4;
-    let t_4ca81 = k0_024295 * s6;
+    let t_ab557 = k0_024294999999999997 * s6;
     let t_ced38 = -k0_01294 * c6;
-    let t_32ef6 = t_4ca81 - t_ced38 + k0_0003;
-    let t_19437 = c5 * t_32ef6;
-    let t_72653 = -k2 * t_19437;
-    let t_8bffd = s5 * T::fma(k0_0655, s5, t_72653);
+    let t_029ce = t_ab557 - t_ced38 + k0_0003;
+    let t_c62cf = c5 * t_029ce;
+    let t_1f498 = -k2 * t_c62cf;
+    let t_67bd2 = s5 * T::fma(k0_0655, s5, t_1f498);
     let t_3200f = c5 * c5;
     let t_157d5 = -k2 * t_9be96;
     let t_8256b = s6 * T::fma(k0_33612, s6, t_157d5);
     let t_265a6 = k0_32762 * t_89240;
     let t_558ad = t_8256b + t_265a6 + k0_03;
     let t_32065 = t_3200f * t_558ad;
-    let t_7ea1a = t_8bffd + t_32065 + k1_25;
-    let t_72840 = t_8d216 * t_7ea1a;
+    let t_ae0cd = t_67bd2 + t_32065 + k1_25;
+    let t_4e840 = t_8d216 * t_ae0cd;
     let t_704d2 = k0_01 * c6;
     let t_ddde2 = -k0_02 * s6;
-    let t_c7c19 = t_704d2 - t_ddde2;
-    let t_79ed3f = k5 * s5;
-    let t_1682a = t_c7c19 * t_79ed3f;
+    let t_ded65 = k5 * (t_704d2 - t_ddde2);
+    let t_23350 = s5 * t_ded65;
     let t_71c92 = -k1_21 * c5;
-    let t_cb6f4 = k0_67 * T::fma(-k2, t_71c92, T::fma(-k2, t_1682a, k8_74));
-    let t_18270 = k5 * c5;
-    let t_52ccc = T::fma(-k1_21, s5, (-t_c7c19) * t_18270);
-    let t_03282 = c4 * t_52ccc;
+    let t_71ef1 = k0_67 * T::fma(-k2, t_71c92, T::fma(-k2, t_23350, k8_74));
+    let t_96dca = T::fma(-k1_21, s5, (-c5) * t_ded65);
+    let t_cdc0d = c4 * t_96dca;
     let t_cbe70 = k0_01 * s6;
     let t_31a2b = -k0_02 * c6;
     let t_c488a = -t_cbe70 - t_31a2b;
@@ -677,49 +668,49 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let t_24acb = s5 * t_558ad;
     let t_44ea9 = k0_0655 * t_3200f;
     let t_fe027 = t_e003f * t_e003f;
-    let t_5a805 = T::fma(
-        t_3200f - s5 * s5,
-        t_32ef6,
+    let t_10481 = s5 * s5;
+    let t_affcd = T::fma(
+        t_3200f - t_10481,
+        t_029ce,
         T::fma(c5 * s5, t_8256b + t_265a6 - k0_03550000000000003, -k0_009000000000000001),
     );
-    let t_a18e0 = c4 * t_5a805;
+    let t_d3f31 = c4 * t_affcd;
     let t_3a3e2 = s5 * t_8f9dd;
-    let t_e3335 = c5 * t_52f13;
-    let t_e15ba = t_3a3e2 + t_e3335 + k0_003;
-    let t_ff0eb = -s4 * t_e15ba;
-    let t_b1092 = T::fma(
+    let t_1d353 = c5 * t_2ead2;
+    let t_dd16f = t_3a3e2 + t_1d353 + k0_003;
+    let t_e210b = -s4 * t_dd16f;
+    let t_39b13 = T::fma(
         -k0_67,
-        t_03282 - t_cddad,
-        T::fma(-k0_035, -t_71c92 - t_1682a + k11_74, t_a18e0 + t_ff0eb + k0_102),
+        t_cdc0d - t_cddad,
+        T::fma(-k0_035, -t_71c92 - t_23350 + k11_74, t_d3f31 + t_e210b + k0_102),
     );
-    let t_4ad40 = -t_71c92 - t_1682a + k8_74;
-    let t_da2eb = t_e003f * t_4ad40;
-    let t_69790 = t_03282 - t_cddad + k1_52;
-    let t_f5b29 = t_2aa3b * t_69790;
-    let t_10388 = t_ce7a7 + t_72840 + t_cb6f4 + k1_56;
-    let t_811bd = t_e003f * t_b1092;
-    let t_c1eef = s5 * T::fma(k2, t_19437, t_24acb);
-    let t_5a6de = k0_035 * T::fma(-k2, t_cddad, T::fma(k2, t_03282, k0_77));
-    let t_ab188 = t_c1eef + t_44ea9 + t_5a6de + k1_2225;
-    let t_a404e = t_e003f * t_69790;
-    let t_2a26e = t_2aa3b * t_4ad40;
-    let t_2543f = -k2 * t_2a26e;
-    let t_1e6ca = c2 * c2;
-    let t_1e575 = T::fma(
+    let t_d8f72 = -t_71c92 - t_23350 + k8_74;
+    let t_38fd1 = t_e003f * t_d8f72;
+    let t_8729a = t_cdc0d - t_cddad + k1_52;
+    let t_50616 = t_2aa3b * t_8729a;
+    let t_e8620 = t_820f7 + t_4e840 + t_71ef1 + k1_56;
+    let t_9886d = t_e003f * t_39b13;
+    let t_fdf9e = s5 * T::fma(k2, t_c62cf, t_24acb);
+    let t_ccb03 = k0_035 * T::fma(-k2, t_cddad, T::fma(k2, t_cdc0d, k0_77));
+    let t_aaabd = t_fdf9e + t_44ea9 + t_ccb03 + k1_2225;
+    let t_c0685 = t_e003f * t_8729a;
+    let t_f0ef2 = t_2aa3b * t_d8f72;
+    let t_b2906 = -k2 * t_f0ef2;
+    let t_56ef1 = T::fma(
         k0_26,
         T::fma(
             k2 * c2,
-            t_da2eb + t_f5b29 + k0_8,
-            T::fma(k2 * s2, t_a404e - t_2a26e + k17_96, k22_62),
+            t_38fd1 + t_50616 + k0_8,
+            T::fma(k2 * s2, t_c0685 - t_f0ef2 + k17_96, k22_62),
         ),
         T::fma(
-            t_1e6ca,
+            c2 * c2,
             T::fma(
                 t_fe027,
-                t_10388,
+                t_e8620,
                 T::fma(
                     t_2aa3b,
-                    T::fma(t_2aa3b, t_ab188, (-k2) * t_811bd),
+                    T::fma(t_2aa3b, t_aaabd, (-k2) * t_9886d),
                     k0_8160000000000001,
                 ),
             ),
@@ -729,13 +720,13 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                     s2,
                     T::fma(
                         k0_68,
-                        T::fma(k2, t_a404e, t_2543f + k31_96),
+                        T::fma(k2, t_c0685, t_b2906 + k31_96),
                         T::fma(
                             t_fe027,
-                            t_ab188,
+                            t_aaabd,
                             T::fma(
                                 t_2aa3b,
-                                T::fma(k2, t_811bd, t_2aa3b * t_10388),
+                                T::fma(k2, t_9886d, t_2aa3b * t_e8620),
                                 k10_899999999999999,
                             ),
                         ),
@@ -743,22 +734,22 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                     (-k2 * c2)
                         * T::fma(
                             -k0_68,
-                            t_da2eb + t_f5b29,
+                            t_38fd1 + t_50616,
                             T::fma(
                                 t_fe027 - t_2aa3b * t_2aa3b,
-                                t_b1092,
+                                t_39b13,
                                 T::fma(
                                     t_2aa3b * t_e003f,
                                     T::fma(
                                         s5,
-                                        t_72653 - t_24acb,
+                                        t_1f498 - t_24acb,
                                         T::fma(
                                             k0_035,
-                                            T::fma(k2, t_cddad, T::fma(-k2, t_03282, -k0_77)),
-                                            t_ce7a7 + t_72840 + t_cb6f4 - t_44ea9 + k0_3375,
+                                            T::fma(k2, t_cddad, T::fma(-k2, t_cdc0d, -k0_77)),
+                                            t_820f7 + t_4e840 + t_71ef1 - t_44ea9 + k0_3375,
                                         ),
                                     ),
-                                    k0_28800000000000003,
+                                    k0_288,
                                 ),
                             ),
                         ),
@@ -767,128 +758,133 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_9e25f = k1 / t_1e575;
-    let t_c1863 = t_2aa3b * (t_1682a + t_71c92 - k8_74);
-    let t_b6ce2 = -s4 * t_52ccc;
-    let t_39935 = T::fma(-c4, t_9aa68, t_b6ce2);
-    let t_cbd3d = T::fma(c2, T::fma(-k0_68, t_39935, -k0_12), -t_29f05);
-    let t_bc21b = t_cbd3d * t_cbd3d;
-    let t_1a4a7 = T::fma(
-        -t_9e25f,
-        t_bc21b,
-        T::fma(k0_68, T::fma(-k2, t_c1863, t_2543f + k31_96), k11_116),
+    let t_b873a = k1 / t_56ef1;
+    let t_20c6b = t_2aa3b * (t_23350 + t_71c92 - k8_74);
+    let t_e919c = -s4 * t_96dca;
+    let t_ccd18 = T::fma(-c4, t_9aa68, t_e919c);
+    let t_2d9d4 = T::fma(c2, T::fma(-k0_68, t_ccd18, -k0_12), -t_29f05);
+    let t_f8cbe = t_2d9d4 * t_2d9d4;
+    let t_3b608 = T::fma(
+        -t_b873a,
+        t_f8cbe,
+        T::fma(k0_68, T::fma(-k2, t_20c6b, t_b2906 + k31_96), k11_116),
     );
-    let t_2e1cd = k1 / t_1a4a7;
+    let t_eed6b = k1 / t_3b608;
+    let t_27a92 = k0_26 * qd1;
     let t_139cf = k0_02 * c2;
     let t_dfedd = -k0_35 * s2;
-    let t_61993 = T::fma(-qd1, t_139cf + t_dfedd, (-k0_26) * qd1);
+    let t_8f2af = T::fma(-qd1, t_139cf + t_dfedd, -t_27a92);
     let t_81827 = qd1 * s2;
-    let t_77073 = -c5 * t_b4b5c;
-    let t_df19a = -s5 * t_9ac2e;
-    let t_92196 = -k0_25 * (-t_25616 * t_25616 - t_a078e * t_a078e);
-    let t_dfe1b = k12 * (t_535b3 + t_84af8 + t_88273 + t_cc6c0 + t_92196);
+    let t_01dce = qd1 * c2;
+    let t_d8719 = -c5 * t_c37b4;
+    let t_84367 = -s5 * t_c976b;
+    let t_39665 = -k0_25 * (-t_1585f * t_1585f - t_539a7 * t_539a7);
+    let t_6ae50 = k12 * (t_535b3 + t_3f8f7 + t_9937d + t_d4225 + t_39665);
     let t_5104c = k0_12 * t_1fea2;
     let t_2cfdc = -k0_12 * t_85bd6;
     let t_2f5bc = k0_03 * t_6765f;
     let t_7df29 = t_2cfdc - t_2f5bc;
     let t_d316a = -t_7df29 * t_85bd6;
-    let t_5338b = t_5104c + t_84af8 + t_cc6c0 + t_d316a;
-    let t_42220 = c4 * t_dcdd1;
-    let t_8d41b = -s4 * t_c66c8;
+    let t_325e8 = t_5104c + t_3f8f7 + t_d4225 + t_d316a;
+    let t_04412 = c4 * t_19f9e;
+    let t_944e7 = -s4 * t_509c7;
     let t_b42a6 = -k0_03 * t_1fea2;
     let t_9480a = t_7df29 * t_6765f;
-    let t_fd04d = t_b42a6 + t_1f367 + t_1a016 + t_9480a;
-    let t_74da0 = t_cbd3d * t_9e25f;
-    let t_f4ff4 = T::fma(
-        -t_203d1,
-        t_74da0,
+    let t_36075 = t_b42a6 + t_322d2 + t_15a2e + t_9480a;
+    let t_19482 = t_2d9d4 * t_b873a;
+    let t_e7d30 = T::fma(
+        -t_741d8,
+        t_19482,
         T::fma(
             -k0_68,
             T::fma(
                 t_2aa3b,
-                T::fma(k25, t_fd04d, t_42220 + t_8d41b),
-                t_e003f * T::fma(k25, t_5338b, t_77073 + t_df19a + t_dfe1b),
+                T::fma(k25, t_36075, t_04412 + t_944e7),
+                t_e003f * T::fma(k25, t_325e8, t_d8719 + t_84367 + t_6ae50),
             ),
             T::fma(
-                qd1,
-                T::fma(-t_c730f, t_01dce, (-t_b4992) * t_81827),
+                k40,
                 T::fma(
-                    k40,
+                    k0_35,
+                    T::fma(t_8f2af, t_01dce, T::fma(-k0_02, t_e579a, t_b371f)),
+                    k0_02 * T::fma(t_8f2af, t_81827, T::fma(k0_35, t_e579a, t_c26cb)),
+                ),
+                T::fma(
+                    qd1,
                     T::fma(
-                        k0_35,
-                        T::fma(t_61993, t_01dce, T::fma(-k0_02, t_e579a, t_b371f)),
-                        k0_02 * T::fma(t_61993, t_81827, T::fma(k0_35, t_e579a, t_c26cb)),
+                        -c2,
+                        t_07d6e,
+                        T::fma(-s2, t_827d2, qd2 * T::fma(k0_093, c2, (-k0_12) * s2)),
                     ),
                     tau2,
                 ),
             ),
         ),
     );
-    let t_355b9 = t_2e1cd * t_f4ff4;
     let t_eaade = s6 * (t_157d5 - t_1b188);
-    let t_00d44 = T::fma(
+    let t_a8bcf = T::fma(
         -k0_035,
-        t_39935,
+        t_ccd18,
         T::fma(
             -c4 * s4,
-            t_8bffd + t_32065 + t_eaade - t_c5011 + k0_02999999999999997,
-            T::fma(-(t_8d216 - s4 * s4), t_49fde, -k0_02),
+            t_67bd2 + t_32065 + t_eaade - t_c5011 + k0_02999999999999997,
+            T::fma(-(t_8d216 - s4 * s4), t_1ccd5, -k0_02),
         ),
     );
-    let t_5a165 = -c4 * t_e15ba;
-    let t_58566 = -s4 * t_5a805;
-    let t_53d69 = T::fma(-k0_67, t_39935, t_5a165 + t_58566 + k0_0225);
-    let t_f71f8 = T::fma(
+    let t_2c898 = -c4 * t_dd16f;
+    let t_44ff3 = -s4 * t_affcd;
+    let t_3e3fe = T::fma(-k0_67, t_ccd18, t_2c898 + t_44ff3 + k0_0225);
+    let t_749b9 = T::fma(
         -s2,
-        T::fma(t_e003f, t_53d69, t_2aa3b * t_00d44),
-        c2 * T::fma(-t_2aa3b, t_53d69, t_e003f * t_00d44),
+        T::fma(t_e003f, t_3e3fe, t_2aa3b * t_a8bcf),
+        c2 * T::fma(-t_2aa3b, t_3e3fe, t_e003f * t_a8bcf),
     );
-    let t_1d043 = T::fma(-t_f71f8, t_74da0, k0_68 * (t_a404e + t_c1863));
-    let t_ea1e4 = t_1d043 * t_1d043;
-    let t_a2ee2 = T::fma(
-        -t_2e1cd,
-        t_ea1e4,
+    let t_8c1fd = T::fma(-t_749b9, t_19482, k0_68 * (t_c0685 + t_20c6b));
+    let t_9f0c2 = t_8c1fd * t_8c1fd;
+    let t_9c7b8 = T::fma(
+        -t_eed6b,
+        t_9f0c2,
         T::fma(
-            -t_9e25f,
-            t_f71f8 * t_f71f8,
+            -t_b873a,
+            t_749b9 * t_749b9,
             T::fma(
                 t_8d216,
                 t_17968,
                 T::fma(
                     s4,
-                    T::fma(k2, t_0e9e1, s4 * t_7ea1a),
-                    t_cb6f4 + t_5a6de + k1_8825,
+                    T::fma(k2, t_35979, s4 * t_ae0cd),
+                    t_71ef1 + t_ccb03 + k1_8825,
                 ),
             ),
         ),
     );
-    let t_23f9d = k1 / t_a2ee2;
-    let t_1bb44 = t_f71f8 * t_9e25f;
-    let t_229a0 = t_2e1cd * t_1d043;
-    let t_5da9e = T::fma(
-        -t_f4ff4,
-        t_229a0,
+    let t_c6d5c = k1 / t_9c7b8;
+    let t_8442e = t_749b9 * t_b873a;
+    let t_f8ee9 = t_eed6b * t_8c1fd;
+    let t_d756d = T::fma(
+        -t_e7d30,
+        t_f8ee9,
         T::fma(
-            -t_203d1,
-            t_1bb44,
+            -t_741d8,
+            t_8442e,
             T::fma(
                 -k0_035,
-                t_77073 + t_df19a + t_dfe1b,
+                t_d8719 + t_84367 + t_6ae50,
                 T::fma(
                     k0_02,
                     t_65c37,
                     T::fma(
                         -k0_0225,
-                        t_8e18d,
+                        t_3044e,
                         T::fma(
                             k0_67,
-                            t_42220 + t_8d41b,
+                            t_04412 + t_944e7,
                             T::fma(
                                 c4,
-                                t_031d7,
+                                t_ad9f3,
                                 T::fma(
                                     s4,
-                                    t_ada2b,
+                                    t_b3643,
                                     T::fma(
                                         -t_a9c79,
                                         t_85bd6,
@@ -897,7 +893,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                                             t_6765f,
                                             T::fma(
                                                 k25,
-                                                T::fma(-k0_03, t_5338b, (-k0_12) * t_fd04d),
+                                                T::fma(-k0_03, t_325e8, (-k0_12) * t_36075),
                                                 tau3,
                                             ),
                                         ),
@@ -910,3472 +906,3735 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_be642 = t_cbe70 + t_31a2b;
-    let t_ab52f = k5 * s4;
-    let t_96384 = T::fma(-t_be642, t_ab52f, -t_03282);
-    let t_39c80 = T::fma(k0_67, t_96384, t_a18e0 + t_ff0eb);
-    let t_bd07d = T::fma(-k0_035, t_96384, t_c1eef + t_44ea9 + k0_2);
-    let t_cc7fe = T::fma(
+    let t_bafcb = k5 * (t_cbe70 + t_31a2b);
+    let t_7dbd0 = T::fma(-s4, t_bafcb, -t_cdc0d);
+    let t_ee6ec = T::fma(k0_67, t_7dbd0, t_d3f31 + t_e210b);
+    let t_d8b2e = T::fma(-k0_035, t_7dbd0, t_fdf9e + t_44ea9 + k0_2);
+    let t_4d261 = T::fma(
         k0_26,
-        t_96384,
+        t_7dbd0,
         T::fma(
             -s2,
-            T::fma(-k0_68, t_96384, T::fma(t_2aa3b, t_39c80, t_e003f * t_bd07d)),
-            c2 * T::fma(-t_2aa3b, t_bd07d, t_e003f * t_39c80),
+            T::fma(-k0_68, t_7dbd0, T::fma(t_2aa3b, t_ee6ec, t_e003f * t_d8b2e)),
+            c2 * T::fma(-t_2aa3b, t_d8b2e, t_e003f * t_ee6ec),
         ),
     );
-    let t_e148c = k5 * c4;
-    let t_12eea = T::fma(t_be642, t_e148c, t_b6ce2);
-    let t_5ec43 = T::fma(-t_cc7fe, t_74da0, k0_68 * t_2aa3b * t_12eea);
-    let t_bdeee = t_cc7fe * t_9e25f;
-    let t_46646 = T::fma(
-        -t_5ec43,
-        t_229a0,
-        T::fma(-t_f71f8, t_bdeee, T::fma(-k0_67, t_12eea, t_5a165 + t_58566)),
+    let t_558c6 = T::fma(c4, t_bafcb, t_e919c);
+    let t_416c9 = k0_68 * t_2aa3b;
+    let t_5043c = T::fma(-t_4d261, t_19482, t_558c6 * t_416c9);
+    let t_072c2 = t_4d261 * t_b873a;
+    let t_cffb8 = T::fma(
+        -t_5043c,
+        t_f8ee9,
+        T::fma(-t_749b9, t_072c2, T::fma(-k0_67, t_558c6, t_2c898 + t_44ff3)),
     );
-    let t_28fa6 = t_46646 * t_46646;
-    let t_04fa0 = T::fma(
-        -t_23f9d,
-        t_28fa6,
+    let t_4a3f1 = t_cffb8 * t_cffb8;
+    let t_114f2 = T::fma(
+        -t_c6d5c,
+        t_4a3f1,
         T::fma(
-            -t_2e1cd,
-            t_5ec43 * t_5ec43,
-            T::fma(-t_9e25f, t_cc7fe * t_cc7fe, t_c1eef + t_44ea9 + k0_2),
+            -t_eed6b,
+            t_5043c * t_5043c,
+            T::fma(-t_b873a, t_4d261 * t_4d261, t_fdf9e + t_44ea9 + k0_2),
         ),
     );
-    let t_6a021 = k1 / t_04fa0;
-    let t_8e10d = t_2e1cd * t_5ec43;
-    let t_edda4 = t_23f9d * t_46646;
-    let t_12df2 = T::fma(
-        -t_5da9e,
-        t_edda4,
+    let t_18c6a = k1 / t_114f2;
+    let t_c6dbc = t_eed6b * t_5043c;
+    let t_5bd20 = t_c6d5c * t_cffb8;
+    let t_c9b43 = T::fma(
+        -t_d756d,
+        t_5bd20,
         T::fma(
-            -t_f4ff4,
-            t_8e10d,
+            -t_e7d30,
+            t_c6dbc,
             T::fma(
-                -t_203d1,
-                t_bdeee,
+                -t_741d8,
+                t_072c2,
                 T::fma(
                     -k0_2,
-                    t_8e18d,
-                    tau4 + t_83ac0 + t_f69c0 + t_88eae - t_77708 - t_4bc4b - t_16da7,
+                    t_3044e,
+                    tau4 + t_e2d35 + t_eb8d4 + t_e6264 - t_61289 - t_08c67 - t_03628,
                 ),
             ),
         ),
     );
-    let t_a6e75 = t_6a021 * t_12df2;
-    let t_fc5d1 = t_1682a + t_71c92;
-    let t_9983c = T::fma(-k0_67, t_fc5d1, t_c5011 - t_eaade + k0_02);
-    let t_7d814 = t_48796 - t_0f658;
-    let t_b8430 = T::fma(c4, t_7d814, s4 * t_9983c);
-    let t_96ea6 = s4 * t_fc5d1;
-    let t_79dd1 = T::fma(k0_035, t_96ea6, -t_3a3e2 - t_e3335);
-    let t_99613 = T::fma(
+    let t_af852 = t_18c6a * t_c9b43;
+    let t_580ba = t_23350 + t_71c92;
+    let t_5263f = T::fma(-k0_67, t_580ba, t_c5011 - t_eaade + k0_02);
+    let t_a7352 = t_2372c - t_0f658;
+    let t_83111 = T::fma(c4, t_a7352, s4 * t_5263f);
+    let t_ed3fc = s4 * t_580ba;
+    let t_58a1c = T::fma(k0_035, t_ed3fc, -t_3a3e2 - t_1d353);
+    let t_10604 = T::fma(
         -k0_26,
-        t_96ea6,
+        t_ed3fc,
         T::fma(
             -s2,
-            T::fma(k0_68, t_96ea6, T::fma(t_2aa3b, t_b8430, t_e003f * t_79dd1)),
-            c2 * T::fma(-t_2aa3b, t_79dd1, t_e003f * t_b8430),
+            T::fma(k0_68, t_ed3fc, T::fma(t_2aa3b, t_83111, t_e003f * t_58a1c)),
+            c2 * T::fma(-t_2aa3b, t_58a1c, t_e003f * t_83111),
         ),
     );
-    let t_c42ae = T::fma(
-        -t_99613,
-        t_74da0,
-        k0_68 * T::fma(c4 * t_2aa3b, t_fc5d1, t_e003f * t_52ccc),
+    let t_9f034 = t_2aa3b * c4;
+    let t_bfc13 = T::fma(
+        -t_10604,
+        t_19482,
+        k0_68 * T::fma(t_580ba, t_9f034, t_e003f * t_96dca),
     );
-    let t_65fc8 = t_99613 * t_9e25f;
-    let t_42004 = T::fma(
-        -t_c42ae,
-        t_229a0,
+    let t_3e91c = T::fma(
+        -t_bfc13,
+        t_f8ee9,
         T::fma(
-            -t_f71f8,
-            t_65fc8,
-            T::fma(k0_035, t_52ccc, T::fma(-s4, t_7d814, c4 * t_9983c)),
+            -t_10604,
+            t_8442e,
+            T::fma(k0_035, t_96dca, T::fma(-s4, t_a7352, c4 * t_5263f)),
         ),
     );
-    let t_90c43 = T::fma(
-        -t_42004,
-        t_edda4,
-        T::fma(-t_c42ae, t_8e10d, T::fma(-t_cc7fe, t_65fc8, -t_3a3e2 - t_e3335)),
+    let t_9fc22 = T::fma(
+        -t_3e91c,
+        t_5bd20,
+        T::fma(-t_bfc13, t_c6dbc, T::fma(-t_10604, t_072c2, -t_3a3e2 - t_1d353)),
     );
-    let t_754ed = t_90c43 * t_90c43;
-    let t_00213 = T::fma(
-        -t_6a021,
-        t_754ed,
+    let t_f3f45 = t_9fc22 * t_9fc22;
+    let t_99fda = T::fma(
+        -t_18c6a,
+        t_f3f45,
         T::fma(
-            -t_23f9d,
-            t_42004 * t_42004,
+            -t_c6d5c,
+            t_3e91c * t_3e91c,
             T::fma(
-                -t_2e1cd,
-                t_c42ae * t_c42ae,
-                T::fma(-t_9e25f, t_99613 * t_99613, t_75bed + t_c5011 + k0_02),
+                -t_eed6b,
+                t_bfc13 * t_bfc13,
+                T::fma(-t_b873a, t_10604 * t_10604, t_75bed + t_c5011 + k0_02),
             ),
         ),
     );
-    let t_616d8 = k1 / t_00213;
-    let t_9122d = t_2e1cd * t_c42ae;
-    let t_bbeb2 = t_23f9d * t_42004;
-    let t_f75a8 = t_6a021 * t_90c43;
-    let t_cc3a8 = T::fma(
-        -t_12df2,
-        t_f75a8,
+    let t_1e60b = k1 / t_99fda;
+    let t_7b273 = t_10604 * t_b873a;
+    let t_7dfb3 = t_eed6b * t_bfc13;
+    let t_e17a4 = t_c6d5c * t_3e91c;
+    let t_66e17 = t_18c6a * t_9fc22;
+    let t_73cfa = T::fma(
+        -t_c9b43,
+        t_66e17,
         T::fma(
-            -t_5da9e,
-            t_bbeb2,
+            -t_d756d,
+            t_e17a4,
             T::fma(
-                -t_f4ff4,
-                t_9122d,
+                -t_e7d30,
+                t_7dfb3,
                 T::fma(
-                    -t_203d1,
-                    t_65fc8,
-                    tau5 + t_9b4fd - t_2288c + t_48dc3 + t_e7ea7 + t_267b0 + t_2b53f
-                        + t_5b197,
+                    -t_741d8,
+                    t_7b273,
+                    tau5 + t_82d43 + t_5c807 + t_80076 + t_92d14 + t_f83b6 + t_10280
+                        + t_4db23,
                 ),
             ),
         ),
     );
-    let t_33f37 = t_616d8 * t_cc3a8;
-    let t_64bcb = t_ced38 - t_4ca81;
-    let t_deedb = T::fma(-k0_03550000000000004, s5, (-c5) * t_64bcb);
-    let t_d031b = -t_e9b2a - t_0e7fd;
-    let t_af046 = t_18270 * t_c488a;
+    let t_709a7 = t_1e60b * t_73cfa;
+    let t_7dce7 = t_ced38 - t_ab557;
+    let t_c83ed = -c5 * t_7dce7;
+    let t_1f971 = T::fma(-k0_03550000000000004, s5, t_c83ed);
+    let t_474f7 = -t_11bd2 - t_0e7fd;
+    let t_87b6d = -s4 * t_474f7;
+    let t_0d988 = s4 * c5;
     let t_42777 = t_ddde2 - t_704d2;
-    let t_f8a6a = T::fma(-t_42777, t_e148c, s4 * t_af046);
-    let t_c9215 = T::fma(k0_67, t_f8a6a, T::fma(-s4, t_d031b, c4 * t_deedb));
+    let t_817f4 = k5 * t_42777;
+    let t_19806 = T::fma(-c4, t_817f4, t_9aa68 * t_0d988);
+    let t_423aa = k0_67 * t_19806;
+    let t_a0d9d = T::fma(c4, t_1f971, t_87b6d + t_423aa);
     let t_4ad37 = k0_03550000000000004 * c5;
-    let t_332bc = -s5 * t_64bcb;
-    let t_527a0 = T::fma(-k0_035, t_f8a6a, t_4ad37 + t_332bc);
-    let t_6ac0e = T::fma(
+    let t_49bb0 = -s5 * t_7dce7;
+    let t_77ca7 = -k0_035 * t_19806;
+    let t_702b1 = t_4ad37 + t_49bb0 + t_77ca7;
+    let t_c54b0 = k0_68 * t_19806;
+    let t_70618 = T::fma(
         k0_26,
-        t_f8a6a,
+        t_19806,
         T::fma(
             -s2,
-            T::fma(-k0_68, t_f8a6a, T::fma(t_2aa3b, t_c9215, t_e003f * t_527a0)),
-            c2 * T::fma(-t_2aa3b, t_527a0, t_e003f * t_c9215),
+            T::fma(t_2aa3b, t_a0d9d, T::fma(t_e003f, t_702b1, -t_c54b0)),
+            c2 * T::fma(-t_2aa3b, t_702b1, t_e003f * t_a0d9d),
         ),
     );
-    let t_d00c2 = t_6ac0e * t_9e25f;
-    let t_bd01e = t_c488a * t_79ed3f;
-    let t_b33f6 = T::fma(-t_42777, t_ab52f, (-c4) * t_af046);
-    let t_600c4 = T::fma(
-        -t_6ac0e,
-        t_74da0,
-        k0_68 * T::fma(t_2aa3b, t_b33f6, (-t_e003f) * t_bd01e),
-    );
-    let t_94e9c = t_2e1cd * t_600c4;
-    let t_cce25 = T::fma(
-        -t_600c4,
-        t_229a0,
+    let t_5fb12 = t_70618 * t_b873a;
+    let t_fa31f = s5 * t_9aa68;
+    let t_0442c = c4 * c5;
+    let t_f1fb5 = T::fma(-s4, t_817f4, (-t_9aa68) * t_0442c);
+    let t_c33cf = T::fma(t_2aa3b, t_f1fb5, (-t_e003f) * t_fa31f);
+    let t_634a6 = T::fma(-t_70618, t_19482, k0_68 * t_c33cf);
+    let t_3fc6c = t_eed6b * t_634a6;
+    let t_77558 = T::fma(
+        -t_634a6,
+        t_f8ee9,
         T::fma(
-            -t_f71f8,
-            t_d00c2,
+            -t_749b9,
+            t_5fb12,
             T::fma(
                 -k0_67,
-                t_b33f6,
-                T::fma(-k0_035, t_bd01e, T::fma(-c4, t_d031b, (-s4) * t_deedb)),
+                t_f1fb5,
+                T::fma(-k0_035, t_fa31f, T::fma(-c4, t_474f7, (-s4) * t_1f971)),
             ),
         ),
     );
-    let t_fe69d = t_23f9d * t_cce25;
-    let t_304c6 = T::fma(
-        -t_cce25,
-        t_edda4,
-        T::fma(-t_600c4, t_8e10d, T::fma(-t_cc7fe, t_d00c2, t_4ad37 + t_332bc)),
+    let t_6ac5e = t_c6d5c * t_77558;
+    let t_1cd04 = T::fma(
+        -t_77558,
+        t_5bd20,
+        T::fma(-t_634a6, t_c6dbc, T::fma(-t_4d261, t_5fb12, t_4ad37 + t_49bb0)),
     );
-    let t_3a30b = t_6a021 * t_304c6;
-    let t_8bb3e = T::fma(
-        -t_304c6,
-        t_f75a8,
+    let t_7dab5 = t_18c6a * t_1cd04;
+    let t_c7477 = T::fma(
+        -t_1cd04,
+        t_66e17,
         T::fma(
-            -t_cce25,
-            t_bbeb2,
-            T::fma(-t_c42ae, t_94e9c, T::fma(-t_6ac0e, t_65fc8, t_e9b2a + t_0e7fd)),
+            -t_3e91c,
+            t_6ac5e,
+            T::fma(-t_634a6, t_7dfb3, T::fma(-t_10604, t_5fb12, t_11bd2 + t_0e7fd)),
         ),
     );
-    let t_5eb4d = t_616d8 * t_8bb3e;
-    let t_310ab = T::fma(
-        -t_cc3a8,
-        t_5eb4d,
+    let t_b266b = t_1e60b * t_c7477;
+    let t_8ae4c = T::fma(
+        -t_73cfa,
+        t_b266b,
         T::fma(
-            -t_12df2,
-            t_3a30b,
+            -t_c9b43,
+            t_7dab5,
             T::fma(
-                -t_5da9e,
-                t_fe69d,
+                -t_d756d,
+                t_6ac5e,
                 T::fma(
-                    -t_f4ff4,
-                    t_94e9c,
+                    -t_e7d30,
+                    t_3fc6c,
                     T::fma(
-                        -t_203d1,
-                        t_d00c2,
-                        tau6 + t_9b7bc + t_f5f81 + t_6136a + t_c11df + t_d72e1 + t_1f549,
+                        -t_741d8,
+                        t_5fb12,
+                        tau6 + t_b73f9 + t_2d105 + t_1d1ea + t_1ed71 + t_a3f21 + t_dca8f,
                     ),
                 ),
             ),
         ),
     );
-    let t_d0386 = t_8bb3e * t_8bb3e;
-    let t_7cf19 = T::fma(
-        -t_616d8,
-        t_d0386,
+    let t_a2a5e = t_c7477 * t_c7477;
+    let t_f2465 = T::fma(
+        -t_1e60b,
+        t_a2a5e,
         T::fma(
-            -t_6a021,
-            t_304c6 * t_304c6,
+            -t_18c6a,
+            t_1cd04 * t_1cd04,
             T::fma(
-                -t_23f9d,
-                t_cce25 * t_cce25,
+                -t_c6d5c,
+                t_77558 * t_77558,
                 T::fma(
-                    -t_2e1cd,
-                    t_600c4 * t_600c4,
-                    T::fma(-t_9e25f, t_6ac0e * t_6ac0e, k0_035500000000000004),
+                    -t_eed6b,
+                    t_634a6 * t_634a6,
+                    T::fma(-t_b873a, t_70618 * t_70618, k0_035500000000000004),
                 ),
             ),
         ),
     );
-    let t_4794d = k1 / t_7cf19;
-    let t_7e9eb = t_4794d * t_5eb4d;
-    let t_1ea39 = -t_310ab * t_7e9eb;
-    let t_cc314 = t_33f37 + t_1ea39;
-    let t_b2cdc = -t_cc314 * t_f75a8;
-    let t_57b9f = t_4794d * t_3a30b;
-    let t_dd9e7 = -t_310ab * t_57b9f;
-    let t_d85bc = t_a6e75 + t_b2cdc + t_dd9e7;
-    let t_a418c = t_fe69d * t_4794d;
-    let t_d4448 = T::fma(
-        -t_310ab,
-        t_a418c,
-        T::fma(-t_cc314, t_bbeb2, T::fma(-t_d85bc, t_edda4, t_23f9d * t_5da9e)),
+    let t_6f568 = k1 / t_f2465;
+    let t_16776 = t_6f568 * t_b266b;
+    let t_2b5fd = -t_8ae4c * t_16776;
+    let t_9d476 = t_709a7 + t_2b5fd;
+    let t_e4395 = -t_9d476 * t_66e17;
+    let t_417b3 = t_6f568 * t_7dab5;
+    let t_ef396 = -t_8ae4c * t_417b3;
+    let t_a1692 = t_af852 + t_e4395 + t_ef396;
+    let t_07ef5 = t_6ac5e * t_6f568;
+    let t_f45b1 = T::fma(
+        -t_8ae4c,
+        t_07ef5,
+        T::fma(-t_9d476, t_e17a4, T::fma(-t_a1692, t_5bd20, t_c6d5c * t_d756d)),
     );
-    let t_462ad = -t_d4448 * t_229a0;
-    let t_141d2 = -t_d85bc * t_8e10d;
-    let t_42697 = -t_cc314 * t_9122d;
-    let t_16e4d = t_94e9c * t_4794d;
-    let t_1a125 = -t_310ab * t_16e4d;
-    let t_577ba = t_355b9 + t_462ad + t_141d2 + t_42697 + t_1a125;
-    let t_189bd = t_d00c2 * t_4794d;
-    let t_253c7 = T::fma(
-        -t_310ab,
-        t_189bd,
+    let t_926f9 = t_3fc6c * t_6f568;
+    let t_6bcf1 = T::fma(
+        -t_8ae4c,
+        t_926f9,
         T::fma(
-            -t_cc314,
-            t_65fc8,
+            -t_9d476,
+            t_7dfb3,
+            T::fma(-t_a1692, t_c6dbc, T::fma(-t_f45b1, t_f8ee9, t_eed6b * t_e7d30)),
+        ),
+    );
+    let t_7f1d2 = t_5fb12 * t_6f568;
+    let t_fcc34 = T::fma(
+        -t_8ae4c,
+        t_7f1d2,
+        T::fma(
+            -t_9d476,
+            t_7b273,
             T::fma(
-                -t_d85bc,
-                t_bdeee,
-                T::fma(-t_d4448, t_1bb44, T::fma(-t_577ba, t_74da0, t_203d1 * t_9e25f)),
+                -t_a1692,
+                t_072c2,
+                T::fma(-t_f45b1, t_8442e, T::fma(-t_6bcf1, t_19482, t_741d8 * t_b873a)),
             ),
         ),
     );
     // q̈, joint 1 · value #7c50f946
-    let qdd_1 = t_253c7;
+    let qdd_1 = t_fcc34;
     // q̈, joint 2 · value #5865853b
-    let qdd_2 = t_577ba;
+    let qdd_2 = t_6bcf1;
     // q̈, joint 3 · value #509f21b6
-    let qdd_3 = t_d4448;
+    let qdd_3 = t_f45b1;
     // q̈, joint 4 · value #074a32bd
-    let qdd_4 = t_d85bc;
+    let qdd_4 = t_a1692;
     // q̈, joint 5 · value #f34751fe
-    let qdd_5 = t_cc314;
-    let t_3ef43 = t_4794d * t_310ab;
+    let qdd_5 = t_9d476;
+    let t_73c45 = t_6f568 * t_8ae4c;
     // q̈, joint 6 · value #0497dada
-    let qdd_6 = t_3ef43;
-    // ∂q̈1/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
+    let qdd_6 = t_73c45;
+    // ∂q̈1/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_1 = k0;
-    let t_86055 = qd1 * T::fma(-k2, t_1f617, t_29f05);
-    let t_18dae = -k5_4 * qd2;
     let t_c7a1f = k0_008 * qd2;
-    let t_c9851 = k0_093 * t_01dce;
-    let t_8adc8 = qd1 * s2 * qd2;
-    let t_8ebb1 = c2 * t_253c7;
-    let t_59d79 = -t_8adc8 + t_8ebb1;
-    let t_4c5ca = t_e003f * t_59d79;
-    let t_29d67 = qd2 * t_01dce;
-    let t_be194 = s2 * t_253c7;
-    let t_3cddf = -t_29d67 - t_be194;
-    let t_96e83 = t_2aa3b * t_3cddf;
-    let t_be66c = t_22637 + t_4c5ca + t_96e83;
-    let t_c2095 = s4 * t_be66c;
-    let t_7faa7 = c4 * t_d4448;
-    let t_9b8ad = t_f66c4 + t_33f37 + t_1ea39 + t_c2095 + t_7faa7;
-    let t_ee6e6 = c6 * t_9b8ad;
-    let t_8513d = c4 * t_be66c;
-    let t_e6e55 = s4 * t_d4448;
-    let t_d0768 = t_55942 + t_8513d - t_e6e55;
-    let t_9b308 = c5 * t_d0768;
-    let t_c263d = t_e003f * t_3cddf;
-    let t_13a1d = t_2aa3b * t_59d79;
-    let t_ae66f = -t_d9802 + t_a6e75 + t_b2cdc + t_dd9e7 + t_c263d - t_13a1d;
-    let t_83fae = s5 * t_ae66f;
-    let t_ef0e5 = t_8da62 - t_9b308 - t_83fae;
-    let t_e1461 = s6 * t_ef0e5;
-    let t_d9b31 = -t_26b8e + t_098bc + t_ee6e6 - t_e1461;
-    let t_5662f = k0_26 * t_e78cf;
-    let t_d7dbc = k0_68
-        * T::fma(-s2, t_e78cf, t_355b9 + t_462ad + t_141d2 + t_42697 + t_1a125);
-    let t_270fc = t_b371f - t_5662f + t_d7dbc;
-    let t_46c37 = t_2aa3b * t_270fc;
-    let t_48e77 = T::fma(-k0_67, t_d4448, t_6dccc + t_1f367 + t_34558 + t_46c37);
-    let t_93955 = c4 * t_48e77;
-    let t_71c43 = T::fma(-k2, t_29d67, -t_be194);
-    let t_77888 = -t_d9802 - t_04b3b + t_c263d - t_13a1d;
-    let t_78960 = -t_3f305 - t_22637 - t_96e83 - t_4c5ca;
-    let t_5ba8e = k0_26 * t_253c7;
-    let t_b7be2 = T::fma(
-        k0_67,
-        t_78960,
-        T::fma(k0_035, t_77888, T::fma(k0_68, t_71c43, -t_5ba8e)),
+    let t_f151e = k0_035 * t_0128c;
+    let t_2e6c7 = -k0_67 * t_5c386;
+    let t_03499 = T::fma(k0_25, t_5c386, -t_43952 + t_f151e + t_2e6c7 - k0_26);
+    let t_37e7e = s4 * t_03499;
+    let t_14fc2 = -t_43952 + t_f151e + t_2e6c7 - k0_26;
+    let t_961e7 = k4 * t_14fc2;
+    let t_1d27f = s4 * t_5c386;
+    let t_b0c9c = T::fma(-s5, t_0128c, (-t_5c386) * t_0442c);
+    let t_c800f = T::fma(-s6, t_b0c9c, c6 * t_1d27f);
+    let t_4b8a4 = c6 * t_0d988;
+    let t_accf0 = c4 * s6;
+    let t_0ba94 = t_14fc2 * (-t_4b8a4 - t_accf0);
+    let t_ac1f2 = T::fma(k0_02, t_c800f, t_0ba94);
+    let t_92475 = c4 * s5;
+    let t_3f235 = t_5c386 * t_92475;
+    let t_73cc4 = c5 * t_0128c;
+    let t_f0da0 = -t_3f235 + t_73cc4;
+    let t_b2eac = T::fma(k0_238, t_c800f, T::fma(k0_02, t_f0da0, t_0ba94));
+    let t_25f66 = T::fma(k5, t_b2eac, t_ac1f2);
+    let t_ffff7 = T::fma(s6, t_1d27f, c6 * t_b0c9c);
+    let t_5338e = -k0_02 * t_ffff7;
+    let t_e11e0 = s6 * t_0d988;
+    let t_92100 = c4 * c6;
+    let t_cd90e = t_14fc2 * (t_e11e0 - t_92100);
+    let t_99a3b = t_5338e + t_cd90e;
+    let t_0d1f3 = T::fma(-k0_238, t_ffff7, T::fma(k0_01, t_f0da0, t_cd90e));
+    let t_81b58 = T::fma(k5, t_0d1f3, t_99a3b);
+    let t_e0bdf = T::fma(-s6, t_81b58, T::fma(c6, t_25f66, (-t_961e7) * t_0d988));
+    let t_36191 = s4 * s5;
+    let t_28447 = t_36191 * t_14fc2;
+    let t_b5389 = T::fma(-k0_01, t_c800f, t_5338e - t_28447);
+    let t_fbe6d = T::fma(k5, t_28447, (-k5) * t_b5389);
+    let t_8ce46 = T::fma(s5, t_fbe6d, T::fma(-c5, t_e0bdf, k12 * t_37e7e));
+    let t_a653b = c4 * t_03499;
+    let t_43efa = T::fma(
+        -c6,
+        t_81b58,
+        T::fma(-s6, t_25f66, T::fma(k12, t_a653b, c4 * t_961e7)),
     );
-    let t_9632e = s4 * t_b7be2;
-    let t_110c9 = t_93955 + t_9632e;
-    let t_520db = c5 * t_110c9;
-    let t_4d737 = t_e003f * t_270fc;
-    let t_dbab8 = k0_035 * t_d4448;
-    let t_d5aef = t_535b3 + t_84af8 + t_88273 + t_4d737 + t_dbab8;
-    let t_6d6b5 = s5 * t_d5aef;
-    let t_70a15 = -t_520db - t_6d6b5;
-    let t_a7a50 = c6 * t_70a15;
-    let t_85b08 = s4 * t_48e77;
-    let t_3ebdc = c4 * t_b7be2;
-    let t_07561 = t_85b08 - t_3ebdc;
-    let t_ea688 = s6 * t_07561;
-    let t_0ff8e = -t_26b8e + t_ee6e6 - t_e1461;
-    let t_77da9 = k0_08 * t_0ff8e;
-    let t_f7f79 = s5 * t_d0768;
-    let t_e676d = c5 * t_ae66f;
-    let t_6755a = t_06206 + t_3ef43 - t_f7f79 + t_e676d;
-    let t_be929 = T::fma(
+    let t_531ed = T::fma(-s4, t_43efa, c4 * t_8ce46);
+    let t_3c594 = T::fma(-s5, t_e0bdf, (-c5) * t_fbe6d);
+    let t_4fb3e = T::fma(-t_2aa3b, t_3c594, t_e003f * t_531ed);
+    let t_bc833 = s2 * t_4fb3e;
+    let t_8fe6b = T::fma(t_2aa3b, t_531ed, t_e003f * t_3c594);
+    let t_57d6c = c2 * t_8fe6b;
+    let t_b740d = T::fma(-k0_03, t_0128c, T::fma(-k0_12, t_5c386, t_43952 + k0_26));
+    let t_51c73 = -k3 * t_b740d;
+    let t_70adb = -t_73cc4 + t_3f235;
+    let t_4a202 = T::fma(
+        -k0_02,
+        t_99a3b,
+        T::fma(
+            k0_00042,
+            t_c800f,
+            T::fma(
+                k0_042,
+                t_ffff7,
+                T::fma(
+                    -k0_0010400000000000001,
+                    t_f0da0,
+                    k5 * T::fma(-k0_02, t_b5389, (-k0_238) * t_0d1f3),
+                ),
+            ),
+        ),
+    );
+    let t_0964a = T::fma(
         k0_02,
-        t_6755a,
-        T::fma(k0_158, t_d9b31, t_442a6 + t_a726b + t_a7a50 + t_ea688 + t_77da9),
+        t_ac1f2,
+        T::fma(
+            k0_052000000000000005,
+            t_c800f,
+            T::fma(
+                k0_00042,
+                t_ffff7,
+                T::fma(
+                    k0_000495,
+                    t_f0da0,
+                    k5 * T::fma(-k0_01, t_b5389, k0_238 * t_b2eac),
+                ),
+            ),
+        ),
     );
-    let t_f02a2 = s6 * t_9b8ad;
-    let t_fa447 = c6 * t_ef0e5;
-    let t_c09b9 = t_431ea - t_8ec2a - t_f02a2 - t_fa447;
-    let t_f0d1e = k0_158 * t_c09b9;
-    let t_17eea = c6 * t_07561;
-    let t_c8dd5 = -s6 * t_70a15;
-    let t_646a9 = t_8ec2a + t_fa447 + t_f02a2;
-    let t_d55bc = T::fma(
-        -k0_08,
-        t_646a9,
-        T::fma(k0_01, t_6755a, t_60c29 + t_9d613 + t_f0d1e + t_17eea + t_c8dd5),
+    let t_a1158 = T::fma(
+        -s6,
+        t_0964a,
+        T::fma(
+            c6,
+            t_4a202,
+            T::fma(-k0_0006, t_1d27f, T::fma(k0_0003, t_70adb, k0_03 * t_b0c9c)),
+        ),
     );
-    let t_88f1e = k5 * T::fma(-k0_01, t_d55bc, (-k0_02) * t_be929);
-    let t_83aed = -k0_000495 * t_0ff8e;
-    let t_45aeb = -k0_033 * t_6755a;
-    let t_9af12 = k0_0010400000000000001 * t_646a9;
-    let t_1d521 = k0_0003 * t_ef0e5;
-    let t_b4f97 = -t_06206 + t_f7f79 - t_e676d;
-    let t_2dbf6 = k0_03 * t_b4f97;
-    let t_39305 = k0_0003 * t_9b8ad;
-    let t_8653c = t_f5f81 + t_6136a + t_65e5c - t_7cb96 + t_88f1e + t_83aed + t_45aeb
-        + t_9af12 + t_1d521 + t_2dbf6 + t_39305;
-    let t_c239b = c5 * t_8653c;
-    let t_8a57b = s5 * t_110c9;
-    let t_9abfe = c5 * t_d5aef;
-    let t_b6078 = T::fma(
-        -k0_01,
-        t_0ff8e,
-        T::fma(-k0_02, t_646a9, t_b21ac + t_7e469 + t_5adc9 - t_8a57b + t_9abfe),
+    let t_dd800 = T::fma(
+        -k0_000495,
+        t_c800f,
+        T::fma(
+            k0_0010400000000000001,
+            t_ffff7,
+            T::fma(
+                -k0_033,
+                t_f0da0,
+                T::fma(
+                    k5,
+                    T::fma(-k0_01, t_0d1f3, (-k0_02) * t_b2eac),
+                    T::fma(k0_0003, t_1d27f, T::fma(k0_03, t_70adb, k0_0003 * t_b0c9c)),
+                ),
+            ),
+        ),
     );
-    let t_3380b = k5 * T::fma(-k0_02, t_b6078, (-k0_238) * t_d55bc);
-    let t_14573 = k0_00042 * t_0ff8e;
-    let t_60cbe = -k0_0010400000000000001 * t_6755a;
-    let t_12d29 = k0_042 * t_646a9;
-    let t_a1feb = T::fma(k0_02, t_c09b9, t_17eea + t_c8dd5);
-    let t_52089 = T::fma(
-        -k0_02,
-        t_a1feb,
-        t_b12ec + t_e2a64 + t_3380b + t_14573 + t_60cbe + t_12d29,
+    let t_a43ba = T::fma(
+        k3,
+        t_a653b,
+        T::fma(
+            s5,
+            t_dd800,
+            T::fma(
+                -c5,
+                t_a1158,
+                T::fma(
+                    t_5c386,
+                    T::fma(k0_5, c4, (-k0_005) * s4),
+                    (-k0_009000000000000001) * t_0128c,
+                ),
+            ),
+        ),
     );
-    let t_263a4 = c6 * t_52089;
-    let t_7b280 = k5 * T::fma(-k0_01, t_b6078, k0_238 * t_be929);
-    let t_e17fd = k0_052000000000000005 * t_0ff8e;
-    let t_4e612 = k0_000495 * t_6755a;
-    let t_d3512 = k0_00042 * t_646a9;
-    let t_f72d3 = T::fma(k0_02, t_d9b31, t_a7a50 + t_ea688);
-    let t_7aad8 = k0_02 * t_f72d3;
-    let t_eabbd = t_f75cc + t_a34c0 + t_7b280 + t_e17fd + t_4e612 + t_d3512 + t_7aad8;
-    let t_310b5 = s6 * t_eabbd;
-    let t_3e8aa = k0_03 * t_ef0e5;
-    let t_d5120 = k0_0003 * t_b4f97;
-    let t_2c17f = -k0_0006 * t_9b8ad;
-    let t_6ac53 = t_d7d84 - t_b5833 + t_263a4 - t_310b5 + t_3e8aa + t_d5120 + t_2c17f;
-    let t_a7dfd = s5 * t_6ac53;
-    let t_0f9b2 = -k0_009000000000000001 * t_d0768;
-    let t_f9aaf = -t_f66c4 - t_7faa7 - t_c2095;
-    let t_4748b = k0_003 * t_f9aaf;
-    let t_339da = k0_2 * t_ae66f;
-    let t_5b26e = k5 * t_be929;
-    let t_bef79 = t_5b26e + t_f72d3;
-    let t_aff00 = c6 * t_bef79;
-    let t_169f3 = k5 * t_d55bc;
-    let t_628fe = t_169f3 + t_a1feb;
-    let t_5026a = s6 * t_628fe;
-    let t_66e7a = k4 * t_70a15;
-    let t_6fabc = t_aff00 - t_5026a + t_66e7a;
-    let t_005ea = c5 * t_6fabc;
-    let t_b87ae = -k5 * t_b6078;
-    let t_647b0 = t_8a57b - t_9abfe;
-    let t_445d2 = T::fma(k4, t_647b0, -(t_1c617 - t_8a57b + t_9abfe) + t_b87ae);
-    let t_3bc02 = s5 * t_445d2;
-    let t_cd3e2 = T::fma(
-        -k0_25,
-        -t_f66c4 + t_3e51c - t_7faa7 - t_c2095,
-        t_93955 + t_9632e,
-    );
-    let t_a9e42 = k12 * t_cd3e2;
-    let t_6f0c9 = -t_005ea + t_3bc02 + t_a9e42;
-    let t_fa534 = -s4 * t_6f0c9;
-    let t_0d2e0 = s6 * t_bef79;
-    let t_5f05c = k4 * t_07561;
-    let t_b2466 = c6 * t_628fe;
-    let t_61fa8 = T::fma(
-        -k0_25,
-        t_5f01f - t_55942 + t_e6e55 - t_8513d,
-        t_3ebdc - t_85b08,
-    );
-    let t_063b5 = T::fma(k12, t_61fa8, -t_0d2e0 - t_5f05c - t_b2466);
-    let t_1a5aa = -c4 * t_063b5;
-    let t_442f3 = t_fa534 + t_1a5aa;
-    let t_e5840 = k0_035 * t_442f3;
-    let t_773a9 = k0_012 * t_be66c;
-    let t_ec24e = -t_d9802 + t_c263d - t_13a1d;
-    let t_8f02e = k0_0225 * t_d4448;
-    let t_321ac = T::fma(k2, t_29d67, t_be194);
-    let t_b7b43 = t_d9802 + t_04b3b + t_13a1d - t_c263d;
-    let t_6b2cf = t_22637 + t_3f305 + t_4c5ca + t_96e83;
-    let t_724f5 = T::fma(
-        -k0_12,
-        t_6b2cf,
-        T::fma(k0_03, t_b7b43, T::fma(k0_68, t_321ac, t_5ba8e)),
-    );
-    let t_ac6ff = k0_75 * t_724f5;
-    let t_56988 = T::fma(k0_68 * t_b7ded, t_6d34d - t_1e6ca, t_5444b);
-    let t_79a94 = -k2 * t_43952;
-    let t_19a9f = (t_79a94 - k0_26) * t_e78cf;
-    let t_d9212 = T::fma(t_e003f, t_5662f + t_19a9f - t_d7dbc, t_2aa3b * t_56988);
-    let t_49daf = s4 * t_d9212;
-    let t_d281e = k0_68 * T::fma(k2, t_8adc8, -t_8ebb1);
-    let t_bf1de = c4 * t_d281e;
-    let t_b0e1e = t_49daf - t_bf1de;
-    let t_99aac = T::fma(s4, t_d281e, c4 * t_d9212);
-    let t_510fe = T::fma(t_e003f, t_56988, t_2aa3b * (-t_5662f + t_d7dbc - t_19a9f));
-    let t_82cc5 = T::fma(-s5, t_510fe, (-c5) * t_99aac);
-    let t_12431 = T::fma(-s6, t_82cc5, c6 * t_b0e1e);
-    let t_ebd27 = s5 * t_99aac;
-    let t_89d16 = c5 * t_510fe;
-    let t_0e2b7 = -t_ebd27 + t_89d16;
-    let t_5f41b = T::fma(
-        -k0_02,
-        t_12431,
-        k5 * T::fma(-k0_02, t_0e2b7, (-k0_238) * t_12431),
-    );
-    let t_b6bd0 = T::fma(s6, t_b0e1e, c6 * t_82cc5);
-    let t_88734 = T::fma(k0_02, t_b6bd0, k5 * T::fma(-k0_01, t_0e2b7, k0_238 * t_b6bd0));
-    let t_3f43d = T::fma(-s6, t_88734, c6 * t_5f41b);
-    let t_e9c9e = T::fma(-k0_01, t_12431, (-k0_02) * t_b6bd0);
-    let t_fe5e2 = t_bf1de - t_49daf;
-    let t_ded7b = T::fma(k3, t_fe5e2, T::fma(t_e9c9e, t_79ed3f, (-c5) * t_3f43d));
-    let t_cd34c = -s6 * t_5f41b;
-    let t_d783a = -c6 * t_88734;
-    let t_6f2f3 = T::fma(-k3, t_99aac, t_cd34c + t_d783a);
-    let t_0efb3 = k6 * c6;
-    let t_fb025 = k6 * s6;
-    let t_c13ef = T::fma(k4, t_82cc5, T::fma(-t_12431, t_fb025, t_b6bd0 * t_0efb3));
-    let t_6b5bd = T::fma(k4, t_ebd27 - t_89d16, (-k6) * t_0e2b7);
-    let t_3c993 = T::fma(k12, t_99aac, T::fma(s5, t_6b5bd, (-c5) * t_c13ef));
-    let t_6c1e7 = -s4 * t_3c993;
-    let t_34f35 = T::fma(
-        k12,
-        t_fe5e2,
-        T::fma(-t_12431, t_0efb3, T::fma(-k4, t_b0e1e, (-t_b6bd0) * t_fb025)),
-    );
-    let t_3128b = -c4 * t_34f35;
-    let t_e9e2c = t_6c1e7 + t_3128b;
-    let t_d0f36 = T::fma(-k2, t_8adc8, t_8ebb1);
-    let t_280b1 = k0_68 * t_d0f36;
-    let t_771c6 = T::fma(
+    let t_fcaf2 = k0_005 * c4;
+    let t_79cca = T::fma(
         -k3,
-        t_280b1,
+        t_37e7e,
         T::fma(
-            k0_67,
-            t_e9e2c,
+            -c6,
+            t_0964a,
             T::fma(
-                -s4,
-                t_6f2f3,
+                -s6,
+                t_4a202,
                 T::fma(
-                    c4,
-                    t_ded7b,
-                    t_16da7 - t_83ac0 + t_5d7ca - t_defe8 - t_c239b - t_a7dfd + t_0f9b2
-                        + t_4748b + t_339da - t_e5840 + t_773a9 + t_ec24e + t_8f02e
-                        - t_ac6ff,
+                    t_5c386,
+                    T::fma(-k0_47000000000000003, s4, t_fcaf2),
+                    T::fma(k0_0006, t_b0c9c, T::fma(-k0_0003, t_70adb, k0_003 * t_0128c)),
                 ),
             ),
         ),
     );
-    let t_da4da = t_18270 * t_e9c9e;
-    let t_8b2e1 = s5 * t_3f43d;
-    let t_78b1a = k0_035 * t_e9e2c;
-    let t_635e4 = k0_75 * t_280b1;
-    let t_9b0a5 = s6 * t_52089;
-    let t_ba657 = k0_02 * t_9b8ad;
-    let t_6cf41 = -k0_0006 * t_ef0e5;
-    let t_6a6f3 = c6 * t_eabbd;
-    let t_1ac7f = k0_005 * t_d0768;
-    let t_2e062 = k0_45 * t_f9aaf;
-    let t_5db5b = k0_003 * t_ae66f;
-    let t_11e43 = -k3 * t_cd3e2;
-    let t_00592 = s4
-        * (t_9b4fd - t_2288c + t_0738b - t_4e28d - t_9b0a5 - t_ba657 - t_d5120 - t_6cf41
-            - t_6a6f3 + t_1ac7f + t_2e062 + t_5db5b + t_11e43);
-    let t_8b5e1 = -k3 * t_724f5;
-    let t_62889 = -k0_02 * t_d4448;
-    let t_93121 = k0_012 * t_ec24e;
-    let t_68456 = k1_2 * t_be66c;
-    let t_8bb5e = k0_67 * t_442f3;
-    let t_6383c = c5 * t_6ac53;
-    let t_4cc74 = s5 * t_8653c;
-    let t_cd0ef = k0_5 * t_d0768;
-    let t_f6e5e = k0_005 * t_f9aaf;
-    let t_a9886 = -k0_009000000000000001 * t_ae66f;
-    let t_02a6b = c4
+    let t_637f4 = -s4 * t_8ce46;
+    let t_65182 = -c4 * t_43efa;
+    let t_4e97b = t_637f4 + t_65182;
+    let t_63d56 = k0_67 * t_4e97b;
+    let t_120ab = T::fma(
+        -s4,
+        t_79cca,
+        T::fma(
+            c4,
+            t_a43ba,
+            T::fma(k0_012, t_0128c, T::fma(k1_2, t_5c386, t_51c73 + t_63d56)),
+        ),
+    );
+    let t_07f6b = t_e003f * t_120ab;
+    let t_b154f = k0_75 * t_b740d;
+    let t_82773 = k0_035 * t_4e97b;
+    let t_24014 = T::fma(
+        -s5,
+        t_a1158,
+        T::fma(
+            -c5,
+            t_dd800,
+            T::fma(
+                k1_2,
+                t_0128c,
+                T::fma(
+                    t_5c386,
+                    T::fma(-k0_003, s4, T::fma(-k0_009000000000000001, c4, k0_012)),
+                    -t_b154f - t_82773,
+                ),
+            ),
+        ),
+    );
+    let t_66b42 = -t_2aa3b * t_24014;
+    let t_57e6b = t_139cf + t_dfedd + k0_26;
+    let t_88810 = k0_8 * t_57e6b;
+    let t_2fd8c = T::fma(-k2, t_790d1, T::fma(-k0_25, t_539a7, -t_a938e));
+    let t_e3c89 = c4 * t_2fd8c;
+    let t_63b72 = T::fma(k2, t_2ee7c, T::fma(k0_3, t_1585f, t_d8e56));
+    let t_676e0 = s4 * t_63b72;
+    let t_6b705 = t_1585f * t_37e7e;
+    let t_44a67 = t_a653b * t_539a7;
+    let t_e4da5 = k0_012 * qd3;
+    let t_8a0a5 = k0_003 * t_1585f;
+    let t_72c04 = -k0_009000000000000001 * t_539a7;
+    let t_15878 = T::fma(k2, t_6bc75, -t_be13f);
+    let t_001b6 = T::fma(k2, t_f1cc3, -t_acf17);
+    let t_29e0c = k0_02 * t_11a32;
+    let t_b68aa = k0_01 * t_d0682;
+    let t_183f0 = t_29e0c - t_b68aa;
+    let t_4a753 = k5
         * T::fma(
-            k3,
-            t_61fa8,
-            t_cdb3d - t_04f8a - t_6383c + t_4cc74 + t_cd0ef + t_f6e5e + t_a9886,
-        );
-    let t_80082 = k25 * t_280b1;
-    let t_262db = t_8adc8 - t_8ebb1;
-    let t_ddca0 = T::fma(k0_02, t_71c43, (-k0_35) * t_d0f36);
-    let t_c1380 = t_d494d + t_d4595;
-    let t_7de0d = t_5fb73 - t_a1a54 + t_02a6b - t_00592 + t_8bb5e + t_68456 + t_93121
-        + t_62889 + t_8b5e1;
-    let t_bd224 = t_16da7 - t_83ac0 + t_5d7ca - t_defe8 - t_c239b - t_a7dfd + t_0f9b2
-        + t_4748b + t_339da - t_e5840 + t_773a9 + t_ec24e + t_8f02e - t_ac6ff;
-    let t_0fb37 = T::fma(k0_02, t_d0f36, T::fma(-k0_35, t_321ac, t_5ba8e));
-    let t_13729 = k0_12 * t_81827;
-    let t_c9079 = qd1 * T::fma(-k2, t_29f05, t_1f617);
-    let t_cc6ae = k0_20000000000000018 * qd2;
-    let t_0ab33 = T::fma(
-        -k0_26,
-        T::fma(k40, t_ddca0, t_6c1e7 + t_3128b + t_80082),
-        T::fma(
-            c2,
+            t_b5389,
+            t_183f0,
             T::fma(
-                -qd1,
-                T::fma(-c2, t_c9079 + t_cc6ae, (-s2) * (t_13729 - t_c7a1f)),
+                t_0d1f3,
+                t_001b6,
                 T::fma(
-                    -t_2aa3b,
-                    t_5fb73 - t_a1a54 + t_da4da + t_8b2e1 + t_78b1a + t_635e4 + t_02a6b
-                        - t_00592 + t_8bb5e + t_68456 + t_93121 + t_62889 + t_8b5e1,
+                    t_b2eac,
+                    t_15878,
+                    k0_158 * T::fma(-t_d0682, t_b2eac, (-t_11a32) * t_0d1f3),
+                ),
+            ),
+        );
+    let t_f3e6e = k0_02 * T::fma(-t_d0682, t_ac1f2, (-t_11a32) * t_99a3b);
+    let t_0ee59 = -k0_001 * t_11a32;
+    let t_45224 = -k0_00004 * t_11a32;
+    let t_5d38f = -k0_00045 * t_d0682;
+    let t_4a442 = -k0_000044999999999999996 * t_d0682;
+    let t_c159d = t_0ee59 + t_45224 + t_5d38f + t_4a442;
+    let t_d8552 = t_f0da0 * t_c159d;
+    let t_8896f = k2 * t_9b2a1;
+    let t_7ac6c = -k0_020000000000000004 * t_11a32;
+    let t_f82c6 = k2 * t_a00a2;
+    let t_05b87 = k0_001 * t_11a32;
+    let t_a8f47 = t_33777 + t_94fa8 + t_8896f - t_7ac6c + t_f82c6 - t_05b87;
+    let t_1365c = t_ffff7 * t_a8f47;
+    let t_027eb = -k2 * t_5fa1b;
+    let t_bd033 = -k0_010000000000000002 * t_d0682;
+    let t_c2ffc = -k2 * t_2f8f3;
+    let t_b4df2 = k0_001 * t_d0682;
+    let t_99120 = t_027eb + t_bd033 - t_e3cd9 + t_c2ffc + t_b4df2 - t_9d90d;
+    let t_15680 = t_c800f * t_99120;
+    let t_5b478 = -k0_009999999999999998 * t_bdbb2;
+    let t_88e7c = T::fma(k2, t_97913, t_2a86f + t_5b478);
+    let t_a7956 = -k2 * t_97913;
+    let t_5f9ca = -t_36439 + t_a7956;
+    let t_a4faf = T::fma(
+        qd5,
+        t_a1158,
+        T::fma(
+            t_5f9ca,
+            t_1d27f,
+            T::fma(
+                t_b0c9c,
+                t_88e7c,
+                T::fma(
+                    t_70adb,
+                    t_28268 - t_7c3b6,
+                    t_4a753 + t_f3e6e + t_d8552 + t_1365c + t_15680,
+                ),
+            ),
+        ),
+    );
+    let t_ff914 = c5 * t_a4faf;
+    let t_31432 = -k0_0006 * t_65c97;
+    let t_92413 = t_31432 - t_28268;
+    let t_141d6 = T::fma(-k2, t_2a86f, T::fma(k0_009999999999999998, t_bdbb2, -t_97913));
+    let t_b8591 = k2 * t_7c3b6;
+    let t_d8a79 = t_28268 + t_b8591;
+    let t_0f01e = k0_08 * t_c4edd;
+    let t_58328 = t_29e0c - t_0f01e;
+    let t_ae6cd = T::fma(k2, t_e5750, -t_d0388);
+    let t_38fd8 = T::fma(k2, t_be13f, -t_6bc75);
+    let t_f0270 = k0_010000000000000002 * t_11a32;
+    let t_72240 = T::fma(k2, t_94fa8, T::fma(k2, t_33777, t_a00a2 + t_9b2a1 + t_f0270));
+    let t_3489b = k0_0004 * t_c4edd;
+    let t_7a517 = k0_00002 * t_c4edd;
+    let t_a12d3 = t_0ee59 - t_3489b + t_45224 - t_7a517;
+    let t_deedc = -k2 * t_6b471;
+    let t_3bea4 = k0_010000000000000002 * t_c4edd;
+    let t_7c84d = -k2 * t_c0128;
+    let t_21e3c = -t_ad711 - t_e91d0 + t_5fa1b + t_deedc + t_3bea4 + t_7c84d;
+    let t_edc20 = T::fma(
+        -qd6,
+        t_0964a,
+        T::fma(
+            t_c800f,
+            t_21e3c,
+            T::fma(
+                t_ffff7,
+                t_a12d3,
+                T::fma(
+                    t_f0da0,
+                    t_72240,
                     T::fma(
-                        -t_e003f,
-                        t_771c6,
-                        T::fma(
-                            -k0_8,
-                            t_3cddf,
-                            T::fma(
-                                -k0_008,
-                                t_262db,
+                        k0_02,
+                        T::fma(k2 * t_d0682, t_28447, t_c4edd * t_ac1f2),
+                        k5
+                            * T::fma(
+                                -t_b5389,
+                                t_38fd8,
                                 T::fma(
-                                    -k0_8,
-                                    t_ddca0,
+                                    -t_ae6cd,
+                                    t_0d1f3,
                                     T::fma(
-                                        k14,
-                                        t_0fb37,
-                                        T::fma(
-                                            k0_093,
-                                            t_577ba,
-                                            T::fma(
-                                                k6,
-                                                t_3cddf,
-                                                T::fma(
-                                                    k0_008,
-                                                    t_59d79,
-                                                    T::fma(
-                                                        -k0_68,
-                                                        T::fma(k25, t_724f5, t_fa534 + t_1a5aa),
-                                                        T::fma(
-                                                            t_2aa3b,
-                                                            t_7de0d,
-                                                            T::fma(t_e003f, t_bd224, T::fma(-t_c1380, t_01dce, t_5f5c5)),
-                                                        ),
-                                                    ),
-                                                ),
-                                            ),
-                                        ),
+                                        -t_58328,
+                                        t_b2eac,
+                                        k0_158 * T::fma(-k2 * t_b5389, t_d0682, t_c4edd * t_b2eac),
                                     ),
                                 ),
+                            ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_709c0 = T::fma(k2, t_d0388, -t_e5750);
+    let t_a6ed3 = -t_0f01e - t_b68aa;
+    let t_4899d = T::fma(k2, t_acf17, -t_f1cc3);
+    let t_2b4b7 = k0_010000000000000002 * t_d0682;
+    let t_794f6 = T::fma(
+        -k2,
+        t_e3cd9,
+        T::fma(-k2, t_9d90d, -t_2f8f3 + t_2b4b7 - t_5fa1b),
+    );
+    let t_2b25f = k0_001 * t_c4edd;
+    let t_a487c = k2 * t_e91d0;
+    let t_3b29b = -k0_020000000000000004 * t_c4edd;
+    let t_f0468 = k2 * t_ad711;
+    let t_2e09b = t_c0128 + t_6b471 + t_2b25f + t_a487c + t_3b29b + t_f0468;
+    let t_b88bd = t_3489b + t_7a517 + t_5d38f + t_4a442;
+    let t_0b2d9 = T::fma(
+        qd6,
+        t_4a202,
+        T::fma(
+            t_c800f,
+            t_b88bd,
+            T::fma(
+                t_ffff7,
+                t_2e09b,
+                T::fma(
+                    t_f0da0,
+                    t_794f6,
+                    T::fma(
+                        k0_02,
+                        T::fma(k2 * t_11a32, t_28447, t_c4edd * t_99a3b),
+                        k5
+                            * T::fma(
+                                -t_b5389,
+                                t_4899d,
+                                T::fma(
+                                    -t_0d1f3,
+                                    t_a6ed3,
+                                    T::fma(
+                                        -t_b2eac,
+                                        t_709c0,
+                                        k0_158 * T::fma(-k2 * t_b5389, t_11a32, t_c4edd * t_0d1f3),
+                                    ),
+                                ),
+                            ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_3583e = T::fma(
+        -qd5,
+        t_dd800,
+        T::fma(
+            -s6,
+            t_0b2d9,
+            T::fma(
+                c6,
+                t_edc20,
+                T::fma(t_d8a79, t_1d27f, T::fma(t_70adb, t_141d6, t_b0c9c * t_92413)),
+            ),
+        ),
+    );
+    let t_5c98a = s5 * t_3583e;
+    let t_f17b0 = T::fma(k2, t_a51c4, -t_5181e);
+    let t_3dd74 = T::fma(
+        t_df17e,
+        t_120ab,
+        T::fma(
+            t_3c594,
+            t_58add,
+            T::fma(
+                -t_531ed,
+                t_f17b0,
+                T::fma(
+                    t_0128c,
+                    T::fma(-k0_0225, t_85bd6, t_e4da5 + t_8a0a5 - t_72c04),
+                    T::fma(
+                        -k3,
+                        t_6b705 + t_44a67,
+                        T::fma(
+                            t_5c386,
+                            T::fma(
+                                k2,
+                                t_183fa,
+                                T::fma(k0_5, qd3, t_6750d + t_e3c89 - t_676e0),
+                            ),
+                            T::fma(qd3, t_51c73 + t_63d56, -t_ff914 - t_5c98a),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_1a946 = -k0_005 * t_5ac7d;
+    let t_bf802 = t_72c04 + t_1a946;
+    let t_1b060 = T::fma(-k2, t_5f106, T::fma(k0_3, t_5ac7d, -t_f5cec));
+    let t_3b6e6 = -k0_04999999999999999 * t_539a7;
+    let t_70abd = k2 * t_a938e;
+    let t_6cb82 = -k3 * t_5ac7d;
+    let t_dd2a3 = T::fma(
+        -qd4,
+        t_79cca,
+        T::fma(
+            t_6cb82,
+            t_37e7e,
+            T::fma(
+                s5,
+                t_a4faf,
+                T::fma(
+                    -c5,
+                    t_3583e,
+                    T::fma(
+                        t_0128c,
+                        t_790d1 + t_3b6e6 + t_70abd,
+                        t_5c386 * T::fma(-s4, t_1b060, c4 * t_bf802),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_f9183 = t_1a946 + t_31432 - t_7c3b6 + t_8a0a5;
+    let t_2b153 = -k0_25 * t_5ac7d;
+    let t_ab7cd = -k0_04999999999999999 * t_1585f;
+    let t_12c20 = -k2 * t_d8e56;
+    let t_d3b6c = -s6 * t_edc20;
+    let t_60a84 = -c6 * t_0b2d9;
+    let t_0ecd8 = T::fma(k2, t_36439, T::fma(k0_009999999999999998, t_600f7, t_97913));
+    let t_a15e3 = -t_70adb * t_0ecd8;
+    let t_65fa1 = T::fma(
+        -k2,
+        t_28268,
+        T::fma(-k0_009999999999999998, t_65c97, -t_7c3b6),
+    );
+    let t_5b164 = -t_b0c9c * t_65fa1;
+    let t_bf3a7 = T::fma(
+        qd4,
+        t_a43ba,
+        T::fma(
+            t_a653b,
+            t_6cb82,
+            T::fma(
+                t_0128c,
+                t_ab7cd - t_2ee7c + t_12c20,
+                T::fma(
+                    t_5c386,
+                    T::fma(c4, T::fma(k2, t_f5cec, t_5f106 + t_2b153), s4 * t_f9183),
+                    t_d3b6c + t_60a84 + t_a15e3 + t_5b164,
+                ),
+            ),
+        ),
+    );
+    let t_d4914 = T::fma(k2, t_5181e, -t_a51c4);
+    let t_f8aa2 = T::fma(
+        -t_df17e,
+        t_24014,
+        T::fma(
+            -t_d4914,
+            t_3c594,
+            T::fma(
+                t_531ed,
+                t_9bc6f,
+                T::fma(
+                    -s4,
+                    t_bf3a7,
+                    T::fma(
+                        c4,
+                        t_dd2a3,
+                        T::fma(
+                            t_0128c,
+                            T::fma(
+                                -k2,
+                                t_6750d,
+                                T::fma(-k0_30000000000000004, qd3, -t_183fa),
+                            ),
+                            T::fma(
+                                t_5c386,
+                                T::fma(-k0_02, t_6765f, -t_e4da5),
+                                qd3 * (t_b154f + t_82773),
                             ),
                         ),
                     ),
                 ),
             ),
-            s2
-                * T::fma(
-                    k0_016,
-                    t_3cddf,
-                    T::fma(
-                        k0_8,
-                        t_0fb37,
-                        T::fma(
-                            -k0_12,
-                            t_577ba,
-                            T::fma(
-                                k0_8,
-                                t_59d79,
-                                T::fma(
-                                    -t_2aa3b,
-                                    t_bd224,
-                                    T::fma(
-                                        t_e003f,
-                                        t_7de0d,
-                                        T::fma(
-                                            -t_c1380,
-                                            t_81827,
-                                            T::fma(
-                                                k14,
-                                                t_ddca0,
-                                                T::fma(
-                                                    k6,
-                                                    t_262db,
-                                                    T::fma(
-                                                        -k0_68,
-                                                        t_6c1e7 + t_3128b + t_80082,
-                                                        T::fma(
-                                                            t_e003f,
-                                                            t_a1a54 - t_da4da - t_8b2e1 - t_78b1a - t_635e4 + t_00592
-                                                                - t_8b5e1 - t_62889 - t_93121 - t_68456 - t_8bb5e - t_02a6b
-                                                                - t_5fb73,
-                                                            T::fma(
-                                                                t_2aa3b,
-                                                                t_771c6,
-                                                                T::fma(
-                                                                    qd1,
-                                                                    T::fma(-c2, t_c7a1f - t_c9851, (-s2) * (t_86055 + t_18dae)),
-                                                                    t_292dd,
-                                                                ),
-                                                            ),
-                                                        ),
-                                                    ),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
         ),
     );
-    let t_f1b9e = T::fma(-k2, t_dfedd, -t_139cf);
-    let t_5a417 = T::fma(k2, t_139cf, t_dfedd);
-    let t_73b04 = T::fma(k2, t_6682a, (-k5_2) * s2);
-    let t_bf282 = T::fma(k2, t_c8115, k5_2 * c2);
-    let t_62105 = c5 * t_445d2;
-    let t_09b1b = s5 * t_6fabc;
-    let t_86611 = k12 * (t_535b3 + t_84af8 + t_88273 + t_92196 + t_4d737 + t_dbab8);
-    let t_27c7c = k25 * T::fma(k0_03, t_d4448, t_5104c + t_84af8 + t_d316a + t_4d737);
-    let t_4c251 = c4 * t_3c993;
-    let t_d6b91 = -s4 * t_34f35;
-    let t_4d582 = -c5 * t_6b5bd;
-    let t_7406d = -s5 * t_c13ef;
-    let t_69da9 = s4 * t_063b5;
-    let t_4b3ce = k25 * T::fma(k0_12, t_d4448, t_b42a6 + t_1f367 + t_9480a + t_46c37);
-    let t_fa7a3 = c4 * t_6f0c9;
-    let t_8752d = T::fma(
-        -k0_68,
+    let t_7ed65 = T::fma(
+        t_2aa3b,
+        t_f8aa2,
         T::fma(
             t_e003f,
-            T::fma(k37, t_510fe, t_4d582 + t_7406d + t_69da9 - t_4b3ce - t_fa7a3),
-            t_2aa3b
+            t_3dd74,
+            T::fma(
+                c2,
+                T::fma(k0_20000000000000018, qd2, qd1 * T::fma(-k2, t_29f05, t_1f617)),
+                T::fma(
+                    qd2,
+                    T::fma(k2, t_88810, t_ffc2b + t_e72bb + t_07f6b + t_66b42),
+                    T::fma(
+                        T::fma(k2, t_bc833, t_57d6c),
+                        t_8166f,
+                        (-s2) * T::fma(-k0_093, t_01dce, t_c7a1f),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_9f005 = t_2aa3b * t_120ab;
+    let t_1b241 = t_e003f * t_24014;
+    let t_fd4da = k40 * (-k0_35 * t_57e6b);
+    let t_c6cf0 = k25 * t_b740d;
+    let t_065ec = k0_68 * (t_c6cf0 + t_637f4 + t_65182);
+    let t_c57b9 = T::fma(
+        -t_2aa3b,
+        t_3dd74,
+        T::fma(
+            t_e003f,
+            t_f8aa2,
+            T::fma(
+                s2,
+                T::fma(
+                    -qd1,
+                    T::fma(-k2, t_1f617, t_29f05),
+                    T::fma(k5_4, qd2, (-t_8fe6b) * t_8166f),
+                ),
+                T::fma(
+                    qd2,
+                    T::fma(
+                        k2,
+                        t_065ec,
+                        T::fma(k2, t_fd4da, t_8a794 - t_6682a - t_9f005 - t_1b241),
+                    ),
+                    c2 * T::fma(k0_12, t_81827, -t_c7a1f),
+                ),
+            ),
+        ),
+    );
+    let t_c7fd6 = T::fma(c2, t_fcc34, (-qd2) * t_81827);
+    let t_0ad5b = t_e003f * t_c7fd6;
+    let t_261eb = qd1 * t_7a959;
+    let t_1f6db = s2 * t_fcc34;
+    let t_0d4b8 = -t_261eb - t_1f6db;
+    let t_8df4b = t_2aa3b * t_0d4b8;
+    let t_d25ec = t_22637 + t_0ad5b + t_8df4b;
+    let t_72169 = s4 * t_d25ec;
+    let t_a0e44 = c4 * t_f45b1;
+    let t_7daf9 = t_9e0cc + t_709a7 + t_2b5fd + t_72169 + t_a0e44;
+    let t_b7602 = s6 * t_7daf9;
+    let t_594ca = c4 * t_d25ec;
+    let t_b84f3 = s4 * t_f45b1;
+    let t_635bd = t_b5776 + t_594ca - t_b84f3;
+    let t_2d8b8 = -c5 * t_635bd;
+    let t_ca00d = t_e003f * t_0d4b8;
+    let t_411b5 = -t_2aa3b * t_c7fd6;
+    let t_46c1a = t_4c785 + t_af852 + t_e4395 + t_ef396 + t_ca00d + t_411b5;
+    let t_01d6e = -s5 * t_46c1a;
+    let t_83b00 = t_e0b9f + t_2d8b8 + t_01d6e;
+    let t_677b6 = c6 * t_83b00;
+    let t_f5258 = t_c2969 - t_b7ee6 - t_b7602 - t_677b6;
+    let t_9c670 = T::fma(k0_68, t_6bcf1, t_b371f + t_20163);
+    let t_3ccb3 = t_2aa3b * t_9c670;
+    let t_76e28 = T::fma(-k0_67, t_f45b1, t_6dccc + t_322d2 + t_786aa + t_3ccb3);
+    let t_f5b5b = s4 * t_76e28;
+    let t_bdf75 = t_4c785 + t_ca00d + t_411b5;
+    let t_4df7b = k0_26 * t_fcc34;
+    let t_15d09 = T::fma(
+        -k0_67,
+        t_d25ec,
+        T::fma(
+            k0_035,
+            t_bdf75,
+            T::fma(k0_68, T::fma(-k2, t_261eb, -t_1f6db), t_ffb57 - t_4df7b),
+        ),
+    );
+    let t_54795 = c4 * t_15d09;
+    let t_6de09 = t_f5b5b - t_54795;
+    let t_3059e = c6 * t_6de09;
+    let t_1f586 = c4 * t_76e28;
+    let t_953ce = s4 * t_15d09;
+    let t_8f0e0 = t_1f586 + t_953ce;
+    let t_e3313 = t_e003f * t_9c670;
+    let t_de7a2 = k0_035 * t_f45b1;
+    let t_5488c = t_535b3 + t_3f8f7 + t_9937d + t_e3313 + t_de7a2;
+    let t_94ac3 = T::fma(-s5, t_5488c, (-c5) * t_8f0e0);
+    let t_f0e31 = -s6 * t_94ac3;
+    let t_cb380 = s5 * t_635bd;
+    let t_297e9 = c5 * t_46c1a;
+    let t_5ef2d = t_9cce7 + t_73c45 - t_cb380 + t_297e9;
+    let t_fde98 = t_b7ee6 + t_677b6 + t_b7602;
+    let t_b50b4 = T::fma(
+        -k0_08,
+        t_fde98,
+        T::fma(
+            k0_01,
+            t_5ef2d,
+            T::fma(k0_158, t_f5258, t_2854a + t_e7c4a + t_3059e + t_f0e31),
+        ),
+    );
+    let t_47ca0 = s5 * t_8f0e0;
+    let t_655fc = c5 * t_5488c;
+    let t_3f3ba = c6 * t_7daf9;
+    let t_e5fcf = -s6 * t_83b00;
+    let t_5770a = t_b16da + t_3f3ba + t_e5fcf;
+    let t_7e89d = T::fma(
+        -k0_01,
+        t_5770a,
+        T::fma(-k0_02, t_fde98, t_c1eb0 + t_fb15d + t_e1040 - t_47ca0 + t_655fc),
+    );
+    let t_bb162 = T::fma(k0_02, t_f5258, t_3059e + t_f0e31);
+    let t_99080 = T::fma(
+        -k0_02,
+        t_bb162,
+        T::fma(
+            k0_042,
+            t_fde98,
+            T::fma(
+                -k0_0010400000000000001,
+                t_5ef2d,
+                T::fma(
+                    k0_00042,
+                    t_5770a,
+                    T::fma(
+                        k5,
+                        T::fma(-k0_02, t_7e89d, (-k0_238) * t_b50b4),
+                        t_3bfb4 + t_285a9,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_3e8a7 = c6 * t_99080;
+    let t_68977 = t_b16da + t_7dd9f + t_3f3ba + t_e5fcf;
+    let t_61996 = c6 * t_94ac3;
+    let t_8dc06 = s6 * t_6de09;
+    let t_4a62e = T::fma(
+        k0_02,
+        t_5ef2d,
+        T::fma(
+            k0_08,
+            t_5770a,
+            T::fma(k0_158, t_68977, t_abf34 + t_2939a + t_61996 + t_8dc06),
+        ),
+    );
+    let t_a333b = T::fma(k0_02, t_68977, t_61996 + t_8dc06);
+    let t_205d0 = T::fma(
+        k0_02,
+        t_a333b,
+        T::fma(
+            k0_00042,
+            t_fde98,
+            T::fma(
+                k0_000495,
+                t_5ef2d,
+                T::fma(
+                    k0_052000000000000005,
+                    t_5770a,
+                    T::fma(
+                        k5,
+                        T::fma(-k0_01, t_7e89d, k0_238 * t_4a62e),
+                        t_50bc0 + t_dd8bb,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_fe2c3 = s6 * t_205d0;
+    let t_c5329 = -t_9cce7 + t_cb380 - t_297e9;
+    let t_4d588 = T::fma(
+        -k0_0006,
+        t_7daf9,
+        T::fma(
+            k0_0003,
+            t_c5329,
+            T::fma(k0_03, t_83b00, t_0b030 + t_11e95 + t_3e8a7 - t_fe2c3),
+        ),
+    );
+    let t_d9568 = c5 * t_4d588;
+    let t_9aead = T::fma(
+        k0_0003,
+        t_7daf9,
+        T::fma(
+            k0_03,
+            t_c5329,
+            T::fma(
+                k0_0003,
+                t_83b00,
+                T::fma(
+                    k0_0010400000000000001,
+                    t_fde98,
+                    T::fma(
+                        -k0_033,
+                        t_5ef2d,
+                        T::fma(
+                            -k0_000495,
+                            t_5770a,
+                            T::fma(
+                                k5,
+                                T::fma(-k0_01, t_b50b4, (-k0_02) * t_4a62e),
+                                t_2d105 + t_1d1ea + t_e4cc9 + t_53e98,
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_14512 = s5 * t_9aead;
+    let t_767f5 = -t_9e0cc - t_a0e44 - t_72169;
+    let t_201ec = T::fma(
+        -k0_25,
+        t_e17d2 - t_b5776 + t_b84f3 - t_594ca,
+        t_54795 - t_f5b5b,
+    );
+    let t_085cc = T::fma(
+        k3,
+        t_201ec,
+        T::fma(
+            -k0_009000000000000001,
+            t_46c1a,
+            T::fma(
+                k0_005,
+                t_767f5,
+                T::fma(k0_5, t_635bd, t_de5a7 + t_93f6b - t_d9568 + t_14512),
+            ),
+        ),
+    );
+    let t_5e3e7 = c4 * t_085cc;
+    let t_e7524 = -s6 * t_99080;
+    let t_683ae = -c6 * t_205d0;
+    let t_a6c19 = T::fma(
+        -k0_25,
+        -t_9e0cc + t_5b951 - t_a0e44 - t_72169,
+        t_1f586 + t_953ce,
+    );
+    let t_d2226 = T::fma(
+        -k3,
+        t_a6c19,
+        T::fma(
+            k0_003,
+            t_46c1a,
+            T::fma(
+                k0_45,
+                t_767f5,
+                T::fma(
+                    k0_005,
+                    t_635bd,
+                    T::fma(
+                        k0_0006,
+                        t_83b00,
+                        T::fma(
+                            -k0_0003,
+                            t_c5329,
+                            T::fma(
+                                -k0_02,
+                                t_7daf9,
+                                t_82d43 + t_5c807 + t_babba + t_6547f + t_e7524 + t_683ae,
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_117b7 = -s4 * t_d2226;
+    let t_9f424 = T::fma(k5, t_4a62e, t_a333b);
+    let t_104cb = T::fma(k5, t_b50b4, t_bb162);
+    let t_e7219 = T::fma(k4, t_94ac3, T::fma(-s6, t_104cb, c6 * t_9f424));
+    let t_6fc28 = t_47ca0 - t_655fc;
+    let t_33e87 = T::fma(
+        k4,
+        t_6fc28,
+        T::fma(-k5, t_7e89d, -(t_45b0d - t_47ca0 + t_655fc)),
+    );
+    let t_2a236 = T::fma(k12, t_a6c19, T::fma(s5, t_33e87, (-c5) * t_e7219));
+    let t_98dea = s4 * t_2a236;
+    let t_22054 = T::fma(
+        k12,
+        t_201ec,
+        T::fma(-c6, t_104cb, T::fma(-k4, t_6de09, (-s6) * t_9f424)),
+    );
+    let t_fa8e9 = c4 * t_22054;
+    let t_33288 = -t_98dea - t_fa8e9;
+    let t_b3060 = k0_67 * t_33288;
+    let t_182d4 = T::fma(
+        -k0_03,
+        t_bdf75,
+        T::fma(
+            -k0_12,
+            t_d25ec,
+            T::fma(k0_68, T::fma(k2, t_261eb, t_1f6db), t_9a5e1 + t_4df7b),
+        ),
+    );
+    let t_6d1b3 = T::fma(
+        -k3,
+        t_182d4,
+        T::fma(
+            -k0_02,
+            t_f45b1,
+            T::fma(
+                k0_012,
+                t_bdf75,
+                T::fma(k1_2, t_d25ec, t_92616 + t_769b5 + t_5e3e7 + t_117b7 + t_b3060),
+            ),
+        ),
+    );
+    let t_ddfe4 = c5 * t_9aead;
+    let t_33cf5 = s5 * t_4d588;
+    let t_16a55 = T::fma(
+        -k0_75,
+        t_182d4,
+        T::fma(
+            k0_0225,
+            t_f45b1,
+            T::fma(
+                k0_012,
+                t_d25ec,
+                T::fma(
+                    -k0_035,
+                    t_33288,
+                    T::fma(
+                        k0_2,
+                        t_46c1a,
+                        T::fma(
+                            k0_003,
+                            t_767f5,
+                            T::fma(
+                                -k0_009000000000000001,
+                                t_635bd,
+                                t_03628 - t_e2d35 + t_5d7ca + t_d3adc - t_ddfe4 - t_33cf5
+                                    + t_bdf75,
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_1017b = T::fma(
+        k0_35,
+        t_0d4b8,
+        T::fma(k0_02, t_c7fd6, T::fma(t_bc5ab - t_e7509, t_7acd3, t_4df7b)),
+    );
+    let t_89026 = t_ffc2b + t_e72bb + t_88810 + t_07f6b + t_66b42;
+    let t_b888e = t_6765f * t_f8aa2;
+    let t_212a8 = t_85bd6 * t_3dd74;
+    let t_ae2c2 = k0_26 * t_b7ded;
+    let t_f47b4 = T::fma(-s2, t_ae2c2, t_c26cb);
+    let t_e4d74 = t_0128c * t_6d1b3;
+    let t_3df36 = t_5c386 * t_16a55;
+    let t_50d09 = t_ca00d + t_411b5;
+    let t_c2c2d = t_120ab * t_50d09;
+    let t_ba3e0 = t_0ad5b + t_8df4b;
+    let t_1b3a3 = t_24014 * t_ba3e0;
+    let t_fb304 = t_3f8f7 + t_e3313;
+    let t_93390 = t_531ed * t_fb304;
+    let t_fb174 = t_322d2 + t_3ccb3;
+    let t_dd1a1 = t_3c594 * t_fb174;
+    let t_56e31 = T::fma(-c2, t_ae2c2, t_b371f);
+    let t_1ab03 = T::fma(
+        -t_56e31,
+        t_4fb3e,
+        T::fma(
+            t_f47b4,
+            t_8fe6b,
+            T::fma(
+                c2,
+                T::fma(
+                    t_fcc34,
+                    t_6682a - t_8a794 - t_fd4da + t_1b241 + t_9f005 - t_065ec,
+                    T::fma(
+                        k14,
+                        t_1017b,
+                        T::fma(
+                            k0_093,
+                            t_6bcf1,
+                            T::fma(
+                                k6,
+                                t_0d4b8,
+                                T::fma(
+                                    k0_008,
+                                    t_c7fd6,
+                                    T::fma(
+                                        -k0_68,
+                                        T::fma(k25, t_182d4, -t_98dea - t_fa8e9),
+                                        T::fma(
+                                            t_2aa3b,
+                                            t_6d1b3,
+                                            T::fma(t_e003f, t_16a55, T::fma(-t_c1380, t_01dce, t_9c322)),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+                T::fma(
+                    s2,
+                    T::fma(
+                        t_fcc34,
+                        t_89026,
+                        T::fma(
+                            k0_8,
+                            t_1017b,
+                            T::fma(
+                                -k0_12,
+                                t_6bcf1,
+                                T::fma(
+                                    k0_008,
+                                    t_0d4b8,
+                                    T::fma(
+                                        k0_8,
+                                        t_c7fd6,
+                                        T::fma(
+                                            -t_2aa3b,
+                                            t_16a55,
+                                            T::fma(t_e003f, t_6d1b3, T::fma(-t_c1380, t_81827, t_d77b1)),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                    T::fma(
+                        qd1,
+                        T::fma(s2, t_c57b9, c2 * t_7ed65),
+                        t_b888e - t_212a8 + t_e4d74 - t_3df36 + t_c2c2d - t_1b3a3
+                            + t_93390 - t_dd1a1,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_c5cc0 = s5 * t_9f034;
+    let t_916aa = t_e003f * c5;
+    let t_829c9 = k0_68 * (-t_c5cc0 + t_916aa);
+    let t_bef61 = k0_68 * (t_c5cc0 - t_916aa);
+    let t_85021 = T::fma(k4, t_bef61, (-k6) * t_829c9);
+    let t_a23ae = -c5 * t_85021;
+    let t_43004 = k0_68 * T::fma(-s5, t_e003f, (-c5) * t_9f034);
+    let t_87abd = s4 * t_416c9;
+    let t_4f03a = T::fma(c6, t_43004, s6 * t_87abd);
+    let t_4377b = k6 * t_4f03a;
+    let t_a286b = T::fma(-s6, t_43004, c6 * t_87abd);
+    let t_f0f34 = k6 * t_a286b;
+    let t_733a3 = T::fma(-s6, t_f0f34, T::fma(c6, t_4377b, k4 * t_43004));
+    let t_0b796 = -s5 * t_733a3;
+    let t_65a46 = k0_68 * t_e003f;
+    let t_a477d = T::fma(k37, t_65a46, t_a23ae + t_0b796);
+    let t_43daf = t_e003f * t_a477d;
+    let t_29330 = T::fma(s5, t_85021, T::fma(-c5, t_733a3, k12 * c4 * t_416c9));
+    let t_ae1ce = c4 * t_29330;
+    let t_793d7 = T::fma(-c6, t_f0f34, T::fma(-s6, t_4377b, (-k16) * t_87abd));
+    let t_7cd50 = -s4 * t_793d7;
+    let t_bd8b7 = T::fma(k25, t_416c9, t_ae1ce + t_7cd50);
+    let t_9b386 = t_2aa3b * t_bd8b7;
+    let t_1d5c8 = k0_68 * (t_43daf + t_9b386);
+    let t_6e775 = t_e003f * t_bd8b7;
+    let t_15ab9 = -t_2aa3b * t_a477d;
+    let t_63154 = t_6e775 + t_15ab9;
+    let t_7c8fd = -k3 * t_416c9;
+    let t_8f43e = T::fma(
+        -k0_02,
+        t_a286b,
+        k5 * T::fma(-k0_02, t_829c9, (-k0_238) * t_a286b),
+    );
+    let t_6cadb = T::fma(k0_02, t_4f03a, k5 * T::fma(-k0_01, t_829c9, k0_238 * t_4f03a));
+    let t_8dc51 = T::fma(-s6, t_6cadb, c6 * t_8f43e);
+    let t_5cbc4 = k5 * T::fma(-k0_01, t_a286b, (-k0_02) * t_4f03a);
+    let t_a04af = T::fma(s5, t_5cbc4, T::fma(-c5, t_8dc51, s4 * t_7c8fd));
+    let t_e0349 = T::fma(-c6, t_6cadb, T::fma(-s6, t_8f43e, c4 * t_7c8fd));
+    let t_3bff7 = T::fma(-c4, t_793d7, (-s4) * t_29330);
+    let t_a2e82 = T::fma(k0_67, t_3bff7, T::fma(-s4, t_e0349, c4 * t_a04af));
+    let t_06862 = t_e003f * t_a2e82;
+    let t_291f7 = T::fma(-k0_035, t_3bff7, T::fma(-s5, t_8dc51, (-c5) * t_5cbc4));
+    let t_d5d07 = -t_2aa3b * t_291f7;
+    let t_3dc37 = t_06862 + t_d5d07;
+    let t_a0a57 = c4 * t_1585f;
+    let t_e3fea = s4 * t_539a7;
+    let t_02870 = T::fma(k2, t_2f5bc, -t_2cfdc);
+    let t_9964c = T::fma(-t_d0682, t_4f03a, (-t_11a32) * t_a286b);
+    let t_0315e = k5
+        * T::fma(
+            t_183f0,
+            t_829c9,
+            T::fma(t_001b6, t_a286b, T::fma(t_15878, t_4f03a, k0_158 * t_9964c)),
+        );
+    let t_58c91 = k0_02 * t_9964c;
+    let t_263c2 = T::fma(qd5, t_8dc51, t_0315e + t_58c91);
+    let t_5da47 = c5 * t_263c2;
+    let t_8757f = T::fma(-k2 * t_d0682, t_829c9, t_c4edd * t_4f03a);
+    let t_09ae3 = T::fma(
+        -qd6,
+        t_6cadb,
+        T::fma(
+            k0_02,
+            t_8757f,
+            k5
                 * T::fma(
-                    k25,
-                    t_d9212,
-                    -t_62105 - t_09b1b + t_86611 + t_27c7c + t_4c251 + t_d6b91,
+                    -t_38fd8,
+                    t_829c9,
+                    T::fma(
+                        -t_ae6cd,
+                        t_a286b,
+                        T::fma(-t_58328, t_4f03a, k0_158 * t_8757f),
+                    ),
                 ),
         ),
+    );
+    let t_c671f = T::fma(-k2 * t_11a32, t_829c9, t_c4edd * t_a286b);
+    let t_528e1 = T::fma(
+        qd6,
+        t_8f43e,
         T::fma(
-            k0_12,
-            t_3cddf,
+            k0_02,
+            t_c671f,
+            k5
+                * T::fma(
+                    -t_4899d,
+                    t_829c9,
+                    T::fma(
+                        -t_a6ed3,
+                        t_a286b,
+                        T::fma(-t_709c0, t_4f03a, k0_158 * t_c671f),
+                    ),
+                ),
+        ),
+    );
+    let t_ee3fe = T::fma(-qd5, t_5cbc4, T::fma(-s6, t_528e1, c6 * t_09ae3));
+    let t_7aad9 = s5 * t_ee3fe;
+    let t_edddf = t_ae1ce + t_7cd50;
+    let t_b5f2c = T::fma(k12, t_65a46, t_a23ae + t_0b796);
+    let t_f3a88 = k0_67 * qd3;
+    let t_94b19 = T::fma(
+        t_df17e,
+        t_a2e82,
+        T::fma(
+            t_3bff7,
+            t_f3a88,
             T::fma(
-                -k0_093,
-                t_262db,
+                t_b5f2c,
+                t_58add,
                 T::fma(
-                    -t_0ab33,
-                    t_74da0,
+                    -t_f17b0,
+                    t_edddf,
+                    T::fma(
+                        k0_68,
+                        T::fma(
+                            k0_75 * t_e003f,
+                            t_85bd6,
+                            t_2aa3b * T::fma(-k25, t_02870, (-k3) * (t_a0a57 - t_e3fea)),
+                        ),
+                        -t_5da47 - t_7aad9,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_82fc4 = T::fma(k2, t_2cfdc, -t_2f5bc);
+    let t_1ff42 = T::fma(
+        -qd4,
+        t_e0349,
+        T::fma(
+            s5,
+            t_263c2,
+            T::fma(
+                -c5,
+                t_ee3fe,
+                (-k2_04) * T::fma(-k2 * t_e003f, t_1585f, t_5ac7d * t_9f034),
+            ),
+        ),
+    );
+    let t_ed9ff = -s6 * t_09ae3;
+    let t_8f127 = -c6 * t_528e1;
+    let t_499f8 = T::fma(
+        qd4,
+        t_a04af,
+        T::fma(
+            -k2_04,
+            T::fma(-k2 * t_e003f, t_539a7, (-s4 * t_2aa3b) * t_5ac7d),
+            t_ed9ff + t_8f127,
+        ),
+    );
+    let t_c4947 = k0_035 * qd3;
+    let t_df569 = T::fma(
+        -t_df17e,
+        t_291f7,
+        T::fma(
+            t_3bff7,
+            t_c4947,
+            T::fma(
+                -t_d4914,
+                t_b5f2c,
+                T::fma(
+                    t_edddf,
+                    t_9bc6f,
+                    T::fma(
+                        -s4,
+                        t_499f8,
+                        T::fma(
+                            c4,
+                            t_1ff42,
+                            k17 * T::fma(-t_e003f, t_82fc4, t_2aa3b * t_713ae),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_aa1f0 = T::fma(
+        k0_8 * qd1,
+        T::fma(-k2, t_dfedd, -t_139cf),
+        T::fma(
+            t_2aa3b,
+            t_df569,
+            T::fma(
+                t_e003f,
+                t_94b19,
+                T::fma(
+                    qd2,
+                    t_3dc37,
+                    qd1
+                        * T::fma(
+                            s2,
+                            T::fma(k1_36, t_63154, k0_016),
+                            c2 * (t_1d5c8 + k10_099999999999998),
+                        ),
+                ),
+            ),
+        ),
+    );
+    let t_f679b = t_2aa3b * t_a2e82;
+    let t_17a87 = t_e003f * t_291f7;
+    let t_2145d = k0_68 * t_3bff7;
+    let t_099ad = T::fma(
+        k14 * qd1,
+        T::fma(k2, t_139cf, t_dfedd),
+        T::fma(
+            -t_2aa3b,
+            t_94b19,
+            T::fma(
+                t_e003f,
+                t_df569,
+                T::fma(
+                    qd2,
+                    T::fma(k2, t_2145d, -t_f679b - t_17a87),
+                    qd1 * T::fma(k2, t_6682a, s2 * (-t_1d5c8 - k5_184)),
+                ),
+            ),
+        ),
+    );
+    let t_630ec = t_e003f
+        * T::fma(
+            k25,
+            T::fma(k0_12, t_f45b1, t_b42a6 + t_322d2 + t_9480a + t_3ccb3),
+            T::fma(-s4, t_22054, c4 * t_2a236),
+        );
+    let t_7c5d4 = -c5 * t_33e87;
+    let t_116de = -s5 * t_e7219;
+    let t_ceeba = t_2aa3b
+        * T::fma(
+            k25,
+            T::fma(k0_03, t_f45b1, t_5104c + t_3f8f7 + t_d316a + t_e3313),
+            T::fma(
+                k12,
+                t_535b3 + t_3f8f7 + t_9937d + t_39665 + t_e3313 + t_de7a2,
+                t_7c5d4 + t_116de,
+            ),
+        );
+    let t_a56d7 = t_6765f * t_df569;
+    let t_00bdd = t_85bd6 * t_94b19;
+    let t_b4311 = t_43daf + t_9b386 - k14;
+    let t_aca8e = t_a2e82 * t_50d09;
+    let t_704c6 = t_291f7 * t_ba3e0;
+    let t_4161f = t_bd8b7 * t_fb304;
+    let t_8b259 = t_a477d * t_fb174;
+    let t_b6b11 = t_6e775 + t_15ab9 - k0_8;
+    let t_c57f7 = T::fma(
+        -t_56e31,
+        t_b6b11,
+        T::fma(
+            -t_1ab03,
+            t_19482,
+            T::fma(
+                t_f47b4,
+                t_b4311,
+                T::fma(
+                    t_fcc34,
+                    T::fma(
+                        c2,
+                        t_17a87 + t_f679b - t_2145d + k0_093,
+                        s2 * (t_06862 + t_d5d07 - k0_12),
+                    ),
+                    T::fma(
+                        k0_68,
+                        t_630ec - t_ceeba,
+                        T::fma(
+                            qd1,
+                            T::fma(s2, t_099ad, c2 * t_aa1f0),
+                            t_a56d7 - t_00bdd + t_aca8e - t_704c6 + t_4161f - t_8b259,
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_ac19d = k0_035 * c5;
+    let t_29013 = k0_67 * t_92475;
+    let t_db0ab = -t_ac19d - t_29013;
+    let t_16816 = t_4b8a4 + t_accf0;
+    let t_610f6 = -k0_02 * t_16816;
+    let t_eb05d = t_92100 - t_e11e0;
+    let t_9ff16 = T::fma(-k0_01, t_eb05d, t_610f6 + t_29013 + t_ac19d);
+    let t_07869 = t_29013 + t_ac19d;
+    let t_e788c = T::fma(-k5, t_9ff16, T::fma(k4, t_db0ab, -t_07869));
+    let t_75b80 = -k0_42000000000000004 * c4;
+    let t_80599 = T::fma(-k0_035, s5, k0_67 * t_0442c);
+    let t_3c157 = c6 * t_80599;
+    let t_ca14f = k0_67 * s6;
+    let t_bfeae = -s4 * t_ca14f;
+    let t_5d398 = T::fma(k0_02, t_eb05d, t_3c157 + t_bfeae);
+    let t_b148c = T::fma(
+        k0_238,
+        t_eb05d,
+        T::fma(s4, T::fma(k0_02, s5, -t_ca14f), t_3c157),
+    );
+    let t_841ec = T::fma(k5, t_b148c, t_5d398);
+    let t_46225 = k0_67 * c6;
+    let t_eb155 = -s4 * t_46225;
+    let t_36fb3 = -s6 * t_80599;
+    let t_55b60 = t_eb155 + t_36fb3 + t_610f6;
+    let t_337a9 = T::fma(
+        -k0_238,
+        t_16816,
+        T::fma(s4, T::fma(k0_01, s5, -t_46225), t_36fb3),
+    );
+    let t_3ba09 = T::fma(k5, t_337a9, t_55b60);
+    let t_83700 = T::fma(-s6, t_3ba09, T::fma(c6, t_841ec, k4 * t_80599));
+    let t_9a71a = T::fma(-c5, t_83700, T::fma(k12, t_75b80, s5 * t_e788c));
+    let t_3f6a5 = c4 * t_9a71a;
+    let t_e5aa2 = k0_42000000000000004 * s4;
+    let t_47c03 = T::fma(
+        -c6,
+        t_3ba09,
+        T::fma(-s6, t_841ec, T::fma(k12, t_e5aa2, k2_68 * s4)),
+    );
+    let t_13c0c = -s4 * t_47c03;
+    let t_9b3ad = t_3f6a5 + t_13c0c + k3;
+    let t_ea4af = -c5 * t_e788c;
+    let t_f1d8f = -s5 * t_83700;
+    let t_d92ea = t_ea4af + t_f1d8f + k1_17;
+    let t_3f74e = T::fma(-t_2aa3b, t_d92ea, t_e003f * t_9b3ad);
+    let t_a88f0 = s2 * t_3f74e;
+    let t_96d68 = T::fma(t_2aa3b, t_9b3ad, t_e003f * t_d92ea);
+    let t_b6f8a = c2 * t_96d68;
+    let t_204da = T::fma(-c4, t_47c03, (-s4) * t_9a71a);
+    let t_3640d = k0_67 * t_204da;
+    let t_62846 = t_ea4af + t_f1d8f + k0_42000000000000004;
+    let t_20592 = t_75b80 * t_1585f;
+    let t_b11b2 = t_e5aa2 * t_539a7;
+    let t_3b72f = s4 * t_2fd8c;
+    let t_cfcae = c4 * t_63b72;
+    let t_88d60 = k5
+        * T::fma(
+            t_9ff16,
+            t_183f0,
+            T::fma(
+                t_001b6,
+                t_337a9,
+                T::fma(
+                    t_15878,
+                    t_b148c,
+                    k0_158 * T::fma(-t_d0682, t_b148c, (-t_11a32) * t_337a9),
+                ),
+            ),
+        );
+    let t_2c595 = -t_28268 + t_0ee59 + t_45224 + t_5d38f + t_4a442 + t_7c3b6;
+    let t_683bf = k0_02 * T::fma(-t_5d398, t_d0682, (-t_55b60) * t_11a32);
+    let t_5fef8 = t_16816 * t_a8f47;
+    let t_1b69f = t_eb05d * t_99120;
+    let t_d54ef = T::fma(
+        k0_00042,
+        t_eb05d,
+        T::fma(
+            k0_042,
+            t_16816,
+            T::fma(
+                -k0_0010400000000000001,
+                t_36191,
+                T::fma(
+                    k5,
+                    T::fma(-k0_02, t_9ff16, (-k0_238) * t_337a9),
+                    (-k0_02) * t_55b60,
+                ),
+            ),
+        ),
+    );
+    let t_a3d2b = T::fma(
+        k0_052000000000000005,
+        t_eb05d,
+        T::fma(
+            k0_00042,
+            t_16816,
+            T::fma(
+                k0_000495,
+                t_36191,
+                T::fma(k5, T::fma(-k0_01, t_9ff16, k0_238 * t_b148c), k0_02 * t_5d398),
+            ),
+        ),
+    );
+    let t_be8d1 = T::fma(
+        -s6,
+        t_a3d2b,
+        T::fma(
+            c6,
+            t_d54ef,
+            T::fma(s4, T::fma(k0_03, c5, (-k0_0003) * s5), (-k0_0006) * c4),
+        ),
+    );
+    let t_5329f = T::fma(
+        qd5,
+        t_be8d1,
+        T::fma(
+            c4,
+            t_5f9ca,
+            T::fma(
+                s4,
+                T::fma(c5, t_88e7c, s5 * t_2c595),
+                t_88d60 + t_683bf + t_5fef8 + t_1b69f,
+            ),
+        ),
+    );
+    let t_00dbd = c5 * t_5329f;
+    let t_8f508 = T::fma(
+        -qd6,
+        t_a3d2b,
+        T::fma(
+            t_eb05d,
+            t_21e3c,
+            T::fma(
+                t_16816,
+                t_a12d3,
+                T::fma(
+                    k0_02,
+                    T::fma(-k2 * t_07869, t_d0682, t_5d398 * t_c4edd),
+                    T::fma(
+                        t_72240,
+                        t_36191,
+                        k5
+                            * T::fma(
+                                -t_9ff16,
+                                t_38fd8,
+                                T::fma(
+                                    -t_ae6cd,
+                                    t_337a9,
+                                    T::fma(
+                                        -t_58328,
+                                        t_b148c,
+                                        k0_158 * T::fma(-k2 * t_9ff16, t_d0682, t_c4edd * t_b148c),
+                                    ),
+                                ),
+                            ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_26d03 = T::fma(
+        qd6,
+        t_d54ef,
+        T::fma(
+            t_eb05d,
+            t_b88bd,
+            T::fma(
+                t_16816,
+                t_2e09b,
+                T::fma(
+                    k0_02,
+                    T::fma(-k2 * t_07869, t_11a32, t_55b60 * t_c4edd),
+                    T::fma(
+                        t_794f6,
+                        t_36191,
+                        k5
+                            * T::fma(
+                                -t_9ff16,
+                                t_4899d,
+                                T::fma(
+                                    -t_a6ed3,
+                                    t_337a9,
+                                    T::fma(
+                                        -t_709c0,
+                                        t_b148c,
+                                        k0_158 * T::fma(-k2 * t_9ff16, t_11a32, t_c4edd * t_337a9),
+                                    ),
+                                ),
+                            ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_88601 = k0_0003 * c5;
+    let t_15954 = T::fma(
+        -k0_000495,
+        t_eb05d,
+        T::fma(
+            k0_0010400000000000001,
+            t_16816,
+            T::fma(
+                k5,
+                T::fma(-k0_01, t_337a9, (-k0_02) * t_b148c),
+                T::fma(s4, T::fma(-k0_063, s5, t_88601), k0_0003 * c4),
+            ),
+        ),
+    );
+    let t_d9bc5 = T::fma(
+        -qd5,
+        t_15954,
+        T::fma(
+            -s6,
+            t_26d03,
+            T::fma(
+                c6,
+                t_8f508,
+                T::fma(c4, t_d8a79, s4 * T::fma(-s5, t_141d6, c5 * t_92413)),
+            ),
+        ),
+    );
+    let t_39336 = s5 * t_d9bc5;
+    let t_38155 = t_3f6a5 + t_13c0c;
+    let t_6c233 = T::fma(
+        k3,
+        t_e5aa2,
+        T::fma(s5, t_15954, T::fma(-c5, t_be8d1, T::fma(-k0_5, s4, -t_fcaf2))),
+    );
+    let t_b8010 = c4 * t_6c233;
+    let t_c7e65 = T::fma(
+        -k3,
+        t_75b80,
+        T::fma(
+            -c6,
+            t_a3d2b,
+            T::fma(
+                -s6,
+                t_d54ef,
+                T::fma(
+                    -k0_47000000000000003,
+                    c4,
+                    s4 * T::fma(k0_0006, c5, T::fma(k0_0003, s5, -k0_005)),
+                ),
+            ),
+        ),
+    );
+    let t_ed490 = s4 * t_c7e65;
+    let t_e2a29 = t_b8010 - t_ed490 + t_3640d - k0_02;
+    let t_88f74 = T::fma(
+        t_df17e,
+        t_e2a29,
+        T::fma(
+            -k3,
+            t_02870,
+            T::fma(
+                -t_f17b0,
+                t_38155,
+                T::fma(
+                    -k2,
+                    t_e8554,
+                    T::fma(
+                        -k3,
+                        t_20592 + t_b11b2,
+                        T::fma(
+                            T::fma(k0_035, t_62846, -k0_1775),
+                            t_85bd6,
+                            T::fma(
+                                qd3,
+                                t_3640d + k0_02,
+                                -t_3b72f - t_cfcae - t_00dbd - t_39336,
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_0c252 = k0_035 * t_204da;
+    let t_686fd = T::fma(
+        -qd4,
+        t_c7e65,
+        T::fma(
+            s5,
+            t_5329f,
+            T::fma(
+                -c5,
+                t_d9bc5,
+                T::fma(
+                    -c4,
+                    t_1b060,
+                    T::fma(
+                        -s4,
+                        t_bf802,
+                        (-k3) * T::fma(-k0_07, t_1585f, t_5ac7d * t_75b80),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_177fc = s5 * t_0ecd8;
+    let t_1d66a = -c5 * t_65fa1;
+    let t_bdb13 = -s6 * t_8f508;
+    let t_02817 = -c6 * t_26d03;
+    let t_a9943 = T::fma(
+        qd4,
+        t_6c233,
+        T::fma(
+            c4,
+            t_f9183,
+            T::fma(
+                -k3,
+                T::fma(-k0_07, t_539a7, t_5ac7d * t_e5aa2),
+                T::fma(
+                    s4,
+                    T::fma(-k2, t_f5cec, t_177fc + t_1d66a - t_2b153 - t_5f106),
+                    t_bdb13 + t_02817,
+                ),
+            ),
+        ),
+    );
+    let t_7c688 = k0_009000000000000001 * s4;
+    let t_1bdca = -k0_003 * c4;
+    let t_e5038 = -c5 * t_15954;
+    let t_6fd89 = -s5 * t_be8d1;
+    let t_eb9cf = t_7c688 + t_1bdca + t_e5038 + t_6fd89 - t_0c252 + k0_0225;
+    let t_1f723 = T::fma(
+        -t_df17e,
+        t_eb9cf,
+        T::fma(
+            -k0_75,
+            t_82fc4,
+            T::fma(
+                -t_d4914,
+                t_62846,
+                T::fma(
+                    -s4,
+                    t_a9943,
+                    T::fma(
+                        c4,
+                        t_686fd,
+                        T::fma(
+                            k2,
+                            t_14fb0,
+                            T::fma(
+                                T::fma(k0_67, t_38155, -k0_5599999999999999),
+                                t_6765f,
+                                qd3 * (t_0c252 + k0_0225),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_76777 = T::fma(-t_2aa3b, t_eb9cf, t_e003f * t_e2a29);
+    let t_6e0d0 = T::fma(
+        qd2,
+        t_76777,
+        T::fma(
+            t_2aa3b,
+            t_1f723,
+            T::fma(t_e003f, t_88f74, T::fma(k2, t_a88f0, t_b6f8a) * t_8166f),
+        ),
+    );
+    let t_4d185 = t_2aa3b * t_e2a29;
+    let t_85eed = t_e003f * t_eb9cf;
+    let t_d0e0b = k0_68 * t_204da;
+    let t_6293a = s2 * t_8166f;
+    let t_77243 = T::fma(
+        -t_96d68,
+        t_6293a,
+        T::fma(
+            -t_2aa3b,
+            t_88f74,
+            T::fma(t_e003f, t_1f723, qd2 * T::fma(k2, t_d0e0b, -t_4d185 - t_85eed)),
+        ),
+    );
+    let t_13757 = s2 * t_76777;
+    let t_0afcd = t_6765f * t_1f723;
+    let t_7b1df = t_85bd6 * t_88f74;
+    let t_629f1 = t_e2a29 * t_50d09;
+    let t_3b372 = t_eb9cf * t_ba3e0;
+    let t_3246f = t_9b3ad * t_fb304;
+    let t_d64b6 = t_d92ea * t_fb174;
+    let t_bc081 = T::fma(
+        -t_56e31,
+        t_3f74e,
+        T::fma(
+            -t_c57f7,
+            t_f8ee9,
+            T::fma(
+                -t_1ab03,
+                t_8442e,
+                T::fma(
+                    t_f47b4,
+                    t_96d68,
+                    T::fma(
+                        t_fcc34,
+                        T::fma(c2, t_85eed + t_4d185 - t_d0e0b, t_13757),
+                        T::fma(
+                            qd1,
+                            T::fma(s2, t_77243, c2 * t_6e0d0),
+                            t_0afcd - t_7b1df + t_629f1 - t_3b372 + t_3246f - t_d64b6,
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_bff2f = k0_02 * s6;
+    let t_48629 = T::fma(k0_238 * s5, s6, k0_02 * c5);
+    let t_31fac = T::fma(k5, t_48629, s5 * t_bff2f);
+    let t_841f5 = k0_02 * c6;
+    let t_28551 = k0_238 * c6;
+    let t_ac85d = T::fma(s5, t_28551, k0_01 * c5);
+    let t_e8c3a = T::fma(k5, t_ac85d, s5 * t_841f5);
+    let t_ae56f = T::fma(-s6, t_e8c3a, c6 * t_31fac);
+    let t_8435c = T::fma(-t_10481, t_9aa68, (-c5) * t_ae56f);
+    let t_b76e6 = T::fma(-c6, t_e8c3a, (-s6) * t_31fac);
+    let t_19c5f = T::fma(-s4, t_b76e6, c4 * t_8435c);
+    let t_58d1e = T::fma(-s5, t_ae56f, c5 * t_fa31f);
+    let t_8e34c = T::fma(-t_2aa3b, t_58d1e, t_e003f * t_19c5f);
+    let t_5be15 = s2 * t_8e34c;
+    let t_cb1e8 = T::fma(t_2aa3b, t_19c5f, t_e003f * t_58d1e);
+    let t_435f5 = c2 * t_cb1e8;
+    let t_4d1a0 = T::fma(
+        -k0_0004,
+        t_d0682,
+        t_027eb + t_bd033 - t_e3cd9 + t_c2ffc + t_b4df2 - t_9d90d,
+    );
+    let t_40744 = s6 * t_4d1a0;
+    let t_7e4ec = c6
+        * T::fma(
+            -k2,
+            t_a00a2,
+            T::fma(-k2, t_9b2a1, -t_33777 - t_94fa8 + t_7ac6c + t_05b87 - t_e3cd9),
+        );
+    let t_4ff60 = s5 * t_c488a;
+    let t_8e09d = k5
+        * T::fma(
+            t_183f0,
+            t_4ff60,
+            T::fma(
+                t_001b6,
+                t_ac85d,
+                T::fma(
+                    t_15878,
+                    t_48629,
+                    k0_158 * T::fma(-t_d0682, t_48629, (-t_11a32) * t_ac85d),
+                ),
+            ),
+        );
+    let t_40f1f = k0_00042 * s6;
+    let t_942f5 = T::fma(
+        -k0_0010400000000000001,
+        c5,
+        T::fma(
+            k5,
+            T::fma(-k0_02, t_4ff60, (-k0_238) * t_ac85d),
+            s5 * T::fma(-k0_0424, c6, t_40f1f),
+        ),
+    );
+    let t_68aac = T::fma(
+        k0_000495,
+        c5,
+        T::fma(
+            k5,
+            T::fma(-k0_01, t_4ff60, k0_238 * t_48629),
+            s5 * T::fma(-k0_00042, c6, k0_0524 * s6),
+        ),
+    );
+    let t_5982f = T::fma(
+        -s6,
+        t_68aac,
+        T::fma(c6, t_942f5, T::fma(-k0_03, s5, -t_88601)),
+    );
+    let t_8ffe9 = T::fma(
+        qd5,
+        t_5982f,
+        T::fma(
+            c5,
+            t_2c595,
+            T::fma(s5, t_40744 + t_7e4ec + t_a7956 - t_5b478 - t_2a86f, t_8e09d),
+        ),
+    );
+    let t_afd04 = c5 * t_8ffe9;
+    let t_41432 = -t_ad711 - t_e91d0 + t_5fa1b + t_deedc + t_3bea4 + t_7c84d + t_3489b;
+    let t_e9108 = T::fma(
+        -qd6,
+        t_68aac,
+        T::fma(
+            c5,
+            t_72240,
+            T::fma(
+                k5,
+                T::fma(
+                    -t_38fd8,
+                    t_4ff60,
+                    T::fma(
+                        -t_ae6cd,
+                        t_ac85d,
+                        T::fma(
+                            -t_58328,
+                            t_48629,
+                            k0_158 * T::fma(-k2 * t_d0682, t_4ff60, t_c4edd * t_48629),
+                        ),
+                    ),
+                ),
+                s5 * T::fma(c6, t_3489b + t_7a517 - t_45224 - t_0ee59, s6 * t_41432),
+            ),
+        ),
+    );
+    let t_1e605 = T::fma(
+        qd6,
+        t_942f5,
+        T::fma(
+            c5,
+            t_794f6,
+            T::fma(
+                k5,
+                T::fma(
+                    -t_4899d,
+                    t_4ff60,
+                    T::fma(
+                        -t_a6ed3,
+                        t_ac85d,
+                        T::fma(
+                            -t_709c0,
+                            t_48629,
+                            k0_158 * T::fma(-k2 * t_11a32, t_4ff60, t_c4edd * t_ac85d),
+                        ),
+                    ),
+                ),
+                s5
+                    * T::fma(
+                        s6,
+                        t_b88bd,
+                        c6
+                            * T::fma(
+                                -k2,
+                                t_ad711,
+                                T::fma(
+                                    -k2,
+                                    t_e91d0,
+                                    -t_c0128 - t_6b471 + t_3489b - t_2b25f - t_3b29b,
+                                ),
+                            ),
+                    ),
+            ),
+        ),
+    );
+    let t_e3c15 = T::fma(
+        k5,
+        T::fma(-k0_01, t_ac85d, (-k0_02) * t_48629),
+        T::fma(
+            -k0_063,
+            c5,
+            s5 * T::fma(-k0_0010400000000000001, c6, T::fma(-k0_000495, s6, -k0_0003)),
+        ),
+    );
+    let t_4055e = T::fma(
+        -qd5,
+        t_e3c15,
+        T::fma(-s6, t_1e605, T::fma(c6, t_e9108, T::fma(-c5, t_141d6, (-s5) * t_92413))),
+    );
+    let t_046b1 = s5 * t_4055e;
+    let t_9567d = T::fma(-c4, t_b76e6, (-s4) * t_8435c);
+    let t_e99a5 = c5 * t_5982f;
+    let t_49318 = s5 * t_e3c15;
+    let t_f1993 = -t_e99a5 + t_49318 - k0_009000000000000001;
+    let t_f4af9 = -k0_0006 * s5;
+    let t_f32bc = -s6 * t_942f5;
+    let t_7731c = -c6 * t_68aac;
+    let t_e90fc = t_f4af9 + t_88601 + t_f32bc + t_7731c + k0_003;
+    let t_231db = T::fma(k0_67, t_9567d, T::fma(-s4, t_e90fc, c4 * t_f1993));
+    let t_490fc = T::fma(
+        t_df17e,
+        t_231db,
+        T::fma(
+            t_9567d,
+            t_f3a88,
+            T::fma(
+                t_58d1e,
+                t_58add,
+                T::fma(-t_f17b0, t_19c5f, t_8a0a5 - t_72c04 - t_afd04 - t_046b1),
+            ),
+        ),
+    );
+    let t_bc2ba = T::fma(
+        -qd4,
+        t_e90fc,
+        T::fma(s5, t_8ffe9, T::fma(-c5, t_4055e, t_790d1 + t_3b6e6 + t_70abd)),
+    );
+    let t_7a017 = s5 * t_65fa1;
+    let t_b1491 = c5 * t_0ecd8;
+    let t_32c87 = -s6 * t_e9108;
+    let t_a9367 = -c6 * t_1e605;
+    let t_79c57 = T::fma(
+        qd4,
+        t_f1993,
+        t_ab7cd - t_2ee7c + t_12c20 + t_7a017 + t_b1491 + t_32c87 + t_a9367,
+    );
+    let t_24816 = T::fma(
+        -k0_035,
+        t_9567d,
+        T::fma(-s5, t_5982f, T::fma(-c5, t_e3c15, k0_2)),
+    );
+    let t_6e0e9 = T::fma(
+        -t_df17e,
+        t_24816,
+        T::fma(
+            t_9567d,
+            t_c4947,
+            T::fma(
+                -t_d4914,
+                t_58d1e,
+                T::fma(t_19c5f, t_9bc6f, T::fma(-s4, t_79c57, c4 * t_bc2ba)),
+            ),
+        ),
+    );
+    let t_59122 = T::fma(-t_2aa3b, t_24816, t_e003f * t_231db);
+    let t_01bc9 = T::fma(
+        qd2,
+        t_59122,
+        T::fma(
+            t_2aa3b,
+            t_6e0e9,
+            T::fma(t_e003f, t_490fc, T::fma(k2, t_5be15, t_435f5) * t_8166f),
+        ),
+    );
+    let t_9b6da = t_2aa3b * t_231db;
+    let t_47ef6 = t_e003f * t_24816;
+    let t_60446 = k0_68 * t_9567d;
+    let t_a60b3 = T::fma(
+        -t_cb1e8,
+        t_6293a,
+        T::fma(
+            -t_2aa3b,
+            t_490fc,
+            T::fma(t_e003f, t_6e0e9, qd2 * T::fma(k2, t_60446, -t_9b6da - t_47ef6)),
+        ),
+    );
+    let t_74fc0 = s2 * t_59122;
+    let t_b268d = t_6765f * t_6e0e9;
+    let t_31f26 = t_85bd6 * t_490fc;
+    let t_e1a2b = t_231db * t_50d09;
+    let t_a6ee3 = t_24816 * t_ba3e0;
+    let t_c3c95 = t_19c5f * t_fb304;
+    let t_01c7c = t_58d1e * t_fb174;
+    let t_52de2 = T::fma(
+        -t_56e31,
+        t_8e34c,
+        T::fma(
+            -t_bc081,
+            t_5bd20,
+            T::fma(
+                -t_c57f7,
+                t_c6dbc,
+                T::fma(
+                    -t_1ab03,
+                    t_072c2,
+                    T::fma(
+                        t_f47b4,
+                        t_cb1e8,
+                        T::fma(
+                            t_fcc34,
+                            T::fma(c2, t_47ef6 + t_9b6da - t_60446, t_74fc0),
+                            T::fma(
+                                qd1,
+                                T::fma(s2, t_a60b3, c2 * t_01bc9),
+                                t_b268d - t_31f26 + t_e1a2b - t_a6ee3 + t_c3c95 - t_01c7c,
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_9aeb1 = T::fma(k5, t_28551, t_841f5);
+    let t_98a34 = -k0_238 * s6;
+    let t_2c943 = T::fma(k5, t_98a34, -t_bff2f);
+    let t_1862e = T::fma(-s6, t_2c943, c6 * t_9aeb1);
+    let t_fcee1 = T::fma(-c5, t_1862e, (-s5) * t_817f4);
+    let t_ab71b = T::fma(-c6, t_2c943, (-s6) * t_9aeb1);
+    let t_8aa8f = T::fma(-s4, t_ab71b, c4 * t_fcee1);
+    let t_c4bfb = T::fma(-s5, t_1862e, c5 * t_817f4);
+    let t_78ab7 = T::fma(-t_2aa3b, t_c4bfb, t_e003f * t_8aa8f);
+    let t_b643f = s2 * t_78ab7;
+    let t_8850f = T::fma(t_2aa3b, t_8aa8f, t_e003f * t_c4bfb);
+    let t_cbf8d = c2 * t_8850f;
+    let t_17cb4 = k5
+        * T::fma(
+            t_42777,
+            t_183f0,
+            T::fma(
+                t_001b6,
+                t_98a34,
+                T::fma(
+                    t_15878,
+                    t_28551,
+                    k0_158 * T::fma(-t_d0682, t_28551, (-t_11a32) * t_98a34),
+                ),
+            ),
+        );
+    let t_9e70f = s6
+        * (t_33777 + t_94fa8 + t_8896f - t_7ac6c + t_f82c6 - t_05b87 + t_e3cd9);
+    let t_21f14 = c6 * t_4d1a0;
+    let t_0abcf = T::fma(
+        k0_00042,
+        c6,
+        T::fma(k5, T::fma(-k0_02, t_42777, k0_05664399999999999 * s6), k0_0424 * s6),
+    );
+    let t_9fe05 = c6 * t_0abcf;
+    let t_66209 = T::fma(
+        k5,
+        T::fma(-k0_01, t_42777, k0_05664399999999999 * c6),
+        T::fma(k0_0524, c6, t_40f1f),
+    );
+    let t_e8c00 = s6 * t_66209;
+    let t_18eda = t_9fe05 - t_e8c00 - k0_0006;
+    let t_39395 = T::fma(qd5, t_18eda, -t_36439 + t_a7956 + t_17cb4 + t_9e70f + t_21f14);
+    let t_8baef = c5 * t_39395;
+    let t_d6dca = T::fma(
+        -qd6,
+        t_66209,
+        T::fma(
+            s6,
+            t_a12d3,
+            T::fma(
+                c6,
+                t_41432,
+                k5
+                    * T::fma(
+                        -t_42777,
+                        t_38fd8,
+                        T::fma(
+                            -t_ae6cd,
+                            t_98a34,
+                            T::fma(
+                                -t_58328,
+                                t_28551,
+                                k0_158 * T::fma(-k2 * t_42777, t_d0682, t_c4edd * t_28551),
+                            ),
+                        ),
+                    ),
+            ),
+        ),
+    );
+    let t_afba1 = T::fma(
+        qd6,
+        t_0abcf,
+        T::fma(
+            c6,
+            t_b88bd,
+            T::fma(
+                s6,
+                t_c0128 + t_6b471 + t_2b25f + t_a487c + t_3b29b + t_f0468 - t_3489b,
+                k5
+                    * T::fma(
+                        -t_42777,
+                        t_4899d,
+                        T::fma(
+                            -t_a6ed3,
+                            t_98a34,
+                            T::fma(
+                                -t_709c0,
+                                t_28551,
+                                k0_158 * T::fma(-k2 * t_42777, t_11a32, t_c4edd * t_98a34),
+                            ),
+                        ),
+                    ),
+            ),
+        ),
+    );
+    let t_f7d14 = k0_0010400000000000001 * s6;
+    let t_fda6c = -k0_000495 * c6;
+    let t_e3620 = k5 * T::fma(-k0_01, t_98a34, (-k0_02) * t_28551);
+    let t_dca14 = t_f7d14 + t_fda6c + t_e3620 + k0_0003;
+    let t_a24d5 = T::fma(
+        -qd5,
+        t_dca14,
+        T::fma(-s6, t_afba1, T::fma(c6, t_d6dca, t_28268 + t_b8591)),
+    );
+    let t_ffdd4 = s5 * t_a24d5;
+    let t_afd34 = T::fma(-c4, t_ab71b, (-s4) * t_fcee1);
+    let t_c0e97 = T::fma(s5, t_dca14, (-c5) * t_18eda);
+    let t_11e36 = T::fma(-c6, t_66209, T::fma(-s6, t_0abcf, -k0_02));
+    let t_72dd7 = T::fma(k0_67, t_afd34, T::fma(-s4, t_11e36, c4 * t_c0e97));
+    let t_561fc = T::fma(
+        t_df17e,
+        t_72dd7,
+        T::fma(
+            t_afd34,
+            t_f3a88,
+            T::fma(t_c4bfb, t_58add, T::fma(-t_f17b0, t_8aa8f, -t_8baef - t_ffdd4)),
+        ),
+    );
+    let t_cfd51 = T::fma(-qd4, t_11e36, T::fma(s5, t_39395, (-c5) * t_a24d5));
+    let t_9dbac = -s6 * t_d6dca;
+    let t_6cd84 = -c6 * t_afba1;
+    let t_0195b = T::fma(qd4, t_c0e97, t_31432 - t_7c3b6 + t_9dbac + t_6cd84);
+    let t_2e5bd = T::fma(-k0_035, t_afd34, T::fma(-s5, t_18eda, (-c5) * t_dca14));
+    let t_57eaa = T::fma(
+        -t_df17e,
+        t_2e5bd,
+        T::fma(
+            t_afd34,
+            t_c4947,
+            T::fma(
+                -t_d4914,
+                t_c4bfb,
+                T::fma(t_8aa8f, t_9bc6f, T::fma(-s4, t_0195b, c4 * t_cfd51)),
+            ),
+        ),
+    );
+    let t_f9a66 = T::fma(-t_2aa3b, t_2e5bd, t_e003f * t_72dd7);
+    let t_1e419 = T::fma(
+        qd2,
+        t_f9a66,
+        T::fma(
+            t_2aa3b,
+            t_57eaa,
+            T::fma(t_e003f, t_561fc, T::fma(k2, t_b643f, t_cbf8d) * t_8166f),
+        ),
+    );
+    let t_fdc87 = t_2aa3b * t_72dd7;
+    let t_4dae3 = t_e003f * t_2e5bd;
+    let t_d8d0d = k0_68 * t_afd34;
+    let t_db310 = T::fma(
+        -t_8850f,
+        t_6293a,
+        T::fma(
+            -t_2aa3b,
+            t_561fc,
+            T::fma(t_e003f, t_57eaa, qd2 * T::fma(k2, t_d8d0d, -t_fdc87 - t_4dae3)),
+        ),
+    );
+    let t_eb337 = s2 * t_f9a66;
+    let t_eff8a = t_6765f * t_57eaa;
+    let t_97725 = t_85bd6 * t_561fc;
+    let t_a8e7b = t_72dd7 * t_50d09;
+    let t_82662 = t_2e5bd * t_ba3e0;
+    let t_4baff = t_8aa8f * t_fb304;
+    let t_b581f = t_c4bfb * t_fb174;
+    let t_f3d06 = T::fma(
+        -t_56e31,
+        t_78ab7,
+        T::fma(
+            -t_52de2,
+            t_66e17,
+            T::fma(
+                -t_bc081,
+                t_e17a4,
+                T::fma(
+                    -t_c57f7,
+                    t_7dfb3,
+                    T::fma(
+                        -t_1ab03,
+                        t_7b273,
+                        T::fma(
+                            t_f47b4,
+                            t_8850f,
+                            T::fma(
+                                t_fcc34,
+                                T::fma(c2, t_4dae3 + t_fdc87 - t_d8d0d, t_eb337),
+                                T::fma(
+                                    qd1,
+                                    T::fma(s2, t_db310, c2 * t_1e419),
+                                    t_eff8a - t_97725 + t_a8e7b - t_82662 + t_4baff - t_b581f,
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_ec23f = T::fma(t_2aa3b, t_fa31f, t_e003f * t_f1fb5);
+    let t_0afeb = s2 * t_ec23f;
+    let t_c54c8 = c2 * t_c33cf;
+    let t_66e3f = k0_158 * t_c4edd;
+    let t_70192 = T::fma(
+        -k0_01294,
+        qd6,
+        T::fma(
+            k0_0010400000000000001,
+            t_c4edd,
+            T::fma(
+                -k0_00084,
+                t_11a32,
+                T::fma(
+                    k5,
+                    T::fma(-k0_02, t_709c0, k0_01 * (t_0f01e + t_b68aa + t_66e3f)),
+                    t_2b4b7,
+                ),
+            ),
+        ),
+    );
+    let t_bd1c6 = s6 * t_70192;
+    let t_f1b79 = -k0_035500000000000004 * qd5;
+    let t_95a62 = T::fma(
+        -k0_024294999999999997,
+        qd6,
+        T::fma(
+            k0_000495,
+            t_c4edd,
+            T::fma(
+                k0_00084,
+                t_d0682,
+                T::fma(
+                    k5,
+                    T::fma(-k0_01, t_ae6cd, (-k0_02) * (t_29e0c - t_0f01e - t_66e3f)),
+                    t_f0270,
+                ),
+            ),
+        ),
+    );
+    let t_bcb70 = c6 * t_95a62;
+    let t_4895e = k5 * T::fma(k0_02, t_15878, T::fma(k0_01, t_001b6, k0_158 * t_71b5e));
+    let t_a7bf5 = T::fma(
+        qd5,
+        t_7dce7,
+        T::fma(-k0_000495, t_d0682, T::fma(-k0_0010400000000000001, t_11a32, t_4895e)),
+    );
+    let t_f12b8 = c5 * t_a7bf5;
+    let t_77e95 = T::fma(-k0_035500000000000004, s5, t_c83ed);
+    let t_58cda = T::fma(c4, t_77e95, t_87b6d + t_423aa);
+    let t_a5d75 = T::fma(
+        t_df17e,
+        t_58cda,
+        T::fma(
+            t_19806,
+            t_f3a88,
+            T::fma(
+                -t_f1fb5,
+                t_f17b0,
+                T::fma(
+                    s5,
+                    T::fma(-t_9aa68, t_58add, t_bd1c6 + t_f1b79 - t_bcb70),
+                    -t_f12b8,
+                ),
+            ),
+        ),
+    );
+    let t_a4826 = t_bcb70 - t_bd1c6 - t_f1b79;
+    let t_ff199 = T::fma(-qd4, t_474f7, T::fma(s5, t_a7bf5, (-c5) * t_a4826));
+    let t_8f78e = -s6 * t_95a62;
+    let t_8f149 = -c6 * t_70192;
+    let t_baa15 = T::fma(qd4, t_77e95, t_8f78e + t_8f149);
+    let t_ac6e7 = T::fma(k0_035500000000000004, c5, t_49bb0 + t_77ca7);
+    let t_85548 = T::fma(
+        -t_df17e,
+        t_ac6e7,
+        T::fma(
+            t_19806,
+            t_c4947,
+            T::fma(
+                t_d4914,
+                t_fa31f,
+                T::fma(t_f1fb5, t_9bc6f, T::fma(-s4, t_baa15, c4 * t_ff199)),
+            ),
+        ),
+    );
+    let t_c98cc = T::fma(-t_2aa3b, t_ac6e7, t_e003f * t_58cda);
+    let t_4a37a = T::fma(
+        qd2,
+        t_c98cc,
+        T::fma(
+            t_2aa3b,
+            t_85548,
+            T::fma(t_e003f, t_a5d75, T::fma(k2, t_0afeb, t_c54c8) * t_8166f),
+        ),
+    );
+    let t_5ff5e = t_2aa3b * t_58cda;
+    let t_f0603 = t_e003f * t_ac6e7;
+    let t_49a59 = T::fma(
+        -t_c33cf,
+        t_6293a,
+        T::fma(
+            -t_2aa3b,
+            t_a5d75,
+            T::fma(t_e003f, t_85548, qd2 * T::fma(k2, t_c54b0, -t_5ff5e - t_f0603)),
+        ),
+    );
+    let t_6ab2d = s2 * t_c98cc;
+    let t_1fe39 = t_6765f * t_85548;
+    let t_a1dee = t_85bd6 * t_a5d75;
+    let t_18f04 = t_58cda * t_50d09;
+    let t_8185e = t_ac6e7 * t_ba3e0;
+    let t_89d8d = t_f1fb5 * t_fb304;
+    let t_c8f23 = t_fa31f * t_fb174;
+    let t_49f76 = T::fma(
+        -t_56e31,
+        t_ec23f,
+        T::fma(
+            -t_f3d06,
+            t_b266b,
+            T::fma(
+                -t_52de2,
+                t_7dab5,
+                T::fma(
+                    -t_bc081,
+                    t_6ac5e,
+                    T::fma(
+                        -t_c57f7,
+                        t_3fc6c,
+                        T::fma(
+                            -t_1ab03,
+                            t_5fb12,
+                            T::fma(
+                                t_f47b4,
+                                t_c33cf,
+                                T::fma(
+                                    t_fcc34,
+                                    T::fma(c2, -t_c54b0 + t_f0603 + t_5ff5e, t_6ab2d),
+                                    T::fma(
+                                        qd1,
+                                        T::fma(s2, t_49a59, c2 * t_4a37a),
+                                        t_1fe39 - t_a1dee + t_18f04 - t_8185e + t_89d8d + t_c8f23,
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_3f154 = T::fma(-t_49f76, t_16776, t_1e60b * t_f3d06);
+    let t_98f22 = T::fma(
+        -t_49f76,
+        t_417b3,
+        T::fma(-t_3f154, t_66e17, t_18c6a * t_52de2),
+    );
+    let t_8d81e = T::fma(
+        -t_49f76,
+        t_07ef5,
+        T::fma(-t_3f154, t_e17a4, T::fma(-t_98f22, t_5bd20, t_c6d5c * t_bc081)),
+    );
+    let t_c6444 = T::fma(
+        -t_49f76,
+        t_926f9,
+        T::fma(
+            -t_3f154,
+            t_7dfb3,
+            T::fma(-t_98f22, t_c6dbc, T::fma(-t_8d81e, t_f8ee9, t_eed6b * t_c57f7)),
+        ),
+    );
+    // ∂q̈1/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #5cc0fc4a
+    let dqdd_dq_2 = T::fma(
+        -t_49f76,
+        t_7f1d2,
+        T::fma(
+            -t_3f154,
+            t_7b273,
+            T::fma(
+                -t_98f22,
+                t_072c2,
+                T::fma(-t_8d81e, t_8442e, T::fma(-t_c6444, t_19482, t_b873a * t_1ab03)),
+            ),
+        ),
+    );
+    let t_e9ef6 = t_212a8 + t_3df36 + t_1b3a3 + t_dd1a1 - t_b888e - t_e4d74 - t_c2c2d
+        - t_93390;
+    let t_cc515 = T::fma(
+        -t_e9ef6,
+        t_19482,
+        T::fma(
+            k0_68,
+            t_ceeba - t_630ec,
+            t_00bdd + t_704c6 + t_8b259 - t_a56d7 - t_aca8e - t_4161f,
+        ),
+    );
+    let t_ef659 = T::fma(
+        -t_cc515,
+        t_f8ee9,
+        T::fma(
+            -t_e9ef6,
+            t_8442e,
+            t_7b1df + t_3b372 + t_d64b6 - t_0afcd - t_629f1 - t_3246f,
+        ),
+    );
+    let t_183f9 = T::fma(
+        -t_ef659,
+        t_5bd20,
+        T::fma(
+            -t_cc515,
+            t_c6dbc,
+            T::fma(
+                -t_e9ef6,
+                t_072c2,
+                t_31f26 + t_a6ee3 + t_01c7c - t_b268d - t_e1a2b - t_c3c95,
+            ),
+        ),
+    );
+    let t_a2b9e = T::fma(
+        -t_183f9,
+        t_66e17,
+        T::fma(
+            -t_ef659,
+            t_e17a4,
+            T::fma(
+                -t_cc515,
+                t_7dfb3,
+                T::fma(
+                    -t_e9ef6,
+                    t_7b273,
+                    t_97725 + t_82662 + t_b581f - t_eff8a - t_a8e7b - t_4baff,
+                ),
+            ),
+        ),
+    );
+    let t_3d0b1 = T::fma(
+        -t_a2b9e,
+        t_b266b,
+        T::fma(
+            -t_183f9,
+            t_7dab5,
+            T::fma(
+                -t_ef659,
+                t_6ac5e,
+                T::fma(
+                    -t_cc515,
+                    t_3fc6c,
+                    T::fma(
+                        -t_e9ef6,
+                        t_5fb12,
+                        t_a1dee + t_8185e - t_1fe39 - t_c8f23 - t_18f04 - t_89d8d,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_a7e44 = T::fma(-t_3d0b1, t_16776, t_1e60b * t_a2b9e);
+    let t_6897a = T::fma(
+        -t_3d0b1,
+        t_417b3,
+        T::fma(-t_a7e44, t_66e17, t_18c6a * t_183f9),
+    );
+    let t_02a95 = T::fma(
+        -t_3d0b1,
+        t_07ef5,
+        T::fma(-t_a7e44, t_e17a4, T::fma(-t_6897a, t_5bd20, t_c6d5c * t_ef659)),
+    );
+    let t_36ede = T::fma(
+        -t_3d0b1,
+        t_926f9,
+        T::fma(
+            -t_a7e44,
+            t_7dfb3,
+            T::fma(-t_6897a, t_c6dbc, T::fma(-t_02a95, t_f8ee9, t_eed6b * t_cc515)),
+        ),
+    );
+    // ∂q̈1/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #73c6904d
+    let dqdd_dq_3 = T::fma(
+        -t_3d0b1,
+        t_7f1d2,
+        T::fma(
+            -t_a7e44,
+            t_7b273,
+            T::fma(
+                -t_6897a,
+                t_072c2,
+                T::fma(-t_02a95, t_8442e, T::fma(-t_36ede, t_19482, t_b873a * t_e9ef6)),
+            ),
+        ),
+    );
+    let t_4d134 = t_594ca - t_b84f3;
+    let t_8cba5 = t_54795 - t_f5b5b;
+    let t_cf048 = -t_a0e44 - t_72169;
+    let t_3316e = T::fma(
+        -t_539a7,
+        t_dd2a3,
+        T::fma(
+            -t_a43ba,
+            t_cf048,
+            T::fma(
+                -t_8ce46,
+                t_8cba5,
+                T::fma(
+                    t_43efa,
+                    t_8f0e0,
+                    T::fma(
+                        t_79cca,
+                        t_4d134,
+                        T::fma(
+                            t_1585f,
+                            t_bf3a7,
+                            T::fma(
+                                c4,
+                                T::fma(-t_14fc2, t_2a236, t_5c386 * t_d2226),
+                                s4 * T::fma(t_14fc2, t_22054, t_5c386 * t_085cc),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_060a8 = T::fma(
+        -t_539a7,
+        t_1ff42,
+        T::fma(
+            -t_a04af,
+            t_cf048,
+            T::fma(
+                -t_8cba5,
+                t_29330,
+                T::fma(
+                    -t_3316e,
+                    t_19482,
+                    T::fma(
+                        t_8f0e0,
+                        t_793d7,
+                        T::fma(
+                            t_e0349,
+                            t_4d134,
+                            T::fma(t_1585f, t_499f8, (t_98dea + t_fa8e9) * t_416c9),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_8c947 = T::fma(
+        -t_539a7,
+        t_686fd,
+        T::fma(
+            -t_6c233,
+            t_cf048,
+            T::fma(
+                -t_8cba5,
+                t_9a71a,
+                T::fma(
+                    -t_060a8,
+                    t_f8ee9,
+                    T::fma(
+                        -t_3316e,
+                        t_8442e,
+                        T::fma(
+                            t_8f0e0,
+                            t_47c03,
+                            T::fma(
+                                t_c7e65,
+                                t_4d134,
+                                T::fma(t_1585f, t_a9943, t_5e3e7 + t_117b7 + t_b3060),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_51022 = T::fma(
+        -t_539a7,
+        t_bc2ba,
+        T::fma(
+            -t_f1993,
+            t_cf048,
+            T::fma(
+                -t_8cba5,
+                t_8435c,
+                T::fma(
+                    -t_8c947,
+                    t_5bd20,
+                    T::fma(
+                        -t_060a8,
+                        t_c6dbc,
+                        T::fma(
+                            -t_3316e,
+                            t_072c2,
+                            T::fma(
+                                t_8f0e0,
+                                t_b76e6,
+                                T::fma(t_e90fc, t_4d134, t_1585f * t_79c57),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_de6e7 = T::fma(
+        -t_539a7,
+        t_cfd51,
+        T::fma(
+            -t_c0e97,
+            t_cf048,
+            T::fma(
+                -t_8cba5,
+                t_fcee1,
+                T::fma(
+                    -t_51022,
+                    t_66e17,
+                    T::fma(
+                        -t_8c947,
+                        t_e17a4,
+                        T::fma(
+                            -t_060a8,
+                            t_7dfb3,
+                            T::fma(
+                                -t_3316e,
+                                t_7b273,
+                                T::fma(
+                                    t_8f0e0,
+                                    t_ab71b,
+                                    T::fma(t_11e36, t_4d134, t_1585f * t_0195b),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_212e0 = T::fma(
+        -t_539a7,
+        t_ff199,
+        T::fma(
+            -t_77e95,
+            t_cf048,
+            T::fma(
+                -t_de6e7,
+                t_b266b,
+                T::fma(
+                    -t_51022,
+                    t_7dab5,
+                    T::fma(
+                        -t_8c947,
+                        t_6ac5e,
+                        T::fma(
+                            -t_060a8,
+                            t_3fc6c,
+                            T::fma(
+                                -t_3316e,
+                                t_5fb12,
+                                T::fma(
+                                    t_8f0e0,
+                                    t_817f4,
+                                    T::fma(
+                                        c5 * t_8cba5,
+                                        t_9aa68,
+                                        T::fma(t_474f7, t_4d134, t_1585f * t_baa15),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_e46fd = T::fma(-t_212e0, t_16776, t_1e60b * t_de6e7);
+    let t_585a9 = T::fma(
+        -t_212e0,
+        t_417b3,
+        T::fma(-t_e46fd, t_66e17, t_18c6a * t_51022),
+    );
+    let t_d5544 = T::fma(
+        -t_212e0,
+        t_07ef5,
+        T::fma(-t_e46fd, t_e17a4, T::fma(-t_585a9, t_5bd20, t_c6d5c * t_8c947)),
+    );
+    let t_26e57 = T::fma(
+        -t_212e0,
+        t_926f9,
+        T::fma(
+            -t_e46fd,
+            t_7dfb3,
+            T::fma(-t_585a9, t_c6dbc, T::fma(-t_d5544, t_f8ee9, t_eed6b * t_060a8)),
+        ),
+    );
+    // ∂q̈1/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #f3158755
+    let dqdd_dq_4 = T::fma(
+        -t_212e0,
+        t_7f1d2,
+        T::fma(
+            -t_e46fd,
+            t_7b273,
+            T::fma(
+                -t_585a9,
+                t_072c2,
+                T::fma(-t_d5544, t_8442e, T::fma(-t_26e57, t_19482, t_b873a * t_3316e)),
+            ),
+        ),
+    );
+    let t_76393 = t_2d8b8 + t_01d6e;
+    let t_b43d6 = t_cb380 - t_297e9;
+    let t_54a51 = T::fma(
+        -t_65c97,
+        t_3583e,
+        T::fma(
+            -t_70adb,
+            t_4d588,
+            T::fma(
+                -t_a1158,
+                t_b43d6,
+                T::fma(
+                    -t_e0bdf,
+                    t_6fc28,
+                    T::fma(
+                        t_fbe6d,
+                        t_94ac3,
+                        T::fma(
+                            t_dd800,
+                            t_76393,
+                            T::fma(
+                                t_b0c9c,
+                                t_9aead,
+                                T::fma(t_600f7, t_a4faf, s4 * t_14fc2 * (t_7c5d4 + t_116de)),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_26954 = T::fma(
+        -t_65c97,
+        t_ee3fe,
+        T::fma(
+            -t_e7219,
+            t_bef61,
+            T::fma(
+                -t_8dc51,
+                t_b43d6,
+                T::fma(
+                    -t_6fc28,
+                    t_733a3,
+                    T::fma(
+                        -t_54a51,
+                        t_19482,
+                        T::fma(
+                            t_94ac3,
+                            t_85021,
+                            T::fma(
+                                t_76393,
+                                t_5cbc4,
+                                T::fma(t_33e87, t_43004, t_600f7 * t_263c2),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_32079 = T::fma(
+        -t_65c97,
+        t_d9bc5,
+        T::fma(
+            -t_db0ab,
+            t_e7219,
+            T::fma(
+                -t_be8d1,
+                t_b43d6,
+                T::fma(
+                    -t_6fc28,
+                    t_83700,
+                    T::fma(
+                        -t_26954,
+                        t_f8ee9,
+                        T::fma(
+                            -t_54a51,
+                            t_8442e,
+                            T::fma(
+                                t_e788c,
+                                t_94ac3,
+                                T::fma(
+                                    t_15954,
+                                    t_76393,
+                                    T::fma(
+                                        t_80599,
+                                        t_33e87,
+                                        T::fma(t_600f7, t_5329f, s4 * (t_ddfe4 + t_33cf5)),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_7dfea = T::fma(
+        -t_65c97,
+        t_4055e,
+        T::fma(
+            -t_5982f,
+            t_b43d6,
+            T::fma(
+                -t_6fc28,
+                t_ae56f,
+                T::fma(
+                    -t_94ac3,
+                    t_fa31f,
+                    T::fma(
+                        -t_32079,
+                        t_5bd20,
+                        T::fma(
+                            -t_26954,
+                            t_c6dbc,
+                            T::fma(
+                                -t_54a51,
+                                t_072c2,
+                                T::fma(
+                                    t_e3c15,
+                                    t_76393,
+                                    T::fma(t_600f7, t_8ffe9, t_d9568 - t_14512),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_74020 = T::fma(
+        -t_65c97,
+        t_a24d5,
+        T::fma(
+            -t_18eda,
+            t_b43d6,
+            T::fma(
+                -t_6fc28,
+                t_1862e,
+                T::fma(
+                    -t_94ac3,
+                    t_817f4,
+                    T::fma(
+                        -t_7dfea,
+                        t_66e17,
+                        T::fma(
+                            -t_32079,
+                            t_e17a4,
+                            T::fma(
+                                -t_26954,
+                                t_7dfb3,
+                                T::fma(
+                                    -t_54a51,
+                                    t_7b273,
+                                    T::fma(t_dca14, t_76393, t_600f7 * t_39395),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_478e7 = T::fma(
+        -t_65c97,
+        t_a4826,
+        T::fma(
+            -t_7dce7,
+            t_b43d6,
+            T::fma(
+                -t_6fc28,
+                t_9aa68,
+                T::fma(
+                    -t_74020,
+                    t_b266b,
+                    T::fma(
+                        -t_7dfea,
+                        t_7dab5,
+                        T::fma(
+                            -t_32079,
+                            t_6ac5e,
+                            T::fma(
+                                -t_26954,
+                                t_3fc6c,
+                                T::fma(
+                                    -t_54a51,
+                                    t_5fb12,
+                                    T::fma(-k0_035500000000000004, t_76393, t_600f7 * t_a7bf5),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_e38a1 = T::fma(-t_478e7, t_16776, t_1e60b * t_74020);
+    let t_4d8a4 = T::fma(
+        -t_478e7,
+        t_417b3,
+        T::fma(-t_e38a1, t_66e17, t_18c6a * t_7dfea),
+    );
+    let t_a5cfb = T::fma(
+        -t_478e7,
+        t_07ef5,
+        T::fma(-t_e38a1, t_e17a4, T::fma(-t_4d8a4, t_5bd20, t_c6d5c * t_32079)),
+    );
+    let t_b80bc = T::fma(
+        -t_478e7,
+        t_926f9,
+        T::fma(
+            -t_e38a1,
+            t_7dfb3,
+            T::fma(-t_4d8a4, t_c6dbc, T::fma(-t_a5cfb, t_f8ee9, t_eed6b * t_26954)),
+        ),
+    );
+    // ∂q̈1/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #36f86109
+    let dqdd_dq_5 = T::fma(
+        -t_478e7,
+        t_7f1d2,
+        T::fma(
+            -t_e38a1,
+            t_7b273,
+            T::fma(
+                -t_4d8a4,
+                t_072c2,
+                T::fma(-t_a5cfb, t_8442e, T::fma(-t_b80bc, t_19482, t_b873a * t_54a51)),
+            ),
+        ),
+    );
+    let t_b86d4 = t_677b6 + t_b7602;
+    let t_53212 = t_61996 + t_8dc06;
+    let t_868de = t_3059e + t_f0e31;
+    let t_58f7f = t_3f3ba + t_e5fcf;
+    let t_53259 = T::fma(
+        -t_11a32,
+        t_edc20,
+        T::fma(
+            -t_c800f,
+            t_99080,
+            T::fma(
+                -t_9f424,
+                t_cd90e,
+                T::fma(
+                    -t_4a202,
+                    t_58f7f,
+                    T::fma(
+                        -t_25f66,
+                        t_868de,
+                        T::fma(
+                            t_81b58,
+                            t_53212,
+                            T::fma(
+                                t_0964a,
+                                t_b86d4,
+                                T::fma(
+                                    t_104cb,
+                                    t_0ba94,
+                                    T::fma(t_ffff7, t_205d0, t_d0682 * t_0b2d9),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_5f8e5 = T::fma(
+        -t_11a32,
+        t_09ae3,
+        T::fma(
+            -t_9f424,
+            t_a286b,
+            T::fma(
+                -t_8f43e,
+                t_58f7f,
+                T::fma(
+                    -t_868de,
+                    t_4377b,
+                    T::fma(
+                        -t_53259,
+                        t_19482,
+                        T::fma(
+                            t_53212,
+                            t_f0f34,
+                            T::fma(
+                                t_6cadb,
+                                t_b86d4,
+                                T::fma(t_104cb, t_4f03a, t_d0682 * t_528e1),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_86137 = T::fma(
+        -t_11a32,
+        t_8f508,
+        T::fma(
+            -t_eb05d,
+            t_99080,
+            T::fma(
+                -(t_eb155 + t_36fb3),
+                t_9f424,
+                T::fma(
+                    -t_d54ef,
+                    t_58f7f,
+                    T::fma(
+                        -t_868de,
+                        t_841ec,
+                        T::fma(
+                            -t_5f8e5,
+                            t_f8ee9,
+                            T::fma(
+                                -t_53259,
+                                t_8442e,
+                                T::fma(
+                                    t_53212,
+                                    t_3ba09,
+                                    T::fma(
+                                        t_a3d2b,
+                                        t_b86d4,
+                                        T::fma(
+                                            t_3c157 + t_bfeae,
+                                            t_104cb,
+                                            T::fma(t_16816, t_205d0, t_d0682 * t_26d03),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_ad7fd = T::fma(
+        -t_11a32,
+        t_e9108,
+        T::fma(
+            -t_942f5,
+            t_58f7f,
+            T::fma(
+                -t_868de,
+                t_31fac,
+                T::fma(
+                    -t_86137,
+                    t_5bd20,
+                    T::fma(
+                        -t_5f8e5,
+                        t_c6dbc,
+                        T::fma(
+                            -t_53259,
+                            t_072c2,
+                            T::fma(
+                                t_53212,
+                                t_e8c3a,
+                                T::fma(
+                                    t_68aac,
+                                    t_b86d4,
+                                    T::fma(t_d0682, t_1e605, s5 * (t_e7524 + t_683ae)),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_8e0d9 = T::fma(
+        -t_11a32,
+        t_d6dca,
+        T::fma(
+            -t_0abcf,
+            t_58f7f,
+            T::fma(
+                -t_868de,
+                t_9aeb1,
+                T::fma(
+                    -t_ad7fd,
+                    t_66e17,
+                    T::fma(
+                        -t_86137,
+                        t_e17a4,
+                        T::fma(
+                            -t_5f8e5,
+                            t_7dfb3,
+                            T::fma(
+                                -t_53259,
+                                t_7b273,
+                                T::fma(
+                                    t_53212,
+                                    t_2c943,
+                                    T::fma(
+                                        t_66209,
+                                        t_b86d4,
+                                        T::fma(t_d0682, t_afba1, t_fe2c3 - t_3e8a7),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_45861 = T::fma(
+        -t_11a32,
+        t_95a62,
+        T::fma(
+            k0_01294,
+            t_58f7f,
+            T::fma(
+                -t_8e0d9,
+                t_b266b,
+                T::fma(
+                    -t_ad7fd,
+                    t_7dab5,
+                    T::fma(
+                        -t_86137,
+                        t_6ac5e,
+                        T::fma(
+                            -t_5f8e5,
+                            t_3fc6c,
+                            T::fma(
+                                -t_53259,
+                                t_5fb12,
+                                T::fma(
+                                    k0_024294999999999997,
+                                    t_b86d4,
+                                    T::fma(
+                                        t_d0682,
+                                        t_70192,
+                                        k5 * T::fma(k0_01, t_53212, (-k0_02) * t_868de),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_24696 = T::fma(-t_45861, t_16776, t_1e60b * t_8e0d9);
+    let t_98431 = T::fma(
+        -t_45861,
+        t_417b3,
+        T::fma(-t_24696, t_66e17, t_18c6a * t_ad7fd),
+    );
+    let t_1eadd = T::fma(
+        -t_45861,
+        t_07ef5,
+        T::fma(-t_24696, t_e17a4, T::fma(-t_98431, t_5bd20, t_c6d5c * t_86137)),
+    );
+    let t_de3c8 = T::fma(
+        -t_45861,
+        t_926f9,
+        T::fma(
+            -t_24696,
+            t_7dfb3,
+            T::fma(-t_98431, t_c6dbc, T::fma(-t_1eadd, t_f8ee9, t_eed6b * t_5f8e5)),
+        ),
+    );
+    // ∂q̈1/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #39ee7210
+    let dqdd_dq_6 = T::fma(
+        -t_45861,
+        t_7f1d2,
+        T::fma(
+            -t_24696,
+            t_7b273,
+            T::fma(
+                -t_98431,
+                t_072c2,
+                T::fma(-t_1eadd, t_8442e, T::fma(-t_de3c8, t_19482, t_b873a * t_53259)),
+            ),
+        ),
+    );
+    // ∂q̈2/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #88201fb9
+    let dqdd_dq_7 = k0;
+    // ∂q̈2/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #4354bbe9
+    let dqdd_dq_8 = t_c6444;
+    // ∂q̈2/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #e8fb695f
+    let dqdd_dq_9 = t_36ede;
+    // ∂q̈2/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #0e0a177a
+    let dqdd_dq_10 = t_26e57;
+    // ∂q̈2/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #f5b498d6
+    let dqdd_dq_11 = t_b80bc;
+    // ∂q̈2/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #58f2a7a3
+    let dqdd_dq_12 = t_de3c8;
+    // ∂q̈3/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #88201fb9
+    let dqdd_dq_13 = k0;
+    // ∂q̈3/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #ccd63fc0
+    let dqdd_dq_14 = t_8d81e;
+    // ∂q̈3/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #88df6494
+    let dqdd_dq_15 = t_02a95;
+    // ∂q̈3/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #b80d45ea
+    let dqdd_dq_16 = t_d5544;
+    // ∂q̈3/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #885971bb
+    let dqdd_dq_17 = t_a5cfb;
+    // ∂q̈3/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #bfa3948d
+    let dqdd_dq_18 = t_1eadd;
+    // ∂q̈4/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #88201fb9
+    let dqdd_dq_19 = k0;
+    // ∂q̈4/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #96ae10a4
+    let dqdd_dq_20 = t_98f22;
+    // ∂q̈4/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #8bd3a621
+    let dqdd_dq_21 = t_6897a;
+    // ∂q̈4/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #d6fe4495
+    let dqdd_dq_22 = t_585a9;
+    // ∂q̈4/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #07dc0bf5
+    let dqdd_dq_23 = t_4d8a4;
+    // ∂q̈4/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #725e64b9
+    let dqdd_dq_24 = t_98431;
+    // ∂q̈5/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #88201fb9
+    let dqdd_dq_25 = k0;
+    // ∂q̈5/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #67ea60e6
+    let dqdd_dq_26 = t_3f154;
+    // ∂q̈5/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #37bc994b
+    let dqdd_dq_27 = t_a7e44;
+    // ∂q̈5/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #9aa1d2ef
+    let dqdd_dq_28 = t_e46fd;
+    // ∂q̈5/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #8d498957
+    let dqdd_dq_29 = t_e38a1;
+    // ∂q̈5/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #614af0d2
+    let dqdd_dq_30 = t_24696;
+    // ∂q̈6/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #88201fb9
+    let dqdd_dq_31 = k0;
+    // ∂q̈6/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #1a3ec5f9
+    let dqdd_dq_32 = t_6f568 * t_49f76;
+    // ∂q̈6/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #7b1b721e
+    let dqdd_dq_33 = t_6f568 * t_3d0b1;
+    // ∂q̈6/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #d40d7ae7
+    let dqdd_dq_34 = t_6f568 * t_212e0;
+    // ∂q̈6/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #a5fee05a
+    let dqdd_dq_35 = t_6f568 * t_478e7;
+    // ∂q̈6/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #c205c716
+    let dqdd_dq_36 = t_6f568 * t_45861;
+    let t_68763 = T::fma(
+        k2 * (t_57d6c + t_bc833),
+        t_27a92,
+        T::fma(-c2, t_c57b9, s2 * t_7ed65),
+    );
+    let t_564de = T::fma(
+        k2 * T::fma(c2, t_b4311, s2 * t_b6b11),
+        t_27a92,
+        T::fma(-t_68763, t_19482, T::fma(-c2, t_099ad, s2 * t_aa1f0)),
+    );
+    let t_01048 = T::fma(
+        k2 * (t_b6f8a + t_a88f0),
+        t_27a92,
+        T::fma(
+            -t_564de,
+            t_f8ee9,
+            T::fma(-t_68763, t_8442e, T::fma(-c2, t_77243, s2 * t_6e0d0)),
+        ),
+    );
+    let t_e84a1 = T::fma(
+        k2 * (t_435f5 + t_5be15),
+        t_27a92,
+        T::fma(
+            -t_01048,
+            t_5bd20,
+            T::fma(
+                -t_564de,
+                t_c6dbc,
+                T::fma(-t_68763, t_072c2, T::fma(-c2, t_a60b3, s2 * t_01bc9)),
+            ),
+        ),
+    );
+    let t_7e4d6 = T::fma(
+        k2 * (t_cbf8d + t_b643f),
+        t_27a92,
+        T::fma(
+            -t_e84a1,
+            t_66e17,
+            T::fma(
+                -t_01048,
+                t_e17a4,
+                T::fma(
+                    -t_564de,
+                    t_7dfb3,
+                    T::fma(-t_68763, t_7b273, T::fma(-c2, t_db310, s2 * t_1e419)),
+                ),
+            ),
+        ),
+    );
+    let t_5704f = T::fma(
+        k2 * (t_c54c8 + t_0afeb),
+        t_27a92,
+        T::fma(
+            -t_7e4d6,
+            t_b266b,
+            T::fma(
+                -t_e84a1,
+                t_7dab5,
+                T::fma(
+                    -t_01048,
+                    t_6ac5e,
+                    T::fma(
+                        -t_564de,
+                        t_3fc6c,
+                        T::fma(-t_68763, t_5fb12, T::fma(-c2, t_49a59, s2 * t_4a37a)),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_2169f = T::fma(-t_5704f, t_16776, t_1e60b * t_7e4d6);
+    let t_25586 = T::fma(
+        -t_5704f,
+        t_417b3,
+        T::fma(-t_2169f, t_66e17, t_18c6a * t_e84a1),
+    );
+    let t_4ce02 = T::fma(
+        -t_5704f,
+        t_07ef5,
+        T::fma(-t_2169f, t_e17a4, T::fma(-t_25586, t_5bd20, t_c6d5c * t_01048)),
+    );
+    let t_673e7 = T::fma(
+        -t_5704f,
+        t_926f9,
+        T::fma(
+            -t_2169f,
+            t_7dfb3,
+            T::fma(-t_25586, t_c6dbc, T::fma(-t_4ce02, t_f8ee9, t_eed6b * t_564de)),
+        ),
+    );
+    // ∂q̈1/∂q̇1: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #b8ef7dad
+    let dqdd_dqd_1 = T::fma(
+        -t_5704f,
+        t_7f1d2,
+        T::fma(
+            -t_2169f,
+            t_7b273,
+            T::fma(
+                -t_25586,
+                t_072c2,
+                T::fma(-t_4ce02, t_8442e, T::fma(-t_673e7, t_19482, t_b873a * t_68763)),
+            ),
+        ),
+    );
+    let t_1fc50 = t_6765f * t_120ab;
+    let t_3e85e = t_85bd6 * t_24014;
+    let t_129a8 = k0_68 * qd2;
+    let t_96cb0 = T::fma(
+        -c2,
+        T::fma(qd1, T::fma(-k0_20000000000000018, s2, -t_6682a), (-k2) * t_9143c),
+        T::fma(
+            k2 * t_4fb3e,
+            t_129a8,
+            T::fma(
+                k40 * qd1 * t_57e6b,
+                t_e7509 - t_bc5ab,
+                T::fma(
+                    s2,
+                    T::fma(qd1, T::fma(-k5_4, c2, t_e72bb), k2 * t_ad567),
                     T::fma(
                         qd1,
                         T::fma(
-                            c2,
-                            T::fma(qd1, t_bf282, -t_ad567),
-                            s2 * T::fma(qd1, t_73b04, t_9143c),
-                        ),
-                        k40
-                            * T::fma(
-                                k0_35,
-                                T::fma(
-                                    qd1,
-                                    T::fma(
-                                        t_5a417,
-                                        t_81827,
-                                        qd1 * T::fma(k0_35, t_1e6ca, t_2bdd3),
-                                    ),
-                                    -t_c26cb,
-                                ),
-                                k0_02
-                                    * T::fma(
-                                        qd1,
-                                        T::fma(
-                                            t_f1b9e,
-                                            t_01dce,
-                                            qd1 * T::fma(k0_02, t_6d34d, (-k0_26) * c2),
-                                        ),
-                                        t_b371f,
-                                    ),
-                            ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_4f038 = T::fma(
-        -k0_035,
-        T::fma(k12, t_510fe, t_4d582 + t_7406d),
-        T::fma(
-            -t_8752d,
-            t_229a0,
-            T::fma(
-                -t_0ab33,
-                t_1bb44,
-                T::fma(
-                    k0_67,
-                    t_4c251 + t_d6b91,
-                    T::fma(
-                        c4,
-                        t_6f2f3,
-                        T::fma(
-                            s4,
-                            t_ded7b,
-                            k25 * T::fma(-k0_03, t_510fe, (-k0_12) * t_d9212),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_079a7 = T::fma(
-        -t_4f038,
-        t_edda4,
-        T::fma(-t_8752d, t_8e10d, T::fma(-t_0ab33, t_bdeee, t_da4da + t_8b2e1)),
-    );
-    let t_6885c = T::fma(
-        -t_079a7,
-        t_f75a8,
-        T::fma(
-            -t_4f038,
-            t_bbeb2,
-            T::fma(-t_8752d, t_9122d, T::fma(-t_0ab33, t_65fc8, t_cd34c + t_d783a)),
-        ),
-    );
-    let t_08629 = T::fma(
-        -t_6885c,
-        t_5eb4d,
-        T::fma(
-            -t_079a7,
-            t_3a30b,
-            T::fma(
-                -t_4f038,
-                t_fe69d,
-                T::fma(-t_8752d, t_94e9c, T::fma(-t_0ab33, t_d00c2, k5 * t_e9c9e)),
-            ),
-        ),
-    );
-    let t_72d16 = T::fma(-t_08629, t_7e9eb, t_616d8 * t_6885c);
-    let t_76a2f = T::fma(
-        -t_08629,
-        t_57b9f,
-        T::fma(-t_72d16, t_f75a8, t_6a021 * t_079a7),
-    );
-    let t_a6827 = T::fma(
-        -t_08629,
-        t_a418c,
-        T::fma(-t_72d16, t_bbeb2, T::fma(-t_76a2f, t_edda4, t_23f9d * t_4f038)),
-    );
-    let t_d8529 = T::fma(
-        -t_08629,
-        t_16e4d,
-        T::fma(
-            -t_72d16,
-            t_9122d,
-            T::fma(-t_76a2f, t_8e10d, T::fma(-t_a6827, t_229a0, t_2e1cd * t_8752d)),
-        ),
-    );
-    // ∂q̈1/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #5cc0fc4a
-    let dqdd_dq_2 = T::fma(
-        -t_08629,
-        t_189bd,
-        T::fma(
-            -t_72d16,
-            t_65fc8,
-            T::fma(
-                -t_76a2f,
-                t_bdeee,
-                T::fma(-t_a6827, t_1bb44, T::fma(-t_d8529, t_74da0, t_9e25f * t_0ab33)),
-            ),
-        ),
-    );
-    let t_e4da5 = k0_012 * qd3;
-    let t_cea90 = T::fma(-k0_02, t_6765f, -t_e4da5);
-    let t_31478 = T::fma(k2, t_183fa, T::fma(k0_5, qd3, t_6750d));
-    let t_dc83f = -k0_009000000000000001 * t_a078e;
-    let t_1a946 = -k0_005 * t_5ac7d;
-    let t_38b91 = t_dc83f + t_1a946;
-    let t_80f86 = T::fma(k2, t_32eae, T::fma(-k0_25, t_5ac7d, t_8c21c));
-    let t_2fc7c = T::fma(-s4, t_80f86, c4 * t_38b91);
-    let t_bae12 = -k2 * t_790d1;
-    let t_23ebc = T::fma(-k0_25, t_a078e, -t_adbed + t_bae12);
-    let t_b4a2d = c4 * t_6765f;
-    let t_c5e96 = T::fma(-s5, t_af9f3, (-c5) * t_b4a2d);
-    let t_95323 = -k0_0006 * t_20fb2;
-    let t_37af5 = t_95323 - t_37f3a;
-    let t_9efde = s5 * t_b4a2d;
-    let t_e7c85 = c5 * t_af9f3;
-    let t_9812f = t_9efde - t_e7c85;
-    let t_9b3b0 = k2 * t_5fe64;
-    let t_22c60 = T::fma(-k0_009999999999999998, t_a5b74, t_838cc + t_9b3b0);
-    let t_cd10d = -k2 * t_37f3a;
-    let t_492af = T::fma(-k0_009999999999999998, t_20fb2, -t_722f6 + t_cd10d);
-    let t_f1260 = s4 * t_6765f;
-    let t_0f054 = -t_9efde + t_e7c85;
-    let t_d8362 = T::fma(-s6, t_c5e96, c6 * t_f1260);
-    let t_791a0 = c4 * qd4;
-    let t_afd22 = t_6765f * t_791a0;
-    let t_c8c70 = s4 * t_ec24e;
-    let t_5e997 = t_afd22 + t_c8c70;
-    let t_a99f4 = s6 * t_5e997;
-    let t_bc6c8 = qd4 * t_f1260;
-    let t_7b6b1 = c4 * t_ec24e;
-    let t_5ea70 = -t_bc6c8 + t_7b6b1;
-    let t_e2552 = -t_22637 - t_96e83 - t_4c5ca;
-    let t_04920 = T::fma(-s5, t_e2552, T::fma(-c5, t_5ea70, qd5 * t_9812f));
-    let t_481d0 = c6 * t_04920;
-    let t_c6dde = qd6 * t_d8362;
-    let t_31108 = T::fma(
-        t_c8649,
-        t_d8362,
-        T::fma(t_bbe9a, t_0f054, -t_a99f4 - t_481d0 - t_c6dde),
-    );
-    let t_b5ae4 = T::fma(s6, t_f1260, c6 * t_c5e96);
-    let t_5e23b = T::fma(k2, t_32c14, -t_72d9e);
-    let t_56489 = -k0_08 * t_c8649;
-    let t_f88ac = -k0_01 * t_0bf09;
-    let t_f646d = t_56489 + t_f88ac;
-    let t_375eb = T::fma(k2, t_fe631, -t_2bb0a);
-    let t_33daf = k0_67 * t_6765f;
-    let t_117a6 = T::fma(k0_035, t_85bd6, t_33daf);
-    let t_9c70b = T::fma(t_117a6, t_6765f, t_84af8 + t_88273 + t_4d737);
-    let t_3d21b = s4 * t_9c70b;
-    let t_287c0 = T::fma(k0_67, t_b7b43, k0_035 * t_78960);
-    let t_18bc2 = c4 * t_287c0;
-    let t_8f726 = t_3d21b - t_18bc2;
-    let t_43d2b = c6 * t_8f726;
-    let t_a4e1e = c4 * t_9c70b;
-    let t_9af86 = s4 * t_287c0;
-    let t_bb14a = t_a4e1e + t_9af86;
-    let t_715a9 = -t_117a6 * t_85bd6;
-    let t_469bd = -t_1f367 - t_34558 + t_715a9 - t_46c37;
-    let t_f696e = T::fma(-s5, t_469bd, (-c5) * t_bb14a);
-    let t_c79d8 = -s6 * t_f696e;
-    let t_764f6 = qd5 * t_c5e96;
-    let t_fcd9e = s5 * t_5ea70;
-    let t_324f4 = c5 * t_e2552;
-    let t_dc3a1 = t_764f6 - t_fcd9e + t_324f4;
-    let t_4300d = t_c6dde + t_481d0 + t_a99f4;
-    let t_61286 = T::fma(
-        -k0_08,
-        t_4300d,
-        T::fma(
-            k0_01,
-            t_dc3a1,
-            T::fma(
-                -t_0f054,
-                t_375eb,
-                T::fma(
-                    -t_d8362,
-                    t_f646d,
-                    T::fma(-t_b5ae4, t_5e23b, T::fma(k0_158, t_31108, t_43d2b + t_c79d8)),
-                ),
-            ),
-        ),
-    );
-    let t_91b7d = T::fma(-k2 * t_0bf09, t_b5ae4, (-k2 * t_bbe9a) * t_d8362);
-    let t_f3084 = T::fma(k2, t_f9614, -t_10992);
-    let t_b8924 = T::fma(k2, t_2bb0a, -t_fe631);
-    let t_0182f = -k0_02 * t_bbe9a;
-    let t_4be6c = -t_0182f + t_f88ac;
-    let t_15c18 = s5 * t_bb14a;
-    let t_67075 = c5 * t_469bd;
-    let t_8438f = -qd6 * t_b5ae4;
-    let t_922e8 = c6 * t_5e997;
-    let t_9ea11 = -s6 * t_04920;
-    let t_cc35b = t_8438f + t_922e8 + t_9ea11;
-    let t_c83eb = T::fma(
-        -k0_01,
-        t_cc35b,
-        T::fma(
-            -k0_02,
-            t_4300d,
-            T::fma(
-                -t_0f054,
-                t_4be6c,
-                T::fma(
-                    -t_d8362,
-                    t_b8924,
-                    T::fma(
-                        -t_b5ae4,
-                        t_f3084,
-                        T::fma(k0_158, t_91b7d, -t_15c18 + t_67075),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_82fac = -k0_020000000000000004 * t_bbe9a;
-    let t_8e559 = k0_001 * t_bbe9a;
-    let t_734df = T::fma(
-        -k2,
-        t_b67c2,
-        T::fma(-k2, t_f8a18, -t_10729 - t_02999 + t_82fac + t_8e559),
-    );
-    let t_2851d = -k0_020000000000000004 * t_c8649;
-    let t_cf9f3 = k2 * t_71203;
-    let t_f7738 = k0_001 * t_c8649;
-    let t_84e9c = k2 * t_b5231;
-    let t_44595 = t_2db19 + t_9d5db + t_2851d + t_cf9f3 + t_f7738 + t_84e9c;
-    let t_4b2a8 = -k0_00004 * t_bbe9a;
-    let t_a5449 = -k0_001 * t_bbe9a;
-    let t_93ba7 = k0_0004 * t_c8649;
-    let t_ac68a = k0_00002 * t_c8649;
-    let t_4cbad = t_4b2a8 + t_a5449 - t_93ba7 - t_ac68a;
-    let t_bea9d = T::fma(k0_02, t_31108, t_43d2b + t_c79d8);
-    let t_13099 = T::fma(
-        -k0_02,
-        t_bea9d,
-        T::fma(
-            k0_042,
-            t_4300d,
-            T::fma(
-                -k0_0010400000000000001,
-                t_dc3a1,
-                T::fma(
-                    k0_00042,
-                    t_cc35b,
-                    T::fma(
-                        t_b5ae4,
-                        t_4cbad,
-                        T::fma(
-                            t_d8362,
-                            t_44595,
-                            T::fma(
-                                t_0f054,
-                                t_734df,
-                                k5 * T::fma(-k0_02, t_c83eb, (-k0_238) * t_61286),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_3f590 = T::fma(
-        t_c8649,
-        t_b5ae4,
-        T::fma(t_0bf09, t_0f054, t_8438f + t_922e8 + t_9ea11),
-    );
-    let t_1c052 = -t_0182f + t_56489;
-    let t_b5631 = T::fma(k2, t_72d9e, -t_32c14);
-    let t_76635 = T::fma(k2, t_10992, -t_f9614);
-    let t_798e5 = c6 * t_f696e;
-    let t_4b016 = s6 * t_8f726;
-    let t_5bbbb = T::fma(
-        k0_02,
-        t_dc3a1,
-        T::fma(
-            k0_08,
-            t_cc35b,
-            T::fma(
-                -t_0f054,
-                t_76635,
-                T::fma(
-                    -t_d8362,
-                    t_b5631,
-                    T::fma(-t_b5ae4, t_1c052, T::fma(k0_158, t_3f590, t_798e5 + t_4b016)),
-                ),
-            ),
-        ),
-    );
-    let t_e8c27 = k0_010000000000000002 * t_0bf09;
-    let t_4b357 = T::fma(
-        k2,
-        t_4d176,
-        T::fma(k2, t_bed27, t_7a2c9 + t_aa2fc + t_e8c27 + t_2db19),
-    );
-    let t_294b5 = k0_000044999999999999996 * t_0bf09;
-    let t_a9c66 = k0_00045 * t_0bf09;
-    let t_fd32e = -t_294b5 - t_a9c66 + t_93ba7 + t_ac68a;
-    let t_98600 = k0_010000000000000002 * t_c8649;
-    let t_527a3 = T::fma(
-        -k2,
-        t_9d5db,
-        T::fma(-k2, t_2db19, -t_71203 - t_b5231 + t_98600 + t_bed27),
-    );
-    let t_8909a = T::fma(k0_02, t_3f590, t_798e5 + t_4b016);
-    let t_8e711 = T::fma(
-        k0_02,
-        t_8909a,
-        T::fma(
-            k0_00042,
-            t_4300d,
-            T::fma(
-                k0_000495,
-                t_dc3a1,
-                T::fma(
-                    k0_052000000000000005,
-                    t_cc35b,
-                    T::fma(
-                        t_b5ae4,
-                        t_527a3,
-                        T::fma(
-                            t_d8362,
-                            t_fd32e,
-                            T::fma(
-                                t_0f054,
-                                t_4b357,
-                                k5 * T::fma(-k0_01, t_c83eb, k0_238 * t_5bbbb),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_d5dd2 = t_fcd9e - t_764f6 - t_324f4;
-    let t_4f753 = T::fma(
-        -k0_0006,
-        t_5e997,
-        T::fma(
-            k0_0003,
-            t_d5dd2,
-            T::fma(
-                k0_03,
-                t_04920,
-                T::fma(
-                    -s6,
-                    t_8e711,
-                    T::fma(
-                        c6,
-                        t_13099,
-                        T::fma(
-                            t_492af,
-                            t_f1260,
-                            T::fma(t_9812f, t_22c60, t_c5e96 * t_37af5),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_c9fa9 = k5 * T::fma(-k0_01, t_61286, (-k0_02) * t_5bbbb);
-    let t_4b0d5 = t_4b2a8 + t_a5449 - t_294b5 - t_a9c66;
-    let t_875fa = t_0f054 * t_4b0d5;
-    let t_a706f = T::fma(k2, t_7a2c9, T::fma(k2, t_aa2fc, t_bed27 + t_4d176 - t_e8c27));
-    let t_6180f = t_d8362 * t_a706f;
-    let t_be745 = k0_010000000000000002 * t_bbe9a;
-    let t_8900e = T::fma(
-        -k2,
-        t_02999,
-        T::fma(-k2, t_10729, -t_b67c2 - t_f8a18 - t_be745),
-    );
-    let t_5d1f6 = t_b5ae4 * t_8900e;
-    let t_1d3b4 = -k0_000495 * t_cc35b;
-    let t_4db15 = -k0_033 * t_dc3a1;
-    let t_1feb7 = k0_0010400000000000001 * t_4300d;
-    let t_55e2a = k0_009999999999999998 * t_a5b74;
-    let t_e2e65 = -k2 * t_838cc;
-    let t_1e82d = t_55e2a - t_5fe64 + t_e2e65;
-    let t_0785f = t_37f3a - t_722f6;
-    let t_71fca = k2 * t_699a3;
-    let t_34d90 = T::fma(k0_009999999999999998, t_3def5, t_5fe64 + t_71fca);
-    let t_13272 = T::fma(
-        k0_0003,
-        t_5e997,
-        T::fma(
-            k0_03,
-            t_d5dd2,
-            T::fma(
-                k0_0003,
-                t_04920,
-                T::fma(
-                    t_34d90,
-                    t_f1260,
-                    T::fma(
-                        t_0785f,
-                        t_9812f,
-                        T::fma(
-                            t_c5e96,
-                            t_1e82d,
-                            t_c9fa9 + t_875fa + t_6180f + t_5d1f6 + t_1d3b4 + t_4db15
-                                + t_1feb7,
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_9e50c = -t_afd22 - t_c8c70;
-    let t_8f04d = T::fma(
-        -k0_25,
-        T::fma(t_a078e, t_af9f3, T::fma(-t_5ac7d, t_f1260, t_bc6c8 - t_7b6b1)),
-        t_18bc2 - t_3d21b,
-    );
-    let t_a8fa8 = T::fma(
-        k3,
-        t_8f04d,
-        T::fma(
-            -k0_009000000000000001,
-            t_e2552,
-            T::fma(
-                k0_005,
-                t_9e50c,
-                T::fma(
-                    k0_5,
-                    t_5ea70,
-                    T::fma(
-                        s5,
-                        t_13272,
-                        T::fma(-c5, t_4f753, T::fma(t_23ebc, t_af9f3, t_2fc7c * t_6765f)),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_37d0c = k0_003 * t_25616;
-    let t_ee1df = t_37d0c - t_722f6 + t_95323 + t_1a946;
-    let t_c6f81 = k0_3 * t_5ac7d;
-    let t_7ef6a = -k2 * t_8c21c;
-    let t_0edf4 = T::fma(c4, t_c6f81 - t_32eae + t_7ef6a, s4 * t_ee1df);
-    let t_95744 = T::fma(-k2, t_5fe64, -t_699a3);
-    let t_e5678 = -t_9812f * t_95744;
-    let t_347e0 = T::fma(k2, t_722f6, t_37f3a);
-    let t_78431 = -t_c5e96 * t_347e0;
-    let t_7d0a1 = k2 * t_2ee7c;
-    let t_8d827 = T::fma(k0_3, t_25616, t_2a6fb + t_7d0a1);
-    let t_bdb7e = -s6 * t_13099;
-    let t_73be9 = -k0_02 * t_5e997;
-    let t_9da4b = -k0_0003 * t_d5dd2;
-    let t_2c0be = k0_0006 * t_04920;
-    let t_b31e9 = -c6 * t_8e711;
-    let t_12069 = T::fma(
-        -k0_25,
-        T::fma(t_25616, t_af9f3, T::fma(t_5ac7d, t_b4a2d, -t_afd22 - t_c8c70)),
-        t_a4e1e + t_9af86,
-    );
-    let t_8f2ce = T::fma(
-        -k3,
-        t_12069,
-        T::fma(
-            k0_003,
-            t_e2552,
-            T::fma(
-                k0_45,
-                t_9e50c,
-                T::fma(
-                    k0_005,
-                    t_5ea70,
-                    T::fma(
-                        t_8d827,
-                        t_af9f3,
-                        T::fma(
-                            t_0edf4,
-                            t_6765f,
-                            t_e5678 + t_78431 + t_bdb7e + t_73be9 + t_9da4b + t_2c0be
-                                + t_b31e9,
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_b5946 = T::fma(k5, t_5bbbb, t_8909a);
-    let t_88501 = T::fma(k5, t_61286, t_bea9d);
-    let t_04f6d = T::fma(k4, t_f696e, T::fma(-s6, t_88501, c6 * t_b5946));
-    let t_aa2d9 = T::fma(
-        k4,
-        t_15c18 - t_67075,
-        T::fma(-k5, t_c83eb, -T::fma(k0_02, t_91b7d, -t_15c18 + t_67075)),
-    );
-    let t_fe65a = T::fma(k12, t_12069, T::fma(s5, t_aa2d9, (-c5) * t_04f6d));
-    let t_3d08f = -s4 * t_fe65a;
-    let t_b968d = T::fma(
-        k12,
-        t_8f04d,
-        T::fma(-c6, t_88501, T::fma(-k4, t_8f726, (-s6) * t_b5946)),
-    );
-    let t_2dea9 = -c4 * t_b968d;
-    let t_b7572 = t_3d08f + t_2dea9;
-    let t_44667 = T::fma(-k0_12, t_77888, k0_03 * t_6b2cf);
-    let t_405f6 = T::fma(
-        -k3,
-        t_44667,
-        T::fma(
-            k0_012,
-            t_e2552,
-            T::fma(
-                k1_2,
-                t_ec24e,
-                T::fma(
-                    k0_67,
-                    t_b7572,
-                    T::fma(
-                        -s4,
-                        t_8f2ce,
-                        T::fma(
-                            c4,
-                            t_a8fa8,
-                            T::fma(
-                                -t_31478,
-                                t_85bd6,
-                                T::fma(
-                                    t_cea90,
-                                    t_6765f,
-                                    t_83ac0 + t_defe8 - t_16da7 + t_c239b + t_a7dfd + t_e5840
-                                        + t_ac6ff - t_8f02e - t_ec24e - t_773a9 - t_339da - t_4748b
-                                        - t_0f9b2 - t_5d7ca,
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_5c7c0 = T::fma(k2, t_adbed, T::fma(-k0_04999999999999999, t_a078e, t_790d1));
-    let t_adce1 = c4 * t_5c7c0;
-    let t_43ec6 = T::fma(-k2, t_2a6fb, T::fma(-k0_04999999999999999, t_25616, -t_2ee7c));
-    let t_40008 = s4 * t_43ec6;
-    let t_47559 = T::fma(
-        -k2,
-        t_6750d,
-        T::fma(-k0_30000000000000004, qd3, -t_183fa + t_adce1 - t_40008),
-    );
-    let t_5a0e1 = t_6765f * t_47559;
-    let t_77f2b = k1_2 * t_e2552;
-    let t_a07b3 = t_37d0c - t_dc83f;
-    let t_46d82 = qd1 * t_72743 * t_a07b3;
-    let t_880f6 = -k0_0225 * t_85bd6;
-    let t_9e478 = t_85bd6 * (t_e4da5 + t_880f6);
-    let t_93abb = c5 * t_13272;
-    let t_5668a = s5 * t_4f753;
-    let t_1b2b4 = -k0_009000000000000001 * t_5ea70;
-    let t_e31e0 = k0_003 * t_9e50c;
-    let t_ed4ee = k0_035 * t_b7572;
-    let t_59857 = k0_75 * t_44667;
-    let t_6537a = T::fma(k25, t_44667, t_3d08f + t_2dea9);
-    let t_252e9 = T::fma(
-        -c2,
-        T::fma(
-            t_e003f,
-            t_405f6,
-            t_2aa3b
-                * T::fma(
-                    -k2,
-                    t_93121,
-                    t_a1a54 + t_00592 - t_8b5e1 - t_62889 - t_68456 - t_8bb5e - t_02a6b
-                        - t_5fb73 + t_9e478 + t_93abb + t_5668a + t_ed4ee + t_59857
-                        - t_e31e0 - t_1b2b4 - t_46d82 - t_77f2b - t_5a0e1,
-                ),
-        ),
-        T::fma(
-            -k0_26,
-            t_6537a,
-            s2
-                * T::fma(
-                    -k0_68,
-                    t_6537a,
-                    T::fma(
-                        t_e003f,
-                        T::fma(
-                            k2,
-                            t_93121,
-                            t_5fb73 - t_a1a54 + t_02a6b - t_00592 + t_8bb5e + t_68456
-                                + t_62889 + t_8b5e1 + t_5a0e1 + t_77f2b + t_46d82 - t_9e478
-                                - t_93abb - t_5668a + t_1b2b4 + t_e31e0 - t_ed4ee - t_59857,
-                        ),
-                        t_2aa3b * t_405f6,
-                    ),
-                ),
-        ),
-    );
-    let t_533b2 = c4 * t_fe65a;
-    let t_45d1d = -s4 * t_b968d;
-    let t_02870 = T::fma(k2, t_2f5bc, -t_2cfdc);
-    let t_0bb87 = T::fma(
-        t_02870,
-        t_85bd6,
-        T::fma(-k0_12 * t_b7ded, t_0128c * t_0128c, t_84af8 + t_4d737),
-    );
-    let t_ba884 = -c5 * t_aa2d9;
-    let t_d16af = -s5 * t_04f6d;
-    let t_da4f5 = -k0_25 * T::fma(k2 * s4, t_a078e, (-k2 * c4) * t_25616);
-    let t_eeaea = k12 * T::fma(t_6765f, t_da4f5, -t_1f367 - t_34558 + t_715a9 - t_46c37);
-    let t_82fc4 = T::fma(k2, t_2cfdc, -t_2f5bc);
-    let t_c2234 = T::fma(
-        -k0_03 * t_b7ded,
-        t_5c386 * t_5c386,
-        T::fma(-t_82fc4, t_6765f, -t_1f367 - t_46c37),
-    );
-    let t_e7a47 = T::fma(
-        -t_252e9,
-        t_74da0,
-        (-k0_68)
-            * T::fma(
-                t_e003f,
-                T::fma(
-                    k25,
-                    t_c2234,
-                    t_fa7a3 - t_69da9 + t_4b3ce + t_ba884 + t_d16af + t_eeaea,
-                ),
-                t_2aa3b
-                    * T::fma(
-                        k25,
-                        t_0bb87,
-                        t_62105 + t_09b1b + t_533b2 + t_45d1d - t_27c7c - t_86611,
-                    ),
-            ),
-    );
-    let t_e9f26 = T::fma(-k2, t_e8554, T::fma(-k0_19999999999999996, t_85bd6, -t_8cd00));
-    let t_739cd = T::fma(k2, t_14fb0, T::fma(-k0_19999999999999996, t_6765f, t_c87e5));
-    let t_1dd56 = T::fma(
-        -k0_035,
-        t_ba884 + t_d16af + t_eeaea,
-        T::fma(
-            k0_02,
-            t_ec24e,
-            T::fma(
-                -k0_0225,
-                t_e2552,
-                T::fma(
-                    -t_e7a47,
-                    t_229a0,
-                    T::fma(
-                        -t_252e9,
-                        t_1bb44,
-                        T::fma(
-                            k0_67,
-                            t_533b2 + t_45d1d,
-                            T::fma(
-                                c4,
-                                t_8f2ce,
-                                T::fma(
-                                    s4,
-                                    t_a8fa8,
-                                    T::fma(
-                                        -t_739cd,
-                                        t_6765f,
-                                        T::fma(
-                                            t_e9f26,
-                                            t_85bd6,
-                                            k25 * T::fma(-k0_03, t_c2234, (-k0_12) * t_0bb87),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_9c478 = t_40008 - t_adce1;
-    let t_549d0 = T::fma(
-        -k0_2,
-        t_e2552,
-        T::fma(
-            -t_1dd56,
-            t_edda4,
-            T::fma(
-                -t_e7a47,
-                t_8e10d,
-                T::fma(
-                    -t_252e9,
-                    t_bdeee,
-                    T::fma(
-                        t_9c478,
-                        t_6765f,
-                        t_93abb + t_5668a - t_e31e0 - t_1b2b4 - t_46d82,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_fa85b = t_722f6 - t_95323;
-    let t_f0d43 = T::fma(
-        -t_549d0,
-        t_f75a8,
-        T::fma(
-            -t_1dd56,
-            t_bbeb2,
-            T::fma(
-                -t_e7a47,
-                t_9122d,
-                T::fma(
-                    -t_252e9,
-                    t_65fc8,
-                    T::fma(
-                        -t_fa85b,
-                        t_f1260,
-                        t_e5678 + t_78431 + t_bdb7e + t_73be9 + t_9da4b + t_2c0be
-                            + t_b31e9,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_46af5 = T::fma(
-        -t_f0d43,
-        t_5eb4d,
-        T::fma(
-            -t_549d0,
-            t_3a30b,
-            T::fma(
-                -t_1dd56,
-                t_fe69d,
-                T::fma(
-                    -t_e7a47,
-                    t_94e9c,
-                    T::fma(
-                        -t_252e9,
-                        t_d00c2,
-                        t_c9fa9 + t_875fa + t_6180f + t_5d1f6 + t_1d3b4 + t_4db15
-                            + t_1feb7,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_13a9a = T::fma(-t_46af5, t_7e9eb, t_616d8 * t_f0d43);
-    let t_13fbe = T::fma(
-        -t_46af5,
-        t_57b9f,
-        T::fma(-t_13a9a, t_f75a8, t_6a021 * t_549d0),
-    );
-    let t_3a965 = T::fma(
-        -t_46af5,
-        t_a418c,
-        T::fma(-t_13a9a, t_bbeb2, T::fma(-t_13fbe, t_edda4, t_23f9d * t_1dd56)),
-    );
-    let t_b8172 = T::fma(
-        -t_46af5,
-        t_16e4d,
-        T::fma(
-            -t_13a9a,
-            t_9122d,
-            T::fma(-t_13fbe, t_8e10d, T::fma(-t_3a965, t_229a0, t_2e1cd * t_e7a47)),
-        ),
-    );
-    // ∂q̈1/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #73c6904d
-    let dqdd_dq_3 = T::fma(
-        -t_46af5,
-        t_189bd,
-        T::fma(
-            -t_13a9a,
-            t_65fc8,
-            T::fma(
-                -t_13fbe,
-                t_bdeee,
-                T::fma(-t_3a965, t_1bb44, T::fma(-t_b8172, t_74da0, t_9e25f * t_252e9)),
-            ),
-        ),
-    );
-    let t_7944e = t_a078e * t_5c7c0;
-    let t_3d09c = t_25616 * t_43ec6;
-    let t_a021c = c5 * t_a078e;
-    let t_9120d = T::fma(s6, t_25616, (-c6) * t_a021c);
-    let t_9a969 = -qd6 * t_9120d;
-    let t_f2d6e = c6 * t_d0768;
-    let t_86aea = s5 * t_a078e;
-    let t_a8781 = T::fma(-c5, t_f9aaf, qd5 * t_86aea);
-    let t_7e986 = -s6 * t_a8781;
-    let t_cc11d = T::fma(
-        t_c8649,
-        t_9120d,
-        T::fma(-t_0bf09, t_86aea, t_9a969 + t_f2d6e + t_7e986),
-    );
-    let t_192e5 = T::fma(s6, t_a021c, c6 * t_25616);
-    let t_23676 = t_3ebdc - t_85b08;
-    let t_0503e = c5 * t_23676;
-    let t_407c8 = -c6 * t_0503e;
-    let t_614b2 = s6 * t_110c9;
-    let t_25410 = t_9a969 + t_f2d6e + t_7e986;
-    let t_9dc1e = qd5 * t_a021c;
-    let t_01ed5 = s5 * t_f9aaf;
-    let t_fd43a = -t_9dc1e - t_01ed5;
-    let t_80831 = T::fma(
-        k0_02,
-        t_fd43a,
-        T::fma(
-            k0_08,
-            t_25410,
-            T::fma(
-                t_76635,
-                t_86aea,
-                T::fma(
-                    -t_b5631,
-                    t_192e5,
-                    T::fma(-t_1c052, t_9120d, T::fma(k0_158, t_cc11d, t_407c8 + t_614b2)),
-                ),
-            ),
-        ),
-    );
-    let t_32a69 = s6 * t_d0768;
-    let t_a5899 = c6 * t_a8781;
-    let t_5e144 = qd6 * t_192e5;
-    let t_a84e0 = T::fma(
-        t_c8649,
-        t_192e5,
-        T::fma(-t_bbe9a, t_86aea, -t_32a69 - t_a5899 - t_5e144),
-    );
-    let t_92747 = c6 * t_110c9;
-    let t_f1832 = s6 * t_0503e;
-    let t_92599 = t_5e144 + t_a5899 + t_32a69;
-    let t_14423 = T::fma(
-        -k0_08,
-        t_92599,
-        T::fma(
-            k0_01,
-            t_fd43a,
-            T::fma(
-                t_375eb,
-                t_86aea,
-                T::fma(
-                    -t_f646d,
-                    t_192e5,
-                    T::fma(-t_5e23b, t_9120d, T::fma(k0_158, t_a84e0, t_92747 + t_f1832)),
-                ),
-            ),
-        ),
-    );
-    let t_8e819 = k5 * T::fma(-k0_01, t_14423, (-k0_02) * t_80831);
-    let t_5d247 = c5 * t_1e82d;
-    let t_fc87b = t_a706f * t_192e5;
-    let t_a43a0 = t_8900e * t_9120d;
-    let t_7589f = -k0_000495 * t_25410;
-    let t_5ed63 = -k0_033 * t_fd43a;
-    let t_0b8e0 = k0_0010400000000000001 * t_92599;
-    let t_17c41 = t_9dc1e + t_01ed5;
-    let t_37c6f = T::fma(
-        k0_0003,
-        t_d0768,
-        T::fma(
-            k0_03,
-            t_17c41,
-            T::fma(
-                k0_0003,
-                t_a8781,
-                T::fma(
-                    t_25616,
-                    t_34d90,
-                    T::fma(
-                        t_a078e,
-                        T::fma(
-                            s5,
-                            t_294b5 - t_4b2a8 + t_a9c66 - t_a5449 + t_37f3a - t_722f6,
-                            -t_5d247,
-                        ),
-                        t_8e819 + t_fc87b + t_a43a0 + t_7589f + t_5ed63 + t_0b8e0,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_3207d = c5 * t_37c6f;
-    let t_eb010 = c5 * t_37af5;
-    let t_1ae81 = s5 * t_22c60;
-    let t_c7839 = T::fma(-k2 * t_0bf09, t_9120d, (-k2 * t_bbe9a) * t_192e5);
-    let t_fedf6 = T::fma(
-        -k0_01,
-        t_25410,
-        T::fma(
-            -k0_02,
-            t_92599,
-            T::fma(
-                -t_b8924,
-                t_192e5,
-                T::fma(
-                    -t_f3084,
-                    t_9120d,
-                    T::fma(
-                        s5,
-                        T::fma(t_a078e, t_4be6c, t_85b08 - t_3ebdc),
-                        k0_158 * t_c7839,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_ecebd = T::fma(k0_02, t_a84e0, t_92747 + t_f1832);
-    let t_a8f49 = T::fma(
-        -k0_02,
-        t_ecebd,
-        T::fma(
-            k0_042,
-            t_92599,
-            T::fma(
-                -k0_0010400000000000001,
-                t_fd43a,
-                T::fma(
-                    k0_00042,
-                    t_25410,
-                    T::fma(
-                        t_4cbad,
-                        t_9120d,
-                        T::fma(
-                            t_44595,
-                            t_192e5,
-                            T::fma(
-                                T::fma(
-                                    k2,
-                                    t_b67c2,
-                                    T::fma(k2, t_f8a18, t_10729 + t_02999 - t_82fac - t_8e559),
-                                ),
-                                t_86aea,
-                                k5 * T::fma(-k0_02, t_fedf6, (-k0_238) * t_14423),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_2d16b = T::fma(k0_02, t_cc11d, t_407c8 + t_614b2);
-    let t_c03a3 = T::fma(
-        k0_02,
-        t_2d16b,
-        T::fma(
-            k0_00042,
-            t_92599,
-            T::fma(
-                k0_000495,
-                t_fd43a,
-                T::fma(
-                    k0_052000000000000005,
-                    t_25410,
-                    T::fma(
-                        t_527a3,
-                        t_9120d,
-                        T::fma(
-                            t_fd32e,
-                            t_192e5,
-                            T::fma(
-                                T::fma(
+                            s2,
+                            t_89026,
+                            c2
+                                * T::fma(
                                     -k2,
-                                    t_4d176,
-                                    T::fma(-k2, t_bed27, -t_e8c27 - t_7a2c9 - t_2db19 - t_aa2fc),
+                                    t_065ec,
+                                    t_6682a - t_8a794 - t_fd4da + t_1b241 + t_9f005,
                                 ),
-                                t_86aea,
-                                k5 * T::fma(-k0_01, t_fedf6, k0_238 * t_80831),
-                            ),
                         ),
+                        t_1fc50 - t_3e85e,
                     ),
                 ),
             ),
         ),
     );
-    let t_630ad = k0_0003 * t_17c41;
-    let t_e4900 = T::fma(
-        -k0_0006,
-        t_d0768,
+    let t_27194 = t_6765f * t_a2e82;
+    let t_edcb5 = t_85bd6 * t_291f7;
+    let t_29ced = T::fma(
+        k2 * t_63154,
+        t_129a8,
         T::fma(
-            k0_03,
-            t_a8781,
+            -t_96cb0,
+            t_19482,
             T::fma(
-                -s6,
-                t_c03a3,
+                qd1,
+                T::fma(s2, t_3dc37, c2 * T::fma(-k2, t_2145d, t_17a87 + t_f679b)),
+                t_27194 - t_edcb5,
+            ),
+        ),
+    );
+    let t_b372e = T::fma(
+        k2 * t_3f74e,
+        t_129a8,
+        T::fma(
+            -t_29ced,
+            t_f8ee9,
+            T::fma(
+                -t_96cb0,
+                t_8442e,
                 T::fma(
-                    c6,
-                    t_a8f49,
+                    -t_eb9cf,
+                    t_85bd6,
                     T::fma(
-                        t_25616,
-                        t_492af,
-                        T::fma(t_a078e, -t_eb010 + t_1ae81, t_630ad),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_f3058 = s5 * t_e4900;
-    let t_66f63 = -k0_009000000000000001 * t_f9aaf;
-    let t_e8de2 = -t_55942 + t_e6e55 - t_8513d;
-    let t_8fc43 = k0_003 * t_e8de2;
-    let t_2f68f = T::fma(k5, t_80831, t_2d16b);
-    let t_9404b = T::fma(k5, t_14423, t_ecebd);
-    let t_429f2 = T::fma(-k4, t_0503e, T::fma(-s6, t_9404b, c6 * t_2f68f));
-    let t_8d2b5 = c5 * t_429f2;
-    let t_4bf95 = s5 * t_23676;
-    let t_20aad = T::fma(
-        k4,
-        t_4bf95,
-        T::fma(-k5, t_fedf6, -T::fma(k0_02, t_c7839, -t_4bf95)),
-    );
-    let t_3dd26 = s5 * t_20aad;
-    let t_fcdd1 = T::fma(
-        -k0_25,
-        t_f66c4 + t_c2095 + t_7faa7 - t_3e51c,
-        -t_9632e - t_93955,
-    );
-    let t_e3830 = T::fma(
-        -k12,
-        t_fcdd1,
-        T::fma(
-            c6,
-            t_9404b,
-            T::fma(k4, t_110c9, T::fma(s6, t_2f68f, t_005ea - t_a9e42 - t_3bc02)),
-        ),
-    );
-    let t_89c20 = T::fma(
-        c4,
-        t_e3830,
-        s4 * (-t_0d2e0 - t_5f05c - t_b2466 + t_8d2b5 - t_3dd26),
-    );
-    let t_98ae1 = T::fma(
-        -k0_035,
-        t_89c20,
-        t_7944e - t_3d09c - t_3207d - t_f3058 + t_66f63 + t_8fc43,
-    );
-    let t_e819d = s6 * t_a8f49;
-    let t_163ad = k0_02 * t_d0768;
-    let t_00355 = -k0_0006 * t_a8781;
-    let t_f794e = c6 * t_c03a3;
-    let t_eccbb = k0_45 * t_e8de2;
-    let t_d5a39 = t_25616 * t_ee1df;
-    let t_abc05 = c5 * t_347e0;
-    let t_fa83b = s5 * t_95744;
-    let t_8f43b = t_a078e * (t_c6f81 - t_32eae + t_7ef6a + t_abc05 - t_fa83b);
-    let t_5cf9c = T::fma(
-        k3,
-        t_fcdd1,
-        T::fma(
-            k0_005,
-            t_e8de2,
-            T::fma(
-                k0_5,
-                t_f9aaf,
-                T::fma(
-                    s5,
-                    t_37c6f,
-                    T::fma(
-                        -c5,
-                        t_e4900,
-                        T::fma(
-                            -t_25616,
-                            t_80f86,
-                            T::fma(
-                                t_a078e,
-                                t_38b91,
-                                t_2288c + t_4e28d + t_9b0a5 + t_ba657 + t_d5120 + t_6cf41
-                                    + t_6a6f3 - t_11e43 - t_5db5b - t_2e062 - t_1ac7f - t_0738b
-                                    - t_9b4fd,
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_109bd = T::fma(
-        k0_67,
-        t_89c20,
-        T::fma(
-            c4,
-            t_5cf9c,
-            s4
-                * T::fma(
-                    -k2,
-                    t_f6e5e,
-                    t_04f8a + t_6383c + t_e819d + t_163ad + t_630ad + t_00355 + t_f794e
-                        - t_a9886 - t_cd0ef - t_4cc74 - t_cdb3d - t_eccbb - t_d5a39
-                        - t_8f43b,
-                ),
-        ),
-    );
-    let t_32b50 = T::fma(
-        -c2,
-        T::fma(-t_2aa3b, t_98ae1, t_e003f * t_109bd),
-        T::fma(
-            -k0_26,
-            t_89c20,
-            s2 * T::fma(-k0_68, t_89c20, T::fma(t_2aa3b, t_109bd, t_e003f * t_98ae1)),
-        ),
-    );
-    let t_e6728 = T::fma(-s5, t_429f2, (-c5) * t_20aad);
-    let t_67666 = T::fma(
-        c4,
-        t_0d2e0 + t_5f05c + t_b2466 - t_8d2b5 + t_3dd26,
-        s4 * t_e3830,
-    );
-    let t_95476 = T::fma(
-        -t_32b50,
-        t_74da0,
-        (-k0_68) * T::fma(t_2aa3b, t_67666, t_e003f * t_e6728),
-    );
-    let t_f4bda = T::fma(
-        -k0_035,
-        t_e6728,
-        T::fma(
-            -t_95476,
-            t_229a0,
-            T::fma(
-                -t_32b50,
-                t_1bb44,
-                T::fma(
-                    k0_67,
-                    t_67666,
-                    T::fma(
-                        c4,
-                        T::fma(
-                            k2,
-                            t_f6e5e,
-                            t_cdb3d - t_04f8a - t_6383c + t_4cc74 + t_cd0ef + t_a9886
-                                + t_8f43b + t_d5a39 - t_e819d - t_163ad - t_630ad - t_00355
-                                - t_f794e + t_eccbb,
-                        ),
-                        s4 * t_5cf9c,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_852bc = T::fma(
-        -t_f4bda,
-        t_edda4,
-        T::fma(
-            -t_95476,
-            t_8e10d,
-            T::fma(
-                -t_32b50,
-                t_bdeee,
-                t_3d09c + t_3207d + t_f3058 - t_8fc43 - t_66f63 - t_7944e,
-            ),
-        ),
-    );
-    let t_66996 = T::fma(
-        -t_852bc,
-        t_f75a8,
-        T::fma(
-            -t_f4bda,
-            t_bbeb2,
-            T::fma(
-                -t_95476,
-                t_9122d,
-                T::fma(
-                    -t_32b50,
-                    t_65fc8,
-                    T::fma(
-                        -t_25616,
-                        t_fa85b,
-                        T::fma(
-                            t_a078e,
-                            t_abc05 - t_fa83b,
-                            -t_e819d - t_163ad - t_630ad - t_00355 - t_f794e,
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_f7b88 = T::fma(
-        -t_66996,
-        t_5eb4d,
-        T::fma(
-            -t_852bc,
-            t_3a30b,
-            T::fma(
-                -t_f4bda,
-                t_fe69d,
-                T::fma(
-                    -t_95476,
-                    t_94e9c,
-                    T::fma(
-                        -t_32b50,
-                        t_d00c2,
-                        T::fma(
-                            t_294b5 - t_4b2a8 + t_a9c66 - t_a5449,
-                            t_86aea,
-                            t_8e819 + t_fc87b + t_a43a0 + t_7589f + t_5ed63 + t_0b8e0,
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_cb9af = T::fma(-t_f7b88, t_7e9eb, t_616d8 * t_66996);
-    let t_307f0 = T::fma(
-        -t_f7b88,
-        t_57b9f,
-        T::fma(-t_cb9af, t_f75a8, t_6a021 * t_852bc),
-    );
-    let t_928fc = T::fma(
-        -t_f7b88,
-        t_a418c,
-        T::fma(-t_cb9af, t_bbeb2, T::fma(-t_307f0, t_edda4, t_23f9d * t_f4bda)),
-    );
-    let t_5a5db = T::fma(
-        -t_f7b88,
-        t_16e4d,
-        T::fma(
-            -t_cb9af,
-            t_9122d,
-            T::fma(-t_307f0, t_8e10d, T::fma(-t_928fc, t_229a0, t_2e1cd * t_95476)),
-        ),
-    );
-    // ∂q̈1/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #f3158755
-    let dqdd_dq_4 = T::fma(
-        -t_f7b88,
-        t_189bd,
-        T::fma(
-            -t_cb9af,
-            t_65fc8,
-            T::fma(
-                -t_307f0,
-                t_bdeee,
-                T::fma(-t_928fc, t_1bb44, T::fma(-t_5a5db, t_74da0, t_9e25f * t_32b50)),
-            ),
-        ),
-    );
-    let t_83578 = t_3def5 * t_22c60;
-    let t_fd336 = qd6 * t_20fb2;
-    let t_15167 = -c6 * t_fd336;
-    let t_9777b = -s6 * t_b4f97;
-    let t_1d1f1 = c6 * t_c8649;
-    let t_8371c = T::fma(t_20fb2, t_1d1f1, T::fma(t_3def5, t_0bf09, t_15167 + t_9777b));
-    let t_57ef5 = s6 * t_b5631;
-    let t_b7349 = t_15167 + t_9777b;
-    let t_676b3 = T::fma(
-        k0_02,
-        t_ef0e5,
-        T::fma(
-            k0_08,
-            t_b7349,
-            T::fma(
-                -t_3def5,
-                t_76635,
-                T::fma(
-                    t_20fb2,
-                    t_57ef5,
-                    T::fma(
-                        c6,
-                        T::fma(-t_20fb2, t_1c052, t_8a57b - t_9abfe),
-                        k0_158 * t_8371c,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_b1006 = s6 * t_bbe9a;
-    let t_bd16e = c6 * t_0bf09;
-    let t_437e5 = t_20fb2 * T::fma(-k2, t_bd16e, k2 * t_b1006);
-    let t_ed5d0 = c6 * t_f3084;
-    let t_75771 = s6 * t_b8924;
-    let t_c7bcf = s6 * t_fd336;
-    let t_e95da = c6 * t_b4f97;
-    let t_1ace6 = -t_c7bcf + t_e95da;
-    let t_1c458 = T::fma(
-        -k0_01,
-        t_b7349,
-        T::fma(
-            -k0_02,
-            t_1ace6,
-            T::fma(
-                -t_3def5,
-                t_4be6c,
-                T::fma(
-                    t_20fb2,
-                    -t_ed5d0 + t_75771,
-                    T::fma(k0_158, t_437e5, -t_520db - t_6d6b5),
-                ),
-            ),
-        ),
-    );
-    let t_bbfd6 = T::fma(c6, t_647b0, k0_02 * t_8371c);
-    let t_ac3aa = T::fma(
-        k0_02,
-        t_bbfd6,
-        T::fma(
-            k0_00042,
-            t_1ace6,
-            T::fma(
-                k0_052000000000000005,
-                t_b7349,
-                T::fma(
-                    k0_000495,
-                    t_ef0e5,
-                    T::fma(
-                        t_3def5,
-                        t_4b357,
-                        T::fma(
-                            t_20fb2,
-                            T::fma(
-                                c6,
-                                t_527a3,
-                                s6 * (t_294b5 + t_a9c66 - t_93ba7 - t_ac68a),
-                            ),
-                            k5 * T::fma(-k0_01, t_1c458, k0_238 * t_676b3),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_ab3c1 = s6 * t_ac3aa;
-    let t_16f9c = t_9b308 + t_83fae - t_8da62;
-    let t_a64e3 = k0_0003 * t_16f9c;
-    let t_b69f4 = s6 * t_c8649;
-    let t_12502 = T::fma(-t_20fb2, t_b69f4, T::fma(t_3def5, t_bbe9a, t_c7bcf - t_e95da));
-    let t_35f44 = c6 * t_5e23b;
-    let t_4bc42 = T::fma(
-        -k0_08,
-        t_1ace6,
-        T::fma(
-            k0_01,
-            t_ef0e5,
-            T::fma(
-                -t_3def5,
-                t_375eb,
-                T::fma(
-                    -t_20fb2,
-                    t_35f44,
-                    T::fma(
-                        s6,
-                        T::fma(t_20fb2, t_f646d, -t_8a57b + t_9abfe),
-                        k0_158 * t_12502,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_8246c = T::fma(-s6, t_647b0, k0_02 * t_12502);
-    let t_f33df = T::fma(
-        -k0_02,
-        t_8246c,
-        T::fma(
-            k0_042,
-            t_1ace6,
-            T::fma(
-                k0_00042,
-                t_b7349,
-                T::fma(
-                    -k0_0010400000000000001,
-                    t_ef0e5,
-                    T::fma(
-                        t_3def5,
-                        t_734df,
-                        T::fma(
-                            t_20fb2,
-                            T::fma(
-                                c6,
-                                t_4cbad,
-                                s6
-                                    * T::fma(
-                                        -k2,
-                                        t_b5231,
-                                        T::fma(-k2, t_71203, -t_2db19 - t_9d5db - t_2851d - t_f7738),
-                                    ),
-                            ),
-                            k5 * T::fma(-k0_02, t_1c458, (-k0_238) * t_4bc42),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_7ce79 = c6 * t_f33df;
-    let t_d1785 = t_20fb2 * t_37af5;
-    let t_2ffe4 = t_f5f81 + t_6136a + t_65e5c - t_7cb96 + t_88f1e + t_83aed + t_45aeb
-        + t_9af12 + t_1d521 + t_2dbf6 + t_39305 + t_83578 + t_ab3c1 - t_a64e3 - t_2dbf6
-        - t_7ce79 - t_d1785;
-    let t_63139 = k0_03 * t_16f9c;
-    let t_a72db = k0_0010400000000000001 * t_1ace6;
-    let t_c66f9 = -k0_000495 * t_b7349;
-    let t_8be7e = -k0_033 * t_ef0e5;
-    let t_e0593 = t_4b2a8 + t_a5449 + t_722f6 - t_294b5 - t_a9c66 - t_37f3a;
-    let t_d96d6 = t_3def5 * t_e0593;
-    let t_ceeef = -k2 * t_aa2fc;
-    let t_39843 = -k2 * t_7a2c9;
-    let t_4f6c6 = s6 * (-t_4d176 + t_ceeef + t_e8c27 - t_bed27 + t_39843);
-    let t_fd713 = c6 * t_8900e;
-    let t_2ad60 = t_20fb2 * (t_55e2a - t_5fe64 + t_e2e65 + t_4f6c6 + t_fd713);
-    let t_b2961 = k5 * T::fma(-k0_01, t_4bc42, (-k0_02) * t_676b3);
-    let t_8a7d7 = T::fma(k0_02, t_437e5, -t_520db - t_6d6b5);
-    let t_2b2be = k5 * t_1c458;
-    let t_6e8f3 = k4 * (t_520db + t_6d6b5);
-    let t_5facb = T::fma(k5, t_4bc42, t_8246c);
-    let t_82ca8 = T::fma(k5, t_676b3, t_bbfd6);
-    let t_0fdef = T::fma(
-        -c6,
-        t_82ca8,
-        T::fma(s6, t_5facb, -(t_1c617 - t_8a57b + t_9abfe) + t_b87ae),
-    );
-    let t_7cee2 = T::fma(
-        c5,
-        t_0fdef,
-        s5 * (t_aff00 - t_5026a + t_66e7a - t_8a7d7 - t_2b2be + t_6e8f3),
-    );
-    let t_84e3d = T::fma(-c6, t_5facb, (-s6) * t_82ca8);
-    let t_27ba1 = T::fma(-c4, t_84e3d, (-s4) * t_7cee2);
-    let t_4f576 = T::fma(
-        -k0_035,
-        t_27ba1,
-        T::fma(
-            c5,
-            T::fma(
-                -k2,
-                t_d5120,
-                t_b5833 + t_310b5 - t_2c17f - t_3e8aa - t_263a4 - t_d7d84 - t_63139
-                    - t_a72db - t_c66f9 - t_8be7e - t_d96d6 - t_2ad60 - t_b2961,
-            ),
-            s5 * t_2ffe4,
-        ),
-    );
-    let t_a404d = T::fma(
-        k2,
-        t_d5120,
-        t_d7d84 - t_b5833 + t_263a4 - t_310b5 + t_3e8aa + t_2c17f + t_b2961 + t_2ad60
-            + t_d96d6 + t_8be7e + t_c66f9 + t_a72db + t_63139,
-    );
-    let t_854f2 = T::fma(c5, t_2ffe4, s5 * t_a404d);
-    let t_30637 = t_3def5 * t_95744;
-    let t_d1b10 = -t_20fb2 * t_347e0;
-    let t_255e2 = -s6 * t_f33df;
-    let t_5bb5f = -k0_0003 * t_16f9c;
-    let t_be6f2 = k0_0006 * t_b4f97;
-    let t_c135d = -c6 * t_ac3aa;
-    let t_7975c = t_30637 + t_d1b10 + t_255e2 + t_5bb5f + t_be6f2 + t_c135d;
-    let t_2d9c5 = T::fma(k0_67, t_27ba1, T::fma(-s4, t_7975c, c4 * t_854f2));
-    let t_93113 = T::fma(
-        -c2,
-        T::fma(-t_2aa3b, t_4f576, t_e003f * t_2d9c5),
-        T::fma(
-            -k0_26,
-            t_27ba1,
-            s2 * T::fma(-k0_68, t_27ba1, T::fma(t_2aa3b, t_2d9c5, t_e003f * t_4f576)),
-        ),
-    );
-    let t_2fd12 = T::fma(
-        c5,
-        t_5026a + t_8a7d7 + t_2b2be - t_66e7a - t_aff00 - t_6e8f3,
-        s5 * t_0fdef,
-    );
-    let t_74f39 = T::fma(-s4, t_84e3d, c4 * t_7cee2);
-    let t_2e69b = T::fma(
-        -t_93113,
-        t_74da0,
-        (-k0_68) * T::fma(t_2aa3b, t_74f39, t_e003f * t_2fd12),
-    );
-    let t_fcae8 = T::fma(
-        -k0_035,
-        t_2fd12,
-        T::fma(
-            -t_2e69b,
-            t_229a0,
-            T::fma(
-                -t_93113,
-                t_1bb44,
-                T::fma(k0_67, t_74f39, T::fma(c4, t_7975c, s4 * t_854f2)),
-            ),
-        ),
-    );
-    let t_7240b = T::fma(
-        -t_fcae8,
-        t_edda4,
-        T::fma(
-            -t_2e69b,
-            t_8e10d,
-            T::fma(
-                -t_93113,
-                t_bdeee,
-                T::fma(
-                    c5,
-                    t_a404d,
-                    s5
-                        * (t_7cb96 + t_d1785 - t_83578 + t_7ce79 - t_ab3c1 + t_2dbf6
-                            + t_a64e3 - t_39305 - t_2dbf6 - t_1d521 - t_9af12 - t_45aeb
-                            - t_83aed - t_88f1e - t_65e5c - t_6136a - t_f5f81),
-                ),
-            ),
-        ),
-    );
-    let t_42c53 = T::fma(
-        -t_7240b,
-        t_f75a8,
-        T::fma(
-            -t_fcae8,
-            t_bbeb2,
-            T::fma(
-                -t_2e69b,
-                t_9122d,
-                T::fma(
-                    -t_93113,
-                    t_65fc8,
-                    t_30637 + t_d1b10 + t_255e2 + t_5bb5f + t_be6f2 + t_c135d,
-                ),
-            ),
-        ),
-    );
-    let t_5e69a = T::fma(
-        -t_42c53,
-        t_5eb4d,
-        T::fma(
-            -t_7240b,
-            t_3a30b,
-            T::fma(
-                -t_fcae8,
-                t_fe69d,
-                T::fma(
-                    -t_2e69b,
-                    t_94e9c,
-                    T::fma(
-                        -t_93113,
-                        t_d00c2,
-                        T::fma(
-                            t_3def5,
-                            t_4b0d5,
-                            T::fma(
-                                t_20fb2,
-                                t_4f6c6 + t_fd713,
-                                t_b2961 + t_8be7e + t_c66f9 + t_a72db,
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_d824f = T::fma(-t_5e69a, t_7e9eb, t_616d8 * t_42c53);
-    let t_82841 = T::fma(
-        -t_5e69a,
-        t_57b9f,
-        T::fma(-t_d824f, t_f75a8, t_6a021 * t_7240b),
-    );
-    let t_3c0da = T::fma(
-        -t_5e69a,
-        t_a418c,
-        T::fma(-t_d824f, t_bbeb2, T::fma(-t_82841, t_edda4, t_23f9d * t_fcae8)),
-    );
-    let t_01eb1 = T::fma(
-        -t_5e69a,
-        t_16e4d,
-        T::fma(
-            -t_d824f,
-            t_9122d,
-            T::fma(-t_82841, t_8e10d, T::fma(-t_3c0da, t_229a0, t_2e1cd * t_2e69b)),
-        ),
-    );
-    // ∂q̈1/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #36f86109
-    let dqdd_dq_5 = T::fma(
-        -t_5e69a,
-        t_189bd,
-        T::fma(
-            -t_d824f,
-            t_65fc8,
-            T::fma(
-                -t_82841,
-                t_bdeee,
-                T::fma(-t_3c0da, t_1bb44, T::fma(-t_01eb1, t_74da0, t_9e25f * t_93113)),
-            ),
-        ),
-    );
-    let t_c8a3c = -t_1c6c1 - t_d6fe1;
-    let t_7bab3 = -t_8ec2a - t_f02a2 - t_fa447;
-    let t_09677 = T::fma(
-        k0_08,
-        t_7bab3,
-        T::fma(-t_b5631, t_c8a3c, T::fma(-t_bbe9a, t_1c052, t_f0d1e + t_17eea + t_c8dd5)),
-    );
-    let t_28084 = t_26b8e + t_e1461 - t_098bc - t_ee6e6;
-    let t_88b82 = T::fma(
-        -t_f646d,
-        t_c8a3c,
-        T::fma(-t_bbe9a, t_5e23b, T::fma(k0_158, t_28084, -t_ea688 - t_a7a50 - t_77da9)),
-    );
-    let t_3a650 = k5 * T::fma(-k0_01, t_88b82, (-k0_02) * t_09677);
-    let t_4c085 = t_bbe9a * t_8900e;
-    let t_13251 = k0_0010400000000000001 * t_0ff8e;
-    let t_e15d0 = -k0_000495 * t_7bab3;
-    let t_5be27 = t_0bf09 * (-t_4d176 + t_ceeef);
-    let t_dd103 = -(t_e8c27 - t_bed27 + t_39843) * t_c8a3c;
-    let t_661bf = t_3a650 + t_4c085 + t_13251 + t_e15d0 + t_5be27 + t_dd103;
-    let t_5921d = c5 * t_661bf;
-    let t_c98b2 = T::fma(
-        -k0_01,
-        t_7bab3,
-        T::fma(-k0_02, t_0ff8e, T::fma(-t_b8924, t_c8a3c, (-t_bbe9a) * t_f3084)),
-    );
-    let t_9256f = T::fma(
-        -k2,
-        t_14573,
-        T::fma(
-            -k5,
-            T::fma(-k0_01, t_c98b2, k0_238 * t_09677),
-            T::fma(
-                -t_bbe9a,
-                t_527a3,
-                T::fma(
-                    -k0_052000000000000005,
-                    t_7bab3,
-                    T::fma(
-                        -(-t_a9c66 + t_93ba7),
-                        t_c8a3c,
-                        T::fma(
-                            t_0bf09,
-                            -t_294b5 + t_ac68a,
-                            -t_12d29 - t_60cbe - t_3380b - t_e2a64 - t_b12ec,
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_72b22 = k5 * T::fma(-k0_02, t_c98b2, (-k0_238) * t_88b82);
-    let t_58b1b = t_bbe9a * t_4cbad;
-    let t_a1f26 = k0_042 * t_0ff8e;
-    let t_f1033 = k0_00042 * t_7bab3;
-    let t_7d20c = (t_2db19 + t_2851d + t_cf9f3) * t_c8a3c;
-    let t_5dfc9 = t_0bf09 * (t_9d5db + t_f7738 + t_84e9c);
-    let t_31b2a = T::fma(k0_02, t_28084, -t_ea688 - t_a7a50);
-    let t_5c2f0 = k0_02 * t_31b2a;
-    let t_98588 = T::fma(
-        c6,
-        t_72b22 + t_58b1b + t_a1f26 + t_f1033 + t_7d20c - t_5dfc9 - t_5c2f0 - t_7aad8
-            - t_d3512 - t_4e612 - t_e17fd - t_7b280 - t_a34c0 - t_f75cc,
-        s6 * t_9256f,
-    );
-    let t_54155 = s5 * t_98588;
-    let t_7ba13 = T::fma(-k5, t_88b82, -t_f72d3 - t_5b26e - t_31b2a);
-    let t_3427b = k5 * t_09677;
-    let t_94e8c = T::fma(c6, t_3427b - t_169f3, s6 * t_7ba13);
-    let t_f00a8 = T::fma(-t_c98b2, t_79ed3f, (-c5) * t_94e8c);
-    let t_9ebee = T::fma(c6, t_7ba13, s6 * (t_169f3 - t_3427b));
-    let t_e4615 = T::fma(-c4, t_9ebee, (-s4) * t_f00a8);
-    let t_ec558 = T::fma(-k0_035, t_e4615, -t_5921d - t_54155);
-    let t_8dc4e = T::fma(s5, t_661bf, (-c5) * t_98588);
-    let t_4ad04 = s6
-        * (t_f75cc + t_a34c0 + t_7b280 + t_e17fd + t_4e612 + t_d3512 + t_7aad8 + t_5dfc9
-            + t_5c2f0 - t_7d20c - t_f1033 - t_a1f26 - t_58b1b - t_72b22);
-    let t_cf9bc = c6 * t_9256f;
-    let t_5642d = t_4ad04 + t_cf9bc;
-    let t_c25d1 = T::fma(k0_67, t_e4615, T::fma(-s4, t_5642d, c4 * t_8dc4e));
-    let t_f5669 = T::fma(
-        -c2,
-        T::fma(-t_2aa3b, t_ec558, t_e003f * t_c25d1),
-        T::fma(
-            -k0_26,
-            t_e4615,
-            s2 * T::fma(-k0_68, t_e4615, T::fma(t_2aa3b, t_c25d1, t_e003f * t_ec558)),
-        ),
-    );
-    let t_e0ed0 = T::fma(-s5, t_94e8c, t_c98b2 * t_18270);
-    let t_a8f50 = T::fma(-s4, t_9ebee, c4 * t_f00a8);
-    let t_dd50a = T::fma(
-        -t_f5669,
-        t_74da0,
-        (-k0_68) * T::fma(t_2aa3b, t_a8f50, t_e003f * t_e0ed0),
-    );
-    let t_82ce5 = T::fma(
-        -k0_035,
-        t_e0ed0,
-        T::fma(
-            -t_dd50a,
-            t_229a0,
-            T::fma(
-                -t_f5669,
-                t_1bb44,
-                T::fma(k0_67, t_a8f50, T::fma(c4, t_5642d, s4 * t_8dc4e)),
-            ),
-        ),
-    );
-    let t_695af = T::fma(
-        -t_82ce5,
-        t_edda4,
-        T::fma(-t_dd50a, t_8e10d, T::fma(-t_f5669, t_bdeee, t_5921d + t_54155)),
-    );
-    let t_29f27 = T::fma(
-        -t_695af,
-        t_f75a8,
-        T::fma(
-            -t_82ce5,
-            t_bbeb2,
-            T::fma(-t_dd50a, t_9122d, T::fma(-t_f5669, t_65fc8, t_4ad04 + t_cf9bc)),
-        ),
-    );
-    let t_6f12f = T::fma(
-        -t_29f27,
-        t_5eb4d,
-        T::fma(
-            -t_695af,
-            t_3a30b,
-            T::fma(
-                -t_82ce5,
-                t_fe69d,
-                T::fma(
-                    -t_dd50a,
-                    t_94e9c,
-                    T::fma(
-                        -t_f5669,
-                        t_d00c2,
-                        t_3a650 + t_4c085 + t_13251 + t_e15d0 + t_5be27 + t_dd103,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_fa0d9 = T::fma(-t_6f12f, t_7e9eb, t_616d8 * t_29f27);
-    let t_d80e6 = T::fma(
-        -t_6f12f,
-        t_57b9f,
-        T::fma(-t_fa0d9, t_f75a8, t_6a021 * t_695af),
-    );
-    let t_d0fba = T::fma(
-        -t_6f12f,
-        t_a418c,
-        T::fma(-t_fa0d9, t_bbeb2, T::fma(-t_d80e6, t_edda4, t_23f9d * t_82ce5)),
-    );
-    let t_2c299 = T::fma(
-        -t_6f12f,
-        t_16e4d,
-        T::fma(
-            -t_fa0d9,
-            t_9122d,
-            T::fma(-t_d80e6, t_8e10d, T::fma(-t_d0fba, t_229a0, t_2e1cd * t_dd50a)),
-        ),
-    );
-    // ∂q̈1/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #39ee7210
-    let dqdd_dq_6 = T::fma(
-        -t_6f12f,
-        t_189bd,
-        T::fma(
-            -t_fa0d9,
-            t_65fc8,
-            T::fma(
-                -t_d80e6,
-                t_bdeee,
-                T::fma(-t_d0fba, t_1bb44, T::fma(-t_2c299, t_74da0, t_9e25f * t_f5669)),
-            ),
-        ),
-    );
-    // ∂q̈2/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
-    let dqdd_dq_7 = k0;
-    // ∂q̈2/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #4354bbe9
-    let dqdd_dq_8 = t_d8529;
-    // ∂q̈2/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #e8fb695f
-    let dqdd_dq_9 = t_b8172;
-    // ∂q̈2/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #0e0a177a
-    let dqdd_dq_10 = t_5a5db;
-    // ∂q̈2/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #f5b498d6
-    let dqdd_dq_11 = t_01eb1;
-    // ∂q̈2/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #58f2a7a3
-    let dqdd_dq_12 = t_2c299;
-    // ∂q̈3/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
-    let dqdd_dq_13 = k0;
-    // ∂q̈3/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #ccd63fc0
-    let dqdd_dq_14 = t_a6827;
-    // ∂q̈3/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88df6494
-    let dqdd_dq_15 = t_3a965;
-    // ∂q̈3/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #b80d45ea
-    let dqdd_dq_16 = t_928fc;
-    // ∂q̈3/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #885971bb
-    let dqdd_dq_17 = t_3c0da;
-    // ∂q̈3/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #bfa3948d
-    let dqdd_dq_18 = t_d0fba;
-    // ∂q̈4/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
-    let dqdd_dq_19 = k0;
-    // ∂q̈4/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #96ae10a4
-    let dqdd_dq_20 = t_76a2f;
-    // ∂q̈4/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #8bd3a621
-    let dqdd_dq_21 = t_13fbe;
-    // ∂q̈4/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #d6fe4495
-    let dqdd_dq_22 = t_307f0;
-    // ∂q̈4/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #07dc0bf5
-    let dqdd_dq_23 = t_82841;
-    // ∂q̈4/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #725e64b9
-    let dqdd_dq_24 = t_d80e6;
-    // ∂q̈5/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
-    let dqdd_dq_25 = k0;
-    // ∂q̈5/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #67ea60e6
-    let dqdd_dq_26 = t_72d16;
-    // ∂q̈5/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #37bc994b
-    let dqdd_dq_27 = t_13a9a;
-    // ∂q̈5/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #9aa1d2ef
-    let dqdd_dq_28 = t_cb9af;
-    // ∂q̈5/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #8d498957
-    let dqdd_dq_29 = t_d824f;
-    // ∂q̈5/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #614af0d2
-    let dqdd_dq_30 = t_fa0d9;
-    // ∂q̈6/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
-    let dqdd_dq_31 = k0;
-    // ∂q̈6/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #1a3ec5f9
-    let dqdd_dq_32 = t_4794d * t_08629;
-    // ∂q̈6/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #7b1b721e
-    let dqdd_dq_33 = t_4794d * t_46af5;
-    // ∂q̈6/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #d40d7ae7
-    let dqdd_dq_34 = t_4794d * t_f7b88;
-    // ∂q̈6/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #a5fee05a
-    let dqdd_dq_35 = t_4794d * t_5e69a;
-    // ∂q̈6/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #c205c716
-    let dqdd_dq_36 = t_4794d * t_6f12f;
-    let t_8d8cd = -k2 * t_c7a1f;
-    let t_08834 = t_df17e * t_5c386;
-    let t_0d7da = qd2 * t_72743;
-    let t_6e495 = -t_08834 + t_0d7da;
-    let t_65e78 = c4 * t_5c386;
-    let t_14dcb = T::fma(-s5, t_0128c, (-c5) * t_65e78);
-    let t_3a40f = T::fma(s6, t_1d27f, c6 * t_14dcb);
-    let t_a1842 = -qd6 * t_3a40f;
-    let t_4272a = t_5c386 * t_791a0;
-    let t_0d09c = t_df17e * t_0128c;
-    let t_3af93 = qd2 * t_0128c;
-    let t_e4383 = t_0d09c + t_3af93;
-    let t_71dc0 = s4 * t_e4383;
-    let t_df681 = t_4272a + t_71dc0;
-    let t_d804a = c6 * t_df681;
-    let t_73cc4 = c5 * t_0128c;
-    let t_eb268 = s5 * t_65e78;
-    let t_97e2b = -t_73cc4 + t_eb268;
-    let t_74916 = qd4 * t_1d27f;
-    let t_9cd0e = c4 * t_e4383;
-    let t_57602 = -t_74916 + t_9cd0e;
-    let t_44ab7 = T::fma(-s5, t_6e495, T::fma(-c5, t_57602, qd5 * t_97e2b));
-    let t_d9d1c = -s6 * t_44ab7;
-    let t_6e282 = -t_eb268 + t_73cc4;
-    let t_d3aee = T::fma(
-        t_3a40f,
-        t_c8649,
-        T::fma(t_6e282, t_0bf09, t_a1842 + t_d804a + t_d9d1c),
-    );
-    let t_fcabd = t_79a94 - k0_52;
-    let t_10fcf = t_e003f * t_fcabd;
-    let t_51982 = t_10fcf * t_81827;
-    let t_0b7e2 = t_2aa3b * t_fcabd;
-    let t_aeceb = t_01dce * t_0b7e2;
-    let t_03a93 = T::fma(-k0_035, t_0128c, k0_67 * t_5c386);
-    let t_52010 = T::fma(t_03a93, t_6765f, T::fma(t_0128c, t_e3aa1, t_51982 + t_aeceb));
-    let t_531f4 = c4 * t_52010;
-    let t_58b6d = c2 * t_129a8;
-    let t_0608b = qd3 * t_5c386;
-    let t_eef22 = qd3 * t_0128c;
-    let t_8caaa = T::fma(
-        k0_67,
-        -t_eef22 - t_3af93 - t_0d09c,
-        T::fma(k0_035, -t_08834 + t_0d7da - t_0608b, (-k2) * t_58b6d),
-    );
-    let t_f739f = s4 * t_8caaa;
-    let t_a729d = t_531f4 + t_f739f;
-    let t_fc3aa = t_10fcf * t_01dce;
-    let t_333ab = -t_0b7e2 * t_81827;
-    let t_b2684 = -t_5c386 * t_e3aa1;
-    let t_e1189 = -t_03a93 * t_85bd6;
-    let t_78ce9 = t_fc3aa + t_333ab + t_b2684 + t_e1189;
-    let t_2c601 = T::fma(-s5, t_78ce9, (-c5) * t_a729d);
-    let t_15b75 = c6 * t_2c601;
-    let t_5eabe = s4 * t_52010;
-    let t_f4e66 = c4 * t_8caaa;
-    let t_ae7d6 = t_5eabe - t_f4e66;
-    let t_7bdf3 = s6 * t_ae7d6;
-    let t_a306f = t_a1842 + t_d804a + t_d9d1c;
-    let t_f30b6 = qd5 * t_14dcb;
-    let t_81801 = s5 * t_57602;
-    let t_68424 = c5 * t_6e495;
-    let t_25c34 = t_f30b6 - t_81801 + t_68424;
-    let t_b4f89 = T::fma(-s6, t_14dcb, c6 * t_1d27f);
-    let t_57e1a = T::fma(
-        -t_6e282,
-        t_76635,
-        T::fma(
-            -t_b4f89,
-            t_b5631,
-            T::fma(
-                -t_3a40f,
-                t_1c052,
-                T::fma(
-                    k0_02,
-                    t_25c34,
-                    T::fma(k0_08, t_a306f, T::fma(k0_158, t_d3aee, t_15b75 + t_7bdf3)),
-                ),
-            ),
-        ),
-    );
-    let t_9b48f = s6 * t_df681;
-    let t_00dc6 = c6 * t_44ab7;
-    let t_7b67a = qd6 * t_b4f89;
-    let t_f4013 = T::fma(
-        t_b4f89,
-        t_c8649,
-        T::fma(t_6e282, t_bbe9a, -t_9b48f - t_00dc6 - t_7b67a),
-    );
-    let t_51bb0 = c6 * t_ae7d6;
-    let t_06df2 = -s6 * t_2c601;
-    let t_12446 = t_7b67a + t_00dc6 + t_9b48f;
-    let t_0601d = T::fma(
-        -t_6e282,
-        t_375eb,
-        T::fma(
-            -t_b4f89,
-            t_f646d,
-            T::fma(
-                -t_3a40f,
-                t_5e23b,
-                T::fma(
-                    -k0_08,
-                    t_12446,
-                    T::fma(k0_01, t_25c34, T::fma(k0_158, t_f4013, t_51bb0 + t_06df2)),
-                ),
-            ),
-        ),
-    );
-    let t_aa972 = k5 * T::fma(-k0_01, t_0601d, (-k0_02) * t_57e1a);
-    let t_ba709 = t_6e282 * t_4b0d5;
-    let t_89780 = t_3a40f * t_8900e;
-    let t_5bc23 = t_b4f89 * t_a706f;
-    let t_38c0d = -k0_000495 * t_a306f;
-    let t_a41b1 = -k0_033 * t_25c34;
-    let t_4d6a2 = k0_0010400000000000001 * t_12446;
-    let t_ea0f2 = -t_f30b6 + t_81801 - t_68424;
-    let t_7a614 = T::fma(
-        t_34d90,
-        t_1d27f,
-        T::fma(
-            t_97e2b,
-            t_0785f,
-            T::fma(
-                t_14dcb,
-                t_1e82d,
-                T::fma(
-                    k0_0003,
-                    t_df681,
-                    T::fma(
-                        k0_03,
-                        t_ea0f2,
-                        T::fma(
-                            k0_0003,
-                            t_44ab7,
-                            t_aa972 + t_ba709 + t_89780 + t_5bc23 + t_38c0d + t_a41b1
-                                + t_4d6a2,
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_5dda2 = c5 * t_7a614;
-    let t_7e0bf = T::fma(-k2 * t_3a40f, t_0bf09, (-k2 * t_b4f89) * t_bbe9a);
-    let t_29e2d = s5 * t_a729d;
-    let t_fe41c = c5 * t_78ce9;
-    let t_26a3a = T::fma(
-        -t_6e282,
-        t_4be6c,
-        T::fma(
-            -t_b4f89,
-            t_b8924,
-            T::fma(
-                -t_3a40f,
-                t_f3084,
-                T::fma(
-                    -k0_01,
-                    t_a306f,
-                    T::fma(-k0_02, t_12446, T::fma(k0_158, t_7e0bf, -t_29e2d + t_fe41c)),
-                ),
-            ),
-        ),
-    );
-    let t_d51d1 = T::fma(k0_02, t_f4013, t_51bb0 + t_06df2);
-    let t_5747d = T::fma(
-        -k0_02,
-        t_d51d1,
-        T::fma(
-            k0_042,
-            t_12446,
-            T::fma(
-                -k0_0010400000000000001,
-                t_25c34,
-                T::fma(
-                    k0_00042,
-                    t_a306f,
-                    T::fma(
-                        t_b4f89,
-                        t_44595,
-                        T::fma(
-                            t_3a40f,
-                            t_4cbad,
-                            T::fma(
-                                t_6e282,
-                                t_734df,
-                                k5 * T::fma(-k0_02, t_26a3a, (-k0_238) * t_0601d),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_e0854 = T::fma(k0_02, t_d3aee, t_15b75 + t_7bdf3);
-    let t_2b103 = T::fma(
-        k0_02,
-        t_e0854,
-        T::fma(
-            k0_00042,
-            t_12446,
-            T::fma(
-                k0_000495,
-                t_25c34,
-                T::fma(
-                    k0_052000000000000005,
-                    t_a306f,
-                    T::fma(
-                        t_b4f89,
-                        t_fd32e,
-                        T::fma(
-                            t_3a40f,
-                            t_527a3,
-                            T::fma(
-                                t_6e282,
-                                t_4b357,
-                                k5 * T::fma(-k0_01, t_26a3a, k0_238 * t_57e1a),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_9af80 = T::fma(
-        t_492af,
-        t_1d27f,
-        T::fma(
-            t_97e2b,
-            t_22c60,
-            T::fma(
-                t_14dcb,
-                t_37af5,
-                T::fma(
-                    -k0_0006,
-                    t_df681,
-                    T::fma(
-                        k0_0003,
-                        t_ea0f2,
-                        T::fma(k0_03, t_44ab7, T::fma(-s6, t_2b103, c6 * t_5747d)),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_92e21 = s5 * t_9af80;
-    let t_509d3 = -k0_009000000000000001 * t_57602;
-    let t_08957 = -t_4272a - t_71dc0;
-    let t_47e29 = k0_003 * t_08957;
-    let t_12f78 = T::fma(k5, t_57e1a, t_e0854);
-    let t_66b7c = T::fma(k5, t_0601d, t_d51d1);
-    let t_9f736 = T::fma(k4, t_2c601, T::fma(-s6, t_66b7c, c6 * t_12f78));
-    let t_e9a3b = T::fma(
-        k4,
-        t_29e2d - t_fe41c,
-        T::fma(-k5, t_26a3a, -T::fma(k0_02, t_7e0bf, -t_29e2d + t_fe41c)),
-    );
-    let t_2f1c9 = T::fma(
-        -k0_25,
-        T::fma(t_0128c, t_25616, T::fma(t_5ac7d, t_65e78, -t_4272a - t_71dc0)),
-        t_531f4 + t_f739f,
-    );
-    let t_d72f1 = T::fma(k12, t_2f1c9, T::fma(s5, t_e9a3b, (-c5) * t_9f736));
-    let t_736c4 = -s4 * t_d72f1;
-    let t_ae7b8 = T::fma(
-        -k0_25,
-        T::fma(t_0128c, t_a078e, T::fma(-t_5ac7d, t_1d27f, t_74916 - t_9cd0e)),
-        t_f4e66 - t_5eabe,
-    );
-    let t_19708 = T::fma(
-        k12,
-        t_ae7b8,
-        T::fma(-c6, t_66b7c, T::fma(-k4, t_ae7d6, (-s6) * t_12f78)),
-    );
-    let t_82ddd = -c4 * t_19708;
-    let t_7f580 = t_736c4 + t_82ddd;
-    let t_2af58 = T::fma(
-        -k0_12,
-        t_0d09c + t_3af93 + t_eef22,
-        T::fma(k0_03, t_08834 + t_0608b - t_0d7da, k2 * t_58b6d),
-    );
-    let t_2fce4 = T::fma(
-        -k0_75,
-        t_2af58,
-        T::fma(
-            k0_012,
-            t_e4383,
-            T::fma(
-                -k0_035,
-                t_7f580,
-                T::fma(
-                    k1_2,
-                    t_6e495,
-                    T::fma(
-                        t_0128c,
-                        t_e4da5 + t_37d0c - t_dc83f + t_880f6,
-                        T::fma(t_5c386, t_47559, -t_5dda2 - t_92e21 + t_509d3 + t_47e29),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_f2ce0 = T::fma(
-        k3,
-        t_ae7b8,
-        T::fma(
-            t_0128c,
-            t_23ebc,
-            T::fma(
-                -k0_009000000000000001,
-                t_6e495,
-                T::fma(
-                    k0_005,
-                    t_08957,
-                    T::fma(
-                        k0_5,
-                        t_57602,
-                        T::fma(s5, t_7a614, T::fma(-c5, t_9af80, t_5c386 * t_2fc7c)),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_6340a = -s6 * t_5747d;
-    let t_d11df = -t_97e2b * t_95744;
-    let t_525cd = -t_14dcb * t_347e0;
-    let t_39bf1 = -k0_02 * t_df681;
-    let t_d1648 = -k0_0003 * t_ea0f2;
-    let t_8bb20 = k0_0006 * t_44ab7;
-    let t_85bc9 = -c6 * t_2b103;
-    let t_ad5d7 = T::fma(
-        -k3,
-        t_2f1c9,
-        T::fma(
-            t_0128c,
-            t_8d827,
-            T::fma(
-                k0_003,
-                t_6e495,
-                T::fma(
-                    k0_45,
-                    t_08957,
-                    T::fma(
-                        k0_005,
-                        t_57602,
-                        T::fma(
-                            t_5c386,
-                            t_0edf4,
-                            t_6340a + t_d11df + t_525cd + t_39bf1 + t_d1648 + t_8bb20
-                                + t_85bc9,
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_9b138 = T::fma(
-        -k3,
-        t_2af58,
-        T::fma(
-            t_0128c,
-            t_31478,
-            T::fma(
-                t_5c386,
-                t_cea90,
-                T::fma(
-                    k0_012,
-                    t_6e495,
-                    T::fma(
-                        k1_2,
-                        t_e4383,
-                        T::fma(k0_67, t_7f580, T::fma(-s4, t_ad5d7, c4 * t_f2ce0)),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_5f9bb = k25 * t_2af58;
-    let t_8e77f = T::fma(
-        -k0_26,
-        t_736c4 + t_82ddd + t_5f9bb + t_eb061,
-        T::fma(
-            -c2,
-            T::fma(
-                -t_2aa3b,
-                t_2fce4,
-                T::fma(
-                    t_e003f,
-                    t_9b138,
-                    T::fma(
-                        c2,
-                        t_13729 + t_8d8cd,
-                        T::fma(s2, t_0dc1a - t_cc6ae - t_c9079, t_cfd3a),
-                    ),
-                ),
-            ),
-            s2
-                * T::fma(
-                    -k0_68,
-                    t_736c4 + t_82ddd + t_5f9bb,
-                    T::fma(
-                        t_2aa3b,
-                        t_9b138,
-                        T::fma(
-                            t_e003f,
-                            t_2fce4,
-                            T::fma(
+                        t_e2a29,
+                        t_6765f,
+                        qd1
+                            * T::fma(
                                 c2,
-                                t_4c7b1 + t_86055 + t_18dae,
-                                T::fma(s2, t_c9851 + t_8d8cd, -t_bd148),
+                                T::fma(-k2, t_d0e0b, t_85eed + t_4d185),
+                                t_13757,
                             ),
-                        ),
-                    ),
-                ),
-        ),
-    );
-    let t_6eb01 = -c5 * t_e9a3b;
-    let t_c727f = -s5 * t_9f736;
-    let t_5d37c = k12 * T::fma(t_5c386, t_da4f5, t_fc3aa + t_333ab + t_b2684 + t_e1189);
-    let t_01215 = T::fma(t_5c386, t_2f5bc, T::fma(-t_5c386, t_82fc4, t_fc3aa + t_333ab));
-    let t_d9d60 = c4 * t_d72f1;
-    let t_dd85e = -s4 * t_19708;
-    let t_713ae = -k0_12 * t_6765f;
-    let t_b5e2d = T::fma(-t_0128c, t_02870, T::fma(t_5c386, t_713ae, t_51982 + t_aeceb));
-    let t_5a9b2 = T::fma(
-        -k0_68,
-        T::fma(
-            t_2aa3b,
-            T::fma(k25, t_b5e2d, t_d9d60 + t_dd85e),
-            t_e003f * T::fma(k25, t_01215, t_6eb01 + t_c727f + t_5d37c),
-        ),
-        T::fma(
-            -t_8e77f,
-            t_74da0,
-            T::fma(
-                -t_73b04,
-                t_01dce,
-                T::fma(
-                    t_bf282,
-                    t_81827,
-                    k40
-                        * T::fma(
-                            -T::fma(-qd1, t_5a417, qd1 * (-t_dfedd - k0_52)),
-                            t_bc5ab,
-                            T::fma(qd1, -t_139cf - k0_52, qd1 * t_f1b9e) * t_e7509,
-                        ),
-                ),
-            ),
-        ),
-    );
-    let t_cce60 = T::fma(
-        -t_5a9b2,
-        t_229a0,
-        T::fma(
-            -t_8e77f,
-            t_1bb44,
-            T::fma(
-                -k0_035,
-                t_6eb01 + t_c727f + t_5d37c,
-                T::fma(
-                    k0_02,
-                    t_e4383,
-                    T::fma(
-                        -k0_0225,
-                        t_6e495,
-                        T::fma(
-                            -t_5c386,
-                            t_739cd,
-                            T::fma(
-                                -t_0128c,
-                                t_e9f26,
-                                T::fma(
-                                    k0_67,
-                                    t_d9d60 + t_dd85e,
-                                    T::fma(
-                                        s4,
-                                        t_f2ce0,
-                                        T::fma(
-                                            c4,
-                                            t_ad5d7,
-                                            k25 * T::fma(-k0_03, t_01215, (-k0_12) * t_b5e2d),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
                     ),
                 ),
             ),
         ),
     );
-    let t_7e7be = T::fma(
-        -k0_2,
-        t_6e495,
+    let t_037d4 = t_6765f * t_231db;
+    let t_8c8f9 = t_85bd6 * t_24816;
+    let t_ab417 = T::fma(
+        k2 * t_8e34c,
+        t_129a8,
         T::fma(
-            -t_0128c,
-            t_a07b3,
+            -t_b372e,
+            t_5bd20,
             T::fma(
-                -t_cce60,
-                t_edda4,
+                -t_29ced,
+                t_c6dbc,
                 T::fma(
-                    -t_5a9b2,
-                    t_8e10d,
+                    -t_96cb0,
+                    t_072c2,
                     T::fma(
-                        -t_8e77f,
-                        t_bdeee,
-                        T::fma(t_5c386, t_9c478, t_5dda2 + t_92e21 - t_47e29 - t_509d3),
+                        qd1,
+                        T::fma(c2, T::fma(-k2, t_60446, t_47ef6 + t_9b6da), t_74fc0),
+                        t_037d4 - t_8c8f9,
                     ),
                 ),
             ),
         ),
     );
-    let t_fe448 = T::fma(
-        -t_7e7be,
-        t_f75a8,
+    let t_5ece3 = t_6765f * t_72dd7;
+    let t_cc56b = t_85bd6 * t_2e5bd;
+    let t_41c06 = T::fma(
+        k2 * t_78ab7,
+        t_129a8,
         T::fma(
-            -t_cce60,
-            t_bbeb2,
+            -t_ab417,
+            t_66e17,
             T::fma(
-                -t_5a9b2,
-                t_9122d,
+                -t_b372e,
+                t_e17a4,
                 T::fma(
-                    -t_8e77f,
-                    t_65fc8,
+                    -t_29ced,
+                    t_7dfb3,
                     T::fma(
-                        -t_fa85b,
-                        t_1d27f,
-                        t_6340a + t_d11df + t_525cd + t_39bf1 + t_d1648 + t_8bb20
-                            + t_85bc9,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_dbf25 = T::fma(
-        -t_fe448,
-        t_5eb4d,
-        T::fma(
-            -t_7e7be,
-            t_3a30b,
-            T::fma(
-                -t_cce60,
-                t_fe69d,
-                T::fma(
-                    -t_5a9b2,
-                    t_94e9c,
-                    T::fma(
-                        -t_8e77f,
-                        t_d00c2,
-                        t_aa972 + t_ba709 + t_89780 + t_5bc23 + t_38c0d + t_a41b1
-                            + t_4d6a2,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_cf3d9 = T::fma(-t_dbf25, t_7e9eb, t_616d8 * t_fe448);
-    let t_9d9ac = T::fma(
-        -t_dbf25,
-        t_57b9f,
-        T::fma(-t_cf3d9, t_f75a8, t_6a021 * t_7e7be),
-    );
-    let t_d8d06 = T::fma(
-        -t_dbf25,
-        t_a418c,
-        T::fma(-t_cf3d9, t_bbeb2, T::fma(-t_9d9ac, t_edda4, t_23f9d * t_cce60)),
-    );
-    let t_14218 = T::fma(
-        -t_dbf25,
-        t_16e4d,
-        T::fma(
-            -t_cf3d9,
-            t_9122d,
-            T::fma(-t_9d9ac, t_8e10d, T::fma(-t_d8d06, t_229a0, t_2e1cd * t_5a9b2)),
-        ),
-    );
-    // ∂q̈1/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #b8ef7dad
-    let dqdd_dqd_1 = T::fma(
-        -t_dbf25,
-        t_189bd,
-        T::fma(
-            -t_cf3d9,
-            t_65fc8,
-            T::fma(
-                -t_9d9ac,
-                t_bdeee,
-                T::fma(-t_d8d06, t_1bb44, T::fma(-t_14218, t_74da0, t_9e25f * t_8e77f)),
-            ),
-        ),
-    );
-    let t_a9bb0 = k0_68 * t_01dce;
-    let t_804c9 = t_2aa3b * t_129a8;
-    let t_b814e = qd2 * t_e003f;
-    let t_1347a = k0_68 * T::fma(-k2 * s4, t_01dce, (-k2 * c4) * t_b814e);
-    let t_518e0 = T::fma(-c5, t_1347a, (-k2 * s5) * t_804c9);
-    let t_8cbe9 = s4 * t_b814e;
-    let t_5bd0e = t_01dce * c4;
-    let t_7e847 = k0_68 * T::fma(k2, t_5bd0e, (-k2) * t_8cbe9);
-    let t_2712a = T::fma(s6, t_7e847, c6 * t_518e0);
-    let t_427a3 = T::fma(-s6, t_518e0, c6 * t_7e847);
-    let t_1d095 = T::fma(-k0_01, t_427a3, (-k0_02) * t_2712a);
-    let t_79ed37 = t_18270 * t_1d095;
-    let t_691f4 = c5 * t_804c9;
-    let t_21f23 = s5 * t_1347a;
-    let t_404c6 = T::fma(k2, t_691f4, -t_21f23);
-    let t_1377f = T::fma(
-        -k0_02,
-        t_427a3,
-        k5 * T::fma(-k0_02, t_404c6, (-k0_238) * t_427a3),
-    );
-    let t_60472 = T::fma(k0_02, t_2712a, k5 * T::fma(-k0_01, t_404c6, k0_238 * t_2712a));
-    let t_5b0d8 = T::fma(-s6, t_60472, c6 * t_1377f);
-    let t_43a77 = s5 * t_5b0d8;
-    let t_d9741 = T::fma(k4, t_518e0, T::fma(-t_427a3, t_fb025, t_2712a * t_0efb3));
-    let t_0c14d = T::fma(k4, T::fma(-k2, t_691f4, t_21f23), (-k6) * t_404c6);
-    let t_418dd = T::fma(k12, t_1347a, T::fma(s5, t_0c14d, (-c5) * t_d9741));
-    let t_8566f = -s4 * t_418dd;
-    let t_8d6c5 = k0_68 * T::fma(k2, t_8cbe9, (-k2) * t_5bd0e);
-    let t_742b4 = T::fma(
-        k12,
-        t_8d6c5,
-        T::fma(-t_427a3, t_0efb3, T::fma(-k4, t_7e847, (-t_2712a) * t_fb025)),
-    );
-    let t_a5f7b = -c4 * t_742b4;
-    let t_3fc32 = t_8566f + t_a5f7b;
-    let t_8969f = T::fma(-k0_035, t_3fc32, T::fma(-k1_5, t_a9bb0, -t_79ed37 - t_43a77));
-    let t_0f960 = T::fma(k3, t_8d6c5, T::fma(t_1d095, t_79ed3f, (-c5) * t_5b0d8));
-    let t_b6619 = -s6 * t_1377f;
-    let t_e27a4 = -c6 * t_60472;
-    let t_abcb5 = T::fma(-k3, t_1347a, t_b6619 + t_e27a4);
-    let t_21d32 = T::fma(
-        k0_67,
-        t_3fc32,
-        T::fma(-s4, t_abcb5, T::fma(c4, t_0f960, (-k6) * t_a9bb0)),
-    );
-    let t_bb927 = k50 * t_a9bb0;
-    let t_17372 = qd1 * t_f5d27;
-    let t_69df5 = T::fma(
-        -k0_26,
-        t_bb927 + t_8566f + t_a5f7b + t_17372,
-        T::fma(
-            -c2,
-            T::fma(
-                k0_02,
-                t_17372,
-                T::fma(
-                    -t_2aa3b,
-                    t_8969f,
-                    T::fma(
-                        t_e003f,
-                        t_21d32,
+                        -t_96cb0,
+                        t_7b273,
                         T::fma(
                             qd1,
-                            T::fma(-k2, t_6682a, (-k1_0000000000000002) * s2),
-                            (-k2) * t_9143c,
+                            T::fma(c2, T::fma(-k2, t_d8d0d, t_4dae3 + t_fdc87), t_eb337),
+                            t_5ece3 - t_cc56b,
                         ),
                     ),
                 ),
             ),
-            s2
-                * T::fma(
-                    k0_35,
-                    t_17372,
+        ),
+    );
+    let t_77c51 = t_6765f * t_58cda;
+    let t_7394e = t_85bd6 * t_ac6e7;
+    let t_86a51 = T::fma(
+        k2 * t_ec23f,
+        t_129a8,
+        T::fma(
+            -t_41c06,
+            t_b266b,
+            T::fma(
+                -t_ab417,
+                t_7dab5,
+                T::fma(
+                    -t_b372e,
+                    t_6ac5e,
                     T::fma(
-                        -k0_68,
-                        t_bb927 + t_8566f + t_a5f7b,
+                        -t_29ced,
+                        t_3fc6c,
                         T::fma(
-                            t_2aa3b,
-                            t_21d32,
+                            -t_96cb0,
+                            t_5fb12,
                             T::fma(
-                                t_e003f,
-                                t_8969f,
+                                qd1,
                                 T::fma(
-                                    qd1,
-                                    T::fma(-k2, t_c8115, (-k11_4) * c2),
-                                    k2 * t_ad567,
+                                    c2,
+                                    T::fma(-k2, t_c54b0, t_f0603 + t_5ff5e),
+                                    t_6ab2d,
                                 ),
+                                t_77c51 - t_7394e,
                             ),
                         ),
                     ),
                 ),
+            ),
         ),
     );
-    let t_d2a8e = -c5 * t_0c14d;
-    let t_9d741 = -s5 * t_d9741;
-    let t_d5596 = k25 * t_129a8;
-    let t_f2696 = c4 * t_418dd;
-    let t_f1ff6 = -s4 * t_742b4;
-    let t_19563 = T::fma(
-        -t_69df5,
-        t_74da0,
-        (-k0_68)
-            * T::fma(
-                t_2aa3b,
-                T::fma(-k2 * t_e003f, t_d5596, t_f2696 + t_f1ff6),
-                t_e003f * T::fma(k74, t_804c9, t_d2a8e + t_9d741),
-            ),
+    let t_bb07b = T::fma(-t_86a51, t_16776, t_1e60b * t_41c06);
+    let t_f33c3 = T::fma(
+        -t_86a51,
+        t_417b3,
+        T::fma(-t_bb07b, t_66e17, t_18c6a * t_ab417),
     );
-    let t_d04f2 = T::fma(
-        -t_19563,
-        t_229a0,
+    let t_367fc = T::fma(
+        -t_86a51,
+        t_07ef5,
+        T::fma(-t_bb07b, t_e17a4, T::fma(-t_f33c3, t_5bd20, t_c6d5c * t_b372e)),
+    );
+    let t_e0f8a = T::fma(
+        -t_86a51,
+        t_926f9,
         T::fma(
-            -t_69df5,
-            t_1bb44,
+            -t_bb07b,
+            t_7dfb3,
+            T::fma(-t_f33c3, t_c6dbc, T::fma(-t_367fc, t_f8ee9, t_eed6b * t_29ced)),
+        ),
+    );
+    // ∂q̈1/∂q̇2: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #5f496623
+    let dqdd_dqd_2 = T::fma(
+        -t_86a51,
+        t_7f1d2,
+        T::fma(
+            -t_bb07b,
+            t_7b273,
             T::fma(
-                -k0_035,
-                T::fma(k24, t_804c9, t_d2a8e + t_9d741),
+                -t_f33c3,
+                t_072c2,
+                T::fma(-t_367fc, t_8442e, T::fma(-t_e0f8a, t_19482, t_b873a * t_96cb0)),
+            ),
+        ),
+    );
+    let t_67f54 = T::fma(
+        -t_5c386,
+        T::fma(k0_5, t_6765f, T::fma(-k2, t_c87e5, -t_14fb0)),
+        T::fma(
+            -t_0128c,
+            T::fma(-k0_30000000000000004, t_85bd6, T::fma(k2, t_8cd00, t_e8554)),
+            T::fma(
+                -t_713ae - t_3be40,
+                t_c6cf0,
                 T::fma(
-                    k0_67,
-                    t_f2696 + t_f1ff6,
+                    t_78c5b,
+                    t_4e97b,
                     T::fma(
                         s4,
-                        t_0f960,
+                        t_dd2a3,
                         T::fma(
                             c4,
-                            t_abcb5,
-                            T::fma(-k0_06, t_2aa3b, k0_24 * t_e003f) * t_d5596,
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_4a2bb = T::fma(
-        -t_d04f2,
-        t_edda4,
-        T::fma(-t_19563, t_8e10d, T::fma(-t_69df5, t_bdeee, t_79ed37 + t_43a77)),
-    );
-    let t_04579 = T::fma(
-        -t_4a2bb,
-        t_f75a8,
-        T::fma(
-            -t_d04f2,
-            t_bbeb2,
-            T::fma(-t_19563, t_9122d, T::fma(-t_69df5, t_65fc8, t_b6619 + t_e27a4)),
-        ),
-    );
-    let t_5f994 = T::fma(
-        -t_04579,
-        t_5eb4d,
-        T::fma(
-            -t_4a2bb,
-            t_3a30b,
-            T::fma(
-                -t_d04f2,
-                t_fe69d,
-                T::fma(-t_19563, t_94e9c, T::fma(-t_69df5, t_d00c2, k5 * t_1d095)),
-            ),
-        ),
-    );
-    let t_93f9b = T::fma(-t_5f994, t_7e9eb, t_616d8 * t_04579);
-    let t_884ee = T::fma(
-        -t_5f994,
-        t_57b9f,
-        T::fma(-t_93f9b, t_f75a8, t_6a021 * t_4a2bb),
-    );
-    let t_4dc12 = T::fma(
-        -t_5f994,
-        t_a418c,
-        T::fma(-t_93f9b, t_bbeb2, T::fma(-t_884ee, t_edda4, t_23f9d * t_d04f2)),
-    );
-    let t_ba9a6 = T::fma(
-        -t_5f994,
-        t_16e4d,
-        T::fma(
-            -t_93f9b,
-            t_9122d,
-            T::fma(-t_884ee, t_8e10d, T::fma(-t_4dc12, t_229a0, t_2e1cd * t_19563)),
-        ),
-    );
-    // ∂q̈1/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #5f496623
-    let dqdd_dqd_2 = T::fma(
-        -t_5f994,
-        t_189bd,
-        T::fma(
-            -t_93f9b,
-            t_65fc8,
-            T::fma(
-                -t_884ee,
-                t_bdeee,
-                T::fma(-t_4dc12, t_1bb44, T::fma(-t_ba9a6, t_74da0, t_9e25f * t_69df5)),
-            ),
-        ),
-    );
-    let t_0d988 = s4 * c5;
-    let t_16816 = T::fma(c4, s6, c6 * t_0d988);
-    let t_28c11 = -qd6 * t_16816;
-    let t_12e9b = t_6765f - qd4;
-    let t_aff73 = s4 * t_12e9b;
-    let t_5223e = c6 * t_aff73;
-    let t_0c75f = s4 * qd5;
-    let t_6a0e4 = -t_af9f3 - t_0c75f;
-    let t_61290 = c4 * t_12e9b;
-    let t_35b9f = T::fma(-c5, t_61290, s5 * t_6a0e4);
-    let t_ed570 = -s6 * t_35b9f;
-    let t_36191 = s4 * s5;
-    let t_64d4c = T::fma(
-        t_16816,
-        t_c8649,
-        T::fma(t_0bf09, t_36191, t_28c11 + t_5223e + t_ed570),
-    );
-    let t_f3a88 = k0_67 * qd3;
-    let t_c4947 = k0_035 * qd3;
-    let t_a4856 = c4 * t_c4947;
-    let t_d9b14 = -k2 * t_a4856;
-    let t_4f8af = t_af9f3 - t_85bd6;
-    let t_ab323 = T::fma(-k2, t_33daf, k0_035 * t_4f8af);
-    let t_aab16 = s4 * t_ab323;
-    let t_d5b04 = t_d9b14 + t_aab16;
-    let t_21a18 = T::fma(-c5, t_d5b04, k2 * s5 * t_f3a88);
-    let t_75b1d = c6 * t_21a18;
-    let t_1657b = s4 * t_c4947;
-    let t_9c0cb = c4 * t_ab323;
-    let t_f6e4b = T::fma(-k2, t_1657b, -t_9c0cb);
-    let t_4ae12 = s6 * t_f6e4b;
-    let t_12414 = t_28c11 + t_5223e + t_ed570;
-    let t_b4299 = s5 * t_61290;
-    let t_3d09d = T::fma(c5, t_af9f3 + t_0c75f, -t_b4299);
-    let t_edd3c = T::fma(-s6, t_0d988, c4 * c6);
-    let t_648bd = T::fma(
-        -t_76635,
-        t_36191,
-        T::fma(
-            -t_edd3c,
-            t_b5631,
-            T::fma(
-                -t_16816,
-                t_1c052,
-                T::fma(
-                    k0_02,
-                    t_3d09d,
-                    T::fma(k0_08, t_12414, T::fma(k0_158, t_64d4c, t_75b1d + t_4ae12)),
-                ),
-            ),
-        ),
-    );
-    let t_c35a8 = s6 * t_aff73;
-    let t_cc486 = c6 * t_35b9f;
-    let t_7d2e0 = qd6 * t_edd3c;
-    let t_76051 = T::fma(
-        t_edd3c,
-        t_c8649,
-        T::fma(t_bbe9a, t_36191, -t_c35a8 - t_cc486 - t_7d2e0),
-    );
-    let t_d681f = c6 * t_f6e4b;
-    let t_5b6fe = -s6 * t_21a18;
-    let t_34b9b = t_7d2e0 + t_cc486 + t_c35a8;
-    let t_3558e = T::fma(
-        -t_375eb,
-        t_36191,
-        T::fma(
-            -t_edd3c,
-            t_f646d,
-            T::fma(
-                -t_16816,
-                t_5e23b,
-                T::fma(
-                    -k0_08,
-                    t_34b9b,
-                    T::fma(k0_01, t_3d09d, T::fma(k0_158, t_76051, t_d681f + t_5b6fe)),
-                ),
-            ),
-        ),
-    );
-    let t_1c8a6 = k5 * T::fma(-k0_01, t_3558e, (-k0_02) * t_648bd);
-    let t_d4786 = t_16816 * t_8900e;
-    let t_1eec7 = t_edd3c * t_a706f;
-    let t_5a66f = -k0_000495 * t_12414;
-    let t_d6792 = -k0_033 * t_3d09d;
-    let t_b058c = k0_0010400000000000001 * t_34b9b;
-    let t_50e52 = T::fma(c5, t_6a0e4, t_b4299);
-    let t_bd0f2 = T::fma(
-        c4,
-        t_34d90,
-        T::fma(
-            k0_0003,
-            t_aff73,
-            T::fma(
-                k0_03,
-                t_50e52,
-                T::fma(
-                    k0_0003,
-                    t_35b9f,
-                    T::fma(
-                        s4,
-                        T::fma(s5, t_e0593, t_5d247),
-                        t_1c8a6 + t_d4786 + t_1eec7 + t_5a66f + t_d6792 + t_b058c,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_5076f = c5 * t_bd0f2;
-    let t_20c15 = c5 * t_f3a88;
-    let t_56909 = -k2 * t_20c15;
-    let t_831be = T::fma(-k2 * t_16816, t_0bf09, (-k2 * t_edd3c) * t_bbe9a);
-    let t_05422 = T::fma(
-        -t_edd3c,
-        t_b8924,
-        T::fma(
-            -t_16816,
-            t_f3084,
-            T::fma(
-                -k0_01,
-                t_12414,
-                T::fma(
-                    -k0_02,
-                    t_34b9b,
-                    T::fma(
-                        s5,
-                        T::fma(k2, t_a4856, T::fma(-s4, t_4be6c, -t_aab16)),
-                        T::fma(k0_158, t_831be, t_56909),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_c7fa0 = T::fma(k0_02, t_76051, t_d681f + t_5b6fe);
-    let t_479ee = T::fma(
-        -k0_02,
-        t_c7fa0,
-        T::fma(
-            k0_042,
-            t_34b9b,
-            T::fma(
-                -k0_0010400000000000001,
-                t_3d09d,
-                T::fma(
-                    k0_00042,
-                    t_12414,
-                    T::fma(
-                        t_edd3c,
-                        t_44595,
-                        T::fma(
-                            t_16816,
-                            t_4cbad,
+                            t_bf3a7,
                             T::fma(
-                                t_734df,
-                                t_36191,
-                                k5 * T::fma(-k0_02, t_05422, (-k0_238) * t_3558e),
+                                qd3,
+                                T::fma(k0_07, t_531ed, k1_34 * t_3c594),
+                                t_3e85e - t_1fc50,
                             ),
                         ),
                     ),
@@ -4383,606 +4642,156 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_1c5a0 = T::fma(k0_02, t_64d4c, t_75b1d + t_4ae12);
-    let t_1544b = T::fma(
-        k0_02,
-        t_1c5a0,
+    let t_70319 = T::fma(
+        -t_67f54,
+        t_19482,
         T::fma(
-            k0_00042,
-            t_34b9b,
+            t_78c5b,
+            t_3bff7,
             T::fma(
-                k0_000495,
-                t_3d09d,
-                T::fma(
-                    k0_052000000000000005,
-                    t_12414,
-                    T::fma(
-                        t_edd3c,
-                        t_fd32e,
-                        T::fma(
-                            t_16816,
-                            t_527a3,
-                            T::fma(
-                                t_4b357,
-                                t_36191,
-                                k5 * T::fma(-k0_01, t_05422, k0_238 * t_648bd),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_1c97a = T::fma(
-        c4,
-        t_492af,
-        T::fma(
-            -k0_0006,
-            t_aff73,
-            T::fma(
-                k0_0003,
-                t_50e52,
-                T::fma(
-                    k0_03,
-                    t_35b9f,
-                    T::fma(-s6, t_1544b, T::fma(c6, t_479ee, s4 * (t_eb010 - t_1ae81))),
-                ),
-            ),
-        ),
-    );
-    let t_c325c = s5 * t_1c97a;
-    let t_d571d = -k0_009000000000000001 * t_61290;
-    let t_d326c = qd4 - t_6765f;
-    let t_9cf56 = s4 * k0_003 * t_d326c;
-    let t_e173b = s4 * t_5c7c0;
-    let t_10f7a = c4 * t_43ec6;
-    let t_62e86 = T::fma(k5, t_648bd, t_1c5a0);
-    let t_107a7 = T::fma(k5, t_3558e, t_c7fa0);
-    let t_9db59 = T::fma(k4, t_21a18, T::fma(-s6, t_107a7, c6 * t_62e86));
-    let t_86393 = s5 * t_d5b04;
-    let t_6897c = T::fma(
-        k4,
-        T::fma(k2, t_20c15, t_86393),
-        T::fma(-k5, t_05422, -T::fma(k0_02, t_831be, t_56909 - t_86393)),
-    );
-    let t_c8dae = s4 * t_d326c;
-    let t_3d50a = T::fma(-k0_25, T::fma(-s4, t_5ac7d, t_c8dae), t_d9b14 + t_aab16);
-    let t_f0ea3 = T::fma(k12, t_3d50a, T::fma(s5, t_6897c, (-c5) * t_9db59));
-    let t_8c025 = -s4 * t_f0ea3;
-    let t_cac33 = T::fma(
-        -k0_25,
-        T::fma(-c4, t_5ac7d, -t_61290),
-        T::fma(k2, t_1657b, t_9c0cb),
-    );
-    let t_e39b3 = T::fma(
-        k12,
-        t_cac33,
-        T::fma(-c6, t_107a7, T::fma(-k4, t_f6e4b, (-s6) * t_62e86)),
-    );
-    let t_36366 = -c4 * t_e39b3;
-    let t_a6e44 = t_8c025 + t_36366;
-    let t_03fbc = T::fma(k2, t_713ae, k0_03 * (t_85bd6 - t_af9f3));
-    let t_b5659 = T::fma(
-        k2,
-        t_e8554,
-        T::fma(
-            -k0_75,
-            t_03fbc,
-            T::fma(
-                -k0_035,
-                t_a6e44,
-                T::fma(
-                    k1_2,
-                    t_af9f3,
-                    T::fma(
-                        -k0_30000000000000004,
-                        t_85bd6,
-                        T::fma(
-                            k2,
-                            t_8cd00,
-                            -t_5076f - t_c325c + t_d571d + t_9cf56 - t_e173b - t_10f7a,
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_400e6 = T::fma(
-        k3,
-        t_cac33,
-        T::fma(
-            -c4,
-            t_80f86,
-            T::fma(
-                -s4,
-                t_38b91,
-                T::fma(
-                    -k0_009000000000000001,
-                    t_af9f3,
-                    T::fma(
-                        k0_005,
-                        t_c8dae,
-                        T::fma(k0_5, t_61290, T::fma(s5, t_bd0f2, (-c5) * t_1c97a)),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_a3aa3 = -s6 * t_479ee;
-    let t_f365e = -k0_02 * t_aff73;
-    let t_24b1d = -k0_0003 * t_50e52;
-    let t_bcb6e = k0_0006 * t_35b9f;
-    let t_c251a = -c6 * t_1544b;
-    let t_d2621 = T::fma(
-        -k3,
-        t_3d50a,
-        T::fma(
-            k0_003,
-            t_af9f3,
-            T::fma(
-                k0_45,
-                t_c8dae,
-                T::fma(
-                    k0_005,
-                    t_61290,
-                    T::fma(
-                        c4,
-                        t_ee1df,
-                        T::fma(
-                            s4,
-                            T::fma(k2, t_8c21c, t_32eae + t_fa83b - t_abc05 - t_c6f81),
-                            t_a3aa3 + t_f365e + t_24b1d + t_bcb6e + t_c251a,
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_d27c2 = T::fma(
-        -k3,
-        t_03fbc,
-        T::fma(
-            k0_67,
-            t_a6e44,
-            T::fma(
-                -s4,
-                t_d2621,
+                s4,
+                t_1ff42,
                 T::fma(
                     c4,
-                    t_400e6,
+                    t_499f8,
                     T::fma(
-                        k1_7000000000000002,
-                        t_6765f,
-                        T::fma(k0_012, t_4f8af, (-k2) * t_c87e5),
+                        qd3,
+                        T::fma(
+                            k0_07,
+                            t_edddf,
+                            T::fma(
+                                k1_34,
+                                t_b5f2c,
+                                k17 * T::fma(k0_06, t_2aa3b, (-k0_24) * t_e003f),
+                            ),
+                        ),
+                        t_edcb5 - t_27194,
                     ),
                 ),
             ),
         ),
     );
-    let t_b9609 = T::fma(k25, t_03fbc, t_8c025 + t_36366);
-    let t_17692 = T::fma(
-        -k0_26,
-        t_b9609,
+    let t_24a89 = T::fma(
+        -t_70319,
+        t_f8ee9,
         T::fma(
-            -c2,
-            T::fma(-t_2aa3b, t_b5659, t_e003f * t_d27c2),
-            s2 * T::fma(-k0_68, t_b9609, T::fma(t_2aa3b, t_d27c2, t_e003f * t_b5659)),
+            -t_67f54,
+            t_8442e,
+            T::fma(
+                t_78c5b,
+                t_204da,
+                T::fma(
+                    s4,
+                    t_686fd,
+                    T::fma(
+                        c4,
+                        t_a9943,
+                        T::fma(
+                            t_ed490 - t_3640d - t_b8010,
+                            t_6765f,
+                            T::fma(
+                                t_7c688 + t_1bdca + t_e5038 + t_6fd89 - t_0c252,
+                                t_85bd6,
+                                qd3 * T::fma(k0_07, t_38155, k1_34 * t_62846),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
         ),
     );
-    let t_a6f0d = -c5 * t_6897c;
-    let t_56446 = -s5 * t_9db59;
-    let t_bbb68 = k12
-        * T::fma(-k0_25, T::fma(k2 * c4, t_a078e, k2 * s4 * t_25616), (-k2) * t_f3a88);
-    let t_b430d = c4 * t_f0ea3;
-    let t_20464 = -s4 * t_e39b3;
-    let t_988ab = T::fma(
-        -t_17692,
-        t_74da0,
-        (-k0_68)
-            * T::fma(
-                t_2aa3b,
-                T::fma(-k1_5, qd3, t_b430d + t_20464),
-                t_e003f * T::fma(k6, qd3, t_a6f0d + t_56446 + t_bbb68),
-            ),
-    );
-    let t_e6e0b = T::fma(
-        -t_988ab,
-        t_229a0,
+    let t_4b035 = T::fma(
+        -t_24a89,
+        t_5bd20,
         T::fma(
-            -t_17692,
-            t_1bb44,
+            -t_70319,
+            t_c6dbc,
             T::fma(
-                -k0_035,
-                t_a6f0d + t_56446 + t_bbb68,
+                -t_67f54,
+                t_072c2,
                 T::fma(
-                    k0_67,
-                    t_b430d + t_20464,
+                    t_78c5b,
+                    t_9567d,
                     T::fma(
                         s4,
-                        t_400e6,
-                        T::fma(c4, t_d2621, k0_0225 * (-t_85bd6 - t_af9f3)),
+                        t_bc2ba,
+                        T::fma(
+                            c4,
+                            t_79c57,
+                            T::fma(
+                                qd3,
+                                T::fma(k0_07, t_19c5f, k1_34 * t_58d1e),
+                                t_8c8f9 - t_037d4,
+                            ),
+                        ),
                     ),
                 ),
             ),
         ),
     );
-    let t_d4180 = T::fma(
-        -k0_2,
-        t_af9f3,
+    let t_66717 = T::fma(
+        -t_4b035,
+        t_66e17,
         T::fma(
-            -t_e6e0b,
-            t_edda4,
+            -t_24a89,
+            t_e17a4,
             T::fma(
-                -t_988ab,
-                t_8e10d,
+                -t_70319,
+                t_7dfb3,
                 T::fma(
-                    -t_17692,
-                    t_bdeee,
-                    t_5076f + t_c325c + t_e173b + t_10f7a - t_9cf56 - t_d571d,
-                ),
-            ),
-        ),
-    );
-    let t_eb299 = T::fma(
-        -t_d4180,
-        t_f75a8,
-        T::fma(
-            -t_e6e0b,
-            t_bbeb2,
-            T::fma(
-                -t_988ab,
-                t_9122d,
-                T::fma(
-                    -t_17692,
-                    t_65fc8,
+                    -t_67f54,
+                    t_7b273,
                     T::fma(
-                        -c4,
-                        t_fa85b,
+                        t_78c5b,
+                        t_afd34,
                         T::fma(
                             s4,
-                            t_fa83b - t_abc05,
-                            t_a3aa3 + t_f365e + t_24b1d + t_bcb6e + t_c251a,
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_64359 = T::fma(
-        -t_eb299,
-        t_5eb4d,
-        T::fma(
-            -t_d4180,
-            t_3a30b,
-            T::fma(
-                -t_e6e0b,
-                t_fe69d,
-                T::fma(
-                    -t_988ab,
-                    t_94e9c,
-                    T::fma(
-                        -t_17692,
-                        t_d00c2,
-                        T::fma(
-                            t_4b0d5,
-                            t_36191,
-                            t_1c8a6 + t_d4786 + t_1eec7 + t_5a66f + t_d6792 + t_b058c,
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_7630c = T::fma(-t_64359, t_7e9eb, t_616d8 * t_eb299);
-    let t_f9400 = T::fma(
-        -t_64359,
-        t_57b9f,
-        T::fma(-t_7630c, t_f75a8, t_6a021 * t_d4180),
-    );
-    let t_f40a9 = T::fma(
-        -t_64359,
-        t_a418c,
-        T::fma(-t_7630c, t_bbeb2, T::fma(-t_f9400, t_edda4, t_23f9d * t_e6e0b)),
-    );
-    let t_05334 = T::fma(
-        -t_64359,
-        t_16e4d,
-        T::fma(
-            -t_7630c,
-            t_9122d,
-            T::fma(-t_f9400, t_8e10d, T::fma(-t_f40a9, t_229a0, t_2e1cd * t_988ab)),
-        ),
-    );
-    // ∂q̈1/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #e1fa6d72
-    let dqdd_dqd_3 = T::fma(
-        -t_64359,
-        t_189bd,
-        T::fma(
-            -t_7630c,
-            t_65fc8,
-            T::fma(
-                -t_f9400,
-                t_bdeee,
-                T::fma(-t_f40a9, t_1bb44, T::fma(-t_05334, t_74da0, t_9e25f * t_17692)),
-            ),
-        ),
-    );
-    let t_34f94 = T::fma(qd6, s5, -t_02eae + t_602b1);
-    let t_3172e = c6 * t_34f94;
-    let t_f210c = t_e8c41 + t_b6534 - qd5;
-    let t_95290 = c5 * t_f210c;
-    let t_c89db = -s6 * t_95290;
-    let t_e03ed = T::fma(-s5, t_1d1f1, T::fma(c5, t_0bf09, t_3172e + t_c89db));
-    let t_ab3bc = t_3172e + t_c89db;
-    let t_7f47a = s5 * t_f210c;
-    let t_62060 = T::fma(
-        -c5,
-        t_76635,
-        T::fma(
-            k0_02,
-            t_7f47a,
-            T::fma(
-                k0_08,
-                t_ab3bc,
-                T::fma(s5, T::fma(c6, t_1c052, -t_57ef5), k0_158 * t_e03ed),
-            ),
-        ),
-    );
-    let t_2883b = c6 * t_95290;
-    let t_552fc = s6 * t_34f94;
-    let t_382d5 = T::fma(s5, t_b69f4, T::fma(c5, t_bbe9a, -t_2883b - t_552fc));
-    let t_ac404 = t_552fc + t_2883b;
-    let t_0604e = T::fma(
-        -c5,
-        t_375eb,
-        T::fma(
-            -k0_08,
-            t_ac404,
-            T::fma(
-                k0_01,
-                t_7f47a,
-                T::fma(s5, T::fma(-s6, t_f646d, t_35f44), k0_158 * t_382d5),
-            ),
-        ),
-    );
-    let t_7ed74 = k5 * T::fma(-k0_01, t_0604e, (-k0_02) * t_62060);
-    let t_ae932 = s6 * t_a706f;
-    let t_3b907 = c6
-        * T::fma(k2, t_02999, T::fma(k2, t_10729, t_b67c2 + t_f8a18 + t_be745));
-    let t_e9e1b = -k0_000495 * t_ab3bc;
-    let t_7a1af = -k0_033 * t_7f47a;
-    let t_37a66 = k0_0010400000000000001 * t_ac404;
-    let t_f55cc = s5 * (-t_e8c41 + qd5 - t_b6534);
-    let t_58359 = T::fma(
-        k0_0003,
-        t_25616,
-        T::fma(
-            k0_03,
-            t_f55cc,
-            T::fma(
-                k0_0003,
-                t_95290,
-                T::fma(
-                    c5,
-                    t_e0593,
-                    T::fma(
-                        s5,
-                        T::fma(k2, t_838cc, t_5fe64 + t_ae932 + t_3b907 - t_55e2a),
-                        t_7ed74 + t_e9e1b + t_7a1af + t_37a66,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_2c75d = c5 * t_58359;
-    let t_801a0 = s5 * T::fma(-k2, t_b1006, k2 * t_bd16e);
-    let t_2f7b0 = T::fma(
-        -c5,
-        t_4be6c,
-        T::fma(
-            -k0_01,
-            t_ab3bc,
-            T::fma(-k0_02, t_ac404, T::fma(s5, t_ed5d0 - t_75771, k0_158 * t_801a0)),
-        ),
-    );
-    let t_1b2c3 = T::fma(
-        -k0_0004,
-        t_382d5,
-        T::fma(
-            k0_042,
-            t_ac404,
-            T::fma(
-                -k0_0010400000000000001,
-                t_7f47a,
-                T::fma(
-                    k0_00042,
-                    t_ab3bc,
-                    T::fma(
-                        c5,
-                        t_734df,
-                        T::fma(
-                            s5,
+                            t_cfd51,
                             T::fma(
-                                c6,
-                                -t_4b2a8 - t_a5449 + t_93ba7 + t_ac68a,
-                                s6 * t_44595,
-                            ),
-                            k5 * T::fma(-k0_02, t_2f7b0, (-k0_238) * t_0604e),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_19784 = T::fma(
-        k0_0004,
-        t_e03ed,
-        T::fma(
-            k0_00042,
-            t_ac404,
-            T::fma(
-                k0_000495,
-                t_7f47a,
-                T::fma(
-                    k0_052000000000000005,
-                    t_ab3bc,
-                    T::fma(
-                        c5,
-                        t_4b357,
-                        T::fma(
-                            s5,
-                            T::fma(
-                                c6,
+                                c4,
+                                t_0195b,
                                 T::fma(
-                                    k2,
-                                    t_9d5db,
-                                    T::fma(k2, t_2db19, t_71203 + t_b5231 - t_98600 - t_bed27),
+                                    qd3,
+                                    T::fma(k0_07, t_8aa8f, k1_34 * t_c4bfb),
+                                    t_cc56b - t_5ece3,
                                 ),
-                                s6 * t_fd32e,
                             ),
-                            k5 * T::fma(-k0_01, t_2f7b0, k0_238 * t_62060),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_a99cb = T::fma(
-        -c5,
-        t_22c60,
+    let t_3ae4c = T::fma(
+        -t_66717,
+        t_b266b,
         T::fma(
-            -s5,
-            t_37af5,
+            -t_4b035,
+            t_7dab5,
             T::fma(
-                -k0_0006,
-                t_25616,
+                -t_24a89,
+                t_6ac5e,
                 T::fma(
-                    k0_0003,
-                    t_f55cc,
-                    T::fma(k0_03, t_95290, T::fma(-s6, t_19784, c6 * t_1b2c3)),
-                ),
-            ),
-        ),
-    );
-    let t_a64c7 = s5 * t_a99cb;
-    let t_06ef6 = T::fma(k0_02, t_e03ed, k5 * t_62060);
-    let t_6be6f = T::fma(k0_02, t_382d5, k5 * t_0604e);
-    let t_2946e = T::fma(-s6, t_6be6f, c6 * t_06ef6);
-    let t_8a99a = T::fma(-k5, t_2f7b0, (-k0_02) * t_801a0);
-    let t_645de = T::fma(s5, t_8a99a, (-c5) * t_2946e);
-    let t_5e6f7 = T::fma(-c6, t_6be6f, (-s6) * t_06ef6);
-    let t_bc2e4 = T::fma(-c4, t_5e6f7, (-s4) * t_645de);
-    let t_ec466 = T::fma(-k0_035, t_bc2e4, -t_2c75d - t_a64c7);
-    let t_e9577 = T::fma(
-        s5,
-        t_58359,
-        T::fma(
-            -c5,
-            t_a99cb,
-            T::fma(
-                k0_24999999999999994,
-                t_a078e,
-                T::fma(k0_005, T::fma(-k2, t_602b1, k2 * t_02eae), t_bae12),
-            ),
-        ),
-    );
-    let t_8b28a = -s6 * t_1b2c3;
-    let t_73afa = s5 * t_347e0;
-    let t_c59b1 = c5 * t_95744;
-    let t_1148d = -k0_0003 * t_f55cc;
-    let t_5e86a = k0_0006 * t_95290;
-    let t_b77db = -c6 * t_19784;
-    let t_abb43 = T::fma(
-        k2,
-        t_2a6fb,
-        T::fma(
-            k0_45,
-            t_02eae - t_602b1,
-            T::fma(
-                k0_27999999999999997,
-                t_25616,
-                t_7d0a1 + t_8b28a + t_73afa + t_c59b1 + t_1148d + t_5e86a + t_b77db,
-            ),
-        ),
-    );
-    let t_b7e72 = T::fma(k0_67, t_bc2e4, T::fma(-s4, t_abb43, c4 * t_e9577));
-    let t_c1947 = T::fma(
-        -k0_26,
-        t_bc2e4,
-        T::fma(
-            -c2,
-            T::fma(-t_2aa3b, t_ec466, t_e003f * t_b7e72),
-            s2 * T::fma(-k0_68, t_bc2e4, T::fma(t_2aa3b, t_b7e72, t_e003f * t_ec466)),
-        ),
-    );
-    let t_5d226 = T::fma(-s5, t_2946e, (-c5) * t_8a99a);
-    let t_9fc65 = T::fma(-s4, t_5e6f7, c4 * t_645de);
-    let t_3a91b = T::fma(
-        -t_c1947,
-        t_74da0,
-        (-k0_68) * T::fma(t_2aa3b, t_9fc65, t_e003f * t_5d226),
-    );
-    let t_05e43 = T::fma(
-        -t_3a91b,
-        t_229a0,
-        T::fma(
-            -t_c1947,
-            t_1bb44,
-            T::fma(
-                -k0_035,
-                t_5d226,
-                T::fma(k0_67, t_9fc65, T::fma(s4, t_e9577, c4 * t_abb43)),
-            ),
-        ),
-    );
-    let t_1f9c6 = T::fma(
-        -t_05e43,
-        t_edda4,
-        T::fma(-t_3a91b, t_8e10d, T::fma(-t_c1947, t_bdeee, t_2c75d + t_a64c7)),
-    );
-    let t_efa81 = T::fma(
-        -t_1f9c6,
-        t_f75a8,
-        T::fma(
-            -t_05e43,
-            t_bbeb2,
-            T::fma(
-                -t_3a91b,
-                t_9122d,
-                T::fma(
-                    -t_c1947,
-                    t_65fc8,
+                    -t_70319,
+                    t_3fc6c,
                     T::fma(
-                        -k0_02,
-                        t_25616,
-                        t_8b28a + t_73afa + t_c59b1 + t_1148d + t_5e86a + t_b77db,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_e54a5 = T::fma(
-        -t_efa81,
-        t_5eb4d,
-        T::fma(
-            -t_1f9c6,
-            t_3a30b,
-            T::fma(
-                -t_05e43,
-                t_fe69d,
-                T::fma(
-                    -t_3a91b,
-                    t_94e9c,
-                    T::fma(
-                        -t_c1947,
-                        t_d00c2,
+                        -t_67f54,
+                        t_5fb12,
                         T::fma(
-                            c5,
-                            t_4b0d5,
+                            t_78c5b,
+                            t_19806,
                             T::fma(
-                                s5,
-                                t_ae932 + t_3b907,
-                                t_7ed74 + t_e9e1b + t_7a1af + t_37a66,
+                                s4,
+                                t_ff199,
+                                T::fma(
+                                    c4,
+                                    t_baa15,
+                                    T::fma(
+                                        qd3,
+                                        T::fma(k0_07, t_f1fb5, (-k1_34) * t_fa31f),
+                                        t_7394e - t_77c51,
+                                    ),
+                                ),
                             ),
                         ),
                     ),
@@ -4990,607 +4799,658 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_8b847 = T::fma(-t_e54a5, t_7e9eb, t_616d8 * t_efa81);
-    let t_f434b = T::fma(
-        -t_e54a5,
-        t_57b9f,
-        T::fma(-t_8b847, t_f75a8, t_6a021 * t_1f9c6),
+    let t_33224 = T::fma(-t_3ae4c, t_16776, t_1e60b * t_66717);
+    let t_bd295 = T::fma(
+        -t_3ae4c,
+        t_417b3,
+        T::fma(-t_33224, t_66e17, t_18c6a * t_4b035),
     );
-    let t_aca23 = T::fma(
-        -t_e54a5,
-        t_a418c,
-        T::fma(-t_8b847, t_bbeb2, T::fma(-t_f434b, t_edda4, t_23f9d * t_05e43)),
+    let t_40764 = T::fma(
+        -t_3ae4c,
+        t_07ef5,
+        T::fma(-t_33224, t_e17a4, T::fma(-t_bd295, t_5bd20, t_c6d5c * t_24a89)),
     );
-    let t_34e8f = T::fma(
-        -t_e54a5,
-        t_16e4d,
+    let t_ee798 = T::fma(
+        -t_3ae4c,
+        t_926f9,
         T::fma(
-            -t_8b847,
-            t_9122d,
-            T::fma(-t_f434b, t_8e10d, T::fma(-t_aca23, t_229a0, t_2e1cd * t_3a91b)),
+            -t_33224,
+            t_7dfb3,
+            T::fma(-t_bd295, t_c6dbc, T::fma(-t_40764, t_f8ee9, t_eed6b * t_70319)),
         ),
     );
-    // ∂q̈1/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #2e5024fb
+    // ∂q̈1/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #e1fa6d72
+    let dqdd_dqd_3 = T::fma(
+        -t_3ae4c,
+        t_7f1d2,
+        T::fma(
+            -t_33224,
+            t_7b273,
+            T::fma(
+                -t_bd295,
+                t_072c2,
+                T::fma(-t_40764, t_8442e, T::fma(-t_ee798, t_19482, t_b873a * t_67f54)),
+            ),
+        ),
+    );
+    let t_84625 = T::fma(
+        -t_539a7,
+        t_a43ba,
+        T::fma(
+            -t_0128c,
+            t_8a0a5 - t_72c04,
+            T::fma(
+                t_1585f,
+                t_79cca,
+                T::fma(
+                    t_5c386,
+                    t_676e0 - t_e3c89,
+                    T::fma(-k3, -t_44a67 - t_6b705, t_ff914 + t_5c98a),
+                ),
+            ),
+        ),
+    );
+    let t_0e6c9 = T::fma(
+        -t_539a7,
+        t_a04af,
+        T::fma(
+            -t_84625,
+            t_19482,
+            T::fma(
+                t_1585f,
+                t_e0349,
+                T::fma(t_e3fea - t_a0a57, t_7c8fd, t_5da47 + t_7aad9),
+            ),
+        ),
+    );
+    let t_3a744 = T::fma(
+        -t_539a7,
+        t_6c233,
+        T::fma(
+            -t_0e6c9,
+            t_f8ee9,
+            T::fma(
+                -t_84625,
+                t_8442e,
+                T::fma(
+                    t_1585f,
+                    t_c7e65,
+                    T::fma(
+                        -k3,
+                        -t_b11b2 - t_20592,
+                        t_3b72f + t_cfcae + t_00dbd + t_39336,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_ec59d = T::fma(
+        -t_3a744,
+        t_5bd20,
+        T::fma(
+            -t_0e6c9,
+            t_c6dbc,
+            T::fma(
+                -t_84625,
+                t_072c2,
+                T::fma(
+                    t_539a7,
+                    t_e99a5 - t_49318,
+                    T::fma(
+                        t_1585f,
+                        t_f4af9 + t_88601 + t_f32bc + t_7731c,
+                        t_afd04 + t_046b1,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_71219 = T::fma(
+        -t_539a7,
+        t_c0e97,
+        T::fma(
+            -t_ec59d,
+            t_66e17,
+            T::fma(
+                -t_3a744,
+                t_e17a4,
+                T::fma(
+                    -t_0e6c9,
+                    t_7dfb3,
+                    T::fma(
+                        -t_84625,
+                        t_7b273,
+                        T::fma(t_1585f, t_11e36, t_8baef + t_ffdd4),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_ee480 = T::fma(
+        -t_539a7,
+        t_77e95,
+        T::fma(
+            -t_71219,
+            t_b266b,
+            T::fma(
+                -t_ec59d,
+                t_7dab5,
+                T::fma(
+                    -t_3a744,
+                    t_6ac5e,
+                    T::fma(
+                        -t_0e6c9,
+                        t_3fc6c,
+                        T::fma(
+                            -t_84625,
+                            t_5fb12,
+                            T::fma(t_1585f, t_474f7, T::fma(s5, t_a4826, t_f12b8)),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_99366 = T::fma(-t_ee480, t_16776, t_1e60b * t_71219);
+    let t_7870a = T::fma(
+        -t_ee480,
+        t_417b3,
+        T::fma(-t_99366, t_66e17, t_18c6a * t_ec59d),
+    );
+    let t_fee10 = T::fma(
+        -t_ee480,
+        t_07ef5,
+        T::fma(-t_99366, t_e17a4, T::fma(-t_7870a, t_5bd20, t_c6d5c * t_3a744)),
+    );
+    let t_f1044 = T::fma(
+        -t_ee480,
+        t_926f9,
+        T::fma(
+            -t_99366,
+            t_7dfb3,
+            T::fma(-t_7870a, t_c6dbc, T::fma(-t_fee10, t_f8ee9, t_eed6b * t_0e6c9)),
+        ),
+    );
+    // ∂q̈1/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #2e5024fb
     let dqdd_dqd_4 = T::fma(
-        -t_e54a5,
-        t_189bd,
+        -t_ee480,
+        t_7f1d2,
         T::fma(
-            -t_8b847,
-            t_65fc8,
+            -t_99366,
+            t_7b273,
             T::fma(
-                -t_f434b,
-                t_bdeee,
-                T::fma(-t_aca23, t_1bb44, T::fma(-t_34e8f, t_74da0, t_9e25f * t_c1947)),
+                -t_7870a,
+                t_072c2,
+                T::fma(-t_fee10, t_8442e, T::fma(-t_f1044, t_19482, t_b873a * t_84625)),
             ),
         ),
     );
-    let t_79bea = s6 * (-t_1b83c + t_fa366 - qd6);
-    let t_57803 = t_79bea + t_b69f4;
-    let t_6e30f = T::fma(
-        -c6,
-        t_b5631,
+    let t_5b9ac = t_7c3b6 - t_31432;
+    let t_3b112 = T::fma(
+        -t_65c97,
+        t_a1158,
         T::fma(
-            -s6,
-            t_1c052,
-            T::fma(k0_02, t_3def5, T::fma(k0_08, t_79bea, k0_158 * t_57803)),
+            t_600f7,
+            t_dd800,
+            T::fma(-t_5b9ac, t_1d27f, t_d3b6c + t_60a84 + t_a15e3 + t_5b164),
         ),
     );
-    let t_1f4ac = c6 * (qd6 + t_1b83c - t_fa366);
-    let t_8d22e = -t_1f4ac + t_1d1f1;
-    let t_b9420 = T::fma(
-        -c6,
-        t_f646d,
-        T::fma(
-            -s6,
-            t_5e23b,
-            T::fma(-k0_08, t_1f4ac, T::fma(k0_01, t_3def5, k0_158 * t_8d22e)),
-        ),
+    let t_8428d = T::fma(
+        -t_65c97,
+        t_8dc51,
+        T::fma(-t_3b112, t_19482, T::fma(t_600f7, t_5cbc4, t_ed9ff + t_8f127)),
     );
-    let t_fc383 = k5 * T::fma(-k0_01, t_b9420, (-k0_02) * t_6e30f);
-    let t_107c9 = s6 * t_8900e;
-    let t_e1600 = c6 * t_a706f;
-    let t_81fdb = -k0_000495 * t_79bea;
-    let t_65549 = k0_0010400000000000001 * t_1f4ac;
-    let t_f4939 = T::fma(
-        k0_03,
-        t_b1240 + t_16605,
+    let t_c734e = T::fma(
+        -t_65c97,
+        t_be8d1,
         T::fma(
-            -k0_023,
-            t_3def5,
-            t_71fca + t_fc383 + t_107c9 + t_e1600 + t_81fdb + t_65549 + t_9b3b0,
-        ),
-    );
-    let t_aebb0 = c5 * t_f4939;
-    let t_6ca67 = T::fma(-k2 * s6, t_0bf09, (-k2 * c6) * t_bbe9a);
-    let t_e6385 = T::fma(
-        -c6,
-        t_b8924,
-        T::fma(
-            -s6,
-            t_f3084,
-            T::fma(-k0_01, t_79bea, T::fma(-k0_02, t_1f4ac, k0_158 * t_6ca67)),
-        ),
-    );
-    let t_c3984 = T::fma(
-        -k0_0004,
-        t_8d22e,
-        T::fma(
-            k0_042,
-            t_1f4ac,
+            -t_8428d,
+            t_f8ee9,
             T::fma(
-                k0_00042,
-                t_79bea,
+                -t_3b112,
+                t_8442e,
                 T::fma(
-                    -k0_0010400000000000001,
-                    t_3def5,
+                    t_600f7,
+                    t_15954,
                     T::fma(
-                        c6,
-                        t_44595,
+                        -c4,
+                        t_5b9ac,
+                        T::fma(s4, t_177fc + t_1d66a, t_bdb13 + t_02817),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_a7449 = T::fma(
+        -t_65c97,
+        t_5982f,
+        T::fma(
+            -t_c734e,
+            t_5bd20,
+            T::fma(
+                -t_8428d,
+                t_c6dbc,
+                T::fma(
+                    -t_3b112,
+                    t_072c2,
+                    T::fma(t_600f7, t_e3c15, t_7a017 + t_b1491 + t_32c87 + t_a9367),
+                ),
+            ),
+        ),
+    );
+    let t_9308b = T::fma(
+        -t_a7449,
+        t_66e17,
+        T::fma(
+            -t_c734e,
+            t_e17a4,
+            T::fma(
+                -t_8428d,
+                t_7dfb3,
+                T::fma(
+                    -t_3b112,
+                    t_7b273,
+                    T::fma(
+                        t_65c97,
+                        t_e8c00 - t_9fe05,
+                        T::fma(t_600f7, t_f7d14 + t_fda6c + t_e3620, t_9dbac + t_6cd84),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_ea353 = T::fma(
+        -t_65c97,
+        t_7dce7,
+        T::fma(
+            -t_9308b,
+            t_b266b,
+            T::fma(
+                -t_a7449,
+                t_7dab5,
+                T::fma(
+                    -t_c734e,
+                    t_6ac5e,
+                    T::fma(
+                        -t_8428d,
+                        t_3fc6c,
                         T::fma(
-                            s6,
-                            t_4cbad,
-                            k5 * T::fma(-k0_02, t_e6385, (-k0_238) * t_b9420),
+                            -t_3b112,
+                            t_5fb12,
+                            T::fma(-k0_035500000000000004, t_600f7, t_8f78e + t_8f149),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_c5d06 = T::fma(
-        k0_0004,
-        t_57803,
+    let t_39501 = T::fma(-t_ea353, t_16776, t_1e60b * t_9308b);
+    let t_9edda = T::fma(
+        -t_ea353,
+        t_417b3,
+        T::fma(-t_39501, t_66e17, t_18c6a * t_a7449),
+    );
+    let t_1a52c = T::fma(
+        -t_ea353,
+        t_07ef5,
+        T::fma(-t_39501, t_e17a4, T::fma(-t_9edda, t_5bd20, t_c6d5c * t_c734e)),
+    );
+    let t_fba17 = T::fma(
+        -t_ea353,
+        t_926f9,
         T::fma(
-            k0_00042,
-            t_1f4ac,
-            T::fma(
-                k0_052000000000000005,
-                t_79bea,
-                T::fma(
-                    k0_000495,
-                    t_3def5,
-                    T::fma(
-                        c6,
-                        t_fd32e,
-                        T::fma(
-                            s6,
-                            t_527a3,
-                            k5 * T::fma(-k0_01, t_e6385, k0_238 * t_6e30f),
-                        ),
-                    ),
-                ),
-            ),
+            -t_39501,
+            t_7dfb3,
+            T::fma(-t_9edda, t_c6dbc, T::fma(-t_1a52c, t_f8ee9, t_eed6b * t_8428d)),
         ),
     );
-    let t_68199 = T::fma(
-        -s6,
-        t_c5d06,
-        T::fma(
-            c6,
-            t_c3984,
-            T::fma(
-                k0_020000000000000004,
-                t_20fb2,
-                T::fma(k0_0003, T::fma(k2, t_16605, k2 * t_b1240), t_cd10d),
-            ),
-        ),
-    );
-    let t_8b1cf = s5 * t_68199;
-    let t_a69e5 = T::fma(k0_02, t_57803, k5 * t_6e30f);
-    let t_22276 = T::fma(k0_02, t_8d22e, k5 * t_b9420);
-    let t_411e9 = T::fma(-s6, t_22276, c6 * t_a69e5);
-    let t_ccb90 = T::fma(-k5, t_e6385, (-k0_02) * t_6ca67);
-    let t_796a1 = T::fma(s5, t_ccb90, (-c5) * t_411e9);
-    let t_a93c9 = T::fma(-c6, t_22276, (-s6) * t_a69e5);
-    let t_e458a = T::fma(-c4, t_a93c9, (-s4) * t_796a1);
-    let t_77de1 = T::fma(-k0_035, t_e458a, -t_aebb0 - t_8b1cf);
-    let t_4ceb5 = T::fma(s5, t_f4939, (-c5) * t_68199);
-    let t_89041 = -s6 * t_c3984;
-    let t_e2835 = -c6 * t_c5d06;
-    let t_393f4 = t_89041 + t_e2835;
-    let t_4bbd0 = T::fma(k0_67, t_e458a, T::fma(-s4, t_393f4, c4 * t_4ceb5));
-    let t_aa7af = T::fma(
-        -k0_26,
-        t_e458a,
-        T::fma(
-            -c2,
-            T::fma(-t_2aa3b, t_77de1, t_e003f * t_4bbd0),
-            s2 * T::fma(-k0_68, t_e458a, T::fma(t_2aa3b, t_4bbd0, t_e003f * t_77de1)),
-        ),
-    );
-    let t_cc262 = T::fma(-s5, t_411e9, (-c5) * t_ccb90);
-    let t_412b0 = T::fma(-s4, t_a93c9, c4 * t_796a1);
-    let t_5fe49 = T::fma(
-        -t_aa7af,
-        t_74da0,
-        (-k0_68) * T::fma(t_2aa3b, t_412b0, t_e003f * t_cc262),
-    );
-    let t_7df93 = T::fma(
-        -t_5fe49,
-        t_229a0,
-        T::fma(
-            -t_aa7af,
-            t_1bb44,
-            T::fma(
-                -k0_035,
-                t_cc262,
-                T::fma(k0_67, t_412b0, T::fma(s4, t_4ceb5, c4 * t_393f4)),
-            ),
-        ),
-    );
-    let t_d9e79 = T::fma(
-        -t_7df93,
-        t_edda4,
-        T::fma(-t_5fe49, t_8e10d, T::fma(-t_aa7af, t_bdeee, t_aebb0 + t_8b1cf)),
-    );
-    let t_23b3f = T::fma(
-        -t_d9e79,
-        t_f75a8,
-        T::fma(
-            -t_7df93,
-            t_bbeb2,
-            T::fma(-t_5fe49, t_9122d, T::fma(-t_aa7af, t_65fc8, t_89041 + t_e2835)),
-        ),
-    );
-    let t_a3e5c = T::fma(
-        -t_23b3f,
-        t_5eb4d,
-        T::fma(
-            -t_d9e79,
-            t_3a30b,
-            T::fma(
-                -t_7df93,
-                t_fe69d,
-                T::fma(
-                    -t_5fe49,
-                    t_94e9c,
-                    T::fma(
-                        -t_aa7af,
-                        t_d00c2,
-                        T::fma(
-                            -k0_033,
-                            t_3def5,
-                            t_fc383 + t_107c9 + t_e1600 + t_81fdb + t_65549,
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_f2b5e = T::fma(-t_a3e5c, t_7e9eb, t_616d8 * t_23b3f);
-    let t_a8ac6 = T::fma(
-        -t_a3e5c,
-        t_57b9f,
-        T::fma(-t_f2b5e, t_f75a8, t_6a021 * t_d9e79),
-    );
-    let t_fc995 = T::fma(
-        -t_a3e5c,
-        t_a418c,
-        T::fma(-t_f2b5e, t_bbeb2, T::fma(-t_a8ac6, t_edda4, t_23f9d * t_7df93)),
-    );
-    let t_6be92 = T::fma(
-        -t_a3e5c,
-        t_16e4d,
-        T::fma(
-            -t_f2b5e,
-            t_9122d,
-            T::fma(-t_a8ac6, t_8e10d, T::fma(-t_fc995, t_229a0, t_2e1cd * t_5fe49)),
-        ),
-    );
-    // ∂q̈1/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #15688410
+    // ∂q̈1/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #15688410
     let dqdd_dqd_5 = T::fma(
-        -t_a3e5c,
-        t_189bd,
+        -t_ea353,
+        t_7f1d2,
         T::fma(
-            -t_f2b5e,
-            t_65fc8,
+            -t_39501,
+            t_7b273,
             T::fma(
-                -t_a8ac6,
-                t_bdeee,
-                T::fma(-t_fc995, t_1bb44, T::fma(-t_6be92, t_74da0, t_9e25f * t_aa7af)),
+                -t_9edda,
+                t_072c2,
+                T::fma(-t_1a52c, t_8442e, T::fma(-t_fba17, t_19482, t_b873a * t_3b112)),
             ),
         ),
     );
-    let t_0ad61 = k0_01 * T::fma(k2, t_1c6c1, k2 * t_d6fe1);
-    let t_c4994 = k2 * t_0182f;
-    let t_6cf28 = T::fma(-k2, t_1c6c1, (-k2) * t_d6fe1);
-    let t_697fc = T::fma(
-        -k0_00099,
-        t_c8649,
+    let t_07255 = T::fma(
+        -t_11a32,
+        t_4a202,
+        T::fma(t_d0682, t_0964a, t_4a753 + t_f3e6e + t_d8552 + t_1365c + t_15680),
+    );
+    let t_d94ee = T::fma(
+        -t_11a32,
+        t_8f43e,
+        T::fma(-t_07255, t_19482, T::fma(t_d0682, t_6cadb, t_0315e + t_58c91)),
+    );
+    let t_0e89b = T::fma(
+        -t_11a32,
+        t_d54ef,
         T::fma(
-            k0_022999999999999993,
-            t_bbe9a,
+            -t_d94ee,
+            t_f8ee9,
             T::fma(
-                k0_0004,
-                t_6cf28,
+                -t_07255,
+                t_8442e,
                 T::fma(
-                    k0_00002,
-                    t_6cf28,
-                    (-k0_1) * T::fma(k0_476, t_c8649, t_0ad61 + t_c4994),
+                    t_d0682,
+                    t_a3d2b,
+                    T::fma(t_c159d, t_36191, t_88d60 + t_683bf + t_5fef8 + t_1b69f),
                 ),
             ),
         ),
     );
-    let t_e8679 = t_0ad61 + t_c4994;
-    let t_7174f = T::fma(
-        k0_052000000000000005,
-        t_c8a3c,
+    let t_79192 = T::fma(
+        -t_11a32,
+        t_942f5,
         T::fma(
-            -k0_0020800000000000003,
-            t_c8649,
+            -t_0e89b,
+            t_5bd20,
             T::fma(
-                k0_00084,
-                t_bbe9a,
+                -t_d94ee,
+                t_c6dbc,
                 T::fma(
-                    k0_009000000000000005,
-                    t_0bf09,
-                    k5 * T::fma(-k0_01, t_e8679, (-k0_476) * t_10992),
+                    -t_07255,
+                    t_072c2,
+                    T::fma(
+                        t_d0682,
+                        t_68aac,
+                        T::fma(c5, t_c159d, T::fma(s5, t_40744 + t_7e4ec, t_8e09d)),
+                    ),
                 ),
             ),
         ),
     );
-    let t_4917f = T::fma(-s6, t_7174f, c6 * t_697fc);
-    let t_bc870 = s5 * t_4917f;
-    let t_4d788 = k5 * t_10992;
-    let t_19457 = T::fma(-k0_2, t_b69f4, (-k2 * c6) * t_4d788);
-    let t_652d7 = T::fma(-t_e8679, t_79ed3f, (-c5) * t_19457);
-    let t_ce275 = T::fma(-k0_2, t_1d1f1, k2 * s6 * t_4d788);
-    let t_e6849 = T::fma(-c4, t_ce275, (-s4) * t_652d7);
-    let t_3c8d5 = T::fma(-k0_035, t_e6849, -t_bc870);
-    let t_b7244 = -s6 * t_697fc;
-    let t_1b57e = -c6 * t_7174f;
-    let t_f970d = t_b7244 + t_1b57e;
-    let t_c5645 = T::fma(k0_67, t_e6849, T::fma(-s4, t_f970d, (-c4 * c5) * t_4917f));
-    let t_95a61 = T::fma(
-        -k0_26,
-        t_e6849,
+    let t_ede43 = T::fma(
+        -t_11a32,
+        t_0abcf,
         T::fma(
-            -c2,
-            T::fma(-t_2aa3b, t_3c8d5, t_e003f * t_c5645),
-            s2 * T::fma(-k0_68, t_e6849, T::fma(t_2aa3b, t_c5645, t_e003f * t_3c8d5)),
-        ),
-    );
-    let t_e55de = T::fma(-s5, t_19457, t_e8679 * t_18270);
-    let t_4c103 = T::fma(-s4, t_ce275, c4 * t_652d7);
-    let t_341b0 = T::fma(
-        -t_95a61,
-        t_74da0,
-        (-k0_68) * T::fma(t_2aa3b, t_4c103, t_e003f * t_e55de),
-    );
-    let t_a39d7 = T::fma(
-        -t_341b0,
-        t_229a0,
-        T::fma(
-            -t_95a61,
-            t_1bb44,
+            -t_79192,
+            t_66e17,
             T::fma(
-                -k0_035,
-                t_e55de,
-                T::fma(k0_67, t_4c103, T::fma(-t_4917f, t_0d988, c4 * t_f970d)),
+                -t_0e89b,
+                t_e17a4,
+                T::fma(
+                    -t_d94ee,
+                    t_7dfb3,
+                    T::fma(
+                        -t_07255,
+                        t_7b273,
+                        T::fma(t_d0682, t_66209, t_17cb4 + t_9e70f + t_21f14),
+                    ),
+                ),
             ),
         ),
     );
-    let t_11e19 = T::fma(
-        -t_a39d7,
-        t_edda4,
-        T::fma(-t_341b0, t_8e10d, T::fma(-t_95a61, t_bdeee, t_bc870)),
-    );
-    let t_441d5 = T::fma(
-        -t_11e19,
-        t_f75a8,
+    let t_e70c4 = T::fma(
+        -t_ede43,
+        t_b266b,
         T::fma(
-            -t_a39d7,
-            t_bbeb2,
-            T::fma(-t_341b0, t_9122d, T::fma(-t_95a61, t_65fc8, t_b7244 + t_1b57e)),
+            -t_79192,
+            t_7dab5,
+            T::fma(
+                -t_0e89b,
+                t_6ac5e,
+                T::fma(
+                    -t_d94ee,
+                    t_3fc6c,
+                    T::fma(
+                        -t_07255,
+                        t_5fb12,
+                        T::fma(
+                            -k1_19,
+                            t_e5750,
+                            T::fma(k0_011899999999999999, t_11a32, t_4895e),
+                        ),
+                    ),
+                ),
+            ),
         ),
     );
-    let t_8f3f3 = T::fma(
-        -t_441d5,
-        t_5eb4d,
+    let t_bd79c = T::fma(-t_e70c4, t_16776, t_1e60b * t_ede43);
+    let t_e0b2a = T::fma(
+        -t_e70c4,
+        t_417b3,
+        T::fma(-t_bd79c, t_66e17, t_18c6a * t_79192),
+    );
+    let t_f8f0e = T::fma(
+        -t_e70c4,
+        t_07ef5,
+        T::fma(-t_bd79c, t_e17a4, T::fma(-t_e0b2a, t_5bd20, t_c6d5c * t_0e89b)),
+    );
+    let t_20194 = T::fma(
+        -t_e70c4,
+        t_926f9,
         T::fma(
-            -t_11e19,
-            t_3a30b,
-            T::fma(-t_a39d7, t_fe69d, T::fma(-t_341b0, t_94e9c, (-t_95a61) * t_d00c2)),
+            -t_bd79c,
+            t_7dfb3,
+            T::fma(-t_e0b2a, t_c6dbc, T::fma(-t_f8f0e, t_f8ee9, t_eed6b * t_d94ee)),
         ),
     );
-    let t_15f04 = T::fma(-t_8f3f3, t_7e9eb, t_616d8 * t_441d5);
-    let t_0a5e0 = T::fma(
-        -t_8f3f3,
-        t_57b9f,
-        T::fma(-t_15f04, t_f75a8, t_6a021 * t_11e19),
-    );
-    let t_1b165 = T::fma(
-        -t_8f3f3,
-        t_a418c,
-        T::fma(-t_15f04, t_bbeb2, T::fma(-t_0a5e0, t_edda4, t_23f9d * t_a39d7)),
-    );
-    let t_7aa9d = T::fma(
-        -t_8f3f3,
-        t_16e4d,
-        T::fma(
-            -t_15f04,
-            t_9122d,
-            T::fma(-t_0a5e0, t_8e10d, T::fma(-t_1b165, t_229a0, t_2e1cd * t_341b0)),
-        ),
-    );
-    // ∂q̈1/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #51aee3ac
+    // ∂q̈1/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #51aee3ac
     let dqdd_dqd_6 = T::fma(
-        -t_8f3f3,
-        t_189bd,
+        -t_e70c4,
+        t_7f1d2,
         T::fma(
-            -t_15f04,
-            t_65fc8,
+            -t_bd79c,
+            t_7b273,
             T::fma(
-                -t_0a5e0,
-                t_bdeee,
-                T::fma(-t_1b165, t_1bb44, T::fma(-t_7aa9d, t_74da0, t_9e25f * t_95a61)),
+                -t_e0b2a,
+                t_072c2,
+                T::fma(-t_f8f0e, t_8442e, T::fma(-t_20194, t_19482, t_b873a * t_07255)),
             ),
         ),
     );
-    // ∂q̈2/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #fa1de571
-    let dqdd_dqd_7 = t_14218;
-    // ∂q̈2/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #dfe6e079
-    let dqdd_dqd_8 = t_ba9a6;
-    // ∂q̈2/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #6f502b00
-    let dqdd_dqd_9 = t_05334;
-    // ∂q̈2/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #d9782d07
-    let dqdd_dqd_10 = t_34e8f;
-    // ∂q̈2/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #fe7ea247
-    let dqdd_dqd_11 = t_6be92;
-    // ∂q̈2/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #8061ed6f
-    let dqdd_dqd_12 = t_7aa9d;
-    // ∂q̈3/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #77ccdb62
-    let dqdd_dqd_13 = t_d8d06;
-    // ∂q̈3/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #7942797a
-    let dqdd_dqd_14 = t_4dc12;
-    // ∂q̈3/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #2e002833
-    let dqdd_dqd_15 = t_f40a9;
-    // ∂q̈3/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #98199038
-    let dqdd_dqd_16 = t_aca23;
-    // ∂q̈3/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #80d92963
-    let dqdd_dqd_17 = t_fc995;
-    // ∂q̈3/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #5562319d
-    let dqdd_dqd_18 = t_1b165;
-    // ∂q̈4/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #c4a3f8f0
-    let dqdd_dqd_19 = t_9d9ac;
-    // ∂q̈4/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #1b4f93af
-    let dqdd_dqd_20 = t_884ee;
-    // ∂q̈4/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #1d1986b1
-    let dqdd_dqd_21 = t_f9400;
-    // ∂q̈4/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #b30cbecb
-    let dqdd_dqd_22 = t_f434b;
-    // ∂q̈4/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #f417fb8c
-    let dqdd_dqd_23 = t_a8ac6;
-    // ∂q̈4/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #58f1d00d
-    let dqdd_dqd_24 = t_0a5e0;
-    // ∂q̈5/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #ef55d5ec
-    let dqdd_dqd_25 = t_cf3d9;
-    // ∂q̈5/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #536bdb3d
-    let dqdd_dqd_26 = t_93f9b;
-    // ∂q̈5/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #95696eab
-    let dqdd_dqd_27 = t_7630c;
-    // ∂q̈5/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #6feb16da
-    let dqdd_dqd_28 = t_8b847;
-    // ∂q̈5/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #7368ff43
-    let dqdd_dqd_29 = t_f2b5e;
-    // ∂q̈5/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #fb45eb24
-    let dqdd_dqd_30 = t_15f04;
-    // ∂q̈6/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #696f84ce
-    let dqdd_dqd_31 = t_4794d * t_dbf25;
-    // ∂q̈6/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #fa56189f
-    let dqdd_dqd_32 = t_4794d * t_5f994;
-    // ∂q̈6/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #7e33523b
-    let dqdd_dqd_33 = t_4794d * t_64359;
-    // ∂q̈6/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #258bb36c
-    let dqdd_dqd_34 = t_4794d * t_e54a5;
-    // ∂q̈6/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #9fa4bb07
-    let dqdd_dqd_35 = t_4794d * t_a3e5c;
-    // ∂q̈6/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #cfba0c37
-    let dqdd_dqd_36 = t_4794d * t_8f3f3;
-    let t_763df = T::fma(t_74da0, t_229a0, -t_1bb44);
-    let t_75ed5 = T::fma(-t_763df, t_edda4, T::fma(t_74da0, t_8e10d, -t_bdeee));
-    let t_d43b4 = T::fma(
-        -t_75ed5,
-        t_f75a8,
-        T::fma(-t_763df, t_bbeb2, T::fma(t_74da0, t_9122d, -t_65fc8)),
+    // ∂q̈2/∂q̇1: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #fa1de571
+    let dqdd_dqd_7 = t_673e7;
+    // ∂q̈2/∂q̇2: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #dfe6e079
+    let dqdd_dqd_8 = t_e0f8a;
+    // ∂q̈2/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #6f502b00
+    let dqdd_dqd_9 = t_ee798;
+    // ∂q̈2/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #d9782d07
+    let dqdd_dqd_10 = t_f1044;
+    // ∂q̈2/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #fe7ea247
+    let dqdd_dqd_11 = t_fba17;
+    // ∂q̈2/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #8061ed6f
+    let dqdd_dqd_12 = t_20194;
+    // ∂q̈3/∂q̇1: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #77ccdb62
+    let dqdd_dqd_13 = t_4ce02;
+    // ∂q̈3/∂q̇2: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #7942797a
+    let dqdd_dqd_14 = t_367fc;
+    // ∂q̈3/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #2e002833
+    let dqdd_dqd_15 = t_40764;
+    // ∂q̈3/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #98199038
+    let dqdd_dqd_16 = t_fee10;
+    // ∂q̈3/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #80d92963
+    let dqdd_dqd_17 = t_1a52c;
+    // ∂q̈3/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #5562319d
+    let dqdd_dqd_18 = t_f8f0e;
+    // ∂q̈4/∂q̇1: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #c4a3f8f0
+    let dqdd_dqd_19 = t_25586;
+    // ∂q̈4/∂q̇2: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #1b4f93af
+    let dqdd_dqd_20 = t_f33c3;
+    // ∂q̈4/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #1d1986b1
+    let dqdd_dqd_21 = t_bd295;
+    // ∂q̈4/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #b30cbecb
+    let dqdd_dqd_22 = t_7870a;
+    // ∂q̈4/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #f417fb8c
+    let dqdd_dqd_23 = t_9edda;
+    // ∂q̈4/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #58f1d00d
+    let dqdd_dqd_24 = t_e0b2a;
+    // ∂q̈5/∂q̇1: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #ef55d5ec
+    let dqdd_dqd_25 = t_2169f;
+    // ∂q̈5/∂q̇2: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #536bdb3d
+    let dqdd_dqd_26 = t_bb07b;
+    // ∂q̈5/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #95696eab
+    let dqdd_dqd_27 = t_33224;
+    // ∂q̈5/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #6feb16da
+    let dqdd_dqd_28 = t_99366;
+    // ∂q̈5/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #7368ff43
+    let dqdd_dqd_29 = t_39501;
+    // ∂q̈5/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #fb45eb24
+    let dqdd_dqd_30 = t_bd79c;
+    // ∂q̈6/∂q̇1: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #696f84ce
+    let dqdd_dqd_31 = t_6f568 * t_5704f;
+    // ∂q̈6/∂q̇2: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #fa56189f
+    let dqdd_dqd_32 = t_6f568 * t_86a51;
+    // ∂q̈6/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #7e33523b
+    let dqdd_dqd_33 = t_6f568 * t_3ae4c;
+    // ∂q̈6/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #258bb36c
+    let dqdd_dqd_34 = t_6f568 * t_ee480;
+    // ∂q̈6/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #9fa4bb07
+    let dqdd_dqd_35 = t_6f568 * t_ea353;
+    // ∂q̈6/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #cfba0c37
+    let dqdd_dqd_36 = t_6f568 * t_e70c4;
+    let t_0bb6d = T::fma(t_19482, t_f8ee9, -t_8442e);
+    let t_3d348 = T::fma(-t_0bb6d, t_5bd20, T::fma(t_19482, t_c6dbc, -t_072c2));
+    let t_f4da0 = T::fma(
+        -t_3d348,
+        t_66e17,
+        T::fma(-t_0bb6d, t_e17a4, T::fma(t_19482, t_7dfb3, -t_7b273)),
     );
-    let t_2943f = T::fma(
-        -t_d43b4,
-        t_5eb4d,
+    let t_d2c9e = T::fma(
+        -t_f4da0,
+        t_b266b,
         T::fma(
-            -t_75ed5,
-            t_3a30b,
-            T::fma(-t_763df, t_fe69d, T::fma(t_74da0, t_94e9c, -t_d00c2)),
+            -t_3d348,
+            t_7dab5,
+            T::fma(-t_0bb6d, t_6ac5e, T::fma(t_19482, t_3fc6c, -t_5fb12)),
         ),
     );
     // (M⁻¹)11: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #f125c72f
     let minv_1 = T::fma(
-        t_4794d,
-        t_2943f * t_2943f,
+        t_6f568,
+        t_d2c9e * t_d2c9e,
         T::fma(
-            t_616d8,
-            t_d43b4 * t_d43b4,
+            t_1e60b,
+            t_f4da0 * t_f4da0,
             T::fma(
-                t_6a021,
-                t_75ed5 * t_75ed5,
+                t_18c6a,
+                t_3d348 * t_3d348,
                 T::fma(
-                    t_23f9d,
-                    t_763df * t_763df,
-                    T::fma(t_bc21b * t_2e1cd, t_9e25f * t_9e25f, t_9e25f),
+                    t_c6d5c,
+                    t_0bb6d * t_0bb6d,
+                    T::fma(t_f8cbe * t_eed6b, t_b873a * t_b873a, t_b873a),
                 ),
             ),
         ),
     );
-    let t_2e4d0 = t_23f9d * t_229a0;
-    let t_a5262 = T::fma(t_229a0, t_edda4, -t_8e10d);
-    let t_4db02 = t_6a021 * t_a5262;
-    let t_37075 = T::fma(-t_a5262, t_f75a8, T::fma(t_229a0, t_bbeb2, -t_9122d));
-    let t_595dc = t_616d8 * t_d43b4;
-    let t_8c711 = T::fma(
-        -t_37075,
-        t_5eb4d,
-        T::fma(-t_a5262, t_3a30b, T::fma(t_229a0, t_fe69d, -t_94e9c)),
+    let t_bbc34 = t_c6d5c * t_f8ee9;
+    let t_172e5 = T::fma(t_f8ee9, t_5bd20, -t_c6dbc);
+    let t_f95f2 = t_18c6a * t_3d348;
+    let t_ab8f5 = T::fma(-t_172e5, t_66e17, T::fma(t_f8ee9, t_e17a4, -t_7dfb3));
+    let t_82f24 = t_1e60b * t_f4da0;
+    let t_2b565 = T::fma(
+        -t_ab8f5,
+        t_b266b,
+        T::fma(-t_172e5, t_7dab5, T::fma(t_f8ee9, t_6ac5e, -t_3fc6c)),
     );
-    let t_53c72 = t_4794d * t_2943f;
+    let t_1e870 = t_6f568 * t_d2c9e;
     // (M⁻¹)12: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #2f826b99
     let minv_2 = T::fma(
-        t_8c711,
-        t_53c72,
+        t_2b565,
+        t_1e870,
         T::fma(
-            t_37075,
-            t_595dc,
-            T::fma(t_75ed5, t_4db02, T::fma(-t_763df, t_2e4d0, (-t_2e1cd) * t_74da0)),
+            t_ab8f5,
+            t_82f24,
+            T::fma(t_172e5, t_f95f2, T::fma(-t_0bb6d, t_bbc34, (-t_eed6b) * t_19482)),
         ),
     );
-    let t_63e82 = t_6a021 * t_edda4;
-    let t_33b58 = T::fma(t_edda4, t_f75a8, -t_bbeb2);
-    let t_f767e = T::fma(-t_33b58, t_5eb4d, T::fma(t_edda4, t_3a30b, -t_fe69d));
+    let t_8e5e2 = t_18c6a * t_5bd20;
+    let t_10f71 = T::fma(t_5bd20, t_66e17, -t_e17a4);
+    let t_6f00d = T::fma(-t_10f71, t_b266b, T::fma(t_5bd20, t_7dab5, -t_6ac5e));
     // (M⁻¹)13: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #7407f1e0
     let minv_3 = T::fma(
-        t_f767e,
-        t_53c72,
-        T::fma(t_33b58, t_595dc, T::fma(-t_75ed5, t_63e82, t_23f9d * t_763df)),
+        t_6f00d,
+        t_1e870,
+        T::fma(t_10f71, t_82f24, T::fma(-t_3d348, t_8e5e2, t_c6d5c * t_0bb6d)),
     );
-    let t_97895 = t_616d8 * t_f75a8;
-    let t_164e8 = T::fma(t_f75a8, t_5eb4d, -t_3a30b);
+    let t_e0d0f = t_1e60b * t_66e17;
+    let t_bcabc = T::fma(t_66e17, t_b266b, -t_7dab5);
     // (M⁻¹)14: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #f8e8abfb
-    let minv_4 = T::fma(t_164e8, t_53c72, T::fma(-t_d43b4, t_97895, t_6a021 * t_75ed5));
+    let minv_4 = T::fma(t_bcabc, t_1e870, T::fma(-t_f4da0, t_e0d0f, t_f95f2));
     // (M⁻¹)15: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #5e60d8a8
-    let minv_5 = T::fma(-t_2943f, t_7e9eb, t_595dc);
+    let minv_5 = T::fma(-t_d2c9e, t_16776, t_82f24);
     // (M⁻¹)16: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #18fc28c3
-    let minv_6 = t_53c72;
+    let minv_6 = t_1e870;
     // (M⁻¹)22: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #08aac2b9
     let minv_7 = T::fma(
-        t_4794d,
-        t_8c711 * t_8c711,
+        t_6f568,
+        t_2b565 * t_2b565,
         T::fma(
-            t_616d8,
-            t_37075 * t_37075,
+            t_1e60b,
+            t_ab8f5 * t_ab8f5,
             T::fma(
-                t_6a021,
-                t_a5262 * t_a5262,
-                T::fma(t_ea1e4 * t_23f9d, t_2e1cd * t_2e1cd, t_2e1cd),
+                t_18c6a,
+                t_172e5 * t_172e5,
+                T::fma(t_9f0c2 * t_c6d5c, t_eed6b * t_eed6b, t_eed6b),
             ),
         ),
     );
-    let t_af608 = t_616d8 * t_37075;
-    let t_c0fb1 = t_4794d * t_8c711;
+    let t_f0390 = t_1e60b * t_ab8f5;
+    let t_a02a8 = t_6f568 * t_2b565;
     // (M⁻¹)23: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #2653073e
     let minv_8 = T::fma(
-        t_f767e,
-        t_c0fb1,
-        T::fma(t_33b58, t_af608, T::fma(-t_a5262, t_63e82, -t_2e4d0)),
+        t_6f00d,
+        t_a02a8,
+        T::fma(t_10f71, t_f0390, T::fma(-t_172e5, t_8e5e2, -t_bbc34)),
     );
     // (M⁻¹)24: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #6b3ff0ae
-    let minv_9 = T::fma(t_164e8, t_c0fb1, T::fma(-t_37075, t_97895, t_4db02));
+    let minv_9 = T::fma(t_bcabc, t_a02a8, T::fma(-t_ab8f5, t_e0d0f, t_18c6a * t_172e5));
     // (M⁻¹)25: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #d243d19b
-    let minv_10 = T::fma(-t_8c711, t_7e9eb, t_af608);
+    let minv_10 = T::fma(-t_2b565, t_16776, t_f0390);
     // (M⁻¹)26: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #5467eff8
-    let minv_11 = t_c0fb1;
+    let minv_11 = t_a02a8;
     // (M⁻¹)33: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #eae60d64
     let minv_12 = T::fma(
-        t_4794d,
-        t_f767e * t_f767e,
+        t_6f568,
+        t_6f00d * t_6f00d,
         T::fma(
-            t_616d8,
-            t_33b58 * t_33b58,
-            T::fma(t_28fa6 * t_6a021, t_23f9d * t_23f9d, t_23f9d),
+            t_1e60b,
+            t_10f71 * t_10f71,
+            T::fma(t_4a3f1 * t_18c6a, t_c6d5c * t_c6d5c, t_c6d5c),
         ),
     );
-    let t_2006e = t_4794d * t_f767e;
+    let t_31c58 = t_6f568 * t_6f00d;
     // (M⁻¹)34: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #b653497d
-    let minv_13 = T::fma(t_164e8, t_2006e, T::fma(-t_33b58, t_97895, -t_63e82));
+    let minv_13 = T::fma(t_bcabc, t_31c58, T::fma(-t_10f71, t_e0d0f, -t_8e5e2));
     // (M⁻¹)35: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #c26473e6
-    let minv_14 = T::fma(-t_f767e, t_7e9eb, t_616d8 * t_33b58);
+    let minv_14 = T::fma(-t_6f00d, t_16776, t_1e60b * t_10f71);
     // (M⁻¹)36: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #b3155a97
-    let minv_15 = t_2006e;
+    let minv_15 = t_31c58;
     // (M⁻¹)44: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #7680f9d8
     let minv_16 = T::fma(
-        t_4794d,
-        t_164e8 * t_164e8,
-        T::fma(t_754ed * t_616d8, t_6a021 * t_6a021, t_6a021),
+        t_6f568,
+        t_bcabc * t_bcabc,
+        T::fma(t_f3f45 * t_1e60b, t_18c6a * t_18c6a, t_18c6a),
     );
     // (M⁻¹)45: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #af4523a3
-    let minv_17 = T::fma(-t_164e8, t_7e9eb, -t_97895);
+    let minv_17 = T::fma(-t_bcabc, t_16776, -t_e0d0f);
     // (M⁻¹)46: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #cc10629d
-    let minv_18 = t_4794d * t_164e8;
+    let minv_18 = t_6f568 * t_bcabc;
     // (M⁻¹)55: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #96b38370
-    let minv_19 = T::fma(t_d0386 * t_4794d, t_616d8 * t_616d8, t_616d8);
+    let minv_19 = T::fma(t_a2a5e * t_6f568, t_1e60b * t_1e60b, t_1e60b);
     // (M⁻¹)56: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #1d7c54ef
-    let minv_20 = -t_7e9eb;
+    let minv_20 = -t_16776;
     // (M⁻¹)66: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #add0287e
-    let minv_21 = t_4794d;
+    let minv_21 = t_6f568;
     // pivot D_1 of the LDLᵀ of the composite-body M · value #f2b62f9d
-    let d_1 = t_1e575;
+    let d_1 = t_56ef1;
     // pivot D_2 of the LDLᵀ of the composite-body M · value #61868863
-    let d_2 = t_1a4a7;
+    let d_2 = t_3b608;
     // pivot D_3 of the LDLᵀ of the composite-body M · value #34d04588
-    let d_3 = t_a2ee2;
+    let d_3 = t_9c7b8;
     // pivot D_4 of the LDLᵀ of the composite-body M · value #d2202dac
-    let d_4 = t_04fa0;
+    let d_4 = t_114f2;
     // pivot D_5 of the LDLᵀ of the composite-body M · value #c997c807
-    let d_5 = t_00213;
+    let d_5 = t_99fda;
     // pivot D_6 of the LDLᵀ of the composite-body M · value #66b6dd34
-    let d_6 = t_7cf19;
+    let d_6 = t_f2465;
     ForwardDynamicsDerivativesPhysical {
         qdd: [qdd_1, qdd_2, qdd_3, qdd_4, qdd_5, qdd_6],
         dqdd_dq: [

@@ -31,924 +31,1026 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
     let k0_000495 = T::splat(0.000495);
     let k0_0006 = T::splat(0.0006);
     let k0_00084 = T::splat(0.00084);
-    let k0_00099 = T::splat(0.00099);
     let k0_001 = T::splat(0.001);
     let k0_0010400000000000001 = T::splat(0.0010400000000000001);
     let k0_002 = T::splat(0.002);
-    let k0_0020800000000000003 = T::splat(0.0020800000000000003);
     let k0_003 = T::splat(0.003);
     let k0_005 = T::splat(0.005);
     let k0_008 = T::splat(0.008);
     let k0_009000000000000001 = T::splat(0.009000000000000001);
-    let k0_009000000000000005 = T::splat(0.009000000000000005);
     let k0_009999999999999998 = T::splat(0.009999999999999998);
     let k0_01 = T::splat(0.01);
     let k0_010000000000000002 = T::splat(0.010000000000000002);
     let k0_012 = T::splat(0.012);
+    let k0_01294 = T::splat(0.01294);
     let k0_016 = T::splat(0.016);
     let k0_02 = T::splat(0.02);
     let k0_020000000000000004 = T::splat(0.020000000000000004);
     let k0_0225 = T::splat(0.0225);
-    let k0_022999999999999993 = T::splat(0.022999999999999993);
-    let k0_023 = T::splat(0.023);
+    let k0_024294999999999997 = T::splat(0.024294999999999997);
     let k0_03 = T::splat(0.03);
     let k0_033 = T::splat(0.033);
     let k0_035 = T::splat(0.035);
+    let k0_035500000000000004 = T::splat(0.035500000000000004);
     let k0_04 = T::splat(0.04);
     let k0_042 = T::splat(0.042);
+    let k0_0424 = T::splat(0.0424);
     let k0_04999999999999999 = T::splat(0.04999999999999999);
     let k0_05 = T::splat(0.05);
     let k0_052000000000000005 = T::splat(0.052000000000000005);
+    let k0_0524 = T::splat(0.0524);
+    let k0_05664399999999999 = T::splat(0.05664399999999999);
     let k0_06 = T::splat(0.06);
+    let k0_063 = T::splat(0.063);
+    let k0_07 = T::splat(0.07);
     let k0_08 = T::splat(0.08);
     let k0_093 = T::splat(0.093);
-    let k0_1 = T::splat(0.1);
     let k0_12 = T::splat(0.12);
     let k0_158 = T::splat(0.158);
-    let k0_19999999999999996 = T::splat(0.19999999999999996);
+    let k0_1775 = T::splat(0.1775);
     let k0_2 = T::splat(0.2);
     let k0_20000000000000018 = T::splat(0.20000000000000018);
     let k0_238 = T::splat(0.238);
     let k0_24 = T::splat(0.24);
-    let k0_24999999999999994 = T::splat(0.24999999999999994);
     let k0_25 = T::splat(0.25);
     let k0_26 = T::splat(0.26);
-    let k0_27999999999999997 = T::splat(0.27999999999999997);
     let k0_3 = T::splat(0.3);
     let k0_30000000000000004 = T::splat(0.30000000000000004);
     let k0_35 = T::splat(0.35);
+    let k0_42000000000000004 = T::splat(0.42000000000000004);
     let k0_45 = T::splat(0.45);
-    let k0_476 = T::splat(0.476);
+    let k0_47000000000000003 = T::splat(0.47000000000000003);
     let k0_5 = T::splat(0.5);
-    let k0_52 = T::splat(0.52);
+    let k0_5599999999999999 = T::splat(0.5599999999999999);
     let k0_67 = T::splat(0.67);
     let k0_68 = T::splat(0.68);
     let k0_75 = T::splat(0.75);
     let k0_8 = T::splat(0.8);
-    let k1_0000000000000002 = T::splat(1.0000000000000002);
+    let k1_17 = T::splat(1.17);
+    let k1_19 = T::splat(1.19);
     let k1_2 = T::splat(1.2);
+    let k1_34 = T::splat(1.34);
     let k1_36 = T::splat(1.36);
     let k1_5 = T::splat(1.5);
-    let k1_7000000000000002 = T::splat(1.7000000000000002);
     let k2 = T::splat(2.0);
+    let k2_04 = T::splat(2.04);
+    let k2_68 = T::splat(2.68);
     let k3 = T::splat(3.0);
     let k4 = T::splat(4.0);
     let k5 = T::splat(5.0);
-    let k5_2 = T::splat(5.2);
+    let k5_184 = T::splat(5.184);
     let k5_4 = T::splat(5.4);
     let k6 = T::splat(6.0);
     let k6_2 = T::splat(6.2);
     let k9_80665 = T::splat(9.80665);
-    let k11_4 = T::splat(11.4);
+    let k10_099999999999998 = T::splat(10.099999999999998);
     let k12 = T::splat(12.0);
-    let k24 = T::splat(24.0);
+    let k14 = T::splat(14.0);
+    let k16 = T::splat(16.0);
+    let k17 = T::splat(17.0);
     let k25 = T::splat(25.0);
     let k37 = T::splat(37.0);
     let k40 = T::splat(40.0);
-    let k50 = T::splat(50.0);
-    let k74 = T::splat(74.0);
-    // ∂τ1/∂q1: tangents of the Newton–Euler recursion · value #88201fb9
+    // ∂τ1/∂q1: adjoint of the Newton–Euler recursion · value #88201fb9
     let dtau_dq_1 = k0;
+    let t_81827 = qd1 * s2;
+    let t_c7a1f = k0_008 * qd2;
+    let t_8a794 = k6 * s2;
     let t_2aa3b = T::fma(c2, s3, (-s2) * c3);
-    let t_b7ded = qd1 * qd1;
-    let t_6d34d = s2 * s2;
-    let t_5444b = k0_68 * T::fma(-t_b7ded, t_6d34d, -qd2 * qd2);
-    let t_1e6ca = c2 * c2;
-    let t_56988 = T::fma(k0_68 * t_b7ded, t_6d34d - t_1e6ca, t_5444b);
     let t_e003f = T::fma(s2, s3, c2 * c3);
-    let t_e78cf = c2 * t_b7ded;
-    let t_5662f = k0_26 * t_e78cf;
-    let t_ced3d = -k1_36 * s2;
-    let t_6fa5c = (t_ced3d - k0_26) * t_e78cf;
-    let t_4535b = k0_68 * T::fma(-s2, t_e78cf, qdd2);
-    let t_c11f8 = T::fma(t_e003f, t_5662f + t_6fa5c - t_4535b, t_2aa3b * t_56988);
-    let t_685a6 = qdd1 * c2;
-    let t_8adc8 = qd1 * s2 * qd2;
-    let t_7d66d = k0_68 * T::fma(k2, t_8adc8, -t_685a6);
-    let t_371f3 = T::fma(s4, t_7d66d, c4 * t_c11f8);
-    let t_f5712 = T::fma(t_e003f, t_56988, t_2aa3b * (-t_5662f + t_4535b - t_6fa5c));
-    let t_40d09 = T::fma(-s5, t_f5712, (-c5) * t_371f3);
-    let t_1f7e8 = s4 * t_c11f8;
-    let t_8050c = c4 * t_7d66d;
-    let t_51d73 = t_1f7e8 - t_8050c;
-    let t_4baa9 = T::fma(s6, t_51d73, c6 * t_40d09);
-    let t_0efb3 = k6 * c6;
-    let t_4e2d1 = T::fma(-s6, t_40d09, c6 * t_51d73);
-    let t_fb025 = k6 * s6;
-    let t_6e6f3 = T::fma(k4, t_40d09, T::fma(-t_4e2d1, t_fb025, t_4baa9 * t_0efb3));
-    let t_6b606 = s5 * t_371f3;
-    let t_45be8 = c5 * t_f5712;
-    let t_30487 = -t_6b606 + t_45be8;
-    let t_6cfc9 = T::fma(k4, t_6b606 - t_45be8, (-k6) * t_30487);
-    let t_5aa9f = T::fma(k12, t_371f3, T::fma(s5, t_6cfc9, (-c5) * t_6e6f3));
-    let t_487e3 = -s4 * t_5aa9f;
-    let t_ae2aa = t_8050c - t_1f7e8;
-    let t_5bb13 = T::fma(
-        k12,
-        t_ae2aa,
-        T::fma(-t_4e2d1, t_0efb3, T::fma(-k4, t_51d73, (-t_4baa9) * t_fb025)),
-    );
-    let t_249db = -c4 * t_5bb13;
-    let t_77b87 = T::fma(-k2, t_8adc8, t_685a6);
-    let t_78cd3 = k0_68 * t_77b87;
-    let t_236a2 = k25 * t_78cd3;
-    let t_6916c = qdd1 * s2;
-    let t_01dce = qd1 * c2;
-    let t_29d67 = qd2 * t_01dce;
-    let t_8beb5 = T::fma(-k2, t_29d67, -t_6916c);
-    let t_b565e = k40 * T::fma(k0_02, t_8beb5, (-k0_35) * t_77b87);
-    let t_1dcc9 = k0_0225 * qdd3;
-    let t_169bd = qdd3 * c4;
-    let t_f00e6 = t_685a6 - t_8adc8;
-    let t_3b0fb = t_e003f * t_f00e6;
-    let t_6a699 = -t_6916c - t_29d67;
-    let t_eb7b6 = t_2aa3b * t_6a699;
-    let t_df17e = -qd2 + qd3;
+    let t_64465 = T::fma(-s2, t_2aa3b, c2 * t_e003f);
     let t_0128c = T::fma(-c2, t_2aa3b, (-s2) * t_e003f);
+    let t_43952 = k0_68 * s2;
+    let t_2161e = T::fma(-k0_03, t_0128c, T::fma(-k0_12, t_64465, t_43952 + k0_26));
+    let t_1ece2 = -k3 * t_2161e;
+    let t_0442c = c4 * c5;
+    let t_ede54 = T::fma(-s5, t_0128c, (-t_64465) * t_0442c);
+    let t_73cc4 = c5 * t_0128c;
+    let t_92475 = c4 * s5;
+    let t_68883 = t_64465 * t_92475;
+    let t_fc059 = -t_73cc4 + t_68883;
+    let t_29716 = s4 * t_64465;
+    let t_7441b = -t_68883 + t_73cc4;
+    let t_a2c6e = T::fma(s6, t_29716, c6 * t_ede54);
+    let t_f151e = k0_035 * t_0128c;
+    let t_cc650 = -k0_67 * t_64465;
+    let t_a0ac1 = -t_43952 + t_f151e + t_cc650 - k0_26;
+    let t_0d988 = s4 * c5;
+    let t_e11e0 = s6 * t_0d988;
+    let t_92100 = c4 * c6;
+    let t_74af2 = t_a0ac1 * (t_e11e0 - t_92100);
+    let t_409ca = T::fma(-k0_238, t_a2c6e, T::fma(k0_01, t_7441b, t_74af2));
+    let t_a9a00 = -k0_02 * t_a2c6e;
+    let t_46e93 = T::fma(-s6, t_ede54, c6 * t_29716);
+    let t_36191 = s4 * s5;
+    let t_443e9 = t_36191 * t_a0ac1;
+    let t_30dcf = T::fma(-k0_01, t_46e93, t_a9a00 - t_443e9);
+    let t_add47 = t_a9a00 + t_74af2;
+    let t_e9847 = T::fma(
+        -k0_02,
+        t_add47,
+        T::fma(
+            k0_00042,
+            t_46e93,
+            T::fma(
+                k0_042,
+                t_a2c6e,
+                T::fma(
+                    -k0_0010400000000000001,
+                    t_7441b,
+                    k5 * T::fma(-k0_02, t_30dcf, (-k0_238) * t_409ca),
+                ),
+            ),
+        ),
+    );
+    let t_4b8a4 = c6 * t_0d988;
+    let t_accf0 = c4 * s6;
+    let t_081be = t_a0ac1 * (-t_4b8a4 - t_accf0);
+    let t_6a019 = T::fma(k0_238, t_46e93, T::fma(k0_02, t_7441b, t_081be));
+    let t_33331 = T::fma(k0_02, t_46e93, t_081be);
+    let t_e202b = T::fma(
+        k0_02,
+        t_33331,
+        T::fma(
+            k0_052000000000000005,
+            t_46e93,
+            T::fma(
+                k0_00042,
+                t_a2c6e,
+                T::fma(
+                    k0_000495,
+                    t_7441b,
+                    k5 * T::fma(-k0_01, t_30dcf, k0_238 * t_6a019),
+                ),
+            ),
+        ),
+    );
+    let t_9774b = T::fma(
+        -s6,
+        t_e202b,
+        T::fma(
+            c6,
+            t_e9847,
+            T::fma(-k0_0006, t_29716, T::fma(k0_0003, t_fc059, k0_03 * t_ede54)),
+        ),
+    );
+    let t_f6154 = T::fma(
+        -k0_000495,
+        t_46e93,
+        T::fma(
+            k0_0010400000000000001,
+            t_a2c6e,
+            T::fma(
+                -k0_033,
+                t_7441b,
+                T::fma(
+                    k5,
+                    T::fma(-k0_01, t_409ca, (-k0_02) * t_6a019),
+                    T::fma(k0_0003, t_29716, T::fma(k0_03, t_fc059, k0_0003 * t_ede54)),
+                ),
+            ),
+        ),
+    );
+    let t_4bbbb = T::fma(k0_25, t_64465, -t_43952 + t_f151e + t_cc650 - k0_26);
+    let t_fff69 = c4 * t_4bbbb;
+    let t_78133 = -k3 * t_fff69;
+    let t_f09f5 = T::fma(
+        s5,
+        t_f6154,
+        T::fma(
+            -c5,
+            t_9774b,
+            T::fma(
+                t_64465,
+                T::fma(k0_5, c4, (-k0_005) * s4),
+                T::fma(-k0_009000000000000001, t_0128c, -t_78133),
+            ),
+        ),
+    );
+    let t_fcaf2 = k0_005 * c4;
+    let t_00bbd = -k3 * t_4bbbb;
+    let t_1a7da = T::fma(
+        s4,
+        t_00bbd,
+        T::fma(
+            -c6,
+            t_e202b,
+            T::fma(
+                -s6,
+                t_e9847,
+                T::fma(
+                    t_64465,
+                    T::fma(-k0_47000000000000003, s4, t_fcaf2),
+                    T::fma(k0_0006, t_ede54, T::fma(-k0_0003, t_fc059, k0_003 * t_0128c)),
+                ),
+            ),
+        ),
+    );
+    let t_d490c = s4 * t_4bbbb;
+    let t_83280 = k4 * t_a0ac1;
+    let t_27446 = T::fma(k5, t_6a019, t_33331);
+    let t_70cca = T::fma(k5, t_409ca, t_add47);
+    let t_5ba21 = T::fma(-s6, t_70cca, T::fma(c6, t_27446, (-t_0d988) * t_83280));
+    let t_81ee3 = T::fma(k5, t_443e9, (-k5) * t_30dcf);
+    let t_eec60 = T::fma(s5, t_81ee3, T::fma(-c5, t_5ba21, k12 * t_d490c));
+    let t_6d676 = -s4 * t_eec60;
+    let t_862f6 = T::fma(
+        -c6,
+        t_70cca,
+        T::fma(-s6, t_27446, T::fma(k12, t_fff69, c4 * t_83280)),
+    );
+    let t_54848 = -c4 * t_862f6;
+    let t_590c0 = t_6d676 + t_54848;
+    let t_14112 = k0_67 * t_590c0;
+    let t_72348 = T::fma(
+        -s4,
+        t_1a7da,
+        T::fma(
+            c4,
+            t_f09f5,
+            T::fma(k0_012, t_0128c, T::fma(k1_2, t_64465, t_1ece2 + t_14112)),
+        ),
+    );
+    let t_bf291 = t_2aa3b * t_72348;
+    let t_52935 = k0_75 * t_2161e;
+    let t_3d804 = k0_035 * t_590c0;
+    let t_e7808 = T::fma(
+        -s5,
+        t_9774b,
+        T::fma(
+            -c5,
+            t_f6154,
+            T::fma(
+                k1_2,
+                t_0128c,
+                T::fma(
+                    t_64465,
+                    T::fma(-k0_003, s4, T::fma(-k0_009000000000000001, c4, k0_012)),
+                    -t_52935 - t_3d804,
+                ),
+            ),
+        ),
+    );
+    let t_2f143 = t_e003f * t_e7808;
+    let t_6682a = k0_008 * c2;
+    let t_139cf = k0_02 * c2;
+    let t_dfedd = -k0_35 * s2;
+    let t_57e6b = t_139cf + t_dfedd + k0_26;
+    let t_e1df3 = -k14 * t_57e6b;
+    let t_f2eba = k25 * t_2161e;
+    let t_5df76 = k0_68 * (t_f2eba + t_6d676 + t_54848);
+    let t_e28a3 = k2 * t_5df76;
+    let t_ea9e8 = T::fma(-s5, t_5ba21, (-c5) * t_81ee3);
+    let t_c5fce = T::fma(-s4, t_862f6, c4 * t_eec60);
+    let t_06d38 = T::fma(t_2aa3b, t_c5fce, t_e003f * t_ea9e8);
+    let t_8166f = k0_68 * qd1;
+    let t_29f05 = k0_093 * s2;
+    let t_1f617 = -k0_12 * c2;
+    let t_e4da5 = k0_012 * qd3;
     let t_6765f = qd1 * t_0128c;
-    let t_22637 = t_df17e * t_6765f;
-    let t_56f1d = t_3b0fb + t_eb7b6 + t_22637;
-    let t_eebd0 = s4 * t_56f1d;
-    let t_02eae = qd3 * s4;
-    let t_f27a0 = c2 * t_e003f;
-    let t_bea54 = s2 * t_2aa3b;
-    let t_5c386 = t_f27a0 - t_bea54;
-    let t_85bd6 = qd1 * t_5c386;
-    let t_602b1 = c4 * t_85bd6;
-    let t_25616 = -t_02eae + t_602b1;
-    let t_f66c4 = qd4 * t_25616;
-    let t_1ff6d = t_169bd + qdd5 + t_eebd0 + t_f66c4;
-    let t_3701a = c6 * t_1ff6d;
-    let t_483c3 = qdd3 * s4;
-    let t_4dc64 = c4 * t_56f1d;
+    let t_183fa = k0_0225 * t_6765f;
+    let t_4cfe0 = qd1 * t_64465;
+    let t_872a7 = -k0_02 * t_4cfe0;
     let t_e8c41 = qd3 * c4;
-    let t_1d27f = s4 * t_5c386;
-    let t_b6534 = qd1 * t_1d27f;
-    let t_a078e = -t_e8c41 - t_b6534;
-    let t_55942 = qd4 * t_a078e;
-    let t_de8e2 = -t_483c3 + t_4dc64 + t_55942;
-    let t_4a2ca = c5 * t_de8e2;
-    let t_c9960 = t_6a699 * t_e003f;
-    let t_0a76c = t_f00e6 * t_2aa3b;
-    let t_d9802 = t_df17e * t_85bd6;
-    let t_01eb2 = t_c9960 - t_0a76c + qdd4 - t_d9802;
-    let t_9c22b = s5 * t_01eb2;
-    let t_1b83c = s5 * t_25616;
+    let t_5087f = s4 * t_4cfe0;
+    let t_eb9ea = -t_e8c41 - t_5087f;
+    let t_b16fd = -k0_009000000000000001 * t_eb9ea;
     let t_5ac7d = qd4 + t_6765f;
+    let t_1a946 = -k0_005 * t_5ac7d;
+    let t_c9b75 = t_b16fd + t_1a946;
+    let t_0a8cb = k0_003 * t_eb9ea;
+    let t_b820a = T::fma(c4, t_4cfe0, (-qd3) * s4);
+    let t_4156c = -k0_009000000000000001 * t_b820a;
+    let t_9c23b = T::fma(-k2, t_4156c, T::fma(k0_3, t_5ac7d, -t_0a8cb));
+    let t_790d1 = k0_003 * t_5ac7d;
+    let t_d865c = -k0_04999999999999999 * t_eb9ea;
+    let t_6cf0f = k0_005 * t_b820a;
+    let t_cc8e5 = k2 * t_6cf0f;
+    let t_2023c = s5 * t_b820a;
     let t_fa366 = c5 * t_5ac7d;
-    let t_20fb2 = t_1b83c - t_fa366;
-    let t_8da62 = qd5 * t_20fb2;
-    let t_82f47 = -t_4a2ca - t_9c22b + t_8da62;
-    let t_efcb2 = s6 * t_82f47;
-    let t_b1240 = c5 * t_25616;
-    let t_16605 = s5 * t_5ac7d;
-    let t_3def5 = -t_b1240 - t_16605;
-    let t_d6fe1 = c6 * t_3def5;
-    let t_a5b74 = t_e8c41 + qd5 + t_b6534;
-    let t_1c6c1 = s6 * t_a5b74;
-    let t_0bf09 = t_d6fe1 + t_1c6c1;
-    let t_26b8e = qd6 * t_0bf09;
-    let t_c8649 = qd6 - t_1b83c + t_fa366;
-    let t_098bc = t_0bf09 * t_c8649;
-    let t_12e95 = t_3701a - t_efcb2 - t_26b8e + t_098bc;
+    let t_30ddf = t_2023c - t_fa366;
+    let t_b9745 = -k0_0006 * t_30ddf;
+    let t_1c454 = t_e8c41 + qd5 + t_5087f;
+    let t_fe542 = k0_0003 * t_1c454;
+    let t_b8701 = t_b9745 - t_fe542;
+    let t_4a292 = k0_0003 * t_30ddf;
+    let t_220d7 = T::fma(-s5, t_5ac7d, (-c5) * t_b820a);
+    let t_5928b = -k0_0006 * t_220d7;
+    let t_69b54 = T::fma(-k2, t_5928b, T::fma(k0_009999999999999998, t_1c454, -t_4a292));
+    let t_f3819 = k0_0003 * t_220d7;
+    let t_b572d = k2 * t_f3819;
+    let t_375d6 = t_fe542 + t_b572d;
+    let t_9941a = qd6 - t_2023c + t_fa366;
+    let t_aa6de = T::fma(s6, t_1c454, c6 * t_220d7);
+    let t_410ee = T::fma(-s6, t_220d7, c6 * t_1c454);
+    let t_2390b = k0_02 * t_410ee;
+    let t_ace0b = k0_08 * t_9941a;
+    let t_ac749 = t_2390b - t_ace0b;
+    let t_0bc8d = k0_01 * t_410ee;
+    let t_844fa = -k0_02 * t_aa6de;
+    let t_7b5f5 = T::fma(k2, t_844fa, -t_0bc8d);
+    let t_9fbba = k0_01 * t_9941a;
+    let t_42685 = k0_08 * t_aa6de;
+    let t_722ad = T::fma(k2, t_42685, -t_9fbba);
+    let t_04fa7 = k0_000044999999999999996 * t_9941a;
+    let t_f08c2 = k0_00045 * t_9941a;
+    let t_ffd7c = k0_00002 * t_aa6de;
+    let t_969b0 = k0_010000000000000002 * t_410ee;
+    let t_c3880 = k0_0004 * t_aa6de;
+    let t_ae28a = T::fma(k2, t_c3880, T::fma(k2, t_ffd7c, t_04fa7 + t_f08c2 + t_969b0));
+    let t_d84f3 = -k0_00004 * t_410ee;
+    let t_fe3d8 = -k0_001 * t_410ee;
+    let t_3ae6e = k0_0004 * t_9941a;
+    let t_1cb83 = k0_00002 * t_9941a;
+    let t_431dc = t_d84f3 + t_fe3d8 - t_3ae6e - t_1cb83;
+    let t_d5ba5 = k0_00045 * t_410ee;
+    let t_d16e7 = k0_000044999999999999996 * t_410ee;
+    let t_65fef = -k0_001 * t_9941a;
+    let t_63fca = -k0_00004 * t_aa6de;
+    let t_cca4f = -k2 * t_63fca;
+    let t_1e87a = k0_010000000000000002 * t_9941a;
+    let t_eea00 = -k0_001 * t_aa6de;
+    let t_2e7a4 = -k2 * t_eea00;
+    let t_a8c4a = -t_d5ba5 - t_d16e7 + t_65fef + t_cca4f + t_1e87a + t_2e7a4;
+    let t_77529 = T::fma(
+        -qd6,
+        t_e202b,
+        T::fma(
+            t_46e93,
+            t_a8c4a,
+            T::fma(
+                t_a2c6e,
+                t_431dc,
+                T::fma(
+                    t_7441b,
+                    t_ae28a,
+                    T::fma(
+                        k0_02,
+                        T::fma(k2 * t_aa6de, t_443e9, t_9941a * t_33331),
+                        k5
+                            * T::fma(
+                                -t_30dcf,
+                                t_722ad,
+                                T::fma(
+                                    -t_409ca,
+                                    t_7b5f5,
+                                    T::fma(
+                                        -t_6a019,
+                                        t_ac749,
+                                        k0_158 * T::fma(-k2 * t_30dcf, t_aa6de, t_9941a * t_6a019),
+                                    ),
+                                ),
+                            ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_947c3 = T::fma(k2, t_0bc8d, -t_844fa);
+    let t_d23e2 = k0_01 * t_aa6de;
+    let t_1f67f = -t_d23e2 - t_ace0b;
+    let t_4ba4a = -k0_02 * t_9941a;
+    let t_627c9 = k0_08 * t_410ee;
+    let t_960f1 = T::fma(k2, t_627c9, -t_4ba4a);
+    let t_d1cc5 = -k0_00004 * t_9941a;
+    let t_e9324 = k0_00002 * t_410ee;
+    let t_de0e8 = k0_010000000000000002 * t_aa6de;
+    let t_d3258 = k0_0004 * t_410ee;
+    let t_b930e = T::fma(
+        -k2,
+        t_d3258,
+        T::fma(-k2, t_e9324, -t_d1cc5 + t_de0e8 - t_65fef),
+    );
+    let t_03bb6 = k0_001 * t_9941a;
+    let t_691e0 = k2 * t_d16e7;
+    let t_766ce = -k0_020000000000000004 * t_9941a;
+    let t_c44bd = k2 * t_d5ba5;
+    let t_cacfd = t_eea00 + t_63fca + t_03bb6 + t_691e0 + t_766ce + t_c44bd;
+    let t_5562b = k0_000044999999999999996 * t_aa6de;
+    let t_f50b1 = k0_00045 * t_aa6de;
+    let t_2323d = -t_5562b - t_f50b1 + t_3ae6e + t_1cb83;
+    let t_f14ea = T::fma(
+        qd6,
+        t_e9847,
+        T::fma(
+            t_46e93,
+            t_2323d,
+            T::fma(
+                t_a2c6e,
+                t_cacfd,
+                T::fma(
+                    t_7441b,
+                    t_b930e,
+                    T::fma(
+                        k0_02,
+                        T::fma(k2 * t_410ee, t_443e9, t_9941a * t_add47),
+                        k5
+                            * T::fma(
+                                -t_30dcf,
+                                t_960f1,
+                                T::fma(
+                                    -t_409ca,
+                                    t_1f67f,
+                                    T::fma(
+                                        -t_6a019,
+                                        t_947c3,
+                                        k0_158 * T::fma(-k2 * t_30dcf, t_410ee, t_9941a * t_409ca),
+                                    ),
+                                ),
+                            ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_c185e = T::fma(
+        -qd5,
+        t_f6154,
+        T::fma(
+            -s6,
+            t_f14ea,
+            T::fma(
+                c6,
+                t_77529,
+                T::fma(t_375d6, t_29716, T::fma(t_fc059, t_69b54, t_ede54 * t_b8701)),
+            ),
+        ),
+    );
+    let t_24c40 = t_410ee * t_409ca;
+    let t_0abc0 = t_aa6de * t_6a019;
+    let t_d9db0 = T::fma(k2, t_9fbba, -t_42685);
+    let t_7ac93 = t_d9db0 * t_6a019;
+    let t_fe766 = T::fma(k2, t_4ba4a, -t_627c9);
+    let t_5656a = t_fe766 * t_409ca;
+    let t_838ee = t_2390b - t_d23e2;
+    let t_28780 = t_30dcf * t_838ee;
+    let t_c9782 = t_410ee * t_add47;
+    let t_e4868 = t_aa6de * t_33331;
+    let t_a930f = k2 * t_f08c2;
+    let t_ed025 = -k0_020000000000000004 * t_410ee;
+    let t_f0acd = k2 * t_04fa7;
+    let t_a3d93 = k0_001 * t_410ee;
+    let t_7fb59 = t_ffd7c + t_c3880 + t_a930f - t_ed025 + t_f0acd - t_a3d93;
+    let t_a7cee = -k2 * t_65fef;
+    let t_a1bb0 = -k2 * t_d1cc5;
+    let t_e8571 = t_a7cee - t_de0e8 - t_d3258 + t_a1bb0 - t_eea00 - t_e9324;
+    let t_f161c = -k0_009999999999999998 * t_1c454;
+    let t_81364 = T::fma(k2, t_4a292, t_5928b + t_f161c);
+    let t_1bdb7 = -k0_0006 * t_1c454;
+    let t_ce5d2 = -k2 * t_4a292;
+    let t_e8d5e = -t_1bdb7 + t_ce5d2;
+    let t_e6541 = T::fma(
+        qd5,
+        t_9774b,
+        T::fma(
+            t_e8d5e,
+            t_29716,
+            T::fma(
+                t_ede54,
+                t_81364,
+                T::fma(
+                    t_fc059,
+                    t_fe542 - t_f3819,
+                    T::fma(
+                        t_46e93,
+                        t_e8571,
+                        T::fma(
+                            t_a2c6e,
+                            t_7fb59,
+                            T::fma(
+                                t_7441b,
+                                t_d84f3 + t_fe3d8 - t_5562b - t_f50b1,
+                                T::fma(
+                                    k0_02,
+                                    -t_c9782 - t_e4868,
+                                    k5
+                                        * T::fma(
+                                            k0_158,
+                                            -t_24c40 - t_0abc0,
+                                            t_7ac93 + t_5656a + t_28780,
+                                        ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_de3c2 = s4 * t_5ac7d;
+    let t_3ab45 = T::fma(
+        -qd4,
+        t_1a7da,
+        T::fma(
+            t_00bbd,
+            t_de3c2,
+            T::fma(
+                s5,
+                t_e6541,
+                T::fma(
+                    -c5,
+                    t_c185e,
+                    T::fma(
+                        t_0128c,
+                        t_790d1 + t_d865c + t_cc8e5,
+                        t_64465 * T::fma(-s4, t_9c23b, c4 * t_c9b75),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_689b3 = k0_003 * t_b820a;
+    let t_440da = t_689b3 - t_f3819 + t_b9745 + t_1a946;
+    let t_2b153 = -k0_25 * t_5ac7d;
+    let t_78b7b = -k0_04999999999999999 * t_b820a;
+    let t_2ee7c = -k0_009000000000000001 * t_5ac7d;
+    let t_d877b = k0_005 * t_eb9ea;
+    let t_cd966 = -k2 * t_d877b;
+    let t_f0104 = s6 * t_77529;
+    let t_9c283 = c6 * t_f14ea;
+    let t_36056 = T::fma(k2, t_1bdb7, T::fma(k0_009999999999999998, t_220d7, t_4a292));
+    let t_5d51c = t_36056 * t_fc059;
+    let t_e9cd1 = T::fma(
+        -k2,
+        t_fe542,
+        T::fma(-k0_009999999999999998, t_30ddf, -t_f3819),
+    );
+    let t_4df52 = t_ede54 * t_e9cd1;
+    let t_5b088 = T::fma(
+        qd4,
+        t_f09f5,
+        T::fma(
+            t_5ac7d,
+            t_78133,
+            T::fma(
+                t_0128c,
+                t_78b7b - t_2ee7c + t_cd966,
+                T::fma(
+                    t_64465,
+                    T::fma(c4, T::fma(k2, t_0a8cb, t_4156c + t_2b153), s4 * t_440da),
+                    -t_f0104 - t_9c283 - t_5d51c - t_4df52,
+                ),
+            ),
+        ),
+    );
+    let t_9bc6f = qd1 * k0_67 * t_0128c;
+    let t_a51c4 = k0_035 * t_6765f;
+    let t_8168b = k0_67 * t_4cfe0;
+    let t_0e990 = T::fma(k2, t_8168b, -t_a51c4);
+    let t_df17e = -qd2 + qd3;
+    let t_ebbf8 = T::fma(
+        -t_df17e,
+        t_e7808,
+        T::fma(
+            -t_ea9e8,
+            t_0e990,
+            T::fma(
+                t_c5fce,
+                t_9bc6f,
+                T::fma(
+                    -s4,
+                    t_5b088,
+                    T::fma(
+                        c4,
+                        t_3ab45,
+                        T::fma(
+                            t_0128c,
+                            T::fma(
+                                -k2,
+                                t_872a7,
+                                T::fma(-k0_30000000000000004, qd3, -t_183fa),
+                            ),
+                            T::fma(
+                                t_64465,
+                                T::fma(-k0_02, t_6765f, -t_e4da5),
+                                qd3 * (t_52935 + t_3d804),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_e7f3b = T::fma(-k2, t_790d1, T::fma(-k0_25, t_eb9ea, -t_6cf0f));
+    let t_541cf = c4 * t_e7f3b;
+    let t_416d4 = T::fma(k2, t_2ee7c, T::fma(k0_3, t_b820a, t_d877b));
+    let t_59c41 = -s4 * t_416d4;
+    let t_63b0c = -k3 * T::fma(t_eb9ea, t_fff69, t_b820a * t_d490c);
+    let t_c0299 = -c5 * t_e6541;
+    let t_4e7a7 = -s5 * t_c185e;
+    let t_d3618 = T::fma(k2, t_a51c4, -t_8168b);
+    let t_10595 = k0_035 * t_4cfe0;
+    let t_a9e8a = T::fma(
+        t_df17e,
+        t_72348,
+        T::fma(
+            t_ea9e8,
+            t_10595,
+            T::fma(
+                -t_d3618,
+                t_c5fce,
+                T::fma(
+                    t_0128c,
+                    T::fma(-k0_0225, t_4cfe0, t_e4da5 + t_689b3 - t_b16fd),
+                    T::fma(
+                        t_64465,
+                        T::fma(
+                            k2,
+                            t_183fa,
+                            T::fma(k0_5, qd3, t_872a7 + t_541cf + t_59c41),
+                        ),
+                        T::fma(qd3, t_1ece2 + t_14112, t_63b0c + t_c0299 + t_4e7a7),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_69edb = T::fma(
+        -t_2aa3b,
+        t_a9e8a,
+        T::fma(
+            t_e003f,
+            t_ebbf8,
+            T::fma(
+                s2,
+                T::fma(
+                    -qd1,
+                    T::fma(-k2, t_1f617, t_29f05),
+                    T::fma(k5_4, qd2, (-t_06d38) * t_8166f),
+                ),
+                T::fma(
+                    qd2,
+                    T::fma(k2, t_e1df3, t_8a794 - t_bf291 - t_2f143 - t_6682a + t_e28a3),
+                    c2 * T::fma(k0_12, t_81827, -t_c7a1f),
+                ),
+            ),
+        ),
+    );
+    let t_01dce = qd1 * c2;
+    let t_ad41e = T::fma(-t_2aa3b, t_ea9e8, t_e003f * t_c5fce);
+    let t_995d6 = s2 * t_ad41e;
+    let t_98759 = c2 * t_06d38;
+    let t_ffc2b = k0_8 * c2;
+    let t_e72bb = -k0_008 * s2;
+    let t_a81f0 = t_e003f * t_72348;
+    let t_bbc1d = -t_2aa3b * t_e7808;
+    let t_88810 = k0_8 * t_57e6b;
+    let t_ac809 = T::fma(
+        t_2aa3b,
+        t_ebbf8,
+        T::fma(
+            t_e003f,
+            t_a9e8a,
+            T::fma(
+                c2,
+                T::fma(k0_20000000000000018, qd2, qd1 * T::fma(-k2, t_29f05, t_1f617)),
+                T::fma(
+                    qd2,
+                    T::fma(k2, t_88810, t_ffc2b + t_e72bb + t_a81f0 + t_bbc1d),
+                    T::fma(
+                        T::fma(k2, t_995d6, t_98759),
+                        t_8166f,
+                        (-s2) * T::fma(-k0_093, t_01dce, t_c7a1f),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_111e2 = -s2 * (t_ffc2b + t_e72bb + t_88810 + t_a81f0 + t_bbc1d);
+    let t_4ea92 = T::fma(-qd2, t_81827, qdd1 * c2);
+    let t_6916c = qdd1 * s2;
+    let t_261eb = qd1 * c2 * qd2;
+    let t_aa6c3 = -t_6916c - t_261eb;
+    let t_169bd = qdd3 * c4;
+    let t_a3986 = t_4ea92 * t_e003f;
+    let t_a32e5 = t_aa6c3 * t_2aa3b;
+    let t_1dfc7 = T::fma(t_df17e, t_6765f, t_a3986 + t_a32e5);
+    let t_8d79e = s4 * t_1dfc7;
+    let t_b1c35 = qd4 * t_b820a;
+    let t_20331 = t_169bd + qdd5 + t_8d79e + t_b1c35;
+    let t_43bf0 = c6 * t_20331;
+    let t_483c3 = qdd3 * s4;
+    let t_40978 = c4 * t_1dfc7;
+    let t_46854 = qd4 * t_eb9ea;
+    let t_2df2a = -t_483c3 + t_40978 + t_46854;
+    let t_30ea3 = -c5 * t_2df2a;
+    let t_cc457 = t_aa6c3 * t_e003f;
+    let t_e94b2 = -t_4ea92 * t_2aa3b;
+    let t_49bfe = -t_df17e * t_4cfe0;
+    let t_c5d09 = t_cc457 + t_e94b2 + qdd4 + t_49bfe;
+    let t_02f17 = -s5 * t_c5d09;
+    let t_c7422 = T::fma(qd5, t_30ddf, t_30ea3 + t_02f17);
+    let t_b6d24 = -s6 * t_c7422;
+    let t_99d79 = -qd6 * t_aa6de;
+    let t_7b229 = T::fma(t_aa6de, t_9941a, t_43bf0 + t_b6d24 + t_99d79);
     let t_1fea2 = qd3 * qd3;
-    let t_2bdd3 = k0_26 * s2;
     let t_c26cb = k9_80665 * c2;
-    let t_8d7e6 = T::fma(-t_b7ded, t_2bdd3, t_c26cb + t_5444b);
-    let t_1f367 = t_e003f * t_8d7e6;
+    let t_b7ded = qd1 * qd1;
+    let t_194c9 = t_b7ded * (-t_43952 - k0_26);
+    let t_49f78 = T::fma(s2, t_194c9, T::fma(-k0_68, qd2 * qd2, t_c26cb));
+    let t_322d2 = t_e003f * t_49f78;
     let t_b371f = -k9_80665 * s2;
-    let t_dbdaa = t_b371f - t_5662f + t_4535b;
-    let t_b4aa3 = t_2aa3b * t_dbdaa;
-    let t_e3aa1 = T::fma(-k0_035, t_6765f, k0_67 * t_85bd6);
-    let t_34558 = t_6765f * t_e3aa1;
-    let t_d3af7 = T::fma(
-        -k0_035,
-        t_1fea2,
-        T::fma(-k0_67, qdd3, t_1f367 + t_b4aa3 + t_34558),
+    let t_0e557 = T::fma(c2, t_194c9, T::fma(k0_68, qdd2, t_b371f));
+    let t_fddd0 = t_2aa3b * t_0e557;
+    let t_6825e = t_8168b - t_a51c4;
+    let t_44f13 = T::fma(
+        t_6825e,
+        t_6765f,
+        T::fma(-k0_035, t_1fea2, T::fma(-k0_67, qdd3, t_322d2 + t_fddd0)),
     );
-    let t_a29ce = c4 * t_d3af7;
+    let t_8fcbc = c4 * t_44f13;
     let t_1790c = k0_26 * qdd1;
-    let t_04b3b = qd3 * t_85bd6;
-    let t_2ea6d = t_c9960 - t_0a76c - t_d9802 - t_04b3b;
-    let t_3f305 = qd3 * t_6765f;
-    let t_ddc0d = -t_eb7b6 - t_3b0fb - t_3f305 - t_22637;
-    let t_90256 = T::fma(
-        k0_67,
-        t_ddc0d,
-        T::fma(k0_035, t_2ea6d, T::fma(k0_68, t_8beb5, -t_1790c)),
+    let t_29698 = -t_9bc6f - t_10595;
+    let t_de32d = t_cc457 + t_e94b2 + t_49bfe;
+    let t_df028 = T::fma(
+        -k0_67,
+        t_1dfc7,
+        T::fma(
+            k0_035,
+            t_de32d,
+            T::fma(k0_68, T::fma(-k2, t_261eb, -t_6916c), T::fma(qd3, t_29698, -t_1790c)),
+        ),
     );
-    let t_2e83f = s4 * t_90256;
-    let t_264cb = t_a29ce + t_2e83f;
-    let t_bed02 = c5 * t_264cb;
+    let t_f4f6a = s4 * t_df028;
+    let t_4c732 = t_8fcbc + t_f4f6a;
     let t_36b1f = k0_035 * qdd3;
     let t_535b3 = -k0_67 * t_1fea2;
-    let t_53ad3 = t_e003f * t_dbdaa;
-    let t_84af8 = -t_2aa3b * t_8d7e6;
-    let t_88273 = -t_e3aa1 * t_85bd6;
-    let t_c8155 = t_36b1f + t_535b3 + t_53ad3 + t_84af8 + t_88273;
-    let t_4374b = s5 * t_c8155;
-    let t_3b0f9 = -t_bed02 - t_4374b;
-    let t_42792 = c6 * t_3b0f9;
-    let t_e8e5d = s4 * t_d3af7;
-    let t_51c03 = c4 * t_90256;
-    let t_a9184 = t_e8e5d - t_51c03;
-    let t_b1b60 = s6 * t_a9184;
-    let t_773bc = t_3701a - t_efcb2 - t_26b8e;
-    let t_0a31b = k0_08 * t_773bc;
-    let t_f058b = s5 * t_de8e2;
-    let t_63e80 = c5 * t_01eb2;
-    let t_06206 = qd5 * t_3def5;
-    let t_1ee61 = qdd6 - t_f058b + t_63e80 + t_06206;
-    let t_bbe9a = T::fma(-s6, t_3def5, c6 * t_a5b74);
-    let t_32c14 = -k0_02 * t_0bf09;
-    let t_72d9e = k0_01 * t_bbe9a;
-    let t_6e0e8 = t_32c14 - t_72d9e;
-    let t_10992 = k0_01 * t_c8649;
-    let t_f9614 = k0_08 * t_0bf09;
-    let t_89463 = t_10992 - t_f9614;
-    let t_33897 = T::fma(
-        -t_c8649,
-        t_89463,
+    let t_49e14 = t_e003f * t_0e557;
+    let t_3f8f7 = -t_2aa3b * t_49f78;
+    let t_0ecc4 = -t_6825e * t_4cfe0;
+    let t_461a5 = t_36b1f + t_535b3 + t_49e14 + t_3f8f7 + t_0ecc4;
+    let t_ca5cc = T::fma(-s5, t_461a5, (-c5) * t_4c732);
+    let t_da0bf = c6 * t_ca5cc;
+    let t_16bd5 = s4 * t_44f13;
+    let t_3a4fe = c4 * t_df028;
+    let t_f03f9 = t_16bd5 - t_3a4fe;
+    let t_859b8 = s6 * t_f03f9;
+    let t_1ae4f = t_43bf0 + t_b6d24 + t_99d79;
+    let t_e72db = s5 * t_2df2a;
+    let t_cec82 = c5 * t_c5d09;
+    let t_5be0d = qd5 * t_220d7;
+    let t_0ff61 = qdd6 - t_e72db + t_cec82 + t_5be0d;
+    let t_e91fa = t_844fa - t_0bc8d;
+    let t_d82db = t_9fbba - t_42685;
+    let t_48244 = T::fma(
+        -t_9941a,
+        t_d82db,
         T::fma(
-            t_bbe9a,
-            t_6e0e8,
-            T::fma(k0_02, t_1ee61, T::fma(k0_158, t_12e95, t_42792 + t_b1b60 + t_0a31b)),
+            t_410ee,
+            t_e91fa,
+            T::fma(
+                k0_02,
+                t_0ff61,
+                T::fma(k0_08, t_1ae4f, T::fma(k0_158, t_7b229, t_da0bf + t_859b8)),
+            ),
         ),
     );
-    let t_8ec2a = qd6 * t_bbe9a;
-    let t_8caaf = s6 * t_1ff6d;
-    let t_4e8c9 = c6 * t_82f47;
-    let t_b803c = T::fma(t_bbe9a, t_c8649, -t_8ec2a - t_8caaf - t_4e8c9);
-    let t_224c1 = k0_158 * t_b803c;
-    let t_813c2 = c6 * t_a9184;
-    let t_2e504 = -s6 * t_3b0f9;
-    let t_b542c = t_4e8c9 + t_8caaf + t_8ec2a;
-    let t_2bb0a = k0_08 * t_bbe9a;
-    let t_fe631 = -k0_02 * t_c8649;
-    let t_87fa0 = t_2bb0a - t_fe631;
-    let t_9238a = T::fma(
-        -t_0bf09,
-        t_6e0e8,
+    let t_45079 = qd6 * t_410ee;
+    let t_69b37 = s6 * t_20331;
+    let t_9283d = c6 * t_c7422;
+    let t_2dce0 = T::fma(t_410ee, t_9941a, -t_45079 - t_69b37 - t_9283d);
+    let t_f83e1 = c6 * t_f03f9;
+    let t_7d312 = -s6 * t_ca5cc;
+    let t_0c0a3 = t_9283d + t_69b37 + t_45079;
+    let t_e5bb7 = t_627c9 - t_4ba4a;
+    let t_6c8be = T::fma(
+        -t_aa6de,
+        t_e91fa,
         T::fma(
-            t_c8649,
-            t_87fa0,
-            T::fma(-k0_08, t_b542c, T::fma(k0_01, t_1ee61, t_224c1 + t_813c2 + t_2e504)),
+            t_9941a,
+            t_e5bb7,
+            T::fma(
+                -k0_08,
+                t_0c0a3,
+                T::fma(k0_01, t_0ff61, T::fma(k0_158, t_2dce0, t_f83e1 + t_7d312)),
+            ),
         ),
     );
-    let t_40c3c = k5 * T::fma(-k0_01, t_9238a, (-k0_02) * t_33897);
-    let t_7a2c9 = k0_0004 * t_bbe9a;
-    let t_bed27 = -k0_001 * t_c8649;
-    let t_aa2fc = k0_00002 * t_bbe9a;
-    let t_4d176 = -k0_00004 * t_c8649;
-    let t_057ef = T::fma(
+    let t_c6e5a = T::fma(
         k0_002,
-        t_0bf09,
-        T::fma(k0_04, t_0bf09, t_7a2c9 + t_bed27 + t_aa2fc + t_4d176),
+        t_aa6de,
+        T::fma(k0_04, t_aa6de, t_d3258 + t_65fef + t_e9324 + t_d1cc5),
     );
-    let t_f5f81 = t_bbe9a * t_057ef;
-    let t_b67c2 = k0_000044999999999999996 * t_c8649;
-    let t_10729 = k0_00002 * t_0bf09;
-    let t_f8a18 = k0_00045 * t_c8649;
-    let t_02999 = k0_0004 * t_0bf09;
-    let t_b91fd = T::fma(
+    let t_3d637 = T::fma(
         -k0_05,
-        t_bbe9a,
-        T::fma(-k0_002, t_bbe9a, -t_b67c2 - t_10729 - t_f8a18 - t_02999),
+        t_410ee,
+        T::fma(-k0_002, t_410ee, -t_04fa7 - t_ffd7c - t_f08c2 - t_c3880),
     );
-    let t_6136a = t_0bf09 * t_b91fd;
-    let t_1e074 = -k0_000495 * t_773bc;
-    let t_1b527 = -k0_033 * t_1ee61;
-    let t_6d04d = k0_0010400000000000001 * t_b542c;
-    let t_ea7ac = k0_0003 * t_82f47;
-    let t_f9a30 = t_f058b - t_63e80 - t_06206;
-    let t_aa5cc = k0_03 * t_f9a30;
-    let t_db439 = k0_0003 * t_1ff6d;
-    let t_5fe64 = k0_0003 * t_20fb2;
-    let t_699a3 = -k0_0006 * t_a5b74;
-    let t_45ce5 = T::fma(k0_03, t_3def5, t_5fe64 + t_699a3);
-    let t_65e5c = t_a5b74 * t_45ce5;
-    let t_838cc = -k0_0006 * t_3def5;
-    let t_84a26 = T::fma(k0_02, t_a5b74, t_838cc + t_5fe64);
-    let t_cc90b = -t_3def5 * t_84a26;
-    let t_37582 = t_40c3c + t_f5f81 + t_6136a + t_1e074 + t_1b527 + t_6d04d + t_ea7ac
-        + t_aa5cc + t_db439 + t_65e5c + t_cc90b;
-    let t_ea7f7 = c5 * t_37582;
-    let t_cb56b = -t_0bf09 * t_0bf09 - t_bbe9a * t_bbe9a;
-    let t_e3eb1 = s5 * t_264cb;
-    let t_cd314 = c5 * t_c8155;
-    let t_ab8d8 = T::fma(
-        -t_bbe9a,
-        t_87fa0,
+    let t_6f62a = t_e72db - t_cec82 - t_5be0d;
+    let t_d003b = T::fma(k0_03, t_220d7, t_4a292 + t_1bdb7);
+    let t_d876c = T::fma(k0_02, t_1c454, t_5928b + t_4a292);
+    let t_ffd5d = T::fma(
+        -t_220d7,
+        t_d876c,
         T::fma(
-            t_0bf09,
-            t_89463,
+            t_1c454,
+            t_d003b,
+            T::fma(
+                k0_0003,
+                t_20331,
+                T::fma(
+                    k0_03,
+                    t_6f62a,
+                    T::fma(
+                        k0_0003,
+                        t_c7422,
+                        T::fma(
+                            k0_0010400000000000001,
+                            t_0c0a3,
+                            T::fma(
+                                -k0_033,
+                                t_0ff61,
+                                T::fma(
+                                    -k0_000495,
+                                    t_1ae4f,
+                                    T::fma(
+                                        t_aa6de,
+                                        t_3d637,
+                                        T::fma(
+                                            t_410ee,
+                                            t_c6e5a,
+                                            k5 * T::fma(-k0_01, t_6c8be, (-k0_02) * t_48244),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_90f40 = -c5 * t_ffd5d;
+    let t_b00f7 = -t_aa6de * t_aa6de - t_410ee * t_410ee;
+    let t_8b432 = s5 * t_4c732;
+    let t_cc114 = c5 * t_461a5;
+    let t_05729 = T::fma(
+        -t_410ee,
+        t_e5bb7,
+        T::fma(
+            t_aa6de,
+            t_d82db,
             T::fma(
                 -k0_01,
-                t_773bc,
-                T::fma(-k0_02, t_b542c, T::fma(k0_158, t_cb56b, -t_e3eb1 + t_cd314)),
+                t_1ae4f,
+                T::fma(-k0_02, t_0c0a3, T::fma(k0_158, t_b00f7, -t_8b432 + t_cc114)),
             ),
         ),
     );
-    let t_54f75 = k5 * T::fma(-k0_02, t_ab8d8, (-k0_238) * t_9238a);
-    let t_2db19 = -k0_001 * t_0bf09;
-    let t_71203 = k0_00045 * t_bbe9a;
-    let t_a3761 = k0_03 * t_c8649;
-    let t_9d5db = -k0_00004 * t_0bf09;
-    let t_b5231 = k0_000044999999999999996 * t_bbe9a;
-    let t_131d4 = k0_003 * t_c8649;
-    let t_b12ec = t_bbe9a * (t_2db19 + t_71203 + t_a3761 + t_9d5db + t_b5231 + t_131d4);
-    let t_e2a64 = t_c8649 * t_b91fd;
-    let t_9b590 = k0_00042 * t_773bc;
-    let t_2a589 = -k0_0010400000000000001 * t_1ee61;
-    let t_923ec = k0_042 * t_b542c;
-    let t_be341 = T::fma(k0_02, t_b803c, t_813c2 + t_2e504);
-    let t_ae7cf = T::fma(
+    let t_fe848 = k0_03 * t_9941a;
+    let t_df990 = k0_003 * t_9941a;
+    let t_8bc79 = T::fma(k0_02, t_2dce0, t_f83e1 + t_7d312);
+    let t_082c0 = T::fma(
         -k0_02,
-        t_be341,
-        t_54f75 + t_b12ec + t_e2a64 + t_9b590 + t_2a589 + t_923ec,
-    );
-    let t_3df3f = c6 * t_ae7cf;
-    let t_c0c81 = k5 * T::fma(-k0_01, t_ab8d8, k0_238 * t_33897);
-    let t_f75cc = t_0bf09 * (-t_a3761 - t_71203 - t_2db19 - t_131d4 - t_b5231 - t_9d5db);
-    let t_a34c0 = t_c8649 * t_057ef;
-    let t_c68b3 = k0_052000000000000005 * t_773bc;
-    let t_b71ea = k0_000495 * t_1ee61;
-    let t_bdd41 = k0_00042 * t_b542c;
-    let t_a47b9 = T::fma(k0_02, t_12e95, t_42792 + t_b1b60);
-    let t_f947b = k0_02 * t_a47b9;
-    let t_cca64 = t_c0c81 + t_f75cc + t_a34c0 + t_c68b3 + t_b71ea + t_bdd41 + t_f947b;
-    let t_912b0 = s6 * t_cca64;
-    let t_e6fc8 = k0_03 * t_82f47;
-    let t_48ca5 = k0_0003 * t_f9a30;
-    let t_d0fad = -k0_0006 * t_1ff6d;
-    let t_d7d84 = t_20fb2 * t_84a26;
-    let t_722f6 = k0_0003 * t_3def5;
-    let t_37f3a = k0_0003 * t_a5b74;
-    let t_c8379 = T::fma(k0_03, t_20fb2, t_722f6 + t_37f3a);
-    let t_b5833 = t_a5b74 * t_c8379;
-    let t_5193e = t_3df3f - t_912b0 + t_e6fc8 + t_48ca5 + t_d0fad + t_d7d84 - t_b5833;
-    let t_1649c = s5 * t_5193e;
-    let t_e10f6 = -k0_009000000000000001 * t_de8e2;
-    let t_dba9c = -t_169bd - t_eebd0 - t_f66c4;
-    let t_df072 = k0_003 * t_dba9c;
-    let t_8822d = k0_2 * t_01eb2;
-    let t_adbed = k0_005 * t_25616;
-    let t_790d1 = k0_003 * t_5ac7d;
-    let t_a5ee5 = T::fma(k0_45, t_a078e, t_adbed + t_790d1);
-    let t_16da7 = t_25616 * t_a5ee5;
-    let t_2a6fb = k0_005 * t_a078e;
-    let t_2ee7c = -k0_009000000000000001 * t_5ac7d;
-    let t_16600 = T::fma(k0_5, t_25616, t_2a6fb + t_2ee7c);
-    let t_83ac0 = t_a078e * t_16600;
-    let t_6d3f1 = k5 * t_33897;
-    let t_bfad8 = t_6d3f1 + t_a47b9;
-    let t_9d453 = c6 * t_bfad8;
-    let t_f1407 = k5 * t_9238a;
-    let t_e8d10 = t_f1407 + t_be341;
-    let t_9f0f0 = s6 * t_e8d10;
-    let t_6653d = k4 * t_3b0f9;
-    let t_12e80 = t_9d453 - t_9f0f0 + t_6653d;
-    let t_d635f = c5 * t_12e80;
-    let t_f55c1 = -k5 * t_ab8d8;
-    let t_2ab7d = t_e3eb1 - t_cd314;
-    let t_e509b = T::fma(
-        k4,
-        t_2ab7d,
-        -T::fma(k0_02, t_cb56b, -t_e3eb1 + t_cd314) + t_f55c1,
-    );
-    let t_7730e = s5 * t_e509b;
-    let t_3e51c = t_5ac7d * t_25616;
-    let t_9b5a0 = T::fma(
-        -k0_25,
-        -t_169bd - t_eebd0 - t_f66c4 + t_3e51c,
-        t_a29ce + t_2e83f,
-    );
-    let t_8e65d = k12 * t_9b5a0;
-    let t_f97b8 = -t_d635f + t_7730e + t_8e65d;
-    let t_2c744 = -s4 * t_f97b8;
-    let t_04e6c = s6 * t_bfad8;
-    let t_9bfaa = k4 * t_a9184;
-    let t_1ec39 = c6 * t_e8d10;
-    let t_5d485 = T::fma(
-        -k0_25,
-        T::fma(t_5ac7d, t_a078e, t_483c3 - t_55942 - t_4dc64),
-        t_51c03 - t_e8e5d,
-    );
-    let t_19cc2 = T::fma(k12, t_5d485, -t_04e6c - t_9bfaa - t_1ec39);
-    let t_8a3ac = -c4 * t_19cc2;
-    let t_4f073 = t_2c744 + t_8a3ac;
-    let t_f3248 = k0_035 * t_4f073;
-    let t_5ab5a = k0_012 * t_56f1d;
-    let t_030a3 = t_c9960 - t_0a76c - t_d9802;
-    let t_8cd00 = -k0_02 * qd3;
-    let t_e8554 = k0_012 * t_6765f;
-    let t_5d7ca = qd3 * T::fma(k1_2, t_85bd6, t_8cd00 + t_e8554);
-    let t_6750d = -k0_02 * t_85bd6;
-    let t_183fa = k0_0225 * t_6765f;
-    let t_0b3b6 = T::fma(k1_5, qd3, t_6750d + t_183fa);
-    let t_defe8 = t_85bd6 * t_0b3b6;
-    let t_a94bb = T::fma(k2, t_29d67, t_6916c);
-    let t_879b6 = t_0a76c - t_c9960 + t_d9802 + t_04b3b;
-    let t_ad617 = t_3b0fb + t_eb7b6 + t_22637 + t_3f305;
-    let t_2a19e = T::fma(
-        -k0_12,
-        t_ad617,
-        T::fma(k0_03, t_879b6, T::fma(k0_68, t_a94bb, t_1790c)),
-    );
-    let t_2fcbb = k0_75 * t_2a19e;
-    let t_270c9 = t_1dcc9 - t_ea7f7 - t_1649c + t_e10f6 + t_df072 + t_8822d + t_16da7
-        - t_83ac0 - t_f3248 + t_5ab5a + t_030a3 + t_5d7ca - t_defe8 - t_2fcbb;
-    let t_1f617 = -k0_12 * c2;
-    let t_29f05 = k0_093 * s2;
-    let t_c1380 = T::fma(qd1, t_1f617 - t_29f05, k6_2 * qd2);
-    let t_81827 = qd1 * s2;
-    let t_9143c = k0_093 * qd2;
-    let t_6682a = k0_008 * c2;
-    let t_7717a = s6 * t_ae7cf;
-    let t_9b4fd = t_20fb2 * t_45ce5;
-    let t_2288c = t_3def5 * t_c8379;
-    let t_d7ab8 = k0_02 * t_1ff6d;
-    let t_b72c4 = -k0_0006 * t_82f47;
-    let t_61d38 = c6 * t_cca64;
-    let t_08953 = k0_005 * t_de8e2;
-    let t_5b439 = k0_45 * t_dba9c;
-    let t_cfb30 = k0_003 * t_01eb2;
-    let t_0738b = t_5ac7d * t_16600;
-    let t_8c21c = -k0_009000000000000001 * t_25616;
-    let t_32eae = k0_003 * t_a078e;
-    let t_3161f = T::fma(k0_2, t_5ac7d, t_8c21c + t_32eae);
-    let t_4e28d = t_25616 * t_3161f;
-    let t_8bef3 = -k3 * t_9b5a0;
-    let t_e0abe = s4
-        * (-t_7717a + t_9b4fd - t_2288c - t_d7ab8 - t_48ca5 - t_b72c4 - t_61d38 + t_08953
-            + t_5b439 + t_cfb30 + t_0738b - t_4e28d + t_8bef3);
-    let t_c87e5 = k0_0225 * qd3;
-    let t_14fb0 = k0_012 * t_85bd6;
-    let t_a1a54 = qd3 * (t_c87e5 + t_14fb0 + t_6765f);
-    let t_18270 = k5 * c5;
-    let t_62405 = -k0_02 * t_4baa9;
-    let t_a49a1 = k0_01 * t_4e2d1;
-    let t_b9540 = t_62405 - t_a49a1;
-    let t_d102f = t_18270 * t_b9540;
-    let t_8caa5 = T::fma(
-        -k0_02,
-        t_4e2d1,
-        k5 * T::fma(-k0_02, t_30487, (-k0_238) * t_4e2d1),
-    );
-    let t_9ca50 = T::fma(k0_02, t_4baa9, k5 * T::fma(-k0_01, t_30487, k0_238 * t_4baa9));
-    let t_8edbe = T::fma(-s6, t_9ca50, c6 * t_8caa5);
-    let t_a5abd = s5 * t_8edbe;
-    let t_4157d = t_487e3 + t_249db;
-    let t_49b36 = k0_035 * t_4157d;
-    let t_4fe2f = k0_75 * t_78cd3;
-    let t_7377c = -k3 * t_2a19e;
-    let t_5fb73 = t_6765f * t_0b3b6;
-    let t_b35f9 = k0_012 * t_030a3;
-    let t_2b81d = k1_2 * t_56f1d;
-    let t_d16cd = k0_67 * t_4f073;
-    let t_aa98e = c5 * t_5193e;
-    let t_7801c = s5 * t_37582;
-    let t_d67c9 = k0_5 * t_de8e2;
-    let t_14661 = k0_005 * t_dba9c;
-    let t_7bb25 = -k0_009000000000000001 * t_01eb2;
-    let t_cdb3d = t_a078e * t_3161f;
-    let t_04f8a = t_5ac7d * t_a5ee5;
-    let t_2e5b5 = c4
-        * T::fma(
-            k3,
-            t_5d485,
-            -t_aa98e + t_7801c + t_d67c9 + t_14661 + t_7bb25 + t_cdb3d - t_04f8a,
-        );
-    let t_d684b = -k0_02 * qdd3;
-    let t_79ed3 = k5 * s5;
-    let t_1e7be = T::fma(k3, t_ae2aa, T::fma(t_b9540, t_79ed3, (-c5) * t_8edbe));
-    let t_50317 = s6 * t_8caa5;
-    let t_ea062 = c6 * t_9ca50;
-    let t_1f85f = T::fma(-k3, t_371f3, -t_50317 - t_ea062);
-    let t_c25ce = T::fma(
-        -k3,
-        t_78cd3,
+        t_8bc79,
         T::fma(
-            k0_67,
-            t_4157d,
-            T::fma(
-                -s4,
-                t_1f85f,
-                T::fma(
-                    c4,
-                    t_1e7be,
-                    t_1dcc9 - t_ea7f7 - t_1649c + t_e10f6 + t_df072 + t_8822d + t_16da7
-                        - t_83ac0 - t_f3248 + t_5ab5a + t_030a3 + t_5d7ca - t_defe8
-                        - t_2fcbb,
-                ),
-            ),
-        ),
-    );
-    let t_86055 = qd1 * T::fma(-k2, t_1f617, t_29f05);
-    let t_18dae = -k5_4 * qd2;
-    let t_c7a1f = k0_008 * qd2;
-    let t_c9851 = k0_093 * t_01dce;
-    let t_9427d = t_8adc8 - t_685a6;
-    let t_e957d = k40 * T::fma(k0_02, t_77b87, T::fma(-k0_35, t_a94bb, t_1790c));
-    let t_f38ca = t_d684b + t_2e5b5 - t_e0abe + t_d16cd + t_2b81d + t_b35f9 + t_5fb73
-        - t_a1a54 + t_7377c;
-    let t_13729 = k0_12 * t_81827;
-    let t_c9079 = qd1 * T::fma(-k2, t_29f05, t_1f617);
-    let t_cc6ae = k0_20000000000000018 * qd2;
-    let t_ad567 = -k0_12 * qd2;
-    let t_c8115 = k0_008 * s2;
-    // ∂τ1/∂q2: tangents of the Newton–Euler recursion · value #ae9cabc0
-    let dtau_dq_2 = T::fma(
-        k0_26,
-        t_487e3 + t_249db + t_236a2 + t_b565e,
-        T::fma(
-            c2,
-            T::fma(
-                -k0_008,
-                t_f00e6,
-                T::fma(
-                    -k6,
-                    t_6a699,
-                    T::fma(
-                        -k0_093,
-                        qdd2,
-                        T::fma(
-                            -t_e003f,
-                            t_270c9,
-                            T::fma(
-                                -t_2aa3b,
-                                t_f38ca,
-                                T::fma(
-                                    -qd2,
-                                    T::fma(qd1, T::fma(k0_8, c2, -t_c8115), t_ad567),
-                                    T::fma(
-                                        -k0_35,
-                                        t_e957d,
-                                        T::fma(
-                                            t_c1380,
-                                            t_01dce,
-                                            T::fma(
-                                                k0_68,
-                                                T::fma(k25, t_2a19e, t_2c744 + t_8a3ac),
-                                                T::fma(
-                                                    k0_02,
-                                                    t_b565e,
-                                                    T::fma(
-                                                        t_e003f,
-                                                        t_c25ce,
-                                                        T::fma(
-                                                            t_2aa3b,
-                                                            t_d684b + t_2e5b5 - t_e0abe + t_d16cd + t_2b81d + t_b35f9
-                                                                + t_5fb73 - t_a1a54 + t_7377c + t_d102f + t_a5abd + t_49b36
-                                                                + t_4fe2f,
-                                                            T::fma(
-                                                                qd1,
-                                                                T::fma(-c2, t_c9079 + t_cc6ae, (-s2) * (t_13729 - t_c7a1f)),
-                                                                T::fma(k0_008, t_9427d, k0_8 * t_6a699),
-                                                            ),
-                                                        ),
-                                                    ),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-            s2
-                * T::fma(
-                    -k0_016,
-                    t_6a699,
-                    T::fma(
-                        -k0_8,
-                        t_f00e6,
-                        T::fma(
-                            k0_12,
-                            qdd2,
-                            T::fma(
-                                -t_e003f,
-                                t_f38ca,
-                                T::fma(
-                                    -k0_02,
-                                    t_e957d,
-                                    T::fma(
-                                        -k6,
-                                        t_9427d,
-                                        T::fma(
-                                            -qd1,
-                                            T::fma(-c2, t_c7a1f - t_c9851, (-s2) * (t_86055 + t_18dae)),
-                                            T::fma(
-                                                -t_2aa3b,
-                                                t_c25ce,
-                                                T::fma(
-                                                    -t_e003f,
-                                                    t_e0abe + t_a1a54 - t_d102f - t_a5abd - t_49b36 - t_4fe2f
-                                                        - t_7377c - t_5fb73 - t_b35f9 - t_2b81d - t_d16cd - t_2e5b5
-                                                        - t_d684b,
-                                                    T::fma(
-                                                        qd2,
-                                                        T::fma(qd1, T::fma(-k6, s2, t_6682a), t_9143c),
-                                                        T::fma(
-                                                            t_c1380,
-                                                            t_81827,
-                                                            T::fma(
-                                                                t_2aa3b,
-                                                                t_270c9,
-                                                                T::fma(
-                                                                    -k0_35,
-                                                                    t_b565e,
-                                                                    k0_68 * (t_487e3 + t_249db + t_236a2),
-                                                                ),
-                                                            ),
-                                                        ),
-                                                    ),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-        ),
-    );
-    let t_175d4 = s4 * t_030a3;
-    let t_791a0 = c4 * qd4;
-    let t_afd22 = t_6765f * t_791a0;
-    let t_c6118 = t_175d4 + t_afd22;
-    let t_36cf0 = c6 * t_c6118;
-    let t_e6519 = c4 * t_030a3;
-    let t_f1260 = s4 * t_6765f;
-    let t_bc6c8 = qd4 * t_f1260;
-    let t_d04c0 = t_e6519 - t_bc6c8;
-    let t_77541 = -t_eb7b6 - t_3b0fb - t_22637;
-    let t_72743 = t_bea54 - t_f27a0;
-    let t_af9f3 = qd1 * t_72743;
-    let t_e7c85 = c5 * t_af9f3;
-    let t_b4a2d = c4 * t_6765f;
-    let t_9efde = s5 * t_b4a2d;
-    let t_fe329 = -t_e7c85 + t_9efde;
-    let t_5aeaf = T::fma(qd5, t_fe329, T::fma(-s5, t_77541, (-c5) * t_d04c0));
-    let t_0d824 = -s6 * t_5aeaf;
-    let t_c5e96 = T::fma(-s5, t_af9f3, (-c5) * t_b4a2d);
-    let t_b5ae4 = T::fma(s6, t_f1260, c6 * t_c5e96);
-    let t_8438f = -qd6 * t_b5ae4;
-    let t_0d6ea = t_e7c85 - t_9efde;
-    let t_8c42d = T::fma(
-        t_c8649,
-        t_b5ae4,
-        T::fma(t_0bf09, t_0d6ea, t_36cf0 + t_0d824 + t_8438f),
-    );
-    let t_33daf = k0_67 * t_6765f;
-    let t_117a6 = T::fma(k0_035, t_85bd6, t_33daf);
-    let t_fb445 = T::fma(t_117a6, t_6765f, t_53ad3 + t_84af8 + t_88273);
-    let t_a79f0 = c4 * t_fb445;
-    let t_8ea2d = T::fma(k0_67, t_879b6, k0_035 * t_ddc0d);
-    let t_047c4 = s4 * t_8ea2d;
-    let t_fa5eb = t_a79f0 + t_047c4;
-    let t_715a9 = -t_117a6 * t_85bd6;
-    let t_1221e = -t_b4aa3 - t_1f367 - t_34558 + t_715a9;
-    let t_b9eeb = T::fma(-s5, t_1221e, (-c5) * t_fa5eb);
-    let t_df8a6 = c6 * t_b9eeb;
-    let t_5c388 = s4 * t_fb445;
-    let t_033b9 = c4 * t_8ea2d;
-    let t_4fcd8 = t_5c388 - t_033b9;
-    let t_3249c = s6 * t_4fcd8;
-    let t_5a193 = t_36cf0 + t_0d824 + t_8438f;
-    let t_822e5 = s5 * t_d04c0;
-    let t_b940c = c5 * t_77541;
-    let t_764f6 = qd5 * t_c5e96;
-    let t_48b50 = -t_822e5 + t_b940c + t_764f6;
-    let t_0182f = -k0_02 * t_bbe9a;
-    let t_56489 = -k0_08 * t_c8649;
-    let t_1c052 = -t_0182f + t_56489;
-    let t_d8362 = T::fma(-s6, t_c5e96, c6 * t_f1260);
-    let t_b5631 = T::fma(k2, t_72d9e, -t_32c14);
-    let t_76635 = T::fma(k2, t_10992, -t_f9614);
-    let t_47056 = T::fma(
-        -t_0d6ea,
-        t_76635,
-        T::fma(
-            -t_d8362,
-            t_b5631,
-            T::fma(
-                -t_b5ae4,
-                t_1c052,
-                T::fma(
-                    k0_02,
-                    t_48b50,
-                    T::fma(k0_08, t_5a193, T::fma(k0_158, t_8c42d, t_df8a6 + t_3249c)),
-                ),
-            ),
-        ),
-    );
-    let t_25f3b = -k0_02 * t_47056;
-    let t_c6dde = qd6 * t_d8362;
-    let t_29f01 = s6 * t_c6118;
-    let t_720d5 = c6 * t_5aeaf;
-    let t_6b8b6 = T::fma(
-        t_c8649,
-        t_d8362,
-        T::fma(t_bbe9a, t_0d6ea, -t_c6dde - t_29f01 - t_720d5),
-    );
-    let t_7ea17 = c6 * t_4fcd8;
-    let t_72538 = -s6 * t_b9eeb;
-    let t_ee71b = t_720d5 + t_29f01 + t_c6dde;
-    let t_5e23b = T::fma(k2, t_32c14, -t_72d9e);
-    let t_f88ac = -k0_01 * t_0bf09;
-    let t_1d50c = t_f88ac + t_56489;
-    let t_375eb = T::fma(k2, t_fe631, -t_2bb0a);
-    let t_f5bdc = T::fma(
-        -t_0d6ea,
-        t_375eb,
-        T::fma(
-            -t_d8362,
-            t_1d50c,
-            T::fma(
-                -t_b5ae4,
-                t_5e23b,
-                T::fma(
-                    -k0_08,
-                    t_ee71b,
-                    T::fma(k0_01, t_48b50, T::fma(k0_158, t_6b8b6, t_7ea17 + t_72538)),
-                ),
-            ),
-        ),
-    );
-    let t_95d91 = k0_01 * t_f5bdc;
-    let t_e8c27 = k0_010000000000000002 * t_0bf09;
-    let t_a706f = T::fma(k2, t_7a2c9, T::fma(k2, t_aa2fc, t_bed27 + t_4d176 - t_e8c27));
-    let t_be745 = k0_010000000000000002 * t_bbe9a;
-    let t_8900e = T::fma(
-        -k2,
-        t_02999,
-        T::fma(-k2, t_10729, -t_b67c2 - t_f8a18 - t_be745),
-    );
-    let t_a5449 = -k0_001 * t_bbe9a;
-    let t_4b2a8 = -k0_00004 * t_bbe9a;
-    let t_a9c66 = k0_00045 * t_0bf09;
-    let t_294b5 = k0_000044999999999999996 * t_0bf09;
-    let t_eb053 = t_a5449 + t_4b2a8 - t_a9c66 - t_294b5;
-    let t_7a22b = t_822e5 - t_b940c - t_764f6;
-    let t_55e2a = k0_009999999999999998 * t_a5b74;
-    let t_e2e65 = -k2 * t_838cc;
-    let t_1e82d = t_55e2a - t_5fe64 + t_e2e65;
-    let t_0785f = t_37f3a - t_722f6;
-    let t_71fca = k2 * t_699a3;
-    let t_34d90 = T::fma(k0_009999999999999998, t_3def5, t_5fe64 + t_71fca);
-    let t_1e346 = T::fma(
-        t_34d90,
-        t_f1260,
-        T::fma(
-            t_fe329,
-            t_0785f,
-            T::fma(
-                t_c5e96,
-                t_1e82d,
-                T::fma(
-                    k0_0003,
-                    t_c6118,
-                    T::fma(
-                        k0_03,
-                        t_7a22b,
-                        T::fma(
-                            k0_0003,
-                            t_5aeaf,
-                            T::fma(
-                                t_0d6ea,
-                                t_eb053,
-                                T::fma(
-                                    -k0_033,
-                                    t_48b50,
-                                    T::fma(
-                                        -k0_000495,
-                                        t_5a193,
-                                        T::fma(
-                                            t_b5ae4,
-                                            t_8900e,
-                                            T::fma(
-                                                k0_0010400000000000001,
-                                                t_ee71b,
-                                                T::fma(t_d8362, t_a706f, k5 * (t_25f3b - t_95d91)),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_66dba = c5 * t_1e346;
-    let t_91b7d = T::fma(-k2 * t_0bf09, t_b5ae4, (-k2 * t_bbe9a) * t_d8362);
-    let t_2fac9 = s5 * t_fa5eb;
-    let t_99a1e = c5 * t_1221e;
-    let t_f3084 = T::fma(k2, t_f9614, -t_10992);
-    let t_b8924 = T::fma(k2, t_2bb0a, -t_fe631);
-    let t_4be6c = -t_0182f + t_f88ac;
-    let t_f656b = T::fma(
-        -t_0d6ea,
-        t_4be6c,
-        T::fma(
-            -t_d8362,
-            t_b8924,
-            T::fma(
-                -t_b5ae4,
-                t_f3084,
-                T::fma(
-                    -k0_01,
-                    t_5a193,
-                    T::fma(-k0_02, t_ee71b, T::fma(k0_158, t_91b7d, -t_2fac9 + t_99a1e)),
-                ),
-            ),
-        ),
-    );
-    let t_2851d = -k0_020000000000000004 * t_c8649;
-    let t_cf9f3 = k2 * t_71203;
-    let t_f7738 = k0_001 * t_c8649;
-    let t_84e9c = k2 * t_b5231;
-    let t_44595 = t_2db19 + t_9d5db + t_2851d + t_cf9f3 + t_f7738 + t_84e9c;
-    let t_93ba7 = k0_0004 * t_c8649;
-    let t_ac68a = k0_00002 * t_c8649;
-    let t_6368f = t_a5449 - t_93ba7 + t_4b2a8 - t_ac68a;
-    let t_82fac = -k0_020000000000000004 * t_bbe9a;
-    let t_8e559 = k0_001 * t_bbe9a;
-    let t_734df = T::fma(
-        -k2,
-        t_b67c2,
-        T::fma(-k2, t_f8a18, -t_10729 - t_02999 + t_82fac + t_8e559),
-    );
-    let t_4ccc7 = T::fma(k0_02, t_6b8b6, t_7ea17 + t_72538);
-    let t_f2cf0 = T::fma(
-        -k0_02,
-        t_4ccc7,
-        T::fma(
-            t_0d6ea,
-            t_734df,
+            k0_042,
+            t_0c0a3,
             T::fma(
                 -k0_0010400000000000001,
-                t_48b50,
+                t_0ff61,
                 T::fma(
                     k0_00042,
-                    t_5a193,
+                    t_1ae4f,
                     T::fma(
-                        t_b5ae4,
-                        t_6368f,
+                        t_9941a,
+                        t_3d637,
                         T::fma(
-                            k0_042,
-                            t_ee71b,
-                            T::fma(
-                                t_d8362,
-                                t_44595,
-                                k5 * T::fma(-k0_02, t_f656b, (-k0_238) * t_f5bdc),
-                            ),
+                            t_410ee,
+                            t_eea00 + t_d5ba5 + t_fe848 + t_63fca + t_d16e7 + t_df990,
+                            k5 * T::fma(-k0_02, t_05729, (-k0_238) * t_6c8be),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_1233c = t_93ba7 + t_ac68a - t_a9c66 - t_294b5;
-    let t_98600 = k0_010000000000000002 * t_c8649;
-    let t_527a3 = T::fma(
-        -k2,
-        t_9d5db,
-        T::fma(-k2, t_2db19, -t_71203 - t_b5231 + t_98600 + t_bed27),
-    );
-    let t_4b357 = T::fma(
-        k2,
-        t_4d176,
-        T::fma(k2, t_bed27, t_7a2c9 + t_aa2fc + t_e8c27 + t_2db19),
-    );
-    let t_0c502 = T::fma(k0_02, t_8c42d, t_df8a6 + t_3249c);
-    let t_2847b = T::fma(
+    let t_f724e = c6 * t_082c0;
+    let t_b631b = T::fma(k0_02, t_7b229, t_da0bf + t_859b8);
+    let t_d08bb = T::fma(
         k0_02,
-        t_0c502,
+        t_b631b,
         T::fma(
-            t_0d6ea,
-            t_4b357,
+            k0_00042,
+            t_0c0a3,
             T::fma(
                 k0_000495,
-                t_48b50,
+                t_0ff61,
                 T::fma(
                     k0_052000000000000005,
-                    t_5a193,
+                    t_1ae4f,
                     T::fma(
-                        t_b5ae4,
-                        t_527a3,
+                        t_9941a,
+                        t_c6e5a,
                         T::fma(
-                            k0_00042,
-                            t_ee71b,
+                            t_aa6de,
+                            -t_fe848 - t_d5ba5 - t_eea00 - t_df990 - t_d16e7 - t_63fca,
+                            k5 * T::fma(-k0_01, t_05729, k0_238 * t_48244),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_14cec = -s6 * t_d08bb;
+    let t_9a3dc = T::fma(k0_03, t_30ddf, t_f3819 + t_fe542);
+    let t_c4166 = T::fma(
+        -t_1c454,
+        t_9a3dc,
+        T::fma(
+            t_30ddf,
+            t_d876c,
+            T::fma(
+                -k0_0006,
+                t_20331,
+                T::fma(k0_0003, t_6f62a, T::fma(k0_03, t_c7422, t_f724e + t_14cec)),
+            ),
+        ),
+    );
+    let t_e3e98 = -s5 * t_c4166;
+    let t_17edd = -t_169bd - t_8d79e - t_b1c35;
+    let t_95fb6 = T::fma(k0_45, t_eb9ea, t_6cf0f + t_790d1);
+    let t_46412 = T::fma(k0_5, t_b820a, t_d877b + t_2ee7c);
+    let t_096ea = T::fma(k5, t_48244, t_b631b);
+    let t_5fb84 = T::fma(k5, t_6c8be, t_8bc79);
+    let t_da509 = T::fma(k4, t_ca5cc, T::fma(-s6, t_5fb84, c6 * t_096ea));
+    let t_3c955 = t_8b432 - t_cc114;
+    let t_fcb62 = T::fma(
+        k4,
+        t_3c955,
+        T::fma(-k5, t_05729, -T::fma(k0_02, t_b00f7, -t_8b432 + t_cc114)),
+    );
+    let t_34448 = T::fma(
+        -k0_25,
+        T::fma(t_b820a, t_5ac7d, -t_169bd - t_8d79e - t_b1c35),
+        t_8fcbc + t_f4f6a,
+    );
+    let t_6f555 = T::fma(k12, t_34448, T::fma(s5, t_fcb62, (-c5) * t_da509));
+    let t_5fc8d = s4 * t_6f555;
+    let t_7f608 = T::fma(
+        -k0_25,
+        T::fma(t_5ac7d, t_eb9ea, t_483c3 - t_46854 - t_40978),
+        t_3a4fe - t_16bd5,
+    );
+    let t_c777b = T::fma(
+        k12,
+        t_7f608,
+        T::fma(-c6, t_5fb84, T::fma(-k4, t_f03f9, (-s6) * t_096ea)),
+    );
+    let t_861c5 = c4 * t_c777b;
+    let t_4f72e = -t_5fc8d - t_861c5;
+    let t_8cd00 = -k0_02 * qd3;
+    let t_e8554 = k0_012 * t_6765f;
+    let t_261e8 = T::fma(k1_5, qd3, t_872a7 + t_183fa);
+    let t_d6e4a = k0_03 * t_4cfe0;
+    let t_713ae = -k0_12 * t_6765f;
+    let t_6af6f = T::fma(
+        -k0_03,
+        t_de32d,
+        T::fma(
+            -k0_12,
+            t_1dfc7,
+            T::fma(
+                k0_68,
+                T::fma(k2, t_261eb, t_6916c),
+                T::fma(qd3, t_d6e4a + t_713ae, t_1790c),
+            ),
+        ),
+    );
+    let t_90edb = T::fma(
+        -k0_75,
+        t_6af6f,
+        T::fma(
+            -t_261e8,
+            t_4cfe0,
+            T::fma(
+                qd3,
+                T::fma(k1_2, t_4cfe0, t_8cd00 + t_e8554),
+                T::fma(
+                    k0_012,
+                    t_1dfc7,
+                    T::fma(
+                        -k0_035,
+                        t_4f72e,
+                        T::fma(
+                            -t_eb9ea,
+                            t_46412,
                             T::fma(
-                                t_d8362,
-                                t_1233c,
-                                k5 * T::fma(-k0_01, t_f656b, k0_238 * t_47056),
+                                t_b820a,
+                                t_95fb6,
+                                T::fma(
+                                    k0_2,
+                                    t_c5d09,
+                                    T::fma(
+                                        k0_003,
+                                        t_17edd,
+                                        T::fma(
+                                            -k0_009000000000000001,
+                                            t_2df2a,
+                                            T::fma(k0_0225, qdd3, t_90f40 + t_e3e98 + t_de32d),
+                                        ),
+                                    ),
+                                ),
                             ),
                         ),
                     ),
@@ -956,1860 +1058,1981 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_35628 = k0_0003 * t_7a22b;
-    let t_95323 = -k0_0006 * t_20fb2;
-    let t_37af5 = t_95323 - t_37f3a;
-    let t_9b3b0 = k2 * t_5fe64;
-    let t_22c60 = T::fma(-k0_009999999999999998, t_a5b74, t_838cc + t_9b3b0);
-    let t_cd10d = -k2 * t_37f3a;
-    let t_492af = T::fma(-k0_009999999999999998, t_20fb2, -t_722f6 + t_cd10d);
-    let t_8f6b3 = T::fma(
-        t_492af,
-        t_f1260,
-        T::fma(
-            t_fe329,
-            t_22c60,
-            T::fma(
-                t_c5e96,
-                t_37af5,
-                T::fma(
-                    -k0_0006,
-                    t_c6118,
-                    T::fma(
-                        k0_03,
-                        t_5aeaf,
-                        T::fma(-s6, t_2847b, T::fma(c6, t_f2cf0, t_35628)),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_23f46 = s5 * t_8f6b3;
-    let t_77226 = T::fma(k5, t_47056, t_0c502);
-    let t_60397 = T::fma(k5, t_f5bdc, t_4ccc7);
-    let t_aa7bc = T::fma(k4, t_b9eeb, T::fma(-s6, t_60397, c6 * t_77226));
-    let t_8af50 = T::fma(
-        k4,
-        t_2fac9 - t_99a1e,
-        T::fma(-k5, t_f656b, -T::fma(k0_02, t_91b7d, -t_2fac9 + t_99a1e)),
-    );
-    let t_8b579 = T::fma(
-        -k0_25,
-        T::fma(t_25616, t_af9f3, T::fma(t_5ac7d, t_b4a2d, -t_175d4 - t_afd22)),
-        t_a79f0 + t_047c4,
-    );
-    let t_f2fc3 = T::fma(k12, t_8b579, T::fma(s5, t_8af50, (-c5) * t_aa7bc));
-    let t_c1463 = -s4 * t_f2fc3;
-    let t_cefc8 = T::fma(
-        -k0_25,
-        T::fma(t_a078e, t_af9f3, T::fma(-t_5ac7d, t_f1260, t_bc6c8 - t_e6519)),
-        t_033b9 - t_5c388,
-    );
-    let t_99603 = T::fma(
-        k12,
-        t_cefc8,
-        T::fma(-c6, t_60397, T::fma(-k4, t_4fcd8, (-s6) * t_77226)),
-    );
-    let t_229e2 = -c4 * t_99603;
-    let t_f56d8 = t_c1463 + t_229e2;
-    let t_bc1e8 = k0_035 * t_f56d8;
-    let t_e4da5 = k0_012 * qd3;
-    let t_880f6 = -k0_0225 * t_85bd6;
-    let t_9e478 = t_85bd6 * (t_e4da5 + t_880f6);
-    let t_0bd97 = T::fma(-k0_12, t_2ea6d, k0_03 * t_ad617);
-    let t_564b5 = k0_75 * t_0bd97;
-    let t_37d0c = k0_003 * t_25616;
-    let t_dc83f = -k0_009000000000000001 * t_a078e;
-    let t_a07b3 = t_37d0c - t_dc83f;
-    let t_411ad = t_af9f3 * t_a07b3;
-    let t_1307e = -t_175d4 - t_afd22;
-    let t_bffbb = k0_003 * t_1307e;
-    let t_92cf5 = -k0_009000000000000001 * t_d04c0;
-    let t_cfebd = k1_2 * t_77541;
-    let t_5c7c0 = T::fma(k2, t_adbed, T::fma(-k0_04999999999999999, t_a078e, t_790d1));
-    let t_adce1 = c4 * t_5c7c0;
-    let t_43ec6 = T::fma(-k2, t_2a6fb, T::fma(-k0_04999999999999999, t_25616, -t_2ee7c));
-    let t_e7a85 = -s4 * t_43ec6;
-    let t_29c27 = T::fma(
-        -k2,
-        t_6750d,
-        T::fma(-k0_30000000000000004, qd3, -t_183fa + t_adce1 + t_e7a85),
-    );
-    let t_3459d = t_6765f * t_29c27;
-    let t_1a946 = -k0_005 * t_5ac7d;
-    let t_38b91 = t_dc83f + t_1a946;
-    let t_80f86 = T::fma(k2, t_32eae, T::fma(-k0_25, t_5ac7d, t_8c21c));
-    let t_2fc7c = T::fma(-s4, t_80f86, c4 * t_38b91);
-    let t_bae12 = -k2 * t_790d1;
-    let t_23ebc = T::fma(-k0_25, t_a078e, -t_adbed + t_bae12);
-    let t_430a5 = T::fma(
+    let t_8001b = -c5 * t_c4166;
+    let t_2784d = s5 * t_ffd5d;
+    let t_10142 = T::fma(k0_2, t_5ac7d, t_4156c + t_0a8cb);
+    let t_d3f43 = T::fma(
         k3,
-        t_cefc8,
+        t_7f608,
         T::fma(
-            t_23ebc,
-            t_af9f3,
+            -t_5ac7d,
+            t_95fb6,
             T::fma(
-                -k0_009000000000000001,
-                t_77541,
+                t_eb9ea,
+                t_10142,
                 T::fma(
-                    k0_005,
-                    t_1307e,
-                    T::fma(
-                        k0_5,
-                        t_d04c0,
-                        T::fma(s5, t_1e346, T::fma(-c5, t_8f6b3, t_2fc7c * t_6765f)),
-                    ),
+                    -k0_009000000000000001,
+                    t_c5d09,
+                    T::fma(k0_005, t_17edd, T::fma(k0_5, t_2df2a, t_8001b + t_2784d)),
                 ),
             ),
         ),
     );
-    let t_61ad3 = t_95323 - t_722f6 + t_1a946 + t_37d0c;
-    let t_c6f81 = k0_3 * t_5ac7d;
-    let t_7ef6a = -k2 * t_8c21c;
-    let t_f4a05 = T::fma(c4, t_c6f81 - t_32eae + t_7ef6a, s4 * t_61ad3);
-    let t_53222 = s6 * t_f2cf0;
-    let t_95744 = T::fma(-k2, t_5fe64, -t_699a3);
-    let t_d2f41 = t_fe329 * t_95744;
-    let t_347e0 = T::fma(k2, t_722f6, t_37f3a);
-    let t_93149 = t_c5e96 * t_347e0;
-    let t_f5992 = k0_02 * t_c6118;
-    let t_986be = -k0_0006 * t_5aeaf;
-    let t_8bfbc = c6 * t_2847b;
-    let t_7d0a1 = k2 * t_2ee7c;
-    let t_8d827 = T::fma(k0_3, t_25616, t_2a6fb + t_7d0a1);
-    let t_60853 = T::fma(
+    let t_4a07a = c4 * t_d3f43;
+    let t_06dc3 = s6 * t_082c0;
+    let t_f617c = c6 * t_d08bb;
+    let t_36f5b = T::fma(
         -k3,
-        t_8b579,
+        t_34448,
         T::fma(
-            t_8d827,
-            t_af9f3,
+            -t_b820a,
+            t_10142,
             T::fma(
-                k0_003,
-                t_77541,
+                t_5ac7d,
+                t_46412,
                 T::fma(
-                    k0_45,
-                    t_1307e,
+                    k0_003,
+                    t_c5d09,
                     T::fma(
-                        k0_005,
-                        t_d04c0,
+                        k0_45,
+                        t_17edd,
                         T::fma(
-                            t_f4a05,
-                            t_6765f,
-                            -t_53222 - t_d2f41 - t_93149 - t_f5992 - t_35628 - t_986be
-                                - t_8bfbc,
+                            k0_005,
+                            t_2df2a,
+                            T::fma(
+                                k0_0006,
+                                t_c7422,
+                                T::fma(
+                                    -k0_0003,
+                                    t_6f62a,
+                                    T::fma(
+                                        -k0_02,
+                                        t_20331,
+                                        T::fma(
+                                            -t_220d7,
+                                            t_9a3dc,
+                                            T::fma(t_30ddf, t_d003b, -t_06dc3 - t_f617c),
+                                        ),
+                                    ),
+                                ),
+                            ),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_cea90 = T::fma(-k0_02, t_6765f, -t_e4da5);
-    let t_31478 = T::fma(k2, t_183fa, T::fma(k0_5, qd3, t_6750d));
-    let t_ce43c = T::fma(
+    let t_41424 = s4 * t_36f5b;
+    let t_c87e5 = k0_0225 * qd3;
+    let t_7c172 = k0_012 * t_4cfe0;
+    let t_8175d = T::fma(
         -k3,
-        t_0bd97,
+        t_6af6f,
         T::fma(
-            -t_31478,
-            t_85bd6,
+            -qd3,
+            t_c87e5 + t_7c172 + t_6765f,
             T::fma(
-                t_cea90,
+                t_261e8,
                 t_6765f,
                 T::fma(
                     k0_012,
-                    t_77541,
+                    t_de32d,
                     T::fma(
                         k1_2,
-                        t_030a3,
+                        t_1dfc7,
+                        T::fma(k0_67, t_4f72e, T::fma(-k0_02, qdd3, t_4a07a - t_41424)),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_ad567 = -k0_12 * qd2;
+    let t_c1380 = T::fma(qd1, t_1f617 - t_29f05, k6_2 * qd2);
+    let t_bc5ab = -k0_35 * c2;
+    let t_e7509 = k0_02 * s2;
+    let t_6bf05 = T::fma(
+        qd1 * qd2,
+        t_bc5ab - t_e7509,
+        T::fma(k0_35, t_aa6c3, T::fma(k0_02, t_4ea92, t_1790c)),
+    );
+    let t_9143c = k0_093 * qd2;
+    let t_027dc = t_64465 * t_90edb;
+    let t_ec36d = t_a3986 + t_a32e5;
+    let t_a3541 = t_ec36d * t_e7808;
+    let t_2d726 = t_4cfe0 * t_a9e8a;
+    let t_724ab = t_322d2 + t_fddd0;
+    let t_1af30 = t_724ab * t_ea9e8;
+    let t_ae2c2 = k0_26 * t_b7ded;
+    let t_56e31 = T::fma(-c2, t_ae2c2, t_b371f);
+    let t_f47b4 = T::fma(-s2, t_ae2c2, t_c26cb);
+    let t_8ba0f = t_0128c * t_8175d;
+    let t_44933 = t_cc457 + t_e94b2;
+    let t_29691 = t_44933 * t_72348;
+    let t_0c159 = t_6765f * t_ebbf8;
+    let t_6c703 = t_49e14 + t_3f8f7;
+    let t_a489a = t_6c703 * t_c5fce;
+    // ∂τ1/∂q2: adjoint of the Newton–Euler recursion · value #ae9cabc0
+    let dtau_dq_2 = T::fma(
+        -t_f47b4,
+        t_06d38,
+        T::fma(
+            t_56e31,
+            t_ad41e,
+            T::fma(
+                -s2,
+                T::fma(
+                    k0_8,
+                    t_6bf05,
+                    T::fma(
+                        -qd2,
+                        T::fma(qd1, t_6682a - t_8a794, t_9143c),
                         T::fma(
-                            k0_67,
-                            t_f56d8,
+                            -t_c1380,
+                            t_81827,
                             T::fma(
-                                -s4,
-                                t_60853,
+                                -t_2aa3b,
+                                t_90edb,
                                 T::fma(
-                                    c4,
-                                    t_430a5,
-                                    t_ea7f7 + t_1649c + t_83ac0 + t_f3248 + t_defe8 + t_2fcbb
-                                        - t_5d7ca - t_030a3 - t_5ab5a - t_16da7 - t_8822d - t_df072
-                                        - t_e10f6 - t_1dcc9,
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_8d2b8 = T::fma(k25, t_0bd97, t_c1463 + t_229e2);
-    // ∂τ1/∂q3: tangents of the Newton–Euler recursion · value #65ce366a
-    let dtau_dq_3 = T::fma(
-        k0_26,
-        t_8d2b8,
-        T::fma(
-            -s2,
-            T::fma(
-                -k0_68,
-                t_8d2b8,
-                T::fma(
-                    t_e003f,
-                    T::fma(
-                        k2,
-                        t_b35f9,
-                        t_d684b + t_2e5b5 - t_e0abe + t_d16cd + t_2b81d + t_5fb73
-                            - t_a1a54 + t_7377c + t_3459d + t_cfebd - t_66dba - t_23f46
-                            + t_92cf5 + t_bffbb + t_411ad - t_bc1e8 - t_9e478 - t_564b5,
-                    ),
-                    t_2aa3b * t_ce43c,
-                ),
-            ),
-            c2
-                * T::fma(
-                    t_e003f,
-                    t_ce43c,
-                    t_2aa3b
-                        * T::fma(
-                            -k2,
-                            t_b35f9,
-                            t_e0abe + t_a1a54 - t_7377c - t_5fb73 - t_2b81d - t_d16cd
-                                - t_2e5b5 - t_d684b + t_66dba + t_23f46 + t_bc1e8 + t_9e478
-                                + t_564b5 - t_411ad - t_bffbb - t_92cf5 - t_cfebd - t_3459d,
-                        ),
-                ),
-        ),
-    );
-    let t_86aea = s5 * t_a078e;
-    let t_a021c = c5 * t_a078e;
-    let t_192e5 = T::fma(s6, t_a021c, c6 * t_25616);
-    let t_5e144 = qd6 * t_192e5;
-    let t_bb9fe = s6 * t_de8e2;
-    let t_b3b6e = T::fma(qd5, t_86aea, (-c5) * t_dba9c);
-    let t_ea9a2 = c6 * t_b3b6e;
-    let t_1b778 = T::fma(
-        t_c8649,
-        t_192e5,
-        T::fma(-t_bbe9a, t_86aea, -t_5e144 - t_bb9fe - t_ea9a2),
-    );
-    let t_d91a3 = c6 * t_264cb;
-    let t_f99b1 = t_51c03 - t_e8e5d;
-    let t_070c9 = c5 * t_f99b1;
-    let t_ec4cb = s6 * t_070c9;
-    let t_a2cd6 = s5 * t_dba9c;
-    let t_9dc1e = qd5 * t_a021c;
-    let t_4a81d = -t_a2cd6 - t_9dc1e;
-    let t_99889 = t_ea9a2 + t_bb9fe + t_5e144;
-    let t_9120d = T::fma(s6, t_25616, (-c6) * t_a021c);
-    let t_6684c = T::fma(
-        t_375eb,
-        t_86aea,
-        T::fma(
-            -t_1d50c,
-            t_192e5,
-            T::fma(
-                -t_5e23b,
-                t_9120d,
-                T::fma(
-                    -k0_08,
-                    t_99889,
-                    T::fma(k0_01, t_4a81d, T::fma(k0_158, t_1b778, t_d91a3 + t_ec4cb)),
-                ),
-            ),
-        ),
-    );
-    let t_c7839 = T::fma(-k2 * t_0bf09, t_9120d, (-k2 * t_bbe9a) * t_192e5);
-    let t_c4a94 = c6 * t_de8e2;
-    let t_8c032 = -s6 * t_b3b6e;
-    let t_9a969 = -qd6 * t_9120d;
-    let t_58f4a = t_c4a94 + t_8c032 + t_9a969;
-    let t_14e08 = T::fma(
-        -t_b8924,
-        t_192e5,
-        T::fma(
-            -t_f3084,
-            t_9120d,
-            T::fma(
-                -k0_01,
-                t_58f4a,
-                T::fma(
-                    -k0_02,
-                    t_99889,
-                    T::fma(
-                        s5,
-                        T::fma(t_a078e, t_4be6c, t_e8e5d - t_51c03),
-                        k0_158 * t_c7839,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_b7650 = T::fma(k0_02, t_1b778, t_d91a3 + t_ec4cb);
-    let t_87a23 = T::fma(
-        -k0_02,
-        t_b7650,
-        T::fma(
-            -k0_0010400000000000001,
-            t_4a81d,
-            T::fma(
-                k0_00042,
-                t_58f4a,
-                T::fma(
-                    t_6368f,
-                    t_9120d,
-                    T::fma(
-                        k0_042,
-                        t_99889,
-                        T::fma(
-                            t_44595,
-                            t_192e5,
-                            T::fma(
-                                T::fma(
-                                    k2,
-                                    t_b67c2,
-                                    T::fma(k2, t_f8a18, t_10729 + t_02999 - t_82fac - t_8e559),
-                                ),
-                                t_86aea,
-                                k5 * T::fma(-k0_02, t_14e08, (-k0_238) * t_6684c),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_62cc2 = s6 * t_87a23;
-    let t_dab2d = k0_02 * t_de8e2;
-    let t_7b20e = t_a2cd6 + t_9dc1e;
-    let t_8a22e = k0_0003 * t_7b20e;
-    let t_0ba43 = -k0_0006 * t_b3b6e;
-    let t_de0a8 = T::fma(
-        t_c8649,
-        t_9120d,
-        T::fma(-t_0bf09, t_86aea, t_c4a94 + t_8c032 + t_9a969),
-    );
-    let t_0c41b = -c6 * t_070c9;
-    let t_413b6 = s6 * t_264cb;
-    let t_90de5 = T::fma(
-        t_76635,
-        t_86aea,
-        T::fma(
-            -t_b5631,
-            t_192e5,
-            T::fma(
-                -t_1c052,
-                t_9120d,
-                T::fma(
-                    k0_02,
-                    t_4a81d,
-                    T::fma(k0_08, t_58f4a, T::fma(k0_158, t_de0a8, t_0c41b + t_413b6)),
-                ),
-            ),
-        ),
-    );
-    let t_8a4c2 = T::fma(k0_02, t_de0a8, t_0c41b + t_413b6);
-    let t_c4c1f = T::fma(
-        k0_02,
-        t_8a4c2,
-        T::fma(
-            k0_000495,
-            t_4a81d,
-            T::fma(
-                k0_052000000000000005,
-                t_58f4a,
-                T::fma(
-                    t_527a3,
-                    t_9120d,
-                    T::fma(
-                        k0_00042,
-                        t_99889,
-                        T::fma(
-                            t_1233c,
-                            t_192e5,
-                            T::fma(
-                                T::fma(
-                                    -k2,
-                                    t_4d176,
-                                    T::fma(-k2, t_bed27, -t_e8c27 - t_7a2c9 - t_2db19 - t_aa2fc),
-                                ),
-                                t_86aea,
-                                k5 * T::fma(-k0_01, t_14e08, k0_238 * t_90de5),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_d2732 = c6 * t_c4c1f;
-    let t_16bd2 = t_483c3 - t_55942 - t_4dc64;
-    let t_abc05 = c5 * t_347e0;
-    let t_fa83b = s5 * t_95744;
-    let t_6225e = T::fma(
-        -k2,
-        t_14661,
-        T::fma(
-            -t_a078e,
-            t_c6f81 - t_32eae + t_7ef6a + t_abc05 - t_fa83b,
-            T::fma(
-                -t_25616,
-                t_61ad3,
-                T::fma(
-                    -k0_45,
-                    t_16bd2,
-                    t_aa98e + t_04f8a + t_62cc2 + t_dab2d + t_8a22e + t_0ba43 + t_d2732
-                        - t_cdb3d - t_7bb25 - t_d67c9 - t_7801c,
-                ),
-            ),
-        ),
-    );
-    let t_eb010 = c5 * t_37af5;
-    let t_1ae81 = s5 * t_22c60;
-    let t_48701 = T::fma(
-        t_25616,
-        t_492af,
-        T::fma(
-            -k0_0006,
-            t_de8e2,
-            T::fma(
-                k0_03,
-                t_b3b6e,
-                T::fma(
-                    -s6,
-                    t_c4c1f,
-                    T::fma(c6, t_87a23, T::fma(t_a078e, -t_eb010 + t_1ae81, t_8a22e)),
-                ),
-            ),
-        ),
-    );
-    let t_b45ca = c5 * t_48701;
-    let t_128a0 = -k0_02 * t_90de5;
-    let t_73b20 = k0_01 * t_6684c;
-    let t_5d247 = c5 * t_1e82d;
-    let t_6e1ea = T::fma(
-        t_25616,
-        t_34d90,
-        T::fma(
-            k0_0003,
-            t_de8e2,
-            T::fma(
-                k0_03,
-                t_7b20e,
-                T::fma(
-                    k0_0003,
-                    t_b3b6e,
-                    T::fma(
-                        -k0_033,
-                        t_4a81d,
-                        T::fma(
-                            -k0_000495,
-                            t_58f4a,
-                            T::fma(
-                                t_8900e,
-                                t_9120d,
-                                T::fma(
-                                    k0_0010400000000000001,
-                                    t_99889,
+                                    t_e003f,
+                                    t_8175d,
                                     T::fma(
-                                        t_a706f,
-                                        t_192e5,
+                                        -k0_12,
+                                        qdd2,
+                                        T::fma(k0_008, t_aa6c3, k0_8 * t_4ea92),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+                T::fma(
+                    -c2,
+                    T::fma(
+                        k14,
+                        t_6bf05,
+                        T::fma(
+                            -t_c1380,
+                            t_01dce,
+                            T::fma(
+                                qd2,
+                                T::fma(qd1, t_ffc2b + t_e72bb, t_ad567),
+                                T::fma(
+                                    -k0_68,
+                                    T::fma(k25, t_6af6f, -t_5fc8d - t_861c5),
+                                    T::fma(
+                                        t_2aa3b,
+                                        t_8175d,
                                         T::fma(
-                                            t_a078e,
-                                            T::fma(
-                                                s5,
-                                                t_a9c66 + t_294b5 + t_37f3a - t_4b2a8 - t_a5449 - t_722f6,
-                                                -t_5d247,
-                                            ),
-                                            k5 * (t_128a0 - t_73b20),
+                                            t_e003f,
+                                            t_90edb,
+                                            T::fma(k0_093, qdd2, T::fma(k6, t_aa6c3, k0_008 * t_4ea92)),
                                         ),
                                     ),
                                 ),
                             ),
                         ),
                     ),
-                ),
-            ),
-        ),
-    );
-    let t_a0c58 = s5 * t_6e1ea;
-    let t_327ff = k0_5 * t_dba9c;
-    let t_3b588 = k0_005 * t_16bd2;
-    let t_2bbaa = t_a078e * t_38b91;
-    let t_9c9db = t_25616 * t_80f86;
-    let t_0847f = T::fma(
-        -k0_25,
-        t_169bd + t_eebd0 + t_f66c4 - t_3e51c,
-        -t_2e83f - t_a29ce,
-    );
-    let t_c3f3a = -k3 * t_0847f;
-    let t_96ab6 = T::fma(k5, t_90de5, t_8a4c2);
-    let t_f9e79 = T::fma(k5, t_6684c, t_b7650);
-    let t_2ebe4 = T::fma(-k4, t_070c9, T::fma(-s6, t_f9e79, c6 * t_96ab6));
-    let t_cebe8 = c5 * t_2ebe4;
-    let t_0f8e3 = s5 * t_f99b1;
-    let t_fcb06 = T::fma(
-        k4,
-        t_0f8e3,
-        T::fma(-k5, t_14e08, -T::fma(k0_02, t_c7839, -t_0f8e3)),
-    );
-    let t_a5924 = s5 * t_fcb06;
-    let t_6b116 = T::fma(
-        -k12,
-        t_0847f,
-        T::fma(
-            c6,
-            t_f9e79,
-            T::fma(k4, t_264cb, T::fma(s6, t_96ab6, t_d635f - t_8e65d - t_7730e)),
-        ),
-    );
-    let t_be3d2 = T::fma(
-        c4,
-        t_6b116,
-        s4 * (-t_04e6c - t_9bfaa - t_1ec39 + t_cebe8 - t_a5924),
-    );
-    let t_26759 = T::fma(
-        k0_67,
-        t_be3d2,
-        T::fma(
-            c4,
-            t_7717a + t_2288c + t_d7ab8 + t_48ca5 + t_b72c4 + t_61d38 + t_4e28d - t_b45ca
-                + t_a0c58 + t_327ff + t_3b588 + t_2bbaa - t_9c9db - t_c3f3a - t_8bef3
-                - t_0738b - t_cfb30 - t_5b439 - t_08953 - t_9b4fd,
-            s4 * t_6225e,
-        ),
-    );
-    let t_579d1 = -c5 * t_6e1ea;
-    let t_a6a58 = -s5 * t_48701;
-    let t_e79c7 = -k0_009000000000000001 * t_dba9c;
-    let t_adf29 = k0_003 * t_16bd2;
-    let t_7944e = t_a078e * t_5c7c0;
-    let t_c85bc = -t_25616 * t_43ec6;
-    let t_25d04 = T::fma(
-        -k0_035,
-        t_be3d2,
-        t_579d1 + t_a6a58 + t_e79c7 + t_adf29 + t_7944e + t_c85bc,
-    );
-    // ∂τ1/∂q4: tangents of the Newton–Euler recursion · value #8385068e
-    let dtau_dq_4 = T::fma(
-        k0_26,
-        t_be3d2,
-        T::fma(
-            -s2,
-            T::fma(-k0_68, t_be3d2, T::fma(t_2aa3b, t_26759, t_e003f * t_25d04)),
-            c2 * T::fma(-t_2aa3b, t_25d04, t_e003f * t_26759),
-        ),
-    );
-    let t_dda27 = -s6 * t_f9a30;
-    let t_fd336 = qd6 * t_20fb2;
-    let t_15167 = -c6 * t_fd336;
-    let t_1d1f1 = c6 * t_c8649;
-    let t_8ace9 = T::fma(t_20fb2, t_1d1f1, T::fma(t_3def5, t_0bf09, t_dda27 + t_15167));
-    let t_e6b0b = t_dda27 + t_15167;
-    let t_57ef5 = s6 * t_b5631;
-    let t_60e5b = T::fma(
-        -t_3def5,
-        t_76635,
-        T::fma(
-            t_20fb2,
-            t_57ef5,
-            T::fma(
-                k0_02,
-                t_82f47,
-                T::fma(
-                    k0_08,
-                    t_e6b0b,
                     T::fma(
-                        c6,
-                        T::fma(-t_20fb2, t_1c052, t_e3eb1 - t_cd314),
-                        k0_158 * t_8ace9,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_48941 = -k0_02 * t_60e5b;
-    let t_c7bcf = s6 * t_fd336;
-    let t_b69f4 = s6 * t_c8649;
-    let t_82fbe = c6 * t_f9a30;
-    let t_23c9f = T::fma(-t_20fb2, t_b69f4, T::fma(t_3def5, t_bbe9a, t_c7bcf - t_82fbe));
-    let t_3c331 = t_82fbe - t_c7bcf;
-    let t_35f44 = c6 * t_5e23b;
-    let t_1b00c = T::fma(
-        -t_3def5,
-        t_375eb,
-        T::fma(
-            -t_20fb2,
-            t_35f44,
-            T::fma(
-                -k0_08,
-                t_3c331,
-                T::fma(
-                    k0_01,
-                    t_82f47,
-                    T::fma(
-                        s6,
-                        T::fma(t_20fb2, t_1d50c, -t_e3eb1 + t_cd314),
-                        k0_158 * t_23c9f,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_b66c5 = k0_01 * t_1b00c;
-    let t_61e0f = k5 * (t_48941 - t_b66c5);
-    let t_ceeef = -k2 * t_aa2fc;
-    let t_39843 = -k2 * t_7a2c9;
-    let t_b0648 = -t_4d176 + t_ceeef + t_e8c27 - t_bed27 + t_39843;
-    let t_4f6c6 = s6 * t_b0648;
-    let t_fd713 = c6 * t_8900e;
-    let t_2ad60 = t_20fb2 * (t_55e2a - t_5fe64 + t_e2e65 + t_4f6c6 + t_fd713);
-    let t_34af9 = t_a5449 + t_4b2a8 - t_a9c66 - t_294b5 - t_37f3a + t_722f6;
-    let t_0a5e0 = t_3def5 * t_34af9;
-    let t_76527 = -k0_033 * t_82f47;
-    let t_86478 = k0_0010400000000000001 * t_3c331;
-    let t_969b3 = -k0_000495 * t_e6b0b;
-    let t_22892 = t_4a2ca + t_9c22b - t_8da62;
-    let t_38398 = k0_03 * t_22892;
-    let t_b1006 = s6 * t_bbe9a;
-    let t_bd16e = c6 * t_0bf09;
-    let t_437e5 = t_20fb2 * T::fma(-k2, t_bd16e, k2 * t_b1006);
-    let t_ed5d0 = c6 * t_f3084;
-    let t_75771 = s6 * t_b8924;
-    let t_74a69 = T::fma(
-        -t_3def5,
-        t_4be6c,
-        T::fma(
-            -k0_01,
-            t_e6b0b,
-            T::fma(
-                -k0_02,
-                t_3c331,
-                T::fma(
-                    t_20fb2,
-                    -t_ed5d0 + t_75771,
-                    T::fma(k0_158, t_437e5, -t_bed02 - t_4374b),
-                ),
-            ),
-        ),
-    );
-    let t_45e7d = T::fma(c6, t_2ab7d, k0_02 * t_8ace9);
-    let t_0a13d = T::fma(
-        k0_02,
-        t_45e7d,
-        T::fma(
-            k0_052000000000000005,
-            t_e6b0b,
-            T::fma(
-                k0_00042,
-                t_3c331,
-                T::fma(
-                    k0_000495,
-                    t_82f47,
-                    T::fma(
-                        t_3def5,
-                        t_4b357,
+                        qdd1,
                         T::fma(
-                            t_20fb2,
-                            T::fma(
-                                c6,
-                                t_527a3,
-                                s6 * (-t_93ba7 - t_ac68a + t_a9c66 + t_294b5),
-                            ),
-                            k5 * T::fma(-k0_01, t_74a69, k0_238 * t_60e5b),
+                            -c2,
+                            t_6682a - t_8a794 - t_e1df3 + t_2f143 + t_bf291 - t_5df76,
+                            t_111e2,
+                        ),
+                        T::fma(
+                            qd1,
+                            T::fma(-c2, t_ac809, (-s2) * t_69edb),
+                            t_027dc + t_a3541 + t_2d726 + t_1af30 - t_8ba0f - t_29691
+                                - t_0c159 - t_a489a,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_20069 = T::fma(-s6, t_2ab7d, k0_02 * t_23c9f);
-    let t_bd4f1 = T::fma(
+    // ∂τ1/∂q3: adjoint of the Newton–Euler recursion · value #65ce366a
+    let dtau_dq_3 = t_8ba0f + t_29691 + t_0c159 + t_a489a - t_027dc - t_a3541 - t_2d726
+        - t_1af30;
+    let t_dfe2c = -t_169bd - t_8d79e;
+    let t_0ffbf = -t_483c3 + t_40978;
+    let t_22b75 = t_3a4fe - t_16bd5;
+    // ∂τ1/∂q4: adjoint of the Newton–Euler recursion · value #8385068e
+    let dtau_dq_4 = T::fma(
+        -t_4c732,
+        t_862f6,
+        T::fma(
+            t_22b75,
+            t_eec60,
+            T::fma(
+                -t_b820a,
+                t_5b088,
+                T::fma(
+                    t_eb9ea,
+                    t_3ab45,
+                    T::fma(
+                        -t_1a7da,
+                        t_0ffbf,
+                        T::fma(
+                            t_f09f5,
+                            t_dfe2c,
+                            T::fma(
+                                c4,
+                                T::fma(t_a0ac1, t_6f555, (-t_64465) * t_36f5b),
+                                s4 * T::fma(-t_a0ac1, t_c777b, (-t_64465) * t_d3f43),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_8f0f9 = s5 * t_da509;
+    let t_f18be = c5 * t_fcb62;
+    let t_6c078 = t_e72db - t_cec82;
+    let t_f904c = t_30ea3 + t_02f17;
+    // ∂τ1/∂q5: adjoint of the Newton–Euler recursion · value #6e6503b6
+    let dtau_dq_5 = T::fma(
+        -t_ca5cc,
+        t_81ee3,
+        T::fma(
+            t_3c955,
+            t_5ba21,
+            T::fma(
+                -t_220d7,
+                t_e6541,
+                T::fma(
+                    t_30ddf,
+                    t_c185e,
+                    T::fma(
+                        -t_f6154,
+                        t_f904c,
+                        T::fma(
+                            t_9774b,
+                            t_6c078,
+                            T::fma(
+                                -t_ede54,
+                                t_ffd5d,
+                                T::fma(t_fc059, t_c4166, s4 * t_a0ac1 * (t_8f0f9 + t_f18be)),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_e9cea = t_43bf0 + t_b6d24;
+    let t_3bb5b = t_9283d + t_69b37;
+    let t_20e86 = t_f83e1 + t_7d312;
+    let t_9bb3b = t_da0bf + t_859b8;
+    // ∂τ1/∂q6: adjoint of the Newton–Euler recursion · value #bc0648a9
+    let dtau_dq_6 = T::fma(
+        -t_9bb3b,
+        t_70cca,
+        T::fma(
+            t_20e86,
+            t_27446,
+            T::fma(
+                -t_aa6de,
+                t_f14ea,
+                T::fma(
+                    t_410ee,
+                    t_77529,
+                    T::fma(
+                        -t_e202b,
+                        t_3bb5b,
+                        T::fma(
+                            t_e9847,
+                            t_e9cea,
+                            T::fma(
+                                -t_5fb84,
+                                t_081be,
+                                T::fma(
+                                    t_096ea,
+                                    t_74af2,
+                                    T::fma(-t_a2c6e, t_d08bb, t_46e93 * t_082c0),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    // ∂τ2/∂q1: adjoint of the Newton–Euler recursion · value #88201fb9
+    let dtau_dq_7 = k0;
+    let t_9f034 = t_2aa3b * c4;
+    let t_c5cc0 = s5 * t_9f034;
+    let t_916aa = t_e003f * c5;
+    let t_829c9 = k0_68 * (-t_c5cc0 + t_916aa);
+    let t_bef61 = k0_68 * (t_c5cc0 - t_916aa);
+    let t_85021 = T::fma(k4, t_bef61, (-k6) * t_829c9);
+    let t_a23ae = -c5 * t_85021;
+    let t_43004 = k0_68 * T::fma(-s5, t_e003f, (-c5) * t_9f034);
+    let t_416c9 = k0_68 * t_2aa3b;
+    let t_87abd = s4 * t_416c9;
+    let t_4f03a = T::fma(c6, t_43004, s6 * t_87abd);
+    let t_4377b = k6 * t_4f03a;
+    let t_a286b = T::fma(-s6, t_43004, c6 * t_87abd);
+    let t_f0f34 = k6 * t_a286b;
+    let t_733a3 = T::fma(-s6, t_f0f34, T::fma(c6, t_4377b, k4 * t_43004));
+    let t_0b796 = -s5 * t_733a3;
+    let t_65a46 = k0_68 * t_e003f;
+    let t_a477d = T::fma(k37, t_65a46, t_a23ae + t_0b796);
+    let t_43daf = t_e003f * t_a477d;
+    let t_29330 = T::fma(s5, t_85021, T::fma(-c5, t_733a3, k12 * c4 * t_416c9));
+    let t_ae1ce = c4 * t_29330;
+    let t_793d7 = T::fma(-c6, t_f0f34, T::fma(-s6, t_4377b, (-k16) * t_87abd));
+    let t_7cd50 = -s4 * t_793d7;
+    let t_bd8b7 = T::fma(k25, t_416c9, t_ae1ce + t_7cd50);
+    let t_9b386 = t_2aa3b * t_bd8b7;
+    let t_1d5c8 = k0_68 * (t_43daf + t_9b386);
+    let t_7c8fd = -k3 * t_416c9;
+    let t_8f43e = T::fma(
         -k0_02,
-        t_20069,
+        t_a286b,
+        k5 * T::fma(-k0_02, t_829c9, (-k0_238) * t_a286b),
+    );
+    let t_6cadb = T::fma(k0_02, t_4f03a, k5 * T::fma(-k0_01, t_829c9, k0_238 * t_4f03a));
+    let t_8dc51 = T::fma(-s6, t_6cadb, c6 * t_8f43e);
+    let t_5cbc4 = k5 * T::fma(-k0_01, t_a286b, (-k0_02) * t_4f03a);
+    let t_a04af = T::fma(s5, t_5cbc4, T::fma(-c5, t_8dc51, s4 * t_7c8fd));
+    let t_e0349 = T::fma(-c6, t_6cadb, T::fma(-s6, t_8f43e, c4 * t_7c8fd));
+    let t_3bff7 = T::fma(-c4, t_793d7, (-s4) * t_29330);
+    let t_a2e82 = T::fma(k0_67, t_3bff7, T::fma(-s4, t_e0349, c4 * t_a04af));
+    let t_f679b = t_2aa3b * t_a2e82;
+    let t_291f7 = T::fma(-k0_035, t_3bff7, T::fma(-s5, t_8dc51, (-c5) * t_5cbc4));
+    let t_17a87 = t_e003f * t_291f7;
+    let t_2145d = k0_68 * t_3bff7;
+    let t_f6f92 = T::fma(k2, t_2145d, -t_f679b - t_17a87);
+    let t_2f5bc = k0_03 * t_6765f;
+    let t_c4a41 = -k0_12 * t_4cfe0;
+    let t_794f0 = T::fma(k2, t_c4a41, -t_2f5bc);
+    let t_3155b = T::fma(-k2 * t_aa6de, t_829c9, t_9941a * t_4f03a);
+    let t_c5715 = T::fma(
+        -qd6,
+        t_6cadb,
+        T::fma(
+            k0_02,
+            t_3155b,
+            k5
+                * T::fma(
+                    -t_722ad,
+                    t_829c9,
+                    T::fma(
+                        -t_7b5f5,
+                        t_a286b,
+                        T::fma(-t_ac749, t_4f03a, k0_158 * t_3155b),
+                    ),
+                ),
+        ),
+    );
+    let t_6f1a2 = T::fma(-k2 * t_410ee, t_829c9, t_9941a * t_a286b);
+    let t_f9a08 = T::fma(
+        qd6,
+        t_8f43e,
+        T::fma(
+            k0_02,
+            t_6f1a2,
+            k5
+                * T::fma(
+                    -t_960f1,
+                    t_829c9,
+                    T::fma(
+                        -t_1f67f,
+                        t_a286b,
+                        T::fma(-t_947c3, t_4f03a, k0_158 * t_6f1a2),
+                    ),
+                ),
+        ),
+    );
+    let t_20a9d = T::fma(-qd5, t_5cbc4, T::fma(-s6, t_f9a08, c6 * t_c5715));
+    let t_d5ca6 = t_410ee * t_a286b;
+    let t_f1649 = t_aa6de * t_4f03a;
+    let t_8df4e = -t_d5ca6 - t_f1649;
+    let t_ea253 = t_4f03a * t_d9db0;
+    let t_67ad5 = t_fe766 * t_a286b;
+    let t_3658c = t_829c9 * t_838ee;
+    let t_44003 = T::fma(
+        qd5,
+        t_8dc51,
+        T::fma(k0_02, t_8df4e, k5 * T::fma(k0_158, t_8df4e, t_ea253 + t_67ad5 + t_3658c)),
+    );
+    let t_4c02c = T::fma(
+        -qd4,
+        t_e0349,
+        T::fma(
+            s5,
+            t_44003,
+            T::fma(
+                -c5,
+                t_20a9d,
+                (-k2_04) * T::fma(-k2 * t_e003f, t_b820a, t_5ac7d * t_9f034),
+            ),
+        ),
+    );
+    let t_0bdd1 = s6 * t_c5715;
+    let t_9abb1 = c6 * t_f9a08;
+    let t_7f485 = T::fma(
+        qd4,
+        t_a04af,
+        T::fma(
+            -k2_04,
+            T::fma(-k2 * t_e003f, t_eb9ea, (-t_2aa3b) * t_de3c2),
+            -t_0bdd1 - t_9abb1,
+        ),
+    );
+    let t_edddf = t_ae1ce + t_7cd50;
+    let t_b5f2c = T::fma(k12, t_65a46, t_a23ae + t_0b796);
+    let t_c4947 = k0_035 * qd3;
+    let t_99d4b = T::fma(
+        -t_df17e,
+        t_291f7,
+        T::fma(
+            t_3bff7,
+            t_c4947,
+            T::fma(
+                -t_0e990,
+                t_b5f2c,
+                T::fma(
+                    t_edddf,
+                    t_9bc6f,
+                    T::fma(
+                        -s4,
+                        t_7f485,
+                        T::fma(
+                            c4,
+                            t_4c02c,
+                            k17 * T::fma(-t_e003f, t_794f0, t_2aa3b * t_713ae),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_9c1d4 = T::fma(-s4, t_eb9ea, c4 * t_b820a);
+    let t_09067 = T::fma(k2, t_2f5bc, -t_c4a41);
+    let t_bef82 = -c5 * t_44003;
+    let t_0d862 = -s5 * t_20a9d;
+    let t_f3a88 = k0_67 * qd3;
+    let t_8580c = T::fma(
+        t_df17e,
+        t_a2e82,
+        T::fma(
+            t_3bff7,
+            t_f3a88,
+            T::fma(
+                t_b5f2c,
+                t_10595,
+                T::fma(
+                    -t_d3618,
+                    t_edddf,
+                    T::fma(
+                        k0_68,
+                        T::fma(
+                            k0_75 * t_e003f,
+                            t_4cfe0,
+                            t_2aa3b * T::fma(-k25, t_09067, (-k3) * t_9c1d4),
+                        ),
+                        t_bef82 + t_0d862,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_3f4d1 = T::fma(
+        k14 * qd1,
+        T::fma(k2, t_139cf, t_dfedd),
+        T::fma(
+            -t_2aa3b,
+            t_8580c,
+            T::fma(
+                t_e003f,
+                t_99d4b,
+                T::fma(qd2, t_f6f92, qd1 * T::fma(k2, t_6682a, s2 * (-t_1d5c8 - k5_184))),
+            ),
+        ),
+    );
+    let t_6e775 = t_e003f * t_bd8b7;
+    let t_15ab9 = -t_2aa3b * t_a477d;
+    let t_63154 = t_6e775 + t_15ab9;
+    let t_06862 = t_e003f * t_a2e82;
+    let t_38230 = t_2aa3b * t_291f7;
+    let t_7c6d5 = T::fma(
+        k0_8 * qd1,
+        T::fma(-k2, t_dfedd, -t_139cf),
+        T::fma(
+            t_2aa3b,
+            t_99d4b,
+            T::fma(
+                t_e003f,
+                t_8580c,
+                T::fma(
+                    qd2,
+                    t_06862 - t_38230,
+                    qd1
+                        * T::fma(
+                            s2,
+                            T::fma(k1_36, t_63154, k0_016),
+                            c2 * (t_1d5c8 + k10_099999999999998),
+                        ),
+                ),
+            ),
+        ),
+    );
+    let t_e825e = t_c4a41 - t_2f5bc;
+    let t_cc0a4 = t_2aa3b
+        * T::fma(
+            k25,
+            T::fma(
+                -t_e825e,
+                t_4cfe0,
+                T::fma(k0_12, t_1fea2, T::fma(k0_03, qdd3, t_49e14 + t_3f8f7)),
+            ),
+            T::fma(
+                k12,
+                T::fma(
+                    -k0_25,
+                    -t_b820a * t_b820a - t_eb9ea * t_eb9ea,
+                    t_36b1f + t_535b3 + t_49e14 + t_3f8f7 + t_0ecc4,
+                ),
+                -t_f18be - t_8f0f9,
+            ),
+        );
+    let t_163ba = t_e003f
+        * T::fma(
+            k25,
+            T::fma(
+                t_e825e,
+                t_6765f,
+                T::fma(-k0_03, t_1fea2, T::fma(k0_12, qdd3, t_322d2 + t_fddd0)),
+            ),
+            T::fma(-s4, t_c777b, c4 * t_6f555),
+        );
+    let t_26045 = t_291f7 * t_ec36d;
+    let t_a4666 = t_4cfe0 * t_8580c;
+    let t_bcbe1 = t_724ab * t_a477d;
+    let t_b6b11 = t_6e775 + t_15ab9 - k0_8;
+    let t_b4311 = t_43daf + t_9b386 - k14;
+    let t_1fabe = t_44933 * t_a2e82;
+    let t_25352 = t_6765f * t_99d4b;
+    let t_a8671 = t_bd8b7 * t_6c703;
+    // ∂τ2/∂q2: adjoint of the Newton–Euler recursion · value #f037f3de
+    let dtau_dq_8 = T::fma(
+        -t_f47b4,
+        t_b4311,
+        T::fma(
+            t_56e31,
+            t_b6b11,
+            T::fma(
+                k0_68,
+                t_cc0a4 - t_163ba,
+                T::fma(
+                    qdd1,
+                    T::fma(
+                        -c2,
+                        t_17a87 + t_f679b - t_2145d + k0_093,
+                        (-s2) * (t_06862 - t_38230 - k0_12),
+                    ),
+                    T::fma(
+                        qd1,
+                        T::fma(-c2, t_7c6d5, (-s2) * t_3f4d1),
+                        t_26045 + t_a4666 + t_bcbe1 - t_1fabe - t_25352 - t_a8671,
+                    ),
+                ),
+            ),
+        ),
+    );
+    // ∂τ2/∂q3: adjoint of the Newton–Euler recursion · value #06b5e764
+    let dtau_dq_9 = T::fma(
+        k0_68,
+        t_163ba - t_cc0a4,
+        t_1fabe + t_25352 + t_a8671 - t_26045 - t_a4666 - t_bcbe1,
+    );
+    // ∂τ2/∂q4: adjoint of the Newton–Euler recursion · value #b8a6ecf7
+    let dtau_dq_10 = T::fma(
+        -t_4c732,
+        t_793d7,
+        T::fma(
+            t_22b75,
+            t_29330,
+            T::fma(
+                -t_b820a,
+                t_7f485,
+                T::fma(
+                    t_eb9ea,
+                    t_4c02c,
+                    T::fma(
+                        -t_0ffbf,
+                        t_e0349,
+                        T::fma(t_dfe2c, t_a04af, t_4f72e * t_416c9),
+                    ),
+                ),
+            ),
+        ),
+    );
+    // ∂τ2/∂q5: adjoint of the Newton–Euler recursion · value #f2c11398
+    let dtau_dq_11 = T::fma(
+        -t_ca5cc,
+        t_85021,
+        T::fma(
+            t_3c955,
+            t_733a3,
+            T::fma(
+                -t_220d7,
+                t_44003,
+                T::fma(
+                    t_30ddf,
+                    t_20a9d,
+                    T::fma(
+                        -t_f904c,
+                        t_5cbc4,
+                        T::fma(
+                            t_6c078,
+                            t_8dc51,
+                            T::fma(-t_fcb62, t_43004, t_da509 * t_bef61),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    // ∂τ2/∂q6: adjoint of the Newton–Euler recursion · value #899d517f
+    let dtau_dq_12 = T::fma(
+        -t_9bb3b,
+        t_f0f34,
+        T::fma(
+            t_20e86,
+            t_4377b,
+            T::fma(
+                -t_aa6de,
+                t_f9a08,
+                T::fma(
+                    t_410ee,
+                    t_c5715,
+                    T::fma(
+                        -t_3bb5b,
+                        t_6cadb,
+                        T::fma(
+                            t_e9cea,
+                            t_8f43e,
+                            T::fma(-t_5fb84, t_4f03a, t_096ea * t_a286b),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    // ∂τ3/∂q1: adjoint of the Newton–Euler recursion · value #88201fb9
+    let dtau_dq_13 = k0;
+    let t_46225 = k0_67 * c6;
+    let t_eb155 = -s4 * t_46225;
+    let t_80599 = T::fma(-k0_035, s5, k0_67 * t_0442c);
+    let t_36fb3 = -s6 * t_80599;
+    let t_16816 = t_4b8a4 + t_accf0;
+    let t_610f6 = -k0_02 * t_16816;
+    let t_55b60 = t_eb155 + t_36fb3 + t_610f6;
+    let t_337a9 = T::fma(
+        -k0_238,
+        t_16816,
+        T::fma(s4, T::fma(k0_01, s5, -t_46225), t_36fb3),
+    );
+    let t_eb05d = t_92100 - t_e11e0;
+    let t_29013 = k0_67 * t_92475;
+    let t_ac19d = k0_035 * c5;
+    let t_9ff16 = T::fma(-k0_01, t_eb05d, t_610f6 + t_29013 + t_ac19d);
+    let t_d54ef = T::fma(
+        k0_00042,
+        t_eb05d,
+        T::fma(
+            k0_042,
+            t_16816,
+            T::fma(
+                -k0_0010400000000000001,
+                t_36191,
+                T::fma(
+                    k5,
+                    T::fma(-k0_02, t_9ff16, (-k0_238) * t_337a9),
+                    (-k0_02) * t_55b60,
+                ),
+            ),
+        ),
+    );
+    let t_3c157 = c6 * t_80599;
+    let t_ca14f = k0_67 * s6;
+    let t_bfeae = -s4 * t_ca14f;
+    let t_5d398 = T::fma(k0_02, t_eb05d, t_3c157 + t_bfeae);
+    let t_b148c = T::fma(
+        k0_238,
+        t_eb05d,
+        T::fma(s4, T::fma(k0_02, s5, -t_ca14f), t_3c157),
+    );
+    let t_a3d2b = T::fma(
+        k0_052000000000000005,
+        t_eb05d,
         T::fma(
             k0_00042,
-            t_e6b0b,
+            t_16816,
             T::fma(
-                k0_042,
-                t_3c331,
-                T::fma(
-                    -k0_0010400000000000001,
-                    t_82f47,
-                    T::fma(
-                        t_3def5,
-                        t_734df,
-                        T::fma(
-                            t_20fb2,
-                            T::fma(
-                                c6,
-                                t_6368f,
-                                s6
-                                    * T::fma(
-                                        -k2,
-                                        t_b5231,
-                                        T::fma(-k2, t_71203, -t_2db19 - t_9d5db - t_2851d - t_f7738),
-                                    ),
-                            ),
-                            k5 * T::fma(-k0_02, t_74a69, (-k0_238) * t_1b00c),
-                        ),
-                    ),
-                ),
+                k0_000495,
+                t_36191,
+                T::fma(k5, T::fma(-k0_01, t_9ff16, k0_238 * t_b148c), k0_02 * t_5d398),
             ),
         ),
     );
-    let t_ed4b9 = T::fma(
-        -c6,
-        t_bd4f1,
+    let t_be8d1 = T::fma(
+        -s6,
+        t_a3d2b,
         T::fma(
-            -k0_03,
-            t_f9a30,
-            T::fma(
-                -k0_0003,
-                t_22892,
-                T::fma(
-                    -t_20fb2,
-                    t_37af5,
-                    T::fma(
-                        t_3def5,
-                        t_22c60,
-                        T::fma(
-                            s6,
-                            t_0a13d,
-                            t_40c3c + t_f5f81 + t_6136a + t_1e074 + t_1b527 + t_6d04d
-                                + t_ea7ac + t_aa5cc + t_db439 + t_65e5c + t_cc90b,
-                        ),
-                    ),
-                ),
-            ),
+            c6,
+            t_d54ef,
+            T::fma(s4, T::fma(k0_03, c5, (-k0_0003) * s5), (-k0_0006) * c4),
         ),
     );
-    let t_bd1a0 = T::fma(
-        c5,
-        t_ed4b9,
-        s5
-            * T::fma(
-                k2,
-                t_48ca5,
-                t_3df3f - t_912b0 + t_e6fc8 + t_d0fad + t_d7d84 - t_b5833 + t_61e0f
-                    + t_2ad60 + t_0a5e0 + t_76527 + t_86478 + t_969b3 + t_38398,
-            ),
-    );
-    let t_82cc0 = s6 * t_bd4f1;
-    let t_30637 = t_3def5 * t_95744;
-    let t_89133 = t_20fb2 * t_347e0;
-    let t_eebbd = k0_0003 * t_22892;
-    let t_d18b9 = -k0_0006 * t_f9a30;
-    let t_a6627 = c6 * t_0a13d;
-    let t_a8329 = -t_82cc0 + t_30637 - t_89133 - t_eebbd - t_d18b9 - t_a6627;
-    let t_3589b = T::fma(k0_02, t_437e5, -t_bed02 - t_4374b);
-    let t_95c93 = k5 * t_74a69;
-    let t_facab = k4 * (t_bed02 + t_4374b);
-    let t_35251 = T::fma(k5, t_1b00c, t_20069);
-    let t_0f6c5 = T::fma(k5, t_60e5b, t_45e7d);
-    let t_725d6 = T::fma(
-        -c6,
-        t_0f6c5,
-        T::fma(s6, t_35251, -T::fma(k0_02, t_cb56b, -t_e3eb1 + t_cd314) + t_f55c1),
-    );
-    let t_6d502 = T::fma(
-        c5,
-        t_725d6,
-        s5 * (t_9d453 - t_9f0f0 + t_6653d - t_3589b - t_95c93 + t_facab),
-    );
-    let t_925e3 = T::fma(-c6, t_35251, (-s6) * t_0f6c5);
-    let t_34245 = T::fma(-c4, t_925e3, (-s4) * t_6d502);
-    let t_febfa = T::fma(k0_67, t_34245, T::fma(-s4, t_a8329, c4 * t_bd1a0));
-    let t_7f07c = s5 * t_ed4b9;
-    let t_e47ff = c5
-        * T::fma(
-            -k2,
-            t_48ca5,
-            t_912b0 + t_b5833 - t_d7d84 - t_d0fad - t_e6fc8 - t_3df3f - t_38398 - t_969b3
-                - t_86478 - t_76527 - t_0a5e0 - t_2ad60 - t_61e0f,
-        );
-    let t_041df = T::fma(-k0_035, t_34245, t_7f07c + t_e47ff);
-    // ∂τ1/∂q5: tangents of the Newton–Euler recursion · value #6e6503b6
-    let dtau_dq_5 = T::fma(
-        k0_26,
-        t_34245,
-        T::fma(
-            -s2,
-            T::fma(-k0_68, t_34245, T::fma(t_2aa3b, t_febfa, t_e003f * t_041df)),
-            c2 * T::fma(-t_2aa3b, t_041df, t_e003f * t_febfa),
-        ),
-    );
-    let t_68e9f = t_0bf09 * (t_ac68a - t_294b5);
-    let t_c8a3c = -t_1c6c1 - t_d6fe1;
-    let t_87102 = (t_93ba7 - t_a9c66) * t_c8a3c;
-    let t_4e286 = -t_8ec2a - t_8caaf - t_4e8c9;
-    let t_7fdea = k0_052000000000000005 * t_4e286;
-    let t_efd37 = t_bbe9a * t_527a3;
-    let t_9c160 = T::fma(
-        -t_b5631,
-        t_c8a3c,
-        T::fma(-t_bbe9a, t_1c052, T::fma(k0_08, t_4e286, t_224c1 + t_813c2 + t_2e504)),
-    );
-    let t_573b4 = T::fma(
-        -t_b8924,
-        t_c8a3c,
-        T::fma(-t_bbe9a, t_f3084, T::fma(-k0_01, t_4e286, (-k0_02) * t_773bc)),
-    );
-    let t_fd5a6 = k5 * T::fma(-k0_01, t_573b4, k0_238 * t_9c160);
-    let t_64068 = T::fma(
-        -k2,
-        t_9b590,
-        t_68e9f - t_923ec - t_2a589 - t_e2a64 - t_b12ec - t_54f75 - t_87102 - t_7fdea
-            - t_efd37 - t_fd5a6,
-    );
-    let t_45aa1 = t_efcb2 + t_26b8e - t_098bc - t_3701a;
-    let t_6a9f4 = T::fma(
-        -t_1d50c,
-        t_c8a3c,
-        T::fma(-t_bbe9a, t_5e23b, T::fma(k0_158, t_45aa1, -t_b1b60 - t_42792 - t_0a31b)),
-    );
-    let t_00832 = k5 * T::fma(-k0_02, t_573b4, (-k0_238) * t_6a9f4);
-    let t_935ed = t_bbe9a * t_6368f;
-    let t_e0191 = k0_042 * t_773bc;
-    let t_d5395 = k0_00042 * t_4e286;
-    let t_7d20c = (t_2db19 + t_2851d + t_cf9f3) * t_c8a3c;
-    let t_5dfc9 = t_0bf09 * (t_9d5db + t_f7738 + t_84e9c);
-    let t_1b4eb = T::fma(k0_02, t_45aa1, -t_b1b60 - t_42792);
-    let t_6a72b = k0_02 * t_1b4eb;
-    let t_311be = t_00832 + t_935ed + t_e0191 + t_d5395 + t_7d20c - t_5dfc9 - t_6a72b
-        - t_f947b - t_bdd41 - t_b71ea - t_c68b3 - t_a34c0 - t_f75cc - t_c0c81;
-    let t_226cf = T::fma(c6, t_311be, s6 * t_64068);
-    let t_87c07 = -k0_02 * t_9c160;
-    let t_1e73d = k0_01 * t_6a9f4;
-    let t_5be27 = t_0bf09 * (-t_4d176 + t_ceeef);
-    let t_58313 = t_c8a3c * (t_e8c27 - t_bed27 + t_39843);
-    let t_f191b = T::fma(
+    let t_88601 = k0_0003 * c5;
+    let t_15954 = T::fma(
         -k0_000495,
-        t_4e286,
+        t_eb05d,
         T::fma(
             k0_0010400000000000001,
-            t_773bc,
-            T::fma(t_bbe9a, t_8900e, T::fma(k5, t_87c07 - t_1e73d, t_5be27 - t_58313)),
-        ),
-    );
-    let t_c9303 = T::fma(s5, t_f191b, (-c5) * t_226cf);
-    let t_9deb0 = T::fma(
-        c6,
-        t_64068,
-        s6
-            * (t_c0c81 + t_f75cc + t_a34c0 + t_c68b3 + t_b71ea + t_bdd41 + t_f947b
-                + t_5dfc9 + t_6a72b - t_7d20c - t_d5395 - t_e0191 - t_935ed - t_00832),
-    );
-    let t_1f63f = T::fma(-k5, t_6a9f4, -t_a47b9 - t_6d3f1 - t_1b4eb);
-    let t_83688 = k5 * t_9c160;
-    let t_3c8df = T::fma(c6, t_83688 - t_f1407, s6 * t_1f63f);
-    let t_e6bbb = T::fma(-t_573b4, t_79ed3, (-c5) * t_3c8df);
-    let t_c858e = T::fma(c6, t_1f63f, s6 * (t_f1407 - t_83688));
-    let t_a1523 = T::fma(-c4, t_c858e, (-s4) * t_e6bbb);
-    let t_4092d = T::fma(k0_67, t_a1523, T::fma(-s4, t_9deb0, c4 * t_c9303));
-    let t_3b679 = -c5 * t_f191b;
-    let t_cdbe1 = -s5 * t_226cf;
-    let t_92518 = T::fma(-k0_035, t_a1523, t_3b679 + t_cdbe1);
-    // ∂τ1/∂q6: tangents of the Newton–Euler recursion · value #bc0648a9
-    let dtau_dq_6 = T::fma(
-        k0_26,
-        t_a1523,
-        T::fma(
-            -s2,
-            T::fma(-k0_68, t_a1523, T::fma(t_2aa3b, t_4092d, t_e003f * t_92518)),
-            c2 * T::fma(-t_2aa3b, t_92518, t_e003f * t_4092d),
-        ),
-    );
-    // ∂τ2/∂q1: tangents of the Newton–Euler recursion · value #88201fb9
-    let dtau_dq_7 = k0;
-    let t_dfedd = -k0_35 * s2;
-    let t_139cf = k0_02 * c2;
-    let t_5a417 = T::fma(k2, t_139cf, t_dfedd);
-    let t_f1b9e = T::fma(-k2, t_dfedd, -t_139cf);
-    let t_73b04 = T::fma(k2, t_6682a, (-k5_2) * s2);
-    let t_bf282 = T::fma(k2, t_c8115, k5_2 * c2);
-    let t_b3dda = c5 * t_e509b;
-    let t_ac074 = s5 * t_12e80;
-    let t_a9431 = k12
-        * T::fma(
-            -k0_25,
-            -t_25616 * t_25616 - t_a078e * t_a078e,
-            t_36b1f + t_535b3 + t_53ad3 + t_84af8 + t_88273,
-        );
-    let t_2cfdc = -k0_12 * t_85bd6;
-    let t_2f5bc = k0_03 * t_6765f;
-    let t_7df29 = t_2cfdc - t_2f5bc;
-    let t_22b8e = k25
-        * T::fma(
-            -t_7df29,
-            t_85bd6,
-            T::fma(k0_12, t_1fea2, T::fma(k0_03, qdd3, t_53ad3 + t_84af8)),
-        );
-    let t_a6069 = c4 * t_5aa9f;
-    let t_b33a9 = -s4 * t_5bb13;
-    let t_e3861 = -c5 * t_6cfc9;
-    let t_ffff9 = -s5 * t_6e6f3;
-    let t_6c8f2 = s4 * t_19cc2;
-    let t_8d0f5 = k25
-        * T::fma(
-            t_7df29,
-            t_6765f,
-            T::fma(-k0_03, t_1fea2, T::fma(k0_12, qdd3, t_1f367 + t_b4aa3)),
-        );
-    let t_22bfe = c4 * t_f97b8;
-    // ∂τ2/∂q2: tangents of the Newton–Euler recursion · value #f037f3de
-    let dtau_dq_8 = T::fma(
-        k0_68,
-        T::fma(
-            t_e003f,
-            T::fma(k37, t_f5712, t_e3861 + t_ffff9 + t_6c8f2 - t_8d0f5 - t_22bfe),
-            t_2aa3b
-                * T::fma(
-                    k25,
-                    t_c11f8,
-                    -t_b3dda - t_ac074 + t_a9431 + t_22b8e + t_a6069 + t_b33a9,
-                ),
-        ),
-        T::fma(
-            qd1,
+            t_16816,
             T::fma(
-                -c2,
-                T::fma(qd1, t_bf282, -t_ad567),
-                (-s2) * T::fma(qd1, t_73b04, t_9143c),
+                k5,
+                T::fma(-k0_01, t_337a9, (-k0_02) * t_b148c),
+                T::fma(s4, T::fma(-k0_063, s5, t_88601), k0_0003 * c4),
             ),
+        ),
+    );
+    let t_e5aa2 = k0_42000000000000004 * s4;
+    let t_6c233 = T::fma(
+        k3,
+        t_e5aa2,
+        T::fma(s5, t_15954, T::fma(-c5, t_be8d1, T::fma(-k0_5, s4, -t_fcaf2))),
+    );
+    let t_b8010 = c4 * t_6c233;
+    let t_75b80 = -k0_42000000000000004 * c4;
+    let t_c7e65 = T::fma(
+        -k3,
+        t_75b80,
+        T::fma(
+            -c6,
+            t_a3d2b,
             T::fma(
-                k40,
+                -s6,
+                t_d54ef,
                 T::fma(
-                    -k0_02,
+                    -k0_47000000000000003,
+                    c4,
+                    s4 * T::fma(k0_0006, c5, T::fma(k0_0003, s5, -k0_005)),
+                ),
+            ),
+        ),
+    );
+    let t_38a54 = -s4 * t_c7e65;
+    let t_db0ab = -t_ac19d - t_29013;
+    let t_07869 = t_29013 + t_ac19d;
+    let t_e788c = T::fma(-k5, t_9ff16, T::fma(k4, t_db0ab, -t_07869));
+    let t_841ec = T::fma(k5, t_b148c, t_5d398);
+    let t_3ba09 = T::fma(k5, t_337a9, t_55b60);
+    let t_83700 = T::fma(-s6, t_3ba09, T::fma(c6, t_841ec, k4 * t_80599));
+    let t_9a71a = T::fma(-c5, t_83700, T::fma(k12, t_75b80, s5 * t_e788c));
+    let t_47c03 = T::fma(
+        -c6,
+        t_3ba09,
+        T::fma(-s6, t_841ec, T::fma(k12, t_e5aa2, k2_68 * s4)),
+    );
+    let t_204da = T::fma(-c4, t_47c03, (-s4) * t_9a71a);
+    let t_3640d = k0_67 * t_204da;
+    let t_e49ec = t_b8010 + t_38a54 + t_3640d - k0_02;
+    let t_385fb = t_2aa3b * t_e49ec;
+    let t_91fac = -k0_009000000000000001 * s4;
+    let t_5668f = k0_003 * c4;
+    let t_04f17 = c5 * t_15954;
+    let t_16cd1 = s5 * t_be8d1;
+    let t_0c252 = k0_035 * t_204da;
+    let t_00596 = -t_91fac - t_5668f - t_04f17 - t_16cd1 - t_0c252 + k0_0225;
+    let t_1c0b3 = t_e003f * t_00596;
+    let t_d0e0b = k0_68 * t_204da;
+    let t_5fdce = T::fma(k2, t_d0e0b, -t_385fb - t_1c0b3);
+    let t_3f6a5 = c4 * t_9a71a;
+    let t_13c0c = -s4 * t_47c03;
+    let t_38155 = t_3f6a5 + t_13c0c;
+    let t_55abd = T::fma(
+        -qd6,
+        t_a3d2b,
+        T::fma(
+            t_eb05d,
+            t_a8c4a,
+            T::fma(
+                t_16816,
+                t_431dc,
+                T::fma(
+                    k0_02,
+                    T::fma(-k2 * t_07869, t_aa6de, t_5d398 * t_9941a),
+                    T::fma(
+                        t_ae28a,
+                        t_36191,
+                        k5
+                            * T::fma(
+                                -t_9ff16,
+                                t_722ad,
+                                T::fma(
+                                    -t_7b5f5,
+                                    t_337a9,
+                                    T::fma(
+                                        -t_ac749,
+                                        t_b148c,
+                                        k0_158 * T::fma(-k2 * t_9ff16, t_aa6de, t_9941a * t_b148c),
+                                    ),
+                                ),
+                            ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_c253e = T::fma(
+        qd6,
+        t_d54ef,
+        T::fma(
+            t_eb05d,
+            t_2323d,
+            T::fma(
+                t_16816,
+                t_cacfd,
+                T::fma(
+                    k0_02,
+                    T::fma(-k2 * t_07869, t_410ee, t_55b60 * t_9941a),
+                    T::fma(
+                        t_b930e,
+                        t_36191,
+                        k5
+                            * T::fma(
+                                -t_9ff16,
+                                t_960f1,
+                                T::fma(
+                                    -t_1f67f,
+                                    t_337a9,
+                                    T::fma(
+                                        -t_947c3,
+                                        t_b148c,
+                                        k0_158 * T::fma(-k2 * t_9ff16, t_410ee, t_9941a * t_337a9),
+                                    ),
+                                ),
+                            ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_e0d23 = T::fma(
+        -qd5,
+        t_15954,
+        T::fma(
+            -s6,
+            t_c253e,
+            T::fma(
+                c6,
+                t_55abd,
+                T::fma(c4, t_375d6, s4 * T::fma(-s5, t_69b54, c5 * t_b8701)),
+            ),
+        ),
+    );
+    let t_6a28a = t_410ee * t_337a9;
+    let t_34762 = t_aa6de * t_b148c;
+    let t_67157 = t_b148c * t_d9db0;
+    let t_1721a = t_fe766 * t_337a9;
+    let t_9a189 = t_838ee * t_9ff16;
+    let t_7abff = t_d84f3 + t_fe3d8 + t_f3819 - t_5562b - t_f50b1 - t_fe542;
+    let t_d0820 = t_410ee * t_55b60;
+    let t_40f0b = t_aa6de * t_5d398;
+    let t_1e50c = T::fma(
+        qd5,
+        t_be8d1,
+        T::fma(
+            c4,
+            t_e8d5e,
+            T::fma(
+                t_eb05d,
+                t_e8571,
+                T::fma(
+                    t_16816,
+                    t_7fb59,
+                    T::fma(
+                        k0_02,
+                        -t_d0820 - t_40f0b,
+                        T::fma(
+                            s4,
+                            T::fma(c5, t_81364, s5 * t_7abff),
+                            k5
+                                * T::fma(
+                                    k0_158,
+                                    -t_6a28a - t_34762,
+                                    t_67157 + t_1721a + t_9a189,
+                                ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_2be38 = T::fma(
+        -qd4,
+        t_c7e65,
+        T::fma(
+            s5,
+            t_1e50c,
+            T::fma(
+                -c5,
+                t_e0d23,
+                T::fma(
+                    -c4,
+                    t_9c23b,
+                    T::fma(
+                        -s4,
+                        t_c9b75,
+                        (-k3) * T::fma(-k0_07, t_b820a, t_5ac7d * t_75b80),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_fa537 = s5 * t_36056;
+    let t_0a141 = c5 * t_e9cd1;
+    let t_fce08 = s6 * t_55abd;
+    let t_b8723 = c6 * t_c253e;
+    let t_0c7fc = T::fma(
+        qd4,
+        t_6c233,
+        T::fma(
+            c4,
+            t_440da,
+            T::fma(
+                -k3,
+                T::fma(-k0_07, t_eb9ea, t_5ac7d * t_e5aa2),
+                T::fma(
+                    s4,
+                    T::fma(-k2, t_0a8cb, t_fa537 - t_0a141 - t_2b153 - t_4156c),
+                    -t_fce08 - t_b8723,
+                ),
+            ),
+        ),
+    );
+    let t_ea4af = -c5 * t_e788c;
+    let t_f1d8f = -s5 * t_83700;
+    let t_62846 = t_ea4af + t_f1d8f + k0_42000000000000004;
+    let t_b9516 = T::fma(
+        -t_df17e,
+        t_00596,
+        T::fma(
+            -k0_75,
+            t_794f0,
+            T::fma(
+                -t_0e990,
+                t_62846,
+                T::fma(
+                    -s4,
+                    t_0c7fc,
+                    T::fma(
+                        c4,
+                        t_2be38,
+                        T::fma(
+                            k2,
+                            t_7c172,
+                            T::fma(
+                                T::fma(k0_67, t_38155, -k0_5599999999999999),
+                                t_6765f,
+                                qd3 * (t_0c252 + k0_0225),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_4fbde = -k3 * T::fma(t_eb9ea, t_e5aa2, t_b820a * t_75b80);
+    let t_7dea5 = -s4 * t_e7f3b;
+    let t_77a0c = -c4 * t_416d4;
+    let t_79393 = -c5 * t_1e50c;
+    let t_bfaad = -s5 * t_e0d23;
+    let t_07c8d = T::fma(
+        t_df17e,
+        t_e49ec,
+        T::fma(
+            -k3,
+            t_09067,
+            T::fma(
+                -t_d3618,
+                t_38155,
+                T::fma(
+                    -k2,
+                    t_e8554,
+                    T::fma(
+                        T::fma(k0_035, t_62846, -k0_1775),
+                        t_4cfe0,
+                        T::fma(
+                            qd3,
+                            t_3640d + k0_02,
+                            t_4fbde + t_7dea5 + t_77a0c + t_79393 + t_bfaad,
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_d92ea = t_ea4af + t_f1d8f + k1_17;
+    let t_9b3ad = t_3f6a5 + t_13c0c + k3;
+    let t_96d68 = T::fma(t_2aa3b, t_9b3ad, t_e003f * t_d92ea);
+    let t_6293a = s2 * t_8166f;
+    let t_ef984 = T::fma(
+        -t_96d68,
+        t_6293a,
+        T::fma(-t_2aa3b, t_07c8d, T::fma(t_e003f, t_b9516, qd2 * t_5fdce)),
+    );
+    let t_3f74e = T::fma(-t_2aa3b, t_d92ea, t_e003f * t_9b3ad);
+    let t_a88f0 = s2 * t_3f74e;
+    let t_b6f8a = c2 * t_96d68;
+    let t_5fdbc = T::fma(-t_2aa3b, t_00596, t_e003f * t_e49ec);
+    let t_e8d31 = T::fma(
+        qd2,
+        t_5fdbc,
+        T::fma(
+            t_2aa3b,
+            t_b9516,
+            T::fma(t_e003f, t_07c8d, T::fma(k2, t_a88f0, t_b6f8a) * t_8166f),
+        ),
+    );
+    let t_3a085 = -s2 * t_5fdbc;
+    let t_9c5dd = t_ec36d * t_00596;
+    let t_0d9e6 = t_4cfe0 * t_07c8d;
+    let t_fd605 = t_d92ea * t_724ab;
+    let t_865d8 = t_e49ec * t_44933;
+    let t_752d5 = t_6765f * t_b9516;
+    let t_8bf64 = t_9b3ad * t_6c703;
+    // ∂τ3/∂q2: adjoint of the Newton–Euler recursion · value #e6956515
+    let dtau_dq_14 = T::fma(
+        -t_f47b4,
+        t_96d68,
+        T::fma(
+            t_56e31,
+            t_3f74e,
+            T::fma(
+                qdd1,
+                T::fma(-c2, t_1c0b3 + t_385fb - t_d0e0b, t_3a085),
+                T::fma(
+                    qd1,
+                    T::fma(-c2, t_e8d31, (-s2) * t_ef984),
+                    t_9c5dd + t_0d9e6 + t_fd605 - t_865d8 - t_752d5 - t_8bf64,
+                ),
+            ),
+        ),
+    );
+    // ∂τ3/∂q3: adjoint of the Newton–Euler recursion · value #5e2937b7
+    let dtau_dq_15 = t_865d8 + t_752d5 + t_8bf64 - t_9c5dd - t_0d9e6 - t_fd605;
+    // ∂τ3/∂q4: adjoint of the Newton–Euler recursion · value #b476f3f1
+    let dtau_dq_16 = T::fma(
+        -t_4c732,
+        t_47c03,
+        T::fma(
+            t_22b75,
+            t_9a71a,
+            T::fma(
+                -t_b820a,
+                t_0c7fc,
+                T::fma(
+                    t_eb9ea,
+                    t_2be38,
+                    T::fma(
+                        -t_0ffbf,
+                        t_c7e65,
+                        T::fma(
+                            t_dfe2c,
+                            t_6c233,
+                            T::fma(k0_67, t_5fc8d + t_861c5, t_41424 - t_4a07a),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    // ∂τ3/∂q5: adjoint of the Newton–Euler recursion · value #144938dd
+    let dtau_dq_17 = T::fma(
+        -t_e788c,
+        t_ca5cc,
+        T::fma(
+            t_3c955,
+            t_83700,
+            T::fma(
+                -t_220d7,
+                t_1e50c,
+                T::fma(
+                    t_30ddf,
+                    t_e0d23,
+                    T::fma(
+                        -t_f904c,
+                        t_15954,
+                        T::fma(
+                            t_6c078,
+                            t_be8d1,
+                            T::fma(
+                                -t_80599,
+                                t_fcb62,
+                                T::fma(t_db0ab, t_da509, s4 * (t_90f40 + t_e3e98)),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    // ∂τ3/∂q6: adjoint of the Newton–Euler recursion · value #95303b82
+    let dtau_dq_18 = T::fma(
+        -t_9bb3b,
+        t_3ba09,
+        T::fma(
+            t_20e86,
+            t_841ec,
+            T::fma(
+                -t_aa6de,
+                t_c253e,
+                T::fma(
+                    t_410ee,
+                    t_55abd,
+                    T::fma(
+                        -t_3bb5b,
+                        t_a3d2b,
+                        T::fma(
+                            t_e9cea,
+                            t_d54ef,
+                            T::fma(
+                                -(t_3c157 + t_bfeae),
+                                t_5fb84,
+                                T::fma(
+                                    t_eb155 + t_36fb3,
+                                    t_096ea,
+                                    T::fma(-t_16816, t_d08bb, t_eb05d * t_082c0),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    // ∂τ4/∂q1: adjoint of the Newton–Euler recursion · value #88201fb9
+    let dtau_dq_19 = k0;
+    let t_40f1f = k0_00042 * s6;
+    let t_28551 = k0_238 * c6;
+    let t_ac85d = T::fma(s5, t_28551, k0_01 * c5);
+    let t_841f5 = k0_02 * c6;
+    let t_c0f0c = T::fma(-k0_01, s6, t_841f5);
+    let t_bf921 = s5 * t_c0f0c;
+    let t_29943 = T::fma(
+        -k0_0010400000000000001,
+        c5,
+        T::fma(
+            k5,
+            T::fma(-k0_02, t_bf921, (-k0_238) * t_ac85d),
+            s5 * T::fma(-k0_0424, c6, t_40f1f),
+        ),
+    );
+    let t_48629 = T::fma(k0_238 * s5, s6, k0_02 * c5);
+    let t_23f6b = T::fma(
+        k0_000495,
+        c5,
+        T::fma(
+            k5,
+            T::fma(-k0_01, t_bf921, k0_238 * t_48629),
+            s5 * T::fma(-k0_00042, c6, k0_0524 * s6),
+        ),
+    );
+    let t_2ae1b = T::fma(
+        -s6,
+        t_23f6b,
+        T::fma(c6, t_29943, T::fma(-k0_03, s5, -t_88601)),
+    );
+    let t_e7b97 = -c5 * t_2ae1b;
+    let t_e3c15 = T::fma(
+        k5,
+        T::fma(-k0_01, t_ac85d, (-k0_02) * t_48629),
+        T::fma(
+            -k0_063,
+            c5,
+            s5 * T::fma(-k0_0010400000000000001, c6, T::fma(-k0_000495, s6, -k0_0003)),
+        ),
+    );
+    let t_49318 = s5 * t_e3c15;
+    let t_e547d = t_e7b97 + t_49318 - k0_009000000000000001;
+    let t_f4af9 = -k0_0006 * s5;
+    let t_f4daa = s6 * t_29943;
+    let t_c5dab = c6 * t_23f6b;
+    let t_96e71 = t_f4af9 + t_88601 - t_f4daa - t_c5dab + k0_003;
+    let t_bff2f = k0_02 * s6;
+    let t_31fac = T::fma(k5, t_48629, s5 * t_bff2f);
+    let t_e8c3a = T::fma(k5, t_ac85d, s5 * t_841f5);
+    let t_ae56f = T::fma(-s6, t_e8c3a, c6 * t_31fac);
+    let t_9fed8 = k5 * t_c0f0c;
+    let t_c236d = T::fma(-s5 * s5, t_9fed8, (-c5) * t_ae56f);
+    let t_b76e6 = T::fma(-c6, t_e8c3a, (-s6) * t_31fac);
+    let t_6eda3 = T::fma(-c4, t_b76e6, (-s4) * t_c236d);
+    let t_f17e6 = T::fma(k0_67, t_6eda3, T::fma(-s4, t_96e71, c4 * t_e547d));
+    let t_ae1a3 = t_2aa3b * t_f17e6;
+    let t_e1d55 = T::fma(
+        -k0_035,
+        t_6eda3,
+        T::fma(-s5, t_2ae1b, T::fma(-c5, t_e3c15, k0_2)),
+    );
+    let t_baa59 = t_e003f * t_e1d55;
+    let t_c434e0 = k0_68 * t_6eda3;
+    let t_e190f = T::fma(k2, t_c434e0, -t_ae1a3 - t_baa59);
+    let t_63d39 = -t_d5ba5 - t_d16e7 + t_65fef + t_cca4f + t_1e87a + t_2e7a4 + t_3ae6e;
+    let t_9c819 = T::fma(
+        -qd6,
+        t_23f6b,
+        T::fma(
+            c5,
+            t_ae28a,
+            T::fma(
+                k5,
+                T::fma(
+                    -t_722ad,
+                    t_bf921,
+                    T::fma(
+                        -t_7b5f5,
+                        t_ac85d,
+                        T::fma(
+                            -t_ac749,
+                            t_48629,
+                            k0_158 * T::fma(-k2 * t_aa6de, t_bf921, t_9941a * t_48629),
+                        ),
+                    ),
+                ),
+                s5 * T::fma(c6, -t_d84f3 - t_fe3d8 + t_3ae6e + t_1cb83, s6 * t_63d39),
+            ),
+        ),
+    );
+    let t_63164 = T::fma(
+        qd6,
+        t_29943,
+        T::fma(
+            c5,
+            t_b930e,
+            T::fma(
+                k5,
+                T::fma(
+                    -t_960f1,
+                    t_bf921,
+                    T::fma(
+                        -t_1f67f,
+                        t_ac85d,
+                        T::fma(
+                            -t_947c3,
+                            t_48629,
+                            k0_158 * T::fma(-k2 * t_410ee, t_bf921, t_9941a * t_ac85d),
+                        ),
+                    ),
+                ),
+                s5
+                    * T::fma(
+                        s6,
+                        t_2323d,
+                        c6
+                            * T::fma(
+                                -k2,
+                                t_d5ba5,
+                                T::fma(
+                                    -k2,
+                                    t_d16e7,
+                                    -t_eea00 - t_63fca + t_3ae6e - t_03bb6 - t_766ce,
+                                ),
+                            ),
+                    ),
+            ),
+        ),
+    );
+    let t_f1307 = T::fma(
+        -qd5,
+        t_e3c15,
+        T::fma(-s6, t_63164, T::fma(c6, t_9c819, T::fma(-c5, t_69b54, (-s5) * t_b8701))),
+    );
+    let t_29e3b = t_a7cee - t_de0e8 - t_d3258 + t_a1bb0 - t_eea00 - t_e9324 - t_c3880;
+    let t_c0341 = -k2 * t_f08c2;
+    let t_c9509 = -k2 * t_04fa7;
+    let t_c23c3 = -t_ffd7c - t_c3880 + t_ed025 + t_c0341 + t_a3d93 + t_c9509 - t_d3258;
+    let t_508b3 = t_410ee * t_ac85d;
+    let t_91f2e = t_48629 * t_aa6de;
+    let t_dbe39 = t_48629 * t_d9db0;
+    let t_b605d = t_ac85d * t_fe766;
+    let t_bdc5b = t_bf921 * t_838ee;
+    let t_72c54 = T::fma(
+        qd5,
+        t_2ae1b,
+        T::fma(
+            c5,
+            t_7abff,
+            T::fma(
+                k5,
+                T::fma(k0_158, -t_508b3 - t_91f2e, t_dbe39 + t_b605d + t_bdc5b),
+                s5
+                    * T::fma(
+                        c6,
+                        t_c23c3,
+                        T::fma(s6, t_29e3b, t_ce5d2 - t_f161c - t_5928b),
+                    ),
+            ),
+        ),
+    );
+    let t_2fbcb = T::fma(
+        -qd4,
+        t_96e71,
+        T::fma(s5, t_72c54, T::fma(-c5, t_f1307, t_790d1 + t_d865c + t_cc8e5)),
+    );
+    let t_964ab = s5 * t_e9cd1;
+    let t_4cab5 = c5 * t_36056;
+    let t_282d5 = s6 * t_9c819;
+    let t_24505 = c6 * t_63164;
+    let t_b8f52 = T::fma(
+        qd4,
+        t_e547d,
+        t_78b7b - t_2ee7c + t_cd966 + t_964ab + t_4cab5 - t_282d5 - t_24505,
+    );
+    let t_81a5c = T::fma(-s4, t_b76e6, c4 * t_c236d);
+    let t_c4d96 = k5 * t_bf921;
+    let t_f963a = T::fma(-s5, t_ae56f, c5 * t_c4d96);
+    let t_bc7e5 = T::fma(
+        -t_df17e,
+        t_e1d55,
+        T::fma(
+            t_6eda3,
+            t_c4947,
+            T::fma(
+                -t_0e990,
+                t_f963a,
+                T::fma(t_81a5c, t_9bc6f, T::fma(-s4, t_b8f52, c4 * t_2fbcb)),
+            ),
+        ),
+    );
+    let t_49821 = -c5 * t_72c54;
+    let t_995bf = -s5 * t_f1307;
+    let t_dad0c = T::fma(
+        t_df17e,
+        t_f17e6,
+        T::fma(
+            t_6eda3,
+            t_f3a88,
+            T::fma(
+                t_f963a,
+                t_10595,
+                T::fma(-t_d3618, t_81a5c, t_689b3 - t_b16fd + t_49821 + t_995bf),
+            ),
+        ),
+    );
+    let t_f36df = T::fma(t_2aa3b, t_81a5c, t_e003f * t_f963a);
+    let t_bff58 = T::fma(
+        -t_f36df,
+        t_6293a,
+        T::fma(-t_2aa3b, t_dad0c, T::fma(t_e003f, t_bc7e5, qd2 * t_e190f)),
+    );
+    let t_6a1de = T::fma(-t_2aa3b, t_f963a, t_e003f * t_81a5c);
+    let t_b6ce0 = s2 * t_6a1de;
+    let t_5e185 = c2 * t_f36df;
+    let t_5adc7 = T::fma(-t_2aa3b, t_e1d55, t_e003f * t_f17e6);
+    let t_aef85 = T::fma(
+        qd2,
+        t_5adc7,
+        T::fma(
+            t_2aa3b,
+            t_bc7e5,
+            T::fma(t_e003f, t_dad0c, T::fma(k2, t_b6ce0, t_5e185) * t_8166f),
+        ),
+    );
+    let t_d1e4b = -s2 * t_5adc7;
+    let t_2b8da = t_e1d55 * t_ec36d;
+    let t_0128d = t_4cfe0 * t_dad0c;
+    let t_37701 = t_724ab * t_f963a;
+    let t_a7909 = t_44933 * t_f17e6;
+    let t_e6751 = t_6765f * t_bc7e5;
+    let t_9af4c = t_6c703 * t_81a5c;
+    // ∂τ4/∂q2: adjoint of the Newton–Euler recursion · value #b37c6dd8
+    let dtau_dq_20 = T::fma(
+        -t_f47b4,
+        t_f36df,
+        T::fma(
+            t_56e31,
+            t_6a1de,
+            T::fma(
+                qdd1,
+                T::fma(-c2, t_baa59 + t_ae1a3 - t_c434e0, t_d1e4b),
+                T::fma(
+                    qd1,
+                    T::fma(-c2, t_aef85, (-s2) * t_bff58),
+                    t_2b8da + t_0128d + t_37701 - t_a7909 - t_e6751 - t_9af4c,
+                ),
+            ),
+        ),
+    );
+    // ∂τ4/∂q3: adjoint of the Newton–Euler recursion · value #61efa281
+    let dtau_dq_21 = t_a7909 + t_e6751 + t_9af4c - t_2b8da - t_0128d - t_37701;
+    // ∂τ4/∂q4: adjoint of the Newton–Euler recursion · value #bd262332
+    let dtau_dq_22 = T::fma(
+        -t_4c732,
+        t_b76e6,
+        T::fma(
+            t_22b75,
+            t_c236d,
+            T::fma(
+                -t_b820a,
+                t_b8f52,
+                T::fma(t_eb9ea, t_2fbcb, T::fma(-t_0ffbf, t_96e71, t_dfe2c * t_e547d)),
+            ),
+        ),
+    );
+    // ∂τ4/∂q5: adjoint of the Newton–Euler recursion · value #fd3dff08
+    let dtau_dq_23 = T::fma(
+        t_ca5cc,
+        t_c4d96,
+        T::fma(
+            t_3c955,
+            t_ae56f,
+            T::fma(
+                -t_220d7,
+                t_72c54,
+                T::fma(
+                    t_30ddf,
+                    t_f1307,
+                    T::fma(
+                        -t_f904c,
+                        t_e3c15,
+                        T::fma(t_6c078, t_2ae1b, t_8001b + t_2784d),
+                    ),
+                ),
+            ),
+        ),
+    );
+    // ∂τ4/∂q6: adjoint of the Newton–Euler recursion · value #94a072e3
+    let dtau_dq_24 = T::fma(
+        -t_9bb3b,
+        t_e8c3a,
+        T::fma(
+            t_20e86,
+            t_31fac,
+            T::fma(
+                -t_aa6de,
+                t_63164,
+                T::fma(
+                    t_410ee,
+                    t_9c819,
+                    T::fma(
+                        -t_3bb5b,
+                        t_23f6b,
+                        T::fma(t_e9cea, t_29943, s5 * (t_06dc3 + t_f617c)),
+                    ),
+                ),
+            ),
+        ),
+    );
+    // ∂τ5/∂q1: adjoint of the Newton–Euler recursion · value #88201fb9
+    let dtau_dq_25 = k0;
+    let t_df233 = T::fma(-k0_01, c6, (-k0_02) * s6);
+    let t_087c4 = T::fma(
+        k0_00042,
+        c6,
+        T::fma(k5, T::fma(-k0_02, t_df233, k0_05664399999999999 * s6), k0_0424 * s6),
+    );
+    let t_2eae6 = c6 * t_087c4;
+    let t_ab1d3 = T::fma(
+        k5,
+        T::fma(-k0_01, t_df233, k0_05664399999999999 * c6),
+        T::fma(k0_0524, c6, t_40f1f),
+    );
+    let t_1ce29 = -s6 * t_ab1d3;
+    let t_022c6 = t_2eae6 + t_1ce29 - k0_0006;
+    let t_f7d14 = k0_0010400000000000001 * s6;
+    let t_fda6c = -k0_000495 * c6;
+    let t_98a34 = -k0_238 * s6;
+    let t_e3620 = k5 * T::fma(-k0_01, t_98a34, (-k0_02) * t_28551);
+    let t_dca14 = t_f7d14 + t_fda6c + t_e3620 + k0_0003;
+    let t_7f935 = T::fma(s5, t_dca14, (-c5) * t_022c6);
+    let t_272ad = T::fma(-c6, t_ab1d3, T::fma(-s6, t_087c4, -k0_02));
+    let t_09291 = k5 * t_df233;
+    let t_9aeb1 = T::fma(k5, t_28551, t_841f5);
+    let t_2c943 = T::fma(k5, t_98a34, -t_bff2f);
+    let t_1862e = T::fma(-s6, t_2c943, c6 * t_9aeb1);
+    let t_a71dd = T::fma(-c5, t_1862e, (-s5) * t_09291);
+    let t_ab71b = T::fma(-c6, t_2c943, (-s6) * t_9aeb1);
+    let t_d0725 = T::fma(-c4, t_ab71b, (-s4) * t_a71dd);
+    let t_e1534 = T::fma(k0_67, t_d0725, T::fma(-s4, t_272ad, c4 * t_7f935));
+    let t_0d74e = t_2aa3b * t_e1534;
+    let t_13d3f = T::fma(-k0_035, t_d0725, T::fma(-s5, t_022c6, (-c5) * t_dca14));
+    let t_5811d = t_e003f * t_13d3f;
+    let t_f093e = k0_68 * t_d0725;
+    let t_3f004 = T::fma(k2, t_f093e, -t_0d74e - t_5811d);
+    let t_a6853 = T::fma(
+        -qd6,
+        t_ab1d3,
+        T::fma(
+            s6,
+            t_431dc,
+            T::fma(
+                c6,
+                t_63d39,
+                k5
+                    * T::fma(
+                        -t_df233,
+                        t_722ad,
+                        T::fma(
+                            -t_7b5f5,
+                            t_98a34,
+                            T::fma(
+                                -t_ac749,
+                                t_28551,
+                                k0_158 * T::fma(-k2 * t_df233, t_aa6de, t_9941a * t_28551),
+                            ),
+                        ),
+                    ),
+            ),
+        ),
+    );
+    let t_3e04e = T::fma(
+        qd6,
+        t_087c4,
+        T::fma(
+            c6,
+            t_2323d,
+            T::fma(
+                s6,
+                t_eea00 + t_63fca + t_03bb6 + t_691e0 + t_766ce + t_c44bd - t_3ae6e,
+                k5
+                    * T::fma(
+                        -t_df233,
+                        t_960f1,
+                        T::fma(
+                            -t_1f67f,
+                            t_98a34,
+                            T::fma(
+                                -t_947c3,
+                                t_28551,
+                                k0_158 * T::fma(-k2 * t_df233, t_410ee, t_9941a * t_98a34),
+                            ),
+                        ),
+                    ),
+            ),
+        ),
+    );
+    let t_5fe8b = T::fma(
+        -qd5,
+        t_dca14,
+        T::fma(-s6, t_3e04e, T::fma(c6, t_a6853, t_fe542 + t_b572d)),
+    );
+    let t_b2e65 = t_98a34 * t_410ee;
+    let t_e2a17 = t_28551 * t_aa6de;
+    let t_52e93 = t_28551 * t_d9db0;
+    let t_910d2 = t_98a34 * t_fe766;
+    let t_9c0b2 = t_df233 * t_838ee;
+    let t_96b8d = t_ffd7c + t_c3880 + t_a930f - t_ed025 + t_f0acd - t_a3d93 + t_d3258;
+    let t_11158 = T::fma(
+        qd5,
+        t_022c6,
+        T::fma(
+            c6,
+            t_29e3b,
+            T::fma(
+                s6,
+                t_96b8d,
+                T::fma(
+                    k5,
+                    T::fma(k0_158, -t_b2e65 - t_e2a17, t_52e93 + t_910d2 + t_9c0b2),
+                    -t_1bdb7 + t_ce5d2,
+                ),
+            ),
+        ),
+    );
+    let t_e84d0 = T::fma(-qd4, t_272ad, T::fma(s5, t_11158, (-c5) * t_5fe8b));
+    let t_2994e = s6 * t_a6853;
+    let t_5d676 = c6 * t_3e04e;
+    let t_a81d5 = T::fma(qd4, t_7f935, -t_f3819 + t_b9745 - t_2994e - t_5d676);
+    let t_c434ee = T::fma(-s4, t_ab71b, c4 * t_a71dd);
+    let t_5f7d6 = T::fma(-s5, t_1862e, c5 * t_09291);
+    let t_74b93 = T::fma(
+        -t_df17e,
+        t_13d3f,
+        T::fma(
+            t_d0725,
+            t_c4947,
+            T::fma(
+                -t_0e990,
+                t_5f7d6,
+                T::fma(t_c434ee, t_9bc6f, T::fma(-s4, t_a81d5, c4 * t_e84d0)),
+            ),
+        ),
+    );
+    let t_55f89 = -c5 * t_11158;
+    let t_91e7f = -s5 * t_5fe8b;
+    let t_35ff8 = T::fma(
+        t_df17e,
+        t_e1534,
+        T::fma(
+            t_d0725,
+            t_f3a88,
+            T::fma(t_5f7d6, t_10595, T::fma(-t_d3618, t_c434ee, t_55f89 + t_91e7f)),
+        ),
+    );
+    let t_92451 = T::fma(t_2aa3b, t_c434ee, t_e003f * t_5f7d6);
+    let t_b87fd = T::fma(
+        -t_92451,
+        t_6293a,
+        T::fma(-t_2aa3b, t_35ff8, T::fma(t_e003f, t_74b93, qd2 * t_3f004)),
+    );
+    let t_c1978 = T::fma(-t_2aa3b, t_5f7d6, t_e003f * t_c434ee);
+    let t_7e783 = s2 * t_c1978;
+    let t_35993 = c2 * t_92451;
+    let t_803e8 = T::fma(-t_2aa3b, t_13d3f, t_e003f * t_e1534);
+    let t_d73f2 = T::fma(
+        qd2,
+        t_803e8,
+        T::fma(
+            t_2aa3b,
+            t_74b93,
+            T::fma(t_e003f, t_35ff8, T::fma(k2, t_7e783, t_35993) * t_8166f),
+        ),
+    );
+    let t_5df01 = -s2 * t_803e8;
+    let t_56d4b = t_ec36d * t_13d3f;
+    let t_8832f = t_4cfe0 * t_35ff8;
+    let t_bc11b = t_724ab * t_5f7d6;
+    let t_e555e = t_44933 * t_e1534;
+    let t_03ec9 = t_6765f * t_74b93;
+    let t_d21e9 = t_6c703 * t_c434ee;
+    // ∂τ5/∂q2: adjoint of the Newton–Euler recursion · value #b6019572
+    let dtau_dq_26 = T::fma(
+        -t_f47b4,
+        t_92451,
+        T::fma(
+            t_56e31,
+            t_c1978,
+            T::fma(
+                qdd1,
+                T::fma(-c2, t_5811d + t_0d74e - t_f093e, t_5df01),
+                T::fma(
+                    qd1,
+                    T::fma(-c2, t_d73f2, (-s2) * t_b87fd),
+                    t_56d4b + t_8832f + t_bc11b - t_e555e - t_03ec9 - t_d21e9,
+                ),
+            ),
+        ),
+    );
+    // ∂τ5/∂q3: adjoint of the Newton–Euler recursion · value #72369c9d
+    let dtau_dq_27 = t_e555e + t_03ec9 + t_d21e9 - t_56d4b - t_8832f - t_bc11b;
+    // ∂τ5/∂q4: adjoint of the Newton–Euler recursion · value #ad6b8c7b
+    let dtau_dq_28 = T::fma(
+        -t_4c732,
+        t_ab71b,
+        T::fma(
+            t_22b75,
+            t_a71dd,
+            T::fma(
+                -t_b820a,
+                t_a81d5,
+                T::fma(t_eb9ea, t_e84d0, T::fma(-t_0ffbf, t_272ad, t_dfe2c * t_7f935)),
+            ),
+        ),
+    );
+    // ∂τ5/∂q5: adjoint of the Newton–Euler recursion · value #76f6c52e
+    let dtau_dq_29 = T::fma(
+        t_ca5cc,
+        t_09291,
+        T::fma(
+            t_3c955,
+            t_1862e,
+            T::fma(
+                -t_220d7,
+                t_11158,
+                T::fma(t_30ddf, t_5fe8b, T::fma(-t_f904c, t_dca14, t_6c078 * t_022c6)),
+            ),
+        ),
+    );
+    // ∂τ5/∂q6: adjoint of the Newton–Euler recursion · value #1d6aa9de
+    let dtau_dq_30 = T::fma(
+        -t_9bb3b,
+        t_2c943,
+        T::fma(
+            t_20e86,
+            t_9aeb1,
+            T::fma(
+                -t_aa6de,
+                t_3e04e,
+                T::fma(
+                    t_410ee,
+                    t_a6853,
+                    T::fma(
+                        -t_3bb5b,
+                        t_ab1d3,
+                        T::fma(t_e9cea, t_087c4, t_f724e + t_14cec),
+                    ),
+                ),
+            ),
+        ),
+    );
+    // ∂τ6/∂q1: adjoint of the Newton–Euler recursion · value #88201fb9
+    let dtau_dq_31 = k0;
+    let t_81d00 = T::fma(k0_01294, s6, (-k0_024294999999999997) * c6);
+    let t_37cf0 = T::fma(-c4, t_09291, t_0d988 * t_9fed8);
+    let t_28c69 = T::fma(-k0_024294999999999997, s6, (-k0_01294) * c6);
+    let t_b3930 = T::fma(-k0_035500000000000004, s5, (-c5) * t_28c69);
+    let t_f1838 = T::fma(c4, t_b3930, T::fma(k0_67, t_37cf0, (-s4) * t_81d00));
+    let t_3aff9 = t_2aa3b * t_f1838;
+    let t_6487d = T::fma(
+        k0_035500000000000004,
+        c5,
+        T::fma(-k0_035, t_37cf0, (-s5) * t_28c69),
+    );
+    let t_262f2 = t_e003f * t_6487d;
+    let t_f91da = k0_68 * t_37cf0;
+    let t_622c9 = T::fma(k2, t_f91da, -t_3aff9 - t_262f2);
+    let t_a7475 = k0_158 * t_9941a;
+    let t_66c48 = T::fma(
+        -k0_024294999999999997,
+        qd6,
+        T::fma(
+            k0_000495,
+            t_9941a,
+            T::fma(
+                k0_00084,
+                t_aa6de,
+                T::fma(
+                    k5,
+                    T::fma(-k0_01, t_7b5f5, (-k0_02) * (t_2390b - t_ace0b - t_a7475)),
+                    t_969b0,
+                ),
+            ),
+        ),
+    );
+    let t_05cd0 = c6 * t_66c48;
+    let t_be31f = T::fma(
+        -k0_01294,
+        qd6,
+        T::fma(
+            k0_0010400000000000001,
+            t_9941a,
+            T::fma(
+                -k0_00084,
+                t_410ee,
+                T::fma(
+                    k5,
+                    T::fma(-k0_02, t_947c3, k0_01 * (t_d23e2 + t_ace0b + t_a7475)),
+                    t_de0e8,
+                ),
+            ),
+        ),
+    );
+    let t_01c32 = s6 * t_be31f;
+    let t_f1b79 = -k0_035500000000000004 * qd5;
+    let t_af568 = t_05cd0 - t_01c32 - t_f1b79;
+    let t_b0558 = k0_01 * t_fe766;
+    let t_55628 = -k0_02 * t_d9db0;
+    let t_09d46 = T::fma(
+        qd5,
+        t_28c69,
+        T::fma(
+            -k0_000495,
+            t_aa6de,
+            T::fma(
+                -k0_0010400000000000001,
+                t_410ee,
+                k5 * T::fma(k0_158, t_e91fa, t_b0558 - t_55628),
+            ),
+        ),
+    );
+    let t_4da3d = T::fma(-qd4, t_81d00, T::fma(s5, t_09d46, (-c5) * t_af568));
+    let t_9b920 = s6 * t_66c48;
+    let t_b0b84 = c6 * t_be31f;
+    let t_b9e48 = T::fma(qd4, t_b3930, -t_9b920 - t_b0b84);
+    let t_be55a = T::fma(-s4, t_09291, (-t_9fed8) * t_0442c);
+    let t_709e9 = T::fma(
+        -t_df17e,
+        t_6487d,
+        T::fma(
+            t_37cf0,
+            t_c4947,
+            T::fma(
+                t_0e990,
+                t_c4d96,
+                T::fma(t_be55a, t_9bc6f, T::fma(-s4, t_b9e48, c4 * t_4da3d)),
+            ),
+        ),
+    );
+    let t_9db5b = -c5 * t_09d46;
+    let t_18280 = T::fma(
+        t_df17e,
+        t_f1838,
+        T::fma(
+            t_37cf0,
+            t_f3a88,
+            T::fma(
+                -t_d3618,
+                t_be55a,
+                T::fma(
+                    s5,
+                    T::fma(-t_10595, t_9fed8, t_01c32 + t_f1b79 - t_05cd0),
+                    t_9db5b,
+                ),
+            ),
+        ),
+    );
+    let t_100e8 = T::fma(t_2aa3b, t_be55a, (-t_e003f) * t_c4d96);
+    let t_1b3a7 = T::fma(
+        -t_100e8,
+        t_6293a,
+        T::fma(-t_2aa3b, t_18280, T::fma(t_e003f, t_709e9, qd2 * t_622c9)),
+    );
+    let t_73f2c = T::fma(t_2aa3b, t_c4d96, t_e003f * t_be55a);
+    let t_32f55 = s2 * t_73f2c;
+    let t_9af7d = c2 * t_100e8;
+    let t_a90e9 = T::fma(-t_2aa3b, t_6487d, t_e003f * t_f1838);
+    let t_5d4b3 = T::fma(
+        qd2,
+        t_a90e9,
+        T::fma(
+            t_2aa3b,
+            t_709e9,
+            T::fma(t_e003f, t_18280, T::fma(k2, t_32f55, t_9af7d) * t_8166f),
+        ),
+    );
+    let t_7749a = -s2 * t_a90e9;
+    let t_53340 = t_ec36d * t_6487d;
+    let t_f4858 = t_4cfe0 * t_18280;
+    let t_d7c0d = t_724ab * t_c4d96;
+    let t_6ea5b = t_f1838 * t_44933;
+    let t_01211 = t_6765f * t_709e9;
+    let t_0b5b9 = t_be55a * t_6c703;
+    // ∂τ6/∂q2: adjoint of the Newton–Euler recursion · value #eaf56388
+    let dtau_dq_32 = T::fma(
+        -t_f47b4,
+        t_100e8,
+        T::fma(
+            t_56e31,
+            t_73f2c,
+            T::fma(
+                qdd1,
+                T::fma(-c2, -t_f91da + t_262f2 + t_3aff9, t_7749a),
+                T::fma(
+                    qd1,
+                    T::fma(-c2, t_5d4b3, (-s2) * t_1b3a7),
+                    t_53340 + t_f4858 - t_d7c0d - t_6ea5b - t_01211 - t_0b5b9,
+                ),
+            ),
+        ),
+    );
+    // ∂τ6/∂q3: adjoint of the Newton–Euler recursion · value #dd73a6ab
+    let dtau_dq_33 = t_d7c0d + t_6ea5b + t_01211 + t_0b5b9 - t_53340 - t_f4858;
+    // ∂τ6/∂q4: adjoint of the Newton–Euler recursion · value #30ae0f05
+    let dtau_dq_34 = T::fma(
+        -t_4c732,
+        t_09291,
+        T::fma(
+            -c5 * t_22b75,
+            t_9fed8,
+            T::fma(
+                -t_b820a,
+                t_b9e48,
+                T::fma(t_eb9ea, t_4da3d, T::fma(-t_0ffbf, t_81d00, t_dfe2c * t_b3930)),
+            ),
+        ),
+    );
+    // ∂τ6/∂q5: adjoint of the Newton–Euler recursion · value #7870001f
+    let dtau_dq_35 = T::fma(
+        t_3c955,
+        t_9fed8,
+        T::fma(
+            -t_220d7,
+            t_09d46,
+            T::fma(
+                t_30ddf,
+                t_af568,
+                T::fma(k0_035500000000000004, t_f904c, t_6c078 * t_28c69),
+            ),
+        ),
+    );
+    // ∂τ6/∂q6: adjoint of the Newton–Euler recursion · value #0ef7b4d9
+    let dtau_dq_36 = T::fma(
+        -t_aa6de,
+        t_be31f,
+        T::fma(
+            t_410ee,
+            t_66c48,
+            T::fma(
+                -k0_024294999999999997,
+                t_3bb5b,
+                T::fma(-k0_01294, t_e9cea, k5 * T::fma(-k0_01, t_9bb3b, k0_02 * t_20e86)),
+            ),
+        ),
+    );
+    let t_27a92 = k0_26 * qd1;
+    // ∂τ1/∂q̇1: adjoint of the Newton–Euler recursion · value #994ed7c7
+    let dtau_dqd_1 = T::fma(
+        -k2 * (t_98759 + t_995d6),
+        t_27a92,
+        T::fma(-s2, t_ac809, c2 * t_69edb),
+    );
+    let t_c84a0 = t_4cfe0 * t_e7808;
+    let t_129a8 = k0_68 * qd2;
+    let t_ba7fe = t_6765f * t_72348;
+    // ∂τ1/∂q̇2: adjoint of the Newton–Euler recursion · value #f526e682
+    let dtau_dqd_2 = T::fma(
+        -k40 * qd1 * t_57e6b,
+        t_e7509 - t_bc5ab,
+        T::fma(
+            -k2 * t_ad41e,
+            t_129a8,
+            T::fma(
+                -s2,
+                T::fma(qd1, T::fma(-k5_4, c2, t_e72bb), k2 * t_ad567),
+                T::fma(
+                    c2,
+                    T::fma(
+                        qd1,
+                        T::fma(-k0_20000000000000018, s2, -t_6682a),
+                        (-k2) * t_9143c,
+                    ),
                     T::fma(
                         qd1,
                         T::fma(
-                            t_f1b9e,
-                            t_01dce,
-                            qd1 * T::fma(k0_02, t_6d34d, (-k0_26) * c2),
+                            c2,
+                            t_8a794 + t_e1df3 - t_bf291 - t_2f143 - t_6682a + t_e28a3,
+                            t_111e2,
                         ),
-                        t_b371f,
+                        t_c84a0 - t_ba7fe,
                     ),
-                    (-k0_35)
-                        * T::fma(
-                            qd1,
-                            T::fma(
-                                t_5a417,
-                                t_81827,
-                                qd1 * T::fma(k0_35, t_1e6ca, t_2bdd3),
-                            ),
-                            -t_c26cb,
-                        ),
                 ),
-                T::fma(k0_093, t_9427d, (-k0_12) * t_6a699),
             ),
         ),
     );
-    let t_4bdc2 = c4 * t_f2fc3;
-    let t_380a3 = -s4 * t_99603;
-    let t_02870 = T::fma(k2, t_2f5bc, -t_2cfdc);
-    let t_5802d = T::fma(
-        t_02870,
-        t_85bd6,
-        T::fma(-k0_12 * t_b7ded, t_0128c * t_0128c, t_53ad3 + t_84af8),
-    );
-    let t_1b552 = -c5 * t_8af50;
-    let t_56fdc = -s5 * t_aa7bc;
-    let t_da4f5 = -k0_25 * T::fma(k2 * s4, t_a078e, (-k2 * c4) * t_25616);
-    let t_f9a96 = k12 * T::fma(t_6765f, t_da4f5, -t_b4aa3 - t_1f367 - t_34558 + t_715a9);
-    let t_82fc4 = T::fma(k2, t_2cfdc, -t_2f5bc);
-    let t_54add = T::fma(
-        -k0_03 * t_b7ded,
-        t_5c386 * t_5c386,
-        T::fma(-t_82fc4, t_6765f, -t_b4aa3 - t_1f367),
-    );
-    // ∂τ2/∂q3: tangents of the Newton–Euler recursion · value #06b5e764
-    let dtau_dq_9 = k0_68
-        * T::fma(
-            t_e003f,
-            T::fma(
-                k25,
-                t_54add,
-                t_22bfe - t_6c8f2 + t_8d0f5 + t_1b552 + t_56fdc + t_f9a96,
-            ),
-            t_2aa3b
-                * T::fma(
-                    k25,
-                    t_5802d,
-                    t_b3dda + t_ac074 + t_4bdc2 + t_380a3 - t_22b8e - t_a9431,
-                ),
-        );
-    let t_bb92e = T::fma(-s5, t_2ebe4, (-c5) * t_fcb06);
-    let t_26bf8 = T::fma(
-        c4,
-        t_04e6c + t_9bfaa + t_1ec39 - t_cebe8 + t_a5924,
-        s4 * t_6b116,
-    );
-    // ∂τ2/∂q4: tangents of the Newton–Euler recursion · value #b8a6ecf7
-    let dtau_dq_10 = k0_68 * T::fma(t_2aa3b, t_26bf8, t_e003f * t_bb92e);
-    let t_a2bc4 = T::fma(
-        c5,
-        t_9f0f0 + t_3589b + t_95c93 - t_6653d - t_9d453 - t_facab,
-        s5 * t_725d6,
-    );
-    let t_a1bb0 = T::fma(-s4, t_925e3, c4 * t_6d502);
-    // ∂τ2/∂q5: tangents of the Newton–Euler recursion · value #f2c11398
-    let dtau_dq_11 = k0_68 * T::fma(t_2aa3b, t_a1bb0, t_e003f * t_a2bc4);
-    let t_86c3b = T::fma(-s5, t_3c8df, t_573b4 * t_18270);
-    let t_69df4 = T::fma(-s4, t_c858e, c4 * t_e6bbb);
-    // ∂τ2/∂q6: tangents of the Newton–Euler recursion · value #899d517f
-    let dtau_dq_12 = k0_68 * T::fma(t_2aa3b, t_69df4, t_e003f * t_86c3b);
-    // ∂τ3/∂q1: tangents of the Newton–Euler recursion · value #88201fb9
-    let dtau_dq_13 = k0;
-    // ∂τ3/∂q2: tangents of the Newton–Euler recursion · value #e6956515
-    let dtau_dq_14 = T::fma(
-        -k0_67,
-        t_a6069 + t_b33a9,
+    // ∂τ1/∂q̇3: adjoint of the Newton–Euler recursion · value #74f7cd13
+    let dtau_dqd_3 = T::fma(
+        -(-t_713ae - t_d6e4a),
+        t_f2eba,
         T::fma(
-            k0_035,
-            T::fma(k12, t_f5712, t_e3861 + t_ffff9),
+            -t_29698,
+            t_590c0,
             T::fma(
                 -c4,
-                t_1f85f,
-                T::fma(-s4, t_1e7be, k25 * T::fma(k0_12, t_c11f8, k0_03 * t_f5712)),
-            ),
-        ),
-    );
-    let t_739cd = T::fma(k2, t_14fb0, T::fma(-k0_19999999999999996, t_6765f, t_c87e5));
-    let t_e9f26 = T::fma(-k2, t_e8554, T::fma(-k0_19999999999999996, t_85bd6, -t_8cd00));
-    // ∂τ3/∂q3: tangents of the Newton–Euler recursion · value #5e2937b7
-    let dtau_dq_15 = T::fma(
-        -t_e9f26,
-        t_85bd6,
-        T::fma(
-            t_739cd,
-            t_6765f,
-            T::fma(
-                k0_0225,
-                t_77541,
+                t_5b088,
                 T::fma(
-                    -k0_02,
-                    t_030a3,
-                    T::fma(
-                        -k0_67,
-                        t_4bdc2 + t_380a3,
-                        T::fma(
-                            k0_035,
-                            t_1b552 + t_56fdc + t_f9a96,
-                            T::fma(
-                                -c4,
-                                t_60853,
-                                T::fma(
-                                    -s4,
-                                    t_430a5,
-                                    k25 * T::fma(k0_12, t_5802d, k0_03 * t_54add),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    // ∂τ3/∂q4: tangents of the Newton–Euler recursion · value #b476f3f1
-    let dtau_dq_16 = T::fma(
-        -k0_67,
-        t_26bf8,
-        T::fma(
-            k0_035,
-            t_bb92e,
-            T::fma(
-                c4,
-                t_6225e,
-                s4
-                    * (-t_7717a + t_9b4fd - t_2288c - t_d7ab8 - t_48ca5 - t_b72c4
-                        - t_61d38 + t_08953 + t_5b439 + t_cfb30 + t_0738b - t_4e28d
-                        + t_8bef3 + t_b45ca + t_9c9db + t_c3f3a - t_2bbaa - t_3b588
-                        - t_327ff - t_a0c58),
-            ),
-        ),
-    );
-    // ∂τ3/∂q5: tangents of the Newton–Euler recursion · value #144938dd
-    let dtau_dq_17 = T::fma(
-        -k0_67,
-        t_a1bb0,
-        T::fma(k0_035, t_a2bc4, T::fma(-c4, t_a8329, (-s4) * t_bd1a0)),
-    );
-    // ∂τ3/∂q6: tangents of the Newton–Euler recursion · value #95303b82
-    let dtau_dq_18 = T::fma(
-        -k0_67,
-        t_69df4,
-        T::fma(k0_035, t_86c3b, T::fma(-c4, t_9deb0, (-s4) * t_c9303)),
-    );
-    // ∂τ4/∂q1: tangents of the Newton–Euler recursion · value #88201fb9
-    let dtau_dq_19 = k0;
-    // ∂τ4/∂q2: tangents of the Newton–Euler recursion · value #b37c6dd8
-    let dtau_dq_20 = -t_d102f - t_a5abd;
-    let t_19d65 = t_adce1 + t_e7a85;
-    // ∂τ4/∂q3: tangents of the Newton–Euler recursion · value #61efa281
-    let dtau_dq_21 = T::fma(
-        k0_2,
-        t_77541,
-        T::fma(t_19d65, t_6765f, -t_66dba - t_23f46 + t_92cf5 + t_bffbb + t_411ad),
-    );
-    // ∂τ4/∂q4: tangents of the Newton–Euler recursion · value #bd262332
-    let dtau_dq_22 = t_579d1 + t_a6a58 + t_e79c7 + t_adf29 + t_7944e + t_c85bc;
-    // ∂τ4/∂q5: tangents of the Newton–Euler recursion · value #fd3dff08
-    let dtau_dq_23 = t_7f07c + t_e47ff;
-    // ∂τ4/∂q6: tangents of the Newton–Euler recursion · value #94a072e3
-    let dtau_dq_24 = t_3b679 + t_cdbe1;
-    // ∂τ5/∂q1: tangents of the Newton–Euler recursion · value #88201fb9
-    let dtau_dq_25 = k0;
-    // ∂τ5/∂q2: tangents of the Newton–Euler recursion · value #b6019572
-    let dtau_dq_26 = t_50317 + t_ea062;
-    let t_fa85b = t_722f6 - t_95323;
-    // ∂τ5/∂q3: tangents of the Newton–Euler recursion · value #72369c9d
-    let dtau_dq_27 = T::fma(
-        t_fa85b,
-        t_f1260,
-        t_53222 + t_d2f41 + t_93149 + t_f5992 + t_35628 + t_986be + t_8bfbc,
-    );
-    // ∂τ5/∂q4: tangents of the Newton–Euler recursion · value #ad6b8c7b
-    let dtau_dq_28 = T::fma(
-        t_25616,
-        t_fa85b,
-        T::fma(
-            t_a078e,
-            t_fa83b - t_abc05,
-            t_62cc2 + t_dab2d + t_8a22e + t_0ba43 + t_d2732,
-        ),
-    );
-    // ∂τ5/∂q5: tangents of the Newton–Euler recursion · value #76f6c52e
-    let dtau_dq_29 = t_82cc0 + t_89133 + t_eebbd + t_d18b9 + t_a6627 - t_30637;
-    // ∂τ5/∂q6: tangents of the Newton–Euler recursion · value #1d6aa9de
-    let dtau_dq_30 = T::fma(
-        c6,
-        T::fma(
-            k2,
-            t_9b590,
-            t_54f75 + t_b12ec + t_e2a64 + t_2a589 + t_923ec + t_fd5a6 + t_efd37 + t_7fdea
-                + t_87102 - t_68e9f,
-        ),
-        s6 * t_311be,
-    );
-    // ∂τ6/∂q1: tangents of the Newton–Euler recursion · value #88201fb9
-    let dtau_dq_31 = k0;
-    // ∂τ6/∂q2: tangents of the Newton–Euler recursion · value #eaf56388
-    let dtau_dq_32 = k5 * (t_a49a1 - t_62405);
-    let t_3d7cd = T::fma(k2, t_02999, T::fma(k2, t_10729, t_b67c2 + t_f8a18 + t_be745));
-    let t_f75d5 = t_a9c66 + t_294b5 - t_4b2a8 - t_a5449;
-    // ∂τ6/∂q3: tangents of the Newton–Euler recursion · value #dd73a6ab
-    let dtau_dq_33 = T::fma(
-        t_0d6ea,
-        t_f75d5,
-        T::fma(
-            k0_033,
-            t_48b50,
-            T::fma(
-                k0_000495,
-                t_5a193,
-                T::fma(
-                    t_b5ae4,
-                    t_3d7cd,
-                    T::fma(
-                        -k0_0010400000000000001,
-                        t_ee71b,
-                        T::fma(t_d8362, t_b0648, k5 * (t_95d91 - t_25f3b)),
-                    ),
-                ),
-            ),
-        ),
-    );
-    // ∂τ6/∂q4: tangents of the Newton–Euler recursion · value #30ae0f05
-    let dtau_dq_34 = T::fma(
-        k0_033,
-        t_4a81d,
-        T::fma(
-            k0_000495,
-            t_58f4a,
-            T::fma(
-                t_9120d,
-                t_3d7cd,
-                T::fma(
-                    -k0_0010400000000000001,
-                    t_99889,
-                    T::fma(
-                        t_192e5,
-                        t_b0648,
-                        T::fma(t_eb053, t_86aea, k5 * (t_73b20 - t_128a0)),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_ae932 = s6 * t_a706f;
-    let t_3b907 = c6 * t_3d7cd;
-    // ∂τ6/∂q5: tangents of the Newton–Euler recursion · value #7870001f
-    let dtau_dq_35 = T::fma(
-        k0_000495,
-        t_e6b0b,
-        T::fma(
-            -k0_0010400000000000001,
-            t_3c331,
-            T::fma(
-                k0_033,
-                t_82f47,
-                T::fma(
-                    t_3def5,
-                    t_f75d5,
-                    T::fma(t_20fb2, t_ae932 + t_3b907, k5 * (t_b66c5 - t_48941)),
-                ),
-            ),
-        ),
-    );
-    // ∂τ6/∂q6: tangents of the Newton–Euler recursion · value #0ef7b4d9
-    let dtau_dq_36 = T::fma(
-        k0_000495,
-        t_4e286,
-        T::fma(
-            -k0_0010400000000000001,
-            t_773bc,
-            T::fma(t_bbe9a, t_3d7cd, T::fma(k5, t_1e73d - t_87c07, t_58313 - t_5be27)),
-        ),
-    );
-    let t_8d8cd = -k2 * t_c7a1f;
-    let t_65e78 = c4 * t_5c386;
-    let t_eb268 = s5 * t_65e78;
-    let t_73cc4 = c5 * t_0128c;
-    let t_6e282 = -t_eb268 + t_73cc4;
-    let t_14dcb = T::fma(-s5, t_0128c, (-c5) * t_65e78);
-    let t_b4f89 = T::fma(-s6, t_14dcb, c6 * t_1d27f);
-    let t_b5303 = t_791a0 * t_5c386;
-    let t_0d09c = t_df17e * t_0128c;
-    let t_3af93 = qd2 * t_0128c;
-    let t_e4383 = t_0d09c + t_3af93;
-    let t_71dc0 = s4 * t_e4383;
-    let t_ba9f0 = t_b5303 + t_71dc0;
-    let t_96c46 = s6 * t_ba9f0;
-    let t_97e2b = -t_73cc4 + t_eb268;
-    let t_74916 = qd4 * t_1d27f;
-    let t_9cd0e = c4 * t_e4383;
-    let t_57602 = -t_74916 + t_9cd0e;
-    let t_08834 = t_df17e * t_5c386;
-    let t_0d7da = qd2 * t_72743;
-    let t_6e495 = -t_08834 + t_0d7da;
-    let t_44ab7 = T::fma(-s5, t_6e495, T::fma(-c5, t_57602, qd5 * t_97e2b));
-    let t_00dc6 = c6 * t_44ab7;
-    let t_7b67a = qd6 * t_b4f89;
-    let t_9aa87 = T::fma(
-        t_b4f89,
-        t_c8649,
-        T::fma(t_6e282, t_bbe9a, -t_96c46 - t_00dc6 - t_7b67a),
-    );
-    let t_6520f = t_ced3d - k0_52;
-    let t_16056 = t_e003f * t_6520f * t_81827;
-    let t_be237 = t_2aa3b * t_6520f * t_01dce;
-    let t_03a93 = T::fma(-k0_035, t_0128c, k0_67 * t_5c386);
-    let t_bb643 = T::fma(t_03a93, t_6765f, T::fma(t_0128c, t_e3aa1, t_16056 + t_be237));
-    let t_074e1 = s4 * t_bb643;
-    let t_129a8 = k0_68 * qd2;
-    let t_58b6d = c2 * t_129a8;
-    let t_0608b = qd3 * t_5c386;
-    let t_eef22 = qd3 * t_0128c;
-    let t_8caaa = T::fma(
-        k0_67,
-        -t_eef22 - t_3af93 - t_0d09c,
-        T::fma(k0_035, -t_08834 + t_0d7da - t_0608b, (-k2) * t_58b6d),
-    );
-    let t_f4e66 = c4 * t_8caaa;
-    let t_f4b05 = t_074e1 - t_f4e66;
-    let t_68123 = c6 * t_f4b05;
-    let t_52c90 = c4 * t_bb643;
-    let t_f739f = s4 * t_8caaa;
-    let t_aecb0 = t_52c90 + t_f739f;
-    let t_a5d96 = qd1 * t_6520f;
-    let t_4d79d = t_f27a0 * t_a5d96;
-    let t_eb319 = -t_bea54 * t_a5d96;
-    let t_b2684 = -t_5c386 * t_e3aa1;
-    let t_e1189 = -t_03a93 * t_85bd6;
-    let t_3a296 = t_4d79d + t_eb319 + t_b2684 + t_e1189;
-    let t_3f077 = T::fma(-s5, t_3a296, (-c5) * t_aecb0);
-    let t_6b6c6 = -s6 * t_3f077;
-    let t_f30b6 = qd5 * t_14dcb;
-    let t_81801 = s5 * t_57602;
-    let t_68424 = c5 * t_6e495;
-    let t_25c34 = t_f30b6 - t_81801 + t_68424;
-    let t_d77a7 = t_7b67a + t_00dc6 + t_96c46;
-    let t_3a40f = T::fma(s6, t_1d27f, c6 * t_14dcb);
-    let t_06b59 = T::fma(
-        -t_6e282,
-        t_375eb,
-        T::fma(
-            -t_b4f89,
-            t_1d50c,
-            T::fma(
-                -t_3a40f,
-                t_5e23b,
-                T::fma(
-                    -k0_08,
-                    t_d77a7,
-                    T::fma(k0_01, t_25c34, T::fma(k0_158, t_9aa87, t_68123 + t_6b6c6)),
-                ),
-            ),
-        ),
-    );
-    let t_7e0bf = T::fma(-k2 * t_3a40f, t_0bf09, (-k2 * t_b4f89) * t_bbe9a);
-    let t_b9947 = s5 * t_aecb0;
-    let t_f9bb3 = c5 * t_3a296;
-    let t_a1842 = -qd6 * t_3a40f;
-    let t_8b7f5 = c6 * t_ba9f0;
-    let t_d9d1c = -s6 * t_44ab7;
-    let t_e562e = t_a1842 + t_8b7f5 + t_d9d1c;
-    let t_f65da = T::fma(
-        -t_6e282,
-        t_4be6c,
-        T::fma(
-            -t_b4f89,
-            t_b8924,
-            T::fma(
-                -t_3a40f,
-                t_f3084,
-                T::fma(
-                    -k0_01,
-                    t_e562e,
-                    T::fma(-k0_02, t_d77a7, T::fma(k0_158, t_7e0bf, -t_b9947 + t_f9bb3)),
-                ),
-            ),
-        ),
-    );
-    let t_5c6fe = T::fma(k0_02, t_9aa87, t_68123 + t_6b6c6);
-    let t_4ac02 = T::fma(
-        -k0_02,
-        t_5c6fe,
-        T::fma(
-            -k0_0010400000000000001,
-            t_25c34,
-            T::fma(
-                k0_00042,
-                t_e562e,
-                T::fma(
-                    k0_042,
-                    t_d77a7,
-                    T::fma(
-                        t_b4f89,
-                        t_44595,
-                        T::fma(
-                            t_3a40f,
-                            t_6368f,
-                            T::fma(
-                                t_6e282,
-                                t_734df,
-                                k5 * T::fma(-k0_02, t_f65da, (-k0_238) * t_06b59),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_57721 = T::fma(
-        t_3a40f,
-        t_c8649,
-        T::fma(t_6e282, t_0bf09, t_a1842 + t_8b7f5 + t_d9d1c),
-    );
-    let t_f7dc9 = c6 * t_3f077;
-    let t_d0401 = s6 * t_f4b05;
-    let t_71848 = T::fma(
-        -t_6e282,
-        t_76635,
-        T::fma(
-            -t_b4f89,
-            t_b5631,
-            T::fma(
-                -t_3a40f,
-                t_1c052,
-                T::fma(
-                    k0_02,
-                    t_25c34,
-                    T::fma(k0_08, t_e562e, T::fma(k0_158, t_57721, t_f7dc9 + t_d0401)),
-                ),
-            ),
-        ),
-    );
-    let t_14ab7 = T::fma(k0_02, t_57721, t_f7dc9 + t_d0401);
-    let t_f17dd = T::fma(
-        k0_02,
-        t_14ab7,
-        T::fma(
-            k0_000495,
-            t_25c34,
-            T::fma(
-                k0_052000000000000005,
-                t_e562e,
-                T::fma(
-                    k0_00042,
-                    t_d77a7,
-                    T::fma(
-                        t_b4f89,
-                        t_1233c,
-                        T::fma(
-                            t_3a40f,
-                            t_527a3,
-                            T::fma(
-                                t_6e282,
-                                t_4b357,
-                                k5 * T::fma(-k0_01, t_f65da, k0_238 * t_71848),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_ea0f2 = -t_f30b6 + t_81801 - t_68424;
-    let t_f13ea = k0_0003 * t_ea0f2;
-    let t_fa0be = T::fma(
-        t_492af,
-        t_1d27f,
-        T::fma(
-            t_97e2b,
-            t_22c60,
-            T::fma(
-                t_14dcb,
-                t_37af5,
-                T::fma(
-                    -k0_0006,
-                    t_ba9f0,
-                    T::fma(
-                        k0_03,
-                        t_44ab7,
-                        T::fma(-s6, t_f17dd, T::fma(c6, t_4ac02, t_f13ea)),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_4e906 = -k0_02 * t_71848;
-    let t_e679a = k0_01 * t_06b59;
-    let t_ddfb4 = T::fma(
-        t_34d90,
-        t_1d27f,
-        T::fma(
-            t_97e2b,
-            t_0785f,
-            T::fma(
-                t_14dcb,
-                t_1e82d,
-                T::fma(
-                    k0_0003,
-                    t_ba9f0,
-                    T::fma(
-                        k0_03,
-                        t_ea0f2,
-                        T::fma(
-                            k0_0003,
-                            t_44ab7,
-                            T::fma(
-                                -k0_033,
-                                t_25c34,
-                                T::fma(
-                                    -k0_000495,
-                                    t_e562e,
-                                    T::fma(
-                                        k0_0010400000000000001,
-                                        t_d77a7,
-                                        T::fma(
-                                            t_b4f89,
-                                            t_a706f,
-                                            T::fma(
-                                                t_3a40f,
-                                                t_8900e,
-                                                T::fma(t_6e282, t_eb053, k5 * (t_4e906 - t_e679a)),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_0b663 = -t_b5303 - t_71dc0;
-    let t_38636 = T::fma(
-        -k0_25,
-        T::fma(t_0128c, t_a078e, T::fma(-t_5ac7d, t_1d27f, t_74916 - t_9cd0e)),
-        t_f4e66 - t_074e1,
-    );
-    let t_9611f = T::fma(
-        k3,
-        t_38636,
-        T::fma(
-            t_0128c,
-            t_23ebc,
-            T::fma(
-                -k0_009000000000000001,
-                t_6e495,
-                T::fma(
-                    k0_005,
-                    t_0b663,
-                    T::fma(
-                        k0_5,
-                        t_57602,
-                        T::fma(s5, t_ddfb4, T::fma(-c5, t_fa0be, t_5c386 * t_2fc7c)),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_eb70d = s6 * t_4ac02;
-    let t_2d382 = t_97e2b * t_95744;
-    let t_d5462 = t_14dcb * t_347e0;
-    let t_b09e0 = k0_02 * t_ba9f0;
-    let t_b8623 = -k0_0006 * t_44ab7;
-    let t_6f87d = c6 * t_f17dd;
-    let t_2321c = T::fma(
-        -k0_25,
-        T::fma(t_0128c, t_25616, T::fma(t_5ac7d, t_65e78, -t_b5303 - t_71dc0)),
-        t_52c90 + t_f739f,
-    );
-    let t_57bdd = T::fma(
-        -k3,
-        t_2321c,
-        T::fma(
-            t_0128c,
-            t_8d827,
-            T::fma(
-                k0_003,
-                t_6e495,
-                T::fma(
-                    k0_45,
-                    t_0b663,
-                    T::fma(
-                        k0_005,
-                        t_57602,
-                        T::fma(
-                            t_5c386,
-                            t_f4a05,
-                            -t_eb70d - t_2d382 - t_d5462 - t_b09e0 - t_f13ea - t_b8623
-                                - t_6f87d,
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_825d7 = T::fma(k5, t_71848, t_14ab7);
-    let t_16ff5 = T::fma(k5, t_06b59, t_5c6fe);
-    let t_30198 = T::fma(k4, t_3f077, T::fma(-s6, t_16ff5, c6 * t_825d7));
-    let t_93a1e = T::fma(
-        k4,
-        t_b9947 - t_f9bb3,
-        T::fma(-k5, t_f65da, -T::fma(k0_02, t_7e0bf, -t_b9947 + t_f9bb3)),
-    );
-    let t_68f99 = T::fma(k12, t_2321c, T::fma(s5, t_93a1e, (-c5) * t_30198));
-    let t_fac54 = -s4 * t_68f99;
-    let t_bbc2c = T::fma(
-        k12,
-        t_38636,
-        T::fma(-c6, t_16ff5, T::fma(-k4, t_f4b05, (-s6) * t_825d7)),
-    );
-    let t_6f51f = -c4 * t_bbc2c;
-    let t_8c68b = t_fac54 + t_6f51f;
-    let t_2af58 = T::fma(
-        -k0_12,
-        t_0d09c + t_3af93 + t_eef22,
-        T::fma(k0_03, t_08834 + t_0608b - t_0d7da, k2 * t_58b6d),
-    );
-    let t_4cd6c = T::fma(
-        -k3,
-        t_2af58,
-        T::fma(
-            t_0128c,
-            t_31478,
-            T::fma(
-                t_5c386,
-                t_cea90,
-                T::fma(
-                    k0_012,
-                    t_6e495,
-                    T::fma(
-                        k1_2,
-                        t_e4383,
-                        T::fma(k0_67, t_8c68b, T::fma(-s4, t_57bdd, c4 * t_9611f)),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_1db0a = -c5 * t_ddfb4;
-    let t_dbac0 = -s5 * t_fa0be;
-    let t_509d3 = -k0_009000000000000001 * t_57602;
-    let t_5ee27 = k0_003 * t_0b663;
-    let t_56a28 = T::fma(
-        -k0_75,
-        t_2af58,
-        T::fma(
-            k0_012,
-            t_e4383,
-            T::fma(
-                -k0_035,
-                t_8c68b,
-                T::fma(
-                    k1_2,
-                    t_6e495,
+                    -s4,
+                    t_3ab45,
                     T::fma(
                         t_0128c,
-                        t_e4da5 + t_37d0c - t_dc83f + t_880f6,
-                        T::fma(t_5c386, t_29c27, t_1db0a + t_dbac0 + t_509d3 + t_5ee27),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_bc5ab = -k0_35 * c2;
-    let t_e7509 = k0_02 * s2;
-    let t_f5d27 = k40 * T::fma(-k2, t_e7509, k2 * t_bc5ab);
-    let t_5755c = k0_02 * t_f5d27;
-    let t_5f9bb = k25 * t_2af58;
-    let t_efec5 = -k0_35 * t_f5d27;
-    // ∂τ1/∂q̇1: tangents of the Newton–Euler recursion · value #994ed7c7
-    let dtau_dqd_1 = T::fma(
-        k0_26,
-        T::fma(qd2, t_f5d27, t_fac54 + t_6f51f + t_5f9bb),
-        T::fma(
-            -s2,
-            T::fma(
-                -qd2,
-                t_efec5,
-                T::fma(
-                    -k0_68,
-                    t_fac54 + t_6f51f + t_5f9bb,
-                    T::fma(
-                        t_2aa3b,
-                        t_4cd6c,
                         T::fma(
-                            t_e003f,
-                            t_56a28,
-                            T::fma(
-                                c2,
-                                T::fma(-k6, qd2, t_86055 + t_18dae),
-                                s2 * (t_c9851 + t_8d8cd),
-                            ),
+                            -k0_30000000000000004,
+                            t_4cfe0,
+                            T::fma(k2, t_8cd00, t_e8554),
                         ),
-                    ),
-                ),
-            ),
-            c2
-                * T::fma(
-                    qd2,
-                    t_5755c,
-                    T::fma(
-                        -t_2aa3b,
-                        t_56a28,
                         T::fma(
-                            t_e003f,
-                            t_4cd6c,
+                            t_64465,
+                            T::fma(k0_5, t_6765f, T::fma(-k2, t_c87e5, -t_7c172)),
                             T::fma(
-                                c2,
-                                t_13729 + t_8d8cd,
-                                s2 * T::fma(-k0_8, qd2, -t_cc6ae - t_c9079),
-                            ),
-                        ),
-                    ),
-                ),
-        ),
-    );
-    let t_a9bb0 = k0_68 * t_01dce;
-    let t_b814e = qd2 * t_e003f;
-    let t_8cbe9 = s4 * t_b814e;
-    let t_5bd0e = t_01dce * c4;
-    let t_7e847 = k0_68 * T::fma(k2, t_5bd0e, (-k2) * t_8cbe9);
-    let t_804c9 = t_2aa3b * t_129a8;
-    let t_1347a = k0_68 * T::fma(-k2 * s4, t_01dce, (-k2 * c4) * t_b814e);
-    let t_518e0 = T::fma(-c5, t_1347a, (-k2 * s5) * t_804c9);
-    let t_427a3 = T::fma(-s6, t_518e0, c6 * t_7e847);
-    let t_691f4 = c5 * t_804c9;
-    let t_21f23 = s5 * t_1347a;
-    let t_404c6 = T::fma(k2, t_691f4, -t_21f23);
-    let t_1377f = T::fma(
-        -k0_02,
-        t_427a3,
-        k5 * T::fma(-k0_02, t_404c6, (-k0_238) * t_427a3),
-    );
-    let t_2712a = T::fma(s6, t_7e847, c6 * t_518e0);
-    let t_60472 = T::fma(k0_02, t_2712a, k5 * T::fma(-k0_01, t_404c6, k0_238 * t_2712a));
-    let t_5b0d8 = T::fma(-s6, t_60472, c6 * t_1377f);
-    let t_9e660 = -k0_02 * t_2712a;
-    let t_16540 = k0_01 * t_427a3;
-    let t_2602d = t_9e660 - t_16540;
-    let t_8d6c5 = k0_68 * T::fma(k2, t_8cbe9, (-k2) * t_5bd0e);
-    let t_79ec1 = T::fma(k3, t_8d6c5, T::fma(t_2602d, t_79ed3, (-c5) * t_5b0d8));
-    let t_184d5 = s6 * t_1377f;
-    let t_c1c28 = c6 * t_60472;
-    let t_6e1d7 = T::fma(-k3, t_1347a, -t_184d5 - t_c1c28);
-    let t_d9741 = T::fma(k4, t_518e0, T::fma(-t_427a3, t_fb025, t_2712a * t_0efb3));
-    let t_0c14d = T::fma(k4, T::fma(-k2, t_691f4, t_21f23), (-k6) * t_404c6);
-    let t_418dd = T::fma(k12, t_1347a, T::fma(s5, t_0c14d, (-c5) * t_d9741));
-    let t_8566f = -s4 * t_418dd;
-    let t_742b4 = T::fma(
-        k12,
-        t_8d6c5,
-        T::fma(-t_427a3, t_0efb3, T::fma(-k4, t_7e847, (-t_2712a) * t_fb025)),
-    );
-    let t_a5f7b = -c4 * t_742b4;
-    let t_3fc32 = t_8566f + t_a5f7b;
-    let t_b29b2 = T::fma(
-        k0_67,
-        t_3fc32,
-        T::fma(-s4, t_6e1d7, T::fma(c4, t_79ec1, (-k6) * t_a9bb0)),
-    );
-    let t_a7587 = -t_2602d * t_18270;
-    let t_c4fe2 = -s5 * t_5b0d8;
-    let t_014de = T::fma(-k0_035, t_3fc32, T::fma(-k1_5, t_a9bb0, t_a7587 + t_c4fe2));
-    let t_bb927 = k50 * t_a9bb0;
-    // ∂τ1/∂q̇2: tangents of the Newton–Euler recursion · value #f526e682
-    let dtau_dqd_2 = T::fma(
-        k0_26,
-        T::fma(qd1, t_f5d27, t_bb927 + t_8566f + t_a5f7b),
-        T::fma(
-            -s2,
-            T::fma(
-                -qd1,
-                t_efec5,
-                T::fma(
-                    -k0_68,
-                    t_bb927 + t_8566f + t_a5f7b,
-                    T::fma(
-                        t_2aa3b,
-                        t_b29b2,
-                        T::fma(
-                            t_e003f,
-                            t_014de,
-                            T::fma(
-                                qd1,
-                                T::fma(-k2, t_c8115, (-k11_4) * c2),
-                                k2 * t_ad567,
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-            c2
-                * T::fma(
-                    qd1,
-                    t_5755c,
-                    T::fma(
-                        -t_2aa3b,
-                        t_014de,
-                        T::fma(
-                            t_e003f,
-                            t_b29b2,
-                            T::fma(
-                                qd1,
-                                T::fma(-k2, t_6682a, (-k1_0000000000000002) * s2),
-                                (-k2) * t_9143c,
-                            ),
-                        ),
-                    ),
-                ),
-        ),
-    );
-    let t_4f8af = t_af9f3 - t_85bd6;
-    let t_36191 = s4 * s5;
-    let t_0d988 = s4 * c5;
-    let t_edd3c = T::fma(-s6, t_0d988, c4 * c6);
-    let t_12e9b = t_6765f - qd4;
-    let t_aff73 = s4 * t_12e9b;
-    let t_c35a8 = s6 * t_aff73;
-    let t_0c75f = s4 * qd5;
-    let t_6a0e4 = -t_af9f3 - t_0c75f;
-    let t_61290 = c4 * t_12e9b;
-    let t_35b9f = T::fma(-c5, t_61290, s5 * t_6a0e4);
-    let t_cc486 = c6 * t_35b9f;
-    let t_7d2e0 = qd6 * t_edd3c;
-    let t_76051 = T::fma(
-        t_edd3c,
-        t_c8649,
-        T::fma(t_bbe9a, t_36191, -t_c35a8 - t_cc486 - t_7d2e0),
-    );
-    let t_c4947 = k0_035 * qd3;
-    let t_1657b = s4 * t_c4947;
-    let t_ab323 = T::fma(-k2, t_33daf, k0_035 * t_4f8af);
-    let t_9c0cb = c4 * t_ab323;
-    let t_f6e4b = T::fma(-k2, t_1657b, -t_9c0cb);
-    let t_d681f = c6 * t_f6e4b;
-    let t_f3a88 = k0_67 * qd3;
-    let t_a4856 = c4 * t_c4947;
-    let t_d9b14 = -k2 * t_a4856;
-    let t_aab16 = s4 * t_ab323;
-    let t_d5b04 = t_d9b14 + t_aab16;
-    let t_21a18 = T::fma(-c5, t_d5b04, k2 * s5 * t_f3a88);
-    let t_5b6fe = -s6 * t_21a18;
-    let t_b4299 = s5 * t_61290;
-    let t_3d09d = T::fma(c5, t_af9f3 + t_0c75f, -t_b4299);
-    let t_34b9b = t_7d2e0 + t_cc486 + t_c35a8;
-    let t_16816 = T::fma(c4, s6, c6 * t_0d988);
-    let t_22ea9 = T::fma(
-        -t_375eb,
-        t_36191,
-        T::fma(
-            -t_edd3c,
-            t_1d50c,
-            T::fma(
-                -t_16816,
-                t_5e23b,
-                T::fma(
-                    -k0_08,
-                    t_34b9b,
-                    T::fma(k0_01, t_3d09d, T::fma(k0_158, t_76051, t_d681f + t_5b6fe)),
-                ),
-            ),
-        ),
-    );
-    let t_20c15 = c5 * t_f3a88;
-    let t_56909 = -k2 * t_20c15;
-    let t_831be = T::fma(-k2 * t_16816, t_0bf09, (-k2 * t_edd3c) * t_bbe9a);
-    let t_28c11 = -qd6 * t_16816;
-    let t_5223e = c6 * t_aff73;
-    let t_ed570 = -s6 * t_35b9f;
-    let t_12414 = t_28c11 + t_5223e + t_ed570;
-    let t_05422 = T::fma(
-        -t_edd3c,
-        t_b8924,
-        T::fma(
-            -t_16816,
-            t_f3084,
-            T::fma(
-                -k0_01,
-                t_12414,
-                T::fma(
-                    -k0_02,
-                    t_34b9b,
-                    T::fma(
-                        s5,
-                        T::fma(k2, t_a4856, T::fma(-s4, t_4be6c, -t_aab16)),
-                        T::fma(k0_158, t_831be, t_56909),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_c7fa0 = T::fma(k0_02, t_76051, t_d681f + t_5b6fe);
-    let t_ae278 = T::fma(
-        -k0_02,
-        t_c7fa0,
-        T::fma(
-            -k0_0010400000000000001,
-            t_3d09d,
-            T::fma(
-                k0_00042,
-                t_12414,
-                T::fma(
-                    k0_042,
-                    t_34b9b,
-                    T::fma(
-                        t_edd3c,
-                        t_44595,
-                        T::fma(
-                            t_16816,
-                            t_6368f,
-                            T::fma(
-                                t_734df,
-                                t_36191,
-                                k5 * T::fma(-k0_02, t_05422, (-k0_238) * t_22ea9),
+                                qd3,
+                                T::fma(-k1_34, t_ea9e8, (-k0_07) * t_c5fce),
+                                t_ba7fe - t_c84a0,
                             ),
                         ),
                     ),
@@ -2817,956 +3040,398 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_64d4c = T::fma(
-        t_16816,
-        t_c8649,
-        T::fma(t_0bf09, t_36191, t_28c11 + t_5223e + t_ed570),
-    );
-    let t_75b1d = c6 * t_21a18;
-    let t_4ae12 = s6 * t_f6e4b;
-    let t_648bd = T::fma(
-        -t_76635,
-        t_36191,
+    // ∂τ1/∂q̇4: adjoint of the Newton–Euler recursion · value #6529f525
+    let dtau_dqd_4 = T::fma(
+        -t_b820a,
+        t_1a7da,
         T::fma(
-            -t_edd3c,
-            t_b5631,
+            t_eb9ea,
+            t_f09f5,
             T::fma(
-                -t_16816,
-                t_1c052,
-                T::fma(
-                    k0_02,
-                    t_3d09d,
-                    T::fma(k0_08, t_12414, T::fma(k0_158, t_64d4c, t_75b1d + t_4ae12)),
-                ),
+                t_0128c,
+                t_689b3 - t_b16fd,
+                T::fma(t_64465, t_541cf + t_59c41, t_63b0c + t_c0299 + t_4e7a7),
             ),
         ),
     );
-    let t_1c5a0 = T::fma(k0_02, t_64d4c, t_75b1d + t_4ae12);
-    let t_1e50b = T::fma(
-        k0_02,
-        t_1c5a0,
+    let t_48c86 = t_f3819 - t_b9745;
+    // ∂τ1/∂q̇5: adjoint of the Newton–Euler recursion · value #64f27468
+    let dtau_dqd_5 = T::fma(
+        -t_220d7,
+        t_f6154,
         T::fma(
-            k0_000495,
-            t_3d09d,
+            t_30ddf,
+            t_9774b,
+            T::fma(t_48c86, t_29716, t_f0104 + t_9c283 + t_5d51c + t_4df52),
+        ),
+    );
+    let t_c8e41 = t_5562b - t_d84f3 + t_f50b1 - t_fe3d8;
+    let t_9adfe = -t_ffd7c - t_c3880 + t_ed025 + t_c0341 + t_a3d93 + t_c9509;
+    let t_37976 = k2 * t_65fef;
+    let t_e8633 = k2 * t_d1cc5;
+    let t_854d1 = t_d3258 + t_e9324 + t_de0e8 + t_37976 + t_eea00 + t_e8633;
+    // ∂τ1/∂q̇6: adjoint of the Newton–Euler recursion · value #407235e5
+    let dtau_dqd_6 = T::fma(
+        -t_aa6de,
+        t_e202b,
+        T::fma(
+            t_410ee,
+            t_e9847,
             T::fma(
-                k0_052000000000000005,
-                t_12414,
+                t_46e93,
+                t_854d1,
                 T::fma(
-                    k0_00042,
-                    t_34b9b,
+                    t_a2c6e,
+                    t_9adfe,
                     T::fma(
-                        t_edd3c,
-                        t_1233c,
+                        t_7441b,
+                        t_c8e41,
                         T::fma(
-                            t_16816,
-                            t_527a3,
-                            T::fma(
-                                t_4b357,
-                                t_36191,
-                                k5 * T::fma(-k0_01, t_05422, k0_238 * t_648bd),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_50e52 = T::fma(c5, t_6a0e4, t_b4299);
-    let t_e5948 = k0_0003 * t_50e52;
-    let t_f5663 = T::fma(
-        c4,
-        t_492af,
-        T::fma(
-            -k0_0006,
-            t_aff73,
-            T::fma(
-                k0_03,
-                t_35b9f,
-                T::fma(
-                    -s6,
-                    t_1e50b,
-                    T::fma(c6, t_ae278, T::fma(s4, t_eb010 - t_1ae81, t_e5948)),
-                ),
-            ),
-        ),
-    );
-    let t_7f17a = -k0_02 * t_648bd;
-    let t_e8637 = k0_01 * t_22ea9;
-    let t_0856c = T::fma(
-        c4,
-        t_34d90,
-        T::fma(
-            k0_0003,
-            t_aff73,
-            T::fma(
-                k0_03,
-                t_50e52,
-                T::fma(
-                    k0_0003,
-                    t_35b9f,
-                    T::fma(
-                        -k0_033,
-                        t_3d09d,
-                        T::fma(
-                            -k0_000495,
-                            t_12414,
-                            T::fma(
-                                k0_0010400000000000001,
-                                t_34b9b,
-                                T::fma(
-                                    t_edd3c,
-                                    t_a706f,
-                                    T::fma(
-                                        t_16816,
-                                        t_8900e,
-                                        T::fma(
-                                            s4,
-                                            T::fma(s5, t_34af9, t_5d247),
-                                            k5 * (t_7f17a - t_e8637),
-                                        ),
-                                    ),
+                            k0_02,
+                            t_c9782 + t_e4868,
+                            k5
+                                * T::fma(
+                                    k0_158,
+                                    t_24c40 + t_0abc0,
+                                    -t_7ac93 - t_5656a - t_28780,
                                 ),
-                            ),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_c8dae = s4 * (qd4 - t_6765f);
-    let t_cac33 = T::fma(
-        -k0_25,
-        T::fma(-c4, t_5ac7d, -t_61290),
-        T::fma(k2, t_1657b, t_9c0cb),
+    // ∂τ2/∂q̇1: adjoint of the Newton–Euler recursion · value #d4e111da
+    let dtau_dqd_7 = T::fma(
+        -k2 * T::fma(c2, t_b4311, s2 * t_b6b11),
+        t_27a92,
+        T::fma(-s2, t_7c6d5, c2 * t_3f4d1),
     );
-    let t_1b303 = T::fma(
-        k3,
-        t_cac33,
+    let t_51e58 = t_4cfe0 * t_291f7;
+    let t_27194 = t_6765f * t_a2e82;
+    // ∂τ2/∂q̇2: adjoint of the Newton–Euler recursion · value #88201fb9
+    let dtau_dqd_8 = T::fma(
+        -k2 * t_63154,
+        t_129a8,
+        T::fma(qd1, T::fma(s2, t_38230 - t_06862, c2 * t_f6f92), t_51e58 - t_27194),
+    );
+    // ∂τ2/∂q̇3: adjoint of the Newton–Euler recursion · value #9845850a
+    let dtau_dqd_9 = T::fma(
+        -t_29698,
+        t_3bff7,
         T::fma(
             -c4,
-            t_80f86,
+            t_7f485,
             T::fma(
                 -s4,
-                t_38b91,
+                t_4c02c,
                 T::fma(
-                    -k0_009000000000000001,
-                    t_af9f3,
+                    qd3,
                     T::fma(
-                        k0_005,
-                        t_c8dae,
-                        T::fma(k0_5, t_61290, T::fma(s5, t_0856c, (-c5) * t_f5663)),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_c9adf = s6 * t_ae278;
-    let t_e9d7d = s4 * k0_02 * t_12e9b;
-    let t_6ccaa = -k0_0006 * t_35b9f;
-    let t_b5f4c = c6 * t_1e50b;
-    let t_3d50a = T::fma(-k0_25, T::fma(-s4, t_5ac7d, t_c8dae), t_d9b14 + t_aab16);
-    let t_c702c = T::fma(
-        -k3,
-        t_3d50a,
-        T::fma(
-            k0_003,
-            t_af9f3,
-            T::fma(
-                k0_45,
-                t_c8dae,
-                T::fma(
-                    k0_005,
-                    t_61290,
-                    T::fma(
-                        c4,
-                        t_61ad3,
+                        -k1_34,
+                        t_b5f2c,
                         T::fma(
-                            s4,
-                            T::fma(k2, t_8c21c, t_32eae + t_fa83b - t_abc05 - t_c6f81),
-                            -t_c9adf - t_e9d7d - t_e5948 - t_6ccaa - t_b5f4c,
+                            -k0_07,
+                            t_edddf,
+                            k17 * T::fma(k0_24, t_e003f, (-k0_06) * t_2aa3b),
                         ),
                     ),
+                    t_27194 - t_51e58,
                 ),
             ),
         ),
     );
-    let t_62e86 = T::fma(k5, t_648bd, t_1c5a0);
-    let t_5cd91 = T::fma(k5, t_22ea9, t_c7fa0);
-    let t_8262e = T::fma(k4, t_21a18, T::fma(-s6, t_5cd91, c6 * t_62e86));
-    let t_86393 = s5 * t_d5b04;
-    let t_6897c = T::fma(
-        k4,
-        T::fma(k2, t_20c15, t_86393),
-        T::fma(-k5, t_05422, -T::fma(k0_02, t_831be, t_56909 - t_86393)),
+    // ∂τ2/∂q̇4: adjoint of the Newton–Euler recursion · value #79022fad
+    let dtau_dqd_10 = T::fma(
+        -t_b820a,
+        t_e0349,
+        T::fma(t_eb9ea, t_a04af, T::fma(t_9c1d4, t_7c8fd, t_bef82 + t_0d862)),
     );
-    let t_b9729 = T::fma(k12, t_3d50a, T::fma(s5, t_6897c, (-c5) * t_8262e));
-    let t_d96b1 = -s4 * t_b9729;
-    let t_e2b51 = T::fma(
-        k12,
-        t_cac33,
-        T::fma(-c6, t_5cd91, T::fma(-k4, t_f6e4b, (-s6) * t_62e86)),
+    // ∂τ2/∂q̇5: adjoint of the Newton–Euler recursion · value #7d3527e7
+    let dtau_dqd_11 = T::fma(
+        -t_220d7,
+        t_5cbc4,
+        T::fma(t_30ddf, t_8dc51, t_0bdd1 + t_9abb1),
     );
-    let t_2201b = -c4 * t_e2b51;
-    let t_0f573 = t_d96b1 + t_2201b;
-    let t_713ae = -k0_12 * t_6765f;
-    let t_03fbc = T::fma(k2, t_713ae, k0_03 * (t_85bd6 - t_af9f3));
-    let t_b96ee = T::fma(
-        -k3,
-        t_03fbc,
+    let t_cddd7 = t_d5ca6 + t_f1649;
+    // ∂τ2/∂q̇6: adjoint of the Newton–Euler recursion · value #c379d483
+    let dtau_dqd_12 = T::fma(
+        -t_aa6de,
+        t_6cadb,
         T::fma(
-            k0_67,
-            t_0f573,
+            t_410ee,
+            t_8f43e,
             T::fma(
-                -s4,
-                t_c702c,
-                T::fma(
-                    c4,
-                    t_1b303,
-                    T::fma(
-                        k1_7000000000000002,
-                        t_6765f,
-                        T::fma(k0_012, t_4f8af, (-k2) * t_c87e5),
-                    ),
-                ),
+                k0_02,
+                t_cddd7,
+                k5 * T::fma(k0_158, t_cddd7, -t_ea253 - t_67ad5 - t_3658c),
             ),
         ),
     );
-    let t_95076 = -c5 * t_0856c;
-    let t_70e73 = -s5 * t_f5663;
-    let t_d571d = -k0_009000000000000001 * t_61290;
-    let t_0ce19 = k0_003 * t_c8dae;
-    let t_81f49 = -s4 * t_5c7c0;
-    let t_d215f = -c4 * t_43ec6;
-    let t_a4481 = T::fma(
-        k2,
-        t_e8554,
-        T::fma(
-            -k0_75,
-            t_03fbc,
-            T::fma(
-                -k0_035,
-                t_0f573,
-                T::fma(
-                    k1_2,
-                    t_af9f3,
-                    T::fma(
-                        -k0_30000000000000004,
-                        t_85bd6,
-                        T::fma(
-                            k2,
-                            t_8cd00,
-                            t_95076 + t_70e73 + t_d571d + t_0ce19 + t_81f49 + t_d215f,
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_42744 = T::fma(k25, t_03fbc, t_d96b1 + t_2201b);
-    // ∂τ1/∂q̇3: tangents of the Newton–Euler recursion · value #74f7cd13
-    let dtau_dqd_3 = T::fma(
-        k0_26,
-        t_42744,
-        T::fma(
-            -s2,
-            T::fma(-k0_68, t_42744, T::fma(t_2aa3b, t_b96ee, t_e003f * t_a4481)),
-            c2 * T::fma(-t_2aa3b, t_a4481, t_e003f * t_b96ee),
-        ),
-    );
-    let t_f210c = t_e8c41 + t_b6534 - qd5;
-    let t_95290 = c5 * t_f210c;
-    let t_2883b = c6 * t_95290;
-    let t_34f94 = T::fma(qd6, s5, -t_02eae + t_602b1);
-    let t_552fc = s6 * t_34f94;
-    let t_382d5 = T::fma(s5, t_b69f4, T::fma(c5, t_bbe9a, -t_2883b - t_552fc));
-    let t_7f47a = s5 * t_f210c;
-    let t_ac404 = t_552fc + t_2883b;
-    let t_b352e = T::fma(
-        -c5,
-        t_375eb,
-        T::fma(
-            -k0_08,
-            t_ac404,
-            T::fma(
-                k0_01,
-                t_7f47a,
-                T::fma(s5, T::fma(-s6, t_1d50c, t_35f44), k0_158 * t_382d5),
-            ),
-        ),
-    );
-    let t_801a0 = s5 * T::fma(-k2, t_b1006, k2 * t_bd16e);
-    let t_3172e = c6 * t_34f94;
-    let t_c89db = -s6 * t_95290;
-    let t_ab3bc = t_3172e + t_c89db;
-    let t_2f7b0 = T::fma(
-        -c5,
-        t_4be6c,
-        T::fma(
-            -k0_01,
-            t_ab3bc,
-            T::fma(-k0_02, t_ac404, T::fma(s5, t_ed5d0 - t_75771, k0_158 * t_801a0)),
-        ),
-    );
-    let t_84528 = T::fma(
-        -k0_0004,
-        t_382d5,
-        T::fma(
-            -k0_0010400000000000001,
-            t_7f47a,
-            T::fma(
-                k0_00042,
-                t_ab3bc,
-                T::fma(
-                    k0_042,
-                    t_ac404,
-                    T::fma(
-                        c5,
-                        t_734df,
-                        T::fma(
-                            s5,
-                            T::fma(
-                                c6,
-                                t_93ba7 + t_ac68a - t_4b2a8 - t_a5449,
-                                s6 * t_44595,
-                            ),
-                            k5 * T::fma(-k0_02, t_2f7b0, (-k0_238) * t_b352e),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_e03ed = T::fma(-s5, t_1d1f1, T::fma(c5, t_0bf09, t_3172e + t_c89db));
-    let t_62060 = T::fma(
-        -c5,
-        t_76635,
-        T::fma(
-            k0_02,
-            t_7f47a,
-            T::fma(
-                k0_08,
-                t_ab3bc,
-                T::fma(s5, T::fma(c6, t_1c052, -t_57ef5), k0_158 * t_e03ed),
-            ),
-        ),
-    );
-    let t_b74f0 = T::fma(
-        k0_0004,
-        t_e03ed,
-        T::fma(
-            k0_000495,
-            t_7f47a,
-            T::fma(
-                k0_052000000000000005,
-                t_ab3bc,
-                T::fma(
-                    k0_00042,
-                    t_ac404,
-                    T::fma(
-                        c5,
-                        t_4b357,
-                        T::fma(
-                            s5,
-                            T::fma(
-                                c6,
-                                T::fma(
-                                    k2,
-                                    t_9d5db,
-                                    T::fma(k2, t_2db19, t_71203 + t_b5231 - t_98600 - t_bed27),
-                                ),
-                                s6 * t_1233c,
-                            ),
-                            k5 * T::fma(-k0_01, t_2f7b0, k0_238 * t_62060),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_f55cc = s5 * (-t_e8c41 + qd5 - t_b6534);
-    let t_37b6a = k0_0003 * t_f55cc;
-    let t_e5459 = T::fma(
-        -c5,
-        t_22c60,
-        T::fma(
-            -s5,
-            t_37af5,
-            T::fma(
-                -k0_0006,
-                t_25616,
-                T::fma(
-                    k0_03,
-                    t_95290,
-                    T::fma(-s6, t_b74f0, T::fma(c6, t_84528, t_37b6a)),
-                ),
-            ),
-        ),
-    );
-    let t_1193d = -k0_02 * t_62060;
-    let t_af44f = k0_01 * t_b352e;
-    let t_917d2 = T::fma(
-        k0_0003,
-        t_25616,
-        T::fma(
-            k0_03,
-            t_f55cc,
-            T::fma(
-                k0_0003,
-                t_95290,
-                T::fma(
-                    -k0_033,
-                    t_7f47a,
-                    T::fma(
-                        -k0_000495,
-                        t_ab3bc,
-                        T::fma(
-                            k0_0010400000000000001,
-                            t_ac404,
-                            T::fma(
-                                c5,
-                                t_34af9,
-                                T::fma(
-                                    s5,
-                                    T::fma(k2, t_838cc, t_5fe64 + t_ae932 + t_3b907 - t_55e2a),
-                                    k5 * (t_1193d - t_af44f),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_e2867 = T::fma(
-        s5,
-        t_917d2,
-        T::fma(
-            -c5,
-            t_e5459,
-            T::fma(
-                k0_24999999999999994,
-                t_a078e,
-                T::fma(k0_005, T::fma(-k2, t_602b1, k2 * t_02eae), t_bae12),
-            ),
-        ),
-    );
-    let t_9aafa = s6 * t_84528;
-    let t_73afa = s5 * t_347e0;
-    let t_c59b1 = c5 * t_95744;
-    let t_8949d = -k0_0006 * t_95290;
-    let t_bb456 = c6 * t_b74f0;
-    let t_ffd31 = T::fma(
-        k2,
-        t_2a6fb,
-        T::fma(
-            k0_45,
-            t_02eae - t_602b1,
-            T::fma(
-                k0_27999999999999997,
-                t_25616,
-                t_7d0a1 - t_9aafa + t_73afa + t_c59b1 - t_37b6a - t_8949d - t_bb456,
-            ),
-        ),
-    );
-    let t_06ef6 = T::fma(k0_02, t_e03ed, k5 * t_62060);
-    let t_6e7eb = T::fma(k0_02, t_382d5, k5 * t_b352e);
-    let t_ac866 = T::fma(-s6, t_6e7eb, c6 * t_06ef6);
-    let t_8a99a = T::fma(-k5, t_2f7b0, (-k0_02) * t_801a0);
-    let t_63091 = T::fma(s5, t_8a99a, (-c5) * t_ac866);
-    let t_a7022 = T::fma(-c6, t_6e7eb, (-s6) * t_06ef6);
-    let t_3dd19 = T::fma(-c4, t_a7022, (-s4) * t_63091);
-    let t_37aa3 = T::fma(k0_67, t_3dd19, T::fma(-s4, t_ffd31, c4 * t_e2867));
-    let t_9dfd2 = -c5 * t_917d2;
-    let t_27156 = -s5 * t_e5459;
-    let t_750d2 = T::fma(-k0_035, t_3dd19, t_9dfd2 + t_27156);
-    // ∂τ1/∂q̇4: tangents of the Newton–Euler recursion · value #6529f525
-    let dtau_dqd_4 = T::fma(
-        k0_26,
-        t_3dd19,
-        T::fma(
-            -s2,
-            T::fma(-k0_68, t_3dd19, T::fma(t_2aa3b, t_37aa3, t_e003f * t_750d2)),
-            c2 * T::fma(-t_2aa3b, t_750d2, t_e003f * t_37aa3),
-        ),
-    );
-    let t_1f4ac = c6 * (qd6 + t_1b83c - t_fa366);
-    let t_8d22e = -t_1f4ac + t_1d1f1;
-    let t_600e4 = T::fma(
-        -c6,
-        t_1d50c,
-        T::fma(
-            -s6,
-            t_5e23b,
-            T::fma(-k0_08, t_1f4ac, T::fma(k0_01, t_3def5, k0_158 * t_8d22e)),
-        ),
-    );
-    let t_6ca67 = T::fma(-k2 * s6, t_0bf09, (-k2 * c6) * t_bbe9a);
-    let t_79bea = s6 * (-t_1b83c + t_fa366 - qd6);
-    let t_e6385 = T::fma(
-        -c6,
-        t_b8924,
-        T::fma(
-            -s6,
-            t_f3084,
-            T::fma(-k0_01, t_79bea, T::fma(-k0_02, t_1f4ac, k0_158 * t_6ca67)),
-        ),
-    );
-    let t_f0ccb = T::fma(
-        -k0_0004,
-        t_8d22e,
-        T::fma(
-            k0_00042,
-            t_79bea,
-            T::fma(
-                k0_042,
-                t_1f4ac,
-                T::fma(
-                    -k0_0010400000000000001,
-                    t_3def5,
-                    T::fma(
-                        c6,
-                        t_44595,
-                        T::fma(
-                            s6,
-                            t_6368f,
-                            k5 * T::fma(-k0_02, t_e6385, (-k0_238) * t_600e4),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_57803 = t_79bea + t_b69f4;
-    let t_6e30f = T::fma(
-        -c6,
-        t_b5631,
-        T::fma(
-            -s6,
-            t_1c052,
-            T::fma(k0_02, t_3def5, T::fma(k0_08, t_79bea, k0_158 * t_57803)),
-        ),
-    );
-    let t_fef21 = T::fma(
-        k0_0004,
-        t_57803,
-        T::fma(
-            k0_052000000000000005,
-            t_79bea,
-            T::fma(
-                k0_00042,
-                t_1f4ac,
-                T::fma(
-                    k0_000495,
-                    t_3def5,
-                    T::fma(
-                        c6,
-                        t_1233c,
-                        T::fma(
-                            s6,
-                            t_527a3,
-                            k5 * T::fma(-k0_01, t_e6385, k0_238 * t_6e30f),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_3c8c1 = T::fma(
-        -s6,
-        t_fef21,
-        T::fma(
-            c6,
-            t_f0ccb,
-            T::fma(
-                k0_020000000000000004,
-                t_20fb2,
-                T::fma(k0_0003, T::fma(k2, t_16605, k2 * t_b1240), t_cd10d),
-            ),
-        ),
-    );
-    let t_f40b5 = -k0_02 * t_6e30f;
-    let t_6a575 = k0_01 * t_600e4;
-    let t_2bf66 = T::fma(
-        k0_03,
-        t_b1240 + t_16605,
-        T::fma(
-            -k0_000495,
-            t_79bea,
-            T::fma(
-                k0_0010400000000000001,
-                t_1f4ac,
-                T::fma(
-                    c6,
-                    t_a706f,
-                    T::fma(
-                        s6,
-                        t_8900e,
-                        T::fma(
-                            -k0_023,
-                            t_3def5,
-                            T::fma(k5, t_f40b5 - t_6a575, t_71fca + t_9b3b0),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_063a7 = T::fma(s5, t_2bf66, (-c5) * t_3c8c1);
-    let t_3a5fa = s6 * t_f0ccb;
-    let t_d768d = c6 * t_fef21;
-    let t_b04f6 = -t_3a5fa - t_d768d;
-    let t_a69e5 = T::fma(k0_02, t_57803, k5 * t_6e30f);
-    let t_95381 = T::fma(k0_02, t_8d22e, k5 * t_600e4);
-    let t_a0cb6 = T::fma(-s6, t_95381, c6 * t_a69e5);
-    let t_ccb90 = T::fma(-k5, t_e6385, (-k0_02) * t_6ca67);
-    let t_63b85 = T::fma(s5, t_ccb90, (-c5) * t_a0cb6);
-    let t_98d75 = T::fma(-c6, t_95381, (-s6) * t_a69e5);
-    let t_24368 = T::fma(-c4, t_98d75, (-s4) * t_63b85);
-    let t_2df7c = T::fma(k0_67, t_24368, T::fma(-s4, t_b04f6, c4 * t_063a7));
-    let t_fd2a4 = -c5 * t_2bf66;
-    let t_d3ba4 = -s5 * t_3c8c1;
-    let t_a3f6d = T::fma(-k0_035, t_24368, t_fd2a4 + t_d3ba4);
-    // ∂τ1/∂q̇5: tangents of the Newton–Euler recursion · value #64f27468
-    let dtau_dqd_5 = T::fma(
-        k0_26,
-        t_24368,
-        T::fma(
-            -s2,
-            T::fma(-k0_68, t_24368, T::fma(t_2aa3b, t_2df7c, t_e003f * t_a3f6d)),
-            c2 * T::fma(-t_2aa3b, t_a3f6d, t_e003f * t_2df7c),
-        ),
-    );
-    let t_0ad61 = k0_01 * T::fma(k2, t_1c6c1, k2 * t_d6fe1);
-    let t_c4994 = k2 * t_0182f;
-    let t_6cf28 = T::fma(-k2, t_1c6c1, (-k2) * t_d6fe1);
-    let t_697fc = T::fma(
-        -k0_00099,
-        t_c8649,
-        T::fma(
-            k0_022999999999999993,
-            t_bbe9a,
-            T::fma(
-                k0_0004,
-                t_6cf28,
-                T::fma(
-                    k0_00002,
-                    t_6cf28,
-                    (-k0_1) * T::fma(k0_476, t_c8649, t_0ad61 + t_c4994),
-                ),
-            ),
-        ),
-    );
-    let t_e8679 = t_0ad61 + t_c4994;
-    let t_7174f = T::fma(
-        k0_052000000000000005,
-        t_c8a3c,
-        T::fma(
-            -k0_0020800000000000003,
-            t_c8649,
-            T::fma(
-                k0_00084,
-                t_bbe9a,
-                T::fma(
-                    k0_009000000000000005,
-                    t_0bf09,
-                    k5 * T::fma(-k0_01, t_e8679, (-k0_476) * t_10992),
-                ),
-            ),
-        ),
-    );
-    let t_4917f = T::fma(-s6, t_7174f, c6 * t_697fc);
-    let t_0d245 = s6 * t_697fc;
-    let t_6df8d = c6 * t_7174f;
-    let t_4b954 = -t_0d245 - t_6df8d;
-    let t_4d788 = k5 * t_10992;
-    let t_19457 = T::fma(-k0_2, t_b69f4, (-k2 * c6) * t_4d788);
-    let t_652d7 = T::fma(-t_e8679, t_79ed3, (-c5) * t_19457);
-    let t_ce275 = T::fma(-k0_2, t_1d1f1, k2 * s6 * t_4d788);
-    let t_e6849 = T::fma(-c4, t_ce275, (-s4) * t_652d7);
-    let t_527db = T::fma(k0_67, t_e6849, T::fma(-s4, t_4b954, (-c4 * c5) * t_4917f));
-    let t_51a98 = -s5 * t_4917f;
-    let t_4dff3 = T::fma(-k0_035, t_e6849, t_51a98);
-    // ∂τ1/∂q̇6: tangents of the Newton–Euler recursion · value #407235e5
-    let dtau_dqd_6 = T::fma(
-        k0_26,
-        t_e6849,
-        T::fma(
-            -s2,
-            T::fma(-k0_68, t_e6849, T::fma(t_2aa3b, t_527db, t_e003f * t_4dff3)),
-            c2 * T::fma(-t_2aa3b, t_4dff3, t_e003f * t_527db),
-        ),
-    );
-    let t_bf05e = -c5 * t_93a1e;
-    let t_0850c = -s5 * t_30198;
-    let t_0b0c2 = k12 * T::fma(t_5c386, t_da4f5, t_4d79d + t_eb319 + t_b2684 + t_e1189);
-    let t_ec830 = T::fma(t_5c386, t_2f5bc, T::fma(-t_5c386, t_82fc4, t_4d79d + t_eb319));
-    let t_af4dc = c4 * t_68f99;
-    let t_1fa55 = -s4 * t_bbc2c;
-    let t_c99cf = T::fma(-t_0128c, t_02870, T::fma(t_5c386, t_713ae, t_16056 + t_be237));
-    // ∂τ2/∂q̇1: tangents of the Newton–Euler recursion · value #d4e111da
-    let dtau_dqd_7 = T::fma(
-        k0_68,
-        T::fma(
-            t_2aa3b,
-            T::fma(k25, t_c99cf, t_af4dc + t_1fa55),
-            t_e003f * T::fma(k25, t_ec830, t_bf05e + t_0850c + t_0b0c2),
-        ),
-        T::fma(
-            t_73b04,
-            t_01dce,
-            T::fma(
-                -t_bf282,
-                t_81827,
-                k40
-                    * T::fma(
-                        -T::fma(qd1, -t_139cf - k0_52, qd1 * t_f1b9e),
-                        t_e7509,
-                        T::fma(-qd1, t_5a417, qd1 * (-t_dfedd - k0_52)) * t_bc5ab,
-                    ),
-            ),
-        ),
-    );
-    let t_d2a8e = -c5 * t_0c14d;
-    let t_9d741 = -s5 * t_d9741;
-    let t_d5596 = k25 * t_129a8;
-    let t_f2696 = c4 * t_418dd;
-    let t_f1ff6 = -s4 * t_742b4;
-    // ∂τ2/∂q̇2: tangents of the Newton–Euler recursion · value #88201fb9
-    let dtau_dqd_8 = k0_68
-        * T::fma(
-            t_2aa3b,
-            T::fma(-k2 * t_e003f, t_d5596, t_f2696 + t_f1ff6),
-            t_e003f * T::fma(k74, t_804c9, t_d2a8e + t_9d741),
-        );
-    let t_a6f0d = -c5 * t_6897c;
-    let t_6ee90 = -s5 * t_8262e;
-    let t_bbb68 = k12
-        * T::fma(-k0_25, T::fma(k2 * c4, t_a078e, k2 * s4 * t_25616), (-k2) * t_f3a88);
-    let t_6e3cd = c4 * t_b9729;
-    let t_eda2b = -s4 * t_e2b51;
-    // ∂τ2/∂q̇3: tangents of the Newton–Euler recursion · value #9845850a
-    let dtau_dqd_9 = k0_68
-        * T::fma(
-            t_2aa3b,
-            T::fma(-k1_5, qd3, t_6e3cd + t_eda2b),
-            t_e003f * T::fma(k6, qd3, t_a6f0d + t_6ee90 + t_bbb68),
-        );
-    let t_f1eb3 = T::fma(-s5, t_ac866, (-c5) * t_8a99a);
-    let t_5dcaa = T::fma(-s4, t_a7022, c4 * t_63091);
-    // ∂τ2/∂q̇4: tangents of the Newton–Euler recursion · value #79022fad
-    let dtau_dqd_10 = k0_68 * T::fma(t_2aa3b, t_5dcaa, t_e003f * t_f1eb3);
-    let t_1d932 = T::fma(-s5, t_a0cb6, (-c5) * t_ccb90);
-    let t_d560f = T::fma(-s4, t_98d75, c4 * t_63b85);
-    // ∂τ2/∂q̇5: tangents of the Newton–Euler recursion · value #7d3527e7
-    let dtau_dqd_11 = k0_68 * T::fma(t_2aa3b, t_d560f, t_e003f * t_1d932);
-    let t_e55de = T::fma(-s5, t_19457, t_e8679 * t_18270);
-    let t_4c103 = T::fma(-s4, t_ce275, c4 * t_652d7);
-    // ∂τ2/∂q̇6: tangents of the Newton–Euler recursion · value #c379d483
-    let dtau_dqd_12 = k0_68 * T::fma(t_2aa3b, t_4c103, t_e003f * t_e55de);
-    // ∂τ3/∂q̇1: tangents of the Newton–Euler recursion · value #bcfc5318
+    // ∂τ3/∂q̇1: adjoint of the Newton–Euler recursion · value #bcfc5318
     let dtau_dqd_13 = T::fma(
-        t_0128c,
-        t_e9f26,
+        -k2 * (t_b6f8a + t_a88f0),
+        t_27a92,
+        T::fma(-s2, t_e8d31, c2 * t_ef984),
+    );
+    // ∂τ3/∂q̇2: adjoint of the Newton–Euler recursion · value #1bf656f7
+    let dtau_dqd_14 = T::fma(
+        -t_e49ec,
+        t_6765f,
         T::fma(
-            t_5c386,
-            t_739cd,
+            -k2 * t_3f74e,
+            t_129a8,
+            T::fma(t_00596, t_4cfe0, qd1 * T::fma(c2, t_5fdce, t_3a085)),
+        ),
+    );
+    // ∂τ3/∂q̇3: adjoint of the Newton–Euler recursion · value #46e2a48b
+    let dtau_dqd_15 = T::fma(
+        -t_29698,
+        t_204da,
+        T::fma(
+            -c4,
+            t_0c7fc,
             T::fma(
-                k0_0225,
-                t_6e495,
+                -s4,
+                t_2be38,
                 T::fma(
-                    -k0_02,
-                    t_e4383,
+                    t_b8010 + t_38a54 + t_3640d,
+                    t_6765f,
                     T::fma(
-                        -k0_67,
-                        t_af4dc + t_1fa55,
+                        t_91fac + t_5668f + t_04f17 + t_16cd1 + t_0c252,
+                        t_4cfe0,
+                        qd3 * T::fma(-k1_34, t_62846, (-k0_07) * t_38155),
+                    ),
+                ),
+            ),
+        ),
+    );
+    // ∂τ3/∂q̇4: adjoint of the Newton–Euler recursion · value #265c34f1
+    let dtau_dqd_16 = T::fma(
+        -t_b820a,
+        t_c7e65,
+        T::fma(t_eb9ea, t_6c233, t_4fbde + t_7dea5 + t_77a0c + t_79393 + t_bfaad),
+    );
+    // ∂τ3/∂q̇5: adjoint of the Newton–Euler recursion · value #16bfc7a5
+    let dtau_dqd_17 = T::fma(
+        -t_220d7,
+        t_15954,
+        T::fma(
+            t_30ddf,
+            t_be8d1,
+            T::fma(c4, t_48c86, T::fma(s4, t_0a141 - t_fa537, t_fce08 + t_b8723)),
+        ),
+    );
+    // ∂τ3/∂q̇6: adjoint of the Newton–Euler recursion · value #4bb346fb
+    let dtau_dqd_18 = T::fma(
+        -t_aa6de,
+        t_a3d2b,
+        T::fma(
+            t_410ee,
+            t_d54ef,
+            T::fma(
+                t_eb05d,
+                t_854d1,
+                T::fma(
+                    t_16816,
+                    t_9adfe,
+                    T::fma(
+                        k0_02,
+                        t_d0820 + t_40f0b,
                         T::fma(
-                            k0_035,
-                            t_bf05e + t_0850c + t_0b0c2,
-                            T::fma(
-                                -c4,
-                                t_57bdd,
-                                T::fma(
-                                    -s4,
-                                    t_9611f,
-                                    k25 * T::fma(k0_12, t_c99cf, k0_03 * t_ec830),
+                            t_c8e41,
+                            t_36191,
+                            k5
+                                * T::fma(
+                                    k0_158,
+                                    t_6a28a + t_34762,
+                                    -t_67157 - t_1721a - t_9a189,
                                 ),
-                            ),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    // ∂τ3/∂q̇2: tangents of the Newton–Euler recursion · value #1bf656f7
-    let dtau_dqd_14 = T::fma(
-        -k0_67,
-        t_f2696 + t_f1ff6,
-        T::fma(
-            k0_035,
-            T::fma(k24, t_804c9, t_d2a8e + t_9d741),
-            T::fma(
-                -c4,
-                t_6e1d7,
-                T::fma(-s4, t_79ec1, T::fma(-k0_24, t_e003f, k0_06 * t_2aa3b) * t_d5596),
-            ),
-        ),
-    );
-    // ∂τ3/∂q̇3: tangents of the Newton–Euler recursion · value #46e2a48b
-    let dtau_dqd_15 = T::fma(
-        -k0_67,
-        t_6e3cd + t_eda2b,
-        T::fma(
-            k0_035,
-            t_a6f0d + t_6ee90 + t_bbb68,
-            T::fma(-c4, t_c702c, T::fma(-s4, t_1b303, k0_0225 * (t_85bd6 + t_af9f3))),
-        ),
-    );
-    // ∂τ3/∂q̇4: tangents of the Newton–Euler recursion · value #265c34f1
-    let dtau_dqd_16 = T::fma(
-        -k0_67,
-        t_5dcaa,
-        T::fma(k0_035, t_f1eb3, T::fma(-c4, t_ffd31, (-s4) * t_e2867)),
-    );
-    // ∂τ3/∂q̇5: tangents of the Newton–Euler recursion · value #16bfc7a5
-    let dtau_dqd_17 = T::fma(
-        -k0_67,
-        t_d560f,
-        T::fma(k0_035, t_1d932, T::fma(-c4, t_b04f6, (-s4) * t_063a7)),
-    );
-    // ∂τ3/∂q̇6: tangents of the Newton–Euler recursion · value #4bb346fb
-    let dtau_dqd_18 = T::fma(
-        -k0_67,
-        t_4c103,
-        T::fma(k0_035, t_e55de, T::fma(-c4, t_4b954, t_4917f * t_0d988)),
-    );
-    // ∂τ4/∂q̇1: tangents of the Newton–Euler recursion · value #0d21bee0
+    // ∂τ4/∂q̇1: adjoint of the Newton–Euler recursion · value #0d21bee0
     let dtau_dqd_19 = T::fma(
-        t_0128c,
-        t_a07b3,
-        T::fma(
-            k0_2,
-            t_6e495,
-            T::fma(t_5c386, t_19d65, t_1db0a + t_dbac0 + t_509d3 + t_5ee27),
-        ),
+        -k2 * (t_5e185 + t_b6ce0),
+        t_27a92,
+        T::fma(-s2, t_aef85, c2 * t_bff58),
     );
-    // ∂τ4/∂q̇2: tangents of the Newton–Euler recursion · value #637e4c96
-    let dtau_dqd_20 = t_a7587 + t_c4fe2;
-    // ∂τ4/∂q̇3: tangents of the Newton–Euler recursion · value #d78786a4
+    let t_b2e99 = t_4cfe0 * t_e1d55;
+    let t_ae431 = t_6765f * t_f17e6;
+    // ∂τ4/∂q̇2: adjoint of the Newton–Euler recursion · value #637e4c96
+    let dtau_dqd_20 = T::fma(
+        -k2 * t_6a1de,
+        t_129a8,
+        T::fma(qd1, T::fma(c2, t_e190f, t_d1e4b), t_b2e99 - t_ae431),
+    );
+    // ∂τ4/∂q̇3: adjoint of the Newton–Euler recursion · value #d78786a4
     let dtau_dqd_21 = T::fma(
-        k0_2,
-        t_af9f3,
-        t_95076 + t_70e73 + t_d571d + t_0ce19 + t_81f49 + t_d215f,
+        -t_29698,
+        t_6eda3,
+        T::fma(
+            -c4,
+            t_b8f52,
+            T::fma(
+                -s4,
+                t_2fbcb,
+                T::fma(
+                    qd3,
+                    T::fma(-k1_34, t_f963a, (-k0_07) * t_81a5c),
+                    t_ae431 - t_b2e99,
+                ),
+            ),
+        ),
     );
-    // ∂τ4/∂q̇4: tangents of the Newton–Euler recursion · value #d429803f
-    let dtau_dqd_22 = t_9dfd2 + t_27156;
-    // ∂τ4/∂q̇5: tangents of the Newton–Euler recursion · value #9a52ac61
-    let dtau_dqd_23 = t_fd2a4 + t_d3ba4;
-    // ∂τ4/∂q̇6: tangents of the Newton–Euler recursion · value #23a910f4
-    let dtau_dqd_24 = t_51a98;
-    // ∂τ5/∂q̇1: tangents of the Newton–Euler recursion · value #6702bd64
+    // ∂τ4/∂q̇4: adjoint of the Newton–Euler recursion · value #d429803f
+    let dtau_dqd_22 = T::fma(
+        t_eb9ea,
+        t_e7b97 + t_49318,
+        T::fma(t_b820a, -t_f4af9 - t_88601 + t_f4daa + t_c5dab, t_49821 + t_995bf),
+    );
+    // ∂τ4/∂q̇5: adjoint of the Newton–Euler recursion · value #9a52ac61
+    let dtau_dqd_23 = T::fma(
+        -t_220d7,
+        t_e3c15,
+        T::fma(t_30ddf, t_2ae1b, t_282d5 + t_24505 - t_964ab - t_4cab5),
+    );
+    let t_315a6 = t_d3258 + t_e9324 + t_de0e8 + t_37976 + t_eea00 + t_e8633 + t_c3880;
+    // ∂τ4/∂q̇6: adjoint of the Newton–Euler recursion · value #23a910f4
+    let dtau_dqd_24 = T::fma(
+        -t_aa6de,
+        t_23f6b,
+        T::fma(
+            t_410ee,
+            t_29943,
+            T::fma(
+                c5,
+                t_c8e41,
+                T::fma(
+                    k5,
+                    T::fma(k0_158, t_508b3 + t_91f2e, -t_dbe39 - t_b605d - t_bdc5b),
+                    s5 * T::fma(c6, t_96b8d, s6 * t_315a6),
+                ),
+            ),
+        ),
+    );
+    // ∂τ5/∂q̇1: adjoint of the Newton–Euler recursion · value #6702bd64
     let dtau_dqd_25 = T::fma(
-        t_fa85b,
-        t_1d27f,
-        t_eb70d + t_2d382 + t_d5462 + t_b09e0 + t_f13ea + t_b8623 + t_6f87d,
+        -k2 * (t_35993 + t_7e783),
+        t_27a92,
+        T::fma(-s2, t_d73f2, c2 * t_b87fd),
     );
-    // ∂τ5/∂q̇2: tangents of the Newton–Euler recursion · value #b08e0be6
-    let dtau_dqd_26 = t_184d5 + t_c1c28;
-    // ∂τ5/∂q̇3: tangents of the Newton–Euler recursion · value #95bd7925
+    let t_7b287 = t_4cfe0 * t_13d3f;
+    let t_ecfb5 = t_6765f * t_e1534;
+    // ∂τ5/∂q̇2: adjoint of the Newton–Euler recursion · value #b08e0be6
+    let dtau_dqd_26 = T::fma(
+        -k2 * t_c1978,
+        t_129a8,
+        T::fma(qd1, T::fma(c2, t_3f004, t_5df01), t_7b287 - t_ecfb5),
+    );
+    // ∂τ5/∂q̇3: adjoint of the Newton–Euler recursion · value #95bd7925
     let dtau_dqd_27 = T::fma(
-        c4,
-        t_fa85b,
-        T::fma(s4, t_abc05 - t_fa83b, t_c9adf + t_e9d7d + t_e5948 + t_6ccaa + t_b5f4c),
+        -t_29698,
+        t_d0725,
+        T::fma(
+            -c4,
+            t_a81d5,
+            T::fma(
+                -s4,
+                t_e84d0,
+                T::fma(
+                    qd3,
+                    T::fma(-k1_34, t_5f7d6, (-k0_07) * t_c434ee),
+                    t_ecfb5 - t_7b287,
+                ),
+            ),
+        ),
     );
-    // ∂τ5/∂q̇4: tangents of the Newton–Euler recursion · value #1ddf11e6
+    // ∂τ5/∂q̇4: adjoint of the Newton–Euler recursion · value #1ddf11e6
     let dtau_dqd_28 = T::fma(
-        k0_02,
-        t_25616,
-        t_9aafa + t_37b6a + t_8949d + t_bb456 - t_73afa - t_c59b1,
+        -t_b820a,
+        t_272ad,
+        T::fma(t_eb9ea, t_7f935, t_55f89 + t_91e7f),
     );
-    // ∂τ5/∂q̇5: tangents of the Newton–Euler recursion · value #a6a14783
-    let dtau_dqd_29 = t_3a5fa + t_d768d;
-    // ∂τ5/∂q̇6: tangents of the Newton–Euler recursion · value #1a3982a1
-    let dtau_dqd_30 = t_0d245 + t_6df8d;
-    // ∂τ6/∂q̇1: tangents of the Newton–Euler recursion · value #fd8ebe11
+    // ∂τ5/∂q̇5: adjoint of the Newton–Euler recursion · value #a6a14783
+    let dtau_dqd_29 = T::fma(
+        t_30ddf,
+        t_2eae6 + t_1ce29,
+        T::fma(t_220d7, -t_e3620 - t_fda6c - t_f7d14, t_2994e + t_5d676),
+    );
+    // ∂τ5/∂q̇6: adjoint of the Newton–Euler recursion · value #1a3982a1
+    let dtau_dqd_30 = T::fma(
+        -t_aa6de,
+        t_ab1d3,
+        T::fma(
+            t_410ee,
+            t_087c4,
+            T::fma(
+                c6,
+                t_315a6,
+                T::fma(
+                    s6,
+                    t_c23c3,
+                    k5 * T::fma(k0_158, t_b2e65 + t_e2a17, -t_52e93 - t_910d2 - t_9c0b2),
+                ),
+            ),
+        ),
+    );
+    // ∂τ6/∂q̇1: adjoint of the Newton–Euler recursion · value #fd8ebe11
     let dtau_dqd_31 = T::fma(
-        k0_033,
-        t_25c34,
-        T::fma(
-            k0_000495,
-            t_e562e,
-            T::fma(
-                -k0_0010400000000000001,
-                t_d77a7,
-                T::fma(
-                    t_b4f89,
-                    t_b0648,
-                    T::fma(
-                        t_3a40f,
-                        t_3d7cd,
-                        T::fma(t_6e282, t_f75d5, k5 * (t_e679a - t_4e906)),
-                    ),
-                ),
-            ),
-        ),
+        -k2 * (t_9af7d + t_32f55),
+        t_27a92,
+        T::fma(-s2, t_5d4b3, c2 * t_1b3a7),
     );
-    // ∂τ6/∂q̇2: tangents of the Newton–Euler recursion · value #4a3ce6f6
-    let dtau_dqd_32 = k5 * (t_16540 - t_9e660);
-    // ∂τ6/∂q̇3: tangents of the Newton–Euler recursion · value #1494894c
+    let t_16f95 = t_4cfe0 * t_6487d;
+    let t_c7614 = t_6765f * t_f1838;
+    // ∂τ6/∂q̇2: adjoint of the Newton–Euler recursion · value #4a3ce6f6
+    let dtau_dqd_32 = T::fma(
+        -k2 * t_73f2c,
+        t_129a8,
+        T::fma(qd1, T::fma(c2, t_622c9, t_7749a), t_16f95 - t_c7614),
+    );
+    // ∂τ6/∂q̇3: adjoint of the Newton–Euler recursion · value #1494894c
     let dtau_dqd_33 = T::fma(
-        k0_033,
-        t_3d09d,
+        -t_29698,
+        t_37cf0,
         T::fma(
-            k0_000495,
-            t_12414,
+            -c4,
+            t_b9e48,
             T::fma(
-                -k0_0010400000000000001,
-                t_34b9b,
+                -s4,
+                t_4da3d,
                 T::fma(
-                    t_edd3c,
-                    t_b0648,
-                    T::fma(
-                        t_16816,
-                        t_3d7cd,
-                        T::fma(t_f75d5, t_36191, k5 * (t_e8637 - t_7f17a)),
-                    ),
+                    qd3,
+                    T::fma(k1_34, t_c4d96, (-k0_07) * t_be55a),
+                    t_c7614 - t_16f95,
                 ),
             ),
         ),
     );
-    // ∂τ6/∂q̇4: tangents of the Newton–Euler recursion · value #0035ea8b
+    // ∂τ6/∂q̇4: adjoint of the Newton–Euler recursion · value #0035ea8b
     let dtau_dqd_34 = T::fma(
-        k0_033,
-        t_7f47a,
-        T::fma(
-            k0_000495,
-            t_ab3bc,
-            T::fma(
-                -k0_0010400000000000001,
-                t_ac404,
-                T::fma(
-                    c5,
-                    t_f75d5,
-                    T::fma(s5, t_4f6c6 + t_fd713, k5 * (t_af44f - t_1193d)),
-                ),
-            ),
-        ),
+        -t_b820a,
+        t_81d00,
+        T::fma(t_eb9ea, t_b3930, T::fma(-s5, t_af568, t_9db5b)),
     );
-    // ∂τ6/∂q̇5: tangents of the Newton–Euler recursion · value #a2066939
+    // ∂τ6/∂q̇5: adjoint of the Newton–Euler recursion · value #a2066939
     let dtau_dqd_35 = T::fma(
-        k0_000495,
-        t_79bea,
+        k0_035500000000000004,
+        t_220d7,
+        T::fma(t_30ddf, t_28c69, t_9b920 + t_b0b84),
+    );
+    // ∂τ6/∂q̇6: adjoint of the Newton–Euler recursion · value #88201fb9
+    let dtau_dqd_36 = T::fma(
+        k1_19,
+        t_844fa,
         T::fma(
-            -k0_0010400000000000001,
-            t_1f4ac,
-            T::fma(
-                k0_033,
-                t_3def5,
-                T::fma(c6, t_b0648, T::fma(s6, t_3d7cd, k5 * (t_6a575 - t_f40b5))),
-            ),
+            -k1_19,
+            t_0bc8d,
+            k5 * T::fma(k0_158, t_0bc8d - t_844fa, t_55628 - t_b0558),
         ),
     );
-    // ∂τ6/∂q̇6: tangents of the Newton–Euler recursion · value #88201fb9
-    let dtau_dqd_36 = k0;
     InverseDynamicsDerivatives {
         dtau_dq: [
             dtau_dq_1,

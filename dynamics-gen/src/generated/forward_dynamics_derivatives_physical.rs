@@ -99,46 +99,40 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let k0 = T::splat(0.0);
     let k1 = T::splat(1.0);
     let k2 = T::splat(2.0);
-    let t_3cf95 = s2 * i2_xy;
-    let t_3824a = -i2_yy * qd2;
-    let t_15400 = qd2 * i2_zz;
+    let t_aafd3 = -i2_xy * s2;
     let t_72dc1 = c2 * i2_xz;
     let t_73274 = s2 * i2_yz;
-    let t_ada35 = qd1 * (t_72dc1 - t_73274);
+    let t_acd11 = T::fma(qd1, t_72dc1 - t_73274, i2_zz * qd2);
     let t_a443e = qd2 * i2_xz;
-    let t_fb631 = T::fma(i2_xx, c2, -t_3cf95);
-    let t_71d7d = qd2 * T::fma(qd1, t_fb631, t_a443e);
+    let t_b03de = i2_xx * c2;
+    let t_fa17d = T::fma(qd1, t_b03de + t_aafd3, t_a443e);
+    let t_18b1b = qd2 * t_fa17d;
     let t_e003f = T::fma(s2, s3, c2 * c3);
     let t_2aa3b = T::fma(c2, s3, (-s2) * c3);
     let t_bea54 = s2 * t_2aa3b;
     let t_f27a0 = c2 * t_e003f;
-    let t_72743 = t_bea54 - t_f27a0;
-    let t_af9f3 = qd1 * t_72743;
-    let t_3e4c0 = qd2 * t_af9f3;
+    let t_7acd3 = qd1 * qd2;
     let t_df17e = -qd2 + qd3;
     let t_5c386 = t_f27a0 - t_bea54;
     let t_85bd6 = qd1 * t_5c386;
-    let t_d9802 = t_df17e * t_85bd6;
-    let t_8e18d = t_3e4c0 - t_d9802;
+    let t_4c785 = -t_df17e * t_85bd6;
+    let t_3044e = T::fma(t_bea54 - t_f27a0, t_7acd3, t_4c785);
     let t_0bbc3 = i3_yy + i4_zz;
-    let t_02eae = qd3 * s4;
-    let t_602b1 = c4 * t_85bd6;
-    let t_25616 = -t_02eae + t_602b1;
-    let t_6fcf3 = i4_xy * t_25616;
+    let t_1585f = T::fma(c4, t_85bd6, (-qd3) * s4);
+    let t_12e3d = i4_xy * t_1585f;
     let t_e8c41 = qd3 * c4;
-    let t_1d27f = s4 * t_5c386;
-    let t_b6534 = qd1 * t_1d27f;
-    let t_a078e = -t_e8c41 - t_b6534;
+    let t_08ef6 = s4 * t_85bd6;
+    let t_539a7 = -t_e8c41 - t_08ef6;
     let t_0128c = T::fma(-c2, t_2aa3b, (-s2) * t_e003f);
     let t_6765f = qd1 * t_0128c;
-    let t_5ac7d = qd4 + t_6765f;
-    let t_cb5a4 = i4_yz * t_5ac7d;
-    let t_1123f = T::fma(i4_yy, t_a078e, t_6fcf3 + t_cb5a4);
-    let t_a9079 = t_25616 * t_1123f;
-    let t_4fd99 = i4_xy * t_a078e;
-    let t_5cbf27 = i4_xz * t_5ac7d;
-    let t_8953e = T::fma(i4_xx, t_25616, t_4fd99 + t_5cbf27);
-    let t_23642 = t_a078e * t_8953e;
+    let t_5ac7da = qd4 + t_6765f;
+    let t_cb5a4 = i4_yz * t_5ac7da;
+    let t_091a5 = T::fma(i4_yy, t_539a7, t_12e3d + t_cb5a4);
+    let t_2231f = t_1585f * t_091a5;
+    let t_9fc91 = i4_xy * t_539a7;
+    let t_5cbf2 = i4_xz * t_5ac7da;
+    let t_973ee = T::fma(i4_xx, t_1585f, t_9fc91 + t_5cbf2);
+    let t_a2b5a = t_539a7 * t_973ee;
     let t_f5b8b = qd3 * i3_xz;
     let t_056a3 = i3_xy * t_6765f;
     let t_f938a = T::fma(i3_xx, t_85bd6, t_f5b8b + t_056a3);
@@ -146,434 +140,429 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_b46eb = i3_xz * t_85bd6;
     let t_22949 = i3_yz * t_6765f;
     let t_da234 = T::fma(i3_zz, qd3, t_b46eb + t_22949);
-    let t_7b82f = t_85bd6 * t_da234;
-    let t_b1240 = c5 * t_25616;
-    let t_16605 = s5 * t_5ac7d;
-    let t_3def5 = -t_b1240 - t_16605;
-    let t_d6fe1 = c6 * t_3def5;
-    let t_a5b74 = t_e8c41 + qd5 + t_b6534;
-    let t_1c6c1 = s6 * t_a5b74;
-    let t_0bf09 = t_d6fe1 + t_1c6c1;
-    let t_26b8e = qd6 * t_0bf09;
-    let t_f66c4 = qd4 * t_25616;
-    let t_543ca = qd2 * t_6765f;
+    let t_1d297 = -t_da234 * t_85bd6;
+    let t_600f7 = T::fma(-s5, t_5ac7da, (-c5) * t_1585f);
+    let t_bdbb2 = t_e8c41 + qd5 + t_08ef6;
+    let t_d0682 = T::fma(s6, t_bdbb2, c6 * t_600f7);
+    let t_b16da = -qd6 * t_d0682;
+    let t_9e0cc = qd4 * t_1585f;
     let t_22637 = t_df17e * t_6765f;
-    let t_65c37 = t_543ca + t_22637;
+    let t_65c37 = T::fma(qd2, t_6765f, t_22637);
     let t_b8d06 = s4 * t_65c37;
-    let t_d3aae = t_f66c4 + t_b8d06;
-    let t_101ea = c6 * t_d3aae;
-    let t_1b83c = s5 * t_25616;
-    let t_fa366 = c5 * t_5ac7d;
-    let t_20fb2 = t_1b83c - t_fa366;
-    let t_8da62 = qd5 * t_20fb2;
-    let t_55942 = qd4 * t_a078e;
+    let t_a37ab = t_9e0cc + t_b8d06;
+    let t_90e34 = c6 * t_a37ab;
+    let t_9e0ae = s5 * t_1585f;
+    let t_fa366 = c5 * t_5ac7da;
+    let t_65c97 = t_9e0ae - t_fa366;
+    let t_e0b9f = qd5 * t_65c97;
+    let t_b5776 = qd4 * t_539a7;
     let t_e4256 = c4 * t_65c37;
-    let t_81ad4 = t_55942 + t_e4256;
-    let t_8ac8b = T::fma(-s5, t_8e18d, T::fma(-c5, t_81ad4, t_8da62));
-    let t_31977 = -s6 * t_8ac8b;
-    let t_c8649 = qd6 - t_1b83c + t_fa366;
-    let t_098bc = t_0bf09 * t_c8649;
-    let t_ead58 = -t_26b8e + t_101ea + t_31977 + t_098bc;
-    let t_bbe9a = T::fma(-s6, t_3def5, c6 * t_a5b74);
-    let t_dd128 = y_ct * t_0bf09;
-    let t_a84f5 = x_ct * t_bbe9a;
-    let t_3d554 = t_dd128 - t_a84f5;
-    let t_5cbf25 = t_bbe9a * t_3d554;
-    let t_92bc3 = x_ct * t_c8649;
-    let t_9826a = z_ct * t_0bf09;
-    let t_bfe24 = t_92bc3 - t_9826a;
-    let t_41030 = -t_c8649 * t_bfe24;
+    let t_196b3 = t_b5776 + t_e4256;
+    let t_2803a = T::fma(-s5, t_3044e, T::fma(-c5, t_196b3, t_e0b9f));
+    let t_c76e9 = -s6 * t_2803a;
+    let t_c4edd = qd6 - t_9e0ae + t_fa366;
+    let t_7dd9f = t_d0682 * t_c4edd;
+    let t_bfd96 = t_b16da + t_90e34 + t_c76e9 + t_7dd9f;
+    let t_11a32 = T::fma(-s6, t_600f7, c6 * t_bdbb2);
+    let t_987ed = y_ct * t_d0682;
+    let t_263ea = x_ct * t_11a32;
+    let t_73d37 = t_987ed - t_263ea;
+    let t_afc1d = t_11a32 * t_73d37;
+    let t_3669f = x_ct * t_c4edd;
+    let t_d8673 = z_ct * t_d0682;
+    let t_113fd = t_3669f - t_d8673;
+    let t_9dce5 = -t_c4edd * t_113fd;
     let t_1fea2 = qd3 * qd3;
     let t_f941f = -a3 * t_1fea2;
-    let t_b7ded = qd1 * qd1;
-    let t_c2144 = a1 * s2;
     let t_2cb8c = g0 * c2;
-    let t_6d34d = s2 * s2;
     let t_e579a = qd2 * qd2;
-    let t_2d88a = a2 * T::fma(-t_b7ded, t_6d34d, -t_e579a);
-    let t_4ca77 = T::fma(-t_b7ded, t_c2144, t_2cb8c + t_2d88a);
-    let t_0604f = t_e003f * t_4ca77;
-    let t_e1d48 = T::fma(-a3, t_6765f, d4 * t_85bd6);
-    let t_d099c = t_6765f * t_e1d48;
-    let t_2d9bf = -g0 * s2;
+    let t_b7ded = qd1 * qd1;
     let t_73393 = s2 * a2;
-    let t_e78cf = c2 * t_b7ded;
-    let t_08414 = T::fma(-t_73393 - a1, t_e78cf, t_2d9bf);
-    let t_b2c6e = t_2aa3b * t_08414;
-    let t_72a0a = t_f941f + t_0604f + t_d099c + t_b2c6e;
-    let t_2cab8 = c4 * t_72a0a;
-    let t_01dce = qd1 * c2;
-    let t_2f458 = qd2 * a2;
-    let t_12d04 = t_01dce * t_2f458;
-    let t_04b3b = qd3 * t_85bd6;
-    let t_3f305 = qd3 * t_6765f;
-    let t_3cf4c = T::fma(
-        d4,
-        -t_3f305 - t_22637 - t_543ca,
-        T::fma(a3, t_3e4c0 - t_d9802 - t_04b3b, (-k2) * t_12d04),
+    let t_d92d8 = t_b7ded * (-t_73393 - a1);
+    let t_c0c00 = T::fma(s2, t_d92d8, T::fma(-a2, t_e579a, t_2cb8c));
+    let t_ae3f2 = t_e003f * t_c0c00;
+    let t_b9730 = d4 * t_85bd6;
+    let t_2859a = a3 * t_6765f;
+    let t_43314 = t_b9730 - t_2859a;
+    let t_ac1c7 = t_43314 * t_6765f;
+    let t_2d9bf = -g0 * s2;
+    let t_b7d7c = c2 * t_d92d8;
+    let t_e8a70 = t_2d9bf + t_b7d7c;
+    let t_9dfd9 = t_2aa3b * t_e8a70;
+    let t_c04d4 = t_f941f + t_ae3f2 + t_ac1c7 + t_9dfd9;
+    let t_09bad = c4 * t_c04d4;
+    let t_7a959 = c2 * qd2;
+    let t_c4cf1 = qd1 * a2;
+    let t_90372 = t_7a959 * t_c4cf1;
+    let t_079d9 = qd1 * d4 * t_0128c;
+    let t_adef4 = a3 * t_85bd6;
+    let t_1d48d = -t_079d9 - t_adef4;
+    let t_b4864 = qd3 * t_1d48d;
+    let t_dc214 = T::fma(
+        -d4,
+        t_65c37,
+        T::fma(a3, t_3044e, T::fma(-k2, t_90372, t_b4864)),
     );
-    let t_d7cbf = s4 * t_3cf4c;
-    let t_d851d = t_2cab8 + t_d7cbf;
+    let t_9bdde = s4 * t_dc214;
+    let t_e7152 = t_09bad + t_9bdde;
     let t_d9355 = -d4 * t_1fea2;
-    let t_a8d3e = -t_2aa3b * t_4ca77;
-    let t_55677 = -t_e1d48 * t_85bd6;
-    let t_2327e = t_e003f * t_08414;
-    let t_a940d = t_d9355 + t_a8d3e + t_55677 + t_2327e;
-    let t_0ecbb = T::fma(-s5, t_a940d, (-c5) * t_d851d);
-    let t_e2114 = c6 * t_0ecbb;
-    let t_71bef = s4 * t_72a0a;
-    let t_1e118 = c4 * t_3cf4c;
-    let t_43788 = t_71bef - t_1e118;
-    let t_34446 = s6 * t_43788;
-    let t_de53b = -t_26b8e + t_101ea + t_31977;
-    let t_06206 = qd5 * t_3def5;
-    let t_a9fa1 = s5 * t_81ad4;
-    let t_e09d4 = c5 * t_8e18d;
-    let t_37633 = t_06206 - t_a9fa1 + t_e09d4;
-    let t_df318 = T::fma(
+    let t_b81c9 = -t_2aa3b * t_c0c00;
+    let t_ce0b0 = -t_43314 * t_85bd6;
+    let t_c6142 = t_e003f * t_e8a70;
+    let t_3c4b4 = t_d9355 + t_b81c9 + t_ce0b0 + t_c6142;
+    let t_04443 = T::fma(-s5, t_3c4b4, (-c5) * t_e7152);
+    let t_454b0 = c6 * t_04443;
+    let t_b8a3b = s4 * t_c04d4;
+    let t_017bd = c4 * t_dc214;
+    let t_21ffa = t_b8a3b - t_017bd;
+    let t_cb188 = s6 * t_21ffa;
+    let t_2c98b = t_b16da + t_90e34 + t_c76e9;
+    let t_9cce7 = qd5 * t_600f7;
+    let t_b88a6 = s5 * t_196b3;
+    let t_29072 = c5 * t_3044e;
+    let t_d623d = t_9cce7 - t_b88a6 + t_29072;
+    let t_0a5d8 = T::fma(
         -y_ct,
-        t_37633,
-        T::fma(
-            z_ct,
-            t_de53b,
-            T::fma(d7, t_ead58, t_5cbf25 + t_41030 + t_e2114 + t_34446),
-        ),
+        t_d623d,
+        T::fma(z_ct, t_2c98b, T::fma(d7, t_bfd96, t_afc1d + t_9dce5 + t_454b0 + t_cb188)),
     );
-    let t_431ea = t_bbe9a * t_c8649;
-    let t_7e8d6 = s6 * t_d3aae;
-    let t_809cc = c6 * t_8ac8b;
-    let t_8ec2a = qd6 * t_bbe9a;
-    let t_5b515 = t_431ea - t_7e8d6 - t_809cc - t_8ec2a;
-    let t_c0070 = z_ct * t_bbe9a;
-    let t_4596d = y_ct * t_c8649;
-    let t_b2091 = t_c0070 - t_4596d;
-    let t_6a3c0 = t_c8649 * t_b2091;
-    let t_a36be = -t_0bf09 * t_3d554;
-    let t_576cf = c6 * t_43788;
-    let t_d07d1 = -s6 * t_0ecbb;
-    let t_d17d0 = t_8ec2a + t_809cc + t_7e8d6;
-    let t_ed194 = T::fma(
+    let t_c2969 = t_11a32 * t_c4edd;
+    let t_e1240 = s6 * t_a37ab;
+    let t_ce90b = c6 * t_2803a;
+    let t_b7ee6 = qd6 * t_11a32;
+    let t_1f3a7 = t_c2969 - t_e1240 - t_ce90b - t_b7ee6;
+    let t_69838 = z_ct * t_11a32;
+    let t_fda0b = y_ct * t_c4edd;
+    let t_c3aaf = t_69838 - t_fda0b;
+    let t_beb58 = t_c4edd * t_c3aaf;
+    let t_d26f7 = -t_d0682 * t_73d37;
+    let t_3d1dd = c6 * t_21ffa;
+    let t_7a104 = -s6 * t_04443;
+    let t_1b96a = t_b7ee6 + t_ce90b + t_e1240;
+    let t_4cd7d = T::fma(
         -z_ct,
-        t_d17d0,
-        T::fma(x_ct, t_37633, T::fma(d7, t_5b515, t_6a3c0 + t_a36be + t_576cf + t_d07d1)),
+        t_1b96a,
+        T::fma(x_ct, t_d623d, T::fma(d7, t_1f3a7, t_beb58 + t_d26f7 + t_3d1dd + t_7a104)),
     );
-    let t_8525f = m_t * T::fma(-x_ct, t_ed194, y_ct * t_df318);
-    let t_1bcf1 = i_t_xy * t_bbe9a;
-    let t_0ca32 = i_t_xz * t_c8649;
-    let t_5934e = i6_xy * t_bbe9a;
-    let t_6bc41 = i6_xz * t_c8649;
-    let t_4390e = T::fma(
+    let t_e7dc9 = m_t * T::fma(-x_ct, t_4cd7d, y_ct * t_0a5d8);
+    let t_9f987 = i_t_xy * t_11a32;
+    let t_167e3 = i_t_xz * t_c4edd;
+    let t_3137b = i6_xy * t_11a32;
+    let t_e94ff = i6_xz * t_c4edd;
+    let t_2dadb = T::fma(
         i6_xx,
-        t_0bf09,
-        T::fma(i_t_xx, t_0bf09, t_1bcf1 + t_0ca32 + t_5934e + t_6bc41),
+        t_d0682,
+        T::fma(i_t_xx, t_d0682, t_9f987 + t_167e3 + t_3137b + t_e94ff),
     );
-    let t_91aa5 = t_bbe9a * t_4390e;
-    let t_8705d = i6_yz * t_c8649;
-    let t_17ba5 = i6_xy * t_0bf09;
-    let t_cacaa = i_t_yz * t_c8649;
-    let t_e59ed = i_t_xy * t_0bf09;
-    let t_c7d47 = T::fma(
+    let t_8fd5e = t_11a32 * t_2dadb;
+    let t_7825d = i6_yz * t_c4edd;
+    let t_4d8f7 = i6_xy * t_d0682;
+    let t_f0e70 = i_t_yz * t_c4edd;
+    let t_80b92 = i_t_xy * t_d0682;
+    let t_d9c4f = T::fma(
         -i_t_yy,
-        t_bbe9a,
-        T::fma(-i6_yy, t_bbe9a, -t_8705d - t_17ba5 - t_cacaa - t_e59ed),
+        t_11a32,
+        T::fma(-i6_yy, t_11a32, -t_7825d - t_4d8f7 - t_f0e70 - t_80b92),
     );
-    let t_2442b = t_0bf09 * t_c7d47;
+    let t_b3f47 = t_d0682 * t_d9c4f;
     let t_da661 = -i6_yz - i_t_yz;
-    let t_6a2d4 = t_de53b * t_da661;
+    let t_3fbb6 = t_2c98b * t_da661;
     let t_6b412 = -i_t_zz - i6_zz;
-    let t_33ae5 = t_37633 * t_6b412;
+    let t_121f0 = t_d623d * t_6b412;
     let t_3d01b = -i6_xz - i_t_xz;
-    let t_6fa46 = t_d17d0 * t_3d01b;
-    let t_70ddf = i5_xy * t_20fb2;
-    let t_c7e6b = i5_xz * t_a5b74;
-    let t_df3a9 = T::fma(i5_xx, t_3def5, t_70ddf + t_c7e6b);
-    let t_bdf61 = t_a5b74 * t_df3a9;
-    let t_88c30 = i5_xz * t_3def5;
-    let t_a1aa6 = i5_yz * t_20fb2;
-    let t_27abe = T::fma(i5_zz, t_a5b74, t_88c30 + t_a1aa6);
-    let t_aea44 = t_3def5 * t_27abe;
-    let t_e2cd3 = t_a9fa1 - t_06206 - t_e09d4;
-    let t_5ff2a = T::fma(
+    let t_e4c15 = t_1b96a * t_3d01b;
+    let t_dd840 = i5_xy * t_65c97;
+    let t_b84d8 = i5_xz * t_bdbb2;
+    let t_21240 = T::fma(i5_xx, t_600f7, t_dd840 + t_b84d8);
+    let t_66f97 = t_bdbb2 * t_21240;
+    let t_24fb9 = i5_xz * t_600f7;
+    let t_6bd91 = i5_yz * t_65c97;
+    let t_29409 = T::fma(i5_zz, t_bdbb2, t_24fb9 + t_6bd91);
+    let t_0966e = -t_600f7 * t_29409;
+    let t_d1b1b = t_b88a6 - t_9cce7 - t_29072;
+    let t_e28b8 = T::fma(
         i5_yz,
-        t_d3aae,
+        t_a37ab,
         T::fma(
             i5_yy,
-            t_e2cd3,
+            t_d1b1b,
             T::fma(
                 i5_xy,
-                t_8ac8b,
-                t_8525f + t_91aa5 + t_2442b + t_6a2d4 + t_33ae5 + t_6fa46 + t_bdf61
-                    - t_aea44,
+                t_2803a,
+                t_e7dc9 + t_8fd5e + t_b3f47 + t_3fbb6 + t_121f0 + t_e4c15 + t_66f97
+                    + t_0966e,
             ),
         ),
     );
-    let t_da77b = c5 * t_5ff2a;
-    let t_3a331 = t_20fb2 * t_27abe;
-    let t_d22e7 = i5_xy * t_3def5;
-    let t_8864a = i5_yz * t_a5b74;
-    let t_0503f = T::fma(i5_yy, t_20fb2, t_d22e7 + t_8864a);
-    let t_bb3b0 = t_a5b74 * t_0503f;
+    let t_25e8b = c5 * t_e28b8;
+    let t_32364 = t_65c97 * t_29409;
+    let t_c7e3e = i5_xy * t_600f7;
+    let t_8b9c4 = i5_yz * t_bdbb2;
+    let t_afd89 = T::fma(i5_yy, t_65c97, t_c7e3e + t_8b9c4);
+    let t_e1532 = -t_bdbb2 * t_afd89;
     let t_c6546 = -z_ct - d7;
-    let t_cb56b = -t_0bf09 * t_0bf09 - t_bbe9a * t_bbe9a;
-    let t_37869 = d7 * t_cb56b;
-    let t_0978d = t_0bf09 * t_bfe24;
-    let t_b7506 = -t_bbe9a * t_b2091;
-    let t_9933f = s5 * t_d851d;
-    let t_186c6 = c5 * t_a940d;
-    let t_0665d = T::fma(
+    let t_3933d = -t_d0682 * t_d0682 - t_11a32 * t_11a32;
+    let t_34824 = d7 * t_3933d;
+    let t_e0872 = t_d0682 * t_113fd;
+    let t_1d8db = -t_11a32 * t_c3aaf;
+    let t_5fde1 = s5 * t_e7152;
+    let t_42558 = c5 * t_3c4b4;
+    let t_f7259 = T::fma(
         -x_ct,
-        t_de53b,
-        T::fma(y_ct, t_d17d0, t_37869 + t_0978d + t_b7506 - t_9933f + t_186c6),
+        t_2c98b,
+        T::fma(y_ct, t_1b96a, t_34824 + t_e0872 + t_1d8db - t_5fde1 + t_42558),
     );
-    let t_65be8 = i_t_xz * t_0bf09;
-    let t_1449e = i_t_yz * t_bbe9a;
-    let t_30f22 = i_t_zz * t_c8649;
-    let t_73e93 = i6_xz * t_0bf09;
-    let t_165ad = i6_yz * t_bbe9a;
-    let t_f79e0 = i6_zz * t_c8649;
-    let t_05c0a = t_bbe9a * (t_65be8 + t_1449e + t_30f22 + t_73e93 + t_165ad + t_f79e0);
-    let t_ca928 = t_c8649 * t_c7d47;
+    let t_ee336 = i_t_xz * t_d0682;
+    let t_bd0e4 = i_t_yz * t_11a32;
+    let t_acb79 = i_t_zz * t_c4edd;
+    let t_6f86d = i6_xz * t_d0682;
+    let t_ad3e1 = i6_yz * t_11a32;
+    let t_ccc81 = i6_zz * t_c4edd;
+    let t_55a1f = t_11a32 * (t_ee336 + t_bd0e4 + t_acb79 + t_6f86d + t_ad3e1 + t_ccc81);
+    let t_2d7d1 = t_c4edd * t_d9c4f;
     let t_51ddb = i6_xy + i_t_xy;
     let t_adf24 = i6_xz + i_t_xz;
     let t_d902c = i6_xx + i_t_xx;
-    let t_5907f = T::fma(z_s6, t_5b515, t_576cf + t_d07d1);
+    let t_3831b = T::fma(z_s6, t_1f3a7, t_3d1dd + t_7a104);
     let t_335d7 = z_s6 * m6;
-    let t_79596 = T::fma(
-        -t_5907f,
+    let t_56732 = T::fma(
+        -t_3831b,
         t_335d7,
         T::fma(
-            t_d17d0,
+            t_1b96a,
             t_d902c,
             T::fma(
-                t_37633,
+                t_d623d,
                 t_adf24,
                 T::fma(
-                    t_de53b,
+                    t_2c98b,
                     t_51ddb,
                     T::fma(
                         m_t,
-                        T::fma(y_ct, t_0665d, t_ed194 * t_c6546),
-                        t_05c0a + t_ca928,
+                        T::fma(y_ct, t_f7259, t_4cd7d * t_c6546),
+                        t_55a1f + t_2d7d1,
                     ),
                 ),
             ),
         ),
     );
     let t_c95d4 = d7 + z_ct;
-    let t_302e7 = t_0bf09 * (-t_30f22 - t_1449e - t_65be8 - t_f79e0 - t_165ad - t_73e93);
-    let t_6c40f = t_c8649 * t_4390e;
+    let t_da9ff = t_d0682 * (-t_acb79 - t_bd0e4 - t_ee336 - t_ccc81 - t_ad3e1 - t_6f86d);
+    let t_5a164 = t_c4edd * t_2dadb;
     let t_e32c6 = i6_yy + i_t_yy;
     let t_f3d40 = i6_yz + i_t_yz;
-    let t_9a048 = T::fma(z_s6, t_ead58, t_e2114 + t_34446);
-    let t_d7c25 = T::fma(
-        t_9a048,
+    let t_fdf0b = T::fma(z_s6, t_bfd96, t_454b0 + t_cb188);
+    let t_4d5a1 = T::fma(
+        t_fdf0b,
         t_335d7,
         T::fma(
-            t_d17d0,
+            t_1b96a,
             t_51ddb,
             T::fma(
-                t_37633,
+                t_d623d,
                 t_f3d40,
                 T::fma(
-                    t_de53b,
+                    t_2c98b,
                     t_e32c6,
                     T::fma(
                         m_t,
-                        T::fma(-x_ct, t_0665d, t_df318 * t_c95d4),
-                        t_302e7 + t_6c40f,
+                        T::fma(-x_ct, t_f7259, t_0a5d8 * t_c95d4),
+                        t_da9ff + t_5a164,
                     ),
                 ),
             ),
         ),
     );
-    let t_de808 = T::fma(
+    let t_49ef9 = T::fma(
         i5_xz,
-        t_d3aae,
+        t_a37ab,
         T::fma(
             i5_xy,
-            t_e2cd3,
+            t_d1b1b,
             T::fma(
                 i5_xx,
-                t_8ac8b,
-                T::fma(-s6, t_d7c25, T::fma(c6, t_79596, t_3a331 - t_bb3b0)),
+                t_2803a,
+                T::fma(-s6, t_4d5a1, T::fma(c6, t_56732, t_32364 + t_e1532)),
             ),
         ),
     );
-    let t_b501c = s5 * t_de808;
-    let t_9894b = i4_xz * t_81ad4;
-    let t_886b4 = -t_f66c4 - t_b8d06;
-    let t_0d619 = i4_yz * t_886b4;
-    let t_3ce44 = T::fma(m6, t_9a048, m_t * t_df318);
-    let t_f555b = T::fma(m6, t_5907f, m_t * t_ed194);
-    let t_bf9b6 = T::fma(m5, t_0ecbb, T::fma(-s6, t_f555b, c6 * t_3ce44));
-    let t_b0e63 = z_s6 * t_cb56b;
-    let t_5abe6 = T::fma(
+    let t_b512c = s5 * t_49ef9;
+    let t_f77b8 = i4_xz * t_196b3;
+    let t_63bce = -t_9e0cc - t_b8d06;
+    let t_b2340 = i4_yz * t_63bce;
+    let t_974fe = T::fma(m6, t_fdf0b, m_t * t_0a5d8);
+    let t_07245 = T::fma(m6, t_3831b, m_t * t_4cd7d);
+    let t_db261 = T::fma(m5, t_04443, T::fma(-s6, t_07245, c6 * t_974fe));
+    let t_183ee = z_s6 * t_3933d;
+    let t_5d096 = T::fma(
         m5,
-        t_9933f - t_186c6,
-        T::fma(-m_t, t_0665d, (-m6) * (-t_9933f + t_186c6 + t_b0e63)),
+        t_5fde1 - t_42558,
+        T::fma(-m_t, t_f7259, (-m6) * (-t_5fde1 + t_42558 + t_183ee)),
     );
-    let t_3e51c = t_5ac7d * t_25616;
-    let t_2da5e = T::fma(z_s4, -t_f66c4 - t_b8d06 + t_3e51c, t_2cab8 + t_d7cbf);
-    let t_5ecb5 = T::fma(m4, t_2da5e, T::fma(s5, t_5abe6, (-c5) * t_bf9b6));
-    let t_b431c = -s4 * t_5ecb5;
-    let t_5f01f = t_a078e * t_5ac7d;
-    let t_08c38 = T::fma(z_s4, t_5f01f - t_e4256 - t_55942, t_1e118 - t_71bef);
-    let t_3da2a = T::fma(
+    let t_5b951 = t_1585f * t_5ac7da;
+    let t_d54e5 = T::fma(z_s4, -t_9e0cc - t_b8d06 + t_5b951, t_09bad + t_9bdde);
+    let t_edd92 = T::fma(m4, t_d54e5, T::fma(s5, t_5d096, (-c5) * t_db261));
+    let t_3fb87 = -s4 * t_edd92;
+    let t_e17d2 = t_539a7 * t_5ac7da;
+    let t_d3022 = T::fma(z_s4, t_e17d2 - t_e4256 - t_b5776, t_017bd - t_b8a3b);
+    let t_47921 = T::fma(
         m4,
-        t_08c38,
-        T::fma(-c6, t_f555b, T::fma(-m5, t_43788, (-s6) * t_3ce44)),
+        t_d3022,
+        T::fma(-c6, t_07245, T::fma(-m5, t_21ffa, (-s6) * t_974fe)),
     );
-    let t_a84b0 = -c4 * t_3da2a;
-    let t_2b99b = t_b431c + t_a84b0;
-    let t_cbcee = T::fma(
-        y_s3,
-        t_543ca + t_22637 + t_3f305,
-        T::fma(x_s3, t_d9802 + t_04b3b - t_3e4c0, k2 * t_12d04),
+    let t_5575d = -c4 * t_47921;
+    let t_8f311 = t_3fb87 + t_5575d;
+    let t_ad140 = x_s3 * t_85bd6;
+    let t_ca2b1 = y_s3 * t_6765f;
+    let t_16c48 = qd3 * (t_ad140 + t_ca2b1);
+    let t_8093e = T::fma(
+        -x_s3,
+        t_3044e,
+        T::fma(y_s3, t_65c37, T::fma(k2, t_90372, t_16c48)),
     );
     let t_fc24e = x_s3 * m3;
-    let t_10619 = T::fma(
-        -t_cbcee,
+    let t_53847 = T::fma(
+        -t_8093e,
         t_fc24e,
         T::fma(
             i3_xy,
             t_65c37,
             T::fma(
                 -a3,
-                t_2b99b,
+                t_8f311,
                 T::fma(
-                    t_8e18d,
+                    t_3044e,
                     t_0bbc3,
-                    t_a9079 - t_23642 + t_95421 - t_7b82f - t_da77b - t_b501c + t_9894b
-                        + t_0d619,
+                    t_2231f - t_a2b5a + t_95421 + t_1d297 - t_25e8b - t_b512c + t_f77b8
+                        + t_b2340,
                 ),
             ),
         ),
     );
-    let t_fe615 = t_6765f * t_da234;
+    let t_4e3a4 = t_da234 * t_6765f;
     let t_4f791 = qd3 * i3_yz;
     let t_1746b = i3_xy * t_85bd6;
     let t_e0af0 = T::fma(i3_yy, t_6765f, t_4f791 + t_1746b);
-    let t_7d986 = qd3 * t_e0af0;
-    let t_ff842 = i4_xz * t_25616;
-    let t_675ba = i4_yz * t_a078e;
-    let t_bb061 = T::fma(i4_zz, t_5ac7d, t_ff842 + t_675ba);
-    let t_c2548 = t_a078e * t_bb061;
-    let t_a4d93 = t_5ac7d * t_1123f;
+    let t_550a2 = -qd3 * t_e0af0;
+    let t_49c5e = i4_xz * t_1585f;
+    let t_25ab7 = i4_yz * t_539a7;
+    let t_4ba18 = T::fma(i4_zz, t_5ac7da, t_49c5e + t_25ab7);
+    let t_48532 = t_539a7 * t_4ba18;
+    let t_b3d64 = -t_5ac7da * t_091a5;
     let t_379a8 = z_s4 * m4;
-    let t_77422 = T::fma(
-        -t_08c38,
+    let t_7b55f = T::fma(
+        -t_d3022,
         t_379a8,
         T::fma(
             i4_xz,
-            t_8e18d,
+            t_3044e,
             T::fma(
                 i4_xy,
-                t_886b4,
+                t_63bce,
                 T::fma(
                     i4_xx,
-                    t_81ad4,
-                    T::fma(s5, t_5ff2a, T::fma(-c5, t_de808, t_c2548 - t_a4d93)),
+                    t_196b3,
+                    T::fma(s5, t_e28b8, T::fma(-c5, t_49ef9, t_48532 + t_b3d64)),
                 ),
             ),
         ),
     );
-    let t_bb3f1 = t_20fb2 * t_df3a9;
-    let t_31398 = t_3def5 * t_0503f;
-    let t_d7b65 = t_5ac7d * t_8953e;
-    let t_fd4ac = t_25616 * t_bb061;
-    let t_88b75 = -s6 * t_79596;
-    let t_4bbf9 = -i5_zz * t_d3aae;
-    let t_d2993 = -i5_yz * t_e2cd3;
-    let t_9cec5 = -i5_xz * t_8ac8b;
-    let t_b72f8 = -c6 * t_d7c25;
-    let t_e77e9 = T::fma(
-        t_2da5e,
+    let t_118fa = t_65c97 * t_21240;
+    let t_03e0a = -t_600f7 * t_afd89;
+    let t_c4792 = t_5ac7da * t_973ee;
+    let t_e92b8 = -t_1585f * t_4ba18;
+    let t_f7fe6 = -s6 * t_56732;
+    let t_8e771 = -i5_zz * t_a37ab;
+    let t_4ca95 = -i5_yz * t_d1b1b;
+    let t_60149 = -i5_xz * t_2803a;
+    let t_a1b1b = -c6 * t_4d5a1;
+    let t_a1c6a = T::fma(
+        t_d54e5,
         t_379a8,
         T::fma(
             i4_yz,
-            t_8e18d,
+            t_3044e,
             T::fma(
                 i4_yy,
-                t_886b4,
+                t_63bce,
                 T::fma(
                     i4_xy,
-                    t_81ad4,
-                    t_bb3f1 - t_31398 + t_d7b65 - t_fd4ac + t_88b75 + t_4bbf9 + t_d2993
-                        + t_9cec5 + t_b72f8,
+                    t_196b3,
+                    t_118fa + t_03e0a + t_c4792 + t_e92b8 + t_f7fe6 + t_8e771 + t_4ca95
+                        + t_60149 + t_a1b1b,
                 ),
             ),
         ),
     );
     let t_ced8d = y_s3 * m3;
-    let t_6d2ed = T::fma(
-        t_cbcee,
+    let t_4a080 = T::fma(
+        t_8093e,
         t_ced8d,
         T::fma(
             i3_xy,
-            t_8e18d,
+            t_3044e,
             T::fma(
                 i3_xx,
                 t_65c37,
                 T::fma(
                     d4,
-                    t_2b99b,
-                    T::fma(-s4, t_e77e9, T::fma(c4, t_77422, t_fe615 - t_7d986)),
+                    t_8f311,
+                    T::fma(-s4, t_a1c6a, T::fma(c4, t_7b55f, t_4e3a4 + t_550a2)),
                 ),
             ),
         ),
     );
-    let t_e2a94 = m3 * t_cbcee;
+    let t_97078 = m3 * t_8093e;
+    let t_eb2c8 = x_s2 * m2;
     let t_5bf99 = x_s2 * c2;
     let t_5c68e = y_s2 * s2;
-    let t_8e557 = m2 * T::fma(-k2, t_5c68e, k2 * t_5bf99);
-    let t_334c1 = qd2 * t_8e557;
-    let t_a1e3e = x_s2 * t_334c1;
+    let t_b5afe = qd1 * qd2 * T::fma(-k2, t_5c68e, k2 * t_5bf99);
     let t_c0e9a = c2 * i2_xy;
-    let t_ca51a = -i2_xx * qd2;
-    let t_5bd0e9 = qd2 * i2_yz;
-    let t_4f0d0 = T::fma(-i2_yy, s2, t_c0e9a);
-    let t_61b0c = -qd2 * T::fma(qd1, t_4f0d0, t_5bd0e9);
-    let t_d2ffb = y_s2 * t_334c1;
-    let t_7420f = T::fma(
+    let t_5bd0e = qd2 * i2_yz;
+    let t_0fabd = s2 * i2_yy;
+    let t_823ac = T::fma(qd1, t_c0e9a - t_0fabd, t_5bd0e);
+    let t_ffcdc = -qd2 * t_823ac;
+    let t_1b491 = y_s2 * m2;
+    let t_55742 = T::fma(
         -c2,
         T::fma(
-            qd1,
-            t_d2ffb,
+            t_1b491,
+            t_b5afe,
             T::fma(
                 -t_2aa3b,
-                t_10619,
+                t_53847,
                 T::fma(
                     t_e003f,
-                    t_6d2ed,
+                    t_4a080,
                     T::fma(
                         qd1,
-                        T::fma(s2, -t_15400 - t_ada35 + t_ca51a, (-qd2) * t_c0e9a),
-                        t_61b0c,
+                        T::fma(-s2, t_acd11, qd2 * T::fma(-i2_xx, s2, -t_c0e9a)),
+                        t_ffcdc,
                     ),
                 ),
             ),
         ),
         T::fma(
             -a1,
-            T::fma(qd1, t_334c1, t_b431c + t_a84b0 + t_e2a94),
+            T::fma(m2, t_b5afe, t_3fb87 + t_5575d + t_97078),
             T::fma(
                 s2,
                 T::fma(
-                    -qd1,
-                    t_a1e3e,
+                    -t_eb2c8,
+                    t_b5afe,
                     T::fma(
                         -a2,
-                        t_b431c + t_a84b0 + t_e2a94,
+                        t_3fb87 + t_5575d + t_97078,
                         T::fma(
                             t_2aa3b,
-                            t_6d2ed,
+                            t_4a080,
                             T::fma(
                                 t_e003f,
-                                t_10619,
+                                t_53847,
                                 T::fma(
                                     qd1,
-                                    T::fma(c2, t_3824a - t_15400 - t_ada35, (-qd2) * t_3cf95),
-                                    t_71d7d,
+                                    T::fma(-c2, t_acd11, qd2 * T::fma(-i2_yy, c2, t_aafd3)),
+                                    t_18b1b,
                                 ),
                             ),
                         ),
@@ -583,148 +572,147 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_eb2c8 = x_s2 * m2;
-    let t_37ac9 = y_ct * m_t;
-    let t_b50b2 = T::fma(t_c6546, t_37ac9, i6_yz + i_t_yz);
-    let t_df152 = c6 * t_b50b2;
     let t_e0636 = m_t * t_c6546;
-    let t_b2464 = T::fma(x_ct, t_e0636, i6_xz + i_t_xz);
+    let t_54497 = T::fma(y_ct, t_e0636, i6_yz + i_t_yz);
+    let t_8349a = c6 * t_54497;
+    let t_0568d = x_ct * t_e0636;
+    let t_b2464 = i6_xz + i_t_xz + t_0568d;
     let t_0e7ae = s6 * t_b2464;
-    let t_cbb3c = i5_yz - t_df152 - t_0e7ae;
-    let t_38048 = s5 * t_cbb3c;
-    let t_1c582 = T::fma(-x_ct, t_37ac9, i6_xy + i_t_xy);
+    let t_0e658 = i5_yz - t_8349a - t_0e7ae;
+    let t_13266 = s5 * t_0e658;
+    let t_eade4 = T::fma(-x_ct * y_ct, m_t, i6_xy + i_t_xy);
     let t_89240 = c6 * c6;
     let t_9e3e1 = y_ct * y_ct;
     let t_21d8e = x_ct * x_ct;
-    let t_62430 = T::fma(
+    let t_5aa44 = T::fma(
         c6 * s6,
         T::fma(m_t, t_9e3e1 - t_21d8e, i6_xx + i_t_xx - i_t_yy - i6_yy),
-        T::fma(t_1c582, t_89240 - s6 * s6, i5_xz),
+        T::fma(t_eade4, t_89240 - s6 * s6, i5_xz),
     );
-    let t_c1d01 = c5 * t_62430;
-    let t_f2dc4 = i4_xy - t_38048 + t_c1d01;
-    let t_b6865 = c4 * t_f2dc4;
+    let t_0f4002 = c5 * t_5aa44;
+    let t_a4100 = i4_xy - t_13266 + t_0f4002;
+    let t_090ce = c4 * t_a4100;
     let t_35c14 = m4 * z_s4 * z_s4;
     let t_92551 = m6 * z_s6 * z_s6;
     let t_a6c47 = z_ct * z_ct;
-    let t_d7a3a = k2 * z_ct;
-    let t_36aa7 = m_t * (d7 + t_d7a3a);
+    let t_36aa7 = m_t * T::fma(k2, z_ct, d7);
     let t_baea7 = d7 * t_36aa7;
     let t_f7836 = T::fma(m_t, t_9e3e1 + t_a6c47, i6_xx + i_t_xx + t_92551 + t_baea7);
     let t_0c6bc = s6 * t_f7836;
-    let t_480d2 = c6 * t_1c582;
-    let t_81bbd = s6 * T::fma(k2, t_480d2, t_0c6bc);
+    let t_3ff17 = c6 * t_eade4;
+    let t_bbd6c = s6 * T::fma(k2, t_3ff17, t_0c6bc);
     let t_de133 = T::fma(m_t, t_a6c47 + t_21d8e, i6_yy + i_t_yy + t_92551 + t_baea7);
     let t_08fa5 = t_89240 * t_de133;
-    let t_94548 = i4_yy + i5_zz + t_35c14 + t_81bbd + t_08fa5;
-    let t_22a91 = s4 * T::fma(s4, t_94548, (-k2) * t_b6865);
+    let t_7d6db = i4_yy + i5_zz + t_35c14 + t_bbd6c + t_08fa5;
+    let t_5f4ca = s4 * T::fma(s4, t_7d6db, (-k2) * t_090ce);
     let t_8d216 = c4 * c4;
-    let t_a4d3f = s6 * t_b50b2;
+    let t_09f6c = s6 * t_54497;
     let t_d9025 = c6 * t_b2464;
-    let t_b919a = i5_xy + t_a4d3f - t_d9025;
-    let t_e2ba7 = c5 * t_b919a;
-    let t_63d5f = -k2 * t_e2ba7;
+    let t_ba3fa = i5_xy + t_09f6c - t_d9025;
+    let t_b9a0f = c5 * t_ba3fa;
+    let t_31c1e = -k2 * t_b9a0f;
     let t_ee901 = m_t * (t_9e3e1 + t_21d8e);
     let t_52df2 = z_ct * m_t;
     let t_d2e32 = m_t * t_c95d4;
     let t_86640 = d7 * (-t_52df2 + t_36aa7 - t_d2e32);
     let t_dda0d = i5_yy + i6_zz + i_t_zz + t_ee901 + t_86640;
-    let t_d99e9 = s5 * T::fma(s5, t_dda0d, t_63d5f);
+    let t_cdd43 = s5 * T::fma(s5, t_dda0d, t_31c1e);
     let t_3200f = c5 * c5;
-    let t_08ef1 = -k2 * t_480d2;
-    let t_44b64 = s6 * T::fma(s6, t_de133, t_08ef1);
+    let t_02482 = -k2 * t_3ff17;
+    let t_587c4 = s6 * T::fma(s6, t_de133, t_02482);
     let t_422c3 = t_89240 * t_f7836;
-    let t_2a11b = i5_xx + t_44b64 + t_422c3;
-    let t_74a35 = t_3200f * t_2a11b;
-    let t_da407 = i4_xx + t_35c14 + t_d99e9 + t_74a35;
-    let t_02c76 = t_8d216 * t_da407;
+    let t_5c311 = i5_xx + t_587c4 + t_422c3;
+    let t_d73ac = t_3200f * t_5c311;
+    let t_9fd4d = i4_xx + t_35c14 + t_cdd43 + t_d73ac;
+    let t_14ea6 = t_8d216 * t_9fd4d;
     let t_1dede = m4 + m5 + m6 + m_t;
     let t_fa87b = d4 * t_1dede;
     let t_acd51 = c6 * x_ct;
     let t_5567d = s6 * y_ct;
-    let t_1e2cd = t_acd51 - t_5567d;
-    let t_dfa74 = s5 * m_t;
-    let t_e2984 = t_1e2cd * t_dfa74;
+    let t_509e8 = m_t * (t_acd51 - t_5567d);
+    let t_7d780 = s5 * t_509e8;
     let t_b3097 = -t_335d7 + t_e0636;
     let t_c950f = c5 * t_b3097;
-    let t_07374 = d4
-        * T::fma(-k2, t_c950f, T::fma(-k2, t_e2984, T::fma(k2, t_379a8, t_fa87b)));
+    let t_e7841 = d4
+        * T::fma(-k2, t_c950f, T::fma(-k2, t_7d780, T::fma(k2, t_379a8, t_fa87b)));
     let t_52393 = a3 * t_1dede;
-    let t_dbf09 = c5 * m_t;
-    let t_deb8e = -t_1e2cd * t_dbf09;
-    let t_90974 = T::fma(s5, t_b3097, t_deb8e);
-    let t_53bb9 = c4 * t_90974;
+    let t_5a357 = -c5 * t_509e8;
+    let t_e8ea5 = T::fma(s5, t_b3097, t_5a357);
+    let t_a5862 = c4 * t_e8ea5;
     let t_73ff0 = s6 * x_ct;
     let t_4cdea = c6 * y_ct;
     let t_5e207 = -t_73ff0 - t_4cdea;
     let t_846e7 = m_t * t_5e207;
     let t_b119b = s4 * t_846e7;
+    let t_ca2d2 = s5 * t_5c311;
     let t_e84e7 = y_s3 * y_s3;
     let t_61ac9 = x_s3 * x_s3;
-    let t_4b5d8 = s5 * t_2a11b;
     let t_56845 = t_3200f * t_dda0d;
     let t_fe027 = t_e003f * t_e003f;
     let t_13481 = d7 * (t_52df2 + t_d2e32 - t_36aa7);
-    let t_9812f3 = T::fma(
-        t_3200f - s5 * s5,
-        t_b919a,
+    let t_10481 = s5 * s5;
+    let t_36f8d = T::fma(
+        t_3200f - t_10481,
+        t_ba3fa,
         T::fma(
             c5 * s5,
-            i5_xx - t_ee901 - i_t_zz - i6_zz - i5_yy + t_44b64 + t_422c3 + t_13481,
+            i5_xx - t_ee901 - i_t_zz - i6_zz - i5_yy + t_587c4 + t_422c3 + t_13481,
             i4_xz,
         ),
     );
-    let t_00112 = c4 * t_9812f3;
-    let t_fa807 = s5 * t_62430;
-    let t_12ab1 = c5 * t_cbb3c;
-    let t_19ac2 = i4_yz + t_fa807 + t_12ab1;
-    let t_02c1e = -s4 * t_19ac2;
-    let t_a96cb = T::fma(
+    let t_c6bf8 = c4 * t_36f8d;
+    let t_ec4b5 = s5 * t_5aa44;
+    let t_f0247 = c5 * t_0e658;
+    let t_a6853 = i4_yz + t_ec4b5 + t_f0247;
+    let t_ce3e3 = -s4 * t_a6853;
+    let t_eeef9 = T::fma(
         -d4,
-        t_53bb9 - t_b119b,
+        t_a5862 - t_b119b,
         T::fma(
             -a3,
-            t_379a8 + t_fa87b - t_c950f - t_e2984,
-            T::fma(-y_s3, t_fc24e, i3_xy + t_00112 + t_02c1e),
+            t_379a8 + t_fa87b - t_c950f - t_7d780,
+            T::fma(-y_s3, t_fc24e, i3_xy + t_c6bf8 + t_ce3e3),
         ),
     );
-    let t_dd89b = t_ced8d + t_379a8 + t_fa87b - t_c950f - t_e2984;
-    let t_fd0c2 = t_e003f * t_dd89b;
-    let t_80fe2 = t_fc24e + t_52393 + t_53bb9 - t_b119b;
-    let t_7d1ec = t_2aa3b * t_80fe2;
+    let t_61074 = t_ced8d + t_379a8 + t_fa87b - t_c950f - t_7d780;
+    let t_b53d7 = t_e003f * t_61074;
+    let t_f7094 = t_fc24e + t_52393 + t_a5862 - t_b119b;
+    let t_22d1a = t_2aa3b * t_f7094;
     let t_55a23 = x_s2 * x_s2;
-    let t_a1914 = T::fma(m3, t_e84e7, i3_xx + t_22a91 + t_02c76 + t_07374);
-    let t_54925 = t_e003f * t_a96cb;
-    let t_1c42c = s5 * T::fma(k2, t_e2ba7, t_4b5d8);
-    let t_bb067 = a3 * T::fma(-k2, t_b119b, T::fma(k2, t_53bb9, t_52393));
-    let t_d86ce = T::fma(m3, t_61ac9, i3_yy + i4_zz + t_1c42c + t_56845 + t_bb067);
+    let t_84e5c = m2 * t_55a23;
+    let t_a95cb = m3 * t_e84e7;
+    let t_023dd = i3_xx + t_a95cb + t_5f4ca + t_14ea6 + t_e7841;
+    let t_30ead = t_e003f * t_eeef9;
+    let t_fae1d = m3 * t_61ac9;
+    let t_b6aa0 = s5 * T::fma(k2, t_b9a0f, t_ca2d2);
+    let t_67048 = a3 * T::fma(-k2, t_b119b, T::fma(k2, t_a5862, t_52393));
+    let t_3a758 = i3_yy + i4_zz + t_fae1d + t_b6aa0 + t_56845 + t_67048;
     let t_30985 = a2 * (m3 + m4 + m5 + m6 + m_t);
-    let t_1aaf3 = t_e003f * t_80fe2;
-    let t_462b8 = t_2aa3b * t_dd89b;
-    let t_e03ca = -k2 * t_462b8;
-    let t_1e6ca = c2 * c2;
+    let t_ba9e7 = t_e003f * t_f7094;
+    let t_4083e = t_2aa3b * t_61074;
+    let t_a27ef = -k2 * t_4083e;
     let t_ef651 = y_s2 * y_s2;
-    let t_1b491 = y_s2 * m2;
-    let t_804e2 = T::fma(
+    let t_8f71b = m2 * t_ef651;
+    let t_ae466 = T::fma(
         a1,
         T::fma(
             k2 * c2,
-            t_1b491 + t_fd0c2 + t_7d1ec,
+            t_1b491 + t_b53d7 + t_22d1a,
             T::fma(
                 k2 * s2,
-                t_eb2c8 + t_30985 + t_1aaf3 - t_462b8,
+                t_eb2c8 + t_30985 + t_ba9e7 - t_4083e,
                 a1 * (m2 + m3 + m4 + m5 + m6 + m_t),
             ),
         ),
         T::fma(
-            t_1e6ca,
+            c2 * c2,
             T::fma(
                 t_fe027,
-                t_a1914,
+                t_023dd,
                 T::fma(
                     t_2aa3b,
-                    T::fma(t_2aa3b, t_d86ce, (-k2) * t_54925),
-                    T::fma(m2, t_ef651, i2_xx),
+                    T::fma(t_2aa3b, t_3a758, (-k2) * t_30ead),
+                    i2_xx + t_8f71b,
                 ),
             ),
             T::fma(
@@ -733,41 +721,41 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                     s2,
                     T::fma(
                         a2,
-                        T::fma(k2, t_1aaf3, t_30985 + t_e03ca),
+                        T::fma(k2, t_ba9e7, t_30985 + t_a27ef),
                         T::fma(
                             t_fe027,
-                            t_d86ce,
+                            t_3a758,
                             T::fma(
                                 t_2aa3b,
-                                T::fma(k2, t_54925, t_2aa3b * t_a1914),
-                                T::fma(m2, t_55a23, i2_yy),
+                                T::fma(k2, t_30ead, t_2aa3b * t_023dd),
+                                i2_yy + t_84e5c,
                             ),
                         ),
                     ),
                     (-k2 * c2)
                         * T::fma(
                             -a2,
-                            t_fd0c2 + t_7d1ec,
+                            t_b53d7 + t_22d1a,
                             T::fma(
                                 t_fe027 - t_2aa3b * t_2aa3b,
-                                t_a96cb,
+                                t_eeef9,
                                 T::fma(
                                     t_2aa3b * t_e003f,
                                     T::fma(
-                                        s5,
-                                        t_63d5f - t_4b5d8,
+                                        m3,
+                                        t_e84e7 - t_61ac9,
                                         T::fma(
-                                            m3,
-                                            t_e84e7 - t_61ac9,
+                                            s5,
+                                            t_31c1e - t_ca2d2,
                                             T::fma(
                                                 a3,
-                                                T::fma(k2, t_b119b, T::fma(-k2, t_53bb9, -t_52393)),
-                                                i3_xx - i4_zz - i3_yy + t_22a91 + t_02c76 + t_07374
+                                                T::fma(k2, t_b119b, T::fma(-k2, t_a5862, -t_52393)),
+                                                i3_xx - i4_zz - i3_yy + t_5f4ca + t_14ea6 + t_e7841
                                                     - t_56845,
                                             ),
                                         ),
                                     ),
-                                    T::fma(-y_s2, t_eb2c8, i2_xy),
+                                    T::fma(-x_s2, t_1b491, i2_xy),
                                 ),
                             ),
                         ),
@@ -776,139 +764,144 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_aeb7c = k1 / t_804e2;
-    let t_722c4 = t_2aa3b * (-t_fa87b - t_379a8 - t_ced8d + t_e2984 + t_c950f);
-    let t_384d2 = -s4 * t_90974;
-    let t_d092a = T::fma(-c4, t_846e7, t_384d2);
-    let t_1dfc6 = T::fma(c2, T::fma(-a2, t_d092a, i2_xz), -t_73274);
-    let t_144bd = t_1dfc6 * t_1dfc6;
-    let t_74d54 = T::fma(
-        -t_aeb7c,
-        t_144bd,
+    let t_8aae4 = k1 / t_ae466;
+    let t_a6f8b = t_2aa3b * (-t_fa87b - t_379a8 - t_ced8d + t_7d780 + t_c950f);
+    let t_c7ed2 = -s4 * t_e8ea5;
+    let t_732fe = T::fma(-c4, t_846e7, t_c7ed2);
+    let t_c799d = T::fma(c2, T::fma(-a2, t_732fe, i2_xz), -t_73274);
+    let t_10f04 = t_c799d * t_c799d;
+    let t_5af48 = T::fma(
+        -t_8aae4,
+        t_10f04,
         T::fma(
             a2,
-            T::fma(-k2, t_722c4, t_30985 + t_e03ca),
+            T::fma(-k2, t_a6f8b, t_30985 + t_a27ef),
             T::fma(m2, t_ef651 + t_55a23, i2_zz),
         ),
     );
-    let t_16691 = k1 / t_74d54;
+    let t_a4408 = k1 / t_5af48;
+    let t_37534 = qd1 * a1;
     let t_081d5 = y_s2 * c2;
     let t_b1cb2 = x_s2 * s2;
-    let t_9df58 = T::fma(-qd1, t_081d5 + t_b1cb2, (-a1) * qd1);
+    let t_0fb15 = T::fma(-qd1, t_081d5 + t_b1cb2, -t_37534);
     let t_81827 = qd1 * s2;
-    let t_9cf8c = -c5 * t_5abe6;
-    let t_c1004 = -s5 * t_bf9b6;
-    let t_6d822 = z_s4 * (-t_25616 * t_25616 - t_a078e * t_a078e);
-    let t_e07b8 = m4 * (t_d9355 + t_a8d3e + t_55677 + t_2327e + t_6d822);
+    let t_01dce = qd1 * c2;
+    let t_81fbb = -c5 * t_5d096;
+    let t_8b44b = -s5 * t_db261;
+    let t_cb313 = z_s4 * (-t_1585f * t_1585f - t_539a7 * t_539a7);
+    let t_52d64 = m4 * (t_d9355 + t_b81c9 + t_ce0b0 + t_c6142 + t_cb313);
     let t_d0350 = -y_s3 * t_1fea2;
     let t_51388 = y_s3 * t_85bd6;
     let t_884db = x_s3 * t_6765f;
     let t_406fe = t_51388 - t_884db;
     let t_ba7c0 = -t_406fe * t_85bd6;
-    let t_25beb = t_d0350 + t_a8d3e + t_2327e + t_ba7c0;
-    let t_8570d = c4 * t_5ecb5;
-    let t_dcd78 = -s4 * t_3da2a;
+    let t_a4865 = t_d0350 + t_b81c9 + t_c6142 + t_ba7c0;
+    let t_1a5c6 = c4 * t_edd92;
+    let t_35cf7 = -s4 * t_47921;
     let t_fac46 = -x_s3 * t_1fea2;
     let t_6648a = t_406fe * t_6765f;
-    let t_7b9c0 = t_fac46 + t_0604f + t_b2c6e + t_6648a;
-    let t_464d1 = t_1dfc6 * t_aeb7c;
-    let t_6e06c = T::fma(
-        -t_7420f,
-        t_464d1,
+    let t_f30f7 = t_fac46 + t_ae3f2 + t_9dfd9 + t_6648a;
+    let t_13ca1 = t_c799d * t_8aae4;
+    let t_61329 = T::fma(
+        -t_55742,
+        t_13ca1,
         T::fma(
             -a2,
             T::fma(
                 t_2aa3b,
-                T::fma(m3, t_7b9c0, t_8570d + t_dcd78),
-                t_e003f * T::fma(m3, t_25beb, t_9cf8c + t_c1004 + t_e07b8),
+                T::fma(m3, t_f30f7, t_1a5c6 + t_35cf7),
+                t_e003f * T::fma(m3, t_a4865, t_81fbb + t_8b44b + t_52d64),
             ),
             T::fma(
-                qd1,
-                T::fma(-t_4f0d0, t_01dce, (-t_fb631) * t_81827),
+                m2,
                 T::fma(
-                    m2,
+                    -x_s2,
+                    T::fma(t_0fb15, t_01dce, T::fma(-y_s2, t_e579a, t_2d9bf)),
+                    y_s2 * T::fma(t_0fb15, t_81827, T::fma(-x_s2, t_e579a, t_2cb8c)),
+                ),
+                T::fma(
+                    qd1,
                     T::fma(
-                        -x_s2,
-                        T::fma(t_9df58, t_01dce, T::fma(-y_s2, t_e579a, t_2d9bf)),
-                        y_s2 * T::fma(t_9df58, t_81827, T::fma(-x_s2, t_e579a, t_2cb8c)),
+                        -c2,
+                        t_823ac,
+                        T::fma(-s2, t_fa17d, qd2 * T::fma(i2_yz, c2, i2_xz * s2)),
                     ),
                     tau2,
                 ),
             ),
         ),
     );
-    let t_a8cfd = t_16691 * t_6e06c;
-    let t_f38c6 = s6 * (t_08ef1 - t_0c6bc);
-    let t_a51a8 = T::fma(
+    let t_ecd66 = s6 * (t_02482 - t_0c6bc);
+    let t_b573d = T::fma(
         -a3,
-        t_d092a,
+        t_732fe,
         T::fma(
             -c4 * s4,
-            i4_xx - i5_zz - i4_yy + t_d99e9 + t_74a35 + t_f38c6 - t_08fa5,
-            T::fma(-(t_8d216 - s4 * s4), t_f2dc4, i3_xz),
+            i4_xx - i5_zz - i4_yy + t_cdd43 + t_d73ac + t_ecd66 - t_08fa5,
+            T::fma(-(t_8d216 - s4 * s4), t_a4100, i3_xz),
         ),
     );
-    let t_1fe77 = -c4 * t_19ac2;
-    let t_a9e78 = -s4 * t_9812f3;
-    let t_3b9fc = T::fma(-d4, t_d092a, i3_yz + t_1fe77 + t_a9e78);
-    let t_a515e = T::fma(
+    let t_325b7 = -c4 * t_a6853;
+    let t_14514 = -s4 * t_36f8d;
+    let t_f9931 = T::fma(-d4, t_732fe, i3_yz + t_325b7 + t_14514);
+    let t_eb5aa = T::fma(
         -s2,
-        T::fma(t_e003f, t_3b9fc, t_2aa3b * t_a51a8),
-        c2 * T::fma(-t_2aa3b, t_3b9fc, t_e003f * t_a51a8),
+        T::fma(t_e003f, t_f9931, t_2aa3b * t_b573d),
+        c2 * T::fma(-t_2aa3b, t_f9931, t_e003f * t_b573d),
     );
-    let t_99727 = T::fma(-t_a515e, t_464d1, a2 * (t_1aaf3 + t_722c4));
-    let t_d2e19 = t_99727 * t_99727;
-    let t_a5bf9 = T::fma(
-        -t_16691,
-        t_d2e19,
+    let t_4db39 = T::fma(-t_eb5aa, t_13ca1, a2 * (t_ba9e7 + t_a6f8b));
+    let t_54b27 = t_4db39 * t_4db39;
+    let t_612cd = T::fma(
+        -t_a4408,
+        t_54b27,
         T::fma(
-            -t_aeb7c,
-            t_a515e * t_a515e,
+            -t_8aae4,
+            t_eb5aa * t_eb5aa,
             T::fma(
                 t_8d216,
-                t_94548,
+                t_7d6db,
                 T::fma(
                     s4,
-                    T::fma(k2, t_b6865, s4 * t_da407),
-                    T::fma(m3, t_e84e7 + t_61ac9, i3_zz + t_07374 + t_bb067),
+                    T::fma(k2, t_090ce, s4 * t_9fd4d),
+                    T::fma(m3, t_e84e7 + t_61ac9, i3_zz + t_e7841 + t_67048),
                 ),
             ),
         ),
     );
-    let t_af91d = k1 / t_a5bf9;
-    let t_a25f8 = t_a515e * t_aeb7c;
-    let t_01ba8 = t_16691 * t_99727;
-    let t_acdf9 = T::fma(
-        -t_6e06c,
-        t_01ba8,
+    let t_f4438 = k1 / t_612cd;
+    let t_71f08 = t_eb5aa * t_8aae4;
+    let t_d59c1 = t_a4408 * t_4db39;
+    let t_9e21d = T::fma(
+        -t_61329,
+        t_d59c1,
         T::fma(
-            -t_7420f,
-            t_a25f8,
+            -t_55742,
+            t_71f08,
             T::fma(
                 -a3,
-                t_9cf8c + t_c1004 + t_e07b8,
+                t_81fbb + t_8b44b + t_52d64,
                 T::fma(
                     -i3_xz,
                     t_65c37,
                     T::fma(
                         -i3_yz,
-                        t_8e18d,
+                        t_3044e,
                         T::fma(
                             d4,
-                            t_8570d + t_dcd78,
+                            t_1a5c6 + t_35cf7,
                             T::fma(
                                 c4,
-                                t_e77e9,
+                                t_a1c6a,
                                 T::fma(
                                     s4,
-                                    t_77422,
+                                    t_7b55f,
                                     T::fma(
                                         -t_e0af0,
                                         t_85bd6,
                                         T::fma(
                                             t_f938a,
                                             t_6765f,
-                                            T::fma(m3, T::fma(-x_s3, t_25beb, y_s3 * t_7b9c0), tau3),
+                                            T::fma(m3, T::fma(-x_s3, t_a4865, y_s3 * t_f30f7), tau3),
                                         ),
                                     ),
                                 ),
@@ -919,1279 +912,696 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_78466 = t_73ff0 + t_4cdea;
-    let t_c3e2b = s4 * m_t;
-    let t_6ab2c = T::fma(-t_78466, t_c3e2b, -t_53bb9);
-    let t_4019c = T::fma(d4, t_6ab2c, t_00112 + t_02c1e);
-    let t_9ce86 = T::fma(-a3, t_6ab2c, i4_zz + t_1c42c + t_56845);
-    let t_71313 = T::fma(
+    let t_6f245 = m_t * (t_73ff0 + t_4cdea);
+    let t_d46df = T::fma(-s4, t_6f245, -t_a5862);
+    let t_db2e9 = T::fma(d4, t_d46df, t_c6bf8 + t_ce3e3);
+    let t_bfb82 = T::fma(-a3, t_d46df, i4_zz + t_b6aa0 + t_56845);
+    let t_a38bb = T::fma(
         a1,
-        t_6ab2c,
+        t_d46df,
         T::fma(
             -s2,
-            T::fma(-a2, t_6ab2c, T::fma(t_2aa3b, t_4019c, t_e003f * t_9ce86)),
-            c2 * T::fma(-t_2aa3b, t_9ce86, t_e003f * t_4019c),
+            T::fma(-a2, t_d46df, T::fma(t_2aa3b, t_db2e9, t_e003f * t_bfb82)),
+            c2 * T::fma(-t_2aa3b, t_bfb82, t_e003f * t_db2e9),
         ),
     );
-    let t_aa37e = c4 * m_t;
-    let t_b3d3f = T::fma(t_78466, t_aa37e, t_384d2);
-    let t_969d8 = T::fma(-t_71313, t_464d1, a2 * t_2aa3b * t_b3d3f);
-    let t_f0b49 = t_71313 * t_aeb7c;
-    let t_b8544 = T::fma(
-        -t_969d8,
-        t_01ba8,
-        T::fma(-t_a515e, t_f0b49, T::fma(-d4, t_b3d3f, t_1fe77 + t_a9e78)),
+    let t_f97d2 = T::fma(c4, t_6f245, t_c7ed2);
+    let t_76b98 = a2 * t_2aa3b;
+    let t_7296c = T::fma(-t_a38bb, t_13ca1, t_f97d2 * t_76b98);
+    let t_62e21 = t_a38bb * t_8aae4;
+    let t_bb6ca = T::fma(
+        -t_7296c,
+        t_d59c1,
+        T::fma(-t_eb5aa, t_62e21, T::fma(-d4, t_f97d2, t_325b7 + t_14514)),
     );
-    let t_2744c = t_b8544 * t_b8544;
-    let t_56d49 = T::fma(
-        -t_af91d,
-        t_2744c,
+    let t_7bd3d = t_bb6ca * t_bb6ca;
+    let t_bcb4d = T::fma(
+        -t_f4438,
+        t_7bd3d,
         T::fma(
-            -t_16691,
-            t_969d8 * t_969d8,
-            T::fma(-t_aeb7c, t_71313 * t_71313, i4_zz + t_1c42c + t_56845),
+            -t_a4408,
+            t_7296c * t_7296c,
+            T::fma(-t_8aae4, t_a38bb * t_a38bb, i4_zz + t_b6aa0 + t_56845),
         ),
     );
-    let t_d361e = k1 / t_56d49;
-    let t_ef03e = t_16691 * t_969d8;
-    let t_55859 = t_af91d * t_b8544;
-    let t_7a11e = T::fma(
-        -t_acdf9,
-        t_55859,
+    let t_7ac53 = k1 / t_bcb4d;
+    let t_24fb4 = t_a4408 * t_7296c;
+    let t_2e9f1 = t_f4438 * t_bb6ca;
+    let t_4e4f8 = T::fma(
+        -t_9e21d,
+        t_2e9f1,
         T::fma(
-            -t_6e06c,
-            t_ef03e,
+            -t_61329,
+            t_24fb4,
             T::fma(
-                -t_7420f,
-                t_f0b49,
+                -t_55742,
+                t_62e21,
                 T::fma(
                     -i4_zz,
-                    t_8e18d,
-                    tau4 + t_23642 + t_da77b + t_b501c - t_0d619 - t_9894b - t_a9079,
+                    t_3044e,
+                    tau4 + t_a2b5a + t_25e8b + t_b512c - t_b2340 - t_f77b8 - t_2231f,
                 ),
             ),
         ),
     );
-    let t_1ca2c = t_d361e * t_7a11e;
+    let t_17ea2 = t_7ac53 * t_4e4f8;
     let t_21f74 = t_335d7 + t_d2e32;
-    let t_1d61a = T::fma(-c5, t_21f74, t_e2984);
-    let t_c240c = T::fma(-d4, t_1d61a, i5_zz + t_08fa5 - t_f38c6);
-    let t_a200f = t_38048 - t_c1d01;
-    let t_1b9d9 = T::fma(c4, t_a200f, s4 * t_c240c);
-    let t_de3c4 = s4 * t_1d61a;
-    let t_a4347 = T::fma(a3, t_de3c4, -t_fa807 - t_12ab1);
-    let t_e6a44 = T::fma(
+    let t_6cdbb = T::fma(-c5, t_21f74, t_7d780);
+    let t_bb104 = T::fma(-d4, t_6cdbb, i5_zz + t_08fa5 - t_ecd66);
+    let t_91b87 = t_13266 - t_0f4002;
+    let t_f8893 = T::fma(c4, t_91b87, s4 * t_bb104);
+    let t_1d652 = s4 * t_6cdbb;
+    let t_da1bb = T::fma(a3, t_1d652, -t_ec4b5 - t_f0247);
+    let t_f134a = T::fma(
         -a1,
-        t_de3c4,
+        t_1d652,
         T::fma(
             -s2,
-            T::fma(a2, t_de3c4, T::fma(t_2aa3b, t_1b9d9, t_e003f * t_a4347)),
-            c2 * T::fma(-t_2aa3b, t_a4347, t_e003f * t_1b9d9),
+            T::fma(a2, t_1d652, T::fma(t_2aa3b, t_f8893, t_e003f * t_da1bb)),
+            c2 * T::fma(-t_2aa3b, t_da1bb, t_e003f * t_f8893),
         ),
     );
-    let t_2fea5 = T::fma(-s5, t_21f74, t_deb8e);
-    let t_aeaf7 = T::fma(
-        -t_e6a44,
-        t_464d1,
-        a2 * T::fma(c4 * t_2aa3b, t_1d61a, t_e003f * t_2fea5),
+    let t_7e7cf = T::fma(-s5, t_21f74, t_5a357);
+    let t_9f034 = t_2aa3b * c4;
+    let t_248ee = T::fma(
+        -t_f134a,
+        t_13ca1,
+        a2 * T::fma(t_6cdbb, t_9f034, t_e003f * t_7e7cf),
     );
-    let t_5d914 = t_e6a44 * t_aeb7c;
-    let t_ec24d = T::fma(
-        -t_aeaf7,
-        t_01ba8,
+    let t_6dd5b = T::fma(
+        -t_248ee,
+        t_d59c1,
         T::fma(
-            -t_a515e,
-            t_5d914,
-            T::fma(a3, t_2fea5, T::fma(-s4, t_a200f, c4 * t_c240c)),
+            -t_f134a,
+            t_71f08,
+            T::fma(a3, t_7e7cf, T::fma(-s4, t_91b87, c4 * t_bb104)),
         ),
     );
-    let t_6d82e = T::fma(
-        -t_ec24d,
-        t_55859,
-        T::fma(-t_aeaf7, t_ef03e, T::fma(-t_71313, t_5d914, -t_fa807 - t_12ab1)),
+    let t_6d694 = T::fma(
+        -t_6dd5b,
+        t_2e9f1,
+        T::fma(-t_248ee, t_24fb4, T::fma(-t_f134a, t_62e21, -t_ec4b5 - t_f0247)),
     );
-    let t_31244 = t_6d82e * t_6d82e;
-    let t_0a0ba = T::fma(
-        -t_d361e,
-        t_31244,
+    let t_20347 = t_6d694 * t_6d694;
+    let t_5ddf4 = T::fma(
+        -t_7ac53,
+        t_20347,
         T::fma(
-            -t_af91d,
-            t_ec24d * t_ec24d,
+            -t_f4438,
+            t_6dd5b * t_6dd5b,
             T::fma(
-                -t_16691,
-                t_aeaf7 * t_aeaf7,
-                T::fma(-t_aeb7c, t_e6a44 * t_e6a44, i5_zz + t_81bbd + t_08fa5),
+                -t_a4408,
+                t_248ee * t_248ee,
+                T::fma(-t_8aae4, t_f134a * t_f134a, i5_zz + t_bbd6c + t_08fa5),
             ),
         ),
     );
-    let t_2189b = k1 / t_0a0ba;
-    let t_804be = t_16691 * t_aeaf7;
-    let t_abd9e = t_af91d * t_ec24d;
-    let t_ae525 = t_d361e * t_6d82e;
-    let t_a9cbe = T::fma(
-        -t_7a11e,
-        t_ae525,
+    let t_7796a = k1 / t_5ddf4;
+    let t_c0b09 = t_f134a * t_8aae4;
+    let t_bb8b5 = t_a4408 * t_248ee;
+    let t_84d48 = t_f4438 * t_6dd5b;
+    let t_2643e = t_7ac53 * t_6d694;
+    let t_700b0 = T::fma(
+        -t_4e4f8,
+        t_2643e,
         T::fma(
-            -t_acdf9,
-            t_abd9e,
+            -t_9e21d,
+            t_84d48,
             T::fma(
-                -t_6e06c,
-                t_804be,
+                -t_61329,
+                t_bb8b5,
                 T::fma(
-                    -t_7420f,
-                    t_5d914,
-                    tau5 + t_bb3f1 - t_31398 + t_88b75 + t_4bbf9 + t_d2993 + t_9cec5
-                        + t_b72f8,
+                    -t_55742,
+                    t_c0b09,
+                    tau5 + t_118fa + t_03e0a + t_f7fe6 + t_8e771 + t_4ca95 + t_60149
+                        + t_a1b1b,
                 ),
             ),
         ),
     );
-    let t_68cdc = t_2189b * t_a9cbe;
-    let t_7af9c = t_d9025 - t_a4d3f;
+    let t_eee9d = t_7796a * t_700b0;
+    let t_bf774 = t_d9025 - t_09f6c;
+    let t_31788 = -c5 * t_bf774;
     let t_a7636 = -t_ee901 - i_t_zz - i6_zz + t_13481;
-    let t_60e78 = T::fma(s5, t_a7636, (-c5) * t_7af9c);
-    let t_4a072 = -t_df152 - t_0e7ae;
-    let t_b00d4 = t_dbf09 * t_5e207;
+    let t_727b8 = T::fma(s5, t_a7636, t_31788);
+    let t_1120b = -t_8349a - t_0e7ae;
+    let t_70213 = -s4 * t_1120b;
+    let t_0d988 = s4 * c5;
     let t_80bb6 = t_5567d - t_acd51;
-    let t_a0889 = T::fma(-t_80bb6, t_aa37e, s4 * t_b00d4);
-    let t_8b0d5 = T::fma(d4, t_a0889, T::fma(-s4, t_4a072, c4 * t_60e78));
+    let t_84385 = m_t * t_80bb6;
+    let t_b6c0b = T::fma(-c4, t_84385, t_846e7 * t_0d988);
+    let t_f4fde = d4 * t_b6c0b;
+    let t_8d3b8 = T::fma(c4, t_727b8, t_70213 + t_f4fde);
     let t_82853 = -c5 * t_a7636;
-    let t_489c6 = -s5 * t_7af9c;
-    let t_9a4ac = T::fma(-a3, t_a0889, t_82853 + t_489c6);
-    let t_bb98b = T::fma(
+    let t_a6379 = -s5 * t_bf774;
+    let t_00dd5 = -a3 * t_b6c0b;
+    let t_65c6d = t_82853 + t_a6379 + t_00dd5;
+    let t_465db = a2 * t_b6c0b;
+    let t_f5f65 = T::fma(
         a1,
-        t_a0889,
+        t_b6c0b,
         T::fma(
             -s2,
-            T::fma(-a2, t_a0889, T::fma(t_2aa3b, t_8b0d5, t_e003f * t_9a4ac)),
-            c2 * T::fma(-t_2aa3b, t_9a4ac, t_e003f * t_8b0d5),
+            T::fma(t_2aa3b, t_8d3b8, T::fma(t_e003f, t_65c6d, -t_465db)),
+            c2 * T::fma(-t_2aa3b, t_65c6d, t_e003f * t_8d3b8),
         ),
     );
-    let t_65872 = t_bb98b * t_aeb7c;
-    let t_09481 = t_5e207 * t_dfa74;
-    let t_dc4d8 = T::fma(-t_80bb6, t_c3e2b, (-c4) * t_b00d4);
-    let t_4b27b = T::fma(
-        -t_bb98b,
-        t_464d1,
-        a2 * T::fma(t_2aa3b, t_dc4d8, (-t_e003f) * t_09481),
-    );
-    let t_3c1f8 = t_16691 * t_4b27b;
-    let t_61014 = T::fma(
-        -t_4b27b,
-        t_01ba8,
+    let t_a44b9 = t_f5f65 * t_8aae4;
+    let t_649b4 = s5 * t_846e7;
+    let t_0442c = c4 * c5;
+    let t_0b835 = T::fma(-s4, t_84385, (-t_846e7) * t_0442c);
+    let t_396e8 = T::fma(t_2aa3b, t_0b835, (-t_e003f) * t_649b4);
+    let t_2b4de = T::fma(-t_f5f65, t_13ca1, a2 * t_396e8);
+    let t_3ed36 = t_a4408 * t_2b4de;
+    let t_6015e = T::fma(
+        -t_2b4de,
+        t_d59c1,
         T::fma(
-            -t_a515e,
-            t_65872,
+            -t_eb5aa,
+            t_a44b9,
             T::fma(
                 -d4,
-                t_dc4d8,
-                T::fma(-a3, t_09481, T::fma(-c4, t_4a072, (-s4) * t_60e78)),
+                t_0b835,
+                T::fma(-a3, t_649b4, T::fma(-c4, t_1120b, (-s4) * t_727b8)),
             ),
         ),
     );
-    let t_d487c = t_af91d * t_61014;
-    let t_97060 = T::fma(
-        -t_61014,
-        t_55859,
-        T::fma(-t_4b27b, t_ef03e, T::fma(-t_71313, t_65872, t_82853 + t_489c6)),
+    let t_dc68e = t_f4438 * t_6015e;
+    let t_f7c2b = T::fma(
+        -t_6015e,
+        t_2e9f1,
+        T::fma(-t_2b4de, t_24fb4, T::fma(-t_a38bb, t_a44b9, t_82853 + t_a6379)),
     );
-    let t_f3a90 = t_d361e * t_97060;
-    let t_c3995 = T::fma(
-        -t_97060,
-        t_ae525,
+    let t_c2068 = t_7ac53 * t_f7c2b;
+    let t_3eea8 = T::fma(
+        -t_f7c2b,
+        t_2643e,
         T::fma(
-            -t_61014,
-            t_abd9e,
-            T::fma(-t_aeaf7, t_3c1f8, T::fma(-t_bb98b, t_5d914, t_df152 + t_0e7ae)),
+            -t_6dd5b,
+            t_dc68e,
+            T::fma(-t_2b4de, t_bb8b5, T::fma(-t_f134a, t_a44b9, t_8349a + t_0e7ae)),
         ),
     );
-    let t_7008e = t_2189b * t_c3995;
-    let t_feed1 = T::fma(
-        -t_a9cbe,
-        t_7008e,
+    let t_a5501 = t_7796a * t_3eea8;
+    let t_17155 = T::fma(
+        -t_700b0,
+        t_a5501,
         T::fma(
-            -t_7a11e,
-            t_f3a90,
+            -t_4e4f8,
+            t_c2068,
             T::fma(
-                -t_acdf9,
-                t_d487c,
+                -t_9e21d,
+                t_dc68e,
                 T::fma(
-                    -t_6e06c,
-                    t_3c1f8,
+                    -t_61329,
+                    t_3ed36,
                     T::fma(
-                        -t_7420f,
-                        t_65872,
-                        tau6 + t_8525f + t_91aa5 + t_2442b + t_6a2d4 + t_33ae5 + t_6fa46,
+                        -t_55742,
+                        t_a44b9,
+                        tau6 + t_e7dc9 + t_8fd5e + t_b3f47 + t_3fbb6 + t_121f0 + t_e4c15,
                     ),
                 ),
             ),
         ),
     );
-    let t_fc34b = t_c3995 * t_c3995;
-    let t_f576d = T::fma(
-        -t_2189b,
-        t_fc34b,
+    let t_969b2 = t_3eea8 * t_3eea8;
+    let t_ca5af = T::fma(
+        -t_7796a,
+        t_969b2,
         T::fma(
-            -t_d361e,
-            t_97060 * t_97060,
+            -t_7ac53,
+            t_f7c2b * t_f7c2b,
             T::fma(
-                -t_af91d,
-                t_61014 * t_61014,
+                -t_f4438,
+                t_6015e * t_6015e,
                 T::fma(
-                    -t_16691,
-                    t_4b27b * t_4b27b,
+                    -t_a4408,
+                    t_2b4de * t_2b4de,
                     T::fma(
-                        -t_aeb7c,
-                        t_bb98b * t_bb98b,
+                        -t_8aae4,
+                        t_f5f65 * t_f5f65,
                         i6_zz + i_t_zz + t_ee901 + t_86640,
                     ),
                 ),
             ),
         ),
     );
-    let t_2b802 = k1 / t_f576d;
-    let t_1a4cb = t_2b802 * t_7008e;
-    let t_16c63 = -t_feed1 * t_1a4cb;
-    let t_b2232 = t_68cdc + t_16c63;
-    let t_649f1 = -t_b2232 * t_ae525;
-    let t_defd1 = t_2b802 * t_f3a90;
-    let t_6228b = -t_feed1 * t_defd1;
-    let t_73d15 = t_1ca2c + t_649f1 + t_6228b;
-    let t_05a5f = t_d487c * t_2b802;
-    let t_fb7e7 = T::fma(
-        -t_feed1,
-        t_05a5f,
-        T::fma(-t_b2232, t_abd9e, T::fma(-t_73d15, t_55859, t_af91d * t_acdf9)),
+    let t_3cb61 = k1 / t_ca5af;
+    let t_42dea = t_3cb61 * t_a5501;
+    let t_da441 = -t_17155 * t_42dea;
+    let t_f3e1c = t_eee9d + t_da441;
+    let t_e9d66 = -t_f3e1c * t_2643e;
+    let t_d31cd = t_3cb61 * t_c2068;
+    let t_47fa6 = -t_17155 * t_d31cd;
+    let t_4e7f6 = t_17ea2 + t_e9d66 + t_47fa6;
+    let t_6ec7c = t_dc68e * t_3cb61;
+    let t_0dfe0 = T::fma(
+        -t_17155,
+        t_6ec7c,
+        T::fma(-t_f3e1c, t_84d48, T::fma(-t_4e7f6, t_2e9f1, t_f4438 * t_9e21d)),
     );
-    let t_40ec0 = -t_fb7e7 * t_01ba8;
-    let t_b7370 = -t_73d15 * t_ef03e;
-    let t_740fb = -t_b2232 * t_804be;
-    let t_87609 = t_3c1f8 * t_2b802;
-    let t_5b76f = -t_feed1 * t_87609;
-    let t_58194 = t_a8cfd + t_40ec0 + t_b7370 + t_740fb + t_5b76f;
-    let t_9b429 = t_65872 * t_2b802;
-    let t_29d6d = T::fma(
-        -t_feed1,
-        t_9b429,
+    let t_070f0 = t_3ed36 * t_3cb61;
+    let t_d08f6 = T::fma(
+        -t_17155,
+        t_070f0,
         T::fma(
-            -t_b2232,
-            t_5d914,
+            -t_f3e1c,
+            t_bb8b5,
+            T::fma(-t_4e7f6, t_24fb4, T::fma(-t_0dfe0, t_d59c1, t_a4408 * t_61329)),
+        ),
+    );
+    let t_e2454 = t_a44b9 * t_3cb61;
+    let t_eb185 = T::fma(
+        -t_17155,
+        t_e2454,
+        T::fma(
+            -t_f3e1c,
+            t_c0b09,
             T::fma(
-                -t_73d15,
-                t_f0b49,
-                T::fma(-t_fb7e7, t_a25f8, T::fma(-t_58194, t_464d1, t_7420f * t_aeb7c)),
+                -t_4e7f6,
+                t_62e21,
+                T::fma(-t_0dfe0, t_71f08, T::fma(-t_d08f6, t_13ca1, t_55742 * t_8aae4)),
             ),
         ),
     );
     // q̈, joint 1 · value #45761dd3
-    let qdd_1 = t_29d6d;
+    let qdd_1 = t_eb185;
     // q̈, joint 2 · value #ad949f33
-    let qdd_2 = t_58194;
+    let qdd_2 = t_d08f6;
     // q̈, joint 3 · value #1863ba99
-    let qdd_3 = t_fb7e7;
+    let qdd_3 = t_0dfe0;
     // q̈, joint 4 · value #173f5914
-    let qdd_4 = t_73d15;
+    let qdd_4 = t_4e7f6;
     // q̈, joint 5 · value #b8f7eec1
-    let qdd_5 = t_b2232;
-    let t_f33c9 = t_2b802 * t_feed1;
+    let qdd_5 = t_f3e1c;
+    let t_64cee = t_3cb61 * t_17155;
     // q̈, joint 6 · value #6a940dcb
-    let qdd_6 = t_f33c9;
-    // ∂q̈1/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
+    let qdd_6 = t_64cee;
+    // ∂q̈1/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_1 = k0;
-    let t_20289 = qd1 * T::fma(-k2, t_72dc1, t_73274);
-    let t_7dc64 = qd2 * (i2_xx - i2_zz);
     let t_cb6e7 = qd2 * i2_xy;
-    let t_37f27 = t_01dce * i2_yz;
-    let t_8adc8 = qd1 * s2 * qd2;
-    let t_74123 = c2 * t_29d6d;
-    let t_6693b = -t_8adc8 + t_74123;
-    let t_0f62c = t_e003f * t_6693b;
-    let t_29d67 = qd2 * t_01dce;
-    let t_d1eda = s2 * t_29d6d;
-    let t_4ebc9 = -t_29d67 - t_d1eda;
-    let t_bbe64 = t_2aa3b * t_4ebc9;
-    let t_4c3b2 = t_22637 + t_0f62c + t_bbe64;
-    let t_031b2 = s4 * t_4c3b2;
-    let t_e2888 = c4 * t_fb7e7;
-    let t_0d52b = t_f66c4 + t_68cdc + t_16c63 + t_031b2 + t_e2888;
-    let t_18483 = c6 * t_0d52b;
-    let t_c0894 = c4 * t_4c3b2;
-    let t_b6ff6 = s4 * t_fb7e7;
-    let t_c0925 = t_55942 + t_c0894 - t_b6ff6;
-    let t_186ee = c5 * t_c0925;
-    let t_2630f = t_e003f * t_4ebc9;
-    let t_78e63 = t_2aa3b * t_6693b;
-    let t_5c33e = -t_d9802 + t_1ca2c + t_649f1 + t_6228b + t_2630f - t_78e63;
-    let t_51ee8 = s5 * t_5c33e;
-    let t_d435e = t_8da62 - t_186ee - t_51ee8;
-    let t_5f670 = s6 * t_d435e;
-    let t_650ac = -t_26b8e + t_098bc + t_18483 - t_5f670;
-    let t_69348 = a1 * t_e78cf;
-    let t_193d4 = a2
-        * T::fma(-s2, t_e78cf, t_a8cfd + t_40ec0 + t_b7370 + t_740fb + t_5b76f);
-    let t_4ae0c = t_2d9bf - t_69348 + t_193d4;
-    let t_e4290 = t_2aa3b * t_4ae0c;
-    let t_3b36e = T::fma(-d4, t_fb7e7, t_f941f + t_0604f + t_d099c + t_e4290);
-    let t_a0569 = c4 * t_3b36e;
-    let t_f7193 = T::fma(-k2, t_29d67, -t_d1eda);
-    let t_f81db = -t_d9802 - t_04b3b + t_2630f - t_78e63;
-    let t_b0d04 = -t_3f305 - t_22637 - t_bbe64 - t_0f62c;
-    let t_56510 = a1 * t_29d6d;
-    let t_e54a0 = T::fma(
-        d4,
-        t_b0d04,
-        T::fma(a3, t_f81db, T::fma(a2, t_f7193, -t_56510)),
+    let t_0c6d7 = a3 * t_0128c;
+    let t_a69ef = -d4 * t_5c386;
+    let t_a3493 = T::fma(-z_s4, t_5c386, -t_73393 + t_0c6d7 - a1 + t_a69ef);
+    let t_fd395 = s4 * t_a3493;
+    let t_adf7b = -t_73393 + t_0c6d7 - a1 + t_a69ef;
+    let t_a4f17 = m5 * t_adf7b;
+    let t_1d27f = s4 * t_5c386;
+    let t_b0c9c = T::fma(-s5, t_0128c, (-t_5c386) * t_0442c);
+    let t_c800f = T::fma(-s6, t_b0c9c, c6 * t_1d27f);
+    let t_4b8a4 = c6 * t_0d988;
+    let t_accf0 = c4 * s6;
+    let t_c3a16 = t_adf7b * (-t_4b8a4 - t_accf0);
+    let t_77965 = T::fma(z_s6, t_c800f, t_c3a16);
+    let t_92475 = c4 * s5;
+    let t_3f235 = t_5c386 * t_92475;
+    let t_73cc4 = c5 * t_0128c;
+    let t_f0da0 = -t_3f235 + t_73cc4;
+    let t_8b80a = T::fma(t_c800f, t_c95d4, T::fma(-y_ct, t_f0da0, t_c3a16));
+    let t_c7e30 = T::fma(m_t, t_8b80a, m6 * t_77965);
+    let t_ffff7 = T::fma(s6, t_1d27f, c6 * t_b0c9c);
+    let t_e11e0 = s6 * t_0d988;
+    let t_92100 = c4 * c6;
+    let t_05fc1 = t_adf7b * (t_e11e0 - t_92100);
+    let t_9ab5e = T::fma(-z_s6, t_ffff7, t_05fc1);
+    let t_b0d83 = T::fma(t_ffff7, t_c6546, T::fma(x_ct, t_f0da0, t_05fc1));
+    let t_0b819 = T::fma(m_t, t_b0d83, m6 * t_9ab5e);
+    let t_4fcc1 = T::fma(-s6, t_0b819, T::fma(c6, t_c7e30, (-t_a4f17) * t_0d988));
+    let t_36191 = s4 * s5;
+    let t_4f361 = t_36191 * t_adf7b;
+    let t_bcd21 = T::fma(-x_ct, t_c800f, T::fma(y_ct, t_ffff7, -t_4f361));
+    let t_9141f = T::fma(m5 + m6, t_4f361, (-m_t) * t_bcd21);
+    let t_f384e = T::fma(s5, t_9141f, T::fma(-c5, t_4fcc1, m4 * t_fd395));
+    let t_b6b06 = c4 * t_a3493;
+    let t_589c6 = T::fma(
+        -c6,
+        t_0b819,
+        T::fma(-s6, t_c7e30, T::fma(m4, t_b6b06, c4 * t_a4f17)),
     );
-    let t_4af39 = s4 * t_e54a0;
-    let t_b78ea = t_a0569 + t_4af39;
-    let t_96844 = c5 * t_b78ea;
-    let t_cf8ce = t_e003f * t_4ae0c;
-    let t_fe5dd = a3 * t_fb7e7;
-    let t_fd2d6 = t_d9355 + t_a8d3e + t_55677 + t_cf8ce + t_fe5dd;
-    let t_e739a = s5 * t_fd2d6;
-    let t_1a954 = -t_96844 - t_e739a;
-    let t_5d709 = c6 * t_1a954;
-    let t_8b303 = s4 * t_3b36e;
-    let t_511f8 = c4 * t_e54a0;
-    let t_e9b07 = t_8b303 - t_511f8;
-    let t_13066 = s6 * t_e9b07;
-    let t_39299 = -t_26b8e + t_18483 - t_5f670;
-    let t_6d334 = z_ct * t_39299;
-    let t_a8d26 = s5 * t_c0925;
-    let t_19470 = c5 * t_5c33e;
-    let t_7f32b = t_06206 + t_f33c9 - t_a8d26 + t_19470;
-    let t_73709 = T::fma(
-        -y_ct,
-        t_7f32b,
-        T::fma(d7, t_650ac, t_5cbf25 + t_41030 + t_5d709 + t_13066 + t_6d334),
-    );
-    let t_124a8 = s6 * t_0d52b;
-    let t_f856f = c6 * t_d435e;
-    let t_b3c2f = t_431ea - t_8ec2a - t_124a8 - t_f856f;
-    let t_e36e1 = d7 * t_b3c2f;
-    let t_a3275 = c6 * t_e9b07;
-    let t_3c884 = -s6 * t_1a954;
-    let t_59292 = t_8ec2a + t_f856f + t_124a8;
-    let t_7e241 = T::fma(
-        -z_ct,
-        t_59292,
-        T::fma(x_ct, t_7f32b, t_6a3c0 + t_a36be + t_e36e1 + t_a3275 + t_3c884),
-    );
-    let t_0e2f6 = m_t * T::fma(-x_ct, t_7e241, y_ct * t_73709);
-    let t_6de65 = t_da661 * t_39299;
-    let t_b0c12 = t_6b412 * t_7f32b;
-    let t_e1707 = t_3d01b * t_59292;
-    let t_1d326 = i5_xy * t_d435e;
-    let t_3a3a0 = -t_06206 + t_a8d26 - t_19470;
-    let t_89520 = i5_yy * t_3a3a0;
-    let t_0b102 = i5_yz * t_0d52b;
-    let t_689cf = t_91aa5 + t_2442b + t_bdf61 - t_aea44 + t_0e2f6 + t_6de65 + t_b0c12
-        + t_e1707 + t_1d326 + t_89520 + t_0b102;
-    let t_44ddd = c5 * t_689cf;
-    let t_9413e = s5 * t_b78ea;
-    let t_26be0 = c5 * t_fd2d6;
-    let t_5fe9e = T::fma(
-        -x_ct,
-        t_39299,
-        T::fma(y_ct, t_59292, t_37869 + t_0978d + t_b7506 - t_9413e + t_26be0),
-    );
-    let t_30f15 = m_t * T::fma(y_ct, t_5fe9e, t_c6546 * t_7e241);
-    let t_76e6c = t_51ddb * t_39299;
-    let t_2c0ac = t_adf24 * t_7f32b;
-    let t_f3fc3 = t_d902c * t_59292;
-    let t_8d4a2 = T::fma(z_s6, t_b3c2f, t_a3275 + t_3c884);
-    let t_369d3 = T::fma(
-        -t_8d4a2,
-        t_335d7,
-        t_05c0a + t_ca928 + t_30f15 + t_76e6c + t_2c0ac + t_f3fc3,
-    );
-    let t_eb313 = c6 * t_369d3;
-    let t_41c32 = m_t * T::fma(-x_ct, t_5fe9e, t_c95d4 * t_73709);
-    let t_96294 = t_e32c6 * t_39299;
-    let t_32d9c = t_f3d40 * t_7f32b;
-    let t_afc8f = t_51ddb * t_59292;
-    let t_a2555 = T::fma(z_s6, t_650ac, t_5d709 + t_13066);
-    let t_04a8e = t_335d7 * t_a2555;
-    let t_a466b = t_302e7 + t_6c40f + t_41c32 + t_96294 + t_32d9c + t_afc8f + t_04a8e;
-    let t_8650d = s6 * t_a466b;
-    let t_ec34b = i5_xx * t_d435e;
-    let t_e2792 = i5_xy * t_3a3a0;
-    let t_cf153 = i5_xz * t_0d52b;
-    let t_a047b = t_3a331 - t_bb3b0 + t_eb313 - t_8650d + t_ec34b + t_e2792 + t_cf153;
-    let t_004cd = s5 * t_a047b;
-    let t_d3438 = i4_xz * t_c0925;
-    let t_d5eb7 = -t_f66c4 - t_e2888 - t_031b2;
-    let t_6bb39 = i4_yz * t_d5eb7;
-    let t_8670b = i4_zz * t_5c33e;
-    let t_1666b = m_t * t_73709;
-    let t_38196 = m6 * t_a2555;
-    let t_c5c75 = t_1666b + t_38196;
-    let t_bd9e0 = c6 * t_c5c75;
-    let t_4a171 = m_t * t_7e241;
-    let t_2ee5b = T::fma(m6, t_8d4a2, t_4a171);
-    let t_47844 = s6 * t_2ee5b;
-    let t_22e0b = m5 * t_1a954;
-    let t_63f5e = t_bd9e0 - t_47844 + t_22e0b;
-    let t_26fed = c5 * t_63f5e;
-    let t_f8155 = -m6 * (t_b0e63 - t_9413e + t_26be0);
-    let t_5506f = -m_t * t_5fe9e;
-    let t_ae99c = t_9413e - t_26be0;
-    let t_218b7 = T::fma(m5, t_ae99c, t_f8155 + t_5506f);
-    let t_4baa0 = s5 * t_218b7;
-    let t_c8114 = T::fma(
-        z_s4,
-        -t_f66c4 + t_3e51c - t_e2888 - t_031b2,
-        t_a0569 + t_4af39,
-    );
-    let t_ced09 = m4 * t_c8114;
-    let t_453c7 = -t_26fed + t_4baa0 + t_ced09;
-    let t_8c254 = -s4 * t_453c7;
-    let t_4422d = s6 * t_c5c75;
-    let t_9aa81 = m5 * t_e9b07;
-    let t_ffabf = c6 * t_2ee5b;
-    let t_7e7cf = T::fma(z_s4, t_5f01f - t_55942 + t_b6ff6 - t_c0894, t_511f8 - t_8b303);
-    let t_9df24 = T::fma(m4, t_7e7cf, -t_4422d - t_9aa81 - t_ffabf);
-    let t_2f761 = -c4 * t_9df24;
-    let t_f7791 = t_8c254 + t_2f761;
-    let t_019b7 = a3 * t_f7791;
-    let t_a7a1a = i3_xy * t_4c3b2;
-    let t_b7b52 = -t_d9802 + t_2630f - t_78e63;
-    let t_85d72 = i3_yy * t_b7b52;
-    let t_58bee = i3_yz * t_fb7e7;
-    let t_ee045 = T::fma(k2, t_29d67, t_d1eda);
-    let t_03fe0 = t_d9802 + t_04b3b + t_78e63 - t_2630f;
-    let t_f7d87 = t_22637 + t_3f305 + t_0f62c + t_bbe64;
-    let t_fba7e = T::fma(
-        y_s3,
-        t_f7d87,
-        T::fma(x_s3, t_03fe0, T::fma(a2, t_ee045, t_56510)),
-    );
-    let t_450b2 = t_fc24e * t_fba7e;
-    let t_ba2b6 = T::fma(a2 * t_b7ded, t_6d34d - t_1e6ca, t_2d88a);
-    let t_1e8b1 = -k2 * t_73393;
-    let t_9e87c = (-a1 + t_1e8b1) * t_e78cf;
-    let t_28cbe = T::fma(t_e003f, t_69348 + t_9e87c - t_193d4, t_2aa3b * t_ba2b6);
-    let t_852cb = s4 * t_28cbe;
-    let t_e72b3 = a2 * T::fma(k2, t_8adc8, -t_74123);
-    let t_d5065 = c4 * t_e72b3;
-    let t_f0373 = t_852cb - t_d5065;
-    let t_f08e3 = T::fma(s4, t_e72b3, c4 * t_28cbe);
-    let t_55717 = T::fma(t_e003f, t_ba2b6, t_2aa3b * (-t_69348 + t_193d4 - t_9e87c));
-    let t_1fe76 = T::fma(-s5, t_55717, (-c5) * t_f08e3);
-    let t_f4604 = T::fma(-s6, t_1fe76, c6 * t_f0373);
-    let t_05a4e = s5 * t_f08e3;
-    let t_332f7 = c5 * t_55717;
-    let t_8555b = -t_05a4e + t_332f7;
-    let t_fb6b7 = T::fma(
-        -t_f4604,
-        t_335d7,
-        m_t * T::fma(y_ct, t_8555b, t_c6546 * t_f4604),
-    );
-    let t_dd800 = T::fma(s6, t_f0373, c6 * t_1fe76);
-    let t_43cae = T::fma(
-        t_dd800,
-        t_335d7,
-        m_t * T::fma(-x_ct, t_8555b, t_c95d4 * t_dd800),
-    );
-    let t_a2e2a = T::fma(-s6, t_43cae, c6 * t_fb6b7);
-    let t_176d9 = T::fma(-x_ct, t_f4604, y_ct * t_dd800);
-    let t_b384d = t_d5065 - t_852cb;
-    let t_50db2 = T::fma(-t_b384d, t_379a8, T::fma(t_176d9, t_dfa74, (-c5) * t_a2e2a));
-    let t_f53c0 = -s6 * t_fb6b7;
-    let t_892ac = -c6 * t_43cae;
-    let t_7b43d = T::fma(t_f08e3, t_379a8, t_f53c0 + t_892ac);
-    let t_0bc09 = m6 + m_t;
-    let t_75acd = c6 * t_0bc09;
-    let t_4a86e = s6 * t_0bc09;
-    let t_c1b41 = T::fma(m5, t_1fe76, T::fma(-t_f4604, t_4a86e, t_dd800 * t_75acd));
-    let t_f8826 = -m6 - m_t;
-    let t_d5bd6 = T::fma(m5, t_05a4e - t_332f7, t_8555b * t_f8826);
-    let t_ac225 = T::fma(m4, t_f08e3, T::fma(s5, t_d5bd6, (-c5) * t_c1b41));
-    let t_1fecd = -s4 * t_ac225;
-    let t_d1b59 = T::fma(
-        m4,
-        t_b384d,
-        T::fma(-t_f4604, t_75acd, T::fma(-m5, t_f0373, (-t_dd800) * t_4a86e)),
-    );
-    let t_51f49 = -c4 * t_d1b59;
-    let t_82760 = t_1fecd + t_51f49;
-    let t_03ca5 = T::fma(-k2, t_8adc8, t_74123);
-    let t_d9d50 = a2 * t_03ca5;
-    let t_8a988 = T::fma(
-        t_ced8d,
-        t_d9d50,
-        T::fma(
-            d4,
-            t_82760,
-            T::fma(
-                -s4,
-                t_7b43d,
-                T::fma(
-                    c4,
-                    t_50db2,
-                    t_a9079 - t_23642 + t_95421 - t_7b82f - t_44ddd - t_004cd + t_d3438
-                        + t_6bb39 + t_8670b - t_019b7 + t_a7a1a + t_85d72 + t_58bee
-                        - t_450b2,
-                ),
-            ),
-        ),
-    );
-    let t_81142 = t_dbf09 * t_176d9;
-    let t_4a39b = s5 * t_a2e2a;
-    let t_0a935 = a3 * t_82760;
-    let t_b50fa = t_fc24e * t_d9d50;
-    let t_c80dd = s6 * t_369d3;
-    let t_b32fe = i5_zz * t_0d52b;
-    let t_8367b = i5_yz * t_3a3a0;
-    let t_c83ea = i5_xz * t_d435e;
-    let t_e4b59 = c6 * t_a466b;
-    let t_d7724 = i4_xy * t_c0925;
-    let t_658c9 = i4_yy * t_d5eb7;
-    let t_9292e = i4_yz * t_5c33e;
-    let t_6bf7d = t_379a8 * t_c8114;
-    let t_5f8fc = s4
-        * (t_bb3f1 - t_31398 + t_d7b65 - t_fd4ac - t_c80dd - t_b32fe - t_8367b - t_c83ea
-            - t_e4b59 + t_d7724 + t_658c9 + t_9292e + t_6bf7d);
-    let t_288a2 = t_ced8d * t_fba7e;
-    let t_3f6ca = i3_xz * t_fb7e7;
-    let t_e8904 = i3_xy * t_b7b52;
-    let t_b55db = i3_xx * t_4c3b2;
-    let t_ad712 = d4 * t_f7791;
-    let t_6a22a = c5 * t_a047b;
-    let t_5779c = s5 * t_689cf;
-    let t_3e616 = i4_xx * t_c0925;
-    let t_0b41f = i4_xy * t_d5eb7;
-    let t_23326 = i4_xz * t_5c33e;
-    let t_45748 = c4
-        * T::fma(
-            -t_7e7cf,
-            t_379a8,
-            t_c2548 - t_a4d93 - t_6a22a + t_5779c + t_3e616 + t_0b41f + t_23326,
-        );
-    let t_1d24e = m3 * t_d9d50;
-    let t_50671 = t_8adc8 - t_74123;
-    let t_d7733 = T::fma(y_s2, t_f7193, x_s2 * t_03ca5);
-    let t_f1ff2 = t_15400 + t_ada35;
-    let t_87b8b = t_fe615 - t_7d986 + t_45748 - t_5f8fc + t_ad712 + t_b55db + t_e8904
-        + t_3f6ca + t_288a2;
-    let t_33e7a = t_a9079 - t_23642 + t_95421 - t_7b82f - t_44ddd - t_004cd + t_d3438
-        + t_6bb39 + t_8670b - t_019b7 + t_a7a1a + t_85d72 + t_58bee - t_450b2;
-    let t_d1122 = T::fma(y_s2, t_03ca5, T::fma(x_s2, t_ee045, t_56510));
-    let t_8af90 = -i2_xz * t_81827;
-    let t_4d3c1 = qd1 * T::fma(-k2, t_73274, t_72dc1);
-    let t_278b0 = qd2 * (i2_zz - i2_yy);
-    let t_c421c = T::fma(
-        -a1,
-        T::fma(m2, t_d7733, t_1fecd + t_51f49 + t_1d24e),
-        T::fma(
-            c2,
-            T::fma(
-                -qd1,
-                T::fma(-c2, t_4d3c1 + t_278b0, (-s2) * (t_8af90 - t_cb6e7)),
-                T::fma(
-                    -t_2aa3b,
-                    t_fe615 - t_7d986 + t_81142 + t_4a39b + t_0a935 + t_b50fa + t_45748
-                        - t_5f8fc + t_ad712 + t_b55db + t_e8904 + t_3f6ca + t_288a2,
-                    T::fma(
-                        -t_e003f,
-                        t_8a988,
-                        T::fma(
-                            -i2_xx,
-                            t_4ebc9,
-                            T::fma(
-                                -i2_xy,
-                                t_50671,
-                                T::fma(
-                                    -t_d7733,
-                                    t_1b491,
-                                    T::fma(
-                                        -t_d1122,
-                                        t_eb2c8,
-                                        T::fma(
-                                            i2_yz,
-                                            t_58194,
-                                            T::fma(
-                                                i2_yy,
-                                                t_4ebc9,
-                                                T::fma(
-                                                    i2_xy,
-                                                    t_6693b,
-                                                    T::fma(
-                                                        -a2,
-                                                        T::fma(m3, t_fba7e, t_8c254 + t_2f761),
-                                                        T::fma(
-                                                            t_2aa3b,
-                                                            t_87b8b,
-                                                            T::fma(t_e003f, t_33e7a, T::fma(-t_f1ff2, t_01dce, t_71d7d)),
-                                                        ),
-                                                    ),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-            s2
-                * T::fma(
-                    k2 * i2_xy,
-                    t_4ebc9,
-                    T::fma(
-                        t_d1122,
-                        t_1b491,
-                        T::fma(
-                            i2_xz,
-                            t_58194,
-                            T::fma(
-                                i2_xx,
-                                t_6693b,
-                                T::fma(
-                                    -t_2aa3b,
-                                    t_33e7a,
-                                    T::fma(
-                                        t_e003f,
-                                        t_87b8b,
-                                        T::fma(
-                                            -t_f1ff2,
-                                            t_81827,
-                                            T::fma(
-                                                -t_d7733,
-                                                t_eb2c8,
-                                                T::fma(
-                                                    i2_yy,
-                                                    t_50671,
-                                                    T::fma(
-                                                        -a2,
-                                                        t_1fecd + t_51f49 + t_1d24e,
-                                                        T::fma(
-                                                            t_e003f,
-                                                            t_7d986 - t_81142 - t_4a39b - t_0a935 - t_b50fa + t_5f8fc
-                                                                - t_288a2 - t_3f6ca - t_e8904 - t_b55db - t_ad712 - t_45748
-                                                                - t_fe615,
-                                                            T::fma(
-                                                                t_2aa3b,
-                                                                t_8a988,
-                                                                T::fma(
-                                                                    qd1,
-                                                                    T::fma(-c2, t_cb6e7 - t_37f27, (-s2) * (t_20289 + t_7dc64)),
-                                                                    t_61b0c,
-                                                                ),
-                                                            ),
-                                                        ),
-                                                    ),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-        ),
-    );
-    let t_adde5 = T::fma(-k2, t_b1cb2, -t_081d5);
-    let t_d7332 = T::fma(k2, t_081d5, t_b1cb2);
-    let t_231d2 = T::fma(k2, t_c0e9a, s2 * (i2_xx - i2_yy));
-    let t_b6189 = T::fma(k2, t_3cf95, c2 * (i2_yy - i2_xx));
-    let t_1260c = c5 * t_218b7;
-    let t_9b3af = s5 * t_63f5e;
-    let t_45cea = m4 * (t_d9355 + t_a8d3e + t_55677 + t_6d822 + t_cf8ce + t_fe5dd);
-    let t_be6b9 = m3 * T::fma(x_s3, t_fb7e7, t_d0350 + t_a8d3e + t_ba7c0 + t_cf8ce);
-    let t_b508f = c4 * t_ac225;
-    let t_67ce2 = -s4 * t_d1b59;
-    let t_04c5a = -c5 * t_d5bd6;
-    let t_290f6 = -s5 * t_c1b41;
-    let t_6569b = s4 * t_9df24;
-    let t_cf7c1 = m3 * T::fma(-y_s3, t_fb7e7, t_fac46 + t_0604f + t_6648a + t_e4290);
-    let t_4bf07 = c4 * t_453c7;
-    let t_5f829 = T::fma(
-        -a2,
-        T::fma(
-            t_e003f,
-            T::fma(t_55717, m3 + m4, t_04c5a + t_290f6 + t_6569b - t_cf7c1 - t_4bf07),
-            t_2aa3b
-                * T::fma(
-                    m3,
-                    t_28cbe,
-                    -t_1260c - t_9b3af + t_45cea + t_be6b9 + t_b508f + t_67ce2,
-                ),
-        ),
-        T::fma(
-            -i2_xz,
-            t_4ebc9,
-            T::fma(
-                -i2_yz,
-                t_50671,
-                T::fma(
-                    -t_c421c,
-                    t_464d1,
-                    T::fma(
-                        qd1,
-                        T::fma(
-                            c2,
-                            T::fma(qd1, t_b6189, -t_a443e),
-                            s2 * T::fma(qd1, t_231d2, t_5bd0e9),
-                        ),
-                        m2
-                            * T::fma(
-                                -x_s2,
-                                T::fma(
-                                    qd1,
-                                    T::fma(
-                                        t_d7332,
-                                        t_81827,
-                                        qd1 * T::fma(-x_s2, t_1e6ca, t_c2144),
-                                    ),
-                                    -t_2cb8c,
-                                ),
-                                y_s2
-                                    * T::fma(
-                                        qd1,
-                                        T::fma(
-                                            t_adde5,
-                                            t_01dce,
-                                            qd1 * T::fma(y_s2, t_6d34d, (-a1) * c2),
-                                        ),
-                                        t_2d9bf,
-                                    ),
-                            ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_87efd = T::fma(
-        -a3,
-        T::fma(m4, t_55717, t_04c5a + t_290f6),
-        T::fma(
-            -t_5f829,
-            t_01ba8,
-            T::fma(
-                -t_c421c,
-                t_a25f8,
-                T::fma(
-                    d4,
-                    t_b508f + t_67ce2,
-                    T::fma(
-                        c4,
-                        t_7b43d,
-                        T::fma(s4, t_50db2, m3 * T::fma(-x_s3, t_55717, y_s3 * t_28cbe)),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_66ff8 = T::fma(
-        -t_87efd,
-        t_55859,
-        T::fma(-t_5f829, t_ef03e, T::fma(-t_c421c, t_f0b49, t_81142 + t_4a39b)),
-    );
-    let t_0cdb7 = T::fma(
-        -t_66ff8,
-        t_ae525,
-        T::fma(
-            -t_87efd,
-            t_abd9e,
-            T::fma(-t_5f829, t_804be, T::fma(-t_c421c, t_5d914, t_f53c0 + t_892ac)),
-        ),
-    );
-    let t_c24ea = T::fma(
-        -t_0cdb7,
-        t_7008e,
-        T::fma(
-            -t_66ff8,
-            t_f3a90,
-            T::fma(
-                -t_87efd,
-                t_d487c,
-                T::fma(-t_5f829, t_3c1f8, T::fma(-t_c421c, t_65872, m_t * t_176d9)),
-            ),
-        ),
-    );
-    let t_66829 = T::fma(-t_c24ea, t_1a4cb, t_2189b * t_0cdb7);
-    let t_0a34c = T::fma(
-        -t_c24ea,
-        t_defd1,
-        T::fma(-t_66829, t_ae525, t_d361e * t_66ff8),
-    );
-    let t_fcfe6 = T::fma(
-        -t_c24ea,
-        t_05a5f,
-        T::fma(-t_66829, t_abd9e, T::fma(-t_0a34c, t_55859, t_af91d * t_87efd)),
-    );
-    let t_d9fe6 = T::fma(
-        -t_c24ea,
-        t_87609,
-        T::fma(
-            -t_66829,
-            t_804be,
-            T::fma(-t_0a34c, t_ef03e, T::fma(-t_fcfe6, t_01ba8, t_16691 * t_5f829)),
-        ),
-    );
-    // ∂q̈1/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #9ea970cd
-    let dqdd_dq_2 = T::fma(
-        -t_c24ea,
-        t_9b429,
-        T::fma(
-            -t_66829,
-            t_5d914,
-            T::fma(
-                -t_0a34c,
-                t_f0b49,
-                T::fma(-t_fcfe6, t_a25f8, T::fma(-t_d9fe6, t_464d1, t_aeb7c * t_c421c)),
-            ),
-        ),
-    );
-    let t_a03e1 = qd3 * i3_xy;
-    let t_28dcf = T::fma(i3_xz, t_6765f, -t_a03e1);
-    let t_fbe90 = T::fma(k2, t_22949, T::fma(qd3, i3_zz - i3_yy, t_b46eb));
-    let t_b4d08 = i4_xz * t_a078e;
-    let t_1f6dd = -i4_xy * t_5ac7d;
-    let t_d8dca = t_b4d08 + t_1f6dd;
-    let t_a3b72 = i4_zz - i4_yy;
-    let t_ecca0 = T::fma(k2, t_675ba, T::fma(t_5ac7d, t_a3b72, t_ff842));
-    let t_9a215 = T::fma(-s4, t_ecca0, c4 * t_d8dca);
-    let t_742c9 = -k2 * t_cb5a4;
-    let t_50cbc = T::fma(t_a078e, t_a3b72, -t_6fcf3 + t_742c9);
-    let t_b4a2d = c4 * t_6765f;
-    let t_c5e96 = T::fma(-s5, t_af9f3, (-c5) * t_b4a2d);
-    let t_2f4c1 = i5_xz * t_20fb2;
-    let t_12f84 = i5_xy * t_a5b74;
-    let t_f9c58 = t_2f4c1 - t_12f84;
-    let t_9efde = s5 * t_b4a2d;
-    let t_e7c85 = c5 * t_af9f3;
-    let t_9812fa = t_9efde - t_e7c85;
-    let t_01e1f = i5_zz - i5_yy;
-    let t_1c177 = T::fma(k2, t_a1aa6, T::fma(t_a5b74, t_01e1f, t_88c30));
-    let t_ae239 = -k2 * t_8864a;
-    let t_69a78 = T::fma(t_20fb2, t_01e1f, -t_d22e7 + t_ae239);
-    let t_f1260 = s4 * t_6765f;
-    let t_0f054 = -t_9efde + t_e7c85;
-    let t_d8362 = T::fma(-s6, t_c5e96, c6 * t_f1260);
-    let t_791a0 = c4 * qd4;
-    let t_afd22 = t_6765f * t_791a0;
-    let t_ad856 = s4 * t_b7b52;
-    let t_3ce2c = t_afd22 + t_ad856;
-    let t_aff98 = s6 * t_3ce2c;
-    let t_bc6c8 = qd4 * t_f1260;
-    let t_fdead = c4 * t_b7b52;
-    let t_c2a87 = -t_bc6c8 + t_fdead;
-    let t_79f55 = -t_22637 - t_bbe64 - t_0f62c;
-    let t_e5447 = T::fma(-s5, t_79f55, T::fma(-c5, t_c2a87, qd5 * t_9812fa));
-    let t_dabc7 = c6 * t_e5447;
-    let t_c6dde = qd6 * t_d8362;
-    let t_0b1ab = T::fma(
-        t_c8649,
-        t_d8362,
-        T::fma(t_bbe9a, t_0f054, -t_aff98 - t_dabc7 - t_c6dde),
-    );
-    let t_b5ae4 = T::fma(s6, t_f1260, c6 * t_c5e96);
-    let t_69774 = T::fma(k2, t_dd128, -t_a84f5);
-    let t_526d6 = -z_ct * t_c8649;
-    let t_d7b2c = -x_ct * t_0bf09;
-    let t_5d382 = t_526d6 + t_d7b2c;
-    let t_436b1 = T::fma(k2, t_4596d, -t_c0070);
-    let t_2cda1 = d4 * t_6765f;
-    let t_3996b = T::fma(a3, t_85bd6, t_2cda1);
-    let t_d0c86 = T::fma(t_3996b, t_6765f, t_a8d3e + t_55677 + t_cf8ce);
-    let t_914a2 = s4 * t_d0c86;
-    let t_395a4 = T::fma(d4, t_03fe0, a3 * t_b0d04);
-    let t_64208 = c4 * t_395a4;
-    let t_931e7 = t_914a2 - t_64208;
-    let t_a5afb = c6 * t_931e7;
-    let t_998fc = c4 * t_d0c86;
-    let t_bd5ee = s4 * t_395a4;
-    let t_66526 = t_998fc + t_bd5ee;
-    let t_eba68 = -t_3996b * t_85bd6;
-    let t_9e472 = -t_0604f - t_d099c + t_eba68 - t_e4290;
-    let t_a2faa = T::fma(-s5, t_9e472, (-c5) * t_66526);
-    let t_8ef74 = -s6 * t_a2faa;
-    let t_764f6 = qd5 * t_c5e96;
-    let t_d4caf = s5 * t_c2a87;
-    let t_b607e = c5 * t_79f55;
-    let t_3f0e8 = t_764f6 - t_d4caf + t_b607e;
-    let t_12eee = t_c6dde + t_dabc7 + t_aff98;
-    let t_da666 = T::fma(
-        -z_ct,
-        t_12eee,
-        T::fma(
-            x_ct,
-            t_3f0e8,
-            T::fma(
-                -t_0f054,
-                t_436b1,
-                T::fma(
-                    -t_d8362,
-                    t_5d382,
-                    T::fma(-t_b5ae4, t_69774, T::fma(d7, t_0b1ab, t_a5afb + t_8ef74)),
-                ),
-            ),
-        ),
-    );
-    let t_91b7d = T::fma(-k2 * t_0bf09, t_b5ae4, (-k2 * t_bbe9a) * t_d8362);
-    let t_96052 = T::fma(k2, t_9826a, -t_92bc3);
-    let t_6b5dc = T::fma(k2, t_c0070, -t_4596d);
-    let t_97db3 = y_ct * t_bbe9a;
-    let t_27b08 = -t_97db3 + t_d7b2c;
-    let t_e3e17 = s5 * t_66526;
-    let t_c82d1 = c5 * t_9e472;
-    let t_8438f = -qd6 * t_b5ae4;
-    let t_1cbe2 = c6 * t_3ce2c;
-    let t_d11fa = -s6 * t_e5447;
-    let t_6f973 = t_8438f + t_1cbe2 + t_d11fa;
-    let t_375f4 = T::fma(
-        -x_ct,
-        t_6f973,
-        T::fma(
-            y_ct,
-            t_12eee,
-            T::fma(
-                -t_0f054,
-                t_27b08,
-                T::fma(
-                    -t_d8362,
-                    t_6b5dc,
-                    T::fma(-t_b5ae4, t_96052, T::fma(d7, t_91b7d, -t_e3e17 + t_c82d1)),
-                ),
-            ),
-        ),
-    );
-    let t_19852 = i_t_zz - i_t_yy;
-    let t_7880b = t_19852 * t_bbe9a;
-    let t_75553 = i6_zz - i6_yy;
-    let t_78278 = t_75553 * t_bbe9a;
-    let t_20886 = T::fma(
-        -k2,
-        t_8705d,
-        T::fma(-k2, t_cacaa, -t_17ba5 - t_e59ed + t_7880b + t_78278),
-    );
-    let t_9f247 = t_19852 * t_c8649;
-    let t_5a2ae = k2 * t_1449e;
-    let t_e1457 = t_75553 * t_c8649;
-    let t_e1fb0 = k2 * t_165ad;
-    let t_d3b41 = t_65be8 + t_73e93 + t_9f247 + t_5a2ae + t_e1457 + t_e1fb0;
-    let t_4e288 = i6_xz * t_bbe9a;
-    let t_dc596 = i_t_xz * t_bbe9a;
-    let t_456fe = i_t_xy * t_c8649;
-    let t_39de7 = i6_xy * t_c8649;
-    let t_60724 = t_4e288 + t_dc596 - t_456fe - t_39de7;
-    let t_3bba0 = T::fma(z_s6, t_0b1ab, t_a5afb + t_8ef74);
-    let t_808ff = T::fma(
-        -t_3bba0,
+    let t_793e4 = T::fma(-s4, t_589c6, c4 * t_f384e);
+    let t_9fd55 = T::fma(-s5, t_4fcc1, (-c5) * t_9141f);
+    let t_58a1c = T::fma(-t_2aa3b, t_9fd55, t_e003f * t_793e4);
+    let t_30053 = s2 * t_58a1c;
+    let t_77a3a = T::fma(t_2aa3b, t_793e4, t_e003f * t_9fd55);
+    let t_f9a09 = c2 * t_77a3a;
+    let t_24394 = T::fma(-x_s3, t_0128c, T::fma(y_s3, t_5c386, a1 + t_73393));
+    let t_82046 = t_24394 * t_ced8d;
+    let t_70adb = -t_73cc4 + t_3f235;
+    let t_0143e = T::fma(
+        -t_9ab5e,
         t_335d7,
         T::fma(
-            t_d902c,
-            t_12eee,
-            T::fma(
-                t_adf24,
-                t_3f0e8,
-                T::fma(
-                    t_51ddb,
-                    t_6f973,
-                    T::fma(
-                        t_b5ae4,
-                        t_60724,
-                        T::fma(
-                            t_d8362,
-                            t_d3b41,
-                            T::fma(
-                                t_0f054,
-                                t_20886,
-                                m_t * T::fma(y_ct, t_375f4, t_c6546 * t_da666),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_81bb9 = T::fma(
-        t_c8649,
-        t_b5ae4,
-        T::fma(t_0bf09, t_0f054, t_8438f + t_1cbe2 + t_d11fa),
-    );
-    let t_fde8c = -t_97db3 + t_526d6;
-    let t_5ed85 = T::fma(k2, t_a84f5, -t_dd128);
-    let t_72223 = T::fma(k2, t_92bc3, -t_9826a);
-    let t_c565b = c6 * t_a2faa;
-    let t_5b963 = s6 * t_931e7;
-    let t_90aec = T::fma(
-        -y_ct,
-        t_3f0e8,
-        T::fma(
-            z_ct,
-            t_6f973,
-            T::fma(
-                -t_0f054,
-                t_72223,
-                T::fma(
-                    -t_d8362,
-                    t_5ed85,
-                    T::fma(-t_b5ae4, t_fde8c, T::fma(d7, t_81bb9, t_c565b + t_5b963)),
-                ),
-            ),
-        ),
-    );
-    let t_b9a0e = i_t_xx - i_t_zz;
-    let t_d4e3b = t_b9a0e * t_0bf09;
-    let t_4baa2 = i6_xx - i6_zz;
-    let t_7dd5a = t_4baa2 * t_0bf09;
-    let t_51af1 = T::fma(
-        k2,
-        t_6bc41,
-        T::fma(k2, t_0ca32, t_1bcf1 + t_5934e + t_d4e3b + t_7dd5a),
-    );
-    let t_3edeb = i6_yz * t_0bf09;
-    let t_8d8e3 = i_t_yz * t_0bf09;
-    let t_cbcc3 = -t_3edeb - t_8d8e3 + t_456fe + t_39de7;
-    let t_331cd = t_b9a0e * t_c8649;
-    let t_eac7d = t_4baa2 * t_c8649;
-    let t_58f6f = T::fma(
-        -k2,
-        t_73e93,
-        T::fma(-k2, t_65be8, -t_1449e - t_165ad + t_331cd + t_eac7d),
-    );
-    let t_eeb40 = T::fma(z_s6, t_81bb9, t_c565b + t_5b963);
-    let t_53054 = T::fma(
-        t_eeb40,
-        t_335d7,
-        T::fma(
+            t_c800f,
             t_51ddb,
-            t_12eee,
             T::fma(
-                t_f3d40,
-                t_3f0e8,
-                T::fma(
-                    t_e32c6,
-                    t_6f973,
-                    T::fma(
-                        t_b5ae4,
-                        t_58f6f,
-                        T::fma(
-                            t_d8362,
-                            t_cbcc3,
-                            T::fma(
-                                t_0f054,
-                                t_51af1,
-                                m_t * T::fma(-x_ct, t_375f4, t_c95d4 * t_90aec),
-                            ),
-                        ),
-                    ),
-                ),
+                t_ffff7,
+                t_d902c,
+                T::fma(t_f0da0, t_adf24, m_t * T::fma(y_ct, t_bcd21, t_c6546 * t_b0d83)),
             ),
         ),
     );
-    let t_9faf4 = t_d4caf - t_764f6 - t_b607e;
-    let t_25aea = T::fma(
-        i5_xz,
-        t_3ce2c,
+    let t_d5c82 = T::fma(
+        t_77965,
+        t_335d7,
         T::fma(
-            i5_xy,
-            t_9faf4,
+            t_c800f,
+            t_e32c6,
             T::fma(
-                i5_xx,
-                t_e5447,
-                T::fma(
-                    -s6,
-                    t_53054,
-                    T::fma(
-                        c6,
-                        t_808ff,
-                        T::fma(
-                            t_69a78,
-                            t_f1260,
-                            T::fma(t_9812fa, t_1c177, t_c5e96 * t_f9c58),
-                        ),
-                    ),
-                ),
+                t_ffff7,
+                t_51ddb,
+                T::fma(t_f0da0, t_f3d40, m_t * T::fma(-x_ct, t_bcd21, t_c95d4 * t_8b80a)),
             ),
         ),
     );
-    let t_c5824 = m_t * T::fma(-x_ct, t_da666, y_ct * t_90aec);
-    let t_85fe3 = t_4e288 + t_dc596 - t_3edeb - t_8d8e3;
-    let t_4ae85 = t_0f054 * t_85fe3;
-    let t_60be2 = i6_yy - i6_xx;
-    let t_2543f = t_60be2 * t_0bf09;
-    let t_21be0 = i_t_yy - i_t_xx;
-    let t_2dd99 = t_21be0 * t_0bf09;
-    let t_f10a9 = T::fma(
-        k2,
-        t_1bcf1,
-        T::fma(k2, t_5934e, t_0ca32 + t_6bc41 - t_2543f - t_2dd99),
-    );
-    let t_d8c25 = t_d8362 * t_f10a9;
-    let t_1ab38 = t_60be2 * t_bbe9a;
-    let t_b80eb = t_21be0 * t_bbe9a;
-    let t_8e84c = T::fma(
-        -k2,
-        t_e59ed,
-        T::fma(-k2, t_17ba5, -t_8705d - t_cacaa - t_1ab38 - t_b80eb),
-    );
-    let t_0b873 = t_b5ae4 * t_8e84c;
-    let t_356ee = t_da661 * t_6f973;
-    let t_d4466 = t_6b412 * t_3f0e8;
-    let t_6861e = t_3d01b * t_12eee;
-    let t_49366 = i5_xx - i5_zz;
-    let t_8a96b = t_49366 * t_a5b74;
-    let t_dbbfe = -k2 * t_88c30;
-    let t_21e71 = t_8a96b - t_a1aa6 + t_dbbfe;
-    let t_5f7d7 = i5_yz * t_3def5;
-    let t_6e441 = t_12f84 - t_5f7d7;
-    let t_95e97 = k2 * t_c7e6b;
-    let t_a89c5 = T::fma(t_3def5, t_49366, t_70ddf + t_95e97);
-    let t_be711 = T::fma(
-        i5_yz,
-        t_3ce2c,
+    let t_11baa = T::fma(
+        -s6,
+        t_d5c82,
         T::fma(
-            i5_yy,
-            t_9faf4,
+            c6,
+            t_0143e,
+            T::fma(i5_xz, t_1d27f, T::fma(i5_xy, t_70adb, i5_xx * t_b0c9c)),
+        ),
+    );
+    let t_db4bb = T::fma(
+        t_c800f,
+        t_da661,
+        T::fma(
+            t_ffff7,
+            t_3d01b,
             T::fma(
-                i5_xy,
-                t_e5447,
+                t_f0da0,
+                t_6b412,
                 T::fma(
-                    t_a89c5,
-                    t_f1260,
-                    T::fma(
-                        t_6e441,
-                        t_9812fa,
-                        T::fma(
-                            t_c5e96,
-                            t_21e71,
-                            t_c5824 + t_4ae85 + t_d8c25 + t_0b873 + t_356ee + t_d4466
-                                + t_6861e,
-                        ),
-                    ),
+                    m_t,
+                    T::fma(-x_ct, t_b0d83, y_ct * t_8b80a),
+                    T::fma(i5_yz, t_1d27f, T::fma(i5_yy, t_70adb, i5_xy * t_b0c9c)),
                 ),
             ),
         ),
     );
-    let t_9ff4e = -t_afd22 - t_ad856;
-    let t_73189 = T::fma(
-        z_s4,
-        T::fma(t_a078e, t_af9f3, T::fma(-t_5ac7d, t_f1260, t_bc6c8 - t_fdead)),
-        t_64208 - t_914a2,
+    let t_68ee2 = T::fma(
+        -t_379a8,
+        t_b6b06,
+        T::fma(
+            s5,
+            t_db4bb,
+            T::fma(
+                -c5,
+                t_11baa,
+                T::fma(t_5c386, T::fma(i4_xx, c4, (-i4_xy) * s4), i4_xz * t_0128c),
+            ),
+        ),
     );
-    let t_cb480 = T::fma(
-        -t_73189,
+    let t_db0b0 = c4 * i4_xy;
+    let t_5df5e = -i5_zz - i4_yy;
+    let t_7ba91 = T::fma(
         t_379a8,
+        t_fd395,
         T::fma(
-            i4_xz,
-            t_79f55,
+            -c6,
+            t_d5c82,
             T::fma(
-                i4_xy,
-                t_9ff4e,
+                -s6,
+                t_0143e,
                 T::fma(
-                    i4_xx,
-                    t_c2a87,
-                    T::fma(
-                        s5,
-                        t_be711,
-                        T::fma(-c5, t_25aea, T::fma(t_50cbc, t_af9f3, t_9a215 * t_6765f)),
-                    ),
+                    t_5c386,
+                    T::fma(s4, t_5df5e, t_db0b0),
+                    T::fma(-i5_xz, t_b0c9c, T::fma(-i5_yz, t_70adb, i4_yz * t_0128c)),
                 ),
             ),
         ),
     );
-    let t_18675 = i4_yz * t_25616;
-    let t_a1fec = t_18675 - t_5f7d7 + t_2f4c1 + t_1f6dd;
+    let t_e252c = -s4 * t_f384e;
+    let t_f6011 = -c4 * t_589c6;
+    let t_602de = t_e252c + t_f6011;
+    let t_b25ab = d4 * t_602de;
+    let t_1a20f = T::fma(
+        -s4,
+        t_7ba91,
+        T::fma(
+            c4,
+            t_68ee2,
+            T::fma(i3_xy, t_0128c, T::fma(i3_xx, t_5c386, t_82046 + t_b25ab)),
+        ),
+    );
+    let t_9a446 = t_e003f * t_1a20f;
+    let t_a8c52 = t_fc24e * t_24394;
+    let t_7c8ce = a3 * t_602de;
+    let t_0d8fe = T::fma(
+        -s5,
+        t_11baa,
+        T::fma(
+            -c5,
+            t_db4bb,
+            T::fma(
+                t_0128c,
+                t_0bbc3,
+                T::fma(
+                    t_5c386,
+                    T::fma(-i4_yz, s4, T::fma(i4_xz, c4, i3_xy)),
+                    -t_a8c52 - t_7c8ce,
+                ),
+            ),
+        ),
+    );
+    let t_cde7d = -t_2aa3b * t_0d8fe;
+    let t_ef014 = a1 + t_081d5 + t_b1cb2;
+    let t_5417e = t_1b491 * t_ef014;
+    let t_425b6 = i3_zz - i3_yy;
+    let t_a3b72 = i4_zz - i4_yy;
+    let t_8925c = T::fma(-k2, t_cb5a4, T::fma(t_539a7, t_a3b72, -t_12e3d));
+    let t_ec552 = c4 * t_8925c;
     let t_eb9b3 = i4_xx - i4_zz;
-    let t_6a2a5 = t_5ac7d * t_eb9b3;
-    let t_7da61 = -k2 * t_ff842;
-    let t_fe278 = T::fma(c4, t_6a2a5 - t_675ba + t_7da61, s4 * t_a1fec);
-    let t_f3ca8 = i5_yy - i5_xx;
-    let t_cb8b2 = T::fma(-k2, t_70ddf, T::fma(t_3def5, t_f3ca8, -t_c7e6b));
-    let t_c00f7 = -t_9812fa * t_cb8b2;
-    let t_88742 = T::fma(k2, t_d22e7, T::fma(t_20fb2, t_f3ca8, t_8864a));
-    let t_24257 = -t_c5e96 * t_88742;
-    let t_cd25f = k2 * t_5cbf27;
-    let t_85be0 = T::fma(t_25616, t_eb9b3, t_4fd99 + t_cd25f);
-    let t_feb61 = -s6 * t_808ff;
-    let t_cd2a6 = -i5_zz * t_3ce2c;
-    let t_ab017 = -i5_yz * t_9faf4;
-    let t_24c5a = -i5_xz * t_e5447;
-    let t_e9097 = -c6 * t_53054;
-    let t_d700e = T::fma(
-        z_s4,
-        T::fma(t_25616, t_af9f3, T::fma(t_5ac7d, t_b4a2d, -t_afd22 - t_ad856)),
-        t_998fc + t_bd5ee,
-    );
-    let t_8257a = T::fma(
-        t_d700e,
-        t_379a8,
-        T::fma(
-            i4_yz,
-            t_79f55,
+    let t_e891f = T::fma(k2, t_5cbf2, T::fma(t_1585f, t_eb9b3, t_9fc91));
+    let t_20ef1 = s4 * t_e891f;
+    let t_aeb36 = t_1585f * t_fd395;
+    let t_c02eb = t_b6b06 * t_539a7;
+    let t_a03e1 = qd3 * i3_xy;
+    let t_f3827 = i4_yz * t_1585f;
+    let t_d6e34 = i4_xz * t_539a7;
+    let t_5b5c4 = T::fma(k2, t_3669f, -t_d8673);
+    let t_f6897 = T::fma(k2, t_fda0b, -t_69838);
+    let t_9271a = -y_ct * t_11a32;
+    let t_0de02 = x_ct * t_d0682;
+    let t_251cb = t_9271a - t_0de02;
+    let t_3e638 = m_t
+        * T::fma(
+            t_bcd21,
+            t_251cb,
             T::fma(
-                i4_yy,
-                t_9ff4e,
+                t_b0d83,
+                t_f6897,
                 T::fma(
-                    i4_xy,
-                    t_c2a87,
-                    T::fma(
-                        t_85be0,
-                        t_af9f3,
-                        T::fma(
-                            t_fe278,
-                            t_6765f,
-                            t_c00f7 + t_24257 + t_feb61 + t_cd2a6 + t_ab017 + t_24c5a
-                                + t_e9097,
-                        ),
-                    ),
+                    t_8b80a,
+                    t_5b5c4,
+                    d7 * T::fma(-t_d0682, t_8b80a, (-t_11a32) * t_b0d83),
+                ),
+            ),
+        );
+    let t_78a7e = T::fma(-t_d0682, t_77965, (-t_11a32) * t_9ab5e) * t_335d7;
+    let t_2d43e = i_t_xz * t_11a32;
+    let t_2b634 = i6_xz * t_11a32;
+    let t_f5ece = -i_t_yz * t_d0682;
+    let t_f3324 = -i6_yz * t_d0682;
+    let t_073ea = t_2d43e + t_2b634 + t_f5ece + t_f3324;
+    let t_0ed9e = t_f0da0 * t_073ea;
+    let t_ef38e = k2 * t_f0e70;
+    let t_19852 = i_t_zz - i_t_yy;
+    let t_db90b = t_19852 * t_11a32;
+    let t_47c38 = k2 * t_7825d;
+    let t_75553 = i6_zz - i6_yy;
+    let t_ef8a6 = t_75553 * t_11a32;
+    let t_4ea0d = t_4d8f7 + t_80b92 + t_ef38e - t_db90b + t_47c38 - t_ef8a6;
+    let t_8a38f = t_ffff7 * t_4ea0d;
+    let t_7bb8e = -k2 * t_167e3;
+    let t_b9a0e = i_t_xx - i_t_zz;
+    let t_67980 = -t_d0682 * t_b9a0e;
+    let t_874e6 = -k2 * t_e94ff;
+    let t_4baa2 = i6_xx - i6_zz;
+    let t_6d28a = -t_d0682 * t_4baa2;
+    let t_7c648 = t_7bb8e + t_67980 - t_9f987 + t_874e6 + t_6d28a - t_3137b;
+    let t_56875 = t_c800f * t_7c648;
+    let t_81db7 = i5_xy * t_bdbb2;
+    let t_22110 = i5_yz * t_600f7;
+    let t_01e1f = i5_zz - i5_yy;
+    let t_3f947 = t_01e1f * t_bdbb2;
+    let t_5acf7 = T::fma(k2, t_6bd91, t_24fb9 + t_3f947);
+    let t_f3ca8 = i5_yy - i5_xx;
+    let t_c9755 = t_600f7 * t_f3ca8;
+    let t_22afa = -k2 * t_dd840;
+    let t_eb2b7 = t_c9755 - t_b84d8 + t_22afa;
+    let t_6d5dd = T::fma(
+        qd5,
+        t_11baa,
+        T::fma(
+            t_eb2b7,
+            t_1d27f,
+            T::fma(
+                t_b0c9c,
+                t_5acf7,
+                T::fma(
+                    t_70adb,
+                    t_81db7 - t_22110,
+                    t_3e638 + t_78a7e + t_0ed9e + t_8a38f + t_56875,
                 ),
             ),
         ),
     );
-    let t_41018 = T::fma(m6, t_eeb40, m_t * t_90aec);
-    let t_6bef3 = T::fma(m6, t_3bba0, m_t * t_da666);
-    let t_8d7b0 = T::fma(m5, t_a2faa, T::fma(-s6, t_6bef3, c6 * t_41018));
-    let t_6d82c = T::fma(
-        m5,
-        t_e3e17 - t_c82d1,
-        T::fma(-m_t, t_375f4, (-m6) * T::fma(z_s6, t_91b7d, -t_e3e17 + t_c82d1)),
-    );
-    let t_a8346 = T::fma(m4, t_d700e, T::fma(s5, t_6d82c, (-c5) * t_8d7b0));
-    let t_0d2c8 = -s4 * t_a8346;
-    let t_54919 = T::fma(
-        m4,
-        t_73189,
-        T::fma(-c6, t_6bef3, T::fma(-m5, t_931e7, (-s6) * t_41018)),
-    );
-    let t_4a910 = -c4 * t_54919;
-    let t_764ee = t_0d2c8 + t_4a910;
-    let t_ca413 = T::fma(y_s3, t_f81db, x_s3 * t_f7d87);
-    let t_1c453 = T::fma(
-        t_ca413,
-        t_ced8d,
+    let t_1e9e1 = c5 * t_6d5dd;
+    let t_5cc37 = i5_xz * t_65c97;
+    let t_f85a8 = t_5cc37 - t_81db7;
+    let t_49366 = i5_xx - i5_zz;
+    let t_c6398 = T::fma(-k2, t_24fb9, T::fma(t_bdbb2, t_49366, -t_6bd91));
+    let t_e458b = t_65c97 * t_f3ca8;
+    let t_4abaa = k2 * t_c7e3e;
+    let t_af417 = t_8b9c4 + t_e458b + t_4abaa;
+    let t_cb7d4 = z_ct * t_c4edd;
+    let t_04a52 = t_9271a - t_cb7d4;
+    let t_832ca = T::fma(k2, t_987ed, -t_263ea);
+    let t_2a684 = T::fma(k2, t_d8673, -t_3669f);
+    let t_60be2 = i6_yy - i6_xx;
+    let t_21be0 = i_t_yy - i_t_xx;
+    let t_36a2f = T::fma(
+        k2,
+        t_80b92,
         T::fma(
-            i3_xy,
-            t_79f55,
+            t_11a32,
+            t_21be0,
+            T::fma(k2, t_4d8f7, T::fma(t_11a32, t_60be2, t_7825d + t_f0e70)),
+        ),
+    );
+    let t_2f945 = i_t_xy * t_c4edd;
+    let t_29ab5 = i6_xy * t_c4edd;
+    let t_c8eb1 = t_2d43e - t_2f945 + t_2b634 - t_29ab5;
+    let t_158de = t_c4edd * t_4baa2;
+    let t_854a8 = -k2 * t_6f86d;
+    let t_b78e8 = t_c4edd * t_b9a0e;
+    let t_24696 = -k2 * t_ee336;
+    let t_ec750 = -t_bd0e4 - t_ad3e1 + t_158de + t_854a8 + t_b78e8 + t_24696;
+    let t_76239 = T::fma(
+        -qd6,
+        t_d5c82,
+        T::fma(
+            t_c800f,
+            t_ec750,
             T::fma(
-                i3_xx,
-                t_b7b52,
+                t_ffff7,
+                t_c8eb1,
                 T::fma(
-                    d4,
-                    t_764ee,
+                    t_f0da0,
+                    t_36a2f,
                     T::fma(
-                        -s4,
-                        t_8257a,
-                        T::fma(
-                            c4,
-                            t_cb480,
-                            T::fma(
-                                -t_fbe90,
-                                t_85bd6,
+                        T::fma(k2 * t_d0682, t_4f361, t_c4edd * t_77965),
+                        t_335d7,
+                        m_t
+                            * T::fma(
+                                -t_bcd21,
+                                t_2a684,
                                 T::fma(
-                                    t_28dcf,
-                                    t_6765f,
-                                    t_23642 + t_7b82f - t_a9079 + t_44ddd + t_004cd + t_019b7
-                                        + t_450b2 - t_58bee - t_85d72 - t_a7a1a - t_8670b - t_6bb39
-                                        - t_d3438 - t_95421,
+                                    -t_832ca,
+                                    t_b0d83,
+                                    T::fma(
+                                        -t_04a52,
+                                        t_8b80a,
+                                        d7 * T::fma(-k2 * t_bcd21, t_d0682, t_c4edd * t_8b80a),
+                                    ),
                                 ),
                             ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_bf43b = T::fma(k2, t_263ea, -t_987ed);
+    let t_6f686 = -t_cb7d4 - t_0de02;
+    let t_6da08 = T::fma(k2, t_69838, -t_fda0b);
+    let t_9b095 = T::fma(
+        -k2,
+        t_9f987,
+        T::fma(
+            t_d0682,
+            t_21be0,
+            T::fma(-k2, t_3137b, T::fma(t_d0682, t_60be2, -t_e94ff - t_167e3)),
+        ),
+    );
+    let t_14f7e = t_75553 * t_c4edd;
+    let t_d61d3 = k2 * t_ad3e1;
+    let t_f2bc0 = t_19852 * t_c4edd;
+    let t_d5ace = k2 * t_bd0e4;
+    let t_30f69 = t_ee336 + t_6f86d + t_14f7e + t_d61d3 + t_f2bc0 + t_d5ace;
+    let t_d8064 = t_2f945 + t_29ab5 + t_f5ece + t_f3324;
+    let t_e8684 = T::fma(
+        qd6,
+        t_0143e,
+        T::fma(
+            t_c800f,
+            t_d8064,
+            T::fma(
+                t_ffff7,
+                t_30f69,
+                T::fma(
+                    t_f0da0,
+                    t_9b095,
+                    T::fma(
+                        T::fma(k2 * t_11a32, t_4f361, t_c4edd * t_9ab5e),
+                        t_335d7,
+                        m_t
+                            * T::fma(
+                                -t_bcd21,
+                                t_6da08,
+                                T::fma(
+                                    -t_b0d83,
+                                    t_6f686,
+                                    T::fma(
+                                        -t_8b80a,
+                                        t_bf43b,
+                                        d7 * T::fma(-k2 * t_bcd21, t_11a32, t_c4edd * t_b0d83),
+                                    ),
+                                ),
+                            ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_e4154 = T::fma(
+        -qd5,
+        t_db4bb,
+        T::fma(
+            -s6,
+            t_e8684,
+            T::fma(
+                c6,
+                t_76239,
+                T::fma(t_af417, t_1d27f, T::fma(t_70adb, t_c6398, t_b0c9c * t_f85a8)),
+            ),
+        ),
+    );
+    let t_203fe = s5 * t_e4154;
+    let t_9b0b1 = T::fma(k2, t_2859a, -t_b9730);
+    let t_7e8ef = T::fma(
+        t_df17e,
+        t_1a20f,
+        T::fma(
+            t_9fd55,
+            t_adef4,
+            T::fma(
+                -t_793e4,
+                t_9b0b1,
+                T::fma(
+                    t_0128c,
+                    T::fma(-i3_yz, t_85bd6, t_a03e1 + t_f3827 - t_d6e34),
+                    T::fma(
+                        t_aeb36 + t_c02eb,
+                        t_379a8,
+                        T::fma(
+                            t_5c386,
+                            T::fma(
+                                k2,
+                                t_22949,
+                                T::fma(qd3, t_425b6, t_b46eb + t_ec552 - t_20ef1),
+                            ),
+                            T::fma(qd3, t_82046 + t_b25ab, -t_1e9e1 - t_203fe),
                         ),
                     ),
                 ),
@@ -2199,1759 +1609,84 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
         ),
     );
     let t_aeb58 = i3_xx - i3_zz;
+    let t_1f6dd = -i4_xy * t_5ac7da;
+    let t_798ec = t_d6e34 + t_1f6dd;
+    let t_5be3f = T::fma(-k2, t_49c5e, T::fma(t_5ac7da, t_eb9b3, -t_25ab7));
     let t_d381f = i4_yy - i4_xx;
-    let t_5cf5a = T::fma(k2, t_6fcf3, T::fma(t_a078e, t_d381f, t_cb5a4));
-    let t_9509f = c4 * t_5cf5a;
-    let t_27652 = T::fma(-k2, t_4fd99, T::fma(t_25616, t_d381f, -t_5cbf27));
-    let t_daa09 = s4 * t_27652;
-    let t_e65a1 = T::fma(
-        -k2,
-        t_b46eb,
-        T::fma(qd3, t_aeb58, -t_22949 + t_9509f - t_daa09),
-    );
-    let t_6b0df = t_6765f * t_e65a1;
-    let t_797c5 = t_0bbc3 * t_79f55;
-    let t_a7ef3 = t_18675 - t_b4d08;
-    let t_9a8b0 = qd1 * t_72743 * t_a7ef3;
-    let t_7f7dd = -i3_yz * t_85bd6;
-    let t_1cbd0 = t_85bd6 * (t_a03e1 + t_7f7dd);
-    let t_6078e = c5 * t_be711;
-    let t_d01ca = s5 * t_25aea;
-    let t_e7f50 = i4_xz * t_c2a87;
-    let t_91ffd = i4_yz * t_9ff4e;
-    let t_cd66a = a3 * t_764ee;
-    let t_4816e = t_fc24e * t_ca413;
-    let t_77107 = T::fma(m3, t_ca413, t_0d2c8 + t_4a910);
-    let t_9de13 = T::fma(
-        -c2,
+    let t_a2da9 = t_539a7 * t_d381f;
+    let t_e98bc = k2 * t_12e3d;
+    let t_7f334 = t_379a8 * t_5ac7da;
+    let t_3cd97 = T::fma(
+        -qd4,
+        t_7ba91,
         T::fma(
-            t_e003f,
-            t_1c453,
-            t_2aa3b
-                * T::fma(
-                    -k2,
-                    t_e8904,
-                    t_7d986 + t_5f8fc - t_288a2 - t_3f6ca - t_b55db - t_ad712 - t_45748
-                        - t_fe615 + t_1cbd0 + t_6078e + t_d01ca + t_cd66a + t_4816e
-                        - t_91ffd - t_e7f50 - t_9a8b0 - t_797c5 - t_6b0df,
-                ),
-        ),
-        T::fma(
-            -a1,
-            t_77107,
-            s2
-                * T::fma(
-                    -a2,
-                    t_77107,
-                    T::fma(
-                        t_e003f,
-                        T::fma(
-                            k2,
-                            t_e8904,
-                            t_fe615 - t_7d986 + t_45748 - t_5f8fc + t_ad712 + t_b55db
-                                + t_3f6ca + t_288a2 + t_6b0df + t_797c5 + t_9a8b0 - t_1cbd0
-                                - t_6078e - t_d01ca + t_e7f50 + t_91ffd - t_cd66a - t_4816e,
-                        ),
-                        t_2aa3b * t_1c453,
-                    ),
-                ),
-        ),
-    );
-    let t_2af2d = c4 * t_a8346;
-    let t_34b42 = -s4 * t_54919;
-    let t_2da89 = T::fma(k2, t_884db, -t_51388);
-    let t_8fb08 = T::fma(
-        t_2da89,
-        t_85bd6,
-        T::fma(y_s3 * t_b7ded, t_0128c * t_0128c, t_a8d3e + t_cf8ce),
-    );
-    let t_febc7 = -c5 * t_6d82c;
-    let t_68d1c = -s5 * t_8d7b0;
-    let t_aa511 = z_s4 * T::fma(k2 * s4, t_a078e, (-k2 * c4) * t_25616);
-    let t_7ffb3 = m4 * T::fma(t_6765f, t_aa511, -t_0604f - t_d099c + t_eba68 - t_e4290);
-    let t_781ce = T::fma(k2, t_51388, -t_884db);
-    let t_ddf54 = T::fma(
-        -x_s3 * t_b7ded,
-        t_5c386 * t_5c386,
-        T::fma(-t_781ce, t_6765f, -t_0604f - t_e4290),
-    );
-    let t_c9ad5 = T::fma(
-        -t_9de13,
-        t_464d1,
-        (-a2)
-            * T::fma(
-                t_e003f,
+            t_7f334,
+            t_fd395,
+            T::fma(
+                s5,
+                t_6d5dd,
                 T::fma(
-                    m3,
-                    t_ddf54,
-                    t_4bf07 - t_6569b + t_cf7c1 + t_febc7 + t_68d1c + t_7ffb3,
-                ),
-                t_2aa3b
-                    * T::fma(
-                        m3,
-                        t_8fb08,
-                        t_1260c + t_9b3af + t_2af2d + t_34b42 - t_be6b9 - t_45cea,
-                    ),
-            ),
-    );
-    let t_8611a = i3_yy - i3_xx;
-    let t_c107e = T::fma(-k2, t_056a3, T::fma(t_8611a, t_85bd6, -t_f5b8b));
-    let t_54fcd = T::fma(k2, t_1746b, T::fma(t_8611a, t_6765f, t_4f791));
-    let t_3d82a = T::fma(
-        -a3,
-        t_febc7 + t_68d1c + t_7ffb3,
-        T::fma(
-            -i3_xz,
-            t_b7b52,
-            T::fma(
-                -i3_yz,
-                t_79f55,
-                T::fma(
-                    -t_c9ad5,
-                    t_01ba8,
-                    T::fma(
-                        -t_9de13,
-                        t_a25f8,
-                        T::fma(
-                            d4,
-                            t_2af2d + t_34b42,
-                            T::fma(
-                                c4,
-                                t_8257a,
-                                T::fma(
-                                    s4,
-                                    t_cb480,
-                                    T::fma(
-                                        -t_54fcd,
-                                        t_6765f,
-                                        T::fma(
-                                            t_c107e,
-                                            t_85bd6,
-                                            m3 * T::fma(-x_s3, t_ddf54, y_s3 * t_8fb08),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_3c852 = t_daa09 - t_9509f;
-    let t_d6ad0 = T::fma(
-        -i4_zz,
-        t_79f55,
-        T::fma(
-            -t_3d82a,
-            t_55859,
-            T::fma(
-                -t_c9ad5,
-                t_ef03e,
-                T::fma(
-                    -t_9de13,
-                    t_f0b49,
-                    T::fma(
-                        t_3c852,
-                        t_6765f,
-                        t_6078e + t_d01ca - t_91ffd - t_e7f50 - t_9a8b0,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_03574 = t_5f7d7 - t_2f4c1;
-    let t_1f9c6 = T::fma(
-        -t_d6ad0,
-        t_ae525,
-        T::fma(
-            -t_3d82a,
-            t_abd9e,
-            T::fma(
-                -t_c9ad5,
-                t_804be,
-                T::fma(
-                    -t_9de13,
-                    t_5d914,
-                    T::fma(
-                        -t_03574,
-                        t_f1260,
-                        t_c00f7 + t_24257 + t_feb61 + t_cd2a6 + t_ab017 + t_24c5a
-                            + t_e9097,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_76ba4 = T::fma(
-        -t_1f9c6,
-        t_7008e,
-        T::fma(
-            -t_d6ad0,
-            t_f3a90,
-            T::fma(
-                -t_3d82a,
-                t_d487c,
-                T::fma(
-                    -t_c9ad5,
-                    t_3c1f8,
-                    T::fma(
-                        -t_9de13,
-                        t_65872,
-                        t_c5824 + t_4ae85 + t_d8c25 + t_0b873 + t_356ee + t_d4466
-                            + t_6861e,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_28b99 = T::fma(-t_76ba4, t_1a4cb, t_2189b * t_1f9c6);
-    let t_f135c = T::fma(
-        -t_76ba4,
-        t_defd1,
-        T::fma(-t_28b99, t_ae525, t_d361e * t_d6ad0),
-    );
-    let t_17ebc = T::fma(
-        -t_76ba4,
-        t_05a5f,
-        T::fma(-t_28b99, t_abd9e, T::fma(-t_f135c, t_55859, t_af91d * t_3d82a)),
-    );
-    let t_b1a6e = T::fma(
-        -t_76ba4,
-        t_87609,
-        T::fma(
-            -t_28b99,
-            t_804be,
-            T::fma(-t_f135c, t_ef03e, T::fma(-t_17ebc, t_01ba8, t_16691 * t_c9ad5)),
-        ),
-    );
-    // ∂q̈1/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #e9e0a7b6
-    let dqdd_dq_3 = T::fma(
-        -t_76ba4,
-        t_9b429,
-        T::fma(
-            -t_28b99,
-            t_5d914,
-            T::fma(
-                -t_f135c,
-                t_f0b49,
-                T::fma(-t_17ebc, t_a25f8, T::fma(-t_b1a6e, t_464d1, t_aeb7c * t_9de13)),
-            ),
-        ),
-    );
-    let t_f9be4 = t_a078e * t_5cf5a;
-    let t_78ff0 = t_25616 * t_27652;
-    let t_a021c = c5 * t_a078e;
-    let t_9120d = T::fma(s6, t_25616, (-c6) * t_a021c);
-    let t_9a969 = -qd6 * t_9120d;
-    let t_a6b6f = c6 * t_c0925;
-    let t_86aea = s5 * t_a078e;
-    let t_d242a = T::fma(-c5, t_d5eb7, qd5 * t_86aea);
-    let t_b29b7 = -s6 * t_d242a;
-    let t_5c952 = T::fma(
-        t_c8649,
-        t_9120d,
-        T::fma(-t_0bf09, t_86aea, t_9a969 + t_a6b6f + t_b29b7),
-    );
-    let t_192e5 = T::fma(s6, t_a021c, c6 * t_25616);
-    let t_23ba7 = t_511f8 - t_8b303;
-    let t_d7570 = c5 * t_23ba7;
-    let t_05920 = -c6 * t_d7570;
-    let t_ff972 = s6 * t_b78ea;
-    let t_affce = t_9a969 + t_a6b6f + t_b29b7;
-    let t_9dc1e = qd5 * t_a021c;
-    let t_1a16c = s5 * t_d5eb7;
-    let t_635bb = -t_9dc1e - t_1a16c;
-    let t_eb468 = T::fma(
-        -y_ct,
-        t_635bb,
-        T::fma(
-            z_ct,
-            t_affce,
-            T::fma(
-                t_72223,
-                t_86aea,
-                T::fma(
-                    -t_5ed85,
-                    t_192e5,
-                    T::fma(-t_fde8c, t_9120d, T::fma(d7, t_5c952, t_05920 + t_ff972)),
-                ),
-            ),
-        ),
-    );
-    let t_8677c = s6 * t_c0925;
-    let t_88ded = c6 * t_d242a;
-    let t_5e144 = qd6 * t_192e5;
-    let t_fcbb6 = T::fma(
-        t_c8649,
-        t_192e5,
-        T::fma(-t_bbe9a, t_86aea, -t_8677c - t_88ded - t_5e144),
-    );
-    let t_2204f = c6 * t_b78ea;
-    let t_0148b = s6 * t_d7570;
-    let t_12c53 = t_5e144 + t_88ded + t_8677c;
-    let t_f8e0c = T::fma(
-        -z_ct,
-        t_12c53,
-        T::fma(
-            x_ct,
-            t_635bb,
-            T::fma(
-                t_436b1,
-                t_86aea,
-                T::fma(
-                    -t_5d382,
-                    t_192e5,
-                    T::fma(-t_69774, t_9120d, T::fma(d7, t_fcbb6, t_2204f + t_0148b)),
-                ),
-            ),
-        ),
-    );
-    let t_2b8b1 = m_t * T::fma(-x_ct, t_f8e0c, y_ct * t_eb468);
-    let t_bca78 = c5 * t_21e71;
-    let t_54fa4 = t_f10a9 * t_192e5;
-    let t_48233 = t_8e84c * t_9120d;
-    let t_4ab06 = t_da661 * t_affce;
-    let t_dd6da = t_6b412 * t_635bb;
-    let t_73880 = t_3d01b * t_12c53;
-    let t_26483 = t_9dc1e + t_1a16c;
-    let t_24662 = T::fma(
-        i5_yz,
-        t_c0925,
-        T::fma(
-            i5_yy,
-            t_26483,
-            T::fma(
-                i5_xy,
-                t_d242a,
-                T::fma(
-                    t_25616,
-                    t_a89c5,
-                    T::fma(
-                        t_a078e,
-                        T::fma(
-                            s5,
-                            t_3edeb - t_4e288 + t_8d8e3 - t_dc596 + t_12f84 - t_5f7d7,
-                            -t_bca78,
-                        ),
-                        t_2b8b1 + t_54fa4 + t_48233 + t_4ab06 + t_dd6da + t_73880,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_fc201 = c5 * t_24662;
-    let t_4f06b = c5 * t_f9c58;
-    let t_a2bc7 = s5 * t_1c177;
-    let t_c7839 = T::fma(-k2 * t_0bf09, t_9120d, (-k2 * t_bbe9a) * t_192e5);
-    let t_3e1aa = T::fma(
-        -x_ct,
-        t_affce,
-        T::fma(
-            y_ct,
-            t_12c53,
-            T::fma(
-                -t_6b5dc,
-                t_192e5,
-                T::fma(
-                    -t_96052,
-                    t_9120d,
-                    T::fma(s5, T::fma(t_a078e, t_27b08, t_8b303 - t_511f8), d7 * t_c7839),
-                ),
-            ),
-        ),
-    );
-    let t_e1c9e = T::fma(z_s6, t_fcbb6, t_2204f + t_0148b);
-    let t_d4801 = T::fma(
-        -t_e1c9e,
-        t_335d7,
-        T::fma(
-            t_d902c,
-            t_12c53,
-            T::fma(
-                t_adf24,
-                t_635bb,
-                T::fma(
-                    t_51ddb,
-                    t_affce,
-                    T::fma(
-                        t_60724,
-                        t_9120d,
-                        T::fma(
-                            t_d3b41,
-                            t_192e5,
-                            T::fma(
-                                T::fma(
-                                    k2,
-                                    t_8705d,
-                                    T::fma(k2, t_cacaa, t_17ba5 + t_e59ed - t_7880b - t_78278),
-                                ),
-                                t_86aea,
-                                m_t * T::fma(y_ct, t_3e1aa, t_c6546 * t_f8e0c),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_021a1 = T::fma(z_s6, t_5c952, t_05920 + t_ff972);
-    let t_74935 = T::fma(
-        t_021a1,
-        t_335d7,
-        T::fma(
-            t_51ddb,
-            t_12c53,
-            T::fma(
-                t_f3d40,
-                t_635bb,
-                T::fma(
-                    t_e32c6,
-                    t_affce,
-                    T::fma(
-                        t_58f6f,
-                        t_9120d,
-                        T::fma(
-                            t_cbcc3,
-                            t_192e5,
-                            T::fma(
-                                T::fma(
-                                    -k2,
-                                    t_6bc41,
-                                    T::fma(-k2, t_0ca32, -t_d4e3b - t_1bcf1 - t_7dd5a - t_5934e),
-                                ),
-                                t_86aea,
-                                m_t * T::fma(-x_ct, t_3e1aa, t_c95d4 * t_eb468),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_5b29b = T::fma(
-        i5_xz,
-        t_c0925,
-        T::fma(
-            i5_xy,
-            t_26483,
-            T::fma(
-                i5_xx,
-                t_d242a,
-                T::fma(
-                    -s6,
-                    t_74935,
-                    T::fma(
-                        c6,
-                        t_d4801,
-                        T::fma(t_25616, t_69a78, t_a078e * (-t_4f06b + t_a2bc7)),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_ed589 = s5 * t_5b29b;
-    let t_2cca1 = i4_xz * t_d5eb7;
-    let t_44137 = -t_55942 + t_b6ff6 - t_c0894;
-    let t_1b0f5 = i4_yz * t_44137;
-    let t_93b9c = T::fma(m6, t_021a1, m_t * t_eb468);
-    let t_8ba3a = T::fma(m6, t_e1c9e, m_t * t_f8e0c);
-    let t_b1fe1 = T::fma(-m5, t_d7570, T::fma(-s6, t_8ba3a, c6 * t_93b9c));
-    let t_154aa = c5 * t_b1fe1;
-    let t_2676a = s5 * t_23ba7;
-    let t_280b4 = T::fma(
-        m5,
-        t_2676a,
-        T::fma(-m_t, t_3e1aa, (-m6) * T::fma(z_s6, t_c7839, -t_2676a)),
-    );
-    let t_1b682 = s5 * t_280b4;
-    let t_8521d = T::fma(
-        z_s4,
-        t_f66c4 + t_031b2 + t_e2888 - t_3e51c,
-        -t_4af39 - t_a0569,
-    );
-    let t_b81c1 = T::fma(
-        -m4,
-        t_8521d,
-        T::fma(
-            c6,
-            t_8ba3a,
-            T::fma(m5, t_b78ea, T::fma(s6, t_93b9c, t_26fed - t_ced09 - t_4baa0)),
-        ),
-    );
-    let t_b18c1 = T::fma(
-        c4,
-        t_b81c1,
-        s4 * (-t_4422d - t_9aa81 - t_ffabf + t_154aa - t_1b682),
-    );
-    let t_76b5f = T::fma(
-        -a3,
-        t_b18c1,
-        t_f9be4 - t_78ff0 - t_fc201 - t_ed589 + t_2cca1 + t_1b0f5,
-    );
-    let t_90686 = s6 * t_d4801;
-    let t_d5db0 = i5_zz * t_c0925;
-    let t_7153b = i5_yz * t_26483;
-    let t_64f3e = i5_xz * t_d242a;
-    let t_e937b = c6 * t_74935;
-    let t_464b8 = i4_yy * t_44137;
-    let t_e307b = t_25616 * t_a1fec;
-    let t_9796c = c5 * t_88742;
-    let t_381d4 = s5 * t_cb8b2;
-    let t_f0963 = t_a078e * (t_6a2a5 - t_675ba + t_7da61 + t_9796c - t_381d4);
-    let t_0a432 = T::fma(
-        -t_8521d,
-        t_379a8,
-        T::fma(
-            i4_xy,
-            t_44137,
-            T::fma(
-                i4_xx,
-                t_d5eb7,
-                T::fma(
-                    s5,
-                    t_24662,
-                    T::fma(
-                        -c5,
-                        t_5b29b,
-                        T::fma(
-                            -t_25616,
-                            t_ecca0,
-                            T::fma(
-                                t_a078e,
-                                t_d8dca,
-                                t_31398 + t_fd4ac + t_c80dd + t_b32fe + t_8367b + t_c83ea
-                                    + t_e4b59 - t_6bf7d - t_9292e - t_658c9 - t_d7724 - t_d7b65
-                                    - t_bb3f1,
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_ead43 = T::fma(
-        d4,
-        t_b18c1,
-        T::fma(
-            c4,
-            t_0a432,
-            s4
-                * T::fma(
-                    -k2,
-                    t_0b41f,
-                    t_a4d93 + t_6a22a + t_90686 + t_d5db0 + t_7153b + t_64f3e + t_e937b
-                        - t_23326 - t_3e616 - t_5779c - t_c2548 - t_464b8 - t_e307b
-                        - t_f0963,
-                ),
-        ),
-    );
-    let t_00909 = T::fma(
-        -c2,
-        T::fma(-t_2aa3b, t_76b5f, t_e003f * t_ead43),
-        T::fma(
-            -a1,
-            t_b18c1,
-            s2 * T::fma(-a2, t_b18c1, T::fma(t_2aa3b, t_ead43, t_e003f * t_76b5f)),
-        ),
-    );
-    let t_e43cf = T::fma(-s5, t_b1fe1, (-c5) * t_280b4);
-    let t_ee950 = T::fma(
-        c4,
-        t_4422d + t_9aa81 + t_ffabf - t_154aa + t_1b682,
-        s4 * t_b81c1,
-    );
-    let t_61264 = T::fma(
-        -t_00909,
-        t_464d1,
-        (-a2) * T::fma(t_2aa3b, t_ee950, t_e003f * t_e43cf),
-    );
-    let t_af8fe = T::fma(
-        -a3,
-        t_e43cf,
-        T::fma(
-            -t_61264,
-            t_01ba8,
-            T::fma(
-                -t_00909,
-                t_a25f8,
-                T::fma(
-                    d4,
-                    t_ee950,
-                    T::fma(
-                        c4,
-                        T::fma(
-                            k2,
-                            t_0b41f,
-                            t_c2548 - t_a4d93 - t_6a22a + t_5779c + t_3e616 + t_23326
-                                + t_f0963 + t_e307b - t_90686 - t_d5db0 - t_7153b - t_64f3e
-                                - t_e937b + t_464b8,
-                        ),
-                        s4 * t_0a432,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_3d218 = T::fma(
-        -t_af8fe,
-        t_55859,
-        T::fma(
-            -t_61264,
-            t_ef03e,
-            T::fma(
-                -t_00909,
-                t_f0b49,
-                t_78ff0 + t_fc201 + t_ed589 - t_1b0f5 - t_2cca1 - t_f9be4,
-            ),
-        ),
-    );
-    let t_71f2c = T::fma(
-        -t_3d218,
-        t_ae525,
-        T::fma(
-            -t_af8fe,
-            t_abd9e,
-            T::fma(
-                -t_61264,
-                t_804be,
-                T::fma(
-                    -t_00909,
-                    t_5d914,
-                    T::fma(
-                        -t_25616,
-                        t_03574,
-                        T::fma(
-                            t_a078e,
-                            t_9796c - t_381d4,
-                            -t_90686 - t_d5db0 - t_7153b - t_64f3e - t_e937b,
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_6f8db = T::fma(
-        -t_71f2c,
-        t_7008e,
-        T::fma(
-            -t_3d218,
-            t_f3a90,
-            T::fma(
-                -t_af8fe,
-                t_d487c,
-                T::fma(
-                    -t_61264,
-                    t_3c1f8,
-                    T::fma(
-                        -t_00909,
-                        t_65872,
-                        T::fma(
-                            t_3edeb - t_4e288 + t_8d8e3 - t_dc596,
-                            t_86aea,
-                            t_2b8b1 + t_54fa4 + t_48233 + t_4ab06 + t_dd6da + t_73880,
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_6a7ef = T::fma(-t_6f8db, t_1a4cb, t_2189b * t_71f2c);
-    let t_77e10 = T::fma(
-        -t_6f8db,
-        t_defd1,
-        T::fma(-t_6a7ef, t_ae525, t_d361e * t_3d218),
-    );
-    let t_c45a9 = T::fma(
-        -t_6f8db,
-        t_05a5f,
-        T::fma(-t_6a7ef, t_abd9e, T::fma(-t_77e10, t_55859, t_af91d * t_af8fe)),
-    );
-    let t_c6491 = T::fma(
-        -t_6f8db,
-        t_87609,
-        T::fma(
-            -t_6a7ef,
-            t_804be,
-            T::fma(-t_77e10, t_ef03e, T::fma(-t_c45a9, t_01ba8, t_16691 * t_61264)),
-        ),
-    );
-    // ∂q̈1/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #14de9945
-    let dqdd_dq_4 = T::fma(
-        -t_6f8db,
-        t_9b429,
-        T::fma(
-            -t_6a7ef,
-            t_5d914,
-            T::fma(
-                -t_77e10,
-                t_f0b49,
-                T::fma(-t_c45a9, t_a25f8, T::fma(-t_c6491, t_464d1, t_aeb7c * t_00909)),
-            ),
-        ),
-    );
-    let t_5b244 = t_3def5 * t_1c177;
-    let t_fd336 = qd6 * t_20fb2;
-    let t_15167 = -c6 * t_fd336;
-    let t_2c467 = -s6 * t_3a3a0;
-    let t_1d1f1 = c6 * t_c8649;
-    let t_9b43d = T::fma(t_20fb2, t_1d1f1, T::fma(t_3def5, t_0bf09, t_15167 + t_2c467));
-    let t_3defb = s6 * t_5ed85;
-    let t_75550 = t_15167 + t_2c467;
-    let t_c9b02 = T::fma(
-        -y_ct,
-        t_d435e,
-        T::fma(
-            z_ct,
-            t_75550,
-            T::fma(
-                -t_3def5,
-                t_72223,
-                T::fma(
-                    t_20fb2,
-                    t_3defb,
-                    T::fma(
-                        c6,
-                        T::fma(-t_20fb2, t_fde8c, t_9413e - t_26be0),
-                        d7 * t_9b43d,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_b1006 = s6 * t_bbe9a;
-    let t_bd16e = c6 * t_0bf09;
-    let t_437e5 = t_20fb2 * T::fma(-k2, t_bd16e, k2 * t_b1006);
-    let t_3dc45 = c6 * t_96052;
-    let t_22ca7 = s6 * t_6b5dc;
-    let t_c7bcf = s6 * t_fd336;
-    let t_05d54 = c6 * t_3a3a0;
-    let t_82d63 = -t_c7bcf + t_05d54;
-    let t_43dcd = T::fma(
-        -x_ct,
-        t_75550,
-        T::fma(
-            y_ct,
-            t_82d63,
-            T::fma(
-                -t_3def5,
-                t_27b08,
-                T::fma(
-                    t_20fb2,
-                    -t_3dc45 + t_22ca7,
-                    T::fma(d7, t_437e5, -t_96844 - t_e739a),
-                ),
-            ),
-        ),
-    );
-    let t_48b8f = T::fma(c6, t_ae99c, z_s6 * t_9b43d);
-    let t_9fe3a = T::fma(
-        t_48b8f,
-        t_335d7,
-        T::fma(
-            t_51ddb,
-            t_82d63,
-            T::fma(
-                t_e32c6,
-                t_75550,
-                T::fma(
-                    t_f3d40,
-                    t_d435e,
-                    T::fma(
-                        t_3def5,
-                        t_51af1,
-                        T::fma(
-                            t_20fb2,
-                            T::fma(
-                                c6,
-                                t_58f6f,
-                                s6 * (t_3edeb + t_8d8e3 - t_456fe - t_39de7),
-                            ),
-                            m_t * T::fma(-x_ct, t_43dcd, t_c95d4 * t_c9b02),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_3d28a = s6 * t_9fe3a;
-    let t_1aab6 = t_186ee + t_51ee8 - t_8da62;
-    let t_eb691 = i5_xy * t_1aab6;
-    let t_ad131 = i5_xx * t_3a3a0;
-    let t_b69f4 = s6 * t_c8649;
-    let t_11274 = T::fma(-t_20fb2, t_b69f4, T::fma(t_3def5, t_bbe9a, t_c7bcf - t_05d54));
-    let t_8de2e = c6 * t_69774;
-    let t_b5084 = T::fma(
-        -z_ct,
-        t_82d63,
-        T::fma(
-            x_ct,
-            t_d435e,
-            T::fma(
-                -t_3def5,
-                t_436b1,
-                T::fma(
-                    -t_20fb2,
-                    t_8de2e,
-                    T::fma(
-                        s6,
-                        T::fma(t_20fb2, t_5d382, -t_9413e + t_26be0),
-                        d7 * t_11274,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_ad306 = T::fma(-s6, t_ae99c, z_s6 * t_11274);
-    let t_8f4d9 = T::fma(
-        -t_ad306,
-        t_335d7,
-        T::fma(
-            t_d902c,
-            t_82d63,
-            T::fma(
-                t_51ddb,
-                t_75550,
-                T::fma(
-                    t_adf24,
-                    t_d435e,
-                    T::fma(
-                        t_3def5,
-                        t_20886,
-                        T::fma(
-                            t_20fb2,
-                            T::fma(
-                                c6,
-                                t_60724,
-                                s6
-                                    * T::fma(
-                                        -k2,
-                                        t_165ad,
-                                        T::fma(-k2, t_1449e, -t_65be8 - t_73e93 - t_9f247 - t_e1457),
-                                    ),
-                            ),
-                            m_t * T::fma(y_ct, t_43dcd, t_c6546 * t_b5084),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_2fe47 = c6 * t_8f4d9;
-    let t_9fb99 = t_20fb2 * t_f9c58;
-    let t_5ffb1 = t_91aa5 + t_2442b + t_bdf61 - t_aea44 + t_0e2f6 + t_6de65 + t_b0c12
-        + t_e1707 + t_1d326 + t_89520 + t_0b102 + t_5b244 + t_3d28a - t_eb691 - t_ad131
-        - t_2fe47 - t_9fb99;
-    let t_46080 = i5_yy * t_1aab6;
-    let t_e3016 = t_3d01b * t_82d63;
-    let t_92650 = t_da661 * t_75550;
-    let t_1aa79 = t_6b412 * t_d435e;
-    let t_e92ac = t_4e288 + t_dc596 + t_5f7d7 - t_3edeb - t_8d8e3 - t_12f84;
-    let t_00bf1 = t_3def5 * t_e92ac;
-    let t_f0ca3 = -k2 * t_5934e;
-    let t_4f043 = -k2 * t_1bcf1;
-    let t_3a15a = s6 * (t_2543f - t_6bc41 + t_f0ca3 + t_2dd99 - t_0ca32 + t_4f043);
-    let t_b75f0 = c6 * t_8e84c;
-    let t_0c870 = t_20fb2 * (t_8a96b - t_a1aa6 + t_dbbfe + t_3a15a + t_b75f0);
-    let t_7b553 = m_t * T::fma(-x_ct, t_b5084, y_ct * t_c9b02);
-    let t_54b74 = m6 * T::fma(z_s6, t_437e5, -t_96844 - t_e739a);
-    let t_ad230 = m_t * t_43dcd;
-    let t_aa662 = m5 * (t_96844 + t_e739a);
-    let t_f7feb = T::fma(m6, t_ad306, m_t * t_b5084);
-    let t_3ccb0 = T::fma(m6, t_48b8f, m_t * t_c9b02);
-    let t_0e9b2 = T::fma(-c6, t_3ccb0, T::fma(s6, t_f7feb, t_f8155 + t_5506f));
-    let t_b1526 = T::fma(
-        c5,
-        t_0e9b2,
-        s5 * (t_bd9e0 - t_47844 + t_22e0b - t_54b74 - t_ad230 + t_aa662),
-    );
-    let t_e3263 = T::fma(-c6, t_f7feb, (-s6) * t_3ccb0);
-    let t_293e3 = T::fma(-c4, t_e3263, (-s4) * t_b1526);
-    let t_6f508 = T::fma(
-        -a3,
-        t_293e3,
-        T::fma(
-            c5,
-            T::fma(
-                -k2,
-                t_e2792,
-                t_bb3b0 + t_8650d - t_cf153 - t_ec34b - t_eb313 - t_3a331 - t_46080
-                    - t_e3016 - t_92650 - t_1aa79 - t_00bf1 - t_0c870 - t_7b553,
-            ),
-            s5 * t_5ffb1,
-        ),
-    );
-    let t_9908c = T::fma(
-        k2,
-        t_e2792,
-        t_3a331 - t_bb3b0 + t_eb313 - t_8650d + t_ec34b + t_cf153 + t_7b553 + t_0c870
-            + t_00bf1 + t_1aa79 + t_92650 + t_e3016 + t_46080,
-    );
-    let t_2523d = T::fma(c5, t_5ffb1, s5 * t_9908c);
-    let t_4780b = t_3def5 * t_cb8b2;
-    let t_b70f4 = -t_20fb2 * t_88742;
-    let t_87279 = -s6 * t_8f4d9;
-    let t_5a698 = -i5_yz * t_1aab6;
-    let t_cb065 = -i5_xz * t_3a3a0;
-    let t_6204e = -c6 * t_9fe3a;
-    let t_5c199 = t_4780b + t_b70f4 + t_87279 + t_5a698 + t_cb065 + t_6204e;
-    let t_c705f = T::fma(d4, t_293e3, T::fma(-s4, t_5c199, c4 * t_2523d));
-    let t_d6fc7 = T::fma(
-        -c2,
-        T::fma(-t_2aa3b, t_6f508, t_e003f * t_c705f),
-        T::fma(
-            -a1,
-            t_293e3,
-            s2 * T::fma(-a2, t_293e3, T::fma(t_2aa3b, t_c705f, t_e003f * t_6f508)),
-        ),
-    );
-    let t_67447 = T::fma(
-        c5,
-        t_47844 + t_54b74 + t_ad230 - t_22e0b - t_bd9e0 - t_aa662,
-        s5 * t_0e9b2,
-    );
-    let t_69af4 = T::fma(-s4, t_e3263, c4 * t_b1526);
-    let t_53602 = T::fma(
-        -t_d6fc7,
-        t_464d1,
-        (-a2) * T::fma(t_2aa3b, t_69af4, t_e003f * t_67447),
-    );
-    let t_6dd68 = T::fma(
-        -a3,
-        t_67447,
-        T::fma(
-            -t_53602,
-            t_01ba8,
-            T::fma(
-                -t_d6fc7,
-                t_a25f8,
-                T::fma(d4, t_69af4, T::fma(c4, t_5c199, s4 * t_2523d)),
-            ),
-        ),
-    );
-    let t_f9d2d = T::fma(
-        -t_6dd68,
-        t_55859,
-        T::fma(
-            -t_53602,
-            t_ef03e,
-            T::fma(
-                -t_d6fc7,
-                t_f0b49,
-                T::fma(
-                    c5,
-                    t_9908c,
-                    s5
-                        * (t_aea44 + t_9fb99 - t_5b244 + t_2fe47 - t_3d28a + t_ad131
-                            + t_eb691 - t_0b102 - t_89520 - t_1d326 - t_e1707 - t_b0c12
-                            - t_6de65 - t_0e2f6 - t_bdf61 - t_2442b - t_91aa5),
-                ),
-            ),
-        ),
-    );
-    let t_1d66d = T::fma(
-        -t_f9d2d,
-        t_ae525,
-        T::fma(
-            -t_6dd68,
-            t_abd9e,
-            T::fma(
-                -t_53602,
-                t_804be,
-                T::fma(
-                    -t_d6fc7,
-                    t_5d914,
-                    t_4780b + t_b70f4 + t_87279 + t_5a698 + t_cb065 + t_6204e,
-                ),
-            ),
-        ),
-    );
-    let t_06c92 = T::fma(
-        -t_1d66d,
-        t_7008e,
-        T::fma(
-            -t_f9d2d,
-            t_f3a90,
-            T::fma(
-                -t_6dd68,
-                t_d487c,
-                T::fma(
-                    -t_53602,
-                    t_3c1f8,
-                    T::fma(
-                        -t_d6fc7,
-                        t_65872,
-                        T::fma(
-                            t_3def5,
-                            t_85fe3,
-                            T::fma(
-                                t_20fb2,
-                                t_3a15a + t_b75f0,
-                                t_7b553 + t_1aa79 + t_92650 + t_e3016,
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_03787 = T::fma(-t_06c92, t_1a4cb, t_2189b * t_1d66d);
-    let t_05b3d = T::fma(
-        -t_06c92,
-        t_defd1,
-        T::fma(-t_03787, t_ae525, t_d361e * t_f9d2d),
-    );
-    let t_65e1a = T::fma(
-        -t_06c92,
-        t_05a5f,
-        T::fma(-t_03787, t_abd9e, T::fma(-t_05b3d, t_55859, t_af91d * t_6dd68)),
-    );
-    let t_2ab05 = T::fma(
-        -t_06c92,
-        t_87609,
-        T::fma(
-            -t_03787,
-            t_804be,
-            T::fma(-t_05b3d, t_ef03e, T::fma(-t_65e1a, t_01ba8, t_16691 * t_53602)),
-        ),
-    );
-    // ∂q̈1/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #439b80ef
-    let dqdd_dq_5 = T::fma(
-        -t_06c92,
-        t_9b429,
-        T::fma(
-            -t_03787,
-            t_5d914,
-            T::fma(
-                -t_05b3d,
-                t_f0b49,
-                T::fma(-t_65e1a, t_a25f8, T::fma(-t_2ab05, t_464d1, t_aeb7c * t_d6fc7)),
-            ),
-        ),
-    );
-    let t_c8a3c = -t_1c6c1 - t_d6fe1;
-    let t_3fab6 = -t_8ec2a - t_124a8 - t_f856f;
-    let t_4cf7b = T::fma(
-        z_ct,
-        t_3fab6,
-        T::fma(-t_5ed85, t_c8a3c, T::fma(-t_bbe9a, t_fde8c, t_e36e1 + t_a3275 + t_3c884)),
-    );
-    let t_6e234 = t_26b8e + t_5f670 - t_098bc - t_18483;
-    let t_8f151 = T::fma(
-        -t_5d382,
-        t_c8a3c,
-        T::fma(-t_bbe9a, t_69774, T::fma(d7, t_6e234, -t_13066 - t_5d709 - t_6d334)),
-    );
-    let t_670f0 = m_t * T::fma(-x_ct, t_8f151, y_ct * t_4cf7b);
-    let t_e143a = t_bbe9a * t_8e84c;
-    let t_e7a7f = t_3d01b * t_39299;
-    let t_1831d = t_da661 * t_3fab6;
-    let t_92a9e = t_0bf09 * (t_2543f - t_6bc41 + t_f0ca3);
-    let t_1fd3d = -(t_2dd99 - t_0ca32 + t_4f043) * t_c8a3c;
-    let t_81085 = t_670f0 + t_e143a + t_e7a7f + t_1831d + t_92a9e + t_1fd3d;
-    let t_a7639 = c5 * t_81085;
-    let t_67d1d = T::fma(
-        -x_ct,
-        t_3fab6,
-        T::fma(y_ct, t_39299, T::fma(-t_6b5dc, t_c8a3c, (-t_bbe9a) * t_96052)),
-    );
-    let t_251f8 = T::fma(
-        -k2,
-        t_76e6c,
-        T::fma(
-            -m_t,
-            T::fma(-x_ct, t_67d1d, t_c95d4 * t_4cf7b),
-            T::fma(
-                -t_bbe9a,
-                t_58f6f,
-                T::fma(
-                    -t_e32c6,
-                    t_3fab6,
-                    T::fma(
-                        -(-t_8d8e3 + t_456fe),
-                        t_c8a3c,
-                        T::fma(
-                            t_0bf09,
-                            -t_3edeb + t_39de7,
-                            -t_f3fc3 - t_2c0ac - t_30f15 - t_ca928 - t_05c0a,
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_99bc4 = m_t * T::fma(y_ct, t_67d1d, t_c6546 * t_8f151);
-    let t_156d1 = t_bbe9a * t_60724;
-    let t_8fdc2 = t_d902c * t_39299;
-    let t_83527 = t_51ddb * t_3fab6;
-    let t_84b90 = (t_65be8 + t_9f247 + t_5a2ae) * t_c8a3c;
-    let t_f4c0e = t_0bf09 * (t_73e93 + t_e1457 + t_e1fb0);
-    let t_67ee2 = T::fma(z_s6, t_6e234, -t_13066 - t_5d709);
-    let t_5bce9 = t_335d7 * t_67ee2;
-    let t_95426 = T::fma(
-        c6,
-        t_99bc4 + t_156d1 + t_8fdc2 + t_83527 + t_84b90 - t_f4c0e - t_5bce9 - t_04a8e
-            - t_afc8f - t_32d9c - t_96294 - t_41c32 - t_6c40f - t_302e7,
-        s6 * t_251f8,
-    );
-    let t_37767 = s5 * t_95426;
-    let t_1de14 = T::fma(-m_t, t_8f151, T::fma(-m6, t_67ee2, -t_38196 - t_1666b));
-    let t_6c7f3 = m_t * t_4cf7b;
-    let t_a0735 = T::fma(c6, t_6c7f3 - t_4a171, s6 * t_1de14);
-    let t_a310e = T::fma(-t_67d1d, t_dfa74, (-c5) * t_a0735);
-    let t_0e63f = T::fma(c6, t_1de14, s6 * (t_4a171 - t_6c7f3));
-    let t_1fe96 = T::fma(-c4, t_0e63f, (-s4) * t_a310e);
-    let t_90b19 = T::fma(-a3, t_1fe96, -t_a7639 - t_37767);
-    let t_c6ef9 = T::fma(s5, t_81085, (-c5) * t_95426);
-    let t_ae735 = s6
-        * (t_302e7 + t_6c40f + t_41c32 + t_96294 + t_32d9c + t_afc8f + t_04a8e + t_f4c0e
-            + t_5bce9 - t_84b90 - t_83527 - t_8fdc2 - t_156d1 - t_99bc4);
-    let t_e1acf = c6 * t_251f8;
-    let t_8b008 = t_ae735 + t_e1acf;
-    let t_1feaa = T::fma(d4, t_1fe96, T::fma(-s4, t_8b008, c4 * t_c6ef9));
-    let t_cfe4a = T::fma(
-        -c2,
-        T::fma(-t_2aa3b, t_90b19, t_e003f * t_1feaa),
-        T::fma(
-            -a1,
-            t_1fe96,
-            s2 * T::fma(-a2, t_1fe96, T::fma(t_2aa3b, t_1feaa, t_e003f * t_90b19)),
-        ),
-    );
-    let t_36e4c = T::fma(-s5, t_a0735, t_67d1d * t_dbf09);
-    let t_7a2ff = T::fma(-s4, t_0e63f, c4 * t_a310e);
-    let t_aedd8 = T::fma(
-        -t_cfe4a,
-        t_464d1,
-        (-a2) * T::fma(t_2aa3b, t_7a2ff, t_e003f * t_36e4c),
-    );
-    let t_cf0bb = T::fma(
-        -a3,
-        t_36e4c,
-        T::fma(
-            -t_aedd8,
-            t_01ba8,
-            T::fma(
-                -t_cfe4a,
-                t_a25f8,
-                T::fma(d4, t_7a2ff, T::fma(c4, t_8b008, s4 * t_c6ef9)),
-            ),
-        ),
-    );
-    let t_73828 = T::fma(
-        -t_cf0bb,
-        t_55859,
-        T::fma(-t_aedd8, t_ef03e, T::fma(-t_cfe4a, t_f0b49, t_a7639 + t_37767)),
-    );
-    let t_73540 = T::fma(
-        -t_73828,
-        t_ae525,
-        T::fma(
-            -t_cf0bb,
-            t_abd9e,
-            T::fma(-t_aedd8, t_804be, T::fma(-t_cfe4a, t_5d914, t_ae735 + t_e1acf)),
-        ),
-    );
-    let t_34ae9 = T::fma(
-        -t_73540,
-        t_7008e,
-        T::fma(
-            -t_73828,
-            t_f3a90,
-            T::fma(
-                -t_cf0bb,
-                t_d487c,
-                T::fma(
-                    -t_aedd8,
-                    t_3c1f8,
-                    T::fma(
-                        -t_cfe4a,
-                        t_65872,
-                        t_670f0 + t_e143a + t_e7a7f + t_1831d + t_92a9e + t_1fd3d,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_c6431 = T::fma(-t_34ae9, t_1a4cb, t_2189b * t_73540);
-    let t_94a90 = T::fma(
-        -t_34ae9,
-        t_defd1,
-        T::fma(-t_c6431, t_ae525, t_d361e * t_73828),
-    );
-    let t_f024c = T::fma(
-        -t_34ae9,
-        t_05a5f,
-        T::fma(-t_c6431, t_abd9e, T::fma(-t_94a90, t_55859, t_af91d * t_cf0bb)),
-    );
-    let t_7fde0 = T::fma(
-        -t_34ae9,
-        t_87609,
-        T::fma(
-            -t_c6431,
-            t_804be,
-            T::fma(-t_94a90, t_ef03e, T::fma(-t_f024c, t_01ba8, t_16691 * t_aedd8)),
-        ),
-    );
-    // ∂q̈1/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #ad46b4db
-    let dqdd_dq_6 = T::fma(
-        -t_34ae9,
-        t_9b429,
-        T::fma(
-            -t_c6431,
-            t_5d914,
-            T::fma(
-                -t_94a90,
-                t_f0b49,
-                T::fma(-t_f024c, t_a25f8, T::fma(-t_7fde0, t_464d1, t_aeb7c * t_cfe4a)),
-            ),
-        ),
-    );
-    // ∂q̈2/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
-    let dqdd_dq_7 = k0;
-    // ∂q̈2/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #52145452
-    let dqdd_dq_8 = t_d9fe6;
-    // ∂q̈2/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #e05e9fb0
-    let dqdd_dq_9 = t_b1a6e;
-    // ∂q̈2/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #3ec4b524
-    let dqdd_dq_10 = t_c6491;
-    // ∂q̈2/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #d5dd3670
-    let dqdd_dq_11 = t_2ab05;
-    // ∂q̈2/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #df3a4cad
-    let dqdd_dq_12 = t_7fde0;
-    // ∂q̈3/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
-    let dqdd_dq_13 = k0;
-    // ∂q̈3/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #17662853
-    let dqdd_dq_14 = t_fcfe6;
-    // ∂q̈3/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #4aa19009
-    let dqdd_dq_15 = t_17ebc;
-    // ∂q̈3/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #2dd2b8c5
-    let dqdd_dq_16 = t_c45a9;
-    // ∂q̈3/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #0b7dd258
-    let dqdd_dq_17 = t_65e1a;
-    // ∂q̈3/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #8e08c78e
-    let dqdd_dq_18 = t_f024c;
-    // ∂q̈4/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
-    let dqdd_dq_19 = k0;
-    // ∂q̈4/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #d452ef06
-    let dqdd_dq_20 = t_0a34c;
-    // ∂q̈4/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #fd313e02
-    let dqdd_dq_21 = t_f135c;
-    // ∂q̈4/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #8b43980f
-    let dqdd_dq_22 = t_77e10;
-    // ∂q̈4/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #93faf36e
-    let dqdd_dq_23 = t_05b3d;
-    // ∂q̈4/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #9c523fd4
-    let dqdd_dq_24 = t_94a90;
-    // ∂q̈5/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
-    let dqdd_dq_25 = k0;
-    // ∂q̈5/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #c9db2ac8
-    let dqdd_dq_26 = t_66829;
-    // ∂q̈5/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #730ca731
-    let dqdd_dq_27 = t_28b99;
-    // ∂q̈5/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #e5a15346
-    let dqdd_dq_28 = t_6a7ef;
-    // ∂q̈5/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #d392e474
-    let dqdd_dq_29 = t_03787;
-    // ∂q̈5/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #d8495609
-    let dqdd_dq_30 = t_c6431;
-    // ∂q̈6/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
-    let dqdd_dq_31 = k0;
-    // ∂q̈6/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #f57b8f7b
-    let dqdd_dq_32 = t_2b802 * t_c24ea;
-    // ∂q̈6/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #b59ea1ef
-    let dqdd_dq_33 = t_2b802 * t_76ba4;
-    // ∂q̈6/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #12654773
-    let dqdd_dq_34 = t_2b802 * t_6f8db;
-    // ∂q̈6/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #077fd8d6
-    let dqdd_dq_35 = t_2b802 * t_06c92;
-    // ∂q̈6/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #e4f09e2b
-    let dqdd_dq_36 = t_2b802 * t_34ae9;
-    let t_546a4 = -k2 * t_cb6e7;
-    let t_08834 = t_df17e * t_5c386;
-    let t_0d7da = qd2 * t_72743;
-    let t_6e495 = -t_08834 + t_0d7da;
-    let t_65e78 = c4 * t_5c386;
-    let t_14dcb = T::fma(-s5, t_0128c, (-c5) * t_65e78);
-    let t_3a40f = T::fma(s6, t_1d27f, c6 * t_14dcb);
-    let t_a1842 = -qd6 * t_3a40f;
-    let t_4272a = t_5c386 * t_791a0;
-    let t_0d09c = t_df17e * t_0128c;
-    let t_3af93 = qd2 * t_0128c;
-    let t_e4383 = t_0d09c + t_3af93;
-    let t_71dc0 = s4 * t_e4383;
-    let t_df681 = t_4272a + t_71dc0;
-    let t_d804a = c6 * t_df681;
-    let t_73cc4 = c5 * t_0128c;
-    let t_eb268 = s5 * t_65e78;
-    let t_97e2b = -t_73cc4 + t_eb268;
-    let t_74916 = qd4 * t_1d27f;
-    let t_9cd0e = c4 * t_e4383;
-    let t_57602 = -t_74916 + t_9cd0e;
-    let t_44ab7 = T::fma(-s5, t_6e495, T::fma(-c5, t_57602, qd5 * t_97e2b));
-    let t_d9d1c = -s6 * t_44ab7;
-    let t_6e282 = -t_eb268 + t_73cc4;
-    let t_d3aee = T::fma(
-        t_3a40f,
-        t_c8649,
-        T::fma(t_6e282, t_0bf09, t_a1842 + t_d804a + t_d9d1c),
-    );
-    let t_d2aa9 = -k2 * a1;
-    let t_689c2 = t_1e8b1 + t_d2aa9;
-    let t_12f66 = t_e003f * t_689c2;
-    let t_d2a24 = t_12f66 * t_81827;
-    let t_6c7d5 = t_2aa3b * t_689c2;
-    let t_7e872 = t_01dce * t_6c7d5;
-    let t_24fd2 = T::fma(-a3, t_0128c, d4 * t_5c386);
-    let t_32ee8 = T::fma(t_24fd2, t_6765f, T::fma(t_0128c, t_e1d48, t_d2a24 + t_7e872));
-    let t_31af3 = c4 * t_32ee8;
-    let t_fa917 = c2 * t_2f458;
-    let t_0608b = qd3 * t_5c386;
-    let t_eef22 = qd3 * t_0128c;
-    let t_edac6 = T::fma(
-        d4,
-        -t_eef22 - t_3af93 - t_0d09c,
-        T::fma(a3, -t_08834 + t_0d7da - t_0608b, (-k2) * t_fa917),
-    );
-    let t_26b2e = s4 * t_edac6;
-    let t_dfd0a = t_31af3 + t_26b2e;
-    let t_1d92a = t_12f66 * t_01dce;
-    let t_350fd = -t_6c7d5 * t_81827;
-    let t_8bfa4 = -t_5c386 * t_e1d48;
-    let t_ceb43 = -t_24fd2 * t_85bd6;
-    let t_c304d = t_1d92a + t_350fd + t_8bfa4 + t_ceb43;
-    let t_e3bb3 = T::fma(-s5, t_c304d, (-c5) * t_dfd0a);
-    let t_9360a = c6 * t_e3bb3;
-    let t_30d25 = s4 * t_32ee8;
-    let t_39c4a = c4 * t_edac6;
-    let t_514db = t_30d25 - t_39c4a;
-    let t_309c8 = s6 * t_514db;
-    let t_a306f = t_a1842 + t_d804a + t_d9d1c;
-    let t_f30b6 = qd5 * t_14dcb;
-    let t_81801 = s5 * t_57602;
-    let t_68424 = c5 * t_6e495;
-    let t_25c34 = t_f30b6 - t_81801 + t_68424;
-    let t_b4f89 = T::fma(-s6, t_14dcb, c6 * t_1d27f);
-    let t_7fe10 = T::fma(
-        -t_6e282,
-        t_72223,
-        T::fma(
-            -t_b4f89,
-            t_5ed85,
-            T::fma(
-                -t_3a40f,
-                t_fde8c,
-                T::fma(
-                    -y_ct,
-                    t_25c34,
-                    T::fma(z_ct, t_a306f, T::fma(d7, t_d3aee, t_9360a + t_309c8)),
-                ),
-            ),
-        ),
-    );
-    let t_9b48f = s6 * t_df681;
-    let t_00dc6 = c6 * t_44ab7;
-    let t_7b67a = qd6 * t_b4f89;
-    let t_f4013 = T::fma(
-        t_b4f89,
-        t_c8649,
-        T::fma(t_6e282, t_bbe9a, -t_9b48f - t_00dc6 - t_7b67a),
-    );
-    let t_cbf79 = c6 * t_514db;
-    let t_a6104 = -s6 * t_e3bb3;
-    let t_12446 = t_7b67a + t_00dc6 + t_9b48f;
-    let t_db04a = T::fma(
-        -t_6e282,
-        t_436b1,
-        T::fma(
-            -t_b4f89,
-            t_5d382,
-            T::fma(
-                -t_3a40f,
-                t_69774,
-                T::fma(
-                    -z_ct,
-                    t_12446,
-                    T::fma(x_ct, t_25c34, T::fma(d7, t_f4013, t_cbf79 + t_a6104)),
-                ),
-            ),
-        ),
-    );
-    let t_d77cf = m_t * T::fma(-x_ct, t_db04a, y_ct * t_7fe10);
-    let t_b9871 = t_6e282 * t_85fe3;
-    let t_b008c = t_3a40f * t_8e84c;
-    let t_fcdd2 = t_b4f89 * t_f10a9;
-    let t_c8b07 = t_da661 * t_a306f;
-    let t_dc5cb = t_6b412 * t_25c34;
-    let t_5dcc9 = t_3d01b * t_12446;
-    let t_ea0f2 = -t_f30b6 + t_81801 - t_68424;
-    let t_aadf6 = T::fma(
-        t_a89c5,
-        t_1d27f,
-        T::fma(
-            t_97e2b,
-            t_6e441,
-            T::fma(
-                t_14dcb,
-                t_21e71,
-                T::fma(
-                    i5_yz,
-                    t_df681,
-                    T::fma(
-                        i5_yy,
-                        t_ea0f2,
-                        T::fma(
-                            i5_xy,
-                            t_44ab7,
-                            t_d77cf + t_b9871 + t_b008c + t_fcdd2 + t_c8b07 + t_dc5cb
-                                + t_5dcc9,
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_8e209 = c5 * t_aadf6;
-    let t_7e0bf = T::fma(-k2 * t_3a40f, t_0bf09, (-k2 * t_b4f89) * t_bbe9a);
-    let t_e135a = s5 * t_dfd0a;
-    let t_473b2 = c5 * t_c304d;
-    let t_a4a1a = T::fma(
-        -t_6e282,
-        t_27b08,
-        T::fma(
-            -t_b4f89,
-            t_6b5dc,
-            T::fma(
-                -t_3a40f,
-                t_96052,
-                T::fma(
-                    -x_ct,
-                    t_a306f,
-                    T::fma(y_ct, t_12446, T::fma(d7, t_7e0bf, -t_e135a + t_473b2)),
-                ),
-            ),
-        ),
-    );
-    let t_2da09 = T::fma(z_s6, t_f4013, t_cbf79 + t_a6104);
-    let t_d8386 = T::fma(
-        -t_2da09,
-        t_335d7,
-        T::fma(
-            t_d902c,
-            t_12446,
-            T::fma(
-                t_adf24,
-                t_25c34,
-                T::fma(
-                    t_51ddb,
-                    t_a306f,
-                    T::fma(
-                        t_b4f89,
-                        t_d3b41,
-                        T::fma(
-                            t_3a40f,
-                            t_60724,
-                            T::fma(
-                                t_6e282,
-                                t_20886,
-                                m_t * T::fma(y_ct, t_a4a1a, t_c6546 * t_db04a),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_a830c = T::fma(z_s6, t_d3aee, t_9360a + t_309c8);
-    let t_80723 = T::fma(
-        t_a830c,
-        t_335d7,
-        T::fma(
-            t_51ddb,
-            t_12446,
-            T::fma(
-                t_f3d40,
-                t_25c34,
-                T::fma(
-                    t_e32c6,
-                    t_a306f,
-                    T::fma(
-                        t_b4f89,
-                        t_cbcc3,
-                        T::fma(
-                            t_3a40f,
-                            t_58f6f,
-                            T::fma(
-                                t_6e282,
-                                t_51af1,
-                                m_t * T::fma(-x_ct, t_a4a1a, t_c95d4 * t_7fe10),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_6f6b7 = T::fma(
-        t_69a78,
-        t_1d27f,
-        T::fma(
-            t_97e2b,
-            t_1c177,
-            T::fma(
-                t_14dcb,
-                t_f9c58,
-                T::fma(
-                    i5_xz,
-                    t_df681,
-                    T::fma(
-                        i5_xy,
-                        t_ea0f2,
-                        T::fma(i5_xx, t_44ab7, T::fma(-s6, t_80723, c6 * t_d8386)),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_cca8e = s5 * t_6f6b7;
-    let t_e86f3 = i4_xz * t_57602;
-    let t_08957 = -t_4272a - t_71dc0;
-    let t_add02 = i4_yz * t_08957;
-    let t_4f0bd = T::fma(m6, t_a830c, m_t * t_7fe10);
-    let t_40dce = T::fma(m6, t_2da09, m_t * t_db04a);
-    let t_e68c3 = T::fma(m5, t_e3bb3, T::fma(-s6, t_40dce, c6 * t_4f0bd));
-    let t_2f39d = T::fma(
-        m5,
-        t_e135a - t_473b2,
-        T::fma(-m_t, t_a4a1a, (-m6) * T::fma(z_s6, t_7e0bf, -t_e135a + t_473b2)),
-    );
-    let t_73003 = T::fma(
-        z_s4,
-        T::fma(t_0128c, t_25616, T::fma(t_5ac7d, t_65e78, -t_4272a - t_71dc0)),
-        t_31af3 + t_26b2e,
-    );
-    let t_deba5 = T::fma(m4, t_73003, T::fma(s5, t_2f39d, (-c5) * t_e68c3));
-    let t_415bb = -s4 * t_deba5;
-    let t_0c93e = T::fma(
-        z_s4,
-        T::fma(t_0128c, t_a078e, T::fma(-t_5ac7d, t_1d27f, t_74916 - t_9cd0e)),
-        t_39c4a - t_30d25,
-    );
-    let t_984d3 = T::fma(
-        m4,
-        t_0c93e,
-        T::fma(-c6, t_40dce, T::fma(-m5, t_514db, (-s6) * t_4f0bd)),
-    );
-    let t_b4a3c = -c4 * t_984d3;
-    let t_fbe89 = t_415bb + t_b4a3c;
-    let t_0fa0c = T::fma(
-        y_s3,
-        t_0d09c + t_3af93 + t_eef22,
-        T::fma(x_s3, t_08834 + t_0608b - t_0d7da, k2 * t_fa917),
-    );
-    let t_1aa7a = T::fma(
-        -t_0fa0c,
-        t_fc24e,
-        T::fma(
-            i3_xy,
-            t_e4383,
-            T::fma(
-                -a3,
-                t_fbe89,
-                T::fma(
-                    t_0bbc3,
-                    t_6e495,
+                    -c5,
+                    t_e4154,
                     T::fma(
                         t_0128c,
-                        t_a03e1 + t_18675 - t_b4d08 + t_7f7dd,
-                        T::fma(t_5c386, t_e65a1, -t_8e209 - t_cca8e + t_e86f3 + t_add02),
+                        t_cb5a4 + t_a2da9 + t_e98bc,
+                        t_5c386 * T::fma(-s4, t_5be3f, c4 * t_798ec),
                     ),
                 ),
             ),
         ),
     );
-    let t_8ac57 = T::fma(
-        -t_0c93e,
-        t_379a8,
+    let t_6e10f = t_1f6dd + t_5cc37 - t_22110 + t_f3827;
+    let t_1b700 = t_5ac7da * t_a3b72;
+    let t_92b60 = t_1585f * t_d381f;
+    let t_6fc64 = -k2 * t_9fc91;
+    let t_83fc0 = -s6 * t_76239;
+    let t_53c52 = -c6 * t_e8684;
+    let t_c03fa = T::fma(k2, t_b84d8, T::fma(t_600f7, t_49366, t_dd840));
+    let t_7f5ee = -t_70adb * t_c03fa;
+    let t_2d029 = T::fma(-k2, t_8b9c4, T::fma(t_65c97, t_01e1f, -t_c7e3e));
+    let t_76f5b = -t_b0c9c * t_2d029;
+    let t_425b1 = T::fma(
+        qd4,
+        t_68ee2,
         T::fma(
-            t_0128c,
-            t_50cbc,
+            t_b6b06,
+            t_7f334,
             T::fma(
-                i4_xz,
-                t_6e495,
+                t_0128c,
+                t_92b60 - t_5cbf2 + t_6fc64,
                 T::fma(
-                    i4_xy,
-                    t_08957,
-                    T::fma(
-                        i4_xx,
-                        t_57602,
-                        T::fma(s5, t_aadf6, T::fma(-c5, t_6f6b7, t_5c386 * t_9a215)),
-                    ),
+                    t_5c386,
+                    T::fma(c4, T::fma(k2, t_25ab7, t_49c5e + t_1b700), s4 * t_6e10f),
+                    t_83fc0 + t_53c52 + t_7f5ee + t_76f5b,
                 ),
             ),
         ),
     );
-    let t_9da8a = -s6 * t_d8386;
-    let t_c3c89 = -t_97e2b * t_cb8b2;
-    let t_90f8e = -t_14dcb * t_88742;
-    let t_c189d = -i5_zz * t_df681;
-    let t_b51f4 = -i5_yz * t_ea0f2;
-    let t_07c36 = -i5_xz * t_44ab7;
-    let t_f6c67 = -c6 * t_80723;
-    let t_82f1c = T::fma(
-        t_73003,
-        t_379a8,
+    let t_ee153 = T::fma(k2, t_b9730, -t_2859a);
+    let t_f741d = T::fma(
+        -t_df17e,
+        t_0d8fe,
         T::fma(
-            t_0128c,
-            t_85be0,
+            -t_ee153,
+            t_9fd55,
             T::fma(
-                i4_yz,
-                t_6e495,
+                t_793e4,
+                t_079d9,
                 T::fma(
-                    i4_yy,
-                    t_08957,
+                    -s4,
+                    t_425b1,
                     T::fma(
-                        i4_xy,
-                        t_57602,
+                        c4,
+                        t_3cd97,
                         T::fma(
-                            t_5c386,
-                            t_fe278,
-                            t_9da8a + t_c3c89 + t_90f8e + t_c189d + t_b51f4 + t_07c36
-                                + t_f6c67,
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_8c752 = T::fma(
-        t_0fa0c,
-        t_ced8d,
-        T::fma(
-            t_0128c,
-            t_fbe90,
-            T::fma(
-                t_5c386,
-                t_28dcf,
-                T::fma(
-                    i3_xy,
-                    t_6e495,
-                    T::fma(
-                        i3_xx,
-                        t_e4383,
-                        T::fma(d4, t_fbe89, T::fma(-s4, t_82f1c, c4 * t_8ac57)),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_c9300 = m3 * t_0fa0c;
-    let t_aea7e = T::fma(
-        -a1,
-        t_415bb + t_b4a3c + t_c9300 + t_334c1,
-        T::fma(
-            -c2,
-            T::fma(
-                -t_2aa3b,
-                t_1aa7a,
-                T::fma(
-                    t_e003f,
-                    t_8c752,
-                    T::fma(
-                        c2,
-                        t_8af90 + t_546a4,
-                        T::fma(s2, t_ca51a - t_278b0 - t_4d3c1, t_d2ffb),
-                    ),
-                ),
-            ),
-            s2
-                * T::fma(
-                    -a2,
-                    t_415bb + t_b4a3c + t_c9300,
-                    T::fma(
-                        t_2aa3b,
-                        t_8c752,
-                        T::fma(
-                            t_e003f,
-                            t_1aa7a,
+                            t_0128c,
+                            T::fma(-k2, t_b46eb, T::fma(qd3, t_aeb58, -t_22949)),
                             T::fma(
-                                c2,
-                                t_3824a + t_20289 + t_7dc64,
-                                T::fma(s2, t_37f27 + t_546a4, -t_a1e3e),
-                            ),
-                        ),
-                    ),
-                ),
-        ),
-    );
-    let t_c74a8 = -c5 * t_2f39d;
-    let t_1b897 = -s5 * t_e68c3;
-    let t_50b3e = m4 * T::fma(t_5c386, t_aa511, t_1d92a + t_350fd + t_8bfa4 + t_ceb43);
-    let t_bb8d8 = T::fma(t_5c386, t_884db, T::fma(-t_5c386, t_781ce, t_1d92a + t_350fd));
-    let t_be4a3 = c4 * t_deba5;
-    let t_23547 = -s4 * t_984d3;
-    let t_ca2b1 = y_s3 * t_6765f;
-    let t_79aa3 = T::fma(-t_0128c, t_2da89, T::fma(t_5c386, t_ca2b1, t_d2a24 + t_7e872));
-    let t_96722 = T::fma(
-        -a2,
-        T::fma(
-            t_2aa3b,
-            T::fma(m3, t_79aa3, t_be4a3 + t_23547),
-            t_e003f * T::fma(m3, t_bb8d8, t_c74a8 + t_1b897 + t_50b3e),
-        ),
-        T::fma(
-            -t_aea7e,
-            t_464d1,
-            T::fma(
-                -t_231d2,
-                t_01dce,
-                T::fma(
-                    t_b6189,
-                    t_81827,
-                    m2
-                        * T::fma(
-                            -T::fma(-qd1, t_d7332, qd1 * (t_d2aa9 - t_b1cb2)),
-                            t_5bf99,
-                            T::fma(qd1, -t_081d5 + t_d2aa9, qd1 * t_adde5) * t_5c68e,
-                        ),
-                ),
-            ),
-        ),
-    );
-    let t_a566b = T::fma(
-        -t_96722,
-        t_01ba8,
-        T::fma(
-            -t_aea7e,
-            t_a25f8,
-            T::fma(
-                -a3,
-                t_c74a8 + t_1b897 + t_50b3e,
-                T::fma(
-                    -i3_xz,
-                    t_e4383,
-                    T::fma(
-                        -i3_yz,
-                        t_6e495,
-                        T::fma(
-                            -t_5c386,
-                            t_54fcd,
-                            T::fma(
-                                -t_0128c,
-                                t_c107e,
-                                T::fma(
-                                    d4,
-                                    t_be4a3 + t_23547,
-                                    T::fma(
-                                        s4,
-                                        t_8ac57,
-                                        T::fma(
-                                            c4,
-                                            t_82f1c,
-                                            m3 * T::fma(-x_s3, t_bb8d8, y_s3 * t_79aa3),
-                                        ),
-                                    ),
-                                ),
+                                t_5c386,
+                                T::fma(i3_xz, t_6765f, -t_a03e1),
+                                qd3 * (t_a8c52 + t_7c8ce),
                             ),
                         ),
                     ),
@@ -3959,493 +1694,212 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_cc116 = T::fma(
-        -i4_zz,
-        t_6e495,
+    let t_e8606 = T::fma(
+        t_2aa3b,
+        t_f741d,
         T::fma(
-            -t_0128c,
-            t_a7ef3,
+            t_e003f,
+            t_7e8ef,
             T::fma(
-                -t_a566b,
-                t_55859,
+                c2,
+                T::fma(qd2, i2_zz - i2_yy, qd1 * T::fma(-k2, t_73274, t_72dc1)),
                 T::fma(
-                    -t_96722,
-                    t_ef03e,
+                    qd2,
+                    T::fma(k2, t_5417e, t_b03de + t_aafd3 + t_9a446 + t_cde7d),
                     T::fma(
-                        -t_aea7e,
-                        t_f0b49,
-                        T::fma(t_5c386, t_3c852, t_8e209 + t_cca8e - t_add02 - t_e86f3),
+                        T::fma(k2, t_30053, t_f9a09),
+                        t_c4cf1,
+                        (-s2) * T::fma(-i2_yz, t_01dce, t_cb6e7),
                     ),
                 ),
             ),
         ),
     );
-    let t_de2b7 = T::fma(
-        -t_cc116,
-        t_ae525,
+    let t_835ae = t_2aa3b * t_1a20f;
+    let t_c301e = t_e003f * t_0d8fe;
+    let t_1d7a3 = m2 * x_s2 * t_ef014;
+    let t_e79a3 = m3 * t_24394;
+    let t_d978d = a2 * (t_e79a3 + t_e252c + t_f6011);
+    let t_75632 = i2_xx - i2_zz;
+    let t_8a8dd = T::fma(
+        -t_2aa3b,
+        t_7e8ef,
         T::fma(
-            -t_a566b,
-            t_abd9e,
+            t_e003f,
+            t_f741d,
             T::fma(
-                -t_96722,
-                t_804be,
+                s2,
                 T::fma(
-                    -t_aea7e,
-                    t_5d914,
+                    -qd1,
+                    T::fma(-k2, t_72dc1, t_73274),
+                    T::fma(-qd2, t_75632, (-t_77a3a) * t_c4cf1),
+                ),
+                T::fma(
+                    qd2,
                     T::fma(
-                        -t_03574,
-                        t_1d27f,
-                        t_9da8a + t_c3c89 + t_90f8e + t_c189d + t_b51f4 + t_07c36
-                            + t_f6c67,
+                        k2,
+                        t_d978d,
+                        T::fma(k2, t_1d7a3, t_0fabd - t_c0e9a - t_835ae - t_c301e),
                     ),
+                    c2 * T::fma(-i2_xz, t_81827, -t_cb6e7),
                 ),
             ),
         ),
     );
-    let t_03ecb = T::fma(
-        -t_de2b7,
-        t_7008e,
+    let t_e683a = T::fma(c2, t_eb185, (-qd2) * t_81827);
+    let t_1c453 = t_e003f * t_e683a;
+    let t_261eb = qd1 * t_7a959;
+    let t_b1565 = s2 * t_eb185;
+    let t_37d98 = -t_261eb - t_b1565;
+    let t_f8836 = t_2aa3b * t_37d98;
+    let t_fadc7 = t_22637 + t_1c453 + t_f8836;
+    let t_4d3f5 = s4 * t_fadc7;
+    let t_0a103 = c4 * t_0dfe0;
+    let t_63d14 = t_9e0cc + t_eee9d + t_da441 + t_4d3f5 + t_0a103;
+    let t_ee5ce = s6 * t_63d14;
+    let t_484e2 = c4 * t_fadc7;
+    let t_b4b2c = s4 * t_0dfe0;
+    let t_e6b6a = t_b5776 + t_484e2 - t_b4b2c;
+    let t_4c72b = -c5 * t_e6b6a;
+    let t_8bfab = t_e003f * t_37d98;
+    let t_2a0d6 = -t_2aa3b * t_e683a;
+    let t_7ddb7 = t_4c785 + t_17ea2 + t_e9d66 + t_47fa6 + t_8bfab + t_2a0d6;
+    let t_9a5c5 = -s5 * t_7ddb7;
+    let t_a17ab = t_e0b9f + t_4c72b + t_9a5c5;
+    let t_f786a = c6 * t_a17ab;
+    let t_edd6d = t_c2969 - t_b7ee6 - t_ee5ce - t_f786a;
+    let t_1cc83 = T::fma(a2, t_d08f6, t_2d9bf + t_b7d7c);
+    let t_0d77e = t_2aa3b * t_1cc83;
+    let t_5dda4 = T::fma(-d4, t_0dfe0, t_f941f + t_ae3f2 + t_ac1c7 + t_0d77e);
+    let t_dbaba = s4 * t_5dda4;
+    let t_467a1 = t_4c785 + t_8bfab + t_2a0d6;
+    let t_b9173 = a1 * t_eb185;
+    let t_b56f4 = T::fma(
+        -d4,
+        t_fadc7,
         T::fma(
-            -t_cc116,
-            t_f3a90,
-            T::fma(
-                -t_a566b,
-                t_d487c,
-                T::fma(
-                    -t_96722,
-                    t_3c1f8,
-                    T::fma(
-                        -t_aea7e,
-                        t_65872,
-                        t_d77cf + t_b9871 + t_b008c + t_fcdd2 + t_c8b07 + t_dc5cb
-                            + t_5dcc9,
-                    ),
-                ),
-            ),
+            a3,
+            t_467a1,
+            T::fma(a2, T::fma(-k2, t_261eb, -t_b1565), t_b4864 - t_b9173),
         ),
     );
-    let t_87e81 = T::fma(-t_03ecb, t_1a4cb, t_2189b * t_de2b7);
-    let t_280a0 = T::fma(
-        -t_03ecb,
-        t_defd1,
-        T::fma(-t_87e81, t_ae525, t_d361e * t_cc116),
+    let t_d50d8 = c4 * t_b56f4;
+    let t_9c1a0 = t_dbaba - t_d50d8;
+    let t_a7e2e = c6 * t_9c1a0;
+    let t_97daa = c4 * t_5dda4;
+    let t_8ac6a = s4 * t_b56f4;
+    let t_8d965 = t_97daa + t_8ac6a;
+    let t_83239 = t_e003f * t_1cc83;
+    let t_5cb57 = a3 * t_0dfe0;
+    let t_16fc2 = t_d9355 + t_b81c9 + t_ce0b0 + t_83239 + t_5cb57;
+    let t_5f7ce = T::fma(-s5, t_16fc2, (-c5) * t_8d965);
+    let t_8d8a2 = -s6 * t_5f7ce;
+    let t_8e543 = s5 * t_e6b6a;
+    let t_bb278 = c5 * t_7ddb7;
+    let t_48746 = t_9cce7 + t_64cee - t_8e543 + t_bb278;
+    let t_94fe9 = t_b7ee6 + t_f786a + t_ee5ce;
+    let t_5ea51 = T::fma(
+        -z_ct,
+        t_94fe9,
+        T::fma(x_ct, t_48746, T::fma(d7, t_edd6d, t_beb58 + t_d26f7 + t_a7e2e + t_8d8a2)),
     );
-    let t_a4d30 = T::fma(
-        -t_03ecb,
-        t_05a5f,
-        T::fma(-t_87e81, t_abd9e, T::fma(-t_280a0, t_55859, t_af91d * t_a566b)),
+    let t_9a8d4 = s5 * t_8d965;
+    let t_fb95f = c5 * t_16fc2;
+    let t_5cc7e = c6 * t_63d14;
+    let t_460d2 = -s6 * t_a17ab;
+    let t_7abd5 = t_b16da + t_5cc7e + t_460d2;
+    let t_409dd = T::fma(
+        -x_ct,
+        t_7abd5,
+        T::fma(y_ct, t_94fe9, t_34824 + t_e0872 + t_1d8db - t_9a8d4 + t_fb95f),
     );
-    let t_6854f = T::fma(
-        -t_03ecb,
-        t_87609,
-        T::fma(
-            -t_87e81,
-            t_804be,
-            T::fma(-t_280a0, t_ef03e, T::fma(-t_a4d30, t_01ba8, t_16691 * t_96722)),
-        ),
-    );
-    // ∂q̈1/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #35582623
-    let dqdd_dqd_1 = T::fma(
-        -t_03ecb,
-        t_9b429,
-        T::fma(
-            -t_87e81,
-            t_5d914,
-            T::fma(
-                -t_280a0,
-                t_f0b49,
-                T::fma(-t_a4d30, t_a25f8, T::fma(-t_6854f, t_464d1, t_aeb7c * t_aea7e)),
-            ),
-        ),
-    );
-    let t_5e331 = t_01dce * a2;
-    let t_8bddd = t_2aa3b * t_2f458;
-    let t_b814e = qd2 * t_e003f;
-    let t_3a719 = a2 * T::fma(-k2 * s4, t_01dce, (-k2 * c4) * t_b814e);
-    let t_2a0ff = T::fma(-c5, t_3a719, (-k2 * s5) * t_8bddd);
-    let t_8cbe9 = s4 * t_b814e;
-    let t_5bd0e5 = t_01dce * c4;
-    let t_bc420 = a2 * T::fma(k2, t_5bd0e5, (-k2) * t_8cbe9);
-    let t_a9f39 = T::fma(s6, t_bc420, c6 * t_2a0ff);
-    let t_e323c = T::fma(-s6, t_2a0ff, c6 * t_bc420);
-    let t_3def3 = T::fma(-x_ct, t_e323c, y_ct * t_a9f39);
-    let t_5c8ee = t_dbf09 * t_3def3;
-    let t_71007 = c5 * t_8bddd;
-    let t_44a7e = s5 * t_3a719;
-    let t_c6a50 = T::fma(k2, t_71007, -t_44a7e);
-    let t_79898 = T::fma(
-        -t_e323c,
-        t_335d7,
-        m_t * T::fma(y_ct, t_c6a50, t_c6546 * t_e323c),
-    );
-    let t_42fd5 = T::fma(
-        t_a9f39,
-        t_335d7,
-        m_t * T::fma(-x_ct, t_c6a50, t_c95d4 * t_a9f39),
-    );
-    let t_b3933 = T::fma(-s6, t_42fd5, c6 * t_79898);
-    let t_d7aa4 = s5 * t_b3933;
-    let t_b06d0 = T::fma(m5, t_2a0ff, T::fma(-t_e323c, t_4a86e, t_a9f39 * t_75acd));
-    let t_4920d = T::fma(m5, T::fma(-k2, t_71007, t_44a7e), t_f8826 * t_c6a50);
-    let t_7367e = T::fma(m4, t_3a719, T::fma(s5, t_4920d, (-c5) * t_b06d0));
-    let t_df026 = -s4 * t_7367e;
-    let t_7990d = a2 * T::fma(k2, t_8cbe9, (-k2) * t_5bd0e5);
-    let t_4acbf = T::fma(
-        m4,
-        t_7990d,
-        T::fma(-t_e323c, t_75acd, T::fma(-m5, t_bc420, (-t_a9f39) * t_4a86e)),
-    );
-    let t_4a889 = -c4 * t_4acbf;
-    let t_2fa62 = t_df026 + t_4a889;
-    let t_a5209 = T::fma(
-        -a3,
-        t_2fa62,
-        T::fma(-k2 * t_fc24e, t_5e331, -t_5c8ee - t_d7aa4),
-    );
-    let t_bd31b = T::fma(-t_379a8, t_7990d, T::fma(t_3def3, t_dfa74, (-c5) * t_b3933));
-    let t_38306 = -s6 * t_79898;
-    let t_c34cd = -c6 * t_42fd5;
-    let t_f861d = T::fma(t_379a8, t_3a719, t_38306 + t_c34cd);
-    let t_edfc1 = T::fma(
-        d4,
-        t_2fa62,
-        T::fma(-s4, t_f861d, T::fma(c4, t_bd31b, k2 * t_ced8d * t_5e331)),
-    );
-    let t_fd7ab = k2 * m3 * t_5e331;
-    let t_19961 = qd1 * t_8e557;
-    let t_f4e6c = T::fma(
-        -a1,
-        t_fd7ab + t_df026 + t_4a889 + t_19961,
-        T::fma(
-            -c2,
-            T::fma(
-                y_s2,
-                t_19961,
-                T::fma(
-                    -t_2aa3b,
-                    t_a5209,
-                    T::fma(
-                        t_e003f,
-                        t_edfc1,
-                        T::fma(
-                            qd1,
-                            T::fma(-k2, t_c0e9a, s2 * (i2_yy - i2_zz - i2_xx)),
-                            (-k2) * t_5bd0e9,
-                        ),
-                    ),
-                ),
-            ),
-            s2
-                * T::fma(
-                    -x_s2,
-                    t_19961,
-                    T::fma(
-                        -a2,
-                        t_fd7ab + t_df026 + t_4a889,
-                        T::fma(
-                            t_2aa3b,
-                            t_edfc1,
-                            T::fma(
-                                t_e003f,
-                                t_a5209,
-                                T::fma(
-                                    qd1,
-                                    T::fma(-k2, t_3cf95, c2 * (i2_xx - i2_yy - i2_zz)),
-                                    k2 * t_a443e,
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-        ),
-    );
-    let t_cc781 = -c5 * t_4920d;
-    let t_6a147 = -s5 * t_b06d0;
-    let t_bbe62 = m3 * t_2f458;
-    let t_56ac3 = c4 * t_7367e;
-    let t_ab2a0 = -s4 * t_4acbf;
-    let t_090a7 = T::fma(
-        -t_f4e6c,
-        t_464d1,
-        (-a2)
-            * T::fma(
-                t_2aa3b,
-                T::fma(-k2 * t_e003f, t_bbe62, t_56ac3 + t_ab2a0),
-                t_e003f * T::fma(T::fma(k2, m3, k2 * m4), t_8bddd, t_cc781 + t_6a147),
-            ),
-    );
-    let t_bb5ea = T::fma(
-        -t_090a7,
-        t_01ba8,
-        T::fma(
-            -t_f4e6c,
-            t_a25f8,
-            T::fma(
-                -a3,
-                T::fma(k2 * m4, t_8bddd, t_cc781 + t_6a147),
-                T::fma(
-                    d4,
-                    t_56ac3 + t_ab2a0,
-                    T::fma(
-                        s4,
-                        t_bd31b,
-                        T::fma(
-                            c4,
-                            t_f861d,
-                            T::fma(-k2 * x_s3, t_2aa3b, (-k2 * y_s3) * t_e003f) * t_bbe62,
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_aa274 = T::fma(
-        -t_bb5ea,
-        t_55859,
-        T::fma(-t_090a7, t_ef03e, T::fma(-t_f4e6c, t_f0b49, t_5c8ee + t_d7aa4)),
-    );
-    let t_8bca7 = T::fma(
-        -t_aa274,
-        t_ae525,
-        T::fma(
-            -t_bb5ea,
-            t_abd9e,
-            T::fma(-t_090a7, t_804be, T::fma(-t_f4e6c, t_5d914, t_38306 + t_c34cd)),
-        ),
-    );
-    let t_131d8 = T::fma(
-        -t_8bca7,
-        t_7008e,
-        T::fma(
-            -t_aa274,
-            t_f3a90,
-            T::fma(
-                -t_bb5ea,
-                t_d487c,
-                T::fma(-t_090a7, t_3c1f8, T::fma(-t_f4e6c, t_65872, m_t * t_3def3)),
-            ),
-        ),
-    );
-    let t_17363 = T::fma(-t_131d8, t_1a4cb, t_2189b * t_8bca7);
-    let t_7f5fd = T::fma(
-        -t_131d8,
-        t_defd1,
-        T::fma(-t_17363, t_ae525, t_d361e * t_aa274),
-    );
-    let t_bc837 = T::fma(
-        -t_131d8,
-        t_05a5f,
-        T::fma(-t_17363, t_abd9e, T::fma(-t_7f5fd, t_55859, t_af91d * t_bb5ea)),
-    );
-    let t_cf540 = T::fma(
-        -t_131d8,
-        t_87609,
-        T::fma(
-            -t_17363,
-            t_804be,
-            T::fma(-t_7f5fd, t_ef03e, T::fma(-t_bc837, t_01ba8, t_16691 * t_090a7)),
-        ),
-    );
-    // ∂q̈1/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #b8062f35
-    let dqdd_dqd_2 = T::fma(
-        -t_131d8,
-        t_9b429,
-        T::fma(
-            -t_17363,
-            t_5d914,
-            T::fma(
-                -t_7f5fd,
-                t_f0b49,
-                T::fma(-t_bc837, t_a25f8, T::fma(-t_cf540, t_464d1, t_aeb7c * t_f4e6c)),
-            ),
-        ),
-    );
-    let t_0d988 = s4 * c5;
-    let t_16816 = T::fma(c4, s6, c6 * t_0d988);
-    let t_28c11 = -qd6 * t_16816;
-    let t_12e9b = t_6765f - qd4;
-    let t_aff73 = s4 * t_12e9b;
-    let t_5223e = c6 * t_aff73;
-    let t_0c75f = s4 * qd5;
-    let t_6a0e4 = -t_af9f3 - t_0c75f;
-    let t_61290 = c4 * t_12e9b;
-    let t_35b9f = T::fma(-c5, t_61290, s5 * t_6a0e4);
-    let t_ed570 = -s6 * t_35b9f;
-    let t_36191 = s4 * s5;
-    let t_64d4c = T::fma(
-        t_16816,
-        t_c8649,
-        T::fma(t_0bf09, t_36191, t_28c11 + t_5223e + t_ed570),
-    );
-    let t_12ee6 = qd3 * d4;
-    let t_11130 = qd3 * a3;
-    let t_a9465 = c4 * t_11130;
-    let t_63fdb = -k2 * t_a9465;
-    let t_4f8af = t_af9f3 - t_85bd6;
-    let t_c0601 = T::fma(-k2, t_2cda1, a3 * t_4f8af);
-    let t_85252 = s4 * t_c0601;
-    let t_4cfdc = t_63fdb + t_85252;
-    let t_302c5 = T::fma(-c5, t_4cfdc, k2 * s5 * t_12ee6);
-    let t_84098 = c6 * t_302c5;
-    let t_c241d = s4 * t_11130;
-    let t_00c3c = c4 * t_c0601;
-    let t_94911 = T::fma(-k2, t_c241d, -t_00c3c);
-    let t_f644a = s6 * t_94911;
-    let t_12414 = t_28c11 + t_5223e + t_ed570;
-    let t_b4299 = s5 * t_61290;
-    let t_3d09d = T::fma(c5, t_af9f3 + t_0c75f, -t_b4299);
-    let t_edd3c = T::fma(-s6, t_0d988, c4 * c6);
-    let t_f31e7 = T::fma(
-        -t_72223,
-        t_36191,
-        T::fma(
-            -t_edd3c,
-            t_5ed85,
-            T::fma(
-                -t_16816,
-                t_fde8c,
-                T::fma(
-                    -y_ct,
-                    t_3d09d,
-                    T::fma(z_ct, t_12414, T::fma(d7, t_64d4c, t_84098 + t_f644a)),
-                ),
-            ),
-        ),
-    );
-    let t_c35a8 = s6 * t_aff73;
-    let t_cc486 = c6 * t_35b9f;
-    let t_7d2e0 = qd6 * t_edd3c;
-    let t_76051 = T::fma(
-        t_edd3c,
-        t_c8649,
-        T::fma(t_bbe9a, t_36191, -t_c35a8 - t_cc486 - t_7d2e0),
-    );
-    let t_b3795 = c6 * t_94911;
-    let t_9fac5 = -s6 * t_302c5;
-    let t_34b9b = t_7d2e0 + t_cc486 + t_c35a8;
-    let t_a1cb1 = T::fma(
-        -t_436b1,
-        t_36191,
-        T::fma(
-            -t_edd3c,
-            t_5d382,
-            T::fma(
-                -t_16816,
-                t_69774,
-                T::fma(
-                    -z_ct,
-                    t_34b9b,
-                    T::fma(x_ct, t_3d09d, T::fma(d7, t_76051, t_b3795 + t_9fac5)),
-                ),
-            ),
-        ),
-    );
-    let t_a6a5a = m_t * T::fma(-x_ct, t_a1cb1, y_ct * t_f31e7);
-    let t_1d6c0 = t_16816 * t_8e84c;
-    let t_257e1 = t_edd3c * t_f10a9;
-    let t_bbcf8 = t_da661 * t_12414;
-    let t_3e4fc = t_6b412 * t_3d09d;
-    let t_e09e4 = t_3d01b * t_34b9b;
-    let t_50e52 = T::fma(c5, t_6a0e4, t_b4299);
-    let t_6cb96 = T::fma(
-        c4,
-        t_a89c5,
-        T::fma(
-            i5_yz,
-            t_aff73,
-            T::fma(
-                i5_yy,
-                t_50e52,
-                T::fma(
-                    i5_xy,
-                    t_35b9f,
-                    T::fma(
-                        s4,
-                        T::fma(s5, t_e92ac, t_bca78),
-                        t_a6a5a + t_1d6c0 + t_257e1 + t_bbcf8 + t_3e4fc + t_e09e4,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_445b6 = c5 * t_6cb96;
-    let t_0d9dd = c5 * t_12ee6;
-    let t_cf7f7 = -k2 * t_0d9dd;
-    let t_831be = T::fma(-k2 * t_16816, t_0bf09, (-k2 * t_edd3c) * t_bbe9a);
-    let t_948cc = T::fma(
-        -t_edd3c,
-        t_6b5dc,
-        T::fma(
-            -t_16816,
-            t_96052,
-            T::fma(
-                -x_ct,
-                t_12414,
-                T::fma(
-                    y_ct,
-                    t_34b9b,
-                    T::fma(
-                        s5,
-                        T::fma(k2, t_a9465, T::fma(-s4, t_27b08, -t_85252)),
-                        T::fma(d7, t_831be, t_cf7f7),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_74cf9 = T::fma(z_s6, t_76051, t_b3795 + t_9fac5);
-    let t_b9000 = T::fma(
-        -t_74cf9,
+    let t_9aadf = T::fma(z_s6, t_edd6d, t_a7e2e + t_8d8a2);
+    let t_fcff3 = T::fma(
+        -t_9aadf,
         t_335d7,
         T::fma(
             t_d902c,
-            t_34b9b,
+            t_94fe9,
             T::fma(
                 t_adf24,
-                t_3d09d,
+                t_48746,
                 T::fma(
                     t_51ddb,
-                    t_12414,
+                    t_7abd5,
                     T::fma(
-                        t_edd3c,
-                        t_d3b41,
-                        T::fma(
-                            t_16816,
-                            t_60724,
-                            T::fma(
-                                t_20886,
-                                t_36191,
-                                m_t * T::fma(y_ct, t_948cc, t_c6546 * t_a1cb1),
-                            ),
-                        ),
+                        m_t,
+                        T::fma(y_ct, t_409dd, t_c6546 * t_5ea51),
+                        t_55a1f + t_2d7d1,
                     ),
                 ),
             ),
         ),
     );
-    let t_8be06 = T::fma(z_s6, t_64d4c, t_84098 + t_f644a);
-    let t_7a05f = T::fma(
-        t_8be06,
+    let t_a99c7 = c6 * t_fcff3;
+    let t_b5627 = t_b16da + t_7dd9f + t_5cc7e + t_460d2;
+    let t_6771d = c6 * t_5f7ce;
+    let t_11a57 = s6 * t_9c1a0;
+    let t_efe34 = T::fma(
+        -y_ct,
+        t_48746,
+        T::fma(z_ct, t_7abd5, T::fma(d7, t_b5627, t_afc1d + t_9dce5 + t_6771d + t_11a57)),
+    );
+    let t_ca5f2 = T::fma(z_s6, t_b5627, t_6771d + t_11a57);
+    let t_3e630 = T::fma(
+        t_ca5f2,
         t_335d7,
         T::fma(
             t_51ddb,
-            t_34b9b,
+            t_94fe9,
             T::fma(
                 t_f3d40,
-                t_3d09d,
+                t_48746,
                 T::fma(
                     t_e32c6,
-                    t_12414,
+                    t_7abd5,
                     T::fma(
-                        t_edd3c,
-                        t_cbcc3,
+                        m_t,
+                        T::fma(-x_ct, t_409dd, t_c95d4 * t_efe34),
+                        t_da9ff + t_5a164,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_e1672 = s6 * t_3e630;
+    let t_6c324 = -t_9cce7 + t_8e543 - t_bb278;
+    let t_a0aa0 = T::fma(
+        i5_xz,
+        t_63d14,
+        T::fma(
+            i5_xy,
+            t_6c324,
+            T::fma(i5_xx, t_a17ab, t_32364 + t_e1532 + t_a99c7 - t_e1672),
+        ),
+    );
+    let t_4a33e = c5 * t_a0aa0;
+    let t_719aa = T::fma(
+        i5_yz,
+        t_63d14,
+        T::fma(
+            i5_yy,
+            t_6c324,
+            T::fma(
+                i5_xy,
+                t_a17ab,
+                T::fma(
+                    t_3d01b,
+                    t_94fe9,
+                    T::fma(
+                        t_6b412,
+                        t_48746,
                         T::fma(
-                            t_16816,
-                            t_58f6f,
+                            t_da661,
+                            t_7abd5,
                             T::fma(
-                                t_51af1,
-                                t_36191,
-                                m_t * T::fma(-x_ct, t_948cc, t_c95d4 * t_f31e7),
+                                m_t,
+                                T::fma(-x_ct, t_5ea51, y_ct * t_efe34),
+                                t_8fd5e + t_b3f47 + t_66f97 + t_0966e,
                             ),
                         ),
                     ),
@@ -4453,1172 +1907,3566 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_bb493 = T::fma(
-        c4,
-        t_69a78,
-        T::fma(
-            i5_xz,
-            t_aff73,
-            T::fma(
-                i5_xy,
-                t_50e52,
-                T::fma(
-                    i5_xx,
-                    t_35b9f,
-                    T::fma(-s6, t_7a05f, T::fma(c6, t_b9000, s4 * (t_4f06b - t_a2bc7))),
-                ),
-            ),
-        ),
-    );
-    let t_f7b85 = s5 * t_bb493;
-    let t_ccb22 = i4_xz * t_61290;
-    let t_d326c = qd4 - t_6765f;
-    let t_f7c1f = s4 * i4_yz * t_d326c;
-    let t_0e885 = s4 * t_5cf5a;
-    let t_48d6f = c4 * t_27652;
-    let t_e25b0 = T::fma(m6, t_8be06, m_t * t_f31e7);
-    let t_21084 = T::fma(m6, t_74cf9, m_t * t_a1cb1);
-    let t_b2d84 = T::fma(m5, t_302c5, T::fma(-s6, t_21084, c6 * t_e25b0));
-    let t_c3f22 = s5 * t_4cfdc;
-    let t_b94eb = T::fma(
-        m5,
-        T::fma(k2, t_0d9dd, t_c3f22),
-        T::fma(-m_t, t_948cc, (-m6) * T::fma(z_s6, t_831be, t_cf7f7 - t_c3f22)),
-    );
-    let t_c8dae = s4 * t_d326c;
-    let t_189d9 = T::fma(z_s4, T::fma(-s4, t_5ac7d, t_c8dae), t_63fdb + t_85252);
-    let t_747ef = T::fma(m4, t_189d9, T::fma(s5, t_b94eb, (-c5) * t_b2d84));
-    let t_2bc04 = -s4 * t_747ef;
-    let t_92db5 = T::fma(
-        z_s4,
-        T::fma(-c4, t_5ac7d, -t_61290),
-        T::fma(k2, t_c241d, t_00c3c),
-    );
-    let t_c78d3 = T::fma(
-        m4,
-        t_92db5,
-        T::fma(-c6, t_21084, T::fma(-m5, t_94911, (-s6) * t_e25b0)),
-    );
-    let t_a1701 = -c4 * t_c78d3;
-    let t_3e067 = t_2bc04 + t_a1701;
-    let t_8533c = T::fma(k2, t_ca2b1, x_s3 * (t_85bd6 - t_af9f3));
-    let t_a6725 = T::fma(
-        k2,
-        t_056a3,
-        T::fma(
-            -t_8533c,
-            t_fc24e,
-            T::fma(
-                -a3,
-                t_3e067,
-                T::fma(
-                    t_0bbc3,
-                    t_af9f3,
-                    T::fma(
-                        t_aeb58,
-                        t_85bd6,
-                        T::fma(
-                            k2,
-                            t_f5b8b,
-                            -t_445b6 - t_f7b85 + t_ccb22 + t_f7c1f - t_0e885 - t_48d6f,
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_e3624 = T::fma(
-        -t_92db5,
+    let t_e2e6f = s5 * t_719aa;
+    let t_aa822 = -t_9e0cc - t_0a103 - t_4d3f5;
+    let t_4c7d4 = T::fma(z_s4, t_e17d2 - t_b5776 + t_b4b2c - t_484e2, t_d50d8 - t_dbaba);
+    let t_28e7a = T::fma(
+        -t_4c7d4,
         t_379a8,
         T::fma(
-            -c4,
-            t_ecca0,
+            i4_xz,
+            t_7ddb7,
             T::fma(
-                -s4,
-                t_d8dca,
-                T::fma(
-                    i4_xz,
-                    t_af9f3,
-                    T::fma(
-                        i4_xy,
-                        t_c8dae,
-                        T::fma(i4_xx, t_61290, T::fma(s5, t_6cb96, (-c5) * t_bb493)),
-                    ),
-                ),
+                i4_xy,
+                t_aa822,
+                T::fma(i4_xx, t_e6b6a, t_48532 + t_b3d64 - t_4a33e + t_e2e6f),
             ),
         ),
     );
-    let t_ce5b4 = -s6 * t_b9000;
-    let t_3819e = -i5_zz * t_aff73;
-    let t_956a1 = -i5_yz * t_50e52;
-    let t_76ae5 = -i5_xz * t_35b9f;
-    let t_2372a = -c6 * t_7a05f;
-    let t_97893 = T::fma(
-        t_189d9,
+    let t_d4e77 = c4 * t_28e7a;
+    let t_128e8 = -s6 * t_fcff3;
+    let t_8a5aa = -c6 * t_3e630;
+    let t_374e6 = T::fma(
+        z_s4,
+        -t_9e0cc + t_5b951 - t_0a103 - t_4d3f5,
+        t_97daa + t_8ac6a,
+    );
+    let t_55775 = T::fma(
+        t_374e6,
         t_379a8,
         T::fma(
             i4_yz,
-            t_af9f3,
+            t_7ddb7,
             T::fma(
                 i4_yy,
-                t_c8dae,
+                t_aa822,
                 T::fma(
                     i4_xy,
-                    t_61290,
+                    t_e6b6a,
                     T::fma(
-                        c4,
-                        t_a1fec,
+                        -i5_xz,
+                        t_a17ab,
                         T::fma(
-                            s4,
-                            T::fma(k2, t_ff842, t_675ba + t_381d4 - t_9796c - t_6a2a5),
-                            t_ce5b4 + t_3819e + t_956a1 + t_76ae5 + t_2372a,
+                            -i5_yz,
+                            t_6c324,
+                            T::fma(
+                                -i5_zz,
+                                t_63d14,
+                                t_118fa + t_03e0a + t_c4792 + t_e92b8 + t_128e8 + t_8a5aa,
+                            ),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_af471 = T::fma(
-        t_8533c,
+    let t_c6524 = -s4 * t_55775;
+    let t_cda60 = T::fma(m6, t_ca5f2, m_t * t_efe34);
+    let t_1cb51 = T::fma(m6, t_9aadf, m_t * t_5ea51);
+    let t_4950f = T::fma(m5, t_5f7ce, T::fma(-s6, t_1cb51, c6 * t_cda60));
+    let t_19f58 = t_9a8d4 - t_fb95f;
+    let t_6e02a = T::fma(
+        m5,
+        t_19f58,
+        T::fma(-m_t, t_409dd, (-m6) * (t_183ee - t_9a8d4 + t_fb95f)),
+    );
+    let t_aeb3c = T::fma(m4, t_374e6, T::fma(s5, t_6e02a, (-c5) * t_4950f));
+    let t_8d00f = s4 * t_aeb3c;
+    let t_8eb5c = T::fma(
+        m4,
+        t_4c7d4,
+        T::fma(-c6, t_1cb51, T::fma(-m5, t_9c1a0, (-s6) * t_cda60)),
+    );
+    let t_d0a40 = c4 * t_8eb5c;
+    let t_747fc = -t_8d00f - t_d0a40;
+    let t_7ca9a = d4 * t_747fc;
+    let t_6e38b = T::fma(
+        -x_s3,
+        t_467a1,
+        T::fma(
+            y_s3,
+            t_fadc7,
+            T::fma(a2, T::fma(k2, t_261eb, t_b1565), t_16c48 + t_b9173),
+        ),
+    );
+    let t_114cb = T::fma(
+        t_6e38b,
         t_ced8d,
         T::fma(
-            d4,
-            t_3e067,
+            i3_xz,
+            t_0dfe0,
             T::fma(
-                -s4,
-                t_97893,
+                i3_xy,
+                t_467a1,
+                T::fma(i3_xx, t_fadc7, t_4e3a4 + t_550a2 + t_d4e77 + t_c6524 + t_7ca9a),
+            ),
+        ),
+    );
+    let t_e5119 = c5 * t_719aa;
+    let t_13b5f = s5 * t_a0aa0;
+    let t_2efa0 = T::fma(
+        -t_6e38b,
+        t_fc24e,
+        T::fma(
+            i3_yz,
+            t_0dfe0,
+            T::fma(
+                i3_yy,
+                t_467a1,
                 T::fma(
-                    c4,
-                    t_e3624,
+                    i3_xy,
+                    t_fadc7,
                     T::fma(
-                        i3_xx + i3_zz - i3_yy,
-                        t_6765f,
-                        T::fma(i3_xy, t_4f8af, (-k2) * t_4f791),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_71d1b = T::fma(m3, t_8533c, t_2bc04 + t_a1701);
-    let t_fe0f7 = T::fma(
-        -a1,
-        t_71d1b,
-        T::fma(
-            -c2,
-            T::fma(-t_2aa3b, t_a6725, t_e003f * t_af471),
-            s2 * T::fma(-a2, t_71d1b, T::fma(t_2aa3b, t_af471, t_e003f * t_a6725)),
-        ),
-    );
-    let t_4aba0 = -c5 * t_b94eb;
-    let t_e6006 = -s5 * t_b2d84;
-    let t_f4bfb = m4
-        * T::fma(z_s4, T::fma(k2 * c4, t_a078e, k2 * s4 * t_25616), (-k2) * t_12ee6);
-    let t_a8e52 = c4 * t_747ef;
-    let t_4bd1a = -s4 * t_c78d3;
-    let t_9188a = T::fma(
-        -t_fe0f7,
-        t_464d1,
-        (-a2)
-            * T::fma(
-                t_2aa3b,
-                T::fma(-k2 * qd3, t_fc24e, t_a8e52 + t_4bd1a),
-                t_e003f * T::fma(-k2 * qd3, t_ced8d, t_4aba0 + t_e6006 + t_f4bfb),
-            ),
-    );
-    let t_badd9 = T::fma(
-        -t_9188a,
-        t_01ba8,
-        T::fma(
-            -t_fe0f7,
-            t_a25f8,
-            T::fma(
-                -a3,
-                t_4aba0 + t_e6006 + t_f4bfb,
-                T::fma(
-                    d4,
-                    t_a8e52 + t_4bd1a,
-                    T::fma(
-                        s4,
-                        t_e3624,
-                        T::fma(c4, t_97893, i3_yz * (-t_85bd6 - t_af9f3)),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_97846 = T::fma(
-        -i4_zz,
-        t_af9f3,
-        T::fma(
-            -t_badd9,
-            t_55859,
-            T::fma(
-                -t_9188a,
-                t_ef03e,
-                T::fma(
-                    -t_fe0f7,
-                    t_f0b49,
-                    t_445b6 + t_f7b85 + t_0e885 + t_48d6f - t_f7c1f - t_ccb22,
-                ),
-            ),
-        ),
-    );
-    let t_30382 = T::fma(
-        -t_97846,
-        t_ae525,
-        T::fma(
-            -t_badd9,
-            t_abd9e,
-            T::fma(
-                -t_9188a,
-                t_804be,
-                T::fma(
-                    -t_fe0f7,
-                    t_5d914,
-                    T::fma(
-                        -c4,
-                        t_03574,
+                        -a3,
+                        t_747fc,
                         T::fma(
-                            s4,
-                            t_381d4 - t_9796c,
-                            t_ce5b4 + t_3819e + t_956a1 + t_76ae5 + t_2372a,
+                            i4_zz,
+                            t_7ddb7,
+                            T::fma(
+                                i4_yz,
+                                t_aa822,
+                                T::fma(
+                                    i4_xz,
+                                    t_e6b6a,
+                                    t_2231f - t_a2b5a + t_95421 + t_1d297 - t_e5119 - t_13b5f,
+                                ),
+                            ),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_0a8bd = T::fma(
-        -t_30382,
-        t_7008e,
+    let t_1b4b5 = T::fma(
+        -x_s2,
+        t_37d98,
+        T::fma(y_s2, t_e683a, T::fma(t_5bf99 - t_5c68e, t_7acd3, t_b9173)),
+    );
+    let t_55e9a = t_b03de + t_aafd3 + t_5417e + t_9a446 + t_cde7d;
+    let t_e5656 = t_6765f * t_f741d;
+    let t_4e68c = t_85bd6 * t_7e8ef;
+    let t_19ca6 = a1 * t_b7ded;
+    let t_4a4c6 = T::fma(-s2, t_19ca6, t_2cb8c);
+    let t_0012e = t_0128c * t_114cb;
+    let t_54f26 = t_5c386 * t_2efa0;
+    let t_fcc53 = t_8bfab + t_2a0d6;
+    let t_6263e = t_1a20f * t_fcc53;
+    let t_a34eb = t_1c453 + t_f8836;
+    let t_a8406 = t_0d8fe * t_a34eb;
+    let t_90c1e = t_b81c9 + t_83239;
+    let t_8b3d2 = t_793e4 * t_90c1e;
+    let t_01558 = t_ae3f2 + t_0d77e;
+    let t_91f82 = t_9fd55 * t_01558;
+    let t_6389e = T::fma(-c2, t_19ca6, t_2d9bf);
+    let t_019cd = T::fma(
+        -t_6389e,
+        t_58a1c,
         T::fma(
-            -t_97846,
-            t_f3a90,
+            t_4a4c6,
+            t_77a3a,
             T::fma(
-                -t_badd9,
-                t_d487c,
+                c2,
                 T::fma(
-                    -t_9188a,
-                    t_3c1f8,
+                    t_eb185,
+                    t_c0e9a - t_0fabd - t_1d7a3 + t_c301e + t_835ae - t_d978d,
                     T::fma(
-                        -t_fe0f7,
-                        t_65872,
+                        -t_1b4b5,
+                        t_eb2c8,
                         T::fma(
-                            t_85fe3,
-                            t_36191,
-                            t_a6a5a + t_1d6c0 + t_257e1 + t_bbcf8 + t_3e4fc + t_e09e4,
+                            i2_yz,
+                            t_d08f6,
+                            T::fma(
+                                i2_yy,
+                                t_37d98,
+                                T::fma(
+                                    i2_xy,
+                                    t_e683a,
+                                    T::fma(
+                                        -a2,
+                                        T::fma(m3, t_6e38b, -t_8d00f - t_d0a40),
+                                        T::fma(
+                                            t_2aa3b,
+                                            t_114cb,
+                                            T::fma(t_e003f, t_2efa0, T::fma(-t_acd11, t_01dce, t_18b1b)),
+                                        ),
+                                    ),
+                                ),
+                            ),
                         ),
+                    ),
+                ),
+                T::fma(
+                    s2,
+                    T::fma(
+                        t_eb185,
+                        t_55e9a,
+                        T::fma(
+                            t_1b4b5,
+                            t_1b491,
+                            T::fma(
+                                i2_xz,
+                                t_d08f6,
+                                T::fma(
+                                    i2_xy,
+                                    t_37d98,
+                                    T::fma(
+                                        i2_xx,
+                                        t_e683a,
+                                        T::fma(
+                                            -t_2aa3b,
+                                            t_2efa0,
+                                            T::fma(t_e003f, t_114cb, T::fma(-t_acd11, t_81827, t_ffcdc)),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                    T::fma(
+                        qd1,
+                        T::fma(s2, t_8a8dd, c2 * t_e8606),
+                        t_e5656 - t_4e68c + t_0012e - t_54f26 + t_6263e - t_a8406
+                            + t_8b3d2 - t_91f82,
                     ),
                 ),
             ),
         ),
     );
-    let t_3413e = T::fma(-t_0a8bd, t_1a4cb, t_2189b * t_30382);
-    let t_48d06 = T::fma(
-        -t_0a8bd,
-        t_defd1,
-        T::fma(-t_3413e, t_ae525, t_d361e * t_97846),
+    let t_c5cc0 = s5 * t_9f034;
+    let t_916aa = t_e003f * c5;
+    let t_8a05e = a2 * (-t_c5cc0 + t_916aa);
+    let t_fe6d2 = a2 * (t_c5cc0 - t_916aa);
+    let t_2c480 = T::fma(m5, t_fe6d2, (-m_t - m6) * t_8a05e);
+    let t_98fe3 = -c5 * t_2c480;
+    let t_d41a4 = a2 * T::fma(-s5, t_e003f, (-c5) * t_9f034);
+    let t_0bc09 = m6 + m_t;
+    let t_e93b3 = s4 * t_76b98;
+    let t_da7b6 = T::fma(c6, t_d41a4, s6 * t_e93b3);
+    let t_ed57f = t_0bc09 * t_da7b6;
+    let t_377f6 = T::fma(-s6, t_d41a4, c6 * t_e93b3);
+    let t_de700 = t_0bc09 * t_377f6;
+    let t_05889 = T::fma(-s6, t_de700, T::fma(c6, t_ed57f, m5 * t_d41a4));
+    let t_ae8e5 = -s5 * t_05889;
+    let t_15683 = a2 * t_e003f;
+    let t_ece42 = T::fma(m3 + m4, t_15683, t_98fe3 + t_ae8e5);
+    let t_4125f = t_e003f * t_ece42;
+    let t_f622a = T::fma(s5, t_2c480, T::fma(-c5, t_05889, m4 * c4 * t_76b98));
+    let t_67bcb = c4 * t_f622a;
+    let t_a98ab = T::fma(-c6, t_de700, T::fma(-s6, t_ed57f, (-m4 - m5) * t_e93b3));
+    let t_78e3d = -s4 * t_a98ab;
+    let t_08994 = T::fma(m3, t_76b98, t_67bcb + t_78e3d);
+    let t_eb34f = t_2aa3b * t_08994;
+    let t_6e64a = a2 * (t_4125f + t_eb34f);
+    let t_73ce6 = t_e003f * t_08994;
+    let t_565dd = -t_2aa3b * t_ece42;
+    let t_99043 = t_73ce6 + t_565dd;
+    let t_c5ced = t_379a8 * t_76b98;
+    let t_b6760 = T::fma(
+        -t_377f6,
+        t_335d7,
+        m_t * T::fma(y_ct, t_8a05e, t_c6546 * t_377f6),
     );
-    let t_28256 = T::fma(
-        -t_0a8bd,
-        t_05a5f,
-        T::fma(-t_3413e, t_abd9e, T::fma(-t_48d06, t_55859, t_af91d * t_badd9)),
+    let t_22ccd = T::fma(
+        t_da7b6,
+        t_335d7,
+        m_t * T::fma(-x_ct, t_8a05e, t_c95d4 * t_da7b6),
     );
-    let t_71b26 = T::fma(
-        -t_0a8bd,
-        t_87609,
-        T::fma(
-            -t_3413e,
-            t_804be,
-            T::fma(-t_48d06, t_ef03e, T::fma(-t_28256, t_01ba8, t_16691 * t_9188a)),
-        ),
-    );
-    // ∂q̈1/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #23b85f96
-    let dqdd_dqd_3 = T::fma(
-        -t_0a8bd,
-        t_9b429,
-        T::fma(
-            -t_3413e,
-            t_5d914,
-            T::fma(
-                -t_48d06,
-                t_f0b49,
-                T::fma(-t_28256, t_a25f8, T::fma(-t_71b26, t_464d1, t_aeb7c * t_fe0f7)),
-            ),
-        ),
-    );
-    let t_34f94 = T::fma(qd6, s5, -t_02eae + t_602b1);
-    let t_3172e = c6 * t_34f94;
-    let t_f210c = t_e8c41 + t_b6534 - qd5;
-    let t_95290 = c5 * t_f210c;
-    let t_c89db = -s6 * t_95290;
-    let t_e03ed = T::fma(-s5, t_1d1f1, T::fma(c5, t_0bf09, t_3172e + t_c89db));
-    let t_ab3bc = t_3172e + t_c89db;
-    let t_7f47a = s5 * t_f210c;
-    let t_55ebd = T::fma(
-        -c5,
-        t_72223,
-        T::fma(
-            -y_ct,
-            t_7f47a,
-            T::fma(
-                z_ct,
-                t_ab3bc,
-                T::fma(s5, T::fma(c6, t_fde8c, -t_3defb), d7 * t_e03ed),
-            ),
-        ),
-    );
-    let t_2883b = c6 * t_95290;
-    let t_552fc = s6 * t_34f94;
-    let t_382d5 = T::fma(s5, t_b69f4, T::fma(c5, t_bbe9a, -t_2883b - t_552fc));
-    let t_ac404 = t_552fc + t_2883b;
-    let t_f02f1 = T::fma(
-        -c5,
-        t_436b1,
-        T::fma(
-            -z_ct,
-            t_ac404,
-            T::fma(
-                x_ct,
-                t_7f47a,
-                T::fma(s5, T::fma(-s6, t_5d382, t_8de2e), d7 * t_382d5),
-            ),
-        ),
-    );
-    let t_01acd = m_t * T::fma(-x_ct, t_f02f1, y_ct * t_55ebd);
-    let t_f2cd2 = s6 * t_f10a9;
-    let t_fed72 = c6
+    let t_3086d = T::fma(-s6, t_22ccd, c6 * t_b6760);
+    let t_540c9 = m_t * T::fma(-x_ct, t_377f6, y_ct * t_da7b6);
+    let t_29b12 = T::fma(s5, t_540c9, T::fma(-c5, t_3086d, s4 * t_c5ced));
+    let t_5ac7d0 = T::fma(-c6, t_22ccd, T::fma(-s6, t_b6760, c4 * t_c5ced));
+    let t_b6853 = T::fma(-c4, t_a98ab, (-s4) * t_f622a);
+    let t_e70cf = T::fma(d4, t_b6853, T::fma(-s4, t_5ac7d0, c4 * t_29b12));
+    let t_1dc96 = t_e003f * t_e70cf;
+    let t_e8328 = T::fma(-a3, t_b6853, T::fma(-s5, t_3086d, (-c5) * t_540c9));
+    let t_c5d91 = -t_2aa3b * t_e8328;
+    let t_f4221 = t_1dc96 + t_c5d91;
+    let t_a0a57 = c4 * t_1585f;
+    let t_e3fea = s4 * t_539a7;
+    let t_2da89 = T::fma(k2, t_884db, -t_51388);
+    let t_2ae36 = T::fma(-t_d0682, t_da7b6, (-t_11a32) * t_377f6);
+    let t_d034d = m_t
         * T::fma(
-            k2,
-            t_e59ed,
-            T::fma(k2, t_17ba5, t_8705d + t_cacaa + t_1ab38 + t_b80eb),
+            t_251cb,
+            t_8a05e,
+            T::fma(t_f6897, t_377f6, T::fma(t_5b5c4, t_da7b6, d7 * t_2ae36)),
         );
-    let t_32674 = t_da661 * t_ab3bc;
-    let t_45c2c = t_6b412 * t_7f47a;
-    let t_4e788 = t_3d01b * t_ac404;
-    let t_f55cc = s5 * (-t_e8c41 + qd5 - t_b6534);
-    let t_2e1d4 = T::fma(
-        i5_yz,
-        t_25616,
+    let t_7c083 = t_2ae36 * t_335d7;
+    let t_75f4d = T::fma(qd5, t_3086d, t_d034d + t_7c083);
+    let t_5e744 = c5 * t_75f4d;
+    let t_da45e = T::fma(-k2 * t_d0682, t_8a05e, t_c4edd * t_da7b6);
+    let t_5776d = T::fma(
+        -qd6,
+        t_22ccd,
         T::fma(
-            i5_yy,
-            t_f55cc,
+            t_da45e,
+            t_335d7,
+            m_t
+                * T::fma(
+                    -t_2a684,
+                    t_8a05e,
+                    T::fma(-t_832ca, t_377f6, T::fma(-t_04a52, t_da7b6, d7 * t_da45e)),
+                ),
+        ),
+    );
+    let t_ef9be = T::fma(-k2 * t_11a32, t_8a05e, t_c4edd * t_377f6);
+    let t_27dd1 = T::fma(
+        qd6,
+        t_b6760,
+        T::fma(
+            t_ef9be,
+            t_335d7,
+            m_t
+                * T::fma(
+                    -t_6da08,
+                    t_8a05e,
+                    T::fma(-t_6f686, t_377f6, T::fma(-t_bf43b, t_da7b6, d7 * t_ef9be)),
+                ),
+        ),
+    );
+    let t_67ba8 = T::fma(-qd5, t_540c9, T::fma(-s6, t_27dd1, c6 * t_5776d));
+    let t_d2fd2 = s5 * t_67ba8;
+    let t_c74a1 = t_67bcb + t_78e3d;
+    let t_da9fe = T::fma(m4, t_15683, t_98fe3 + t_ae8e5);
+    let t_12ee6 = qd3 * d4;
+    let t_b6a8c = T::fma(
+        t_df17e,
+        t_e70cf,
+        T::fma(
+            t_b6853,
+            t_12ee6,
             T::fma(
-                i5_xy,
-                t_95290,
+                t_da9fe,
+                t_adef4,
                 T::fma(
-                    c5,
-                    t_e92ac,
+                    -t_9b0b1,
+                    t_c74a1,
                     T::fma(
-                        s5,
-                        T::fma(k2, t_88c30, t_a1aa6 + t_f2cd2 + t_fed72 - t_8a96b),
-                        t_01acd + t_32674 + t_45c2c + t_4e788,
+                        a2,
+                        T::fma(
+                            t_e003f * t_85bd6,
+                            t_fc24e,
+                            t_2aa3b * T::fma(-m3, t_2da89, (t_a0a57 - t_e3fea) * t_379a8),
+                        ),
+                        -t_5e744 - t_d2fd2,
                     ),
                 ),
             ),
         ),
     );
-    let t_bff14 = c5 * t_2e1d4;
-    let t_801a0 = s5 * T::fma(-k2, t_b1006, k2 * t_bd16e);
-    let t_39eff = T::fma(
-        -c5,
-        t_27b08,
+    let t_781ce = T::fma(k2, t_51388, -t_884db);
+    let t_07801 = a2 * m3;
+    let t_39d97 = a2 * t_379a8;
+    let t_10593 = T::fma(
+        -qd4,
+        t_5ac7d0,
         T::fma(
-            -x_ct,
-            t_ab3bc,
-            T::fma(y_ct, t_ac404, T::fma(s5, t_3dc45 - t_22ca7, d7 * t_801a0)),
+            s5,
+            t_75f4d,
+            T::fma(
+                -c5,
+                t_67ba8,
+                T::fma(-k2 * t_e003f, t_1585f, t_5ac7da * t_9f034) * t_39d97,
+            ),
         ),
     );
-    let t_890c3 = T::fma(
-        -t_382d5,
-        t_92551,
+    let t_c0cb8 = -s6 * t_5776d;
+    let t_217e3 = -c6 * t_27dd1;
+    let t_9c4df = T::fma(
+        qd4,
+        t_29b12,
         T::fma(
+            T::fma(-k2 * t_e003f, t_539a7, (-s4 * t_2aa3b) * t_5ac7da),
+            t_39d97,
+            t_c0cb8 + t_217e3,
+        ),
+    );
+    let t_11130 = qd3 * a3;
+    let t_7ccad = T::fma(
+        -t_df17e,
+        t_e8328,
+        T::fma(
+            t_b6853,
+            t_11130,
+            T::fma(
+                -t_ee153,
+                t_da9fe,
+                T::fma(
+                    t_c74a1,
+                    t_079d9,
+                    T::fma(
+                        -s4,
+                        t_9c4df,
+                        T::fma(
+                            c4,
+                            t_10593,
+                            T::fma(-t_e003f, t_781ce, t_2aa3b * t_ca2b1) * t_07801,
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_3f408 = T::fma(
+        qd1 * T::fma(-k2, t_b1cb2, -t_081d5),
+        t_1b491,
+        T::fma(
+            t_2aa3b,
+            t_7ccad,
+            T::fma(
+                t_e003f,
+                t_b6a8c,
+                T::fma(
+                    qd2,
+                    t_f4221,
+                    qd1
+                        * T::fma(
+                            s2,
+                            T::fma(k2 * a2, t_99043, k2 * i2_xy),
+                            c2 * (i2_yy + t_84e5c - i2_xx + t_6e64a),
+                        ),
+                ),
+            ),
+        ),
+    );
+    let t_7eb90 = t_2aa3b * t_e70cf;
+    let t_40d3f = t_e003f * t_e8328;
+    let t_4fd2f = a2 * t_b6853;
+    let t_e98b1 = T::fma(
+        -qd1 * T::fma(k2, t_081d5, t_b1cb2),
+        t_eb2c8,
+        T::fma(
+            -t_2aa3b,
+            t_b6a8c,
+            T::fma(
+                t_e003f,
+                t_7ccad,
+                T::fma(
+                    qd2,
+                    T::fma(k2, t_4fd2f, -t_7eb90 - t_40d3f),
+                    qd1 * T::fma(k2, t_c0e9a, s2 * (i2_xx + t_8f71b - i2_yy - t_6e64a)),
+                ),
+            ),
+        ),
+    );
+    let t_7fa03 = t_e003f
+        * T::fma(
+            m3,
+            T::fma(-y_s3, t_0dfe0, t_fac46 + t_ae3f2 + t_6648a + t_0d77e),
+            T::fma(-s4, t_8eb5c, c4 * t_aeb3c),
+        );
+    let t_97da4 = -c5 * t_6e02a;
+    let t_1e67c = -s5 * t_4950f;
+    let t_d693e = t_2aa3b
+        * T::fma(
+            m3,
+            T::fma(x_s3, t_0dfe0, t_d0350 + t_b81c9 + t_ba7c0 + t_83239),
+            T::fma(
+                m4,
+                t_d9355 + t_b81c9 + t_ce0b0 + t_cb313 + t_83239 + t_5cb57,
+                t_97da4 + t_1e67c,
+            ),
+        );
+    let t_db551 = t_6765f * t_7ccad;
+    let t_9b6dd = t_85bd6 * t_b6a8c;
+    let t_81129 = t_eb2c8 + t_4125f + t_eb34f;
+    let t_ffa48 = t_e70cf * t_fcc53;
+    let t_7b55b = t_e8328 * t_a34eb;
+    let t_da5a5 = t_08994 * t_90c1e;
+    let t_e0d83 = t_ece42 * t_01558;
+    let t_ea8dc = -t_1b491 + t_73ce6 + t_565dd;
+    let t_21a75 = T::fma(
+        -t_6389e,
+        t_ea8dc,
+        T::fma(
+            -t_019cd,
+            t_13ca1,
+            T::fma(
+                t_4a4c6,
+                t_81129,
+                T::fma(
+                    t_eb185,
+                    T::fma(
+                        c2,
+                        i2_yz + t_40d3f + t_7eb90 - t_4fd2f,
+                        s2 * (i2_xz + t_1dc96 + t_c5d91),
+                    ),
+                    T::fma(
+                        a2,
+                        t_7fa03 - t_d693e,
+                        T::fma(
+                            qd1,
+                            T::fma(s2, t_e98b1, c2 * t_3f408),
+                            t_db551 - t_9b6dd + t_ffa48 - t_7b55b + t_da5a5 - t_e0d83,
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_9b145 = a3 * c5;
+    let t_cc79a = d4 * t_92475;
+    let t_27ec2 = -t_9b145 - t_cc79a;
+    let t_16816 = t_4b8a4 + t_accf0;
+    let t_eb05d = t_92100 - t_e11e0;
+    let t_5aa69 = T::fma(-x_ct, t_eb05d, T::fma(y_ct, t_16816, t_cc79a + t_9b145));
+    let t_875fe = t_cc79a + t_9b145;
+    let t_44a8f = T::fma(-m6, t_875fe, T::fma(-m_t, t_5aa69, m5 * t_27ec2));
+    let t_5a598 = c4 * (-z_s4 - d4);
+    let t_9831c = T::fma(-a3, s5, d4 * t_0442c);
+    let t_023dc = c6 * t_9831c;
+    let t_3a9a9 = d4 * s6;
+    let t_94bb8 = -s4 * t_3a9a9;
+    let t_67246 = T::fma(z_s6, t_eb05d, t_023dc + t_94bb8);
+    let t_55760 = T::fma(
+        t_eb05d,
+        t_c95d4,
+        T::fma(s4, T::fma(-y_ct, s5, -t_3a9a9), t_023dc),
+    );
+    let t_ac23e = T::fma(m_t, t_55760, m6 * t_67246);
+    let t_f3723 = d4 * c6;
+    let t_8c955 = -s4 * t_f3723;
+    let t_f67e7 = -s6 * t_9831c;
+    let t_de5b5 = T::fma(-z_s6, t_16816, t_8c955 + t_f67e7);
+    let t_7e5f7 = T::fma(
+        t_16816,
+        t_c6546,
+        T::fma(s4, T::fma(x_ct, s5, -t_f3723), t_f67e7),
+    );
+    let t_bcfac = T::fma(m_t, t_7e5f7, m6 * t_de5b5);
+    let t_39371 = T::fma(-s6, t_bcfac, T::fma(c6, t_ac23e, m5 * t_9831c));
+    let t_1c2ac = T::fma(-c5, t_39371, T::fma(m4, t_5a598, s5 * t_44a8f));
+    let t_ad2bb = c4 * t_1c2ac;
+    let t_65dc9 = s4 * (d4 + z_s4);
+    let t_3e71b = T::fma(
+        -c6,
+        t_bcfac,
+        T::fma(-s6, t_ac23e, T::fma(m4, t_65dc9, d4 * m5 * s4)),
+    );
+    let t_55330 = -s4 * t_3e71b;
+    let t_54ff9 = -t_ced8d + t_ad2bb + t_55330;
+    let t_6c936 = a3 * m4;
+    let t_769b8 = -c5 * t_44a8f;
+    let t_08ac9 = -s5 * t_39371;
+    let t_022db = t_fc24e + t_6c936 + t_769b8 + t_08ac9;
+    let t_9b804 = T::fma(-t_2aa3b, t_022db, t_e003f * t_54ff9);
+    let t_4f33b = s2 * t_9b804;
+    let t_b7f54 = T::fma(t_2aa3b, t_54ff9, t_e003f * t_022db);
+    let t_f868b = c2 * t_b7f54;
+    let t_8c88a = T::fma(-c4, t_3e71b, (-s4) * t_1c2ac);
+    let t_a0d2f = d4 * t_8c88a;
+    let t_a3490 = t_6c936 + t_769b8 + t_08ac9;
+    let t_ed003 = t_5a598 * t_1585f;
+    let t_985b8 = t_65dc9 * t_539a7;
+    let t_808de = s4 * t_8925c;
+    let t_d4344 = c4 * t_e891f;
+    let t_f368d = m_t
+        * T::fma(
+            t_5aa69,
+            t_251cb,
+            T::fma(
+                t_f6897,
+                t_7e5f7,
+                T::fma(
+                    t_5b5c4,
+                    t_55760,
+                    d7 * T::fma(-t_d0682, t_55760, (-t_11a32) * t_7e5f7),
+                ),
+            ),
+        );
+    let t_02269 = -t_81db7 + t_2d43e + t_2b634 + t_f5ece + t_f3324 + t_22110;
+    let t_02f0e = T::fma(-t_67246, t_d0682, (-t_de5b5) * t_11a32) * t_335d7;
+    let t_d9b86 = t_16816 * t_4ea0d;
+    let t_512be = t_eb05d * t_7c648;
+    let t_a8102 = T::fma(
+        t_eb05d,
+        t_51ddb,
+        T::fma(
+            t_16816,
             t_d902c,
-            t_ac404,
             T::fma(
                 t_adf24,
-                t_7f47a,
+                t_36191,
                 T::fma(
-                    t_51ddb,
-                    t_ab3bc,
-                    T::fma(
-                        c5,
-                        t_20886,
-                        T::fma(
-                            s5,
-                            T::fma(
-                                c6,
-                                -t_4e288 - t_dc596 + t_456fe + t_39de7,
-                                s6 * t_d3b41,
-                            ),
-                            m_t * T::fma(y_ct, t_39eff, t_c6546 * t_f02f1),
-                        ),
-                    ),
+                    m_t,
+                    T::fma(y_ct, t_5aa69, t_c6546 * t_7e5f7),
+                    (-t_de5b5) * t_335d7,
                 ),
             ),
         ),
     );
-    let t_e5892 = T::fma(
-        t_e03ed,
-        t_92551,
+    let t_9ed29 = T::fma(
+        t_eb05d,
+        t_e32c6,
         T::fma(
+            t_16816,
             t_51ddb,
-            t_ac404,
             T::fma(
                 t_f3d40,
-                t_7f47a,
-                T::fma(
-                    t_e32c6,
-                    t_ab3bc,
-                    T::fma(
-                        c5,
-                        t_51af1,
-                        T::fma(
-                            s5,
-                            T::fma(
-                                c6,
-                                T::fma(
-                                    k2,
-                                    t_73e93,
-                                    T::fma(k2, t_65be8, t_1449e + t_165ad - t_331cd - t_eac7d),
-                                ),
-                                s6 * t_cbcc3,
-                            ),
-                            m_t * T::fma(-x_ct, t_39eff, t_c95d4 * t_55ebd),
-                        ),
-                    ),
-                ),
+                t_36191,
+                T::fma(m_t, T::fma(-x_ct, t_5aa69, t_c95d4 * t_55760), t_67246 * t_335d7),
             ),
         ),
     );
-    let t_e071a = T::fma(
-        -c5,
-        t_1c177,
-        T::fma(
-            -s5,
-            t_f9c58,
-            T::fma(
-                i5_xz,
-                t_25616,
-                T::fma(
-                    i5_xy,
-                    t_f55cc,
-                    T::fma(i5_xx, t_95290, T::fma(-s6, t_e5892, c6 * t_890c3)),
-                ),
-            ),
-        ),
-    );
-    let t_0a7c5 = s5 * t_e071a;
-    let t_b3802 = T::fma(t_e03ed, t_335d7, m_t * t_55ebd);
-    let t_06a0c = T::fma(t_382d5, t_335d7, m_t * t_f02f1);
-    let t_97875 = T::fma(-s6, t_06a0c, c6 * t_b3802);
-    let t_2dce3 = T::fma(-m_t, t_39eff, (-t_335d7) * t_801a0);
-    let t_3eafe = T::fma(s5, t_2dce3, (-c5) * t_97875);
-    let t_5a5e9 = T::fma(-c6, t_06a0c, (-s6) * t_b3802);
-    let t_a3695 = T::fma(-c4, t_5a5e9, (-s4) * t_3eafe);
-    let t_c1a16 = T::fma(-a3, t_a3695, -t_bff14 - t_0a7c5);
-    let t_2082b = T::fma(
-        s5,
-        t_2e1d4,
-        T::fma(
-            -c5,
-            t_e071a,
-            T::fma(
-                t_a078e,
-                i4_xx + i4_zz - i4_yy,
-                T::fma(i4_xy, T::fma(-k2, t_602b1, k2 * t_02eae), t_742c9),
-            ),
-        ),
-    );
-    let t_11d29 = -s6 * t_890c3;
-    let t_b4c42 = s5 * t_88742;
-    let t_e27d9 = c5 * t_cb8b2;
-    let t_32511 = -i5_yz * t_f55cc;
-    let t_e5fcf = -i5_xz * t_95290;
-    let t_729fd = -c6 * t_e5892;
-    let t_e7588 = T::fma(
-        k2,
-        t_4fd99,
-        T::fma(
-            i4_yy,
-            t_02eae - t_602b1,
-            T::fma(
-                t_25616,
-                i4_xx - i5_zz - i4_zz,
-                t_cd25f + t_11d29 + t_b4c42 + t_e27d9 + t_32511 + t_e5fcf + t_729fd,
-            ),
-        ),
-    );
-    let t_ef5a9 = T::fma(d4, t_a3695, T::fma(-s4, t_e7588, c4 * t_2082b));
-    let t_13400 = T::fma(
-        -a1,
-        t_a3695,
-        T::fma(
-            -c2,
-            T::fma(-t_2aa3b, t_c1a16, t_e003f * t_ef5a9),
-            s2 * T::fma(-a2, t_a3695, T::fma(t_2aa3b, t_ef5a9, t_e003f * t_c1a16)),
-        ),
-    );
-    let t_ee1b2 = T::fma(-s5, t_97875, (-c5) * t_2dce3);
-    let t_b0ac0 = T::fma(-s4, t_5a5e9, c4 * t_3eafe);
-    let t_1513b = T::fma(
-        -t_13400,
-        t_464d1,
-        (-a2) * T::fma(t_2aa3b, t_b0ac0, t_e003f * t_ee1b2),
-    );
-    let t_50206 = T::fma(
-        -t_1513b,
-        t_01ba8,
-        T::fma(
-            -t_13400,
-            t_a25f8,
-            T::fma(-a3, t_ee1b2, T::fma(d4, t_b0ac0, T::fma(s4, t_2082b, c4 * t_e7588))),
-        ),
-    );
-    let t_4e8e6 = T::fma(
-        -t_50206,
-        t_55859,
-        T::fma(-t_1513b, t_ef03e, T::fma(-t_13400, t_f0b49, t_bff14 + t_0a7c5)),
-    );
-    let t_fe7e9 = T::fma(
-        -t_4e8e6,
-        t_ae525,
-        T::fma(
-            -t_50206,
-            t_abd9e,
-            T::fma(
-                -t_1513b,
-                t_804be,
-                T::fma(
-                    -t_13400,
-                    t_5d914,
-                    T::fma(
-                        -i5_zz,
-                        t_25616,
-                        t_11d29 + t_b4c42 + t_e27d9 + t_32511 + t_e5fcf + t_729fd,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_007c9 = T::fma(
-        -t_fe7e9,
-        t_7008e,
-        T::fma(
-            -t_4e8e6,
-            t_f3a90,
-            T::fma(
-                -t_50206,
-                t_d487c,
-                T::fma(
-                    -t_1513b,
-                    t_3c1f8,
-                    T::fma(
-                        -t_13400,
-                        t_65872,
-                        T::fma(
-                            c5,
-                            t_85fe3,
-                            T::fma(
-                                s5,
-                                t_f2cd2 + t_fed72,
-                                t_01acd + t_32674 + t_45c2c + t_4e788,
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_baf45 = T::fma(-t_007c9, t_1a4cb, t_2189b * t_fe7e9);
-    let t_edaf2 = T::fma(
-        -t_007c9,
-        t_defd1,
-        T::fma(-t_baf45, t_ae525, t_d361e * t_4e8e6),
-    );
-    let t_69b83 = T::fma(
-        -t_007c9,
-        t_05a5f,
-        T::fma(-t_baf45, t_abd9e, T::fma(-t_edaf2, t_55859, t_af91d * t_50206)),
-    );
-    let t_545f2 = T::fma(
-        -t_007c9,
-        t_87609,
-        T::fma(
-            -t_baf45,
-            t_804be,
-            T::fma(-t_edaf2, t_ef03e, T::fma(-t_69b83, t_01ba8, t_16691 * t_1513b)),
-        ),
-    );
-    // ∂q̈1/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #b43d69bf
-    let dqdd_dqd_4 = T::fma(
-        -t_007c9,
-        t_9b429,
-        T::fma(
-            -t_baf45,
-            t_5d914,
-            T::fma(
-                -t_edaf2,
-                t_f0b49,
-                T::fma(-t_69b83, t_a25f8, T::fma(-t_545f2, t_464d1, t_aeb7c * t_13400)),
-            ),
-        ),
-    );
-    let t_79bea = s6 * (-t_1b83c + t_fa366 - qd6);
-    let t_57803 = t_79bea + t_b69f4;
-    let t_2ff69 = T::fma(
-        -c6,
-        t_5ed85,
-        T::fma(-s6, t_fde8c, T::fma(-y_ct, t_3def5, T::fma(z_ct, t_79bea, d7 * t_57803))),
-    );
-    let t_1f4ac = c6 * (qd6 + t_1b83c - t_fa366);
-    let t_8d22e = -t_1f4ac + t_1d1f1;
-    let t_2632d = T::fma(
-        -c6,
-        t_5d382,
-        T::fma(-s6, t_69774, T::fma(-z_ct, t_1f4ac, T::fma(x_ct, t_3def5, d7 * t_8d22e))),
-    );
-    let t_6ec54 = m_t * T::fma(-x_ct, t_2632d, y_ct * t_2ff69);
-    let t_9dddd = s6 * t_8e84c;
-    let t_d2e11 = c6 * t_f10a9;
-    let t_37a5b = t_da661 * t_79bea;
-    let t_c2885 = t_3d01b * t_1f4ac;
-    let t_2c67a = T::fma(
-        k2,
-        t_70ddf,
-        T::fma(
-            i5_yy,
-            t_b1240 + t_16605,
-            T::fma(
-                t_3def5,
-                i5_xx - i_t_zz - i6_zz - i5_zz,
-                t_95e97 + t_6ec54 + t_9dddd + t_d2e11 + t_37a5b + t_c2885,
-            ),
-        ),
-    );
-    let t_de0bc = c5 * t_2c67a;
-    let t_6ca67 = T::fma(-k2 * s6, t_0bf09, (-k2 * c6) * t_bbe9a);
-    let t_bcfd9 = T::fma(
-        -c6,
-        t_6b5dc,
-        T::fma(-s6, t_96052, T::fma(-x_ct, t_79bea, T::fma(y_ct, t_1f4ac, d7 * t_6ca67))),
-    );
-    let t_8192a = T::fma(
-        -t_8d22e,
-        t_92551,
-        T::fma(
-            t_d902c,
-            t_1f4ac,
-            T::fma(
-                t_51ddb,
-                t_79bea,
-                T::fma(
-                    t_3def5,
-                    t_adf24,
-                    T::fma(
-                        c6,
-                        t_d3b41,
-                        T::fma(
-                            s6,
-                            t_60724,
-                            m_t * T::fma(y_ct, t_bcfd9, t_c6546 * t_2632d),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_f0da2 = T::fma(
-        t_57803,
-        t_92551,
-        T::fma(
-            t_51ddb,
-            t_1f4ac,
-            T::fma(
-                t_e32c6,
-                t_79bea,
-                T::fma(
-                    t_3def5,
-                    t_f3d40,
-                    T::fma(
-                        c6,
-                        t_cbcc3,
-                        T::fma(
-                            s6,
-                            t_58f6f,
-                            m_t * T::fma(-x_ct, t_bcfd9, t_c95d4 * t_2ff69),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_47be7 = T::fma(
+    let t_80129 = T::fma(
         -s6,
-        t_f0da2,
+        t_9ed29,
+        T::fma(c6, t_a8102, T::fma(s4, T::fma(i5_xx, c5, (-i5_xy) * s5), i5_xz * c4)),
+    );
+    let t_5fd6b = T::fma(
+        qd5,
+        t_80129,
+        T::fma(
+            c4,
+            t_eb2b7,
+            T::fma(
+                s4,
+                T::fma(c5, t_5acf7, s5 * t_02269),
+                t_f368d + t_02f0e + t_d9b86 + t_512be,
+            ),
+        ),
+    );
+    let t_65e18 = c5 * t_5fd6b;
+    let t_7d728 = T::fma(
+        -qd6,
+        t_9ed29,
+        T::fma(
+            t_eb05d,
+            t_ec750,
+            T::fma(
+                t_16816,
+                t_c8eb1,
+                T::fma(
+                    T::fma(-k2 * t_875fe, t_d0682, t_67246 * t_c4edd),
+                    t_335d7,
+                    T::fma(
+                        t_36a2f,
+                        t_36191,
+                        m_t
+                            * T::fma(
+                                -t_5aa69,
+                                t_2a684,
+                                T::fma(
+                                    -t_832ca,
+                                    t_7e5f7,
+                                    T::fma(
+                                        -t_04a52,
+                                        t_55760,
+                                        d7 * T::fma(-k2 * t_5aa69, t_d0682, t_c4edd * t_55760),
+                                    ),
+                                ),
+                            ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_f95c2 = T::fma(
+        qd6,
+        t_a8102,
+        T::fma(
+            t_eb05d,
+            t_d8064,
+            T::fma(
+                t_16816,
+                t_30f69,
+                T::fma(
+                    T::fma(-k2 * t_875fe, t_11a32, t_de5b5 * t_c4edd),
+                    t_335d7,
+                    T::fma(
+                        t_9b095,
+                        t_36191,
+                        m_t
+                            * T::fma(
+                                -t_5aa69,
+                                t_6da08,
+                                T::fma(
+                                    -t_6f686,
+                                    t_7e5f7,
+                                    T::fma(
+                                        -t_bf43b,
+                                        t_55760,
+                                        d7 * T::fma(-k2 * t_5aa69, t_11a32, t_c4edd * t_7e5f7),
+                                    ),
+                                ),
+                            ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_b0b03 = c5 * i5_xy;
+    let t_19b42 = -i_t_zz - i6_zz - i5_yy;
+    let t_976ff = T::fma(
+        t_eb05d,
+        t_da661,
+        T::fma(
+            t_16816,
+            t_3d01b,
+            T::fma(
+                m_t,
+                T::fma(-x_ct, t_7e5f7, y_ct * t_55760),
+                T::fma(s4, T::fma(s5, t_19b42, t_b0b03), i5_yz * c4),
+            ),
+        ),
+    );
+    let t_743c1 = T::fma(
+        -qd5,
+        t_976ff,
+        T::fma(
+            -s6,
+            t_f95c2,
+            T::fma(
+                c6,
+                t_7d728,
+                T::fma(c4, t_af417, s4 * T::fma(-s5, t_c6398, c5 * t_f85a8)),
+            ),
+        ),
+    );
+    let t_9602f = s5 * t_743c1;
+    let t_6916c = t_ad2bb + t_55330;
+    let t_f7c43 = T::fma(
+        -t_379a8,
+        t_65dc9,
+        T::fma(s5, t_976ff, T::fma(-c5, t_80129, T::fma(-i4_xx, s4, -t_db0b0))),
+    );
+    let t_3d47a = c4 * t_f7c43;
+    let t_84a88 = T::fma(
+        t_379a8,
+        t_5a598,
+        T::fma(
+            -c6,
+            t_9ed29,
+            T::fma(
+                -s6,
+                t_a8102,
+                T::fma(c4, t_5df5e, s4 * T::fma(-i5_xz, c5, T::fma(i5_yz, s5, -i4_xy))),
+            ),
+        ),
+    );
+    let t_d1547 = s4 * t_84a88;
+    let t_a1749 = i3_xz + t_3d47a - t_d1547 + t_a0d2f;
+    let t_f7c28 = T::fma(
+        t_df17e,
+        t_a1749,
+        T::fma(
+            t_2da89,
+            t_ced8d,
+            T::fma(
+                -t_9b0b1,
+                t_6916c,
+                T::fma(
+                    -k2,
+                    t_056a3,
+                    T::fma(
+                        t_ed003 + t_985b8,
+                        t_379a8,
+                        T::fma(
+                            T::fma(a3, t_a3490, i3_yy + t_fae1d - i3_xx),
+                            t_85bd6,
+                            T::fma(
+                                qd3,
+                                t_a0d2f - i3_xz,
+                                -t_808de - t_d4344 - t_65e18 - t_9602f,
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_f7514 = a3 * t_8c88a;
+    let t_e3a8b = T::fma(
+        -qd4,
+        t_84a88,
+        T::fma(
+            s5,
+            t_5fd6b,
+            T::fma(
+                -c5,
+                t_743c1,
+                T::fma(
+                    -c4,
+                    t_5be3f,
+                    T::fma(
+                        -s4,
+                        t_798ec,
+                        T::fma(-k2 * a3, t_1585f, t_5ac7da * t_5a598) * t_379a8,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_30f83 = s5 * t_c03fa;
+    let t_b0e59 = -c5 * t_2d029;
+    let t_2c46b = -s6 * t_7d728;
+    let t_ff475 = -c6 * t_f95c2;
+    let t_3a23e = T::fma(
+        qd4,
+        t_f7c43,
+        T::fma(
+            c4,
+            t_6e10f,
+            T::fma(
+                T::fma(-k2 * a3, t_539a7, t_5ac7da * t_65dc9),
+                t_379a8,
+                T::fma(
+                    s4,
+                    T::fma(-k2, t_25ab7, t_30f83 + t_b0e59 - t_1b700 - t_49c5e),
+                    t_2c46b + t_ff475,
+                ),
+            ),
+        ),
+    );
+    let t_55461 = -i4_xz * s4;
+    let t_0e7a5 = -i4_yz * c4;
+    let t_f69a8 = -c5 * t_976ff;
+    let t_a3c58 = -s5 * t_80129;
+    let t_85d22 = i3_yz + t_55461 + t_0e7a5 + t_f69a8 + t_a3c58 - t_f7514;
+    let t_3c947 = T::fma(
+        -t_df17e,
+        t_85d22,
+        T::fma(
+            -t_781ce,
+            t_fc24e,
+            T::fma(
+                -t_ee153,
+                t_a3490,
+                T::fma(
+                    -s4,
+                    t_3a23e,
+                    T::fma(
+                        c4,
+                        t_e3a8b,
+                        T::fma(
+                            k2,
+                            t_1746b,
+                            T::fma(
+                                T::fma(d4, t_6916c, i3_yy - t_a95cb - i3_xx),
+                                t_6765f,
+                                qd3 * (i3_yz + t_f7514),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_a577a = T::fma(-t_2aa3b, t_85d22, t_e003f * t_a1749);
+    let t_14fb4 = T::fma(
+        qd2,
+        t_a577a,
+        T::fma(
+            t_2aa3b,
+            t_3c947,
+            T::fma(t_e003f, t_f7c28, T::fma(k2, t_4f33b, t_f868b) * t_c4cf1),
+        ),
+    );
+    let t_b9dcd = t_2aa3b * t_a1749;
+    let t_d5bdb = t_e003f * t_85d22;
+    let t_a5472 = a2 * t_8c88a;
+    let t_57445 = s2 * t_c4cf1;
+    let t_d361f = T::fma(
+        -t_b7f54,
+        t_57445,
+        T::fma(
+            -t_2aa3b,
+            t_f7c28,
+            T::fma(t_e003f, t_3c947, qd2 * T::fma(k2, t_a5472, -t_b9dcd - t_d5bdb)),
+        ),
+    );
+    let t_7d9e3 = s2 * t_a577a;
+    let t_c5a5b = t_6765f * t_3c947;
+    let t_0a7e2 = t_85bd6 * t_f7c28;
+    let t_3a7cb = t_a1749 * t_fcc53;
+    let t_59bef = t_85d22 * t_a34eb;
+    let t_84d1f = t_54ff9 * t_90c1e;
+    let t_8545d = t_022db * t_01558;
+    let t_5727d = T::fma(
+        -t_6389e,
+        t_9b804,
+        T::fma(
+            -t_21a75,
+            t_d59c1,
+            T::fma(
+                -t_019cd,
+                t_71f08,
+                T::fma(
+                    t_4a4c6,
+                    t_b7f54,
+                    T::fma(
+                        t_eb185,
+                        T::fma(c2, t_d5bdb + t_b9dcd - t_a5472, t_7d9e3),
+                        T::fma(
+                            qd1,
+                            T::fma(s2, t_d361f, c2 * t_14fb4),
+                            t_c5a5b - t_0a7e2 + t_3a7cb - t_59bef + t_84d1f - t_8545d,
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_46dab = s6 * t_335d7;
+    let t_7f41a = T::fma(s5 * s6, t_c95d4, (-y_ct) * c5);
+    let t_ee7a1 = T::fma(m_t, t_7f41a, s5 * t_46dab);
+    let t_4cb55 = c6 * t_335d7;
+    let t_c6164 = c6 * t_c95d4;
+    let t_d1ef0 = T::fma(s5, t_c6164, x_ct * c5);
+    let t_cfa8e = T::fma(m_t, t_d1ef0, s5 * t_4cb55);
+    let t_3c5b0 = T::fma(-s6, t_cfa8e, c6 * t_ee7a1);
+    let t_314b3 = T::fma(-t_10481, t_846e7, (-c5) * t_3c5b0);
+    let t_b66ed = T::fma(-c6, t_cfa8e, (-s6) * t_ee7a1);
+    let t_97ef7 = T::fma(-s4, t_b66ed, c4 * t_314b3);
+    let t_2847b = T::fma(-s5, t_3c5b0, c5 * t_649b4);
+    let t_16323 = T::fma(-t_2aa3b, t_2847b, t_e003f * t_97ef7);
+    let t_8bb18 = s2 * t_16323;
+    let t_23ca5 = T::fma(t_2aa3b, t_97ef7, t_e003f * t_2847b);
+    let t_7c211 = c2 * t_23ca5;
+    let t_306d5 = T::fma(
+        -t_d0682,
+        t_92551,
+        t_7bb8e + t_67980 - t_9f987 + t_874e6 + t_6d28a - t_3137b,
+    );
+    let t_8ce77 = s6 * t_306d5;
+    let t_e02b3 = t_92551 * t_11a32;
+    let t_c0536 = c6
+        * T::fma(
+            -k2,
+            t_7825d,
+            T::fma(-k2, t_f0e70, -t_4d8f7 - t_80b92 + t_db90b + t_ef8a6 - t_e02b3),
+        );
+    let t_6172d = s5 * t_5e207;
+    let t_90382 = m_t
+        * T::fma(
+            t_251cb,
+            t_6172d,
+            T::fma(
+                t_f6897,
+                t_d1ef0,
+                T::fma(
+                    t_5b5c4,
+                    t_7f41a,
+                    d7 * T::fma(-t_d0682, t_7f41a, (-t_11a32) * t_d1ef0),
+                ),
+            ),
+        );
+    let t_2d355 = s6 * t_51ddb;
+    let t_eb679 = T::fma(
+        c5,
+        t_adf24,
+        T::fma(
+            m_t,
+            T::fma(y_ct, t_6172d, t_c6546 * t_d1ef0),
+            s5 * T::fma(c6, -t_92551 - i6_xx - i_t_xx, t_2d355),
+        ),
+    );
+    let t_f83f4 = i6_yy + i_t_yy + t_92551;
+    let t_642f5 = T::fma(
+        c5,
+        t_f3d40,
+        T::fma(
+            m_t,
+            T::fma(-x_ct, t_6172d, t_c95d4 * t_7f41a),
+            s5 * T::fma(c6, -i_t_xy - i6_xy, s6 * t_f83f4),
+        ),
+    );
+    let t_da56a = T::fma(
+        -s6,
+        t_642f5,
+        T::fma(c6, t_eb679, T::fma(-i5_xx, s5, -t_b0b03)),
+    );
+    let t_b1edc = T::fma(
+        qd5,
+        t_da56a,
+        T::fma(
+            c5,
+            t_02269,
+            T::fma(
+                s5,
+                T::fma(-k2, t_6bd91, t_8ce77 + t_c0536 - t_3f947 - t_24fb9),
+                t_90382,
+            ),
+        ),
+    );
+    let t_1e184 = c5 * t_b1edc;
+    let t_781bf = t_92551 * t_c4edd;
+    let t_3d535 = -t_bd0e4 - t_ad3e1 + t_158de + t_854a8 + t_b78e8 + t_24696 + t_781bf;
+    let t_70830 = T::fma(
+        -qd6,
+        t_642f5,
+        T::fma(
+            c5,
+            t_36a2f,
+            T::fma(
+                m_t,
+                T::fma(
+                    -t_2a684,
+                    t_6172d,
+                    T::fma(
+                        -t_832ca,
+                        t_d1ef0,
+                        T::fma(
+                            -t_04a52,
+                            t_7f41a,
+                            d7 * T::fma(-k2 * t_d0682, t_6172d, t_c4edd * t_7f41a),
+                        ),
+                    ),
+                ),
+                s5 * T::fma(c6, t_2f945 + t_29ab5 - t_2b634 - t_2d43e, s6 * t_3d535),
+            ),
+        ),
+    );
+    let t_6596a = T::fma(
+        qd6,
+        t_eb679,
+        T::fma(
+            c5,
+            t_9b095,
+            T::fma(
+                m_t,
+                T::fma(
+                    -t_6da08,
+                    t_6172d,
+                    T::fma(
+                        -t_6f686,
+                        t_d1ef0,
+                        T::fma(
+                            -t_bf43b,
+                            t_7f41a,
+                            d7 * T::fma(-k2 * t_11a32, t_6172d, t_c4edd * t_d1ef0),
+                        ),
+                    ),
+                ),
+                s5
+                    * T::fma(
+                        s6,
+                        t_d8064,
+                        c6
+                            * T::fma(
+                                -k2,
+                                t_bd0e4,
+                                T::fma(
+                                    -k2,
+                                    t_ad3e1,
+                                    -t_ee336 - t_6f86d + t_781bf - t_14f7e - t_f2bc0,
+                                ),
+                            ),
+                    ),
+            ),
+        ),
+    );
+    let t_f1eab = T::fma(
+        m_t,
+        T::fma(-x_ct, t_d1ef0, y_ct * t_7f41a),
+        T::fma(c5, t_19b42, s5 * T::fma(c6, t_adf24, T::fma(s6, t_da661, -i5_xy))),
+    );
+    let t_f82c1 = T::fma(
+        -qd5,
+        t_f1eab,
+        T::fma(-s6, t_6596a, T::fma(c6, t_70830, T::fma(-c5, t_c6398, (-s5) * t_f85a8))),
+    );
+    let t_121ed = s5 * t_f82c1;
+    let t_15f85 = T::fma(-c4, t_b66ed, (-s4) * t_314b3);
+    let t_0dd41 = c5 * t_da56a;
+    let t_75966 = s5 * t_f1eab;
+    let t_5ba72 = i4_xz - t_0dd41 + t_75966;
+    let t_68322 = i5_xz * s5;
+    let t_43860 = i5_yz * c5;
+    let t_e3071 = -s6 * t_eb679;
+    let t_0064a = -c6 * t_642f5;
+    let t_fac45 = i4_yz + t_68322 + t_43860 + t_e3071 + t_0064a;
+    let t_ce229 = T::fma(d4, t_15f85, T::fma(-s4, t_fac45, c4 * t_5ba72));
+    let t_b426e = T::fma(
+        t_df17e,
+        t_ce229,
+        T::fma(
+            t_15f85,
+            t_12ee6,
+            T::fma(
+                t_2847b,
+                t_adef4,
+                T::fma(-t_9b0b1, t_97ef7, t_f3827 - t_d6e34 - t_1e184 - t_121ed),
+            ),
+        ),
+    );
+    let t_99c1c = T::fma(
+        -qd4,
+        t_fac45,
+        T::fma(s5, t_b1edc, T::fma(-c5, t_f82c1, t_cb5a4 + t_a2da9 + t_e98bc)),
+    );
+    let t_0f4004 = s5 * t_2d029;
+    let t_0f6dd = c5 * t_c03fa;
+    let t_ebb38 = -s6 * t_70830;
+    let t_33d52 = -c6 * t_6596a;
+    let t_cb770 = T::fma(
+        qd4,
+        t_5ba72,
+        t_92b60 - t_5cbf2 + t_6fc64 + t_0f4004 + t_0f6dd + t_ebb38 + t_33d52,
+    );
+    let t_6f289 = T::fma(
+        -a3,
+        t_15f85,
+        T::fma(-s5, t_da56a, T::fma(-c5, t_f1eab, i4_zz)),
+    );
+    let t_42400 = T::fma(
+        -t_df17e,
+        t_6f289,
+        T::fma(
+            t_15f85,
+            t_11130,
+            T::fma(
+                -t_ee153,
+                t_2847b,
+                T::fma(t_97ef7, t_079d9, T::fma(-s4, t_cb770, c4 * t_99c1c)),
+            ),
+        ),
+    );
+    let t_ed1a6 = T::fma(-t_2aa3b, t_6f289, t_e003f * t_ce229);
+    let t_77903 = T::fma(
+        qd2,
+        t_ed1a6,
+        T::fma(
+            t_2aa3b,
+            t_42400,
+            T::fma(t_e003f, t_b426e, T::fma(k2, t_8bb18, t_7c211) * t_c4cf1),
+        ),
+    );
+    let t_4a52a = t_2aa3b * t_ce229;
+    let t_623cf = t_e003f * t_6f289;
+    let t_eb8ae = a2 * t_15f85;
+    let t_4d02c = T::fma(
+        -t_23ca5,
+        t_57445,
+        T::fma(
+            -t_2aa3b,
+            t_b426e,
+            T::fma(t_e003f, t_42400, qd2 * T::fma(k2, t_eb8ae, -t_4a52a - t_623cf)),
+        ),
+    );
+    let t_4452b = s2 * t_ed1a6;
+    let t_8cfe3 = t_6765f * t_42400;
+    let t_440d8 = t_85bd6 * t_b426e;
+    let t_dff81 = t_ce229 * t_fcc53;
+    let t_499c5 = t_6f289 * t_a34eb;
+    let t_ac7be = t_97ef7 * t_90c1e;
+    let t_feecc = t_2847b * t_01558;
+    let t_23651 = T::fma(
+        -t_6389e,
+        t_16323,
+        T::fma(
+            -t_5727d,
+            t_2e9f1,
+            T::fma(
+                -t_21a75,
+                t_24fb4,
+                T::fma(
+                    -t_019cd,
+                    t_62e21,
+                    T::fma(
+                        t_4a4c6,
+                        t_23ca5,
+                        T::fma(
+                            t_eb185,
+                            T::fma(c2, t_623cf + t_4a52a - t_eb8ae, t_4452b),
+                            T::fma(
+                                qd1,
+                                T::fma(s2, t_4d02c, c2 * t_77903),
+                                t_8cfe3 - t_440d8 + t_dff81 - t_499c5 + t_ac7be - t_feecc,
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_7768f = T::fma(m_t, t_c6164, t_4cb55);
+    let t_b34c0 = s6 * t_c6546;
+    let t_dfea3 = T::fma(m_t, t_b34c0, -t_46dab);
+    let t_1c297 = T::fma(-s6, t_dfea3, c6 * t_7768f);
+    let t_42302 = T::fma(-c5, t_1c297, (-s5) * t_84385);
+    let t_3dc47 = T::fma(-c6, t_dfea3, (-s6) * t_7768f);
+    let t_db6eb = T::fma(-s4, t_3dc47, c4 * t_42302);
+    let t_742cc = T::fma(-s5, t_1c297, c5 * t_84385);
+    let t_1ad07 = T::fma(-t_2aa3b, t_742cc, t_e003f * t_db6eb);
+    let t_a17c3 = s2 * t_1ad07;
+    let t_ae7b6 = T::fma(t_2aa3b, t_db6eb, t_e003f * t_742cc);
+    let t_32ce8 = c2 * t_ae7b6;
+    let t_aeba2 = m_t
+        * T::fma(
+            t_80bb6,
+            t_251cb,
+            T::fma(
+                t_f6897,
+                t_b34c0,
+                T::fma(
+                    t_5b5c4,
+                    t_c6164,
+                    d7 * T::fma(-t_d0682, t_c6164, (-t_11a32) * t_b34c0),
+                ),
+            ),
+        );
+    let t_ef224 = s6
+        * (t_4d8f7 + t_80b92 + t_ef38e - t_db90b + t_47c38 - t_ef8a6 + t_e02b3);
+    let t_a57dc = c6 * t_306d5;
+    let t_39a2c = T::fma(
+        c6,
+        t_51ddb,
+        T::fma(
+            m_t,
+            T::fma(y_ct, t_80bb6, s6 * t_c6546 * t_c6546),
+            s6 * (i6_xx + i_t_xx + t_92551),
+        ),
+    );
+    let t_44d4a = c6 * t_39a2c;
+    let t_e8b02 = T::fma(
+        m_t,
+        T::fma(-x_ct, t_80bb6, c6 * t_c95d4 * t_c95d4),
+        T::fma(c6, t_f83f4, t_2d355),
+    );
+    let t_e2e03 = s6 * t_e8b02;
+    let t_2d194 = i5_xz + t_44d4a - t_e2e03;
+    let t_726ea = T::fma(
+        qd5,
+        t_2d194,
+        t_c9755 - t_b84d8 + t_22afa + t_aeba2 + t_ef224 + t_a57dc,
+    );
+    let t_5e35d = c5 * t_726ea;
+    let t_9c9be = T::fma(
+        -qd6,
+        t_e8b02,
+        T::fma(
+            s6,
+            t_c8eb1,
+            T::fma(
+                c6,
+                t_3d535,
+                m_t
+                    * T::fma(
+                        -t_80bb6,
+                        t_2a684,
+                        T::fma(
+                            -t_832ca,
+                            t_b34c0,
+                            T::fma(
+                                -t_04a52,
+                                t_c6164,
+                                d7 * T::fma(-k2 * t_80bb6, t_d0682, t_c4edd * t_c6164),
+                            ),
+                        ),
+                    ),
+            ),
+        ),
+    );
+    let t_28997 = T::fma(
+        qd6,
+        t_39a2c,
         T::fma(
             c6,
-            t_8192a,
+            t_d8064,
             T::fma(
-                t_20fb2,
-                i5_xx + i5_zz - i5_yy,
-                T::fma(i5_xy, T::fma(k2, t_16605, k2 * t_b1240), t_ae239),
+                s6,
+                t_ee336 + t_6f86d + t_14f7e + t_d61d3 + t_f2bc0 + t_d5ace - t_781bf,
+                m_t
+                    * T::fma(
+                        -t_80bb6,
+                        t_6da08,
+                        T::fma(
+                            -t_6f686,
+                            t_b34c0,
+                            T::fma(
+                                -t_bf43b,
+                                t_c6164,
+                                d7 * T::fma(-k2 * t_80bb6, t_11a32, t_c4edd * t_b34c0),
+                            ),
+                        ),
+                    ),
             ),
         ),
     );
-    let t_b33ab = s5 * t_47be7;
-    let t_9d5cf = T::fma(t_57803, t_335d7, m_t * t_2ff69);
-    let t_2a56e = T::fma(t_8d22e, t_335d7, m_t * t_2632d);
-    let t_cf3b5 = T::fma(-s6, t_2a56e, c6 * t_9d5cf);
-    let t_b6103 = T::fma(-m_t, t_bcfd9, (-t_6ca67) * t_335d7);
-    let t_f1966 = T::fma(s5, t_b6103, (-c5) * t_cf3b5);
-    let t_65636 = T::fma(-c6, t_2a56e, (-s6) * t_9d5cf);
-    let t_3df59 = T::fma(-c4, t_65636, (-s4) * t_f1966);
-    let t_757ef = T::fma(-a3, t_3df59, -t_de0bc - t_b33ab);
-    let t_5e0c4 = T::fma(s5, t_2c67a, (-c5) * t_47be7);
-    let t_bc7eb = -s6 * t_8192a;
-    let t_8a247 = -c6 * t_f0da2;
-    let t_672c9 = t_bc7eb + t_8a247;
-    let t_187fc = T::fma(d4, t_3df59, T::fma(-s4, t_672c9, c4 * t_5e0c4));
-    let t_32293 = T::fma(
-        -a1,
-        t_3df59,
+    let t_f81d1 = s6 * t_3d01b;
+    let t_62b7b = c6 * t_da661;
+    let t_9de3b = m_t * T::fma(-x_ct, t_b34c0, y_ct * t_c6164);
+    let t_0548a = i5_yz + t_f81d1 + t_62b7b + t_9de3b;
+    let t_6ccef = T::fma(
+        -qd5,
+        t_0548a,
+        T::fma(-s6, t_28997, T::fma(c6, t_9c9be, t_8b9c4 + t_e458b + t_4abaa)),
+    );
+    let t_0595d = s5 * t_6ccef;
+    let t_d4069 = T::fma(-c4, t_3dc47, (-s4) * t_42302);
+    let t_8c4d4 = T::fma(s5, t_0548a, (-c5) * t_2d194);
+    let t_608d6 = T::fma(-c6, t_e8b02, T::fma(-s6, t_39a2c, -i5_zz));
+    let t_2bafc = T::fma(d4, t_d4069, T::fma(-s4, t_608d6, c4 * t_8c4d4));
+    let t_a82bd = T::fma(
+        t_df17e,
+        t_2bafc,
         T::fma(
-            -c2,
-            T::fma(-t_2aa3b, t_757ef, t_e003f * t_187fc),
-            s2 * T::fma(-a2, t_3df59, T::fma(t_2aa3b, t_187fc, t_e003f * t_757ef)),
+            t_d4069,
+            t_12ee6,
+            T::fma(t_742cc, t_adef4, T::fma(-t_9b0b1, t_db6eb, -t_5e35d - t_0595d)),
         ),
     );
-    let t_bf78f = T::fma(-s5, t_cf3b5, (-c5) * t_b6103);
-    let t_38c75 = T::fma(-s4, t_65636, c4 * t_f1966);
-    let t_a87d9 = T::fma(
-        -t_32293,
-        t_464d1,
-        (-a2) * T::fma(t_2aa3b, t_38c75, t_e003f * t_bf78f),
-    );
-    let t_7893c = T::fma(
-        -t_a87d9,
-        t_01ba8,
+    let t_7533a = T::fma(-qd4, t_608d6, T::fma(s5, t_726ea, (-c5) * t_6ccef));
+    let t_434d1 = -s6 * t_9c9be;
+    let t_69a08 = -c6 * t_28997;
+    let t_562a9 = T::fma(qd4, t_8c4d4, t_5cc37 - t_22110 + t_434d1 + t_69a08);
+    let t_42a45 = T::fma(-a3, t_d4069, T::fma(-s5, t_2d194, (-c5) * t_0548a));
+    let t_49919 = T::fma(
+        -t_df17e,
+        t_42a45,
         T::fma(
-            -t_32293,
-            t_a25f8,
-            T::fma(-a3, t_bf78f, T::fma(d4, t_38c75, T::fma(s4, t_5e0c4, c4 * t_672c9))),
-        ),
-    );
-    let t_786c1 = T::fma(
-        -t_7893c,
-        t_55859,
-        T::fma(-t_a87d9, t_ef03e, T::fma(-t_32293, t_f0b49, t_de0bc + t_b33ab)),
-    );
-    let t_99b2e = T::fma(
-        -t_786c1,
-        t_ae525,
-        T::fma(
-            -t_7893c,
-            t_abd9e,
-            T::fma(-t_a87d9, t_804be, T::fma(-t_32293, t_5d914, t_bc7eb + t_8a247)),
-        ),
-    );
-    let t_c5000 = T::fma(
-        -t_99b2e,
-        t_7008e,
-        T::fma(
-            -t_786c1,
-            t_f3a90,
+            t_d4069,
+            t_11130,
             T::fma(
-                -t_7893c,
-                t_d487c,
+                -t_ee153,
+                t_742cc,
+                T::fma(t_db6eb, t_079d9, T::fma(-s4, t_562a9, c4 * t_7533a)),
+            ),
+        ),
+    );
+    let t_16cdc = T::fma(-t_2aa3b, t_42a45, t_e003f * t_2bafc);
+    let t_556c6 = T::fma(
+        qd2,
+        t_16cdc,
+        T::fma(
+            t_2aa3b,
+            t_49919,
+            T::fma(t_e003f, t_a82bd, T::fma(k2, t_a17c3, t_32ce8) * t_c4cf1),
+        ),
+    );
+    let t_fa51f = t_2aa3b * t_2bafc;
+    let t_5961a = t_e003f * t_42a45;
+    let t_84908 = a2 * t_d4069;
+    let t_f228c = T::fma(
+        -t_ae7b6,
+        t_57445,
+        T::fma(
+            -t_2aa3b,
+            t_a82bd,
+            T::fma(t_e003f, t_49919, qd2 * T::fma(k2, t_84908, -t_fa51f - t_5961a)),
+        ),
+    );
+    let t_89f63 = s2 * t_16cdc;
+    let t_0fbb3 = t_6765f * t_49919;
+    let t_1c507 = t_85bd6 * t_a82bd;
+    let t_7cc78 = t_2bafc * t_fcc53;
+    let t_f8e94 = t_42a45 * t_a34eb;
+    let t_865d7 = t_db6eb * t_90c1e;
+    let t_c4a78 = t_742cc * t_01558;
+    let t_8b9ba = T::fma(
+        -t_6389e,
+        t_1ad07,
+        T::fma(
+            -t_23651,
+            t_2643e,
+            T::fma(
+                -t_5727d,
+                t_84d48,
                 T::fma(
-                    -t_a87d9,
-                    t_3c1f8,
+                    -t_21a75,
+                    t_bb8b5,
                     T::fma(
-                        -t_32293,
-                        t_65872,
+                        -t_019cd,
+                        t_c0b09,
                         T::fma(
-                            t_3def5,
-                            t_6b412,
-                            t_6ec54 + t_9dddd + t_d2e11 + t_37a5b + t_c2885,
+                            t_4a4c6,
+                            t_ae7b6,
+                            T::fma(
+                                t_eb185,
+                                T::fma(c2, t_5961a + t_fa51f - t_84908, t_89f63),
+                                T::fma(
+                                    qd1,
+                                    T::fma(s2, t_f228c, c2 * t_556c6),
+                                    t_0fbb3 - t_1c507 + t_7cc78 - t_f8e94 + t_865d7 - t_c4a78,
+                                ),
+                            ),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_1c4e0 = T::fma(-t_c5000, t_1a4cb, t_2189b * t_99b2e);
-    let t_ee56e = T::fma(
-        -t_c5000,
-        t_defd1,
-        T::fma(-t_1c4e0, t_ae525, t_d361e * t_786c1),
-    );
-    let t_3e2dc = T::fma(
-        -t_c5000,
-        t_05a5f,
-        T::fma(-t_1c4e0, t_abd9e, T::fma(-t_ee56e, t_55859, t_af91d * t_7893c)),
-    );
-    let t_e53de = T::fma(
-        -t_c5000,
-        t_87609,
+    let t_5d49d = T::fma(t_2aa3b, t_649b4, t_e003f * t_0b835);
+    let t_94e33 = s2 * t_5d49d;
+    let t_c1396 = c2 * t_396e8;
+    let t_4df9a = i6_yy + i_t_yy - i6_xx - i_t_xx;
+    let t_b8eb5 = d7 * t_c4edd;
+    let t_8d7a5 = T::fma(
+        qd6,
+        t_b2464,
         T::fma(
-            -t_1c4e0,
-            t_804be,
-            T::fma(-t_ee56e, t_ef03e, T::fma(-t_3e2dc, t_01ba8, t_16691 * t_a87d9)),
-        ),
-    );
-    // ∂q̈1/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #df8431c7
-    let dqdd_dqd_5 = T::fma(
-        -t_c5000,
-        t_9b429,
-        T::fma(
-            -t_1c4e0,
-            t_5d914,
+            t_c4edd,
+            t_3d01b,
             T::fma(
-                -t_ee56e,
-                t_f0b49,
-                T::fma(-t_3e2dc, t_a25f8, T::fma(-t_e53de, t_464d1, t_aeb7c * t_32293)),
-            ),
-        ),
-    );
-    let t_b49db = x_ct * T::fma(k2, t_1c6c1, k2 * t_d6fe1);
-    let t_80a6f = k2 * t_97db3;
-    let t_6cf28 = T::fma(-k2, t_1c6c1, (-k2) * t_d6fe1);
-    let t_f9852 = T::fma(
-        t_c8649,
-        T::fma(-k2, i6_yz, (-k2) * i_t_yz),
-        T::fma(
-            t_bbe9a,
-            i6_xx + i6_zz + i_t_xx + i_t_zz - i_t_yy - i6_yy,
-            T::fma(
-                i_t_xy,
-                t_6cf28,
+                t_11a32,
+                T::fma(-k2, i6_xy, (-k2) * i_t_xy),
                 T::fma(
-                    i6_xy,
-                    t_6cf28,
-                    T::fma(t_c8649, T::fma(k2, d7, t_d7a3a), t_b49db + t_80a6f) * t_37ac9,
+                    m_t,
+                    T::fma(y_ct, t_bf43b, x_ct * (t_cb7d4 + t_0de02 + t_b8eb5)),
+                    t_d0682 * t_4df9a,
                 ),
             ),
         ),
     );
-    let t_9e7ba = t_b49db + t_80a6f;
-    let t_68488 = T::fma(
-        t_e32c6,
-        t_c8a3c,
+    let t_23a47 = s6 * t_8d7a5;
+    let t_f3dc3 = T::fma(m_t, -t_21d8e - t_9e3e1, -i_t_zz - i6_zz);
+    let t_270bc = qd5 * t_f3dc3;
+    let t_1b287 = T::fma(
+        -qd6,
+        t_54497,
         T::fma(
-            t_c8649,
-            T::fma(k2, i6_xz, k2 * i_t_xz),
+            t_c4edd,
+            t_f3d40,
             T::fma(
-                t_bbe9a,
+                t_d0682,
                 T::fma(k2, i6_xy, k2 * i_t_xy),
                 T::fma(
-                    t_0bf09,
-                    i6_xx + i_t_xx - i_t_zz - i6_zz,
-                    m_t * T::fma(-x_ct, t_9e7ba, (-k2 * t_c95d4) * t_92bc3),
+                    m_t,
+                    T::fma(-x_ct, t_832ca, y_ct * (t_9271a - t_cb7d4 - t_b8eb5)),
+                    t_11a32 * t_4df9a,
                 ),
             ),
         ),
     );
-    let t_cef1b = T::fma(-s6, t_68488, c6 * t_f9852);
-    let t_16ae1 = s5 * t_cef1b;
-    let t_b7566 = m_t * t_92bc3;
-    let t_5a85d = T::fma(k2 * t_37ac9, t_b69f4, (-k2 * c6) * t_b7566);
-    let t_d2760 = T::fma(-t_9e7ba, t_dfa74, (-c5) * t_5a85d);
-    let t_e04c6 = T::fma(k2 * t_37ac9, t_1d1f1, k2 * s6 * t_b7566);
-    let t_84767 = T::fma(-c4, t_e04c6, (-s4) * t_d2760);
-    let t_9f46b = T::fma(-a3, t_84767, -t_16ae1);
-    let t_b5845 = -s6 * t_f9852;
-    let t_74f00 = -c6 * t_68488;
-    let t_e62c2 = t_b5845 + t_74f00;
-    let t_ae3f6 = T::fma(d4, t_84767, T::fma(-s4, t_e62c2, (-c4 * c5) * t_cef1b));
-    let t_2726b = T::fma(
-        -a1,
-        t_84767,
-        T::fma(
-            -c2,
-            T::fma(-t_2aa3b, t_9f46b, t_e003f * t_ae3f6),
-            s2 * T::fma(-a2, t_84767, T::fma(t_2aa3b, t_ae3f6, t_e003f * t_9f46b)),
-        ),
+    let t_c4dbe = c6 * t_1b287;
+    let t_d3fa1 = m_t * T::fma(-y_ct, t_5b5c4, T::fma(x_ct, t_f6897, d7 * t_73d37));
+    let t_970d6 = T::fma(
+        qd5,
+        t_bf774,
+        T::fma(t_d0682, t_da661, T::fma(t_11a32, t_adf24, t_d3fa1)),
     );
-    let t_3953d = T::fma(-s5, t_5a85d, t_9e7ba * t_dbf09);
-    let t_467d7 = T::fma(-s4, t_e04c6, c4 * t_d2760);
-    let t_ea288 = T::fma(
-        -t_2726b,
-        t_464d1,
-        (-a2) * T::fma(t_2aa3b, t_467d7, t_e003f * t_3953d),
-    );
-    let t_38408 = T::fma(
-        -t_ea288,
-        t_01ba8,
+    let t_db233 = c5 * t_970d6;
+    let t_3b183 = T::fma(s5, t_f3dc3, t_31788);
+    let t_bdf55 = T::fma(c4, t_3b183, t_70213 + t_f4fde);
+    let t_081f2 = T::fma(
+        t_df17e,
+        t_bdf55,
         T::fma(
-            -t_2726b,
-            t_a25f8,
+            t_b6c0b,
+            t_12ee6,
             T::fma(
-                -a3,
-                t_3953d,
-                T::fma(d4, t_467d7, T::fma(-t_cef1b, t_0d988, c4 * t_e62c2)),
+                -t_0b835,
+                t_9b0b1,
+                T::fma(
+                    s5,
+                    T::fma(-t_846e7, t_adef4, t_23a47 + t_270bc - t_c4dbe),
+                    -t_db233,
+                ),
             ),
         ),
     );
-    let t_fc12e = T::fma(
-        -t_38408,
-        t_55859,
-        T::fma(-t_ea288, t_ef03e, T::fma(-t_2726b, t_f0b49, t_16ae1)),
-    );
-    let t_bf017 = T::fma(
-        -t_fc12e,
-        t_ae525,
+    let t_14feb = t_c4dbe - t_23a47 - t_270bc;
+    let t_d5df4 = T::fma(-qd4, t_1120b, T::fma(s5, t_970d6, (-c5) * t_14feb));
+    let t_00963 = -s6 * t_1b287;
+    let t_5f290 = -c6 * t_8d7a5;
+    let t_8bd95 = T::fma(qd4, t_3b183, t_00963 + t_5f290);
+    let t_0531e = T::fma(-c5, t_f3dc3, t_a6379 + t_00dd5);
+    let t_02949 = T::fma(
+        -t_df17e,
+        t_0531e,
         T::fma(
-            -t_38408,
-            t_abd9e,
-            T::fma(-t_ea288, t_804be, T::fma(-t_2726b, t_5d914, t_b5845 + t_74f00)),
+            t_b6c0b,
+            t_11130,
+            T::fma(
+                t_ee153,
+                t_649b4,
+                T::fma(t_0b835, t_079d9, T::fma(-s4, t_8bd95, c4 * t_d5df4)),
+            ),
         ),
     );
-    let t_20751 = T::fma(
-        -t_bf017,
-        t_7008e,
+    let t_55838 = T::fma(-t_2aa3b, t_0531e, t_e003f * t_bdf55);
+    let t_43efe = T::fma(
+        qd2,
+        t_55838,
         T::fma(
-            -t_fc12e,
-            t_f3a90,
-            T::fma(-t_38408, t_d487c, T::fma(-t_ea288, t_3c1f8, (-t_2726b) * t_65872)),
+            t_2aa3b,
+            t_02949,
+            T::fma(t_e003f, t_081f2, T::fma(k2, t_94e33, t_c1396) * t_c4cf1),
         ),
     );
-    let t_e21a7 = T::fma(-t_20751, t_1a4cb, t_2189b * t_bf017);
-    let t_e2b95 = T::fma(
-        -t_20751,
-        t_defd1,
-        T::fma(-t_e21a7, t_ae525, t_d361e * t_fc12e),
-    );
-    let t_ef383 = T::fma(
-        -t_20751,
-        t_05a5f,
-        T::fma(-t_e21a7, t_abd9e, T::fma(-t_e2b95, t_55859, t_af91d * t_38408)),
-    );
-    let t_47d0f = T::fma(
-        -t_20751,
-        t_87609,
+    let t_77618 = t_2aa3b * t_bdf55;
+    let t_02c91 = t_e003f * t_0531e;
+    let t_a8fba = T::fma(
+        -t_396e8,
+        t_57445,
         T::fma(
-            -t_e21a7,
-            t_804be,
-            T::fma(-t_e2b95, t_ef03e, T::fma(-t_ef383, t_01ba8, t_16691 * t_ea288)),
+            -t_2aa3b,
+            t_081f2,
+            T::fma(t_e003f, t_02949, qd2 * T::fma(k2, t_465db, -t_77618 - t_02c91)),
         ),
     );
-    // ∂q̈1/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #0d7f8de5
+    let t_1b7c1 = s2 * t_55838;
+    let t_ebfbf = t_6765f * t_02949;
+    let t_dc64c = t_85bd6 * t_081f2;
+    let t_e8283 = t_bdf55 * t_fcc53;
+    let t_ae8ae = t_0531e * t_a34eb;
+    let t_acc54 = t_0b835 * t_90c1e;
+    let t_3e4df = t_649b4 * t_01558;
+    let t_9669d = T::fma(
+        -t_6389e,
+        t_5d49d,
+        T::fma(
+            -t_8b9ba,
+            t_a5501,
+            T::fma(
+                -t_23651,
+                t_c2068,
+                T::fma(
+                    -t_5727d,
+                    t_dc68e,
+                    T::fma(
+                        -t_21a75,
+                        t_3ed36,
+                        T::fma(
+                            -t_019cd,
+                            t_a44b9,
+                            T::fma(
+                                t_4a4c6,
+                                t_396e8,
+                                T::fma(
+                                    t_eb185,
+                                    T::fma(c2, -t_465db + t_02c91 + t_77618, t_1b7c1),
+                                    T::fma(
+                                        qd1,
+                                        T::fma(s2, t_a8fba, c2 * t_43efe),
+                                        t_ebfbf - t_dc64c + t_e8283 - t_ae8ae + t_acc54 + t_3e4df,
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_552e5 = T::fma(-t_9669d, t_42dea, t_7796a * t_8b9ba);
+    let t_34e09 = T::fma(
+        -t_9669d,
+        t_d31cd,
+        T::fma(-t_552e5, t_2643e, t_7ac53 * t_23651),
+    );
+    let t_af82e = T::fma(
+        -t_9669d,
+        t_6ec7c,
+        T::fma(-t_552e5, t_84d48, T::fma(-t_34e09, t_2e9f1, t_f4438 * t_5727d)),
+    );
+    let t_9550c = T::fma(
+        -t_9669d,
+        t_070f0,
+        T::fma(
+            -t_552e5,
+            t_bb8b5,
+            T::fma(-t_34e09, t_24fb4, T::fma(-t_af82e, t_d59c1, t_a4408 * t_21a75)),
+        ),
+    );
+    // ∂q̈1/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #9ea970cd
+    let dqdd_dq_2 = T::fma(
+        -t_9669d,
+        t_e2454,
+        T::fma(
+            -t_552e5,
+            t_c0b09,
+            T::fma(
+                -t_34e09,
+                t_62e21,
+                T::fma(-t_af82e, t_71f08, T::fma(-t_9550c, t_13ca1, t_8aae4 * t_019cd)),
+            ),
+        ),
+    );
+    let t_8bbce = t_4e68c + t_54f26 + t_a8406 + t_91f82 - t_e5656 - t_0012e - t_6263e
+        - t_8b3d2;
+    let t_7ac37 = T::fma(
+        -t_8bbce,
+        t_13ca1,
+        T::fma(
+            a2,
+            t_d693e - t_7fa03,
+            t_9b6dd + t_7b55b + t_e0d83 - t_db551 - t_ffa48 - t_da5a5,
+        ),
+    );
+    let t_5c596 = T::fma(
+        -t_7ac37,
+        t_d59c1,
+        T::fma(
+            -t_8bbce,
+            t_71f08,
+            t_0a7e2 + t_59bef + t_8545d - t_c5a5b - t_3a7cb - t_84d1f,
+        ),
+    );
+    let t_27d17 = T::fma(
+        -t_5c596,
+        t_2e9f1,
+        T::fma(
+            -t_7ac37,
+            t_24fb4,
+            T::fma(
+                -t_8bbce,
+                t_62e21,
+                t_440d8 + t_499c5 + t_feecc - t_8cfe3 - t_dff81 - t_ac7be,
+            ),
+        ),
+    );
+    let t_110d8 = T::fma(
+        -t_27d17,
+        t_2643e,
+        T::fma(
+            -t_5c596,
+            t_84d48,
+            T::fma(
+                -t_7ac37,
+                t_bb8b5,
+                T::fma(
+                    -t_8bbce,
+                    t_c0b09,
+                    t_1c507 + t_f8e94 + t_c4a78 - t_0fbb3 - t_7cc78 - t_865d7,
+                ),
+            ),
+        ),
+    );
+    let t_f99d5 = T::fma(
+        -t_110d8,
+        t_a5501,
+        T::fma(
+            -t_27d17,
+            t_c2068,
+            T::fma(
+                -t_5c596,
+                t_dc68e,
+                T::fma(
+                    -t_7ac37,
+                    t_3ed36,
+                    T::fma(
+                        -t_8bbce,
+                        t_a44b9,
+                        t_dc64c + t_ae8ae - t_ebfbf - t_3e4df - t_e8283 - t_acc54,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_056d8 = T::fma(-t_f99d5, t_42dea, t_7796a * t_110d8);
+    let t_65adc = T::fma(
+        -t_f99d5,
+        t_d31cd,
+        T::fma(-t_056d8, t_2643e, t_7ac53 * t_27d17),
+    );
+    let t_29b3c = T::fma(
+        -t_f99d5,
+        t_6ec7c,
+        T::fma(-t_056d8, t_84d48, T::fma(-t_65adc, t_2e9f1, t_f4438 * t_5c596)),
+    );
+    let t_44016 = T::fma(
+        -t_f99d5,
+        t_070f0,
+        T::fma(
+            -t_056d8,
+            t_bb8b5,
+            T::fma(-t_65adc, t_24fb4, T::fma(-t_29b3c, t_d59c1, t_a4408 * t_7ac37)),
+        ),
+    );
+    // ∂q̈1/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #e9e0a7b6
+    let dqdd_dq_3 = T::fma(
+        -t_f99d5,
+        t_e2454,
+        T::fma(
+            -t_056d8,
+            t_c0b09,
+            T::fma(
+                -t_65adc,
+                t_62e21,
+                T::fma(-t_29b3c, t_71f08, T::fma(-t_44016, t_13ca1, t_8aae4 * t_8bbce)),
+            ),
+        ),
+    );
+    let t_2b5b3 = t_484e2 - t_b4b2c;
+    let t_280eb = t_d50d8 - t_dbaba;
+    let t_78000 = -t_0a103 - t_4d3f5;
+    let t_04ce0 = T::fma(
+        -t_539a7,
+        t_3cd97,
+        T::fma(
+            -t_68ee2,
+            t_78000,
+            T::fma(
+                -t_f384e,
+                t_280eb,
+                T::fma(
+                    t_589c6,
+                    t_8d965,
+                    T::fma(
+                        t_7ba91,
+                        t_2b5b3,
+                        T::fma(
+                            t_1585f,
+                            t_425b1,
+                            T::fma(
+                                c4,
+                                T::fma(-t_adf7b, t_aeb3c, t_5c386 * t_55775),
+                                s4 * T::fma(t_adf7b, t_8eb5c, t_5c386 * t_28e7a),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_bf797 = T::fma(
+        -t_539a7,
+        t_10593,
+        T::fma(
+            -t_29b12,
+            t_78000,
+            T::fma(
+                -t_280eb,
+                t_f622a,
+                T::fma(
+                    -t_04ce0,
+                    t_13ca1,
+                    T::fma(
+                        t_8d965,
+                        t_a98ab,
+                        T::fma(
+                            t_5ac7d0,
+                            t_2b5b3,
+                            T::fma(t_1585f, t_9c4df, (t_8d00f + t_d0a40) * t_76b98),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_43046 = T::fma(
+        -t_539a7,
+        t_e3a8b,
+        T::fma(
+            -t_f7c43,
+            t_78000,
+            T::fma(
+                -t_280eb,
+                t_1c2ac,
+                T::fma(
+                    -t_bf797,
+                    t_d59c1,
+                    T::fma(
+                        -t_04ce0,
+                        t_71f08,
+                        T::fma(
+                            t_8d965,
+                            t_3e71b,
+                            T::fma(
+                                t_84a88,
+                                t_2b5b3,
+                                T::fma(t_1585f, t_3a23e, t_d4e77 + t_c6524 + t_7ca9a),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_bd5f7 = T::fma(
+        -t_539a7,
+        t_99c1c,
+        T::fma(
+            -t_5ba72,
+            t_78000,
+            T::fma(
+                -t_280eb,
+                t_314b3,
+                T::fma(
+                    -t_43046,
+                    t_2e9f1,
+                    T::fma(
+                        -t_bf797,
+                        t_24fb4,
+                        T::fma(
+                            -t_04ce0,
+                            t_62e21,
+                            T::fma(
+                                t_8d965,
+                                t_b66ed,
+                                T::fma(t_fac45, t_2b5b3, t_1585f * t_cb770),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_a7fd4 = T::fma(
+        -t_539a7,
+        t_7533a,
+        T::fma(
+            -t_8c4d4,
+            t_78000,
+            T::fma(
+                -t_280eb,
+                t_42302,
+                T::fma(
+                    -t_bd5f7,
+                    t_2643e,
+                    T::fma(
+                        -t_43046,
+                        t_84d48,
+                        T::fma(
+                            -t_bf797,
+                            t_bb8b5,
+                            T::fma(
+                                -t_04ce0,
+                                t_c0b09,
+                                T::fma(
+                                    t_8d965,
+                                    t_3dc47,
+                                    T::fma(t_608d6, t_2b5b3, t_1585f * t_562a9),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_b0d8c = T::fma(
+        -t_539a7,
+        t_d5df4,
+        T::fma(
+            -t_3b183,
+            t_78000,
+            T::fma(
+                -t_a7fd4,
+                t_a5501,
+                T::fma(
+                    -t_bd5f7,
+                    t_c2068,
+                    T::fma(
+                        -t_43046,
+                        t_dc68e,
+                        T::fma(
+                            -t_bf797,
+                            t_3ed36,
+                            T::fma(
+                                -t_04ce0,
+                                t_a44b9,
+                                T::fma(
+                                    t_8d965,
+                                    t_84385,
+                                    T::fma(
+                                        c5 * t_280eb,
+                                        t_846e7,
+                                        T::fma(t_1120b, t_2b5b3, t_1585f * t_8bd95),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_634ea = T::fma(-t_b0d8c, t_42dea, t_7796a * t_a7fd4);
+    let t_35348 = T::fma(
+        -t_b0d8c,
+        t_d31cd,
+        T::fma(-t_634ea, t_2643e, t_7ac53 * t_bd5f7),
+    );
+    let t_e1b7e = T::fma(
+        -t_b0d8c,
+        t_6ec7c,
+        T::fma(-t_634ea, t_84d48, T::fma(-t_35348, t_2e9f1, t_f4438 * t_43046)),
+    );
+    let t_dbdf0 = T::fma(
+        -t_b0d8c,
+        t_070f0,
+        T::fma(
+            -t_634ea,
+            t_bb8b5,
+            T::fma(-t_35348, t_24fb4, T::fma(-t_e1b7e, t_d59c1, t_a4408 * t_bf797)),
+        ),
+    );
+    // ∂q̈1/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #14de9945
+    let dqdd_dq_4 = T::fma(
+        -t_b0d8c,
+        t_e2454,
+        T::fma(
+            -t_634ea,
+            t_c0b09,
+            T::fma(
+                -t_35348,
+                t_62e21,
+                T::fma(-t_e1b7e, t_71f08, T::fma(-t_dbdf0, t_13ca1, t_8aae4 * t_04ce0)),
+            ),
+        ),
+    );
+    let t_b35b3 = t_4c72b + t_9a5c5;
+    let t_b186a = t_8e543 - t_bb278;
+    let t_918f8 = T::fma(
+        -t_65c97,
+        t_e4154,
+        T::fma(
+            -t_70adb,
+            t_a0aa0,
+            T::fma(
+                -t_11baa,
+                t_b186a,
+                T::fma(
+                    -t_4fcc1,
+                    t_19f58,
+                    T::fma(
+                        t_9141f,
+                        t_5f7ce,
+                        T::fma(
+                            t_db4bb,
+                            t_b35b3,
+                            T::fma(
+                                t_b0c9c,
+                                t_719aa,
+                                T::fma(t_600f7, t_6d5dd, s4 * t_adf7b * (t_97da4 + t_1e67c)),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_07460 = T::fma(
+        -t_65c97,
+        t_67ba8,
+        T::fma(
+            -t_4950f,
+            t_fe6d2,
+            T::fma(
+                -t_3086d,
+                t_b186a,
+                T::fma(
+                    -t_19f58,
+                    t_05889,
+                    T::fma(
+                        -t_918f8,
+                        t_13ca1,
+                        T::fma(
+                            t_5f7ce,
+                            t_2c480,
+                            T::fma(
+                                t_b35b3,
+                                t_540c9,
+                                T::fma(t_6e02a, t_d41a4, t_600f7 * t_75f4d),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_05480 = T::fma(
+        -t_65c97,
+        t_743c1,
+        T::fma(
+            -t_27ec2,
+            t_4950f,
+            T::fma(
+                -t_80129,
+                t_b186a,
+                T::fma(
+                    -t_19f58,
+                    t_39371,
+                    T::fma(
+                        -t_07460,
+                        t_d59c1,
+                        T::fma(
+                            -t_918f8,
+                            t_71f08,
+                            T::fma(
+                                t_44a8f,
+                                t_5f7ce,
+                                T::fma(
+                                    t_976ff,
+                                    t_b35b3,
+                                    T::fma(
+                                        t_9831c,
+                                        t_6e02a,
+                                        T::fma(t_600f7, t_5fd6b, s4 * (t_e5119 + t_13b5f)),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_ca513 = T::fma(
+        -t_65c97,
+        t_f82c1,
+        T::fma(
+            -t_da56a,
+            t_b186a,
+            T::fma(
+                -t_19f58,
+                t_3c5b0,
+                T::fma(
+                    -t_5f7ce,
+                    t_649b4,
+                    T::fma(
+                        -t_05480,
+                        t_2e9f1,
+                        T::fma(
+                            -t_07460,
+                            t_24fb4,
+                            T::fma(
+                                -t_918f8,
+                                t_62e21,
+                                T::fma(
+                                    t_f1eab,
+                                    t_b35b3,
+                                    T::fma(t_600f7, t_b1edc, t_4a33e - t_e2e6f),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_ce746 = T::fma(
+        -t_65c97,
+        t_6ccef,
+        T::fma(
+            -t_2d194,
+            t_b186a,
+            T::fma(
+                -t_19f58,
+                t_1c297,
+                T::fma(
+                    -t_5f7ce,
+                    t_84385,
+                    T::fma(
+                        -t_ca513,
+                        t_2643e,
+                        T::fma(
+                            -t_05480,
+                            t_84d48,
+                            T::fma(
+                                -t_07460,
+                                t_bb8b5,
+                                T::fma(
+                                    -t_918f8,
+                                    t_c0b09,
+                                    T::fma(t_0548a, t_b35b3, t_600f7 * t_726ea),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_14b0f = T::fma(
+        -t_65c97,
+        t_14feb,
+        T::fma(
+            -t_bf774,
+            t_b186a,
+            T::fma(
+                -t_19f58,
+                t_846e7,
+                T::fma(
+                    -t_ce746,
+                    t_a5501,
+                    T::fma(
+                        -t_ca513,
+                        t_c2068,
+                        T::fma(
+                            -t_05480,
+                            t_dc68e,
+                            T::fma(
+                                -t_07460,
+                                t_3ed36,
+                                T::fma(
+                                    -t_918f8,
+                                    t_a44b9,
+                                    T::fma(t_f3dc3, t_b35b3, t_600f7 * t_970d6),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_ba30a = T::fma(-t_14b0f, t_42dea, t_7796a * t_ce746);
+    let t_4ee5b = T::fma(
+        -t_14b0f,
+        t_d31cd,
+        T::fma(-t_ba30a, t_2643e, t_7ac53 * t_ca513),
+    );
+    let t_4a00d = T::fma(
+        -t_14b0f,
+        t_6ec7c,
+        T::fma(-t_ba30a, t_84d48, T::fma(-t_4ee5b, t_2e9f1, t_f4438 * t_05480)),
+    );
+    let t_48fe3 = T::fma(
+        -t_14b0f,
+        t_070f0,
+        T::fma(
+            -t_ba30a,
+            t_bb8b5,
+            T::fma(-t_4ee5b, t_24fb4, T::fma(-t_4a00d, t_d59c1, t_a4408 * t_07460)),
+        ),
+    );
+    // ∂q̈1/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #439b80ef
+    let dqdd_dq_5 = T::fma(
+        -t_14b0f,
+        t_e2454,
+        T::fma(
+            -t_ba30a,
+            t_c0b09,
+            T::fma(
+                -t_4ee5b,
+                t_62e21,
+                T::fma(-t_4a00d, t_71f08, T::fma(-t_48fe3, t_13ca1, t_8aae4 * t_918f8)),
+            ),
+        ),
+    );
+    let t_162b9 = t_f786a + t_ee5ce;
+    let t_7c6ee = t_6771d + t_11a57;
+    let t_eddd8 = t_a7e2e + t_8d8a2;
+    let t_437f4 = t_5cc7e + t_460d2;
+    let t_9321f = T::fma(
+        -t_11a32,
+        t_76239,
+        T::fma(
+            -t_c800f,
+            t_fcff3,
+            T::fma(
+                -t_cda60,
+                t_05fc1,
+                T::fma(
+                    -t_0143e,
+                    t_437f4,
+                    T::fma(
+                        -t_c7e30,
+                        t_eddd8,
+                        T::fma(
+                            t_0b819,
+                            t_7c6ee,
+                            T::fma(
+                                t_d5c82,
+                                t_162b9,
+                                T::fma(
+                                    t_1cb51,
+                                    t_c3a16,
+                                    T::fma(t_ffff7, t_3e630, t_d0682 * t_e8684),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_94b01 = T::fma(
+        -t_11a32,
+        t_5776d,
+        T::fma(
+            -t_cda60,
+            t_377f6,
+            T::fma(
+                -t_b6760,
+                t_437f4,
+                T::fma(
+                    -t_eddd8,
+                    t_ed57f,
+                    T::fma(
+                        -t_9321f,
+                        t_13ca1,
+                        T::fma(
+                            t_7c6ee,
+                            t_de700,
+                            T::fma(
+                                t_22ccd,
+                                t_162b9,
+                                T::fma(t_1cb51, t_da7b6, t_d0682 * t_27dd1),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_8af9e = T::fma(
+        -t_11a32,
+        t_7d728,
+        T::fma(
+            -t_eb05d,
+            t_fcff3,
+            T::fma(
+                -(t_8c955 + t_f67e7),
+                t_cda60,
+                T::fma(
+                    -t_a8102,
+                    t_437f4,
+                    T::fma(
+                        -t_eddd8,
+                        t_ac23e,
+                        T::fma(
+                            -t_94b01,
+                            t_d59c1,
+                            T::fma(
+                                -t_9321f,
+                                t_71f08,
+                                T::fma(
+                                    t_7c6ee,
+                                    t_bcfac,
+                                    T::fma(
+                                        t_9ed29,
+                                        t_162b9,
+                                        T::fma(
+                                            t_023dc + t_94bb8,
+                                            t_1cb51,
+                                            T::fma(t_16816, t_3e630, t_d0682 * t_f95c2),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_7de45 = T::fma(
+        -t_11a32,
+        t_70830,
+        T::fma(
+            -t_eb679,
+            t_437f4,
+            T::fma(
+                -t_eddd8,
+                t_ee7a1,
+                T::fma(
+                    -t_8af9e,
+                    t_2e9f1,
+                    T::fma(
+                        -t_94b01,
+                        t_24fb4,
+                        T::fma(
+                            -t_9321f,
+                            t_62e21,
+                            T::fma(
+                                t_7c6ee,
+                                t_cfa8e,
+                                T::fma(
+                                    t_642f5,
+                                    t_162b9,
+                                    T::fma(t_d0682, t_6596a, s5 * (t_128e8 + t_8a5aa)),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_b631c = T::fma(
+        -t_11a32,
+        t_9c9be,
+        T::fma(
+            -t_39a2c,
+            t_437f4,
+            T::fma(
+                -t_eddd8,
+                t_7768f,
+                T::fma(
+                    -t_7de45,
+                    t_2643e,
+                    T::fma(
+                        -t_8af9e,
+                        t_84d48,
+                        T::fma(
+                            -t_94b01,
+                            t_bb8b5,
+                            T::fma(
+                                -t_9321f,
+                                t_c0b09,
+                                T::fma(
+                                    t_7c6ee,
+                                    t_dfea3,
+                                    T::fma(
+                                        t_e8b02,
+                                        t_162b9,
+                                        T::fma(t_d0682, t_28997, t_e1672 - t_a99c7),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_78146 = T::fma(
+        -t_11a32,
+        t_1b287,
+        T::fma(
+            -t_b2464,
+            t_437f4,
+            T::fma(
+                -t_b631c,
+                t_a5501,
+                T::fma(
+                    -t_7de45,
+                    t_c2068,
+                    T::fma(
+                        -t_8af9e,
+                        t_dc68e,
+                        T::fma(
+                            -t_94b01,
+                            t_3ed36,
+                            T::fma(
+                                -t_9321f,
+                                t_a44b9,
+                                T::fma(
+                                    t_54497,
+                                    t_162b9,
+                                    T::fma(
+                                        t_d0682,
+                                        t_8d7a5,
+                                        m_t * T::fma(x_ct, t_7c6ee, y_ct * t_eddd8),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_5dba9 = T::fma(-t_78146, t_42dea, t_7796a * t_b631c);
+    let t_d8649 = T::fma(
+        -t_78146,
+        t_d31cd,
+        T::fma(-t_5dba9, t_2643e, t_7ac53 * t_7de45),
+    );
+    let t_b098b = T::fma(
+        -t_78146,
+        t_6ec7c,
+        T::fma(-t_5dba9, t_84d48, T::fma(-t_d8649, t_2e9f1, t_f4438 * t_8af9e)),
+    );
+    let t_09e61 = T::fma(
+        -t_78146,
+        t_070f0,
+        T::fma(
+            -t_5dba9,
+            t_bb8b5,
+            T::fma(-t_d8649, t_24fb4, T::fma(-t_b098b, t_d59c1, t_a4408 * t_94b01)),
+        ),
+    );
+    // ∂q̈1/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #ad46b4db
+    let dqdd_dq_6 = T::fma(
+        -t_78146,
+        t_e2454,
+        T::fma(
+            -t_5dba9,
+            t_c0b09,
+            T::fma(
+                -t_d8649,
+                t_62e21,
+                T::fma(-t_b098b, t_71f08, T::fma(-t_09e61, t_13ca1, t_8aae4 * t_9321f)),
+            ),
+        ),
+    );
+    // ∂q̈2/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #88201fb9
+    let dqdd_dq_7 = k0;
+    // ∂q̈2/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #52145452
+    let dqdd_dq_8 = t_9550c;
+    // ∂q̈2/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #e05e9fb0
+    let dqdd_dq_9 = t_44016;
+    // ∂q̈2/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #3ec4b524
+    let dqdd_dq_10 = t_dbdf0;
+    // ∂q̈2/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #d5dd3670
+    let dqdd_dq_11 = t_48fe3;
+    // ∂q̈2/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #df3a4cad
+    let dqdd_dq_12 = t_09e61;
+    // ∂q̈3/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #88201fb9
+    let dqdd_dq_13 = k0;
+    // ∂q̈3/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #17662853
+    let dqdd_dq_14 = t_af82e;
+    // ∂q̈3/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #4aa19009
+    let dqdd_dq_15 = t_29b3c;
+    // ∂q̈3/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #2dd2b8c5
+    let dqdd_dq_16 = t_e1b7e;
+    // ∂q̈3/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #0b7dd258
+    let dqdd_dq_17 = t_4a00d;
+    // ∂q̈3/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #8e08c78e
+    let dqdd_dq_18 = t_b098b;
+    // ∂q̈4/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #88201fb9
+    let dqdd_dq_19 = k0;
+    // ∂q̈4/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #d452ef06
+    let dqdd_dq_20 = t_34e09;
+    // ∂q̈4/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #fd313e02
+    let dqdd_dq_21 = t_65adc;
+    // ∂q̈4/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #8b43980f
+    let dqdd_dq_22 = t_35348;
+    // ∂q̈4/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #93faf36e
+    let dqdd_dq_23 = t_4ee5b;
+    // ∂q̈4/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #9c523fd4
+    let dqdd_dq_24 = t_d8649;
+    // ∂q̈5/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #88201fb9
+    let dqdd_dq_25 = k0;
+    // ∂q̈5/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #c9db2ac8
+    let dqdd_dq_26 = t_552e5;
+    // ∂q̈5/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #730ca731
+    let dqdd_dq_27 = t_056d8;
+    // ∂q̈5/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #e5a15346
+    let dqdd_dq_28 = t_634ea;
+    // ∂q̈5/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #d392e474
+    let dqdd_dq_29 = t_ba30a;
+    // ∂q̈5/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #d8495609
+    let dqdd_dq_30 = t_5dba9;
+    // ∂q̈6/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #88201fb9
+    let dqdd_dq_31 = k0;
+    // ∂q̈6/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #f57b8f7b
+    let dqdd_dq_32 = t_3cb61 * t_9669d;
+    // ∂q̈6/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #b59ea1ef
+    let dqdd_dq_33 = t_3cb61 * t_f99d5;
+    // ∂q̈6/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #12654773
+    let dqdd_dq_34 = t_3cb61 * t_b0d8c;
+    // ∂q̈6/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #077fd8d6
+    let dqdd_dq_35 = t_3cb61 * t_14b0f;
+    // ∂q̈6/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #e4f09e2b
+    let dqdd_dq_36 = t_3cb61 * t_78146;
+    let t_8c3f6 = T::fma(
+        k2 * (t_f9a09 + t_30053),
+        t_37534,
+        T::fma(-c2, t_8a8dd, s2 * t_e8606),
+    );
+    let t_13821 = T::fma(
+        k2 * T::fma(c2, t_81129, s2 * t_ea8dc),
+        t_37534,
+        T::fma(-t_8c3f6, t_13ca1, T::fma(-c2, t_e98b1, s2 * t_3f408)),
+    );
+    let t_55d0c = T::fma(
+        k2 * (t_f868b + t_4f33b),
+        t_37534,
+        T::fma(
+            -t_13821,
+            t_d59c1,
+            T::fma(-t_8c3f6, t_71f08, T::fma(-c2, t_d361f, s2 * t_14fb4)),
+        ),
+    );
+    let t_3f631 = T::fma(
+        k2 * (t_7c211 + t_8bb18),
+        t_37534,
+        T::fma(
+            -t_55d0c,
+            t_2e9f1,
+            T::fma(
+                -t_13821,
+                t_24fb4,
+                T::fma(-t_8c3f6, t_62e21, T::fma(-c2, t_4d02c, s2 * t_77903)),
+            ),
+        ),
+    );
+    let t_9ecd0 = T::fma(
+        k2 * (t_32ce8 + t_a17c3),
+        t_37534,
+        T::fma(
+            -t_3f631,
+            t_2643e,
+            T::fma(
+                -t_55d0c,
+                t_84d48,
+                T::fma(
+                    -t_13821,
+                    t_bb8b5,
+                    T::fma(-t_8c3f6, t_c0b09, T::fma(-c2, t_f228c, s2 * t_556c6)),
+                ),
+            ),
+        ),
+    );
+    let t_052b1 = T::fma(
+        k2 * (t_c1396 + t_94e33),
+        t_37534,
+        T::fma(
+            -t_9ecd0,
+            t_a5501,
+            T::fma(
+                -t_3f631,
+                t_c2068,
+                T::fma(
+                    -t_55d0c,
+                    t_dc68e,
+                    T::fma(
+                        -t_13821,
+                        t_3ed36,
+                        T::fma(-t_8c3f6, t_a44b9, T::fma(-c2, t_a8fba, s2 * t_43efe)),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_f7298 = T::fma(-t_052b1, t_42dea, t_7796a * t_9ecd0);
+    let t_e1e09 = T::fma(
+        -t_052b1,
+        t_d31cd,
+        T::fma(-t_f7298, t_2643e, t_7ac53 * t_3f631),
+    );
+    let t_630ff = T::fma(
+        -t_052b1,
+        t_6ec7c,
+        T::fma(-t_f7298, t_84d48, T::fma(-t_e1e09, t_2e9f1, t_f4438 * t_55d0c)),
+    );
+    let t_a4d30 = T::fma(
+        -t_052b1,
+        t_070f0,
+        T::fma(
+            -t_f7298,
+            t_bb8b5,
+            T::fma(-t_e1e09, t_24fb4, T::fma(-t_630ff, t_d59c1, t_a4408 * t_13821)),
+        ),
+    );
+    // ∂q̈1/∂q̇1: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #35582623
+    let dqdd_dqd_1 = T::fma(
+        -t_052b1,
+        t_e2454,
+        T::fma(
+            -t_f7298,
+            t_c0b09,
+            T::fma(
+                -t_e1e09,
+                t_62e21,
+                T::fma(-t_630ff, t_71f08, T::fma(-t_a4d30, t_13ca1, t_8aae4 * t_8c3f6)),
+            ),
+        ),
+    );
+    let t_9c2a6 = t_6765f * t_1a20f;
+    let t_03f18 = t_85bd6 * t_0d8fe;
+    let t_2f458 = qd2 * a2;
+    let t_59557 = T::fma(
+        -c2,
+        T::fma(qd1, T::fma(s2, i2_yy - i2_zz, -t_c0e9a), (-k2) * t_5bd0e),
+        T::fma(
+            k2 * t_58a1c,
+            t_2f458,
+            T::fma(
+                m2 * qd1 * t_ef014,
+                t_5c68e - t_5bf99,
+                T::fma(
+                    s2,
+                    T::fma(qd1, T::fma(c2, t_75632, t_aafd3), k2 * t_a443e),
+                    T::fma(
+                        qd1,
+                        T::fma(
+                            s2,
+                            t_55e9a,
+                            c2
+                                * T::fma(
+                                    -k2,
+                                    t_d978d,
+                                    t_c0e9a - t_0fabd - t_1d7a3 + t_c301e + t_835ae,
+                                ),
+                        ),
+                        t_9c2a6 - t_03f18,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_426d6 = t_6765f * t_e70cf;
+    let t_72117 = t_85bd6 * t_e8328;
+    let t_51d13 = T::fma(
+        k2 * t_99043,
+        t_2f458,
+        T::fma(
+            -t_59557,
+            t_13ca1,
+            T::fma(
+                qd1,
+                T::fma(s2, t_f4221, c2 * T::fma(-k2, t_4fd2f, t_40d3f + t_7eb90)),
+                t_426d6 - t_72117,
+            ),
+        ),
+    );
+    let t_d465c = T::fma(
+        k2 * t_9b804,
+        t_2f458,
+        T::fma(
+            -t_51d13,
+            t_d59c1,
+            T::fma(
+                -t_59557,
+                t_71f08,
+                T::fma(
+                    -t_85d22,
+                    t_85bd6,
+                    T::fma(
+                        t_a1749,
+                        t_6765f,
+                        qd1
+                            * T::fma(
+                                c2,
+                                T::fma(-k2, t_a5472, t_d5bdb + t_b9dcd),
+                                t_7d9e3,
+                            ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_1bd64 = t_6765f * t_ce229;
+    let t_feca2 = t_85bd6 * t_6f289;
+    let t_d27d5 = T::fma(
+        k2 * t_16323,
+        t_2f458,
+        T::fma(
+            -t_d465c,
+            t_2e9f1,
+            T::fma(
+                -t_51d13,
+                t_24fb4,
+                T::fma(
+                    -t_59557,
+                    t_62e21,
+                    T::fma(
+                        qd1,
+                        T::fma(c2, T::fma(-k2, t_eb8ae, t_623cf + t_4a52a), t_4452b),
+                        t_1bd64 - t_feca2,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_c6d78 = t_6765f * t_2bafc;
+    let t_c93c5 = t_85bd6 * t_42a45;
+    let t_804fa = T::fma(
+        k2 * t_1ad07,
+        t_2f458,
+        T::fma(
+            -t_d27d5,
+            t_2643e,
+            T::fma(
+                -t_d465c,
+                t_84d48,
+                T::fma(
+                    -t_51d13,
+                    t_bb8b5,
+                    T::fma(
+                        -t_59557,
+                        t_c0b09,
+                        T::fma(
+                            qd1,
+                            T::fma(c2, T::fma(-k2, t_84908, t_5961a + t_fa51f), t_89f63),
+                            t_c6d78 - t_c93c5,
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_0ce02 = t_6765f * t_bdf55;
+    let t_29e4b = t_85bd6 * t_0531e;
+    let t_f44aa = T::fma(
+        k2 * t_5d49d,
+        t_2f458,
+        T::fma(
+            -t_804fa,
+            t_a5501,
+            T::fma(
+                -t_d27d5,
+                t_c2068,
+                T::fma(
+                    -t_d465c,
+                    t_dc68e,
+                    T::fma(
+                        -t_51d13,
+                        t_3ed36,
+                        T::fma(
+                            -t_59557,
+                            t_a44b9,
+                            T::fma(
+                                qd1,
+                                T::fma(
+                                    c2,
+                                    T::fma(-k2, t_465db, t_02c91 + t_77618),
+                                    t_1b7c1,
+                                ),
+                                t_0ce02 - t_29e4b,
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_5ed8d = T::fma(-t_f44aa, t_42dea, t_7796a * t_804fa);
+    let t_88467 = T::fma(
+        -t_f44aa,
+        t_d31cd,
+        T::fma(-t_5ed8d, t_2643e, t_7ac53 * t_d27d5),
+    );
+    let t_a1849 = T::fma(
+        -t_f44aa,
+        t_6ec7c,
+        T::fma(-t_5ed8d, t_84d48, T::fma(-t_88467, t_2e9f1, t_f4438 * t_d465c)),
+    );
+    let t_9a14f = T::fma(
+        -t_f44aa,
+        t_070f0,
+        T::fma(
+            -t_5ed8d,
+            t_bb8b5,
+            T::fma(-t_88467, t_24fb4, T::fma(-t_a1849, t_d59c1, t_a4408 * t_51d13)),
+        ),
+    );
+    // ∂q̈1/∂q̇2: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #b8062f35
+    let dqdd_dqd_2 = T::fma(
+        -t_f44aa,
+        t_e2454,
+        T::fma(
+            -t_5ed8d,
+            t_c0b09,
+            T::fma(
+                -t_88467,
+                t_62e21,
+                T::fma(-t_a1849, t_71f08, T::fma(-t_9a14f, t_13ca1, t_8aae4 * t_59557)),
+            ),
+        ),
+    );
+    let t_10cba = T::fma(
+        -t_5c386,
+        T::fma(t_425b6, t_6765f, T::fma(-k2, t_4f791, -t_1746b)),
+        T::fma(
+            -t_0128c,
+            T::fma(t_aeb58, t_85bd6, T::fma(k2, t_f5b8b, t_056a3)),
+            T::fma(
+                -t_ca2b1 - t_ad140,
+                t_e79a3,
+                T::fma(
+                    t_1d48d,
+                    t_602de,
+                    T::fma(
+                        s4,
+                        t_3cd97,
+                        T::fma(
+                            c4,
+                            t_425b1,
+                            T::fma(
+                                qd3,
+                                T::fma(k2 * a3, t_793e4, k2 * d4 * t_9fd55),
+                                t_03f18 - t_9c2a6,
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_56c40 = T::fma(
+        -t_10cba,
+        t_13ca1,
+        T::fma(
+            t_1d48d,
+            t_b6853,
+            T::fma(
+                s4,
+                t_10593,
+                T::fma(
+                    c4,
+                    t_9c4df,
+                    T::fma(
+                        qd3,
+                        T::fma(
+                            k2 * a3,
+                            t_c74a1,
+                            T::fma(
+                                k2 * d4,
+                                t_da9fe,
+                                T::fma(k2 * x_s3, t_2aa3b, k2 * y_s3 * t_e003f) * t_07801,
+                            ),
+                        ),
+                        t_72117 - t_426d6,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_22d10 = T::fma(
+        -t_56c40,
+        t_d59c1,
+        T::fma(
+            -t_10cba,
+            t_71f08,
+            T::fma(
+                t_1d48d,
+                t_8c88a,
+                T::fma(
+                    s4,
+                    t_e3a8b,
+                    T::fma(
+                        c4,
+                        t_3a23e,
+                        T::fma(
+                            t_d1547 - t_a0d2f - t_3d47a,
+                            t_6765f,
+                            T::fma(
+                                t_55461 + t_0e7a5 + t_f69a8 + t_a3c58 - t_f7514,
+                                t_85bd6,
+                                qd3 * T::fma(k2 * a3, t_6916c, k2 * d4 * t_a3490),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_9387c = T::fma(
+        -t_22d10,
+        t_2e9f1,
+        T::fma(
+            -t_56c40,
+            t_24fb4,
+            T::fma(
+                -t_10cba,
+                t_62e21,
+                T::fma(
+                    t_1d48d,
+                    t_15f85,
+                    T::fma(
+                        s4,
+                        t_99c1c,
+                        T::fma(
+                            c4,
+                            t_cb770,
+                            T::fma(
+                                qd3,
+                                T::fma(k2 * a3, t_97ef7, k2 * d4 * t_2847b),
+                                t_feca2 - t_1bd64,
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_c6f60 = T::fma(
+        -t_9387c,
+        t_2643e,
+        T::fma(
+            -t_22d10,
+            t_84d48,
+            T::fma(
+                -t_56c40,
+                t_bb8b5,
+                T::fma(
+                    -t_10cba,
+                    t_c0b09,
+                    T::fma(
+                        t_1d48d,
+                        t_d4069,
+                        T::fma(
+                            s4,
+                            t_7533a,
+                            T::fma(
+                                c4,
+                                t_562a9,
+                                T::fma(
+                                    qd3,
+                                    T::fma(k2 * a3, t_db6eb, k2 * d4 * t_742cc),
+                                    t_c93c5 - t_c6d78,
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_1bd4e = T::fma(
+        -t_c6f60,
+        t_a5501,
+        T::fma(
+            -t_9387c,
+            t_c2068,
+            T::fma(
+                -t_22d10,
+                t_dc68e,
+                T::fma(
+                    -t_56c40,
+                    t_3ed36,
+                    T::fma(
+                        -t_10cba,
+                        t_a44b9,
+                        T::fma(
+                            t_1d48d,
+                            t_b6c0b,
+                            T::fma(
+                                s4,
+                                t_d5df4,
+                                T::fma(
+                                    c4,
+                                    t_8bd95,
+                                    T::fma(
+                                        qd3,
+                                        T::fma(k2 * a3, t_0b835, (-k2 * d4) * t_649b4),
+                                        t_29e4b - t_0ce02,
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_da257 = T::fma(-t_1bd4e, t_42dea, t_7796a * t_c6f60);
+    let t_a741a = T::fma(
+        -t_1bd4e,
+        t_d31cd,
+        T::fma(-t_da257, t_2643e, t_7ac53 * t_9387c),
+    );
+    let t_a9959 = T::fma(
+        -t_1bd4e,
+        t_6ec7c,
+        T::fma(-t_da257, t_84d48, T::fma(-t_a741a, t_2e9f1, t_f4438 * t_22d10)),
+    );
+    let t_9ee89 = T::fma(
+        -t_1bd4e,
+        t_070f0,
+        T::fma(
+            -t_da257,
+            t_bb8b5,
+            T::fma(-t_a741a, t_24fb4, T::fma(-t_a9959, t_d59c1, t_a4408 * t_56c40)),
+        ),
+    );
+    // ∂q̈1/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #23b85f96
+    let dqdd_dqd_3 = T::fma(
+        -t_1bd4e,
+        t_e2454,
+        T::fma(
+            -t_da257,
+            t_c0b09,
+            T::fma(
+                -t_a741a,
+                t_62e21,
+                T::fma(-t_a9959, t_71f08, T::fma(-t_9ee89, t_13ca1, t_8aae4 * t_10cba)),
+            ),
+        ),
+    );
+    let t_d91fa = T::fma(
+        -t_539a7,
+        t_68ee2,
+        T::fma(
+            -t_0128c,
+            t_f3827 - t_d6e34,
+            T::fma(
+                t_1585f,
+                t_7ba91,
+                T::fma(
+                    t_5c386,
+                    t_20ef1 - t_ec552,
+                    T::fma(-t_c02eb - t_aeb36, t_379a8, t_1e9e1 + t_203fe),
+                ),
+            ),
+        ),
+    );
+    let t_84991 = T::fma(
+        -t_539a7,
+        t_29b12,
+        T::fma(
+            -t_d91fa,
+            t_13ca1,
+            T::fma(
+                t_1585f,
+                t_5ac7d0,
+                T::fma(t_e3fea - t_a0a57, t_c5ced, t_5e744 + t_d2fd2),
+            ),
+        ),
+    );
+    let t_17dda = T::fma(
+        -t_539a7,
+        t_f7c43,
+        T::fma(
+            -t_84991,
+            t_d59c1,
+            T::fma(
+                -t_d91fa,
+                t_71f08,
+                T::fma(
+                    t_1585f,
+                    t_84a88,
+                    T::fma(
+                        -t_985b8 - t_ed003,
+                        t_379a8,
+                        t_808de + t_d4344 + t_65e18 + t_9602f,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_1bfc0 = T::fma(
+        -t_17dda,
+        t_2e9f1,
+        T::fma(
+            -t_84991,
+            t_24fb4,
+            T::fma(
+                -t_d91fa,
+                t_62e21,
+                T::fma(
+                    t_539a7,
+                    t_0dd41 - t_75966,
+                    T::fma(
+                        t_1585f,
+                        t_68322 + t_43860 + t_e3071 + t_0064a,
+                        t_1e184 + t_121ed,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_53a4a = T::fma(
+        -t_539a7,
+        t_8c4d4,
+        T::fma(
+            -t_1bfc0,
+            t_2643e,
+            T::fma(
+                -t_17dda,
+                t_84d48,
+                T::fma(
+                    -t_84991,
+                    t_bb8b5,
+                    T::fma(
+                        -t_d91fa,
+                        t_c0b09,
+                        T::fma(t_1585f, t_608d6, t_5e35d + t_0595d),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_f0b78 = T::fma(
+        -t_539a7,
+        t_3b183,
+        T::fma(
+            -t_53a4a,
+            t_a5501,
+            T::fma(
+                -t_1bfc0,
+                t_c2068,
+                T::fma(
+                    -t_17dda,
+                    t_dc68e,
+                    T::fma(
+                        -t_84991,
+                        t_3ed36,
+                        T::fma(
+                            -t_d91fa,
+                            t_a44b9,
+                            T::fma(t_1585f, t_1120b, T::fma(s5, t_14feb, t_db233)),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_246b9 = T::fma(-t_f0b78, t_42dea, t_7796a * t_53a4a);
+    let t_007ae = T::fma(
+        -t_f0b78,
+        t_d31cd,
+        T::fma(-t_246b9, t_2643e, t_7ac53 * t_1bfc0),
+    );
+    let t_89afa = T::fma(
+        -t_f0b78,
+        t_6ec7c,
+        T::fma(-t_246b9, t_84d48, T::fma(-t_007ae, t_2e9f1, t_f4438 * t_17dda)),
+    );
+    let t_e7c4a = T::fma(
+        -t_f0b78,
+        t_070f0,
+        T::fma(
+            -t_246b9,
+            t_bb8b5,
+            T::fma(-t_007ae, t_24fb4, T::fma(-t_89afa, t_d59c1, t_a4408 * t_84991)),
+        ),
+    );
+    // ∂q̈1/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #b43d69bf
+    let dqdd_dqd_4 = T::fma(
+        -t_f0b78,
+        t_e2454,
+        T::fma(
+            -t_246b9,
+            t_c0b09,
+            T::fma(
+                -t_007ae,
+                t_62e21,
+                T::fma(-t_89afa, t_71f08, T::fma(-t_e7c4a, t_13ca1, t_8aae4 * t_d91fa)),
+            ),
+        ),
+    );
+    let t_d4fd0 = t_22110 - t_5cc37;
+    let t_53dab = T::fma(
+        -t_65c97,
+        t_11baa,
+        T::fma(
+            t_600f7,
+            t_db4bb,
+            T::fma(-t_d4fd0, t_1d27f, t_83fc0 + t_53c52 + t_7f5ee + t_76f5b),
+        ),
+    );
+    let t_29cbf = T::fma(
+        -t_65c97,
+        t_3086d,
+        T::fma(-t_53dab, t_13ca1, T::fma(t_600f7, t_540c9, t_c0cb8 + t_217e3)),
+    );
+    let t_19de4 = T::fma(
+        -t_65c97,
+        t_80129,
+        T::fma(
+            -t_29cbf,
+            t_d59c1,
+            T::fma(
+                -t_53dab,
+                t_71f08,
+                T::fma(
+                    t_600f7,
+                    t_976ff,
+                    T::fma(
+                        -c4,
+                        t_d4fd0,
+                        T::fma(s4, t_30f83 + t_b0e59, t_2c46b + t_ff475),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_99a55 = T::fma(
+        -t_65c97,
+        t_da56a,
+        T::fma(
+            -t_19de4,
+            t_2e9f1,
+            T::fma(
+                -t_29cbf,
+                t_24fb4,
+                T::fma(
+                    -t_53dab,
+                    t_62e21,
+                    T::fma(t_600f7, t_f1eab, t_0f4004 + t_0f6dd + t_ebb38 + t_33d52),
+                ),
+            ),
+        ),
+    );
+    let t_5dd63 = T::fma(
+        -t_99a55,
+        t_2643e,
+        T::fma(
+            -t_19de4,
+            t_84d48,
+            T::fma(
+                -t_29cbf,
+                t_bb8b5,
+                T::fma(
+                    -t_53dab,
+                    t_c0b09,
+                    T::fma(
+                        t_65c97,
+                        t_e2e03 - t_44d4a,
+                        T::fma(t_600f7, t_f81d1 + t_62b7b + t_9de3b, t_434d1 + t_69a08),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_5942d = T::fma(
+        -t_65c97,
+        t_bf774,
+        T::fma(
+            -t_5dd63,
+            t_a5501,
+            T::fma(
+                -t_99a55,
+                t_c2068,
+                T::fma(
+                    -t_19de4,
+                    t_dc68e,
+                    T::fma(
+                        -t_29cbf,
+                        t_3ed36,
+                        T::fma(
+                            -t_53dab,
+                            t_a44b9,
+                            T::fma(t_600f7, t_f3dc3, t_00963 + t_5f290),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_0d76c = T::fma(-t_5942d, t_42dea, t_7796a * t_5dd63);
+    let t_88a1e = T::fma(
+        -t_5942d,
+        t_d31cd,
+        T::fma(-t_0d76c, t_2643e, t_7ac53 * t_99a55),
+    );
+    let t_5e885 = T::fma(
+        -t_5942d,
+        t_6ec7c,
+        T::fma(-t_0d76c, t_84d48, T::fma(-t_88a1e, t_2e9f1, t_f4438 * t_19de4)),
+    );
+    let t_16e7c = T::fma(
+        -t_5942d,
+        t_070f0,
+        T::fma(
+            -t_0d76c,
+            t_bb8b5,
+            T::fma(-t_88a1e, t_24fb4, T::fma(-t_5e885, t_d59c1, t_a4408 * t_29cbf)),
+        ),
+    );
+    // ∂q̈1/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #df8431c7
+    let dqdd_dqd_5 = T::fma(
+        -t_5942d,
+        t_e2454,
+        T::fma(
+            -t_0d76c,
+            t_c0b09,
+            T::fma(
+                -t_88a1e,
+                t_62e21,
+                T::fma(-t_5e885, t_71f08, T::fma(-t_16e7c, t_13ca1, t_8aae4 * t_53dab)),
+            ),
+        ),
+    );
+    let t_d90e2 = T::fma(
+        -t_11a32,
+        t_0143e,
+        T::fma(t_d0682, t_d5c82, t_3e638 + t_78a7e + t_0ed9e + t_8a38f + t_56875),
+    );
+    let t_a13cf = T::fma(
+        -t_11a32,
+        t_b6760,
+        T::fma(-t_d90e2, t_13ca1, T::fma(t_d0682, t_22ccd, t_d034d + t_7c083)),
+    );
+    let t_09f12 = T::fma(
+        -t_11a32,
+        t_a8102,
+        T::fma(
+            -t_a13cf,
+            t_d59c1,
+            T::fma(
+                -t_d90e2,
+                t_71f08,
+                T::fma(
+                    t_d0682,
+                    t_9ed29,
+                    T::fma(t_073ea, t_36191, t_f368d + t_02f0e + t_d9b86 + t_512be),
+                ),
+            ),
+        ),
+    );
+    let t_25c53 = T::fma(
+        -t_11a32,
+        t_eb679,
+        T::fma(
+            -t_09f12,
+            t_2e9f1,
+            T::fma(
+                -t_a13cf,
+                t_24fb4,
+                T::fma(
+                    -t_d90e2,
+                    t_62e21,
+                    T::fma(
+                        t_d0682,
+                        t_642f5,
+                        T::fma(c5, t_073ea, T::fma(s5, t_8ce77 + t_c0536, t_90382)),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_fb0ce = T::fma(
+        -t_11a32,
+        t_39a2c,
+        T::fma(
+            -t_25c53,
+            t_2643e,
+            T::fma(
+                -t_09f12,
+                t_84d48,
+                T::fma(
+                    -t_a13cf,
+                    t_bb8b5,
+                    T::fma(
+                        -t_d90e2,
+                        t_c0b09,
+                        T::fma(t_d0682, t_e8b02, t_aeba2 + t_ef224 + t_a57dc),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_be868 = T::fma(
+        -t_fb0ce,
+        t_a5501,
+        T::fma(
+            -t_25c53,
+            t_c2068,
+            T::fma(
+                -t_09f12,
+                t_dc68e,
+                T::fma(
+                    -t_a13cf,
+                    t_3ed36,
+                    T::fma(
+                        -t_d90e2,
+                        t_a44b9,
+                        T::fma(t_987ed, t_e0636, T::fma(-t_11a32, t_0568d, t_d3fa1)),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_c1ec9 = T::fma(-t_be868, t_42dea, t_7796a * t_fb0ce);
+    let t_e8a1b = T::fma(
+        -t_be868,
+        t_d31cd,
+        T::fma(-t_c1ec9, t_2643e, t_7ac53 * t_25c53),
+    );
+    let t_22388 = T::fma(
+        -t_be868,
+        t_6ec7c,
+        T::fma(-t_c1ec9, t_84d48, T::fma(-t_e8a1b, t_2e9f1, t_f4438 * t_09f12)),
+    );
+    let t_93ef4 = T::fma(
+        -t_be868,
+        t_070f0,
+        T::fma(
+            -t_c1ec9,
+            t_bb8b5,
+            T::fma(-t_e8a1b, t_24fb4, T::fma(-t_22388, t_d59c1, t_a4408 * t_a13cf)),
+        ),
+    );
+    // ∂q̈1/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #0d7f8de5
     let dqdd_dqd_6 = T::fma(
-        -t_20751,
-        t_9b429,
+        -t_be868,
+        t_e2454,
         T::fma(
-            -t_e21a7,
-            t_5d914,
+            -t_c1ec9,
+            t_c0b09,
             T::fma(
-                -t_e2b95,
-                t_f0b49,
-                T::fma(-t_ef383, t_a25f8, T::fma(-t_47d0f, t_464d1, t_aeb7c * t_2726b)),
+                -t_e8a1b,
+                t_62e21,
+                T::fma(-t_22388, t_71f08, T::fma(-t_93ef4, t_13ca1, t_8aae4 * t_d90e2)),
             ),
         ),
     );
-    // ∂q̈2/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #c5ebb9e1
-    let dqdd_dqd_7 = t_6854f;
-    // ∂q̈2/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #62fef29c
-    let dqdd_dqd_8 = t_cf540;
-    // ∂q̈2/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #aaa35b60
-    let dqdd_dqd_9 = t_71b26;
-    // ∂q̈2/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #e8f78e54
-    let dqdd_dqd_10 = t_545f2;
-    // ∂q̈2/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #54a3650d
-    let dqdd_dqd_11 = t_e53de;
-    // ∂q̈2/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #6ec3d94e
-    let dqdd_dqd_12 = t_47d0f;
-    // ∂q̈3/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #bd499a00
-    let dqdd_dqd_13 = t_a4d30;
-    // ∂q̈3/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #cc0f0d90
-    let dqdd_dqd_14 = t_bc837;
-    // ∂q̈3/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #d96b9f08
-    let dqdd_dqd_15 = t_28256;
-    // ∂q̈3/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #ee99a597
-    let dqdd_dqd_16 = t_69b83;
-    // ∂q̈3/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #65cebf95
-    let dqdd_dqd_17 = t_3e2dc;
-    // ∂q̈3/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #4528b487
-    let dqdd_dqd_18 = t_ef383;
-    // ∂q̈4/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #007624b5
-    let dqdd_dqd_19 = t_280a0;
-    // ∂q̈4/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #9bd5b239
-    let dqdd_dqd_20 = t_7f5fd;
-    // ∂q̈4/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #bb740e95
-    let dqdd_dqd_21 = t_48d06;
-    // ∂q̈4/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #84dd6803
-    let dqdd_dqd_22 = t_edaf2;
-    // ∂q̈4/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #d01fc7f9
-    let dqdd_dqd_23 = t_ee56e;
-    // ∂q̈4/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #50eb74fb
-    let dqdd_dqd_24 = t_e2b95;
-    // ∂q̈5/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #af788bcb
-    let dqdd_dqd_25 = t_87e81;
-    // ∂q̈5/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #1de56dc9
-    let dqdd_dqd_26 = t_17363;
-    // ∂q̈5/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #abe711b6
-    let dqdd_dqd_27 = t_3413e;
-    // ∂q̈5/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #1b8b0f07
-    let dqdd_dqd_28 = t_baf45;
-    // ∂q̈5/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #0bfd39a8
-    let dqdd_dqd_29 = t_1c4e0;
-    // ∂q̈5/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #f3fd673f
-    let dqdd_dqd_30 = t_e21a7;
-    // ∂q̈6/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #e11b6938
-    let dqdd_dqd_31 = t_2b802 * t_03ecb;
-    // ∂q̈6/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #a58d0e3f
-    let dqdd_dqd_32 = t_2b802 * t_131d8;
-    // ∂q̈6/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #876811ab
-    let dqdd_dqd_33 = t_2b802 * t_0a8bd;
-    // ∂q̈6/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #6f8943b7
-    let dqdd_dqd_34 = t_2b802 * t_007c9;
-    // ∂q̈6/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #fa32ed22
-    let dqdd_dqd_35 = t_2b802 * t_c5000;
-    // ∂q̈6/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #8aed986b
-    let dqdd_dqd_36 = t_2b802 * t_20751;
-    let t_05e48 = T::fma(t_464d1, t_01ba8, -t_a25f8);
-    let t_726a2 = T::fma(-t_05e48, t_55859, T::fma(t_464d1, t_ef03e, -t_f0b49));
-    let t_a640f = T::fma(
-        -t_726a2,
-        t_ae525,
-        T::fma(-t_05e48, t_abd9e, T::fma(t_464d1, t_804be, -t_5d914)),
+    // ∂q̈2/∂q̇1: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #c5ebb9e1
+    let dqdd_dqd_7 = t_a4d30;
+    // ∂q̈2/∂q̇2: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #62fef29c
+    let dqdd_dqd_8 = t_9a14f;
+    // ∂q̈2/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #aaa35b60
+    let dqdd_dqd_9 = t_9ee89;
+    // ∂q̈2/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #e8f78e54
+    let dqdd_dqd_10 = t_e7c4a;
+    // ∂q̈2/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #54a3650d
+    let dqdd_dqd_11 = t_16e7c;
+    // ∂q̈2/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #6ec3d94e
+    let dqdd_dqd_12 = t_93ef4;
+    // ∂q̈3/∂q̇1: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #bd499a00
+    let dqdd_dqd_13 = t_630ff;
+    // ∂q̈3/∂q̇2: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #cc0f0d90
+    let dqdd_dqd_14 = t_a1849;
+    // ∂q̈3/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #d96b9f08
+    let dqdd_dqd_15 = t_a9959;
+    // ∂q̈3/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #ee99a597
+    let dqdd_dqd_16 = t_89afa;
+    // ∂q̈3/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #65cebf95
+    let dqdd_dqd_17 = t_5e885;
+    // ∂q̈3/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #4528b487
+    let dqdd_dqd_18 = t_22388;
+    // ∂q̈4/∂q̇1: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #007624b5
+    let dqdd_dqd_19 = t_e1e09;
+    // ∂q̈4/∂q̇2: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #9bd5b239
+    let dqdd_dqd_20 = t_88467;
+    // ∂q̈4/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #bb740e95
+    let dqdd_dqd_21 = t_a741a;
+    // ∂q̈4/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #84dd6803
+    let dqdd_dqd_22 = t_007ae;
+    // ∂q̈4/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #d01fc7f9
+    let dqdd_dqd_23 = t_88a1e;
+    // ∂q̈4/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #50eb74fb
+    let dqdd_dqd_24 = t_e8a1b;
+    // ∂q̈5/∂q̇1: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #af788bcb
+    let dqdd_dqd_25 = t_f7298;
+    // ∂q̈5/∂q̇2: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #1de56dc9
+    let dqdd_dqd_26 = t_5ed8d;
+    // ∂q̈5/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #abe711b6
+    let dqdd_dqd_27 = t_da257;
+    // ∂q̈5/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #1b8b0f07
+    let dqdd_dqd_28 = t_246b9;
+    // ∂q̈5/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #0bfd39a8
+    let dqdd_dqd_29 = t_0d76c;
+    // ∂q̈5/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #f3fd673f
+    let dqdd_dqd_30 = t_c1ec9;
+    // ∂q̈6/∂q̇1: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #e11b6938
+    let dqdd_dqd_31 = t_3cb61 * t_052b1;
+    // ∂q̈6/∂q̇2: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #a58d0e3f
+    let dqdd_dqd_32 = t_3cb61 * t_f44aa;
+    // ∂q̈6/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #876811ab
+    let dqdd_dqd_33 = t_3cb61 * t_1bd4e;
+    // ∂q̈6/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #6f8943b7
+    let dqdd_dqd_34 = t_3cb61 * t_f0b78;
+    // ∂q̈6/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #fa32ed22
+    let dqdd_dqd_35 = t_3cb61 * t_5942d;
+    // ∂q̈6/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #8aed986b
+    let dqdd_dqd_36 = t_3cb61 * t_be868;
+    let t_6c0ba = T::fma(t_13ca1, t_d59c1, -t_71f08);
+    let t_d054c = T::fma(-t_6c0ba, t_2e9f1, T::fma(t_13ca1, t_24fb4, -t_62e21));
+    let t_b19e9 = T::fma(
+        -t_d054c,
+        t_2643e,
+        T::fma(-t_6c0ba, t_84d48, T::fma(t_13ca1, t_bb8b5, -t_c0b09)),
     );
-    let t_0562b = T::fma(
-        -t_a640f,
-        t_7008e,
+    let t_af17c = T::fma(
+        -t_b19e9,
+        t_a5501,
         T::fma(
-            -t_726a2,
-            t_f3a90,
-            T::fma(-t_05e48, t_d487c, T::fma(t_464d1, t_3c1f8, -t_65872)),
+            -t_d054c,
+            t_c2068,
+            T::fma(-t_6c0ba, t_dc68e, T::fma(t_13ca1, t_3ed36, -t_a44b9)),
         ),
     );
     // (M⁻¹)11: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #2f32792b
     let minv_1 = T::fma(
-        t_2b802,
-        t_0562b * t_0562b,
+        t_3cb61,
+        t_af17c * t_af17c,
         T::fma(
-            t_2189b,
-            t_a640f * t_a640f,
+            t_7796a,
+            t_b19e9 * t_b19e9,
             T::fma(
-                t_d361e,
-                t_726a2 * t_726a2,
+                t_7ac53,
+                t_d054c * t_d054c,
                 T::fma(
-                    t_af91d,
-                    t_05e48 * t_05e48,
-                    T::fma(t_144bd * t_16691, t_aeb7c * t_aeb7c, t_aeb7c),
+                    t_f4438,
+                    t_6c0ba * t_6c0ba,
+                    T::fma(t_10f04 * t_a4408, t_8aae4 * t_8aae4, t_8aae4),
                 ),
             ),
         ),
     );
-    let t_05875 = t_af91d * t_01ba8;
-    let t_fe73f = T::fma(t_01ba8, t_55859, -t_ef03e);
-    let t_f96dd = t_d361e * t_fe73f;
-    let t_409ab = T::fma(-t_fe73f, t_ae525, T::fma(t_01ba8, t_abd9e, -t_804be));
-    let t_a3c71 = t_2189b * t_a640f;
-    let t_bc6bb = T::fma(
-        -t_409ab,
-        t_7008e,
-        T::fma(-t_fe73f, t_f3a90, T::fma(t_01ba8, t_d487c, -t_3c1f8)),
+    let t_5082c = t_f4438 * t_d59c1;
+    let t_0afd6 = T::fma(t_d59c1, t_2e9f1, -t_24fb4);
+    let t_cd6f1 = t_7ac53 * t_d054c;
+    let t_322dc = T::fma(-t_0afd6, t_2643e, T::fma(t_d59c1, t_84d48, -t_bb8b5));
+    let t_2db4d = t_7796a * t_b19e9;
+    let t_9a488 = T::fma(
+        -t_322dc,
+        t_a5501,
+        T::fma(-t_0afd6, t_c2068, T::fma(t_d59c1, t_dc68e, -t_3ed36)),
     );
-    let t_1b05a = t_2b802 * t_0562b;
+    let t_3e0cf = t_3cb61 * t_af17c;
     // (M⁻¹)12: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #526f7d43
     let minv_2 = T::fma(
-        t_bc6bb,
-        t_1b05a,
+        t_9a488,
+        t_3e0cf,
         T::fma(
-            t_409ab,
-            t_a3c71,
-            T::fma(t_726a2, t_f96dd, T::fma(-t_05e48, t_05875, (-t_16691) * t_464d1)),
+            t_322dc,
+            t_2db4d,
+            T::fma(t_0afd6, t_cd6f1, T::fma(-t_6c0ba, t_5082c, (-t_a4408) * t_13ca1)),
         ),
     );
-    let t_18e30 = t_d361e * t_55859;
-    let t_6626e = T::fma(t_55859, t_ae525, -t_abd9e);
-    let t_88228 = T::fma(-t_6626e, t_7008e, T::fma(t_55859, t_f3a90, -t_d487c));
+    let t_adc0c = t_7ac53 * t_2e9f1;
+    let t_8e159 = T::fma(t_2e9f1, t_2643e, -t_84d48);
+    let t_8d198 = T::fma(-t_8e159, t_a5501, T::fma(t_2e9f1, t_c2068, -t_dc68e));
     // (M⁻¹)13: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #4308cf1d
     let minv_3 = T::fma(
-        t_88228,
-        t_1b05a,
-        T::fma(t_6626e, t_a3c71, T::fma(-t_726a2, t_18e30, t_af91d * t_05e48)),
+        t_8d198,
+        t_3e0cf,
+        T::fma(t_8e159, t_2db4d, T::fma(-t_d054c, t_adc0c, t_f4438 * t_6c0ba)),
     );
-    let t_52f88 = t_2189b * t_ae525;
-    let t_ff6a8 = T::fma(t_ae525, t_7008e, -t_f3a90);
+    let t_2bfc7 = t_7796a * t_2643e;
+    let t_ebe33 = T::fma(t_2643e, t_a5501, -t_c2068);
     // (M⁻¹)14: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #9bdaefe6
-    let minv_4 = T::fma(t_ff6a8, t_1b05a, T::fma(-t_a640f, t_52f88, t_d361e * t_726a2));
+    let minv_4 = T::fma(t_ebe33, t_3e0cf, T::fma(-t_b19e9, t_2bfc7, t_cd6f1));
     // (M⁻¹)15: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #fc9d44b6
-    let minv_5 = T::fma(-t_0562b, t_1a4cb, t_a3c71);
+    let minv_5 = T::fma(-t_af17c, t_42dea, t_2db4d);
     // (M⁻¹)16: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #86efa2a0
-    let minv_6 = t_1b05a;
+    let minv_6 = t_3e0cf;
     // (M⁻¹)22: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #8c989b89
     let minv_7 = T::fma(
-        t_2b802,
-        t_bc6bb * t_bc6bb,
+        t_3cb61,
+        t_9a488 * t_9a488,
         T::fma(
-            t_2189b,
-            t_409ab * t_409ab,
+            t_7796a,
+            t_322dc * t_322dc,
             T::fma(
-                t_d361e,
-                t_fe73f * t_fe73f,
-                T::fma(t_d2e19 * t_af91d, t_16691 * t_16691, t_16691),
+                t_7ac53,
+                t_0afd6 * t_0afd6,
+                T::fma(t_54b27 * t_f4438, t_a4408 * t_a4408, t_a4408),
             ),
         ),
     );
-    let t_9e7ed = t_2189b * t_409ab;
-    let t_fa0b8 = t_2b802 * t_bc6bb;
+    let t_0e58f = t_7796a * t_322dc;
+    let t_73a8b = t_3cb61 * t_9a488;
     // (M⁻¹)23: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #f39f26af
     let minv_8 = T::fma(
-        t_88228,
-        t_fa0b8,
-        T::fma(t_6626e, t_9e7ed, T::fma(-t_fe73f, t_18e30, -t_05875)),
+        t_8d198,
+        t_73a8b,
+        T::fma(t_8e159, t_0e58f, T::fma(-t_0afd6, t_adc0c, -t_5082c)),
     );
     // (M⁻¹)24: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #d96709b7
-    let minv_9 = T::fma(t_ff6a8, t_fa0b8, T::fma(-t_409ab, t_52f88, t_f96dd));
+    let minv_9 = T::fma(t_ebe33, t_73a8b, T::fma(-t_322dc, t_2bfc7, t_7ac53 * t_0afd6));
     // (M⁻¹)25: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #262e312d
-    let minv_10 = T::fma(-t_bc6bb, t_1a4cb, t_9e7ed);
+    let minv_10 = T::fma(-t_9a488, t_42dea, t_0e58f);
     // (M⁻¹)26: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #3700bc20
-    let minv_11 = t_fa0b8;
+    let minv_11 = t_73a8b;
     // (M⁻¹)33: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #3cc7bf07
     let minv_12 = T::fma(
-        t_2b802,
-        t_88228 * t_88228,
+        t_3cb61,
+        t_8d198 * t_8d198,
         T::fma(
-            t_2189b,
-            t_6626e * t_6626e,
-            T::fma(t_2744c * t_d361e, t_af91d * t_af91d, t_af91d),
+            t_7796a,
+            t_8e159 * t_8e159,
+            T::fma(t_7bd3d * t_7ac53, t_f4438 * t_f4438, t_f4438),
         ),
     );
-    let t_e09da = t_2b802 * t_88228;
+    let t_299bc = t_3cb61 * t_8d198;
     // (M⁻¹)34: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #8e4d0f99
-    let minv_13 = T::fma(t_ff6a8, t_e09da, T::fma(-t_6626e, t_52f88, -t_18e30));
+    let minv_13 = T::fma(t_ebe33, t_299bc, T::fma(-t_8e159, t_2bfc7, -t_adc0c));
     // (M⁻¹)35: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #df0cb8bf
-    let minv_14 = T::fma(-t_88228, t_1a4cb, t_2189b * t_6626e);
+    let minv_14 = T::fma(-t_8d198, t_42dea, t_7796a * t_8e159);
     // (M⁻¹)36: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #4c2997d9
-    let minv_15 = t_e09da;
+    let minv_15 = t_299bc;
     // (M⁻¹)44: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #3ca871e1
     let minv_16 = T::fma(
-        t_2b802,
-        t_ff6a8 * t_ff6a8,
-        T::fma(t_31244 * t_2189b, t_d361e * t_d361e, t_d361e),
+        t_3cb61,
+        t_ebe33 * t_ebe33,
+        T::fma(t_20347 * t_7796a, t_7ac53 * t_7ac53, t_7ac53),
     );
     // (M⁻¹)45: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #fbabfa15
-    let minv_17 = T::fma(-t_ff6a8, t_1a4cb, -t_52f88);
+    let minv_17 = T::fma(-t_ebe33, t_42dea, -t_2bfc7);
     // (M⁻¹)46: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #facfa06e
-    let minv_18 = t_2b802 * t_ff6a8;
+    let minv_18 = t_3cb61 * t_ebe33;
     // (M⁻¹)55: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #5e6813e2
-    let minv_19 = T::fma(t_fc34b * t_2b802, t_2189b * t_2189b, t_2189b);
+    let minv_19 = T::fma(t_969b2 * t_3cb61, t_7796a * t_7796a, t_7796a);
     // (M⁻¹)56: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #29f42815
-    let minv_20 = -t_1a4cb;
+    let minv_20 = -t_42dea;
     // (M⁻¹)66: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #7ec43987
-    let minv_21 = t_2b802;
+    let minv_21 = t_3cb61;
     // pivot D_1 of the LDLᵀ of the composite-body M · value #cbf7187f
-    let d_1 = t_804e2;
+    let d_1 = t_ae466;
     // pivot D_2 of the LDLᵀ of the composite-body M · value #e6af2fd3
-    let d_2 = t_74d54;
+    let d_2 = t_5af48;
     // pivot D_3 of the LDLᵀ of the composite-body M · value #58f04f2e
-    let d_3 = t_a5bf9;
+    let d_3 = t_612cd;
     // pivot D_4 of the LDLᵀ of the composite-body M · value #0d8cb6ef
-    let d_4 = t_56d49;
+    let d_4 = t_bcb4d;
     // pivot D_5 of the LDLᵀ of the composite-body M · value #2b5ed9c7
-    let d_5 = t_0a0ba;
+    let d_5 = t_5ddf4;
     // pivot D_6 of the LDLᵀ of the composite-body M · value #85952488
-    let d_6 = t_f576d;
+    let d_6 = t_ca5af;
     ForwardDynamicsDerivativesPhysical {
         qdd: [qdd_1, qdd_2, qdd_3, qdd_4, qdd_5, qdd_6],
         dqdd_dq: [

@@ -83,3721 +83,3352 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
     let g0 = T::splat(g0);
     let k0 = T::splat(0.0);
     let k2 = T::splat(2.0);
-    // ∂τ1/∂q1: tangents of the Newton–Euler recursion · value #88201fb9
+    // ∂τ1/∂q1: adjoint of the Newton–Euler recursion · value #88201fb9
     let dtau_dq_1 = k0;
+    let t_81827 = qd1 * s2;
+    let t_cb6e7 = qd2 * i2_xy;
+    let t_0fabd = s2 * i2_yy;
     let t_2aa3b = T::fma(c2, s3, (-s2) * c3);
-    let t_b7ded = qd1 * qd1;
-    let t_6d34d = s2 * s2;
-    let t_2d88a = a2 * T::fma(-t_b7ded, t_6d34d, -qd2 * qd2);
-    let t_1e6ca = c2 * c2;
-    let t_ba2b6 = T::fma(a2 * t_b7ded, t_6d34d - t_1e6ca, t_2d88a);
     let t_e003f = T::fma(s2, s3, c2 * c3);
-    let t_e78cf = c2 * t_b7ded;
-    let t_69348 = a1 * t_e78cf;
-    let t_6c658 = -k2 * a2 * s2;
-    let t_30b64 = (-a1 + t_6c658) * t_e78cf;
-    let t_400f8 = a2 * T::fma(-s2, t_e78cf, qdd2);
-    let t_ea562 = T::fma(t_e003f, t_69348 + t_30b64 - t_400f8, t_2aa3b * t_ba2b6);
-    let t_685a6 = qdd1 * c2;
-    let t_8adc8 = qd1 * s2 * qd2;
-    let t_333c5 = a2 * T::fma(k2, t_8adc8, -t_685a6);
-    let t_8d520 = T::fma(s4, t_333c5, c4 * t_ea562);
-    let t_307d9 = T::fma(t_e003f, t_ba2b6, t_2aa3b * (-t_69348 + t_400f8 - t_30b64));
-    let t_2483f = T::fma(-s5, t_307d9, (-c5) * t_8d520);
-    let t_1194b = s4 * t_ea562;
-    let t_f3c02 = c4 * t_333c5;
-    let t_e26b3 = t_1194b - t_f3c02;
-    let t_ec9a0 = T::fma(s6, t_e26b3, c6 * t_2483f);
-    let t_0bc09 = m6 + m_t;
-    let t_75acd = c6 * t_0bc09;
-    let t_7cf1d = T::fma(-s6, t_2483f, c6 * t_e26b3);
-    let t_4a86e = s6 * t_0bc09;
-    let t_767ae = T::fma(m5, t_2483f, T::fma(-t_7cf1d, t_4a86e, t_ec9a0 * t_75acd));
-    let t_5356e = s5 * t_8d520;
-    let t_92088 = c5 * t_307d9;
-    let t_7a3d9 = -t_5356e + t_92088;
-    let t_f8826 = -m6 - m_t;
-    let t_fb79c = T::fma(m5, t_5356e - t_92088, t_7a3d9 * t_f8826);
-    let t_b151c = T::fma(m4, t_8d520, T::fma(s5, t_fb79c, (-c5) * t_767ae));
-    let t_940b5 = -s4 * t_b151c;
-    let t_4396f = t_f3c02 - t_1194b;
-    let t_7ddba = T::fma(
-        m4,
-        t_4396f,
-        T::fma(-t_7cf1d, t_75acd, T::fma(-m5, t_e26b3, (-t_ec9a0) * t_4a86e)),
-    );
-    let t_2d5e5 = -c4 * t_7ddba;
-    let t_77b87 = T::fma(-k2, t_8adc8, t_685a6);
-    let t_0d61f = a2 * t_77b87;
-    let t_aa297 = m3 * t_0d61f;
-    let t_6916c = qdd1 * s2;
-    let t_01dce = qd1 * c2;
-    let t_29d67 = qd2 * t_01dce;
-    let t_8beb5 = T::fma(-k2, t_29d67, -t_6916c);
-    let t_abe01 = m2 * T::fma(y_s2, t_8beb5, x_s2 * t_77b87);
-    let t_97574 = qdd3 * i3_yz;
-    let t_169bd = qdd3 * c4;
-    let t_f00e6 = t_685a6 - t_8adc8;
-    let t_3b0fb = t_e003f * t_f00e6;
-    let t_6a699 = -t_6916c - t_29d67;
-    let t_eb7b6 = t_2aa3b * t_6a699;
-    let t_df17e = -qd2 + qd3;
+    let t_64465 = T::fma(-s2, t_2aa3b, c2 * t_e003f);
     let t_0128c = T::fma(-c2, t_2aa3b, (-s2) * t_e003f);
-    let t_6765f = qd1 * t_0128c;
-    let t_22637 = t_df17e * t_6765f;
-    let t_56f1d = t_3b0fb + t_eb7b6 + t_22637;
-    let t_eebd0 = s4 * t_56f1d;
-    let t_02eae = qd3 * s4;
-    let t_f27a0 = c2 * t_e003f;
-    let t_bea54 = s2 * t_2aa3b;
-    let t_5c386 = t_f27a0 - t_bea54;
-    let t_85bd6 = qd1 * t_5c386;
-    let t_602b1 = c4 * t_85bd6;
-    let t_25616 = -t_02eae + t_602b1;
-    let t_f66c4 = qd4 * t_25616;
-    let t_1ff6d = t_169bd + qdd5 + t_eebd0 + t_f66c4;
-    let t_3701a = c6 * t_1ff6d;
-    let t_483c3 = qdd3 * s4;
-    let t_4dc64 = c4 * t_56f1d;
-    let t_e8c41 = qd3 * c4;
-    let t_1d27f = s4 * t_5c386;
-    let t_b6534 = qd1 * t_1d27f;
-    let t_a078e = -t_e8c41 - t_b6534;
-    let t_55942 = qd4 * t_a078e;
-    let t_de8e2 = -t_483c3 + t_4dc64 + t_55942;
-    let t_4a2ca = c5 * t_de8e2;
-    let t_c9960 = t_6a699 * t_e003f;
-    let t_0a76c = t_f00e6 * t_2aa3b;
-    let t_d9802 = t_df17e * t_85bd6;
-    let t_01eb2 = t_c9960 - t_0a76c + qdd4 - t_d9802;
-    let t_9c22b = s5 * t_01eb2;
-    let t_1b83c = s5 * t_25616;
-    let t_5ac7d = qd4 + t_6765f;
-    let t_fa366 = c5 * t_5ac7d;
-    let t_20fb2 = t_1b83c - t_fa366;
-    let t_8da62 = qd5 * t_20fb2;
-    let t_82f47 = -t_4a2ca - t_9c22b + t_8da62;
-    let t_efcb2 = s6 * t_82f47;
-    let t_b1240 = c5 * t_25616;
-    let t_16605 = s5 * t_5ac7d;
-    let t_3def5 = -t_b1240 - t_16605;
-    let t_d6fe1 = c6 * t_3def5;
-    let t_a5b74 = t_e8c41 + qd5 + t_b6534;
-    let t_1c6c1 = s6 * t_a5b74;
-    let t_0bf09 = t_d6fe1 + t_1c6c1;
-    let t_26b8e = qd6 * t_0bf09;
-    let t_c8649 = qd6 - t_1b83c + t_fa366;
-    let t_098bc = t_0bf09 * t_c8649;
-    let t_12e95 = t_3701a - t_efcb2 - t_26b8e + t_098bc;
-    let t_1fea2 = qd3 * qd3;
-    let t_c2144 = a1 * s2;
-    let t_2cb8c = g0 * c2;
-    let t_4ca77 = T::fma(-t_b7ded, t_c2144, t_2cb8c + t_2d88a);
-    let t_0604f = t_e003f * t_4ca77;
-    let t_2d9bf = -g0 * s2;
-    let t_52610 = t_2d9bf - t_69348 + t_400f8;
-    let t_44c45 = t_2aa3b * t_52610;
-    let t_e1d48 = T::fma(-a3, t_6765f, d4 * t_85bd6);
-    let t_d099c = t_6765f * t_e1d48;
-    let t_93e59 = T::fma(-a3, t_1fea2, T::fma(-d4, qdd3, t_0604f + t_44c45 + t_d099c));
-    let t_6fa76 = c4 * t_93e59;
-    let t_5079c = qdd1 * a1;
-    let t_04b3b = qd3 * t_85bd6;
-    let t_2ea6d = t_c9960 - t_0a76c - t_d9802 - t_04b3b;
-    let t_3f305 = qd3 * t_6765f;
-    let t_ddc0d = -t_eb7b6 - t_3b0fb - t_3f305 - t_22637;
-    let t_6670c = T::fma(
-        d4,
-        t_ddc0d,
-        T::fma(a3, t_2ea6d, T::fma(a2, t_8beb5, -t_5079c)),
+    let t_73393 = s2 * a2;
+    let t_75e67 = T::fma(-x_s3, t_0128c, T::fma(y_s3, t_64465, a1 + t_73393));
+    let t_ced8d = y_s3 * m3;
+    let t_73a3e = t_75e67 * t_ced8d;
+    let t_0442c = c4 * c5;
+    let t_ede54 = T::fma(-s5, t_0128c, (-t_64465) * t_0442c);
+    let t_73cc4 = c5 * t_0128c;
+    let t_92475 = c4 * s5;
+    let t_68883 = t_64465 * t_92475;
+    let t_fc059 = -t_73cc4 + t_68883;
+    let t_29716 = s4 * t_64465;
+    let t_c6546 = -z_ct - d7;
+    let t_7441b = -t_68883 + t_73cc4;
+    let t_a2c6e = T::fma(s6, t_29716, c6 * t_ede54);
+    let t_0c6d7 = a3 * t_0128c;
+    let t_84e69 = -d4 * t_64465;
+    let t_bf65b = -t_73393 + t_0c6d7 - a1 + t_84e69;
+    let t_0d988 = s4 * c5;
+    let t_e11e0 = s6 * t_0d988;
+    let t_92100 = c4 * c6;
+    let t_98dd5 = t_bf65b * (t_e11e0 - t_92100);
+    let t_96bff = T::fma(t_a2c6e, t_c6546, T::fma(x_ct, t_7441b, t_98dd5));
+    let t_46e93 = T::fma(-s6, t_ede54, c6 * t_29716);
+    let t_36191 = s4 * s5;
+    let t_2cdcd = t_36191 * t_bf65b;
+    let t_6d1e2 = T::fma(-x_ct, t_46e93, T::fma(y_ct, t_a2c6e, -t_2cdcd));
+    let t_adf24 = i6_xz + i_t_xz;
+    let t_d902c = i6_xx + i_t_xx;
+    let t_51ddb = i6_xy + i_t_xy;
+    let t_2588c = T::fma(-z_s6, t_a2c6e, t_98dd5);
+    let t_335d7 = z_s6 * m6;
+    let t_05111 = T::fma(
+        -t_2588c,
+        t_335d7,
+        T::fma(
+            t_46e93,
+            t_51ddb,
+            T::fma(
+                t_a2c6e,
+                t_d902c,
+                T::fma(t_7441b, t_adf24, m_t * T::fma(y_ct, t_6d1e2, t_c6546 * t_96bff)),
+            ),
+        ),
     );
-    let t_f6464 = s4 * t_6670c;
-    let t_a516b = t_6fa76 + t_f6464;
-    let t_1188c = c5 * t_a516b;
+    let t_c95d4 = d7 + z_ct;
+    let t_4b8a4 = c6 * t_0d988;
+    let t_accf0 = c4 * s6;
+    let t_76f5b = t_bf65b * (-t_4b8a4 - t_accf0);
+    let t_92d21 = T::fma(t_46e93, t_c95d4, T::fma(-y_ct, t_7441b, t_76f5b));
+    let t_f3d40 = i6_yz + i_t_yz;
+    let t_e32c6 = i6_yy + i_t_yy;
+    let t_b0afb = T::fma(z_s6, t_46e93, t_76f5b);
+    let t_e0e1f = T::fma(
+        t_b0afb,
+        t_335d7,
+        T::fma(
+            t_46e93,
+            t_e32c6,
+            T::fma(
+                t_a2c6e,
+                t_51ddb,
+                T::fma(t_7441b, t_f3d40, m_t * T::fma(-x_ct, t_6d1e2, t_c95d4 * t_92d21)),
+            ),
+        ),
+    );
+    let t_85240 = T::fma(
+        -s6,
+        t_e0e1f,
+        T::fma(
+            c6,
+            t_05111,
+            T::fma(i5_xz, t_29716, T::fma(i5_xy, t_fc059, i5_xx * t_ede54)),
+        ),
+    );
+    let t_6b412 = -i_t_zz - i6_zz;
+    let t_3d01b = -i6_xz - i_t_xz;
+    let t_da661 = -i6_yz - i_t_yz;
+    let t_7614b = T::fma(
+        t_46e93,
+        t_da661,
+        T::fma(
+            t_a2c6e,
+            t_3d01b,
+            T::fma(
+                t_7441b,
+                t_6b412,
+                T::fma(
+                    m_t,
+                    T::fma(-x_ct, t_96bff, y_ct * t_92d21),
+                    T::fma(i5_yz, t_29716, T::fma(i5_yy, t_fc059, i5_xy * t_ede54)),
+                ),
+            ),
+        ),
+    );
+    let t_379a8 = z_s4 * m4;
+    let t_7c252 = T::fma(-z_s4, t_64465, -t_73393 + t_0c6d7 - a1 + t_84e69);
+    let t_1c573 = c4 * t_7c252;
+    let t_c7fb8 = t_379a8 * t_1c573;
+    let t_3a5a5 = T::fma(
+        s5,
+        t_7614b,
+        T::fma(
+            -c5,
+            t_85240,
+            T::fma(
+                t_64465,
+                T::fma(i4_xx, c4, (-i4_xy) * s4),
+                T::fma(i4_xz, t_0128c, -t_c7fb8),
+            ),
+        ),
+    );
+    let t_db0b0 = c4 * i4_xy;
+    let t_5df5e = -i5_zz - i4_yy;
+    let t_209fc = t_379a8 * t_7c252;
+    let t_1da40 = T::fma(
+        s4,
+        t_209fc,
+        T::fma(
+            -c6,
+            t_e0e1f,
+            T::fma(
+                -s6,
+                t_05111,
+                T::fma(
+                    t_64465,
+                    T::fma(s4, t_5df5e, t_db0b0),
+                    T::fma(-i5_xz, t_ede54, T::fma(-i5_yz, t_fc059, i4_yz * t_0128c)),
+                ),
+            ),
+        ),
+    );
+    let t_e601e = s4 * t_7c252;
+    let t_ee73a = m5 * t_bf65b;
+    let t_10003 = T::fma(m_t, t_92d21, m6 * t_b0afb);
+    let t_e32a0 = T::fma(m_t, t_96bff, m6 * t_2588c);
+    let t_c0a77 = T::fma(-s6, t_e32a0, T::fma(c6, t_10003, (-t_0d988) * t_ee73a));
+    let t_811d7 = T::fma(m5 + m6, t_2cdcd, (-m_t) * t_6d1e2);
+    let t_d6c63 = T::fma(s5, t_811d7, T::fma(-c5, t_c0a77, m4 * t_e601e));
+    let t_b59bd = -s4 * t_d6c63;
+    let t_97638 = T::fma(
+        -c6,
+        t_e32a0,
+        T::fma(-s6, t_10003, T::fma(m4, t_1c573, c4 * t_ee73a)),
+    );
+    let t_e3d54 = -c4 * t_97638;
+    let t_e4498 = t_b59bd + t_e3d54;
+    let t_4d441 = d4 * t_e4498;
+    let t_1ccc6 = T::fma(
+        -s4,
+        t_1da40,
+        T::fma(
+            c4,
+            t_3a5a5,
+            T::fma(i3_xy, t_0128c, T::fma(i3_xx, t_64465, t_73a3e + t_4d441)),
+        ),
+    );
+    let t_adc5c = t_2aa3b * t_1ccc6;
+    let t_fc24e = x_s3 * m3;
+    let t_2cfef = t_fc24e * t_75e67;
+    let t_a4e4b = a3 * t_e4498;
+    let t_155ec = T::fma(
+        -s5,
+        t_85240,
+        T::fma(
+            -c5,
+            t_7614b,
+            T::fma(
+                t_0128c,
+                i3_yy + i4_zz,
+                T::fma(
+                    t_64465,
+                    T::fma(-i4_yz, s4, T::fma(i4_xz, c4, i3_xy)),
+                    -t_2cfef - t_a4e4b,
+                ),
+            ),
+        ),
+    );
+    let t_897ea = t_e003f * t_155ec;
+    let t_c0e9a = c2 * i2_xy;
+    let t_eb2c8 = x_s2 * m2;
+    let t_081d5 = y_s2 * c2;
+    let t_b1cb2 = x_s2 * s2;
+    let t_ef014 = a1 + t_081d5 + t_b1cb2;
+    let t_6252d = t_eb2c8 * t_ef014;
+    let t_6b88f = m3 * t_75e67;
+    let t_4b4b4 = a2 * (t_6b88f + t_b59bd + t_e3d54);
+    let t_9fa88 = k2 * t_4b4b4;
+    let t_68fdd = T::fma(-s5, t_c0a77, (-c5) * t_811d7);
+    let t_df91d = T::fma(-s4, t_97638, c4 * t_d6c63);
+    let t_fa2b5 = T::fma(t_2aa3b, t_df91d, t_e003f * t_68fdd);
+    let t_c4cf1 = qd1 * a2;
+    let t_75632 = i2_xx - i2_zz;
+    let t_73274 = s2 * i2_yz;
+    let t_72dc1 = c2 * i2_xz;
+    let t_a03e1 = qd3 * i3_xy;
+    let t_6765f = qd1 * t_0128c;
+    let t_aeb58 = i3_xx - i3_zz;
+    let t_22949 = i3_yz * t_6765f;
+    let t_4cfe0 = qd1 * t_64465;
+    let t_b9c1d = i3_xz * t_4cfe0;
+    let t_e8c41 = qd3 * c4;
+    let t_5087f = s4 * t_4cfe0;
+    let t_eb9ea = -t_e8c41 - t_5087f;
+    let t_35ece = i4_xz * t_eb9ea;
+    let t_5ac7da = qd4 + t_6765f;
+    let t_1f6dd = -i4_xy * t_5ac7da;
+    let t_f0e84 = t_35ece + t_1f6dd;
+    let t_eb9b3 = i4_xx - i4_zz;
+    let t_07dcc = i4_yz * t_eb9ea;
+    let t_b820a = T::fma(c4, t_4cfe0, (-qd3) * s4);
+    let t_3bfa5 = i4_xz * t_b820a;
+    let t_24736 = T::fma(-k2, t_3bfa5, T::fma(t_5ac7da, t_eb9b3, -t_07dcc));
+    let t_cb5a4 = i4_yz * t_5ac7da;
+    let t_d381f = i4_yy - i4_xx;
+    let t_6372e = t_eb9ea * t_d381f;
+    let t_da928 = i4_xy * t_b820a;
+    let t_1cee4 = k2 * t_da928;
+    let t_2023c = s5 * t_b820a;
+    let t_fa366 = c5 * t_5ac7da;
+    let t_30ddf = t_2023c - t_fa366;
+    let t_6fc30 = i5_xz * t_30ddf;
+    let t_1c454 = t_e8c41 + qd5 + t_5087f;
+    let t_dffb1 = i5_xy * t_1c454;
+    let t_6250e = t_6fc30 - t_dffb1;
+    let t_49366 = i5_xx - i5_zz;
+    let t_05472 = i5_yz * t_30ddf;
+    let t_220d7 = T::fma(-s5, t_5ac7da, (-c5) * t_b820a);
+    let t_77553 = i5_xz * t_220d7;
+    let t_d2224 = T::fma(-k2, t_77553, T::fma(t_1c454, t_49366, -t_05472));
+    let t_e1abe = i5_yz * t_1c454;
+    let t_f3ca8 = i5_yy - i5_xx;
+    let t_b96bc = t_30ddf * t_f3ca8;
+    let t_eed68 = i5_xy * t_220d7;
+    let t_4e49f = k2 * t_eed68;
+    let t_463b6 = t_e1abe + t_b96bc + t_4e49f;
+    let t_9941a = qd6 - t_2023c + t_fa366;
+    let t_aa6de = T::fma(s6, t_1c454, c6 * t_220d7);
+    let t_410ee = T::fma(-s6, t_220d7, c6 * t_1c454);
+    let t_7b479 = -y_ct * t_410ee;
+    let t_ef1fd = z_ct * t_9941a;
+    let t_0ae2b = t_7b479 - t_ef1fd;
+    let t_be492 = x_ct * t_410ee;
+    let t_f081f = y_ct * t_aa6de;
+    let t_97864 = T::fma(k2, t_f081f, -t_be492);
+    let t_37643 = x_ct * t_9941a;
+    let t_e85c3 = z_ct * t_aa6de;
+    let t_e0261 = T::fma(k2, t_e85c3, -t_37643);
+    let t_19a59 = i6_yz * t_9941a;
+    let t_ecbef = i_t_yz * t_9941a;
+    let t_60be2 = i6_yy - i6_xx;
+    let t_1e48e = i6_xy * t_aa6de;
+    let t_21be0 = i_t_yy - i_t_xx;
+    let t_dc16f = i_t_xy * t_aa6de;
+    let t_22dcf = T::fma(
+        k2,
+        t_dc16f,
+        T::fma(
+            t_410ee,
+            t_21be0,
+            T::fma(k2, t_1e48e, T::fma(t_410ee, t_60be2, t_19a59 + t_ecbef)),
+        ),
+    );
+    let t_b52e9 = i6_xz * t_410ee;
+    let t_f7f58 = i_t_xz * t_410ee;
+    let t_8f051 = i_t_xy * t_9941a;
+    let t_76f99 = i6_xy * t_9941a;
+    let t_df039 = t_b52e9 + t_f7f58 - t_8f051 - t_76f99;
+    let t_57452 = i_t_yz * t_410ee;
+    let t_ade38 = i6_yz * t_410ee;
+    let t_4baa2 = i6_xx - i6_zz;
+    let t_3ab8e = t_9941a * t_4baa2;
+    let t_290fe = i6_xz * t_aa6de;
+    let t_305fb = -k2 * t_290fe;
+    let t_b9a0e = i_t_xx - i_t_zz;
+    let t_4a969 = t_9941a * t_b9a0e;
+    let t_3fe27 = i_t_xz * t_aa6de;
+    let t_328d4 = -k2 * t_3fe27;
+    let t_0d476 = -t_57452 - t_ade38 + t_3ab8e + t_305fb + t_4a969 + t_328d4;
+    let t_8e332 = T::fma(
+        -qd6,
+        t_e0e1f,
+        T::fma(
+            t_46e93,
+            t_0d476,
+            T::fma(
+                t_a2c6e,
+                t_df039,
+                T::fma(
+                    t_7441b,
+                    t_22dcf,
+                    T::fma(
+                        T::fma(k2 * t_aa6de, t_2cdcd, t_9941a * t_b0afb),
+                        t_335d7,
+                        m_t
+                            * T::fma(
+                                -t_6d1e2,
+                                t_e0261,
+                                T::fma(
+                                    -t_96bff,
+                                    t_97864,
+                                    T::fma(
+                                        -t_92d21,
+                                        t_0ae2b,
+                                        d7 * T::fma(-k2 * t_6d1e2, t_aa6de, t_9941a * t_92d21),
+                                    ),
+                                ),
+                            ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_6e3c1 = T::fma(k2, t_be492, -t_f081f);
+    let t_9dd32 = x_ct * t_aa6de;
+    let t_f7d9f = -t_9dd32 - t_ef1fd;
+    let t_8b2f3 = y_ct * t_9941a;
+    let t_482bf = z_ct * t_410ee;
+    let t_cd474 = T::fma(k2, t_482bf, -t_8b2f3);
+    let t_2778d = i6_xz * t_9941a;
+    let t_275ae = i6_xy * t_410ee;
+    let t_35c24 = i_t_xz * t_9941a;
+    let t_9d5b0 = i_t_xy * t_410ee;
+    let t_55b40 = T::fma(
+        -k2,
+        t_9d5b0,
+        T::fma(
+            t_aa6de,
+            t_21be0,
+            T::fma(-k2, t_275ae, T::fma(t_aa6de, t_60be2, -t_2778d - t_35c24)),
+        ),
+    );
+    let t_75553 = i6_zz - i6_yy;
+    let t_ed8d5 = t_75553 * t_9941a;
+    let t_408bc = k2 * t_ade38;
+    let t_19852 = i_t_zz - i_t_yy;
+    let t_22f0d = t_19852 * t_9941a;
+    let t_bdbfc = k2 * t_57452;
+    let t_513f6 = t_3fe27 + t_290fe + t_ed8d5 + t_408bc + t_22f0d + t_bdbfc;
+    let t_dff6d = i6_yz * t_aa6de;
+    let t_a2f14 = i_t_yz * t_aa6de;
+    let t_b7c43 = -t_dff6d - t_a2f14 + t_8f051 + t_76f99;
+    let t_37cd3 = T::fma(
+        qd6,
+        t_05111,
+        T::fma(
+            t_46e93,
+            t_b7c43,
+            T::fma(
+                t_a2c6e,
+                t_513f6,
+                T::fma(
+                    t_7441b,
+                    t_55b40,
+                    T::fma(
+                        T::fma(k2 * t_410ee, t_2cdcd, t_9941a * t_2588c),
+                        t_335d7,
+                        m_t
+                            * T::fma(
+                                -t_6d1e2,
+                                t_cd474,
+                                T::fma(
+                                    -t_96bff,
+                                    t_f7d9f,
+                                    T::fma(
+                                        -t_92d21,
+                                        t_6e3c1,
+                                        d7 * T::fma(-k2 * t_6d1e2, t_410ee, t_9941a * t_96bff),
+                                    ),
+                                ),
+                            ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_aea8a = T::fma(
+        -qd5,
+        t_7614b,
+        T::fma(
+            -s6,
+            t_37cd3,
+            T::fma(
+                c6,
+                t_8e332,
+                T::fma(t_463b6, t_29716, T::fma(t_fc059, t_d2224, t_ede54 * t_6250e)),
+            ),
+        ),
+    );
+    let t_ac5ff = t_410ee * t_96bff;
+    let t_e6722 = t_aa6de * t_92d21;
+    let t_bdbc3 = T::fma(k2, t_37643, -t_e85c3);
+    let t_34c9f = t_bdbc3 * t_92d21;
+    let t_7e7e5 = T::fma(k2, t_8b2f3, -t_482bf);
+    let t_aad7a = t_7e7e5 * t_96bff;
+    let t_2318e = t_7b479 - t_9dd32;
+    let t_24aba = t_6d1e2 * t_2318e;
+    let t_52520 = t_410ee * t_2588c;
+    let t_eb49b = t_aa6de * t_b0afb;
+    let t_70e08 = k2 * t_ecbef;
+    let t_a5a2a = t_19852 * t_410ee;
+    let t_54f7c = k2 * t_19a59;
+    let t_8dab2 = t_75553 * t_410ee;
+    let t_a3524 = t_1e48e + t_dc16f + t_70e08 - t_a5a2a + t_54f7c - t_8dab2;
+    let t_67571 = -k2 * t_35c24;
+    let t_a46fe = t_b9a0e * t_aa6de;
+    let t_1a510 = -k2 * t_2778d;
+    let t_2dd61 = t_4baa2 * t_aa6de;
+    let t_7d135 = t_67571 - t_a46fe - t_9d5b0 + t_1a510 - t_2dd61 - t_275ae;
+    let t_4fce0 = i5_yz * t_220d7;
+    let t_01e1f = i5_zz - i5_yy;
+    let t_81680 = t_01e1f * t_1c454;
+    let t_1e7ba = T::fma(k2, t_05472, t_77553 + t_81680);
+    let t_16632 = t_220d7 * t_f3ca8;
+    let t_76c66 = i5_xz * t_1c454;
+    let t_648be = i5_xy * t_30ddf;
+    let t_1fdde = -k2 * t_648be;
+    let t_d8c57 = t_16632 - t_76c66 + t_1fdde;
+    let t_8e070 = T::fma(
+        qd5,
+        t_85240,
+        T::fma(
+            t_d8c57,
+            t_29716,
+            T::fma(
+                t_ede54,
+                t_1e7ba,
+                T::fma(
+                    t_fc059,
+                    t_dffb1 - t_4fce0,
+                    T::fma(
+                        t_46e93,
+                        t_7d135,
+                        T::fma(
+                            t_a2c6e,
+                            t_a3524,
+                            T::fma(
+                                t_7441b,
+                                t_b52e9 + t_f7f58 - t_dff6d - t_a2f14,
+                                T::fma(
+                                    -t_52520 - t_eb49b,
+                                    t_335d7,
+                                    m_t
+                                        * T::fma(
+                                            d7,
+                                            -t_ac5ff - t_e6722,
+                                            t_34c9f + t_aad7a + t_24aba,
+                                        ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_de3c2 = s4 * t_5ac7da;
+    let t_8a302 = T::fma(
+        -qd4,
+        t_1da40,
+        T::fma(
+            t_209fc,
+            t_de3c2,
+            T::fma(
+                s5,
+                t_8e070,
+                T::fma(
+                    -c5,
+                    t_aea8a,
+                    T::fma(
+                        t_0128c,
+                        t_cb5a4 + t_6372e + t_1cee4,
+                        t_64465 * T::fma(-s4, t_24736, c4 * t_f0e84),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_bcbcd = i4_yz * t_b820a;
+    let t_becd0 = t_bcbcd - t_4fce0 + t_6fc30 + t_1f6dd;
+    let t_a3b72 = i4_zz - i4_yy;
+    let t_1b700 = t_5ac7da * t_a3b72;
+    let t_1918a = t_b820a * t_d381f;
+    let t_5cbf2 = i4_xz * t_5ac7da;
+    let t_b3efb = i4_xy * t_eb9ea;
+    let t_8b712 = -k2 * t_b3efb;
+    let t_8226b = s6 * t_8e332;
+    let t_9a3cf = c6 * t_37cd3;
+    let t_d21bb = T::fma(k2, t_76c66, T::fma(t_220d7, t_49366, t_648be));
+    let t_a2c58 = t_d21bb * t_fc059;
+    let t_34b5a = T::fma(-k2, t_e1abe, T::fma(t_30ddf, t_01e1f, -t_eed68));
+    let t_bb068 = t_ede54 * t_34b5a;
+    let t_40fca = T::fma(
+        qd4,
+        t_3a5a5,
+        T::fma(
+            t_5ac7da,
+            t_c7fb8,
+            T::fma(
+                t_0128c,
+                t_1918a - t_5cbf2 + t_8b712,
+                T::fma(
+                    t_64465,
+                    T::fma(c4, T::fma(k2, t_07dcc, t_3bfa5 + t_1b700), s4 * t_becd0),
+                    -t_8226b - t_9a3cf - t_a2c58 - t_bb068,
+                ),
+            ),
+        ),
+    );
+    let t_079d9 = qd1 * d4 * t_0128c;
+    let t_2859a = a3 * t_6765f;
+    let t_299dc = d4 * t_4cfe0;
+    let t_fa4a9 = T::fma(k2, t_299dc, -t_2859a);
+    let t_df17e = -qd2 + qd3;
+    let t_ce815 = T::fma(
+        -t_df17e,
+        t_155ec,
+        T::fma(
+            -t_68fdd,
+            t_fa4a9,
+            T::fma(
+                t_df91d,
+                t_079d9,
+                T::fma(
+                    -s4,
+                    t_40fca,
+                    T::fma(
+                        c4,
+                        t_8a302,
+                        T::fma(
+                            t_0128c,
+                            T::fma(-k2, t_b9c1d, T::fma(qd3, t_aeb58, -t_22949)),
+                            T::fma(
+                                t_64465,
+                                T::fma(i3_xz, t_6765f, -t_a03e1),
+                                qd3 * (t_2cfef + t_a4e4b),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_425b6 = i3_zz - i3_yy;
+    let t_a06d4 = T::fma(-k2, t_cb5a4, T::fma(t_eb9ea, t_a3b72, -t_da928));
+    let t_c2b6a = c4 * t_a06d4;
+    let t_45977 = T::fma(k2, t_5cbf2, T::fma(t_b820a, t_eb9b3, t_b3efb));
+    let t_f4b60 = -s4 * t_45977;
+    let t_2391c = T::fma(t_eb9ea, t_1c573, t_b820a * t_e601e) * t_379a8;
+    let t_8573e = -c5 * t_8e070;
+    let t_ed65d = -s5 * t_aea8a;
+    let t_866f8 = T::fma(k2, t_2859a, -t_299dc);
+    let t_a5013 = a3 * t_4cfe0;
+    let t_35c8d = T::fma(
+        t_df17e,
+        t_1ccc6,
+        T::fma(
+            t_68fdd,
+            t_a5013,
+            T::fma(
+                -t_866f8,
+                t_df91d,
+                T::fma(
+                    t_0128c,
+                    T::fma(-i3_yz, t_4cfe0, t_a03e1 + t_bcbcd - t_35ece),
+                    T::fma(
+                        t_64465,
+                        T::fma(
+                            k2,
+                            t_22949,
+                            T::fma(qd3, t_425b6, t_b9c1d + t_c2b6a + t_f4b60),
+                        ),
+                        T::fma(qd3, t_73a3e + t_4d441, t_2391c + t_8573e + t_ed65d),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_1fbad = T::fma(
+        -t_2aa3b,
+        t_35c8d,
+        T::fma(
+            t_e003f,
+            t_ce815,
+            T::fma(
+                s2,
+                T::fma(
+                    -qd1,
+                    T::fma(-k2, t_72dc1, t_73274),
+                    T::fma(-qd2, t_75632, (-t_fa2b5) * t_c4cf1),
+                ),
+                T::fma(
+                    qd2,
+                    T::fma(k2, t_6252d, t_0fabd - t_adc5c - t_897ea - t_c0e9a + t_9fa88),
+                    c2 * T::fma(-i2_xz, t_81827, -t_cb6e7),
+                ),
+            ),
+        ),
+    );
+    let t_01dce = qd1 * c2;
+    let t_cf053 = T::fma(-t_2aa3b, t_68fdd, t_e003f * t_df91d);
+    let t_8bd84 = s2 * t_cf053;
+    let t_499ed = c2 * t_fa2b5;
+    let t_b03de = i2_xx * c2;
+    let t_aafd3 = -i2_xy * s2;
+    let t_00db4 = t_e003f * t_1ccc6;
+    let t_82698 = -t_2aa3b * t_155ec;
+    let t_1b491 = y_s2 * m2;
+    let t_5417e = t_1b491 * t_ef014;
+    let t_8e3c9 = T::fma(
+        t_2aa3b,
+        t_ce815,
+        T::fma(
+            t_e003f,
+            t_35c8d,
+            T::fma(
+                c2,
+                T::fma(qd2, i2_zz - i2_yy, qd1 * T::fma(-k2, t_73274, t_72dc1)),
+                T::fma(
+                    qd2,
+                    T::fma(k2, t_5417e, t_b03de + t_aafd3 + t_00db4 + t_82698),
+                    T::fma(
+                        T::fma(k2, t_8bd84, t_499ed),
+                        t_c4cf1,
+                        (-s2) * T::fma(-i2_yz, t_01dce, t_cb6e7),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_ed218 = -s2 * (t_b03de + t_aafd3 + t_5417e + t_00db4 + t_82698);
+    let t_4ea92 = T::fma(-qd2, t_81827, qdd1 * c2);
+    let t_6916cd = qdd1 * s2;
+    let t_261eb = qd1 * c2 * qd2;
+    let t_aa6c3 = -t_6916cd - t_261eb;
+    let t_169bd = qdd3 * c4;
+    let t_a3986 = t_4ea92 * t_e003f;
+    let t_a32e5 = t_aa6c3 * t_2aa3b;
+    let t_1dfc7 = T::fma(t_df17e, t_6765f, t_a3986 + t_a32e5);
+    let t_8d79e = s4 * t_1dfc7;
+    let t_b1c35 = qd4 * t_b820a;
+    let t_20331 = t_169bd + qdd5 + t_8d79e + t_b1c35;
+    let t_43bf0 = c6 * t_20331;
+    let t_483c3 = qdd3 * s4;
+    let t_40978 = c4 * t_1dfc7;
+    let t_46854 = qd4 * t_eb9ea;
+    let t_2df2a = -t_483c3 + t_40978 + t_46854;
+    let t_30ea3 = -c5 * t_2df2a;
+    let t_cc457 = t_aa6c3 * t_e003f;
+    let t_e94b2 = -t_4ea92 * t_2aa3b;
+    let t_49bfe = -t_df17e * t_4cfe0;
+    let t_c5d09 = t_cc457 + t_e94b2 + qdd4 + t_49bfe;
+    let t_02f17 = -s5 * t_c5d09;
+    let t_c7422 = T::fma(qd5, t_30ddf, t_30ea3 + t_02f17);
+    let t_b6d24 = -s6 * t_c7422;
+    let t_99d79 = -qd6 * t_aa6de;
+    let t_7b229 = T::fma(t_aa6de, t_9941a, t_43bf0 + t_b6d24 + t_99d79);
+    let t_1fea2 = qd3 * qd3;
+    let t_2cb8c = g0 * c2;
+    let t_b7ded = qd1 * qd1;
+    let t_d92d8 = t_b7ded * (-t_73393 - a1);
+    let t_c0c00 = T::fma(s2, t_d92d8, T::fma(-a2, qd2 * qd2, t_2cb8c));
+    let t_ae3f2 = t_e003f * t_c0c00;
+    let t_2d9bf = -g0 * s2;
+    let t_ba22c = T::fma(c2, t_d92d8, T::fma(a2, qdd2, t_2d9bf));
+    let t_0b7f9 = t_2aa3b * t_ba22c;
+    let t_1ae41 = t_299dc - t_2859a;
+    let t_2cf3e = T::fma(
+        t_1ae41,
+        t_6765f,
+        T::fma(-a3, t_1fea2, T::fma(-d4, qdd3, t_ae3f2 + t_0b7f9)),
+    );
+    let t_3b460 = c4 * t_2cf3e;
+    let t_5079c = qdd1 * a1;
+    let t_046f9 = -t_079d9 - t_a5013;
+    let t_de32d = t_cc457 + t_e94b2 + t_49bfe;
+    let t_9085c = T::fma(
+        -d4,
+        t_1dfc7,
+        T::fma(
+            a3,
+            t_de32d,
+            T::fma(a2, T::fma(-k2, t_261eb, -t_6916cd), T::fma(qd3, t_046f9, -t_5079c)),
+        ),
+    );
+    let t_a8013 = s4 * t_9085c;
+    let t_c92d4 = t_3b460 + t_a8013;
     let t_cc863 = a3 * qdd3;
     let t_d9355 = -d4 * t_1fea2;
-    let t_7f5a9 = t_e003f * t_52610;
-    let t_a8d3e = -t_2aa3b * t_4ca77;
-    let t_55677 = -t_e1d48 * t_85bd6;
-    let t_a93e3 = t_cc863 + t_d9355 + t_7f5a9 + t_a8d3e + t_55677;
-    let t_a1b67 = s5 * t_a93e3;
-    let t_d4034 = -t_1188c - t_a1b67;
-    let t_fed19 = c6 * t_d4034;
-    let t_100d1 = s4 * t_93e59;
-    let t_77ffa = c4 * t_6670c;
-    let t_720d3 = t_100d1 - t_77ffa;
-    let t_6ee19 = s6 * t_720d3;
-    let t_773bc = t_3701a - t_efcb2 - t_26b8e;
-    let t_c7084 = z_ct * t_773bc;
-    let t_f058b = s5 * t_de8e2;
-    let t_63e80 = c5 * t_01eb2;
-    let t_06206 = qd5 * t_3def5;
-    let t_1ee61 = qdd6 - t_f058b + t_63e80 + t_06206;
-    let t_bbe9a = T::fma(-s6, t_3def5, c6 * t_a5b74);
-    let t_dd128 = y_ct * t_0bf09;
-    let t_a84f5 = x_ct * t_bbe9a;
-    let t_3d554 = t_dd128 - t_a84f5;
-    let t_92bc3 = x_ct * t_c8649;
-    let t_9826a = z_ct * t_0bf09;
-    let t_bfe24 = t_92bc3 - t_9826a;
-    let t_184e5 = T::fma(
-        -t_c8649,
-        t_bfe24,
+    let t_d0ed4 = t_e003f * t_ba22c;
+    let t_b81c9 = -t_2aa3b * t_c0c00;
+    let t_613c7 = -t_1ae41 * t_4cfe0;
+    let t_ecdc5 = t_cc863 + t_d9355 + t_d0ed4 + t_b81c9 + t_613c7;
+    let t_0b19d = T::fma(-s5, t_ecdc5, (-c5) * t_c92d4);
+    let t_d647b = c6 * t_0b19d;
+    let t_0689c = s4 * t_2cf3e;
+    let t_bad6e = c4 * t_9085c;
+    let t_fa60a = t_0689c - t_bad6e;
+    let t_6f02f = s6 * t_fa60a;
+    let t_1ae4f = t_43bf0 + t_b6d24 + t_99d79;
+    let t_e72db = s5 * t_2df2a;
+    let t_cec82 = c5 * t_c5d09;
+    let t_5be0d = qd5 * t_220d7;
+    let t_0ff61 = qdd6 - t_e72db + t_cec82 + t_5be0d;
+    let t_a03d6 = t_f081f - t_be492;
+    let t_4264f = t_37643 - t_e85c3;
+    let t_2fa7b = T::fma(
+        -t_9941a,
+        t_4264f,
         T::fma(
-            t_bbe9a,
-            t_3d554,
-            T::fma(-y_ct, t_1ee61, T::fma(d7, t_12e95, t_fed19 + t_6ee19 + t_c7084)),
+            t_410ee,
+            t_a03d6,
+            T::fma(
+                -y_ct,
+                t_0ff61,
+                T::fma(z_ct, t_1ae4f, T::fma(d7, t_7b229, t_d647b + t_6f02f)),
+            ),
         ),
     );
-    let t_8ec2a = qd6 * t_bbe9a;
-    let t_8caaf = s6 * t_1ff6d;
-    let t_4e8c9 = c6 * t_82f47;
-    let t_b803c = T::fma(t_bbe9a, t_c8649, -t_8ec2a - t_8caaf - t_4e8c9);
-    let t_cb25b = d7 * t_b803c;
-    let t_f1021 = c6 * t_720d3;
-    let t_c638d = -s6 * t_d4034;
-    let t_b542c = t_4e8c9 + t_8caaf + t_8ec2a;
-    let t_c0070 = z_ct * t_bbe9a;
-    let t_4596d = y_ct * t_c8649;
-    let t_b2091 = t_c0070 - t_4596d;
-    let t_aba19 = T::fma(
-        -t_0bf09,
-        t_3d554,
+    let t_45079 = qd6 * t_410ee;
+    let t_69b37 = s6 * t_20331;
+    let t_9283d = c6 * t_c7422;
+    let t_2dce0 = T::fma(t_410ee, t_9941a, -t_45079 - t_69b37 - t_9283d);
+    let t_f32a7 = c6 * t_fa60a;
+    let t_38b2c = -s6 * t_0b19d;
+    let t_0c0a3 = t_9283d + t_69b37 + t_45079;
+    let t_1c0f4 = t_482bf - t_8b2f3;
+    let t_8f567 = T::fma(
+        -t_aa6de,
+        t_a03d6,
         T::fma(
-            t_c8649,
-            t_b2091,
-            T::fma(-z_ct, t_b542c, T::fma(x_ct, t_1ee61, t_cb25b + t_f1021 + t_c638d)),
+            t_9941a,
+            t_1c0f4,
+            T::fma(
+                -z_ct,
+                t_0c0a3,
+                T::fma(x_ct, t_0ff61, T::fma(d7, t_2dce0, t_f32a7 + t_38b2c)),
+            ),
         ),
     );
-    let t_c00b8 = m_t * T::fma(-x_ct, t_aba19, y_ct * t_184e5);
-    let t_1bcf1 = i_t_xy * t_bbe9a;
-    let t_0ca32 = i_t_xz * t_c8649;
-    let t_5934e = i6_xy * t_bbe9a;
-    let t_6bc41 = i6_xz * t_c8649;
-    let t_4390e = T::fma(
+    let t_afd91 = T::fma(
         i6_xx,
-        t_0bf09,
-        T::fma(i_t_xx, t_0bf09, t_1bcf1 + t_0ca32 + t_5934e + t_6bc41),
+        t_aa6de,
+        T::fma(i_t_xx, t_aa6de, t_9d5b0 + t_35c24 + t_275ae + t_2778d),
     );
-    let t_91aa5 = t_bbe9a * t_4390e;
-    let t_8705d = i6_yz * t_c8649;
-    let t_17ba5 = i6_xy * t_0bf09;
-    let t_cacaa = i_t_yz * t_c8649;
-    let t_e59ed = i_t_xy * t_0bf09;
-    let t_c7d47 = T::fma(
+    let t_264e8 = T::fma(
         -i_t_yy,
-        t_bbe9a,
-        T::fma(-i6_yy, t_bbe9a, -t_8705d - t_17ba5 - t_cacaa - t_e59ed),
+        t_410ee,
+        T::fma(-i6_yy, t_410ee, -t_19a59 - t_1e48e - t_ecbef - t_dc16f),
     );
-    let t_2442b = t_0bf09 * t_c7d47;
-    let t_da661 = -i6_yz - i_t_yz;
-    let t_544c0 = t_773bc * t_da661;
-    let t_6b412 = -i_t_zz - i6_zz;
-    let t_a48d1 = t_1ee61 * t_6b412;
-    let t_3d01b = -i6_xz - i_t_xz;
-    let t_02d36 = t_b542c * t_3d01b;
-    let t_d159d = i5_xy * t_82f47;
-    let t_f9a30 = t_f058b - t_63e80 - t_06206;
-    let t_c206f = i5_yy * t_f9a30;
-    let t_0cbcd = i5_yz * t_1ff6d;
-    let t_70ddf = i5_xy * t_20fb2;
-    let t_c7e6b = i5_xz * t_a5b74;
-    let t_df3a9 = T::fma(i5_xx, t_3def5, t_70ddf + t_c7e6b);
-    let t_bdf61 = t_a5b74 * t_df3a9;
-    let t_88c30 = i5_xz * t_3def5;
-    let t_a1aa6 = i5_yz * t_20fb2;
-    let t_27abe = T::fma(i5_zz, t_a5b74, t_88c30 + t_a1aa6);
-    let t_2dbb6 = -t_3def5 * t_27abe;
-    let t_b99e5 = t_c00b8 + t_91aa5 + t_2442b + t_544c0 + t_a48d1 + t_02d36 + t_d159d
-        + t_c206f + t_0cbcd + t_bdf61 + t_2dbb6;
-    let t_e0f59 = c5 * t_b99e5;
-    let t_c6546 = -z_ct - d7;
-    let t_cb56b = -t_0bf09 * t_0bf09 - t_bbe9a * t_bbe9a;
-    let t_80e23 = s5 * t_a516b;
-    let t_09d3b = c5 * t_a93e3;
-    let t_1f191 = T::fma(
-        -t_bbe9a,
-        t_b2091,
+    let t_6f62a = t_e72db - t_cec82 - t_5be0d;
+    let t_77cd1 = T::fma(i5_xx, t_220d7, t_648be + t_76c66);
+    let t_e6884 = T::fma(i5_zz, t_1c454, t_77553 + t_05472);
+    let t_de143 = T::fma(
+        -t_220d7,
+        t_e6884,
         T::fma(
-            t_0bf09,
-            t_bfe24,
+            t_1c454,
+            t_77cd1,
             T::fma(
-                -x_ct,
-                t_773bc,
-                T::fma(y_ct, t_b542c, T::fma(d7, t_cb56b, -t_80e23 + t_09d3b)),
-            ),
-        ),
-    );
-    let t_1b45b = m_t * T::fma(y_ct, t_1f191, t_aba19 * t_c6546);
-    let t_65be8 = i_t_xz * t_0bf09;
-    let t_1449e = i_t_yz * t_bbe9a;
-    let t_30f22 = i_t_zz * t_c8649;
-    let t_73e93 = i6_xz * t_0bf09;
-    let t_165ad = i6_yz * t_bbe9a;
-    let t_f79e0 = i6_zz * t_c8649;
-    let t_05c0a = t_bbe9a * (t_65be8 + t_1449e + t_30f22 + t_73e93 + t_165ad + t_f79e0);
-    let t_ca928 = t_c8649 * t_c7d47;
-    let t_51ddb = i6_xy + i_t_xy;
-    let t_c4330 = t_51ddb * t_773bc;
-    let t_adf24 = i6_xz + i_t_xz;
-    let t_55f42 = t_adf24 * t_1ee61;
-    let t_d902c = i6_xx + i_t_xx;
-    let t_36fc4 = t_d902c * t_b542c;
-    let t_62339 = T::fma(z_s6, t_b803c, t_f1021 + t_c638d);
-    let t_335d7 = z_s6 * m6;
-    let t_d0c06 = T::fma(
-        -t_62339,
-        t_335d7,
-        t_1b45b + t_05c0a + t_ca928 + t_c4330 + t_55f42 + t_36fc4,
-    );
-    let t_4333f = c6 * t_d0c06;
-    let t_c95d4 = d7 + z_ct;
-    let t_c473d = m_t * T::fma(-x_ct, t_1f191, t_184e5 * t_c95d4);
-    let t_302e7 = t_0bf09 * (-t_30f22 - t_1449e - t_65be8 - t_f79e0 - t_165ad - t_73e93);
-    let t_6c40f = t_c8649 * t_4390e;
-    let t_e32c6 = i6_yy + i_t_yy;
-    let t_51428 = t_e32c6 * t_773bc;
-    let t_f3d40 = i6_yz + i_t_yz;
-    let t_81a33 = t_f3d40 * t_1ee61;
-    let t_bb9de = t_51ddb * t_b542c;
-    let t_cc41f = T::fma(z_s6, t_12e95, t_fed19 + t_6ee19);
-    let t_e0fa3 = t_335d7 * t_cc41f;
-    let t_2bb69 = t_c473d + t_302e7 + t_6c40f + t_51428 + t_81a33 + t_bb9de + t_e0fa3;
-    let t_cfc6c = s6 * t_2bb69;
-    let t_98d23 = i5_xx * t_82f47;
-    let t_b6cf7 = i5_xy * t_f9a30;
-    let t_adc13 = i5_xz * t_1ff6d;
-    let t_3a331 = t_20fb2 * t_27abe;
-    let t_d22e7 = i5_xy * t_3def5;
-    let t_8864a = i5_yz * t_a5b74;
-    let t_0503f = T::fma(i5_yy, t_20fb2, t_d22e7 + t_8864a);
-    let t_bb3b0 = t_a5b74 * t_0503f;
-    let t_484e3 = t_4333f - t_cfc6c + t_98d23 + t_b6cf7 + t_adc13 + t_3a331 - t_bb3b0;
-    let t_6a0de = s5 * t_484e3;
-    let t_0b657 = i4_xz * t_de8e2;
-    let t_dba9c = -t_169bd - t_eebd0 - t_f66c4;
-    let t_a55e2 = i4_yz * t_dba9c;
-    let t_e4533 = i4_zz * t_01eb2;
-    let t_6fcf3 = i4_xy * t_25616;
-    let t_cb5a4 = i4_yz * t_5ac7d;
-    let t_1123f = T::fma(i4_yy, t_a078e, t_6fcf3 + t_cb5a4);
-    let t_a9079 = t_25616 * t_1123f;
-    let t_4fd99 = i4_xy * t_a078e;
-    let t_5cbf2 = i4_xz * t_5ac7d;
-    let t_8953e = T::fma(i4_xx, t_25616, t_4fd99 + t_5cbf2);
-    let t_23642 = t_a078e * t_8953e;
-    let t_5887f = m_t * t_184e5;
-    let t_0347a = m6 * t_cc41f;
-    let t_1c051 = t_5887f + t_0347a;
-    let t_9b7ab = c6 * t_1c051;
-    let t_9314e = m_t * t_aba19;
-    let t_e2f1b = T::fma(m6, t_62339, t_9314e);
-    let t_758a2 = s6 * t_e2f1b;
-    let t_5c0b0 = m5 * t_d4034;
-    let t_62bcc = t_9b7ab - t_758a2 + t_5c0b0;
-    let t_bc955 = c5 * t_62bcc;
-    let t_c0078 = -m6 * T::fma(z_s6, t_cb56b, -t_80e23 + t_09d3b);
-    let t_c781c = -m_t * t_1f191;
-    let t_bebc2 = t_80e23 - t_09d3b;
-    let t_1f4ac9 = T::fma(m5, t_bebc2, t_c0078 + t_c781c);
-    let t_944dc = s5 * t_1f4ac9;
-    let t_3e51c = t_5ac7d * t_25616;
-    let t_e2913 = T::fma(
-        z_s4,
-        -t_169bd - t_eebd0 - t_f66c4 + t_3e51c,
-        t_6fa76 + t_f6464,
-    );
-    let t_e306a = m4 * t_e2913;
-    let t_8f80c = -t_bc955 + t_944dc + t_e306a;
-    let t_b9d7f = -s4 * t_8f80c;
-    let t_3bbee = s6 * t_1c051;
-    let t_193ca = m5 * t_720d3;
-    let t_7bd65 = c6 * t_e2f1b;
-    let t_1049c = T::fma(
-        z_s4,
-        T::fma(t_5ac7d, t_a078e, t_483c3 - t_55942 - t_4dc64),
-        t_77ffa - t_100d1,
-    );
-    let t_c0365 = T::fma(m4, t_1049c, -t_3bbee - t_193ca - t_7bd65);
-    let t_2f3d2 = -c4 * t_c0365;
-    let t_a44f3 = t_b9d7f + t_2f3d2;
-    let t_f81cb = a3 * t_a44f3;
-    let t_8b72e = i3_xy * t_56f1d;
-    let t_030a3 = t_c9960 - t_0a76c - t_d9802;
-    let t_a5d7b = i3_yy * t_030a3;
-    let t_f5b8b = qd3 * i3_xz;
-    let t_056a3 = i3_xy * t_6765f;
-    let t_95421 = qd3 * T::fma(i3_xx, t_85bd6, t_f5b8b + t_056a3);
-    let t_b46eb = i3_xz * t_85bd6;
-    let t_22949 = i3_yz * t_6765f;
-    let t_da234 = T::fma(i3_zz, qd3, t_b46eb + t_22949);
-    let t_7b82f = t_85bd6 * t_da234;
-    let t_fc24e = x_s3 * m3;
-    let t_a94bb = T::fma(k2, t_29d67, t_6916c);
-    let t_879b6 = t_0a76c - t_c9960 + t_d9802 + t_04b3b;
-    let t_ad617 = t_3b0fb + t_eb7b6 + t_22637 + t_3f305;
-    let t_26291 = T::fma(
-        y_s3,
-        t_ad617,
-        T::fma(x_s3, t_879b6, T::fma(a2, t_a94bb, t_5079c)),
-    );
-    let t_43b60 = t_fc24e * t_26291;
-    let t_27f70 = t_97574 - t_e0f59 - t_6a0de + t_0b657 + t_a55e2 + t_e4533 + t_a9079
-        - t_23642 - t_f81cb + t_8b72e + t_a5d7b + t_95421 - t_7b82f - t_43b60;
-    let t_72dc1 = c2 * i2_xz;
-    let t_73274 = s2 * i2_yz;
-    let t_acd11 = T::fma(qd1, t_72dc1 - t_73274, i2_zz * qd2);
-    let t_81827 = qd1 * s2;
-    let t_5bd0e9 = qd2 * i2_yz;
-    let t_c0e9ac = c2 * i2_xy;
-    let t_f1905 = s6 * t_d0c06;
-    let t_bb3f1 = t_20fb2 * t_df3a9;
-    let t_31398 = t_3def5 * t_0503f;
-    let t_61a31 = i5_zz * t_1ff6d;
-    let t_2138b = i5_yz * t_f9a30;
-    let t_fd5a3 = i5_xz * t_82f47;
-    let t_0be2b = c6 * t_2bb69;
-    let t_3def9 = i4_xy * t_de8e2;
-    let t_00d04 = i4_yy * t_dba9c;
-    let t_e258c = i4_yz * t_01eb2;
-    let t_d7b65 = t_5ac7d * t_8953e;
-    let t_ff842 = i4_xz * t_25616;
-    let t_675ba = i4_yz * t_a078e;
-    let t_bb061 = T::fma(i4_zz, t_5ac7d, t_ff842 + t_675ba);
-    let t_fd4ac = t_25616 * t_bb061;
-    let t_379a8 = z_s4 * m4;
-    let t_04117 = t_379a8 * t_e2913;
-    let t_c36fb = s4
-        * (-t_f1905 + t_bb3f1 - t_31398 - t_61a31 - t_2138b - t_fd5a3 - t_0be2b + t_3def9
-            + t_00d04 + t_e258c + t_d7b65 - t_fd4ac + t_04117);
-    let t_4f791 = qd3 * i3_yz;
-    let t_1746b = i3_xy * t_85bd6;
-    let t_7d986 = qd3 * T::fma(i3_yy, t_6765f, t_4f791 + t_1746b);
-    let t_dbf09 = c5 * m_t;
-    let t_10b0b = y_ct * t_ec9a0;
-    let t_f56cb = x_ct * t_7cf1d;
-    let t_e2f44 = t_10b0b - t_f56cb;
-    let t_70794 = t_dbf09 * t_e2f44;
-    let t_d708d = T::fma(
-        -t_7cf1d,
-        t_335d7,
-        m_t * T::fma(y_ct, t_7a3d9, t_c6546 * t_7cf1d),
-    );
-    let t_9bc27 = T::fma(
-        t_ec9a0,
-        t_335d7,
-        m_t * T::fma(-x_ct, t_7a3d9, t_c95d4 * t_ec9a0),
-    );
-    let t_e32fe = T::fma(-s6, t_9bc27, c6 * t_d708d);
-    let t_7882f = s5 * t_e32fe;
-    let t_95498 = t_940b5 + t_2d5e5;
-    let t_9c76f = a3 * t_95498;
-    let t_a6513 = t_fc24e * t_0d61f;
-    let t_ced8d = y_s3 * m3;
-    let t_80a13 = t_ced8d * t_26291;
-    let t_fe615 = t_6765f * t_da234;
-    let t_78d40 = i3_xy * t_030a3;
-    let t_b9ef4 = i3_xx * t_56f1d;
-    let t_15ff8 = d4 * t_a44f3;
-    let t_d2f45 = c5 * t_484e3;
-    let t_77af1 = s5 * t_b99e5;
-    let t_08a1f = i4_xx * t_de8e2;
-    let t_5daa5 = i4_xy * t_dba9c;
-    let t_6b60d = i4_xz * t_01eb2;
-    let t_c2548 = t_a078e * t_bb061;
-    let t_a4d93 = t_5ac7d * t_1123f;
-    let t_3468d = c4
-        * T::fma(
-            -t_1049c,
-            t_379a8,
-            -t_d2f45 + t_77af1 + t_08a1f + t_5daa5 + t_6b60d + t_c2548 - t_a4d93,
-        );
-    let t_1391c = qdd3 * i3_xz;
-    let t_dfa74 = s5 * m_t;
-    let t_3d83a = T::fma(-t_4396f, t_379a8, T::fma(t_e2f44, t_dfa74, (-c5) * t_e32fe));
-    let t_60553 = s6 * t_d708d;
-    let t_01727 = c6 * t_9bc27;
-    let t_113c8 = T::fma(t_8d520, t_379a8, -t_60553 - t_01727);
-    let t_864fd = T::fma(
-        t_ced8d,
-        t_0d61f,
-        T::fma(
-            d4,
-            t_95498,
-            T::fma(
-                -s4,
-                t_113c8,
+                i5_yz,
+                t_20331,
                 T::fma(
-                    c4,
-                    t_3d83a,
-                    t_97574 - t_e0f59 - t_6a0de + t_0b657 + t_a55e2 + t_e4533 + t_a9079
-                        - t_23642 - t_f81cb + t_8b72e + t_a5d7b + t_95421 - t_7b82f
-                        - t_43b60,
-                ),
-            ),
-        ),
-    );
-    let t_20289 = qd1 * T::fma(-k2, t_72dc1, t_73274);
-    let t_7dc64 = qd2 * (i2_xx - i2_zz);
-    let t_cb6e7 = qd2 * i2_xy;
-    let t_37f27 = t_01dce * i2_yz;
-    let t_9427d = t_8adc8 - t_685a6;
-    let t_32e0e = m2 * T::fma(y_s2, t_77b87, T::fma(x_s2, t_a94bb, t_5079c));
-    let t_2e028 = t_1391c + t_3468d - t_c36fb + t_15ff8 + t_b9ef4 + t_78d40 + t_fe615
-        - t_7d986 + t_80a13;
-    let t_8af90 = -i2_xz * t_81827;
-    let t_4d3c1 = qd1 * T::fma(-k2, t_73274, t_72dc1);
-    let t_278b0 = qd2 * (i2_zz - i2_yy);
-    let t_a443e = qd2 * i2_xz;
-    let t_3cf95 = s2 * i2_xy;
-    // ∂τ1/∂q2: tangents of the Newton–Euler recursion · value #affc6b3d
-    let dtau_dq_2 = T::fma(
-        a1,
-        t_940b5 + t_2d5e5 + t_aa297 + t_abe01,
-        T::fma(
-            c2,
-            T::fma(
-                -i2_xy,
-                t_f00e6,
-                T::fma(
-                    -i2_yy,
-                    t_6a699,
-                    T::fma(
-                        -i2_yz,
-                        qdd2,
-                        T::fma(
-                            -t_e003f,
-                            t_27f70,
-                            T::fma(
-                                -t_2aa3b,
-                                t_2e028,
-                                T::fma(
-                                    -qd2,
-                                    T::fma(qd1, T::fma(i2_xx, c2, -t_3cf95), t_a443e),
-                                    T::fma(
-                                        x_s2,
-                                        t_32e0e,
-                                        T::fma(
-                                            t_acd11,
-                                            t_01dce,
-                                            T::fma(
-                                                a2,
-                                                T::fma(m3, t_26291, t_b9d7f + t_2f3d2),
-                                                T::fma(
-                                                    y_s2,
-                                                    t_abe01,
-                                                    T::fma(
-                                                        t_e003f,
-                                                        t_864fd,
-                                                        T::fma(
-                                                            t_2aa3b,
-                                                            t_1391c + t_3468d - t_c36fb + t_15ff8 + t_b9ef4 + t_78d40
-                                                                + t_fe615 - t_7d986 + t_80a13 + t_70794 + t_7882f + t_9c76f
-                                                                + t_a6513,
-                                                            T::fma(
-                                                                qd1,
-                                                                T::fma(-c2, t_4d3c1 + t_278b0, (-s2) * (t_8af90 - t_cb6e7)),
-                                                                T::fma(i2_xy, t_9427d, i2_xx * t_6a699),
-                                                            ),
-                                                        ),
-                                                    ),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-            s2
-                * T::fma(
-                    -k2 * i2_xy,
-                    t_6a699,
-                    T::fma(
-                        -i2_xx,
-                        t_f00e6,
-                        T::fma(
-                            -i2_xz,
-                            qdd2,
-                            T::fma(
-                                -t_e003f,
-                                t_2e028,
-                                T::fma(
-                                    -y_s2,
-                                    t_32e0e,
-                                    T::fma(
-                                        -i2_yy,
-                                        t_9427d,
-                                        T::fma(
-                                            -qd1,
-                                            T::fma(-c2, t_cb6e7 - t_37f27, (-s2) * (t_20289 + t_7dc64)),
-                                            T::fma(
-                                                -t_2aa3b,
-                                                t_864fd,
-                                                T::fma(
-                                                    -t_e003f,
-                                                    t_c36fb + t_7d986 - t_70794 - t_7882f - t_9c76f - t_a6513
-                                                        - t_80a13 - t_fe615 - t_78d40 - t_b9ef4 - t_15ff8 - t_3468d
-                                                        - t_1391c,
-                                                    T::fma(
-                                                        qd2,
-                                                        T::fma(qd1, T::fma(-i2_yy, s2, t_c0e9ac), t_5bd0e9),
-                                                        T::fma(
-                                                            t_acd11,
-                                                            t_81827,
-                                                            T::fma(
-                                                                t_2aa3b,
-                                                                t_27f70,
-                                                                T::fma(x_s2, t_abe01, a2 * (t_940b5 + t_2d5e5 + t_aa297)),
-                                                            ),
-                                                        ),
-                                                    ),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-        ),
-    );
-    let t_175d4 = s4 * t_030a3;
-    let t_791a0 = c4 * qd4;
-    let t_afd22 = t_6765f * t_791a0;
-    let t_c6118 = t_175d4 + t_afd22;
-    let t_36cf0 = c6 * t_c6118;
-    let t_e6519 = c4 * t_030a3;
-    let t_f1260 = s4 * t_6765f;
-    let t_bc6c8 = qd4 * t_f1260;
-    let t_d04c0 = t_e6519 - t_bc6c8;
-    let t_77541 = -t_eb7b6 - t_3b0fb - t_22637;
-    let t_72743 = t_bea54 - t_f27a0;
-    let t_af9f3 = qd1 * t_72743;
-    let t_e7c85 = c5 * t_af9f3;
-    let t_b4a2d = c4 * t_6765f;
-    let t_9efde = s5 * t_b4a2d;
-    let t_fe329 = -t_e7c85 + t_9efde;
-    let t_5aeaf = T::fma(qd5, t_fe329, T::fma(-s5, t_77541, (-c5) * t_d04c0));
-    let t_0d824 = -s6 * t_5aeaf;
-    let t_c5e96 = T::fma(-s5, t_af9f3, (-c5) * t_b4a2d);
-    let t_b5ae4 = T::fma(s6, t_f1260, c6 * t_c5e96);
-    let t_8438f = -qd6 * t_b5ae4;
-    let t_0d6ea = t_e7c85 - t_9efde;
-    let t_8c42d = T::fma(
-        t_c8649,
-        t_b5ae4,
-        T::fma(t_0bf09, t_0d6ea, t_36cf0 + t_0d824 + t_8438f),
-    );
-    let t_2cda1 = d4 * t_6765f;
-    let t_3996b = T::fma(a3, t_85bd6, t_2cda1);
-    let t_09c25 = T::fma(t_3996b, t_6765f, t_7f5a9 + t_a8d3e + t_55677);
-    let t_e704d = c4 * t_09c25;
-    let t_8f895 = T::fma(d4, t_879b6, a3 * t_ddc0d);
-    let t_6d9d0 = s4 * t_8f895;
-    let t_f93d6 = t_e704d + t_6d9d0;
-    let t_eba68 = -t_3996b * t_85bd6;
-    let t_b3c75 = -t_44c45 - t_0604f - t_d099c + t_eba68;
-    let t_31b07 = T::fma(-s5, t_b3c75, (-c5) * t_f93d6);
-    let t_1f615 = c6 * t_31b07;
-    let t_37da2 = s4 * t_09c25;
-    let t_55b8b = c4 * t_8f895;
-    let t_8f04a = t_37da2 - t_55b8b;
-    let t_6f689 = s6 * t_8f04a;
-    let t_5a193 = t_36cf0 + t_0d824 + t_8438f;
-    let t_822e5 = s5 * t_d04c0;
-    let t_b940c = c5 * t_77541;
-    let t_764f6 = qd5 * t_c5e96;
-    let t_48b50 = -t_822e5 + t_b940c + t_764f6;
-    let t_97db3 = y_ct * t_bbe9a;
-    let t_526d6 = -z_ct * t_c8649;
-    let t_fde8c = -t_97db3 + t_526d6;
-    let t_d8362 = T::fma(-s6, t_c5e96, c6 * t_f1260);
-    let t_5ed85 = T::fma(k2, t_a84f5, -t_dd128);
-    let t_72223 = T::fma(k2, t_92bc3, -t_9826a);
-    let t_ce3b2 = T::fma(
-        -t_0d6ea,
-        t_72223,
-        T::fma(
-            -t_d8362,
-            t_5ed85,
-            T::fma(
-                -t_b5ae4,
-                t_fde8c,
-                T::fma(
-                    -y_ct,
-                    t_48b50,
-                    T::fma(z_ct, t_5a193, T::fma(d7, t_8c42d, t_1f615 + t_6f689)),
-                ),
-            ),
-        ),
-    );
-    let t_39061 = y_ct * t_ce3b2;
-    let t_c6dde = qd6 * t_d8362;
-    let t_29f01 = s6 * t_c6118;
-    let t_720d5 = c6 * t_5aeaf;
-    let t_6b8b6 = T::fma(
-        t_c8649,
-        t_d8362,
-        T::fma(t_bbe9a, t_0d6ea, -t_c6dde - t_29f01 - t_720d5),
-    );
-    let t_ea60c = c6 * t_8f04a;
-    let t_721fc = -s6 * t_31b07;
-    let t_ee71b = t_720d5 + t_29f01 + t_c6dde;
-    let t_69774 = T::fma(k2, t_dd128, -t_a84f5);
-    let t_d7b2c = -x_ct * t_0bf09;
-    let t_0a0f9 = t_d7b2c + t_526d6;
-    let t_436b1 = T::fma(k2, t_4596d, -t_c0070);
-    let t_3e0e9 = T::fma(
-        -t_0d6ea,
-        t_436b1,
-        T::fma(
-            -t_d8362,
-            t_0a0f9,
-            T::fma(
-                -t_b5ae4,
-                t_69774,
-                T::fma(
-                    -z_ct,
-                    t_ee71b,
-                    T::fma(x_ct, t_48b50, T::fma(d7, t_6b8b6, t_ea60c + t_721fc)),
-                ),
-            ),
-        ),
-    );
-    let t_36e51 = x_ct * t_3e0e9;
-    let t_60be2 = i6_yy - i6_xx;
-    let t_2543f = t_60be2 * t_0bf09;
-    let t_21be0 = i_t_yy - i_t_xx;
-    let t_2dd99 = t_21be0 * t_0bf09;
-    let t_f10a9 = T::fma(
-        k2,
-        t_1bcf1,
-        T::fma(k2, t_5934e, t_0ca32 + t_6bc41 - t_2543f - t_2dd99),
-    );
-    let t_1ab38 = t_60be2 * t_bbe9a;
-    let t_b80eb = t_21be0 * t_bbe9a;
-    let t_8e84c = T::fma(
-        -k2,
-        t_e59ed,
-        T::fma(-k2, t_17ba5, -t_8705d - t_cacaa - t_1ab38 - t_b80eb),
-    );
-    let t_dc596 = i_t_xz * t_bbe9a;
-    let t_4e288 = i6_xz * t_bbe9a;
-    let t_8d8e3 = i_t_yz * t_0bf09;
-    let t_3edeb = i6_yz * t_0bf09;
-    let t_b5cb4 = t_dc596 + t_4e288 - t_8d8e3 - t_3edeb;
-    let t_7a22b = t_822e5 - t_b940c - t_764f6;
-    let t_49366 = i5_xx - i5_zz;
-    let t_8a96b = t_49366 * t_a5b74;
-    let t_dbbfe = -k2 * t_88c30;
-    let t_21e71 = t_8a96b - t_a1aa6 + t_dbbfe;
-    let t_12f84 = i5_xy * t_a5b74;
-    let t_5f7d7 = i5_yz * t_3def5;
-    let t_6e441 = t_12f84 - t_5f7d7;
-    let t_95e97 = k2 * t_c7e6b;
-    let t_a89c5 = T::fma(t_3def5, t_49366, t_70ddf + t_95e97);
-    let t_09b0f = T::fma(
-        t_a89c5,
-        t_f1260,
-        T::fma(
-            t_fe329,
-            t_6e441,
-            T::fma(
-                t_c5e96,
-                t_21e71,
-                T::fma(
-                    i5_yz,
-                    t_c6118,
-                    T::fma(
-                        i5_yy,
-                        t_7a22b,
-                        T::fma(
-                            i5_xy,
-                            t_5aeaf,
-                            T::fma(
-                                t_0d6ea,
-                                t_b5cb4,
-                                T::fma(
-                                    t_6b412,
-                                    t_48b50,
-                                    T::fma(
-                                        t_da661,
-                                        t_5a193,
-                                        T::fma(
-                                            t_b5ae4,
-                                            t_8e84c,
-                                            T::fma(
-                                                t_3d01b,
-                                                t_ee71b,
-                                                T::fma(t_d8362, t_f10a9, m_t * (t_39061 - t_36e51)),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_90d28 = c5 * t_09b0f;
-    let t_91b7d = T::fma(-k2 * t_0bf09, t_b5ae4, (-k2 * t_bbe9a) * t_d8362);
-    let t_8569c = s5 * t_f93d6;
-    let t_f45a5 = c5 * t_b3c75;
-    let t_96052 = T::fma(k2, t_9826a, -t_92bc3);
-    let t_6b5dc = T::fma(k2, t_c0070, -t_4596d);
-    let t_27b08 = -t_97db3 + t_d7b2c;
-    let t_58179 = T::fma(
-        -t_0d6ea,
-        t_27b08,
-        T::fma(
-            -t_d8362,
-            t_6b5dc,
-            T::fma(
-                -t_b5ae4,
-                t_96052,
-                T::fma(
-                    -x_ct,
-                    t_5a193,
-                    T::fma(y_ct, t_ee71b, T::fma(d7, t_91b7d, -t_8569c + t_f45a5)),
-                ),
-            ),
-        ),
-    );
-    let t_19852 = i_t_zz - i_t_yy;
-    let t_9f247 = t_19852 * t_c8649;
-    let t_5a2ae = k2 * t_1449e;
-    let t_75553 = i6_zz - i6_yy;
-    let t_e1457 = t_75553 * t_c8649;
-    let t_e1fb0 = k2 * t_165ad;
-    let t_d3b41 = t_65be8 + t_73e93 + t_9f247 + t_5a2ae + t_e1457 + t_e1fb0;
-    let t_456fe = i_t_xy * t_c8649;
-    let t_39de7 = i6_xy * t_c8649;
-    let t_64ae3 = t_dc596 - t_456fe + t_4e288 - t_39de7;
-    let t_7880b = t_19852 * t_bbe9a;
-    let t_78278 = t_75553 * t_bbe9a;
-    let t_20886 = T::fma(
-        -k2,
-        t_8705d,
-        T::fma(-k2, t_cacaa, -t_17ba5 - t_e59ed + t_7880b + t_78278),
-    );
-    let t_d9e65 = T::fma(z_s6, t_6b8b6, t_ea60c + t_721fc);
-    let t_e82c6 = T::fma(
-        -t_d9e65,
-        t_335d7,
-        T::fma(
-            t_0d6ea,
-            t_20886,
-            T::fma(
-                t_adf24,
-                t_48b50,
-                T::fma(
-                    t_51ddb,
-                    t_5a193,
-                    T::fma(
-                        t_b5ae4,
-                        t_64ae3,
-                        T::fma(
-                            t_d902c,
-                            t_ee71b,
-                            T::fma(
-                                t_d8362,
-                                t_d3b41,
-                                m_t * T::fma(y_ct, t_58179, t_c6546 * t_3e0e9),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_7e13d = t_456fe + t_39de7 - t_8d8e3 - t_3edeb;
-    let t_b9a0e = i_t_xx - i_t_zz;
-    let t_331cd = t_b9a0e * t_c8649;
-    let t_4baa2 = i6_xx - i6_zz;
-    let t_eac7d = t_4baa2 * t_c8649;
-    let t_58f6f = T::fma(
-        -k2,
-        t_73e93,
-        T::fma(-k2, t_65be8, -t_1449e - t_165ad + t_331cd + t_eac7d),
-    );
-    let t_d4e3b = t_b9a0e * t_0bf09;
-    let t_7dd5a = t_4baa2 * t_0bf09;
-    let t_51af1 = T::fma(
-        k2,
-        t_6bc41,
-        T::fma(k2, t_0ca32, t_1bcf1 + t_5934e + t_d4e3b + t_7dd5a),
-    );
-    let t_2717f = T::fma(z_s6, t_8c42d, t_1f615 + t_6f689);
-    let t_ad470 = T::fma(
-        t_2717f,
-        t_335d7,
-        T::fma(
-            t_0d6ea,
-            t_51af1,
-            T::fma(
-                t_f3d40,
-                t_48b50,
-                T::fma(
-                    t_e32c6,
-                    t_5a193,
-                    T::fma(
-                        t_b5ae4,
-                        t_58f6f,
-                        T::fma(
-                            t_51ddb,
-                            t_ee71b,
-                            T::fma(
-                                t_d8362,
-                                t_7e13d,
-                                m_t * T::fma(-x_ct, t_58179, t_c95d4 * t_ce3b2),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_2f4c1 = i5_xz * t_20fb2;
-    let t_f9c58 = t_2f4c1 - t_12f84;
-    let t_01e1f = i5_zz - i5_yy;
-    let t_1c177 = T::fma(k2, t_a1aa6, T::fma(t_a5b74, t_01e1f, t_88c30));
-    let t_ae239 = -k2 * t_8864a;
-    let t_69a78 = T::fma(t_20fb2, t_01e1f, -t_d22e7 + t_ae239);
-    let t_170c4 = T::fma(
-        t_69a78,
-        t_f1260,
-        T::fma(
-            t_fe329,
-            t_1c177,
-            T::fma(
-                t_c5e96,
-                t_f9c58,
-                T::fma(
-                    i5_xz,
-                    t_c6118,
+                    i5_yy,
+                    t_6f62a,
                     T::fma(
                         i5_xy,
-                        t_7a22b,
-                        T::fma(i5_xx, t_5aeaf, T::fma(-s6, t_ad470, c6 * t_e82c6)),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_f1292 = s5 * t_170c4;
-    let t_89e9d = T::fma(m6, t_2717f, m_t * t_ce3b2);
-    let t_04184 = T::fma(m6, t_d9e65, m_t * t_3e0e9);
-    let t_437ef = T::fma(m5, t_31b07, T::fma(-s6, t_04184, c6 * t_89e9d));
-    let t_98542 = T::fma(
-        m5,
-        t_8569c - t_f45a5,
-        T::fma(-m_t, t_58179, (-m6) * T::fma(z_s6, t_91b7d, -t_8569c + t_f45a5)),
-    );
-    let t_b5db9 = T::fma(
-        z_s4,
-        T::fma(t_25616, t_af9f3, T::fma(t_5ac7d, t_b4a2d, -t_175d4 - t_afd22)),
-        t_e704d + t_6d9d0,
-    );
-    let t_0c5da = T::fma(m4, t_b5db9, T::fma(s5, t_98542, (-c5) * t_437ef));
-    let t_8af79 = -s4 * t_0c5da;
-    let t_94fe2 = T::fma(
-        z_s4,
-        T::fma(t_a078e, t_af9f3, T::fma(-t_5ac7d, t_f1260, t_bc6c8 - t_e6519)),
-        t_55b8b - t_37da2,
-    );
-    let t_2dd37 = T::fma(
-        m4,
-        t_94fe2,
-        T::fma(-c6, t_04184, T::fma(-m5, t_8f04a, (-s6) * t_89e9d)),
-    );
-    let t_b9bb9 = -c4 * t_2dd37;
-    let t_86e95 = t_8af79 + t_b9bb9;
-    let t_9c973 = a3 * t_86e95;
-    let t_a03e1 = qd3 * i3_xy;
-    let t_7f7dd = -i3_yz * t_85bd6;
-    let t_1cbd0 = t_85bd6 * (t_a03e1 + t_7f7dd);
-    let t_6b46e = T::fma(y_s3, t_2ea6d, x_s3 * t_ad617);
-    let t_a8c68 = t_fc24e * t_6b46e;
-    let t_18675 = i4_yz * t_25616;
-    let t_b4d08 = i4_xz * t_a078e;
-    let t_a7ef3 = t_18675 - t_b4d08;
-    let t_51ba9 = t_af9f3 * t_a7ef3;
-    let t_1307e = -t_175d4 - t_afd22;
-    let t_0f239 = i4_yz * t_1307e;
-    let t_17744 = i4_xz * t_d04c0;
-    let t_0bbc3 = i3_yy + i4_zz;
-    let t_70f7c = t_0bbc3 * t_77541;
-    let t_aeb58 = i3_xx - i3_zz;
-    let t_d381f = i4_yy - i4_xx;
-    let t_5cf5a = T::fma(k2, t_6fcf3, T::fma(t_a078e, t_d381f, t_cb5a4));
-    let t_9509f = c4 * t_5cf5a;
-    let t_27652 = T::fma(-k2, t_4fd99, T::fma(t_25616, t_d381f, -t_5cbf2));
-    let t_bf0a2 = -s4 * t_27652;
-    let t_9e885 = T::fma(
-        -k2,
-        t_b46eb,
-        T::fma(qd3, t_aeb58, -t_22949 + t_9509f + t_bf0a2),
-    );
-    let t_4bde8 = t_6765f * t_9e885;
-    let t_1f6dd = -i4_xy * t_5ac7d;
-    let t_d8dca = t_b4d08 + t_1f6dd;
-    let t_a3b72 = i4_zz - i4_yy;
-    let t_ecca0 = T::fma(k2, t_675ba, T::fma(t_5ac7d, t_a3b72, t_ff842));
-    let t_9a215 = T::fma(-s4, t_ecca0, c4 * t_d8dca);
-    let t_742c9 = -k2 * t_cb5a4;
-    let t_50cbc = T::fma(t_a078e, t_a3b72, -t_6fcf3 + t_742c9);
-    let t_29968 = T::fma(
-        -t_94fe2,
-        t_379a8,
-        T::fma(
-            t_50cbc,
-            t_af9f3,
-            T::fma(
-                i4_xz,
-                t_77541,
-                T::fma(
-                    i4_xy,
-                    t_1307e,
-                    T::fma(
-                        i4_xx,
-                        t_d04c0,
-                        T::fma(s5, t_09b0f, T::fma(-c5, t_170c4, t_9a215 * t_6765f)),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_3a084 = t_2f4c1 - t_5f7d7 + t_1f6dd + t_18675;
-    let t_eb9b3 = i4_xx - i4_zz;
-    let t_6a2a5 = t_5ac7d * t_eb9b3;
-    let t_7da61 = -k2 * t_ff842;
-    let t_34b81 = T::fma(c4, t_6a2a5 - t_675ba + t_7da61, s4 * t_3a084);
-    let t_d3bad = s6 * t_e82c6;
-    let t_f3ca8 = i5_yy - i5_xx;
-    let t_cb8b2 = T::fma(-k2, t_70ddf, T::fma(t_3def5, t_f3ca8, -t_c7e6b));
-    let t_d7db3 = t_fe329 * t_cb8b2;
-    let t_88742 = T::fma(k2, t_d22e7, T::fma(t_20fb2, t_f3ca8, t_8864a));
-    let t_fb2a5 = t_c5e96 * t_88742;
-    let t_91e72 = i5_zz * t_c6118;
-    let t_ea7fc = i5_yz * t_7a22b;
-    let t_69df1 = i5_xz * t_5aeaf;
-    let t_c5782 = c6 * t_ad470;
-    let t_cd25f = k2 * t_5cbf2;
-    let t_85be0 = T::fma(t_25616, t_eb9b3, t_4fd99 + t_cd25f);
-    let t_bbab5 = T::fma(
-        t_b5db9,
-        t_379a8,
-        T::fma(
-            t_85be0,
-            t_af9f3,
-            T::fma(
-                i4_yz,
-                t_77541,
-                T::fma(
-                    i4_yy,
-                    t_1307e,
-                    T::fma(
-                        i4_xy,
-                        t_d04c0,
+                        t_c7422,
                         T::fma(
-                            t_34b81,
-                            t_6765f,
-                            -t_d3bad - t_d7db3 - t_fb2a5 - t_91e72 - t_ea7fc - t_69df1
-                                - t_c5782,
+                            t_0c0a3,
+                            t_3d01b,
+                            T::fma(
+                                t_0ff61,
+                                t_6b412,
+                                T::fma(
+                                    t_1ae4f,
+                                    t_da661,
+                                    T::fma(
+                                        t_aa6de,
+                                        t_264e8,
+                                        T::fma(
+                                            t_410ee,
+                                            t_afd91,
+                                            m_t * T::fma(-x_ct, t_8f567, y_ct * t_2fa7b),
+                                        ),
+                                    ),
+                                ),
+                            ),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_28dcf = T::fma(i3_xz, t_6765f, -t_a03e1);
-    let t_fbe90 = T::fma(k2, t_22949, T::fma(qd3, i3_zz - i3_yy, t_b46eb));
-    let t_b8467 = T::fma(
-        t_6b46e,
+    let t_0be34 = -c5 * t_de143;
+    let t_b00f7 = -t_aa6de * t_aa6de - t_410ee * t_410ee;
+    let t_7ebb9 = s5 * t_c92d4;
+    let t_75af5 = c5 * t_ecdc5;
+    let t_7741f = T::fma(
+        -t_410ee,
+        t_1c0f4,
+        T::fma(
+            t_aa6de,
+            t_4264f,
+            T::fma(
+                -x_ct,
+                t_1ae4f,
+                T::fma(y_ct, t_0c0a3, T::fma(d7, t_b00f7, -t_7ebb9 + t_75af5)),
+            ),
+        ),
+    );
+    let t_f5fdb = i_t_zz * t_9941a;
+    let t_60aea = i6_zz * t_9941a;
+    let t_171db = T::fma(z_s6, t_2dce0, t_f32a7 + t_38b2c);
+    let t_f743f = T::fma(
+        -t_171db,
+        t_335d7,
+        T::fma(
+            t_0c0a3,
+            t_d902c,
+            T::fma(
+                t_0ff61,
+                t_adf24,
+                T::fma(
+                    t_1ae4f,
+                    t_51ddb,
+                    T::fma(
+                        t_9941a,
+                        t_264e8,
+                        T::fma(
+                            t_410ee,
+                            t_3fe27 + t_57452 + t_f5fdb + t_290fe + t_ade38 + t_60aea,
+                            m_t * T::fma(y_ct, t_7741f, t_8f567 * t_c6546),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_c5091 = c6 * t_f743f;
+    let t_0d865 = T::fma(z_s6, t_7b229, t_d647b + t_6f02f);
+    let t_99294 = T::fma(
+        t_0d865,
+        t_335d7,
+        T::fma(
+            t_0c0a3,
+            t_51ddb,
+            T::fma(
+                t_0ff61,
+                t_f3d40,
+                T::fma(
+                    t_1ae4f,
+                    t_e32c6,
+                    T::fma(
+                        t_9941a,
+                        t_afd91,
+                        T::fma(
+                            t_aa6de,
+                            -t_f5fdb - t_57452 - t_3fe27 - t_60aea - t_ade38 - t_290fe,
+                            m_t * T::fma(-x_ct, t_7741f, t_2fa7b * t_c95d4),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_d6c9b = -s6 * t_99294;
+    let t_718de = T::fma(i5_yy, t_30ddf, t_eed68 + t_e1abe);
+    let t_4a685 = T::fma(
+        -t_1c454,
+        t_718de,
+        T::fma(
+            t_30ddf,
+            t_e6884,
+            T::fma(
+                i5_xz,
+                t_20331,
+                T::fma(i5_xy, t_6f62a, T::fma(i5_xx, t_c7422, t_c5091 + t_d6c9b)),
+            ),
+        ),
+    );
+    let t_936d1 = -s5 * t_4a685;
+    let t_17edd = -t_169bd - t_8d79e - t_b1c35;
+    let t_6e124 = T::fma(i4_yy, t_eb9ea, t_da928 + t_cb5a4);
+    let t_66abb = T::fma(i4_xx, t_b820a, t_b3efb + t_5cbf2);
+    let t_f0721 = T::fma(m6, t_0d865, m_t * t_2fa7b);
+    let t_8d29d = T::fma(m6, t_171db, m_t * t_8f567);
+    let t_3a8a4 = T::fma(m5, t_0b19d, T::fma(-s6, t_8d29d, c6 * t_f0721));
+    let t_36ead = t_7ebb9 - t_75af5;
+    let t_777de = T::fma(
+        m5,
+        t_36ead,
+        T::fma(-m_t, t_7741f, (-m6) * T::fma(z_s6, t_b00f7, -t_7ebb9 + t_75af5)),
+    );
+    let t_5417f = T::fma(
+        z_s4,
+        T::fma(t_b820a, t_5ac7da, -t_169bd - t_8d79e - t_b1c35),
+        t_3b460 + t_a8013,
+    );
+    let t_3ea5b = T::fma(m4, t_5417f, T::fma(s5, t_777de, (-c5) * t_3a8a4));
+    let t_69bfd = s4 * t_3ea5b;
+    let t_126cb = T::fma(
+        z_s4,
+        T::fma(t_5ac7da, t_eb9ea, t_483c3 - t_46854 - t_40978),
+        t_bad6e - t_0689c,
+    );
+    let t_1970d = T::fma(
+        m4,
+        t_126cb,
+        T::fma(-c6, t_8d29d, T::fma(-m5, t_fa60a, (-s6) * t_f0721)),
+    );
+    let t_d7c4a = c4 * t_1970d;
+    let t_ae4d3 = -t_69bfd - t_d7c4a;
+    let t_f5b8b = qd3 * i3_xz;
+    let t_056a3 = i3_xy * t_6765f;
+    let t_29233 = T::fma(i3_zz, qd3, t_b9c1d + t_22949);
+    let t_7a59d = x_s3 * t_4cfe0;
+    let t_ca2b1 = y_s3 * t_6765f;
+    let t_83745 = T::fma(
+        -x_s3,
+        t_de32d,
+        T::fma(
+            y_s3,
+            t_1dfc7,
+            T::fma(
+                a2,
+                T::fma(k2, t_261eb, t_6916cd),
+                T::fma(qd3, t_7a59d + t_ca2b1, t_5079c),
+            ),
+        ),
+    );
+    let t_19f03 = T::fma(
+        -t_83745,
+        t_fc24e,
+        T::fma(
+            -t_29233,
+            t_4cfe0,
+            T::fma(
+                qd3,
+                T::fma(i3_xx, t_4cfe0, t_f5b8b + t_056a3),
+                T::fma(
+                    i3_yy,
+                    t_de32d,
+                    T::fma(
+                        i3_xy,
+                        t_1dfc7,
+                        T::fma(
+                            -a3,
+                            t_ae4d3,
+                            T::fma(
+                                -t_eb9ea,
+                                t_66abb,
+                                T::fma(
+                                    t_b820a,
+                                    t_6e124,
+                                    T::fma(
+                                        i4_zz,
+                                        t_c5d09,
+                                        T::fma(
+                                            i4_yz,
+                                            t_17edd,
+                                            T::fma(
+                                                i4_xz,
+                                                t_2df2a,
+                                                T::fma(i3_yz, qdd3, t_0be34 + t_936d1),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_529d7 = -c5 * t_4a685;
+    let t_8cc88 = s5 * t_de143;
+    let t_586a0 = T::fma(i4_zz, t_5ac7da, t_3bfa5 + t_07dcc);
+    let t_9db89 = T::fma(
+        -t_126cb,
+        t_379a8,
+        T::fma(
+            -t_5ac7da,
+            t_6e124,
+            T::fma(
+                t_eb9ea,
+                t_586a0,
+                T::fma(
+                    i4_xz,
+                    t_c5d09,
+                    T::fma(i4_xy, t_17edd, T::fma(i4_xx, t_2df2a, t_529d7 + t_8cc88)),
+                ),
+            ),
+        ),
+    );
+    let t_dc82e = c4 * t_9db89;
+    let t_0280e = s6 * t_f743f;
+    let t_99036 = c6 * t_99294;
+    let t_74982 = T::fma(
+        t_5417f,
+        t_379a8,
+        T::fma(
+            -t_b820a,
+            t_586a0,
+            T::fma(
+                t_5ac7da,
+                t_66abb,
+                T::fma(
+                    i4_yz,
+                    t_c5d09,
+                    T::fma(
+                        i4_yy,
+                        t_17edd,
+                        T::fma(
+                            i4_xy,
+                            t_2df2a,
+                            T::fma(
+                                -i5_xz,
+                                t_c7422,
+                                T::fma(
+                                    -i5_yz,
+                                    t_6f62a,
+                                    T::fma(
+                                        -i5_zz,
+                                        t_20331,
+                                        T::fma(
+                                            -t_220d7,
+                                            t_718de,
+                                            T::fma(t_30ddf, t_77cd1, -t_0280e - t_99036),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_32249 = s4 * t_74982;
+    let t_4f791 = qd3 * i3_yz;
+    let t_587c0 = i3_xy * t_4cfe0;
+    let t_2d7ac = T::fma(
+        t_83745,
         t_ced8d,
         T::fma(
-            -t_fbe90,
-            t_85bd6,
+            -qd3,
+            T::fma(i3_yy, t_6765f, t_4f791 + t_587c0),
             T::fma(
-                t_28dcf,
+                t_29233,
                 t_6765f,
                 T::fma(
                     i3_xy,
-                    t_77541,
+                    t_de32d,
                     T::fma(
                         i3_xx,
-                        t_030a3,
+                        t_1dfc7,
+                        T::fma(d4, t_ae4d3, T::fma(i3_xz, qdd3, t_dc82e - t_32249)),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_a443e = qd2 * i2_xz;
+    let t_acd11 = T::fma(qd1, t_72dc1 - t_73274, i2_zz * qd2);
+    let t_5bf99 = x_s2 * c2;
+    let t_5c68e = y_s2 * s2;
+    let t_1caf0 = T::fma(
+        qd1 * qd2,
+        t_5bf99 - t_5c68e,
+        T::fma(-x_s2, t_aa6c3, T::fma(y_s2, t_4ea92, t_5079c)),
+    );
+    let t_5bd0e = qd2 * i2_yz;
+    let t_3335a = t_64465 * t_19f03;
+    let t_ec36d = t_a3986 + t_a32e5;
+    let t_2edf1 = t_ec36d * t_155ec;
+    let t_7f750 = t_4cfe0 * t_35c8d;
+    let t_75f61 = t_ae3f2 + t_0b7f9;
+    let t_7ba19 = t_75f61 * t_68fdd;
+    let t_19ca6 = a1 * t_b7ded;
+    let t_6389e = T::fma(-c2, t_19ca6, t_2d9bf);
+    let t_4a4c6 = T::fma(-s2, t_19ca6, t_2cb8c);
+    let t_3c5bf = t_0128c * t_2d7ac;
+    let t_44933 = t_cc457 + t_e94b2;
+    let t_1b13b = t_44933 * t_1ccc6;
+    let t_0cf47 = t_6765f * t_ce815;
+    let t_8239c = t_d0ed4 + t_b81c9;
+    let t_275b7 = t_8239c * t_df91d;
+    // ∂τ1/∂q2: adjoint of the Newton–Euler recursion · value #affc6b3d
+    let dtau_dq_2 = T::fma(
+        -t_4a4c6,
+        t_fa2b5,
+        T::fma(
+            t_6389e,
+            t_cf053,
+            T::fma(
+                -s2,
+                T::fma(
+                    t_1caf0,
+                    t_1b491,
+                    T::fma(
+                        -qd2,
+                        T::fma(qd1, t_c0e9a - t_0fabd, t_5bd0e),
                         T::fma(
-                            d4,
-                            t_86e95,
+                            -t_acd11,
+                            t_81827,
                             T::fma(
-                                -s4,
-                                t_bbab5,
+                                -t_2aa3b,
+                                t_19f03,
                                 T::fma(
-                                    c4,
-                                    t_29968,
-                                    t_e0f59 + t_6a0de + t_23642 + t_f81cb + t_7b82f + t_43b60
-                                        - t_95421 - t_a5d7b - t_8b72e - t_a9079 - t_e4533 - t_a55e2
-                                        - t_0b657 - t_97574,
+                                    t_e003f,
+                                    t_2d7ac,
+                                    T::fma(i2_xz, qdd2, T::fma(i2_xy, t_aa6c3, i2_xx * t_4ea92)),
                                 ),
                             ),
                         ),
                     ),
                 ),
-            ),
-        ),
-    );
-    let t_634a2 = T::fma(m3, t_6b46e, t_8af79 + t_b9bb9);
-    // ∂τ1/∂q3: tangents of the Newton–Euler recursion · value #c7406fde
-    let dtau_dq_3 = T::fma(
-        a1,
-        t_634a2,
-        T::fma(
-            -s2,
-            T::fma(
-                -a2,
-                t_634a2,
                 T::fma(
-                    t_e003f,
+                    -c2,
                     T::fma(
-                        k2,
-                        t_78d40,
-                        t_1391c + t_3468d - t_c36fb + t_15ff8 + t_b9ef4 + t_fe615
-                            - t_7d986 + t_80a13 + t_4bde8 + t_70f7c - t_90d28 - t_f1292
-                            + t_17744 + t_0f239 + t_51ba9 - t_9c973 - t_1cbd0 - t_a8c68,
-                    ),
-                    t_2aa3b * t_b8467,
-                ),
-            ),
-            c2
-                * T::fma(
-                    t_e003f,
-                    t_b8467,
-                    t_2aa3b
-                        * T::fma(
-                            -k2,
-                            t_78d40,
-                            t_c36fb + t_7d986 - t_80a13 - t_fe615 - t_b9ef4 - t_15ff8
-                                - t_3468d - t_1391c + t_90d28 + t_f1292 + t_9c973 + t_1cbd0
-                                + t_a8c68 - t_51ba9 - t_0f239 - t_17744 - t_70f7c - t_4bde8,
-                        ),
-                ),
-        ),
-    );
-    let t_86aea = s5 * t_a078e;
-    let t_a021c = c5 * t_a078e;
-    let t_192e5 = T::fma(s6, t_a021c, c6 * t_25616);
-    let t_5e144 = qd6 * t_192e5;
-    let t_bb9fe = s6 * t_de8e2;
-    let t_b3b6e = T::fma(qd5, t_86aea, (-c5) * t_dba9c);
-    let t_ea9a2 = c6 * t_b3b6e;
-    let t_1b778 = T::fma(
-        t_c8649,
-        t_192e5,
-        T::fma(-t_bbe9a, t_86aea, -t_5e144 - t_bb9fe - t_ea9a2),
-    );
-    let t_c073e = c6 * t_a516b;
-    let t_a6efc = t_77ffa - t_100d1;
-    let t_b6a4f = c5 * t_a6efc;
-    let t_b95eb = s6 * t_b6a4f;
-    let t_a2cd6 = s5 * t_dba9c;
-    let t_9dc1e = qd5 * t_a021c;
-    let t_4a81d = -t_a2cd6 - t_9dc1e;
-    let t_99889 = t_ea9a2 + t_bb9fe + t_5e144;
-    let t_9120d = T::fma(s6, t_25616, (-c6) * t_a021c);
-    let t_a8d23 = T::fma(
-        t_436b1,
-        t_86aea,
-        T::fma(
-            -t_0a0f9,
-            t_192e5,
-            T::fma(
-                -t_69774,
-                t_9120d,
-                T::fma(
-                    -z_ct,
-                    t_99889,
-                    T::fma(x_ct, t_4a81d, T::fma(d7, t_1b778, t_c073e + t_b95eb)),
-                ),
-            ),
-        ),
-    );
-    let t_c7839 = T::fma(-k2 * t_0bf09, t_9120d, (-k2 * t_bbe9a) * t_192e5);
-    let t_c4a94 = c6 * t_de8e2;
-    let t_8c032 = -s6 * t_b3b6e;
-    let t_9a969 = -qd6 * t_9120d;
-    let t_58f4a = t_c4a94 + t_8c032 + t_9a969;
-    let t_db48f = T::fma(
-        -t_6b5dc,
-        t_192e5,
-        T::fma(
-            -t_96052,
-            t_9120d,
-            T::fma(
-                -x_ct,
-                t_58f4a,
-                T::fma(
-                    y_ct,
-                    t_99889,
-                    T::fma(s5, T::fma(t_a078e, t_27b08, t_100d1 - t_77ffa), d7 * t_c7839),
-                ),
-            ),
-        ),
-    );
-    let t_4beb8 = T::fma(z_s6, t_1b778, t_c073e + t_b95eb);
-    let t_e5a49 = T::fma(
-        -t_4beb8,
-        t_335d7,
-        T::fma(
-            t_adf24,
-            t_4a81d,
-            T::fma(
-                t_51ddb,
-                t_58f4a,
-                T::fma(
-                    t_64ae3,
-                    t_9120d,
-                    T::fma(
-                        t_d902c,
-                        t_99889,
+                        -t_1caf0,
+                        t_eb2c8,
                         T::fma(
-                            t_d3b41,
-                            t_192e5,
+                            -t_acd11,
+                            t_01dce,
                             T::fma(
+                                qd2,
+                                T::fma(qd1, t_b03de + t_aafd3, t_a443e),
                                 T::fma(
-                                    k2,
-                                    t_8705d,
-                                    T::fma(k2, t_cacaa, t_17ba5 + t_e59ed - t_7880b - t_78278),
-                                ),
-                                t_86aea,
-                                m_t * T::fma(y_ct, t_db48f, t_c6546 * t_a8d23),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_201c9 = s6 * t_e5a49;
-    let t_1c2b6 = i5_zz * t_de8e2;
-    let t_7b20e = t_a2cd6 + t_9dc1e;
-    let t_91b42 = i5_yz * t_7b20e;
-    let t_4027e = i5_xz * t_b3b6e;
-    let t_de0a8 = T::fma(
-        t_c8649,
-        t_9120d,
-        T::fma(-t_0bf09, t_86aea, t_c4a94 + t_8c032 + t_9a969),
-    );
-    let t_1e757 = -c6 * t_b6a4f;
-    let t_2ec14 = s6 * t_a516b;
-    let t_2e1f9 = T::fma(
-        t_72223,
-        t_86aea,
-        T::fma(
-            -t_5ed85,
-            t_192e5,
-            T::fma(
-                -t_fde8c,
-                t_9120d,
-                T::fma(
-                    -y_ct,
-                    t_4a81d,
-                    T::fma(z_ct, t_58f4a, T::fma(d7, t_de0a8, t_1e757 + t_2ec14)),
-                ),
-            ),
-        ),
-    );
-    let t_5b4c8 = T::fma(z_s6, t_de0a8, t_1e757 + t_2ec14);
-    let t_8b8ce = T::fma(
-        t_5b4c8,
-        t_335d7,
-        T::fma(
-            t_f3d40,
-            t_4a81d,
-            T::fma(
-                t_e32c6,
-                t_58f4a,
-                T::fma(
-                    t_58f6f,
-                    t_9120d,
-                    T::fma(
-                        t_51ddb,
-                        t_99889,
-                        T::fma(
-                            t_7e13d,
-                            t_192e5,
-                            T::fma(
-                                T::fma(
-                                    -k2,
-                                    t_6bc41,
-                                    T::fma(-k2, t_0ca32, -t_d4e3b - t_1bcf1 - t_7dd5a - t_5934e),
-                                ),
-                                t_86aea,
-                                m_t * T::fma(-x_ct, t_db48f, t_c95d4 * t_2e1f9),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_53e11 = c6 * t_8b8ce;
-    let t_16bd2 = t_483c3 - t_55942 - t_4dc64;
-    let t_9796c = c5 * t_88742;
-    let t_381d4 = s5 * t_cb8b2;
-    let t_3b3ca = T::fma(
-        -k2,
-        t_5daa5,
-        T::fma(
-            -t_a078e,
-            t_6a2a5 - t_675ba + t_7da61 + t_9796c - t_381d4,
-            T::fma(
-                -t_25616,
-                t_3a084,
-                T::fma(
-                    -i4_yy,
-                    t_16bd2,
-                    t_d2f45 + t_a4d93 + t_201c9 + t_1c2b6 + t_91b42 + t_4027e + t_53e11
-                        - t_c2548 - t_6b60d - t_08a1f - t_77af1,
-                ),
-            ),
-        ),
-    );
-    let t_4f06b = c5 * t_f9c58;
-    let t_a2bc7 = s5 * t_1c177;
-    let t_4a3cd = T::fma(
-        t_25616,
-        t_69a78,
-        T::fma(
-            i5_xz,
-            t_de8e2,
-            T::fma(
-                i5_xy,
-                t_7b20e,
-                T::fma(
-                    i5_xx,
-                    t_b3b6e,
-                    T::fma(
-                        -s6,
-                        t_8b8ce,
-                        T::fma(c6, t_e5a49, t_a078e * (-t_4f06b + t_a2bc7)),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_6a2fe = c5 * t_4a3cd;
-    let t_77c8d = y_ct * t_2e1f9;
-    let t_2fd92 = x_ct * t_a8d23;
-    let t_bca78 = c5 * t_21e71;
-    let t_386dd = T::fma(
-        t_25616,
-        t_a89c5,
-        T::fma(
-            i5_yz,
-            t_de8e2,
-            T::fma(
-                i5_yy,
-                t_7b20e,
-                T::fma(
-                    i5_xy,
-                    t_b3b6e,
-                    T::fma(
-                        t_6b412,
-                        t_4a81d,
-                        T::fma(
-                            t_da661,
-                            t_58f4a,
-                            T::fma(
-                                t_8e84c,
-                                t_9120d,
-                                T::fma(
-                                    t_3d01b,
-                                    t_99889,
+                                    -a2,
+                                    T::fma(m3, t_83745, -t_69bfd - t_d7c4a),
                                     T::fma(
-                                        t_f10a9,
-                                        t_192e5,
+                                        t_2aa3b,
+                                        t_2d7ac,
                                         T::fma(
-                                            t_a078e,
-                                            T::fma(
-                                                s5,
-                                                t_8d8e3 + t_3edeb + t_12f84 - t_4e288 - t_dc596 - t_5f7d7,
-                                                -t_bca78,
-                                            ),
-                                            m_t * (t_77c8d - t_2fd92),
+                                            t_e003f,
+                                            t_19f03,
+                                            T::fma(i2_yz, qdd2, T::fma(i2_yy, t_aa6c3, i2_xy * t_4ea92)),
                                         ),
                                     ),
                                 ),
                             ),
                         ),
                     ),
+                    T::fma(
+                        qdd1,
+                        T::fma(
+                            -c2,
+                            t_c0e9a - t_0fabd - t_6252d + t_897ea + t_adc5c - t_4b4b4,
+                            t_ed218,
+                        ),
+                        T::fma(
+                            qd1,
+                            T::fma(-c2, t_8e3c9, (-s2) * t_1fbad),
+                            t_3335a + t_2edf1 + t_7f750 + t_7ba19 - t_3c5bf - t_1b13b
+                                - t_0cf47 - t_275b7,
+                        ),
+                    ),
                 ),
             ),
         ),
     );
-    let t_d5e3c = s5 * t_386dd;
-    let t_bb8ac = i4_xx * t_dba9c;
-    let t_91c95 = i4_xy * t_16bd2;
-    let t_6a264 = t_a078e * t_d8dca;
-    let t_a75ac = t_25616 * t_ecca0;
-    let t_66e0e = T::fma(
-        z_s4,
-        t_169bd + t_eebd0 + t_f66c4 - t_3e51c,
-        -t_f6464 - t_6fa76,
-    );
-    let t_8b7c1 = t_379a8 * t_66e0e;
-    let t_b69ef = T::fma(m6, t_5b4c8, m_t * t_2e1f9);
-    let t_f95d5 = T::fma(m6, t_4beb8, m_t * t_a8d23);
-    let t_d6403 = T::fma(-m5, t_b6a4f, T::fma(-s6, t_f95d5, c6 * t_b69ef));
-    let t_f309f = c5 * t_d6403;
-    let t_d51f7 = s5 * t_a6efc;
-    let t_b24d2 = T::fma(
-        m5,
-        t_d51f7,
-        T::fma(-m_t, t_db48f, (-m6) * T::fma(z_s6, t_c7839, -t_d51f7)),
-    );
-    let t_0f090 = s5 * t_b24d2;
-    let t_a3c02 = T::fma(
-        -m4,
-        t_66e0e,
+    // ∂τ1/∂q3: adjoint of the Newton–Euler recursion · value #c7406fde
+    let dtau_dq_3 = t_3c5bf + t_1b13b + t_0cf47 + t_275b7 - t_3335a - t_2edf1 - t_7f750
+        - t_7ba19;
+    let t_dfe2c = -t_169bd - t_8d79e;
+    let t_0ffbf = -t_483c3 + t_40978;
+    let t_b2ec2 = t_bad6e - t_0689c;
+    // ∂τ1/∂q4: adjoint of the Newton–Euler recursion · value #0a1a0ed5
+    let dtau_dq_4 = T::fma(
+        -t_c92d4,
+        t_97638,
         T::fma(
-            c6,
-            t_f95d5,
-            T::fma(m5, t_a516b, T::fma(s6, t_b69ef, t_bc955 - t_e306a - t_944dc)),
+            t_b2ec2,
+            t_d6c63,
+            T::fma(
+                -t_b820a,
+                t_40fca,
+                T::fma(
+                    t_eb9ea,
+                    t_8a302,
+                    T::fma(
+                        -t_1da40,
+                        t_0ffbf,
+                        T::fma(
+                            t_3a5a5,
+                            t_dfe2c,
+                            T::fma(
+                                c4,
+                                T::fma(t_bf65b, t_3ea5b, (-t_64465) * t_74982),
+                                s4 * T::fma(-t_bf65b, t_1970d, (-t_64465) * t_9db89),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
         ),
     );
-    let t_0a556 = T::fma(
-        c4,
-        t_a3c02,
-        s4 * (-t_3bbee - t_193ca - t_7bd65 + t_f309f - t_0f090),
+    let t_e2fc5 = s5 * t_3a8a4;
+    let t_2c938 = c5 * t_777de;
+    let t_6c078 = t_e72db - t_cec82;
+    let t_f904c = t_30ea3 + t_02f17;
+    // ∂τ1/∂q5: adjoint of the Newton–Euler recursion · value #9e751516
+    let dtau_dq_5 = T::fma(
+        -t_0b19d,
+        t_811d7,
+        T::fma(
+            t_36ead,
+            t_c0a77,
+            T::fma(
+                -t_220d7,
+                t_8e070,
+                T::fma(
+                    t_30ddf,
+                    t_aea8a,
+                    T::fma(
+                        -t_7614b,
+                        t_f904c,
+                        T::fma(
+                            t_85240,
+                            t_6c078,
+                            T::fma(
+                                -t_ede54,
+                                t_de143,
+                                T::fma(t_fc059, t_4a685, s4 * t_bf65b * (t_e2fc5 + t_2c938)),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
     );
-    let t_21d1b = T::fma(
-        d4,
-        t_0a556,
+    let t_e9cea = t_43bf0 + t_b6d24;
+    let t_3bb5b = t_9283d + t_69b37;
+    let t_83fb7 = t_f32a7 + t_38b2c;
+    let t_e9e99 = t_d647b + t_6f02f;
+    // ∂τ1/∂q6: adjoint of the Newton–Euler recursion · value #b2bef70d
+    let dtau_dq_6 = T::fma(
+        -t_e9e99,
+        t_e32a0,
+        T::fma(
+            t_83fb7,
+            t_10003,
+            T::fma(
+                -t_aa6de,
+                t_37cd3,
+                T::fma(
+                    t_410ee,
+                    t_8e332,
+                    T::fma(
+                        -t_e0e1f,
+                        t_3bb5b,
+                        T::fma(
+                            t_05111,
+                            t_e9cea,
+                            T::fma(
+                                -t_8d29d,
+                                t_76f5b,
+                                T::fma(
+                                    t_f0721,
+                                    t_98dd5,
+                                    T::fma(-t_a2c6e, t_99294, t_46e93 * t_f743f),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    // ∂τ2/∂q1: adjoint of the Newton–Euler recursion · value #88201fb9
+    let dtau_dq_7 = k0;
+    let t_9f034 = t_2aa3b * c4;
+    let t_c5cc0 = s5 * t_9f034;
+    let t_916aa = t_e003f * c5;
+    let t_8a05e = a2 * (-t_c5cc0 + t_916aa);
+    let t_fe6d2 = a2 * (t_c5cc0 - t_916aa);
+    let t_2c480 = T::fma(m5, t_fe6d2, (-m_t - m6) * t_8a05e);
+    let t_98fe3 = -c5 * t_2c480;
+    let t_d41a4 = a2 * T::fma(-s5, t_e003f, (-c5) * t_9f034);
+    let t_0bc09 = m6 + m_t;
+    let t_76b98 = a2 * t_2aa3b;
+    let t_e93b3 = s4 * t_76b98;
+    let t_da7b6 = T::fma(c6, t_d41a4, s6 * t_e93b3);
+    let t_ed57f = t_0bc09 * t_da7b6;
+    let t_377f6 = T::fma(-s6, t_d41a4, c6 * t_e93b3);
+    let t_de700 = t_0bc09 * t_377f6;
+    let t_05889 = T::fma(-s6, t_de700, T::fma(c6, t_ed57f, m5 * t_d41a4));
+    let t_ae8e5 = -s5 * t_05889;
+    let t_15683 = a2 * t_e003f;
+    let t_ece42 = T::fma(m3 + m4, t_15683, t_98fe3 + t_ae8e5);
+    let t_4125f = t_e003f * t_ece42;
+    let t_f622a = T::fma(s5, t_2c480, T::fma(-c5, t_05889, m4 * c4 * t_76b98));
+    let t_67bcb = c4 * t_f622a;
+    let t_a98ab = T::fma(-c6, t_de700, T::fma(-s6, t_ed57f, (-m4 - m5) * t_e93b3));
+    let t_78e3d = -s4 * t_a98ab;
+    let t_08994 = T::fma(m3, t_76b98, t_67bcb + t_78e3d);
+    let t_eb34f = t_2aa3b * t_08994;
+    let t_6e64a = a2 * (t_4125f + t_eb34f);
+    let t_c5ced = t_379a8 * t_76b98;
+    let t_b6760 = T::fma(
+        -t_377f6,
+        t_335d7,
+        m_t * T::fma(y_ct, t_8a05e, t_c6546 * t_377f6),
+    );
+    let t_22ccd = T::fma(
+        t_da7b6,
+        t_335d7,
+        m_t * T::fma(-x_ct, t_8a05e, t_c95d4 * t_da7b6),
+    );
+    let t_3086d = T::fma(-s6, t_22ccd, c6 * t_b6760);
+    let t_540c9 = m_t * T::fma(-x_ct, t_377f6, y_ct * t_da7b6);
+    let t_29b12 = T::fma(s5, t_540c9, T::fma(-c5, t_3086d, s4 * t_c5ced));
+    let t_5ac7d0 = T::fma(-c6, t_22ccd, T::fma(-s6, t_b6760, c4 * t_c5ced));
+    let t_b6853 = T::fma(-c4, t_a98ab, (-s4) * t_f622a);
+    let t_e70cf = T::fma(d4, t_b6853, T::fma(-s4, t_5ac7d0, c4 * t_29b12));
+    let t_7eb90 = t_2aa3b * t_e70cf;
+    let t_e8328 = T::fma(-a3, t_b6853, T::fma(-s5, t_3086d, (-c5) * t_540c9));
+    let t_40d3f = t_e003f * t_e8328;
+    let t_4fd2f = a2 * t_b6853;
+    let t_8a994 = T::fma(k2, t_4fd2f, -t_7eb90 - t_40d3f);
+    let t_884db = x_s3 * t_6765f;
+    let t_f687a = y_s3 * t_4cfe0;
+    let t_39d26 = T::fma(k2, t_f687a, -t_884db);
+    let t_07801 = a2 * m3;
+    let t_39d97 = a2 * t_379a8;
+    let t_093db = T::fma(-k2 * t_aa6de, t_8a05e, t_9941a * t_da7b6);
+    let t_0b966 = T::fma(
+        -qd6,
+        t_22ccd,
+        T::fma(
+            t_093db,
+            t_335d7,
+            m_t
+                * T::fma(
+                    -t_e0261,
+                    t_8a05e,
+                    T::fma(-t_97864, t_377f6, T::fma(-t_0ae2b, t_da7b6, d7 * t_093db)),
+                ),
+        ),
+    );
+    let t_04d4f = T::fma(-k2 * t_410ee, t_8a05e, t_9941a * t_377f6);
+    let t_f0c5d = T::fma(
+        qd6,
+        t_b6760,
+        T::fma(
+            t_04d4f,
+            t_335d7,
+            m_t
+                * T::fma(
+                    -t_cd474,
+                    t_8a05e,
+                    T::fma(-t_f7d9f, t_377f6, T::fma(-t_6e3c1, t_da7b6, d7 * t_04d4f)),
+                ),
+        ),
+    );
+    let t_b6f17 = T::fma(-qd5, t_540c9, T::fma(-s6, t_f0c5d, c6 * t_0b966));
+    let t_126dd = t_410ee * t_377f6;
+    let t_56a30 = t_aa6de * t_da7b6;
+    let t_3926d = -t_126dd - t_56a30;
+    let t_b72d3 = t_da7b6 * t_bdbc3;
+    let t_cd90e = t_7e7e5 * t_377f6;
+    let t_abe35 = t_8a05e * t_2318e;
+    let t_62f08 = T::fma(
+        qd5,
+        t_3086d,
+        T::fma(t_3926d, t_335d7, m_t * T::fma(d7, t_3926d, t_b72d3 + t_cd90e + t_abe35)),
+    );
+    let t_d26e0 = T::fma(
+        -qd4,
+        t_5ac7d0,
+        T::fma(
+            s5,
+            t_62f08,
+            T::fma(
+                -c5,
+                t_b6f17,
+                T::fma(-k2 * t_e003f, t_b820a, t_5ac7da * t_9f034) * t_39d97,
+            ),
+        ),
+    );
+    let t_dc34e = s6 * t_0b966;
+    let t_945c1 = c6 * t_f0c5d;
+    let t_c2042 = T::fma(
+        qd4,
+        t_29b12,
+        T::fma(
+            T::fma(-k2 * t_e003f, t_eb9ea, (-t_2aa3b) * t_de3c2),
+            t_39d97,
+            -t_dc34e - t_945c1,
+        ),
+    );
+    let t_c74a1 = t_67bcb + t_78e3d;
+    let t_da9fe = T::fma(m4, t_15683, t_98fe3 + t_ae8e5);
+    let t_11130 = qd3 * a3;
+    let t_9a7c8 = T::fma(
+        -t_df17e,
+        t_e8328,
+        T::fma(
+            t_b6853,
+            t_11130,
+            T::fma(
+                -t_fa4a9,
+                t_da9fe,
+                T::fma(
+                    t_c74a1,
+                    t_079d9,
+                    T::fma(
+                        -s4,
+                        t_c2042,
+                        T::fma(
+                            c4,
+                            t_d26e0,
+                            T::fma(-t_e003f, t_39d26, t_2aa3b * t_ca2b1) * t_07801,
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_9c1d4 = T::fma(-s4, t_eb9ea, c4 * t_b820a);
+    let t_4a57f = T::fma(k2, t_884db, -t_f687a);
+    let t_13b7c = -c5 * t_62f08;
+    let t_18e60 = -s5 * t_b6f17;
+    let t_12ee6 = qd3 * d4;
+    let t_024ec = T::fma(
+        t_df17e,
+        t_e70cf,
+        T::fma(
+            t_b6853,
+            t_12ee6,
+            T::fma(
+                t_da9fe,
+                t_a5013,
+                T::fma(
+                    -t_866f8,
+                    t_c74a1,
+                    T::fma(
+                        a2,
+                        T::fma(
+                            t_e003f * t_4cfe0,
+                            t_fc24e,
+                            t_2aa3b * T::fma(-m3, t_4a57f, t_9c1d4 * t_379a8),
+                        ),
+                        t_13b7c + t_18e60,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_9001d = T::fma(
+        -qd1 * T::fma(k2, t_081d5, t_b1cb2),
+        t_eb2c8,
+        T::fma(
+            -t_2aa3b,
+            t_024ec,
+            T::fma(
+                t_e003f,
+                t_9a7c8,
+                T::fma(
+                    qd2,
+                    t_8a994,
+                    qd1
+                        * T::fma(
+                            k2,
+                            t_c0e9a,
+                            s2 * T::fma(m2, y_s2 * y_s2, i2_xx - i2_yy - t_6e64a),
+                        ),
+                ),
+            ),
+        ),
+    );
+    let t_73ce6 = t_e003f * t_08994;
+    let t_565dd = -t_2aa3b * t_ece42;
+    let t_99043 = t_73ce6 + t_565dd;
+    let t_1dc96 = t_e003f * t_e70cf;
+    let t_f179b = t_2aa3b * t_e8328;
+    let t_f3bc7 = T::fma(
+        qd1 * T::fma(-k2, t_b1cb2, -t_081d5),
+        t_1b491,
+        T::fma(
+            t_2aa3b,
+            t_9a7c8,
+            T::fma(
+                t_e003f,
+                t_024ec,
+                T::fma(
+                    qd2,
+                    t_1dc96 - t_f179b,
+                    qd1
+                        * T::fma(
+                            s2,
+                            T::fma(k2 * a2, t_99043, k2 * i2_xy),
+                            c2 * T::fma(m2, x_s2 * x_s2, i2_yy + t_6e64a - i2_xx),
+                        ),
+                ),
+            ),
+        ),
+    );
+    let t_5ce6f = t_f687a - t_884db;
+    let t_9b671 = t_2aa3b
+        * T::fma(
+            m3,
+            T::fma(
+                -t_5ce6f,
+                t_4cfe0,
+                T::fma(-y_s3, t_1fea2, T::fma(x_s3, qdd3, t_d0ed4 + t_b81c9)),
+            ),
+            T::fma(
+                m4,
+                T::fma(
+                    z_s4,
+                    -t_b820a * t_b820a - t_eb9ea * t_eb9ea,
+                    t_cc863 + t_d9355 + t_d0ed4 + t_b81c9 + t_613c7,
+                ),
+                -t_2c938 - t_e2fc5,
+            ),
+        );
+    let t_703cf = t_e003f
+        * T::fma(
+            m3,
+            T::fma(
+                t_5ce6f,
+                t_6765f,
+                T::fma(-x_s3, t_1fea2, T::fma(-y_s3, qdd3, t_ae3f2 + t_0b7f9)),
+            ),
+            T::fma(-s4, t_1970d, c4 * t_3ea5b),
+        );
+    let t_55ca7 = t_e8328 * t_ec36d;
+    let t_2af3b = t_4cfe0 * t_024ec;
+    let t_531ef = t_75f61 * t_ece42;
+    let t_ea8dc = -t_1b491 + t_73ce6 + t_565dd;
+    let t_81129 = t_eb2c8 + t_4125f + t_eb34f;
+    let t_aba4d = t_44933 * t_e70cf;
+    let t_b3ca2 = t_6765f * t_9a7c8;
+    let t_5a064 = t_08994 * t_8239c;
+    // ∂τ2/∂q2: adjoint of the Newton–Euler recursion · value #f1706dc4
+    let dtau_dq_8 = T::fma(
+        -t_4a4c6,
+        t_81129,
+        T::fma(
+            t_6389e,
+            t_ea8dc,
+            T::fma(
+                a2,
+                t_9b671 - t_703cf,
+                T::fma(
+                    qdd1,
+                    T::fma(
+                        -c2,
+                        i2_yz + t_40d3f + t_7eb90 - t_4fd2f,
+                        (-s2) * (i2_xz + t_1dc96 - t_f179b),
+                    ),
+                    T::fma(
+                        qd1,
+                        T::fma(-c2, t_f3bc7, (-s2) * t_9001d),
+                        t_55ca7 + t_2af3b + t_531ef - t_aba4d - t_b3ca2 - t_5a064,
+                    ),
+                ),
+            ),
+        ),
+    );
+    // ∂τ2/∂q3: adjoint of the Newton–Euler recursion · value #82825e7d
+    let dtau_dq_9 = T::fma(
+        a2,
+        t_703cf - t_9b671,
+        t_aba4d + t_b3ca2 + t_5a064 - t_55ca7 - t_2af3b - t_531ef,
+    );
+    // ∂τ2/∂q4: adjoint of the Newton–Euler recursion · value #2a557594
+    let dtau_dq_10 = T::fma(
+        -t_c92d4,
+        t_a98ab,
+        T::fma(
+            t_b2ec2,
+            t_f622a,
+            T::fma(
+                -t_b820a,
+                t_c2042,
+                T::fma(
+                    t_eb9ea,
+                    t_d26e0,
+                    T::fma(
+                        -t_0ffbf,
+                        t_5ac7d0,
+                        T::fma(t_dfe2c, t_29b12, t_ae4d3 * t_76b98),
+                    ),
+                ),
+            ),
+        ),
+    );
+    // ∂τ2/∂q5: adjoint of the Newton–Euler recursion · value #ca44417d
+    let dtau_dq_11 = T::fma(
+        -t_0b19d,
+        t_2c480,
+        T::fma(
+            t_36ead,
+            t_05889,
+            T::fma(
+                -t_220d7,
+                t_62f08,
+                T::fma(
+                    t_30ddf,
+                    t_b6f17,
+                    T::fma(
+                        -t_f904c,
+                        t_540c9,
+                        T::fma(
+                            t_6c078,
+                            t_3086d,
+                            T::fma(-t_777de, t_d41a4, t_3a8a4 * t_fe6d2),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    // ∂τ2/∂q6: adjoint of the Newton–Euler recursion · value #9c01b5a3
+    let dtau_dq_12 = T::fma(
+        -t_e9e99,
+        t_de700,
+        T::fma(
+            t_83fb7,
+            t_ed57f,
+            T::fma(
+                -t_aa6de,
+                t_f0c5d,
+                T::fma(
+                    t_410ee,
+                    t_0b966,
+                    T::fma(
+                        -t_3bb5b,
+                        t_22ccd,
+                        T::fma(
+                            t_e9cea,
+                            t_b6760,
+                            T::fma(-t_8d29d, t_da7b6, t_f0721 * t_377f6),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    // ∂τ3/∂q1: adjoint of the Newton–Euler recursion · value #88201fb9
+    let dtau_dq_13 = k0;
+    let t_f3723 = d4 * c6;
+    let t_8c955 = -s4 * t_f3723;
+    let t_9831c = T::fma(-a3, s5, d4 * t_0442c);
+    let t_f67e7 = -s6 * t_9831c;
+    let t_16816 = t_4b8a4 + t_accf0;
+    let t_de5b5 = T::fma(-z_s6, t_16816, t_8c955 + t_f67e7);
+    let t_7e5f7 = T::fma(
+        t_16816,
+        t_c6546,
+        T::fma(s4, T::fma(x_ct, s5, -t_f3723), t_f67e7),
+    );
+    let t_eb05d = t_92100 - t_e11e0;
+    let t_cc79a = d4 * t_92475;
+    let t_9b145 = a3 * c5;
+    let t_5aa69 = T::fma(-x_ct, t_eb05d, T::fma(y_ct, t_16816, t_cc79a + t_9b145));
+    let t_a8102 = T::fma(
+        t_eb05d,
+        t_51ddb,
+        T::fma(
+            t_16816,
+            t_d902c,
+            T::fma(
+                t_adf24,
+                t_36191,
+                T::fma(
+                    m_t,
+                    T::fma(y_ct, t_5aa69, t_c6546 * t_7e5f7),
+                    (-t_de5b5) * t_335d7,
+                ),
+            ),
+        ),
+    );
+    let t_023dc = c6 * t_9831c;
+    let t_3a9a9 = d4 * s6;
+    let t_94bb8 = -s4 * t_3a9a9;
+    let t_67246 = T::fma(z_s6, t_eb05d, t_023dc + t_94bb8);
+    let t_55760 = T::fma(
+        t_eb05d,
+        t_c95d4,
+        T::fma(s4, T::fma(-y_ct, s5, -t_3a9a9), t_023dc),
+    );
+    let t_9ed29 = T::fma(
+        t_eb05d,
+        t_e32c6,
+        T::fma(
+            t_16816,
+            t_51ddb,
+            T::fma(
+                t_f3d40,
+                t_36191,
+                T::fma(m_t, T::fma(-x_ct, t_5aa69, t_c95d4 * t_55760), t_67246 * t_335d7),
+            ),
+        ),
+    );
+    let t_80129 = T::fma(
+        -s6,
+        t_9ed29,
+        T::fma(c6, t_a8102, T::fma(s4, T::fma(i5_xx, c5, (-i5_xy) * s5), i5_xz * c4)),
+    );
+    let t_b0b03 = c5 * i5_xy;
+    let t_19b42 = -i_t_zz - i6_zz - i5_yy;
+    let t_976ff = T::fma(
+        t_eb05d,
+        t_da661,
+        T::fma(
+            t_16816,
+            t_3d01b,
+            T::fma(
+                m_t,
+                T::fma(-x_ct, t_7e5f7, y_ct * t_55760),
+                T::fma(s4, T::fma(s5, t_19b42, t_b0b03), i5_yz * c4),
+            ),
+        ),
+    );
+    let t_65dc9 = s4 * (d4 + z_s4);
+    let t_f7c43 = T::fma(
+        -t_379a8,
+        t_65dc9,
+        T::fma(s5, t_976ff, T::fma(-c5, t_80129, T::fma(-i4_xx, s4, -t_db0b0))),
+    );
+    let t_3d47a = c4 * t_f7c43;
+    let t_5a598 = c4 * (-z_s4 - d4);
+    let t_84a88 = T::fma(
+        t_379a8,
+        t_5a598,
+        T::fma(
+            -c6,
+            t_9ed29,
+            T::fma(
+                -s6,
+                t_a8102,
+                T::fma(c4, t_5df5e, s4 * T::fma(-i5_xz, c5, T::fma(i5_yz, s5, -i4_xy))),
+            ),
+        ),
+    );
+    let t_972d5 = -s4 * t_84a88;
+    let t_27ec2 = -t_9b145 - t_cc79a;
+    let t_875fe = t_cc79a + t_9b145;
+    let t_44a8f = T::fma(-m6, t_875fe, T::fma(-m_t, t_5aa69, m5 * t_27ec2));
+    let t_ac23e = T::fma(m_t, t_55760, m6 * t_67246);
+    let t_bcfac = T::fma(m_t, t_7e5f7, m6 * t_de5b5);
+    let t_39371 = T::fma(-s6, t_bcfac, T::fma(c6, t_ac23e, m5 * t_9831c));
+    let t_1c2ac = T::fma(-c5, t_39371, T::fma(m4, t_5a598, s5 * t_44a8f));
+    let t_3e71b = T::fma(
+        -c6,
+        t_bcfac,
+        T::fma(-s6, t_ac23e, T::fma(m4, t_65dc9, d4 * m5 * s4)),
+    );
+    let t_8c88a = T::fma(-c4, t_3e71b, (-s4) * t_1c2ac);
+    let t_a0d2f = d4 * t_8c88a;
+    let t_538e1 = i3_xz + t_3d47a + t_972d5 + t_a0d2f;
+    let t_c4f10 = t_2aa3b * t_538e1;
+    let t_86271 = s4 * i4_xz;
+    let t_e75c5 = c4 * i4_yz;
+    let t_24efb = c5 * t_976ff;
+    let t_bbac0 = s5 * t_80129;
+    let t_f7514 = a3 * t_8c88a;
+    let t_978a2 = i3_yz - t_86271 - t_e75c5 - t_24efb - t_bbac0 - t_f7514;
+    let t_a77a8 = t_e003f * t_978a2;
+    let t_a5472 = a2 * t_8c88a;
+    let t_ee745 = T::fma(k2, t_a5472, -t_c4f10 - t_a77a8);
+    let t_ad2bb = c4 * t_1c2ac;
+    let t_55330 = -s4 * t_3e71b;
+    let t_6916ce = t_ad2bb + t_55330;
+    let t_323fc = T::fma(
+        -qd6,
+        t_9ed29,
+        T::fma(
+            t_eb05d,
+            t_0d476,
+            T::fma(
+                t_16816,
+                t_df039,
+                T::fma(
+                    T::fma(-k2 * t_875fe, t_aa6de, t_67246 * t_9941a),
+                    t_335d7,
+                    T::fma(
+                        t_22dcf,
+                        t_36191,
+                        m_t
+                            * T::fma(
+                                -t_5aa69,
+                                t_e0261,
+                                T::fma(
+                                    -t_97864,
+                                    t_7e5f7,
+                                    T::fma(
+                                        -t_0ae2b,
+                                        t_55760,
+                                        d7 * T::fma(-k2 * t_5aa69, t_aa6de, t_9941a * t_55760),
+                                    ),
+                                ),
+                            ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_d07c5 = T::fma(
+        qd6,
+        t_a8102,
+        T::fma(
+            t_eb05d,
+            t_b7c43,
+            T::fma(
+                t_16816,
+                t_513f6,
+                T::fma(
+                    T::fma(-k2 * t_875fe, t_410ee, t_de5b5 * t_9941a),
+                    t_335d7,
+                    T::fma(
+                        t_55b40,
+                        t_36191,
+                        m_t
+                            * T::fma(
+                                -t_5aa69,
+                                t_cd474,
+                                T::fma(
+                                    -t_f7d9f,
+                                    t_7e5f7,
+                                    T::fma(
+                                        -t_6e3c1,
+                                        t_55760,
+                                        d7 * T::fma(-k2 * t_5aa69, t_410ee, t_9941a * t_7e5f7),
+                                    ),
+                                ),
+                            ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_3f6c6 = T::fma(
+        -qd5,
+        t_976ff,
+        T::fma(
+            -s6,
+            t_d07c5,
+            T::fma(
+                c6,
+                t_323fc,
+                T::fma(c4, t_463b6, s4 * T::fma(-s5, t_d2224, c5 * t_6250e)),
+            ),
+        ),
+    );
+    let t_49bc6 = t_410ee * t_7e5f7;
+    let t_8ed13 = t_aa6de * t_55760;
+    let t_25dfc = t_55760 * t_bdbc3;
+    let t_fd898 = t_7e7e5 * t_7e5f7;
+    let t_6bf4a = t_2318e * t_5aa69;
+    let t_4ebe6 = t_b52e9 + t_f7f58 + t_4fce0 - t_dff6d - t_a2f14 - t_dffb1;
+    let t_8a043 = t_410ee * t_de5b5;
+    let t_0491e = t_aa6de * t_67246;
+    let t_cc39c = T::fma(
+        qd5,
+        t_80129,
         T::fma(
             c4,
-            t_f1905 + t_31398 + t_61a31 + t_2138b + t_fd5a3 + t_0be2b + t_fd4ac - t_6a2fe
-                + t_d5e3c + t_bb8ac + t_91c95 + t_6a264 - t_a75ac - t_8b7c1 - t_04117
-                - t_d7b65 - t_e258c - t_00d04 - t_3def9 - t_bb3f1,
-            s4 * t_3b3ca,
+            t_d8c57,
+            T::fma(
+                t_eb05d,
+                t_7d135,
+                T::fma(
+                    t_16816,
+                    t_a3524,
+                    T::fma(
+                        -t_8a043 - t_0491e,
+                        t_335d7,
+                        T::fma(
+                            s4,
+                            T::fma(c5, t_1e7ba, s5 * t_4ebe6),
+                            m_t
+                                * T::fma(
+                                    d7,
+                                    -t_49bc6 - t_8ed13,
+                                    t_25dfc + t_fd898 + t_6bf4a,
+                                ),
+                        ),
+                    ),
+                ),
+            ),
         ),
     );
-    let t_29e2a = -c5 * t_386dd;
-    let t_7c64b = -s5 * t_4a3cd;
-    let t_6f3af = i4_xz * t_dba9c;
-    let t_9322e = i4_yz * t_16bd2;
-    let t_f9be4 = t_a078e * t_5cf5a;
-    let t_4b84b = -t_25616 * t_27652;
-    let t_5e566 = T::fma(
+    let t_d63c6 = T::fma(
+        -qd4,
+        t_84a88,
+        T::fma(
+            s5,
+            t_cc39c,
+            T::fma(
+                -c5,
+                t_3f6c6,
+                T::fma(
+                    -c4,
+                    t_24736,
+                    T::fma(
+                        -s4,
+                        t_f0e84,
+                        T::fma(-k2 * a3, t_b820a, t_5ac7da * t_5a598) * t_379a8,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_178dc = s5 * t_d21bb;
+    let t_0c74c = c5 * t_34b5a;
+    let t_fb718 = s6 * t_323fc;
+    let t_fd610 = c6 * t_d07c5;
+    let t_f3c25 = T::fma(
+        qd4,
+        t_f7c43,
+        T::fma(
+            c4,
+            t_becd0,
+            T::fma(
+                T::fma(-k2 * a3, t_eb9ea, t_5ac7da * t_65dc9),
+                t_379a8,
+                T::fma(
+                    s4,
+                    T::fma(-k2, t_07dcc, t_178dc - t_0c74c - t_1b700 - t_3bfa5),
+                    -t_fb718 - t_fd610,
+                ),
+            ),
+        ),
+    );
+    let t_6c936 = a3 * m4;
+    let t_769b8 = -c5 * t_44a8f;
+    let t_08ac9 = -s5 * t_39371;
+    let t_a3490 = t_6c936 + t_769b8 + t_08ac9;
+    let t_5b8e1 = T::fma(
+        -t_df17e,
+        t_978a2,
+        T::fma(
+            -t_39d26,
+            t_fc24e,
+            T::fma(
+                -t_fa4a9,
+                t_a3490,
+                T::fma(
+                    -s4,
+                    t_f3c25,
+                    T::fma(
+                        c4,
+                        t_d63c6,
+                        T::fma(
+                            k2,
+                            t_587c0,
+                            T::fma(
+                                T::fma(
+                                    d4,
+                                    t_6916ce,
+                                    T::fma(-m3, y_s3 * y_s3, i3_yy - i3_xx),
+                                ),
+                                t_6765f,
+                                qd3 * (i3_yz + t_f7514),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_2c932 = T::fma(t_eb9ea, t_65dc9, t_b820a * t_5a598) * t_379a8;
+    let t_fe264 = -s4 * t_a06d4;
+    let t_2ba18 = -c4 * t_45977;
+    let t_d6797 = -c5 * t_cc39c;
+    let t_f4b49 = -s5 * t_3f6c6;
+    let t_4efa1 = T::fma(
+        t_df17e,
+        t_538e1,
+        T::fma(
+            t_4a57f,
+            t_ced8d,
+            T::fma(
+                -t_866f8,
+                t_6916ce,
+                T::fma(
+                    -k2,
+                    t_056a3,
+                    T::fma(
+                        T::fma(a3, t_a3490, T::fma(m3, x_s3 * x_s3, i3_yy - i3_xx)),
+                        t_4cfe0,
+                        T::fma(
+                            qd3,
+                            t_a0d2f - i3_xz,
+                            t_2c932 + t_fe264 + t_2ba18 + t_d6797 + t_f4b49,
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_022db = t_fc24e + t_6c936 + t_769b8 + t_08ac9;
+    let t_54ff9 = -t_ced8d + t_ad2bb + t_55330;
+    let t_b7f54 = T::fma(t_2aa3b, t_54ff9, t_e003f * t_022db);
+    let t_57445 = s2 * t_c4cf1;
+    let t_8ea42 = T::fma(
+        -t_b7f54,
+        t_57445,
+        T::fma(-t_2aa3b, t_4efa1, T::fma(t_e003f, t_5b8e1, qd2 * t_ee745)),
+    );
+    let t_9b804 = T::fma(-t_2aa3b, t_022db, t_e003f * t_54ff9);
+    let t_4f33b = s2 * t_9b804;
+    let t_f868b = c2 * t_b7f54;
+    let t_3c964 = T::fma(-t_2aa3b, t_978a2, t_e003f * t_538e1);
+    let t_117ac = T::fma(
+        qd2,
+        t_3c964,
+        T::fma(
+            t_2aa3b,
+            t_5b8e1,
+            T::fma(t_e003f, t_4efa1, T::fma(k2, t_4f33b, t_f868b) * t_c4cf1),
+        ),
+    );
+    let t_b1522 = -s2 * t_3c964;
+    let t_ca779 = t_ec36d * t_978a2;
+    let t_803a7 = t_4cfe0 * t_4efa1;
+    let t_f4e11 = t_022db * t_75f61;
+    let t_79946 = t_538e1 * t_44933;
+    let t_5fa73 = t_6765f * t_5b8e1;
+    let t_a89fb = t_54ff9 * t_8239c;
+    // ∂τ3/∂q2: adjoint of the Newton–Euler recursion · value #e44f0870
+    let dtau_dq_14 = T::fma(
+        -t_4a4c6,
+        t_b7f54,
+        T::fma(
+            t_6389e,
+            t_9b804,
+            T::fma(
+                qdd1,
+                T::fma(-c2, t_a77a8 + t_c4f10 - t_a5472, t_b1522),
+                T::fma(
+                    qd1,
+                    T::fma(-c2, t_117ac, (-s2) * t_8ea42),
+                    t_ca779 + t_803a7 + t_f4e11 - t_79946 - t_5fa73 - t_a89fb,
+                ),
+            ),
+        ),
+    );
+    // ∂τ3/∂q3: adjoint of the Newton–Euler recursion · value #61f582d8
+    let dtau_dq_15 = t_79946 + t_5fa73 + t_a89fb - t_ca779 - t_803a7 - t_f4e11;
+    // ∂τ3/∂q4: adjoint of the Newton–Euler recursion · value #f9d6e5a0
+    let dtau_dq_16 = T::fma(
+        -t_c92d4,
+        t_3e71b,
+        T::fma(
+            t_b2ec2,
+            t_1c2ac,
+            T::fma(
+                -t_b820a,
+                t_f3c25,
+                T::fma(
+                    t_eb9ea,
+                    t_d63c6,
+                    T::fma(
+                        -t_0ffbf,
+                        t_84a88,
+                        T::fma(
+                            t_dfe2c,
+                            t_f7c43,
+                            T::fma(d4, t_69bfd + t_d7c4a, t_32249 - t_dc82e),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    // ∂τ3/∂q5: adjoint of the Newton–Euler recursion · value #1c3d1f6c
+    let dtau_dq_17 = T::fma(
+        -t_44a8f,
+        t_0b19d,
+        T::fma(
+            t_36ead,
+            t_39371,
+            T::fma(
+                -t_220d7,
+                t_cc39c,
+                T::fma(
+                    t_30ddf,
+                    t_3f6c6,
+                    T::fma(
+                        -t_f904c,
+                        t_976ff,
+                        T::fma(
+                            t_6c078,
+                            t_80129,
+                            T::fma(
+                                -t_9831c,
+                                t_777de,
+                                T::fma(t_27ec2, t_3a8a4, s4 * (t_0be34 + t_936d1)),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    // ∂τ3/∂q6: adjoint of the Newton–Euler recursion · value #fc852c27
+    let dtau_dq_18 = T::fma(
+        -t_e9e99,
+        t_bcfac,
+        T::fma(
+            t_83fb7,
+            t_ac23e,
+            T::fma(
+                -t_aa6de,
+                t_d07c5,
+                T::fma(
+                    t_410ee,
+                    t_323fc,
+                    T::fma(
+                        -t_3bb5b,
+                        t_9ed29,
+                        T::fma(
+                            t_e9cea,
+                            t_a8102,
+                            T::fma(
+                                -(t_023dc + t_94bb8),
+                                t_8d29d,
+                                T::fma(
+                                    t_8c955 + t_f67e7,
+                                    t_f0721,
+                                    T::fma(-t_16816, t_99294, t_eb05d * t_f743f),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    // ∂τ4/∂q1: adjoint of the Newton–Euler recursion · value #88201fb9
+    let dtau_dq_19 = k0;
+    let t_92551 = m6 * z_s6 * z_s6;
+    let t_2d355 = s6 * t_51ddb;
+    let t_c6164 = c6 * t_c95d4;
+    let t_d1ef0 = T::fma(s5, t_c6164, x_ct * c5);
+    let t_534c2 = T::fma(-x_ct, s6, (-y_ct) * c6);
+    let t_1cf72 = s5 * t_534c2;
+    let t_0a4bd = T::fma(
+        c5,
+        t_adf24,
+        T::fma(
+            m_t,
+            T::fma(y_ct, t_1cf72, t_c6546 * t_d1ef0),
+            s5 * T::fma(c6, -t_92551 - i6_xx - i_t_xx, t_2d355),
+        ),
+    );
+    let t_f83f4 = i6_yy + i_t_yy + t_92551;
+    let t_7f41a = T::fma(s5 * s6, t_c95d4, (-y_ct) * c5);
+    let t_981f3 = T::fma(
+        c5,
+        t_f3d40,
+        T::fma(
+            m_t,
+            T::fma(-x_ct, t_1cf72, t_c95d4 * t_7f41a),
+            s5 * T::fma(c6, -i_t_xy - i6_xy, s6 * t_f83f4),
+        ),
+    );
+    let t_80459 = T::fma(
+        -s6,
+        t_981f3,
+        T::fma(c6, t_0a4bd, T::fma(-i5_xx, s5, -t_b0b03)),
+    );
+    let t_21c5c = -c5 * t_80459;
+    let t_f1eab = T::fma(
+        m_t,
+        T::fma(-x_ct, t_d1ef0, y_ct * t_7f41a),
+        T::fma(c5, t_19b42, s5 * T::fma(c6, t_adf24, T::fma(s6, t_da661, -i5_xy))),
+    );
+    let t_75966 = s5 * t_f1eab;
+    let t_7f3bc = i4_xz + t_21c5c + t_75966;
+    let t_5e0b3 = s5 * i5_xz;
+    let t_efbaf = c5 * i5_yz;
+    let t_88b77 = s6 * t_0a4bd;
+    let t_6f37c = c6 * t_981f3;
+    let t_4639d = i4_yz + t_5e0b3 + t_efbaf - t_88b77 - t_6f37c;
+    let t_46dab = s6 * t_335d7;
+    let t_ee7a1 = T::fma(m_t, t_7f41a, s5 * t_46dab);
+    let t_4cb55 = c6 * t_335d7;
+    let t_cfa8e = T::fma(m_t, t_d1ef0, s5 * t_4cb55);
+    let t_3c5b0 = T::fma(-s6, t_cfa8e, c6 * t_ee7a1);
+    let t_e05dc = m_t * t_534c2;
+    let t_77fb1 = T::fma(-s5 * s5, t_e05dc, (-c5) * t_3c5b0);
+    let t_b66ed = T::fma(-c6, t_cfa8e, (-s6) * t_ee7a1);
+    let t_61fd0 = T::fma(-c4, t_b66ed, (-s4) * t_77fb1);
+    let t_72e00 = T::fma(d4, t_61fd0, T::fma(-s4, t_4639d, c4 * t_7f3bc));
+    let t_60ff5 = t_2aa3b * t_72e00;
+    let t_e1077 = T::fma(
         -a3,
-        t_0a556,
-        t_29e2a + t_7c64b + t_6f3af + t_9322e + t_f9be4 + t_4b84b,
+        t_61fd0,
+        T::fma(-s5, t_80459, T::fma(-c5, t_f1eab, i4_zz)),
     );
-    // ∂τ1/∂q4: tangents of the Newton–Euler recursion · value #0a1a0ed5
-    let dtau_dq_4 = T::fma(
-        a1,
-        t_0a556,
+    let t_983d2 = t_e003f * t_e1077;
+    let t_0c9e4 = a2 * t_61fd0;
+    let t_8e91d = T::fma(k2, t_0c9e4, -t_60ff5 - t_983d2);
+    let t_abfdd = t_92551 * t_9941a;
+    let t_38667 = -t_57452 - t_ade38 + t_3ab8e + t_305fb + t_4a969 + t_328d4 + t_abfdd;
+    let t_65d75 = T::fma(
+        -qd6,
+        t_981f3,
         T::fma(
-            -s2,
-            T::fma(-a2, t_0a556, T::fma(t_2aa3b, t_21d1b, t_e003f * t_5e566)),
-            c2 * T::fma(-t_2aa3b, t_5e566, t_e003f * t_21d1b),
-        ),
-    );
-    let t_dda27 = -s6 * t_f9a30;
-    let t_fd336 = qd6 * t_20fb2;
-    let t_15167 = -c6 * t_fd336;
-    let t_1d1f1 = c6 * t_c8649;
-    let t_8ace9 = T::fma(t_20fb2, t_1d1f1, T::fma(t_3def5, t_0bf09, t_dda27 + t_15167));
-    let t_e6b0b = t_dda27 + t_15167;
-    let t_3defb = s6 * t_5ed85;
-    let t_3185f = T::fma(
-        -t_3def5,
-        t_72223,
-        T::fma(
-            t_20fb2,
-            t_3defb,
+            c5,
+            t_22dcf,
             T::fma(
-                -y_ct,
-                t_82f47,
+                m_t,
                 T::fma(
-                    z_ct,
-                    t_e6b0b,
+                    -t_e0261,
+                    t_1cf72,
                     T::fma(
-                        c6,
-                        T::fma(-t_20fb2, t_fde8c, t_80e23 - t_09d3b),
-                        d7 * t_8ace9,
+                        -t_97864,
+                        t_d1ef0,
+                        T::fma(
+                            -t_0ae2b,
+                            t_7f41a,
+                            d7 * T::fma(-k2 * t_aa6de, t_1cf72, t_9941a * t_7f41a),
+                        ),
                     ),
                 ),
+                s5 * T::fma(c6, -t_b52e9 - t_f7f58 + t_8f051 + t_76f99, s6 * t_38667),
             ),
         ),
     );
-    let t_6cab7 = y_ct * t_3185f;
-    let t_c7bcf = s6 * t_fd336;
-    let t_b69f4 = s6 * t_c8649;
-    let t_82fbe = c6 * t_f9a30;
-    let t_23c9f = T::fma(-t_20fb2, t_b69f4, T::fma(t_3def5, t_bbe9a, t_c7bcf - t_82fbe));
-    let t_3c331 = t_82fbe - t_c7bcf;
-    let t_8de2e = c6 * t_69774;
-    let t_1e053 = T::fma(
-        -t_3def5,
-        t_436b1,
+    let t_058f7 = T::fma(
+        qd6,
+        t_0a4bd,
         T::fma(
-            -t_20fb2,
-            t_8de2e,
+            c5,
+            t_55b40,
             T::fma(
-                -z_ct,
-                t_3c331,
+                m_t,
                 T::fma(
-                    x_ct,
-                    t_82f47,
+                    -t_cd474,
+                    t_1cf72,
                     T::fma(
+                        -t_f7d9f,
+                        t_d1ef0,
+                        T::fma(
+                            -t_6e3c1,
+                            t_7f41a,
+                            d7 * T::fma(-k2 * t_410ee, t_1cf72, t_9941a * t_d1ef0),
+                        ),
+                    ),
+                ),
+                s5
+                    * T::fma(
                         s6,
-                        T::fma(t_20fb2, t_0a0f9, -t_80e23 + t_09d3b),
-                        d7 * t_23c9f,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_c7f07 = x_ct * t_1e053;
-    let t_70432 = m_t * (t_6cab7 - t_c7f07);
-    let t_f0ca3 = -k2 * t_5934e;
-    let t_4f043 = -k2 * t_1bcf1;
-    let t_807f9 = t_2543f - t_6bc41 + t_f0ca3 + t_2dd99 - t_0ca32 + t_4f043;
-    let t_3a15a = s6 * t_807f9;
-    let t_b75f0 = c6 * t_8e84c;
-    let t_0c870 = t_20fb2 * (t_8a96b - t_a1aa6 + t_dbbfe + t_3a15a + t_b75f0);
-    let t_53f1f = t_dc596 + t_4e288 - t_8d8e3 - t_3edeb - t_12f84 + t_5f7d7;
-    let t_595c2 = t_3def5 * t_53f1f;
-    let t_48a6e = t_6b412 * t_82f47;
-    let t_016d1 = t_3d01b * t_3c331;
-    let t_2df67 = t_da661 * t_e6b0b;
-    let t_22892 = t_4a2ca + t_9c22b - t_8da62;
-    let t_4fe3a = i5_yy * t_22892;
-    let t_b1006 = s6 * t_bbe9a;
-    let t_bd16e = c6 * t_0bf09;
-    let t_437e5 = t_20fb2 * T::fma(-k2, t_bd16e, k2 * t_b1006);
-    let t_3dc45 = c6 * t_96052;
-    let t_22ca7 = s6 * t_6b5dc;
-    let t_4e975 = T::fma(
-        -t_3def5,
-        t_27b08,
-        T::fma(
-            -x_ct,
-            t_e6b0b,
-            T::fma(
-                y_ct,
-                t_3c331,
-                T::fma(
-                    t_20fb2,
-                    -t_3dc45 + t_22ca7,
-                    T::fma(d7, t_437e5, -t_1188c - t_a1b67),
-                ),
-            ),
-        ),
-    );
-    let t_cd970 = T::fma(c6, t_bebc2, z_s6 * t_8ace9);
-    let t_25480 = T::fma(
-        t_cd970,
-        t_335d7,
-        T::fma(
-            t_e32c6,
-            t_e6b0b,
-            T::fma(
-                t_51ddb,
-                t_3c331,
-                T::fma(
-                    t_82f47,
-                    t_f3d40,
-                    T::fma(
-                        t_3def5,
-                        t_51af1,
-                        T::fma(
-                            t_20fb2,
-                            T::fma(
-                                c6,
-                                t_58f6f,
-                                s6 * (-t_456fe - t_39de7 + t_8d8e3 + t_3edeb),
+                        t_b7c43,
+                        c6
+                            * T::fma(
+                                -k2,
+                                t_57452,
+                                T::fma(
+                                    -k2,
+                                    t_ade38,
+                                    -t_3fe27 - t_290fe + t_abfdd - t_ed8d5 - t_22f0d,
+                                ),
                             ),
-                            m_t * T::fma(-x_ct, t_4e975, t_c95d4 * t_3185f),
-                        ),
                     ),
-                ),
             ),
         ),
     );
-    let t_c1e73 = T::fma(-s6, t_bebc2, z_s6 * t_23c9f);
-    let t_5025f = T::fma(
-        -t_c1e73,
-        t_335d7,
+    let t_609fd = T::fma(
+        -qd5,
+        t_f1eab,
+        T::fma(-s6, t_058f7, T::fma(c6, t_65d75, T::fma(-c5, t_d2224, (-s5) * t_6250e))),
+    );
+    let t_0cb8b = t_92551 * t_aa6de;
+    let t_668bb = t_67571 - t_a46fe - t_9d5b0 + t_1a510 - t_2dd61 - t_275ae - t_0cb8b;
+    let t_8eb87 = -k2 * t_ecbef;
+    let t_30120 = -k2 * t_19a59;
+    let t_be48e = t_92551 * t_410ee;
+    let t_122ef = -t_1e48e - t_dc16f + t_a5a2a + t_8eb87 + t_8dab2 + t_30120 - t_be48e;
+    let t_c46cd = t_410ee * t_d1ef0;
+    let t_c034d = t_7f41a * t_aa6de;
+    let t_0c9a0 = t_7f41a * t_bdbc3;
+    let t_a9fa5 = t_d1ef0 * t_7e7e5;
+    let t_b0ba1 = t_1cf72 * t_2318e;
+    let t_e40c9 = T::fma(
+        qd5,
+        t_80459,
         T::fma(
-            t_51ddb,
-            t_e6b0b,
+            c5,
+            t_4ebe6,
             T::fma(
-                t_d902c,
-                t_3c331,
-                T::fma(
-                    t_82f47,
-                    t_adf24,
-                    T::fma(
-                        t_3def5,
-                        t_20886,
-                        T::fma(
-                            t_20fb2,
-                            T::fma(
-                                c6,
-                                t_64ae3,
-                                s6
-                                    * T::fma(
-                                        -k2,
-                                        t_165ad,
-                                        T::fma(-k2, t_1449e, -t_65be8 - t_73e93 - t_9f247 - t_e1457),
-                                    ),
-                            ),
-                            m_t * T::fma(y_ct, t_4e975, t_c6546 * t_1e053),
-                        ),
+                m_t,
+                T::fma(d7, -t_c46cd - t_c034d, t_0c9a0 + t_a9fa5 + t_b0ba1),
+                s5
+                    * T::fma(
+                        -k2,
+                        t_05472,
+                        T::fma(c6, t_122ef, T::fma(s6, t_668bb, -t_81680 - t_77553)),
                     ),
-                ),
             ),
         ),
     );
-    let t_e9397 = T::fma(
-        -c6,
-        t_5025f,
+    let t_fc6de = T::fma(
+        -qd4,
+        t_4639d,
+        T::fma(s5, t_e40c9, T::fma(-c5, t_609fd, t_cb5a4 + t_6372e + t_1cee4)),
+    );
+    let t_a6e5d = s5 * t_34b5a;
+    let t_f7a9f = c5 * t_d21bb;
+    let t_14546 = s6 * t_65d75;
+    let t_83071 = c6 * t_058f7;
+    let t_08519 = T::fma(
+        qd4,
+        t_7f3bc,
+        t_1918a - t_5cbf2 + t_8b712 + t_a6e5d + t_f7a9f - t_14546 - t_83071,
+    );
+    let t_55c75 = T::fma(-s4, t_b66ed, c4 * t_77fb1);
+    let t_9be41 = m_t * t_1cf72;
+    let t_95f3e = T::fma(-s5, t_3c5b0, c5 * t_9be41);
+    let t_a0311 = T::fma(
+        -t_df17e,
+        t_e1077,
         T::fma(
-            -i5_xx,
-            t_f9a30,
+            t_61fd0,
+            t_11130,
             T::fma(
-                -i5_xy,
-                t_22892,
+                -t_fa4a9,
+                t_95f3e,
+                T::fma(t_55c75, t_079d9, T::fma(-s4, t_08519, c4 * t_fc6de)),
+            ),
+        ),
+    );
+    let t_f5a19 = -c5 * t_e40c9;
+    let t_9f4b5 = -s5 * t_609fd;
+    let t_51927 = T::fma(
+        t_df17e,
+        t_72e00,
+        T::fma(
+            t_61fd0,
+            t_12ee6,
+            T::fma(
+                t_95f3e,
+                t_a5013,
+                T::fma(-t_866f8, t_55c75, t_bcbcd - t_35ece + t_f5a19 + t_9f4b5),
+            ),
+        ),
+    );
+    let t_f85ba = T::fma(t_2aa3b, t_55c75, t_e003f * t_95f3e);
+    let t_e7f8e = T::fma(
+        -t_f85ba,
+        t_57445,
+        T::fma(-t_2aa3b, t_51927, T::fma(t_e003f, t_a0311, qd2 * t_8e91d)),
+    );
+    let t_a1935 = T::fma(-t_2aa3b, t_95f3e, t_e003f * t_55c75);
+    let t_56721 = s2 * t_a1935;
+    let t_fe9d7 = c2 * t_f85ba;
+    let t_adbf4 = T::fma(-t_2aa3b, t_e1077, t_e003f * t_72e00);
+    let t_ac641 = T::fma(
+        qd2,
+        t_adbf4,
+        T::fma(
+            t_2aa3b,
+            t_a0311,
+            T::fma(t_e003f, t_51927, T::fma(k2, t_56721, t_fe9d7) * t_c4cf1),
+        ),
+    );
+    let t_a292d = -s2 * t_adbf4;
+    let t_e6208 = t_e1077 * t_ec36d;
+    let t_05214 = t_4cfe0 * t_51927;
+    let t_aa61e = t_75f61 * t_95f3e;
+    let t_45b2c = t_44933 * t_72e00;
+    let t_ab8e5 = t_6765f * t_a0311;
+    let t_8c76e = t_8239c * t_55c75;
+    // ∂τ4/∂q2: adjoint of the Newton–Euler recursion · value #a6afd8a3
+    let dtau_dq_20 = T::fma(
+        -t_4a4c6,
+        t_f85ba,
+        T::fma(
+            t_6389e,
+            t_a1935,
+            T::fma(
+                qdd1,
+                T::fma(-c2, t_983d2 + t_60ff5 - t_0c9e4, t_a292d),
                 T::fma(
-                    -t_20fb2,
-                    t_f9c58,
+                    qd1,
+                    T::fma(-c2, t_ac641, (-s2) * t_e7f8e),
+                    t_e6208 + t_05214 + t_aa61e - t_45b2c - t_ab8e5 - t_8c76e,
+                ),
+            ),
+        ),
+    );
+    // ∂τ4/∂q3: adjoint of the Newton–Euler recursion · value #69375ec2
+    let dtau_dq_21 = t_45b2c + t_ab8e5 + t_8c76e - t_e6208 - t_05214 - t_aa61e;
+    // ∂τ4/∂q4: adjoint of the Newton–Euler recursion · value #1277648d
+    let dtau_dq_22 = T::fma(
+        -t_c92d4,
+        t_b66ed,
+        T::fma(
+            t_b2ec2,
+            t_77fb1,
+            T::fma(
+                -t_b820a,
+                t_08519,
+                T::fma(t_eb9ea, t_fc6de, T::fma(-t_0ffbf, t_4639d, t_dfe2c * t_7f3bc)),
+            ),
+        ),
+    );
+    // ∂τ4/∂q5: adjoint of the Newton–Euler recursion · value #ab901536
+    let dtau_dq_23 = T::fma(
+        t_0b19d,
+        t_9be41,
+        T::fma(
+            t_36ead,
+            t_3c5b0,
+            T::fma(
+                -t_220d7,
+                t_e40c9,
+                T::fma(
+                    t_30ddf,
+                    t_609fd,
                     T::fma(
-                        t_3def5,
-                        t_1c177,
-                        T::fma(
-                            s6,
-                            t_25480,
-                            t_c00b8 + t_91aa5 + t_2442b + t_544c0 + t_a48d1 + t_02d36
-                                + t_d159d + t_c206f + t_0cbcd + t_bdf61 + t_2dbb6,
-                        ),
+                        -t_f904c,
+                        t_f1eab,
+                        T::fma(t_6c078, t_80459, t_529d7 + t_8cc88),
                     ),
                 ),
             ),
         ),
     );
-    let t_434a8 = T::fma(
-        c5,
-        t_e9397,
-        s5
-            * T::fma(
-                k2,
-                t_b6cf7,
-                t_4333f - t_cfc6c + t_98d23 + t_adc13 + t_3a331 - t_bb3b0 + t_70432
-                    + t_0c870 + t_595c2 + t_48a6e + t_016d1 + t_2df67 + t_4fe3a,
+    // ∂τ4/∂q6: adjoint of the Newton–Euler recursion · value #cdb8cf53
+    let dtau_dq_24 = T::fma(
+        -t_e9e99,
+        t_cfa8e,
+        T::fma(
+            t_83fb7,
+            t_ee7a1,
+            T::fma(
+                -t_aa6de,
+                t_058f7,
+                T::fma(
+                    t_410ee,
+                    t_65d75,
+                    T::fma(
+                        -t_3bb5b,
+                        t_981f3,
+                        T::fma(t_e9cea, t_0a4bd, s5 * (t_0280e + t_99036)),
+                    ),
+                ),
             ),
-    );
-    let t_d319e = s6 * t_5025f;
-    let t_4780b = t_3def5 * t_cb8b2;
-    let t_bce61 = t_20fb2 * t_88742;
-    let t_4a899 = i5_yz * t_22892;
-    let t_98df9 = i5_xz * t_f9a30;
-    let t_9e679 = c6 * t_25480;
-    let t_c972f = -t_d319e + t_4780b - t_bce61 - t_4a899 - t_98df9 - t_9e679;
-    let t_ad017 = m6 * T::fma(z_s6, t_437e5, -t_1188c - t_a1b67);
-    let t_7c538 = m_t * t_4e975;
-    let t_9ebbe = m5 * (t_1188c + t_a1b67);
-    let t_54f54 = T::fma(m6, t_c1e73, m_t * t_1e053);
-    let t_c25e4 = T::fma(m6, t_cd970, m_t * t_3185f);
-    let t_74109 = T::fma(-c6, t_c25e4, T::fma(s6, t_54f54, t_c0078 + t_c781c));
-    let t_fe165 = T::fma(
-        c5,
-        t_74109,
-        s5 * (t_9b7ab - t_758a2 + t_5c0b0 - t_ad017 - t_7c538 + t_9ebbe),
-    );
-    let t_f4b62 = T::fma(-c6, t_54f54, (-s6) * t_c25e4);
-    let t_8059e = T::fma(-c4, t_f4b62, (-s4) * t_fe165);
-    let t_8f7cc = T::fma(d4, t_8059e, T::fma(-s4, t_c972f, c4 * t_434a8));
-    let t_f64de = s5 * t_e9397;
-    let t_b3e47 = c5
-        * T::fma(
-            -k2,
-            t_b6cf7,
-            t_cfc6c + t_bb3b0 - t_3a331 - t_adc13 - t_98d23 - t_4333f - t_4fe3a - t_2df67
-                - t_016d1 - t_48a6e - t_595c2 - t_0c870 - t_70432,
-        );
-    let t_230ba = T::fma(-a3, t_8059e, t_f64de + t_b3e47);
-    // ∂τ1/∂q5: tangents of the Newton–Euler recursion · value #9e751516
-    let dtau_dq_5 = T::fma(
-        a1,
-        t_8059e,
-        T::fma(
-            -s2,
-            T::fma(-a2, t_8059e, T::fma(t_2aa3b, t_8f7cc, t_e003f * t_230ba)),
-            c2 * T::fma(-t_2aa3b, t_230ba, t_e003f * t_8f7cc),
         ),
     );
-    let t_fb527 = t_0bf09 * (t_39de7 - t_3edeb);
-    let t_c8a3c = -t_1c6c1 - t_d6fe1;
-    let t_b058c = (t_456fe - t_8d8e3) * t_c8a3c;
-    let t_4e286 = -t_8ec2a - t_8caaf - t_4e8c9;
-    let t_9416b = t_e32c6 * t_4e286;
-    let t_0cefd = t_bbe9a * t_58f6f;
-    let t_f9596 = T::fma(
-        -t_5ed85,
-        t_c8a3c,
-        T::fma(-t_bbe9a, t_fde8c, T::fma(z_ct, t_4e286, t_cb25b + t_f1021 + t_c638d)),
-    );
-    let t_f77c8 = T::fma(
-        -t_6b5dc,
-        t_c8a3c,
-        T::fma(-t_bbe9a, t_96052, T::fma(-x_ct, t_4e286, y_ct * t_773bc)),
-    );
-    let t_fe995 = m_t * T::fma(-x_ct, t_f77c8, t_c95d4 * t_f9596);
-    let t_c0e9a7 = T::fma(
-        -k2,
-        t_c4330,
-        t_fb527 - t_36fc4 - t_55f42 - t_ca928 - t_05c0a - t_1b45b - t_b058c - t_9416b
-            - t_0cefd - t_fe995,
-    );
-    let t_45aa1 = t_efcb2 + t_26b8e - t_098bc - t_3701a;
-    let t_c03c0 = T::fma(
-        -t_0a0f9,
-        t_c8a3c,
-        T::fma(-t_bbe9a, t_69774, T::fma(d7, t_45aa1, -t_6ee19 - t_fed19 - t_c7084)),
-    );
-    let t_c95c8 = m_t * T::fma(y_ct, t_f77c8, t_c6546 * t_c03c0);
-    let t_edbed = t_bbe9a * t_64ae3;
-    let t_85ba2 = t_d902c * t_773bc;
-    let t_a0973 = t_51ddb * t_4e286;
-    let t_84b90 = (t_65be8 + t_9f247 + t_5a2ae) * t_c8a3c;
-    let t_f4c0e = t_0bf09 * (t_73e93 + t_e1457 + t_e1fb0);
-    let t_8b827 = T::fma(z_s6, t_45aa1, -t_6ee19 - t_fed19);
-    let t_1ea0b = t_335d7 * t_8b827;
-    let t_0319b = t_c95c8 + t_edbed + t_85ba2 + t_a0973 + t_84b90 - t_f4c0e - t_1ea0b
-        - t_e0fa3 - t_bb9de - t_81a33 - t_51428 - t_6c40f - t_302e7 - t_c473d;
-    let t_00d2e = T::fma(c6, t_0319b, s6 * t_c0e9a7);
-    let t_c98e6 = y_ct * t_f9596;
-    let t_5bdbc = x_ct * t_c03c0;
-    let t_92a9e = t_0bf09 * (t_2543f - t_6bc41 + t_f0ca3);
-    let t_a6e6e = t_c8a3c * (t_2dd99 - t_0ca32 + t_4f043);
-    let t_9a0d4 = T::fma(
-        t_da661,
-        t_4e286,
-        T::fma(
-            t_773bc,
-            t_3d01b,
-            T::fma(t_bbe9a, t_8e84c, T::fma(m_t, t_c98e6 - t_5bdbc, t_92a9e - t_a6e6e)),
-        ),
-    );
-    let t_17872 = T::fma(s5, t_9a0d4, (-c5) * t_00d2e);
-    let t_d385a = T::fma(
+    // ∂τ5/∂q1: adjoint of the Newton–Euler recursion · value #88201fb9
+    let dtau_dq_25 = k0;
+    let t_c59ba = T::fma(-x_ct, c6, y_ct * s6);
+    let t_a1409 = T::fma(
         c6,
-        t_c0e9a7,
-        s6
-            * (t_c473d + t_302e7 + t_6c40f + t_51428 + t_81a33 + t_bb9de + t_e0fa3
-                + t_f4c0e + t_1ea0b - t_84b90 - t_a0973 - t_85ba2 - t_edbed - t_c95c8),
-    );
-    let t_0b53d = T::fma(-m_t, t_c03c0, T::fma(-m6, t_8b827, -t_0347a - t_5887f));
-    let t_67f06 = m_t * t_f9596;
-    let t_fa2fd = T::fma(c6, t_67f06 - t_9314e, s6 * t_0b53d);
-    let t_ce00e = T::fma(-t_f77c8, t_dfa74, (-c5) * t_fa2fd);
-    let t_fd052 = T::fma(c6, t_0b53d, s6 * (t_9314e - t_67f06));
-    let t_2f4e3 = T::fma(-c4, t_fd052, (-s4) * t_ce00e);
-    let t_fa6e8 = T::fma(d4, t_2f4e3, T::fma(-s4, t_d385a, c4 * t_17872));
-    let t_e46c4 = -c5 * t_9a0d4;
-    let t_4bd54 = -s5 * t_00d2e;
-    let t_43c19 = T::fma(-a3, t_2f4e3, t_e46c4 + t_4bd54);
-    // ∂τ1/∂q6: tangents of the Newton–Euler recursion · value #b2bef70d
-    let dtau_dq_6 = T::fma(
-        a1,
-        t_2f4e3,
+        t_51ddb,
         T::fma(
-            -s2,
-            T::fma(-a2, t_2f4e3, T::fma(t_2aa3b, t_fa6e8, t_e003f * t_43c19)),
-            c2 * T::fma(-t_2aa3b, t_43c19, t_e003f * t_fa6e8),
+            m_t,
+            T::fma(y_ct, t_c59ba, s6 * t_c6546 * t_c6546),
+            s6 * (i6_xx + i_t_xx + t_92551),
         ),
     );
-    // ∂τ2/∂q1: tangents of the Newton–Euler recursion · value #88201fb9
-    let dtau_dq_7 = k0;
-    let t_b1cb2 = x_s2 * s2;
-    let t_081d5 = y_s2 * c2;
-    let t_d7332 = T::fma(k2, t_081d5, t_b1cb2);
-    let t_adde5 = T::fma(-k2, t_b1cb2, -t_081d5);
-    let t_231d2 = T::fma(k2, t_c0e9ac, s2 * (i2_xx - i2_yy));
-    let t_b6189 = T::fma(k2, t_3cf95, c2 * (i2_yy - i2_xx));
-    let t_28cc3 = c5 * t_1f4ac9;
-    let t_3eb6a = s5 * t_62bcc;
-    let t_85a73 = m4
-        * T::fma(
-            z_s4,
-            -t_25616 * t_25616 - t_a078e * t_a078e,
-            t_cc863 + t_d9355 + t_7f5a9 + t_a8d3e + t_55677,
-        );
-    let t_51388 = y_s3 * t_85bd6;
-    let t_884db = x_s3 * t_6765f;
-    let t_406fe = t_51388 - t_884db;
-    let t_530ca = m3
-        * T::fma(
-            -t_406fe,
-            t_85bd6,
-            T::fma(-y_s3, t_1fea2, T::fma(x_s3, qdd3, t_7f5a9 + t_a8d3e)),
-        );
-    let t_ca61e = c4 * t_b151c;
-    let t_74e1b = -s4 * t_7ddba;
-    let t_f9a49 = -c5 * t_fb79c;
-    let t_7bc2d = -s5 * t_767ae;
-    let t_3babe = s4 * t_c0365;
-    let t_07b9b = m3
-        * T::fma(
-            t_406fe,
-            t_6765f,
-            T::fma(-x_s3, t_1fea2, T::fma(-y_s3, qdd3, t_0604f + t_44c45)),
-        );
-    let t_8ca76 = c4 * t_8f80c;
-    // ∂τ2/∂q2: tangents of the Newton–Euler recursion · value #f1706dc4
-    let dtau_dq_8 = T::fma(
-        a2,
+    let t_cbbe3 = c6 * t_a1409;
+    let t_95cc6 = T::fma(
+        m_t,
+        T::fma(-x_ct, t_c59ba, c6 * t_c95d4 * t_c95d4),
+        T::fma(c6, t_f83f4, t_2d355),
+    );
+    let t_75822 = -s6 * t_95cc6;
+    let t_51890 = i5_xz + t_cbbe3 + t_75822;
+    let t_f81d1 = s6 * t_3d01b;
+    let t_62b7b = c6 * t_da661;
+    let t_b34c0 = s6 * t_c6546;
+    let t_9de3b = m_t * T::fma(-x_ct, t_b34c0, y_ct * t_c6164);
+    let t_0548a = i5_yz + t_f81d1 + t_62b7b + t_9de3b;
+    let t_54a2e = T::fma(s5, t_0548a, (-c5) * t_51890);
+    let t_28cfb = T::fma(-c6, t_95cc6, T::fma(-s6, t_a1409, -i5_zz));
+    let t_f8db6 = m_t * t_c59ba;
+    let t_7768f = T::fma(m_t, t_c6164, t_4cb55);
+    let t_dfea3 = T::fma(m_t, t_b34c0, -t_46dab);
+    let t_1c297 = T::fma(-s6, t_dfea3, c6 * t_7768f);
+    let t_59a55 = T::fma(-c5, t_1c297, (-s5) * t_f8db6);
+    let t_3dc47 = T::fma(-c6, t_dfea3, (-s6) * t_7768f);
+    let t_44765 = T::fma(-c4, t_3dc47, (-s4) * t_59a55);
+    let t_32846 = T::fma(d4, t_44765, T::fma(-s4, t_28cfb, c4 * t_54a2e));
+    let t_74250 = t_2aa3b * t_32846;
+    let t_1dd2e = T::fma(-a3, t_44765, T::fma(-s5, t_51890, (-c5) * t_0548a));
+    let t_00c75 = t_e003f * t_1dd2e;
+    let t_4fa81 = a2 * t_44765;
+    let t_fb1dc = T::fma(k2, t_4fa81, -t_74250 - t_00c75);
+    let t_a9084 = T::fma(
+        -qd6,
+        t_95cc6,
         T::fma(
-            t_e003f,
-            T::fma(t_307d9, m3 + m4, t_f9a49 + t_7bc2d + t_3babe - t_07b9b - t_8ca76),
-            t_2aa3b
-                * T::fma(
-                    m3,
-                    t_ea562,
-                    -t_28cc3 - t_3eb6a + t_85a73 + t_530ca + t_ca61e + t_74e1b,
-                ),
-        ),
-        T::fma(
-            qd1,
+            s6,
+            t_df039,
             T::fma(
-                -c2,
-                T::fma(qd1, t_b6189, -t_a443e),
-                (-s2) * T::fma(qd1, t_231d2, t_5bd0e9),
+                c6,
+                t_38667,
+                m_t
+                    * T::fma(
+                        -t_c59ba,
+                        t_e0261,
+                        T::fma(
+                            -t_97864,
+                            t_b34c0,
+                            T::fma(
+                                -t_0ae2b,
+                                t_c6164,
+                                d7 * T::fma(-k2 * t_c59ba, t_aa6de, t_9941a * t_c6164),
+                            ),
+                        ),
+                    ),
             ),
+        ),
+    );
+    let t_4989e = T::fma(
+        qd6,
+        t_a1409,
+        T::fma(
+            c6,
+            t_b7c43,
             T::fma(
-                m2,
+                s6,
+                t_3fe27 + t_290fe + t_ed8d5 + t_408bc + t_22f0d + t_bdbfc - t_abfdd,
+                m_t
+                    * T::fma(
+                        -t_c59ba,
+                        t_cd474,
+                        T::fma(
+                            -t_f7d9f,
+                            t_b34c0,
+                            T::fma(
+                                -t_6e3c1,
+                                t_c6164,
+                                d7 * T::fma(-k2 * t_c59ba, t_410ee, t_9941a * t_b34c0),
+                            ),
+                        ),
+                    ),
+            ),
+        ),
+    );
+    let t_02fcb = T::fma(
+        -qd5,
+        t_0548a,
+        T::fma(-s6, t_4989e, T::fma(c6, t_a9084, t_e1abe + t_b96bc + t_4e49f)),
+    );
+    let t_bb940 = t_b34c0 * t_410ee;
+    let t_f4a63 = t_c6164 * t_aa6de;
+    let t_55612 = t_c6164 * t_bdbc3;
+    let t_653f3 = t_b34c0 * t_7e7e5;
+    let t_9b1f6 = t_c59ba * t_2318e;
+    let t_e2669 = t_1e48e + t_dc16f + t_70e08 - t_a5a2a + t_54f7c - t_8dab2 + t_be48e;
+    let t_bb993 = T::fma(
+        qd5,
+        t_51890,
+        T::fma(
+            c6,
+            t_668bb,
+            T::fma(
+                s6,
+                t_e2669,
                 T::fma(
-                    -y_s2,
+                    m_t,
+                    T::fma(d7, -t_bb940 - t_f4a63, t_55612 + t_653f3 + t_9b1f6),
+                    t_16632 - t_76c66 + t_1fdde,
+                ),
+            ),
+        ),
+    );
+    let t_bd98c = T::fma(-qd4, t_28cfb, T::fma(s5, t_bb993, (-c5) * t_02fcb));
+    let t_de50c = s6 * t_a9084;
+    let t_25cba = c6 * t_4989e;
+    let t_4c70b = T::fma(qd4, t_54a2e, -t_4fce0 + t_6fc30 - t_de50c - t_25cba);
+    let t_d0a17 = T::fma(-s4, t_3dc47, c4 * t_59a55);
+    let t_2f431 = T::fma(-s5, t_1c297, c5 * t_f8db6);
+    let t_56235 = T::fma(
+        -t_df17e,
+        t_1dd2e,
+        T::fma(
+            t_44765,
+            t_11130,
+            T::fma(
+                -t_fa4a9,
+                t_2f431,
+                T::fma(t_d0a17, t_079d9, T::fma(-s4, t_4c70b, c4 * t_bd98c)),
+            ),
+        ),
+    );
+    let t_f87a5 = -c5 * t_bb993;
+    let t_0ac0c = -s5 * t_02fcb;
+    let t_1adc6 = T::fma(
+        t_df17e,
+        t_32846,
+        T::fma(
+            t_44765,
+            t_12ee6,
+            T::fma(t_2f431, t_a5013, T::fma(-t_866f8, t_d0a17, t_f87a5 + t_0ac0c)),
+        ),
+    );
+    let t_566fc = T::fma(t_2aa3b, t_d0a17, t_e003f * t_2f431);
+    let t_173b8 = T::fma(
+        -t_566fc,
+        t_57445,
+        T::fma(-t_2aa3b, t_1adc6, T::fma(t_e003f, t_56235, qd2 * t_fb1dc)),
+    );
+    let t_ba980 = T::fma(-t_2aa3b, t_2f431, t_e003f * t_d0a17);
+    let t_3a6cf = s2 * t_ba980;
+    let t_e8393 = c2 * t_566fc;
+    let t_f6a83 = T::fma(-t_2aa3b, t_1dd2e, t_e003f * t_32846);
+    let t_f5bf9 = T::fma(
+        qd2,
+        t_f6a83,
+        T::fma(
+            t_2aa3b,
+            t_56235,
+            T::fma(t_e003f, t_1adc6, T::fma(k2, t_3a6cf, t_e8393) * t_c4cf1),
+        ),
+    );
+    let t_028a6 = -s2 * t_f6a83;
+    let t_e0425 = t_ec36d * t_1dd2e;
+    let t_1b1c1 = t_4cfe0 * t_1adc6;
+    let t_744d0 = t_75f61 * t_2f431;
+    let t_aba97 = t_44933 * t_32846;
+    let t_32f51 = t_6765f * t_56235;
+    let t_bee70 = t_8239c * t_d0a17;
+    // ∂τ5/∂q2: adjoint of the Newton–Euler recursion · value #cfdae84b
+    let dtau_dq_26 = T::fma(
+        -t_4a4c6,
+        t_566fc,
+        T::fma(
+            t_6389e,
+            t_ba980,
+            T::fma(
+                qdd1,
+                T::fma(-c2, t_00c75 + t_74250 - t_4fa81, t_028a6),
+                T::fma(
+                    qd1,
+                    T::fma(-c2, t_f5bf9, (-s2) * t_173b8),
+                    t_e0425 + t_1b1c1 + t_744d0 - t_aba97 - t_32f51 - t_bee70,
+                ),
+            ),
+        ),
+    );
+    // ∂τ5/∂q3: adjoint of the Newton–Euler recursion · value #074d996d
+    let dtau_dq_27 = t_aba97 + t_32f51 + t_bee70 - t_e0425 - t_1b1c1 - t_744d0;
+    // ∂τ5/∂q4: adjoint of the Newton–Euler recursion · value #d20f247a
+    let dtau_dq_28 = T::fma(
+        -t_c92d4,
+        t_3dc47,
+        T::fma(
+            t_b2ec2,
+            t_59a55,
+            T::fma(
+                -t_b820a,
+                t_4c70b,
+                T::fma(t_eb9ea, t_bd98c, T::fma(-t_0ffbf, t_28cfb, t_dfe2c * t_54a2e)),
+            ),
+        ),
+    );
+    // ∂τ5/∂q5: adjoint of the Newton–Euler recursion · value #2672c473
+    let dtau_dq_29 = T::fma(
+        t_0b19d,
+        t_f8db6,
+        T::fma(
+            t_36ead,
+            t_1c297,
+            T::fma(
+                -t_220d7,
+                t_bb993,
+                T::fma(t_30ddf, t_02fcb, T::fma(-t_f904c, t_0548a, t_6c078 * t_51890)),
+            ),
+        ),
+    );
+    // ∂τ5/∂q6: adjoint of the Newton–Euler recursion · value #68e2dda5
+    let dtau_dq_30 = T::fma(
+        -t_e9e99,
+        t_dfea3,
+        T::fma(
+            t_83fb7,
+            t_7768f,
+            T::fma(
+                -t_aa6de,
+                t_4989e,
+                T::fma(
+                    t_410ee,
+                    t_a9084,
+                    T::fma(
+                        -t_3bb5b,
+                        t_95cc6,
+                        T::fma(t_e9cea, t_a1409, t_c5091 + t_d6c9b),
+                    ),
+                ),
+            ),
+        ),
+    );
+    // ∂τ6/∂q1: adjoint of the Newton–Euler recursion · value #88201fb9
+    let dtau_dq_31 = k0;
+    let t_e0636 = m_t * t_c6546;
+    let t_54497 = T::fma(y_ct, t_e0636, i6_yz + i_t_yz);
+    let t_b2464 = T::fma(x_ct, t_e0636, i6_xz + i_t_xz);
+    let t_a8182 = T::fma(-s6, t_b2464, (-c6) * t_54497);
+    let t_3604a = T::fma(-c4, t_f8db6, t_0d988 * t_e05dc);
+    let t_b39a5 = T::fma(-s6, t_54497, c6 * t_b2464);
+    let t_44fd6 = T::fma(m_t, -y_ct * y_ct - x_ct * x_ct, -i_t_zz - i6_zz);
+    let t_cccc8 = T::fma(s5, t_44fd6, (-c5) * t_b39a5);
+    let t_b955f = T::fma(c4, t_cccc8, T::fma(d4, t_3604a, (-s4) * t_a8182));
+    let t_f0478 = t_2aa3b * t_b955f;
+    let t_b5823 = T::fma(-c5, t_44fd6, T::fma(-a3, t_3604a, (-s5) * t_b39a5));
+    let t_eb583 = t_e003f * t_b5823;
+    let t_85c0c = a2 * t_3604a;
+    let t_e8e1d = T::fma(k2, t_85c0c, -t_f0478 - t_eb583);
+    let t_4df9a = i6_yy + i_t_yy - i6_xx - i_t_xx;
+    let t_99570 = d7 * t_9941a;
+    let t_d7f61 = T::fma(
+        -qd6,
+        t_54497,
+        T::fma(
+            t_9941a,
+            t_f3d40,
+            T::fma(
+                t_aa6de,
+                T::fma(k2, i6_xy, k2 * i_t_xy),
+                T::fma(
+                    m_t,
+                    T::fma(-x_ct, t_97864, y_ct * (t_7b479 - t_ef1fd - t_99570)),
+                    t_410ee * t_4df9a,
+                ),
+            ),
+        ),
+    );
+    let t_ea5cf = c6 * t_d7f61;
+    let t_f875d = T::fma(
+        qd6,
+        t_b2464,
+        T::fma(
+            t_9941a,
+            t_3d01b,
+            T::fma(
+                t_410ee,
+                T::fma(-k2, i6_xy, (-k2) * i_t_xy),
+                T::fma(
+                    m_t,
+                    T::fma(y_ct, t_6e3c1, x_ct * (t_9dd32 + t_ef1fd + t_99570)),
+                    t_aa6de * t_4df9a,
+                ),
+            ),
+        ),
+    );
+    let t_68a71 = s6 * t_f875d;
+    let t_13d2a = qd5 * t_44fd6;
+    let t_bf36d = t_ea5cf - t_68a71 - t_13d2a;
+    let t_20b79 = x_ct * t_7e7e5;
+    let t_0daa8 = y_ct * t_bdbc3;
+    let t_938a5 = T::fma(
+        qd5,
+        t_b39a5,
+        T::fma(
+            t_aa6de,
+            t_da661,
+            T::fma(t_410ee, t_adf24, m_t * T::fma(d7, t_a03d6, t_20b79 - t_0daa8)),
+        ),
+    );
+    let t_8a0af = T::fma(-qd4, t_a8182, T::fma(s5, t_938a5, (-c5) * t_bf36d));
+    let t_9868b = s6 * t_d7f61;
+    let t_94be9 = c6 * t_f875d;
+    let t_5404f = T::fma(qd4, t_cccc8, -t_9868b - t_94be9);
+    let t_1ee50 = T::fma(-s4, t_f8db6, (-t_e05dc) * t_0442c);
+    let t_32d1e = T::fma(
+        -t_df17e,
+        t_b5823,
+        T::fma(
+            t_3604a,
+            t_11130,
+            T::fma(
+                t_fa4a9,
+                t_9be41,
+                T::fma(t_1ee50, t_079d9, T::fma(-s4, t_5404f, c4 * t_8a0af)),
+            ),
+        ),
+    );
+    let t_0b542 = -c5 * t_938a5;
+    let t_6f52d = T::fma(
+        t_df17e,
+        t_b955f,
+        T::fma(
+            t_3604a,
+            t_12ee6,
+            T::fma(
+                -t_866f8,
+                t_1ee50,
+                T::fma(
+                    s5,
+                    T::fma(-t_a5013, t_e05dc, t_68a71 + t_13d2a - t_ea5cf),
+                    t_0b542,
+                ),
+            ),
+        ),
+    );
+    let t_3f296 = T::fma(t_2aa3b, t_1ee50, (-t_e003f) * t_9be41);
+    let t_00f9b = T::fma(
+        -t_3f296,
+        t_57445,
+        T::fma(-t_2aa3b, t_6f52d, T::fma(t_e003f, t_32d1e, qd2 * t_e8e1d)),
+    );
+    let t_595e6 = T::fma(t_2aa3b, t_9be41, t_e003f * t_1ee50);
+    let t_32c40 = s2 * t_595e6;
+    let t_6de48 = c2 * t_3f296;
+    let t_6b6ef = T::fma(-t_2aa3b, t_b5823, t_e003f * t_b955f);
+    let t_058fa = T::fma(
+        qd2,
+        t_6b6ef,
+        T::fma(
+            t_2aa3b,
+            t_32d1e,
+            T::fma(t_e003f, t_6f52d, T::fma(k2, t_32c40, t_6de48) * t_c4cf1),
+        ),
+    );
+    let t_10b78 = -s2 * t_6b6ef;
+    let t_d917b = t_ec36d * t_b5823;
+    let t_964f0 = t_4cfe0 * t_6f52d;
+    let t_695f3 = t_75f61 * t_9be41;
+    let t_d9353 = t_b955f * t_44933;
+    let t_6567c = t_6765f * t_32d1e;
+    let t_93960 = t_1ee50 * t_8239c;
+    // ∂τ6/∂q2: adjoint of the Newton–Euler recursion · value #fdb1328c
+    let dtau_dq_32 = T::fma(
+        -t_4a4c6,
+        t_3f296,
+        T::fma(
+            t_6389e,
+            t_595e6,
+            T::fma(
+                qdd1,
+                T::fma(-c2, -t_85c0c + t_eb583 + t_f0478, t_10b78),
+                T::fma(
+                    qd1,
+                    T::fma(-c2, t_058fa, (-s2) * t_00f9b),
+                    t_d917b + t_964f0 - t_695f3 - t_d9353 - t_6567c - t_93960,
+                ),
+            ),
+        ),
+    );
+    // ∂τ6/∂q3: adjoint of the Newton–Euler recursion · value #412f355a
+    let dtau_dq_33 = t_695f3 + t_d9353 + t_6567c + t_93960 - t_d917b - t_964f0;
+    // ∂τ6/∂q4: adjoint of the Newton–Euler recursion · value #39f42779
+    let dtau_dq_34 = T::fma(
+        -t_c92d4,
+        t_f8db6,
+        T::fma(
+            -c5 * t_b2ec2,
+            t_e05dc,
+            T::fma(
+                -t_b820a,
+                t_5404f,
+                T::fma(t_eb9ea, t_8a0af, T::fma(-t_0ffbf, t_a8182, t_dfe2c * t_cccc8)),
+            ),
+        ),
+    );
+    // ∂τ6/∂q5: adjoint of the Newton–Euler recursion · value #30b0f347
+    let dtau_dq_35 = T::fma(
+        t_36ead,
+        t_e05dc,
+        T::fma(
+            -t_220d7,
+            t_938a5,
+            T::fma(t_30ddf, t_bf36d, T::fma(-t_f904c, t_44fd6, t_6c078 * t_b39a5)),
+        ),
+    );
+    // ∂τ6/∂q6: adjoint of the Newton–Euler recursion · value #03a719f6
+    let dtau_dq_36 = T::fma(
+        -t_aa6de,
+        t_f875d,
+        T::fma(
+            t_410ee,
+            t_d7f61,
+            T::fma(
+                -t_3bb5b,
+                t_54497,
+                T::fma(t_e9cea, t_b2464, m_t * T::fma(-x_ct, t_e9e99, (-y_ct) * t_83fb7)),
+            ),
+        ),
+    );
+    let t_37534 = qd1 * a1;
+    // ∂τ1/∂q̇1: adjoint of the Newton–Euler recursion · value #c706c93e
+    let dtau_dqd_1 = T::fma(
+        -k2 * (t_499ed + t_8bd84),
+        t_37534,
+        T::fma(-s2, t_8e3c9, c2 * t_1fbad),
+    );
+    let t_620e3 = t_4cfe0 * t_155ec;
+    let t_2f458 = qd2 * a2;
+    let t_3116a = t_6765f * t_1ccc6;
+    // ∂τ1/∂q̇2: adjoint of the Newton–Euler recursion · value #f87e36b8
+    let dtau_dqd_2 = T::fma(
+        -m2 * qd1 * t_ef014,
+        t_5c68e - t_5bf99,
+        T::fma(
+            -k2 * t_cf053,
+            t_2f458,
+            T::fma(
+                -s2,
+                T::fma(qd1, T::fma(c2, t_75632, t_aafd3), k2 * t_a443e),
+                T::fma(
+                    c2,
+                    T::fma(qd1, T::fma(s2, i2_yy - i2_zz, -t_c0e9a), (-k2) * t_5bd0e),
                     T::fma(
                         qd1,
                         T::fma(
-                            t_adde5,
-                            t_01dce,
-                            qd1 * T::fma(y_s2, t_6d34d, (-a1) * c2),
+                            c2,
+                            t_0fabd + t_6252d - t_adc5c - t_897ea - t_c0e9a + t_9fa88,
+                            t_ed218,
                         ),
-                        t_2d9bf,
-                    ),
-                    x_s2
-                        * T::fma(
-                            qd1,
-                            T::fma(
-                                t_d7332,
-                                t_81827,
-                                qd1 * T::fma(-x_s2, t_1e6ca, t_c2144),
-                            ),
-                            -t_2cb8c,
-                        ),
-                ),
-                T::fma(i2_yz, t_9427d, i2_xz * t_6a699),
-            ),
-        ),
-    );
-    let t_6e155 = c4 * t_0c5da;
-    let t_090f2 = -s4 * t_2dd37;
-    let t_2da89 = T::fma(k2, t_884db, -t_51388);
-    let t_3bddb = T::fma(
-        t_2da89,
-        t_85bd6,
-        T::fma(y_s3 * t_b7ded, t_0128c * t_0128c, t_7f5a9 + t_a8d3e),
-    );
-    let t_4e0fd = -c5 * t_98542;
-    let t_a1f07 = -s5 * t_437ef;
-    let t_aa511 = z_s4 * T::fma(k2 * s4, t_a078e, (-k2 * c4) * t_25616);
-    let t_e7664 = m4 * T::fma(t_6765f, t_aa511, -t_44c45 - t_0604f - t_d099c + t_eba68);
-    let t_781ce = T::fma(k2, t_51388, -t_884db);
-    let t_6ff14 = T::fma(
-        -x_s3 * t_b7ded,
-        t_5c386 * t_5c386,
-        T::fma(-t_781ce, t_6765f, -t_44c45 - t_0604f),
-    );
-    // ∂τ2/∂q3: tangents of the Newton–Euler recursion · value #82825e7d
-    let dtau_dq_9 = a2
-        * T::fma(
-            t_e003f,
-            T::fma(
-                m3,
-                t_6ff14,
-                t_8ca76 - t_3babe + t_07b9b + t_4e0fd + t_a1f07 + t_e7664,
-            ),
-            t_2aa3b
-                * T::fma(
-                    m3,
-                    t_3bddb,
-                    t_28cc3 + t_3eb6a + t_6e155 + t_090f2 - t_530ca - t_85a73,
-                ),
-        );
-    let t_7a402 = T::fma(-s5, t_d6403, (-c5) * t_b24d2);
-    let t_0d694 = T::fma(
-        c4,
-        t_3bbee + t_193ca + t_7bd65 - t_f309f + t_0f090,
-        s4 * t_a3c02,
-    );
-    // ∂τ2/∂q4: tangents of the Newton–Euler recursion · value #2a557594
-    let dtau_dq_10 = a2 * T::fma(t_2aa3b, t_0d694, t_e003f * t_7a402);
-    let t_a7217 = T::fma(
-        c5,
-        t_758a2 + t_ad017 + t_7c538 - t_5c0b0 - t_9b7ab - t_9ebbe,
-        s5 * t_74109,
-    );
-    let t_fe215 = T::fma(-s4, t_f4b62, c4 * t_fe165);
-    // ∂τ2/∂q5: tangents of the Newton–Euler recursion · value #ca44417d
-    let dtau_dq_11 = a2 * T::fma(t_2aa3b, t_fe215, t_e003f * t_a7217);
-    let t_e31ed = T::fma(-s5, t_fa2fd, t_f77c8 * t_dbf09);
-    let t_2864b = T::fma(-s4, t_fd052, c4 * t_ce00e);
-    // ∂τ2/∂q6: tangents of the Newton–Euler recursion · value #9c01b5a3
-    let dtau_dq_12 = a2 * T::fma(t_2aa3b, t_2864b, t_e003f * t_e31ed);
-    // ∂τ3/∂q1: tangents of the Newton–Euler recursion · value #88201fb9
-    let dtau_dq_13 = k0;
-    // ∂τ3/∂q2: tangents of the Newton–Euler recursion · value #e44f0870
-    let dtau_dq_14 = T::fma(
-        -d4,
-        t_ca61e + t_74e1b,
-        T::fma(
-            a3,
-            T::fma(m4, t_307d9, t_f9a49 + t_7bc2d),
-            T::fma(
-                -c4,
-                t_113c8,
-                T::fma(-s4, t_3d83a, m3 * T::fma(-y_s3, t_ea562, x_s3 * t_307d9)),
-            ),
-        ),
-    );
-    let t_8611a = i3_yy - i3_xx;
-    let t_54fcd = T::fma(k2, t_1746b, T::fma(t_8611a, t_6765f, t_4f791));
-    let t_c107e = T::fma(-k2, t_056a3, T::fma(t_8611a, t_85bd6, -t_f5b8b));
-    // ∂τ3/∂q3: tangents of the Newton–Euler recursion · value #61f582d8
-    let dtau_dq_15 = T::fma(
-        -t_c107e,
-        t_85bd6,
-        T::fma(
-            t_54fcd,
-            t_6765f,
-            T::fma(
-                i3_yz,
-                t_77541,
-                T::fma(
-                    i3_xz,
-                    t_030a3,
-                    T::fma(
-                        -d4,
-                        t_6e155 + t_090f2,
-                        T::fma(
-                            a3,
-                            t_4e0fd + t_a1f07 + t_e7664,
-                            T::fma(
-                                -c4,
-                                t_bbab5,
-                                T::fma(
-                                    -s4,
-                                    t_29968,
-                                    m3 * T::fma(-y_s3, t_3bddb, x_s3 * t_6ff14),
-                                ),
-                            ),
-                        ),
+                        t_620e3 - t_3116a,
                     ),
                 ),
             ),
         ),
     );
-    // ∂τ3/∂q4: tangents of the Newton–Euler recursion · value #f9d6e5a0
-    let dtau_dq_16 = T::fma(
-        -d4,
-        t_0d694,
-        T::fma(
-            a3,
-            t_7a402,
-            T::fma(
-                c4,
-                t_3b3ca,
-                s4
-                    * (-t_f1905 + t_bb3f1 - t_31398 - t_61a31 - t_2138b - t_fd5a3
-                        - t_0be2b + t_3def9 + t_00d04 + t_e258c + t_d7b65 - t_fd4ac
-                        + t_04117 + t_6a2fe + t_a75ac + t_8b7c1 - t_6a264 - t_91c95
-                        - t_bb8ac - t_d5e3c),
-            ),
-        ),
-    );
-    // ∂τ3/∂q5: tangents of the Newton–Euler recursion · value #1c3d1f6c
-    let dtau_dq_17 = T::fma(
-        -d4,
-        t_fe215,
-        T::fma(a3, t_a7217, T::fma(-c4, t_c972f, (-s4) * t_434a8)),
-    );
-    // ∂τ3/∂q6: tangents of the Newton–Euler recursion · value #fc852c27
-    let dtau_dq_18 = T::fma(
-        -d4,
-        t_2864b,
-        T::fma(a3, t_e31ed, T::fma(-c4, t_d385a, (-s4) * t_17872)),
-    );
-    // ∂τ4/∂q1: tangents of the Newton–Euler recursion · value #88201fb9
-    let dtau_dq_19 = k0;
-    // ∂τ4/∂q2: tangents of the Newton–Euler recursion · value #a6afd8a3
-    let dtau_dq_20 = -t_70794 - t_7882f;
-    let t_2bd28 = t_9509f + t_bf0a2;
-    // ∂τ4/∂q3: tangents of the Newton–Euler recursion · value #69375ec2
-    let dtau_dq_21 = T::fma(
-        i4_zz,
-        t_77541,
-        T::fma(t_2bd28, t_6765f, -t_90d28 - t_f1292 + t_17744 + t_0f239 + t_51ba9),
-    );
-    // ∂τ4/∂q4: tangents of the Newton–Euler recursion · value #1277648d
-    let dtau_dq_22 = t_29e2a + t_7c64b + t_6f3af + t_9322e + t_f9be4 + t_4b84b;
-    // ∂τ4/∂q5: tangents of the Newton–Euler recursion · value #ab901536
-    let dtau_dq_23 = t_f64de + t_b3e47;
-    // ∂τ4/∂q6: tangents of the Newton–Euler recursion · value #cdb8cf53
-    let dtau_dq_24 = t_e46c4 + t_4bd54;
-    // ∂τ5/∂q1: tangents of the Newton–Euler recursion · value #88201fb9
-    let dtau_dq_25 = k0;
-    // ∂τ5/∂q2: tangents of the Newton–Euler recursion · value #cfdae84b
-    let dtau_dq_26 = t_60553 + t_01727;
-    let t_03574 = t_5f7d7 - t_2f4c1;
-    // ∂τ5/∂q3: tangents of the Newton–Euler recursion · value #074d996d
-    let dtau_dq_27 = T::fma(
-        t_03574,
-        t_f1260,
-        t_d3bad + t_d7db3 + t_fb2a5 + t_91e72 + t_ea7fc + t_69df1 + t_c5782,
-    );
-    // ∂τ5/∂q4: tangents of the Newton–Euler recursion · value #d20f247a
-    let dtau_dq_28 = T::fma(
-        t_25616,
-        t_03574,
-        T::fma(
-            t_a078e,
-            t_381d4 - t_9796c,
-            t_201c9 + t_1c2b6 + t_91b42 + t_4027e + t_53e11,
-        ),
-    );
-    // ∂τ5/∂q5: tangents of the Newton–Euler recursion · value #2672c473
-    let dtau_dq_29 = t_d319e + t_bce61 + t_4a899 + t_98df9 + t_9e679 - t_4780b;
-    // ∂τ5/∂q6: tangents of the Newton–Euler recursion · value #68e2dda5
-    let dtau_dq_30 = T::fma(
-        c6,
-        T::fma(
-            k2,
-            t_c4330,
-            t_1b45b + t_05c0a + t_ca928 + t_55f42 + t_36fc4 + t_fe995 + t_0cefd + t_9416b
-                + t_b058c - t_fb527,
-        ),
-        s6 * t_0319b,
-    );
-    // ∂τ6/∂q1: tangents of the Newton–Euler recursion · value #88201fb9
-    let dtau_dq_31 = k0;
-    // ∂τ6/∂q2: tangents of the Newton–Euler recursion · value #fdb1328c
-    let dtau_dq_32 = m_t * (t_f56cb - t_10b0b);
-    let t_fd849 = T::fma(
-        k2,
-        t_e59ed,
-        T::fma(k2, t_17ba5, t_8705d + t_cacaa + t_1ab38 + t_b80eb),
-    );
-    let t_28046 = i6_zz + i_t_zz;
-    let t_0487b = t_8d8e3 + t_3edeb - t_4e288 - t_dc596;
-    // ∂τ6/∂q3: tangents of the Newton–Euler recursion · value #412f355a
-    let dtau_dq_33 = T::fma(
-        t_0d6ea,
-        t_0487b,
-        T::fma(
-            t_48b50,
-            t_28046,
-            T::fma(
-                t_f3d40,
-                t_5a193,
-                T::fma(
-                    t_b5ae4,
-                    t_fd849,
-                    T::fma(
-                        t_adf24,
-                        t_ee71b,
-                        T::fma(t_d8362, t_807f9, m_t * (t_36e51 - t_39061)),
-                    ),
-                ),
-            ),
-        ),
-    );
-    // ∂τ6/∂q4: tangents of the Newton–Euler recursion · value #39f42779
-    let dtau_dq_34 = T::fma(
-        t_4a81d,
-        t_28046,
-        T::fma(
-            t_f3d40,
-            t_58f4a,
-            T::fma(
-                t_9120d,
-                t_fd849,
-                T::fma(
-                    t_adf24,
-                    t_99889,
-                    T::fma(
-                        t_192e5,
-                        t_807f9,
-                        T::fma(t_b5cb4, t_86aea, m_t * (t_2fd92 - t_77c8d)),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_f2cd2 = s6 * t_f10a9;
-    let t_fed72 = c6 * t_fd849;
-    // ∂τ6/∂q5: tangents of the Newton–Euler recursion · value #30b0f347
-    let dtau_dq_35 = T::fma(
-        t_f3d40,
-        t_e6b0b,
-        T::fma(
-            t_adf24,
-            t_3c331,
-            T::fma(
-                t_82f47,
-                t_28046,
-                T::fma(
-                    t_3def5,
-                    t_0487b,
-                    T::fma(t_20fb2, t_f2cd2 + t_fed72, m_t * (t_c7f07 - t_6cab7)),
-                ),
-            ),
-        ),
-    );
-    // ∂τ6/∂q6: tangents of the Newton–Euler recursion · value #03a719f6
-    let dtau_dq_36 = T::fma(
-        t_f3d40,
-        t_4e286,
-        T::fma(
-            t_773bc,
-            t_adf24,
-            T::fma(t_bbe9a, t_fd849, T::fma(m_t, t_5bdbc - t_c98e6, t_a6e6e - t_92a9e)),
-        ),
-    );
-    let t_546a4 = -k2 * t_cb6e7;
-    let t_65e78 = c4 * t_5c386;
-    let t_eb268 = s5 * t_65e78;
-    let t_73cc4 = c5 * t_0128c;
-    let t_6e282 = -t_eb268 + t_73cc4;
-    let t_14dcb = T::fma(-s5, t_0128c, (-c5) * t_65e78);
-    let t_b4f89 = T::fma(-s6, t_14dcb, c6 * t_1d27f);
-    let t_b5303 = t_791a0 * t_5c386;
-    let t_0d09c = t_df17e * t_0128c;
-    let t_3af93 = qd2 * t_0128c;
-    let t_e4383 = t_0d09c + t_3af93;
-    let t_71dc0 = s4 * t_e4383;
-    let t_ba9f0 = t_b5303 + t_71dc0;
-    let t_96c46 = s6 * t_ba9f0;
-    let t_97e2b = -t_73cc4 + t_eb268;
-    let t_74916 = qd4 * t_1d27f;
-    let t_9cd0e = c4 * t_e4383;
-    let t_57602 = -t_74916 + t_9cd0e;
-    let t_08834 = t_df17e * t_5c386;
-    let t_0d7da = qd2 * t_72743;
-    let t_6e495 = -t_08834 + t_0d7da;
-    let t_44ab7 = T::fma(-s5, t_6e495, T::fma(-c5, t_57602, qd5 * t_97e2b));
-    let t_00dc6 = c6 * t_44ab7;
-    let t_7b67a = qd6 * t_b4f89;
-    let t_9aa87 = T::fma(
-        t_b4f89,
-        t_c8649,
-        T::fma(t_6e282, t_bbe9a, -t_96c46 - t_00dc6 - t_7b67a),
-    );
-    let t_d2aa9 = -k2 * a1;
-    let t_5f2ca = t_6c658 + t_d2aa9;
-    let t_b311c = t_e003f * t_5f2ca * t_81827;
-    let t_41fdb = t_2aa3b * t_5f2ca * t_01dce;
-    let t_24fd2 = T::fma(-a3, t_0128c, d4 * t_5c386);
-    let t_ee56e = T::fma(t_24fd2, t_6765f, T::fma(t_0128c, t_e1d48, t_b311c + t_41fdb));
-    let t_6168c = s4 * t_ee56e;
-    let t_2f458 = qd2 * a2;
-    let t_fa917 = c2 * t_2f458;
-    let t_0608b = qd3 * t_5c386;
-    let t_eef22 = qd3 * t_0128c;
-    let t_edac6 = T::fma(
-        d4,
-        -t_eef22 - t_3af93 - t_0d09c,
-        T::fma(a3, -t_08834 + t_0d7da - t_0608b, (-k2) * t_fa917),
-    );
-    let t_39c4a = c4 * t_edac6;
-    let t_82a03 = t_6168c - t_39c4a;
-    let t_62338 = c6 * t_82a03;
-    let t_67c45 = c4 * t_ee56e;
-    let t_26b2e = s4 * t_edac6;
-    let t_f0e28 = t_67c45 + t_26b2e;
-    let t_db9c5 = qd1 * t_5f2ca;
-    let t_8bb49 = t_f27a0 * t_db9c5;
-    let t_9a691 = -t_bea54 * t_db9c5;
-    let t_8bfa4 = -t_5c386 * t_e1d48;
-    let t_ceb43 = -t_24fd2 * t_85bd6;
-    let t_ce97f = t_8bb49 + t_9a691 + t_8bfa4 + t_ceb43;
-    let t_f3c8d = T::fma(-s5, t_ce97f, (-c5) * t_f0e28);
-    let t_00b04 = -s6 * t_f3c8d;
-    let t_f30b6 = qd5 * t_14dcb;
-    let t_81801 = s5 * t_57602;
-    let t_68424 = c5 * t_6e495;
-    let t_25c34 = t_f30b6 - t_81801 + t_68424;
-    let t_d77a7 = t_7b67a + t_00dc6 + t_96c46;
-    let t_3a40f = T::fma(s6, t_1d27f, c6 * t_14dcb);
-    let t_14c26 = T::fma(
-        -t_6e282,
-        t_436b1,
-        T::fma(
-            -t_b4f89,
-            t_0a0f9,
-            T::fma(
-                -t_3a40f,
-                t_69774,
-                T::fma(
-                    -z_ct,
-                    t_d77a7,
-                    T::fma(x_ct, t_25c34, T::fma(d7, t_9aa87, t_62338 + t_00b04)),
-                ),
-            ),
-        ),
-    );
-    let t_7e0bf = T::fma(-k2 * t_3a40f, t_0bf09, (-k2 * t_b4f89) * t_bbe9a);
-    let t_8a6bc = s5 * t_f0e28;
-    let t_a975d = c5 * t_ce97f;
-    let t_a1842 = -qd6 * t_3a40f;
-    let t_8b7f5 = c6 * t_ba9f0;
-    let t_d9d1c = -s6 * t_44ab7;
-    let t_e562e = t_a1842 + t_8b7f5 + t_d9d1c;
-    let t_3b041 = T::fma(
-        -t_6e282,
-        t_27b08,
-        T::fma(
-            -t_b4f89,
-            t_6b5dc,
-            T::fma(
-                -t_3a40f,
-                t_96052,
-                T::fma(
-                    -x_ct,
-                    t_e562e,
-                    T::fma(y_ct, t_d77a7, T::fma(d7, t_7e0bf, -t_8a6bc + t_a975d)),
-                ),
-            ),
-        ),
-    );
-    let t_d0f2d = T::fma(z_s6, t_9aa87, t_62338 + t_00b04);
-    let t_c3c8d = T::fma(
-        -t_d0f2d,
-        t_335d7,
-        T::fma(
-            t_adf24,
-            t_25c34,
-            T::fma(
-                t_51ddb,
-                t_e562e,
-                T::fma(
-                    t_d902c,
-                    t_d77a7,
-                    T::fma(
-                        t_b4f89,
-                        t_d3b41,
-                        T::fma(
-                            t_3a40f,
-                            t_64ae3,
-                            T::fma(
-                                t_6e282,
-                                t_20886,
-                                m_t * T::fma(y_ct, t_3b041, t_c6546 * t_14c26),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_57721 = T::fma(
-        t_3a40f,
-        t_c8649,
-        T::fma(t_6e282, t_0bf09, t_a1842 + t_8b7f5 + t_d9d1c),
-    );
-    let t_af5e6 = c6 * t_f3c8d;
-    let t_770d6 = s6 * t_82a03;
-    let t_d93eb = T::fma(
-        -t_6e282,
-        t_72223,
-        T::fma(
-            -t_b4f89,
-            t_5ed85,
-            T::fma(
-                -t_3a40f,
-                t_fde8c,
-                T::fma(
-                    -y_ct,
-                    t_25c34,
-                    T::fma(z_ct, t_e562e, T::fma(d7, t_57721, t_af5e6 + t_770d6)),
-                ),
-            ),
-        ),
-    );
-    let t_e1171 = T::fma(z_s6, t_57721, t_af5e6 + t_770d6);
-    let t_f7953 = T::fma(
-        t_e1171,
-        t_335d7,
-        T::fma(
-            t_f3d40,
-            t_25c34,
-            T::fma(
-                t_e32c6,
-                t_e562e,
-                T::fma(
-                    t_51ddb,
-                    t_d77a7,
-                    T::fma(
-                        t_b4f89,
-                        t_7e13d,
-                        T::fma(
-                            t_3a40f,
-                            t_58f6f,
-                            T::fma(
-                                t_6e282,
-                                t_51af1,
-                                m_t * T::fma(-x_ct, t_3b041, t_c95d4 * t_d93eb),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_ea0f2 = -t_f30b6 + t_81801 - t_68424;
-    let t_68165 = T::fma(
-        t_69a78,
-        t_1d27f,
-        T::fma(
-            t_97e2b,
-            t_1c177,
-            T::fma(
-                t_14dcb,
-                t_f9c58,
-                T::fma(
-                    i5_xz,
-                    t_ba9f0,
-                    T::fma(
-                        i5_xy,
-                        t_ea0f2,
-                        T::fma(i5_xx, t_44ab7, T::fma(-s6, t_f7953, c6 * t_c3c8d)),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_2a698 = y_ct * t_d93eb;
-    let t_ffc73 = x_ct * t_14c26;
-    let t_d3281 = T::fma(
-        t_a89c5,
-        t_1d27f,
-        T::fma(
-            t_97e2b,
-            t_6e441,
-            T::fma(
-                t_14dcb,
-                t_21e71,
-                T::fma(
-                    i5_yz,
-                    t_ba9f0,
-                    T::fma(
-                        i5_yy,
-                        t_ea0f2,
-                        T::fma(
-                            i5_xy,
-                            t_44ab7,
-                            T::fma(
-                                t_6b412,
-                                t_25c34,
-                                T::fma(
-                                    t_da661,
-                                    t_e562e,
-                                    T::fma(
-                                        t_3d01b,
-                                        t_d77a7,
-                                        T::fma(
-                                            t_b4f89,
-                                            t_f10a9,
-                                            T::fma(
-                                                t_3a40f,
-                                                t_8e84c,
-                                                T::fma(t_6e282, t_b5cb4, m_t * (t_2a698 - t_ffc73)),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_0b663 = -t_b5303 - t_71dc0;
-    let t_13eec = T::fma(
-        z_s4,
-        T::fma(t_0128c, t_a078e, T::fma(-t_5ac7d, t_1d27f, t_74916 - t_9cd0e)),
-        t_39c4a - t_6168c,
-    );
-    let t_1d24a = T::fma(
-        -t_13eec,
-        t_379a8,
-        T::fma(
-            t_0128c,
-            t_50cbc,
-            T::fma(
-                i4_xz,
-                t_6e495,
-                T::fma(
-                    i4_xy,
-                    t_0b663,
-                    T::fma(
-                        i4_xx,
-                        t_57602,
-                        T::fma(s5, t_d3281, T::fma(-c5, t_68165, t_5c386 * t_9a215)),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_c8dc6 = s6 * t_c3c8d;
-    let t_427c6 = t_97e2b * t_cb8b2;
-    let t_7e3ac = t_14dcb * t_88742;
-    let t_78a26 = i5_zz * t_ba9f0;
-    let t_1aba9 = i5_yz * t_ea0f2;
-    let t_5de9e = i5_xz * t_44ab7;
-    let t_a9802 = c6 * t_f7953;
-    let t_f1963 = T::fma(
-        z_s4,
-        T::fma(t_0128c, t_25616, T::fma(t_5ac7d, t_65e78, -t_b5303 - t_71dc0)),
-        t_67c45 + t_26b2e,
-    );
-    let t_21a8b = T::fma(
-        t_f1963,
-        t_379a8,
-        T::fma(
-            t_0128c,
-            t_85be0,
-            T::fma(
-                i4_yz,
-                t_6e495,
-                T::fma(
-                    i4_yy,
-                    t_0b663,
-                    T::fma(
-                        i4_xy,
-                        t_57602,
-                        T::fma(
-                            t_5c386,
-                            t_34b81,
-                            -t_c8dc6 - t_427c6 - t_7e3ac - t_78a26 - t_1aba9 - t_5de9e
-                                - t_a9802,
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_5306c = T::fma(m6, t_e1171, m_t * t_d93eb);
-    let t_3a43f = T::fma(m6, t_d0f2d, m_t * t_14c26);
-    let t_6b669 = T::fma(m5, t_f3c8d, T::fma(-s6, t_3a43f, c6 * t_5306c));
-    let t_26ced = T::fma(
-        m5,
-        t_8a6bc - t_a975d,
-        T::fma(-m_t, t_3b041, (-m6) * T::fma(z_s6, t_7e0bf, -t_8a6bc + t_a975d)),
-    );
-    let t_78066 = T::fma(m4, t_f1963, T::fma(s5, t_26ced, (-c5) * t_6b669));
-    let t_250e9 = -s4 * t_78066;
-    let t_35fd6 = T::fma(
-        m4,
-        t_13eec,
-        T::fma(-c6, t_3a43f, T::fma(-m5, t_82a03, (-s6) * t_5306c)),
-    );
-    let t_0d63a = -c4 * t_35fd6;
-    let t_625b3 = t_250e9 + t_0d63a;
-    let t_0fa0c = T::fma(
-        y_s3,
-        t_0d09c + t_3af93 + t_eef22,
-        T::fma(x_s3, t_08834 + t_0608b - t_0d7da, k2 * t_fa917),
-    );
-    let t_42393 = T::fma(
-        t_0fa0c,
-        t_ced8d,
-        T::fma(
-            t_0128c,
-            t_fbe90,
-            T::fma(
-                t_5c386,
-                t_28dcf,
-                T::fma(
-                    i3_xy,
-                    t_6e495,
-                    T::fma(
-                        i3_xx,
-                        t_e4383,
-                        T::fma(d4, t_625b3, T::fma(-s4, t_21a8b, c4 * t_1d24a)),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_53724 = -c5 * t_d3281;
-    let t_a06cc = -s5 * t_68165;
-    let t_e86f3 = i4_xz * t_57602;
-    let t_dfaf0 = i4_yz * t_0b663;
-    let t_17d29 = T::fma(
-        -t_0fa0c,
-        t_fc24e,
-        T::fma(
-            i3_xy,
-            t_e4383,
-            T::fma(
-                -a3,
-                t_625b3,
-                T::fma(
-                    t_0bbc3,
-                    t_6e495,
-                    T::fma(
-                        t_0128c,
-                        t_a03e1 + t_18675 - t_b4d08 + t_7f7dd,
-                        T::fma(t_5c386, t_9e885, t_53724 + t_a06cc + t_e86f3 + t_dfaf0),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_5bf99 = x_s2 * c2;
-    let t_5c68e = y_s2 * s2;
-    let t_8e557 = m2 * T::fma(-k2, t_5c68e, k2 * t_5bf99);
-    let t_30e76 = y_s2 * t_8e557;
-    let t_c9300 = m3 * t_0fa0c;
-    let t_936c0 = x_s2 * t_8e557;
-    // ∂τ1/∂q̇1: tangents of the Newton–Euler recursion · value #c706c93e
-    let dtau_dqd_1 = T::fma(
-        a1,
-        T::fma(qd2, t_8e557, t_250e9 + t_0d63a + t_c9300),
-        T::fma(
-            -s2,
-            T::fma(
-                -qd2,
-                t_936c0,
-                T::fma(
-                    -a2,
-                    t_250e9 + t_0d63a + t_c9300,
-                    T::fma(
-                        t_2aa3b,
-                        t_42393,
-                        T::fma(
-                            t_e003f,
-                            t_17d29,
-                            T::fma(
-                                c2,
-                                T::fma(-i2_yy, qd2, t_20289 + t_7dc64),
-                                s2 * (t_37f27 + t_546a4),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-            c2
-                * T::fma(
-                    qd2,
-                    t_30e76,
-                    T::fma(
-                        -t_2aa3b,
-                        t_17d29,
-                        T::fma(
-                            t_e003f,
-                            t_42393,
-                            T::fma(
-                                c2,
-                                t_8af90 + t_546a4,
-                                s2 * T::fma(-i2_xx, qd2, -t_278b0 - t_4d3c1),
-                            ),
-                        ),
-                    ),
-                ),
-        ),
-    );
-    let t_5e331 = t_01dce * a2;
-    let t_b814e = qd2 * t_e003f;
-    let t_8cbe9 = s4 * t_b814e;
-    let t_5bd0e5 = t_01dce * c4;
-    let t_bc420 = a2 * T::fma(k2, t_5bd0e5, (-k2) * t_8cbe9);
-    let t_8bddd = t_2aa3b * t_2f458;
-    let t_3a719 = a2 * T::fma(-k2 * s4, t_01dce, (-k2 * c4) * t_b814e);
-    let t_2a0ff = T::fma(-c5, t_3a719, (-k2 * s5) * t_8bddd);
-    let t_e323c = T::fma(-s6, t_2a0ff, c6 * t_bc420);
-    let t_71007 = c5 * t_8bddd;
-    let t_44a7e = s5 * t_3a719;
-    let t_c6a50 = T::fma(k2, t_71007, -t_44a7e);
-    let t_79898 = T::fma(
-        -t_e323c,
-        t_335d7,
-        m_t * T::fma(y_ct, t_c6a50, t_c6546 * t_e323c),
-    );
-    let t_a9f39 = T::fma(s6, t_bc420, c6 * t_2a0ff);
-    let t_42fd5 = T::fma(
-        t_a9f39,
-        t_335d7,
-        m_t * T::fma(-x_ct, t_c6a50, t_c95d4 * t_a9f39),
-    );
-    let t_b3933 = T::fma(-s6, t_42fd5, c6 * t_79898);
-    let t_54567 = y_ct * t_a9f39;
-    let t_33512 = x_ct * t_e323c;
-    let t_23a28 = t_54567 - t_33512;
-    let t_7990d = a2 * T::fma(k2, t_8cbe9, (-k2) * t_5bd0e5);
-    let t_a3b9c = T::fma(-t_379a8, t_7990d, T::fma(t_23a28, t_dfa74, (-c5) * t_b3933));
-    let t_54daf = s6 * t_79898;
-    let t_25242 = c6 * t_42fd5;
-    let t_537c4 = T::fma(t_379a8, t_3a719, -t_54daf - t_25242);
-    let t_b06d0 = T::fma(m5, t_2a0ff, T::fma(-t_e323c, t_4a86e, t_a9f39 * t_75acd));
-    let t_4920d = T::fma(m5, T::fma(-k2, t_71007, t_44a7e), t_f8826 * t_c6a50);
-    let t_7367e = T::fma(m4, t_3a719, T::fma(s5, t_4920d, (-c5) * t_b06d0));
-    let t_df026 = -s4 * t_7367e;
-    let t_4acbf = T::fma(
-        m4,
-        t_7990d,
-        T::fma(-t_e323c, t_75acd, T::fma(-m5, t_bc420, (-t_a9f39) * t_4a86e)),
-    );
-    let t_4a889 = -c4 * t_4acbf;
-    let t_2fa62 = t_df026 + t_4a889;
-    let t_a765e = T::fma(
-        d4,
-        t_2fa62,
-        T::fma(-s4, t_537c4, T::fma(c4, t_a3b9c, k2 * t_ced8d * t_5e331)),
-    );
-    let t_6c1c7 = -t_23a28 * t_dbf09;
-    let t_d3ab4 = -s5 * t_b3933;
-    let t_17735 = T::fma(
-        -a3,
-        t_2fa62,
-        T::fma(-k2 * t_fc24e, t_5e331, t_6c1c7 + t_d3ab4),
-    );
-    let t_fd7ab = k2 * m3 * t_5e331;
-    // ∂τ1/∂q̇2: tangents of the Newton–Euler recursion · value #f87e36b8
-    let dtau_dqd_2 = T::fma(
-        a1,
-        T::fma(qd1, t_8e557, t_fd7ab + t_df026 + t_4a889),
-        T::fma(
-            -s2,
-            T::fma(
-                -qd1,
-                t_936c0,
-                T::fma(
-                    -a2,
-                    t_fd7ab + t_df026 + t_4a889,
-                    T::fma(
-                        t_2aa3b,
-                        t_a765e,
-                        T::fma(
-                            t_e003f,
-                            t_17735,
-                            T::fma(
-                                qd1,
-                                T::fma(-k2, t_3cf95, c2 * (i2_xx - i2_yy - i2_zz)),
-                                k2 * t_a443e,
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-            c2
-                * T::fma(
-                    qd1,
-                    t_30e76,
-                    T::fma(
-                        -t_2aa3b,
-                        t_17735,
-                        T::fma(
-                            t_e003f,
-                            t_a765e,
-                            T::fma(
-                                qd1,
-                                T::fma(-k2, t_c0e9ac, s2 * (i2_yy - i2_zz - i2_xx)),
-                                (-k2) * t_5bd0e9,
-                            ),
-                        ),
-                    ),
-                ),
-        ),
-    );
-    let t_4f8af = t_af9f3 - t_85bd6;
-    let t_36191 = s4 * s5;
-    let t_0d988 = s4 * c5;
-    let t_edd3c = T::fma(-s6, t_0d988, c4 * c6);
-    let t_12e9b = t_6765f - qd4;
-    let t_aff73 = s4 * t_12e9b;
-    let t_c35a8 = s6 * t_aff73;
-    let t_0c75f = s4 * qd5;
-    let t_6a0e4 = -t_af9f3 - t_0c75f;
-    let t_61290 = c4 * t_12e9b;
-    let t_35b9f = T::fma(-c5, t_61290, s5 * t_6a0e4);
-    let t_cc486 = c6 * t_35b9f;
-    let t_7d2e0 = qd6 * t_edd3c;
-    let t_76051 = T::fma(
-        t_edd3c,
-        t_c8649,
-        T::fma(t_bbe9a, t_36191, -t_c35a8 - t_cc486 - t_7d2e0),
-    );
-    let t_11130 = qd3 * a3;
-    let t_c241d = s4 * t_11130;
-    let t_c0601 = T::fma(-k2, t_2cda1, a3 * t_4f8af);
-    let t_00c3c = c4 * t_c0601;
-    let t_94911 = T::fma(-k2, t_c241d, -t_00c3c);
-    let t_b3795 = c6 * t_94911;
-    let t_12ee6 = qd3 * d4;
-    let t_a9465 = c4 * t_11130;
-    let t_63fdb = -k2 * t_a9465;
-    let t_85252 = s4 * t_c0601;
-    let t_4cfdc = t_63fdb + t_85252;
-    let t_302c5 = T::fma(-c5, t_4cfdc, k2 * s5 * t_12ee6);
-    let t_9fac5 = -s6 * t_302c5;
-    let t_b4299 = s5 * t_61290;
-    let t_3d09d = T::fma(c5, t_af9f3 + t_0c75f, -t_b4299);
-    let t_34b9b = t_7d2e0 + t_cc486 + t_c35a8;
-    let t_16816 = T::fma(c4, s6, c6 * t_0d988);
-    let t_ffb13 = T::fma(
-        -t_436b1,
-        t_36191,
-        T::fma(
-            -t_edd3c,
-            t_0a0f9,
-            T::fma(
-                -t_16816,
-                t_69774,
-                T::fma(
-                    -z_ct,
-                    t_34b9b,
-                    T::fma(x_ct, t_3d09d, T::fma(d7, t_76051, t_b3795 + t_9fac5)),
-                ),
-            ),
-        ),
-    );
-    let t_0d9dd = c5 * t_12ee6;
-    let t_cf7f7 = -k2 * t_0d9dd;
-    let t_831be = T::fma(-k2 * t_16816, t_0bf09, (-k2 * t_edd3c) * t_bbe9a);
-    let t_28c11 = -qd6 * t_16816;
-    let t_5223e = c6 * t_aff73;
-    let t_ed570 = -s6 * t_35b9f;
-    let t_12414 = t_28c11 + t_5223e + t_ed570;
-    let t_948cc = T::fma(
-        -t_edd3c,
-        t_6b5dc,
-        T::fma(
-            -t_16816,
-            t_96052,
-            T::fma(
-                -x_ct,
-                t_12414,
-                T::fma(
-                    y_ct,
-                    t_34b9b,
-                    T::fma(
-                        s5,
-                        T::fma(k2, t_a9465, T::fma(-s4, t_27b08, -t_85252)),
-                        T::fma(d7, t_831be, t_cf7f7),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_74cf9 = T::fma(z_s6, t_76051, t_b3795 + t_9fac5);
-    let t_dd6dc = T::fma(
-        -t_74cf9,
-        t_335d7,
-        T::fma(
-            t_adf24,
-            t_3d09d,
-            T::fma(
-                t_51ddb,
-                t_12414,
-                T::fma(
-                    t_d902c,
-                    t_34b9b,
-                    T::fma(
-                        t_edd3c,
-                        t_d3b41,
-                        T::fma(
-                            t_16816,
-                            t_64ae3,
-                            T::fma(
-                                t_20886,
-                                t_36191,
-                                m_t * T::fma(y_ct, t_948cc, t_c6546 * t_ffb13),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_64d4c = T::fma(
-        t_16816,
-        t_c8649,
-        T::fma(t_0bf09, t_36191, t_28c11 + t_5223e + t_ed570),
-    );
-    let t_84098 = c6 * t_302c5;
-    let t_f644a = s6 * t_94911;
-    let t_f31e7 = T::fma(
-        -t_72223,
-        t_36191,
-        T::fma(
-            -t_edd3c,
-            t_5ed85,
-            T::fma(
-                -t_16816,
-                t_fde8c,
-                T::fma(
-                    -y_ct,
-                    t_3d09d,
-                    T::fma(z_ct, t_12414, T::fma(d7, t_64d4c, t_84098 + t_f644a)),
-                ),
-            ),
-        ),
-    );
-    let t_8be06 = T::fma(z_s6, t_64d4c, t_84098 + t_f644a);
-    let t_e893a = T::fma(
-        t_8be06,
-        t_335d7,
-        T::fma(
-            t_f3d40,
-            t_3d09d,
-            T::fma(
-                t_e32c6,
-                t_12414,
-                T::fma(
-                    t_51ddb,
-                    t_34b9b,
-                    T::fma(
-                        t_edd3c,
-                        t_7e13d,
-                        T::fma(
-                            t_16816,
-                            t_58f6f,
-                            T::fma(
-                                t_51af1,
-                                t_36191,
-                                m_t * T::fma(-x_ct, t_948cc, t_c95d4 * t_f31e7),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_50e52 = T::fma(c5, t_6a0e4, t_b4299);
-    let t_b5b27 = T::fma(
-        c4,
-        t_69a78,
-        T::fma(
-            i5_xz,
-            t_aff73,
-            T::fma(
-                i5_xy,
-                t_50e52,
-                T::fma(
-                    i5_xx,
-                    t_35b9f,
-                    T::fma(-s6, t_e893a, T::fma(c6, t_dd6dc, s4 * (t_4f06b - t_a2bc7))),
-                ),
-            ),
-        ),
-    );
-    let t_89a1b = y_ct * t_f31e7;
-    let t_6ad18 = x_ct * t_ffb13;
-    let t_ca18c = T::fma(
-        c4,
-        t_a89c5,
-        T::fma(
-            i5_yz,
-            t_aff73,
-            T::fma(
-                i5_yy,
-                t_50e52,
-                T::fma(
-                    i5_xy,
-                    t_35b9f,
-                    T::fma(
-                        t_6b412,
-                        t_3d09d,
-                        T::fma(
-                            t_da661,
-                            t_12414,
-                            T::fma(
-                                t_3d01b,
-                                t_34b9b,
-                                T::fma(
-                                    t_edd3c,
-                                    t_f10a9,
-                                    T::fma(
-                                        t_16816,
-                                        t_8e84c,
-                                        T::fma(
-                                            s4,
-                                            T::fma(s5, t_53f1f, t_bca78),
-                                            m_t * (t_89a1b - t_6ad18),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_c8dae = s4 * (qd4 - t_6765f);
-    let t_92db5 = T::fma(
-        z_s4,
-        T::fma(-c4, t_5ac7d, -t_61290),
-        T::fma(k2, t_c241d, t_00c3c),
-    );
-    let t_93157 = T::fma(
-        -t_92db5,
-        t_379a8,
-        T::fma(
-            -c4,
-            t_ecca0,
-            T::fma(
-                -s4,
-                t_d8dca,
-                T::fma(
-                    i4_xz,
-                    t_af9f3,
-                    T::fma(
-                        i4_xy,
-                        t_c8dae,
-                        T::fma(i4_xx, t_61290, T::fma(s5, t_ca18c, (-c5) * t_b5b27)),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_275a1 = s6 * t_dd6dc;
-    let t_93c9d = s4 * i5_zz * t_12e9b;
-    let t_ad1b3 = i5_yz * t_50e52;
-    let t_233ec = i5_xz * t_35b9f;
-    let t_1a853 = c6 * t_e893a;
-    let t_189d9 = T::fma(z_s4, T::fma(-s4, t_5ac7d, t_c8dae), t_63fdb + t_85252);
-    let t_d4745 = T::fma(
-        t_189d9,
-        t_379a8,
-        T::fma(
-            i4_yz,
-            t_af9f3,
-            T::fma(
-                i4_yy,
-                t_c8dae,
-                T::fma(
-                    i4_xy,
-                    t_61290,
-                    T::fma(
-                        c4,
-                        t_3a084,
-                        T::fma(
-                            s4,
-                            T::fma(k2, t_ff842, t_675ba + t_381d4 - t_9796c - t_6a2a5),
-                            -t_275a1 - t_93c9d - t_ad1b3 - t_233ec - t_1a853,
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_e25b0 = T::fma(m6, t_8be06, m_t * t_f31e7);
-    let t_bdbb7 = T::fma(m6, t_74cf9, m_t * t_ffb13);
-    let t_4515f = T::fma(m5, t_302c5, T::fma(-s6, t_bdbb7, c6 * t_e25b0));
-    let t_c3f22 = s5 * t_4cfdc;
-    let t_b94eb = T::fma(
-        m5,
-        T::fma(k2, t_0d9dd, t_c3f22),
-        T::fma(-m_t, t_948cc, (-m6) * T::fma(z_s6, t_831be, t_cf7f7 - t_c3f22)),
-    );
-    let t_c818c = T::fma(m4, t_189d9, T::fma(s5, t_b94eb, (-c5) * t_4515f));
-    let t_04f47 = -s4 * t_c818c;
-    let t_d3511 = T::fma(
-        m4,
-        t_92db5,
-        T::fma(-c6, t_bdbb7, T::fma(-m5, t_94911, (-s6) * t_e25b0)),
-    );
-    let t_af54b = -c4 * t_d3511;
-    let t_9bb7e = t_04f47 + t_af54b;
-    let t_ca2b1 = y_s3 * t_6765f;
-    let t_8533c = T::fma(k2, t_ca2b1, x_s3 * (t_85bd6 - t_af9f3));
-    let t_5bdf5 = T::fma(
-        t_8533c,
-        t_ced8d,
-        T::fma(
-            d4,
-            t_9bb7e,
-            T::fma(
-                -s4,
-                t_d4745,
-                T::fma(
-                    c4,
-                    t_93157,
-                    T::fma(
-                        i3_xx + i3_zz - i3_yy,
-                        t_6765f,
-                        T::fma(i3_xy, t_4f8af, (-k2) * t_4f791),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_5993d = -c5 * t_ca18c;
-    let t_62fb6 = -s5 * t_b5b27;
-    let t_ccb22 = i4_xz * t_61290;
-    let t_fb11f = i4_yz * t_c8dae;
-    let t_ac8ca = -s4 * t_5cf5a;
-    let t_3feb0 = -c4 * t_27652;
-    let t_8c565 = T::fma(
-        k2,
-        t_056a3,
-        T::fma(
-            -t_8533c,
-            t_fc24e,
-            T::fma(
-                -a3,
-                t_9bb7e,
-                T::fma(
-                    t_0bbc3,
-                    t_af9f3,
-                    T::fma(
-                        t_aeb58,
-                        t_85bd6,
-                        T::fma(
-                            k2,
-                            t_f5b8b,
-                            t_5993d + t_62fb6 + t_ccb22 + t_fb11f + t_ac8ca + t_3feb0,
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_f70f6 = T::fma(m3, t_8533c, t_04f47 + t_af54b);
-    // ∂τ1/∂q̇3: tangents of the Newton–Euler recursion · value #aab77cf5
+    // ∂τ1/∂q̇3: adjoint of the Newton–Euler recursion · value #aab77cf5
     let dtau_dqd_3 = T::fma(
-        a1,
-        t_f70f6,
+        -(-t_ca2b1 - t_7a59d),
+        t_6b88f,
         T::fma(
-            -s2,
-            T::fma(-a2, t_f70f6, T::fma(t_2aa3b, t_5bdf5, t_e003f * t_8c565)),
-            c2 * T::fma(-t_2aa3b, t_8c565, t_e003f * t_5bdf5),
-        ),
-    );
-    let t_f210c = t_e8c41 + t_b6534 - qd5;
-    let t_95290 = c5 * t_f210c;
-    let t_2883b = c6 * t_95290;
-    let t_34f94 = T::fma(qd6, s5, -t_02eae + t_602b1);
-    let t_552fc = s6 * t_34f94;
-    let t_382d5 = T::fma(s5, t_b69f4, T::fma(c5, t_bbe9a, -t_2883b - t_552fc));
-    let t_7f47a = s5 * t_f210c;
-    let t_ac404 = t_552fc + t_2883b;
-    let t_298d1 = T::fma(
-        -c5,
-        t_436b1,
-        T::fma(
-            -z_ct,
-            t_ac404,
-            T::fma(
-                x_ct,
-                t_7f47a,
-                T::fma(s5, T::fma(-s6, t_0a0f9, t_8de2e), d7 * t_382d5),
-            ),
-        ),
-    );
-    let t_801a0 = s5 * T::fma(-k2, t_b1006, k2 * t_bd16e);
-    let t_3172e = c6 * t_34f94;
-    let t_c89db = -s6 * t_95290;
-    let t_ab3bc = t_3172e + t_c89db;
-    let t_39eff = T::fma(
-        -c5,
-        t_27b08,
-        T::fma(
-            -x_ct,
-            t_ab3bc,
-            T::fma(y_ct, t_ac404, T::fma(s5, t_3dc45 - t_22ca7, d7 * t_801a0)),
-        ),
-    );
-    let t_92551 = m6 * z_s6 * z_s6;
-    let t_97564 = T::fma(
-        -t_382d5,
-        t_92551,
-        T::fma(
-            t_adf24,
-            t_7f47a,
-            T::fma(
-                t_51ddb,
-                t_ab3bc,
-                T::fma(
-                    t_d902c,
-                    t_ac404,
-                    T::fma(
-                        c5,
-                        t_20886,
-                        T::fma(
-                            s5,
-                            T::fma(
-                                c6,
-                                t_456fe + t_39de7 - t_4e288 - t_dc596,
-                                s6 * t_d3b41,
-                            ),
-                            m_t * T::fma(y_ct, t_39eff, t_c6546 * t_298d1),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_e03ed = T::fma(-s5, t_1d1f1, T::fma(c5, t_0bf09, t_3172e + t_c89db));
-    let t_55ebd = T::fma(
-        -c5,
-        t_72223,
-        T::fma(
-            -y_ct,
-            t_7f47a,
-            T::fma(
-                z_ct,
-                t_ab3bc,
-                T::fma(s5, T::fma(c6, t_fde8c, -t_3defb), d7 * t_e03ed),
-            ),
-        ),
-    );
-    let t_b56d6 = T::fma(
-        t_e03ed,
-        t_92551,
-        T::fma(
-            t_f3d40,
-            t_7f47a,
-            T::fma(
-                t_e32c6,
-                t_ab3bc,
-                T::fma(
-                    t_51ddb,
-                    t_ac404,
-                    T::fma(
-                        c5,
-                        t_51af1,
-                        T::fma(
-                            s5,
-                            T::fma(
-                                c6,
-                                T::fma(
-                                    k2,
-                                    t_73e93,
-                                    T::fma(k2, t_65be8, t_1449e + t_165ad - t_331cd - t_eac7d),
-                                ),
-                                s6 * t_7e13d,
-                            ),
-                            m_t * T::fma(-x_ct, t_39eff, t_c95d4 * t_55ebd),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_f55cc = s5 * (-t_e8c41 + qd5 - t_b6534);
-    let t_7b0ea = T::fma(
-        -c5,
-        t_1c177,
-        T::fma(
-            -s5,
-            t_f9c58,
-            T::fma(
-                i5_xz,
-                t_25616,
-                T::fma(
-                    i5_xy,
-                    t_f55cc,
-                    T::fma(i5_xx, t_95290, T::fma(-s6, t_b56d6, c6 * t_97564)),
-                ),
-            ),
-        ),
-    );
-    let t_1d68b = y_ct * t_55ebd;
-    let t_898e1 = x_ct * t_298d1;
-    let t_a53fc = T::fma(
-        i5_yz,
-        t_25616,
-        T::fma(
-            i5_yy,
-            t_f55cc,
-            T::fma(
-                i5_xy,
-                t_95290,
-                T::fma(
-                    t_6b412,
-                    t_7f47a,
-                    T::fma(
-                        t_da661,
-                        t_ab3bc,
-                        T::fma(
-                            t_3d01b,
-                            t_ac404,
-                            T::fma(
-                                c5,
-                                t_53f1f,
-                                T::fma(
-                                    s5,
-                                    T::fma(k2, t_88c30, t_a1aa6 + t_f2cd2 + t_fed72 - t_8a96b),
-                                    m_t * (t_1d68b - t_898e1),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_3805e = T::fma(
-        s5,
-        t_a53fc,
-        T::fma(
-            -c5,
-            t_7b0ea,
-            T::fma(
-                t_a078e,
-                i4_xx + i4_zz - i4_yy,
-                T::fma(i4_xy, T::fma(-k2, t_602b1, k2 * t_02eae), t_742c9),
-            ),
-        ),
-    );
-    let t_e4346 = s6 * t_97564;
-    let t_b4c42 = s5 * t_88742;
-    let t_e27d9 = c5 * t_cb8b2;
-    let t_9158b = i5_yz * t_f55cc;
-    let t_06a01 = i5_xz * t_95290;
-    let t_61bd5 = c6 * t_b56d6;
-    let t_067b0 = T::fma(
-        k2,
-        t_4fd99,
-        T::fma(
-            i4_yy,
-            t_02eae - t_602b1,
-            T::fma(
-                t_25616,
-                i4_xx - i5_zz - i4_zz,
-                t_cd25f - t_e4346 + t_b4c42 + t_e27d9 - t_9158b - t_06a01 - t_61bd5,
-            ),
-        ),
-    );
-    let t_b3802 = T::fma(t_e03ed, t_335d7, m_t * t_55ebd);
-    let t_05401 = T::fma(t_382d5, t_335d7, m_t * t_298d1);
-    let t_840fc = T::fma(-s6, t_05401, c6 * t_b3802);
-    let t_2dce3 = T::fma(-m_t, t_39eff, (-t_335d7) * t_801a0);
-    let t_aae49 = T::fma(s5, t_2dce3, (-c5) * t_840fc);
-    let t_fcfe6 = T::fma(-c6, t_05401, (-s6) * t_b3802);
-    let t_4016a = T::fma(-c4, t_fcfe6, (-s4) * t_aae49);
-    let t_8a21e = T::fma(d4, t_4016a, T::fma(-s4, t_067b0, c4 * t_3805e));
-    let t_c5e1e = -c5 * t_a53fc;
-    let t_e59cd = -s5 * t_7b0ea;
-    let t_c2b09 = T::fma(-a3, t_4016a, t_c5e1e + t_e59cd);
-    // ∂τ1/∂q̇4: tangents of the Newton–Euler recursion · value #0c819aa6
-    let dtau_dqd_4 = T::fma(
-        a1,
-        t_4016a,
-        T::fma(
-            -s2,
-            T::fma(-a2, t_4016a, T::fma(t_2aa3b, t_8a21e, t_e003f * t_c2b09)),
-            c2 * T::fma(-t_2aa3b, t_c2b09, t_e003f * t_8a21e),
-        ),
-    );
-    let t_1f4ac7 = c6 * (qd6 + t_1b83c - t_fa366);
-    let t_8d22e = -t_1f4ac7 + t_1d1f1;
-    let t_6db60 = T::fma(
-        -c6,
-        t_0a0f9,
-        T::fma(
-            -s6,
-            t_69774,
-            T::fma(-z_ct, t_1f4ac7, T::fma(x_ct, t_3def5, d7 * t_8d22e)),
-        ),
-    );
-    let t_6ca67 = T::fma(-k2 * s6, t_0bf09, (-k2 * c6) * t_bbe9a);
-    let t_79bea = s6 * (-t_1b83c + t_fa366 - qd6);
-    let t_bcfd9 = T::fma(
-        -c6,
-        t_6b5dc,
-        T::fma(
-            -s6,
-            t_96052,
-            T::fma(-x_ct, t_79bea, T::fma(y_ct, t_1f4ac7, d7 * t_6ca67)),
-        ),
-    );
-    let t_81519 = T::fma(
-        -t_8d22e,
-        t_92551,
-        T::fma(
-            t_51ddb,
-            t_79bea,
-            T::fma(
-                t_d902c,
-                t_1f4ac7,
-                T::fma(
-                    t_3def5,
-                    t_adf24,
-                    T::fma(
-                        c6,
-                        t_d3b41,
-                        T::fma(
-                            s6,
-                            t_64ae3,
-                            m_t * T::fma(y_ct, t_bcfd9, t_c6546 * t_6db60),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_57803 = t_79bea + t_b69f4;
-    let t_2ff69 = T::fma(
-        -c6,
-        t_5ed85,
-        T::fma(-s6, t_fde8c, T::fma(-y_ct, t_3def5, T::fma(z_ct, t_79bea, d7 * t_57803))),
-    );
-    let t_5dc54 = T::fma(
-        t_57803,
-        t_92551,
-        T::fma(
-            t_e32c6,
-            t_79bea,
-            T::fma(
-                t_51ddb,
-                t_1f4ac7,
-                T::fma(
-                    t_3def5,
-                    t_f3d40,
-                    T::fma(
-                        c6,
-                        t_7e13d,
-                        T::fma(
-                            s6,
-                            t_58f6f,
-                            m_t * T::fma(-x_ct, t_bcfd9, t_c95d4 * t_2ff69),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_0b9c8 = T::fma(
-        -s6,
-        t_5dc54,
-        T::fma(
-            c6,
-            t_81519,
-            T::fma(
-                t_20fb2,
-                i5_xx + i5_zz - i5_yy,
-                T::fma(i5_xy, T::fma(k2, t_16605, k2 * t_b1240), t_ae239),
-            ),
-        ),
-    );
-    let t_2be96 = y_ct * t_2ff69;
-    let t_a9bfa = x_ct * t_6db60;
-    let t_e4d93 = T::fma(
-        k2,
-        t_70ddf,
-        T::fma(
-            i5_yy,
-            t_b1240 + t_16605,
-            T::fma(
-                t_da661,
-                t_79bea,
-                T::fma(
-                    t_3d01b,
-                    t_1f4ac7,
-                    T::fma(
-                        c6,
-                        t_f10a9,
-                        T::fma(
-                            s6,
-                            t_8e84c,
-                            T::fma(
-                                t_3def5,
-                                i5_xx - i_t_zz - i6_zz - i5_zz,
-                                T::fma(m_t, t_2be96 - t_a9bfa, t_95e97),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_2726a = T::fma(s5, t_e4d93, (-c5) * t_0b9c8);
-    let t_4fbc1 = s6 * t_81519;
-    let t_9dd58 = c6 * t_5dc54;
-    let t_378bd = -t_4fbc1 - t_9dd58;
-    let t_9d5cf = T::fma(t_57803, t_335d7, m_t * t_2ff69);
-    let t_0b447 = T::fma(t_8d22e, t_335d7, m_t * t_6db60);
-    let t_430b6 = T::fma(-s6, t_0b447, c6 * t_9d5cf);
-    let t_b6103 = T::fma(-m_t, t_bcfd9, (-t_6ca67) * t_335d7);
-    let t_d535c = T::fma(s5, t_b6103, (-c5) * t_430b6);
-    let t_36ff9 = T::fma(-c6, t_0b447, (-s6) * t_9d5cf);
-    let t_a0113 = T::fma(-c4, t_36ff9, (-s4) * t_d535c);
-    let t_7f363 = T::fma(d4, t_a0113, T::fma(-s4, t_378bd, c4 * t_2726a));
-    let t_a470d = -c5 * t_e4d93;
-    let t_b85c9 = -s5 * t_0b9c8;
-    let t_016bb = T::fma(-a3, t_a0113, t_a470d + t_b85c9);
-    // ∂τ1/∂q̇5: tangents of the Newton–Euler recursion · value #bf978ad6
-    let dtau_dqd_5 = T::fma(
-        a1,
-        t_a0113,
-        T::fma(
-            -s2,
-            T::fma(-a2, t_a0113, T::fma(t_2aa3b, t_7f363, t_e003f * t_016bb)),
-            c2 * T::fma(-t_2aa3b, t_016bb, t_e003f * t_7f363),
-        ),
-    );
-    let t_b49db = x_ct * T::fma(k2, t_1c6c1, k2 * t_d6fe1);
-    let t_80a6f = k2 * t_97db3;
-    let t_37ac9 = y_ct * m_t;
-    let t_6cf28 = T::fma(-k2, t_1c6c1, (-k2) * t_d6fe1);
-    let t_f9852 = T::fma(
-        t_c8649,
-        T::fma(-k2, i6_yz, (-k2) * i_t_yz),
-        T::fma(
-            t_bbe9a,
-            i6_xx + i6_zz + i_t_xx + i_t_zz - i_t_yy - i6_yy,
-            T::fma(
-                i_t_xy,
-                t_6cf28,
-                T::fma(
-                    i6_xy,
-                    t_6cf28,
-                    T::fma(t_c8649, T::fma(k2, d7, k2 * z_ct), t_b49db + t_80a6f)
-                        * t_37ac9,
-                ),
-            ),
-        ),
-    );
-    let t_9e7ba = t_b49db + t_80a6f;
-    let t_68488 = T::fma(
-        t_e32c6,
-        t_c8a3c,
-        T::fma(
-            t_c8649,
-            T::fma(k2, i6_xz, k2 * i_t_xz),
-            T::fma(
-                t_bbe9a,
-                T::fma(k2, i6_xy, k2 * i_t_xy),
-                T::fma(
-                    t_0bf09,
-                    i6_xx + i_t_xx - i_t_zz - i6_zz,
-                    m_t * T::fma(-x_ct, t_9e7ba, (-k2 * t_c95d4) * t_92bc3),
-                ),
-            ),
-        ),
-    );
-    let t_cef1b = T::fma(-s6, t_68488, c6 * t_f9852);
-    let t_19eba = s6 * t_f9852;
-    let t_5826c = c6 * t_68488;
-    let t_f21bf = -t_19eba - t_5826c;
-    let t_b7566 = m_t * t_92bc3;
-    let t_5a85d = T::fma(k2 * t_37ac9, t_b69f4, (-k2 * c6) * t_b7566);
-    let t_d2760 = T::fma(-t_9e7ba, t_dfa74, (-c5) * t_5a85d);
-    let t_e04c6 = T::fma(k2 * t_37ac9, t_1d1f1, k2 * s6 * t_b7566);
-    let t_84767 = T::fma(-c4, t_e04c6, (-s4) * t_d2760);
-    let t_90fa2 = T::fma(d4, t_84767, T::fma(-s4, t_f21bf, (-c4 * c5) * t_cef1b));
-    let t_595a4 = -s5 * t_cef1b;
-    let t_a74a9 = T::fma(-a3, t_84767, t_595a4);
-    // ∂τ1/∂q̇6: tangents of the Newton–Euler recursion · value #a90ae53e
-    let dtau_dqd_6 = T::fma(
-        a1,
-        t_84767,
-        T::fma(
-            -s2,
-            T::fma(-a2, t_84767, T::fma(t_2aa3b, t_90fa2, t_e003f * t_a74a9)),
-            c2 * T::fma(-t_2aa3b, t_a74a9, t_e003f * t_90fa2),
-        ),
-    );
-    let t_e05ab = -c5 * t_26ced;
-    let t_c56b3 = -s5 * t_6b669;
-    let t_52a66 = m4 * T::fma(t_5c386, t_aa511, t_8bb49 + t_9a691 + t_8bfa4 + t_ceb43);
-    let t_f251f = T::fma(t_5c386, t_884db, T::fma(-t_5c386, t_781ce, t_8bb49 + t_9a691));
-    let t_94d45 = c4 * t_78066;
-    let t_95d0a = -s4 * t_35fd6;
-    let t_3539d = T::fma(-t_0128c, t_2da89, T::fma(t_5c386, t_ca2b1, t_b311c + t_41fdb));
-    // ∂τ2/∂q̇1: tangents of the Newton–Euler recursion · value #bbfa1cba
-    let dtau_dqd_7 = T::fma(
-        a2,
-        T::fma(
-            t_2aa3b,
-            T::fma(m3, t_3539d, t_94d45 + t_95d0a),
-            t_e003f * T::fma(m3, t_f251f, t_e05ab + t_c56b3 + t_52a66),
-        ),
-        T::fma(
-            t_231d2,
-            t_01dce,
-            T::fma(
-                -t_b6189,
-                t_81827,
-                m2
-                    * T::fma(
-                        -T::fma(qd1, -t_081d5 + t_d2aa9, qd1 * t_adde5),
-                        t_5c68e,
-                        T::fma(-qd1, t_d7332, qd1 * (t_d2aa9 - t_b1cb2)) * t_5bf99,
-                    ),
-            ),
-        ),
-    );
-    let t_cc781 = -c5 * t_4920d;
-    let t_6a147 = -s5 * t_b06d0;
-    let t_bbe62 = m3 * t_2f458;
-    let t_56ac3 = c4 * t_7367e;
-    let t_ab2a0 = -s4 * t_4acbf;
-    // ∂τ2/∂q̇2: tangents of the Newton–Euler recursion · value #88201fb9
-    let dtau_dqd_8 = a2
-        * T::fma(
-            t_2aa3b,
-            T::fma(-k2 * t_e003f, t_bbe62, t_56ac3 + t_ab2a0),
-            t_e003f * T::fma(T::fma(k2, m3, k2 * m4), t_8bddd, t_cc781 + t_6a147),
-        );
-    let t_4aba0 = -c5 * t_b94eb;
-    let t_ed359 = -s5 * t_4515f;
-    let t_f4bfb = m4
-        * T::fma(z_s4, T::fma(k2 * c4, t_a078e, k2 * s4 * t_25616), (-k2) * t_12ee6);
-    let t_978c8 = c4 * t_c818c;
-    let t_0f2e6 = -s4 * t_d3511;
-    // ∂τ2/∂q̇3: tangents of the Newton–Euler recursion · value #caa5059a
-    let dtau_dqd_9 = a2
-        * T::fma(
-            t_2aa3b,
-            T::fma(-k2 * qd3, t_fc24e, t_978c8 + t_0f2e6),
-            t_e003f * T::fma(-k2 * qd3, t_ced8d, t_4aba0 + t_ed359 + t_f4bfb),
-        );
-    let t_3cde7 = T::fma(-s5, t_840fc, (-c5) * t_2dce3);
-    let t_dbd13 = T::fma(-s4, t_fcfe6, c4 * t_aae49);
-    // ∂τ2/∂q̇4: tangents of the Newton–Euler recursion · value #2687fedd
-    let dtau_dqd_10 = a2 * T::fma(t_2aa3b, t_dbd13, t_e003f * t_3cde7);
-    let t_1b63d = T::fma(-s5, t_430b6, (-c5) * t_b6103);
-    let t_fad09 = T::fma(-s4, t_36ff9, c4 * t_d535c);
-    // ∂τ2/∂q̇5: tangents of the Newton–Euler recursion · value #9639bb61
-    let dtau_dqd_11 = a2 * T::fma(t_2aa3b, t_fad09, t_e003f * t_1b63d);
-    let t_3953d = T::fma(-s5, t_5a85d, t_9e7ba * t_dbf09);
-    let t_467d7 = T::fma(-s4, t_e04c6, c4 * t_d2760);
-    // ∂τ2/∂q̇6: tangents of the Newton–Euler recursion · value #d4b6c2a9
-    let dtau_dqd_12 = a2 * T::fma(t_2aa3b, t_467d7, t_e003f * t_3953d);
-    // ∂τ3/∂q̇1: tangents of the Newton–Euler recursion · value #9cc1420c
-    let dtau_dqd_13 = T::fma(
-        t_0128c,
-        t_c107e,
-        T::fma(
-            t_5c386,
-            t_54fcd,
-            T::fma(
-                i3_yz,
-                t_6e495,
-                T::fma(
-                    i3_xz,
-                    t_e4383,
-                    T::fma(
-                        -d4,
-                        t_94d45 + t_95d0a,
-                        T::fma(
-                            a3,
-                            t_e05ab + t_c56b3 + t_52a66,
-                            T::fma(
-                                -c4,
-                                t_21a8b,
-                                T::fma(
-                                    -s4,
-                                    t_1d24a,
-                                    m3 * T::fma(-y_s3, t_3539d, x_s3 * t_f251f),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    // ∂τ3/∂q̇2: tangents of the Newton–Euler recursion · value #e4f2d533
-    let dtau_dqd_14 = T::fma(
-        -d4,
-        t_56ac3 + t_ab2a0,
-        T::fma(
-            a3,
-            T::fma(k2 * m4, t_8bddd, t_cc781 + t_6a147),
+            -t_046f9,
+            t_e4498,
             T::fma(
                 -c4,
-                t_537c4,
+                t_40fca,
                 T::fma(
                     -s4,
-                    t_a3b9c,
-                    T::fma(k2 * y_s3, t_e003f, k2 * x_s3 * t_2aa3b) * t_bbe62,
+                    t_8a302,
+                    T::fma(
+                        t_0128c,
+                        T::fma(t_aeb58, t_4cfe0, T::fma(k2, t_f5b8b, t_056a3)),
+                        T::fma(
+                            t_64465,
+                            T::fma(t_425b6, t_6765f, T::fma(-k2, t_4f791, -t_587c0)),
+                            T::fma(
+                                qd3,
+                                T::fma(-k2 * d4, t_68fdd, (-k2 * a3) * t_df91d),
+                                t_3116a - t_620e3,
+                            ),
+                        ),
+                    ),
                 ),
             ),
         ),
     );
-    // ∂τ3/∂q̇3: tangents of the Newton–Euler recursion · value #4b8cf58d
+    // ∂τ1/∂q̇4: adjoint of the Newton–Euler recursion · value #0c819aa6
+    let dtau_dqd_4 = T::fma(
+        -t_b820a,
+        t_1da40,
+        T::fma(
+            t_eb9ea,
+            t_3a5a5,
+            T::fma(
+                t_0128c,
+                t_bcbcd - t_35ece,
+                T::fma(t_64465, t_c2b6a + t_f4b60, t_2391c + t_8573e + t_ed65d),
+            ),
+        ),
+    );
+    let t_32b98 = t_4fce0 - t_6fc30;
+    // ∂τ1/∂q̇5: adjoint of the Newton–Euler recursion · value #bf978ad6
+    let dtau_dqd_5 = T::fma(
+        -t_220d7,
+        t_7614b,
+        T::fma(
+            t_30ddf,
+            t_85240,
+            T::fma(t_32b98, t_29716, t_8226b + t_9a3cf + t_a2c58 + t_bb068),
+        ),
+    );
+    let t_12491 = t_dff6d - t_b52e9 + t_a2f14 - t_f7f58;
+    let t_84ef9 = -t_1e48e - t_dc16f + t_a5a2a + t_8eb87 + t_8dab2 + t_30120;
+    let t_ca728 = k2 * t_35c24;
+    let t_4efbd = k2 * t_2778d;
+    let t_3f77e = t_9d5b0 + t_275ae + t_a46fe + t_ca728 + t_2dd61 + t_4efbd;
+    // ∂τ1/∂q̇6: adjoint of the Newton–Euler recursion · value #a90ae53e
+    let dtau_dqd_6 = T::fma(
+        -t_aa6de,
+        t_e0e1f,
+        T::fma(
+            t_410ee,
+            t_05111,
+            T::fma(
+                t_46e93,
+                t_3f77e,
+                T::fma(
+                    t_a2c6e,
+                    t_84ef9,
+                    T::fma(
+                        t_7441b,
+                        t_12491,
+                        T::fma(
+                            t_52520 + t_eb49b,
+                            t_335d7,
+                            m_t
+                                * T::fma(
+                                    d7,
+                                    t_ac5ff + t_e6722,
+                                    -t_34c9f - t_aad7a - t_24aba,
+                                ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    // ∂τ2/∂q̇1: adjoint of the Newton–Euler recursion · value #bbfa1cba
+    let dtau_dqd_7 = T::fma(
+        -k2 * T::fma(c2, t_81129, s2 * t_ea8dc),
+        t_37534,
+        T::fma(-s2, t_f3bc7, c2 * t_9001d),
+    );
+    let t_16ced = t_4cfe0 * t_e8328;
+    let t_426d6 = t_6765f * t_e70cf;
+    // ∂τ2/∂q̇2: adjoint of the Newton–Euler recursion · value #88201fb9
+    let dtau_dqd_8 = T::fma(
+        -k2 * t_99043,
+        t_2f458,
+        T::fma(qd1, T::fma(s2, t_f179b - t_1dc96, c2 * t_8a994), t_16ced - t_426d6),
+    );
+    // ∂τ2/∂q̇3: adjoint of the Newton–Euler recursion · value #caa5059a
+    let dtau_dqd_9 = T::fma(
+        -t_046f9,
+        t_b6853,
+        T::fma(
+            -c4,
+            t_c2042,
+            T::fma(
+                -s4,
+                t_d26e0,
+                T::fma(
+                    qd3,
+                    T::fma(
+                        -k2 * d4,
+                        t_da9fe,
+                        T::fma(
+                            -k2 * a3,
+                            t_c74a1,
+                            T::fma(-k2 * y_s3, t_e003f, (-k2 * x_s3) * t_2aa3b) * t_07801,
+                        ),
+                    ),
+                    t_426d6 - t_16ced,
+                ),
+            ),
+        ),
+    );
+    // ∂τ2/∂q̇4: adjoint of the Newton–Euler recursion · value #2687fedd
+    let dtau_dqd_10 = T::fma(
+        -t_b820a,
+        t_5ac7d0,
+        T::fma(t_eb9ea, t_29b12, T::fma(t_9c1d4, t_c5ced, t_13b7c + t_18e60)),
+    );
+    // ∂τ2/∂q̇5: adjoint of the Newton–Euler recursion · value #9639bb61
+    let dtau_dqd_11 = T::fma(
+        -t_220d7,
+        t_540c9,
+        T::fma(t_30ddf, t_3086d, t_dc34e + t_945c1),
+    );
+    let t_30746 = t_126dd + t_56a30;
+    // ∂τ2/∂q̇6: adjoint of the Newton–Euler recursion · value #d4b6c2a9
+    let dtau_dqd_12 = T::fma(
+        -t_aa6de,
+        t_22ccd,
+        T::fma(
+            t_410ee,
+            t_b6760,
+            T::fma(
+                t_30746,
+                t_335d7,
+                m_t * T::fma(d7, t_30746, -t_b72d3 - t_cd90e - t_abe35),
+            ),
+        ),
+    );
+    // ∂τ3/∂q̇1: adjoint of the Newton–Euler recursion · value #9cc1420c
+    let dtau_dqd_13 = T::fma(
+        -k2 * (t_f868b + t_4f33b),
+        t_37534,
+        T::fma(-s2, t_117ac, c2 * t_8ea42),
+    );
+    // ∂τ3/∂q̇2: adjoint of the Newton–Euler recursion · value #e4f2d533
+    let dtau_dqd_14 = T::fma(
+        -t_538e1,
+        t_6765f,
+        T::fma(
+            -k2 * t_9b804,
+            t_2f458,
+            T::fma(t_978a2, t_4cfe0, qd1 * T::fma(c2, t_ee745, t_b1522)),
+        ),
+    );
+    // ∂τ3/∂q̇3: adjoint of the Newton–Euler recursion · value #4b8cf58d
     let dtau_dqd_15 = T::fma(
-        -d4,
-        t_978c8 + t_0f2e6,
+        -t_046f9,
+        t_8c88a,
         T::fma(
-            a3,
-            t_4aba0 + t_ed359 + t_f4bfb,
-            T::fma(-c4, t_d4745, T::fma(-s4, t_93157, i3_yz * (t_85bd6 + t_af9f3))),
+            -c4,
+            t_f3c25,
+            T::fma(
+                -s4,
+                t_d63c6,
+                T::fma(
+                    t_3d47a + t_972d5 + t_a0d2f,
+                    t_6765f,
+                    T::fma(
+                        t_86271 + t_e75c5 + t_24efb + t_bbac0 + t_f7514,
+                        t_4cfe0,
+                        qd3 * T::fma(-k2 * d4, t_a3490, (-k2 * a3) * t_6916ce),
+                    ),
+                ),
+            ),
         ),
     );
-    // ∂τ3/∂q̇4: tangents of the Newton–Euler recursion · value #5a01c4fe
+    // ∂τ3/∂q̇4: adjoint of the Newton–Euler recursion · value #5a01c4fe
     let dtau_dqd_16 = T::fma(
-        -d4,
-        t_dbd13,
-        T::fma(a3, t_3cde7, T::fma(-c4, t_067b0, (-s4) * t_3805e)),
+        -t_b820a,
+        t_84a88,
+        T::fma(t_eb9ea, t_f7c43, t_2c932 + t_fe264 + t_2ba18 + t_d6797 + t_f4b49),
     );
-    // ∂τ3/∂q̇5: tangents of the Newton–Euler recursion · value #1b3eeb4d
+    // ∂τ3/∂q̇5: adjoint of the Newton–Euler recursion · value #1b3eeb4d
     let dtau_dqd_17 = T::fma(
-        -d4,
-        t_fad09,
-        T::fma(a3, t_1b63d, T::fma(-c4, t_378bd, (-s4) * t_2726a)),
+        -t_220d7,
+        t_976ff,
+        T::fma(
+            t_30ddf,
+            t_80129,
+            T::fma(c4, t_32b98, T::fma(s4, t_0c74c - t_178dc, t_fb718 + t_fd610)),
+        ),
     );
-    // ∂τ3/∂q̇6: tangents of the Newton–Euler recursion · value #0f2041d2
+    // ∂τ3/∂q̇6: adjoint of the Newton–Euler recursion · value #0f2041d2
     let dtau_dqd_18 = T::fma(
-        -d4,
-        t_467d7,
-        T::fma(a3, t_3953d, T::fma(-c4, t_f21bf, t_cef1b * t_0d988)),
+        -t_aa6de,
+        t_9ed29,
+        T::fma(
+            t_410ee,
+            t_a8102,
+            T::fma(
+                t_eb05d,
+                t_3f77e,
+                T::fma(
+                    t_16816,
+                    t_84ef9,
+                    T::fma(
+                        t_8a043 + t_0491e,
+                        t_335d7,
+                        T::fma(
+                            t_12491,
+                            t_36191,
+                            m_t
+                                * T::fma(
+                                    d7,
+                                    t_49bc6 + t_8ed13,
+                                    -t_25dfc - t_fd898 - t_6bf4a,
+                                ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
     );
-    // ∂τ4/∂q̇1: tangents of the Newton–Euler recursion · value #2e323ad7
+    // ∂τ4/∂q̇1: adjoint of the Newton–Euler recursion · value #2e323ad7
     let dtau_dqd_19 = T::fma(
-        t_0128c,
-        t_a7ef3,
-        T::fma(
-            i4_zz,
-            t_6e495,
-            T::fma(t_5c386, t_2bd28, t_53724 + t_a06cc + t_e86f3 + t_dfaf0),
-        ),
+        -k2 * (t_fe9d7 + t_56721),
+        t_37534,
+        T::fma(-s2, t_ac641, c2 * t_e7f8e),
     );
-    // ∂τ4/∂q̇2: tangents of the Newton–Euler recursion · value #8c6d3a3a
-    let dtau_dqd_20 = t_6c1c7 + t_d3ab4;
-    // ∂τ4/∂q̇3: tangents of the Newton–Euler recursion · value #14c79683
+    let t_decc7 = t_4cfe0 * t_e1077;
+    let t_308c8 = t_6765f * t_72e00;
+    // ∂τ4/∂q̇2: adjoint of the Newton–Euler recursion · value #8c6d3a3a
+    let dtau_dqd_20 = T::fma(
+        -k2 * t_a1935,
+        t_2f458,
+        T::fma(qd1, T::fma(c2, t_8e91d, t_a292d), t_decc7 - t_308c8),
+    );
+    // ∂τ4/∂q̇3: adjoint of the Newton–Euler recursion · value #14c79683
     let dtau_dqd_21 = T::fma(
-        i4_zz,
-        t_af9f3,
-        t_5993d + t_62fb6 + t_ccb22 + t_fb11f + t_ac8ca + t_3feb0,
+        -t_046f9,
+        t_61fd0,
+        T::fma(
+            -c4,
+            t_08519,
+            T::fma(
+                -s4,
+                t_fc6de,
+                T::fma(
+                    qd3,
+                    T::fma(-k2 * d4, t_95f3e, (-k2 * a3) * t_55c75),
+                    t_308c8 - t_decc7,
+                ),
+            ),
+        ),
     );
-    // ∂τ4/∂q̇4: tangents of the Newton–Euler recursion · value #31299578
-    let dtau_dqd_22 = t_c5e1e + t_e59cd;
-    // ∂τ4/∂q̇5: tangents of the Newton–Euler recursion · value #d0c4ee07
-    let dtau_dqd_23 = t_a470d + t_b85c9;
-    // ∂τ4/∂q̇6: tangents of the Newton–Euler recursion · value #4225946f
-    let dtau_dqd_24 = t_595a4;
-    // ∂τ5/∂q̇1: tangents of the Newton–Euler recursion · value #910d7ae1
+    // ∂τ4/∂q̇4: adjoint of the Newton–Euler recursion · value #31299578
+    let dtau_dqd_22 = T::fma(
+        t_eb9ea,
+        t_21c5c + t_75966,
+        T::fma(t_b820a, -t_5e0b3 - t_efbaf + t_88b77 + t_6f37c, t_f5a19 + t_9f4b5),
+    );
+    // ∂τ4/∂q̇5: adjoint of the Newton–Euler recursion · value #d0c4ee07
+    let dtau_dqd_23 = T::fma(
+        -t_220d7,
+        t_f1eab,
+        T::fma(t_30ddf, t_80459, t_14546 + t_83071 - t_a6e5d - t_f7a9f),
+    );
+    let t_cc7c3 = t_9d5b0 + t_275ae + t_a46fe + t_ca728 + t_2dd61 + t_4efbd + t_0cb8b;
+    // ∂τ4/∂q̇6: adjoint of the Newton–Euler recursion · value #4225946f
+    let dtau_dqd_24 = T::fma(
+        -t_aa6de,
+        t_981f3,
+        T::fma(
+            t_410ee,
+            t_0a4bd,
+            T::fma(
+                c5,
+                t_12491,
+                T::fma(
+                    m_t,
+                    T::fma(d7, t_c46cd + t_c034d, -t_0c9a0 - t_a9fa5 - t_b0ba1),
+                    s5 * T::fma(c6, t_e2669, s6 * t_cc7c3),
+                ),
+            ),
+        ),
+    );
+    // ∂τ5/∂q̇1: adjoint of the Newton–Euler recursion · value #910d7ae1
     let dtau_dqd_25 = T::fma(
-        t_03574,
-        t_1d27f,
-        t_c8dc6 + t_427c6 + t_7e3ac + t_78a26 + t_1aba9 + t_5de9e + t_a9802,
+        -k2 * (t_e8393 + t_3a6cf),
+        t_37534,
+        T::fma(-s2, t_f5bf9, c2 * t_173b8),
     );
-    // ∂τ5/∂q̇2: tangents of the Newton–Euler recursion · value #c517de81
-    let dtau_dqd_26 = t_54daf + t_25242;
-    // ∂τ5/∂q̇3: tangents of the Newton–Euler recursion · value #2f7050ff
+    let t_9645d = t_4cfe0 * t_1dd2e;
+    let t_0ef94 = t_6765f * t_32846;
+    // ∂τ5/∂q̇2: adjoint of the Newton–Euler recursion · value #c517de81
+    let dtau_dqd_26 = T::fma(
+        -k2 * t_ba980,
+        t_2f458,
+        T::fma(qd1, T::fma(c2, t_fb1dc, t_028a6), t_9645d - t_0ef94),
+    );
+    // ∂τ5/∂q̇3: adjoint of the Newton–Euler recursion · value #2f7050ff
     let dtau_dqd_27 = T::fma(
-        c4,
-        t_03574,
-        T::fma(s4, t_9796c - t_381d4, t_275a1 + t_93c9d + t_ad1b3 + t_233ec + t_1a853),
+        -t_046f9,
+        t_44765,
+        T::fma(
+            -c4,
+            t_4c70b,
+            T::fma(
+                -s4,
+                t_bd98c,
+                T::fma(
+                    qd3,
+                    T::fma(-k2 * d4, t_2f431, (-k2 * a3) * t_d0a17),
+                    t_0ef94 - t_9645d,
+                ),
+            ),
+        ),
     );
-    // ∂τ5/∂q̇4: tangents of the Newton–Euler recursion · value #028b1d91
+    // ∂τ5/∂q̇4: adjoint of the Newton–Euler recursion · value #028b1d91
     let dtau_dqd_28 = T::fma(
-        i5_zz,
-        t_25616,
-        t_e4346 + t_9158b + t_06a01 + t_61bd5 - t_b4c42 - t_e27d9,
+        -t_b820a,
+        t_28cfb,
+        T::fma(t_eb9ea, t_54a2e, t_f87a5 + t_0ac0c),
     );
-    // ∂τ5/∂q̇5: tangents of the Newton–Euler recursion · value #9995791c
-    let dtau_dqd_29 = t_4fbc1 + t_9dd58;
-    // ∂τ5/∂q̇6: tangents of the Newton–Euler recursion · value #a34c2d72
-    let dtau_dqd_30 = t_19eba + t_5826c;
-    // ∂τ6/∂q̇1: tangents of the Newton–Euler recursion · value #dd50e492
+    // ∂τ5/∂q̇5: adjoint of the Newton–Euler recursion · value #9995791c
+    let dtau_dqd_29 = T::fma(
+        t_30ddf,
+        t_cbbe3 + t_75822,
+        T::fma(t_220d7, -t_9de3b - t_62b7b - t_f81d1, t_de50c + t_25cba),
+    );
+    // ∂τ5/∂q̇6: adjoint of the Newton–Euler recursion · value #a34c2d72
+    let dtau_dqd_30 = T::fma(
+        -t_aa6de,
+        t_95cc6,
+        T::fma(
+            t_410ee,
+            t_a1409,
+            T::fma(
+                c6,
+                t_cc7c3,
+                T::fma(
+                    s6,
+                    t_122ef,
+                    m_t * T::fma(d7, t_bb940 + t_f4a63, -t_55612 - t_653f3 - t_9b1f6),
+                ),
+            ),
+        ),
+    );
+    // ∂τ6/∂q̇1: adjoint of the Newton–Euler recursion · value #dd50e492
     let dtau_dqd_31 = T::fma(
-        t_28046,
-        t_25c34,
-        T::fma(
-            t_f3d40,
-            t_e562e,
-            T::fma(
-                t_adf24,
-                t_d77a7,
-                T::fma(
-                    t_b4f89,
-                    t_807f9,
-                    T::fma(
-                        t_3a40f,
-                        t_fd849,
-                        T::fma(t_6e282, t_0487b, m_t * (t_ffc73 - t_2a698)),
-                    ),
-                ),
-            ),
-        ),
+        -k2 * (t_6de48 + t_32c40),
+        t_37534,
+        T::fma(-s2, t_058fa, c2 * t_00f9b),
     );
-    // ∂τ6/∂q̇2: tangents of the Newton–Euler recursion · value #7fd1729b
-    let dtau_dqd_32 = m_t * (t_33512 - t_54567);
-    // ∂τ6/∂q̇3: tangents of the Newton–Euler recursion · value #b127ea37
+    let t_55ba9 = t_4cfe0 * t_b5823;
+    let t_43dc3 = t_6765f * t_b955f;
+    // ∂τ6/∂q̇2: adjoint of the Newton–Euler recursion · value #7fd1729b
+    let dtau_dqd_32 = T::fma(
+        -k2 * t_595e6,
+        t_2f458,
+        T::fma(qd1, T::fma(c2, t_e8e1d, t_10b78), t_55ba9 - t_43dc3),
+    );
+    // ∂τ6/∂q̇3: adjoint of the Newton–Euler recursion · value #b127ea37
     let dtau_dqd_33 = T::fma(
-        t_28046,
-        t_3d09d,
+        -t_046f9,
+        t_3604a,
         T::fma(
-            t_f3d40,
-            t_12414,
+            -c4,
+            t_5404f,
             T::fma(
-                t_adf24,
-                t_34b9b,
+                -s4,
+                t_8a0af,
                 T::fma(
-                    t_edd3c,
-                    t_807f9,
-                    T::fma(
-                        t_16816,
-                        t_fd849,
-                        T::fma(t_0487b, t_36191, m_t * (t_6ad18 - t_89a1b)),
-                    ),
+                    qd3,
+                    T::fma(k2 * d4, t_9be41, (-k2 * a3) * t_1ee50),
+                    t_43dc3 - t_55ba9,
                 ),
             ),
         ),
     );
-    // ∂τ6/∂q̇4: tangents of the Newton–Euler recursion · value #8d7b4804
+    // ∂τ6/∂q̇4: adjoint of the Newton–Euler recursion · value #8d7b4804
     let dtau_dqd_34 = T::fma(
-        t_28046,
-        t_7f47a,
-        T::fma(
-            t_f3d40,
-            t_ab3bc,
-            T::fma(
-                t_adf24,
-                t_ac404,
-                T::fma(
-                    c5,
-                    t_0487b,
-                    T::fma(s5, t_3a15a + t_b75f0, m_t * (t_898e1 - t_1d68b)),
-                ),
-            ),
-        ),
+        -t_b820a,
+        t_a8182,
+        T::fma(t_eb9ea, t_cccc8, T::fma(-s5, t_bf36d, t_0b542)),
     );
-    // ∂τ6/∂q̇5: tangents of the Newton–Euler recursion · value #2d2f80b7
+    // ∂τ6/∂q̇5: adjoint of the Newton–Euler recursion · value #2d2f80b7
     let dtau_dqd_35 = T::fma(
-        t_f3d40,
-        t_79bea,
-        T::fma(
-            t_adf24,
-            t_1f4ac7,
-            T::fma(
-                t_3def5,
-                t_28046,
-                T::fma(c6, t_807f9, T::fma(s6, t_fd849, m_t * (t_a9bfa - t_2be96))),
-            ),
-        ),
+        -t_220d7,
+        t_44fd6,
+        T::fma(t_30ddf, t_b39a5, t_9868b + t_94be9),
     );
-    // ∂τ6/∂q̇6: tangents of the Newton–Euler recursion · value #88201fb9
-    let dtau_dqd_36 = k0;
+    // ∂τ6/∂q̇6: adjoint of the Newton–Euler recursion · value #88201fb9
+    let dtau_dqd_36 = T::fma(
+        -t_f081f,
+        t_e0636,
+        T::fma(t_be492, t_e0636, m_t * T::fma(d7, t_be492 - t_f081f, t_0daa8 - t_20b79)),
+    );
     InverseDynamicsDerivatives {
         dtau_dq: [
             dtau_dq_1,
