@@ -379,12 +379,18 @@ fn transpose_times(dag: &mut Dag, a: &[[NodeId; 3]; 3], v: Vec3) -> Vec3 {
 /// adjoint gains ū · (u × e) = e · (ū × u); where the parent receives P(u) of a child's
 /// force or moment u, it gains C(ū_p) · (e × u) = e · (u × C(ū_p)): one component of a
 /// cross product of vectors the recursion already has, two products.
+///
+/// `gyroscopic_matrix`: ω × Iω sends Gᵀ n̄ to ω̄ with the tangents' matrix G, built once
+/// for every sweep, or I (n̄ × ω) + Iω × n̄ without it. The matrix pays from three sweeps
+/// on (one joint force at a time: 3584 operations against 3653); for the two sweeps in
+/// lanes the products without it are cheaper (1975 against 2072, and about 10 % faster).
 fn joint_force_adjoints(
     dag: &mut Dag,
     model: &Model,
     r: &Recursion,
     lanes: &[Option<u8>],
     seed: &mut SeedNode<'_>,
+    gyroscopic_matrix: bool,
 ) -> Result<[Vec<NodeId>; 2], DeriveError> {
     let n = model.bodies.len();
     let k = &r.kinematics;
@@ -440,8 +446,18 @@ fn joint_force_adjoints(
         // n_i ∋ I ε + ω × I ω + c × m a_S, f_i ∋ m a_S.
         if let Some(nb) = n_bar[i] {
             epsilon_bar[i] = Some(inertia_times(dag, &r.tensors[i], nb));
-            let g = gyroscopic(dag, k.bodies[i].omega, &r.tensors[i]);
-            omega_bar[i] = Some(transpose_times(dag, &g, nb));
+            let w = k.bodies[i].omega;
+            omega_bar[i] = Some(if gyroscopic_matrix {
+                let g = gyroscopic(dag, w, &r.tensors[i]);
+                transpose_times(dag, &g, nb)
+            } else {
+                // Gᵀ n̄ = I (n̄ × ω) + I ω × n̄.
+                let iw = inertia_times(dag, &r.tensors[i], w);
+                let n_w = nb.cross(dag, w);
+                let a = inertia_times(dag, &r.tensors[i], n_w);
+                let b = iw.cross(dag, nb);
+                a.add(dag, b)
+            });
         }
         let lever = n_bar[i].map(|nb| nb.cross(dag, r.coms[i]));
         a_com_bar[i] = sum(dag, &[f_bar[i], lever]).map(|x| x.scale(dag, r.masses[i]));
@@ -569,6 +585,6 @@ pub fn torque_adjoint_lanes(
     }
     groups
         .iter()
-        .map(|g| joint_force_adjoints(dag, model, r, g, lane))
+        .map(|g| joint_force_adjoints(dag, model, r, g, lane, groups.len() > 2))
         .collect()
 }

@@ -46,12 +46,9 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
     let k0_005 = T::splat(0.005);
     let k0_008 = T::splat(0.008);
     let k0_009000000000000001 = T::splat(0.009000000000000001);
-    let k0_009999999999999998 = T::splat(0.009999999999999998);
     let k0_01 = T::splat(0.01);
-    let k0_010000000000000002 = T::splat(0.010000000000000002);
     let k0_012 = T::splat(0.012);
     let k0_02 = T::splat(0.02);
-    let k0_020000000000000004 = T::splat(0.020000000000000004);
     let k0_0225 = T::splat(0.0225);
     let k0_03 = T::splat(0.03);
     let k0_033 = T::splat(0.033);
@@ -59,7 +56,6 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
     let k0_04 = T::splat(0.04);
     let k0_042 = T::splat(0.042);
     let k0_0424 = T::splat(0.0424);
-    let k0_04999999999999999 = T::splat(0.04999999999999999);
     let k0_05 = T::splat(0.05);
     let k0_052000000000000005 = T::splat(0.052000000000000005);
     let k0_0524 = T::splat(0.0524);
@@ -70,15 +66,11 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
     let k0_12 = T::splat(0.12);
     let k0_12249999999999998 = T::splat(0.12249999999999998);
     let k0_158 = T::splat(0.158);
-    let k0_19999999999999996 = T::splat(0.19999999999999996);
     let k0_2 = T::splat(0.2);
-    let k0_20000000000000018 = T::splat(0.20000000000000018);
     let k0_238 = T::splat(0.238);
     let k0_24 = T::splat(0.24);
     let k0_25 = T::splat(0.25);
     let k0_26 = T::splat(0.26);
-    let k0_3 = T::splat(0.3);
-    let k0_30000000000000004 = T::splat(0.30000000000000004);
     let k0_35 = T::splat(0.35);
     let k0_45 = T::splat(0.45);
     let k0_5 = T::splat(0.5);
@@ -92,8 +84,6 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
     let k3 = T::splat(3.0);
     let k4 = T::splat(4.0);
     let k5 = T::splat(5.0);
-    let k5_2 = T::splat(5.2);
-    let k5_4 = T::splat(5.4);
     let k6 = T::splat(6.0);
     let k6_2 = T::splat(6.2);
     let k9_80665 = T::splat(9.80665);
@@ -332,21 +322,20 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
     let t_63fca = -k0_00004 * t_aa6de;
     let t_d16e7 = k0_000044999999999999996 * t_410ee;
     let t_dbfe9 = k0_003 * t_603b5;
+    let t_9854a = t_eea00 + t_d5ba5 + t_ae233 + t_63fca + t_d16e7 + t_dbfe9;
     let t_5a551 = k0_00045 * t_603b5;
+    let t_ae3e7 = k0_05 * t_410ee;
     let t_c3880 = k0_0004 * t_aa6de;
     let t_2d23b = k0_000044999999999999996 * t_603b5;
+    let t_e8dd1 = k0_002 * t_410ee;
     let t_ffd7c = k0_00002 * t_aa6de;
-    let t_aaa8f = T::fma(
-        -k0_002,
-        t_410ee,
-        T::fma(-k0_05, t_410ee, -t_5a551 - t_c3880 - t_2d23b - t_ffd7c),
-    );
-    let t_eb3bc = T::fma(
+    let t_754dd = -t_5a551 - t_ae3e7 - t_c3880 - t_2d23b - t_e8dd1 - t_ffd7c;
+    let t_6f2ea = T::fma(
         -k0_02,
         t_ca31e,
         T::fma(
             t_603b5,
-            t_aaa8f,
+            t_754dd,
             T::fma(
                 -k0_0010400000000000001,
                 t_fc33d,
@@ -358,7 +347,7 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                         t_b3e8e,
                         T::fma(
                             t_410ee,
-                            t_eea00 + t_d5ba5 + t_ae233 + t_63fca + t_d16e7 + t_dbfe9,
+                            t_9854a,
                             k5 * T::fma(-k0_02, t_027a0, (-k0_238) * t_32a1c),
                         ),
                     ),
@@ -366,16 +355,15 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_76ba1 = c6 * t_eb3bc;
+    let t_4a770 = c6 * t_6f2ea;
+    let t_bb51d = -t_ae233 - t_d5ba5 - t_eea00 - t_dbfe9 - t_d16e7 - t_63fca;
+    let t_03978 = k0_04 * t_aa6de;
     let t_d3258 = k0_0004 * t_410ee;
     let t_2a0ce = -k0_001 * t_603b5;
+    let t_42dac = k0_002 * t_aa6de;
     let t_e9324 = k0_00002 * t_410ee;
     let t_7baa6 = -k0_00004 * t_603b5;
-    let t_0ea62 = T::fma(
-        k0_002,
-        t_aa6de,
-        T::fma(k0_04, t_aa6de, t_d3258 + t_2a0ce + t_e9324 + t_7baa6),
-    );
+    let t_0ea62 = t_03978 + t_d3258 + t_2a0ce + t_42dac + t_e9324 + t_7baa6;
     let t_85403 = T::fma(
         k0_02,
         t_1c020,
@@ -390,7 +378,7 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                     t_86ad9,
                     T::fma(
                         t_aa6de,
-                        -t_ae233 - t_d5ba5 - t_eea00 - t_dbfe9 - t_d16e7 - t_63fca,
+                        t_bb51d,
                         T::fma(
                             k0_00042,
                             t_b3e8e,
@@ -403,13 +391,13 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
     );
     let t_55853 = -s6 * t_85403;
     let t_19e58 = t_dde25 - t_79ec2 - t_5be0d;
-    let t_5928b = -k0_0006 * t_220d7;
     let t_e6fbb = k0_0003 * t_1336f;
-    let t_7635f = T::fma(k0_02, t_1c454, t_5928b + t_e6fbb);
+    let t_7635f = T::fma(k0_02, t_1c454, T::fma(-k0_0006, t_220d7, t_e6fbb));
     let t_f3819 = k0_0003 * t_220d7;
+    let t_e2814 = k0_03 * t_1336f;
     let t_fe542 = k0_0003 * t_1c454;
-    let t_0c493 = T::fma(k0_03, t_1336f, t_f3819 + t_fe542);
-    let t_bb63b = T::fma(
+    let t_0c493 = t_f3819 + t_e2814 + t_fe542;
+    let t_a2232 = T::fma(
         -t_1c454,
         t_0c493,
         T::fma(
@@ -418,13 +406,14 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             T::fma(
                 -k0_0006,
                 t_080c5,
-                T::fma(k0_0003, t_19e58, T::fma(k0_03, t_332dd, t_76ba1 + t_55853)),
+                T::fma(k0_0003, t_19e58, T::fma(k0_03, t_332dd, t_4a770 + t_55853)),
             ),
         ),
     );
+    let t_3e35a = k0_03 * t_220d7;
     let t_1bdb7 = -k0_0006 * t_1c454;
-    let t_c671a = T::fma(k0_03, t_220d7, t_e6fbb + t_1bdb7);
-    let t_e331a = T::fma(
+    let t_c671a = t_3e35a + t_e6fbb + t_1bdb7;
+    let t_e15dd = T::fma(
         -t_220d7,
         t_7635f,
         T::fma(
@@ -447,7 +436,7 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                                 t_86ad9,
                                 T::fma(
                                     t_aa6de,
-                                    t_aaa8f,
+                                    t_754dd,
                                     T::fma(
                                         k0_0010400000000000001,
                                         t_b3e8e,
@@ -466,13 +455,13 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
         ),
     );
     let t_d726a = -t_169bd - t_6e28a - t_b1c35;
-    let t_4156c = -k0_009000000000000001 * t_b820a;
-    let t_0a8cb = k0_003 * t_eb9ea;
-    let t_10142 = T::fma(k0_2, t_5ac7d, t_4156c + t_0a8cb);
-    let t_6cf0f = k0_005 * t_b820a;
-    let t_790d1 = k0_003 * t_5ac7d;
-    let t_95fb6 = T::fma(k0_45, t_eb9ea, t_6cf0f + t_790d1);
-    let t_47693 = T::fma(
+    let t_10142 = T::fma(
+        k0_2,
+        t_5ac7d,
+        T::fma(k0_003, t_eb9ea, (-k0_009000000000000001) * t_b820a),
+    );
+    let t_95fb6 = T::fma(k0_003, t_5ac7d, T::fma(k0_45, t_eb9ea, k0_005 * t_b820a));
+    let t_432b9 = T::fma(
         k3,
         t_e1930,
         T::fma(
@@ -487,16 +476,18 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                     T::fma(
                         k0_005,
                         t_d726a,
-                        T::fma(k0_5, t_2f94f, T::fma(s5, t_e331a, (-c5) * t_bb63b)),
+                        T::fma(k0_5, t_2f94f, T::fma(s5, t_e15dd, (-c5) * t_a2232)),
                     ),
                 ),
             ),
         ),
     );
-    let t_d877b = k0_005 * t_eb9ea;
-    let t_2ee7c = -k0_009000000000000001 * t_5ac7d;
-    let t_46412 = T::fma(k0_5, t_b820a, t_d877b + t_2ee7c);
-    let t_f6e2d = T::fma(
+    let t_46412 = T::fma(
+        -k0_009000000000000001,
+        t_5ac7d,
+        T::fma(k0_005, t_eb9ea, k0_5 * t_b820a),
+    );
+    let t_ca874 = T::fma(
         -k3,
         t_12aec,
         T::fma(
@@ -529,7 +520,7 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                                             T::fma(
                                                 -t_220d7,
                                                 t_0c493,
-                                                T::fma(t_1336f, t_c671a, (-s6) * t_eb3bc),
+                                                T::fma(t_1336f, t_c671a, (-s6) * t_6f2ea),
                                             ),
                                         ),
                                     ),
@@ -545,11 +536,8 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
     let t_66779 = -c4 * t_2be7e;
     let t_cdef0 = t_c00e7 + t_66779;
     let t_5f454 = t_cc457 - t_f3c21 - t_8057e;
-    let t_872a7 = -k0_02 * t_4cfe0;
-    let t_183fa = k0_0225 * t_6765f;
-    let t_261e8 = T::fma(k1_5, qd3, t_872a7 + t_183fa);
-    let t_c87e5 = k0_0225 * qd3;
-    let t_7c172 = k0_012 * t_4cfe0;
+    let t_261e8 = T::fma(k0_0225, t_6765f, T::fma(-k0_02, t_4cfe0, k1_5 * qd3));
+    let t_ce68d = T::fma(k0_012, t_4cfe0, T::fma(k0_0225, qd3, t_6765f));
     let t_b98f9 = T::fma(k2, t_261eb, t_6916c);
     let t_d6884 = k25
         * T::fma(
@@ -561,12 +549,12 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                 T::fma(k0_68, t_b98f9, t_1790c),
             ),
         );
-    let t_bf10d = T::fma(
+    let t_558e0 = T::fma(
         -k0_12,
         t_d6884,
         T::fma(
             -qd3,
-            t_c87e5 + t_7c172 + t_6765f,
+            t_ce68d,
             T::fma(
                 t_261e8,
                 t_6765f,
@@ -579,16 +567,15 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                         T::fma(
                             k0_67,
                             t_cdef0,
-                            T::fma(-s4, t_f6e2d, T::fma(c4, t_47693, (-k0_02) * qdd3)),
+                            T::fma(-s4, t_ca874, T::fma(c4, t_432b9, (-k0_02) * qdd3)),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_8cd00 = -k0_02 * qd3;
-    let t_e8554 = k0_012 * t_6765f;
-    let t_e7a6f = T::fma(
+    let t_d6e6c = T::fma(k0_012, t_6765f, T::fma(k1_2, t_4cfe0, (-k0_02) * qd3));
+    let t_457fc = T::fma(
         -k0_03,
         t_d6884,
         T::fma(
@@ -596,7 +583,7 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             t_4cfe0,
             T::fma(
                 qd3,
-                T::fma(k1_2, t_4cfe0, t_8cd00 + t_e8554),
+                t_d6e6c,
                 T::fma(
                     k0_012,
                     t_87a27,
@@ -620,8 +607,8 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                                             t_2f94f,
                                             T::fma(
                                                 -s5,
-                                                t_bb63b,
-                                                T::fma(-c5, t_e331a, T::fma(k0_0225, qdd3, t_5f454)),
+                                                t_a2232,
+                                                T::fma(-c5, t_e15dd, T::fma(k0_0225, qdd3, t_5f454)),
                                             ),
                                         ),
                                     ),
@@ -633,20 +620,16 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_1f617 = -k0_12 * c2;
-    let t_29f05 = k0_093 * s2;
-    let t_c1380 = T::fma(qd1, t_1f617 - t_29f05, k6_2 * qd2);
-    let t_9143c = k0_093 * qd2;
-    let t_6682a = k0_008 * c2;
-    let t_c730f = T::fma(-k6, s2, t_6682a);
+    let t_a0a15 = T::fma(qd1, T::fma(-k0_093, s2, (-k0_12) * c2), k6_2 * qd2);
+    let t_c730f = T::fma(-k6, s2, k0_008 * c2);
+    let t_a1c47 = T::fma(qd1, t_c730f, k0_093 * qd2);
     let t_5e728 = T::fma(
         k0_02,
         T::fma(-k2, t_77afa, t_685a6),
         T::fma(-k0_35, t_b98f9, t_1790c),
     );
-    let t_ad567 = -k0_12 * qd2;
-    let t_c8115 = k0_008 * s2;
-    let t_b4992 = T::fma(k0_8, c2, -t_c8115);
+    let t_8f69e = T::fma(-k0_008, s2, k0_8 * c2);
+    let t_827d2 = T::fma(qd1, t_8f69e, (-k0_12) * qd2);
     let t_01dce = qd1 * c2;
     let t_dfedd = -k0_35 * s2;
     let t_139cf = k0_02 * c2;
@@ -732,34 +715,31 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
         T::fma(-k0_12, t_32e83, lane1 * (t_43952 + k0_26)),
     );
     let t_617ce = T::fma(k25, t_ddf63, t_4ce03 + t_b2515);
-    let t_c7a1f = k0_008 * qd2;
+    let t_fb015 = T::fma(-lane1, qd2, t_af4e3);
+    let t_545d2 = s2 * t_fb015;
+    let t_93155 = c2 * t_fb015;
+    let t_b9959 = lane1 * t_a0a15;
     let t_713ae = -k0_12 * t_6765f;
     let t_3fad3 = k0_03 * t_ddf63;
-    let t_e4da5 = k0_012 * qd3;
-    let t_ed915 = -k0_02 * t_6765f;
-    let t_b16fd = -k0_009000000000000001 * t_eb9ea;
-    let t_58823 = k0_005 * t_5ac7d;
-    let t_90d39 = -k0_0006 * t_1336f;
+    let t_6cf8d = T::fma(-t_72bea, t_6765f, qd3 * t_32925);
+    let t_81dce = T::fma(-qd3, t_32e83, t_72bea * t_4cfe0);
+    let t_e2f6e = T::fma(-t_eb9ea, t_84424, t_5ac7d * t_77937);
+    let t_fbc74 = T::fma(-t_5ac7d, t_b24dc, t_b820a * t_84424);
+    let t_e11a0 = T::fma(-t_b820a, t_77937, t_eb9ea * t_b24dc);
     let t_a5a2d = -t_64a75 + t_5e201;
-    let t_375d6 = T::fma(k2, t_f3819, t_fe542);
+    let t_9cee0 = T::fma(-t_1336f, t_922ae, t_1c454 * t_a5a2d);
+    let t_3f69f = T::fma(-t_1c454, t_abb34, t_220d7 * t_922ae);
+    let t_e3cb5 = k0_0003 * t_3f69f;
+    let t_cd276 = T::fma(-t_220d7, t_a5a2d, t_1336f * t_abb34);
     let t_2390b = k0_02 * t_410ee;
     let t_75434 = -k0_08 * t_603b5;
     let t_eadd4 = t_2390b + t_75434;
     let t_7b5f5 = T::fma(k2, t_844fa, -t_0bc8d);
     let t_3904b = T::fma(k2, t_42685, -t_4e1af);
-    let t_cca4f = -k2 * t_63fca;
-    let t_e9455 = k0_010000000000000002 * t_603b5;
-    let t_2e7a4 = -k2 * t_eea00;
-    let t_c8994 = T::fma(
-        k2,
-        t_c3880,
-        T::fma(k0_010000000000000002, t_410ee, T::fma(k2, t_ffd7c, t_5a551 + t_2d23b)),
-    );
-    let t_fe3d8 = -k0_001 * t_410ee;
-    let t_d84f3 = -k0_00004 * t_410ee;
-    let t_48896 = k0_00002 * t_603b5;
-    let t_fef4d = k0_0004 * t_603b5;
-    let t_b36b3 = t_fe3d8 + t_d84f3 - t_48896 - t_fef4d;
+    let t_c2d76 = t_c3880 + t_ae3e7 + t_5a551 + t_ffd7c + t_e8dd1 + t_2d23b;
+    let t_34e14 = T::fma(-t_aa6de, t_33bc8, t_410ee * t_68cf7);
+    let t_45957 = T::fma(-t_603b5, t_68cf7, t_aa6de * t_40e39);
+    let t_8b839 = T::fma(-t_410ee, t_40e39, t_603b5 * t_33bc8);
     let t_1bbf4 = T::fma(
         k0_02,
         t_81a12,
@@ -777,35 +757,43 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_bfe32 = T::fma(
+    let t_9e99f = T::fma(
         -qd6,
         t_1bbf4,
         T::fma(
-            t_68cf7,
-            t_b36b3,
+            k0_042,
+            t_8b839,
             T::fma(
-                t_40e39,
-                t_c8994,
+                k0_00042,
+                t_45957,
                 T::fma(
-                    t_33bc8,
-                    -t_d5ba5 - t_d16e7 + t_2a0ce + t_cca4f + t_e9455 + t_2e7a4,
+                    -k0_0010400000000000001,
+                    t_34e14,
                     T::fma(
-                        k0_02,
-                        T::fma(-k2 * t_aa6de, t_ac864, t_603b5 * t_81a12),
-                        k5
-                            * T::fma(
-                                -t_43333,
-                                t_3904b,
-                                T::fma(
-                                    -t_dbe53,
-                                    t_7b5f5,
-                                    T::fma(
-                                        -t_0dc3f,
-                                        t_eadd4,
-                                        k0_158 * T::fma(-k2 * t_aa6de, t_43333, t_603b5 * t_0dc3f),
+                        t_40e39,
+                        t_c2d76,
+                        T::fma(
+                            t_bb51d,
+                            t_33bc8,
+                            T::fma(
+                                k0_02,
+                                T::fma(-k2 * t_aa6de, t_ac864, t_603b5 * t_81a12),
+                                k5
+                                    * T::fma(
+                                        -t_43333,
+                                        t_3904b,
+                                        T::fma(
+                                            -t_dbe53,
+                                            t_7b5f5,
+                                            T::fma(
+                                                -t_0dc3f,
+                                                t_eadd4,
+                                                k0_158 * T::fma(-k2 * t_aa6de, t_43333, t_603b5 * t_0dc3f),
+                                            ),
+                                        ),
                                     ),
-                                ),
                             ),
+                        ),
                     ),
                 ),
             ),
@@ -815,19 +803,7 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
     let t_7c5fa = -k0_01 * t_aa6de;
     let t_eaf70 = t_7c5fa + t_75434;
     let t_7808f = T::fma(k2, t_627c9, -t_838dd);
-    let t_f50b1 = k0_00045 * t_aa6de;
-    let t_5562b = k0_000044999999999999996 * t_aa6de;
-    let t_ecd5e = -t_f50b1 - t_5562b + t_48896 + t_fef4d;
-    let t_de0e8 = k0_010000000000000002 * t_aa6de;
-    let t_660d4 = T::fma(
-        -k2,
-        t_d3258,
-        T::fma(-k2, t_e9324, -t_7baa6 + t_de0e8 - t_2a0ce),
-    );
-    let t_29806 = k0_001 * t_603b5;
-    let t_691e0 = k2 * t_d16e7;
-    let t_53e43 = -k0_020000000000000004 * t_603b5;
-    let t_c44bd = k2 * t_d5ba5;
+    let t_13da7 = -t_2a0ce - t_d3258 - t_03978 - t_7baa6 - t_e9324 - t_42dac;
     let t_90978 = T::fma(
         -k0_02,
         t_4d040,
@@ -845,35 +821,43 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_0fd16 = T::fma(
+    let t_634e7 = T::fma(
         qd6,
         t_90978,
         T::fma(
-            t_68cf7,
-            t_eea00 + t_63fca + t_29806 + t_691e0 + t_53e43 + t_c44bd,
+            k0_00042,
+            t_8b839,
             T::fma(
-                t_40e39,
-                t_660d4,
+                k0_052000000000000005,
+                t_45957,
                 T::fma(
-                    t_33bc8,
-                    t_ecd5e,
+                    k0_000495,
+                    t_34e14,
                     T::fma(
-                        k0_02,
-                        T::fma(-k2 * t_410ee, t_ac864, t_603b5 * t_4d040),
-                        k5
-                            * T::fma(
-                                -t_43333,
-                                t_7808f,
-                                T::fma(
-                                    -t_dbe53,
-                                    t_eaf70,
-                                    T::fma(
-                                        -t_0dc3f,
-                                        t_947c3,
-                                        k0_158 * T::fma(-k2 * t_410ee, t_43333, t_603b5 * t_dbe53),
+                        t_9854a,
+                        t_68cf7,
+                        T::fma(
+                            t_40e39,
+                            t_13da7,
+                            T::fma(
+                                k0_02,
+                                T::fma(-k2 * t_410ee, t_ac864, t_603b5 * t_4d040),
+                                k5
+                                    * T::fma(
+                                        -t_43333,
+                                        t_7808f,
+                                        T::fma(
+                                            -t_dbe53,
+                                            t_eaf70,
+                                            T::fma(
+                                                -t_0dc3f,
+                                                t_947c3,
+                                                k0_158 * T::fma(-k2 * t_410ee, t_43333, t_603b5 * t_dbe53),
+                                            ),
+                                        ),
                                     ),
-                                ),
                             ),
+                        ),
                     ),
                 ),
             ),
@@ -904,26 +888,22 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_b05b0 = T::fma(
+    let t_7aca1 = T::fma(
         -qd5,
         t_761a0,
         T::fma(
             -s6,
-            t_0fd16,
+            t_634e7,
             T::fma(
                 c6,
-                t_bfe32,
+                t_9e99f,
                 T::fma(
-                    t_922ae,
-                    t_375d6,
+                    -t_7635f,
+                    t_a5a2d,
                     T::fma(
-                        t_a5a2d,
-                        T::fma(
-                            -k2,
-                            t_5928b,
-                            T::fma(k0_009999999999999998, t_1c454, -t_e6fbb),
-                        ),
-                        t_abb34 * (t_90d39 - t_fe542),
+                        t_0c493,
+                        t_922ae,
+                        T::fma(-k0_0006, t_cd276, T::fma(k0_03, t_9cee0, t_e3cb5)),
                     ),
                 ),
             ),
@@ -939,20 +919,6 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
     let t_d7ed2 = t_96cbd * t_43333;
     let t_c214f = t_410ee * t_4d040;
     let t_53ab4 = t_aa6de * t_81a12;
-    let t_0555b = T::fma(
-        -k2,
-        t_7baa6,
-        T::fma(-k2, t_2a0ce, -t_de0e8 - t_d3258 - t_eea00 - t_e9324),
-    );
-    let t_97703 = t_fe3d8 + t_d84f3 - t_f50b1 - t_5562b;
-    let t_ed025 = -k0_020000000000000004 * t_410ee;
-    let t_a3d93 = k0_001 * t_410ee;
-    let t_d0a63 = T::fma(
-        k2,
-        t_2d23b,
-        T::fma(k2, t_5a551, t_c3880 + t_ffd7c - t_ed025 - t_a3d93),
-    );
-    let t_35ac5 = -k2 * t_e6fbb;
     let t_895a6 = T::fma(
         -s6,
         t_1bbf4,
@@ -962,40 +928,52 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             T::fma(-k0_0006, t_922ae, T::fma(k0_0003, t_a5a2d, k0_03 * t_abb34)),
         ),
     );
-    let t_ba369 = T::fma(
+    let t_d1ab7 = T::fma(
         qd5,
         t_895a6,
         T::fma(
+            -t_c671a,
             t_922ae,
-            -t_1bdb7 + t_35ac5,
             T::fma(
-                t_a5a2d,
-                t_fe542 - t_f3819,
+                t_7635f,
+                t_abb34,
                 T::fma(
-                    t_abb34,
+                    k0_0003,
+                    t_cd276,
                     T::fma(
-                        k2,
-                        t_e6fbb,
-                        T::fma(-k0_009999999999999998, t_1c454, t_5928b),
-                    ),
-                    T::fma(
-                        t_68cf7,
-                        t_d0a63,
+                        k0_03,
+                        t_3f69f,
                         T::fma(
-                            t_40e39,
-                            t_97703,
+                            k0_0003,
+                            t_9cee0,
                             T::fma(
-                                t_33bc8,
-                                t_0555b,
+                                k0_0010400000000000001,
+                                t_8b839,
                                 T::fma(
-                                    k0_02,
-                                    -t_c214f - t_53ab4,
-                                    k5
-                                        * T::fma(
-                                            k0_158,
-                                            -t_45109 - t_5db77,
-                                            t_0aa25 + t_1ceae + t_d7ed2,
+                                    -k0_000495,
+                                    t_45957,
+                                    T::fma(
+                                        -k0_033,
+                                        t_34e14,
+                                        T::fma(
+                                            t_68cf7,
+                                            t_c2d76,
+                                            T::fma(
+                                                t_33bc8,
+                                                t_13da7,
+                                                T::fma(
+                                                    k0_02,
+                                                    -t_c214f - t_53ab4,
+                                                    k5
+                                                        * T::fma(
+                                                            k0_158,
+                                                            -t_45109 - t_5db77,
+                                                            t_0aa25 + t_1ceae + t_d7ed2,
+                                                        ),
+                                                ),
+                                            ),
                                         ),
+                                    ),
                                 ),
                             ),
                         ),
@@ -1033,40 +1011,45 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_74378 = T::fma(
+    let t_8ce7e = T::fma(
         -qd4,
         t_7d42a,
         T::fma(
             s5,
-            t_ba369,
+            t_d1ab7,
             T::fma(
                 -c5,
-                t_b05b0,
+                t_7aca1,
                 T::fma(
-                    t_84424,
-                    T::fma(k2, t_6cf0f, T::fma(-k0_04999999999999999, t_eb9ea, t_790d1)),
+                    -t_10142,
+                    t_77937,
                     T::fma(
-                        t_77937,
-                        T::fma(-k2, t_4156c, T::fma(k0_3, t_5ac7d, -t_0a8cb)),
+                        t_95fb6,
+                        t_84424,
                         T::fma(
-                            t_b24dc,
-                            t_b16fd - t_58823,
-                            (-k3) * T::fma(-k2 * t_ced4c, t_b820a, t_5ac7d * t_829ff),
+                            -k0_009000000000000001,
+                            t_e11a0,
+                            T::fma(
+                                k0_005,
+                                t_fbc74,
+                                T::fma(
+                                    k0_5,
+                                    t_e2f6e,
+                                    (-k3) * T::fma(-k2 * t_ced4c, t_b820a, t_5ac7d * t_829ff),
+                                ),
+                            ),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_689b3 = k0_003 * t_b820a;
-    let t_6c1ed = s6 * t_bfe32;
-    let t_28bb4 = c6 * t_0fd16;
-    let t_b3f1f = t_f3819 - t_90d39;
-    let t_163ed = t_922ae * t_b3f1f;
-    let t_3a0d3 = T::fma(k2, t_1bdb7, T::fma(k0_009999999999999998, t_220d7, t_e6fbb))
-        * t_a5a2d;
-    let t_4099b = t_abb34
-        * T::fma(-k2, t_fe542, T::fma(-k0_009999999999999998, t_1336f, -t_f3819));
+    let t_8ac4c = t_0c493 * t_abb34;
+    let t_f6ec4 = s6 * t_9e99f;
+    let t_05269 = c6 * t_634e7;
+    let t_70e37 = t_c671a * t_a5a2d;
+    let t_b6caf = k0_02 * t_cd276;
+    let t_2d457 = -k0_0006 * t_9cee0;
     let t_6b17e = T::fma(
         k3,
         t_a5917,
@@ -1084,22 +1067,31 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_374d4 = T::fma(
+    let t_59b58 = T::fma(
         qd4,
         t_6b17e,
         T::fma(
+            -t_46412,
             t_84424,
-            T::fma(-k2, t_d877b, T::fma(-k0_04999999999999999, t_b820a, -t_2ee7c)),
             T::fma(
-                t_77937,
-                t_58823 - t_689b3,
+                t_10142,
+                t_b24dc,
                 T::fma(
-                    t_b24dc,
-                    T::fma(k2, t_0a8cb, T::fma(-k0_25, t_5ac7d, t_4156c)),
+                    k0_003,
+                    t_e11a0,
                     T::fma(
-                        -k3,
-                        T::fma(-k2 * t_ced4c, t_eb9ea, t_5ac7d * t_a5917),
-                        -t_6c1ed - t_28bb4 - t_163ed - t_3a0d3 - t_4099b,
+                        k0_45,
+                        t_fbc74,
+                        T::fma(
+                            k0_005,
+                            t_e2f6e,
+                            T::fma(
+                                -k3,
+                                T::fma(-k2 * t_ced4c, t_eb9ea, t_5ac7d * t_a5917),
+                                t_8ac4c - t_f6ec4 - t_05269 - t_70e37 - t_b6caf - t_e3cb5
+                                    - t_2d457,
+                            ),
+                        ),
                     ),
                 ),
             ),
@@ -1140,7 +1132,7 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_af3c1 = T::fma(
+    let t_21608 = T::fma(
         -t_df17e,
         t_90df8,
         T::fma(
@@ -1154,37 +1146,33 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                     t_33daf,
                     T::fma(
                         -s4,
-                        t_374d4,
+                        t_59b58,
                         T::fma(
                             c4,
-                            t_74378,
+                            t_8ce7e,
                             T::fma(
-                                t_72bea,
+                                -t_261e8,
+                                t_32925,
                                 T::fma(
-                                    k2,
-                                    t_7c172,
-                                    T::fma(-k0_19999999999999996, t_6765f, t_c87e5),
-                                ),
-                                T::fma(
+                                    t_72bea,
+                                    t_ce68d,
                                     T::fma(
-                                        -k2,
-                                        t_872a7,
-                                        T::fma(-k0_30000000000000004, qd3, -t_183fa),
-                                    ),
-                                    t_32925,
-                                    T::fma(
-                                        -t_e4da5 + t_ed915,
-                                        t_32e83,
-                                        k25
-                                            * T::fma(
-                                                qd3,
-                                                t_3fad3,
-                                                T::fma(
-                                                    -t_d1acd,
-                                                    T::fma(k2, t_c4a41, -t_983a3),
-                                                    t_77faa * t_713ae,
+                                        k0_012,
+                                        t_81dce,
+                                        T::fma(
+                                            k1_2,
+                                            t_6cf8d,
+                                            k25
+                                                * T::fma(
+                                                    qd3,
+                                                    t_3fad3,
+                                                    T::fma(
+                                                        -t_d1acd,
+                                                        T::fma(k2, t_c4a41, -t_983a3),
+                                                        t_77faa * t_713ae,
+                                                    ),
                                                 ),
-                                            ),
+                                        ),
                                     ),
                                 ),
                             ),
@@ -1197,12 +1185,13 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
     let t_d6e4a = k0_03 * t_4cfe0;
     let t_f97a7 = -k0_12 * t_ddf63;
     let t_7a025 = -k3 * T::fma(t_eb9ea, t_a5917, t_b820a * t_829ff);
-    let t_f1a26 = k0_0225 * t_4cfe0;
-    let t_759ae = t_b24dc * T::fma(-k2, t_790d1, T::fma(-k0_25, t_eb9ea, -t_6cf0f));
-    let t_7563b = t_77937 * T::fma(k2, t_2ee7c, T::fma(k0_3, t_b820a, t_d877b));
-    let t_6c35e = t_84424 * (t_689b3 - t_b16fd);
-    let t_19d14 = -c5 * t_ba369;
-    let t_1199a = -s5 * t_b05b0;
+    let t_576eb = -k0_009000000000000001 * t_e2f6e;
+    let t_3603c = k0_003 * t_fbc74;
+    let t_4f8a6 = k0_2 * t_e11a0;
+    let t_965f5 = t_46412 * t_77937;
+    let t_238cf = -t_95fb6 * t_b24dc;
+    let t_dad55 = -c5 * t_d1ab7;
+    let t_8c238 = -s5 * t_7aca1;
     let t_d3618 = T::fma(k2, t_a51c4, -t_8168b);
     let t_10595 = k0_035 * t_4cfe0;
     let t_f3a88 = k0_67 * qd3;
@@ -1223,7 +1212,7 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_fff54 = T::fma(
+    let t_a5a9e = T::fma(
         t_df17e,
         t_34075,
         T::fma(
@@ -1236,18 +1225,14 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                     -t_2a99a,
                     t_d3618,
                     T::fma(
-                        t_72bea,
+                        -t_72bea,
+                        t_d6e6c,
                         T::fma(
-                            -k2,
-                            t_e8554,
-                            T::fma(-k0_19999999999999996, t_4cfe0, -t_8cd00),
-                        ),
-                        T::fma(
-                            t_e4da5 - t_f1a26,
-                            t_32925,
+                            t_261e8,
+                            t_32e83,
                             T::fma(
-                                T::fma(k2, t_183fa, T::fma(k0_5, qd3, t_872a7)),
-                                t_32e83,
+                                k0_012,
+                                t_6cf8d,
                                 T::fma(
                                     k25,
                                     T::fma(
@@ -1259,7 +1244,8 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                                             (-t_77faa) * T::fma(k2, t_983a3, -t_c4a41),
                                         ),
                                     ),
-                                    t_7a025 + t_759ae + t_7563b + t_6c35e + t_19d14 + t_1199a,
+                                    t_7a025 + t_81dce + t_576eb + t_3603c + t_4f8a6 + t_965f5
+                                        + t_238cf + t_dad55 + t_8c238,
                                 ),
                             ),
                         ),
@@ -1281,35 +1267,39 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_f7264 = T::fma(
+    let t_3df5a = T::fma(
         -qd2,
         t_f64b9,
         T::fma(
             -t_2aa3b,
-            t_fff54,
+            t_a5a9e,
             T::fma(
                 t_e003f,
-                t_af3c1,
+                t_21608,
                 T::fma(
-                    lane5,
-                    T::fma(qd1, T::fma(k2, t_6682a, (-k5_2) * s2), t_9143c),
+                    s2,
+                    t_b9959,
                     T::fma(
-                        lane1,
+                        lane5,
+                        t_a1c47,
                         T::fma(
-                            -s2,
-                            T::fma(-k5_4, qd2, qd1 * T::fma(-k2, t_1f617, t_29f05)),
-                            c2 * T::fma(k0_12, t_81827, -t_c7a1f),
-                        ),
-                        T::fma(
-                            k0_68,
-                            T::fma(qd2, t_617ce, (-t_3615b) * t_81827),
-                            k40
-                                * T::fma(
-                                    k0_0004 * lane5,
-                                    t_81827,
-                                    (-k0_35)
-                                        * T::fma(-T::fma(k2, t_139cf, t_dfedd), t_af4e3, t_27f57),
+                            k0_008,
+                            t_93155,
+                            T::fma(
+                                k0_8,
+                                t_545d2,
+                                T::fma(
+                                    k0_68,
+                                    T::fma(qd2, t_617ce, (-t_3615b) * t_81827),
+                                    k40
+                                        * T::fma(
+                                            k0_0004 * lane5,
+                                            t_81827,
+                                            (-k0_35)
+                                                * T::fma(-T::fma(k2, t_139cf, t_dfedd), t_af4e3, t_27f57),
+                                        ),
                                 ),
+                            ),
                         ),
                     ),
                 ),
@@ -1320,72 +1310,72 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
     let t_6b435 = -t_2aa3b * t_764d5;
     let t_d6110 = t_d7199 + t_6b435;
     let t_8166f = k0_68 * qd1;
-    let t_9592f = T::fma(
+    let t_78268 = T::fma(
         k0_8,
         t_8cf89,
         T::fma(
             -t_2aa3b,
             t_90df8,
-            T::fma(t_e003f, t_34075, T::fma(lane1, t_b4992, (-k0_12) * lane5)),
+            T::fma(t_e003f, t_34075, T::fma(lane1, t_8f69e, (-k0_12) * lane5)),
         ),
     );
-    let t_8f72c = T::fma(
+    let t_67bcd = T::fma(
         qd2,
-        t_9592f,
+        t_78268,
         T::fma(
             t_2aa3b,
-            t_af3c1,
+            t_21608,
             T::fma(
                 t_e003f,
-                t_fff54,
+                t_a5a9e,
                 T::fma(
-                    lane5,
-                    T::fma(qd1, T::fma(k2, t_c8115, k5_2 * c2), -t_ad567),
+                    -lane5,
+                    t_827d2,
                     T::fma(
-                        lane1,
+                        c2,
+                        t_b9959,
                         T::fma(
-                            c2,
+                            k6,
+                            t_93155,
                             T::fma(
-                                k0_20000000000000018,
-                                qd2,
-                                qd1 * T::fma(-k2, t_29f05, t_1f617),
-                            ),
-                            (-s2) * T::fma(-k0_093, t_01dce, t_c7a1f),
-                        ),
-                        T::fma(
-                            T::fma(c2, t_3615b, k2 * s2 * t_d6110),
-                            t_8166f,
-                            k40
-                                * T::fma(
-                                    k0_12249999999999998 * lane5,
-                                    t_01dce,
-                                    k0_02
-                                        * T::fma(T::fma(-k2, t_dfedd, -t_139cf), t_af4e3, t_27f57),
+                                k0_008,
+                                t_545d2,
+                                T::fma(
+                                    T::fma(c2, t_3615b, k2 * s2 * t_d6110),
+                                    t_8166f,
+                                    k40
+                                        * T::fma(
+                                            k0_12249999999999998 * lane5,
+                                            t_01dce,
+                                            k0_02
+                                                * T::fma(T::fma(-k2, t_dfedd, -t_139cf), t_af4e3, t_27f57),
+                                        ),
                                 ),
+                            ),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_f436b = T::fma(-c2, t_f64b9, (-s2) * t_9592f);
-    let t_84dc5 = t_32e83 * t_e7a6f;
+    let t_33f57 = T::fma(-c2, t_f64b9, (-s2) * t_78268);
+    let t_62943 = t_32e83 * t_457fc;
     let t_b5ab6 = t_be0c2 + t_6cb7c;
     let t_be22e = t_b5ab6 * t_90df8;
-    let t_91795 = t_4cfe0 * t_fff54;
+    let t_0e572 = t_4cfe0 * t_a5a9e;
     let t_0ec81 = t_c6d93 + t_35e6c;
     let t_21f5a = t_0ec81 * t_764d5;
     let t_56e31 = t_b371f + t_d4357;
     let t_b16aa = T::fma(-k0_8, lane5, t_d7199 + t_6b435);
     let t_f47b4 = t_af88b + t_c26cb;
     let t_f3372 = T::fma(-k14, lane5, t_17d27 + t_7f985);
-    let t_a7db8 = t_32925 * t_bf10d;
+    let t_c81c3 = t_32925 * t_558e0;
     let t_f0637 = t_cc457 - t_f3c21;
     let t_6c552 = t_f0637 * t_34075;
-    let t_1e8a3 = t_6765f * t_af3c1;
+    let t_a5ebc = t_6765f * t_21608;
     let t_2875d = t_7512b + t_ff15f;
     let t_44732 = t_2875d * t_8e917;
-    let t_63169 = T::fma(
+    let t_3cf20 = T::fma(
         -t_f47b4,
         t_f3372,
         T::fma(
@@ -1393,10 +1383,10 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             t_b16aa,
             T::fma(
                 qdd1,
-                t_f436b,
+                t_33f57,
                 T::fma(
                     qd1,
-                    T::fma(-c2, t_8f72c, (-s2) * t_f7264),
+                    T::fma(-c2, t_67bcd, (-s2) * t_3df5a),
                     T::fma(
                         lane1,
                         T::fma(
@@ -1405,20 +1395,20 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                                 k14,
                                 t_5e728,
                                 T::fma(
-                                    -t_c1380,
+                                    -t_a0a15,
                                     t_01dce,
                                     T::fma(
                                         qd2,
-                                        T::fma(qd1, t_b4992, t_ad567),
+                                        t_827d2,
                                         T::fma(
                                             -k0_68,
                                             t_c00e7 + t_66779 + t_d6884,
                                             T::fma(
                                                 t_2aa3b,
-                                                t_bf10d,
+                                                t_558e0,
                                                 T::fma(
                                                     t_e003f,
-                                                    t_e7a6f,
+                                                    t_457fc,
                                                     T::fma(k0_093, qdd2, T::fma(k6, t_aa6c3, k0_008 * t_c2ae6)),
                                                 ),
                                             ),
@@ -1432,16 +1422,16 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                                     t_5e728,
                                     T::fma(
                                         -qd2,
-                                        T::fma(qd1, t_c730f, t_9143c),
+                                        t_a1c47,
                                         T::fma(
-                                            -t_c1380,
+                                            -t_a0a15,
                                             t_81827,
                                             T::fma(
                                                 -t_2aa3b,
-                                                t_e7a6f,
+                                                t_457fc,
                                                 T::fma(
                                                     t_e003f,
-                                                    t_bf10d,
+                                                    t_558e0,
                                                     T::fma(
                                                         -k0_12,
                                                         qdd2,
@@ -1456,8 +1446,8 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                         T::fma(
                             t_73688 - t_369ea,
                             t_10b9a,
-                            t_84dc5 + t_be22e + t_91795 + t_21f5a - t_a7db8 - t_6c552
-                                - t_1e8a3 - t_44732,
+                            t_62943 + t_be22e + t_0e572 + t_21f5a - t_c81c3 - t_6c552
+                                - t_a5ebc - t_44732,
                         ),
                     ),
                 ),
@@ -1465,18 +1455,18 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
         ),
     );
     // ∂τ1/∂q2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #ae9cabc0
-    let dtau_dq_2 = t_63169.lane(0);
-    let t_da759 = T::fma(
+    let dtau_dq_2 = t_3cf20.lane(0);
+    let t_61190 = T::fma(
         t_369ea - t_73688,
         t_10b9a,
-        t_a7db8 + t_6c552 + t_1e8a3 + t_44732 - t_84dc5 - t_be22e - t_91795 - t_21f5a,
+        t_c81c3 + t_6c552 + t_a5ebc + t_44732 - t_62943 - t_be22e - t_0e572 - t_21f5a,
     );
     // ∂τ1/∂q3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #65ce366a
-    let dtau_dq_3 = t_da759.lane(0);
+    let dtau_dq_3 = t_61190.lane(0);
     let t_a7115 = -t_169bd - t_6e28a;
     let t_84ad7 = -t_483c3 + t_87205;
     let t_f2f10 = t_f2be2 - t_ed810;
-    let t_e7e78 = T::fma(
+    let t_cf875 = T::fma(
         -t_d72ff,
         t_9a469,
         T::fma(
@@ -1484,10 +1474,10 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             t_05088,
             T::fma(
                 -t_b820a,
-                t_374d4,
+                t_59b58,
                 T::fma(
                     t_eb9ea,
-                    t_74378,
+                    t_8ce7e,
                     T::fma(
                         -t_7d42a,
                         t_84ad7,
@@ -1500,7 +1490,7 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                                 T::fma(
                                     t_706e9,
                                     -t_d974d + t_2b85d,
-                                    T::fma(-t_f6e2d, t_b24dc, t_47693 * t_77937),
+                                    T::fma(-t_ca874, t_b24dc, t_432b9 * t_77937),
                                 ),
                             ),
                         ),
@@ -1510,10 +1500,10 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
         ),
     );
     // ∂τ1/∂q4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #8385068e
-    let dtau_dq_4 = t_e7e78.lane(0);
+    let dtau_dq_4 = t_cf875.lane(0);
     let t_0f2bf = t_dde25 - t_79ec2;
     let t_0600f = t_88f27 + t_b5571;
-    let t_d3353 = T::fma(
+    let t_52418 = T::fma(
         -t_8ba95,
         t_68f1f,
         T::fma(
@@ -1521,10 +1511,10 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             t_83608,
             T::fma(
                 -t_220d7,
-                t_ba369,
+                t_d1ab7,
                 T::fma(
                     t_1336f,
-                    t_b05b0,
+                    t_7aca1,
                     T::fma(
                         -t_761a0,
                         t_0600f,
@@ -1537,7 +1527,7 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                                 T::fma(
                                     t_a3336,
                                     t_9d0ef,
-                                    T::fma(-t_e331a, t_abb34, t_bb63b * t_a5a2d),
+                                    T::fma(-t_e15dd, t_abb34, t_a2232 * t_a5a2d),
                                 ),
                             ),
                         ),
@@ -1547,12 +1537,12 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
         ),
     );
     // ∂τ1/∂q5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #6e6503b6
-    let dtau_dq_5 = t_d3353.lane(0);
+    let dtau_dq_5 = t_52418.lane(0);
     let t_52ed5 = t_91fe5 + t_e3821;
     let t_f9d02 = t_f1026 + t_1ea63;
     let t_37834 = t_e7e0b + t_a7f08;
     let t_0b1ca = t_fb41c + t_1aaf6;
-    let t_762ff = T::fma(
+    let t_ba1e9 = T::fma(
         -t_0b1ca,
         t_854c9,
         T::fma(
@@ -1560,10 +1550,10 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             t_128bf,
             T::fma(
                 -t_aa6de,
-                t_0fd16,
+                t_634e7,
                 T::fma(
                     t_410ee,
-                    t_bfe32,
+                    t_9e99f,
                     T::fma(
                         -t_1bbf4,
                         t_f9d02,
@@ -1576,7 +1566,7 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                                 T::fma(
                                     t_5662c,
                                     t_99f6d + t_5529b,
-                                    T::fma(-t_85403, t_68cf7, t_eb3bc * t_33bc8),
+                                    T::fma(-t_85403, t_68cf7, t_6f2ea * t_33bc8),
                                 ),
                             ),
                         ),
@@ -1586,43 +1576,43 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
         ),
     );
     // ∂τ1/∂q6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #bc0648a9
-    let dtau_dq_6 = t_762ff.lane(0);
+    let dtau_dq_6 = t_ba1e9.lane(0);
     // ∂τ2/∂q1: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #88201fb9
     let dtau_dq_7 = k0.lane(1);
     // ∂τ2/∂q2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #f037f3de
-    let dtau_dq_8 = t_63169.lane(1);
+    let dtau_dq_8 = t_3cf20.lane(1);
     // ∂τ2/∂q3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #06b5e764
-    let dtau_dq_9 = t_da759.lane(1);
+    let dtau_dq_9 = t_61190.lane(1);
     // ∂τ2/∂q4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #b8a6ecf7
-    let dtau_dq_10 = t_e7e78.lane(1);
+    let dtau_dq_10 = t_cf875.lane(1);
     // ∂τ2/∂q5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #f2c11398
-    let dtau_dq_11 = t_d3353.lane(1);
+    let dtau_dq_11 = t_52418.lane(1);
     // ∂τ2/∂q6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #899d517f
-    let dtau_dq_12 = t_762ff.lane(1);
+    let dtau_dq_12 = t_ba1e9.lane(1);
     // ∂τ3/∂q1: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #88201fb9
     let dtau_dq_13 = k0.lane(2);
     // ∂τ3/∂q2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #e6956515
-    let dtau_dq_14 = t_63169.lane(2);
+    let dtau_dq_14 = t_3cf20.lane(2);
     // ∂τ3/∂q3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #5e2937b7
-    let dtau_dq_15 = t_da759.lane(2);
+    let dtau_dq_15 = t_61190.lane(2);
     // ∂τ3/∂q4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #b476f3f1
-    let dtau_dq_16 = t_e7e78.lane(2);
+    let dtau_dq_16 = t_cf875.lane(2);
     // ∂τ3/∂q5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #144938dd
-    let dtau_dq_17 = t_d3353.lane(2);
+    let dtau_dq_17 = t_52418.lane(2);
     // ∂τ3/∂q6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #95303b82
-    let dtau_dq_18 = t_762ff.lane(2);
+    let dtau_dq_18 = t_ba1e9.lane(2);
     // ∂τ4/∂q1: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #88201fb9
     let dtau_dq_19 = k0.lane(3);
     // ∂τ4/∂q2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #b37c6dd8
-    let dtau_dq_20 = t_63169.lane(3);
+    let dtau_dq_20 = t_3cf20.lane(3);
     // ∂τ4/∂q3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #61efa281
-    let dtau_dq_21 = t_da759.lane(3);
+    let dtau_dq_21 = t_61190.lane(3);
     // ∂τ4/∂q4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #bd262332
-    let dtau_dq_22 = t_e7e78.lane(3);
+    let dtau_dq_22 = t_cf875.lane(3);
     // ∂τ4/∂q5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #fd3dff08
-    let dtau_dq_23 = t_d3353.lane(3);
+    let dtau_dq_23 = t_52418.lane(3);
     // ∂τ4/∂q6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #94a072e3
-    let dtau_dq_24 = t_762ff.lane(3);
+    let dtau_dq_24 = t_ba1e9.lane(3);
     // ∂τ5/∂q1: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #88201fb9
     let dtau_dq_25 = k0.lane(0);
     let t_8e089 = lane1 * T::fma(-k0_01, c6, (-k0_02) * s6);
@@ -1640,6 +1630,13 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
     let t_9f81b = T::fma(-s4, t_b70af, c4 * t_ca37b);
     let t_03b7a = T::fma(t_2aa3b, t_9f81b, t_e003f * t_81ea3);
     let t_ff653 = T::fma(-c4, t_b70af, (-s4) * t_ca37b);
+    let t_fef4d = k0_0004 * t_603b5;
+    let t_28a7f = s6 * t_410ee;
+    let t_d96b1 = c6 * t_aa6de;
+    let t_372cf = t_28a7f - t_d96b1;
+    let t_f2219 = lane1 * t_372cf;
+    let t_b6406 = T::fma(-t_603b5, t_23b5a, lane5 * t_aa6de);
+    let t_a6f6f = T::fma(-lane5, t_410ee, t_603b5 * t_1848a);
     let t_774ea = T::fma(
         k0_000495,
         lane5,
@@ -1649,35 +1646,42 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             lane1 * T::fma(k0_00042, s6, k0_0524 * c6),
         ),
     );
-    let t_86b57 = T::fma(
+    let t_9c819 = T::fma(
         -qd6,
         t_774ea,
         T::fma(
-            lane5,
-            t_c8994,
+            k0_042,
+            t_a6f6f,
             T::fma(
-                lane1,
+                k0_00042,
+                t_b6406,
                 T::fma(
-                    s6,
-                    t_b36b3,
-                    c6
-                        * (-t_d5ba5 - t_d16e7 + t_2a0ce + t_cca4f + t_e9455 + t_2e7a4
-                            + t_fef4d),
-                ),
-                k5
-                    * T::fma(
-                        -t_3904b,
-                        t_8e089,
+                    -k0_0010400000000000001,
+                    t_f2219,
+                    T::fma(
+                        lane5,
+                        t_c2d76,
                         T::fma(
-                            -t_7b5f5,
-                            t_85739,
-                            T::fma(
-                                -t_eadd4,
-                                t_79fca,
-                                k0_158 * T::fma(-k2 * t_aa6de, t_8e089, t_603b5 * t_79fca),
-                            ),
+                            -t_ae233 - t_d5ba5 - t_eea00 - t_dbfe9 - t_d16e7 - t_63fca
+                                + t_fef4d,
+                            t_1848a,
+                            k5
+                                * T::fma(
+                                    -t_3904b,
+                                    t_8e089,
+                                    T::fma(
+                                        -t_7b5f5,
+                                        t_85739,
+                                        T::fma(
+                                            -t_eadd4,
+                                            t_79fca,
+                                            k0_158 * T::fma(-k2 * t_aa6de, t_8e089, t_603b5 * t_79fca),
+                                        ),
+                                    ),
+                                ),
                         ),
                     ),
+                ),
             ),
         ),
     );
@@ -1690,35 +1694,42 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             lane1 * T::fma(k0_00042, c6, k0_0424 * s6),
         ),
     );
-    let t_aa80e = T::fma(
+    let t_41096 = T::fma(
         qd6,
         t_63a12,
         T::fma(
-            lane5,
-            t_660d4,
+            k0_00042,
+            t_a6f6f,
             T::fma(
-                lane1,
+                k0_052000000000000005,
+                t_b6406,
                 T::fma(
-                    c6,
-                    t_ecd5e,
-                    s6
-                        * (t_eea00 + t_63fca + t_29806 + t_691e0 + t_53e43 + t_c44bd
-                            - t_fef4d),
-                ),
-                k5
-                    * T::fma(
-                        -t_7808f,
-                        t_8e089,
+                    k0_000495,
+                    t_f2219,
+                    T::fma(
+                        lane5,
+                        t_13da7,
                         T::fma(
-                            -t_eaf70,
-                            t_85739,
-                            T::fma(
-                                -t_947c3,
-                                t_79fca,
-                                k0_158 * T::fma(-k2 * t_410ee, t_8e089, t_603b5 * t_85739),
-                            ),
+                            t_eea00 + t_d5ba5 + t_ae233 + t_63fca + t_d16e7 + t_dbfe9
+                                - t_fef4d,
+                            t_23b5a,
+                            k5
+                                * T::fma(
+                                    -t_7808f,
+                                    t_8e089,
+                                    T::fma(
+                                        -t_eaf70,
+                                        t_85739,
+                                        T::fma(
+                                            -t_947c3,
+                                            t_79fca,
+                                            k0_158 * T::fma(-k2 * t_410ee, t_8e089, t_603b5 * t_85739),
+                                        ),
+                                    ),
+                                ),
                         ),
                     ),
+                ),
             ),
         ),
     );
@@ -1731,50 +1742,72 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             lane1 * T::fma(-k0_000495, c6, T::fma(k0_0010400000000000001, s6, k0_0003)),
         ),
     );
-    let t_4f532 = T::fma(
+    let t_47e14 = T::fma(
         -qd5,
         t_f5fda,
-        T::fma(-s6, t_aa80e, T::fma(c6, t_86b57, lane1 * t_375d6)),
+        T::fma(
+            -s6,
+            t_41096,
+            T::fma(
+                c6,
+                t_9c819,
+                lane1 * T::fma(k2, t_f3819, T::fma(-k0_03, t_1336f, t_e2814 + t_fe542)),
+            ),
+        ),
     );
-    let t_28a7f = s6 * t_410ee;
-    let t_d96b1 = c6 * t_aa6de;
     let t_fd64f = t_410ee * t_85739;
     let t_42085 = t_aa6de * t_79fca;
     let t_d06fe = t_79fca * t_72ded;
     let t_be677 = t_85739 * t_936d1;
     let t_cb8f1 = t_8e089 * t_96cbd;
     let t_eafa5 = T::fma(-s6, t_774ea, T::fma(c6, t_63a12, (-k0_0006) * lane1));
-    let t_a968d = T::fma(
+    let t_673c8 = T::fma(
         qd5,
         t_eafa5,
         T::fma(
-            lane5,
-            t_97703,
+            k0_0010400000000000001,
+            t_a6f6f,
             T::fma(
-                k5,
-                T::fma(k0_158, -t_fd64f - t_42085, t_d06fe + t_be677 + t_cb8f1),
-                lane1
-                    * T::fma(
-                        c6,
-                        t_0555b,
-                        T::fma(
-                            s6,
-                            t_d0a63,
-                            T::fma(k0_0004, t_28a7f - t_d96b1, -t_1bdb7 + t_35ac5),
-                        ),
+                -k0_000495,
+                t_b6406,
+                T::fma(
+                    -k0_033,
+                    t_f2219,
+                    T::fma(
+                        k5,
+                        T::fma(k0_158, -t_fd64f - t_42085, t_d06fe + t_be677 + t_cb8f1),
+                        lane1
+                            * T::fma(
+                                -k2,
+                                t_e6fbb,
+                                T::fma(
+                                    c6,
+                                    t_13da7,
+                                    T::fma(
+                                        s6,
+                                        t_c2d76,
+                                        T::fma(k0_0004, t_372cf, t_3e35a - t_1bdb7 - t_3e35a),
+                                    ),
+                                ),
+                            ),
                     ),
+                ),
             ),
         ),
     );
     let t_afa9d = T::fma(-c6, t_774ea, T::fma(-s6, t_63a12, (-k0_02) * lane1));
-    let t_51f69 = T::fma(-qd4, t_afa9d, T::fma(s5, t_a968d, (-c5) * t_4f532));
-    let t_603d0 = s6 * t_86b57;
-    let t_f6e96 = c6 * t_aa80e;
-    let t_1ad90 = lane1 * t_b3f1f;
+    let t_e57ae = T::fma(-qd4, t_afa9d, T::fma(s5, t_673c8, (-c5) * t_47e14));
+    let t_90d39 = -k0_0006 * t_1336f;
+    let t_5a985 = s6 * t_9c819;
+    let t_659f8 = c6 * t_41096;
     let t_29ea9 = T::fma(s5, t_f5fda, (-c5) * t_eafa5);
-    let t_bb377 = T::fma(qd4, t_29ea9, -t_603d0 - t_f6e96 - t_1ad90);
+    let t_3b1b9 = T::fma(
+        qd4,
+        t_29ea9,
+        T::fma(lane1, t_90d39 - t_f3819, -t_5a985 - t_659f8),
+    );
     let t_a3b51 = T::fma(-k0_035, t_ff653, T::fma(-s5, t_eafa5, (-c5) * t_f5fda));
-    let t_b6eae = T::fma(
+    let t_3711c = T::fma(
         -t_df17e,
         t_a3b51,
         T::fma(
@@ -1783,53 +1816,53 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             T::fma(
                 -t_0e990,
                 t_81ea3,
-                T::fma(t_9f81b, t_33daf, T::fma(-s4, t_bb377, c4 * t_51f69)),
+                T::fma(t_9f81b, t_33daf, T::fma(-s4, t_3b1b9, c4 * t_e57ae)),
             ),
         ),
     );
-    let t_0a76f = -c5 * t_a968d;
-    let t_fab5f = -s5 * t_4f532;
+    let t_39720 = -c5 * t_673c8;
+    let t_36bca = -s5 * t_47e14;
     let t_971d7 = T::fma(k0_67, t_ff653, T::fma(-s4, t_afa9d, c4 * t_29ea9));
-    let t_51cac = T::fma(
+    let t_05f4d = T::fma(
         t_df17e,
         t_971d7,
         T::fma(
             t_ff653,
             t_f3a88,
-            T::fma(t_81ea3, t_10595, T::fma(-t_d3618, t_9f81b, t_0a76f + t_fab5f)),
+            T::fma(t_81ea3, t_10595, T::fma(-t_d3618, t_9f81b, t_39720 + t_36bca)),
         ),
     );
     let t_de82c = T::fma(-k0_68, t_ff653, T::fma(t_2aa3b, t_971d7, t_e003f * t_a3b51));
-    let t_2ef5f = T::fma(
+    let t_22a2a = T::fma(
         -qd2,
         t_de82c,
         T::fma(
             -t_2aa3b,
-            t_51cac,
-            T::fma(t_e003f, t_b6eae, k0_68 * T::fma(qd2, t_ff653, (-t_03b7a) * t_81827)),
+            t_05f4d,
+            T::fma(t_e003f, t_3711c, k0_68 * T::fma(qd2, t_ff653, (-t_03b7a) * t_81827)),
         ),
     );
     let t_f30f1 = T::fma(-t_2aa3b, t_81ea3, t_e003f * t_9f81b);
     let t_989a9 = s2 * t_f30f1;
     let t_a537c = c2 * t_03b7a;
     let t_2dc55 = T::fma(-t_2aa3b, t_a3b51, t_e003f * t_971d7);
-    let t_7619c = T::fma(
+    let t_a8bbe = T::fma(
         qd2,
         t_2dc55,
         T::fma(
             t_2aa3b,
-            t_b6eae,
-            T::fma(t_e003f, t_51cac, T::fma(k2, t_989a9, t_a537c) * t_8166f),
+            t_3711c,
+            T::fma(t_e003f, t_05f4d, T::fma(k2, t_989a9, t_a537c) * t_8166f),
         ),
     );
     let t_4bcbc = T::fma(-c2, t_de82c, (-s2) * t_2dc55);
-    let t_3c9fe = t_b5ab6 * t_a3b51;
-    let t_9e81f = t_4cfe0 * t_51cac;
+    let t_89449 = t_a3b51 * t_b5ab6;
+    let t_b61f8 = t_4cfe0 * t_05f4d;
     let t_89b0d = t_0ec81 * t_81ea3;
-    let t_b2e3e = t_f0637 * t_971d7;
-    let t_4f3a0 = t_6765f * t_b6eae;
+    let t_f40ec = t_971d7 * t_f0637;
+    let t_0feda = t_6765f * t_3711c;
     let t_9e598 = t_2875d * t_9f81b;
-    let t_38568 = T::fma(
+    let t_defee = T::fma(
         -t_f47b4,
         t_03b7a,
         T::fma(
@@ -1840,18 +1873,18 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                 t_4bcbc,
                 T::fma(
                     qd1,
-                    T::fma(-c2, t_7619c, (-s2) * t_2ef5f),
-                    t_3c9fe + t_9e81f + t_89b0d - t_b2e3e - t_4f3a0 - t_9e598,
+                    T::fma(-c2, t_a8bbe, (-s2) * t_22a2a),
+                    t_89449 + t_b61f8 + t_89b0d - t_f40ec - t_0feda - t_9e598,
                 ),
             ),
         ),
     );
     // ∂τ5/∂q2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #b6019572
-    let dtau_dq_26 = t_38568.lane(0);
-    let t_52f69 = t_b2e3e + t_4f3a0 + t_9e598 - t_3c9fe - t_9e81f - t_89b0d;
+    let dtau_dq_26 = t_defee.lane(0);
+    let t_41f23 = t_f40ec + t_0feda + t_9e598 - t_89449 - t_b61f8 - t_89b0d;
     // ∂τ5/∂q3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #72369c9d
-    let dtau_dq_27 = t_52f69.lane(0);
-    let t_79e48 = T::fma(
+    let dtau_dq_27 = t_41f23.lane(0);
+    let t_8c393 = T::fma(
         -t_d72ff,
         t_b70af,
         T::fma(
@@ -1859,14 +1892,14 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             t_ca37b,
             T::fma(
                 -t_b820a,
-                t_bb377,
-                T::fma(t_eb9ea, t_51f69, T::fma(-t_84ad7, t_afa9d, t_a7115 * t_29ea9)),
+                t_3b1b9,
+                T::fma(t_eb9ea, t_e57ae, T::fma(-t_84ad7, t_afa9d, t_a7115 * t_29ea9)),
             ),
         ),
     );
     // ∂τ5/∂q4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #ad6b8c7b
-    let dtau_dq_28 = t_79e48.lane(0);
-    let t_2663a = T::fma(
+    let dtau_dq_28 = t_8c393.lane(0);
+    let t_727f4 = T::fma(
         t_8ba95,
         t_a0372,
         T::fma(
@@ -1874,14 +1907,14 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             t_0875a,
             T::fma(
                 -t_220d7,
-                t_a968d,
-                T::fma(t_1336f, t_4f532, T::fma(-t_0600f, t_f5fda, t_0f2bf * t_eafa5)),
+                t_673c8,
+                T::fma(t_1336f, t_47e14, T::fma(-t_0600f, t_f5fda, t_0f2bf * t_eafa5)),
             ),
         ),
     );
     // ∂τ5/∂q5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #76f6c52e
-    let dtau_dq_29 = t_2663a.lane(0);
-    let t_46867 = T::fma(
+    let dtau_dq_29 = t_727f4.lane(0);
+    let t_3f17c = T::fma(
         -t_0b1ca,
         t_8bf9e,
         T::fma(
@@ -1889,109 +1922,104 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             t_7d1ed,
             T::fma(
                 -t_aa6de,
-                t_aa80e,
+                t_41096,
                 T::fma(
                     t_410ee,
-                    t_86b57,
+                    t_9c819,
                     T::fma(
                         -t_f9d02,
                         t_774ea,
-                        T::fma(t_52ed5, t_63a12, lane1 * (t_76ba1 + t_55853)),
+                        T::fma(t_52ed5, t_63a12, lane1 * (t_4a770 + t_55853)),
                     ),
                 ),
             ),
         ),
     );
     // ∂τ5/∂q6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #1d6aa9de
-    let dtau_dq_30 = t_46867.lane(0);
+    let dtau_dq_30 = t_3f17c.lane(0);
     // ∂τ6/∂q1: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #88201fb9
     let dtau_dq_31 = k0.lane(1);
     // ∂τ6/∂q2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #eaf56388
-    let dtau_dq_32 = t_38568.lane(1);
+    let dtau_dq_32 = t_defee.lane(1);
     // ∂τ6/∂q3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #dd73a6ab
-    let dtau_dq_33 = t_52f69.lane(1);
+    let dtau_dq_33 = t_41f23.lane(1);
     // ∂τ6/∂q4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #30ae0f05
-    let dtau_dq_34 = t_79e48.lane(1);
+    let dtau_dq_34 = t_8c393.lane(1);
     // ∂τ6/∂q5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #7870001f
-    let dtau_dq_35 = t_2663a.lane(1);
+    let dtau_dq_35 = t_727f4.lane(1);
     // ∂τ6/∂q6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #0ef7b4d9
-    let dtau_dq_36 = t_46867.lane(1);
+    let dtau_dq_36 = t_3f17c.lane(1);
     let t_27a92 = k0_26 * qd1;
-    let t_c74a5 = T::fma(
+    let t_e1b3b = T::fma(
         -k2 * T::fma(c2, t_f3372, s2 * t_b16aa),
         t_27a92,
-        T::fma(-s2, t_8f72c, c2 * t_f7264),
+        T::fma(-s2, t_67bcd, c2 * t_3df5a),
     );
     // ∂τ1/∂q̇1: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #994ed7c7
-    let dtau_dqd_1 = t_c74a5.lane(0);
+    let dtau_dqd_1 = t_e1b3b.lane(0);
     let t_ad151 = t_4cfe0 * t_90df8;
     let t_5582e = t_6765f * t_34075;
-    let t_c8924 = T::fma(
+    let t_4d982 = T::fma(
         -k40 * qd1 * T::fma(k0_35, c2, k0_02 * s2),
         t_8cf89,
         T::fma(
-            T::fma(k0_093, c2, (-k0_12) * s2),
-            t_af4e3,
+            k0_093,
+            t_93155,
             T::fma(
-                qd1,
-                t_f436b,
+                -k0_12,
+                t_545d2,
                 T::fma(
-                    lane1,
+                    qd1,
+                    t_33f57,
                     T::fma(
-                        -s2,
-                        T::fma(qd1, T::fma(-k5_4, c2, -t_c8115), k2 * t_ad567),
-                        c2
-                            * T::fma(
-                                qd1,
-                                T::fma(-k0_20000000000000018, s2, -t_6682a),
-                                (-k2) * t_9143c,
-                            ),
-                    ),
-                    T::fma(
-                        k0_68,
-                        T::fma(t_617ce, t_01dce, (-k2 * qd2) * t_d6110),
-                        t_ad151 - t_5582e,
+                        lane1,
+                        T::fma(-c2, t_a1c47, (-s2) * t_827d2),
+                        T::fma(
+                            k0_68,
+                            T::fma(t_617ce, t_01dce, (-k2 * qd2) * t_d6110),
+                            t_ad151 - t_5582e,
+                        ),
                     ),
                 ),
             ),
         ),
     );
     // ∂τ1/∂q̇2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #f526e682
-    let dtau_dqd_2 = t_c8924.lane(0);
+    let dtau_dqd_2 = t_4d982.lane(0);
     let t_26dae = -t_10595 - t_33daf;
-    let t_481f6 = T::fma(
+    let t_749f3 = T::fma(
         -t_dcabd,
         t_26dae,
         T::fma(
             -c4,
-            t_374d4,
+            t_59b58,
             T::fma(
                 -s4,
-                t_74378,
+                t_8ce7e,
                 T::fma(
-                    t_72bea,
-                    t_f1a26 - t_ed915,
+                    -t_ce68d,
+                    t_32e83,
                     T::fma(
-                        T::fma(
-                            -k0_30000000000000004,
-                            t_4cfe0,
-                            T::fma(k2, t_8cd00, t_e8554),
-                        ),
+                        t_d6e6c,
                         t_32925,
                         T::fma(
-                            T::fma(k0_5, t_6765f, T::fma(-k2, t_c87e5, -t_7c172)),
-                            t_32e83,
+                            k0_0225,
+                            t_81dce,
                             T::fma(
-                                qd3,
-                                T::fma(-k1_34, t_1add1, (-k0_07) * t_2a99a),
+                                -k0_02,
+                                t_6cf8d,
                                 T::fma(
-                                    k25,
+                                    qd3,
+                                    T::fma(-k1_34, t_1add1, (-k0_07) * t_2a99a),
                                     T::fma(
-                                        -t_ddf63,
-                                        -t_713ae - t_d6e4a,
-                                        qd3 * T::fma(k0_24, t_d1acd, (-k0_06) * t_77faa),
+                                        k25,
+                                        T::fma(
+                                            -t_ddf63,
+                                            -t_713ae - t_d6e4a,
+                                            qd3 * T::fma(k0_24, t_d1acd, (-k0_06) * t_77faa),
+                                        ),
+                                        t_5582e - t_ad151,
                                     ),
-                                    t_5582e - t_ad151,
                                 ),
                             ),
                         ),
@@ -2001,60 +2029,61 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
         ),
     );
     // ∂τ1/∂q̇3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #74f7cd13
-    let dtau_dqd_3 = t_481f6.lane(0);
-    let t_ebf58 = T::fma(
+    let dtau_dqd_3 = t_749f3.lane(0);
+    let t_3666f = T::fma(
         -t_b820a,
         t_7d42a,
         T::fma(
             t_eb9ea,
             t_6b17e,
-            t_7a025 + t_759ae + t_7563b + t_6c35e + t_19d14 + t_1199a,
+            t_7a025 + t_576eb + t_3603c + t_4f8a6 + t_965f5 + t_238cf + t_dad55 + t_8c238,
         ),
     );
     // ∂τ1/∂q̇4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #6529f525
-    let dtau_dqd_4 = t_ebf58.lane(0);
-    let t_864ff = T::fma(
+    let dtau_dqd_4 = t_3666f.lane(0);
+    let t_168b4 = T::fma(
         -t_220d7,
         t_761a0,
-        T::fma(t_1336f, t_895a6, t_6c1ed + t_28bb4 + t_163ed + t_3a0d3 + t_4099b),
+        T::fma(
+            t_1336f,
+            t_895a6,
+            t_f6ec4 + t_05269 + t_70e37 + t_b6caf + t_e3cb5 + t_2d457 - t_8ac4c,
+        ),
     );
     // ∂τ1/∂q̇5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #64f27468
-    let dtau_dqd_5 = t_864ff.lane(0);
-    let t_ae786 = T::fma(
-        k2,
-        t_7baa6,
-        T::fma(k2, t_2a0ce, t_d3258 + t_e9324 + t_de0e8 + t_eea00),
-    );
-    let t_37d1d = t_f50b1 - t_fe3d8 + t_5562b - t_d84f3;
-    let t_fccf9 = T::fma(
-        -k2,
-        t_2d23b,
-        T::fma(-k2, t_5a551, -t_c3880 - t_ffd7c + t_ed025 + t_a3d93),
-    );
-    let t_b1c98 = T::fma(
+    let dtau_dqd_5 = t_168b4.lane(0);
+    let t_3817a = T::fma(
         -t_aa6de,
         t_1bbf4,
         T::fma(
             t_410ee,
             t_90978,
             T::fma(
-                t_68cf7,
-                t_fccf9,
+                -k0_0010400000000000001,
+                t_8b839,
                 T::fma(
-                    t_40e39,
-                    t_37d1d,
+                    k0_000495,
+                    t_45957,
                     T::fma(
-                        t_33bc8,
-                        t_ae786,
+                        k0_033,
+                        t_34e14,
                         T::fma(
-                            k0_02,
-                            t_c214f + t_53ab4,
-                            k5
-                                * T::fma(
-                                    k0_158,
-                                    t_45109 + t_5db77,
-                                    -t_0aa25 - t_1ceae - t_d7ed2,
+                            t_754dd,
+                            t_68cf7,
+                            T::fma(
+                                t_0ea62,
+                                t_33bc8,
+                                T::fma(
+                                    k0_02,
+                                    t_c214f + t_53ab4,
+                                    k5
+                                        * T::fma(
+                                            k0_158,
+                                            t_45109 + t_5db77,
+                                            -t_0aa25 - t_1ceae - t_d7ed2,
+                                        ),
                                 ),
+                            ),
                         ),
                     ),
                 ),
@@ -2062,50 +2091,50 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
         ),
     );
     // ∂τ1/∂q̇6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #407235e5
-    let dtau_dqd_6 = t_b1c98.lane(0);
+    let dtau_dqd_6 = t_3817a.lane(0);
     // ∂τ2/∂q̇1: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #d4e111da
-    let dtau_dqd_7 = t_c74a5.lane(1);
+    let dtau_dqd_7 = t_e1b3b.lane(1);
     // ∂τ2/∂q̇2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #88201fb9
-    let dtau_dqd_8 = t_c8924.lane(1);
+    let dtau_dqd_8 = t_4d982.lane(1);
     // ∂τ2/∂q̇3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #9845850a
-    let dtau_dqd_9 = t_481f6.lane(1);
+    let dtau_dqd_9 = t_749f3.lane(1);
     // ∂τ2/∂q̇4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #79022fad
-    let dtau_dqd_10 = t_ebf58.lane(1);
+    let dtau_dqd_10 = t_3666f.lane(1);
     // ∂τ2/∂q̇5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #7d3527e7
-    let dtau_dqd_11 = t_864ff.lane(1);
+    let dtau_dqd_11 = t_168b4.lane(1);
     // ∂τ2/∂q̇6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #c379d483
-    let dtau_dqd_12 = t_b1c98.lane(1);
+    let dtau_dqd_12 = t_3817a.lane(1);
     // ∂τ3/∂q̇1: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #bcfc5318
-    let dtau_dqd_13 = t_c74a5.lane(2);
+    let dtau_dqd_13 = t_e1b3b.lane(2);
     // ∂τ3/∂q̇2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #1bf656f7
-    let dtau_dqd_14 = t_c8924.lane(2);
+    let dtau_dqd_14 = t_4d982.lane(2);
     // ∂τ3/∂q̇3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #46e2a48b
-    let dtau_dqd_15 = t_481f6.lane(2);
+    let dtau_dqd_15 = t_749f3.lane(2);
     // ∂τ3/∂q̇4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #265c34f1
-    let dtau_dqd_16 = t_ebf58.lane(2);
+    let dtau_dqd_16 = t_3666f.lane(2);
     // ∂τ3/∂q̇5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #16bfc7a5
-    let dtau_dqd_17 = t_864ff.lane(2);
+    let dtau_dqd_17 = t_168b4.lane(2);
     // ∂τ3/∂q̇6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #4bb346fb
-    let dtau_dqd_18 = t_b1c98.lane(2);
+    let dtau_dqd_18 = t_3817a.lane(2);
     // ∂τ4/∂q̇1: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #0d21bee0
-    let dtau_dqd_19 = t_c74a5.lane(3);
+    let dtau_dqd_19 = t_e1b3b.lane(3);
     // ∂τ4/∂q̇2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #637e4c96
-    let dtau_dqd_20 = t_c8924.lane(3);
+    let dtau_dqd_20 = t_4d982.lane(3);
     // ∂τ4/∂q̇3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #d78786a4
-    let dtau_dqd_21 = t_481f6.lane(3);
+    let dtau_dqd_21 = t_749f3.lane(3);
     // ∂τ4/∂q̇4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #d429803f
-    let dtau_dqd_22 = t_ebf58.lane(3);
+    let dtau_dqd_22 = t_3666f.lane(3);
     // ∂τ4/∂q̇5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #9a52ac61
-    let dtau_dqd_23 = t_864ff.lane(3);
+    let dtau_dqd_23 = t_168b4.lane(3);
     // ∂τ4/∂q̇6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #23a910f4
-    let dtau_dqd_24 = t_b1c98.lane(3);
-    let t_5900a = T::fma(
+    let dtau_dqd_24 = t_3817a.lane(3);
+    let t_53b41 = T::fma(
         -k2 * (t_a537c + t_989a9),
         t_27a92,
-        T::fma(-s2, t_7619c, c2 * t_2ef5f),
+        T::fma(-s2, t_a8bbe, c2 * t_22a2a),
     );
     // ∂τ5/∂q̇1: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #6702bd64
-    let dtau_dqd_25 = t_5900a.lane(0);
+    let dtau_dqd_25 = t_53b41.lane(0);
     let t_f0962 = t_4cfe0 * t_a3b51;
     let t_a9ed7 = t_6765f * t_971d7;
     let t_ced92 = T::fma(
@@ -2115,15 +2144,15 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
     );
     // ∂τ5/∂q̇2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #b08e0be6
     let dtau_dqd_26 = t_ced92.lane(0);
-    let t_bef80 = T::fma(
+    let t_fb619 = T::fma(
         -t_ff653,
         t_26dae,
         T::fma(
             -c4,
-            t_bb377,
+            t_3b1b9,
             T::fma(
                 -s4,
-                t_51f69,
+                t_e57ae,
                 T::fma(
                     qd3,
                     T::fma(-k1_34, t_81ea3, (-k0_07) * t_9f81b),
@@ -2133,53 +2162,65 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
         ),
     );
     // ∂τ5/∂q̇3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #95bd7925
-    let dtau_dqd_27 = t_bef80.lane(0);
-    let t_d2eff = T::fma(-t_b820a, t_afa9d, T::fma(t_eb9ea, t_29ea9, t_0a76f + t_fab5f));
+    let dtau_dqd_27 = t_fb619.lane(0);
+    let t_e180d = T::fma(-t_b820a, t_afa9d, T::fma(t_eb9ea, t_29ea9, t_39720 + t_36bca));
     // ∂τ5/∂q̇4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #1ddf11e6
-    let dtau_dqd_28 = t_d2eff.lane(0);
-    let t_8547d = T::fma(
+    let dtau_dqd_28 = t_e180d.lane(0);
+    let t_665b0 = T::fma(
         -t_220d7,
         t_f5fda,
-        T::fma(t_1336f, t_eafa5, t_603d0 + t_f6e96 + t_1ad90),
+        T::fma(t_1336f, t_eafa5, T::fma(lane1, t_f3819 - t_90d39, t_5a985 + t_659f8)),
     );
     // ∂τ5/∂q̇5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #a6a14783
-    let dtau_dqd_29 = t_8547d.lane(0);
-    let t_0dc7e = T::fma(
+    let dtau_dqd_29 = t_665b0.lane(0);
+    let t_e29bd = T::fma(
         -t_aa6de,
         t_774ea,
         T::fma(
             t_410ee,
             t_63a12,
             T::fma(
-                lane5,
-                t_37d1d,
+                -k0_0010400000000000001,
+                t_a6f6f,
                 T::fma(
-                    k5,
-                    T::fma(k0_158, t_fd64f + t_42085, -t_d06fe - t_be677 - t_cb8f1),
-                    lane1
-                        * T::fma(
-                            c6,
-                            t_ae786,
-                            T::fma(s6, t_fccf9, k0_0004 * (t_d96b1 - t_28a7f)),
+                    k0_000495,
+                    t_b6406,
+                    T::fma(
+                        k0_033,
+                        t_f2219,
+                        T::fma(
+                            k5,
+                            T::fma(
+                                k0_158,
+                                t_fd64f + t_42085,
+                                -t_d06fe - t_be677 - t_cb8f1,
+                            ),
+                            lane1
+                                * T::fma(
+                                    c6,
+                                    t_0ea62,
+                                    T::fma(s6, t_754dd, k0_0004 * (t_d96b1 - t_28a7f)),
+                                ),
                         ),
+                    ),
                 ),
             ),
         ),
     );
     // ∂τ5/∂q̇6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #1a3982a1
-    let dtau_dqd_30 = t_0dc7e.lane(0);
+    let dtau_dqd_30 = t_e29bd.lane(0);
     // ∂τ6/∂q̇1: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #fd8ebe11
-    let dtau_dqd_31 = t_5900a.lane(1);
+    let dtau_dqd_31 = t_53b41.lane(1);
     // ∂τ6/∂q̇2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #4a3ce6f6
     let dtau_dqd_32 = t_ced92.lane(1);
     // ∂τ6/∂q̇3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #1494894c
-    let dtau_dqd_33 = t_bef80.lane(1);
+    let dtau_dqd_33 = t_fb619.lane(1);
     // ∂τ6/∂q̇4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #0035ea8b
-    let dtau_dqd_34 = t_d2eff.lane(1);
+    let dtau_dqd_34 = t_e180d.lane(1);
     // ∂τ6/∂q̇5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #a2066939
-    let dtau_dqd_35 = t_8547d.lane(1);
+    let dtau_dqd_35 = t_665b0.lane(1);
     // ∂τ6/∂q̇6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #88201fb9
-    let dtau_dqd_36 = t_0dc7e.lane(1);
+    let dtau_dqd_36 = t_e29bd.lane(1);
     InverseDynamicsDerivatives {
         dtau_dq: [
             dtau_dq_1,

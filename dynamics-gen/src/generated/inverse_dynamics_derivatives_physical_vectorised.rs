@@ -320,25 +320,24 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
     let t_290fe = i6_xz * t_aa6de;
     let t_ade38 = i6_yz * t_410ee;
     let t_fb9c9 = i6_zz * t_603b5;
+    let t_43764 = t_3fe27 + t_57452 + t_b8b27 + t_290fe + t_ade38 + t_fb9c9;
     let t_d902c = i6_xx + i_t_xx;
     let t_51ddb = i6_xy + i_t_xy;
     let t_adf24 = i6_xz + i_t_xz;
     let t_a20a0 = i_t_yz * t_603b5;
+    let t_61f30 = i_t_yy * t_410ee;
     let t_dc16f = i_t_xy * t_aa6de;
     let t_a8836 = i6_yz * t_603b5;
+    let t_c9b82 = i6_yy * t_410ee;
     let t_1e48e = i6_xy * t_aa6de;
-    let t_33f60 = T::fma(
-        -i6_yy,
-        t_410ee,
-        T::fma(-i_t_yy, t_410ee, -t_a20a0 - t_dc16f - t_a8836 - t_1e48e),
-    );
+    let t_f7b00 = -t_a20a0 - t_61f30 - t_dc16f - t_a8836 - t_c9b82 - t_1e48e;
     let t_335d7 = z_s6 * m6;
-    let t_8e4f3 = T::fma(
+    let t_462be = T::fma(
         -t_25f00,
         t_335d7,
         T::fma(
             t_603b5,
-            t_33f60,
+            t_f7b00,
             T::fma(
                 t_fc33d,
                 t_adf24,
@@ -350,7 +349,7 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                         t_d902c,
                         T::fma(
                             t_410ee,
-                            t_3fe27 + t_57452 + t_b8b27 + t_290fe + t_ade38 + t_fb9c9,
+                            t_43764,
                             m_t * T::fma(y_ct, t_0ef30, t_d87a4 * t_c6546),
                         ),
                     ),
@@ -358,19 +357,18 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_fc092 = c6 * t_8e4f3;
+    let t_b38ce = c6 * t_462be;
     let t_c95d4 = d7 + z_ct;
+    let t_211f9 = -t_b8b27 - t_57452 - t_3fe27 - t_fb9c9 - t_ade38 - t_290fe;
     let t_e32c6 = i6_yy + i_t_yy;
     let t_f3d40 = i6_yz + i_t_yz;
+    let t_91b25 = i_t_xx * t_aa6de;
     let t_9d5b0 = i_t_xy * t_410ee;
     let t_a1845 = i_t_xz * t_603b5;
+    let t_e6dd7 = i6_xx * t_aa6de;
     let t_275ae = i6_xy * t_410ee;
     let t_784cf = i6_xz * t_603b5;
-    let t_87b0b = T::fma(
-        i6_xx,
-        t_aa6de,
-        T::fma(i_t_xx, t_aa6de, t_9d5b0 + t_a1845 + t_275ae + t_784cf),
-    );
+    let t_87b0b = t_91b25 + t_9d5b0 + t_a1845 + t_e6dd7 + t_275ae + t_784cf;
     let t_0af53 = T::fma(
         t_b7118,
         t_335d7,
@@ -385,7 +383,7 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                     t_e32c6,
                     T::fma(
                         t_aa6de,
-                        -t_b8b27 - t_57452 - t_3fe27 - t_fb9c9 - t_ade38 - t_290fe,
+                        t_211f9,
                         T::fma(
                             t_b3e8e,
                             t_51ddb,
@@ -398,13 +396,12 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
     );
     let t_bfd4f = -s6 * t_0af53;
     let t_19e58 = t_dde25 - t_79ec2 - t_5be0d;
-    let t_77553 = i5_xz * t_220d7;
-    let t_7632a = i5_yz * t_1336f;
-    let t_62a38 = T::fma(i5_zz, t_1c454, t_77553 + t_7632a);
+    let t_62a38 = T::fma(i5_zz, t_1c454, T::fma(i5_yz, t_1336f, i5_xz * t_220d7));
     let t_eed68 = i5_xy * t_220d7;
+    let t_fa2b6 = i5_yy * t_1336f;
     let t_e1abe = i5_yz * t_1c454;
-    let t_c8045 = T::fma(i5_yy, t_1336f, t_eed68 + t_e1abe);
-    let t_3c743 = T::fma(
+    let t_c8045 = t_eed68 + t_fa2b6 + t_e1abe;
+    let t_7097e = T::fma(
         -t_1c454,
         t_c8045,
         T::fma(
@@ -413,17 +410,18 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             T::fma(
                 i5_xz,
                 t_080c5,
-                T::fma(i5_xy, t_19e58, T::fma(i5_xx, t_332dd, t_fc092 + t_bfd4f)),
+                T::fma(i5_xy, t_19e58, T::fma(i5_xx, t_332dd, t_b38ce + t_bfd4f)),
             ),
         ),
     );
     let t_3d01b = -i6_xz - i_t_xz;
     let t_da661 = -i6_yz - i_t_yz;
     let t_6b412 = -i_t_zz - i6_zz;
+    let t_3fbae = i5_xx * t_220d7;
     let t_c2b26 = i5_xy * t_1336f;
     let t_76c66 = i5_xz * t_1c454;
-    let t_ebfb7 = T::fma(i5_xx, t_220d7, t_c2b26 + t_76c66);
-    let t_604eb = T::fma(
+    let t_ebfb7 = t_3fbae + t_c2b26 + t_76c66;
+    let t_3741e = T::fma(
         -t_220d7,
         t_62a38,
         T::fma(
@@ -446,7 +444,7 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                                 t_da661,
                                 T::fma(
                                     t_aa6de,
-                                    t_33f60,
+                                    t_f7b00,
                                     T::fma(
                                         t_b3e8e,
                                         t_3d01b,
@@ -465,14 +463,10 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
         ),
     );
     let t_d726a = -t_169bd - t_6e28a - t_b1c35;
-    let t_3bfa5 = i4_xz * t_b820a;
-    let t_07dcc = i4_yz * t_eb9ea;
-    let t_586a0 = T::fma(i4_zz, t_5ac7d, t_3bfa5 + t_07dcc);
-    let t_da928 = i4_xy * t_b820a;
-    let t_cb5a4 = i4_yz * t_5ac7d;
-    let t_6e124 = T::fma(i4_yy, t_eb9ea, t_da928 + t_cb5a4);
+    let t_586a0 = T::fma(i4_zz, t_5ac7d, T::fma(i4_yz, t_eb9ea, i4_xz * t_b820a));
+    let t_6e124 = T::fma(i4_yz, t_5ac7d, T::fma(i4_yy, t_eb9ea, i4_xy * t_b820a));
     let t_379a8 = z_s4 * m4;
-    let t_54dbc = T::fma(
+    let t_0fe25 = T::fma(
         -t_edda6,
         t_379a8,
         T::fma(
@@ -487,16 +481,14 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                     T::fma(
                         i4_xy,
                         t_d726a,
-                        T::fma(i4_xx, t_2f94f, T::fma(s5, t_604eb, (-c5) * t_3c743)),
+                        T::fma(i4_xx, t_2f94f, T::fma(s5, t_3741e, (-c5) * t_7097e)),
                     ),
                 ),
             ),
         ),
     );
-    let t_b3efb = i4_xy * t_eb9ea;
-    let t_5cbf2 = i4_xz * t_5ac7d;
-    let t_66abb = T::fma(i4_xx, t_b820a, t_b3efb + t_5cbf2);
-    let t_20198 = T::fma(
+    let t_66abb = T::fma(i4_xz, t_5ac7d, T::fma(i4_xy, t_eb9ea, i4_xx * t_b820a));
+    let t_7dd51 = T::fma(
         t_f0e59,
         t_379a8,
         T::fma(
@@ -529,7 +521,7 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                                             T::fma(
                                                 -t_220d7,
                                                 t_c8045,
-                                                T::fma(t_1336f, t_ebfb7, (-s6) * t_8e4f3),
+                                                T::fma(t_1336f, t_ebfb7, (-s6) * t_462be),
                                             ),
                                         ),
                                     ),
@@ -545,11 +537,8 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
     let t_61a6f = -c4 * t_d35dd;
     let t_32507 = t_c9ae9 + t_61a6f;
     let t_5f454 = t_cc457 - t_f3c21 - t_8057e;
-    let t_b9c1d = i3_xz * t_4cfe0;
-    let t_22949 = i3_yz * t_6765f;
-    let t_29233 = T::fma(i3_zz, qd3, t_b9c1d + t_22949);
-    let t_4f791 = qd3 * i3_yz;
-    let t_587c0 = i3_xy * t_4cfe0;
+    let t_29233 = T::fma(i3_yz, t_6765f, T::fma(i3_xz, t_4cfe0, i3_zz * qd3));
+    let t_df808 = T::fma(i3_yy, t_6765f, T::fma(i3_xy, t_4cfe0, i3_yz * qd3));
     let t_b98f9 = T::fma(k2, t_261eb, t_6916c);
     let t_9e076 = m3
         * T::fma(
@@ -561,12 +550,12 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                 T::fma(a2, t_b98f9, t_5079c),
             ),
         );
-    let t_27341 = T::fma(
+    let t_1c663 = T::fma(
         y_s3,
         t_9e076,
         T::fma(
             -qd3,
-            T::fma(i3_yy, t_6765f, t_4f791 + t_587c0),
+            t_df808,
             T::fma(
                 t_29233,
                 t_6765f,
@@ -579,16 +568,15 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                         T::fma(
                             d4,
                             t_32507,
-                            T::fma(-s4, t_20198, T::fma(c4, t_54dbc, i3_xz * qdd3)),
+                            T::fma(-s4, t_7dd51, T::fma(c4, t_0fe25, i3_xz * qdd3)),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_f5b8b = qd3 * i3_xz;
-    let t_056a3 = i3_xy * t_6765f;
-    let t_b0dc3 = T::fma(
+    let t_4a477 = T::fma(i3_xy, t_6765f, T::fma(i3_xx, t_4cfe0, i3_xz * qd3));
+    let t_559b1 = T::fma(
         -x_s3,
         t_9e076,
         T::fma(
@@ -596,7 +584,7 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             t_4cfe0,
             T::fma(
                 qd3,
-                T::fma(i3_xx, t_4cfe0, t_f5b8b + t_056a3),
+                t_4a477,
                 T::fma(
                     i3_yy,
                     t_5f454,
@@ -621,7 +609,7 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                                             T::fma(
                                                 i4_xz,
                                                 t_2f94f,
-                                                T::fma(-s5, t_3c743, T::fma(-c5, t_604eb, i3_yz * qdd3)),
+                                                T::fma(-s5, t_7097e, T::fma(-c5, t_3741e, i3_yz * qdd3)),
                                             ),
                                         ),
                                     ),
@@ -633,21 +621,17 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_72dc1 = c2 * i2_xz;
-    let t_73274 = s2 * i2_yz;
-    let t_acd11 = T::fma(qd1, t_72dc1 - t_73274, i2_zz * qd2);
-    let t_5bd0e = qd2 * i2_yz;
-    let t_c0e9a = c2 * i2_xy;
-    let t_4f0d0 = T::fma(-i2_yy, s2, t_c0e9a);
+    let t_34e68 = T::fma(qd1, T::fma(-i2_yz, s2, i2_xz * c2), i2_zz * qd2);
+    let t_8c049 = T::fma(-i2_yy, s2, i2_xy * c2);
+    let t_9d3fd = T::fma(qd1, t_8c049, i2_yz * qd2);
     let t_1aadd = T::fma(
         y_s2,
         T::fma(-k2, t_77afa, t_685a6),
         T::fma(x_s2, t_b98f9, t_5079c),
     );
     let t_1b491 = y_s2 * m2;
-    let t_a443e = qd2 * i2_xz;
-    let t_3cf95 = s2 * i2_xy;
-    let t_fb631 = T::fma(i2_xx, c2, -t_3cf95);
+    let t_872fb = T::fma(-i2_xy, s2, i2_xx * c2);
+    let t_a322b = T::fma(qd1, t_872fb, i2_xz * qd2);
     let t_01dce = qd1 * c2;
     let t_eb2c8 = x_s2 * m2;
     let t_b1cb2 = x_s2 * s2;
@@ -725,51 +709,30 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
     let t_f3e79 = -c4 * t_d050a;
     let t_4aca0 = T::fma(-lane1, t_cdd4c, T::fma(y_s3, t_32e83, lane1 * (a1 + t_73393)));
     let t_9a639 = T::fma(m3, t_4aca0, t_0915c + t_f3e79);
-    let t_cb6e7 = qd2 * i2_xy;
-    let t_75632 = i2_xx - i2_zz;
+    let t_fb015 = T::fma(-lane1, qd2, t_af4e3);
+    let t_545d2 = s2 * t_fb015;
+    let t_93155 = c2 * t_fb015;
+    let t_3b00c = lane1 * t_34e68;
     let t_ca2b1 = y_s3 * t_6765f;
     let t_1406c = x_s3 * t_4aca0;
-    let t_a03e1 = qd3 * i3_xy;
-    let t_fcca7 = i3_xz * t_6765f;
-    let t_aeb58 = i3_xx - i3_zz;
-    let t_8611a = i3_yy - i3_xx;
-    let t_35ece = i4_xz * t_eb9ea;
-    let t_0aa92 = i4_xy * t_5ac7d;
-    let t_eb9b3 = i4_xx - i4_zz;
-    let t_d381f = i4_yy - i4_xx;
-    let t_15d2d = i5_xz * t_1336f;
-    let t_dffb1 = i5_xy * t_1c454;
+    let t_6cf8d = T::fma(-t_72bea, t_6765f, qd3 * t_32925);
+    let t_81dce = T::fma(-qd3, t_32e83, t_72bea * t_4cfe0);
+    let t_e2f6e = T::fma(-t_eb9ea, t_84424, t_5ac7d * t_77937);
+    let t_fbc74 = T::fma(-t_5ac7d, t_b24dc, t_b820a * t_84424);
+    let t_e11a0 = T::fma(-t_b820a, t_77937, t_eb9ea * t_b24dc);
     let t_a5a2d = -t_64a75 + t_5e201;
-    let t_49366 = i5_xx - i5_zz;
-    let t_f3ca8 = i5_yy - i5_xx;
-    let t_516b9 = T::fma(k2, t_eed68, T::fma(t_1336f, t_f3ca8, t_e1abe));
+    let t_9cee0 = T::fma(-t_1336f, t_922ae, t_1c454 * t_a5a2d);
+    let t_3f69f = T::fma(-t_1c454, t_abb34, t_220d7 * t_922ae);
+    let t_cd276 = T::fma(-t_220d7, t_a5a2d, t_1336f * t_abb34);
     let t_7b479 = -y_ct * t_410ee;
     let t_5ef64 = -z_ct * t_603b5;
     let t_34f1a = t_7b479 + t_5ef64;
     let t_97864 = T::fma(k2, t_f081f, -t_be492);
     let t_6fec8 = T::fma(k2, t_e85c3, -t_9b3f0);
-    let t_4baa2 = i6_xx - i6_zz;
-    let t_8b729 = t_603b5 * t_4baa2;
-    let t_305fb = -k2 * t_290fe;
-    let t_b9a0e = i_t_xx - i_t_zz;
-    let t_9cac4 = t_603b5 * t_b9a0e;
-    let t_328d4 = -k2 * t_3fe27;
-    let t_60be2 = i6_yy - i6_xx;
-    let t_21be0 = i_t_yy - i_t_xx;
-    let t_6955f = T::fma(
-        k2,
-        t_dc16f,
-        T::fma(
-            t_410ee,
-            t_21be0,
-            T::fma(k2, t_1e48e, T::fma(t_410ee, t_60be2, t_a20a0 + t_a8836)),
-        ),
-    );
-    let t_f7f58 = i_t_xz * t_410ee;
-    let t_b52e9 = i6_xz * t_410ee;
-    let t_600eb = i6_xy * t_603b5;
-    let t_275ca = i_t_xy * t_603b5;
-    let t_764b5 = t_f7f58 + t_b52e9 - t_600eb - t_275ca;
+    let t_7ae3a = t_dc16f + t_61f30 + t_a20a0 + t_1e48e + t_c9b82 + t_a8836;
+    let t_34e14 = T::fma(-t_aa6de, t_33bc8, t_410ee * t_68cf7);
+    let t_45957 = T::fma(-t_603b5, t_68cf7, t_aa6de * t_40e39);
+    let t_8b839 = T::fma(-t_410ee, t_40e39, t_603b5 * t_33bc8);
     let t_b223b = T::fma(
         t_e42e6,
         t_335d7,
@@ -783,35 +746,43 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_ce4d9 = T::fma(
+    let t_27a7b = T::fma(
         -qd6,
         t_b223b,
         T::fma(
-            t_68cf7,
-            t_764b5,
+            t_d902c,
+            t_8b839,
             T::fma(
-                t_40e39,
-                t_6955f,
+                t_51ddb,
+                t_45957,
                 T::fma(
-                    t_33bc8,
-                    -t_57452 - t_ade38 + t_8b729 + t_305fb + t_9cac4 + t_328d4,
+                    t_adf24,
+                    t_34e14,
                     T::fma(
-                        T::fma(-k2 * t_aa6de, t_68752, t_603b5 * t_e42e6),
-                        t_335d7,
-                        m_t
-                            * T::fma(
-                                -t_eb4db,
-                                t_6fec8,
-                                T::fma(
-                                    -t_f652c,
-                                    t_97864,
-                                    T::fma(
-                                        -t_a8c42,
-                                        t_34f1a,
-                                        d7 * T::fma(-k2 * t_aa6de, t_eb4db, t_603b5 * t_a8c42),
+                        t_40e39,
+                        t_7ae3a,
+                        T::fma(
+                            t_211f9,
+                            t_33bc8,
+                            T::fma(
+                                T::fma(-k2 * t_aa6de, t_68752, t_603b5 * t_e42e6),
+                                t_335d7,
+                                m_t
+                                    * T::fma(
+                                        -t_eb4db,
+                                        t_6fec8,
+                                        T::fma(
+                                            -t_f652c,
+                                            t_97864,
+                                            T::fma(
+                                                -t_a8c42,
+                                                t_34f1a,
+                                                d7 * T::fma(-k2 * t_aa6de, t_eb4db, t_603b5 * t_a8c42),
+                                            ),
+                                        ),
                                     ),
-                                ),
                             ),
+                        ),
                     ),
                 ),
             ),
@@ -821,24 +792,7 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
     let t_957d8 = -x_ct * t_aa6de;
     let t_aab9d = t_957d8 + t_5ef64;
     let t_10287 = T::fma(k2, t_482bf, -t_912b1);
-    let t_a2f14 = i_t_yz * t_aa6de;
-    let t_dff6d = i6_yz * t_aa6de;
-    let t_1ca32 = -t_a2f14 - t_dff6d + t_600eb + t_275ca;
-    let t_20e47 = T::fma(
-        -k2,
-        t_9d5b0,
-        T::fma(
-            t_aa6de,
-            t_21be0,
-            T::fma(-k2, t_275ae, T::fma(t_aa6de, t_60be2, -t_784cf - t_a1845)),
-        ),
-    );
-    let t_75553 = i6_zz - i6_yy;
-    let t_0deaa = t_603b5 * t_75553;
-    let t_408bc = k2 * t_ade38;
-    let t_19852 = i_t_zz - i_t_yy;
-    let t_c7cb9 = t_603b5 * t_19852;
-    let t_bdbfc = k2 * t_57452;
+    let t_5cae7 = -t_a1845 - t_9d5b0 - t_91b25 - t_784cf - t_275ae - t_e6dd7;
     let t_a11d5 = T::fma(
         -t_894f3,
         t_335d7,
@@ -852,35 +806,43 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_6106e = T::fma(
+    let t_62a7c = T::fma(
         qd6,
         t_a11d5,
         T::fma(
-            t_68cf7,
-            t_3fe27 + t_290fe + t_0deaa + t_408bc + t_c7cb9 + t_bdbfc,
+            t_51ddb,
+            t_8b839,
             T::fma(
-                t_40e39,
-                t_20e47,
+                t_e32c6,
+                t_45957,
                 T::fma(
-                    t_33bc8,
-                    t_1ca32,
+                    t_f3d40,
+                    t_34e14,
                     T::fma(
-                        T::fma(-k2 * t_410ee, t_68752, t_603b5 * t_894f3),
-                        t_335d7,
-                        m_t
-                            * T::fma(
-                                -t_eb4db,
-                                t_10287,
-                                T::fma(
-                                    -t_f652c,
-                                    t_aab9d,
-                                    T::fma(
-                                        -t_a8c42,
-                                        t_6e3c1,
-                                        d7 * T::fma(-k2 * t_410ee, t_eb4db, t_603b5 * t_f652c),
+                        t_43764,
+                        t_68cf7,
+                        T::fma(
+                            t_40e39,
+                            t_5cae7,
+                            T::fma(
+                                T::fma(-k2 * t_410ee, t_68752, t_603b5 * t_894f3),
+                                t_335d7,
+                                m_t
+                                    * T::fma(
+                                        -t_eb4db,
+                                        t_10287,
+                                        T::fma(
+                                            -t_f652c,
+                                            t_aab9d,
+                                            T::fma(
+                                                -t_a8c42,
+                                                t_6e3c1,
+                                                d7 * T::fma(-k2 * t_410ee, t_eb4db, t_603b5 * t_f652c),
+                                            ),
+                                        ),
                                     ),
-                                ),
                             ),
+                        ),
                     ),
                 ),
             ),
@@ -911,22 +873,22 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_11525 = T::fma(
+    let t_a315d = T::fma(
         -qd5,
         t_1d04f,
         T::fma(
             -s6,
-            t_6106e,
+            t_62a7c,
             T::fma(
                 c6,
-                t_ce4d9,
+                t_27a7b,
                 T::fma(
-                    t_922ae,
-                    t_516b9,
+                    -t_62a38,
+                    t_a5a2d,
                     T::fma(
-                        t_a5a2d,
-                        T::fma(-k2, t_77553, T::fma(t_1c454, t_49366, -t_7632a)),
-                        t_abb34 * (t_15d2d - t_dffb1),
+                        t_c8045,
+                        t_922ae,
+                        T::fma(i5_xz, t_cd276, T::fma(i5_xy, t_3f69f, i5_xx * t_9cee0)),
                     ),
                 ),
             ),
@@ -942,25 +904,6 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
     let t_55565 = t_433b1 * t_eb4db;
     let t_503b9 = t_410ee * t_894f3;
     let t_2118b = t_aa6de * t_e42e6;
-    let t_a46fe = t_b9a0e * t_aa6de;
-    let t_2dd61 = t_4baa2 * t_aa6de;
-    let t_cbb54 = T::fma(
-        -k2,
-        t_784cf,
-        T::fma(-k2, t_a1845, -t_a46fe - t_9d5b0 - t_2dd61 - t_275ae),
-    );
-    let t_b91cb = t_f7f58 + t_b52e9 - t_a2f14 - t_dff6d;
-    let t_a5a2a = t_19852 * t_410ee;
-    let t_8dab2 = t_75553 * t_410ee;
-    let t_832f2 = T::fma(
-        k2,
-        t_a8836,
-        T::fma(k2, t_a20a0, t_dc16f + t_1e48e - t_a5a2a - t_8dab2),
-    );
-    let t_01e1f = i5_zz - i5_yy;
-    let t_4fce0 = i5_yz * t_220d7;
-    let t_16632 = t_220d7 * t_f3ca8;
-    let t_ac2ef = -k2 * t_c2b26;
     let t_7ad6b = T::fma(
         -s6,
         t_b223b,
@@ -970,36 +913,52 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             T::fma(i5_xz, t_922ae, T::fma(i5_xy, t_a5a2d, i5_xx * t_abb34)),
         ),
     );
-    let t_64279 = T::fma(
+    let t_0b62c = T::fma(
         qd5,
         t_7ad6b,
         T::fma(
+            -t_ebfb7,
             t_922ae,
-            t_16632 - t_76c66 + t_ac2ef,
             T::fma(
-                t_a5a2d,
-                t_dffb1 - t_4fce0,
+                t_62a38,
+                t_abb34,
                 T::fma(
-                    t_abb34,
-                    T::fma(k2, t_7632a, T::fma(t_1c454, t_01e1f, t_77553)),
+                    i5_yz,
+                    t_cd276,
                     T::fma(
-                        t_68cf7,
-                        t_832f2,
+                        i5_yy,
+                        t_3f69f,
                         T::fma(
-                            t_40e39,
-                            t_b91cb,
+                            i5_xy,
+                            t_9cee0,
                             T::fma(
-                                t_33bc8,
-                                t_cbb54,
+                                t_3d01b,
+                                t_8b839,
                                 T::fma(
-                                    -t_503b9 - t_2118b,
-                                    t_335d7,
-                                    m_t
-                                        * T::fma(
-                                            d7,
-                                            -t_983fd - t_363dc,
-                                            t_8b4ca + t_4dbfa + t_55565,
+                                    t_da661,
+                                    t_45957,
+                                    T::fma(
+                                        t_6b412,
+                                        t_34e14,
+                                        T::fma(
+                                            t_68cf7,
+                                            t_7ae3a,
+                                            T::fma(
+                                                t_33bc8,
+                                                t_5cae7,
+                                                T::fma(
+                                                    -t_503b9 - t_2118b,
+                                                    t_335d7,
+                                                    m_t
+                                                        * T::fma(
+                                                            d7,
+                                                            -t_983fd - t_363dc,
+                                                            t_8b4ca + t_4dbfa + t_55565,
+                                                        ),
+                                                ),
+                                            ),
                                         ),
+                                    ),
                                 ),
                             ),
                         ),
@@ -1037,39 +996,46 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_fb71d = T::fma(
+    let t_7b2fc = T::fma(
         -qd4,
         t_05c77,
         T::fma(
             s5,
-            t_64279,
+            t_0b62c,
             T::fma(
                 -c5,
-                t_11525,
+                t_a315d,
                 T::fma(
-                    t_84424,
-                    T::fma(k2, t_da928, T::fma(t_eb9ea, t_d381f, t_cb5a4)),
+                    -t_586a0,
+                    t_77937,
                     T::fma(
-                        t_77937,
-                        T::fma(-k2, t_3bfa5, T::fma(t_5ac7d, t_eb9b3, -t_07dcc)),
+                        t_6e124,
+                        t_84424,
                         T::fma(
-                            t_b24dc,
-                            t_35ece - t_0aa92,
-                            T::fma(-k2 * t_49c11, t_b820a, t_5ac7d * t_69d9f) * t_379a8,
+                            i4_xz,
+                            t_e11a0,
+                            T::fma(
+                                i4_xy,
+                                t_fbc74,
+                                T::fma(
+                                    i4_xx,
+                                    t_e2f6e,
+                                    T::fma(-k2 * t_49c11, t_b820a, t_5ac7d * t_69d9f) * t_379a8,
+                                ),
+                            ),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_a3b72 = i4_zz - i4_yy;
-    let t_bcbcd = i4_yz * t_b820a;
-    let t_d0c0c = s6 * t_ce4d9;
-    let t_d5a45 = c6 * t_6106e;
-    let t_993cb = t_4fce0 - t_15d2d;
-    let t_cfc2c = t_922ae * t_993cb;
-    let t_8a4d5 = T::fma(k2, t_76c66, T::fma(t_220d7, t_49366, t_c2b26)) * t_a5a2d;
-    let t_3b4ab = t_abb34 * T::fma(-k2, t_e1abe, T::fma(t_1336f, t_01e1f, -t_eed68));
+    let t_563cb = t_c8045 * t_abb34;
+    let t_95246 = s6 * t_27a7b;
+    let t_9a739 = c6 * t_62a7c;
+    let t_bf259 = t_ebfb7 * t_a5a2d;
+    let t_99bbb = i5_zz * t_cd276;
+    let t_c5d2b = i5_yz * t_3f69f;
+    let t_ddcef = i5_xz * t_9cee0;
     let t_d20f5 = T::fma(
         -t_873b9,
         t_379a8,
@@ -1083,22 +1049,31 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_e1222 = T::fma(
+    let t_10694 = T::fma(
         qd4,
         t_d20f5,
         T::fma(
+            -t_66abb,
             t_84424,
-            T::fma(-k2, t_b3efb, T::fma(t_b820a, t_d381f, -t_5cbf2)),
             T::fma(
-                t_77937,
-                t_0aa92 - t_bcbcd,
+                t_586a0,
+                t_b24dc,
                 T::fma(
-                    t_b24dc,
-                    T::fma(k2, t_07dcc, T::fma(t_5ac7d, t_a3b72, t_3bfa5)),
+                    i4_yz,
+                    t_e11a0,
                     T::fma(
-                        T::fma(-k2 * t_49c11, t_eb9ea, t_5ac7d * t_873b9),
-                        t_379a8,
-                        -t_d0c0c - t_d5a45 - t_cfc2c - t_8a4d5 - t_3b4ab,
+                        i4_yy,
+                        t_fbc74,
+                        T::fma(
+                            i4_xy,
+                            t_e2f6e,
+                            T::fma(
+                                T::fma(-k2 * t_49c11, t_eb9ea, t_5ac7d * t_873b9),
+                                t_379a8,
+                                t_563cb - t_95246 - t_9a739 - t_bf259 - t_99bbb - t_c5d2b
+                                    - t_ddcef,
+                            ),
+                        ),
                     ),
                 ),
             ),
@@ -1143,7 +1118,7 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_4b5db = T::fma(
+    let t_77271 = T::fma(
         -t_df17e,
         t_fadcb,
         T::fma(
@@ -1157,29 +1132,33 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                     t_2cda1,
                     T::fma(
                         -s4,
-                        t_e1222,
+                        t_10694,
                         T::fma(
                             c4,
-                            t_fb71d,
+                            t_7b2fc,
                             T::fma(
-                                t_72bea,
-                                T::fma(k2, t_587c0, T::fma(t_8611a, t_6765f, t_4f791)),
+                                -t_29233,
+                                t_32925,
                                 T::fma(
-                                    T::fma(-k2, t_b9c1d, T::fma(qd3, t_aeb58, -t_22949)),
-                                    t_32925,
+                                    t_72bea,
+                                    t_df808,
                                     T::fma(
-                                        -t_a03e1 + t_fcca7,
-                                        t_32e83,
-                                        m3
-                                            * T::fma(
-                                                qd3,
-                                                t_1406c,
-                                                T::fma(
-                                                    -t_93742,
-                                                    T::fma(k2, t_f687a, -t_3555d),
-                                                    t_7141f * t_ca2b1,
+                                        i3_xy,
+                                        t_81dce,
+                                        T::fma(
+                                            i3_xx,
+                                            t_6cf8d,
+                                            m3
+                                                * T::fma(
+                                                    qd3,
+                                                    t_1406c,
+                                                    T::fma(
+                                                        -t_93742,
+                                                        T::fma(k2, t_f687a, -t_3555d),
+                                                        t_7141f * t_ca2b1,
+                                                    ),
                                                 ),
-                                            ),
+                                        ),
                                     ),
                                 ),
                             ),
@@ -1192,13 +1171,13 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
     let t_7a59d = x_s3 * t_4cfe0;
     let t_f9403 = y_s3 * t_4aca0;
     let t_a1af2 = T::fma(t_eb9ea, t_873b9, t_b820a * t_69d9f) * t_379a8;
-    let t_425b6 = i3_zz - i3_yy;
-    let t_09d90 = i3_yz * t_4cfe0;
-    let t_c8325 = t_b24dc * T::fma(-k2, t_cb5a4, T::fma(t_eb9ea, t_a3b72, -t_da928));
-    let t_ecf19 = t_77937 * T::fma(k2, t_5cbf2, T::fma(t_b820a, t_eb9b3, t_b3efb));
-    let t_b2403 = t_84424 * (t_bcbcd - t_35ece);
-    let t_f93c4 = -c5 * t_64279;
-    let t_5930d = -s5 * t_11525;
+    let t_53261 = i4_xz * t_e2f6e;
+    let t_f7438 = i4_yz * t_fbc74;
+    let t_aad51 = i4_zz * t_e11a0;
+    let t_7afc2 = t_66abb * t_77937;
+    let t_d5563 = -t_6e124 * t_b24dc;
+    let t_a2be8 = -c5 * t_0b62c;
+    let t_163db = -s5 * t_a315d;
     let t_866f8 = T::fma(k2, t_2859a, -t_299dc);
     let t_a5013 = a3 * t_4cfe0;
     let t_12ee6 = qd3 * d4;
@@ -1219,7 +1198,7 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_f6158 = T::fma(
+    let t_1c746 = T::fma(
         t_df17e,
         t_1edc0,
         T::fma(
@@ -1232,26 +1211,31 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                     -t_7fae5,
                     t_866f8,
                     T::fma(
-                        t_72bea,
-                        T::fma(-k2, t_056a3, T::fma(t_8611a, t_4cfe0, -t_f5b8b)),
+                        -t_72bea,
+                        t_4a477,
                         T::fma(
-                            t_a03e1 - t_09d90,
-                            t_32925,
+                            t_29233,
+                            t_32e83,
                             T::fma(
-                                T::fma(k2, t_22949, T::fma(qd3, t_425b6, t_b9c1d)),
-                                t_32e83,
+                                i3_yy,
+                                t_81dce,
                                 T::fma(
-                                    m3,
+                                    i3_xy,
+                                    t_6cf8d,
                                     T::fma(
-                                        qd3,
-                                        t_f9403,
+                                        m3,
                                         T::fma(
-                                            t_93742,
-                                            t_7a59d,
-                                            (-t_7141f) * T::fma(k2, t_3555d, -t_f687a),
+                                            qd3,
+                                            t_f9403,
+                                            T::fma(
+                                                t_93742,
+                                                t_7a59d,
+                                                (-t_7141f) * T::fma(k2, t_3555d, -t_f687a),
+                                            ),
                                         ),
+                                        t_a1af2 + t_53261 + t_f7438 + t_aad51 + t_7afc2 + t_d5563
+                                            + t_a2be8 + t_163db,
                                     ),
-                                    t_a1af2 + t_c8325 + t_ecf19 + t_b2403 + t_f93c4 + t_5930d,
                                 ),
                             ),
                         ),
@@ -1260,7 +1244,7 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_99b46 = T::fma(
+    let t_fd6db = T::fma(
         -t_eb2c8,
         t_fbb08,
         T::fma(
@@ -1269,39 +1253,43 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             T::fma(
                 t_2aa3b,
                 t_1edc0,
-                T::fma(t_e003f, t_fadcb, T::fma(lane1, t_4f0d0, i2_yz * lane5)),
+                T::fma(t_e003f, t_fadcb, T::fma(lane1, t_8c049, i2_yz * lane5)),
             ),
         ),
     );
-    let t_d50da = T::fma(
+    let t_16e57 = T::fma(
         -qd2,
-        t_99b46,
+        t_fd6db,
         T::fma(
             -t_2aa3b,
-            t_f6158,
+            t_1c746,
             T::fma(
                 t_e003f,
-                t_4b5db,
+                t_77271,
                 T::fma(
-                    lane5,
-                    T::fma(qd1, T::fma(k2, t_c0e9a, s2 * (i2_xx - i2_yy)), t_5bd0e),
+                    s2,
+                    t_3b00c,
                     T::fma(
-                        lane1,
+                        lane5,
+                        t_9d3fd,
                         T::fma(
-                            -s2,
-                            T::fma(qd2, t_75632, qd1 * T::fma(-k2, t_72dc1, t_73274)),
-                            c2 * T::fma(-i2_xz, t_81827, -t_cb6e7),
-                        ),
-                        T::fma(
-                            a2,
-                            T::fma(qd2, t_9a639, (-t_ce429) * t_81827),
-                            m2
-                                * T::fma(
-                                    y_s2 * y_s2 * lane5,
-                                    t_81827,
-                                    x_s2
-                                        * T::fma(-T::fma(k2, t_081d5, t_b1cb2), t_af4e3, t_5de15),
+                            i2_xy,
+                            t_93155,
+                            T::fma(
+                                i2_xx,
+                                t_545d2,
+                                T::fma(
+                                    a2,
+                                    T::fma(qd2, t_9a639, (-t_ce429) * t_81827),
+                                    m2
+                                        * T::fma(
+                                            y_s2 * y_s2 * lane5,
+                                            t_81827,
+                                            x_s2
+                                                * T::fma(-T::fma(k2, t_081d5, t_b1cb2), t_af4e3, t_5de15),
+                                        ),
                                 ),
+                            ),
                         ),
                     ),
                 ),
@@ -1312,72 +1300,72 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
     let t_2495d = -t_2aa3b * t_edc2c;
     let t_b1551 = t_e9fd0 + t_2495d;
     let t_c4cf1 = qd1 * a2;
-    let t_3e36a = T::fma(
+    let t_b913c = T::fma(
         t_1b491,
         t_fbb08,
         T::fma(
             -t_2aa3b,
             t_fadcb,
-            T::fma(t_e003f, t_1edc0, T::fma(lane1, t_fb631, i2_xz * lane5)),
+            T::fma(t_e003f, t_1edc0, T::fma(lane1, t_872fb, i2_xz * lane5)),
         ),
     );
-    let t_0bca6 = T::fma(
+    let t_f881f = T::fma(
         qd2,
-        t_3e36a,
+        t_b913c,
         T::fma(
             t_2aa3b,
-            t_4b5db,
+            t_77271,
             T::fma(
                 t_e003f,
-                t_f6158,
+                t_1c746,
                 T::fma(
-                    lane5,
-                    T::fma(qd1, T::fma(k2, t_3cf95, c2 * (i2_yy - i2_xx)), -t_a443e),
+                    -lane5,
+                    t_a322b,
                     T::fma(
-                        lane1,
+                        c2,
+                        t_3b00c,
                         T::fma(
-                            c2,
+                            i2_yy,
+                            t_93155,
                             T::fma(
-                                qd2,
-                                i2_zz - i2_yy,
-                                qd1 * T::fma(-k2, t_73274, t_72dc1),
-                            ),
-                            (-s2) * T::fma(-i2_yz, t_01dce, t_cb6e7),
-                        ),
-                        T::fma(
-                            T::fma(c2, t_ce429, k2 * s2 * t_b1551),
-                            t_c4cf1,
-                            m2
-                                * T::fma(
-                                    x_s2 * x_s2 * lane5,
-                                    t_01dce,
-                                    y_s2
-                                        * T::fma(T::fma(-k2, t_b1cb2, -t_081d5), t_af4e3, t_5de15),
+                                i2_xy,
+                                t_545d2,
+                                T::fma(
+                                    T::fma(c2, t_ce429, k2 * s2 * t_b1551),
+                                    t_c4cf1,
+                                    m2
+                                        * T::fma(
+                                            x_s2 * x_s2 * lane5,
+                                            t_01dce,
+                                            y_s2
+                                                * T::fma(T::fma(-k2, t_b1cb2, -t_081d5), t_af4e3, t_5de15),
+                                        ),
                                 ),
+                            ),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_dd797 = T::fma(-c2, t_99b46, (-s2) * t_3e36a);
-    let t_2c1f2 = t_32e83 * t_b0dc3;
+    let t_2171e = T::fma(-c2, t_fd6db, (-s2) * t_b913c);
+    let t_7fd20 = t_32e83 * t_559b1;
     let t_b5ab6 = t_be0c2 + t_6cb7c;
     let t_8048a = t_b5ab6 * t_fadcb;
-    let t_84b62 = t_4cfe0 * t_f6158;
+    let t_7449c = t_4cfe0 * t_1c746;
     let t_2ffb4 = t_72a85 + t_cede1;
     let t_6a7f8 = t_2ffb4 * t_edc2c;
     let t_6389e = t_2d9bf + t_8eb33;
     let t_b921f = T::fma(-lane5, t_1b491, t_e9fd0 + t_2495d);
     let t_4a4c6 = t_9e7ca + t_2cb8c;
     let t_617a0 = T::fma(lane5, t_eb2c8, t_36726 + t_49db7);
-    let t_90152 = t_32925 * t_27341;
+    let t_44926 = t_32925 * t_1c663;
     let t_f0637 = t_cc457 - t_f3c21;
     let t_cab49 = t_f0637 * t_1edc0;
-    let t_c64e6 = t_6765f * t_4b5db;
+    let t_f21f6 = t_6765f * t_77271;
     let t_ef8da = t_b5f50 + t_d02ec;
     let t_1cfa2 = t_ef8da * t_85c00;
-    let t_900ee = T::fma(
+    let t_7fef5 = T::fma(
         -t_4a4c6,
         t_617a0,
         T::fma(
@@ -1385,10 +1373,10 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             t_b921f,
             T::fma(
                 qdd1,
-                t_dd797,
+                t_2171e,
                 T::fma(
                     qd1,
-                    T::fma(-c2, t_0bca6, (-s2) * t_d50da),
+                    T::fma(-c2, t_f881f, (-s2) * t_16e57),
                     T::fma(
                         lane1,
                         T::fma(
@@ -1397,20 +1385,20 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                                 -t_1aadd,
                                 t_eb2c8,
                                 T::fma(
-                                    -t_acd11,
+                                    -t_34e68,
                                     t_01dce,
                                     T::fma(
                                         qd2,
-                                        T::fma(qd1, t_fb631, t_a443e),
+                                        t_a322b,
                                         T::fma(
                                             -a2,
                                             t_c9ae9 + t_61a6f + t_9e076,
                                             T::fma(
                                                 t_2aa3b,
-                                                t_27341,
+                                                t_1c663,
                                                 T::fma(
                                                     t_e003f,
-                                                    t_b0dc3,
+                                                    t_559b1,
                                                     T::fma(i2_yz, qdd2, T::fma(i2_yy, t_aa6c3, i2_xy * t_c2ae6)),
                                                 ),
                                             ),
@@ -1424,16 +1412,16 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                                     t_1b491,
                                     T::fma(
                                         -qd2,
-                                        T::fma(qd1, t_4f0d0, t_5bd0e),
+                                        t_9d3fd,
                                         T::fma(
-                                            -t_acd11,
+                                            -t_34e68,
                                             t_81827,
                                             T::fma(
                                                 -t_2aa3b,
-                                                t_b0dc3,
+                                                t_559b1,
                                                 T::fma(
                                                     t_e003f,
-                                                    t_27341,
+                                                    t_1c663,
                                                     T::fma(i2_xz, qdd2, T::fma(i2_xy, t_aa6c3, i2_xx * t_c2ae6)),
                                                 ),
                                             ),
@@ -1444,8 +1432,8 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                         T::fma(
                             t_c4e6e - t_b0f79,
                             t_db181,
-                            t_2c1f2 + t_8048a + t_84b62 + t_6a7f8 - t_90152 - t_cab49
-                                - t_c64e6 - t_1cfa2,
+                            t_7fd20 + t_8048a + t_7449c + t_6a7f8 - t_44926 - t_cab49
+                                - t_f21f6 - t_1cfa2,
                         ),
                     ),
                 ),
@@ -1453,18 +1441,18 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
         ),
     );
     // ∂τ1/∂q2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #affc6b3d
-    let dtau_dq_2 = t_900ee.lane(0);
-    let t_6116c = T::fma(
+    let dtau_dq_2 = t_7fef5.lane(0);
+    let t_cf828 = T::fma(
         t_b0f79 - t_c4e6e,
         t_db181,
-        t_90152 + t_cab49 + t_c64e6 + t_1cfa2 - t_2c1f2 - t_8048a - t_84b62 - t_6a7f8,
+        t_44926 + t_cab49 + t_f21f6 + t_1cfa2 - t_7fd20 - t_8048a - t_7449c - t_6a7f8,
     );
     // ∂τ1/∂q3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #c7406fde
-    let dtau_dq_3 = t_6116c.lane(0);
+    let dtau_dq_3 = t_cf828.lane(0);
     let t_a7115 = -t_169bd - t_6e28a;
     let t_84ad7 = -t_483c3 + t_87205;
     let t_e26ed = t_3320f - t_de737;
-    let t_be392 = T::fma(
+    let t_0dbc5 = T::fma(
         -t_92826,
         t_d050a,
         T::fma(
@@ -1472,10 +1460,10 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             t_f3737,
             T::fma(
                 -t_b820a,
-                t_e1222,
+                t_10694,
                 T::fma(
                     t_eb9ea,
-                    t_fb71d,
+                    t_7b2fc,
                     T::fma(
                         -t_05c77,
                         t_84ad7,
@@ -1488,7 +1476,7 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                                 T::fma(
                                     t_92720,
                                     -t_fbd16 + t_0fe38,
-                                    T::fma(-t_20198, t_b24dc, t_54dbc * t_77937),
+                                    T::fma(-t_7dd51, t_b24dc, t_0fe25 * t_77937),
                                 ),
                             ),
                         ),
@@ -1498,10 +1486,10 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
         ),
     );
     // ∂τ1/∂q4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #0a1a0ed5
-    let dtau_dq_4 = t_be392.lane(0);
+    let dtau_dq_4 = t_0dbc5.lane(0);
     let t_0f2bf = t_dde25 - t_79ec2;
     let t_0600f = t_88f27 + t_b5571;
-    let t_e829b = T::fma(
+    let t_4a9e8 = T::fma(
         -t_887d1,
         t_77105,
         T::fma(
@@ -1509,10 +1497,10 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             t_ddef1,
             T::fma(
                 -t_220d7,
-                t_64279,
+                t_0b62c,
                 T::fma(
                     t_1336f,
-                    t_11525,
+                    t_a315d,
                     T::fma(
                         -t_1d04f,
                         t_0600f,
@@ -1525,7 +1513,7 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                                 T::fma(
                                     t_0da73,
                                     t_dcb60,
-                                    T::fma(-t_604eb, t_abb34, t_3c743 * t_a5a2d),
+                                    T::fma(-t_3741e, t_abb34, t_7097e * t_a5a2d),
                                 ),
                             ),
                         ),
@@ -1535,12 +1523,12 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
         ),
     );
     // ∂τ1/∂q5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #9e751516
-    let dtau_dq_5 = t_e829b.lane(0);
+    let dtau_dq_5 = t_4a9e8.lane(0);
     let t_52ed5 = t_91fe5 + t_e3821;
     let t_f9d02 = t_f1026 + t_1ea63;
     let t_9ff84 = t_a870f + t_80f18;
     let t_3ac21 = t_754ff + t_5c029;
-    let t_c7800 = T::fma(
+    let t_d9680 = T::fma(
         -t_3ac21,
         t_a9c0e,
         T::fma(
@@ -1548,10 +1536,10 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             t_9de6b,
             T::fma(
                 -t_aa6de,
-                t_6106e,
+                t_62a7c,
                 T::fma(
                     t_410ee,
-                    t_ce4d9,
+                    t_27a7b,
                     T::fma(
                         -t_b223b,
                         t_f9d02,
@@ -1564,7 +1552,7 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                                 T::fma(
                                     t_42f53,
                                     t_6cc2e + t_8f0c4,
-                                    T::fma(-t_0af53, t_68cf7, t_8e4f3 * t_33bc8),
+                                    T::fma(-t_0af53, t_68cf7, t_462be * t_33bc8),
                                 ),
                             ),
                         ),
@@ -1574,43 +1562,43 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
         ),
     );
     // ∂τ1/∂q6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #b2bef70d
-    let dtau_dq_6 = t_c7800.lane(0);
+    let dtau_dq_6 = t_d9680.lane(0);
     // ∂τ2/∂q1: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #88201fb9
     let dtau_dq_7 = k0.lane(1);
     // ∂τ2/∂q2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #f1706dc4
-    let dtau_dq_8 = t_900ee.lane(1);
+    let dtau_dq_8 = t_7fef5.lane(1);
     // ∂τ2/∂q3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #82825e7d
-    let dtau_dq_9 = t_6116c.lane(1);
+    let dtau_dq_9 = t_cf828.lane(1);
     // ∂τ2/∂q4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #2a557594
-    let dtau_dq_10 = t_be392.lane(1);
+    let dtau_dq_10 = t_0dbc5.lane(1);
     // ∂τ2/∂q5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #ca44417d
-    let dtau_dq_11 = t_e829b.lane(1);
+    let dtau_dq_11 = t_4a9e8.lane(1);
     // ∂τ2/∂q6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #9c01b5a3
-    let dtau_dq_12 = t_c7800.lane(1);
+    let dtau_dq_12 = t_d9680.lane(1);
     // ∂τ3/∂q1: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #88201fb9
     let dtau_dq_13 = k0.lane(2);
     // ∂τ3/∂q2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #e44f0870
-    let dtau_dq_14 = t_900ee.lane(2);
+    let dtau_dq_14 = t_7fef5.lane(2);
     // ∂τ3/∂q3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #61f582d8
-    let dtau_dq_15 = t_6116c.lane(2);
+    let dtau_dq_15 = t_cf828.lane(2);
     // ∂τ3/∂q4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #f9d6e5a0
-    let dtau_dq_16 = t_be392.lane(2);
+    let dtau_dq_16 = t_0dbc5.lane(2);
     // ∂τ3/∂q5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #1c3d1f6c
-    let dtau_dq_17 = t_e829b.lane(2);
+    let dtau_dq_17 = t_4a9e8.lane(2);
     // ∂τ3/∂q6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #fc852c27
-    let dtau_dq_18 = t_c7800.lane(2);
+    let dtau_dq_18 = t_d9680.lane(2);
     // ∂τ4/∂q1: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #88201fb9
     let dtau_dq_19 = k0.lane(3);
     // ∂τ4/∂q2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #a6afd8a3
-    let dtau_dq_20 = t_900ee.lane(3);
+    let dtau_dq_20 = t_7fef5.lane(3);
     // ∂τ4/∂q3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #69375ec2
-    let dtau_dq_21 = t_6116c.lane(3);
+    let dtau_dq_21 = t_cf828.lane(3);
     // ∂τ4/∂q4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #1277648d
-    let dtau_dq_22 = t_be392.lane(3);
+    let dtau_dq_22 = t_0dbc5.lane(3);
     // ∂τ4/∂q5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #ab901536
-    let dtau_dq_23 = t_e829b.lane(3);
+    let dtau_dq_23 = t_4a9e8.lane(3);
     // ∂τ4/∂q6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #cdb8cf53
-    let dtau_dq_24 = t_c7800.lane(3);
+    let dtau_dq_24 = t_d9680.lane(3);
     // ∂τ5/∂q1: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #88201fb9
     let dtau_dq_25 = k0.lane(0);
     let t_72e19 = lane1 * T::fma(-x_ct, c6, y_ct * s6);
@@ -1630,6 +1618,12 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
     let t_205c7 = T::fma(-c4, t_2feae, (-s4) * t_73ce9);
     let t_92551 = m6 * z_s6 * z_s6;
     let t_15228 = t_92551 * t_603b5;
+    let t_28a7f = s6 * t_410ee;
+    let t_d96b1 = c6 * t_aa6de;
+    let t_372cf = t_28a7f - t_d96b1;
+    let t_f2219 = lane1 * t_372cf;
+    let t_b6406 = T::fma(-t_603b5, t_23b5a, lane5 * t_aa6de);
+    let t_a6f6f = T::fma(-lane5, t_410ee, t_603b5 * t_1848a);
     let t_3043c = T::fma(
         lane5,
         t_f3d40,
@@ -1639,35 +1633,42 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             lane1 * T::fma(s6, t_51ddb, c6 * (i6_yy + i_t_yy + t_92551)),
         ),
     );
-    let t_1f3a2 = T::fma(
+    let t_3250f = T::fma(
         -qd6,
         t_3043c,
         T::fma(
-            lane5,
-            t_6955f,
+            t_d902c,
+            t_a6f6f,
             T::fma(
-                lane1,
+                t_51ddb,
+                t_b6406,
                 T::fma(
-                    s6,
-                    t_764b5,
-                    c6
-                        * (-t_57452 - t_ade38 + t_8b729 + t_305fb + t_9cac4 + t_328d4
-                            + t_15228),
-                ),
-                m_t
-                    * T::fma(
-                        -t_6fec8,
-                        t_72e19,
+                    t_adf24,
+                    t_f2219,
+                    T::fma(
+                        lane5,
+                        t_7ae3a,
                         T::fma(
-                            -t_97864,
-                            t_d5c7d,
-                            T::fma(
-                                -t_34f1a,
-                                t_4f89c,
-                                d7 * T::fma(-k2 * t_aa6de, t_72e19, t_603b5 * t_4f89c),
-                            ),
+                            -t_b8b27 - t_57452 - t_3fe27 - t_fb9c9 - t_ade38 - t_290fe
+                                + t_15228,
+                            t_1848a,
+                            m_t
+                                * T::fma(
+                                    -t_6fec8,
+                                    t_72e19,
+                                    T::fma(
+                                        -t_97864,
+                                        t_d5c7d,
+                                        T::fma(
+                                            -t_34f1a,
+                                            t_4f89c,
+                                            d7 * T::fma(-k2 * t_aa6de, t_72e19, t_603b5 * t_4f89c),
+                                        ),
+                                    ),
+                                ),
                         ),
                     ),
+                ),
             ),
         ),
     );
@@ -1680,35 +1681,42 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             lane1 * T::fma(c6, t_51ddb, s6 * (i6_xx + i_t_xx + t_92551)),
         ),
     );
-    let t_16d1b = T::fma(
+    let t_ab8f2 = T::fma(
         qd6,
         t_b15ff,
         T::fma(
-            lane5,
-            t_20e47,
+            t_51ddb,
+            t_a6f6f,
             T::fma(
-                lane1,
+                t_e32c6,
+                t_b6406,
                 T::fma(
-                    c6,
-                    t_1ca32,
-                    s6
-                        * (t_3fe27 + t_290fe + t_0deaa + t_408bc + t_c7cb9 + t_bdbfc
-                            - t_15228),
-                ),
-                m_t
-                    * T::fma(
-                        -t_10287,
-                        t_72e19,
+                    t_f3d40,
+                    t_f2219,
+                    T::fma(
+                        lane5,
+                        t_5cae7,
                         T::fma(
-                            -t_aab9d,
-                            t_d5c7d,
-                            T::fma(
-                                -t_6e3c1,
-                                t_4f89c,
-                                d7 * T::fma(-k2 * t_410ee, t_72e19, t_603b5 * t_d5c7d),
-                            ),
+                            t_3fe27 + t_57452 + t_b8b27 + t_290fe + t_ade38 + t_fb9c9
+                                - t_15228,
+                            t_23b5a,
+                            m_t
+                                * T::fma(
+                                    -t_10287,
+                                    t_72e19,
+                                    T::fma(
+                                        -t_aab9d,
+                                        t_d5c7d,
+                                        T::fma(
+                                            -t_6e3c1,
+                                            t_4f89c,
+                                            d7 * T::fma(-k2 * t_410ee, t_72e19, t_603b5 * t_d5c7d),
+                                        ),
+                                    ),
+                                ),
                         ),
                     ),
+                ),
             ),
         ),
     );
@@ -1721,54 +1729,77 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             lane1 * T::fma(c6, t_da661, T::fma(s6, t_3d01b, i5_yz)),
         ),
     );
-    let t_910cc = T::fma(
+    let t_19966 = T::fma(
         -qd5,
         t_62251,
-        T::fma(-s6, t_16d1b, T::fma(c6, t_1f3a2, lane1 * t_516b9)),
+        T::fma(
+            -s6,
+            t_ab8f2,
+            T::fma(
+                c6,
+                t_3250f,
+                lane1 * T::fma(k2, t_eed68, T::fma(-i5_xx, t_1336f, t_fa2b6 + t_e1abe)),
+            ),
+        ),
     );
-    let t_28a7f = s6 * t_410ee;
-    let t_d96b1 = c6 * t_aa6de;
     let t_252b9 = t_410ee * t_d5c7d;
     let t_7459b = t_aa6de * t_4f89c;
     let t_03dac = t_4f89c * t_c7e1c;
     let t_31f51 = t_d5c7d * t_bde65;
     let t_e0b3d = t_72e19 * t_433b1;
     let t_52268 = T::fma(-s6, t_3043c, T::fma(c6, t_b15ff, i5_xz * lane1));
-    let t_37c7f = T::fma(
+    let t_3b2ea = T::fma(
         qd5,
         t_52268,
         T::fma(
-            lane5,
-            t_b91cb,
+            t_3d01b,
+            t_a6f6f,
             T::fma(
-                m_t,
-                T::fma(d7, -t_252b9 - t_7459b, t_03dac + t_31f51 + t_e0b3d),
-                lane1
-                    * T::fma(
-                        c6,
-                        t_cbb54,
-                        T::fma(
-                            s6,
-                            t_832f2,
-                            T::fma(
-                                t_28a7f - t_d96b1,
-                                t_92551,
-                                t_16632 - t_76c66 + t_ac2ef,
+                t_da661,
+                t_b6406,
+                T::fma(
+                    t_6b412,
+                    t_f2219,
+                    T::fma(
+                        m_t,
+                        T::fma(d7, -t_252b9 - t_7459b, t_03dac + t_31f51 + t_e0b3d),
+                        lane1
+                            * T::fma(
+                                -k2,
+                                t_c2b26,
+                                T::fma(
+                                    i5_yy,
+                                    t_220d7,
+                                    T::fma(
+                                        c6,
+                                        t_5cae7,
+                                        T::fma(
+                                            s6,
+                                            t_7ae3a,
+                                            T::fma(t_372cf, t_92551, -t_76c66 - t_3fbae),
+                                        ),
+                                    ),
+                                ),
                             ),
-                        ),
                     ),
+                ),
             ),
         ),
     );
     let t_18f48 = T::fma(-c6, t_3043c, T::fma(-s6, t_b15ff, (-i5_zz) * lane1));
-    let t_999b2 = T::fma(-qd4, t_18f48, T::fma(s5, t_37c7f, (-c5) * t_910cc));
-    let t_598f6 = s6 * t_1f3a2;
-    let t_d2e24 = c6 * t_16d1b;
-    let t_39771 = lane1 * t_993cb;
+    let t_2822b = T::fma(-qd4, t_18f48, T::fma(s5, t_3b2ea, (-c5) * t_19966));
+    let t_15d2d = i5_xz * t_1336f;
+    let t_4fce0 = i5_yz * t_220d7;
+    let t_ff998 = s6 * t_3250f;
+    let t_d91fa = c6 * t_ab8f2;
     let t_6759d = T::fma(s5, t_62251, (-c5) * t_52268);
-    let t_7d4cd = T::fma(qd4, t_6759d, -t_598f6 - t_d2e24 - t_39771);
+    let t_d8444 = T::fma(
+        qd4,
+        t_6759d,
+        T::fma(lane1, t_15d2d - t_4fce0, -t_ff998 - t_d91fa),
+    );
     let t_7b34a = T::fma(-a3, t_205c7, T::fma(-s5, t_52268, (-c5) * t_62251));
-    let t_b230e = T::fma(
+    let t_62334 = T::fma(
         -t_df17e,
         t_7b34a,
         T::fma(
@@ -1777,53 +1808,53 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             T::fma(
                 -t_fa4a9,
                 t_18800,
-                T::fma(t_c6dde, t_2cda1, T::fma(-s4, t_7d4cd, c4 * t_999b2)),
+                T::fma(t_c6dde, t_2cda1, T::fma(-s4, t_d8444, c4 * t_2822b)),
             ),
         ),
     );
-    let t_6381b = -c5 * t_37c7f;
-    let t_a205f = -s5 * t_910cc;
+    let t_4ad09 = -c5 * t_3b2ea;
+    let t_a214c = -s5 * t_19966;
     let t_6a5cc = T::fma(d4, t_205c7, T::fma(-s4, t_18f48, c4 * t_6759d));
-    let t_68395 = T::fma(
+    let t_3e417 = T::fma(
         t_df17e,
         t_6a5cc,
         T::fma(
             t_205c7,
             t_12ee6,
-            T::fma(t_18800, t_a5013, T::fma(-t_866f8, t_c6dde, t_6381b + t_a205f)),
+            T::fma(t_18800, t_a5013, T::fma(-t_866f8, t_c6dde, t_4ad09 + t_a214c)),
         ),
     );
     let t_db121 = T::fma(-a2, t_205c7, T::fma(t_2aa3b, t_6a5cc, t_e003f * t_7b34a));
-    let t_ae25e = T::fma(
+    let t_13701 = T::fma(
         -qd2,
         t_db121,
         T::fma(
             -t_2aa3b,
-            t_68395,
-            T::fma(t_e003f, t_b230e, a2 * T::fma(qd2, t_205c7, (-t_b8a77) * t_81827)),
+            t_3e417,
+            T::fma(t_e003f, t_62334, a2 * T::fma(qd2, t_205c7, (-t_b8a77) * t_81827)),
         ),
     );
     let t_1c97c = T::fma(-t_2aa3b, t_18800, t_e003f * t_c6dde);
     let t_d36f3 = s2 * t_1c97c;
     let t_83bdd = c2 * t_b8a77;
     let t_aa6d2 = T::fma(-t_2aa3b, t_7b34a, t_e003f * t_6a5cc);
-    let t_07825 = T::fma(
+    let t_5db92 = T::fma(
         qd2,
         t_aa6d2,
         T::fma(
             t_2aa3b,
-            t_b230e,
-            T::fma(t_e003f, t_68395, T::fma(k2, t_d36f3, t_83bdd) * t_c4cf1),
+            t_62334,
+            T::fma(t_e003f, t_3e417, T::fma(k2, t_d36f3, t_83bdd) * t_c4cf1),
         ),
     );
     let t_496f0 = T::fma(-c2, t_db121, (-s2) * t_aa6d2);
-    let t_20046 = t_b5ab6 * t_7b34a;
-    let t_a2225 = t_4cfe0 * t_68395;
+    let t_6f13c = t_7b34a * t_b5ab6;
+    let t_d0fac = t_4cfe0 * t_3e417;
     let t_b0d9f = t_2ffb4 * t_18800;
-    let t_dd9b9 = t_f0637 * t_6a5cc;
-    let t_1fa77 = t_6765f * t_b230e;
+    let t_20e2f = t_6a5cc * t_f0637;
+    let t_7d094 = t_6765f * t_62334;
     let t_18701 = t_ef8da * t_c6dde;
-    let t_4800b = T::fma(
+    let t_67de4 = T::fma(
         -t_4a4c6,
         t_b8a77,
         T::fma(
@@ -1834,18 +1865,18 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                 t_496f0,
                 T::fma(
                     qd1,
-                    T::fma(-c2, t_07825, (-s2) * t_ae25e),
-                    t_20046 + t_a2225 + t_b0d9f - t_dd9b9 - t_1fa77 - t_18701,
+                    T::fma(-c2, t_5db92, (-s2) * t_13701),
+                    t_6f13c + t_d0fac + t_b0d9f - t_20e2f - t_7d094 - t_18701,
                 ),
             ),
         ),
     );
     // ∂τ5/∂q2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #cfdae84b
-    let dtau_dq_26 = t_4800b.lane(0);
-    let t_396d3 = t_dd9b9 + t_1fa77 + t_18701 - t_20046 - t_a2225 - t_b0d9f;
+    let dtau_dq_26 = t_67de4.lane(0);
+    let t_805a0 = t_20e2f + t_7d094 + t_18701 - t_6f13c - t_d0fac - t_b0d9f;
     // ∂τ5/∂q3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #074d996d
-    let dtau_dq_27 = t_396d3.lane(0);
-    let t_2a04e = T::fma(
+    let dtau_dq_27 = t_805a0.lane(0);
+    let t_d62b6 = T::fma(
         -t_92826,
         t_2feae,
         T::fma(
@@ -1853,14 +1884,14 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             t_73ce9,
             T::fma(
                 -t_b820a,
-                t_7d4cd,
-                T::fma(t_eb9ea, t_999b2, T::fma(-t_84ad7, t_18f48, t_a7115 * t_6759d)),
+                t_d8444,
+                T::fma(t_eb9ea, t_2822b, T::fma(-t_84ad7, t_18f48, t_a7115 * t_6759d)),
             ),
         ),
     );
     // ∂τ5/∂q4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #d20f247a
-    let dtau_dq_28 = t_2a04e.lane(0);
-    let t_b0b43 = T::fma(
+    let dtau_dq_28 = t_d62b6.lane(0);
+    let t_3f3ae = T::fma(
         t_887d1,
         t_8e104,
         T::fma(
@@ -1868,14 +1899,14 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             t_0b060,
             T::fma(
                 -t_220d7,
-                t_37c7f,
-                T::fma(t_1336f, t_910cc, T::fma(-t_0600f, t_62251, t_0f2bf * t_52268)),
+                t_3b2ea,
+                T::fma(t_1336f, t_19966, T::fma(-t_0600f, t_62251, t_0f2bf * t_52268)),
             ),
         ),
     );
     // ∂τ5/∂q5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #2672c473
-    let dtau_dq_29 = t_b0b43.lane(0);
-    let t_c3c03 = T::fma(
+    let dtau_dq_29 = t_3f3ae.lane(0);
+    let t_92af9 = T::fma(
         -t_3ac21,
         t_8cb46,
         T::fma(
@@ -1883,105 +1914,104 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             t_03927,
             T::fma(
                 -t_aa6de,
-                t_16d1b,
+                t_ab8f2,
                 T::fma(
                     t_410ee,
-                    t_1f3a2,
+                    t_3250f,
                     T::fma(
                         -t_f9d02,
                         t_3043c,
-                        T::fma(t_52ed5, t_b15ff, lane1 * (t_fc092 + t_bfd4f)),
+                        T::fma(t_52ed5, t_b15ff, lane1 * (t_b38ce + t_bfd4f)),
                     ),
                 ),
             ),
         ),
     );
     // ∂τ5/∂q6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #68e2dda5
-    let dtau_dq_30 = t_c3c03.lane(0);
+    let dtau_dq_30 = t_92af9.lane(0);
     // ∂τ6/∂q1: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #88201fb9
     let dtau_dq_31 = k0.lane(1);
     // ∂τ6/∂q2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #fdb1328c
-    let dtau_dq_32 = t_4800b.lane(1);
+    let dtau_dq_32 = t_67de4.lane(1);
     // ∂τ6/∂q3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #412f355a
-    let dtau_dq_33 = t_396d3.lane(1);
+    let dtau_dq_33 = t_805a0.lane(1);
     // ∂τ6/∂q4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #39f42779
-    let dtau_dq_34 = t_2a04e.lane(1);
+    let dtau_dq_34 = t_d62b6.lane(1);
     // ∂τ6/∂q5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #30b0f347
-    let dtau_dq_35 = t_b0b43.lane(1);
+    let dtau_dq_35 = t_3f3ae.lane(1);
     // ∂τ6/∂q6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #03a719f6
-    let dtau_dq_36 = t_c3c03.lane(1);
+    let dtau_dq_36 = t_92af9.lane(1);
     let t_37534 = qd1 * a1;
-    let t_bc62e = T::fma(
+    let t_6ec12 = T::fma(
         -k2 * T::fma(c2, t_617a0, s2 * t_b921f),
         t_37534,
-        T::fma(-s2, t_0bca6, c2 * t_d50da),
+        T::fma(-s2, t_f881f, c2 * t_16e57),
     );
     // ∂τ1/∂q̇1: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #c706c93e
-    let dtau_dqd_1 = t_bc62e.lane(0);
+    let dtau_dqd_1 = t_6ec12.lane(0);
     let t_bb47c = t_4cfe0 * t_fadcb;
     let t_3ec5b = t_6765f * t_1edc0;
-    let t_77ca6 = T::fma(
+    let t_54081 = T::fma(
         -m2 * qd1 * T::fma(-x_s2, c2, y_s2 * s2),
         t_fbb08,
         T::fma(
-            T::fma(i2_yz, c2, i2_xz * s2),
-            t_af4e3,
+            i2_yz,
+            t_93155,
             T::fma(
-                qd1,
-                t_dd797,
+                i2_xz,
+                t_545d2,
                 T::fma(
-                    lane1,
+                    qd1,
+                    t_2171e,
                     T::fma(
-                        -s2,
-                        T::fma(qd1, T::fma(c2, t_75632, -t_3cf95), k2 * t_a443e),
-                        c2
-                            * T::fma(
-                                qd1,
-                                T::fma(s2, i2_yy - i2_zz, -t_c0e9a),
-                                (-k2) * t_5bd0e,
-                            ),
-                    ),
-                    T::fma(
-                        a2,
-                        T::fma(t_9a639, t_01dce, (-k2 * qd2) * t_b1551),
-                        t_bb47c - t_3ec5b,
+                        lane1,
+                        T::fma(-c2, t_9d3fd, (-s2) * t_a322b),
+                        T::fma(
+                            a2,
+                            T::fma(t_9a639, t_01dce, (-k2 * qd2) * t_b1551),
+                            t_bb47c - t_3ec5b,
+                        ),
                     ),
                 ),
             ),
         ),
     );
     // ∂τ1/∂q̇2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #f87e36b8
-    let dtau_dqd_2 = t_77ca6.lane(0);
+    let dtau_dqd_2 = t_54081.lane(0);
     let t_5aa3a = -t_a5013 - t_2cda1;
-    let t_f73e3 = T::fma(
+    let t_1574a = T::fma(
         -t_b46ad,
         t_5aa3a,
         T::fma(
             -c4,
-            t_e1222,
+            t_10694,
             T::fma(
                 -s4,
-                t_fb71d,
+                t_7b2fc,
                 T::fma(
-                    t_72bea,
-                    t_09d90 - t_fcca7,
+                    -t_df808,
+                    t_32e83,
                     T::fma(
-                        T::fma(t_aeb58, t_4cfe0, T::fma(k2, t_f5b8b, t_056a3)),
+                        t_4a477,
                         t_32925,
                         T::fma(
-                            T::fma(t_425b6, t_6765f, T::fma(-k2, t_4f791, -t_587c0)),
-                            t_32e83,
+                            i3_yz,
+                            t_81dce,
                             T::fma(
-                                qd3,
-                                T::fma(-k2 * d4, t_74f31, (-k2 * a3) * t_7fae5),
+                                i3_xz,
+                                t_6cf8d,
                                 T::fma(
-                                    m3,
+                                    qd3,
+                                    T::fma(-k2 * d4, t_74f31, (-k2 * a3) * t_7fae5),
                                     T::fma(
-                                        -t_4aca0,
-                                        -t_ca2b1 - t_7a59d,
-                                        qd3 * T::fma(-k2 * y_s3, t_93742, (-k2 * x_s3) * t_7141f),
+                                        m3,
+                                        T::fma(
+                                            -t_4aca0,
+                                            -t_ca2b1 - t_7a59d,
+                                            qd3 * T::fma(-k2 * y_s3, t_93742, (-k2 * x_s3) * t_7141f),
+                                        ),
+                                        t_3ec5b - t_bb47c,
                                     ),
-                                    t_3ec5b - t_bb47c,
                                 ),
                             ),
                         ),
@@ -1991,60 +2021,62 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
         ),
     );
     // ∂τ1/∂q̇3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #aab77cf5
-    let dtau_dqd_3 = t_f73e3.lane(0);
-    let t_fbeba = T::fma(
+    let dtau_dqd_3 = t_1574a.lane(0);
+    let t_24b30 = T::fma(
         -t_b820a,
         t_05c77,
         T::fma(
             t_eb9ea,
             t_d20f5,
-            t_a1af2 + t_c8325 + t_ecf19 + t_b2403 + t_f93c4 + t_5930d,
+            t_a1af2 + t_53261 + t_f7438 + t_aad51 + t_7afc2 + t_d5563 + t_a2be8 + t_163db,
         ),
     );
     // ∂τ1/∂q̇4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #0c819aa6
-    let dtau_dqd_4 = t_fbeba.lane(0);
-    let t_b2968 = T::fma(
+    let dtau_dqd_4 = t_24b30.lane(0);
+    let t_abae3 = T::fma(
         -t_220d7,
         t_1d04f,
-        T::fma(t_1336f, t_7ad6b, t_d0c0c + t_d5a45 + t_cfc2c + t_8a4d5 + t_3b4ab),
+        T::fma(
+            t_1336f,
+            t_7ad6b,
+            t_95246 + t_9a739 + t_bf259 + t_99bbb + t_c5d2b + t_ddcef - t_563cb,
+        ),
     );
     // ∂τ1/∂q̇5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #bf978ad6
-    let dtau_dqd_5 = t_b2968.lane(0);
-    let t_2e70e = T::fma(
-        k2,
-        t_784cf,
-        T::fma(k2, t_a1845, t_9d5b0 + t_275ae + t_a46fe + t_2dd61),
-    );
-    let t_b7349 = t_a2f14 - t_f7f58 + t_dff6d - t_b52e9;
-    let t_c5da0 = T::fma(
-        -k2,
-        t_a8836,
-        T::fma(-k2, t_a20a0, -t_dc16f - t_1e48e + t_a5a2a + t_8dab2),
-    );
-    let t_4cde4 = T::fma(
+    let dtau_dqd_5 = t_abae3.lane(0);
+    let t_28046 = i6_zz + i_t_zz;
+    let t_4d493 = T::fma(
         -t_aa6de,
         t_b223b,
         T::fma(
             t_410ee,
             t_a11d5,
             T::fma(
-                t_68cf7,
-                t_c5da0,
+                t_adf24,
+                t_8b839,
                 T::fma(
-                    t_40e39,
-                    t_b7349,
+                    t_f3d40,
+                    t_45957,
                     T::fma(
-                        t_33bc8,
-                        t_2e70e,
+                        t_34e14,
+                        t_28046,
                         T::fma(
-                            t_503b9 + t_2118b,
-                            t_335d7,
-                            m_t
-                                * T::fma(
-                                    d7,
-                                    t_983fd + t_363dc,
-                                    -t_8b4ca - t_4dbfa - t_55565,
+                            t_f7b00,
+                            t_68cf7,
+                            T::fma(
+                                t_87b0b,
+                                t_33bc8,
+                                T::fma(
+                                    t_503b9 + t_2118b,
+                                    t_335d7,
+                                    m_t
+                                        * T::fma(
+                                            d7,
+                                            t_983fd + t_363dc,
+                                            -t_8b4ca - t_4dbfa - t_55565,
+                                        ),
                                 ),
+                            ),
                         ),
                     ),
                 ),
@@ -2052,50 +2084,50 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
         ),
     );
     // ∂τ1/∂q̇6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #a90ae53e
-    let dtau_dqd_6 = t_4cde4.lane(0);
+    let dtau_dqd_6 = t_4d493.lane(0);
     // ∂τ2/∂q̇1: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #bbfa1cba
-    let dtau_dqd_7 = t_bc62e.lane(1);
+    let dtau_dqd_7 = t_6ec12.lane(1);
     // ∂τ2/∂q̇2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #88201fb9
-    let dtau_dqd_8 = t_77ca6.lane(1);
+    let dtau_dqd_8 = t_54081.lane(1);
     // ∂τ2/∂q̇3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #caa5059a
-    let dtau_dqd_9 = t_f73e3.lane(1);
+    let dtau_dqd_9 = t_1574a.lane(1);
     // ∂τ2/∂q̇4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #2687fedd
-    let dtau_dqd_10 = t_fbeba.lane(1);
+    let dtau_dqd_10 = t_24b30.lane(1);
     // ∂τ2/∂q̇5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #9639bb61
-    let dtau_dqd_11 = t_b2968.lane(1);
+    let dtau_dqd_11 = t_abae3.lane(1);
     // ∂τ2/∂q̇6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #d4b6c2a9
-    let dtau_dqd_12 = t_4cde4.lane(1);
+    let dtau_dqd_12 = t_4d493.lane(1);
     // ∂τ3/∂q̇1: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #9cc1420c
-    let dtau_dqd_13 = t_bc62e.lane(2);
+    let dtau_dqd_13 = t_6ec12.lane(2);
     // ∂τ3/∂q̇2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #e4f2d533
-    let dtau_dqd_14 = t_77ca6.lane(2);
+    let dtau_dqd_14 = t_54081.lane(2);
     // ∂τ3/∂q̇3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #4b8cf58d
-    let dtau_dqd_15 = t_f73e3.lane(2);
+    let dtau_dqd_15 = t_1574a.lane(2);
     // ∂τ3/∂q̇4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #5a01c4fe
-    let dtau_dqd_16 = t_fbeba.lane(2);
+    let dtau_dqd_16 = t_24b30.lane(2);
     // ∂τ3/∂q̇5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #1b3eeb4d
-    let dtau_dqd_17 = t_b2968.lane(2);
+    let dtau_dqd_17 = t_abae3.lane(2);
     // ∂τ3/∂q̇6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #0f2041d2
-    let dtau_dqd_18 = t_4cde4.lane(2);
+    let dtau_dqd_18 = t_4d493.lane(2);
     // ∂τ4/∂q̇1: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #2e323ad7
-    let dtau_dqd_19 = t_bc62e.lane(3);
+    let dtau_dqd_19 = t_6ec12.lane(3);
     // ∂τ4/∂q̇2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #8c6d3a3a
-    let dtau_dqd_20 = t_77ca6.lane(3);
+    let dtau_dqd_20 = t_54081.lane(3);
     // ∂τ4/∂q̇3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #14c79683
-    let dtau_dqd_21 = t_f73e3.lane(3);
+    let dtau_dqd_21 = t_1574a.lane(3);
     // ∂τ4/∂q̇4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #31299578
-    let dtau_dqd_22 = t_fbeba.lane(3);
+    let dtau_dqd_22 = t_24b30.lane(3);
     // ∂τ4/∂q̇5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #d0c4ee07
-    let dtau_dqd_23 = t_b2968.lane(3);
+    let dtau_dqd_23 = t_abae3.lane(3);
     // ∂τ4/∂q̇6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #4225946f
-    let dtau_dqd_24 = t_4cde4.lane(3);
-    let t_84f6e = T::fma(
+    let dtau_dqd_24 = t_4d493.lane(3);
+    let t_8bf25 = T::fma(
         -k2 * (t_83bdd + t_d36f3),
         t_37534,
-        T::fma(-s2, t_07825, c2 * t_ae25e),
+        T::fma(-s2, t_5db92, c2 * t_13701),
     );
     // ∂τ5/∂q̇1: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #910d7ae1
-    let dtau_dqd_25 = t_84f6e.lane(0);
+    let dtau_dqd_25 = t_8bf25.lane(0);
     let t_74b4c = t_4cfe0 * t_7b34a;
     let t_32781 = t_6765f * t_6a5cc;
     let t_4cff6 = T::fma(
@@ -2105,15 +2137,15 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
     );
     // ∂τ5/∂q̇2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #c517de81
     let dtau_dqd_26 = t_4cff6.lane(0);
-    let t_4ce13 = T::fma(
+    let t_5a2d9 = T::fma(
         -t_205c7,
         t_5aa3a,
         T::fma(
             -c4,
-            t_7d4cd,
+            t_d8444,
             T::fma(
                 -s4,
-                t_999b2,
+                t_2822b,
                 T::fma(
                     qd3,
                     T::fma(-k2 * d4, t_18800, (-k2 * a3) * t_c6dde),
@@ -2123,53 +2155,61 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
         ),
     );
     // ∂τ5/∂q̇3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #2f7050ff
-    let dtau_dqd_27 = t_4ce13.lane(0);
-    let t_0b545 = T::fma(-t_b820a, t_18f48, T::fma(t_eb9ea, t_6759d, t_6381b + t_a205f));
+    let dtau_dqd_27 = t_5a2d9.lane(0);
+    let t_5f0ab = T::fma(-t_b820a, t_18f48, T::fma(t_eb9ea, t_6759d, t_4ad09 + t_a214c));
     // ∂τ5/∂q̇4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #028b1d91
-    let dtau_dqd_28 = t_0b545.lane(0);
-    let t_e1d6b = T::fma(
+    let dtau_dqd_28 = t_5f0ab.lane(0);
+    let t_830a0 = T::fma(
         -t_220d7,
         t_62251,
-        T::fma(t_1336f, t_52268, t_598f6 + t_d2e24 + t_39771),
+        T::fma(t_1336f, t_52268, T::fma(lane1, t_4fce0 - t_15d2d, t_ff998 + t_d91fa)),
     );
     // ∂τ5/∂q̇5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #9995791c
-    let dtau_dqd_29 = t_e1d6b.lane(0);
-    let t_c4459 = T::fma(
+    let dtau_dqd_29 = t_830a0.lane(0);
+    let t_9d267 = T::fma(
         -t_aa6de,
         t_3043c,
         T::fma(
             t_410ee,
             t_b15ff,
             T::fma(
-                lane5,
-                t_b7349,
+                t_adf24,
+                t_a6f6f,
                 T::fma(
-                    m_t,
-                    T::fma(d7, t_252b9 + t_7459b, -t_03dac - t_31f51 - t_e0b3d),
-                    lane1
-                        * T::fma(
-                            c6,
-                            t_2e70e,
-                            T::fma(s6, t_c5da0, (t_d96b1 - t_28a7f) * t_92551),
+                    t_f3d40,
+                    t_b6406,
+                    T::fma(
+                        t_28046,
+                        t_f2219,
+                        T::fma(
+                            m_t,
+                            T::fma(d7, t_252b9 + t_7459b, -t_03dac - t_31f51 - t_e0b3d),
+                            lane1
+                                * T::fma(
+                                    c6,
+                                    t_87b0b,
+                                    T::fma(s6, t_f7b00, (t_d96b1 - t_28a7f) * t_92551),
+                                ),
                         ),
+                    ),
                 ),
             ),
         ),
     );
     // ∂τ5/∂q̇6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #a34c2d72
-    let dtau_dqd_30 = t_c4459.lane(0);
+    let dtau_dqd_30 = t_9d267.lane(0);
     // ∂τ6/∂q̇1: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #dd50e492
-    let dtau_dqd_31 = t_84f6e.lane(1);
+    let dtau_dqd_31 = t_8bf25.lane(1);
     // ∂τ6/∂q̇2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #7fd1729b
     let dtau_dqd_32 = t_4cff6.lane(1);
     // ∂τ6/∂q̇3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #b127ea37
-    let dtau_dqd_33 = t_4ce13.lane(1);
+    let dtau_dqd_33 = t_5a2d9.lane(1);
     // ∂τ6/∂q̇4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #8d7b4804
-    let dtau_dqd_34 = t_0b545.lane(1);
+    let dtau_dqd_34 = t_5f0ab.lane(1);
     // ∂τ6/∂q̇5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #2d2f80b7
-    let dtau_dqd_35 = t_e1d6b.lane(1);
+    let dtau_dqd_35 = t_830a0.lane(1);
     // ∂τ6/∂q̇6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #88201fb9
-    let dtau_dqd_36 = t_c4459.lane(1);
+    let dtau_dqd_36 = t_9d267.lane(1);
     InverseDynamicsDerivatives {
         dtau_dq: [
             dtau_dq_1,

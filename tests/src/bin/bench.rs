@@ -531,7 +531,7 @@ fn main() {
             Some("rnea_derivatives"),
         ),
         row(
-            "  vectorised (4 directions per register)",
+            "  vectorised (4 joint forces per register)",
             gen_dtau_vec,
             Some("rnea_derivatives"),
         ),
