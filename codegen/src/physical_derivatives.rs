@@ -13,8 +13,8 @@
 //! along each q_j and q̇_j, the joint rotations differentiated as cross products with their
 //! axes, which cost no multiplication; 4283), and its adjoint (reverse mode, one sweep per
 //! joint force, the transposed rules; 3584, the one emitted). The forward-dynamics
-//! derivatives are solved from the tangents or the adjoint (5439 operations by the
-//! adjoint, 6182 by the tangents; from ∂ of τ 6717, never chosen and no longer offered).
+//! derivatives are solved from the adjoint (5439 operations; from the tangents 6182, from
+//! ∂ of τ 6717, never chosen and no longer offered, for the regeneration time).
 //! A fourth form, ∂(M q̈)/∂q from the composite-body M plus ∂ of the bias, was always the
 //! most expensive and is no longer built. q̈ is an input of the forms; forward dynamics
 //! then substitutes its own q̈ nodes for that input, so that ∂τ/∂q holds q̈ fixed.
@@ -591,13 +591,14 @@ fn forward_dynamics_derivatives(
         });
         plans.push((FORWARD_VECTORISED_FORM, nodes));
     }
-    // One direction at a time: the recursion's tangents and its adjoint, each column solved.
-    // ∂ of the Newton–Euler τ node by node always cost more here (6717 operations against
-    // 6182 for the tangents) and is not solved, which keeps regeneration under 3 s.
-    let tangents = forms
+    // One force at a time: the recursion's adjoint, each column solved. The other forms of
+    // ∂τ always cost more here (the tangents 6182 operations against 5439, ∂ of the
+    // Newton–Euler τ node by node 6717) and are not solved, which keeps regeneration near
+    // 3 s.
+    let adjoint = forms
         .into_iter()
-        .filter(|(f, _)| !vectorised && (*f == TANGENTS_FORM || *f == ADJOINT_FORM));
-    for (form, [by_q, by_qd]) in tangents {
+        .filter(|(f, _)| !vectorised && *f == ADJOINT_FORM);
+    for (form, [by_q, by_qd]) in adjoint {
         // ∂τ at the computed q̈: the input q̈ replaced by its nodes.
         let roots: Vec<NodeId> = by_q.iter().chain(&by_qd).copied().collect();
         let at_qdd = at_computed_qdd(&mut dag, &roots, &qdd)?;

@@ -350,7 +350,7 @@ fn physical_torque_derivatives_equal_the_base_parameter_ones() {
     eprintln!("physical ∂τ against the base-parameter ∂τ: worst {worst:.1e}");
 }
 
-/// [`relative_difference`] of the vectorised function's array from the one-direction
+/// [`relative_difference`] of the vectorised function's array from the one-at-a-time
 /// one's, asserted to be at most `tol` (state `k`, array `what`).
 fn entrywise(k: usize, what: &str, got: &[f64], want: &[f64], tol: f64) -> f64 {
     let (err, e) = relative_difference(got, want);
@@ -363,10 +363,11 @@ fn entrywise(k: usize, what: &str, got: &[f64], want: &[f64], tol: f64) -> f64 {
     err
 }
 
-/// The vectorised ∂τ (four directions per `F64x4`) and the one that takes one direction at
-/// a time are two emissions of two derivations (the recursion's tangents along groups of
-/// directions with lane constants as seeds, and along each direction alone): raw, so that
-/// both are checked whichever one the facade calls on this target.
+/// The vectorised ∂τ (four joint forces per `F64x4`) and the one that takes one joint force
+/// at a time are two emissions of two derivations (the recursion's adjoint for groups of
+/// joint forces with lane constants as seeds, and for each force alone, with the
+/// gyroscopic term's adjoint in two forms): raw, so that both are checked whichever one
+/// the facade calls on this target.
 #[test]
 fn vectorised_torque_derivatives_equal_the_one_direction_ones() {
     use dynamics_gen::raw;
@@ -386,11 +387,12 @@ fn vectorised_torque_derivatives_equal_the_one_direction_ones() {
             worst = worst.max(entrywise(k, what, got, want, 1e-12));
         }
     }
-    eprintln!("vectorised ∂τ against one direction at a time: worst {worst:.1e}");
+    eprintln!("vectorised ∂τ against one force at a time: worst {worst:.1e}");
 }
 
-/// The vectorised forward-dynamics derivatives against the ones that take one direction
-/// at a time, every output array, raw (as for ∂τ above).
+/// The vectorised forward-dynamics derivatives (the tangents, four directions per
+/// `F64x4`) against the ones that take one joint force at a time (the adjoint), every
+/// output array, raw (as for ∂τ above): forward against reverse mode.
 #[test]
 fn vectorised_forward_dynamics_derivatives_equal_the_one_direction_ones() {
     use dynamics_gen::raw;
@@ -413,7 +415,7 @@ fn vectorised_forward_dynamics_derivatives_equal_the_one_direction_ones() {
             worst = worst.max(entrywise(k, what, got, want, 1e-11));
         }
     }
-    eprintln!("vectorised ∂q̈ against one direction at a time: worst {worst:.1e}");
+    eprintln!("vectorised ∂q̈ against one force at a time: worst {worst:.1e}");
 }
 
 /// The largest of |a − b| over the entries, relative to the largest |b|.

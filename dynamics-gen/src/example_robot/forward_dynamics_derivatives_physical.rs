@@ -1795,18 +1795,18 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
         T::fma(-k0_02, t_fde98, t_c1eb0 + t_fb15d + t_e1040 - t_47ca0 + t_655fc),
     );
     let t_bb162 = T::fma(k0_02, t_f5258, t_3059e + t_f0e31);
-    let t_99080 = T::fma(
+    let t_f177a = T::fma(
         -k0_02,
         t_bb162,
         T::fma(
-            k0_042,
-            t_fde98,
+            -k0_0010400000000000001,
+            t_5ef2d,
             T::fma(
-                -k0_0010400000000000001,
-                t_5ef2d,
+                k0_00042,
+                t_5770a,
                 T::fma(
-                    k0_00042,
-                    t_5770a,
+                    k0_042,
+                    t_fde98,
                     T::fma(
                         k5,
                         T::fma(-k0_02, t_7e89d, (-k0_238) * t_b50b4),
@@ -1816,7 +1816,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_3e8a7 = c6 * t_99080;
+    let t_05804 = c6 * t_f177a;
     let t_68977 = t_b16da + t_7dd9f + t_3f3ba + t_e5fcf;
     let t_61996 = c6 * t_94ac3;
     let t_8dc06 = s6 * t_6de09;
@@ -1830,18 +1830,18 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
         ),
     );
     let t_a333b = T::fma(k0_02, t_68977, t_61996 + t_8dc06);
-    let t_205d0 = T::fma(
+    let t_fbcfd = T::fma(
         k0_02,
         t_a333b,
         T::fma(
-            k0_00042,
-            t_fde98,
+            k0_000495,
+            t_5ef2d,
             T::fma(
-                k0_000495,
-                t_5ef2d,
+                k0_052000000000000005,
+                t_5770a,
                 T::fma(
-                    k0_052000000000000005,
-                    t_5770a,
+                    k0_00042,
+                    t_fde98,
                     T::fma(
                         k5,
                         T::fma(-k0_01, t_7e89d, k0_238 * t_4a62e),
@@ -1851,19 +1851,19 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_fe2c3 = s6 * t_205d0;
+    let t_a647b = s6 * t_fbcfd;
     let t_c5329 = -t_9cce7 + t_cb380 - t_297e9;
-    let t_4d588 = T::fma(
+    let t_be095 = T::fma(
         -k0_0006,
         t_7daf9,
         T::fma(
             k0_0003,
             t_c5329,
-            T::fma(k0_03, t_83b00, t_0b030 + t_11e95 + t_3e8a7 - t_fe2c3),
+            T::fma(k0_03, t_83b00, t_0b030 + t_11e95 + t_05804 - t_a647b),
         ),
     );
-    let t_d9568 = c5 * t_4d588;
-    let t_9aead = T::fma(
+    let t_ab052 = c5 * t_be095;
+    let t_0180a = T::fma(
         k0_0003,
         t_7daf9,
         T::fma(
@@ -1873,14 +1873,14 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                 k0_0003,
                 t_83b00,
                 T::fma(
-                    k0_0010400000000000001,
-                    t_fde98,
+                    -k0_033,
+                    t_5ef2d,
                     T::fma(
-                        -k0_033,
-                        t_5ef2d,
+                        -k0_000495,
+                        t_5770a,
                         T::fma(
-                            -k0_000495,
-                            t_5770a,
+                            k0_0010400000000000001,
+                            t_fde98,
                             T::fma(
                                 k5,
                                 T::fma(-k0_01, t_b50b4, (-k0_02) * t_4a62e),
@@ -1892,14 +1892,14 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_14512 = s5 * t_9aead;
+    let t_470c1 = s5 * t_0180a;
     let t_767f5 = -t_9e0cc - t_a0e44 - t_72169;
     let t_201ec = T::fma(
         -k0_25,
         t_e17d2 - t_b5776 + t_b84f3 - t_594ca,
         t_54795 - t_f5b5b,
     );
-    let t_085cc = T::fma(
+    let t_d1297 = T::fma(
         k3,
         t_201ec,
         T::fma(
@@ -1908,19 +1908,19 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             T::fma(
                 k0_005,
                 t_767f5,
-                T::fma(k0_5, t_635bd, t_de5a7 + t_93f6b - t_d9568 + t_14512),
+                T::fma(k0_5, t_635bd, t_de5a7 + t_93f6b - t_ab052 + t_470c1),
             ),
         ),
     );
-    let t_5e3e7 = c4 * t_085cc;
-    let t_e7524 = -s6 * t_99080;
-    let t_683ae = -c6 * t_205d0;
+    let t_3b771 = c4 * t_d1297;
+    let t_b7b1e = -s6 * t_f177a;
+    let t_eeb39 = -c6 * t_fbcfd;
     let t_a6c19 = T::fma(
         -k0_25,
         -t_9e0cc + t_5b951 - t_a0e44 - t_72169,
         t_1f586 + t_953ce,
     );
-    let t_d2226 = T::fma(
+    let t_a5607 = T::fma(
         -k3,
         t_a6c19,
         T::fma(
@@ -1941,7 +1941,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                             T::fma(
                                 -k0_02,
                                 t_7daf9,
-                                t_82d43 + t_5c807 + t_babba + t_6547f + t_e7524 + t_683ae,
+                                t_82d43 + t_5c807 + t_babba + t_6547f + t_b7b1e + t_eeb39,
                             ),
                         ),
                     ),
@@ -1949,7 +1949,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_117b7 = -s4 * t_d2226;
+    let t_c6cad = -s4 * t_a5607;
     let t_9f424 = T::fma(k5, t_4a62e, t_a333b);
     let t_104cb = T::fma(k5, t_b50b4, t_bb162);
     let t_e7219 = T::fma(k4, t_94ac3, T::fma(-s6, t_104cb, c6 * t_9f424));
@@ -1978,7 +1978,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             T::fma(k0_68, T::fma(k2, t_261eb, t_1f6db), t_9a5e1 + t_4df7b),
         ),
     );
-    let t_6d1b3 = T::fma(
+    let t_a5e99 = T::fma(
         -k3,
         t_182d4,
         T::fma(
@@ -1987,13 +1987,13 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             T::fma(
                 k0_012,
                 t_bdf75,
-                T::fma(k1_2, t_d25ec, t_92616 + t_769b5 + t_5e3e7 + t_117b7 + t_b3060),
+                T::fma(k1_2, t_d25ec, t_92616 + t_769b5 + t_3b771 + t_c6cad + t_b3060),
             ),
         ),
     );
-    let t_ddfe4 = c5 * t_9aead;
-    let t_33cf5 = s5 * t_4d588;
-    let t_16a55 = T::fma(
+    let t_3f965 = c5 * t_0180a;
+    let t_cc42c = s5 * t_be095;
+    let t_98b31 = T::fma(
         -k0_75,
         t_182d4,
         T::fma(
@@ -2014,7 +2014,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                             T::fma(
                                 -k0_009000000000000001,
                                 t_635bd,
-                                t_03628 - t_e2d35 + t_5d7ca + t_d3adc - t_ddfe4 - t_33cf5
+                                t_03628 - t_e2d35 + t_5d7ca + t_d3adc - t_3f965 - t_cc42c
                                     + t_bdf75,
                             ),
                         ),
@@ -2033,8 +2033,8 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let t_212a8 = t_85bd6 * t_3dd74;
     let t_ae2c2 = k0_26 * t_b7ded;
     let t_f47b4 = T::fma(-s2, t_ae2c2, t_c26cb);
-    let t_e4d74 = t_0128c * t_6d1b3;
-    let t_3df36 = t_5c386 * t_16a55;
+    let t_708b8 = t_0128c * t_a5e99;
+    let t_b1164 = t_5c386 * t_98b31;
     let t_50d09 = t_ca00d + t_411b5;
     let t_c2c2d = t_120ab * t_50d09;
     let t_ba3e0 = t_0ad5b + t_8df4b;
@@ -2044,7 +2044,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let t_fb174 = t_322d2 + t_3ccb3;
     let t_dd1a1 = t_3c594 * t_fb174;
     let t_56e31 = T::fma(-c2, t_ae2c2, t_b371f);
-    let t_1ab03 = T::fma(
+    let t_199eb = T::fma(
         -t_56e31,
         t_4fb3e,
         T::fma(
@@ -2072,8 +2072,8 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                                         T::fma(k25, t_182d4, -t_98dea - t_fa8e9),
                                         T::fma(
                                             t_2aa3b,
-                                            t_6d1b3,
-                                            T::fma(t_e003f, t_16a55, T::fma(-t_c1380, t_01dce, t_9c322)),
+                                            t_a5e99,
+                                            T::fma(t_e003f, t_98b31, T::fma(-t_c1380, t_01dce, t_9c322)),
                                         ),
                                     ),
                                 ),
@@ -2100,8 +2100,8 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                                         t_c7fd6,
                                         T::fma(
                                             -t_2aa3b,
-                                            t_16a55,
-                                            T::fma(t_e003f, t_6d1b3, T::fma(-t_c1380, t_81827, t_d77b1)),
+                                            t_98b31,
+                                            T::fma(t_e003f, t_a5e99, T::fma(-t_c1380, t_81827, t_d77b1)),
                                         ),
                                     ),
                                 ),
@@ -2111,7 +2111,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                     T::fma(
                         qd1,
                         T::fma(s2, t_c57b9, c2 * t_7ed65),
-                        t_b888e - t_212a8 + t_e4d74 - t_3df36 + t_c2c2d - t_1b3a3
+                        t_b888e - t_212a8 + t_708b8 - t_b1164 + t_c2c2d - t_1b3a3
                             + t_93390 - t_dd1a1,
                     ),
                 ),
@@ -2362,11 +2362,11 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let t_4161f = t_bd8b7 * t_fb304;
     let t_8b259 = t_a477d * t_fb174;
     let t_b6b11 = t_6e775 + t_15ab9 - k0_8;
-    let t_c57f7 = T::fma(
+    let t_24ac8 = T::fma(
         -t_56e31,
         t_b6b11,
         T::fma(
-            -t_1ab03,
+            -t_199eb,
             t_19482,
             T::fma(
                 t_f47b4,
@@ -2776,14 +2776,14 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let t_3b372 = t_eb9cf * t_ba3e0;
     let t_3246f = t_9b3ad * t_fb304;
     let t_d64b6 = t_d92ea * t_fb174;
-    let t_bc081 = T::fma(
+    let t_1c5dd = T::fma(
         -t_56e31,
         t_3f74e,
         T::fma(
-            -t_c57f7,
+            -t_24ac8,
             t_f8ee9,
             T::fma(
-                -t_1ab03,
+                -t_199eb,
                 t_8442e,
                 T::fma(
                     t_f47b4,
@@ -3041,17 +3041,17 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let t_a6ee3 = t_24816 * t_ba3e0;
     let t_c3c95 = t_19c5f * t_fb304;
     let t_01c7c = t_58d1e * t_fb174;
-    let t_52de2 = T::fma(
+    let t_ae050 = T::fma(
         -t_56e31,
         t_8e34c,
         T::fma(
-            -t_bc081,
+            -t_1c5dd,
             t_5bd20,
             T::fma(
-                -t_c57f7,
+                -t_24ac8,
                 t_c6dbc,
                 T::fma(
-                    -t_1ab03,
+                    -t_199eb,
                     t_072c2,
                     T::fma(
                         t_f47b4,
@@ -3236,20 +3236,20 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let t_82662 = t_2e5bd * t_ba3e0;
     let t_4baff = t_8aa8f * t_fb304;
     let t_b581f = t_c4bfb * t_fb174;
-    let t_f3d06 = T::fma(
+    let t_60548 = T::fma(
         -t_56e31,
         t_78ab7,
         T::fma(
-            -t_52de2,
+            -t_ae050,
             t_66e17,
             T::fma(
-                -t_bc081,
+                -t_1c5dd,
                 t_e17a4,
                 T::fma(
-                    -t_c57f7,
+                    -t_24ac8,
                     t_7dfb3,
                     T::fma(
-                        -t_1ab03,
+                        -t_199eb,
                         t_7b273,
                         T::fma(
                             t_f47b4,
@@ -3383,23 +3383,23 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let t_8185e = t_ac6e7 * t_ba3e0;
     let t_89d8d = t_f1fb5 * t_fb304;
     let t_c8f23 = t_fa31f * t_fb174;
-    let t_49f76 = T::fma(
+    let t_c72f5 = T::fma(
         -t_56e31,
         t_ec23f,
         T::fma(
-            -t_f3d06,
+            -t_60548,
             t_b266b,
             T::fma(
-                -t_52de2,
+                -t_ae050,
                 t_7dab5,
                 T::fma(
-                    -t_bc081,
+                    -t_1c5dd,
                     t_6ac5e,
                     T::fma(
-                        -t_c57f7,
+                        -t_24ac8,
                         t_3fc6c,
                         T::fma(
-                            -t_1ab03,
+                            -t_199eb,
                             t_5fb12,
                             T::fma(
                                 t_f47b4,
@@ -3420,44 +3420,44 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_3f154 = T::fma(-t_49f76, t_16776, t_1e60b * t_f3d06);
-    let t_98f22 = T::fma(
-        -t_49f76,
+    let t_c0be9 = T::fma(-t_c72f5, t_16776, t_1e60b * t_60548);
+    let t_02fbd = T::fma(
+        -t_c72f5,
         t_417b3,
-        T::fma(-t_3f154, t_66e17, t_18c6a * t_52de2),
+        T::fma(-t_c0be9, t_66e17, t_18c6a * t_ae050),
     );
-    let t_8d81e = T::fma(
-        -t_49f76,
+    let t_7b1d3 = T::fma(
+        -t_c72f5,
         t_07ef5,
-        T::fma(-t_3f154, t_e17a4, T::fma(-t_98f22, t_5bd20, t_c6d5c * t_bc081)),
+        T::fma(-t_c0be9, t_e17a4, T::fma(-t_02fbd, t_5bd20, t_c6d5c * t_1c5dd)),
     );
-    let t_c6444 = T::fma(
-        -t_49f76,
+    let t_2309c = T::fma(
+        -t_c72f5,
         t_926f9,
         T::fma(
-            -t_3f154,
+            -t_c0be9,
             t_7dfb3,
-            T::fma(-t_98f22, t_c6dbc, T::fma(-t_8d81e, t_f8ee9, t_eed6b * t_c57f7)),
+            T::fma(-t_02fbd, t_c6dbc, T::fma(-t_7b1d3, t_f8ee9, t_eed6b * t_24ac8)),
         ),
     );
     // ∂q̈1/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #5cc0fc4a
     let dqdd_dq_2 = T::fma(
-        -t_49f76,
+        -t_c72f5,
         t_7f1d2,
         T::fma(
-            -t_3f154,
+            -t_c0be9,
             t_7b273,
             T::fma(
-                -t_98f22,
+                -t_02fbd,
                 t_072c2,
-                T::fma(-t_8d81e, t_8442e, T::fma(-t_c6444, t_19482, t_b873a * t_1ab03)),
+                T::fma(-t_7b1d3, t_8442e, T::fma(-t_2309c, t_19482, t_b873a * t_199eb)),
             ),
         ),
     );
-    let t_e9ef6 = t_212a8 + t_3df36 + t_1b3a3 + t_dd1a1 - t_b888e - t_e4d74 - t_c2c2d
+    let t_193d0 = t_212a8 + t_b1164 + t_1b3a3 + t_dd1a1 - t_b888e - t_708b8 - t_c2c2d
         - t_93390;
-    let t_cc515 = T::fma(
-        -t_e9ef6,
+    let t_4bc6e = T::fma(
+        -t_193d0,
         t_19482,
         T::fma(
             k0_68,
@@ -3465,59 +3465,59 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             t_00bdd + t_704c6 + t_8b259 - t_a56d7 - t_aca8e - t_4161f,
         ),
     );
-    let t_ef659 = T::fma(
-        -t_cc515,
+    let t_2ddab = T::fma(
+        -t_4bc6e,
         t_f8ee9,
         T::fma(
-            -t_e9ef6,
+            -t_193d0,
             t_8442e,
             t_7b1df + t_3b372 + t_d64b6 - t_0afcd - t_629f1 - t_3246f,
         ),
     );
-    let t_183f9 = T::fma(
-        -t_ef659,
+    let t_0ac0e = T::fma(
+        -t_2ddab,
         t_5bd20,
         T::fma(
-            -t_cc515,
+            -t_4bc6e,
             t_c6dbc,
             T::fma(
-                -t_e9ef6,
+                -t_193d0,
                 t_072c2,
                 t_31f26 + t_a6ee3 + t_01c7c - t_b268d - t_e1a2b - t_c3c95,
             ),
         ),
     );
-    let t_a2b9e = T::fma(
-        -t_183f9,
+    let t_04346 = T::fma(
+        -t_0ac0e,
         t_66e17,
         T::fma(
-            -t_ef659,
+            -t_2ddab,
             t_e17a4,
             T::fma(
-                -t_cc515,
+                -t_4bc6e,
                 t_7dfb3,
                 T::fma(
-                    -t_e9ef6,
+                    -t_193d0,
                     t_7b273,
                     t_97725 + t_82662 + t_b581f - t_eff8a - t_a8e7b - t_4baff,
                 ),
             ),
         ),
     );
-    let t_3d0b1 = T::fma(
-        -t_a2b9e,
+    let t_69c99 = T::fma(
+        -t_04346,
         t_b266b,
         T::fma(
-            -t_183f9,
+            -t_0ac0e,
             t_7dab5,
             T::fma(
-                -t_ef659,
+                -t_2ddab,
                 t_6ac5e,
                 T::fma(
-                    -t_cc515,
+                    -t_4bc6e,
                     t_3fc6c,
                     T::fma(
-                        -t_e9ef6,
+                        -t_193d0,
                         t_5fb12,
                         t_a1dee + t_8185e - t_1fe39 - t_c8f23 - t_18f04 - t_89d8d,
                     ),
@@ -3525,44 +3525,44 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_a7e44 = T::fma(-t_3d0b1, t_16776, t_1e60b * t_a2b9e);
-    let t_6897a = T::fma(
-        -t_3d0b1,
+    let t_beb8f = T::fma(-t_69c99, t_16776, t_1e60b * t_04346);
+    let t_aa08e = T::fma(
+        -t_69c99,
         t_417b3,
-        T::fma(-t_a7e44, t_66e17, t_18c6a * t_183f9),
+        T::fma(-t_beb8f, t_66e17, t_18c6a * t_0ac0e),
     );
-    let t_02a95 = T::fma(
-        -t_3d0b1,
+    let t_02f12 = T::fma(
+        -t_69c99,
         t_07ef5,
-        T::fma(-t_a7e44, t_e17a4, T::fma(-t_6897a, t_5bd20, t_c6d5c * t_ef659)),
+        T::fma(-t_beb8f, t_e17a4, T::fma(-t_aa08e, t_5bd20, t_c6d5c * t_2ddab)),
     );
-    let t_36ede = T::fma(
-        -t_3d0b1,
+    let t_c6aed = T::fma(
+        -t_69c99,
         t_926f9,
         T::fma(
-            -t_a7e44,
+            -t_beb8f,
             t_7dfb3,
-            T::fma(-t_6897a, t_c6dbc, T::fma(-t_02a95, t_f8ee9, t_eed6b * t_cc515)),
+            T::fma(-t_aa08e, t_c6dbc, T::fma(-t_02f12, t_f8ee9, t_eed6b * t_4bc6e)),
         ),
     );
     // ∂q̈1/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #73c6904d
     let dqdd_dq_3 = T::fma(
-        -t_3d0b1,
+        -t_69c99,
         t_7f1d2,
         T::fma(
-            -t_a7e44,
+            -t_beb8f,
             t_7b273,
             T::fma(
-                -t_6897a,
+                -t_aa08e,
                 t_072c2,
-                T::fma(-t_02a95, t_8442e, T::fma(-t_36ede, t_19482, t_b873a * t_e9ef6)),
+                T::fma(-t_02f12, t_8442e, T::fma(-t_c6aed, t_19482, t_b873a * t_193d0)),
             ),
         ),
     );
     let t_4d134 = t_594ca - t_b84f3;
     let t_8cba5 = t_54795 - t_f5b5b;
     let t_cf048 = -t_a0e44 - t_72169;
-    let t_3316e = T::fma(
+    let t_2e914 = T::fma(
         -t_539a7,
         t_dd2a3,
         T::fma(
@@ -3582,8 +3582,8 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                             t_bf3a7,
                             T::fma(
                                 c4,
-                                T::fma(-t_14fc2, t_2a236, t_5c386 * t_d2226),
-                                s4 * T::fma(t_14fc2, t_22054, t_5c386 * t_085cc),
+                                T::fma(-t_14fc2, t_2a236, t_5c386 * t_a5607),
+                                s4 * T::fma(t_14fc2, t_22054, t_5c386 * t_d1297),
                             ),
                         ),
                     ),
@@ -3591,7 +3591,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_060a8 = T::fma(
+    let t_bdf18 = T::fma(
         -t_539a7,
         t_1ff42,
         T::fma(
@@ -3601,7 +3601,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                 -t_8cba5,
                 t_29330,
                 T::fma(
-                    -t_3316e,
+                    -t_2e914,
                     t_19482,
                     T::fma(
                         t_8f0e0,
@@ -3616,7 +3616,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_8c947 = T::fma(
+    let t_87a73 = T::fma(
         -t_539a7,
         t_686fd,
         T::fma(
@@ -3626,10 +3626,10 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                 -t_8cba5,
                 t_9a71a,
                 T::fma(
-                    -t_060a8,
+                    -t_bdf18,
                     t_f8ee9,
                     T::fma(
-                        -t_3316e,
+                        -t_2e914,
                         t_8442e,
                         T::fma(
                             t_8f0e0,
@@ -3637,7 +3637,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                             T::fma(
                                 t_c7e65,
                                 t_4d134,
-                                T::fma(t_1585f, t_a9943, t_5e3e7 + t_117b7 + t_b3060),
+                                T::fma(t_1585f, t_a9943, t_3b771 + t_c6cad + t_b3060),
                             ),
                         ),
                     ),
@@ -3645,7 +3645,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_51022 = T::fma(
+    let t_1db69 = T::fma(
         -t_539a7,
         t_bc2ba,
         T::fma(
@@ -3655,13 +3655,13 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                 -t_8cba5,
                 t_8435c,
                 T::fma(
-                    -t_8c947,
+                    -t_87a73,
                     t_5bd20,
                     T::fma(
-                        -t_060a8,
+                        -t_bdf18,
                         t_c6dbc,
                         T::fma(
-                            -t_3316e,
+                            -t_2e914,
                             t_072c2,
                             T::fma(
                                 t_8f0e0,
@@ -3674,7 +3674,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_de6e7 = T::fma(
+    let t_ba04d = T::fma(
         -t_539a7,
         t_cfd51,
         T::fma(
@@ -3684,16 +3684,16 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                 -t_8cba5,
                 t_fcee1,
                 T::fma(
-                    -t_51022,
+                    -t_1db69,
                     t_66e17,
                     T::fma(
-                        -t_8c947,
+                        -t_87a73,
                         t_e17a4,
                         T::fma(
-                            -t_060a8,
+                            -t_bdf18,
                             t_7dfb3,
                             T::fma(
-                                -t_3316e,
+                                -t_2e914,
                                 t_7b273,
                                 T::fma(
                                     t_8f0e0,
@@ -3707,26 +3707,26 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_212e0 = T::fma(
+    let t_8fb25 = T::fma(
         -t_539a7,
         t_ff199,
         T::fma(
             -t_77e95,
             t_cf048,
             T::fma(
-                -t_de6e7,
+                -t_ba04d,
                 t_b266b,
                 T::fma(
-                    -t_51022,
+                    -t_1db69,
                     t_7dab5,
                     T::fma(
-                        -t_8c947,
+                        -t_87a73,
                         t_6ac5e,
                         T::fma(
-                            -t_060a8,
+                            -t_bdf18,
                             t_3fc6c,
                             T::fma(
-                                -t_3316e,
+                                -t_2e914,
                                 t_5fb12,
                                 T::fma(
                                     t_8f0e0,
@@ -3744,48 +3744,48 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_e46fd = T::fma(-t_212e0, t_16776, t_1e60b * t_de6e7);
-    let t_585a9 = T::fma(
-        -t_212e0,
+    let t_f3a0a = T::fma(-t_8fb25, t_16776, t_1e60b * t_ba04d);
+    let t_329f1 = T::fma(
+        -t_8fb25,
         t_417b3,
-        T::fma(-t_e46fd, t_66e17, t_18c6a * t_51022),
+        T::fma(-t_f3a0a, t_66e17, t_18c6a * t_1db69),
     );
-    let t_d5544 = T::fma(
-        -t_212e0,
+    let t_48d7c = T::fma(
+        -t_8fb25,
         t_07ef5,
-        T::fma(-t_e46fd, t_e17a4, T::fma(-t_585a9, t_5bd20, t_c6d5c * t_8c947)),
+        T::fma(-t_f3a0a, t_e17a4, T::fma(-t_329f1, t_5bd20, t_c6d5c * t_87a73)),
     );
-    let t_26e57 = T::fma(
-        -t_212e0,
+    let t_fe126 = T::fma(
+        -t_8fb25,
         t_926f9,
         T::fma(
-            -t_e46fd,
+            -t_f3a0a,
             t_7dfb3,
-            T::fma(-t_585a9, t_c6dbc, T::fma(-t_d5544, t_f8ee9, t_eed6b * t_060a8)),
+            T::fma(-t_329f1, t_c6dbc, T::fma(-t_48d7c, t_f8ee9, t_eed6b * t_bdf18)),
         ),
     );
     // ∂q̈1/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #f3158755
     let dqdd_dq_4 = T::fma(
-        -t_212e0,
+        -t_8fb25,
         t_7f1d2,
         T::fma(
-            -t_e46fd,
+            -t_f3a0a,
             t_7b273,
             T::fma(
-                -t_585a9,
+                -t_329f1,
                 t_072c2,
-                T::fma(-t_d5544, t_8442e, T::fma(-t_26e57, t_19482, t_b873a * t_3316e)),
+                T::fma(-t_48d7c, t_8442e, T::fma(-t_fe126, t_19482, t_b873a * t_2e914)),
             ),
         ),
     );
     let t_76393 = t_2d8b8 + t_01d6e;
     let t_b43d6 = t_cb380 - t_297e9;
-    let t_54a51 = T::fma(
+    let t_b5b47 = T::fma(
         -t_65c97,
         t_3583e,
         T::fma(
             -t_70adb,
-            t_4d588,
+            t_be095,
             T::fma(
                 -t_a1158,
                 t_b43d6,
@@ -3800,7 +3800,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                             t_76393,
                             T::fma(
                                 t_b0c9c,
-                                t_9aead,
+                                t_0180a,
                                 T::fma(t_600f7, t_a4faf, s4 * t_14fc2 * (t_7c5d4 + t_116de)),
                             ),
                         ),
@@ -3809,7 +3809,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_26954 = T::fma(
+    let t_4621f = T::fma(
         -t_65c97,
         t_ee3fe,
         T::fma(
@@ -3822,7 +3822,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                     -t_6fc28,
                     t_733a3,
                     T::fma(
-                        -t_54a51,
+                        -t_b5b47,
                         t_19482,
                         T::fma(
                             t_94ac3,
@@ -3838,7 +3838,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_32079 = T::fma(
+    let t_6802a = T::fma(
         -t_65c97,
         t_d9bc5,
         T::fma(
@@ -3851,10 +3851,10 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                     -t_6fc28,
                     t_83700,
                     T::fma(
-                        -t_26954,
+                        -t_4621f,
                         t_f8ee9,
                         T::fma(
-                            -t_54a51,
+                            -t_b5b47,
                             t_8442e,
                             T::fma(
                                 t_e788c,
@@ -3865,7 +3865,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                                     T::fma(
                                         t_80599,
                                         t_33e87,
-                                        T::fma(t_600f7, t_5329f, s4 * (t_ddfe4 + t_33cf5)),
+                                        T::fma(t_600f7, t_5329f, s4 * (t_3f965 + t_cc42c)),
                                     ),
                                 ),
                             ),
@@ -3875,7 +3875,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_7dfea = T::fma(
+    let t_1f41d = T::fma(
         -t_65c97,
         t_4055e,
         T::fma(
@@ -3888,18 +3888,18 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                     -t_94ac3,
                     t_fa31f,
                     T::fma(
-                        -t_32079,
+                        -t_6802a,
                         t_5bd20,
                         T::fma(
-                            -t_26954,
+                            -t_4621f,
                             t_c6dbc,
                             T::fma(
-                                -t_54a51,
+                                -t_b5b47,
                                 t_072c2,
                                 T::fma(
                                     t_e3c15,
                                     t_76393,
-                                    T::fma(t_600f7, t_8ffe9, t_d9568 - t_14512),
+                                    T::fma(t_600f7, t_8ffe9, t_ab052 - t_470c1),
                                 ),
                             ),
                         ),
@@ -3908,7 +3908,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_74020 = T::fma(
+    let t_bef84 = T::fma(
         -t_65c97,
         t_a24d5,
         T::fma(
@@ -3921,16 +3921,16 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                     -t_94ac3,
                     t_817f4,
                     T::fma(
-                        -t_7dfea,
+                        -t_1f41d,
                         t_66e17,
                         T::fma(
-                            -t_32079,
+                            -t_6802a,
                             t_e17a4,
                             T::fma(
-                                -t_26954,
+                                -t_4621f,
                                 t_7dfb3,
                                 T::fma(
-                                    -t_54a51,
+                                    -t_b5b47,
                                     t_7b273,
                                     T::fma(t_dca14, t_76393, t_600f7 * t_39395),
                                 ),
@@ -3941,7 +3941,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_478e7 = T::fma(
+    let t_3b283 = T::fma(
         -t_65c97,
         t_a4826,
         T::fma(
@@ -3951,19 +3951,19 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                 -t_6fc28,
                 t_9aa68,
                 T::fma(
-                    -t_74020,
+                    -t_bef84,
                     t_b266b,
                     T::fma(
-                        -t_7dfea,
+                        -t_1f41d,
                         t_7dab5,
                         T::fma(
-                            -t_32079,
+                            -t_6802a,
                             t_6ac5e,
                             T::fma(
-                                -t_26954,
+                                -t_4621f,
                                 t_3fc6c,
                                 T::fma(
-                                    -t_54a51,
+                                    -t_b5b47,
                                     t_5fb12,
                                     T::fma(-k0_035500000000000004, t_76393, t_600f7 * t_a7bf5),
                                 ),
@@ -3974,37 +3974,37 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_e38a1 = T::fma(-t_478e7, t_16776, t_1e60b * t_74020);
-    let t_4d8a4 = T::fma(
-        -t_478e7,
+    let t_35ca8 = T::fma(-t_3b283, t_16776, t_1e60b * t_bef84);
+    let t_a1d7a = T::fma(
+        -t_3b283,
         t_417b3,
-        T::fma(-t_e38a1, t_66e17, t_18c6a * t_7dfea),
+        T::fma(-t_35ca8, t_66e17, t_18c6a * t_1f41d),
     );
-    let t_a5cfb = T::fma(
-        -t_478e7,
+    let t_dae1e = T::fma(
+        -t_3b283,
         t_07ef5,
-        T::fma(-t_e38a1, t_e17a4, T::fma(-t_4d8a4, t_5bd20, t_c6d5c * t_32079)),
+        T::fma(-t_35ca8, t_e17a4, T::fma(-t_a1d7a, t_5bd20, t_c6d5c * t_6802a)),
     );
-    let t_b80bc = T::fma(
-        -t_478e7,
+    let t_9f110 = T::fma(
+        -t_3b283,
         t_926f9,
         T::fma(
-            -t_e38a1,
+            -t_35ca8,
             t_7dfb3,
-            T::fma(-t_4d8a4, t_c6dbc, T::fma(-t_a5cfb, t_f8ee9, t_eed6b * t_26954)),
+            T::fma(-t_a1d7a, t_c6dbc, T::fma(-t_dae1e, t_f8ee9, t_eed6b * t_4621f)),
         ),
     );
     // ∂q̈1/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #36f86109
     let dqdd_dq_5 = T::fma(
-        -t_478e7,
+        -t_3b283,
         t_7f1d2,
         T::fma(
-            -t_e38a1,
+            -t_35ca8,
             t_7b273,
             T::fma(
-                -t_4d8a4,
+                -t_a1d7a,
                 t_072c2,
-                T::fma(-t_a5cfb, t_8442e, T::fma(-t_b80bc, t_19482, t_b873a * t_54a51)),
+                T::fma(-t_dae1e, t_8442e, T::fma(-t_9f110, t_19482, t_b873a * t_b5b47)),
             ),
         ),
     );
@@ -4012,12 +4012,12 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let t_53212 = t_61996 + t_8dc06;
     let t_868de = t_3059e + t_f0e31;
     let t_58f7f = t_3f3ba + t_e5fcf;
-    let t_53259 = T::fma(
+    let t_6f6ad = T::fma(
         -t_11a32,
         t_edc20,
         T::fma(
             -t_c800f,
-            t_99080,
+            t_f177a,
             T::fma(
                 -t_9f424,
                 t_cd90e,
@@ -4036,7 +4036,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                                 T::fma(
                                     t_104cb,
                                     t_0ba94,
-                                    T::fma(t_ffff7, t_205d0, t_d0682 * t_0b2d9),
+                                    T::fma(t_ffff7, t_fbcfd, t_d0682 * t_0b2d9),
                                 ),
                             ),
                         ),
@@ -4045,7 +4045,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_5f8e5 = T::fma(
+    let t_ea8ef = T::fma(
         -t_11a32,
         t_09ae3,
         T::fma(
@@ -4058,7 +4058,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                     -t_868de,
                     t_4377b,
                     T::fma(
-                        -t_53259,
+                        -t_6f6ad,
                         t_19482,
                         T::fma(
                             t_53212,
@@ -4074,12 +4074,12 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_86137 = T::fma(
+    let t_c38b4 = T::fma(
         -t_11a32,
         t_8f508,
         T::fma(
             -t_eb05d,
-            t_99080,
+            t_f177a,
             T::fma(
                 -(t_eb155 + t_36fb3),
                 t_9f424,
@@ -4090,10 +4090,10 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                         -t_868de,
                         t_841ec,
                         T::fma(
-                            -t_5f8e5,
+                            -t_ea8ef,
                             t_f8ee9,
                             T::fma(
-                                -t_53259,
+                                -t_6f6ad,
                                 t_8442e,
                                 T::fma(
                                     t_53212,
@@ -4104,7 +4104,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                                         T::fma(
                                             t_3c157 + t_bfeae,
                                             t_104cb,
-                                            T::fma(t_16816, t_205d0, t_d0682 * t_26d03),
+                                            T::fma(t_16816, t_fbcfd, t_d0682 * t_26d03),
                                         ),
                                     ),
                                 ),
@@ -4115,7 +4115,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_ad7fd = T::fma(
+    let t_7041e = T::fma(
         -t_11a32,
         t_e9108,
         T::fma(
@@ -4125,13 +4125,13 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                 -t_868de,
                 t_31fac,
                 T::fma(
-                    -t_86137,
+                    -t_c38b4,
                     t_5bd20,
                     T::fma(
-                        -t_5f8e5,
+                        -t_ea8ef,
                         t_c6dbc,
                         T::fma(
-                            -t_53259,
+                            -t_6f6ad,
                             t_072c2,
                             T::fma(
                                 t_53212,
@@ -4139,7 +4139,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                                 T::fma(
                                     t_68aac,
                                     t_b86d4,
-                                    T::fma(t_d0682, t_1e605, s5 * (t_e7524 + t_683ae)),
+                                    T::fma(t_d0682, t_1e605, s5 * (t_b7b1e + t_eeb39)),
                                 ),
                             ),
                         ),
@@ -4148,7 +4148,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_8e0d9 = T::fma(
+    let t_59f2d = T::fma(
         -t_11a32,
         t_d6dca,
         T::fma(
@@ -4158,16 +4158,16 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                 -t_868de,
                 t_9aeb1,
                 T::fma(
-                    -t_ad7fd,
+                    -t_7041e,
                     t_66e17,
                     T::fma(
-                        -t_86137,
+                        -t_c38b4,
                         t_e17a4,
                         T::fma(
-                            -t_5f8e5,
+                            -t_ea8ef,
                             t_7dfb3,
                             T::fma(
-                                -t_53259,
+                                -t_6f6ad,
                                 t_7b273,
                                 T::fma(
                                     t_53212,
@@ -4175,7 +4175,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                                     T::fma(
                                         t_66209,
                                         t_b86d4,
-                                        T::fma(t_d0682, t_afba1, t_fe2c3 - t_3e8a7),
+                                        T::fma(t_d0682, t_afba1, t_a647b - t_05804),
                                     ),
                                 ),
                             ),
@@ -4185,26 +4185,26 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_45861 = T::fma(
+    let t_95676 = T::fma(
         -t_11a32,
         t_95a62,
         T::fma(
             k0_01294,
             t_58f7f,
             T::fma(
-                -t_8e0d9,
+                -t_59f2d,
                 t_b266b,
                 T::fma(
-                    -t_ad7fd,
+                    -t_7041e,
                     t_7dab5,
                     T::fma(
-                        -t_86137,
+                        -t_c38b4,
                         t_6ac5e,
                         T::fma(
-                            -t_5f8e5,
+                            -t_ea8ef,
                             t_3fc6c,
                             T::fma(
-                                -t_53259,
+                                -t_6f6ad,
                                 t_5fb12,
                                 T::fma(
                                     k0_024294999999999997,
@@ -4222,100 +4222,100 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_24696 = T::fma(-t_45861, t_16776, t_1e60b * t_8e0d9);
-    let t_98431 = T::fma(
-        -t_45861,
+    let t_78183 = T::fma(-t_95676, t_16776, t_1e60b * t_59f2d);
+    let t_30d5d = T::fma(
+        -t_95676,
         t_417b3,
-        T::fma(-t_24696, t_66e17, t_18c6a * t_ad7fd),
+        T::fma(-t_78183, t_66e17, t_18c6a * t_7041e),
     );
-    let t_1eadd = T::fma(
-        -t_45861,
+    let t_97452 = T::fma(
+        -t_95676,
         t_07ef5,
-        T::fma(-t_24696, t_e17a4, T::fma(-t_98431, t_5bd20, t_c6d5c * t_86137)),
+        T::fma(-t_78183, t_e17a4, T::fma(-t_30d5d, t_5bd20, t_c6d5c * t_c38b4)),
     );
-    let t_de3c8 = T::fma(
-        -t_45861,
+    let t_8ee21 = T::fma(
+        -t_95676,
         t_926f9,
         T::fma(
-            -t_24696,
+            -t_78183,
             t_7dfb3,
-            T::fma(-t_98431, t_c6dbc, T::fma(-t_1eadd, t_f8ee9, t_eed6b * t_5f8e5)),
+            T::fma(-t_30d5d, t_c6dbc, T::fma(-t_97452, t_f8ee9, t_eed6b * t_ea8ef)),
         ),
     );
     // ∂q̈1/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #39ee7210
     let dqdd_dq_6 = T::fma(
-        -t_45861,
+        -t_95676,
         t_7f1d2,
         T::fma(
-            -t_24696,
+            -t_78183,
             t_7b273,
             T::fma(
-                -t_98431,
+                -t_30d5d,
                 t_072c2,
-                T::fma(-t_1eadd, t_8442e, T::fma(-t_de3c8, t_19482, t_b873a * t_53259)),
+                T::fma(-t_97452, t_8442e, T::fma(-t_8ee21, t_19482, t_b873a * t_6f6ad)),
             ),
         ),
     );
     // ∂q̈2/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_7 = k0;
     // ∂q̈2/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #4354bbe9
-    let dqdd_dq_8 = t_c6444;
+    let dqdd_dq_8 = t_2309c;
     // ∂q̈2/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #e8fb695f
-    let dqdd_dq_9 = t_36ede;
+    let dqdd_dq_9 = t_c6aed;
     // ∂q̈2/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #0e0a177a
-    let dqdd_dq_10 = t_26e57;
+    let dqdd_dq_10 = t_fe126;
     // ∂q̈2/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #f5b498d6
-    let dqdd_dq_11 = t_b80bc;
+    let dqdd_dq_11 = t_9f110;
     // ∂q̈2/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #58f2a7a3
-    let dqdd_dq_12 = t_de3c8;
+    let dqdd_dq_12 = t_8ee21;
     // ∂q̈3/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_13 = k0;
     // ∂q̈3/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #ccd63fc0
-    let dqdd_dq_14 = t_8d81e;
+    let dqdd_dq_14 = t_7b1d3;
     // ∂q̈3/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #88df6494
-    let dqdd_dq_15 = t_02a95;
+    let dqdd_dq_15 = t_02f12;
     // ∂q̈3/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #b80d45ea
-    let dqdd_dq_16 = t_d5544;
+    let dqdd_dq_16 = t_48d7c;
     // ∂q̈3/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #885971bb
-    let dqdd_dq_17 = t_a5cfb;
+    let dqdd_dq_17 = t_dae1e;
     // ∂q̈3/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #bfa3948d
-    let dqdd_dq_18 = t_1eadd;
+    let dqdd_dq_18 = t_97452;
     // ∂q̈4/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_19 = k0;
     // ∂q̈4/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #96ae10a4
-    let dqdd_dq_20 = t_98f22;
+    let dqdd_dq_20 = t_02fbd;
     // ∂q̈4/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #8bd3a621
-    let dqdd_dq_21 = t_6897a;
+    let dqdd_dq_21 = t_aa08e;
     // ∂q̈4/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #d6fe4495
-    let dqdd_dq_22 = t_585a9;
+    let dqdd_dq_22 = t_329f1;
     // ∂q̈4/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #07dc0bf5
-    let dqdd_dq_23 = t_4d8a4;
+    let dqdd_dq_23 = t_a1d7a;
     // ∂q̈4/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #725e64b9
-    let dqdd_dq_24 = t_98431;
+    let dqdd_dq_24 = t_30d5d;
     // ∂q̈5/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_25 = k0;
     // ∂q̈5/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #67ea60e6
-    let dqdd_dq_26 = t_3f154;
+    let dqdd_dq_26 = t_c0be9;
     // ∂q̈5/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #37bc994b
-    let dqdd_dq_27 = t_a7e44;
+    let dqdd_dq_27 = t_beb8f;
     // ∂q̈5/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #9aa1d2ef
-    let dqdd_dq_28 = t_e46fd;
+    let dqdd_dq_28 = t_f3a0a;
     // ∂q̈5/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #8d498957
-    let dqdd_dq_29 = t_e38a1;
+    let dqdd_dq_29 = t_35ca8;
     // ∂q̈5/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #614af0d2
-    let dqdd_dq_30 = t_24696;
+    let dqdd_dq_30 = t_78183;
     // ∂q̈6/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_31 = k0;
     // ∂q̈6/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #1a3ec5f9
-    let dqdd_dq_32 = t_6f568 * t_49f76;
+    let dqdd_dq_32 = t_6f568 * t_c72f5;
     // ∂q̈6/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #7b1b721e
-    let dqdd_dq_33 = t_6f568 * t_3d0b1;
+    let dqdd_dq_33 = t_6f568 * t_69c99;
     // ∂q̈6/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #d40d7ae7
-    let dqdd_dq_34 = t_6f568 * t_212e0;
+    let dqdd_dq_34 = t_6f568 * t_8fb25;
     // ∂q̈6/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #a5fee05a
-    let dqdd_dq_35 = t_6f568 * t_478e7;
+    let dqdd_dq_35 = t_6f568 * t_3b283;
     // ∂q̈6/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #c205c716
-    let dqdd_dq_36 = t_6f568 * t_45861;
+    let dqdd_dq_36 = t_6f568 * t_95676;
     let t_68763 = T::fma(
         k2 * (t_57d6c + t_bc833),
         t_27a92,
@@ -4833,12 +4833,12 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_84625 = T::fma(
-        -t_539a7,
-        t_a43ba,
+    let t_ed034 = T::fma(
+        -t_0128c,
+        t_8a0a5 - t_72c04,
         T::fma(
-            -t_0128c,
-            t_8a0a5 - t_72c04,
+            -t_539a7,
+            t_a43ba,
             T::fma(
                 t_1585f,
                 t_79cca,
@@ -4850,11 +4850,11 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_0e6c9 = T::fma(
+    let t_d24cb = T::fma(
         -t_539a7,
         t_a04af,
         T::fma(
-            -t_84625,
+            -t_ed034,
             t_19482,
             T::fma(
                 t_1585f,
@@ -4863,14 +4863,14 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_3a744 = T::fma(
+    let t_8496e = T::fma(
         -t_539a7,
         t_6c233,
         T::fma(
-            -t_0e6c9,
+            -t_d24cb,
             t_f8ee9,
             T::fma(
-                -t_84625,
+                -t_ed034,
                 t_8442e,
                 T::fma(
                     t_1585f,
@@ -4884,14 +4884,14 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_ec59d = T::fma(
-        -t_3a744,
+    let t_0f0cb = T::fma(
+        -t_8496e,
         t_5bd20,
         T::fma(
-            -t_0e6c9,
+            -t_d24cb,
             t_c6dbc,
             T::fma(
-                -t_84625,
+                -t_ed034,
                 t_072c2,
                 T::fma(
                     t_539a7,
@@ -4905,20 +4905,20 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_71219 = T::fma(
+    let t_5624e = T::fma(
         -t_539a7,
         t_c0e97,
         T::fma(
-            -t_ec59d,
+            -t_0f0cb,
             t_66e17,
             T::fma(
-                -t_3a744,
+                -t_8496e,
                 t_e17a4,
                 T::fma(
-                    -t_0e6c9,
+                    -t_d24cb,
                     t_7dfb3,
                     T::fma(
-                        -t_84625,
+                        -t_ed034,
                         t_7b273,
                         T::fma(t_1585f, t_11e36, t_8baef + t_ffdd4),
                     ),
@@ -4926,23 +4926,23 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_ee480 = T::fma(
+    let t_60f34 = T::fma(
         -t_539a7,
         t_77e95,
         T::fma(
-            -t_71219,
+            -t_5624e,
             t_b266b,
             T::fma(
-                -t_ec59d,
+                -t_0f0cb,
                 t_7dab5,
                 T::fma(
-                    -t_3a744,
+                    -t_8496e,
                     t_6ac5e,
                     T::fma(
-                        -t_0e6c9,
+                        -t_d24cb,
                         t_3fc6c,
                         T::fma(
-                            -t_84625,
+                            -t_ed034,
                             t_5fb12,
                             T::fma(t_1585f, t_474f7, T::fma(s5, t_a4826, t_f12b8)),
                         ),
@@ -4951,37 +4951,37 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_99366 = T::fma(-t_ee480, t_16776, t_1e60b * t_71219);
-    let t_7870a = T::fma(
-        -t_ee480,
+    let t_e9f72 = T::fma(-t_60f34, t_16776, t_1e60b * t_5624e);
+    let t_c154a = T::fma(
+        -t_60f34,
         t_417b3,
-        T::fma(-t_99366, t_66e17, t_18c6a * t_ec59d),
+        T::fma(-t_e9f72, t_66e17, t_18c6a * t_0f0cb),
     );
-    let t_fee10 = T::fma(
-        -t_ee480,
+    let t_bf8e7 = T::fma(
+        -t_60f34,
         t_07ef5,
-        T::fma(-t_99366, t_e17a4, T::fma(-t_7870a, t_5bd20, t_c6d5c * t_3a744)),
+        T::fma(-t_e9f72, t_e17a4, T::fma(-t_c154a, t_5bd20, t_c6d5c * t_8496e)),
     );
-    let t_f1044 = T::fma(
-        -t_ee480,
+    let t_b5964 = T::fma(
+        -t_60f34,
         t_926f9,
         T::fma(
-            -t_99366,
+            -t_e9f72,
             t_7dfb3,
-            T::fma(-t_7870a, t_c6dbc, T::fma(-t_fee10, t_f8ee9, t_eed6b * t_0e6c9)),
+            T::fma(-t_c154a, t_c6dbc, T::fma(-t_bf8e7, t_f8ee9, t_eed6b * t_d24cb)),
         ),
     );
     // ∂q̈1/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #2e5024fb
     let dqdd_dqd_4 = T::fma(
-        -t_ee480,
+        -t_60f34,
         t_7f1d2,
         T::fma(
-            -t_99366,
+            -t_e9f72,
             t_7b273,
             T::fma(
-                -t_7870a,
+                -t_c154a,
                 t_072c2,
-                T::fma(-t_fee10, t_8442e, T::fma(-t_f1044, t_19482, t_b873a * t_84625)),
+                T::fma(-t_bf8e7, t_8442e, T::fma(-t_b5964, t_19482, t_b873a * t_ed034)),
             ),
         ),
     );
@@ -5253,7 +5253,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     // ∂q̈2/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #6f502b00
     let dqdd_dqd_9 = t_ee798;
     // ∂q̈2/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #d9782d07
-    let dqdd_dqd_10 = t_f1044;
+    let dqdd_dqd_10 = t_b5964;
     // ∂q̈2/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #fe7ea247
     let dqdd_dqd_11 = t_fba17;
     // ∂q̈2/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #8061ed6f
@@ -5265,7 +5265,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     // ∂q̈3/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #2e002833
     let dqdd_dqd_15 = t_40764;
     // ∂q̈3/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #98199038
-    let dqdd_dqd_16 = t_fee10;
+    let dqdd_dqd_16 = t_bf8e7;
     // ∂q̈3/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #80d92963
     let dqdd_dqd_17 = t_1a52c;
     // ∂q̈3/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #5562319d
@@ -5277,7 +5277,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     // ∂q̈4/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #1d1986b1
     let dqdd_dqd_21 = t_bd295;
     // ∂q̈4/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #b30cbecb
-    let dqdd_dqd_22 = t_7870a;
+    let dqdd_dqd_22 = t_c154a;
     // ∂q̈4/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #f417fb8c
     let dqdd_dqd_23 = t_9edda;
     // ∂q̈4/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #58f1d00d
@@ -5289,7 +5289,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     // ∂q̈5/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #95696eab
     let dqdd_dqd_27 = t_33224;
     // ∂q̈5/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #6feb16da
-    let dqdd_dqd_28 = t_99366;
+    let dqdd_dqd_28 = t_e9f72;
     // ∂q̈5/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #7368ff43
     let dqdd_dqd_29 = t_39501;
     // ∂q̈5/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #fb45eb24
@@ -5301,7 +5301,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     // ∂q̈6/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #7e33523b
     let dqdd_dqd_33 = t_6f568 * t_3ae4c;
     // ∂q̈6/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #258bb36c
-    let dqdd_dqd_34 = t_6f568 * t_ee480;
+    let dqdd_dqd_34 = t_6f568 * t_60f34;
     // ∂q̈6/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #9fa4bb07
     let dqdd_dqd_35 = t_6f568 * t_ea353;
     // ∂q̈6/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #cfba0c37

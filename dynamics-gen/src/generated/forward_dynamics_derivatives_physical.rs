@@ -296,9 +296,9 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     );
     let t_25e8b = c5 * t_e28b8;
     let t_32364 = t_65c97 * t_29409;
-    let t_c7e3e = i5_xy * t_600f7;
+    let t_c7e3e7 = i5_xy * t_600f7;
     let t_8b9c4 = i5_yz * t_bdbb2;
-    let t_afd89 = T::fma(i5_yy, t_65c97, t_c7e3e + t_8b9c4);
+    let t_afd89 = T::fma(i5_yy, t_65c97, t_c7e3e7 + t_8b9c4);
     let t_e1532 = -t_bdbb2 * t_afd89;
     let t_c6546 = -z_ct - d7;
     let t_3933d = -t_d0682 * t_d0682 - t_11a32 * t_11a32;
@@ -1453,7 +1453,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_49366 = i5_xx - i5_zz;
     let t_c6398 = T::fma(-k2, t_24fb9, T::fma(t_bdbb2, t_49366, -t_6bd91));
     let t_e458b = t_65c97 * t_f3ca8;
-    let t_4abaa = k2 * t_c7e3e;
+    let t_4abaa = k2 * t_c7e3e7;
     let t_af417 = t_8b9c4 + t_e458b + t_4abaa;
     let t_cb7d4 = z_ct * t_c4edd;
     let t_04a52 = t_9271a - t_cb7d4;
@@ -1645,7 +1645,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_53c52 = -c6 * t_e8684;
     let t_c03fa = T::fma(k2, t_b84d8, T::fma(t_600f7, t_49366, t_dd840));
     let t_7f5ee = -t_70adb * t_c03fa;
-    let t_2d029 = T::fma(-k2, t_8b9c4, T::fma(t_65c97, t_01e1f, -t_c7e3e));
+    let t_2d029 = T::fma(-k2, t_8b9c4, T::fma(t_65c97, t_01e1f, -t_c7e3e7));
     let t_76f5b = -t_b0c9c * t_2d029;
     let t_425b1 = T::fma(
         qd4,
@@ -1814,18 +1814,18 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
         T::fma(y_ct, t_94fe9, t_34824 + t_e0872 + t_1d8db - t_9a8d4 + t_fb95f),
     );
     let t_9aadf = T::fma(z_s6, t_edd6d, t_a7e2e + t_8d8a2);
-    let t_fcff3 = T::fma(
+    let t_0e124 = T::fma(
         -t_9aadf,
         t_335d7,
         T::fma(
-            t_d902c,
-            t_94fe9,
+            t_adf24,
+            t_48746,
             T::fma(
-                t_adf24,
-                t_48746,
+                t_51ddb,
+                t_7abd5,
                 T::fma(
-                    t_51ddb,
-                    t_7abd5,
+                    t_d902c,
+                    t_94fe9,
                     T::fma(
                         m_t,
                         T::fma(y_ct, t_409dd, t_c6546 * t_5ea51),
@@ -1835,7 +1835,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_a99c7 = c6 * t_fcff3;
+    let t_9d345 = c6 * t_0e124;
     let t_b5627 = t_b16da + t_7dd9f + t_5cc7e + t_460d2;
     let t_6771d = c6 * t_5f7ce;
     let t_11a57 = s6 * t_9c1a0;
@@ -1845,18 +1845,18 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
         T::fma(z_ct, t_7abd5, T::fma(d7, t_b5627, t_afc1d + t_9dce5 + t_6771d + t_11a57)),
     );
     let t_ca5f2 = T::fma(z_s6, t_b5627, t_6771d + t_11a57);
-    let t_3e630 = T::fma(
+    let t_c44c4 = T::fma(
         t_ca5f2,
         t_335d7,
         T::fma(
-            t_51ddb,
-            t_94fe9,
+            t_f3d40,
+            t_48746,
             T::fma(
-                t_f3d40,
-                t_48746,
+                t_e32c6,
+                t_7abd5,
                 T::fma(
-                    t_e32c6,
-                    t_7abd5,
+                    t_51ddb,
+                    t_94fe9,
                     T::fma(
                         m_t,
                         T::fma(-x_ct, t_409dd, t_c95d4 * t_efe34),
@@ -1866,19 +1866,19 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_e1672 = s6 * t_3e630;
+    let t_5c860 = s6 * t_c44c4;
     let t_6c324 = -t_9cce7 + t_8e543 - t_bb278;
-    let t_a0aa0 = T::fma(
+    let t_8ae2c = T::fma(
         i5_xz,
         t_63d14,
         T::fma(
             i5_xy,
             t_6c324,
-            T::fma(i5_xx, t_a17ab, t_32364 + t_e1532 + t_a99c7 - t_e1672),
+            T::fma(i5_xx, t_a17ab, t_32364 + t_e1532 + t_9d345 - t_5c860),
         ),
     );
-    let t_4a33e = c5 * t_a0aa0;
-    let t_719aa = T::fma(
+    let t_6672a = c5 * t_8ae2c;
+    let t_9baf2 = T::fma(
         i5_yz,
         t_63d14,
         T::fma(
@@ -1888,14 +1888,14 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                 i5_xy,
                 t_a17ab,
                 T::fma(
-                    t_3d01b,
-                    t_94fe9,
+                    t_6b412,
+                    t_48746,
                     T::fma(
-                        t_6b412,
-                        t_48746,
+                        t_da661,
+                        t_7abd5,
                         T::fma(
-                            t_da661,
-                            t_7abd5,
+                            t_3d01b,
+                            t_94fe9,
                             T::fma(
                                 m_t,
                                 T::fma(-x_ct, t_5ea51, y_ct * t_efe34),
@@ -1907,10 +1907,10 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_e2e6f = s5 * t_719aa;
+    let t_66d7e = s5 * t_9baf2;
     let t_aa822 = -t_9e0cc - t_0a103 - t_4d3f5;
     let t_4c7d4 = T::fma(z_s4, t_e17d2 - t_b5776 + t_b4b2c - t_484e2, t_d50d8 - t_dbaba);
-    let t_28e7a = T::fma(
+    let t_9286b = T::fma(
         -t_4c7d4,
         t_379a8,
         T::fma(
@@ -1919,19 +1919,19 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             T::fma(
                 i4_xy,
                 t_aa822,
-                T::fma(i4_xx, t_e6b6a, t_48532 + t_b3d64 - t_4a33e + t_e2e6f),
+                T::fma(i4_xx, t_e6b6a, t_48532 + t_b3d64 - t_6672a + t_66d7e),
             ),
         ),
     );
-    let t_d4e77 = c4 * t_28e7a;
-    let t_128e8 = -s6 * t_fcff3;
-    let t_8a5aa = -c6 * t_3e630;
+    let t_7d3be = c4 * t_9286b;
+    let t_d428d = -s6 * t_0e124;
+    let t_41cf4 = -c6 * t_c44c4;
     let t_374e6 = T::fma(
         z_s4,
         -t_9e0cc + t_5b951 - t_0a103 - t_4d3f5,
         t_97daa + t_8ac6a,
     );
-    let t_55775 = T::fma(
+    let t_4496f = T::fma(
         t_374e6,
         t_379a8,
         T::fma(
@@ -1952,7 +1952,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                             T::fma(
                                 -i5_zz,
                                 t_63d14,
-                                t_118fa + t_03e0a + t_c4792 + t_e92b8 + t_128e8 + t_8a5aa,
+                                t_118fa + t_03e0a + t_c4792 + t_e92b8 + t_d428d + t_41cf4,
                             ),
                         ),
                     ),
@@ -1960,7 +1960,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_c6524 = -s4 * t_55775;
+    let t_bb644 = -s4 * t_4496f;
     let t_cda60 = T::fma(m6, t_ca5f2, m_t * t_efe34);
     let t_1cb51 = T::fma(m6, t_9aadf, m_t * t_5ea51);
     let t_4950f = T::fma(m5, t_5f7ce, T::fma(-s6, t_1cb51, c6 * t_cda60));
@@ -1989,7 +1989,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             T::fma(a2, T::fma(k2, t_261eb, t_b1565), t_16c48 + t_b9173),
         ),
     );
-    let t_114cb = T::fma(
+    let t_32c9b = T::fma(
         t_6e38b,
         t_ced8d,
         T::fma(
@@ -1998,13 +1998,13 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             T::fma(
                 i3_xy,
                 t_467a1,
-                T::fma(i3_xx, t_fadc7, t_4e3a4 + t_550a2 + t_d4e77 + t_c6524 + t_7ca9a),
+                T::fma(i3_xx, t_fadc7, t_4e3a4 + t_550a2 + t_7d3be + t_bb644 + t_7ca9a),
             ),
         ),
     );
-    let t_e5119 = c5 * t_719aa;
-    let t_13b5f = s5 * t_a0aa0;
-    let t_2efa0 = T::fma(
+    let t_5468e = c5 * t_9baf2;
+    let t_c6387 = s5 * t_8ae2c;
+    let t_8712a = T::fma(
         -t_6e38b,
         t_fc24e,
         T::fma(
@@ -2028,7 +2028,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                                 T::fma(
                                     i4_xz,
                                     t_e6b6a,
-                                    t_2231f - t_a2b5a + t_95421 + t_1d297 - t_e5119 - t_13b5f,
+                                    t_2231f - t_a2b5a + t_95421 + t_1d297 - t_5468e - t_c6387,
                                 ),
                             ),
                         ),
@@ -2047,8 +2047,8 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_4e68c = t_85bd6 * t_7e8ef;
     let t_19ca6 = a1 * t_b7ded;
     let t_4a4c6 = T::fma(-s2, t_19ca6, t_2cb8c);
-    let t_0012e = t_0128c * t_114cb;
-    let t_54f26 = t_5c386 * t_2efa0;
+    let t_e9f0f = t_0128c * t_32c9b;
+    let t_9e5b6 = t_5c386 * t_8712a;
     let t_fcc53 = t_8bfab + t_2a0d6;
     let t_6263e = t_1a20f * t_fcc53;
     let t_a34eb = t_1c453 + t_f8836;
@@ -2058,7 +2058,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_01558 = t_ae3f2 + t_0d77e;
     let t_91f82 = t_9fd55 * t_01558;
     let t_6389e = T::fma(-c2, t_19ca6, t_2d9bf);
-    let t_019cd = T::fma(
+    let t_66ebe = T::fma(
         -t_6389e,
         t_58a1c,
         T::fma(
@@ -2086,8 +2086,8 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                                         T::fma(m3, t_6e38b, -t_8d00f - t_d0a40),
                                         T::fma(
                                             t_2aa3b,
-                                            t_114cb,
-                                            T::fma(t_e003f, t_2efa0, T::fma(-t_acd11, t_01dce, t_18b1b)),
+                                            t_32c9b,
+                                            T::fma(t_e003f, t_8712a, T::fma(-t_acd11, t_01dce, t_18b1b)),
                                         ),
                                     ),
                                 ),
@@ -2114,8 +2114,8 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                                         t_e683a,
                                         T::fma(
                                             -t_2aa3b,
-                                            t_2efa0,
-                                            T::fma(t_e003f, t_114cb, T::fma(-t_acd11, t_81827, t_ffcdc)),
+                                            t_8712a,
+                                            T::fma(t_e003f, t_32c9b, T::fma(-t_acd11, t_81827, t_ffcdc)),
                                         ),
                                     ),
                                 ),
@@ -2125,7 +2125,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                     T::fma(
                         qd1,
                         T::fma(s2, t_8a8dd, c2 * t_e8606),
-                        t_e5656 - t_4e68c + t_0012e - t_54f26 + t_6263e - t_a8406
+                        t_e5656 - t_4e68c + t_e9f0f - t_9e5b6 + t_6263e - t_a8406
                             + t_8b3d2 - t_91f82,
                     ),
                 ),
@@ -2375,11 +2375,11 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_da5a5 = t_08994 * t_90c1e;
     let t_e0d83 = t_ece42 * t_01558;
     let t_ea8dc = -t_1b491 + t_73ce6 + t_565dd;
-    let t_21a75 = T::fma(
+    let t_30098 = T::fma(
         -t_6389e,
         t_ea8dc,
         T::fma(
-            -t_019cd,
+            -t_66ebe,
             t_13ca1,
             T::fma(
                 t_4a4c6,
@@ -2782,14 +2782,14 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_59bef = t_85d22 * t_a34eb;
     let t_84d1f = t_54ff9 * t_90c1e;
     let t_8545d = t_022db * t_01558;
-    let t_5727d = T::fma(
+    let t_02bb5 = T::fma(
         -t_6389e,
         t_9b804,
         T::fma(
-            -t_21a75,
+            -t_30098,
             t_d59c1,
             T::fma(
-                -t_019cd,
+                -t_66ebe,
                 t_71f08,
                 T::fma(
                     t_4a4c6,
@@ -3051,17 +3051,17 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_499c5 = t_6f289 * t_a34eb;
     let t_ac7be = t_97ef7 * t_90c1e;
     let t_feecc = t_2847b * t_01558;
-    let t_23651 = T::fma(
+    let t_38a3b = T::fma(
         -t_6389e,
         t_16323,
         T::fma(
-            -t_5727d,
+            -t_02bb5,
             t_2e9f1,
             T::fma(
-                -t_21a75,
+                -t_30098,
                 t_24fb4,
                 T::fma(
-                    -t_019cd,
+                    -t_66ebe,
                     t_62e21,
                     T::fma(
                         t_4a4c6,
@@ -3254,20 +3254,20 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_f8e94 = t_42a45 * t_a34eb;
     let t_865d7 = t_db6eb * t_90c1e;
     let t_c4a78 = t_742cc * t_01558;
-    let t_8b9ba = T::fma(
+    let t_ea2e3 = T::fma(
         -t_6389e,
         t_1ad07,
         T::fma(
-            -t_23651,
+            -t_38a3b,
             t_2643e,
             T::fma(
-                -t_5727d,
+                -t_02bb5,
                 t_84d48,
                 T::fma(
-                    -t_21a75,
+                    -t_30098,
                     t_bb8b5,
                     T::fma(
-                        -t_019cd,
+                        -t_66ebe,
                         t_c0b09,
                         T::fma(
                             t_4a4c6,
@@ -3403,23 +3403,23 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_ae8ae = t_0531e * t_a34eb;
     let t_acc54 = t_0b835 * t_90c1e;
     let t_3e4df = t_649b4 * t_01558;
-    let t_9669d = T::fma(
+    let t_1b48d = T::fma(
         -t_6389e,
         t_5d49d,
         T::fma(
-            -t_8b9ba,
+            -t_ea2e3,
             t_a5501,
             T::fma(
-                -t_23651,
+                -t_38a3b,
                 t_c2068,
                 T::fma(
-                    -t_5727d,
+                    -t_02bb5,
                     t_dc68e,
                     T::fma(
-                        -t_21a75,
+                        -t_30098,
                         t_3ed36,
                         T::fma(
-                            -t_019cd,
+                            -t_66ebe,
                             t_a44b9,
                             T::fma(
                                 t_4a4c6,
@@ -3440,44 +3440,44 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_552e5 = T::fma(-t_9669d, t_42dea, t_7796a * t_8b9ba);
-    let t_34e09 = T::fma(
-        -t_9669d,
+    let t_668cb = T::fma(-t_1b48d, t_42dea, t_7796a * t_ea2e3);
+    let t_b2865 = T::fma(
+        -t_1b48d,
         t_d31cd,
-        T::fma(-t_552e5, t_2643e, t_7ac53 * t_23651),
+        T::fma(-t_668cb, t_2643e, t_7ac53 * t_38a3b),
     );
-    let t_af82e = T::fma(
-        -t_9669d,
+    let t_17226 = T::fma(
+        -t_1b48d,
         t_6ec7c,
-        T::fma(-t_552e5, t_84d48, T::fma(-t_34e09, t_2e9f1, t_f4438 * t_5727d)),
+        T::fma(-t_668cb, t_84d48, T::fma(-t_b2865, t_2e9f1, t_f4438 * t_02bb5)),
     );
-    let t_9550c = T::fma(
-        -t_9669d,
+    let t_c2b08 = T::fma(
+        -t_1b48d,
         t_070f0,
         T::fma(
-            -t_552e5,
+            -t_668cb,
             t_bb8b5,
-            T::fma(-t_34e09, t_24fb4, T::fma(-t_af82e, t_d59c1, t_a4408 * t_21a75)),
+            T::fma(-t_b2865, t_24fb4, T::fma(-t_17226, t_d59c1, t_a4408 * t_30098)),
         ),
     );
     // ∂q̈1/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #9ea970cd
     let dqdd_dq_2 = T::fma(
-        -t_9669d,
+        -t_1b48d,
         t_e2454,
         T::fma(
-            -t_552e5,
+            -t_668cb,
             t_c0b09,
             T::fma(
-                -t_34e09,
+                -t_b2865,
                 t_62e21,
-                T::fma(-t_af82e, t_71f08, T::fma(-t_9550c, t_13ca1, t_8aae4 * t_019cd)),
+                T::fma(-t_17226, t_71f08, T::fma(-t_c2b08, t_13ca1, t_8aae4 * t_66ebe)),
             ),
         ),
     );
-    let t_8bbce = t_4e68c + t_54f26 + t_a8406 + t_91f82 - t_e5656 - t_0012e - t_6263e
+    let t_fb9d5 = t_4e68c + t_9e5b6 + t_a8406 + t_91f82 - t_e5656 - t_e9f0f - t_6263e
         - t_8b3d2;
-    let t_7ac37 = T::fma(
-        -t_8bbce,
+    let t_4fd6b = T::fma(
+        -t_fb9d5,
         t_13ca1,
         T::fma(
             a2,
@@ -3485,59 +3485,59 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             t_9b6dd + t_7b55b + t_e0d83 - t_db551 - t_ffa48 - t_da5a5,
         ),
     );
-    let t_5c596 = T::fma(
-        -t_7ac37,
+    let t_d0071 = T::fma(
+        -t_4fd6b,
         t_d59c1,
         T::fma(
-            -t_8bbce,
+            -t_fb9d5,
             t_71f08,
             t_0a7e2 + t_59bef + t_8545d - t_c5a5b - t_3a7cb - t_84d1f,
         ),
     );
-    let t_27d17 = T::fma(
-        -t_5c596,
+    let t_5afa2 = T::fma(
+        -t_d0071,
         t_2e9f1,
         T::fma(
-            -t_7ac37,
+            -t_4fd6b,
             t_24fb4,
             T::fma(
-                -t_8bbce,
+                -t_fb9d5,
                 t_62e21,
                 t_440d8 + t_499c5 + t_feecc - t_8cfe3 - t_dff81 - t_ac7be,
             ),
         ),
     );
-    let t_110d8 = T::fma(
-        -t_27d17,
+    let t_f7630 = T::fma(
+        -t_5afa2,
         t_2643e,
         T::fma(
-            -t_5c596,
+            -t_d0071,
             t_84d48,
             T::fma(
-                -t_7ac37,
+                -t_4fd6b,
                 t_bb8b5,
                 T::fma(
-                    -t_8bbce,
+                    -t_fb9d5,
                     t_c0b09,
                     t_1c507 + t_f8e94 + t_c4a78 - t_0fbb3 - t_7cc78 - t_865d7,
                 ),
             ),
         ),
     );
-    let t_f99d5 = T::fma(
-        -t_110d8,
+    let t_9bf58 = T::fma(
+        -t_f7630,
         t_a5501,
         T::fma(
-            -t_27d17,
+            -t_5afa2,
             t_c2068,
             T::fma(
-                -t_5c596,
+                -t_d0071,
                 t_dc68e,
                 T::fma(
-                    -t_7ac37,
+                    -t_4fd6b,
                     t_3ed36,
                     T::fma(
-                        -t_8bbce,
+                        -t_fb9d5,
                         t_a44b9,
                         t_dc64c + t_ae8ae - t_ebfbf - t_3e4df - t_e8283 - t_acc54,
                     ),
@@ -3545,44 +3545,44 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_056d8 = T::fma(-t_f99d5, t_42dea, t_7796a * t_110d8);
-    let t_65adc = T::fma(
-        -t_f99d5,
+    let t_698d7 = T::fma(-t_9bf58, t_42dea, t_7796a * t_f7630);
+    let t_ddf99 = T::fma(
+        -t_9bf58,
         t_d31cd,
-        T::fma(-t_056d8, t_2643e, t_7ac53 * t_27d17),
+        T::fma(-t_698d7, t_2643e, t_7ac53 * t_5afa2),
     );
-    let t_29b3c = T::fma(
-        -t_f99d5,
+    let t_27be4 = T::fma(
+        -t_9bf58,
         t_6ec7c,
-        T::fma(-t_056d8, t_84d48, T::fma(-t_65adc, t_2e9f1, t_f4438 * t_5c596)),
+        T::fma(-t_698d7, t_84d48, T::fma(-t_ddf99, t_2e9f1, t_f4438 * t_d0071)),
     );
-    let t_44016 = T::fma(
-        -t_f99d5,
+    let t_1daee = T::fma(
+        -t_9bf58,
         t_070f0,
         T::fma(
-            -t_056d8,
+            -t_698d7,
             t_bb8b5,
-            T::fma(-t_65adc, t_24fb4, T::fma(-t_29b3c, t_d59c1, t_a4408 * t_7ac37)),
+            T::fma(-t_ddf99, t_24fb4, T::fma(-t_27be4, t_d59c1, t_a4408 * t_4fd6b)),
         ),
     );
     // ∂q̈1/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #e9e0a7b6
     let dqdd_dq_3 = T::fma(
-        -t_f99d5,
+        -t_9bf58,
         t_e2454,
         T::fma(
-            -t_056d8,
+            -t_698d7,
             t_c0b09,
             T::fma(
-                -t_65adc,
+                -t_ddf99,
                 t_62e21,
-                T::fma(-t_29b3c, t_71f08, T::fma(-t_44016, t_13ca1, t_8aae4 * t_8bbce)),
+                T::fma(-t_27be4, t_71f08, T::fma(-t_1daee, t_13ca1, t_8aae4 * t_fb9d5)),
             ),
         ),
     );
     let t_2b5b3 = t_484e2 - t_b4b2c;
     let t_280eb = t_d50d8 - t_dbaba;
     let t_78000 = -t_0a103 - t_4d3f5;
-    let t_04ce0 = T::fma(
+    let t_ce6f4 = T::fma(
         -t_539a7,
         t_3cd97,
         T::fma(
@@ -3602,8 +3602,8 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                             t_425b1,
                             T::fma(
                                 c4,
-                                T::fma(-t_adf7b, t_aeb3c, t_5c386 * t_55775),
-                                s4 * T::fma(t_adf7b, t_8eb5c, t_5c386 * t_28e7a),
+                                T::fma(-t_adf7b, t_aeb3c, t_5c386 * t_4496f),
+                                s4 * T::fma(t_adf7b, t_8eb5c, t_5c386 * t_9286b),
                             ),
                         ),
                     ),
@@ -3611,7 +3611,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_bf797 = T::fma(
+    let t_687b8 = T::fma(
         -t_539a7,
         t_10593,
         T::fma(
@@ -3621,7 +3621,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                 -t_280eb,
                 t_f622a,
                 T::fma(
-                    -t_04ce0,
+                    -t_ce6f4,
                     t_13ca1,
                     T::fma(
                         t_8d965,
@@ -3636,7 +3636,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_43046 = T::fma(
+    let t_7c027 = T::fma(
         -t_539a7,
         t_e3a8b,
         T::fma(
@@ -3646,10 +3646,10 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                 -t_280eb,
                 t_1c2ac,
                 T::fma(
-                    -t_bf797,
+                    -t_687b8,
                     t_d59c1,
                     T::fma(
-                        -t_04ce0,
+                        -t_ce6f4,
                         t_71f08,
                         T::fma(
                             t_8d965,
@@ -3657,7 +3657,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                             T::fma(
                                 t_84a88,
                                 t_2b5b3,
-                                T::fma(t_1585f, t_3a23e, t_d4e77 + t_c6524 + t_7ca9a),
+                                T::fma(t_1585f, t_3a23e, t_7d3be + t_bb644 + t_7ca9a),
                             ),
                         ),
                     ),
@@ -3665,7 +3665,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_bd5f7 = T::fma(
+    let t_a091e = T::fma(
         -t_539a7,
         t_99c1c,
         T::fma(
@@ -3675,13 +3675,13 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                 -t_280eb,
                 t_314b3,
                 T::fma(
-                    -t_43046,
+                    -t_7c027,
                     t_2e9f1,
                     T::fma(
-                        -t_bf797,
+                        -t_687b8,
                         t_24fb4,
                         T::fma(
-                            -t_04ce0,
+                            -t_ce6f4,
                             t_62e21,
                             T::fma(
                                 t_8d965,
@@ -3694,7 +3694,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_a7fd4 = T::fma(
+    let t_54757 = T::fma(
         -t_539a7,
         t_7533a,
         T::fma(
@@ -3704,16 +3704,16 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                 -t_280eb,
                 t_42302,
                 T::fma(
-                    -t_bd5f7,
+                    -t_a091e,
                     t_2643e,
                     T::fma(
-                        -t_43046,
+                        -t_7c027,
                         t_84d48,
                         T::fma(
-                            -t_bf797,
+                            -t_687b8,
                             t_bb8b5,
                             T::fma(
-                                -t_04ce0,
+                                -t_ce6f4,
                                 t_c0b09,
                                 T::fma(
                                     t_8d965,
@@ -3727,26 +3727,26 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_b0d8c = T::fma(
+    let t_2481c = T::fma(
         -t_539a7,
         t_d5df4,
         T::fma(
             -t_3b183,
             t_78000,
             T::fma(
-                -t_a7fd4,
+                -t_54757,
                 t_a5501,
                 T::fma(
-                    -t_bd5f7,
+                    -t_a091e,
                     t_c2068,
                     T::fma(
-                        -t_43046,
+                        -t_7c027,
                         t_dc68e,
                         T::fma(
-                            -t_bf797,
+                            -t_687b8,
                             t_3ed36,
                             T::fma(
-                                -t_04ce0,
+                                -t_ce6f4,
                                 t_a44b9,
                                 T::fma(
                                     t_8d965,
@@ -3764,48 +3764,48 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_634ea = T::fma(-t_b0d8c, t_42dea, t_7796a * t_a7fd4);
-    let t_35348 = T::fma(
-        -t_b0d8c,
+    let t_db457 = T::fma(-t_2481c, t_42dea, t_7796a * t_54757);
+    let t_4be05 = T::fma(
+        -t_2481c,
         t_d31cd,
-        T::fma(-t_634ea, t_2643e, t_7ac53 * t_bd5f7),
+        T::fma(-t_db457, t_2643e, t_7ac53 * t_a091e),
     );
-    let t_e1b7e = T::fma(
-        -t_b0d8c,
+    let t_3c990 = T::fma(
+        -t_2481c,
         t_6ec7c,
-        T::fma(-t_634ea, t_84d48, T::fma(-t_35348, t_2e9f1, t_f4438 * t_43046)),
+        T::fma(-t_db457, t_84d48, T::fma(-t_4be05, t_2e9f1, t_f4438 * t_7c027)),
     );
-    let t_dbdf0 = T::fma(
-        -t_b0d8c,
+    let t_5058b = T::fma(
+        -t_2481c,
         t_070f0,
         T::fma(
-            -t_634ea,
+            -t_db457,
             t_bb8b5,
-            T::fma(-t_35348, t_24fb4, T::fma(-t_e1b7e, t_d59c1, t_a4408 * t_bf797)),
+            T::fma(-t_4be05, t_24fb4, T::fma(-t_3c990, t_d59c1, t_a4408 * t_687b8)),
         ),
     );
     // ∂q̈1/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #14de9945
     let dqdd_dq_4 = T::fma(
-        -t_b0d8c,
+        -t_2481c,
         t_e2454,
         T::fma(
-            -t_634ea,
+            -t_db457,
             t_c0b09,
             T::fma(
-                -t_35348,
+                -t_4be05,
                 t_62e21,
-                T::fma(-t_e1b7e, t_71f08, T::fma(-t_dbdf0, t_13ca1, t_8aae4 * t_04ce0)),
+                T::fma(-t_3c990, t_71f08, T::fma(-t_5058b, t_13ca1, t_8aae4 * t_ce6f4)),
             ),
         ),
     );
     let t_b35b3 = t_4c72b + t_9a5c5;
     let t_b186a = t_8e543 - t_bb278;
-    let t_918f8 = T::fma(
+    let t_c5ba5 = T::fma(
         -t_65c97,
         t_e4154,
         T::fma(
             -t_70adb,
-            t_a0aa0,
+            t_8ae2c,
             T::fma(
                 -t_11baa,
                 t_b186a,
@@ -3820,7 +3820,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                             t_b35b3,
                             T::fma(
                                 t_b0c9c,
-                                t_719aa,
+                                t_9baf2,
                                 T::fma(t_600f7, t_6d5dd, s4 * t_adf7b * (t_97da4 + t_1e67c)),
                             ),
                         ),
@@ -3829,7 +3829,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_07460 = T::fma(
+    let t_2880f = T::fma(
         -t_65c97,
         t_67ba8,
         T::fma(
@@ -3842,7 +3842,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                     -t_19f58,
                     t_05889,
                     T::fma(
-                        -t_918f8,
+                        -t_c5ba5,
                         t_13ca1,
                         T::fma(
                             t_5f7ce,
@@ -3858,7 +3858,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_05480 = T::fma(
+    let t_8ed26 = T::fma(
         -t_65c97,
         t_743c1,
         T::fma(
@@ -3871,10 +3871,10 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                     -t_19f58,
                     t_39371,
                     T::fma(
-                        -t_07460,
+                        -t_2880f,
                         t_d59c1,
                         T::fma(
-                            -t_918f8,
+                            -t_c5ba5,
                             t_71f08,
                             T::fma(
                                 t_44a8f,
@@ -3885,7 +3885,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                                     T::fma(
                                         t_9831c,
                                         t_6e02a,
-                                        T::fma(t_600f7, t_5fd6b, s4 * (t_e5119 + t_13b5f)),
+                                        T::fma(t_600f7, t_5fd6b, s4 * (t_5468e + t_c6387)),
                                     ),
                                 ),
                             ),
@@ -3895,7 +3895,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_ca513 = T::fma(
+    let t_c7e3e9 = T::fma(
         -t_65c97,
         t_f82c1,
         T::fma(
@@ -3908,18 +3908,18 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                     -t_5f7ce,
                     t_649b4,
                     T::fma(
-                        -t_05480,
+                        -t_8ed26,
                         t_2e9f1,
                         T::fma(
-                            -t_07460,
+                            -t_2880f,
                             t_24fb4,
                             T::fma(
-                                -t_918f8,
+                                -t_c5ba5,
                                 t_62e21,
                                 T::fma(
                                     t_f1eab,
                                     t_b35b3,
-                                    T::fma(t_600f7, t_b1edc, t_4a33e - t_e2e6f),
+                                    T::fma(t_600f7, t_b1edc, t_6672a - t_66d7e),
                                 ),
                             ),
                         ),
@@ -3928,7 +3928,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_ce746 = T::fma(
+    let t_8e4ee = T::fma(
         -t_65c97,
         t_6ccef,
         T::fma(
@@ -3941,16 +3941,16 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                     -t_5f7ce,
                     t_84385,
                     T::fma(
-                        -t_ca513,
+                        -t_c7e3e9,
                         t_2643e,
                         T::fma(
-                            -t_05480,
+                            -t_8ed26,
                             t_84d48,
                             T::fma(
-                                -t_07460,
+                                -t_2880f,
                                 t_bb8b5,
                                 T::fma(
-                                    -t_918f8,
+                                    -t_c5ba5,
                                     t_c0b09,
                                     T::fma(t_0548a, t_b35b3, t_600f7 * t_726ea),
                                 ),
@@ -3961,7 +3961,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_14b0f = T::fma(
+    let t_430a2 = T::fma(
         -t_65c97,
         t_14feb,
         T::fma(
@@ -3971,19 +3971,19 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                 -t_19f58,
                 t_846e7,
                 T::fma(
-                    -t_ce746,
+                    -t_8e4ee,
                     t_a5501,
                     T::fma(
-                        -t_ca513,
+                        -t_c7e3e9,
                         t_c2068,
                         T::fma(
-                            -t_05480,
+                            -t_8ed26,
                             t_dc68e,
                             T::fma(
-                                -t_07460,
+                                -t_2880f,
                                 t_3ed36,
                                 T::fma(
-                                    -t_918f8,
+                                    -t_c5ba5,
                                     t_a44b9,
                                     T::fma(t_f3dc3, t_b35b3, t_600f7 * t_970d6),
                                 ),
@@ -3994,37 +3994,37 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_ba30a = T::fma(-t_14b0f, t_42dea, t_7796a * t_ce746);
-    let t_4ee5b = T::fma(
-        -t_14b0f,
+    let t_070a7 = T::fma(-t_430a2, t_42dea, t_7796a * t_8e4ee);
+    let t_27d5f = T::fma(
+        -t_430a2,
         t_d31cd,
-        T::fma(-t_ba30a, t_2643e, t_7ac53 * t_ca513),
+        T::fma(-t_070a7, t_2643e, t_7ac53 * t_c7e3e9),
     );
-    let t_4a00d = T::fma(
-        -t_14b0f,
+    let t_9c192 = T::fma(
+        -t_430a2,
         t_6ec7c,
-        T::fma(-t_ba30a, t_84d48, T::fma(-t_4ee5b, t_2e9f1, t_f4438 * t_05480)),
+        T::fma(-t_070a7, t_84d48, T::fma(-t_27d5f, t_2e9f1, t_f4438 * t_8ed26)),
     );
-    let t_48fe3 = T::fma(
-        -t_14b0f,
+    let t_bb964 = T::fma(
+        -t_430a2,
         t_070f0,
         T::fma(
-            -t_ba30a,
+            -t_070a7,
             t_bb8b5,
-            T::fma(-t_4ee5b, t_24fb4, T::fma(-t_4a00d, t_d59c1, t_a4408 * t_07460)),
+            T::fma(-t_27d5f, t_24fb4, T::fma(-t_9c192, t_d59c1, t_a4408 * t_2880f)),
         ),
     );
     // ∂q̈1/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #439b80ef
     let dqdd_dq_5 = T::fma(
-        -t_14b0f,
+        -t_430a2,
         t_e2454,
         T::fma(
-            -t_ba30a,
+            -t_070a7,
             t_c0b09,
             T::fma(
-                -t_4ee5b,
+                -t_27d5f,
                 t_62e21,
-                T::fma(-t_4a00d, t_71f08, T::fma(-t_48fe3, t_13ca1, t_8aae4 * t_918f8)),
+                T::fma(-t_9c192, t_71f08, T::fma(-t_bb964, t_13ca1, t_8aae4 * t_c5ba5)),
             ),
         ),
     );
@@ -4032,12 +4032,12 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_7c6ee = t_6771d + t_11a57;
     let t_eddd8 = t_a7e2e + t_8d8a2;
     let t_437f4 = t_5cc7e + t_460d2;
-    let t_9321f = T::fma(
+    let t_8fde3 = T::fma(
         -t_11a32,
         t_76239,
         T::fma(
             -t_c800f,
-            t_fcff3,
+            t_0e124,
             T::fma(
                 -t_cda60,
                 t_05fc1,
@@ -4056,7 +4056,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                                 T::fma(
                                     t_1cb51,
                                     t_c3a16,
-                                    T::fma(t_ffff7, t_3e630, t_d0682 * t_e8684),
+                                    T::fma(t_ffff7, t_c44c4, t_d0682 * t_e8684),
                                 ),
                             ),
                         ),
@@ -4065,7 +4065,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_94b01 = T::fma(
+    let t_0eecc = T::fma(
         -t_11a32,
         t_5776d,
         T::fma(
@@ -4078,7 +4078,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                     -t_eddd8,
                     t_ed57f,
                     T::fma(
-                        -t_9321f,
+                        -t_8fde3,
                         t_13ca1,
                         T::fma(
                             t_7c6ee,
@@ -4094,12 +4094,12 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_8af9e = T::fma(
+    let t_97e82 = T::fma(
         -t_11a32,
         t_7d728,
         T::fma(
             -t_eb05d,
-            t_fcff3,
+            t_0e124,
             T::fma(
                 -(t_8c955 + t_f67e7),
                 t_cda60,
@@ -4110,10 +4110,10 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                         -t_eddd8,
                         t_ac23e,
                         T::fma(
-                            -t_94b01,
+                            -t_0eecc,
                             t_d59c1,
                             T::fma(
-                                -t_9321f,
+                                -t_8fde3,
                                 t_71f08,
                                 T::fma(
                                     t_7c6ee,
@@ -4124,7 +4124,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                                         T::fma(
                                             t_023dc + t_94bb8,
                                             t_1cb51,
-                                            T::fma(t_16816, t_3e630, t_d0682 * t_f95c2),
+                                            T::fma(t_16816, t_c44c4, t_d0682 * t_f95c2),
                                         ),
                                     ),
                                 ),
@@ -4135,7 +4135,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_7de45 = T::fma(
+    let t_a7408 = T::fma(
         -t_11a32,
         t_70830,
         T::fma(
@@ -4145,13 +4145,13 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                 -t_eddd8,
                 t_ee7a1,
                 T::fma(
-                    -t_8af9e,
+                    -t_97e82,
                     t_2e9f1,
                     T::fma(
-                        -t_94b01,
+                        -t_0eecc,
                         t_24fb4,
                         T::fma(
-                            -t_9321f,
+                            -t_8fde3,
                             t_62e21,
                             T::fma(
                                 t_7c6ee,
@@ -4159,7 +4159,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                                 T::fma(
                                     t_642f5,
                                     t_162b9,
-                                    T::fma(t_d0682, t_6596a, s5 * (t_128e8 + t_8a5aa)),
+                                    T::fma(t_d0682, t_6596a, s5 * (t_d428d + t_41cf4)),
                                 ),
                             ),
                         ),
@@ -4168,7 +4168,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_b631c = T::fma(
+    let t_1a986 = T::fma(
         -t_11a32,
         t_9c9be,
         T::fma(
@@ -4178,16 +4178,16 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                 -t_eddd8,
                 t_7768f,
                 T::fma(
-                    -t_7de45,
+                    -t_a7408,
                     t_2643e,
                     T::fma(
-                        -t_8af9e,
+                        -t_97e82,
                         t_84d48,
                         T::fma(
-                            -t_94b01,
+                            -t_0eecc,
                             t_bb8b5,
                             T::fma(
-                                -t_9321f,
+                                -t_8fde3,
                                 t_c0b09,
                                 T::fma(
                                     t_7c6ee,
@@ -4195,7 +4195,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                                     T::fma(
                                         t_e8b02,
                                         t_162b9,
-                                        T::fma(t_d0682, t_28997, t_e1672 - t_a99c7),
+                                        T::fma(t_d0682, t_28997, t_5c860 - t_9d345),
                                     ),
                                 ),
                             ),
@@ -4205,26 +4205,26 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_78146 = T::fma(
+    let t_a05fb = T::fma(
         -t_11a32,
         t_1b287,
         T::fma(
             -t_b2464,
             t_437f4,
             T::fma(
-                -t_b631c,
+                -t_1a986,
                 t_a5501,
                 T::fma(
-                    -t_7de45,
+                    -t_a7408,
                     t_c2068,
                     T::fma(
-                        -t_8af9e,
+                        -t_97e82,
                         t_dc68e,
                         T::fma(
-                            -t_94b01,
+                            -t_0eecc,
                             t_3ed36,
                             T::fma(
-                                -t_9321f,
+                                -t_8fde3,
                                 t_a44b9,
                                 T::fma(
                                     t_54497,
@@ -4242,100 +4242,100 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_5dba9 = T::fma(-t_78146, t_42dea, t_7796a * t_b631c);
-    let t_d8649 = T::fma(
-        -t_78146,
+    let t_ac64e = T::fma(-t_a05fb, t_42dea, t_7796a * t_1a986);
+    let t_11bb7 = T::fma(
+        -t_a05fb,
         t_d31cd,
-        T::fma(-t_5dba9, t_2643e, t_7ac53 * t_7de45),
+        T::fma(-t_ac64e, t_2643e, t_7ac53 * t_a7408),
     );
-    let t_b098b = T::fma(
-        -t_78146,
+    let t_454fd = T::fma(
+        -t_a05fb,
         t_6ec7c,
-        T::fma(-t_5dba9, t_84d48, T::fma(-t_d8649, t_2e9f1, t_f4438 * t_8af9e)),
+        T::fma(-t_ac64e, t_84d48, T::fma(-t_11bb7, t_2e9f1, t_f4438 * t_97e82)),
     );
-    let t_09e61 = T::fma(
-        -t_78146,
+    let t_aad2f = T::fma(
+        -t_a05fb,
         t_070f0,
         T::fma(
-            -t_5dba9,
+            -t_ac64e,
             t_bb8b5,
-            T::fma(-t_d8649, t_24fb4, T::fma(-t_b098b, t_d59c1, t_a4408 * t_94b01)),
+            T::fma(-t_11bb7, t_24fb4, T::fma(-t_454fd, t_d59c1, t_a4408 * t_0eecc)),
         ),
     );
     // ∂q̈1/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #ad46b4db
     let dqdd_dq_6 = T::fma(
-        -t_78146,
+        -t_a05fb,
         t_e2454,
         T::fma(
-            -t_5dba9,
+            -t_ac64e,
             t_c0b09,
             T::fma(
-                -t_d8649,
+                -t_11bb7,
                 t_62e21,
-                T::fma(-t_b098b, t_71f08, T::fma(-t_09e61, t_13ca1, t_8aae4 * t_9321f)),
+                T::fma(-t_454fd, t_71f08, T::fma(-t_aad2f, t_13ca1, t_8aae4 * t_8fde3)),
             ),
         ),
     );
     // ∂q̈2/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_7 = k0;
     // ∂q̈2/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #52145452
-    let dqdd_dq_8 = t_9550c;
+    let dqdd_dq_8 = t_c2b08;
     // ∂q̈2/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #e05e9fb0
-    let dqdd_dq_9 = t_44016;
+    let dqdd_dq_9 = t_1daee;
     // ∂q̈2/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #3ec4b524
-    let dqdd_dq_10 = t_dbdf0;
+    let dqdd_dq_10 = t_5058b;
     // ∂q̈2/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #d5dd3670
-    let dqdd_dq_11 = t_48fe3;
+    let dqdd_dq_11 = t_bb964;
     // ∂q̈2/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #df3a4cad
-    let dqdd_dq_12 = t_09e61;
+    let dqdd_dq_12 = t_aad2f;
     // ∂q̈3/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_13 = k0;
     // ∂q̈3/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #17662853
-    let dqdd_dq_14 = t_af82e;
+    let dqdd_dq_14 = t_17226;
     // ∂q̈3/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #4aa19009
-    let dqdd_dq_15 = t_29b3c;
+    let dqdd_dq_15 = t_27be4;
     // ∂q̈3/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #2dd2b8c5
-    let dqdd_dq_16 = t_e1b7e;
+    let dqdd_dq_16 = t_3c990;
     // ∂q̈3/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #0b7dd258
-    let dqdd_dq_17 = t_4a00d;
+    let dqdd_dq_17 = t_9c192;
     // ∂q̈3/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #8e08c78e
-    let dqdd_dq_18 = t_b098b;
+    let dqdd_dq_18 = t_454fd;
     // ∂q̈4/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_19 = k0;
     // ∂q̈4/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #d452ef06
-    let dqdd_dq_20 = t_34e09;
+    let dqdd_dq_20 = t_b2865;
     // ∂q̈4/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #fd313e02
-    let dqdd_dq_21 = t_65adc;
+    let dqdd_dq_21 = t_ddf99;
     // ∂q̈4/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #8b43980f
-    let dqdd_dq_22 = t_35348;
+    let dqdd_dq_22 = t_4be05;
     // ∂q̈4/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #93faf36e
-    let dqdd_dq_23 = t_4ee5b;
+    let dqdd_dq_23 = t_27d5f;
     // ∂q̈4/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #9c523fd4
-    let dqdd_dq_24 = t_d8649;
+    let dqdd_dq_24 = t_11bb7;
     // ∂q̈5/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_25 = k0;
     // ∂q̈5/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #c9db2ac8
-    let dqdd_dq_26 = t_552e5;
+    let dqdd_dq_26 = t_668cb;
     // ∂q̈5/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #730ca731
-    let dqdd_dq_27 = t_056d8;
+    let dqdd_dq_27 = t_698d7;
     // ∂q̈5/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #e5a15346
-    let dqdd_dq_28 = t_634ea;
+    let dqdd_dq_28 = t_db457;
     // ∂q̈5/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #d392e474
-    let dqdd_dq_29 = t_ba30a;
+    let dqdd_dq_29 = t_070a7;
     // ∂q̈5/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #d8495609
-    let dqdd_dq_30 = t_5dba9;
+    let dqdd_dq_30 = t_ac64e;
     // ∂q̈6/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_31 = k0;
     // ∂q̈6/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #f57b8f7b
-    let dqdd_dq_32 = t_3cb61 * t_9669d;
+    let dqdd_dq_32 = t_3cb61 * t_1b48d;
     // ∂q̈6/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #b59ea1ef
-    let dqdd_dq_33 = t_3cb61 * t_f99d5;
+    let dqdd_dq_33 = t_3cb61 * t_9bf58;
     // ∂q̈6/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #12654773
-    let dqdd_dq_34 = t_3cb61 * t_b0d8c;
+    let dqdd_dq_34 = t_3cb61 * t_2481c;
     // ∂q̈6/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #077fd8d6
-    let dqdd_dq_35 = t_3cb61 * t_14b0f;
+    let dqdd_dq_35 = t_3cb61 * t_430a2;
     // ∂q̈6/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #e4f09e2b
-    let dqdd_dq_36 = t_3cb61 * t_78146;
+    let dqdd_dq_36 = t_3cb61 * t_a05fb;
     let t_8c3f6 = T::fma(
         k2 * (t_f9a09 + t_30053),
         t_37534,
@@ -4853,12 +4853,12 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_d91fa = T::fma(
-        -t_539a7,
-        t_68ee2,
+    let t_7951a = T::fma(
+        -t_0128c,
+        t_f3827 - t_d6e34,
         T::fma(
-            -t_0128c,
-            t_f3827 - t_d6e34,
+            -t_539a7,
+            t_68ee2,
             T::fma(
                 t_1585f,
                 t_7ba91,
@@ -4870,11 +4870,11 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_84991 = T::fma(
+    let t_d7126 = T::fma(
         -t_539a7,
         t_29b12,
         T::fma(
-            -t_d91fa,
+            -t_7951a,
             t_13ca1,
             T::fma(
                 t_1585f,
@@ -4883,14 +4883,14 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_17dda = T::fma(
+    let t_023d6 = T::fma(
         -t_539a7,
         t_f7c43,
         T::fma(
-            -t_84991,
+            -t_d7126,
             t_d59c1,
             T::fma(
-                -t_d91fa,
+                -t_7951a,
                 t_71f08,
                 T::fma(
                     t_1585f,
@@ -4904,14 +4904,14 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_1bfc0 = T::fma(
-        -t_17dda,
+    let t_58d47 = T::fma(
+        -t_023d6,
         t_2e9f1,
         T::fma(
-            -t_84991,
+            -t_d7126,
             t_24fb4,
             T::fma(
-                -t_d91fa,
+                -t_7951a,
                 t_62e21,
                 T::fma(
                     t_539a7,
@@ -4925,20 +4925,20 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_53a4a = T::fma(
+    let t_4151a = T::fma(
         -t_539a7,
         t_8c4d4,
         T::fma(
-            -t_1bfc0,
+            -t_58d47,
             t_2643e,
             T::fma(
-                -t_17dda,
+                -t_023d6,
                 t_84d48,
                 T::fma(
-                    -t_84991,
+                    -t_d7126,
                     t_bb8b5,
                     T::fma(
-                        -t_d91fa,
+                        -t_7951a,
                         t_c0b09,
                         T::fma(t_1585f, t_608d6, t_5e35d + t_0595d),
                     ),
@@ -4946,23 +4946,23 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_f0b78 = T::fma(
+    let t_731be = T::fma(
         -t_539a7,
         t_3b183,
         T::fma(
-            -t_53a4a,
+            -t_4151a,
             t_a5501,
             T::fma(
-                -t_1bfc0,
+                -t_58d47,
                 t_c2068,
                 T::fma(
-                    -t_17dda,
+                    -t_023d6,
                     t_dc68e,
                     T::fma(
-                        -t_84991,
+                        -t_d7126,
                         t_3ed36,
                         T::fma(
-                            -t_d91fa,
+                            -t_7951a,
                             t_a44b9,
                             T::fma(t_1585f, t_1120b, T::fma(s5, t_14feb, t_db233)),
                         ),
@@ -4971,37 +4971,37 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_246b9 = T::fma(-t_f0b78, t_42dea, t_7796a * t_53a4a);
-    let t_007ae = T::fma(
-        -t_f0b78,
+    let t_4e9e2 = T::fma(-t_731be, t_42dea, t_7796a * t_4151a);
+    let t_98e67 = T::fma(
+        -t_731be,
         t_d31cd,
-        T::fma(-t_246b9, t_2643e, t_7ac53 * t_1bfc0),
+        T::fma(-t_4e9e2, t_2643e, t_7ac53 * t_58d47),
     );
-    let t_89afa = T::fma(
-        -t_f0b78,
+    let t_15b68 = T::fma(
+        -t_731be,
         t_6ec7c,
-        T::fma(-t_246b9, t_84d48, T::fma(-t_007ae, t_2e9f1, t_f4438 * t_17dda)),
+        T::fma(-t_4e9e2, t_84d48, T::fma(-t_98e67, t_2e9f1, t_f4438 * t_023d6)),
     );
-    let t_e7c4a = T::fma(
-        -t_f0b78,
+    let t_48f58 = T::fma(
+        -t_731be,
         t_070f0,
         T::fma(
-            -t_246b9,
+            -t_4e9e2,
             t_bb8b5,
-            T::fma(-t_007ae, t_24fb4, T::fma(-t_89afa, t_d59c1, t_a4408 * t_84991)),
+            T::fma(-t_98e67, t_24fb4, T::fma(-t_15b68, t_d59c1, t_a4408 * t_d7126)),
         ),
     );
     // ∂q̈1/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #b43d69bf
     let dqdd_dqd_4 = T::fma(
-        -t_f0b78,
+        -t_731be,
         t_e2454,
         T::fma(
-            -t_246b9,
+            -t_4e9e2,
             t_c0b09,
             T::fma(
-                -t_007ae,
+                -t_98e67,
                 t_62e21,
-                T::fma(-t_89afa, t_71f08, T::fma(-t_e7c4a, t_13ca1, t_8aae4 * t_d91fa)),
+                T::fma(-t_15b68, t_71f08, T::fma(-t_48f58, t_13ca1, t_8aae4 * t_7951a)),
             ),
         ),
     );
@@ -5269,7 +5269,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     // ∂q̈2/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #aaa35b60
     let dqdd_dqd_9 = t_9ee89;
     // ∂q̈2/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #e8f78e54
-    let dqdd_dqd_10 = t_e7c4a;
+    let dqdd_dqd_10 = t_48f58;
     // ∂q̈2/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #54a3650d
     let dqdd_dqd_11 = t_16e7c;
     // ∂q̈2/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #6ec3d94e
@@ -5281,7 +5281,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     // ∂q̈3/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #d96b9f08
     let dqdd_dqd_15 = t_a9959;
     // ∂q̈3/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #ee99a597
-    let dqdd_dqd_16 = t_89afa;
+    let dqdd_dqd_16 = t_15b68;
     // ∂q̈3/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #65cebf95
     let dqdd_dqd_17 = t_5e885;
     // ∂q̈3/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #4528b487
@@ -5293,7 +5293,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     // ∂q̈4/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #bb740e95
     let dqdd_dqd_21 = t_a741a;
     // ∂q̈4/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #84dd6803
-    let dqdd_dqd_22 = t_007ae;
+    let dqdd_dqd_22 = t_98e67;
     // ∂q̈4/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #d01fc7f9
     let dqdd_dqd_23 = t_88a1e;
     // ∂q̈4/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #50eb74fb
@@ -5305,7 +5305,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     // ∂q̈5/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #abe711b6
     let dqdd_dqd_27 = t_da257;
     // ∂q̈5/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #1b8b0f07
-    let dqdd_dqd_28 = t_246b9;
+    let dqdd_dqd_28 = t_4e9e2;
     // ∂q̈5/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #0bfd39a8
     let dqdd_dqd_29 = t_0d76c;
     // ∂q̈5/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #f3fd673f
@@ -5317,7 +5317,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     // ∂q̈6/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #876811ab
     let dqdd_dqd_33 = t_3cb61 * t_1bd4e;
     // ∂q̈6/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #6f8943b7
-    let dqdd_dqd_34 = t_3cb61 * t_f0b78;
+    let dqdd_dqd_34 = t_3cb61 * t_731be;
     // ∂q̈6/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #fa32ed22
     let dqdd_dqd_35 = t_3cb61 * t_5942d;
     // ∂q̈6/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #8aed986b
