@@ -37,7 +37,8 @@ use crate::stats::OpCount;
 use crate::{FunctionStats, GeneratedFunction, derived, finish_emitted, ldlt};
 use dynamics_spec::{InputId, InputKind, Spec};
 
-/// The model's bias and M in one DAG, with both forms of ∂τ and its vectorised tangents.
+/// The model's bias and M in one DAG, with the three forms of ∂τ, its vectorised tangents
+/// and its vectorised adjoint.
 #[derive(Clone)]
 struct Physical {
     dag: Dag,
@@ -65,10 +66,11 @@ struct Physical {
 /// before them, and the last q6 with q̇5, q̇6. ∂τ/∂q1 is structurally zero here (joint 1 turns about the base's vertical, the
 /// direction of gravity, and the recursion is written in the links' own frames), so q1
 /// takes the last group's spare lane at no cost; for a model where it is not zero the
-/// grouping stays correct, only dearer. Of the groupings tried this one emits the fewest
-/// operations: 2354 (q1, q2, q̇1, q̇2; q3, q4, q̇3, q̇4; q5, q6, q̇5, q̇6: 2489; four q_j
-/// in a group and the q̇_j in another, 2509; q2, q3, q4, q̇1; q5, q6, q̇2, q̇3; the rest:
-/// 2415; the outer joints first, 2636).
+/// grouping stays correct, only dearer. The grouping was chosen when the vectorised ∂τ
+/// was by these tangents, as the one of those tried that emitted the fewest operations
+/// for it: 2354 (q1, q2, q̇1, q̇2; q3, q4, q̇3, q̇4; q5, q6, q̇5, q̇6: 2489; four q_j in a
+/// group and the q̇_j in another, 2509; q2, q3, q4, q̇1; q5, q6, q̇2, q̇3; the rest: 2415;
+/// the outer joints first, 2636); it has not been measured again for the ∂q̈ alone.
 pub(crate) const LANE_GROUPS: [[Direction; 4]; 3] = [
     [Position(2), Position(3), Velocity(1), Velocity(2)],
     [Position(4), Position(5), Velocity(3), Velocity(4)],
@@ -110,6 +112,29 @@ pub(crate) const OUTPUT_GROUPS: [[Option<u8>; 4]; 2] = [
     [Some(1), Some(2), Some(3), Some(4)],
     [Some(5), Some(6), None, None],
 ];
+
+// Each joint force τ1…τ6 in exactly one lane of one group (checked when compiled).
+const _: () = {
+    let mut seen = [false; 6];
+    let mut g = 0;
+    while g < OUTPUT_GROUPS.len() {
+        let mut l = 0;
+        while l < 4 {
+            if let Some(j) = OUTPUT_GROUPS[g][l] {
+                assert!(j >= 1 && j <= 6, "a joint force beyond τ1…τ6");
+                assert!(!seen[j as usize - 1], "a joint force in two lanes");
+                seen[j as usize - 1] = true;
+            }
+            l += 1;
+        }
+        g += 1;
+    }
+    let mut j = 0;
+    while j < 6 {
+        assert!(seen[j], "a joint force in no lane");
+        j += 1;
+    }
+};
 
 /// [`OUTPUT_GROUPS`] as the generated docs name it: "τ1, τ2, τ3, τ4; τ5, τ6".
 fn output_groups_text() -> String {
@@ -173,6 +198,9 @@ fn vectorised_tangents(
         recursion,
         &OUTPUT_GROUPS,
         &mut lane,
+        // Two sweeps: the gyroscopic products without the matrix (1975 operations against
+        // 2072).
+        false,
     )
     .map_err(|e| e.to_string())?;
     match overflow {
@@ -197,6 +225,8 @@ fn one_output_adjoints(
         recursion,
         &singles,
         &mut constant,
+        // Six sweeps: the matrix pays (3584 operations against 3653).
+        true,
     )
     .map_err(|e| e.to_string())?;
     let mut out = [vec![NodeId(0); 36], vec![NodeId(0); 36]];
@@ -242,11 +272,11 @@ fn physical(spec: &Spec) -> Result<Option<Physical>, String> {
 }
 
 /// The work of [`finish`] that does not depend on the other functions, so that it can run
-/// beside them: both forms of ∂τ optimised, and the forward-dynamics derivatives generated.
+/// beside them: the forms of ∂τ optimised, and the forward-dynamics derivatives generated.
 pub(crate) struct Prepared {
     /// ∂τ in its cheapest derived form.
     inverse: Result<Option<candidates::DerivedForm>, String>,
-    /// The forward-dynamics derivatives, one direction at a time and vectorised.
+    /// The forward-dynamics derivatives, one force at a time and vectorised.
     forward: Result<Vec<GeneratedFunction>, String>,
     /// ∂τ vectorised.
     vectorised: Result<GeneratedFunction, String>,
@@ -432,7 +462,7 @@ const _: () = {
 };
 
 /// Each vectorised function has, entry by entry, the value fingerprints of its
-/// one-direction sibling: the same derivatives (the fingerprints value each lane constant
+/// one-at-a-time sibling: the same derivatives (the fingerprints value each lane constant
 /// in the entry's lane), checked after emission so that the lanes the emitter wrote are
 /// the ones checked.
 fn check_siblings(functions: &[GeneratedFunction]) -> Result<(), String> {
@@ -740,6 +770,38 @@ mod tests {
     use super::*;
     use dynamics_spec::InputId;
 
+    /// The exact value fingerprints of form `form` of ∂τ (∂τ/∂q, then ∂τ/∂q̇), its name
+    /// checked.
+    fn form_fingerprints(p: &Physical, form: usize, name: &str) -> Vec<String> {
+        let (found, [by_q, by_qd]) = &p.forms[form];
+        assert_eq!(*found, name);
+        let roots: Vec<NodeId> = by_q.iter().chain(by_qd).copied().collect();
+        crate::emit::hash::fingerprints(&p.dag, &roots)
+    }
+
+    /// The exact value fingerprints of vectorised entries (nodes and lanes as
+    /// [`vectorised_entries`] and [`adjoint_entries`] give them), each lane constant valued
+    /// in the entry's lane; with the lanes, for a shifted copy.
+    fn lane_fingerprints(
+        p: &Physical,
+        (nodes, lanes): ([Vec<NodeId>; 2], [Vec<u8>; 2]),
+    ) -> (
+        Vec<String>,
+        impl Fn(&crate::emit::Lanes) -> Vec<String> + '_,
+        crate::emit::Lanes,
+    ) {
+        let lanes = crate::emit::Lanes {
+            constants: p.lane_constants.clone(),
+            of_roots: lanes.concat(),
+        };
+        let roots = nodes.concat();
+        let leaves = crate::emit::hash::Leaves::default();
+        let of = move |l: &crate::emit::Lanes| {
+            crate::emit::hash::lane_fingerprints(&p.dag, &roots, &leaves, l)
+        };
+        (of(&lanes), of, lanes)
+    }
+
     /// Each lane of the vectorised tangents is the tangent along that lane's direction, by
     /// exact value fingerprints (the integers modulo 2⁶¹ − 1, lane constants valued in the
     /// lane), entry by entry against the one-direction tangents; a wrong lane constant,
@@ -750,24 +812,13 @@ mod tests {
         let p = physical(&spec)
             .unwrap_or_else(|e| panic!("{e}"))
             .expect("the appendix has a model");
-        let (name, [by_q, by_qd]) = &p.forms[1];
-        assert_eq!(*name, "tangents of the Newton–Euler recursion");
-        let one: Vec<NodeId> = by_q.iter().chain(by_qd).copied().collect();
-        let (nodes, lanes) = vectorised_entries(&p.vectorised);
-        let lanes = crate::emit::Lanes {
-            constants: p.lane_constants.clone(),
-            of_roots: lanes.concat(),
-        };
-        let roots = nodes.concat();
-        let leaves = crate::emit::hash::Leaves::default();
-        let want = crate::emit::hash::fingerprints(&p.dag, &one);
-        let got = crate::emit::hash::lane_fingerprints(&p.dag, &roots, &leaves, &lanes);
+        let want = form_fingerprints(&p, 1, TANGENTS_FORM);
+        let (got, of, lanes) = lane_fingerprints(&p, vectorised_entries(&p.vectorised));
         assert_eq!(got, want);
         // A lane read from its neighbour is told apart.
         let mut shifted = lanes.clone();
         shifted.of_roots[1] = (shifted.of_roots[1] + 1) % 4;
-        let bad = crate::emit::hash::lane_fingerprints(&p.dag, &roots, &leaves, &shifted);
-        assert_ne!(bad[1], want[1]);
+        assert_ne!(of(&shifted)[1], want[1]);
     }
 
     /// The reverse mode is the forward mode, exactly: the vectorised adjoint rows (each
@@ -780,28 +831,54 @@ mod tests {
         let p = physical(&spec)
             .unwrap_or_else(|e| panic!("{e}"))
             .expect("the appendix has a model");
-        let (name, [by_q, by_qd]) = &p.forms[1];
-        assert_eq!(*name, TANGENTS_FORM);
-        let one: Vec<NodeId> = by_q.iter().chain(by_qd).copied().collect();
-        let want = crate::emit::hash::fingerprints(&p.dag, &one);
-        let (name, [by_q, by_qd]) = &p.forms[2];
-        assert_eq!(*name, ADJOINT_FORM);
-        let adjoint: Vec<NodeId> = by_q.iter().chain(by_qd).copied().collect();
-        assert_eq!(crate::emit::hash::fingerprints(&p.dag, &adjoint), want);
-        let (nodes, lanes) = adjoint_entries(&p.adjoints);
-        let lanes = crate::emit::Lanes {
-            constants: p.lane_constants.clone(),
-            of_roots: lanes.concat(),
-        };
-        let roots = nodes.concat();
-        let leaves = crate::emit::hash::Leaves::default();
-        let got = crate::emit::hash::lane_fingerprints(&p.dag, &roots, &leaves, &lanes);
+        let want = form_fingerprints(&p, 1, TANGENTS_FORM);
+        assert_eq!(form_fingerprints(&p, 2, ADJOINT_FORM), want);
+        let (got, of, lanes) = lane_fingerprints(&p, adjoint_entries(&p.adjoints));
         assert_eq!(got, want);
         // ∂τ3/∂q̇1 (entry 36 + 12) read from τ4's lane instead of τ3's.
         let mut shifted = lanes.clone();
         shifted.of_roots[48] += 1;
-        let bad = crate::emit::hash::lane_fingerprints(&p.dag, &roots, &leaves, &shifted);
-        assert_ne!(bad[48], want[48]);
+        assert_ne!(of(&shifted)[48], want[48]);
+    }
+
+    /// The adjoint is the tangents exactly on models unlike the appendix's, where the
+    /// structure of this robot hides terms: the root turned a quarter about x (so that
+    /// gravity is no longer along joint 1's axis and ∂τ/∂q1 is not zero), and θ3 = q3 − 2 q2
+    /// (a coefficient other than ±1).
+    #[test]
+    fn the_adjoints_are_the_tangents_exactly_on_other_models() {
+        use dynamics_spec::{Axis, Joint, Rotation};
+        let base = dynamics_spec::load_appendix().unwrap_or_else(|d| panic!("{d}"));
+        for variant in 0..2 {
+            let mut spec = base.clone();
+            let model = spec.model.as_mut().expect("the appendix has a model");
+            match variant {
+                0 => model.bodies[0].rotation = Rotation::about(Axis::X, 1),
+                _ => {
+                    let Joint::Revolute { angle, .. } = &mut model.bodies[2].joint else {
+                        panic!("body 3 has a revolute joint");
+                    };
+                    assert_eq!(angle.terms, vec![(2, -1), (3, 1)], "θ3 = q3 − q2");
+                    angle.terms = vec![(2, -2), (3, 1)];
+                }
+            }
+            let p = physical(&spec)
+                .unwrap_or_else(|e| panic!("{e}"))
+                .expect("the variant has a model");
+            let want = form_fingerprints(&p, 1, TANGENTS_FORM);
+            let one = form_fingerprints(&p, 2, ADJOINT_FORM);
+            assert_eq!(one, want, "variant {variant}: one force at a time");
+            let (got, _, _) = lane_fingerprints(&p, adjoint_entries(&p.adjoints));
+            assert_eq!(got, want, "variant {variant}: in lanes");
+            if variant == 0 {
+                // The variant matters: ∂τ/∂q1 is not zero with the turned root.
+                let column: Vec<NodeId> = (0..6).map(|k| p.forms[1].1[0][6 * k]).collect();
+                let v = p
+                    .dag
+                    .eval(&column, &|id: InputId| 0.3 + 0.01 * f64::from(id.0 % 97));
+                assert!(v.iter().any(|x| x.abs() > 1e-6), "∂τ/∂q1 = {v:?}");
+            }
+        }
     }
 
     /// The three forms of ∂τ are one function: at seeded points of the appendix's model they

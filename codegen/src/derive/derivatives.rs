@@ -496,7 +496,13 @@ fn joint_force_adjoints(
                 rate[i].push(wb.0[axis_index(*axis)]);
             }
         }
-        let Some(p) = body.parent else { continue };
+        let Some(p) = body.parent else {
+            // At the base ω_p = ε_p = 0, but a_o = C(−g) still turns with θ.
+            if let (Some(ab), Some((axis, _, _))) = (a_origin_bar[i], link.joint) {
+                theta[i].push(cross_along(dag, axis, ab, m.a_origin));
+            }
+            continue;
+        };
         // C(x) carried back: x̄ ∋ P(ū), and θ̄ ∋ e · (ū × u) for u = C(x).
         let e_par = link.to_child(dag, k.bodies[p].epsilon);
         let carried = [
@@ -559,32 +565,24 @@ fn joint_force_adjoints(
 /// the joint forces in groups of SIMD lanes (one lane and constant seeds for one force
 /// at a time): per group, the twelve derivatives (q1…q6, then q̇1…q̇6), lane ℓ that of
 /// joint force `groups[g][ℓ]` (`None`: an unused lane). `lane` makes the node of a seed
-/// from its value in each lane, as for [`torque_tangent_lanes`].
+/// from its value in each lane, as for [`torque_tangent_lanes`]; `gyroscopic_matrix` as
+/// for the sweeps themselves (below): the matrix for many sweeps, not for two.
 pub fn torque_adjoint_lanes(
     dag: &mut Dag,
     model: &Model,
     r: &Recursion,
     groups: &[[Option<u8>; 4]],
     lane: &mut SeedNode<'_>,
+    gyroscopic_matrix: bool,
 ) -> Result<Vec<[Vec<NodeId>; 2]>, DeriveError> {
-    let mut joints: Vec<u8> = model
-        .bodies
-        .iter()
-        .filter_map(|b| match &b.joint {
-            Joint::Revolute { angle, .. } => Some(angle.terms.iter().map(|&(j, _)| j)),
-            Joint::Fixed => None,
-        })
-        .flatten()
-        .collect();
-    joints.sort_unstable();
-    joints.dedup();
+    let joints = super::dynamics::joint_positions(model);
     if joints.iter().copied().ne(1..=6) {
-        return Err(DeriveError(
-            "the model's joint forces are not those of q1…q6".into(),
-        ));
+        return Err(DeriveError(format!(
+            "the model's joint forces are those of q{joints:?}, not of q1…q6"
+        )));
     }
     groups
         .iter()
-        .map(|g| joint_force_adjoints(dag, model, r, g, lane, groups.len() > 2))
+        .map(|g| joint_force_adjoints(dag, model, r, g, lane, gyroscopic_matrix))
         .collect()
 }

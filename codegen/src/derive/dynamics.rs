@@ -134,6 +134,22 @@ pub fn inverse_dynamics(lowerer: &mut Lowerer<'_>, model: &Model) -> Result<Torq
     Ok(joint_forces(&mut lowerer.dag, model, &r.moment))
 }
 
+/// The j of every joint position q_j that a joint angle of the model uses, ascending.
+pub fn joint_positions(model: &Model) -> Vec<u8> {
+    let mut joints: Vec<u8> = model
+        .bodies
+        .iter()
+        .filter_map(|b| match &b.joint {
+            Joint::Revolute { angle, .. } => Some(angle.terms.iter().map(|&(j, _)| j)),
+            Joint::Fixed => None,
+        })
+        .flatten()
+        .collect();
+    joints.sort_unstable();
+    joints.dedup();
+    joints
+}
+
 /// G = ∂V/∂q from the potential V = −Σ m g·p_S of the model's gravity, with the centres
 /// of mass p_S from the forward kinematics (independent of the Newton–Euler recursions).
 pub fn gravity_from_potential(
@@ -153,17 +169,7 @@ pub fn gravity_from_potential(
     let dag = &mut lowerer.dag;
     let minus_v = dag.add(&terms);
     let v = dag.neg(minus_v);
-    let mut joints: Vec<u8> = model
-        .bodies
-        .iter()
-        .filter_map(|b| match &b.joint {
-            Joint::Revolute { angle, .. } => Some(angle.terms.iter().map(|&(j, _)| j)),
-            Joint::Fixed => None,
-        })
-        .flatten()
-        .collect();
-    joints.sort_unstable();
-    joints.dedup();
+    let joints = joint_positions(model);
     let mut tau = Vec::with_capacity(joints.len());
     for j in joints {
         let q = InputId::of(InputKind::Q(j))

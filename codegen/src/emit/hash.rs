@@ -243,7 +243,7 @@ pub fn fingerprints_with(dag: &Dag, roots: &[NodeId], leaves: &Leaves) -> Vec<St
 /// The fingerprints of a vectorised function's output entries: root r valued in lane
 /// `lanes.of_roots[r]`, each lane constant ([`dynamics_spec::InputKind::Lane`]) being its
 /// whole number in that lane. An entry so gets the fingerprint of the same derivative
-/// computed one direction at a time.
+/// computed one direction, or one joint force, at a time.
 pub fn lane_fingerprints(
     dag: &Dag,
     roots: &[NodeId],
