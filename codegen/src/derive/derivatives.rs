@@ -19,7 +19,7 @@
 //! joint force τ_j (or of four, one per SIMD lane) starts at its joint's axis, goes out
 //! through the force balance of the bodies after it and back in through every body's
 //! motion, and yields its whole row of ∂τ/∂q and ∂τ/∂q̇ at once: six sweeps for the twelve
-//! columns of forward mode, and the first sweeps of the outer joints are short.
+//! columns of forward mode, and the force balance of an outer joint's sweep is short.
 
 use super::dynamics::{Recursion, inertia_times};
 use super::kinematics::{FrameLink, combination};
@@ -566,7 +566,7 @@ fn joint_force_adjoints(
 /// at a time): per group, the twelve derivatives (q1…q6, then q̇1…q̇6), lane ℓ that of
 /// joint force `groups[g][ℓ]` (`None`: an unused lane). `lane` makes the node of a seed
 /// from its value in each lane, as for [`torque_tangent_lanes`]; `gyroscopic_matrix` as
-/// for the sweeps themselves (below): the matrix for many sweeps, not for two.
+/// for `joint_force_adjoints`, each sweep: the matrix for many sweeps, not for two.
 pub fn torque_adjoint_lanes(
     dag: &mut Dag,
     model: &Model,
