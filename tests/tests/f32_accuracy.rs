@@ -1,7 +1,8 @@
 //! The accuracy of the `f32` path (`Real for f32`, for embedded controllers): the largest
 //! relative error of each generated function in `f32` against the same function in `f64`,
 //! over 10,000 seeded states with the example robot's parameters, asserted against the
-//! bounds stated in README.md ("Single precision and no_std").
+//! bounds stated in README.md ("Single precision and no_std"): every generic generated
+//! function of one state (the vectorised derivatives run on `F64x4` only).
 //!
 //! The error of one call is normwise: the largest |f32 − f64| over the outputs of the
 //! function, divided by the largest |f64| output of that call (single entries near zero
@@ -15,10 +16,11 @@ const STATES: usize = 10_000;
 
 /// The bounds README.md states, per function: about three times the largest error
 /// measured (M 3.4e-7, C 4.7e-6, Ṁ 7.3e-6, G 2.2e-6, τ 2.2e-6, bias 2.5e-6, τ from physical
-/// parameters 3.9e-6, Y 6.5e-7, kinematics 4.2e-7), so that another seed does not fail
-/// them. f32's ε is 1.2e-7; most of the error is that of the state rounded to f32 (an
+/// parameters 3.9e-6, Y 6.5e-7, kinematics 4.2e-7, M physical 3.1e-7, M⁻¹ 3.5e-7, q̈ 4.8e-6
+/// and physical 4.7e-6, ∂τ 2.5e-6 and physical 2.0e-6, ∂q̈ physical 1.5e-6; forward
+/// dynamics at τ of the sampled motion), so that another seed does not fail them. f32's ε is 1.2e-7; most of the error is that of the state rounded to f32 (an
 /// angle near π moves by 1.2e-7 rad), amplified by the function's condition.
-const BOUNDS: [(&str, f64); 9] = [
+const BOUNDS: [(&str, f64); 16] = [
     ("mass_matrix", 1e-6),
     ("coriolis_matrix", 2e-5),
     ("mass_matrix_dot", 2e-5),
@@ -28,6 +30,13 @@ const BOUNDS: [(&str, f64); 9] = [
     ("inverse_dynamics_physical", 1e-5),
     ("regressor", 2e-6),
     ("link_kinematics", 2e-6),
+    ("mass_matrix_physical", 1e-6),
+    ("mass_matrix_inverse", 2e-6),
+    ("forward_dynamics", 2e-5),
+    ("forward_dynamics_physical", 2e-5),
+    ("inverse_dynamics_derivatives", 1e-5),
+    ("inverse_dynamics_derivatives_physical", 1e-5),
+    ("forward_dynamics_derivatives_physical", 5e-6),
 ];
 
 fn err(got: &[f64], want: &[f64]) -> f64 {
@@ -46,6 +55,36 @@ fn upper<T: Copy + Into<f64>>(m: &raw::MassMatrixUpper<T>) -> Vec<f64> {
     ]
     .map(Into::into)
     .to_vec()
+}
+
+fn inverse<T: Copy + Into<f64>>(m: &raw::MassMatrixInverse<T>) -> Vec<f64> {
+    [
+        m.minv11, m.minv12, m.minv13, m.minv14, m.minv15, m.minv16, m.minv22, m.minv23, m.minv24,
+        m.minv25, m.minv26, m.minv33, m.minv34, m.minv35, m.minv36, m.minv44, m.minv45, m.minv46,
+        m.minv55, m.minv56, m.minv66,
+    ]
+    .map(Into::into)
+    .to_vec()
+}
+
+/// ∂τ/∂q and ∂τ/∂q̇ as one array.
+fn torque_derivatives<T: Copy + Into<f64>>(d: &raw::InverseDynamicsDerivatives<T>) -> Vec<f64> {
+    d.dtau_dq
+        .iter()
+        .chain(&d.dtau_dqd)
+        .map(|&x| x.into())
+        .collect()
+}
+
+/// ∂q̈/∂q and ∂q̈/∂q̇ as one array (q̈ and M⁻¹ are compared as the functions above do).
+fn acceleration_derivatives<T: Copy + Into<f64>>(
+    d: &raw::ForwardDynamicsDerivativesPhysical<T>,
+) -> Vec<f64> {
+    d.dqdd_dq
+        .iter()
+        .chain(&d.dqdd_dqd)
+        .map(|&x| x.into())
+        .collect()
 }
 
 fn coriolis<T: Copy + Into<f64>>(c: &raw::CoriolisMatrix<T>) -> Vec<f64> {
@@ -98,6 +137,9 @@ fn worst_errors() -> Vec<f64> {
         let qdd = rng.vec6(-10.0, 10.0);
         let f = |x: [f64; 6]| x.map(|v| v as f32);
         let (q32, qd32, qdd32) = (f(q), f(qd), f(qdd));
+        // Forward dynamics at the torques of that motion, so that its q̈ is the sampled one.
+        let tau = raw::inverse_dynamics_physical(&q, &qd, &qdd, &geo, &ip, g0).tau;
+        let tau32 = f(tau);
         let errs = [
             err(
                 &upper(&raw::mass_matrix_upper(&q32, b)),
@@ -134,6 +176,44 @@ fn worst_errors() -> Vec<f64> {
             err(
                 &kinematics(&raw::link_kinematics(&q32, &qd32, &qdd32, &geo)),
                 &kinematics(&raw::link_kinematics(&q, &qd, &qdd, &geo)),
+            ),
+            err(
+                &upper(&raw::mass_matrix_physical(&q32, &geo, &ip)),
+                &upper(&raw::mass_matrix_physical(&q, &geo, &ip)),
+            ),
+            err(
+                &inverse(&raw::mass_matrix_inverse(&q32, b)),
+                &inverse(&raw::mass_matrix_inverse(&q, b)),
+            ),
+            err(
+                &six(&raw::forward_dynamics(&q32, &qd32, &tau32, b, g, g0).qdd),
+                &six(&raw::forward_dynamics(&q, &qd, &tau, b, g, g0).qdd),
+            ),
+            err(
+                &six(&raw::forward_dynamics_physical(&q32, &qd32, &tau32, &geo, &ip, g0).qdd),
+                &six(&raw::forward_dynamics_physical(&q, &qd, &tau, &geo, &ip, g0).qdd),
+            ),
+            err(
+                &torque_derivatives(&raw::inverse_dynamics_derivatives(
+                    &q32, &qd32, &qdd32, b, g, g0,
+                )),
+                &torque_derivatives(&raw::inverse_dynamics_derivatives(&q, &qd, &qdd, b, g, g0)),
+            ),
+            err(
+                &torque_derivatives(&raw::inverse_dynamics_derivatives_physical(
+                    &q32, &qd32, &qdd32, &geo, &ip, g0,
+                )),
+                &torque_derivatives(&raw::inverse_dynamics_derivatives_physical(
+                    &q, &qd, &qdd, &geo, &ip, g0,
+                )),
+            ),
+            err(
+                &acceleration_derivatives(&raw::forward_dynamics_derivatives_physical(
+                    &q32, &qd32, &tau32, &geo, &ip, g0,
+                )),
+                &acceleration_derivatives(&raw::forward_dynamics_derivatives_physical(
+                    &q, &qd, &tau, &geo, &ip, g0,
+                )),
             ),
         ];
         for (w, e) in worst.iter_mut().zip(errs) {
