@@ -153,7 +153,7 @@ fn output_groups_text() -> String {
 
 /// The tangents of τ along [`LANE_GROUPS`] and its adjoints for [`OUTPUT_GROUPS`], with
 /// their lane constants.
-fn vectorised_tangents(
+fn vectorised_forms(
     dag: &mut Dag,
     model: &dynamics_spec::Model,
     recursion: &crate::derive::dynamics::Recursion,
@@ -252,7 +252,7 @@ fn physical(spec: &Spec) -> Result<Option<Physical>, String> {
     } = candidates::model_dynamics(spec, model)?;
     let tangents = crate::derive::derivatives::torque_derivatives(&mut dag, model, &recursion)
         .map_err(|e| e.to_string())?;
-    let (vectorised, adjoints, lane_constants) = vectorised_tangents(&mut dag, model, &recursion)?;
+    let (vectorised, adjoints, lane_constants) = vectorised_forms(&mut dag, model, &recursion)?;
     let whole = derived::torque_jacobians(&mut dag, &tau);
     let adjoint = one_output_adjoints(&mut dag, model, &recursion)?;
     let forms = vec![

@@ -408,13 +408,10 @@ fn joint_force_adjoints(
         let link = k.frames[i];
         // τ_j = Σ_i k_ij (n_i)_axis: n̄_i's axis component is k_ij in τ_j's lane.
         let seeded = match &body.joint {
-            Joint::Revolute { axis, angle } => {
+            Joint::Revolute { axis, .. } => {
                 let ks: Vec<i64> = lanes
                     .iter()
-                    .map(|l| {
-                        l.and_then(|j| angle.terms.iter().find(|&&(t, _)| t == j))
-                            .map_or(0, |&(_, c)| c)
-                    })
+                    .map(|l| l.map_or(0, |j| coefficients(model, i, Direction::Position(j)).0))
                     .collect();
                 ks.iter().any(|&c| c != 0).then(|| {
                     let s = seed(dag, &ks);
@@ -538,14 +535,12 @@ fn joint_force_adjoints(
     for l in 1..=6u8 {
         for (which, adj) in [(0, &theta), (1, &rate)] {
             let mut terms = Vec::new();
-            for (i, body) in model.bodies.iter().enumerate() {
-                let Joint::Revolute { angle, .. } = &body.joint else {
-                    continue;
-                };
-                if let Some(&(_, c)) = angle.terms.iter().find(|&&(t, _)| t == l) {
+            for (i, adj_i) in adj.iter().enumerate() {
+                let (c, _) = coefficients(model, i, Direction::Position(l));
+                if c != 0 {
                     // Coefficients are whole numbers of at most 16 (checked with the model).
                     let c = dag.constant(c as f64);
-                    for &t in &adj[i] {
+                    for &t in adj_i {
                         terms.push(dag.mul(&[c, t]));
                     }
                 }
