@@ -38,6 +38,11 @@ pub enum Node {
     Pow(NodeId, u32),
     /// a / b with b not a constant.
     Div(NodeId, NodeId),
+    /// Lane k (0…3) of a vectorised function's value `a`, in every lane: the one operation
+    /// that mixes lanes. `a` depends on a lane constant ([`dynamics_spec::InputKind::Lane`]),
+    /// else it is `a` itself. Opaque to the algebra: a product or sum is never distributed
+    /// through it.
+    LaneOf(NodeId, u8),
 }
 
 impl Node {
@@ -45,7 +50,9 @@ impl Node {
     pub fn children(&self) -> impl DoubleEndedIterator<Item = NodeId> + '_ {
         let (first, second, rest): (Option<NodeId>, Option<NodeId>, &[NodeId]) = match self {
             Node::Const(_) | Node::Input(_) | Node::SinQ(_) | Node::CosQ(_) => (None, None, &[]),
-            Node::Sin(a) | Node::Cos(a) | Node::Pow(a, _) => (Some(*a), None, &[]),
+            Node::Sin(a) | Node::Cos(a) | Node::Pow(a, _) | Node::LaneOf(a, _) => {
+                (Some(*a), None, &[])
+            }
             Node::Div(a, b) => (Some(*a), Some(*b), &[]),
             Node::Add(v) | Node::Mul(_, v) => (None, None, v),
         };
@@ -57,6 +64,7 @@ impl Node {
         match self {
             Node::Sin(a) => Node::Sin(m(a)),
             Node::Cos(a) => Node::Cos(m(a)),
+            Node::LaneOf(a, k) => Node::LaneOf(m(a), *k),
             Node::Add(ts) => Node::Add(ts.iter().map(&m).collect()),
             Node::Mul(c, fs) => Node::Mul(*c, fs.iter().map(&m).collect()),
             Node::Pow(b, n) => Node::Pow(m(b), *n),
@@ -221,6 +229,15 @@ impl Dag {
         self.intern(Node::Cos(a))
     }
 
+    /// Lane `lane` of `a` in every lane ([`Node::LaneOf`]); a constant is its own lane. The
+    /// caller passes only values that differ between lanes.
+    pub fn lane_of(&mut self, a: NodeId, lane: u8) -> NodeId {
+        if self.const_value(a).is_some() {
+            return a;
+        }
+        self.intern(Node::LaneOf(a, lane))
+    }
+
     /// sin q_i or cos q_i as a leaf.
     pub fn trig_q(&mut self, i: u8, sine: bool) -> NodeId {
         self.intern(if sine { Node::SinQ(i) } else { Node::CosQ(i) })
@@ -380,7 +397,7 @@ impl Dag {
                 }
                 if matches!(
                     self.node(a),
-                    Node::Add(_) | Node::Div(..) | Node::Sin(_) | Node::Cos(_)
+                    Node::Add(_) | Node::Div(..) | Node::Sin(_) | Node::Cos(_) | Node::LaneOf(..)
                 ) {
                     return self.intern(Node::Pow(a, n));
                 }
@@ -469,6 +486,11 @@ impl Dag {
                 let k = self.constant(f64::from(n));
                 let p = self.pow(b, n - 1);
                 self.mul(&[k, p, db])
+            }
+            Node::LaneOf(a, k) => {
+                // A lane read is linear.
+                let da = self.diff(a, joint, is_var, memo);
+                self.lane_of(da, k)
             }
             Node::Div(a, b) => {
                 // (a' b − a b') / b²

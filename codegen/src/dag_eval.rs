@@ -24,10 +24,19 @@ impl Dag {
                 Node::Mul(c, fs) => fs.iter().fold(f64::from_bits(*c), |acc, &f| acc * v(f)),
                 Node::Pow(b, n) => v(*b).powi(*n as i32),
                 Node::Div(a, b) => v(*a) / v(*b),
+                // The inputs are one lane's: a read of another lane is valued as an opaque
+                // function of its operand, which checks that a rewrite kept it as it was
+                // (the lanes' own values are checked by the lane fingerprints).
+                Node::LaneOf(a, k) => lane_read_stand_in(v(*a), *k),
             };
         }
         roots.iter().map(|r| value[r.0 as usize]).collect()
     }
+}
+
+/// The value [`Dag::eval`] gives lane `k` of a value `a`: an opaque, injective stand-in.
+fn lane_read_stand_in(a: f64, k: u8) -> f64 {
+    (a + f64::from(k) + 1.0).atan()
 }
 
 #[cfg(test)]
@@ -52,5 +61,18 @@ mod tests {
         let want = 3.0 * 1.5 * 0.7f64.sin() + 0.7f64.cos().powi(2) - 1.5 / 0.7f64.sin();
         let got = d.eval(&[e], &val)[0];
         assert!((got - want).abs() <= 1e-15 * want.abs(), "{got} vs {want}");
+    }
+
+    /// A lane read is neither its operand nor another lane's read in the one-lane
+    /// evaluation, and a constant is its own lane.
+    #[test]
+    fn a_lane_read_is_opaque() {
+        let mut d = Dag::default();
+        let x = d.input(InputId(40));
+        let (r0, r1) = (d.lane_of(x, 0), d.lane_of(x, 1));
+        let two = d.constant(2.0);
+        assert_eq!(d.lane_of(two, 3), two);
+        let v = d.eval(&[x, r0, r1], &|_| 0.5);
+        assert!(v[0] != v[1] && v[1] != v[2] && v[0] != v[2], "{v:?}");
     }
 }

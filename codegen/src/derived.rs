@@ -874,6 +874,7 @@ mod tests {
                     }
                     dag::Node::Pow(a, e) => at(a).powi(*e as i32),
                     dag::Node::Div(a, b) => at(a) / at(b),
+                    dag::Node::LaneOf(..) => panic!("no lanes in these tests"),
                 };
                 v.push(x);
             }

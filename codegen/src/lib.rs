@@ -977,6 +977,7 @@ pub fn stats_table(stats: &[FunctionStats]) -> String {
     let mut out = String::new();
     out.push_str("Operations per call: as written in the spec / as a tree after canonicalisation (before CSE) / as emitted (after CSE).\n");
     out.push_str("trig = sin or cos evaluations (sin_cos counts 2).\n");
+    out.push_str("total also counts lane broadcasts (one SIMD lane read into every lane).\n");
     out.push_str("prepared = as emitted with the parameters prepared once (`prepare_physical`).\n");
     out.push_str(
         "constant = as emitted specialised to the parameter file named (constants folded in).\n",

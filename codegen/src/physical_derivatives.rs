@@ -21,9 +21,10 @@
 //!
 //! Both also come vectorised (`…_vectorised`), with the recursion computed once in every
 //! lane of an `F64x4` register: ∂τ by the adjoint for two groups of four joint forces
-//! ([`OUTPUT_GROUPS`]), the forward-dynamics derivatives by the tangents along three groups
-//! of four directions ([`LANE_GROUPS`]), whose lanes are columns, which the solve with M
-//! keeps apart. The lanes' seeds are lane constants ([`dynamics_spec::InputKind::Lane`]);
+//! ([`OUTPUT_GROUPS`]), one row of ∂τ per lane; the forward-dynamics derivatives from the
+//! same rows at the computed q̈, times −M⁻¹ in the same lanes ([`adjoint_product`]: the
+//! product mixes rows, so each row's entry is read from its lane into every lane,
+//! [`crate::dag::Node::LaneOf`]). The lanes' seeds are lane constants ([`dynamics_spec::InputKind::Lane`]);
 //! the emitter writes the body in `F64x4` and reads each output entry from its lane, and
 //! the value fingerprints value each lane constant in the entry's lane, so an entry has the
 //! fingerprint of the same derivative taken one direction or one joint force at a time.
@@ -31,14 +32,13 @@
 
 use crate::candidates::{self, Form};
 use crate::dag::{Dag, NodeId};
-use crate::derive::derivatives::Direction::{self, Position, Velocity};
 use crate::emit::{FunctionPlan, OutputValue, Param};
 use crate::stats::OpCount;
 use crate::{FunctionStats, GeneratedFunction, derived, finish_emitted, ldlt};
 use dynamics_spec::{InputId, InputKind, Spec};
 
-/// The model's bias and M in one DAG, with the three forms of ∂τ, its vectorised tangents
-/// and its vectorised adjoint.
+/// The model's bias and M in one DAG, with the three forms of ∂τ and its vectorised
+/// adjoint.
 #[derive(Clone)]
 struct Physical {
     dag: Dag,
@@ -48,64 +48,21 @@ struct Physical {
     m: [[NodeId; 6]; 6],
     /// The two forms of (∂τ/∂q, ∂τ/∂q̇), row-major, with their names.
     forms: Vec<(&'static str, [Vec<NodeId>; 2])>,
-    /// The tangents of τ along each group of [`LANE_GROUPS`], one direction per lane.
-    vectorised: Vec<[NodeId; 6]>,
     /// Per group of [`OUTPUT_GROUPS`], its rows of ∂τ/∂q and ∂τ/∂q̇ by the adjoint: entry i
     /// of each is the derivative by q_(i+1) (q̇_(i+1)), lane ℓ that of the ℓ-th joint force.
     adjoints: Vec<[Vec<NodeId>; 2]>,
-    /// The lane constants the tangents and the adjoints use.
+    /// The lane constants the adjoints use.
     lane_constants: Vec<[i8; 4]>,
 }
 
-/// The twelve directions of the vectorised forward-dynamics derivatives' ∂τ in three groups
-/// of four, one group per `F64x4` register (the vectorised ∂τ itself is by reverse mode,
-/// [`OUTPUT_GROUPS`], which does not suit a solve with M: see `forward_dynamics_derivatives`). A
-/// group costs about what its most expensive direction costs (a vector operation is
-/// needed wherever one lane is not zero), and a direction's tangents start at its joint:
-/// so the first two groups hold two q_j of neighbouring joints with the q̇_j of the joints
-/// before them, and the last q6 with q̇5, q̇6. ∂τ/∂q1 is structurally zero here (joint 1 turns about the base's vertical, the
-/// direction of gravity, and the recursion is written in the links' own frames), so q1
-/// takes the last group's spare lane at no cost; for a model where it is not zero the
-/// grouping stays correct, only dearer. The grouping was chosen when the vectorised ∂τ
-/// was by these tangents, as the one of those tried that emitted the fewest operations
-/// for it: 2354 (q1, q2, q̇1, q̇2; q3, q4, q̇3, q̇4; q5, q6, q̇5, q̇6: 2489; four q_j in a
-/// group and the q̇_j in another, 2509; q2, q3, q4, q̇1; q5, q6, q̇2, q̇3; the rest: 2415;
-/// the outer joints first, 2636); it has not been measured again for the ∂q̈ alone.
-pub(crate) const LANE_GROUPS: [[Direction; 4]; 3] = [
-    [Position(2), Position(3), Velocity(1), Velocity(2)],
-    [Position(4), Position(5), Velocity(3), Velocity(4)],
-    [Position(6), Velocity(5), Velocity(6), Position(1)],
-];
-
-/// [`LANE_GROUPS`] as the generated docs name it: "q2, q3, q̇1, q̇2; q4, …".
-fn lane_groups_text() -> String {
-    let name = |d: &Direction| match d {
-        Position(j) => format!("q{j}"),
-        Velocity(j) => format!("q̇{j}"),
-    };
-    let groups: Vec<String> = LANE_GROUPS
-        .iter()
-        .map(|g| g.iter().map(name).collect::<Vec<_>>().join(", "))
-        .collect();
-    groups.join("; ")
-}
-
-/// Which of ∂τ/∂q (0) and ∂τ/∂q̇ (1) a direction's column is in, and its column (0…5).
-const fn column(d: Direction) -> (usize, usize) {
-    match d {
-        Position(j) => (0, j as usize - 1),
-        Velocity(j) => (1, j as usize - 1),
-    }
-}
-
-/// The six joint forces' tangents of each lane group, the adjoint rows of each output
-/// group, and the lane constants they use.
-type Vectorised = (Vec<[NodeId; 6]>, Vec<[Vec<NodeId>; 2]>, Vec<[i8; 4]>);
+/// The adjoint rows of each output group, and the lane constants they use.
+type Vectorised = (Vec<[Vec<NodeId>; 2]>, Vec<[i8; 4]>);
 
 /// The six joint forces of the vectorised ∂τ in two groups of four lanes (`None`: a lane
 /// left unused), one group per `F64x4` register: the adjoint of the recursion seeded for
 /// the group's τ_j, one per lane, gives the group's rows of ∂τ/∂q and ∂τ/∂q̇ at once. Two
-/// sweeps instead of the three of [`LANE_GROUPS`]; and a group's adjoint starts at its
+/// sweeps instead of the three of the tangents' four directions per lane (the vectorised
+/// form before this one); and a group's adjoint starts at its
 /// first joint in the force balance (τ5, τ6 at body 5), then runs inwards through every
 /// body's motion.
 pub(crate) const OUTPUT_GROUPS: [[Option<u8>; 4]; 2] = [
@@ -151,8 +108,7 @@ fn output_groups_text() -> String {
     groups.join("; ")
 }
 
-/// The tangents of τ along [`LANE_GROUPS`] and its adjoints for [`OUTPUT_GROUPS`], with
-/// their lane constants.
+/// The adjoints of τ for [`OUTPUT_GROUPS`], with their lane constants.
 fn vectorised_forms(
     dag: &mut Dag,
     model: &dynamics_spec::Model,
@@ -184,14 +140,6 @@ fn vectorised_forms(
             }
         }
     };
-    let out = crate::derive::derivatives::torque_tangent_lanes(
-        dag,
-        model,
-        recursion,
-        &LANE_GROUPS,
-        &mut lane,
-    )
-    .map_err(|e| e.to_string())?;
     let adj = crate::derive::derivatives::torque_adjoint_lanes(
         dag,
         model,
@@ -205,7 +153,7 @@ fn vectorised_forms(
     .map_err(|e| e.to_string())?;
     match overflow {
         Some(e) => Err(format!("the vectorised ∂τ: {e}")),
-        None => Ok((out, adj, constants)),
+        None => Ok((adj, constants)),
     }
 }
 
@@ -252,7 +200,7 @@ fn physical(spec: &Spec) -> Result<Option<Physical>, String> {
     } = candidates::model_dynamics(spec, model)?;
     let tangents = crate::derive::derivatives::torque_derivatives(&mut dag, model, &recursion)
         .map_err(|e| e.to_string())?;
-    let (vectorised, adjoints, lane_constants) = vectorised_forms(&mut dag, model, &recursion)?;
+    let (adjoints, lane_constants) = vectorised_forms(&mut dag, model, &recursion)?;
     let whole = derived::torque_jacobians(&mut dag, &tau);
     let adjoint = one_output_adjoints(&mut dag, model, &recursion)?;
     let forms = vec![
@@ -265,7 +213,6 @@ fn physical(spec: &Spec) -> Result<Option<Physical>, String> {
         bias,
         m,
         forms,
-        vectorised,
         adjoints,
         lane_constants,
     }))
@@ -403,23 +350,6 @@ fn inverse_dynamics_derivatives(
     candidates::derived_or_composed(form, derived, others)
 }
 
-/// The vector node and the lane of each entry of ∂τ/∂q and ∂τ/∂q̇ (row-major): entry
-/// 6k + i is row k of the group holding q_(i+1) (or q̇_(i+1)), in that direction's lane.
-fn vectorised_entries(groups: &[[NodeId; 6]]) -> ([Vec<NodeId>; 2], [Vec<u8>; 2]) {
-    let mut nodes = [vec![NodeId(0); 36], vec![NodeId(0); 36]];
-    let mut lanes = [vec![0u8; 36], vec![0u8; 36]];
-    for (rows, group) in groups.iter().zip(&LANE_GROUPS) {
-        for (l, &d) in (0u8..).zip(group) {
-            let (which, i) = column(d);
-            for (k, &row) in rows.iter().enumerate() {
-                nodes[which][6 * k + i] = row;
-                lanes[which][6 * k + i] = l;
-            }
-        }
-    }
-    (nodes, lanes)
-}
-
 /// The vector node and the lane of each entry of ∂τ/∂q and ∂τ/∂q̇ (row-major) from the
 /// adjoint rows: entry 6k + i is derivative i of the group holding τ_(k+1), in its lane.
 fn adjoint_entries(groups: &[[Vec<NodeId>; 2]]) -> ([Vec<NodeId>; 2], [Vec<u8>; 2]) {
@@ -439,27 +369,6 @@ fn adjoint_entries(groups: &[[Vec<NodeId>; 2]]) -> ([Vec<NodeId>; 2], [Vec<u8>; 
     }
     (nodes, lanes)
 }
-
-// Each of the twelve directions in exactly one lane of one group (checked when compiled).
-const _: () = {
-    let mut seen = [[false; 6]; 2];
-    let mut g = 0;
-    while g < LANE_GROUPS.len() {
-        let mut l = 0;
-        while l < 4 {
-            let (which, i) = column(LANE_GROUPS[g][l]);
-            assert!(!seen[which][i], "a direction in two lanes");
-            seen[which][i] = true;
-            l += 1;
-        }
-        g += 1;
-    }
-    let mut i = 0;
-    while i < 6 {
-        assert!(seen[0][i] && seen[1][i], "a direction in no lane");
-        i += 1;
-    }
-};
 
 /// Each vectorised function has, entry by entry, the value fingerprints of its
 /// one-at-a-time sibling: the same derivatives (the fingerprints value each lane constant
@@ -506,8 +415,7 @@ const VECTORISED_FORM: &str =
     "adjoint of the Newton–Euler recursion, four joint forces per SIMD register";
 
 /// The form of the vectorised forward-dynamics derivatives, in their comments.
-const FORWARD_VECTORISED_FORM: &str =
-    "tangents of the Newton–Euler recursion, four directions per SIMD register";
+const FORWARD_VECTORISED_FORM: &str = "adjoint of the Newton–Euler recursion, four joint forces per SIMD register, times −M⁻¹ in the lanes";
 
 const FORWARD_NAME: &str = "forward_dynamics_derivatives_physical";
 const FORWARD_VECTORISED_NAME: &str = "forward_dynamics_derivatives_physical_vectorised";
@@ -574,17 +482,117 @@ fn at_computed_qdd(
     })
 }
 
+/// The vectorised ∂q̈/∂q and ∂q̈/∂q̇ (row-major, with each entry's lane) from the adjoint's
+/// rows of ∂τ at the computed q̈ (`adjoints`, one register per group of [`OUTPUT_GROUPS`],
+/// lane ℓ the group's ℓ-th joint force) and M⁻¹ (`minv`, its upper triangle row by row):
+/// −M⁻¹ ∂τ with the same rows in the same lanes. Column x of a group's rows is
+/// Σ_k (M⁻¹'s column k in the group's rows) · (∂τ_k/∂x in every lane), the second factor
+/// read from the lane that holds row k ([`crate::dag::Node::LaneOf`]), the first gathered
+/// once per k from M⁻¹'s entries with the unit lane constants. Returns the lane constants
+/// with the units added.
+#[allow(clippy::type_complexity)]
+fn adjoint_product(
+    dag: &mut Dag,
+    adjoints: &[[Vec<NodeId>; 2]],
+    qdd: &[NodeId; 6],
+    minv: &[NodeId],
+    mut constants: Vec<[i8; 4]>,
+) -> Result<([Vec<NodeId>; 2], [Vec<u8>; 2], Vec<[i8; 4]>), String> {
+    let roots: Vec<NodeId> = adjoints
+        .iter()
+        .flat_map(|[by_q, by_qd]| by_q.iter().chain(by_qd))
+        .copied()
+        .collect();
+    let at_qdd = at_computed_qdd(dag, &roots, qdd)?;
+    // at_qdd[12 g + 6 which + i]: group g's ∂τ/∂q (which 0) or ∂τ/∂q̇ (1) by the i-th
+    // coordinate, one joint force per lane.
+    let mut unit = [NodeId(0); 4];
+    for (l, u) in unit.iter_mut().enumerate() {
+        let mut c = [0i8; 4];
+        c[l] = 1;
+        let k = constants.iter().position(|x| *x == c).unwrap_or_else(|| {
+            constants.push(c);
+            constants.len() - 1
+        });
+        let id = u8::try_from(k)
+            .ok()
+            .and_then(InputId::lane)
+            .ok_or_else(|| {
+                format!(
+                    "the vectorised ∂q̈: more than {} lane constants",
+                    dynamics_spec::MAX_LANE_CONSTANTS
+                )
+            })?;
+        *u = dag.input(id);
+    }
+    // (M⁻¹)_ab from the upper triangle.
+    let entry = |a: usize, b: usize| {
+        let (a, b) = if a <= b { (a, b) } else { (b, a) };
+        minv[a * 6 - a * (a + 1) / 2 + b]
+    };
+    // Where row k of ∂τ is: (group, lane).
+    let mut home = [(0usize, 0u8); 6];
+    for (g, group) in OUTPUT_GROUPS.iter().enumerate() {
+        for (l, j) in (0u8..).zip(group) {
+            if let Some(j) = j {
+                home[usize::from(*j) - 1] = (g, l);
+            }
+        }
+    }
+    let mut nodes = [vec![NodeId(0); 36], vec![NodeId(0); 36]];
+    let mut lanes = [vec![0u8; 36], vec![0u8; 36]];
+    for group in &OUTPUT_GROUPS {
+        // −M⁻¹'s column k in this group's rows, one row per lane.
+        let columns: Vec<NodeId> = (0..6)
+            .map(|k| {
+                let terms: Vec<NodeId> = group
+                    .iter()
+                    .zip(&unit)
+                    .filter_map(|(j, &u)| j.map(|j| (usize::from(j) - 1, u)))
+                    .map(|(row, u)| {
+                        let m = entry(row, k);
+                        dag.mul(&[u, m])
+                    })
+                    .collect();
+                let sum = dag.add(&terms);
+                dag.neg(sum)
+            })
+            .collect();
+        for which in 0..2 {
+            for x in 0..6 {
+                let terms: Vec<NodeId> = (0..6)
+                    .map(|k| {
+                        let (hg, hl) = home[k];
+                        let read = dag.lane_of(at_qdd[12 * hg + 6 * which + x], hl);
+                        dag.mul(&[columns[k], read])
+                    })
+                    .collect();
+                let value = dag.add(&terms);
+                for (l, j) in (0u8..).zip(group) {
+                    if let Some(j) = j {
+                        let row = usize::from(*j) - 1;
+                        nodes[which][6 * row + x] = value;
+                        lanes[which][6 * row + x] = l;
+                    }
+                }
+            }
+        }
+    }
+    Ok((nodes, lanes, constants))
+}
+
 /// q̈ and its derivatives, and M⁻¹, with the physical parameters at run time, in one DAG:
 /// the bias and M of [`Physical`], the unrolled LDLᵀ of M and its solve for q̈, the
-/// tangents of ∂τ with that q̈ substituted for the input, each column solved with the same
+/// adjoint's ∂τ with that q̈ substituted for the input, each column solved with the same
 /// factorisation, and M⁻¹ = L⁻ᵀ D⁻¹ L⁻¹.
 ///
-/// With `vectorised`, the one form is the vectorised tangents of ∂τ along [`LANE_GROUPS`],
-/// each group's six rows solved at once in the four lanes. Not the adjoint of the
-/// vectorised ∂τ: its lanes are rows, and a solve with M mixes rows. Seeding the adjoint
-/// with the rows of −M⁻¹ instead (no solve; every body seeded in every lane) was measured:
-/// 3880 operations against 3739 and slower (1077 against 1024 ns in a probe loop); one
-/// direction at a time it costs 6754 against the 5439 of the solved adjoint.
+/// With `vectorised`, the one form is the vectorised adjoint's rows times −M⁻¹ in the
+/// lanes ([`adjoint_product`]): 3576 operations, against 3739 for the tangents along three
+/// groups of four directions, each group's six rows solved at once (the form before).
+/// Seeding the adjoint with the rows of −M⁻¹ instead (no product; every body seeded in
+/// every lane) was measured: 3880 operations and slower than the tangents (1077 against
+/// 1024 ns in a probe loop); one joint force at a time it costs 6754 against the 5439 of
+/// the solved adjoint.
 fn forward_dynamics_derivatives(
     p: Physical,
     vectorised: bool,
@@ -594,8 +602,7 @@ fn forward_dynamics_derivatives(
         bias,
         m,
         forms,
-        vectorised: groups,
-        adjoints: _,
+        adjoints,
         lane_constants,
     } = p;
     let (f, qdd) = ldlt::forward_dynamics(&mut dag, &m, &bias)?;
@@ -603,20 +610,11 @@ fn forward_dynamics_derivatives(
     let mut plans = Vec::new();
     let mut lanes = None;
     if vectorised {
-        let roots: Vec<NodeId> = groups.iter().flatten().copied().collect();
-        let at_qdd = at_computed_qdd(&mut dag, &roots, &qdd)?;
-        // Each group's six rows −∂τ solved in one go: M x = −(∂τ along the four directions).
-        let solved: Vec<[NodeId; 6]> = at_qdd
-            .chunks(6)
-            .map(|rows| {
-                let b: [NodeId; 6] = std::array::from_fn(|k| dag.neg(rows[k]));
-                ldlt::solve(&mut dag, &f, &b)
-            })
-            .collect();
-        let (nodes, [by_q, by_qd]) = vectorised_entries(&solved);
+        let (nodes, [by_q, by_qd], constants) =
+            adjoint_product(&mut dag, &adjoints, &qdd, &minv, lane_constants)?;
         let scalar = |n: usize| vec![0u8; n];
         lanes = Some(crate::emit::Lanes {
-            constants: lane_constants,
+            constants,
             of_roots: [scalar(6), by_q, by_qd, scalar(21), scalar(6)].concat(),
         });
         plans.push((FORWARD_VECTORISED_FORM, nodes));
@@ -649,7 +647,7 @@ fn forward_dynamics_derivatives(
     let (name, summary, uses) = if vectorised {
         (
             FORWARD_VECTORISED_NAME,
-            "Forward dynamics q̈ and its derivatives ∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ = M⁻¹ with the physical parameters (geometry, masses, inertia tensors) at run time, by one unrolled LDLᵀ of M, four directions per SIMD register",
+            "Forward dynamics q̈ and its derivatives ∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ = M⁻¹ with the physical parameters (geometry, masses, inertia tensors) at run time, by one unrolled LDLᵀ of M, four rows per SIMD register",
             "use crate::{Geometry, InertialParams}; use super::forward_dynamics_derivatives_physical::ForwardDynamicsDerivativesPhysical;",
         )
     } else {
@@ -676,18 +674,20 @@ fn forward_dynamics_derivatives(
                 " tensors about the centres of mass, for gravity g0 along base −z.".into(),
                 String::new(),
                 " The bias from the model's Newton–Euler recursion at q̈ = 0, M from its composite-body".into(),
-                " recursion, M = L D Lᵀ unrolled (no pivoting, one division per pivot); ∂τ/∂q and ∂τ/∂q̇".into(),
-                " differentiated symbolically at that q̈, each column solved with the same factorisation,".into(),
-                " and M⁻¹ = L⁻ᵀ D⁻¹ L⁻¹. The results are valid only if every pivot `d` is positive; the caller".into(),
+                " recursion, M = L D Lᵀ unrolled (no pivoting, one division per pivot) and".into(),
+                " M⁻¹ = L⁻ᵀ D⁻¹ L⁻¹; ∂τ/∂q and ∂τ/∂q̇ at that q̈ by the adjoint (reverse mode) of the".into(),
+                " recursion, one joint force at a time, each column then solved with the same".into(),
+                " factorisation. The results are valid only if every pivot `d` is positive; the caller".into(),
                 " checks that. Branch-free and allocation-free; NaN or infinite inputs propagate.".into(),
             ];
         if vectorised {
             doc.extend([
                 String::new(),
-                " Vectorised: the tangents of ∂τ along the groups".into(),
-                format!(" {} in the four lanes of [`crate::F64x4`],", lane_groups_text()),
-                " and each group's columns solved at once; the rest is computed once, in every".into(),
-                " lane. The same values as".into(),
+                " Vectorised: the adjoint for the joint forces".into(),
+                format!(" {} in the lanes of [`crate::F64x4`] (one row of ∂τ", output_groups_text()),
+                " per lane), then −M⁻¹ ∂τ in the same lanes: column x of a register's rows is the sum".into(),
+                " over k of −M⁻¹'s column k in those rows times ∂τ_k/∂x, read from its lane into every".into(),
+                " lane. The rest is computed once, in every lane. The same values as".into(),
                 " [`forward_dynamics_derivatives_physical`](super::forward_dynamics_derivatives_physical::forward_dynamics_derivatives_physical)".into(),
                 " to rounding, in fewer instructions where `F64x4` is one AVX register.".into(),
             ]);
@@ -780,7 +780,7 @@ mod tests {
     }
 
     /// The exact value fingerprints of vectorised entries (nodes and lanes as
-    /// [`vectorised_entries`] and [`adjoint_entries`] give them), each lane constant valued
+    /// [`adjoint_entries`] gives them), each lane constant valued
     /// in the entry's lane; with the lanes, for a shifted copy.
     fn lane_fingerprints(
         p: &Physical,
@@ -800,25 +800,6 @@ mod tests {
             crate::emit::hash::lane_fingerprints(&p.dag, &roots, &leaves, l)
         };
         (of(&lanes), of, lanes)
-    }
-
-    /// Each lane of the vectorised tangents is the tangent along that lane's direction, by
-    /// exact value fingerprints (the integers modulo 2⁶¹ − 1, lane constants valued in the
-    /// lane), entry by entry against the one-direction tangents; a wrong lane constant,
-    /// lane or group fails.
-    #[test]
-    fn the_vectorised_tangents_are_the_one_direction_tangents_exactly() {
-        let spec = dynamics_spec::load_appendix().unwrap_or_else(|d| panic!("{d}"));
-        let p = physical(&spec)
-            .unwrap_or_else(|e| panic!("{e}"))
-            .expect("the appendix has a model");
-        let want = form_fingerprints(&p, 1, TANGENTS_FORM);
-        let (got, of, lanes) = lane_fingerprints(&p, vectorised_entries(&p.vectorised));
-        assert_eq!(got, want);
-        // A lane read from its neighbour is told apart.
-        let mut shifted = lanes.clone();
-        shifted.of_roots[1] = (shifted.of_roots[1] + 1) % 4;
-        assert_ne!(of(&shifted)[1], want[1]);
     }
 
     /// The reverse mode is the forward mode, exactly: the vectorised adjoint rows (each

@@ -217,6 +217,7 @@ pub(crate) fn rebuild(
             // Never folded, even of a constant: that would take the platform's libm.
             Node::Sin(a) => d.sin_of(m(a)),
             Node::Cos(a) => d.cos_of(m(a)),
+            Node::LaneOf(a, k) => d.lane_of(m(a), *k),
             Node::Add(ts) if keep_structure => {
                 let ts: Vec<NodeId> = ts.iter().map(m).collect();
                 let constant: f64 = ts.iter().filter_map(|&t| d.const_value(t)).sum();

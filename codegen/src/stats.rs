@@ -18,6 +18,8 @@ pub struct OpCount {
     pub div: u64,
     /// Evaluations of sin or cos (`sin_cos` counts two).
     pub trig: u64,
+    /// Reads of one SIMD lane into every lane (a broadcast; vectorised functions only).
+    pub lane: u64,
 }
 
 impl AddAssign for OpCount {
@@ -26,13 +28,14 @@ impl AddAssign for OpCount {
         self.mul += o.mul;
         self.div += o.div;
         self.trig += o.trig;
+        self.lane += o.lane;
     }
 }
 
 impl OpCount {
     /// All operations together.
     pub fn total(&self) -> u64 {
-        self.add + self.mul + self.div + self.trig
+        self.add + self.mul + self.div + self.trig + self.lane
     }
 }
 
@@ -90,6 +93,10 @@ pub fn tree(dag: &Dag, roots: &[NodeId]) -> OpCount {
             Node::SinQ(_) | Node::CosQ(_) => c.trig = 1,
             Node::Sin(a) | Node::Cos(a) => {
                 c.trig = 1;
+                c += child(&memo, a);
+            }
+            Node::LaneOf(a, _) => {
+                c.lane = 1;
                 c += child(&memo, a);
             }
             Node::Pow(b, n) => {
@@ -158,6 +165,10 @@ pub fn emitted(dag: &Dag, roots: &[NodeId]) -> OpCount {
             Node::SinQ(_) | Node::CosQ(_) => total.trig += 1,
             Node::Sin(a) | Node::Cos(a) => {
                 c.trig = 1;
+                c += operand(&inline, *a);
+            }
+            Node::LaneOf(a, _) => {
+                c.lane = 1;
                 c += operand(&inline, *a);
             }
             // The base is written once and repeated: it is a temporary unless a leaf.

@@ -259,6 +259,7 @@ fn eval_dag(dag: &Dag, roots: &[NodeId], p: &Point, joint: u8) -> Values {
                     _ => (c, 1.0, -d * s, d),
                 }
             }
+            Node::LaneOf(..) => panic!("no lanes in these tests"),
             Node::Sin(a) | Node::Cos(a) => {
                 let (x, dx, dmx) = (r.v[at(a)], r.dv[at(a)], r.dm[at(a)]);
                 match dag.node(id) {

@@ -117,6 +117,17 @@ impl F64x4 {
         self.0.to_array()[k]
     }
 
+    /// Lane `k` (0…3) in every lane: the generated vectorised functions mix lanes so (a
+    /// product with M⁻¹ of values held one row per lane).
+    ///
+    /// # Panics
+    /// If `k` is not a lane (the generated code asks for lanes 0…3 only).
+    #[must_use]
+    #[inline(always)]
+    pub fn broadcast(self, k: usize) -> Self {
+        F64x4(wide::f64x4::splat(self.lane(k)))
+    }
+
     /// Six lane-vectors from four states of six values each.
     #[must_use]
     pub fn from_states(states: &[[f64; 6]; 4]) -> [Self; 6] {

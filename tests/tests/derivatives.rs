@@ -390,9 +390,9 @@ fn vectorised_torque_derivatives_equal_the_one_direction_ones() {
     eprintln!("vectorised ∂τ against one force at a time: worst {worst:.1e}");
 }
 
-/// The vectorised forward-dynamics derivatives (the tangents, four directions per
-/// `F64x4`) against the ones that take one joint force at a time (the adjoint), every
-/// output array, raw (as for ∂τ above): forward against reverse mode.
+/// The vectorised forward-dynamics derivatives (four joint forces' rows of ∂τ per
+/// `F64x4`, times −M⁻¹ by lane reads) against the ones that take one joint force at a time
+/// (each column of ∂τ solved with M), every output array, raw (as for ∂τ above).
 #[test]
 fn vectorised_forward_dynamics_derivatives_equal_the_one_direction_ones() {
     use dynamics_gen::raw;

@@ -322,31 +322,6 @@ pub fn torque_derivatives(
     Ok(out)
 }
 
-/// The tangents of the joint forces along each group of directions at once, one direction
-/// per SIMD lane: entry k of a group's result is the tangent of τ_(k+1), whose lane ℓ is
-/// its derivative along the group's ℓ-th direction. `lane` makes the node of a lane
-/// constant from its value in each lane (whole numbers: the joint angles' coefficients).
-pub fn torque_tangent_lanes(
-    dag: &mut Dag,
-    model: &Model,
-    r: &Recursion,
-    groups: &[[Direction; 4]],
-    lane: &mut SeedNode<'_>,
-) -> Result<Vec<[NodeId; 6]>, DeriveError> {
-    groups
-        .iter()
-        .map(|g| {
-            let column = joint_force_tangents(dag, model, r, g, lane)?;
-            if column.iter().map(|&(j, _)| j).ne(1..=6) {
-                return Err(DeriveError(
-                    "the model's joint forces are not those of q1…q6".into(),
-                ));
-            }
-            Ok(std::array::from_fn(|k| column[k].1))
-        })
-        .collect()
-}
-
 /// An adjoint: `None` is zero.
 type Adjoint = Option<Vec3>;
 
@@ -560,7 +535,7 @@ fn joint_force_adjoints(
 /// the joint forces in groups of SIMD lanes (one lane and constant seeds for one force
 /// at a time): per group, the twelve derivatives (q1…q6, then q̇1…q̇6), lane ℓ that of
 /// joint force `groups[g][ℓ]` (`None`: an unused lane). `lane` makes the node of a seed
-/// from its value in each lane, as for [`torque_tangent_lanes`]; `gyroscopic_matrix` as
+/// from its value in each lane (whole numbers: the joint angles' coefficients); `gyroscopic_matrix` as
 /// for `joint_force_adjoints`, each sweep: the matrix for many sweeps, not for two.
 pub fn torque_adjoint_lanes(
     dag: &mut Dag,

@@ -106,6 +106,7 @@ pub fn structural_with(dag: &Dag, leaves: &Leaves) -> Vec<u64> {
             Node::Mul(c, fs) => kids(f.bytes(b"mul").word(*c), fs, &h),
             Node::Pow(b, n) => f.bytes(b"pow").word(h[b.0 as usize]).word(u64::from(*n)),
             Node::Div(a, b) => f.bytes(b"div").word(h[a.0 as usize]).word(h[b.0 as usize]),
+            Node::LaneOf(a, k) => f.bytes(b"lane").word(h[a.0 as usize]).word(u64::from(*k)),
         };
         h.push(v.finish());
     }
@@ -250,9 +251,7 @@ pub fn lane_fingerprints(
     leaves: &Leaves,
     lanes: &crate::emit::Lanes,
 ) -> Vec<String> {
-    let per_lane: Vec<Vec<Vec<u64>>> = (0..4)
-        .map(|l| residues_in_lane(dag, roots, leaves, Some((&lanes.constants, l))))
-        .collect();
+    let per_lane = residues_in_lanes(dag, roots, leaves, &lanes.constants);
     (0..roots.len())
         .map(|r| {
             let lane = usize::from(lanes.of_roots.get(r).copied().unwrap_or(0)).min(3);
@@ -280,51 +279,117 @@ pub fn plan_fingerprints(
 /// The residue of each root at each of the [`POINTS`] points of [`fingerprints`]
 /// (`[point][root]`), hoisted inputs valued by `leaves`.
 pub fn residues_with(dag: &Dag, roots: &[NodeId], leaves: &Leaves) -> Vec<Vec<u64>> {
-    residues_in_lane(dag, roots, leaves, None)
+    residues_in_lane(dag, roots, leaves)
 }
 
-/// [`residues_with`], with the lane constants valued in one lane (`None`: as inputs).
-fn residues_in_lane(
+/// The residue of a node from its operands' (`val`), at `point`, shared by the one-lane and
+/// the four-lane evaluation. `input` values an input; `lane_of` a read of another lane.
+fn residue_of_node(
     dag: &Dag,
-    roots: &[NodeId],
-    leaves: &Leaves,
-    lane: Option<(&[[i8; 4]], usize)>,
-) -> Vec<Vec<u64>> {
+    id: NodeId,
+    point: u64,
+    val: &dyn Fn(NodeId) -> u64,
+    input: &dyn Fn(dynamics_spec::InputId) -> u64,
+    lane_of: &dyn Fn(NodeId, u8) -> u64,
+) -> u64 {
+    match dag.node(id) {
+        Node::Const(b) => residue_of_f64(f64::from_bits(*b)),
+        Node::Input(i) => input(*i),
+        Node::SinQ(q) => circle_point(point, *q).0,
+        Node::CosQ(q) => circle_point(point, *q).1,
+        Node::Sin(a) => random_residue(point, &seed_of(b"sin", val(*a))),
+        Node::Cos(a) => random_residue(point, &seed_of(b"cos", val(*a))),
+        Node::Add(ts) => ts.iter().fold(0, |s, t| add(s, val(*t))),
+        Node::Mul(c, fs) => fs
+            .iter()
+            .fold(residue_of_f64(f64::from_bits(*c)), |s, f| mul(s, val(*f))),
+        Node::Pow(b, n) => pow(val(*b), u64::from(*n)),
+        Node::Div(a, b) => mul(val(*a), inv(val(*b))),
+        Node::LaneOf(a, k) => lane_of(*a, *k),
+    }
+}
+
+/// The residue of an input that is not a lane constant: exact, given by `leaves`, or
+/// seeded by its name.
+fn input_residue(leaves: &Leaves, point: u64, i: dynamics_spec::InputId) -> u64 {
+    match (leaves.exact.get(&i), leaves.get(i)) {
+        (Some(&x), _) => residue_of_f64(x),
+        (None, Some((_, r))) => r[point as usize],
+        (None, None) => random_residue(point, i.name().as_bytes()),
+    }
+}
+
+/// [`residues_with`]: lane constants valued as inputs, and a read of lane k of a value as
+/// an opaque function of the value and k.
+fn residues_in_lane(dag: &Dag, roots: &[NodeId], leaves: &Leaves) -> Vec<Vec<u64>> {
     let reachable = dag.reachable(roots);
     let mut val = vec![0u64; dag.len()];
     let mut out = Vec::with_capacity(POINTS as usize);
     for point in 0..POINTS {
-        let circle = |q: u8| circle_point(point, q);
         for &id in &reachable {
-            let v = match dag.node(id) {
-                Node::Const(b) => residue_of_f64(f64::from_bits(*b)),
-                Node::Input(i) => match (leaves.exact.get(i), leaves.get(*i), i.kind(), lane) {
-                    (Some(&x), ..) => residue_of_f64(x),
-                    (None, Some((_, r)), _, _) => r[point as usize],
-                    (None, None, dynamics_spec::InputKind::Lane(k), Some((constants, l))) => {
-                        // Every lane constant has values (`finish_emitted` checks it
-                        // first); a missing one would be valued as an input.
+            let v = {
+                let get = |n: NodeId| val[n.0 as usize];
+                let lane_of = |a: NodeId, k: u8| {
+                    let mut seed = seed_of(b"lan", get(a));
+                    seed[2] = b'0' + k;
+                    random_residue(point, &seed)
+                };
+                residue_of_node(
+                    dag,
+                    id,
+                    point,
+                    &get,
+                    &|i| input_residue(leaves, point, i),
+                    &lane_of,
+                )
+            };
+            val[id.0 as usize] = v;
+        }
+        out.push(roots.iter().map(|r| val[r.0 as usize]).collect());
+    }
+    out
+}
+
+/// The residues of `roots` in each of the four lanes (`[lane][point][root]`), each lane
+/// constant ([`dynamics_spec::InputKind::Lane`]) its whole number in that lane and a read of
+/// lane k ([`Node::LaneOf`]) the operand's residue in lane k, in every lane.
+fn residues_in_lanes(
+    dag: &Dag,
+    roots: &[NodeId],
+    leaves: &Leaves,
+    constants: &[[i8; 4]],
+) -> Vec<Vec<Vec<u64>>> {
+    let reachable = dag.reachable(roots);
+    let mut val = vec![[0u64; 4]; dag.len()];
+    let mut out: Vec<Vec<Vec<u64>>> = (0..4)
+        .map(|_| Vec::with_capacity(POINTS as usize))
+        .collect();
+    for point in 0..POINTS {
+        for &id in &reachable {
+            let mut v = [0u64; 4];
+            for (l, slot) in v.iter_mut().enumerate() {
+                let get = |n: NodeId| val[n.0 as usize][l];
+                let input = |i: dynamics_spec::InputId| match i.kind() {
+                    // Every lane constant has values (`finish_emitted` checks it first); a
+                    // missing one would be valued as an input.
+                    dynamics_spec::InputKind::Lane(k)
+                        if !leaves.exact.contains_key(&i) && leaves.get(i).is_none() =>
+                    {
                         match constants.get(usize::from(k)) {
                             Some(c) => residue_of_f64(f64::from(c[l])),
                             None => random_residue(point, i.name().as_bytes()),
                         }
                     }
-                    (None, None, ..) => random_residue(point, i.name().as_bytes()),
-                },
-                Node::SinQ(q) => circle(*q).0,
-                Node::CosQ(q) => circle(*q).1,
-                Node::Sin(a) => random_residue(point, &seed_of(b"sin", val[a.0 as usize])),
-                Node::Cos(a) => random_residue(point, &seed_of(b"cos", val[a.0 as usize])),
-                Node::Add(ts) => ts.iter().fold(0, |s, t| add(s, val[t.0 as usize])),
-                Node::Mul(c, fs) => fs.iter().fold(residue_of_f64(f64::from_bits(*c)), |s, f| {
-                    mul(s, val[f.0 as usize])
-                }),
-                Node::Pow(b, n) => pow(val[b.0 as usize], u64::from(*n)),
-                Node::Div(a, b) => mul(val[a.0 as usize], inv(val[b.0 as usize])),
-            };
+                    _ => input_residue(leaves, point, i),
+                };
+                let lane_of = |a: NodeId, k: u8| val[a.0 as usize][usize::from(k.min(3))];
+                *slot = residue_of_node(dag, id, point, &get, &input, &lane_of);
+            }
             val[id.0 as usize] = v;
         }
-        out.push(roots.iter().map(|r| val[r.0 as usize]).collect());
+        for (l, lane) in out.iter_mut().enumerate() {
+            lane.push(roots.iter().map(|r| val[r.0 as usize][l]).collect());
+        }
     }
     out
 }
@@ -405,6 +470,42 @@ mod tests {
         assert_ne!(f[0], f[3]);
         assert_ne!(sum_fp(&mut d, a, b), f[6], "a + b and a − b");
         assert_ne!(f[7], f[8], "sin and cos of one joint");
+    }
+
+    /// A read of lane k has, in every lane, the fingerprint of its operand in lane k: here
+    /// of (k + 1)·a for the lane constant (1, 2, 3, 4) times a; the lane it reads, and the
+    /// lane an entry is taken from, are told apart, and without lanes it is not its operand.
+    #[test]
+    fn a_lane_read_has_the_fingerprint_of_its_lane() {
+        let mut d = Dag::default();
+        let a = d.input(InputId(40));
+        let ramp = d.input(InputId::lane(0).expect("lane constant 0"));
+        let x = d.mul(&[ramp, a]);
+        let multiples: Vec<NodeId> = (1..=4)
+            .map(|k| {
+                let c = d.constant(f64::from(k));
+                d.mul(&[c, a])
+            })
+            .collect();
+        let reads: Vec<NodeId> = (0..4).map(|k| d.lane_of(x, k)).collect();
+        let lanes = |of_roots: Vec<u8>| crate::emit::Lanes {
+            constants: vec![[1, 2, 3, 4]],
+            of_roots,
+        };
+        let leaves = Leaves::default();
+        let want = fingerprints(&d, &multiples);
+        for lane in 0..4u8 {
+            // Every lane of a read holds the same value.
+            let got = lane_fingerprints(&d, &reads, &leaves, &lanes(vec![lane; 4]));
+            assert_eq!(got, want, "read into lane {lane}");
+        }
+        // The operand itself differs from lane to lane.
+        let x_in = lane_fingerprints(&d, &[x, x], &leaves, &lanes(vec![0, 2]));
+        assert_eq!(x_in, [want[0].clone(), want[2].clone()]);
+        // Without lanes a read is an opaque function of its operand and its lane.
+        let plain = fingerprints(&d, &[reads[0], reads[1], x]);
+        assert_ne!(plain[0], plain[1]);
+        assert_ne!(plain[0], plain[2]);
     }
 
     fn sum_fp(d: &mut Dag, a: NodeId, b: NodeId) -> String {

@@ -445,6 +445,18 @@ impl Emitter<'_> {
                     quote!((#a).#f())
                 }
             }
+            Node::LaneOf(a, k) => {
+                self.ops.lane += 1;
+                let a = self.operand(a, Ctx::Top);
+                // A method call binds tighter than any operator: bracket all but a name.
+                let a = if a.clone().into_iter().count() == 1 {
+                    a
+                } else {
+                    quote!((#a))
+                };
+                let k = Literal::usize_unsuffixed(usize::from(k));
+                quote!(#a.broadcast(#k))
+            }
             Node::Pow(b, n) => {
                 self.ops.mul += u64::from(n - 1);
                 let b = self.operand(b, Ctx::Factor);

@@ -117,6 +117,10 @@ fn rebuild(
             let a = rebuild(dag, a, memo, strategy);
             dag.cos_of(a)
         }
+        Node::LaneOf(a, k) => {
+            let a = rebuild(dag, a, memo, strategy);
+            dag.lane_of(a, k)
+        }
         Node::Pow(b, n) => {
             let b = rebuild(dag, b, memo, strategy);
             dag.pow(b, n)

@@ -145,6 +145,7 @@ impl Expander {
             | Node::CosQ(_)
             | Node::Sin(_)
             | Node::Cos(_)
+            | Node::LaneOf(..)
             | Node::Div(..) => atom(id),
         };
         let p = pythagoras(dag, p);

@@ -107,6 +107,7 @@ pub fn share_pairs(dag: &mut Dag, roots: &[NodeId]) -> Vec<NodeId> {
                 &Node::Div(x, y) => dag.intern_raw(Node::Div(mapped(x, &map), mapped(y, &map))),
                 &Node::Sin(x) => dag.intern_raw(Node::Sin(mapped(x, &map))),
                 &Node::Cos(x) => dag.intern_raw(Node::Cos(mapped(x, &map))),
+                &Node::LaneOf(x, k) => dag.intern_raw(Node::LaneOf(mapped(x, &map), k)),
                 Node::Const(_) | Node::Input(_) | Node::SinQ(_) | Node::CosQ(_) => id,
             };
             if new != id {

@@ -323,6 +323,11 @@ impl Poly {
                 })?)
             }
             Node::Input(i) => Poly::var(Var::Input(*i)),
+            Node::LaneOf(..) => {
+                return Err(ProofError(
+                    "a read of one SIMD lane has no polynomial normal form".into(),
+                ));
+            }
             Node::SinQ(i) => Poly::var(Var::Sin(*i)),
             Node::CosQ(i) => Poly::var(Var::Cos(*i)),
             Node::Sin(a) | Node::Cos(a) => {

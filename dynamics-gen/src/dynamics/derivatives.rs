@@ -138,10 +138,10 @@ pub(crate) fn torque_derivatives(d: &raw::InverseDynamicsDerivatives) -> TorqueD
 ///
 /// The same values as [`forward_dynamics_derivatives`] with
 /// `DynamicParams::from_physical(g, ip)` (and `g0`). Where the target has AVX, the
-/// vectorised function computes them (four directions per register,
-/// [`raw::forward_dynamics_derivatives_physical_vectorised`]: forward mode, each lane a
-/// column the solve with M keeps apart), elsewhere the one that takes one joint force at a
-/// time (reverse mode, each column then solved); the two agree to rounding.
+/// vectorised function computes them (four joint forces' rows of ∂τ per register, then
+/// −M⁻¹ ∂τ in the same lanes, [`raw::forward_dynamics_derivatives_physical_vectorised`]),
+/// elsewhere the one that takes one joint force at a time (each column of ∂τ then solved
+/// with M); both are reverse mode, and agree to rounding.
 ///
 /// # Errors
 /// In this order: [`DynamicsError::NonFiniteInput`] naming the first NaN or infinite

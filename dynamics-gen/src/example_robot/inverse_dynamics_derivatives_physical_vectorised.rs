@@ -25,10 +25,10 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
     let (s, c) = <f64 as super::Real>::sin_cos6(q);
     let [_s1, s2, s3, s4, s5, s6] = s.map(T::splat);
     let [_c1, c2, c3, c4, c5, c6] = c.map(T::splat);
-    let lane1 = T::from_array([1.0, 0.0, 0.0, 0.0]);
-    let lane2 = T::from_array([0.0, 0.0, 0.0, 1.0]);
-    let lane5 = T::from_array([0.0, 1.0, 0.0, 0.0]);
-    let lane6 = T::from_array([0.0, -1.0, 1.0, 0.0]);
+    let lane0 = T::from_array([1.0, 0.0, 0.0, 0.0]);
+    let lane1 = T::from_array([0.0, 1.0, 0.0, 0.0]);
+    let lane2 = T::from_array([0.0, -1.0, 1.0, 0.0]);
+    let lane3 = T::from_array([0.0, 0.0, 0.0, 1.0]);
     let k0 = T::splat(0.0);
     let k0_00002 = T::splat(0.00002);
     let k0_00004 = T::splat(0.00004);
@@ -315,7 +315,7 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
             T::fma(-s4, t_2be7e, c4 * t_706e9),
         );
-    let t_10b9a = k0_68 * lane5;
+    let t_8bd95 = k0_68 * lane1;
     let t_eea00 = -k0_001 * t_aa6de;
     let t_d5ba5 = k0_00045 * t_410ee;
     let t_ae233 = k0_03 * t_603b5;
@@ -633,162 +633,162 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
     let t_01dce = qd1 * c2;
     let t_dfedd = -k0_35 * s2;
     let t_139cf = k0_02 * c2;
-    let t_af4e3 = qd1 * lane5;
-    let t_8cf89 = lane1 * (t_139cf + t_dfedd + k0_26);
-    let t_27f57 = qd2 * t_8cf89;
-    let t_36979 = t_e003f * t_10b9a;
-    let t_72bea = lane5 + lane6;
-    let t_d1acd = T::fma(k0_03, t_72bea, t_36979);
-    let t_ced4c = T::fma(k0_035, t_72bea, t_36979);
-    let t_79e7b = k12 * t_ced4c;
-    let t_d8d0d = c5 * t_ced4c;
-    let t_bc697 = t_2aa3b * t_10b9a;
-    let t_20d93 = T::fma(-k0_67, t_72bea, t_bc697);
-    let t_d7f4c = c4 * t_20d93;
+    let t_fdea6 = qd1 * lane1;
+    let t_d24fb = lane0 * (t_139cf + t_dfedd + k0_26);
+    let t_ee908 = qd2 * t_d24fb;
+    let t_949f5 = t_e003f * t_8bd95;
+    let t_4249d = lane1 + lane2;
+    let t_e725c = T::fma(k0_03, t_4249d, t_949f5);
+    let t_4c14e = T::fma(k0_035, t_4249d, t_949f5);
+    let t_6380a = k12 * t_4c14e;
+    let t_206aa = c5 * t_4c14e;
+    let t_8bf11 = t_2aa3b * t_8bd95;
+    let t_22ecc = T::fma(-k0_67, t_4249d, t_8bf11);
+    let t_af707 = c4 * t_22ecc;
     let t_43952 = k0_68 * s2;
-    let t_32925 = t_0128c * lane1;
-    let t_32e83 = t_64465 * lane1;
-    let t_e8187 = T::fma(
+    let t_282ad = t_0128c * lane0;
+    let t_2488d = t_64465 * lane0;
+    let t_ee01a = T::fma(
         -k0_67,
-        t_32e83,
-        T::fma(k0_035, t_32925, lane1 * (-t_43952 - k0_26)),
+        t_2488d,
+        T::fma(k0_035, t_282ad, lane0 * (-t_43952 - k0_26)),
     );
-    let t_6a898 = s4 * t_e8187;
-    let t_3e46d = t_d7f4c + t_6a898;
-    let t_67cfd = s5 * t_3e46d;
-    let t_9d0ef = -t_d8d0d + t_67cfd;
-    let t_2395c = -lane5 - lane6;
-    let t_b24dc = T::fma(c4, t_32e83, s4 * t_2395c);
-    let t_84424 = lane2 + t_32925;
-    let t_abb34 = T::fma(-s5, t_84424, (-c5) * t_b24dc);
-    let t_b9ab9 = c4 * t_2395c;
-    let t_18ea4 = s4 * t_32e83;
-    let t_922ae = -t_b9ab9 + t_18ea4;
-    let t_68cf7 = T::fma(s6, t_922ae, c6 * t_abb34);
-    let t_0089c = -k0_02 * t_68cf7;
-    let t_33bc8 = T::fma(-s6, t_abb34, c6 * t_922ae);
-    let t_43333 = T::fma(-k0_01, t_33bc8, t_d8d0d - t_67cfd + t_0089c);
-    let t_ac864 = t_d8d0d - t_67cfd;
-    let t_68f1f = T::fma(-k5, t_43333, T::fma(k4, t_9d0ef, -t_ac864));
-    let t_e0c48 = -c5 * t_68f1f;
-    let t_1fa17 = T::fma(-c5, t_3e46d, (-s5) * t_ced4c);
-    let t_c24a0 = c6 * t_1fa17;
-    let t_d974d = s4 * t_20d93;
-    let t_2b85d = c4 * t_e8187;
-    let t_fe082 = t_d974d - t_2b85d;
-    let t_194e3 = s6 * t_fe082;
-    let t_81a12 = T::fma(k0_02, t_33bc8, t_c24a0 + t_194e3);
-    let t_64a75 = c5 * t_84424;
-    let t_5e201 = s5 * t_b24dc;
-    let t_40e39 = t_64a75 - t_5e201;
-    let t_0dc3f = T::fma(k0_02, t_40e39, T::fma(k0_238, t_33bc8, t_c24a0 + t_194e3));
-    let t_128bf = T::fma(k5, t_0dc3f, t_81a12);
-    let t_99f6d = c6 * t_fe082;
-    let t_5529b = -s6 * t_1fa17;
-    let t_4d040 = t_99f6d + t_5529b + t_0089c;
-    let t_dbe53 = T::fma(k0_01, t_40e39, T::fma(-k0_238, t_68cf7, t_99f6d + t_5529b));
-    let t_854c9 = T::fma(k5, t_dbe53, t_4d040);
-    let t_83608 = T::fma(-s6, t_854c9, T::fma(c6, t_128bf, k4 * t_1fa17));
-    let t_661f9 = -s5 * t_83608;
-    let t_764d5 = T::fma(k25, t_d1acd, t_79e7b + t_e0c48 + t_661f9);
-    let t_17d27 = t_e003f * t_764d5;
-    let t_77faa = T::fma(k0_12, t_72bea, t_bc697);
-    let t_77937 = t_b9ab9 - t_18ea4;
-    let t_829ff = T::fma(-k0_25, t_77937, t_d7f4c + t_6a898);
-    let t_05088 = T::fma(s5, t_68f1f, T::fma(-c5, t_83608, k12 * t_829ff));
-    let t_9aa00 = c4 * t_05088;
-    let t_a5917 = T::fma(k0_25, t_b24dc, -t_d974d + t_2b85d);
-    let t_9a469 = T::fma(
+    let t_6617c = s4 * t_ee01a;
+    let t_f53df = t_af707 + t_6617c;
+    let t_5b01c = s5 * t_f53df;
+    let t_090af = -t_206aa + t_5b01c;
+    let t_85b2b = -lane2 - lane1;
+    let t_a668f = T::fma(c4, t_2488d, s4 * t_85b2b);
+    let t_f342f = lane3 + t_282ad;
+    let t_0550d = T::fma(-s5, t_f342f, (-c5) * t_a668f);
+    let t_914fc = c4 * t_85b2b;
+    let t_79a51 = s4 * t_2488d;
+    let t_9f0c4 = -t_914fc + t_79a51;
+    let t_b31d4 = T::fma(s6, t_9f0c4, c6 * t_0550d);
+    let t_3914d = -k0_02 * t_b31d4;
+    let t_bab57 = T::fma(-s6, t_0550d, c6 * t_9f0c4);
+    let t_abc89 = T::fma(-k0_01, t_bab57, t_206aa - t_5b01c + t_3914d);
+    let t_1b8c5 = t_206aa - t_5b01c;
+    let t_67345 = T::fma(-k5, t_abc89, T::fma(k4, t_090af, -t_1b8c5));
+    let t_89154 = -c5 * t_67345;
+    let t_10263 = T::fma(-c5, t_f53df, (-s5) * t_4c14e);
+    let t_8eb73 = c6 * t_10263;
+    let t_feea0 = s4 * t_22ecc;
+    let t_42d4f = c4 * t_ee01a;
+    let t_e2029 = t_feea0 - t_42d4f;
+    let t_b2083 = s6 * t_e2029;
+    let t_3d632 = T::fma(k0_02, t_bab57, t_8eb73 + t_b2083);
+    let t_61de5 = c5 * t_f342f;
+    let t_c06a1 = s5 * t_a668f;
+    let t_bed9f = t_61de5 - t_c06a1;
+    let t_01614 = T::fma(k0_02, t_bed9f, T::fma(k0_238, t_bab57, t_8eb73 + t_b2083));
+    let t_96e85 = T::fma(k5, t_01614, t_3d632);
+    let t_e543f = c6 * t_e2029;
+    let t_18674 = -s6 * t_10263;
+    let t_6884a = t_e543f + t_18674 + t_3914d;
+    let t_17cac = T::fma(k0_01, t_bed9f, T::fma(-k0_238, t_b31d4, t_e543f + t_18674));
+    let t_8b05a = T::fma(k5, t_17cac, t_6884a);
+    let t_c8b08 = T::fma(-s6, t_8b05a, T::fma(c6, t_96e85, k4 * t_10263));
+    let t_50138 = -s5 * t_c8b08;
+    let t_77c3d = T::fma(k25, t_e725c, t_6380a + t_89154 + t_50138);
+    let t_bbf19 = t_e003f * t_77c3d;
+    let t_9f9bf = T::fma(k0_12, t_4249d, t_8bf11);
+    let t_045fe = t_914fc - t_79a51;
+    let t_5243c = T::fma(-k0_25, t_045fe, t_af707 + t_6617c);
+    let t_e3c6d = T::fma(s5, t_67345, T::fma(-c5, t_c8b08, k12 * t_5243c));
+    let t_c13ec = c4 * t_e3c6d;
+    let t_8c23b = T::fma(k0_25, t_a668f, -t_feea0 + t_42d4f);
+    let t_54d81 = T::fma(
         -k4,
-        t_fe082,
-        T::fma(-c6, t_854c9, T::fma(-s6, t_128bf, k12 * t_a5917)),
+        t_e2029,
+        T::fma(-c6, t_8b05a, T::fma(-s6, t_96e85, k12 * t_8c23b)),
     );
-    let t_24983 = -s4 * t_9a469;
-    let t_8e917 = T::fma(k25, t_77faa, t_9aa00 + t_24983);
-    let t_7f985 = t_2aa3b * t_8e917;
-    let t_3615b = t_17d27 + t_7f985;
-    let t_4ce03 = -s4 * t_05088;
-    let t_b2515 = -c4 * t_9a469;
-    let t_ddf63 = T::fma(
-        -lane1,
+    let t_9d8b4 = -s4 * t_54d81;
+    let t_d874a = T::fma(k25, t_9f9bf, t_c13ec + t_9d8b4);
+    let t_f8e1e = t_2aa3b * t_d874a;
+    let t_248d7 = t_bbf19 + t_f8e1e;
+    let t_735d6 = -s4 * t_e3c6d;
+    let t_176b9 = -c4 * t_54d81;
+    let t_4c140 = T::fma(
+        -lane0,
         t_0da14,
-        T::fma(-k0_12, t_32e83, lane1 * (t_43952 + k0_26)),
+        T::fma(-k0_12, t_2488d, lane0 * (t_43952 + k0_26)),
     );
-    let t_617ce = T::fma(k25, t_ddf63, t_4ce03 + t_b2515);
-    let t_fb015 = T::fma(-lane1, qd2, t_af4e3);
-    let t_545d2 = s2 * t_fb015;
-    let t_93155 = c2 * t_fb015;
-    let t_b9959 = lane1 * t_a0a15;
+    let t_e4277 = T::fma(k25, t_4c140, t_735d6 + t_176b9);
+    let t_b4e48 = T::fma(-lane0, qd2, t_fdea6);
+    let t_32278 = s2 * t_b4e48;
+    let t_aeb38 = c2 * t_b4e48;
+    let t_e41f3 = lane0 * t_a0a15;
     let t_713ae = -k0_12 * t_6765f;
-    let t_3fad3 = k0_03 * t_ddf63;
-    let t_6cf8d = T::fma(-t_72bea, t_6765f, qd3 * t_32925);
-    let t_81dce = T::fma(-qd3, t_32e83, t_72bea * t_4cfe0);
-    let t_e2f6e = T::fma(-t_eb9ea, t_84424, t_5ac7d * t_77937);
-    let t_fbc74 = T::fma(-t_5ac7d, t_b24dc, t_b820a * t_84424);
-    let t_e11a0 = T::fma(-t_b820a, t_77937, t_eb9ea * t_b24dc);
-    let t_a5a2d = -t_64a75 + t_5e201;
-    let t_9cee0 = T::fma(-t_1336f, t_922ae, t_1c454 * t_a5a2d);
-    let t_3f69f = T::fma(-t_1c454, t_abb34, t_220d7 * t_922ae);
-    let t_e3cb5 = k0_0003 * t_3f69f;
-    let t_cd276 = T::fma(-t_220d7, t_a5a2d, t_1336f * t_abb34);
+    let t_e8bd8 = k0_03 * t_4c140;
+    let t_d9a73 = T::fma(-t_4249d, t_6765f, qd3 * t_282ad);
+    let t_00ce9 = T::fma(-qd3, t_2488d, t_4249d * t_4cfe0);
+    let t_11afb = T::fma(-t_eb9ea, t_f342f, t_5ac7d * t_045fe);
+    let t_e8f1e = T::fma(-t_5ac7d, t_a668f, t_b820a * t_f342f);
+    let t_75eab = T::fma(-t_b820a, t_045fe, t_eb9ea * t_a668f);
+    let t_9fec5 = -t_61de5 + t_c06a1;
+    let t_6ad4d = T::fma(-t_1336f, t_9f0c4, t_1c454 * t_9fec5);
+    let t_77dc6 = T::fma(-t_1c454, t_0550d, t_220d7 * t_9f0c4);
+    let t_9e3e0 = k0_0003 * t_77dc6;
+    let t_d5c23 = T::fma(-t_220d7, t_9fec5, t_1336f * t_0550d);
     let t_2390b = k0_02 * t_410ee;
     let t_75434 = -k0_08 * t_603b5;
     let t_eadd4 = t_2390b + t_75434;
     let t_7b5f5 = T::fma(k2, t_844fa, -t_0bc8d);
     let t_3904b = T::fma(k2, t_42685, -t_4e1af);
     let t_c2d76 = t_c3880 + t_ae3e7 + t_5a551 + t_ffd7c + t_e8dd1 + t_2d23b;
-    let t_34e14 = T::fma(-t_aa6de, t_33bc8, t_410ee * t_68cf7);
-    let t_45957 = T::fma(-t_603b5, t_68cf7, t_aa6de * t_40e39);
-    let t_8b839 = T::fma(-t_410ee, t_40e39, t_603b5 * t_33bc8);
-    let t_1bbf4 = T::fma(
+    let t_6352c = T::fma(-t_aa6de, t_bab57, t_410ee * t_b31d4);
+    let t_d7a7f = T::fma(-t_603b5, t_b31d4, t_aa6de * t_bed9f);
+    let t_4e27f = T::fma(-t_410ee, t_bed9f, t_603b5 * t_bab57);
+    let t_6234e = T::fma(
         k0_02,
-        t_81a12,
+        t_3d632,
         T::fma(
             k0_00042,
-            t_68cf7,
+            t_b31d4,
             T::fma(
                 k0_000495,
-                t_40e39,
+                t_bed9f,
                 T::fma(
                     k0_052000000000000005,
-                    t_33bc8,
-                    k5 * T::fma(-k0_01, t_43333, k0_238 * t_0dc3f),
+                    t_bab57,
+                    k5 * T::fma(-k0_01, t_abc89, k0_238 * t_01614),
                 ),
             ),
         ),
     );
-    let t_9e99f = T::fma(
+    let t_b02f1 = T::fma(
         -qd6,
-        t_1bbf4,
+        t_6234e,
         T::fma(
             k0_042,
-            t_8b839,
+            t_4e27f,
             T::fma(
                 k0_00042,
-                t_45957,
+                t_d7a7f,
                 T::fma(
                     -k0_0010400000000000001,
-                    t_34e14,
+                    t_6352c,
                     T::fma(
-                        t_40e39,
+                        t_bed9f,
                         t_c2d76,
                         T::fma(
                             t_bb51d,
-                            t_33bc8,
+                            t_bab57,
                             T::fma(
                                 k0_02,
-                                T::fma(-k2 * t_aa6de, t_ac864, t_603b5 * t_81a12),
+                                T::fma(-k2 * t_aa6de, t_1b8c5, t_603b5 * t_3d632),
                                 k5
                                     * T::fma(
-                                        -t_43333,
+                                        -t_abc89,
                                         t_3904b,
                                         T::fma(
-                                            -t_dbe53,
+                                            -t_17cac,
                                             t_7b5f5,
                                             T::fma(
-                                                -t_0dc3f,
+                                                -t_01614,
                                                 t_eadd4,
-                                                k0_158 * T::fma(-k2 * t_aa6de, t_43333, t_603b5 * t_0dc3f),
+                                                k0_158 * T::fma(-k2 * t_aa6de, t_abc89, t_603b5 * t_01614),
                                             ),
                                         ),
                                     ),
@@ -804,55 +804,55 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
     let t_eaf70 = t_7c5fa + t_75434;
     let t_7808f = T::fma(k2, t_627c9, -t_838dd);
     let t_13da7 = -t_2a0ce - t_d3258 - t_03978 - t_7baa6 - t_e9324 - t_42dac;
-    let t_90978 = T::fma(
+    let t_bc9be = T::fma(
         -k0_02,
-        t_4d040,
+        t_6884a,
         T::fma(
             k0_042,
-            t_68cf7,
+            t_b31d4,
             T::fma(
                 -k0_0010400000000000001,
-                t_40e39,
+                t_bed9f,
                 T::fma(
                     k0_00042,
-                    t_33bc8,
-                    k5 * T::fma(-k0_02, t_43333, (-k0_238) * t_dbe53),
+                    t_bab57,
+                    k5 * T::fma(-k0_02, t_abc89, (-k0_238) * t_17cac),
                 ),
             ),
         ),
     );
-    let t_634e7 = T::fma(
+    let t_b9f8c = T::fma(
         qd6,
-        t_90978,
+        t_bc9be,
         T::fma(
             k0_00042,
-            t_8b839,
+            t_4e27f,
             T::fma(
                 k0_052000000000000005,
-                t_45957,
+                t_d7a7f,
                 T::fma(
                     k0_000495,
-                    t_34e14,
+                    t_6352c,
                     T::fma(
                         t_9854a,
-                        t_68cf7,
+                        t_b31d4,
                         T::fma(
-                            t_40e39,
+                            t_bed9f,
                             t_13da7,
                             T::fma(
                                 k0_02,
-                                T::fma(-k2 * t_410ee, t_ac864, t_603b5 * t_4d040),
+                                T::fma(-k2 * t_410ee, t_1b8c5, t_603b5 * t_6884a),
                                 k5
                                     * T::fma(
-                                        -t_43333,
+                                        -t_abc89,
                                         t_7808f,
                                         T::fma(
-                                            -t_dbe53,
+                                            -t_17cac,
                                             t_eaf70,
                                             T::fma(
-                                                -t_0dc3f,
+                                                -t_01614,
                                                 t_947c3,
-                                                k0_158 * T::fma(-k2 * t_410ee, t_43333, t_603b5 * t_dbe53),
+                                                k0_158 * T::fma(-k2 * t_410ee, t_abc89, t_603b5 * t_17cac),
                                             ),
                                         ),
                                     ),
@@ -863,112 +863,112 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_761a0 = T::fma(
+    let t_11d6f = T::fma(
         k0_0003,
-        t_922ae,
+        t_9f0c4,
         T::fma(
             k0_03,
-            t_a5a2d,
+            t_9fec5,
             T::fma(
                 k0_0003,
-                t_abb34,
+                t_0550d,
                 T::fma(
                     k0_0010400000000000001,
-                    t_68cf7,
+                    t_b31d4,
                     T::fma(
                         -k0_033,
-                        t_40e39,
+                        t_bed9f,
                         T::fma(
                             -k0_000495,
-                            t_33bc8,
-                            k5 * T::fma(-k0_01, t_dbe53, (-k0_02) * t_0dc3f),
+                            t_bab57,
+                            k5 * T::fma(-k0_01, t_17cac, (-k0_02) * t_01614),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_7aca1 = T::fma(
+    let t_93b0d = T::fma(
         -qd5,
-        t_761a0,
+        t_11d6f,
         T::fma(
             -s6,
-            t_634e7,
+            t_b9f8c,
             T::fma(
                 c6,
-                t_9e99f,
+                t_b02f1,
                 T::fma(
                     -t_7635f,
-                    t_a5a2d,
+                    t_9fec5,
                     T::fma(
                         t_0c493,
-                        t_922ae,
-                        T::fma(-k0_0006, t_cd276, T::fma(k0_03, t_9cee0, t_e3cb5)),
+                        t_9f0c4,
+                        T::fma(-k0_0006, t_d5c23, T::fma(k0_03, t_6ad4d, t_9e3e0)),
                     ),
                 ),
             ),
         ),
     );
-    let t_45109 = t_410ee * t_dbe53;
-    let t_5db77 = t_aa6de * t_0dc3f;
+    let t_52121 = t_410ee * t_17cac;
+    let t_58a9a = t_aa6de * t_01614;
     let t_72ded = T::fma(k2, t_4e1af, -t_42685);
-    let t_0aa25 = t_72ded * t_0dc3f;
+    let t_98e9e = t_72ded * t_01614;
     let t_936d1 = T::fma(k2, t_838dd, -t_627c9);
-    let t_1ceae = t_936d1 * t_dbe53;
+    let t_860da = t_936d1 * t_17cac;
     let t_96cbd = t_2390b + t_7c5fa;
-    let t_d7ed2 = t_96cbd * t_43333;
-    let t_c214f = t_410ee * t_4d040;
-    let t_53ab4 = t_aa6de * t_81a12;
-    let t_895a6 = T::fma(
+    let t_fde2c = t_96cbd * t_abc89;
+    let t_22da1 = t_410ee * t_6884a;
+    let t_6d199 = t_aa6de * t_3d632;
+    let t_0302b = T::fma(
         -s6,
-        t_1bbf4,
+        t_6234e,
         T::fma(
             c6,
-            t_90978,
-            T::fma(-k0_0006, t_922ae, T::fma(k0_0003, t_a5a2d, k0_03 * t_abb34)),
+            t_bc9be,
+            T::fma(-k0_0006, t_9f0c4, T::fma(k0_0003, t_9fec5, k0_03 * t_0550d)),
         ),
     );
-    let t_d1ab7 = T::fma(
+    let t_88d7f = T::fma(
         qd5,
-        t_895a6,
+        t_0302b,
         T::fma(
             -t_c671a,
-            t_922ae,
+            t_9f0c4,
             T::fma(
                 t_7635f,
-                t_abb34,
+                t_0550d,
                 T::fma(
                     k0_0003,
-                    t_cd276,
+                    t_d5c23,
                     T::fma(
                         k0_03,
-                        t_3f69f,
+                        t_77dc6,
                         T::fma(
                             k0_0003,
-                            t_9cee0,
+                            t_6ad4d,
                             T::fma(
                                 k0_0010400000000000001,
-                                t_8b839,
+                                t_4e27f,
                                 T::fma(
                                     -k0_000495,
-                                    t_45957,
+                                    t_d7a7f,
                                     T::fma(
                                         -k0_033,
-                                        t_34e14,
+                                        t_6352c,
                                         T::fma(
-                                            t_68cf7,
+                                            t_b31d4,
                                             t_c2d76,
                                             T::fma(
-                                                t_33bc8,
+                                                t_bab57,
                                                 t_13da7,
                                                 T::fma(
                                                     k0_02,
-                                                    -t_c214f - t_53ab4,
+                                                    -t_22da1 - t_6d199,
                                                     k5
                                                         * T::fma(
                                                             k0_158,
-                                                            -t_45109 - t_5db77,
-                                                            t_0aa25 + t_1ceae + t_d7ed2,
+                                                            -t_52121 - t_58a9a,
+                                                            t_98e9e + t_860da + t_fde2c,
                                                         ),
                                                 ),
                                             ),
@@ -982,28 +982,28 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_7d42a = T::fma(
+    let t_e0cfc = T::fma(
         -k3,
-        t_829ff,
+        t_5243c,
         T::fma(
             k0_0006,
-            t_abb34,
+            t_0550d,
             T::fma(
                 -k0_0003,
-                t_a5a2d,
+                t_9fec5,
                 T::fma(
                     -k0_02,
-                    t_922ae,
+                    t_9f0c4,
                     T::fma(
                         -c6,
-                        t_1bbf4,
+                        t_6234e,
                         T::fma(
                             -s6,
-                            t_90978,
+                            t_bc9be,
                             T::fma(
                                 k0_003,
-                                t_84424,
-                                T::fma(k0_45, t_77937, k0_005 * t_b24dc),
+                                t_f342f,
+                                T::fma(k0_45, t_045fe, k0_005 * t_a668f),
                             ),
                         ),
                     ),
@@ -1011,31 +1011,31 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_8ce7e = T::fma(
+    let t_21439 = T::fma(
         -qd4,
-        t_7d42a,
+        t_e0cfc,
         T::fma(
             s5,
-            t_d1ab7,
+            t_88d7f,
             T::fma(
                 -c5,
-                t_7aca1,
+                t_93b0d,
                 T::fma(
                     -t_10142,
-                    t_77937,
+                    t_045fe,
                     T::fma(
                         t_95fb6,
-                        t_84424,
+                        t_f342f,
                         T::fma(
                             -k0_009000000000000001,
-                            t_e11a0,
+                            t_75eab,
                             T::fma(
                                 k0_005,
-                                t_fbc74,
+                                t_e8f1e,
                                 T::fma(
                                     k0_5,
-                                    t_e2f6e,
-                                    (-k3) * T::fma(-k2 * t_ced4c, t_b820a, t_5ac7d * t_829ff),
+                                    t_11afb,
+                                    (-k3) * T::fma(-k2 * t_4c14e, t_b820a, t_5ac7d * t_5243c),
                                 ),
                             ),
                         ),
@@ -1044,52 +1044,52 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_8ac4c = t_0c493 * t_abb34;
-    let t_f6ec4 = s6 * t_9e99f;
-    let t_05269 = c6 * t_634e7;
-    let t_70e37 = t_c671a * t_a5a2d;
-    let t_b6caf = k0_02 * t_cd276;
-    let t_2d457 = -k0_0006 * t_9cee0;
-    let t_6b17e = T::fma(
+    let t_778b5 = t_0c493 * t_0550d;
+    let t_f5858 = s6 * t_b02f1;
+    let t_0cec1 = c6 * t_b9f8c;
+    let t_04992 = t_c671a * t_9fec5;
+    let t_f2994 = k0_02 * t_d5c23;
+    let t_5e81b = -k0_0006 * t_6ad4d;
+    let t_cc12c = T::fma(
         k3,
-        t_a5917,
+        t_8c23b,
         T::fma(
             s5,
-            t_761a0,
+            t_11d6f,
             T::fma(
                 -c5,
-                t_895a6,
+                t_0302b,
                 T::fma(
                     -k0_009000000000000001,
-                    t_84424,
-                    T::fma(k0_005, t_77937, k0_5 * t_b24dc),
+                    t_f342f,
+                    T::fma(k0_005, t_045fe, k0_5 * t_a668f),
                 ),
             ),
         ),
     );
-    let t_59b58 = T::fma(
+    let t_f9003 = T::fma(
         qd4,
-        t_6b17e,
+        t_cc12c,
         T::fma(
             -t_46412,
-            t_84424,
+            t_f342f,
             T::fma(
                 t_10142,
-                t_b24dc,
+                t_a668f,
                 T::fma(
                     k0_003,
-                    t_e11a0,
+                    t_75eab,
                     T::fma(
                         k0_45,
-                        t_fbc74,
+                        t_e8f1e,
                         T::fma(
                             k0_005,
-                            t_e2f6e,
+                            t_11afb,
                             T::fma(
                                 -k3,
-                                T::fma(-k2 * t_ced4c, t_eb9ea, t_5ac7d * t_a5917),
-                                t_8ac4c - t_f6ec4 - t_05269 - t_70e37 - t_b6caf - t_e3cb5
-                                    - t_2d457,
+                                T::fma(-k2 * t_4c14e, t_eb9ea, t_5ac7d * t_8c23b),
+                                t_778b5 - t_f5858 - t_0cec1 - t_04992 - t_f2994 - t_9e3e0
+                                    - t_5e81b,
                             ),
                         ),
                     ),
@@ -1097,34 +1097,34 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_2a99a = t_9aa00 + t_24983;
+    let t_6c638 = t_c13ec + t_9d8b4;
     let t_33daf = k0_67 * t_6765f;
-    let t_1add1 = t_79e7b + t_e0c48 + t_661f9;
+    let t_4c352 = t_6380a + t_89154 + t_50138;
     let t_0e990 = T::fma(k2, t_8168b, -t_a51c4);
-    let t_dcabd = t_4ce03 + t_b2515;
+    let t_14980 = t_735d6 + t_176b9;
     let t_c4947 = k0_035 * qd3;
-    let t_90df8 = T::fma(
+    let t_1c72d = T::fma(
         -k25,
-        t_3fad3,
+        t_e8bd8,
         T::fma(
             -k0_035,
-            t_dcabd,
+            t_14980,
             T::fma(
                 -s5,
-                t_895a6,
+                t_0302b,
                 T::fma(
                     -c5,
-                    t_761a0,
+                    t_11d6f,
                     T::fma(
                         k0_2,
-                        t_84424,
+                        t_f342f,
                         T::fma(
                             k0_003,
-                            t_77937,
+                            t_045fe,
                             T::fma(
                                 -k0_009000000000000001,
-                                t_b24dc,
-                                T::fma(k0_012, t_32e83, T::fma(k0_0225, t_72bea, t_32925)),
+                                t_a668f,
+                                T::fma(k0_012, t_2488d, T::fma(k0_0225, t_4249d, t_282ad)),
                             ),
                         ),
                     ),
@@ -1132,44 +1132,44 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_21608 = T::fma(
+    let t_f52ed = T::fma(
         -t_df17e,
-        t_90df8,
+        t_1c72d,
         T::fma(
-            t_dcabd,
+            t_14980,
             t_c4947,
             T::fma(
-                -t_1add1,
+                -t_4c352,
                 t_0e990,
                 T::fma(
-                    t_2a99a,
+                    t_6c638,
                     t_33daf,
                     T::fma(
                         -s4,
-                        t_59b58,
+                        t_f9003,
                         T::fma(
                             c4,
-                            t_8ce7e,
+                            t_21439,
                             T::fma(
                                 -t_261e8,
-                                t_32925,
+                                t_282ad,
                                 T::fma(
-                                    t_72bea,
+                                    t_4249d,
                                     t_ce68d,
                                     T::fma(
                                         k0_012,
-                                        t_81dce,
+                                        t_00ce9,
                                         T::fma(
                                             k1_2,
-                                            t_6cf8d,
+                                            t_d9a73,
                                             k25
                                                 * T::fma(
                                                     qd3,
-                                                    t_3fad3,
+                                                    t_e8bd8,
                                                     T::fma(
-                                                        -t_d1acd,
+                                                        -t_e725c,
                                                         T::fma(k2, t_c4a41, -t_983a3),
-                                                        t_77faa * t_713ae,
+                                                        t_9f9bf * t_713ae,
                                                     ),
                                                 ),
                                         ),
@@ -1183,69 +1183,69 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
         ),
     );
     let t_d6e4a = k0_03 * t_4cfe0;
-    let t_f97a7 = -k0_12 * t_ddf63;
-    let t_7a025 = -k3 * T::fma(t_eb9ea, t_a5917, t_b820a * t_829ff);
-    let t_576eb = -k0_009000000000000001 * t_e2f6e;
-    let t_3603c = k0_003 * t_fbc74;
-    let t_4f8a6 = k0_2 * t_e11a0;
-    let t_965f5 = t_46412 * t_77937;
-    let t_238cf = -t_95fb6 * t_b24dc;
-    let t_dad55 = -c5 * t_d1ab7;
-    let t_8c238 = -s5 * t_7aca1;
+    let t_54005 = -k0_12 * t_4c140;
+    let t_84d29 = -k3 * T::fma(t_eb9ea, t_8c23b, t_b820a * t_5243c);
+    let t_45c62 = -k0_009000000000000001 * t_11afb;
+    let t_1ea6c = k0_003 * t_e8f1e;
+    let t_8cfa4 = k0_2 * t_75eab;
+    let t_8c49c = t_46412 * t_045fe;
+    let t_a9a02 = -t_95fb6 * t_a668f;
+    let t_e3c0b = -c5 * t_88d7f;
+    let t_a38cb = -s5 * t_93b0d;
     let t_d3618 = T::fma(k2, t_a51c4, -t_8168b);
     let t_10595 = k0_035 * t_4cfe0;
     let t_f3a88 = k0_67 * qd3;
-    let t_34075 = T::fma(
+    let t_0f9f4 = T::fma(
         k25,
-        t_f97a7,
+        t_54005,
         T::fma(
             k0_67,
-            t_dcabd,
+            t_14980,
             T::fma(
                 -s4,
-                t_7d42a,
+                t_e0cfc,
                 T::fma(
                     c4,
-                    t_6b17e,
-                    T::fma(k0_012, t_32925, T::fma(k1_2, t_32e83, (-k0_02) * t_72bea)),
+                    t_cc12c,
+                    T::fma(k0_012, t_282ad, T::fma(k1_2, t_2488d, (-k0_02) * t_4249d)),
                 ),
             ),
         ),
     );
-    let t_a5a9e = T::fma(
+    let t_37573 = T::fma(
         t_df17e,
-        t_34075,
+        t_0f9f4,
         T::fma(
-            t_dcabd,
+            t_14980,
             t_f3a88,
             T::fma(
-                t_1add1,
+                t_4c352,
                 t_10595,
                 T::fma(
-                    -t_2a99a,
+                    -t_6c638,
                     t_d3618,
                     T::fma(
-                        -t_72bea,
+                        -t_4249d,
                         t_d6e6c,
                         T::fma(
                             t_261e8,
-                            t_32e83,
+                            t_2488d,
                             T::fma(
                                 k0_012,
-                                t_6cf8d,
+                                t_d9a73,
                                 T::fma(
                                     k25,
                                     T::fma(
                                         qd3,
-                                        t_f97a7,
+                                        t_54005,
                                         T::fma(
-                                            t_d1acd,
+                                            t_e725c,
                                             t_d6e4a,
-                                            (-t_77faa) * T::fma(k2, t_983a3, -t_c4a41),
+                                            (-t_9f9bf) * T::fma(k2, t_983a3, -t_c4a41),
                                         ),
                                     ),
-                                    t_7a025 + t_81dce + t_576eb + t_3603c + t_4f8a6 + t_965f5
-                                        + t_238cf + t_dad55 + t_8c238,
+                                    t_84d29 + t_00ce9 + t_45c62 + t_1ea6c + t_8cfa4 + t_8c49c
+                                        + t_a9a02 + t_e3c0b + t_a38cb,
                                 ),
                             ),
                         ),
@@ -1254,49 +1254,49 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_f64b9 = T::fma(
+    let t_14e27 = T::fma(
         k14,
-        t_8cf89,
+        t_d24fb,
         T::fma(
             -k0_68,
-            t_617ce,
+            t_e4277,
             T::fma(
                 t_2aa3b,
-                t_34075,
-                T::fma(t_e003f, t_90df8, T::fma(lane1, t_c730f, k0_093 * lane5)),
+                t_0f9f4,
+                T::fma(t_e003f, t_1c72d, T::fma(lane0, t_c730f, k0_093 * lane1)),
             ),
         ),
     );
-    let t_3df5a = T::fma(
+    let t_d8444 = T::fma(
         -qd2,
-        t_f64b9,
+        t_14e27,
         T::fma(
             -t_2aa3b,
-            t_a5a9e,
+            t_37573,
             T::fma(
                 t_e003f,
-                t_21608,
+                t_f52ed,
                 T::fma(
                     s2,
-                    t_b9959,
+                    t_e41f3,
                     T::fma(
-                        lane5,
+                        lane1,
                         t_a1c47,
                         T::fma(
                             k0_008,
-                            t_93155,
+                            t_aeb38,
                             T::fma(
                                 k0_8,
-                                t_545d2,
+                                t_32278,
                                 T::fma(
                                     k0_68,
-                                    T::fma(qd2, t_617ce, (-t_3615b) * t_81827),
+                                    T::fma(qd2, t_e4277, (-t_248d7) * t_81827),
                                     k40
                                         * T::fma(
-                                            k0_0004 * lane5,
+                                            k0_0004 * lane1,
                                             t_81827,
                                             (-k0_35)
-                                                * T::fma(-T::fma(k2, t_139cf, t_dfedd), t_af4e3, t_27f57),
+                                                * T::fma(-T::fma(k2, t_139cf, t_dfedd), t_fdea6, t_ee908),
                                         ),
                                 ),
                             ),
@@ -1306,49 +1306,49 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_d7199 = t_e003f * t_8e917;
-    let t_6b435 = -t_2aa3b * t_764d5;
-    let t_d6110 = t_d7199 + t_6b435;
+    let t_bcc81 = t_e003f * t_d874a;
+    let t_edece = -t_2aa3b * t_77c3d;
+    let t_35b07 = t_bcc81 + t_edece;
     let t_8166f = k0_68 * qd1;
-    let t_78268 = T::fma(
+    let t_11e35 = T::fma(
         k0_8,
-        t_8cf89,
+        t_d24fb,
         T::fma(
             -t_2aa3b,
-            t_90df8,
-            T::fma(t_e003f, t_34075, T::fma(lane1, t_8f69e, (-k0_12) * lane5)),
+            t_1c72d,
+            T::fma(t_e003f, t_0f9f4, T::fma(lane0, t_8f69e, (-k0_12) * lane1)),
         ),
     );
-    let t_67bcd = T::fma(
+    let t_1b94f = T::fma(
         qd2,
-        t_78268,
+        t_11e35,
         T::fma(
             t_2aa3b,
-            t_21608,
+            t_f52ed,
             T::fma(
                 t_e003f,
-                t_a5a9e,
+                t_37573,
                 T::fma(
-                    -lane5,
+                    -lane1,
                     t_827d2,
                     T::fma(
                         c2,
-                        t_b9959,
+                        t_e41f3,
                         T::fma(
                             k6,
-                            t_93155,
+                            t_aeb38,
                             T::fma(
                                 k0_008,
-                                t_545d2,
+                                t_32278,
                                 T::fma(
-                                    T::fma(c2, t_3615b, k2 * s2 * t_d6110),
+                                    T::fma(c2, t_248d7, k2 * s2 * t_35b07),
                                     t_8166f,
                                     k40
                                         * T::fma(
-                                            k0_12249999999999998 * lane5,
+                                            k0_12249999999999998 * lane1,
                                             t_01dce,
                                             k0_02
-                                                * T::fma(T::fma(-k2, t_dfedd, -t_139cf), t_af4e3, t_27f57),
+                                                * T::fma(T::fma(-k2, t_dfedd, -t_139cf), t_fdea6, t_ee908),
                                         ),
                                 ),
                             ),
@@ -1358,37 +1358,37 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_33f57 = T::fma(-c2, t_f64b9, (-s2) * t_78268);
-    let t_62943 = t_32e83 * t_457fc;
+    let t_00931 = T::fma(-c2, t_14e27, (-s2) * t_11e35);
+    let t_40319 = t_2488d * t_457fc;
     let t_b5ab6 = t_be0c2 + t_6cb7c;
-    let t_be22e = t_b5ab6 * t_90df8;
-    let t_0e572 = t_4cfe0 * t_a5a9e;
+    let t_282e8 = t_b5ab6 * t_1c72d;
+    let t_a3cf4 = t_4cfe0 * t_37573;
     let t_0ec81 = t_c6d93 + t_35e6c;
-    let t_21f5a = t_0ec81 * t_764d5;
+    let t_88a46 = t_0ec81 * t_77c3d;
     let t_56e31 = t_b371f + t_d4357;
-    let t_b16aa = T::fma(-k0_8, lane5, t_d7199 + t_6b435);
+    let t_fdfba = T::fma(-k0_8, lane1, t_bcc81 + t_edece);
     let t_f47b4 = t_af88b + t_c26cb;
-    let t_f3372 = T::fma(-k14, lane5, t_17d27 + t_7f985);
-    let t_c81c3 = t_32925 * t_558e0;
+    let t_4b952 = T::fma(-k14, lane1, t_bbf19 + t_f8e1e);
+    let t_f848f = t_282ad * t_558e0;
     let t_f0637 = t_cc457 - t_f3c21;
-    let t_6c552 = t_f0637 * t_34075;
-    let t_a5ebc = t_6765f * t_21608;
+    let t_6f21b = t_f0637 * t_0f9f4;
+    let t_bd4cb = t_6765f * t_f52ed;
     let t_2875d = t_7512b + t_ff15f;
-    let t_44732 = t_2875d * t_8e917;
-    let t_3cf20 = T::fma(
+    let t_cbac5 = t_2875d * t_d874a;
+    let t_615ec = T::fma(
         -t_f47b4,
-        t_f3372,
+        t_4b952,
         T::fma(
             t_56e31,
-            t_b16aa,
+            t_fdfba,
             T::fma(
                 qdd1,
-                t_33f57,
+                t_00931,
                 T::fma(
                     qd1,
-                    T::fma(-c2, t_67bcd, (-s2) * t_3df5a),
+                    T::fma(-c2, t_1b94f, (-s2) * t_d8444),
                     T::fma(
-                        lane1,
+                        lane0,
                         T::fma(
                             -c2,
                             T::fma(
@@ -1445,9 +1445,9 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                         ),
                         T::fma(
                             t_73688 - t_369ea,
-                            t_10b9a,
-                            t_62943 + t_be22e + t_0e572 + t_21f5a - t_c81c3 - t_6c552
-                                - t_a5ebc - t_44732,
+                            t_8bd95,
+                            t_40319 + t_282e8 + t_a3cf4 + t_88a46 - t_f848f - t_6f21b
+                                - t_bd4cb - t_cbac5,
                         ),
                     ),
                 ),
@@ -1455,42 +1455,42 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
         ),
     );
     // ∂τ1/∂q2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #ae9cabc0
-    let dtau_dq_2 = t_3cf20.lane(0);
-    let t_61190 = T::fma(
+    let dtau_dq_2 = t_615ec.lane(0);
+    let t_b8f76 = T::fma(
         t_369ea - t_73688,
-        t_10b9a,
-        t_c81c3 + t_6c552 + t_a5ebc + t_44732 - t_62943 - t_be22e - t_0e572 - t_21f5a,
+        t_8bd95,
+        t_f848f + t_6f21b + t_bd4cb + t_cbac5 - t_40319 - t_282e8 - t_a3cf4 - t_88a46,
     );
     // ∂τ1/∂q3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #65ce366a
-    let dtau_dq_3 = t_61190.lane(0);
+    let dtau_dq_3 = t_b8f76.lane(0);
     let t_a7115 = -t_169bd - t_6e28a;
     let t_84ad7 = -t_483c3 + t_87205;
     let t_f2f10 = t_f2be2 - t_ed810;
-    let t_cf875 = T::fma(
+    let t_d98f7 = T::fma(
         -t_d72ff,
-        t_9a469,
+        t_54d81,
         T::fma(
             t_f2f10,
-            t_05088,
+            t_e3c6d,
             T::fma(
                 -t_b820a,
-                t_59b58,
+                t_f9003,
                 T::fma(
                     t_eb9ea,
-                    t_8ce7e,
+                    t_21439,
                     T::fma(
-                        -t_7d42a,
+                        -t_e0cfc,
                         t_84ad7,
                         T::fma(
-                            t_6b17e,
+                            t_cc12c,
                             t_a7115,
                             T::fma(
                                 -t_2be7e,
-                                t_3e46d,
+                                t_f53df,
                                 T::fma(
                                     t_706e9,
-                                    -t_d974d + t_2b85d,
-                                    T::fma(-t_ca874, t_b24dc, t_432b9 * t_77937),
+                                    -t_feea0 + t_42d4f,
+                                    T::fma(-t_ca874, t_a668f, t_432b9 * t_045fe),
                                 ),
                             ),
                         ),
@@ -1500,34 +1500,34 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
         ),
     );
     // ∂τ1/∂q4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #8385068e
-    let dtau_dq_4 = t_cf875.lane(0);
+    let dtau_dq_4 = t_d98f7.lane(0);
     let t_0f2bf = t_dde25 - t_79ec2;
     let t_0600f = t_88f27 + t_b5571;
-    let t_52418 = T::fma(
+    let t_4f793 = T::fma(
         -t_8ba95,
-        t_68f1f,
+        t_67345,
         T::fma(
             t_5358f,
-            t_83608,
+            t_c8b08,
             T::fma(
                 -t_220d7,
-                t_d1ab7,
+                t_88d7f,
                 T::fma(
                     t_1336f,
-                    t_7aca1,
+                    t_93b0d,
                     T::fma(
-                        -t_761a0,
+                        -t_11d6f,
                         t_0600f,
                         T::fma(
-                            t_895a6,
+                            t_0302b,
                             t_0f2bf,
                             T::fma(
                                 -t_6e8d1,
-                                t_1fa17,
+                                t_10263,
                                 T::fma(
                                     t_a3336,
-                                    t_9d0ef,
-                                    T::fma(-t_e15dd, t_abb34, t_a2232 * t_a5a2d),
+                                    t_090af,
+                                    T::fma(-t_e15dd, t_0550d, t_a2232 * t_9fec5),
                                 ),
                             ),
                         ),
@@ -1537,36 +1537,36 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
         ),
     );
     // ∂τ1/∂q5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #6e6503b6
-    let dtau_dq_5 = t_52418.lane(0);
+    let dtau_dq_5 = t_4f793.lane(0);
     let t_52ed5 = t_91fe5 + t_e3821;
     let t_f9d02 = t_f1026 + t_1ea63;
     let t_37834 = t_e7e0b + t_a7f08;
     let t_0b1ca = t_fb41c + t_1aaf6;
-    let t_ba1e9 = T::fma(
+    let t_0d8fb = T::fma(
         -t_0b1ca,
-        t_854c9,
+        t_8b05a,
         T::fma(
             t_37834,
-            t_128bf,
+            t_96e85,
             T::fma(
                 -t_aa6de,
-                t_634e7,
+                t_b9f8c,
                 T::fma(
                     t_410ee,
-                    t_9e99f,
+                    t_b02f1,
                     T::fma(
-                        -t_1bbf4,
+                        -t_6234e,
                         t_f9d02,
                         T::fma(
-                            t_90978,
+                            t_bc9be,
                             t_52ed5,
                             T::fma(
                                 -t_f6e16,
-                                t_c24a0 + t_194e3,
+                                t_8eb73 + t_b2083,
                                 T::fma(
                                     t_5662c,
-                                    t_99f6d + t_5529b,
-                                    T::fma(-t_85403, t_68cf7, t_6f2ea * t_33bc8),
+                                    t_e543f + t_18674,
+                                    T::fma(-t_85403, t_b31d4, t_6f2ea * t_bab57),
                                 ),
                             ),
                         ),
@@ -1576,106 +1576,106 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
         ),
     );
     // ∂τ1/∂q6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #bc0648a9
-    let dtau_dq_6 = t_ba1e9.lane(0);
+    let dtau_dq_6 = t_0d8fb.lane(0);
     // ∂τ2/∂q1: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #88201fb9
     let dtau_dq_7 = k0.lane(1);
     // ∂τ2/∂q2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #f037f3de
-    let dtau_dq_8 = t_3cf20.lane(1);
+    let dtau_dq_8 = t_615ec.lane(1);
     // ∂τ2/∂q3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #06b5e764
-    let dtau_dq_9 = t_61190.lane(1);
+    let dtau_dq_9 = t_b8f76.lane(1);
     // ∂τ2/∂q4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #b8a6ecf7
-    let dtau_dq_10 = t_cf875.lane(1);
+    let dtau_dq_10 = t_d98f7.lane(1);
     // ∂τ2/∂q5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #f2c11398
-    let dtau_dq_11 = t_52418.lane(1);
+    let dtau_dq_11 = t_4f793.lane(1);
     // ∂τ2/∂q6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #899d517f
-    let dtau_dq_12 = t_ba1e9.lane(1);
+    let dtau_dq_12 = t_0d8fb.lane(1);
     // ∂τ3/∂q1: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #88201fb9
     let dtau_dq_13 = k0.lane(2);
     // ∂τ3/∂q2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #e6956515
-    let dtau_dq_14 = t_3cf20.lane(2);
+    let dtau_dq_14 = t_615ec.lane(2);
     // ∂τ3/∂q3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #5e2937b7
-    let dtau_dq_15 = t_61190.lane(2);
+    let dtau_dq_15 = t_b8f76.lane(2);
     // ∂τ3/∂q4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #b476f3f1
-    let dtau_dq_16 = t_cf875.lane(2);
+    let dtau_dq_16 = t_d98f7.lane(2);
     // ∂τ3/∂q5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #144938dd
-    let dtau_dq_17 = t_52418.lane(2);
+    let dtau_dq_17 = t_4f793.lane(2);
     // ∂τ3/∂q6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #95303b82
-    let dtau_dq_18 = t_ba1e9.lane(2);
+    let dtau_dq_18 = t_0d8fb.lane(2);
     // ∂τ4/∂q1: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #88201fb9
     let dtau_dq_19 = k0.lane(3);
     // ∂τ4/∂q2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #b37c6dd8
-    let dtau_dq_20 = t_3cf20.lane(3);
+    let dtau_dq_20 = t_615ec.lane(3);
     // ∂τ4/∂q3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #61efa281
-    let dtau_dq_21 = t_61190.lane(3);
+    let dtau_dq_21 = t_b8f76.lane(3);
     // ∂τ4/∂q4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #bd262332
-    let dtau_dq_22 = t_cf875.lane(3);
+    let dtau_dq_22 = t_d98f7.lane(3);
     // ∂τ4/∂q5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #fd3dff08
-    let dtau_dq_23 = t_52418.lane(3);
+    let dtau_dq_23 = t_4f793.lane(3);
     // ∂τ4/∂q6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #94a072e3
-    let dtau_dq_24 = t_ba1e9.lane(3);
+    let dtau_dq_24 = t_0d8fb.lane(3);
     // ∂τ5/∂q1: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #88201fb9
     let dtau_dq_25 = k0.lane(0);
-    let t_8e089 = lane1 * T::fma(-k0_01, c6, (-k0_02) * s6);
-    let t_a0372 = k5 * t_8e089;
-    let t_1848a = c6 * lane1;
-    let t_79fca = T::fma(k0_238, t_1848a, k0_02 * lane5);
-    let t_7d1ed = T::fma(k5, t_79fca, k0_02 * t_1848a);
-    let t_23b5a = s6 * lane1;
-    let t_85739 = T::fma(-k0_238, t_23b5a, k0_01 * lane5);
-    let t_8bf9e = T::fma(k5, t_85739, (-k0_02) * t_23b5a);
-    let t_0875a = T::fma(-s6, t_8bf9e, c6 * t_7d1ed);
-    let t_81ea3 = T::fma(-s5, t_0875a, c5 * t_a0372);
-    let t_ca37b = T::fma(-s5, t_a0372, (-c5) * t_0875a);
-    let t_b70af = T::fma(-c6, t_8bf9e, (-s6) * t_7d1ed);
-    let t_9f81b = T::fma(-s4, t_b70af, c4 * t_ca37b);
-    let t_03b7a = T::fma(t_2aa3b, t_9f81b, t_e003f * t_81ea3);
-    let t_ff653 = T::fma(-c4, t_b70af, (-s4) * t_ca37b);
+    let t_4f5f2 = lane0 * T::fma(-k0_01, c6, (-k0_02) * s6);
+    let t_fcf2e = k5 * t_4f5f2;
+    let t_1b921 = c6 * lane0;
+    let t_49cb6 = T::fma(k0_238, t_1b921, k0_02 * lane1);
+    let t_c8cc7 = T::fma(k5, t_49cb6, k0_02 * t_1b921);
+    let t_2a552 = s6 * lane0;
+    let t_a6818 = T::fma(-k0_238, t_2a552, k0_01 * lane1);
+    let t_6c2cf = T::fma(k5, t_a6818, (-k0_02) * t_2a552);
+    let t_1ef24 = T::fma(-s6, t_6c2cf, c6 * t_c8cc7);
+    let t_d7daf = T::fma(-s5, t_1ef24, c5 * t_fcf2e);
+    let t_6eb29 = T::fma(-s5, t_fcf2e, (-c5) * t_1ef24);
+    let t_320c2 = T::fma(-c6, t_6c2cf, (-s6) * t_c8cc7);
+    let t_7b250 = T::fma(-s4, t_320c2, c4 * t_6eb29);
+    let t_b5dd9 = T::fma(t_2aa3b, t_7b250, t_e003f * t_d7daf);
+    let t_2ab82 = T::fma(-c4, t_320c2, (-s4) * t_6eb29);
     let t_fef4d = k0_0004 * t_603b5;
     let t_28a7f = s6 * t_410ee;
     let t_d96b1 = c6 * t_aa6de;
     let t_372cf = t_28a7f - t_d96b1;
-    let t_f2219 = lane1 * t_372cf;
-    let t_b6406 = T::fma(-t_603b5, t_23b5a, lane5 * t_aa6de);
-    let t_a6f6f = T::fma(-lane5, t_410ee, t_603b5 * t_1848a);
-    let t_774ea = T::fma(
+    let t_1b4e5 = lane0 * t_372cf;
+    let t_45ed9 = T::fma(-t_603b5, t_2a552, lane1 * t_aa6de);
+    let t_1e96f = T::fma(-lane1, t_410ee, t_603b5 * t_1b921);
+    let t_20ffa = T::fma(
         k0_000495,
-        lane5,
+        lane1,
         T::fma(
             k5,
-            T::fma(-k0_01, t_8e089, k0_238 * t_79fca),
-            lane1 * T::fma(k0_00042, s6, k0_0524 * c6),
+            T::fma(-k0_01, t_4f5f2, k0_238 * t_49cb6),
+            lane0 * T::fma(k0_00042, s6, k0_0524 * c6),
         ),
     );
-    let t_9c819 = T::fma(
+    let t_195be = T::fma(
         -qd6,
-        t_774ea,
+        t_20ffa,
         T::fma(
             k0_042,
-            t_a6f6f,
+            t_1e96f,
             T::fma(
                 k0_00042,
-                t_b6406,
+                t_45ed9,
                 T::fma(
                     -k0_0010400000000000001,
-                    t_f2219,
+                    t_1b4e5,
                     T::fma(
-                        lane5,
+                        lane1,
                         t_c2d76,
                         T::fma(
                             -t_ae233 - t_d5ba5 - t_eea00 - t_dbfe9 - t_d16e7 - t_63fca
                                 + t_fef4d,
-                            t_1848a,
+                            t_1b921,
                             k5
                                 * T::fma(
                                     -t_3904b,
-                                    t_8e089,
+                                    t_4f5f2,
                                     T::fma(
                                         -t_7b5f5,
-                                        t_85739,
+                                        t_a6818,
                                         T::fma(
                                             -t_eadd4,
-                                            t_79fca,
-                                            k0_158 * T::fma(-k2 * t_aa6de, t_8e089, t_603b5 * t_79fca),
+                                            t_49cb6,
+                                            k0_158 * T::fma(-k2 * t_aa6de, t_4f5f2, t_603b5 * t_49cb6),
                                         ),
                                     ),
                                 ),
@@ -1685,45 +1685,45 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_63a12 = T::fma(
+    let t_eff12 = T::fma(
         -k0_0010400000000000001,
-        lane5,
+        lane1,
         T::fma(
             k5,
-            T::fma(-k0_02, t_8e089, (-k0_238) * t_85739),
-            lane1 * T::fma(k0_00042, c6, k0_0424 * s6),
+            T::fma(-k0_02, t_4f5f2, (-k0_238) * t_a6818),
+            lane0 * T::fma(k0_00042, c6, k0_0424 * s6),
         ),
     );
-    let t_41096 = T::fma(
+    let t_2cfe7 = T::fma(
         qd6,
-        t_63a12,
+        t_eff12,
         T::fma(
             k0_00042,
-            t_a6f6f,
+            t_1e96f,
             T::fma(
                 k0_052000000000000005,
-                t_b6406,
+                t_45ed9,
                 T::fma(
                     k0_000495,
-                    t_f2219,
+                    t_1b4e5,
                     T::fma(
-                        lane5,
+                        lane1,
                         t_13da7,
                         T::fma(
                             t_eea00 + t_d5ba5 + t_ae233 + t_63fca + t_d16e7 + t_dbfe9
                                 - t_fef4d,
-                            t_23b5a,
+                            t_2a552,
                             k5
                                 * T::fma(
                                     -t_7808f,
-                                    t_8e089,
+                                    t_4f5f2,
                                     T::fma(
                                         -t_eaf70,
-                                        t_85739,
+                                        t_a6818,
                                         T::fma(
                                             -t_947c3,
-                                            t_79fca,
-                                            k0_158 * T::fma(-k2 * t_410ee, t_8e089, t_603b5 * t_85739),
+                                            t_49cb6,
+                                            k0_158 * T::fma(-k2 * t_410ee, t_4f5f2, t_603b5 * t_a6818),
                                         ),
                                     ),
                                 ),
@@ -1733,50 +1733,50 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_f5fda = T::fma(
+    let t_8a462 = T::fma(
         -k0_033,
-        lane5,
+        lane1,
         T::fma(
             k5,
-            T::fma(-k0_01, t_85739, (-k0_02) * t_79fca),
-            lane1 * T::fma(-k0_000495, c6, T::fma(k0_0010400000000000001, s6, k0_0003)),
+            T::fma(-k0_01, t_a6818, (-k0_02) * t_49cb6),
+            lane0 * T::fma(-k0_000495, c6, T::fma(k0_0010400000000000001, s6, k0_0003)),
         ),
     );
-    let t_47e14 = T::fma(
+    let t_31d65 = T::fma(
         -qd5,
-        t_f5fda,
+        t_8a462,
         T::fma(
             -s6,
-            t_41096,
+            t_2cfe7,
             T::fma(
                 c6,
-                t_9c819,
-                lane1 * T::fma(k2, t_f3819, T::fma(-k0_03, t_1336f, t_e2814 + t_fe542)),
+                t_195be,
+                lane0 * T::fma(k2, t_f3819, T::fma(-k0_03, t_1336f, t_e2814 + t_fe542)),
             ),
         ),
     );
-    let t_fd64f = t_410ee * t_85739;
-    let t_42085 = t_aa6de * t_79fca;
-    let t_d06fe = t_79fca * t_72ded;
-    let t_be677 = t_85739 * t_936d1;
-    let t_cb8f1 = t_8e089 * t_96cbd;
-    let t_eafa5 = T::fma(-s6, t_774ea, T::fma(c6, t_63a12, (-k0_0006) * lane1));
-    let t_673c8 = T::fma(
+    let t_3e23d = t_410ee * t_a6818;
+    let t_16d70 = t_aa6de * t_49cb6;
+    let t_4d8f2 = t_49cb6 * t_72ded;
+    let t_49b8a = t_a6818 * t_936d1;
+    let t_e63ec = t_4f5f2 * t_96cbd;
+    let t_ab1e6 = T::fma(-s6, t_20ffa, T::fma(c6, t_eff12, (-k0_0006) * lane0));
+    let t_83140 = T::fma(
         qd5,
-        t_eafa5,
+        t_ab1e6,
         T::fma(
             k0_0010400000000000001,
-            t_a6f6f,
+            t_1e96f,
             T::fma(
                 -k0_000495,
-                t_b6406,
+                t_45ed9,
                 T::fma(
                     -k0_033,
-                    t_f2219,
+                    t_1b4e5,
                     T::fma(
                         k5,
-                        T::fma(k0_158, -t_fd64f - t_42085, t_d06fe + t_be677 + t_cb8f1),
-                        lane1
+                        T::fma(k0_158, -t_3e23d - t_16d70, t_4d8f2 + t_49b8a + t_e63ec),
+                        lane0
                             * T::fma(
                                 -k2,
                                 t_e6fbb,
@@ -1795,189 +1795,189 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_afa9d = T::fma(-c6, t_774ea, T::fma(-s6, t_63a12, (-k0_02) * lane1));
-    let t_e57ae = T::fma(-qd4, t_afa9d, T::fma(s5, t_673c8, (-c5) * t_47e14));
+    let t_95c75 = T::fma(-c6, t_20ffa, T::fma(-s6, t_eff12, (-k0_02) * lane0));
+    let t_60f10 = T::fma(-qd4, t_95c75, T::fma(s5, t_83140, (-c5) * t_31d65));
     let t_90d39 = -k0_0006 * t_1336f;
-    let t_5a985 = s6 * t_9c819;
-    let t_659f8 = c6 * t_41096;
-    let t_29ea9 = T::fma(s5, t_f5fda, (-c5) * t_eafa5);
-    let t_3b1b9 = T::fma(
+    let t_3191c = s6 * t_195be;
+    let t_092f6 = c6 * t_2cfe7;
+    let t_f03ff = T::fma(s5, t_8a462, (-c5) * t_ab1e6);
+    let t_a149f = T::fma(
         qd4,
-        t_29ea9,
-        T::fma(lane1, t_90d39 - t_f3819, -t_5a985 - t_659f8),
+        t_f03ff,
+        T::fma(lane0, t_90d39 - t_f3819, -t_3191c - t_092f6),
     );
-    let t_a3b51 = T::fma(-k0_035, t_ff653, T::fma(-s5, t_eafa5, (-c5) * t_f5fda));
-    let t_3711c = T::fma(
+    let t_312d3 = T::fma(-k0_035, t_2ab82, T::fma(-s5, t_ab1e6, (-c5) * t_8a462));
+    let t_925e0 = T::fma(
         -t_df17e,
-        t_a3b51,
+        t_312d3,
         T::fma(
-            t_ff653,
+            t_2ab82,
             t_c4947,
             T::fma(
                 -t_0e990,
-                t_81ea3,
-                T::fma(t_9f81b, t_33daf, T::fma(-s4, t_3b1b9, c4 * t_e57ae)),
+                t_d7daf,
+                T::fma(t_7b250, t_33daf, T::fma(-s4, t_a149f, c4 * t_60f10)),
             ),
         ),
     );
-    let t_39720 = -c5 * t_673c8;
-    let t_36bca = -s5 * t_47e14;
-    let t_971d7 = T::fma(k0_67, t_ff653, T::fma(-s4, t_afa9d, c4 * t_29ea9));
-    let t_05f4d = T::fma(
+    let t_6cc85 = -c5 * t_83140;
+    let t_abe76 = -s5 * t_31d65;
+    let t_39724 = T::fma(k0_67, t_2ab82, T::fma(-s4, t_95c75, c4 * t_f03ff));
+    let t_55710 = T::fma(
         t_df17e,
-        t_971d7,
+        t_39724,
         T::fma(
-            t_ff653,
+            t_2ab82,
             t_f3a88,
-            T::fma(t_81ea3, t_10595, T::fma(-t_d3618, t_9f81b, t_39720 + t_36bca)),
+            T::fma(t_d7daf, t_10595, T::fma(-t_d3618, t_7b250, t_6cc85 + t_abe76)),
         ),
     );
-    let t_de82c = T::fma(-k0_68, t_ff653, T::fma(t_2aa3b, t_971d7, t_e003f * t_a3b51));
-    let t_22a2a = T::fma(
+    let t_b6dcf = T::fma(-k0_68, t_2ab82, T::fma(t_2aa3b, t_39724, t_e003f * t_312d3));
+    let t_7285c = T::fma(
         -qd2,
-        t_de82c,
+        t_b6dcf,
         T::fma(
             -t_2aa3b,
-            t_05f4d,
-            T::fma(t_e003f, t_3711c, k0_68 * T::fma(qd2, t_ff653, (-t_03b7a) * t_81827)),
+            t_55710,
+            T::fma(t_e003f, t_925e0, k0_68 * T::fma(qd2, t_2ab82, (-t_b5dd9) * t_81827)),
         ),
     );
-    let t_f30f1 = T::fma(-t_2aa3b, t_81ea3, t_e003f * t_9f81b);
-    let t_989a9 = s2 * t_f30f1;
-    let t_a537c = c2 * t_03b7a;
-    let t_2dc55 = T::fma(-t_2aa3b, t_a3b51, t_e003f * t_971d7);
-    let t_a8bbe = T::fma(
+    let t_48b5a = T::fma(-t_2aa3b, t_d7daf, t_e003f * t_7b250);
+    let t_b42f9 = s2 * t_48b5a;
+    let t_032c6 = c2 * t_b5dd9;
+    let t_03088 = T::fma(-t_2aa3b, t_312d3, t_e003f * t_39724);
+    let t_b5f88 = T::fma(
         qd2,
-        t_2dc55,
+        t_03088,
         T::fma(
             t_2aa3b,
-            t_3711c,
-            T::fma(t_e003f, t_05f4d, T::fma(k2, t_989a9, t_a537c) * t_8166f),
+            t_925e0,
+            T::fma(t_e003f, t_55710, T::fma(k2, t_b42f9, t_032c6) * t_8166f),
         ),
     );
-    let t_4bcbc = T::fma(-c2, t_de82c, (-s2) * t_2dc55);
-    let t_89449 = t_a3b51 * t_b5ab6;
-    let t_b61f8 = t_4cfe0 * t_05f4d;
-    let t_89b0d = t_0ec81 * t_81ea3;
-    let t_f40ec = t_971d7 * t_f0637;
-    let t_0feda = t_6765f * t_3711c;
-    let t_9e598 = t_2875d * t_9f81b;
-    let t_defee = T::fma(
+    let t_782c7 = T::fma(-c2, t_b6dcf, (-s2) * t_03088);
+    let t_7857f = t_312d3 * t_b5ab6;
+    let t_5e601 = t_4cfe0 * t_55710;
+    let t_bacdd = t_0ec81 * t_d7daf;
+    let t_9934c = t_39724 * t_f0637;
+    let t_1e024 = t_6765f * t_925e0;
+    let t_bebfa = t_2875d * t_7b250;
+    let t_1b7e6 = T::fma(
         -t_f47b4,
-        t_03b7a,
+        t_b5dd9,
         T::fma(
             t_56e31,
-            t_f30f1,
+            t_48b5a,
             T::fma(
                 qdd1,
-                t_4bcbc,
+                t_782c7,
                 T::fma(
                     qd1,
-                    T::fma(-c2, t_a8bbe, (-s2) * t_22a2a),
-                    t_89449 + t_b61f8 + t_89b0d - t_f40ec - t_0feda - t_9e598,
+                    T::fma(-c2, t_b5f88, (-s2) * t_7285c),
+                    t_7857f + t_5e601 + t_bacdd - t_9934c - t_1e024 - t_bebfa,
                 ),
             ),
         ),
     );
     // ∂τ5/∂q2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #b6019572
-    let dtau_dq_26 = t_defee.lane(0);
-    let t_41f23 = t_f40ec + t_0feda + t_9e598 - t_89449 - t_b61f8 - t_89b0d;
+    let dtau_dq_26 = t_1b7e6.lane(0);
+    let t_b621f = t_9934c + t_1e024 + t_bebfa - t_7857f - t_5e601 - t_bacdd;
     // ∂τ5/∂q3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #72369c9d
-    let dtau_dq_27 = t_41f23.lane(0);
-    let t_8c393 = T::fma(
+    let dtau_dq_27 = t_b621f.lane(0);
+    let t_fc163 = T::fma(
         -t_d72ff,
-        t_b70af,
+        t_320c2,
         T::fma(
             t_f2f10,
-            t_ca37b,
+            t_6eb29,
             T::fma(
                 -t_b820a,
-                t_3b1b9,
-                T::fma(t_eb9ea, t_e57ae, T::fma(-t_84ad7, t_afa9d, t_a7115 * t_29ea9)),
+                t_a149f,
+                T::fma(t_eb9ea, t_60f10, T::fma(-t_84ad7, t_95c75, t_a7115 * t_f03ff)),
             ),
         ),
     );
     // ∂τ5/∂q4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #ad6b8c7b
-    let dtau_dq_28 = t_8c393.lane(0);
-    let t_727f4 = T::fma(
+    let dtau_dq_28 = t_fc163.lane(0);
+    let t_ae0ec = T::fma(
         t_8ba95,
-        t_a0372,
+        t_fcf2e,
         T::fma(
             t_5358f,
-            t_0875a,
+            t_1ef24,
             T::fma(
                 -t_220d7,
-                t_673c8,
-                T::fma(t_1336f, t_47e14, T::fma(-t_0600f, t_f5fda, t_0f2bf * t_eafa5)),
+                t_83140,
+                T::fma(t_1336f, t_31d65, T::fma(-t_0600f, t_8a462, t_0f2bf * t_ab1e6)),
             ),
         ),
     );
     // ∂τ5/∂q5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #76f6c52e
-    let dtau_dq_29 = t_727f4.lane(0);
-    let t_3f17c = T::fma(
+    let dtau_dq_29 = t_ae0ec.lane(0);
+    let t_06324 = T::fma(
         -t_0b1ca,
-        t_8bf9e,
+        t_6c2cf,
         T::fma(
             t_37834,
-            t_7d1ed,
+            t_c8cc7,
             T::fma(
                 -t_aa6de,
-                t_41096,
+                t_2cfe7,
                 T::fma(
                     t_410ee,
-                    t_9c819,
+                    t_195be,
                     T::fma(
                         -t_f9d02,
-                        t_774ea,
-                        T::fma(t_52ed5, t_63a12, lane1 * (t_4a770 + t_55853)),
+                        t_20ffa,
+                        T::fma(t_52ed5, t_eff12, lane0 * (t_4a770 + t_55853)),
                     ),
                 ),
             ),
         ),
     );
     // ∂τ5/∂q6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #1d6aa9de
-    let dtau_dq_30 = t_3f17c.lane(0);
+    let dtau_dq_30 = t_06324.lane(0);
     // ∂τ6/∂q1: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #88201fb9
     let dtau_dq_31 = k0.lane(1);
     // ∂τ6/∂q2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #eaf56388
-    let dtau_dq_32 = t_defee.lane(1);
+    let dtau_dq_32 = t_1b7e6.lane(1);
     // ∂τ6/∂q3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #dd73a6ab
-    let dtau_dq_33 = t_41f23.lane(1);
+    let dtau_dq_33 = t_b621f.lane(1);
     // ∂τ6/∂q4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #30ae0f05
-    let dtau_dq_34 = t_8c393.lane(1);
+    let dtau_dq_34 = t_fc163.lane(1);
     // ∂τ6/∂q5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #7870001f
-    let dtau_dq_35 = t_727f4.lane(1);
+    let dtau_dq_35 = t_ae0ec.lane(1);
     // ∂τ6/∂q6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #0ef7b4d9
-    let dtau_dq_36 = t_3f17c.lane(1);
+    let dtau_dq_36 = t_06324.lane(1);
     let t_27a92 = k0_26 * qd1;
-    let t_e1b3b = T::fma(
-        -k2 * T::fma(c2, t_f3372, s2 * t_b16aa),
+    let t_0aef4 = T::fma(
+        -k2 * T::fma(c2, t_4b952, s2 * t_fdfba),
         t_27a92,
-        T::fma(-s2, t_67bcd, c2 * t_3df5a),
+        T::fma(-s2, t_1b94f, c2 * t_d8444),
     );
     // ∂τ1/∂q̇1: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #994ed7c7
-    let dtau_dqd_1 = t_e1b3b.lane(0);
-    let t_ad151 = t_4cfe0 * t_90df8;
-    let t_5582e = t_6765f * t_34075;
-    let t_4d982 = T::fma(
+    let dtau_dqd_1 = t_0aef4.lane(0);
+    let t_e016c = t_4cfe0 * t_1c72d;
+    let t_3b0f6 = t_6765f * t_0f9f4;
+    let t_d8b95 = T::fma(
         -k40 * qd1 * T::fma(k0_35, c2, k0_02 * s2),
-        t_8cf89,
+        t_d24fb,
         T::fma(
             k0_093,
-            t_93155,
+            t_aeb38,
             T::fma(
                 -k0_12,
-                t_545d2,
+                t_32278,
                 T::fma(
                     qd1,
-                    t_33f57,
+                    t_00931,
                     T::fma(
-                        lane1,
+                        lane0,
                         T::fma(-c2, t_a1c47, (-s2) * t_827d2),
                         T::fma(
                             k0_68,
-                            T::fma(t_617ce, t_01dce, (-k2 * qd2) * t_d6110),
-                            t_ad151 - t_5582e,
+                            T::fma(t_e4277, t_01dce, (-k2 * qd2) * t_35b07),
+                            t_e016c - t_3b0f6,
                         ),
                     ),
                 ),
@@ -1985,40 +1985,40 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
         ),
     );
     // ∂τ1/∂q̇2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #f526e682
-    let dtau_dqd_2 = t_4d982.lane(0);
+    let dtau_dqd_2 = t_d8b95.lane(0);
     let t_26dae = -t_10595 - t_33daf;
-    let t_749f3 = T::fma(
-        -t_dcabd,
+    let t_69952 = T::fma(
+        -t_14980,
         t_26dae,
         T::fma(
             -c4,
-            t_59b58,
+            t_f9003,
             T::fma(
                 -s4,
-                t_8ce7e,
+                t_21439,
                 T::fma(
                     -t_ce68d,
-                    t_32e83,
+                    t_2488d,
                     T::fma(
                         t_d6e6c,
-                        t_32925,
+                        t_282ad,
                         T::fma(
                             k0_0225,
-                            t_81dce,
+                            t_00ce9,
                             T::fma(
                                 -k0_02,
-                                t_6cf8d,
+                                t_d9a73,
                                 T::fma(
                                     qd3,
-                                    T::fma(-k1_34, t_1add1, (-k0_07) * t_2a99a),
+                                    T::fma(-k1_34, t_4c352, (-k0_07) * t_6c638),
                                     T::fma(
                                         k25,
                                         T::fma(
-                                            -t_ddf63,
+                                            -t_4c140,
                                             -t_713ae - t_d6e4a,
-                                            qd3 * T::fma(k0_24, t_d1acd, (-k0_06) * t_77faa),
+                                            qd3 * T::fma(k0_24, t_e725c, (-k0_06) * t_9f9bf),
                                         ),
-                                        t_5582e - t_ad151,
+                                        t_3b0f6 - t_e016c,
                                     ),
                                 ),
                             ),
@@ -2029,58 +2029,58 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
         ),
     );
     // ∂τ1/∂q̇3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #74f7cd13
-    let dtau_dqd_3 = t_749f3.lane(0);
-    let t_3666f = T::fma(
+    let dtau_dqd_3 = t_69952.lane(0);
+    let t_23d7b = T::fma(
         -t_b820a,
-        t_7d42a,
+        t_e0cfc,
         T::fma(
             t_eb9ea,
-            t_6b17e,
-            t_7a025 + t_576eb + t_3603c + t_4f8a6 + t_965f5 + t_238cf + t_dad55 + t_8c238,
+            t_cc12c,
+            t_84d29 + t_45c62 + t_1ea6c + t_8cfa4 + t_8c49c + t_a9a02 + t_e3c0b + t_a38cb,
         ),
     );
     // ∂τ1/∂q̇4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #6529f525
-    let dtau_dqd_4 = t_3666f.lane(0);
-    let t_168b4 = T::fma(
+    let dtau_dqd_4 = t_23d7b.lane(0);
+    let t_ba65d = T::fma(
         -t_220d7,
-        t_761a0,
+        t_11d6f,
         T::fma(
             t_1336f,
-            t_895a6,
-            t_f6ec4 + t_05269 + t_70e37 + t_b6caf + t_e3cb5 + t_2d457 - t_8ac4c,
+            t_0302b,
+            t_f5858 + t_0cec1 + t_04992 + t_f2994 + t_9e3e0 + t_5e81b - t_778b5,
         ),
     );
     // ∂τ1/∂q̇5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #64f27468
-    let dtau_dqd_5 = t_168b4.lane(0);
-    let t_3817a = T::fma(
+    let dtau_dqd_5 = t_ba65d.lane(0);
+    let t_347d4 = T::fma(
         -t_aa6de,
-        t_1bbf4,
+        t_6234e,
         T::fma(
             t_410ee,
-            t_90978,
+            t_bc9be,
             T::fma(
                 -k0_0010400000000000001,
-                t_8b839,
+                t_4e27f,
                 T::fma(
                     k0_000495,
-                    t_45957,
+                    t_d7a7f,
                     T::fma(
                         k0_033,
-                        t_34e14,
+                        t_6352c,
                         T::fma(
                             t_754dd,
-                            t_68cf7,
+                            t_b31d4,
                             T::fma(
                                 t_0ea62,
-                                t_33bc8,
+                                t_bab57,
                                 T::fma(
                                     k0_02,
-                                    t_c214f + t_53ab4,
+                                    t_22da1 + t_6d199,
                                     k5
                                         * T::fma(
                                             k0_158,
-                                            t_45109 + t_5db77,
-                                            -t_0aa25 - t_1ceae - t_d7ed2,
+                                            t_52121 + t_58a9a,
+                                            -t_98e9e - t_860da - t_fde2c,
                                         ),
                                 ),
                             ),
@@ -2091,111 +2091,111 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
         ),
     );
     // ∂τ1/∂q̇6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #407235e5
-    let dtau_dqd_6 = t_3817a.lane(0);
+    let dtau_dqd_6 = t_347d4.lane(0);
     // ∂τ2/∂q̇1: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #d4e111da
-    let dtau_dqd_7 = t_e1b3b.lane(1);
+    let dtau_dqd_7 = t_0aef4.lane(1);
     // ∂τ2/∂q̇2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #88201fb9
-    let dtau_dqd_8 = t_4d982.lane(1);
+    let dtau_dqd_8 = t_d8b95.lane(1);
     // ∂τ2/∂q̇3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #9845850a
-    let dtau_dqd_9 = t_749f3.lane(1);
+    let dtau_dqd_9 = t_69952.lane(1);
     // ∂τ2/∂q̇4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #79022fad
-    let dtau_dqd_10 = t_3666f.lane(1);
+    let dtau_dqd_10 = t_23d7b.lane(1);
     // ∂τ2/∂q̇5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #7d3527e7
-    let dtau_dqd_11 = t_168b4.lane(1);
+    let dtau_dqd_11 = t_ba65d.lane(1);
     // ∂τ2/∂q̇6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #c379d483
-    let dtau_dqd_12 = t_3817a.lane(1);
+    let dtau_dqd_12 = t_347d4.lane(1);
     // ∂τ3/∂q̇1: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #bcfc5318
-    let dtau_dqd_13 = t_e1b3b.lane(2);
+    let dtau_dqd_13 = t_0aef4.lane(2);
     // ∂τ3/∂q̇2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #1bf656f7
-    let dtau_dqd_14 = t_4d982.lane(2);
+    let dtau_dqd_14 = t_d8b95.lane(2);
     // ∂τ3/∂q̇3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #46e2a48b
-    let dtau_dqd_15 = t_749f3.lane(2);
+    let dtau_dqd_15 = t_69952.lane(2);
     // ∂τ3/∂q̇4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #265c34f1
-    let dtau_dqd_16 = t_3666f.lane(2);
+    let dtau_dqd_16 = t_23d7b.lane(2);
     // ∂τ3/∂q̇5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #16bfc7a5
-    let dtau_dqd_17 = t_168b4.lane(2);
+    let dtau_dqd_17 = t_ba65d.lane(2);
     // ∂τ3/∂q̇6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #4bb346fb
-    let dtau_dqd_18 = t_3817a.lane(2);
+    let dtau_dqd_18 = t_347d4.lane(2);
     // ∂τ4/∂q̇1: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #0d21bee0
-    let dtau_dqd_19 = t_e1b3b.lane(3);
+    let dtau_dqd_19 = t_0aef4.lane(3);
     // ∂τ4/∂q̇2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #637e4c96
-    let dtau_dqd_20 = t_4d982.lane(3);
+    let dtau_dqd_20 = t_d8b95.lane(3);
     // ∂τ4/∂q̇3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #d78786a4
-    let dtau_dqd_21 = t_749f3.lane(3);
+    let dtau_dqd_21 = t_69952.lane(3);
     // ∂τ4/∂q̇4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #d429803f
-    let dtau_dqd_22 = t_3666f.lane(3);
+    let dtau_dqd_22 = t_23d7b.lane(3);
     // ∂τ4/∂q̇5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #9a52ac61
-    let dtau_dqd_23 = t_168b4.lane(3);
+    let dtau_dqd_23 = t_ba65d.lane(3);
     // ∂τ4/∂q̇6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #23a910f4
-    let dtau_dqd_24 = t_3817a.lane(3);
-    let t_53b41 = T::fma(
-        -k2 * (t_a537c + t_989a9),
+    let dtau_dqd_24 = t_347d4.lane(3);
+    let t_feeb1 = T::fma(
+        -k2 * (t_032c6 + t_b42f9),
         t_27a92,
-        T::fma(-s2, t_a8bbe, c2 * t_22a2a),
+        T::fma(-s2, t_b5f88, c2 * t_7285c),
     );
     // ∂τ5/∂q̇1: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #6702bd64
-    let dtau_dqd_25 = t_53b41.lane(0);
-    let t_f0962 = t_4cfe0 * t_a3b51;
-    let t_a9ed7 = t_6765f * t_971d7;
-    let t_ced92 = T::fma(
+    let dtau_dqd_25 = t_feeb1.lane(0);
+    let t_4496e = t_4cfe0 * t_312d3;
+    let t_adea5 = t_6765f * t_39724;
+    let t_f354b = T::fma(
         qd1,
-        t_4bcbc,
-        T::fma(k0_68, T::fma(t_ff653, t_01dce, (-k2 * qd2) * t_f30f1), t_f0962 - t_a9ed7),
+        t_782c7,
+        T::fma(k0_68, T::fma(t_2ab82, t_01dce, (-k2 * qd2) * t_48b5a), t_4496e - t_adea5),
     );
     // ∂τ5/∂q̇2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #b08e0be6
-    let dtau_dqd_26 = t_ced92.lane(0);
-    let t_fb619 = T::fma(
-        -t_ff653,
+    let dtau_dqd_26 = t_f354b.lane(0);
+    let t_bb511 = T::fma(
+        -t_2ab82,
         t_26dae,
         T::fma(
             -c4,
-            t_3b1b9,
+            t_a149f,
             T::fma(
                 -s4,
-                t_e57ae,
+                t_60f10,
                 T::fma(
                     qd3,
-                    T::fma(-k1_34, t_81ea3, (-k0_07) * t_9f81b),
-                    t_a9ed7 - t_f0962,
+                    T::fma(-k1_34, t_d7daf, (-k0_07) * t_7b250),
+                    t_adea5 - t_4496e,
                 ),
             ),
         ),
     );
     // ∂τ5/∂q̇3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #95bd7925
-    let dtau_dqd_27 = t_fb619.lane(0);
-    let t_e180d = T::fma(-t_b820a, t_afa9d, T::fma(t_eb9ea, t_29ea9, t_39720 + t_36bca));
+    let dtau_dqd_27 = t_bb511.lane(0);
+    let t_f53c9 = T::fma(-t_b820a, t_95c75, T::fma(t_eb9ea, t_f03ff, t_6cc85 + t_abe76));
     // ∂τ5/∂q̇4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #1ddf11e6
-    let dtau_dqd_28 = t_e180d.lane(0);
-    let t_665b0 = T::fma(
+    let dtau_dqd_28 = t_f53c9.lane(0);
+    let t_cc784 = T::fma(
         -t_220d7,
-        t_f5fda,
-        T::fma(t_1336f, t_eafa5, T::fma(lane1, t_f3819 - t_90d39, t_5a985 + t_659f8)),
+        t_8a462,
+        T::fma(t_1336f, t_ab1e6, T::fma(lane0, t_f3819 - t_90d39, t_3191c + t_092f6)),
     );
     // ∂τ5/∂q̇5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #a6a14783
-    let dtau_dqd_29 = t_665b0.lane(0);
-    let t_e29bd = T::fma(
+    let dtau_dqd_29 = t_cc784.lane(0);
+    let t_de7a9 = T::fma(
         -t_aa6de,
-        t_774ea,
+        t_20ffa,
         T::fma(
             t_410ee,
-            t_63a12,
+            t_eff12,
             T::fma(
                 -k0_0010400000000000001,
-                t_a6f6f,
+                t_1e96f,
                 T::fma(
                     k0_000495,
-                    t_b6406,
+                    t_45ed9,
                     T::fma(
                         k0_033,
-                        t_f2219,
+                        t_1b4e5,
                         T::fma(
                             k5,
                             T::fma(
                                 k0_158,
-                                t_fd64f + t_42085,
-                                -t_d06fe - t_be677 - t_cb8f1,
+                                t_3e23d + t_16d70,
+                                -t_4d8f2 - t_49b8a - t_e63ec,
                             ),
-                            lane1
+                            lane0
                                 * T::fma(
                                     c6,
                                     t_0ea62,
@@ -2208,19 +2208,19 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
         ),
     );
     // ∂τ5/∂q̇6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #1a3982a1
-    let dtau_dqd_30 = t_e29bd.lane(0);
+    let dtau_dqd_30 = t_de7a9.lane(0);
     // ∂τ6/∂q̇1: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #fd8ebe11
-    let dtau_dqd_31 = t_53b41.lane(1);
+    let dtau_dqd_31 = t_feeb1.lane(1);
     // ∂τ6/∂q̇2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #4a3ce6f6
-    let dtau_dqd_32 = t_ced92.lane(1);
+    let dtau_dqd_32 = t_f354b.lane(1);
     // ∂τ6/∂q̇3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #1494894c
-    let dtau_dqd_33 = t_fb619.lane(1);
+    let dtau_dqd_33 = t_bb511.lane(1);
     // ∂τ6/∂q̇4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #0035ea8b
-    let dtau_dqd_34 = t_e180d.lane(1);
+    let dtau_dqd_34 = t_f53c9.lane(1);
     // ∂τ6/∂q̇5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #a2066939
-    let dtau_dqd_35 = t_665b0.lane(1);
+    let dtau_dqd_35 = t_cc784.lane(1);
     // ∂τ6/∂q̇6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #88201fb9
-    let dtau_dqd_36 = t_e29bd.lane(1);
+    let dtau_dqd_36 = t_de7a9.lane(1);
     InverseDynamicsDerivatives {
         dtau_dq: [
             dtau_dq_1,

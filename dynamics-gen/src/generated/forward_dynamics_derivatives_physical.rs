@@ -22,9 +22,10 @@ pub struct ForwardDynamicsDerivativesPhysical<T = f64> {
 /// tensors about the centres of mass, for gravity g0 along base −z.
 ///
 /// The bias from the model's Newton–Euler recursion at q̈ = 0, M from its composite-body
-/// recursion, M = L D Lᵀ unrolled (no pivoting, one division per pivot); ∂τ/∂q and ∂τ/∂q̇
-/// differentiated symbolically at that q̈, each column solved with the same factorisation,
-/// and M⁻¹ = L⁻ᵀ D⁻¹ L⁻¹. The results are valid only if every pivot `d` is positive; the caller
+/// recursion, M = L D Lᵀ unrolled (no pivoting, one division per pivot) and
+/// M⁻¹ = L⁻ᵀ D⁻¹ L⁻¹; ∂τ/∂q and ∂τ/∂q̇ at that q̈ by the adjoint (reverse mode) of the
+/// recursion, one joint force at a time, each column then solved with the same
+/// factorisation. The results are valid only if every pivot `d` is positive; the caller
 /// checks that. Branch-free and allocation-free; NaN or infinite inputs propagate.
 #[must_use]
 pub fn forward_dynamics_derivatives_physical<T: crate::Real>(

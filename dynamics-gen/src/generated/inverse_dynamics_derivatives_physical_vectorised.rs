@@ -86,10 +86,10 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
     let i_t_xz = T::splat(ip.i_t.xz);
     let i_t_yz = T::splat(ip.i_t.yz);
     let g0 = T::splat(g0);
-    let lane1 = T::from_array([1.0, 0.0, 0.0, 0.0]);
-    let lane2 = T::from_array([0.0, 0.0, 0.0, 1.0]);
-    let lane5 = T::from_array([0.0, 1.0, 0.0, 0.0]);
-    let lane6 = T::from_array([0.0, -1.0, 1.0, 0.0]);
+    let lane0 = T::from_array([1.0, 0.0, 0.0, 0.0]);
+    let lane1 = T::from_array([0.0, 1.0, 0.0, 0.0]);
+    let lane2 = T::from_array([0.0, -1.0, 1.0, 0.0]);
+    let lane3 = T::from_array([0.0, 0.0, 0.0, 1.0]);
     let k0 = T::splat(0.0);
     let k2 = T::splat(2.0);
     // ∂τ1/∂q1: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #88201fb9
@@ -312,7 +312,7 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
             T::fma(-s4, t_d35dd, c4 * t_92720),
         );
-    let t_db181 = a2 * lane5;
+    let t_2671b = a2 * lane1;
     let t_c6546 = -z_ct - d7;
     let t_3fe27 = i_t_xz * t_aa6de;
     let t_57452 = i_t_yz * t_410ee;
@@ -636,148 +636,148 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
     let t_eb2c8 = x_s2 * m2;
     let t_b1cb2 = x_s2 * s2;
     let t_081d5 = y_s2 * c2;
-    let t_af4e3 = qd1 * lane5;
-    let t_fbb08 = lane1 * (a1 + t_081d5 + t_b1cb2);
-    let t_5de15 = qd2 * t_fbb08;
-    let t_5030d = t_e003f * t_db181;
-    let t_72bea = lane5 + lane6;
-    let t_93742 = T::fma(x_s3, t_72bea, t_5030d);
-    let t_49c11 = T::fma(a3, t_72bea, t_5030d);
-    let t_50309 = m4 * t_49c11;
-    let t_0663c = c5 * t_49c11;
-    let t_f0d24 = t_2aa3b * t_db181;
-    let t_8b27c = T::fma(-d4, t_72bea, t_f0d24);
-    let t_e9d09 = c4 * t_8b27c;
+    let t_fdea6 = qd1 * lane1;
+    let t_74431 = lane0 * (a1 + t_081d5 + t_b1cb2);
+    let t_7784a = qd2 * t_74431;
+    let t_3e041 = t_e003f * t_2671b;
+    let t_4249d = lane1 + lane2;
+    let t_8d33c = T::fma(x_s3, t_4249d, t_3e041);
+    let t_f152d = T::fma(a3, t_4249d, t_3e041);
+    let t_75509 = m4 * t_f152d;
+    let t_21533 = c5 * t_f152d;
+    let t_e1e1a = t_2aa3b * t_2671b;
+    let t_eb820 = T::fma(-d4, t_4249d, t_e1e1a);
+    let t_d4582 = c4 * t_eb820;
     let t_73393 = s2 * a2;
-    let t_32925 = t_0128c * lane1;
-    let t_32e83 = t_64465 * lane1;
-    let t_95f33 = T::fma(-d4, t_32e83, T::fma(a3, t_32925, lane1 * (-t_73393 - a1)));
-    let t_7a68c = s4 * t_95f33;
-    let t_6055e = t_e9d09 + t_7a68c;
-    let t_98485 = s5 * t_6055e;
-    let t_dcb60 = -t_0663c + t_98485;
-    let t_2395c = -lane5 - lane6;
-    let t_b24dc = T::fma(c4, t_32e83, s4 * t_2395c);
-    let t_84424 = lane2 + t_32925;
-    let t_abb34 = T::fma(-s5, t_84424, (-c5) * t_b24dc);
-    let t_b9ab9 = c4 * t_2395c;
-    let t_18ea4 = s4 * t_32e83;
-    let t_922ae = -t_b9ab9 + t_18ea4;
-    let t_68cf7 = T::fma(s6, t_922ae, c6 * t_abb34);
-    let t_33bc8 = T::fma(-s6, t_abb34, c6 * t_922ae);
-    let t_eb4db = T::fma(-x_ct, t_33bc8, T::fma(y_ct, t_68cf7, t_0663c - t_98485));
-    let t_68752 = t_0663c - t_98485;
-    let t_77105 = T::fma(-m6, t_68752, T::fma(-m_t, t_eb4db, m5 * t_dcb60));
-    let t_21479 = -c5 * t_77105;
-    let t_34cc0 = T::fma(-c5, t_6055e, (-s5) * t_49c11);
-    let t_aaa13 = c6 * t_34cc0;
-    let t_fbd16 = s4 * t_8b27c;
-    let t_0fe38 = c4 * t_95f33;
-    let t_fc6ba = t_fbd16 - t_0fe38;
-    let t_b0c4b = s6 * t_fc6ba;
-    let t_e42e6 = T::fma(z_s6, t_33bc8, t_aaa13 + t_b0c4b);
-    let t_64a75 = c5 * t_84424;
-    let t_5e201 = s5 * t_b24dc;
-    let t_40e39 = t_64a75 - t_5e201;
-    let t_a8c42 = T::fma(-y_ct, t_40e39, T::fma(t_c95d4, t_33bc8, t_aaa13 + t_b0c4b));
-    let t_9de6b = T::fma(m_t, t_a8c42, m6 * t_e42e6);
-    let t_6cc2e = c6 * t_fc6ba;
-    let t_8f0c4 = -s6 * t_34cc0;
-    let t_894f3 = T::fma(-z_s6, t_68cf7, t_6cc2e + t_8f0c4);
-    let t_f652c = T::fma(x_ct, t_40e39, T::fma(t_c6546, t_68cf7, t_6cc2e + t_8f0c4));
-    let t_a9c0e = T::fma(m_t, t_f652c, m6 * t_894f3);
-    let t_ddef1 = T::fma(-s6, t_a9c0e, T::fma(c6, t_9de6b, m5 * t_34cc0));
-    let t_e5b43 = -s5 * t_ddef1;
-    let t_edc2c = T::fma(m3, t_93742, t_50309 + t_21479 + t_e5b43);
-    let t_36726 = t_e003f * t_edc2c;
-    let t_7141f = T::fma(-y_s3, t_72bea, t_f0d24);
-    let t_77937 = t_b9ab9 - t_18ea4;
-    let t_69d9f = T::fma(z_s4, t_77937, t_e9d09 + t_7a68c);
-    let t_f3737 = T::fma(s5, t_77105, T::fma(-c5, t_ddef1, m4 * t_69d9f));
-    let t_c5c41 = c4 * t_f3737;
-    let t_873b9 = T::fma(-z_s4, t_b24dc, -t_fbd16 + t_0fe38);
-    let t_d050a = T::fma(
+    let t_282ad = t_0128c * lane0;
+    let t_2488d = t_64465 * lane0;
+    let t_0c53f = T::fma(-d4, t_2488d, T::fma(a3, t_282ad, lane0 * (-t_73393 - a1)));
+    let t_07e6a = s4 * t_0c53f;
+    let t_42622 = t_d4582 + t_07e6a;
+    let t_edf45 = s5 * t_42622;
+    let t_af580 = -t_21533 + t_edf45;
+    let t_85b2b = -lane2 - lane1;
+    let t_a668f = T::fma(c4, t_2488d, s4 * t_85b2b);
+    let t_f342f = lane3 + t_282ad;
+    let t_0550d = T::fma(-s5, t_f342f, (-c5) * t_a668f);
+    let t_914fc = c4 * t_85b2b;
+    let t_79a51 = s4 * t_2488d;
+    let t_9f0c4 = -t_914fc + t_79a51;
+    let t_b31d4 = T::fma(s6, t_9f0c4, c6 * t_0550d);
+    let t_bab57 = T::fma(-s6, t_0550d, c6 * t_9f0c4);
+    let t_0deda = T::fma(-x_ct, t_bab57, T::fma(y_ct, t_b31d4, t_21533 - t_edf45));
+    let t_df7ce = t_21533 - t_edf45;
+    let t_211b0 = T::fma(-m6, t_df7ce, T::fma(-m_t, t_0deda, m5 * t_af580));
+    let t_5c78b = -c5 * t_211b0;
+    let t_21ee4 = T::fma(-c5, t_42622, (-s5) * t_f152d);
+    let t_97e05 = c6 * t_21ee4;
+    let t_5bfa0 = s4 * t_eb820;
+    let t_c8c7d = c4 * t_0c53f;
+    let t_32d5d = t_5bfa0 - t_c8c7d;
+    let t_173f1 = s6 * t_32d5d;
+    let t_98754 = T::fma(z_s6, t_bab57, t_97e05 + t_173f1);
+    let t_61de5 = c5 * t_f342f;
+    let t_c06a1 = s5 * t_a668f;
+    let t_bed9f = t_61de5 - t_c06a1;
+    let t_d0275 = T::fma(-y_ct, t_bed9f, T::fma(t_c95d4, t_bab57, t_97e05 + t_173f1));
+    let t_82bd8 = T::fma(m_t, t_d0275, m6 * t_98754);
+    let t_b89d6 = c6 * t_32d5d;
+    let t_f169f = -s6 * t_21ee4;
+    let t_85325 = T::fma(-z_s6, t_b31d4, t_b89d6 + t_f169f);
+    let t_33fc2 = T::fma(x_ct, t_bed9f, T::fma(t_c6546, t_b31d4, t_b89d6 + t_f169f));
+    let t_a17c9 = T::fma(m_t, t_33fc2, m6 * t_85325);
+    let t_1e9f1 = T::fma(-s6, t_a17c9, T::fma(c6, t_82bd8, m5 * t_21ee4));
+    let t_c30fa = -s5 * t_1e9f1;
+    let t_1159a = T::fma(m3, t_8d33c, t_75509 + t_5c78b + t_c30fa);
+    let t_d5cf3 = t_e003f * t_1159a;
+    let t_09933 = T::fma(-y_s3, t_4249d, t_e1e1a);
+    let t_045fe = t_914fc - t_79a51;
+    let t_71a77 = T::fma(z_s4, t_045fe, t_d4582 + t_07e6a);
+    let t_63f63 = T::fma(s5, t_211b0, T::fma(-c5, t_1e9f1, m4 * t_71a77));
+    let t_395ba = c4 * t_63f63;
+    let t_c1a02 = T::fma(-z_s4, t_a668f, -t_5bfa0 + t_c8c7d);
+    let t_81c51 = T::fma(
         -m5,
-        t_fc6ba,
-        T::fma(-c6, t_a9c0e, T::fma(-s6, t_9de6b, m4 * t_873b9)),
+        t_32d5d,
+        T::fma(-c6, t_a17c9, T::fma(-s6, t_82bd8, m4 * t_c1a02)),
     );
-    let t_dd6f9 = -s4 * t_d050a;
-    let t_85c00 = T::fma(m3, t_7141f, t_c5c41 + t_dd6f9);
-    let t_49db7 = t_2aa3b * t_85c00;
-    let t_ce429 = t_36726 + t_49db7;
-    let t_0915c = -s4 * t_f3737;
-    let t_f3e79 = -c4 * t_d050a;
-    let t_4aca0 = T::fma(-lane1, t_cdd4c, T::fma(y_s3, t_32e83, lane1 * (a1 + t_73393)));
-    let t_9a639 = T::fma(m3, t_4aca0, t_0915c + t_f3e79);
-    let t_fb015 = T::fma(-lane1, qd2, t_af4e3);
-    let t_545d2 = s2 * t_fb015;
-    let t_93155 = c2 * t_fb015;
-    let t_3b00c = lane1 * t_34e68;
+    let t_5092e = -s4 * t_81c51;
+    let t_4174f = T::fma(m3, t_09933, t_395ba + t_5092e);
+    let t_0b839 = t_2aa3b * t_4174f;
+    let t_49ce1 = t_d5cf3 + t_0b839;
+    let t_357e1 = -s4 * t_63f63;
+    let t_243de = -c4 * t_81c51;
+    let t_1e159 = T::fma(-lane0, t_cdd4c, T::fma(y_s3, t_2488d, lane0 * (a1 + t_73393)));
+    let t_9c393 = T::fma(m3, t_1e159, t_357e1 + t_243de);
+    let t_b4e48 = T::fma(-lane0, qd2, t_fdea6);
+    let t_32278 = s2 * t_b4e48;
+    let t_aeb38 = c2 * t_b4e48;
+    let t_09575 = lane0 * t_34e68;
     let t_ca2b1 = y_s3 * t_6765f;
-    let t_1406c = x_s3 * t_4aca0;
-    let t_6cf8d = T::fma(-t_72bea, t_6765f, qd3 * t_32925);
-    let t_81dce = T::fma(-qd3, t_32e83, t_72bea * t_4cfe0);
-    let t_e2f6e = T::fma(-t_eb9ea, t_84424, t_5ac7d * t_77937);
-    let t_fbc74 = T::fma(-t_5ac7d, t_b24dc, t_b820a * t_84424);
-    let t_e11a0 = T::fma(-t_b820a, t_77937, t_eb9ea * t_b24dc);
-    let t_a5a2d = -t_64a75 + t_5e201;
-    let t_9cee0 = T::fma(-t_1336f, t_922ae, t_1c454 * t_a5a2d);
-    let t_3f69f = T::fma(-t_1c454, t_abb34, t_220d7 * t_922ae);
-    let t_cd276 = T::fma(-t_220d7, t_a5a2d, t_1336f * t_abb34);
+    let t_98e20 = x_s3 * t_1e159;
+    let t_d9a73 = T::fma(-t_4249d, t_6765f, qd3 * t_282ad);
+    let t_00ce9 = T::fma(-qd3, t_2488d, t_4249d * t_4cfe0);
+    let t_11afb = T::fma(-t_eb9ea, t_f342f, t_5ac7d * t_045fe);
+    let t_e8f1e = T::fma(-t_5ac7d, t_a668f, t_b820a * t_f342f);
+    let t_75eab = T::fma(-t_b820a, t_045fe, t_eb9ea * t_a668f);
+    let t_9fec5 = -t_61de5 + t_c06a1;
+    let t_6ad4d = T::fma(-t_1336f, t_9f0c4, t_1c454 * t_9fec5);
+    let t_77dc6 = T::fma(-t_1c454, t_0550d, t_220d7 * t_9f0c4);
+    let t_d5c23 = T::fma(-t_220d7, t_9fec5, t_1336f * t_0550d);
     let t_7b479 = -y_ct * t_410ee;
     let t_5ef64 = -z_ct * t_603b5;
     let t_34f1a = t_7b479 + t_5ef64;
     let t_97864 = T::fma(k2, t_f081f, -t_be492);
     let t_6fec8 = T::fma(k2, t_e85c3, -t_9b3f0);
     let t_7ae3a = t_dc16f + t_61f30 + t_a20a0 + t_1e48e + t_c9b82 + t_a8836;
-    let t_34e14 = T::fma(-t_aa6de, t_33bc8, t_410ee * t_68cf7);
-    let t_45957 = T::fma(-t_603b5, t_68cf7, t_aa6de * t_40e39);
-    let t_8b839 = T::fma(-t_410ee, t_40e39, t_603b5 * t_33bc8);
-    let t_b223b = T::fma(
-        t_e42e6,
+    let t_6352c = T::fma(-t_aa6de, t_bab57, t_410ee * t_b31d4);
+    let t_d7a7f = T::fma(-t_603b5, t_b31d4, t_aa6de * t_bed9f);
+    let t_4e27f = T::fma(-t_410ee, t_bed9f, t_603b5 * t_bab57);
+    let t_37bc8 = T::fma(
+        t_98754,
         t_335d7,
         T::fma(
             t_51ddb,
-            t_68cf7,
+            t_b31d4,
             T::fma(
                 t_f3d40,
-                t_40e39,
-                T::fma(t_e32c6, t_33bc8, m_t * T::fma(-x_ct, t_eb4db, t_c95d4 * t_a8c42)),
+                t_bed9f,
+                T::fma(t_e32c6, t_bab57, m_t * T::fma(-x_ct, t_0deda, t_c95d4 * t_d0275)),
             ),
         ),
     );
-    let t_27a7b = T::fma(
+    let t_3ff24 = T::fma(
         -qd6,
-        t_b223b,
+        t_37bc8,
         T::fma(
             t_d902c,
-            t_8b839,
+            t_4e27f,
             T::fma(
                 t_51ddb,
-                t_45957,
+                t_d7a7f,
                 T::fma(
                     t_adf24,
-                    t_34e14,
+                    t_6352c,
                     T::fma(
-                        t_40e39,
+                        t_bed9f,
                         t_7ae3a,
                         T::fma(
                             t_211f9,
-                            t_33bc8,
+                            t_bab57,
                             T::fma(
-                                T::fma(-k2 * t_aa6de, t_68752, t_603b5 * t_e42e6),
+                                T::fma(-k2 * t_aa6de, t_df7ce, t_603b5 * t_98754),
                                 t_335d7,
                                 m_t
                                     * T::fma(
-                                        -t_eb4db,
+                                        -t_0deda,
                                         t_6fec8,
                                         T::fma(
-                                            -t_f652c,
+                                            -t_33fc2,
                                             t_97864,
                                             T::fma(
-                                                -t_a8c42,
+                                                -t_d0275,
                                                 t_34f1a,
-                                                d7 * T::fma(-k2 * t_aa6de, t_eb4db, t_603b5 * t_a8c42),
+                                                d7 * T::fma(-k2 * t_aa6de, t_0deda, t_603b5 * t_d0275),
                                             ),
                                         ),
                                     ),
@@ -793,51 +793,51 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
     let t_aab9d = t_957d8 + t_5ef64;
     let t_10287 = T::fma(k2, t_482bf, -t_912b1);
     let t_5cae7 = -t_a1845 - t_9d5b0 - t_91b25 - t_784cf - t_275ae - t_e6dd7;
-    let t_a11d5 = T::fma(
-        -t_894f3,
+    let t_897a5 = T::fma(
+        -t_85325,
         t_335d7,
         T::fma(
             t_d902c,
-            t_68cf7,
+            t_b31d4,
             T::fma(
                 t_adf24,
-                t_40e39,
-                T::fma(t_51ddb, t_33bc8, m_t * T::fma(y_ct, t_eb4db, t_c6546 * t_f652c)),
+                t_bed9f,
+                T::fma(t_51ddb, t_bab57, m_t * T::fma(y_ct, t_0deda, t_c6546 * t_33fc2)),
             ),
         ),
     );
-    let t_62a7c = T::fma(
+    let t_8540b = T::fma(
         qd6,
-        t_a11d5,
+        t_897a5,
         T::fma(
             t_51ddb,
-            t_8b839,
+            t_4e27f,
             T::fma(
                 t_e32c6,
-                t_45957,
+                t_d7a7f,
                 T::fma(
                     t_f3d40,
-                    t_34e14,
+                    t_6352c,
                     T::fma(
                         t_43764,
-                        t_68cf7,
+                        t_b31d4,
                         T::fma(
-                            t_40e39,
+                            t_bed9f,
                             t_5cae7,
                             T::fma(
-                                T::fma(-k2 * t_410ee, t_68752, t_603b5 * t_894f3),
+                                T::fma(-k2 * t_410ee, t_df7ce, t_603b5 * t_85325),
                                 t_335d7,
                                 m_t
                                     * T::fma(
-                                        -t_eb4db,
+                                        -t_0deda,
                                         t_10287,
                                         T::fma(
-                                            -t_f652c,
+                                            -t_33fc2,
                                             t_aab9d,
                                             T::fma(
-                                                -t_a8c42,
+                                                -t_d0275,
                                                 t_6e3c1,
-                                                d7 * T::fma(-k2 * t_410ee, t_eb4db, t_603b5 * t_f652c),
+                                                d7 * T::fma(-k2 * t_410ee, t_0deda, t_603b5 * t_33fc2),
                                             ),
                                         ),
                                     ),
@@ -848,112 +848,112 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_1d04f = T::fma(
+    let t_de301 = T::fma(
         i5_yz,
-        t_922ae,
+        t_9f0c4,
         T::fma(
             i5_yy,
-            t_a5a2d,
+            t_9fec5,
             T::fma(
                 i5_xy,
-                t_abb34,
+                t_0550d,
                 T::fma(
                     t_3d01b,
-                    t_68cf7,
+                    t_b31d4,
                     T::fma(
                         t_6b412,
-                        t_40e39,
+                        t_bed9f,
                         T::fma(
                             t_da661,
-                            t_33bc8,
-                            m_t * T::fma(-x_ct, t_f652c, y_ct * t_a8c42),
+                            t_bab57,
+                            m_t * T::fma(-x_ct, t_33fc2, y_ct * t_d0275),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_a315d = T::fma(
+    let t_fbfd5 = T::fma(
         -qd5,
-        t_1d04f,
+        t_de301,
         T::fma(
             -s6,
-            t_62a7c,
+            t_8540b,
             T::fma(
                 c6,
-                t_27a7b,
+                t_3ff24,
                 T::fma(
                     -t_62a38,
-                    t_a5a2d,
+                    t_9fec5,
                     T::fma(
                         t_c8045,
-                        t_922ae,
-                        T::fma(i5_xz, t_cd276, T::fma(i5_xy, t_3f69f, i5_xx * t_9cee0)),
+                        t_9f0c4,
+                        T::fma(i5_xz, t_d5c23, T::fma(i5_xy, t_77dc6, i5_xx * t_6ad4d)),
                     ),
                 ),
             ),
         ),
     );
-    let t_983fd = t_410ee * t_f652c;
-    let t_363dc = t_aa6de * t_a8c42;
+    let t_79016 = t_410ee * t_33fc2;
+    let t_001ce = t_aa6de * t_d0275;
     let t_c7e1c = T::fma(k2, t_9b3f0, -t_e85c3);
-    let t_8b4ca = t_c7e1c * t_a8c42;
+    let t_eec87 = t_c7e1c * t_d0275;
     let t_bde65 = T::fma(k2, t_912b1, -t_482bf);
-    let t_4dbfa = t_bde65 * t_f652c;
+    let t_c1c87 = t_bde65 * t_33fc2;
     let t_433b1 = t_7b479 + t_957d8;
-    let t_55565 = t_433b1 * t_eb4db;
-    let t_503b9 = t_410ee * t_894f3;
-    let t_2118b = t_aa6de * t_e42e6;
-    let t_7ad6b = T::fma(
+    let t_cbfc1 = t_433b1 * t_0deda;
+    let t_9243f = t_410ee * t_85325;
+    let t_5c748 = t_aa6de * t_98754;
+    let t_29d44 = T::fma(
         -s6,
-        t_b223b,
+        t_37bc8,
         T::fma(
             c6,
-            t_a11d5,
-            T::fma(i5_xz, t_922ae, T::fma(i5_xy, t_a5a2d, i5_xx * t_abb34)),
+            t_897a5,
+            T::fma(i5_xz, t_9f0c4, T::fma(i5_xy, t_9fec5, i5_xx * t_0550d)),
         ),
     );
-    let t_0b62c = T::fma(
+    let t_1fd43 = T::fma(
         qd5,
-        t_7ad6b,
+        t_29d44,
         T::fma(
             -t_ebfb7,
-            t_922ae,
+            t_9f0c4,
             T::fma(
                 t_62a38,
-                t_abb34,
+                t_0550d,
                 T::fma(
                     i5_yz,
-                    t_cd276,
+                    t_d5c23,
                     T::fma(
                         i5_yy,
-                        t_3f69f,
+                        t_77dc6,
                         T::fma(
                             i5_xy,
-                            t_9cee0,
+                            t_6ad4d,
                             T::fma(
                                 t_3d01b,
-                                t_8b839,
+                                t_4e27f,
                                 T::fma(
                                     t_da661,
-                                    t_45957,
+                                    t_d7a7f,
                                     T::fma(
                                         t_6b412,
-                                        t_34e14,
+                                        t_6352c,
                                         T::fma(
-                                            t_68cf7,
+                                            t_b31d4,
                                             t_7ae3a,
                                             T::fma(
-                                                t_33bc8,
+                                                t_bab57,
                                                 t_5cae7,
                                                 T::fma(
-                                                    -t_503b9 - t_2118b,
+                                                    -t_9243f - t_5c748,
                                                     t_335d7,
                                                     m_t
                                                         * T::fma(
                                                             d7,
-                                                            -t_983fd - t_363dc,
-                                                            t_8b4ca + t_4dbfa + t_55565,
+                                                            -t_79016 - t_001ce,
+                                                            t_eec87 + t_c1c87 + t_cbfc1,
                                                         ),
                                                 ),
                                             ),
@@ -967,28 +967,28 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_05c77 = T::fma(
-        t_69d9f,
+    let t_317e2 = T::fma(
+        t_71a77,
         t_379a8,
         T::fma(
             -i5_xz,
-            t_abb34,
+            t_0550d,
             T::fma(
                 -i5_yz,
-                t_a5a2d,
+                t_9fec5,
                 T::fma(
                     -i5_zz,
-                    t_922ae,
+                    t_9f0c4,
                     T::fma(
                         -c6,
-                        t_b223b,
+                        t_37bc8,
                         T::fma(
                             -s6,
-                            t_a11d5,
+                            t_897a5,
                             T::fma(
                                 i4_yz,
-                                t_84424,
-                                T::fma(i4_yy, t_77937, i4_xy * t_b24dc),
+                                t_f342f,
+                                T::fma(i4_yy, t_045fe, i4_xy * t_a668f),
                             ),
                         ),
                     ),
@@ -996,31 +996,31 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_7b2fc = T::fma(
+    let t_72f30 = T::fma(
         -qd4,
-        t_05c77,
+        t_317e2,
         T::fma(
             s5,
-            t_0b62c,
+            t_1fd43,
             T::fma(
                 -c5,
-                t_a315d,
+                t_fbfd5,
                 T::fma(
                     -t_586a0,
-                    t_77937,
+                    t_045fe,
                     T::fma(
                         t_6e124,
-                        t_84424,
+                        t_f342f,
                         T::fma(
                             i4_xz,
-                            t_e11a0,
+                            t_75eab,
                             T::fma(
                                 i4_xy,
-                                t_fbc74,
+                                t_e8f1e,
                                 T::fma(
                                     i4_xx,
-                                    t_e2f6e,
-                                    T::fma(-k2 * t_49c11, t_b820a, t_5ac7d * t_69d9f) * t_379a8,
+                                    t_11afb,
+                                    T::fma(-k2 * t_f152d, t_b820a, t_5ac7d * t_71a77) * t_379a8,
                                 ),
                             ),
                         ),
@@ -1029,49 +1029,49 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_563cb = t_c8045 * t_abb34;
-    let t_95246 = s6 * t_27a7b;
-    let t_9a739 = c6 * t_62a7c;
-    let t_bf259 = t_ebfb7 * t_a5a2d;
-    let t_99bbb = i5_zz * t_cd276;
-    let t_c5d2b = i5_yz * t_3f69f;
-    let t_ddcef = i5_xz * t_9cee0;
-    let t_d20f5 = T::fma(
-        -t_873b9,
+    let t_6d1dd = t_c8045 * t_0550d;
+    let t_3055b = s6 * t_3ff24;
+    let t_0d659 = c6 * t_8540b;
+    let t_32603 = t_ebfb7 * t_9fec5;
+    let t_93678 = i5_zz * t_d5c23;
+    let t_0509c = i5_yz * t_77dc6;
+    let t_df083 = i5_xz * t_6ad4d;
+    let t_c3434 = T::fma(
+        -t_c1a02,
         t_379a8,
         T::fma(
             s5,
-            t_1d04f,
+            t_de301,
             T::fma(
                 -c5,
-                t_7ad6b,
-                T::fma(i4_xz, t_84424, T::fma(i4_xy, t_77937, i4_xx * t_b24dc)),
+                t_29d44,
+                T::fma(i4_xz, t_f342f, T::fma(i4_xy, t_045fe, i4_xx * t_a668f)),
             ),
         ),
     );
-    let t_10694 = T::fma(
+    let t_55345 = T::fma(
         qd4,
-        t_d20f5,
+        t_c3434,
         T::fma(
             -t_66abb,
-            t_84424,
+            t_f342f,
             T::fma(
                 t_586a0,
-                t_b24dc,
+                t_a668f,
                 T::fma(
                     i4_yz,
-                    t_e11a0,
+                    t_75eab,
                     T::fma(
                         i4_yy,
-                        t_fbc74,
+                        t_e8f1e,
                         T::fma(
                             i4_xy,
-                            t_e2f6e,
+                            t_11afb,
                             T::fma(
-                                T::fma(-k2 * t_49c11, t_eb9ea, t_5ac7d * t_873b9),
+                                T::fma(-k2 * t_f152d, t_eb9ea, t_5ac7d * t_c1a02),
                                 t_379a8,
-                                t_563cb - t_95246 - t_9a739 - t_bf259 - t_99bbb - t_c5d2b
-                                    - t_ddcef,
+                                t_6d1dd - t_3055b - t_0d659 - t_32603 - t_93678 - t_0509c
+                                    - t_df083,
                             ),
                         ),
                     ),
@@ -1079,37 +1079,37 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_7fae5 = t_c5c41 + t_dd6f9;
+    let t_19f84 = t_395ba + t_5092e;
     let t_2cda1 = d4 * t_6765f;
-    let t_74f31 = t_50309 + t_21479 + t_e5b43;
+    let t_d2f6f = t_75509 + t_5c78b + t_c30fa;
     let t_fa4a9 = T::fma(k2, t_299dc, -t_2859a);
-    let t_b46ad = t_0915c + t_f3e79;
+    let t_3bd4d = t_357e1 + t_243de;
     let t_11130 = qd3 * a3;
-    let t_fadcb = T::fma(
+    let t_c1a70 = T::fma(
         -m3,
-        t_1406c,
+        t_98e20,
         T::fma(
             -a3,
-            t_b46ad,
+            t_3bd4d,
             T::fma(
                 -s5,
-                t_7ad6b,
+                t_29d44,
                 T::fma(
                     -c5,
-                    t_1d04f,
+                    t_de301,
                     T::fma(
                         i4_zz,
-                        t_84424,
+                        t_f342f,
                         T::fma(
                             i4_yz,
-                            t_77937,
+                            t_045fe,
                             T::fma(
                                 i4_xz,
-                                t_b24dc,
+                                t_a668f,
                                 T::fma(
                                     i3_yy,
-                                    t_32925,
-                                    T::fma(i3_xy, t_32e83, i3_yz * t_72bea),
+                                    t_282ad,
+                                    T::fma(i3_xy, t_2488d, i3_yz * t_4249d),
                                 ),
                             ),
                         ),
@@ -1118,44 +1118,44 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_77271 = T::fma(
+    let t_cf669 = T::fma(
         -t_df17e,
-        t_fadcb,
+        t_c1a70,
         T::fma(
-            t_b46ad,
+            t_3bd4d,
             t_11130,
             T::fma(
-                -t_74f31,
+                -t_d2f6f,
                 t_fa4a9,
                 T::fma(
-                    t_7fae5,
+                    t_19f84,
                     t_2cda1,
                     T::fma(
                         -s4,
-                        t_10694,
+                        t_55345,
                         T::fma(
                             c4,
-                            t_7b2fc,
+                            t_72f30,
                             T::fma(
                                 -t_29233,
-                                t_32925,
+                                t_282ad,
                                 T::fma(
-                                    t_72bea,
+                                    t_4249d,
                                     t_df808,
                                     T::fma(
                                         i3_xy,
-                                        t_81dce,
+                                        t_00ce9,
                                         T::fma(
                                             i3_xx,
-                                            t_6cf8d,
+                                            t_d9a73,
                                             m3
                                                 * T::fma(
                                                     qd3,
-                                                    t_1406c,
+                                                    t_98e20,
                                                     T::fma(
-                                                        -t_93742,
+                                                        -t_8d33c,
                                                         T::fma(k2, t_f687a, -t_3555d),
-                                                        t_7141f * t_ca2b1,
+                                                        t_09933 * t_ca2b1,
                                                     ),
                                                 ),
                                         ),
@@ -1169,72 +1169,72 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
         ),
     );
     let t_7a59d = x_s3 * t_4cfe0;
-    let t_f9403 = y_s3 * t_4aca0;
-    let t_a1af2 = T::fma(t_eb9ea, t_873b9, t_b820a * t_69d9f) * t_379a8;
-    let t_53261 = i4_xz * t_e2f6e;
-    let t_f7438 = i4_yz * t_fbc74;
-    let t_aad51 = i4_zz * t_e11a0;
-    let t_7afc2 = t_66abb * t_77937;
-    let t_d5563 = -t_6e124 * t_b24dc;
-    let t_a2be8 = -c5 * t_0b62c;
-    let t_163db = -s5 * t_a315d;
+    let t_87773 = y_s3 * t_1e159;
+    let t_9c5db = T::fma(t_eb9ea, t_c1a02, t_b820a * t_71a77) * t_379a8;
+    let t_1355e = i4_xz * t_11afb;
+    let t_3d28d = i4_yz * t_e8f1e;
+    let t_69875 = i4_zz * t_75eab;
+    let t_2586f = t_66abb * t_045fe;
+    let t_26c18 = -t_6e124 * t_a668f;
+    let t_5cb27 = -c5 * t_1fd43;
+    let t_9e484 = -s5 * t_fbfd5;
     let t_866f8 = T::fma(k2, t_2859a, -t_299dc);
     let t_a5013 = a3 * t_4cfe0;
     let t_12ee6 = qd3 * d4;
-    let t_1edc0 = T::fma(
+    let t_50c9e = T::fma(
         m3,
-        t_f9403,
+        t_87773,
         T::fma(
             d4,
-            t_b46ad,
+            t_3bd4d,
             T::fma(
                 -s4,
-                t_05c77,
+                t_317e2,
                 T::fma(
                     c4,
-                    t_d20f5,
-                    T::fma(i3_xy, t_32925, T::fma(i3_xx, t_32e83, i3_xz * t_72bea)),
+                    t_c3434,
+                    T::fma(i3_xy, t_282ad, T::fma(i3_xx, t_2488d, i3_xz * t_4249d)),
                 ),
             ),
         ),
     );
-    let t_1c746 = T::fma(
+    let t_637c1 = T::fma(
         t_df17e,
-        t_1edc0,
+        t_50c9e,
         T::fma(
-            t_b46ad,
+            t_3bd4d,
             t_12ee6,
             T::fma(
-                t_74f31,
+                t_d2f6f,
                 t_a5013,
                 T::fma(
-                    -t_7fae5,
+                    -t_19f84,
                     t_866f8,
                     T::fma(
-                        -t_72bea,
+                        -t_4249d,
                         t_4a477,
                         T::fma(
                             t_29233,
-                            t_32e83,
+                            t_2488d,
                             T::fma(
                                 i3_yy,
-                                t_81dce,
+                                t_00ce9,
                                 T::fma(
                                     i3_xy,
-                                    t_6cf8d,
+                                    t_d9a73,
                                     T::fma(
                                         m3,
                                         T::fma(
                                             qd3,
-                                            t_f9403,
+                                            t_87773,
                                             T::fma(
-                                                t_93742,
+                                                t_8d33c,
                                                 t_7a59d,
-                                                (-t_7141f) * T::fma(k2, t_3555d, -t_f687a),
+                                                (-t_09933) * T::fma(k2, t_3555d, -t_f687a),
                                             ),
                                         ),
-                                        t_a1af2 + t_53261 + t_f7438 + t_aad51 + t_7afc2 + t_d5563
-                                            + t_a2be8 + t_163db,
+                                        t_9c5db + t_1355e + t_3d28d + t_69875 + t_2586f + t_26c18
+                                            + t_5cb27 + t_9e484,
                                     ),
                                 ),
                             ),
@@ -1244,49 +1244,49 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_fd6db = T::fma(
+    let t_99335 = T::fma(
         -t_eb2c8,
-        t_fbb08,
+        t_74431,
         T::fma(
             -a2,
-            t_9a639,
+            t_9c393,
             T::fma(
                 t_2aa3b,
-                t_1edc0,
-                T::fma(t_e003f, t_fadcb, T::fma(lane1, t_8c049, i2_yz * lane5)),
+                t_50c9e,
+                T::fma(t_e003f, t_c1a70, T::fma(lane0, t_8c049, i2_yz * lane1)),
             ),
         ),
     );
-    let t_16e57 = T::fma(
+    let t_0a126 = T::fma(
         -qd2,
-        t_fd6db,
+        t_99335,
         T::fma(
             -t_2aa3b,
-            t_1c746,
+            t_637c1,
             T::fma(
                 t_e003f,
-                t_77271,
+                t_cf669,
                 T::fma(
                     s2,
-                    t_3b00c,
+                    t_09575,
                     T::fma(
-                        lane5,
+                        lane1,
                         t_9d3fd,
                         T::fma(
                             i2_xy,
-                            t_93155,
+                            t_aeb38,
                             T::fma(
                                 i2_xx,
-                                t_545d2,
+                                t_32278,
                                 T::fma(
                                     a2,
-                                    T::fma(qd2, t_9a639, (-t_ce429) * t_81827),
+                                    T::fma(qd2, t_9c393, (-t_49ce1) * t_81827),
                                     m2
                                         * T::fma(
-                                            y_s2 * y_s2 * lane5,
+                                            y_s2 * y_s2 * lane1,
                                             t_81827,
                                             x_s2
-                                                * T::fma(-T::fma(k2, t_081d5, t_b1cb2), t_af4e3, t_5de15),
+                                                * T::fma(-T::fma(k2, t_081d5, t_b1cb2), t_fdea6, t_7784a),
                                         ),
                                 ),
                             ),
@@ -1296,49 +1296,49 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_e9fd0 = t_e003f * t_85c00;
-    let t_2495d = -t_2aa3b * t_edc2c;
-    let t_b1551 = t_e9fd0 + t_2495d;
+    let t_61dae = t_e003f * t_4174f;
+    let t_a9578 = -t_2aa3b * t_1159a;
+    let t_37ea1 = t_61dae + t_a9578;
     let t_c4cf1 = qd1 * a2;
-    let t_b913c = T::fma(
+    let t_ee027 = T::fma(
         t_1b491,
-        t_fbb08,
+        t_74431,
         T::fma(
             -t_2aa3b,
-            t_fadcb,
-            T::fma(t_e003f, t_1edc0, T::fma(lane1, t_872fb, i2_xz * lane5)),
+            t_c1a70,
+            T::fma(t_e003f, t_50c9e, T::fma(lane0, t_872fb, i2_xz * lane1)),
         ),
     );
-    let t_f881f = T::fma(
+    let t_538ee = T::fma(
         qd2,
-        t_b913c,
+        t_ee027,
         T::fma(
             t_2aa3b,
-            t_77271,
+            t_cf669,
             T::fma(
                 t_e003f,
-                t_1c746,
+                t_637c1,
                 T::fma(
-                    -lane5,
+                    -lane1,
                     t_a322b,
                     T::fma(
                         c2,
-                        t_3b00c,
+                        t_09575,
                         T::fma(
                             i2_yy,
-                            t_93155,
+                            t_aeb38,
                             T::fma(
                                 i2_xy,
-                                t_545d2,
+                                t_32278,
                                 T::fma(
-                                    T::fma(c2, t_ce429, k2 * s2 * t_b1551),
+                                    T::fma(c2, t_49ce1, k2 * s2 * t_37ea1),
                                     t_c4cf1,
                                     m2
                                         * T::fma(
-                                            x_s2 * x_s2 * lane5,
+                                            x_s2 * x_s2 * lane1,
                                             t_01dce,
                                             y_s2
-                                                * T::fma(T::fma(-k2, t_b1cb2, -t_081d5), t_af4e3, t_5de15),
+                                                * T::fma(T::fma(-k2, t_b1cb2, -t_081d5), t_fdea6, t_7784a),
                                         ),
                                 ),
                             ),
@@ -1348,37 +1348,37 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_2171e = T::fma(-c2, t_fd6db, (-s2) * t_b913c);
-    let t_7fd20 = t_32e83 * t_559b1;
+    let t_71cc4 = T::fma(-c2, t_99335, (-s2) * t_ee027);
+    let t_81486 = t_2488d * t_559b1;
     let t_b5ab6 = t_be0c2 + t_6cb7c;
-    let t_8048a = t_b5ab6 * t_fadcb;
-    let t_7449c = t_4cfe0 * t_1c746;
+    let t_c3afd = t_b5ab6 * t_c1a70;
+    let t_55139 = t_4cfe0 * t_637c1;
     let t_2ffb4 = t_72a85 + t_cede1;
-    let t_6a7f8 = t_2ffb4 * t_edc2c;
+    let t_7f042 = t_2ffb4 * t_1159a;
     let t_6389e = t_2d9bf + t_8eb33;
-    let t_b921f = T::fma(-lane5, t_1b491, t_e9fd0 + t_2495d);
+    let t_f730f = T::fma(-lane1, t_1b491, t_61dae + t_a9578);
     let t_4a4c6 = t_9e7ca + t_2cb8c;
-    let t_617a0 = T::fma(lane5, t_eb2c8, t_36726 + t_49db7);
-    let t_44926 = t_32925 * t_1c663;
+    let t_37fcc = T::fma(lane1, t_eb2c8, t_d5cf3 + t_0b839);
+    let t_1acd6 = t_282ad * t_1c663;
     let t_f0637 = t_cc457 - t_f3c21;
-    let t_cab49 = t_f0637 * t_1edc0;
-    let t_f21f6 = t_6765f * t_77271;
+    let t_c2937 = t_f0637 * t_50c9e;
+    let t_daf2c = t_6765f * t_cf669;
     let t_ef8da = t_b5f50 + t_d02ec;
-    let t_1cfa2 = t_ef8da * t_85c00;
-    let t_7fef5 = T::fma(
+    let t_d46c2 = t_ef8da * t_4174f;
+    let t_e08d2 = T::fma(
         -t_4a4c6,
-        t_617a0,
+        t_37fcc,
         T::fma(
             t_6389e,
-            t_b921f,
+            t_f730f,
             T::fma(
                 qdd1,
-                t_2171e,
+                t_71cc4,
                 T::fma(
                     qd1,
-                    T::fma(-c2, t_f881f, (-s2) * t_16e57),
+                    T::fma(-c2, t_538ee, (-s2) * t_0a126),
                     T::fma(
-                        lane1,
+                        lane0,
                         T::fma(
                             -c2,
                             T::fma(
@@ -1431,9 +1431,9 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
                         ),
                         T::fma(
                             t_c4e6e - t_b0f79,
-                            t_db181,
-                            t_7fd20 + t_8048a + t_7449c + t_6a7f8 - t_44926 - t_cab49
-                                - t_f21f6 - t_1cfa2,
+                            t_2671b,
+                            t_81486 + t_c3afd + t_55139 + t_7f042 - t_1acd6 - t_c2937
+                                - t_daf2c - t_d46c2,
                         ),
                     ),
                 ),
@@ -1441,42 +1441,42 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
         ),
     );
     // ∂τ1/∂q2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #affc6b3d
-    let dtau_dq_2 = t_7fef5.lane(0);
-    let t_cf828 = T::fma(
+    let dtau_dq_2 = t_e08d2.lane(0);
+    let t_7f988 = T::fma(
         t_b0f79 - t_c4e6e,
-        t_db181,
-        t_44926 + t_cab49 + t_f21f6 + t_1cfa2 - t_7fd20 - t_8048a - t_7449c - t_6a7f8,
+        t_2671b,
+        t_1acd6 + t_c2937 + t_daf2c + t_d46c2 - t_81486 - t_c3afd - t_55139 - t_7f042,
     );
     // ∂τ1/∂q3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #c7406fde
-    let dtau_dq_3 = t_cf828.lane(0);
+    let dtau_dq_3 = t_7f988.lane(0);
     let t_a7115 = -t_169bd - t_6e28a;
     let t_84ad7 = -t_483c3 + t_87205;
     let t_e26ed = t_3320f - t_de737;
-    let t_0dbc5 = T::fma(
+    let t_8842a = T::fma(
         -t_92826,
-        t_d050a,
+        t_81c51,
         T::fma(
             t_e26ed,
-            t_f3737,
+            t_63f63,
             T::fma(
                 -t_b820a,
-                t_10694,
+                t_55345,
                 T::fma(
                     t_eb9ea,
-                    t_7b2fc,
+                    t_72f30,
                     T::fma(
-                        -t_05c77,
+                        -t_317e2,
                         t_84ad7,
                         T::fma(
-                            t_d20f5,
+                            t_c3434,
                             t_a7115,
                             T::fma(
                                 -t_d35dd,
-                                t_6055e,
+                                t_42622,
                                 T::fma(
                                     t_92720,
-                                    -t_fbd16 + t_0fe38,
-                                    T::fma(-t_7dd51, t_b24dc, t_0fe25 * t_77937),
+                                    -t_5bfa0 + t_c8c7d,
+                                    T::fma(-t_7dd51, t_a668f, t_0fe25 * t_045fe),
                                 ),
                             ),
                         ),
@@ -1486,34 +1486,34 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
         ),
     );
     // ∂τ1/∂q4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #0a1a0ed5
-    let dtau_dq_4 = t_0dbc5.lane(0);
+    let dtau_dq_4 = t_8842a.lane(0);
     let t_0f2bf = t_dde25 - t_79ec2;
     let t_0600f = t_88f27 + t_b5571;
-    let t_4a9e8 = T::fma(
+    let t_0a2f5 = T::fma(
         -t_887d1,
-        t_77105,
+        t_211b0,
         T::fma(
             t_4d83c,
-            t_ddef1,
+            t_1e9f1,
             T::fma(
                 -t_220d7,
-                t_0b62c,
+                t_1fd43,
                 T::fma(
                     t_1336f,
-                    t_a315d,
+                    t_fbfd5,
                     T::fma(
-                        -t_1d04f,
+                        -t_de301,
                         t_0600f,
                         T::fma(
-                            t_7ad6b,
+                            t_29d44,
                             t_0f2bf,
                             T::fma(
                                 -t_1a143,
-                                t_34cc0,
+                                t_21ee4,
                                 T::fma(
                                     t_0da73,
-                                    t_dcb60,
-                                    T::fma(-t_3741e, t_abb34, t_7097e * t_a5a2d),
+                                    t_af580,
+                                    T::fma(-t_3741e, t_0550d, t_7097e * t_9fec5),
                                 ),
                             ),
                         ),
@@ -1523,36 +1523,36 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
         ),
     );
     // ∂τ1/∂q5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #9e751516
-    let dtau_dq_5 = t_4a9e8.lane(0);
+    let dtau_dq_5 = t_0a2f5.lane(0);
     let t_52ed5 = t_91fe5 + t_e3821;
     let t_f9d02 = t_f1026 + t_1ea63;
     let t_9ff84 = t_a870f + t_80f18;
     let t_3ac21 = t_754ff + t_5c029;
-    let t_d9680 = T::fma(
+    let t_6e4ab = T::fma(
         -t_3ac21,
-        t_a9c0e,
+        t_a17c9,
         T::fma(
             t_9ff84,
-            t_9de6b,
+            t_82bd8,
             T::fma(
                 -t_aa6de,
-                t_62a7c,
+                t_8540b,
                 T::fma(
                     t_410ee,
-                    t_27a7b,
+                    t_3ff24,
                     T::fma(
-                        -t_b223b,
+                        -t_37bc8,
                         t_f9d02,
                         T::fma(
-                            t_a11d5,
+                            t_897a5,
                             t_52ed5,
                             T::fma(
                                 -t_b3b27,
-                                t_aaa13 + t_b0c4b,
+                                t_97e05 + t_173f1,
                                 T::fma(
                                     t_42f53,
-                                    t_6cc2e + t_8f0c4,
-                                    T::fma(-t_0af53, t_68cf7, t_462be * t_33bc8),
+                                    t_b89d6 + t_f169f,
+                                    T::fma(-t_0af53, t_b31d4, t_462be * t_bab57),
                                 ),
                             ),
                         ),
@@ -1562,107 +1562,107 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
         ),
     );
     // ∂τ1/∂q6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #b2bef70d
-    let dtau_dq_6 = t_d9680.lane(0);
+    let dtau_dq_6 = t_6e4ab.lane(0);
     // ∂τ2/∂q1: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #88201fb9
     let dtau_dq_7 = k0.lane(1);
     // ∂τ2/∂q2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #f1706dc4
-    let dtau_dq_8 = t_7fef5.lane(1);
+    let dtau_dq_8 = t_e08d2.lane(1);
     // ∂τ2/∂q3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #82825e7d
-    let dtau_dq_9 = t_cf828.lane(1);
+    let dtau_dq_9 = t_7f988.lane(1);
     // ∂τ2/∂q4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #2a557594
-    let dtau_dq_10 = t_0dbc5.lane(1);
+    let dtau_dq_10 = t_8842a.lane(1);
     // ∂τ2/∂q5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #ca44417d
-    let dtau_dq_11 = t_4a9e8.lane(1);
+    let dtau_dq_11 = t_0a2f5.lane(1);
     // ∂τ2/∂q6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #9c01b5a3
-    let dtau_dq_12 = t_d9680.lane(1);
+    let dtau_dq_12 = t_6e4ab.lane(1);
     // ∂τ3/∂q1: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #88201fb9
     let dtau_dq_13 = k0.lane(2);
     // ∂τ3/∂q2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #e44f0870
-    let dtau_dq_14 = t_7fef5.lane(2);
+    let dtau_dq_14 = t_e08d2.lane(2);
     // ∂τ3/∂q3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #61f582d8
-    let dtau_dq_15 = t_cf828.lane(2);
+    let dtau_dq_15 = t_7f988.lane(2);
     // ∂τ3/∂q4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #f9d6e5a0
-    let dtau_dq_16 = t_0dbc5.lane(2);
+    let dtau_dq_16 = t_8842a.lane(2);
     // ∂τ3/∂q5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #1c3d1f6c
-    let dtau_dq_17 = t_4a9e8.lane(2);
+    let dtau_dq_17 = t_0a2f5.lane(2);
     // ∂τ3/∂q6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #fc852c27
-    let dtau_dq_18 = t_d9680.lane(2);
+    let dtau_dq_18 = t_6e4ab.lane(2);
     // ∂τ4/∂q1: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #88201fb9
     let dtau_dq_19 = k0.lane(3);
     // ∂τ4/∂q2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #a6afd8a3
-    let dtau_dq_20 = t_7fef5.lane(3);
+    let dtau_dq_20 = t_e08d2.lane(3);
     // ∂τ4/∂q3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #69375ec2
-    let dtau_dq_21 = t_cf828.lane(3);
+    let dtau_dq_21 = t_7f988.lane(3);
     // ∂τ4/∂q4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #1277648d
-    let dtau_dq_22 = t_0dbc5.lane(3);
+    let dtau_dq_22 = t_8842a.lane(3);
     // ∂τ4/∂q5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #ab901536
-    let dtau_dq_23 = t_4a9e8.lane(3);
+    let dtau_dq_23 = t_0a2f5.lane(3);
     // ∂τ4/∂q6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #cdb8cf53
-    let dtau_dq_24 = t_d9680.lane(3);
+    let dtau_dq_24 = t_6e4ab.lane(3);
     // ∂τ5/∂q1: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #88201fb9
     let dtau_dq_25 = k0.lane(0);
-    let t_72e19 = lane1 * T::fma(-x_ct, c6, y_ct * s6);
-    let t_8e104 = m_t * t_72e19;
-    let t_1848a = c6 * lane1;
-    let t_4f89c = T::fma(t_c95d4, t_1848a, (-y_ct) * lane5);
-    let t_03927 = T::fma(m_t, t_4f89c, t_335d7 * t_1848a);
-    let t_23b5a = s6 * lane1;
-    let t_d5c7d = T::fma(t_c6546, t_23b5a, x_ct * lane5);
-    let t_8cb46 = T::fma(m_t, t_d5c7d, (-t_335d7) * t_23b5a);
-    let t_0b060 = T::fma(-s6, t_8cb46, c6 * t_03927);
-    let t_18800 = T::fma(-s5, t_0b060, c5 * t_8e104);
-    let t_73ce9 = T::fma(-s5, t_8e104, (-c5) * t_0b060);
-    let t_2feae = T::fma(-c6, t_8cb46, (-s6) * t_03927);
-    let t_c6dde = T::fma(-s4, t_2feae, c4 * t_73ce9);
-    let t_b8a77 = T::fma(t_2aa3b, t_c6dde, t_e003f * t_18800);
-    let t_205c7 = T::fma(-c4, t_2feae, (-s4) * t_73ce9);
+    let t_574d7 = lane0 * T::fma(-x_ct, c6, y_ct * s6);
+    let t_cd34f = m_t * t_574d7;
+    let t_1b921 = c6 * lane0;
+    let t_dbb92 = T::fma(t_c95d4, t_1b921, (-y_ct) * lane1);
+    let t_cb4c9 = T::fma(m_t, t_dbb92, t_335d7 * t_1b921);
+    let t_2a552 = s6 * lane0;
+    let t_64d1c = T::fma(t_c6546, t_2a552, x_ct * lane1);
+    let t_f41d6 = T::fma(m_t, t_64d1c, (-t_335d7) * t_2a552);
+    let t_d5b4c = T::fma(-s6, t_f41d6, c6 * t_cb4c9);
+    let t_ec206 = T::fma(-s5, t_d5b4c, c5 * t_cd34f);
+    let t_4a143 = T::fma(-s5, t_cd34f, (-c5) * t_d5b4c);
+    let t_1f55f = T::fma(-c6, t_f41d6, (-s6) * t_cb4c9);
+    let t_9f00c = T::fma(-s4, t_1f55f, c4 * t_4a143);
+    let t_cef9c = T::fma(t_2aa3b, t_9f00c, t_e003f * t_ec206);
+    let t_91ea9 = T::fma(-c4, t_1f55f, (-s4) * t_4a143);
     let t_92551 = m6 * z_s6 * z_s6;
     let t_15228 = t_92551 * t_603b5;
     let t_28a7f = s6 * t_410ee;
     let t_d96b1 = c6 * t_aa6de;
     let t_372cf = t_28a7f - t_d96b1;
-    let t_f2219 = lane1 * t_372cf;
-    let t_b6406 = T::fma(-t_603b5, t_23b5a, lane5 * t_aa6de);
-    let t_a6f6f = T::fma(-lane5, t_410ee, t_603b5 * t_1848a);
-    let t_3043c = T::fma(
-        lane5,
+    let t_1b4e5 = lane0 * t_372cf;
+    let t_45ed9 = T::fma(-t_603b5, t_2a552, lane1 * t_aa6de);
+    let t_1e96f = T::fma(-lane1, t_410ee, t_603b5 * t_1b921);
+    let t_0e0bc = T::fma(
+        lane1,
         t_f3d40,
         T::fma(
             m_t,
-            T::fma(-x_ct, t_72e19, t_c95d4 * t_4f89c),
-            lane1 * T::fma(s6, t_51ddb, c6 * (i6_yy + i_t_yy + t_92551)),
+            T::fma(-x_ct, t_574d7, t_c95d4 * t_dbb92),
+            lane0 * T::fma(s6, t_51ddb, c6 * (i6_yy + i_t_yy + t_92551)),
         ),
     );
-    let t_3250f = T::fma(
+    let t_caf6f = T::fma(
         -qd6,
-        t_3043c,
+        t_0e0bc,
         T::fma(
             t_d902c,
-            t_a6f6f,
+            t_1e96f,
             T::fma(
                 t_51ddb,
-                t_b6406,
+                t_45ed9,
                 T::fma(
                     t_adf24,
-                    t_f2219,
+                    t_1b4e5,
                     T::fma(
-                        lane5,
+                        lane1,
                         t_7ae3a,
                         T::fma(
                             -t_b8b27 - t_57452 - t_3fe27 - t_fb9c9 - t_ade38 - t_290fe
                                 + t_15228,
-                            t_1848a,
+                            t_1b921,
                             m_t
                                 * T::fma(
                                     -t_6fec8,
-                                    t_72e19,
+                                    t_574d7,
                                     T::fma(
                                         -t_97864,
-                                        t_d5c7d,
+                                        t_64d1c,
                                         T::fma(
                                             -t_34f1a,
-                                            t_4f89c,
-                                            d7 * T::fma(-k2 * t_aa6de, t_72e19, t_603b5 * t_4f89c),
+                                            t_dbb92,
+                                            d7 * T::fma(-k2 * t_aa6de, t_574d7, t_603b5 * t_dbb92),
                                         ),
                                     ),
                                 ),
@@ -1672,45 +1672,45 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_b15ff = T::fma(
-        lane5,
+    let t_44561 = T::fma(
+        lane1,
         t_adf24,
         T::fma(
             m_t,
-            T::fma(y_ct, t_72e19, t_c6546 * t_d5c7d),
-            lane1 * T::fma(c6, t_51ddb, s6 * (i6_xx + i_t_xx + t_92551)),
+            T::fma(y_ct, t_574d7, t_c6546 * t_64d1c),
+            lane0 * T::fma(c6, t_51ddb, s6 * (i6_xx + i_t_xx + t_92551)),
         ),
     );
-    let t_ab8f2 = T::fma(
+    let t_1782e = T::fma(
         qd6,
-        t_b15ff,
+        t_44561,
         T::fma(
             t_51ddb,
-            t_a6f6f,
+            t_1e96f,
             T::fma(
                 t_e32c6,
-                t_b6406,
+                t_45ed9,
                 T::fma(
                     t_f3d40,
-                    t_f2219,
+                    t_1b4e5,
                     T::fma(
-                        lane5,
+                        lane1,
                         t_5cae7,
                         T::fma(
                             t_3fe27 + t_57452 + t_b8b27 + t_290fe + t_ade38 + t_fb9c9
                                 - t_15228,
-                            t_23b5a,
+                            t_2a552,
                             m_t
                                 * T::fma(
                                     -t_10287,
-                                    t_72e19,
+                                    t_574d7,
                                     T::fma(
                                         -t_aab9d,
-                                        t_d5c7d,
+                                        t_64d1c,
                                         T::fma(
                                             -t_6e3c1,
-                                            t_4f89c,
-                                            d7 * T::fma(-k2 * t_410ee, t_72e19, t_603b5 * t_d5c7d),
+                                            t_dbb92,
+                                            d7 * T::fma(-k2 * t_410ee, t_574d7, t_603b5 * t_64d1c),
                                         ),
                                     ),
                                 ),
@@ -1720,50 +1720,50 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_62251 = T::fma(
-        lane5,
+    let t_9cac7 = T::fma(
+        lane1,
         t_6b412,
         T::fma(
             m_t,
-            T::fma(-x_ct, t_d5c7d, y_ct * t_4f89c),
-            lane1 * T::fma(c6, t_da661, T::fma(s6, t_3d01b, i5_yz)),
+            T::fma(-x_ct, t_64d1c, y_ct * t_dbb92),
+            lane0 * T::fma(c6, t_da661, T::fma(s6, t_3d01b, i5_yz)),
         ),
     );
-    let t_19966 = T::fma(
+    let t_39dbe = T::fma(
         -qd5,
-        t_62251,
+        t_9cac7,
         T::fma(
             -s6,
-            t_ab8f2,
+            t_1782e,
             T::fma(
                 c6,
-                t_3250f,
-                lane1 * T::fma(k2, t_eed68, T::fma(-i5_xx, t_1336f, t_fa2b6 + t_e1abe)),
+                t_caf6f,
+                lane0 * T::fma(k2, t_eed68, T::fma(-i5_xx, t_1336f, t_fa2b6 + t_e1abe)),
             ),
         ),
     );
-    let t_252b9 = t_410ee * t_d5c7d;
-    let t_7459b = t_aa6de * t_4f89c;
-    let t_03dac = t_4f89c * t_c7e1c;
-    let t_31f51 = t_d5c7d * t_bde65;
-    let t_e0b3d = t_72e19 * t_433b1;
-    let t_52268 = T::fma(-s6, t_3043c, T::fma(c6, t_b15ff, i5_xz * lane1));
-    let t_3b2ea = T::fma(
+    let t_580db = t_410ee * t_64d1c;
+    let t_4ba51 = t_aa6de * t_dbb92;
+    let t_ed164 = t_dbb92 * t_c7e1c;
+    let t_a25c7 = t_64d1c * t_bde65;
+    let t_6200b = t_574d7 * t_433b1;
+    let t_48430 = T::fma(-s6, t_0e0bc, T::fma(c6, t_44561, i5_xz * lane0));
+    let t_4d236 = T::fma(
         qd5,
-        t_52268,
+        t_48430,
         T::fma(
             t_3d01b,
-            t_a6f6f,
+            t_1e96f,
             T::fma(
                 t_da661,
-                t_b6406,
+                t_45ed9,
                 T::fma(
                     t_6b412,
-                    t_f2219,
+                    t_1b4e5,
                     T::fma(
                         m_t,
-                        T::fma(d7, -t_252b9 - t_7459b, t_03dac + t_31f51 + t_e0b3d),
-                        lane1
+                        T::fma(d7, -t_580db - t_4ba51, t_ed164 + t_a25c7 + t_6200b),
+                        lane0
                             * T::fma(
                                 -k2,
                                 t_c2b26,
@@ -1786,190 +1786,190 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_18f48 = T::fma(-c6, t_3043c, T::fma(-s6, t_b15ff, (-i5_zz) * lane1));
-    let t_2822b = T::fma(-qd4, t_18f48, T::fma(s5, t_3b2ea, (-c5) * t_19966));
+    let t_baafb = T::fma(-c6, t_0e0bc, T::fma(-s6, t_44561, (-i5_zz) * lane0));
+    let t_9f121 = T::fma(-qd4, t_baafb, T::fma(s5, t_4d236, (-c5) * t_39dbe));
     let t_15d2d = i5_xz * t_1336f;
     let t_4fce0 = i5_yz * t_220d7;
-    let t_ff998 = s6 * t_3250f;
-    let t_d91fa = c6 * t_ab8f2;
-    let t_6759d = T::fma(s5, t_62251, (-c5) * t_52268);
-    let t_d8444 = T::fma(
+    let t_471ec = s6 * t_caf6f;
+    let t_89370 = c6 * t_1782e;
+    let t_94ab0 = T::fma(s5, t_9cac7, (-c5) * t_48430);
+    let t_18607 = T::fma(
         qd4,
-        t_6759d,
-        T::fma(lane1, t_15d2d - t_4fce0, -t_ff998 - t_d91fa),
+        t_94ab0,
+        T::fma(lane0, t_15d2d - t_4fce0, -t_471ec - t_89370),
     );
-    let t_7b34a = T::fma(-a3, t_205c7, T::fma(-s5, t_52268, (-c5) * t_62251));
-    let t_62334 = T::fma(
+    let t_405b3 = T::fma(-a3, t_91ea9, T::fma(-s5, t_48430, (-c5) * t_9cac7));
+    let t_71872 = T::fma(
         -t_df17e,
-        t_7b34a,
+        t_405b3,
         T::fma(
-            t_205c7,
+            t_91ea9,
             t_11130,
             T::fma(
                 -t_fa4a9,
-                t_18800,
-                T::fma(t_c6dde, t_2cda1, T::fma(-s4, t_d8444, c4 * t_2822b)),
+                t_ec206,
+                T::fma(t_9f00c, t_2cda1, T::fma(-s4, t_18607, c4 * t_9f121)),
             ),
         ),
     );
-    let t_4ad09 = -c5 * t_3b2ea;
-    let t_a214c = -s5 * t_19966;
-    let t_6a5cc = T::fma(d4, t_205c7, T::fma(-s4, t_18f48, c4 * t_6759d));
-    let t_3e417 = T::fma(
+    let t_27af4 = -c5 * t_4d236;
+    let t_b6347 = -s5 * t_39dbe;
+    let t_e7bed = T::fma(d4, t_91ea9, T::fma(-s4, t_baafb, c4 * t_94ab0));
+    let t_7e9be = T::fma(
         t_df17e,
-        t_6a5cc,
+        t_e7bed,
         T::fma(
-            t_205c7,
+            t_91ea9,
             t_12ee6,
-            T::fma(t_18800, t_a5013, T::fma(-t_866f8, t_c6dde, t_4ad09 + t_a214c)),
+            T::fma(t_ec206, t_a5013, T::fma(-t_866f8, t_9f00c, t_27af4 + t_b6347)),
         ),
     );
-    let t_db121 = T::fma(-a2, t_205c7, T::fma(t_2aa3b, t_6a5cc, t_e003f * t_7b34a));
-    let t_13701 = T::fma(
+    let t_aaced = T::fma(-a2, t_91ea9, T::fma(t_2aa3b, t_e7bed, t_e003f * t_405b3));
+    let t_0471f = T::fma(
         -qd2,
-        t_db121,
+        t_aaced,
         T::fma(
             -t_2aa3b,
-            t_3e417,
-            T::fma(t_e003f, t_62334, a2 * T::fma(qd2, t_205c7, (-t_b8a77) * t_81827)),
+            t_7e9be,
+            T::fma(t_e003f, t_71872, a2 * T::fma(qd2, t_91ea9, (-t_cef9c) * t_81827)),
         ),
     );
-    let t_1c97c = T::fma(-t_2aa3b, t_18800, t_e003f * t_c6dde);
-    let t_d36f3 = s2 * t_1c97c;
-    let t_83bdd = c2 * t_b8a77;
-    let t_aa6d2 = T::fma(-t_2aa3b, t_7b34a, t_e003f * t_6a5cc);
-    let t_5db92 = T::fma(
+    let t_4dcb9 = T::fma(-t_2aa3b, t_ec206, t_e003f * t_9f00c);
+    let t_61386 = s2 * t_4dcb9;
+    let t_a6832 = c2 * t_cef9c;
+    let t_29d03 = T::fma(-t_2aa3b, t_405b3, t_e003f * t_e7bed);
+    let t_fc5c5 = T::fma(
         qd2,
-        t_aa6d2,
+        t_29d03,
         T::fma(
             t_2aa3b,
-            t_62334,
-            T::fma(t_e003f, t_3e417, T::fma(k2, t_d36f3, t_83bdd) * t_c4cf1),
+            t_71872,
+            T::fma(t_e003f, t_7e9be, T::fma(k2, t_61386, t_a6832) * t_c4cf1),
         ),
     );
-    let t_496f0 = T::fma(-c2, t_db121, (-s2) * t_aa6d2);
-    let t_6f13c = t_7b34a * t_b5ab6;
-    let t_d0fac = t_4cfe0 * t_3e417;
-    let t_b0d9f = t_2ffb4 * t_18800;
-    let t_20e2f = t_6a5cc * t_f0637;
-    let t_7d094 = t_6765f * t_62334;
-    let t_18701 = t_ef8da * t_c6dde;
-    let t_67de4 = T::fma(
+    let t_c9e3e = T::fma(-c2, t_aaced, (-s2) * t_29d03);
+    let t_06735 = t_405b3 * t_b5ab6;
+    let t_43804 = t_4cfe0 * t_7e9be;
+    let t_818b4 = t_2ffb4 * t_ec206;
+    let t_94516 = t_e7bed * t_f0637;
+    let t_168ac = t_6765f * t_71872;
+    let t_cecfa = t_ef8da * t_9f00c;
+    let t_2bf7b = T::fma(
         -t_4a4c6,
-        t_b8a77,
+        t_cef9c,
         T::fma(
             t_6389e,
-            t_1c97c,
+            t_4dcb9,
             T::fma(
                 qdd1,
-                t_496f0,
+                t_c9e3e,
                 T::fma(
                     qd1,
-                    T::fma(-c2, t_5db92, (-s2) * t_13701),
-                    t_6f13c + t_d0fac + t_b0d9f - t_20e2f - t_7d094 - t_18701,
+                    T::fma(-c2, t_fc5c5, (-s2) * t_0471f),
+                    t_06735 + t_43804 + t_818b4 - t_94516 - t_168ac - t_cecfa,
                 ),
             ),
         ),
     );
     // ∂τ5/∂q2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #cfdae84b
-    let dtau_dq_26 = t_67de4.lane(0);
-    let t_805a0 = t_20e2f + t_7d094 + t_18701 - t_6f13c - t_d0fac - t_b0d9f;
+    let dtau_dq_26 = t_2bf7b.lane(0);
+    let t_acb29 = t_94516 + t_168ac + t_cecfa - t_06735 - t_43804 - t_818b4;
     // ∂τ5/∂q3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #074d996d
-    let dtau_dq_27 = t_805a0.lane(0);
-    let t_d62b6 = T::fma(
+    let dtau_dq_27 = t_acb29.lane(0);
+    let t_aa5f7 = T::fma(
         -t_92826,
-        t_2feae,
+        t_1f55f,
         T::fma(
             t_e26ed,
-            t_73ce9,
+            t_4a143,
             T::fma(
                 -t_b820a,
-                t_d8444,
-                T::fma(t_eb9ea, t_2822b, T::fma(-t_84ad7, t_18f48, t_a7115 * t_6759d)),
+                t_18607,
+                T::fma(t_eb9ea, t_9f121, T::fma(-t_84ad7, t_baafb, t_a7115 * t_94ab0)),
             ),
         ),
     );
     // ∂τ5/∂q4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #d20f247a
-    let dtau_dq_28 = t_d62b6.lane(0);
-    let t_3f3ae = T::fma(
+    let dtau_dq_28 = t_aa5f7.lane(0);
+    let t_8edd8 = T::fma(
         t_887d1,
-        t_8e104,
+        t_cd34f,
         T::fma(
             t_4d83c,
-            t_0b060,
+            t_d5b4c,
             T::fma(
                 -t_220d7,
-                t_3b2ea,
-                T::fma(t_1336f, t_19966, T::fma(-t_0600f, t_62251, t_0f2bf * t_52268)),
+                t_4d236,
+                T::fma(t_1336f, t_39dbe, T::fma(-t_0600f, t_9cac7, t_0f2bf * t_48430)),
             ),
         ),
     );
     // ∂τ5/∂q5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #2672c473
-    let dtau_dq_29 = t_3f3ae.lane(0);
-    let t_92af9 = T::fma(
+    let dtau_dq_29 = t_8edd8.lane(0);
+    let t_71806 = T::fma(
         -t_3ac21,
-        t_8cb46,
+        t_f41d6,
         T::fma(
             t_9ff84,
-            t_03927,
+            t_cb4c9,
             T::fma(
                 -t_aa6de,
-                t_ab8f2,
+                t_1782e,
                 T::fma(
                     t_410ee,
-                    t_3250f,
+                    t_caf6f,
                     T::fma(
                         -t_f9d02,
-                        t_3043c,
-                        T::fma(t_52ed5, t_b15ff, lane1 * (t_b38ce + t_bfd4f)),
+                        t_0e0bc,
+                        T::fma(t_52ed5, t_44561, lane0 * (t_b38ce + t_bfd4f)),
                     ),
                 ),
             ),
         ),
     );
     // ∂τ5/∂q6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #68e2dda5
-    let dtau_dq_30 = t_92af9.lane(0);
+    let dtau_dq_30 = t_71806.lane(0);
     // ∂τ6/∂q1: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #88201fb9
     let dtau_dq_31 = k0.lane(1);
     // ∂τ6/∂q2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #fdb1328c
-    let dtau_dq_32 = t_67de4.lane(1);
+    let dtau_dq_32 = t_2bf7b.lane(1);
     // ∂τ6/∂q3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #412f355a
-    let dtau_dq_33 = t_805a0.lane(1);
+    let dtau_dq_33 = t_acb29.lane(1);
     // ∂τ6/∂q4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #39f42779
-    let dtau_dq_34 = t_d62b6.lane(1);
+    let dtau_dq_34 = t_aa5f7.lane(1);
     // ∂τ6/∂q5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #30b0f347
-    let dtau_dq_35 = t_3f3ae.lane(1);
+    let dtau_dq_35 = t_8edd8.lane(1);
     // ∂τ6/∂q6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #03a719f6
-    let dtau_dq_36 = t_92af9.lane(1);
+    let dtau_dq_36 = t_71806.lane(1);
     let t_37534 = qd1 * a1;
-    let t_6ec12 = T::fma(
-        -k2 * T::fma(c2, t_617a0, s2 * t_b921f),
+    let t_2fab6 = T::fma(
+        -k2 * T::fma(c2, t_37fcc, s2 * t_f730f),
         t_37534,
-        T::fma(-s2, t_f881f, c2 * t_16e57),
+        T::fma(-s2, t_538ee, c2 * t_0a126),
     );
     // ∂τ1/∂q̇1: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #c706c93e
-    let dtau_dqd_1 = t_6ec12.lane(0);
-    let t_bb47c = t_4cfe0 * t_fadcb;
-    let t_3ec5b = t_6765f * t_1edc0;
-    let t_54081 = T::fma(
+    let dtau_dqd_1 = t_2fab6.lane(0);
+    let t_4afe8 = t_4cfe0 * t_c1a70;
+    let t_454b6 = t_6765f * t_50c9e;
+    let t_6b75c = T::fma(
         -m2 * qd1 * T::fma(-x_s2, c2, y_s2 * s2),
-        t_fbb08,
+        t_74431,
         T::fma(
             i2_yz,
-            t_93155,
+            t_aeb38,
             T::fma(
                 i2_xz,
-                t_545d2,
+                t_32278,
                 T::fma(
                     qd1,
-                    t_2171e,
+                    t_71cc4,
                     T::fma(
-                        lane1,
+                        lane0,
                         T::fma(-c2, t_9d3fd, (-s2) * t_a322b),
                         T::fma(
                             a2,
-                            T::fma(t_9a639, t_01dce, (-k2 * qd2) * t_b1551),
-                            t_bb47c - t_3ec5b,
+                            T::fma(t_9c393, t_01dce, (-k2 * qd2) * t_37ea1),
+                            t_4afe8 - t_454b6,
                         ),
                     ),
                 ),
@@ -1977,40 +1977,40 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
         ),
     );
     // ∂τ1/∂q̇2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #f87e36b8
-    let dtau_dqd_2 = t_54081.lane(0);
+    let dtau_dqd_2 = t_6b75c.lane(0);
     let t_5aa3a = -t_a5013 - t_2cda1;
-    let t_1574a = T::fma(
-        -t_b46ad,
+    let t_259e7 = T::fma(
+        -t_3bd4d,
         t_5aa3a,
         T::fma(
             -c4,
-            t_10694,
+            t_55345,
             T::fma(
                 -s4,
-                t_7b2fc,
+                t_72f30,
                 T::fma(
                     -t_df808,
-                    t_32e83,
+                    t_2488d,
                     T::fma(
                         t_4a477,
-                        t_32925,
+                        t_282ad,
                         T::fma(
                             i3_yz,
-                            t_81dce,
+                            t_00ce9,
                             T::fma(
                                 i3_xz,
-                                t_6cf8d,
+                                t_d9a73,
                                 T::fma(
                                     qd3,
-                                    T::fma(-k2 * d4, t_74f31, (-k2 * a3) * t_7fae5),
+                                    T::fma(-k2 * d4, t_d2f6f, (-k2 * a3) * t_19f84),
                                     T::fma(
                                         m3,
                                         T::fma(
-                                            -t_4aca0,
+                                            -t_1e159,
                                             -t_ca2b1 - t_7a59d,
-                                            qd3 * T::fma(-k2 * y_s3, t_93742, (-k2 * x_s3) * t_7141f),
+                                            qd3 * T::fma(-k2 * y_s3, t_8d33c, (-k2 * x_s3) * t_09933),
                                         ),
-                                        t_3ec5b - t_bb47c,
+                                        t_454b6 - t_4afe8,
                                     ),
                                 ),
                             ),
@@ -2021,59 +2021,59 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
         ),
     );
     // ∂τ1/∂q̇3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #aab77cf5
-    let dtau_dqd_3 = t_1574a.lane(0);
-    let t_24b30 = T::fma(
+    let dtau_dqd_3 = t_259e7.lane(0);
+    let t_7ebb6 = T::fma(
         -t_b820a,
-        t_05c77,
+        t_317e2,
         T::fma(
             t_eb9ea,
-            t_d20f5,
-            t_a1af2 + t_53261 + t_f7438 + t_aad51 + t_7afc2 + t_d5563 + t_a2be8 + t_163db,
+            t_c3434,
+            t_9c5db + t_1355e + t_3d28d + t_69875 + t_2586f + t_26c18 + t_5cb27 + t_9e484,
         ),
     );
     // ∂τ1/∂q̇4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #0c819aa6
-    let dtau_dqd_4 = t_24b30.lane(0);
-    let t_abae3 = T::fma(
+    let dtau_dqd_4 = t_7ebb6.lane(0);
+    let t_df850 = T::fma(
         -t_220d7,
-        t_1d04f,
+        t_de301,
         T::fma(
             t_1336f,
-            t_7ad6b,
-            t_95246 + t_9a739 + t_bf259 + t_99bbb + t_c5d2b + t_ddcef - t_563cb,
+            t_29d44,
+            t_3055b + t_0d659 + t_32603 + t_93678 + t_0509c + t_df083 - t_6d1dd,
         ),
     );
     // ∂τ1/∂q̇5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #bf978ad6
-    let dtau_dqd_5 = t_abae3.lane(0);
+    let dtau_dqd_5 = t_df850.lane(0);
     let t_28046 = i6_zz + i_t_zz;
-    let t_4d493 = T::fma(
+    let t_f5b33 = T::fma(
         -t_aa6de,
-        t_b223b,
+        t_37bc8,
         T::fma(
             t_410ee,
-            t_a11d5,
+            t_897a5,
             T::fma(
                 t_adf24,
-                t_8b839,
+                t_4e27f,
                 T::fma(
                     t_f3d40,
-                    t_45957,
+                    t_d7a7f,
                     T::fma(
-                        t_34e14,
+                        t_6352c,
                         t_28046,
                         T::fma(
                             t_f7b00,
-                            t_68cf7,
+                            t_b31d4,
                             T::fma(
                                 t_87b0b,
-                                t_33bc8,
+                                t_bab57,
                                 T::fma(
-                                    t_503b9 + t_2118b,
+                                    t_9243f + t_5c748,
                                     t_335d7,
                                     m_t
                                         * T::fma(
                                             d7,
-                                            t_983fd + t_363dc,
-                                            -t_8b4ca - t_4dbfa - t_55565,
+                                            t_79016 + t_001ce,
+                                            -t_eec87 - t_c1c87 - t_cbfc1,
                                         ),
                                 ),
                             ),
@@ -2084,107 +2084,107 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
         ),
     );
     // ∂τ1/∂q̇6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #a90ae53e
-    let dtau_dqd_6 = t_4d493.lane(0);
+    let dtau_dqd_6 = t_f5b33.lane(0);
     // ∂τ2/∂q̇1: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #bbfa1cba
-    let dtau_dqd_7 = t_6ec12.lane(1);
+    let dtau_dqd_7 = t_2fab6.lane(1);
     // ∂τ2/∂q̇2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #88201fb9
-    let dtau_dqd_8 = t_54081.lane(1);
+    let dtau_dqd_8 = t_6b75c.lane(1);
     // ∂τ2/∂q̇3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #caa5059a
-    let dtau_dqd_9 = t_1574a.lane(1);
+    let dtau_dqd_9 = t_259e7.lane(1);
     // ∂τ2/∂q̇4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #2687fedd
-    let dtau_dqd_10 = t_24b30.lane(1);
+    let dtau_dqd_10 = t_7ebb6.lane(1);
     // ∂τ2/∂q̇5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #9639bb61
-    let dtau_dqd_11 = t_abae3.lane(1);
+    let dtau_dqd_11 = t_df850.lane(1);
     // ∂τ2/∂q̇6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #d4b6c2a9
-    let dtau_dqd_12 = t_4d493.lane(1);
+    let dtau_dqd_12 = t_f5b33.lane(1);
     // ∂τ3/∂q̇1: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #9cc1420c
-    let dtau_dqd_13 = t_6ec12.lane(2);
+    let dtau_dqd_13 = t_2fab6.lane(2);
     // ∂τ3/∂q̇2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #e4f2d533
-    let dtau_dqd_14 = t_54081.lane(2);
+    let dtau_dqd_14 = t_6b75c.lane(2);
     // ∂τ3/∂q̇3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #4b8cf58d
-    let dtau_dqd_15 = t_1574a.lane(2);
+    let dtau_dqd_15 = t_259e7.lane(2);
     // ∂τ3/∂q̇4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #5a01c4fe
-    let dtau_dqd_16 = t_24b30.lane(2);
+    let dtau_dqd_16 = t_7ebb6.lane(2);
     // ∂τ3/∂q̇5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #1b3eeb4d
-    let dtau_dqd_17 = t_abae3.lane(2);
+    let dtau_dqd_17 = t_df850.lane(2);
     // ∂τ3/∂q̇6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #0f2041d2
-    let dtau_dqd_18 = t_4d493.lane(2);
+    let dtau_dqd_18 = t_f5b33.lane(2);
     // ∂τ4/∂q̇1: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #2e323ad7
-    let dtau_dqd_19 = t_6ec12.lane(3);
+    let dtau_dqd_19 = t_2fab6.lane(3);
     // ∂τ4/∂q̇2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #8c6d3a3a
-    let dtau_dqd_20 = t_54081.lane(3);
+    let dtau_dqd_20 = t_6b75c.lane(3);
     // ∂τ4/∂q̇3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #14c79683
-    let dtau_dqd_21 = t_1574a.lane(3);
+    let dtau_dqd_21 = t_259e7.lane(3);
     // ∂τ4/∂q̇4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #31299578
-    let dtau_dqd_22 = t_24b30.lane(3);
+    let dtau_dqd_22 = t_7ebb6.lane(3);
     // ∂τ4/∂q̇5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #d0c4ee07
-    let dtau_dqd_23 = t_abae3.lane(3);
+    let dtau_dqd_23 = t_df850.lane(3);
     // ∂τ4/∂q̇6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #4225946f
-    let dtau_dqd_24 = t_4d493.lane(3);
-    let t_8bf25 = T::fma(
-        -k2 * (t_83bdd + t_d36f3),
+    let dtau_dqd_24 = t_f5b33.lane(3);
+    let t_3ce77 = T::fma(
+        -k2 * (t_a6832 + t_61386),
         t_37534,
-        T::fma(-s2, t_5db92, c2 * t_13701),
+        T::fma(-s2, t_fc5c5, c2 * t_0471f),
     );
     // ∂τ5/∂q̇1: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #910d7ae1
-    let dtau_dqd_25 = t_8bf25.lane(0);
-    let t_74b4c = t_4cfe0 * t_7b34a;
-    let t_32781 = t_6765f * t_6a5cc;
-    let t_4cff6 = T::fma(
+    let dtau_dqd_25 = t_3ce77.lane(0);
+    let t_0e5a2 = t_4cfe0 * t_405b3;
+    let t_8b05e = t_6765f * t_e7bed;
+    let t_64dac = T::fma(
         qd1,
-        t_496f0,
-        T::fma(a2, T::fma(t_205c7, t_01dce, (-k2 * qd2) * t_1c97c), t_74b4c - t_32781),
+        t_c9e3e,
+        T::fma(a2, T::fma(t_91ea9, t_01dce, (-k2 * qd2) * t_4dcb9), t_0e5a2 - t_8b05e),
     );
     // ∂τ5/∂q̇2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #c517de81
-    let dtau_dqd_26 = t_4cff6.lane(0);
-    let t_5a2d9 = T::fma(
-        -t_205c7,
+    let dtau_dqd_26 = t_64dac.lane(0);
+    let t_b6f15 = T::fma(
+        -t_91ea9,
         t_5aa3a,
         T::fma(
             -c4,
-            t_d8444,
+            t_18607,
             T::fma(
                 -s4,
-                t_2822b,
+                t_9f121,
                 T::fma(
                     qd3,
-                    T::fma(-k2 * d4, t_18800, (-k2 * a3) * t_c6dde),
-                    t_32781 - t_74b4c,
+                    T::fma(-k2 * d4, t_ec206, (-k2 * a3) * t_9f00c),
+                    t_8b05e - t_0e5a2,
                 ),
             ),
         ),
     );
     // ∂τ5/∂q̇3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #2f7050ff
-    let dtau_dqd_27 = t_5a2d9.lane(0);
-    let t_5f0ab = T::fma(-t_b820a, t_18f48, T::fma(t_eb9ea, t_6759d, t_4ad09 + t_a214c));
+    let dtau_dqd_27 = t_b6f15.lane(0);
+    let t_8d160 = T::fma(-t_b820a, t_baafb, T::fma(t_eb9ea, t_94ab0, t_27af4 + t_b6347));
     // ∂τ5/∂q̇4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #028b1d91
-    let dtau_dqd_28 = t_5f0ab.lane(0);
-    let t_830a0 = T::fma(
+    let dtau_dqd_28 = t_8d160.lane(0);
+    let t_61442 = T::fma(
         -t_220d7,
-        t_62251,
-        T::fma(t_1336f, t_52268, T::fma(lane1, t_4fce0 - t_15d2d, t_ff998 + t_d91fa)),
+        t_9cac7,
+        T::fma(t_1336f, t_48430, T::fma(lane0, t_4fce0 - t_15d2d, t_471ec + t_89370)),
     );
     // ∂τ5/∂q̇5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #9995791c
-    let dtau_dqd_29 = t_830a0.lane(0);
-    let t_9d267 = T::fma(
+    let dtau_dqd_29 = t_61442.lane(0);
+    let t_f44c2 = T::fma(
         -t_aa6de,
-        t_3043c,
+        t_0e0bc,
         T::fma(
             t_410ee,
-            t_b15ff,
+            t_44561,
             T::fma(
                 t_adf24,
-                t_a6f6f,
+                t_1e96f,
                 T::fma(
                     t_f3d40,
-                    t_b6406,
+                    t_45ed9,
                     T::fma(
                         t_28046,
-                        t_f2219,
+                        t_1b4e5,
                         T::fma(
                             m_t,
-                            T::fma(d7, t_252b9 + t_7459b, -t_03dac - t_31f51 - t_e0b3d),
-                            lane1
+                            T::fma(d7, t_580db + t_4ba51, -t_ed164 - t_a25c7 - t_6200b),
+                            lane0
                                 * T::fma(
                                     c6,
                                     t_87b0b,
@@ -2197,19 +2197,19 @@ pub fn inverse_dynamics_derivatives_physical_vectorised(
         ),
     );
     // ∂τ5/∂q̇6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #a34c2d72
-    let dtau_dqd_30 = t_9d267.lane(0);
+    let dtau_dqd_30 = t_f44c2.lane(0);
     // ∂τ6/∂q̇1: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #dd50e492
-    let dtau_dqd_31 = t_8bf25.lane(1);
+    let dtau_dqd_31 = t_3ce77.lane(1);
     // ∂τ6/∂q̇2: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #7fd1729b
-    let dtau_dqd_32 = t_4cff6.lane(1);
+    let dtau_dqd_32 = t_64dac.lane(1);
     // ∂τ6/∂q̇3: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #b127ea37
-    let dtau_dqd_33 = t_5a2d9.lane(1);
+    let dtau_dqd_33 = t_b6f15.lane(1);
     // ∂τ6/∂q̇4: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #8d7b4804
-    let dtau_dqd_34 = t_5f0ab.lane(1);
+    let dtau_dqd_34 = t_8d160.lane(1);
     // ∂τ6/∂q̇5: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #2d2f80b7
-    let dtau_dqd_35 = t_830a0.lane(1);
+    let dtau_dqd_35 = t_61442.lane(1);
     // ∂τ6/∂q̇6: adjoint of the Newton–Euler recursion, four joint forces per SIMD register · value #88201fb9
-    let dtau_dqd_36 = t_9d267.lane(1);
+    let dtau_dqd_36 = t_f44c2.lane(1);
     InverseDynamicsDerivatives {
         dtau_dq: [
             dtau_dq_1,
