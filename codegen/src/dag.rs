@@ -39,9 +39,9 @@ pub enum Node {
     /// a / b with b not a constant.
     Div(NodeId, NodeId),
     /// Lane k (0…3) of a vectorised function's value `a`, in every lane: the one operation
-    /// that mixes lanes. `a` depends on a lane constant ([`dynamics_spec::InputKind::Lane`]),
-    /// else it is `a` itself. Opaque to the algebra: a product or sum is never distributed
-    /// through it.
+    /// that mixes lanes, meant for an `a` that differs between lanes (one made of lane
+    /// constants, [`dynamics_spec::InputKind::Lane`]); of any other `a` it is `a`'s value.
+    /// Opaque to the algebra: a product or sum is never distributed through it.
     LaneOf(NodeId, u8),
 }
 
@@ -229,8 +229,7 @@ impl Dag {
         self.intern(Node::Cos(a))
     }
 
-    /// Lane `lane` of `a` in every lane ([`Node::LaneOf`]); a constant is its own lane. The
-    /// caller passes only values that differ between lanes.
+    /// Lane `lane` of `a` in every lane ([`Node::LaneOf`]); a constant is its own lane.
     pub fn lane_of(&mut self, a: NodeId, lane: u8) -> NodeId {
         if self.const_value(a).is_some() {
             return a;
