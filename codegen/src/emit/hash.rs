@@ -284,13 +284,14 @@ pub fn residues_with(dag: &Dag, roots: &[NodeId], leaves: &Leaves) -> Vec<Vec<u6
 
 /// The residue of a node from its operands' (`val`), at `point`, shared by the one-lane and
 /// the four-lane evaluation. `input` values an input; `lane_of` a read of another lane.
+#[inline(always)]
 fn residue_of_node(
     dag: &Dag,
     id: NodeId,
     point: u64,
-    val: &dyn Fn(NodeId) -> u64,
-    input: &dyn Fn(dynamics_spec::InputId) -> u64,
-    lane_of: &dyn Fn(NodeId, u8) -> u64,
+    val: impl Fn(NodeId) -> u64,
+    input: impl Fn(dynamics_spec::InputId) -> u64,
+    lane_of: impl Fn(NodeId, u8) -> u64,
 ) -> u64 {
     match dag.node(id) {
         Node::Const(b) => residue_of_f64(f64::from_bits(*b)),
@@ -338,9 +339,9 @@ fn residues_in_lane(dag: &Dag, roots: &[NodeId], leaves: &Leaves) -> Vec<Vec<u64
                     dag,
                     id,
                     point,
-                    &get,
-                    &|i| input_residue(leaves, point, i),
-                    &lane_of,
+                    get,
+                    |i| input_residue(leaves, point, i),
+                    lane_of,
                 )
             };
             val[id.0 as usize] = v;
@@ -383,7 +384,7 @@ fn residues_in_lanes(
                     _ => input_residue(leaves, point, i),
                 };
                 let lane_of = |a: NodeId, k: u8| val[a.0 as usize][usize::from(k.min(3))];
-                *slot = residue_of_node(dag, id, point, &get, &input, &lane_of);
+                *slot = residue_of_node(dag, id, point, get, input, lane_of);
             }
             val[id.0 as usize] = v;
         }
