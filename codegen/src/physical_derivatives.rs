@@ -676,8 +676,16 @@ fn forward_dynamics_derivatives(
                 " The bias from the model's Newton–Euler recursion at q̈ = 0, M from its composite-body".into(),
                 " recursion, M = L D Lᵀ unrolled (no pivoting, one division per pivot) and".into(),
                 " M⁻¹ = L⁻ᵀ D⁻¹ L⁻¹; ∂τ/∂q and ∂τ/∂q̇ at that q̈ by the adjoint (reverse mode) of the".into(),
-                " recursion, one joint force at a time, each column then solved with the same".into(),
-                " factorisation. The results are valid only if every pivot `d` is positive; the caller".into(),
+                if vectorised {
+                    " recursion, four joint forces at a time, then multiplied by −M⁻¹ (below).".into()
+                } else {
+                    " recursion, one joint force at a time, each column then solved with the same".into()
+                },
+                if vectorised {
+                    " The results are valid only if every pivot `d` is positive; the caller".into()
+                } else {
+                    " factorisation. The results are valid only if every pivot `d` is positive; the caller".into()
+                },
                 " checks that. Branch-free and allocation-free; NaN or infinite inputs propagate.".into(),
             ];
         if vectorised {

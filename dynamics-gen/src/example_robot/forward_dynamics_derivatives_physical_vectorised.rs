@@ -9,8 +9,8 @@ use super::forward_dynamics_derivatives_physical::ForwardDynamicsDerivativesPhys
 /// The bias from the model's Newton–Euler recursion at q̈ = 0, M from its composite-body
 /// recursion, M = L D Lᵀ unrolled (no pivoting, one division per pivot) and
 /// M⁻¹ = L⁻ᵀ D⁻¹ L⁻¹; ∂τ/∂q and ∂τ/∂q̇ at that q̈ by the adjoint (reverse mode) of the
-/// recursion, one joint force at a time, each column then solved with the same
-/// factorisation. The results are valid only if every pivot `d` is positive; the caller
+/// recursion, four joint forces at a time, then multiplied by −M⁻¹ (below).
+/// The results are valid only if every pivot `d` is positive; the caller
 /// checks that. Branch-free and allocation-free; NaN or infinite inputs propagate.
 ///
 /// Vectorised: the adjoint for the joint forces
