@@ -6,7 +6,10 @@ use dynamics_spec::{InputId, InputKind};
 
 impl Dag {
     /// The values of `roots`, with each input's value given by `input`. Every node
-    /// reachable from the roots is evaluated once, children first.
+    /// reachable from the roots is evaluated once, children first. This is one lane's view
+    /// with every lane alike: a read of lane k ([`Node::LaneOf`]) is its operand's value, as
+    /// [`Dag::lane_of`] makes it of a constant (so that folding an operand to a constant
+    /// keeps the value); [`Dag::eval_lanes`] values a vectorised DAG lane by lane.
     pub fn eval(&self, roots: &[NodeId], input: &dyn Fn(InputId) -> f64) -> Vec<f64> {
         let order = self.reachable(roots);
         let mut value = vec![f64::NAN; self.len()];
@@ -24,19 +27,55 @@ impl Dag {
                 Node::Mul(c, fs) => fs.iter().fold(f64::from_bits(*c), |acc, &f| acc * v(f)),
                 Node::Pow(b, n) => v(*b).powi(*n as i32),
                 Node::Div(a, b) => v(*a) / v(*b),
-                // The inputs are one lane's: a read of another lane is valued as an opaque
-                // function of its operand, which checks that a rewrite kept it as it was
-                // (the lanes' own values are checked by the lane fingerprints).
-                Node::LaneOf(a, k) => lane_read_stand_in(v(*a), *k),
+                Node::LaneOf(a, _) => v(*a),
             };
         }
         roots.iter().map(|r| value[r.0 as usize]).collect()
     }
 }
 
-/// The value [`Dag::eval`] gives lane `k` of a value `a`: an opaque, injective stand-in.
-fn lane_read_stand_in(a: f64, k: u8) -> f64 {
-    (a + f64::from(k) + 1.0).atan()
+impl Dag {
+    /// The values of `roots` in each of the four lanes (`[root][lane]`): each lane constant
+    /// ([`InputKind::Lane`]) its whole number in that lane (`constants`; one it lacks is
+    /// valued by `input`, in every lane), a read of lane k its operand's value in lane k, in
+    /// every lane, and every other input `input`'s value in every lane.
+    pub fn eval_lanes(
+        &self,
+        roots: &[NodeId],
+        input: &dyn Fn(InputId) -> f64,
+        constants: &[[i8; 4]],
+    ) -> Vec<[f64; 4]> {
+        let order = self.reachable(roots);
+        let mut value = vec![[f64::NAN; 4]; self.len()];
+        for id in order {
+            let mut x = [0.0; 4];
+            for (l, slot) in x.iter_mut().enumerate() {
+                let lane_input = |i: InputId| match i.kind() {
+                    InputKind::Lane(k) => constants
+                        .get(usize::from(k))
+                        .map_or_else(|| input(i), |c| f64::from(c[l])),
+                    _ => input(i),
+                };
+                let v = |n: NodeId| value[n.0 as usize][l];
+                let q = |i: u8| InputId::of(InputKind::Q(i)).map_or(f64::NAN, input);
+                *slot = match self.node(id) {
+                    Node::LaneOf(a, k) => value[a.0 as usize][usize::from(*k).min(3)],
+                    Node::Input(i) => lane_input(*i),
+                    Node::Const(b) => f64::from_bits(*b),
+                    Node::SinQ(i) => q(*i).sin(),
+                    Node::CosQ(i) => q(*i).cos(),
+                    Node::Sin(a) => v(*a).sin(),
+                    Node::Cos(a) => v(*a).cos(),
+                    Node::Add(ts) => ts.iter().map(|&t| v(t)).sum(),
+                    Node::Mul(c, fs) => fs.iter().fold(f64::from_bits(*c), |acc, &f| acc * v(f)),
+                    Node::Pow(b, n) => v(*b).powi(*n as i32),
+                    Node::Div(a, b) => v(*a) / v(*b),
+                };
+            }
+            value[id.0 as usize] = x;
+        }
+        roots.iter().map(|r| value[r.0 as usize]).collect()
+    }
 }
 
 #[cfg(test)]
@@ -63,16 +102,27 @@ mod tests {
         assert!((got - want).abs() <= 1e-15 * want.abs(), "{got} vs {want}");
     }
 
-    /// A lane read is neither its operand nor another lane's read in the one-lane
-    /// evaluation, and a constant is its own lane.
+    /// In lanes a read of lane k holds the operand's lane-k value in every lane; in the
+    /// one-lane view it is its operand, as a constant operand's read is the constant.
     #[test]
-    fn a_lane_read_is_opaque() {
+    fn a_lane_read_takes_its_lane() {
         let mut d = Dag::default();
         let x = d.input(InputId(40));
-        let (r0, r1) = (d.lane_of(x, 0), d.lane_of(x, 1));
+        let ramp = d.input(InputId::lane(0).expect("lane constant 0"));
+        let rx = d.mul(&[ramp, x]);
+        let reads: Vec<NodeId> = (0..4).map(|k| d.lane_of(rx, k)).collect();
         let two = d.constant(2.0);
         assert_eq!(d.lane_of(two, 3), two);
-        let v = d.eval(&[x, r0, r1], &|_| 0.5);
-        assert!(v[0] != v[1] && v[1] != v[2] && v[0] != v[2], "{v:?}");
+        let mut roots = reads.clone();
+        roots.push(rx);
+        let v = d.eval_lanes(&roots, &|_| 0.5, &[[1, 2, 3, 4]]);
+        for (k, read) in v.iter().take(4).enumerate() {
+            assert_eq!(*read, [0.5 * (k + 1) as f64; 4], "read of lane {k}");
+        }
+        assert_eq!(v[4], [0.5, 1.0, 1.5, 2.0]);
+        let one = d.eval(&[reads[2], rx], &|i| {
+            if i == InputId(40) { 0.5 } else { 3.0 }
+        });
+        assert_eq!(one, [1.5, 1.5]);
     }
 }

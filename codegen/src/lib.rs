@@ -632,9 +632,7 @@ pub(crate) fn finish_emitted(
         ));
     }
     let roots = plan.roots();
-    if let Some(lanes) = &plan.lanes {
-        check_lanes(module, dag, &roots, lanes)?;
-    }
+    check_lanes(module, dag, &roots, plan.lanes.as_ref())?;
     let tree = stats::tree(dag, &roots);
     // The optimiser rewrites forms, never values: the fingerprints of the canonical DAG
     // must be those of the emitted one. A difference is a bug of an optimisation pass,
@@ -677,16 +675,29 @@ pub(crate) fn finish_emitted(
     })
 }
 
-/// A vectorised function's lanes are whole: one lane (0…3) per output entry, and a value
-/// for every lane constant its outputs reach. Anything else is a bug of codegen, reported
-/// rather than emitted (the emitter and the fingerprints would otherwise default it alike,
-/// and the fingerprint check could not tell).
+/// A vectorised function's lanes are whole: one lane (0…3) per output entry, a value for
+/// every lane constant its outputs reach, and every lane read of a lane 0…3; a function
+/// without lanes (`None`) reads none. Anything else is a bug of codegen, reported rather
+/// than emitted (the emitter and the fingerprints would otherwise default it alike, and the
+/// fingerprint check could not tell).
 fn check_lanes(
     module: &str,
     dag: &dag::Dag,
     roots: &[dag::NodeId],
-    lanes: &emit::Lanes,
+    lanes: Option<&emit::Lanes>,
 ) -> Result<(), String> {
+    let Some(lanes) = lanes else {
+        return match dag
+            .reachable(roots)
+            .into_iter()
+            .find(|&id| matches!(dag.node(id), dag::Node::LaneOf(..)))
+        {
+            Some(_) => Err(format!(
+                "{module}: codegen bug: a read of one lane in a function without lanes"
+            )),
+            None => Ok(()),
+        };
+    };
     if lanes.of_roots.len() != roots.len() {
         return Err(format!(
             "{module}: codegen bug: {} output entries but {} lanes",
@@ -698,6 +709,11 @@ fn check_lanes(
         return Err(format!("{module}: codegen bug: lane {l} of four"));
     }
     for id in dag.reachable(roots) {
+        if let dag::Node::LaneOf(_, k) = dag.node(id)
+            && *k > 3
+        {
+            return Err(format!("{module}: codegen bug: a read of lane {k} of four"));
+        }
         if let dag::Node::Input(i) = dag.node(id)
             && let dynamics_spec::InputKind::Lane(k) = i.kind()
             && usize::from(k) >= lanes.constants.len()
@@ -1053,28 +1069,41 @@ mod tests {
             constants: vec![[1, 0, 0, 0], [0, 1, 0, 0]],
             of_roots: vec![1],
         };
-        assert_eq!(check_lanes("f", &d, &[root], &whole), Ok(()));
+        assert_eq!(check_lanes("f", &d, &[root], Some(&whole)), Ok(()));
         let short = emit::Lanes {
             of_roots: vec![],
             ..whole.clone()
         };
         assert!(
-            check_lanes("f", &d, &[root], &short)
+            check_lanes("f", &d, &[root], Some(&short))
                 .is_err_and(|e| e.contains("1 output entries but 0 lanes"))
         );
         let fifth = emit::Lanes {
             of_roots: vec![4],
             ..whole.clone()
         };
-        assert!(check_lanes("f", &d, &[root], &fifth).is_err_and(|e| e.contains("lane 4")));
+        assert!(check_lanes("f", &d, &[root], Some(&fifth)).is_err_and(|e| e.contains("lane 4")));
         let missing = emit::Lanes {
             constants: vec![[1, 0, 0, 0]],
-            ..whole
+            ..whole.clone()
         };
         assert!(
-            check_lanes("f", &d, &[root], &missing)
+            check_lanes("f", &d, &[root], Some(&missing))
                 .is_err_and(|e| e.starts_with("f: ") && e.contains("lane constant 1"))
         );
+        // A read of a fifth lane, and a read of a lane where there are none.
+        let beyond = d.lane_of(root, 4);
+        let read = d.lane_of(root, 3);
+        assert!(
+            check_lanes("f", &d, &[beyond], Some(&whole))
+                .is_err_and(|e| e.contains("a read of lane 4 of four"))
+        );
+        assert_eq!(check_lanes("f", &d, &[read], Some(&whole)), Ok(()));
+        assert!(
+            check_lanes("f", &d, &[read], None)
+                .is_err_and(|e| e.contains("a read of one lane in a function without lanes"))
+        );
+        assert_eq!(check_lanes("f", &d, &[root], None), Ok(()));
     }
     use dynamics_spec::{InputId, InputKind};
 

@@ -415,7 +415,7 @@ const VECTORISED_FORM: &str =
     "adjoint of the Newton–Euler recursion, four joint forces per SIMD register";
 
 /// The form of the vectorised forward-dynamics derivatives, in their comments.
-const FORWARD_VECTORISED_FORM: &str = "adjoint of the Newton–Euler recursion, four joint forces per SIMD register, times −M⁻¹ in the lanes";
+const FORWARD_VECTORISED_FORM: &str = "adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes";
 
 const FORWARD_NAME: &str = "forward_dynamics_derivatives_physical";
 const FORWARD_VECTORISED_NAME: &str = "forward_dynamics_derivatives_physical_vectorised";
@@ -647,7 +647,7 @@ fn forward_dynamics_derivatives(
     let (name, summary, uses) = if vectorised {
         (
             FORWARD_VECTORISED_NAME,
-            "Forward dynamics q̈ and its derivatives ∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ = M⁻¹ with the physical parameters (geometry, masses, inertia tensors) at run time, by one unrolled LDLᵀ of M, four rows per SIMD register",
+            "Forward dynamics q̈ and its derivatives ∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ = M⁻¹ with the physical parameters (geometry, masses, inertia tensors) at run time, by one unrolled LDLᵀ of M, four joint forces' rows per SIMD register",
             "use crate::{Geometry, InertialParams}; use super::forward_dynamics_derivatives_physical::ForwardDynamicsDerivativesPhysical;",
         )
     } else {
@@ -867,6 +867,83 @@ mod tests {
                     .eval(&column, &|id: InputId| 0.3 + 0.01 * f64::from(id.0 % 97));
                 assert!(v.iter().any(|x| x.abs() > 1e-6), "∂τ/∂q1 = {v:?}");
             }
+        }
+    }
+
+    /// The vectorised ∂q̈'s product in the lanes is the solve, exactly: on the appendix's
+    /// model and on the two unlike it of the test above (the turned root makes ∂τ/∂q1 and so
+    /// its column's lane reads non-zero), every entry of `adjoint_product`, valued in its
+    /// lane, has the fingerprint of the one-force adjoint at the computed q̈, each column
+    /// solved with M; a row read from the next lane is told apart.
+    #[test]
+    fn the_lane_product_is_the_solve_exactly() {
+        use dynamics_spec::{Axis, Joint, Rotation};
+        let base = dynamics_spec::load_appendix().unwrap_or_else(|d| panic!("{d}"));
+        for variant in 0..3 {
+            let mut spec = base.clone();
+            let model = spec.model.as_mut().expect("the appendix has a model");
+            match variant {
+                0 => {}
+                1 => model.bodies[0].rotation = Rotation::about(Axis::X, 1),
+                _ => {
+                    let Joint::Revolute { angle, .. } = &mut model.bodies[2].joint else {
+                        panic!("body 3 has a revolute joint");
+                    };
+                    angle.terms = vec![(2, -2), (3, 1)];
+                }
+            }
+            let mut p = physical(&spec)
+                .unwrap_or_else(|e| panic!("{e}"))
+                .expect("the variant has a model");
+            let (f, qdd) =
+                ldlt::forward_dynamics(&mut p.dag, &p.m, &p.bias).unwrap_or_else(|e| panic!("{e}"));
+            let minv = ldlt::inverse(&mut p.dag, &f);
+            let (nodes, lanes, constants) = adjoint_product(
+                &mut p.dag,
+                &p.adjoints,
+                &qdd,
+                &minv,
+                p.lane_constants.clone(),
+            )
+            .unwrap_or_else(|e| panic!("{e}"));
+            let (found, [by_q, by_qd]) = p.forms[2].clone();
+            assert_eq!(found, ADJOINT_FORM);
+            let roots: Vec<NodeId> = by_q.iter().chain(&by_qd).copied().collect();
+            let at_qdd =
+                at_computed_qdd(&mut p.dag, &roots, &qdd).unwrap_or_else(|e| panic!("{e}"));
+            let mut solved = vec![NodeId(0); 72];
+            for which in 0..2 {
+                for i in 0..6 {
+                    let b: [NodeId; 6] =
+                        std::array::from_fn(|k| p.dag.neg(at_qdd[36 * which + 6 * k + i]));
+                    let x = ldlt::solve(&mut p.dag, &f, &b);
+                    for k in 0..6 {
+                        solved[36 * which + 6 * k + i] = x[k];
+                    }
+                }
+            }
+            let want = crate::emit::hash::fingerprints(&p.dag, &solved);
+            let mut lanes = crate::emit::Lanes {
+                constants,
+                of_roots: lanes.concat(),
+            };
+            let roots = nodes.concat();
+            let leaves = crate::emit::hash::Leaves::default();
+            let got = crate::emit::hash::lane_fingerprints(&p.dag, &roots, &leaves, &lanes);
+            assert_eq!(got, want, "variant {variant}");
+            if variant == 1 {
+                // The q1 column is not zero here: its reads are exercised.
+                let k0 = p.dag.constant(0.0);
+                let zero = crate::emit::hash::fingerprints(&p.dag, &[k0]);
+                assert_ne!(want[6], zero[0], "∂q̈2/∂q1 is zero");
+            }
+            // ∂q̈2/∂q2 (entry 7) read from row 3's lane instead of row 2's.
+            lanes.of_roots[7] += 1;
+            let shifted = crate::emit::hash::lane_fingerprints(&p.dag, &roots, &leaves, &lanes);
+            assert_ne!(
+                shifted[7], want[7],
+                "variant {variant}: a neighbouring lane"
+            );
         }
     }
 

@@ -321,7 +321,9 @@ const CHECK_POINTS: u64 = 8;
 /// parameters as inputs by more than rounding: at [`CHECK_POINTS`] seeded states, every
 /// output within 1e-9 of the largest entry of its output array (`arrays`: their lengths,
 /// in the order of the roots) at that state. An optimisation bug changes a value by a
-/// term, far beyond that.
+/// term, far beyond that. A vectorised function (`lanes`) is valued lane by lane
+/// ([`Dag::eval_lanes`]), each output in its own lane.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn check_numerically(
     name: &str,
     canonical: &Dag,
@@ -330,6 +332,7 @@ pub(crate) fn check_numerically(
     values: &BTreeMap<InputId, f64>,
     optimised: &Dag,
     optimised_roots: &[NodeId],
+    lanes: Option<&crate::emit::Lanes>,
 ) -> Result<(), String> {
     for point in 0..CHECK_POINTS {
         let state = |i: InputId| -> f64 {
@@ -340,8 +343,26 @@ pub(crate) fn check_numerically(
             let h = Fnv::new().word(point).bytes(i.name().as_bytes()).finish();
             (h >> 11) as f64 / (1u64 << 53) as f64 * 4.0 - 2.0
         };
-        let want = canonical.eval(canonical_roots, &state);
-        let got = optimised.eval(optimised_roots, &state);
+        let (want, got) = match lanes {
+            None => (
+                canonical.eval(canonical_roots, &state),
+                optimised.eval(optimised_roots, &state),
+            ),
+            Some(l) => {
+                let in_lane = |v: Vec<[f64; 4]>| -> Vec<f64> {
+                    v.iter()
+                        .enumerate()
+                        .map(|(r, x)| {
+                            x[usize::from(l.of_roots.get(r).copied().unwrap_or(0)).min(3)]
+                        })
+                        .collect()
+                };
+                (
+                    in_lane(canonical.eval_lanes(canonical_roots, &state, &l.constants)),
+                    in_lane(optimised.eval_lanes(optimised_roots, &state, &l.constants)),
+                )
+            }
+        };
         // Each output array against its own largest entry: a function's arrays differ in
         // scale (q̈ and M⁻¹ beside ∂q̈/∂q), and a wrong term in a small one must not hide.
         let mut start = 0;
@@ -508,6 +529,7 @@ pub(crate) fn module(
             &s.values,
             &best,
             &best_roots,
+            c.plan.lanes.as_ref(),
         )?;
         let uses = crate::use_tokens(
             module,
@@ -647,7 +669,7 @@ mod tests {
         let (e, r) = folded_after_optimisation(&c, &[root], &values).expect("all given");
         // The parameters' sum p1 + p2 folds into one coefficient.
         assert!(crate::stats::emitted(&e, &r).total() < run_time_cost);
-        assert!(check_numerically("f", &d, &[root], &[1], &values, &e, &r).is_ok());
+        assert!(check_numerically("f", &d, &[root], &[1], &values, &e, &r, None).is_ok());
         // The same from the run-time function's optimised form, kept.
         let kept = Canonical {
             optimised: Some(Box::new((run_time, run_time_roots))),
@@ -668,7 +690,7 @@ mod tests {
                     .iter()
                     .any(|&n| z.node(n) == &Node::Input(id("qd1")))
             );
-            assert!(check_numerically("f", &d, &[root], &[1], &zero, &z, &zr).is_ok());
+            assert!(check_numerically("f", &d, &[root], &[1], &zero, &z, &zr, None).is_ok());
         }
         assert!(matches!(
             folded_after_optimisation(&c, &[root], &BTreeMap::new()),
@@ -684,12 +706,12 @@ mod tests {
         let root = d.mul(&[p1, s2]);
         let values: BTreeMap<InputId, f64> = [(id("p1"), 0.3)].into();
         let (e, r) = substitute(&d, &[root], &values, false).expect("p1 given");
-        assert!(check_numerically("f", &d, &[root], &[1], &values, &e, &r).is_ok());
+        assert!(check_numerically("f", &d, &[root], &[1], &values, &e, &r, None).is_ok());
         let mut wrong = Dag::default();
         let s2w = wrong.trig_q(2, true);
         let k = wrong.constant(0.3000001);
         let w = wrong.mul(&[k, s2w]);
-        assert!(check_numerically("f", &d, &[root], &[1], &values, &wrong, &[w]).is_err());
+        assert!(check_numerically("f", &d, &[root], &[1], &values, &wrong, &[w], None).is_err());
     }
 
     /// A small output array is judged against its own scale, not the function's largest
@@ -712,8 +734,20 @@ mod tests {
         let sw = wrong.mul(&[k, s2w]);
         let (canonical, changed) = ([big, small], [bw, sw]);
         assert!(
-            check_numerically("f", &d, &canonical, &[1, 1], &values, &wrong, &changed).is_err()
+            check_numerically(
+                "f",
+                &d,
+                &canonical,
+                &[1, 1],
+                &values,
+                &wrong,
+                &changed,
+                None
+            )
+            .is_err()
         );
-        assert!(check_numerically("f", &d, &canonical, &[2], &values, &wrong, &changed).is_ok());
+        assert!(
+            check_numerically("f", &d, &canonical, &[2], &values, &wrong, &changed, None).is_ok()
+        );
     }
 }

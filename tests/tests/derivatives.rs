@@ -449,7 +449,8 @@ fn physical_forward_dynamics_derivatives_match_finite_differences_and_the_base_p
         check("physical ∂q̈/∂q̇ against the reference", k, ref_qd);
         worst = worst.max(by_q).max(by_qd).max(by_tau);
         worst_ref = worst_ref.max(ref_q).max(ref_qd);
-        // Against the facade of the base parameters, relative to cond(M) (both solve with M).
+        // Against the facade of the base parameters, relative to cond(M) (the one solves with
+        // M; this one, with AVX, multiplies by the M⁻¹ of the same factorisation).
         let b = forward_dynamics_derivatives(&c.q, &c.qd, &c.x, &c.params)
             .unwrap_or_else(|e| panic!("state {k}: {e}"));
         let eig = mass_matrix(&c.q, &c.params).symmetric_eigenvalues();

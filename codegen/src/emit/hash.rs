@@ -321,7 +321,8 @@ fn input_residue(leaves: &Leaves, point: u64, i: dynamics_spec::InputId) -> u64 
 }
 
 /// [`residues_with`]: lane constants valued as inputs, and a read of lane k of a value as
-/// an opaque function of the value and k.
+/// the value (one lane's view with every lane alike, as [`Dag::lane_of`] makes the read of
+/// a constant; [`residues_in_lanes`] values the lanes).
 fn residues_in_lane(dag: &Dag, roots: &[NodeId], leaves: &Leaves) -> Vec<Vec<u64>> {
     let reachable = dag.reachable(roots);
     let mut val = vec![0u64; dag.len()];
@@ -330,11 +331,7 @@ fn residues_in_lane(dag: &Dag, roots: &[NodeId], leaves: &Leaves) -> Vec<Vec<u64
         for &id in &reachable {
             let v = {
                 let get = |n: NodeId| val[n.0 as usize];
-                let lane_of = |a: NodeId, k: u8| {
-                    let mut seed = seed_of(b"lan", get(a));
-                    seed[2] = b'0' + k;
-                    random_residue(point, &seed)
-                };
+                let lane_of = |a: NodeId, _: u8| get(a);
                 residue_of_node(
                     dag,
                     id,
@@ -475,7 +472,7 @@ mod tests {
 
     /// A read of lane k has, in every lane, the fingerprint of its operand in lane k: here
     /// of (k + 1)·a for the lane constant (1, 2, 3, 4) times a; the lane it reads, and the
-    /// lane an entry is taken from, are told apart, and without lanes it is not its operand.
+    /// lane an entry is taken from, are told apart.
     #[test]
     fn a_lane_read_has_the_fingerprint_of_its_lane() {
         let mut d = Dag::default();
@@ -503,10 +500,10 @@ mod tests {
         // The operand itself differs from lane to lane.
         let x_in = lane_fingerprints(&d, &[x, x], &leaves, &lanes(vec![0, 2]));
         assert_eq!(x_in, [want[0].clone(), want[2].clone()]);
-        // Without lanes a read is an opaque function of its operand and its lane.
+        // Without lanes, one lane's view with every lane alike: a read is its operand.
         let plain = fingerprints(&d, &[reads[0], reads[1], x]);
-        assert_ne!(plain[0], plain[1]);
-        assert_ne!(plain[0], plain[2]);
+        assert_eq!(plain[0], plain[2]);
+        assert_eq!(plain[1], plain[2]);
     }
 
     fn sum_fp(d: &mut Dag, a: NodeId, b: NodeId) -> String {
