@@ -4,6 +4,33 @@
 use crate::dag::{Dag, Node, NodeId};
 use dynamics_spec::{InputId, InputKind};
 
+/// The value of node `id` from its operands' (`v`), shared by the one-lane and the
+/// four-lane evaluation: `input` values an input, `q` the joint angle q_i, and `lane_of` a
+/// read of lane k of a node.
+#[inline(always)]
+fn value_of_node(
+    dag: &Dag,
+    id: NodeId,
+    v: impl Fn(NodeId) -> f64,
+    input: impl Fn(InputId) -> f64,
+    q: impl Fn(u8) -> f64,
+    lane_of: impl Fn(NodeId, u8) -> f64,
+) -> f64 {
+    match dag.node(id) {
+        Node::Const(b) => f64::from_bits(*b),
+        Node::Input(i) => input(*i),
+        Node::SinQ(i) => q(*i).sin(),
+        Node::CosQ(i) => q(*i).cos(),
+        Node::Sin(a) => v(*a).sin(),
+        Node::Cos(a) => v(*a).cos(),
+        Node::Add(ts) => ts.iter().map(|&t| v(t)).sum(),
+        Node::Mul(c, fs) => fs.iter().fold(f64::from_bits(*c), |acc, &f| acc * v(f)),
+        Node::Pow(b, n) => v(*b).powi(*n as i32),
+        Node::Div(a, b) => v(*a) / v(*b),
+        Node::LaneOf(a, k) => lane_of(*a, *k),
+    }
+}
+
 impl Dag {
     /// The values of `roots`, with each input's value given by `input`. Every node
     /// reachable from the roots is evaluated once, children first. This is one lane's view
@@ -11,30 +38,15 @@ impl Dag {
     /// [`Dag::lane_of`] makes it of a constant (so that folding an operand to a constant
     /// keeps the value); [`Dag::eval_lanes`] values a vectorised DAG lane by lane.
     pub fn eval(&self, roots: &[NodeId], input: &dyn Fn(InputId) -> f64) -> Vec<f64> {
-        let order = self.reachable(roots);
         let mut value = vec![f64::NAN; self.len()];
         let q = |i: u8| InputId::of(InputKind::Q(i)).map_or(f64::NAN, input);
-        for id in order {
+        for id in self.reachable(roots) {
             let v = |n: NodeId| value[n.0 as usize];
-            value[id.0 as usize] = match self.node(id) {
-                Node::Const(b) => f64::from_bits(*b),
-                Node::Input(i) => input(*i),
-                Node::SinQ(i) => q(*i).sin(),
-                Node::CosQ(i) => q(*i).cos(),
-                Node::Sin(a) => v(*a).sin(),
-                Node::Cos(a) => v(*a).cos(),
-                Node::Add(ts) => ts.iter().map(|&t| v(t)).sum(),
-                Node::Mul(c, fs) => fs.iter().fold(f64::from_bits(*c), |acc, &f| acc * v(f)),
-                Node::Pow(b, n) => v(*b).powi(*n as i32),
-                Node::Div(a, b) => v(*a) / v(*b),
-                Node::LaneOf(a, _) => v(*a),
-            };
+            value[id.0 as usize] = value_of_node(self, id, v, input, q, |a, _| v(a));
         }
         roots.iter().map(|r| value[r.0 as usize]).collect()
     }
-}
 
-impl Dag {
     /// The values of `roots` in each of the four lanes (`[root][lane]`): each lane constant
     /// ([`InputKind::Lane`]) its whole number in that lane (`constants`; one it lacks is
     /// valued by `input`, in every lane), a read of lane k its operand's value in lane k, in
@@ -45,9 +57,9 @@ impl Dag {
         input: &dyn Fn(InputId) -> f64,
         constants: &[[i8; 4]],
     ) -> Vec<[f64; 4]> {
-        let order = self.reachable(roots);
         let mut value = vec![[f64::NAN; 4]; self.len()];
-        for id in order {
+        let q = |i: u8| InputId::of(InputKind::Q(i)).map_or(f64::NAN, input);
+        for id in self.reachable(roots) {
             let mut x = [0.0; 4];
             for (l, slot) in x.iter_mut().enumerate() {
                 let lane_input = |i: InputId| match i.kind() {
@@ -57,20 +69,8 @@ impl Dag {
                     _ => input(i),
                 };
                 let v = |n: NodeId| value[n.0 as usize][l];
-                let q = |i: u8| InputId::of(InputKind::Q(i)).map_or(f64::NAN, input);
-                *slot = match self.node(id) {
-                    Node::LaneOf(a, k) => value[a.0 as usize][usize::from(*k).min(3)],
-                    Node::Input(i) => lane_input(*i),
-                    Node::Const(b) => f64::from_bits(*b),
-                    Node::SinQ(i) => q(*i).sin(),
-                    Node::CosQ(i) => q(*i).cos(),
-                    Node::Sin(a) => v(*a).sin(),
-                    Node::Cos(a) => v(*a).cos(),
-                    Node::Add(ts) => ts.iter().map(|&t| v(t)).sum(),
-                    Node::Mul(c, fs) => fs.iter().fold(f64::from_bits(*c), |acc, &f| acc * v(f)),
-                    Node::Pow(b, n) => v(*b).powi(*n as i32),
-                    Node::Div(a, b) => v(*a) / v(*b),
-                };
+                let lane_of = |a: NodeId, k: u8| value[a.0 as usize][usize::from(k).min(3)];
+                *slot = value_of_node(self, id, v, lane_input, q, lane_of);
             }
             value[id.0 as usize] = x;
         }

@@ -108,6 +108,16 @@ fn output_groups_text() -> String {
     groups.join("; ")
 }
 
+/// The input of lane constant `c`, added to `constants` if it is new; `None` once there
+/// are more than [`dynamics_spec::MAX_LANE_CONSTANTS`].
+fn lane_constant(constants: &mut Vec<[i8; 4]>, c: [i8; 4]) -> Option<InputId> {
+    let k = constants.iter().position(|x| *x == c).unwrap_or_else(|| {
+        constants.push(c);
+        constants.len() - 1
+    });
+    u8::try_from(k).ok().and_then(InputId::lane)
+}
+
 /// The adjoints of τ for [`OUTPUT_GROUPS`], with their lane constants.
 fn vectorised_forms(
     dag: &mut Dag,
@@ -125,11 +135,7 @@ fn vectorised_forms(
                 0
             });
         }
-        let k = constants.iter().position(|x| *x == c).unwrap_or_else(|| {
-            constants.push(c);
-            constants.len() - 1
-        });
-        match u8::try_from(k).ok().and_then(InputId::lane) {
+        match lane_constant(&mut constants, c) {
             Some(id) => dag.input(id),
             None => {
                 overflow = Some(format!(
@@ -482,6 +488,22 @@ fn at_computed_qdd(
     })
 }
 
+/// −M⁻¹ ∂τ/∂q and −M⁻¹ ∂τ/∂q̇ (row-major) from ∂τ (`dtau`: ∂τ/∂q then ∂τ/∂q̇, row-major):
+/// column i solves M x = −(∂τ/∂x_i) with the factorisation `f`.
+fn solved_columns(dag: &mut Dag, f: &ldlt::Ldlt, dtau: &[NodeId]) -> [Vec<NodeId>; 2] {
+    let mut solved = [vec![NodeId(0); 36], vec![NodeId(0); 36]];
+    for (which, out) in solved.iter_mut().enumerate() {
+        for i in 0..6 {
+            let b: [NodeId; 6] = std::array::from_fn(|k| dag.neg(dtau[36 * which + 6 * k + i]));
+            let x = ldlt::solve(dag, f, &b);
+            for k in 0..6 {
+                out[6 * k + i] = x[k];
+            }
+        }
+    }
+    solved
+}
+
 /// The vectorised ∂q̈/∂q and ∂q̈/∂q̇ (row-major, with each entry's lane) from the adjoint's
 /// rows of ∂τ at the computed q̈ (`adjoints`, one register per group of [`OUTPUT_GROUPS`],
 /// lane ℓ the group's ℓ-th joint force) and M⁻¹ (`minv`, its upper triangle row by row):
@@ -510,19 +532,12 @@ fn adjoint_product(
     for (l, u) in unit.iter_mut().enumerate() {
         let mut c = [0i8; 4];
         c[l] = 1;
-        let k = constants.iter().position(|x| *x == c).unwrap_or_else(|| {
-            constants.push(c);
-            constants.len() - 1
-        });
-        let id = u8::try_from(k)
-            .ok()
-            .and_then(InputId::lane)
-            .ok_or_else(|| {
-                format!(
-                    "the vectorised ∂q̈: more than {} lane constants",
-                    dynamics_spec::MAX_LANE_CONSTANTS
-                )
-            })?;
+        let id = lane_constant(&mut constants, c).ok_or_else(|| {
+            format!(
+                "the vectorised ∂q̈: more than {} lane constants",
+                dynamics_spec::MAX_LANE_CONSTANTS
+            )
+        })?;
         *u = dag.input(id);
     }
     // (M⁻¹)_ab from the upper triangle.
@@ -630,19 +645,7 @@ fn forward_dynamics_derivatives(
         // ∂τ at the computed q̈: the input q̈ replaced by its nodes.
         let roots: Vec<NodeId> = by_q.iter().chain(&by_qd).copied().collect();
         let at_qdd = at_computed_qdd(&mut dag, &roots, &qdd)?;
-        // Column i of −M⁻¹ ∂τ/∂x solves M x = −(∂τ/∂x_i).
-        let mut solved = [vec![NodeId(0); 36], vec![NodeId(0); 36]];
-        for (which, out) in solved.iter_mut().enumerate() {
-            for i in 0..6 {
-                let b: [NodeId; 6] =
-                    std::array::from_fn(|k| dag.neg(at_qdd[36 * which + 6 * k + i]));
-                let x = ldlt::solve(&mut dag, &f, &b);
-                for k in 0..6 {
-                    out[6 * k + i] = x[k];
-                }
-            }
-        }
-        plans.push((form, solved));
+        plans.push((form, solved_columns(&mut dag, &f, &at_qdd)));
     }
     let (name, summary, uses) = if vectorised {
         (
@@ -830,27 +833,35 @@ mod tests {
         assert_ne!(of(&shifted)[48], want[48]);
     }
 
+    /// The appendix's model changed where its structure hides terms: `variant` 0 turns the
+    /// root a quarter about x (gravity no longer along joint 1's axis, so ∂τ/∂q1 ≠ 0),
+    /// 1 makes θ3 = q3 − 2 q2 (a coefficient other than ±1).
+    fn unlike_the_appendix(base: &dynamics_spec::Spec, variant: usize) -> dynamics_spec::Spec {
+        use dynamics_spec::{Axis, Joint, Rotation};
+        let mut spec = base.clone();
+        let model = spec.model.as_mut().expect("the appendix has a model");
+        match variant {
+            0 => model.bodies[0].rotation = Rotation::about(Axis::X, 1),
+            _ => {
+                let Joint::Revolute { angle, .. } = &mut model.bodies[2].joint else {
+                    panic!("body 3 has a revolute joint");
+                };
+                assert_eq!(angle.terms, vec![(2, -1), (3, 1)], "θ3 = q3 − q2");
+                angle.terms = vec![(2, -2), (3, 1)];
+            }
+        }
+        spec
+    }
+
     /// The adjoint is the tangents exactly on models unlike the appendix's, where the
     /// structure of this robot hides terms: the root turned a quarter about x (so that
     /// gravity is no longer along joint 1's axis and ∂τ/∂q1 is not zero), and θ3 = q3 − 2 q2
     /// (a coefficient other than ±1).
     #[test]
     fn the_adjoints_are_the_tangents_exactly_on_other_models() {
-        use dynamics_spec::{Axis, Joint, Rotation};
         let base = dynamics_spec::load_appendix().unwrap_or_else(|d| panic!("{d}"));
         for variant in 0..2 {
-            let mut spec = base.clone();
-            let model = spec.model.as_mut().expect("the appendix has a model");
-            match variant {
-                0 => model.bodies[0].rotation = Rotation::about(Axis::X, 1),
-                _ => {
-                    let Joint::Revolute { angle, .. } = &mut model.bodies[2].joint else {
-                        panic!("body 3 has a revolute joint");
-                    };
-                    assert_eq!(angle.terms, vec![(2, -1), (3, 1)], "θ3 = q3 − q2");
-                    angle.terms = vec![(2, -2), (3, 1)];
-                }
-            }
+            let spec = unlike_the_appendix(&base, variant);
             let p = physical(&spec)
                 .unwrap_or_else(|e| panic!("{e}"))
                 .expect("the variant has a model");
@@ -877,21 +888,13 @@ mod tests {
     /// solved with M; a row read from the next lane is told apart.
     #[test]
     fn the_lane_product_is_the_solve_exactly() {
-        use dynamics_spec::{Axis, Joint, Rotation};
         let base = dynamics_spec::load_appendix().unwrap_or_else(|d| panic!("{d}"));
+        // The appendix itself, then the two unlike it.
         for variant in 0..3 {
-            let mut spec = base.clone();
-            let model = spec.model.as_mut().expect("the appendix has a model");
-            match variant {
-                0 => {}
-                1 => model.bodies[0].rotation = Rotation::about(Axis::X, 1),
-                _ => {
-                    let Joint::Revolute { angle, .. } = &mut model.bodies[2].joint else {
-                        panic!("body 3 has a revolute joint");
-                    };
-                    angle.terms = vec![(2, -2), (3, 1)];
-                }
-            }
+            let spec = match variant {
+                0 => base.clone(),
+                v => unlike_the_appendix(&base, v - 1),
+            };
             let mut p = physical(&spec)
                 .unwrap_or_else(|e| panic!("{e}"))
                 .expect("the variant has a model");
@@ -911,17 +914,7 @@ mod tests {
             let roots: Vec<NodeId> = by_q.iter().chain(&by_qd).copied().collect();
             let at_qdd =
                 at_computed_qdd(&mut p.dag, &roots, &qdd).unwrap_or_else(|e| panic!("{e}"));
-            let mut solved = vec![NodeId(0); 72];
-            for which in 0..2 {
-                for i in 0..6 {
-                    let b: [NodeId; 6] =
-                        std::array::from_fn(|k| p.dag.neg(at_qdd[36 * which + 6 * k + i]));
-                    let x = ldlt::solve(&mut p.dag, &f, &b);
-                    for k in 0..6 {
-                        solved[36 * which + 6 * k + i] = x[k];
-                    }
-                }
-            }
+            let solved = solved_columns(&mut p.dag, &f, &at_qdd).concat();
             let want = crate::emit::hash::fingerprints(&p.dag, &solved);
             let mut lanes = crate::emit::Lanes {
                 constants,

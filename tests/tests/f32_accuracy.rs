@@ -67,24 +67,21 @@ fn inverse<T: Copy + Into<f64>>(m: &raw::MassMatrixInverse<T>) -> Vec<f64> {
     .to_vec()
 }
 
+/// Two 6 × 6 Jacobians (by q, then by q̇) as one array.
+fn by_q_and_qd<T: Copy + Into<f64>>(by_q: &[T; 36], by_qd: &[T; 36]) -> Vec<f64> {
+    by_q.iter().chain(by_qd).map(|&x| x.into()).collect()
+}
+
 /// ∂τ/∂q and ∂τ/∂q̇ as one array.
 fn torque_derivatives<T: Copy + Into<f64>>(d: &raw::InverseDynamicsDerivatives<T>) -> Vec<f64> {
-    d.dtau_dq
-        .iter()
-        .chain(&d.dtau_dqd)
-        .map(|&x| x.into())
-        .collect()
+    by_q_and_qd(&d.dtau_dq, &d.dtau_dqd)
 }
 
 /// ∂q̈/∂q and ∂q̈/∂q̇ as one array (q̈ and M⁻¹ are compared as the functions above do).
 fn acceleration_derivatives<T: Copy + Into<f64>>(
     d: &raw::ForwardDynamicsDerivativesPhysical<T>,
 ) -> Vec<f64> {
-    d.dqdd_dq
-        .iter()
-        .chain(&d.dqdd_dqd)
-        .map(|&x| x.into())
-        .collect()
+    by_q_and_qd(&d.dqdd_dq, &d.dqdd_dqd)
 }
 
 fn coriolis<T: Copy + Into<f64>>(c: &raw::CoriolisMatrix<T>) -> Vec<f64> {
