@@ -1,10 +1,11 @@
 //! The derivatives of the dynamics with the physical parameters at run time (geometry,
-//! masses, inertia tensors, g0), from the model's Newton–Euler recursion and composite-body
-//! M unrolled into one DAG:
+//! masses, inertia tensors, g0), from the model's Newton–Euler recursion unrolled into one
+//! DAG (with the composite-body M, against which the adjoint's M is checked):
 //!
 //! - `inverse_dynamics_derivatives_physical`: ∂τ/∂q and ∂τ/∂q̇;
 //! - `forward_dynamics_derivatives_physical`: q̈ = M⁻¹(τ − bias) by the unrolled LDLᵀ of M,
-//!   then ∂τ at that q̈, ∂q̈/∂q = −M⁻¹ ∂τ/∂q and ∂q̈/∂q̇ = −M⁻¹ ∂τ/∂q̇ by the same
+//!   M being ∂τ/∂q̈ from the same adjoint sweeps that give ∂τ/∂q and ∂τ/∂q̇ (M does not
+//!   depend on q̈, so it is there before q̈ is), then ∂τ at that q̈, ∂q̈/∂q = −M⁻¹ ∂τ/∂q and ∂q̈/∂q̇ = −M⁻¹ ∂τ/∂q̇ by the same
 //!   factorisation's solves, and ∂q̈/∂τ = M⁻¹ from it, in one function.
 //!
 //! ∂τ has three forms, costed and chosen by [`crate::candidates::cheapest`] like the other
@@ -44,19 +45,23 @@ struct Physical {
     dag: Dag,
     /// τ at q̈ = 0.
     bias: [NodeId; 6],
-    /// M of the composite-body recursion, symmetric.
+    /// M of the composite-body recursion, symmetric: the forward-dynamics derivatives take
+    /// M from the adjoints instead, checked against this one ([`check_mass_matrix`]).
     m: [[NodeId; 6]; 6],
+    /// M by the one-force adjoints: row k is ∂τ_(k+1)/∂q̈ of τ_(k+1)'s sweep.
+    adjoint_m: [[NodeId; 6]; 6],
     /// The two forms of (∂τ/∂q, ∂τ/∂q̇), row-major, with their names.
     forms: Vec<(&'static str, [Vec<NodeId>; 2])>,
-    /// Per group of [`OUTPUT_GROUPS`], its rows of ∂τ/∂q and ∂τ/∂q̇ by the adjoint: entry i
-    /// of each is the derivative by q_(i+1) (q̇_(i+1)), lane ℓ that of the ℓ-th joint force.
-    adjoints: Vec<[Vec<NodeId>; 2]>,
+    /// Per group of [`OUTPUT_GROUPS`], its rows of ∂τ/∂q, ∂τ/∂q̇ and ∂τ/∂q̈ = M by the
+    /// adjoint: entry i of each is the derivative by q_(i+1) (q̇_(i+1), q̈_(i+1)), lane ℓ
+    /// that of the ℓ-th joint force.
+    adjoints: Vec<[Vec<NodeId>; 3]>,
     /// The lane constants the adjoints use.
     lane_constants: Vec<[i8; 4]>,
 }
 
 /// The adjoint rows of each output group, and the lane constants they use.
-type Vectorised = (Vec<[Vec<NodeId>; 2]>, Vec<[i8; 4]>);
+type Vectorised = (Vec<[Vec<NodeId>; 3]>, Vec<[i8; 4]>);
 
 /// The six joint forces of the vectorised ∂τ in two groups of four lanes (`None`: a lane
 /// left unused), one group per `F64x4` register: the adjoint of the recursion seeded for
@@ -164,12 +169,12 @@ fn vectorised_forms(
 }
 
 /// ∂τ/∂q and ∂τ/∂q̇ (row-major) by reverse mode one joint force at a time: row k is the
-/// adjoint of the recursion seeded for τ_(k+1) alone.
+/// adjoint of the recursion seeded for τ_(k+1) alone; and M, row k that sweep's ∂τ/∂q̈.
 fn one_output_adjoints(
     dag: &mut Dag,
     model: &dynamics_spec::Model,
     recursion: &crate::derive::dynamics::Recursion,
-) -> Result<[Vec<NodeId>; 2], String> {
+) -> Result<([Vec<NodeId>; 2], [[NodeId; 6]; 6]), String> {
     // Coefficients are whole numbers of at most 16 (checked with the model).
     let mut constant = |dag: &mut Dag, ks: &[i64]| dag.constant(ks[0] as f64);
     let singles: Vec<[Option<u8>; 4]> = (1..=6u8).map(|j| [Some(j), None, None, None]).collect();
@@ -184,12 +189,14 @@ fn one_output_adjoints(
     )
     .map_err(|e| e.to_string())?;
     let mut out = [vec![NodeId(0); 36], vec![NodeId(0); 36]];
+    let mut m = [[NodeId(0); 6]; 6];
     for (k, row) in rows.iter().enumerate() {
         for (which, by) in out.iter_mut().enumerate() {
             by[6 * k..6 * k + 6].copy_from_slice(&row[which]);
         }
+        m[k].copy_from_slice(&row[2]);
     }
-    Ok(out)
+    Ok((out, m))
 }
 
 /// `None` when the spec has no model.
@@ -208,7 +215,7 @@ fn physical(spec: &Spec) -> Result<Option<Physical>, String> {
         .map_err(|e| e.to_string())?;
     let (adjoints, lane_constants) = vectorised_forms(&mut dag, model, &recursion)?;
     let whole = derived::torque_jacobians(&mut dag, &tau);
-    let adjoint = one_output_adjoints(&mut dag, model, &recursion)?;
+    let (adjoint, adjoint_m) = one_output_adjoints(&mut dag, model, &recursion)?;
     let forms = vec![
         ("∂ of the Newton–Euler τ", whole),
         (TANGENTS_FORM, tangents),
@@ -218,6 +225,7 @@ fn physical(spec: &Spec) -> Result<Option<Physical>, String> {
         dag,
         bias,
         m,
+        adjoint_m,
         forms,
         adjoints,
         lane_constants,
@@ -358,7 +366,7 @@ fn inverse_dynamics_derivatives(
 
 /// The vector node and the lane of each entry of ∂τ/∂q and ∂τ/∂q̇ (row-major) from the
 /// adjoint rows: entry 6k + i is derivative i of the group holding τ_(k+1), in its lane.
-fn adjoint_entries(groups: &[[Vec<NodeId>; 2]]) -> ([Vec<NodeId>; 2], [Vec<u8>; 2]) {
+fn adjoint_entries(groups: &[[Vec<NodeId>; 3]]) -> ([Vec<NodeId>; 2], [Vec<u8>; 2]) {
     let mut nodes = [vec![NodeId(0); 36], vec![NodeId(0); 36]];
     let mut lanes = [vec![0u8; 36], vec![0u8; 36]];
     for (adj, group) in groups.iter().zip(&OUTPUT_GROUPS) {
@@ -504,25 +512,93 @@ fn solved_columns(dag: &mut Dag, f: &ldlt::Ldlt, dtau: &[NodeId]) -> [Vec<NodeId
     solved
 }
 
-/// The vectorised ∂q̈/∂q and ∂q̈/∂q̇ (row-major, with each entry's lane) from the adjoint's
-/// rows of ∂τ at the computed q̈ (`adjoints`, one register per group of [`OUTPUT_GROUPS`],
-/// lane ℓ the group's ℓ-th joint force) and M⁻¹ (`minv`, its upper triangle row by row):
-/// −M⁻¹ ∂τ with the same rows in the same lanes. Column x of a group's rows is
-/// Σ_k (M⁻¹'s column k in the group's rows) · (∂τ_k/∂x in every lane), the second factor
-/// read from the lane that holds row k ([`crate::dag::Node::LaneOf`]), the first gathered
-/// once per k from M⁻¹'s entries with the unit lane constants. Returns the lane constants
-/// with the units added.
-#[allow(clippy::type_complexity)]
+/// Where row k of ∂τ is in the vectorised adjoints: (group of [`OUTPUT_GROUPS`], lane).
+fn row_homes() -> [(usize, u8); 6] {
+    let mut home = [(0usize, 0u8); 6];
+    for (g, group) in OUTPUT_GROUPS.iter().enumerate() {
+        for (l, j) in (0u8..).zip(group) {
+            if let Some(j) = j {
+                home[usize::from(*j) - 1] = (g, l);
+            }
+        }
+    }
+    home
+}
+
+/// M from the vectorised adjoints' rows of ∂τ/∂q̈: entry (a, b) with a ≤ b read from the
+/// lane of row a into every lane ([`crate::dag::Node::LaneOf`]), and mirrored.
+fn lane_mass_matrix(dag: &mut Dag, adjoints: &[[Vec<NodeId>; 3]]) -> [[NodeId; 6]; 6] {
+    let home = row_homes();
+    let mut m = [[NodeId(0); 6]; 6];
+    for (a, &(g, l)) in home.iter().enumerate() {
+        for b in a..6 {
+            let x = dag.lane_of(adjoints[g][2][b], l);
+            m[a][b] = x;
+            m[b][a] = x;
+        }
+    }
+    m
+}
+
+/// M as the forward-dynamics derivatives take it from the adjoints (`m`, its entries read
+/// from their lanes where vectorised, with the lane constants `constants`) has the exact
+/// value fingerprints of the composite-body recursion's M (`composite`), entry by entry.
+fn check_mass_matrix(
+    dag: &Dag,
+    m: &[[NodeId; 6]; 6],
+    composite: &[[NodeId; 6]; 6],
+    constants: &[[i8; 4]],
+) -> Result<(), String> {
+    let lanes = crate::emit::Lanes {
+        constants: constants.to_vec(),
+        of_roots: vec![0; 36],
+    };
+    let leaves = crate::emit::hash::Leaves::default();
+    let got = crate::emit::hash::lane_fingerprints(dag, m.as_flattened(), &leaves, &lanes);
+    let want = crate::emit::hash::fingerprints(dag, composite.as_flattened());
+    match got.iter().zip(&want).position(|(a, b)| a != b) {
+        None => Ok(()),
+        Some(e) => Err(format!(
+            "{FORWARD_NAME}: codegen bug: M{}{} of the adjoint has fingerprint #{}, against #{} \
+             from the composite-body recursion",
+            e / 6 + 1,
+            e % 6 + 1,
+            got[e],
+            want[e]
+        )),
+    }
+}
+
+/// What [`adjoint_product`] gives: ∂q̈/∂q and ∂q̈/∂q̇ (row-major) and the upper triangle of
+/// M⁻¹ (row by row), each entry's node with its lane, and the lane constants with the
+/// units added.
+struct LaneProduct {
+    by: [Vec<NodeId>; 2],
+    by_lanes: [Vec<u8>; 2],
+    minv: Vec<NodeId>,
+    minv_lanes: Vec<u8>,
+    constants: Vec<[i8; 4]>,
+}
+
+/// The vectorised ∂q̈/∂q and ∂q̈/∂q̇ from the adjoint's rows of ∂τ at the computed q̈
+/// (`adjoints`, one register per group of [`OUTPUT_GROUPS`], lane ℓ the group's ℓ-th
+/// joint force) and the factorisation `f` of M: −M⁻¹ ∂τ with the same rows in the same
+/// lanes. First M⁻¹'s columns in the lanes: for each group, M X = E solved with `f` in
+/// every lane at once, E's lane ℓ the unit vector of the row that lane holds, so that
+/// component k of X has (M⁻¹)_(row, k) in that row's lane (M⁻¹ is symmetric), and is
+/// also where M⁻¹'s upper triangle is read from. Then column x of a group's rows is
+/// −Σ_k X_k · (∂τ_k/∂x in every lane), the second factor read from the lane that holds
+/// row k ([`crate::dag::Node::LaneOf`]).
 fn adjoint_product(
     dag: &mut Dag,
-    adjoints: &[[Vec<NodeId>; 2]],
+    adjoints: &[[Vec<NodeId>; 3]],
     qdd: &[NodeId; 6],
-    minv: &[NodeId],
+    f: &ldlt::Ldlt,
     mut constants: Vec<[i8; 4]>,
-) -> Result<([Vec<NodeId>; 2], [Vec<u8>; 2], Vec<[i8; 4]>), String> {
+) -> Result<LaneProduct, String> {
     let roots: Vec<NodeId> = adjoints
         .iter()
-        .flat_map(|[by_q, by_qd]| by_q.iter().chain(by_qd))
+        .flat_map(|[by_q, by_qd, _]| by_q.iter().chain(by_qd))
         .copied()
         .collect();
     let at_qdd = at_computed_qdd(dag, &roots, qdd)?;
@@ -540,74 +616,73 @@ fn adjoint_product(
         })?;
         *u = dag.input(id);
     }
-    // (M⁻¹)_ab from the upper triangle.
-    let entry = |a: usize, b: usize| {
-        let (a, b) = if a <= b { (a, b) } else { (b, a) };
-        minv[a * 6 - a * (a + 1) / 2 + b]
-    };
-    // Where row k of ∂τ is: (group, lane).
-    let mut home = [(0usize, 0u8); 6];
-    for (g, group) in OUTPUT_GROUPS.iter().enumerate() {
-        for (l, j) in (0u8..).zip(group) {
+    let home = row_homes();
+    let zero = dag.constant(0.0);
+    let mut by = [vec![NodeId(0); 36], vec![NodeId(0); 36]];
+    let mut by_lanes = [vec![0u8; 36], vec![0u8; 36]];
+    let mut columns = Vec::new();
+    for group in &OUTPUT_GROUPS {
+        // E: component k is the unit lane constant of the lane holding row k, if any.
+        let mut e = [zero; 6];
+        for (j, &u) in group.iter().zip(&unit) {
             if let Some(j) = j {
-                home[usize::from(*j) - 1] = (g, l);
+                e[usize::from(*j) - 1] = u;
             }
         }
-    }
-    let mut nodes = [vec![NodeId(0); 36], vec![NodeId(0); 36]];
-    let mut lanes = [vec![0u8; 36], vec![0u8; 36]];
-    for group in &OUTPUT_GROUPS {
-        // −M⁻¹'s column k in this group's rows, one row per lane.
-        let columns: Vec<NodeId> = (0..6)
-            .map(|k| {
-                let terms: Vec<NodeId> = group
-                    .iter()
-                    .zip(&unit)
-                    .filter_map(|(j, &u)| j.map(|j| (usize::from(j) - 1, u)))
-                    .map(|(row, u)| {
-                        let m = entry(row, k);
-                        dag.mul(&[u, m])
-                    })
-                    .collect();
-                let sum = dag.add(&terms);
-                dag.neg(sum)
-            })
-            .collect();
+        let x = ldlt::solve(dag, f, &e);
+        let minus: Vec<NodeId> = x.iter().map(|&xk| dag.neg(xk)).collect();
         for which in 0..2 {
-            for x in 0..6 {
+            for col in 0..6 {
                 let terms: Vec<NodeId> = (0..6)
                     .map(|k| {
                         let (hg, hl) = home[k];
-                        let read = dag.lane_of(at_qdd[12 * hg + 6 * which + x], hl);
-                        dag.mul(&[columns[k], read])
+                        let read = dag.lane_of(at_qdd[12 * hg + 6 * which + col], hl);
+                        dag.mul(&[minus[k], read])
                     })
                     .collect();
                 let value = dag.add(&terms);
                 for (l, j) in (0u8..).zip(group) {
                     if let Some(j) = j {
                         let row = usize::from(*j) - 1;
-                        nodes[which][6 * row + x] = value;
-                        lanes[which][6 * row + x] = l;
+                        by[which][6 * row + col] = value;
+                        by_lanes[which][6 * row + col] = l;
                     }
                 }
             }
         }
+        columns.push(x);
     }
-    Ok((nodes, lanes, constants))
+    // (M⁻¹)_ab, a ≤ b: component b of row a's group's X, in row a's lane.
+    let (mut minv, mut minv_lanes) = (Vec::new(), Vec::new());
+    for (a, &(g, l)) in home.iter().enumerate() {
+        for b in a..6 {
+            minv.push(columns[g][b]);
+            minv_lanes.push(l);
+        }
+    }
+    Ok(LaneProduct {
+        by,
+        by_lanes,
+        minv,
+        minv_lanes,
+        constants,
+    })
 }
 
 /// q̈ and its derivatives, and M⁻¹, with the physical parameters at run time, in one DAG:
-/// the bias and M of [`Physical`], the unrolled LDLᵀ of M and its solve for q̈, the
+/// the bias of [`Physical`], M as the adjoint's ∂τ/∂q̈ (checked against the composite-body
+/// M by [`check_mass_matrix`]), the unrolled LDLᵀ of M and its solve for q̈, the
 /// adjoint's ∂τ with that q̈ substituted for the input, each column solved with the same
 /// factorisation, and M⁻¹ = L⁻ᵀ D⁻¹ L⁻¹.
 ///
 /// With `vectorised`, the one form is the vectorised adjoint's rows times −M⁻¹ in the
-/// lanes ([`adjoint_product`]): 3576 operations, against 3739 for the tangents along three
-/// groups of four directions, each group's six rows solved at once (the form before).
+/// lanes ([`adjoint_product`]): 3176 operations (3576 with the composite-body M), against
+/// 3739 for the tangents along three groups of four directions, each group's six rows
+/// solved at once (the form before the adjoint).
 /// Seeding the adjoint with the rows of −M⁻¹ instead (no product; every body seeded in
 /// every lane) was measured: 3880 operations and slower than the tangents (1077 against
-/// 1024 ns in a probe loop); one joint force at a time it costs 6754 against the 5439 of
-/// the solved adjoint.
+/// 1024 ns in a probe loop); one joint force at a time it cost 6754 against the 5439 of
+/// the solved adjoint (both with the composite-body M).
 fn forward_dynamics_derivatives(
     p: Physical,
     vectorised: bool,
@@ -615,25 +690,38 @@ fn forward_dynamics_derivatives(
     let Physical {
         mut dag,
         bias,
-        m,
+        m: composite,
+        adjoint_m,
         forms,
         adjoints,
         lane_constants,
     } = p;
+    // M from the adjoints' ∂τ/∂q̈, which the sweeps compute anyway (for the one-force
+    // function from its six sweeps, for the vectorised one read from the lanes), instead
+    // of the composite-body recursion's: 3176 operations against 3576 vectorised, 5082
+    // against 5439 one force at a time.
+    let m = if vectorised {
+        lane_mass_matrix(&mut dag, &adjoints)
+    } else {
+        adjoint_m
+    };
+    check_mass_matrix(&dag, &m, &composite, &lane_constants)?;
     let (f, qdd) = ldlt::forward_dynamics(&mut dag, &m, &bias)?;
-    let minv = ldlt::inverse(&mut dag, &f);
     let mut plans = Vec::new();
     let mut lanes = None;
-    if vectorised {
-        let (nodes, [by_q, by_qd], constants) =
-            adjoint_product(&mut dag, &adjoints, &qdd, &minv, lane_constants)?;
+    let minv = if vectorised {
+        let product = adjoint_product(&mut dag, &adjoints, &qdd, &f, lane_constants)?;
+        let [by_q, by_qd] = product.by_lanes;
         let scalar = |n: usize| vec![0u8; n];
         lanes = Some(crate::emit::Lanes {
-            constants,
-            of_roots: [scalar(6), by_q, by_qd, scalar(21), scalar(6)].concat(),
+            constants: product.constants,
+            of_roots: [scalar(6), by_q, by_qd, product.minv_lanes, scalar(6)].concat(),
         });
-        plans.push((FORWARD_VECTORISED_FORM, nodes));
-    }
+        plans.push((FORWARD_VECTORISED_FORM, product.by));
+        product.minv
+    } else {
+        ldlt::inverse(&mut dag, &f)
+    };
     // One force at a time: the recursion's adjoint, each column solved. The other forms of
     // ∂τ always cost more here (the tangents 6182 operations against 5439, ∂ of the
     // Newton–Euler τ node by node 6717) and are not solved, which keeps regeneration near
@@ -676,21 +764,29 @@ fn forward_dynamics_derivatives(
                 " q̈ = M⁻¹(τ − C q̇ − G) and its derivatives from the geometry, the masses and the inertia".into(),
                 " tensors about the centres of mass, for gravity g0 along base −z.".into(),
                 String::new(),
-                " The bias from the model's Newton–Euler recursion at q̈ = 0, M from its composite-body".into(),
-                " recursion, M = L D Lᵀ unrolled (no pivoting, one division per pivot) and".into(),
-                " M⁻¹ = L⁻ᵀ D⁻¹ L⁻¹; ∂τ/∂q and ∂τ/∂q̇ at that q̈ by the adjoint (reverse mode) of the".into(),
+                " The bias from the model's Newton–Euler recursion at q̈ = 0; the adjoint (reverse mode)".into(),
                 if vectorised {
-                    " recursion, four joint forces at a time, then multiplied by −M⁻¹ (below).".into()
+                    " of the recursion, four joint forces at a time, gives M = ∂τ/∂q̈ (which does not".into()
                 } else {
-                    " recursion, one joint force at a time, each column then solved with the same".into()
+                    " of the recursion, one joint force at a time, gives M = ∂τ/∂q̈ (which does not".into()
                 },
-                if vectorised {
-                    " The results are valid only if every pivot `d` is positive; the caller".into()
-                } else {
-                    " factorisation. The results are valid only if every pivot `d` is positive; the caller".into()
-                },
-                " checks that. Branch-free and allocation-free; NaN or infinite inputs propagate.".into(),
+                " depend on q̈) and, at the computed q̈, ∂τ/∂q and ∂τ/∂q̇; M = L D Lᵀ unrolled (no".into(),
+                " pivoting, one division per pivot), M⁻¹ = L⁻ᵀ D⁻¹ L⁻¹, and ∂q̈ = −M⁻¹ ∂τ".into(),
             ];
+        if vectorised {
+            doc.extend([
+                " (below). The results are valid only if every pivot `d` is positive; the caller"
+                    .into(),
+                " checks that. Branch-free and allocation-free; NaN or infinite inputs propagate."
+                    .into(),
+            ]);
+        } else {
+            doc.extend([
+                " column by column with the same factorisation. The results are valid only if every".into(),
+                " pivot `d` is positive; the caller checks that. Branch-free and allocation-free; NaN or".into(),
+                " infinite inputs propagate.".into(),
+            ]);
+        }
         if vectorised {
             doc.extend([
                 String::new(),
@@ -730,7 +826,7 @@ fn forward_dynamics_derivatives(
                     doc: " The upper triangle of M⁻¹ = ∂q̈/∂τ, row by row: (1,1), (1,2), …, (1,6), (2,2), …, (6,6).".into(),
                     comments: upper
                         .iter()
-                        .map(|(a, b)| format!("(M⁻¹){}{}: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M", a + 1, b + 1))
+                        .map(|(a, b)| format!("(M⁻¹){}{}: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint", a + 1, b + 1))
                         .collect(),
                 },
                 OutputValue {
@@ -738,7 +834,7 @@ fn forward_dynamics_derivatives(
                     nodes: f.d.to_vec(),
                     doc: " The pivots D_1…D_6 of M = L D Lᵀ: all positive exactly when M is positive definite.".into(),
                     comments: (1..=6)
-                        .map(|j| format!("pivot D_{j} of the LDLᵀ of the composite-body M"))
+                        .map(|j| format!("pivot D_{j} of the LDLᵀ of M = ∂τ/∂q̈ by the adjoint"))
                         .collect(),
                 },
             ],
@@ -885,7 +981,8 @@ mod tests {
     /// model and on the two unlike it of the test above (the turned root makes ∂τ/∂q1 and so
     /// its column's lane reads non-zero), every entry of `adjoint_product`, valued in its
     /// lane, has the fingerprint of the one-force adjoint at the computed q̈, each column
-    /// solved with M; a row read from the next lane is told apart.
+    /// solved with M, and its M⁻¹ read from the lanes that of `ldlt::inverse`; a row read
+    /// from the next lane is told apart, in ∂q̈ and in M⁻¹.
     #[test]
     fn the_lane_product_is_the_solve_exactly() {
         let base = dynamics_spec::load_appendix().unwrap_or_else(|d| panic!("{d}"));
@@ -900,27 +997,22 @@ mod tests {
                 .expect("the variant has a model");
             let (f, qdd) =
                 ldlt::forward_dynamics(&mut p.dag, &p.m, &p.bias).unwrap_or_else(|e| panic!("{e}"));
-            let minv = ldlt::inverse(&mut p.dag, &f);
-            let (nodes, lanes, constants) = adjoint_product(
-                &mut p.dag,
-                &p.adjoints,
-                &qdd,
-                &minv,
-                p.lane_constants.clone(),
-            )
-            .unwrap_or_else(|e| panic!("{e}"));
+            let product =
+                adjoint_product(&mut p.dag, &p.adjoints, &qdd, &f, p.lane_constants.clone())
+                    .unwrap_or_else(|e| panic!("{e}"));
             let (found, [by_q, by_qd]) = p.forms[2].clone();
             assert_eq!(found, ADJOINT_FORM);
             let roots: Vec<NodeId> = by_q.iter().chain(&by_qd).copied().collect();
             let at_qdd =
                 at_computed_qdd(&mut p.dag, &roots, &qdd).unwrap_or_else(|e| panic!("{e}"));
-            let solved = solved_columns(&mut p.dag, &f, &at_qdd).concat();
+            let mut solved = solved_columns(&mut p.dag, &f, &at_qdd).concat();
+            solved.extend(ldlt::inverse(&mut p.dag, &f));
             let want = crate::emit::hash::fingerprints(&p.dag, &solved);
             let mut lanes = crate::emit::Lanes {
-                constants,
-                of_roots: lanes.concat(),
+                constants: product.constants,
+                of_roots: [product.by_lanes.concat(), product.minv_lanes].concat(),
             };
-            let roots = nodes.concat();
+            let roots = [product.by.concat(), product.minv].concat();
             let leaves = crate::emit::hash::Leaves::default();
             let got = crate::emit::hash::lane_fingerprints(&p.dag, &roots, &leaves, &lanes);
             assert_eq!(got, want, "variant {variant}");
@@ -930,13 +1022,52 @@ mod tests {
                 let zero = crate::emit::hash::fingerprints(&p.dag, &[k0]);
                 assert_ne!(want[6], zero[0], "∂q̈2/∂q1 is zero");
             }
-            // ∂q̈2/∂q2 (entry 7) read from row 3's lane instead of row 2's.
+            // ∂q̈2/∂q2 (entry 7) read from row 3's lane instead of row 2's, and (M⁻¹)_23
+            // (entry 72 + 7) likewise.
             lanes.of_roots[7] += 1;
+            lanes.of_roots[72 + 7] += 1;
             let shifted = crate::emit::hash::lane_fingerprints(&p.dag, &roots, &leaves, &lanes);
-            assert_ne!(
-                shifted[7], want[7],
-                "variant {variant}: a neighbouring lane"
-            );
+            for e in [7, 72 + 7] {
+                assert_ne!(
+                    shifted[e], want[e],
+                    "variant {variant}, entry {e}: a neighbouring lane"
+                );
+            }
+        }
+    }
+
+    /// The adjoints' ∂τ/∂q̈ is M exactly, one force at a time and read from the lanes, on
+    /// the appendix's model and the two unlike it; the check tells apart an entry read from
+    /// the next lane and a transposed θ3 coefficient's column.
+    #[test]
+    fn the_adjoints_give_m_exactly() {
+        let base = dynamics_spec::load_appendix().unwrap_or_else(|d| panic!("{d}"));
+        for variant in 0..3 {
+            let spec = match variant {
+                0 => base.clone(),
+                v => unlike_the_appendix(&base, v - 1),
+            };
+            let mut p = physical(&spec)
+                .unwrap_or_else(|e| panic!("{e}"))
+                .expect("the variant has a model");
+            let lanes = lane_mass_matrix(&mut p.dag, &p.adjoints);
+            for m in [&p.adjoint_m, &lanes] {
+                check_mass_matrix(&p.dag, m, &p.m, &p.lane_constants)
+                    .unwrap_or_else(|e| panic!("variant {variant}: {e}"));
+            }
+            // M23 read from row 3's lane (M33) instead of row 2's.
+            let (g, l) = row_homes()[1];
+            let mut wrong = lanes;
+            wrong[1][2] = p.dag.lane_of(p.adjoints[g][2][2], l + 1);
+            let e = check_mass_matrix(&p.dag, &wrong, &p.m, &p.lane_constants)
+                .expect_err("a neighbouring lane");
+            assert!(e.contains("M23 of the adjoint"), "{e}");
+            // Row 3's q̈2 and q̈3 entries exchanged: a column of the coefficients of θ3.
+            let mut swapped = p.adjoint_m;
+            swapped[2].swap(1, 2);
+            let e = check_mass_matrix(&p.dag, &swapped, &p.m, &p.lane_constants)
+                .expect_err("exchanged columns");
+            assert!(e.contains("M32 of the adjoint"), "{e}");
         }
     }
 

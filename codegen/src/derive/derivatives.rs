@@ -340,11 +340,17 @@ fn transpose_times(dag: &mut Dag, a: &[[NodeId; 3]; 3], v: Vec3) -> Vec3 {
     inertia_times(dag, &t, v)
 }
 
-/// The rows ∂τ_j/∂q and ∂τ_j/∂q̇ of the joint forces in `lanes` (one τ_j per SIMD lane,
-/// `None` for an unused lane), by reverse mode: the adjoint of the recursion seeded with
-/// the axis of every joint whose angle uses q_j, carried out from the base through the
-/// force balance and back in through the motion. Entry l of the result's first (second)
-/// array is ∂τ/∂q_(l+1) (∂τ/∂q̇_(l+1)), lane ℓ that of the ℓ-th joint force.
+/// The rows ∂τ_j/∂q, ∂τ_j/∂q̇ and ∂τ_j/∂q̈ of the joint forces in `lanes` (one τ_j per
+/// SIMD lane, `None` for an unused lane), by reverse mode: the adjoint of the recursion
+/// seeded with the axis of every joint whose angle uses q_j, carried out from the base
+/// through the force balance and back in through the motion. Entry l of the result's
+/// first (second, third) array is ∂τ/∂q_(l+1) (∂τ/∂q̇_(l+1), ∂τ/∂q̈_(l+1)), lane ℓ that of
+/// the ℓ-th joint force.
+///
+/// The third array is row j of M, and costs almost nothing: θ̈ enters only as e θ̈ in the
+/// body's ε, so its adjoint is the axis component of ε̄, which the sweep has (and which
+/// depends on q alone: the force balance's and the motion's adjoints are carried by the
+/// rotations, the lever arms and the inertias, never by the velocities).
 ///
 /// Each step is the transpose of the recursion's: a vector carried into the child, u =
 /// C(w) with C = to_child, sends its adjoint ū back as P(ū) (P = to_parent = Cᵀ); a cross
@@ -366,12 +372,14 @@ fn joint_force_adjoints(
     lanes: &[Option<u8>],
     seed: &mut SeedNode<'_>,
     gyroscopic_matrix: bool,
-) -> Result<[Vec<NodeId>; 2], DeriveError> {
+) -> Result<[Vec<NodeId>; 3], DeriveError> {
     let n = model.bodies.len();
     let k = &r.kinematics;
     // The adjoints of each body's joint angle θ and rate θ̇, as terms.
     let mut theta: Vec<Vec<NodeId>> = vec![Vec::new(); n];
     let mut rate: Vec<Vec<NodeId>> = vec![Vec::new(); n];
+    // And of θ̈: ε ∋ e θ̈ gives ε̄'s axis component, which depends on q alone.
+    let mut accel: Vec<Vec<NodeId>> = vec![Vec::new(); n];
     // Outwards through the force balance: the adjoints of every body's total force and
     // moment, and from them those of its own motion.
     let mut n_bar: Vec<Adjoint> = vec![None; n];
@@ -463,6 +471,7 @@ fn joint_force_adjoints(
                 let s_e = spin.cross(dag, eb);
                 w_par_bar = sum(dag, &[w_par_bar, Some(s_e)]);
                 rate[i].push(cross_along(dag, *axis, eb, w_par));
+                accel[i].push(eb.0[axis_index(*axis)]);
             }
             if let Some(wb) = omega_bar[i] {
                 rate[i].push(wb.0[axis_index(*axis)]);
@@ -505,10 +514,10 @@ fn joint_force_adjoints(
         epsilon_bar[p] = sum(dag, &[epsilon_bar[p], e_back, e_r]);
         omega_bar[p] = sum(dag, &[omega_bar[p], w_back, w_r]);
     }
-    // ∂τ/∂q_l = Σ_i k_il θ̄_i, ∂τ/∂q̇_l = Σ_i k_il θ̇̄_i.
-    let mut out = [Vec::new(), Vec::new()];
+    // ∂τ/∂q_l = Σ_i k_il θ̄_i, ∂τ/∂q̇_l = Σ_i k_il θ̇̄_i, ∂τ/∂q̈_l = Σ_i k_il θ̈̄_i.
+    let mut out = [Vec::new(), Vec::new(), Vec::new()];
     for l in 1..=6u8 {
-        for (which, adj) in [(0, &theta), (1, &rate)] {
+        for (which, adj) in [(0, &theta), (1, &rate), (2, &accel)] {
             let mut terms = Vec::new();
             for (i, adj_i) in adj.iter().enumerate() {
                 let (c, _) = coefficients(model, i, Direction::Position(l));
@@ -531,9 +540,9 @@ fn joint_force_adjoints(
     Ok(out)
 }
 
-/// ∂τ/∂q and ∂τ/∂q̇ by reverse mode, for a model whose joint forces are those of q1…q6,
-/// the joint forces in groups of SIMD lanes (one lane and constant seeds for one force
-/// at a time): per group, the twelve derivatives (q1…q6, then q̇1…q̇6), lane ℓ that of
+/// ∂τ/∂q, ∂τ/∂q̇ and ∂τ/∂q̈ = M by reverse mode, for a model whose joint forces are those
+/// of q1…q6, the joint forces in groups of SIMD lanes (one lane and constant seeds for one
+/// force at a time): per group, the eighteen derivatives (q1…q6, q̇1…q̇6, then q̈1…q̈6), lane ℓ that of
 /// joint force `groups[g][ℓ]` (`None`: an unused lane). `lane` makes the node of a seed
 /// from its value in each lane (whole numbers: the joint angles' coefficients); `gyroscopic_matrix` as
 /// for `joint_force_adjoints`, each sweep: the matrix for many sweeps, not for two.
@@ -544,7 +553,7 @@ pub fn torque_adjoint_lanes(
     groups: &[[Option<u8>; 4]],
     lane: &mut SeedNode<'_>,
     gyroscopic_matrix: bool,
-) -> Result<Vec<[Vec<NodeId>; 2]>, DeriveError> {
+) -> Result<Vec<[Vec<NodeId>; 3]>, DeriveError> {
     let joints = super::dynamics::joint_positions(model);
     if joints.iter().copied().ne(1..=6) {
         return Err(DeriveError(format!(

@@ -20,12 +20,13 @@ pub struct ForwardDynamicsDerivativesPhysical<T = f64> {
 /// q̈ = M⁻¹(τ − C q̇ − G) and its derivatives from the geometry, the masses and the inertia
 /// tensors about the centres of mass, for gravity g0 along base −z.
 ///
-/// The bias from the model's Newton–Euler recursion at q̈ = 0, M from its composite-body
-/// recursion, M = L D Lᵀ unrolled (no pivoting, one division per pivot) and
-/// M⁻¹ = L⁻ᵀ D⁻¹ L⁻¹; ∂τ/∂q and ∂τ/∂q̇ at that q̈ by the adjoint (reverse mode) of the
-/// recursion, one joint force at a time, each column then solved with the same
-/// factorisation. The results are valid only if every pivot `d` is positive; the caller
-/// checks that. Branch-free and allocation-free; NaN or infinite inputs propagate.
+/// The bias from the model's Newton–Euler recursion at q̈ = 0; the adjoint (reverse mode)
+/// of the recursion, one joint force at a time, gives M = ∂τ/∂q̈ (which does not
+/// depend on q̈) and, at the computed q̈, ∂τ/∂q and ∂τ/∂q̇; M = L D Lᵀ unrolled (no
+/// pivoting, one division per pivot), M⁻¹ = L⁻ᵀ D⁻¹ L⁻¹, and ∂q̈ = −M⁻¹ ∂τ
+/// column by column with the same factorisation. The results are valid only if every
+/// pivot `d` is positive; the caller checks that. Branch-free and allocation-free; NaN or
+/// infinite inputs propagate.
 #[must_use]
 pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     q: &[T; 6],
@@ -48,16 +49,15 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let k0_00084 = T::splat(0.00084);
     let k0_001 = T::splat(0.001);
     let k0_0010400000000000001 = T::splat(0.0010400000000000001);
-    let k0_00142 = T::splat(0.00142);
     let k0_002 = T::splat(0.002);
     let k0_003 = T::splat(0.003);
     let k0_005 = T::splat(0.005);
     let k0_008 = T::splat(0.008);
-    let k0_0085 = T::splat(0.0085);
     let k0_009000000000000001 = T::splat(0.009000000000000001);
     let k0_009999999999999998 = T::splat(0.009999999999999998);
     let k0_01 = T::splat(0.01);
     let k0_010000000000000002 = T::splat(0.010000000000000002);
+    let k0_010000000000000004 = T::splat(0.010000000000000004);
     let k0_011899999999999999 = T::splat(0.011899999999999999);
     let k0_012 = T::splat(0.012);
     let k0_01294 = T::splat(0.01294);
@@ -66,13 +66,10 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let k0_020000000000000004 = T::splat(0.020000000000000004);
     let k0_0225 = T::splat(0.0225);
     let k0_024294999999999997 = T::splat(0.024294999999999997);
-    let k0_02999999999999997 = T::splat(0.02999999999999997);
     let k0_03 = T::splat(0.03);
     let k0_033 = T::splat(0.033);
     let k0_035 = T::splat(0.035);
     let k0_035500000000000004 = T::splat(0.035500000000000004);
-    let k0_03550000000000003 = T::splat(0.03550000000000003);
-    let k0_03550000000000004 = T::splat(0.03550000000000004);
     let k0_04 = T::splat(0.04);
     let k0_042 = T::splat(0.042);
     let k0_0424 = T::splat(0.0424);
@@ -83,11 +80,9 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let k0_05664399999999999 = T::splat(0.05664399999999999);
     let k0_06 = T::splat(0.06);
     let k0_063 = T::splat(0.063);
-    let k0_0655 = T::splat(0.0655);
     let k0_07 = T::splat(0.07);
     let k0_08 = T::splat(0.08);
     let k0_093 = T::splat(0.093);
-    let k0_102 = T::splat(0.102);
     let k0_12 = T::splat(0.12);
     let k0_158 = T::splat(0.158);
     let k0_1775 = T::splat(0.1775);
@@ -97,12 +92,8 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let k0_24 = T::splat(0.24);
     let k0_25 = T::splat(0.25);
     let k0_26 = T::splat(0.26);
-    let k0_288 = T::splat(0.288);
     let k0_3 = T::splat(0.3);
     let k0_30000000000000004 = T::splat(0.30000000000000004);
-    let k0_32762 = T::splat(0.32762);
-    let k0_33612 = T::splat(0.33612);
-    let k0_3375 = T::splat(0.3375);
     let k0_35 = T::splat(0.35);
     let k0_42000000000000004 = T::splat(0.42000000000000004);
     let k0_45 = T::splat(0.45);
@@ -112,22 +103,14 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let k0_67 = T::splat(0.67);
     let k0_68 = T::splat(0.68);
     let k0_75 = T::splat(0.75);
-    let k0_77 = T::splat(0.77);
     let k0_8 = T::splat(0.8);
-    let k0_8160000000000001 = T::splat(0.8160000000000001);
     let k1 = T::splat(1.0);
     let k1_17 = T::splat(1.17);
     let k1_19 = T::splat(1.19);
     let k1_2 = T::splat(1.2);
-    let k1_21 = T::splat(1.21);
-    let k1_22 = T::splat(1.22);
-    let k1_2225 = T::splat(1.2225);
-    let k1_25 = T::splat(1.25);
     let k1_34 = T::splat(1.34);
     let k1_36 = T::splat(1.36);
     let k1_5 = T::splat(1.5);
-    let k1_52 = T::splat(1.52);
-    let k1_56 = T::splat(1.56);
     let k1_8825 = T::splat(1.8825);
     let k2 = T::splat(2.0);
     let k2_04 = T::splat(2.04);
@@ -140,20 +123,14 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let k5_4 = T::splat(5.4);
     let k6 = T::splat(6.0);
     let k6_2 = T::splat(6.2);
-    let k8_74 = T::splat(8.74);
     let k9_80665 = T::splat(9.80665);
     let k10_099999999999998 = T::splat(10.099999999999998);
-    let k10_899999999999999 = T::splat(10.899999999999999);
     let k11_116 = T::splat(11.116);
-    let k11_74 = T::splat(11.74);
     let k12 = T::splat(12.0);
     let k14 = T::splat(14.0);
     let k16 = T::splat(16.0);
     let k17 = T::splat(17.0);
-    let k17_96 = T::splat(17.96);
-    let k22_62 = T::splat(22.62);
     let k25 = T::splat(25.0);
-    let k31_96 = T::splat(31.96);
     let k37 = T::splat(37.0);
     let k40 = T::splat(40.0);
     let t_e72bb = -k0_008 * s2;
@@ -619,623 +596,35 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_11bd2 = k0_024294999999999997 * c6;
-    let t_0e7fd = -k0_01294 * s6;
-    let t_2ead2 = -t_11bd2 - t_0e7fd + k0_0003;
-    let t_2372c = s5 * t_2ead2;
-    let t_89240 = c6 * c6;
-    let t_8f9dd = T::fma(
-        -k0_0085 * c6,
-        s6,
-        T::fma(k0_00142, t_89240 - s6 * s6, -k0_0006),
-    );
-    let t_0f658 = c5 * t_8f9dd;
-    let t_1ccd5 = -t_2372c + t_0f658 + k0_005;
-    let t_35979 = c4 * t_1ccd5;
-    let t_1b188 = k0_32762 * s6;
-    let t_9be96 = k0_00142 * c6;
-    let t_75bed = s6 * T::fma(k2, t_9be96, t_1b188);
-    let t_c5011 = k0_33612 * t_89240;
-    let t_17968 = t_75bed + t_c5011 + k1_22;
-    let t_820f7 = s4 * T::fma(s4, t_17968, (-k2) * t_35979);
-    let t_8d216 = c4 * c4;
-    let t_ab557 = k0_024294999999999997 * s6;
-    let t_ced38 = -k0_01294 * c6;
-    let t_029ce = t_ab557 - t_ced38 + k0_0003;
-    let t_c62cf = c5 * t_029ce;
-    let t_1f498 = -k2 * t_c62cf;
-    let t_67bd2 = s5 * T::fma(k0_0655, s5, t_1f498);
-    let t_3200f = c5 * c5;
-    let t_157d5 = -k2 * t_9be96;
-    let t_8256b = s6 * T::fma(k0_33612, s6, t_157d5);
-    let t_265a6 = k0_32762 * t_89240;
-    let t_558ad = t_8256b + t_265a6 + k0_03;
-    let t_32065 = t_3200f * t_558ad;
-    let t_ae0cd = t_67bd2 + t_32065 + k1_25;
-    let t_4e840 = t_8d216 * t_ae0cd;
-    let t_704d2 = k0_01 * c6;
-    let t_ddde2 = -k0_02 * s6;
-    let t_ded65 = k5 * (t_704d2 - t_ddde2);
-    let t_23350 = s5 * t_ded65;
-    let t_71c92 = -k1_21 * c5;
-    let t_71ef1 = k0_67 * T::fma(-k2, t_71c92, T::fma(-k2, t_23350, k8_74));
-    let t_96dca = T::fma(-k1_21, s5, (-c5) * t_ded65);
-    let t_cdc0d = c4 * t_96dca;
-    let t_cbe70 = k0_01 * s6;
-    let t_31a2b = -k0_02 * c6;
-    let t_c488a = -t_cbe70 - t_31a2b;
-    let t_9aa68 = k5 * t_c488a;
-    let t_cddad = s4 * t_9aa68;
-    let t_24acb = s5 * t_558ad;
-    let t_44ea9 = k0_0655 * t_3200f;
-    let t_fe027 = t_e003f * t_e003f;
-    let t_10481 = s5 * s5;
-    let t_affcd = T::fma(
-        t_3200f - t_10481,
-        t_029ce,
-        T::fma(c5 * s5, t_8256b + t_265a6 - k0_03550000000000003, -k0_009000000000000001),
-    );
-    let t_d3f31 = c4 * t_affcd;
-    let t_3a3e2 = s5 * t_8f9dd;
-    let t_1d353 = c5 * t_2ead2;
-    let t_dd16f = t_3a3e2 + t_1d353 + k0_003;
-    let t_e210b = -s4 * t_dd16f;
-    let t_39b13 = T::fma(
-        -k0_67,
-        t_cdc0d - t_cddad,
-        T::fma(-k0_035, -t_71c92 - t_23350 + k11_74, t_d3f31 + t_e210b + k0_102),
-    );
-    let t_d8f72 = -t_71c92 - t_23350 + k8_74;
-    let t_38fd1 = t_e003f * t_d8f72;
-    let t_8729a = t_cdc0d - t_cddad + k1_52;
-    let t_50616 = t_2aa3b * t_8729a;
-    let t_e8620 = t_820f7 + t_4e840 + t_71ef1 + k1_56;
-    let t_9886d = t_e003f * t_39b13;
-    let t_fdf9e = s5 * T::fma(k2, t_c62cf, t_24acb);
-    let t_ccb03 = k0_035 * T::fma(-k2, t_cddad, T::fma(k2, t_cdc0d, k0_77));
-    let t_aaabd = t_fdf9e + t_44ea9 + t_ccb03 + k1_2225;
-    let t_c0685 = t_e003f * t_8729a;
-    let t_f0ef2 = t_2aa3b * t_d8f72;
-    let t_b2906 = -k2 * t_f0ef2;
-    let t_56ef1 = T::fma(
-        k0_26,
-        T::fma(
-            k2 * c2,
-            t_38fd1 + t_50616 + k0_8,
-            T::fma(k2 * s2, t_c0685 - t_f0ef2 + k17_96, k22_62),
-        ),
-        T::fma(
-            c2 * c2,
-            T::fma(
-                t_fe027,
-                t_e8620,
-                T::fma(
-                    t_2aa3b,
-                    T::fma(t_2aa3b, t_aaabd, (-k2) * t_9886d),
-                    k0_8160000000000001,
-                ),
-            ),
-            T::fma(
-                s2,
-                T::fma(
-                    s2,
-                    T::fma(
-                        k0_68,
-                        T::fma(k2, t_c0685, t_b2906 + k31_96),
-                        T::fma(
-                            t_fe027,
-                            t_aaabd,
-                            T::fma(
-                                t_2aa3b,
-                                T::fma(k2, t_9886d, t_2aa3b * t_e8620),
-                                k10_899999999999999,
-                            ),
-                        ),
-                    ),
-                    (-k2 * c2)
-                        * T::fma(
-                            -k0_68,
-                            t_38fd1 + t_50616,
-                            T::fma(
-                                t_fe027 - t_2aa3b * t_2aa3b,
-                                t_39b13,
-                                T::fma(
-                                    t_2aa3b * t_e003f,
-                                    T::fma(
-                                        s5,
-                                        t_1f498 - t_24acb,
-                                        T::fma(
-                                            k0_035,
-                                            T::fma(k2, t_cddad, T::fma(-k2, t_cdc0d, -k0_77)),
-                                            t_820f7 + t_4e840 + t_71ef1 - t_44ea9 + k0_3375,
-                                        ),
-                                    ),
-                                    k0_288,
-                                ),
-                            ),
-                        ),
-                ),
-                k3_5,
-            ),
-        ),
-    );
-    let t_b873a = k1 / t_56ef1;
-    let t_20c6b = t_2aa3b * (t_23350 + t_71c92 - k8_74);
-    let t_e919c = -s4 * t_96dca;
-    let t_ccd18 = T::fma(-c4, t_9aa68, t_e919c);
-    let t_2d9d4 = T::fma(c2, T::fma(-k0_68, t_ccd18, -k0_12), -t_29f05);
-    let t_f8cbe = t_2d9d4 * t_2d9d4;
-    let t_3b608 = T::fma(
-        -t_b873a,
-        t_f8cbe,
-        T::fma(k0_68, T::fma(-k2, t_20c6b, t_b2906 + k31_96), k11_116),
-    );
-    let t_eed6b = k1 / t_3b608;
-    let t_27a92 = k0_26 * qd1;
     let t_139cf = k0_02 * c2;
     let t_dfedd = -k0_35 * s2;
-    let t_8f2af = T::fma(-qd1, t_139cf + t_dfedd, -t_27a92);
-    let t_81827 = qd1 * s2;
-    let t_01dce = qd1 * c2;
-    let t_d8719 = -c5 * t_c37b4;
-    let t_84367 = -s5 * t_c976b;
-    let t_39665 = -k0_25 * (-t_1585f * t_1585f - t_539a7 * t_539a7);
-    let t_6ae50 = k12 * (t_535b3 + t_3f8f7 + t_9937d + t_d4225 + t_39665);
-    let t_5104c = k0_12 * t_1fea2;
-    let t_2cfdc = -k0_12 * t_85bd6;
-    let t_2f5bc = k0_03 * t_6765f;
-    let t_7df29 = t_2cfdc - t_2f5bc;
-    let t_d316a = -t_7df29 * t_85bd6;
-    let t_325e8 = t_5104c + t_3f8f7 + t_d4225 + t_d316a;
-    let t_04412 = c4 * t_19f9e;
-    let t_944e7 = -s4 * t_509c7;
-    let t_b42a6 = -k0_03 * t_1fea2;
-    let t_9480a = t_7df29 * t_6765f;
-    let t_36075 = t_b42a6 + t_322d2 + t_15a2e + t_9480a;
-    let t_19482 = t_2d9d4 * t_b873a;
-    let t_e7d30 = T::fma(
-        -t_741d8,
-        t_19482,
-        T::fma(
-            -k0_68,
-            T::fma(
-                t_2aa3b,
-                T::fma(k25, t_36075, t_04412 + t_944e7),
-                t_e003f * T::fma(k25, t_325e8, t_d8719 + t_84367 + t_6ae50),
-            ),
-            T::fma(
-                k40,
-                T::fma(
-                    k0_35,
-                    T::fma(t_8f2af, t_01dce, T::fma(-k0_02, t_e579a, t_b371f)),
-                    k0_02 * T::fma(t_8f2af, t_81827, T::fma(k0_35, t_e579a, t_c26cb)),
-                ),
-                T::fma(
-                    qd1,
-                    T::fma(
-                        -c2,
-                        t_07d6e,
-                        T::fma(-s2, t_827d2, qd2 * T::fma(k0_093, c2, (-k0_12) * s2)),
-                    ),
-                    tau2,
-                ),
-            ),
-        ),
-    );
-    let t_eaade = s6 * (t_157d5 - t_1b188);
-    let t_a8bcf = T::fma(
-        -k0_035,
-        t_ccd18,
-        T::fma(
-            -c4 * s4,
-            t_67bd2 + t_32065 + t_eaade - t_c5011 + k0_02999999999999997,
-            T::fma(-(t_8d216 - s4 * s4), t_1ccd5, -k0_02),
-        ),
-    );
-    let t_2c898 = -c4 * t_dd16f;
-    let t_44ff3 = -s4 * t_affcd;
-    let t_3e3fe = T::fma(-k0_67, t_ccd18, t_2c898 + t_44ff3 + k0_0225);
-    let t_749b9 = T::fma(
-        -s2,
-        T::fma(t_e003f, t_3e3fe, t_2aa3b * t_a8bcf),
-        c2 * T::fma(-t_2aa3b, t_3e3fe, t_e003f * t_a8bcf),
-    );
-    let t_8c1fd = T::fma(-t_749b9, t_19482, k0_68 * (t_c0685 + t_20c6b));
-    let t_9f0c2 = t_8c1fd * t_8c1fd;
-    let t_9c7b8 = T::fma(
-        -t_eed6b,
-        t_9f0c2,
-        T::fma(
-            -t_b873a,
-            t_749b9 * t_749b9,
-            T::fma(
-                t_8d216,
-                t_17968,
-                T::fma(
-                    s4,
-                    T::fma(k2, t_35979, s4 * t_ae0cd),
-                    t_71ef1 + t_ccb03 + k1_8825,
-                ),
-            ),
-        ),
-    );
-    let t_c6d5c = k1 / t_9c7b8;
-    let t_8442e = t_749b9 * t_b873a;
-    let t_f8ee9 = t_eed6b * t_8c1fd;
-    let t_d756d = T::fma(
-        -t_e7d30,
-        t_f8ee9,
-        T::fma(
-            -t_741d8,
-            t_8442e,
-            T::fma(
-                -k0_035,
-                t_d8719 + t_84367 + t_6ae50,
-                T::fma(
-                    k0_02,
-                    t_65c37,
-                    T::fma(
-                        -k0_0225,
-                        t_3044e,
-                        T::fma(
-                            k0_67,
-                            t_04412 + t_944e7,
-                            T::fma(
-                                c4,
-                                t_ad9f3,
-                                T::fma(
-                                    s4,
-                                    t_b3643,
-                                    T::fma(
-                                        -t_a9c79,
-                                        t_85bd6,
-                                        T::fma(
-                                            t_ce8b1,
-                                            t_6765f,
-                                            T::fma(
-                                                k25,
-                                                T::fma(-k0_03, t_325e8, (-k0_12) * t_36075),
-                                                tau3,
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_bafcb = k5 * (t_cbe70 + t_31a2b);
-    let t_7dbd0 = T::fma(-s4, t_bafcb, -t_cdc0d);
-    let t_ee6ec = T::fma(k0_67, t_7dbd0, t_d3f31 + t_e210b);
-    let t_d8b2e = T::fma(-k0_035, t_7dbd0, t_fdf9e + t_44ea9 + k0_2);
-    let t_4d261 = T::fma(
-        k0_26,
-        t_7dbd0,
-        T::fma(
-            -s2,
-            T::fma(-k0_68, t_7dbd0, T::fma(t_2aa3b, t_ee6ec, t_e003f * t_d8b2e)),
-            c2 * T::fma(-t_2aa3b, t_d8b2e, t_e003f * t_ee6ec),
-        ),
-    );
-    let t_558c6 = T::fma(c4, t_bafcb, t_e919c);
-    let t_416c9 = k0_68 * t_2aa3b;
-    let t_5043c = T::fma(-t_4d261, t_19482, t_558c6 * t_416c9);
-    let t_072c2 = t_4d261 * t_b873a;
-    let t_cffb8 = T::fma(
-        -t_5043c,
-        t_f8ee9,
-        T::fma(-t_749b9, t_072c2, T::fma(-k0_67, t_558c6, t_2c898 + t_44ff3)),
-    );
-    let t_4a3f1 = t_cffb8 * t_cffb8;
-    let t_114f2 = T::fma(
-        -t_c6d5c,
-        t_4a3f1,
-        T::fma(
-            -t_eed6b,
-            t_5043c * t_5043c,
-            T::fma(-t_b873a, t_4d261 * t_4d261, t_fdf9e + t_44ea9 + k0_2),
-        ),
-    );
-    let t_18c6a = k1 / t_114f2;
-    let t_c6dbc = t_eed6b * t_5043c;
-    let t_5bd20 = t_c6d5c * t_cffb8;
-    let t_c9b43 = T::fma(
-        -t_d756d,
-        t_5bd20,
-        T::fma(
-            -t_e7d30,
-            t_c6dbc,
-            T::fma(
-                -t_741d8,
-                t_072c2,
-                T::fma(
-                    -k0_2,
-                    t_3044e,
-                    tau4 + t_e2d35 + t_eb8d4 + t_e6264 - t_61289 - t_08c67 - t_03628,
-                ),
-            ),
-        ),
-    );
-    let t_af852 = t_18c6a * t_c9b43;
-    let t_580ba = t_23350 + t_71c92;
-    let t_5263f = T::fma(-k0_67, t_580ba, t_c5011 - t_eaade + k0_02);
-    let t_a7352 = t_2372c - t_0f658;
-    let t_83111 = T::fma(c4, t_a7352, s4 * t_5263f);
-    let t_ed3fc = s4 * t_580ba;
-    let t_58a1c = T::fma(k0_035, t_ed3fc, -t_3a3e2 - t_1d353);
-    let t_10604 = T::fma(
-        -k0_26,
-        t_ed3fc,
-        T::fma(
-            -s2,
-            T::fma(k0_68, t_ed3fc, T::fma(t_2aa3b, t_83111, t_e003f * t_58a1c)),
-            c2 * T::fma(-t_2aa3b, t_58a1c, t_e003f * t_83111),
-        ),
-    );
-    let t_9f034 = t_2aa3b * c4;
-    let t_bfc13 = T::fma(
-        -t_10604,
-        t_19482,
-        k0_68 * T::fma(t_580ba, t_9f034, t_e003f * t_96dca),
-    );
-    let t_3e91c = T::fma(
-        -t_bfc13,
-        t_f8ee9,
-        T::fma(
-            -t_10604,
-            t_8442e,
-            T::fma(k0_035, t_96dca, T::fma(-s4, t_a7352, c4 * t_5263f)),
-        ),
-    );
-    let t_9fc22 = T::fma(
-        -t_3e91c,
-        t_5bd20,
-        T::fma(-t_bfc13, t_c6dbc, T::fma(-t_10604, t_072c2, -t_3a3e2 - t_1d353)),
-    );
-    let t_f3f45 = t_9fc22 * t_9fc22;
-    let t_99fda = T::fma(
-        -t_18c6a,
-        t_f3f45,
-        T::fma(
-            -t_c6d5c,
-            t_3e91c * t_3e91c,
-            T::fma(
-                -t_eed6b,
-                t_bfc13 * t_bfc13,
-                T::fma(-t_b873a, t_10604 * t_10604, t_75bed + t_c5011 + k0_02),
-            ),
-        ),
-    );
-    let t_1e60b = k1 / t_99fda;
-    let t_7b273 = t_10604 * t_b873a;
-    let t_7dfb3 = t_eed6b * t_bfc13;
-    let t_e17a4 = t_c6d5c * t_3e91c;
-    let t_66e17 = t_18c6a * t_9fc22;
-    let t_73cfa = T::fma(
-        -t_c9b43,
-        t_66e17,
-        T::fma(
-            -t_d756d,
-            t_e17a4,
-            T::fma(
-                -t_e7d30,
-                t_7dfb3,
-                T::fma(
-                    -t_741d8,
-                    t_7b273,
-                    tau5 + t_82d43 + t_5c807 + t_80076 + t_92d14 + t_f83b6 + t_10280
-                        + t_4db23,
-                ),
-            ),
-        ),
-    );
-    let t_709a7 = t_1e60b * t_73cfa;
-    let t_7dce7 = t_ced38 - t_ab557;
-    let t_c83ed = -c5 * t_7dce7;
-    let t_1f971 = T::fma(-k0_03550000000000004, s5, t_c83ed);
-    let t_474f7 = -t_11bd2 - t_0e7fd;
-    let t_87b6d = -s4 * t_474f7;
-    let t_0d988 = s4 * c5;
-    let t_42777 = t_ddde2 - t_704d2;
-    let t_817f4 = k5 * t_42777;
-    let t_19806 = T::fma(-c4, t_817f4, t_9aa68 * t_0d988);
-    let t_423aa = k0_67 * t_19806;
-    let t_a0d9d = T::fma(c4, t_1f971, t_87b6d + t_423aa);
-    let t_4ad37 = k0_03550000000000004 * c5;
-    let t_49bb0 = -s5 * t_7dce7;
-    let t_77ca7 = -k0_035 * t_19806;
-    let t_702b1 = t_4ad37 + t_49bb0 + t_77ca7;
-    let t_c54b0 = k0_68 * t_19806;
-    let t_70618 = T::fma(
-        k0_26,
-        t_19806,
-        T::fma(
-            -s2,
-            T::fma(t_2aa3b, t_a0d9d, T::fma(t_e003f, t_702b1, -t_c54b0)),
-            c2 * T::fma(-t_2aa3b, t_702b1, t_e003f * t_a0d9d),
-        ),
-    );
-    let t_5fb12 = t_70618 * t_b873a;
-    let t_fa31f = s5 * t_9aa68;
+    let t_57e6b = t_139cf + t_dfedd + k0_26;
+    let t_88810 = k0_8 * t_57e6b;
+    let t_b740d = T::fma(-k0_03, t_0128c, T::fma(-k0_12, t_5c386, t_43952 + k0_26));
+    let t_51c73 = -k3 * t_b740d;
     let t_0442c = c4 * c5;
-    let t_f1fb5 = T::fma(-s4, t_817f4, (-t_9aa68) * t_0442c);
-    let t_c33cf = T::fma(t_2aa3b, t_f1fb5, (-t_e003f) * t_fa31f);
-    let t_634a6 = T::fma(-t_70618, t_19482, k0_68 * t_c33cf);
-    let t_3fc6c = t_eed6b * t_634a6;
-    let t_77558 = T::fma(
-        -t_634a6,
-        t_f8ee9,
-        T::fma(
-            -t_749b9,
-            t_5fb12,
-            T::fma(
-                -k0_67,
-                t_f1fb5,
-                T::fma(-k0_035, t_fa31f, T::fma(-c4, t_474f7, (-s4) * t_1f971)),
-            ),
-        ),
-    );
-    let t_6ac5e = t_c6d5c * t_77558;
-    let t_1cd04 = T::fma(
-        -t_77558,
-        t_5bd20,
-        T::fma(-t_634a6, t_c6dbc, T::fma(-t_4d261, t_5fb12, t_4ad37 + t_49bb0)),
-    );
-    let t_7dab5 = t_18c6a * t_1cd04;
-    let t_c7477 = T::fma(
-        -t_1cd04,
-        t_66e17,
-        T::fma(
-            -t_3e91c,
-            t_6ac5e,
-            T::fma(-t_634a6, t_7dfb3, T::fma(-t_10604, t_5fb12, t_11bd2 + t_0e7fd)),
-        ),
-    );
-    let t_b266b = t_1e60b * t_c7477;
-    let t_8ae4c = T::fma(
-        -t_73cfa,
-        t_b266b,
-        T::fma(
-            -t_c9b43,
-            t_7dab5,
-            T::fma(
-                -t_d756d,
-                t_6ac5e,
-                T::fma(
-                    -t_e7d30,
-                    t_3fc6c,
-                    T::fma(
-                        -t_741d8,
-                        t_5fb12,
-                        tau6 + t_b73f9 + t_2d105 + t_1d1ea + t_1ed71 + t_a3f21 + t_dca8f,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_a2a5e = t_c7477 * t_c7477;
-    let t_f2465 = T::fma(
-        -t_1e60b,
-        t_a2a5e,
-        T::fma(
-            -t_18c6a,
-            t_1cd04 * t_1cd04,
-            T::fma(
-                -t_c6d5c,
-                t_77558 * t_77558,
-                T::fma(
-                    -t_eed6b,
-                    t_634a6 * t_634a6,
-                    T::fma(-t_b873a, t_70618 * t_70618, k0_035500000000000004),
-                ),
-            ),
-        ),
-    );
-    let t_6f568 = k1 / t_f2465;
-    let t_16776 = t_6f568 * t_b266b;
-    let t_2b5fd = -t_8ae4c * t_16776;
-    let t_9d476 = t_709a7 + t_2b5fd;
-    let t_e4395 = -t_9d476 * t_66e17;
-    let t_417b3 = t_6f568 * t_7dab5;
-    let t_ef396 = -t_8ae4c * t_417b3;
-    let t_a1692 = t_af852 + t_e4395 + t_ef396;
-    let t_07ef5 = t_6ac5e * t_6f568;
-    let t_f45b1 = T::fma(
-        -t_8ae4c,
-        t_07ef5,
-        T::fma(-t_9d476, t_e17a4, T::fma(-t_a1692, t_5bd20, t_c6d5c * t_d756d)),
-    );
-    let t_926f9 = t_3fc6c * t_6f568;
-    let t_6bcf1 = T::fma(
-        -t_8ae4c,
-        t_926f9,
-        T::fma(
-            -t_9d476,
-            t_7dfb3,
-            T::fma(-t_a1692, t_c6dbc, T::fma(-t_f45b1, t_f8ee9, t_eed6b * t_e7d30)),
-        ),
-    );
-    let t_7f1d2 = t_5fb12 * t_6f568;
-    let t_fcc34 = T::fma(
-        -t_8ae4c,
-        t_7f1d2,
-        T::fma(
-            -t_9d476,
-            t_7b273,
-            T::fma(
-                -t_a1692,
-                t_072c2,
-                T::fma(-t_f45b1, t_8442e, T::fma(-t_6bcf1, t_19482, t_741d8 * t_b873a)),
-            ),
-        ),
-    );
-    // q̈, joint 1 · value #7c50f946
-    let qdd_1 = t_fcc34;
-    // q̈, joint 2 · value #5865853b
-    let qdd_2 = t_6bcf1;
-    // q̈, joint 3 · value #509f21b6
-    let qdd_3 = t_f45b1;
-    // q̈, joint 4 · value #074a32bd
-    let qdd_4 = t_a1692;
-    // q̈, joint 5 · value #f34751fe
-    let qdd_5 = t_9d476;
-    let t_73c45 = t_6f568 * t_8ae4c;
-    // q̈, joint 6 · value #0497dada
-    let qdd_6 = t_73c45;
-    // ∂q̈1/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #88201fb9
-    let dqdd_dq_1 = k0;
-    let t_c7a1f = k0_008 * qd2;
-    let t_f151e = k0_035 * t_0128c;
-    let t_2e6c7 = -k0_67 * t_5c386;
-    let t_03499 = T::fma(k0_25, t_5c386, -t_43952 + t_f151e + t_2e6c7 - k0_26);
-    let t_37e7e = s4 * t_03499;
-    let t_14fc2 = -t_43952 + t_f151e + t_2e6c7 - k0_26;
-    let t_961e7 = k4 * t_14fc2;
-    let t_1d27f = s4 * t_5c386;
     let t_b0c9c = T::fma(-s5, t_0128c, (-t_5c386) * t_0442c);
-    let t_c800f = T::fma(-s6, t_b0c9c, c6 * t_1d27f);
-    let t_4b8a4 = c6 * t_0d988;
-    let t_accf0 = c4 * s6;
-    let t_0ba94 = t_14fc2 * (-t_4b8a4 - t_accf0);
-    let t_ac1f2 = T::fma(k0_02, t_c800f, t_0ba94);
+    let t_73cc4 = c5 * t_0128c;
     let t_92475 = c4 * s5;
     let t_3f235 = t_5c386 * t_92475;
-    let t_73cc4 = c5 * t_0128c;
+    let t_70adb = -t_73cc4 + t_3f235;
+    let t_1d27f = s4 * t_5c386;
     let t_f0da0 = -t_3f235 + t_73cc4;
-    let t_b2eac = T::fma(k0_238, t_c800f, T::fma(k0_02, t_f0da0, t_0ba94));
-    let t_25f66 = T::fma(k5, t_b2eac, t_ac1f2);
     let t_ffff7 = T::fma(s6, t_1d27f, c6 * t_b0c9c);
-    let t_5338e = -k0_02 * t_ffff7;
+    let t_f151e = k0_035 * t_0128c;
+    let t_2e6c7 = -k0_67 * t_5c386;
+    let t_14fc2 = -t_43952 + t_f151e + t_2e6c7 - k0_26;
+    let t_0d988 = s4 * c5;
     let t_e11e0 = s6 * t_0d988;
     let t_92100 = c4 * c6;
     let t_cd90e = t_14fc2 * (t_e11e0 - t_92100);
-    let t_99a3b = t_5338e + t_cd90e;
     let t_0d1f3 = T::fma(-k0_238, t_ffff7, T::fma(k0_01, t_f0da0, t_cd90e));
-    let t_81b58 = T::fma(k5, t_0d1f3, t_99a3b);
-    let t_e0bdf = T::fma(-s6, t_81b58, T::fma(c6, t_25f66, (-t_961e7) * t_0d988));
+    let t_5338e = -k0_02 * t_ffff7;
+    let t_c800f = T::fma(-s6, t_b0c9c, c6 * t_1d27f);
     let t_36191 = s4 * s5;
     let t_28447 = t_36191 * t_14fc2;
     let t_b5389 = T::fma(-k0_01, t_c800f, t_5338e - t_28447);
-    let t_fbe6d = T::fma(k5, t_28447, (-k5) * t_b5389);
-    let t_8ce46 = T::fma(s5, t_fbe6d, T::fma(-c5, t_e0bdf, k12 * t_37e7e));
-    let t_a653b = c4 * t_03499;
-    let t_43efa = T::fma(
-        -c6,
-        t_81b58,
-        T::fma(-s6, t_25f66, T::fma(k12, t_a653b, c4 * t_961e7)),
-    );
-    let t_531ed = T::fma(-s4, t_43efa, c4 * t_8ce46);
-    let t_3c594 = T::fma(-s5, t_e0bdf, (-c5) * t_fbe6d);
-    let t_4fb3e = T::fma(-t_2aa3b, t_3c594, t_e003f * t_531ed);
-    let t_bc833 = s2 * t_4fb3e;
-    let t_8fe6b = T::fma(t_2aa3b, t_531ed, t_e003f * t_3c594);
-    let t_57d6c = c2 * t_8fe6b;
-    let t_b740d = T::fma(-k0_03, t_0128c, T::fma(-k0_12, t_5c386, t_43952 + k0_26));
-    let t_51c73 = -k3 * t_b740d;
-    let t_70adb = -t_73cc4 + t_3f235;
+    let t_99a3b = t_5338e + t_cd90e;
     let t_4a202 = T::fma(
         -k0_02,
         t_99a3b,
@@ -1253,6 +642,11 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
+    let t_4b8a4 = c6 * t_0d988;
+    let t_accf0 = c4 * s6;
+    let t_0ba94 = t_14fc2 * (-t_4b8a4 - t_accf0);
+    let t_b2eac = T::fma(k0_238, t_c800f, T::fma(k0_02, t_f0da0, t_0ba94));
+    let t_ac1f2 = T::fma(k0_02, t_c800f, t_0ba94);
     let t_0964a = T::fma(
         k0_02,
         t_ac1f2,
@@ -1296,58 +690,70 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_a43ba = T::fma(
-        k3,
-        t_a653b,
+    let t_03499 = T::fma(k0_25, t_5c386, -t_43952 + t_f151e + t_2e6c7 - k0_26);
+    let t_a653b = c4 * t_03499;
+    let t_6f56a = -k3 * t_a653b;
+    let t_4862d = T::fma(
+        s5,
+        t_dd800,
         T::fma(
-            s5,
-            t_dd800,
+            -c5,
+            t_a1158,
             T::fma(
-                -c5,
-                t_a1158,
-                T::fma(
-                    t_5c386,
-                    T::fma(k0_5, c4, (-k0_005) * s4),
-                    (-k0_009000000000000001) * t_0128c,
-                ),
+                t_5c386,
+                T::fma(k0_5, c4, (-k0_005) * s4),
+                T::fma(-k0_009000000000000001, t_0128c, -t_6f56a),
             ),
         ),
     );
     let t_fcaf2 = k0_005 * c4;
-    let t_79cca = T::fma(
-        -k3,
-        t_37e7e,
+    let t_9a4d1 = s4 * (-k3 * t_03499);
+    let t_a1b8e = T::fma(
+        -c6,
+        t_0964a,
         T::fma(
-            -c6,
-            t_0964a,
+            -s6,
+            t_4a202,
             T::fma(
-                -s6,
-                t_4a202,
+                t_5c386,
+                T::fma(-k0_47000000000000003, s4, t_fcaf2),
                 T::fma(
-                    t_5c386,
-                    T::fma(-k0_47000000000000003, s4, t_fcaf2),
-                    T::fma(k0_0006, t_b0c9c, T::fma(-k0_0003, t_70adb, k0_003 * t_0128c)),
+                    k0_0006,
+                    t_b0c9c,
+                    T::fma(-k0_0003, t_70adb, T::fma(k0_003, t_0128c, t_9a4d1)),
                 ),
             ),
         ),
     );
-    let t_637f4 = -s4 * t_8ce46;
+    let t_37e7e = s4 * t_03499;
+    let t_961e7 = k4 * t_14fc2;
+    let t_25f66 = T::fma(k5, t_b2eac, t_ac1f2);
+    let t_81b58 = T::fma(k5, t_0d1f3, t_99a3b);
+    let t_72b39 = T::fma(-s6, t_81b58, T::fma(c6, t_25f66, (-t_0d988) * t_961e7));
+    let t_fbe6d = T::fma(k5, t_28447, (-k5) * t_b5389);
+    let t_6fbb1 = T::fma(s5, t_fbe6d, T::fma(-c5, t_72b39, k12 * t_37e7e));
+    let t_1440c = -s4 * t_6fbb1;
+    let t_43efa = T::fma(
+        -c6,
+        t_81b58,
+        T::fma(-s6, t_25f66, T::fma(k12, t_a653b, c4 * t_961e7)),
+    );
     let t_65182 = -c4 * t_43efa;
-    let t_4e97b = t_637f4 + t_65182;
-    let t_63d56 = k0_67 * t_4e97b;
-    let t_120ab = T::fma(
+    let t_81f54 = t_1440c + t_65182;
+    let t_8e114 = k0_67 * t_81f54;
+    let t_43616 = T::fma(
         -s4,
-        t_79cca,
+        t_a1b8e,
         T::fma(
             c4,
-            t_a43ba,
-            T::fma(k0_012, t_0128c, T::fma(k1_2, t_5c386, t_51c73 + t_63d56)),
+            t_4862d,
+            T::fma(k0_012, t_0128c, T::fma(k1_2, t_5c386, t_51c73 + t_8e114)),
         ),
     );
-    let t_07f6b = t_e003f * t_120ab;
+    let t_49b0b = t_e003f * t_43616;
     let t_b154f = k0_75 * t_b740d;
-    let t_82773 = k0_035 * t_4e97b;
-    let t_24014 = T::fma(
+    let t_c7ef5 = k0_035 * t_81f54;
+    let t_a8bb2 = T::fma(
         -s5,
         t_a1158,
         T::fma(
@@ -1359,14 +765,690 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                 T::fma(
                     t_5c386,
                     T::fma(-k0_003, s4, T::fma(-k0_009000000000000001, c4, k0_012)),
-                    -t_b154f - t_82773,
+                    -t_b154f - t_c7ef5,
                 ),
             ),
         ),
     );
-    let t_66b42 = -t_2aa3b * t_24014;
-    let t_57e6b = t_139cf + t_dfedd + k0_26;
-    let t_88810 = k0_8 * t_57e6b;
+    let t_d8c1f = -t_2aa3b * t_a8bb2;
+    let t_48d8f = t_ffc2b + t_e72bb + t_88810 + t_49b0b + t_d8c1f;
+    let t_e1df3 = -k14 * t_57e6b;
+    let t_1de8f = t_e003f * t_a8bb2;
+    let t_b46fb = t_2aa3b * t_43616;
+    let t_c6cf0 = k25 * t_b740d;
+    let t_9326f = k0_68 * (t_c6cf0 + t_1440c + t_65182);
+    let t_7f05e = t_6682a - t_8a794 - t_e1df3 + t_1de8f + t_b46fb - t_9326f;
+    let t_61a35 = k40 * t_57e6b;
+    let t_ad792 = T::fma(
+        k0_26,
+        t_61a35 + t_c6cf0 + t_1440c + t_65182,
+        T::fma(-s2, t_7f05e, T::fma(c2, t_48d8f, k3_5)),
+    );
+    let t_fec75 = k1 / t_ad792;
+    let t_65a46 = k0_68 * t_e003f;
+    let t_1b763 = t_2aa3b * t_92475;
+    let t_916aa = t_e003f * c5;
+    let t_92334 = k0_68 * (-t_1b763 + t_916aa);
+    let t_7ef54 = k0_68 * (t_1b763 - t_916aa);
+    let t_7d166 = T::fma(k4, t_7ef54, (-k6) * t_92334);
+    let t_439c1 = -c5 * t_7d166;
+    let t_18332 = k0_68 * T::fma(-s5, t_e003f, (-t_2aa3b) * t_0442c);
+    let t_416c9 = k0_68 * t_2aa3b;
+    let t_87abd = s4 * t_416c9;
+    let t_b3394 = T::fma(c6, t_18332, s6 * t_87abd);
+    let t_91628 = k6 * t_b3394;
+    let t_89c37 = T::fma(-s6, t_18332, c6 * t_87abd);
+    let t_1bdd7 = k6 * t_89c37;
+    let t_c604e = T::fma(-s6, t_1bdd7, T::fma(c6, t_91628, k4 * t_18332));
+    let t_dee8f = -s5 * t_c604e;
+    let t_b1468 = T::fma(k37, t_65a46, t_439c1 + t_dee8f);
+    let t_4c6c4 = t_e003f * t_b1468;
+    let t_5f272 = T::fma(s5, t_7d166, T::fma(-c5, t_c604e, k12 * c4 * t_416c9));
+    let t_9d56f = c4 * t_5f272;
+    let t_d4569 = T::fma(-c6, t_1bdd7, T::fma(-s6, t_91628, (-k16) * t_87abd));
+    let t_49afa = -s4 * t_d4569;
+    let t_31b05 = T::fma(k25, t_416c9, t_9d56f + t_49afa);
+    let t_a15a3 = t_2aa3b * t_31b05;
+    let t_adfea = k0_68 * (t_4c6c4 + t_a15a3);
+    let t_7c8fd = -k3 * t_416c9;
+    let t_608f2 = T::fma(
+        -k0_02,
+        t_89c37,
+        k5 * T::fma(-k0_02, t_92334, (-k0_238) * t_89c37),
+    );
+    let t_2a35c = T::fma(k0_02, t_b3394, k5 * T::fma(-k0_01, t_92334, k0_238 * t_b3394));
+    let t_d315a = T::fma(-s6, t_2a35c, c6 * t_608f2);
+    let t_d3e29 = k5 * T::fma(-k0_01, t_89c37, (-k0_02) * t_b3394);
+    let t_5ef14 = T::fma(s5, t_d3e29, T::fma(-c5, t_d315a, s4 * t_7c8fd));
+    let t_e5458 = T::fma(-c6, t_2a35c, T::fma(-s6, t_608f2, c4 * t_7c8fd));
+    let t_2d541 = T::fma(-c4, t_d4569, (-s4) * t_5f272);
+    let t_a9b2a = T::fma(k0_67, t_2d541, T::fma(-s4, t_e5458, c4 * t_5ef14));
+    let t_d0e85 = t_e003f * t_a9b2a;
+    let t_3acd1 = T::fma(-k0_035, t_2d541, T::fma(-s5, t_d315a, (-c5) * t_d3e29));
+    let t_2a010 = -t_2aa3b * t_3acd1;
+    let t_9aa51 = t_d0e85 + t_2a010 - k0_12;
+    let t_91e9c = t_e003f * t_3acd1;
+    let t_458f1 = t_2aa3b * t_a9b2a;
+    let t_8f3d7 = k0_68 * t_2d541;
+    let t_5e6b9 = t_91e9c + t_458f1 - t_8f3d7 + k0_093;
+    let t_ec2cd = T::fma(k0_26, t_2d541, T::fma(-s2, t_5e6b9, c2 * t_9aa51));
+    let t_5a789 = t_ec2cd * t_ec2cd;
+    let t_f41d6 = T::fma(-t_fec75, t_5a789, t_adfea + k11_116);
+    let t_64ba3 = k1 / t_f41d6;
+    let t_27a92 = k0_26 * qd1;
+    let t_8f2af = T::fma(-qd1, t_139cf + t_dfedd, -t_27a92);
+    let t_81827 = qd1 * s2;
+    let t_01dce = qd1 * c2;
+    let t_d8719 = -c5 * t_c37b4;
+    let t_84367 = -s5 * t_c976b;
+    let t_39665 = -k0_25 * (-t_1585f * t_1585f - t_539a7 * t_539a7);
+    let t_6ae50 = k12 * (t_535b3 + t_3f8f7 + t_9937d + t_d4225 + t_39665);
+    let t_5104c = k0_12 * t_1fea2;
+    let t_2cfdc = -k0_12 * t_85bd6;
+    let t_2f5bc = k0_03 * t_6765f;
+    let t_7df29 = t_2cfdc - t_2f5bc;
+    let t_d316a = -t_7df29 * t_85bd6;
+    let t_325e8 = t_5104c + t_3f8f7 + t_d4225 + t_d316a;
+    let t_04412 = c4 * t_19f9e;
+    let t_944e7 = -s4 * t_509c7;
+    let t_b42a6 = -k0_03 * t_1fea2;
+    let t_9480a = t_7df29 * t_6765f;
+    let t_36075 = t_b42a6 + t_322d2 + t_15a2e + t_9480a;
+    let t_06797 = t_fec75 * t_ec2cd;
+    let t_9e505 = T::fma(
+        -t_741d8,
+        t_06797,
+        T::fma(
+            -k0_68,
+            T::fma(
+                t_2aa3b,
+                T::fma(k25, t_36075, t_04412 + t_944e7),
+                t_e003f * T::fma(k25, t_325e8, t_d8719 + t_84367 + t_6ae50),
+            ),
+            T::fma(
+                k40,
+                T::fma(
+                    k0_35,
+                    T::fma(t_8f2af, t_01dce, T::fma(-k0_02, t_e579a, t_b371f)),
+                    k0_02 * T::fma(t_8f2af, t_81827, T::fma(k0_35, t_e579a, t_c26cb)),
+                ),
+                T::fma(
+                    qd1,
+                    T::fma(
+                        -c2,
+                        t_07d6e,
+                        T::fma(-s2, t_827d2, qd2 * T::fma(k0_093, c2, (-k0_12) * s2)),
+                    ),
+                    tau2,
+                ),
+            ),
+        ),
+    );
+    let t_46225 = k0_67 * c6;
+    let t_eb155 = -s4 * t_46225;
+    let t_80599 = T::fma(-k0_035, s5, k0_67 * t_0442c);
+    let t_36fb3 = -s6 * t_80599;
+    let t_16816 = t_4b8a4 + t_accf0;
+    let t_610f6 = -k0_02 * t_16816;
+    let t_55b60 = t_eb155 + t_36fb3 + t_610f6;
+    let t_337a9 = T::fma(
+        -k0_238,
+        t_16816,
+        T::fma(s4, T::fma(k0_01, s5, -t_46225), t_36fb3),
+    );
+    let t_eb05d = t_92100 - t_e11e0;
+    let t_29013 = k0_67 * t_92475;
+    let t_ac19d = k0_035 * c5;
+    let t_9ff16 = T::fma(-k0_01, t_eb05d, t_610f6 + t_29013 + t_ac19d);
+    let t_d54ef = T::fma(
+        k0_00042,
+        t_eb05d,
+        T::fma(
+            k0_042,
+            t_16816,
+            T::fma(
+                -k0_0010400000000000001,
+                t_36191,
+                T::fma(
+                    k5,
+                    T::fma(-k0_02, t_9ff16, (-k0_238) * t_337a9),
+                    (-k0_02) * t_55b60,
+                ),
+            ),
+        ),
+    );
+    let t_3c157 = c6 * t_80599;
+    let t_ca14f = k0_67 * s6;
+    let t_bfeae = -s4 * t_ca14f;
+    let t_5d398 = T::fma(k0_02, t_eb05d, t_3c157 + t_bfeae);
+    let t_b148c = T::fma(
+        k0_238,
+        t_eb05d,
+        T::fma(s4, T::fma(k0_02, s5, -t_ca14f), t_3c157),
+    );
+    let t_a3d2b = T::fma(
+        k0_052000000000000005,
+        t_eb05d,
+        T::fma(
+            k0_00042,
+            t_16816,
+            T::fma(
+                k0_000495,
+                t_36191,
+                T::fma(k5, T::fma(-k0_01, t_9ff16, k0_238 * t_b148c), k0_02 * t_5d398),
+            ),
+        ),
+    );
+    let t_be8d1 = T::fma(
+        -s6,
+        t_a3d2b,
+        T::fma(
+            c6,
+            t_d54ef,
+            T::fma(s4, T::fma(k0_03, c5, (-k0_0003) * s5), (-k0_0006) * c4),
+        ),
+    );
+    let t_88601 = k0_0003 * c5;
+    let t_15954 = T::fma(
+        -k0_000495,
+        t_eb05d,
+        T::fma(
+            k0_0010400000000000001,
+            t_16816,
+            T::fma(
+                k5,
+                T::fma(-k0_01, t_337a9, (-k0_02) * t_b148c),
+                T::fma(s4, T::fma(-k0_063, s5, t_88601), k0_0003 * c4),
+            ),
+        ),
+    );
+    let t_e5aa2 = k0_42000000000000004 * s4;
+    let t_6c233 = T::fma(
+        k3,
+        t_e5aa2,
+        T::fma(s5, t_15954, T::fma(-c5, t_be8d1, T::fma(-k0_5, s4, -t_fcaf2))),
+    );
+    let t_75b80 = -k0_42000000000000004 * c4;
+    let t_c7e65 = T::fma(
+        -k3,
+        t_75b80,
+        T::fma(
+            -c6,
+            t_a3d2b,
+            T::fma(
+                -s6,
+                t_d54ef,
+                T::fma(
+                    -k0_47000000000000003,
+                    c4,
+                    s4 * T::fma(k0_0006, c5, T::fma(k0_0003, s5, -k0_005)),
+                ),
+            ),
+        ),
+    );
+    let t_db0ab = -t_ac19d - t_29013;
+    let t_07869 = t_29013 + t_ac19d;
+    let t_e788c = T::fma(-k5, t_9ff16, T::fma(k4, t_db0ab, -t_07869));
+    let t_ea4af = -c5 * t_e788c;
+    let t_841ec = T::fma(k5, t_b148c, t_5d398);
+    let t_3ba09 = T::fma(k5, t_337a9, t_55b60);
+    let t_83700 = T::fma(-s6, t_3ba09, T::fma(c6, t_841ec, k4 * t_80599));
+    let t_f1d8f = -s5 * t_83700;
+    let t_62846 = t_ea4af + t_f1d8f + k0_42000000000000004;
+    let t_37742 = k0_035 * t_62846;
+    let t_9a71a = T::fma(-c5, t_83700, T::fma(k12, t_75b80, s5 * t_e788c));
+    let t_3f6a5 = c4 * t_9a71a;
+    let t_47c03 = T::fma(
+        -c6,
+        t_3ba09,
+        T::fma(-s6, t_841ec, T::fma(k12, t_e5aa2, k2_68 * s4)),
+    );
+    let t_13c0c = -s4 * t_47c03;
+    let t_38155 = t_3f6a5 + t_13c0c;
+    let t_ac7d3 = k0_67 * t_38155;
+    let t_b8010 = c4 * t_6c233;
+    let t_ed490 = s4 * t_c7e65;
+    let t_204da = T::fma(-c4, t_47c03, (-s4) * t_9a71a);
+    let t_3640d = k0_67 * t_204da;
+    let t_e2a29 = t_b8010 - t_ed490 + t_3640d - k0_02;
+    let t_7c688 = k0_009000000000000001 * s4;
+    let t_1bdca = -k0_003 * c4;
+    let t_e5038 = -c5 * t_15954;
+    let t_6fd89 = -s5 * t_be8d1;
+    let t_0c252 = k0_035 * t_204da;
+    let t_eb9cf = t_7c688 + t_1bdca + t_e5038 + t_6fd89 - t_0c252 + k0_0225;
+    let t_76777 = T::fma(-t_2aa3b, t_eb9cf, t_e003f * t_e2a29);
+    let t_85eed = t_e003f * t_eb9cf;
+    let t_4d185 = t_2aa3b * t_e2a29;
+    let t_d0e0b = k0_68 * t_204da;
+    let t_659c4 = t_85eed + t_4d185 - t_d0e0b;
+    let t_2dccd = T::fma(k0_26, t_204da, T::fma(-s2, t_659c4, c2 * t_76777));
+    let t_d92ea = t_ea4af + t_f1d8f + k1_17;
+    let t_9b3ad = t_3f6a5 + t_13c0c + k3;
+    let t_96d68 = T::fma(t_2aa3b, t_9b3ad, t_e003f * t_d92ea);
+    let t_faa69 = T::fma(-t_2dccd, t_06797, k0_68 * t_96d68);
+    let t_bbf66 = t_faa69 * t_faa69;
+    let t_9b4d5 = T::fma(
+        -t_64ba3,
+        t_bbf66,
+        T::fma(
+            -t_fec75,
+            t_2dccd * t_2dccd,
+            T::fma(-c4, t_c7e65, T::fma(-s4, t_6c233, t_37742 - t_ac7d3 + k1_8825)),
+        ),
+    );
+    let t_473e1 = k1 / t_9b4d5;
+    let t_57148 = t_2dccd * t_fec75;
+    let t_f89d4 = t_faa69 * t_64ba3;
+    let t_6f7a3 = T::fma(
+        -t_9e505,
+        t_f89d4,
+        T::fma(
+            -t_741d8,
+            t_57148,
+            T::fma(
+                -k0_035,
+                t_d8719 + t_84367 + t_6ae50,
+                T::fma(
+                    k0_02,
+                    t_65c37,
+                    T::fma(
+                        -k0_0225,
+                        t_3044e,
+                        T::fma(
+                            k0_67,
+                            t_04412 + t_944e7,
+                            T::fma(
+                                c4,
+                                t_ad9f3,
+                                T::fma(
+                                    s4,
+                                    t_b3643,
+                                    T::fma(
+                                        -t_a9c79,
+                                        t_85bd6,
+                                        T::fma(
+                                            t_ce8b1,
+                                            t_6765f,
+                                            T::fma(
+                                                k25,
+                                                T::fma(-k0_03, t_325e8, (-k0_12) * t_36075),
+                                                tau3,
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_48629 = T::fma(k0_238 * s5, s6, k0_02 * c5);
+    let t_28551 = k0_238 * c6;
+    let t_ac85d = T::fma(s5, t_28551, k0_01 * c5);
+    let t_e3c15 = T::fma(
+        k5,
+        T::fma(-k0_01, t_ac85d, (-k0_02) * t_48629),
+        T::fma(
+            -k0_063,
+            c5,
+            s5 * T::fma(-k0_0010400000000000001, c6, T::fma(-k0_000495, s6, -k0_0003)),
+        ),
+    );
+    let t_9b9ac = -c5 * t_e3c15;
+    let t_40f1f = k0_00042 * s6;
+    let t_841f5 = k0_02 * c6;
+    let t_c0f0c = T::fma(-k0_01, s6, t_841f5);
+    let t_bf921 = s5 * t_c0f0c;
+    let t_29943 = T::fma(
+        -k0_0010400000000000001,
+        c5,
+        T::fma(
+            k5,
+            T::fma(-k0_02, t_bf921, (-k0_238) * t_ac85d),
+            s5 * T::fma(-k0_0424, c6, t_40f1f),
+        ),
+    );
+    let t_23f6b = T::fma(
+        k0_000495,
+        c5,
+        T::fma(
+            k5,
+            T::fma(-k0_01, t_bf921, k0_238 * t_48629),
+            s5 * T::fma(-k0_00042, c6, k0_0524 * s6),
+        ),
+    );
+    let t_2ae1b = T::fma(
+        -s6,
+        t_23f6b,
+        T::fma(c6, t_29943, T::fma(-k0_03, s5, -t_88601)),
+    );
+    let t_8d3d8 = -s5 * t_2ae1b;
+    let t_fce9a = c5 * t_2ae1b;
+    let t_49318 = s5 * t_e3c15;
+    let t_335c8 = -t_fce9a + t_49318 - k0_009000000000000001;
+    let t_f4af9 = -k0_0006 * s5;
+    let t_fb6cc = -s6 * t_29943;
+    let t_bc619 = -c6 * t_23f6b;
+    let t_cdcbc = t_f4af9 + t_88601 + t_fb6cc + t_bc619 + k0_003;
+    let t_bff2f = k0_02 * s6;
+    let t_31fac = T::fma(k5, t_48629, s5 * t_bff2f);
+    let t_e8c3a = T::fma(k5, t_ac85d, s5 * t_841f5);
+    let t_ae56f = T::fma(-s6, t_e8c3a, c6 * t_31fac);
+    let t_9fed8 = k5 * t_c0f0c;
+    let t_c236d = T::fma(-s5 * s5, t_9fed8, (-c5) * t_ae56f);
+    let t_b76e6 = T::fma(-c6, t_e8c3a, (-s6) * t_31fac);
+    let t_6eda3 = T::fma(-c4, t_b76e6, (-s4) * t_c236d);
+    let t_982f4 = T::fma(k0_67, t_6eda3, T::fma(-s4, t_cdcbc, c4 * t_335c8));
+    let t_e1d55 = T::fma(-k0_035, t_6eda3, t_9b9ac + t_8d3d8 + k0_2);
+    let t_5363a = T::fma(-t_2aa3b, t_e1d55, t_e003f * t_982f4);
+    let t_baa59 = t_e003f * t_e1d55;
+    let t_6acaf = t_2aa3b * t_982f4;
+    let t_c434e0 = k0_68 * t_6eda3;
+    let t_03f49 = t_baa59 + t_6acaf - t_c434e0;
+    let t_0de5d = T::fma(k0_26, t_6eda3, T::fma(-s2, t_03f49, c2 * t_5363a));
+    let t_c4d96 = k5 * t_bf921;
+    let t_f963a = T::fma(-s5, t_ae56f, c5 * t_c4d96);
+    let t_81a5c = T::fma(-s4, t_b76e6, c4 * t_c236d);
+    let t_f36df = T::fma(t_2aa3b, t_81a5c, t_e003f * t_f963a);
+    let t_d7a88 = T::fma(-t_0de5d, t_06797, k0_68 * t_f36df);
+    let t_81d0a = t_0de5d * t_fec75;
+    let t_0ce49 = T::fma(
+        -t_d7a88,
+        t_f89d4,
+        T::fma(
+            -t_2dccd,
+            t_81d0a,
+            T::fma(
+                -k0_67,
+                t_81a5c,
+                T::fma(k0_035, t_f963a, T::fma(-c4, t_cdcbc, (-s4) * t_335c8)),
+            ),
+        ),
+    );
+    let t_225f9 = t_0ce49 * t_0ce49;
+    let t_f97f6 = T::fma(
+        -t_473e1,
+        t_225f9,
+        T::fma(
+            -t_64ba3,
+            t_d7a88 * t_d7a88,
+            T::fma(-t_fec75, t_0de5d * t_0de5d, t_9b9ac + t_8d3d8 + k0_2),
+        ),
+    );
+    let t_80f93 = k1 / t_f97f6;
+    let t_a74bf = t_d7a88 * t_64ba3;
+    let t_57a66 = t_473e1 * t_0ce49;
+    let t_896ff = T::fma(
+        -t_6f7a3,
+        t_57a66,
+        T::fma(
+            -t_9e505,
+            t_a74bf,
+            T::fma(
+                -t_741d8,
+                t_81d0a,
+                T::fma(
+                    -k0_2,
+                    t_3044e,
+                    tau4 + t_e2d35 + t_eb8d4 + t_e6264 - t_61289 - t_08c67 - t_03628,
+                ),
+            ),
+        ),
+    );
+    let t_dd7a9 = t_80f93 * t_896ff;
+    let t_df233 = T::fma(-k0_01, c6, (-k0_02) * s6);
+    let t_087c4 = T::fma(
+        k0_00042,
+        c6,
+        T::fma(k5, T::fma(-k0_02, t_df233, k0_05664399999999999 * s6), k0_0424 * s6),
+    );
+    let t_b109d = s6 * t_087c4;
+    let t_ab1d3 = T::fma(
+        k5,
+        T::fma(-k0_01, t_df233, k0_05664399999999999 * c6),
+        T::fma(k0_0524, c6, t_40f1f),
+    );
+    let t_b27fd = c6 * t_ab1d3;
+    let t_2eae6 = c6 * t_087c4;
+    let t_d095c = s6 * t_ab1d3;
+    let t_89ffc = t_2eae6 - t_d095c - k0_0006;
+    let t_f7d14 = k0_0010400000000000001 * s6;
+    let t_fda6c = -k0_000495 * c6;
+    let t_98a34 = -k0_238 * s6;
+    let t_e3620 = k5 * T::fma(-k0_01, t_98a34, (-k0_02) * t_28551);
+    let t_dca14 = t_f7d14 + t_fda6c + t_e3620 + k0_0003;
+    let t_d1a4f = T::fma(s5, t_dca14, (-c5) * t_89ffc);
+    let t_4a8c5 = -t_b109d - t_b27fd - k0_02;
+    let t_09291 = k5 * t_df233;
+    let t_9aeb1 = T::fma(k5, t_28551, t_841f5);
+    let t_2c943 = T::fma(k5, t_98a34, -t_bff2f);
+    let t_1862e = T::fma(-s6, t_2c943, c6 * t_9aeb1);
+    let t_a71dd = T::fma(-c5, t_1862e, (-s5) * t_09291);
+    let t_ab71b = T::fma(-c6, t_2c943, (-s6) * t_9aeb1);
+    let t_d0725 = T::fma(-c4, t_ab71b, (-s4) * t_a71dd);
+    let t_4a399 = T::fma(k0_67, t_d0725, T::fma(-s4, t_4a8c5, c4 * t_d1a4f));
+    let t_5b54b = -c5 * t_dca14;
+    let t_5fd64 = -s5 * t_89ffc;
+    let t_11f79 = T::fma(-k0_035, t_d0725, t_5b54b + t_5fd64);
+    let t_be649 = T::fma(-t_2aa3b, t_11f79, t_e003f * t_4a399);
+    let t_600d8 = t_e003f * t_11f79;
+    let t_c12e9 = t_2aa3b * t_4a399;
+    let t_f093e = k0_68 * t_d0725;
+    let t_08e5f = t_600d8 + t_c12e9 - t_f093e;
+    let t_384dc = T::fma(k0_26, t_d0725, T::fma(-s2, t_08e5f, c2 * t_be649));
+    let t_5f7d6 = T::fma(-s5, t_1862e, c5 * t_09291);
+    let t_c434ee = T::fma(-s4, t_ab71b, c4 * t_a71dd);
+    let t_92451 = T::fma(t_2aa3b, t_c434ee, t_e003f * t_5f7d6);
+    let t_45813 = T::fma(-t_384dc, t_06797, k0_68 * t_92451);
+    let t_0a10e = t_384dc * t_fec75;
+    let t_13cca = T::fma(
+        -t_45813,
+        t_f89d4,
+        T::fma(
+            -t_2dccd,
+            t_0a10e,
+            T::fma(
+                -k0_67,
+                t_c434ee,
+                T::fma(k0_035, t_5f7d6, T::fma(-c4, t_4a8c5, (-s4) * t_d1a4f)),
+            ),
+        ),
+    );
+    let t_10b37 = T::fma(
+        -t_13cca,
+        t_57a66,
+        T::fma(-t_45813, t_a74bf, T::fma(-t_0de5d, t_0a10e, t_5b54b + t_5fd64)),
+    );
+    let t_53157 = t_10b37 * t_10b37;
+    let t_b63c2 = T::fma(
+        -t_80f93,
+        t_53157,
+        T::fma(
+            -t_473e1,
+            t_13cca * t_13cca,
+            T::fma(
+                -t_64ba3,
+                t_45813 * t_45813,
+                T::fma(-t_fec75, t_384dc * t_384dc, t_b109d + t_b27fd + k0_02),
+            ),
+        ),
+    );
+    let t_b4fea = k1 / t_b63c2;
+    let t_1f4f0 = t_45813 * t_64ba3;
+    let t_b2ff4 = t_473e1 * t_13cca;
+    let t_29f83 = t_80f93 * t_10b37;
+    let t_53ad5 = T::fma(
+        -t_896ff,
+        t_29f83,
+        T::fma(
+            -t_6f7a3,
+            t_b2ff4,
+            T::fma(
+                -t_9e505,
+                t_1f4f0,
+                T::fma(
+                    -t_741d8,
+                    t_0a10e,
+                    tau5 + t_82d43 + t_5c807 + t_80076 + t_92d14 + t_f83b6 + t_10280
+                        + t_4db23,
+                ),
+            ),
+        ),
+    );
+    let t_e3a32 = t_b4fea * t_53ad5;
+    let t_37cf0 = T::fma(-c4, t_09291, t_0d988 * t_9fed8);
+    let t_11bd2 = k0_024294999999999997 * c6;
+    let t_0e7fd = -k0_01294 * s6;
+    let t_474f7 = -t_11bd2 - t_0e7fd;
+    let t_28c69 = T::fma(-k0_024294999999999997, s6, (-k0_01294) * c6);
+    let t_b3930 = T::fma(-k0_035500000000000004, s5, (-c5) * t_28c69);
+    let t_2ef24 = T::fma(c4, t_b3930, T::fma(k0_67, t_37cf0, (-s4) * t_474f7));
+    let t_59185 = -s5 * t_28c69;
+    let t_82bc5 = k0_035500000000000004 * c5;
+    let t_6487d = T::fma(-k0_035, t_37cf0, t_59185 + t_82bc5);
+    let t_ff780 = T::fma(-t_2aa3b, t_6487d, t_e003f * t_2ef24);
+    let t_f91da = k0_68 * t_37cf0;
+    let t_262f2 = t_e003f * t_6487d;
+    let t_a818a = t_2aa3b * t_2ef24;
+    let t_21a7c = -t_f91da + t_262f2 + t_a818a;
+    let t_92cdb = T::fma(-s2, t_21a7c, T::fma(c2, t_ff780, k0_26 * t_37cf0));
+    let t_884a1 = t_92cdb * t_fec75;
+    let t_be55a = T::fma(-s4, t_09291, (-t_9fed8) * t_0442c);
+    let t_100e8 = T::fma(t_2aa3b, t_be55a, (-t_e003f) * t_c4d96);
+    let t_f9059 = T::fma(-t_92cdb, t_06797, k0_68 * t_100e8);
+    let t_2e2ce = t_f9059 * t_64ba3;
+    let t_13f18 = T::fma(
+        -t_f9059,
+        t_f89d4,
+        T::fma(
+            -t_2dccd,
+            t_884a1,
+            T::fma(
+                -s4,
+                t_b3930,
+                T::fma(-k0_67, t_be55a, T::fma(-k0_035, t_c4d96, (-c4) * t_474f7)),
+            ),
+        ),
+    );
+    let t_9cb0c = t_473e1 * t_13f18;
+    let t_776a1 = T::fma(
+        -t_13f18,
+        t_57a66,
+        T::fma(-t_f9059, t_a74bf, T::fma(-t_92cdb, t_81d0a, t_59185 + t_82bc5)),
+    );
+    let t_c227d = t_80f93 * t_776a1;
+    let t_a6104 = T::fma(
+        -t_776a1,
+        t_29f83,
+        T::fma(
+            -t_13f18,
+            t_b2ff4,
+            T::fma(-t_f9059, t_1f4f0, T::fma(-t_92cdb, t_0a10e, t_11bd2 + t_0e7fd)),
+        ),
+    );
+    let t_230dc = t_b4fea * t_a6104;
+    let t_6e412 = T::fma(
+        -t_53ad5,
+        t_230dc,
+        T::fma(
+            -t_896ff,
+            t_c227d,
+            T::fma(
+                -t_6f7a3,
+                t_9cb0c,
+                T::fma(
+                    -t_9e505,
+                    t_2e2ce,
+                    T::fma(
+                        -t_741d8,
+                        t_884a1,
+                        tau6 + t_b73f9 + t_2d105 + t_1d1ea + t_1ed71 + t_a3f21 + t_dca8f,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_398b9 = t_a6104 * t_a6104;
+    let t_27285 = T::fma(
+        -t_b4fea,
+        t_398b9,
+        T::fma(
+            -t_80f93,
+            t_776a1 * t_776a1,
+            T::fma(
+                -t_473e1,
+                t_13f18 * t_13f18,
+                T::fma(
+                    -t_64ba3,
+                    t_f9059 * t_f9059,
+                    T::fma(-t_fec75, t_92cdb * t_92cdb, k0_035500000000000004),
+                ),
+            ),
+        ),
+    );
+    let t_ea27c = k1 / t_27285;
+    let t_3e0db = t_ea27c * t_230dc;
+    let t_14a60 = -t_6e412 * t_3e0db;
+    let t_4aa87 = t_e3a32 + t_14a60;
+    let t_d3cb2 = -t_4aa87 * t_29f83;
+    let t_0af1c = t_ea27c * t_c227d;
+    let t_3bd1d = -t_6e412 * t_0af1c;
+    let t_46996 = t_dd7a9 + t_d3cb2 + t_3bd1d;
+    let t_05af3 = t_ea27c * t_9cb0c;
+    let t_72170 = T::fma(
+        -t_6e412,
+        t_05af3,
+        T::fma(-t_4aa87, t_b2ff4, T::fma(-t_46996, t_57a66, t_473e1 * t_6f7a3)),
+    );
+    let t_bfa61 = t_ea27c * t_2e2ce;
+    let t_4dc8b = T::fma(
+        -t_6e412,
+        t_bfa61,
+        T::fma(
+            -t_4aa87,
+            t_1f4f0,
+            T::fma(-t_46996, t_a74bf, T::fma(-t_72170, t_f89d4, t_64ba3 * t_9e505)),
+        ),
+    );
+    let t_76178 = t_884a1 * t_ea27c;
+    let t_694f6 = T::fma(
+        -t_6e412,
+        t_76178,
+        T::fma(
+            -t_4aa87,
+            t_0a10e,
+            T::fma(
+                -t_46996,
+                t_81d0a,
+                T::fma(-t_72170, t_57148, T::fma(-t_4dc8b, t_06797, t_741d8 * t_fec75)),
+            ),
+        ),
+    );
+    // q̈, joint 1 · value #7c50f946
+    let qdd_1 = t_694f6;
+    // q̈, joint 2 · value #5865853b
+    let qdd_2 = t_4dc8b;
+    // q̈, joint 3 · value #509f21b6
+    let qdd_3 = t_72170;
+    // q̈, joint 4 · value #074a32bd
+    let qdd_4 = t_46996;
+    // q̈, joint 5 · value #f34751fe
+    let qdd_5 = t_4aa87;
+    let t_893c1 = t_ea27c * t_6e412;
+    // q̈, joint 6 · value #0497dada
+    let qdd_6 = t_893c1;
+    // ∂q̈1/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #88201fb9
+    let dqdd_dq_1 = k0;
+    let t_c7a1f = k0_008 * qd2;
+    let t_e551c = T::fma(-s4, t_43efa, c4 * t_6fbb1);
+    let t_9eea2 = T::fma(-s5, t_72b39, (-c5) * t_fbe6d);
+    let t_84e82 = T::fma(-t_2aa3b, t_9eea2, t_e003f * t_e551c);
+    let t_f060c = s2 * t_84e82;
+    let t_0cefc = T::fma(t_2aa3b, t_e551c, t_e003f * t_9eea2);
+    let t_7cf18 = c2 * t_0cefc;
     let t_2fd8c = T::fma(-k2, t_790d1, T::fma(-k0_25, t_539a7, -t_a938e));
     let t_e3c89 = c4 * t_2fd8c;
     let t_63b72 = T::fma(k2, t_2ee7c, T::fma(k0_3, t_1585f, t_d8e56));
@@ -1445,8 +1527,11 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let t_58328 = t_29e0c - t_0f01e;
     let t_ae6cd = T::fma(k2, t_e5750, -t_d0388);
     let t_38fd8 = T::fma(k2, t_be13f, -t_6bc75);
-    let t_f0270 = k0_010000000000000002 * t_11a32;
-    let t_72240 = T::fma(k2, t_94fa8, T::fma(k2, t_33777, t_a00a2 + t_9b2a1 + t_f0270));
+    let t_72240 = T::fma(
+        k2,
+        t_94fa8,
+        T::fma(k0_010000000000000002, t_11a32, T::fma(k2, t_33777, t_a00a2 + t_9b2a1)),
+    );
     let t_3489b = k0_0004 * t_c4edd;
     let t_7a517 = k0_00002 * t_c4edd;
     let t_a12d3 = t_0ee59 - t_3489b + t_45224 - t_7a517;
@@ -1454,7 +1539,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let t_3bea4 = k0_010000000000000002 * t_c4edd;
     let t_7c84d = -k2 * t_c0128;
     let t_21e3c = -t_ad711 - t_e91d0 + t_5fa1b + t_deedc + t_3bea4 + t_7c84d;
-    let t_edc20 = T::fma(
+    let t_14c4a = T::fma(
         -qd6,
         t_0964a,
         T::fma(
@@ -1474,11 +1559,11 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                                 -t_b5389,
                                 t_38fd8,
                                 T::fma(
-                                    -t_ae6cd,
-                                    t_0d1f3,
+                                    -t_0d1f3,
+                                    t_ae6cd,
                                     T::fma(
-                                        -t_58328,
-                                        t_b2eac,
+                                        -t_b2eac,
+                                        t_58328,
                                         k0_158 * T::fma(-k2 * t_b5389, t_d0682, t_c4edd * t_b2eac),
                                     ),
                                 ),
@@ -1491,11 +1576,10 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let t_709c0 = T::fma(k2, t_d0388, -t_e5750);
     let t_a6ed3 = -t_0f01e - t_b68aa;
     let t_4899d = T::fma(k2, t_acf17, -t_f1cc3);
-    let t_2b4b7 = k0_010000000000000002 * t_d0682;
     let t_794f6 = T::fma(
         -k2,
         t_e3cd9,
-        T::fma(-k2, t_9d90d, -t_2f8f3 + t_2b4b7 - t_5fa1b),
+        T::fma(k0_010000000000000002, t_d0682, T::fma(-k2, t_9d90d, -t_2f8f3 - t_5fa1b)),
     );
     let t_2b25f = k0_001 * t_c4edd;
     let t_a487c = k2 * t_e91d0;
@@ -1537,7 +1621,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_3583e = T::fma(
+    let t_8f280 = T::fma(
         -qd5,
         t_dd800,
         T::fma(
@@ -1545,21 +1629,21 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             t_0b2d9,
             T::fma(
                 c6,
-                t_edc20,
+                t_14c4a,
                 T::fma(t_d8a79, t_1d27f, T::fma(t_70adb, t_141d6, t_b0c9c * t_92413)),
             ),
         ),
     );
-    let t_5c98a = s5 * t_3583e;
+    let t_cbc30 = s5 * t_8f280;
     let t_f17b0 = T::fma(k2, t_a51c4, -t_5181e);
-    let t_3dd74 = T::fma(
+    let t_9de31 = T::fma(
         t_df17e,
-        t_120ab,
+        t_43616,
         T::fma(
-            t_3c594,
+            t_9eea2,
             t_58add,
             T::fma(
-                -t_531ed,
+                -t_e551c,
                 t_f17b0,
                 T::fma(
                     t_0128c,
@@ -1574,7 +1658,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                                 t_183fa,
                                 T::fma(k0_5, qd3, t_6750d + t_e3c89 - t_676e0),
                             ),
-                            T::fma(qd3, t_51c73 + t_63d56, -t_ff914 - t_5c98a),
+                            T::fma(qd3, t_51c73 + t_8e114, -t_ff914 - t_cbc30),
                         ),
                     ),
                 ),
@@ -1586,19 +1670,18 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let t_1b060 = T::fma(-k2, t_5f106, T::fma(k0_3, t_5ac7d, -t_f5cec));
     let t_3b6e6 = -k0_04999999999999999 * t_539a7;
     let t_70abd = k2 * t_a938e;
-    let t_6cb82 = -k3 * t_5ac7d;
-    let t_dd2a3 = T::fma(
+    let t_93f67 = T::fma(
         -qd4,
-        t_79cca,
+        t_a1b8e,
         T::fma(
-            t_6cb82,
-            t_37e7e,
+            t_5ac7d,
+            t_9a4d1,
             T::fma(
                 s5,
                 t_a4faf,
                 T::fma(
                     -c5,
-                    t_3583e,
+                    t_8f280,
                     T::fma(
                         t_0128c,
                         t_790d1 + t_3b6e6 + t_70abd,
@@ -1612,7 +1695,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let t_2b153 = -k0_25 * t_5ac7d;
     let t_ab7cd = -k0_04999999999999999 * t_1585f;
     let t_12c20 = -k2 * t_d8e56;
-    let t_d3b6c = -s6 * t_edc20;
+    let t_5e2d7 = -s6 * t_14c4a;
     let t_60a84 = -c6 * t_0b2d9;
     let t_0ecd8 = T::fma(k2, t_36439, T::fma(k0_009999999999999998, t_600f7, t_97913));
     let t_a15e3 = -t_70adb * t_0ecd8;
@@ -1622,39 +1705,39 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
         T::fma(-k0_009999999999999998, t_65c97, -t_7c3b6),
     );
     let t_5b164 = -t_b0c9c * t_65fa1;
-    let t_bf3a7 = T::fma(
+    let t_77f43 = T::fma(
         qd4,
-        t_a43ba,
+        t_4862d,
         T::fma(
-            t_a653b,
-            t_6cb82,
+            t_5ac7d,
+            t_6f56a,
             T::fma(
                 t_0128c,
                 t_ab7cd - t_2ee7c + t_12c20,
                 T::fma(
                     t_5c386,
                     T::fma(c4, T::fma(k2, t_f5cec, t_5f106 + t_2b153), s4 * t_f9183),
-                    t_d3b6c + t_60a84 + t_a15e3 + t_5b164,
+                    t_5e2d7 + t_60a84 + t_a15e3 + t_5b164,
                 ),
             ),
         ),
     );
     let t_d4914 = T::fma(k2, t_5181e, -t_a51c4);
-    let t_f8aa2 = T::fma(
+    let t_fd7fa = T::fma(
         -t_df17e,
-        t_24014,
+        t_a8bb2,
         T::fma(
             -t_d4914,
-            t_3c594,
+            t_9eea2,
             T::fma(
-                t_531ed,
+                t_e551c,
                 t_9bc6f,
                 T::fma(
                     -s4,
-                    t_bf3a7,
+                    t_77f43,
                     T::fma(
                         c4,
-                        t_dd2a3,
+                        t_93f67,
                         T::fma(
                             t_0128c,
                             T::fma(
@@ -1665,7 +1748,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                             T::fma(
                                 t_5c386,
                                 T::fma(-k0_02, t_6765f, -t_e4da5),
-                                qd3 * (t_b154f + t_82773),
+                                qd3 * (t_b154f + t_c7ef5),
                             ),
                         ),
                     ),
@@ -1673,20 +1756,20 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_7ed65 = T::fma(
+    let t_c2e95 = T::fma(
         t_2aa3b,
-        t_f8aa2,
+        t_fd7fa,
         T::fma(
             t_e003f,
-            t_3dd74,
+            t_9de31,
             T::fma(
                 c2,
                 T::fma(k0_20000000000000018, qd2, qd1 * T::fma(-k2, t_29f05, t_1f617)),
                 T::fma(
                     qd2,
-                    T::fma(k2, t_88810, t_ffc2b + t_e72bb + t_07f6b + t_66b42),
+                    T::fma(k2, t_88810, t_ffc2b + t_e72bb + t_49b0b + t_d8c1f),
                     T::fma(
-                        T::fma(k2, t_bc833, t_57d6c),
+                        T::fma(k2, t_f060c, t_7cf18),
                         t_8166f,
                         (-s2) * T::fma(-k0_093, t_01dce, t_c7a1f),
                     ),
@@ -1694,197 +1777,192 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_9f005 = t_2aa3b * t_120ab;
-    let t_1b241 = t_e003f * t_24014;
-    let t_fd4da = k40 * (-k0_35 * t_57e6b);
-    let t_c6cf0 = k25 * t_b740d;
-    let t_065ec = k0_68 * (t_c6cf0 + t_637f4 + t_65182);
-    let t_c57b9 = T::fma(
+    let t_68f09 = T::fma(
         -t_2aa3b,
-        t_3dd74,
+        t_9de31,
         T::fma(
             t_e003f,
-            t_f8aa2,
+            t_fd7fa,
             T::fma(
                 s2,
                 T::fma(
                     -qd1,
                     T::fma(-k2, t_1f617, t_29f05),
-                    T::fma(k5_4, qd2, (-t_8fe6b) * t_8166f),
+                    T::fma(k5_4, qd2, (-t_0cefc) * t_8166f),
                 ),
                 T::fma(
                     qd2,
                     T::fma(
                         k2,
-                        t_065ec,
-                        T::fma(k2, t_fd4da, t_8a794 - t_6682a - t_9f005 - t_1b241),
+                        t_9326f,
+                        T::fma(k2, t_e1df3, t_8a794 - t_6682a - t_b46fb - t_1de8f),
                     ),
                     c2 * T::fma(k0_12, t_81827, -t_c7a1f),
                 ),
             ),
         ),
     );
-    let t_c7fd6 = T::fma(c2, t_fcc34, (-qd2) * t_81827);
-    let t_0ad5b = t_e003f * t_c7fd6;
+    let t_45ab5 = T::fma(c2, t_694f6, (-qd2) * t_81827);
+    let t_8f1f2 = t_e003f * t_45ab5;
     let t_261eb = qd1 * t_7a959;
-    let t_1f6db = s2 * t_fcc34;
-    let t_0d4b8 = -t_261eb - t_1f6db;
-    let t_8df4b = t_2aa3b * t_0d4b8;
-    let t_d25ec = t_22637 + t_0ad5b + t_8df4b;
-    let t_72169 = s4 * t_d25ec;
-    let t_a0e44 = c4 * t_f45b1;
-    let t_7daf9 = t_9e0cc + t_709a7 + t_2b5fd + t_72169 + t_a0e44;
-    let t_b7602 = s6 * t_7daf9;
-    let t_594ca = c4 * t_d25ec;
-    let t_b84f3 = s4 * t_f45b1;
-    let t_635bd = t_b5776 + t_594ca - t_b84f3;
-    let t_2d8b8 = -c5 * t_635bd;
-    let t_ca00d = t_e003f * t_0d4b8;
-    let t_411b5 = -t_2aa3b * t_c7fd6;
-    let t_46c1a = t_4c785 + t_af852 + t_e4395 + t_ef396 + t_ca00d + t_411b5;
-    let t_01d6e = -s5 * t_46c1a;
-    let t_83b00 = t_e0b9f + t_2d8b8 + t_01d6e;
-    let t_677b6 = c6 * t_83b00;
-    let t_f5258 = t_c2969 - t_b7ee6 - t_b7602 - t_677b6;
-    let t_9c670 = T::fma(k0_68, t_6bcf1, t_b371f + t_20163);
-    let t_3ccb3 = t_2aa3b * t_9c670;
-    let t_76e28 = T::fma(-k0_67, t_f45b1, t_6dccc + t_322d2 + t_786aa + t_3ccb3);
-    let t_f5b5b = s4 * t_76e28;
-    let t_bdf75 = t_4c785 + t_ca00d + t_411b5;
-    let t_4df7b = k0_26 * t_fcc34;
-    let t_15d09 = T::fma(
+    let t_64810 = s2 * t_694f6;
+    let t_f7c01 = -t_261eb - t_64810;
+    let t_7fe32 = t_2aa3b * t_f7c01;
+    let t_9c3ee = t_22637 + t_8f1f2 + t_7fe32;
+    let t_a55eb = s4 * t_9c3ee;
+    let t_5b688 = c4 * t_72170;
+    let t_fbf60 = t_9e0cc + t_e3a32 + t_14a60 + t_a55eb + t_5b688;
+    let t_89e62 = s6 * t_fbf60;
+    let t_3ab21 = c4 * t_9c3ee;
+    let t_83a6f = s4 * t_72170;
+    let t_6723c = t_b5776 + t_3ab21 - t_83a6f;
+    let t_3ade0 = -c5 * t_6723c;
+    let t_4d8df = t_e003f * t_f7c01;
+    let t_a9a35 = -t_2aa3b * t_45ab5;
+    let t_c37fc = t_4c785 + t_dd7a9 + t_d3cb2 + t_3bd1d + t_4d8df + t_a9a35;
+    let t_fa038 = -s5 * t_c37fc;
+    let t_b11c0 = t_e0b9f + t_3ade0 + t_fa038;
+    let t_99a90 = c6 * t_b11c0;
+    let t_cd503 = t_c2969 - t_b7ee6 - t_89e62 - t_99a90;
+    let t_06a6a = T::fma(k0_68, t_4dc8b, t_b371f + t_20163);
+    let t_ea6e1 = t_2aa3b * t_06a6a;
+    let t_f5f2d = T::fma(-k0_67, t_72170, t_6dccc + t_322d2 + t_786aa + t_ea6e1);
+    let t_7e6e5 = s4 * t_f5f2d;
+    let t_fdd1e = t_4c785 + t_4d8df + t_a9a35;
+    let t_23611 = k0_26 * t_694f6;
+    let t_99698 = T::fma(
         -k0_67,
-        t_d25ec,
+        t_9c3ee,
         T::fma(
             k0_035,
-            t_bdf75,
-            T::fma(k0_68, T::fma(-k2, t_261eb, -t_1f6db), t_ffb57 - t_4df7b),
+            t_fdd1e,
+            T::fma(k0_68, T::fma(-k2, t_261eb, -t_64810), t_ffb57 - t_23611),
         ),
     );
-    let t_54795 = c4 * t_15d09;
-    let t_6de09 = t_f5b5b - t_54795;
-    let t_3059e = c6 * t_6de09;
-    let t_1f586 = c4 * t_76e28;
-    let t_953ce = s4 * t_15d09;
-    let t_8f0e0 = t_1f586 + t_953ce;
-    let t_e3313 = t_e003f * t_9c670;
-    let t_de7a2 = k0_035 * t_f45b1;
-    let t_5488c = t_535b3 + t_3f8f7 + t_9937d + t_e3313 + t_de7a2;
-    let t_94ac3 = T::fma(-s5, t_5488c, (-c5) * t_8f0e0);
-    let t_f0e31 = -s6 * t_94ac3;
-    let t_cb380 = s5 * t_635bd;
-    let t_297e9 = c5 * t_46c1a;
-    let t_5ef2d = t_9cce7 + t_73c45 - t_cb380 + t_297e9;
-    let t_fde98 = t_b7ee6 + t_677b6 + t_b7602;
-    let t_b50b4 = T::fma(
+    let t_9628f = c4 * t_99698;
+    let t_22ba6 = t_7e6e5 - t_9628f;
+    let t_c8ade = c6 * t_22ba6;
+    let t_f554d = c4 * t_f5f2d;
+    let t_69563 = s4 * t_99698;
+    let t_9b550 = t_f554d + t_69563;
+    let t_d40c5 = t_e003f * t_06a6a;
+    let t_a5887 = k0_035 * t_72170;
+    let t_d9224 = t_535b3 + t_3f8f7 + t_9937d + t_d40c5 + t_a5887;
+    let t_1d9ab = T::fma(-s5, t_d9224, (-c5) * t_9b550);
+    let t_d6183 = -s6 * t_1d9ab;
+    let t_6345c = s5 * t_6723c;
+    let t_8f2cf = c5 * t_c37fc;
+    let t_da45a = t_9cce7 + t_893c1 - t_6345c + t_8f2cf;
+    let t_829a3 = t_b7ee6 + t_99a90 + t_89e62;
+    let t_4d33d = T::fma(
         -k0_08,
-        t_fde98,
+        t_829a3,
         T::fma(
             k0_01,
-            t_5ef2d,
-            T::fma(k0_158, t_f5258, t_2854a + t_e7c4a + t_3059e + t_f0e31),
+            t_da45a,
+            T::fma(k0_158, t_cd503, t_2854a + t_e7c4a + t_c8ade + t_d6183),
         ),
     );
-    let t_47ca0 = s5 * t_8f0e0;
-    let t_655fc = c5 * t_5488c;
-    let t_3f3ba = c6 * t_7daf9;
-    let t_e5fcf = -s6 * t_83b00;
-    let t_5770a = t_b16da + t_3f3ba + t_e5fcf;
-    let t_7e89d = T::fma(
+    let t_50efc = s5 * t_9b550;
+    let t_99829 = c5 * t_d9224;
+    let t_2e1c1 = c6 * t_fbf60;
+    let t_c3152 = -s6 * t_b11c0;
+    let t_e42dd = t_b16da + t_2e1c1 + t_c3152;
+    let t_b38bb = T::fma(
         -k0_01,
-        t_5770a,
-        T::fma(-k0_02, t_fde98, t_c1eb0 + t_fb15d + t_e1040 - t_47ca0 + t_655fc),
+        t_e42dd,
+        T::fma(-k0_02, t_829a3, t_c1eb0 + t_fb15d + t_e1040 - t_50efc + t_99829),
     );
-    let t_bb162 = T::fma(k0_02, t_f5258, t_3059e + t_f0e31);
-    let t_f177a = T::fma(
+    let t_b5669 = T::fma(k0_02, t_cd503, t_c8ade + t_d6183);
+    let t_c60d9 = T::fma(
         -k0_02,
-        t_bb162,
+        t_b5669,
         T::fma(
             -k0_0010400000000000001,
-            t_5ef2d,
+            t_da45a,
             T::fma(
                 k0_00042,
-                t_5770a,
+                t_e42dd,
                 T::fma(
                     k0_042,
-                    t_fde98,
+                    t_829a3,
                     T::fma(
                         k5,
-                        T::fma(-k0_02, t_7e89d, (-k0_238) * t_b50b4),
+                        T::fma(-k0_02, t_b38bb, (-k0_238) * t_4d33d),
                         t_3bfb4 + t_285a9,
                     ),
                 ),
             ),
         ),
     );
-    let t_05804 = c6 * t_f177a;
-    let t_68977 = t_b16da + t_7dd9f + t_3f3ba + t_e5fcf;
-    let t_61996 = c6 * t_94ac3;
-    let t_8dc06 = s6 * t_6de09;
-    let t_4a62e = T::fma(
+    let t_78ab7 = c6 * t_c60d9;
+    let t_e7a38 = t_b16da + t_7dd9f + t_2e1c1 + t_c3152;
+    let t_108e0 = c6 * t_1d9ab;
+    let t_0691e = s6 * t_22ba6;
+    let t_76aa1 = T::fma(
         k0_02,
-        t_5ef2d,
+        t_da45a,
         T::fma(
             k0_08,
-            t_5770a,
-            T::fma(k0_158, t_68977, t_abf34 + t_2939a + t_61996 + t_8dc06),
+            t_e42dd,
+            T::fma(k0_158, t_e7a38, t_abf34 + t_2939a + t_108e0 + t_0691e),
         ),
     );
-    let t_a333b = T::fma(k0_02, t_68977, t_61996 + t_8dc06);
-    let t_fbcfd = T::fma(
+    let t_4602a = T::fma(k0_02, t_e7a38, t_108e0 + t_0691e);
+    let t_eea9e = T::fma(
         k0_02,
-        t_a333b,
+        t_4602a,
         T::fma(
             k0_000495,
-            t_5ef2d,
+            t_da45a,
             T::fma(
                 k0_052000000000000005,
-                t_5770a,
+                t_e42dd,
                 T::fma(
                     k0_00042,
-                    t_fde98,
+                    t_829a3,
                     T::fma(
                         k5,
-                        T::fma(-k0_01, t_7e89d, k0_238 * t_4a62e),
+                        T::fma(-k0_01, t_b38bb, k0_238 * t_76aa1),
                         t_50bc0 + t_dd8bb,
                     ),
                 ),
             ),
         ),
     );
-    let t_a647b = s6 * t_fbcfd;
-    let t_c5329 = -t_9cce7 + t_cb380 - t_297e9;
-    let t_be095 = T::fma(
+    let t_ac08b = s6 * t_eea9e;
+    let t_3915e = -t_9cce7 + t_6345c - t_8f2cf;
+    let t_ff9eb = T::fma(
         -k0_0006,
-        t_7daf9,
+        t_fbf60,
         T::fma(
             k0_0003,
-            t_c5329,
-            T::fma(k0_03, t_83b00, t_0b030 + t_11e95 + t_05804 - t_a647b),
+            t_3915e,
+            T::fma(k0_03, t_b11c0, t_0b030 + t_11e95 + t_78ab7 - t_ac08b),
         ),
     );
-    let t_ab052 = c5 * t_be095;
-    let t_0180a = T::fma(
+    let t_acc2e = c5 * t_ff9eb;
+    let t_0cafd = T::fma(
         k0_0003,
-        t_7daf9,
+        t_fbf60,
         T::fma(
             k0_03,
-            t_c5329,
+            t_3915e,
             T::fma(
                 k0_0003,
-                t_83b00,
+                t_b11c0,
                 T::fma(
                     -k0_033,
-                    t_5ef2d,
+                    t_da45a,
                     T::fma(
                         -k0_000495,
-                        t_5770a,
+                        t_e42dd,
                         T::fma(
                             k0_0010400000000000001,
-                            t_fde98,
+                            t_829a3,
                             T::fma(
                                 k5,
-                                T::fma(-k0_01, t_b50b4, (-k0_02) * t_4a62e),
+                                T::fma(-k0_01, t_4d33d, (-k0_02) * t_76aa1),
                                 t_2d105 + t_1d1ea + t_e4cc9 + t_53e98,
                             ),
                         ),
@@ -1893,56 +1971,56 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_470c1 = s5 * t_0180a;
-    let t_767f5 = -t_9e0cc - t_a0e44 - t_72169;
-    let t_201ec = T::fma(
+    let t_19537 = s5 * t_0cafd;
+    let t_5b85c = -t_9e0cc - t_5b688 - t_a55eb;
+    let t_86095 = T::fma(
         -k0_25,
-        t_e17d2 - t_b5776 + t_b84f3 - t_594ca,
-        t_54795 - t_f5b5b,
+        t_e17d2 - t_b5776 + t_83a6f - t_3ab21,
+        t_9628f - t_7e6e5,
     );
-    let t_d1297 = T::fma(
+    let t_1ee66 = T::fma(
         k3,
-        t_201ec,
+        t_86095,
         T::fma(
             -k0_009000000000000001,
-            t_46c1a,
+            t_c37fc,
             T::fma(
                 k0_005,
-                t_767f5,
-                T::fma(k0_5, t_635bd, t_de5a7 + t_93f6b - t_ab052 + t_470c1),
+                t_5b85c,
+                T::fma(k0_5, t_6723c, t_de5a7 + t_93f6b - t_acc2e + t_19537),
             ),
         ),
     );
-    let t_3b771 = c4 * t_d1297;
-    let t_b7b1e = -s6 * t_f177a;
-    let t_eeb39 = -c6 * t_fbcfd;
-    let t_a6c19 = T::fma(
+    let t_931bc = c4 * t_1ee66;
+    let t_03c79 = -s6 * t_c60d9;
+    let t_f7bd4 = -c6 * t_eea9e;
+    let t_8ef74 = T::fma(
         -k0_25,
-        -t_9e0cc + t_5b951 - t_a0e44 - t_72169,
-        t_1f586 + t_953ce,
+        -t_9e0cc + t_5b951 - t_5b688 - t_a55eb,
+        t_f554d + t_69563,
     );
-    let t_a5607 = T::fma(
+    let t_b0283 = T::fma(
         -k3,
-        t_a6c19,
+        t_8ef74,
         T::fma(
             k0_003,
-            t_46c1a,
+            t_c37fc,
             T::fma(
                 k0_45,
-                t_767f5,
+                t_5b85c,
                 T::fma(
                     k0_005,
-                    t_635bd,
+                    t_6723c,
                     T::fma(
                         k0_0006,
-                        t_83b00,
+                        t_b11c0,
                         T::fma(
                             -k0_0003,
-                            t_c5329,
+                            t_3915e,
                             T::fma(
                                 -k0_02,
-                                t_7daf9,
-                                t_82d43 + t_5c807 + t_babba + t_6547f + t_b7b1e + t_eeb39,
+                                t_fbf60,
+                                t_82d43 + t_5c807 + t_babba + t_6547f + t_03c79 + t_f7bd4,
                             ),
                         ),
                     ),
@@ -1950,73 +2028,73 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_c6cad = -s4 * t_a5607;
-    let t_9f424 = T::fma(k5, t_4a62e, t_a333b);
-    let t_104cb = T::fma(k5, t_b50b4, t_bb162);
-    let t_e7219 = T::fma(k4, t_94ac3, T::fma(-s6, t_104cb, c6 * t_9f424));
-    let t_6fc28 = t_47ca0 - t_655fc;
-    let t_33e87 = T::fma(
+    let t_671b4 = -s4 * t_b0283;
+    let t_57ef7 = T::fma(k5, t_76aa1, t_4602a);
+    let t_c8b5a = T::fma(k5, t_4d33d, t_b5669);
+    let t_8f39a = T::fma(k4, t_1d9ab, T::fma(-s6, t_c8b5a, c6 * t_57ef7));
+    let t_3db5c = t_50efc - t_99829;
+    let t_b588c = T::fma(
         k4,
-        t_6fc28,
-        T::fma(-k5, t_7e89d, -(t_45b0d - t_47ca0 + t_655fc)),
+        t_3db5c,
+        T::fma(-k5, t_b38bb, -(t_45b0d - t_50efc + t_99829)),
     );
-    let t_2a236 = T::fma(k12, t_a6c19, T::fma(s5, t_33e87, (-c5) * t_e7219));
-    let t_98dea = s4 * t_2a236;
-    let t_22054 = T::fma(
+    let t_a2e32 = T::fma(k12, t_8ef74, T::fma(s5, t_b588c, (-c5) * t_8f39a));
+    let t_f2ac4 = s4 * t_a2e32;
+    let t_0cc7d = T::fma(
         k12,
-        t_201ec,
-        T::fma(-c6, t_104cb, T::fma(-k4, t_6de09, (-s6) * t_9f424)),
+        t_86095,
+        T::fma(-c6, t_c8b5a, T::fma(-k4, t_22ba6, (-s6) * t_57ef7)),
     );
-    let t_fa8e9 = c4 * t_22054;
-    let t_33288 = -t_98dea - t_fa8e9;
-    let t_b3060 = k0_67 * t_33288;
-    let t_182d4 = T::fma(
+    let t_f12e0 = c4 * t_0cc7d;
+    let t_0eafc = -t_f2ac4 - t_f12e0;
+    let t_5d135 = k0_67 * t_0eafc;
+    let t_bfb68 = T::fma(
         -k0_03,
-        t_bdf75,
+        t_fdd1e,
         T::fma(
             -k0_12,
-            t_d25ec,
-            T::fma(k0_68, T::fma(k2, t_261eb, t_1f6db), t_9a5e1 + t_4df7b),
+            t_9c3ee,
+            T::fma(k0_68, T::fma(k2, t_261eb, t_64810), t_9a5e1 + t_23611),
         ),
     );
-    let t_a5e99 = T::fma(
+    let t_e67aa = T::fma(
         -k3,
-        t_182d4,
+        t_bfb68,
         T::fma(
             -k0_02,
-            t_f45b1,
+            t_72170,
             T::fma(
                 k0_012,
-                t_bdf75,
-                T::fma(k1_2, t_d25ec, t_92616 + t_769b5 + t_3b771 + t_c6cad + t_b3060),
+                t_fdd1e,
+                T::fma(k1_2, t_9c3ee, t_92616 + t_769b5 + t_931bc + t_671b4 + t_5d135),
             ),
         ),
     );
-    let t_3f965 = c5 * t_0180a;
-    let t_cc42c = s5 * t_be095;
-    let t_98b31 = T::fma(
+    let t_1067b = c5 * t_0cafd;
+    let t_35867 = s5 * t_ff9eb;
+    let t_4fff3 = T::fma(
         -k0_75,
-        t_182d4,
+        t_bfb68,
         T::fma(
             k0_0225,
-            t_f45b1,
+            t_72170,
             T::fma(
                 k0_012,
-                t_d25ec,
+                t_9c3ee,
                 T::fma(
                     -k0_035,
-                    t_33288,
+                    t_0eafc,
                     T::fma(
                         k0_2,
-                        t_46c1a,
+                        t_c37fc,
                         T::fma(
                             k0_003,
-                            t_767f5,
+                            t_5b85c,
                             T::fma(
                                 -k0_009000000000000001,
-                                t_635bd,
-                                t_03628 - t_e2d35 + t_5d7ca + t_d3adc - t_3f965 - t_cc42c
-                                    + t_bdf75,
+                                t_6723c,
+                                t_03628 - t_e2d35 + t_5d7ca + t_d3adc - t_1067b - t_35867
+                                    + t_fdd1e,
                             ),
                         ),
                     ),
@@ -2024,57 +2102,56 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_1017b = T::fma(
+    let t_85bf0 = T::fma(
         k0_35,
-        t_0d4b8,
-        T::fma(k0_02, t_c7fd6, T::fma(t_bc5ab - t_e7509, t_7acd3, t_4df7b)),
+        t_f7c01,
+        T::fma(k0_02, t_45ab5, T::fma(t_bc5ab - t_e7509, t_7acd3, t_23611)),
     );
-    let t_89026 = t_ffc2b + t_e72bb + t_88810 + t_07f6b + t_66b42;
-    let t_b888e = t_6765f * t_f8aa2;
-    let t_212a8 = t_85bd6 * t_3dd74;
+    let t_2d0d3 = t_6765f * t_fd7fa;
+    let t_4e157 = t_85bd6 * t_9de31;
     let t_ae2c2 = k0_26 * t_b7ded;
     let t_f47b4 = T::fma(-s2, t_ae2c2, t_c26cb);
-    let t_708b8 = t_0128c * t_a5e99;
-    let t_b1164 = t_5c386 * t_98b31;
-    let t_50d09 = t_ca00d + t_411b5;
-    let t_c2c2d = t_120ab * t_50d09;
-    let t_ba3e0 = t_0ad5b + t_8df4b;
-    let t_1b3a3 = t_24014 * t_ba3e0;
-    let t_fb304 = t_3f8f7 + t_e3313;
-    let t_93390 = t_531ed * t_fb304;
-    let t_fb174 = t_322d2 + t_3ccb3;
-    let t_dd1a1 = t_3c594 * t_fb174;
+    let t_f7f36 = t_0128c * t_e67aa;
+    let t_654f9 = t_5c386 * t_4fff3;
+    let t_b9d5b = t_4d8df + t_a9a35;
+    let t_670d5 = t_43616 * t_b9d5b;
+    let t_62d6a = t_8f1f2 + t_7fe32;
+    let t_f2795 = t_a8bb2 * t_62d6a;
+    let t_1e8f6 = t_3f8f7 + t_d40c5;
+    let t_d4da4 = t_e551c * t_1e8f6;
+    let t_dbd04 = t_322d2 + t_ea6e1;
+    let t_398df = t_9eea2 * t_dbd04;
     let t_56e31 = T::fma(-c2, t_ae2c2, t_b371f);
-    let t_199eb = T::fma(
+    let t_75eae = T::fma(
         -t_56e31,
-        t_4fb3e,
+        t_84e82,
         T::fma(
             t_f47b4,
-            t_8fe6b,
+            t_0cefc,
             T::fma(
                 c2,
                 T::fma(
-                    t_fcc34,
-                    t_6682a - t_8a794 - t_fd4da + t_1b241 + t_9f005 - t_065ec,
+                    t_7f05e,
+                    t_694f6,
                     T::fma(
                         k14,
-                        t_1017b,
+                        t_85bf0,
                         T::fma(
                             k0_093,
-                            t_6bcf1,
+                            t_4dc8b,
                             T::fma(
                                 k6,
-                                t_0d4b8,
+                                t_f7c01,
                                 T::fma(
                                     k0_008,
-                                    t_c7fd6,
+                                    t_45ab5,
                                     T::fma(
                                         -k0_68,
-                                        T::fma(k25, t_182d4, -t_98dea - t_fa8e9),
+                                        T::fma(k25, t_bfb68, -t_f2ac4 - t_f12e0),
                                         T::fma(
                                             t_2aa3b,
-                                            t_a5e99,
-                                            T::fma(t_e003f, t_98b31, T::fma(-t_c1380, t_01dce, t_9c322)),
+                                            t_e67aa,
+                                            T::fma(t_e003f, t_4fff3, T::fma(-t_c1380, t_01dce, t_9c322)),
                                         ),
                                     ),
                                 ),
@@ -2085,24 +2162,24 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                 T::fma(
                     s2,
                     T::fma(
-                        t_fcc34,
-                        t_89026,
+                        t_48d8f,
+                        t_694f6,
                         T::fma(
                             k0_8,
-                            t_1017b,
+                            t_85bf0,
                             T::fma(
                                 -k0_12,
-                                t_6bcf1,
+                                t_4dc8b,
                                 T::fma(
                                     k0_008,
-                                    t_0d4b8,
+                                    t_f7c01,
                                     T::fma(
                                         k0_8,
-                                        t_c7fd6,
+                                        t_45ab5,
                                         T::fma(
                                             -t_2aa3b,
-                                            t_98b31,
-                                            T::fma(t_e003f, t_a5e99, T::fma(-t_c1380, t_81827, t_d77b1)),
+                                            t_4fff3,
+                                            T::fma(t_e003f, t_e67aa, T::fma(-t_c1380, t_81827, t_d77b1)),
                                         ),
                                     ),
                                 ),
@@ -2111,126 +2188,86 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                     ),
                     T::fma(
                         qd1,
-                        T::fma(s2, t_c57b9, c2 * t_7ed65),
-                        t_b888e - t_212a8 + t_708b8 - t_b1164 + t_c2c2d - t_1b3a3
-                            + t_93390 - t_dd1a1,
+                        T::fma(s2, t_68f09, c2 * t_c2e95),
+                        t_2d0d3 - t_4e157 + t_f7f36 - t_654f9 + t_670d5 - t_f2795
+                            + t_d4da4 - t_398df,
                     ),
                 ),
             ),
         ),
     );
-    let t_c5cc0 = s5 * t_9f034;
-    let t_916aa = t_e003f * c5;
-    let t_829c9 = k0_68 * (-t_c5cc0 + t_916aa);
-    let t_bef61 = k0_68 * (t_c5cc0 - t_916aa);
-    let t_85021 = T::fma(k4, t_bef61, (-k6) * t_829c9);
-    let t_a23ae = -c5 * t_85021;
-    let t_43004 = k0_68 * T::fma(-s5, t_e003f, (-c5) * t_9f034);
-    let t_87abd = s4 * t_416c9;
-    let t_4f03a = T::fma(c6, t_43004, s6 * t_87abd);
-    let t_4377b = k6 * t_4f03a;
-    let t_a286b = T::fma(-s6, t_43004, c6 * t_87abd);
-    let t_f0f34 = k6 * t_a286b;
-    let t_733a3 = T::fma(-s6, t_f0f34, T::fma(c6, t_4377b, k4 * t_43004));
-    let t_0b796 = -s5 * t_733a3;
-    let t_65a46 = k0_68 * t_e003f;
-    let t_a477d = T::fma(k37, t_65a46, t_a23ae + t_0b796);
-    let t_43daf = t_e003f * t_a477d;
-    let t_29330 = T::fma(s5, t_85021, T::fma(-c5, t_733a3, k12 * c4 * t_416c9));
-    let t_ae1ce = c4 * t_29330;
-    let t_793d7 = T::fma(-c6, t_f0f34, T::fma(-s6, t_4377b, (-k16) * t_87abd));
-    let t_7cd50 = -s4 * t_793d7;
-    let t_bd8b7 = T::fma(k25, t_416c9, t_ae1ce + t_7cd50);
-    let t_9b386 = t_2aa3b * t_bd8b7;
-    let t_1d5c8 = k0_68 * (t_43daf + t_9b386);
-    let t_6e775 = t_e003f * t_bd8b7;
-    let t_15ab9 = -t_2aa3b * t_a477d;
-    let t_63154 = t_6e775 + t_15ab9;
-    let t_7c8fd = -k3 * t_416c9;
-    let t_8f43e = T::fma(
-        -k0_02,
-        t_a286b,
-        k5 * T::fma(-k0_02, t_829c9, (-k0_238) * t_a286b),
-    );
-    let t_6cadb = T::fma(k0_02, t_4f03a, k5 * T::fma(-k0_01, t_829c9, k0_238 * t_4f03a));
-    let t_8dc51 = T::fma(-s6, t_6cadb, c6 * t_8f43e);
-    let t_5cbc4 = k5 * T::fma(-k0_01, t_a286b, (-k0_02) * t_4f03a);
-    let t_a04af = T::fma(s5, t_5cbc4, T::fma(-c5, t_8dc51, s4 * t_7c8fd));
-    let t_e0349 = T::fma(-c6, t_6cadb, T::fma(-s6, t_8f43e, c4 * t_7c8fd));
-    let t_3bff7 = T::fma(-c4, t_793d7, (-s4) * t_29330);
-    let t_a2e82 = T::fma(k0_67, t_3bff7, T::fma(-s4, t_e0349, c4 * t_a04af));
-    let t_06862 = t_e003f * t_a2e82;
-    let t_291f7 = T::fma(-k0_035, t_3bff7, T::fma(-s5, t_8dc51, (-c5) * t_5cbc4));
-    let t_d5d07 = -t_2aa3b * t_291f7;
-    let t_3dc37 = t_06862 + t_d5d07;
+    let t_0de78 = t_e003f * t_31b05;
+    let t_84c68 = -t_2aa3b * t_b1468;
+    let t_ccf84 = t_0de78 + t_84c68;
+    let t_e4690 = t_d0e85 + t_2a010;
     let t_a0a57 = c4 * t_1585f;
     let t_e3fea = s4 * t_539a7;
     let t_02870 = T::fma(k2, t_2f5bc, -t_2cfdc);
-    let t_9964c = T::fma(-t_d0682, t_4f03a, (-t_11a32) * t_a286b);
-    let t_0315e = k5
+    let t_83f65 = T::fma(-t_d0682, t_b3394, (-t_11a32) * t_89c37);
+    let t_563fa = k5
         * T::fma(
             t_183f0,
-            t_829c9,
-            T::fma(t_001b6, t_a286b, T::fma(t_15878, t_4f03a, k0_158 * t_9964c)),
+            t_92334,
+            T::fma(t_89c37, t_001b6, T::fma(t_b3394, t_15878, k0_158 * t_83f65)),
         );
-    let t_58c91 = k0_02 * t_9964c;
-    let t_263c2 = T::fma(qd5, t_8dc51, t_0315e + t_58c91);
-    let t_5da47 = c5 * t_263c2;
-    let t_8757f = T::fma(-k2 * t_d0682, t_829c9, t_c4edd * t_4f03a);
-    let t_09ae3 = T::fma(
+    let t_137dd = k0_02 * t_83f65;
+    let t_e58c3 = T::fma(qd5, t_d315a, t_563fa + t_137dd);
+    let t_aace6 = c5 * t_e58c3;
+    let t_515c8 = T::fma(-k2 * t_d0682, t_92334, t_c4edd * t_b3394);
+    let t_36a04 = T::fma(
         -qd6,
-        t_6cadb,
+        t_2a35c,
         T::fma(
             k0_02,
-            t_8757f,
+            t_515c8,
             k5
                 * T::fma(
                     -t_38fd8,
-                    t_829c9,
+                    t_92334,
                     T::fma(
-                        -t_ae6cd,
-                        t_a286b,
-                        T::fma(-t_58328, t_4f03a, k0_158 * t_8757f),
+                        -t_89c37,
+                        t_ae6cd,
+                        T::fma(-t_b3394, t_58328, k0_158 * t_515c8),
                     ),
                 ),
         ),
     );
-    let t_c671f = T::fma(-k2 * t_11a32, t_829c9, t_c4edd * t_a286b);
-    let t_528e1 = T::fma(
+    let t_56cb0 = T::fma(-k2 * t_11a32, t_92334, t_c4edd * t_89c37);
+    let t_d0129 = T::fma(
         qd6,
-        t_8f43e,
+        t_608f2,
         T::fma(
             k0_02,
-            t_c671f,
+            t_56cb0,
             k5
                 * T::fma(
                     -t_4899d,
-                    t_829c9,
+                    t_92334,
                     T::fma(
-                        -t_a6ed3,
-                        t_a286b,
-                        T::fma(-t_709c0, t_4f03a, k0_158 * t_c671f),
+                        -t_89c37,
+                        t_a6ed3,
+                        T::fma(-t_b3394, t_709c0, k0_158 * t_56cb0),
                     ),
                 ),
         ),
     );
-    let t_ee3fe = T::fma(-qd5, t_5cbc4, T::fma(-s6, t_528e1, c6 * t_09ae3));
-    let t_7aad9 = s5 * t_ee3fe;
-    let t_edddf = t_ae1ce + t_7cd50;
-    let t_b5f2c = T::fma(k12, t_65a46, t_a23ae + t_0b796);
+    let t_bebce = T::fma(-qd5, t_d3e29, T::fma(-s6, t_d0129, c6 * t_36a04));
+    let t_3785b = s5 * t_bebce;
+    let t_5632b = t_9d56f + t_49afa;
+    let t_845e4 = T::fma(k12, t_65a46, t_439c1 + t_dee8f);
     let t_f3a88 = k0_67 * qd3;
-    let t_94b19 = T::fma(
+    let t_99dc7 = T::fma(
         t_df17e,
-        t_a2e82,
+        t_a9b2a,
         T::fma(
-            t_3bff7,
+            t_2d541,
             t_f3a88,
             T::fma(
-                t_b5f2c,
+                t_845e4,
                 t_58add,
                 T::fma(
                     -t_f17b0,
-                    t_edddf,
+                    t_5632b,
                     T::fma(
                         k0_68,
                         T::fma(
@@ -2238,56 +2275,53 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                             t_85bd6,
                             t_2aa3b * T::fma(-k25, t_02870, (-k3) * (t_a0a57 - t_e3fea)),
                         ),
-                        -t_5da47 - t_7aad9,
+                        -t_aace6 - t_3785b,
                     ),
                 ),
             ),
         ),
     );
     let t_82fc4 = T::fma(k2, t_2cfdc, -t_2f5bc);
-    let t_1ff42 = T::fma(
+    let t_c4719 = t_2aa3b * t_5ac7d;
+    let t_cc656 = T::fma(
         -qd4,
-        t_e0349,
+        t_e5458,
         T::fma(
             s5,
-            t_263c2,
-            T::fma(
-                -c5,
-                t_ee3fe,
-                (-k2_04) * T::fma(-k2 * t_e003f, t_1585f, t_5ac7d * t_9f034),
-            ),
+            t_e58c3,
+            T::fma(-c5, t_bebce, (-k2_04) * T::fma(-k2 * t_e003f, t_1585f, c4 * t_c4719)),
         ),
     );
-    let t_ed9ff = -s6 * t_09ae3;
-    let t_8f127 = -c6 * t_528e1;
-    let t_499f8 = T::fma(
+    let t_dbc5b = -s6 * t_36a04;
+    let t_e9784 = -c6 * t_d0129;
+    let t_bde7d = T::fma(
         qd4,
-        t_a04af,
+        t_5ef14,
         T::fma(
             -k2_04,
-            T::fma(-k2 * t_e003f, t_539a7, (-s4 * t_2aa3b) * t_5ac7d),
-            t_ed9ff + t_8f127,
+            T::fma(-k2 * t_e003f, t_539a7, (-s4) * t_c4719),
+            t_dbc5b + t_e9784,
         ),
     );
     let t_c4947 = k0_035 * qd3;
-    let t_df569 = T::fma(
+    let t_79c69 = T::fma(
         -t_df17e,
-        t_291f7,
+        t_3acd1,
         T::fma(
-            t_3bff7,
+            t_2d541,
             t_c4947,
             T::fma(
                 -t_d4914,
-                t_b5f2c,
+                t_845e4,
                 T::fma(
-                    t_edddf,
+                    t_5632b,
                     t_9bc6f,
                     T::fma(
                         -s4,
-                        t_499f8,
+                        t_bde7d,
                         T::fma(
                             c4,
-                            t_1ff42,
+                            t_cc656,
                             k17 * T::fma(-t_e003f, t_82fc4, t_2aa3b * t_713ae),
                         ),
                     ),
@@ -2295,169 +2329,113 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_aa1f0 = T::fma(
+    let t_540d4 = T::fma(
         k0_8 * qd1,
         T::fma(-k2, t_dfedd, -t_139cf),
         T::fma(
             t_2aa3b,
-            t_df569,
+            t_79c69,
             T::fma(
                 t_e003f,
-                t_94b19,
+                t_99dc7,
                 T::fma(
                     qd2,
-                    t_3dc37,
+                    t_e4690,
                     qd1
                         * T::fma(
                             s2,
-                            T::fma(k1_36, t_63154, k0_016),
-                            c2 * (t_1d5c8 + k10_099999999999998),
+                            T::fma(k1_36, t_ccf84, k0_016),
+                            c2 * (t_adfea + k10_099999999999998),
                         ),
                 ),
             ),
         ),
     );
-    let t_f679b = t_2aa3b * t_a2e82;
-    let t_17a87 = t_e003f * t_291f7;
-    let t_2145d = k0_68 * t_3bff7;
-    let t_099ad = T::fma(
+    let t_d9ec1 = T::fma(
         k14 * qd1,
         T::fma(k2, t_139cf, t_dfedd),
         T::fma(
             -t_2aa3b,
-            t_94b19,
+            t_99dc7,
             T::fma(
                 t_e003f,
-                t_df569,
+                t_79c69,
                 T::fma(
                     qd2,
-                    T::fma(k2, t_2145d, -t_f679b - t_17a87),
-                    qd1 * T::fma(k2, t_6682a, s2 * (-t_1d5c8 - k5_184)),
+                    T::fma(k2, t_8f3d7, -t_458f1 - t_91e9c),
+                    qd1 * T::fma(k2, t_6682a, s2 * (-t_adfea - k5_184)),
                 ),
             ),
         ),
     );
-    let t_630ec = t_e003f
+    let t_e1889 = t_e003f
         * T::fma(
             k25,
-            T::fma(k0_12, t_f45b1, t_b42a6 + t_322d2 + t_9480a + t_3ccb3),
-            T::fma(-s4, t_22054, c4 * t_2a236),
+            T::fma(k0_12, t_72170, t_b42a6 + t_322d2 + t_9480a + t_ea6e1),
+            T::fma(-s4, t_0cc7d, c4 * t_a2e32),
         );
-    let t_7c5d4 = -c5 * t_33e87;
-    let t_116de = -s5 * t_e7219;
-    let t_ceeba = t_2aa3b
+    let t_2fc50 = -c5 * t_b588c;
+    let t_01718 = -s5 * t_8f39a;
+    let t_23ea5 = t_2aa3b
         * T::fma(
             k25,
-            T::fma(k0_03, t_f45b1, t_5104c + t_3f8f7 + t_d316a + t_e3313),
+            T::fma(k0_03, t_72170, t_5104c + t_3f8f7 + t_d316a + t_d40c5),
             T::fma(
                 k12,
-                t_535b3 + t_3f8f7 + t_9937d + t_39665 + t_e3313 + t_de7a2,
-                t_7c5d4 + t_116de,
+                t_535b3 + t_3f8f7 + t_9937d + t_39665 + t_d40c5 + t_a5887,
+                t_2fc50 + t_01718,
             ),
         );
-    let t_a56d7 = t_6765f * t_df569;
-    let t_00bdd = t_85bd6 * t_94b19;
-    let t_b4311 = t_43daf + t_9b386 - k14;
-    let t_aca8e = t_a2e82 * t_50d09;
-    let t_704c6 = t_291f7 * t_ba3e0;
-    let t_4161f = t_bd8b7 * t_fb304;
-    let t_8b259 = t_a477d * t_fb174;
-    let t_b6b11 = t_6e775 + t_15ab9 - k0_8;
-    let t_24ac8 = T::fma(
+    let t_9010a = t_6765f * t_79c69;
+    let t_1d3e0 = t_85bd6 * t_99dc7;
+    let t_6c32b = t_4c6c4 + t_a15a3 - k14;
+    let t_71b89 = t_a9b2a * t_b9d5b;
+    let t_34c7e = t_3acd1 * t_62d6a;
+    let t_dd26f = t_31b05 * t_1e8f6;
+    let t_9ae7a = t_b1468 * t_dbd04;
+    let t_77494 = t_0de78 + t_84c68 - k0_8;
+    let t_43768 = T::fma(
         -t_56e31,
-        t_b6b11,
+        t_77494,
         T::fma(
-            -t_199eb,
-            t_19482,
+            -t_75eae,
+            t_06797,
             T::fma(
                 t_f47b4,
-                t_b4311,
+                t_6c32b,
                 T::fma(
-                    t_fcc34,
-                    T::fma(
-                        c2,
-                        t_17a87 + t_f679b - t_2145d + k0_093,
-                        s2 * (t_06862 + t_d5d07 - k0_12),
-                    ),
+                    t_694f6,
+                    T::fma(c2, t_5e6b9, s2 * t_9aa51),
                     T::fma(
                         k0_68,
-                        t_630ec - t_ceeba,
+                        t_e1889 - t_23ea5,
                         T::fma(
                             qd1,
-                            T::fma(s2, t_099ad, c2 * t_aa1f0),
-                            t_a56d7 - t_00bdd + t_aca8e - t_704c6 + t_4161f - t_8b259,
+                            T::fma(s2, t_d9ec1, c2 * t_540d4),
+                            t_9010a - t_1d3e0 + t_71b89 - t_34c7e + t_dd26f - t_9ae7a,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_ac19d = k0_035 * c5;
-    let t_29013 = k0_67 * t_92475;
-    let t_db0ab = -t_ac19d - t_29013;
-    let t_16816 = t_4b8a4 + t_accf0;
-    let t_610f6 = -k0_02 * t_16816;
-    let t_eb05d = t_92100 - t_e11e0;
-    let t_9ff16 = T::fma(-k0_01, t_eb05d, t_610f6 + t_29013 + t_ac19d);
-    let t_07869 = t_29013 + t_ac19d;
-    let t_e788c = T::fma(-k5, t_9ff16, T::fma(k4, t_db0ab, -t_07869));
-    let t_75b80 = -k0_42000000000000004 * c4;
-    let t_80599 = T::fma(-k0_035, s5, k0_67 * t_0442c);
-    let t_3c157 = c6 * t_80599;
-    let t_ca14f = k0_67 * s6;
-    let t_bfeae = -s4 * t_ca14f;
-    let t_5d398 = T::fma(k0_02, t_eb05d, t_3c157 + t_bfeae);
-    let t_b148c = T::fma(
-        k0_238,
-        t_eb05d,
-        T::fma(s4, T::fma(k0_02, s5, -t_ca14f), t_3c157),
-    );
-    let t_841ec = T::fma(k5, t_b148c, t_5d398);
-    let t_46225 = k0_67 * c6;
-    let t_eb155 = -s4 * t_46225;
-    let t_36fb3 = -s6 * t_80599;
-    let t_55b60 = t_eb155 + t_36fb3 + t_610f6;
-    let t_337a9 = T::fma(
-        -k0_238,
-        t_16816,
-        T::fma(s4, T::fma(k0_01, s5, -t_46225), t_36fb3),
-    );
-    let t_3ba09 = T::fma(k5, t_337a9, t_55b60);
-    let t_83700 = T::fma(-s6, t_3ba09, T::fma(c6, t_841ec, k4 * t_80599));
-    let t_9a71a = T::fma(-c5, t_83700, T::fma(k12, t_75b80, s5 * t_e788c));
-    let t_3f6a5 = c4 * t_9a71a;
-    let t_e5aa2 = k0_42000000000000004 * s4;
-    let t_47c03 = T::fma(
-        -c6,
-        t_3ba09,
-        T::fma(-s6, t_841ec, T::fma(k12, t_e5aa2, k2_68 * s4)),
-    );
-    let t_13c0c = -s4 * t_47c03;
-    let t_9b3ad = t_3f6a5 + t_13c0c + k3;
-    let t_ea4af = -c5 * t_e788c;
-    let t_f1d8f = -s5 * t_83700;
-    let t_d92ea = t_ea4af + t_f1d8f + k1_17;
     let t_3f74e = T::fma(-t_2aa3b, t_d92ea, t_e003f * t_9b3ad);
     let t_a88f0 = s2 * t_3f74e;
-    let t_96d68 = T::fma(t_2aa3b, t_9b3ad, t_e003f * t_d92ea);
     let t_b6f8a = c2 * t_96d68;
-    let t_204da = T::fma(-c4, t_47c03, (-s4) * t_9a71a);
-    let t_3640d = k0_67 * t_204da;
-    let t_62846 = t_ea4af + t_f1d8f + k0_42000000000000004;
     let t_20592 = t_75b80 * t_1585f;
     let t_b11b2 = t_e5aa2 * t_539a7;
     let t_3b72f = s4 * t_2fd8c;
     let t_cfcae = c4 * t_63b72;
-    let t_88d60 = k5
+    let t_50cf0 = k5
         * T::fma(
             t_9ff16,
             t_183f0,
             T::fma(
-                t_001b6,
                 t_337a9,
+                t_001b6,
                 T::fma(
-                    t_15878,
                     t_b148c,
+                    t_15878,
                     k0_158 * T::fma(-t_d0682, t_b148c, (-t_11a32) * t_337a9),
                 ),
             ),
@@ -2466,46 +2444,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let t_683bf = k0_02 * T::fma(-t_5d398, t_d0682, (-t_55b60) * t_11a32);
     let t_5fef8 = t_16816 * t_a8f47;
     let t_1b69f = t_eb05d * t_99120;
-    let t_d54ef = T::fma(
-        k0_00042,
-        t_eb05d,
-        T::fma(
-            k0_042,
-            t_16816,
-            T::fma(
-                -k0_0010400000000000001,
-                t_36191,
-                T::fma(
-                    k5,
-                    T::fma(-k0_02, t_9ff16, (-k0_238) * t_337a9),
-                    (-k0_02) * t_55b60,
-                ),
-            ),
-        ),
-    );
-    let t_a3d2b = T::fma(
-        k0_052000000000000005,
-        t_eb05d,
-        T::fma(
-            k0_00042,
-            t_16816,
-            T::fma(
-                k0_000495,
-                t_36191,
-                T::fma(k5, T::fma(-k0_01, t_9ff16, k0_238 * t_b148c), k0_02 * t_5d398),
-            ),
-        ),
-    );
-    let t_be8d1 = T::fma(
-        -s6,
-        t_a3d2b,
-        T::fma(
-            c6,
-            t_d54ef,
-            T::fma(s4, T::fma(k0_03, c5, (-k0_0003) * s5), (-k0_0006) * c4),
-        ),
-    );
-    let t_5329f = T::fma(
+    let t_0e805 = T::fma(
         qd5,
         t_be8d1,
         T::fma(
@@ -2514,12 +2453,12 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             T::fma(
                 s4,
                 T::fma(c5, t_88e7c, s5 * t_2c595),
-                t_88d60 + t_683bf + t_5fef8 + t_1b69f,
+                t_50cf0 + t_683bf + t_5fef8 + t_1b69f,
             ),
         ),
     );
-    let t_00dbd = c5 * t_5329f;
-    let t_8f508 = T::fma(
+    let t_73abb = c5 * t_0e805;
+    let t_ed9f7 = T::fma(
         -qd6,
         t_a3d2b,
         T::fma(
@@ -2539,11 +2478,11 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                                 -t_9ff16,
                                 t_38fd8,
                                 T::fma(
-                                    -t_ae6cd,
-                                    t_337a9,
+                                    -t_337a9,
+                                    t_ae6cd,
                                     T::fma(
-                                        -t_58328,
-                                        t_b148c,
+                                        -t_b148c,
+                                        t_58328,
                                         k0_158 * T::fma(-k2 * t_9ff16, t_d0682, t_c4edd * t_b148c),
                                     ),
                                 ),
@@ -2553,7 +2492,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_26d03 = T::fma(
+    let t_f668b = T::fma(
         qd6,
         t_d54ef,
         T::fma(
@@ -2573,11 +2512,11 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                                 -t_9ff16,
                                 t_4899d,
                                 T::fma(
-                                    -t_a6ed3,
-                                    t_337a9,
+                                    -t_337a9,
+                                    t_a6ed3,
                                     T::fma(
-                                        -t_709c0,
-                                        t_b148c,
+                                        -t_b148c,
+                                        t_709c0,
                                         k0_158 * T::fma(-k2 * t_9ff16, t_11a32, t_c4edd * t_337a9),
                                     ),
                                 ),
@@ -2587,69 +2526,29 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_88601 = k0_0003 * c5;
-    let t_15954 = T::fma(
-        -k0_000495,
-        t_eb05d,
-        T::fma(
-            k0_0010400000000000001,
-            t_16816,
-            T::fma(
-                k5,
-                T::fma(-k0_01, t_337a9, (-k0_02) * t_b148c),
-                T::fma(s4, T::fma(-k0_063, s5, t_88601), k0_0003 * c4),
-            ),
-        ),
-    );
-    let t_d9bc5 = T::fma(
+    let t_c6707 = T::fma(
         -qd5,
         t_15954,
         T::fma(
             -s6,
-            t_26d03,
+            t_f668b,
             T::fma(
                 c6,
-                t_8f508,
+                t_ed9f7,
                 T::fma(c4, t_d8a79, s4 * T::fma(-s5, t_141d6, c5 * t_92413)),
             ),
         ),
     );
-    let t_39336 = s5 * t_d9bc5;
-    let t_38155 = t_3f6a5 + t_13c0c;
-    let t_6c233 = T::fma(
-        k3,
-        t_e5aa2,
-        T::fma(s5, t_15954, T::fma(-c5, t_be8d1, T::fma(-k0_5, s4, -t_fcaf2))),
-    );
-    let t_b8010 = c4 * t_6c233;
-    let t_c7e65 = T::fma(
-        -k3,
-        t_75b80,
-        T::fma(
-            -c6,
-            t_a3d2b,
-            T::fma(
-                -s6,
-                t_d54ef,
-                T::fma(
-                    -k0_47000000000000003,
-                    c4,
-                    s4 * T::fma(k0_0006, c5, T::fma(k0_0003, s5, -k0_005)),
-                ),
-            ),
-        ),
-    );
-    let t_ed490 = s4 * t_c7e65;
-    let t_e2a29 = t_b8010 - t_ed490 + t_3640d - k0_02;
-    let t_88f74 = T::fma(
+    let t_61fd3 = s5 * t_c6707;
+    let t_b9a89 = T::fma(
         t_df17e,
         t_e2a29,
         T::fma(
             -k3,
             t_02870,
             T::fma(
-                -t_f17b0,
-                t_38155,
+                -t_38155,
+                t_f17b0,
                 T::fma(
                     -k2,
                     t_e8554,
@@ -2657,12 +2556,12 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                         -k3,
                         t_20592 + t_b11b2,
                         T::fma(
-                            T::fma(k0_035, t_62846, -k0_1775),
+                            t_37742 - k0_1775,
                             t_85bd6,
                             T::fma(
                                 qd3,
                                 t_3640d + k0_02,
-                                -t_3b72f - t_cfcae - t_00dbd - t_39336,
+                                -t_3b72f - t_cfcae - t_73abb - t_61fd3,
                             ),
                         ),
                     ),
@@ -2670,16 +2569,15 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_0c252 = k0_035 * t_204da;
-    let t_686fd = T::fma(
+    let t_3f159 = T::fma(
         -qd4,
         t_c7e65,
         T::fma(
             s5,
-            t_5329f,
+            t_0e805,
             T::fma(
                 -c5,
-                t_d9bc5,
+                t_c6707,
                 T::fma(
                     -c4,
                     t_1b060,
@@ -2694,9 +2592,9 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     );
     let t_177fc = s5 * t_0ecd8;
     let t_1d66a = -c5 * t_65fa1;
-    let t_bdb13 = -s6 * t_8f508;
-    let t_02817 = -c6 * t_26d03;
-    let t_a9943 = T::fma(
+    let t_cd9ec = -s6 * t_ed9f7;
+    let t_a2c51 = -c6 * t_f668b;
+    let t_d1694 = T::fma(
         qd4,
         t_6c233,
         T::fma(
@@ -2708,36 +2606,31 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                 T::fma(
                     s4,
                     T::fma(-k2, t_f5cec, t_177fc + t_1d66a - t_2b153 - t_5f106),
-                    t_bdb13 + t_02817,
+                    t_cd9ec + t_a2c51,
                 ),
             ),
         ),
     );
-    let t_7c688 = k0_009000000000000001 * s4;
-    let t_1bdca = -k0_003 * c4;
-    let t_e5038 = -c5 * t_15954;
-    let t_6fd89 = -s5 * t_be8d1;
-    let t_eb9cf = t_7c688 + t_1bdca + t_e5038 + t_6fd89 - t_0c252 + k0_0225;
-    let t_1f723 = T::fma(
+    let t_f9088 = T::fma(
         -t_df17e,
         t_eb9cf,
         T::fma(
             -k0_75,
             t_82fc4,
             T::fma(
-                -t_d4914,
-                t_62846,
+                -t_62846,
+                t_d4914,
                 T::fma(
                     -s4,
-                    t_a9943,
+                    t_d1694,
                     T::fma(
                         c4,
-                        t_686fd,
+                        t_3f159,
                         T::fma(
                             k2,
                             t_14fb0,
                             T::fma(
-                                T::fma(k0_67, t_38155, -k0_5599999999999999),
+                                t_ac7d3 - k0_5599999999999999,
                                 t_6765f,
                                 qd3 * (t_0c252 + k0_0225),
                             ),
@@ -2747,77 +2640,60 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_76777 = T::fma(-t_2aa3b, t_eb9cf, t_e003f * t_e2a29);
-    let t_6e0d0 = T::fma(
+    let t_3af42 = T::fma(
         qd2,
         t_76777,
         T::fma(
             t_2aa3b,
-            t_1f723,
-            T::fma(t_e003f, t_88f74, T::fma(k2, t_a88f0, t_b6f8a) * t_8166f),
+            t_f9088,
+            T::fma(t_e003f, t_b9a89, T::fma(k2, t_a88f0, t_b6f8a) * t_8166f),
         ),
     );
-    let t_4d185 = t_2aa3b * t_e2a29;
-    let t_85eed = t_e003f * t_eb9cf;
-    let t_d0e0b = k0_68 * t_204da;
     let t_6293a = s2 * t_8166f;
-    let t_77243 = T::fma(
+    let t_baa74 = T::fma(
         -t_96d68,
         t_6293a,
         T::fma(
             -t_2aa3b,
-            t_88f74,
-            T::fma(t_e003f, t_1f723, qd2 * T::fma(k2, t_d0e0b, -t_4d185 - t_85eed)),
+            t_b9a89,
+            T::fma(t_e003f, t_f9088, qd2 * T::fma(k2, t_d0e0b, -t_4d185 - t_85eed)),
         ),
     );
     let t_13757 = s2 * t_76777;
-    let t_0afcd = t_6765f * t_1f723;
-    let t_7b1df = t_85bd6 * t_88f74;
-    let t_629f1 = t_e2a29 * t_50d09;
-    let t_3b372 = t_eb9cf * t_ba3e0;
-    let t_3246f = t_9b3ad * t_fb304;
-    let t_d64b6 = t_d92ea * t_fb174;
-    let t_1c5dd = T::fma(
+    let t_d344a = t_6765f * t_f9088;
+    let t_a0e5a = t_85bd6 * t_b9a89;
+    let t_30d81 = t_e2a29 * t_b9d5b;
+    let t_860b9 = t_eb9cf * t_62d6a;
+    let t_745d8 = t_9b3ad * t_1e8f6;
+    let t_19509 = t_d92ea * t_dbd04;
+    let t_b5c76 = T::fma(
         -t_56e31,
         t_3f74e,
         T::fma(
-            -t_24ac8,
-            t_f8ee9,
+            -t_43768,
+            t_f89d4,
             T::fma(
-                -t_199eb,
-                t_8442e,
+                -t_75eae,
+                t_57148,
                 T::fma(
                     t_f47b4,
                     t_96d68,
                     T::fma(
-                        t_fcc34,
-                        T::fma(c2, t_85eed + t_4d185 - t_d0e0b, t_13757),
+                        t_694f6,
+                        T::fma(c2, t_659c4, t_13757),
                         T::fma(
                             qd1,
-                            T::fma(s2, t_77243, c2 * t_6e0d0),
-                            t_0afcd - t_7b1df + t_629f1 - t_3b372 + t_3246f - t_d64b6,
+                            T::fma(s2, t_baa74, c2 * t_3af42),
+                            t_d344a - t_a0e5a + t_30d81 - t_860b9 + t_745d8 - t_19509,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_bff2f = k0_02 * s6;
-    let t_48629 = T::fma(k0_238 * s5, s6, k0_02 * c5);
-    let t_31fac = T::fma(k5, t_48629, s5 * t_bff2f);
-    let t_841f5 = k0_02 * c6;
-    let t_28551 = k0_238 * c6;
-    let t_ac85d = T::fma(s5, t_28551, k0_01 * c5);
-    let t_e8c3a = T::fma(k5, t_ac85d, s5 * t_841f5);
-    let t_ae56f = T::fma(-s6, t_e8c3a, c6 * t_31fac);
-    let t_8435c = T::fma(-t_10481, t_9aa68, (-c5) * t_ae56f);
-    let t_b76e6 = T::fma(-c6, t_e8c3a, (-s6) * t_31fac);
-    let t_19c5f = T::fma(-s4, t_b76e6, c4 * t_8435c);
-    let t_58d1e = T::fma(-s5, t_ae56f, c5 * t_fa31f);
-    let t_8e34c = T::fma(-t_2aa3b, t_58d1e, t_e003f * t_19c5f);
-    let t_5be15 = s2 * t_8e34c;
-    let t_cb1e8 = T::fma(t_2aa3b, t_19c5f, t_e003f * t_58d1e);
-    let t_435f5 = c2 * t_cb1e8;
+    let t_6a1de = T::fma(-t_2aa3b, t_f963a, t_e003f * t_81a5c);
+    let t_b6ce0 = s2 * t_6a1de;
+    let t_5e185 = c2 * t_f36df;
     let t_4d1a0 = T::fma(
         -k0_0004,
         t_d0682,
@@ -2830,59 +2706,34 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             t_a00a2,
             T::fma(-k2, t_9b2a1, -t_33777 - t_94fa8 + t_7ac6c + t_05b87 - t_e3cd9),
         );
-    let t_4ff60 = s5 * t_c488a;
-    let t_8e09d = k5
+    let t_5e9ba = k5
         * T::fma(
             t_183f0,
-            t_4ff60,
+            t_bf921,
             T::fma(
-                t_001b6,
                 t_ac85d,
+                t_001b6,
                 T::fma(
-                    t_15878,
                     t_48629,
+                    t_15878,
                     k0_158 * T::fma(-t_d0682, t_48629, (-t_11a32) * t_ac85d),
                 ),
             ),
         );
-    let t_40f1f = k0_00042 * s6;
-    let t_942f5 = T::fma(
-        -k0_0010400000000000001,
-        c5,
-        T::fma(
-            k5,
-            T::fma(-k0_02, t_4ff60, (-k0_238) * t_ac85d),
-            s5 * T::fma(-k0_0424, c6, t_40f1f),
-        ),
-    );
-    let t_68aac = T::fma(
-        k0_000495,
-        c5,
-        T::fma(
-            k5,
-            T::fma(-k0_01, t_4ff60, k0_238 * t_48629),
-            s5 * T::fma(-k0_00042, c6, k0_0524 * s6),
-        ),
-    );
-    let t_5982f = T::fma(
-        -s6,
-        t_68aac,
-        T::fma(c6, t_942f5, T::fma(-k0_03, s5, -t_88601)),
-    );
-    let t_8ffe9 = T::fma(
+    let t_bca0c = T::fma(
         qd5,
-        t_5982f,
+        t_2ae1b,
         T::fma(
             c5,
             t_2c595,
-            T::fma(s5, t_40744 + t_7e4ec + t_a7956 - t_5b478 - t_2a86f, t_8e09d),
+            T::fma(s5, t_40744 + t_7e4ec + t_a7956 - t_5b478 - t_2a86f, t_5e9ba),
         ),
     );
-    let t_afd04 = c5 * t_8ffe9;
+    let t_01019 = c5 * t_bca0c;
     let t_41432 = -t_ad711 - t_e91d0 + t_5fa1b + t_deedc + t_3bea4 + t_7c84d + t_3489b;
-    let t_e9108 = T::fma(
+    let t_7a332 = T::fma(
         -qd6,
-        t_68aac,
+        t_23f6b,
         T::fma(
             c5,
             t_72240,
@@ -2890,14 +2741,14 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                 k5,
                 T::fma(
                     -t_38fd8,
-                    t_4ff60,
+                    t_bf921,
                     T::fma(
-                        -t_ae6cd,
-                        t_ac85d,
+                        -t_ac85d,
+                        t_ae6cd,
                         T::fma(
-                            -t_58328,
-                            t_48629,
-                            k0_158 * T::fma(-k2 * t_d0682, t_4ff60, t_c4edd * t_48629),
+                            -t_48629,
+                            t_58328,
+                            k0_158 * T::fma(-k2 * t_d0682, t_bf921, t_c4edd * t_48629),
                         ),
                     ),
                 ),
@@ -2905,9 +2756,9 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_1e605 = T::fma(
+    let t_01e80 = T::fma(
         qd6,
-        t_942f5,
+        t_29943,
         T::fma(
             c5,
             t_794f6,
@@ -2915,14 +2766,14 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                 k5,
                 T::fma(
                     -t_4899d,
-                    t_4ff60,
+                    t_bf921,
                     T::fma(
-                        -t_a6ed3,
-                        t_ac85d,
+                        -t_ac85d,
+                        t_a6ed3,
                         T::fma(
-                            -t_709c0,
-                            t_48629,
-                            k0_158 * T::fma(-k2 * t_11a32, t_4ff60, t_c4edd * t_ac85d),
+                            -t_48629,
+                            t_709c0,
+                            k0_158 * T::fma(-k2 * t_11a32, t_bf921, t_c4edd * t_ac85d),
                         ),
                     ),
                 ),
@@ -2944,126 +2795,99 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_e3c15 = T::fma(
-        k5,
-        T::fma(-k0_01, t_ac85d, (-k0_02) * t_48629),
-        T::fma(
-            -k0_063,
-            c5,
-            s5 * T::fma(-k0_0010400000000000001, c6, T::fma(-k0_000495, s6, -k0_0003)),
-        ),
-    );
-    let t_4055e = T::fma(
+    let t_0c9b5 = T::fma(
         -qd5,
         t_e3c15,
-        T::fma(-s6, t_1e605, T::fma(c6, t_e9108, T::fma(-c5, t_141d6, (-s5) * t_92413))),
+        T::fma(-s6, t_01e80, T::fma(c6, t_7a332, T::fma(-c5, t_141d6, (-s5) * t_92413))),
     );
-    let t_046b1 = s5 * t_4055e;
-    let t_9567d = T::fma(-c4, t_b76e6, (-s4) * t_8435c);
-    let t_e99a5 = c5 * t_5982f;
-    let t_49318 = s5 * t_e3c15;
-    let t_f1993 = -t_e99a5 + t_49318 - k0_009000000000000001;
-    let t_f4af9 = -k0_0006 * s5;
-    let t_f32bc = -s6 * t_942f5;
-    let t_7731c = -c6 * t_68aac;
-    let t_e90fc = t_f4af9 + t_88601 + t_f32bc + t_7731c + k0_003;
-    let t_231db = T::fma(k0_67, t_9567d, T::fma(-s4, t_e90fc, c4 * t_f1993));
-    let t_490fc = T::fma(
+    let t_c9526 = s5 * t_0c9b5;
+    let t_17074 = T::fma(
         t_df17e,
-        t_231db,
+        t_982f4,
         T::fma(
-            t_9567d,
+            t_6eda3,
             t_f3a88,
             T::fma(
-                t_58d1e,
+                t_f963a,
                 t_58add,
-                T::fma(-t_f17b0, t_19c5f, t_8a0a5 - t_72c04 - t_afd04 - t_046b1),
+                T::fma(-t_81a5c, t_f17b0, t_8a0a5 - t_72c04 - t_01019 - t_c9526),
             ),
         ),
     );
-    let t_bc2ba = T::fma(
+    let t_eac37 = T::fma(
         -qd4,
-        t_e90fc,
-        T::fma(s5, t_8ffe9, T::fma(-c5, t_4055e, t_790d1 + t_3b6e6 + t_70abd)),
+        t_cdcbc,
+        T::fma(s5, t_bca0c, T::fma(-c5, t_0c9b5, t_790d1 + t_3b6e6 + t_70abd)),
     );
     let t_7a017 = s5 * t_65fa1;
     let t_b1491 = c5 * t_0ecd8;
-    let t_32c87 = -s6 * t_e9108;
-    let t_a9367 = -c6 * t_1e605;
-    let t_79c57 = T::fma(
+    let t_d6c31 = -s6 * t_7a332;
+    let t_18dda = -c6 * t_01e80;
+    let t_127a3 = T::fma(
         qd4,
-        t_f1993,
-        t_ab7cd - t_2ee7c + t_12c20 + t_7a017 + t_b1491 + t_32c87 + t_a9367,
+        t_335c8,
+        t_ab7cd - t_2ee7c + t_12c20 + t_7a017 + t_b1491 + t_d6c31 + t_18dda,
     );
-    let t_24816 = T::fma(
-        -k0_035,
-        t_9567d,
-        T::fma(-s5, t_5982f, T::fma(-c5, t_e3c15, k0_2)),
-    );
-    let t_6e0e9 = T::fma(
+    let t_afeb6 = T::fma(
         -t_df17e,
-        t_24816,
+        t_e1d55,
         T::fma(
-            t_9567d,
+            t_6eda3,
             t_c4947,
             T::fma(
-                -t_d4914,
-                t_58d1e,
-                T::fma(t_19c5f, t_9bc6f, T::fma(-s4, t_79c57, c4 * t_bc2ba)),
+                -t_f963a,
+                t_d4914,
+                T::fma(t_81a5c, t_9bc6f, T::fma(-s4, t_127a3, c4 * t_eac37)),
             ),
         ),
     );
-    let t_59122 = T::fma(-t_2aa3b, t_24816, t_e003f * t_231db);
-    let t_01bc9 = T::fma(
+    let t_486eb = T::fma(
         qd2,
-        t_59122,
+        t_5363a,
         T::fma(
             t_2aa3b,
-            t_6e0e9,
-            T::fma(t_e003f, t_490fc, T::fma(k2, t_5be15, t_435f5) * t_8166f),
+            t_afeb6,
+            T::fma(t_e003f, t_17074, T::fma(k2, t_b6ce0, t_5e185) * t_8166f),
         ),
     );
-    let t_9b6da = t_2aa3b * t_231db;
-    let t_47ef6 = t_e003f * t_24816;
-    let t_60446 = k0_68 * t_9567d;
-    let t_a60b3 = T::fma(
-        -t_cb1e8,
+    let t_906c9 = T::fma(
+        -t_f36df,
         t_6293a,
         T::fma(
             -t_2aa3b,
-            t_490fc,
-            T::fma(t_e003f, t_6e0e9, qd2 * T::fma(k2, t_60446, -t_9b6da - t_47ef6)),
+            t_17074,
+            T::fma(t_e003f, t_afeb6, qd2 * T::fma(k2, t_c434e0, -t_6acaf - t_baa59)),
         ),
     );
-    let t_74fc0 = s2 * t_59122;
-    let t_b268d = t_6765f * t_6e0e9;
-    let t_31f26 = t_85bd6 * t_490fc;
-    let t_e1a2b = t_231db * t_50d09;
-    let t_a6ee3 = t_24816 * t_ba3e0;
-    let t_c3c95 = t_19c5f * t_fb304;
-    let t_01c7c = t_58d1e * t_fb174;
-    let t_ae050 = T::fma(
+    let t_5b9ce = s2 * t_5363a;
+    let t_3e2d6 = t_6765f * t_afeb6;
+    let t_71fbc = t_85bd6 * t_17074;
+    let t_27968 = t_982f4 * t_b9d5b;
+    let t_5feab = t_e1d55 * t_62d6a;
+    let t_10684 = t_81a5c * t_1e8f6;
+    let t_5d346 = t_f963a * t_dbd04;
+    let t_bb5ef = T::fma(
         -t_56e31,
-        t_8e34c,
+        t_6a1de,
         T::fma(
-            -t_1c5dd,
-            t_5bd20,
+            -t_b5c76,
+            t_57a66,
             T::fma(
-                -t_24ac8,
-                t_c6dbc,
+                -t_43768,
+                t_a74bf,
                 T::fma(
-                    -t_199eb,
-                    t_072c2,
+                    -t_75eae,
+                    t_81d0a,
                     T::fma(
                         t_f47b4,
-                        t_cb1e8,
+                        t_f36df,
                         T::fma(
-                            t_fcc34,
-                            T::fma(c2, t_47ef6 + t_9b6da - t_60446, t_74fc0),
+                            t_694f6,
+                            T::fma(c2, t_03f49, t_5b9ce),
                             T::fma(
                                 qd1,
-                                T::fma(s2, t_a60b3, c2 * t_01bc9),
-                                t_b268d - t_31f26 + t_e1a2b - t_a6ee3 + t_c3c95 - t_01c7c,
+                                T::fma(s2, t_906c9, c2 * t_486eb),
+                                t_3e2d6 - t_71fbc + t_27968 - t_5feab + t_10684 - t_5d346,
                             ),
                         ),
                     ),
@@ -3071,21 +2895,12 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_9aeb1 = T::fma(k5, t_28551, t_841f5);
-    let t_98a34 = -k0_238 * s6;
-    let t_2c943 = T::fma(k5, t_98a34, -t_bff2f);
-    let t_1862e = T::fma(-s6, t_2c943, c6 * t_9aeb1);
-    let t_fcee1 = T::fma(-c5, t_1862e, (-s5) * t_817f4);
-    let t_ab71b = T::fma(-c6, t_2c943, (-s6) * t_9aeb1);
-    let t_8aa8f = T::fma(-s4, t_ab71b, c4 * t_fcee1);
-    let t_c4bfb = T::fma(-s5, t_1862e, c5 * t_817f4);
-    let t_78ab7 = T::fma(-t_2aa3b, t_c4bfb, t_e003f * t_8aa8f);
-    let t_b643f = s2 * t_78ab7;
-    let t_8850f = T::fma(t_2aa3b, t_8aa8f, t_e003f * t_c4bfb);
-    let t_cbf8d = c2 * t_8850f;
-    let t_17cb4 = k5
+    let t_c1978 = T::fma(-t_2aa3b, t_5f7d6, t_e003f * t_c434ee);
+    let t_7e783 = s2 * t_c1978;
+    let t_35993 = c2 * t_92451;
+    let t_5fd47 = k5
         * T::fma(
-            t_42777,
+            t_df233,
             t_183f0,
             T::fma(
                 t_001b6,
@@ -3100,24 +2915,11 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let t_9e70f = s6
         * (t_33777 + t_94fa8 + t_8896f - t_7ac6c + t_f82c6 - t_05b87 + t_e3cd9);
     let t_21f14 = c6 * t_4d1a0;
-    let t_0abcf = T::fma(
-        k0_00042,
-        c6,
-        T::fma(k5, T::fma(-k0_02, t_42777, k0_05664399999999999 * s6), k0_0424 * s6),
-    );
-    let t_9fe05 = c6 * t_0abcf;
-    let t_66209 = T::fma(
-        k5,
-        T::fma(-k0_01, t_42777, k0_05664399999999999 * c6),
-        T::fma(k0_0524, c6, t_40f1f),
-    );
-    let t_e8c00 = s6 * t_66209;
-    let t_18eda = t_9fe05 - t_e8c00 - k0_0006;
-    let t_39395 = T::fma(qd5, t_18eda, -t_36439 + t_a7956 + t_17cb4 + t_9e70f + t_21f14);
-    let t_8baef = c5 * t_39395;
-    let t_d6dca = T::fma(
+    let t_772c8 = T::fma(qd5, t_89ffc, -t_36439 + t_a7956 + t_5fd47 + t_9e70f + t_21f14);
+    let t_d5ba3 = c5 * t_772c8;
+    let t_0f514 = T::fma(
         -qd6,
-        t_66209,
+        t_ab1d3,
         T::fma(
             s6,
             t_a12d3,
@@ -3126,7 +2928,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                 t_41432,
                 k5
                     * T::fma(
-                        -t_42777,
+                        -t_df233,
                         t_38fd8,
                         T::fma(
                             -t_ae6cd,
@@ -3134,16 +2936,16 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                             T::fma(
                                 -t_58328,
                                 t_28551,
-                                k0_158 * T::fma(-k2 * t_42777, t_d0682, t_c4edd * t_28551),
+                                k0_158 * T::fma(-k2 * t_df233, t_d0682, t_c4edd * t_28551),
                             ),
                         ),
                     ),
             ),
         ),
     );
-    let t_afba1 = T::fma(
+    let t_91468 = T::fma(
         qd6,
-        t_0abcf,
+        t_087c4,
         T::fma(
             c6,
             t_b88bd,
@@ -3152,7 +2954,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                 t_c0128 + t_6b471 + t_2b25f + t_a487c + t_3b29b + t_f0468 - t_3489b,
                 k5
                     * T::fma(
-                        -t_42777,
+                        -t_df233,
                         t_4899d,
                         T::fma(
                             -t_a6ed3,
@@ -3160,108 +2962,95 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                             T::fma(
                                 -t_709c0,
                                 t_28551,
-                                k0_158 * T::fma(-k2 * t_42777, t_11a32, t_c4edd * t_98a34),
+                                k0_158 * T::fma(-k2 * t_df233, t_11a32, t_c4edd * t_98a34),
                             ),
                         ),
                     ),
             ),
         ),
     );
-    let t_f7d14 = k0_0010400000000000001 * s6;
-    let t_fda6c = -k0_000495 * c6;
-    let t_e3620 = k5 * T::fma(-k0_01, t_98a34, (-k0_02) * t_28551);
-    let t_dca14 = t_f7d14 + t_fda6c + t_e3620 + k0_0003;
-    let t_a24d5 = T::fma(
+    let t_6df1d = T::fma(
         -qd5,
         t_dca14,
-        T::fma(-s6, t_afba1, T::fma(c6, t_d6dca, t_28268 + t_b8591)),
+        T::fma(-s6, t_91468, T::fma(c6, t_0f514, t_28268 + t_b8591)),
     );
-    let t_ffdd4 = s5 * t_a24d5;
-    let t_afd34 = T::fma(-c4, t_ab71b, (-s4) * t_fcee1);
-    let t_c0e97 = T::fma(s5, t_dca14, (-c5) * t_18eda);
-    let t_11e36 = T::fma(-c6, t_66209, T::fma(-s6, t_0abcf, -k0_02));
-    let t_72dd7 = T::fma(k0_67, t_afd34, T::fma(-s4, t_11e36, c4 * t_c0e97));
-    let t_561fc = T::fma(
+    let t_47001 = s5 * t_6df1d;
+    let t_3120c = T::fma(
         t_df17e,
-        t_72dd7,
+        t_4a399,
         T::fma(
-            t_afd34,
+            t_d0725,
             t_f3a88,
-            T::fma(t_c4bfb, t_58add, T::fma(-t_f17b0, t_8aa8f, -t_8baef - t_ffdd4)),
+            T::fma(t_5f7d6, t_58add, T::fma(-t_c434ee, t_f17b0, -t_d5ba3 - t_47001)),
         ),
     );
-    let t_cfd51 = T::fma(-qd4, t_11e36, T::fma(s5, t_39395, (-c5) * t_a24d5));
-    let t_9dbac = -s6 * t_d6dca;
-    let t_6cd84 = -c6 * t_afba1;
-    let t_0195b = T::fma(qd4, t_c0e97, t_31432 - t_7c3b6 + t_9dbac + t_6cd84);
-    let t_2e5bd = T::fma(-k0_035, t_afd34, T::fma(-s5, t_18eda, (-c5) * t_dca14));
-    let t_57eaa = T::fma(
+    let t_ae793 = T::fma(-qd4, t_4a8c5, T::fma(s5, t_772c8, (-c5) * t_6df1d));
+    let t_bb126 = -s6 * t_0f514;
+    let t_74b74 = -c6 * t_91468;
+    let t_26488 = T::fma(qd4, t_d1a4f, t_31432 - t_7c3b6 + t_bb126 + t_74b74);
+    let t_34ec1 = T::fma(
         -t_df17e,
-        t_2e5bd,
+        t_11f79,
         T::fma(
-            t_afd34,
+            t_d0725,
             t_c4947,
             T::fma(
-                -t_d4914,
-                t_c4bfb,
-                T::fma(t_8aa8f, t_9bc6f, T::fma(-s4, t_0195b, c4 * t_cfd51)),
+                -t_5f7d6,
+                t_d4914,
+                T::fma(t_c434ee, t_9bc6f, T::fma(-s4, t_26488, c4 * t_ae793)),
             ),
         ),
     );
-    let t_f9a66 = T::fma(-t_2aa3b, t_2e5bd, t_e003f * t_72dd7);
-    let t_1e419 = T::fma(
+    let t_f6f9a = T::fma(
         qd2,
-        t_f9a66,
+        t_be649,
         T::fma(
             t_2aa3b,
-            t_57eaa,
-            T::fma(t_e003f, t_561fc, T::fma(k2, t_b643f, t_cbf8d) * t_8166f),
+            t_34ec1,
+            T::fma(t_e003f, t_3120c, T::fma(k2, t_7e783, t_35993) * t_8166f),
         ),
     );
-    let t_fdc87 = t_2aa3b * t_72dd7;
-    let t_4dae3 = t_e003f * t_2e5bd;
-    let t_d8d0d = k0_68 * t_afd34;
-    let t_db310 = T::fma(
-        -t_8850f,
+    let t_a9e73 = T::fma(
+        -t_92451,
         t_6293a,
         T::fma(
             -t_2aa3b,
-            t_561fc,
-            T::fma(t_e003f, t_57eaa, qd2 * T::fma(k2, t_d8d0d, -t_fdc87 - t_4dae3)),
+            t_3120c,
+            T::fma(t_e003f, t_34ec1, qd2 * T::fma(k2, t_f093e, -t_c12e9 - t_600d8)),
         ),
     );
-    let t_eb337 = s2 * t_f9a66;
-    let t_eff8a = t_6765f * t_57eaa;
-    let t_97725 = t_85bd6 * t_561fc;
-    let t_a8e7b = t_72dd7 * t_50d09;
-    let t_82662 = t_2e5bd * t_ba3e0;
-    let t_4baff = t_8aa8f * t_fb304;
-    let t_b581f = t_c4bfb * t_fb174;
-    let t_60548 = T::fma(
+    let t_ae463 = s2 * t_be649;
+    let t_f6881 = t_6765f * t_34ec1;
+    let t_6e4e6 = t_85bd6 * t_3120c;
+    let t_aeff0 = t_4a399 * t_b9d5b;
+    let t_905f0 = t_11f79 * t_62d6a;
+    let t_bfcf0 = t_c434ee * t_1e8f6;
+    let t_a26ac = t_5f7d6 * t_dbd04;
+    let t_13f3f = T::fma(
         -t_56e31,
-        t_78ab7,
+        t_c1978,
         T::fma(
-            -t_ae050,
-            t_66e17,
+            -t_bb5ef,
+            t_29f83,
             T::fma(
-                -t_1c5dd,
-                t_e17a4,
+                -t_b5c76,
+                t_b2ff4,
                 T::fma(
-                    -t_24ac8,
-                    t_7dfb3,
+                    -t_43768,
+                    t_1f4f0,
                     T::fma(
-                        -t_199eb,
-                        t_7b273,
+                        -t_75eae,
+                        t_0a10e,
                         T::fma(
                             t_f47b4,
-                            t_8850f,
+                            t_92451,
                             T::fma(
-                                t_fcc34,
-                                T::fma(c2, t_4dae3 + t_fdc87 - t_d8d0d, t_eb337),
+                                t_694f6,
+                                T::fma(c2, t_08e5f, t_ae463),
                                 T::fma(
                                     qd1,
-                                    T::fma(s2, t_db310, c2 * t_1e419),
-                                    t_eff8a - t_97725 + t_a8e7b - t_82662 + t_4baff - t_b581f,
+                                    T::fma(s2, t_a9e73, c2 * t_f6f9a),
+                                    t_f6881 - t_6e4e6 + t_aeff0 - t_905f0 + t_bfcf0 - t_a26ac,
                                 ),
                             ),
                         ),
@@ -3270,11 +3059,11 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_ec23f = T::fma(t_2aa3b, t_fa31f, t_e003f * t_f1fb5);
-    let t_0afeb = s2 * t_ec23f;
-    let t_c54c8 = c2 * t_c33cf;
+    let t_73f2c = T::fma(t_2aa3b, t_c4d96, t_e003f * t_be55a);
+    let t_32f55 = s2 * t_73f2c;
+    let t_9af7d = c2 * t_100e8;
     let t_66e3f = k0_158 * t_c4edd;
-    let t_70192 = T::fma(
+    let t_f65a9 = T::fma(
         -k0_01294,
         qd6,
         T::fma(
@@ -3286,14 +3075,14 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                 T::fma(
                     k5,
                     T::fma(-k0_02, t_709c0, k0_01 * (t_0f01e + t_b68aa + t_66e3f)),
-                    t_2b4b7,
+                    k0_010000000000000004 * t_d0682,
                 ),
             ),
         ),
     );
-    let t_bd1c6 = s6 * t_70192;
+    let t_6f1d9 = s6 * t_f65a9;
     let t_f1b79 = -k0_035500000000000004 * qd5;
-    let t_95a62 = T::fma(
+    let t_17794 = T::fma(
         -k0_024294999999999997,
         qd6,
         T::fma(
@@ -3305,113 +3094,107 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                 T::fma(
                     k5,
                     T::fma(-k0_01, t_ae6cd, (-k0_02) * (t_29e0c - t_0f01e - t_66e3f)),
-                    t_f0270,
+                    k0_010000000000000004 * t_11a32,
                 ),
             ),
         ),
     );
-    let t_bcb70 = c6 * t_95a62;
+    let t_383c2 = c6 * t_17794;
     let t_4895e = k5 * T::fma(k0_02, t_15878, T::fma(k0_01, t_001b6, k0_158 * t_71b5e));
-    let t_a7bf5 = T::fma(
+    let t_d1549 = T::fma(
         qd5,
-        t_7dce7,
+        t_28c69,
         T::fma(-k0_000495, t_d0682, T::fma(-k0_0010400000000000001, t_11a32, t_4895e)),
     );
-    let t_f12b8 = c5 * t_a7bf5;
-    let t_77e95 = T::fma(-k0_035500000000000004, s5, t_c83ed);
-    let t_58cda = T::fma(c4, t_77e95, t_87b6d + t_423aa);
-    let t_a5d75 = T::fma(
+    let t_bc413 = c5 * t_d1549;
+    let t_06b07 = T::fma(
         t_df17e,
-        t_58cda,
+        t_2ef24,
         T::fma(
-            t_19806,
+            t_37cf0,
             t_f3a88,
             T::fma(
-                -t_f1fb5,
+                -t_be55a,
                 t_f17b0,
                 T::fma(
                     s5,
-                    T::fma(-t_9aa68, t_58add, t_bd1c6 + t_f1b79 - t_bcb70),
-                    -t_f12b8,
+                    T::fma(-t_58add, t_9fed8, t_6f1d9 + t_f1b79 - t_383c2),
+                    -t_bc413,
                 ),
             ),
         ),
     );
-    let t_a4826 = t_bcb70 - t_bd1c6 - t_f1b79;
-    let t_ff199 = T::fma(-qd4, t_474f7, T::fma(s5, t_a7bf5, (-c5) * t_a4826));
-    let t_8f78e = -s6 * t_95a62;
-    let t_8f149 = -c6 * t_70192;
-    let t_baa15 = T::fma(qd4, t_77e95, t_8f78e + t_8f149);
-    let t_ac6e7 = T::fma(k0_035500000000000004, c5, t_49bb0 + t_77ca7);
-    let t_85548 = T::fma(
+    let t_2acca = t_383c2 - t_6f1d9 - t_f1b79;
+    let t_73b75 = T::fma(-qd4, t_474f7, T::fma(s5, t_d1549, (-c5) * t_2acca));
+    let t_4958f = -s6 * t_17794;
+    let t_74334 = -c6 * t_f65a9;
+    let t_6f58d = T::fma(qd4, t_b3930, t_4958f + t_74334);
+    let t_540d8 = T::fma(
         -t_df17e,
-        t_ac6e7,
+        t_6487d,
         T::fma(
-            t_19806,
+            t_37cf0,
             t_c4947,
             T::fma(
                 t_d4914,
-                t_fa31f,
-                T::fma(t_f1fb5, t_9bc6f, T::fma(-s4, t_baa15, c4 * t_ff199)),
+                t_c4d96,
+                T::fma(t_be55a, t_9bc6f, T::fma(-s4, t_6f58d, c4 * t_73b75)),
             ),
         ),
     );
-    let t_c98cc = T::fma(-t_2aa3b, t_ac6e7, t_e003f * t_58cda);
-    let t_4a37a = T::fma(
+    let t_321ba = T::fma(
         qd2,
-        t_c98cc,
+        t_ff780,
         T::fma(
             t_2aa3b,
-            t_85548,
-            T::fma(t_e003f, t_a5d75, T::fma(k2, t_0afeb, t_c54c8) * t_8166f),
+            t_540d8,
+            T::fma(t_e003f, t_06b07, T::fma(k2, t_32f55, t_9af7d) * t_8166f),
         ),
     );
-    let t_5ff5e = t_2aa3b * t_58cda;
-    let t_f0603 = t_e003f * t_ac6e7;
-    let t_49a59 = T::fma(
-        -t_c33cf,
+    let t_d0520 = T::fma(
+        -t_100e8,
         t_6293a,
         T::fma(
             -t_2aa3b,
-            t_a5d75,
-            T::fma(t_e003f, t_85548, qd2 * T::fma(k2, t_c54b0, -t_5ff5e - t_f0603)),
+            t_06b07,
+            T::fma(t_e003f, t_540d8, qd2 * T::fma(k2, t_f91da, -t_a818a - t_262f2)),
         ),
     );
-    let t_6ab2d = s2 * t_c98cc;
-    let t_1fe39 = t_6765f * t_85548;
-    let t_a1dee = t_85bd6 * t_a5d75;
-    let t_18f04 = t_58cda * t_50d09;
-    let t_8185e = t_ac6e7 * t_ba3e0;
-    let t_89d8d = t_f1fb5 * t_fb304;
-    let t_c8f23 = t_fa31f * t_fb174;
-    let t_c72f5 = T::fma(
+    let t_37901 = s2 * t_ff780;
+    let t_e711b = t_6765f * t_540d8;
+    let t_39eb1 = t_85bd6 * t_06b07;
+    let t_edbc2 = t_2ef24 * t_b9d5b;
+    let t_444d7 = t_6487d * t_62d6a;
+    let t_88be8 = t_be55a * t_1e8f6;
+    let t_6d25d = t_c4d96 * t_dbd04;
+    let t_89288 = T::fma(
         -t_56e31,
-        t_ec23f,
+        t_73f2c,
         T::fma(
-            -t_60548,
-            t_b266b,
+            -t_13f3f,
+            t_230dc,
             T::fma(
-                -t_ae050,
-                t_7dab5,
+                -t_bb5ef,
+                t_c227d,
                 T::fma(
-                    -t_1c5dd,
-                    t_6ac5e,
+                    -t_b5c76,
+                    t_9cb0c,
                     T::fma(
-                        -t_24ac8,
-                        t_3fc6c,
+                        -t_43768,
+                        t_2e2ce,
                         T::fma(
-                            -t_199eb,
-                            t_5fb12,
+                            -t_75eae,
+                            t_884a1,
                             T::fma(
                                 t_f47b4,
-                                t_c33cf,
+                                t_100e8,
                                 T::fma(
-                                    t_fcc34,
-                                    T::fma(c2, -t_c54b0 + t_f0603 + t_5ff5e, t_6ab2d),
+                                    t_694f6,
+                                    T::fma(c2, t_21a7c, t_37901),
                                     T::fma(
                                         qd1,
-                                        T::fma(s2, t_49a59, c2 * t_4a37a),
-                                        t_1fe39 - t_a1dee + t_18f04 - t_8185e + t_89d8d + t_c8f23,
+                                        T::fma(s2, t_d0520, c2 * t_321ba),
+                                        t_e711b - t_39eb1 + t_edbc2 - t_444d7 + t_88be8 + t_6d25d,
                                     ),
                                 ),
                             ),
@@ -3421,170 +3204,170 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_c0be9 = T::fma(-t_c72f5, t_16776, t_1e60b * t_60548);
-    let t_02fbd = T::fma(
-        -t_c72f5,
-        t_417b3,
-        T::fma(-t_c0be9, t_66e17, t_18c6a * t_ae050),
+    let t_b2fd1 = T::fma(-t_89288, t_3e0db, t_b4fea * t_13f3f);
+    let t_0a217 = T::fma(
+        -t_89288,
+        t_0af1c,
+        T::fma(-t_b2fd1, t_29f83, t_80f93 * t_bb5ef),
     );
-    let t_7b1d3 = T::fma(
-        -t_c72f5,
-        t_07ef5,
-        T::fma(-t_c0be9, t_e17a4, T::fma(-t_02fbd, t_5bd20, t_c6d5c * t_1c5dd)),
+    let t_d1305 = T::fma(
+        -t_89288,
+        t_05af3,
+        T::fma(-t_b2fd1, t_b2ff4, T::fma(-t_0a217, t_57a66, t_473e1 * t_b5c76)),
     );
-    let t_2309c = T::fma(
-        -t_c72f5,
-        t_926f9,
+    let t_43de1 = T::fma(
+        -t_89288,
+        t_bfa61,
         T::fma(
-            -t_c0be9,
-            t_7dfb3,
-            T::fma(-t_02fbd, t_c6dbc, T::fma(-t_7b1d3, t_f8ee9, t_eed6b * t_24ac8)),
+            -t_b2fd1,
+            t_1f4f0,
+            T::fma(-t_0a217, t_a74bf, T::fma(-t_d1305, t_f89d4, t_64ba3 * t_43768)),
         ),
     );
     // ∂q̈1/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #5cc0fc4a
     let dqdd_dq_2 = T::fma(
-        -t_c72f5,
-        t_7f1d2,
+        -t_89288,
+        t_76178,
         T::fma(
-            -t_c0be9,
-            t_7b273,
+            -t_b2fd1,
+            t_0a10e,
             T::fma(
-                -t_02fbd,
-                t_072c2,
-                T::fma(-t_7b1d3, t_8442e, T::fma(-t_2309c, t_19482, t_b873a * t_199eb)),
+                -t_0a217,
+                t_81d0a,
+                T::fma(-t_d1305, t_57148, T::fma(-t_43de1, t_06797, t_fec75 * t_75eae)),
             ),
         ),
     );
-    let t_193d0 = t_212a8 + t_b1164 + t_1b3a3 + t_dd1a1 - t_b888e - t_708b8 - t_c2c2d
-        - t_93390;
-    let t_4bc6e = T::fma(
-        -t_193d0,
-        t_19482,
+    let t_c4473 = t_4e157 + t_654f9 + t_f2795 + t_398df - t_2d0d3 - t_f7f36 - t_670d5
+        - t_d4da4;
+    let t_d4fea = T::fma(
+        -t_c4473,
+        t_06797,
         T::fma(
             k0_68,
-            t_ceeba - t_630ec,
-            t_00bdd + t_704c6 + t_8b259 - t_a56d7 - t_aca8e - t_4161f,
+            t_23ea5 - t_e1889,
+            t_1d3e0 + t_34c7e + t_9ae7a - t_9010a - t_71b89 - t_dd26f,
         ),
     );
-    let t_2ddab = T::fma(
-        -t_4bc6e,
-        t_f8ee9,
+    let t_0f36c = T::fma(
+        -t_d4fea,
+        t_f89d4,
         T::fma(
-            -t_193d0,
-            t_8442e,
-            t_7b1df + t_3b372 + t_d64b6 - t_0afcd - t_629f1 - t_3246f,
+            -t_c4473,
+            t_57148,
+            t_a0e5a + t_860b9 + t_19509 - t_d344a - t_30d81 - t_745d8,
         ),
     );
-    let t_0ac0e = T::fma(
-        -t_2ddab,
-        t_5bd20,
+    let t_a59d4 = T::fma(
+        -t_0f36c,
+        t_57a66,
         T::fma(
-            -t_4bc6e,
-            t_c6dbc,
+            -t_d4fea,
+            t_a74bf,
             T::fma(
-                -t_193d0,
-                t_072c2,
-                t_31f26 + t_a6ee3 + t_01c7c - t_b268d - t_e1a2b - t_c3c95,
+                -t_c4473,
+                t_81d0a,
+                t_71fbc + t_5feab + t_5d346 - t_3e2d6 - t_27968 - t_10684,
             ),
         ),
     );
-    let t_04346 = T::fma(
-        -t_0ac0e,
-        t_66e17,
+    let t_8903c = T::fma(
+        -t_a59d4,
+        t_29f83,
         T::fma(
-            -t_2ddab,
-            t_e17a4,
+            -t_0f36c,
+            t_b2ff4,
             T::fma(
-                -t_4bc6e,
-                t_7dfb3,
+                -t_d4fea,
+                t_1f4f0,
                 T::fma(
-                    -t_193d0,
-                    t_7b273,
-                    t_97725 + t_82662 + t_b581f - t_eff8a - t_a8e7b - t_4baff,
+                    -t_c4473,
+                    t_0a10e,
+                    t_6e4e6 + t_905f0 + t_a26ac - t_f6881 - t_aeff0 - t_bfcf0,
                 ),
             ),
         ),
     );
-    let t_69c99 = T::fma(
-        -t_04346,
-        t_b266b,
+    let t_95050 = T::fma(
+        -t_8903c,
+        t_230dc,
         T::fma(
-            -t_0ac0e,
-            t_7dab5,
+            -t_a59d4,
+            t_c227d,
             T::fma(
-                -t_2ddab,
-                t_6ac5e,
+                -t_0f36c,
+                t_9cb0c,
                 T::fma(
-                    -t_4bc6e,
-                    t_3fc6c,
+                    -t_d4fea,
+                    t_2e2ce,
                     T::fma(
-                        -t_193d0,
-                        t_5fb12,
-                        t_a1dee + t_8185e - t_1fe39 - t_c8f23 - t_18f04 - t_89d8d,
+                        -t_c4473,
+                        t_884a1,
+                        t_39eb1 + t_444d7 - t_e711b - t_6d25d - t_edbc2 - t_88be8,
                     ),
                 ),
             ),
         ),
     );
-    let t_beb8f = T::fma(-t_69c99, t_16776, t_1e60b * t_04346);
-    let t_aa08e = T::fma(
-        -t_69c99,
-        t_417b3,
-        T::fma(-t_beb8f, t_66e17, t_18c6a * t_0ac0e),
+    let t_97470 = T::fma(-t_95050, t_3e0db, t_b4fea * t_8903c);
+    let t_829b8 = T::fma(
+        -t_95050,
+        t_0af1c,
+        T::fma(-t_97470, t_29f83, t_80f93 * t_a59d4),
     );
-    let t_02f12 = T::fma(
-        -t_69c99,
-        t_07ef5,
-        T::fma(-t_beb8f, t_e17a4, T::fma(-t_aa08e, t_5bd20, t_c6d5c * t_2ddab)),
+    let t_97239 = T::fma(
+        -t_95050,
+        t_05af3,
+        T::fma(-t_97470, t_b2ff4, T::fma(-t_829b8, t_57a66, t_473e1 * t_0f36c)),
     );
-    let t_c6aed = T::fma(
-        -t_69c99,
-        t_926f9,
+    let t_9b7f4 = T::fma(
+        -t_95050,
+        t_bfa61,
         T::fma(
-            -t_beb8f,
-            t_7dfb3,
-            T::fma(-t_aa08e, t_c6dbc, T::fma(-t_02f12, t_f8ee9, t_eed6b * t_4bc6e)),
+            -t_97470,
+            t_1f4f0,
+            T::fma(-t_829b8, t_a74bf, T::fma(-t_97239, t_f89d4, t_64ba3 * t_d4fea)),
         ),
     );
     // ∂q̈1/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #73c6904d
     let dqdd_dq_3 = T::fma(
-        -t_69c99,
-        t_7f1d2,
+        -t_95050,
+        t_76178,
         T::fma(
-            -t_beb8f,
-            t_7b273,
+            -t_97470,
+            t_0a10e,
             T::fma(
-                -t_aa08e,
-                t_072c2,
-                T::fma(-t_02f12, t_8442e, T::fma(-t_c6aed, t_19482, t_b873a * t_193d0)),
+                -t_829b8,
+                t_81d0a,
+                T::fma(-t_97239, t_57148, T::fma(-t_9b7f4, t_06797, t_fec75 * t_c4473)),
             ),
         ),
     );
-    let t_4d134 = t_594ca - t_b84f3;
-    let t_8cba5 = t_54795 - t_f5b5b;
-    let t_cf048 = -t_a0e44 - t_72169;
-    let t_2e914 = T::fma(
+    let t_0fbf5 = t_3ab21 - t_83a6f;
+    let t_05d42 = t_9628f - t_7e6e5;
+    let t_e279f = -t_5b688 - t_a55eb;
+    let t_d52f6 = T::fma(
         -t_539a7,
-        t_dd2a3,
+        t_93f67,
         T::fma(
-            -t_a43ba,
-            t_cf048,
+            -t_4862d,
+            t_e279f,
             T::fma(
-                -t_8ce46,
-                t_8cba5,
+                -t_6fbb1,
+                t_05d42,
                 T::fma(
                     t_43efa,
-                    t_8f0e0,
+                    t_9b550,
                     T::fma(
-                        t_79cca,
-                        t_4d134,
+                        t_a1b8e,
+                        t_0fbf5,
                         T::fma(
                             t_1585f,
-                            t_bf3a7,
+                            t_77f43,
                             T::fma(
                                 c4,
-                                T::fma(-t_14fc2, t_2a236, t_5c386 * t_a5607),
-                                s4 * T::fma(t_14fc2, t_22054, t_5c386 * t_d1297),
+                                T::fma(-t_14fc2, t_a2e32, t_5c386 * t_b0283),
+                                s4 * T::fma(t_14fc2, t_0cc7d, t_5c386 * t_1ee66),
                             ),
                         ),
                     ),
@@ -3592,53 +3375,53 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_bdf18 = T::fma(
+    let t_67baf = T::fma(
         -t_539a7,
-        t_1ff42,
+        t_cc656,
         T::fma(
-            -t_a04af,
-            t_cf048,
+            -t_5ef14,
+            t_e279f,
             T::fma(
-                -t_8cba5,
-                t_29330,
+                -t_5f272,
+                t_05d42,
                 T::fma(
-                    -t_2e914,
-                    t_19482,
+                    -t_d52f6,
+                    t_06797,
                     T::fma(
-                        t_8f0e0,
-                        t_793d7,
+                        t_d4569,
+                        t_9b550,
                         T::fma(
-                            t_e0349,
-                            t_4d134,
-                            T::fma(t_1585f, t_499f8, (t_98dea + t_fa8e9) * t_416c9),
+                            t_e5458,
+                            t_0fbf5,
+                            T::fma(t_1585f, t_bde7d, (t_f2ac4 + t_f12e0) * t_416c9),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_87a73 = T::fma(
+    let t_8200c = T::fma(
         -t_539a7,
-        t_686fd,
+        t_3f159,
         T::fma(
             -t_6c233,
-            t_cf048,
+            t_e279f,
             T::fma(
-                -t_8cba5,
-                t_9a71a,
+                -t_9a71a,
+                t_05d42,
                 T::fma(
-                    -t_bdf18,
-                    t_f8ee9,
+                    -t_67baf,
+                    t_f89d4,
                     T::fma(
-                        -t_2e914,
-                        t_8442e,
+                        -t_d52f6,
+                        t_57148,
                         T::fma(
-                            t_8f0e0,
                             t_47c03,
+                            t_9b550,
                             T::fma(
                                 t_c7e65,
-                                t_4d134,
-                                T::fma(t_1585f, t_a9943, t_3b771 + t_c6cad + t_b3060),
+                                t_0fbf5,
+                                T::fma(t_1585f, t_d1694, t_931bc + t_671b4 + t_5d135),
                             ),
                         ),
                     ),
@@ -3646,28 +3429,28 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_1db69 = T::fma(
+    let t_a5171 = T::fma(
         -t_539a7,
-        t_bc2ba,
+        t_eac37,
         T::fma(
-            -t_f1993,
-            t_cf048,
+            -t_335c8,
+            t_e279f,
             T::fma(
-                -t_8cba5,
-                t_8435c,
+                -t_c236d,
+                t_05d42,
                 T::fma(
-                    -t_87a73,
-                    t_5bd20,
+                    -t_8200c,
+                    t_57a66,
                     T::fma(
-                        -t_bdf18,
-                        t_c6dbc,
+                        -t_67baf,
+                        t_a74bf,
                         T::fma(
-                            -t_2e914,
-                            t_072c2,
+                            -t_d52f6,
+                            t_81d0a,
                             T::fma(
-                                t_8f0e0,
                                 t_b76e6,
-                                T::fma(t_e90fc, t_4d134, t_1585f * t_79c57),
+                                t_9b550,
+                                T::fma(t_cdcbc, t_0fbf5, t_1585f * t_127a3),
                             ),
                         ),
                     ),
@@ -3675,31 +3458,31 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_ba04d = T::fma(
+    let t_16270 = T::fma(
         -t_539a7,
-        t_cfd51,
+        t_ae793,
         T::fma(
-            -t_c0e97,
-            t_cf048,
+            -t_d1a4f,
+            t_e279f,
             T::fma(
-                -t_8cba5,
-                t_fcee1,
+                -t_a71dd,
+                t_05d42,
                 T::fma(
-                    -t_1db69,
-                    t_66e17,
+                    -t_a5171,
+                    t_29f83,
                     T::fma(
-                        -t_87a73,
-                        t_e17a4,
+                        -t_8200c,
+                        t_b2ff4,
                         T::fma(
-                            -t_bdf18,
-                            t_7dfb3,
+                            -t_67baf,
+                            t_1f4f0,
                             T::fma(
-                                -t_2e914,
-                                t_7b273,
+                                -t_d52f6,
+                                t_0a10e,
                                 T::fma(
-                                    t_8f0e0,
                                     t_ab71b,
-                                    T::fma(t_11e36, t_4d134, t_1585f * t_0195b),
+                                    t_9b550,
+                                    T::fma(t_4a8c5, t_0fbf5, t_1585f * t_26488),
                                 ),
                             ),
                         ),
@@ -3708,34 +3491,34 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_8fb25 = T::fma(
+    let t_60bfa = T::fma(
         -t_539a7,
-        t_ff199,
+        t_73b75,
         T::fma(
-            -t_77e95,
-            t_cf048,
+            -t_b3930,
+            t_e279f,
             T::fma(
-                -t_ba04d,
-                t_b266b,
+                -t_16270,
+                t_230dc,
                 T::fma(
-                    -t_1db69,
-                    t_7dab5,
+                    -t_a5171,
+                    t_c227d,
                     T::fma(
-                        -t_87a73,
-                        t_6ac5e,
+                        -t_8200c,
+                        t_9cb0c,
                         T::fma(
-                            -t_bdf18,
-                            t_3fc6c,
+                            -t_67baf,
+                            t_2e2ce,
                             T::fma(
-                                -t_2e914,
-                                t_5fb12,
+                                -t_d52f6,
+                                t_884a1,
                                 T::fma(
-                                    t_8f0e0,
-                                    t_817f4,
+                                    t_9b550,
+                                    t_09291,
                                     T::fma(
-                                        c5 * t_8cba5,
-                                        t_9aa68,
-                                        T::fma(t_474f7, t_4d134, t_1585f * t_baa15),
+                                        c5 * t_05d42,
+                                        t_9fed8,
+                                        T::fma(t_474f7, t_0fbf5, t_1585f * t_6f58d),
                                     ),
                                 ),
                             ),
@@ -3745,64 +3528,64 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_f3a0a = T::fma(-t_8fb25, t_16776, t_1e60b * t_ba04d);
-    let t_329f1 = T::fma(
-        -t_8fb25,
-        t_417b3,
-        T::fma(-t_f3a0a, t_66e17, t_18c6a * t_1db69),
+    let t_059ae = T::fma(-t_60bfa, t_3e0db, t_b4fea * t_16270);
+    let t_6fd77 = T::fma(
+        -t_60bfa,
+        t_0af1c,
+        T::fma(-t_059ae, t_29f83, t_80f93 * t_a5171),
     );
-    let t_48d7c = T::fma(
-        -t_8fb25,
-        t_07ef5,
-        T::fma(-t_f3a0a, t_e17a4, T::fma(-t_329f1, t_5bd20, t_c6d5c * t_87a73)),
+    let t_a58ee = T::fma(
+        -t_60bfa,
+        t_05af3,
+        T::fma(-t_059ae, t_b2ff4, T::fma(-t_6fd77, t_57a66, t_473e1 * t_8200c)),
     );
-    let t_fe126 = T::fma(
-        -t_8fb25,
-        t_926f9,
+    let t_d4294 = T::fma(
+        -t_60bfa,
+        t_bfa61,
         T::fma(
-            -t_f3a0a,
-            t_7dfb3,
-            T::fma(-t_329f1, t_c6dbc, T::fma(-t_48d7c, t_f8ee9, t_eed6b * t_bdf18)),
+            -t_059ae,
+            t_1f4f0,
+            T::fma(-t_6fd77, t_a74bf, T::fma(-t_a58ee, t_f89d4, t_64ba3 * t_67baf)),
         ),
     );
     // ∂q̈1/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #f3158755
     let dqdd_dq_4 = T::fma(
-        -t_8fb25,
-        t_7f1d2,
+        -t_60bfa,
+        t_76178,
         T::fma(
-            -t_f3a0a,
-            t_7b273,
+            -t_059ae,
+            t_0a10e,
             T::fma(
-                -t_329f1,
-                t_072c2,
-                T::fma(-t_48d7c, t_8442e, T::fma(-t_fe126, t_19482, t_b873a * t_2e914)),
+                -t_6fd77,
+                t_81d0a,
+                T::fma(-t_a58ee, t_57148, T::fma(-t_d4294, t_06797, t_fec75 * t_d52f6)),
             ),
         ),
     );
-    let t_76393 = t_2d8b8 + t_01d6e;
-    let t_b43d6 = t_cb380 - t_297e9;
-    let t_b5b47 = T::fma(
+    let t_9e9dd = t_3ade0 + t_fa038;
+    let t_4b88d = t_6345c - t_8f2cf;
+    let t_20871 = T::fma(
         -t_65c97,
-        t_3583e,
+        t_8f280,
         T::fma(
             -t_70adb,
-            t_be095,
+            t_ff9eb,
             T::fma(
                 -t_a1158,
-                t_b43d6,
+                t_4b88d,
                 T::fma(
-                    -t_e0bdf,
-                    t_6fc28,
+                    -t_72b39,
+                    t_3db5c,
                     T::fma(
                         t_fbe6d,
-                        t_94ac3,
+                        t_1d9ab,
                         T::fma(
                             t_dd800,
-                            t_76393,
+                            t_9e9dd,
                             T::fma(
                                 t_b0c9c,
-                                t_0180a,
-                                T::fma(t_600f7, t_a4faf, s4 * t_14fc2 * (t_7c5d4 + t_116de)),
+                                t_0cafd,
+                                T::fma(t_600f7, t_a4faf, s4 * t_14fc2 * (t_2fc50 + t_01718)),
                             ),
                         ),
                     ),
@@ -3810,28 +3593,28 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_4621f = T::fma(
+    let t_c7566 = T::fma(
         -t_65c97,
-        t_ee3fe,
+        t_bebce,
         T::fma(
-            -t_e7219,
-            t_bef61,
+            -t_8f39a,
+            t_7ef54,
             T::fma(
-                -t_8dc51,
-                t_b43d6,
+                -t_d315a,
+                t_4b88d,
                 T::fma(
-                    -t_6fc28,
-                    t_733a3,
+                    -t_c604e,
+                    t_3db5c,
                     T::fma(
-                        -t_b5b47,
-                        t_19482,
+                        -t_20871,
+                        t_06797,
                         T::fma(
-                            t_94ac3,
-                            t_85021,
+                            t_7d166,
+                            t_1d9ab,
                             T::fma(
-                                t_76393,
-                                t_5cbc4,
-                                T::fma(t_33e87, t_43004, t_600f7 * t_263c2),
+                                t_9e9dd,
+                                t_d3e29,
+                                T::fma(t_b588c, t_18332, t_600f7 * t_e58c3),
                             ),
                         ),
                     ),
@@ -3839,34 +3622,34 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_6802a = T::fma(
+    let t_7869d = T::fma(
         -t_65c97,
-        t_d9bc5,
+        t_c6707,
         T::fma(
             -t_db0ab,
-            t_e7219,
+            t_8f39a,
             T::fma(
                 -t_be8d1,
-                t_b43d6,
+                t_4b88d,
                 T::fma(
-                    -t_6fc28,
-                    t_83700,
+                    -t_83700,
+                    t_3db5c,
                     T::fma(
-                        -t_4621f,
-                        t_f8ee9,
+                        -t_c7566,
+                        t_f89d4,
                         T::fma(
-                            -t_b5b47,
-                            t_8442e,
+                            -t_20871,
+                            t_57148,
                             T::fma(
                                 t_e788c,
-                                t_94ac3,
+                                t_1d9ab,
                                 T::fma(
                                     t_15954,
-                                    t_76393,
+                                    t_9e9dd,
                                     T::fma(
                                         t_80599,
-                                        t_33e87,
-                                        T::fma(t_600f7, t_5329f, s4 * (t_3f965 + t_cc42c)),
+                                        t_b588c,
+                                        T::fma(t_600f7, t_0e805, s4 * (t_1067b + t_35867)),
                                     ),
                                 ),
                             ),
@@ -3876,31 +3659,31 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_1f41d = T::fma(
+    let t_fa100 = T::fma(
         -t_65c97,
-        t_4055e,
+        t_0c9b5,
         T::fma(
-            -t_5982f,
-            t_b43d6,
+            -t_2ae1b,
+            t_4b88d,
             T::fma(
-                -t_6fc28,
-                t_ae56f,
+                -t_ae56f,
+                t_3db5c,
                 T::fma(
-                    -t_94ac3,
-                    t_fa31f,
+                    -t_1d9ab,
+                    t_c4d96,
                     T::fma(
-                        -t_6802a,
-                        t_5bd20,
+                        -t_7869d,
+                        t_57a66,
                         T::fma(
-                            -t_4621f,
-                            t_c6dbc,
+                            -t_c7566,
+                            t_a74bf,
                             T::fma(
-                                -t_b5b47,
-                                t_072c2,
+                                -t_20871,
+                                t_81d0a,
                                 T::fma(
                                     t_e3c15,
-                                    t_76393,
-                                    T::fma(t_600f7, t_8ffe9, t_ab052 - t_470c1),
+                                    t_9e9dd,
+                                    T::fma(t_600f7, t_bca0c, t_acc2e - t_19537),
                                 ),
                             ),
                         ),
@@ -3909,31 +3692,31 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_bef84 = T::fma(
+    let t_db5dd = T::fma(
         -t_65c97,
-        t_a24d5,
+        t_6df1d,
         T::fma(
-            -t_18eda,
-            t_b43d6,
+            -t_89ffc,
+            t_4b88d,
             T::fma(
-                -t_6fc28,
-                t_1862e,
+                -t_1862e,
+                t_3db5c,
                 T::fma(
-                    -t_94ac3,
-                    t_817f4,
+                    -t_1d9ab,
+                    t_09291,
                     T::fma(
-                        -t_1f41d,
-                        t_66e17,
+                        -t_fa100,
+                        t_29f83,
                         T::fma(
-                            -t_6802a,
-                            t_e17a4,
+                            -t_7869d,
+                            t_b2ff4,
                             T::fma(
-                                -t_4621f,
-                                t_7dfb3,
+                                -t_c7566,
+                                t_1f4f0,
                                 T::fma(
-                                    -t_b5b47,
-                                    t_7b273,
-                                    T::fma(t_dca14, t_76393, t_600f7 * t_39395),
+                                    -t_20871,
+                                    t_0a10e,
+                                    T::fma(t_dca14, t_9e9dd, t_600f7 * t_772c8),
                                 ),
                             ),
                         ),
@@ -3942,31 +3725,31 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_3b283 = T::fma(
+    let t_b7e87 = T::fma(
         -t_65c97,
-        t_a4826,
+        t_2acca,
         T::fma(
-            -t_7dce7,
-            t_b43d6,
+            -t_28c69,
+            t_4b88d,
             T::fma(
-                -t_6fc28,
-                t_9aa68,
+                -t_3db5c,
+                t_9fed8,
                 T::fma(
-                    -t_bef84,
-                    t_b266b,
+                    -t_db5dd,
+                    t_230dc,
                     T::fma(
-                        -t_1f41d,
-                        t_7dab5,
+                        -t_fa100,
+                        t_c227d,
                         T::fma(
-                            -t_6802a,
-                            t_6ac5e,
+                            -t_7869d,
+                            t_9cb0c,
                             T::fma(
-                                -t_4621f,
-                                t_3fc6c,
+                                -t_c7566,
+                                t_2e2ce,
                                 T::fma(
-                                    -t_b5b47,
-                                    t_5fb12,
-                                    T::fma(-k0_035500000000000004, t_76393, t_600f7 * t_a7bf5),
+                                    -t_20871,
+                                    t_884a1,
+                                    T::fma(-k0_035500000000000004, t_9e9dd, t_600f7 * t_d1549),
                                 ),
                             ),
                         ),
@@ -3975,69 +3758,69 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_35ca8 = T::fma(-t_3b283, t_16776, t_1e60b * t_bef84);
-    let t_a1d7a = T::fma(
-        -t_3b283,
-        t_417b3,
-        T::fma(-t_35ca8, t_66e17, t_18c6a * t_1f41d),
+    let t_013a9 = T::fma(-t_b7e87, t_3e0db, t_b4fea * t_db5dd);
+    let t_b6b49 = T::fma(
+        -t_b7e87,
+        t_0af1c,
+        T::fma(-t_013a9, t_29f83, t_80f93 * t_fa100),
     );
-    let t_dae1e = T::fma(
-        -t_3b283,
-        t_07ef5,
-        T::fma(-t_35ca8, t_e17a4, T::fma(-t_a1d7a, t_5bd20, t_c6d5c * t_6802a)),
+    let t_bcd72 = T::fma(
+        -t_b7e87,
+        t_05af3,
+        T::fma(-t_013a9, t_b2ff4, T::fma(-t_b6b49, t_57a66, t_473e1 * t_7869d)),
     );
-    let t_9f110 = T::fma(
-        -t_3b283,
-        t_926f9,
+    let t_84c70 = T::fma(
+        -t_b7e87,
+        t_bfa61,
         T::fma(
-            -t_35ca8,
-            t_7dfb3,
-            T::fma(-t_a1d7a, t_c6dbc, T::fma(-t_dae1e, t_f8ee9, t_eed6b * t_4621f)),
+            -t_013a9,
+            t_1f4f0,
+            T::fma(-t_b6b49, t_a74bf, T::fma(-t_bcd72, t_f89d4, t_64ba3 * t_c7566)),
         ),
     );
     // ∂q̈1/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #36f86109
     let dqdd_dq_5 = T::fma(
-        -t_3b283,
-        t_7f1d2,
+        -t_b7e87,
+        t_76178,
         T::fma(
-            -t_35ca8,
-            t_7b273,
+            -t_013a9,
+            t_0a10e,
             T::fma(
-                -t_a1d7a,
-                t_072c2,
-                T::fma(-t_dae1e, t_8442e, T::fma(-t_9f110, t_19482, t_b873a * t_b5b47)),
+                -t_b6b49,
+                t_81d0a,
+                T::fma(-t_bcd72, t_57148, T::fma(-t_84c70, t_06797, t_fec75 * t_20871)),
             ),
         ),
     );
-    let t_b86d4 = t_677b6 + t_b7602;
-    let t_53212 = t_61996 + t_8dc06;
-    let t_868de = t_3059e + t_f0e31;
-    let t_58f7f = t_3f3ba + t_e5fcf;
-    let t_6f6ad = T::fma(
+    let t_2f412 = t_99a90 + t_89e62;
+    let t_b4cea = t_108e0 + t_0691e;
+    let t_12a9e = t_c8ade + t_d6183;
+    let t_002a6 = t_2e1c1 + t_c3152;
+    let t_7fc7f = T::fma(
         -t_11a32,
-        t_edc20,
+        t_14c4a,
         T::fma(
             -t_c800f,
-            t_f177a,
+            t_c60d9,
             T::fma(
-                -t_9f424,
+                -t_57ef7,
                 t_cd90e,
                 T::fma(
                     -t_4a202,
-                    t_58f7f,
+                    t_002a6,
                     T::fma(
                         -t_25f66,
-                        t_868de,
+                        t_12a9e,
                         T::fma(
                             t_81b58,
-                            t_53212,
+                            t_b4cea,
                             T::fma(
                                 t_0964a,
-                                t_b86d4,
+                                t_2f412,
                                 T::fma(
-                                    t_104cb,
+                                    t_c8b5a,
                                     t_0ba94,
-                                    T::fma(t_ffff7, t_fbcfd, t_d0682 * t_0b2d9),
+                                    T::fma(t_ffff7, t_eea9e, t_d0682 * t_0b2d9),
                                 ),
                             ),
                         ),
@@ -4046,28 +3829,28 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_ea8ef = T::fma(
+    let t_58e80 = T::fma(
         -t_11a32,
-        t_09ae3,
+        t_36a04,
         T::fma(
-            -t_9f424,
-            t_a286b,
+            -t_89c37,
+            t_57ef7,
             T::fma(
-                -t_8f43e,
-                t_58f7f,
+                -t_608f2,
+                t_002a6,
                 T::fma(
-                    -t_868de,
-                    t_4377b,
+                    -t_12a9e,
+                    t_91628,
                     T::fma(
-                        -t_6f6ad,
-                        t_19482,
+                        -t_7fc7f,
+                        t_06797,
                         T::fma(
-                            t_53212,
-                            t_f0f34,
+                            t_b4cea,
+                            t_1bdd7,
                             T::fma(
-                                t_6cadb,
-                                t_b86d4,
-                                T::fma(t_104cb, t_4f03a, t_d0682 * t_528e1),
+                                t_2a35c,
+                                t_2f412,
+                                T::fma(t_b3394, t_c8b5a, t_d0682 * t_d0129),
                             ),
                         ),
                     ),
@@ -4075,37 +3858,37 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_c38b4 = T::fma(
+    let t_333eb = T::fma(
         -t_11a32,
-        t_8f508,
+        t_ed9f7,
         T::fma(
             -t_eb05d,
-            t_f177a,
+            t_c60d9,
             T::fma(
                 -(t_eb155 + t_36fb3),
-                t_9f424,
+                t_57ef7,
                 T::fma(
                     -t_d54ef,
-                    t_58f7f,
+                    t_002a6,
                     T::fma(
-                        -t_868de,
-                        t_841ec,
+                        -t_841ec,
+                        t_12a9e,
                         T::fma(
-                            -t_ea8ef,
-                            t_f8ee9,
+                            -t_58e80,
+                            t_f89d4,
                             T::fma(
-                                -t_6f6ad,
-                                t_8442e,
+                                -t_7fc7f,
+                                t_57148,
                                 T::fma(
-                                    t_53212,
                                     t_3ba09,
+                                    t_b4cea,
                                     T::fma(
                                         t_a3d2b,
-                                        t_b86d4,
+                                        t_2f412,
                                         T::fma(
                                             t_3c157 + t_bfeae,
-                                            t_104cb,
-                                            T::fma(t_16816, t_fbcfd, t_d0682 * t_26d03),
+                                            t_c8b5a,
+                                            T::fma(t_16816, t_eea9e, t_d0682 * t_f668b),
                                         ),
                                     ),
                                 ),
@@ -4116,31 +3899,31 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_7041e = T::fma(
+    let t_3cfdb = T::fma(
         -t_11a32,
-        t_e9108,
+        t_7a332,
         T::fma(
-            -t_942f5,
-            t_58f7f,
+            -t_29943,
+            t_002a6,
             T::fma(
-                -t_868de,
-                t_31fac,
+                -t_31fac,
+                t_12a9e,
                 T::fma(
-                    -t_c38b4,
-                    t_5bd20,
+                    -t_333eb,
+                    t_57a66,
                     T::fma(
-                        -t_ea8ef,
-                        t_c6dbc,
+                        -t_58e80,
+                        t_a74bf,
                         T::fma(
-                            -t_6f6ad,
-                            t_072c2,
+                            -t_7fc7f,
+                            t_81d0a,
                             T::fma(
-                                t_53212,
                                 t_e8c3a,
+                                t_b4cea,
                                 T::fma(
-                                    t_68aac,
-                                    t_b86d4,
-                                    T::fma(t_d0682, t_1e605, s5 * (t_b7b1e + t_eeb39)),
+                                    t_23f6b,
+                                    t_2f412,
+                                    T::fma(t_d0682, t_01e80, s5 * (t_03c79 + t_f7bd4)),
                                 ),
                             ),
                         ),
@@ -4149,34 +3932,34 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_59f2d = T::fma(
+    let t_45e70 = T::fma(
         -t_11a32,
-        t_d6dca,
+        t_0f514,
         T::fma(
-            -t_0abcf,
-            t_58f7f,
+            -t_087c4,
+            t_002a6,
             T::fma(
-                -t_868de,
-                t_9aeb1,
+                -t_9aeb1,
+                t_12a9e,
                 T::fma(
-                    -t_7041e,
-                    t_66e17,
+                    -t_3cfdb,
+                    t_29f83,
                     T::fma(
-                        -t_c38b4,
-                        t_e17a4,
+                        -t_333eb,
+                        t_b2ff4,
                         T::fma(
-                            -t_ea8ef,
-                            t_7dfb3,
+                            -t_58e80,
+                            t_1f4f0,
                             T::fma(
-                                -t_6f6ad,
-                                t_7b273,
+                                -t_7fc7f,
+                                t_0a10e,
                                 T::fma(
-                                    t_53212,
                                     t_2c943,
+                                    t_b4cea,
                                     T::fma(
-                                        t_66209,
-                                        t_b86d4,
-                                        T::fma(t_d0682, t_afba1, t_a647b - t_05804),
+                                        t_ab1d3,
+                                        t_2f412,
+                                        T::fma(t_d0682, t_91468, t_ac08b - t_78ab7),
                                     ),
                                 ),
                             ),
@@ -4186,34 +3969,34 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_95676 = T::fma(
+    let t_4eccf = T::fma(
         -t_11a32,
-        t_95a62,
+        t_17794,
         T::fma(
             k0_01294,
-            t_58f7f,
+            t_002a6,
             T::fma(
-                -t_59f2d,
-                t_b266b,
+                -t_45e70,
+                t_230dc,
                 T::fma(
-                    -t_7041e,
-                    t_7dab5,
+                    -t_3cfdb,
+                    t_c227d,
                     T::fma(
-                        -t_c38b4,
-                        t_6ac5e,
+                        -t_333eb,
+                        t_9cb0c,
                         T::fma(
-                            -t_ea8ef,
-                            t_3fc6c,
+                            -t_58e80,
+                            t_2e2ce,
                             T::fma(
-                                -t_6f6ad,
-                                t_5fb12,
+                                -t_7fc7f,
+                                t_884a1,
                                 T::fma(
                                     k0_024294999999999997,
-                                    t_b86d4,
+                                    t_2f412,
                                     T::fma(
                                         t_d0682,
-                                        t_70192,
-                                        k5 * T::fma(k0_01, t_53212, (-k0_02) * t_868de),
+                                        t_f65a9,
+                                        k5 * T::fma(k0_01, t_b4cea, (-k0_02) * t_12a9e),
                                     ),
                                 ),
                             ),
@@ -4223,216 +4006,216 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_78183 = T::fma(-t_95676, t_16776, t_1e60b * t_59f2d);
-    let t_30d5d = T::fma(
-        -t_95676,
-        t_417b3,
-        T::fma(-t_78183, t_66e17, t_18c6a * t_7041e),
+    let t_7488c = T::fma(-t_4eccf, t_3e0db, t_b4fea * t_45e70);
+    let t_03c7b = T::fma(
+        -t_4eccf,
+        t_0af1c,
+        T::fma(-t_7488c, t_29f83, t_80f93 * t_3cfdb),
     );
-    let t_97452 = T::fma(
-        -t_95676,
-        t_07ef5,
-        T::fma(-t_78183, t_e17a4, T::fma(-t_30d5d, t_5bd20, t_c6d5c * t_c38b4)),
+    let t_edf05 = T::fma(
+        -t_4eccf,
+        t_05af3,
+        T::fma(-t_7488c, t_b2ff4, T::fma(-t_03c7b, t_57a66, t_473e1 * t_333eb)),
     );
-    let t_8ee21 = T::fma(
-        -t_95676,
-        t_926f9,
+    let t_0eb48 = T::fma(
+        -t_4eccf,
+        t_bfa61,
         T::fma(
-            -t_78183,
-            t_7dfb3,
-            T::fma(-t_30d5d, t_c6dbc, T::fma(-t_97452, t_f8ee9, t_eed6b * t_ea8ef)),
+            -t_7488c,
+            t_1f4f0,
+            T::fma(-t_03c7b, t_a74bf, T::fma(-t_edf05, t_f89d4, t_64ba3 * t_58e80)),
         ),
     );
     // ∂q̈1/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #39ee7210
     let dqdd_dq_6 = T::fma(
-        -t_95676,
-        t_7f1d2,
+        -t_4eccf,
+        t_76178,
         T::fma(
-            -t_78183,
-            t_7b273,
+            -t_7488c,
+            t_0a10e,
             T::fma(
-                -t_30d5d,
-                t_072c2,
-                T::fma(-t_97452, t_8442e, T::fma(-t_8ee21, t_19482, t_b873a * t_6f6ad)),
+                -t_03c7b,
+                t_81d0a,
+                T::fma(-t_edf05, t_57148, T::fma(-t_0eb48, t_06797, t_fec75 * t_7fc7f)),
             ),
         ),
     );
     // ∂q̈2/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_7 = k0;
     // ∂q̈2/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #4354bbe9
-    let dqdd_dq_8 = t_2309c;
+    let dqdd_dq_8 = t_43de1;
     // ∂q̈2/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #e8fb695f
-    let dqdd_dq_9 = t_c6aed;
+    let dqdd_dq_9 = t_9b7f4;
     // ∂q̈2/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #0e0a177a
-    let dqdd_dq_10 = t_fe126;
+    let dqdd_dq_10 = t_d4294;
     // ∂q̈2/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #f5b498d6
-    let dqdd_dq_11 = t_9f110;
+    let dqdd_dq_11 = t_84c70;
     // ∂q̈2/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #58f2a7a3
-    let dqdd_dq_12 = t_8ee21;
+    let dqdd_dq_12 = t_0eb48;
     // ∂q̈3/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_13 = k0;
     // ∂q̈3/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #ccd63fc0
-    let dqdd_dq_14 = t_7b1d3;
+    let dqdd_dq_14 = t_d1305;
     // ∂q̈3/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #88df6494
-    let dqdd_dq_15 = t_02f12;
+    let dqdd_dq_15 = t_97239;
     // ∂q̈3/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #b80d45ea
-    let dqdd_dq_16 = t_48d7c;
+    let dqdd_dq_16 = t_a58ee;
     // ∂q̈3/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #885971bb
-    let dqdd_dq_17 = t_dae1e;
+    let dqdd_dq_17 = t_bcd72;
     // ∂q̈3/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #bfa3948d
-    let dqdd_dq_18 = t_97452;
+    let dqdd_dq_18 = t_edf05;
     // ∂q̈4/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_19 = k0;
     // ∂q̈4/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #96ae10a4
-    let dqdd_dq_20 = t_02fbd;
+    let dqdd_dq_20 = t_0a217;
     // ∂q̈4/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #8bd3a621
-    let dqdd_dq_21 = t_aa08e;
+    let dqdd_dq_21 = t_829b8;
     // ∂q̈4/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #d6fe4495
-    let dqdd_dq_22 = t_329f1;
+    let dqdd_dq_22 = t_6fd77;
     // ∂q̈4/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #07dc0bf5
-    let dqdd_dq_23 = t_a1d7a;
+    let dqdd_dq_23 = t_b6b49;
     // ∂q̈4/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #725e64b9
-    let dqdd_dq_24 = t_30d5d;
+    let dqdd_dq_24 = t_03c7b;
     // ∂q̈5/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_25 = k0;
     // ∂q̈5/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #67ea60e6
-    let dqdd_dq_26 = t_c0be9;
+    let dqdd_dq_26 = t_b2fd1;
     // ∂q̈5/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #37bc994b
-    let dqdd_dq_27 = t_beb8f;
+    let dqdd_dq_27 = t_97470;
     // ∂q̈5/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #9aa1d2ef
-    let dqdd_dq_28 = t_f3a0a;
+    let dqdd_dq_28 = t_059ae;
     // ∂q̈5/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #8d498957
-    let dqdd_dq_29 = t_35ca8;
+    let dqdd_dq_29 = t_013a9;
     // ∂q̈5/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #614af0d2
-    let dqdd_dq_30 = t_78183;
+    let dqdd_dq_30 = t_7488c;
     // ∂q̈6/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_31 = k0;
     // ∂q̈6/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #1a3ec5f9
-    let dqdd_dq_32 = t_6f568 * t_c72f5;
+    let dqdd_dq_32 = t_ea27c * t_89288;
     // ∂q̈6/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #7b1b721e
-    let dqdd_dq_33 = t_6f568 * t_69c99;
+    let dqdd_dq_33 = t_ea27c * t_95050;
     // ∂q̈6/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #d40d7ae7
-    let dqdd_dq_34 = t_6f568 * t_8fb25;
+    let dqdd_dq_34 = t_ea27c * t_60bfa;
     // ∂q̈6/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #a5fee05a
-    let dqdd_dq_35 = t_6f568 * t_3b283;
+    let dqdd_dq_35 = t_ea27c * t_b7e87;
     // ∂q̈6/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #c205c716
-    let dqdd_dq_36 = t_6f568 * t_95676;
-    let t_68763 = T::fma(
-        k2 * (t_57d6c + t_bc833),
+    let dqdd_dq_36 = t_ea27c * t_4eccf;
+    let t_f25da = T::fma(
+        k2 * (t_7cf18 + t_f060c),
         t_27a92,
-        T::fma(-c2, t_c57b9, s2 * t_7ed65),
+        T::fma(-c2, t_68f09, s2 * t_c2e95),
     );
-    let t_564de = T::fma(
-        k2 * T::fma(c2, t_b4311, s2 * t_b6b11),
+    let t_833c6 = T::fma(
+        k2 * T::fma(c2, t_6c32b, s2 * t_77494),
         t_27a92,
-        T::fma(-t_68763, t_19482, T::fma(-c2, t_099ad, s2 * t_aa1f0)),
+        T::fma(-t_f25da, t_06797, T::fma(-c2, t_d9ec1, s2 * t_540d4)),
     );
-    let t_01048 = T::fma(
+    let t_c86eb = T::fma(
         k2 * (t_b6f8a + t_a88f0),
         t_27a92,
         T::fma(
-            -t_564de,
-            t_f8ee9,
-            T::fma(-t_68763, t_8442e, T::fma(-c2, t_77243, s2 * t_6e0d0)),
+            -t_833c6,
+            t_f89d4,
+            T::fma(-t_f25da, t_57148, T::fma(-c2, t_baa74, s2 * t_3af42)),
         ),
     );
-    let t_e84a1 = T::fma(
-        k2 * (t_435f5 + t_5be15),
+    let t_821bc = T::fma(
+        k2 * (t_5e185 + t_b6ce0),
         t_27a92,
         T::fma(
-            -t_01048,
-            t_5bd20,
+            -t_c86eb,
+            t_57a66,
             T::fma(
-                -t_564de,
-                t_c6dbc,
-                T::fma(-t_68763, t_072c2, T::fma(-c2, t_a60b3, s2 * t_01bc9)),
+                -t_833c6,
+                t_a74bf,
+                T::fma(-t_f25da, t_81d0a, T::fma(-c2, t_906c9, s2 * t_486eb)),
             ),
         ),
     );
-    let t_7e4d6 = T::fma(
-        k2 * (t_cbf8d + t_b643f),
+    let t_ee273 = T::fma(
+        k2 * (t_35993 + t_7e783),
         t_27a92,
         T::fma(
-            -t_e84a1,
-            t_66e17,
+            -t_821bc,
+            t_29f83,
             T::fma(
-                -t_01048,
-                t_e17a4,
+                -t_c86eb,
+                t_b2ff4,
                 T::fma(
-                    -t_564de,
-                    t_7dfb3,
-                    T::fma(-t_68763, t_7b273, T::fma(-c2, t_db310, s2 * t_1e419)),
+                    -t_833c6,
+                    t_1f4f0,
+                    T::fma(-t_f25da, t_0a10e, T::fma(-c2, t_a9e73, s2 * t_f6f9a)),
                 ),
             ),
         ),
     );
-    let t_5704f = T::fma(
-        k2 * (t_c54c8 + t_0afeb),
+    let t_25874 = T::fma(
+        k2 * (t_9af7d + t_32f55),
         t_27a92,
         T::fma(
-            -t_7e4d6,
-            t_b266b,
+            -t_ee273,
+            t_230dc,
             T::fma(
-                -t_e84a1,
-                t_7dab5,
+                -t_821bc,
+                t_c227d,
                 T::fma(
-                    -t_01048,
-                    t_6ac5e,
+                    -t_c86eb,
+                    t_9cb0c,
                     T::fma(
-                        -t_564de,
-                        t_3fc6c,
-                        T::fma(-t_68763, t_5fb12, T::fma(-c2, t_49a59, s2 * t_4a37a)),
+                        -t_833c6,
+                        t_2e2ce,
+                        T::fma(-t_f25da, t_884a1, T::fma(-c2, t_d0520, s2 * t_321ba)),
                     ),
                 ),
             ),
         ),
     );
-    let t_2169f = T::fma(-t_5704f, t_16776, t_1e60b * t_7e4d6);
-    let t_25586 = T::fma(
-        -t_5704f,
-        t_417b3,
-        T::fma(-t_2169f, t_66e17, t_18c6a * t_e84a1),
+    let t_008d4 = T::fma(-t_25874, t_3e0db, t_b4fea * t_ee273);
+    let t_213a9 = T::fma(
+        -t_25874,
+        t_0af1c,
+        T::fma(-t_008d4, t_29f83, t_80f93 * t_821bc),
     );
-    let t_4ce02 = T::fma(
-        -t_5704f,
-        t_07ef5,
-        T::fma(-t_2169f, t_e17a4, T::fma(-t_25586, t_5bd20, t_c6d5c * t_01048)),
+    let t_88702 = T::fma(
+        -t_25874,
+        t_05af3,
+        T::fma(-t_008d4, t_b2ff4, T::fma(-t_213a9, t_57a66, t_473e1 * t_c86eb)),
     );
-    let t_673e7 = T::fma(
-        -t_5704f,
-        t_926f9,
+    let t_d1836 = T::fma(
+        -t_25874,
+        t_bfa61,
         T::fma(
-            -t_2169f,
-            t_7dfb3,
-            T::fma(-t_25586, t_c6dbc, T::fma(-t_4ce02, t_f8ee9, t_eed6b * t_564de)),
+            -t_008d4,
+            t_1f4f0,
+            T::fma(-t_213a9, t_a74bf, T::fma(-t_88702, t_f89d4, t_64ba3 * t_833c6)),
         ),
     );
     // ∂q̈1/∂q̇1: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #b8ef7dad
     let dqdd_dqd_1 = T::fma(
-        -t_5704f,
-        t_7f1d2,
+        -t_25874,
+        t_76178,
         T::fma(
-            -t_2169f,
-            t_7b273,
+            -t_008d4,
+            t_0a10e,
             T::fma(
-                -t_25586,
-                t_072c2,
-                T::fma(-t_4ce02, t_8442e, T::fma(-t_673e7, t_19482, t_b873a * t_68763)),
+                -t_213a9,
+                t_81d0a,
+                T::fma(-t_88702, t_57148, T::fma(-t_d1836, t_06797, t_fec75 * t_f25da)),
             ),
         ),
     );
-    let t_1fc50 = t_6765f * t_120ab;
-    let t_3e85e = t_85bd6 * t_24014;
+    let t_a5b15 = t_6765f * t_43616;
+    let t_99807 = t_85bd6 * t_a8bb2;
     let t_129a8 = k0_68 * qd2;
-    let t_96cb0 = T::fma(
+    let t_337d2 = T::fma(
         -c2,
         T::fma(qd1, T::fma(-k0_20000000000000018, s2, -t_6682a), (-k2) * t_9143c),
         T::fma(
-            k2 * t_4fb3e,
+            k2 * t_84e82,
             t_129a8,
             T::fma(
-                k40 * qd1 * t_57e6b,
-                t_e7509 - t_bc5ab,
+                qd1 * (t_e7509 - t_bc5ab),
+                t_61a35,
                 T::fma(
                     s2,
                     T::fma(qd1, T::fma(-k5_4, c2, t_e72bb), k2 * t_ad567),
@@ -4440,44 +4223,44 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                         qd1,
                         T::fma(
                             s2,
-                            t_89026,
+                            t_48d8f,
                             c2
                                 * T::fma(
                                     -k2,
-                                    t_065ec,
-                                    t_6682a - t_8a794 - t_fd4da + t_1b241 + t_9f005,
+                                    t_9326f,
+                                    t_6682a - t_8a794 - t_e1df3 + t_1de8f + t_b46fb,
                                 ),
                         ),
-                        t_1fc50 - t_3e85e,
+                        t_a5b15 - t_99807,
                     ),
                 ),
             ),
         ),
     );
-    let t_27194 = t_6765f * t_a2e82;
-    let t_edcb5 = t_85bd6 * t_291f7;
-    let t_29ced = T::fma(
-        k2 * t_63154,
+    let t_cc471 = t_6765f * t_a9b2a;
+    let t_67999 = t_85bd6 * t_3acd1;
+    let t_45139 = T::fma(
+        k2 * t_ccf84,
         t_129a8,
         T::fma(
-            -t_96cb0,
-            t_19482,
+            -t_337d2,
+            t_06797,
             T::fma(
                 qd1,
-                T::fma(s2, t_3dc37, c2 * T::fma(-k2, t_2145d, t_17a87 + t_f679b)),
-                t_27194 - t_edcb5,
+                T::fma(s2, t_e4690, c2 * T::fma(-k2, t_8f3d7, t_91e9c + t_458f1)),
+                t_cc471 - t_67999,
             ),
         ),
     );
-    let t_b372e = T::fma(
+    let t_a948b = T::fma(
         k2 * t_3f74e,
         t_129a8,
         T::fma(
-            -t_29ced,
-            t_f8ee9,
+            -t_45139,
+            t_f89d4,
             T::fma(
-                -t_96cb0,
-                t_8442e,
+                -t_337d2,
+                t_57148,
                 T::fma(
                     -t_eb9cf,
                     t_85bd6,
@@ -4495,84 +4278,84 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_037d4 = t_6765f * t_231db;
-    let t_8c8f9 = t_85bd6 * t_24816;
-    let t_ab417 = T::fma(
-        k2 * t_8e34c,
+    let t_2b100 = t_6765f * t_982f4;
+    let t_44785 = t_85bd6 * t_e1d55;
+    let t_f26b0 = T::fma(
+        k2 * t_6a1de,
         t_129a8,
         T::fma(
-            -t_b372e,
-            t_5bd20,
+            -t_a948b,
+            t_57a66,
             T::fma(
-                -t_29ced,
-                t_c6dbc,
+                -t_45139,
+                t_a74bf,
                 T::fma(
-                    -t_96cb0,
-                    t_072c2,
+                    -t_337d2,
+                    t_81d0a,
                     T::fma(
                         qd1,
-                        T::fma(c2, T::fma(-k2, t_60446, t_47ef6 + t_9b6da), t_74fc0),
-                        t_037d4 - t_8c8f9,
+                        T::fma(c2, T::fma(-k2, t_c434e0, t_baa59 + t_6acaf), t_5b9ce),
+                        t_2b100 - t_44785,
                     ),
                 ),
             ),
         ),
     );
-    let t_5ece3 = t_6765f * t_72dd7;
-    let t_cc56b = t_85bd6 * t_2e5bd;
-    let t_41c06 = T::fma(
-        k2 * t_78ab7,
+    let t_bda3d = t_6765f * t_4a399;
+    let t_7637b = t_85bd6 * t_11f79;
+    let t_61aae = T::fma(
+        k2 * t_c1978,
         t_129a8,
         T::fma(
-            -t_ab417,
-            t_66e17,
+            -t_f26b0,
+            t_29f83,
             T::fma(
-                -t_b372e,
-                t_e17a4,
+                -t_a948b,
+                t_b2ff4,
                 T::fma(
-                    -t_29ced,
-                    t_7dfb3,
+                    -t_45139,
+                    t_1f4f0,
                     T::fma(
-                        -t_96cb0,
-                        t_7b273,
+                        -t_337d2,
+                        t_0a10e,
                         T::fma(
                             qd1,
-                            T::fma(c2, T::fma(-k2, t_d8d0d, t_4dae3 + t_fdc87), t_eb337),
-                            t_5ece3 - t_cc56b,
+                            T::fma(c2, T::fma(-k2, t_f093e, t_600d8 + t_c12e9), t_ae463),
+                            t_bda3d - t_7637b,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_77c51 = t_6765f * t_58cda;
-    let t_7394e = t_85bd6 * t_ac6e7;
-    let t_86a51 = T::fma(
-        k2 * t_ec23f,
+    let t_f00c6 = t_6765f * t_2ef24;
+    let t_9d0e9 = t_85bd6 * t_6487d;
+    let t_1a8a9 = T::fma(
+        k2 * t_73f2c,
         t_129a8,
         T::fma(
-            -t_41c06,
-            t_b266b,
+            -t_61aae,
+            t_230dc,
             T::fma(
-                -t_ab417,
-                t_7dab5,
+                -t_f26b0,
+                t_c227d,
                 T::fma(
-                    -t_b372e,
-                    t_6ac5e,
+                    -t_a948b,
+                    t_9cb0c,
                     T::fma(
-                        -t_29ced,
-                        t_3fc6c,
+                        -t_45139,
+                        t_2e2ce,
                         T::fma(
-                            -t_96cb0,
-                            t_5fb12,
+                            -t_337d2,
+                            t_884a1,
                             T::fma(
                                 qd1,
                                 T::fma(
                                     c2,
-                                    T::fma(-k2, t_c54b0, t_f0603 + t_5ff5e),
-                                    t_6ab2d,
+                                    T::fma(-k2, t_f91da, t_262f2 + t_a818a),
+                                    t_37901,
                                 ),
-                                t_77c51 - t_7394e,
+                                t_f00c6 - t_9d0e9,
                             ),
                         ),
                     ),
@@ -4580,41 +4363,41 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_bb07b = T::fma(-t_86a51, t_16776, t_1e60b * t_41c06);
-    let t_f33c3 = T::fma(
-        -t_86a51,
-        t_417b3,
-        T::fma(-t_bb07b, t_66e17, t_18c6a * t_ab417),
+    let t_f9ef7 = T::fma(-t_1a8a9, t_3e0db, t_b4fea * t_61aae);
+    let t_b31d0 = T::fma(
+        -t_1a8a9,
+        t_0af1c,
+        T::fma(-t_f9ef7, t_29f83, t_80f93 * t_f26b0),
     );
-    let t_367fc = T::fma(
-        -t_86a51,
-        t_07ef5,
-        T::fma(-t_bb07b, t_e17a4, T::fma(-t_f33c3, t_5bd20, t_c6d5c * t_b372e)),
+    let t_32c19 = T::fma(
+        -t_1a8a9,
+        t_05af3,
+        T::fma(-t_f9ef7, t_b2ff4, T::fma(-t_b31d0, t_57a66, t_473e1 * t_a948b)),
     );
-    let t_e0f8a = T::fma(
-        -t_86a51,
-        t_926f9,
+    let t_6c22c = T::fma(
+        -t_1a8a9,
+        t_bfa61,
         T::fma(
-            -t_bb07b,
-            t_7dfb3,
-            T::fma(-t_f33c3, t_c6dbc, T::fma(-t_367fc, t_f8ee9, t_eed6b * t_29ced)),
+            -t_f9ef7,
+            t_1f4f0,
+            T::fma(-t_b31d0, t_a74bf, T::fma(-t_32c19, t_f89d4, t_64ba3 * t_45139)),
         ),
     );
     // ∂q̈1/∂q̇2: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #5f496623
     let dqdd_dqd_2 = T::fma(
-        -t_86a51,
-        t_7f1d2,
+        -t_1a8a9,
+        t_76178,
         T::fma(
-            -t_bb07b,
-            t_7b273,
+            -t_f9ef7,
+            t_0a10e,
             T::fma(
-                -t_f33c3,
-                t_072c2,
-                T::fma(-t_367fc, t_8442e, T::fma(-t_e0f8a, t_19482, t_b873a * t_96cb0)),
+                -t_b31d0,
+                t_81d0a,
+                T::fma(-t_32c19, t_57148, T::fma(-t_6c22c, t_06797, t_fec75 * t_337d2)),
             ),
         ),
     );
-    let t_67f54 = T::fma(
+    let t_33e9e = T::fma(
         -t_5c386,
         T::fma(k0_5, t_6765f, T::fma(-k2, t_c87e5, -t_14fb0)),
         T::fma(
@@ -4625,17 +4408,17 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                 t_c6cf0,
                 T::fma(
                     t_78c5b,
-                    t_4e97b,
+                    t_81f54,
                     T::fma(
                         s4,
-                        t_dd2a3,
+                        t_93f67,
                         T::fma(
                             c4,
-                            t_bf3a7,
+                            t_77f43,
                             T::fma(
                                 qd3,
-                                T::fma(k0_07, t_531ed, k1_34 * t_3c594),
-                                t_3e85e - t_1fc50,
+                                T::fma(k0_07, t_e551c, k1_34 * t_9eea2),
+                                t_99807 - t_a5b15,
                             ),
                         ),
                     ),
@@ -4643,50 +4426,50 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_70319 = T::fma(
-        -t_67f54,
-        t_19482,
+    let t_c6e52 = T::fma(
+        -t_33e9e,
+        t_06797,
         T::fma(
             t_78c5b,
-            t_3bff7,
+            t_2d541,
             T::fma(
                 s4,
-                t_1ff42,
+                t_cc656,
                 T::fma(
                     c4,
-                    t_499f8,
+                    t_bde7d,
                     T::fma(
                         qd3,
                         T::fma(
                             k0_07,
-                            t_edddf,
+                            t_5632b,
                             T::fma(
                                 k1_34,
-                                t_b5f2c,
+                                t_845e4,
                                 k17 * T::fma(k0_06, t_2aa3b, (-k0_24) * t_e003f),
                             ),
                         ),
-                        t_edcb5 - t_27194,
+                        t_67999 - t_cc471,
                     ),
                 ),
             ),
         ),
     );
-    let t_24a89 = T::fma(
-        -t_70319,
-        t_f8ee9,
+    let t_a7aaf = T::fma(
+        -t_c6e52,
+        t_f89d4,
         T::fma(
-            -t_67f54,
-            t_8442e,
+            -t_33e9e,
+            t_57148,
             T::fma(
                 t_78c5b,
                 t_204da,
                 T::fma(
                     s4,
-                    t_686fd,
+                    t_3f159,
                     T::fma(
                         c4,
-                        t_a9943,
+                        t_d1694,
                         T::fma(
                             t_ed490 - t_3640d - t_b8010,
                             t_6765f,
@@ -4701,28 +4484,28 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_4b035 = T::fma(
-        -t_24a89,
-        t_5bd20,
+    let t_ecede = T::fma(
+        -t_a7aaf,
+        t_57a66,
         T::fma(
-            -t_70319,
-            t_c6dbc,
+            -t_c6e52,
+            t_a74bf,
             T::fma(
-                -t_67f54,
-                t_072c2,
+                -t_33e9e,
+                t_81d0a,
                 T::fma(
                     t_78c5b,
-                    t_9567d,
+                    t_6eda3,
                     T::fma(
                         s4,
-                        t_bc2ba,
+                        t_eac37,
                         T::fma(
                             c4,
-                            t_79c57,
+                            t_127a3,
                             T::fma(
                                 qd3,
-                                T::fma(k0_07, t_19c5f, k1_34 * t_58d1e),
-                                t_8c8f9 - t_037d4,
+                                T::fma(k0_07, t_81a5c, k1_34 * t_f963a),
+                                t_44785 - t_2b100,
                             ),
                         ),
                     ),
@@ -4730,31 +4513,31 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_66717 = T::fma(
-        -t_4b035,
-        t_66e17,
+    let t_a0756 = T::fma(
+        -t_ecede,
+        t_29f83,
         T::fma(
-            -t_24a89,
-            t_e17a4,
+            -t_a7aaf,
+            t_b2ff4,
             T::fma(
-                -t_70319,
-                t_7dfb3,
+                -t_c6e52,
+                t_1f4f0,
                 T::fma(
-                    -t_67f54,
-                    t_7b273,
+                    -t_33e9e,
+                    t_0a10e,
                     T::fma(
                         t_78c5b,
-                        t_afd34,
+                        t_d0725,
                         T::fma(
                             s4,
-                            t_cfd51,
+                            t_ae793,
                             T::fma(
                                 c4,
-                                t_0195b,
+                                t_26488,
                                 T::fma(
                                     qd3,
-                                    T::fma(k0_07, t_8aa8f, k1_34 * t_c4bfb),
-                                    t_cc56b - t_5ece3,
+                                    T::fma(k0_07, t_c434ee, k1_34 * t_5f7d6),
+                                    t_7637b - t_bda3d,
                                 ),
                             ),
                         ),
@@ -4763,34 +4546,34 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_3ae4c = T::fma(
-        -t_66717,
-        t_b266b,
+    let t_fb60c = T::fma(
+        -t_a0756,
+        t_230dc,
         T::fma(
-            -t_4b035,
-            t_7dab5,
+            -t_ecede,
+            t_c227d,
             T::fma(
-                -t_24a89,
-                t_6ac5e,
+                -t_a7aaf,
+                t_9cb0c,
                 T::fma(
-                    -t_70319,
-                    t_3fc6c,
+                    -t_c6e52,
+                    t_2e2ce,
                     T::fma(
-                        -t_67f54,
-                        t_5fb12,
+                        -t_33e9e,
+                        t_884a1,
                         T::fma(
                             t_78c5b,
-                            t_19806,
+                            t_37cf0,
                             T::fma(
                                 s4,
-                                t_ff199,
+                                t_73b75,
                                 T::fma(
                                     c4,
-                                    t_baa15,
+                                    t_6f58d,
                                     T::fma(
                                         qd3,
-                                        T::fma(k0_07, t_f1fb5, (-k1_34) * t_fa31f),
-                                        t_7394e - t_77c51,
+                                        T::fma(k0_07, t_be55a, (-k1_34) * t_c4d96),
+                                        t_9d0e9 - t_f00c6,
                                     ),
                                 ),
                             ),
@@ -4800,322 +4583,322 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_33224 = T::fma(-t_3ae4c, t_16776, t_1e60b * t_66717);
-    let t_bd295 = T::fma(
-        -t_3ae4c,
-        t_417b3,
-        T::fma(-t_33224, t_66e17, t_18c6a * t_4b035),
+    let t_8e302 = T::fma(-t_fb60c, t_3e0db, t_b4fea * t_a0756);
+    let t_83be0 = T::fma(
+        -t_fb60c,
+        t_0af1c,
+        T::fma(-t_8e302, t_29f83, t_80f93 * t_ecede),
     );
-    let t_40764 = T::fma(
-        -t_3ae4c,
-        t_07ef5,
-        T::fma(-t_33224, t_e17a4, T::fma(-t_bd295, t_5bd20, t_c6d5c * t_24a89)),
+    let t_30450 = T::fma(
+        -t_fb60c,
+        t_05af3,
+        T::fma(-t_8e302, t_b2ff4, T::fma(-t_83be0, t_57a66, t_473e1 * t_a7aaf)),
     );
-    let t_ee798 = T::fma(
-        -t_3ae4c,
-        t_926f9,
+    let t_ae975 = T::fma(
+        -t_fb60c,
+        t_bfa61,
         T::fma(
-            -t_33224,
-            t_7dfb3,
-            T::fma(-t_bd295, t_c6dbc, T::fma(-t_40764, t_f8ee9, t_eed6b * t_70319)),
+            -t_8e302,
+            t_1f4f0,
+            T::fma(-t_83be0, t_a74bf, T::fma(-t_30450, t_f89d4, t_64ba3 * t_c6e52)),
         ),
     );
     // ∂q̈1/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #e1fa6d72
     let dqdd_dqd_3 = T::fma(
-        -t_3ae4c,
-        t_7f1d2,
+        -t_fb60c,
+        t_76178,
         T::fma(
-            -t_33224,
-            t_7b273,
+            -t_8e302,
+            t_0a10e,
             T::fma(
-                -t_bd295,
-                t_072c2,
-                T::fma(-t_40764, t_8442e, T::fma(-t_ee798, t_19482, t_b873a * t_67f54)),
+                -t_83be0,
+                t_81d0a,
+                T::fma(-t_30450, t_57148, T::fma(-t_ae975, t_06797, t_fec75 * t_33e9e)),
             ),
         ),
     );
-    let t_ed034 = T::fma(
+    let t_f26c0 = T::fma(
         -t_0128c,
         t_8a0a5 - t_72c04,
         T::fma(
             -t_539a7,
-            t_a43ba,
+            t_4862d,
             T::fma(
                 t_1585f,
-                t_79cca,
+                t_a1b8e,
                 T::fma(
                     t_5c386,
                     t_676e0 - t_e3c89,
-                    T::fma(-k3, -t_44a67 - t_6b705, t_ff914 + t_5c98a),
+                    T::fma(-k3, -t_44a67 - t_6b705, t_ff914 + t_cbc30),
                 ),
             ),
         ),
     );
-    let t_d24cb = T::fma(
+    let t_2169b = T::fma(
         -t_539a7,
-        t_a04af,
+        t_5ef14,
         T::fma(
-            -t_ed034,
-            t_19482,
+            -t_f26c0,
+            t_06797,
             T::fma(
                 t_1585f,
-                t_e0349,
-                T::fma(t_e3fea - t_a0a57, t_7c8fd, t_5da47 + t_7aad9),
+                t_e5458,
+                T::fma(t_e3fea - t_a0a57, t_7c8fd, t_aace6 + t_3785b),
             ),
         ),
     );
-    let t_8496e = T::fma(
+    let t_0c6c5 = T::fma(
         -t_539a7,
         t_6c233,
         T::fma(
-            -t_d24cb,
-            t_f8ee9,
+            -t_2169b,
+            t_f89d4,
             T::fma(
-                -t_ed034,
-                t_8442e,
+                -t_f26c0,
+                t_57148,
                 T::fma(
                     t_1585f,
                     t_c7e65,
                     T::fma(
                         -k3,
                         -t_b11b2 - t_20592,
-                        t_3b72f + t_cfcae + t_00dbd + t_39336,
+                        t_3b72f + t_cfcae + t_73abb + t_61fd3,
                     ),
                 ),
             ),
         ),
     );
-    let t_0f0cb = T::fma(
-        -t_8496e,
-        t_5bd20,
+    let t_2be97 = T::fma(
+        -t_0c6c5,
+        t_57a66,
         T::fma(
-            -t_d24cb,
-            t_c6dbc,
+            -t_2169b,
+            t_a74bf,
             T::fma(
-                -t_ed034,
-                t_072c2,
+                -t_f26c0,
+                t_81d0a,
                 T::fma(
                     t_539a7,
-                    t_e99a5 - t_49318,
+                    t_fce9a - t_49318,
                     T::fma(
                         t_1585f,
-                        t_f4af9 + t_88601 + t_f32bc + t_7731c,
-                        t_afd04 + t_046b1,
+                        t_f4af9 + t_88601 + t_fb6cc + t_bc619,
+                        t_01019 + t_c9526,
                     ),
                 ),
             ),
         ),
     );
-    let t_5624e = T::fma(
+    let t_b655f = T::fma(
         -t_539a7,
-        t_c0e97,
+        t_d1a4f,
         T::fma(
-            -t_0f0cb,
-            t_66e17,
+            -t_2be97,
+            t_29f83,
             T::fma(
-                -t_8496e,
-                t_e17a4,
+                -t_0c6c5,
+                t_b2ff4,
                 T::fma(
-                    -t_d24cb,
-                    t_7dfb3,
+                    -t_2169b,
+                    t_1f4f0,
                     T::fma(
-                        -t_ed034,
-                        t_7b273,
-                        T::fma(t_1585f, t_11e36, t_8baef + t_ffdd4),
+                        -t_f26c0,
+                        t_0a10e,
+                        T::fma(t_1585f, t_4a8c5, t_d5ba3 + t_47001),
                     ),
                 ),
             ),
         ),
     );
-    let t_60f34 = T::fma(
+    let t_42288 = T::fma(
         -t_539a7,
-        t_77e95,
+        t_b3930,
         T::fma(
-            -t_5624e,
-            t_b266b,
+            -t_b655f,
+            t_230dc,
             T::fma(
-                -t_0f0cb,
-                t_7dab5,
+                -t_2be97,
+                t_c227d,
                 T::fma(
-                    -t_8496e,
-                    t_6ac5e,
+                    -t_0c6c5,
+                    t_9cb0c,
                     T::fma(
-                        -t_d24cb,
-                        t_3fc6c,
+                        -t_2169b,
+                        t_2e2ce,
                         T::fma(
-                            -t_ed034,
-                            t_5fb12,
-                            T::fma(t_1585f, t_474f7, T::fma(s5, t_a4826, t_f12b8)),
+                            -t_f26c0,
+                            t_884a1,
+                            T::fma(t_1585f, t_474f7, T::fma(s5, t_2acca, t_bc413)),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_e9f72 = T::fma(-t_60f34, t_16776, t_1e60b * t_5624e);
-    let t_c154a = T::fma(
-        -t_60f34,
-        t_417b3,
-        T::fma(-t_e9f72, t_66e17, t_18c6a * t_0f0cb),
+    let t_f8758 = T::fma(-t_42288, t_3e0db, t_b4fea * t_b655f);
+    let t_fc567 = T::fma(
+        -t_42288,
+        t_0af1c,
+        T::fma(-t_f8758, t_29f83, t_80f93 * t_2be97),
     );
-    let t_bf8e7 = T::fma(
-        -t_60f34,
-        t_07ef5,
-        T::fma(-t_e9f72, t_e17a4, T::fma(-t_c154a, t_5bd20, t_c6d5c * t_8496e)),
+    let t_57aaf = T::fma(
+        -t_42288,
+        t_05af3,
+        T::fma(-t_f8758, t_b2ff4, T::fma(-t_fc567, t_57a66, t_473e1 * t_0c6c5)),
     );
-    let t_b5964 = T::fma(
-        -t_60f34,
-        t_926f9,
+    let t_88baa = T::fma(
+        -t_42288,
+        t_bfa61,
         T::fma(
-            -t_e9f72,
-            t_7dfb3,
-            T::fma(-t_c154a, t_c6dbc, T::fma(-t_bf8e7, t_f8ee9, t_eed6b * t_d24cb)),
+            -t_f8758,
+            t_1f4f0,
+            T::fma(-t_fc567, t_a74bf, T::fma(-t_57aaf, t_f89d4, t_64ba3 * t_2169b)),
         ),
     );
     // ∂q̈1/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #2e5024fb
     let dqdd_dqd_4 = T::fma(
-        -t_60f34,
-        t_7f1d2,
+        -t_42288,
+        t_76178,
         T::fma(
-            -t_e9f72,
-            t_7b273,
+            -t_f8758,
+            t_0a10e,
             T::fma(
-                -t_c154a,
-                t_072c2,
-                T::fma(-t_bf8e7, t_8442e, T::fma(-t_b5964, t_19482, t_b873a * t_ed034)),
+                -t_fc567,
+                t_81d0a,
+                T::fma(-t_57aaf, t_57148, T::fma(-t_88baa, t_06797, t_fec75 * t_f26c0)),
             ),
         ),
     );
     let t_5b9ac = t_7c3b6 - t_31432;
-    let t_3b112 = T::fma(
+    let t_eae9e = T::fma(
         -t_65c97,
         t_a1158,
         T::fma(
             t_600f7,
             t_dd800,
-            T::fma(-t_5b9ac, t_1d27f, t_d3b6c + t_60a84 + t_a15e3 + t_5b164),
+            T::fma(-t_5b9ac, t_1d27f, t_5e2d7 + t_60a84 + t_a15e3 + t_5b164),
         ),
     );
-    let t_8428d = T::fma(
+    let t_19ea9 = T::fma(
         -t_65c97,
-        t_8dc51,
-        T::fma(-t_3b112, t_19482, T::fma(t_600f7, t_5cbc4, t_ed9ff + t_8f127)),
+        t_d315a,
+        T::fma(-t_eae9e, t_06797, T::fma(t_600f7, t_d3e29, t_dbc5b + t_e9784)),
     );
-    let t_c734e = T::fma(
+    let t_cd1fb = T::fma(
         -t_65c97,
         t_be8d1,
         T::fma(
-            -t_8428d,
-            t_f8ee9,
+            -t_19ea9,
+            t_f89d4,
             T::fma(
-                -t_3b112,
-                t_8442e,
+                -t_eae9e,
+                t_57148,
                 T::fma(
                     t_600f7,
                     t_15954,
                     T::fma(
                         -c4,
                         t_5b9ac,
-                        T::fma(s4, t_177fc + t_1d66a, t_bdb13 + t_02817),
+                        T::fma(s4, t_177fc + t_1d66a, t_cd9ec + t_a2c51),
                     ),
                 ),
             ),
         ),
     );
-    let t_a7449 = T::fma(
+    let t_7331d = T::fma(
         -t_65c97,
-        t_5982f,
+        t_2ae1b,
         T::fma(
-            -t_c734e,
-            t_5bd20,
+            -t_cd1fb,
+            t_57a66,
             T::fma(
-                -t_8428d,
-                t_c6dbc,
+                -t_19ea9,
+                t_a74bf,
                 T::fma(
-                    -t_3b112,
-                    t_072c2,
-                    T::fma(t_600f7, t_e3c15, t_7a017 + t_b1491 + t_32c87 + t_a9367),
+                    -t_eae9e,
+                    t_81d0a,
+                    T::fma(t_600f7, t_e3c15, t_7a017 + t_b1491 + t_d6c31 + t_18dda),
                 ),
             ),
         ),
     );
-    let t_9308b = T::fma(
-        -t_a7449,
-        t_66e17,
+    let t_8ab9f = T::fma(
+        -t_7331d,
+        t_29f83,
         T::fma(
-            -t_c734e,
-            t_e17a4,
+            -t_cd1fb,
+            t_b2ff4,
             T::fma(
-                -t_8428d,
-                t_7dfb3,
+                -t_19ea9,
+                t_1f4f0,
                 T::fma(
-                    -t_3b112,
-                    t_7b273,
+                    -t_eae9e,
+                    t_0a10e,
                     T::fma(
                         t_65c97,
-                        t_e8c00 - t_9fe05,
-                        T::fma(t_600f7, t_f7d14 + t_fda6c + t_e3620, t_9dbac + t_6cd84),
+                        t_d095c - t_2eae6,
+                        T::fma(t_600f7, t_f7d14 + t_fda6c + t_e3620, t_bb126 + t_74b74),
                     ),
                 ),
             ),
         ),
     );
-    let t_ea353 = T::fma(
+    let t_3ed33 = T::fma(
         -t_65c97,
-        t_7dce7,
+        t_28c69,
         T::fma(
-            -t_9308b,
-            t_b266b,
+            -t_8ab9f,
+            t_230dc,
             T::fma(
-                -t_a7449,
-                t_7dab5,
+                -t_7331d,
+                t_c227d,
                 T::fma(
-                    -t_c734e,
-                    t_6ac5e,
+                    -t_cd1fb,
+                    t_9cb0c,
                     T::fma(
-                        -t_8428d,
-                        t_3fc6c,
+                        -t_19ea9,
+                        t_2e2ce,
                         T::fma(
-                            -t_3b112,
-                            t_5fb12,
-                            T::fma(-k0_035500000000000004, t_600f7, t_8f78e + t_8f149),
+                            -t_eae9e,
+                            t_884a1,
+                            T::fma(-k0_035500000000000004, t_600f7, t_4958f + t_74334),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_39501 = T::fma(-t_ea353, t_16776, t_1e60b * t_9308b);
-    let t_9edda = T::fma(
-        -t_ea353,
-        t_417b3,
-        T::fma(-t_39501, t_66e17, t_18c6a * t_a7449),
+    let t_d8b99 = T::fma(-t_3ed33, t_3e0db, t_b4fea * t_8ab9f);
+    let t_cec04 = T::fma(
+        -t_3ed33,
+        t_0af1c,
+        T::fma(-t_d8b99, t_29f83, t_80f93 * t_7331d),
     );
-    let t_1a52c = T::fma(
-        -t_ea353,
-        t_07ef5,
-        T::fma(-t_39501, t_e17a4, T::fma(-t_9edda, t_5bd20, t_c6d5c * t_c734e)),
+    let t_ac532 = T::fma(
+        -t_3ed33,
+        t_05af3,
+        T::fma(-t_d8b99, t_b2ff4, T::fma(-t_cec04, t_57a66, t_473e1 * t_cd1fb)),
     );
-    let t_fba17 = T::fma(
-        -t_ea353,
-        t_926f9,
+    let t_1168b = T::fma(
+        -t_3ed33,
+        t_bfa61,
         T::fma(
-            -t_39501,
-            t_7dfb3,
-            T::fma(-t_9edda, t_c6dbc, T::fma(-t_1a52c, t_f8ee9, t_eed6b * t_8428d)),
+            -t_d8b99,
+            t_1f4f0,
+            T::fma(-t_cec04, t_a74bf, T::fma(-t_ac532, t_f89d4, t_64ba3 * t_19ea9)),
         ),
     );
     // ∂q̈1/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #15688410
     let dqdd_dqd_5 = T::fma(
-        -t_ea353,
-        t_7f1d2,
+        -t_3ed33,
+        t_76178,
         T::fma(
-            -t_39501,
-            t_7b273,
+            -t_d8b99,
+            t_0a10e,
             T::fma(
-                -t_9edda,
-                t_072c2,
-                T::fma(-t_1a52c, t_8442e, T::fma(-t_fba17, t_19482, t_b873a * t_3b112)),
+                -t_cec04,
+                t_81d0a,
+                T::fma(-t_ac532, t_57148, T::fma(-t_1168b, t_06797, t_fec75 * t_eae9e)),
             ),
         ),
     );
@@ -5124,85 +4907,85 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
         t_4a202,
         T::fma(t_d0682, t_0964a, t_4a753 + t_f3e6e + t_d8552 + t_1365c + t_15680),
     );
-    let t_d94ee = T::fma(
+    let t_0aa59 = T::fma(
         -t_11a32,
-        t_8f43e,
-        T::fma(-t_07255, t_19482, T::fma(t_d0682, t_6cadb, t_0315e + t_58c91)),
+        t_608f2,
+        T::fma(-t_07255, t_06797, T::fma(t_d0682, t_2a35c, t_563fa + t_137dd)),
     );
-    let t_0e89b = T::fma(
+    let t_3a8e5 = T::fma(
         -t_11a32,
         t_d54ef,
         T::fma(
-            -t_d94ee,
-            t_f8ee9,
+            -t_0aa59,
+            t_f89d4,
             T::fma(
                 -t_07255,
-                t_8442e,
+                t_57148,
                 T::fma(
                     t_d0682,
                     t_a3d2b,
-                    T::fma(t_c159d, t_36191, t_88d60 + t_683bf + t_5fef8 + t_1b69f),
+                    T::fma(t_c159d, t_36191, t_50cf0 + t_683bf + t_5fef8 + t_1b69f),
                 ),
             ),
         ),
     );
-    let t_79192 = T::fma(
+    let t_3b295 = T::fma(
         -t_11a32,
-        t_942f5,
+        t_29943,
         T::fma(
-            -t_0e89b,
-            t_5bd20,
+            -t_3a8e5,
+            t_57a66,
             T::fma(
-                -t_d94ee,
-                t_c6dbc,
+                -t_0aa59,
+                t_a74bf,
                 T::fma(
                     -t_07255,
-                    t_072c2,
+                    t_81d0a,
                     T::fma(
                         t_d0682,
-                        t_68aac,
-                        T::fma(c5, t_c159d, T::fma(s5, t_40744 + t_7e4ec, t_8e09d)),
+                        t_23f6b,
+                        T::fma(c5, t_c159d, T::fma(s5, t_40744 + t_7e4ec, t_5e9ba)),
                     ),
                 ),
             ),
         ),
     );
-    let t_ede43 = T::fma(
+    let t_ff6a7 = T::fma(
         -t_11a32,
-        t_0abcf,
+        t_087c4,
         T::fma(
-            -t_79192,
-            t_66e17,
+            -t_3b295,
+            t_29f83,
             T::fma(
-                -t_0e89b,
-                t_e17a4,
+                -t_3a8e5,
+                t_b2ff4,
                 T::fma(
-                    -t_d94ee,
-                    t_7dfb3,
+                    -t_0aa59,
+                    t_1f4f0,
                     T::fma(
                         -t_07255,
-                        t_7b273,
-                        T::fma(t_d0682, t_66209, t_17cb4 + t_9e70f + t_21f14),
+                        t_0a10e,
+                        T::fma(t_d0682, t_ab1d3, t_5fd47 + t_9e70f + t_21f14),
                     ),
                 ),
             ),
         ),
     );
-    let t_e70c4 = T::fma(
-        -t_ede43,
-        t_b266b,
+    let t_c98cf = T::fma(
+        -t_ff6a7,
+        t_230dc,
         T::fma(
-            -t_79192,
-            t_7dab5,
+            -t_3b295,
+            t_c227d,
             T::fma(
-                -t_0e89b,
-                t_6ac5e,
+                -t_3a8e5,
+                t_9cb0c,
                 T::fma(
-                    -t_d94ee,
-                    t_3fc6c,
+                    -t_0aa59,
+                    t_2e2ce,
                     T::fma(
                         -t_07255,
-                        t_5fb12,
+                        t_884a1,
                         T::fma(
                             -k1_19,
                             t_e5750,
@@ -5213,245 +4996,245 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_bd79c = T::fma(-t_e70c4, t_16776, t_1e60b * t_ede43);
-    let t_e0b2a = T::fma(
-        -t_e70c4,
-        t_417b3,
-        T::fma(-t_bd79c, t_66e17, t_18c6a * t_79192),
+    let t_364ab = T::fma(-t_c98cf, t_3e0db, t_b4fea * t_ff6a7);
+    let t_7302f = T::fma(
+        -t_c98cf,
+        t_0af1c,
+        T::fma(-t_364ab, t_29f83, t_80f93 * t_3b295),
     );
-    let t_f8f0e = T::fma(
-        -t_e70c4,
-        t_07ef5,
-        T::fma(-t_bd79c, t_e17a4, T::fma(-t_e0b2a, t_5bd20, t_c6d5c * t_0e89b)),
+    let t_8ff23 = T::fma(
+        -t_c98cf,
+        t_05af3,
+        T::fma(-t_364ab, t_b2ff4, T::fma(-t_7302f, t_57a66, t_473e1 * t_3a8e5)),
     );
-    let t_20194 = T::fma(
-        -t_e70c4,
-        t_926f9,
+    let t_789e6 = T::fma(
+        -t_c98cf,
+        t_bfa61,
         T::fma(
-            -t_bd79c,
-            t_7dfb3,
-            T::fma(-t_e0b2a, t_c6dbc, T::fma(-t_f8f0e, t_f8ee9, t_eed6b * t_d94ee)),
+            -t_364ab,
+            t_1f4f0,
+            T::fma(-t_7302f, t_a74bf, T::fma(-t_8ff23, t_f89d4, t_64ba3 * t_0aa59)),
         ),
     );
     // ∂q̈1/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #51aee3ac
     let dqdd_dqd_6 = T::fma(
-        -t_e70c4,
-        t_7f1d2,
+        -t_c98cf,
+        t_76178,
         T::fma(
-            -t_bd79c,
-            t_7b273,
+            -t_364ab,
+            t_0a10e,
             T::fma(
-                -t_e0b2a,
-                t_072c2,
-                T::fma(-t_f8f0e, t_8442e, T::fma(-t_20194, t_19482, t_b873a * t_07255)),
+                -t_7302f,
+                t_81d0a,
+                T::fma(-t_8ff23, t_57148, T::fma(-t_789e6, t_06797, t_fec75 * t_07255)),
             ),
         ),
     );
     // ∂q̈2/∂q̇1: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #fa1de571
-    let dqdd_dqd_7 = t_673e7;
+    let dqdd_dqd_7 = t_d1836;
     // ∂q̈2/∂q̇2: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #dfe6e079
-    let dqdd_dqd_8 = t_e0f8a;
+    let dqdd_dqd_8 = t_6c22c;
     // ∂q̈2/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #6f502b00
-    let dqdd_dqd_9 = t_ee798;
+    let dqdd_dqd_9 = t_ae975;
     // ∂q̈2/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #d9782d07
-    let dqdd_dqd_10 = t_b5964;
+    let dqdd_dqd_10 = t_88baa;
     // ∂q̈2/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #fe7ea247
-    let dqdd_dqd_11 = t_fba17;
+    let dqdd_dqd_11 = t_1168b;
     // ∂q̈2/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #8061ed6f
-    let dqdd_dqd_12 = t_20194;
+    let dqdd_dqd_12 = t_789e6;
     // ∂q̈3/∂q̇1: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #77ccdb62
-    let dqdd_dqd_13 = t_4ce02;
+    let dqdd_dqd_13 = t_88702;
     // ∂q̈3/∂q̇2: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #7942797a
-    let dqdd_dqd_14 = t_367fc;
+    let dqdd_dqd_14 = t_32c19;
     // ∂q̈3/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #2e002833
-    let dqdd_dqd_15 = t_40764;
+    let dqdd_dqd_15 = t_30450;
     // ∂q̈3/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #98199038
-    let dqdd_dqd_16 = t_bf8e7;
+    let dqdd_dqd_16 = t_57aaf;
     // ∂q̈3/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #80d92963
-    let dqdd_dqd_17 = t_1a52c;
+    let dqdd_dqd_17 = t_ac532;
     // ∂q̈3/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #5562319d
-    let dqdd_dqd_18 = t_f8f0e;
+    let dqdd_dqd_18 = t_8ff23;
     // ∂q̈4/∂q̇1: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #c4a3f8f0
-    let dqdd_dqd_19 = t_25586;
+    let dqdd_dqd_19 = t_213a9;
     // ∂q̈4/∂q̇2: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #1b4f93af
-    let dqdd_dqd_20 = t_f33c3;
+    let dqdd_dqd_20 = t_b31d0;
     // ∂q̈4/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #1d1986b1
-    let dqdd_dqd_21 = t_bd295;
+    let dqdd_dqd_21 = t_83be0;
     // ∂q̈4/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #b30cbecb
-    let dqdd_dqd_22 = t_c154a;
+    let dqdd_dqd_22 = t_fc567;
     // ∂q̈4/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #f417fb8c
-    let dqdd_dqd_23 = t_9edda;
+    let dqdd_dqd_23 = t_cec04;
     // ∂q̈4/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #58f1d00d
-    let dqdd_dqd_24 = t_e0b2a;
+    let dqdd_dqd_24 = t_7302f;
     // ∂q̈5/∂q̇1: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #ef55d5ec
-    let dqdd_dqd_25 = t_2169f;
+    let dqdd_dqd_25 = t_008d4;
     // ∂q̈5/∂q̇2: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #536bdb3d
-    let dqdd_dqd_26 = t_bb07b;
+    let dqdd_dqd_26 = t_f9ef7;
     // ∂q̈5/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #95696eab
-    let dqdd_dqd_27 = t_33224;
+    let dqdd_dqd_27 = t_8e302;
     // ∂q̈5/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #6feb16da
-    let dqdd_dqd_28 = t_e9f72;
+    let dqdd_dqd_28 = t_f8758;
     // ∂q̈5/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #7368ff43
-    let dqdd_dqd_29 = t_39501;
+    let dqdd_dqd_29 = t_d8b99;
     // ∂q̈5/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #fb45eb24
-    let dqdd_dqd_30 = t_bd79c;
+    let dqdd_dqd_30 = t_364ab;
     // ∂q̈6/∂q̇1: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #696f84ce
-    let dqdd_dqd_31 = t_6f568 * t_5704f;
+    let dqdd_dqd_31 = t_ea27c * t_25874;
     // ∂q̈6/∂q̇2: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #fa56189f
-    let dqdd_dqd_32 = t_6f568 * t_86a51;
+    let dqdd_dqd_32 = t_ea27c * t_1a8a9;
     // ∂q̈6/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #7e33523b
-    let dqdd_dqd_33 = t_6f568 * t_3ae4c;
+    let dqdd_dqd_33 = t_ea27c * t_fb60c;
     // ∂q̈6/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #258bb36c
-    let dqdd_dqd_34 = t_6f568 * t_60f34;
+    let dqdd_dqd_34 = t_ea27c * t_42288;
     // ∂q̈6/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #9fa4bb07
-    let dqdd_dqd_35 = t_6f568 * t_ea353;
+    let dqdd_dqd_35 = t_ea27c * t_3ed33;
     // ∂q̈6/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #cfba0c37
-    let dqdd_dqd_36 = t_6f568 * t_e70c4;
-    let t_0bb6d = T::fma(t_19482, t_f8ee9, -t_8442e);
-    let t_3d348 = T::fma(-t_0bb6d, t_5bd20, T::fma(t_19482, t_c6dbc, -t_072c2));
-    let t_f4da0 = T::fma(
-        -t_3d348,
-        t_66e17,
-        T::fma(-t_0bb6d, t_e17a4, T::fma(t_19482, t_7dfb3, -t_7b273)),
+    let dqdd_dqd_36 = t_ea27c * t_c98cf;
+    let t_b4b98 = T::fma(t_06797, t_f89d4, -t_57148);
+    let t_1caeb = T::fma(-t_b4b98, t_57a66, T::fma(t_06797, t_a74bf, -t_81d0a));
+    let t_15b9b = T::fma(
+        -t_1caeb,
+        t_29f83,
+        T::fma(-t_b4b98, t_b2ff4, T::fma(t_06797, t_1f4f0, -t_0a10e)),
     );
-    let t_d2c9e = T::fma(
-        -t_f4da0,
-        t_b266b,
+    let t_f0ade = T::fma(
+        -t_15b9b,
+        t_230dc,
         T::fma(
-            -t_3d348,
-            t_7dab5,
-            T::fma(-t_0bb6d, t_6ac5e, T::fma(t_19482, t_3fc6c, -t_5fb12)),
+            -t_1caeb,
+            t_c227d,
+            T::fma(-t_b4b98, t_9cb0c, T::fma(t_06797, t_2e2ce, -t_884a1)),
         ),
     );
-    // (M⁻¹)11: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #f125c72f
+    // (M⁻¹)11: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #f125c72f
     let minv_1 = T::fma(
-        t_6f568,
-        t_d2c9e * t_d2c9e,
+        t_ea27c,
+        t_f0ade * t_f0ade,
         T::fma(
-            t_1e60b,
-            t_f4da0 * t_f4da0,
+            t_b4fea,
+            t_15b9b * t_15b9b,
             T::fma(
-                t_18c6a,
-                t_3d348 * t_3d348,
+                t_80f93,
+                t_1caeb * t_1caeb,
                 T::fma(
-                    t_c6d5c,
-                    t_0bb6d * t_0bb6d,
-                    T::fma(t_f8cbe * t_eed6b, t_b873a * t_b873a, t_b873a),
+                    t_473e1,
+                    t_b4b98 * t_b4b98,
+                    T::fma(t_5a789 * t_64ba3, t_fec75 * t_fec75, t_fec75),
                 ),
             ),
         ),
     );
-    let t_bbc34 = t_c6d5c * t_f8ee9;
-    let t_172e5 = T::fma(t_f8ee9, t_5bd20, -t_c6dbc);
-    let t_f95f2 = t_18c6a * t_3d348;
-    let t_ab8f5 = T::fma(-t_172e5, t_66e17, T::fma(t_f8ee9, t_e17a4, -t_7dfb3));
-    let t_82f24 = t_1e60b * t_f4da0;
-    let t_2b565 = T::fma(
-        -t_ab8f5,
-        t_b266b,
-        T::fma(-t_172e5, t_7dab5, T::fma(t_f8ee9, t_6ac5e, -t_3fc6c)),
+    let t_49a6a = t_473e1 * t_f89d4;
+    let t_294ca = T::fma(t_f89d4, t_57a66, -t_a74bf);
+    let t_cf3ce = t_80f93 * t_1caeb;
+    let t_c6596 = T::fma(-t_294ca, t_29f83, T::fma(t_f89d4, t_b2ff4, -t_1f4f0));
+    let t_9631f = t_b4fea * t_15b9b;
+    let t_96409 = T::fma(
+        -t_c6596,
+        t_230dc,
+        T::fma(-t_294ca, t_c227d, T::fma(t_f89d4, t_9cb0c, -t_2e2ce)),
     );
-    let t_1e870 = t_6f568 * t_d2c9e;
-    // (M⁻¹)12: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #2f826b99
+    let t_0d5aa = t_ea27c * t_f0ade;
+    // (M⁻¹)12: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #2f826b99
     let minv_2 = T::fma(
-        t_2b565,
-        t_1e870,
+        t_96409,
+        t_0d5aa,
         T::fma(
-            t_ab8f5,
-            t_82f24,
-            T::fma(t_172e5, t_f95f2, T::fma(-t_0bb6d, t_bbc34, (-t_eed6b) * t_19482)),
+            t_c6596,
+            t_9631f,
+            T::fma(t_294ca, t_cf3ce, T::fma(-t_b4b98, t_49a6a, (-t_64ba3) * t_06797)),
         ),
     );
-    let t_8e5e2 = t_18c6a * t_5bd20;
-    let t_10f71 = T::fma(t_5bd20, t_66e17, -t_e17a4);
-    let t_6f00d = T::fma(-t_10f71, t_b266b, T::fma(t_5bd20, t_7dab5, -t_6ac5e));
-    // (M⁻¹)13: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #7407f1e0
+    let t_b6c67 = t_80f93 * t_57a66;
+    let t_d0d73 = T::fma(t_57a66, t_29f83, -t_b2ff4);
+    let t_a77ea = T::fma(-t_d0d73, t_230dc, T::fma(t_57a66, t_c227d, -t_9cb0c));
+    // (M⁻¹)13: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #7407f1e0
     let minv_3 = T::fma(
-        t_6f00d,
-        t_1e870,
-        T::fma(t_10f71, t_82f24, T::fma(-t_3d348, t_8e5e2, t_c6d5c * t_0bb6d)),
+        t_a77ea,
+        t_0d5aa,
+        T::fma(t_d0d73, t_9631f, T::fma(-t_1caeb, t_b6c67, t_473e1 * t_b4b98)),
     );
-    let t_e0d0f = t_1e60b * t_66e17;
-    let t_bcabc = T::fma(t_66e17, t_b266b, -t_7dab5);
-    // (M⁻¹)14: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #f8e8abfb
-    let minv_4 = T::fma(t_bcabc, t_1e870, T::fma(-t_f4da0, t_e0d0f, t_f95f2));
-    // (M⁻¹)15: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #5e60d8a8
-    let minv_5 = T::fma(-t_d2c9e, t_16776, t_82f24);
-    // (M⁻¹)16: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #18fc28c3
-    let minv_6 = t_1e870;
-    // (M⁻¹)22: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #08aac2b9
+    let t_b0eb4 = t_b4fea * t_29f83;
+    let t_3b151 = T::fma(t_29f83, t_230dc, -t_c227d);
+    // (M⁻¹)14: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #f8e8abfb
+    let minv_4 = T::fma(t_3b151, t_0d5aa, T::fma(-t_15b9b, t_b0eb4, t_cf3ce));
+    // (M⁻¹)15: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #5e60d8a8
+    let minv_5 = T::fma(-t_f0ade, t_3e0db, t_9631f);
+    // (M⁻¹)16: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #18fc28c3
+    let minv_6 = t_0d5aa;
+    // (M⁻¹)22: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #08aac2b9
     let minv_7 = T::fma(
-        t_6f568,
-        t_2b565 * t_2b565,
+        t_ea27c,
+        t_96409 * t_96409,
         T::fma(
-            t_1e60b,
-            t_ab8f5 * t_ab8f5,
+            t_b4fea,
+            t_c6596 * t_c6596,
             T::fma(
-                t_18c6a,
-                t_172e5 * t_172e5,
-                T::fma(t_9f0c2 * t_c6d5c, t_eed6b * t_eed6b, t_eed6b),
+                t_80f93,
+                t_294ca * t_294ca,
+                T::fma(t_bbf66 * t_473e1, t_64ba3 * t_64ba3, t_64ba3),
             ),
         ),
     );
-    let t_f0390 = t_1e60b * t_ab8f5;
-    let t_a02a8 = t_6f568 * t_2b565;
-    // (M⁻¹)23: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #2653073e
+    let t_6d727 = t_b4fea * t_c6596;
+    let t_050cc = t_ea27c * t_96409;
+    // (M⁻¹)23: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #2653073e
     let minv_8 = T::fma(
-        t_6f00d,
-        t_a02a8,
-        T::fma(t_10f71, t_f0390, T::fma(-t_172e5, t_8e5e2, -t_bbc34)),
+        t_a77ea,
+        t_050cc,
+        T::fma(t_d0d73, t_6d727, T::fma(-t_294ca, t_b6c67, -t_49a6a)),
     );
-    // (M⁻¹)24: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #6b3ff0ae
-    let minv_9 = T::fma(t_bcabc, t_a02a8, T::fma(-t_ab8f5, t_e0d0f, t_18c6a * t_172e5));
-    // (M⁻¹)25: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #d243d19b
-    let minv_10 = T::fma(-t_2b565, t_16776, t_f0390);
-    // (M⁻¹)26: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #5467eff8
-    let minv_11 = t_a02a8;
-    // (M⁻¹)33: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #eae60d64
+    // (M⁻¹)24: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #6b3ff0ae
+    let minv_9 = T::fma(t_3b151, t_050cc, T::fma(-t_c6596, t_b0eb4, t_80f93 * t_294ca));
+    // (M⁻¹)25: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #d243d19b
+    let minv_10 = T::fma(-t_96409, t_3e0db, t_6d727);
+    // (M⁻¹)26: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #5467eff8
+    let minv_11 = t_050cc;
+    // (M⁻¹)33: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #eae60d64
     let minv_12 = T::fma(
-        t_6f568,
-        t_6f00d * t_6f00d,
+        t_ea27c,
+        t_a77ea * t_a77ea,
         T::fma(
-            t_1e60b,
-            t_10f71 * t_10f71,
-            T::fma(t_4a3f1 * t_18c6a, t_c6d5c * t_c6d5c, t_c6d5c),
+            t_b4fea,
+            t_d0d73 * t_d0d73,
+            T::fma(t_225f9 * t_80f93, t_473e1 * t_473e1, t_473e1),
         ),
     );
-    let t_31c58 = t_6f568 * t_6f00d;
-    // (M⁻¹)34: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #b653497d
-    let minv_13 = T::fma(t_bcabc, t_31c58, T::fma(-t_10f71, t_e0d0f, -t_8e5e2));
-    // (M⁻¹)35: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #c26473e6
-    let minv_14 = T::fma(-t_6f00d, t_16776, t_1e60b * t_10f71);
-    // (M⁻¹)36: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #b3155a97
-    let minv_15 = t_31c58;
-    // (M⁻¹)44: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #7680f9d8
+    let t_f23a1 = t_ea27c * t_a77ea;
+    // (M⁻¹)34: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #b653497d
+    let minv_13 = T::fma(t_3b151, t_f23a1, T::fma(-t_d0d73, t_b0eb4, -t_b6c67));
+    // (M⁻¹)35: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #c26473e6
+    let minv_14 = T::fma(-t_a77ea, t_3e0db, t_b4fea * t_d0d73);
+    // (M⁻¹)36: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #b3155a97
+    let minv_15 = t_f23a1;
+    // (M⁻¹)44: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #7680f9d8
     let minv_16 = T::fma(
-        t_6f568,
-        t_bcabc * t_bcabc,
-        T::fma(t_f3f45 * t_1e60b, t_18c6a * t_18c6a, t_18c6a),
+        t_ea27c,
+        t_3b151 * t_3b151,
+        T::fma(t_53157 * t_b4fea, t_80f93 * t_80f93, t_80f93),
     );
-    // (M⁻¹)45: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #af4523a3
-    let minv_17 = T::fma(-t_bcabc, t_16776, -t_e0d0f);
-    // (M⁻¹)46: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #cc10629d
-    let minv_18 = t_6f568 * t_bcabc;
-    // (M⁻¹)55: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #96b38370
-    let minv_19 = T::fma(t_a2a5e * t_6f568, t_1e60b * t_1e60b, t_1e60b);
-    // (M⁻¹)56: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #1d7c54ef
-    let minv_20 = -t_16776;
-    // (M⁻¹)66: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #add0287e
-    let minv_21 = t_6f568;
-    // pivot D_1 of the LDLᵀ of the composite-body M · value #f2b62f9d
-    let d_1 = t_56ef1;
-    // pivot D_2 of the LDLᵀ of the composite-body M · value #61868863
-    let d_2 = t_3b608;
-    // pivot D_3 of the LDLᵀ of the composite-body M · value #34d04588
-    let d_3 = t_9c7b8;
-    // pivot D_4 of the LDLᵀ of the composite-body M · value #d2202dac
-    let d_4 = t_114f2;
-    // pivot D_5 of the LDLᵀ of the composite-body M · value #c997c807
-    let d_5 = t_99fda;
-    // pivot D_6 of the LDLᵀ of the composite-body M · value #66b6dd34
-    let d_6 = t_f2465;
+    // (M⁻¹)45: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #af4523a3
+    let minv_17 = T::fma(-t_3b151, t_3e0db, -t_b0eb4);
+    // (M⁻¹)46: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #cc10629d
+    let minv_18 = t_ea27c * t_3b151;
+    // (M⁻¹)55: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #96b38370
+    let minv_19 = T::fma(t_398b9 * t_ea27c, t_b4fea * t_b4fea, t_b4fea);
+    // (M⁻¹)56: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #1d7c54ef
+    let minv_20 = -t_3e0db;
+    // (M⁻¹)66: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #add0287e
+    let minv_21 = t_ea27c;
+    // pivot D_1 of the LDLᵀ of M = ∂τ/∂q̈ by the adjoint · value #f2b62f9d
+    let d_1 = t_ad792;
+    // pivot D_2 of the LDLᵀ of M = ∂τ/∂q̈ by the adjoint · value #61868863
+    let d_2 = t_f41d6;
+    // pivot D_3 of the LDLᵀ of M = ∂τ/∂q̈ by the adjoint · value #34d04588
+    let d_3 = t_9b4d5;
+    // pivot D_4 of the LDLᵀ of M = ∂τ/∂q̈ by the adjoint · value #d2202dac
+    let d_4 = t_f97f6;
+    // pivot D_5 of the LDLᵀ of M = ∂τ/∂q̈ by the adjoint · value #c997c807
+    let d_5 = t_b63c2;
+    // pivot D_6 of the LDLᵀ of M = ∂τ/∂q̈ by the adjoint · value #66b6dd34
+    let d_6 = t_27285;
     ForwardDynamicsDerivativesPhysical {
         qdd: [qdd_1, qdd_2, qdd_3, qdd_4, qdd_5, qdd_6],
         dqdd_dq: [

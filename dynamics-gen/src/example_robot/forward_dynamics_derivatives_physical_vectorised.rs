@@ -6,11 +6,11 @@ use super::forward_dynamics_derivatives_physical::ForwardDynamicsDerivativesPhys
 /// q̈ = M⁻¹(τ − C q̇ − G) and its derivatives from the geometry, the masses and the inertia
 /// tensors about the centres of mass, for gravity g0 along base −z.
 ///
-/// The bias from the model's Newton–Euler recursion at q̈ = 0, M from its composite-body
-/// recursion, M = L D Lᵀ unrolled (no pivoting, one division per pivot) and
-/// M⁻¹ = L⁻ᵀ D⁻¹ L⁻¹; ∂τ/∂q and ∂τ/∂q̇ at that q̈ by the adjoint (reverse mode) of the
-/// recursion, four joint forces at a time, then multiplied by −M⁻¹ (below).
-/// The results are valid only if every pivot `d` is positive; the caller
+/// The bias from the model's Newton–Euler recursion at q̈ = 0; the adjoint (reverse mode)
+/// of the recursion, four joint forces at a time, gives M = ∂τ/∂q̈ (which does not
+/// depend on q̈) and, at the computed q̈, ∂τ/∂q and ∂τ/∂q̇; M = L D Lᵀ unrolled (no
+/// pivoting, one division per pivot), M⁻¹ = L⁻ᵀ D⁻¹ L⁻¹, and ∂q̈ = −M⁻¹ ∂τ
+/// (below). The results are valid only if every pivot `d` is positive; the caller
 /// checks that. Branch-free and allocation-free; NaN or infinite inputs propagate.
 ///
 /// Vectorised: the adjoint for the joint forces
@@ -50,26 +50,18 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let k0_0006 = T::splat(0.0006);
     let k0_001 = T::splat(0.001);
     let k0_0010400000000000001 = T::splat(0.0010400000000000001);
-    let k0_00142 = T::splat(0.00142);
     let k0_002 = T::splat(0.002);
     let k0_003 = T::splat(0.003);
     let k0_005 = T::splat(0.005);
     let k0_008 = T::splat(0.008);
-    let k0_0085 = T::splat(0.0085);
     let k0_009000000000000001 = T::splat(0.009000000000000001);
     let k0_01 = T::splat(0.01);
     let k0_012 = T::splat(0.012);
-    let k0_01294 = T::splat(0.01294);
     let k0_02 = T::splat(0.02);
     let k0_0225 = T::splat(0.0225);
-    let k0_024294999999999997 = T::splat(0.024294999999999997);
-    let k0_02999999999999997 = T::splat(0.02999999999999997);
     let k0_03 = T::splat(0.03);
     let k0_033 = T::splat(0.033);
     let k0_035 = T::splat(0.035);
-    let k0_035500000000000004 = T::splat(0.035500000000000004);
-    let k0_03550000000000003 = T::splat(0.03550000000000003);
-    let k0_03550000000000004 = T::splat(0.03550000000000004);
     let k0_04 = T::splat(0.04);
     let k0_042 = T::splat(0.042);
     let k0_0424 = T::splat(0.0424);
@@ -77,11 +69,9 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let k0_052000000000000005 = T::splat(0.052000000000000005);
     let k0_0524 = T::splat(0.0524);
     let k0_06 = T::splat(0.06);
-    let k0_0655 = T::splat(0.0655);
     let k0_07 = T::splat(0.07);
     let k0_08 = T::splat(0.08);
     let k0_093 = T::splat(0.093);
-    let k0_102 = T::splat(0.102);
     let k0_12 = T::splat(0.12);
     let k0_12249999999999998 = T::splat(0.12249999999999998);
     let k0_158 = T::splat(0.158);
@@ -90,30 +80,16 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let k0_24 = T::splat(0.24);
     let k0_25 = T::splat(0.25);
     let k0_26 = T::splat(0.26);
-    let k0_28800000000000003 = T::splat(0.28800000000000003);
-    let k0_32762 = T::splat(0.32762);
-    let k0_33612 = T::splat(0.33612);
-    let k0_3375 = T::splat(0.3375);
     let k0_35 = T::splat(0.35);
     let k0_45 = T::splat(0.45);
     let k0_5 = T::splat(0.5);
     let k0_67 = T::splat(0.67);
     let k0_68 = T::splat(0.68);
-    let k0_75 = T::splat(0.75);
-    let k0_77 = T::splat(0.77);
     let k0_8 = T::splat(0.8);
-    let k0_8160000000000001 = T::splat(0.8160000000000001);
     let k1 = T::splat(1.0);
     let k1_2 = T::splat(1.2);
-    let k1_21 = T::splat(1.21);
-    let k1_22 = T::splat(1.22);
-    let k1_2225 = T::splat(1.2225);
-    let k1_25 = T::splat(1.25);
     let k1_34 = T::splat(1.34);
     let k1_5 = T::splat(1.5);
-    let k1_52 = T::splat(1.52);
-    let k1_56 = T::splat(1.56);
-    let k1_8825 = T::splat(1.8825);
     let k2 = T::splat(2.0);
     let k3 = T::splat(3.0);
     let k3_5 = T::splat(3.5);
@@ -121,35 +97,32 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let k5 = T::splat(5.0);
     let k6 = T::splat(6.0);
     let k6_2 = T::splat(6.2);
-    let k8_74 = T::splat(8.74);
     let k9_80665 = T::splat(9.80665);
-    let k10_899999999999999 = T::splat(10.899999999999999);
     let k11_116 = T::splat(11.116);
-    let k11_74 = T::splat(11.74);
     let k12 = T::splat(12.0);
     let k14 = T::splat(14.0);
-    let k17_96 = T::splat(17.96);
-    let k22_62 = T::splat(22.62);
     let k25 = T::splat(25.0);
-    let k31_96 = T::splat(31.96);
     let k40 = T::splat(40.0);
-    let t_c8115 = k0_008 * s2;
-    let t_d494d = k6_2 * qd2;
-    let t_0409f = -k0_093 * s2;
-    let t_6f8f4 = qd1 * T::fma(-k0_12, c2, t_0409f);
-    let t_b4992 = T::fma(k0_8, c2, -t_c8115);
-    let t_5a748 = T::fma(qd1, t_b4992, (-k0_12) * qd2);
-    let t_5f5c5 = qd2 * t_5a748;
+    let t_e72bb = -k0_008 * s2;
+    let t_76e7e = k6 * c2;
+    let t_d4d51 = T::fma(-k0_093, s2, (-k0_12) * c2);
+    let t_a0a15 = T::fma(qd1, t_d4d51, k6_2 * qd2);
+    let t_42b50 = c2 * t_a0a15;
+    let t_ad567 = -k0_12 * qd2;
+    let t_8f69e = T::fma(k0_8, c2, t_e72bb);
+    let t_6b695 = qd1 * t_8f69e;
+    let t_827d2 = t_ad567 + t_6b695;
+    let t_9c322 = qd2 * t_827d2;
     let t_e003f = T::fma(s2, s3, c2 * c3);
     let t_2aa3b = T::fma(c2, s3, (-s2) * c3);
     let t_bea54 = s2 * t_2aa3b;
     let t_f27a0 = c2 * t_e003f;
-    let t_5edf6 = qd1 * qd2 * (t_bea54 - t_f27a0);
+    let t_7acd3 = qd1 * qd2;
     let t_df17e = -qd2 + qd3;
     let t_5c386 = t_f27a0 - t_bea54;
     let t_85bd6 = qd1 * t_5c386;
-    let t_d9802 = t_df17e * t_85bd6;
-    let t_358b1 = t_5edf6 - t_d9802;
+    let t_4c785 = -t_df17e * t_85bd6;
+    let t_3044e = T::fma(t_bea54 - t_f27a0, t_7acd3, t_4c785);
     let t_1585f = T::fma(c4, t_85bd6, (-qd3) * s4);
     let t_e8c41 = qd3 * c4;
     let t_08ef6 = s4 * t_85bd6;
@@ -174,9 +147,8 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_d0682 = T::fma(s6, t_bdbb2, c6 * t_600f7);
     let t_b16da = -qd6 * t_d0682;
     let t_9e0cc = qd4 * t_1585f;
-    let t_543ca = qd2 * t_6765f;
     let t_22637 = t_df17e * t_6765f;
-    let t_65c37 = t_543ca + t_22637;
+    let t_65c37 = T::fma(qd2, t_6765f, t_22637);
     let t_b8d06 = s4 * t_65c37;
     let t_a37ab = t_9e0cc + t_b8d06;
     let t_90e34 = c6 * t_a37ab;
@@ -187,11 +159,11 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_b5776 = qd4 * t_539a7;
     let t_e4256 = c4 * t_65c37;
     let t_196b3 = t_b5776 + t_e4256;
-    let t_ea897 = T::fma(-s5, t_358b1, T::fma(-c5, t_196b3, t_e0b9f));
-    let t_9a40f = -s6 * t_ea897;
+    let t_2803a = T::fma(-s5, t_3044e, T::fma(-c5, t_196b3, t_e0b9f));
+    let t_c76e9 = -s6 * t_2803a;
     let t_c4edd = qd6 - t_9e0ae + t_fa366;
     let t_7dd9f = t_d0682 * t_c4edd;
-    let t_98267 = t_b16da + t_90e34 + t_9a40f + t_7dd9f;
+    let t_bfd96 = t_b16da + t_90e34 + t_c76e9 + t_7dd9f;
     let t_11a32 = T::fma(-s6, t_600f7, c6 * t_bdbb2);
     let t_e5750 = -k0_02 * t_d0682;
     let t_d0388 = k0_01 * t_11a32;
@@ -203,84 +175,85 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_2939a = -t_c4edd * t_06621;
     let t_1fea2 = qd3 * qd3;
     let t_6dccc = -k0_035 * t_1fea2;
-    let t_b7ded = qd1 * qd1;
-    let t_ae2c2 = k0_26 * t_b7ded;
-    let t_af88b = -s2 * t_ae2c2;
     let t_c26cb = k9_80665 * c2;
     let t_e579a = qd2 * qd2;
-    let t_db036 = T::fma(k0_68, T::fma(-t_b7ded, s2 * s2, -t_e579a), t_af88b + t_c26cb);
-    let t_c6d93 = t_e003f * t_db036;
+    let t_b7ded = qd1 * qd1;
+    let t_43952 = k0_68 * s2;
+    let t_56c86 = -t_43952 - k0_26;
+    let t_194c9 = t_b7ded * t_56c86;
+    let t_49f78 = T::fma(s2, t_194c9, T::fma(-k0_68, t_e579a, t_c26cb));
+    let t_322d2 = t_e003f * t_49f78;
     let t_5181e = k0_67 * t_85bd6;
     let t_a51c4 = k0_035 * t_6765f;
     let t_ed939 = t_5181e - t_a51c4;
     let t_786aa = t_ed939 * t_6765f;
     let t_b371f = -k9_80665 * s2;
-    let t_43952 = k0_68 * s2;
-    let t_56c86 = -t_43952 - k0_26;
-    let t_e78cf = c2 * t_b7ded;
-    let t_892da = T::fma(t_56c86, t_e78cf, t_b371f);
-    let t_1a016 = t_2aa3b * t_892da;
-    let t_87a8b = t_6dccc + t_c6d93 + t_786aa + t_1a016;
-    let t_91e9f = c4 * t_87a8b;
+    let t_20163 = c2 * t_194c9;
+    let t_6d778 = t_b371f + t_20163;
+    let t_15a2e = t_2aa3b * t_6d778;
+    let t_57467 = t_6dccc + t_322d2 + t_786aa + t_15a2e;
+    let t_da4c5 = c4 * t_57467;
     let t_7a959 = c2 * qd2;
     let t_51834 = qd1 * k0_68 * t_7a959;
-    let t_04b3b = qd3 * t_85bd6;
-    let t_3f305 = qd3 * t_6765f;
-    let t_d4c43 = T::fma(
-        k0_67,
-        -t_3f305 - t_22637 - t_543ca,
-        T::fma(k0_035, t_5edf6 - t_d9802 - t_04b3b, (-k2) * t_51834),
+    let t_33daf = k0_67 * t_6765f;
+    let t_58add = k0_035 * t_85bd6;
+    let t_2dc1e = -t_33daf - t_58add;
+    let t_b0bb0 = qd3 * t_2dc1e;
+    let t_63afc = T::fma(
+        -k0_67,
+        t_65c37,
+        T::fma(k0_035, t_3044e, T::fma(-k2, t_51834, t_b0bb0)),
     );
-    let t_c952f = s4 * t_d4c43;
-    let t_f597d = t_91e9f + t_c952f;
+    let t_fe28f = s4 * t_63afc;
+    let t_6cbff = t_da4c5 + t_fe28f;
     let t_535b3 = -k0_67 * t_1fea2;
-    let t_ff15f = -t_2aa3b * t_db036;
+    let t_3f8f7 = -t_2aa3b * t_49f78;
     let t_9937d = -t_ed939 * t_85bd6;
-    let t_cc6c0 = t_e003f * t_892da;
-    let t_47a63 = t_535b3 + t_ff15f + t_9937d + t_cc6c0;
-    let t_b9175 = T::fma(-s5, t_47a63, (-c5) * t_f597d);
-    let t_97c5b = c6 * t_b9175;
-    let t_3a155 = s4 * t_87a8b;
-    let t_5cfce = c4 * t_d4c43;
-    let t_33d6d = t_3a155 - t_5cfce;
-    let t_314eb = s6 * t_33d6d;
-    let t_aef00 = t_b16da + t_90e34 + t_9a40f;
+    let t_d4225 = t_e003f * t_6d778;
+    let t_a2343 = t_535b3 + t_3f8f7 + t_9937d + t_d4225;
+    let t_46894 = T::fma(-s5, t_a2343, (-c5) * t_6cbff);
+    let t_0bd90 = c6 * t_46894;
+    let t_f03e9 = s4 * t_57467;
+    let t_75ec4 = c4 * t_63afc;
+    let t_9af41 = t_f03e9 - t_75ec4;
+    let t_34815 = s6 * t_9af41;
+    let t_2c98b = t_b16da + t_90e34 + t_c76e9;
     let t_9cce7 = qd5 * t_600f7;
     let t_b88a6 = s5 * t_196b3;
-    let t_4a721 = c5 * t_358b1;
-    let t_2b5d5 = t_9cce7 - t_b88a6 + t_4a721;
-    let t_aca1d = T::fma(
+    let t_29072 = c5 * t_3044e;
+    let t_d623d = t_9cce7 - t_b88a6 + t_29072;
+    let t_0d82e = T::fma(
         k0_02,
-        t_2b5d5,
+        t_d623d,
         T::fma(
             k0_08,
-            t_aef00,
-            T::fma(k0_158, t_98267, t_abf34 + t_2939a + t_97c5b + t_314eb),
+            t_2c98b,
+            T::fma(k0_158, t_bfd96, t_abf34 + t_2939a + t_0bd90 + t_34815),
         ),
     );
     let t_c2969 = t_11a32 * t_c4edd;
     let t_e1240 = s6 * t_a37ab;
-    let t_77cdc = c6 * t_ea897;
+    let t_ce90b = c6 * t_2803a;
     let t_b7ee6 = qd6 * t_11a32;
-    let t_8ce89 = t_c2969 - t_e1240 - t_77cdc - t_b7ee6;
+    let t_1f3a7 = t_c2969 - t_e1240 - t_ce90b - t_b7ee6;
     let t_acf17 = k0_08 * t_11a32;
     let t_f1cc3 = -k0_02 * t_c4edd;
     let t_3ac4a = t_acf17 - t_f1cc3;
     let t_2854a = t_c4edd * t_3ac4a;
     let t_e7c4a = -t_d0682 * t_71b5e;
-    let t_9dccf = c6 * t_33d6d;
-    let t_955d5 = -s6 * t_b9175;
-    let t_70ea7 = t_b7ee6 + t_77cdc + t_e1240;
-    let t_f1873 = T::fma(
+    let t_7adf3 = c6 * t_9af41;
+    let t_1b1d8 = -s6 * t_46894;
+    let t_1b96a = t_b7ee6 + t_ce90b + t_e1240;
+    let t_b9762 = T::fma(
         -k0_08,
-        t_70ea7,
+        t_1b96a,
         T::fma(
             k0_01,
-            t_2b5d5,
-            T::fma(k0_158, t_8ce89, t_2854a + t_e7c4a + t_9dccf + t_955d5),
+            t_d623d,
+            T::fma(k0_158, t_1f3a7, t_2854a + t_e7c4a + t_7adf3 + t_1b1d8),
         ),
     );
-    let t_17b82 = k5 * T::fma(-k0_01, t_f1873, (-k0_02) * t_aca1d);
+    let t_8fe87 = k5 * T::fma(-k0_01, t_b9762, (-k0_02) * t_0d82e);
     let t_930a4 = k0_04 * t_d0682;
     let t_e3cd9 = k0_0004 * t_11a32;
     let t_5fa1b = -k0_001 * t_c4edd;
@@ -297,9 +270,9 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_94fa8 = k0_0004 * t_d0682;
     let t_44405 = -t_a00a2 - t_2c1b5 - t_33777 - t_9b2a1 - t_3d439 - t_94fa8;
     let t_ec7be = t_d0682 * t_44405;
-    let t_a7ccd = -k0_000495 * t_aef00;
-    let t_d4546 = -k0_033 * t_2b5d5;
-    let t_ec293 = k0_0010400000000000001 * t_70ea7;
+    let t_1ed71 = -k0_000495 * t_2c98b;
+    let t_a3f21 = -k0_033 * t_d623d;
+    let t_dca8f = k0_0010400000000000001 * t_1b96a;
     let t_d0dca = k0_03 * t_600f7;
     let t_97913 = k0_0003 * t_65c97;
     let t_36439 = -k0_0006 * t_bdbb2;
@@ -307,22 +280,22 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_e4cc9 = t_bdbb2 * t_919c5;
     let t_20344 = T::fma(k0_02, t_bdbb2, T::fma(-k0_0006, t_600f7, t_97913));
     let t_53e98 = -t_600f7 * t_20344;
-    let t_b8a65 = t_b88a6 - t_9cce7 - t_4a721;
-    let t_da9d7 = T::fma(
+    let t_d1b1b = t_b88a6 - t_9cce7 - t_29072;
+    let t_ef714 = T::fma(
         k0_0003,
         t_a37ab,
         T::fma(
             k0_03,
-            t_b8a65,
+            t_d1b1b,
             T::fma(
                 k0_0003,
-                t_ea897,
-                t_17b82 + t_2d105 + t_ec7be + t_a7ccd + t_d4546 + t_ec293 + t_e4cc9
+                t_2803a,
+                t_8fe87 + t_2d105 + t_ec7be + t_1ed71 + t_a3f21 + t_dca8f + t_e4cc9
                     + t_53e98,
             ),
         ),
     );
-    let t_751c9 = c5 * t_da9d7;
+    let t_7ec5f = c5 * t_ef714;
     let t_0b030 = t_65c97 * t_20344;
     let t_7c3b6 = k0_0003 * t_600f7;
     let t_ba9f1 = k0_03 * t_65c97;
@@ -333,12 +306,12 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_c1eb0 = k0_158 * t_3933d;
     let t_fb15d = t_d0682 * t_06621;
     let t_e1040 = -t_11a32 * t_3ac4a;
-    let t_e4adc = s5 * t_f597d;
-    let t_9565f = c5 * t_47a63;
-    let t_6b2af = T::fma(
+    let t_2e1cd = s5 * t_6cbff;
+    let t_945b0 = c5 * t_a2343;
+    let t_99abc = T::fma(
         -k0_01,
-        t_aef00,
-        T::fma(-k0_02, t_70ea7, t_c1eb0 + t_fb15d + t_e1040 - t_e4adc + t_9565f),
+        t_2c98b,
+        T::fma(-k0_02, t_1b96a, t_c1eb0 + t_fb15d + t_e1040 - t_2e1cd + t_945b0),
     );
     let t_c0128 = -k0_001 * t_d0682;
     let t_ad711 = k0_00045 * t_11a32;
@@ -349,22 +322,22 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_10f31 = t_c0128 + t_ad711 + t_4610d + t_6b471 + t_e91d0 + t_867b7;
     let t_3bfb4 = t_11a32 * t_10f31;
     let t_4d7f4 = t_c4edd * t_44405;
-    let t_b6871 = T::fma(k0_02, t_8ce89, t_9dccf + t_955d5);
-    let t_43088 = T::fma(
+    let t_7bf08 = T::fma(k0_02, t_1f3a7, t_7adf3 + t_1b1d8);
+    let t_aa838 = T::fma(
         -k0_02,
-        t_b6871,
+        t_7bf08,
         T::fma(
             k0_042,
-            t_70ea7,
+            t_1b96a,
             T::fma(
                 -k0_0010400000000000001,
-                t_2b5d5,
+                t_d623d,
                 T::fma(
                     k0_00042,
-                    t_aef00,
+                    t_2c98b,
                     T::fma(
                         k5,
-                        T::fma(-k0_02, t_6b2af, (-k0_238) * t_f1873),
+                        T::fma(-k0_02, t_99abc, (-k0_238) * t_b9762),
                         t_3bfb4 + t_4d7f4,
                     ),
                 ),
@@ -374,85 +347,85 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_9f4a9 = -t_4610d - t_ad711 - t_c0128 - t_867b7 - t_e91d0 - t_6b471;
     let t_50bc0 = t_d0682 * t_9f4a9;
     let t_dd8bb = t_c4edd * t_03546;
-    let t_ba0fa = T::fma(k0_02, t_98267, t_97c5b + t_314eb);
-    let t_dfa71 = T::fma(
+    let t_a6829 = T::fma(k0_02, t_bfd96, t_0bd90 + t_34815);
+    let t_f9e40 = T::fma(
         k0_02,
-        t_ba0fa,
+        t_a6829,
         T::fma(
             k0_00042,
-            t_70ea7,
+            t_1b96a,
             T::fma(
                 k0_000495,
-                t_2b5d5,
+                t_d623d,
                 T::fma(
                     k0_052000000000000005,
-                    t_aef00,
+                    t_2c98b,
                     T::fma(
                         k5,
-                        T::fma(-k0_01, t_6b2af, k0_238 * t_aca1d),
+                        T::fma(-k0_01, t_99abc, k0_238 * t_0d82e),
                         t_50bc0 + t_dd8bb,
                     ),
                 ),
             ),
         ),
     );
-    let t_3b2b9 = T::fma(
+    let t_5b483 = T::fma(
         -k0_0006,
         t_a37ab,
         T::fma(
             k0_0003,
-            t_b8a65,
+            t_d1b1b,
             T::fma(
                 k0_03,
-                t_ea897,
-                T::fma(-s6, t_dfa71, T::fma(c6, t_43088, t_0b030 + t_11e95)),
+                t_2803a,
+                T::fma(-s6, t_f9e40, T::fma(c6, t_aa838, t_0b030 + t_11e95)),
             ),
         ),
     );
-    let t_250e3 = s5 * t_3b2b9;
+    let t_6bab5 = s5 * t_5b483;
     let t_08c67 = -k0_009000000000000001 * t_196b3;
     let t_63bce = -t_9e0cc - t_b8d06;
     let t_61289 = k0_003 * t_63bce;
-    let t_9cde2 = T::fma(k5, t_aca1d, t_ba0fa);
-    let t_bc167 = T::fma(k5, t_f1873, t_b6871);
-    let t_e04e9 = T::fma(k4, t_b9175, T::fma(-s6, t_bc167, c6 * t_9cde2));
+    let t_1702e = T::fma(k5, t_0d82e, t_a6829);
+    let t_cef04 = T::fma(k5, t_b9762, t_7bf08);
+    let t_64988 = T::fma(k4, t_46894, T::fma(-s6, t_cef04, c6 * t_1702e));
     let t_45b0d = k0_02 * t_3933d;
-    let t_8bc40 = T::fma(
+    let t_6eae8 = T::fma(
         k4,
-        t_e4adc - t_9565f,
-        T::fma(-k5, t_6b2af, -(-t_e4adc + t_9565f + t_45b0d)),
+        t_2e1cd - t_945b0,
+        T::fma(-k5, t_99abc, -(-t_2e1cd + t_945b0 + t_45b0d)),
     );
     let t_5b951 = t_1585f * t_5ac7d;
-    let t_4fead = T::fma(-k0_25, -t_9e0cc - t_b8d06 + t_5b951, t_91e9f + t_c952f);
-    let t_d1e2b = T::fma(k12, t_4fead, T::fma(s5, t_8bc40, (-c5) * t_e04e9));
-    let t_42007 = -s4 * t_d1e2b;
+    let t_84240 = T::fma(-k0_25, -t_9e0cc - t_b8d06 + t_5b951, t_da4c5 + t_fe28f);
+    let t_31e7b = T::fma(k12, t_84240, T::fma(s5, t_6eae8, (-c5) * t_64988));
+    let t_22ac3 = -s4 * t_31e7b;
     let t_e17d2 = t_539a7 * t_5ac7d;
-    let t_f4e54 = T::fma(-k0_25, t_e17d2 - t_e4256 - t_b5776, t_5cfce - t_3a155);
-    let t_23a96 = T::fma(
+    let t_7d3c3 = T::fma(-k0_25, t_e17d2 - t_e4256 - t_b5776, t_75ec4 - t_f03e9);
+    let t_4a53c = T::fma(
         k12,
-        t_f4e54,
-        T::fma(-c6, t_bc167, T::fma(-k4, t_33d6d, (-s6) * t_9cde2)),
+        t_7d3c3,
+        T::fma(-c6, t_cef04, T::fma(-k4, t_9af41, (-s6) * t_1702e)),
     );
-    let t_16f0a = -c4 * t_23a96;
-    let t_13fab = t_42007 + t_16f0a;
-    let t_55283 = T::fma(
-        -k0_12,
-        t_543ca + t_22637 + t_3f305,
-        T::fma(k0_03, t_d9802 + t_04b3b - t_5edf6, k2 * t_51834),
-    );
-    let t_91cc3 = T::fma(
-        -k0_75,
-        t_55283,
+    let t_fd801 = -c4 * t_4a53c;
+    let t_b5240 = t_22ac3 + t_fd801;
+    let t_3be40 = k0_03 * t_85bd6;
+    let t_713ae = -k0_12 * t_6765f;
+    let t_9a5e1 = qd3 * (t_3be40 + t_713ae);
+    let t_d81c1 = k25
+        * T::fma(-k0_03, t_3044e, T::fma(-k0_12, t_65c37, T::fma(k2, t_51834, t_9a5e1)));
+    let t_c5aff = T::fma(
+        -k0_03,
+        t_d81c1,
         T::fma(
             k0_012,
             t_65c37,
             T::fma(
                 -k0_035,
-                t_13fab,
+                t_b5240,
                 T::fma(
                     k1_2,
-                    t_358b1,
-                    t_03628 - t_e2d35 + t_5d7ca + t_d3adc - t_751c9 - t_250e3 + t_08c67
+                    t_3044e,
+                    t_03628 - t_e2d35 + t_5d7ca + t_d3adc - t_7ec5f - t_6bab5 + t_08c67
                         + t_61289,
                 ),
             ),
@@ -468,19 +441,19 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     );
     let t_de5a7 = t_539a7 * t_c1ffd;
     let t_93f6b = -t_5ac7d * t_64601;
-    let t_16cc0 = T::fma(
+    let t_0fdf2 = T::fma(
         k3,
-        t_f4e54,
+        t_7d3c3,
         T::fma(
             -k0_009000000000000001,
-            t_358b1,
+            t_3044e,
             T::fma(
                 k0_005,
                 t_63bce,
                 T::fma(
                     k0_5,
                     t_196b3,
-                    T::fma(s5, t_da9d7, T::fma(-c5, t_3b2b9, t_de5a7 + t_93f6b)),
+                    T::fma(s5, t_ef714, T::fma(-c5, t_5b483, t_de5a7 + t_93f6b)),
                 ),
             ),
         ),
@@ -489,101 +462,93 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_5c807 = -t_600f7 * t_04ea0;
     let t_babba = t_5ac7d * t_198e9;
     let t_6547f = -t_1585f * t_c1ffd;
-    let t_7f1c5 = -s6 * t_43088;
+    let t_0183a = -s6 * t_aa838;
     let t_92d14 = -k0_02 * t_a37ab;
-    let t_5d192 = -k0_0003 * t_b8a65;
-    let t_f826c = k0_0006 * t_ea897;
-    let t_36e51 = -c6 * t_dfa71;
-    let t_0d7a4 = T::fma(
+    let t_f83b6 = -k0_0003 * t_d1b1b;
+    let t_10280 = k0_0006 * t_2803a;
+    let t_5658e = -c6 * t_f9e40;
+    let t_bfd7a = T::fma(
         -k3,
-        t_4fead,
+        t_84240,
         T::fma(
             k0_003,
-            t_358b1,
+            t_3044e,
             T::fma(
                 k0_45,
                 t_63bce,
                 T::fma(
                     k0_005,
                     t_196b3,
-                    t_82d43 + t_5c807 + t_babba + t_6547f + t_7f1c5 + t_92d14 + t_5d192
-                        + t_f826c + t_36e51,
+                    t_82d43 + t_5c807 + t_babba + t_6547f + t_0183a + t_92d14 + t_f83b6
+                        + t_10280 + t_5658e,
                 ),
             ),
         ),
     );
-    let t_eb42f = T::fma(
-        -k3,
-        t_55283,
+    let t_85603 = T::fma(
+        -k0_12,
+        t_d81c1,
         T::fma(
             k0_012,
-            t_358b1,
+            t_3044e,
             T::fma(
                 k1_2,
                 t_65c37,
                 T::fma(
                     k0_67,
-                    t_13fab,
-                    T::fma(-s4, t_0d7a4, T::fma(c4, t_16cc0, t_92616 + t_769b5)),
+                    t_b5240,
+                    T::fma(-s4, t_bfd7a, T::fma(c4, t_0fdf2, t_92616 + t_769b5)),
                 ),
             ),
         ),
     );
-    let t_5660c = k25 * t_55283;
     let t_bc5ab = -k0_35 * c2;
     let t_e7509 = k0_02 * s2;
-    let t_9223c = qd1 * qd2 * T::fma(-k2, t_e7509, k2 * t_bc5ab);
-    let t_c730f = T::fma(-k6, s2, k0_008 * c2);
-    let t_a1c47 = T::fma(qd1, t_c730f, k0_093 * qd2);
+    let t_f1585 = t_7acd3 * T::fma(-k2, t_e7509, k2 * t_bc5ab);
+    let t_d21c2 = k0_8 * s2;
+    let t_6682a = k0_008 * c2;
+    let t_f4476 = s2 * t_a0a15;
+    let t_9143c = k0_093 * qd2;
+    let t_c730f = T::fma(-k6, s2, t_6682a);
+    let t_9d8cb = qd1 * t_c730f;
+    let t_a1c47 = t_9143c + t_9d8cb;
     let t_292dd = -qd2 * t_a1c47;
-    let t_63f20 = T::fma(
+    let t_48e9a = T::fma(
         -c2,
         T::fma(
             k0_8,
-            t_9223c,
+            t_f1585,
             T::fma(
                 -t_2aa3b,
-                t_91cc3,
+                t_c5aff,
                 T::fma(
                     t_e003f,
-                    t_eb42f,
-                    T::fma(
-                        qd1,
-                        T::fma(
-                            s2,
-                            T::fma(-k0_8, qd2, -t_d494d - t_6f8f4),
-                            (-k0_008) * t_7a959,
-                        ),
-                        t_292dd,
-                    ),
+                    t_85603,
+                    T::fma(qd1, T::fma(qd2, -t_d21c2 - t_6682a, -t_f4476), t_292dd),
                 ),
             ),
         ),
         T::fma(
             -k0_26,
-            T::fma(k40, t_9223c, t_42007 + t_16f0a + t_5660c),
+            T::fma(k40, t_f1585, t_22ac3 + t_fd801 + t_d81c1),
             T::fma(
                 s2,
                 T::fma(
                     k14,
-                    t_9223c,
+                    t_f1585,
                     T::fma(
                         -k0_68,
-                        t_42007 + t_16f0a + t_5660c,
+                        t_22ac3 + t_fd801 + t_d81c1,
                         T::fma(
                             t_2aa3b,
-                            t_eb42f,
+                            t_85603,
                             T::fma(
                                 t_e003f,
-                                t_91cc3,
+                                t_c5aff,
                                 T::fma(
                                     qd1,
-                                    T::fma(
-                                        c2,
-                                        T::fma(-k6, qd2, -t_d494d - t_6f8f4),
-                                        (-qd2) * t_c8115,
-                                    ),
-                                    t_5f5c5,
+                                    T::fma(qd2, t_e72bb - t_76e7e, -t_42b50),
+                                    t_9c322,
                                 ),
                             ),
                         ),
@@ -593,1074 +558,68 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_11bd2 = k0_024294999999999997 * c6;
-    let t_0e7fd = -k0_01294 * s6;
-    let t_2ead2 = -t_11bd2 - t_0e7fd + k0_0003;
-    let t_2372c = s5 * t_2ead2;
-    let t_89240 = c6 * c6;
-    let t_8f9dd = T::fma(
-        -k0_0085 * c6,
-        s6,
-        T::fma(k0_00142, t_89240 - s6 * s6, -k0_0006),
-    );
-    let t_0f658 = c5 * t_8f9dd;
-    let t_1ccd5 = -t_2372c + t_0f658 + k0_005;
-    let t_35979 = c4 * t_1ccd5;
-    let t_1b188 = k0_32762 * s6;
-    let t_9be96 = k0_00142 * c6;
-    let t_75bed = s6 * T::fma(k2, t_9be96, t_1b188);
-    let t_c5011 = k0_33612 * t_89240;
-    let t_17968 = t_75bed + t_c5011 + k1_22;
-    let t_820f7 = s4 * T::fma(s4, t_17968, (-k2) * t_35979);
-    let t_8d216 = c4 * c4;
-    let t_ab557 = k0_024294999999999997 * s6;
-    let t_ced38 = -k0_01294 * c6;
-    let t_029ce = t_ab557 - t_ced38 + k0_0003;
-    let t_c62cf = c5 * t_029ce;
-    let t_1f498 = -k2 * t_c62cf;
-    let t_67bd2 = s5 * T::fma(k0_0655, s5, t_1f498);
-    let t_3200f = c5 * c5;
-    let t_157d5 = -k2 * t_9be96;
-    let t_8256b = s6 * T::fma(k0_33612, s6, t_157d5);
-    let t_265a6 = k0_32762 * t_89240;
-    let t_558ad = t_8256b + t_265a6 + k0_03;
-    let t_32065 = t_3200f * t_558ad;
-    let t_ae0cd = t_67bd2 + t_32065 + k1_25;
-    let t_4e840 = t_8d216 * t_ae0cd;
-    let t_704d2 = k0_01 * c6;
-    let t_ddde2 = -k0_02 * s6;
-    let t_c7c19 = t_704d2 - t_ddde2;
-    let t_bf0b0 = k5 * s5 * t_c7c19;
-    let t_71c92 = -k1_21 * c5;
-    let t_6c061 = k0_67 * T::fma(-k2, t_71c92, T::fma(-k2, t_bf0b0, k8_74));
-    let t_d88f3 = T::fma(-k1_21, s5, (-k5 * c5) * t_c7c19);
-    let t_44312 = c4 * t_d88f3;
-    let t_cbe70 = k0_01 * s6;
-    let t_31a2b = -k0_02 * c6;
-    let t_9aa68 = k5 * (-t_cbe70 - t_31a2b);
-    let t_cddad = s4 * t_9aa68;
-    let t_24acb = s5 * t_558ad;
-    let t_44ea9 = k0_0655 * t_3200f;
-    let t_fe027 = t_e003f * t_e003f;
-    let t_affcd = T::fma(
-        t_3200f - s5 * s5,
-        t_029ce,
-        T::fma(c5 * s5, t_8256b + t_265a6 - k0_03550000000000003, -k0_009000000000000001),
-    );
-    let t_d3f31 = c4 * t_affcd;
-    let t_3a3e2 = s5 * t_8f9dd;
-    let t_1d353 = c5 * t_2ead2;
-    let t_dd16f = t_3a3e2 + t_1d353 + k0_003;
-    let t_e210b = -s4 * t_dd16f;
-    let t_26450 = T::fma(
-        -k0_67,
-        t_44312 - t_cddad,
-        T::fma(-k0_035, -t_71c92 - t_bf0b0 + k11_74, t_d3f31 + t_e210b + k0_102),
-    );
-    let t_b9102 = -t_71c92 - t_bf0b0 + k8_74;
-    let t_9f696 = t_e003f * t_b9102;
-    let t_f9308 = t_44312 - t_cddad + k1_52;
-    let t_8b7ec = t_2aa3b * t_f9308;
-    let t_a60c0 = t_820f7 + t_4e840 + t_6c061 + k1_56;
-    let t_ddd88 = t_e003f * t_26450;
-    let t_fdf9e = s5 * T::fma(k2, t_c62cf, t_24acb);
-    let t_476cf = k0_035 * T::fma(-k2, t_cddad, T::fma(k2, t_44312, k0_77));
-    let t_c7c01 = t_fdf9e + t_44ea9 + t_476cf + k1_2225;
-    let t_fbba2 = t_e003f * t_f9308;
-    let t_d569e = t_2aa3b * t_b9102;
-    let t_ed23b = -k2 * t_d569e;
-    let t_96631 = T::fma(
-        k0_26,
-        T::fma(
-            k2 * c2,
-            t_9f696 + t_8b7ec + k0_8,
-            T::fma(k2 * s2, t_fbba2 - t_d569e + k17_96, k22_62),
-        ),
-        T::fma(
-            c2 * c2,
-            T::fma(
-                t_fe027,
-                t_a60c0,
-                T::fma(
-                    t_2aa3b,
-                    T::fma(t_2aa3b, t_c7c01, (-k2) * t_ddd88),
-                    k0_8160000000000001,
-                ),
-            ),
-            T::fma(
-                s2,
-                T::fma(
-                    s2,
-                    T::fma(
-                        k0_68,
-                        T::fma(k2, t_fbba2, t_ed23b + k31_96),
-                        T::fma(
-                            t_fe027,
-                            t_c7c01,
-                            T::fma(
-                                t_2aa3b,
-                                T::fma(k2, t_ddd88, t_2aa3b * t_a60c0),
-                                k10_899999999999999,
-                            ),
-                        ),
-                    ),
-                    (-k2 * c2)
-                        * T::fma(
-                            -k0_68,
-                            t_9f696 + t_8b7ec,
-                            T::fma(
-                                t_fe027 - t_2aa3b * t_2aa3b,
-                                t_26450,
-                                T::fma(
-                                    t_2aa3b * t_e003f,
-                                    T::fma(
-                                        s5,
-                                        t_1f498 - t_24acb,
-                                        T::fma(
-                                            k0_035,
-                                            T::fma(k2, t_cddad, T::fma(-k2, t_44312, -k0_77)),
-                                            t_820f7 + t_4e840 + t_6c061 - t_44ea9 + k0_3375,
-                                        ),
-                                    ),
-                                    k0_28800000000000003,
-                                ),
-                            ),
-                        ),
-                ),
-                k3_5,
-            ),
-        ),
-    );
-    let t_a9632 = k1 / t_96631;
-    let t_f7723 = t_2aa3b * (t_bf0b0 + t_71c92 - k8_74);
-    let t_4c6bb = -s4 * t_d88f3;
-    let t_43c50 = c4 * t_9aa68;
-    let t_b2ad2 = t_4c6bb - t_43c50;
-    let t_90fb7 = T::fma(c2, T::fma(-k0_68, t_b2ad2, -k0_12), t_0409f);
-    let t_bedab = t_90fb7 * t_90fb7;
-    let t_1bba0 = T::fma(
-        -t_a9632,
-        t_bedab,
-        T::fma(k0_68, T::fma(-k2, t_f7723, t_ed23b + k31_96), k11_116),
-    );
-    let t_31f8a = k1 / t_1bba0;
-    let t_27a92 = k0_26 * qd1;
-    let t_139cf = k0_02 * c2;
-    let t_dfedd = -k0_35 * s2;
-    let t_8f2af = T::fma(-qd1, t_139cf + t_dfedd, -t_27a92);
-    let t_81827 = qd1 * s2;
-    let t_01dce = qd1 * c2;
-    let t_83822 = -c5 * t_8bc40;
-    let t_f9dea = -s5 * t_e04e9;
-    let t_39665 = -k0_25 * (-t_1585f * t_1585f - t_539a7 * t_539a7);
-    let t_b433b = k12 * (t_535b3 + t_ff15f + t_9937d + t_cc6c0 + t_39665);
-    let t_5104c = k0_12 * t_1fea2;
-    let t_2cfdc = -k0_12 * t_85bd6;
-    let t_0da14 = k0_03 * t_0128c;
-    let t_983a3 = qd1 * t_0da14;
-    let t_44f50 = t_2cfdc - t_983a3;
-    let t_449b7 = -t_44f50 * t_85bd6;
-    let t_9c72a = t_5104c + t_ff15f + t_cc6c0 + t_449b7;
-    let t_cb936 = c4 * t_d1e2b;
-    let t_f30dd = -s4 * t_23a96;
-    let t_b42a6 = -k0_03 * t_1fea2;
-    let t_eeb7d = t_44f50 * t_6765f;
-    let t_c0b4f = t_b42a6 + t_c6d93 + t_1a016 + t_eeb7d;
-    let t_24f50 = t_90fb7 * t_a9632;
-    let t_c45c8 = T::fma(
-        -t_63f20,
-        t_24f50,
-        T::fma(
-            -k0_68,
-            T::fma(
-                t_2aa3b,
-                T::fma(k25, t_c0b4f, t_cb936 + t_f30dd),
-                t_e003f * T::fma(k25, t_9c72a, t_83822 + t_f9dea + t_b433b),
-            ),
-            T::fma(
-                qd1,
-                T::fma(-t_c730f, t_01dce, (-t_b4992) * t_81827),
-                T::fma(
-                    k40,
-                    T::fma(
-                        k0_35,
-                        T::fma(t_8f2af, t_01dce, T::fma(-k0_02, t_e579a, t_b371f)),
-                        k0_02 * T::fma(t_8f2af, t_81827, T::fma(k0_35, t_e579a, t_c26cb)),
-                    ),
-                    tau2,
-                ),
-            ),
-        ),
-    );
-    let t_7ede0 = t_31f8a * t_c45c8;
-    let t_eaade = s6 * (t_157d5 - t_1b188);
-    let t_28d66 = T::fma(
-        -k0_035,
-        t_b2ad2,
-        T::fma(
-            -c4 * s4,
-            t_67bd2 + t_32065 + t_eaade - t_c5011 + k0_02999999999999997,
-            T::fma(-(t_8d216 - s4 * s4), t_1ccd5, -k0_02),
-        ),
-    );
-    let t_2c898 = -c4 * t_dd16f;
-    let t_44ff3 = -s4 * t_affcd;
-    let t_a45dc = T::fma(-k0_67, t_b2ad2, t_2c898 + t_44ff3 + k0_0225);
-    let t_6e074 = T::fma(
-        -s2,
-        T::fma(t_e003f, t_a45dc, t_2aa3b * t_28d66),
-        c2 * T::fma(-t_2aa3b, t_a45dc, t_e003f * t_28d66),
-    );
-    let t_53f79 = T::fma(-t_6e074, t_24f50, k0_68 * (t_fbba2 + t_f7723));
-    let t_3dd1b = t_53f79 * t_53f79;
-    let t_75889 = T::fma(
-        -t_31f8a,
-        t_3dd1b,
-        T::fma(
-            -t_a9632,
-            t_6e074 * t_6e074,
-            T::fma(
-                t_8d216,
-                t_17968,
-                T::fma(
-                    s4,
-                    T::fma(k2, t_35979, s4 * t_ae0cd),
-                    t_6c061 + t_476cf + k1_8825,
-                ),
-            ),
-        ),
-    );
-    let t_483f0 = k1 / t_75889;
-    let t_18870 = t_a9632 * t_6e074;
-    let t_a6487 = t_31f8a * t_53f79;
-    let t_cdc66 = T::fma(
-        -t_c45c8,
-        t_a6487,
-        T::fma(
-            -t_63f20,
-            t_18870,
-            T::fma(
-                -k0_035,
-                t_83822 + t_f9dea + t_b433b,
-                T::fma(
-                    k0_02,
-                    t_65c37,
-                    T::fma(
-                        -k0_0225,
-                        t_358b1,
-                        T::fma(
-                            k0_67,
-                            t_cb936 + t_f30dd,
-                            T::fma(
-                                c4,
-                                t_0d7a4,
-                                T::fma(
-                                    s4,
-                                    t_16cc0,
-                                    T::fma(
-                                        -t_a9c79,
-                                        t_85bd6,
-                                        T::fma(
-                                            t_ce8b1,
-                                            t_6765f,
-                                            T::fma(
-                                                k25,
-                                                T::fma(-k0_03, t_9c72a, (-k0_12) * t_c0b4f),
-                                                tau3,
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_be642 = t_cbe70 + t_31a2b;
-    let t_ab52f = k5 * s4;
-    let t_486cb = T::fma(-t_be642, t_ab52f, -t_44312);
-    let t_73a9e = T::fma(k0_67, t_486cb, t_d3f31 + t_e210b);
-    let t_c0684 = T::fma(-k0_035, t_486cb, t_fdf9e + t_44ea9 + k0_2);
-    let t_5023a = T::fma(
-        k0_26,
-        t_486cb,
-        T::fma(
-            -s2,
-            T::fma(-k0_68, t_486cb, T::fma(t_2aa3b, t_73a9e, t_e003f * t_c0684)),
-            c2 * T::fma(-t_2aa3b, t_c0684, t_e003f * t_73a9e),
-        ),
-    );
-    let t_e148c = k5 * c4;
-    let t_65a18 = T::fma(t_be642, t_e148c, t_4c6bb);
-    let t_2aa18 = T::fma(-t_5023a, t_24f50, k0_68 * t_2aa3b * t_65a18);
-    let t_70a16 = t_5023a * t_a9632;
-    let t_88ea9 = T::fma(
-        -t_2aa18,
-        t_a6487,
-        T::fma(-t_6e074, t_70a16, T::fma(-k0_67, t_65a18, t_2c898 + t_44ff3)),
-    );
-    let t_012a7 = t_88ea9 * t_88ea9;
-    let t_cefb7 = T::fma(
-        -t_483f0,
-        t_012a7,
-        T::fma(
-            -t_31f8a,
-            t_2aa18 * t_2aa18,
-            T::fma(-t_a9632, t_5023a * t_5023a, t_fdf9e + t_44ea9 + k0_2),
-        ),
-    );
-    let t_c0996 = k1 / t_cefb7;
-    let t_601d3 = t_31f8a * t_2aa18;
-    let t_cf702 = t_483f0 * t_88ea9;
-    let t_2f11d = T::fma(
-        -t_cdc66,
-        t_cf702,
-        T::fma(
-            -t_c45c8,
-            t_601d3,
-            T::fma(
-                -t_63f20,
-                t_70a16,
-                T::fma(
-                    -k0_2,
-                    t_358b1,
-                    tau4 + t_e2d35 + t_751c9 + t_250e3 - t_61289 - t_08c67 - t_03628,
-                ),
-            ),
-        ),
-    );
-    let t_19264 = t_c0996 * t_2f11d;
-    let t_16193 = t_bf0b0 + t_71c92;
-    let t_3d81d = T::fma(-k0_67, t_16193, t_c5011 - t_eaade + k0_02);
-    let t_a7352 = t_2372c - t_0f658;
-    let t_b2d94 = T::fma(c4, t_a7352, s4 * t_3d81d);
-    let t_f3f87 = s4 * t_16193;
-    let t_e5692 = T::fma(k0_035, t_f3f87, -t_3a3e2 - t_1d353);
-    let t_72d96 = T::fma(
-        -k0_26,
-        t_f3f87,
-        T::fma(
-            -s2,
-            T::fma(k0_68, t_f3f87, T::fma(t_2aa3b, t_b2d94, t_e003f * t_e5692)),
-            c2 * T::fma(-t_2aa3b, t_e5692, t_e003f * t_b2d94),
-        ),
-    );
-    let t_0e099 = T::fma(
-        -t_72d96,
-        t_24f50,
-        k0_68 * T::fma(c4 * t_2aa3b, t_16193, t_e003f * t_d88f3),
-    );
-    let t_50d18 = t_72d96 * t_a9632;
-    let t_dd70c = T::fma(
-        -t_0e099,
-        t_a6487,
-        T::fma(
-            -t_6e074,
-            t_50d18,
-            T::fma(k0_035, t_d88f3, T::fma(-s4, t_a7352, c4 * t_3d81d)),
-        ),
-    );
-    let t_36902 = T::fma(
-        -t_dd70c,
-        t_cf702,
-        T::fma(-t_0e099, t_601d3, T::fma(-t_5023a, t_50d18, -t_3a3e2 - t_1d353)),
-    );
-    let t_f73c9 = t_36902 * t_36902;
-    let t_b48d4 = T::fma(
-        -t_c0996,
-        t_f73c9,
-        T::fma(
-            -t_483f0,
-            t_dd70c * t_dd70c,
-            T::fma(
-                -t_31f8a,
-                t_0e099 * t_0e099,
-                T::fma(-t_a9632, t_72d96 * t_72d96, t_75bed + t_c5011 + k0_02),
-            ),
-        ),
-    );
-    let t_8c6d7 = k1 / t_b48d4;
-    let t_2ab11 = t_31f8a * t_0e099;
-    let t_fce17 = t_483f0 * t_dd70c;
-    let t_6b6f0 = t_c0996 * t_36902;
-    let t_29a70 = T::fma(
-        -t_2f11d,
-        t_6b6f0,
-        T::fma(
-            -t_cdc66,
-            t_fce17,
-            T::fma(
-                -t_c45c8,
-                t_2ab11,
-                T::fma(
-                    -t_63f20,
-                    t_50d18,
-                    tau5 + t_82d43 + t_5c807 + t_7f1c5 + t_92d14 + t_5d192 + t_f826c
-                        + t_36e51,
-                ),
-            ),
-        ),
-    );
-    let t_9f624 = t_8c6d7 * t_29a70;
-    let t_7dce7 = t_ced38 - t_ab557;
-    let t_1f971 = T::fma(-k0_03550000000000004, s5, (-c5) * t_7dce7);
-    let t_474f7 = -t_11bd2 - t_0e7fd;
-    let t_42777 = t_ddde2 - t_704d2;
-    let t_b8537 = T::fma(-t_42777, t_e148c, c5 * t_cddad);
-    let t_171d5 = T::fma(k0_67, t_b8537, T::fma(-s4, t_474f7, c4 * t_1f971));
-    let t_4ad37 = k0_03550000000000004 * c5;
-    let t_49bb0 = -s5 * t_7dce7;
-    let t_48692 = T::fma(-k0_035, t_b8537, t_4ad37 + t_49bb0);
-    let t_da7cd = T::fma(
-        k0_26,
-        t_b8537,
-        T::fma(
-            -s2,
-            T::fma(-k0_68, t_b8537, T::fma(t_2aa3b, t_171d5, t_e003f * t_48692)),
-            c2 * T::fma(-t_2aa3b, t_48692, t_e003f * t_171d5),
-        ),
-    );
-    let t_08e7b = t_da7cd * t_a9632;
-    let t_fa31f = s5 * t_9aa68;
-    let t_88e8d = T::fma(-t_42777, t_ab52f, (-c5) * t_43c50);
-    let t_0b6ed = T::fma(
-        -t_da7cd,
-        t_24f50,
-        k0_68 * T::fma(t_2aa3b, t_88e8d, (-t_e003f) * t_fa31f),
-    );
-    let t_fb216 = t_31f8a * t_0b6ed;
-    let t_88869 = T::fma(
-        -t_0b6ed,
-        t_a6487,
-        T::fma(
-            -t_6e074,
-            t_08e7b,
-            T::fma(
-                -k0_67,
-                t_88e8d,
-                T::fma(-k0_035, t_fa31f, T::fma(-c4, t_474f7, (-s4) * t_1f971)),
-            ),
-        ),
-    );
-    let t_a3b0a = t_483f0 * t_88869;
-    let t_b626d = T::fma(
-        -t_88869,
-        t_cf702,
-        T::fma(-t_0b6ed, t_601d3, T::fma(-t_5023a, t_08e7b, t_4ad37 + t_49bb0)),
-    );
-    let t_c9f88 = t_c0996 * t_b626d;
-    let t_dfd08 = T::fma(
-        -t_b626d,
-        t_6b6f0,
-        T::fma(
-            -t_dd70c,
-            t_a3b0a,
-            T::fma(-t_0b6ed, t_2ab11, T::fma(-t_72d96, t_08e7b, t_11bd2 + t_0e7fd)),
-        ),
-    );
-    let t_99074 = t_8c6d7 * t_dfd08;
-    let t_16033 = T::fma(
-        -t_29a70,
-        t_99074,
-        T::fma(
-            -t_2f11d,
-            t_c9f88,
-            T::fma(
-                -t_cdc66,
-                t_a3b0a,
-                T::fma(
-                    -t_c45c8,
-                    t_fb216,
-                    T::fma(
-                        -t_63f20,
-                        t_08e7b,
-                        tau6 + t_17b82 + t_2d105 + t_ec7be + t_a7ccd + t_d4546 + t_ec293,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_171a3 = t_dfd08 * t_dfd08;
-    let t_a0782 = T::fma(
-        -t_8c6d7,
-        t_171a3,
-        T::fma(
-            -t_c0996,
-            t_b626d * t_b626d,
-            T::fma(
-                -t_483f0,
-                t_88869 * t_88869,
-                T::fma(
-                    -t_31f8a,
-                    t_0b6ed * t_0b6ed,
-                    T::fma(-t_a9632, t_da7cd * t_da7cd, k0_035500000000000004),
-                ),
-            ),
-        ),
-    );
-    let t_5daf3 = k1 / t_a0782;
-    let t_2fd2e = t_5daf3 * t_99074;
-    let t_60719 = -t_16033 * t_2fd2e;
-    let t_382e4 = t_9f624 + t_60719;
-    let t_753ab = -t_382e4 * t_6b6f0;
-    let t_eadf0 = t_5daf3 * t_16033;
-    let t_5b48c = -t_c9f88 * t_eadf0;
-    let t_937c6 = t_19264 + t_753ab + t_5b48c;
-    let t_b1595 = T::fma(
-        -t_a3b0a,
-        t_eadf0,
-        T::fma(-t_382e4, t_fce17, T::fma(-t_937c6, t_cf702, t_483f0 * t_cdc66)),
-    );
-    let t_28377 = -t_b1595 * t_a6487;
-    let t_ab013 = -t_937c6 * t_601d3;
-    let t_180bc = -t_382e4 * t_2ab11;
-    let t_05a00 = -t_fb216 * t_eadf0;
-    let t_1e6c9 = t_7ede0 + t_28377 + t_ab013 + t_180bc + t_05a00;
-    let t_b6f12 = T::fma(
-        -t_08e7b,
-        t_eadf0,
-        T::fma(
-            -t_382e4,
-            t_50d18,
-            T::fma(
-                -t_937c6,
-                t_70a16,
-                T::fma(-t_b1595, t_18870, T::fma(-t_1e6c9, t_24f50, t_63f20 * t_a9632)),
-            ),
-        ),
-    );
-    // q̈, joint 1 · value #7c50f946
-    let qdd_1 = t_b6f12.lane(0);
-    // q̈, joint 2 · value #5865853b
-    let qdd_2 = t_1e6c9.lane(0);
-    // q̈, joint 3 · value #509f21b6
-    let qdd_3 = t_b1595.lane(0);
-    // q̈, joint 4 · value #074a32bd
-    let qdd_4 = t_937c6.lane(0);
-    // q̈, joint 5 · value #f34751fe
-    let qdd_5 = t_382e4.lane(0);
-    // q̈, joint 6 · value #0497dada
-    let qdd_6 = t_eadf0.lane(0);
-    // ∂q̈1/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #88201fb9
-    let dqdd_dq_1 = k0.lane(0);
-    let t_61b60 = T::fma(t_24f50, t_a6487, -t_18870);
-    let t_3172c = T::fma(-t_61b60, t_cf702, T::fma(t_24f50, t_601d3, -t_70a16));
-    let t_b8cb0 = T::fma(
-        -t_3172c,
-        t_6b6f0,
-        T::fma(-t_61b60, t_fce17, T::fma(t_24f50, t_2ab11, -t_50d18)),
-    );
-    let t_9ead1 = T::fma(
-        -t_b8cb0,
-        t_99074,
-        T::fma(
-            -t_3172c,
-            t_c9f88,
-            T::fma(-t_61b60, t_a3b0a, T::fma(t_24f50, t_fb216, -t_08e7b)),
-        ),
-    );
-    let t_a9f5c = T::fma(
-        t_5daf3,
-        t_9ead1 * t_9ead1,
-        T::fma(
-            t_8c6d7,
-            t_b8cb0 * t_b8cb0,
-            T::fma(
-                t_c0996,
-                t_3172c * t_3172c,
-                T::fma(
-                    t_483f0,
-                    t_61b60 * t_61b60,
-                    T::fma(t_bedab * t_31f8a, t_a9632 * t_a9632, t_a9632),
-                ),
-            ),
-        ),
-    );
-    let t_c53ef = t_483f0 * t_a6487;
-    let t_0ae08 = T::fma(t_a6487, t_cf702, -t_601d3);
-    let t_ee51f = t_c0996 * t_0ae08;
-    let t_30958 = T::fma(-t_0ae08, t_6b6f0, T::fma(t_a6487, t_fce17, -t_2ab11));
-    let t_c32e5 = t_8c6d7 * t_b8cb0;
-    let t_d06d9 = T::fma(
-        -t_30958,
-        t_99074,
-        T::fma(-t_0ae08, t_c9f88, T::fma(t_a6487, t_a3b0a, -t_fb216)),
-    );
-    let t_01946 = t_5daf3 * t_9ead1;
-    let t_831ab = T::fma(
-        t_d06d9,
-        t_01946,
-        T::fma(
-            t_30958,
-            t_c32e5,
-            T::fma(t_3172c, t_ee51f, T::fma(-t_61b60, t_c53ef, (-t_31f8a) * t_24f50)),
-        ),
-    );
-    let t_5934d = t_c0996 * t_cf702;
-    let t_06a04 = T::fma(t_cf702, t_6b6f0, -t_fce17);
-    let t_20d32 = T::fma(-t_06a04, t_99074, T::fma(t_cf702, t_c9f88, -t_a3b0a));
-    let t_832be = T::fma(
-        t_20d32,
-        t_01946,
-        T::fma(t_06a04, t_c32e5, T::fma(-t_3172c, t_5934d, t_483f0 * t_61b60)),
-    );
-    let t_3ba62 = t_8c6d7 * t_6b6f0;
-    let t_ef50b = T::fma(t_6b6f0, t_99074, -t_c9f88);
-    let t_1295e = T::fma(t_ef50b, t_01946, T::fma(-t_b8cb0, t_3ba62, t_c0996 * t_3172c));
-    let t_c9576 = T::fma(
-        lane3,
-        t_1295e,
-        T::fma(lane4, t_832be, T::fma(lane1, t_831ab, lane0 * t_a9f5c)),
-    );
-    let t_d4357 = -c2 * t_ae2c2;
-    let t_3595f = T::fma(
-        k0_68,
-        T::fma(-s2, t_e78cf, t_7ede0 + t_28377 + t_ab013 + t_180bc + t_05a00),
-        t_b371f + t_d4357,
-    );
-    let t_68bdb = t_2aa3b * t_3595f;
-    let t_882d1 = T::fma(-k0_67, t_b1595, t_6dccc + t_c6d93 + t_786aa + t_68bdb);
-    let t_13a3f = c4 * t_882d1;
-    let t_f0676 = s2 * t_b6f12;
-    let t_261eb = qd1 * t_7a959;
-    let t_5a9ce = -t_261eb - t_f0676;
-    let t_8b804 = t_e003f * t_5a9ce;
-    let t_77afa = qd2 * t_81827;
-    let t_c223f = c2 * t_b6f12;
-    let t_c7f40 = -t_77afa + t_c223f;
-    let t_33cd2 = t_2aa3b * t_c7f40;
-    let t_e2f39 = t_2aa3b * t_5a9ce;
-    let t_ca03d = t_e003f * t_c7f40;
-    let t_f6631 = k0_26 * t_b6f12;
-    let t_2ce90 = T::fma(
-        k0_67,
-        -t_3f305 - t_22637 - t_e2f39 - t_ca03d,
-        T::fma(
-            k0_035,
-            -t_d9802 - t_04b3b + t_8b804 - t_33cd2,
-            T::fma(k0_68, T::fma(-k2, t_261eb, -t_f0676), -t_f6631),
-        ),
-    );
-    let t_34030 = s4 * t_2ce90;
-    let t_bf72b = t_13a3f + t_34030;
-    let t_15889 = s5 * t_bf72b;
-    let t_8be10 = t_e003f * t_3595f;
-    let t_1d63b = k0_035 * t_b1595;
-    let t_5cb86 = t_535b3 + t_ff15f + t_9937d + t_8be10 + t_1d63b;
-    let t_ebec8 = c5 * t_5cb86;
-    let t_0052e = t_22637 + t_ca03d + t_e2f39;
-    let t_659fa = c4 * t_0052e;
-    let t_41c6a = s4 * t_b1595;
-    let t_c8d15 = t_b5776 + t_659fa - t_41c6a;
-    let t_bd253 = -c5 * t_c8d15;
-    let t_1e66f = -t_d9802 + t_19264 + t_753ab + t_5b48c + t_8b804 - t_33cd2;
-    let t_b6f47 = -s5 * t_1e66f;
-    let t_fee0b = t_e0b9f + t_bd253 + t_b6f47;
-    let t_b40d6 = c6 * t_fee0b;
-    let t_b8265 = s4 * t_0052e;
-    let t_f945d = c4 * t_b1595;
-    let t_5f5cd = t_9e0cc + t_9f624 + t_60719 + t_b8265 + t_f945d;
-    let t_3e56f = s6 * t_5f5cd;
-    let t_774e8 = t_b7ee6 + t_b40d6 + t_3e56f;
-    let t_8db63 = c6 * t_5f5cd;
-    let t_b5593 = -s6 * t_fee0b;
-    let t_fa969 = t_b16da + t_8db63 + t_b5593;
-    let t_27a3d = T::fma(
-        -k0_01,
-        t_fa969,
-        T::fma(-k0_02, t_774e8, t_c1eb0 + t_fb15d + t_e1040 - t_15889 + t_ebec8),
-    );
-    let t_02fbf = t_15889 - t_ebec8;
-    let t_7e993 = T::fma(
-        k4,
-        t_02fbf,
-        T::fma(-k5, t_27a3d, -(t_45b0d - t_15889 + t_ebec8)),
-    );
-    let t_07f2e = t_b16da + t_7dd9f + t_8db63 + t_b5593;
-    let t_275ea = T::fma(-s5, t_5cb86, (-c5) * t_bf72b);
-    let t_ab60d = c6 * t_275ea;
-    let t_cfa1d = s4 * t_882d1;
-    let t_3e45a = c4 * t_2ce90;
-    let t_fab54 = t_cfa1d - t_3e45a;
-    let t_a5125 = s6 * t_fab54;
-    let t_bfd16 = s5 * t_c8d15;
-    let t_e2b79 = c5 * t_1e66f;
-    let t_19985 = t_9cce7 + t_eadf0 - t_bfd16 + t_e2b79;
-    let t_bcb9b = T::fma(
-        k0_02,
-        t_19985,
-        T::fma(
-            k0_08,
-            t_fa969,
-            T::fma(k0_158, t_07f2e, t_abf34 + t_2939a + t_ab60d + t_a5125),
-        ),
-    );
-    let t_4bd8c = T::fma(k0_02, t_07f2e, t_ab60d + t_a5125);
-    let t_da2ee = T::fma(k5, t_bcb9b, t_4bd8c);
-    let t_bdb35 = t_c2969 - t_b7ee6 - t_3e56f - t_b40d6;
-    let t_dd57e = c6 * t_fab54;
-    let t_d2baa = -s6 * t_275ea;
-    let t_e18ea = T::fma(
-        -k0_08,
-        t_774e8,
-        T::fma(
-            k0_01,
-            t_19985,
-            T::fma(k0_158, t_bdb35, t_2854a + t_e7c4a + t_dd57e + t_d2baa),
-        ),
-    );
-    let t_345a2 = T::fma(k0_02, t_bdb35, t_dd57e + t_d2baa);
-    let t_e4214 = T::fma(k5, t_e18ea, t_345a2);
-    let t_761cb = T::fma(k4, t_275ea, T::fma(-s6, t_e4214, c6 * t_da2ee));
-    let t_0d5e2 = t_2aa3b
-        * T::fma(
-            k25,
-            T::fma(k0_03, t_b1595, t_5104c + t_ff15f + t_449b7 + t_8be10),
-            T::fma(
-                k12,
-                t_535b3 + t_ff15f + t_9937d + t_39665 + t_8be10 + t_1d63b,
-                T::fma(-s5, t_761cb, (-c5) * t_7e993),
-            ),
-        );
-    let t_2c77d = T::fma(
-        -k0_25,
-        -t_9e0cc + t_5b951 - t_f945d - t_b8265,
-        t_13a3f + t_34030,
-    );
-    let t_b54b0 = T::fma(k12, t_2c77d, T::fma(s5, t_7e993, (-c5) * t_761cb));
-    let t_589ff = T::fma(
-        -k0_25,
-        t_e17d2 - t_b5776 + t_41c6a - t_659fa,
-        t_3e45a - t_cfa1d,
-    );
-    let t_064fa = T::fma(
-        k12,
-        t_589ff,
-        T::fma(-c6, t_e4214, T::fma(-k4, t_fab54, (-s6) * t_da2ee)),
-    );
-    let t_6d32d = t_e003f
-        * T::fma(
-            k25,
-            T::fma(k0_12, t_b1595, t_b42a6 + t_c6d93 + t_eeb7d + t_68bdb),
-            T::fma(-s4, t_064fa, c4 * t_b54b0),
-        );
-    let t_8bd95 = k0_68 * lane1;
-    let t_a0a15 = t_d494d + t_6f8f4;
-    let t_b2f58 = T::fma(
-        -k0_02,
-        t_345a2,
-        T::fma(
-            -k0_0010400000000000001,
-            t_19985,
-            T::fma(
-                k0_00042,
-                t_fa969,
-                T::fma(
-                    k0_042,
-                    t_774e8,
-                    T::fma(
-                        k5,
-                        T::fma(-k0_02, t_27a3d, (-k0_238) * t_e18ea),
-                        t_3bfb4 + t_4d7f4,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_83ea1 = c6 * t_b2f58;
-    let t_3ea41 = T::fma(
-        k0_02,
-        t_4bd8c,
-        T::fma(
-            k0_000495,
-            t_19985,
-            T::fma(
-                k0_052000000000000005,
-                t_fa969,
-                T::fma(
-                    k0_00042,
-                    t_774e8,
-                    T::fma(
-                        k5,
-                        T::fma(-k0_01, t_27a3d, k0_238 * t_bcb9b),
-                        t_50bc0 + t_dd8bb,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_51d67 = -s6 * t_3ea41;
-    let t_dc893 = -t_9cce7 + t_bfd16 - t_e2b79;
-    let t_1ea87 = T::fma(
-        -k0_0006,
-        t_5f5cd,
-        T::fma(
-            k0_0003,
-            t_dc893,
-            T::fma(k0_03, t_fee0b, t_0b030 + t_11e95 + t_83ea1 + t_51d67),
-        ),
-    );
-    let t_fc76e = T::fma(
-        k0_0003,
-        t_5f5cd,
-        T::fma(
-            k0_03,
-            t_dc893,
-            T::fma(
-                k0_0003,
-                t_fee0b,
-                T::fma(
-                    -k0_033,
-                    t_19985,
-                    T::fma(
-                        -k0_000495,
-                        t_fa969,
-                        T::fma(
-                            k0_0010400000000000001,
-                            t_774e8,
-                            T::fma(
-                                k5,
-                                T::fma(-k0_01, t_e18ea, (-k0_02) * t_bcb9b),
-                                t_2d105 + t_ec7be + t_e4cc9 + t_53e98,
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_aeb8d = -t_9e0cc - t_f945d - t_b8265;
-    let t_2aa12 = T::fma(
-        k3,
-        t_589ff,
-        T::fma(
-            -k0_009000000000000001,
-            t_1e66f,
-            T::fma(
-                k0_005,
-                t_aeb8d,
-                T::fma(
-                    k0_5,
-                    t_c8d15,
-                    T::fma(s5, t_fc76e, T::fma(-c5, t_1ea87, t_de5a7 + t_93f6b)),
-                ),
-            ),
-        ),
-    );
-    let t_2df78 = T::fma(
-        -k3,
-        t_2c77d,
-        T::fma(
-            k0_003,
-            t_1e66f,
-            T::fma(
-                k0_45,
-                t_aeb8d,
-                T::fma(
-                    k0_005,
-                    t_c8d15,
-                    T::fma(
-                        -c6,
-                        t_3ea41,
-                        T::fma(
-                            k0_0006,
-                            t_fee0b,
-                            T::fma(
-                                -k0_0003,
-                                t_dc893,
-                                T::fma(
-                                    -k0_02,
-                                    t_5f5cd,
-                                    T::fma(-s6, t_b2f58, t_82d43 + t_5c807 + t_babba + t_6547f),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_ad09b = -s4 * t_b54b0;
-    let t_8f0c0 = -c4 * t_064fa;
-    let t_9a5b3 = t_ad09b + t_8f0c0;
-    let t_be9ca = -t_d9802 + t_8b804 - t_33cd2;
-    let t_1a76d = T::fma(k2, t_261eb, t_f0676);
-    let t_57459 = T::fma(
-        -k0_12,
-        t_22637 + t_3f305 + t_ca03d + t_e2f39,
-        T::fma(
-            k0_03,
-            t_d9802 + t_04b3b + t_33cd2 - t_8b804,
-            T::fma(k0_68, t_1a76d, t_f6631),
-        ),
-    );
-    let t_26486 = T::fma(
-        -k3,
-        t_57459,
-        T::fma(
-            -k0_02,
-            t_b1595,
-            T::fma(
-                k0_012,
-                t_be9ca,
-                T::fma(
-                    k1_2,
-                    t_0052e,
-                    T::fma(
-                        k0_67,
-                        t_9a5b3,
-                        T::fma(-s4, t_2df78, T::fma(c4, t_2aa12, t_92616 + t_769b5)),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_d94d0 = T::fma(
-        -k0_75,
-        t_57459,
-        T::fma(
-            k0_0225,
-            t_b1595,
-            T::fma(
-                k0_012,
-                t_0052e,
-                T::fma(
-                    -k0_035,
-                    t_9a5b3,
-                    T::fma(
-                        k0_2,
-                        t_1e66f,
-                        T::fma(
-                            k0_003,
-                            t_aeb8d,
-                            T::fma(
-                                -k0_009000000000000001,
-                                t_c8d15,
-                                T::fma(
-                                    -s5,
-                                    t_1ea87,
-                                    T::fma(
-                                        -c5,
-                                        t_fc76e,
-                                        t_03628 - t_e2d35 + t_5d7ca + t_d3adc + t_be9ca,
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_18f32 = T::fma(
-        k0_02,
-        T::fma(-k2, t_77afa, t_c223f),
-        T::fma(-k0_35, t_1a76d, t_f6631),
-    );
-    let t_fdea6 = qd1 * lane1;
-    let t_d24fb = lane0 * (t_139cf + t_dfedd + k0_26);
-    let t_ee908 = qd2 * t_d24fb;
-    let t_949f5 = t_e003f * t_8bd95;
+    let t_8fb6d = -k0_12 * lane1;
+    let t_a20b9 = lane0 * t_8f69e;
     let t_4249d = lane1 + lane2;
-    let t_e725c = T::fma(k0_03, t_4249d, t_949f5);
-    let t_4c14e = T::fma(k0_035, t_4249d, t_949f5);
-    let t_6380a = k12 * t_4c14e;
-    let t_206aa = c5 * t_4c14e;
-    let t_8bf11 = t_2aa3b * t_8bd95;
-    let t_22ecc = T::fma(-k0_67, t_4249d, t_8bf11);
-    let t_af707 = c4 * t_22ecc;
-    let t_282ad = t_0128c * lane0;
     let t_97bec = t_5c386 * lane0;
-    let t_6117a = T::fma(-k0_67, t_97bec, T::fma(k0_035, t_282ad, lane0 * t_56c86));
-    let t_f9510 = s4 * t_6117a;
-    let t_35a43 = t_af707 + t_f9510;
-    let t_530c1 = s5 * t_35a43;
-    let t_94f63 = -t_206aa + t_530c1;
+    let t_282ad = t_0128c * lane0;
     let t_85b2b = -lane2 - lane1;
     let t_6230c = T::fma(c4, t_97bec, s4 * t_85b2b);
-    let t_f342f = lane3 + t_282ad;
-    let t_846c5 = T::fma(-s5, t_f342f, (-c5) * t_6230c);
     let t_914fc = c4 * t_85b2b;
     let t_32547 = s4 * t_97bec;
+    let t_7959c = t_914fc - t_32547;
+    let t_f342f = lane3 + t_282ad;
+    let t_846c5 = T::fma(-s5, t_f342f, (-c5) * t_6230c);
+    let t_61de5 = c5 * t_f342f;
+    let t_34fd1 = s5 * t_6230c;
+    let t_92ae6 = -t_61de5 + t_34fd1;
+    let t_14f6b = k0_0003 * t_92ae6;
     let t_18469 = -t_914fc + t_32547;
     let t_7db43 = T::fma(s6, t_18469, c6 * t_846c5);
+    let t_8bd95 = k0_68 * lane1;
+    let t_8bf11 = t_2aa3b * t_8bd95;
+    let t_22ecc = T::fma(-k0_67, t_4249d, t_8bf11);
+    let t_feea0 = s4 * t_22ecc;
+    let t_6117a = T::fma(-k0_67, t_97bec, T::fma(k0_035, t_282ad, lane0 * t_56c86));
+    let t_27532 = c4 * t_6117a;
+    let t_35a86 = t_feea0 - t_27532;
+    let t_2cb4b = c6 * t_35a86;
+    let t_949f5 = t_e003f * t_8bd95;
+    let t_4c14e = T::fma(k0_035, t_4249d, t_949f5);
+    let t_af707 = c4 * t_22ecc;
+    let t_f9510 = s4 * t_6117a;
+    let t_35a43 = t_af707 + t_f9510;
+    let t_2014c = T::fma(-c5, t_35a43, (-s5) * t_4c14e);
+    let t_2b1af = -s6 * t_2014c;
+    let t_5ac41 = t_61de5 - t_34fd1;
+    let t_06ea9 = T::fma(k0_01, t_5ac41, T::fma(-k0_238, t_7db43, t_2cb4b + t_2b1af));
+    let t_206aa = c5 * t_4c14e;
+    let t_530c1 = s5 * t_35a43;
     let t_a1db8 = -k0_02 * t_7db43;
     let t_127a6 = T::fma(-s6, t_846c5, c6 * t_18469);
     let t_946c9 = T::fma(-k0_01, t_127a6, t_206aa - t_530c1 + t_a1db8);
-    let t_f2b58 = t_206aa - t_530c1;
-    let t_d716f = T::fma(-k5, t_946c9, T::fma(k4, t_94f63, -t_f2b58));
-    let t_dbc69 = -c5 * t_d716f;
-    let t_2014c = T::fma(-c5, t_35a43, (-s5) * t_4c14e);
-    let t_06c10 = c6 * t_2014c;
-    let t_feea0 = s4 * t_22ecc;
-    let t_27532 = c4 * t_6117a;
-    let t_35a86 = t_feea0 - t_27532;
-    let t_55ecc = s6 * t_35a86;
-    let t_02626 = T::fma(k0_02, t_127a6, t_06c10 + t_55ecc);
-    let t_61de5 = c5 * t_f342f;
-    let t_34fd1 = s5 * t_6230c;
-    let t_5ac41 = t_61de5 - t_34fd1;
-    let t_262ed = T::fma(k0_02, t_5ac41, T::fma(k0_238, t_127a6, t_06c10 + t_55ecc));
-    let t_88e46 = T::fma(k5, t_262ed, t_02626);
-    let t_2cb4b = c6 * t_35a86;
-    let t_2b1af = -s6 * t_2014c;
     let t_9a2e6 = t_2cb4b + t_2b1af + t_a1db8;
-    let t_06ea9 = T::fma(k0_01, t_5ac41, T::fma(-k0_238, t_7db43, t_2cb4b + t_2b1af));
-    let t_938a2 = T::fma(k5, t_06ea9, t_9a2e6);
-    let t_bd9b7 = T::fma(-s6, t_938a2, T::fma(c6, t_88e46, k4 * t_2014c));
-    let t_e5f62 = -s5 * t_bd9b7;
-    let t_f8133 = T::fma(k25, t_e725c, t_6380a + t_dbc69 + t_e5f62);
-    let t_4422f = t_e003f * t_f8133;
-    let t_9f9bf = T::fma(k0_12, t_4249d, t_8bf11);
-    let t_7959c = t_914fc - t_32547;
-    let t_b70a6 = T::fma(-k0_25, t_7959c, t_af707 + t_f9510);
-    let t_23b2a = T::fma(s5, t_d716f, T::fma(-c5, t_bd9b7, k12 * t_b70a6));
-    let t_312d8 = c4 * t_23b2a;
-    let t_41be3 = T::fma(k0_25, t_6230c, -t_feea0 + t_27532);
-    let t_8ee8e = T::fma(
-        -k4,
-        t_35a86,
-        T::fma(-c6, t_938a2, T::fma(-s6, t_88e46, k12 * t_41be3)),
+    let t_37229 = T::fma(
+        -k0_02,
+        t_9a2e6,
+        T::fma(
+            -k0_0010400000000000001,
+            t_5ac41,
+            T::fma(
+                k0_00042,
+                t_127a6,
+                T::fma(
+                    k0_042,
+                    t_7db43,
+                    k5 * T::fma(-k0_02, t_946c9, (-k0_238) * t_06ea9),
+                ),
+            ),
+        ),
     );
-    let t_e175d = -s4 * t_8ee8e;
-    let t_06b3f = T::fma(k25, t_9f9bf, t_312d8 + t_e175d);
-    let t_cfca9 = t_2aa3b * t_06b3f;
-    let t_7dfaf = t_4422f + t_cfca9;
-    let t_3120e = -s4 * t_23b2a;
-    let t_1cce9 = -c4 * t_8ee8e;
-    let t_ae7e4 = T::fma(
-        -lane0,
-        t_0da14,
-        T::fma(-k0_12, t_97bec, lane0 * (t_43952 + k0_26)),
-    );
-    let t_f67e6 = T::fma(k25, t_ae7e4, t_3120e + t_1cce9);
-    let t_b4e48 = T::fma(-lane0, qd2, t_fdea6);
-    let t_32278 = s2 * t_b4e48;
-    let t_aeb38 = c2 * t_b4e48;
-    let t_e41f3 = lane0 * t_a0a15;
-    let t_713ae = -k0_12 * t_6765f;
-    let t_8938a = qd3 * t_ae7e4;
-    let t_d9a73 = T::fma(-t_4249d, t_6765f, qd3 * t_282ad);
-    let t_8373a = T::fma(-qd3, t_97bec, t_4249d * t_85bd6);
-    let t_b18c1 = T::fma(-t_539a7, t_f342f, t_5ac7d * t_7959c);
-    let t_3ff27 = T::fma(-t_5ac7d, t_6230c, t_1585f * t_f342f);
-    let t_7105f = T::fma(-t_1585f, t_7959c, t_539a7 * t_6230c);
-    let t_92ae6 = -t_61de5 + t_34fd1;
-    let t_c1e64 = T::fma(-t_65c97, t_18469, t_bdbb2 * t_92ae6);
-    let t_86632 = T::fma(-t_bdbb2, t_846c5, t_600f7 * t_18469);
-    let t_95a23 = k0_0003 * t_86632;
-    let t_2a548 = T::fma(-t_600f7, t_92ae6, t_65c97 * t_846c5);
-    let t_29e0c = k0_02 * t_11a32;
-    let t_6193b = -k0_08 * t_c4edd;
-    let t_e2ab7 = t_29e0c + t_6193b;
-    let t_ae6cd = T::fma(k2, t_e5750, -t_d0388);
-    let t_38fd8 = T::fma(k2, t_be13f, -t_6bc75);
-    let t_f3d50 = t_33777 + t_2c1b5 + t_a00a2 + t_94fa8 + t_3d439 + t_9b2a1;
-    let t_d0bb7 = T::fma(-t_d0682, t_127a6, t_11a32 * t_7db43);
-    let t_b0915 = T::fma(-t_c4edd, t_7db43, t_d0682 * t_5ac41);
-    let t_431e8 = T::fma(-t_11a32, t_5ac41, t_c4edd * t_127a6);
+    let t_06c10 = c6 * t_2014c;
+    let t_55ecc = s6 * t_35a86;
+    let t_262ed = T::fma(k0_02, t_5ac41, T::fma(k0_238, t_127a6, t_06c10 + t_55ecc));
+    let t_02626 = T::fma(k0_02, t_127a6, t_06c10 + t_55ecc);
     let t_eef81 = T::fma(
         k0_02,
         t_02626,
@@ -1674,6 +633,614 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
+    let t_eeeac = T::fma(
+        -s6,
+        t_eef81,
+        T::fma(c6, t_37229, T::fma(-k0_0006, t_18469, T::fma(k0_03, t_846c5, t_14f6b))),
+    );
+    let t_d0b74 = -k0_02 * t_262ed;
+    let t_89cdf = k0_01 * t_06ea9;
+    let t_423d2 = T::fma(
+        k0_0003,
+        t_18469,
+        T::fma(
+            k0_03,
+            t_92ae6,
+            T::fma(
+                k0_0003,
+                t_846c5,
+                T::fma(
+                    -k0_033,
+                    t_5ac41,
+                    T::fma(
+                        -k0_000495,
+                        t_127a6,
+                        T::fma(k0_0010400000000000001, t_7db43, k5 * (t_d0b74 - t_89cdf)),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_41be3 = T::fma(k0_25, t_6230c, -t_feea0 + t_27532);
+    let t_4e96f = T::fma(
+        k3,
+        t_41be3,
+        T::fma(
+            s5,
+            t_423d2,
+            T::fma(
+                -c5,
+                t_eeeac,
+                T::fma(
+                    -k0_009000000000000001,
+                    t_f342f,
+                    T::fma(k0_005, t_7959c, k0_5 * t_6230c),
+                ),
+            ),
+        ),
+    );
+    let t_a4fc9 = s6 * t_37229;
+    let t_420fe = c6 * t_eef81;
+    let t_def9c = k0_02 * t_18469;
+    let t_3a453 = -k0_0006 * t_846c5;
+    let t_b70a6 = T::fma(-k0_25, t_7959c, t_af707 + t_f9510);
+    let t_228ef = T::fma(
+        -k3,
+        t_b70a6,
+        T::fma(
+            k0_003,
+            t_f342f,
+            T::fma(
+                k0_45,
+                t_7959c,
+                T::fma(k0_005, t_6230c, -t_a4fc9 - t_420fe - t_def9c - t_14f6b - t_3a453),
+            ),
+        ),
+    );
+    let t_88e46 = T::fma(k5, t_262ed, t_02626);
+    let t_938a2 = T::fma(k5, t_06ea9, t_9a2e6);
+    let t_bd9b7 = T::fma(-s6, t_938a2, T::fma(c6, t_88e46, k4 * t_2014c));
+    let t_94f63 = -t_206aa + t_530c1;
+    let t_f2b58 = t_206aa - t_530c1;
+    let t_d716f = T::fma(-k5, t_946c9, T::fma(k4, t_94f63, -t_f2b58));
+    let t_23b2a = T::fma(s5, t_d716f, T::fma(-c5, t_bd9b7, k12 * t_b70a6));
+    let t_3120e = -s4 * t_23b2a;
+    let t_8ee8e = T::fma(
+        -k4,
+        t_35a86,
+        T::fma(-c6, t_938a2, T::fma(-s6, t_88e46, k12 * t_41be3)),
+    );
+    let t_1cce9 = -c4 * t_8ee8e;
+    let t_8cfcc = t_3120e + t_1cce9;
+    let t_0f97e = k0_67 * t_8cfcc;
+    let t_ba85d = k25
+        * T::fma(-k0_03, t_282ad, T::fma(-k0_12, t_97bec, lane0 * (t_43952 + k0_26)));
+    let t_ab945 = -k0_12 * t_ba85d;
+    let t_65279 = T::fma(
+        -s4,
+        t_228ef,
+        T::fma(
+            c4,
+            t_4e96f,
+            T::fma(
+                k0_012,
+                t_282ad,
+                T::fma(k1_2, t_97bec, T::fma(-k0_02, t_4249d, t_0f97e + t_ab945)),
+            ),
+        ),
+    );
+    let t_a355f = t_e003f * t_65279;
+    let t_1a9ae = -k0_009000000000000001 * t_6230c;
+    let t_f7d20 = k0_003 * t_7959c;
+    let t_c1573 = k0_2 * t_f342f;
+    let t_233f6 = -c5 * t_423d2;
+    let t_070c4 = -s5 * t_eeeac;
+    let t_c6949 = k0_035 * t_8cfcc;
+    let t_9bfdb = k0_03 * t_ba85d;
+    let t_7168e = T::fma(
+        k0_012,
+        t_97bec,
+        T::fma(
+            k0_0225,
+            t_4249d,
+            t_282ad + t_1a9ae + t_f7d20 + t_c1573 + t_233f6 + t_070c4 - t_c6949 - t_9bfdb,
+        ),
+    );
+    let t_59118 = -t_2aa3b * t_7168e;
+    let t_139cf = k0_02 * c2;
+    let t_dfedd = -k0_35 * s2;
+    let t_57e6b = t_139cf + t_dfedd + k0_26;
+    let t_e1937 = lane0 * k40 * k0_02 * t_57e6b;
+    let t_0b066 = t_8fb6d + t_a20b9 + t_a355f + t_59118 + t_e1937;
+    let t_ef0ef = k0_093 * lane1;
+    let t_0c5b3 = lane0 * t_c730f;
+    let t_69445 = t_e003f * t_7168e;
+    let t_020c2 = t_2aa3b * t_65279;
+    let t_f92a8 = k0_68 * (t_3120e + t_1cce9 + t_ba85d);
+    let t_4aee2 = lane0 * (-k14 * t_57e6b);
+    let t_8bab1 = t_ef0ef + t_0c5b3 + t_69445 + t_020c2 - t_f92a8 - t_4aee2;
+    let t_3a038 = lane0 * k40 * t_57e6b;
+    let t_18d7d = (T::fma(
+        k0_26,
+        t_3120e + t_1cce9 + t_ba85d + t_3a038,
+        T::fma(-s2, t_8bab1, T::fma(c2, t_0b066, k3_5 * lane0)),
+    ))
+        .broadcast(0);
+    let t_dd5fa = k1 / t_18d7d;
+    let t_e725c = T::fma(k0_03, t_4249d, t_949f5);
+    let t_6380a = k12 * t_4c14e;
+    let t_dbc69 = -c5 * t_d716f;
+    let t_e5f62 = -s5 * t_bd9b7;
+    let t_f8133 = T::fma(k25, t_e725c, t_6380a + t_dbc69 + t_e5f62);
+    let t_4422f = t_e003f * t_f8133;
+    let t_9f9bf = T::fma(k0_12, t_4249d, t_8bf11);
+    let t_312d8 = c4 * t_23b2a;
+    let t_e175d = -s4 * t_8ee8e;
+    let t_06b3f = T::fma(k25, t_9f9bf, t_312d8 + t_e175d);
+    let t_cfca9 = t_2aa3b * t_06b3f;
+    let t_f2a6c = k0_68 * (t_4422f + t_cfca9);
+    let t_17cf8 = T::fma(lane0, t_d4d51, T::fma(k11_116, lane1, t_f2a6c));
+    let t_fd588 = t_17cf8.broadcast(0);
+    let t_89ed5 = T::fma(-t_dd5fa, t_fd588 * t_fd588, t_17cf8.broadcast(1));
+    let t_ad89e = k1 / t_89ed5;
+    let t_714a3 = -k0_12 * s2;
+    let t_074ad = k0_093 * c2;
+    let t_c1389 = -s2 * t_827d2;
+    let t_2c287 = -c2 * t_a1c47;
+    let t_27a92 = k0_26 * qd1;
+    let t_8f2af = T::fma(-qd1, t_139cf + t_dfedd, -t_27a92);
+    let t_81827 = qd1 * s2;
+    let t_999d0 = -c5 * t_6eae8;
+    let t_abc5d = -s5 * t_64988;
+    let t_39665 = -k0_25 * (-t_1585f * t_1585f - t_539a7 * t_539a7);
+    let t_6ae50 = k12 * (t_535b3 + t_3f8f7 + t_9937d + t_d4225 + t_39665);
+    let t_5104c = k0_12 * t_1fea2;
+    let t_2cfdc = -k0_12 * t_85bd6;
+    let t_2f5bc = k0_03 * t_6765f;
+    let t_7df29 = t_2cfdc - t_2f5bc;
+    let t_d316a = -t_7df29 * t_85bd6;
+    let t_325e8 = t_5104c + t_3f8f7 + t_d4225 + t_d316a;
+    let t_02673 = c4 * t_31e7b;
+    let t_486f5 = -s4 * t_4a53c;
+    let t_b42a6 = -k0_03 * t_1fea2;
+    let t_9480a = t_7df29 * t_6765f;
+    let t_36075 = t_b42a6 + t_322d2 + t_15a2e + t_9480a;
+    let t_7ad90 = t_fd588 * t_dd5fa;
+    let t_729cc = T::fma(
+        -t_48e9a,
+        t_7ad90,
+        T::fma(
+            -k0_68,
+            T::fma(
+                t_2aa3b,
+                T::fma(k25, t_36075, t_02673 + t_486f5),
+                t_e003f * T::fma(k25, t_325e8, t_999d0 + t_abc5d + t_6ae50),
+            ),
+            T::fma(
+                k40,
+                T::fma(
+                    k0_35,
+                    T::fma(qd1 * c2, t_8f2af, T::fma(-k0_02, t_e579a, t_b371f)),
+                    k0_02 * T::fma(t_8f2af, t_81827, T::fma(k0_35, t_e579a, t_c26cb)),
+                ),
+                T::fma(qd1, T::fma(qd2, t_714a3 + t_074ad, t_c1389 + t_2c287), tau2),
+            ),
+        ),
+    );
+    let t_9afe2 = k0_03 * t_e725c;
+    let t_14a3e = -k0_12 * t_9f9bf;
+    let t_c9bf6 = t_6380a + t_dbc69 + t_e5f62;
+    let t_1c6d4 = t_312d8 + t_e175d;
+    let t_f0402 = T::fma(
+        -k0_67,
+        t_1c6d4,
+        T::fma(
+            k0_035,
+            t_c9bf6,
+            T::fma(
+                -c4,
+                t_228ef,
+                T::fma(
+                    -s4,
+                    t_4e96f,
+                    T::fma(
+                        k0_0225,
+                        t_282ad,
+                        T::fma(
+                            -k0_02,
+                            t_97bec,
+                            T::fma(k25, t_9afe2 - t_14a3e, k1_5 * t_4249d),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_40b1f = t_f0402.broadcast(0);
+    let t_d74c8 = T::fma(-t_40b1f, t_7ad90, t_f0402.broadcast(1));
+    let t_c67bc = T::fma(
+        -t_ad89e,
+        t_d74c8 * t_d74c8,
+        T::fma(-t_dd5fa, t_40b1f * t_40b1f, t_f0402.broadcast(2)),
+    );
+    let t_98126 = k1 / t_c67bc;
+    let t_94a8e = t_40b1f * t_dd5fa;
+    let t_0bf18 = t_ad89e * t_d74c8;
+    let t_fe31c = T::fma(
+        -t_729cc,
+        t_0bf18,
+        T::fma(
+            -t_48e9a,
+            t_94a8e,
+            T::fma(
+                -k0_035,
+                t_999d0 + t_abc5d + t_6ae50,
+                T::fma(
+                    k0_02,
+                    t_65c37,
+                    T::fma(
+                        -k0_0225,
+                        t_3044e,
+                        T::fma(
+                            k0_67,
+                            t_02673 + t_486f5,
+                            T::fma(
+                                c4,
+                                t_bfd7a,
+                                T::fma(
+                                    s4,
+                                    t_0fdf2,
+                                    T::fma(
+                                        -t_a9c79,
+                                        t_85bd6,
+                                        T::fma(
+                                            t_ce8b1,
+                                            t_6765f,
+                                            T::fma(
+                                                k25,
+                                                T::fma(-k0_03, t_325e8, (-k0_12) * t_36075),
+                                                tau3,
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_25cbf = t_1a9ae + t_f7d20 + t_c1573 + t_233f6 + t_070c4;
+    let t_e3906 = t_25cbf.broadcast(0);
+    let t_896e2 = T::fma(-t_e3906, t_7ad90, t_25cbf.broadcast(1));
+    let t_746c6 = t_e3906 * t_dd5fa;
+    let t_ff7a3 = T::fma(
+        -t_896e2,
+        t_0bf18,
+        T::fma(-t_40b1f, t_746c6, t_25cbf.broadcast(2)),
+    );
+    let t_12e08 = T::fma(
+        -t_98126,
+        t_ff7a3 * t_ff7a3,
+        T::fma(
+            -t_ad89e,
+            t_896e2 * t_896e2,
+            T::fma(-t_dd5fa, t_e3906 * t_e3906, t_25cbf.broadcast(3)),
+        ),
+    );
+    let t_bff46 = k1 / t_12e08;
+    let t_20e90 = t_ad89e * t_896e2;
+    let t_f1ac9 = t_98126 * t_ff7a3;
+    let t_b6ab2 = T::fma(
+        -t_fe31c,
+        t_f1ac9,
+        T::fma(
+            -t_729cc,
+            t_20e90,
+            T::fma(
+                -t_48e9a,
+                t_746c6,
+                T::fma(
+                    -k0_2,
+                    t_3044e,
+                    tau4 + t_e2d35 + t_7ec5f + t_6bab5 - t_61289 - t_08c67 - t_03628,
+                ),
+            ),
+        ),
+    );
+    let t_14a89 = t_bff46 * t_b6ab2;
+    let t_d9863 = k0_02 * lane0;
+    let t_1b921 = c6 * lane0;
+    let t_2a552 = s6 * lane0;
+    let t_49cb6 = T::fma(k0_238, t_1b921, k0_02 * lane1);
+    let t_df233 = T::fma(-k0_01, c6, (-k0_02) * s6);
+    let t_4f5f2 = lane0 * t_df233;
+    let t_05f5f = T::fma(
+        k0_000495,
+        lane1,
+        T::fma(
+            k5,
+            T::fma(-k0_01, t_4f5f2, k0_238 * t_49cb6),
+            T::fma(k0_00042, t_2a552, k0_0524 * t_1b921),
+        ),
+    );
+    let t_15a20 = c6 * t_05f5f;
+    let t_a6818 = T::fma(-k0_238, t_2a552, k0_01 * lane1);
+    let t_0268e = T::fma(
+        -k0_0010400000000000001,
+        lane1,
+        T::fma(
+            k5,
+            T::fma(-k0_02, t_4f5f2, (-k0_238) * t_a6818),
+            T::fma(k0_00042, t_1b921, k0_0424 * t_2a552),
+        ),
+    );
+    let t_7af15 = s6 * t_0268e;
+    let t_ebced = t_a4fc9 + t_420fe + t_def9c + t_14f6b + t_3a453;
+    let t_4f525 = t_ebced.broadcast(0);
+    let t_1b316 = t_4f525 * t_dd5fa;
+    let t_61ea2 = T::fma(-t_fd588, t_1b316, t_ebced.broadcast(1));
+    let t_e0808 = T::fma(
+        -t_61ea2,
+        t_0bf18,
+        T::fma(-t_40b1f, t_1b316, t_ebced.broadcast(2)),
+    );
+    let t_874b5 = T::fma(
+        -t_e0808,
+        t_f1ac9,
+        T::fma(-t_61ea2, t_20e90, T::fma(-t_e3906, t_1b316, t_ebced.broadcast(3))),
+    );
+    let t_f1d06 = T::fma(
+        -t_bff46,
+        t_874b5 * t_874b5,
+        T::fma(
+            -t_98126,
+            t_e0808 * t_e0808,
+            T::fma(
+                -t_ad89e,
+                t_61ea2 * t_61ea2,
+                T::fma(
+                    -t_dd5fa,
+                    t_4f525 * t_4f525,
+                    (t_d9863 + t_15a20 + t_7af15).broadcast(0),
+                ),
+            ),
+        ),
+    );
+    let t_c78e9 = k1 / t_f1d06;
+    let t_ddeaa = t_ad89e * t_61ea2;
+    let t_bf05a = t_98126 * t_e0808;
+    let t_6fd9f = t_bff46 * t_874b5;
+    let t_d0093 = T::fma(
+        -t_b6ab2,
+        t_6fd9f,
+        T::fma(
+            -t_fe31c,
+            t_bf05a,
+            T::fma(
+                -t_729cc,
+                t_ddeaa,
+                T::fma(
+                    -t_48e9a,
+                    t_1b316,
+                    tau5 + t_82d43 + t_5c807 + t_0183a + t_92d14 + t_f83b6 + t_10280
+                        + t_5658e,
+                ),
+            ),
+        ),
+    );
+    let t_25516 = t_c78e9 * t_d0093;
+    let t_010fa = k0_01 * t_a6818;
+    let t_022f5 = -k0_02 * t_49cb6;
+    let t_c25d3 = T::fma(
+        k0_033,
+        lane1,
+        T::fma(
+            k5,
+            t_010fa - t_022f5,
+            T::fma(k0_000495, t_1b921, (-k0_0010400000000000001) * t_2a552),
+        ),
+    );
+    let t_5dbe9 = T::fma(
+        k0_033,
+        t_5ac41,
+        T::fma(
+            k0_000495,
+            t_127a6,
+            T::fma(-k0_0010400000000000001, t_7db43, k5 * (t_89cdf - t_d0b74)),
+        ),
+    );
+    let t_584a7 = t_5dbe9.broadcast(0);
+    let t_fb564 = t_584a7 * t_dd5fa;
+    let t_5aba0 = T::fma(-t_fd588, t_fb564, t_5dbe9.broadcast(1));
+    let t_9db02 = T::fma(
+        -t_5aba0,
+        t_0bf18,
+        T::fma(-t_40b1f, t_fb564, t_5dbe9.broadcast(2)),
+    );
+    let t_83a78 = T::fma(
+        -t_9db02,
+        t_f1ac9,
+        T::fma(-t_5aba0, t_20e90, T::fma(-t_e3906, t_fb564, t_5dbe9.broadcast(3))),
+    );
+    let t_b3320 = T::fma(
+        -t_83a78,
+        t_6fd9f,
+        T::fma(
+            -t_9db02,
+            t_bf05a,
+            T::fma(-t_5aba0, t_ddeaa, T::fma(-t_584a7, t_1b316, t_c25d3.broadcast(0))),
+        ),
+    );
+    let t_dee37 = t_c78e9 * t_b3320;
+    let t_54fdc = T::fma(
+        -t_c78e9,
+        t_b3320 * t_b3320,
+        T::fma(
+            -t_bff46,
+            t_83a78 * t_83a78,
+            T::fma(
+                -t_98126,
+                t_9db02 * t_9db02,
+                T::fma(
+                    -t_ad89e,
+                    t_5aba0 * t_5aba0,
+                    T::fma(-t_dd5fa, t_584a7 * t_584a7, t_c25d3.broadcast(1)),
+                ),
+            ),
+        ),
+    );
+    let t_6d362 = k1 / t_54fdc;
+    let t_113a2 = t_ad89e * t_5aba0;
+    let t_034d7 = t_98126 * t_9db02;
+    let t_5e6cf = t_bff46 * t_83a78;
+    let t_aaaa8 = t_6d362
+        * T::fma(
+            -t_d0093,
+            t_dee37,
+            T::fma(
+                -t_b6ab2,
+                t_5e6cf,
+                T::fma(
+                    -t_fe31c,
+                    t_034d7,
+                    T::fma(
+                        -t_729cc,
+                        t_113a2,
+                        T::fma(
+                            -t_48e9a,
+                            t_fb564,
+                            tau6 + t_8fe87 + t_2d105 + t_ec7be + t_1ed71 + t_a3f21
+                                + t_dca8f,
+                        ),
+                    ),
+                ),
+            ),
+        );
+    let t_bcaa9 = -t_dee37 * t_aaaa8;
+    let t_4e732 = t_25516 + t_bcaa9;
+    let t_0bc04 = -t_4e732 * t_6fd9f;
+    let t_55f17 = -t_5e6cf * t_aaaa8;
+    let t_270e6 = t_14a89 + t_0bc04 + t_55f17;
+    let t_f4ac4 = T::fma(
+        -t_034d7,
+        t_aaaa8,
+        T::fma(-t_4e732, t_bf05a, T::fma(-t_270e6, t_f1ac9, t_98126 * t_fe31c)),
+    );
+    let t_fd486 = T::fma(
+        -t_113a2,
+        t_aaaa8,
+        T::fma(
+            -t_4e732,
+            t_ddeaa,
+            T::fma(-t_270e6, t_20e90, T::fma(-t_f4ac4, t_0bf18, t_ad89e * t_729cc)),
+        ),
+    );
+    let t_efcaf = T::fma(
+        -t_fb564,
+        t_aaaa8,
+        T::fma(
+            -t_4e732,
+            t_1b316,
+            T::fma(
+                -t_270e6,
+                t_746c6,
+                T::fma(-t_f4ac4, t_94a8e, T::fma(-t_fd486, t_7ad90, t_48e9a * t_dd5fa)),
+            ),
+        ),
+    );
+    // q̈, joint 1 · value #7c50f946
+    let qdd_1 = t_efcaf.lane(0);
+    // q̈, joint 2 · value #5865853b
+    let qdd_2 = t_fd486.lane(0);
+    // q̈, joint 3 · value #509f21b6
+    let qdd_3 = t_f4ac4.lane(0);
+    // q̈, joint 4 · value #074a32bd
+    let qdd_4 = t_270e6.lane(0);
+    // q̈, joint 5 · value #f34751fe
+    let qdd_5 = t_4e732.lane(0);
+    // q̈, joint 6 · value #0497dada
+    let qdd_6 = t_aaaa8.lane(0);
+    // ∂q̈1/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #88201fb9
+    let dqdd_dq_1 = k0.lane(0);
+    let t_e2b10 = T::fma(-lane0, t_7ad90, lane1);
+    let t_e8019 = T::fma(-t_e2b10, t_0bf18, T::fma(-lane0, t_94a8e, lane4));
+    let t_35371 = T::fma(
+        -t_e8019,
+        t_f1ac9,
+        T::fma(-t_e2b10, t_20e90, T::fma(-lane0, t_746c6, lane3)),
+    );
+    let t_84735 = T::fma(
+        -t_35371,
+        t_6fd9f,
+        T::fma(-t_e8019, t_bf05a, T::fma(-t_e2b10, t_ddeaa, (-lane0) * t_1b316)),
+    );
+    let t_e3d4e = t_6d362
+        * T::fma(
+            -t_84735,
+            t_dee37,
+            T::fma(
+                -t_35371,
+                t_5e6cf,
+                T::fma(-t_e8019, t_034d7, T::fma(-t_e2b10, t_113a2, (-lane0) * t_fb564)),
+            ),
+        );
+    let t_b0be5 = T::fma(-t_dee37, t_e3d4e, t_c78e9 * t_84735);
+    let t_711ea = T::fma(
+        -t_5e6cf,
+        t_e3d4e,
+        T::fma(-t_b0be5, t_6fd9f, t_bff46 * t_35371),
+    );
+    let t_e245a = T::fma(
+        -t_034d7,
+        t_e3d4e,
+        T::fma(-t_b0be5, t_bf05a, T::fma(-t_711ea, t_f1ac9, t_98126 * t_e8019)),
+    );
+    let t_cf0c7 = T::fma(
+        -t_113a2,
+        t_e3d4e,
+        T::fma(
+            -t_b0be5,
+            t_ddeaa,
+            T::fma(-t_711ea, t_20e90, T::fma(-t_e245a, t_0bf18, t_ad89e * t_e2b10)),
+        ),
+    );
+    let t_db200 = T::fma(
+        -t_fb564,
+        t_e3d4e,
+        T::fma(
+            -t_b0be5,
+            t_1b316,
+            T::fma(
+                -t_711ea,
+                t_746c6,
+                T::fma(-t_e245a, t_94a8e, T::fma(-t_cf0c7, t_7ad90, lane0 * t_dd5fa)),
+            ),
+        ),
+    );
+    let t_f3276 = k2 * t_f92a8;
+    let t_06c0b = k40 * lane1;
+    let t_07088 = T::fma(lane1, qd1, (-lane0) * qd2);
+    let t_99b70 = k0_008 * t_07088;
+    let t_d9a73 = T::fma(-t_4249d, t_6765f, qd3 * t_282ad);
+    let t_8373a = T::fma(-qd3, t_97bec, t_4249d * t_85bd6);
+    let t_b18c1 = T::fma(-t_539a7, t_f342f, t_5ac7d * t_7959c);
+    let t_3ff27 = T::fma(-t_5ac7d, t_6230c, t_1585f * t_f342f);
+    let t_7105f = T::fma(-t_1585f, t_7959c, t_539a7 * t_6230c);
+    let t_c1e64 = T::fma(-t_65c97, t_18469, t_bdbb2 * t_92ae6);
+    let t_86632 = T::fma(-t_bdbb2, t_846c5, t_600f7 * t_18469);
+    let t_95a23 = k0_0003 * t_86632;
+    let t_2a548 = T::fma(-t_600f7, t_92ae6, t_65c97 * t_846c5);
+    let t_29e0c = k0_02 * t_11a32;
+    let t_6193b = -k0_08 * t_c4edd;
+    let t_e2ab7 = t_29e0c + t_6193b;
+    let t_ae6cd = T::fma(k2, t_e5750, -t_d0388);
+    let t_38fd8 = T::fma(k2, t_be13f, -t_6bc75);
+    let t_f3d50 = t_33777 + t_2c1b5 + t_a00a2 + t_94fa8 + t_3d439 + t_9b2a1;
+    let t_d0bb7 = T::fma(-t_d0682, t_127a6, t_11a32 * t_7db43);
+    let t_b0915 = T::fma(-t_c4edd, t_7db43, t_d0682 * t_5ac41);
+    let t_431e8 = T::fma(-t_11a32, t_5ac41, t_c4edd * t_127a6);
     let t_cba50 = T::fma(
         -qd6,
         t_eef81,
@@ -1721,23 +1288,6 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_56275 = t_14de7 + t_6193b;
     let t_4899d = T::fma(k2, t_acf17, -t_f1cc3);
     let t_1d03d = -t_5fa1b - t_e3cd9 - t_930a4 - t_2f8f3 - t_9d90d - t_d1a84;
-    let t_37229 = T::fma(
-        -k0_02,
-        t_9a2e6,
-        T::fma(
-            -k0_0010400000000000001,
-            t_5ac41,
-            T::fma(
-                k0_00042,
-                t_127a6,
-                T::fma(
-                    k0_042,
-                    t_7db43,
-                    k5 * T::fma(-k0_02, t_946c9, (-k0_238) * t_06ea9),
-                ),
-            ),
-        ),
-    );
     let t_de15d = T::fma(
         qd6,
         t_37229,
@@ -1780,34 +1330,9 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_7ec0e = T::fma(
-        k0_0003,
-        t_18469,
-        T::fma(
-            k0_03,
-            t_92ae6,
-            T::fma(
-                k0_0003,
-                t_846c5,
-                T::fma(
-                    -k0_033,
-                    t_5ac41,
-                    T::fma(
-                        -k0_000495,
-                        t_127a6,
-                        T::fma(
-                            k0_0010400000000000001,
-                            t_7db43,
-                            k5 * T::fma(-k0_01, t_06ea9, (-k0_02) * t_262ed),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_d0667 = T::fma(
+    let t_ee0c8 = T::fma(
         -qd5,
-        t_7ec0e,
+        t_423d2,
         T::fma(
             -s6,
             t_de15d,
@@ -1831,21 +1356,12 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_15878 = T::fma(k2, t_6bc75, -t_be13f);
     let t_54bf3 = t_15878 * t_262ed;
     let t_001b6 = T::fma(k2, t_f1cc3, -t_acf17);
-    let t_4f2b3 = t_001b6 * t_06ea9;
+    let t_dff65 = t_06ea9 * t_001b6;
     let t_47b3f = t_29e0c + t_14de7;
     let t_dbd1d = t_47b3f * t_946c9;
     let t_e1db8 = t_11a32 * t_9a2e6;
     let t_2bb1f = t_d0682 * t_02626;
-    let t_eeeac = T::fma(
-        -s6,
-        t_eef81,
-        T::fma(
-            c6,
-            t_37229,
-            T::fma(-k0_0006, t_18469, T::fma(k0_0003, t_92ae6, k0_03 * t_846c5)),
-        ),
-    );
-    let t_f465e = T::fma(
+    let t_3738a = T::fma(
         qd5,
         t_eeeac,
         T::fma(
@@ -1885,7 +1401,7 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
                                                         * T::fma(
                                                             k0_158,
                                                             -t_98fa5 - t_1caaa,
-                                                            t_54bf3 + t_4f2b3 + t_dbd1d,
+                                                            t_54bf3 + t_dff65 + t_dbd1d,
                                                         ),
                                                 ),
                                             ),
@@ -1899,44 +1415,15 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_54eec = T::fma(
-        -k3,
-        t_b70a6,
-        T::fma(
-            k0_0006,
-            t_846c5,
-            T::fma(
-                -k0_0003,
-                t_92ae6,
-                T::fma(
-                    -k0_02,
-                    t_18469,
-                    T::fma(
-                        -c6,
-                        t_eef81,
-                        T::fma(
-                            -s6,
-                            t_37229,
-                            T::fma(
-                                k0_003,
-                                t_f342f,
-                                T::fma(k0_45, t_7959c, k0_005 * t_6230c),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_4374f = T::fma(
+    let t_f5829 = T::fma(
         -qd4,
-        t_54eec,
+        t_228ef,
         T::fma(
             s5,
-            t_f465e,
+            t_3738a,
             T::fma(
                 -c5,
-                t_d0667,
+                t_ee0c8,
                 T::fma(
                     -t_c1ffd,
                     t_7959c,
@@ -1967,26 +1454,9 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_d07df = t_919c5 * t_92ae6;
     let t_b2949 = k0_02 * t_2a548;
     let t_67b7d = -k0_0006 * t_c1e64;
-    let t_4fb28 = T::fma(
-        k3,
-        t_41be3,
-        T::fma(
-            s5,
-            t_7ec0e,
-            T::fma(
-                -c5,
-                t_eeeac,
-                T::fma(
-                    -k0_009000000000000001,
-                    t_f342f,
-                    T::fma(k0_005, t_7959c, k0_5 * t_6230c),
-                ),
-            ),
-        ),
-    );
-    let t_6ed2a = T::fma(
+    let t_1edde = T::fma(
         qd4,
-        t_4fb28,
+        t_4e96f,
         T::fma(
             -t_198e9,
             t_f342f,
@@ -2014,81 +1484,42 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_1c6d4 = t_312d8 + t_e175d;
-    let t_33daf = k0_67 * t_6765f;
-    let t_c9bf6 = t_6380a + t_dbc69 + t_e5f62;
     let t_d4914 = T::fma(k2, t_5181e, -t_a51c4);
-    let t_8cfcc = t_3120e + t_1cce9;
-    let t_c4947 = k0_035 * qd3;
-    let t_939cc = T::fma(
-        -k0_75,
-        t_ae7e4,
-        T::fma(
-            -k0_035,
-            t_8cfcc,
-            T::fma(
-                -s5,
-                t_eeeac,
-                T::fma(
-                    -c5,
-                    t_7ec0e,
-                    T::fma(
-                        k0_2,
-                        t_f342f,
-                        T::fma(
-                            k0_003,
-                            t_7959c,
-                            T::fma(
-                                -k0_009000000000000001,
-                                t_6230c,
-                                T::fma(k0_012, t_97bec, T::fma(k0_0225, t_4249d, t_282ad)),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_58288 = T::fma(
+    let t_d9ab4 = T::fma(
         -t_df17e,
-        t_939cc,
+        t_7168e,
         T::fma(
-            t_8cfcc,
-            t_c4947,
+            -t_c9bf6,
+            t_d4914,
             T::fma(
-                -t_c9bf6,
-                t_d4914,
+                t_1c6d4,
+                t_33daf,
                 T::fma(
-                    t_1c6d4,
-                    t_33daf,
+                    -s4,
+                    t_1edde,
                     T::fma(
-                        -s4,
-                        t_6ed2a,
+                        c4,
+                        t_f5829,
                         T::fma(
-                            c4,
-                            t_4374f,
+                            -t_0b3b6,
+                            t_282ad,
                             T::fma(
-                                -t_0b3b6,
-                                t_282ad,
+                                t_4249d,
+                                t_a9c79,
                                 T::fma(
-                                    t_4249d,
-                                    t_a9c79,
+                                    k0_012,
+                                    t_8373a,
                                     T::fma(
-                                        k0_012,
-                                        t_8373a,
+                                        k1_2,
+                                        t_d9a73,
                                         T::fma(
-                                            k1_2,
-                                            t_d9a73,
-                                            k25
-                                                * T::fma(
-                                                    k0_03,
-                                                    t_8938a,
-                                                    T::fma(
-                                                        -t_e725c,
-                                                        T::fma(k2, t_2cfdc, -t_983a3),
-                                                        t_9f9bf * t_713ae,
-                                                    ),
-                                                ),
+                                            k25,
+                                            T::fma(
+                                                -t_e725c,
+                                                T::fma(k2, t_2cfdc, -t_2f5bc),
+                                                t_14a3e * t_6765f,
+                                            ),
+                                            qd3 * (t_c6949 + t_9bfdb),
                                         ),
                                     ),
                                 ),
@@ -2099,69 +1530,45 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_3be40 = k0_03 * t_85bd6;
     let t_a8cc5 = -k3 * T::fma(t_539a7, t_41be3, t_1585f * t_b70a6);
     let t_a8cb2 = -k0_009000000000000001 * t_b18c1;
     let t_53eea = k0_003 * t_3ff27;
     let t_a3ef2 = k0_2 * t_7105f;
     let t_f3a24 = t_198e9 * t_7959c;
     let t_78b55 = -t_64601 * t_6230c;
-    let t_db817 = -c5 * t_f465e;
-    let t_360f1 = -s5 * t_d0667;
+    let t_762d1 = -c5 * t_3738a;
+    let t_05979 = -s5 * t_ee0c8;
     let t_f17b0 = T::fma(k2, t_a51c4, -t_5181e);
-    let t_58add = k0_035 * t_85bd6;
-    let t_f3a88 = k0_67 * qd3;
-    let t_c8ef4 = T::fma(
-        -k3,
-        t_ae7e4,
-        T::fma(
-            k0_67,
-            t_8cfcc,
-            T::fma(
-                -s4,
-                t_54eec,
-                T::fma(
-                    c4,
-                    t_4fb28,
-                    T::fma(k0_012, t_282ad, T::fma(k1_2, t_97bec, (-k0_02) * t_4249d)),
-                ),
-            ),
-        ),
-    );
-    let t_7c3f1 = T::fma(
+    let t_1d798 = T::fma(
         t_df17e,
-        t_c8ef4,
+        t_65279,
         T::fma(
-            t_8cfcc,
-            t_f3a88,
+            t_c9bf6,
+            t_58add,
             T::fma(
-                t_c9bf6,
-                t_58add,
+                -t_1c6d4,
+                t_f17b0,
                 T::fma(
-                    -t_1c6d4,
-                    t_f17b0,
+                    -t_4249d,
+                    t_ce8b1,
                     T::fma(
-                        -t_4249d,
-                        t_ce8b1,
+                        t_0b3b6,
+                        t_97bec,
                         T::fma(
-                            t_0b3b6,
-                            t_97bec,
+                            k0_012,
+                            t_d9a73,
                             T::fma(
-                                k0_012,
-                                t_d9a73,
+                                k25,
                                 T::fma(
-                                    k25,
-                                    T::fma(
-                                        -k0_12,
-                                        t_8938a,
-                                        T::fma(
-                                            t_e725c,
-                                            t_3be40,
-                                            (-t_9f9bf) * T::fma(k2, t_983a3, -t_2cfdc),
-                                        ),
-                                    ),
+                                    t_85bd6,
+                                    t_9afe2,
+                                    (-t_9f9bf) * T::fma(k2, t_2f5bc, -t_2cfdc),
+                                ),
+                                T::fma(
+                                    qd3,
+                                    t_0f97e + t_ab945,
                                     t_a8cc5 + t_8373a + t_a8cb2 + t_53eea + t_a3ef2 + t_f3a24
-                                        + t_78b55 + t_db817 + t_360f1,
+                                        + t_78b55 + t_762d1 + t_05979,
                                 ),
                             ),
                         ),
@@ -2170,51 +1577,37 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_86825 = T::fma(
-        k14,
-        t_d24fb,
+    let t_01f1a = T::fma(
+        -t_2aa3b,
+        t_1d798,
         T::fma(
-            -k0_68,
-            t_f67e6,
+            t_e003f,
+            t_d9ab4,
             T::fma(
-                t_2aa3b,
-                t_c8ef4,
-                T::fma(t_e003f, t_939cc, T::fma(lane0, t_c730f, k0_093 * lane1)),
-            ),
-        ),
-    );
-    let t_c2e10 = T::fma(
-        -qd2,
-        t_86825,
-        T::fma(
-            -t_2aa3b,
-            t_7c3f1,
-            T::fma(
-                t_e003f,
-                t_58288,
+                lane0,
+                t_f4476,
                 T::fma(
-                    s2,
-                    t_e41f3,
+                    c2,
+                    t_99b70,
                     T::fma(
-                        lane1,
-                        t_a1c47,
+                        t_07088,
+                        t_d21c2,
                         T::fma(
-                            k0_008,
-                            t_aeb38,
+                            lane1,
                             T::fma(
-                                k0_8,
-                                t_32278,
-                                T::fma(
-                                    k0_68,
-                                    T::fma(qd2, t_f67e6, (-t_7dfaf) * t_81827),
-                                    k40
-                                        * T::fma(
-                                            k0_0004 * lane1,
-                                            t_81827,
-                                            (-k0_35)
-                                                * T::fma(-T::fma(k2, t_139cf, t_dfedd), t_fdea6, t_ee908),
-                                        ),
-                                ),
+                                k14 * qd1,
+                                T::fma(k2, t_139cf, t_dfedd),
+                                t_9143c + t_9d8cb,
+                            ),
+                            T::fma(
+                                T::fma(k0_0004, t_06c0b, -t_f2a6c),
+                                t_81827,
+                                qd2
+                                    * T::fma(
+                                        k2,
+                                        t_4aee2,
+                                        -t_020c2 - t_69445 - t_0c5b3 - t_ef0ef + t_f3276,
+                                    ),
                             ),
                         ),
                     ),
@@ -2225,47 +1618,265 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_2ff67 = t_e003f * t_06b3f;
     let t_744fb = -t_2aa3b * t_f8133;
     let t_f5440 = t_2ff67 + t_744fb;
-    let t_8166f = k0_68 * qd1;
-    let t_59cb9 = T::fma(
-        k0_8,
-        t_d24fb,
+    let t_2112d = T::fma(
+        t_2aa3b,
+        t_d9ab4,
         T::fma(
-            -t_2aa3b,
-            t_939cc,
-            T::fma(t_e003f, t_c8ef4, T::fma(lane0, t_b4992, (-k0_12) * lane1)),
+            t_e003f,
+            t_1d798,
+            T::fma(
+                lane0,
+                t_42b50,
+                T::fma(
+                    t_07088,
+                    t_76e7e,
+                    T::fma(
+                        s2,
+                        t_99b70,
+                        T::fma(
+                            lane1,
+                            T::fma(
+                                k0_8 * qd1,
+                                T::fma(-k2, t_dfedd, -t_139cf),
+                                -t_ad567 - t_6b695,
+                            ),
+                            T::fma(
+                                qd2,
+                                T::fma(k2, t_e1937, t_8fb6d + t_a20b9 + t_a355f + t_59118),
+                                qd1
+                                    * T::fma(
+                                        k2 * t_f5440,
+                                        t_43952,
+                                        c2 * T::fma(k0_12249999999999998, t_06c0b, t_f2a6c),
+                                    ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
         ),
     );
-    let t_c7bf9 = T::fma(
-        qd2,
-        t_59cb9,
+    let t_93f7f = T::fma(c2, t_efcaf, (-s2) * t_7acd3);
+    let t_3b702 = t_e003f * t_93f7f;
+    let t_261eb = qd1 * t_7a959;
+    let t_19c1e = s2 * t_efcaf;
+    let t_9082b = -t_261eb - t_19c1e;
+    let t_3263c = t_2aa3b * t_9082b;
+    let t_b043e = t_22637 + t_3b702 + t_3263c;
+    let t_69129 = s4 * t_b043e;
+    let t_bb2f5 = c4 * t_f4ac4;
+    let t_8ae51 = t_9e0cc + t_25516 + t_bcaa9 + t_69129 + t_bb2f5;
+    let t_0213b = s6 * t_8ae51;
+    let t_44d59 = c4 * t_b043e;
+    let t_2810f = s4 * t_f4ac4;
+    let t_10b01 = t_b5776 + t_44d59 - t_2810f;
+    let t_62c2d = -c5 * t_10b01;
+    let t_d1523 = t_e003f * t_9082b;
+    let t_fe41f = -t_2aa3b * t_93f7f;
+    let t_db349 = t_4c785 + t_14a89 + t_0bc04 + t_55f17 + t_d1523 + t_fe41f;
+    let t_d4a51 = -s5 * t_db349;
+    let t_76ca8 = t_e0b9f + t_62c2d + t_d4a51;
+    let t_9179c = c6 * t_76ca8;
+    let t_b833c = t_c2969 - t_b7ee6 - t_0213b - t_9179c;
+    let t_5adf4 = T::fma(k0_68, t_fd486, t_b371f + t_20163);
+    let t_6c0a6 = t_2aa3b * t_5adf4;
+    let t_5143e = T::fma(-k0_67, t_f4ac4, t_6dccc + t_322d2 + t_786aa + t_6c0a6);
+    let t_67f52 = s4 * t_5143e;
+    let t_d3cc1 = t_4c785 + t_d1523 + t_fe41f;
+    let t_2d2c9 = k0_26 * t_efcaf;
+    let t_70a20 = T::fma(
+        -k0_67,
+        t_b043e,
         T::fma(
-            t_2aa3b,
-            t_58288,
+            k0_035,
+            t_d3cc1,
+            T::fma(k0_68, T::fma(-k2, t_261eb, -t_19c1e), t_b0bb0 - t_2d2c9),
+        ),
+    );
+    let t_5f244 = c4 * t_70a20;
+    let t_63e63 = t_67f52 - t_5f244;
+    let t_e2c6a = c6 * t_63e63;
+    let t_4993b = c4 * t_5143e;
+    let t_589f1 = s4 * t_70a20;
+    let t_59780 = t_4993b + t_589f1;
+    let t_eb070 = t_e003f * t_5adf4;
+    let t_ccf11 = k0_035 * t_f4ac4;
+    let t_0f553 = t_535b3 + t_3f8f7 + t_9937d + t_eb070 + t_ccf11;
+    let t_c81b1 = T::fma(-s5, t_0f553, (-c5) * t_59780);
+    let t_1a706 = -s6 * t_c81b1;
+    let t_01aa4 = s5 * t_10b01;
+    let t_7e693 = c5 * t_db349;
+    let t_8e620 = t_9cce7 + t_aaaa8 - t_01aa4 + t_7e693;
+    let t_ebf53 = t_b7ee6 + t_9179c + t_0213b;
+    let t_9164a = T::fma(
+        -k0_08,
+        t_ebf53,
+        T::fma(
+            k0_01,
+            t_8e620,
+            T::fma(k0_158, t_b833c, t_2854a + t_e7c4a + t_e2c6a + t_1a706),
+        ),
+    );
+    let t_777b5 = s5 * t_59780;
+    let t_ec739 = c5 * t_0f553;
+    let t_360ce = c6 * t_8ae51;
+    let t_96fb1 = -s6 * t_76ca8;
+    let t_7d41b = t_b16da + t_360ce + t_96fb1;
+    let t_139c4 = T::fma(
+        -k0_01,
+        t_7d41b,
+        T::fma(-k0_02, t_ebf53, t_c1eb0 + t_fb15d + t_e1040 - t_777b5 + t_ec739),
+    );
+    let t_7979f = T::fma(k0_02, t_b833c, t_e2c6a + t_1a706);
+    let t_693b6 = T::fma(
+        -k0_02,
+        t_7979f,
+        T::fma(
+            -k0_0010400000000000001,
+            t_8e620,
             T::fma(
-                t_e003f,
-                t_7c3f1,
+                k0_00042,
+                t_7d41b,
                 T::fma(
-                    -lane1,
-                    t_5a748,
+                    k0_042,
+                    t_ebf53,
                     T::fma(
-                        c2,
-                        t_e41f3,
+                        k5,
+                        T::fma(-k0_02, t_139c4, (-k0_238) * t_9164a),
+                        t_3bfb4 + t_4d7f4,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_7113d = c6 * t_693b6;
+    let t_4af30 = t_b16da + t_7dd9f + t_360ce + t_96fb1;
+    let t_aca4f = c6 * t_c81b1;
+    let t_20a09 = s6 * t_63e63;
+    let t_f40e7 = T::fma(
+        k0_02,
+        t_8e620,
+        T::fma(
+            k0_08,
+            t_7d41b,
+            T::fma(k0_158, t_4af30, t_abf34 + t_2939a + t_aca4f + t_20a09),
+        ),
+    );
+    let t_b57d4 = T::fma(k0_02, t_4af30, t_aca4f + t_20a09);
+    let t_df9eb = T::fma(
+        k0_02,
+        t_b57d4,
+        T::fma(
+            k0_000495,
+            t_8e620,
+            T::fma(
+                k0_052000000000000005,
+                t_7d41b,
+                T::fma(
+                    k0_00042,
+                    t_ebf53,
+                    T::fma(
+                        k5,
+                        T::fma(-k0_01, t_139c4, k0_238 * t_f40e7),
+                        t_50bc0 + t_dd8bb,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_dad0e = -s6 * t_df9eb;
+    let t_249cf = -t_9cce7 + t_01aa4 - t_7e693;
+    let t_3f4bd = T::fma(
+        -k0_0006,
+        t_8ae51,
+        T::fma(
+            k0_0003,
+            t_249cf,
+            T::fma(k0_03, t_76ca8, t_0b030 + t_11e95 + t_7113d + t_dad0e),
+        ),
+    );
+    let t_35c96 = T::fma(
+        k0_0003,
+        t_8ae51,
+        T::fma(
+            k0_03,
+            t_249cf,
+            T::fma(
+                k0_0003,
+                t_76ca8,
+                T::fma(
+                    -k0_033,
+                    t_8e620,
+                    T::fma(
+                        -k0_000495,
+                        t_7d41b,
                         T::fma(
-                            k6,
-                            t_aeb38,
+                            k0_0010400000000000001,
+                            t_ebf53,
                             T::fma(
-                                t_b4e48,
-                                t_c8115,
+                                k5,
+                                T::fma(-k0_01, t_9164a, (-k0_02) * t_f40e7),
+                                t_2d105 + t_ec7be + t_e4cc9 + t_53e98,
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_7622b = -t_9e0cc - t_bb2f5 - t_69129;
+    let t_25ddc = T::fma(
+        -k0_25,
+        t_e17d2 - t_b5776 + t_2810f - t_44d59,
+        t_5f244 - t_67f52,
+    );
+    let t_3ea16 = T::fma(
+        k3,
+        t_25ddc,
+        T::fma(
+            -k0_009000000000000001,
+            t_db349,
+            T::fma(
+                k0_005,
+                t_7622b,
+                T::fma(
+                    k0_5,
+                    t_10b01,
+                    T::fma(s5, t_35c96, T::fma(-c5, t_3f4bd, t_de5a7 + t_93f6b)),
+                ),
+            ),
+        ),
+    );
+    let t_7d36c = T::fma(
+        -k0_25,
+        -t_9e0cc + t_5b951 - t_bb2f5 - t_69129,
+        t_4993b + t_589f1,
+    );
+    let t_f99e5 = T::fma(
+        -k3,
+        t_7d36c,
+        T::fma(
+            k0_003,
+            t_db349,
+            T::fma(
+                k0_45,
+                t_7622b,
+                T::fma(
+                    k0_005,
+                    t_10b01,
+                    T::fma(
+                        -c6,
+                        t_df9eb,
+                        T::fma(
+                            k0_0006,
+                            t_76ca8,
+                            T::fma(
+                                -k0_0003,
+                                t_249cf,
                                 T::fma(
-                                    T::fma(c2, t_7dfaf, k2 * s2 * t_f5440),
-                                    t_8166f,
-                                    k40
-                                        * T::fma(
-                                            k0_12249999999999998 * lane1,
-                                            t_01dce,
-                                            k0_02
-                                                * T::fma(T::fma(-k2, t_dfedd, -t_139cf), t_fdea6, t_ee908),
-                                        ),
+                                    -k0_02,
+                                    t_8ae51,
+                                    T::fma(-s6, t_693b6, t_82d43 + t_5c807 + t_babba + t_6547f),
                                 ),
                             ),
                         ),
@@ -2274,81 +1885,193 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_5d70e = T::fma(-c2, t_86825, (-s2) * t_59cb9);
-    let t_eb9fa = t_85bd6 * t_7c3f1;
-    let t_56e31 = t_b371f + t_d4357;
+    let t_4b483 = T::fma(k5, t_f40e7, t_b57d4);
+    let t_61876 = T::fma(k5, t_9164a, t_7979f);
+    let t_3c6f4 = T::fma(k4, t_c81b1, T::fma(-s6, t_61876, c6 * t_4b483));
+    let t_68d7b = t_777b5 - t_ec739;
+    let t_467b7 = T::fma(
+        k4,
+        t_68d7b,
+        T::fma(-k5, t_139c4, -(t_45b0d - t_777b5 + t_ec739)),
+    );
+    let t_baa02 = T::fma(k12, t_7d36c, T::fma(s5, t_467b7, (-c5) * t_3c6f4));
+    let t_c9eb3 = -s4 * t_baa02;
+    let t_0a1fb = T::fma(
+        k12,
+        t_25ddc,
+        T::fma(-c6, t_61876, T::fma(-k4, t_63e63, (-s6) * t_4b483)),
+    );
+    let t_be39e = -c4 * t_0a1fb;
+    let t_80b90 = t_c9eb3 + t_be39e;
+    let t_f0850 = k25
+        * T::fma(
+            -k0_03,
+            t_d3cc1,
+            T::fma(
+                -k0_12,
+                t_b043e,
+                T::fma(k0_68, T::fma(k2, t_261eb, t_19c1e), t_9a5e1 + t_2d2c9),
+            ),
+        );
+    let t_ba7b5 = T::fma(
+        -k0_12,
+        t_f0850,
+        T::fma(
+            -k0_02,
+            t_f4ac4,
+            T::fma(
+                k0_012,
+                t_d3cc1,
+                T::fma(
+                    k1_2,
+                    t_b043e,
+                    T::fma(
+                        k0_67,
+                        t_80b90,
+                        T::fma(-s4, t_f99e5, T::fma(c4, t_3ea16, t_92616 + t_769b5)),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_88f58 = T::fma(
+        -k0_03,
+        t_f0850,
+        T::fma(
+            k0_0225,
+            t_f4ac4,
+            T::fma(
+                k0_012,
+                t_b043e,
+                T::fma(
+                    -k0_035,
+                    t_80b90,
+                    T::fma(
+                        k0_2,
+                        t_db349,
+                        T::fma(
+                            k0_003,
+                            t_7622b,
+                            T::fma(
+                                -k0_009000000000000001,
+                                t_10b01,
+                                T::fma(
+                                    -s5,
+                                    t_3f4bd,
+                                    T::fma(
+                                        -c5,
+                                        t_35c96,
+                                        t_03628 - t_e2d35 + t_5d7ca + t_d3adc + t_d3cc1,
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_b325c = T::fma(
+        k0_35,
+        t_9082b,
+        T::fma(k0_02, t_93f7f, T::fma(t_bc5ab - t_e7509, t_7acd3, t_2d2c9)),
+    );
+    let t_51af0 = t_2aa3b
+        * T::fma(
+            k25,
+            T::fma(k0_03, t_f4ac4, t_5104c + t_3f8f7 + t_d316a + t_eb070),
+            T::fma(
+                k12,
+                t_535b3 + t_3f8f7 + t_9937d + t_39665 + t_eb070 + t_ccf11,
+                T::fma(-s5, t_3c6f4, (-c5) * t_467b7),
+            ),
+        );
+    let t_fdea7 = t_e003f
+        * T::fma(
+            k25,
+            T::fma(k0_12, t_f4ac4, t_b42a6 + t_322d2 + t_9480a + t_6c0a6),
+            T::fma(-s4, t_0a1fb, c4 * t_baa02),
+        );
+    let t_29bed = t_85bd6 * t_1d798;
+    let t_ae2c2 = k0_26 * t_b7ded;
+    let t_56e31 = T::fma(-c2, t_ae2c2, t_b371f);
     let t_1a977 = T::fma(-k0_8, lane1, t_2ff67 + t_744fb);
-    let t_f47b4 = t_af88b + t_c26cb;
+    let t_f47b4 = T::fma(-s2, t_ae2c2, t_c26cb);
     let t_d974f = T::fma(-k14, lane1, t_4422f + t_cfca9);
-    let t_fdcd9 = t_6765f * t_58288;
-    let t_9309c = t_97bec * t_d94d0;
-    let t_84344 = t_ca03d + t_e2f39;
-    let t_8d377 = t_939cc * t_84344;
-    let t_3c088 = t_c6d93 + t_68bdb;
-    let t_69ff3 = t_f8133 * t_3c088;
-    let t_2ce94 = t_282ad * t_26486;
-    let t_0e296 = t_8b804 - t_33cd2;
-    let t_c3d4d = t_c8ef4 * t_0e296;
-    let t_8b436 = t_ff15f + t_8be10;
-    let t_ad878 = t_06b3f * t_8b436;
-    let t_1cbfc = T::fma(
+    let t_5610c = t_6765f * t_d9ab4;
+    let t_088e2 = t_97bec * t_88f58;
+    let t_1fb87 = t_3b702 + t_3263c;
+    let t_904a3 = t_7168e * t_1fb87;
+    let t_52256 = t_322d2 + t_6c0a6;
+    let t_514e9 = t_f8133 * t_52256;
+    let t_8cbb8 = t_282ad * t_ba7b5;
+    let t_39c5b = t_d1523 + t_fe41f;
+    let t_e92bd = t_65279 * t_39c5b;
+    let t_6a277 = t_3f8f7 + t_eb070;
+    let t_8cd42 = t_06b3f * t_6a277;
+    let t_71d2b = T::fma(
         -t_f47b4,
         t_d974f,
         T::fma(
             t_56e31,
             t_1a977,
             T::fma(
-                t_b6f12,
-                t_5d70e,
+                t_51af0 - t_fdea7,
+                t_8bd95,
                 T::fma(
-                    qd1,
-                    T::fma(-c2, t_c7bf9, (-s2) * t_c2e10),
+                    c2,
                     T::fma(
-                        lane0,
-                        T::fma(
-                            -c2,
-                            T::fma(
+                        -t_8bab1,
+                        t_efcaf,
+                        (-lane0)
+                            * T::fma(
                                 k14,
-                                t_18f32,
+                                t_b325c,
                                 T::fma(
                                     k0_093,
-                                    t_1e6c9,
+                                    t_fd486,
                                     T::fma(
                                         k6,
-                                        t_5a9ce,
+                                        t_9082b,
                                         T::fma(
                                             k0_008,
-                                            t_c7f40,
+                                            t_93f7f,
                                             T::fma(
                                                 -k0_68,
-                                                T::fma(k25, t_57459, t_ad09b + t_8f0c0),
+                                                t_c9eb3 + t_be39e + t_f0850,
                                                 T::fma(
                                                     t_2aa3b,
-                                                    t_26486,
-                                                    T::fma(t_e003f, t_d94d0, T::fma(-t_a0a15, t_01dce, t_5f5c5)),
+                                                    t_ba7b5,
+                                                    T::fma(t_e003f, t_88f58, T::fma(-qd1, t_42b50, t_9c322)),
                                                 ),
                                             ),
                                         ),
                                     ),
                                 ),
                             ),
-                            (-s2)
+                    ),
+                    T::fma(
+                        s2,
+                        T::fma(
+                            -t_0b066,
+                            t_efcaf,
+                            (-lane0)
                                 * T::fma(
                                     k0_8,
-                                    t_18f32,
+                                    t_b325c,
                                     T::fma(
                                         -k0_12,
-                                        t_1e6c9,
+                                        t_fd486,
                                         T::fma(
                                             k0_008,
-                                            t_5a9ce,
+                                            t_9082b,
                                             T::fma(
                                                 k0_8,
-                                                t_c7f40,
+                                                t_93f7f,
                                                 T::fma(
                                                     -t_2aa3b,
-                                                    t_d94d0,
-                                                    T::fma(t_e003f, t_26486, T::fma(-t_a0a15, t_81827, t_292dd)),
+                                                    t_88f58,
+                                                    T::fma(t_e003f, t_ba7b5, T::fma(-qd1, t_f4476, t_292dd)),
                                                 ),
                                             ),
                                         ),
@@ -2356,116 +2079,56 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
                                 ),
                         ),
                         T::fma(
-                            t_0d5e2 - t_6d32d,
-                            t_8bd95,
-                            t_eb9fa - t_fdcd9 + t_9309c + t_8d377 + t_69ff3 - t_2ce94
-                                - t_c3d4d - t_ad878,
+                            qd1,
+                            T::fma(-c2, t_2112d, (-s2) * t_01f1a),
+                            t_29bed - t_5610c + t_088e2 + t_904a3 + t_514e9 - t_8cbb8
+                                - t_e92bd - t_8cd42,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_46b47 = t_1cbfc.broadcast(0);
-    let t_e6a44 = T::fma(
-        t_5daf3,
-        t_d06d9 * t_d06d9,
-        T::fma(
-            t_8c6d7,
-            t_30958 * t_30958,
-            T::fma(
-                t_c0996,
-                t_0ae08 * t_0ae08,
-                T::fma(t_3dd1b * t_483f0, t_31f8a * t_31f8a, t_31f8a),
-            ),
-        ),
-    );
-    let t_089a0 = t_8c6d7 * t_30958;
-    let t_618e1 = t_5daf3 * t_20d32;
-    let t_2558c = T::fma(
-        t_d06d9,
-        t_618e1,
-        T::fma(t_06a04, t_089a0, T::fma(-t_0ae08, t_5934d, -t_c53ef)),
-    );
-    let t_ca230 = t_5daf3 * t_ef50b;
-    let t_65988 = T::fma(t_d06d9, t_ca230, T::fma(-t_30958, t_3ba62, t_ee51f));
-    let t_c0046 = T::fma(
-        lane3,
-        t_65988,
-        T::fma(lane4, t_2558c, T::fma(lane1, t_e6a44, lane0 * t_831ab)),
-    );
-    let t_27b9b = t_1cbfc.broadcast(1);
-    let t_89d6a = T::fma(
-        t_5daf3,
-        t_20d32 * t_20d32,
-        T::fma(
-            t_8c6d7,
-            t_06a04 * t_06a04,
-            T::fma(t_012a7 * t_c0996, t_483f0 * t_483f0, t_483f0),
-        ),
-    );
-    let t_556d6 = T::fma(t_ef50b, t_618e1, T::fma(-t_06a04, t_3ba62, -t_5934d));
-    let t_91e2c = T::fma(
-        lane3,
-        t_556d6,
-        T::fma(lane4, t_89d6a, T::fma(lane1, t_2558c, lane0 * t_832be)),
-    );
-    let t_84aa0 = t_1cbfc.broadcast(2);
-    let t_947ba = T::fma(
-        t_5daf3,
-        t_ef50b * t_ef50b,
-        T::fma(t_f73c9 * t_8c6d7, t_c0996 * t_c0996, t_c0996),
-    );
-    let t_f8565 = T::fma(
-        lane3,
-        t_947ba,
-        T::fma(lane4, t_556d6, T::fma(lane1, t_65988, lane0 * t_1295e)),
-    );
-    let t_65af4 = t_1cbfc.broadcast(3);
-    let t_cdeab = T::fma(-t_9ead1, t_2fd2e, t_c32e5);
-    let t_7fd98 = lane0 * t_cdeab;
-    let t_f2fe3 = T::fma(-t_d06d9, t_2fd2e, t_089a0);
-    let t_f6370 = T::fma(-t_20d32, t_2fd2e, t_8c6d7 * t_06a04);
-    let t_85acc = T::fma(-t_ef50b, t_2fd2e, -t_3ba62);
-    let t_48f61 = T::fma(
-        lane3,
-        t_85acc,
-        T::fma(lane4, t_f6370, T::fma(lane1, t_f2fe3, t_7fd98)),
-    );
-    let t_9d771 = lane0 * t_42777;
-    let t_28864 = k5 * t_9d771;
-    let t_1b921 = c6 * lane0;
-    let t_49cb6 = T::fma(k0_238, t_1b921, k0_02 * lane1);
-    let t_c8cc7 = T::fma(k5, t_49cb6, k0_02 * t_1b921);
-    let t_2a552 = s6 * lane0;
-    let t_a6818 = T::fma(-k0_238, t_2a552, k0_01 * lane1);
-    let t_6c2cf = T::fma(k5, t_a6818, (-k0_02) * t_2a552);
-    let t_1ef24 = T::fma(-s6, t_6c2cf, c6 * t_c8cc7);
-    let t_a2b56 = T::fma(-s5, t_1ef24, c5 * t_28864);
-    let t_58e01 = T::fma(-s5, t_28864, (-c5) * t_1ef24);
-    let t_320c2 = T::fma(-c6, t_6c2cf, (-s6) * t_c8cc7);
-    let t_a2851 = T::fma(-s4, t_320c2, c4 * t_58e01);
-    let t_29136 = T::fma(t_2aa3b, t_a2851, t_e003f * t_a2b56);
-    let t_0bf59 = T::fma(-c4, t_320c2, (-s4) * t_58e01);
-    let t_3489b = k0_0004 * t_c4edd;
-    let t_c3993 = s6 * t_11a32;
-    let t_bc12a = c6 * t_d0682;
-    let t_887e9 = t_c3993 - t_bc12a;
-    let t_ee4e1 = lane0 * t_887e9;
-    let t_b0527 = T::fma(-t_c4edd, t_2a552, lane1 * t_d0682);
-    let t_bfabe = T::fma(-lane1, t_11a32, t_c4edd * t_1b921);
-    let t_cd10f = T::fma(
-        k0_000495,
+    let t_8175c = t_71d2b.broadcast(0);
+    let t_a0708 = t_71d2b.broadcast(1);
+    let t_bf6b4 = t_71d2b.broadcast(2);
+    let t_de661 = t_71d2b.broadcast(3);
+    let t_038ca = T::fma(-s6, t_05f5f, T::fma(c6, t_0268e, (-k0_0006) * lane0));
+    let t_c8e70 = T::fma(
+        -k0_033,
         lane1,
         T::fma(
             k5,
-            T::fma(-k0_01, t_9d771, k0_238 * t_49cb6),
-            lane0 * T::fma(k0_00042, s6, k0_0524 * c6),
+            t_022f5 - t_010fa,
+            T::fma(
+                -k0_000495,
+                t_1b921,
+                T::fma(k0_0010400000000000001, t_2a552, k0_0003 * lane0),
+            ),
         ),
     );
-    let t_b1430 = T::fma(
+    let t_8a5ef = T::fma(s5, t_c8e70, (-c5) * t_038ca);
+    let t_8fbd9 = -t_d9863 - t_7af15 - t_15a20;
+    let t_c8cc7 = T::fma(k5, t_49cb6, k0_02 * t_1b921);
+    let t_6c2cf = T::fma(k5, t_a6818, (-k0_02) * t_2a552);
+    let t_1ef24 = T::fma(-s6, t_6c2cf, c6 * t_c8cc7);
+    let t_87b61 = lane0 * k5 * t_df233;
+    let t_6ccf3 = T::fma(-s5, t_87b61, (-c5) * t_1ef24);
+    let t_320c2 = T::fma(-c6, t_6c2cf, (-s6) * t_c8cc7);
+    let t_b786d = T::fma(-c4, t_320c2, (-s4) * t_6ccf3);
+    let t_c928b = T::fma(k0_67, t_b786d, T::fma(-s4, t_8fbd9, c4 * t_8a5ef));
+    let t_591fb = t_2aa3b * t_c928b;
+    let t_1eec8 = T::fma(-k0_035, t_b786d, T::fma(-s5, t_038ca, (-c5) * t_c8e70));
+    let t_01878 = t_e003f * t_1eec8;
+    let t_20998 = k0_68 * t_b786d;
+    let t_af6da = T::fma(k2, t_20998, -t_591fb - t_01878);
+    let t_3489b = k0_0004 * t_c4edd;
+    let t_0020e = lane0 * T::fma(-c6, t_d0682, s6 * t_11a32);
+    let t_b0527 = T::fma(-t_c4edd, t_2a552, lane1 * t_d0682);
+    let t_bfabe = T::fma(-lane1, t_11a32, t_c4edd * t_1b921);
+    let t_b92c2 = T::fma(
         -qd6,
-        t_cd10f,
+        t_05f5f,
         T::fma(
             k0_042,
             t_bfabe,
@@ -2474,46 +2137,36 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
                 t_b0527,
                 T::fma(
                     -k0_0010400000000000001,
-                    t_ee4e1,
+                    t_0020e,
                     T::fma(
                         lane1,
                         t_f3d50,
                         T::fma(
-                            -t_4610d - t_ad711 - t_c0128 - t_867b7 - t_e91d0 - t_6b471
-                                + t_3489b,
-                            t_1b921,
-                            k5
-                                * T::fma(
-                                    -t_38fd8,
-                                    t_9d771,
+                            k5,
+                            T::fma(
+                                -t_38fd8,
+                                t_4f5f2,
+                                T::fma(
+                                    -t_a6818,
+                                    t_ae6cd,
                                     T::fma(
-                                        -t_ae6cd,
-                                        t_a6818,
-                                        T::fma(
-                                            -t_e2ab7,
-                                            t_49cb6,
-                                            k0_158 * T::fma(-k2 * t_d0682, t_9d771, t_c4edd * t_49cb6),
-                                        ),
+                                        -t_49cb6,
+                                        t_e2ab7,
+                                        k0_158 * T::fma(-k2 * t_d0682, t_4f5f2, t_c4edd * t_49cb6),
                                     ),
                                 ),
+                            ),
+                            (-t_4610d - t_ad711 - t_c0128 - t_867b7 - t_e91d0 - t_6b471
+                                + t_3489b) * t_1b921,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_54c4c = T::fma(
-        -k0_0010400000000000001,
-        lane1,
-        T::fma(
-            k5,
-            T::fma(-k0_02, t_9d771, (-k0_238) * t_a6818),
-            lane0 * T::fma(k0_00042, c6, k0_0424 * s6),
-        ),
-    );
-    let t_ed72d = T::fma(
+    let t_3ff99 = T::fma(
         qd6,
-        t_54c4c,
+        t_0268e,
         T::fma(
             k0_00042,
             t_bfabe,
@@ -2522,52 +2175,42 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
                 t_b0527,
                 T::fma(
                     k0_000495,
-                    t_ee4e1,
+                    t_0020e,
                     T::fma(
                         lane1,
                         t_1d03d,
                         T::fma(
-                            t_c0128 + t_ad711 + t_4610d + t_6b471 + t_e91d0 + t_867b7
-                                - t_3489b,
-                            t_2a552,
-                            k5
-                                * T::fma(
-                                    -t_4899d,
-                                    t_9d771,
+                            k5,
+                            T::fma(
+                                -t_4899d,
+                                t_4f5f2,
+                                T::fma(
+                                    -t_a6818,
+                                    t_56275,
                                     T::fma(
-                                        -t_56275,
-                                        t_a6818,
-                                        T::fma(
-                                            -t_709c0,
-                                            t_49cb6,
-                                            k0_158 * T::fma(-k2 * t_11a32, t_9d771, t_c4edd * t_a6818),
-                                        ),
+                                        -t_49cb6,
+                                        t_709c0,
+                                        k0_158 * T::fma(-k2 * t_11a32, t_4f5f2, t_c4edd * t_a6818),
                                     ),
                                 ),
+                            ),
+                            (t_c0128 + t_ad711 + t_4610d + t_6b471 + t_e91d0 + t_867b7
+                                - t_3489b) * t_2a552,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_8a462 = T::fma(
-        -k0_033,
-        lane1,
-        T::fma(
-            k5,
-            T::fma(-k0_01, t_a6818, (-k0_02) * t_49cb6),
-            lane0 * T::fma(-k0_000495, c6, T::fma(k0_0010400000000000001, s6, k0_0003)),
-        ),
-    );
-    let t_fc57d = T::fma(
+    let t_071b5 = T::fma(
         -qd5,
-        t_8a462,
+        t_c8e70,
         T::fma(
             -s6,
-            t_ed72d,
+            t_3ff99,
             T::fma(
                 c6,
-                t_b1430,
+                t_b92c2,
                 lane0 * T::fma(k2, t_7c3b6, T::fma(-k0_03, t_65c97, t_ba9f1 + t_28268)),
             ),
         ),
@@ -2576,11 +2219,10 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_4c757 = t_49cb6 * t_d0682;
     let t_047d0 = t_49cb6 * t_15878;
     let t_144d9 = t_a6818 * t_001b6;
-    let t_27b7e = t_9d771 * t_47b3f;
-    let t_d70f2 = T::fma(-s6, t_cd10f, T::fma(c6, t_54c4c, (-k0_0006) * lane0));
-    let t_55155 = T::fma(
+    let t_9a1f8 = lane0 * t_df233 * t_47b3f;
+    let t_33f5c = T::fma(
         qd5,
-        t_d70f2,
+        t_038ca,
         T::fma(
             k0_0010400000000000001,
             t_bfabe,
@@ -2589,200 +2231,189 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
                 t_b0527,
                 T::fma(
                     -k0_033,
-                    t_ee4e1,
+                    t_0020e,
                     T::fma(
-                        k5,
-                        T::fma(k0_158, -t_53959 - t_4c757, t_047d0 + t_144d9 + t_27b7e),
-                        lane0
-                            * T::fma(
-                                -k2,
-                                t_97913,
-                                T::fma(
-                                    c6,
-                                    t_1d03d,
-                                    T::fma(
-                                        s6,
-                                        t_f3d50,
-                                        T::fma(k0_0004, t_887e9, t_d0dca - t_36439 - t_d0dca),
-                                    ),
-                                ),
+                        lane0,
+                        T::fma(-k2, t_97913, t_d0dca - t_36439 - t_d0dca),
+                        T::fma(
+                            k5,
+                            T::fma(
+                                k0_158,
+                                -t_53959 - t_4c757,
+                                t_047d0 + t_144d9 + t_9a1f8,
                             ),
+                            T::fma(
+                                -t_5fa1b - t_e3cd9 - t_930a4 - t_2f8f3 - t_9d90d - t_d1a84
+                                    - t_94fa8,
+                                t_1b921,
+                                (t_33777 + t_2c1b5 + t_a00a2 + t_94fa8 + t_3d439 + t_9b2a1
+                                    + t_e3cd9) * t_2a552,
+                            ),
+                        ),
                     ),
                 ),
             ),
         ),
     );
-    let t_336f1 = T::fma(-c6, t_cd10f, T::fma(-s6, t_54c4c, (-k0_02) * lane0));
-    let t_9ff2b = T::fma(-qd4, t_336f1, T::fma(s5, t_55155, (-c5) * t_fc57d));
+    let t_03b1a = T::fma(-qd4, t_8fbd9, T::fma(s5, t_33f5c, (-c5) * t_071b5));
     let t_31432 = -k0_0006 * t_65c97;
-    let t_0a1a1 = s6 * t_b1430;
-    let t_2bf1f = c6 * t_ed72d;
-    let t_8da6b = T::fma(s5, t_8a462, (-c5) * t_d70f2);
-    let t_57204 = T::fma(
+    let t_b9864 = s6 * t_b92c2;
+    let t_41e62 = c6 * t_3ff99;
+    let t_58503 = T::fma(
         qd4,
-        t_8da6b,
-        T::fma(lane0, t_31432 - t_7c3b6, -t_0a1a1 - t_2bf1f),
+        t_8a5ef,
+        T::fma(lane0, t_31432 - t_7c3b6, -t_b9864 - t_41e62),
     );
-    let t_44ed4 = T::fma(-k0_035, t_0bf59, T::fma(-s5, t_d70f2, (-c5) * t_8a462));
-    let t_27aa8 = T::fma(
+    let t_e582b = T::fma(-s4, t_320c2, c4 * t_6ccf3);
+    let t_51628 = T::fma(-s5, t_1ef24, c5 * t_87b61);
+    let t_79b42 = qd3 * t_b786d;
+    let t_81ca0 = T::fma(
         -t_df17e,
-        t_44ed4,
+        t_1eec8,
         T::fma(
-            t_0bf59,
-            t_c4947,
+            k0_035,
+            t_79b42,
             T::fma(
                 -t_d4914,
-                t_a2b56,
-                T::fma(t_a2851, t_33daf, T::fma(-s4, t_57204, c4 * t_9ff2b)),
+                t_51628,
+                T::fma(t_e582b, t_33daf, T::fma(-s4, t_58503, c4 * t_03b1a)),
             ),
         ),
     );
-    let t_d6351 = -c5 * t_55155;
-    let t_5d84a = -s5 * t_fc57d;
-    let t_35eb9 = T::fma(k0_67, t_0bf59, T::fma(-s4, t_336f1, c4 * t_8da6b));
-    let t_144d8 = T::fma(
+    let t_65e9e = -c5 * t_33f5c;
+    let t_77550 = -s5 * t_071b5;
+    let t_6b991 = T::fma(
         t_df17e,
-        t_35eb9,
+        t_c928b,
         T::fma(
-            t_0bf59,
-            t_f3a88,
-            T::fma(t_a2b56, t_58add, T::fma(-t_f17b0, t_a2851, t_d6351 + t_5d84a)),
+            k0_67,
+            t_79b42,
+            T::fma(t_51628, t_58add, T::fma(-t_f17b0, t_e582b, t_65e9e + t_77550)),
         ),
     );
-    let t_f6a01 = T::fma(-k0_68, t_0bf59, T::fma(t_2aa3b, t_35eb9, t_e003f * t_44ed4));
-    let t_09908 = T::fma(
-        -qd2,
-        t_f6a01,
-        T::fma(
-            -t_2aa3b,
-            t_144d8,
-            T::fma(t_e003f, t_27aa8, k0_68 * T::fma(qd2, t_0bf59, (-t_29136) * t_81827)),
-        ),
+    let t_3c3af = T::fma(t_2aa3b, t_e582b, t_e003f * t_51628);
+    let t_bef34 = T::fma(
+        -qd1 * t_3c3af,
+        t_43952,
+        T::fma(-t_2aa3b, t_6b991, T::fma(t_e003f, t_81ca0, qd2 * t_af6da)),
     );
-    let t_9f9d8 = T::fma(-t_2aa3b, t_a2b56, t_e003f * t_a2851);
-    let t_56692 = s2 * t_9f9d8;
-    let t_f0bf4 = c2 * t_29136;
-    let t_fc584 = T::fma(-t_2aa3b, t_44ed4, t_e003f * t_35eb9);
-    let t_35087 = T::fma(
+    let t_8fa8b = T::fma(-t_2aa3b, t_51628, t_e003f * t_e582b);
+    let t_72c90 = s2 * t_8fa8b;
+    let t_9af1a = c2 * t_3c3af;
+    let t_36873 = T::fma(-t_2aa3b, t_1eec8, t_e003f * t_c928b);
+    let t_672a2 = T::fma(
         qd2,
-        t_fc584,
+        t_36873,
         T::fma(
             t_2aa3b,
-            t_27aa8,
-            T::fma(t_e003f, t_144d8, T::fma(k2, t_56692, t_f0bf4) * t_8166f),
+            t_81ca0,
+            T::fma(t_e003f, t_6b991, k0_68 * qd1 * T::fma(k2, t_72c90, t_9af1a)),
         ),
     );
-    let t_ef126 = T::fma(-c2, t_f6a01, (-s2) * t_fc584);
-    let t_99daa = t_85bd6 * t_144d8;
-    let t_27c50 = t_6765f * t_27aa8;
-    let t_65088 = t_44ed4 * t_84344;
-    let t_a3a59 = t_a2b56 * t_3c088;
-    let t_8f11c = t_35eb9 * t_0e296;
-    let t_ec36e = t_a2851 * t_8b436;
-    let t_d576d = T::fma(
+    let t_a5e40 = -s2 * t_36873;
+    let t_fee59 = t_85bd6 * t_6b991;
+    let t_b9d4e = t_6765f * t_81ca0;
+    let t_c0ccb = t_1eec8 * t_1fb87;
+    let t_591e6 = t_51628 * t_52256;
+    let t_ef7a9 = t_c928b * t_39c5b;
+    let t_63fdd = t_e582b * t_6a277;
+    let t_57dee = T::fma(
         -t_f47b4,
-        t_29136,
+        t_3c3af,
         T::fma(
             t_56e31,
-            t_9f9d8,
+            t_8fa8b,
             T::fma(
-                t_b6f12,
-                t_ef126,
+                t_efcaf,
+                T::fma(-c2, t_01878 + t_591fb - t_20998, t_a5e40),
                 T::fma(
                     qd1,
-                    T::fma(-c2, t_35087, (-s2) * t_09908),
-                    t_99daa - t_27c50 + t_65088 + t_a3a59 - t_8f11c - t_ec36e,
+                    T::fma(-c2, t_672a2, (-s2) * t_bef34),
+                    t_fee59 - t_b9d4e + t_c0ccb + t_591e6 - t_ef7a9 - t_63fdd,
                 ),
             ),
         ),
     );
-    let t_6fc59 = t_d576d.broadcast(0);
-    let t_8ec05 = t_d576d.broadcast(1);
-    let t_cd79b = lane1 * t_d06d9;
-    let t_de051 = t_5daf3
-        * T::fma(
-            lane3,
-            t_ef50b,
-            T::fma(lane4, t_20d32, T::fma(lane0, t_9ead1, t_cd79b)),
-        );
-    let t_acd6f = T::fma(
-        -t_8ec05,
-        t_de051,
+    let t_f68c1 = t_57dee.broadcast(0);
+    let t_d7915 = t_57dee.broadcast(1);
+    let t_f7d4e = T::fma(
+        -t_d7915,
+        t_e3d4e,
         T::fma(
-            -t_48f61,
-            t_6fc59,
+            -t_b0be5,
+            t_f68c1,
             T::fma(
-                -t_f8565,
-                t_65af4,
+                -t_711ea,
+                t_de661,
                 T::fma(
-                    -t_91e2c,
-                    t_84aa0,
-                    T::fma(-t_c0046, t_27b9b, (-t_c9576) * t_46b47),
+                    -t_e245a,
+                    t_bf6b4,
+                    T::fma(-t_cf0c7, t_a0708, (-t_db200) * t_8175c),
                 ),
             ),
         ),
     );
     // ∂q̈1/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #5cc0fc4a
-    let dqdd_dq_2 = t_acd6f.lane(0);
-    let t_2245b = T::fma(
-        t_6d32d - t_0d5e2,
+    let dqdd_dq_2 = t_f7d4e.lane(0);
+    let t_cef6d = T::fma(
+        t_fdea7 - t_51af0,
         t_8bd95,
-        t_fdcd9 + t_2ce94 + t_c3d4d + t_ad878 - t_eb9fa - t_9309c - t_8d377 - t_69ff3,
+        t_5610c + t_8cbb8 + t_e92bd + t_8cd42 - t_29bed - t_088e2 - t_904a3 - t_514e9,
     );
-    let t_7edf7 = t_2245b.broadcast(0);
-    let t_5fe4a = t_2245b.broadcast(1);
-    let t_40e9e = t_2245b.broadcast(2);
-    let t_21ef1 = t_2245b.broadcast(3);
-    let t_1015b = t_27c50 + t_8f11c + t_ec36e - t_99daa - t_65088 - t_a3a59;
-    let t_7a6b0 = t_1015b.broadcast(0);
-    let t_9965c = t_1015b.broadcast(1);
-    let t_b9e94 = T::fma(
-        -t_9965c,
-        t_de051,
+    let t_3f6b9 = t_cef6d.broadcast(0);
+    let t_2070d = t_cef6d.broadcast(1);
+    let t_01760 = t_cef6d.broadcast(2);
+    let t_e27b4 = t_cef6d.broadcast(3);
+    let t_16935 = t_b9d4e + t_ef7a9 + t_63fdd - t_fee59 - t_c0ccb - t_591e6;
+    let t_51121 = t_16935.broadcast(0);
+    let t_32174 = t_16935.broadcast(1);
+    let t_c9da0 = T::fma(
+        -t_32174,
+        t_e3d4e,
         T::fma(
-            -t_48f61,
-            t_7a6b0,
+            -t_b0be5,
+            t_51121,
             T::fma(
-                -t_f8565,
-                t_21ef1,
+                -t_711ea,
+                t_e27b4,
                 T::fma(
-                    -t_91e2c,
-                    t_40e9e,
-                    T::fma(-t_c0046, t_5fe4a, (-t_c9576) * t_7edf7),
+                    -t_e245a,
+                    t_01760,
+                    T::fma(-t_cf0c7, t_2070d, (-t_db200) * t_3f6b9),
                 ),
             ),
         ),
     );
     // ∂q̈1/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #73c6904d
-    let dqdd_dq_3 = t_b9e94.lane(0);
-    let t_c4253 = -t_f945d - t_b8265;
-    let t_c9b66 = t_659fa - t_41c6a;
-    let t_e150c = t_3e45a - t_cfa1d;
-    let t_37f9d = T::fma(
+    let dqdd_dq_3 = t_c9da0.lane(0);
+    let t_ac61a = -t_bb2f5 - t_69129;
+    let t_abe93 = t_44d59 - t_2810f;
+    let t_4607e = t_5f244 - t_67f52;
+    let t_470df = T::fma(
         -t_8ee8e,
-        t_bf72b,
+        t_59780,
         T::fma(
             t_23b2a,
-            t_e150c,
+            t_4607e,
             T::fma(
-                -t_54eec,
-                t_c9b66,
+                -t_228ef,
+                t_abe93,
                 T::fma(
-                    t_4fb28,
-                    t_c4253,
+                    t_4e96f,
+                    t_ac61a,
                     T::fma(
                         -t_35a43,
-                        t_064fa,
+                        t_0a1fb,
                         T::fma(
-                            t_b54b0,
+                            t_baa02,
                             -t_feea0 + t_27532,
                             T::fma(
                                 -t_6230c,
-                                t_2df78,
+                                t_f99e5,
                                 T::fma(
                                     t_7959c,
-                                    t_2aa12,
-                                    T::fma(-t_1585f, t_6ed2a, t_539a7 * t_4374f),
+                                    t_3ea16,
+                                    T::fma(-t_1585f, t_1edde, t_539a7 * t_f5829),
                                 ),
                             ),
                         ),
@@ -2791,71 +2422,71 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_40f7e = t_37f9d.broadcast(0);
-    let t_21fd2 = t_37f9d.broadcast(1);
-    let t_7eed7 = t_37f9d.broadcast(2);
-    let t_5ff2b = t_37f9d.broadcast(3);
-    let t_491f3 = T::fma(
-        -t_bf72b,
+    let t_ef1bb = t_470df.broadcast(0);
+    let t_d020f = t_470df.broadcast(1);
+    let t_b1262 = t_470df.broadcast(2);
+    let t_922b6 = t_470df.broadcast(3);
+    let t_03a6e = T::fma(
+        -t_59780,
         t_320c2,
         T::fma(
-            t_e150c,
-            t_58e01,
+            t_4607e,
+            t_6ccf3,
             T::fma(
-                -t_336f1,
-                t_c9b66,
-                T::fma(t_8da6b, t_c4253, T::fma(-t_1585f, t_57204, t_539a7 * t_9ff2b)),
+                -t_8fbd9,
+                t_abe93,
+                T::fma(t_8a5ef, t_ac61a, T::fma(-t_1585f, t_58503, t_539a7 * t_03b1a)),
             ),
         ),
     );
-    let t_56bd4 = t_491f3.broadcast(0);
-    let t_37c27 = t_491f3.broadcast(1);
-    let t_76375 = T::fma(
-        -t_37c27,
-        t_de051,
+    let t_0b051 = t_03a6e.broadcast(0);
+    let t_ec0a5 = t_03a6e.broadcast(1);
+    let t_712e9 = T::fma(
+        -t_ec0a5,
+        t_e3d4e,
         T::fma(
-            -t_48f61,
-            t_56bd4,
+            -t_b0be5,
+            t_0b051,
             T::fma(
-                -t_f8565,
-                t_5ff2b,
+                -t_711ea,
+                t_922b6,
                 T::fma(
-                    -t_91e2c,
-                    t_7eed7,
-                    T::fma(-t_c0046, t_21fd2, (-t_c9576) * t_40f7e),
+                    -t_e245a,
+                    t_b1262,
+                    T::fma(-t_cf0c7, t_d020f, (-t_db200) * t_ef1bb),
                 ),
             ),
         ),
     );
     // ∂q̈1/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #f3158755
-    let dqdd_dq_4 = t_76375.lane(0);
-    let t_333b6 = t_bfd16 - t_e2b79;
-    let t_36cc6 = t_bd253 + t_b6f47;
-    let t_53ebc = T::fma(
+    let dqdd_dq_4 = t_712e9.lane(0);
+    let t_b2b86 = t_01aa4 - t_7e693;
+    let t_e4f28 = t_62c2d + t_d4a51;
+    let t_3b2b8 = T::fma(
         -t_d716f,
-        t_275ea,
+        t_c81b1,
         T::fma(
             t_bd9b7,
-            t_02fbf,
+            t_68d7b,
             T::fma(
-                -t_7ec0e,
-                t_36cc6,
+                -t_423d2,
+                t_e4f28,
                 T::fma(
                     t_eeeac,
-                    t_333b6,
+                    t_b2b86,
                     T::fma(
                         -t_2014c,
-                        t_7e993,
+                        t_467b7,
                         T::fma(
                             t_94f63,
-                            t_761cb,
+                            t_3c6f4,
                             T::fma(
                                 -t_846c5,
-                                t_fc76e,
+                                t_35c96,
                                 T::fma(
                                     t_92ae6,
-                                    t_1ea87,
-                                    T::fma(-t_600f7, t_f465e, t_65c97 * t_d0667),
+                                    t_3f4bd,
+                                    T::fma(-t_600f7, t_3738a, t_65c97 * t_ee0c8),
                                 ),
                             ),
                         ),
@@ -2864,72 +2495,72 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_cd81e = t_53ebc.broadcast(0);
-    let t_ae871 = t_53ebc.broadcast(1);
-    let t_0b777 = t_53ebc.broadcast(2);
-    let t_ec7ca = t_53ebc.broadcast(3);
-    let t_55f30 = T::fma(
-        t_275ea,
-        t_28864,
+    let t_02360 = t_3b2b8.broadcast(0);
+    let t_2130c = t_3b2b8.broadcast(1);
+    let t_c4407 = t_3b2b8.broadcast(2);
+    let t_e33b3 = t_3b2b8.broadcast(3);
+    let t_0287a = T::fma(
+        t_c81b1,
+        t_87b61,
         T::fma(
-            t_02fbf,
+            t_68d7b,
             t_1ef24,
             T::fma(
-                -t_8a462,
-                t_36cc6,
-                T::fma(t_d70f2, t_333b6, T::fma(-t_600f7, t_55155, t_65c97 * t_fc57d)),
+                -t_c8e70,
+                t_e4f28,
+                T::fma(t_038ca, t_b2b86, T::fma(-t_600f7, t_33f5c, t_65c97 * t_071b5)),
             ),
         ),
     );
-    let t_241da = t_55f30.broadcast(0);
-    let t_43187 = t_55f30.broadcast(1);
-    let t_268c5 = T::fma(
-        -t_43187,
-        t_de051,
+    let t_83f6d = t_0287a.broadcast(0);
+    let t_a2f1a = t_0287a.broadcast(1);
+    let t_a5b55 = T::fma(
+        -t_a2f1a,
+        t_e3d4e,
         T::fma(
-            -t_48f61,
-            t_241da,
+            -t_b0be5,
+            t_83f6d,
             T::fma(
-                -t_f8565,
-                t_ec7ca,
+                -t_711ea,
+                t_e33b3,
                 T::fma(
-                    -t_91e2c,
-                    t_0b777,
-                    T::fma(-t_c0046, t_ae871, (-t_c9576) * t_cd81e),
+                    -t_e245a,
+                    t_c4407,
+                    T::fma(-t_cf0c7, t_2130c, (-t_db200) * t_02360),
                 ),
             ),
         ),
     );
     // ∂q̈1/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #36f86109
-    let dqdd_dq_5 = t_268c5.lane(0);
-    let t_2008c = t_8db63 + t_b5593;
-    let t_01a9e = t_b40d6 + t_3e56f;
-    let t_2672f = t_dd57e + t_d2baa;
-    let t_432d4 = t_ab60d + t_a5125;
-    let t_b3781 = T::fma(
+    let dqdd_dq_5 = t_a5b55.lane(0);
+    let t_0521e = t_360ce + t_96fb1;
+    let t_8b3a6 = t_9179c + t_0213b;
+    let t_b0b7e = t_e2c6a + t_1a706;
+    let t_47caa = t_aca4f + t_20a09;
+    let t_a0109 = T::fma(
         -t_938a2,
-        t_432d4,
+        t_47caa,
         T::fma(
             t_88e46,
-            t_2672f,
+            t_b0b7e,
             T::fma(
                 -t_eef81,
-                t_01a9e,
+                t_8b3a6,
                 T::fma(
                     t_37229,
-                    t_2008c,
+                    t_0521e,
                     T::fma(
-                        -t_e4214,
+                        -t_61876,
                         t_06c10 + t_55ecc,
                         T::fma(
-                            t_da2ee,
+                            t_4b483,
                             t_2cb4b + t_2b1af,
                             T::fma(
                                 -t_7db43,
-                                t_3ea41,
+                                t_df9eb,
                                 T::fma(
                                     t_127a6,
-                                    t_b2f58,
+                                    t_693b6,
                                     T::fma(-t_d0682, t_de15d, t_11a32 * t_cba50),
                                 ),
                             ),
@@ -2939,331 +2570,356 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_9f6bf = t_b3781.broadcast(0);
-    let t_80713 = t_b3781.broadcast(1);
-    let t_dd618 = t_b3781.broadcast(2);
-    let t_be66c = t_b3781.broadcast(3);
-    let t_e6b10 = T::fma(
-        -t_432d4,
+    let t_2d7a4 = t_a0109.broadcast(0);
+    let t_4c750 = t_a0109.broadcast(1);
+    let t_ef84b = t_a0109.broadcast(2);
+    let t_0e7f8 = t_a0109.broadcast(3);
+    let t_cdf54 = T::fma(
+        -t_47caa,
         t_6c2cf,
         T::fma(
-            t_2672f,
+            t_b0b7e,
             t_c8cc7,
             T::fma(
-                -t_cd10f,
-                t_01a9e,
+                -t_05f5f,
+                t_8b3a6,
                 T::fma(
-                    t_54c4c,
-                    t_2008c,
+                    t_0268e,
+                    t_0521e,
                     T::fma(
                         -t_d0682,
-                        t_ed72d,
-                        T::fma(t_11a32, t_b1430, lane0 * (t_83ea1 + t_51d67)),
+                        t_3ff99,
+                        T::fma(t_11a32, t_b92c2, lane0 * (t_7113d + t_dad0e)),
                     ),
                 ),
             ),
         ),
     );
-    let t_46d37 = t_e6b10.broadcast(0);
-    let t_65ce3 = t_e6b10.broadcast(1);
-    let t_ccae3 = T::fma(
-        -t_65ce3,
-        t_de051,
+    let t_0e2ea = t_cdf54.broadcast(0);
+    let t_ef33d = t_cdf54.broadcast(1);
+    let t_0481d = T::fma(
+        -t_ef33d,
+        t_e3d4e,
         T::fma(
-            -t_48f61,
-            t_46d37,
+            -t_b0be5,
+            t_0e2ea,
             T::fma(
-                -t_f8565,
-                t_be66c,
+                -t_711ea,
+                t_0e7f8,
                 T::fma(
-                    -t_91e2c,
-                    t_dd618,
-                    T::fma(-t_c0046, t_80713, (-t_c9576) * t_9f6bf),
+                    -t_e245a,
+                    t_ef84b,
+                    T::fma(-t_cf0c7, t_4c750, (-t_db200) * t_2d7a4),
                 ),
             ),
         ),
     );
     // ∂q̈1/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #39ee7210
-    let dqdd_dq_6 = t_ccae3.lane(0);
+    let dqdd_dq_6 = t_0481d.lane(0);
     // ∂q̈2/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #88201fb9
     let dqdd_dq_7 = k0.lane(1);
     // ∂q̈2/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #4354bbe9
-    let dqdd_dq_8 = t_acd6f.lane(1);
+    let dqdd_dq_8 = t_f7d4e.lane(1);
     // ∂q̈2/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #e8fb695f
-    let dqdd_dq_9 = t_b9e94.lane(1);
+    let dqdd_dq_9 = t_c9da0.lane(1);
     // ∂q̈2/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #0e0a177a
-    let dqdd_dq_10 = t_76375.lane(1);
+    let dqdd_dq_10 = t_712e9.lane(1);
     // ∂q̈2/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #f5b498d6
-    let dqdd_dq_11 = t_268c5.lane(1);
+    let dqdd_dq_11 = t_a5b55.lane(1);
     // ∂q̈2/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #58f2a7a3
-    let dqdd_dq_12 = t_ccae3.lane(1);
+    let dqdd_dq_12 = t_0481d.lane(1);
     // ∂q̈3/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #88201fb9
     let dqdd_dq_13 = k0.lane(2);
     // ∂q̈3/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #ccd63fc0
-    let dqdd_dq_14 = t_acd6f.lane(2);
+    let dqdd_dq_14 = t_f7d4e.lane(2);
     // ∂q̈3/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #88df6494
-    let dqdd_dq_15 = t_b9e94.lane(2);
+    let dqdd_dq_15 = t_c9da0.lane(2);
     // ∂q̈3/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #b80d45ea
-    let dqdd_dq_16 = t_76375.lane(2);
+    let dqdd_dq_16 = t_712e9.lane(2);
     // ∂q̈3/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #885971bb
-    let dqdd_dq_17 = t_268c5.lane(2);
+    let dqdd_dq_17 = t_a5b55.lane(2);
     // ∂q̈3/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #bfa3948d
-    let dqdd_dq_18 = t_ccae3.lane(2);
+    let dqdd_dq_18 = t_0481d.lane(2);
     // ∂q̈4/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #88201fb9
     let dqdd_dq_19 = k0.lane(3);
     // ∂q̈4/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #96ae10a4
-    let dqdd_dq_20 = t_acd6f.lane(3);
+    let dqdd_dq_20 = t_f7d4e.lane(3);
     // ∂q̈4/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #8bd3a621
-    let dqdd_dq_21 = t_b9e94.lane(3);
+    let dqdd_dq_21 = t_c9da0.lane(3);
     // ∂q̈4/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #d6fe4495
-    let dqdd_dq_22 = t_76375.lane(3);
+    let dqdd_dq_22 = t_712e9.lane(3);
     // ∂q̈4/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #07dc0bf5
-    let dqdd_dq_23 = t_268c5.lane(3);
+    let dqdd_dq_23 = t_a5b55.lane(3);
     // ∂q̈4/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #725e64b9
-    let dqdd_dq_24 = t_ccae3.lane(3);
+    let dqdd_dq_24 = t_0481d.lane(3);
     // ∂q̈5/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #88201fb9
     let dqdd_dq_25 = k0.lane(0);
-    let t_06581 = T::fma(lane1, t_01946, t_7fd98);
-    let t_f218c = T::fma(lane0, t_f2fe3, t_5daf3 * t_cd79b);
-    let t_2a40c = T::fma(lane1, t_618e1, lane0 * t_f6370);
-    let t_5de95 = T::fma(lane1, t_ca230, lane0 * t_85acc);
-    let t_6c6b8 = T::fma(t_171a3 * t_5daf3, t_8c6d7 * t_8c6d7, t_8c6d7);
-    let t_32813 = T::fma(-lane1, t_2fd2e, lane0 * t_6c6b8);
-    let t_65a3b = t_5daf3 * T::fma(-lane0, t_99074, lane1);
-    let t_bab26 = T::fma(
-        -t_8ec05,
-        t_65a3b,
+    let t_58dae = t_6d362 * T::fma(-lane0, t_dee37, lane1);
+    let t_42f67 = T::fma(-t_dee37, t_58dae, lane0 * t_c78e9);
+    let t_d4d1c = T::fma(-t_5e6cf, t_58dae, (-t_42f67) * t_6fd9f);
+    let t_12946 = T::fma(
+        -t_034d7,
+        t_58dae,
+        T::fma(-t_42f67, t_bf05a, (-t_d4d1c) * t_f1ac9),
+    );
+    let t_f3768 = T::fma(
+        -t_113a2,
+        t_58dae,
+        T::fma(-t_42f67, t_ddeaa, T::fma(-t_d4d1c, t_20e90, (-t_12946) * t_0bf18)),
+    );
+    let t_022bd = T::fma(
+        -t_fb564,
+        t_58dae,
         T::fma(
-            -t_6fc59,
-            t_32813,
+            -t_42f67,
+            t_1b316,
+            T::fma(-t_d4d1c, t_746c6, T::fma(-t_12946, t_94a8e, (-t_f3768) * t_7ad90)),
+        ),
+    );
+    let t_b9c38 = T::fma(
+        -t_d7915,
+        t_58dae,
+        T::fma(
+            -t_f68c1,
+            t_42f67,
             T::fma(
-                -t_65af4,
-                t_5de95,
+                -t_de661,
+                t_d4d1c,
                 T::fma(
-                    -t_84aa0,
-                    t_2a40c,
-                    T::fma(-t_27b9b, t_f218c, (-t_46b47) * t_06581),
+                    -t_bf6b4,
+                    t_12946,
+                    T::fma(-t_a0708, t_f3768, (-t_8175c) * t_022bd),
                 ),
             ),
         ),
     );
     // ∂q̈5/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #67ea60e6
-    let dqdd_dq_26 = t_bab26.lane(0);
-    let t_e60aa = T::fma(
-        -t_9965c,
-        t_65a3b,
+    let dqdd_dq_26 = t_b9c38.lane(0);
+    let t_69b9a = T::fma(
+        -t_32174,
+        t_58dae,
         T::fma(
-            -t_7a6b0,
-            t_32813,
+            -t_51121,
+            t_42f67,
             T::fma(
-                -t_21ef1,
-                t_5de95,
+                -t_e27b4,
+                t_d4d1c,
                 T::fma(
-                    -t_40e9e,
-                    t_2a40c,
-                    T::fma(-t_5fe4a, t_f218c, (-t_7edf7) * t_06581),
+                    -t_01760,
+                    t_12946,
+                    T::fma(-t_2070d, t_f3768, (-t_3f6b9) * t_022bd),
                 ),
             ),
         ),
     );
     // ∂q̈5/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #37bc994b
-    let dqdd_dq_27 = t_e60aa.lane(0);
-    let t_2de3f = T::fma(
-        -t_37c27,
-        t_65a3b,
+    let dqdd_dq_27 = t_69b9a.lane(0);
+    let t_1a64a = T::fma(
+        -t_ec0a5,
+        t_58dae,
         T::fma(
-            -t_56bd4,
-            t_32813,
+            -t_0b051,
+            t_42f67,
             T::fma(
-                -t_5ff2b,
-                t_5de95,
+                -t_922b6,
+                t_d4d1c,
                 T::fma(
-                    -t_7eed7,
-                    t_2a40c,
-                    T::fma(-t_21fd2, t_f218c, (-t_40f7e) * t_06581),
+                    -t_b1262,
+                    t_12946,
+                    T::fma(-t_d020f, t_f3768, (-t_ef1bb) * t_022bd),
                 ),
             ),
         ),
     );
     // ∂q̈5/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #9aa1d2ef
-    let dqdd_dq_28 = t_2de3f.lane(0);
-    let t_f6afb = T::fma(
-        -t_43187,
-        t_65a3b,
+    let dqdd_dq_28 = t_1a64a.lane(0);
+    let t_c540f = T::fma(
+        -t_a2f1a,
+        t_58dae,
         T::fma(
-            -t_241da,
-            t_32813,
+            -t_83f6d,
+            t_42f67,
             T::fma(
-                -t_ec7ca,
-                t_5de95,
+                -t_e33b3,
+                t_d4d1c,
                 T::fma(
-                    -t_0b777,
-                    t_2a40c,
-                    T::fma(-t_ae871, t_f218c, (-t_cd81e) * t_06581),
+                    -t_c4407,
+                    t_12946,
+                    T::fma(-t_2130c, t_f3768, (-t_02360) * t_022bd),
                 ),
             ),
         ),
     );
     // ∂q̈5/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #8d498957
-    let dqdd_dq_29 = t_f6afb.lane(0);
-    let t_900ab = T::fma(
-        -t_65ce3,
-        t_65a3b,
+    let dqdd_dq_29 = t_c540f.lane(0);
+    let t_ee3cc = T::fma(
+        -t_ef33d,
+        t_58dae,
         T::fma(
-            -t_46d37,
-            t_32813,
+            -t_0e2ea,
+            t_42f67,
             T::fma(
-                -t_be66c,
-                t_5de95,
+                -t_0e7f8,
+                t_d4d1c,
                 T::fma(
-                    -t_dd618,
-                    t_2a40c,
-                    T::fma(-t_80713, t_f218c, (-t_9f6bf) * t_06581),
+                    -t_ef84b,
+                    t_12946,
+                    T::fma(-t_4c750, t_f3768, (-t_2d7a4) * t_022bd),
                 ),
             ),
         ),
     );
     // ∂q̈5/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #614af0d2
-    let dqdd_dq_30 = t_900ab.lane(0);
+    let dqdd_dq_30 = t_ee3cc.lane(0);
     // ∂q̈6/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #88201fb9
     let dqdd_dq_31 = k0.lane(1);
     // ∂q̈6/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #1a3ec5f9
-    let dqdd_dq_32 = t_bab26.lane(1);
+    let dqdd_dq_32 = t_b9c38.lane(1);
     // ∂q̈6/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #7b1b721e
-    let dqdd_dq_33 = t_e60aa.lane(1);
+    let dqdd_dq_33 = t_69b9a.lane(1);
     // ∂q̈6/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #d40d7ae7
-    let dqdd_dq_34 = t_2de3f.lane(1);
+    let dqdd_dq_34 = t_1a64a.lane(1);
     // ∂q̈6/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #a5fee05a
-    let dqdd_dq_35 = t_f6afb.lane(1);
+    let dqdd_dq_35 = t_c540f.lane(1);
     // ∂q̈6/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #c205c716
-    let dqdd_dq_36 = t_900ab.lane(1);
-    let t_0bb68 = T::fma(
+    let dqdd_dq_36 = t_ee3cc.lane(1);
+    let t_5610e = T::fma(
         -k2 * T::fma(c2, t_d974f, s2 * t_1a977),
         t_27a92,
-        T::fma(-s2, t_c7bf9, c2 * t_c2e10),
+        T::fma(-s2, t_2112d, c2 * t_01f1a),
     );
-    let t_d74bb = t_0bb68.broadcast(0);
-    let t_b850e = t_0bb68.broadcast(1);
-    let t_15414 = t_0bb68.broadcast(2);
-    let t_f6467 = t_0bb68.broadcast(3);
-    let t_65d08 = T::fma(
-        -k2 * (t_f0bf4 + t_56692),
+    let t_3aa92 = t_5610e.broadcast(0);
+    let t_1bae6 = t_5610e.broadcast(1);
+    let t_fcb39 = t_5610e.broadcast(2);
+    let t_ddb8d = t_5610e.broadcast(3);
+    let t_8ba2f = T::fma(
+        -k2 * (t_9af1a + t_72c90),
         t_27a92,
-        T::fma(-s2, t_35087, c2 * t_09908),
+        T::fma(-s2, t_672a2, c2 * t_bef34),
     );
-    let t_173fa = t_65d08.broadcast(0);
-    let t_363a7 = t_65d08.broadcast(1);
-    let t_409fd = T::fma(
-        -t_363a7,
-        t_de051,
+    let t_02804 = t_8ba2f.broadcast(0);
+    let t_e3858 = t_8ba2f.broadcast(1);
+    let t_d96b6 = T::fma(
+        -t_e3858,
+        t_e3d4e,
         T::fma(
-            -t_48f61,
-            t_173fa,
+            -t_b0be5,
+            t_02804,
             T::fma(
-                -t_f8565,
-                t_f6467,
+                -t_711ea,
+                t_ddb8d,
                 T::fma(
-                    -t_91e2c,
-                    t_15414,
-                    T::fma(-t_c0046, t_b850e, (-t_c9576) * t_d74bb),
+                    -t_e245a,
+                    t_fcb39,
+                    T::fma(-t_cf0c7, t_1bae6, (-t_db200) * t_3aa92),
                 ),
             ),
         ),
     );
     // ∂q̈1/∂q̇1: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #b8ef7dad
-    let dqdd_dqd_1 = t_409fd.lane(0);
-    let t_ccfb3 = t_85bd6 * t_939cc;
-    let t_74036 = t_6765f * t_c8ef4;
-    let t_baf1d = T::fma(
-        -k40 * qd1 * (t_e7509 - t_bc5ab),
-        t_d24fb,
+    let dqdd_dqd_1 = t_d96b6.lane(0);
+    let t_ba060 = t_85bd6 * t_7168e;
+    let t_129a8 = k0_68 * qd2;
+    let t_33d2b = t_6765f * t_65279;
+    let t_04f87 = T::fma(
+        -qd1 * (t_e7509 - t_bc5ab),
+        t_3a038,
         T::fma(
-            k0_093,
-            t_aeb38,
+            -k2 * t_f5440,
+            t_129a8,
             T::fma(
-                -k0_12,
-                t_32278,
+                t_07088,
+                t_074ad,
                 T::fma(
-                    qd1,
-                    t_5d70e,
+                    t_07088,
+                    t_714a3,
                     T::fma(
                         lane0,
-                        T::fma(-c2, t_a1c47, (-s2) * t_5a748),
+                        t_c1389 + t_2c287,
                         T::fma(
-                            k0_68,
-                            T::fma(t_f67e6, t_01dce, (-k2 * qd2) * t_f5440),
-                            t_ccfb3 - t_74036,
+                            qd1,
+                            T::fma(
+                                -s2,
+                                t_0b066,
+                                c2
+                                    * (t_4aee2 - t_020c2 - t_69445 - t_0c5b3 - t_ef0ef
+                                        + t_f3276),
+                            ),
+                            t_ba060 - t_33d2b,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_055a8 = t_baf1d.broadcast(0);
-    let t_e65fb = t_baf1d.broadcast(1);
-    let t_43501 = t_baf1d.broadcast(2);
-    let t_24554 = t_baf1d.broadcast(3);
-    let t_cf4ae = t_85bd6 * t_44ed4;
-    let t_07f55 = t_6765f * t_35eb9;
-    let t_d6836 = T::fma(
-        qd1,
-        t_ef126,
-        T::fma(k0_68, T::fma(t_0bf59, t_01dce, (-k2 * qd2) * t_9f9d8), t_cf4ae - t_07f55),
+    let t_3bb38 = t_04f87.broadcast(0);
+    let t_5aae4 = t_04f87.broadcast(1);
+    let t_79a91 = t_04f87.broadcast(2);
+    let t_98a3d = t_04f87.broadcast(3);
+    let t_ababe = t_85bd6 * t_1eec8;
+    let t_19dc0 = t_6765f * t_c928b;
+    let t_55c71 = T::fma(
+        -k2 * t_8fa8b,
+        t_129a8,
+        T::fma(qd1, T::fma(c2, t_af6da, t_a5e40), t_ababe - t_19dc0),
     );
-    let t_7f10a = t_d6836.broadcast(0);
-    let t_9e0b6 = t_d6836.broadcast(1);
-    let t_74dad = T::fma(
-        -t_9e0b6,
-        t_de051,
+    let t_dbf43 = t_55c71.broadcast(0);
+    let t_faef0 = t_55c71.broadcast(1);
+    let t_ce806 = T::fma(
+        -t_faef0,
+        t_e3d4e,
         T::fma(
-            -t_48f61,
-            t_7f10a,
+            -t_b0be5,
+            t_dbf43,
             T::fma(
-                -t_f8565,
-                t_24554,
+                -t_711ea,
+                t_98a3d,
                 T::fma(
-                    -t_91e2c,
-                    t_43501,
-                    T::fma(-t_c0046, t_e65fb, (-t_c9576) * t_055a8),
+                    -t_e245a,
+                    t_79a91,
+                    T::fma(-t_cf0c7, t_5aae4, (-t_db200) * t_3bb38),
                 ),
             ),
         ),
     );
     // ∂q̈1/∂q̇2: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #5f496623
-    let dqdd_dqd_2 = t_74dad.lane(0);
-    let t_ebba9 = -t_58add - t_33daf;
-    let t_99641 = T::fma(
-        -t_8cfcc,
-        t_ebba9,
+    let dqdd_dqd_2 = t_ce806.lane(0);
+    let t_612a9 = T::fma(
+        -(-t_713ae - t_3be40),
+        t_ba85d,
         T::fma(
-            -c4,
-            t_6ed2a,
+            -t_2dc1e,
+            t_8cfcc,
             T::fma(
-                -s4,
-                t_4374f,
+                -c4,
+                t_1edde,
                 T::fma(
-                    -t_a9c79,
-                    t_97bec,
+                    -s4,
+                    t_f5829,
                     T::fma(
-                        t_ce8b1,
-                        t_282ad,
+                        -t_a9c79,
+                        t_97bec,
                         T::fma(
-                            k0_0225,
-                            t_8373a,
+                            t_ce8b1,
+                            t_282ad,
                             T::fma(
-                                -k0_02,
-                                t_d9a73,
+                                k0_0225,
+                                t_8373a,
                                 T::fma(
-                                    qd3,
-                                    T::fma(-k1_34, t_c9bf6, (-k0_07) * t_1c6d4),
+                                    -k0_02,
+                                    t_d9a73,
                                     T::fma(
-                                        k25,
+                                        qd3,
                                         T::fma(
-                                            -t_ae7e4,
-                                            -t_713ae - t_3be40,
-                                            qd3 * T::fma(k0_24, t_e725c, (-k0_06) * t_9f9bf),
+                                            -k1_34,
+                                            t_c9bf6,
+                                            T::fma(
+                                                -k0_07,
+                                                t_1c6d4,
+                                                k25 * T::fma(k0_24, t_e725c, (-k0_06) * t_9f9bf),
+                                            ),
                                         ),
-                                        t_74036 - t_ccfb3,
+                                        t_33d2b - t_ba060,
                                     ),
                                 ),
                             ),
@@ -3273,123 +2929,123 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_225b0 = t_99641.broadcast(0);
-    let t_03604 = t_99641.broadcast(1);
-    let t_e4657 = t_99641.broadcast(2);
-    let t_c56ab = t_99641.broadcast(3);
-    let t_033d4 = T::fma(
-        -t_0bf59,
-        t_ebba9,
+    let t_f26e9 = t_612a9.broadcast(0);
+    let t_11696 = t_612a9.broadcast(1);
+    let t_b4791 = t_612a9.broadcast(2);
+    let t_d373d = t_612a9.broadcast(3);
+    let t_cdc85 = T::fma(
+        -t_2dc1e,
+        t_b786d,
         T::fma(
             -c4,
-            t_57204,
+            t_58503,
             T::fma(
                 -s4,
-                t_9ff2b,
+                t_03b1a,
                 T::fma(
                     qd3,
-                    T::fma(-k1_34, t_a2b56, (-k0_07) * t_a2851),
-                    t_07f55 - t_cf4ae,
+                    T::fma(-k1_34, t_51628, (-k0_07) * t_e582b),
+                    t_19dc0 - t_ababe,
                 ),
             ),
         ),
     );
-    let t_9daee = t_033d4.broadcast(0);
-    let t_bca9a = t_033d4.broadcast(1);
-    let t_8763d = T::fma(
-        -t_bca9a,
-        t_de051,
+    let t_36cd9 = t_cdc85.broadcast(0);
+    let t_17d2c = t_cdc85.broadcast(1);
+    let t_c5ae6 = T::fma(
+        -t_17d2c,
+        t_e3d4e,
         T::fma(
-            -t_48f61,
-            t_9daee,
+            -t_b0be5,
+            t_36cd9,
             T::fma(
-                -t_f8565,
-                t_c56ab,
+                -t_711ea,
+                t_d373d,
                 T::fma(
-                    -t_91e2c,
-                    t_e4657,
-                    T::fma(-t_c0046, t_03604, (-t_c9576) * t_225b0),
+                    -t_e245a,
+                    t_b4791,
+                    T::fma(-t_cf0c7, t_11696, (-t_db200) * t_f26e9),
                 ),
             ),
         ),
     );
     // ∂q̈1/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #e1fa6d72
-    let dqdd_dqd_3 = t_8763d.lane(0);
-    let t_a606d = T::fma(
+    let dqdd_dqd_3 = t_c5ae6.lane(0);
+    let t_6cb35 = T::fma(
         -t_1585f,
-        t_54eec,
+        t_228ef,
         T::fma(
             t_539a7,
-            t_4fb28,
-            t_a8cc5 + t_a8cb2 + t_53eea + t_a3ef2 + t_f3a24 + t_78b55 + t_db817 + t_360f1,
+            t_4e96f,
+            t_a8cc5 + t_a8cb2 + t_53eea + t_a3ef2 + t_f3a24 + t_78b55 + t_762d1 + t_05979,
         ),
     );
-    let t_a6fa2 = t_a606d.broadcast(0);
-    let t_c5f4e = t_a606d.broadcast(1);
-    let t_69049 = t_a606d.broadcast(2);
-    let t_87ff6 = t_a606d.broadcast(3);
-    let t_32e58 = T::fma(-t_1585f, t_336f1, T::fma(t_539a7, t_8da6b, t_d6351 + t_5d84a));
-    let t_0684e = t_32e58.broadcast(0);
-    let t_257fb = t_32e58.broadcast(1);
-    let t_92cfe = T::fma(
-        -t_257fb,
-        t_de051,
+    let t_fc558 = t_6cb35.broadcast(0);
+    let t_1b505 = t_6cb35.broadcast(1);
+    let t_3a4b1 = t_6cb35.broadcast(2);
+    let t_5945e = t_6cb35.broadcast(3);
+    let t_eabbd = T::fma(-t_1585f, t_8fbd9, T::fma(t_539a7, t_8a5ef, t_65e9e + t_77550));
+    let t_88acb = t_eabbd.broadcast(0);
+    let t_a7a78 = t_eabbd.broadcast(1);
+    let t_ef9ad = T::fma(
+        -t_a7a78,
+        t_e3d4e,
         T::fma(
-            -t_48f61,
-            t_0684e,
+            -t_b0be5,
+            t_88acb,
             T::fma(
-                -t_f8565,
-                t_87ff6,
+                -t_711ea,
+                t_5945e,
                 T::fma(
-                    -t_91e2c,
-                    t_69049,
-                    T::fma(-t_c0046, t_c5f4e, (-t_c9576) * t_a6fa2),
+                    -t_e245a,
+                    t_3a4b1,
+                    T::fma(-t_cf0c7, t_1b505, (-t_db200) * t_fc558),
                 ),
             ),
         ),
     );
     // ∂q̈1/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #2e5024fb
-    let dqdd_dqd_4 = t_92cfe.lane(0);
-    let t_18769 = T::fma(
+    let dqdd_dqd_4 = t_ef9ad.lane(0);
+    let t_9b7f0 = T::fma(
         -t_600f7,
-        t_7ec0e,
+        t_423d2,
         T::fma(
             t_65c97,
             t_eeeac,
             t_d7c50 + t_01c14 + t_d07df + t_b2949 + t_95a23 + t_67b7d - t_dfd79,
         ),
     );
-    let t_80937 = t_18769.broadcast(0);
-    let t_6198b = t_18769.broadcast(1);
-    let t_be890 = t_18769.broadcast(2);
-    let t_9f8e4 = t_18769.broadcast(3);
-    let t_844cf = T::fma(
+    let t_91eed = t_9b7f0.broadcast(0);
+    let t_b0e9a = t_9b7f0.broadcast(1);
+    let t_cfe46 = t_9b7f0.broadcast(2);
+    let t_eedf3 = t_9b7f0.broadcast(3);
+    let t_8f7ab = T::fma(
         -t_600f7,
-        t_8a462,
-        T::fma(t_65c97, t_d70f2, T::fma(lane0, t_7c3b6 - t_31432, t_0a1a1 + t_2bf1f)),
+        t_c8e70,
+        T::fma(t_65c97, t_038ca, T::fma(lane0, t_7c3b6 - t_31432, t_b9864 + t_41e62)),
     );
-    let t_fbce5 = t_844cf.broadcast(0);
-    let t_1ac91 = t_844cf.broadcast(1);
-    let t_e6128 = T::fma(
-        -t_1ac91,
-        t_de051,
+    let t_18392 = t_8f7ab.broadcast(0);
+    let t_f93e5 = t_8f7ab.broadcast(1);
+    let t_591e0 = T::fma(
+        -t_f93e5,
+        t_e3d4e,
         T::fma(
-            -t_48f61,
-            t_fbce5,
+            -t_b0be5,
+            t_18392,
             T::fma(
-                -t_f8565,
-                t_9f8e4,
+                -t_711ea,
+                t_eedf3,
                 T::fma(
-                    -t_91e2c,
-                    t_be890,
-                    T::fma(-t_c0046, t_6198b, (-t_c9576) * t_80937),
+                    -t_e245a,
+                    t_cfe46,
+                    T::fma(-t_cf0c7, t_b0e9a, (-t_db200) * t_91eed),
                 ),
             ),
         ),
     );
     // ∂q̈1/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #15688410
-    let dqdd_dqd_5 = t_e6128.lane(0);
-    let t_2a1d7 = T::fma(
+    let dqdd_dqd_5 = t_591e0.lane(0);
+    let t_ae0fa = T::fma(
         -t_d0682,
         t_eef81,
         T::fma(
@@ -3417,7 +3073,7 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
                                         * T::fma(
                                             k0_158,
                                             t_98fa5 + t_1caaa,
-                                            -t_54bf3 - t_4f2b3 - t_dbd1d,
+                                            -t_54bf3 - t_dff65 - t_dbd1d,
                                         ),
                                 ),
                             ),
@@ -3427,16 +3083,16 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_fda02 = t_2a1d7.broadcast(0);
-    let t_dea55 = t_2a1d7.broadcast(1);
-    let t_bfaa9 = t_2a1d7.broadcast(2);
-    let t_a0afc = t_2a1d7.broadcast(3);
-    let t_d5bbf = T::fma(
+    let t_68ad8 = t_ae0fa.broadcast(0);
+    let t_87a84 = t_ae0fa.broadcast(1);
+    let t_2ab7f = t_ae0fa.broadcast(2);
+    let t_49b2b = t_ae0fa.broadcast(3);
+    let t_2a8d7 = T::fma(
         -t_d0682,
-        t_cd10f,
+        t_05f5f,
         T::fma(
             t_11a32,
-            t_54c4c,
+            t_0268e,
             T::fma(
                 -k0_0010400000000000001,
                 t_bfabe,
@@ -3445,263 +3101,264 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
                     t_b0527,
                     T::fma(
                         k0_033,
-                        t_ee4e1,
+                        t_0020e,
                         T::fma(
                             k5,
                             T::fma(
                                 k0_158,
                                 t_53959 + t_4c757,
-                                -t_047d0 - t_144d9 - t_27b7e,
+                                -t_047d0 - t_144d9 - t_9a1f8,
                             ),
-                            lane0
-                                * T::fma(
-                                    c6,
-                                    t_03546,
-                                    T::fma(s6, t_44405, k0_0004 * (t_bc12a - t_c3993)),
-                                ),
+                            T::fma(
+                                t_930a4 + t_e3cd9 + t_5fa1b + t_d1a84 + t_9d90d + t_2f8f3
+                                    + t_94fa8,
+                                t_1b921,
+                                (-t_a00a2 - t_2c1b5 - t_33777 - t_9b2a1 - t_3d439 - t_94fa8
+                                    - t_e3cd9) * t_2a552,
+                            ),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_db0ae = t_d5bbf.broadcast(0);
-    let t_fa05a = t_d5bbf.broadcast(1);
-    let t_0107c = T::fma(
-        -t_fa05a,
-        t_de051,
+    let t_74441 = t_2a8d7.broadcast(0);
+    let t_933ee = t_2a8d7.broadcast(1);
+    let t_dc763 = T::fma(
+        -t_933ee,
+        t_e3d4e,
         T::fma(
-            -t_48f61,
-            t_db0ae,
+            -t_b0be5,
+            t_74441,
             T::fma(
-                -t_f8565,
-                t_a0afc,
+                -t_711ea,
+                t_49b2b,
                 T::fma(
-                    -t_91e2c,
-                    t_bfaa9,
-                    T::fma(-t_c0046, t_dea55, (-t_c9576) * t_fda02),
+                    -t_e245a,
+                    t_2ab7f,
+                    T::fma(-t_cf0c7, t_87a84, (-t_db200) * t_68ad8),
                 ),
             ),
         ),
     );
     // ∂q̈1/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #51aee3ac
-    let dqdd_dqd_6 = t_0107c.lane(0);
+    let dqdd_dqd_6 = t_dc763.lane(0);
     // ∂q̈2/∂q̇1: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #fa1de571
-    let dqdd_dqd_7 = t_409fd.lane(1);
+    let dqdd_dqd_7 = t_d96b6.lane(1);
     // ∂q̈2/∂q̇2: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #dfe6e079
-    let dqdd_dqd_8 = t_74dad.lane(1);
+    let dqdd_dqd_8 = t_ce806.lane(1);
     // ∂q̈2/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #6f502b00
-    let dqdd_dqd_9 = t_8763d.lane(1);
+    let dqdd_dqd_9 = t_c5ae6.lane(1);
     // ∂q̈2/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #d9782d07
-    let dqdd_dqd_10 = t_92cfe.lane(1);
+    let dqdd_dqd_10 = t_ef9ad.lane(1);
     // ∂q̈2/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #fe7ea247
-    let dqdd_dqd_11 = t_e6128.lane(1);
+    let dqdd_dqd_11 = t_591e0.lane(1);
     // ∂q̈2/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #8061ed6f
-    let dqdd_dqd_12 = t_0107c.lane(1);
+    let dqdd_dqd_12 = t_dc763.lane(1);
     // ∂q̈3/∂q̇1: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #77ccdb62
-    let dqdd_dqd_13 = t_409fd.lane(2);
+    let dqdd_dqd_13 = t_d96b6.lane(2);
     // ∂q̈3/∂q̇2: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #7942797a
-    let dqdd_dqd_14 = t_74dad.lane(2);
+    let dqdd_dqd_14 = t_ce806.lane(2);
     // ∂q̈3/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #2e002833
-    let dqdd_dqd_15 = t_8763d.lane(2);
+    let dqdd_dqd_15 = t_c5ae6.lane(2);
     // ∂q̈3/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #98199038
-    let dqdd_dqd_16 = t_92cfe.lane(2);
+    let dqdd_dqd_16 = t_ef9ad.lane(2);
     // ∂q̈3/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #80d92963
-    let dqdd_dqd_17 = t_e6128.lane(2);
+    let dqdd_dqd_17 = t_591e0.lane(2);
     // ∂q̈3/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #5562319d
-    let dqdd_dqd_18 = t_0107c.lane(2);
+    let dqdd_dqd_18 = t_dc763.lane(2);
     // ∂q̈4/∂q̇1: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #c4a3f8f0
-    let dqdd_dqd_19 = t_409fd.lane(3);
+    let dqdd_dqd_19 = t_d96b6.lane(3);
     // ∂q̈4/∂q̇2: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #1b4f93af
-    let dqdd_dqd_20 = t_74dad.lane(3);
+    let dqdd_dqd_20 = t_ce806.lane(3);
     // ∂q̈4/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #1d1986b1
-    let dqdd_dqd_21 = t_8763d.lane(3);
+    let dqdd_dqd_21 = t_c5ae6.lane(3);
     // ∂q̈4/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #b30cbecb
-    let dqdd_dqd_22 = t_92cfe.lane(3);
+    let dqdd_dqd_22 = t_ef9ad.lane(3);
     // ∂q̈4/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #f417fb8c
-    let dqdd_dqd_23 = t_e6128.lane(3);
+    let dqdd_dqd_23 = t_591e0.lane(3);
     // ∂q̈4/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #58f1d00d
-    let dqdd_dqd_24 = t_0107c.lane(3);
-    let t_5e75c = T::fma(
-        -t_363a7,
-        t_65a3b,
+    let dqdd_dqd_24 = t_dc763.lane(3);
+    let t_cd4ea = T::fma(
+        -t_e3858,
+        t_58dae,
         T::fma(
-            -t_32813,
-            t_173fa,
+            -t_42f67,
+            t_02804,
             T::fma(
-                -t_5de95,
-                t_f6467,
+                -t_d4d1c,
+                t_ddb8d,
                 T::fma(
-                    -t_2a40c,
-                    t_15414,
-                    T::fma(-t_f218c, t_b850e, (-t_06581) * t_d74bb),
+                    -t_12946,
+                    t_fcb39,
+                    T::fma(-t_f3768, t_1bae6, (-t_022bd) * t_3aa92),
                 ),
             ),
         ),
     );
     // ∂q̈5/∂q̇1: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #ef55d5ec
-    let dqdd_dqd_25 = t_5e75c.lane(0);
-    let t_618e0 = T::fma(
-        -t_9e0b6,
-        t_65a3b,
+    let dqdd_dqd_25 = t_cd4ea.lane(0);
+    let t_88ef2 = T::fma(
+        -t_faef0,
+        t_58dae,
         T::fma(
-            -t_32813,
-            t_7f10a,
+            -t_42f67,
+            t_dbf43,
             T::fma(
-                -t_5de95,
-                t_24554,
+                -t_d4d1c,
+                t_98a3d,
                 T::fma(
-                    -t_2a40c,
-                    t_43501,
-                    T::fma(-t_f218c, t_e65fb, (-t_06581) * t_055a8),
+                    -t_12946,
+                    t_79a91,
+                    T::fma(-t_f3768, t_5aae4, (-t_022bd) * t_3bb38),
                 ),
             ),
         ),
     );
     // ∂q̈5/∂q̇2: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #536bdb3d
-    let dqdd_dqd_26 = t_618e0.lane(0);
-    let t_b0c6e = T::fma(
-        -t_bca9a,
-        t_65a3b,
+    let dqdd_dqd_26 = t_88ef2.lane(0);
+    let t_4dd7b = T::fma(
+        -t_17d2c,
+        t_58dae,
         T::fma(
-            -t_32813,
-            t_9daee,
+            -t_42f67,
+            t_36cd9,
             T::fma(
-                -t_5de95,
-                t_c56ab,
+                -t_d4d1c,
+                t_d373d,
                 T::fma(
-                    -t_2a40c,
-                    t_e4657,
-                    T::fma(-t_f218c, t_03604, (-t_06581) * t_225b0),
+                    -t_12946,
+                    t_b4791,
+                    T::fma(-t_f3768, t_11696, (-t_022bd) * t_f26e9),
                 ),
             ),
         ),
     );
     // ∂q̈5/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #95696eab
-    let dqdd_dqd_27 = t_b0c6e.lane(0);
-    let t_4051a = T::fma(
-        -t_257fb,
-        t_65a3b,
+    let dqdd_dqd_27 = t_4dd7b.lane(0);
+    let t_20e8a = T::fma(
+        -t_a7a78,
+        t_58dae,
         T::fma(
-            -t_32813,
-            t_0684e,
+            -t_42f67,
+            t_88acb,
             T::fma(
-                -t_5de95,
-                t_87ff6,
+                -t_d4d1c,
+                t_5945e,
                 T::fma(
-                    -t_2a40c,
-                    t_69049,
-                    T::fma(-t_f218c, t_c5f4e, (-t_06581) * t_a6fa2),
+                    -t_12946,
+                    t_3a4b1,
+                    T::fma(-t_f3768, t_1b505, (-t_022bd) * t_fc558),
                 ),
             ),
         ),
     );
     // ∂q̈5/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #6feb16da
-    let dqdd_dqd_28 = t_4051a.lane(0);
-    let t_c1278 = T::fma(
-        -t_1ac91,
-        t_65a3b,
+    let dqdd_dqd_28 = t_20e8a.lane(0);
+    let t_f0ff2 = T::fma(
+        -t_f93e5,
+        t_58dae,
         T::fma(
-            -t_32813,
-            t_fbce5,
+            -t_42f67,
+            t_18392,
             T::fma(
-                -t_5de95,
-                t_9f8e4,
+                -t_d4d1c,
+                t_eedf3,
                 T::fma(
-                    -t_2a40c,
-                    t_be890,
-                    T::fma(-t_f218c, t_6198b, (-t_06581) * t_80937),
+                    -t_12946,
+                    t_cfe46,
+                    T::fma(-t_f3768, t_b0e9a, (-t_022bd) * t_91eed),
                 ),
             ),
         ),
     );
     // ∂q̈5/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #7368ff43
-    let dqdd_dqd_29 = t_c1278.lane(0);
-    let t_8f971 = T::fma(
-        -t_fa05a,
-        t_65a3b,
+    let dqdd_dqd_29 = t_f0ff2.lane(0);
+    let t_012b5 = T::fma(
+        -t_933ee,
+        t_58dae,
         T::fma(
-            -t_32813,
-            t_db0ae,
+            -t_42f67,
+            t_74441,
             T::fma(
-                -t_5de95,
-                t_a0afc,
+                -t_d4d1c,
+                t_49b2b,
                 T::fma(
-                    -t_2a40c,
-                    t_bfaa9,
-                    T::fma(-t_f218c, t_dea55, (-t_06581) * t_fda02),
+                    -t_12946,
+                    t_2ab7f,
+                    T::fma(-t_f3768, t_87a84, (-t_022bd) * t_68ad8),
                 ),
             ),
         ),
     );
     // ∂q̈5/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #fb45eb24
-    let dqdd_dqd_30 = t_8f971.lane(0);
+    let dqdd_dqd_30 = t_012b5.lane(0);
     // ∂q̈6/∂q̇1: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #696f84ce
-    let dqdd_dqd_31 = t_5e75c.lane(1);
+    let dqdd_dqd_31 = t_cd4ea.lane(1);
     // ∂q̈6/∂q̇2: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #fa56189f
-    let dqdd_dqd_32 = t_618e0.lane(1);
+    let dqdd_dqd_32 = t_88ef2.lane(1);
     // ∂q̈6/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #7e33523b
-    let dqdd_dqd_33 = t_b0c6e.lane(1);
+    let dqdd_dqd_33 = t_4dd7b.lane(1);
     // ∂q̈6/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #258bb36c
-    let dqdd_dqd_34 = t_4051a.lane(1);
+    let dqdd_dqd_34 = t_20e8a.lane(1);
     // ∂q̈6/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #9fa4bb07
-    let dqdd_dqd_35 = t_c1278.lane(1);
+    let dqdd_dqd_35 = t_f0ff2.lane(1);
     // ∂q̈6/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #cfba0c37
-    let dqdd_dqd_36 = t_8f971.lane(1);
-    // (M⁻¹)11: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #f125c72f
-    let minv_1 = t_a9f5c.lane(0);
-    // (M⁻¹)12: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #2f826b99
-    let minv_2 = t_831ab.lane(0);
-    // (M⁻¹)13: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #7407f1e0
-    let minv_3 = t_832be.lane(0);
-    // (M⁻¹)14: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #f8e8abfb
-    let minv_4 = t_1295e.lane(0);
-    // (M⁻¹)15: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #5e60d8a8
-    let minv_5 = t_cdeab.lane(0);
-    // (M⁻¹)16: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #18fc28c3
-    let minv_6 = t_01946.lane(0);
-    // (M⁻¹)22: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #08aac2b9
-    let minv_7 = t_e6a44.lane(0);
-    // (M⁻¹)23: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #2653073e
-    let minv_8 = t_2558c.lane(0);
-    // (M⁻¹)24: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #6b3ff0ae
-    let minv_9 = t_65988.lane(0);
-    // (M⁻¹)25: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #d243d19b
-    let minv_10 = t_f2fe3.lane(0);
-    // (M⁻¹)26: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #5467eff8
-    let minv_11 = (t_5daf3 * t_d06d9).lane(0);
-    // (M⁻¹)33: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #eae60d64
-    let minv_12 = t_89d6a.lane(0);
-    // (M⁻¹)34: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #b653497d
-    let minv_13 = t_556d6.lane(0);
-    // (M⁻¹)35: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #c26473e6
-    let minv_14 = t_f6370.lane(0);
-    // (M⁻¹)36: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #b3155a97
-    let minv_15 = t_618e1.lane(0);
-    // (M⁻¹)44: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #7680f9d8
-    let minv_16 = t_947ba.lane(0);
-    // (M⁻¹)45: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #af4523a3
-    let minv_17 = t_85acc.lane(0);
-    // (M⁻¹)46: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #cc10629d
-    let minv_18 = t_ca230.lane(0);
-    // (M⁻¹)55: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #96b38370
-    let minv_19 = t_6c6b8.lane(0);
-    // (M⁻¹)56: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #1d7c54ef
-    let minv_20 = (-t_2fd2e).lane(0);
-    // (M⁻¹)66: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #add0287e
-    let minv_21 = t_5daf3.lane(0);
-    // pivot D_1 of the LDLᵀ of the composite-body M · value #f2b62f9d
-    let d_1 = t_96631.lane(0);
-    // pivot D_2 of the LDLᵀ of the composite-body M · value #61868863
-    let d_2 = t_1bba0.lane(0);
-    // pivot D_3 of the LDLᵀ of the composite-body M · value #34d04588
-    let d_3 = t_75889.lane(0);
-    // pivot D_4 of the LDLᵀ of the composite-body M · value #d2202dac
-    let d_4 = t_cefb7.lane(0);
-    // pivot D_5 of the LDLᵀ of the composite-body M · value #c997c807
-    let d_5 = t_b48d4.lane(0);
-    // pivot D_6 of the LDLᵀ of the composite-body M · value #66b6dd34
-    let d_6 = t_a0782.lane(0);
+    let dqdd_dqd_36 = t_012b5.lane(1);
+    // (M⁻¹)11: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #f125c72f
+    let minv_1 = t_db200.lane(0);
+    // (M⁻¹)12: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #2f826b99
+    let minv_2 = t_cf0c7.lane(0);
+    // (M⁻¹)13: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #7407f1e0
+    let minv_3 = t_e245a.lane(0);
+    // (M⁻¹)14: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #f8e8abfb
+    let minv_4 = t_711ea.lane(0);
+    // (M⁻¹)15: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #5e60d8a8
+    let minv_5 = t_b0be5.lane(0);
+    // (M⁻¹)16: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #18fc28c3
+    let minv_6 = t_e3d4e.lane(0);
+    // (M⁻¹)22: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #08aac2b9
+    let minv_7 = t_cf0c7.lane(1);
+    // (M⁻¹)23: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #2653073e
+    let minv_8 = t_e245a.lane(1);
+    // (M⁻¹)24: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #6b3ff0ae
+    let minv_9 = t_711ea.lane(1);
+    // (M⁻¹)25: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #d243d19b
+    let minv_10 = t_b0be5.lane(1);
+    // (M⁻¹)26: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #5467eff8
+    let minv_11 = t_e3d4e.lane(1);
+    // (M⁻¹)33: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #eae60d64
+    let minv_12 = t_e245a.lane(2);
+    // (M⁻¹)34: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #b653497d
+    let minv_13 = t_711ea.lane(2);
+    // (M⁻¹)35: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #c26473e6
+    let minv_14 = t_b0be5.lane(2);
+    // (M⁻¹)36: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #b3155a97
+    let minv_15 = t_e3d4e.lane(2);
+    // (M⁻¹)44: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #7680f9d8
+    let minv_16 = t_711ea.lane(3);
+    // (M⁻¹)45: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #af4523a3
+    let minv_17 = t_b0be5.lane(3);
+    // (M⁻¹)46: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #cc10629d
+    let minv_18 = t_e3d4e.lane(3);
+    // (M⁻¹)55: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #96b38370
+    let minv_19 = t_42f67.lane(0);
+    // (M⁻¹)56: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #1d7c54ef
+    let minv_20 = t_58dae.lane(0);
+    // (M⁻¹)66: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #add0287e
+    let minv_21 = t_58dae.lane(1);
+    // pivot D_1 of the LDLᵀ of M = ∂τ/∂q̈ by the adjoint · value #f2b62f9d
+    let d_1 = t_18d7d.lane(0);
+    // pivot D_2 of the LDLᵀ of M = ∂τ/∂q̈ by the adjoint · value #61868863
+    let d_2 = t_89ed5.lane(0);
+    // pivot D_3 of the LDLᵀ of M = ∂τ/∂q̈ by the adjoint · value #34d04588
+    let d_3 = t_c67bc.lane(0);
+    // pivot D_4 of the LDLᵀ of M = ∂τ/∂q̈ by the adjoint · value #d2202dac
+    let d_4 = t_12e08.lane(0);
+    // pivot D_5 of the LDLᵀ of M = ∂τ/∂q̈ by the adjoint · value #c997c807
+    let d_5 = t_f1d06.lane(0);
+    // pivot D_6 of the LDLᵀ of M = ∂τ/∂q̈ by the adjoint · value #66b6dd34
+    let d_6 = t_54fdc.lane(0);
     ForwardDynamicsDerivativesPhysical {
         qdd: [qdd_1, qdd_2, qdd_3, qdd_4, qdd_5, qdd_6],
         dqdd_dq: [

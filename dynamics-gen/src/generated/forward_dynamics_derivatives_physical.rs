@@ -21,12 +21,13 @@ pub struct ForwardDynamicsDerivativesPhysical<T = f64> {
 /// q̈ = M⁻¹(τ − C q̇ − G) and its derivatives from the geometry, the masses and the inertia
 /// tensors about the centres of mass, for gravity g0 along base −z.
 ///
-/// The bias from the model's Newton–Euler recursion at q̈ = 0, M from its composite-body
-/// recursion, M = L D Lᵀ unrolled (no pivoting, one division per pivot) and
-/// M⁻¹ = L⁻ᵀ D⁻¹ L⁻¹; ∂τ/∂q and ∂τ/∂q̇ at that q̈ by the adjoint (reverse mode) of the
-/// recursion, one joint force at a time, each column then solved with the same
-/// factorisation. The results are valid only if every pivot `d` is positive; the caller
-/// checks that. Branch-free and allocation-free; NaN or infinite inputs propagate.
+/// The bias from the model's Newton–Euler recursion at q̈ = 0; the adjoint (reverse mode)
+/// of the recursion, one joint force at a time, gives M = ∂τ/∂q̈ (which does not
+/// depend on q̈) and, at the computed q̈, ∂τ/∂q and ∂τ/∂q̇; M = L D Lᵀ unrolled (no
+/// pivoting, one division per pivot), M⁻¹ = L⁻ᵀ D⁻¹ L⁻¹, and ∂q̈ = −M⁻¹ ∂τ
+/// column by column with the same factorisation. The results are valid only if every
+/// pivot `d` is positive; the caller checks that. Branch-free and allocation-free; NaN or
+/// infinite inputs propagate.
 #[must_use]
 pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     q: &[T; 6],
@@ -126,12 +127,12 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_539a7 = -t_e8c41 - t_08ef6;
     let t_0128c = T::fma(-c2, t_2aa3b, (-s2) * t_e003f);
     let t_6765f = qd1 * t_0128c;
-    let t_5ac7da = qd4 + t_6765f;
-    let t_cb5a4 = i4_yz * t_5ac7da;
+    let t_5ac7d = qd4 + t_6765f;
+    let t_cb5a4 = i4_yz * t_5ac7d;
     let t_091a5 = T::fma(i4_yy, t_539a7, t_12e3d + t_cb5a4);
     let t_2231f = t_1585f * t_091a5;
     let t_9fc91 = i4_xy * t_539a7;
-    let t_5cbf2 = i4_xz * t_5ac7da;
+    let t_5cbf2 = i4_xz * t_5ac7d;
     let t_973ee = T::fma(i4_xx, t_1585f, t_9fc91 + t_5cbf2);
     let t_a2b5a = t_539a7 * t_973ee;
     let t_f5b8b = qd3 * i3_xz;
@@ -142,7 +143,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_22949 = i3_yz * t_6765f;
     let t_da234 = T::fma(i3_zz, qd3, t_b46eb + t_22949);
     let t_1d297 = -t_da234 * t_85bd6;
-    let t_600f7 = T::fma(-s5, t_5ac7da, (-c5) * t_1585f);
+    let t_600f7 = T::fma(-s5, t_5ac7d, (-c5) * t_1585f);
     let t_bdbb2 = t_e8c41 + qd5 + t_08ef6;
     let t_d0682 = T::fma(s6, t_bdbb2, c6 * t_600f7);
     let t_b16da = -qd6 * t_d0682;
@@ -153,7 +154,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_a37ab = t_9e0cc + t_b8d06;
     let t_90e34 = c6 * t_a37ab;
     let t_9e0ae = s5 * t_1585f;
-    let t_fa366 = c5 * t_5ac7da;
+    let t_fa366 = c5 * t_5ac7d;
     let t_65c97 = t_9e0ae - t_fa366;
     let t_e0b9f = qd5 * t_65c97;
     let t_b5776 = qd4 * t_539a7;
@@ -297,9 +298,9 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     );
     let t_25e8b = c5 * t_e28b8;
     let t_32364 = t_65c97 * t_29409;
-    let t_c7e3e7 = i5_xy * t_600f7;
+    let t_c7e3e = i5_xy * t_600f7;
     let t_8b9c4 = i5_yz * t_bdbb2;
-    let t_afd89 = T::fma(i5_yy, t_65c97, t_c7e3e7 + t_8b9c4);
+    let t_afd89 = T::fma(i5_yy, t_65c97, t_c7e3e + t_8b9c4);
     let t_e1532 = -t_bdbb2 * t_afd89;
     let t_c6546 = -z_ct - d7;
     let t_3933d = -t_d0682 * t_d0682 - t_11a32 * t_11a32;
@@ -400,11 +401,11 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
         t_5fde1 - t_42558,
         T::fma(-m_t, t_f7259, (-m6) * (-t_5fde1 + t_42558 + t_183ee)),
     );
-    let t_5b951 = t_1585f * t_5ac7da;
+    let t_5b951 = t_1585f * t_5ac7d;
     let t_d54e5 = T::fma(z_s4, -t_9e0cc - t_b8d06 + t_5b951, t_09bad + t_9bdde);
     let t_edd92 = T::fma(m4, t_d54e5, T::fma(s5, t_5d096, (-c5) * t_db261));
     let t_3fb87 = -s4 * t_edd92;
-    let t_e17d2 = t_539a7 * t_5ac7da;
+    let t_e17d2 = t_539a7 * t_5ac7d;
     let t_d3022 = T::fma(z_s4, t_e17d2 - t_e4256 - t_b5776, t_017bd - t_b8a3b);
     let t_47921 = T::fma(
         m4,
@@ -447,9 +448,9 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_550a2 = -qd3 * t_e0af0;
     let t_49c5e = i4_xz * t_1585f;
     let t_25ab7 = i4_yz * t_539a7;
-    let t_4ba18 = T::fma(i4_zz, t_5ac7da, t_49c5e + t_25ab7);
+    let t_4ba18 = T::fma(i4_zz, t_5ac7d, t_49c5e + t_25ab7);
     let t_48532 = t_539a7 * t_4ba18;
-    let t_b3d64 = -t_5ac7da * t_091a5;
+    let t_b3d64 = -t_5ac7d * t_091a5;
     let t_379a8 = z_s4 * m4;
     let t_7b55f = T::fma(
         -t_d3022,
@@ -470,7 +471,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     );
     let t_118fa = t_65c97 * t_21240;
     let t_03e0a = -t_600f7 * t_afd89;
-    let t_c4792 = t_5ac7da * t_973ee;
+    let t_c4792 = t_5ac7d * t_973ee;
     let t_e92b8 = -t_1585f * t_4ba18;
     let t_f7fe6 = -s6 * t_56732;
     let t_8e771 = -i5_zz * t_a37ab;
@@ -573,681 +574,34 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_e0636 = m_t * t_c6546;
-    let t_54497 = T::fma(y_ct, t_e0636, i6_yz + i_t_yz);
-    let t_8349a = c6 * t_54497;
-    let t_0568d = x_ct * t_e0636;
-    let t_b2464 = i6_xz + i_t_xz + t_0568d;
-    let t_0e7ae = s6 * t_b2464;
-    let t_0e658 = i5_yz - t_8349a - t_0e7ae;
-    let t_13266 = s5 * t_0e658;
-    let t_eade4 = T::fma(-x_ct * y_ct, m_t, i6_xy + i_t_xy);
-    let t_89240 = c6 * c6;
-    let t_9e3e1 = y_ct * y_ct;
-    let t_21d8e = x_ct * x_ct;
-    let t_5aa44 = T::fma(
-        c6 * s6,
-        T::fma(m_t, t_9e3e1 - t_21d8e, i6_xx + i_t_xx - i_t_yy - i6_yy),
-        T::fma(t_eade4, t_89240 - s6 * s6, i5_xz),
-    );
-    let t_0f4002 = c5 * t_5aa44;
-    let t_a4100 = i4_xy - t_13266 + t_0f4002;
-    let t_090ce = c4 * t_a4100;
-    let t_35c14 = m4 * z_s4 * z_s4;
-    let t_92551 = m6 * z_s6 * z_s6;
-    let t_a6c47 = z_ct * z_ct;
-    let t_36aa7 = m_t * T::fma(k2, z_ct, d7);
-    let t_baea7 = d7 * t_36aa7;
-    let t_f7836 = T::fma(m_t, t_9e3e1 + t_a6c47, i6_xx + i_t_xx + t_92551 + t_baea7);
-    let t_0c6bc = s6 * t_f7836;
-    let t_3ff17 = c6 * t_eade4;
-    let t_bbd6c = s6 * T::fma(k2, t_3ff17, t_0c6bc);
-    let t_de133 = T::fma(m_t, t_a6c47 + t_21d8e, i6_yy + i_t_yy + t_92551 + t_baea7);
-    let t_08fa5 = t_89240 * t_de133;
-    let t_7d6db = i4_yy + i5_zz + t_35c14 + t_bbd6c + t_08fa5;
-    let t_5f4ca = s4 * T::fma(s4, t_7d6db, (-k2) * t_090ce);
-    let t_8d216 = c4 * c4;
-    let t_09f6c = s6 * t_54497;
-    let t_d9025 = c6 * t_b2464;
-    let t_ba3fa = i5_xy + t_09f6c - t_d9025;
-    let t_b9a0f = c5 * t_ba3fa;
-    let t_31c1e = -k2 * t_b9a0f;
-    let t_ee901 = m_t * (t_9e3e1 + t_21d8e);
-    let t_52df2 = z_ct * m_t;
-    let t_d2e32 = m_t * t_c95d4;
-    let t_86640 = d7 * (-t_52df2 + t_36aa7 - t_d2e32);
-    let t_dda0d = i5_yy + i6_zz + i_t_zz + t_ee901 + t_86640;
-    let t_cdd43 = s5 * T::fma(s5, t_dda0d, t_31c1e);
-    let t_3200f = c5 * c5;
-    let t_02482 = -k2 * t_3ff17;
-    let t_587c4 = s6 * T::fma(s6, t_de133, t_02482);
-    let t_422c3 = t_89240 * t_f7836;
-    let t_5c311 = i5_xx + t_587c4 + t_422c3;
-    let t_d73ac = t_3200f * t_5c311;
-    let t_9fd4d = i4_xx + t_35c14 + t_cdd43 + t_d73ac;
-    let t_14ea6 = t_8d216 * t_9fd4d;
-    let t_1dede = m4 + m5 + m6 + m_t;
-    let t_fa87b = d4 * t_1dede;
-    let t_acd51 = c6 * x_ct;
-    let t_5567d = s6 * y_ct;
-    let t_509e8 = m_t * (t_acd51 - t_5567d);
-    let t_7d780 = s5 * t_509e8;
-    let t_b3097 = -t_335d7 + t_e0636;
-    let t_c950f = c5 * t_b3097;
-    let t_e7841 = d4
-        * T::fma(-k2, t_c950f, T::fma(-k2, t_7d780, T::fma(k2, t_379a8, t_fa87b)));
-    let t_52393 = a3 * t_1dede;
-    let t_5a357 = -c5 * t_509e8;
-    let t_e8ea5 = T::fma(s5, t_b3097, t_5a357);
-    let t_a5862 = c4 * t_e8ea5;
-    let t_73ff0 = s6 * x_ct;
-    let t_4cdea = c6 * y_ct;
-    let t_5e207 = -t_73ff0 - t_4cdea;
-    let t_846e7 = m_t * t_5e207;
-    let t_b119b = s4 * t_846e7;
-    let t_ca2d2 = s5 * t_5c311;
-    let t_e84e7 = y_s3 * y_s3;
-    let t_61ac9 = x_s3 * x_s3;
-    let t_56845 = t_3200f * t_dda0d;
-    let t_fe027 = t_e003f * t_e003f;
-    let t_13481 = d7 * (t_52df2 + t_d2e32 - t_36aa7);
-    let t_10481 = s5 * s5;
-    let t_36f8d = T::fma(
-        t_3200f - t_10481,
-        t_ba3fa,
-        T::fma(
-            c5 * s5,
-            i5_xx - t_ee901 - i_t_zz - i6_zz - i5_yy + t_587c4 + t_422c3 + t_13481,
-            i4_xz,
-        ),
-    );
-    let t_c6bf8 = c4 * t_36f8d;
-    let t_ec4b5 = s5 * t_5aa44;
-    let t_f0247 = c5 * t_0e658;
-    let t_a6853 = i4_yz + t_ec4b5 + t_f0247;
-    let t_ce3e3 = -s4 * t_a6853;
-    let t_eeef9 = T::fma(
-        -d4,
-        t_a5862 - t_b119b,
-        T::fma(
-            -a3,
-            t_379a8 + t_fa87b - t_c950f - t_7d780,
-            T::fma(-y_s3, t_fc24e, i3_xy + t_c6bf8 + t_ce3e3),
-        ),
-    );
-    let t_61074 = t_ced8d + t_379a8 + t_fa87b - t_c950f - t_7d780;
-    let t_b53d7 = t_e003f * t_61074;
-    let t_f7094 = t_fc24e + t_52393 + t_a5862 - t_b119b;
-    let t_22d1a = t_2aa3b * t_f7094;
-    let t_55a23 = x_s2 * x_s2;
-    let t_84e5c = m2 * t_55a23;
-    let t_a95cb = m3 * t_e84e7;
-    let t_023dd = i3_xx + t_a95cb + t_5f4ca + t_14ea6 + t_e7841;
-    let t_30ead = t_e003f * t_eeef9;
-    let t_fae1d = m3 * t_61ac9;
-    let t_b6aa0 = s5 * T::fma(k2, t_b9a0f, t_ca2d2);
-    let t_67048 = a3 * T::fma(-k2, t_b119b, T::fma(k2, t_a5862, t_52393));
-    let t_3a758 = i3_yy + i4_zz + t_fae1d + t_b6aa0 + t_56845 + t_67048;
-    let t_30985 = a2 * (m3 + m4 + m5 + m6 + m_t);
-    let t_ba9e7 = t_e003f * t_f7094;
-    let t_4083e = t_2aa3b * t_61074;
-    let t_a27ef = -k2 * t_4083e;
-    let t_ef651 = y_s2 * y_s2;
-    let t_8f71b = m2 * t_ef651;
-    let t_ae466 = T::fma(
-        a1,
-        T::fma(
-            k2 * c2,
-            t_1b491 + t_b53d7 + t_22d1a,
-            T::fma(
-                k2 * s2,
-                t_eb2c8 + t_30985 + t_ba9e7 - t_4083e,
-                a1 * (m2 + m3 + m4 + m5 + m6 + m_t),
-            ),
-        ),
-        T::fma(
-            c2 * c2,
-            T::fma(
-                t_fe027,
-                t_023dd,
-                T::fma(
-                    t_2aa3b,
-                    T::fma(t_2aa3b, t_3a758, (-k2) * t_30ead),
-                    i2_xx + t_8f71b,
-                ),
-            ),
-            T::fma(
-                s2,
-                T::fma(
-                    s2,
-                    T::fma(
-                        a2,
-                        T::fma(k2, t_ba9e7, t_30985 + t_a27ef),
-                        T::fma(
-                            t_fe027,
-                            t_3a758,
-                            T::fma(
-                                t_2aa3b,
-                                T::fma(k2, t_30ead, t_2aa3b * t_023dd),
-                                i2_yy + t_84e5c,
-                            ),
-                        ),
-                    ),
-                    (-k2 * c2)
-                        * T::fma(
-                            -a2,
-                            t_b53d7 + t_22d1a,
-                            T::fma(
-                                t_fe027 - t_2aa3b * t_2aa3b,
-                                t_eeef9,
-                                T::fma(
-                                    t_2aa3b * t_e003f,
-                                    T::fma(
-                                        m3,
-                                        t_e84e7 - t_61ac9,
-                                        T::fma(
-                                            s5,
-                                            t_31c1e - t_ca2d2,
-                                            T::fma(
-                                                a3,
-                                                T::fma(k2, t_b119b, T::fma(-k2, t_a5862, -t_52393)),
-                                                i3_xx - i4_zz - i3_yy + t_5f4ca + t_14ea6 + t_e7841
-                                                    - t_56845,
-                                            ),
-                                        ),
-                                    ),
-                                    T::fma(-x_s2, t_1b491, i2_xy),
-                                ),
-                            ),
-                        ),
-                ),
-                i1_zz,
-            ),
-        ),
-    );
-    let t_8aae4 = k1 / t_ae466;
-    let t_a6f8b = t_2aa3b * (-t_fa87b - t_379a8 - t_ced8d + t_7d780 + t_c950f);
-    let t_c7ed2 = -s4 * t_e8ea5;
-    let t_732fe = T::fma(-c4, t_846e7, t_c7ed2);
-    let t_c799d = T::fma(c2, T::fma(-a2, t_732fe, i2_xz), -t_73274);
-    let t_10f04 = t_c799d * t_c799d;
-    let t_5af48 = T::fma(
-        -t_8aae4,
-        t_10f04,
-        T::fma(
-            a2,
-            T::fma(-k2, t_a6f8b, t_30985 + t_a27ef),
-            T::fma(m2, t_ef651 + t_55a23, i2_zz),
-        ),
-    );
-    let t_a4408 = k1 / t_5af48;
-    let t_37534 = qd1 * a1;
     let t_081d5 = y_s2 * c2;
     let t_b1cb2 = x_s2 * s2;
-    let t_0fb15 = T::fma(-qd1, t_081d5 + t_b1cb2, -t_37534);
-    let t_81827 = qd1 * s2;
-    let t_01dce = qd1 * c2;
-    let t_81fbb = -c5 * t_5d096;
-    let t_8b44b = -s5 * t_db261;
-    let t_cb313 = z_s4 * (-t_1585f * t_1585f - t_539a7 * t_539a7);
-    let t_52d64 = m4 * (t_d9355 + t_b81c9 + t_ce0b0 + t_c6142 + t_cb313);
-    let t_d0350 = -y_s3 * t_1fea2;
-    let t_51388 = y_s3 * t_85bd6;
-    let t_884db = x_s3 * t_6765f;
-    let t_406fe = t_51388 - t_884db;
-    let t_ba7c0 = -t_406fe * t_85bd6;
-    let t_a4865 = t_d0350 + t_b81c9 + t_c6142 + t_ba7c0;
-    let t_1a5c6 = c4 * t_edd92;
-    let t_35cf7 = -s4 * t_47921;
-    let t_fac46 = -x_s3 * t_1fea2;
-    let t_6648a = t_406fe * t_6765f;
-    let t_f30f7 = t_fac46 + t_ae3f2 + t_9dfd9 + t_6648a;
-    let t_13ca1 = t_c799d * t_8aae4;
-    let t_61329 = T::fma(
-        -t_55742,
-        t_13ca1,
-        T::fma(
-            -a2,
-            T::fma(
-                t_2aa3b,
-                T::fma(m3, t_f30f7, t_1a5c6 + t_35cf7),
-                t_e003f * T::fma(m3, t_a4865, t_81fbb + t_8b44b + t_52d64),
-            ),
-            T::fma(
-                m2,
-                T::fma(
-                    -x_s2,
-                    T::fma(t_0fb15, t_01dce, T::fma(-y_s2, t_e579a, t_2d9bf)),
-                    y_s2 * T::fma(t_0fb15, t_81827, T::fma(-x_s2, t_e579a, t_2cb8c)),
-                ),
-                T::fma(
-                    qd1,
-                    T::fma(
-                        -c2,
-                        t_823ac,
-                        T::fma(-s2, t_fa17d, qd2 * T::fma(i2_yz, c2, i2_xz * s2)),
-                    ),
-                    tau2,
-                ),
-            ),
-        ),
-    );
-    let t_ecd66 = s6 * (t_02482 - t_0c6bc);
-    let t_b573d = T::fma(
-        -a3,
-        t_732fe,
-        T::fma(
-            -c4 * s4,
-            i4_xx - i5_zz - i4_yy + t_cdd43 + t_d73ac + t_ecd66 - t_08fa5,
-            T::fma(-(t_8d216 - s4 * s4), t_a4100, i3_xz),
-        ),
-    );
-    let t_325b7 = -c4 * t_a6853;
-    let t_14514 = -s4 * t_36f8d;
-    let t_f9931 = T::fma(-d4, t_732fe, i3_yz + t_325b7 + t_14514);
-    let t_eb5aa = T::fma(
-        -s2,
-        T::fma(t_e003f, t_f9931, t_2aa3b * t_b573d),
-        c2 * T::fma(-t_2aa3b, t_f9931, t_e003f * t_b573d),
-    );
-    let t_4db39 = T::fma(-t_eb5aa, t_13ca1, a2 * (t_ba9e7 + t_a6f8b));
-    let t_54b27 = t_4db39 * t_4db39;
-    let t_612cd = T::fma(
-        -t_a4408,
-        t_54b27,
-        T::fma(
-            -t_8aae4,
-            t_eb5aa * t_eb5aa,
-            T::fma(
-                t_8d216,
-                t_7d6db,
-                T::fma(
-                    s4,
-                    T::fma(k2, t_090ce, s4 * t_9fd4d),
-                    T::fma(m3, t_e84e7 + t_61ac9, i3_zz + t_e7841 + t_67048),
-                ),
-            ),
-        ),
-    );
-    let t_f4438 = k1 / t_612cd;
-    let t_71f08 = t_eb5aa * t_8aae4;
-    let t_d59c1 = t_a4408 * t_4db39;
-    let t_9e21d = T::fma(
-        -t_61329,
-        t_d59c1,
-        T::fma(
-            -t_55742,
-            t_71f08,
-            T::fma(
-                -a3,
-                t_81fbb + t_8b44b + t_52d64,
-                T::fma(
-                    -i3_xz,
-                    t_65c37,
-                    T::fma(
-                        -i3_yz,
-                        t_3044e,
-                        T::fma(
-                            d4,
-                            t_1a5c6 + t_35cf7,
-                            T::fma(
-                                c4,
-                                t_a1c6a,
-                                T::fma(
-                                    s4,
-                                    t_7b55f,
-                                    T::fma(
-                                        -t_e0af0,
-                                        t_85bd6,
-                                        T::fma(
-                                            t_f938a,
-                                            t_6765f,
-                                            T::fma(m3, T::fma(-x_s3, t_a4865, y_s3 * t_f30f7), tau3),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_6f245 = m_t * (t_73ff0 + t_4cdea);
-    let t_d46df = T::fma(-s4, t_6f245, -t_a5862);
-    let t_db2e9 = T::fma(d4, t_d46df, t_c6bf8 + t_ce3e3);
-    let t_bfb82 = T::fma(-a3, t_d46df, i4_zz + t_b6aa0 + t_56845);
-    let t_a38bb = T::fma(
-        a1,
-        t_d46df,
-        T::fma(
-            -s2,
-            T::fma(-a2, t_d46df, T::fma(t_2aa3b, t_db2e9, t_e003f * t_bfb82)),
-            c2 * T::fma(-t_2aa3b, t_bfb82, t_e003f * t_db2e9),
-        ),
-    );
-    let t_f97d2 = T::fma(c4, t_6f245, t_c7ed2);
-    let t_76b98 = a2 * t_2aa3b;
-    let t_7296c = T::fma(-t_a38bb, t_13ca1, t_f97d2 * t_76b98);
-    let t_62e21 = t_a38bb * t_8aae4;
-    let t_bb6ca = T::fma(
-        -t_7296c,
-        t_d59c1,
-        T::fma(-t_eb5aa, t_62e21, T::fma(-d4, t_f97d2, t_325b7 + t_14514)),
-    );
-    let t_7bd3d = t_bb6ca * t_bb6ca;
-    let t_bcb4d = T::fma(
-        -t_f4438,
-        t_7bd3d,
-        T::fma(
-            -t_a4408,
-            t_7296c * t_7296c,
-            T::fma(-t_8aae4, t_a38bb * t_a38bb, i4_zz + t_b6aa0 + t_56845),
-        ),
-    );
-    let t_7ac53 = k1 / t_bcb4d;
-    let t_24fb4 = t_a4408 * t_7296c;
-    let t_2e9f1 = t_f4438 * t_bb6ca;
-    let t_4e4f8 = T::fma(
-        -t_9e21d,
-        t_2e9f1,
-        T::fma(
-            -t_61329,
-            t_24fb4,
-            T::fma(
-                -t_55742,
-                t_62e21,
-                T::fma(
-                    -i4_zz,
-                    t_3044e,
-                    tau4 + t_a2b5a + t_25e8b + t_b512c - t_b2340 - t_f77b8 - t_2231f,
-                ),
-            ),
-        ),
-    );
-    let t_17ea2 = t_7ac53 * t_4e4f8;
-    let t_21f74 = t_335d7 + t_d2e32;
-    let t_6cdbb = T::fma(-c5, t_21f74, t_7d780);
-    let t_bb104 = T::fma(-d4, t_6cdbb, i5_zz + t_08fa5 - t_ecd66);
-    let t_91b87 = t_13266 - t_0f4002;
-    let t_f8893 = T::fma(c4, t_91b87, s4 * t_bb104);
-    let t_1d652 = s4 * t_6cdbb;
-    let t_da1bb = T::fma(a3, t_1d652, -t_ec4b5 - t_f0247);
-    let t_f134a = T::fma(
-        -a1,
-        t_1d652,
-        T::fma(
-            -s2,
-            T::fma(a2, t_1d652, T::fma(t_2aa3b, t_f8893, t_e003f * t_da1bb)),
-            c2 * T::fma(-t_2aa3b, t_da1bb, t_e003f * t_f8893),
-        ),
-    );
-    let t_7e7cf = T::fma(-s5, t_21f74, t_5a357);
-    let t_9f034 = t_2aa3b * c4;
-    let t_248ee = T::fma(
-        -t_f134a,
-        t_13ca1,
-        a2 * T::fma(t_6cdbb, t_9f034, t_e003f * t_7e7cf),
-    );
-    let t_6dd5b = T::fma(
-        -t_248ee,
-        t_d59c1,
-        T::fma(
-            -t_f134a,
-            t_71f08,
-            T::fma(a3, t_7e7cf, T::fma(-s4, t_91b87, c4 * t_bb104)),
-        ),
-    );
-    let t_6d694 = T::fma(
-        -t_6dd5b,
-        t_2e9f1,
-        T::fma(-t_248ee, t_24fb4, T::fma(-t_f134a, t_62e21, -t_ec4b5 - t_f0247)),
-    );
-    let t_20347 = t_6d694 * t_6d694;
-    let t_5ddf4 = T::fma(
-        -t_7ac53,
-        t_20347,
-        T::fma(
-            -t_f4438,
-            t_6dd5b * t_6dd5b,
-            T::fma(
-                -t_a4408,
-                t_248ee * t_248ee,
-                T::fma(-t_8aae4, t_f134a * t_f134a, i5_zz + t_bbd6c + t_08fa5),
-            ),
-        ),
-    );
-    let t_7796a = k1 / t_5ddf4;
-    let t_c0b09 = t_f134a * t_8aae4;
-    let t_bb8b5 = t_a4408 * t_248ee;
-    let t_84d48 = t_f4438 * t_6dd5b;
-    let t_2643e = t_7ac53 * t_6d694;
-    let t_700b0 = T::fma(
-        -t_4e4f8,
-        t_2643e,
-        T::fma(
-            -t_9e21d,
-            t_84d48,
-            T::fma(
-                -t_61329,
-                t_bb8b5,
-                T::fma(
-                    -t_55742,
-                    t_c0b09,
-                    tau5 + t_118fa + t_03e0a + t_f7fe6 + t_8e771 + t_4ca95 + t_60149
-                        + t_a1b1b,
-                ),
-            ),
-        ),
-    );
-    let t_eee9d = t_7796a * t_700b0;
-    let t_bf774 = t_d9025 - t_09f6c;
-    let t_31788 = -c5 * t_bf774;
-    let t_a7636 = -t_ee901 - i_t_zz - i6_zz + t_13481;
-    let t_727b8 = T::fma(s5, t_a7636, t_31788);
-    let t_1120b = -t_8349a - t_0e7ae;
-    let t_70213 = -s4 * t_1120b;
-    let t_0d988 = s4 * c5;
-    let t_80bb6 = t_5567d - t_acd51;
-    let t_84385 = m_t * t_80bb6;
-    let t_b6c0b = T::fma(-c4, t_84385, t_846e7 * t_0d988);
-    let t_f4fde = d4 * t_b6c0b;
-    let t_8d3b8 = T::fma(c4, t_727b8, t_70213 + t_f4fde);
-    let t_82853 = -c5 * t_a7636;
-    let t_a6379 = -s5 * t_bf774;
-    let t_00dd5 = -a3 * t_b6c0b;
-    let t_65c6d = t_82853 + t_a6379 + t_00dd5;
-    let t_465db = a2 * t_b6c0b;
-    let t_f5f65 = T::fma(
-        a1,
-        t_b6c0b,
-        T::fma(
-            -s2,
-            T::fma(t_2aa3b, t_8d3b8, T::fma(t_e003f, t_65c6d, -t_465db)),
-            c2 * T::fma(-t_2aa3b, t_65c6d, t_e003f * t_8d3b8),
-        ),
-    );
-    let t_a44b9 = t_f5f65 * t_8aae4;
-    let t_649b4 = s5 * t_846e7;
+    let t_ef014 = a1 + t_081d5 + t_b1cb2;
+    let t_5417e = t_1b491 * t_ef014;
+    let t_24394 = T::fma(-x_s3, t_0128c, T::fma(y_s3, t_5c386, a1 + t_73393));
+    let t_82046 = t_24394 * t_ced8d;
     let t_0442c = c4 * c5;
-    let t_0b835 = T::fma(-s4, t_84385, (-t_846e7) * t_0442c);
-    let t_396e8 = T::fma(t_2aa3b, t_0b835, (-t_e003f) * t_649b4);
-    let t_2b4de = T::fma(-t_f5f65, t_13ca1, a2 * t_396e8);
-    let t_3ed36 = t_a4408 * t_2b4de;
-    let t_6015e = T::fma(
-        -t_2b4de,
-        t_d59c1,
-        T::fma(
-            -t_eb5aa,
-            t_a44b9,
-            T::fma(
-                -d4,
-                t_0b835,
-                T::fma(-a3, t_649b4, T::fma(-c4, t_1120b, (-s4) * t_727b8)),
-            ),
-        ),
-    );
-    let t_dc68e = t_f4438 * t_6015e;
-    let t_f7c2b = T::fma(
-        -t_6015e,
-        t_2e9f1,
-        T::fma(-t_2b4de, t_24fb4, T::fma(-t_a38bb, t_a44b9, t_82853 + t_a6379)),
-    );
-    let t_c2068 = t_7ac53 * t_f7c2b;
-    let t_3eea8 = T::fma(
-        -t_f7c2b,
-        t_2643e,
-        T::fma(
-            -t_6dd5b,
-            t_dc68e,
-            T::fma(-t_2b4de, t_bb8b5, T::fma(-t_f134a, t_a44b9, t_8349a + t_0e7ae)),
-        ),
-    );
-    let t_a5501 = t_7796a * t_3eea8;
-    let t_17155 = T::fma(
-        -t_700b0,
-        t_a5501,
-        T::fma(
-            -t_4e4f8,
-            t_c2068,
-            T::fma(
-                -t_9e21d,
-                t_dc68e,
-                T::fma(
-                    -t_61329,
-                    t_3ed36,
-                    T::fma(
-                        -t_55742,
-                        t_a44b9,
-                        tau6 + t_e7dc9 + t_8fd5e + t_b3f47 + t_3fbb6 + t_121f0 + t_e4c15,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_969b2 = t_3eea8 * t_3eea8;
-    let t_ca5af = T::fma(
-        -t_7796a,
-        t_969b2,
-        T::fma(
-            -t_7ac53,
-            t_f7c2b * t_f7c2b,
-            T::fma(
-                -t_f4438,
-                t_6015e * t_6015e,
-                T::fma(
-                    -t_a4408,
-                    t_2b4de * t_2b4de,
-                    T::fma(
-                        -t_8aae4,
-                        t_f5f65 * t_f5f65,
-                        i6_zz + i_t_zz + t_ee901 + t_86640,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_3cb61 = k1 / t_ca5af;
-    let t_42dea = t_3cb61 * t_a5501;
-    let t_da441 = -t_17155 * t_42dea;
-    let t_f3e1c = t_eee9d + t_da441;
-    let t_e9d66 = -t_f3e1c * t_2643e;
-    let t_d31cd = t_3cb61 * t_c2068;
-    let t_47fa6 = -t_17155 * t_d31cd;
-    let t_4e7f6 = t_17ea2 + t_e9d66 + t_47fa6;
-    let t_6ec7c = t_dc68e * t_3cb61;
-    let t_0dfe0 = T::fma(
-        -t_17155,
-        t_6ec7c,
-        T::fma(-t_f3e1c, t_84d48, T::fma(-t_4e7f6, t_2e9f1, t_f4438 * t_9e21d)),
-    );
-    let t_070f0 = t_3ed36 * t_3cb61;
-    let t_d08f6 = T::fma(
-        -t_17155,
-        t_070f0,
-        T::fma(
-            -t_f3e1c,
-            t_bb8b5,
-            T::fma(-t_4e7f6, t_24fb4, T::fma(-t_0dfe0, t_d59c1, t_a4408 * t_61329)),
-        ),
-    );
-    let t_e2454 = t_a44b9 * t_3cb61;
-    let t_eb185 = T::fma(
-        -t_17155,
-        t_e2454,
-        T::fma(
-            -t_f3e1c,
-            t_c0b09,
-            T::fma(
-                -t_4e7f6,
-                t_62e21,
-                T::fma(-t_0dfe0, t_71f08, T::fma(-t_d08f6, t_13ca1, t_55742 * t_8aae4)),
-            ),
-        ),
-    );
-    // q̈, joint 1 · value #45761dd3
-    let qdd_1 = t_eb185;
-    // q̈, joint 2 · value #ad949f33
-    let qdd_2 = t_d08f6;
-    // q̈, joint 3 · value #1863ba99
-    let qdd_3 = t_0dfe0;
-    // q̈, joint 4 · value #173f5914
-    let qdd_4 = t_4e7f6;
-    // q̈, joint 5 · value #b8f7eec1
-    let qdd_5 = t_f3e1c;
-    let t_64cee = t_3cb61 * t_17155;
-    // q̈, joint 6 · value #6a940dcb
-    let qdd_6 = t_64cee;
-    // ∂q̈1/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #88201fb9
-    let dqdd_dq_1 = k0;
-    let t_cb6e7 = qd2 * i2_xy;
-    let t_0c6d7 = a3 * t_0128c;
-    let t_a69ef = -d4 * t_5c386;
-    let t_a3493 = T::fma(-z_s4, t_5c386, -t_73393 + t_0c6d7 - a1 + t_a69ef);
-    let t_fd395 = s4 * t_a3493;
-    let t_adf7b = -t_73393 + t_0c6d7 - a1 + t_a69ef;
-    let t_a4f17 = m5 * t_adf7b;
-    let t_1d27f = s4 * t_5c386;
     let t_b0c9c = T::fma(-s5, t_0128c, (-t_5c386) * t_0442c);
-    let t_c800f = T::fma(-s6, t_b0c9c, c6 * t_1d27f);
-    let t_4b8a4 = c6 * t_0d988;
-    let t_accf0 = c4 * s6;
-    let t_c3a16 = t_adf7b * (-t_4b8a4 - t_accf0);
-    let t_77965 = T::fma(z_s6, t_c800f, t_c3a16);
+    let t_73cc4 = c5 * t_0128c;
     let t_92475 = c4 * s5;
     let t_3f235 = t_5c386 * t_92475;
-    let t_73cc4 = c5 * t_0128c;
+    let t_70adb = -t_73cc4 + t_3f235;
+    let t_1d27f = s4 * t_5c386;
     let t_f0da0 = -t_3f235 + t_73cc4;
-    let t_8b80a = T::fma(t_c800f, t_c95d4, T::fma(-y_ct, t_f0da0, t_c3a16));
-    let t_c7e30 = T::fma(m_t, t_8b80a, m6 * t_77965);
     let t_ffff7 = T::fma(s6, t_1d27f, c6 * t_b0c9c);
+    let t_0c6d7 = a3 * t_0128c;
+    let t_a69ef = -d4 * t_5c386;
+    let t_adf7b = -t_73393 + t_0c6d7 - a1 + t_a69ef;
+    let t_0d988 = s4 * c5;
     let t_e11e0 = s6 * t_0d988;
     let t_92100 = c4 * c6;
     let t_05fc1 = t_adf7b * (t_e11e0 - t_92100);
-    let t_9ab5e = T::fma(-z_s6, t_ffff7, t_05fc1);
     let t_b0d83 = T::fma(t_ffff7, t_c6546, T::fma(x_ct, t_f0da0, t_05fc1));
-    let t_0b819 = T::fma(m_t, t_b0d83, m6 * t_9ab5e);
-    let t_4fcc1 = T::fma(-s6, t_0b819, T::fma(c6, t_c7e30, (-t_a4f17) * t_0d988));
+    let t_c800f = T::fma(-s6, t_b0c9c, c6 * t_1d27f);
     let t_36191 = s4 * s5;
     let t_4f361 = t_36191 * t_adf7b;
     let t_bcd21 = T::fma(-x_ct, t_c800f, T::fma(y_ct, t_ffff7, -t_4f361));
-    let t_9141f = T::fma(m5 + m6, t_4f361, (-m_t) * t_bcd21);
-    let t_f384e = T::fma(s5, t_9141f, T::fma(-c5, t_4fcc1, m4 * t_fd395));
-    let t_b6b06 = c4 * t_a3493;
-    let t_589c6 = T::fma(
-        -c6,
-        t_0b819,
-        T::fma(-s6, t_c7e30, T::fma(m4, t_b6b06, c4 * t_a4f17)),
-    );
-    let t_793e4 = T::fma(-s4, t_589c6, c4 * t_f384e);
-    let t_9fd55 = T::fma(-s5, t_4fcc1, (-c5) * t_9141f);
-    let t_58a1c = T::fma(-t_2aa3b, t_9fd55, t_e003f * t_793e4);
-    let t_30053 = s2 * t_58a1c;
-    let t_77a3a = T::fma(t_2aa3b, t_793e4, t_e003f * t_9fd55);
-    let t_f9a09 = c2 * t_77a3a;
-    let t_24394 = T::fma(-x_s3, t_0128c, T::fma(y_s3, t_5c386, a1 + t_73393));
-    let t_82046 = t_24394 * t_ced8d;
-    let t_70adb = -t_73cc4 + t_3f235;
+    let t_9ab5e = T::fma(-z_s6, t_ffff7, t_05fc1);
     let t_0143e = T::fma(
         -t_9ab5e,
         t_335d7,
@@ -1261,6 +615,11 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
+    let t_4b8a4 = c6 * t_0d988;
+    let t_accf0 = c4 * s6;
+    let t_c3a16 = t_adf7b * (-t_4b8a4 - t_accf0);
+    let t_8b80a = T::fma(t_c800f, t_c95d4, T::fma(-y_ct, t_f0da0, t_c3a16));
+    let t_77965 = T::fma(z_s6, t_c800f, t_c3a16);
     let t_d5c82 = T::fma(
         t_77965,
         t_335d7,
@@ -1300,55 +659,71 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_68ee2 = T::fma(
-        -t_379a8,
-        t_b6b06,
+    let t_a3493 = T::fma(-z_s4, t_5c386, -t_73393 + t_0c6d7 - a1 + t_a69ef);
+    let t_b6b06 = c4 * t_a3493;
+    let t_82f0a = t_379a8 * t_b6b06;
+    let t_28238 = T::fma(
+        s5,
+        t_db4bb,
         T::fma(
-            s5,
-            t_db4bb,
+            -c5,
+            t_11baa,
             T::fma(
-                -c5,
-                t_11baa,
-                T::fma(t_5c386, T::fma(i4_xx, c4, (-i4_xy) * s4), i4_xz * t_0128c),
+                t_5c386,
+                T::fma(i4_xx, c4, (-i4_xy) * s4),
+                T::fma(i4_xz, t_0128c, -t_82f0a),
             ),
         ),
     );
     let t_db0b0 = c4 * i4_xy;
     let t_5df5e = -i5_zz - i4_yy;
-    let t_7ba91 = T::fma(
-        t_379a8,
-        t_fd395,
+    let t_131d2 = s4 * t_379a8 * t_a3493;
+    let t_75ace = T::fma(
+        -c6,
+        t_d5c82,
         T::fma(
-            -c6,
-            t_d5c82,
+            -s6,
+            t_0143e,
             T::fma(
-                -s6,
-                t_0143e,
+                t_5c386,
+                T::fma(s4, t_5df5e, t_db0b0),
                 T::fma(
-                    t_5c386,
-                    T::fma(s4, t_5df5e, t_db0b0),
-                    T::fma(-i5_xz, t_b0c9c, T::fma(-i5_yz, t_70adb, i4_yz * t_0128c)),
+                    -i5_xz,
+                    t_b0c9c,
+                    T::fma(-i5_yz, t_70adb, T::fma(i4_yz, t_0128c, t_131d2)),
                 ),
             ),
         ),
     );
-    let t_e252c = -s4 * t_f384e;
+    let t_fd395 = s4 * t_a3493;
+    let t_a4f17 = m5 * t_adf7b;
+    let t_c7e30 = T::fma(m_t, t_8b80a, m6 * t_77965);
+    let t_0b819 = T::fma(m_t, t_b0d83, m6 * t_9ab5e);
+    let t_058ec = T::fma(-s6, t_0b819, T::fma(c6, t_c7e30, (-t_0d988) * t_a4f17));
+    let t_9141f = T::fma(m5 + m6, t_4f361, (-m_t) * t_bcd21);
+    let t_cc2c9 = T::fma(s5, t_9141f, T::fma(-c5, t_058ec, m4 * t_fd395));
+    let t_2e7bc = -s4 * t_cc2c9;
+    let t_589c6 = T::fma(
+        -c6,
+        t_0b819,
+        T::fma(-s6, t_c7e30, T::fma(m4, t_b6b06, c4 * t_a4f17)),
+    );
     let t_f6011 = -c4 * t_589c6;
-    let t_602de = t_e252c + t_f6011;
-    let t_b25ab = d4 * t_602de;
-    let t_1a20f = T::fma(
+    let t_0203d = t_2e7bc + t_f6011;
+    let t_020e3 = d4 * t_0203d;
+    let t_2803c = T::fma(
         -s4,
-        t_7ba91,
+        t_75ace,
         T::fma(
             c4,
-            t_68ee2,
-            T::fma(i3_xy, t_0128c, T::fma(i3_xx, t_5c386, t_82046 + t_b25ab)),
+            t_28238,
+            T::fma(i3_xy, t_0128c, T::fma(i3_xx, t_5c386, t_82046 + t_020e3)),
         ),
     );
-    let t_9a446 = t_e003f * t_1a20f;
+    let t_dfa34 = t_e003f * t_2803c;
     let t_a8c52 = t_fc24e * t_24394;
-    let t_7c8ce = a3 * t_602de;
-    let t_0d8fe = T::fma(
+    let t_fa98e = a3 * t_0203d;
+    let t_05c33 = T::fma(
         -s5,
         t_11baa,
         T::fma(
@@ -1360,14 +735,714 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                 T::fma(
                     t_5c386,
                     T::fma(-i4_yz, s4, T::fma(i4_xz, c4, i3_xy)),
-                    -t_a8c52 - t_7c8ce,
+                    -t_a8c52 - t_fa98e,
                 ),
             ),
         ),
     );
-    let t_cde7d = -t_2aa3b * t_0d8fe;
-    let t_ef014 = a1 + t_081d5 + t_b1cb2;
-    let t_5417e = t_1b491 * t_ef014;
+    let t_398de = -t_2aa3b * t_05c33;
+    let t_d7623 = t_b03de + t_aafd3 + t_5417e + t_dfa34 + t_398de;
+    let t_6252d = t_eb2c8 * t_ef014;
+    let t_090b7 = t_e003f * t_05c33;
+    let t_8524a = t_2aa3b * t_2803c;
+    let t_e79a3 = m3 * t_24394;
+    let t_5de1c = a2 * (t_e79a3 + t_2e7bc + t_f6011);
+    let t_378de = t_c0e9a - t_0fabd - t_6252d + t_090b7 + t_8524a - t_5de1c;
+    let t_8f7cc = m2 * t_ef014;
+    let t_fc8cc = T::fma(
+        a1,
+        t_8f7cc + t_e79a3 + t_2e7bc + t_f6011,
+        T::fma(-s2, t_378de, T::fma(c2, t_d7623, i1_zz)),
+    );
+    let t_63081 = k1 / t_fc8cc;
+    let t_ef651 = y_s2 * y_s2;
+    let t_55a23 = x_s2 * x_s2;
+    let t_15683 = a2 * t_e003f;
+    let t_1b763 = t_2aa3b * t_92475;
+    let t_916aa = t_e003f * c5;
+    let t_e9835 = a2 * (-t_1b763 + t_916aa);
+    let t_413f4 = a2 * (t_1b763 - t_916aa);
+    let t_60621 = T::fma(m5, t_413f4, (-m_t - m6) * t_e9835);
+    let t_45807 = -c5 * t_60621;
+    let t_17a57 = a2 * T::fma(-s5, t_e003f, (-t_2aa3b) * t_0442c);
+    let t_0bc09 = m6 + m_t;
+    let t_76b98 = a2 * t_2aa3b;
+    let t_e93b3 = s4 * t_76b98;
+    let t_9d246 = T::fma(c6, t_17a57, s6 * t_e93b3);
+    let t_9a458 = t_0bc09 * t_9d246;
+    let t_51416 = T::fma(-s6, t_17a57, c6 * t_e93b3);
+    let t_73bde = t_0bc09 * t_51416;
+    let t_cd6b1 = T::fma(-s6, t_73bde, T::fma(c6, t_9a458, m5 * t_17a57));
+    let t_e2bc4 = -s5 * t_cd6b1;
+    let t_8425d = T::fma(m3 + m4, t_15683, t_45807 + t_e2bc4);
+    let t_eb9e6 = t_e003f * t_8425d;
+    let t_91591 = T::fma(s5, t_60621, T::fma(-c5, t_cd6b1, m4 * c4 * t_76b98));
+    let t_b51db = c4 * t_91591;
+    let t_40c18 = T::fma(-c6, t_73bde, T::fma(-s6, t_9a458, (-m4 - m5) * t_e93b3));
+    let t_bb9d0 = -s4 * t_40c18;
+    let t_f5cc4 = T::fma(m3, t_76b98, t_b51db + t_bb9d0);
+    let t_aca18 = t_2aa3b * t_f5cc4;
+    let t_5746b = a2 * (t_eb9e6 + t_aca18);
+    let t_c5ced = t_379a8 * t_76b98;
+    let t_21eb1 = T::fma(
+        -t_51416,
+        t_335d7,
+        m_t * T::fma(y_ct, t_e9835, t_c6546 * t_51416),
+    );
+    let t_6cafc = T::fma(
+        t_9d246,
+        t_335d7,
+        m_t * T::fma(-x_ct, t_e9835, t_c95d4 * t_9d246),
+    );
+    let t_0bd1c = T::fma(-s6, t_6cafc, c6 * t_21eb1);
+    let t_5874c = m_t * T::fma(-x_ct, t_51416, y_ct * t_9d246);
+    let t_cb6b2 = T::fma(s5, t_5874c, T::fma(-c5, t_0bd1c, s4 * t_c5ced));
+    let t_78b88 = T::fma(-c6, t_6cafc, T::fma(-s6, t_21eb1, c4 * t_c5ced));
+    let t_5c8cf = T::fma(-c4, t_40c18, (-s4) * t_91591);
+    let t_e4728 = T::fma(d4, t_5c8cf, T::fma(-s4, t_78b88, c4 * t_cb6b2));
+    let t_a88e1 = t_e003f * t_e4728;
+    let t_6adc4 = T::fma(-a3, t_5c8cf, T::fma(-s5, t_0bd1c, (-c5) * t_5874c));
+    let t_3c6c1 = -t_2aa3b * t_6adc4;
+    let t_896a5 = i2_xz + t_a88e1 + t_3c6c1;
+    let t_2999c = t_e003f * t_6adc4;
+    let t_30269 = t_2aa3b * t_e4728;
+    let t_0682b = a2 * t_5c8cf;
+    let t_e2908 = i2_yz + t_2999c + t_30269 - t_0682b;
+    let t_22eff = T::fma(a1, t_5c8cf, T::fma(-s2, t_e2908, c2 * t_896a5));
+    let t_2d70a = t_22eff * t_22eff;
+    let t_e4b66 = T::fma(
+        -t_63081,
+        t_2d70a,
+        T::fma(m2, t_ef651 + t_55a23, i2_zz + t_5746b),
+    );
+    let t_dd42b = k1 / t_e4b66;
+    let t_37534 = qd1 * a1;
+    let t_0fb15 = T::fma(-qd1, t_081d5 + t_b1cb2, -t_37534);
+    let t_81827 = qd1 * s2;
+    let t_01dce = qd1 * c2;
+    let t_81fbb = -c5 * t_5d096;
+    let t_8b44b = -s5 * t_db261;
+    let t_cb313 = z_s4 * (-t_1585f * t_1585f - t_539a7 * t_539a7);
+    let t_52d64 = m4 * (t_d9355 + t_b81c9 + t_ce0b0 + t_c6142 + t_cb313);
+    let t_d0350 = -y_s3 * t_1fea2;
+    let t_51388 = y_s3 * t_85bd6;
+    let t_884db = x_s3 * t_6765f;
+    let t_406fe = t_51388 - t_884db;
+    let t_ba7c0 = -t_406fe * t_85bd6;
+    let t_a4865 = t_d0350 + t_b81c9 + t_c6142 + t_ba7c0;
+    let t_1a5c6 = c4 * t_edd92;
+    let t_35cf7 = -s4 * t_47921;
+    let t_fac46 = -x_s3 * t_1fea2;
+    let t_6648a = t_406fe * t_6765f;
+    let t_f30f7 = t_fac46 + t_ae3f2 + t_9dfd9 + t_6648a;
+    let t_d44db = t_63081 * t_22eff;
+    let t_abeb2 = T::fma(
+        -t_55742,
+        t_d44db,
+        T::fma(
+            -a2,
+            T::fma(
+                t_2aa3b,
+                T::fma(m3, t_f30f7, t_1a5c6 + t_35cf7),
+                t_e003f * T::fma(m3, t_a4865, t_81fbb + t_8b44b + t_52d64),
+            ),
+            T::fma(
+                m2,
+                T::fma(
+                    -x_s2,
+                    T::fma(t_0fb15, t_01dce, T::fma(-y_s2, t_e579a, t_2d9bf)),
+                    y_s2 * T::fma(t_0fb15, t_81827, T::fma(-x_s2, t_e579a, t_2cb8c)),
+                ),
+                T::fma(
+                    qd1,
+                    T::fma(
+                        -c2,
+                        t_823ac,
+                        T::fma(-s2, t_fa17d, qd2 * T::fma(i2_yz, c2, i2_xz * s2)),
+                    ),
+                    tau2,
+                ),
+            ),
+        ),
+    );
+    let t_e84e7 = y_s3 * y_s3;
+    let t_61ac9 = x_s3 * x_s3;
+    let t_f3723 = d4 * c6;
+    let t_8c955 = -s4 * t_f3723;
+    let t_9831c = T::fma(-a3, s5, d4 * t_0442c);
+    let t_f67e7 = -s6 * t_9831c;
+    let t_16816 = t_4b8a4 + t_accf0;
+    let t_de5b5 = T::fma(-z_s6, t_16816, t_8c955 + t_f67e7);
+    let t_7e5f7 = T::fma(
+        t_16816,
+        t_c6546,
+        T::fma(s4, T::fma(x_ct, s5, -t_f3723), t_f67e7),
+    );
+    let t_eb05d = t_92100 - t_e11e0;
+    let t_cc79a = d4 * t_92475;
+    let t_9b145 = a3 * c5;
+    let t_5aa69 = T::fma(-x_ct, t_eb05d, T::fma(y_ct, t_16816, t_cc79a + t_9b145));
+    let t_a8102 = T::fma(
+        t_eb05d,
+        t_51ddb,
+        T::fma(
+            t_16816,
+            t_d902c,
+            T::fma(
+                t_adf24,
+                t_36191,
+                T::fma(
+                    m_t,
+                    T::fma(y_ct, t_5aa69, t_c6546 * t_7e5f7),
+                    (-t_de5b5) * t_335d7,
+                ),
+            ),
+        ),
+    );
+    let t_023dc = c6 * t_9831c;
+    let t_3a9a9 = d4 * s6;
+    let t_94bb8 = -s4 * t_3a9a9;
+    let t_67246 = T::fma(z_s6, t_eb05d, t_023dc + t_94bb8);
+    let t_55760 = T::fma(
+        t_eb05d,
+        t_c95d4,
+        T::fma(s4, T::fma(-y_ct, s5, -t_3a9a9), t_023dc),
+    );
+    let t_9ed29 = T::fma(
+        t_eb05d,
+        t_e32c6,
+        T::fma(
+            t_16816,
+            t_51ddb,
+            T::fma(
+                t_f3d40,
+                t_36191,
+                T::fma(m_t, T::fma(-x_ct, t_5aa69, t_c95d4 * t_55760), t_67246 * t_335d7),
+            ),
+        ),
+    );
+    let t_80129 = T::fma(
+        -s6,
+        t_9ed29,
+        T::fma(c6, t_a8102, T::fma(s4, T::fma(i5_xx, c5, (-i5_xy) * s5), i5_xz * c4)),
+    );
+    let t_b0b03 = c5 * i5_xy;
+    let t_19b42 = -i_t_zz - i6_zz - i5_yy;
+    let t_976ff = T::fma(
+        t_eb05d,
+        t_da661,
+        T::fma(
+            t_16816,
+            t_3d01b,
+            T::fma(
+                m_t,
+                T::fma(-x_ct, t_7e5f7, y_ct * t_55760),
+                T::fma(s4, T::fma(s5, t_19b42, t_b0b03), i5_yz * c4),
+            ),
+        ),
+    );
+    let t_65dc9 = s4 * (d4 + z_s4);
+    let t_f7c43 = T::fma(
+        -t_379a8,
+        t_65dc9,
+        T::fma(s5, t_976ff, T::fma(-c5, t_80129, T::fma(-i4_xx, s4, -t_db0b0))),
+    );
+    let t_5a598 = c4 * (-z_s4 - d4);
+    let t_84a88 = T::fma(
+        t_379a8,
+        t_5a598,
+        T::fma(
+            -c6,
+            t_9ed29,
+            T::fma(
+                -s6,
+                t_a8102,
+                T::fma(c4, t_5df5e, s4 * T::fma(-i5_xz, c5, T::fma(i5_yz, s5, -i4_xy))),
+            ),
+        ),
+    );
+    let t_6c936 = a3 * m4;
+    let t_27ec2 = -t_9b145 - t_cc79a;
+    let t_875fe = t_cc79a + t_9b145;
+    let t_44a8f = T::fma(-m6, t_875fe, T::fma(-m_t, t_5aa69, m5 * t_27ec2));
+    let t_769b8 = -c5 * t_44a8f;
+    let t_ac23e = T::fma(m_t, t_55760, m6 * t_67246);
+    let t_bcfac = T::fma(m_t, t_7e5f7, m6 * t_de5b5);
+    let t_39371 = T::fma(-s6, t_bcfac, T::fma(c6, t_ac23e, m5 * t_9831c));
+    let t_08ac9 = -s5 * t_39371;
+    let t_a3490 = t_6c936 + t_769b8 + t_08ac9;
+    let t_4ee6f = a3 * t_a3490;
+    let t_1c2ac = T::fma(-c5, t_39371, T::fma(m4, t_5a598, s5 * t_44a8f));
+    let t_ad2bb = c4 * t_1c2ac;
+    let t_3e71b = T::fma(
+        -c6,
+        t_bcfac,
+        T::fma(-s6, t_ac23e, T::fma(m4, t_65dc9, d4 * m5 * s4)),
+    );
+    let t_55330 = -s4 * t_3e71b;
+    let t_6916c = t_ad2bb + t_55330;
+    let t_e612f = d4 * t_6916c;
+    let t_3d47a = c4 * t_f7c43;
+    let t_d1547 = s4 * t_84a88;
+    let t_8c88a = T::fma(-c4, t_3e71b, (-s4) * t_1c2ac);
+    let t_a0d2f = d4 * t_8c88a;
+    let t_a1749 = i3_xz + t_3d47a - t_d1547 + t_a0d2f;
+    let t_55461 = -i4_xz * s4;
+    let t_0e7a5 = -i4_yz * c4;
+    let t_f69a8 = -c5 * t_976ff;
+    let t_a3c58 = -s5 * t_80129;
+    let t_f7514 = a3 * t_8c88a;
+    let t_85d22 = i3_yz + t_55461 + t_0e7a5 + t_f69a8 + t_a3c58 - t_f7514;
+    let t_a577a = T::fma(-t_2aa3b, t_85d22, t_e003f * t_a1749);
+    let t_d5bdb = t_e003f * t_85d22;
+    let t_b9dcd = t_2aa3b * t_a1749;
+    let t_a5472 = a2 * t_8c88a;
+    let t_793f8 = t_d5bdb + t_b9dcd - t_a5472;
+    let t_65ef8 = T::fma(a1, t_8c88a, T::fma(-s2, t_793f8, c2 * t_a577a));
+    let t_022db = t_fc24e + t_6c936 + t_769b8 + t_08ac9;
+    let t_54ff9 = -t_ced8d + t_ad2bb + t_55330;
+    let t_b7f54 = T::fma(t_2aa3b, t_54ff9, t_e003f * t_022db);
+    let t_3787d = T::fma(-t_65ef8, t_d44db, a2 * t_b7f54);
+    let t_5b278 = t_3787d * t_3787d;
+    let t_50852 = T::fma(
+        -t_dd42b,
+        t_5b278,
+        T::fma(
+            -t_63081,
+            t_65ef8 * t_65ef8,
+            T::fma(
+                -c4,
+                t_84a88,
+                T::fma(
+                    -s4,
+                    t_f7c43,
+                    T::fma(m3, t_e84e7 + t_61ac9, i3_zz + t_4ee6f - t_e612f),
+                ),
+            ),
+        ),
+    );
+    let t_4fd91 = k1 / t_50852;
+    let t_a122a = t_65ef8 * t_63081;
+    let t_1151f = t_3787d * t_dd42b;
+    let t_aec09 = T::fma(
+        -t_abeb2,
+        t_1151f,
+        T::fma(
+            -t_55742,
+            t_a122a,
+            T::fma(
+                -a3,
+                t_81fbb + t_8b44b + t_52d64,
+                T::fma(
+                    -i3_xz,
+                    t_65c37,
+                    T::fma(
+                        -i3_yz,
+                        t_3044e,
+                        T::fma(
+                            d4,
+                            t_1a5c6 + t_35cf7,
+                            T::fma(
+                                c4,
+                                t_a1c6a,
+                                T::fma(
+                                    s4,
+                                    t_7b55f,
+                                    T::fma(
+                                        -t_e0af0,
+                                        t_85bd6,
+                                        T::fma(
+                                            t_f938a,
+                                            t_6765f,
+                                            T::fma(m3, T::fma(-x_s3, t_a4865, y_s3 * t_f30f7), tau3),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_7f41a = T::fma(s5 * s6, t_c95d4, (-y_ct) * c5);
+    let t_c6164 = c6 * t_c95d4;
+    let t_d1ef0 = T::fma(s5, t_c6164, x_ct * c5);
+    let t_f1eab = T::fma(
+        m_t,
+        T::fma(-x_ct, t_d1ef0, y_ct * t_7f41a),
+        T::fma(c5, t_19b42, s5 * T::fma(c6, t_adf24, T::fma(s6, t_da661, -i5_xy))),
+    );
+    let t_8e4f0 = -c5 * t_f1eab;
+    let t_92551 = m6 * z_s6 * z_s6;
+    let t_2d3558 = s6 * t_51ddb;
+    let t_534c2 = T::fma(-x_ct, s6, (-y_ct) * c6);
+    let t_1cf72 = s5 * t_534c2;
+    let t_fc001 = T::fma(
+        c5,
+        t_adf24,
+        T::fma(
+            m_t,
+            T::fma(y_ct, t_1cf72, t_c6546 * t_d1ef0),
+            s5 * T::fma(c6, -t_92551 - i_t_xx - i6_xx, t_2d3558),
+        ),
+    );
+    let t_f83f4 = i6_yy + i_t_yy + t_92551;
+    let t_981f3 = T::fma(
+        c5,
+        t_f3d40,
+        T::fma(
+            m_t,
+            T::fma(-x_ct, t_1cf72, t_c95d4 * t_7f41a),
+            s5 * T::fma(c6, -i_t_xy - i6_xy, s6 * t_f83f4),
+        ),
+    );
+    let t_aec26 = T::fma(
+        -s6,
+        t_981f3,
+        T::fma(c6, t_fc001, T::fma(-i5_xx, s5, -t_b0b03)),
+    );
+    let t_5152a = -s5 * t_aec26;
+    let t_4bde4 = c5 * t_aec26;
+    let t_75966 = s5 * t_f1eab;
+    let t_1db21 = i4_xz - t_4bde4 + t_75966;
+    let t_68322 = i5_xz * s5;
+    let t_43860 = i5_yz * c5;
+    let t_e6aa0 = -s6 * t_fc001;
+    let t_d6af9 = -c6 * t_981f3;
+    let t_72456 = i4_yz + t_68322 + t_43860 + t_e6aa0 + t_d6af9;
+    let t_46dab = s6 * t_335d7;
+    let t_ee7a1 = T::fma(m_t, t_7f41a, s5 * t_46dab);
+    let t_4cb55 = c6 * t_335d7;
+    let t_cfa8e = T::fma(m_t, t_d1ef0, s5 * t_4cb55);
+    let t_3c5b0 = T::fma(-s6, t_cfa8e, c6 * t_ee7a1);
+    let t_e05dc = m_t * t_534c2;
+    let t_77fb1 = T::fma(-s5 * s5, t_e05dc, (-c5) * t_3c5b0);
+    let t_b66ed = T::fma(-c6, t_cfa8e, (-s6) * t_ee7a1);
+    let t_61fd0 = T::fma(-c4, t_b66ed, (-s4) * t_77fb1);
+    let t_0b702 = T::fma(d4, t_61fd0, T::fma(-s4, t_72456, c4 * t_1db21));
+    let t_7fa6f = T::fma(-a3, t_61fd0, i4_zz + t_8e4f0 + t_5152a);
+    let t_9ac37 = T::fma(-t_2aa3b, t_7fa6f, t_e003f * t_0b702);
+    let t_3bebc = t_e003f * t_7fa6f;
+    let t_0d663 = t_2aa3b * t_0b702;
+    let t_0c9e4 = a2 * t_61fd0;
+    let t_b8157 = t_3bebc + t_0d663 - t_0c9e4;
+    let t_7d55d = T::fma(a1, t_61fd0, T::fma(-s2, t_b8157, c2 * t_9ac37));
+    let t_9be41 = m_t * t_1cf72;
+    let t_95f3e = T::fma(-s5, t_3c5b0, c5 * t_9be41);
+    let t_55c75 = T::fma(-s4, t_b66ed, c4 * t_77fb1);
+    let t_f85ba = T::fma(t_2aa3b, t_55c75, t_e003f * t_95f3e);
+    let t_9856b = T::fma(-t_7d55d, t_d44db, a2 * t_f85ba);
+    let t_7f20b = t_7d55d * t_63081;
+    let t_c9c66 = T::fma(
+        -t_9856b,
+        t_1151f,
+        T::fma(
+            -t_65ef8,
+            t_7f20b,
+            T::fma(
+                -d4,
+                t_55c75,
+                T::fma(a3, t_95f3e, T::fma(-c4, t_72456, (-s4) * t_1db21)),
+            ),
+        ),
+    );
+    let t_688c8 = t_c9c66 * t_c9c66;
+    let t_69846 = T::fma(
+        -t_4fd91,
+        t_688c8,
+        T::fma(
+            -t_dd42b,
+            t_9856b * t_9856b,
+            T::fma(-t_63081, t_7d55d * t_7d55d, i4_zz + t_8e4f0 + t_5152a),
+        ),
+    );
+    let t_8b7de = k1 / t_69846;
+    let t_83bdc = t_9856b * t_dd42b;
+    let t_b8910 = t_4fd91 * t_c9c66;
+    let t_4e429 = T::fma(
+        -t_aec09,
+        t_b8910,
+        T::fma(
+            -t_abeb2,
+            t_83bdc,
+            T::fma(
+                -t_55742,
+                t_7f20b,
+                T::fma(
+                    -i4_zz,
+                    t_3044e,
+                    tau4 + t_a2b5a + t_25e8b + t_b512c - t_b2340 - t_f77b8 - t_2231f,
+                ),
+            ),
+        ),
+    );
+    let t_805e3 = t_8b7de * t_4e429;
+    let t_c59ba = T::fma(-x_ct, c6, y_ct * s6);
+    let t_a1409 = T::fma(
+        c6,
+        t_51ddb,
+        T::fma(
+            m_t,
+            T::fma(y_ct, t_c59ba, s6 * t_c6546 * t_c6546),
+            s6 * (i6_xx + i_t_xx + t_92551),
+        ),
+    );
+    let t_3cac4 = s6 * t_a1409;
+    let t_95cc6 = T::fma(
+        m_t,
+        T::fma(-x_ct, t_c59ba, c6 * t_c95d4 * t_c95d4),
+        T::fma(c6, t_f83f4, t_2d3558),
+    );
+    let t_9749f = c6 * t_95cc6;
+    let t_cbbe3 = c6 * t_a1409;
+    let t_90aee = s6 * t_95cc6;
+    let t_49cfc = i5_xz + t_cbbe3 - t_90aee;
+    let t_f81d1 = s6 * t_3d01b;
+    let t_62b7b = c6 * t_da661;
+    let t_b34c0 = s6 * t_c6546;
+    let t_9de3b = m_t * T::fma(-x_ct, t_b34c0, y_ct * t_c6164);
+    let t_0548a = i5_yz + t_f81d1 + t_62b7b + t_9de3b;
+    let t_831e4 = T::fma(s5, t_0548a, (-c5) * t_49cfc);
+    let t_58b48 = -i5_zz - t_3cac4 - t_9749f;
+    let t_f8db6 = m_t * t_c59ba;
+    let t_7768f = T::fma(m_t, t_c6164, t_4cb55);
+    let t_dfea3 = T::fma(m_t, t_b34c0, -t_46dab);
+    let t_1c297 = T::fma(-s6, t_dfea3, c6 * t_7768f);
+    let t_59a55 = T::fma(-c5, t_1c297, (-s5) * t_f8db6);
+    let t_3dc47 = T::fma(-c6, t_dfea3, (-s6) * t_7768f);
+    let t_44765 = T::fma(-c4, t_3dc47, (-s4) * t_59a55);
+    let t_50bd6 = T::fma(d4, t_44765, T::fma(-s4, t_58b48, c4 * t_831e4));
+    let t_35b8f = -c5 * t_0548a;
+    let t_f943f = -s5 * t_49cfc;
+    let t_aaae0 = T::fma(-a3, t_44765, t_35b8f + t_f943f);
+    let t_d85d7 = T::fma(-t_2aa3b, t_aaae0, t_e003f * t_50bd6);
+    let t_007a2 = t_e003f * t_aaae0;
+    let t_20f59 = t_2aa3b * t_50bd6;
+    let t_4fa81 = a2 * t_44765;
+    let t_b4fed = t_007a2 + t_20f59 - t_4fa81;
+    let t_9ce4b = T::fma(a1, t_44765, T::fma(-s2, t_b4fed, c2 * t_d85d7));
+    let t_2f431 = T::fma(-s5, t_1c297, c5 * t_f8db6);
+    let t_d0a17 = T::fma(-s4, t_3dc47, c4 * t_59a55);
+    let t_566fc = T::fma(t_2aa3b, t_d0a17, t_e003f * t_2f431);
+    let t_8ceef = T::fma(-t_9ce4b, t_d44db, a2 * t_566fc);
+    let t_8ce78 = t_9ce4b * t_63081;
+    let t_c4a29 = T::fma(
+        -t_8ceef,
+        t_1151f,
+        T::fma(
+            -t_65ef8,
+            t_8ce78,
+            T::fma(
+                -d4,
+                t_d0a17,
+                T::fma(a3, t_2f431, T::fma(-c4, t_58b48, (-s4) * t_831e4)),
+            ),
+        ),
+    );
+    let t_73388 = T::fma(
+        -t_c4a29,
+        t_b8910,
+        T::fma(-t_8ceef, t_83bdc, T::fma(-t_7d55d, t_8ce78, t_35b8f + t_f943f)),
+    );
+    let t_69472 = t_73388 * t_73388;
+    let t_bf626 = T::fma(
+        -t_8b7de,
+        t_69472,
+        T::fma(
+            -t_4fd91,
+            t_c4a29 * t_c4a29,
+            T::fma(
+                -t_dd42b,
+                t_8ceef * t_8ceef,
+                T::fma(-t_63081, t_9ce4b * t_9ce4b, i5_zz + t_3cac4 + t_9749f),
+            ),
+        ),
+    );
+    let t_9f5cf = k1 / t_bf626;
+    let t_35718 = t_8ceef * t_dd42b;
+    let t_f7241 = t_4fd91 * t_c4a29;
+    let t_b132f = t_8b7de * t_73388;
+    let t_8beb6 = T::fma(
+        -t_4e429,
+        t_b132f,
+        T::fma(
+            -t_aec09,
+            t_f7241,
+            T::fma(
+                -t_abeb2,
+                t_35718,
+                T::fma(
+                    -t_55742,
+                    t_8ce78,
+                    tau5 + t_118fa + t_03e0a + t_f7fe6 + t_8e771 + t_4ca95 + t_60149
+                        + t_a1b1b,
+                ),
+            ),
+        ),
+    );
+    let t_49a4a = t_9f5cf * t_8beb6;
+    let t_3604a = T::fma(-c4, t_f8db6, t_0d988 * t_e05dc);
+    let t_e0636 = m_t * t_c6546;
+    let t_54497 = T::fma(y_ct, t_e0636, i6_yz + i_t_yz);
+    let t_8349a = c6 * t_54497;
+    let t_d0167 = m_t * x_ct * t_c6546;
+    let t_48afd = i6_xz + i_t_xz + t_d0167;
+    let t_1b3fc = s6 * t_48afd;
+    let t_63046 = -t_8349a - t_1b3fc;
+    let t_cfe1b = T::fma(-s6, t_54497, c6 * t_48afd);
+    let t_9e3e1 = y_ct * y_ct;
+    let t_21d8e = x_ct * x_ct;
+    let t_44fd6 = T::fma(m_t, -t_9e3e1 - t_21d8e, -i_t_zz - i6_zz);
+    let t_90067 = T::fma(s5, t_44fd6, (-c5) * t_cfe1b);
+    let t_655c6 = T::fma(c4, t_90067, T::fma(d4, t_3604a, (-s4) * t_63046));
+    let t_c3db8 = -s5 * t_cfe1b;
+    let t_caab7 = -c5 * t_44fd6;
+    let t_04dae = T::fma(-a3, t_3604a, t_c3db8 + t_caab7);
+    let t_8c0a7 = T::fma(-t_2aa3b, t_04dae, t_e003f * t_655c6);
+    let t_85c0c = a2 * t_3604a;
+    let t_480c8 = t_e003f * t_04dae;
+    let t_10f62 = t_2aa3b * t_655c6;
+    let t_b42e6 = -t_85c0c + t_480c8 + t_10f62;
+    let t_5be80 = T::fma(-s2, t_b42e6, T::fma(c2, t_8c0a7, a1 * t_3604a));
+    let t_775e9 = t_5be80 * t_63081;
+    let t_1ee50 = T::fma(-s4, t_f8db6, (-t_e05dc) * t_0442c);
+    let t_3f296 = T::fma(t_2aa3b, t_1ee50, (-t_e003f) * t_9be41);
+    let t_b50c3 = T::fma(-t_5be80, t_d44db, a2 * t_3f296);
+    let t_7a94c = t_b50c3 * t_dd42b;
+    let t_6b0e5 = T::fma(
+        -t_b50c3,
+        t_1151f,
+        T::fma(
+            -t_65ef8,
+            t_775e9,
+            T::fma(
+                -s4,
+                t_90067,
+                T::fma(-d4, t_1ee50, T::fma(-a3, t_9be41, (-c4) * t_63046)),
+            ),
+        ),
+    );
+    let t_2e6c6 = t_4fd91 * t_6b0e5;
+    let t_63d93 = T::fma(
+        -t_6b0e5,
+        t_b8910,
+        T::fma(-t_b50c3, t_83bdc, T::fma(-t_5be80, t_7f20b, t_c3db8 + t_caab7)),
+    );
+    let t_3789a = t_8b7de * t_63d93;
+    let t_d8b2c = T::fma(
+        -t_63d93,
+        t_b132f,
+        T::fma(
+            -t_6b0e5,
+            t_f7241,
+            T::fma(-t_b50c3, t_35718, T::fma(-t_5be80, t_8ce78, t_8349a + t_1b3fc)),
+        ),
+    );
+    let t_d6e21 = t_9f5cf * t_d8b2c;
+    let t_28d87 = T::fma(
+        -t_8beb6,
+        t_d6e21,
+        T::fma(
+            -t_4e429,
+            t_3789a,
+            T::fma(
+                -t_aec09,
+                t_2e6c6,
+                T::fma(
+                    -t_abeb2,
+                    t_7a94c,
+                    T::fma(
+                        -t_55742,
+                        t_775e9,
+                        tau6 + t_e7dc9 + t_8fd5e + t_b3f47 + t_3fbb6 + t_121f0 + t_e4c15,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_7466a = t_d8b2c * t_d8b2c;
+    let t_42f6d = T::fma(
+        -t_9f5cf,
+        t_7466a,
+        T::fma(
+            -t_8b7de,
+            t_63d93 * t_63d93,
+            T::fma(
+                -t_4fd91,
+                t_6b0e5 * t_6b0e5,
+                T::fma(
+                    -t_dd42b,
+                    t_b50c3 * t_b50c3,
+                    T::fma(
+                        -t_63081,
+                        t_5be80 * t_5be80,
+                        T::fma(m_t, t_9e3e1 + t_21d8e, i6_zz + i_t_zz),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_45463 = k1 / t_42f6d;
+    let t_23b39 = t_45463 * t_d6e21;
+    let t_15c10 = -t_28d87 * t_23b39;
+    let t_dce61 = t_49a4a + t_15c10;
+    let t_8f786 = -t_dce61 * t_b132f;
+    let t_5e7b2 = t_45463 * t_3789a;
+    let t_2e864 = -t_28d87 * t_5e7b2;
+    let t_3a9f9 = t_805e3 + t_8f786 + t_2e864;
+    let t_280d7 = t_45463 * t_2e6c6;
+    let t_cb348 = T::fma(
+        -t_28d87,
+        t_280d7,
+        T::fma(-t_dce61, t_f7241, T::fma(-t_3a9f9, t_b8910, t_4fd91 * t_aec09)),
+    );
+    let t_92ea9 = t_45463 * t_7a94c;
+    let t_279be = T::fma(
+        -t_28d87,
+        t_92ea9,
+        T::fma(
+            -t_dce61,
+            t_35718,
+            T::fma(-t_3a9f9, t_83bdc, T::fma(-t_cb348, t_1151f, t_dd42b * t_abeb2)),
+        ),
+    );
+    let t_d24c5 = t_775e9 * t_45463;
+    let t_3d328 = T::fma(
+        -t_28d87,
+        t_d24c5,
+        T::fma(
+            -t_dce61,
+            t_8ce78,
+            T::fma(
+                -t_3a9f9,
+                t_7f20b,
+                T::fma(-t_cb348, t_a122a, T::fma(-t_279be, t_d44db, t_55742 * t_63081)),
+            ),
+        ),
+    );
+    // q̈, joint 1 · value #45761dd3
+    let qdd_1 = t_3d328;
+    // q̈, joint 2 · value #ad949f33
+    let qdd_2 = t_279be;
+    // q̈, joint 3 · value #1863ba99
+    let qdd_3 = t_cb348;
+    // q̈, joint 4 · value #173f5914
+    let qdd_4 = t_3a9f9;
+    // q̈, joint 5 · value #b8f7eec1
+    let qdd_5 = t_dce61;
+    let t_fd603 = t_45463 * t_28d87;
+    // q̈, joint 6 · value #6a940dcb
+    let qdd_6 = t_fd603;
+    // ∂q̈1/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #88201fb9
+    let dqdd_dq_1 = k0;
+    let t_cb6e7 = qd2 * i2_xy;
+    let t_17998 = T::fma(-s4, t_589c6, c4 * t_cc2c9);
+    let t_45c56 = T::fma(-s5, t_058ec, (-c5) * t_9141f);
+    let t_daeba = T::fma(-t_2aa3b, t_45c56, t_e003f * t_17998);
+    let t_3e0a2 = s2 * t_daeba;
+    let t_6112b = T::fma(t_2aa3b, t_17998, t_e003f * t_45c56);
+    let t_8be20 = c2 * t_6112b;
     let t_425b6 = i3_zz - i3_yy;
     let t_a3b72 = i4_zz - i4_yy;
     let t_8925c = T::fma(-k2, t_cb5a4, T::fma(t_539a7, t_a3b72, -t_12e3d));
@@ -1454,7 +1529,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_49366 = i5_xx - i5_zz;
     let t_c6398 = T::fma(-k2, t_24fb9, T::fma(t_bdbb2, t_49366, -t_6bd91));
     let t_e458b = t_65c97 * t_f3ca8;
-    let t_4abaa = k2 * t_c7e3e7;
+    let t_4abaa = k2 * t_c7e3e;
     let t_af417 = t_8b9c4 + t_e458b + t_4abaa;
     let t_cb7d4 = z_ct * t_c4edd;
     let t_04a52 = t_9271a - t_cb7d4;
@@ -1479,7 +1554,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_b78e8 = t_c4edd * t_b9a0e;
     let t_24696 = -k2 * t_ee336;
     let t_ec750 = -t_bd0e4 - t_ad3e1 + t_158de + t_854a8 + t_b78e8 + t_24696;
-    let t_76239 = T::fma(
+    let t_03b27 = T::fma(
         -qd6,
         t_d5c82,
         T::fma(
@@ -1499,11 +1574,11 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                                 -t_bcd21,
                                 t_2a684,
                                 T::fma(
-                                    -t_832ca,
-                                    t_b0d83,
+                                    -t_b0d83,
+                                    t_832ca,
                                     T::fma(
-                                        -t_04a52,
-                                        t_8b80a,
+                                        -t_8b80a,
+                                        t_04a52,
                                         d7 * T::fma(-k2 * t_bcd21, t_d0682, t_c4edd * t_8b80a),
                                     ),
                                 ),
@@ -1565,7 +1640,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_e4154 = T::fma(
+    let t_acacd = T::fma(
         -qd5,
         t_db4bb,
         T::fma(
@@ -1573,21 +1648,21 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             t_e8684,
             T::fma(
                 c6,
-                t_76239,
+                t_03b27,
                 T::fma(t_af417, t_1d27f, T::fma(t_70adb, t_c6398, t_b0c9c * t_f85a8)),
             ),
         ),
     );
-    let t_203fe = s5 * t_e4154;
+    let t_1f6f2 = s5 * t_acacd;
     let t_9b0b1 = T::fma(k2, t_2859a, -t_b9730);
-    let t_7e8ef = T::fma(
+    let t_b83b0 = T::fma(
         t_df17e,
-        t_1a20f,
+        t_2803c,
         T::fma(
-            t_9fd55,
+            t_45c56,
             t_adef4,
             T::fma(
-                -t_793e4,
+                -t_17998,
                 t_9b0b1,
                 T::fma(
                     t_0128c,
@@ -1602,7 +1677,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                                 t_22949,
                                 T::fma(qd3, t_425b6, t_b46eb + t_ec552 - t_20ef1),
                             ),
-                            T::fma(qd3, t_82046 + t_b25ab, -t_1e9e1 - t_203fe),
+                            T::fma(qd3, t_82046 + t_020e3, -t_1e9e1 - t_1f6f2),
                         ),
                     ),
                 ),
@@ -1610,25 +1685,24 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
         ),
     );
     let t_aeb58 = i3_xx - i3_zz;
-    let t_1f6dd = -i4_xy * t_5ac7da;
+    let t_1f6dd = -i4_xy * t_5ac7d;
     let t_798ec = t_d6e34 + t_1f6dd;
-    let t_5be3f = T::fma(-k2, t_49c5e, T::fma(t_5ac7da, t_eb9b3, -t_25ab7));
+    let t_5be3f = T::fma(-k2, t_49c5e, T::fma(t_5ac7d, t_eb9b3, -t_25ab7));
     let t_d381f = i4_yy - i4_xx;
     let t_a2da9 = t_539a7 * t_d381f;
     let t_e98bc = k2 * t_12e3d;
-    let t_7f334 = t_379a8 * t_5ac7da;
-    let t_3cd97 = T::fma(
+    let t_20fdd = T::fma(
         -qd4,
-        t_7ba91,
+        t_75ace,
         T::fma(
-            t_7f334,
-            t_fd395,
+            t_5ac7d,
+            t_131d2,
             T::fma(
                 s5,
                 t_6d5dd,
                 T::fma(
                     -c5,
-                    t_e4154,
+                    t_acacd,
                     T::fma(
                         t_0128c,
                         t_cb5a4 + t_a2da9 + t_e98bc,
@@ -1639,55 +1713,55 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
         ),
     );
     let t_6e10f = t_1f6dd + t_5cc37 - t_22110 + t_f3827;
-    let t_1b700 = t_5ac7da * t_a3b72;
+    let t_1b700 = t_5ac7d * t_a3b72;
     let t_92b60 = t_1585f * t_d381f;
     let t_6fc64 = -k2 * t_9fc91;
-    let t_83fc0 = -s6 * t_76239;
+    let t_e9fd7 = -s6 * t_03b27;
     let t_53c52 = -c6 * t_e8684;
     let t_c03fa = T::fma(k2, t_b84d8, T::fma(t_600f7, t_49366, t_dd840));
     let t_7f5ee = -t_70adb * t_c03fa;
-    let t_2d029 = T::fma(-k2, t_8b9c4, T::fma(t_65c97, t_01e1f, -t_c7e3e7));
+    let t_2d029 = T::fma(-k2, t_8b9c4, T::fma(t_65c97, t_01e1f, -t_c7e3e));
     let t_76f5b = -t_b0c9c * t_2d029;
-    let t_425b1 = T::fma(
+    let t_f4d47 = T::fma(
         qd4,
-        t_68ee2,
+        t_28238,
         T::fma(
-            t_b6b06,
-            t_7f334,
+            t_5ac7d,
+            t_82f0a,
             T::fma(
                 t_0128c,
                 t_92b60 - t_5cbf2 + t_6fc64,
                 T::fma(
                     t_5c386,
                     T::fma(c4, T::fma(k2, t_25ab7, t_49c5e + t_1b700), s4 * t_6e10f),
-                    t_83fc0 + t_53c52 + t_7f5ee + t_76f5b,
+                    t_e9fd7 + t_53c52 + t_7f5ee + t_76f5b,
                 ),
             ),
         ),
     );
     let t_ee153 = T::fma(k2, t_b9730, -t_2859a);
-    let t_f741d = T::fma(
+    let t_b45b8 = T::fma(
         -t_df17e,
-        t_0d8fe,
+        t_05c33,
         T::fma(
             -t_ee153,
-            t_9fd55,
+            t_45c56,
             T::fma(
-                t_793e4,
+                t_17998,
                 t_079d9,
                 T::fma(
                     -s4,
-                    t_425b1,
+                    t_f4d47,
                     T::fma(
                         c4,
-                        t_3cd97,
+                        t_20fdd,
                         T::fma(
                             t_0128c,
                             T::fma(-k2, t_b46eb, T::fma(qd3, t_aeb58, -t_22949)),
                             T::fma(
                                 t_5c386,
                                 T::fma(i3_xz, t_6765f, -t_a03e1),
-                                qd3 * (t_a8c52 + t_7c8ce),
+                                qd3 * (t_a8c52 + t_fa98e),
                             ),
                         ),
                     ),
@@ -1695,20 +1769,20 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_e8606 = T::fma(
+    let t_8ef16 = T::fma(
         t_2aa3b,
-        t_f741d,
+        t_b45b8,
         T::fma(
             t_e003f,
-            t_7e8ef,
+            t_b83b0,
             T::fma(
                 c2,
                 T::fma(qd2, i2_zz - i2_yy, qd1 * T::fma(-k2, t_73274, t_72dc1)),
                 T::fma(
                     qd2,
-                    T::fma(k2, t_5417e, t_b03de + t_aafd3 + t_9a446 + t_cde7d),
+                    T::fma(k2, t_5417e, t_b03de + t_aafd3 + t_dfa34 + t_398de),
                     T::fma(
-                        T::fma(k2, t_30053, t_f9a09),
+                        T::fma(k2, t_3e0a2, t_8be20),
                         t_c4cf1,
                         (-s2) * T::fma(-i2_yz, t_01dce, t_cb6e7),
                     ),
@@ -1716,190 +1790,185 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_835ae = t_2aa3b * t_1a20f;
-    let t_c301e = t_e003f * t_0d8fe;
-    let t_1d7a3 = m2 * x_s2 * t_ef014;
-    let t_e79a3 = m3 * t_24394;
-    let t_d978d = a2 * (t_e79a3 + t_e252c + t_f6011);
     let t_75632 = i2_xx - i2_zz;
-    let t_8a8dd = T::fma(
+    let t_92cb9 = T::fma(
         -t_2aa3b,
-        t_7e8ef,
+        t_b83b0,
         T::fma(
             t_e003f,
-            t_f741d,
+            t_b45b8,
             T::fma(
                 s2,
                 T::fma(
                     -qd1,
                     T::fma(-k2, t_72dc1, t_73274),
-                    T::fma(-qd2, t_75632, (-t_77a3a) * t_c4cf1),
+                    T::fma(-qd2, t_75632, (-t_6112b) * t_c4cf1),
                 ),
                 T::fma(
                     qd2,
                     T::fma(
                         k2,
-                        t_d978d,
-                        T::fma(k2, t_1d7a3, t_0fabd - t_c0e9a - t_835ae - t_c301e),
+                        t_5de1c,
+                        T::fma(k2, t_6252d, t_0fabd - t_c0e9a - t_8524a - t_090b7),
                     ),
                     c2 * T::fma(-i2_xz, t_81827, -t_cb6e7),
                 ),
             ),
         ),
     );
-    let t_e683a = T::fma(c2, t_eb185, (-qd2) * t_81827);
-    let t_1c453 = t_e003f * t_e683a;
+    let t_c7eb1 = T::fma(c2, t_3d328, (-qd2) * t_81827);
+    let t_87638 = t_e003f * t_c7eb1;
     let t_261eb = qd1 * t_7a959;
-    let t_b1565 = s2 * t_eb185;
-    let t_37d98 = -t_261eb - t_b1565;
-    let t_f8836 = t_2aa3b * t_37d98;
-    let t_fadc7 = t_22637 + t_1c453 + t_f8836;
-    let t_4d3f5 = s4 * t_fadc7;
-    let t_0a103 = c4 * t_0dfe0;
-    let t_63d14 = t_9e0cc + t_eee9d + t_da441 + t_4d3f5 + t_0a103;
-    let t_ee5ce = s6 * t_63d14;
-    let t_484e2 = c4 * t_fadc7;
-    let t_b4b2c = s4 * t_0dfe0;
-    let t_e6b6a = t_b5776 + t_484e2 - t_b4b2c;
-    let t_4c72b = -c5 * t_e6b6a;
-    let t_8bfab = t_e003f * t_37d98;
-    let t_2a0d6 = -t_2aa3b * t_e683a;
-    let t_7ddb7 = t_4c785 + t_17ea2 + t_e9d66 + t_47fa6 + t_8bfab + t_2a0d6;
-    let t_9a5c5 = -s5 * t_7ddb7;
-    let t_a17ab = t_e0b9f + t_4c72b + t_9a5c5;
-    let t_f786a = c6 * t_a17ab;
-    let t_edd6d = t_c2969 - t_b7ee6 - t_ee5ce - t_f786a;
-    let t_1cc83 = T::fma(a2, t_d08f6, t_2d9bf + t_b7d7c);
-    let t_0d77e = t_2aa3b * t_1cc83;
-    let t_5dda4 = T::fma(-d4, t_0dfe0, t_f941f + t_ae3f2 + t_ac1c7 + t_0d77e);
-    let t_dbaba = s4 * t_5dda4;
-    let t_467a1 = t_4c785 + t_8bfab + t_2a0d6;
-    let t_b9173 = a1 * t_eb185;
-    let t_b56f4 = T::fma(
+    let t_a98f1 = s2 * t_3d328;
+    let t_769c5 = -t_261eb - t_a98f1;
+    let t_f67ef = t_2aa3b * t_769c5;
+    let t_1e17f = t_22637 + t_87638 + t_f67ef;
+    let t_2377f = s4 * t_1e17f;
+    let t_64c9f = c4 * t_cb348;
+    let t_ef66e = t_9e0cc + t_49a4a + t_15c10 + t_2377f + t_64c9f;
+    let t_9c2b0 = s6 * t_ef66e;
+    let t_c0f31 = c4 * t_1e17f;
+    let t_52281 = s4 * t_cb348;
+    let t_1a3e3 = t_b5776 + t_c0f31 - t_52281;
+    let t_767f7 = -c5 * t_1a3e3;
+    let t_7db10 = t_e003f * t_769c5;
+    let t_0f520 = -t_2aa3b * t_c7eb1;
+    let t_e9ab4 = t_4c785 + t_805e3 + t_8f786 + t_2e864 + t_7db10 + t_0f520;
+    let t_16b25 = -s5 * t_e9ab4;
+    let t_ae3f1 = t_e0b9f + t_767f7 + t_16b25;
+    let t_b6551 = c6 * t_ae3f1;
+    let t_b260c = t_c2969 - t_b7ee6 - t_9c2b0 - t_b6551;
+    let t_de7dd = T::fma(a2, t_279be, t_2d9bf + t_b7d7c);
+    let t_3b9ae = t_2aa3b * t_de7dd;
+    let t_4a74e = T::fma(-d4, t_cb348, t_f941f + t_ae3f2 + t_ac1c7 + t_3b9ae);
+    let t_bfb25 = s4 * t_4a74e;
+    let t_3701e = t_4c785 + t_7db10 + t_0f520;
+    let t_ba744 = a1 * t_3d328;
+    let t_31bd5 = T::fma(
         -d4,
-        t_fadc7,
+        t_1e17f,
         T::fma(
             a3,
-            t_467a1,
-            T::fma(a2, T::fma(-k2, t_261eb, -t_b1565), t_b4864 - t_b9173),
+            t_3701e,
+            T::fma(a2, T::fma(-k2, t_261eb, -t_a98f1), t_b4864 - t_ba744),
         ),
     );
-    let t_d50d8 = c4 * t_b56f4;
-    let t_9c1a0 = t_dbaba - t_d50d8;
-    let t_a7e2e = c6 * t_9c1a0;
-    let t_97daa = c4 * t_5dda4;
-    let t_8ac6a = s4 * t_b56f4;
-    let t_8d965 = t_97daa + t_8ac6a;
-    let t_83239 = t_e003f * t_1cc83;
-    let t_5cb57 = a3 * t_0dfe0;
-    let t_16fc2 = t_d9355 + t_b81c9 + t_ce0b0 + t_83239 + t_5cb57;
-    let t_5f7ce = T::fma(-s5, t_16fc2, (-c5) * t_8d965);
-    let t_8d8a2 = -s6 * t_5f7ce;
-    let t_8e543 = s5 * t_e6b6a;
-    let t_bb278 = c5 * t_7ddb7;
-    let t_48746 = t_9cce7 + t_64cee - t_8e543 + t_bb278;
-    let t_94fe9 = t_b7ee6 + t_f786a + t_ee5ce;
-    let t_5ea51 = T::fma(
+    let t_766b4 = c4 * t_31bd5;
+    let t_292cd = t_bfb25 - t_766b4;
+    let t_86553 = c6 * t_292cd;
+    let t_fc16b = c4 * t_4a74e;
+    let t_7acd6 = s4 * t_31bd5;
+    let t_15cb5 = t_fc16b + t_7acd6;
+    let t_0fc82 = t_e003f * t_de7dd;
+    let t_bc288 = a3 * t_cb348;
+    let t_221b5 = t_d9355 + t_b81c9 + t_ce0b0 + t_0fc82 + t_bc288;
+    let t_ec318 = T::fma(-s5, t_221b5, (-c5) * t_15cb5);
+    let t_5bbac = -s6 * t_ec318;
+    let t_e87e1 = s5 * t_1a3e3;
+    let t_be596 = c5 * t_e9ab4;
+    let t_cb0c6 = t_9cce7 + t_fd603 - t_e87e1 + t_be596;
+    let t_5368a = t_b7ee6 + t_b6551 + t_9c2b0;
+    let t_271c3 = T::fma(
         -z_ct,
-        t_94fe9,
-        T::fma(x_ct, t_48746, T::fma(d7, t_edd6d, t_beb58 + t_d26f7 + t_a7e2e + t_8d8a2)),
+        t_5368a,
+        T::fma(x_ct, t_cb0c6, T::fma(d7, t_b260c, t_beb58 + t_d26f7 + t_86553 + t_5bbac)),
     );
-    let t_9a8d4 = s5 * t_8d965;
-    let t_fb95f = c5 * t_16fc2;
-    let t_5cc7e = c6 * t_63d14;
-    let t_460d2 = -s6 * t_a17ab;
-    let t_7abd5 = t_b16da + t_5cc7e + t_460d2;
-    let t_409dd = T::fma(
+    let t_d940d = s5 * t_15cb5;
+    let t_0f521 = c5 * t_221b5;
+    let t_b4970 = c6 * t_ef66e;
+    let t_08b1b = -s6 * t_ae3f1;
+    let t_139f3 = t_b16da + t_b4970 + t_08b1b;
+    let t_43f92 = T::fma(
         -x_ct,
-        t_7abd5,
-        T::fma(y_ct, t_94fe9, t_34824 + t_e0872 + t_1d8db - t_9a8d4 + t_fb95f),
+        t_139f3,
+        T::fma(y_ct, t_5368a, t_34824 + t_e0872 + t_1d8db - t_d940d + t_0f521),
     );
-    let t_9aadf = T::fma(z_s6, t_edd6d, t_a7e2e + t_8d8a2);
-    let t_0e124 = T::fma(
-        -t_9aadf,
+    let t_cd2e0 = T::fma(z_s6, t_b260c, t_86553 + t_5bbac);
+    let t_9e38c = T::fma(
+        -t_cd2e0,
         t_335d7,
         T::fma(
             t_adf24,
-            t_48746,
+            t_cb0c6,
             T::fma(
                 t_51ddb,
-                t_7abd5,
+                t_139f3,
                 T::fma(
                     t_d902c,
-                    t_94fe9,
+                    t_5368a,
                     T::fma(
                         m_t,
-                        T::fma(y_ct, t_409dd, t_c6546 * t_5ea51),
+                        T::fma(y_ct, t_43f92, t_c6546 * t_271c3),
                         t_55a1f + t_2d7d1,
                     ),
                 ),
             ),
         ),
     );
-    let t_9d345 = c6 * t_0e124;
-    let t_b5627 = t_b16da + t_7dd9f + t_5cc7e + t_460d2;
-    let t_6771d = c6 * t_5f7ce;
-    let t_11a57 = s6 * t_9c1a0;
-    let t_efe34 = T::fma(
+    let t_38a8c = c6 * t_9e38c;
+    let t_292b1 = t_b16da + t_7dd9f + t_b4970 + t_08b1b;
+    let t_a462e = c6 * t_ec318;
+    let t_e31d1 = s6 * t_292cd;
+    let t_373ed = T::fma(
         -y_ct,
-        t_48746,
-        T::fma(z_ct, t_7abd5, T::fma(d7, t_b5627, t_afc1d + t_9dce5 + t_6771d + t_11a57)),
+        t_cb0c6,
+        T::fma(z_ct, t_139f3, T::fma(d7, t_292b1, t_afc1d + t_9dce5 + t_a462e + t_e31d1)),
     );
-    let t_ca5f2 = T::fma(z_s6, t_b5627, t_6771d + t_11a57);
-    let t_c44c4 = T::fma(
-        t_ca5f2,
+    let t_b719c = T::fma(z_s6, t_292b1, t_a462e + t_e31d1);
+    let t_ea158 = T::fma(
+        t_b719c,
         t_335d7,
         T::fma(
             t_f3d40,
-            t_48746,
+            t_cb0c6,
             T::fma(
                 t_e32c6,
-                t_7abd5,
+                t_139f3,
                 T::fma(
                     t_51ddb,
-                    t_94fe9,
+                    t_5368a,
                     T::fma(
                         m_t,
-                        T::fma(-x_ct, t_409dd, t_c95d4 * t_efe34),
+                        T::fma(-x_ct, t_43f92, t_c95d4 * t_373ed),
                         t_da9ff + t_5a164,
                     ),
                 ),
             ),
         ),
     );
-    let t_5c860 = s6 * t_c44c4;
-    let t_6c324 = -t_9cce7 + t_8e543 - t_bb278;
-    let t_8ae2c = T::fma(
+    let t_3cb4b = s6 * t_ea158;
+    let t_1e810 = -t_9cce7 + t_e87e1 - t_be596;
+    let t_baf2a = T::fma(
         i5_xz,
-        t_63d14,
+        t_ef66e,
         T::fma(
             i5_xy,
-            t_6c324,
-            T::fma(i5_xx, t_a17ab, t_32364 + t_e1532 + t_9d345 - t_5c860),
+            t_1e810,
+            T::fma(i5_xx, t_ae3f1, t_32364 + t_e1532 + t_38a8c - t_3cb4b),
         ),
     );
-    let t_6672a = c5 * t_8ae2c;
-    let t_9baf2 = T::fma(
+    let t_d64b9 = c5 * t_baf2a;
+    let t_6bf02 = T::fma(
         i5_yz,
-        t_63d14,
+        t_ef66e,
         T::fma(
             i5_yy,
-            t_6c324,
+            t_1e810,
             T::fma(
                 i5_xy,
-                t_a17ab,
+                t_ae3f1,
                 T::fma(
                     t_6b412,
-                    t_48746,
+                    t_cb0c6,
                     T::fma(
                         t_da661,
-                        t_7abd5,
+                        t_139f3,
                         T::fma(
                             t_3d01b,
-                            t_94fe9,
+                            t_5368a,
                             T::fma(
                                 m_t,
-                                T::fma(-x_ct, t_5ea51, y_ct * t_efe34),
+                                T::fma(-x_ct, t_271c3, y_ct * t_373ed),
                                 t_8fd5e + t_b3f47 + t_66f97 + t_0966e,
                             ),
                         ),
@@ -1908,52 +1977,52 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_66d7e = s5 * t_9baf2;
-    let t_aa822 = -t_9e0cc - t_0a103 - t_4d3f5;
-    let t_4c7d4 = T::fma(z_s4, t_e17d2 - t_b5776 + t_b4b2c - t_484e2, t_d50d8 - t_dbaba);
-    let t_9286b = T::fma(
-        -t_4c7d4,
+    let t_57c80 = s5 * t_6bf02;
+    let t_63212 = -t_9e0cc - t_64c9f - t_2377f;
+    let t_27459 = T::fma(z_s4, t_e17d2 - t_b5776 + t_52281 - t_c0f31, t_766b4 - t_bfb25);
+    let t_a50ee = T::fma(
+        -t_27459,
         t_379a8,
         T::fma(
             i4_xz,
-            t_7ddb7,
+            t_e9ab4,
             T::fma(
                 i4_xy,
-                t_aa822,
-                T::fma(i4_xx, t_e6b6a, t_48532 + t_b3d64 - t_6672a + t_66d7e),
+                t_63212,
+                T::fma(i4_xx, t_1a3e3, t_48532 + t_b3d64 - t_d64b9 + t_57c80),
             ),
         ),
     );
-    let t_7d3be = c4 * t_9286b;
-    let t_d428d = -s6 * t_0e124;
-    let t_41cf4 = -c6 * t_c44c4;
-    let t_374e6 = T::fma(
+    let t_5131e = c4 * t_a50ee;
+    let t_676b4 = -s6 * t_9e38c;
+    let t_ec162 = -c6 * t_ea158;
+    let t_bb4e9 = T::fma(
         z_s4,
-        -t_9e0cc + t_5b951 - t_0a103 - t_4d3f5,
-        t_97daa + t_8ac6a,
+        -t_9e0cc + t_5b951 - t_64c9f - t_2377f,
+        t_fc16b + t_7acd6,
     );
-    let t_4496f = T::fma(
-        t_374e6,
+    let t_7ccfb = T::fma(
+        t_bb4e9,
         t_379a8,
         T::fma(
             i4_yz,
-            t_7ddb7,
+            t_e9ab4,
             T::fma(
                 i4_yy,
-                t_aa822,
+                t_63212,
                 T::fma(
                     i4_xy,
-                    t_e6b6a,
+                    t_1a3e3,
                     T::fma(
                         -i5_xz,
-                        t_a17ab,
+                        t_ae3f1,
                         T::fma(
                             -i5_yz,
-                            t_6c324,
+                            t_1e810,
                             T::fma(
                                 -i5_zz,
-                                t_63d14,
-                                t_118fa + t_03e0a + t_c4792 + t_e92b8 + t_d428d + t_41cf4,
+                                t_ef66e,
+                                t_118fa + t_03e0a + t_c4792 + t_e92b8 + t_676b4 + t_ec162,
                             ),
                         ),
                     ),
@@ -1961,75 +2030,75 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_bb644 = -s4 * t_4496f;
-    let t_cda60 = T::fma(m6, t_ca5f2, m_t * t_efe34);
-    let t_1cb51 = T::fma(m6, t_9aadf, m_t * t_5ea51);
-    let t_4950f = T::fma(m5, t_5f7ce, T::fma(-s6, t_1cb51, c6 * t_cda60));
-    let t_19f58 = t_9a8d4 - t_fb95f;
-    let t_6e02a = T::fma(
+    let t_05b66 = -s4 * t_7ccfb;
+    let t_6e249 = T::fma(m6, t_b719c, m_t * t_373ed);
+    let t_c5e65 = T::fma(m6, t_cd2e0, m_t * t_271c3);
+    let t_e7088 = T::fma(m5, t_ec318, T::fma(-s6, t_c5e65, c6 * t_6e249));
+    let t_0c217 = t_d940d - t_0f521;
+    let t_4f340 = T::fma(
         m5,
-        t_19f58,
-        T::fma(-m_t, t_409dd, (-m6) * (t_183ee - t_9a8d4 + t_fb95f)),
+        t_0c217,
+        T::fma(-m_t, t_43f92, (-m6) * (t_183ee - t_d940d + t_0f521)),
     );
-    let t_aeb3c = T::fma(m4, t_374e6, T::fma(s5, t_6e02a, (-c5) * t_4950f));
-    let t_8d00f = s4 * t_aeb3c;
-    let t_8eb5c = T::fma(
+    let t_34d40 = T::fma(m4, t_bb4e9, T::fma(s5, t_4f340, (-c5) * t_e7088));
+    let t_6819a = s4 * t_34d40;
+    let t_7d826 = T::fma(
         m4,
-        t_4c7d4,
-        T::fma(-c6, t_1cb51, T::fma(-m5, t_9c1a0, (-s6) * t_cda60)),
+        t_27459,
+        T::fma(-c6, t_c5e65, T::fma(-m5, t_292cd, (-s6) * t_6e249)),
     );
-    let t_d0a40 = c4 * t_8eb5c;
-    let t_747fc = -t_8d00f - t_d0a40;
-    let t_7ca9a = d4 * t_747fc;
-    let t_6e38b = T::fma(
+    let t_dce6c = c4 * t_7d826;
+    let t_83166 = -t_6819a - t_dce6c;
+    let t_469ef = d4 * t_83166;
+    let t_1ab47 = T::fma(
         -x_s3,
-        t_467a1,
+        t_3701e,
         T::fma(
             y_s3,
-            t_fadc7,
-            T::fma(a2, T::fma(k2, t_261eb, t_b1565), t_16c48 + t_b9173),
+            t_1e17f,
+            T::fma(a2, T::fma(k2, t_261eb, t_a98f1), t_16c48 + t_ba744),
         ),
     );
-    let t_32c9b = T::fma(
-        t_6e38b,
+    let t_48894 = T::fma(
+        t_1ab47,
         t_ced8d,
         T::fma(
             i3_xz,
-            t_0dfe0,
+            t_cb348,
             T::fma(
                 i3_xy,
-                t_467a1,
-                T::fma(i3_xx, t_fadc7, t_4e3a4 + t_550a2 + t_7d3be + t_bb644 + t_7ca9a),
+                t_3701e,
+                T::fma(i3_xx, t_1e17f, t_4e3a4 + t_550a2 + t_5131e + t_05b66 + t_469ef),
             ),
         ),
     );
-    let t_5468e = c5 * t_9baf2;
-    let t_c6387 = s5 * t_8ae2c;
-    let t_8712a = T::fma(
-        -t_6e38b,
+    let t_c5996 = c5 * t_6bf02;
+    let t_68299 = s5 * t_baf2a;
+    let t_91c0d = T::fma(
+        -t_1ab47,
         t_fc24e,
         T::fma(
             i3_yz,
-            t_0dfe0,
+            t_cb348,
             T::fma(
                 i3_yy,
-                t_467a1,
+                t_3701e,
                 T::fma(
                     i3_xy,
-                    t_fadc7,
+                    t_1e17f,
                     T::fma(
                         -a3,
-                        t_747fc,
+                        t_83166,
                         T::fma(
                             i4_zz,
-                            t_7ddb7,
+                            t_e9ab4,
                             T::fma(
                                 i4_yz,
-                                t_aa822,
+                                t_63212,
                                 T::fma(
                                     i4_xz,
-                                    t_e6b6a,
-                                    t_2231f - t_a2b5a + t_95421 + t_1d297 - t_5468e - t_c6387,
+                                    t_1a3e3,
+                                    t_2231f - t_a2b5a + t_95421 + t_1d297 - t_c5996 - t_68299,
                                 ),
                             ),
                         ),
@@ -2038,57 +2107,56 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_1b4b5 = T::fma(
+    let t_b4028 = T::fma(
         -x_s2,
-        t_37d98,
-        T::fma(y_s2, t_e683a, T::fma(t_5bf99 - t_5c68e, t_7acd3, t_b9173)),
+        t_769c5,
+        T::fma(y_s2, t_c7eb1, T::fma(t_5bf99 - t_5c68e, t_7acd3, t_ba744)),
     );
-    let t_55e9a = t_b03de + t_aafd3 + t_5417e + t_9a446 + t_cde7d;
-    let t_e5656 = t_6765f * t_f741d;
-    let t_4e68c = t_85bd6 * t_7e8ef;
+    let t_0b184 = t_6765f * t_b45b8;
+    let t_184f1 = t_85bd6 * t_b83b0;
     let t_19ca6 = a1 * t_b7ded;
     let t_4a4c6 = T::fma(-s2, t_19ca6, t_2cb8c);
-    let t_e9f0f = t_0128c * t_32c9b;
-    let t_9e5b6 = t_5c386 * t_8712a;
-    let t_fcc53 = t_8bfab + t_2a0d6;
-    let t_6263e = t_1a20f * t_fcc53;
-    let t_a34eb = t_1c453 + t_f8836;
-    let t_a8406 = t_0d8fe * t_a34eb;
-    let t_90c1e = t_b81c9 + t_83239;
-    let t_8b3d2 = t_793e4 * t_90c1e;
-    let t_01558 = t_ae3f2 + t_0d77e;
-    let t_91f82 = t_9fd55 * t_01558;
+    let t_f201f = t_0128c * t_48894;
+    let t_809d4 = t_5c386 * t_91c0d;
+    let t_16b9d = t_7db10 + t_0f520;
+    let t_3b86c = t_2803c * t_16b9d;
+    let t_22eba = t_87638 + t_f67ef;
+    let t_c23a9 = t_05c33 * t_22eba;
+    let t_b5b31 = t_b81c9 + t_0fc82;
+    let t_c0c8e = t_17998 * t_b5b31;
+    let t_7c6d0 = t_ae3f2 + t_3b9ae;
+    let t_18e8b = t_45c56 * t_7c6d0;
     let t_6389e = T::fma(-c2, t_19ca6, t_2d9bf);
-    let t_66ebe = T::fma(
+    let t_6acb2 = T::fma(
         -t_6389e,
-        t_58a1c,
+        t_daeba,
         T::fma(
             t_4a4c6,
-            t_77a3a,
+            t_6112b,
             T::fma(
                 c2,
                 T::fma(
-                    t_eb185,
-                    t_c0e9a - t_0fabd - t_1d7a3 + t_c301e + t_835ae - t_d978d,
+                    t_378de,
+                    t_3d328,
                     T::fma(
-                        -t_1b4b5,
+                        -t_b4028,
                         t_eb2c8,
                         T::fma(
                             i2_yz,
-                            t_d08f6,
+                            t_279be,
                             T::fma(
                                 i2_yy,
-                                t_37d98,
+                                t_769c5,
                                 T::fma(
                                     i2_xy,
-                                    t_e683a,
+                                    t_c7eb1,
                                     T::fma(
                                         -a2,
-                                        T::fma(m3, t_6e38b, -t_8d00f - t_d0a40),
+                                        T::fma(m3, t_1ab47, -t_6819a - t_dce6c),
                                         T::fma(
                                             t_2aa3b,
-                                            t_32c9b,
-                                            T::fma(t_e003f, t_8712a, T::fma(-t_acd11, t_01dce, t_18b1b)),
+                                            t_48894,
+                                            T::fma(t_e003f, t_91c0d, T::fma(-t_acd11, t_01dce, t_18b1b)),
                                         ),
                                     ),
                                 ),
@@ -2099,24 +2167,24 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                 T::fma(
                     s2,
                     T::fma(
-                        t_eb185,
-                        t_55e9a,
+                        t_d7623,
+                        t_3d328,
                         T::fma(
-                            t_1b4b5,
+                            t_b4028,
                             t_1b491,
                             T::fma(
                                 i2_xz,
-                                t_d08f6,
+                                t_279be,
                                 T::fma(
                                     i2_xy,
-                                    t_37d98,
+                                    t_769c5,
                                     T::fma(
                                         i2_xx,
-                                        t_e683a,
+                                        t_c7eb1,
                                         T::fma(
                                             -t_2aa3b,
-                                            t_8712a,
-                                            T::fma(t_e003f, t_32c9b, T::fma(-t_acd11, t_81827, t_ffcdc)),
+                                            t_91c0d,
+                                            T::fma(t_e003f, t_48894, T::fma(-t_acd11, t_81827, t_ffcdc)),
                                         ),
                                     ),
                                 ),
@@ -2125,123 +2193,78 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                     ),
                     T::fma(
                         qd1,
-                        T::fma(s2, t_8a8dd, c2 * t_e8606),
-                        t_e5656 - t_4e68c + t_e9f0f - t_9e5b6 + t_6263e - t_a8406
-                            + t_8b3d2 - t_91f82,
+                        T::fma(s2, t_92cb9, c2 * t_8ef16),
+                        t_0b184 - t_184f1 + t_f201f - t_809d4 + t_3b86c - t_c23a9
+                            + t_c0c8e - t_18e8b,
                     ),
                 ),
             ),
         ),
     );
-    let t_c5cc0 = s5 * t_9f034;
-    let t_916aa = t_e003f * c5;
-    let t_8a05e = a2 * (-t_c5cc0 + t_916aa);
-    let t_fe6d2 = a2 * (t_c5cc0 - t_916aa);
-    let t_2c480 = T::fma(m5, t_fe6d2, (-m_t - m6) * t_8a05e);
-    let t_98fe3 = -c5 * t_2c480;
-    let t_d41a4 = a2 * T::fma(-s5, t_e003f, (-c5) * t_9f034);
-    let t_0bc09 = m6 + m_t;
-    let t_e93b3 = s4 * t_76b98;
-    let t_da7b6 = T::fma(c6, t_d41a4, s6 * t_e93b3);
-    let t_ed57f = t_0bc09 * t_da7b6;
-    let t_377f6 = T::fma(-s6, t_d41a4, c6 * t_e93b3);
-    let t_de700 = t_0bc09 * t_377f6;
-    let t_05889 = T::fma(-s6, t_de700, T::fma(c6, t_ed57f, m5 * t_d41a4));
-    let t_ae8e5 = -s5 * t_05889;
-    let t_15683 = a2 * t_e003f;
-    let t_ece42 = T::fma(m3 + m4, t_15683, t_98fe3 + t_ae8e5);
-    let t_4125f = t_e003f * t_ece42;
-    let t_f622a = T::fma(s5, t_2c480, T::fma(-c5, t_05889, m4 * c4 * t_76b98));
-    let t_67bcb = c4 * t_f622a;
-    let t_a98ab = T::fma(-c6, t_de700, T::fma(-s6, t_ed57f, (-m4 - m5) * t_e93b3));
-    let t_78e3d = -s4 * t_a98ab;
-    let t_08994 = T::fma(m3, t_76b98, t_67bcb + t_78e3d);
-    let t_eb34f = t_2aa3b * t_08994;
-    let t_6e64a = a2 * (t_4125f + t_eb34f);
-    let t_73ce6 = t_e003f * t_08994;
-    let t_565dd = -t_2aa3b * t_ece42;
-    let t_99043 = t_73ce6 + t_565dd;
-    let t_c5ced = t_379a8 * t_76b98;
-    let t_b6760 = T::fma(
-        -t_377f6,
-        t_335d7,
-        m_t * T::fma(y_ct, t_8a05e, t_c6546 * t_377f6),
-    );
-    let t_22ccd = T::fma(
-        t_da7b6,
-        t_335d7,
-        m_t * T::fma(-x_ct, t_8a05e, t_c95d4 * t_da7b6),
-    );
-    let t_3086d = T::fma(-s6, t_22ccd, c6 * t_b6760);
-    let t_540c9 = m_t * T::fma(-x_ct, t_377f6, y_ct * t_da7b6);
-    let t_29b12 = T::fma(s5, t_540c9, T::fma(-c5, t_3086d, s4 * t_c5ced));
-    let t_5ac7d0 = T::fma(-c6, t_22ccd, T::fma(-s6, t_b6760, c4 * t_c5ced));
-    let t_b6853 = T::fma(-c4, t_a98ab, (-s4) * t_f622a);
-    let t_e70cf = T::fma(d4, t_b6853, T::fma(-s4, t_5ac7d0, c4 * t_29b12));
-    let t_1dc96 = t_e003f * t_e70cf;
-    let t_e8328 = T::fma(-a3, t_b6853, T::fma(-s5, t_3086d, (-c5) * t_540c9));
-    let t_c5d91 = -t_2aa3b * t_e8328;
-    let t_f4221 = t_1dc96 + t_c5d91;
+    let t_f5903 = t_e003f * t_f5cc4;
+    let t_56028 = -t_2aa3b * t_8425d;
+    let t_3d465 = t_f5903 + t_56028;
+    let t_89891 = t_a88e1 + t_3c6c1;
     let t_a0a57 = c4 * t_1585f;
     let t_e3fea = s4 * t_539a7;
     let t_2da89 = T::fma(k2, t_884db, -t_51388);
-    let t_2ae36 = T::fma(-t_d0682, t_da7b6, (-t_11a32) * t_377f6);
-    let t_d034d = m_t
+    let t_54382 = T::fma(-t_d0682, t_9d246, (-t_11a32) * t_51416);
+    let t_f4b38 = m_t
         * T::fma(
             t_251cb,
-            t_8a05e,
-            T::fma(t_f6897, t_377f6, T::fma(t_5b5c4, t_da7b6, d7 * t_2ae36)),
+            t_e9835,
+            T::fma(t_51416, t_f6897, T::fma(t_9d246, t_5b5c4, d7 * t_54382)),
         );
-    let t_7c083 = t_2ae36 * t_335d7;
-    let t_75f4d = T::fma(qd5, t_3086d, t_d034d + t_7c083);
-    let t_5e744 = c5 * t_75f4d;
-    let t_da45e = T::fma(-k2 * t_d0682, t_8a05e, t_c4edd * t_da7b6);
-    let t_5776d = T::fma(
+    let t_d407f = t_54382 * t_335d7;
+    let t_ce671 = T::fma(qd5, t_0bd1c, t_f4b38 + t_d407f);
+    let t_4ccb3 = c5 * t_ce671;
+    let t_f363e = T::fma(-k2 * t_d0682, t_e9835, t_c4edd * t_9d246);
+    let t_e8fd3 = T::fma(
         -qd6,
-        t_22ccd,
+        t_6cafc,
         T::fma(
-            t_da45e,
+            t_f363e,
             t_335d7,
             m_t
                 * T::fma(
                     -t_2a684,
-                    t_8a05e,
-                    T::fma(-t_832ca, t_377f6, T::fma(-t_04a52, t_da7b6, d7 * t_da45e)),
+                    t_e9835,
+                    T::fma(-t_51416, t_832ca, T::fma(-t_9d246, t_04a52, d7 * t_f363e)),
                 ),
         ),
     );
-    let t_ef9be = T::fma(-k2 * t_11a32, t_8a05e, t_c4edd * t_377f6);
-    let t_27dd1 = T::fma(
+    let t_d41c0 = T::fma(-k2 * t_11a32, t_e9835, t_c4edd * t_51416);
+    let t_d152b = T::fma(
         qd6,
-        t_b6760,
+        t_21eb1,
         T::fma(
-            t_ef9be,
+            t_d41c0,
             t_335d7,
             m_t
                 * T::fma(
                     -t_6da08,
-                    t_8a05e,
-                    T::fma(-t_6f686, t_377f6, T::fma(-t_bf43b, t_da7b6, d7 * t_ef9be)),
+                    t_e9835,
+                    T::fma(-t_51416, t_6f686, T::fma(-t_9d246, t_bf43b, d7 * t_d41c0)),
                 ),
         ),
     );
-    let t_67ba8 = T::fma(-qd5, t_540c9, T::fma(-s6, t_27dd1, c6 * t_5776d));
-    let t_d2fd2 = s5 * t_67ba8;
-    let t_c74a1 = t_67bcb + t_78e3d;
-    let t_da9fe = T::fma(m4, t_15683, t_98fe3 + t_ae8e5);
+    let t_ee2b6 = T::fma(-qd5, t_5874c, T::fma(-s6, t_d152b, c6 * t_e8fd3));
+    let t_02ca3 = s5 * t_ee2b6;
+    let t_a261b = t_b51db + t_bb9d0;
+    let t_53f66 = T::fma(m4, t_15683, t_45807 + t_e2bc4);
     let t_12ee6 = qd3 * d4;
-    let t_b6a8c = T::fma(
+    let t_749c0 = T::fma(
         t_df17e,
-        t_e70cf,
+        t_e4728,
         T::fma(
-            t_b6853,
+            t_5c8cf,
             t_12ee6,
             T::fma(
-                t_da9fe,
+                t_53f66,
                 t_adef4,
                 T::fma(
                     -t_9b0b1,
-                    t_c74a1,
+                    t_a261b,
                     T::fma(
                         a2,
                         T::fma(
@@ -2249,7 +2272,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                             t_fc24e,
                             t_2aa3b * T::fma(-m3, t_2da89, (t_a0a57 - t_e3fea) * t_379a8),
                         ),
-                        -t_5e744 - t_d2fd2,
+                        -t_4ccb3 - t_02ca3,
                     ),
                 ),
             ),
@@ -2257,50 +2280,47 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     );
     let t_781ce = T::fma(k2, t_51388, -t_884db);
     let t_07801 = a2 * m3;
+    let t_c4719 = t_2aa3b * t_5ac7d;
     let t_39d97 = a2 * t_379a8;
-    let t_10593 = T::fma(
+    let t_baa90 = T::fma(
         -qd4,
-        t_5ac7d0,
+        t_78b88,
         T::fma(
             s5,
-            t_75f4d,
-            T::fma(
-                -c5,
-                t_67ba8,
-                T::fma(-k2 * t_e003f, t_1585f, t_5ac7da * t_9f034) * t_39d97,
-            ),
+            t_ce671,
+            T::fma(-c5, t_ee2b6, T::fma(-k2 * t_e003f, t_1585f, c4 * t_c4719) * t_39d97),
         ),
     );
-    let t_c0cb8 = -s6 * t_5776d;
-    let t_217e3 = -c6 * t_27dd1;
-    let t_9c4df = T::fma(
+    let t_802cb = -s6 * t_e8fd3;
+    let t_dc45a = -c6 * t_d152b;
+    let t_d53ef = T::fma(
         qd4,
-        t_29b12,
+        t_cb6b2,
         T::fma(
-            T::fma(-k2 * t_e003f, t_539a7, (-s4 * t_2aa3b) * t_5ac7da),
+            T::fma(-k2 * t_e003f, t_539a7, (-s4) * t_c4719),
             t_39d97,
-            t_c0cb8 + t_217e3,
+            t_802cb + t_dc45a,
         ),
     );
     let t_11130 = qd3 * a3;
-    let t_7ccad = T::fma(
+    let t_f3bdb = T::fma(
         -t_df17e,
-        t_e8328,
+        t_6adc4,
         T::fma(
-            t_b6853,
+            t_5c8cf,
             t_11130,
             T::fma(
                 -t_ee153,
-                t_da9fe,
+                t_53f66,
                 T::fma(
-                    t_c74a1,
+                    t_a261b,
                     t_079d9,
                     T::fma(
                         -s4,
-                        t_9c4df,
+                        t_d53ef,
                         T::fma(
                             c4,
-                            t_10593,
+                            t_baa90,
                             T::fma(-t_e003f, t_781ce, t_2aa3b * t_ca2b1) * t_07801,
                         ),
                     ),
@@ -2308,169 +2328,118 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_3f408 = T::fma(
+    let t_e6f78 = T::fma(
         qd1 * T::fma(-k2, t_b1cb2, -t_081d5),
         t_1b491,
         T::fma(
             t_2aa3b,
-            t_7ccad,
+            t_f3bdb,
             T::fma(
                 t_e003f,
-                t_b6a8c,
+                t_749c0,
                 T::fma(
                     qd2,
-                    t_f4221,
+                    t_89891,
                     qd1
                         * T::fma(
                             s2,
-                            T::fma(k2 * a2, t_99043, k2 * i2_xy),
-                            c2 * (i2_yy + t_84e5c - i2_xx + t_6e64a),
+                            T::fma(k2 * a2, t_3d465, k2 * i2_xy),
+                            c2 * T::fma(m2, t_55a23, i2_yy + t_5746b - i2_xx),
                         ),
                 ),
             ),
         ),
     );
-    let t_7eb90 = t_2aa3b * t_e70cf;
-    let t_40d3f = t_e003f * t_e8328;
-    let t_4fd2f = a2 * t_b6853;
-    let t_e98b1 = T::fma(
+    let t_130e8 = T::fma(
         -qd1 * T::fma(k2, t_081d5, t_b1cb2),
         t_eb2c8,
         T::fma(
             -t_2aa3b,
-            t_b6a8c,
+            t_749c0,
             T::fma(
                 t_e003f,
-                t_7ccad,
+                t_f3bdb,
                 T::fma(
                     qd2,
-                    T::fma(k2, t_4fd2f, -t_7eb90 - t_40d3f),
-                    qd1 * T::fma(k2, t_c0e9a, s2 * (i2_xx + t_8f71b - i2_yy - t_6e64a)),
+                    T::fma(k2, t_0682b, -t_30269 - t_2999c),
+                    qd1
+                        * T::fma(
+                            k2,
+                            t_c0e9a,
+                            s2 * T::fma(m2, t_ef651, i2_xx - i2_yy - t_5746b),
+                        ),
                 ),
             ),
         ),
     );
-    let t_7fa03 = t_e003f
+    let t_77fbd = t_e003f
         * T::fma(
             m3,
-            T::fma(-y_s3, t_0dfe0, t_fac46 + t_ae3f2 + t_6648a + t_0d77e),
-            T::fma(-s4, t_8eb5c, c4 * t_aeb3c),
+            T::fma(-y_s3, t_cb348, t_fac46 + t_ae3f2 + t_6648a + t_3b9ae),
+            T::fma(-s4, t_7d826, c4 * t_34d40),
         );
-    let t_97da4 = -c5 * t_6e02a;
-    let t_1e67c = -s5 * t_4950f;
-    let t_d693e = t_2aa3b
+    let t_36b86 = -c5 * t_4f340;
+    let t_a37ce = -s5 * t_e7088;
+    let t_f0be0 = t_2aa3b
         * T::fma(
             m3,
-            T::fma(x_s3, t_0dfe0, t_d0350 + t_b81c9 + t_ba7c0 + t_83239),
+            T::fma(x_s3, t_cb348, t_d0350 + t_b81c9 + t_ba7c0 + t_0fc82),
             T::fma(
                 m4,
-                t_d9355 + t_b81c9 + t_ce0b0 + t_cb313 + t_83239 + t_5cb57,
-                t_97da4 + t_1e67c,
+                t_d9355 + t_b81c9 + t_ce0b0 + t_cb313 + t_0fc82 + t_bc288,
+                t_36b86 + t_a37ce,
             ),
         );
-    let t_db551 = t_6765f * t_7ccad;
-    let t_9b6dd = t_85bd6 * t_b6a8c;
-    let t_81129 = t_eb2c8 + t_4125f + t_eb34f;
-    let t_ffa48 = t_e70cf * t_fcc53;
-    let t_7b55b = t_e8328 * t_a34eb;
-    let t_da5a5 = t_08994 * t_90c1e;
-    let t_e0d83 = t_ece42 * t_01558;
-    let t_ea8dc = -t_1b491 + t_73ce6 + t_565dd;
-    let t_30098 = T::fma(
+    let t_eda44 = t_6765f * t_f3bdb;
+    let t_ffece = t_85bd6 * t_749c0;
+    let t_dce0d = t_eb2c8 + t_eb9e6 + t_aca18;
+    let t_c83d8 = t_e4728 * t_16b9d;
+    let t_94901 = t_6adc4 * t_22eba;
+    let t_3fdbe = t_f5cc4 * t_b5b31;
+    let t_04ad1 = t_8425d * t_7c6d0;
+    let t_ee162 = -t_1b491 + t_f5903 + t_56028;
+    let t_45914 = T::fma(
         -t_6389e,
-        t_ea8dc,
+        t_ee162,
         T::fma(
-            -t_66ebe,
-            t_13ca1,
+            -t_6acb2,
+            t_d44db,
             T::fma(
                 t_4a4c6,
-                t_81129,
+                t_dce0d,
                 T::fma(
-                    t_eb185,
-                    T::fma(
-                        c2,
-                        i2_yz + t_40d3f + t_7eb90 - t_4fd2f,
-                        s2 * (i2_xz + t_1dc96 + t_c5d91),
-                    ),
+                    t_3d328,
+                    T::fma(c2, t_e2908, s2 * t_896a5),
                     T::fma(
                         a2,
-                        t_7fa03 - t_d693e,
+                        t_77fbd - t_f0be0,
                         T::fma(
                             qd1,
-                            T::fma(s2, t_e98b1, c2 * t_3f408),
-                            t_db551 - t_9b6dd + t_ffa48 - t_7b55b + t_da5a5 - t_e0d83,
+                            T::fma(s2, t_130e8, c2 * t_e6f78),
+                            t_eda44 - t_ffece + t_c83d8 - t_94901 + t_3fdbe - t_04ad1,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_9b145 = a3 * c5;
-    let t_cc79a = d4 * t_92475;
-    let t_27ec2 = -t_9b145 - t_cc79a;
-    let t_16816 = t_4b8a4 + t_accf0;
-    let t_eb05d = t_92100 - t_e11e0;
-    let t_5aa69 = T::fma(-x_ct, t_eb05d, T::fma(y_ct, t_16816, t_cc79a + t_9b145));
-    let t_875fe = t_cc79a + t_9b145;
-    let t_44a8f = T::fma(-m6, t_875fe, T::fma(-m_t, t_5aa69, m5 * t_27ec2));
-    let t_5a598 = c4 * (-z_s4 - d4);
-    let t_9831c = T::fma(-a3, s5, d4 * t_0442c);
-    let t_023dc = c6 * t_9831c;
-    let t_3a9a9 = d4 * s6;
-    let t_94bb8 = -s4 * t_3a9a9;
-    let t_67246 = T::fma(z_s6, t_eb05d, t_023dc + t_94bb8);
-    let t_55760 = T::fma(
-        t_eb05d,
-        t_c95d4,
-        T::fma(s4, T::fma(-y_ct, s5, -t_3a9a9), t_023dc),
-    );
-    let t_ac23e = T::fma(m_t, t_55760, m6 * t_67246);
-    let t_f3723 = d4 * c6;
-    let t_8c955 = -s4 * t_f3723;
-    let t_f67e7 = -s6 * t_9831c;
-    let t_de5b5 = T::fma(-z_s6, t_16816, t_8c955 + t_f67e7);
-    let t_7e5f7 = T::fma(
-        t_16816,
-        t_c6546,
-        T::fma(s4, T::fma(x_ct, s5, -t_f3723), t_f67e7),
-    );
-    let t_bcfac = T::fma(m_t, t_7e5f7, m6 * t_de5b5);
-    let t_39371 = T::fma(-s6, t_bcfac, T::fma(c6, t_ac23e, m5 * t_9831c));
-    let t_1c2ac = T::fma(-c5, t_39371, T::fma(m4, t_5a598, s5 * t_44a8f));
-    let t_ad2bb = c4 * t_1c2ac;
-    let t_65dc9 = s4 * (d4 + z_s4);
-    let t_3e71b = T::fma(
-        -c6,
-        t_bcfac,
-        T::fma(-s6, t_ac23e, T::fma(m4, t_65dc9, d4 * m5 * s4)),
-    );
-    let t_55330 = -s4 * t_3e71b;
-    let t_54ff9 = -t_ced8d + t_ad2bb + t_55330;
-    let t_6c936 = a3 * m4;
-    let t_769b8 = -c5 * t_44a8f;
-    let t_08ac9 = -s5 * t_39371;
-    let t_022db = t_fc24e + t_6c936 + t_769b8 + t_08ac9;
     let t_9b804 = T::fma(-t_2aa3b, t_022db, t_e003f * t_54ff9);
     let t_4f33b = s2 * t_9b804;
-    let t_b7f54 = T::fma(t_2aa3b, t_54ff9, t_e003f * t_022db);
     let t_f868b = c2 * t_b7f54;
-    let t_8c88a = T::fma(-c4, t_3e71b, (-s4) * t_1c2ac);
-    let t_a0d2f = d4 * t_8c88a;
-    let t_a3490 = t_6c936 + t_769b8 + t_08ac9;
     let t_ed003 = t_5a598 * t_1585f;
     let t_985b8 = t_65dc9 * t_539a7;
     let t_808de = s4 * t_8925c;
     let t_d4344 = c4 * t_e891f;
-    let t_f368d = m_t
+    let t_7d789 = m_t
         * T::fma(
             t_5aa69,
             t_251cb,
             T::fma(
-                t_f6897,
                 t_7e5f7,
+                t_f6897,
                 T::fma(
-                    t_5b5c4,
                     t_55760,
+                    t_5b5c4,
                     d7 * T::fma(-t_d0682, t_55760, (-t_11a32) * t_7e5f7),
                 ),
             ),
@@ -2479,42 +2448,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_02f0e = T::fma(-t_67246, t_d0682, (-t_de5b5) * t_11a32) * t_335d7;
     let t_d9b86 = t_16816 * t_4ea0d;
     let t_512be = t_eb05d * t_7c648;
-    let t_a8102 = T::fma(
-        t_eb05d,
-        t_51ddb,
-        T::fma(
-            t_16816,
-            t_d902c,
-            T::fma(
-                t_adf24,
-                t_36191,
-                T::fma(
-                    m_t,
-                    T::fma(y_ct, t_5aa69, t_c6546 * t_7e5f7),
-                    (-t_de5b5) * t_335d7,
-                ),
-            ),
-        ),
-    );
-    let t_9ed29 = T::fma(
-        t_eb05d,
-        t_e32c6,
-        T::fma(
-            t_16816,
-            t_51ddb,
-            T::fma(
-                t_f3d40,
-                t_36191,
-                T::fma(m_t, T::fma(-x_ct, t_5aa69, t_c95d4 * t_55760), t_67246 * t_335d7),
-            ),
-        ),
-    );
-    let t_80129 = T::fma(
-        -s6,
-        t_9ed29,
-        T::fma(c6, t_a8102, T::fma(s4, T::fma(i5_xx, c5, (-i5_xy) * s5), i5_xz * c4)),
-    );
-    let t_5fd6b = T::fma(
+    let t_685d0 = T::fma(
         qd5,
         t_80129,
         T::fma(
@@ -2523,12 +2457,12 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             T::fma(
                 s4,
                 T::fma(c5, t_5acf7, s5 * t_02269),
-                t_f368d + t_02f0e + t_d9b86 + t_512be,
+                t_7d789 + t_02f0e + t_d9b86 + t_512be,
             ),
         ),
     );
-    let t_65e18 = c5 * t_5fd6b;
-    let t_7d728 = T::fma(
+    let t_c7692 = c5 * t_685d0;
+    let t_89f4b = T::fma(
         -qd6,
         t_9ed29,
         T::fma(
@@ -2548,11 +2482,11 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                                 -t_5aa69,
                                 t_2a684,
                                 T::fma(
-                                    -t_832ca,
-                                    t_7e5f7,
+                                    -t_7e5f7,
+                                    t_832ca,
                                     T::fma(
-                                        -t_04a52,
-                                        t_55760,
+                                        -t_55760,
+                                        t_04a52,
                                         d7 * T::fma(-k2 * t_5aa69, t_d0682, t_c4edd * t_55760),
                                     ),
                                 ),
@@ -2562,7 +2496,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_f95c2 = T::fma(
+    let t_84b4b = T::fma(
         qd6,
         t_a8102,
         T::fma(
@@ -2582,11 +2516,11 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                                 -t_5aa69,
                                 t_6da08,
                                 T::fma(
-                                    -t_6f686,
-                                    t_7e5f7,
+                                    -t_7e5f7,
+                                    t_6f686,
                                     T::fma(
-                                        -t_bf43b,
-                                        t_55760,
+                                        -t_55760,
+                                        t_bf43b,
                                         d7 * T::fma(-k2 * t_5aa69, t_11a32, t_c4edd * t_7e5f7),
                                     ),
                                 ),
@@ -2596,66 +2530,29 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_b0b03 = c5 * i5_xy;
-    let t_19b42 = -i_t_zz - i6_zz - i5_yy;
-    let t_976ff = T::fma(
-        t_eb05d,
-        t_da661,
-        T::fma(
-            t_16816,
-            t_3d01b,
-            T::fma(
-                m_t,
-                T::fma(-x_ct, t_7e5f7, y_ct * t_55760),
-                T::fma(s4, T::fma(s5, t_19b42, t_b0b03), i5_yz * c4),
-            ),
-        ),
-    );
-    let t_743c1 = T::fma(
+    let t_1052e = T::fma(
         -qd5,
         t_976ff,
         T::fma(
             -s6,
-            t_f95c2,
+            t_84b4b,
             T::fma(
                 c6,
-                t_7d728,
+                t_89f4b,
                 T::fma(c4, t_af417, s4 * T::fma(-s5, t_c6398, c5 * t_f85a8)),
             ),
         ),
     );
-    let t_9602f = s5 * t_743c1;
-    let t_6916c = t_ad2bb + t_55330;
-    let t_f7c43 = T::fma(
-        -t_379a8,
-        t_65dc9,
-        T::fma(s5, t_976ff, T::fma(-c5, t_80129, T::fma(-i4_xx, s4, -t_db0b0))),
-    );
-    let t_3d47a = c4 * t_f7c43;
-    let t_84a88 = T::fma(
-        t_379a8,
-        t_5a598,
-        T::fma(
-            -c6,
-            t_9ed29,
-            T::fma(
-                -s6,
-                t_a8102,
-                T::fma(c4, t_5df5e, s4 * T::fma(-i5_xz, c5, T::fma(i5_yz, s5, -i4_xy))),
-            ),
-        ),
-    );
-    let t_d1547 = s4 * t_84a88;
-    let t_a1749 = i3_xz + t_3d47a - t_d1547 + t_a0d2f;
-    let t_f7c28 = T::fma(
+    let t_32b46 = s5 * t_1052e;
+    let t_d3344 = T::fma(
         t_df17e,
         t_a1749,
         T::fma(
             t_2da89,
             t_ced8d,
             T::fma(
-                -t_9b0b1,
-                t_6916c,
+                -t_6916c,
+                t_9b0b1,
                 T::fma(
                     -k2,
                     t_056a3,
@@ -2663,12 +2560,12 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                         t_ed003 + t_985b8,
                         t_379a8,
                         T::fma(
-                            T::fma(a3, t_a3490, i3_yy + t_fae1d - i3_xx),
+                            T::fma(m3, t_61ac9, i3_yy + t_4ee6f - i3_xx),
                             t_85bd6,
                             T::fma(
                                 qd3,
                                 t_a0d2f - i3_xz,
-                                -t_808de - t_d4344 - t_65e18 - t_9602f,
+                                -t_808de - t_d4344 - t_c7692 - t_32b46,
                             ),
                         ),
                     ),
@@ -2676,23 +2573,22 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_f7514 = a3 * t_8c88a;
-    let t_e3a8b = T::fma(
+    let t_aed51 = T::fma(
         -qd4,
         t_84a88,
         T::fma(
             s5,
-            t_5fd6b,
+            t_685d0,
             T::fma(
                 -c5,
-                t_743c1,
+                t_1052e,
                 T::fma(
                     -c4,
                     t_5be3f,
                     T::fma(
                         -s4,
                         t_798ec,
-                        T::fma(-k2 * a3, t_1585f, t_5ac7da * t_5a598) * t_379a8,
+                        T::fma(-k2 * a3, t_1585f, t_5ac7d * t_5a598) * t_379a8,
                     ),
                 ),
             ),
@@ -2700,50 +2596,45 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     );
     let t_30f83 = s5 * t_c03fa;
     let t_b0e59 = -c5 * t_2d029;
-    let t_2c46b = -s6 * t_7d728;
-    let t_ff475 = -c6 * t_f95c2;
-    let t_3a23e = T::fma(
+    let t_becc1 = -s6 * t_89f4b;
+    let t_94ebe = -c6 * t_84b4b;
+    let t_07050 = T::fma(
         qd4,
         t_f7c43,
         T::fma(
             c4,
             t_6e10f,
             T::fma(
-                T::fma(-k2 * a3, t_539a7, t_5ac7da * t_65dc9),
+                T::fma(-k2 * a3, t_539a7, t_5ac7d * t_65dc9),
                 t_379a8,
                 T::fma(
                     s4,
                     T::fma(-k2, t_25ab7, t_30f83 + t_b0e59 - t_1b700 - t_49c5e),
-                    t_2c46b + t_ff475,
+                    t_becc1 + t_94ebe,
                 ),
             ),
         ),
     );
-    let t_55461 = -i4_xz * s4;
-    let t_0e7a5 = -i4_yz * c4;
-    let t_f69a8 = -c5 * t_976ff;
-    let t_a3c58 = -s5 * t_80129;
-    let t_85d22 = i3_yz + t_55461 + t_0e7a5 + t_f69a8 + t_a3c58 - t_f7514;
-    let t_3c947 = T::fma(
+    let t_18c14 = T::fma(
         -t_df17e,
         t_85d22,
         T::fma(
             -t_781ce,
             t_fc24e,
             T::fma(
-                -t_ee153,
-                t_a3490,
+                -t_a3490,
+                t_ee153,
                 T::fma(
                     -s4,
-                    t_3a23e,
+                    t_07050,
                     T::fma(
                         c4,
-                        t_e3a8b,
+                        t_aed51,
                         T::fma(
                             k2,
                             t_1746b,
                             T::fma(
-                                T::fma(d4, t_6916c, i3_yy - t_a95cb - i3_xx),
+                                T::fma(-m3, t_e84e7, i3_yy + t_e612f - i3_xx),
                                 t_6765f,
                                 qd3 * (i3_yz + t_f7514),
                             ),
@@ -2753,77 +2644,60 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_a577a = T::fma(-t_2aa3b, t_85d22, t_e003f * t_a1749);
-    let t_14fb4 = T::fma(
+    let t_06d29 = T::fma(
         qd2,
         t_a577a,
         T::fma(
             t_2aa3b,
-            t_3c947,
-            T::fma(t_e003f, t_f7c28, T::fma(k2, t_4f33b, t_f868b) * t_c4cf1),
+            t_18c14,
+            T::fma(t_e003f, t_d3344, T::fma(k2, t_4f33b, t_f868b) * t_c4cf1),
         ),
     );
-    let t_b9dcd = t_2aa3b * t_a1749;
-    let t_d5bdb = t_e003f * t_85d22;
-    let t_a5472 = a2 * t_8c88a;
     let t_57445 = s2 * t_c4cf1;
-    let t_d361f = T::fma(
+    let t_2e372 = T::fma(
         -t_b7f54,
         t_57445,
         T::fma(
             -t_2aa3b,
-            t_f7c28,
-            T::fma(t_e003f, t_3c947, qd2 * T::fma(k2, t_a5472, -t_b9dcd - t_d5bdb)),
+            t_d3344,
+            T::fma(t_e003f, t_18c14, qd2 * T::fma(k2, t_a5472, -t_b9dcd - t_d5bdb)),
         ),
     );
     let t_7d9e3 = s2 * t_a577a;
-    let t_c5a5b = t_6765f * t_3c947;
-    let t_0a7e2 = t_85bd6 * t_f7c28;
-    let t_3a7cb = t_a1749 * t_fcc53;
-    let t_59bef = t_85d22 * t_a34eb;
-    let t_84d1f = t_54ff9 * t_90c1e;
-    let t_8545d = t_022db * t_01558;
-    let t_02bb5 = T::fma(
+    let t_e7659 = t_6765f * t_18c14;
+    let t_25f6e = t_85bd6 * t_d3344;
+    let t_57150 = t_a1749 * t_16b9d;
+    let t_0afb4 = t_85d22 * t_22eba;
+    let t_eeb26 = t_54ff9 * t_b5b31;
+    let t_32a87 = t_022db * t_7c6d0;
+    let t_2041e = T::fma(
         -t_6389e,
         t_9b804,
         T::fma(
-            -t_30098,
-            t_d59c1,
+            -t_45914,
+            t_1151f,
             T::fma(
-                -t_66ebe,
-                t_71f08,
+                -t_6acb2,
+                t_a122a,
                 T::fma(
                     t_4a4c6,
                     t_b7f54,
                     T::fma(
-                        t_eb185,
-                        T::fma(c2, t_d5bdb + t_b9dcd - t_a5472, t_7d9e3),
+                        t_3d328,
+                        T::fma(c2, t_793f8, t_7d9e3),
                         T::fma(
                             qd1,
-                            T::fma(s2, t_d361f, c2 * t_14fb4),
-                            t_c5a5b - t_0a7e2 + t_3a7cb - t_59bef + t_84d1f - t_8545d,
+                            T::fma(s2, t_2e372, c2 * t_06d29),
+                            t_e7659 - t_25f6e + t_57150 - t_0afb4 + t_eeb26 - t_32a87,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_46dab = s6 * t_335d7;
-    let t_7f41a = T::fma(s5 * s6, t_c95d4, (-y_ct) * c5);
-    let t_ee7a1 = T::fma(m_t, t_7f41a, s5 * t_46dab);
-    let t_4cb55 = c6 * t_335d7;
-    let t_c6164 = c6 * t_c95d4;
-    let t_d1ef0 = T::fma(s5, t_c6164, x_ct * c5);
-    let t_cfa8e = T::fma(m_t, t_d1ef0, s5 * t_4cb55);
-    let t_3c5b0 = T::fma(-s6, t_cfa8e, c6 * t_ee7a1);
-    let t_314b3 = T::fma(-t_10481, t_846e7, (-c5) * t_3c5b0);
-    let t_b66ed = T::fma(-c6, t_cfa8e, (-s6) * t_ee7a1);
-    let t_97ef7 = T::fma(-s4, t_b66ed, c4 * t_314b3);
-    let t_2847b = T::fma(-s5, t_3c5b0, c5 * t_649b4);
-    let t_16323 = T::fma(-t_2aa3b, t_2847b, t_e003f * t_97ef7);
-    let t_8bb18 = s2 * t_16323;
-    let t_23ca5 = T::fma(t_2aa3b, t_97ef7, t_e003f * t_2847b);
-    let t_7c211 = c2 * t_23ca5;
+    let t_a1935 = T::fma(-t_2aa3b, t_95f3e, t_e003f * t_55c75);
+    let t_56721 = s2 * t_a1935;
+    let t_fe9d7 = c2 * t_f85ba;
     let t_306d5 = T::fma(
         -t_d0682,
         t_92551,
@@ -2837,65 +2711,39 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             t_7825d,
             T::fma(-k2, t_f0e70, -t_4d8f7 - t_80b92 + t_db90b + t_ef8a6 - t_e02b3),
         );
-    let t_6172d = s5 * t_5e207;
-    let t_90382 = m_t
+    let t_b44f2 = m_t
         * T::fma(
             t_251cb,
-            t_6172d,
+            t_1cf72,
             T::fma(
-                t_f6897,
                 t_d1ef0,
+                t_f6897,
                 T::fma(
-                    t_5b5c4,
                     t_7f41a,
+                    t_5b5c4,
                     d7 * T::fma(-t_d0682, t_7f41a, (-t_11a32) * t_d1ef0),
                 ),
             ),
         );
-    let t_2d355 = s6 * t_51ddb;
-    let t_eb679 = T::fma(
-        c5,
-        t_adf24,
-        T::fma(
-            m_t,
-            T::fma(y_ct, t_6172d, t_c6546 * t_d1ef0),
-            s5 * T::fma(c6, -t_92551 - i6_xx - i_t_xx, t_2d355),
-        ),
-    );
-    let t_f83f4 = i6_yy + i_t_yy + t_92551;
-    let t_642f5 = T::fma(
-        c5,
-        t_f3d40,
-        T::fma(
-            m_t,
-            T::fma(-x_ct, t_6172d, t_c95d4 * t_7f41a),
-            s5 * T::fma(c6, -i_t_xy - i6_xy, s6 * t_f83f4),
-        ),
-    );
-    let t_da56a = T::fma(
-        -s6,
-        t_642f5,
-        T::fma(c6, t_eb679, T::fma(-i5_xx, s5, -t_b0b03)),
-    );
-    let t_b1edc = T::fma(
+    let t_49dfa = T::fma(
         qd5,
-        t_da56a,
+        t_aec26,
         T::fma(
             c5,
             t_02269,
             T::fma(
                 s5,
                 T::fma(-k2, t_6bd91, t_8ce77 + t_c0536 - t_3f947 - t_24fb9),
-                t_90382,
+                t_b44f2,
             ),
         ),
     );
-    let t_1e184 = c5 * t_b1edc;
+    let t_68ea3 = c5 * t_49dfa;
     let t_781bf = t_92551 * t_c4edd;
     let t_3d535 = -t_bd0e4 - t_ad3e1 + t_158de + t_854a8 + t_b78e8 + t_24696 + t_781bf;
-    let t_70830 = T::fma(
+    let t_68229 = T::fma(
         -qd6,
-        t_642f5,
+        t_981f3,
         T::fma(
             c5,
             t_36a2f,
@@ -2903,14 +2751,14 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                 m_t,
                 T::fma(
                     -t_2a684,
-                    t_6172d,
+                    t_1cf72,
                     T::fma(
-                        -t_832ca,
-                        t_d1ef0,
+                        -t_d1ef0,
+                        t_832ca,
                         T::fma(
-                            -t_04a52,
-                            t_7f41a,
-                            d7 * T::fma(-k2 * t_d0682, t_6172d, t_c4edd * t_7f41a),
+                            -t_7f41a,
+                            t_04a52,
+                            d7 * T::fma(-k2 * t_d0682, t_1cf72, t_c4edd * t_7f41a),
                         ),
                     ),
                 ),
@@ -2918,9 +2766,9 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_6596a = T::fma(
+    let t_8f021 = T::fma(
         qd6,
-        t_eb679,
+        t_fc001,
         T::fma(
             c5,
             t_9b095,
@@ -2928,14 +2776,14 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                 m_t,
                 T::fma(
                     -t_6da08,
-                    t_6172d,
+                    t_1cf72,
                     T::fma(
-                        -t_6f686,
-                        t_d1ef0,
+                        -t_d1ef0,
+                        t_6f686,
                         T::fma(
-                            -t_bf43b,
-                            t_7f41a,
-                            d7 * T::fma(-k2 * t_11a32, t_6172d, t_c4edd * t_d1ef0),
+                            -t_7f41a,
+                            t_bf43b,
+                            d7 * T::fma(-k2 * t_11a32, t_1cf72, t_c4edd * t_d1ef0),
                         ),
                     ),
                 ),
@@ -2957,123 +2805,99 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_f1eab = T::fma(
-        m_t,
-        T::fma(-x_ct, t_d1ef0, y_ct * t_7f41a),
-        T::fma(c5, t_19b42, s5 * T::fma(c6, t_adf24, T::fma(s6, t_da661, -i5_xy))),
-    );
-    let t_f82c1 = T::fma(
+    let t_6e5ec = T::fma(
         -qd5,
         t_f1eab,
-        T::fma(-s6, t_6596a, T::fma(c6, t_70830, T::fma(-c5, t_c6398, (-s5) * t_f85a8))),
+        T::fma(-s6, t_8f021, T::fma(c6, t_68229, T::fma(-c5, t_c6398, (-s5) * t_f85a8))),
     );
-    let t_121ed = s5 * t_f82c1;
-    let t_15f85 = T::fma(-c4, t_b66ed, (-s4) * t_314b3);
-    let t_0dd41 = c5 * t_da56a;
-    let t_75966 = s5 * t_f1eab;
-    let t_5ba72 = i4_xz - t_0dd41 + t_75966;
-    let t_68322 = i5_xz * s5;
-    let t_43860 = i5_yz * c5;
-    let t_e3071 = -s6 * t_eb679;
-    let t_0064a = -c6 * t_642f5;
-    let t_fac45 = i4_yz + t_68322 + t_43860 + t_e3071 + t_0064a;
-    let t_ce229 = T::fma(d4, t_15f85, T::fma(-s4, t_fac45, c4 * t_5ba72));
-    let t_b426e = T::fma(
+    let t_a11d4 = s5 * t_6e5ec;
+    let t_12217 = T::fma(
         t_df17e,
-        t_ce229,
+        t_0b702,
         T::fma(
-            t_15f85,
+            t_61fd0,
             t_12ee6,
             T::fma(
-                t_2847b,
+                t_95f3e,
                 t_adef4,
-                T::fma(-t_9b0b1, t_97ef7, t_f3827 - t_d6e34 - t_1e184 - t_121ed),
+                T::fma(-t_55c75, t_9b0b1, t_f3827 - t_d6e34 - t_68ea3 - t_a11d4),
             ),
         ),
     );
-    let t_99c1c = T::fma(
+    let t_112c7 = T::fma(
         -qd4,
-        t_fac45,
-        T::fma(s5, t_b1edc, T::fma(-c5, t_f82c1, t_cb5a4 + t_a2da9 + t_e98bc)),
+        t_72456,
+        T::fma(s5, t_49dfa, T::fma(-c5, t_6e5ec, t_cb5a4 + t_a2da9 + t_e98bc)),
     );
-    let t_0f4004 = s5 * t_2d029;
+    let t_0f400 = s5 * t_2d029;
     let t_0f6dd = c5 * t_c03fa;
-    let t_ebb38 = -s6 * t_70830;
-    let t_33d52 = -c6 * t_6596a;
-    let t_cb770 = T::fma(
+    let t_21f7f = -s6 * t_68229;
+    let t_a4c37 = -c6 * t_8f021;
+    let t_1b3a0 = T::fma(
         qd4,
-        t_5ba72,
-        t_92b60 - t_5cbf2 + t_6fc64 + t_0f4004 + t_0f6dd + t_ebb38 + t_33d52,
+        t_1db21,
+        t_92b60 - t_5cbf2 + t_6fc64 + t_0f400 + t_0f6dd + t_21f7f + t_a4c37,
     );
-    let t_6f289 = T::fma(
-        -a3,
-        t_15f85,
-        T::fma(-s5, t_da56a, T::fma(-c5, t_f1eab, i4_zz)),
-    );
-    let t_42400 = T::fma(
+    let t_2425c = T::fma(
         -t_df17e,
-        t_6f289,
+        t_7fa6f,
         T::fma(
-            t_15f85,
+            t_61fd0,
             t_11130,
             T::fma(
-                -t_ee153,
-                t_2847b,
-                T::fma(t_97ef7, t_079d9, T::fma(-s4, t_cb770, c4 * t_99c1c)),
+                -t_95f3e,
+                t_ee153,
+                T::fma(t_55c75, t_079d9, T::fma(-s4, t_1b3a0, c4 * t_112c7)),
             ),
         ),
     );
-    let t_ed1a6 = T::fma(-t_2aa3b, t_6f289, t_e003f * t_ce229);
-    let t_77903 = T::fma(
+    let t_621d2 = T::fma(
         qd2,
-        t_ed1a6,
+        t_9ac37,
         T::fma(
             t_2aa3b,
-            t_42400,
-            T::fma(t_e003f, t_b426e, T::fma(k2, t_8bb18, t_7c211) * t_c4cf1),
+            t_2425c,
+            T::fma(t_e003f, t_12217, T::fma(k2, t_56721, t_fe9d7) * t_c4cf1),
         ),
     );
-    let t_4a52a = t_2aa3b * t_ce229;
-    let t_623cf = t_e003f * t_6f289;
-    let t_eb8ae = a2 * t_15f85;
-    let t_4d02c = T::fma(
-        -t_23ca5,
+    let t_7e0b4 = T::fma(
+        -t_f85ba,
         t_57445,
         T::fma(
             -t_2aa3b,
-            t_b426e,
-            T::fma(t_e003f, t_42400, qd2 * T::fma(k2, t_eb8ae, -t_4a52a - t_623cf)),
+            t_12217,
+            T::fma(t_e003f, t_2425c, qd2 * T::fma(k2, t_0c9e4, -t_0d663 - t_3bebc)),
         ),
     );
-    let t_4452b = s2 * t_ed1a6;
-    let t_8cfe3 = t_6765f * t_42400;
-    let t_440d8 = t_85bd6 * t_b426e;
-    let t_dff81 = t_ce229 * t_fcc53;
-    let t_499c5 = t_6f289 * t_a34eb;
-    let t_ac7be = t_97ef7 * t_90c1e;
-    let t_feecc = t_2847b * t_01558;
-    let t_38a3b = T::fma(
+    let t_57e5b = s2 * t_9ac37;
+    let t_281b8 = t_6765f * t_2425c;
+    let t_75230 = t_85bd6 * t_12217;
+    let t_75c4b = t_0b702 * t_16b9d;
+    let t_fa8a6 = t_7fa6f * t_22eba;
+    let t_dfffc = t_55c75 * t_b5b31;
+    let t_2d3553 = t_95f3e * t_7c6d0;
+    let t_af538 = T::fma(
         -t_6389e,
-        t_16323,
+        t_a1935,
         T::fma(
-            -t_02bb5,
-            t_2e9f1,
+            -t_2041e,
+            t_b8910,
             T::fma(
-                -t_30098,
-                t_24fb4,
+                -t_45914,
+                t_83bdc,
                 T::fma(
-                    -t_66ebe,
-                    t_62e21,
+                    -t_6acb2,
+                    t_7f20b,
                     T::fma(
                         t_4a4c6,
-                        t_23ca5,
+                        t_f85ba,
                         T::fma(
-                            t_eb185,
-                            T::fma(c2, t_623cf + t_4a52a - t_eb8ae, t_4452b),
+                            t_3d328,
+                            T::fma(c2, t_b8157, t_57e5b),
                             T::fma(
                                 qd1,
-                                T::fma(s2, t_4d02c, c2 * t_77903),
-                                t_8cfe3 - t_440d8 + t_dff81 - t_499c5 + t_ac7be - t_feecc,
+                                T::fma(s2, t_7e0b4, c2 * t_621d2),
+                                t_281b8 - t_75230 + t_75c4b - t_fa8a6 + t_dfffc - t_2d3553,
                             ),
                         ),
                     ),
@@ -3081,21 +2905,12 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_7768f = T::fma(m_t, t_c6164, t_4cb55);
-    let t_b34c0 = s6 * t_c6546;
-    let t_dfea3 = T::fma(m_t, t_b34c0, -t_46dab);
-    let t_1c297 = T::fma(-s6, t_dfea3, c6 * t_7768f);
-    let t_42302 = T::fma(-c5, t_1c297, (-s5) * t_84385);
-    let t_3dc47 = T::fma(-c6, t_dfea3, (-s6) * t_7768f);
-    let t_db6eb = T::fma(-s4, t_3dc47, c4 * t_42302);
-    let t_742cc = T::fma(-s5, t_1c297, c5 * t_84385);
-    let t_1ad07 = T::fma(-t_2aa3b, t_742cc, t_e003f * t_db6eb);
-    let t_a17c3 = s2 * t_1ad07;
-    let t_ae7b6 = T::fma(t_2aa3b, t_db6eb, t_e003f * t_742cc);
-    let t_32ce8 = c2 * t_ae7b6;
-    let t_aeba2 = m_t
+    let t_ba980 = T::fma(-t_2aa3b, t_2f431, t_e003f * t_d0a17);
+    let t_3a6cf = s2 * t_ba980;
+    let t_e8393 = c2 * t_566fc;
+    let t_b9005 = m_t
         * T::fma(
-            t_80bb6,
+            t_c59ba,
             t_251cb,
             T::fma(
                 t_f6897,
@@ -3110,32 +2925,15 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_ef224 = s6
         * (t_4d8f7 + t_80b92 + t_ef38e - t_db90b + t_47c38 - t_ef8a6 + t_e02b3);
     let t_a57dc = c6 * t_306d5;
-    let t_39a2c = T::fma(
-        c6,
-        t_51ddb,
-        T::fma(
-            m_t,
-            T::fma(y_ct, t_80bb6, s6 * t_c6546 * t_c6546),
-            s6 * (i6_xx + i_t_xx + t_92551),
-        ),
-    );
-    let t_44d4a = c6 * t_39a2c;
-    let t_e8b02 = T::fma(
-        m_t,
-        T::fma(-x_ct, t_80bb6, c6 * t_c95d4 * t_c95d4),
-        T::fma(c6, t_f83f4, t_2d355),
-    );
-    let t_e2e03 = s6 * t_e8b02;
-    let t_2d194 = i5_xz + t_44d4a - t_e2e03;
-    let t_726ea = T::fma(
+    let t_e5abe = T::fma(
         qd5,
-        t_2d194,
-        t_c9755 - t_b84d8 + t_22afa + t_aeba2 + t_ef224 + t_a57dc,
+        t_49cfc,
+        t_c9755 - t_b84d8 + t_22afa + t_b9005 + t_ef224 + t_a57dc,
     );
-    let t_5e35d = c5 * t_726ea;
-    let t_9c9be = T::fma(
+    let t_7f96e = c5 * t_e5abe;
+    let t_40f4e = T::fma(
         -qd6,
-        t_e8b02,
+        t_95cc6,
         T::fma(
             s6,
             t_c8eb1,
@@ -3144,7 +2942,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                 t_3d535,
                 m_t
                     * T::fma(
-                        -t_80bb6,
+                        -t_c59ba,
                         t_2a684,
                         T::fma(
                             -t_832ca,
@@ -3152,16 +2950,16 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                             T::fma(
                                 -t_04a52,
                                 t_c6164,
-                                d7 * T::fma(-k2 * t_80bb6, t_d0682, t_c4edd * t_c6164),
+                                d7 * T::fma(-k2 * t_c59ba, t_d0682, t_c4edd * t_c6164),
                             ),
                         ),
                     ),
             ),
         ),
     );
-    let t_28997 = T::fma(
+    let t_b51a3 = T::fma(
         qd6,
-        t_39a2c,
+        t_a1409,
         T::fma(
             c6,
             t_d8064,
@@ -3170,7 +2968,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                 t_ee336 + t_6f86d + t_14f7e + t_d61d3 + t_f2bc0 + t_d5ace - t_781bf,
                 m_t
                     * T::fma(
-                        -t_80bb6,
+                        -t_c59ba,
                         t_6da08,
                         T::fma(
                             -t_6f686,
@@ -3178,108 +2976,95 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                             T::fma(
                                 -t_bf43b,
                                 t_c6164,
-                                d7 * T::fma(-k2 * t_80bb6, t_11a32, t_c4edd * t_b34c0),
+                                d7 * T::fma(-k2 * t_c59ba, t_11a32, t_c4edd * t_b34c0),
                             ),
                         ),
                     ),
             ),
         ),
     );
-    let t_f81d1 = s6 * t_3d01b;
-    let t_62b7b = c6 * t_da661;
-    let t_9de3b = m_t * T::fma(-x_ct, t_b34c0, y_ct * t_c6164);
-    let t_0548a = i5_yz + t_f81d1 + t_62b7b + t_9de3b;
-    let t_6ccef = T::fma(
+    let t_48212 = T::fma(
         -qd5,
         t_0548a,
-        T::fma(-s6, t_28997, T::fma(c6, t_9c9be, t_8b9c4 + t_e458b + t_4abaa)),
+        T::fma(-s6, t_b51a3, T::fma(c6, t_40f4e, t_8b9c4 + t_e458b + t_4abaa)),
     );
-    let t_0595d = s5 * t_6ccef;
-    let t_d4069 = T::fma(-c4, t_3dc47, (-s4) * t_42302);
-    let t_8c4d4 = T::fma(s5, t_0548a, (-c5) * t_2d194);
-    let t_608d6 = T::fma(-c6, t_e8b02, T::fma(-s6, t_39a2c, -i5_zz));
-    let t_2bafc = T::fma(d4, t_d4069, T::fma(-s4, t_608d6, c4 * t_8c4d4));
-    let t_a82bd = T::fma(
+    let t_90937 = s5 * t_48212;
+    let t_7a9ba = T::fma(
         t_df17e,
-        t_2bafc,
+        t_50bd6,
         T::fma(
-            t_d4069,
+            t_44765,
             t_12ee6,
-            T::fma(t_742cc, t_adef4, T::fma(-t_9b0b1, t_db6eb, -t_5e35d - t_0595d)),
+            T::fma(t_2f431, t_adef4, T::fma(-t_d0a17, t_9b0b1, -t_7f96e - t_90937)),
         ),
     );
-    let t_7533a = T::fma(-qd4, t_608d6, T::fma(s5, t_726ea, (-c5) * t_6ccef));
-    let t_434d1 = -s6 * t_9c9be;
-    let t_69a08 = -c6 * t_28997;
-    let t_562a9 = T::fma(qd4, t_8c4d4, t_5cc37 - t_22110 + t_434d1 + t_69a08);
-    let t_42a45 = T::fma(-a3, t_d4069, T::fma(-s5, t_2d194, (-c5) * t_0548a));
-    let t_49919 = T::fma(
+    let t_9c3e4 = T::fma(-qd4, t_58b48, T::fma(s5, t_e5abe, (-c5) * t_48212));
+    let t_9d68b = -s6 * t_40f4e;
+    let t_7e012 = -c6 * t_b51a3;
+    let t_3593f = T::fma(qd4, t_831e4, t_5cc37 - t_22110 + t_9d68b + t_7e012);
+    let t_18aa2 = T::fma(
         -t_df17e,
-        t_42a45,
+        t_aaae0,
         T::fma(
-            t_d4069,
+            t_44765,
             t_11130,
             T::fma(
-                -t_ee153,
-                t_742cc,
-                T::fma(t_db6eb, t_079d9, T::fma(-s4, t_562a9, c4 * t_7533a)),
+                -t_2f431,
+                t_ee153,
+                T::fma(t_d0a17, t_079d9, T::fma(-s4, t_3593f, c4 * t_9c3e4)),
             ),
         ),
     );
-    let t_16cdc = T::fma(-t_2aa3b, t_42a45, t_e003f * t_2bafc);
-    let t_556c6 = T::fma(
+    let t_ccba1 = T::fma(
         qd2,
-        t_16cdc,
+        t_d85d7,
         T::fma(
             t_2aa3b,
-            t_49919,
-            T::fma(t_e003f, t_a82bd, T::fma(k2, t_a17c3, t_32ce8) * t_c4cf1),
+            t_18aa2,
+            T::fma(t_e003f, t_7a9ba, T::fma(k2, t_3a6cf, t_e8393) * t_c4cf1),
         ),
     );
-    let t_fa51f = t_2aa3b * t_2bafc;
-    let t_5961a = t_e003f * t_42a45;
-    let t_84908 = a2 * t_d4069;
-    let t_f228c = T::fma(
-        -t_ae7b6,
+    let t_3bd74 = T::fma(
+        -t_566fc,
         t_57445,
         T::fma(
             -t_2aa3b,
-            t_a82bd,
-            T::fma(t_e003f, t_49919, qd2 * T::fma(k2, t_84908, -t_fa51f - t_5961a)),
+            t_7a9ba,
+            T::fma(t_e003f, t_18aa2, qd2 * T::fma(k2, t_4fa81, -t_20f59 - t_007a2)),
         ),
     );
-    let t_89f63 = s2 * t_16cdc;
-    let t_0fbb3 = t_6765f * t_49919;
-    let t_1c507 = t_85bd6 * t_a82bd;
-    let t_7cc78 = t_2bafc * t_fcc53;
-    let t_f8e94 = t_42a45 * t_a34eb;
-    let t_865d7 = t_db6eb * t_90c1e;
-    let t_c4a78 = t_742cc * t_01558;
-    let t_ea2e3 = T::fma(
+    let t_2d362 = s2 * t_d85d7;
+    let t_c6f8f = t_6765f * t_18aa2;
+    let t_d148f = t_85bd6 * t_7a9ba;
+    let t_17f53 = t_50bd6 * t_16b9d;
+    let t_18a24 = t_aaae0 * t_22eba;
+    let t_90293 = t_d0a17 * t_b5b31;
+    let t_6b68f = t_2f431 * t_7c6d0;
+    let t_db7bc = T::fma(
         -t_6389e,
-        t_1ad07,
+        t_ba980,
         T::fma(
-            -t_38a3b,
-            t_2643e,
+            -t_af538,
+            t_b132f,
             T::fma(
-                -t_02bb5,
-                t_84d48,
+                -t_2041e,
+                t_f7241,
                 T::fma(
-                    -t_30098,
-                    t_bb8b5,
+                    -t_45914,
+                    t_35718,
                     T::fma(
-                        -t_66ebe,
-                        t_c0b09,
+                        -t_6acb2,
+                        t_8ce78,
                         T::fma(
                             t_4a4c6,
-                            t_ae7b6,
+                            t_566fc,
                             T::fma(
-                                t_eb185,
-                                T::fma(c2, t_5961a + t_fa51f - t_84908, t_89f63),
+                                t_3d328,
+                                T::fma(c2, t_b4fed, t_2d362),
                                 T::fma(
                                     qd1,
-                                    T::fma(s2, t_f228c, c2 * t_556c6),
-                                    t_0fbb3 - t_1c507 + t_7cc78 - t_f8e94 + t_865d7 - t_c4a78,
+                                    T::fma(s2, t_3bd74, c2 * t_ccba1),
+                                    t_c6f8f - t_d148f + t_17f53 - t_18a24 + t_90293 - t_6b68f,
                                 ),
                             ),
                         ),
@@ -3288,14 +3073,14 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_5d49d = T::fma(t_2aa3b, t_649b4, t_e003f * t_0b835);
-    let t_94e33 = s2 * t_5d49d;
-    let t_c1396 = c2 * t_396e8;
-    let t_4df9a = i6_yy + i_t_yy - i6_xx - i_t_xx;
+    let t_595e6 = T::fma(t_2aa3b, t_9be41, t_e003f * t_1ee50);
+    let t_32c40 = s2 * t_595e6;
+    let t_6de48 = c2 * t_3f296;
+    let t_38056 = i6_yy + i_t_yy - i_t_xx - i6_xx;
     let t_b8eb5 = d7 * t_c4edd;
-    let t_8d7a5 = T::fma(
+    let t_be158 = T::fma(
         qd6,
-        t_b2464,
+        t_48afd,
         T::fma(
             t_c4edd,
             t_3d01b,
@@ -3305,15 +3090,14 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                 T::fma(
                     m_t,
                     T::fma(y_ct, t_bf43b, x_ct * (t_cb7d4 + t_0de02 + t_b8eb5)),
-                    t_d0682 * t_4df9a,
+                    t_d0682 * t_38056,
                 ),
             ),
         ),
     );
-    let t_23a47 = s6 * t_8d7a5;
-    let t_f3dc3 = T::fma(m_t, -t_21d8e - t_9e3e1, -i_t_zz - i6_zz);
-    let t_270bc = qd5 * t_f3dc3;
-    let t_1b287 = T::fma(
+    let t_c8342 = s6 * t_be158;
+    let t_13d2a = qd5 * t_44fd6;
+    let t_62789 = T::fma(
         -qd6,
         t_54497,
         T::fma(
@@ -3325,113 +3109,107 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                 T::fma(
                     m_t,
                     T::fma(-x_ct, t_832ca, y_ct * (t_9271a - t_cb7d4 - t_b8eb5)),
-                    t_11a32 * t_4df9a,
+                    t_11a32 * t_38056,
                 ),
             ),
         ),
     );
-    let t_c4dbe = c6 * t_1b287;
+    let t_49772 = c6 * t_62789;
     let t_d3fa1 = m_t * T::fma(-y_ct, t_5b5c4, T::fma(x_ct, t_f6897, d7 * t_73d37));
-    let t_970d6 = T::fma(
+    let t_cfaa9 = T::fma(
         qd5,
-        t_bf774,
+        t_cfe1b,
         T::fma(t_d0682, t_da661, T::fma(t_11a32, t_adf24, t_d3fa1)),
     );
-    let t_db233 = c5 * t_970d6;
-    let t_3b183 = T::fma(s5, t_f3dc3, t_31788);
-    let t_bdf55 = T::fma(c4, t_3b183, t_70213 + t_f4fde);
-    let t_081f2 = T::fma(
+    let t_882e7 = c5 * t_cfaa9;
+    let t_0c0ef = T::fma(
         t_df17e,
-        t_bdf55,
+        t_655c6,
         T::fma(
-            t_b6c0b,
+            t_3604a,
             t_12ee6,
             T::fma(
-                -t_0b835,
+                -t_1ee50,
                 t_9b0b1,
                 T::fma(
                     s5,
-                    T::fma(-t_846e7, t_adef4, t_23a47 + t_270bc - t_c4dbe),
-                    -t_db233,
+                    T::fma(-t_adef4, t_e05dc, t_c8342 + t_13d2a - t_49772),
+                    -t_882e7,
                 ),
             ),
         ),
     );
-    let t_14feb = t_c4dbe - t_23a47 - t_270bc;
-    let t_d5df4 = T::fma(-qd4, t_1120b, T::fma(s5, t_970d6, (-c5) * t_14feb));
-    let t_00963 = -s6 * t_1b287;
-    let t_5f290 = -c6 * t_8d7a5;
-    let t_8bd95 = T::fma(qd4, t_3b183, t_00963 + t_5f290);
-    let t_0531e = T::fma(-c5, t_f3dc3, t_a6379 + t_00dd5);
-    let t_02949 = T::fma(
+    let t_7bb66 = t_49772 - t_c8342 - t_13d2a;
+    let t_58290 = T::fma(-qd4, t_63046, T::fma(s5, t_cfaa9, (-c5) * t_7bb66));
+    let t_2285d = -s6 * t_62789;
+    let t_ebe28 = -c6 * t_be158;
+    let t_9e97e = T::fma(qd4, t_90067, t_2285d + t_ebe28);
+    let t_92756 = T::fma(
         -t_df17e,
-        t_0531e,
+        t_04dae,
         T::fma(
-            t_b6c0b,
+            t_3604a,
             t_11130,
             T::fma(
                 t_ee153,
-                t_649b4,
-                T::fma(t_0b835, t_079d9, T::fma(-s4, t_8bd95, c4 * t_d5df4)),
+                t_9be41,
+                T::fma(t_1ee50, t_079d9, T::fma(-s4, t_9e97e, c4 * t_58290)),
             ),
         ),
     );
-    let t_55838 = T::fma(-t_2aa3b, t_0531e, t_e003f * t_bdf55);
-    let t_43efe = T::fma(
+    let t_3f0ed = T::fma(
         qd2,
-        t_55838,
+        t_8c0a7,
         T::fma(
             t_2aa3b,
-            t_02949,
-            T::fma(t_e003f, t_081f2, T::fma(k2, t_94e33, t_c1396) * t_c4cf1),
+            t_92756,
+            T::fma(t_e003f, t_0c0ef, T::fma(k2, t_32c40, t_6de48) * t_c4cf1),
         ),
     );
-    let t_77618 = t_2aa3b * t_bdf55;
-    let t_02c91 = t_e003f * t_0531e;
-    let t_a8fba = T::fma(
-        -t_396e8,
+    let t_9b137 = T::fma(
+        -t_3f296,
         t_57445,
         T::fma(
             -t_2aa3b,
-            t_081f2,
-            T::fma(t_e003f, t_02949, qd2 * T::fma(k2, t_465db, -t_77618 - t_02c91)),
+            t_0c0ef,
+            T::fma(t_e003f, t_92756, qd2 * T::fma(k2, t_85c0c, -t_10f62 - t_480c8)),
         ),
     );
-    let t_1b7c1 = s2 * t_55838;
-    let t_ebfbf = t_6765f * t_02949;
-    let t_dc64c = t_85bd6 * t_081f2;
-    let t_e8283 = t_bdf55 * t_fcc53;
-    let t_ae8ae = t_0531e * t_a34eb;
-    let t_acc54 = t_0b835 * t_90c1e;
-    let t_3e4df = t_649b4 * t_01558;
-    let t_1b48d = T::fma(
+    let t_50600 = s2 * t_8c0a7;
+    let t_50bf0 = t_6765f * t_92756;
+    let t_b028d = t_85bd6 * t_0c0ef;
+    let t_7cd4e = t_655c6 * t_16b9d;
+    let t_000ae = t_04dae * t_22eba;
+    let t_dfa83 = t_1ee50 * t_b5b31;
+    let t_96b28 = t_9be41 * t_7c6d0;
+    let t_a66c3 = T::fma(
         -t_6389e,
-        t_5d49d,
+        t_595e6,
         T::fma(
-            -t_ea2e3,
-            t_a5501,
+            -t_db7bc,
+            t_d6e21,
             T::fma(
-                -t_38a3b,
-                t_c2068,
+                -t_af538,
+                t_3789a,
                 T::fma(
-                    -t_02bb5,
-                    t_dc68e,
+                    -t_2041e,
+                    t_2e6c6,
                     T::fma(
-                        -t_30098,
-                        t_3ed36,
+                        -t_45914,
+                        t_7a94c,
                         T::fma(
-                            -t_66ebe,
-                            t_a44b9,
+                            -t_6acb2,
+                            t_775e9,
                             T::fma(
                                 t_4a4c6,
-                                t_396e8,
+                                t_3f296,
                                 T::fma(
-                                    t_eb185,
-                                    T::fma(c2, -t_465db + t_02c91 + t_77618, t_1b7c1),
+                                    t_3d328,
+                                    T::fma(c2, t_b42e6, t_50600),
                                     T::fma(
                                         qd1,
-                                        T::fma(s2, t_a8fba, c2 * t_43efe),
-                                        t_ebfbf - t_dc64c + t_e8283 - t_ae8ae + t_acc54 + t_3e4df,
+                                        T::fma(s2, t_9b137, c2 * t_3f0ed),
+                                        t_50bf0 - t_b028d + t_7cd4e - t_000ae + t_dfa83 + t_96b28,
                                     ),
                                 ),
                             ),
@@ -3441,170 +3219,170 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_668cb = T::fma(-t_1b48d, t_42dea, t_7796a * t_ea2e3);
-    let t_b2865 = T::fma(
-        -t_1b48d,
-        t_d31cd,
-        T::fma(-t_668cb, t_2643e, t_7ac53 * t_38a3b),
+    let t_d0db2 = T::fma(-t_a66c3, t_23b39, t_9f5cf * t_db7bc);
+    let t_d3956 = T::fma(
+        -t_a66c3,
+        t_5e7b2,
+        T::fma(-t_d0db2, t_b132f, t_8b7de * t_af538),
     );
-    let t_17226 = T::fma(
-        -t_1b48d,
-        t_6ec7c,
-        T::fma(-t_668cb, t_84d48, T::fma(-t_b2865, t_2e9f1, t_f4438 * t_02bb5)),
+    let t_5ed2b = T::fma(
+        -t_a66c3,
+        t_280d7,
+        T::fma(-t_d0db2, t_f7241, T::fma(-t_d3956, t_b8910, t_4fd91 * t_2041e)),
     );
-    let t_c2b08 = T::fma(
-        -t_1b48d,
-        t_070f0,
+    let t_57dfc = T::fma(
+        -t_a66c3,
+        t_92ea9,
         T::fma(
-            -t_668cb,
-            t_bb8b5,
-            T::fma(-t_b2865, t_24fb4, T::fma(-t_17226, t_d59c1, t_a4408 * t_30098)),
+            -t_d0db2,
+            t_35718,
+            T::fma(-t_d3956, t_83bdc, T::fma(-t_5ed2b, t_1151f, t_dd42b * t_45914)),
         ),
     );
     // ∂q̈1/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #9ea970cd
     let dqdd_dq_2 = T::fma(
-        -t_1b48d,
-        t_e2454,
+        -t_a66c3,
+        t_d24c5,
         T::fma(
-            -t_668cb,
-            t_c0b09,
+            -t_d0db2,
+            t_8ce78,
             T::fma(
-                -t_b2865,
-                t_62e21,
-                T::fma(-t_17226, t_71f08, T::fma(-t_c2b08, t_13ca1, t_8aae4 * t_66ebe)),
+                -t_d3956,
+                t_7f20b,
+                T::fma(-t_5ed2b, t_a122a, T::fma(-t_57dfc, t_d44db, t_63081 * t_6acb2)),
             ),
         ),
     );
-    let t_fb9d5 = t_4e68c + t_9e5b6 + t_a8406 + t_91f82 - t_e5656 - t_e9f0f - t_6263e
-        - t_8b3d2;
-    let t_4fd6b = T::fma(
-        -t_fb9d5,
-        t_13ca1,
+    let t_212ce = t_184f1 + t_809d4 + t_c23a9 + t_18e8b - t_0b184 - t_f201f - t_3b86c
+        - t_c0c8e;
+    let t_cee0a = T::fma(
+        -t_212ce,
+        t_d44db,
         T::fma(
             a2,
-            t_d693e - t_7fa03,
-            t_9b6dd + t_7b55b + t_e0d83 - t_db551 - t_ffa48 - t_da5a5,
+            t_f0be0 - t_77fbd,
+            t_ffece + t_94901 + t_04ad1 - t_eda44 - t_c83d8 - t_3fdbe,
         ),
     );
-    let t_d0071 = T::fma(
-        -t_4fd6b,
-        t_d59c1,
+    let t_96769 = T::fma(
+        -t_cee0a,
+        t_1151f,
         T::fma(
-            -t_fb9d5,
-            t_71f08,
-            t_0a7e2 + t_59bef + t_8545d - t_c5a5b - t_3a7cb - t_84d1f,
+            -t_212ce,
+            t_a122a,
+            t_25f6e + t_0afb4 + t_32a87 - t_e7659 - t_57150 - t_eeb26,
         ),
     );
-    let t_5afa2 = T::fma(
-        -t_d0071,
-        t_2e9f1,
+    let t_e160a = T::fma(
+        -t_96769,
+        t_b8910,
         T::fma(
-            -t_4fd6b,
-            t_24fb4,
+            -t_cee0a,
+            t_83bdc,
             T::fma(
-                -t_fb9d5,
-                t_62e21,
-                t_440d8 + t_499c5 + t_feecc - t_8cfe3 - t_dff81 - t_ac7be,
+                -t_212ce,
+                t_7f20b,
+                t_75230 + t_fa8a6 + t_2d3553 - t_281b8 - t_75c4b - t_dfffc,
             ),
         ),
     );
-    let t_f7630 = T::fma(
-        -t_5afa2,
-        t_2643e,
+    let t_f9917 = T::fma(
+        -t_e160a,
+        t_b132f,
         T::fma(
-            -t_d0071,
-            t_84d48,
+            -t_96769,
+            t_f7241,
             T::fma(
-                -t_4fd6b,
-                t_bb8b5,
+                -t_cee0a,
+                t_35718,
                 T::fma(
-                    -t_fb9d5,
-                    t_c0b09,
-                    t_1c507 + t_f8e94 + t_c4a78 - t_0fbb3 - t_7cc78 - t_865d7,
+                    -t_212ce,
+                    t_8ce78,
+                    t_d148f + t_18a24 + t_6b68f - t_c6f8f - t_17f53 - t_90293,
                 ),
             ),
         ),
     );
-    let t_9bf58 = T::fma(
-        -t_f7630,
-        t_a5501,
+    let t_afe46 = T::fma(
+        -t_f9917,
+        t_d6e21,
         T::fma(
-            -t_5afa2,
-            t_c2068,
+            -t_e160a,
+            t_3789a,
             T::fma(
-                -t_d0071,
-                t_dc68e,
+                -t_96769,
+                t_2e6c6,
                 T::fma(
-                    -t_4fd6b,
-                    t_3ed36,
+                    -t_cee0a,
+                    t_7a94c,
                     T::fma(
-                        -t_fb9d5,
-                        t_a44b9,
-                        t_dc64c + t_ae8ae - t_ebfbf - t_3e4df - t_e8283 - t_acc54,
+                        -t_212ce,
+                        t_775e9,
+                        t_b028d + t_000ae - t_50bf0 - t_96b28 - t_7cd4e - t_dfa83,
                     ),
                 ),
             ),
         ),
     );
-    let t_698d7 = T::fma(-t_9bf58, t_42dea, t_7796a * t_f7630);
-    let t_ddf99 = T::fma(
-        -t_9bf58,
-        t_d31cd,
-        T::fma(-t_698d7, t_2643e, t_7ac53 * t_5afa2),
+    let t_0c794 = T::fma(-t_afe46, t_23b39, t_9f5cf * t_f9917);
+    let t_59a50 = T::fma(
+        -t_afe46,
+        t_5e7b2,
+        T::fma(-t_0c794, t_b132f, t_8b7de * t_e160a),
     );
-    let t_27be4 = T::fma(
-        -t_9bf58,
-        t_6ec7c,
-        T::fma(-t_698d7, t_84d48, T::fma(-t_ddf99, t_2e9f1, t_f4438 * t_d0071)),
+    let t_cb771 = T::fma(
+        -t_afe46,
+        t_280d7,
+        T::fma(-t_0c794, t_f7241, T::fma(-t_59a50, t_b8910, t_4fd91 * t_96769)),
     );
-    let t_1daee = T::fma(
-        -t_9bf58,
-        t_070f0,
+    let t_77634 = T::fma(
+        -t_afe46,
+        t_92ea9,
         T::fma(
-            -t_698d7,
-            t_bb8b5,
-            T::fma(-t_ddf99, t_24fb4, T::fma(-t_27be4, t_d59c1, t_a4408 * t_4fd6b)),
+            -t_0c794,
+            t_35718,
+            T::fma(-t_59a50, t_83bdc, T::fma(-t_cb771, t_1151f, t_dd42b * t_cee0a)),
         ),
     );
     // ∂q̈1/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #e9e0a7b6
     let dqdd_dq_3 = T::fma(
-        -t_9bf58,
-        t_e2454,
+        -t_afe46,
+        t_d24c5,
         T::fma(
-            -t_698d7,
-            t_c0b09,
+            -t_0c794,
+            t_8ce78,
             T::fma(
-                -t_ddf99,
-                t_62e21,
-                T::fma(-t_27be4, t_71f08, T::fma(-t_1daee, t_13ca1, t_8aae4 * t_fb9d5)),
+                -t_59a50,
+                t_7f20b,
+                T::fma(-t_cb771, t_a122a, T::fma(-t_77634, t_d44db, t_63081 * t_212ce)),
             ),
         ),
     );
-    let t_2b5b3 = t_484e2 - t_b4b2c;
-    let t_280eb = t_d50d8 - t_dbaba;
-    let t_78000 = -t_0a103 - t_4d3f5;
-    let t_ce6f4 = T::fma(
+    let t_d933c = t_c0f31 - t_52281;
+    let t_94f0f = t_766b4 - t_bfb25;
+    let t_f7aaf = -t_64c9f - t_2377f;
+    let t_adae4 = T::fma(
         -t_539a7,
-        t_3cd97,
+        t_20fdd,
         T::fma(
-            -t_68ee2,
-            t_78000,
+            -t_28238,
+            t_f7aaf,
             T::fma(
-                -t_f384e,
-                t_280eb,
+                -t_cc2c9,
+                t_94f0f,
                 T::fma(
                     t_589c6,
-                    t_8d965,
+                    t_15cb5,
                     T::fma(
-                        t_7ba91,
-                        t_2b5b3,
+                        t_75ace,
+                        t_d933c,
                         T::fma(
                             t_1585f,
-                            t_425b1,
+                            t_f4d47,
                             T::fma(
                                 c4,
-                                T::fma(-t_adf7b, t_aeb3c, t_5c386 * t_4496f),
-                                s4 * T::fma(t_adf7b, t_8eb5c, t_5c386 * t_9286b),
+                                T::fma(-t_adf7b, t_34d40, t_5c386 * t_7ccfb),
+                                s4 * T::fma(t_adf7b, t_7d826, t_5c386 * t_a50ee),
                             ),
                         ),
                     ),
@@ -3612,53 +3390,53 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_687b8 = T::fma(
+    let t_28310 = T::fma(
         -t_539a7,
-        t_10593,
+        t_baa90,
         T::fma(
-            -t_29b12,
-            t_78000,
+            -t_cb6b2,
+            t_f7aaf,
             T::fma(
-                -t_280eb,
-                t_f622a,
+                -t_91591,
+                t_94f0f,
                 T::fma(
-                    -t_ce6f4,
-                    t_13ca1,
+                    -t_adae4,
+                    t_d44db,
                     T::fma(
-                        t_8d965,
-                        t_a98ab,
+                        t_40c18,
+                        t_15cb5,
                         T::fma(
-                            t_5ac7d0,
-                            t_2b5b3,
-                            T::fma(t_1585f, t_9c4df, (t_8d00f + t_d0a40) * t_76b98),
+                            t_78b88,
+                            t_d933c,
+                            T::fma(t_1585f, t_d53ef, (t_6819a + t_dce6c) * t_76b98),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_7c027 = T::fma(
+    let t_4c9ec = T::fma(
         -t_539a7,
-        t_e3a8b,
+        t_aed51,
         T::fma(
             -t_f7c43,
-            t_78000,
+            t_f7aaf,
             T::fma(
-                -t_280eb,
-                t_1c2ac,
+                -t_1c2ac,
+                t_94f0f,
                 T::fma(
-                    -t_687b8,
-                    t_d59c1,
+                    -t_28310,
+                    t_1151f,
                     T::fma(
-                        -t_ce6f4,
-                        t_71f08,
+                        -t_adae4,
+                        t_a122a,
                         T::fma(
-                            t_8d965,
                             t_3e71b,
+                            t_15cb5,
                             T::fma(
                                 t_84a88,
-                                t_2b5b3,
-                                T::fma(t_1585f, t_3a23e, t_7d3be + t_bb644 + t_7ca9a),
+                                t_d933c,
+                                T::fma(t_1585f, t_07050, t_5131e + t_05b66 + t_469ef),
                             ),
                         ),
                     ),
@@ -3666,28 +3444,28 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_a091e = T::fma(
+    let t_6df66 = T::fma(
         -t_539a7,
-        t_99c1c,
+        t_112c7,
         T::fma(
-            -t_5ba72,
-            t_78000,
+            -t_1db21,
+            t_f7aaf,
             T::fma(
-                -t_280eb,
-                t_314b3,
+                -t_77fb1,
+                t_94f0f,
                 T::fma(
-                    -t_7c027,
-                    t_2e9f1,
+                    -t_4c9ec,
+                    t_b8910,
                     T::fma(
-                        -t_687b8,
-                        t_24fb4,
+                        -t_28310,
+                        t_83bdc,
                         T::fma(
-                            -t_ce6f4,
-                            t_62e21,
+                            -t_adae4,
+                            t_7f20b,
                             T::fma(
-                                t_8d965,
                                 t_b66ed,
-                                T::fma(t_fac45, t_2b5b3, t_1585f * t_cb770),
+                                t_15cb5,
+                                T::fma(t_72456, t_d933c, t_1585f * t_1b3a0),
                             ),
                         ),
                     ),
@@ -3695,31 +3473,31 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_54757 = T::fma(
+    let t_f3599 = T::fma(
         -t_539a7,
-        t_7533a,
+        t_9c3e4,
         T::fma(
-            -t_8c4d4,
-            t_78000,
+            -t_831e4,
+            t_f7aaf,
             T::fma(
-                -t_280eb,
-                t_42302,
+                -t_59a55,
+                t_94f0f,
                 T::fma(
-                    -t_a091e,
-                    t_2643e,
+                    -t_6df66,
+                    t_b132f,
                     T::fma(
-                        -t_7c027,
-                        t_84d48,
+                        -t_4c9ec,
+                        t_f7241,
                         T::fma(
-                            -t_687b8,
-                            t_bb8b5,
+                            -t_28310,
+                            t_35718,
                             T::fma(
-                                -t_ce6f4,
-                                t_c0b09,
+                                -t_adae4,
+                                t_8ce78,
                                 T::fma(
-                                    t_8d965,
                                     t_3dc47,
-                                    T::fma(t_608d6, t_2b5b3, t_1585f * t_562a9),
+                                    t_15cb5,
+                                    T::fma(t_58b48, t_d933c, t_1585f * t_3593f),
                                 ),
                             ),
                         ),
@@ -3728,34 +3506,34 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_2481c = T::fma(
+    let t_cbbd7 = T::fma(
         -t_539a7,
-        t_d5df4,
+        t_58290,
         T::fma(
-            -t_3b183,
-            t_78000,
+            -t_90067,
+            t_f7aaf,
             T::fma(
-                -t_54757,
-                t_a5501,
+                -t_f3599,
+                t_d6e21,
                 T::fma(
-                    -t_a091e,
-                    t_c2068,
+                    -t_6df66,
+                    t_3789a,
                     T::fma(
-                        -t_7c027,
-                        t_dc68e,
+                        -t_4c9ec,
+                        t_2e6c6,
                         T::fma(
-                            -t_687b8,
-                            t_3ed36,
+                            -t_28310,
+                            t_7a94c,
                             T::fma(
-                                -t_ce6f4,
-                                t_a44b9,
+                                -t_adae4,
+                                t_775e9,
                                 T::fma(
-                                    t_8d965,
-                                    t_84385,
+                                    t_15cb5,
+                                    t_f8db6,
                                     T::fma(
-                                        c5 * t_280eb,
-                                        t_846e7,
-                                        T::fma(t_1120b, t_2b5b3, t_1585f * t_8bd95),
+                                        c5 * t_94f0f,
+                                        t_e05dc,
+                                        T::fma(t_63046, t_d933c, t_1585f * t_9e97e),
                                     ),
                                 ),
                             ),
@@ -3765,64 +3543,64 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_db457 = T::fma(-t_2481c, t_42dea, t_7796a * t_54757);
-    let t_4be05 = T::fma(
-        -t_2481c,
-        t_d31cd,
-        T::fma(-t_db457, t_2643e, t_7ac53 * t_a091e),
+    let t_1e5d5 = T::fma(-t_cbbd7, t_23b39, t_9f5cf * t_f3599);
+    let t_cff07 = T::fma(
+        -t_cbbd7,
+        t_5e7b2,
+        T::fma(-t_1e5d5, t_b132f, t_8b7de * t_6df66),
     );
-    let t_3c990 = T::fma(
-        -t_2481c,
-        t_6ec7c,
-        T::fma(-t_db457, t_84d48, T::fma(-t_4be05, t_2e9f1, t_f4438 * t_7c027)),
+    let t_206c0 = T::fma(
+        -t_cbbd7,
+        t_280d7,
+        T::fma(-t_1e5d5, t_f7241, T::fma(-t_cff07, t_b8910, t_4fd91 * t_4c9ec)),
     );
-    let t_5058b = T::fma(
-        -t_2481c,
-        t_070f0,
+    let t_7c5a4 = T::fma(
+        -t_cbbd7,
+        t_92ea9,
         T::fma(
-            -t_db457,
-            t_bb8b5,
-            T::fma(-t_4be05, t_24fb4, T::fma(-t_3c990, t_d59c1, t_a4408 * t_687b8)),
+            -t_1e5d5,
+            t_35718,
+            T::fma(-t_cff07, t_83bdc, T::fma(-t_206c0, t_1151f, t_dd42b * t_28310)),
         ),
     );
     // ∂q̈1/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #14de9945
     let dqdd_dq_4 = T::fma(
-        -t_2481c,
-        t_e2454,
+        -t_cbbd7,
+        t_d24c5,
         T::fma(
-            -t_db457,
-            t_c0b09,
+            -t_1e5d5,
+            t_8ce78,
             T::fma(
-                -t_4be05,
-                t_62e21,
-                T::fma(-t_3c990, t_71f08, T::fma(-t_5058b, t_13ca1, t_8aae4 * t_ce6f4)),
+                -t_cff07,
+                t_7f20b,
+                T::fma(-t_206c0, t_a122a, T::fma(-t_7c5a4, t_d44db, t_63081 * t_adae4)),
             ),
         ),
     );
-    let t_b35b3 = t_4c72b + t_9a5c5;
-    let t_b186a = t_8e543 - t_bb278;
-    let t_c5ba5 = T::fma(
+    let t_cb9b4 = t_767f7 + t_16b25;
+    let t_326a2 = t_e87e1 - t_be596;
+    let t_7af81 = T::fma(
         -t_65c97,
-        t_e4154,
+        t_acacd,
         T::fma(
             -t_70adb,
-            t_8ae2c,
+            t_baf2a,
             T::fma(
                 -t_11baa,
-                t_b186a,
+                t_326a2,
                 T::fma(
-                    -t_4fcc1,
-                    t_19f58,
+                    -t_058ec,
+                    t_0c217,
                     T::fma(
                         t_9141f,
-                        t_5f7ce,
+                        t_ec318,
                         T::fma(
                             t_db4bb,
-                            t_b35b3,
+                            t_cb9b4,
                             T::fma(
                                 t_b0c9c,
-                                t_9baf2,
-                                T::fma(t_600f7, t_6d5dd, s4 * t_adf7b * (t_97da4 + t_1e67c)),
+                                t_6bf02,
+                                T::fma(t_600f7, t_6d5dd, s4 * t_adf7b * (t_36b86 + t_a37ce)),
                             ),
                         ),
                     ),
@@ -3830,28 +3608,28 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_2880f = T::fma(
+    let t_08512 = T::fma(
         -t_65c97,
-        t_67ba8,
+        t_ee2b6,
         T::fma(
-            -t_4950f,
-            t_fe6d2,
+            -t_e7088,
+            t_413f4,
             T::fma(
-                -t_3086d,
-                t_b186a,
+                -t_0bd1c,
+                t_326a2,
                 T::fma(
-                    -t_19f58,
-                    t_05889,
+                    -t_cd6b1,
+                    t_0c217,
                     T::fma(
-                        -t_c5ba5,
-                        t_13ca1,
+                        -t_7af81,
+                        t_d44db,
                         T::fma(
-                            t_5f7ce,
-                            t_2c480,
+                            t_60621,
+                            t_ec318,
                             T::fma(
-                                t_b35b3,
-                                t_540c9,
-                                T::fma(t_6e02a, t_d41a4, t_600f7 * t_75f4d),
+                                t_cb9b4,
+                                t_5874c,
+                                T::fma(t_4f340, t_17a57, t_600f7 * t_ce671),
                             ),
                         ),
                     ),
@@ -3859,34 +3637,34 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_8ed26 = T::fma(
+    let t_cd4d7 = T::fma(
         -t_65c97,
-        t_743c1,
+        t_1052e,
         T::fma(
             -t_27ec2,
-            t_4950f,
+            t_e7088,
             T::fma(
                 -t_80129,
-                t_b186a,
+                t_326a2,
                 T::fma(
-                    -t_19f58,
-                    t_39371,
+                    -t_39371,
+                    t_0c217,
                     T::fma(
-                        -t_2880f,
-                        t_d59c1,
+                        -t_08512,
+                        t_1151f,
                         T::fma(
-                            -t_c5ba5,
-                            t_71f08,
+                            -t_7af81,
+                            t_a122a,
                             T::fma(
                                 t_44a8f,
-                                t_5f7ce,
+                                t_ec318,
                                 T::fma(
                                     t_976ff,
-                                    t_b35b3,
+                                    t_cb9b4,
                                     T::fma(
                                         t_9831c,
-                                        t_6e02a,
-                                        T::fma(t_600f7, t_5fd6b, s4 * (t_5468e + t_c6387)),
+                                        t_4f340,
+                                        T::fma(t_600f7, t_685d0, s4 * (t_c5996 + t_68299)),
                                     ),
                                 ),
                             ),
@@ -3896,31 +3674,31 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_c7e3e9 = T::fma(
+    let t_a6916 = T::fma(
         -t_65c97,
-        t_f82c1,
+        t_6e5ec,
         T::fma(
-            -t_da56a,
-            t_b186a,
+            -t_aec26,
+            t_326a2,
             T::fma(
-                -t_19f58,
-                t_3c5b0,
+                -t_3c5b0,
+                t_0c217,
                 T::fma(
-                    -t_5f7ce,
-                    t_649b4,
+                    -t_ec318,
+                    t_9be41,
                     T::fma(
-                        -t_8ed26,
-                        t_2e9f1,
+                        -t_cd4d7,
+                        t_b8910,
                         T::fma(
-                            -t_2880f,
-                            t_24fb4,
+                            -t_08512,
+                            t_83bdc,
                             T::fma(
-                                -t_c5ba5,
-                                t_62e21,
+                                -t_7af81,
+                                t_7f20b,
                                 T::fma(
                                     t_f1eab,
-                                    t_b35b3,
-                                    T::fma(t_600f7, t_b1edc, t_6672a - t_66d7e),
+                                    t_cb9b4,
+                                    T::fma(t_600f7, t_49dfa, t_d64b9 - t_57c80),
                                 ),
                             ),
                         ),
@@ -3929,31 +3707,31 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_8e4ee = T::fma(
+    let t_a4ea0 = T::fma(
         -t_65c97,
-        t_6ccef,
+        t_48212,
         T::fma(
-            -t_2d194,
-            t_b186a,
+            -t_49cfc,
+            t_326a2,
             T::fma(
-                -t_19f58,
-                t_1c297,
+                -t_1c297,
+                t_0c217,
                 T::fma(
-                    -t_5f7ce,
-                    t_84385,
+                    -t_ec318,
+                    t_f8db6,
                     T::fma(
-                        -t_c7e3e9,
-                        t_2643e,
+                        -t_a6916,
+                        t_b132f,
                         T::fma(
-                            -t_8ed26,
-                            t_84d48,
+                            -t_cd4d7,
+                            t_f7241,
                             T::fma(
-                                -t_2880f,
-                                t_bb8b5,
+                                -t_08512,
+                                t_35718,
                                 T::fma(
-                                    -t_c5ba5,
-                                    t_c0b09,
-                                    T::fma(t_0548a, t_b35b3, t_600f7 * t_726ea),
+                                    -t_7af81,
+                                    t_8ce78,
+                                    T::fma(t_0548a, t_cb9b4, t_600f7 * t_e5abe),
                                 ),
                             ),
                         ),
@@ -3962,31 +3740,31 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_430a2 = T::fma(
+    let t_e9d7d = T::fma(
         -t_65c97,
-        t_14feb,
+        t_7bb66,
         T::fma(
-            -t_bf774,
-            t_b186a,
+            -t_cfe1b,
+            t_326a2,
             T::fma(
-                -t_19f58,
-                t_846e7,
+                -t_0c217,
+                t_e05dc,
                 T::fma(
-                    -t_8e4ee,
-                    t_a5501,
+                    -t_a4ea0,
+                    t_d6e21,
                     T::fma(
-                        -t_c7e3e9,
-                        t_c2068,
+                        -t_a6916,
+                        t_3789a,
                         T::fma(
-                            -t_8ed26,
-                            t_dc68e,
+                            -t_cd4d7,
+                            t_2e6c6,
                             T::fma(
-                                -t_2880f,
-                                t_3ed36,
+                                -t_08512,
+                                t_7a94c,
                                 T::fma(
-                                    -t_c5ba5,
-                                    t_a44b9,
-                                    T::fma(t_f3dc3, t_b35b3, t_600f7 * t_970d6),
+                                    -t_7af81,
+                                    t_775e9,
+                                    T::fma(t_44fd6, t_cb9b4, t_600f7 * t_cfaa9),
                                 ),
                             ),
                         ),
@@ -3995,69 +3773,69 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_070a7 = T::fma(-t_430a2, t_42dea, t_7796a * t_8e4ee);
-    let t_27d5f = T::fma(
-        -t_430a2,
-        t_d31cd,
-        T::fma(-t_070a7, t_2643e, t_7ac53 * t_c7e3e9),
+    let t_98869 = T::fma(-t_e9d7d, t_23b39, t_9f5cf * t_a4ea0);
+    let t_854a7 = T::fma(
+        -t_e9d7d,
+        t_5e7b2,
+        T::fma(-t_98869, t_b132f, t_8b7de * t_a6916),
     );
-    let t_9c192 = T::fma(
-        -t_430a2,
-        t_6ec7c,
-        T::fma(-t_070a7, t_84d48, T::fma(-t_27d5f, t_2e9f1, t_f4438 * t_8ed26)),
+    let t_47a9a = T::fma(
+        -t_e9d7d,
+        t_280d7,
+        T::fma(-t_98869, t_f7241, T::fma(-t_854a7, t_b8910, t_4fd91 * t_cd4d7)),
     );
-    let t_bb964 = T::fma(
-        -t_430a2,
-        t_070f0,
+    let t_ceaa8 = T::fma(
+        -t_e9d7d,
+        t_92ea9,
         T::fma(
-            -t_070a7,
-            t_bb8b5,
-            T::fma(-t_27d5f, t_24fb4, T::fma(-t_9c192, t_d59c1, t_a4408 * t_2880f)),
+            -t_98869,
+            t_35718,
+            T::fma(-t_854a7, t_83bdc, T::fma(-t_47a9a, t_1151f, t_dd42b * t_08512)),
         ),
     );
     // ∂q̈1/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #439b80ef
     let dqdd_dq_5 = T::fma(
-        -t_430a2,
-        t_e2454,
+        -t_e9d7d,
+        t_d24c5,
         T::fma(
-            -t_070a7,
-            t_c0b09,
+            -t_98869,
+            t_8ce78,
             T::fma(
-                -t_27d5f,
-                t_62e21,
-                T::fma(-t_9c192, t_71f08, T::fma(-t_bb964, t_13ca1, t_8aae4 * t_c5ba5)),
+                -t_854a7,
+                t_7f20b,
+                T::fma(-t_47a9a, t_a122a, T::fma(-t_ceaa8, t_d44db, t_63081 * t_7af81)),
             ),
         ),
     );
-    let t_162b9 = t_f786a + t_ee5ce;
-    let t_7c6ee = t_6771d + t_11a57;
-    let t_eddd8 = t_a7e2e + t_8d8a2;
-    let t_437f4 = t_5cc7e + t_460d2;
-    let t_8fde3 = T::fma(
+    let t_178b8 = t_b6551 + t_9c2b0;
+    let t_24067 = t_a462e + t_e31d1;
+    let t_298d6 = t_86553 + t_5bbac;
+    let t_2430b = t_b4970 + t_08b1b;
+    let t_f240d = T::fma(
         -t_11a32,
-        t_76239,
+        t_03b27,
         T::fma(
             -t_c800f,
-            t_0e124,
+            t_9e38c,
             T::fma(
-                -t_cda60,
+                -t_6e249,
                 t_05fc1,
                 T::fma(
                     -t_0143e,
-                    t_437f4,
+                    t_2430b,
                     T::fma(
                         -t_c7e30,
-                        t_eddd8,
+                        t_298d6,
                         T::fma(
                             t_0b819,
-                            t_7c6ee,
+                            t_24067,
                             T::fma(
                                 t_d5c82,
-                                t_162b9,
+                                t_178b8,
                                 T::fma(
-                                    t_1cb51,
+                                    t_c5e65,
                                     t_c3a16,
-                                    T::fma(t_ffff7, t_c44c4, t_d0682 * t_e8684),
+                                    T::fma(t_ffff7, t_ea158, t_d0682 * t_e8684),
                                 ),
                             ),
                         ),
@@ -4066,28 +3844,28 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_0eecc = T::fma(
+    let t_f4d2b = T::fma(
         -t_11a32,
-        t_5776d,
+        t_e8fd3,
         T::fma(
-            -t_cda60,
-            t_377f6,
+            -t_51416,
+            t_6e249,
             T::fma(
-                -t_b6760,
-                t_437f4,
+                -t_21eb1,
+                t_2430b,
                 T::fma(
-                    -t_eddd8,
-                    t_ed57f,
+                    -t_298d6,
+                    t_9a458,
                     T::fma(
-                        -t_8fde3,
-                        t_13ca1,
+                        -t_f240d,
+                        t_d44db,
                         T::fma(
-                            t_7c6ee,
-                            t_de700,
+                            t_24067,
+                            t_73bde,
                             T::fma(
-                                t_22ccd,
-                                t_162b9,
-                                T::fma(t_1cb51, t_da7b6, t_d0682 * t_27dd1),
+                                t_6cafc,
+                                t_178b8,
+                                T::fma(t_9d246, t_c5e65, t_d0682 * t_d152b),
                             ),
                         ),
                     ),
@@ -4095,37 +3873,37 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_97e82 = T::fma(
+    let t_622a7 = T::fma(
         -t_11a32,
-        t_7d728,
+        t_89f4b,
         T::fma(
             -t_eb05d,
-            t_0e124,
+            t_9e38c,
             T::fma(
                 -(t_8c955 + t_f67e7),
-                t_cda60,
+                t_6e249,
                 T::fma(
                     -t_a8102,
-                    t_437f4,
+                    t_2430b,
                     T::fma(
-                        -t_eddd8,
-                        t_ac23e,
+                        -t_ac23e,
+                        t_298d6,
                         T::fma(
-                            -t_0eecc,
-                            t_d59c1,
+                            -t_f4d2b,
+                            t_1151f,
                             T::fma(
-                                -t_8fde3,
-                                t_71f08,
+                                -t_f240d,
+                                t_a122a,
                                 T::fma(
-                                    t_7c6ee,
                                     t_bcfac,
+                                    t_24067,
                                     T::fma(
                                         t_9ed29,
-                                        t_162b9,
+                                        t_178b8,
                                         T::fma(
                                             t_023dc + t_94bb8,
-                                            t_1cb51,
-                                            T::fma(t_16816, t_c44c4, t_d0682 * t_f95c2),
+                                            t_c5e65,
+                                            T::fma(t_16816, t_ea158, t_d0682 * t_84b4b),
                                         ),
                                     ),
                                 ),
@@ -4136,31 +3914,31 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_a7408 = T::fma(
+    let t_06139 = T::fma(
         -t_11a32,
-        t_70830,
+        t_68229,
         T::fma(
-            -t_eb679,
-            t_437f4,
+            -t_fc001,
+            t_2430b,
             T::fma(
-                -t_eddd8,
-                t_ee7a1,
+                -t_ee7a1,
+                t_298d6,
                 T::fma(
-                    -t_97e82,
-                    t_2e9f1,
+                    -t_622a7,
+                    t_b8910,
                     T::fma(
-                        -t_0eecc,
-                        t_24fb4,
+                        -t_f4d2b,
+                        t_83bdc,
                         T::fma(
-                            -t_8fde3,
-                            t_62e21,
+                            -t_f240d,
+                            t_7f20b,
                             T::fma(
-                                t_7c6ee,
                                 t_cfa8e,
+                                t_24067,
                                 T::fma(
-                                    t_642f5,
-                                    t_162b9,
-                                    T::fma(t_d0682, t_6596a, s5 * (t_d428d + t_41cf4)),
+                                    t_981f3,
+                                    t_178b8,
+                                    T::fma(t_d0682, t_8f021, s5 * (t_676b4 + t_ec162)),
                                 ),
                             ),
                         ),
@@ -4169,34 +3947,34 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_1a986 = T::fma(
+    let t_2ebab = T::fma(
         -t_11a32,
-        t_9c9be,
+        t_40f4e,
         T::fma(
-            -t_39a2c,
-            t_437f4,
+            -t_a1409,
+            t_2430b,
             T::fma(
-                -t_eddd8,
-                t_7768f,
+                -t_7768f,
+                t_298d6,
                 T::fma(
-                    -t_a7408,
-                    t_2643e,
+                    -t_06139,
+                    t_b132f,
                     T::fma(
-                        -t_97e82,
-                        t_84d48,
+                        -t_622a7,
+                        t_f7241,
                         T::fma(
-                            -t_0eecc,
-                            t_bb8b5,
+                            -t_f4d2b,
+                            t_35718,
                             T::fma(
-                                -t_8fde3,
-                                t_c0b09,
+                                -t_f240d,
+                                t_8ce78,
                                 T::fma(
-                                    t_7c6ee,
                                     t_dfea3,
+                                    t_24067,
                                     T::fma(
-                                        t_e8b02,
-                                        t_162b9,
-                                        T::fma(t_d0682, t_28997, t_5c860 - t_9d345),
+                                        t_95cc6,
+                                        t_178b8,
+                                        T::fma(t_d0682, t_b51a3, t_3cb4b - t_38a8c),
                                     ),
                                 ),
                             ),
@@ -4206,34 +3984,34 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_a05fb = T::fma(
+    let t_06c9b = T::fma(
         -t_11a32,
-        t_1b287,
+        t_62789,
         T::fma(
-            -t_b2464,
-            t_437f4,
+            -t_48afd,
+            t_2430b,
             T::fma(
-                -t_1a986,
-                t_a5501,
+                -t_2ebab,
+                t_d6e21,
                 T::fma(
-                    -t_a7408,
-                    t_c2068,
+                    -t_06139,
+                    t_3789a,
                     T::fma(
-                        -t_97e82,
-                        t_dc68e,
+                        -t_622a7,
+                        t_2e6c6,
                         T::fma(
-                            -t_0eecc,
-                            t_3ed36,
+                            -t_f4d2b,
+                            t_7a94c,
                             T::fma(
-                                -t_8fde3,
-                                t_a44b9,
+                                -t_f240d,
+                                t_775e9,
                                 T::fma(
                                     t_54497,
-                                    t_162b9,
+                                    t_178b8,
                                     T::fma(
                                         t_d0682,
-                                        t_8d7a5,
-                                        m_t * T::fma(x_ct, t_7c6ee, y_ct * t_eddd8),
+                                        t_be158,
+                                        m_t * T::fma(x_ct, t_24067, y_ct * t_298d6),
                                     ),
                                 ),
                             ),
@@ -4243,216 +4021,216 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_ac64e = T::fma(-t_a05fb, t_42dea, t_7796a * t_1a986);
-    let t_11bb7 = T::fma(
-        -t_a05fb,
-        t_d31cd,
-        T::fma(-t_ac64e, t_2643e, t_7ac53 * t_a7408),
+    let t_c3234 = T::fma(-t_06c9b, t_23b39, t_9f5cf * t_2ebab);
+    let t_55adf = T::fma(
+        -t_06c9b,
+        t_5e7b2,
+        T::fma(-t_c3234, t_b132f, t_8b7de * t_06139),
     );
-    let t_454fd = T::fma(
-        -t_a05fb,
-        t_6ec7c,
-        T::fma(-t_ac64e, t_84d48, T::fma(-t_11bb7, t_2e9f1, t_f4438 * t_97e82)),
+    let t_150c0 = T::fma(
+        -t_06c9b,
+        t_280d7,
+        T::fma(-t_c3234, t_f7241, T::fma(-t_55adf, t_b8910, t_4fd91 * t_622a7)),
     );
-    let t_aad2f = T::fma(
-        -t_a05fb,
-        t_070f0,
+    let t_01765 = T::fma(
+        -t_06c9b,
+        t_92ea9,
         T::fma(
-            -t_ac64e,
-            t_bb8b5,
-            T::fma(-t_11bb7, t_24fb4, T::fma(-t_454fd, t_d59c1, t_a4408 * t_0eecc)),
+            -t_c3234,
+            t_35718,
+            T::fma(-t_55adf, t_83bdc, T::fma(-t_150c0, t_1151f, t_dd42b * t_f4d2b)),
         ),
     );
     // ∂q̈1/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #ad46b4db
     let dqdd_dq_6 = T::fma(
-        -t_a05fb,
-        t_e2454,
+        -t_06c9b,
+        t_d24c5,
         T::fma(
-            -t_ac64e,
-            t_c0b09,
+            -t_c3234,
+            t_8ce78,
             T::fma(
-                -t_11bb7,
-                t_62e21,
-                T::fma(-t_454fd, t_71f08, T::fma(-t_aad2f, t_13ca1, t_8aae4 * t_8fde3)),
+                -t_55adf,
+                t_7f20b,
+                T::fma(-t_150c0, t_a122a, T::fma(-t_01765, t_d44db, t_63081 * t_f240d)),
             ),
         ),
     );
     // ∂q̈2/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_7 = k0;
     // ∂q̈2/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #52145452
-    let dqdd_dq_8 = t_c2b08;
+    let dqdd_dq_8 = t_57dfc;
     // ∂q̈2/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #e05e9fb0
-    let dqdd_dq_9 = t_1daee;
+    let dqdd_dq_9 = t_77634;
     // ∂q̈2/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #3ec4b524
-    let dqdd_dq_10 = t_5058b;
+    let dqdd_dq_10 = t_7c5a4;
     // ∂q̈2/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #d5dd3670
-    let dqdd_dq_11 = t_bb964;
+    let dqdd_dq_11 = t_ceaa8;
     // ∂q̈2/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #df3a4cad
-    let dqdd_dq_12 = t_aad2f;
+    let dqdd_dq_12 = t_01765;
     // ∂q̈3/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_13 = k0;
     // ∂q̈3/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #17662853
-    let dqdd_dq_14 = t_17226;
+    let dqdd_dq_14 = t_5ed2b;
     // ∂q̈3/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #4aa19009
-    let dqdd_dq_15 = t_27be4;
+    let dqdd_dq_15 = t_cb771;
     // ∂q̈3/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #2dd2b8c5
-    let dqdd_dq_16 = t_3c990;
+    let dqdd_dq_16 = t_206c0;
     // ∂q̈3/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #0b7dd258
-    let dqdd_dq_17 = t_9c192;
+    let dqdd_dq_17 = t_47a9a;
     // ∂q̈3/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #8e08c78e
-    let dqdd_dq_18 = t_454fd;
+    let dqdd_dq_18 = t_150c0;
     // ∂q̈4/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_19 = k0;
     // ∂q̈4/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #d452ef06
-    let dqdd_dq_20 = t_b2865;
+    let dqdd_dq_20 = t_d3956;
     // ∂q̈4/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #fd313e02
-    let dqdd_dq_21 = t_ddf99;
+    let dqdd_dq_21 = t_59a50;
     // ∂q̈4/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #8b43980f
-    let dqdd_dq_22 = t_4be05;
+    let dqdd_dq_22 = t_cff07;
     // ∂q̈4/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #93faf36e
-    let dqdd_dq_23 = t_27d5f;
+    let dqdd_dq_23 = t_854a7;
     // ∂q̈4/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #9c523fd4
-    let dqdd_dq_24 = t_11bb7;
+    let dqdd_dq_24 = t_55adf;
     // ∂q̈5/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_25 = k0;
     // ∂q̈5/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #c9db2ac8
-    let dqdd_dq_26 = t_668cb;
+    let dqdd_dq_26 = t_d0db2;
     // ∂q̈5/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #730ca731
-    let dqdd_dq_27 = t_698d7;
+    let dqdd_dq_27 = t_0c794;
     // ∂q̈5/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #e5a15346
-    let dqdd_dq_28 = t_db457;
+    let dqdd_dq_28 = t_1e5d5;
     // ∂q̈5/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #d392e474
-    let dqdd_dq_29 = t_070a7;
+    let dqdd_dq_29 = t_98869;
     // ∂q̈5/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #d8495609
-    let dqdd_dq_30 = t_ac64e;
+    let dqdd_dq_30 = t_c3234;
     // ∂q̈6/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_31 = k0;
     // ∂q̈6/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #f57b8f7b
-    let dqdd_dq_32 = t_3cb61 * t_1b48d;
+    let dqdd_dq_32 = t_45463 * t_a66c3;
     // ∂q̈6/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #b59ea1ef
-    let dqdd_dq_33 = t_3cb61 * t_9bf58;
+    let dqdd_dq_33 = t_45463 * t_afe46;
     // ∂q̈6/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #12654773
-    let dqdd_dq_34 = t_3cb61 * t_2481c;
+    let dqdd_dq_34 = t_45463 * t_cbbd7;
     // ∂q̈6/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #077fd8d6
-    let dqdd_dq_35 = t_3cb61 * t_430a2;
+    let dqdd_dq_35 = t_45463 * t_e9d7d;
     // ∂q̈6/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion · value #e4f09e2b
-    let dqdd_dq_36 = t_3cb61 * t_a05fb;
-    let t_8c3f6 = T::fma(
-        k2 * (t_f9a09 + t_30053),
+    let dqdd_dq_36 = t_45463 * t_06c9b;
+    let t_4ac41 = T::fma(
+        k2 * (t_8be20 + t_3e0a2),
         t_37534,
-        T::fma(-c2, t_8a8dd, s2 * t_e8606),
+        T::fma(-c2, t_92cb9, s2 * t_8ef16),
     );
-    let t_13821 = T::fma(
-        k2 * T::fma(c2, t_81129, s2 * t_ea8dc),
+    let t_b470d = T::fma(
+        k2 * T::fma(c2, t_dce0d, s2 * t_ee162),
         t_37534,
-        T::fma(-t_8c3f6, t_13ca1, T::fma(-c2, t_e98b1, s2 * t_3f408)),
+        T::fma(-t_4ac41, t_d44db, T::fma(-c2, t_130e8, s2 * t_e6f78)),
     );
-    let t_55d0c = T::fma(
+    let t_e4692 = T::fma(
         k2 * (t_f868b + t_4f33b),
         t_37534,
         T::fma(
-            -t_13821,
-            t_d59c1,
-            T::fma(-t_8c3f6, t_71f08, T::fma(-c2, t_d361f, s2 * t_14fb4)),
+            -t_b470d,
+            t_1151f,
+            T::fma(-t_4ac41, t_a122a, T::fma(-c2, t_2e372, s2 * t_06d29)),
         ),
     );
-    let t_3f631 = T::fma(
-        k2 * (t_7c211 + t_8bb18),
+    let t_46b02 = T::fma(
+        k2 * (t_fe9d7 + t_56721),
         t_37534,
         T::fma(
-            -t_55d0c,
-            t_2e9f1,
+            -t_e4692,
+            t_b8910,
             T::fma(
-                -t_13821,
-                t_24fb4,
-                T::fma(-t_8c3f6, t_62e21, T::fma(-c2, t_4d02c, s2 * t_77903)),
+                -t_b470d,
+                t_83bdc,
+                T::fma(-t_4ac41, t_7f20b, T::fma(-c2, t_7e0b4, s2 * t_621d2)),
             ),
         ),
     );
-    let t_9ecd0 = T::fma(
-        k2 * (t_32ce8 + t_a17c3),
+    let t_f1594 = T::fma(
+        k2 * (t_e8393 + t_3a6cf),
         t_37534,
         T::fma(
-            -t_3f631,
-            t_2643e,
+            -t_46b02,
+            t_b132f,
             T::fma(
-                -t_55d0c,
-                t_84d48,
+                -t_e4692,
+                t_f7241,
                 T::fma(
-                    -t_13821,
-                    t_bb8b5,
-                    T::fma(-t_8c3f6, t_c0b09, T::fma(-c2, t_f228c, s2 * t_556c6)),
+                    -t_b470d,
+                    t_35718,
+                    T::fma(-t_4ac41, t_8ce78, T::fma(-c2, t_3bd74, s2 * t_ccba1)),
                 ),
             ),
         ),
     );
-    let t_052b1 = T::fma(
-        k2 * (t_c1396 + t_94e33),
+    let t_52371 = T::fma(
+        k2 * (t_6de48 + t_32c40),
         t_37534,
         T::fma(
-            -t_9ecd0,
-            t_a5501,
+            -t_f1594,
+            t_d6e21,
             T::fma(
-                -t_3f631,
-                t_c2068,
+                -t_46b02,
+                t_3789a,
                 T::fma(
-                    -t_55d0c,
-                    t_dc68e,
+                    -t_e4692,
+                    t_2e6c6,
                     T::fma(
-                        -t_13821,
-                        t_3ed36,
-                        T::fma(-t_8c3f6, t_a44b9, T::fma(-c2, t_a8fba, s2 * t_43efe)),
+                        -t_b470d,
+                        t_7a94c,
+                        T::fma(-t_4ac41, t_775e9, T::fma(-c2, t_9b137, s2 * t_3f0ed)),
                     ),
                 ),
             ),
         ),
     );
-    let t_f7298 = T::fma(-t_052b1, t_42dea, t_7796a * t_9ecd0);
-    let t_e1e09 = T::fma(
-        -t_052b1,
-        t_d31cd,
-        T::fma(-t_f7298, t_2643e, t_7ac53 * t_3f631),
+    let t_55e66 = T::fma(-t_52371, t_23b39, t_9f5cf * t_f1594);
+    let t_9ee19 = T::fma(
+        -t_52371,
+        t_5e7b2,
+        T::fma(-t_55e66, t_b132f, t_8b7de * t_46b02),
     );
-    let t_630ff = T::fma(
-        -t_052b1,
-        t_6ec7c,
-        T::fma(-t_f7298, t_84d48, T::fma(-t_e1e09, t_2e9f1, t_f4438 * t_55d0c)),
+    let t_f1802 = T::fma(
+        -t_52371,
+        t_280d7,
+        T::fma(-t_55e66, t_f7241, T::fma(-t_9ee19, t_b8910, t_4fd91 * t_e4692)),
     );
-    let t_a4d30 = T::fma(
-        -t_052b1,
-        t_070f0,
+    let t_8e3b6 = T::fma(
+        -t_52371,
+        t_92ea9,
         T::fma(
-            -t_f7298,
-            t_bb8b5,
-            T::fma(-t_e1e09, t_24fb4, T::fma(-t_630ff, t_d59c1, t_a4408 * t_13821)),
+            -t_55e66,
+            t_35718,
+            T::fma(-t_9ee19, t_83bdc, T::fma(-t_f1802, t_1151f, t_dd42b * t_b470d)),
         ),
     );
     // ∂q̈1/∂q̇1: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #35582623
     let dqdd_dqd_1 = T::fma(
-        -t_052b1,
-        t_e2454,
+        -t_52371,
+        t_d24c5,
         T::fma(
-            -t_f7298,
-            t_c0b09,
+            -t_55e66,
+            t_8ce78,
             T::fma(
-                -t_e1e09,
-                t_62e21,
-                T::fma(-t_630ff, t_71f08, T::fma(-t_a4d30, t_13ca1, t_8aae4 * t_8c3f6)),
+                -t_9ee19,
+                t_7f20b,
+                T::fma(-t_f1802, t_a122a, T::fma(-t_8e3b6, t_d44db, t_63081 * t_4ac41)),
             ),
         ),
     );
-    let t_9c2a6 = t_6765f * t_1a20f;
-    let t_03f18 = t_85bd6 * t_0d8fe;
+    let t_c3352 = t_6765f * t_2803c;
+    let t_5064d = t_85bd6 * t_05c33;
     let t_2f458 = qd2 * a2;
-    let t_59557 = T::fma(
+    let t_c619e = T::fma(
         -c2,
         T::fma(qd1, T::fma(s2, i2_yy - i2_zz, -t_c0e9a), (-k2) * t_5bd0e),
         T::fma(
-            k2 * t_58a1c,
+            k2 * t_daeba,
             t_2f458,
             T::fma(
-                m2 * qd1 * t_ef014,
-                t_5c68e - t_5bf99,
+                qd1 * (t_5c68e - t_5bf99),
+                t_8f7cc,
                 T::fma(
                     s2,
                     T::fma(qd1, T::fma(c2, t_75632, t_aafd3), k2 * t_a443e),
@@ -4460,44 +4238,44 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                         qd1,
                         T::fma(
                             s2,
-                            t_55e9a,
+                            t_d7623,
                             c2
                                 * T::fma(
                                     -k2,
-                                    t_d978d,
-                                    t_c0e9a - t_0fabd - t_1d7a3 + t_c301e + t_835ae,
+                                    t_5de1c,
+                                    t_c0e9a - t_0fabd - t_6252d + t_090b7 + t_8524a,
                                 ),
                         ),
-                        t_9c2a6 - t_03f18,
+                        t_c3352 - t_5064d,
                     ),
                 ),
             ),
         ),
     );
-    let t_426d6 = t_6765f * t_e70cf;
-    let t_72117 = t_85bd6 * t_e8328;
-    let t_51d13 = T::fma(
-        k2 * t_99043,
+    let t_a8119 = t_6765f * t_e4728;
+    let t_6ddaa = t_85bd6 * t_6adc4;
+    let t_36827 = T::fma(
+        k2 * t_3d465,
         t_2f458,
         T::fma(
-            -t_59557,
-            t_13ca1,
+            -t_c619e,
+            t_d44db,
             T::fma(
                 qd1,
-                T::fma(s2, t_f4221, c2 * T::fma(-k2, t_4fd2f, t_40d3f + t_7eb90)),
-                t_426d6 - t_72117,
+                T::fma(s2, t_89891, c2 * T::fma(-k2, t_0682b, t_2999c + t_30269)),
+                t_a8119 - t_6ddaa,
             ),
         ),
     );
-    let t_d465c = T::fma(
+    let t_e2bfa = T::fma(
         k2 * t_9b804,
         t_2f458,
         T::fma(
-            -t_51d13,
-            t_d59c1,
+            -t_36827,
+            t_1151f,
             T::fma(
-                -t_59557,
-                t_71f08,
+                -t_c619e,
+                t_a122a,
                 T::fma(
                     -t_85d22,
                     t_85bd6,
@@ -4515,84 +4293,84 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_1bd64 = t_6765f * t_ce229;
-    let t_feca2 = t_85bd6 * t_6f289;
-    let t_d27d5 = T::fma(
-        k2 * t_16323,
+    let t_40ef5 = t_6765f * t_0b702;
+    let t_f710e = t_85bd6 * t_7fa6f;
+    let t_aa6be = T::fma(
+        k2 * t_a1935,
         t_2f458,
         T::fma(
-            -t_d465c,
-            t_2e9f1,
+            -t_e2bfa,
+            t_b8910,
             T::fma(
-                -t_51d13,
-                t_24fb4,
+                -t_36827,
+                t_83bdc,
                 T::fma(
-                    -t_59557,
-                    t_62e21,
+                    -t_c619e,
+                    t_7f20b,
                     T::fma(
                         qd1,
-                        T::fma(c2, T::fma(-k2, t_eb8ae, t_623cf + t_4a52a), t_4452b),
-                        t_1bd64 - t_feca2,
+                        T::fma(c2, T::fma(-k2, t_0c9e4, t_3bebc + t_0d663), t_57e5b),
+                        t_40ef5 - t_f710e,
                     ),
                 ),
             ),
         ),
     );
-    let t_c6d78 = t_6765f * t_2bafc;
-    let t_c93c5 = t_85bd6 * t_42a45;
-    let t_804fa = T::fma(
-        k2 * t_1ad07,
+    let t_8b73b = t_6765f * t_50bd6;
+    let t_6490d = t_85bd6 * t_aaae0;
+    let t_93326 = T::fma(
+        k2 * t_ba980,
         t_2f458,
         T::fma(
-            -t_d27d5,
-            t_2643e,
+            -t_aa6be,
+            t_b132f,
             T::fma(
-                -t_d465c,
-                t_84d48,
+                -t_e2bfa,
+                t_f7241,
                 T::fma(
-                    -t_51d13,
-                    t_bb8b5,
+                    -t_36827,
+                    t_35718,
                     T::fma(
-                        -t_59557,
-                        t_c0b09,
+                        -t_c619e,
+                        t_8ce78,
                         T::fma(
                             qd1,
-                            T::fma(c2, T::fma(-k2, t_84908, t_5961a + t_fa51f), t_89f63),
-                            t_c6d78 - t_c93c5,
+                            T::fma(c2, T::fma(-k2, t_4fa81, t_007a2 + t_20f59), t_2d362),
+                            t_8b73b - t_6490d,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_0ce02 = t_6765f * t_bdf55;
-    let t_29e4b = t_85bd6 * t_0531e;
-    let t_f44aa = T::fma(
-        k2 * t_5d49d,
+    let t_7fdae = t_6765f * t_655c6;
+    let t_2ed3e = t_85bd6 * t_04dae;
+    let t_7ce6a = T::fma(
+        k2 * t_595e6,
         t_2f458,
         T::fma(
-            -t_804fa,
-            t_a5501,
+            -t_93326,
+            t_d6e21,
             T::fma(
-                -t_d27d5,
-                t_c2068,
+                -t_aa6be,
+                t_3789a,
                 T::fma(
-                    -t_d465c,
-                    t_dc68e,
+                    -t_e2bfa,
+                    t_2e6c6,
                     T::fma(
-                        -t_51d13,
-                        t_3ed36,
+                        -t_36827,
+                        t_7a94c,
                         T::fma(
-                            -t_59557,
-                            t_a44b9,
+                            -t_c619e,
+                            t_775e9,
                             T::fma(
                                 qd1,
                                 T::fma(
                                     c2,
-                                    T::fma(-k2, t_465db, t_02c91 + t_77618),
-                                    t_1b7c1,
+                                    T::fma(-k2, t_85c0c, t_480c8 + t_10f62),
+                                    t_50600,
                                 ),
-                                t_0ce02 - t_29e4b,
+                                t_7fdae - t_2ed3e,
                             ),
                         ),
                     ),
@@ -4600,41 +4378,41 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_5ed8d = T::fma(-t_f44aa, t_42dea, t_7796a * t_804fa);
-    let t_88467 = T::fma(
-        -t_f44aa,
-        t_d31cd,
-        T::fma(-t_5ed8d, t_2643e, t_7ac53 * t_d27d5),
+    let t_74791 = T::fma(-t_7ce6a, t_23b39, t_9f5cf * t_93326);
+    let t_b2ea1 = T::fma(
+        -t_7ce6a,
+        t_5e7b2,
+        T::fma(-t_74791, t_b132f, t_8b7de * t_aa6be),
     );
-    let t_a1849 = T::fma(
-        -t_f44aa,
-        t_6ec7c,
-        T::fma(-t_5ed8d, t_84d48, T::fma(-t_88467, t_2e9f1, t_f4438 * t_d465c)),
+    let t_c5880 = T::fma(
+        -t_7ce6a,
+        t_280d7,
+        T::fma(-t_74791, t_f7241, T::fma(-t_b2ea1, t_b8910, t_4fd91 * t_e2bfa)),
     );
-    let t_9a14f = T::fma(
-        -t_f44aa,
-        t_070f0,
+    let t_cef60 = T::fma(
+        -t_7ce6a,
+        t_92ea9,
         T::fma(
-            -t_5ed8d,
-            t_bb8b5,
-            T::fma(-t_88467, t_24fb4, T::fma(-t_a1849, t_d59c1, t_a4408 * t_51d13)),
+            -t_74791,
+            t_35718,
+            T::fma(-t_b2ea1, t_83bdc, T::fma(-t_c5880, t_1151f, t_dd42b * t_36827)),
         ),
     );
     // ∂q̈1/∂q̇2: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #b8062f35
     let dqdd_dqd_2 = T::fma(
-        -t_f44aa,
-        t_e2454,
+        -t_7ce6a,
+        t_d24c5,
         T::fma(
-            -t_5ed8d,
-            t_c0b09,
+            -t_74791,
+            t_8ce78,
             T::fma(
-                -t_88467,
-                t_62e21,
-                T::fma(-t_a1849, t_71f08, T::fma(-t_9a14f, t_13ca1, t_8aae4 * t_59557)),
+                -t_b2ea1,
+                t_7f20b,
+                T::fma(-t_c5880, t_a122a, T::fma(-t_cef60, t_d44db, t_63081 * t_c619e)),
             ),
         ),
     );
-    let t_10cba = T::fma(
+    let t_95b5d = T::fma(
         -t_5c386,
         T::fma(t_425b6, t_6765f, T::fma(-k2, t_4f791, -t_1746b)),
         T::fma(
@@ -4645,17 +4423,17 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                 t_e79a3,
                 T::fma(
                     t_1d48d,
-                    t_602de,
+                    t_0203d,
                     T::fma(
                         s4,
-                        t_3cd97,
+                        t_20fdd,
                         T::fma(
                             c4,
-                            t_425b1,
+                            t_f4d47,
                             T::fma(
                                 qd3,
-                                T::fma(k2 * a3, t_793e4, k2 * d4 * t_9fd55),
-                                t_03f18 - t_9c2a6,
+                                T::fma(k2 * a3, t_17998, k2 * d4 * t_45c56),
+                                t_5064d - t_c3352,
                             ),
                         ),
                     ),
@@ -4663,50 +4441,50 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_56c40 = T::fma(
-        -t_10cba,
-        t_13ca1,
+    let t_3a331 = T::fma(
+        -t_95b5d,
+        t_d44db,
         T::fma(
             t_1d48d,
-            t_b6853,
+            t_5c8cf,
             T::fma(
                 s4,
-                t_10593,
+                t_baa90,
                 T::fma(
                     c4,
-                    t_9c4df,
+                    t_d53ef,
                     T::fma(
                         qd3,
                         T::fma(
                             k2 * a3,
-                            t_c74a1,
+                            t_a261b,
                             T::fma(
                                 k2 * d4,
-                                t_da9fe,
+                                t_53f66,
                                 T::fma(k2 * x_s3, t_2aa3b, k2 * y_s3 * t_e003f) * t_07801,
                             ),
                         ),
-                        t_72117 - t_426d6,
+                        t_6ddaa - t_a8119,
                     ),
                 ),
             ),
         ),
     );
-    let t_22d10 = T::fma(
-        -t_56c40,
-        t_d59c1,
+    let t_c9f37 = T::fma(
+        -t_3a331,
+        t_1151f,
         T::fma(
-            -t_10cba,
-            t_71f08,
+            -t_95b5d,
+            t_a122a,
             T::fma(
                 t_1d48d,
                 t_8c88a,
                 T::fma(
                     s4,
-                    t_e3a8b,
+                    t_aed51,
                     T::fma(
                         c4,
-                        t_3a23e,
+                        t_07050,
                         T::fma(
                             t_d1547 - t_a0d2f - t_3d47a,
                             t_6765f,
@@ -4721,28 +4499,28 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_9387c = T::fma(
-        -t_22d10,
-        t_2e9f1,
+    let t_b6ae4 = T::fma(
+        -t_c9f37,
+        t_b8910,
         T::fma(
-            -t_56c40,
-            t_24fb4,
+            -t_3a331,
+            t_83bdc,
             T::fma(
-                -t_10cba,
-                t_62e21,
+                -t_95b5d,
+                t_7f20b,
                 T::fma(
                     t_1d48d,
-                    t_15f85,
+                    t_61fd0,
                     T::fma(
                         s4,
-                        t_99c1c,
+                        t_112c7,
                         T::fma(
                             c4,
-                            t_cb770,
+                            t_1b3a0,
                             T::fma(
                                 qd3,
-                                T::fma(k2 * a3, t_97ef7, k2 * d4 * t_2847b),
-                                t_feca2 - t_1bd64,
+                                T::fma(k2 * a3, t_55c75, k2 * d4 * t_95f3e),
+                                t_f710e - t_40ef5,
                             ),
                         ),
                     ),
@@ -4750,31 +4528,31 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_c6f60 = T::fma(
-        -t_9387c,
-        t_2643e,
+    let t_b197e = T::fma(
+        -t_b6ae4,
+        t_b132f,
         T::fma(
-            -t_22d10,
-            t_84d48,
+            -t_c9f37,
+            t_f7241,
             T::fma(
-                -t_56c40,
-                t_bb8b5,
+                -t_3a331,
+                t_35718,
                 T::fma(
-                    -t_10cba,
-                    t_c0b09,
+                    -t_95b5d,
+                    t_8ce78,
                     T::fma(
                         t_1d48d,
-                        t_d4069,
+                        t_44765,
                         T::fma(
                             s4,
-                            t_7533a,
+                            t_9c3e4,
                             T::fma(
                                 c4,
-                                t_562a9,
+                                t_3593f,
                                 T::fma(
                                     qd3,
-                                    T::fma(k2 * a3, t_db6eb, k2 * d4 * t_742cc),
-                                    t_c93c5 - t_c6d78,
+                                    T::fma(k2 * a3, t_d0a17, k2 * d4 * t_2f431),
+                                    t_6490d - t_8b73b,
                                 ),
                             ),
                         ),
@@ -4783,34 +4561,34 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_1bd4e = T::fma(
-        -t_c6f60,
-        t_a5501,
+    let t_e8729 = T::fma(
+        -t_b197e,
+        t_d6e21,
         T::fma(
-            -t_9387c,
-            t_c2068,
+            -t_b6ae4,
+            t_3789a,
             T::fma(
-                -t_22d10,
-                t_dc68e,
+                -t_c9f37,
+                t_2e6c6,
                 T::fma(
-                    -t_56c40,
-                    t_3ed36,
+                    -t_3a331,
+                    t_7a94c,
                     T::fma(
-                        -t_10cba,
-                        t_a44b9,
+                        -t_95b5d,
+                        t_775e9,
                         T::fma(
                             t_1d48d,
-                            t_b6c0b,
+                            t_3604a,
                             T::fma(
                                 s4,
-                                t_d5df4,
+                                t_58290,
                                 T::fma(
                                     c4,
-                                    t_8bd95,
+                                    t_9e97e,
                                     T::fma(
                                         qd3,
-                                        T::fma(k2 * a3, t_0b835, (-k2 * d4) * t_649b4),
-                                        t_29e4b - t_0ce02,
+                                        T::fma(k2 * a3, t_1ee50, (-k2 * d4) * t_9be41),
+                                        t_2ed3e - t_7fdae,
                                     ),
                                 ),
                             ),
@@ -4820,322 +4598,322 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_da257 = T::fma(-t_1bd4e, t_42dea, t_7796a * t_c6f60);
-    let t_a741a = T::fma(
-        -t_1bd4e,
-        t_d31cd,
-        T::fma(-t_da257, t_2643e, t_7ac53 * t_9387c),
+    let t_31d9c = T::fma(-t_e8729, t_23b39, t_9f5cf * t_b197e);
+    let t_b88a2 = T::fma(
+        -t_e8729,
+        t_5e7b2,
+        T::fma(-t_31d9c, t_b132f, t_8b7de * t_b6ae4),
     );
-    let t_a9959 = T::fma(
-        -t_1bd4e,
-        t_6ec7c,
-        T::fma(-t_da257, t_84d48, T::fma(-t_a741a, t_2e9f1, t_f4438 * t_22d10)),
+    let t_96661 = T::fma(
+        -t_e8729,
+        t_280d7,
+        T::fma(-t_31d9c, t_f7241, T::fma(-t_b88a2, t_b8910, t_4fd91 * t_c9f37)),
     );
-    let t_9ee89 = T::fma(
-        -t_1bd4e,
-        t_070f0,
+    let t_0eb8f = T::fma(
+        -t_e8729,
+        t_92ea9,
         T::fma(
-            -t_da257,
-            t_bb8b5,
-            T::fma(-t_a741a, t_24fb4, T::fma(-t_a9959, t_d59c1, t_a4408 * t_56c40)),
+            -t_31d9c,
+            t_35718,
+            T::fma(-t_b88a2, t_83bdc, T::fma(-t_96661, t_1151f, t_dd42b * t_3a331)),
         ),
     );
     // ∂q̈1/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #23b85f96
     let dqdd_dqd_3 = T::fma(
-        -t_1bd4e,
-        t_e2454,
+        -t_e8729,
+        t_d24c5,
         T::fma(
-            -t_da257,
-            t_c0b09,
+            -t_31d9c,
+            t_8ce78,
             T::fma(
-                -t_a741a,
-                t_62e21,
-                T::fma(-t_a9959, t_71f08, T::fma(-t_9ee89, t_13ca1, t_8aae4 * t_10cba)),
+                -t_b88a2,
+                t_7f20b,
+                T::fma(-t_96661, t_a122a, T::fma(-t_0eb8f, t_d44db, t_63081 * t_95b5d)),
             ),
         ),
     );
-    let t_7951a = T::fma(
+    let t_18309 = T::fma(
         -t_0128c,
         t_f3827 - t_d6e34,
         T::fma(
             -t_539a7,
-            t_68ee2,
+            t_28238,
             T::fma(
                 t_1585f,
-                t_7ba91,
+                t_75ace,
                 T::fma(
                     t_5c386,
                     t_20ef1 - t_ec552,
-                    T::fma(-t_c02eb - t_aeb36, t_379a8, t_1e9e1 + t_203fe),
+                    T::fma(-t_c02eb - t_aeb36, t_379a8, t_1e9e1 + t_1f6f2),
                 ),
             ),
         ),
     );
-    let t_d7126 = T::fma(
+    let t_8d0bf = T::fma(
         -t_539a7,
-        t_29b12,
+        t_cb6b2,
         T::fma(
-            -t_7951a,
-            t_13ca1,
+            -t_18309,
+            t_d44db,
             T::fma(
                 t_1585f,
-                t_5ac7d0,
-                T::fma(t_e3fea - t_a0a57, t_c5ced, t_5e744 + t_d2fd2),
+                t_78b88,
+                T::fma(t_e3fea - t_a0a57, t_c5ced, t_4ccb3 + t_02ca3),
             ),
         ),
     );
-    let t_023d6 = T::fma(
+    let t_1209a = T::fma(
         -t_539a7,
         t_f7c43,
         T::fma(
-            -t_d7126,
-            t_d59c1,
+            -t_8d0bf,
+            t_1151f,
             T::fma(
-                -t_7951a,
-                t_71f08,
+                -t_18309,
+                t_a122a,
                 T::fma(
                     t_1585f,
                     t_84a88,
                     T::fma(
                         -t_985b8 - t_ed003,
                         t_379a8,
-                        t_808de + t_d4344 + t_65e18 + t_9602f,
+                        t_808de + t_d4344 + t_c7692 + t_32b46,
                     ),
                 ),
             ),
         ),
     );
-    let t_58d47 = T::fma(
-        -t_023d6,
-        t_2e9f1,
+    let t_e91dd = T::fma(
+        -t_1209a,
+        t_b8910,
         T::fma(
-            -t_d7126,
-            t_24fb4,
+            -t_8d0bf,
+            t_83bdc,
             T::fma(
-                -t_7951a,
-                t_62e21,
+                -t_18309,
+                t_7f20b,
                 T::fma(
                     t_539a7,
-                    t_0dd41 - t_75966,
+                    t_4bde4 - t_75966,
                     T::fma(
                         t_1585f,
-                        t_68322 + t_43860 + t_e3071 + t_0064a,
-                        t_1e184 + t_121ed,
+                        t_68322 + t_43860 + t_e6aa0 + t_d6af9,
+                        t_68ea3 + t_a11d4,
                     ),
                 ),
             ),
         ),
     );
-    let t_4151a = T::fma(
+    let t_486e6 = T::fma(
         -t_539a7,
-        t_8c4d4,
+        t_831e4,
         T::fma(
-            -t_58d47,
-            t_2643e,
+            -t_e91dd,
+            t_b132f,
             T::fma(
-                -t_023d6,
-                t_84d48,
+                -t_1209a,
+                t_f7241,
                 T::fma(
-                    -t_d7126,
-                    t_bb8b5,
+                    -t_8d0bf,
+                    t_35718,
                     T::fma(
-                        -t_7951a,
-                        t_c0b09,
-                        T::fma(t_1585f, t_608d6, t_5e35d + t_0595d),
+                        -t_18309,
+                        t_8ce78,
+                        T::fma(t_1585f, t_58b48, t_7f96e + t_90937),
                     ),
                 ),
             ),
         ),
     );
-    let t_731be = T::fma(
+    let t_f32fa = T::fma(
         -t_539a7,
-        t_3b183,
+        t_90067,
         T::fma(
-            -t_4151a,
-            t_a5501,
+            -t_486e6,
+            t_d6e21,
             T::fma(
-                -t_58d47,
-                t_c2068,
+                -t_e91dd,
+                t_3789a,
                 T::fma(
-                    -t_023d6,
-                    t_dc68e,
+                    -t_1209a,
+                    t_2e6c6,
                     T::fma(
-                        -t_d7126,
-                        t_3ed36,
+                        -t_8d0bf,
+                        t_7a94c,
                         T::fma(
-                            -t_7951a,
-                            t_a44b9,
-                            T::fma(t_1585f, t_1120b, T::fma(s5, t_14feb, t_db233)),
+                            -t_18309,
+                            t_775e9,
+                            T::fma(t_1585f, t_63046, T::fma(s5, t_7bb66, t_882e7)),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_4e9e2 = T::fma(-t_731be, t_42dea, t_7796a * t_4151a);
-    let t_98e67 = T::fma(
-        -t_731be,
-        t_d31cd,
-        T::fma(-t_4e9e2, t_2643e, t_7ac53 * t_58d47),
+    let t_8e65b = T::fma(-t_f32fa, t_23b39, t_9f5cf * t_486e6);
+    let t_d4e37 = T::fma(
+        -t_f32fa,
+        t_5e7b2,
+        T::fma(-t_8e65b, t_b132f, t_8b7de * t_e91dd),
     );
-    let t_15b68 = T::fma(
-        -t_731be,
-        t_6ec7c,
-        T::fma(-t_4e9e2, t_84d48, T::fma(-t_98e67, t_2e9f1, t_f4438 * t_023d6)),
+    let t_3e100 = T::fma(
+        -t_f32fa,
+        t_280d7,
+        T::fma(-t_8e65b, t_f7241, T::fma(-t_d4e37, t_b8910, t_4fd91 * t_1209a)),
     );
-    let t_48f58 = T::fma(
-        -t_731be,
-        t_070f0,
+    let t_13445 = T::fma(
+        -t_f32fa,
+        t_92ea9,
         T::fma(
-            -t_4e9e2,
-            t_bb8b5,
-            T::fma(-t_98e67, t_24fb4, T::fma(-t_15b68, t_d59c1, t_a4408 * t_d7126)),
+            -t_8e65b,
+            t_35718,
+            T::fma(-t_d4e37, t_83bdc, T::fma(-t_3e100, t_1151f, t_dd42b * t_8d0bf)),
         ),
     );
     // ∂q̈1/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #b43d69bf
     let dqdd_dqd_4 = T::fma(
-        -t_731be,
-        t_e2454,
+        -t_f32fa,
+        t_d24c5,
         T::fma(
-            -t_4e9e2,
-            t_c0b09,
+            -t_8e65b,
+            t_8ce78,
             T::fma(
-                -t_98e67,
-                t_62e21,
-                T::fma(-t_15b68, t_71f08, T::fma(-t_48f58, t_13ca1, t_8aae4 * t_7951a)),
+                -t_d4e37,
+                t_7f20b,
+                T::fma(-t_3e100, t_a122a, T::fma(-t_13445, t_d44db, t_63081 * t_18309)),
             ),
         ),
     );
     let t_d4fd0 = t_22110 - t_5cc37;
-    let t_53dab = T::fma(
+    let t_c6166 = T::fma(
         -t_65c97,
         t_11baa,
         T::fma(
             t_600f7,
             t_db4bb,
-            T::fma(-t_d4fd0, t_1d27f, t_83fc0 + t_53c52 + t_7f5ee + t_76f5b),
+            T::fma(-t_d4fd0, t_1d27f, t_e9fd7 + t_53c52 + t_7f5ee + t_76f5b),
         ),
     );
-    let t_29cbf = T::fma(
+    let t_a581f = T::fma(
         -t_65c97,
-        t_3086d,
-        T::fma(-t_53dab, t_13ca1, T::fma(t_600f7, t_540c9, t_c0cb8 + t_217e3)),
+        t_0bd1c,
+        T::fma(-t_c6166, t_d44db, T::fma(t_600f7, t_5874c, t_802cb + t_dc45a)),
     );
-    let t_19de4 = T::fma(
+    let t_f6f30 = T::fma(
         -t_65c97,
         t_80129,
         T::fma(
-            -t_29cbf,
-            t_d59c1,
+            -t_a581f,
+            t_1151f,
             T::fma(
-                -t_53dab,
-                t_71f08,
+                -t_c6166,
+                t_a122a,
                 T::fma(
                     t_600f7,
                     t_976ff,
                     T::fma(
                         -c4,
                         t_d4fd0,
-                        T::fma(s4, t_30f83 + t_b0e59, t_2c46b + t_ff475),
+                        T::fma(s4, t_30f83 + t_b0e59, t_becc1 + t_94ebe),
                     ),
                 ),
             ),
         ),
     );
-    let t_99a55 = T::fma(
+    let t_8815c = T::fma(
         -t_65c97,
-        t_da56a,
+        t_aec26,
         T::fma(
-            -t_19de4,
-            t_2e9f1,
+            -t_f6f30,
+            t_b8910,
             T::fma(
-                -t_29cbf,
-                t_24fb4,
+                -t_a581f,
+                t_83bdc,
                 T::fma(
-                    -t_53dab,
-                    t_62e21,
-                    T::fma(t_600f7, t_f1eab, t_0f4004 + t_0f6dd + t_ebb38 + t_33d52),
+                    -t_c6166,
+                    t_7f20b,
+                    T::fma(t_600f7, t_f1eab, t_0f400 + t_0f6dd + t_21f7f + t_a4c37),
                 ),
             ),
         ),
     );
-    let t_5dd63 = T::fma(
-        -t_99a55,
-        t_2643e,
+    let t_ff4b6 = T::fma(
+        -t_8815c,
+        t_b132f,
         T::fma(
-            -t_19de4,
-            t_84d48,
+            -t_f6f30,
+            t_f7241,
             T::fma(
-                -t_29cbf,
-                t_bb8b5,
+                -t_a581f,
+                t_35718,
                 T::fma(
-                    -t_53dab,
-                    t_c0b09,
+                    -t_c6166,
+                    t_8ce78,
                     T::fma(
                         t_65c97,
-                        t_e2e03 - t_44d4a,
-                        T::fma(t_600f7, t_f81d1 + t_62b7b + t_9de3b, t_434d1 + t_69a08),
+                        t_90aee - t_cbbe3,
+                        T::fma(t_600f7, t_f81d1 + t_62b7b + t_9de3b, t_9d68b + t_7e012),
                     ),
                 ),
             ),
         ),
     );
-    let t_5942d = T::fma(
+    let t_e75e5 = T::fma(
         -t_65c97,
-        t_bf774,
+        t_cfe1b,
         T::fma(
-            -t_5dd63,
-            t_a5501,
+            -t_ff4b6,
+            t_d6e21,
             T::fma(
-                -t_99a55,
-                t_c2068,
+                -t_8815c,
+                t_3789a,
                 T::fma(
-                    -t_19de4,
-                    t_dc68e,
+                    -t_f6f30,
+                    t_2e6c6,
                     T::fma(
-                        -t_29cbf,
-                        t_3ed36,
+                        -t_a581f,
+                        t_7a94c,
                         T::fma(
-                            -t_53dab,
-                            t_a44b9,
-                            T::fma(t_600f7, t_f3dc3, t_00963 + t_5f290),
+                            -t_c6166,
+                            t_775e9,
+                            T::fma(t_600f7, t_44fd6, t_2285d + t_ebe28),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_0d76c = T::fma(-t_5942d, t_42dea, t_7796a * t_5dd63);
-    let t_88a1e = T::fma(
-        -t_5942d,
-        t_d31cd,
-        T::fma(-t_0d76c, t_2643e, t_7ac53 * t_99a55),
+    let t_4a1dc = T::fma(-t_e75e5, t_23b39, t_9f5cf * t_ff4b6);
+    let t_13a13 = T::fma(
+        -t_e75e5,
+        t_5e7b2,
+        T::fma(-t_4a1dc, t_b132f, t_8b7de * t_8815c),
     );
-    let t_5e885 = T::fma(
-        -t_5942d,
-        t_6ec7c,
-        T::fma(-t_0d76c, t_84d48, T::fma(-t_88a1e, t_2e9f1, t_f4438 * t_19de4)),
+    let t_71a5c = T::fma(
+        -t_e75e5,
+        t_280d7,
+        T::fma(-t_4a1dc, t_f7241, T::fma(-t_13a13, t_b8910, t_4fd91 * t_f6f30)),
     );
-    let t_16e7c = T::fma(
-        -t_5942d,
-        t_070f0,
+    let t_a6086 = T::fma(
+        -t_e75e5,
+        t_92ea9,
         T::fma(
-            -t_0d76c,
-            t_bb8b5,
-            T::fma(-t_88a1e, t_24fb4, T::fma(-t_5e885, t_d59c1, t_a4408 * t_29cbf)),
+            -t_4a1dc,
+            t_35718,
+            T::fma(-t_13a13, t_83bdc, T::fma(-t_71a5c, t_1151f, t_dd42b * t_a581f)),
         ),
     );
     // ∂q̈1/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #df8431c7
     let dqdd_dqd_5 = T::fma(
-        -t_5942d,
-        t_e2454,
+        -t_e75e5,
+        t_d24c5,
         T::fma(
-            -t_0d76c,
-            t_c0b09,
+            -t_4a1dc,
+            t_8ce78,
             T::fma(
-                -t_88a1e,
-                t_62e21,
-                T::fma(-t_5e885, t_71f08, T::fma(-t_16e7c, t_13ca1, t_8aae4 * t_53dab)),
+                -t_13a13,
+                t_7f20b,
+                T::fma(-t_71a5c, t_a122a, T::fma(-t_a6086, t_d44db, t_63081 * t_c6166)),
             ),
         ),
     );
@@ -5144,330 +4922,330 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
         t_0143e,
         T::fma(t_d0682, t_d5c82, t_3e638 + t_78a7e + t_0ed9e + t_8a38f + t_56875),
     );
-    let t_a13cf = T::fma(
+    let t_282d8 = T::fma(
         -t_11a32,
-        t_b6760,
-        T::fma(-t_d90e2, t_13ca1, T::fma(t_d0682, t_22ccd, t_d034d + t_7c083)),
+        t_21eb1,
+        T::fma(-t_d90e2, t_d44db, T::fma(t_d0682, t_6cafc, t_f4b38 + t_d407f)),
     );
-    let t_09f12 = T::fma(
+    let t_cd4ee = T::fma(
         -t_11a32,
         t_a8102,
         T::fma(
-            -t_a13cf,
-            t_d59c1,
+            -t_282d8,
+            t_1151f,
             T::fma(
                 -t_d90e2,
-                t_71f08,
+                t_a122a,
                 T::fma(
                     t_d0682,
                     t_9ed29,
-                    T::fma(t_073ea, t_36191, t_f368d + t_02f0e + t_d9b86 + t_512be),
+                    T::fma(t_073ea, t_36191, t_7d789 + t_02f0e + t_d9b86 + t_512be),
                 ),
             ),
         ),
     );
-    let t_25c53 = T::fma(
+    let t_903ab = T::fma(
         -t_11a32,
-        t_eb679,
+        t_fc001,
         T::fma(
-            -t_09f12,
-            t_2e9f1,
+            -t_cd4ee,
+            t_b8910,
             T::fma(
-                -t_a13cf,
-                t_24fb4,
+                -t_282d8,
+                t_83bdc,
                 T::fma(
                     -t_d90e2,
-                    t_62e21,
+                    t_7f20b,
                     T::fma(
                         t_d0682,
-                        t_642f5,
-                        T::fma(c5, t_073ea, T::fma(s5, t_8ce77 + t_c0536, t_90382)),
+                        t_981f3,
+                        T::fma(c5, t_073ea, T::fma(s5, t_8ce77 + t_c0536, t_b44f2)),
                     ),
                 ),
             ),
         ),
     );
-    let t_fb0ce = T::fma(
+    let t_04c18 = T::fma(
         -t_11a32,
-        t_39a2c,
+        t_a1409,
         T::fma(
-            -t_25c53,
-            t_2643e,
+            -t_903ab,
+            t_b132f,
             T::fma(
-                -t_09f12,
-                t_84d48,
+                -t_cd4ee,
+                t_f7241,
                 T::fma(
-                    -t_a13cf,
-                    t_bb8b5,
+                    -t_282d8,
+                    t_35718,
                     T::fma(
                         -t_d90e2,
-                        t_c0b09,
-                        T::fma(t_d0682, t_e8b02, t_aeba2 + t_ef224 + t_a57dc),
+                        t_8ce78,
+                        T::fma(t_d0682, t_95cc6, t_b9005 + t_ef224 + t_a57dc),
                     ),
                 ),
             ),
         ),
     );
-    let t_be868 = T::fma(
-        -t_fb0ce,
-        t_a5501,
+    let t_946a4 = T::fma(
+        -t_04c18,
+        t_d6e21,
         T::fma(
-            -t_25c53,
-            t_c2068,
+            -t_903ab,
+            t_3789a,
             T::fma(
-                -t_09f12,
-                t_dc68e,
+                -t_cd4ee,
+                t_2e6c6,
                 T::fma(
-                    -t_a13cf,
-                    t_3ed36,
+                    -t_282d8,
+                    t_7a94c,
                     T::fma(
                         -t_d90e2,
-                        t_a44b9,
-                        T::fma(t_987ed, t_e0636, T::fma(-t_11a32, t_0568d, t_d3fa1)),
+                        t_775e9,
+                        T::fma(t_987ed, t_e0636, T::fma(-t_11a32, t_d0167, t_d3fa1)),
                     ),
                 ),
             ),
         ),
     );
-    let t_c1ec9 = T::fma(-t_be868, t_42dea, t_7796a * t_fb0ce);
-    let t_e8a1b = T::fma(
-        -t_be868,
-        t_d31cd,
-        T::fma(-t_c1ec9, t_2643e, t_7ac53 * t_25c53),
+    let t_b6e8b = T::fma(-t_946a4, t_23b39, t_9f5cf * t_04c18);
+    let t_b1e2f = T::fma(
+        -t_946a4,
+        t_5e7b2,
+        T::fma(-t_b6e8b, t_b132f, t_8b7de * t_903ab),
     );
-    let t_22388 = T::fma(
-        -t_be868,
-        t_6ec7c,
-        T::fma(-t_c1ec9, t_84d48, T::fma(-t_e8a1b, t_2e9f1, t_f4438 * t_09f12)),
+    let t_6e011 = T::fma(
+        -t_946a4,
+        t_280d7,
+        T::fma(-t_b6e8b, t_f7241, T::fma(-t_b1e2f, t_b8910, t_4fd91 * t_cd4ee)),
     );
-    let t_93ef4 = T::fma(
-        -t_be868,
-        t_070f0,
+    let t_7496e = T::fma(
+        -t_946a4,
+        t_92ea9,
         T::fma(
-            -t_c1ec9,
-            t_bb8b5,
-            T::fma(-t_e8a1b, t_24fb4, T::fma(-t_22388, t_d59c1, t_a4408 * t_a13cf)),
+            -t_b6e8b,
+            t_35718,
+            T::fma(-t_b1e2f, t_83bdc, T::fma(-t_6e011, t_1151f, t_dd42b * t_282d8)),
         ),
     );
     // ∂q̈1/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #0d7f8de5
     let dqdd_dqd_6 = T::fma(
-        -t_be868,
-        t_e2454,
+        -t_946a4,
+        t_d24c5,
         T::fma(
-            -t_c1ec9,
-            t_c0b09,
+            -t_b6e8b,
+            t_8ce78,
             T::fma(
-                -t_e8a1b,
-                t_62e21,
-                T::fma(-t_22388, t_71f08, T::fma(-t_93ef4, t_13ca1, t_8aae4 * t_d90e2)),
+                -t_b1e2f,
+                t_7f20b,
+                T::fma(-t_6e011, t_a122a, T::fma(-t_7496e, t_d44db, t_63081 * t_d90e2)),
             ),
         ),
     );
     // ∂q̈2/∂q̇1: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #c5ebb9e1
-    let dqdd_dqd_7 = t_a4d30;
+    let dqdd_dqd_7 = t_8e3b6;
     // ∂q̈2/∂q̇2: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #62fef29c
-    let dqdd_dqd_8 = t_9a14f;
+    let dqdd_dqd_8 = t_cef60;
     // ∂q̈2/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #aaa35b60
-    let dqdd_dqd_9 = t_9ee89;
+    let dqdd_dqd_9 = t_0eb8f;
     // ∂q̈2/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #e8f78e54
-    let dqdd_dqd_10 = t_48f58;
+    let dqdd_dqd_10 = t_13445;
     // ∂q̈2/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #54a3650d
-    let dqdd_dqd_11 = t_16e7c;
+    let dqdd_dqd_11 = t_a6086;
     // ∂q̈2/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #6ec3d94e
-    let dqdd_dqd_12 = t_93ef4;
+    let dqdd_dqd_12 = t_7496e;
     // ∂q̈3/∂q̇1: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #bd499a00
-    let dqdd_dqd_13 = t_630ff;
+    let dqdd_dqd_13 = t_f1802;
     // ∂q̈3/∂q̇2: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #cc0f0d90
-    let dqdd_dqd_14 = t_a1849;
+    let dqdd_dqd_14 = t_c5880;
     // ∂q̈3/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #d96b9f08
-    let dqdd_dqd_15 = t_a9959;
+    let dqdd_dqd_15 = t_96661;
     // ∂q̈3/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #ee99a597
-    let dqdd_dqd_16 = t_15b68;
+    let dqdd_dqd_16 = t_3e100;
     // ∂q̈3/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #65cebf95
-    let dqdd_dqd_17 = t_5e885;
+    let dqdd_dqd_17 = t_71a5c;
     // ∂q̈3/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #4528b487
-    let dqdd_dqd_18 = t_22388;
+    let dqdd_dqd_18 = t_6e011;
     // ∂q̈4/∂q̇1: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #007624b5
-    let dqdd_dqd_19 = t_e1e09;
+    let dqdd_dqd_19 = t_9ee19;
     // ∂q̈4/∂q̇2: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #9bd5b239
-    let dqdd_dqd_20 = t_88467;
+    let dqdd_dqd_20 = t_b2ea1;
     // ∂q̈4/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #bb740e95
-    let dqdd_dqd_21 = t_a741a;
+    let dqdd_dqd_21 = t_b88a2;
     // ∂q̈4/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #84dd6803
-    let dqdd_dqd_22 = t_98e67;
+    let dqdd_dqd_22 = t_d4e37;
     // ∂q̈4/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #d01fc7f9
-    let dqdd_dqd_23 = t_88a1e;
+    let dqdd_dqd_23 = t_13a13;
     // ∂q̈4/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #50eb74fb
-    let dqdd_dqd_24 = t_e8a1b;
+    let dqdd_dqd_24 = t_b1e2f;
     // ∂q̈5/∂q̇1: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #af788bcb
-    let dqdd_dqd_25 = t_f7298;
+    let dqdd_dqd_25 = t_55e66;
     // ∂q̈5/∂q̇2: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #1de56dc9
-    let dqdd_dqd_26 = t_5ed8d;
+    let dqdd_dqd_26 = t_74791;
     // ∂q̈5/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #abe711b6
-    let dqdd_dqd_27 = t_da257;
+    let dqdd_dqd_27 = t_31d9c;
     // ∂q̈5/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #1b8b0f07
-    let dqdd_dqd_28 = t_4e9e2;
+    let dqdd_dqd_28 = t_8e65b;
     // ∂q̈5/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #0bfd39a8
-    let dqdd_dqd_29 = t_0d76c;
+    let dqdd_dqd_29 = t_4a1dc;
     // ∂q̈5/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #f3fd673f
-    let dqdd_dqd_30 = t_c1ec9;
+    let dqdd_dqd_30 = t_b6e8b;
     // ∂q̈6/∂q̇1: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #e11b6938
-    let dqdd_dqd_31 = t_3cb61 * t_052b1;
+    let dqdd_dqd_31 = t_45463 * t_52371;
     // ∂q̈6/∂q̇2: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #a58d0e3f
-    let dqdd_dqd_32 = t_3cb61 * t_f44aa;
+    let dqdd_dqd_32 = t_45463 * t_7ce6a;
     // ∂q̈6/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #876811ab
-    let dqdd_dqd_33 = t_3cb61 * t_1bd4e;
+    let dqdd_dqd_33 = t_45463 * t_e8729;
     // ∂q̈6/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #6f8943b7
-    let dqdd_dqd_34 = t_3cb61 * t_731be;
+    let dqdd_dqd_34 = t_45463 * t_f32fa;
     // ∂q̈6/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #fa32ed22
-    let dqdd_dqd_35 = t_3cb61 * t_5942d;
+    let dqdd_dqd_35 = t_45463 * t_e75e5;
     // ∂q̈6/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion · value #8aed986b
-    let dqdd_dqd_36 = t_3cb61 * t_be868;
-    let t_6c0ba = T::fma(t_13ca1, t_d59c1, -t_71f08);
-    let t_d054c = T::fma(-t_6c0ba, t_2e9f1, T::fma(t_13ca1, t_24fb4, -t_62e21));
-    let t_b19e9 = T::fma(
-        -t_d054c,
-        t_2643e,
-        T::fma(-t_6c0ba, t_84d48, T::fma(t_13ca1, t_bb8b5, -t_c0b09)),
+    let dqdd_dqd_36 = t_45463 * t_946a4;
+    let t_6b9f3 = T::fma(t_d44db, t_1151f, -t_a122a);
+    let t_87589 = T::fma(-t_6b9f3, t_b8910, T::fma(t_d44db, t_83bdc, -t_7f20b));
+    let t_73a95 = T::fma(
+        -t_87589,
+        t_b132f,
+        T::fma(-t_6b9f3, t_f7241, T::fma(t_d44db, t_35718, -t_8ce78)),
     );
-    let t_af17c = T::fma(
-        -t_b19e9,
-        t_a5501,
+    let t_b33e4 = T::fma(
+        -t_73a95,
+        t_d6e21,
         T::fma(
-            -t_d054c,
-            t_c2068,
-            T::fma(-t_6c0ba, t_dc68e, T::fma(t_13ca1, t_3ed36, -t_a44b9)),
+            -t_87589,
+            t_3789a,
+            T::fma(-t_6b9f3, t_2e6c6, T::fma(t_d44db, t_7a94c, -t_775e9)),
         ),
     );
-    // (M⁻¹)11: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #2f32792b
+    // (M⁻¹)11: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #2f32792b
     let minv_1 = T::fma(
-        t_3cb61,
-        t_af17c * t_af17c,
+        t_45463,
+        t_b33e4 * t_b33e4,
         T::fma(
-            t_7796a,
-            t_b19e9 * t_b19e9,
+            t_9f5cf,
+            t_73a95 * t_73a95,
             T::fma(
-                t_7ac53,
-                t_d054c * t_d054c,
+                t_8b7de,
+                t_87589 * t_87589,
                 T::fma(
-                    t_f4438,
-                    t_6c0ba * t_6c0ba,
-                    T::fma(t_10f04 * t_a4408, t_8aae4 * t_8aae4, t_8aae4),
+                    t_4fd91,
+                    t_6b9f3 * t_6b9f3,
+                    T::fma(t_2d70a * t_dd42b, t_63081 * t_63081, t_63081),
                 ),
             ),
         ),
     );
-    let t_5082c = t_f4438 * t_d59c1;
-    let t_0afd6 = T::fma(t_d59c1, t_2e9f1, -t_24fb4);
-    let t_cd6f1 = t_7ac53 * t_d054c;
-    let t_322dc = T::fma(-t_0afd6, t_2643e, T::fma(t_d59c1, t_84d48, -t_bb8b5));
-    let t_2db4d = t_7796a * t_b19e9;
-    let t_9a488 = T::fma(
-        -t_322dc,
-        t_a5501,
-        T::fma(-t_0afd6, t_c2068, T::fma(t_d59c1, t_dc68e, -t_3ed36)),
+    let t_4b277 = t_4fd91 * t_1151f;
+    let t_0e67b = T::fma(t_1151f, t_b8910, -t_83bdc);
+    let t_cb71e = t_8b7de * t_87589;
+    let t_2863a = T::fma(-t_0e67b, t_b132f, T::fma(t_1151f, t_f7241, -t_35718));
+    let t_bd722 = t_9f5cf * t_73a95;
+    let t_a0c18 = T::fma(
+        -t_2863a,
+        t_d6e21,
+        T::fma(-t_0e67b, t_3789a, T::fma(t_1151f, t_2e6c6, -t_7a94c)),
     );
-    let t_3e0cf = t_3cb61 * t_af17c;
-    // (M⁻¹)12: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #526f7d43
+    let t_12b2d = t_45463 * t_b33e4;
+    // (M⁻¹)12: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #526f7d43
     let minv_2 = T::fma(
-        t_9a488,
-        t_3e0cf,
+        t_a0c18,
+        t_12b2d,
         T::fma(
-            t_322dc,
-            t_2db4d,
-            T::fma(t_0afd6, t_cd6f1, T::fma(-t_6c0ba, t_5082c, (-t_a4408) * t_13ca1)),
+            t_2863a,
+            t_bd722,
+            T::fma(t_0e67b, t_cb71e, T::fma(-t_6b9f3, t_4b277, (-t_dd42b) * t_d44db)),
         ),
     );
-    let t_adc0c = t_7ac53 * t_2e9f1;
-    let t_8e159 = T::fma(t_2e9f1, t_2643e, -t_84d48);
-    let t_8d198 = T::fma(-t_8e159, t_a5501, T::fma(t_2e9f1, t_c2068, -t_dc68e));
-    // (M⁻¹)13: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #4308cf1d
+    let t_fb13e = t_8b7de * t_b8910;
+    let t_d7ef5 = T::fma(t_b8910, t_b132f, -t_f7241);
+    let t_37857 = T::fma(-t_d7ef5, t_d6e21, T::fma(t_b8910, t_3789a, -t_2e6c6));
+    // (M⁻¹)13: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #4308cf1d
     let minv_3 = T::fma(
-        t_8d198,
-        t_3e0cf,
-        T::fma(t_8e159, t_2db4d, T::fma(-t_d054c, t_adc0c, t_f4438 * t_6c0ba)),
+        t_37857,
+        t_12b2d,
+        T::fma(t_d7ef5, t_bd722, T::fma(-t_87589, t_fb13e, t_4fd91 * t_6b9f3)),
     );
-    let t_2bfc7 = t_7796a * t_2643e;
-    let t_ebe33 = T::fma(t_2643e, t_a5501, -t_c2068);
-    // (M⁻¹)14: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #9bdaefe6
-    let minv_4 = T::fma(t_ebe33, t_3e0cf, T::fma(-t_b19e9, t_2bfc7, t_cd6f1));
-    // (M⁻¹)15: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #fc9d44b6
-    let minv_5 = T::fma(-t_af17c, t_42dea, t_2db4d);
-    // (M⁻¹)16: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #86efa2a0
-    let minv_6 = t_3e0cf;
-    // (M⁻¹)22: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #8c989b89
+    let t_cfbdc = t_9f5cf * t_b132f;
+    let t_22733 = T::fma(t_b132f, t_d6e21, -t_3789a);
+    // (M⁻¹)14: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #9bdaefe6
+    let minv_4 = T::fma(t_22733, t_12b2d, T::fma(-t_73a95, t_cfbdc, t_cb71e));
+    // (M⁻¹)15: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #fc9d44b6
+    let minv_5 = T::fma(-t_b33e4, t_23b39, t_bd722);
+    // (M⁻¹)16: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #86efa2a0
+    let minv_6 = t_12b2d;
+    // (M⁻¹)22: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #8c989b89
     let minv_7 = T::fma(
-        t_3cb61,
-        t_9a488 * t_9a488,
+        t_45463,
+        t_a0c18 * t_a0c18,
         T::fma(
-            t_7796a,
-            t_322dc * t_322dc,
+            t_9f5cf,
+            t_2863a * t_2863a,
             T::fma(
-                t_7ac53,
-                t_0afd6 * t_0afd6,
-                T::fma(t_54b27 * t_f4438, t_a4408 * t_a4408, t_a4408),
+                t_8b7de,
+                t_0e67b * t_0e67b,
+                T::fma(t_5b278 * t_4fd91, t_dd42b * t_dd42b, t_dd42b),
             ),
         ),
     );
-    let t_0e58f = t_7796a * t_322dc;
-    let t_73a8b = t_3cb61 * t_9a488;
-    // (M⁻¹)23: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #f39f26af
+    let t_9f321 = t_9f5cf * t_2863a;
+    let t_aaa42 = t_45463 * t_a0c18;
+    // (M⁻¹)23: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #f39f26af
     let minv_8 = T::fma(
-        t_8d198,
-        t_73a8b,
-        T::fma(t_8e159, t_0e58f, T::fma(-t_0afd6, t_adc0c, -t_5082c)),
+        t_37857,
+        t_aaa42,
+        T::fma(t_d7ef5, t_9f321, T::fma(-t_0e67b, t_fb13e, -t_4b277)),
     );
-    // (M⁻¹)24: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #d96709b7
-    let minv_9 = T::fma(t_ebe33, t_73a8b, T::fma(-t_322dc, t_2bfc7, t_7ac53 * t_0afd6));
-    // (M⁻¹)25: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #262e312d
-    let minv_10 = T::fma(-t_9a488, t_42dea, t_0e58f);
-    // (M⁻¹)26: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #3700bc20
-    let minv_11 = t_73a8b;
-    // (M⁻¹)33: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #3cc7bf07
+    // (M⁻¹)24: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #d96709b7
+    let minv_9 = T::fma(t_22733, t_aaa42, T::fma(-t_2863a, t_cfbdc, t_8b7de * t_0e67b));
+    // (M⁻¹)25: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #262e312d
+    let minv_10 = T::fma(-t_a0c18, t_23b39, t_9f321);
+    // (M⁻¹)26: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #3700bc20
+    let minv_11 = t_aaa42;
+    // (M⁻¹)33: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #3cc7bf07
     let minv_12 = T::fma(
-        t_3cb61,
-        t_8d198 * t_8d198,
+        t_45463,
+        t_37857 * t_37857,
         T::fma(
-            t_7796a,
-            t_8e159 * t_8e159,
-            T::fma(t_7bd3d * t_7ac53, t_f4438 * t_f4438, t_f4438),
+            t_9f5cf,
+            t_d7ef5 * t_d7ef5,
+            T::fma(t_688c8 * t_8b7de, t_4fd91 * t_4fd91, t_4fd91),
         ),
     );
-    let t_299bc = t_3cb61 * t_8d198;
-    // (M⁻¹)34: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #8e4d0f99
-    let minv_13 = T::fma(t_ebe33, t_299bc, T::fma(-t_8e159, t_2bfc7, -t_adc0c));
-    // (M⁻¹)35: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #df0cb8bf
-    let minv_14 = T::fma(-t_8d198, t_42dea, t_7796a * t_8e159);
-    // (M⁻¹)36: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #4c2997d9
-    let minv_15 = t_299bc;
-    // (M⁻¹)44: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #3ca871e1
+    let t_e6b66 = t_45463 * t_37857;
+    // (M⁻¹)34: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #8e4d0f99
+    let minv_13 = T::fma(t_22733, t_e6b66, T::fma(-t_d7ef5, t_cfbdc, -t_fb13e));
+    // (M⁻¹)35: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #df0cb8bf
+    let minv_14 = T::fma(-t_37857, t_23b39, t_9f5cf * t_d7ef5);
+    // (M⁻¹)36: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #4c2997d9
+    let minv_15 = t_e6b66;
+    // (M⁻¹)44: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #3ca871e1
     let minv_16 = T::fma(
-        t_3cb61,
-        t_ebe33 * t_ebe33,
-        T::fma(t_20347 * t_7796a, t_7ac53 * t_7ac53, t_7ac53),
+        t_45463,
+        t_22733 * t_22733,
+        T::fma(t_69472 * t_9f5cf, t_8b7de * t_8b7de, t_8b7de),
     );
-    // (M⁻¹)45: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #fbabfa15
-    let minv_17 = T::fma(-t_ebe33, t_42dea, -t_2bfc7);
-    // (M⁻¹)46: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #facfa06e
-    let minv_18 = t_3cb61 * t_ebe33;
-    // (M⁻¹)55: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #5e6813e2
-    let minv_19 = T::fma(t_969b2 * t_3cb61, t_7796a * t_7796a, t_7796a);
-    // (M⁻¹)56: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #29f42815
-    let minv_20 = -t_42dea;
-    // (M⁻¹)66: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #7ec43987
-    let minv_21 = t_3cb61;
-    // pivot D_1 of the LDLᵀ of the composite-body M · value #cbf7187f
-    let d_1 = t_ae466;
-    // pivot D_2 of the LDLᵀ of the composite-body M · value #e6af2fd3
-    let d_2 = t_5af48;
-    // pivot D_3 of the LDLᵀ of the composite-body M · value #58f04f2e
-    let d_3 = t_612cd;
-    // pivot D_4 of the LDLᵀ of the composite-body M · value #0d8cb6ef
-    let d_4 = t_bcb4d;
-    // pivot D_5 of the LDLᵀ of the composite-body M · value #2b5ed9c7
-    let d_5 = t_5ddf4;
-    // pivot D_6 of the LDLᵀ of the composite-body M · value #85952488
-    let d_6 = t_ca5af;
+    // (M⁻¹)45: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #fbabfa15
+    let minv_17 = T::fma(-t_22733, t_23b39, -t_cfbdc);
+    // (M⁻¹)46: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #facfa06e
+    let minv_18 = t_45463 * t_22733;
+    // (M⁻¹)55: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #5e6813e2
+    let minv_19 = T::fma(t_7466a * t_45463, t_9f5cf * t_9f5cf, t_9f5cf);
+    // (M⁻¹)56: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #29f42815
+    let minv_20 = -t_23b39;
+    // (M⁻¹)66: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #7ec43987
+    let minv_21 = t_45463;
+    // pivot D_1 of the LDLᵀ of M = ∂τ/∂q̈ by the adjoint · value #cbf7187f
+    let d_1 = t_fc8cc;
+    // pivot D_2 of the LDLᵀ of M = ∂τ/∂q̈ by the adjoint · value #e6af2fd3
+    let d_2 = t_e4b66;
+    // pivot D_3 of the LDLᵀ of M = ∂τ/∂q̈ by the adjoint · value #58f04f2e
+    let d_3 = t_50852;
+    // pivot D_4 of the LDLᵀ of M = ∂τ/∂q̈ by the adjoint · value #0d8cb6ef
+    let d_4 = t_69846;
+    // pivot D_5 of the LDLᵀ of M = ∂τ/∂q̈ by the adjoint · value #2b5ed9c7
+    let d_5 = t_bf626;
+    // pivot D_6 of the LDLᵀ of M = ∂τ/∂q̈ by the adjoint · value #85952488
+    let d_6 = t_42f6d;
     ForwardDynamicsDerivativesPhysical {
         qdd: [qdd_1, qdd_2, qdd_3, qdd_4, qdd_5, qdd_6],
         dqdd_dq: [

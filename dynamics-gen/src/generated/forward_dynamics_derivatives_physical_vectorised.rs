@@ -7,11 +7,11 @@ use super::forward_dynamics_derivatives_physical::ForwardDynamicsDerivativesPhys
 /// q̈ = M⁻¹(τ − C q̇ − G) and its derivatives from the geometry, the masses and the inertia
 /// tensors about the centres of mass, for gravity g0 along base −z.
 ///
-/// The bias from the model's Newton–Euler recursion at q̈ = 0, M from its composite-body
-/// recursion, M = L D Lᵀ unrolled (no pivoting, one division per pivot) and
-/// M⁻¹ = L⁻ᵀ D⁻¹ L⁻¹; ∂τ/∂q and ∂τ/∂q̇ at that q̈ by the adjoint (reverse mode) of the
-/// recursion, four joint forces at a time, then multiplied by −M⁻¹ (below).
-/// The results are valid only if every pivot `d` is positive; the caller
+/// The bias from the model's Newton–Euler recursion at q̈ = 0; the adjoint (reverse mode)
+/// of the recursion, four joint forces at a time, gives M = ∂τ/∂q̈ (which does not
+/// depend on q̈) and, at the computed q̈, ∂τ/∂q and ∂τ/∂q̇; M = L D Lᵀ unrolled (no
+/// pivoting, one division per pivot), M⁻¹ = L⁻ᵀ D⁻¹ L⁻¹, and ∂q̈ = −M⁻¹ ∂τ
+/// (below). The results are valid only if every pivot `d` is positive; the caller
 /// checks that. Branch-free and allocation-free; NaN or infinite inputs propagate.
 ///
 /// Vectorised: the adjoint for the joint forces
@@ -103,23 +103,26 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let k0 = T::splat(0.0);
     let k1 = T::splat(1.0);
     let k2 = T::splat(2.0);
-    let t_3cf95 = s2 * i2_xy;
-    let t_15400 = qd2 * i2_zz;
-    let t_cf317 = -i2_yz * s2;
-    let t_1e043 = qd1 * T::fma(i2_xz, c2, t_cf317);
-    let t_fb631 = T::fma(i2_xx, c2, -t_3cf95);
-    let t_d0fd7 = T::fma(qd1, t_fb631, i2_xz * qd2);
-    let t_452d1 = qd2 * t_d0fd7;
+    let t_aafd3 = -i2_xy * s2;
+    let t_71ff6 = c2 * i2_yy;
+    let t_59931 = T::fma(-i2_yz, s2, i2_xz * c2);
+    let t_34e68 = T::fma(qd1, t_59931, i2_zz * qd2);
+    let t_4b8a2 = c2 * t_34e68;
+    let t_a443e = qd2 * i2_xz;
+    let t_872fb = T::fma(i2_xx, c2, t_aafd3);
+    let t_2723a = qd1 * t_872fb;
+    let t_fa17d = t_a443e + t_2723a;
+    let t_18b1b = qd2 * t_fa17d;
     let t_e003f = T::fma(s2, s3, c2 * c3);
     let t_2aa3b = T::fma(c2, s3, (-s2) * c3);
     let t_bea54 = s2 * t_2aa3b;
     let t_f27a0 = c2 * t_e003f;
-    let t_5edf6 = qd1 * qd2 * (t_bea54 - t_f27a0);
+    let t_7acd3 = qd1 * qd2;
     let t_df17e = -qd2 + qd3;
     let t_5c386 = t_f27a0 - t_bea54;
     let t_85bd6 = qd1 * t_5c386;
-    let t_d9802 = t_df17e * t_85bd6;
-    let t_358b1 = t_5edf6 - t_d9802;
+    let t_4c785 = -t_df17e * t_85bd6;
+    let t_3044e = T::fma(t_bea54 - t_f27a0, t_7acd3, t_4c785);
     let t_1585f = T::fma(c4, t_85bd6, (-qd3) * s4);
     let t_e8c41 = qd3 * c4;
     let t_08ef6 = s4 * t_85bd6;
@@ -140,9 +143,8 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_d0682 = T::fma(s6, t_bdbb2, c6 * t_600f7);
     let t_b16da = -qd6 * t_d0682;
     let t_9e0cc = qd4 * t_1585f;
-    let t_543ca = qd2 * t_6765f;
     let t_22637 = t_df17e * t_6765f;
-    let t_65c37 = t_543ca + t_22637;
+    let t_65c37 = T::fma(qd2, t_6765f, t_22637);
     let t_b8d06 = s4 * t_65c37;
     let t_a37ab = t_9e0cc + t_b8d06;
     let t_90e34 = c6 * t_a37ab;
@@ -153,11 +155,11 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_b5776 = qd4 * t_539a7;
     let t_e4256 = c4 * t_65c37;
     let t_196b3 = t_b5776 + t_e4256;
-    let t_ea897 = T::fma(-s5, t_358b1, T::fma(-c5, t_196b3, t_e0b9f));
-    let t_9a40f = -s6 * t_ea897;
+    let t_2803a = T::fma(-s5, t_3044e, T::fma(-c5, t_196b3, t_e0b9f));
+    let t_c76e9 = -s6 * t_2803a;
     let t_c4edd = qd6 - t_9e0ae + t_fa366;
     let t_7dd9f = t_d0682 * t_c4edd;
-    let t_98267 = t_b16da + t_90e34 + t_9a40f + t_7dd9f;
+    let t_bfd96 = t_b16da + t_90e34 + t_c76e9 + t_7dd9f;
     let t_11a32 = T::fma(-s6, t_600f7, c6 * t_bdbb2);
     let t_987ed = y_ct * t_d0682;
     let t_263ea = x_ct * t_11a32;
@@ -169,76 +171,77 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_9dce5 = -t_c4edd * t_113fd;
     let t_1fea2 = qd3 * qd3;
     let t_f941f = -a3 * t_1fea2;
-    let t_b7ded = qd1 * qd1;
-    let t_19ca6 = a1 * t_b7ded;
-    let t_9e7ca = -s2 * t_19ca6;
     let t_2cb8c = g0 * c2;
     let t_e579a = qd2 * qd2;
-    let t_343dd = T::fma(a2, T::fma(-t_b7ded, s2 * s2, -t_e579a), t_9e7ca + t_2cb8c);
-    let t_72a85 = t_e003f * t_343dd;
+    let t_b7ded = qd1 * qd1;
+    let t_73393 = s2 * a2;
+    let t_d00b4 = -t_73393 - a1;
+    let t_d92d8 = t_b7ded * t_d00b4;
+    let t_c0c00 = T::fma(s2, t_d92d8, T::fma(-a2, t_e579a, t_2cb8c));
+    let t_ae3f2 = t_e003f * t_c0c00;
     let t_b9730 = d4 * t_85bd6;
     let t_2859a = a3 * t_6765f;
     let t_43314 = t_b9730 - t_2859a;
     let t_ac1c7 = t_43314 * t_6765f;
     let t_2d9bf = -g0 * s2;
-    let t_73393 = s2 * a2;
-    let t_d00b4 = -t_73393 - a1;
-    let t_e78cf = c2 * t_b7ded;
-    let t_08414 = T::fma(t_d00b4, t_e78cf, t_2d9bf);
-    let t_b2c6e = t_2aa3b * t_08414;
-    let t_17017 = t_f941f + t_72a85 + t_ac1c7 + t_b2c6e;
-    let t_78a39 = c4 * t_17017;
+    let t_b7d7c = c2 * t_d92d8;
+    let t_e8a70 = t_2d9bf + t_b7d7c;
+    let t_9dfd9 = t_2aa3b * t_e8a70;
+    let t_c04d4 = t_f941f + t_ae3f2 + t_ac1c7 + t_9dfd9;
+    let t_09bad = c4 * t_c04d4;
     let t_7a959 = c2 * qd2;
     let t_aa75d = qd1 * a2 * t_7a959;
-    let t_04b3b = qd3 * t_85bd6;
-    let t_3f305 = qd3 * t_6765f;
-    let t_e2a0f = T::fma(
-        d4,
-        -t_3f305 - t_22637 - t_543ca,
-        T::fma(a3, t_5edf6 - t_d9802 - t_04b3b, (-k2) * t_aa75d),
+    let t_2cda1 = d4 * t_6765f;
+    let t_adef4 = a3 * t_85bd6;
+    let t_fca56 = -t_2cda1 - t_adef4;
+    let t_586ba = qd3 * t_fca56;
+    let t_b181f = T::fma(
+        -d4,
+        t_65c37,
+        T::fma(a3, t_3044e, T::fma(-k2, t_aa75d, t_586ba)),
     );
-    let t_e365c = s4 * t_e2a0f;
-    let t_6829f = t_78a39 + t_e365c;
+    let t_4bd23 = s4 * t_b181f;
+    let t_93664 = t_09bad + t_4bd23;
     let t_d9355 = -d4 * t_1fea2;
-    let t_d02ec = -t_2aa3b * t_343dd;
+    let t_b81c9 = -t_2aa3b * t_c0c00;
     let t_ce0b0 = -t_43314 * t_85bd6;
-    let t_2327e = t_e003f * t_08414;
-    let t_6d20f = t_d9355 + t_d02ec + t_ce0b0 + t_2327e;
-    let t_29f29 = T::fma(-s5, t_6d20f, (-c5) * t_6829f);
-    let t_8b8ae = c6 * t_29f29;
-    let t_3ff88 = s4 * t_17017;
-    let t_a0d74 = c4 * t_e2a0f;
-    let t_c797a = t_3ff88 - t_a0d74;
-    let t_6001f = s6 * t_c797a;
-    let t_aef00 = t_b16da + t_90e34 + t_9a40f;
+    let t_c6142 = t_e003f * t_e8a70;
+    let t_3c4b4 = t_d9355 + t_b81c9 + t_ce0b0 + t_c6142;
+    let t_eaf3d = T::fma(-s5, t_3c4b4, (-c5) * t_93664);
+    let t_855b1 = c6 * t_eaf3d;
+    let t_b8a3b = s4 * t_c04d4;
+    let t_ff417 = c4 * t_b181f;
+    let t_da743 = t_b8a3b - t_ff417;
+    let t_a362f = s6 * t_da743;
+    let t_2c98b = t_b16da + t_90e34 + t_c76e9;
     let t_9cce7 = qd5 * t_600f7;
     let t_b88a6 = s5 * t_196b3;
-    let t_4a721 = c5 * t_358b1;
-    let t_2b5d5 = t_9cce7 - t_b88a6 + t_4a721;
-    let t_81788 = T::fma(
+    let t_29072 = c5 * t_3044e;
+    let t_d623d = t_9cce7 - t_b88a6 + t_29072;
+    let t_54448 = T::fma(
         -y_ct,
-        t_2b5d5,
-        T::fma(z_ct, t_aef00, T::fma(d7, t_98267, t_afc1d + t_9dce5 + t_8b8ae + t_6001f)),
+        t_d623d,
+        T::fma(z_ct, t_2c98b, T::fma(d7, t_bfd96, t_afc1d + t_9dce5 + t_855b1 + t_a362f)),
     );
     let t_c2969 = t_11a32 * t_c4edd;
     let t_e1240 = s6 * t_a37ab;
-    let t_77cdc = c6 * t_ea897;
+    let t_ce90b = c6 * t_2803a;
     let t_b7ee6 = qd6 * t_11a32;
-    let t_8ce89 = t_c2969 - t_e1240 - t_77cdc - t_b7ee6;
+    let t_1f3a7 = t_c2969 - t_e1240 - t_ce90b - t_b7ee6;
     let t_69838 = z_ct * t_11a32;
     let t_fda0b = y_ct * t_c4edd;
     let t_c3aaf = t_69838 - t_fda0b;
     let t_beb58 = t_c4edd * t_c3aaf;
     let t_d26f7 = -t_d0682 * t_73d37;
-    let t_3f3b7 = c6 * t_c797a;
-    let t_9d1b9 = -s6 * t_29f29;
-    let t_70ea7 = t_b7ee6 + t_77cdc + t_e1240;
-    let t_0547e = T::fma(
+    let t_e4459 = c6 * t_da743;
+    let t_60e6a = -s6 * t_eaf3d;
+    let t_1b96a = t_b7ee6 + t_ce90b + t_e1240;
+    let t_3e299 = T::fma(
         -z_ct,
-        t_70ea7,
-        T::fma(x_ct, t_2b5d5, T::fma(d7, t_8ce89, t_beb58 + t_d26f7 + t_3f3b7 + t_9d1b9)),
+        t_1b96a,
+        T::fma(x_ct, t_d623d, T::fma(d7, t_1f3a7, t_beb58 + t_d26f7 + t_e4459 + t_60e6a)),
     );
-    let t_47df4 = m_t * T::fma(-x_ct, t_0547e, y_ct * t_81788);
+    let t_6de5c = m_t * T::fma(-x_ct, t_3e299, y_ct * t_54448);
     let t_051e3 = i_t_xx * t_d0682;
     let t_9f987 = i_t_xy * t_11a32;
     let t_167e3 = i_t_xz * t_c4edd;
@@ -256,11 +259,11 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_50766 = -t_7825d - t_deb44 - t_4d8f7 - t_f0e70 - t_11e3d - t_80b92;
     let t_69c40 = t_d0682 * t_50766;
     let t_da661 = -i6_yz - i_t_yz;
-    let t_f2ccb = t_aef00 * t_da661;
+    let t_3fbb6 = t_2c98b * t_da661;
     let t_6b412 = -i_t_zz - i6_zz;
-    let t_0a26d = t_2b5d5 * t_6b412;
+    let t_121f0 = t_d623d * t_6b412;
     let t_3d01b = -i6_xz - i_t_xz;
-    let t_492ae = t_70ea7 * t_3d01b;
+    let t_e4c15 = t_1b96a * t_3d01b;
     let t_e708f = i5_xx * t_600f7;
     let t_dd840 = i5_xy * t_65c97;
     let t_b84d8 = i5_xz * t_bdbb2;
@@ -268,22 +271,22 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_66f97 = t_bdbb2 * t_21240;
     let t_29409 = T::fma(i5_zz, t_bdbb2, T::fma(i5_yz, t_65c97, i5_xz * t_600f7));
     let t_0966e = -t_600f7 * t_29409;
-    let t_b8a65 = t_b88a6 - t_9cce7 - t_4a721;
-    let t_9a185 = T::fma(
+    let t_d1b1b = t_b88a6 - t_9cce7 - t_29072;
+    let t_54031 = T::fma(
         i5_yz,
         t_a37ab,
         T::fma(
             i5_yy,
-            t_b8a65,
+            t_d1b1b,
             T::fma(
                 i5_xy,
-                t_ea897,
-                t_47df4 + t_8fd5e + t_69c40 + t_f2ccb + t_0a26d + t_492ae + t_66f97
+                t_2803a,
+                t_6de5c + t_8fd5e + t_69c40 + t_3fbb6 + t_121f0 + t_e4c15 + t_66f97
                     + t_0966e,
             ),
         ),
     );
-    let t_9fc15 = c5 * t_9a185;
+    let t_6652a = c5 * t_54031;
     let t_32364 = t_65c97 * t_29409;
     let t_c7e3e = i5_xy * t_600f7;
     let t_d2493 = i5_yy * t_65c97;
@@ -295,12 +298,12 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_34824 = d7 * t_3933d;
     let t_e0872 = t_d0682 * t_113fd;
     let t_1d8db = -t_11a32 * t_c3aaf;
-    let t_77042 = s5 * t_6829f;
-    let t_c36ab = c5 * t_6d20f;
-    let t_9f96e = T::fma(
+    let t_898c7 = s5 * t_93664;
+    let t_42558 = c5 * t_3c4b4;
+    let t_3a3a7 = T::fma(
         -x_ct,
-        t_aef00,
-        T::fma(y_ct, t_70ea7, t_34824 + t_e0872 + t_1d8db - t_77042 + t_c36ab),
+        t_2c98b,
+        T::fma(y_ct, t_1b96a, t_34824 + t_e0872 + t_1d8db - t_898c7 + t_42558),
     );
     let t_ee336 = i_t_xz * t_d0682;
     let t_bd0e4 = i_t_yz * t_11a32;
@@ -314,23 +317,23 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_51ddb = i6_xy + i_t_xy;
     let t_adf24 = i6_xz + i_t_xz;
     let t_d902c = i6_xx + i_t_xx;
-    let t_6eaa4 = T::fma(z_s6, t_8ce89, t_3f3b7 + t_9d1b9);
+    let t_75000 = T::fma(z_s6, t_1f3a7, t_e4459 + t_60e6a);
     let t_335d7 = z_s6 * m6;
-    let t_80455 = T::fma(
-        -t_6eaa4,
+    let t_70bbf = T::fma(
+        -t_75000,
         t_335d7,
         T::fma(
-            t_70ea7,
+            t_1b96a,
             t_d902c,
             T::fma(
-                t_2b5d5,
+                t_d623d,
                 t_adf24,
                 T::fma(
-                    t_aef00,
+                    t_2c98b,
                     t_51ddb,
                     T::fma(
                         m_t,
-                        T::fma(y_ct, t_9f96e, t_0547e * t_c6546),
+                        T::fma(y_ct, t_3a3a7, t_3e299 * t_c6546),
                         t_55a1f + t_91a6a,
                     ),
                 ),
@@ -343,86 +346,85 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_5a164 = t_c4edd * t_2dadb;
     let t_e32c6 = i6_yy + i_t_yy;
     let t_f3d40 = i6_yz + i_t_yz;
-    let t_d7910 = T::fma(z_s6, t_98267, t_8b8ae + t_6001f);
-    let t_0d7d3 = T::fma(
-        t_d7910,
+    let t_faac2 = T::fma(z_s6, t_bfd96, t_855b1 + t_a362f);
+    let t_f9230 = T::fma(
+        t_faac2,
         t_335d7,
         T::fma(
-            t_70ea7,
+            t_1b96a,
             t_51ddb,
             T::fma(
-                t_2b5d5,
+                t_d623d,
                 t_f3d40,
                 T::fma(
-                    t_aef00,
+                    t_2c98b,
                     t_e32c6,
                     T::fma(
                         m_t,
-                        T::fma(-x_ct, t_9f96e, t_81788 * t_c95d4),
+                        T::fma(-x_ct, t_3a3a7, t_54448 * t_c95d4),
                         t_da9ff + t_5a164,
                     ),
                 ),
             ),
         ),
     );
-    let t_da3a1 = T::fma(
+    let t_7ad6b = T::fma(
         i5_xz,
         t_a37ab,
         T::fma(
             i5_xy,
-            t_b8a65,
+            t_d1b1b,
             T::fma(
                 i5_xx,
-                t_ea897,
-                T::fma(-s6, t_0d7d3, T::fma(c6, t_80455, t_32364 + t_e1532)),
+                t_2803a,
+                T::fma(-s6, t_f9230, T::fma(c6, t_70bbf, t_32364 + t_e1532)),
             ),
         ),
     );
-    let t_83280 = s5 * t_da3a1;
+    let t_e7d65 = s5 * t_7ad6b;
     let t_f77b8 = i4_xz * t_196b3;
     let t_63bce = -t_9e0cc - t_b8d06;
     let t_b2340 = i4_yz * t_63bce;
-    let t_cfc01 = T::fma(m6, t_d7910, m_t * t_81788);
-    let t_62bc8 = T::fma(m6, t_6eaa4, m_t * t_0547e);
-    let t_42ac9 = T::fma(m5, t_29f29, T::fma(-s6, t_62bc8, c6 * t_cfc01));
+    let t_bcac5 = T::fma(m6, t_faac2, m_t * t_54448);
+    let t_8eca1 = T::fma(m6, t_75000, m_t * t_3e299);
+    let t_ddf74 = T::fma(m5, t_eaf3d, T::fma(-s6, t_8eca1, c6 * t_bcac5));
     let t_183ee = z_s6 * t_3933d;
-    let t_6329f = T::fma(
+    let t_efdb8 = T::fma(
         m5,
-        t_77042 - t_c36ab,
-        T::fma(-m_t, t_9f96e, (-m6) * (-t_77042 + t_c36ab + t_183ee)),
+        t_898c7 - t_42558,
+        T::fma(-m_t, t_3a3a7, (-m6) * (-t_898c7 + t_42558 + t_183ee)),
     );
     let t_5b951 = t_1585f * t_5ac7d;
-    let t_44bc7 = T::fma(z_s4, -t_9e0cc - t_b8d06 + t_5b951, t_78a39 + t_e365c);
-    let t_7950b = T::fma(m4, t_44bc7, T::fma(s5, t_6329f, (-c5) * t_42ac9));
-    let t_8c969 = -s4 * t_7950b;
+    let t_4592d = T::fma(z_s4, -t_9e0cc - t_b8d06 + t_5b951, t_09bad + t_4bd23);
+    let t_a50ae = T::fma(m4, t_4592d, T::fma(s5, t_efdb8, (-c5) * t_ddf74));
+    let t_20c68 = -s4 * t_a50ae;
     let t_e17d2 = t_539a7 * t_5ac7d;
-    let t_6ea10 = T::fma(z_s4, t_e17d2 - t_e4256 - t_b5776, t_a0d74 - t_3ff88);
-    let t_ccd9c = T::fma(
+    let t_69aba = T::fma(z_s4, t_e17d2 - t_e4256 - t_b5776, t_ff417 - t_b8a3b);
+    let t_f223c = T::fma(
         m4,
-        t_6ea10,
-        T::fma(-c6, t_62bc8, T::fma(-m5, t_c797a, (-s6) * t_cfc01)),
+        t_69aba,
+        T::fma(-c6, t_8eca1, T::fma(-m5, t_da743, (-s6) * t_bcac5)),
     );
-    let t_3c204 = -c4 * t_ccd9c;
-    let t_a563d = t_8c969 + t_3c204;
-    let t_81664 = T::fma(
-        y_s3,
-        t_543ca + t_22637 + t_3f305,
-        T::fma(x_s3, t_d9802 + t_04b3b - t_5edf6, k2 * t_aa75d),
-    );
-    let t_fc24e = x_s3 * m3;
-    let t_3117f = T::fma(
-        -t_81664,
-        t_fc24e,
+    let t_8d78a = -c4 * t_f223c;
+    let t_69e95 = t_20c68 + t_8d78a;
+    let t_ad140 = x_s3 * t_85bd6;
+    let t_ca2b1 = y_s3 * t_6765f;
+    let t_16c48 = qd3 * (t_ad140 + t_ca2b1);
+    let t_41c16 = m3
+        * T::fma(-x_s3, t_3044e, T::fma(y_s3, t_65c37, T::fma(k2, t_aa75d, t_16c48)));
+    let t_69132 = T::fma(
+        -x_s3,
+        t_41c16,
         T::fma(
             i3_xy,
             t_65c37,
             T::fma(
                 -a3,
-                t_a563d,
+                t_69e95,
                 T::fma(
-                    t_358b1,
+                    t_3044e,
                     i3_yy + i4_zz,
-                    t_2231f - t_a2b5a + t_f4b66 + t_1d297 - t_9fc15 - t_83280 + t_f77b8
+                    t_2231f - t_a2b5a + t_f4b66 + t_1d297 - t_6652a - t_e7d65 + t_f77b8
                         + t_b2340,
                 ),
             ),
@@ -435,19 +437,19 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_48532 = t_539a7 * t_4ba18;
     let t_b3d64 = -t_5ac7d * t_091a5;
     let t_379a8 = z_s4 * m4;
-    let t_934f5 = T::fma(
-        -t_6ea10,
+    let t_be7ff = T::fma(
+        -t_69aba,
         t_379a8,
         T::fma(
             i4_xz,
-            t_358b1,
+            t_3044e,
             T::fma(
                 i4_xy,
                 t_63bce,
                 T::fma(
                     i4_xx,
                     t_196b3,
-                    T::fma(s5, t_9a185, T::fma(-c5, t_da3a1, t_48532 + t_b3d64)),
+                    T::fma(s5, t_54031, T::fma(-c5, t_7ad6b, t_48532 + t_b3d64)),
                 ),
             ),
         ),
@@ -456,104 +458,95 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_03e0a = -t_600f7 * t_afd89;
     let t_c4792 = t_5ac7d * t_973ee;
     let t_e92b8 = -t_1585f * t_4ba18;
-    let t_3da66 = -s6 * t_80455;
+    let t_ba1e3 = -s6 * t_70bbf;
     let t_8e771 = -i5_zz * t_a37ab;
-    let t_9787f = -i5_yz * t_b8a65;
-    let t_85646 = -i5_xz * t_ea897;
-    let t_8fa02 = -c6 * t_0d7d3;
-    let t_95fd2 = T::fma(
-        t_44bc7,
+    let t_4ca95 = -i5_yz * t_d1b1b;
+    let t_60149 = -i5_xz * t_2803a;
+    let t_5bb4d = -c6 * t_f9230;
+    let t_57569 = T::fma(
+        t_4592d,
         t_379a8,
         T::fma(
             i4_yz,
-            t_358b1,
+            t_3044e,
             T::fma(
                 i4_yy,
                 t_63bce,
                 T::fma(
                     i4_xy,
                     t_196b3,
-                    t_118fa + t_03e0a + t_c4792 + t_e92b8 + t_3da66 + t_8e771 + t_9787f
-                        + t_85646 + t_8fa02,
+                    t_118fa + t_03e0a + t_c4792 + t_e92b8 + t_ba1e3 + t_8e771 + t_4ca95
+                        + t_60149 + t_5bb4d,
                 ),
             ),
         ),
     );
-    let t_ced8d = y_s3 * m3;
-    let t_6d2dc = T::fma(
-        t_81664,
-        t_ced8d,
+    let t_6290a = T::fma(
+        y_s3,
+        t_41c16,
         T::fma(
             i3_xy,
-            t_358b1,
+            t_3044e,
             T::fma(
                 i3_xx,
                 t_65c37,
                 T::fma(
                     d4,
-                    t_a563d,
-                    T::fma(-s4, t_95fd2, T::fma(c4, t_934f5, t_4e3a4 + t_19c7d)),
+                    t_69e95,
+                    T::fma(-s4, t_57569, T::fma(c4, t_be7ff, t_4e3a4 + t_19c7d)),
                 ),
             ),
         ),
     );
-    let t_d13f5 = m3 * t_81664;
     let t_eb2c8 = x_s2 * m2;
     let t_5bf99 = x_s2 * c2;
     let t_5c68e = y_s2 * s2;
-    let t_b5afe = qd1 * qd2 * T::fma(-k2, t_5c68e, k2 * t_5bf99);
-    let t_8c049 = T::fma(-i2_yy, s2, i2_xy * c2);
-    let t_9d3fd = T::fma(qd1, t_8c049, i2_yz * qd2);
-    let t_a80d2 = -qd2 * t_9d3fd;
+    let t_5da44 = t_7acd3 * T::fma(-k2, t_5c68e, k2 * t_5bf99);
+    let t_35a23 = s2 * i2_xx;
+    let t_c0e9a = c2 * i2_xy;
+    let t_a8b7e = s2 * t_34e68;
+    let t_b17d8 = i2_yz * qd2;
+    let t_4f0d0 = T::fma(-i2_yy, s2, t_c0e9a);
+    let t_f437c = qd1 * t_4f0d0;
+    let t_108ea = t_b17d8 + t_f437c;
+    let t_3a1a8 = -qd2 * t_108ea;
     let t_1b491 = y_s2 * m2;
-    let t_4ff9f = T::fma(
+    let t_75374 = T::fma(
         -c2,
         T::fma(
             t_1b491,
-            t_b5afe,
+            t_5da44,
             T::fma(
                 -t_2aa3b,
-                t_3117f,
+                t_69132,
                 T::fma(
                     t_e003f,
-                    t_6d2dc,
-                    T::fma(
-                        qd1,
-                        T::fma(
-                            s2,
-                            T::fma(-i2_xx, qd2, -t_15400 - t_1e043),
-                            (-i2_xy) * t_7a959,
-                        ),
-                        t_a80d2,
-                    ),
+                    t_6290a,
+                    T::fma(qd1, T::fma(qd2, -t_35a23 - t_c0e9a, -t_a8b7e), t_3a1a8),
                 ),
             ),
         ),
         T::fma(
             -a1,
-            T::fma(m2, t_b5afe, t_8c969 + t_3c204 + t_d13f5),
+            T::fma(m2, t_5da44, t_20c68 + t_8d78a + t_41c16),
             T::fma(
                 s2,
                 T::fma(
                     -t_eb2c8,
-                    t_b5afe,
+                    t_5da44,
                     T::fma(
                         -a2,
-                        t_8c969 + t_3c204 + t_d13f5,
+                        t_20c68 + t_8d78a + t_41c16,
                         T::fma(
                             t_2aa3b,
-                            t_6d2dc,
+                            t_6290a,
                             T::fma(
                                 t_e003f,
-                                t_3117f,
+                                t_69132,
                                 T::fma(
                                     qd1,
-                                    T::fma(
-                                        c2,
-                                        T::fma(-i2_yy, qd2, -t_15400 - t_1e043),
-                                        (-qd2) * t_3cf95,
-                                    ),
-                                    t_452d1,
+                                    T::fma(qd2, t_aafd3 - t_71ff6, -t_4b8a2),
+                                    t_18b1b,
                                 ),
                             ),
                         ),
@@ -563,1106 +556,62 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_e0636 = m_t * t_c6546;
-    let t_54497 = T::fma(y_ct, t_e0636, i6_yz + i_t_yz);
-    let t_8349a = c6 * t_54497;
-    let t_b2464 = T::fma(x_ct, t_e0636, i6_xz + i_t_xz);
-    let t_0e7ae = s6 * t_b2464;
-    let t_0e658 = i5_yz - t_8349a - t_0e7ae;
-    let t_13266 = s5 * t_0e658;
-    let t_eade4 = T::fma(-x_ct * y_ct, m_t, i6_xy + i_t_xy);
-    let t_89240 = c6 * c6;
-    let t_9e3e1 = y_ct * y_ct;
-    let t_21d8e = x_ct * x_ct;
-    let t_5aa44 = T::fma(
-        c6 * s6,
-        T::fma(m_t, t_9e3e1 - t_21d8e, i6_xx + i_t_xx - i_t_yy - i6_yy),
-        T::fma(t_eade4, t_89240 - s6 * s6, i5_xz),
-    );
-    let t_0f400 = c5 * t_5aa44;
-    let t_a4100 = i4_xy - t_13266 + t_0f400;
-    let t_090ce = c4 * t_a4100;
-    let t_35c14 = m4 * z_s4 * z_s4;
-    let t_92551 = m6 * z_s6 * z_s6;
-    let t_a6c47 = z_ct * z_ct;
-    let t_36aa7 = m_t * T::fma(k2, z_ct, d7);
-    let t_baea7 = d7 * t_36aa7;
-    let t_f7836 = T::fma(m_t, t_9e3e1 + t_a6c47, i6_xx + i_t_xx + t_92551 + t_baea7);
-    let t_0c6bc = s6 * t_f7836;
-    let t_3ff17 = c6 * t_eade4;
-    let t_bbd6c = s6 * T::fma(k2, t_3ff17, t_0c6bc);
-    let t_de133 = T::fma(m_t, t_a6c47 + t_21d8e, i6_yy + i_t_yy + t_92551 + t_baea7);
-    let t_08fa5 = t_89240 * t_de133;
-    let t_7d6db = i4_yy + i5_zz + t_35c14 + t_bbd6c + t_08fa5;
-    let t_5f4ca = s4 * T::fma(s4, t_7d6db, (-k2) * t_090ce);
-    let t_8d216 = c4 * c4;
-    let t_09f6c = s6 * t_54497;
-    let t_d9025 = c6 * t_b2464;
-    let t_ba3fa = i5_xy + t_09f6c - t_d9025;
-    let t_b9a0f = c5 * t_ba3fa;
-    let t_31c1e = -k2 * t_b9a0f;
-    let t_ee901 = m_t * (t_9e3e1 + t_21d8e);
-    let t_52df2 = z_ct * m_t;
-    let t_d2e32 = m_t * t_c95d4;
-    let t_86640 = d7 * (-t_52df2 + t_36aa7 - t_d2e32);
-    let t_dda0d = i5_yy + i6_zz + i_t_zz + t_ee901 + t_86640;
-    let t_cdd43 = s5 * T::fma(s5, t_dda0d, t_31c1e);
-    let t_3200f = c5 * c5;
-    let t_02482 = -k2 * t_3ff17;
-    let t_587c4 = s6 * T::fma(s6, t_de133, t_02482);
-    let t_422c3 = t_89240 * t_f7836;
-    let t_5c311 = i5_xx + t_587c4 + t_422c3;
-    let t_d73ac = t_3200f * t_5c311;
-    let t_9fd4d = i4_xx + t_35c14 + t_cdd43 + t_d73ac;
-    let t_14ea6 = t_8d216 * t_9fd4d;
-    let t_1dede = m4 + m5 + m6 + m_t;
-    let t_fa87b = d4 * t_1dede;
-    let t_acd51 = c6 * x_ct;
-    let t_5567d = s6 * y_ct;
-    let t_1e2cd = t_acd51 - t_5567d;
-    let t_ccf7c = m_t * s5 * t_1e2cd;
-    let t_b3097 = -t_335d7 + t_e0636;
-    let t_c950f = c5 * t_b3097;
-    let t_4523c = d4
-        * T::fma(-k2, t_c950f, T::fma(-k2, t_ccf7c, T::fma(k2, t_379a8, t_fa87b)));
-    let t_52393 = a3 * t_1dede;
-    let t_274db = -m_t * c5 * t_1e2cd;
-    let t_df1d2 = T::fma(s5, t_b3097, t_274db);
-    let t_71237 = c4 * t_df1d2;
-    let t_73ff0 = s6 * x_ct;
-    let t_4cdea = c6 * y_ct;
-    let t_846e7 = m_t * (-t_73ff0 - t_4cdea);
-    let t_b119b = s4 * t_846e7;
-    let t_e84e7 = y_s3 * y_s3;
-    let t_61ac9 = x_s3 * x_s3;
-    let t_ca2d2 = s5 * t_5c311;
-    let t_56845 = t_3200f * t_dda0d;
-    let t_fe027 = t_e003f * t_e003f;
-    let t_13481 = d7 * (t_52df2 + t_d2e32 - t_36aa7);
-    let t_36f8d = T::fma(
-        t_3200f - s5 * s5,
-        t_ba3fa,
-        T::fma(
-            c5 * s5,
-            i5_xx - t_ee901 - i_t_zz - i6_zz - i5_yy + t_587c4 + t_422c3 + t_13481,
-            i4_xz,
-        ),
-    );
-    let t_c6bf8 = c4 * t_36f8d;
-    let t_ec4b5 = s5 * t_5aa44;
-    let t_f0247 = c5 * t_0e658;
-    let t_a6853 = i4_yz + t_ec4b5 + t_f0247;
-    let t_ce3e3 = -s4 * t_a6853;
-    let t_5c0d1 = T::fma(
-        -d4,
-        t_71237 - t_b119b,
-        T::fma(
-            -a3,
-            t_379a8 + t_fa87b - t_c950f - t_ccf7c,
-            T::fma(-x_s3, t_ced8d, i3_xy + t_c6bf8 + t_ce3e3),
-        ),
-    );
-    let t_bb1b9 = t_ced8d + t_379a8 + t_fa87b - t_c950f - t_ccf7c;
-    let t_f6fe6 = t_e003f * t_bb1b9;
-    let t_be9de = t_fc24e + t_52393 + t_71237 - t_b119b;
-    let t_f6df3 = t_2aa3b * t_be9de;
-    let t_55a23 = x_s2 * x_s2;
-    let t_59960 = T::fma(m3, t_e84e7, i3_xx + t_5f4ca + t_14ea6 + t_4523c);
-    let t_c2cad = t_e003f * t_5c0d1;
-    let t_b6aa0 = s5 * T::fma(k2, t_b9a0f, t_ca2d2);
-    let t_d82cc = a3 * T::fma(-k2, t_b119b, T::fma(k2, t_71237, t_52393));
-    let t_588b0 = T::fma(m3, t_61ac9, i3_yy + i4_zz + t_b6aa0 + t_56845 + t_d82cc);
-    let t_30985 = a2 * (m3 + m4 + m5 + m6 + m_t);
-    let t_7adb1 = t_e003f * t_be9de;
-    let t_50353 = t_2aa3b * t_bb1b9;
-    let t_d80c8 = -k2 * t_50353;
-    let t_ef651 = y_s2 * y_s2;
-    let t_3c799 = T::fma(
-        a1,
-        T::fma(
-            k2 * c2,
-            t_1b491 + t_f6fe6 + t_f6df3,
-            T::fma(
-                k2 * s2,
-                t_eb2c8 + t_30985 + t_7adb1 - t_50353,
-                a1 * (m2 + m3 + m4 + m5 + m6 + m_t),
-            ),
-        ),
-        T::fma(
-            c2 * c2,
-            T::fma(
-                t_fe027,
-                t_59960,
-                T::fma(
-                    t_2aa3b,
-                    T::fma(t_2aa3b, t_588b0, (-k2) * t_c2cad),
-                    T::fma(m2, t_ef651, i2_xx),
-                ),
-            ),
-            T::fma(
-                s2,
-                T::fma(
-                    s2,
-                    T::fma(
-                        a2,
-                        T::fma(k2, t_7adb1, t_30985 + t_d80c8),
-                        T::fma(
-                            t_fe027,
-                            t_588b0,
-                            T::fma(
-                                t_2aa3b,
-                                T::fma(k2, t_c2cad, t_2aa3b * t_59960),
-                                T::fma(m2, t_55a23, i2_yy),
-                            ),
-                        ),
-                    ),
-                    (-k2 * c2)
-                        * T::fma(
-                            -a2,
-                            t_f6fe6 + t_f6df3,
-                            T::fma(
-                                t_fe027 - t_2aa3b * t_2aa3b,
-                                t_5c0d1,
-                                T::fma(
-                                    t_2aa3b * t_e003f,
-                                    T::fma(
-                                        s5,
-                                        t_31c1e - t_ca2d2,
-                                        T::fma(
-                                            m3,
-                                            t_e84e7 - t_61ac9,
-                                            T::fma(
-                                                a3,
-                                                T::fma(k2, t_b119b, T::fma(-k2, t_71237, -t_52393)),
-                                                i3_xx - i4_zz - i3_yy + t_5f4ca + t_14ea6 + t_4523c
-                                                    - t_56845,
-                                            ),
-                                        ),
-                                    ),
-                                    T::fma(-y_s2, t_eb2c8, i2_xy),
-                                ),
-                            ),
-                        ),
-                ),
-                i1_zz,
-            ),
-        ),
-    );
-    let t_67bf8 = k1 / t_3c799;
-    let t_fab89 = t_2aa3b * (-t_fa87b - t_379a8 - t_ced8d + t_ccf7c + t_c950f);
-    let t_769c9 = -s4 * t_df1d2;
-    let t_f0d57 = c4 * t_846e7;
-    let t_73ef0 = t_769c9 - t_f0d57;
-    let t_3ea73 = T::fma(c2, T::fma(-a2, t_73ef0, i2_xz), t_cf317);
-    let t_db173 = t_3ea73 * t_3ea73;
-    let t_3b0b9 = T::fma(
-        -t_67bf8,
-        t_db173,
-        T::fma(
-            a2,
-            T::fma(-k2, t_fab89, t_30985 + t_d80c8),
-            T::fma(m2, t_ef651 + t_55a23, i2_zz),
-        ),
-    );
-    let t_bbcd5 = k1 / t_3b0b9;
-    let t_37534 = qd1 * a1;
-    let t_081d5 = y_s2 * c2;
-    let t_b1cb2 = x_s2 * s2;
-    let t_0fb15 = T::fma(-qd1, t_081d5 + t_b1cb2, -t_37534);
-    let t_81827 = qd1 * s2;
-    let t_01dce = qd1 * c2;
-    let t_4afb2 = -c5 * t_6329f;
-    let t_c1ff8 = -s5 * t_42ac9;
-    let t_cb313 = z_s4 * (-t_1585f * t_1585f - t_539a7 * t_539a7);
-    let t_beb11 = m4 * (t_d9355 + t_d02ec + t_ce0b0 + t_2327e + t_cb313);
-    let t_d0350 = -y_s3 * t_1fea2;
-    let t_51388 = y_s3 * t_85bd6;
-    let t_cdd4c = x_s3 * t_0128c;
-    let t_3555d = qd1 * t_cdd4c;
-    let t_c38ed = t_51388 - t_3555d;
-    let t_22ac1 = -t_c38ed * t_85bd6;
-    let t_1b239 = t_d0350 + t_d02ec + t_2327e + t_22ac1;
-    let t_7895c = c4 * t_7950b;
-    let t_fe568 = -s4 * t_ccd9c;
-    let t_fac46 = -x_s3 * t_1fea2;
-    let t_41f8b = t_c38ed * t_6765f;
-    let t_cf479 = t_fac46 + t_72a85 + t_b2c6e + t_41f8b;
-    let t_c308e = t_3ea73 * t_67bf8;
-    let t_225f2 = T::fma(
-        -t_4ff9f,
-        t_c308e,
-        T::fma(
-            -a2,
-            T::fma(
-                t_2aa3b,
-                T::fma(m3, t_cf479, t_7895c + t_fe568),
-                t_e003f * T::fma(m3, t_1b239, t_4afb2 + t_c1ff8 + t_beb11),
-            ),
-            T::fma(
-                qd1,
-                T::fma(-t_8c049, t_01dce, (-t_fb631) * t_81827),
-                T::fma(
-                    m2,
-                    T::fma(
-                        -x_s2,
-                        T::fma(t_0fb15, t_01dce, T::fma(-y_s2, t_e579a, t_2d9bf)),
-                        y_s2 * T::fma(t_0fb15, t_81827, T::fma(-x_s2, t_e579a, t_2cb8c)),
-                    ),
-                    tau2,
-                ),
-            ),
-        ),
-    );
-    let t_c9595 = t_bbcd5 * t_225f2;
-    let t_ecd66 = s6 * (t_02482 - t_0c6bc);
-    let t_0eaa5 = T::fma(
-        -a3,
-        t_73ef0,
-        T::fma(
-            -c4 * s4,
-            i4_xx - i5_zz - i4_yy + t_cdd43 + t_d73ac + t_ecd66 - t_08fa5,
-            T::fma(-(t_8d216 - s4 * s4), t_a4100, i3_xz),
-        ),
-    );
-    let t_325b7 = -c4 * t_a6853;
-    let t_14514 = -s4 * t_36f8d;
-    let t_3881b = T::fma(-d4, t_73ef0, i3_yz + t_325b7 + t_14514);
-    let t_c67ed = T::fma(
-        -s2,
-        T::fma(t_e003f, t_3881b, t_2aa3b * t_0eaa5),
-        c2 * T::fma(-t_2aa3b, t_3881b, t_e003f * t_0eaa5),
-    );
-    let t_e2adc = T::fma(-t_c67ed, t_c308e, a2 * (t_7adb1 + t_fab89));
-    let t_1ea32 = t_e2adc * t_e2adc;
-    let t_c2684 = T::fma(
-        -t_bbcd5,
-        t_1ea32,
-        T::fma(
-            -t_67bf8,
-            t_c67ed * t_c67ed,
-            T::fma(
-                t_8d216,
-                t_7d6db,
-                T::fma(
-                    s4,
-                    T::fma(k2, t_090ce, s4 * t_9fd4d),
-                    T::fma(m3, t_e84e7 + t_61ac9, i3_zz + t_4523c + t_d82cc),
-                ),
-            ),
-        ),
-    );
-    let t_c7d2b = k1 / t_c2684;
-    let t_57661 = t_67bf8 * t_c67ed;
-    let t_01349 = t_bbcd5 * t_e2adc;
-    let t_4bcea = T::fma(
-        -t_225f2,
-        t_01349,
-        T::fma(
-            -t_4ff9f,
-            t_57661,
-            T::fma(
-                -a3,
-                t_4afb2 + t_c1ff8 + t_beb11,
-                T::fma(
-                    -i3_xz,
-                    t_65c37,
-                    T::fma(
-                        -i3_yz,
-                        t_358b1,
-                        T::fma(
-                            d4,
-                            t_7895c + t_fe568,
-                            T::fma(
-                                c4,
-                                t_95fd2,
-                                T::fma(
-                                    s4,
-                                    t_934f5,
-                                    T::fma(
-                                        -t_7d565,
-                                        t_85bd6,
-                                        T::fma(
-                                            t_422da,
-                                            t_6765f,
-                                            T::fma(m3, T::fma(-x_s3, t_1b239, y_s3 * t_cf479), tau3),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_78466 = t_73ff0 + t_4cdea;
-    let t_c3e2b = s4 * m_t;
-    let t_c67e3 = T::fma(-t_78466, t_c3e2b, -t_71237);
-    let t_e34ff = T::fma(d4, t_c67e3, t_c6bf8 + t_ce3e3);
-    let t_85176 = T::fma(-a3, t_c67e3, i4_zz + t_b6aa0 + t_56845);
-    let t_203eb = T::fma(
-        a1,
-        t_c67e3,
-        T::fma(
-            -s2,
-            T::fma(-a2, t_c67e3, T::fma(t_2aa3b, t_e34ff, t_e003f * t_85176)),
-            c2 * T::fma(-t_2aa3b, t_85176, t_e003f * t_e34ff),
-        ),
-    );
-    let t_aa37e = c4 * m_t;
-    let t_c2e02 = T::fma(t_78466, t_aa37e, t_769c9);
-    let t_ea22d = T::fma(-t_203eb, t_c308e, a2 * t_2aa3b * t_c2e02);
-    let t_a4fd8 = t_203eb * t_67bf8;
-    let t_00b79 = T::fma(
-        -t_ea22d,
-        t_01349,
-        T::fma(-t_c67ed, t_a4fd8, T::fma(-d4, t_c2e02, t_325b7 + t_14514)),
-    );
-    let t_bbcb1 = t_00b79 * t_00b79;
-    let t_42633 = T::fma(
-        -t_c7d2b,
-        t_bbcb1,
-        T::fma(
-            -t_bbcd5,
-            t_ea22d * t_ea22d,
-            T::fma(-t_67bf8, t_203eb * t_203eb, i4_zz + t_b6aa0 + t_56845),
-        ),
-    );
-    let t_b61fa = k1 / t_42633;
-    let t_50349 = t_bbcd5 * t_ea22d;
-    let t_0eaf4 = t_c7d2b * t_00b79;
-    let t_21fb9 = T::fma(
-        -t_4bcea,
-        t_0eaf4,
-        T::fma(
-            -t_225f2,
-            t_50349,
-            T::fma(
-                -t_4ff9f,
-                t_a4fd8,
-                T::fma(
-                    -i4_zz,
-                    t_358b1,
-                    tau4 + t_a2b5a + t_9fc15 + t_83280 - t_b2340 - t_f77b8 - t_2231f,
-                ),
-            ),
-        ),
-    );
-    let t_58ac1 = t_b61fa * t_21fb9;
-    let t_21f74 = t_335d7 + t_d2e32;
-    let t_1d507 = T::fma(-c5, t_21f74, t_ccf7c);
-    let t_40d6b = T::fma(-d4, t_1d507, i5_zz + t_08fa5 - t_ecd66);
-    let t_91b87 = t_13266 - t_0f400;
-    let t_389fe = T::fma(c4, t_91b87, s4 * t_40d6b);
-    let t_824b3 = s4 * t_1d507;
-    let t_4e065 = T::fma(a3, t_824b3, -t_ec4b5 - t_f0247);
-    let t_9b01a = T::fma(
-        -a1,
-        t_824b3,
-        T::fma(
-            -s2,
-            T::fma(a2, t_824b3, T::fma(t_2aa3b, t_389fe, t_e003f * t_4e065)),
-            c2 * T::fma(-t_2aa3b, t_4e065, t_e003f * t_389fe),
-        ),
-    );
-    let t_4dcaa = T::fma(-s5, t_21f74, t_274db);
-    let t_ef06d = T::fma(
-        -t_9b01a,
-        t_c308e,
-        a2 * T::fma(c4 * t_2aa3b, t_1d507, t_e003f * t_4dcaa),
-    );
-    let t_614ce = t_9b01a * t_67bf8;
-    let t_2dcdf = T::fma(
-        -t_ef06d,
-        t_01349,
-        T::fma(
-            -t_c67ed,
-            t_614ce,
-            T::fma(a3, t_4dcaa, T::fma(-s4, t_91b87, c4 * t_40d6b)),
-        ),
-    );
-    let t_17123 = T::fma(
-        -t_2dcdf,
-        t_0eaf4,
-        T::fma(-t_ef06d, t_50349, T::fma(-t_203eb, t_614ce, -t_ec4b5 - t_f0247)),
-    );
-    let t_7e897 = t_17123 * t_17123;
-    let t_f3da5 = T::fma(
-        -t_b61fa,
-        t_7e897,
-        T::fma(
-            -t_c7d2b,
-            t_2dcdf * t_2dcdf,
-            T::fma(
-                -t_bbcd5,
-                t_ef06d * t_ef06d,
-                T::fma(-t_67bf8, t_9b01a * t_9b01a, i5_zz + t_bbd6c + t_08fa5),
-            ),
-        ),
-    );
-    let t_5132e = k1 / t_f3da5;
-    let t_7bc1c = t_bbcd5 * t_ef06d;
-    let t_0f1d4 = t_c7d2b * t_2dcdf;
-    let t_03a28 = t_b61fa * t_17123;
-    let t_c75ee = T::fma(
-        -t_21fb9,
-        t_03a28,
-        T::fma(
-            -t_4bcea,
-            t_0f1d4,
-            T::fma(
-                -t_225f2,
-                t_7bc1c,
-                T::fma(
-                    -t_4ff9f,
-                    t_614ce,
-                    tau5 + t_118fa + t_03e0a + t_3da66 + t_8e771 + t_9787f + t_85646
-                        + t_8fa02,
-                ),
-            ),
-        ),
-    );
-    let t_be4c8 = t_5132e * t_c75ee;
-    let t_bf774 = t_d9025 - t_09f6c;
-    let t_a7636 = -t_ee901 - i_t_zz - i6_zz + t_13481;
-    let t_727b8 = T::fma(s5, t_a7636, (-c5) * t_bf774);
-    let t_1120b = -t_8349a - t_0e7ae;
-    let t_80bb6 = t_5567d - t_acd51;
-    let t_7ad1f = T::fma(-t_80bb6, t_aa37e, c5 * t_b119b);
-    let t_a6be7 = T::fma(d4, t_7ad1f, T::fma(-s4, t_1120b, c4 * t_727b8));
-    let t_82853 = -c5 * t_a7636;
-    let t_a6379 = -s5 * t_bf774;
-    let t_97f80 = T::fma(-a3, t_7ad1f, t_82853 + t_a6379);
-    let t_c07e4 = T::fma(
-        a1,
-        t_7ad1f,
-        T::fma(
-            -s2,
-            T::fma(-a2, t_7ad1f, T::fma(t_2aa3b, t_a6be7, t_e003f * t_97f80)),
-            c2 * T::fma(-t_2aa3b, t_97f80, t_e003f * t_a6be7),
-        ),
-    );
-    let t_aabdf = t_c07e4 * t_67bf8;
-    let t_649b4 = s5 * t_846e7;
-    let t_329e9 = T::fma(-t_80bb6, t_c3e2b, (-c5) * t_f0d57);
-    let t_145a4 = T::fma(
-        -t_c07e4,
-        t_c308e,
-        a2 * T::fma(t_2aa3b, t_329e9, (-t_e003f) * t_649b4),
-    );
-    let t_63fde = t_bbcd5 * t_145a4;
-    let t_737d1 = T::fma(
-        -t_145a4,
-        t_01349,
-        T::fma(
-            -t_c67ed,
-            t_aabdf,
-            T::fma(
-                -d4,
-                t_329e9,
-                T::fma(-a3, t_649b4, T::fma(-c4, t_1120b, (-s4) * t_727b8)),
-            ),
-        ),
-    );
-    let t_7675a = t_c7d2b * t_737d1;
-    let t_547c6 = T::fma(
-        -t_737d1,
-        t_0eaf4,
-        T::fma(-t_145a4, t_50349, T::fma(-t_203eb, t_aabdf, t_82853 + t_a6379)),
-    );
-    let t_248ac = t_b61fa * t_547c6;
-    let t_a4440 = T::fma(
-        -t_547c6,
-        t_03a28,
-        T::fma(
-            -t_2dcdf,
-            t_7675a,
-            T::fma(-t_145a4, t_7bc1c, T::fma(-t_9b01a, t_aabdf, t_8349a + t_0e7ae)),
-        ),
-    );
-    let t_24581 = t_5132e * t_a4440;
-    let t_eeec7 = T::fma(
-        -t_c75ee,
-        t_24581,
-        T::fma(
-            -t_21fb9,
-            t_248ac,
-            T::fma(
-                -t_4bcea,
-                t_7675a,
-                T::fma(
-                    -t_225f2,
-                    t_63fde,
-                    T::fma(
-                        -t_4ff9f,
-                        t_aabdf,
-                        tau6 + t_47df4 + t_8fd5e + t_69c40 + t_f2ccb + t_0a26d + t_492ae,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_00f19 = t_a4440 * t_a4440;
-    let t_960ed = T::fma(
-        -t_5132e,
-        t_00f19,
-        T::fma(
-            -t_b61fa,
-            t_547c6 * t_547c6,
-            T::fma(
-                -t_c7d2b,
-                t_737d1 * t_737d1,
-                T::fma(
-                    -t_bbcd5,
-                    t_145a4 * t_145a4,
-                    T::fma(
-                        -t_67bf8,
-                        t_c07e4 * t_c07e4,
-                        i6_zz + i_t_zz + t_ee901 + t_86640,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_9b29f = k1 / t_960ed;
-    let t_4f892 = t_9b29f * t_24581;
-    let t_f4cd5 = -t_eeec7 * t_4f892;
-    let t_33140 = t_be4c8 + t_f4cd5;
-    let t_f6868 = -t_33140 * t_03a28;
-    let t_1d0c4 = t_9b29f * t_eeec7;
-    let t_883ec = -t_248ac * t_1d0c4;
-    let t_0e039 = t_58ac1 + t_f6868 + t_883ec;
-    let t_3ab28 = T::fma(
-        -t_7675a,
-        t_1d0c4,
-        T::fma(-t_33140, t_0f1d4, T::fma(-t_0e039, t_0eaf4, t_c7d2b * t_4bcea)),
-    );
-    let t_a5d23 = -t_3ab28 * t_01349;
-    let t_35e42 = -t_0e039 * t_50349;
-    let t_fea4f = -t_33140 * t_7bc1c;
-    let t_b00b6 = -t_63fde * t_1d0c4;
-    let t_31639 = t_c9595 + t_a5d23 + t_35e42 + t_fea4f + t_b00b6;
-    let t_11b88 = T::fma(
-        -t_aabdf,
-        t_1d0c4,
-        T::fma(
-            -t_33140,
-            t_614ce,
-            T::fma(
-                -t_0e039,
-                t_a4fd8,
-                T::fma(-t_3ab28, t_57661, T::fma(-t_31639, t_c308e, t_4ff9f * t_67bf8)),
-            ),
-        ),
-    );
-    // q̈, joint 1 · value #45761dd3
-    let qdd_1 = t_11b88.lane(0);
-    // q̈, joint 2 · value #ad949f33
-    let qdd_2 = t_31639.lane(0);
-    // q̈, joint 3 · value #1863ba99
-    let qdd_3 = t_3ab28.lane(0);
-    // q̈, joint 4 · value #173f5914
-    let qdd_4 = t_0e039.lane(0);
-    // q̈, joint 5 · value #b8f7eec1
-    let qdd_5 = t_33140.lane(0);
-    // q̈, joint 6 · value #6a940dcb
-    let qdd_6 = t_1d0c4.lane(0);
-    // ∂q̈1/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #88201fb9
-    let dqdd_dq_1 = k0.lane(0);
-    let t_955d3 = T::fma(t_c308e, t_01349, -t_57661);
-    let t_caa34 = T::fma(-t_955d3, t_0eaf4, T::fma(t_c308e, t_50349, -t_a4fd8));
-    let t_c1eb6 = T::fma(
-        -t_caa34,
-        t_03a28,
-        T::fma(-t_955d3, t_0f1d4, T::fma(t_c308e, t_7bc1c, -t_614ce)),
-    );
-    let t_212de = T::fma(
-        -t_c1eb6,
-        t_24581,
-        T::fma(
-            -t_caa34,
-            t_248ac,
-            T::fma(-t_955d3, t_7675a, T::fma(t_c308e, t_63fde, -t_aabdf)),
-        ),
-    );
-    let t_b1186 = T::fma(
-        t_9b29f,
-        t_212de * t_212de,
-        T::fma(
-            t_5132e,
-            t_c1eb6 * t_c1eb6,
-            T::fma(
-                t_b61fa,
-                t_caa34 * t_caa34,
-                T::fma(
-                    t_c7d2b,
-                    t_955d3 * t_955d3,
-                    T::fma(t_db173 * t_bbcd5, t_67bf8 * t_67bf8, t_67bf8),
-                ),
-            ),
-        ),
-    );
-    let t_b0e40 = t_c7d2b * t_01349;
-    let t_4f0e9 = T::fma(t_01349, t_0eaf4, -t_50349);
-    let t_68b27 = t_b61fa * t_4f0e9;
-    let t_bec16 = T::fma(-t_4f0e9, t_03a28, T::fma(t_01349, t_0f1d4, -t_7bc1c));
-    let t_2f6ac = t_5132e * t_c1eb6;
-    let t_ef71c = T::fma(
-        -t_bec16,
-        t_24581,
-        T::fma(-t_4f0e9, t_248ac, T::fma(t_01349, t_7675a, -t_63fde)),
-    );
-    let t_f7946 = t_9b29f * t_212de;
-    let t_d8525 = T::fma(
-        t_ef71c,
-        t_f7946,
-        T::fma(
-            t_bec16,
-            t_2f6ac,
-            T::fma(t_caa34, t_68b27, T::fma(-t_955d3, t_b0e40, (-t_bbcd5) * t_c308e)),
-        ),
-    );
-    let t_941b5 = t_b61fa * t_0eaf4;
-    let t_a6138 = T::fma(t_0eaf4, t_03a28, -t_0f1d4);
-    let t_8df6a = T::fma(-t_a6138, t_24581, T::fma(t_0eaf4, t_248ac, -t_7675a));
-    let t_4b645 = T::fma(
-        t_8df6a,
-        t_f7946,
-        T::fma(t_a6138, t_2f6ac, T::fma(-t_caa34, t_941b5, t_c7d2b * t_955d3)),
-    );
-    let t_dfcf0 = t_5132e * t_03a28;
-    let t_8c4a8 = T::fma(t_03a28, t_24581, -t_248ac);
-    let t_d6f2f = T::fma(t_8c4a8, t_f7946, T::fma(-t_c1eb6, t_dfcf0, t_b61fa * t_caa34));
-    let t_84f77 = T::fma(
-        lane3,
-        t_d6f2f,
-        T::fma(lane4, t_4b645, T::fma(lane1, t_d8525, lane0 * t_b1186)),
-    );
-    let t_8eb33 = -c2 * t_19ca6;
-    let t_2ce3a = T::fma(
-        a2,
-        T::fma(-s2, t_e78cf, t_c9595 + t_a5d23 + t_35e42 + t_fea4f + t_b00b6),
-        t_2d9bf + t_8eb33,
-    );
-    let t_3bcac = t_2aa3b * t_2ce3a;
-    let t_2d653 = T::fma(-d4, t_3ab28, t_f941f + t_72a85 + t_ac1c7 + t_3bcac);
-    let t_6fcb9 = c4 * t_2d653;
-    let t_007cb = s2 * t_11b88;
-    let t_261eb = qd1 * t_7a959;
-    let t_68a85 = -t_261eb - t_007cb;
-    let t_cf24e = t_e003f * t_68a85;
-    let t_77afa = qd2 * t_81827;
-    let t_759c9 = c2 * t_11b88;
-    let t_a22bc = -t_77afa + t_759c9;
-    let t_247ad = t_2aa3b * t_a22bc;
-    let t_afd4e = t_2aa3b * t_68a85;
-    let t_d51de = t_e003f * t_a22bc;
-    let t_d0581 = a1 * t_11b88;
-    let t_e0fb2 = T::fma(
-        d4,
-        -t_3f305 - t_22637 - t_afd4e - t_d51de,
-        T::fma(
-            a3,
-            -t_d9802 - t_04b3b + t_cf24e - t_247ad,
-            T::fma(a2, T::fma(-k2, t_261eb, -t_007cb), -t_d0581),
-        ),
-    );
-    let t_5556e = s4 * t_e0fb2;
-    let t_6d18c = t_6fcb9 + t_5556e;
-    let t_e22d7 = s5 * t_6d18c;
-    let t_8635d = t_e003f * t_2ce3a;
-    let t_7bca7 = a3 * t_3ab28;
-    let t_affd3 = t_d9355 + t_d02ec + t_ce0b0 + t_8635d + t_7bca7;
-    let t_df48a = c5 * t_affd3;
-    let t_a6f3a = t_22637 + t_d51de + t_afd4e;
-    let t_34da1 = c4 * t_a6f3a;
-    let t_3f033 = s4 * t_3ab28;
-    let t_05546 = t_b5776 + t_34da1 - t_3f033;
-    let t_4aa8b = -c5 * t_05546;
-    let t_af155 = -t_d9802 + t_58ac1 + t_f6868 + t_883ec + t_cf24e - t_247ad;
-    let t_516e0 = -s5 * t_af155;
-    let t_c8009 = t_e0b9f + t_4aa8b + t_516e0;
-    let t_01b46 = c6 * t_c8009;
-    let t_fb35d = s4 * t_a6f3a;
-    let t_c3707 = c4 * t_3ab28;
-    let t_1e467 = t_9e0cc + t_be4c8 + t_f4cd5 + t_fb35d + t_c3707;
-    let t_1bb3c = s6 * t_1e467;
-    let t_51413 = t_b7ee6 + t_01b46 + t_1bb3c;
-    let t_677f8 = c6 * t_1e467;
-    let t_13da6 = -s6 * t_c8009;
-    let t_eb364 = t_b16da + t_677f8 + t_13da6;
-    let t_add1c = T::fma(
-        -x_ct,
-        t_eb364,
-        T::fma(y_ct, t_51413, t_34824 + t_e0872 + t_1d8db - t_e22d7 + t_df48a),
-    );
-    let t_88d4b = t_e22d7 - t_df48a;
-    let t_83d4d = T::fma(
-        m5,
-        t_88d4b,
-        T::fma(-m_t, t_add1c, (-m6) * (t_183ee - t_e22d7 + t_df48a)),
-    );
-    let t_1bbad = t_b16da + t_7dd9f + t_677f8 + t_13da6;
-    let t_b410b = T::fma(-s5, t_affd3, (-c5) * t_6d18c);
-    let t_57deb = c6 * t_b410b;
-    let t_6ea83 = s4 * t_2d653;
-    let t_618c8 = c4 * t_e0fb2;
-    let t_6e2e3 = t_6ea83 - t_618c8;
-    let t_0afd6 = s6 * t_6e2e3;
-    let t_977a9 = s5 * t_05546;
-    let t_235aa = c5 * t_af155;
-    let t_25479 = t_9cce7 + t_1d0c4 - t_977a9 + t_235aa;
-    let t_85bfd = T::fma(
-        -y_ct,
-        t_25479,
-        T::fma(z_ct, t_eb364, T::fma(d7, t_1bbad, t_afc1d + t_9dce5 + t_57deb + t_0afd6)),
-    );
-    let t_83f3f = T::fma(z_s6, t_1bbad, t_57deb + t_0afd6);
-    let t_c2891 = T::fma(m6, t_83f3f, m_t * t_85bfd);
-    let t_9638d = t_c2969 - t_b7ee6 - t_1bb3c - t_01b46;
-    let t_79fa7 = c6 * t_6e2e3;
-    let t_1f62c = -s6 * t_b410b;
-    let t_a888e = T::fma(
-        -z_ct,
-        t_51413,
-        T::fma(x_ct, t_25479, T::fma(d7, t_9638d, t_beb58 + t_d26f7 + t_79fa7 + t_1f62c)),
-    );
-    let t_b81d2 = T::fma(z_s6, t_9638d, t_79fa7 + t_1f62c);
-    let t_b5b89 = T::fma(m6, t_b81d2, m_t * t_a888e);
-    let t_f250a = T::fma(m5, t_b410b, T::fma(-s6, t_b5b89, c6 * t_c2891));
-    let t_0080e = t_2aa3b
-        * T::fma(
-            m3,
-            T::fma(x_s3, t_3ab28, t_d0350 + t_d02ec + t_22ac1 + t_8635d),
-            T::fma(
-                m4,
-                t_d9355 + t_d02ec + t_ce0b0 + t_cb313 + t_8635d + t_7bca7,
-                T::fma(-s5, t_f250a, (-c5) * t_83d4d),
-            ),
-        );
-    let t_882cc = T::fma(
-        z_s4,
-        -t_9e0cc + t_5b951 - t_c3707 - t_fb35d,
-        t_6fcb9 + t_5556e,
-    );
-    let t_c6f2f = T::fma(m4, t_882cc, T::fma(s5, t_83d4d, (-c5) * t_f250a));
-    let t_d7718 = T::fma(z_s4, t_e17d2 - t_b5776 + t_3f033 - t_34da1, t_618c8 - t_6ea83);
-    let t_abe68 = T::fma(
-        m4,
-        t_d7718,
-        T::fma(-c6, t_b5b89, T::fma(-m5, t_6e2e3, (-s6) * t_c2891)),
-    );
-    let t_be028 = t_e003f
-        * T::fma(
-            m3,
-            T::fma(-y_s3, t_3ab28, t_fac46 + t_72a85 + t_41f8b + t_3bcac),
-            T::fma(-s4, t_abe68, c4 * t_c6f2f),
-        );
+    let t_7097e = i2_xz * lane1;
+    let t_fecc9 = lane0 * t_872fb;
+    let t_4249d = lane1 + lane2;
+    let t_97bec = t_5c386 * lane0;
+    let t_282ad = t_0128c * lane0;
+    let t_85b2b = -lane2 - lane1;
+    let t_6230c = T::fma(c4, t_97bec, s4 * t_85b2b);
+    let t_914fc = c4 * t_85b2b;
+    let t_32547 = s4 * t_97bec;
+    let t_7959c = t_914fc - t_32547;
+    let t_f342f = lane3 + t_282ad;
+    let t_846c5 = T::fma(-s5, t_f342f, (-c5) * t_6230c);
+    let t_61de5 = c5 * t_f342f;
+    let t_34fd1 = s5 * t_6230c;
+    let t_92ae6 = -t_61de5 + t_34fd1;
+    let t_18469 = -t_914fc + t_32547;
+    let t_7db43 = T::fma(s6, t_18469, c6 * t_846c5);
     let t_2671b = a2 * lane1;
-    let t_f81f7 = t_15400 + t_1e043;
-    let t_b9489 = T::fma(
-        -t_b81d2,
+    let t_e1e1a = t_2aa3b * t_2671b;
+    let t_eb820 = T::fma(-d4, t_4249d, t_e1e1a);
+    let t_5bfa0 = s4 * t_eb820;
+    let t_5053c = T::fma(-d4, t_97bec, T::fma(a3, t_282ad, lane0 * t_d00b4));
+    let t_27830 = c4 * t_5053c;
+    let t_54319 = t_5bfa0 - t_27830;
+    let t_2dcd7 = c6 * t_54319;
+    let t_3e041 = t_e003f * t_2671b;
+    let t_f152d = T::fma(a3, t_4249d, t_3e041);
+    let t_d4582 = c4 * t_eb820;
+    let t_45748 = s4 * t_5053c;
+    let t_c4c9c = t_d4582 + t_45748;
+    let t_28862 = T::fma(-c5, t_c4c9c, (-s5) * t_f152d);
+    let t_96d6f = -s6 * t_28862;
+    let t_5ac41 = t_61de5 - t_34fd1;
+    let t_bd4f7 = T::fma(x_ct, t_5ac41, T::fma(t_c6546, t_7db43, t_2dcd7 + t_96d6f));
+    let t_21533 = c5 * t_f152d;
+    let t_b7191 = s5 * t_c4c9c;
+    let t_127a6 = T::fma(-s6, t_846c5, c6 * t_18469);
+    let t_8f746 = T::fma(-x_ct, t_127a6, T::fma(y_ct, t_7db43, t_21533 - t_b7191));
+    let t_3c615 = T::fma(-z_s6, t_7db43, t_2dcd7 + t_96d6f);
+    let t_ef26a = T::fma(
+        -t_3c615,
         t_335d7,
         T::fma(
             t_adf24,
-            t_25479,
+            t_5ac41,
             T::fma(
                 t_51ddb,
-                t_eb364,
-                T::fma(
-                    t_d902c,
-                    t_51413,
-                    T::fma(
-                        m_t,
-                        T::fma(y_ct, t_add1c, t_c6546 * t_a888e),
-                        t_55a1f + t_91a6a,
-                    ),
-                ),
+                t_127a6,
+                T::fma(t_d902c, t_7db43, m_t * T::fma(y_ct, t_8f746, t_c6546 * t_bd4f7)),
             ),
         ),
     );
-    let t_58744 = c6 * t_b9489;
-    let t_b1b47 = T::fma(
-        t_83f3f,
-        t_335d7,
-        T::fma(
-            t_f3d40,
-            t_25479,
-            T::fma(
-                t_e32c6,
-                t_eb364,
-                T::fma(
-                    t_51ddb,
-                    t_51413,
-                    T::fma(
-                        m_t,
-                        T::fma(-x_ct, t_add1c, t_c95d4 * t_85bfd),
-                        t_da9ff + t_5a164,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_45d2b = -s6 * t_b1b47;
-    let t_864bb = -t_9cce7 + t_977a9 - t_235aa;
-    let t_2bc8f = T::fma(
-        i5_xz,
-        t_1e467,
-        T::fma(
-            i5_xy,
-            t_864bb,
-            T::fma(i5_xx, t_c8009, t_32364 + t_e1532 + t_58744 + t_45d2b),
-        ),
-    );
-    let t_9822b = T::fma(
-        i5_yz,
-        t_1e467,
-        T::fma(
-            i5_yy,
-            t_864bb,
-            T::fma(
-                i5_xy,
-                t_c8009,
-                T::fma(
-                    t_6b412,
-                    t_25479,
-                    T::fma(
-                        t_da661,
-                        t_eb364,
-                        T::fma(
-                            t_3d01b,
-                            t_51413,
-                            T::fma(
-                                m_t,
-                                T::fma(-x_ct, t_a888e, y_ct * t_85bfd),
-                                t_8fd5e + t_69c40 + t_66f97 + t_0966e,
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_94c62 = -t_9e0cc - t_c3707 - t_fb35d;
-    let t_db2ed = T::fma(
-        -t_d7718,
-        t_379a8,
-        T::fma(
-            i4_xz,
-            t_af155,
-            T::fma(
-                i4_xy,
-                t_94c62,
-                T::fma(
-                    i4_xx,
-                    t_05546,
-                    T::fma(s5, t_9822b, T::fma(-c5, t_2bc8f, t_48532 + t_b3d64)),
-                ),
-            ),
-        ),
-    );
-    let t_1944d = T::fma(
-        t_882cc,
-        t_379a8,
-        T::fma(
-            i4_yz,
-            t_af155,
-            T::fma(
-                i4_yy,
-                t_94c62,
-                T::fma(
-                    i4_xy,
-                    t_05546,
-                    T::fma(
-                        -c6,
-                        t_b1b47,
-                        T::fma(
-                            -i5_xz,
-                            t_c8009,
-                            T::fma(
-                                -i5_yz,
-                                t_864bb,
-                                T::fma(
-                                    -i5_zz,
-                                    t_1e467,
-                                    T::fma(-s6, t_b9489, t_118fa + t_03e0a + t_c4792 + t_e92b8),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_e9886 = -s4 * t_c6f2f;
-    let t_09298 = -c4 * t_abe68;
-    let t_7c1ac = t_e9886 + t_09298;
-    let t_a1f61 = -t_d9802 + t_cf24e - t_247ad;
-    let t_d628c = T::fma(k2, t_261eb, t_007cb);
-    let t_504ba = T::fma(
-        y_s3,
-        t_22637 + t_3f305 + t_d51de + t_afd4e,
-        T::fma(x_s3, t_d9802 + t_04b3b + t_247ad - t_cf24e, T::fma(a2, t_d628c, t_d0581)),
-    );
-    let t_e0a9e = T::fma(
-        t_504ba,
-        t_ced8d,
-        T::fma(
-            i3_xz,
-            t_3ab28,
-            T::fma(
-                i3_xy,
-                t_a1f61,
-                T::fma(
-                    i3_xx,
-                    t_a6f3a,
-                    T::fma(
-                        d4,
-                        t_7c1ac,
-                        T::fma(-s4, t_1944d, T::fma(c4, t_db2ed, t_4e3a4 + t_19c7d)),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_61f83 = T::fma(
-        -t_504ba,
-        t_fc24e,
-        T::fma(
-            i3_yz,
-            t_3ab28,
-            T::fma(
-                i3_yy,
-                t_a1f61,
-                T::fma(
-                    i3_xy,
-                    t_a6f3a,
-                    T::fma(
-                        -a3,
-                        t_7c1ac,
-                        T::fma(
-                            i4_zz,
-                            t_af155,
-                            T::fma(
-                                i4_yz,
-                                t_94c62,
-                                T::fma(
-                                    i4_xz,
-                                    t_05546,
-                                    T::fma(
-                                        -s5,
-                                        t_2bc8f,
-                                        T::fma(-c5, t_9822b, t_2231f - t_a2b5a + t_f4b66 + t_1d297),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_fb85c = T::fma(
-        y_s2,
-        T::fma(-k2, t_77afa, t_759c9),
-        T::fma(x_s2, t_d628c, t_d0581),
-    );
-    let t_fdea6 = qd1 * lane1;
-    let t_74431 = lane0 * (a1 + t_081d5 + t_b1cb2);
-    let t_7784a = qd2 * t_74431;
-    let t_3e041 = t_e003f * t_2671b;
-    let t_4249d = lane1 + lane2;
-    let t_8d33c = T::fma(x_s3, t_4249d, t_3e041);
-    let t_f152d = T::fma(a3, t_4249d, t_3e041);
-    let t_75509 = m4 * t_f152d;
-    let t_21533 = c5 * t_f152d;
-    let t_e1e1a = t_2aa3b * t_2671b;
-    let t_eb820 = T::fma(-d4, t_4249d, t_e1e1a);
-    let t_d4582 = c4 * t_eb820;
-    let t_282ad = t_0128c * lane0;
-    let t_97bec = t_5c386 * lane0;
-    let t_5053c = T::fma(-d4, t_97bec, T::fma(a3, t_282ad, lane0 * t_d00b4));
-    let t_45748 = s4 * t_5053c;
-    let t_c4c9c = t_d4582 + t_45748;
-    let t_b7191 = s5 * t_c4c9c;
-    let t_a2897 = -t_21533 + t_b7191;
-    let t_85b2b = -lane2 - lane1;
-    let t_6230c = T::fma(c4, t_97bec, s4 * t_85b2b);
-    let t_f342f = lane3 + t_282ad;
-    let t_846c5 = T::fma(-s5, t_f342f, (-c5) * t_6230c);
-    let t_914fc = c4 * t_85b2b;
-    let t_32547 = s4 * t_97bec;
-    let t_18469 = -t_914fc + t_32547;
-    let t_7db43 = T::fma(s6, t_18469, c6 * t_846c5);
-    let t_127a6 = T::fma(-s6, t_846c5, c6 * t_18469);
-    let t_8f746 = T::fma(-x_ct, t_127a6, T::fma(y_ct, t_7db43, t_21533 - t_b7191));
-    let t_172c0 = t_21533 - t_b7191;
-    let t_954e0 = T::fma(-m6, t_172c0, T::fma(-m_t, t_8f746, m5 * t_a2897));
-    let t_58a8d = -c5 * t_954e0;
-    let t_28862 = T::fma(-c5, t_c4c9c, (-s5) * t_f152d);
     let t_7f091 = c6 * t_28862;
-    let t_5bfa0 = s4 * t_eb820;
-    let t_27830 = c4 * t_5053c;
-    let t_54319 = t_5bfa0 - t_27830;
     let t_a54e5 = s6 * t_54319;
-    let t_f39d9 = T::fma(z_s6, t_127a6, t_7f091 + t_a54e5);
-    let t_61de5 = c5 * t_f342f;
-    let t_34fd1 = s5 * t_6230c;
-    let t_5ac41 = t_61de5 - t_34fd1;
     let t_92ea3 = T::fma(-y_ct, t_5ac41, T::fma(t_c95d4, t_127a6, t_7f091 + t_a54e5));
-    let t_3a1e9 = T::fma(m_t, t_92ea3, m6 * t_f39d9);
-    let t_2dcd7 = c6 * t_54319;
-    let t_96d6f = -s6 * t_28862;
-    let t_3c615 = T::fma(-z_s6, t_7db43, t_2dcd7 + t_96d6f);
-    let t_bd4f7 = T::fma(x_ct, t_5ac41, T::fma(t_c6546, t_7db43, t_2dcd7 + t_96d6f));
-    let t_d3162 = T::fma(m_t, t_bd4f7, m6 * t_3c615);
-    let t_6e97f = T::fma(-s6, t_d3162, T::fma(c6, t_3a1e9, m5 * t_28862));
-    let t_a891d = -s5 * t_6e97f;
-    let t_bccc9 = T::fma(m3, t_8d33c, t_75509 + t_58a8d + t_a891d);
-    let t_ebc00 = t_e003f * t_bccc9;
-    let t_09933 = T::fma(-y_s3, t_4249d, t_e1e1a);
-    let t_7959c = t_914fc - t_32547;
-    let t_e40b3 = T::fma(z_s4, t_7959c, t_d4582 + t_45748);
-    let t_821cc = T::fma(s5, t_954e0, T::fma(-c5, t_6e97f, m4 * t_e40b3));
-    let t_a1550 = c4 * t_821cc;
-    let t_39b6a = T::fma(-z_s4, t_6230c, -t_5bfa0 + t_27830);
-    let t_637b5 = T::fma(
-        -m5,
-        t_54319,
-        T::fma(-c6, t_d3162, T::fma(-s6, t_3a1e9, m4 * t_39b6a)),
-    );
-    let t_24096 = -s4 * t_637b5;
-    let t_c1218 = T::fma(m3, t_09933, t_a1550 + t_24096);
-    let t_22c1f = t_2aa3b * t_c1218;
-    let t_ed7ea = t_ebc00 + t_22c1f;
-    let t_457fb = -s4 * t_821cc;
-    let t_f92f3 = -c4 * t_637b5;
-    let t_b7363 = T::fma(-lane0, t_cdd4c, T::fma(y_s3, t_97bec, lane0 * (a1 + t_73393)));
-    let t_891f1 = T::fma(m3, t_b7363, t_457fb + t_f92f3);
-    let t_b4e48 = T::fma(-lane0, qd2, t_fdea6);
-    let t_32278 = s2 * t_b4e48;
-    let t_aeb38 = c2 * t_b4e48;
-    let t_899e0 = lane0 * t_f81f7;
-    let t_ca2b1 = y_s3 * t_6765f;
-    let t_d11e2 = qd3 * t_b7363;
-    let t_d9a73 = T::fma(-t_4249d, t_6765f, qd3 * t_282ad);
-    let t_8373a = T::fma(-qd3, t_97bec, t_4249d * t_85bd6);
-    let t_b18c1 = T::fma(-t_539a7, t_f342f, t_5ac7d * t_7959c);
-    let t_3ff27 = T::fma(-t_5ac7d, t_6230c, t_1585f * t_f342f);
-    let t_7105f = T::fma(-t_1585f, t_7959c, t_539a7 * t_6230c);
-    let t_92ae6 = -t_61de5 + t_34fd1;
-    let t_c1e64 = T::fma(-t_65c97, t_18469, t_bdbb2 * t_92ae6);
-    let t_86632 = T::fma(-t_bdbb2, t_846c5, t_600f7 * t_18469);
-    let t_2a548 = T::fma(-t_600f7, t_92ae6, t_65c97 * t_846c5);
-    let t_9271a = -y_ct * t_11a32;
-    let t_cff94 = -z_ct * t_c4edd;
-    let t_c8c37 = t_9271a + t_cff94;
-    let t_832ca = T::fma(k2, t_987ed, -t_263ea);
-    let t_2a684 = T::fma(k2, t_d8673, -t_3669f);
-    let t_8943c = t_4d8f7 + t_deb44 + t_7825d + t_80b92 + t_11e3d + t_f0e70;
-    let t_d0bb7 = T::fma(-t_d0682, t_127a6, t_11a32 * t_7db43);
-    let t_b0915 = T::fma(-t_c4edd, t_7db43, t_d0682 * t_5ac41);
-    let t_431e8 = T::fma(-t_11a32, t_5ac41, t_c4edd * t_127a6);
+    let t_f39d9 = T::fma(z_s6, t_127a6, t_7f091 + t_a54e5);
     let t_da50d = T::fma(
         t_f39d9,
         t_335d7,
@@ -1676,6 +625,614 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
+    let t_6631f = T::fma(
+        -s6,
+        t_da50d,
+        T::fma(
+            c6,
+            t_ef26a,
+            T::fma(i5_xz, t_18469, T::fma(i5_xy, t_92ae6, i5_xx * t_846c5)),
+        ),
+    );
+    let t_0e78f = y_ct * t_92ea3;
+    let t_4ddba = x_ct * t_bd4f7;
+    let t_6e5ec = T::fma(
+        i5_yz,
+        t_18469,
+        T::fma(
+            i5_yy,
+            t_92ae6,
+            T::fma(
+                i5_xy,
+                t_846c5,
+                T::fma(
+                    t_6b412,
+                    t_5ac41,
+                    T::fma(
+                        t_da661,
+                        t_127a6,
+                        T::fma(t_3d01b, t_7db43, m_t * (t_0e78f - t_4ddba)),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_39b6a = T::fma(-z_s4, t_6230c, -t_5bfa0 + t_27830);
+    let t_a4d58 = T::fma(
+        -t_39b6a,
+        t_379a8,
+        T::fma(
+            s5,
+            t_6e5ec,
+            T::fma(
+                -c5,
+                t_6631f,
+                T::fma(i4_xz, t_f342f, T::fma(i4_xy, t_7959c, i4_xx * t_6230c)),
+            ),
+        ),
+    );
+    let t_09522 = s6 * t_ef26a;
+    let t_8270f = c6 * t_da50d;
+    let t_1a180 = i5_zz * t_18469;
+    let t_6605b = i5_yz * t_92ae6;
+    let t_a959e = i5_xz * t_846c5;
+    let t_e40b3 = T::fma(z_s4, t_7959c, t_d4582 + t_45748);
+    let t_7298e = T::fma(
+        t_e40b3,
+        t_379a8,
+        T::fma(
+            i4_yz,
+            t_f342f,
+            T::fma(
+                i4_yy,
+                t_7959c,
+                T::fma(i4_xy, t_6230c, -t_09522 - t_8270f - t_1a180 - t_6605b - t_a959e),
+            ),
+        ),
+    );
+    let t_3a1e9 = T::fma(m_t, t_92ea3, m6 * t_f39d9);
+    let t_d3162 = T::fma(m_t, t_bd4f7, m6 * t_3c615);
+    let t_6e97f = T::fma(-s6, t_d3162, T::fma(c6, t_3a1e9, m5 * t_28862));
+    let t_a2897 = -t_21533 + t_b7191;
+    let t_172c0 = t_21533 - t_b7191;
+    let t_954e0 = T::fma(-m6, t_172c0, T::fma(-m_t, t_8f746, m5 * t_a2897));
+    let t_821cc = T::fma(s5, t_954e0, T::fma(-c5, t_6e97f, m4 * t_e40b3));
+    let t_457fb = -s4 * t_821cc;
+    let t_637b5 = T::fma(
+        -m5,
+        t_54319,
+        T::fma(-c6, t_d3162, T::fma(-s6, t_3a1e9, m4 * t_39b6a)),
+    );
+    let t_f92f3 = -c4 * t_637b5;
+    let t_f8b26 = t_457fb + t_f92f3;
+    let t_24aa5 = d4 * t_f8b26;
+    let t_b2f6e = m3
+        * T::fma(-x_s3, t_282ad, T::fma(y_s3, t_97bec, lane0 * (a1 + t_73393)));
+    let t_4998f = y_s3 * t_b2f6e;
+    let t_cb799 = T::fma(
+        -s4,
+        t_7298e,
+        T::fma(
+            c4,
+            t_a4d58,
+            T::fma(
+                i3_xy,
+                t_282ad,
+                T::fma(i3_xx, t_97bec, T::fma(i3_xz, t_4249d, t_24aa5 + t_4998f)),
+            ),
+        ),
+    );
+    let t_35a29 = t_e003f * t_cb799;
+    let t_9d951 = i4_xz * t_6230c;
+    let t_bddc4 = i4_yz * t_7959c;
+    let t_bc6d3 = i4_zz * t_f342f;
+    let t_8cbdb = -c5 * t_6e5ec;
+    let t_cfab1 = -s5 * t_6631f;
+    let t_04fce = a3 * t_f8b26;
+    let t_a7bf1 = x_s3 * t_b2f6e;
+    let t_f0919 = T::fma(
+        i3_yy,
+        t_282ad,
+        T::fma(
+            i3_xy,
+            t_97bec,
+            T::fma(
+                i3_yz,
+                t_4249d,
+                t_9d951 + t_bddc4 + t_bc6d3 + t_8cbdb + t_cfab1 - t_04fce - t_a7bf1,
+            ),
+        ),
+    );
+    let t_6654f = -t_2aa3b * t_f0919;
+    let t_081d5 = y_s2 * c2;
+    let t_b1cb2 = x_s2 * s2;
+    let t_ef014 = a1 + t_081d5 + t_b1cb2;
+    let t_27257 = lane0 * m2 * y_s2 * t_ef014;
+    let t_8f5af = t_7097e + t_fecc9 + t_35a29 + t_6654f + t_27257;
+    let t_0b3e3 = i2_yz * lane1;
+    let t_c75fa = lane0 * t_4f0d0;
+    let t_9a5cb = t_e003f * t_f0919;
+    let t_74e7e = t_2aa3b * t_cb799;
+    let t_13752 = a2 * (t_457fb + t_f92f3 + t_b2f6e);
+    let t_7c0ba = lane0 * t_eb2c8 * t_ef014;
+    let t_f3c33 = t_0b3e3 + t_c75fa + t_9a5cb + t_74e7e - t_13752 - t_7c0ba;
+    let t_53c00 = lane0 * m2 * t_ef014;
+    let t_06097 = (T::fma(
+        a1,
+        t_457fb + t_f92f3 + t_b2f6e + t_53c00,
+        T::fma(-s2, t_f3c33, T::fma(c2, t_8f5af, i1_zz * lane0)),
+    ))
+        .broadcast(0);
+    let t_3867a = k1 / t_06097;
+    let t_ef651 = y_s2 * y_s2;
+    let t_55a23 = x_s2 * x_s2;
+    let t_8d33c = T::fma(x_s3, t_4249d, t_3e041);
+    let t_75509 = m4 * t_f152d;
+    let t_58a8d = -c5 * t_954e0;
+    let t_a891d = -s5 * t_6e97f;
+    let t_bccc9 = T::fma(m3, t_8d33c, t_75509 + t_58a8d + t_a891d);
+    let t_ebc00 = t_e003f * t_bccc9;
+    let t_09933 = T::fma(-y_s3, t_4249d, t_e1e1a);
+    let t_a1550 = c4 * t_821cc;
+    let t_24096 = -s4 * t_637b5;
+    let t_c1218 = T::fma(m3, t_09933, t_a1550 + t_24096);
+    let t_22c1f = t_2aa3b * t_c1218;
+    let t_2c749 = a2 * (t_ebc00 + t_22c1f);
+    let t_025a9 = T::fma(
+        lane0,
+        t_59931,
+        T::fma(lane1, T::fma(m2, t_ef651 + t_55a23, i2_zz), t_2c749),
+    );
+    let t_9db95 = t_025a9.broadcast(0);
+    let t_71670 = T::fma(-t_3867a, t_9db95 * t_9db95, t_025a9.broadcast(1));
+    let t_d1a7d = k1 / t_71670;
+    let t_8e720 = s2 * i2_xz;
+    let t_8c454 = c2 * i2_yz;
+    let t_dd30f = -s2 * t_fa17d;
+    let t_c763e = -c2 * t_108ea;
+    let t_37534 = qd1 * a1;
+    let t_0fb15 = T::fma(-qd1, t_081d5 + t_b1cb2, -t_37534);
+    let t_81827 = qd1 * s2;
+    let t_ebd44 = -c5 * t_efdb8;
+    let t_c5400 = -s5 * t_ddf74;
+    let t_cb313 = z_s4 * (-t_1585f * t_1585f - t_539a7 * t_539a7);
+    let t_52d64 = m4 * (t_d9355 + t_b81c9 + t_ce0b0 + t_c6142 + t_cb313);
+    let t_d0350 = -y_s3 * t_1fea2;
+    let t_51388 = y_s3 * t_85bd6;
+    let t_884db = x_s3 * t_6765f;
+    let t_406fe = t_51388 - t_884db;
+    let t_ba7c0 = -t_406fe * t_85bd6;
+    let t_a4865 = t_d0350 + t_b81c9 + t_c6142 + t_ba7c0;
+    let t_b6d3f = c4 * t_a50ae;
+    let t_b9670 = -s4 * t_f223c;
+    let t_fac46 = -x_s3 * t_1fea2;
+    let t_6648a = t_406fe * t_6765f;
+    let t_f30f7 = t_fac46 + t_ae3f2 + t_9dfd9 + t_6648a;
+    let t_93cb0 = t_9db95 * t_3867a;
+    let t_7da7b = T::fma(
+        -t_75374,
+        t_93cb0,
+        T::fma(
+            -a2,
+            T::fma(
+                t_2aa3b,
+                T::fma(m3, t_f30f7, t_b6d3f + t_b9670),
+                t_e003f * T::fma(m3, t_a4865, t_ebd44 + t_c5400 + t_52d64),
+            ),
+            T::fma(
+                m2,
+                T::fma(
+                    -x_s2,
+                    T::fma(qd1 * c2, t_0fb15, T::fma(-y_s2, t_e579a, t_2d9bf)),
+                    y_s2 * T::fma(t_0fb15, t_81827, T::fma(-x_s2, t_e579a, t_2cb8c)),
+                ),
+                T::fma(qd1, T::fma(qd2, t_8e720 + t_8c454, t_dd30f + t_c763e), tau2),
+            ),
+        ),
+    );
+    let t_7295e = x_s3 * t_8d33c;
+    let t_a404d = y_s3 * t_09933;
+    let t_0b6e1 = t_75509 + t_58a8d + t_a891d;
+    let t_edca9 = t_a1550 + t_24096;
+    let t_30d7a = T::fma(
+        -d4,
+        t_edca9,
+        T::fma(
+            a3,
+            t_0b6e1,
+            T::fma(
+                -c4,
+                t_7298e,
+                T::fma(
+                    -s4,
+                    t_a4d58,
+                    T::fma(
+                        i3_yz,
+                        t_282ad,
+                        T::fma(
+                            i3_xz,
+                            t_97bec,
+                            T::fma(m3, t_7295e - t_a404d, i3_zz * t_4249d),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_041f6 = t_30d7a.broadcast(0);
+    let t_6aa5a = T::fma(-t_041f6, t_93cb0, t_30d7a.broadcast(1));
+    let t_e1d8d = T::fma(
+        -t_d1a7d,
+        t_6aa5a * t_6aa5a,
+        T::fma(-t_3867a, t_041f6 * t_041f6, t_30d7a.broadcast(2)),
+    );
+    let t_70141 = k1 / t_e1d8d;
+    let t_16fbc = t_041f6 * t_3867a;
+    let t_8d58e = t_d1a7d * t_6aa5a;
+    let t_60bb3 = T::fma(
+        -t_7da7b,
+        t_8d58e,
+        T::fma(
+            -t_75374,
+            t_16fbc,
+            T::fma(
+                -a3,
+                t_ebd44 + t_c5400 + t_52d64,
+                T::fma(
+                    -i3_xz,
+                    t_65c37,
+                    T::fma(
+                        -i3_yz,
+                        t_3044e,
+                        T::fma(
+                            d4,
+                            t_b6d3f + t_b9670,
+                            T::fma(
+                                c4,
+                                t_57569,
+                                T::fma(
+                                    s4,
+                                    t_be7ff,
+                                    T::fma(
+                                        -t_7d565,
+                                        t_85bd6,
+                                        T::fma(
+                                            t_422da,
+                                            t_6765f,
+                                            T::fma(m3, T::fma(-x_s3, t_a4865, y_s3 * t_f30f7), tau3),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_6bb09 = t_9d951 + t_bddc4 + t_bc6d3 + t_8cbdb + t_cfab1;
+    let t_e6825 = t_6bb09.broadcast(0);
+    let t_22e24 = T::fma(-t_e6825, t_93cb0, t_6bb09.broadcast(1));
+    let t_67891 = t_e6825 * t_3867a;
+    let t_9aabe = T::fma(
+        -t_22e24,
+        t_8d58e,
+        T::fma(-t_041f6, t_67891, t_6bb09.broadcast(2)),
+    );
+    let t_827f4 = T::fma(
+        -t_70141,
+        t_9aabe * t_9aabe,
+        T::fma(
+            -t_d1a7d,
+            t_22e24 * t_22e24,
+            T::fma(-t_3867a, t_e6825 * t_e6825, t_6bb09.broadcast(3)),
+        ),
+    );
+    let t_71119 = k1 / t_827f4;
+    let t_cd67f = t_d1a7d * t_22e24;
+    let t_73f89 = t_70141 * t_9aabe;
+    let t_d0c91 = T::fma(
+        -t_60bb3,
+        t_73f89,
+        T::fma(
+            -t_7da7b,
+            t_cd67f,
+            T::fma(
+                -t_75374,
+                t_67891,
+                T::fma(
+                    -i4_zz,
+                    t_3044e,
+                    tau4 + t_a2b5a + t_6652a + t_e7d65 - t_b2340 - t_f77b8 - t_2231f,
+                ),
+            ),
+        ),
+    );
+    let t_d8e3d = t_71119 * t_d0c91;
+    let t_6257b = i5_zz * lane0;
+    let t_92551 = m6 * z_s6 * z_s6;
+    let t_1b921 = c6 * lane0;
+    let t_2a552 = s6 * lane0;
+    let t_dbb92 = T::fma(t_c95d4, t_1b921, (-y_ct) * lane1);
+    let t_c59ba = T::fma(-x_ct, c6, y_ct * s6);
+    let t_574d7 = lane0 * t_c59ba;
+    let t_93933 = T::fma(
+        lane1,
+        t_f3d40,
+        T::fma(
+            m_t,
+            T::fma(-x_ct, t_574d7, t_c95d4 * t_dbb92),
+            T::fma(t_51ddb, t_2a552, (i6_yy + i_t_yy + t_92551) * t_1b921),
+        ),
+    );
+    let t_e235f = c6 * t_93933;
+    let t_64d1c = T::fma(t_c6546, t_2a552, x_ct * lane1);
+    let t_74d34 = T::fma(
+        lane1,
+        t_adf24,
+        T::fma(
+            m_t,
+            T::fma(y_ct, t_574d7, t_c6546 * t_64d1c),
+            T::fma(t_51ddb, t_1b921, (i6_xx + i_t_xx + t_92551) * t_2a552),
+        ),
+    );
+    let t_fb9d2 = s6 * t_74d34;
+    let t_21086 = t_09522 + t_8270f + t_1a180 + t_6605b + t_a959e;
+    let t_144bc = t_21086.broadcast(0);
+    let t_f6073 = t_144bc * t_3867a;
+    let t_e1ea9 = T::fma(-t_9db95, t_f6073, t_21086.broadcast(1));
+    let t_78a37 = T::fma(
+        -t_e1ea9,
+        t_8d58e,
+        T::fma(-t_041f6, t_f6073, t_21086.broadcast(2)),
+    );
+    let t_6ab1a = T::fma(
+        -t_78a37,
+        t_73f89,
+        T::fma(-t_e1ea9, t_cd67f, T::fma(-t_e6825, t_f6073, t_21086.broadcast(3))),
+    );
+    let t_dc2ca = T::fma(
+        -t_71119,
+        t_6ab1a * t_6ab1a,
+        T::fma(
+            -t_70141,
+            t_78a37 * t_78a37,
+            T::fma(
+                -t_d1a7d,
+                t_e1ea9 * t_e1ea9,
+                T::fma(
+                    -t_3867a,
+                    t_144bc * t_144bc,
+                    (t_6257b + t_e235f + t_fb9d2).broadcast(0),
+                ),
+            ),
+        ),
+    );
+    let t_419ba = k1 / t_dc2ca;
+    let t_3f882 = t_d1a7d * t_e1ea9;
+    let t_84cf4 = t_70141 * t_78a37;
+    let t_aadc3 = t_71119 * t_6ab1a;
+    let t_64b8c = T::fma(
+        -t_d0c91,
+        t_aadc3,
+        T::fma(
+            -t_60bb3,
+            t_84cf4,
+            T::fma(
+                -t_7da7b,
+                t_3f882,
+                T::fma(
+                    -t_75374,
+                    t_f6073,
+                    tau5 + t_118fa + t_03e0a + t_ba1e3 + t_8e771 + t_4ca95 + t_60149
+                        + t_5bb4d,
+                ),
+            ),
+        ),
+    );
+    let t_f7ffb = t_419ba * t_64b8c;
+    let t_eb257 = x_ct * t_64d1c;
+    let t_234ca = y_ct * t_dbb92;
+    let t_28046 = i6_zz + i_t_zz;
+    let t_41cf4 = T::fma(
+        lane1,
+        t_28046,
+        T::fma(m_t, t_eb257 - t_234ca, T::fma(t_f3d40, t_1b921, t_adf24 * t_2a552)),
+    );
+    let t_aca50 = T::fma(
+        t_5ac41,
+        t_28046,
+        T::fma(t_f3d40, t_127a6, T::fma(t_adf24, t_7db43, m_t * (t_4ddba - t_0e78f))),
+    );
+    let t_2b542 = t_aca50.broadcast(0);
+    let t_4e92f = t_2b542 * t_3867a;
+    let t_ba9c9 = T::fma(-t_9db95, t_4e92f, t_aca50.broadcast(1));
+    let t_cd23e = T::fma(
+        -t_ba9c9,
+        t_8d58e,
+        T::fma(-t_041f6, t_4e92f, t_aca50.broadcast(2)),
+    );
+    let t_d98fb = T::fma(
+        -t_cd23e,
+        t_73f89,
+        T::fma(-t_ba9c9, t_cd67f, T::fma(-t_e6825, t_4e92f, t_aca50.broadcast(3))),
+    );
+    let t_be594 = T::fma(
+        -t_d98fb,
+        t_aadc3,
+        T::fma(
+            -t_cd23e,
+            t_84cf4,
+            T::fma(-t_ba9c9, t_3f882, T::fma(-t_2b542, t_f6073, t_41cf4.broadcast(0))),
+        ),
+    );
+    let t_23398 = t_419ba * t_be594;
+    let t_dbe51 = T::fma(
+        -t_419ba,
+        t_be594 * t_be594,
+        T::fma(
+            -t_71119,
+            t_d98fb * t_d98fb,
+            T::fma(
+                -t_70141,
+                t_cd23e * t_cd23e,
+                T::fma(
+                    -t_d1a7d,
+                    t_ba9c9 * t_ba9c9,
+                    T::fma(-t_3867a, t_2b542 * t_2b542, t_41cf4.broadcast(1)),
+                ),
+            ),
+        ),
+    );
+    let t_02788 = k1 / t_dbe51;
+    let t_23f09 = t_d1a7d * t_ba9c9;
+    let t_ba961 = t_70141 * t_cd23e;
+    let t_68143 = t_71119 * t_d98fb;
+    let t_30632 = t_02788
+        * T::fma(
+            -t_64b8c,
+            t_23398,
+            T::fma(
+                -t_d0c91,
+                t_68143,
+                T::fma(
+                    -t_60bb3,
+                    t_ba961,
+                    T::fma(
+                        -t_7da7b,
+                        t_23f09,
+                        T::fma(
+                            -t_75374,
+                            t_4e92f,
+                            tau6 + t_6de5c + t_8fd5e + t_69c40 + t_3fbb6 + t_121f0
+                                + t_e4c15,
+                        ),
+                    ),
+                ),
+            ),
+        );
+    let t_14c2d = -t_23398 * t_30632;
+    let t_9a25d = t_f7ffb + t_14c2d;
+    let t_e67de = -t_9a25d * t_aadc3;
+    let t_9895d = -t_68143 * t_30632;
+    let t_0b2d1 = t_d8e3d + t_e67de + t_9895d;
+    let t_e15e3 = T::fma(
+        -t_ba961,
+        t_30632,
+        T::fma(-t_9a25d, t_84cf4, T::fma(-t_0b2d1, t_73f89, t_70141 * t_60bb3)),
+    );
+    let t_f0f7a = T::fma(
+        -t_23f09,
+        t_30632,
+        T::fma(
+            -t_9a25d,
+            t_3f882,
+            T::fma(-t_0b2d1, t_cd67f, T::fma(-t_e15e3, t_8d58e, t_d1a7d * t_7da7b)),
+        ),
+    );
+    let t_931af = T::fma(
+        -t_4e92f,
+        t_30632,
+        T::fma(
+            -t_9a25d,
+            t_f6073,
+            T::fma(
+                -t_0b2d1,
+                t_67891,
+                T::fma(-t_e15e3, t_16fbc, T::fma(-t_f0f7a, t_93cb0, t_75374 * t_3867a)),
+            ),
+        ),
+    );
+    // q̈, joint 1 · value #45761dd3
+    let qdd_1 = t_931af.lane(0);
+    // q̈, joint 2 · value #ad949f33
+    let qdd_2 = t_f0f7a.lane(0);
+    // q̈, joint 3 · value #1863ba99
+    let qdd_3 = t_e15e3.lane(0);
+    // q̈, joint 4 · value #173f5914
+    let qdd_4 = t_0b2d1.lane(0);
+    // q̈, joint 5 · value #b8f7eec1
+    let qdd_5 = t_9a25d.lane(0);
+    // q̈, joint 6 · value #6a940dcb
+    let qdd_6 = t_30632.lane(0);
+    // ∂q̈1/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #88201fb9
+    let dqdd_dq_1 = k0.lane(0);
+    let t_67b02 = T::fma(-lane0, t_93cb0, lane1);
+    let t_8fb2c = T::fma(-t_67b02, t_8d58e, T::fma(-lane0, t_16fbc, lane4));
+    let t_fb171 = T::fma(
+        -t_8fb2c,
+        t_73f89,
+        T::fma(-t_67b02, t_cd67f, T::fma(-lane0, t_67891, lane3)),
+    );
+    let t_b2d21 = T::fma(
+        -t_fb171,
+        t_aadc3,
+        T::fma(-t_8fb2c, t_84cf4, T::fma(-t_67b02, t_3f882, (-lane0) * t_f6073)),
+    );
+    let t_ff796 = t_02788
+        * T::fma(
+            -t_b2d21,
+            t_23398,
+            T::fma(
+                -t_fb171,
+                t_68143,
+                T::fma(-t_8fb2c, t_ba961, T::fma(-t_67b02, t_23f09, (-lane0) * t_4e92f)),
+            ),
+        );
+    let t_ee606 = T::fma(-t_23398, t_ff796, t_419ba * t_b2d21);
+    let t_26c66 = T::fma(
+        -t_68143,
+        t_ff796,
+        T::fma(-t_ee606, t_aadc3, t_71119 * t_fb171),
+    );
+    let t_94f7f = T::fma(
+        -t_ba961,
+        t_ff796,
+        T::fma(-t_ee606, t_84cf4, T::fma(-t_26c66, t_73f89, t_70141 * t_8fb2c)),
+    );
+    let t_c30e1 = T::fma(
+        -t_23f09,
+        t_ff796,
+        T::fma(
+            -t_ee606,
+            t_3f882,
+            T::fma(-t_26c66, t_cd67f, T::fma(-t_94f7f, t_8d58e, t_d1a7d * t_67b02)),
+        ),
+    );
+    let t_46e00 = T::fma(
+        -t_4e92f,
+        t_ff796,
+        T::fma(
+            -t_ee606,
+            t_f6073,
+            T::fma(
+                -t_26c66,
+                t_67891,
+                T::fma(-t_94f7f, t_16fbc, T::fma(-t_c30e1, t_93cb0, lane0 * t_3867a)),
+            ),
+        ),
+    );
+    let t_7fde7 = k2 * t_13752;
+    let t_3d08a = m2 * lane1;
+    let t_07088 = T::fma(lane1, qd1, (-lane0) * qd2);
+    let t_4e4fb = i2_xy * t_07088;
+    let t_d9a73 = T::fma(-t_4249d, t_6765f, qd3 * t_282ad);
+    let t_8373a = T::fma(-qd3, t_97bec, t_4249d * t_85bd6);
+    let t_b18c1 = T::fma(-t_539a7, t_f342f, t_5ac7d * t_7959c);
+    let t_3ff27 = T::fma(-t_5ac7d, t_6230c, t_1585f * t_f342f);
+    let t_7105f = T::fma(-t_1585f, t_7959c, t_539a7 * t_6230c);
+    let t_c1e64 = T::fma(-t_65c97, t_18469, t_bdbb2 * t_92ae6);
+    let t_86632 = T::fma(-t_bdbb2, t_846c5, t_600f7 * t_18469);
+    let t_2a548 = T::fma(-t_600f7, t_92ae6, t_65c97 * t_846c5);
+    let t_9271a = -y_ct * t_11a32;
+    let t_cff94 = -z_ct * t_c4edd;
+    let t_c8c37 = t_9271a + t_cff94;
+    let t_832ca = T::fma(k2, t_987ed, -t_263ea);
+    let t_2a684 = T::fma(k2, t_d8673, -t_3669f);
+    let t_8943c = t_4d8f7 + t_deb44 + t_7825d + t_80b92 + t_11e3d + t_f0e70;
+    let t_d0bb7 = T::fma(-t_d0682, t_127a6, t_11a32 * t_7db43);
+    let t_b0915 = T::fma(-t_c4edd, t_7db43, t_d0682 * t_5ac41);
+    let t_431e8 = T::fma(-t_11a32, t_5ac41, t_c4edd * t_127a6);
     let t_492cf = T::fma(
         -qd6,
         t_da50d,
@@ -1723,19 +1280,6 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_1e55d = t_8cca1 + t_cff94;
     let t_6da08 = T::fma(k2, t_69838, -t_fda0b);
     let t_4cb63 = -t_167e3 - t_9f987 - t_051e3 - t_e94ff - t_3137b - t_0a5e0;
-    let t_ef26a = T::fma(
-        -t_3c615,
-        t_335d7,
-        T::fma(
-            t_adf24,
-            t_5ac41,
-            T::fma(
-                t_51ddb,
-                t_127a6,
-                T::fma(t_d902c, t_7db43, m_t * T::fma(y_ct, t_8f746, t_c6546 * t_bd4f7)),
-            ),
-        ),
-    );
     let t_87847 = T::fma(
         qd6,
         t_ef26a,
@@ -1778,34 +1322,9 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_6583a = T::fma(
-        i5_yz,
-        t_18469,
-        T::fma(
-            i5_yy,
-            t_92ae6,
-            T::fma(
-                i5_xy,
-                t_846c5,
-                T::fma(
-                    t_6b412,
-                    t_5ac41,
-                    T::fma(
-                        t_da661,
-                        t_127a6,
-                        T::fma(
-                            t_3d01b,
-                            t_7db43,
-                            m_t * T::fma(-x_ct, t_bd4f7, y_ct * t_92ea3),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_3e11e = T::fma(
+    let t_02524 = T::fma(
         -qd5,
-        t_6583a,
+        t_6e5ec,
         T::fma(
             -s6,
             t_87847,
@@ -1829,21 +1348,12 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_5b5c4 = T::fma(k2, t_3669f, -t_d8673);
     let t_7d936 = t_5b5c4 * t_92ea3;
     let t_f6897 = T::fma(k2, t_fda0b, -t_69838);
-    let t_5b0ee = t_f6897 * t_bd4f7;
+    let t_7d2b5 = t_bd4f7 * t_f6897;
     let t_16b6b = t_9271a + t_8cca1;
     let t_bae54 = t_16b6b * t_8f746;
     let t_ed45a = t_11a32 * t_3c615;
     let t_d7f23 = t_d0682 * t_f39d9;
-    let t_6631f = T::fma(
-        -s6,
-        t_da50d,
-        T::fma(
-            c6,
-            t_ef26a,
-            T::fma(i5_xz, t_18469, T::fma(i5_xy, t_92ae6, i5_xx * t_846c5)),
-        ),
-    );
-    let t_b498e = T::fma(
+    let t_7288e = T::fma(
         qd5,
         t_6631f,
         T::fma(
@@ -1883,7 +1393,7 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
                                                         * T::fma(
                                                             d7,
                                                             -t_da285 - t_51bae,
-                                                            t_7d936 + t_5b0ee + t_bae54,
+                                                            t_7d936 + t_7d2b5 + t_bae54,
                                                         ),
                                                 ),
                                             ),
@@ -1897,44 +1407,15 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_155cf = T::fma(
-        t_e40b3,
-        t_379a8,
-        T::fma(
-            -i5_xz,
-            t_846c5,
-            T::fma(
-                -i5_yz,
-                t_92ae6,
-                T::fma(
-                    -i5_zz,
-                    t_18469,
-                    T::fma(
-                        -c6,
-                        t_da50d,
-                        T::fma(
-                            -s6,
-                            t_ef26a,
-                            T::fma(
-                                i4_yz,
-                                t_f342f,
-                                T::fma(i4_yy, t_7959c, i4_xy * t_6230c),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_8a322 = T::fma(
+    let t_34958 = T::fma(
         -qd4,
-        t_155cf,
+        t_7298e,
         T::fma(
             s5,
-            t_b498e,
+            t_7288e,
             T::fma(
                 -c5,
-                t_3e11e,
+                t_02524,
                 T::fma(
                     -t_4ba18,
                     t_7959c,
@@ -1966,22 +1447,9 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_97a05 = i5_zz * t_2a548;
     let t_776d2 = i5_yz * t_86632;
     let t_7d02a = i5_xz * t_c1e64;
-    let t_48105 = T::fma(
-        -t_39b6a,
-        t_379a8,
-        T::fma(
-            s5,
-            t_6583a,
-            T::fma(
-                -c5,
-                t_6631f,
-                T::fma(i4_xz, t_f342f, T::fma(i4_xy, t_7959c, i4_xx * t_6230c)),
-            ),
-        ),
-    );
-    let t_54e4c = T::fma(
+    let t_6b73d = T::fma(
         qd4,
-        t_48105,
+        t_a4d58,
         T::fma(
             -t_973ee,
             t_f342f,
@@ -2009,85 +1477,42 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_edca9 = t_a1550 + t_24096;
-    let t_2cda1 = d4 * t_6765f;
-    let t_0b6e1 = t_75509 + t_58a8d + t_a891d;
     let t_ee153 = T::fma(k2, t_b9730, -t_2859a);
-    let t_f8b26 = t_457fb + t_f92f3;
-    let t_11130 = qd3 * a3;
-    let t_de1ba = T::fma(
-        -t_b7363,
-        t_fc24e,
-        T::fma(
-            -a3,
-            t_f8b26,
-            T::fma(
-                -s5,
-                t_6631f,
-                T::fma(
-                    -c5,
-                    t_6583a,
-                    T::fma(
-                        i4_zz,
-                        t_f342f,
-                        T::fma(
-                            i4_yz,
-                            t_7959c,
-                            T::fma(
-                                i4_xz,
-                                t_6230c,
-                                T::fma(
-                                    i3_yy,
-                                    t_282ad,
-                                    T::fma(i3_xy, t_97bec, i3_yz * t_4249d),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_9864f = T::fma(
+    let t_3a9fc = T::fma(
         -t_df17e,
-        t_de1ba,
+        t_f0919,
         T::fma(
-            t_f8b26,
-            t_11130,
+            -t_0b6e1,
+            t_ee153,
             T::fma(
-                -t_0b6e1,
-                t_ee153,
+                t_edca9,
+                t_2cda1,
                 T::fma(
-                    t_edca9,
-                    t_2cda1,
+                    -s4,
+                    t_6b73d,
                     T::fma(
-                        -s4,
-                        t_54e4c,
+                        c4,
+                        t_34958,
                         T::fma(
-                            c4,
-                            t_8a322,
+                            -t_da234,
+                            t_282ad,
                             T::fma(
-                                -t_da234,
-                                t_282ad,
+                                t_4249d,
+                                t_7d565,
                                 T::fma(
-                                    t_4249d,
-                                    t_7d565,
+                                    i3_xy,
+                                    t_8373a,
                                     T::fma(
-                                        i3_xy,
-                                        t_8373a,
+                                        i3_xx,
+                                        t_d9a73,
                                         T::fma(
-                                            i3_xx,
-                                            t_d9a73,
-                                            m3
-                                                * T::fma(
-                                                    x_s3,
-                                                    t_d11e2,
-                                                    T::fma(
-                                                        -t_8d33c,
-                                                        T::fma(k2, t_51388, -t_3555d),
-                                                        t_09933 * t_ca2b1,
-                                                    ),
-                                                ),
+                                            m3,
+                                            T::fma(
+                                                -t_8d33c,
+                                                T::fma(k2, t_51388, -t_884db),
+                                                t_a404d * t_6765f,
+                                            ),
+                                            qd3 * (t_04fce + t_a7bf1),
                                         ),
                                     ),
                                 ),
@@ -2098,72 +1523,48 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_ad140 = x_s3 * t_85bd6;
     let t_5a058 = T::fma(t_539a7, t_39b6a, t_1585f * t_e40b3) * t_379a8;
     let t_18177 = i4_xz * t_b18c1;
     let t_129e6 = i4_yz * t_3ff27;
     let t_7e1cb = i4_zz * t_7105f;
     let t_74da1 = t_973ee * t_7959c;
     let t_39446 = -t_091a5 * t_6230c;
-    let t_c6f1a = -c5 * t_b498e;
-    let t_4bb54 = -s5 * t_3e11e;
+    let t_3fc91 = -c5 * t_7288e;
+    let t_d3a3a = -s5 * t_02524;
     let t_9b0b1 = T::fma(k2, t_2859a, -t_b9730);
-    let t_adef4 = a3 * t_85bd6;
-    let t_12ee6 = qd3 * d4;
-    let t_2fcd0 = T::fma(
-        t_b7363,
-        t_ced8d,
-        T::fma(
-            d4,
-            t_f8b26,
-            T::fma(
-                -s4,
-                t_155cf,
-                T::fma(
-                    c4,
-                    t_48105,
-                    T::fma(i3_xy, t_282ad, T::fma(i3_xx, t_97bec, i3_xz * t_4249d)),
-                ),
-            ),
-        ),
-    );
-    let t_98ebf = T::fma(
+    let t_97fe8 = T::fma(
         t_df17e,
-        t_2fcd0,
+        t_cb799,
         T::fma(
-            t_f8b26,
-            t_12ee6,
+            t_0b6e1,
+            t_adef4,
             T::fma(
-                t_0b6e1,
-                t_adef4,
+                -t_edca9,
+                t_9b0b1,
                 T::fma(
-                    -t_edca9,
-                    t_9b0b1,
+                    -t_4249d,
+                    t_422da,
                     T::fma(
-                        -t_4249d,
-                        t_422da,
+                        t_da234,
+                        t_97bec,
                         T::fma(
-                            t_da234,
-                            t_97bec,
+                            i3_yy,
+                            t_8373a,
                             T::fma(
-                                i3_yy,
-                                t_8373a,
+                                i3_xy,
+                                t_d9a73,
                                 T::fma(
-                                    i3_xy,
-                                    t_d9a73,
+                                    m3,
                                     T::fma(
-                                        m3,
-                                        T::fma(
-                                            y_s3,
-                                            t_d11e2,
-                                            T::fma(
-                                                t_8d33c,
-                                                t_ad140,
-                                                (-t_09933) * T::fma(k2, t_3555d, -t_51388),
-                                            ),
-                                        ),
+                                        t_85bd6,
+                                        t_7295e,
+                                        (-t_09933) * T::fma(k2, t_884db, -t_51388),
+                                    ),
+                                    T::fma(
+                                        qd3,
+                                        t_24aa5 + t_4998f,
                                         t_5a058 + t_18177 + t_129e6 + t_7e1cb + t_74da1 + t_39446
-                                            + t_c6f1a + t_4bb54,
+                                            + t_3fc91 + t_d3a3a,
                                     ),
                                 ),
                             ),
@@ -2173,51 +1574,37 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_c334b = T::fma(
-        -t_eb2c8,
-        t_74431,
+    let t_36e4f = T::fma(
+        -t_2aa3b,
+        t_97fe8,
         T::fma(
-            -a2,
-            t_891f1,
+            t_e003f,
+            t_3a9fc,
             T::fma(
-                t_2aa3b,
-                t_2fcd0,
-                T::fma(t_e003f, t_de1ba, T::fma(lane0, t_8c049, i2_yz * lane1)),
-            ),
-        ),
-    );
-    let t_c8d9a = T::fma(
-        -qd2,
-        t_c334b,
-        T::fma(
-            -t_2aa3b,
-            t_98ebf,
-            T::fma(
-                t_e003f,
-                t_9864f,
+                lane0,
+                t_a8b7e,
                 T::fma(
-                    s2,
-                    t_899e0,
+                    c2,
+                    t_4e4fb,
                     T::fma(
-                        lane1,
-                        t_9d3fd,
+                        t_07088,
+                        t_35a23,
                         T::fma(
-                            i2_xy,
-                            t_aeb38,
+                            lane1,
                             T::fma(
-                                i2_xx,
-                                t_32278,
-                                T::fma(
-                                    a2,
-                                    T::fma(qd2, t_891f1, (-t_ed7ea) * t_81827),
-                                    m2
-                                        * T::fma(
-                                            t_ef651 * lane1,
-                                            t_81827,
-                                            x_s2
-                                                * T::fma(-T::fma(k2, t_081d5, t_b1cb2), t_fdea6, t_7784a),
-                                        ),
-                                ),
+                                -qd1 * T::fma(k2, t_081d5, t_b1cb2),
+                                t_eb2c8,
+                                t_b17d8 + t_f437c,
+                            ),
+                            T::fma(
+                                T::fma(t_ef651, t_3d08a, -t_2c749),
+                                t_81827,
+                                qd2
+                                    * T::fma(
+                                        k2,
+                                        t_7c0ba,
+                                        -t_74e7e - t_9a5cb - t_c75fa - t_0b3e3 + t_7fde7,
+                                    ),
                             ),
                         ),
                     ),
@@ -2228,47 +1615,253 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let t_78174 = t_e003f * t_c1218;
     let t_43e75 = -t_2aa3b * t_bccc9;
     let t_7ee29 = t_78174 + t_43e75;
-    let t_c4cf1 = qd1 * a2;
-    let t_d8a5b = T::fma(
-        t_1b491,
-        t_74431,
+    let t_55b82 = T::fma(
+        t_2aa3b,
+        t_3a9fc,
         T::fma(
-            -t_2aa3b,
-            t_de1ba,
-            T::fma(t_e003f, t_2fcd0, T::fma(lane0, t_fb631, i2_xz * lane1)),
+            t_e003f,
+            t_97fe8,
+            T::fma(
+                lane0,
+                t_4b8a2,
+                T::fma(
+                    t_07088,
+                    t_71ff6,
+                    T::fma(
+                        s2,
+                        t_4e4fb,
+                        T::fma(
+                            lane1,
+                            T::fma(
+                                qd1 * T::fma(-k2, t_b1cb2, -t_081d5),
+                                t_1b491,
+                                -t_a443e - t_2723a,
+                            ),
+                            T::fma(
+                                qd2,
+                                T::fma(k2, t_27257, t_7097e + t_fecc9 + t_35a29 + t_6654f),
+                                qd1
+                                    * T::fma(
+                                        k2 * t_7ee29,
+                                        t_73393,
+                                        c2 * T::fma(t_55a23, t_3d08a, t_2c749),
+                                    ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
         ),
     );
-    let t_13287 = T::fma(
-        qd2,
-        t_d8a5b,
+    let t_902cf = T::fma(c2, t_931af, (-s2) * t_7acd3);
+    let t_f2fbb = t_e003f * t_902cf;
+    let t_261eb = qd1 * t_7a959;
+    let t_99a49 = s2 * t_931af;
+    let t_5cb8b = -t_261eb - t_99a49;
+    let t_5aa23 = t_2aa3b * t_5cb8b;
+    let t_af065 = t_22637 + t_f2fbb + t_5aa23;
+    let t_54e85 = s4 * t_af065;
+    let t_3467a = c4 * t_e15e3;
+    let t_57c9f = t_9e0cc + t_f7ffb + t_14c2d + t_54e85 + t_3467a;
+    let t_7a8a5 = s6 * t_57c9f;
+    let t_30474 = c4 * t_af065;
+    let t_9c7d7 = s4 * t_e15e3;
+    let t_cd48f = t_b5776 + t_30474 - t_9c7d7;
+    let t_1e95d = -c5 * t_cd48f;
+    let t_f329d = t_e003f * t_5cb8b;
+    let t_33c10 = -t_2aa3b * t_902cf;
+    let t_4db2b = t_4c785 + t_d8e3d + t_e67de + t_9895d + t_f329d + t_33c10;
+    let t_326fd = -s5 * t_4db2b;
+    let t_52847 = t_e0b9f + t_1e95d + t_326fd;
+    let t_c51bb = c6 * t_52847;
+    let t_436a3 = t_c2969 - t_b7ee6 - t_7a8a5 - t_c51bb;
+    let t_cea9c = T::fma(a2, t_f0f7a, t_2d9bf + t_b7d7c);
+    let t_c0386 = t_2aa3b * t_cea9c;
+    let t_67130 = T::fma(-d4, t_e15e3, t_f941f + t_ae3f2 + t_ac1c7 + t_c0386);
+    let t_13d85 = s4 * t_67130;
+    let t_5c6d2 = t_4c785 + t_f329d + t_33c10;
+    let t_4a6a3 = a1 * t_931af;
+    let t_e2184 = T::fma(
+        -d4,
+        t_af065,
         T::fma(
-            t_2aa3b,
-            t_9864f,
+            a3,
+            t_5c6d2,
+            T::fma(a2, T::fma(-k2, t_261eb, -t_99a49), t_586ba - t_4a6a3),
+        ),
+    );
+    let t_5177a = c4 * t_e2184;
+    let t_46646 = t_13d85 - t_5177a;
+    let t_1f9e5 = c6 * t_46646;
+    let t_e925f = c4 * t_67130;
+    let t_bedf2 = s4 * t_e2184;
+    let t_3bbe3 = t_e925f + t_bedf2;
+    let t_aaca3 = t_e003f * t_cea9c;
+    let t_9beda = a3 * t_e15e3;
+    let t_0f148 = t_d9355 + t_b81c9 + t_ce0b0 + t_aaca3 + t_9beda;
+    let t_0dfea = T::fma(-s5, t_0f148, (-c5) * t_3bbe3);
+    let t_ebb27 = -s6 * t_0dfea;
+    let t_5098d = s5 * t_cd48f;
+    let t_10bdf = c5 * t_4db2b;
+    let t_0603f = t_9cce7 + t_30632 - t_5098d + t_10bdf;
+    let t_4feb7 = t_b7ee6 + t_c51bb + t_7a8a5;
+    let t_7bdfb = T::fma(
+        -z_ct,
+        t_4feb7,
+        T::fma(x_ct, t_0603f, T::fma(d7, t_436a3, t_beb58 + t_d26f7 + t_1f9e5 + t_ebb27)),
+    );
+    let t_aec08 = s5 * t_3bbe3;
+    let t_fd008 = c5 * t_0f148;
+    let t_3ed0b = c6 * t_57c9f;
+    let t_7fd8e = -s6 * t_52847;
+    let t_adbda = t_b16da + t_3ed0b + t_7fd8e;
+    let t_268b5 = T::fma(
+        -x_ct,
+        t_adbda,
+        T::fma(y_ct, t_4feb7, t_34824 + t_e0872 + t_1d8db - t_aec08 + t_fd008),
+    );
+    let t_f80a7 = T::fma(z_s6, t_436a3, t_1f9e5 + t_ebb27);
+    let t_276f4 = T::fma(
+        -t_f80a7,
+        t_335d7,
+        T::fma(
+            t_adf24,
+            t_0603f,
             T::fma(
-                t_e003f,
-                t_98ebf,
+                t_51ddb,
+                t_adbda,
                 T::fma(
-                    -lane1,
-                    t_d0fd7,
+                    t_d902c,
+                    t_4feb7,
                     T::fma(
-                        c2,
-                        t_899e0,
+                        m_t,
+                        T::fma(y_ct, t_268b5, t_c6546 * t_7bdfb),
+                        t_55a1f + t_91a6a,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_4479f = c6 * t_276f4;
+    let t_35d03 = t_b16da + t_7dd9f + t_3ed0b + t_7fd8e;
+    let t_fc2ec = c6 * t_0dfea;
+    let t_31116 = s6 * t_46646;
+    let t_e816e = T::fma(
+        -y_ct,
+        t_0603f,
+        T::fma(z_ct, t_adbda, T::fma(d7, t_35d03, t_afc1d + t_9dce5 + t_fc2ec + t_31116)),
+    );
+    let t_b4735 = T::fma(z_s6, t_35d03, t_fc2ec + t_31116);
+    let t_ac836 = T::fma(
+        t_b4735,
+        t_335d7,
+        T::fma(
+            t_f3d40,
+            t_0603f,
+            T::fma(
+                t_e32c6,
+                t_adbda,
+                T::fma(
+                    t_51ddb,
+                    t_4feb7,
+                    T::fma(
+                        m_t,
+                        T::fma(-x_ct, t_268b5, t_c95d4 * t_e816e),
+                        t_da9ff + t_5a164,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_356d8 = -s6 * t_ac836;
+    let t_4dd99 = -t_9cce7 + t_5098d - t_10bdf;
+    let t_ac5a4 = T::fma(
+        i5_xz,
+        t_57c9f,
+        T::fma(
+            i5_xy,
+            t_4dd99,
+            T::fma(i5_xx, t_52847, t_32364 + t_e1532 + t_4479f + t_356d8),
+        ),
+    );
+    let t_00390 = T::fma(
+        i5_yz,
+        t_57c9f,
+        T::fma(
+            i5_yy,
+            t_4dd99,
+            T::fma(
+                i5_xy,
+                t_52847,
+                T::fma(
+                    t_6b412,
+                    t_0603f,
+                    T::fma(
+                        t_da661,
+                        t_adbda,
                         T::fma(
-                            i2_yy,
-                            t_aeb38,
+                            t_3d01b,
+                            t_4feb7,
                             T::fma(
-                                t_b4e48,
-                                t_3cf95,
+                                m_t,
+                                T::fma(-x_ct, t_7bdfb, y_ct * t_e816e),
+                                t_8fd5e + t_69c40 + t_66f97 + t_0966e,
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_a0fa6 = -t_9e0cc - t_3467a - t_54e85;
+    let t_2c94f = T::fma(z_s4, t_e17d2 - t_b5776 + t_9c7d7 - t_30474, t_5177a - t_13d85);
+    let t_7fb4d = T::fma(
+        -t_2c94f,
+        t_379a8,
+        T::fma(
+            i4_xz,
+            t_4db2b,
+            T::fma(
+                i4_xy,
+                t_a0fa6,
+                T::fma(
+                    i4_xx,
+                    t_cd48f,
+                    T::fma(s5, t_00390, T::fma(-c5, t_ac5a4, t_48532 + t_b3d64)),
+                ),
+            ),
+        ),
+    );
+    let t_07fe8 = T::fma(
+        z_s4,
+        -t_9e0cc + t_5b951 - t_3467a - t_54e85,
+        t_e925f + t_bedf2,
+    );
+    let t_3291d = T::fma(
+        t_07fe8,
+        t_379a8,
+        T::fma(
+            i4_yz,
+            t_4db2b,
+            T::fma(
+                i4_yy,
+                t_a0fa6,
+                T::fma(
+                    i4_xy,
+                    t_cd48f,
+                    T::fma(
+                        -c6,
+                        t_ac836,
+                        T::fma(
+                            -i5_xz,
+                            t_52847,
+                            T::fma(
+                                -i5_yz,
+                                t_4dd99,
                                 T::fma(
-                                    T::fma(c2, t_ed7ea, k2 * s2 * t_7ee29),
-                                    t_c4cf1,
-                                    m2
-                                        * T::fma(
-                                            t_55a23 * lane1,
-                                            t_01dce,
-                                            y_s2
-                                                * T::fma(T::fma(-k2, t_b1cb2, -t_081d5), t_fdea6, t_7784a),
-                                        ),
+                                    -i5_zz,
+                                    t_57c9f,
+                                    T::fma(-s6, t_276f4, t_118fa + t_03e0a + t_c4792 + t_e92b8),
                                 ),
                             ),
                         ),
@@ -2277,81 +1870,193 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_9deb4 = T::fma(-c2, t_c334b, (-s2) * t_d8a5b);
-    let t_17c95 = t_85bd6 * t_98ebf;
-    let t_6389e = t_2d9bf + t_8eb33;
+    let t_0f5df = T::fma(m6, t_b4735, m_t * t_e816e);
+    let t_20d1a = T::fma(m6, t_f80a7, m_t * t_7bdfb);
+    let t_307be = T::fma(m5, t_0dfea, T::fma(-s6, t_20d1a, c6 * t_0f5df));
+    let t_56505 = t_aec08 - t_fd008;
+    let t_3feac = T::fma(
+        m5,
+        t_56505,
+        T::fma(-m_t, t_268b5, (-m6) * (t_183ee - t_aec08 + t_fd008)),
+    );
+    let t_30128 = T::fma(m4, t_07fe8, T::fma(s5, t_3feac, (-c5) * t_307be));
+    let t_4231e = -s4 * t_30128;
+    let t_81d38 = T::fma(
+        m4,
+        t_2c94f,
+        T::fma(-c6, t_20d1a, T::fma(-m5, t_46646, (-s6) * t_0f5df)),
+    );
+    let t_e675d = -c4 * t_81d38;
+    let t_1b383 = t_4231e + t_e675d;
+    let t_351e7 = m3
+        * T::fma(
+            -x_s3,
+            t_5c6d2,
+            T::fma(
+                y_s3,
+                t_af065,
+                T::fma(a2, T::fma(k2, t_261eb, t_99a49), t_16c48 + t_4a6a3),
+            ),
+        );
+    let t_81f63 = T::fma(
+        y_s3,
+        t_351e7,
+        T::fma(
+            i3_xz,
+            t_e15e3,
+            T::fma(
+                i3_xy,
+                t_5c6d2,
+                T::fma(
+                    i3_xx,
+                    t_af065,
+                    T::fma(
+                        d4,
+                        t_1b383,
+                        T::fma(-s4, t_3291d, T::fma(c4, t_7fb4d, t_4e3a4 + t_19c7d)),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_3fe04 = T::fma(
+        -x_s3,
+        t_351e7,
+        T::fma(
+            i3_yz,
+            t_e15e3,
+            T::fma(
+                i3_yy,
+                t_5c6d2,
+                T::fma(
+                    i3_xy,
+                    t_af065,
+                    T::fma(
+                        -a3,
+                        t_1b383,
+                        T::fma(
+                            i4_zz,
+                            t_4db2b,
+                            T::fma(
+                                i4_yz,
+                                t_a0fa6,
+                                T::fma(
+                                    i4_xz,
+                                    t_cd48f,
+                                    T::fma(
+                                        -s5,
+                                        t_ac5a4,
+                                        T::fma(-c5, t_00390, t_2231f - t_a2b5a + t_f4b66 + t_1d297),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_647f4 = T::fma(
+        -x_s2,
+        t_5cb8b,
+        T::fma(y_s2, t_902cf, T::fma(t_5bf99 - t_5c68e, t_7acd3, t_4a6a3)),
+    );
+    let t_e4c63 = t_2aa3b
+        * T::fma(
+            m3,
+            T::fma(x_s3, t_e15e3, t_d0350 + t_b81c9 + t_ba7c0 + t_aaca3),
+            T::fma(
+                m4,
+                t_d9355 + t_b81c9 + t_ce0b0 + t_cb313 + t_aaca3 + t_9beda,
+                T::fma(-s5, t_307be, (-c5) * t_3feac),
+            ),
+        );
+    let t_5e123 = t_e003f
+        * T::fma(
+            m3,
+            T::fma(-y_s3, t_e15e3, t_fac46 + t_ae3f2 + t_6648a + t_c0386),
+            T::fma(-s4, t_81d38, c4 * t_30128),
+        );
+    let t_e4937 = t_85bd6 * t_97fe8;
+    let t_19ca6 = a1 * t_b7ded;
+    let t_6389e = T::fma(-c2, t_19ca6, t_2d9bf);
     let t_a5d11 = T::fma(-lane1, t_1b491, t_78174 + t_43e75);
-    let t_4a4c6 = t_9e7ca + t_2cb8c;
+    let t_4a4c6 = T::fma(-s2, t_19ca6, t_2cb8c);
     let t_235f0 = T::fma(lane1, t_eb2c8, t_ebc00 + t_22c1f);
-    let t_1a58c = t_6765f * t_9864f;
-    let t_e636a = t_97bec * t_61f83;
-    let t_da6ee = t_d51de + t_afd4e;
-    let t_ef4af = t_de1ba * t_da6ee;
-    let t_accbb = t_72a85 + t_3bcac;
-    let t_6d26d = t_bccc9 * t_accbb;
-    let t_238d0 = t_282ad * t_e0a9e;
-    let t_75cd3 = t_cf24e - t_247ad;
-    let t_1bb2e = t_2fcd0 * t_75cd3;
-    let t_2bffe = t_d02ec + t_8635d;
-    let t_fb3f3 = t_c1218 * t_2bffe;
-    let t_25bda = T::fma(
+    let t_19120 = t_6765f * t_3a9fc;
+    let t_d5266 = t_97bec * t_3fe04;
+    let t_e8379 = t_f2fbb + t_5aa23;
+    let t_91979 = t_f0919 * t_e8379;
+    let t_61a29 = t_ae3f2 + t_c0386;
+    let t_ad9e3 = t_bccc9 * t_61a29;
+    let t_128b1 = t_282ad * t_81f63;
+    let t_61322 = t_f329d + t_33c10;
+    let t_a31a6 = t_cb799 * t_61322;
+    let t_b632d = t_b81c9 + t_aaca3;
+    let t_851d4 = t_c1218 * t_b632d;
+    let t_e3b45 = T::fma(
         -t_4a4c6,
         t_235f0,
         T::fma(
             t_6389e,
             t_a5d11,
             T::fma(
-                t_11b88,
-                t_9deb4,
+                t_e4c63 - t_5e123,
+                t_2671b,
                 T::fma(
-                    qd1,
-                    T::fma(-c2, t_13287, (-s2) * t_c8d9a),
+                    c2,
                     T::fma(
-                        lane0,
-                        T::fma(
-                            -c2,
-                            T::fma(
-                                -t_fb85c,
+                        -t_f3c33,
+                        t_931af,
+                        (-lane0)
+                            * T::fma(
+                                -t_647f4,
                                 t_eb2c8,
                                 T::fma(
                                     i2_yz,
-                                    t_31639,
+                                    t_f0f7a,
                                     T::fma(
                                         i2_yy,
-                                        t_68a85,
+                                        t_5cb8b,
                                         T::fma(
                                             i2_xy,
-                                            t_a22bc,
+                                            t_902cf,
                                             T::fma(
                                                 -a2,
-                                                T::fma(m3, t_504ba, t_e9886 + t_09298),
+                                                t_4231e + t_e675d + t_351e7,
                                                 T::fma(
                                                     t_2aa3b,
-                                                    t_e0a9e,
-                                                    T::fma(t_e003f, t_61f83, T::fma(-t_f81f7, t_01dce, t_452d1)),
+                                                    t_81f63,
+                                                    T::fma(t_e003f, t_3fe04, T::fma(-qd1, t_4b8a2, t_18b1b)),
                                                 ),
                                             ),
                                         ),
                                     ),
                                 ),
                             ),
-                            (-s2)
+                    ),
+                    T::fma(
+                        s2,
+                        T::fma(
+                            -t_8f5af,
+                            t_931af,
+                            (-lane0)
                                 * T::fma(
-                                    t_fb85c,
+                                    t_647f4,
                                     t_1b491,
                                     T::fma(
                                         i2_xz,
-                                        t_31639,
+                                        t_f0f7a,
                                         T::fma(
                                             i2_xy,
-                                            t_68a85,
+                                            t_5cb8b,
                                             T::fma(
                                                 i2_xx,
-                                                t_a22bc,
+                                                t_902cf,
                                                 T::fma(
                                                     -t_2aa3b,
-                                                    t_61f83,
-                                                    T::fma(t_e003f, t_e0a9e, T::fma(-t_f81f7, t_81827, t_a80d2)),
+                                                    t_3fe04,
+                                                    T::fma(t_e003f, t_81f63, T::fma(-qd1, t_a8b7e, t_3a1a8)),
                                                 ),
                                             ),
                                         ),
@@ -2359,116 +2064,52 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
                                 ),
                         ),
                         T::fma(
-                            t_0080e - t_be028,
-                            t_2671b,
-                            t_17c95 - t_1a58c + t_e636a + t_ef4af + t_6d26d - t_238d0
-                                - t_1bb2e - t_fb3f3,
+                            qd1,
+                            T::fma(-c2, t_55b82, (-s2) * t_36e4f),
+                            t_e4937 - t_19120 + t_d5266 + t_91979 + t_ad9e3 - t_128b1
+                                - t_a31a6 - t_851d4,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_15cfb = t_25bda.broadcast(0);
-    let t_1bd76 = T::fma(
-        t_9b29f,
-        t_ef71c * t_ef71c,
-        T::fma(
-            t_5132e,
-            t_bec16 * t_bec16,
-            T::fma(
-                t_b61fa,
-                t_4f0e9 * t_4f0e9,
-                T::fma(t_1ea32 * t_c7d2b, t_bbcd5 * t_bbcd5, t_bbcd5),
-            ),
-        ),
-    );
-    let t_9f1ca = t_5132e * t_bec16;
-    let t_3ea2f = t_9b29f * t_8df6a;
-    let t_0e5c2 = T::fma(
-        t_ef71c,
-        t_3ea2f,
-        T::fma(t_a6138, t_9f1ca, T::fma(-t_4f0e9, t_941b5, -t_b0e40)),
-    );
-    let t_91c69 = t_9b29f * t_8c4a8;
-    let t_0dd82 = T::fma(t_ef71c, t_91c69, T::fma(-t_bec16, t_dfcf0, t_68b27));
-    let t_16110 = T::fma(
-        lane3,
-        t_0dd82,
-        T::fma(lane4, t_0e5c2, T::fma(lane1, t_1bd76, lane0 * t_d8525)),
-    );
-    let t_f6d4e = t_25bda.broadcast(1);
-    let t_46084 = T::fma(
-        t_9b29f,
-        t_8df6a * t_8df6a,
-        T::fma(
-            t_5132e,
-            t_a6138 * t_a6138,
-            T::fma(t_bbcb1 * t_b61fa, t_c7d2b * t_c7d2b, t_c7d2b),
-        ),
-    );
-    let t_2daf3 = T::fma(t_8c4a8, t_3ea2f, T::fma(-t_a6138, t_dfcf0, -t_941b5));
-    let t_73b8a = T::fma(
-        lane3,
-        t_2daf3,
-        T::fma(lane4, t_46084, T::fma(lane1, t_0e5c2, lane0 * t_4b645)),
-    );
-    let t_53c53 = t_25bda.broadcast(2);
-    let t_89e9e = T::fma(
-        t_9b29f,
-        t_8c4a8 * t_8c4a8,
-        T::fma(t_7e897 * t_5132e, t_b61fa * t_b61fa, t_b61fa),
-    );
-    let t_9b548 = T::fma(
-        lane3,
-        t_89e9e,
-        T::fma(lane4, t_2daf3, T::fma(lane1, t_0dd82, lane0 * t_d6f2f)),
-    );
-    let t_34ca7 = t_25bda.broadcast(3);
-    let t_a9033 = T::fma(-t_212de, t_4f892, t_2f6ac);
-    let t_d21b9 = lane0 * t_a9033;
-    let t_1c45f = T::fma(-t_ef71c, t_4f892, t_9f1ca);
-    let t_5b90c = T::fma(-t_8df6a, t_4f892, t_5132e * t_a6138);
-    let t_0758e = T::fma(-t_8c4a8, t_4f892, -t_dfcf0);
-    let t_9ed6e = T::fma(
-        lane3,
-        t_0758e,
-        T::fma(lane4, t_5b90c, T::fma(lane1, t_1c45f, t_d21b9)),
-    );
-    let t_d3f2d = lane0 * t_80bb6;
-    let t_49801 = m_t * t_d3f2d;
-    let t_1b921 = c6 * lane0;
-    let t_dbb92 = T::fma(t_c95d4, t_1b921, (-y_ct) * lane1);
-    let t_cb4c9 = T::fma(m_t, t_dbb92, t_335d7 * t_1b921);
-    let t_2a552 = s6 * lane0;
-    let t_64d1c = T::fma(t_c6546, t_2a552, x_ct * lane1);
-    let t_f41d6 = T::fma(m_t, t_64d1c, (-t_335d7) * t_2a552);
-    let t_d5b4c = T::fma(-s6, t_f41d6, c6 * t_cb4c9);
-    let t_96bc1 = T::fma(-s5, t_d5b4c, c5 * t_49801);
-    let t_9ae96 = T::fma(-s5, t_49801, (-c5) * t_d5b4c);
-    let t_1f55f = T::fma(-c6, t_f41d6, (-s6) * t_cb4c9);
-    let t_1561d = T::fma(-s4, t_1f55f, c4 * t_9ae96);
-    let t_50ece = T::fma(t_2aa3b, t_1561d, t_e003f * t_96bc1);
-    let t_31242 = T::fma(-c4, t_1f55f, (-s4) * t_9ae96);
-    let t_781bf = t_92551 * t_c4edd;
-    let t_c3993 = s6 * t_11a32;
-    let t_bc12a = c6 * t_d0682;
-    let t_887e9 = t_c3993 - t_bc12a;
-    let t_ee4e1 = lane0 * t_887e9;
-    let t_b0527 = T::fma(-t_c4edd, t_2a552, lane1 * t_d0682);
-    let t_bfabe = T::fma(-lane1, t_11a32, t_c4edd * t_1b921);
-    let t_6fec2 = T::fma(
+    let t_dfa8d = t_e3b45.broadcast(0);
+    let t_c0ae1 = t_e3b45.broadcast(1);
+    let t_a1b34 = t_e3b45.broadcast(2);
+    let t_82b88 = t_e3b45.broadcast(3);
+    let t_faa85 = T::fma(-s6, t_93933, T::fma(c6, t_74d34, i5_xz * lane0));
+    let t_69457 = T::fma(
         lane1,
-        t_f3d40,
+        t_6b412,
         T::fma(
             m_t,
-            T::fma(-x_ct, t_d3f2d, t_c95d4 * t_dbb92),
-            lane0 * T::fma(s6, t_51ddb, c6 * (i6_yy + i_t_yy + t_92551)),
+            t_234ca - t_eb257,
+            T::fma(t_da661, t_1b921, T::fma(t_3d01b, t_2a552, i5_yz * lane0)),
         ),
     );
-    let t_f4ca9 = T::fma(
+    let t_7837d = T::fma(s5, t_69457, (-c5) * t_faa85);
+    let t_4a968 = -t_6257b - t_fb9d2 - t_e235f;
+    let t_cb4c9 = T::fma(m_t, t_dbb92, t_335d7 * t_1b921);
+    let t_f41d6 = T::fma(m_t, t_64d1c, (-t_335d7) * t_2a552);
+    let t_d5b4c = T::fma(-s6, t_f41d6, c6 * t_cb4c9);
+    let t_13eda = lane0 * m_t * t_c59ba;
+    let t_4bb63 = T::fma(-s5, t_13eda, (-c5) * t_d5b4c);
+    let t_1f55f = T::fma(-c6, t_f41d6, (-s6) * t_cb4c9);
+    let t_543d3 = T::fma(-c4, t_1f55f, (-s4) * t_4bb63);
+    let t_e646c = T::fma(d4, t_543d3, T::fma(-s4, t_4a968, c4 * t_7837d));
+    let t_1cb49 = t_2aa3b * t_e646c;
+    let t_f4f01 = T::fma(-a3, t_543d3, T::fma(-s5, t_faa85, (-c5) * t_69457));
+    let t_d25fb = t_e003f * t_f4f01;
+    let t_a9622 = a2 * t_543d3;
+    let t_48b9a = T::fma(k2, t_a9622, -t_1cb49 - t_d25fb);
+    let t_781bf = t_92551 * t_c4edd;
+    let t_0020e = lane0 * T::fma(-c6, t_d0682, s6 * t_11a32);
+    let t_b0527 = T::fma(-t_c4edd, t_2a552, lane1 * t_d0682);
+    let t_bfabe = T::fma(-lane1, t_11a32, t_c4edd * t_1b921);
+    let t_479af = T::fma(
         -qd6,
-        t_6fec2,
+        t_93933,
         T::fma(
             t_d902c,
             t_bfabe,
@@ -2477,46 +2118,36 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
                 t_b0527,
                 T::fma(
                     t_adf24,
-                    t_ee4e1,
+                    t_0020e,
                     T::fma(
                         lane1,
                         t_8943c,
                         T::fma(
-                            -t_acb79 - t_bd0e4 - t_ee336 - t_ccc81 - t_ad3e1 - t_6f86d
-                                + t_781bf,
-                            t_1b921,
-                            m_t
-                                * T::fma(
-                                    -t_2a684,
-                                    t_d3f2d,
+                            m_t,
+                            T::fma(
+                                -t_2a684,
+                                t_574d7,
+                                T::fma(
+                                    -t_64d1c,
+                                    t_832ca,
                                     T::fma(
-                                        -t_832ca,
-                                        t_64d1c,
-                                        T::fma(
-                                            -t_c8c37,
-                                            t_dbb92,
-                                            d7 * T::fma(-k2 * t_d0682, t_d3f2d, t_c4edd * t_dbb92),
-                                        ),
+                                        -t_dbb92,
+                                        t_c8c37,
+                                        d7 * T::fma(-k2 * t_d0682, t_574d7, t_c4edd * t_dbb92),
                                     ),
                                 ),
+                            ),
+                            (-t_acb79 - t_bd0e4 - t_ee336 - t_ccc81 - t_ad3e1 - t_6f86d
+                                + t_781bf) * t_1b921,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_89aa0 = T::fma(
-        lane1,
-        t_adf24,
-        T::fma(
-            m_t,
-            T::fma(y_ct, t_d3f2d, t_c6546 * t_64d1c),
-            lane0 * T::fma(c6, t_51ddb, s6 * (i6_xx + i_t_xx + t_92551)),
-        ),
-    );
-    let t_b3aec = T::fma(
+    let t_0f77d = T::fma(
         qd6,
-        t_89aa0,
+        t_74d34,
         T::fma(
             t_51ddb,
             t_bfabe,
@@ -2525,65 +2156,56 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
                 t_b0527,
                 T::fma(
                     t_f3d40,
-                    t_ee4e1,
+                    t_0020e,
                     T::fma(
                         lane1,
                         t_4cb63,
                         T::fma(
-                            t_ee336 + t_bd0e4 + t_acb79 + t_6f86d + t_ad3e1 + t_ccc81
-                                - t_781bf,
-                            t_2a552,
-                            m_t
-                                * T::fma(
-                                    -t_6da08,
-                                    t_d3f2d,
+                            m_t,
+                            T::fma(
+                                -t_6da08,
+                                t_574d7,
+                                T::fma(
+                                    -t_64d1c,
+                                    t_1e55d,
                                     T::fma(
-                                        -t_1e55d,
-                                        t_64d1c,
-                                        T::fma(
-                                            -t_bf43b,
-                                            t_dbb92,
-                                            d7 * T::fma(-k2 * t_11a32, t_d3f2d, t_c4edd * t_64d1c),
-                                        ),
+                                        -t_dbb92,
+                                        t_bf43b,
+                                        d7 * T::fma(-k2 * t_11a32, t_574d7, t_c4edd * t_64d1c),
                                     ),
                                 ),
+                            ),
+                            (t_ee336 + t_bd0e4 + t_acb79 + t_6f86d + t_ad3e1 + t_ccc81
+                                - t_781bf) * t_2a552,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_9cac7 = T::fma(
-        lane1,
-        t_6b412,
-        T::fma(
-            m_t,
-            T::fma(-x_ct, t_64d1c, y_ct * t_dbb92),
-            lane0 * T::fma(c6, t_da661, T::fma(s6, t_3d01b, i5_yz)),
-        ),
-    );
-    let t_5dafc = T::fma(
+    let t_4d065 = T::fma(
         -qd5,
-        t_9cac7,
+        t_69457,
         T::fma(
             -s6,
-            t_b3aec,
+            t_0f77d,
             T::fma(
                 c6,
-                t_f4ca9,
+                t_479af,
                 lane0 * T::fma(k2, t_c7e3e, T::fma(-i5_xx, t_65c97, t_d2493 + t_8b9c4)),
             ),
         ),
     );
+    let t_e02b3 = t_92551 * t_11a32;
+    let t_d5cb7 = t_92551 * t_d0682;
     let t_91877 = t_64d1c * t_11a32;
     let t_a625f = t_dbb92 * t_d0682;
     let t_49639 = t_dbb92 * t_5b5c4;
     let t_f2c8b = t_64d1c * t_f6897;
-    let t_62f89 = t_d3f2d * t_16b6b;
-    let t_ab962 = T::fma(-s6, t_6fec2, T::fma(c6, t_89aa0, i5_xz * lane0));
-    let t_1fb10 = T::fma(
+    let t_cc533 = lane0 * t_c59ba * t_16b6b;
+    let t_149f5 = T::fma(
         qd5,
-        t_ab962,
+        t_faa85,
         T::fma(
             t_3d01b,
             t_bfabe,
@@ -2592,205 +2214,186 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
                 t_b0527,
                 T::fma(
                     t_6b412,
-                    t_ee4e1,
+                    t_0020e,
                     T::fma(
-                        m_t,
-                        T::fma(d7, -t_91877 - t_a625f, t_49639 + t_f2c8b + t_62f89),
-                        lane0
-                            * T::fma(
-                                -k2,
-                                t_dd840,
-                                T::fma(
-                                    i5_yy,
-                                    t_600f7,
-                                    T::fma(
-                                        c6,
-                                        t_4cb63,
-                                        T::fma(
-                                            s6,
-                                            t_8943c,
-                                            T::fma(t_887e9, t_92551, -t_b84d8 - t_e708f),
-                                        ),
-                                    ),
-                                ),
+                        lane0,
+                        T::fma(-k2, t_dd840, T::fma(i5_yy, t_600f7, -t_b84d8 - t_e708f)),
+                        T::fma(
+                            m_t,
+                            T::fma(d7, -t_91877 - t_a625f, t_49639 + t_f2c8b + t_cc533),
+                            T::fma(
+                                -t_167e3 - t_9f987 - t_051e3 - t_e94ff - t_3137b - t_0a5e0
+                                    - t_d5cb7,
+                                t_1b921,
+                                (t_4d8f7 + t_deb44 + t_7825d + t_80b92 + t_11e3d + t_f0e70
+                                    + t_e02b3) * t_2a552,
                             ),
+                        ),
                     ),
                 ),
             ),
         ),
     );
-    let t_801f3 = T::fma(-c6, t_6fec2, T::fma(-s6, t_89aa0, (-i5_zz) * lane0));
-    let t_ef5c7 = T::fma(-qd4, t_801f3, T::fma(s5, t_1fb10, (-c5) * t_5dafc));
+    let t_ce4ce = T::fma(-qd4, t_4a968, T::fma(s5, t_149f5, (-c5) * t_4d065));
     let t_5cc37 = i5_xz * t_65c97;
     let t_22110 = i5_yz * t_600f7;
-    let t_d1c66 = s6 * t_f4ca9;
-    let t_5e750 = c6 * t_b3aec;
-    let t_29fe4 = T::fma(s5, t_9cac7, (-c5) * t_ab962);
-    let t_d505d = T::fma(
+    let t_6e57f = s6 * t_479af;
+    let t_63dd0 = c6 * t_0f77d;
+    let t_c35db = T::fma(
         qd4,
-        t_29fe4,
-        T::fma(lane0, t_5cc37 - t_22110, -t_d1c66 - t_5e750),
+        t_7837d,
+        T::fma(lane0, t_5cc37 - t_22110, -t_6e57f - t_63dd0),
     );
-    let t_f037a = T::fma(-a3, t_31242, T::fma(-s5, t_ab962, (-c5) * t_9cac7));
-    let t_ec572 = T::fma(
+    let t_80140 = T::fma(-s4, t_1f55f, c4 * t_4bb63);
+    let t_78e17 = T::fma(-s5, t_d5b4c, c5 * t_13eda);
+    let t_d2494 = qd3 * t_543d3;
+    let t_11ca2 = T::fma(
         -t_df17e,
-        t_f037a,
+        t_f4f01,
         T::fma(
-            t_31242,
-            t_11130,
+            a3,
+            t_d2494,
             T::fma(
                 -t_ee153,
-                t_96bc1,
-                T::fma(t_1561d, t_2cda1, T::fma(-s4, t_d505d, c4 * t_ef5c7)),
+                t_78e17,
+                T::fma(t_80140, t_2cda1, T::fma(-s4, t_c35db, c4 * t_ce4ce)),
             ),
         ),
     );
-    let t_b08f0 = -c5 * t_1fb10;
-    let t_69502 = -s5 * t_5dafc;
-    let t_7ead4 = T::fma(d4, t_31242, T::fma(-s4, t_801f3, c4 * t_29fe4));
-    let t_ab09b = T::fma(
+    let t_8615b = -c5 * t_149f5;
+    let t_77853 = -s5 * t_4d065;
+    let t_719ae = T::fma(
         t_df17e,
-        t_7ead4,
+        t_e646c,
         T::fma(
-            t_31242,
-            t_12ee6,
-            T::fma(t_96bc1, t_adef4, T::fma(-t_9b0b1, t_1561d, t_b08f0 + t_69502)),
+            d4,
+            t_d2494,
+            T::fma(t_78e17, t_adef4, T::fma(-t_9b0b1, t_80140, t_8615b + t_77853)),
         ),
     );
-    let t_06fc3 = T::fma(-a2, t_31242, T::fma(t_2aa3b, t_7ead4, t_e003f * t_f037a));
-    let t_da1d9 = T::fma(
-        -qd2,
-        t_06fc3,
-        T::fma(
-            -t_2aa3b,
-            t_ab09b,
-            T::fma(t_e003f, t_ec572, a2 * T::fma(qd2, t_31242, (-t_50ece) * t_81827)),
-        ),
+    let t_4347c = T::fma(t_2aa3b, t_80140, t_e003f * t_78e17);
+    let t_fd36e = T::fma(
+        -qd1 * t_4347c,
+        t_73393,
+        T::fma(-t_2aa3b, t_719ae, T::fma(t_e003f, t_11ca2, qd2 * t_48b9a)),
     );
-    let t_5c0e9 = T::fma(-t_2aa3b, t_96bc1, t_e003f * t_1561d);
-    let t_39178 = s2 * t_5c0e9;
-    let t_1842d = c2 * t_50ece;
-    let t_978d2 = T::fma(-t_2aa3b, t_f037a, t_e003f * t_7ead4);
-    let t_4b6fe = T::fma(
+    let t_28b71 = T::fma(-t_2aa3b, t_78e17, t_e003f * t_80140);
+    let t_8c1e7 = s2 * t_28b71;
+    let t_af013 = c2 * t_4347c;
+    let t_e3bc8 = T::fma(-t_2aa3b, t_f4f01, t_e003f * t_e646c);
+    let t_46618 = T::fma(
         qd2,
-        t_978d2,
+        t_e3bc8,
         T::fma(
             t_2aa3b,
-            t_ec572,
-            T::fma(t_e003f, t_ab09b, T::fma(k2, t_39178, t_1842d) * t_c4cf1),
+            t_11ca2,
+            T::fma(t_e003f, t_719ae, a2 * qd1 * T::fma(k2, t_8c1e7, t_af013)),
         ),
     );
-    let t_5ec55 = T::fma(-c2, t_06fc3, (-s2) * t_978d2);
-    let t_b9340 = t_85bd6 * t_ab09b;
-    let t_41a4f = t_6765f * t_ec572;
-    let t_c76eb = t_f037a * t_da6ee;
-    let t_0d745 = t_96bc1 * t_accbb;
-    let t_9bdc3 = t_7ead4 * t_75cd3;
-    let t_1c43d = t_1561d * t_2bffe;
-    let t_11cc3 = T::fma(
+    let t_5cb00 = -s2 * t_e3bc8;
+    let t_450ee = t_85bd6 * t_719ae;
+    let t_11c7b = t_6765f * t_11ca2;
+    let t_9ab9c = t_f4f01 * t_e8379;
+    let t_9e589 = t_78e17 * t_61a29;
+    let t_8082a = t_e646c * t_61322;
+    let t_0453b = t_80140 * t_b632d;
+    let t_86ee6 = T::fma(
         -t_4a4c6,
-        t_50ece,
+        t_4347c,
         T::fma(
             t_6389e,
-            t_5c0e9,
+            t_28b71,
             T::fma(
-                t_11b88,
-                t_5ec55,
+                t_931af,
+                T::fma(-c2, t_d25fb + t_1cb49 - t_a9622, t_5cb00),
                 T::fma(
                     qd1,
-                    T::fma(-c2, t_4b6fe, (-s2) * t_da1d9),
-                    t_b9340 - t_41a4f + t_c76eb + t_0d745 - t_9bdc3 - t_1c43d,
+                    T::fma(-c2, t_46618, (-s2) * t_fd36e),
+                    t_450ee - t_11c7b + t_9ab9c + t_9e589 - t_8082a - t_0453b,
                 ),
             ),
         ),
     );
-    let t_f16ed = t_11cc3.broadcast(0);
-    let t_d2740 = t_11cc3.broadcast(1);
-    let t_7bb33 = lane1 * t_ef71c;
-    let t_1bb84 = t_9b29f
-        * T::fma(
-            lane3,
-            t_8c4a8,
-            T::fma(lane4, t_8df6a, T::fma(lane0, t_212de, t_7bb33)),
-        );
-    let t_0441d = T::fma(
-        -t_d2740,
-        t_1bb84,
+    let t_5788d = t_86ee6.broadcast(0);
+    let t_388e1 = t_86ee6.broadcast(1);
+    let t_41332 = T::fma(
+        -t_388e1,
+        t_ff796,
         T::fma(
-            -t_9ed6e,
-            t_f16ed,
+            -t_ee606,
+            t_5788d,
             T::fma(
-                -t_9b548,
-                t_34ca7,
+                -t_26c66,
+                t_82b88,
                 T::fma(
-                    -t_73b8a,
-                    t_53c53,
-                    T::fma(-t_16110, t_f6d4e, (-t_84f77) * t_15cfb),
+                    -t_94f7f,
+                    t_a1b34,
+                    T::fma(-t_c30e1, t_c0ae1, (-t_46e00) * t_dfa8d),
                 ),
             ),
         ),
     );
     // ∂q̈1/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #9ea970cd
-    let dqdd_dq_2 = t_0441d.lane(0);
-    let t_7ab13 = T::fma(
-        t_be028 - t_0080e,
+    let dqdd_dq_2 = t_41332.lane(0);
+    let t_d300c = T::fma(
+        t_5e123 - t_e4c63,
         t_2671b,
-        t_1a58c + t_238d0 + t_1bb2e + t_fb3f3 - t_17c95 - t_e636a - t_ef4af - t_6d26d,
+        t_19120 + t_128b1 + t_a31a6 + t_851d4 - t_e4937 - t_d5266 - t_91979 - t_ad9e3,
     );
-    let t_b9e0e = t_7ab13.broadcast(0);
-    let t_d8dba = t_7ab13.broadcast(1);
-    let t_f7d67 = t_7ab13.broadcast(2);
-    let t_16d13 = t_7ab13.broadcast(3);
-    let t_31246 = t_41a4f + t_9bdc3 + t_1c43d - t_b9340 - t_c76eb - t_0d745;
-    let t_3d99c = t_31246.broadcast(0);
-    let t_1e9ef = t_31246.broadcast(1);
-    let t_918f1 = T::fma(
-        -t_1e9ef,
-        t_1bb84,
+    let t_b31da = t_d300c.broadcast(0);
+    let t_9422d = t_d300c.broadcast(1);
+    let t_75281 = t_d300c.broadcast(2);
+    let t_562d5 = t_d300c.broadcast(3);
+    let t_74382 = t_11c7b + t_8082a + t_0453b - t_450ee - t_9ab9c - t_9e589;
+    let t_9d613 = t_74382.broadcast(0);
+    let t_bc5c0 = t_74382.broadcast(1);
+    let t_ee351 = T::fma(
+        -t_bc5c0,
+        t_ff796,
         T::fma(
-            -t_9ed6e,
-            t_3d99c,
+            -t_ee606,
+            t_9d613,
             T::fma(
-                -t_9b548,
-                t_16d13,
+                -t_26c66,
+                t_562d5,
                 T::fma(
-                    -t_73b8a,
-                    t_f7d67,
-                    T::fma(-t_16110, t_d8dba, (-t_84f77) * t_b9e0e),
+                    -t_94f7f,
+                    t_75281,
+                    T::fma(-t_c30e1, t_9422d, (-t_46e00) * t_b31da),
                 ),
             ),
         ),
     );
     // ∂q̈1/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #e9e0a7b6
-    let dqdd_dq_3 = t_918f1.lane(0);
-    let t_8edd7 = -t_c3707 - t_fb35d;
-    let t_8ffe6 = t_34da1 - t_3f033;
-    let t_46a5b = t_618c8 - t_6ea83;
-    let t_556e4 = T::fma(
+    let dqdd_dq_3 = t_ee351.lane(0);
+    let t_beb96 = -t_3467a - t_54e85;
+    let t_0fa77 = t_30474 - t_9c7d7;
+    let t_ce9fa = t_5177a - t_13d85;
+    let t_50ca1 = T::fma(
         -t_637b5,
-        t_6d18c,
+        t_3bbe3,
         T::fma(
             t_821cc,
-            t_46a5b,
+            t_ce9fa,
             T::fma(
-                -t_155cf,
-                t_8ffe6,
+                -t_7298e,
+                t_0fa77,
                 T::fma(
-                    t_48105,
-                    t_8edd7,
+                    t_a4d58,
+                    t_beb96,
                     T::fma(
                         -t_c4c9c,
-                        t_abe68,
+                        t_81d38,
                         T::fma(
-                            t_c6f2f,
+                            t_30128,
                             -t_5bfa0 + t_27830,
                             T::fma(
                                 -t_6230c,
-                                t_1944d,
+                                t_3291d,
                                 T::fma(
                                     t_7959c,
-                                    t_db2ed,
-                                    T::fma(-t_1585f, t_54e4c, t_539a7 * t_8a322),
+                                    t_7fb4d,
+                                    T::fma(-t_1585f, t_6b73d, t_539a7 * t_34958),
                                 ),
                             ),
                         ),
@@ -2799,71 +2402,71 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_eaa05 = t_556e4.broadcast(0);
-    let t_099b1 = t_556e4.broadcast(1);
-    let t_2895e = t_556e4.broadcast(2);
-    let t_4790a = t_556e4.broadcast(3);
-    let t_5e5b6 = T::fma(
-        -t_6d18c,
+    let t_aa617 = t_50ca1.broadcast(0);
+    let t_c95c4 = t_50ca1.broadcast(1);
+    let t_6c6be = t_50ca1.broadcast(2);
+    let t_8b66b = t_50ca1.broadcast(3);
+    let t_31f96 = T::fma(
+        -t_3bbe3,
         t_1f55f,
         T::fma(
-            t_46a5b,
-            t_9ae96,
+            t_ce9fa,
+            t_4bb63,
             T::fma(
-                -t_801f3,
-                t_8ffe6,
-                T::fma(t_29fe4, t_8edd7, T::fma(-t_1585f, t_d505d, t_539a7 * t_ef5c7)),
+                -t_4a968,
+                t_0fa77,
+                T::fma(t_7837d, t_beb96, T::fma(-t_1585f, t_c35db, t_539a7 * t_ce4ce)),
             ),
         ),
     );
-    let t_a32d6 = t_5e5b6.broadcast(0);
-    let t_84329 = t_5e5b6.broadcast(1);
-    let t_85302 = T::fma(
-        -t_84329,
-        t_1bb84,
+    let t_76166 = t_31f96.broadcast(0);
+    let t_571ba = t_31f96.broadcast(1);
+    let t_5d0ac = T::fma(
+        -t_571ba,
+        t_ff796,
         T::fma(
-            -t_9ed6e,
-            t_a32d6,
+            -t_ee606,
+            t_76166,
             T::fma(
-                -t_9b548,
-                t_4790a,
+                -t_26c66,
+                t_8b66b,
                 T::fma(
-                    -t_73b8a,
-                    t_2895e,
-                    T::fma(-t_16110, t_099b1, (-t_84f77) * t_eaa05),
+                    -t_94f7f,
+                    t_6c6be,
+                    T::fma(-t_c30e1, t_c95c4, (-t_46e00) * t_aa617),
                 ),
             ),
         ),
     );
     // ∂q̈1/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #14de9945
-    let dqdd_dq_4 = t_85302.lane(0);
-    let t_5a877 = t_977a9 - t_235aa;
-    let t_32138 = t_4aa8b + t_516e0;
-    let t_33d9e = T::fma(
+    let dqdd_dq_4 = t_5d0ac.lane(0);
+    let t_b09fc = t_5098d - t_10bdf;
+    let t_b52c9 = t_1e95d + t_326fd;
+    let t_749b2 = T::fma(
         -t_954e0,
-        t_b410b,
+        t_0dfea,
         T::fma(
             t_6e97f,
-            t_88d4b,
+            t_56505,
             T::fma(
-                -t_6583a,
-                t_32138,
+                -t_6e5ec,
+                t_b52c9,
                 T::fma(
                     t_6631f,
-                    t_5a877,
+                    t_b09fc,
                     T::fma(
                         -t_28862,
-                        t_83d4d,
+                        t_3feac,
                         T::fma(
                             t_a2897,
-                            t_f250a,
+                            t_307be,
                             T::fma(
                                 -t_846c5,
-                                t_9822b,
+                                t_00390,
                                 T::fma(
                                     t_92ae6,
-                                    t_2bc8f,
-                                    T::fma(-t_600f7, t_b498e, t_65c97 * t_3e11e),
+                                    t_ac5a4,
+                                    T::fma(-t_600f7, t_7288e, t_65c97 * t_02524),
                                 ),
                             ),
                         ),
@@ -2872,72 +2475,72 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_89d9f = t_33d9e.broadcast(0);
-    let t_6adf3 = t_33d9e.broadcast(1);
-    let t_c7cf8 = t_33d9e.broadcast(2);
-    let t_a8d4b = t_33d9e.broadcast(3);
-    let t_a8177 = T::fma(
-        t_b410b,
-        t_49801,
+    let t_f91d7 = t_749b2.broadcast(0);
+    let t_18183 = t_749b2.broadcast(1);
+    let t_37130 = t_749b2.broadcast(2);
+    let t_560dc = t_749b2.broadcast(3);
+    let t_6119b = T::fma(
+        t_0dfea,
+        t_13eda,
         T::fma(
-            t_88d4b,
+            t_56505,
             t_d5b4c,
             T::fma(
-                -t_9cac7,
-                t_32138,
-                T::fma(t_ab962, t_5a877, T::fma(-t_600f7, t_1fb10, t_65c97 * t_5dafc)),
+                -t_69457,
+                t_b52c9,
+                T::fma(t_faa85, t_b09fc, T::fma(-t_600f7, t_149f5, t_65c97 * t_4d065)),
             ),
         ),
     );
-    let t_ea7cb = t_a8177.broadcast(0);
-    let t_cb81e = t_a8177.broadcast(1);
-    let t_0006b = T::fma(
-        -t_cb81e,
-        t_1bb84,
+    let t_cf44a = t_6119b.broadcast(0);
+    let t_ee3f7 = t_6119b.broadcast(1);
+    let t_cdbcb = T::fma(
+        -t_ee3f7,
+        t_ff796,
         T::fma(
-            -t_9ed6e,
-            t_ea7cb,
+            -t_ee606,
+            t_cf44a,
             T::fma(
-                -t_9b548,
-                t_a8d4b,
+                -t_26c66,
+                t_560dc,
                 T::fma(
-                    -t_73b8a,
-                    t_c7cf8,
-                    T::fma(-t_16110, t_6adf3, (-t_84f77) * t_89d9f),
+                    -t_94f7f,
+                    t_37130,
+                    T::fma(-t_c30e1, t_18183, (-t_46e00) * t_f91d7),
                 ),
             ),
         ),
     );
     // ∂q̈1/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #439b80ef
-    let dqdd_dq_5 = t_0006b.lane(0);
-    let t_224e7 = t_677f8 + t_13da6;
-    let t_a11c7 = t_01b46 + t_1bb3c;
-    let t_aed0b = t_79fa7 + t_1f62c;
-    let t_7b611 = t_57deb + t_0afd6;
-    let t_dcc9b = T::fma(
+    let dqdd_dq_5 = t_cdbcb.lane(0);
+    let t_adabc = t_3ed0b + t_7fd8e;
+    let t_e68ea = t_c51bb + t_7a8a5;
+    let t_31fd7 = t_1f9e5 + t_ebb27;
+    let t_b6d96 = t_fc2ec + t_31116;
+    let t_3c899 = T::fma(
         -t_d3162,
-        t_7b611,
+        t_b6d96,
         T::fma(
             t_3a1e9,
-            t_aed0b,
+            t_31fd7,
             T::fma(
                 -t_da50d,
-                t_a11c7,
+                t_e68ea,
                 T::fma(
                     t_ef26a,
-                    t_224e7,
+                    t_adabc,
                     T::fma(
-                        -t_b5b89,
+                        -t_20d1a,
                         t_7f091 + t_a54e5,
                         T::fma(
-                            t_c2891,
+                            t_0f5df,
                             t_2dcd7 + t_96d6f,
                             T::fma(
                                 -t_7db43,
-                                t_b1b47,
+                                t_ac836,
                                 T::fma(
                                     t_127a6,
-                                    t_b9489,
+                                    t_276f4,
                                     T::fma(-t_d0682, t_87847, t_11a32 * t_492cf),
                                 ),
                             ),
@@ -2947,331 +2550,356 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_4885f = t_dcc9b.broadcast(0);
-    let t_6780c = t_dcc9b.broadcast(1);
-    let t_867b8 = t_dcc9b.broadcast(2);
-    let t_a5765 = t_dcc9b.broadcast(3);
-    let t_2e53b = T::fma(
-        -t_7b611,
+    let t_c1d24 = t_3c899.broadcast(0);
+    let t_a2d77 = t_3c899.broadcast(1);
+    let t_ffc7d = t_3c899.broadcast(2);
+    let t_e0cd0 = t_3c899.broadcast(3);
+    let t_864cc = T::fma(
+        -t_b6d96,
         t_f41d6,
         T::fma(
-            t_aed0b,
+            t_31fd7,
             t_cb4c9,
             T::fma(
-                -t_6fec2,
-                t_a11c7,
+                -t_93933,
+                t_e68ea,
                 T::fma(
-                    t_89aa0,
-                    t_224e7,
+                    t_74d34,
+                    t_adabc,
                     T::fma(
                         -t_d0682,
-                        t_b3aec,
-                        T::fma(t_11a32, t_f4ca9, lane0 * (t_58744 + t_45d2b)),
+                        t_0f77d,
+                        T::fma(t_11a32, t_479af, lane0 * (t_4479f + t_356d8)),
                     ),
                 ),
             ),
         ),
     );
-    let t_6c1e1 = t_2e53b.broadcast(0);
-    let t_8b18e = t_2e53b.broadcast(1);
-    let t_c3ac3 = T::fma(
-        -t_8b18e,
-        t_1bb84,
+    let t_6130c = t_864cc.broadcast(0);
+    let t_802b9 = t_864cc.broadcast(1);
+    let t_8196c = T::fma(
+        -t_802b9,
+        t_ff796,
         T::fma(
-            -t_9ed6e,
-            t_6c1e1,
+            -t_ee606,
+            t_6130c,
             T::fma(
-                -t_9b548,
-                t_a5765,
+                -t_26c66,
+                t_e0cd0,
                 T::fma(
-                    -t_73b8a,
-                    t_867b8,
-                    T::fma(-t_16110, t_6780c, (-t_84f77) * t_4885f),
+                    -t_94f7f,
+                    t_ffc7d,
+                    T::fma(-t_c30e1, t_a2d77, (-t_46e00) * t_c1d24),
                 ),
             ),
         ),
     );
     // ∂q̈1/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #ad46b4db
-    let dqdd_dq_6 = t_c3ac3.lane(0);
+    let dqdd_dq_6 = t_8196c.lane(0);
     // ∂q̈2/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #88201fb9
     let dqdd_dq_7 = k0.lane(1);
     // ∂q̈2/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #52145452
-    let dqdd_dq_8 = t_0441d.lane(1);
+    let dqdd_dq_8 = t_41332.lane(1);
     // ∂q̈2/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #e05e9fb0
-    let dqdd_dq_9 = t_918f1.lane(1);
+    let dqdd_dq_9 = t_ee351.lane(1);
     // ∂q̈2/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #3ec4b524
-    let dqdd_dq_10 = t_85302.lane(1);
+    let dqdd_dq_10 = t_5d0ac.lane(1);
     // ∂q̈2/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #d5dd3670
-    let dqdd_dq_11 = t_0006b.lane(1);
+    let dqdd_dq_11 = t_cdbcb.lane(1);
     // ∂q̈2/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #df3a4cad
-    let dqdd_dq_12 = t_c3ac3.lane(1);
+    let dqdd_dq_12 = t_8196c.lane(1);
     // ∂q̈3/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #88201fb9
     let dqdd_dq_13 = k0.lane(2);
     // ∂q̈3/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #17662853
-    let dqdd_dq_14 = t_0441d.lane(2);
+    let dqdd_dq_14 = t_41332.lane(2);
     // ∂q̈3/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #4aa19009
-    let dqdd_dq_15 = t_918f1.lane(2);
+    let dqdd_dq_15 = t_ee351.lane(2);
     // ∂q̈3/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #2dd2b8c5
-    let dqdd_dq_16 = t_85302.lane(2);
+    let dqdd_dq_16 = t_5d0ac.lane(2);
     // ∂q̈3/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #0b7dd258
-    let dqdd_dq_17 = t_0006b.lane(2);
+    let dqdd_dq_17 = t_cdbcb.lane(2);
     // ∂q̈3/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #8e08c78e
-    let dqdd_dq_18 = t_c3ac3.lane(2);
+    let dqdd_dq_18 = t_8196c.lane(2);
     // ∂q̈4/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #88201fb9
     let dqdd_dq_19 = k0.lane(3);
     // ∂q̈4/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #d452ef06
-    let dqdd_dq_20 = t_0441d.lane(3);
+    let dqdd_dq_20 = t_41332.lane(3);
     // ∂q̈4/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #fd313e02
-    let dqdd_dq_21 = t_918f1.lane(3);
+    let dqdd_dq_21 = t_ee351.lane(3);
     // ∂q̈4/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #8b43980f
-    let dqdd_dq_22 = t_85302.lane(3);
+    let dqdd_dq_22 = t_5d0ac.lane(3);
     // ∂q̈4/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #93faf36e
-    let dqdd_dq_23 = t_0006b.lane(3);
+    let dqdd_dq_23 = t_cdbcb.lane(3);
     // ∂q̈4/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #9c523fd4
-    let dqdd_dq_24 = t_c3ac3.lane(3);
+    let dqdd_dq_24 = t_8196c.lane(3);
     // ∂q̈5/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #88201fb9
     let dqdd_dq_25 = k0.lane(0);
-    let t_e3938 = T::fma(lane1, t_f7946, t_d21b9);
-    let t_7e822 = T::fma(lane0, t_1c45f, t_9b29f * t_7bb33);
-    let t_d2123 = T::fma(lane1, t_3ea2f, lane0 * t_5b90c);
-    let t_b3ef9 = T::fma(lane1, t_91c69, lane0 * t_0758e);
-    let t_c2f7d = T::fma(t_00f19 * t_9b29f, t_5132e * t_5132e, t_5132e);
-    let t_920a0 = T::fma(-lane1, t_4f892, lane0 * t_c2f7d);
-    let t_795dd = t_9b29f * T::fma(-lane0, t_24581, lane1);
-    let t_f4d61 = T::fma(
-        -t_d2740,
-        t_795dd,
+    let t_25bb1 = t_02788 * T::fma(-lane0, t_23398, lane1);
+    let t_c23d1 = T::fma(-t_23398, t_25bb1, lane0 * t_419ba);
+    let t_6e741 = T::fma(-t_68143, t_25bb1, (-t_c23d1) * t_aadc3);
+    let t_29d55 = T::fma(
+        -t_ba961,
+        t_25bb1,
+        T::fma(-t_c23d1, t_84cf4, (-t_6e741) * t_73f89),
+    );
+    let t_9fd8e = T::fma(
+        -t_23f09,
+        t_25bb1,
+        T::fma(-t_c23d1, t_3f882, T::fma(-t_6e741, t_cd67f, (-t_29d55) * t_8d58e)),
+    );
+    let t_4efc5 = T::fma(
+        -t_4e92f,
+        t_25bb1,
         T::fma(
-            -t_f16ed,
-            t_920a0,
+            -t_c23d1,
+            t_f6073,
+            T::fma(-t_6e741, t_67891, T::fma(-t_29d55, t_16fbc, (-t_9fd8e) * t_93cb0)),
+        ),
+    );
+    let t_7a230 = T::fma(
+        -t_388e1,
+        t_25bb1,
+        T::fma(
+            -t_5788d,
+            t_c23d1,
             T::fma(
-                -t_34ca7,
-                t_b3ef9,
+                -t_82b88,
+                t_6e741,
                 T::fma(
-                    -t_53c53,
-                    t_d2123,
-                    T::fma(-t_f6d4e, t_7e822, (-t_15cfb) * t_e3938),
+                    -t_a1b34,
+                    t_29d55,
+                    T::fma(-t_c0ae1, t_9fd8e, (-t_dfa8d) * t_4efc5),
                 ),
             ),
         ),
     );
     // ∂q̈5/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #c9db2ac8
-    let dqdd_dq_26 = t_f4d61.lane(0);
-    let t_e6596 = T::fma(
-        -t_1e9ef,
-        t_795dd,
+    let dqdd_dq_26 = t_7a230.lane(0);
+    let t_1d922 = T::fma(
+        -t_bc5c0,
+        t_25bb1,
         T::fma(
-            -t_3d99c,
-            t_920a0,
+            -t_9d613,
+            t_c23d1,
             T::fma(
-                -t_16d13,
-                t_b3ef9,
+                -t_562d5,
+                t_6e741,
                 T::fma(
-                    -t_f7d67,
-                    t_d2123,
-                    T::fma(-t_d8dba, t_7e822, (-t_b9e0e) * t_e3938),
+                    -t_75281,
+                    t_29d55,
+                    T::fma(-t_9422d, t_9fd8e, (-t_b31da) * t_4efc5),
                 ),
             ),
         ),
     );
     // ∂q̈5/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #730ca731
-    let dqdd_dq_27 = t_e6596.lane(0);
-    let t_bb70d = T::fma(
-        -t_84329,
-        t_795dd,
+    let dqdd_dq_27 = t_1d922.lane(0);
+    let t_932dc = T::fma(
+        -t_571ba,
+        t_25bb1,
         T::fma(
-            -t_a32d6,
-            t_920a0,
+            -t_76166,
+            t_c23d1,
             T::fma(
-                -t_4790a,
-                t_b3ef9,
+                -t_8b66b,
+                t_6e741,
                 T::fma(
-                    -t_2895e,
-                    t_d2123,
-                    T::fma(-t_099b1, t_7e822, (-t_eaa05) * t_e3938),
+                    -t_6c6be,
+                    t_29d55,
+                    T::fma(-t_c95c4, t_9fd8e, (-t_aa617) * t_4efc5),
                 ),
             ),
         ),
     );
     // ∂q̈5/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #e5a15346
-    let dqdd_dq_28 = t_bb70d.lane(0);
-    let t_97488 = T::fma(
-        -t_cb81e,
-        t_795dd,
+    let dqdd_dq_28 = t_932dc.lane(0);
+    let t_59609 = T::fma(
+        -t_ee3f7,
+        t_25bb1,
         T::fma(
-            -t_ea7cb,
-            t_920a0,
+            -t_cf44a,
+            t_c23d1,
             T::fma(
-                -t_a8d4b,
-                t_b3ef9,
+                -t_560dc,
+                t_6e741,
                 T::fma(
-                    -t_c7cf8,
-                    t_d2123,
-                    T::fma(-t_6adf3, t_7e822, (-t_89d9f) * t_e3938),
+                    -t_37130,
+                    t_29d55,
+                    T::fma(-t_18183, t_9fd8e, (-t_f91d7) * t_4efc5),
                 ),
             ),
         ),
     );
     // ∂q̈5/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #d392e474
-    let dqdd_dq_29 = t_97488.lane(0);
-    let t_772c7 = T::fma(
-        -t_8b18e,
-        t_795dd,
+    let dqdd_dq_29 = t_59609.lane(0);
+    let t_8f903 = T::fma(
+        -t_802b9,
+        t_25bb1,
         T::fma(
-            -t_6c1e1,
-            t_920a0,
+            -t_6130c,
+            t_c23d1,
             T::fma(
-                -t_a5765,
-                t_b3ef9,
+                -t_e0cd0,
+                t_6e741,
                 T::fma(
-                    -t_867b8,
-                    t_d2123,
-                    T::fma(-t_6780c, t_7e822, (-t_4885f) * t_e3938),
+                    -t_ffc7d,
+                    t_29d55,
+                    T::fma(-t_a2d77, t_9fd8e, (-t_c1d24) * t_4efc5),
                 ),
             ),
         ),
     );
     // ∂q̈5/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #d8495609
-    let dqdd_dq_30 = t_772c7.lane(0);
+    let dqdd_dq_30 = t_8f903.lane(0);
     // ∂q̈6/∂q1: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #88201fb9
     let dqdd_dq_31 = k0.lane(1);
     // ∂q̈6/∂q2: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #f57b8f7b
-    let dqdd_dq_32 = t_f4d61.lane(1);
+    let dqdd_dq_32 = t_7a230.lane(1);
     // ∂q̈6/∂q3: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #b59ea1ef
-    let dqdd_dq_33 = t_e6596.lane(1);
+    let dqdd_dq_33 = t_1d922.lane(1);
     // ∂q̈6/∂q4: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #12654773
-    let dqdd_dq_34 = t_bb70d.lane(1);
+    let dqdd_dq_34 = t_932dc.lane(1);
     // ∂q̈6/∂q5: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #077fd8d6
-    let dqdd_dq_35 = t_97488.lane(1);
+    let dqdd_dq_35 = t_59609.lane(1);
     // ∂q̈6/∂q6: −M⁻¹ ∂τ/∂q, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #e4f09e2b
-    let dqdd_dq_36 = t_772c7.lane(1);
-    let t_2fe0c = T::fma(
+    let dqdd_dq_36 = t_8f903.lane(1);
+    let t_e64c6 = T::fma(
         -k2 * T::fma(c2, t_235f0, s2 * t_a5d11),
         t_37534,
-        T::fma(-s2, t_13287, c2 * t_c8d9a),
+        T::fma(-s2, t_55b82, c2 * t_36e4f),
     );
-    let t_83cff = t_2fe0c.broadcast(0);
-    let t_a2cac = t_2fe0c.broadcast(1);
-    let t_45da6 = t_2fe0c.broadcast(2);
-    let t_64d53 = t_2fe0c.broadcast(3);
-    let t_50869 = T::fma(
-        -k2 * (t_1842d + t_39178),
+    let t_03a6a = t_e64c6.broadcast(0);
+    let t_22a17 = t_e64c6.broadcast(1);
+    let t_419c3 = t_e64c6.broadcast(2);
+    let t_6096f = t_e64c6.broadcast(3);
+    let t_6826b = T::fma(
+        -k2 * (t_af013 + t_8c1e7),
         t_37534,
-        T::fma(-s2, t_4b6fe, c2 * t_da1d9),
+        T::fma(-s2, t_46618, c2 * t_fd36e),
     );
-    let t_49741 = t_50869.broadcast(0);
-    let t_686ee = t_50869.broadcast(1);
-    let t_cca41 = T::fma(
-        -t_686ee,
-        t_1bb84,
+    let t_b84b4 = t_6826b.broadcast(0);
+    let t_99507 = t_6826b.broadcast(1);
+    let t_1937d = T::fma(
+        -t_99507,
+        t_ff796,
         T::fma(
-            -t_9ed6e,
-            t_49741,
+            -t_ee606,
+            t_b84b4,
             T::fma(
-                -t_9b548,
-                t_64d53,
+                -t_26c66,
+                t_6096f,
                 T::fma(
-                    -t_73b8a,
-                    t_45da6,
-                    T::fma(-t_16110, t_a2cac, (-t_84f77) * t_83cff),
+                    -t_94f7f,
+                    t_419c3,
+                    T::fma(-t_c30e1, t_22a17, (-t_46e00) * t_03a6a),
                 ),
             ),
         ),
     );
     // ∂q̈1/∂q̇1: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #35582623
-    let dqdd_dqd_1 = t_cca41.lane(0);
-    let t_e270a = t_85bd6 * t_de1ba;
-    let t_cdc9e = t_6765f * t_2fcd0;
-    let t_feca6 = T::fma(
-        -m2 * qd1 * (t_5c68e - t_5bf99),
-        t_74431,
+    let dqdd_dqd_1 = t_1937d.lane(0);
+    let t_97d83 = t_85bd6 * t_f0919;
+    let t_2f458 = qd2 * a2;
+    let t_b2088 = t_6765f * t_cb799;
+    let t_50a55 = T::fma(
+        -qd1 * (t_5c68e - t_5bf99),
+        t_53c00,
         T::fma(
-            i2_yz,
-            t_aeb38,
+            -k2 * t_7ee29,
+            t_2f458,
             T::fma(
-                i2_xz,
-                t_32278,
+                t_07088,
+                t_8c454,
                 T::fma(
-                    qd1,
-                    t_9deb4,
+                    t_07088,
+                    t_8e720,
                     T::fma(
                         lane0,
-                        T::fma(-c2, t_9d3fd, (-s2) * t_d0fd7),
+                        t_dd30f + t_c763e,
                         T::fma(
-                            a2,
-                            T::fma(t_891f1, t_01dce, (-k2 * qd2) * t_7ee29),
-                            t_e270a - t_cdc9e,
+                            qd1,
+                            T::fma(
+                                -s2,
+                                t_8f5af,
+                                c2
+                                    * (t_7c0ba - t_74e7e - t_9a5cb - t_c75fa - t_0b3e3
+                                        + t_7fde7),
+                            ),
+                            t_97d83 - t_b2088,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_dd04c = t_feca6.broadcast(0);
-    let t_fbff8 = t_feca6.broadcast(1);
-    let t_9f0f3 = t_feca6.broadcast(2);
-    let t_be0a0 = t_feca6.broadcast(3);
-    let t_33ac7 = t_85bd6 * t_f037a;
-    let t_d6f4f = t_6765f * t_7ead4;
-    let t_0a723 = T::fma(
-        qd1,
-        t_5ec55,
-        T::fma(a2, T::fma(t_31242, t_01dce, (-k2 * qd2) * t_5c0e9), t_33ac7 - t_d6f4f),
+    let t_35a57 = t_50a55.broadcast(0);
+    let t_54a03 = t_50a55.broadcast(1);
+    let t_f7afe = t_50a55.broadcast(2);
+    let t_16aaa = t_50a55.broadcast(3);
+    let t_60566 = t_85bd6 * t_f4f01;
+    let t_6a664 = t_6765f * t_e646c;
+    let t_7c6ea = T::fma(
+        -k2 * t_28b71,
+        t_2f458,
+        T::fma(qd1, T::fma(c2, t_48b9a, t_5cb00), t_60566 - t_6a664),
     );
-    let t_6e036 = t_0a723.broadcast(0);
-    let t_8cfe2 = t_0a723.broadcast(1);
-    let t_f37e5 = T::fma(
-        -t_8cfe2,
-        t_1bb84,
+    let t_30da5 = t_7c6ea.broadcast(0);
+    let t_4fd51 = t_7c6ea.broadcast(1);
+    let t_233e2 = T::fma(
+        -t_4fd51,
+        t_ff796,
         T::fma(
-            -t_9ed6e,
-            t_6e036,
+            -t_ee606,
+            t_30da5,
             T::fma(
-                -t_9b548,
-                t_be0a0,
+                -t_26c66,
+                t_16aaa,
                 T::fma(
-                    -t_73b8a,
-                    t_9f0f3,
-                    T::fma(-t_16110, t_fbff8, (-t_84f77) * t_dd04c),
+                    -t_94f7f,
+                    t_f7afe,
+                    T::fma(-t_c30e1, t_54a03, (-t_46e00) * t_35a57),
                 ),
             ),
         ),
     );
     // ∂q̈1/∂q̇2: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #b8062f35
-    let dqdd_dqd_2 = t_f37e5.lane(0);
-    let t_0fd8c = -t_adef4 - t_2cda1;
-    let t_6fffc = T::fma(
-        -t_f8b26,
-        t_0fd8c,
+    let dqdd_dqd_2 = t_233e2.lane(0);
+    let t_81c7c = T::fma(
+        -(-t_ca2b1 - t_ad140),
+        t_b2f6e,
         T::fma(
-            -c4,
-            t_54e4c,
+            -t_fca56,
+            t_f8b26,
             T::fma(
-                -s4,
-                t_8a322,
+                -c4,
+                t_6b73d,
                 T::fma(
-                    -t_7d565,
-                    t_97bec,
+                    -s4,
+                    t_34958,
                     T::fma(
-                        t_422da,
-                        t_282ad,
+                        -t_7d565,
+                        t_97bec,
                         T::fma(
-                            i3_yz,
-                            t_8373a,
+                            t_422da,
+                            t_282ad,
                             T::fma(
-                                i3_xz,
-                                t_d9a73,
+                                i3_yz,
+                                t_8373a,
                                 T::fma(
-                                    qd3,
-                                    T::fma(-k2 * d4, t_0b6e1, (-k2 * a3) * t_edca9),
+                                    i3_xz,
+                                    t_d9a73,
                                     T::fma(
-                                        m3,
+                                        qd3,
                                         T::fma(
-                                            -t_b7363,
-                                            -t_ca2b1 - t_ad140,
-                                            qd3 * T::fma(-k2 * y_s3, t_8d33c, (-k2 * x_s3) * t_09933),
+                                            -k2 * d4,
+                                            t_0b6e1,
+                                            T::fma(
+                                                -k2 * a3,
+                                                t_edca9,
+                                                m3 * T::fma(-k2 * y_s3, t_8d33c, (-k2 * x_s3) * t_09933),
+                                            ),
                                         ),
-                                        t_cdc9e - t_e270a,
+                                        t_b2088 - t_97d83,
                                     ),
                                 ),
                             ),
@@ -3281,124 +2909,123 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_0644c = t_6fffc.broadcast(0);
-    let t_e749f = t_6fffc.broadcast(1);
-    let t_443a4 = t_6fffc.broadcast(2);
-    let t_253f8 = t_6fffc.broadcast(3);
-    let t_7563d = T::fma(
-        -t_31242,
-        t_0fd8c,
+    let t_d46a5 = t_81c7c.broadcast(0);
+    let t_f3652 = t_81c7c.broadcast(1);
+    let t_9674c = t_81c7c.broadcast(2);
+    let t_b56f9 = t_81c7c.broadcast(3);
+    let t_f9a09 = T::fma(
+        -t_fca56,
+        t_543d3,
         T::fma(
             -c4,
-            t_d505d,
+            t_c35db,
             T::fma(
                 -s4,
-                t_ef5c7,
+                t_ce4ce,
                 T::fma(
                     qd3,
-                    T::fma(-k2 * d4, t_96bc1, (-k2 * a3) * t_1561d),
-                    t_d6f4f - t_33ac7,
+                    T::fma(-k2 * d4, t_78e17, (-k2 * a3) * t_80140),
+                    t_6a664 - t_60566,
                 ),
             ),
         ),
     );
-    let t_14573 = t_7563d.broadcast(0);
-    let t_3351f = t_7563d.broadcast(1);
-    let t_a28d9 = T::fma(
-        -t_3351f,
-        t_1bb84,
+    let t_3d0fd = t_f9a09.broadcast(0);
+    let t_1e151 = t_f9a09.broadcast(1);
+    let t_2bc45 = T::fma(
+        -t_1e151,
+        t_ff796,
         T::fma(
-            -t_9ed6e,
-            t_14573,
+            -t_ee606,
+            t_3d0fd,
             T::fma(
-                -t_9b548,
-                t_253f8,
+                -t_26c66,
+                t_b56f9,
                 T::fma(
-                    -t_73b8a,
-                    t_443a4,
-                    T::fma(-t_16110, t_e749f, (-t_84f77) * t_0644c),
+                    -t_94f7f,
+                    t_9674c,
+                    T::fma(-t_c30e1, t_f3652, (-t_46e00) * t_d46a5),
                 ),
             ),
         ),
     );
     // ∂q̈1/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #23b85f96
-    let dqdd_dqd_3 = t_a28d9.lane(0);
-    let t_ff3aa = T::fma(
+    let dqdd_dqd_3 = t_2bc45.lane(0);
+    let t_eeb4e = T::fma(
         -t_1585f,
-        t_155cf,
+        t_7298e,
         T::fma(
             t_539a7,
-            t_48105,
-            t_5a058 + t_18177 + t_129e6 + t_7e1cb + t_74da1 + t_39446 + t_c6f1a + t_4bb54,
+            t_a4d58,
+            t_5a058 + t_18177 + t_129e6 + t_7e1cb + t_74da1 + t_39446 + t_3fc91 + t_d3a3a,
         ),
     );
-    let t_be942 = t_ff3aa.broadcast(0);
-    let t_9f996 = t_ff3aa.broadcast(1);
-    let t_fc89b = t_ff3aa.broadcast(2);
-    let t_dd8ef = t_ff3aa.broadcast(3);
-    let t_9fff6 = T::fma(-t_1585f, t_801f3, T::fma(t_539a7, t_29fe4, t_b08f0 + t_69502));
-    let t_00f1d = t_9fff6.broadcast(0);
-    let t_1fec9 = t_9fff6.broadcast(1);
-    let t_7b5e1 = T::fma(
-        -t_1fec9,
-        t_1bb84,
+    let t_ad87a = t_eeb4e.broadcast(0);
+    let t_8e8ce = t_eeb4e.broadcast(1);
+    let t_6f922 = t_eeb4e.broadcast(2);
+    let t_50975 = t_eeb4e.broadcast(3);
+    let t_2436a = T::fma(-t_1585f, t_4a968, T::fma(t_539a7, t_7837d, t_8615b + t_77853));
+    let t_2088d = t_2436a.broadcast(0);
+    let t_018e1 = t_2436a.broadcast(1);
+    let t_4cab2 = T::fma(
+        -t_018e1,
+        t_ff796,
         T::fma(
-            -t_9ed6e,
-            t_00f1d,
+            -t_ee606,
+            t_2088d,
             T::fma(
-                -t_9b548,
-                t_dd8ef,
+                -t_26c66,
+                t_50975,
                 T::fma(
-                    -t_73b8a,
-                    t_fc89b,
-                    T::fma(-t_16110, t_9f996, (-t_84f77) * t_be942),
+                    -t_94f7f,
+                    t_6f922,
+                    T::fma(-t_c30e1, t_8e8ce, (-t_46e00) * t_ad87a),
                 ),
             ),
         ),
     );
     // ∂q̈1/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #b43d69bf
-    let dqdd_dqd_4 = t_7b5e1.lane(0);
-    let t_56560 = T::fma(
+    let dqdd_dqd_4 = t_4cab2.lane(0);
+    let t_9e8db = T::fma(
         -t_600f7,
-        t_6583a,
+        t_6e5ec,
         T::fma(
             t_65c97,
             t_6631f,
             t_9852c + t_19df3 + t_68345 + t_97a05 + t_776d2 + t_7d02a - t_a08ee,
         ),
     );
-    let t_bad92 = t_56560.broadcast(0);
-    let t_d9d3e = t_56560.broadcast(1);
-    let t_7ce39 = t_56560.broadcast(2);
-    let t_9bde5 = t_56560.broadcast(3);
-    let t_0ff4e = T::fma(
+    let t_55e54 = t_9e8db.broadcast(0);
+    let t_36ea7 = t_9e8db.broadcast(1);
+    let t_17efb = t_9e8db.broadcast(2);
+    let t_f8f4e = t_9e8db.broadcast(3);
+    let t_59682 = T::fma(
         -t_600f7,
-        t_9cac7,
-        T::fma(t_65c97, t_ab962, T::fma(lane0, t_22110 - t_5cc37, t_d1c66 + t_5e750)),
+        t_69457,
+        T::fma(t_65c97, t_faa85, T::fma(lane0, t_22110 - t_5cc37, t_6e57f + t_63dd0)),
     );
-    let t_12d37 = t_0ff4e.broadcast(0);
-    let t_31ce4 = t_0ff4e.broadcast(1);
-    let t_90e2c = T::fma(
-        -t_31ce4,
-        t_1bb84,
+    let t_721cb = t_59682.broadcast(0);
+    let t_5321f = t_59682.broadcast(1);
+    let t_afd97 = T::fma(
+        -t_5321f,
+        t_ff796,
         T::fma(
-            -t_9ed6e,
-            t_12d37,
+            -t_ee606,
+            t_721cb,
             T::fma(
-                -t_9b548,
-                t_9bde5,
+                -t_26c66,
+                t_f8f4e,
                 T::fma(
-                    -t_73b8a,
-                    t_7ce39,
-                    T::fma(-t_16110, t_d9d3e, (-t_84f77) * t_bad92),
+                    -t_94f7f,
+                    t_17efb,
+                    T::fma(-t_c30e1, t_36ea7, (-t_46e00) * t_55e54),
                 ),
             ),
         ),
     );
     // ∂q̈1/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #df8431c7
-    let dqdd_dqd_5 = t_90e2c.lane(0);
-    let t_28046 = i6_zz + i_t_zz;
-    let t_d65c1 = T::fma(
+    let dqdd_dqd_5 = t_afd97.lane(0);
+    let t_e4410 = T::fma(
         -t_d0682,
         t_da50d,
         T::fma(
@@ -3411,8 +3038,8 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
                     t_f3d40,
                     t_b0915,
                     T::fma(
-                        t_d0bb7,
                         t_28046,
+                        t_d0bb7,
                         T::fma(
                             t_2dadb,
                             t_127a6,
@@ -3426,7 +3053,7 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
                                         * T::fma(
                                             d7,
                                             t_da285 + t_51bae,
-                                            -t_7d936 - t_5b0ee - t_bae54,
+                                            -t_7d936 - t_7d2b5 - t_bae54,
                                         ),
                                 ),
                             ),
@@ -3436,16 +3063,16 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
             ),
         ),
     );
-    let t_3cf2e = t_d65c1.broadcast(0);
-    let t_1df81 = t_d65c1.broadcast(1);
-    let t_7ae86 = t_d65c1.broadcast(2);
-    let t_5beda = t_d65c1.broadcast(3);
-    let t_caf2d = T::fma(
+    let t_b864c = t_e4410.broadcast(0);
+    let t_d75f8 = t_e4410.broadcast(1);
+    let t_7a6f3 = t_e4410.broadcast(2);
+    let t_9969f = t_e4410.broadcast(3);
+    let t_55c36 = T::fma(
         -t_d0682,
-        t_6fec2,
+        t_93933,
         T::fma(
             t_11a32,
-            t_89aa0,
+            t_74d34,
             T::fma(
                 t_adf24,
                 t_bfabe,
@@ -3454,259 +3081,260 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
                     t_b0527,
                     T::fma(
                         t_28046,
-                        t_ee4e1,
+                        t_0020e,
                         T::fma(
                             m_t,
-                            T::fma(d7, t_91877 + t_a625f, -t_49639 - t_f2c8b - t_62f89),
-                            lane0
-                                * T::fma(
-                                    c6,
-                                    t_2dadb,
-                                    T::fma(s6, t_50766, (t_bc12a - t_c3993) * t_92551),
-                                ),
+                            T::fma(d7, t_91877 + t_a625f, -t_49639 - t_f2c8b - t_cc533),
+                            T::fma(
+                                t_051e3 + t_9f987 + t_167e3 + t_0a5e0 + t_3137b + t_e94ff
+                                    + t_d5cb7,
+                                t_1b921,
+                                (-t_7825d - t_deb44 - t_4d8f7 - t_f0e70 - t_11e3d - t_80b92
+                                    - t_e02b3) * t_2a552,
+                            ),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_32b8d = t_caf2d.broadcast(0);
-    let t_51b39 = t_caf2d.broadcast(1);
-    let t_f22d8 = T::fma(
-        -t_51b39,
-        t_1bb84,
+    let t_34cdb = t_55c36.broadcast(0);
+    let t_15d2e = t_55c36.broadcast(1);
+    let t_3dc29 = T::fma(
+        -t_15d2e,
+        t_ff796,
         T::fma(
-            -t_9ed6e,
-            t_32b8d,
+            -t_ee606,
+            t_34cdb,
             T::fma(
-                -t_9b548,
-                t_5beda,
+                -t_26c66,
+                t_9969f,
                 T::fma(
-                    -t_73b8a,
-                    t_7ae86,
-                    T::fma(-t_16110, t_1df81, (-t_84f77) * t_3cf2e),
+                    -t_94f7f,
+                    t_7a6f3,
+                    T::fma(-t_c30e1, t_d75f8, (-t_46e00) * t_b864c),
                 ),
             ),
         ),
     );
     // ∂q̈1/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #0d7f8de5
-    let dqdd_dqd_6 = t_f22d8.lane(0);
+    let dqdd_dqd_6 = t_3dc29.lane(0);
     // ∂q̈2/∂q̇1: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #c5ebb9e1
-    let dqdd_dqd_7 = t_cca41.lane(1);
+    let dqdd_dqd_7 = t_1937d.lane(1);
     // ∂q̈2/∂q̇2: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #62fef29c
-    let dqdd_dqd_8 = t_f37e5.lane(1);
+    let dqdd_dqd_8 = t_233e2.lane(1);
     // ∂q̈2/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #aaa35b60
-    let dqdd_dqd_9 = t_a28d9.lane(1);
+    let dqdd_dqd_9 = t_2bc45.lane(1);
     // ∂q̈2/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #e8f78e54
-    let dqdd_dqd_10 = t_7b5e1.lane(1);
+    let dqdd_dqd_10 = t_4cab2.lane(1);
     // ∂q̈2/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #54a3650d
-    let dqdd_dqd_11 = t_90e2c.lane(1);
+    let dqdd_dqd_11 = t_afd97.lane(1);
     // ∂q̈2/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #6ec3d94e
-    let dqdd_dqd_12 = t_f22d8.lane(1);
+    let dqdd_dqd_12 = t_3dc29.lane(1);
     // ∂q̈3/∂q̇1: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #bd499a00
-    let dqdd_dqd_13 = t_cca41.lane(2);
+    let dqdd_dqd_13 = t_1937d.lane(2);
     // ∂q̈3/∂q̇2: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #cc0f0d90
-    let dqdd_dqd_14 = t_f37e5.lane(2);
+    let dqdd_dqd_14 = t_233e2.lane(2);
     // ∂q̈3/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #d96b9f08
-    let dqdd_dqd_15 = t_a28d9.lane(2);
+    let dqdd_dqd_15 = t_2bc45.lane(2);
     // ∂q̈3/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #ee99a597
-    let dqdd_dqd_16 = t_7b5e1.lane(2);
+    let dqdd_dqd_16 = t_4cab2.lane(2);
     // ∂q̈3/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #65cebf95
-    let dqdd_dqd_17 = t_90e2c.lane(2);
+    let dqdd_dqd_17 = t_afd97.lane(2);
     // ∂q̈3/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #4528b487
-    let dqdd_dqd_18 = t_f22d8.lane(2);
+    let dqdd_dqd_18 = t_3dc29.lane(2);
     // ∂q̈4/∂q̇1: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #007624b5
-    let dqdd_dqd_19 = t_cca41.lane(3);
+    let dqdd_dqd_19 = t_1937d.lane(3);
     // ∂q̈4/∂q̇2: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #9bd5b239
-    let dqdd_dqd_20 = t_f37e5.lane(3);
+    let dqdd_dqd_20 = t_233e2.lane(3);
     // ∂q̈4/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #bb740e95
-    let dqdd_dqd_21 = t_a28d9.lane(3);
+    let dqdd_dqd_21 = t_2bc45.lane(3);
     // ∂q̈4/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #84dd6803
-    let dqdd_dqd_22 = t_7b5e1.lane(3);
+    let dqdd_dqd_22 = t_4cab2.lane(3);
     // ∂q̈4/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #d01fc7f9
-    let dqdd_dqd_23 = t_90e2c.lane(3);
+    let dqdd_dqd_23 = t_afd97.lane(3);
     // ∂q̈4/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #50eb74fb
-    let dqdd_dqd_24 = t_f22d8.lane(3);
-    let t_76c9c = T::fma(
-        -t_686ee,
-        t_795dd,
+    let dqdd_dqd_24 = t_3dc29.lane(3);
+    let t_7e86c = T::fma(
+        -t_99507,
+        t_25bb1,
         T::fma(
-            -t_920a0,
-            t_49741,
+            -t_c23d1,
+            t_b84b4,
             T::fma(
-                -t_b3ef9,
-                t_64d53,
+                -t_6e741,
+                t_6096f,
                 T::fma(
-                    -t_d2123,
-                    t_45da6,
-                    T::fma(-t_7e822, t_a2cac, (-t_e3938) * t_83cff),
+                    -t_29d55,
+                    t_419c3,
+                    T::fma(-t_9fd8e, t_22a17, (-t_4efc5) * t_03a6a),
                 ),
             ),
         ),
     );
     // ∂q̈5/∂q̇1: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #af788bcb
-    let dqdd_dqd_25 = t_76c9c.lane(0);
-    let t_b47fc = T::fma(
-        -t_8cfe2,
-        t_795dd,
+    let dqdd_dqd_25 = t_7e86c.lane(0);
+    let t_87125 = T::fma(
+        -t_4fd51,
+        t_25bb1,
         T::fma(
-            -t_920a0,
-            t_6e036,
+            -t_c23d1,
+            t_30da5,
             T::fma(
-                -t_b3ef9,
-                t_be0a0,
+                -t_6e741,
+                t_16aaa,
                 T::fma(
-                    -t_d2123,
-                    t_9f0f3,
-                    T::fma(-t_7e822, t_fbff8, (-t_e3938) * t_dd04c),
+                    -t_29d55,
+                    t_f7afe,
+                    T::fma(-t_9fd8e, t_54a03, (-t_4efc5) * t_35a57),
                 ),
             ),
         ),
     );
     // ∂q̈5/∂q̇2: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #1de56dc9
-    let dqdd_dqd_26 = t_b47fc.lane(0);
-    let t_cfad8 = T::fma(
-        -t_3351f,
-        t_795dd,
+    let dqdd_dqd_26 = t_87125.lane(0);
+    let t_d2418 = T::fma(
+        -t_1e151,
+        t_25bb1,
         T::fma(
-            -t_920a0,
-            t_14573,
+            -t_c23d1,
+            t_3d0fd,
             T::fma(
-                -t_b3ef9,
-                t_253f8,
+                -t_6e741,
+                t_b56f9,
                 T::fma(
-                    -t_d2123,
-                    t_443a4,
-                    T::fma(-t_7e822, t_e749f, (-t_e3938) * t_0644c),
+                    -t_29d55,
+                    t_9674c,
+                    T::fma(-t_9fd8e, t_f3652, (-t_4efc5) * t_d46a5),
                 ),
             ),
         ),
     );
     // ∂q̈5/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #abe711b6
-    let dqdd_dqd_27 = t_cfad8.lane(0);
-    let t_6e704 = T::fma(
-        -t_1fec9,
-        t_795dd,
+    let dqdd_dqd_27 = t_d2418.lane(0);
+    let t_38536 = T::fma(
+        -t_018e1,
+        t_25bb1,
         T::fma(
-            -t_920a0,
-            t_00f1d,
+            -t_c23d1,
+            t_2088d,
             T::fma(
-                -t_b3ef9,
-                t_dd8ef,
+                -t_6e741,
+                t_50975,
                 T::fma(
-                    -t_d2123,
-                    t_fc89b,
-                    T::fma(-t_7e822, t_9f996, (-t_e3938) * t_be942),
+                    -t_29d55,
+                    t_6f922,
+                    T::fma(-t_9fd8e, t_8e8ce, (-t_4efc5) * t_ad87a),
                 ),
             ),
         ),
     );
     // ∂q̈5/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #1b8b0f07
-    let dqdd_dqd_28 = t_6e704.lane(0);
-    let t_36e0b = T::fma(
-        -t_31ce4,
-        t_795dd,
+    let dqdd_dqd_28 = t_38536.lane(0);
+    let t_ceec5 = T::fma(
+        -t_5321f,
+        t_25bb1,
         T::fma(
-            -t_920a0,
-            t_12d37,
+            -t_c23d1,
+            t_721cb,
             T::fma(
-                -t_b3ef9,
-                t_9bde5,
+                -t_6e741,
+                t_f8f4e,
                 T::fma(
-                    -t_d2123,
-                    t_7ce39,
-                    T::fma(-t_7e822, t_d9d3e, (-t_e3938) * t_bad92),
+                    -t_29d55,
+                    t_17efb,
+                    T::fma(-t_9fd8e, t_36ea7, (-t_4efc5) * t_55e54),
                 ),
             ),
         ),
     );
     // ∂q̈5/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #0bfd39a8
-    let dqdd_dqd_29 = t_36e0b.lane(0);
-    let t_c0225 = T::fma(
-        -t_51b39,
-        t_795dd,
+    let dqdd_dqd_29 = t_ceec5.lane(0);
+    let t_4432c = T::fma(
+        -t_15d2e,
+        t_25bb1,
         T::fma(
-            -t_920a0,
-            t_32b8d,
+            -t_c23d1,
+            t_34cdb,
             T::fma(
-                -t_b3ef9,
-                t_5beda,
+                -t_6e741,
+                t_9969f,
                 T::fma(
-                    -t_d2123,
-                    t_7ae86,
-                    T::fma(-t_7e822, t_1df81, (-t_e3938) * t_3cf2e),
+                    -t_29d55,
+                    t_7a6f3,
+                    T::fma(-t_9fd8e, t_d75f8, (-t_4efc5) * t_b864c),
                 ),
             ),
         ),
     );
     // ∂q̈5/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #f3fd673f
-    let dqdd_dqd_30 = t_c0225.lane(0);
+    let dqdd_dqd_30 = t_4432c.lane(0);
     // ∂q̈6/∂q̇1: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #e11b6938
-    let dqdd_dqd_31 = t_76c9c.lane(1);
+    let dqdd_dqd_31 = t_7e86c.lane(1);
     // ∂q̈6/∂q̇2: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #a58d0e3f
-    let dqdd_dqd_32 = t_b47fc.lane(1);
+    let dqdd_dqd_32 = t_87125.lane(1);
     // ∂q̈6/∂q̇3: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #876811ab
-    let dqdd_dqd_33 = t_cfad8.lane(1);
+    let dqdd_dqd_33 = t_d2418.lane(1);
     // ∂q̈6/∂q̇4: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #6f8943b7
-    let dqdd_dqd_34 = t_6e704.lane(1);
+    let dqdd_dqd_34 = t_38536.lane(1);
     // ∂q̈6/∂q̇5: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #fa32ed22
-    let dqdd_dqd_35 = t_36e0b.lane(1);
+    let dqdd_dqd_35 = t_ceec5.lane(1);
     // ∂q̈6/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #8aed986b
-    let dqdd_dqd_36 = t_c0225.lane(1);
-    // (M⁻¹)11: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #2f32792b
-    let minv_1 = t_b1186.lane(0);
-    // (M⁻¹)12: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #526f7d43
-    let minv_2 = t_d8525.lane(0);
-    // (M⁻¹)13: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #4308cf1d
-    let minv_3 = t_4b645.lane(0);
-    // (M⁻¹)14: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #9bdaefe6
-    let minv_4 = t_d6f2f.lane(0);
-    // (M⁻¹)15: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #fc9d44b6
-    let minv_5 = t_a9033.lane(0);
-    // (M⁻¹)16: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #86efa2a0
-    let minv_6 = t_f7946.lane(0);
-    // (M⁻¹)22: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #8c989b89
-    let minv_7 = t_1bd76.lane(0);
-    // (M⁻¹)23: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #f39f26af
-    let minv_8 = t_0e5c2.lane(0);
-    // (M⁻¹)24: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #d96709b7
-    let minv_9 = t_0dd82.lane(0);
-    // (M⁻¹)25: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #262e312d
-    let minv_10 = t_1c45f.lane(0);
-    // (M⁻¹)26: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #3700bc20
-    let minv_11 = (t_9b29f * t_ef71c).lane(0);
-    // (M⁻¹)33: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #3cc7bf07
-    let minv_12 = t_46084.lane(0);
-    // (M⁻¹)34: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #8e4d0f99
-    let minv_13 = t_2daf3.lane(0);
-    // (M⁻¹)35: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #df0cb8bf
-    let minv_14 = t_5b90c.lane(0);
-    // (M⁻¹)36: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #4c2997d9
-    let minv_15 = t_3ea2f.lane(0);
-    // (M⁻¹)44: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #3ca871e1
-    let minv_16 = t_89e9e.lane(0);
-    // (M⁻¹)45: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #fbabfa15
-    let minv_17 = t_0758e.lane(0);
-    // (M⁻¹)46: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #facfa06e
-    let minv_18 = t_91c69.lane(0);
-    // (M⁻¹)55: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #5e6813e2
-    let minv_19 = t_c2f7d.lane(0);
-    // (M⁻¹)56: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #29f42815
-    let minv_20 = (-t_4f892).lane(0);
-    // (M⁻¹)66: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #7ec43987
-    let minv_21 = t_9b29f.lane(0);
-    // pivot D_1 of the LDLᵀ of the composite-body M · value #cbf7187f
-    let d_1 = t_3c799.lane(0);
-    // pivot D_2 of the LDLᵀ of the composite-body M · value #e6af2fd3
-    let d_2 = t_3b0b9.lane(0);
-    // pivot D_3 of the LDLᵀ of the composite-body M · value #58f04f2e
-    let d_3 = t_c2684.lane(0);
-    // pivot D_4 of the LDLᵀ of the composite-body M · value #0d8cb6ef
-    let d_4 = t_42633.lane(0);
-    // pivot D_5 of the LDLᵀ of the composite-body M · value #2b5ed9c7
-    let d_5 = t_f3da5.lane(0);
-    // pivot D_6 of the LDLᵀ of the composite-body M · value #85952488
-    let d_6 = t_960ed.lane(0);
+    let dqdd_dqd_36 = t_4432c.lane(1);
+    // (M⁻¹)11: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #2f32792b
+    let minv_1 = t_46e00.lane(0);
+    // (M⁻¹)12: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #526f7d43
+    let minv_2 = t_c30e1.lane(0);
+    // (M⁻¹)13: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #4308cf1d
+    let minv_3 = t_94f7f.lane(0);
+    // (M⁻¹)14: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #9bdaefe6
+    let minv_4 = t_26c66.lane(0);
+    // (M⁻¹)15: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #fc9d44b6
+    let minv_5 = t_ee606.lane(0);
+    // (M⁻¹)16: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #86efa2a0
+    let minv_6 = t_ff796.lane(0);
+    // (M⁻¹)22: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #8c989b89
+    let minv_7 = t_c30e1.lane(1);
+    // (M⁻¹)23: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #f39f26af
+    let minv_8 = t_94f7f.lane(1);
+    // (M⁻¹)24: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #d96709b7
+    let minv_9 = t_26c66.lane(1);
+    // (M⁻¹)25: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #262e312d
+    let minv_10 = t_ee606.lane(1);
+    // (M⁻¹)26: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #3700bc20
+    let minv_11 = t_ff796.lane(1);
+    // (M⁻¹)33: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #3cc7bf07
+    let minv_12 = t_94f7f.lane(2);
+    // (M⁻¹)34: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #8e4d0f99
+    let minv_13 = t_26c66.lane(2);
+    // (M⁻¹)35: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #df0cb8bf
+    let minv_14 = t_ee606.lane(2);
+    // (M⁻¹)36: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #4c2997d9
+    let minv_15 = t_ff796.lane(2);
+    // (M⁻¹)44: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #3ca871e1
+    let minv_16 = t_26c66.lane(3);
+    // (M⁻¹)45: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #fbabfa15
+    let minv_17 = t_ee606.lane(3);
+    // (M⁻¹)46: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #facfa06e
+    let minv_18 = t_ff796.lane(3);
+    // (M⁻¹)55: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #5e6813e2
+    let minv_19 = t_c23d1.lane(0);
+    // (M⁻¹)56: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #29f42815
+    let minv_20 = t_25bb1.lane(0);
+    // (M⁻¹)66: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #7ec43987
+    let minv_21 = t_25bb1.lane(1);
+    // pivot D_1 of the LDLᵀ of M = ∂τ/∂q̈ by the adjoint · value #cbf7187f
+    let d_1 = t_06097.lane(0);
+    // pivot D_2 of the LDLᵀ of M = ∂τ/∂q̈ by the adjoint · value #e6af2fd3
+    let d_2 = t_71670.lane(0);
+    // pivot D_3 of the LDLᵀ of M = ∂τ/∂q̈ by the adjoint · value #58f04f2e
+    let d_3 = t_e1d8d.lane(0);
+    // pivot D_4 of the LDLᵀ of M = ∂τ/∂q̈ by the adjoint · value #0d8cb6ef
+    let d_4 = t_827f4.lane(0);
+    // pivot D_5 of the LDLᵀ of M = ∂τ/∂q̈ by the adjoint · value #2b5ed9c7
+    let d_5 = t_dc2ca.lane(0);
+    // pivot D_6 of the LDLᵀ of M = ∂τ/∂q̈ by the adjoint · value #85952488
+    let d_6 = t_dbe51.lane(0);
     ForwardDynamicsDerivativesPhysical {
         qdd: [qdd_1, qdd_2, qdd_3, qdd_4, qdd_5, qdd_6],
         dqdd_dq: [
