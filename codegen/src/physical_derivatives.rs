@@ -14,8 +14,9 @@
 //! along each q_j and q̇_j, the joint rotations differentiated as cross products with their
 //! axes, which cost no multiplication; 4283), and its adjoint (reverse mode, one sweep per
 //! joint force, the transposed rules; 3584, the one emitted). The forward-dynamics
-//! derivatives are solved from the adjoint (5439 operations; from the tangents 6182, from
-//! ∂ of τ 6717, never chosen and no longer offered, for the regeneration time).
+//! derivatives are solved from the adjoint (5082 operations, M being the adjoint's
+//! ∂τ/∂q̈; with the composite-body M 5439, from the tangents 6182, from ∂ of τ 6717, never
+//! chosen and no longer offered, for the regeneration time).
 //! A fourth form, ∂(M q̈)/∂q from the composite-body M plus ∂ of the bias, was always the
 //! most expensive and is no longer built. q̈ is an input of the forms; forward dynamics
 //! then substitutes its own q̈ nodes for that input, so that ∂τ/∂q holds q̈ fixed.
@@ -724,7 +725,7 @@ fn forward_dynamics_derivatives(
     };
     // One force at a time: the recursion's adjoint, each column solved. The other forms of
     // ∂τ always cost more here (the tangents 6182 operations against 5439, ∂ of the
-    // Newton–Euler τ node by node 6717) and are not solved, which keeps regeneration near
+    // Newton–Euler τ node by node 6717, both with the composite-body M) and are not solved, which keeps regeneration near
     // 3 s.
     let adjoint = forms
         .into_iter()
