@@ -48,9 +48,9 @@ struct Physical {
     bias: [NodeId; 6],
     /// M of the composite-body recursion, symmetric: the forward-dynamics derivatives take
     /// M from the adjoints instead, checked against this one ([`check_mass_matrix`]).
-    m: [[NodeId; 6]; 6],
+    m: Matrix,
     /// M by the one-force adjoints: row k is ∂τ_(k+1)/∂q̈ of τ_(k+1)'s sweep.
-    adjoint_m: [[NodeId; 6]; 6],
+    adjoint_m: Matrix,
     /// The two forms of (∂τ/∂q, ∂τ/∂q̇), row-major, with their names.
     forms: Vec<(&'static str, [Vec<NodeId>; 2])>,
     /// Per group of [`OUTPUT_GROUPS`], its rows of ∂τ/∂q, ∂τ/∂q̇ and ∂τ/∂q̈ = M by the
@@ -60,6 +60,9 @@ struct Physical {
     /// The lane constants the adjoints use.
     lane_constants: Vec<[i8; 4]>,
 }
+
+/// A 6 × 6 matrix of nodes, row by row.
+type Matrix = [[NodeId; 6]; 6];
 
 /// The adjoint rows of each output group, and the lane constants they use.
 type Vectorised = (Vec<[Vec<NodeId>; 3]>, Vec<[i8; 4]>);
@@ -175,7 +178,7 @@ fn one_output_adjoints(
     dag: &mut Dag,
     model: &dynamics_spec::Model,
     recursion: &crate::derive::dynamics::Recursion,
-) -> Result<([Vec<NodeId>; 2], [[NodeId; 6]; 6]), String> {
+) -> Result<([Vec<NodeId>; 2], Matrix), String> {
     // Coefficients are whole numbers of at most 16 (checked with the model).
     let mut constant = |dag: &mut Dag, ks: &[i64]| dag.constant(ks[0] as f64);
     let singles: Vec<[Option<u8>; 4]> = (1..=6u8).map(|j| [Some(j), None, None, None]).collect();
@@ -528,7 +531,7 @@ fn row_homes() -> [(usize, u8); 6] {
 
 /// M from the vectorised adjoints' rows of ∂τ/∂q̈: entry (a, b) with a ≤ b read from the
 /// lane of row a into every lane ([`crate::dag::Node::LaneOf`]), and mirrored.
-fn lane_mass_matrix(dag: &mut Dag, adjoints: &[[Vec<NodeId>; 3]]) -> [[NodeId; 6]; 6] {
+fn lane_mass_matrix(dag: &mut Dag, adjoints: &[[Vec<NodeId>; 3]]) -> Matrix {
     let home = row_homes();
     let mut m = [[NodeId(0); 6]; 6];
     for (a, &(g, l)) in home.iter().enumerate() {
@@ -546,8 +549,8 @@ fn lane_mass_matrix(dag: &mut Dag, adjoints: &[[Vec<NodeId>; 3]]) -> [[NodeId; 6
 /// value fingerprints of the composite-body recursion's M (`composite`), entry by entry.
 fn check_mass_matrix(
     dag: &Dag,
-    m: &[[NodeId; 6]; 6],
-    composite: &[[NodeId; 6]; 6],
+    m: &Matrix,
+    composite: &Matrix,
     constants: &[[i8; 4]],
 ) -> Result<(), String> {
     let lanes = crate::emit::Lanes {
@@ -656,8 +659,8 @@ fn adjoint_product(
     // (M⁻¹)_ab, a ≤ b: component b of row a's group's X, in row a's lane.
     let (mut minv, mut minv_lanes) = (Vec::new(), Vec::new());
     for (a, &(g, l)) in home.iter().enumerate() {
-        for b in a..6 {
-            minv.push(columns[g][b]);
+        for &x in &columns[g][a..] {
+            minv.push(x);
             minv_lanes.push(l);
         }
     }
@@ -978,6 +981,24 @@ mod tests {
         }
     }
 
+    /// [`Physical`] of the appendix's model, then of the two of [`unlike_the_appendix`].
+    fn appendix_and_unlike() -> Vec<Physical> {
+        let base = dynamics_spec::load_appendix().unwrap_or_else(|d| panic!("{d}"));
+        let specs = [
+            base.clone(),
+            unlike_the_appendix(&base, 0),
+            unlike_the_appendix(&base, 1),
+        ];
+        specs
+            .iter()
+            .map(|spec| {
+                physical(spec)
+                    .unwrap_or_else(|e| panic!("{e}"))
+                    .expect("the variant has a model")
+            })
+            .collect()
+    }
+
     /// The vectorised ∂q̈'s product in the lanes is the solve, exactly: on the appendix's
     /// model and on the two unlike it of the test above (the turned root makes ∂τ/∂q1 and so
     /// its column's lane reads non-zero), every entry of `adjoint_product`, valued in its
@@ -986,16 +1007,7 @@ mod tests {
     /// from the next lane is told apart, in ∂q̈ and in M⁻¹.
     #[test]
     fn the_lane_product_is_the_solve_exactly() {
-        let base = dynamics_spec::load_appendix().unwrap_or_else(|d| panic!("{d}"));
-        // The appendix itself, then the two unlike it.
-        for variant in 0..3 {
-            let spec = match variant {
-                0 => base.clone(),
-                v => unlike_the_appendix(&base, v - 1),
-            };
-            let mut p = physical(&spec)
-                .unwrap_or_else(|e| panic!("{e}"))
-                .expect("the variant has a model");
+        for (variant, mut p) in appendix_and_unlike().into_iter().enumerate() {
             let (f, qdd) =
                 ldlt::forward_dynamics(&mut p.dag, &p.m, &p.bias).unwrap_or_else(|e| panic!("{e}"));
             let product =
@@ -1039,18 +1051,10 @@ mod tests {
 
     /// The adjoints' ∂τ/∂q̈ is M exactly, one force at a time and read from the lanes, on
     /// the appendix's model and the two unlike it; the check tells apart an entry read from
-    /// the next lane and a transposed θ3 coefficient's column.
+    /// the next lane, and row 3's entries for q̈2 and q̈3 exchanged.
     #[test]
     fn the_adjoints_give_m_exactly() {
-        let base = dynamics_spec::load_appendix().unwrap_or_else(|d| panic!("{d}"));
-        for variant in 0..3 {
-            let spec = match variant {
-                0 => base.clone(),
-                v => unlike_the_appendix(&base, v - 1),
-            };
-            let mut p = physical(&spec)
-                .unwrap_or_else(|e| panic!("{e}"))
-                .expect("the variant has a model");
+        for (variant, mut p) in appendix_and_unlike().into_iter().enumerate() {
             let lanes = lane_mass_matrix(&mut p.dag, &p.adjoints);
             for m in [&p.adjoint_m, &lanes] {
                 check_mass_matrix(&p.dag, m, &p.m, &p.lane_constants)
