@@ -677,10 +677,11 @@ fn adjoint_product(
 /// the bias of [`Physical`], M as the adjoint's ∂τ/∂q̈ (checked against the composite-body
 /// M by [`check_mass_matrix`]), the unrolled LDLᵀ of M and its solve for q̈, the
 /// adjoint's ∂τ with that q̈ substituted for the input, each column solved with the same
-/// factorisation, and M⁻¹ = L⁻ᵀ D⁻¹ L⁻¹.
+/// factorisation, and M⁻¹ = L⁻ᵀ D⁻¹ L⁻¹ (vectorised: M X = I solved in the lanes).
 ///
 /// With `vectorised`, the one form is the vectorised adjoint's rows times −M⁻¹ in the
-/// lanes ([`adjoint_product`]): 3176 operations (3576 with the composite-body M), against
+/// lanes ([`adjoint_product`]): 3065 operations (3176 with M⁻¹'s columns gathered from a
+/// scalar M⁻¹, 3576 with the composite-body M as well), against
 /// 3739 for the tangents along three groups of four directions, each group's six rows
 /// solved at once (the form before the adjoint).
 /// Seeding the adjoint with the rows of −M⁻¹ instead (no product; every body seeded in
@@ -702,8 +703,8 @@ fn forward_dynamics_derivatives(
     } = p;
     // M from the adjoints' ∂τ/∂q̈, which the sweeps compute anyway (for the one-force
     // function from its six sweeps, for the vectorised one read from the lanes), instead
-    // of the composite-body recursion's: 3176 operations against 3576 vectorised, 5082
-    // against 5439 one force at a time.
+    // of the composite-body recursion's: 5082 operations against 5439 one force at a time,
+    // 3176 against 3576 vectorised (3065 since M⁻¹'s columns are solved in the lanes).
     let m = if vectorised {
         lane_mass_matrix(&mut dag, &adjoints)
     } else {
@@ -775,7 +776,11 @@ fn forward_dynamics_derivatives(
                     " of the recursion, one joint force at a time, gives M = ∂τ/∂q̈ (which does not".into()
                 },
                 " depend on q̈) and, at the computed q̈, ∂τ/∂q and ∂τ/∂q̇; M = L D Lᵀ unrolled (no".into(),
-                " pivoting, one division per pivot), M⁻¹ = L⁻ᵀ D⁻¹ L⁻¹, and ∂q̈ = −M⁻¹ ∂τ".into(),
+                if vectorised {
+                    " pivoting, one division per pivot), M⁻¹ by M X = I in the lanes, and ∂q̈ = −M⁻¹ ∂τ".into()
+                } else {
+                    " pivoting, one division per pivot), M⁻¹ = L⁻ᵀ D⁻¹ L⁻¹, and ∂q̈ = −M⁻¹ ∂τ".into()
+                },
             ];
         if vectorised {
             doc.extend([
@@ -830,7 +835,10 @@ fn forward_dynamics_derivatives(
                     doc: " The upper triangle of M⁻¹ = ∂q̈/∂τ, row by row: (1,1), (1,2), …, (1,6), (2,2), …, (6,6).".into(),
                     comments: upper
                         .iter()
-                        .map(|(a, b)| format!("(M⁻¹){}{}: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint", a + 1, b + 1))
+                        .map(|(a, b)| {
+                            let how = if vectorised { "M X = I in the lanes" } else { "L⁻ᵀ D⁻¹ L⁻¹" };
+                            format!("(M⁻¹){}{}: {how}, M = ∂τ/∂q̈ by the adjoint", a + 1, b + 1)
+                        })
                         .collect(),
                 },
                 OutputValue {

@@ -348,9 +348,11 @@ fn transpose_times(dag: &mut Dag, a: &[[NodeId; 3]; 3], v: Vec3) -> Vec3 {
 /// the ℓ-th joint force.
 ///
 /// The third array is row j of M, and costs almost nothing: θ̈ enters only as e θ̈ in the
-/// body's ε, so its adjoint is the axis component of ε̄, which the sweep has (and which
-/// depends on q alone: the force balance's and the motion's adjoints are carried by the
-/// rotations, the lever arms and the inertias, never by the velocities).
+/// body's ε, so its adjoint is the axis component of ε̄, which the sweep has. And ε̄
+/// depends on q alone: it is fed by the force balance's adjoints (n̄, f̄) and those of the
+/// accelerations (ā_S, ā_o, the children's ε̄), which are carried by the rotations, the
+/// lever arms, the masses and the inertias, never by a velocity (ω̄ is, but ε̄ does not
+/// receive from it).
 ///
 /// Each step is the transpose of the recursion's: a vector carried into the child, u =
 /// C(w) with C = to_child, sends its adjoint ū back as P(ū) (P = to_parent = Cᵀ); a cross

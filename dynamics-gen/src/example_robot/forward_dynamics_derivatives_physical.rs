@@ -5106,7 +5106,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             T::fma(-t_b4b98, t_9cb0c, T::fma(t_06797, t_2e2ce, -t_884a1)),
         ),
     );
-    // (M⁻¹)11: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #f125c72f
+    // (M⁻¹)11: L⁻ᵀ D⁻¹ L⁻¹, M = ∂τ/∂q̈ by the adjoint · value #f125c72f
     let minv_1 = T::fma(
         t_ea27c,
         t_f0ade * t_f0ade,
@@ -5135,7 +5135,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
         T::fma(-t_294ca, t_c227d, T::fma(t_f89d4, t_9cb0c, -t_2e2ce)),
     );
     let t_0d5aa = t_ea27c * t_f0ade;
-    // (M⁻¹)12: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #2f826b99
+    // (M⁻¹)12: L⁻ᵀ D⁻¹ L⁻¹, M = ∂τ/∂q̈ by the adjoint · value #2f826b99
     let minv_2 = T::fma(
         t_96409,
         t_0d5aa,
@@ -5148,7 +5148,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let t_b6c67 = t_80f93 * t_57a66;
     let t_d0d73 = T::fma(t_57a66, t_29f83, -t_b2ff4);
     let t_a77ea = T::fma(-t_d0d73, t_230dc, T::fma(t_57a66, t_c227d, -t_9cb0c));
-    // (M⁻¹)13: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #7407f1e0
+    // (M⁻¹)13: L⁻ᵀ D⁻¹ L⁻¹, M = ∂τ/∂q̈ by the adjoint · value #7407f1e0
     let minv_3 = T::fma(
         t_a77ea,
         t_0d5aa,
@@ -5156,13 +5156,13 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     );
     let t_b0eb4 = t_b4fea * t_29f83;
     let t_3b151 = T::fma(t_29f83, t_230dc, -t_c227d);
-    // (M⁻¹)14: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #f8e8abfb
+    // (M⁻¹)14: L⁻ᵀ D⁻¹ L⁻¹, M = ∂τ/∂q̈ by the adjoint · value #f8e8abfb
     let minv_4 = T::fma(t_3b151, t_0d5aa, T::fma(-t_15b9b, t_b0eb4, t_cf3ce));
-    // (M⁻¹)15: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #5e60d8a8
+    // (M⁻¹)15: L⁻ᵀ D⁻¹ L⁻¹, M = ∂τ/∂q̈ by the adjoint · value #5e60d8a8
     let minv_5 = T::fma(-t_f0ade, t_3e0db, t_9631f);
-    // (M⁻¹)16: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #18fc28c3
+    // (M⁻¹)16: L⁻ᵀ D⁻¹ L⁻¹, M = ∂τ/∂q̈ by the adjoint · value #18fc28c3
     let minv_6 = t_0d5aa;
-    // (M⁻¹)22: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #08aac2b9
+    // (M⁻¹)22: L⁻ᵀ D⁻¹ L⁻¹, M = ∂τ/∂q̈ by the adjoint · value #08aac2b9
     let minv_7 = T::fma(
         t_ea27c,
         t_96409 * t_96409,
@@ -5178,19 +5178,19 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     );
     let t_6d727 = t_b4fea * t_c6596;
     let t_050cc = t_ea27c * t_96409;
-    // (M⁻¹)23: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #2653073e
+    // (M⁻¹)23: L⁻ᵀ D⁻¹ L⁻¹, M = ∂τ/∂q̈ by the adjoint · value #2653073e
     let minv_8 = T::fma(
         t_a77ea,
         t_050cc,
         T::fma(t_d0d73, t_6d727, T::fma(-t_294ca, t_b6c67, -t_49a6a)),
     );
-    // (M⁻¹)24: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #6b3ff0ae
+    // (M⁻¹)24: L⁻ᵀ D⁻¹ L⁻¹, M = ∂τ/∂q̈ by the adjoint · value #6b3ff0ae
     let minv_9 = T::fma(t_3b151, t_050cc, T::fma(-t_c6596, t_b0eb4, t_80f93 * t_294ca));
-    // (M⁻¹)25: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #d243d19b
+    // (M⁻¹)25: L⁻ᵀ D⁻¹ L⁻¹, M = ∂τ/∂q̈ by the adjoint · value #d243d19b
     let minv_10 = T::fma(-t_96409, t_3e0db, t_6d727);
-    // (M⁻¹)26: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #5467eff8
+    // (M⁻¹)26: L⁻ᵀ D⁻¹ L⁻¹, M = ∂τ/∂q̈ by the adjoint · value #5467eff8
     let minv_11 = t_050cc;
-    // (M⁻¹)33: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #eae60d64
+    // (M⁻¹)33: L⁻ᵀ D⁻¹ L⁻¹, M = ∂τ/∂q̈ by the adjoint · value #eae60d64
     let minv_12 = T::fma(
         t_ea27c,
         t_a77ea * t_a77ea,
@@ -5201,27 +5201,27 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
         ),
     );
     let t_f23a1 = t_ea27c * t_a77ea;
-    // (M⁻¹)34: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #b653497d
+    // (M⁻¹)34: L⁻ᵀ D⁻¹ L⁻¹, M = ∂τ/∂q̈ by the adjoint · value #b653497d
     let minv_13 = T::fma(t_3b151, t_f23a1, T::fma(-t_d0d73, t_b0eb4, -t_b6c67));
-    // (M⁻¹)35: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #c26473e6
+    // (M⁻¹)35: L⁻ᵀ D⁻¹ L⁻¹, M = ∂τ/∂q̈ by the adjoint · value #c26473e6
     let minv_14 = T::fma(-t_a77ea, t_3e0db, t_b4fea * t_d0d73);
-    // (M⁻¹)36: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #b3155a97
+    // (M⁻¹)36: L⁻ᵀ D⁻¹ L⁻¹, M = ∂τ/∂q̈ by the adjoint · value #b3155a97
     let minv_15 = t_f23a1;
-    // (M⁻¹)44: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #7680f9d8
+    // (M⁻¹)44: L⁻ᵀ D⁻¹ L⁻¹, M = ∂τ/∂q̈ by the adjoint · value #7680f9d8
     let minv_16 = T::fma(
         t_ea27c,
         t_3b151 * t_3b151,
         T::fma(t_53157 * t_b4fea, t_80f93 * t_80f93, t_80f93),
     );
-    // (M⁻¹)45: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #af4523a3
+    // (M⁻¹)45: L⁻ᵀ D⁻¹ L⁻¹, M = ∂τ/∂q̈ by the adjoint · value #af4523a3
     let minv_17 = T::fma(-t_3b151, t_3e0db, -t_b0eb4);
-    // (M⁻¹)46: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #cc10629d
+    // (M⁻¹)46: L⁻ᵀ D⁻¹ L⁻¹, M = ∂τ/∂q̈ by the adjoint · value #cc10629d
     let minv_18 = t_ea27c * t_3b151;
-    // (M⁻¹)55: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #96b38370
+    // (M⁻¹)55: L⁻ᵀ D⁻¹ L⁻¹, M = ∂τ/∂q̈ by the adjoint · value #96b38370
     let minv_19 = T::fma(t_398b9 * t_ea27c, t_b4fea * t_b4fea, t_b4fea);
-    // (M⁻¹)56: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #1d7c54ef
+    // (M⁻¹)56: L⁻ᵀ D⁻¹ L⁻¹, M = ∂τ/∂q̈ by the adjoint · value #1d7c54ef
     let minv_20 = -t_3e0db;
-    // (M⁻¹)66: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #add0287e
+    // (M⁻¹)66: L⁻ᵀ D⁻¹ L⁻¹, M = ∂τ/∂q̈ by the adjoint · value #add0287e
     let minv_21 = t_ea27c;
     // pivot D_1 of the LDLᵀ of M = ∂τ/∂q̈ by the adjoint · value #f2b62f9d
     let d_1 = t_ad792;

@@ -9,7 +9,7 @@ use super::forward_dynamics_derivatives_physical::ForwardDynamicsDerivativesPhys
 /// The bias from the model's Newton–Euler recursion at q̈ = 0; the adjoint (reverse mode)
 /// of the recursion, four joint forces at a time, gives M = ∂τ/∂q̈ (which does not
 /// depend on q̈) and, at the computed q̈, ∂τ/∂q and ∂τ/∂q̇; M = L D Lᵀ unrolled (no
-/// pivoting, one division per pivot), M⁻¹ = L⁻ᵀ D⁻¹ L⁻¹, and ∂q̈ = −M⁻¹ ∂τ
+/// pivoting, one division per pivot), M⁻¹ by M X = I in the lanes, and ∂q̈ = −M⁻¹ ∂τ
 /// (below). The results are valid only if every pivot `d` is positive; the caller
 /// checks that. Branch-free and allocation-free; NaN or infinite inputs propagate.
 ///
@@ -3305,47 +3305,47 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let dqdd_dqd_35 = t_f0ff2.lane(1);
     // ∂q̈6/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #cfba0c37
     let dqdd_dqd_36 = t_012b5.lane(1);
-    // (M⁻¹)11: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #f125c72f
+    // (M⁻¹)11: M X = I in the lanes, M = ∂τ/∂q̈ by the adjoint · value #f125c72f
     let minv_1 = t_db200.lane(0);
-    // (M⁻¹)12: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #2f826b99
+    // (M⁻¹)12: M X = I in the lanes, M = ∂τ/∂q̈ by the adjoint · value #2f826b99
     let minv_2 = t_cf0c7.lane(0);
-    // (M⁻¹)13: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #7407f1e0
+    // (M⁻¹)13: M X = I in the lanes, M = ∂τ/∂q̈ by the adjoint · value #7407f1e0
     let minv_3 = t_e245a.lane(0);
-    // (M⁻¹)14: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #f8e8abfb
+    // (M⁻¹)14: M X = I in the lanes, M = ∂τ/∂q̈ by the adjoint · value #f8e8abfb
     let minv_4 = t_711ea.lane(0);
-    // (M⁻¹)15: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #5e60d8a8
+    // (M⁻¹)15: M X = I in the lanes, M = ∂τ/∂q̈ by the adjoint · value #5e60d8a8
     let minv_5 = t_b0be5.lane(0);
-    // (M⁻¹)16: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #18fc28c3
+    // (M⁻¹)16: M X = I in the lanes, M = ∂τ/∂q̈ by the adjoint · value #18fc28c3
     let minv_6 = t_e3d4e.lane(0);
-    // (M⁻¹)22: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #08aac2b9
+    // (M⁻¹)22: M X = I in the lanes, M = ∂τ/∂q̈ by the adjoint · value #08aac2b9
     let minv_7 = t_cf0c7.lane(1);
-    // (M⁻¹)23: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #2653073e
+    // (M⁻¹)23: M X = I in the lanes, M = ∂τ/∂q̈ by the adjoint · value #2653073e
     let minv_8 = t_e245a.lane(1);
-    // (M⁻¹)24: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #6b3ff0ae
+    // (M⁻¹)24: M X = I in the lanes, M = ∂τ/∂q̈ by the adjoint · value #6b3ff0ae
     let minv_9 = t_711ea.lane(1);
-    // (M⁻¹)25: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #d243d19b
+    // (M⁻¹)25: M X = I in the lanes, M = ∂τ/∂q̈ by the adjoint · value #d243d19b
     let minv_10 = t_b0be5.lane(1);
-    // (M⁻¹)26: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #5467eff8
+    // (M⁻¹)26: M X = I in the lanes, M = ∂τ/∂q̈ by the adjoint · value #5467eff8
     let minv_11 = t_e3d4e.lane(1);
-    // (M⁻¹)33: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #eae60d64
+    // (M⁻¹)33: M X = I in the lanes, M = ∂τ/∂q̈ by the adjoint · value #eae60d64
     let minv_12 = t_e245a.lane(2);
-    // (M⁻¹)34: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #b653497d
+    // (M⁻¹)34: M X = I in the lanes, M = ∂τ/∂q̈ by the adjoint · value #b653497d
     let minv_13 = t_711ea.lane(2);
-    // (M⁻¹)35: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #c26473e6
+    // (M⁻¹)35: M X = I in the lanes, M = ∂τ/∂q̈ by the adjoint · value #c26473e6
     let minv_14 = t_b0be5.lane(2);
-    // (M⁻¹)36: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #b3155a97
+    // (M⁻¹)36: M X = I in the lanes, M = ∂τ/∂q̈ by the adjoint · value #b3155a97
     let minv_15 = t_e3d4e.lane(2);
-    // (M⁻¹)44: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #7680f9d8
+    // (M⁻¹)44: M X = I in the lanes, M = ∂τ/∂q̈ by the adjoint · value #7680f9d8
     let minv_16 = t_711ea.lane(3);
-    // (M⁻¹)45: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #af4523a3
+    // (M⁻¹)45: M X = I in the lanes, M = ∂τ/∂q̈ by the adjoint · value #af4523a3
     let minv_17 = t_b0be5.lane(3);
-    // (M⁻¹)46: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #cc10629d
+    // (M⁻¹)46: M X = I in the lanes, M = ∂τ/∂q̈ by the adjoint · value #cc10629d
     let minv_18 = t_e3d4e.lane(3);
-    // (M⁻¹)55: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #96b38370
+    // (M⁻¹)55: M X = I in the lanes, M = ∂τ/∂q̈ by the adjoint · value #96b38370
     let minv_19 = t_42f67.lane(0);
-    // (M⁻¹)56: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #1d7c54ef
+    // (M⁻¹)56: M X = I in the lanes, M = ∂τ/∂q̈ by the adjoint · value #1d7c54ef
     let minv_20 = t_58dae.lane(0);
-    // (M⁻¹)66: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #add0287e
+    // (M⁻¹)66: M X = I in the lanes, M = ∂τ/∂q̈ by the adjoint · value #add0287e
     let minv_21 = t_58dae.lane(1);
     // pivot D_1 of the LDLᵀ of M = ∂τ/∂q̈ by the adjoint · value #f2b62f9d
     let d_1 = t_18d7d.lane(0);

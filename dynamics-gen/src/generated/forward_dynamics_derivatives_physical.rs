@@ -5117,7 +5117,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             T::fma(-t_6b9f3, t_2e6c6, T::fma(t_d44db, t_7a94c, -t_775e9)),
         ),
     );
-    // (M⁻¹)11: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #2f32792b
+    // (M⁻¹)11: L⁻ᵀ D⁻¹ L⁻¹, M = ∂τ/∂q̈ by the adjoint · value #2f32792b
     let minv_1 = T::fma(
         t_45463,
         t_b33e4 * t_b33e4,
@@ -5146,7 +5146,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
         T::fma(-t_0e67b, t_3789a, T::fma(t_1151f, t_2e6c6, -t_7a94c)),
     );
     let t_12b2d = t_45463 * t_b33e4;
-    // (M⁻¹)12: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #526f7d43
+    // (M⁻¹)12: L⁻ᵀ D⁻¹ L⁻¹, M = ∂τ/∂q̈ by the adjoint · value #526f7d43
     let minv_2 = T::fma(
         t_a0c18,
         t_12b2d,
@@ -5159,7 +5159,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_fb13e = t_8b7de * t_b8910;
     let t_d7ef5 = T::fma(t_b8910, t_b132f, -t_f7241);
     let t_37857 = T::fma(-t_d7ef5, t_d6e21, T::fma(t_b8910, t_3789a, -t_2e6c6));
-    // (M⁻¹)13: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #4308cf1d
+    // (M⁻¹)13: L⁻ᵀ D⁻¹ L⁻¹, M = ∂τ/∂q̈ by the adjoint · value #4308cf1d
     let minv_3 = T::fma(
         t_37857,
         t_12b2d,
@@ -5167,13 +5167,13 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     );
     let t_cfbdc = t_9f5cf * t_b132f;
     let t_22733 = T::fma(t_b132f, t_d6e21, -t_3789a);
-    // (M⁻¹)14: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #9bdaefe6
+    // (M⁻¹)14: L⁻ᵀ D⁻¹ L⁻¹, M = ∂τ/∂q̈ by the adjoint · value #9bdaefe6
     let minv_4 = T::fma(t_22733, t_12b2d, T::fma(-t_73a95, t_cfbdc, t_cb71e));
-    // (M⁻¹)15: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #fc9d44b6
+    // (M⁻¹)15: L⁻ᵀ D⁻¹ L⁻¹, M = ∂τ/∂q̈ by the adjoint · value #fc9d44b6
     let minv_5 = T::fma(-t_b33e4, t_23b39, t_bd722);
-    // (M⁻¹)16: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #86efa2a0
+    // (M⁻¹)16: L⁻ᵀ D⁻¹ L⁻¹, M = ∂τ/∂q̈ by the adjoint · value #86efa2a0
     let minv_6 = t_12b2d;
-    // (M⁻¹)22: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #8c989b89
+    // (M⁻¹)22: L⁻ᵀ D⁻¹ L⁻¹, M = ∂τ/∂q̈ by the adjoint · value #8c989b89
     let minv_7 = T::fma(
         t_45463,
         t_a0c18 * t_a0c18,
@@ -5189,19 +5189,19 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     );
     let t_9f321 = t_9f5cf * t_2863a;
     let t_aaa42 = t_45463 * t_a0c18;
-    // (M⁻¹)23: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #f39f26af
+    // (M⁻¹)23: L⁻ᵀ D⁻¹ L⁻¹, M = ∂τ/∂q̈ by the adjoint · value #f39f26af
     let minv_8 = T::fma(
         t_37857,
         t_aaa42,
         T::fma(t_d7ef5, t_9f321, T::fma(-t_0e67b, t_fb13e, -t_4b277)),
     );
-    // (M⁻¹)24: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #d96709b7
+    // (M⁻¹)24: L⁻ᵀ D⁻¹ L⁻¹, M = ∂τ/∂q̈ by the adjoint · value #d96709b7
     let minv_9 = T::fma(t_22733, t_aaa42, T::fma(-t_2863a, t_cfbdc, t_8b7de * t_0e67b));
-    // (M⁻¹)25: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #262e312d
+    // (M⁻¹)25: L⁻ᵀ D⁻¹ L⁻¹, M = ∂τ/∂q̈ by the adjoint · value #262e312d
     let minv_10 = T::fma(-t_a0c18, t_23b39, t_9f321);
-    // (M⁻¹)26: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #3700bc20
+    // (M⁻¹)26: L⁻ᵀ D⁻¹ L⁻¹, M = ∂τ/∂q̈ by the adjoint · value #3700bc20
     let minv_11 = t_aaa42;
-    // (M⁻¹)33: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #3cc7bf07
+    // (M⁻¹)33: L⁻ᵀ D⁻¹ L⁻¹, M = ∂τ/∂q̈ by the adjoint · value #3cc7bf07
     let minv_12 = T::fma(
         t_45463,
         t_37857 * t_37857,
@@ -5212,27 +5212,27 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
         ),
     );
     let t_e6b66 = t_45463 * t_37857;
-    // (M⁻¹)34: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #8e4d0f99
+    // (M⁻¹)34: L⁻ᵀ D⁻¹ L⁻¹, M = ∂τ/∂q̈ by the adjoint · value #8e4d0f99
     let minv_13 = T::fma(t_22733, t_e6b66, T::fma(-t_d7ef5, t_cfbdc, -t_fb13e));
-    // (M⁻¹)35: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #df0cb8bf
+    // (M⁻¹)35: L⁻ᵀ D⁻¹ L⁻¹, M = ∂τ/∂q̈ by the adjoint · value #df0cb8bf
     let minv_14 = T::fma(-t_37857, t_23b39, t_9f5cf * t_d7ef5);
-    // (M⁻¹)36: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #4c2997d9
+    // (M⁻¹)36: L⁻ᵀ D⁻¹ L⁻¹, M = ∂τ/∂q̈ by the adjoint · value #4c2997d9
     let minv_15 = t_e6b66;
-    // (M⁻¹)44: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #3ca871e1
+    // (M⁻¹)44: L⁻ᵀ D⁻¹ L⁻¹, M = ∂τ/∂q̈ by the adjoint · value #3ca871e1
     let minv_16 = T::fma(
         t_45463,
         t_22733 * t_22733,
         T::fma(t_69472 * t_9f5cf, t_8b7de * t_8b7de, t_8b7de),
     );
-    // (M⁻¹)45: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #fbabfa15
+    // (M⁻¹)45: L⁻ᵀ D⁻¹ L⁻¹, M = ∂τ/∂q̈ by the adjoint · value #fbabfa15
     let minv_17 = T::fma(-t_22733, t_23b39, -t_cfbdc);
-    // (M⁻¹)46: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #facfa06e
+    // (M⁻¹)46: L⁻ᵀ D⁻¹ L⁻¹, M = ∂τ/∂q̈ by the adjoint · value #facfa06e
     let minv_18 = t_45463 * t_22733;
-    // (M⁻¹)55: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #5e6813e2
+    // (M⁻¹)55: L⁻ᵀ D⁻¹ L⁻¹, M = ∂τ/∂q̈ by the adjoint · value #5e6813e2
     let minv_19 = T::fma(t_7466a * t_45463, t_9f5cf * t_9f5cf, t_9f5cf);
-    // (M⁻¹)56: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #29f42815
+    // (M⁻¹)56: L⁻ᵀ D⁻¹ L⁻¹, M = ∂τ/∂q̈ by the adjoint · value #29f42815
     let minv_20 = -t_23b39;
-    // (M⁻¹)66: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #7ec43987
+    // (M⁻¹)66: L⁻ᵀ D⁻¹ L⁻¹, M = ∂τ/∂q̈ by the adjoint · value #7ec43987
     let minv_21 = t_45463;
     // pivot D_1 of the LDLᵀ of M = ∂τ/∂q̈ by the adjoint · value #cbf7187f
     let d_1 = t_fc8cc;

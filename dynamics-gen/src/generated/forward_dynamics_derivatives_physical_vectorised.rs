@@ -10,7 +10,7 @@ use super::forward_dynamics_derivatives_physical::ForwardDynamicsDerivativesPhys
 /// The bias from the model's Newton–Euler recursion at q̈ = 0; the adjoint (reverse mode)
 /// of the recursion, four joint forces at a time, gives M = ∂τ/∂q̈ (which does not
 /// depend on q̈) and, at the computed q̈, ∂τ/∂q and ∂τ/∂q̇; M = L D Lᵀ unrolled (no
-/// pivoting, one division per pivot), M⁻¹ = L⁻ᵀ D⁻¹ L⁻¹, and ∂q̈ = −M⁻¹ ∂τ
+/// pivoting, one division per pivot), M⁻¹ by M X = I in the lanes, and ∂q̈ = −M⁻¹ ∂τ
 /// (below). The results are valid only if every pivot `d` is positive; the caller
 /// checks that. Branch-free and allocation-free; NaN or infinite inputs propagate.
 ///
@@ -3281,47 +3281,47 @@ pub fn forward_dynamics_derivatives_physical_vectorised(
     let dqdd_dqd_35 = t_ceec5.lane(1);
     // ∂q̈6/∂q̇6: −M⁻¹ ∂τ/∂q̇, adjoint of the Newton–Euler recursion, four joint forces per SIMD register, the product in the lanes · value #8aed986b
     let dqdd_dqd_36 = t_4432c.lane(1);
-    // (M⁻¹)11: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #2f32792b
+    // (M⁻¹)11: M X = I in the lanes, M = ∂τ/∂q̈ by the adjoint · value #2f32792b
     let minv_1 = t_46e00.lane(0);
-    // (M⁻¹)12: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #526f7d43
+    // (M⁻¹)12: M X = I in the lanes, M = ∂τ/∂q̈ by the adjoint · value #526f7d43
     let minv_2 = t_c30e1.lane(0);
-    // (M⁻¹)13: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #4308cf1d
+    // (M⁻¹)13: M X = I in the lanes, M = ∂τ/∂q̈ by the adjoint · value #4308cf1d
     let minv_3 = t_94f7f.lane(0);
-    // (M⁻¹)14: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #9bdaefe6
+    // (M⁻¹)14: M X = I in the lanes, M = ∂τ/∂q̈ by the adjoint · value #9bdaefe6
     let minv_4 = t_26c66.lane(0);
-    // (M⁻¹)15: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #fc9d44b6
+    // (M⁻¹)15: M X = I in the lanes, M = ∂τ/∂q̈ by the adjoint · value #fc9d44b6
     let minv_5 = t_ee606.lane(0);
-    // (M⁻¹)16: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #86efa2a0
+    // (M⁻¹)16: M X = I in the lanes, M = ∂τ/∂q̈ by the adjoint · value #86efa2a0
     let minv_6 = t_ff796.lane(0);
-    // (M⁻¹)22: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #8c989b89
+    // (M⁻¹)22: M X = I in the lanes, M = ∂τ/∂q̈ by the adjoint · value #8c989b89
     let minv_7 = t_c30e1.lane(1);
-    // (M⁻¹)23: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #f39f26af
+    // (M⁻¹)23: M X = I in the lanes, M = ∂τ/∂q̈ by the adjoint · value #f39f26af
     let minv_8 = t_94f7f.lane(1);
-    // (M⁻¹)24: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #d96709b7
+    // (M⁻¹)24: M X = I in the lanes, M = ∂τ/∂q̈ by the adjoint · value #d96709b7
     let minv_9 = t_26c66.lane(1);
-    // (M⁻¹)25: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #262e312d
+    // (M⁻¹)25: M X = I in the lanes, M = ∂τ/∂q̈ by the adjoint · value #262e312d
     let minv_10 = t_ee606.lane(1);
-    // (M⁻¹)26: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #3700bc20
+    // (M⁻¹)26: M X = I in the lanes, M = ∂τ/∂q̈ by the adjoint · value #3700bc20
     let minv_11 = t_ff796.lane(1);
-    // (M⁻¹)33: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #3cc7bf07
+    // (M⁻¹)33: M X = I in the lanes, M = ∂τ/∂q̈ by the adjoint · value #3cc7bf07
     let minv_12 = t_94f7f.lane(2);
-    // (M⁻¹)34: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #8e4d0f99
+    // (M⁻¹)34: M X = I in the lanes, M = ∂τ/∂q̈ by the adjoint · value #8e4d0f99
     let minv_13 = t_26c66.lane(2);
-    // (M⁻¹)35: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #df0cb8bf
+    // (M⁻¹)35: M X = I in the lanes, M = ∂τ/∂q̈ by the adjoint · value #df0cb8bf
     let minv_14 = t_ee606.lane(2);
-    // (M⁻¹)36: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #4c2997d9
+    // (M⁻¹)36: M X = I in the lanes, M = ∂τ/∂q̈ by the adjoint · value #4c2997d9
     let minv_15 = t_ff796.lane(2);
-    // (M⁻¹)44: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #3ca871e1
+    // (M⁻¹)44: M X = I in the lanes, M = ∂τ/∂q̈ by the adjoint · value #3ca871e1
     let minv_16 = t_26c66.lane(3);
-    // (M⁻¹)45: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #fbabfa15
+    // (M⁻¹)45: M X = I in the lanes, M = ∂τ/∂q̈ by the adjoint · value #fbabfa15
     let minv_17 = t_ee606.lane(3);
-    // (M⁻¹)46: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #facfa06e
+    // (M⁻¹)46: M X = I in the lanes, M = ∂τ/∂q̈ by the adjoint · value #facfa06e
     let minv_18 = t_ff796.lane(3);
-    // (M⁻¹)55: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #5e6813e2
+    // (M⁻¹)55: M X = I in the lanes, M = ∂τ/∂q̈ by the adjoint · value #5e6813e2
     let minv_19 = t_c23d1.lane(0);
-    // (M⁻¹)56: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #29f42815
+    // (M⁻¹)56: M X = I in the lanes, M = ∂τ/∂q̈ by the adjoint · value #29f42815
     let minv_20 = t_25bb1.lane(0);
-    // (M⁻¹)66: L⁻ᵀ D⁻¹ L⁻¹ of M = ∂τ/∂q̈ by the adjoint · value #7ec43987
+    // (M⁻¹)66: M X = I in the lanes, M = ∂τ/∂q̈ by the adjoint · value #7ec43987
     let minv_21 = t_25bb1.lane(1);
     // pivot D_1 of the LDLᵀ of M = ∂τ/∂q̈ by the adjoint · value #cbf7187f
     let d_1 = t_06097.lane(0);
