@@ -373,15 +373,11 @@ fn inverse_dynamics_derivatives(
 fn adjoint_entries(groups: &[[Vec<NodeId>; 3]]) -> ([Vec<NodeId>; 2], [Vec<u8>; 2]) {
     let mut nodes = [vec![NodeId(0); 36], vec![NodeId(0); 36]];
     let mut lanes = [vec![0u8; 36], vec![0u8; 36]];
-    for (adj, group) in groups.iter().zip(&OUTPUT_GROUPS) {
-        for (l, j) in (0u8..).zip(group) {
-            let Some(j) = j else { continue };
-            let k = usize::from(*j) - 1;
-            for which in 0..2 {
-                for i in 0..6 {
-                    nodes[which][6 * k + i] = adj[which][i];
-                    lanes[which][6 * k + i] = l;
-                }
+    for (k, &(g, l)) in row_homes().iter().enumerate() {
+        for which in 0..2 {
+            for i in 0..6 {
+                nodes[which][6 * k + i] = groups[g][which][i];
+                lanes[which][6 * k + i] = l;
             }
         }
     }

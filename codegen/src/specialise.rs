@@ -350,12 +350,7 @@ pub(crate) fn check_numerically(
             ),
             Some(l) => {
                 let in_lane = |v: Vec<[f64; 4]>| -> Vec<f64> {
-                    v.iter()
-                        .enumerate()
-                        .map(|(r, x)| {
-                            x[usize::from(l.of_roots.get(r).copied().unwrap_or(0)).min(3)]
-                        })
-                        .collect()
+                    v.iter().enumerate().map(|(r, x)| x[l.of_root(r)]).collect()
                 };
                 (
                     in_lane(canonical.eval_lanes(canonical_roots, &state, &l.constants)),

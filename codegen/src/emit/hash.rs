@@ -254,8 +254,7 @@ pub fn lane_fingerprints(
     let per_lane = residues_in_lanes(dag, roots, leaves, &lanes.constants);
     (0..roots.len())
         .map(|r| {
-            let lane = usize::from(lanes.of_roots.get(r).copied().unwrap_or(0)).min(3);
-            let f = per_lane[lane]
+            let f = per_lane[lanes.of_root(r)]
                 .iter()
                 .fold(Fnv::new(), |f, point| f.word(point[r]));
             format!("{:08x}", f.finish() >> 32)

@@ -101,6 +101,14 @@ pub struct Lanes {
     pub of_roots: Vec<u8>,
 }
 
+impl Lanes {
+    /// The lane of output entry `r`: lane 0 where `of_roots` has none, and at most lane 3
+    /// (`check_lanes` rejects both before anything is emitted or fingerprinted).
+    pub fn of_root(&self, r: usize) -> usize {
+        usize::from(self.of_roots.get(r).copied().unwrap_or(0)).min(3)
+    }
+}
+
 impl FunctionPlan {
     /// The outputs' nodes replaced, in order, by `roots` (those of another DAG of the same
     /// function); nodes beyond `roots` stay.
@@ -870,9 +878,7 @@ pub fn emit_named(dag: &Dag, plan: &FunctionPlan, names: &InputNames<'_>) -> Emi
             match lanes {
                 // One lane of the vector value.
                 Some(l) => {
-                    let lane = Literal::usize_unsuffixed(usize::from(
-                        l.of_roots.get(root_index).copied().unwrap_or(0),
-                    ));
+                    let lane = Literal::usize_unsuffixed(l.of_root(root_index));
                     let single = value.clone().into_iter().count() == 1;
                     let value = if single { value } else { quote!((#value)) };
                     body.extend(quote!(let #var_ident = #value.lane(#lane);));
