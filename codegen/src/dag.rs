@@ -121,9 +121,10 @@ pub type FastMap<K, V> = HashMap<K, V, std::hash::BuildHasherDefault<FxHasher>>;
 #[derive(Clone, Default)]
 pub struct Dag {
     nodes: Vec<Node>,
-    /// The id of every node, found by the node's hash ([`hash_node`]) and compared with the
-    /// arena's node: each node is stored once, in `nodes`.
-    index: hashbrown::HashTable<NodeId>,
+    /// The id of every node with its hash ([`hash_node`]), found by the hash and compared
+    /// with the arena's node: each node is stored once, in `nodes`. The hash is kept so that
+    /// growing the table never hashes a node again.
+    index: hashbrown::HashTable<(u64, NodeId)>,
 }
 
 fn hash_node(node: &Node) -> u64 {
@@ -171,6 +172,12 @@ impl Dag {
             .find(|c| !c.is_finite())
     }
 
+    /// Whether the two arenas hold the same nodes under the same ids (then every pass
+    /// gives both the same result).
+    pub fn same_nodes(&self, other: &Dag) -> bool {
+        self.nodes == other.nodes
+    }
+
     /// Number of nodes ever created.
     pub fn len(&self) -> usize {
         self.nodes.len()
@@ -190,14 +197,15 @@ impl Dag {
     fn intern(&mut self, node: Node) -> NodeId {
         let hash = hash_node(&node);
         let nodes = &self.nodes;
-        if let Some(&id) = self.index.find(hash, |&id| nodes[id.0 as usize] == node) {
+        if let Some(&(_, id)) = self
+            .index
+            .find(hash, |&(h, id)| h == hash && nodes[id.0 as usize] == node)
+        {
             return id;
         }
         let id = NodeId(self.nodes.len() as u32);
         self.nodes.push(node);
-        let nodes = &self.nodes;
-        self.index
-            .insert_unique(hash, id, |&id| hash_node(&nodes[id.0 as usize]));
+        self.index.insert_unique(hash, (hash, id), |&(h, _)| h);
         id
     }
 

@@ -507,7 +507,9 @@ fn best_form_cached(
         .flat_map(|&strategy| forms.iter().map(move |&e| (strategy, e)))
         .filter(|&(_, e)| !(e && known.is_some()))
         .collect();
-    let results: Vec<Run> = std::thread::scope(|s| {
+    // Two strategies often factorise a function to the very same DAG: the products are
+    // then shared (the dearest step) once, and the copies take that run's result.
+    let factorised: Vec<(dag::Dag, Vec<dag::NodeId>)> = std::thread::scope(|s| {
         let handles: Vec<_> = runs
             .iter()
             .map(|&(strategy, expanded_form)| {
@@ -522,8 +524,7 @@ fn best_form_cached(
                     } else {
                         factor::factorise(&mut d, roots, strategy)
                     };
-                    let new_roots = products::share_pairs(&mut d, &new_roots);
-                    (stats::emitted(&d, &new_roots).total(), d, new_roots)
+                    (d, new_roots)
                 })
             })
             .collect();
@@ -533,6 +534,38 @@ fn best_form_cached(
             .map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
             .collect()
     });
+    let first_same: Vec<usize> = (0..factorised.len())
+        .map(|k| {
+            let (d, r) = &factorised[k];
+            (0..k)
+                .find(|&j| factorised[j].1 == *r && factorised[j].0.same_nodes(d))
+                .unwrap_or(k)
+        })
+        .collect();
+    let mut shared: Vec<Option<Run>> = std::thread::scope(|s| {
+        let handles: Vec<_> = factorised
+            .into_iter()
+            .enumerate()
+            .map(|(k, (mut d, new_roots))| {
+                (first_same[k] == k).then(|| {
+                    spawn(s, move || {
+                        let new_roots = products::share_pairs(&mut d, &new_roots);
+                        (stats::emitted(&d, &new_roots).total(), d, new_roots)
+                    })
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e))))
+            .collect()
+    });
+    for k in 0..shared.len() {
+        if shared[k].is_none() {
+            shared[k] = shared[first_same[k]].clone();
+        }
+    }
+    let results: Vec<Run> = shared.into_iter().flatten().collect();
     // The runs in the order of `STRATEGIES` × forms, the expanded ones kept in the cache:
     // (cost, where) with `where` the run's index in `results` or in the cache's entry.
     let mut computed = results.into_iter();

@@ -23,6 +23,15 @@ pub fn share_pairs(dag: &mut Dag, roots: &[NodeId]) -> Vec<NodeId> {
     for &id in &reachable {
         count_pairs(dag, id, &mut count, true);
     }
+    // Kept from round to round, so that a round allocates nothing the size of the DAG:
+    // the rebuilt node of each reachable node and the chosen pair of each factor (both by
+    // id, reset after the round), the factors paired, what the rebuild interned, and the
+    // marks of `reachable_after`.
+    let mut map: Vec<Option<NodeId>> = Vec::new();
+    let mut partner: Vec<Option<(NodeId, NodeId, usize)>> = Vec::new();
+    let mut paired: Vec<NodeId> = Vec::new();
+    let mut rebuilt: Vec<NodeId> = Vec::new();
+    let mut state: Vec<Mark> = Vec::new();
     for _ in 0..MAX_ROUNDS {
         // The most frequent pairs, taken greedily as long as they share no factor, are
         // extracted together in one rebuild (each is what the one-at-a-time greedy would
@@ -37,18 +46,21 @@ pub fn share_pairs(dag: &mut Dag, roots: &[NodeId]) -> Vec<NodeId> {
         }
         ranked.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
         // Each factor is in at most one chosen pair: its partner, the pair's node and the
-        // pair's rank among the chosen.
-        let mut partner: FastMap<NodeId, (NodeId, NodeId, usize)> = FastMap::default();
+        // pair's rank among the chosen, by the factor's id.
+        partner.resize(dag.len(), None);
         let mut chosen = 0usize;
         for ((a, b), _) in ranked {
-            if partner.contains_key(&a) || partner.contains_key(&b) {
+            if partner[a.0 as usize].is_some() || partner[b.0 as usize].is_some() {
                 continue;
             }
             let pair = dag.intern_raw(Node::Mul(1.0f64.to_bits(), vec![a, b]));
-            partner.insert(a, (b, pair, chosen));
-            partner.insert(b, (a, pair, chosen));
+            rebuilt.push(pair);
+            partner[a.0 as usize] = Some((b, pair, chosen));
+            partner[b.0 as usize] = Some((a, pair, chosen));
+            paired.extend([a, b]);
             chosen += 1;
         }
+        let partner_of = |a: NodeId| partner.get(a.0 as usize).copied().flatten();
         // The chosen pairs whose both factors are in `fs` (a product other than the pair's
         // own node `id`), by rank, each once. They are found in the product as it was: a
         // pair's new node is not paired again in the same round (the next round counts it).
@@ -56,7 +68,7 @@ pub fn share_pairs(dag: &mut Dag, roots: &[NodeId]) -> Vec<NodeId> {
             let mut found: Vec<(usize, NodeId, NodeId, NodeId)> = fs
                 .iter()
                 .filter_map(|&a| {
-                    let &(b, pair, rank) = partner.get(&a)?;
+                    let (b, pair, rank) = partner_of(a)?;
                     (a < b && id != pair && fs.contains(&b)).then_some((rank, a, b, pair))
                 })
                 .collect();
@@ -67,7 +79,7 @@ pub fn share_pairs(dag: &mut Dag, roots: &[NodeId]) -> Vec<NodeId> {
         // Rebuild bottom-up (ids grow from children to parents) with the pairs substituted.
         // A node none of whose children changed and that holds no chosen pair is kept as
         // it is: interning it again would give back its own id.
-        let mut map: Vec<Option<NodeId>> = vec![None; dag.len()];
+        map.resize(dag.len(), None);
         let mapped = |x: NodeId, map: &[Option<NodeId>]| map[x.0 as usize].unwrap_or(x);
         for &id in &reachable {
             let changed_child = dag.node(id).children().any(|c| map[c.0 as usize].is_some());
@@ -112,11 +124,21 @@ pub fn share_pairs(dag: &mut Dag, roots: &[NodeId]) -> Vec<NodeId> {
             };
             if new != id {
                 map[id.0 as usize] = Some(new);
+                rebuilt.push(new);
             }
         }
         roots = roots.iter().map(|&r| mapped(r, &map)).collect();
+        for &id in &reachable {
+            map[id.0 as usize] = None;
+        }
+        for a in paired.drain(..) {
+            partner[a.0 as usize] = None;
+        }
         // Both lists are ascending: what left and what joined the reachable set.
-        let next = dag.reachable(&roots);
+        rebuilt.sort_unstable();
+        rebuilt.dedup();
+        let next = reachable_after(dag, &roots, &reachable, &rebuilt, &mut state);
+        rebuilt.clear();
         let (mut i, mut j) = (0, 0);
         loop {
             match (reachable.get(i), next.get(j)) {
@@ -145,6 +167,90 @@ pub fn share_pairs(dag: &mut Dag, roots: &[NodeId]) -> Vec<NodeId> {
     roots
 }
 
+/// A node's mark in [`reachable_after`]; `Unseen` outside it.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Mark {
+    Unseen,
+    Candidate,
+    Reached,
+}
+
+/// The nodes reachable from `roots` after a round, ascending, found among the candidates:
+/// the nodes reachable before it (`before`) and those its rebuild interned (`rebuilt`,
+/// new or found again), both ascending. Every child of a candidate that the round kept or
+/// built is a candidate, so one sweep from the highest id down finds them (children have
+/// smaller ids than parents), without a stack and without sorting. `state` is all
+/// `Unseen` before and after.
+fn reachable_after(
+    dag: &Dag,
+    roots: &[NodeId],
+    before: &[NodeId],
+    rebuilt: &[NodeId],
+    state: &mut Vec<Mark>,
+) -> Vec<NodeId> {
+    state.resize(dag.len(), Mark::Unseen);
+    let mut candidates = Vec::with_capacity(before.len() + rebuilt.len());
+    let (mut i, mut j) = (0, 0);
+    while i < before.len() || j < rebuilt.len() {
+        let next = match (before.get(i), rebuilt.get(j)) {
+            (Some(&a), Some(&b)) if a == b => {
+                i += 1;
+                j += 1;
+                a
+            }
+            (Some(&a), Some(&b)) if a < b => {
+                i += 1;
+                a
+            }
+            (Some(&a), None) => {
+                i += 1;
+                a
+            }
+            (_, Some(&b)) => {
+                j += 1;
+                b
+            }
+            (None, None) => unreachable!("the loop runs while a list has entries"),
+        };
+        candidates.push(next);
+        state[next.0 as usize] = Mark::Candidate;
+    }
+    let mut complete = true;
+    let mut reach = |id: NodeId, state: &mut Vec<Mark>| match state[id.0 as usize] {
+        Mark::Unseen => complete = false,
+        _ => state[id.0 as usize] = Mark::Reached,
+    };
+    for &r in roots {
+        reach(r, state);
+    }
+    for &id in candidates.iter().rev() {
+        if state[id.0 as usize] == Mark::Reached {
+            for c in dag.node(id).children() {
+                reach(c, state);
+            }
+        }
+    }
+    let found = candidates
+        .iter()
+        .copied()
+        .filter(|id| state[id.0 as usize] == Mark::Reached)
+        .collect();
+    for &id in &candidates {
+        state[id.0 as usize] = Mark::Unseen;
+    }
+    // A node outside the candidates would be a bug of the rebuild's bookkeeping above;
+    // the full search is then the answer.
+    debug_assert!(
+        complete,
+        "share_pairs: a reachable node outside the candidates"
+    );
+    if complete {
+        found
+    } else {
+        dag.reachable(roots)
+    }
+}
+
 /// Adds (or with `add` false, takes back) the pairs of distinct factors of `id`, if it is a
 /// product, to `count`: each pair of positions once, the smaller id first.
 fn count_pairs(dag: &Dag, id: NodeId, count: &mut FastMap<(NodeId, NodeId), usize>, add: bool) {
@@ -158,5 +264,88 @@ fn count_pairs(dag: &Dag, id: NodeId, count: &mut FastMap<(NodeId, NodeId), usiz
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::stats;
+    use dynamics_spec::InputId;
+
+    fn inputs(d: &mut Dag, n: u16) -> Vec<NodeId> {
+        (0..n).map(|k| d.input(InputId(k))).collect()
+    }
+
+    #[test]
+    fn a_pair_in_three_products_is_multiplied_once() {
+        let mut d = Dag::default();
+        let v = inputs(&mut d, 5);
+        let (a, b) = (v[0], v[1]);
+        let terms: Vec<NodeId> = v[2..].iter().map(|&x| d.mul(&[a, b, x])).collect();
+        let sum = d.add(&terms);
+        // a·b·x + a·b·y + a·b·z: six products and two sums, then one product fewer each
+        // after the first (a·b once, times x, y and z).
+        assert_eq!(stats::emitted(&d, &[sum]).total(), 8);
+        let roots = share_pairs(&mut d, &[sum]);
+        assert_eq!(stats::emitted(&d, &roots).total(), 6);
+        let ab = d.intern_raw(Node::Mul(1.0f64.to_bits(), vec![a, b]));
+        let users = d
+            .reachable(&roots)
+            .into_iter()
+            .filter(|&id| matches!(d.node(id), Node::Mul(_, fs) if fs.contains(&ab)))
+            .count();
+        assert_eq!(users, 3);
+        let value = |i: InputId| [1.5, -2.0, 0.25, 3.0, -0.75][i.0 as usize];
+        // Dyadic values: every product is exact, whatever its order.
+        assert_eq!(d.eval(&roots, &value), d.eval(&[sum], &value));
+    }
+
+    /// A DAG, its roots, and after a round's like: new nodes over old reachable ones and
+    /// over each other, roots among both, some old nodes no longer reached.
+    fn before_and_after() -> (Dag, Vec<NodeId>, Vec<NodeId>, Vec<NodeId>) {
+        let mut d = Dag::default();
+        let v = inputs(&mut d, 8);
+        let p: Vec<NodeId> = (0..6)
+            .map(|k| d.mul(&[v[k], v[k + 1], v[(k + 3) % 8]]))
+            .collect();
+        let s1 = d.add(&[p[0], p[1], p[2]]);
+        let s2 = d.add(&[p[3], p[4], p[5]]);
+        let old_roots = vec![s1, s2, p[5]];
+        let before = d.reachable(&old_roots);
+        let first_new = d.len();
+        // s1 rebuilt from a new product; s2 kept; p[5] replaced by a new product of it.
+        let n1 = d.intern_raw(Node::Mul(1.0f64.to_bits(), vec![v[0], v[1]]));
+        let n2 = d.intern_raw(Node::Mul(1.0f64.to_bits(), vec![n1, v[3]]));
+        let t1 = d.intern_raw(Node::Add(vec![n2, p[1], p[2]]));
+        let n3 = d.intern_raw(Node::Mul(2.0f64.to_bits(), vec![p[5], v[7]]));
+        let rebuilt: Vec<NodeId> = (first_new..d.len()).map(|i| NodeId(i as u32)).collect();
+        let _ = d.intern_raw(Node::Mul(3.0f64.to_bits(), vec![p[0], v[7]]));
+        (d, vec![t1, s2, n3], before, rebuilt)
+    }
+
+    #[test]
+    fn the_sweep_over_the_candidates_is_the_full_search() {
+        let (d, roots, before, rebuilt) = before_and_after();
+        let mut state = Vec::new();
+        let found = reachable_after(&d, &roots, &before, &rebuilt, &mut state);
+        assert_eq!(found, d.reachable(&roots));
+        // p[0] (reached only through the old s1) is gone, the new nodes are in.
+        assert!(found.len() < before.len() + rebuilt.len());
+        assert!(state.iter().all(|&m| m == Mark::Unseen));
+        // The marks are left clean: a second search gives the same.
+        assert_eq!(
+            reachable_after(&d, &roots, &before, &rebuilt, &mut state),
+            found
+        );
+    }
+
+    #[test]
+    #[cfg(debug_assertions)]
+    #[should_panic(expected = "a reachable node outside the candidates")]
+    fn a_reached_node_outside_the_candidates_is_a_bug() {
+        let (d, roots, before, rebuilt) = before_and_after();
+        // Without the round's new nodes among the candidates, a root is outside them.
+        let _ = reachable_after(&d, &roots, &before, &rebuilt[..1], &mut Vec::new());
     }
 }
