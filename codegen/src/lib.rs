@@ -348,7 +348,7 @@ fn generate_group(spec: &Spec, info: &GroupInfo) -> Result<Option<GeneratedFunct
 }
 
 /// Counts, emits and formats one function, from the cheapest of the optimised forms of
-/// its DAG (see [`optimise`]).
+/// its DAG (see [`optimise()`]).
 pub(crate) fn finish(
     module: &'static str,
     summary: &str,
@@ -367,7 +367,7 @@ pub(crate) fn finish(
 }
 
 /// [`finish`] for a recursion or factorisation unrolled into the DAG, optimised without
-/// the polynomial expansion (see [`optimise`]); `declared` names the parameters of a
+/// the polynomial expansion (see [`optimise()`]); `declared` names the parameters of a
 /// model that declares its own (`prm.NAME` in the emitted code), empty for the appendix.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn finish_with(
@@ -399,7 +399,7 @@ pub(crate) fn optimise(
     optimise_cached(dag, plan, expand, declared, &mut Vec::new())
 }
 
-/// [`optimise`] with the expanded runs of earlier forms of the same DAG (see
+/// [`optimise()`] with the expanded runs of earlier forms of the same DAG (see
 /// [`ExpandedRuns`]): a form that expands to the same polynomials as one of them takes its
 /// runs instead of repeating them.
 pub(crate) fn optimise_cached(
@@ -417,7 +417,7 @@ pub(crate) fn optimise_cached(
     emitted
 }
 
-/// [`optimise`], with the DAG and the roots (the outputs' nodes in order) of the form
+/// [`optimise()`], with the DAG and the roots (the outputs' nodes in order) of the form
 /// emitted, so that another function can be built on top of an optimised one (the LDLᵀ
 /// on M).
 pub(crate) fn optimised_form(

@@ -11,9 +11,9 @@
 //! Folded constants are rounded (0.1·0.3 is not an f64), and the optimiser's forms fold
 //! them in other orders than the canonical DAG, so the exact value fingerprints of the two
 //! forms differ by rounding; the check that optimisation kept every value is therefore
-//! numeric here ([`check_numerically`]), not by fingerprint. The fingerprints the files
+//! numeric here (`check_numerically`), not by fingerprint. The fingerprints the files
 //! carry are those of the run-time function valued exactly at the parameters
-//! ([`exact_fingerprints`]), so that regeneration reports a changed value only where one
+//! (`exact_fingerprints`), so that regeneration reports a changed value only where one
 //! changed, not where a new form rounds its folded constants differently.
 
 use crate::GeneratedFile;
@@ -52,7 +52,7 @@ pub(crate) struct Canonical {
     pub uses: String,
     pub summary: String,
     /// Whether the optimiser may expand it to the polynomial normal form (a closed form),
-    /// or must keep its sharing (a recursion unrolled into the DAG; see [`crate::optimise`]).
+    /// or must keep its sharing (a recursion unrolled into the DAG; see [`crate::optimise()`]).
     pub expand: bool,
     /// For a recursion, the optimised form of the run-time function (its DAG and the
     /// outputs' nodes), which the specialisation folds the parameters into (see

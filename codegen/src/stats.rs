@@ -135,7 +135,7 @@ pub fn tree(dag: &Dag, roots: &[NodeId]) -> OpCount {
 
 /// Operations of the roots as `emit` writes them, computed on the DAG without emitting:
 /// every temporary (a node used twice or more that is not a leaf or a negation, see
-/// [`crate::emit::is_temporary`]) once, every other node once per inlined use, sums of
+/// `emit::is_temporary`) once, every other node once per inlined use, sums of
 /// products as fused chains costing what the unfused sum costs, a product's coefficient of
 /// ±1 free, and one sin or cos per joint whose sine or cosine is used. `emit` checks its
 /// own count against this one for every function it writes.

@@ -3,8 +3,10 @@
 //! transformations with the rank checked by the singular values (never by the normal
 //! equations).
 //!
-//! One implementation serves a stacked regressor in memory ([`ordinary_least_squares`],
-//! [`weighted_least_squares`]) and samples streamed one at a time ([`Accumulator`], for
+//! One implementation serves a stacked regressor in memory
+//! ([`ordinary_least_squares`](crate::estimate::ordinary_least_squares),
+//! [`weighted_least_squares`](crate::estimate::weighted_least_squares)) and samples streamed
+//! one at a time ([`Accumulator`](crate::estimate::Accumulator), for
 //! 10^5 samples and more): each joint's rows [Y_j τ_j] are reduced as they arrive to an
 //! upper-triangular factor R_j with R_jᵀR_j = [Y_j τ_j]ᵀ[Y_j τ_j] by Householder
 //! reflections (orthogonal, so no condition number is squared), and every estimate is

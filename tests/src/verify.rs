@@ -15,7 +15,7 @@
 //! values of p_k that single entries of the reference's M imply (`base_fit`: each entry of
 //! M fitted over the functions of q that multiply each parameter in the corrected M); the
 //! entry that agrees best counts, so one wrong entry of M cannot flip a parameter's
-//! verdict that another entry also isolates (see [`param_checks`]).
+//! verdict that another entry also isolates (see `param_checks`).
 //! A printed entry of C is compared with the Christoffel C of the corrected M and with
 //! that of the printed M, which tells an error of the paper's C apart from one it
 //! inherited from the paper's M.

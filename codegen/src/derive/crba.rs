@@ -23,7 +23,7 @@ struct SpatialInertia {
     mass: NodeId,
     /// First moment of mass h = m·c about the origin.
     first_moment: Vec3,
-    /// Inertia tensor about the origin (symmetric; [r][c] and [c][r] are one node).
+    /// Inertia tensor about the origin (symmetric; `[r][c]` and `[c][r]` are one node).
     tensor: [[NodeId; 3]; 3],
 }
 
@@ -196,7 +196,7 @@ fn to_parent(dag: &mut Dag, link: &FrameLink, x: &SpatialInertia) -> SpatialIner
 /// For a revolute joint of body i about axis k (through its origin, in its own frame) and
 /// the composite inertia of the subtree of i, a unit rate of the joint needs the momentum
 /// L = I_O e_k (about the origin), p = e_k × h; carried to every ancestor j (p' = E p,
-/// L' = E L + r × p'), its component about j's axis is M_θ[j][i]. The joint angles θ are
+/// L' = E L + r × p'), its component about j's axis is `M_θ[j][i]`. The joint angles θ are
 /// integer combinations θ = T q, so M_q = Tᵀ M_θ T (virtual work: the parallelogram's
 /// q3 − q2).
 pub fn mass_matrix(

@@ -109,7 +109,7 @@ fn to_parent(
     sum(dag, &[carried, turned])
 }
 
-/// [a]×, the matrix of a × ·.
+/// `[a]×`, the matrix of a × ·.
 fn skew(dag: &mut Dag, a: Vec3) -> [[NodeId; 3]; 3] {
     let a = a.0;
     let zero = dag.constant(0.0);
@@ -120,7 +120,7 @@ fn skew(dag: &mut Dag, a: Vec3) -> [[NodeId; 3]; 3] {
     ]
 }
 
-/// B = −([ω × c]× + [ω]× [c]×), whose product with ∂ω is the tangent of ω × (ω × c) for a
+/// `B = −([ω × c]× + [ω]× [c]×)`, whose product with ∂ω is the tangent of ω × (ω × c) for a
 /// constant c: ∂ω × (ω × c) + ω × (∂ω × c).
 fn centripetal(dag: &mut Dag, omega: Vec3, c: Vec3) -> [[NodeId; 3]; 3] {
     let w_c = omega.cross(dag, c);
@@ -139,7 +139,7 @@ fn centripetal(dag: &mut Dag, omega: Vec3, c: Vec3) -> [[NodeId; 3]; 3] {
     })
 }
 
-/// [ω]× I − [Iω]×, whose product with ∂ω is the tangent of ω × Iω.
+/// `[ω]× I − [Iω]×`, whose product with ∂ω is the tangent of ω × Iω.
 fn gyroscopic(dag: &mut Dag, omega: Vec3, inertia: &[[NodeId; 3]; 3]) -> [[NodeId; 3]; 3] {
     let iw = inertia_times(dag, inertia, omega);
     // Column c of [ω]× I is ω × (column c of I).

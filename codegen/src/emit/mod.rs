@@ -35,7 +35,7 @@ pub enum Param {
     /// `tau: &[f64; 6]`: the joint torques (forward dynamics).
     Tau,
     /// `pp: &PreparedPhysical`: the geometry and inertial parameters prepared once, with
-    /// the parameter-only values of the functions computed (see [`crate::hoist`]).
+    /// the parameter-only values of the functions computed (see `hoist`).
     Prepared,
 }
 
