@@ -6,8 +6,9 @@
 //! Each sample runs a function over a fixed set of varying random states and divides by
 //! the number of calls; results go through `black_box` so that nothing is optimised away.
 //! Every peer's values are checked against ours on all states before its timings are
-//! shown ([`dynamics_tests::peers::check`]). Not part of CI: speed is measured here, never
-//! asserted.
+//! shown ([`dynamics_tests::peers::check`]). Each peer runs twice, before and after ours
+//! are timed, and its timings are the geometric means of the two runs. Not part of CI:
+//! speed is measured here, never asserted.
 //!
 //! Arguments: `--write-input DIR` writes the peers' input (DIR/input.txt) and the serial
 //! twin's URDF (DIR/arm.urdf) and exits; otherwise `--peer-dir DIR` (where those files are
@@ -603,6 +604,30 @@ fn main() {
         row("mass_matrix_inverse, 4 lanes", x4_minv, Some("minv")),
     ];
 
+    // The peers once more, now that ours are timed: each peer timing is the geometric mean
+    // of its two runs, which bracket ours, so that a machine whose speed drifts during the
+    // run does not bias a ratio by the drift (to first order); how far each peer moved
+    // between its runs is printed under the tables.
+    let mut drifts: Vec<String> = Vec::new();
+    if let Some(dir) = &args.peer_dir {
+        for (label, checked) in &mut agreed {
+            let Some((_, bin)) = args.peers.iter().find(|(l, _)| l == label) else {
+                continue;
+            };
+            eprintln!("running {label} again ({})…", bin.display());
+            match run_peer(bin, &dir.join("arm.urdf"), &input, &states, &params) {
+                Ok(again) => {
+                    let (merged, drift) = bracketed(&checked.timings, &again.timings);
+                    checked.timings = merged;
+                    drifts.push(format!("{label} {drift}"));
+                }
+                Err(e) => {
+                    eprintln!("{label}, second run: {e}");
+                    failed.push((format!("{label} (second run)"), e));
+                }
+            }
+        }
+    }
     let na = |x: f64| {
         if x.is_nan() {
             "—".to_string()
@@ -646,6 +671,12 @@ fn main() {
         println!("{line}");
     }
     specialised_rows(&states, calls, &agreed);
+    if !drifts.is_empty() {
+        println!(
+            "\npeers timed before and after ours, each timing the geometric mean of the two; second run / first, over each peer's timings (min–max, median): {}",
+            drifts.join("; ")
+        );
+    }
     for (label, why) in &args.not_run {
         println!("not run: {label}: {why}");
     }
@@ -655,6 +686,28 @@ fn main() {
     if !failed.is_empty() {
         std::process::exit(1);
     }
+}
+
+/// The geometric mean of two runs' timings of one peer, key by key (a key in only one run
+/// is left out: the peer's output changed), and the spread of second / first as text.
+fn bracketed(
+    first: &std::collections::BTreeMap<String, f64>,
+    second: &std::collections::BTreeMap<String, f64>,
+) -> (std::collections::BTreeMap<String, f64>, String) {
+    let mut merged = std::collections::BTreeMap::new();
+    let mut ratios: Vec<f64> = Vec::new();
+    for (key, &a) in first {
+        if let Some(&b) = second.get(key) {
+            merged.insert(key.clone(), (a * b).sqrt());
+            ratios.push(b / a);
+        }
+    }
+    ratios.sort_by(f64::total_cmp);
+    let spread = match (ratios.first(), ratios.last()) {
+        (Some(lo), Some(hi)) => format!("{lo:.2}–{hi:.2} ({:.2})", ratios[ratios.len() / 2]),
+        _ => "no common timing".to_string(),
+    };
+    (merged, spread)
 }
 
 /// Ours' cell: one decimal, or — where there is no function of ours yet.
@@ -888,5 +941,25 @@ fn specialised_rows(states: &[State], calls: usize, agreed: &[(String, Checked)]
             line.push_str(&format!(" {cell:>18}"));
         }
         println!("{line}");
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::bracketed;
+    use std::collections::BTreeMap;
+
+    #[test]
+    fn a_bracketed_timing_is_the_geometric_mean_of_the_common_keys() {
+        let first: BTreeMap<String, f64> = [("aba".into(), 100.0), ("rnea".into(), 50.0)].into();
+        let second: BTreeMap<String, f64> = [("aba".into(), 400.0), ("crba".into(), 7.0)].into();
+        let (merged, spread) = bracketed(&first, &second);
+        assert_eq!(merged, [("aba".to_string(), 200.0)].into());
+        assert_eq!(spread, "4.00–4.00 (4.00)");
+        let (_, spread) = bracketed(&first, &BTreeMap::new());
+        assert_eq!(spread, "no common timing");
+        // Two common keys: the spread runs from the smaller ratio to the larger.
+        let again: BTreeMap<String, f64> = [("aba".into(), 90.0), ("rnea".into(), 60.0)].into();
+        assert_eq!(bracketed(&first, &again).1, "0.90–1.20 (1.20)");
     }
 }
