@@ -326,6 +326,14 @@ fn main() {
         &states,
         calls / 4,
     );
+    // The generated function itself, as the other rows time theirs: no checks of the
+    // inputs or the pivots and no conversion to nalgebra (Pinocchio's
+    // computeABADerivatives checks neither and writes into its Data).
+    let gen_fwd_d_raw = time(
+        |s| raw::forward_dynamics_derivatives_physical_vectorised(&s.q, &s.qd, &s.tau, &g, &ip, g0),
+        &states,
+        calls / 4,
+    );
     let gen_bias = time(
         |s| raw::bias_forces(&s.q, &s.qd, &p, gv, g0),
         &states,
@@ -539,6 +547,11 @@ fn main() {
         row(
             "∂q̈ physical (one LDLᵀ, aba der.)",
             gen_fwd_d_ne,
+            Some("aba_derivatives"),
+        ),
+        row(
+            "  raw vectorised (no checks, no nalgebra)",
+            gen_fwd_d_raw,
             Some("aba_derivatives"),
         ),
         row("prepare_physical (once per robot)", gen_prepare, None),
