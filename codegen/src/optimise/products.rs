@@ -134,11 +134,18 @@ pub fn share_pairs(dag: &mut Dag, roots: &[NodeId]) -> Vec<NodeId> {
         for a in paired.drain(..) {
             partner[a.0 as usize] = None;
         }
-        // Both lists are ascending: what left and what joined the reachable set.
         rebuilt.sort_unstable();
         rebuilt.dedup();
         let next = reachable_after(dag, &roots, &reachable, &rebuilt, &mut state);
+        // A reached node outside the candidates would be a bug of the bookkeeping above:
+        // loud where debug assertions are on, the full search the answer elsewhere.
+        debug_assert!(
+            next.is_some(),
+            "share_pairs: a reachable node outside the candidates"
+        );
+        let next = next.unwrap_or_else(|| dag.reachable(&roots));
         rebuilt.clear();
+        // Both lists are ascending: what left and what joined the reachable set.
         let (mut i, mut j) = (0, 0);
         loop {
             match (reachable.get(i), next.get(j)) {
@@ -179,15 +186,16 @@ enum Mark {
 /// the nodes reachable before it (`before`) and those its rebuild interned (`rebuilt`,
 /// new or found again), both ascending. Every child of a candidate that the round kept or
 /// built is a candidate, so one sweep from the highest id down finds them (children have
-/// smaller ids than parents), without a stack and without sorting. `state` is all
-/// `Unseen` before and after.
+/// smaller ids than parents), without a stack and without sorting. `None` if a root or a
+/// reached node's child is not a candidate (then the sweep cannot be trusted). `state` is
+/// all `Unseen` before and after.
 fn reachable_after(
     dag: &Dag,
     roots: &[NodeId],
     before: &[NodeId],
     rebuilt: &[NodeId],
     state: &mut Vec<Mark>,
-) -> Vec<NodeId> {
+) -> Option<Vec<NodeId>> {
     state.resize(dag.len(), Mark::Unseen);
     let mut candidates = Vec::with_capacity(before.len() + rebuilt.len());
     let (mut i, mut j) = (0, 0);
@@ -238,17 +246,7 @@ fn reachable_after(
     for &id in &candidates {
         state[id.0 as usize] = Mark::Unseen;
     }
-    // A node outside the candidates would be a bug of the rebuild's bookkeeping above;
-    // the full search is then the answer.
-    debug_assert!(
-        complete,
-        "share_pairs: a reachable node outside the candidates"
-    );
-    if complete {
-        found
-    } else {
-        dag.reachable(roots)
-    }
+    complete.then_some(found)
 }
 
 /// Adds (or with `add` false, takes back) the pairs of distinct factors of `id`, if it is a
@@ -301,9 +299,46 @@ mod tests {
         assert_eq!(d.eval(&roots, &value), d.eval(&[sum], &value));
     }
 
+    #[test]
+    fn a_pair_of_a_pair_and_a_factor_is_taken_in_the_next_round() {
+        let mut d = Dag::default();
+        let v = inputs(&mut d, 6);
+        let (a, b, c) = (v[0], v[1], v[2]);
+        let terms: Vec<NodeId> = v[3..].iter().map(|&x| d.mul(&[a, b, c, x])).collect();
+        let sum = d.add(&terms);
+        // Three products of four factors and two sums: 11. The first round can take one of
+        // a·b, a·c, b·c (they share factors), a·b by the smaller ids; the second takes
+        // (a·b)·c, which only then occurs three times: 1 + 1 + 3 + 2 = 7 (one round: 9).
+        assert_eq!(stats::emitted(&d, &[sum]).total(), 11);
+        let roots = share_pairs(&mut d, &[sum]);
+        assert_eq!(stats::emitted(&d, &roots).total(), 7);
+        let value = |i: InputId| [1.5, -2.0, 0.25, 3.0, -0.75, 0.5][i.0 as usize];
+        assert_eq!(d.eval(&roots, &value), d.eval(&[sum], &value));
+    }
+
+    #[test]
+    fn a_factor_paired_in_one_round_can_pair_again_in_the_next() {
+        let mut d = Dag::default();
+        let v = inputs(&mut d, 8);
+        let (a, b, c) = (v[0], v[1], v[2]);
+        let mut terms: Vec<NodeId> = v[3..6].iter().map(|&x| d.mul(&[a, b, x])).collect();
+        terms.extend(v[6..].iter().map(|&y| d.mul(&[a, c, y])));
+        let sum = d.add(&terms);
+        // a·b in three products, a·c in two: the first round takes a·b only (they share
+        // a), the second a·c: a·b once and three products, a·c once and two, four sums.
+        assert_eq!(stats::emitted(&d, &[sum]).total(), 14);
+        let roots = share_pairs(&mut d, &[sum]);
+        assert_eq!(stats::emitted(&d, &roots).total(), 11);
+        let value = |i: InputId| [1.5, -2.0, 0.25, 3.0, -0.75, 0.5, 2.0, -4.0][i.0 as usize];
+        assert_eq!(d.eval(&roots, &value), d.eval(&[sum], &value));
+    }
+
     /// A DAG, its roots, and after a round's like: new nodes over old reachable ones and
-    /// over each other, roots among both, some old nodes no longer reached.
-    fn before_and_after() -> (Dag, Vec<NodeId>, Vec<NodeId>, Vec<NodeId>) {
+    /// over each other, an old node no longer reached found again, roots among both, an
+    /// old node no longer reached. Returns the DAG, the new roots, the nodes reachable
+    /// before, the round's interned nodes (ascending), the node that left and the one
+    /// found again.
+    fn before_and_after() -> (Dag, Vec<NodeId>, Vec<NodeId>, Vec<NodeId>, NodeId, NodeId) {
         let mut d = Dag::default();
         let v = inputs(&mut d, 8);
         let p: Vec<NodeId> = (0..6)
@@ -311,41 +346,60 @@ mod tests {
             .collect();
         let s1 = d.add(&[p[0], p[1], p[2]]);
         let s2 = d.add(&[p[3], p[4], p[5]]);
+        // Built before the round but not reached from the old roots.
+        let stray = d.intern_raw(Node::Mul(1.0f64.to_bits(), vec![v[2], v[6]]));
         let old_roots = vec![s1, s2, p[5]];
         let before = d.reachable(&old_roots);
-        let first_new = d.len();
-        // s1 rebuilt from a new product; s2 kept; p[5] replaced by a new product of it.
+        assert!(!before.contains(&stray));
+        // s1 rebuilt from new products (one over the stray node, found again); s2 kept;
+        // p[5] replaced by a new product of it.
         let n1 = d.intern_raw(Node::Mul(1.0f64.to_bits(), vec![v[0], v[1]]));
-        let n2 = d.intern_raw(Node::Mul(1.0f64.to_bits(), vec![n1, v[3]]));
+        let again = d.intern_raw(Node::Mul(1.0f64.to_bits(), vec![v[2], v[6]]));
+        assert_eq!(again, stray);
+        let n2 = d.intern_raw(Node::Mul(1.0f64.to_bits(), vec![n1, v[3], again]));
         let t1 = d.intern_raw(Node::Add(vec![n2, p[1], p[2]]));
         let n3 = d.intern_raw(Node::Mul(2.0f64.to_bits(), vec![p[5], v[7]]));
-        let rebuilt: Vec<NodeId> = (first_new..d.len()).map(|i| NodeId(i as u32)).collect();
+        // What a round records: every node it interned, new or found again, and a kept
+        // factor that replaced a product (p[1], reachable before too).
+        let mut rebuilt = vec![n1, again, n2, t1, n3, p[1]];
+        rebuilt.sort_unstable();
+        rebuilt.dedup();
+        // A node built later and not reached.
         let _ = d.intern_raw(Node::Mul(3.0f64.to_bits(), vec![p[0], v[7]]));
-        (d, vec![t1, s2, n3], before, rebuilt)
+        (d, vec![t1, s2, n3], before, rebuilt, p[0], stray)
     }
 
     #[test]
     fn the_sweep_over_the_candidates_is_the_full_search() {
-        let (d, roots, before, rebuilt) = before_and_after();
+        let (d, roots, before, rebuilt, left, stray) = before_and_after();
         let mut state = Vec::new();
         let found = reachable_after(&d, &roots, &before, &rebuilt, &mut state);
-        assert_eq!(found, d.reachable(&roots));
-        // p[0] (reached only through the old s1) is gone, the new nodes are in.
-        assert!(found.len() < before.len() + rebuilt.len());
+        assert_eq!(found.as_deref(), Some(&d.reachable(&roots)[..]));
+        let found = found.unwrap_or_default();
+        // p[0] (reached only through the old s1) is gone; the stray node found again is in.
+        assert!(!found.contains(&left));
+        assert!(found.contains(&stray));
         assert!(state.iter().all(|&m| m == Mark::Unseen));
         // The marks are left clean: a second search gives the same.
         assert_eq!(
             reachable_after(&d, &roots, &before, &rebuilt, &mut state),
-            found
+            Some(found)
         );
     }
 
     #[test]
-    #[cfg(debug_assertions)]
-    #[should_panic(expected = "a reachable node outside the candidates")]
-    fn a_reached_node_outside_the_candidates_is_a_bug() {
-        let (d, roots, before, rebuilt) = before_and_after();
-        // Without the round's new nodes among the candidates, a root is outside them.
-        let _ = reachable_after(&d, &roots, &before, &rebuilt[..1], &mut Vec::new());
+    fn a_reached_node_outside_the_candidates_is_reported() {
+        let (d, roots, before, rebuilt, _, stray) = before_and_after();
+        let mut state = Vec::new();
+        // Without the round's nodes among the candidates, a root is outside them.
+        assert_eq!(reachable_after(&d, &roots, &before, &[], &mut state), None);
+        // Without the stray node found again, a reached child is outside them.
+        let without: Vec<NodeId> = rebuilt.iter().copied().filter(|&n| n != stray).collect();
+        assert_eq!(without.len() + 1, rebuilt.len());
+        assert_eq!(
+            reachable_after(&d, &roots, &before, &without, &mut state),
+            None
+        );
+        assert!(state.iter().all(|&m| m == Mark::Unseen));
     }
 }

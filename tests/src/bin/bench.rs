@@ -6,9 +6,10 @@
 //! Each sample runs a function over a fixed set of varying random states and divides by
 //! the number of calls; results go through `black_box` so that nothing is optimised away.
 //! Every peer's values are checked against ours on all states before its timings are
-//! shown ([`dynamics_tests::peers::check`]). Each peer runs twice, before and after ours
-//! are timed, and its timings are the geometric means of the two runs. Not part of CI:
-//! speed is measured here, never asserted.
+//! shown ([`dynamics_tests::peers::check`]). Each peer runs twice, before and after all
+//! of ours are timed, and its timings are the geometric means of the two runs (a steady
+//! drift of the machine's speed then biases a ratio by at most half of it). Not part of
+//! CI: speed is measured here, never asserted.
 //!
 //! Arguments: `--write-input DIR` writes the peers' input (DIR/input.txt) and the serial
 //! twin's URDF (DIR/arm.urdf) and exits; otherwise `--peer-dir DIR` (where those files are
@@ -617,10 +618,12 @@ fn main() {
         row("mass_matrix_inverse, 4 lanes", x4_minv, Some("minv")),
     ];
 
-    // The peers once more, now that ours are timed: each peer timing is the geometric mean
-    // of its two runs, which bracket ours, so that a machine whose speed drifts during the
-    // run does not bias a ratio by the drift (to first order); how far each peer moved
-    // between its runs is printed under the tables.
+    let constants_rows = time_specialised(&states, calls);
+    // The peers once more, now that all of ours are timed: each peer timing is the
+    // geometric mean of its two runs, which bracket ours. Under a steady drift of the
+    // machine's speed that cancels the drift for a row of ours timed midway between them
+    // and halves it for the first and the last (against the whole drift with one run
+    // before); how far each peer moved between its runs is printed under the tables.
     let mut drifts: Vec<String> = Vec::new();
     if let Some(dir) = &args.peer_dir {
         for (label, checked) in &mut agreed {
@@ -683,10 +686,10 @@ fn main() {
         }
         println!("{line}");
     }
-    specialised_rows(&states, calls, &agreed);
+    print_specialised(&constants_rows, &agreed);
     if !drifts.is_empty() {
         println!(
-            "\npeers timed before and after ours, each timing the geometric mean of the two; second run / first, over each peer's timings (min–max, median): {}",
+            "\npeers timed before and after ours, each timing the geometric mean of the two; second run / first, over each peer's timings (min–max, upper median): {}",
             drifts.join("; ")
         );
     }
@@ -702,7 +705,8 @@ fn main() {
 }
 
 /// The geometric mean of two runs' timings of one peer, key by key (a key in only one run
-/// is left out: the peer's output changed), and the spread of second / first as text.
+/// is left out: the peer's output changed), and the spread of second / first as text
+/// (smallest–largest, and the upper median in parentheses).
 fn bracketed(
     first: &std::collections::BTreeMap<String, f64>,
     second: &std::collections::BTreeMap<String, f64>,
@@ -742,16 +746,16 @@ fn peer_cell(key: Option<&str>, c: &Checked, ours: f64) -> String {
     }
 }
 
-/// The functions specialised to the example robot's parameters (`example_robot`, the
-/// parameters folded in as constants) against the run-time functions with the same
-/// parameters, in this run, and against the peers that fold their parameters in too (the
-/// CasADi builds `…-baked`): like with like, peer / ours with constants.
-fn specialised_rows(states: &[State], calls: usize, agreed: &[(String, Checked)]) {
+/// One row of the constants table: name, ns with run-time parameters, ns with constants,
+/// the peers' `time KEY` of the counterpart.
+type ConstantsRow = (&'static str, f64, f64, Option<&'static str>);
+
+/// The timings of the constants table ([`print_specialised`] prints them).
+fn time_specialised(states: &[State], calls: usize) -> [ConstantsRow; 11] {
     let params = DynamicParams::example();
     let (p, gv, g0) = (&params.base, &params.gravity, params.g0);
     let (geo, ip) = (Geometry::example(), InertialParams::example());
-    // (name, run time, constants, the peers' `time KEY` of the counterpart)
-    let rows: [(&str, f64, f64, Option<&str>); 11] = [
+    [
         (
             "mass_matrix",
             time(|s| raw::mass_matrix_upper(&s.q, p), states, calls),
@@ -926,7 +930,14 @@ fn specialised_rows(states: &[State], calls: usize, agreed: &[(String, Checked)]
             ),
             Some("aba_derivatives"),
         ),
-    ];
+    ]
+}
+
+/// The functions specialised to the example robot's parameters (`example_robot`, the
+/// parameters folded in as constants) against the run-time functions with the same
+/// parameters, in this run, and against the peers that fold their parameters in too (the
+/// CasADi builds `…-baked`): like with like, peer / ours with constants.
+fn print_specialised(rows: &[ConstantsRow], agreed: &[(String, Checked)]) {
     // The peers with their parameters folded in, as ours with constants.
     let baked: Vec<&(String, Checked)> = agreed
         .iter()
@@ -944,7 +955,7 @@ fn specialised_rows(states: &[State], calls: usize, agreed: &[(String, Checked)]
         header.push_str(&format!(" {label:>18}"));
     }
     println!("{header}");
-    for (name, run_time, constants, key) in rows {
+    for &(name, run_time, constants, key) in rows {
         let mut line = format!(
             "{name:<48} {run_time:>10.1} {constants:>12.1} {:>15.2}×",
             run_time / constants
