@@ -275,6 +275,17 @@ mod tests {
         (0..n).map(|k| d.input(InputId(k))).collect()
     }
 
+    /// `sum` costs `before` operations; after `share_pairs`, `after`, with the same value
+    /// (dyadic inputs: every product is exact, whatever its order). The new roots.
+    fn shared(d: &mut Dag, sum: NodeId, before: u64, after: u64) -> Vec<NodeId> {
+        assert_eq!(stats::emitted(d, &[sum]).total(), before);
+        let roots = share_pairs(d, &[sum]);
+        assert_eq!(stats::emitted(d, &roots).total(), after);
+        let value = |i: InputId| [1.5, -2.0, 0.25, 3.0, -0.75, 0.5, 2.0, -4.0][i.0 as usize];
+        assert_eq!(d.eval(&roots, &value), d.eval(&[sum], &value));
+        roots
+    }
+
     #[test]
     fn a_pair_in_three_products_is_multiplied_once() {
         let mut d = Dag::default();
@@ -284,9 +295,7 @@ mod tests {
         let sum = d.add(&terms);
         // a·b·x + a·b·y + a·b·z: six products and two sums, then one product fewer each
         // after the first (a·b once, times x, y and z).
-        assert_eq!(stats::emitted(&d, &[sum]).total(), 8);
-        let roots = share_pairs(&mut d, &[sum]);
-        assert_eq!(stats::emitted(&d, &roots).total(), 6);
+        let roots = shared(&mut d, sum, 8, 6);
         let ab = d.intern_raw(Node::Mul(1.0f64.to_bits(), vec![a, b]));
         let users = d
             .reachable(&roots)
@@ -294,9 +303,6 @@ mod tests {
             .filter(|&id| matches!(d.node(id), Node::Mul(_, fs) if fs.contains(&ab)))
             .count();
         assert_eq!(users, 3);
-        let value = |i: InputId| [1.5, -2.0, 0.25, 3.0, -0.75][i.0 as usize];
-        // Dyadic values: every product is exact, whatever its order.
-        assert_eq!(d.eval(&roots, &value), d.eval(&[sum], &value));
     }
 
     #[test]
@@ -309,11 +315,7 @@ mod tests {
         // Three products of four factors and two sums: 11. The first round can take one of
         // a·b, a·c, b·c (they share factors), a·b by the smaller ids; the second takes
         // (a·b)·c, which only then occurs three times: 1 + 1 + 3 + 2 = 7 (one round: 9).
-        assert_eq!(stats::emitted(&d, &[sum]).total(), 11);
-        let roots = share_pairs(&mut d, &[sum]);
-        assert_eq!(stats::emitted(&d, &roots).total(), 7);
-        let value = |i: InputId| [1.5, -2.0, 0.25, 3.0, -0.75, 0.5][i.0 as usize];
-        assert_eq!(d.eval(&roots, &value), d.eval(&[sum], &value));
+        shared(&mut d, sum, 11, 7);
     }
 
     #[test]
@@ -326,16 +328,12 @@ mod tests {
         let sum = d.add(&terms);
         // a·b in three products, a·c in two: the first round takes a·b only (they share
         // a), the second a·c: a·b once and three products, a·c once and two, four sums.
-        assert_eq!(stats::emitted(&d, &[sum]).total(), 14);
-        let roots = share_pairs(&mut d, &[sum]);
-        assert_eq!(stats::emitted(&d, &roots).total(), 11);
-        let value = |i: InputId| [1.5, -2.0, 0.25, 3.0, -0.75, 0.5, 2.0, -4.0][i.0 as usize];
-        assert_eq!(d.eval(&roots, &value), d.eval(&[sum], &value));
+        shared(&mut d, sum, 14, 11);
     }
 
     /// A DAG, its roots, and after a round's like: new nodes over old reachable ones and
-    /// over each other, an old node no longer reached found again, roots among both, an
-    /// old node no longer reached. Returns the DAG, the new roots, the nodes reachable
+    /// over each other, an old unreached node found again, roots among both, an old node
+    /// no longer reached. Returns the DAG, the new roots, the nodes reachable
     /// before, the round's interned nodes (ascending), the node that left and the one
     /// found again.
     fn before_and_after() -> (Dag, Vec<NodeId>, Vec<NodeId>, Vec<NodeId>, NodeId, NodeId) {
