@@ -6,9 +6,11 @@
 //! Each sample runs a function over a fixed set of varying random states and divides by
 //! the number of calls; results go through `black_box` so that nothing is optimised away.
 //! Every peer's values are checked against ours on all states before its timings are
-//! shown ([`dynamics_tests::peers::check`]). Each peer runs twice, before and after all
-//! of ours are timed, and its timings are the geometric means of the two runs (a steady
-//! drift of the machine's speed then biases a ratio by at most half of it). Not part of
+//! shown ([`dynamics_tests::peers::check`]). Each peer runs four times: before ours, after
+//! the one-state table, after the four-lane table and the slow rows, and after the
+//! constants table; each ratio takes the peer's timing at the moment our row was timed,
+//! interpolated geometrically between the two runs around it ([`at_moment`]), so that a
+//! drift of the machine's speed between runs biases no ratio to first order. Not part of
 //! CI: speed is measured here, never asserted.
 //!
 //! Arguments: `--write-input DIR` writes the peers' input (DIR/input.txt) and the serial
@@ -22,16 +24,41 @@ use dynamics_tests::oracle::{set_base_params, set_geometry, set_inertials, set_j
 use dynamics_tests::peers::{self, Checked};
 use dynamics_tests::reference::{self, random_geometry, random_inertials};
 use dynamics_tests::rng::Rng;
+use std::collections::BTreeMap;
 use std::hint::black_box;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
+use std::sync::LazyLock;
 use std::time::Instant;
 
 const STATES: usize = 256;
 const SAMPLES: usize = 21;
 
 use peers::State;
+
+/// The bench's clock: moments are seconds since its first use.
+static START: LazyLock<Instant> = LazyLock::new(Instant::now);
+
+fn now() -> f64 {
+    START.elapsed().as_secs_f64()
+}
+
+/// A timing of ours: ns per call and the moment it was taken (the midpoint of its samples,
+/// seconds on the bench's clock), at which the peers' timings are read.
+#[derive(Clone, Copy)]
+struct Timing {
+    ns: f64,
+    at: f64,
+}
+
+impl Timing {
+    /// No function of ours to time.
+    const NONE: Timing = Timing {
+        ns: f64::NAN,
+        at: f64::NAN,
+    };
+}
 
 /// Median ns per evaluated state of `f` over `items`, each item holding `per_item` states.
 ///
@@ -43,8 +70,9 @@ fn time_over<S, R>(
     items: &[S],
     per_item: usize,
     min_calls: usize,
-) -> f64 {
+) -> Timing {
     let reps = (min_calls / items.len()).max(1);
+    let begin = now();
     let mut samples = Vec::with_capacity(SAMPLES);
     for _ in 0..SAMPLES {
         let start = Instant::now();
@@ -56,16 +84,19 @@ fn time_over<S, R>(
         samples.push(start.elapsed().as_nanos() as f64 / (reps * items.len() * per_item) as f64);
     }
     samples.sort_by(f64::total_cmp);
-    samples[SAMPLES / 2]
+    Timing {
+        ns: samples[SAMPLES / 2],
+        at: (begin + now()) / 2.0,
+    }
 }
 
 /// Median ns per call of `f` over single states.
-fn time<R>(f: impl FnMut(&State) -> R, states: &[State], min_calls: usize) -> f64 {
+fn time<R>(f: impl FnMut(&State) -> R, states: &[State], min_calls: usize) -> Timing {
     time_over(f, states, 1, min_calls)
 }
 
 /// Median ns per state of `f` over groups of four states.
-fn time4<R>(f: impl FnMut(&State4) -> R, groups: &[State4], min_calls: usize) -> f64 {
+fn time4<R>(f: impl FnMut(&State4) -> R, groups: &[State4], min_calls: usize) -> Timing {
     time_over(f, groups, 4, min_calls)
 }
 
@@ -121,8 +152,60 @@ fn write_peer_files(dir: &Path, input: &str, urdf: &str) -> Result<(), String> {
     Ok(())
 }
 
-/// Runs one peer binary on the input and checks all it prints against ours.
+/// One run of a peer: its timings (`time KEY ns`) and the moment of the run (its midpoint,
+/// seconds on the bench's clock).
+struct Run {
+    at: f64,
+    timings: BTreeMap<String, f64>,
+}
+
+/// Runs one peer binary on the input, checks all it prints against ours, and returns the
+/// run with the worst relative difference per quantity.
 fn run_peer(
+    bin: &Path,
+    urdf: &Path,
+    input: &str,
+    states: &[State],
+    params: &DynamicParams,
+) -> Result<(Run, BTreeMap<&'static str, f64>), String> {
+    let begin = now();
+    let checked = run_and_check(bin, urdf, input, states, params)?;
+    let run = Run {
+        at: (begin + now()) / 2.0,
+        timings: checked.timings,
+    };
+    Ok((run, checked.agreement))
+}
+
+/// Runs every peer that agreed once more, adding the run to its list; a peer that fails
+/// now is named in `failed` and keeps its earlier runs.
+fn run_peers_again(
+    args: &Args,
+    agreed: &mut [(String, Vec<Run>)],
+    failed: &mut Vec<(String, String)>,
+    input: &str,
+    states: &[State],
+    params: &DynamicParams,
+) {
+    let Some(dir) = &args.peer_dir else {
+        return;
+    };
+    for (label, runs) in agreed {
+        let Some((_, bin)) = args.peers.iter().find(|(l, _)| l == label) else {
+            continue;
+        };
+        eprintln!("running {label} again ({})…", bin.display());
+        match run_peer(bin, &dir.join("arm.urdf"), input, states, params) {
+            Ok((run, _)) => runs.push(run),
+            Err(e) => {
+                eprintln!("{label}, run {}: {e}", runs.len() + 1);
+                failed.push((format!("{label} (run {})", runs.len() + 1), e));
+            }
+        }
+    }
+}
+
+fn run_and_check(
     bin: &Path,
     urdf: &Path,
     input: &str,
@@ -159,14 +242,14 @@ fn run_peer(
 struct Row {
     name: &'static str,
     /// Ours, ns per call (NaN: not generated yet).
-    ours: f64,
+    ours: Timing,
     interpreter: f64,
     reference: f64,
     /// The peers' `time KEY` of the counterpart.
     peer: Option<&'static str>,
 }
 
-fn row(name: &'static str, ours: f64, peer: Option<&'static str>) -> Row {
+fn row(name: &'static str, ours: Timing, peer: Option<&'static str>) -> Row {
     Row {
         name,
         ours,
@@ -196,7 +279,8 @@ fn main() {
         return;
     }
     // Peers first: a peer that disagrees is named before minutes of timing.
-    let mut agreed: Vec<(String, Checked)> = Vec::new();
+    // Each peer that agreed with ours, with its runs.
+    let mut agreed: Vec<(String, Vec<Run>)> = Vec::new();
     let mut failed: Vec<(String, String)> = Vec::new();
     if let Some(dir) = &args.peer_dir {
         if let Err(e) = write_peer_files(dir, &input, &urdf) {
@@ -206,9 +290,8 @@ fn main() {
         for (label, bin) in &args.peers {
             eprintln!("running {label} ({})…", bin.display());
             match run_peer(bin, &dir.join("arm.urdf"), &input, &states, &params) {
-                Ok(c) => {
-                    let worst: Vec<String> = c
-                        .agreement
+                Ok((run, agreement)) => {
+                    let worst: Vec<String> = agreement
                         .iter()
                         .map(|(k, d)| format!("{k} {d:.0e}"))
                         .collect();
@@ -216,7 +299,7 @@ fn main() {
                         "{label} agrees with ours (worst relative difference): {}",
                         worst.join(", ")
                     );
-                    agreed.push((label.clone(), c));
+                    agreed.push((label.clone(), vec![run]));
                 }
                 Err(e) => {
                     eprintln!("{label}: {e}");
@@ -376,6 +459,8 @@ fn main() {
         calls,
     );
 
+    run_peers_again(&args, &mut agreed, &mut failed, &input, &states, &params);
+
     // Four states per call in SIMD lanes (`F64x4`); reported per state.
     let groups: Vec<State4> = states
         .chunks_exact(4)
@@ -469,7 +554,7 @@ fn main() {
         &states,
         calls / 10,
     );
-    let ref_p = f64::NAN;
+    let ref_p = Timing::NONE;
 
     // The interpreter: one evaluator per call, as a user of the spec would have it.
     let interp = |group: Group, s: &State| -> f64 {
@@ -486,11 +571,12 @@ fn main() {
     let int_p = time(|s| interp(Group::BaseParams, s), &states, 2000);
 
     let gen_g = time(|s| raw::gravity_torques(&s.q, gv, g0), &states, calls);
+    run_peers_again(&args, &mut agreed, &mut failed, &input, &states, &params);
 
     let mut rows = vec![
         Row {
-            interpreter: int_m,
-            reference: ref_m,
+            interpreter: int_m.ns,
+            reference: ref_m.ns,
             ..row("mass_matrix (crba)", gen_m, Some("crba"))
         },
         row(
@@ -502,11 +588,11 @@ fn main() {
         row("coriolis_matrix", gen_c, Some("coriolis")),
         row("M + C (crba + coriolis)", gen_mc, Some("crba_coriolis")),
         Row {
-            reference: ref_tau,
+            reference: ref_tau.ns,
             ..row("inverse_dynamics (rnea)", gen_tau, Some("rnea"))
         },
         Row {
-            reference: ref_tau,
+            reference: ref_tau.ns,
             ..row("inverse_dynamics_physical (NE)", gen_tau_ne, Some("rnea"))
         },
         row("  prepared", gen_tau_pp, Some("rnea")),
@@ -557,17 +643,17 @@ fn main() {
         ),
         row("prepare_physical (once per robot)", gen_prepare, None),
         Row {
-            reference: ref_bias,
+            reference: ref_bias.ns,
             ..row("bias_forces", gen_bias, None)
         },
         Row {
-            interpreter: int_k,
-            reference: ref_k,
+            interpreter: int_k.ns,
+            reference: ref_k.ns,
             ..row("link_kinematics", gen_k, None)
         },
         Row {
-            interpreter: int_p,
-            reference: ref_p,
+            interpreter: int_p.ns,
+            reference: ref_p.ns,
             ..row("base_parameters", gen_p, None)
         },
         row(
@@ -577,10 +663,10 @@ fn main() {
         ),
     ];
     rows.retain(|r| {
-        !r.ours.is_nan()
+        !r.ours.ns.is_nan()
             || agreed
                 .iter()
-                .any(|(_, c)| r.peer.is_some_and(|k| c.timings.contains_key(k)))
+                .any(|(_, runs)| r.peer.is_some_and(|k| runs[0].timings.contains_key(k)))
     });
     let x4_rows = [
         row("mass_matrix, 4 lanes", x4_m, Some("crba")),
@@ -619,31 +705,9 @@ fn main() {
     ];
 
     let constants_rows = time_specialised(&states, calls);
-    // The peers once more, now that all of ours are timed: each peer timing is the
-    // geometric mean of its two runs, which bracket ours. Under a steady drift of the
-    // machine's speed that cancels the drift for a row of ours timed midway between them
-    // and halves it for the first and the last (against the whole drift with one run
-    // before); how far each peer moved between its runs is printed under the tables.
-    let mut drifts: Vec<String> = Vec::new();
-    if let Some(dir) = &args.peer_dir {
-        for (label, checked) in &mut agreed {
-            let Some((_, bin)) = args.peers.iter().find(|(l, _)| l == label) else {
-                continue;
-            };
-            eprintln!("running {label} again ({})…", bin.display());
-            match run_peer(bin, &dir.join("arm.urdf"), &input, &states, &params) {
-                Ok(again) => {
-                    let (merged, drift) = bracketed(&checked.timings, &again.timings);
-                    checked.timings = merged;
-                    drifts.push(format!("{label} {drift}"));
-                }
-                Err(e) => {
-                    eprintln!("{label}, second run: {e}");
-                    failed.push((format!("{label} (second run)"), e));
-                }
-            }
-        }
-    }
+    // The peers once more, now that all of ours are timed: every row of ours lies between
+    // two runs of each peer.
+    run_peers_again(&args, &mut agreed, &mut failed, &input, &states, &params);
     let na = |x: f64| {
         if x.is_nan() {
             "—".to_string()
@@ -651,7 +715,7 @@ fn main() {
             format!("{x:.0}")
         }
     };
-    let cell = |r: &Row, c: &Checked| peer_cell(r.peer, c, r.ours);
+    let cell = |r: &Row, runs: &[Run]| peer_cell(r.peer, runs, r.ours);
     println!(
         "ns per call, median of {SAMPLES} samples over {STATES} varying states (this machine, this run);\npeers: ns (peer / ours)\n"
     );
@@ -667,7 +731,7 @@ fn main() {
         let mut line = format!(
             "{:<40} {:>9} {:>11} {:>9}",
             r.name,
-            na_1(r.ours),
+            na_1(r.ours.ns),
             na(r.interpreter),
             na(r.reference)
         );
@@ -680,16 +744,27 @@ fn main() {
         "\nfour states per call in SIMD lanes (F64x4), ns per state; peers: one state per call\n"
     );
     for r in &x4_rows {
-        let mut line = format!("{:<40} {:>9} {:>11} {:>9}", r.name, na_1(r.ours), "—", "—");
+        let mut line = format!(
+            "{:<40} {:>9} {:>11} {:>9}",
+            r.name,
+            na_1(r.ours.ns),
+            "—",
+            "—"
+        );
         for (_, c) in &agreed {
             line.push_str(&format!(" {:>17}", cell(r, c)));
         }
         println!("{line}");
     }
     print_specialised(&constants_rows, &agreed);
-    if !drifts.is_empty() {
+    if !agreed.is_empty() {
+        let drifts: Vec<String> = agreed
+            .iter()
+            .map(|(label, runs)| format!("{label} {}", drift(runs)))
+            .collect();
         println!(
-            "\npeers timed before and after ours, each timing the geometric mean of the two; second run / first, over each peer's timings (min–max, upper median): {}",
+            "\neach peer ran {} times, before, between and after ours; a ratio takes the peer's timing interpolated to the moment our row was timed; one run / the run before, over each peer's timings (min–max, upper median): {}",
+            agreed.iter().map(|(_, runs)| runs.len()).max().unwrap_or(0),
             drifts.join("; ")
         );
     }
@@ -704,27 +779,46 @@ fn main() {
     }
 }
 
-/// The geometric mean of two runs' timings of one peer, key by key (a key in only one run
-/// is left out: the peer's output changed), and the spread of second / first as text
-/// (smallest–largest, and the upper median in parentheses).
-fn bracketed(
-    first: &std::collections::BTreeMap<String, f64>,
-    second: &std::collections::BTreeMap<String, f64>,
-) -> (std::collections::BTreeMap<String, f64>, String) {
-    let mut merged = std::collections::BTreeMap::new();
-    let mut ratios: Vec<f64> = Vec::new();
-    for (key, &a) in first {
-        if let Some(&b) = second.get(key) {
-            merged.insert(key.clone(), (a * b).sqrt());
-            ratios.push(b / a);
-        }
+/// A peer's timing under `key` at the moment `at`: interpolated geometrically between the
+/// two runs around that moment (the first run's before it, the last run's after it), so
+/// that a steady drift of the machine's speed, exponential or linear, cancels to first
+/// order in a ratio with ours timed at `at`. `None` unless every run timed `key` (a key
+/// that a run lacks means the peer's output changed between runs).
+fn at_moment(runs: &[Run], key: &str, at: f64) -> Option<f64> {
+    let points: Vec<(f64, f64)> = runs
+        .iter()
+        .map(|r| r.timings.get(key).map(|&ns| (r.at, ns)))
+        .collect::<Option<_>>()?;
+    let (&first, &last) = (points.first()?, points.last()?);
+    if at.is_nan() || at <= first.0 {
+        return Some(first.1);
     }
+    if at >= last.0 {
+        return Some(last.1);
+    }
+    let i = points.windows(2).position(|w| at <= w[1].0)?;
+    let ((ta, a), (tb, b)) = (points[i], points[i + 1]);
+    let w = (at - ta) / (tb - ta);
+    Some(a.powf(1.0 - w) * b.powf(w))
+}
+
+/// How far a peer's timings moved from each run to the next, as text: the ratios (a run
+/// over the one before, key by key) from the smallest to the largest, and the upper median
+/// in parentheses.
+fn drift(runs: &[Run]) -> String {
+    let mut ratios: Vec<f64> = runs
+        .windows(2)
+        .flat_map(|w| {
+            w[0].timings
+                .iter()
+                .filter_map(|(key, &a)| w[1].timings.get(key).map(|&b| b / a))
+        })
+        .collect();
     ratios.sort_by(f64::total_cmp);
-    let spread = match (ratios.first(), ratios.last()) {
+    match (ratios.first(), ratios.last()) {
         (Some(lo), Some(hi)) => format!("{lo:.2}–{hi:.2} ({:.2})", ratios[ratios.len() / 2]),
-        _ => "no common timing".to_string(),
-    };
-    (merged, spread)
+        _ => "one run".to_string(),
+    }
 }
 
 /// Ours' cell: one decimal, or — where there is no function of ours yet.
@@ -736,19 +830,25 @@ fn na_1(x: f64) -> String {
     }
 }
 
-/// A peer's cell: its ns per call under `key` and how many times `ours` that is ("—" when
-/// the peer has no such timing, the ns alone when ours is not timed).
-fn peer_cell(key: Option<&str>, c: &Checked, ours: f64) -> String {
-    match key.and_then(|k| c.timings.get(k)) {
+/// A peer's cell: its ns per call under `key` at the moment `ours` was timed (the first
+/// run's when ours is not timed) and how many times `ours` that is ("—" when the peer has
+/// no such timing, the ns alone when ours is not timed).
+fn peer_cell(key: Option<&str>, runs: &[Run], ours: Timing) -> String {
+    let at = if ours.ns.is_nan() {
+        f64::NEG_INFINITY
+    } else {
+        ours.at
+    };
+    match key.and_then(|k| at_moment(runs, k, at)) {
         None => "—".to_string(),
-        Some(&ns) if ours.is_nan() => format!("{ns:.0}"),
-        Some(&ns) => format!("{ns:.0} ({:.1}×)", ns / ours),
+        Some(ns) if ours.ns.is_nan() => format!("{ns:.0}"),
+        Some(ns) => format!("{ns:.0} ({:.1}×)", ns / ours.ns),
     }
 }
 
 /// One row of the constants table: name, ns with run-time parameters, ns with constants,
 /// the peers' `time KEY` of the counterpart.
-type ConstantsRow = (&'static str, f64, f64, Option<&'static str>);
+type ConstantsRow = (&'static str, Timing, Timing, Option<&'static str>);
 
 /// The timings of the constants table ([`print_specialised`] prints them).
 fn time_specialised(states: &[State], calls: usize) -> [ConstantsRow; 11] {
@@ -937,9 +1037,9 @@ fn time_specialised(states: &[State], calls: usize) -> [ConstantsRow; 11] {
 /// parameters folded in as constants) against the run-time functions with the same
 /// parameters, in this run, and against the peers that fold their parameters in too (the
 /// CasADi builds `…-baked`): like with like, peer / ours with constants.
-fn print_specialised(rows: &[ConstantsRow], agreed: &[(String, Checked)]) {
+fn print_specialised(rows: &[ConstantsRow], agreed: &[(String, Vec<Run>)]) {
     // The peers with their parameters folded in, as ours with constants.
-    let baked: Vec<&(String, Checked)> = agreed
+    let baked: Vec<&(String, Vec<Run>)> = agreed
         .iter()
         .filter(|(label, _)| label.ends_with("-baked"))
         .collect();
@@ -957,11 +1057,13 @@ fn print_specialised(rows: &[ConstantsRow], agreed: &[(String, Checked)]) {
     println!("{header}");
     for &(name, run_time, constants, key) in rows {
         let mut line = format!(
-            "{name:<48} {run_time:>10.1} {constants:>12.1} {:>15.2}×",
-            run_time / constants
+            "{name:<48} {:>10.1} {:>12.1} {:>15.2}×",
+            run_time.ns,
+            constants.ns,
+            run_time.ns / constants.ns
         );
-        for (_, c) in &baked {
-            let cell = peer_cell(key, c, constants);
+        for (_, runs) in &baked {
+            let cell = peer_cell(key, runs, constants);
             line.push_str(&format!(" {cell:>18}"));
         }
         println!("{line}");
@@ -970,20 +1072,50 @@ fn print_specialised(rows: &[ConstantsRow], agreed: &[(String, Checked)]) {
 
 #[cfg(test)]
 mod tests {
-    use super::bracketed;
-    use std::collections::BTreeMap;
+    use super::{Run, at_moment, drift};
+
+    fn run(at: f64, timings: &[(&str, f64)]) -> Run {
+        Run {
+            at,
+            timings: timings.iter().map(|&(k, ns)| (k.to_string(), ns)).collect(),
+        }
+    }
 
     #[test]
-    fn a_bracketed_timing_is_the_geometric_mean_of_the_common_keys() {
-        let first: BTreeMap<String, f64> = [("aba".into(), 100.0), ("rnea".into(), 50.0)].into();
-        let second: BTreeMap<String, f64> = [("aba".into(), 400.0), ("crba".into(), 7.0)].into();
-        let (merged, spread) = bracketed(&first, &second);
-        assert_eq!(merged, [("aba".to_string(), 200.0)].into());
-        assert_eq!(spread, "4.00–4.00 (4.00)");
-        let (_, spread) = bracketed(&first, &BTreeMap::new());
-        assert_eq!(spread, "no common timing");
-        // Two common keys: the spread runs from the smaller ratio to the larger.
-        let again: BTreeMap<String, f64> = [("aba".into(), 90.0), ("rnea".into(), 60.0)].into();
-        assert_eq!(bracketed(&first, &again).1, "0.90–1.20 (1.20)");
+    fn a_steady_drift_cancels_in_the_interpolated_timing() {
+        // A peer slowing by 5 % a second, run at 0, 10 and 30 s: between two runs its
+        // timing at any moment is read exactly (geometric interpolation), whichever runs
+        // are around that moment; before the first and after the last, the nearest run.
+        let speed = |t: f64| 100.0 * 1.05f64.powf(t);
+        let runs = [
+            run(0.0, &[("aba", speed(0.0)), ("rnea", 7.0)]),
+            run(10.0, &[("aba", speed(10.0)), ("rnea", 7.0)]),
+            run(30.0, &[("aba", speed(30.0)), ("rnea", 7.0)]),
+        ];
+        for t in [0.0, 2.5, 5.0, 10.0, 12.0, 29.0, 30.0] {
+            let read = at_moment(&runs, "aba", t).unwrap_or(f64::NAN);
+            assert!((read / speed(t) - 1.0).abs() < 1e-12, "at {t}: {read}");
+        }
+        assert_eq!(at_moment(&runs, "aba", -1.0), Some(speed(0.0)));
+        assert_eq!(at_moment(&runs, "aba", f64::NEG_INFINITY), Some(speed(0.0)));
+        assert_eq!(at_moment(&runs, "aba", 40.0), Some(speed(30.0)));
+        assert_eq!(at_moment(&runs, "rnea", 17.0), Some(7.0));
+        // A key that one run lacks, or no key at all, gives no timing.
+        let gap = [run(0.0, &[("aba", 1.0)]), run(1.0, &[("crba", 2.0)])];
+        assert_eq!(at_moment(&gap, "aba", 0.5), None);
+        assert_eq!(at_moment(&runs, "crba", 5.0), None);
+        assert_eq!(at_moment(&[], "aba", 5.0), None);
+    }
+
+    #[test]
+    fn the_drift_is_each_run_over_the_one_before() {
+        let runs = [
+            run(0.0, &[("aba", 100.0), ("rnea", 50.0)]),
+            run(1.0, &[("aba", 90.0), ("rnea", 60.0), ("crba", 7.0)]),
+            run(2.0, &[("aba", 99.0)]),
+        ];
+        // 0.9 and 1.2 from the first two runs, 1.1 from the last two (crba only once).
+        assert_eq!(drift(&runs), "0.90–1.20 (1.10)");
+        assert_eq!(drift(&runs[..1]), "one run");
     }
 }
