@@ -8,10 +8,12 @@
 //! Every peer's values are checked against ours on all states before its timings are
 //! shown ([`dynamics_tests::peers::check`]). Each peer runs four times: before ours, after
 //! the one-state table, after the four-lane table and the slow rows, and after the
-//! constants table; each ratio takes the peer's timing at the moment our row was timed,
-//! interpolated geometrically between the two runs around it ([`at_moment`]), so that a
-//! drift of the machine's speed between runs biases no ratio to first order. Not part of
-//! CI: speed is measured here, never asserted.
+//! constants table (the slow rows, the reference's and the interpreter's, are timed after
+//! the four-lane table); each ratio takes the peer's timing at the moment our row was
+//! timed, interpolated geometrically between the two runs around it ([`at_moment`]), so
+//! that a steady drift of the machine's speed cancels to first order, up to where within
+//! its run a peer times each function. Not part of CI: speed is measured here, never
+//! asserted.
 //!
 //! Arguments: `--write-input DIR` writes the peers' input (DIR/input.txt) and the serial
 //! twin's URDF (DIR/arm.urdf) and exits; otherwise `--peer-dir DIR` (where those files are
@@ -159,27 +161,11 @@ struct Run {
     timings: BTreeMap<String, f64>,
 }
 
-/// Runs one peer binary on the input, checks all it prints against ours, and returns the
-/// run with the worst relative difference per quantity.
-fn run_peer(
-    bin: &Path,
-    urdf: &Path,
-    input: &str,
-    states: &[State],
-    params: &DynamicParams,
-) -> Result<(Run, BTreeMap<&'static str, f64>), String> {
-    let begin = now();
-    let checked = run_and_check(bin, urdf, input, states, params)?;
-    let run = Run {
-        at: (begin + now()) / 2.0,
-        timings: checked.timings,
-    };
-    Ok((run, checked.agreement))
-}
-
-/// Runs every peer that agreed once more, adding the run to its list; a peer that fails
-/// now is named in `failed` and keeps its earlier runs.
+/// Runs every peer that agreed once more (its run number `run`, the first being 1), adding
+/// the run to its list; a peer that fails now is named in `failed` and keeps its earlier
+/// runs.
 fn run_peers_again(
+    run: usize,
     args: &Args,
     agreed: &mut [(String, Vec<Run>)],
     failed: &mut Vec<(String, String)>,
@@ -196,22 +182,26 @@ fn run_peers_again(
         };
         eprintln!("running {label} again ({})…", bin.display());
         match run_peer(bin, &dir.join("arm.urdf"), input, states, params) {
-            Ok((run, _)) => runs.push(run),
+            Ok((again, _)) => runs.push(again),
             Err(e) => {
-                eprintln!("{label}, run {}: {e}", runs.len() + 1);
-                failed.push((format!("{label} (run {})", runs.len() + 1), e));
+                eprintln!("{label}, run {run}: {e}");
+                failed.push((format!("{label} (run {run})"), e));
             }
         }
     }
 }
 
-fn run_and_check(
+/// Runs one peer binary on the input, checks all it prints against ours, and returns the
+/// run (its moment: the midpoint from its start to its exit) with the worst relative
+/// difference per quantity.
+fn run_peer(
     bin: &Path,
     urdf: &Path,
     input: &str,
     states: &[State],
     params: &DynamicParams,
-) -> Result<Checked, String> {
+) -> Result<(Run, BTreeMap<&'static str, f64>), String> {
+    let begin = now();
     let mut child = Command::new(bin)
         .arg(urdf)
         .stdin(Stdio::piped())
@@ -226,6 +216,7 @@ fn run_and_check(
         .write_all(input.as_bytes())
         .map_err(|e| format!("writing to {}: {e}", bin.display()))?;
     let out = child.wait_with_output().map_err(|e| e.to_string())?;
+    let at = (begin + now()) / 2.0;
     if !out.status.success() {
         return Err(format!(
             "{} failed ({}): {}",
@@ -234,14 +225,19 @@ fn run_and_check(
             String::from_utf8_lossy(&out.stderr).trim()
         ));
     }
-    peers::check(&String::from_utf8_lossy(&out.stdout), states, params)
+    let checked: Checked = peers::check(&String::from_utf8_lossy(&out.stdout), states, params)?;
+    let run = Run {
+        at,
+        timings: checked.timings,
+    };
+    Ok((run, checked.agreement))
 }
 
 /// One row of the table: a function of ours, its timings, and the key under which the
 /// peers print the timing of their counterpart.
 struct Row {
     name: &'static str,
-    /// Ours, ns per call (NaN: not generated yet).
+    /// Ours: ns per call (NaN: not generated yet) and when it was timed.
     ours: Timing,
     interpreter: f64,
     reference: f64,
@@ -459,7 +455,8 @@ fn main() {
         calls,
     );
 
-    run_peers_again(&args, &mut agreed, &mut failed, &input, &states, &params);
+    let gen_g = time(|s| raw::gravity_torques(&s.q, gv, g0), &states, calls);
+    run_peers_again(2, &args, &mut agreed, &mut failed, &input, &states, &params);
 
     // Four states per call in SIMD lanes (`F64x4`); reported per state.
     let groups: Vec<State4> = states
@@ -570,8 +567,7 @@ fn main() {
     let int_k = time(|s| interp(Group::Kinematics, s), &states, 2000);
     let int_p = time(|s| interp(Group::BaseParams, s), &states, 2000);
 
-    let gen_g = time(|s| raw::gravity_torques(&s.q, gv, g0), &states, calls);
-    run_peers_again(&args, &mut agreed, &mut failed, &input, &states, &params);
+    run_peers_again(3, &args, &mut agreed, &mut failed, &input, &states, &params);
 
     let mut rows = vec![
         Row {
@@ -666,7 +662,7 @@ fn main() {
         !r.ours.ns.is_nan()
             || agreed
                 .iter()
-                .any(|(_, runs)| r.peer.is_some_and(|k| runs[0].timings.contains_key(k)))
+                .any(|(_, runs)| r.peer.is_some_and(|k| at_moment(runs, k, 0.0).is_some()))
     });
     let x4_rows = [
         row("mass_matrix, 4 lanes", x4_m, Some("crba")),
@@ -707,7 +703,7 @@ fn main() {
     let constants_rows = time_specialised(&states, calls);
     // The peers once more, now that all of ours are timed: every row of ours lies between
     // two runs of each peer.
-    run_peers_again(&args, &mut agreed, &mut failed, &input, &states, &params);
+    run_peers_again(4, &args, &mut agreed, &mut failed, &input, &states, &params);
     let na = |x: f64| {
         if x.is_nan() {
             "—".to_string()
@@ -760,11 +756,10 @@ fn main() {
     if !agreed.is_empty() {
         let drifts: Vec<String> = agreed
             .iter()
-            .map(|(label, runs)| format!("{label} {}", drift(runs)))
+            .map(|(label, runs)| format!("{label} ({} runs) {}", runs.len(), drift(runs)))
             .collect();
         println!(
-            "\neach peer ran {} times, before, between and after ours; a ratio takes the peer's timing interpolated to the moment our row was timed; one run / the run before, over each peer's timings (min–max, upper median): {}",
-            agreed.iter().map(|(_, runs)| runs.len()).max().unwrap_or(0),
+            "\neach peer ran before, between and after the tables of ours; a ratio takes the peer's timing interpolated to the moment our row was timed; one run / the run before, over each peer's timings (min–max, upper median): {}",
             drifts.join("; ")
         );
     }
@@ -1100,6 +1095,22 @@ mod tests {
         assert_eq!(at_moment(&runs, "aba", f64::NEG_INFINITY), Some(speed(0.0)));
         assert_eq!(at_moment(&runs, "aba", 40.0), Some(speed(30.0)));
         assert_eq!(at_moment(&runs, "rnea", 17.0), Some(7.0));
+        // A drift that turns back: only the two runs around a moment give its timing
+        // (from the first two, 20 s would read 400).
+        let back = [
+            run(0.0, &[("aba", 100.0)]),
+            run(10.0, &[("aba", 200.0)]),
+            run(30.0, &[("aba", 100.0)]),
+        ];
+        let read = |t: f64| at_moment(&back, "aba", t).unwrap_or(f64::NAN);
+        assert!(
+            (read(20.0) - 20000f64.sqrt()).abs() < 1e-9,
+            "{}",
+            read(20.0)
+        );
+        assert!((read(5.0) - 20000f64.sqrt()).abs() < 1e-9, "{}", read(5.0));
+        assert_eq!(read(10.0), 200.0);
+        assert_eq!(read(f64::NAN), 100.0);
         // A key that one run lacks, or no key at all, gives no timing.
         let gap = [run(0.0, &[("aba", 1.0)]), run(1.0, &[("crba", 2.0)])];
         assert_eq!(at_moment(&gap, "aba", 0.5), None);
@@ -1112,10 +1123,16 @@ mod tests {
         let runs = [
             run(0.0, &[("aba", 100.0), ("rnea", 50.0)]),
             run(1.0, &[("aba", 90.0), ("rnea", 60.0), ("crba", 7.0)]),
-            run(2.0, &[("aba", 99.0)]),
+            run(2.0, &[("aba", 99.0), ("crba", 7.35)]),
         ];
-        // 0.9 and 1.2 from the first two runs, 1.1 from the last two (crba only once).
+        // 0.9 and 1.2 from the first two runs, 1.1 and 1.05 from the last two (rnea and
+        // crba in only one of each pair): the upper of the two middle ones is 1.1.
         assert_eq!(drift(&runs), "0.90–1.20 (1.10)");
+        let two = [
+            run(0.0, &[("aba", 100.0), ("rnea", 50.0)]),
+            run(1.0, &[("aba", 90.0), ("rnea", 60.0)]),
+        ];
+        assert_eq!(drift(&two), "0.90–1.20 (1.20)");
         assert_eq!(drift(&runs[..1]), "one run");
     }
 }
