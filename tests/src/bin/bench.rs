@@ -7,13 +7,12 @@
 //! the number of calls; results go through `black_box` so that nothing is optimised away.
 //! Every peer's values are checked against ours on all states before its timings are
 //! shown ([`dynamics_tests::peers::check`]). Each peer runs four times: before ours, after
-//! the one-state table, after the four-lane table and the slow rows, and after the
-//! constants table (the slow rows, the reference's and the interpreter's, are timed after
-//! the four-lane table); each ratio takes the peer's timing at the moment our row was
-//! timed, interpolated geometrically between the two runs around it ([`at_moment`]), so
-//! that a steady drift of the machine's speed cancels to first order, up to where within
-//! its run a peer times each function. Not part of CI: speed is measured here, never
-//! asserted.
+//! the one-state table, after the four-lane table and the slow rows (the reference's and
+//! the interpreter's), and after the constants table; each ratio takes the peer's timing
+//! at the moment our row was timed, interpolated geometrically between the two runs
+//! around it ([`at_moment`]), so that a steady drift of the machine's speed cancels to
+//! first order, up to where within its run a peer times each function. Not part of CI:
+//! speed is measured here, never asserted.
 //!
 //! Arguments: `--write-input DIR` writes the peers' input (DIR/input.txt) and the serial
 //! twin's URDF (DIR/arm.urdf) and exits; otherwise `--peer-dir DIR` (where those files are
