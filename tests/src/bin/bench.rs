@@ -22,7 +22,7 @@
 use dynamics_gen::{DynamicParams, F64x4, Geometry, InertialParams, example_robot, raw};
 use dynamics_spec::{Evaluator, Group};
 use dynamics_tests::oracle::{set_base_params, set_geometry, set_inertials, set_joints};
-use dynamics_tests::peers::{self, Checked};
+use dynamics_tests::peers;
 use dynamics_tests::reference::{self, random_geometry, random_inertials};
 use dynamics_tests::rng::Rng;
 use std::collections::BTreeMap;
@@ -51,14 +51,6 @@ fn now() -> f64 {
 struct Timing {
     ns: f64,
     at: f64,
-}
-
-impl Timing {
-    /// No function of ours to time.
-    const NONE: Timing = Timing {
-        ns: f64::NAN,
-        at: f64::NAN,
-    };
 }
 
 /// Median ns per evaluated state of `f` over `items`, each item holding `per_item` states.
@@ -224,7 +216,7 @@ fn run_peer(
             String::from_utf8_lossy(&out.stderr).trim()
         ));
     }
-    let checked: Checked = peers::check(&String::from_utf8_lossy(&out.stdout), states, params)?;
+    let checked = peers::check(&String::from_utf8_lossy(&out.stdout), states, params)?;
     let run = Run {
         at,
         timings: checked.timings,
@@ -550,7 +542,7 @@ fn main() {
         &states,
         calls / 10,
     );
-    let ref_p = Timing::NONE;
+    let ref_p = f64::NAN;
 
     // The interpreter: one evaluator per call, as a user of the spec would have it.
     let interp = |group: Group, s: &State| -> f64 {
@@ -648,7 +640,7 @@ fn main() {
         },
         Row {
             interpreter: int_p.ns,
-            reference: ref_p.ns,
+            reference: ref_p,
             ..row("base_parameters", gen_p, None)
         },
         row(
@@ -824,16 +816,11 @@ fn na_1(x: f64) -> String {
     }
 }
 
-/// A peer's cell: its ns per call under `key` at the moment `ours` was timed (the first
-/// run's when ours is not timed) and how many times `ours` that is ("—" when the peer has
-/// no such timing, the ns alone when ours is not timed).
+/// A peer's cell: its ns per call under `key` at the moment `ours` was timed and how many
+/// times `ours` that is ("—" when the peer has no such timing, the ns alone when ours is
+/// not timed).
 fn peer_cell(key: Option<&str>, runs: &[Run], ours: Timing) -> String {
-    let at = if ours.ns.is_nan() {
-        f64::NEG_INFINITY
-    } else {
-        ours.at
-    };
-    match key.and_then(|k| at_moment(runs, k, at)) {
+    match key.and_then(|k| at_moment(runs, k, ours.at)) {
         None => "—".to_string(),
         Some(ns) if ours.ns.is_nan() => format!("{ns:.0}"),
         Some(ns) => format!("{ns:.0} ({:.1}×)", ns / ours.ns),
